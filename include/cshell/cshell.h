@@ -1,0 +1,12 @@
+/* cshell — simulation, design and fabrication of C-shells (deployable gridshells of
+ * curved elastic beams). Umbrella header: include this one. */
+#ifndef CSHELL_H
+#define CSHELL_H
+
+#include "cshell/base.h"
+#include "cshell/newton.h"
+#include "cshell/rod.h"
+#include "cshell/section.h"
+#include "cshell/sparse.h"
+
+#endif

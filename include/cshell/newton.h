@@ -1,0 +1,95 @@
+/* cshell — sparse Newton minimizer on a small model interface.
+ *
+ * Design note: the solver knows nothing about rods. A model gives its number of
+ * variables, energy, gradient and Hessian (into a pattern fixed at creation).
+ * Fixed variables are eliminated: their values stay as given in x and their rows
+ * and columns are removed from the factored system. Each iteration factors the
+ * reduced Hessian with CHOLMOD (symbolic analysis reused); an indefinite Hessian
+ * is shifted by tau*M (M = model's diagonal scale, identity by default), tau grown
+ * until the factorization succeeds; the step is accepted by Armijo backtracking
+ * on the energy. Convergence is on the norm of the free gradient, relative to the
+ * first iterate's (plus an absolute floor). The final state is called stable when
+ * the unmodified reduced Hessian factors (positive definite). */
+#ifndef CSHELL_NEWTON_H
+#define CSHELL_NEWTON_H
+
+#include "cshell/base.h"
+#include "cshell/sparse.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* A minimization problem. Callbacks return CS_OK or an error status (filled into err). */
+typedef struct cs_model {
+    void *ctx;     /* passed to every callback */
+    int64_t nvars; /* number of variables */
+    /* Energy at x. May be called at trial points of the line search. */
+    cs_status (*energy)(void *ctx, const double *x, double *energy, cs_error *err);
+    /* Gradient at x; only called at points passed to accept() (or the initial point). */
+    cs_status (*gradient)(void *ctx, const double *x, double *grad, cs_error *err);
+    /* Hessian at x into h (pattern from hessian_pattern, values zeroed by the solver). */
+    cs_status (*hessian)(void *ctx, const double *x, cs_sparse *h, cs_error *err);
+    /* New matrix holding the Hessian's pattern (the solver owns and destroys it). */
+    cs_sparse *(*hessian_pattern)(void *ctx, cs_error *err);
+    /* Called once at the start and after every accepted step (e.g. to update reference
+     * frames); x may be modified in place (e.g. re-basing of rotation variables). May be NULL. */
+    cs_status (*accept)(void *ctx, double *x, cs_error *err);
+    /* Optional diagonal scale (nvars entries) for the Hessian shift; NULL = identity. */
+    const double *shift_scale;
+} cs_model;
+
+/* Newton options. */
+typedef struct cs_newton_def {
+    int max_iter;         /* iteration limit; default 100 */
+    double gtol_rel;      /* stop when |g_free| <= gtol_rel*|g_free(x0)| ...; default 1e-10 */
+    double gtol_abs;      /* ... or |g_free| <= gtol_abs; default 1e-12 */
+    double armijo_c1;     /* sufficient decrease constant; default 1e-4 */
+    int max_backtracks;   /* line search halvings before declaring a stall; default 40 */
+    double shift_initial; /* first shift tau when the Hessian is indefinite (relative to mean |diag|); default 1e-8 */
+    double shift_growth;  /* tau <- growth*tau until the factorization succeeds; default 4 */
+    int max_shifts;       /* shift increases before giving up (CS_NOT_POSDEF); default 60 */
+    bool verbose;         /* print one line per iteration to stderr; default false */
+} cs_newton_def;
+
+/* Default options (documented per field above). */
+cs_newton_def cs_newton_def_default(void);
+
+/* What a solve did. */
+typedef struct cs_newton_report {
+    cs_status status;        /* CS_OK (converged), CS_NOT_CONVERGED, CS_STALLED, CS_NOT_POSDEF */
+    int iterations;          /* Newton iterations performed */
+    double energy;           /* final energy */
+    double grad_norm;        /* final norm of the free gradient */
+    double grad_norm0;       /* initial norm of the free gradient */
+    bool stable;             /* unmodified reduced Hessian positive definite at the final point */
+    int shifted_iterations;  /* iterations that needed a Hessian shift */
+    double seconds_total;    /* wall time of the solve */
+    double seconds_factor;   /* time in numeric factorizations */
+    double seconds_assembly; /* time in gradient + Hessian callbacks */
+    double seconds_energy;   /* time in energy callbacks (line search) */
+    int64_t factorizations;  /* numeric factorizations */
+} cs_newton_report;
+
+/* A reusable solver: pattern, reduced system, factorization, workspace. */
+typedef struct cs_newton cs_newton;
+
+/* Create a solver for model with fixed[i] true for eliminated variables (NULL = none free of that). */
+cs_newton *cs_newton_create(const cs_model *model, const bool *fixed, const cs_newton_def *def,
+                            cs_error *err);
+/* Free the solver and null the pointer. */
+void cs_newton_destroy(cs_newton **s);
+/* Minimize from x (in/out, nvars entries); fixed entries keep their values. */
+cs_status cs_newton_solve(cs_newton *s, double *x, cs_newton_report *report, cs_error *err);
+/* Solve H_ff y_f = b_f with the last unshifted factorization of the reduced Hessian at the
+ * final point (fixed entries of y are set to 0); for sensitivities and adjoints. */
+cs_status cs_newton_solve_last(cs_newton *s, const double *b, double *y, cs_error *err);
+/* The full Hessian assembled at the last point (owned by the solver). */
+const cs_sparse *cs_newton_hessian(const cs_newton *s);
+/* The last gradient (nvars entries, owned by the solver): reaction forces are -g on fixed vars. */
+const double *cs_newton_gradient(const cs_newton *s);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,156 @@
+/* cshell — one discrete elastic rod (Bergou et al. 2008, 2010; thesis §2.1).
+ *
+ * Design note. Variables x = [x_0 .. x_{nv-1} (3 each), θ^0 .. θ^{ne-1}] (ne = nv-1):
+ * vertex positions, then one material-frame angle per edge. Each edge carries a
+ * reference frame (t^j, a^j, b^j = t^j × a^j) that is updated by time-parallel
+ * transport (Bergou 2010) in cs_rod_update_frames(); the material frame is
+ * d1 = cos θ a + sin θ b, d2 = -sin θ a + cos θ b. For fixed stored frames the
+ * energy is a genuine function of x; its gradient and Hessian are exact at the
+ * point where the frames were last updated (which is where Newton needs them).
+ *
+ * Rest quantities ("parameters" p, the design variables of later stages), layout:
+ *   p = [ l̄^0..l̄^{ne-1} | κ̄_1..κ̄_{nv-2} (2 each) | m̄_1..m̄_{nv-2} | s^0..s^{ne-1} ]
+ * rest lengths, rest material curvatures (integrated, per interior vertex),
+ * rest twists, and per-edge uniform section scales s (EA ∝ s², B, GJ ∝ s⁴, mass ∝ s²).
+ *
+ * Energies (EQUATIONS.md, thesis §2.1):
+ *   E_s = ½ Σ_j EA_j (l^j/l̄^j - 1)² l̄^j
+ *   E_b = ½ Σ_i (κ_i - κ̄_i)ᵀ B_i (κ_i - κ̄_i) / ℓ̄_i,  κ_i = ½ (κb_i·(d2^{i-1}+d2^i), -κb_i·(d1^{i-1}+d1^i))
+ *   E_t = ½ Σ_i GJ_i (m_i - m̄_i)² / ℓ̄_i,           m_i = θ^i - θ^{i-1} + m_ref,i
+ * with B_i, GJ_i the averages of the two adjacent edges and ℓ̄_i = (l̄^{i-1}+l̄^i)/2. */
+#ifndef CSHELL_ROD_H
+#define CSHELL_ROD_H
+
+#include "cshell/base.h"
+#include "cshell/newton.h"
+#include "cshell/sparse.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Stiffness and mass of one edge (for section scale s = 1). */
+typedef struct cs_rod_edge_props {
+    double EA;   /* stretching stiffness E·A (N) */
+    double B[3]; /* bending stiffness E·(I_uu, I_uv, I_vv) (N m²), u along d1, v along d2 */
+    double GJ;   /* twisting stiffness G·J (N m²) */
+    double rhoA; /* mass per unit length ρ·A (kg/m), for gravity */
+} cs_rod_edge_props;
+
+/* How to build a rod. */
+typedef struct cs_rod_def {
+    int64_t nv;                     /* number of vertices (>= 2) */
+    const double *rest_points;      /* 3*nv rest polyline (zero-energy shape); copied */
+    const double *rest_d2;          /* optional 3-vector: direction of d2 on the first rest edge
+                                       (projected normal to it); NULL = plane normal of a planar
+                                       polyline, else any normal */
+    const double *rest_twist;       /* optional nv-2 rest twists m̄ (rad); NULL = 0 */
+    const cs_rod_edge_props *props; /* nv-1 per-edge properties; copied */
+} cs_rod_def;
+
+/* Default definition (empty: nv = 0, all pointers NULL). */
+cs_rod_def cs_rod_def_default(void);
+
+/* Energy split by term. */
+typedef struct cs_rod_energy_terms {
+    double stretch, bend, twist;
+} cs_rod_energy_terms;
+
+typedef struct cs_rod cs_rod;
+
+/* Build a rod; the rest polyline sets rest lengths, curvatures (material frames by
+ * parallel transport plus rest twist) and the initial state (= rest state). */
+cs_rod *cs_rod_create(const cs_rod_def *def, cs_error *err);
+/* Free a rod and null the pointer. */
+void cs_rod_destroy(cs_rod **rod);
+/* Deep copy (state, frames, parameters). */
+cs_rod *cs_rod_clone(const cs_rod *rod, cs_error *err);
+
+/* Number of vertices. */
+int64_t cs_rod_nvertices(const cs_rod *rod);
+/* Number of edges (nv - 1). */
+int64_t cs_rod_nedges(const cs_rod *rod);
+/* Number of variables 3 nv + ne. */
+int64_t cs_rod_nvars(const cs_rod *rod);
+/* Index of θ^j in x. */
+int64_t cs_rod_theta_index(const cs_rod *rod, int64_t edge);
+/* Write the rest configuration (rest polyline, θ = 0) into x. */
+void cs_rod_rest_state(const cs_rod *rod, double *x);
+
+/* Set a new deformed state: reference frames are transported edge by edge from the rest
+ * material frames (space-parallel from rest to deformed, Bergou 2008); fails on zero-length edges. */
+cs_status cs_rod_set_state(cs_rod *rod, const double *x, cs_error *err);
+/* Time-parallel transport of the reference frames to the tangents of x (Bergou 2010) and
+ * continuous update of the reference twist; call after every accepted step. */
+cs_status cs_rod_update_frames(cs_rod *rod, const double *x, cs_error *err);
+
+/* Elastic energy at x with the stored reference frames; terms may be NULL. */
+double cs_rod_energy(const cs_rod *rod, const double *x, cs_rod_energy_terms *terms);
+/* g += ∂E/∂x at x (exact when the frames were updated at x). */
+void cs_rod_gradient_add(const cs_rod *rod, const double *x, double *g);
+/* Matrix with the Hessian pattern, with offset: rod variable k maps to global offset+k. */
+cs_sparse *cs_rod_hessian_pattern(const cs_rod *rod, cs_error *err);
+/* (i, j) pairs of the Hessian pattern of one rod (upper triangle, local indices): count, then fill. */
+int64_t cs_rod_hessian_pattern_pairs(const cs_rod *rod, int64_t *rows, int64_t *cols);
+/* H += ∂²E/∂x² at x into a matrix whose pattern contains the rod's, rod variable k at global
+ * index map[k] (map NULL = identity); map[k] < 0 drops that variable. */
+void cs_rod_hessian_add(const cs_rod *rod, const double *x, const int64_t *map, cs_sparse *h);
+
+/* Number of rest parameters (layout in the header note). */
+int64_t cs_rod_nparams(const cs_rod *rod);
+/* Copy the rest parameters into p. */
+void cs_rod_params_get(const cs_rod *rod, double *p);
+/* Replace the rest parameters (validated: positive lengths and scales, finite values). */
+cs_status cs_rod_params_set(cs_rod *rod, const double *p, cs_error *err);
+/* out_x += (∂²E/∂x∂p) dp: change of the gradient for a change of rest parameters. */
+void cs_rod_mixed_jvp(const cs_rod *rod, const double *x, const double *dp, double *out_x);
+/* out_p += wᵀ (∂²E/∂x∂p): the adjoint product. */
+void cs_rod_mixed_vjp(const cs_rod *rod, const double *x, const double *w, double *out_p);
+
+/* Per-edge properties (section scale 1) of edge j (owned by the rod). */
+const cs_rod_edge_props *cs_rod_edge(const cs_rod *rod, int64_t edge);
+/* Material frame (d1, d2) and tangent t of edge j at x with the stored frames. */
+void cs_rod_material_frame(const cs_rod *rod, const double *x, int64_t edge, double t[3],
+                           double d1[3], double d2[3]);
+/* Strains at interior vertex i (1..nv-2): material curvature κ_i (integrated), twist m_i. */
+void cs_rod_vertex_strain(const cs_rod *rod, const double *x, int64_t vertex, double kappa[2],
+                          double *twist);
+/* Rest lengths of edges (owned by the rod, ne entries). */
+const double *cs_rod_rest_lengths(const cs_rod *rod);
+
+/* ------------------------------------------------------------------------------------
+ * A rod problem: one rod plus supports and loads, exposed as a cs_model for Newton.
+ * Supports fix variables at their values in the state passed to the solver; loads add
+ * the linear potential -f·x (point forces) and -Σ m_v g·x_v (gravity, lumped masses
+ * m_v = ½ Σ_adjacent ρA s² l̄). */
+typedef struct cs_rod_problem cs_rod_problem;
+
+/* Wrap rod (borrowed, must outlive the problem) with no supports and no loads. */
+cs_rod_problem *cs_rod_problem_create(cs_rod *rod, cs_error *err);
+/* Free the problem and null the pointer (the rod is not freed). */
+void cs_rod_problem_destroy(cs_rod_problem **p);
+/* Clamp an end (end = 0: vertices 0, 1 and θ^0; end = 1: the last two vertices and last θ). */
+cs_status cs_rod_problem_clamp(cs_rod_problem *p, int end, cs_error *err);
+/* Fix the position of one vertex (pin); components with mask[c] false stay free (mask NULL = all). */
+cs_status cs_rod_problem_pin(cs_rod_problem *p, int64_t vertex, const bool mask[3], cs_error *err);
+/* Fix one edge's material angle θ^j. */
+cs_status cs_rod_problem_fix_theta(cs_rod_problem *p, int64_t edge, cs_error *err);
+/* Add a point force f (N) at a vertex. */
+cs_status cs_rod_problem_add_force(cs_rod_problem *p, int64_t vertex, const double f[3],
+                                   cs_error *err);
+/* Set the gravity acceleration g (m/s²), e.g. (0, 0, -9.81); zero by default. */
+cs_status cs_rod_problem_set_gravity(cs_rod_problem *p, const double g[3], cs_error *err);
+/* The model for cs_newton (callbacks use the problem; valid while it lives). */
+cs_model cs_rod_problem_model(cs_rod_problem *p);
+/* Fixed-variable mask (nvars entries, owned by the problem). */
+const bool *cs_rod_problem_fixed(const cs_rod_problem *p);
+/* Potential energy of the loads at x (negative work). */
+double cs_rod_problem_load_energy(const cs_rod_problem *p, const double *x);
+/* Reactions at x: r = -∂(E + loads)/∂x on fixed variables, 0 elsewhere (nvars entries):
+ * forces (N) on fixed position components, torques (N m) about the tangent on fixed θ. */
+void cs_rod_problem_reactions(const cs_rod_problem *p, const double *x, double *r);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

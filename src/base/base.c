@@ -1,0 +1,50 @@
+/* Status codes and error reports (see include/cshell/base.h). */
+#include "cshell/base.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+
+void cs_error_clear(cs_error *err)
+{
+    if (!err) return;
+    err->status = CS_OK;
+    err->message[0] = '\0';
+}
+
+cs_status cs_error_set(cs_error *err, cs_status status, const char *fmt, ...)
+{
+    if (!err) return status;
+    err->status = status;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err->message, sizeof err->message, fmt, ap);
+    va_end(ap);
+    return status;
+}
+
+const char *cs_status_name(cs_status status)
+{
+    switch (status) {
+    case CS_OK: return "ok";
+    case CS_NOT_CONVERGED: return "not_converged";
+    case CS_STALLED: return "stalled";
+    case CS_NOT_POSDEF: return "not_positive_definite";
+    case CS_ERR_INVALID: return "invalid";
+    case CS_ERR_NOMEM: return "out_of_memory";
+    case CS_ERR_NUMERIC: return "numeric";
+    case CS_ERR_IO: return "io";
+    case CS_ERR_PARSE: return "parse";
+    case CS_ERR_BACKEND: return "backend";
+    }
+    return "unknown";
+}
+
+bool cs_all_finite(const double *v, size_t n)
+{
+    for (size_t i = 0; i < n; ++i)
+        if (!isfinite(v[i])) return false;
+    return true;
+}
+
+const char *cs_version(void) { return "0.1.0"; }
