@@ -51,6 +51,9 @@ typedef struct cs_rod_def {
 /* Default definition (empty: nv = 0, all pointers NULL). */
 cs_rod_def cs_rod_def_default(void);
 
+/* Energy terms, for cs_rod_set_terms. */
+enum { CS_ROD_STRETCH = 1, CS_ROD_BEND = 2, CS_ROD_TWIST = 4, CS_ROD_ALL = 7 };
+
 /* Energy split by term. */
 typedef struct cs_rod_energy_terms {
     double stretch, bend, twist;
@@ -65,6 +68,9 @@ cs_rod *cs_rod_create(const cs_rod_def *def, cs_error *err);
 void cs_rod_destroy(cs_rod **rod);
 /* Deep copy (state, frames, parameters). */
 cs_rod *cs_rod_clone(const cs_rod *rod, cs_error *err);
+
+/* Restrict energy, gradient, Hessian and mixed derivatives to some terms (CS_ROD_* bits). */
+void cs_rod_set_terms(cs_rod *rod, unsigned terms);
 
 /* Number of vertices. */
 int64_t cs_rod_nvertices(const cs_rod *rod);
@@ -146,7 +152,7 @@ cs_model cs_rod_problem_model(cs_rod_problem *p);
 const bool *cs_rod_problem_fixed(const cs_rod_problem *p);
 /* Potential energy of the loads at x (negative work). */
 double cs_rod_problem_load_energy(const cs_rod_problem *p, const double *x);
-/* Reactions at x: r = -∂(E + loads)/∂x on fixed variables, 0 elsewhere (nvars entries):
+/* Reactions at x: forces the supports exert, r = ∂(E + loads)/∂x on fixed variables, 0 elsewhere (nvars entries):
  * forces (N) on fixed position components, torques (N m) about the tangent on fixed θ. */
 void cs_rod_problem_reactions(const cs_rod_problem *p, const double *x, double *r);
 

@@ -1,0 +1,41 @@
+/* Internal view of a discrete elastic rod, shared by rod.c, the rod problem and the
+ * linkage code: storage layout and per-stencil geometry. */
+#ifndef CS_ROD_INTERNAL_H
+#define CS_ROD_INTERNAL_H
+
+#include "cshell/rod.h"
+
+struct cs_rod {
+    int64_t nv, ne, ni;       /* vertices, edges, interior vertices */
+    double *rest_points;      /* 3 nv */
+    cs_rod_edge_props *props; /* ne */
+    double *p;                /* rest parameters (layout in rod.h) */
+    double *rest_t, *rest_d1; /* rest tangents and rest material directors d1, 3 ne each */
+    double *src_t, *src_a;    /* reference frame sources: tangent and director a, 3 ne each */
+    double *ref_twist;        /* continuous reference twist at the sources, ni */
+    unsigned terms;           /* CS_ROD_* bits of the active energy terms */
+};
+
+/* Frame data of one edge at some state x. */
+typedef struct cs_edge_frame {
+    double e[3], t[3], l; /* edge vector, unit tangent, length */
+    double a[3], b[3];    /* reference directors */
+    double d1[3], d2[3];  /* material directors */
+} cs_edge_frame;
+
+/* Geometry of an interior vertex stencil. */
+typedef struct cs_stencil {
+    cs_edge_frame f[2]; /* edges i-1 and i */
+    double kb[3];       /* curvature binormal */
+    double kappa[2];    /* material curvature (integrated) */
+    double mref, m;     /* reference twist and total twist */
+} cs_stencil;
+
+/* Frame of edge j at x; false for a zero-length or flipped edge. */
+bool cs_rod_edge_frame(const cs_rod *r, const double *x, int64_t j, cs_edge_frame *f);
+/* Stencil of interior vertex i (1..nv-2) at x; false on degenerate geometry. */
+bool cs_rod_stencil(const cs_rod *r, const double *x, int64_t i, cs_stencil *s);
+/* Averaged stiffness B_i, GJ_i and Voronoi rest length of interior vertex i. */
+void cs_rod_vertex_stiffness(const cs_rod *r, int64_t i, double B[3], double *GJ, double *lbar);
+
+#endif

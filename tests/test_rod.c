@@ -1,0 +1,357 @@
+/* Discrete elastic rod: finite-difference tests of gradient, Hessian and mixed
+ * derivative of each energy term on random curved, twisted rods; zero energy in the
+ * rest state; invariance under rigid motions; reference-twist continuity. */
+#include "test_util.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/rod.h"
+#include "geom/vec3.h"
+#include "rod/rod_internal.h"
+
+enum { NV = 7 };
+
+/* A random curved, non-planar rest polyline (noisy helix) with anisotropic, coupled
+ * bending stiffness per edge and random rest twist. */
+static cs_rod *random_rod(cs_test_rng *rng, int64_t nv)
+{
+    double *pts = malloc(sizeof(double) * 3 * (size_t)nv), *twist = malloc(sizeof(double) * (size_t)nv);
+    cs_rod_edge_props *props = malloc(sizeof *props * (size_t)nv);
+    for (int64_t k = 0; k < nv; ++k) {
+        double s = 0.6 * (double)k;
+        v3_set(pts + 3 * k, cos(s) + cs_test_uniform(rng, -0.1, 0.1), sin(s) + cs_test_uniform(rng, -0.1, 0.1),
+               0.3 * s + cs_test_uniform(rng, -0.1, 0.1));
+        twist[k] = cs_test_uniform(rng, -0.3, 0.3);
+        props[k].EA = cs_test_uniform(rng, 1, 3);
+        props[k].B[0] = cs_test_uniform(rng, 0.5, 2);
+        props[k].B[2] = cs_test_uniform(rng, 0.5, 2);
+        props[k].B[1] = cs_test_uniform(rng, -0.3, 0.3);
+        props[k].GJ = cs_test_uniform(rng, 0.5, 2);
+        props[k].rhoA = 1;
+    }
+    cs_rod_def def = cs_rod_def_default();
+    def.nv = nv, def.rest_points = pts, def.props = props, def.rest_twist = twist;
+    cs_error err;
+    cs_rod *rod = cs_rod_create(&def, &err);
+    if (!rod) fail_msg("cs_rod_create: %s", err.message);
+    free(pts), free(twist), free(props);
+    return rod;
+}
+
+/* A deformed state near the rest state, frames transported from rest, plus random section
+ * scales and rest-length changes so that every parameter has an effect. */
+static double *random_state(cs_test_rng *rng, cs_rod *rod)
+{
+    int64_t n = cs_rod_nvars(rod);
+    double *x = malloc(sizeof(double) * (size_t)n);
+    cs_rod_rest_state(rod, x);
+    for (int64_t k = 0; k < n; ++k) x[k] += cs_test_uniform(rng, -0.15, 0.15);
+    cs_error err;
+    assert_int_equal(cs_rod_set_state(rod, x, &err), CS_OK);
+    int64_t np = cs_rod_nparams(rod);
+    double *p = malloc(sizeof(double) * (size_t)np);
+    cs_rod_params_get(rod, p);
+    for (int64_t k = 0; k < np; ++k) p[k] *= cs_test_uniform(rng, 0.9, 1.1);
+    assert_int_equal(cs_rod_params_set(rod, p, &err), CS_OK);
+    free(p);
+    return x;
+}
+
+static double energy_at(const cs_rod *rod, const double *x, int64_t k, double h)
+{
+    double *y = malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
+    memcpy(y, x, sizeof(double) * (size_t)cs_rod_nvars(rod));
+    y[k] += h;
+    double e = cs_rod_energy(rod, y, NULL);
+    free(y);
+    return e;
+}
+
+/* Gradient against central differences of the energy (frames fixed at x). */
+static double gradient_fd_error(const cs_rod *rod, const double *x)
+{
+    int64_t n = cs_rod_nvars(rod);
+    double *g = calloc((size_t)n, sizeof(double)), *fd = calloc((size_t)n, sizeof(double));
+    cs_rod_gradient_add(rod, x, g);
+    const double h = 1e-6;
+    for (int64_t k = 0; k < n; ++k) fd[k] = (energy_at(rod, x, k, h) - energy_at(rod, x, k, -h)) / (2 * h);
+    double e = cs_test_rel_err(g, fd, (size_t)n, 1e-8);
+    free(g), free(fd);
+    return e;
+}
+
+static double *dense_hessian(const cs_rod *rod, const double *x)
+{
+    int64_t n = cs_rod_nvars(rod);
+    cs_sparse *h = cs_rod_hessian_pattern(rod, NULL);
+    assert_non_null(h);
+    cs_rod_hessian_add(rod, x, NULL, h);
+    double *H = malloc(sizeof(double) * (size_t)(n * n));
+    for (int64_t a = 0; a < n; ++a)
+        for (int64_t b = 0; b < n; ++b) H[a * n + b] = cs_sparse_get(h, a, b);
+    cs_sparse_destroy(&h);
+    return H;
+}
+
+/* Hessian against second central differences of the energy with the frames fixed at x:
+ * H_ab ≈ [E(+a+b) - E(+a-b) - E(-a+b) + E(-a-b)] / 4h². */
+static double hessian_fd_error(const cs_rod *rod, const double *x)
+{
+    int64_t n = cs_rod_nvars(rod);
+    double *H = dense_hessian(rod, x), *fd = malloc(sizeof(double) * (size_t)(n * n));
+    double *y = malloc(sizeof(double) * (size_t)n);
+    const double h = 1e-4;
+    for (int64_t a = 0; a < n; ++a)
+        for (int64_t b = 0; b < n; ++b) {
+            double e[4];
+            for (int q = 0; q < 4; ++q) {
+                memcpy(y, x, sizeof(double) * (size_t)n);
+                y[a] += (q < 2 ? h : -h);
+                y[b] += (q % 2 == 0 ? h : -h);
+                e[q] = cs_rod_energy(rod, y, NULL);
+            }
+            fd[a * n + b] = (e[0] - e[1] - e[2] + e[3]) / (4 * h * h);
+        }
+    double err = cs_test_rel_err(H, fd, (size_t)(n * n), 1e-8);
+    free(H), free(fd), free(y);
+    return err;
+}
+
+/* Hessian against the symmetrized Jacobian of the gradient, with the frames re-based
+ * (time-parallel update) at every perturbed point as the Newton solver does. */
+static double hessian_jacobian_error(const cs_rod *rod, const double *x)
+{
+    int64_t n = cs_rod_nvars(rod);
+    double *H = dense_hessian(rod, x), *J = calloc((size_t)(n * n), sizeof(double));
+    double *y = malloc(sizeof(double) * (size_t)n), *gp = malloc(sizeof(double) * (size_t)n),
+           *gm = malloc(sizeof(double) * (size_t)n);
+    const double h = 1e-6;
+    for (int64_t b = 0; b < n; ++b) {
+        for (int side = 0; side < 2; ++side) {
+            cs_rod *c = cs_rod_clone(rod, NULL);
+            memcpy(y, x, sizeof(double) * (size_t)n);
+            y[b] += side ? -h : h;
+            assert_int_equal(cs_rod_update_frames(c, y, NULL), CS_OK);
+            double *g = side ? gm : gp;
+            memset(g, 0, sizeof(double) * (size_t)n);
+            cs_rod_gradient_add(c, y, g);
+            cs_rod_destroy(&c);
+        }
+        for (int64_t a = 0; a < n; ++a) J[a * n + b] = (gp[a] - gm[a]) / (2 * h);
+    }
+    for (int64_t a = 0; a < n; ++a)
+        for (int64_t b = 0; b < a; ++b) J[a * n + b] = J[b * n + a] = 0.5 * (J[a * n + b] + J[b * n + a]);
+    double err = cs_test_rel_err(H, J, (size_t)(n * n), 1e-8);
+    free(H), free(J), free(y), free(gp), free(gm);
+    return err;
+}
+
+static const struct {
+    unsigned mask;
+    const char *name;
+} TERMS[] = {{CS_ROD_STRETCH, "stretch"}, {CS_ROD_BEND, "bend"}, {CS_ROD_TWIST, "twist"}, {CS_ROD_ALL, "total"}};
+
+static void derivatives_per_term(void **state, int which)
+{
+    (void)state;
+    cs_test_rng rng = {0x9E3779B97F4A7C15ULL};
+    for (int trial = 0; trial < 3; ++trial) {
+        cs_rod *rod = random_rod(&rng, NV);
+        double *x = random_state(&rng, rod);
+        for (size_t t = 0; t < sizeof TERMS / sizeof TERMS[0]; ++t) {
+            cs_rod_set_terms(rod, TERMS[t].mask);
+            char label[96];
+            if (which == 0) {
+                snprintf(label, sizeof label, "gradient %s (trial %d)", TERMS[t].name, trial);
+                CS_CHECK_REL(label, gradient_fd_error(rod, x), 1e-6);
+            } else if (which == 1) {
+                snprintf(label, sizeof label, "Hessian vs energy 2nd diff. %s (trial %d)", TERMS[t].name, trial);
+                CS_CHECK_REL(label, hessian_fd_error(rod, x), 1e-5);
+            } else {
+                snprintf(label, sizeof label, "Hessian vs sym. gradient Jacobian %s (trial %d)", TERMS[t].name,
+                         trial);
+                CS_CHECK_REL(label, hessian_jacobian_error(rod, x), 1e-6);
+            }
+        }
+        free(x);
+        cs_rod_destroy(&rod);
+    }
+}
+
+static void gradient_matches_finite_differences(void **state) { derivatives_per_term(state, 0); }
+static void hessian_matches_energy_second_differences(void **state) { derivatives_per_term(state, 1); }
+static void hessian_matches_gradient_jacobian(void **state) { derivatives_per_term(state, 2); }
+
+/* Mixed derivative: JVP against central differences of the gradient in p, VJP against JVP. */
+static void mixed_derivative_matches_finite_differences(void **state)
+{
+    (void)state;
+    cs_test_rng rng = {12345};
+    cs_rod *rod = random_rod(&rng, NV);
+    double *x = random_state(&rng, rod);
+    int64_t n = cs_rod_nvars(rod), np = cs_rod_nparams(rod);
+    double *p = malloc(sizeof(double) * (size_t)np), *dp = malloc(sizeof(double) * (size_t)np);
+    double *q = malloc(sizeof(double) * (size_t)np), *w = malloc(sizeof(double) * (size_t)n);
+    double *jv = calloc((size_t)n, sizeof(double)), *fd = calloc((size_t)n, sizeof(double));
+    double *gp = calloc((size_t)n, sizeof(double)), *vj = calloc((size_t)np, sizeof(double));
+    cs_rod_params_get(rod, p);
+    for (size_t t = 0; t < sizeof TERMS / sizeof TERMS[0]; ++t) {
+        cs_rod_set_terms(rod, TERMS[t].mask);
+        for (int64_t k = 0; k < np; ++k) dp[k] = cs_test_uniform(&rng, -1, 1);
+        for (int64_t k = 0; k < n; ++k) w[k] = cs_test_uniform(&rng, -1, 1);
+        memset(jv, 0, sizeof(double) * (size_t)n);
+        memset(vj, 0, sizeof(double) * (size_t)np);
+        cs_rod_mixed_jvp(rod, x, dp, jv);
+        cs_rod_mixed_vjp(rod, x, w, vj);
+        const double h = 1e-6;
+        for (int side = 0; side < 2; ++side) {
+            for (int64_t k = 0; k < np; ++k) q[k] = p[k] + (side ? -h : h) * dp[k];
+            assert_int_equal(cs_rod_params_set(rod, q, NULL), CS_OK);
+            memset(gp, 0, sizeof(double) * (size_t)n);
+            cs_rod_gradient_add(rod, x, gp);
+            for (int64_t k = 0; k < n; ++k) fd[k] = side ? (fd[k] - gp[k]) / (2 * h) : gp[k];
+        }
+        assert_int_equal(cs_rod_params_set(rod, p, NULL), CS_OK);
+        char label[96];
+        snprintf(label, sizeof label, "mixed d2E/dxdp JVP %s", TERMS[t].name);
+        CS_CHECK_REL(label, cs_test_rel_err(jv, fd, (size_t)n, 1e-8), 1e-6);
+        double a = 0, b = 0;
+        for (int64_t k = 0; k < n; ++k) a += w[k] * jv[k];
+        for (int64_t k = 0; k < np; ++k) b += vj[k] * dp[k];
+        snprintf(label, sizeof label, "mixed VJP adjoint of JVP %s", TERMS[t].name);
+        CS_CHECK_REL(label, fabs(a - b) / fmax(fabs(b), 1e-12), 1e-12);
+    }
+    free(p), free(dp), free(q), free(w), free(jv), free(fd), free(gp), free(vj), free(x);
+    cs_rod_destroy(&rod);
+}
+
+/* A curved, twisted rest polyline is a zero-energy, zero-gradient state. */
+static void rest_state_has_zero_energy_and_gradient(void **state)
+{
+    (void)state;
+    cs_test_rng rng = {777};
+    cs_rod *rod = random_rod(&rng, 12);
+    int64_t n = cs_rod_nvars(rod);
+    double *x = malloc(sizeof(double) * (size_t)n), *g = calloc((size_t)n, sizeof(double));
+    cs_rod_rest_state(rod, x);
+    assert_int_equal(cs_rod_set_state(rod, x, NULL), CS_OK);
+    cs_rod_energy_terms t;
+    double e = cs_rod_energy(rod, x, &t);
+    cs_rod_gradient_add(rod, x, g);
+    double gn = 0;
+    for (int64_t k = 0; k < n; ++k) gn = fmax(gn, fabs(g[k]));
+    printf("    rest energy %.3e (stretch %.1e bend %.1e twist %.1e), max |grad| %.3e\n", e, t.stretch, t.bend,
+           t.twist, gn);
+    assert_true(e < 1e-24);
+    assert_true(gn < 1e-12);
+    /* The rest curvature is really non-zero: the test is not about a straight rod. */
+    double *p = malloc(sizeof(double) * (size_t)cs_rod_nparams(rod));
+    cs_rod_params_get(rod, p);
+    assert_true(fabs(p[cs_rod_nedges(rod)]) + fabs(p[cs_rod_nedges(rod) + 1]) > 0.1);
+    free(p), free(x), free(g);
+    cs_rod_destroy(&rod);
+}
+
+/* Rigid motion: rotating positions together with the stored frames, or translating,
+ * leaves the energy unchanged. */
+static void energy_is_invariant_under_rigid_motion(void **state)
+{
+    (void)state;
+    cs_test_rng rng = {4242};
+    cs_rod *rod = random_rod(&rng, NV);
+    double *x = random_state(&rng, rod);
+    double e0 = cs_rod_energy(rod, x, NULL);
+    cs_rod *c = cs_rod_clone(rod, NULL);
+    int64_t n = cs_rod_nvars(rod);
+    double *y = malloc(sizeof(double) * (size_t)n);
+    memcpy(y, x, sizeof(double) * (size_t)n);
+    double axis[3] = {0.3, -0.5, 0.8}, shift[3] = {1.5, -2.0, 0.7};
+    v3_normalize(axis);
+    const double angle = 1.1;
+    for (int64_t v = 0; v < c->nv; ++v) {
+        v3_rotate(axis, angle, y + 3 * v, y + 3 * v);
+        v3_add(y + 3 * v, shift, y + 3 * v);
+    }
+    for (int64_t j = 0; j < c->ne; ++j) {
+        v3_rotate(axis, angle, c->src_t + 3 * j, c->src_t + 3 * j);
+        v3_rotate(axis, angle, c->src_a + 3 * j, c->src_a + 3 * j);
+    }
+    double e1 = cs_rod_energy(c, y, NULL);
+    CS_CHECK_REL("energy after rotation + translation", fabs(e1 - e0) / e0, 1e-12);
+    free(x), free(y);
+    cs_rod_destroy(&c);
+    cs_rod_destroy(&rod);
+}
+
+/* Reference twist is tracked continuously through frame updates, beyond ±π: swinging the
+ * second edge of a 3-vertex rod around the cone of half-angle α about the first edge makes
+ * time-parallel frames pick up the geometric phase 2π(1 - cos α) per turn (holonomy of
+ * parallel transport = enclosed solid angle; Bergou et al. 2010 §4). Three turns with
+ * α = 100° accumulate 22.1 rad. */
+static void reference_twist_tracks_geometric_phase(void **state)
+{
+    (void)state;
+    const double alpha = 100.0 * CS_PI / 180.0;
+    double pts[9] = {-1, 0, 0, 0, 0, 0, cos(alpha), sin(alpha), 0};
+    cs_rod_edge_props props[2] = {{1, {1, 0, 1}, 1, 1}, {1, {1, 0, 1}, 1, 1}};
+    cs_rod_def def = cs_rod_def_default();
+    def.nv = 3, def.rest_points = pts, def.props = props;
+    cs_rod *rod = cs_rod_create(&def, NULL);
+    assert_non_null(rod);
+    double x[11];
+    cs_rod_rest_state(rod, x);
+    double k[2], m0, m1;
+    cs_rod_vertex_strain(rod, x, 1, k, &m0);
+    const int turns = 3, steps = 3000;
+    for (int s = 1; s <= turns * steps; ++s) {
+        double phi = 2 * CS_PI * s / steps;
+        v3_set(x + 6, cos(alpha), sin(alpha) * cos(phi), sin(alpha) * sin(phi));
+        assert_int_equal(cs_rod_update_frames(rod, x, NULL), CS_OK);
+    }
+    cs_rod_vertex_strain(rod, x, 1, k, &m1);
+    double expected = turns * 2 * CS_PI * (1 - cos(alpha));
+    printf("    accumulated reference twist %.9f rad, geometric phase %.9f rad\n", fabs(m1 - m0), expected);
+    CS_CHECK_REL("geometric phase after 3 turns", fabs(fabs(m1 - m0) - expected) / expected, 1e-5);
+    cs_rod_destroy(&rod);
+}
+
+/* Invalid definitions are rejected with a message. */
+static void invalid_rods_are_rejected(void **state)
+{
+    (void)state;
+    double pts[9] = {0, 0, 0, 1, 0, 0, 1, 0, 0};
+    cs_rod_edge_props props[2] = {{1, {1, 0, 1}, 1, 1}, {1, {1, 0, 1}, 1, 1}};
+    cs_rod_def def = cs_rod_def_default();
+    def.nv = 3, def.rest_points = pts, def.props = props;
+    cs_error err;
+    assert_null(cs_rod_create(&def, &err));
+    assert_int_equal(err.status, CS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "zero rest length"));
+    pts[6] = 2;
+    props[1].GJ = -1;
+    assert_null(cs_rod_create(&def, &err));
+    assert_non_null(strstr(err.message, "stiffness"));
+    props[1].GJ = 1;
+    pts[4] = NAN;
+    assert_null(cs_rod_create(&def, &err));
+    assert_non_null(strstr(err.message, "NaN"));
+    pts[4] = 0;
+    def.nv = 1;
+    assert_null(cs_rod_create(&def, &err));
+}
+
+int test_rod_run(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(gradient_matches_finite_differences),
+        cmocka_unit_test(hessian_matches_energy_second_differences),
+        cmocka_unit_test(hessian_matches_gradient_jacobian),
+        cmocka_unit_test(mixed_derivative_matches_finite_differences),
+        cmocka_unit_test(rest_state_has_zero_energy_and_gradient),
+        cmocka_unit_test(energy_is_invariant_under_rigid_motion),
+        cmocka_unit_test(reference_twist_tracks_geometric_phase),
+        cmocka_unit_test(invalid_rods_are_rejected),
+    };
+    return cmocka_run_group_tests_name("rod", tests, NULL, NULL);
+}
