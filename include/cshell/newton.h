@@ -8,7 +8,8 @@
  * is shifted by tau*M (M = model's diagonal scale, identity by default), tau grown
  * until the factorization succeeds; the step is accepted by Armijo backtracking
  * on the energy. Convergence is on the norm of the free gradient, relative to the
- * first iterate's (plus an absolute floor). The final state is called stable when
+ * first iterate's (plus an absolute floor), or on the Newton decrement when the
+ * predicted energy decrease falls below the energy's own precision. The final state is called stable when
  * the unmodified reduced Hessian factors (positive definite). */
 #ifndef CSHELL_NEWTON_H
 #define CSHELL_NEWTON_H
@@ -44,6 +45,8 @@ typedef struct cs_newton_def {
     int max_iter;         /* iteration limit; default 100 */
     double gtol_rel;      /* stop when |g_free| <= gtol_rel*|g_free(x0)| ...; default 1e-10 */
     double gtol_abs;      /* ... or |g_free| <= gtol_abs; default 1e-12 */
+    double energy_tol;    /* ... or the Newton step predicts an energy decrease -g·d below
+                             energy_tol*|E| (round-off floor of stiff problems); default 1e-14 */
     double armijo_c1;     /* sufficient decrease constant; default 1e-4 */
     int max_backtracks;   /* line search halvings before declaring a stall; default 40 */
     double shift_initial; /* first shift tau when the Hessian is indefinite (relative to mean |diag|); default 1e-8 */
@@ -74,7 +77,7 @@ typedef struct cs_newton_report {
 /* A reusable solver: pattern, reduced system, factorization, workspace. */
 typedef struct cs_newton cs_newton;
 
-/* Create a solver for model with fixed[i] true for eliminated variables (NULL = none free of that). */
+/* Create a solver for model with fixed[i] true for eliminated variables (NULL = none fixed). */
 cs_newton *cs_newton_create(const cs_model *model, const bool *fixed, const cs_newton_def *def,
                             cs_error *err);
 /* Free the solver and null the pointer. */

@@ -25,7 +25,8 @@ typedef struct cs_sparse {
     double *values;  /* nnz values */
 } cs_sparse;
 
-/* Build the pattern from m index pairs (either triangle, duplicates allowed); values are zero. */
+/* Build the pattern from m index pairs (either triangle, duplicates allowed) plus the whole
+ * diagonal (so that shifts never need new entries); values are zero. */
 cs_sparse *cs_sparse_create(int64_t n, int64_t m, const int64_t *rows, const int64_t *cols,
                             cs_error *err);
 /* Free a matrix and null the pointer. */
@@ -40,7 +41,7 @@ void cs_sparse_zero(cs_sparse *a);
 void cs_sparse_add(cs_sparse *a, int64_t i, int64_t j, double v);
 /* Add a dense k x k symmetric block (row-major) at global indices idx[0..k) (idx < 0 skipped). */
 void cs_sparse_add_block(cs_sparse *a, int k, const int64_t *idx, const double *block);
-/* y = A x using the full symmetric matrix. */
+/* y = A x using the full symmetric matrix (x and y must not overlap). */
 void cs_sparse_matvec(const cs_sparse *a, const double *x, double *y);
 /* Value of entry (i, j), 0 outside the pattern. */
 double cs_sparse_get(const cs_sparse *a, int64_t i, int64_t j);
@@ -76,7 +77,7 @@ cs_status cs_cholesky_factor(cs_cholesky *c, const cs_sparse *a, double shift, c
 /* Like cs_cholesky_factor for a + shift*diag(d). */
 cs_status cs_cholesky_factor_diag(cs_cholesky *c, const cs_sparse *a, double shift,
                                   const double *d, cs_error *err);
-/* Solve (factored matrix) x = b; b and x may alias. */
+/* Solve (factored matrix) x = b; b and x may alias. CS_NOT_POSDEF when the last factorization failed. */
 cs_status cs_cholesky_solve(cs_cholesky *c, const double *b, double *x, cs_error *err);
 /* Seconds spent in numeric factorizations since creation (for benchmarks). */
 double cs_cholesky_factor_seconds(const cs_cholesky *c);

@@ -1,0 +1,494 @@
+/* Sparse Newton minimizer with Hessian shift and Armijo line search
+ * (see include/cshell/newton.h; Nocedal & Wright, Numerical Optimization, 2nd ed.,
+ * §3.1 (Armijo condition, eq. 3.4) and §3.4 (Hessian modification, Algorithm 3.3)).
+ *
+ * Fixed variables are eliminated once: the reduced Hessian H_ff is a submatrix of
+ * the full one with a value map, so each iteration only copies values and redoes
+ * the numeric Cholesky factorization on a pattern analyzed at creation. All
+ * vectors are allocated at creation; the loop itself does not allocate. */
+#include "cshell/newton.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+struct cs_newton {
+    cs_model model;
+    cs_newton_def def;
+    int64_t n, nfree;
+    int64_t *free_idx; /* nfree indices of the free variables, increasing */
+    cs_sparse *h;      /* full Hessian (pattern from the model) */
+    cs_sparse *hf;     /* reduced Hessian H_ff; NULL when every variable is fixed */
+    int64_t *map;      /* hf->values[k] = h->values[map[k]] */
+    int64_t *diag;     /* nfree positions of the diagonal of hf in hf->values */
+    double *scale;     /* nfree shift scale M_ff; NULL = identity */
+    double scale_mean; /* mean of M_ff (1 for identity) */
+    cs_cholesky *chol;
+    double *g;  /* n: gradient at the current point */
+    double *xt; /* n: line-search trial point */
+    double *d;  /* nfree: direction; also solve workspace */
+    /* per-solve state */
+    double tau_last; /* last successful shift of this solve (0 = none yet) */
+    bool h_at_x;     /* h and hf hold the Hessian at the current point */
+    int unshifted;   /* at the current point: -1 not tried, 0 indefinite, 1 chol holds L L^T = H_ff */
+    bool solved;     /* a solve has reached its final point */
+};
+
+cs_newton_def cs_newton_def_default(void)
+{
+    return (cs_newton_def){.max_iter = 100,
+                           .gtol_rel = 1e-10,
+                           .gtol_abs = 1e-12,
+                           .energy_tol = 1e-14,
+                           .armijo_c1 = 1e-4,
+                           .max_backtracks = 40,
+                           .shift_initial = 1e-8,
+                           .shift_growth = 4.0,
+                           .max_shifts = 60,
+                           .verbose = false};
+}
+
+static double now_seconds(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* ---- validation ------------------------------------------------------------------- */
+
+#define CS_NEED(cond, field, rule)                                                             \
+    do {                                                                                       \
+        if (!(cond))                                                                           \
+            return cs_error_set(err, CS_ERR_INVALID, "newton: def.%s = %g must be %s", #field, \
+                                (double)def->field, rule);                                     \
+    } while (0)
+
+static cs_status check_def(const cs_newton_def *def, cs_error *err)
+{
+    /* NaN fails every comparison, so the range tests also reject it */
+    CS_NEED(def->max_iter >= 0, max_iter, ">= 0");
+    CS_NEED(isfinite(def->gtol_rel) && def->gtol_rel >= 0, gtol_rel, "finite and >= 0");
+    CS_NEED(isfinite(def->gtol_abs) && def->gtol_abs >= 0, gtol_abs, "finite and >= 0");
+    CS_NEED(isfinite(def->energy_tol) && def->energy_tol >= 0, energy_tol, "finite and >= 0");
+    CS_NEED(def->armijo_c1 > 0 && def->armijo_c1 < 1, armijo_c1, "in (0, 1)");
+    CS_NEED(def->max_backtracks >= 0, max_backtracks, ">= 0");
+    CS_NEED(isfinite(def->shift_initial) && def->shift_initial > 0, shift_initial, "finite and > 0");
+    CS_NEED(isfinite(def->shift_growth) && def->shift_growth > 1, shift_growth, "finite and > 1");
+    CS_NEED(def->max_shifts >= 1, max_shifts, ">= 1");
+    return CS_OK;
+}
+#undef CS_NEED
+
+static cs_status check_model(const cs_model *m, cs_error *err)
+{
+    if (!m) return cs_error_set(err, CS_ERR_INVALID, "newton: model is NULL");
+    const char *missing = !m->energy            ? "energy"
+                          : !m->gradient        ? "gradient"
+                          : !m->hessian         ? "hessian"
+                          : !m->hessian_pattern ? "hessian_pattern"
+                                                : NULL;
+    if (missing) return cs_error_set(err, CS_ERR_INVALID, "newton: model.%s callback is NULL", missing);
+    if (m->nvars <= 0)
+        return cs_error_set(err, CS_ERR_INVALID, "newton: model.nvars = %lld must be > 0",
+                            (long long)m->nvars);
+    return CS_OK;
+}
+
+/* ---- creation ---------------------------------------------------------------------- */
+
+void cs_newton_destroy(cs_newton **s)
+{
+    if (!s || !*s) return;
+    cs_newton *p = *s;
+    free(p->free_idx);
+    cs_sparse_destroy(&p->h);
+    cs_sparse_destroy(&p->hf);
+    free(p->map);
+    free(p->diag);
+    free(p->scale);
+    cs_cholesky_destroy(&p->chol);
+    free(p->g);
+    free(p->xt);
+    free(p->d);
+    free(p);
+    *s = NULL;
+}
+
+/* Vectors of the solver; sizes are at least 1 so that malloc(0) is never taken for failure. */
+static cs_status alloc_vectors(cs_newton *s, const bool *fixed, cs_error *err)
+{
+    size_t n = (size_t)s->n, nf = (size_t)(s->nfree > 0 ? s->nfree : 1);
+    s->free_idx = malloc(nf * sizeof *s->free_idx);
+    s->diag = malloc(nf * sizeof *s->diag);
+    s->d = malloc(nf * sizeof *s->d);
+    s->g = calloc(n, sizeof *s->g);
+    s->xt = malloc(n * sizeof *s->xt);
+    if (s->model.shift_scale) s->scale = malloc(nf * sizeof *s->scale);
+    if (!s->free_idx || !s->diag || !s->d || !s->g || !s->xt || (s->model.shift_scale && !s->scale))
+        return cs_error_set(err, CS_ERR_NOMEM, "newton: cannot allocate vectors for %lld variables",
+                            (long long)s->n);
+    int64_t k = 0;
+    for (int64_t i = 0; i < s->n; ++i)
+        if (!fixed || !fixed[i]) s->free_idx[k++] = i;
+    return CS_OK;
+}
+
+/* M_ff from the model's optional diagonal scale (positive, finite), and its mean. */
+static cs_status setup_scale(cs_newton *s, cs_error *err)
+{
+    s->scale_mean = 1.0;
+    if (!s->scale || s->nfree == 0) return CS_OK;
+    double sum = 0.0;
+    for (int64_t k = 0; k < s->nfree; ++k) {
+        double v = s->model.shift_scale[s->free_idx[k]];
+        if (!(isfinite(v) && v > 0))
+            return cs_error_set(err, CS_ERR_INVALID, "newton: model.shift_scale[%lld] = %g must be finite and > 0",
+                                (long long)s->free_idx[k], v);
+        s->scale[k] = v;
+        sum += v;
+    }
+    s->scale_mean = sum / (double)s->nfree;
+    return CS_OK;
+}
+
+/* The model's pattern, the reduced matrix H_ff and its symbolic analysis (done once). */
+static cs_status setup_matrices(cs_newton *s, const bool *fixed, cs_error *err)
+{
+    s->h = s->model.hessian_pattern(s->model.ctx, err);
+    if (!s->h) {
+        if (err && err->status == CS_OK)
+            cs_error_set(err, CS_ERR_INVALID, "newton: model.hessian_pattern returned NULL");
+        return err ? err->status : CS_ERR_INVALID;
+    }
+    if (s->h->n != s->n)
+        return cs_error_set(err, CS_ERR_INVALID, "newton: Hessian pattern is %lld x %lld, model.nvars = %lld",
+                            (long long)s->h->n, (long long)s->h->n, (long long)s->n);
+    if (s->nfree == 0) return CS_OK;
+    bool *keep = malloc((size_t)s->n * sizeof *keep);
+    if (!keep) return cs_error_set(err, CS_ERR_NOMEM, "newton: cannot allocate the free-variable mask");
+    for (int64_t i = 0; i < s->n; ++i) keep[i] = !fixed || !fixed[i];
+    s->hf = cs_sparse_submatrix(s->h, keep, &s->map, err);
+    free(keep);
+    if (!s->hf) return err ? err->status : CS_ERR_NOMEM;
+    for (int64_t k = 0; k < s->nfree; ++k) s->diag[k] = cs_sparse_find(s->hf, k, k);
+    cs_cholesky_def cdef = cs_cholesky_def_default();
+    s->chol = cs_cholesky_create(&cdef, err);
+    if (!s->chol) return err ? err->status : CS_ERR_NOMEM;
+    return cs_cholesky_analyze(s->chol, s->hf, err);
+}
+
+cs_newton *cs_newton_create(const cs_model *model, const bool *fixed, const cs_newton_def *def,
+                            cs_error *err)
+{
+    cs_error_clear(err);
+    cs_newton_def d = def ? *def : cs_newton_def_default();
+    if (check_model(model, err) != CS_OK || check_def(&d, err) != CS_OK) return NULL;
+    cs_newton *s = calloc(1, sizeof *s);
+    if (!s) {
+        cs_error_set(err, CS_ERR_NOMEM, "newton: cannot allocate the solver");
+        return NULL;
+    }
+    s->model = *model;
+    s->def = d;
+    s->n = model->nvars;
+    for (int64_t i = 0; i < s->n; ++i) s->nfree += !fixed || !fixed[i];
+    if (alloc_vectors(s, fixed, err) != CS_OK || setup_scale(s, err) != CS_OK ||
+        setup_matrices(s, fixed, err) != CS_OK)
+        cs_newton_destroy(&s);
+    return s;
+}
+
+/* ---- model evaluations ------------------------------------------------------------- */
+
+/* A callback's status as ours: errors keep the model's message (or get one). */
+static cs_status callback_status(cs_status st, const char *name, cs_error *err)
+{
+    if (st == CS_OK) return CS_OK;
+    if (st > 0)
+        return cs_error_set(err, CS_ERR_INVALID, "newton: model.%s returned warning status %s",
+                            name, cs_status_name(st));
+    if (err && err->status == CS_OK)
+        cs_error_set(err, st, "newton: model.%s failed (%s)", name, cs_status_name(st));
+    return st;
+}
+
+static cs_status eval_energy(cs_newton *s, const double *x, double *e, cs_newton_report *rep,
+                             cs_error *err)
+{
+    double t0 = now_seconds();
+    cs_status st = s->model.energy(s->model.ctx, x, e, err);
+    rep->seconds_energy += now_seconds() - t0;
+    return callback_status(st, "energy", err);
+}
+
+static double free_norm(const cs_newton *s, const double *v)
+{
+    double sum = 0.0;
+    for (int64_t k = 0; k < s->nfree; ++k) sum += v[s->free_idx[k]] * v[s->free_idx[k]];
+    return sqrt(sum);
+}
+
+/* Gradient at x into s->g and its free norm into rep->grad_norm. */
+static cs_status eval_gradient(cs_newton *s, const double *x, cs_newton_report *rep, cs_error *err)
+{
+    double t0 = now_seconds();
+    cs_status st = callback_status(s->model.gradient(s->model.ctx, x, s->g, err), "gradient", err);
+    rep->seconds_assembly += now_seconds() - t0;
+    if (st != CS_OK) return st;
+    if (!cs_all_finite(s->g, (size_t)s->n))
+        return cs_error_set(err, CS_ERR_NUMERIC, "newton: gradient has NaN or Inf entries");
+    rep->grad_norm = free_norm(s, s->g);
+    return CS_OK;
+}
+
+/* Hessian at x into s->h and its free part into s->hf. */
+static cs_status assemble(cs_newton *s, const double *x, cs_newton_report *rep, cs_error *err)
+{
+    double t0 = now_seconds();
+    cs_sparse_zero(s->h);
+    cs_status st = callback_status(s->model.hessian(s->model.ctx, x, s->h, err), "hessian", err);
+    rep->seconds_assembly += now_seconds() - t0;
+    if (st != CS_OK) return st;
+    if (!cs_all_finite(s->h->values, (size_t)s->h->nnz))
+        return cs_error_set(err, CS_ERR_NUMERIC, "newton: Hessian has NaN or Inf entries");
+    if (s->hf) cs_sparse_submatrix_update(s->h, s->map, s->hf);
+    s->h_at_x = true;
+    s->unshifted = -1;
+    return CS_OK;
+}
+
+/* ---- one Newton iteration ---------------------------------------------------------- */
+
+static double mean_abs_diag(const cs_newton *s)
+{
+    double sum = 0.0;
+    for (int64_t k = 0; k < s->nfree; ++k)
+        if (s->diag[k] >= 0) sum += fabs(s->hf->values[s->diag[k]]);
+    return sum / (double)s->nfree;
+}
+
+static cs_status factor_with_shift(cs_newton *s, double tau, cs_error *err)
+{
+    if (s->scale) return cs_cholesky_factor_diag(s->chol, s->hf, tau, s->scale, err);
+    return cs_cholesky_factor(s->chol, s->hf, tau, err);
+}
+
+/* Factor H_ff, or H_ff + tau*M_ff with the smallest tau of the sequence tau0*growth^k that
+ * makes it positive definite (N&W Algorithm 3.3). tau0 is relative to the Hessian's scale
+ * (mean |diag|, divided by mean M so that tau*M has that scale); starting from the last
+ * successful tau / growth saves the failed factorizations of the previous iterations. */
+static cs_status factor_shifted(cs_newton *s, double *tau_used, cs_error *err)
+{
+    *tau_used = 0.0;
+    cs_status st = cs_cholesky_factor(s->chol, s->hf, 0.0, err);
+    s->unshifted = st == CS_OK;
+    if (st != CS_NOT_POSDEF) return st;
+    double tau = fmax(s->def.shift_initial * mean_abs_diag(s) / s->scale_mean,
+                      s->tau_last / s->def.shift_growth);
+    if (!(tau > 0)) tau = s->def.shift_initial; /* zero diagonal: no scale to go by */
+    for (int k = 0; k <= s->def.max_shifts; ++k, tau *= s->def.shift_growth) {
+        st = factor_with_shift(s, tau, err);
+        if (st != CS_NOT_POSDEF) {
+            if (st == CS_OK) *tau_used = s->tau_last = tau;
+            return st;
+        }
+    }
+    return cs_error_set(err, CS_NOT_POSDEF, "newton: Hessian still indefinite after %d shifts (tau = %g)",
+                        s->def.max_shifts, tau / s->def.shift_growth);
+}
+
+/* d_f = -(factored matrix)^{-1} g_f; returns the slope g_f . d_f (< 0). */
+static cs_status direction(cs_newton *s, double *slope, cs_error *err)
+{
+    for (int64_t k = 0; k < s->nfree; ++k) s->d[k] = -s->g[s->free_idx[k]];
+    cs_status st = cs_cholesky_solve(s->chol, s->d, s->d, err);
+    if (st != CS_OK) return st;
+    double gd = 0.0, dd = 0.0, gg = 0.0;
+    for (int64_t k = 0; k < s->nfree; ++k) {
+        double gk = s->g[s->free_idx[k]];
+        gd += gk * s->d[k];
+        dd += s->d[k] * s->d[k];
+        gg += gk * gk;
+    }
+    *slope = gd;
+    if (gd < 0) return CS_OK;
+    /* Not a descent direction (only round-off on a nearly singular matrix can do this):
+     * steepest descent, with the Newton step's length when that is meaningful. */
+    double len = (isfinite(dd) && dd > 0) ? sqrt(dd) : 1.0;
+    double scale = len / sqrt(gg);
+    for (int64_t k = 0; k < s->nfree; ++k) s->d[k] = -scale * s->g[s->free_idx[k]];
+    *slope = -scale * gg;
+    return CS_OK;
+}
+
+/* s->xt = x + alpha*d on the free variables; returns whether any entry changed. */
+static bool trial_point(cs_newton *s, const double *x, double alpha)
+{
+    memcpy(s->xt, x, (size_t)s->n * sizeof *x);
+    bool moved = false;
+    for (int64_t k = 0; k < s->nfree; ++k) {
+        int64_t i = s->free_idx[k];
+        s->xt[i] = x[i] + alpha * s->d[k];
+        moved |= s->xt[i] != x[i];
+    }
+    return moved;
+}
+
+/* Armijo backtracking (N&W eq. 3.4) by halving from alpha = 1. The absolute slack
+ * 1e-14*max(1, |E|) accepts steps whose energy change is below the round-off of E,
+ * which near the minimum would otherwise look like a failed decrease. A NaN/Inf trial
+ * energy (e.g. outside the model's domain) counts as a failed trial. */
+static cs_status line_search(cs_newton *s, const double *x, double e0, double slope, double *alpha,
+                             double *e_new, bool *moved, cs_newton_report *rep, cs_error *err)
+{
+    double a = 1.0, slack = 1e-14 * fmax(1.0, fabs(e0));
+    for (int k = 0; k <= s->def.max_backtracks; ++k, a *= 0.5) {
+        *moved = trial_point(s, x, a);
+        double e;
+        cs_status st = eval_energy(s, s->xt, &e, rep, err);
+        if (st != CS_OK) return st;
+        if (isfinite(e) && e <= e0 + s->def.armijo_c1 * a * slope + slack) {
+            *alpha = a;
+            *e_new = e;
+            return CS_OK;
+        }
+    }
+    return cs_error_set(err, CS_STALLED, "newton: no sufficient decrease after %d halvings (|g| = %g)",
+                        s->def.max_backtracks, rep->grad_norm);
+}
+
+/* One iteration from x (energy rep->energy, gradient s->g): Hessian, factorization,
+ * direction, line search, then accept() and the new gradient. *done is set when the
+ * (possibly shifted) Newton step predicts an energy decrease -g·d below energy_tol·|E|: the
+ * remaining correction is below what the energy can resolve (Newton decrement test,
+ * Boyd & Vandenberghe, Convex Optimization, §9.5.1), typically the round-off floor of
+ * stiff problems where |g| cannot reach a relative tolerance. */
+static cs_status step(cs_newton *s, double *x, cs_newton_report *rep, bool *done, cs_error *err)
+{
+    double tau = 0.0, slope = 0.0, alpha = 0.0, e_new = 0.0;
+    bool moved = false;
+    cs_status st = assemble(s, x, rep, err);
+    if (st == CS_OK) st = factor_shifted(s, &tau, err);
+    if (st == CS_OK) st = direction(s, &slope, err);
+    *done = st == CS_OK && -slope <= s->def.energy_tol * fabs(rep->energy);
+    if (st == CS_OK) st = line_search(s, x, rep->energy, slope, &alpha, &e_new, &moved, rep, err);
+    if (st != CS_OK) return st;
+    memcpy(x, s->xt, (size_t)s->n * sizeof *x);
+    s->h_at_x = false;
+    rep->energy = e_new;
+    rep->iterations += 1;
+    rep->shifted_iterations += tau > 0;
+    if (s->model.accept)
+        st = callback_status(s->model.accept(s->model.ctx, x, err), "accept", err);
+    if (st == CS_OK) st = eval_gradient(s, x, rep, err);
+    if (st != CS_OK) return st;
+    if (s->def.verbose)
+        fprintf(stderr, "newton %4d  E %.12g  |g| %.3e  alpha %.3e  tau %.3e\n", rep->iterations,
+                rep->energy, rep->grad_norm, alpha, tau);
+    /* A step too small to change x in floating point would repeat forever. */
+    if (!moved && !*done)
+        return cs_error_set(err, CS_STALLED, "newton: step below round-off with |g| = %g", rep->grad_norm);
+    return CS_OK;
+}
+
+/* Iterate until |g_f| <= max(gtol_abs, gtol_rel*|g_f(x0)|) or the Newton decrement test
+ * of step() holds; CS_OK only in those cases. */
+static cs_status iterate(cs_newton *s, double *x, cs_newton_report *rep, cs_error *err)
+{
+    double tol = fmax(s->def.gtol_abs, s->def.gtol_rel * rep->grad_norm0);
+    for (;;) {
+        if (rep->grad_norm <= tol) return CS_OK;
+        if (rep->iterations >= s->def.max_iter)
+            return cs_error_set(err, CS_NOT_CONVERGED, "newton: %d iterations, |g| = %g > tol %g",
+                                rep->iterations, rep->grad_norm, tol);
+        bool done = false;
+        cs_status st = step(s, x, rep, &done, err);
+        if (st != CS_OK) return st;
+        if (done) return CS_OK;
+    }
+}
+
+/* ---- solve ------------------------------------------------------------------------- */
+
+/* accept() once (the model may update frames or re-base x), then energy and gradient. */
+static cs_status start(cs_newton *s, double *x, cs_newton_report *rep, cs_error *err)
+{
+    cs_status st = CS_OK;
+    if (s->model.accept) st = callback_status(s->model.accept(s->model.ctx, x, err), "accept", err);
+    if (st == CS_OK) st = eval_energy(s, x, &rep->energy, rep, err);
+    if (st == CS_OK && !isfinite(rep->energy))
+        st = cs_error_set(err, CS_ERR_NUMERIC, "newton: energy at the initial point is %g", rep->energy);
+    if (st == CS_OK) st = eval_gradient(s, x, rep, err);
+    rep->grad_norm0 = rep->grad_norm;
+    return st;
+}
+
+/* Stability at the final point: does the unshifted H_ff factor? That factorization stays
+ * in s->chol for cs_newton_solve_last. */
+static cs_status finish(cs_newton *s, const double *x, cs_newton_report *rep, cs_error *err)
+{
+    cs_status st = s->h_at_x ? CS_OK : assemble(s, x, rep, err);
+    if (st != CS_OK) return st;
+    if (s->nfree == 0) {
+        s->unshifted = 1;
+    } else if (s->unshifted < 0) {
+        st = cs_cholesky_factor(s->chol, s->hf, 0.0, err);
+        if (st < 0) return st;
+        s->unshifted = st == CS_OK;
+    }
+    rep->stable = s->unshifted == 1;
+    s->solved = true;
+    return CS_OK;
+}
+
+cs_status cs_newton_solve(cs_newton *s, double *x, cs_newton_report *report, cs_error *err)
+{
+    cs_error_clear(err);
+    cs_newton_report rep;
+    memset(&rep, 0, sizeof rep);
+    if (!s || !x) return cs_error_set(err, CS_ERR_INVALID, "newton: NULL solver or x");
+    if (!cs_all_finite(x, (size_t)s->n))
+        return cs_error_set(err, CS_ERR_INVALID, "newton: x has NaN or Inf entries");
+    double t0 = now_seconds(), f0 = cs_cholesky_factor_seconds(s->chol);
+    int64_t c0 = cs_cholesky_factor_count(s->chol);
+    s->tau_last = 0.0;
+    s->h_at_x = false;
+    s->unshifted = -1;
+    s->solved = false;
+    cs_status st = start(s, x, &rep, err);
+    if (st >= 0) st = iterate(s, x, &rep, err);
+    if (st >= 0) {
+        cs_status fin = finish(s, x, &rep, err);
+        if (fin < 0) st = fin;
+    }
+    rep.status = st;
+    rep.seconds_total = now_seconds() - t0;
+    rep.seconds_factor = cs_cholesky_factor_seconds(s->chol) - f0;
+    rep.factorizations = cs_cholesky_factor_count(s->chol) - c0;
+    if (report) *report = rep;
+    return st;
+}
+
+cs_status cs_newton_solve_last(cs_newton *s, const double *b, double *y, cs_error *err)
+{
+    if (!s || !b || !y) return cs_error_set(err, CS_ERR_INVALID, "newton: NULL solver, b or y");
+    if (!s->solved) return cs_error_set(err, CS_ERR_INVALID, "newton: solve_last before a solve");
+    if (!cs_all_finite(b, (size_t)s->n))
+        return cs_error_set(err, CS_ERR_INVALID, "newton: b has NaN or Inf entries");
+    if (s->unshifted != 1)
+        return cs_error_set(err, CS_NOT_POSDEF, "newton: the final reduced Hessian is not positive definite");
+    for (int64_t k = 0; k < s->nfree; ++k) s->d[k] = b[s->free_idx[k]]; /* before y: b may alias y */
+    memset(y, 0, (size_t)s->n * sizeof *y);
+    if (s->nfree == 0) return CS_OK;
+    cs_status st = cs_cholesky_solve(s->chol, s->d, s->d, err);
+    if (st != CS_OK) return st;
+    for (int64_t k = 0; k < s->nfree; ++k) y[s->free_idx[k]] = s->d[k];
+    return CS_OK;
+}
+
+const cs_sparse *cs_newton_hessian(const cs_newton *s) { return s ? s->h : NULL; }
+
+const double *cs_newton_gradient(const cs_newton *s) { return s ? s->g : NULL; }

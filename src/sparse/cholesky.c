@@ -1,0 +1,235 @@
+/* Sparse Cholesky factorization through CHOLMOD (see include/cshell/sparse.h).
+ *
+ * One cholmod_common per object (no global state, so independent solvers can live
+ * side by side). The cs_sparse arrays are wrapped in a cholmod_sparse header without
+ * copying: same layout (upper triangle, CSC, sorted, 64-bit indices, stype = 1).
+ * The symbolic analysis (ordering, elimination tree, supernodes) is computed once per
+ * pattern; every cs_cholesky_factor only redoes the numeric part. Non-positive-
+ * definiteness is an expected outcome for a Newton solver (CHOLMOD_NOT_POSDEF with
+ * L->minor < n), so it is returned as a warning and CHOLMOD never prints. */
+#include "cshell/sparse.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <cholmod.h>
+
+struct cs_cholesky {
+    cholmod_common cm;
+    cholmod_factor *L;     /* symbolic analysis, then the last numeric factor */
+    cholmod_dense *X, *Y, *E; /* cholmod_l_solve2 workspace, reused across solves */
+    int64_t n, nnz;        /* dimension and stored entries of the analyzed pattern */
+    double *shifted;       /* nnz values of A + shift*diag(d) (cs_cholesky_factor_diag) */
+    bool factored;         /* the last numeric factorization succeeded */
+    double seconds;        /* time in numeric factorizations */
+    int64_t count;         /* numeric factorizations */
+};
+
+cs_cholesky_def cs_cholesky_def_default(void)
+{
+    return (cs_cholesky_def){.supernodal = true, .ordering = 0};
+}
+
+/* Apply the options to the CHOLMOD context. */
+static void configure(cholmod_common *cm, const cs_cholesky_def *def)
+{
+    cm->print = 0;   /* no printing from a library: statuses are reported through cs_error */
+    cm->supernodal = def->supernodal ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL;
+    cm->final_ll = 1; /* LL' also in simplicial mode: LDL' would not flag negative pivots */
+    cm->quick_return_if_not_posdef = 1; /* a Newton shift loop only needs the verdict */
+    if (def->ordering == 1) {
+        cm->nmethods = 1;
+        cm->method[0].ordering = CHOLMOD_AMD;
+        cm->postorder = 1;
+    }
+}
+
+cs_cholesky *cs_cholesky_create(const cs_cholesky_def *def, cs_error *err)
+{
+    cs_cholesky_def d = def ? *def : cs_cholesky_def_default();
+    if (d.ordering != 0 && d.ordering != 1) {
+        cs_error_set(err, CS_ERR_INVALID, "cholesky: def.ordering = %d must be 0 or 1", d.ordering);
+        return NULL;
+    }
+    cs_cholesky *c = calloc(1, sizeof *c);
+    if (!c) {
+        cs_error_set(err, CS_ERR_NOMEM, "cholesky: cannot allocate the factorization object");
+        return NULL;
+    }
+    if (!cholmod_l_start(&c->cm)) {
+        free(c);
+        cs_error_set(err, CS_ERR_BACKEND, "cholesky: cholmod_l_start failed");
+        return NULL;
+    }
+    configure(&c->cm, &d);
+    return c;
+}
+
+void cs_cholesky_destroy(cs_cholesky **c)
+{
+    if (!c || !*c) return;
+    cs_cholesky *s = *c;
+    cholmod_l_free_factor(&s->L, &s->cm);
+    cholmod_l_free_dense(&s->X, &s->cm);
+    cholmod_l_free_dense(&s->Y, &s->cm);
+    cholmod_l_free_dense(&s->E, &s->cm);
+    cholmod_l_finish(&s->cm);
+    free(s->shifted);
+    free(s);
+    *c = NULL;
+}
+
+/* A cholmod_sparse header over a's pattern and the given values (no copy; CHOLMOD
+ * only reads A in analyze and factorize, hence the casts). */
+static cholmod_sparse wrap(const cs_sparse *a, const double *values)
+{
+    cholmod_sparse A;
+    memset(&A, 0, sizeof A);
+    A.nrow = A.ncol = (size_t)a->n;
+    A.nzmax = (size_t)a->nnz;
+    A.p = (void *)a->colptr;
+    A.i = (void *)a->rowind;
+    A.x = (void *)values;
+    A.stype = 1;
+    A.itype = CHOLMOD_LONG;
+    A.xtype = CHOLMOD_REAL;
+    A.dtype = CHOLMOD_DOUBLE;
+    A.sorted = 1;
+    A.packed = 1;
+    return A;
+}
+
+/* Map a CHOLMOD failure status to ours. */
+static cs_status backend_error(const cholmod_common *cm, const char *what, cs_error *err)
+{
+    if (cm->status == CHOLMOD_OUT_OF_MEMORY)
+        return cs_error_set(err, CS_ERR_NOMEM, "cholesky: %s: out of memory", what);
+    return cs_error_set(err, CS_ERR_BACKEND, "cholesky: %s failed (CHOLMOD status %d)", what,
+                        cm->status);
+}
+
+static cs_status check_matrix(const cs_cholesky *c, const cs_sparse *a, cs_error *err)
+{
+    if (!c || !a) return cs_error_set(err, CS_ERR_INVALID, "cholesky: NULL object or matrix");
+    if (a->n <= 0) return cs_error_set(err, CS_ERR_INVALID, "cholesky: empty matrix");
+    return CS_OK;
+}
+
+cs_status cs_cholesky_analyze(cs_cholesky *c, const cs_sparse *a, cs_error *err)
+{
+    cs_status st = check_matrix(c, a, err);
+    if (st != CS_OK) return st;
+    cholmod_l_free_factor(&c->L, &c->cm);
+    c->factored = false;
+    double *ws = realloc(c->shifted, (size_t)a->nnz * sizeof *ws);
+    if (!ws) return cs_error_set(err, CS_ERR_NOMEM, "cholesky: cannot allocate shift workspace");
+    c->shifted = ws;
+    cholmod_sparse A = wrap(a, a->values);
+    c->L = cholmod_l_analyze(&A, &c->cm);
+    if (!c->L) return backend_error(&c->cm, "symbolic analysis", err);
+    c->n = a->n;
+    c->nnz = a->nnz;
+    return CS_OK;
+}
+
+/* Analyze on first use; a later matrix must have the analyzed dimensions. */
+static cs_status ensure_analyzed(cs_cholesky *c, const cs_sparse *a, cs_error *err)
+{
+    if (!c->L) return cs_cholesky_analyze(c, a, err);
+    if (a->n != c->n || a->nnz != c->nnz)
+        return cs_error_set(err, CS_ERR_INVALID,
+                            "cholesky: matrix (n = %lld, nnz = %lld) differs from the analyzed "
+                            "pattern (n = %lld, nnz = %lld)",
+                            (long long)a->n, (long long)a->nnz, (long long)c->n, (long long)c->nnz);
+    return CS_OK;
+}
+
+static double now_seconds(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* Numeric factorization of (pattern of a, values) + beta*I, timed and counted. */
+static cs_status factor_values(cs_cholesky *c, const cs_sparse *a, const double *values,
+                               double beta, cs_error *err)
+{
+    if (!cs_all_finite(values, (size_t)a->nnz))
+        return cs_error_set(err, CS_ERR_INVALID, "cholesky: matrix has NaN or Inf entries");
+    cholmod_sparse A = wrap(a, values);
+    double b[2] = {beta, 0.0};
+    double t0 = now_seconds();
+    int ok = cholmod_l_factorize_p(&A, b, NULL, 0, c->L, &c->cm);
+    c->seconds += now_seconds() - t0;
+    ++c->count;
+    c->factored = false;
+    if (c->cm.status == CHOLMOD_NOT_POSDEF || (ok && c->L->minor < (size_t)c->n))
+        return CS_NOT_POSDEF;
+    if (!ok || c->cm.status < 0) return backend_error(&c->cm, "numeric factorization", err);
+    c->factored = true;
+    return CS_OK;
+}
+
+cs_status cs_cholesky_factor(cs_cholesky *c, const cs_sparse *a, double shift, cs_error *err)
+{
+    cs_status st = check_matrix(c, a, err);
+    if (st != CS_OK) return st;
+    if (!isfinite(shift)) return cs_error_set(err, CS_ERR_INVALID, "cholesky: shift is not finite");
+    st = ensure_analyzed(c, a, err);
+    return st != CS_OK ? st : factor_values(c, a, a->values, shift, err);
+}
+
+cs_status cs_cholesky_factor_diag(cs_cholesky *c, const cs_sparse *a, double shift,
+                                  const double *d, cs_error *err)
+{
+    cs_status st = check_matrix(c, a, err);
+    if (st != CS_OK) return st;
+    if (!d) return cs_error_set(err, CS_ERR_INVALID, "cholesky: diagonal d is NULL");
+    if (!isfinite(shift) || !cs_all_finite(d, (size_t)a->n))
+        return cs_error_set(err, CS_ERR_INVALID, "cholesky: shift or diagonal d is not finite");
+    if ((st = ensure_analyzed(c, a, err)) != CS_OK) return st;
+    memcpy(c->shifted, a->values, (size_t)a->nnz * sizeof *c->shifted);
+    for (int64_t j = 0; j < a->n; ++j) {
+        int64_t p = cs_sparse_find(a, j, j);
+        if (p >= 0)
+            c->shifted[p] += shift * d[j];
+        else if (shift * d[j] != 0.0)
+            return cs_error_set(err, CS_ERR_INVALID, "cholesky: diagonal (%lld, %lld) not in the pattern",
+                                (long long)j, (long long)j);
+    }
+    return factor_values(c, a, c->shifted, 0.0, err);
+}
+
+cs_status cs_cholesky_solve(cs_cholesky *c, const double *b, double *x, cs_error *err)
+{
+    if (!c || !b || !x) return cs_error_set(err, CS_ERR_INVALID, "cholesky: NULL object or vector");
+    if (!c->L || c->count == 0)
+        return cs_error_set(err, CS_ERR_INVALID, "cholesky: solve before any factorization");
+    if (!c->factored)
+        return cs_error_set(err, CS_NOT_POSDEF, "cholesky: last factorization failed (not positive definite)");
+    cholmod_dense B;
+    memset(&B, 0, sizeof B);
+    B.nrow = B.d = B.nzmax = (size_t)c->n;
+    B.ncol = 1;
+    B.x = (void *)b;
+    B.xtype = CHOLMOD_REAL;
+    B.dtype = CHOLMOD_DOUBLE;
+    /* The solution lands in the reusable X, so b and x may alias. */
+    if (!cholmod_l_solve2(CHOLMOD_A, c->L, &B, NULL, &c->X, NULL, &c->Y, &c->E, &c->cm))
+        return backend_error(&c->cm, "solve", err);
+    memcpy(x, c->X->x, (size_t)c->n * sizeof *x);
+    return CS_OK;
+}
+
+double cs_cholesky_factor_seconds(const cs_cholesky *c) { return c ? c->seconds : 0.0; }
+
+int64_t cs_cholesky_factor_count(const cs_cholesky *c) { return c ? c->count : 0; }
+
+int64_t cs_cholesky_factor_nnz(const cs_cholesky *c)
+{
+    /* Common->lnz is nnz(L) from the symbolic analysis (the supernodal storage is larger). */
+    return (c && c->count > 0) ? (int64_t)c->cm.lnz : 0;
+}

@@ -1,0 +1,514 @@
+/* Tests of the sparse Newton minimizer on small chain models with tridiagonal Hessians. */
+#include "test_util.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/newton.h"
+
+/* LAPACK dense Cholesky solve (reference solutions). */
+void dposv_(const char *uplo, const int *n, const int *nrhs, double *a, const int *lda, double *b,
+            const int *ldb, int *info);
+
+#define NMAX 16
+
+/* Context of every test model: E(x) = sum of chain terms on n variables. */
+typedef struct chain {
+    int64_t n;
+    double b[NMAX];       /* linear term of the quadratic model */
+    bool negate_gradient; /* inconsistent gradient (a model bug) */
+    bool nan_away;        /* energy NaN everywhere but at x0 */
+    double x0[NMAX];
+    int accepts;          /* accept() calls */
+    cs_status hessian_fails; /* returned by the Hessian when != CS_OK */
+} chain;
+
+static cs_sparse *tridiagonal_pattern(void *ctx, cs_error *err)
+{
+    const chain *c = ctx;
+    int64_t rows[NMAX], cols[NMAX];
+    for (int64_t i = 0; i + 1 < c->n; ++i) rows[i] = i, cols[i] = i + 1;
+    return cs_sparse_create(c->n, c->n - 1, rows, cols, err);
+}
+
+static cs_status count_accept(void *ctx, double *x, cs_error *err)
+{
+    (void)x, (void)err;
+    ((chain *)ctx)->accepts += 1;
+    return CS_OK;
+}
+
+/* Quadratic: E = 1/2 x^T A x - b^T x, A = tridiag(-1, 3, -1). */
+static cs_status quad_energy(void *ctx, const double *x, double *e, cs_error *err)
+{
+    (void)err;
+    const chain *c = ctx;
+    double s = 0;
+    for (int64_t i = 0; i < c->n; ++i) s += 1.5 * x[i] * x[i] - c->b[i] * x[i];
+    for (int64_t i = 0; i + 1 < c->n; ++i) s -= x[i] * x[i + 1];
+    *e = s;
+    return CS_OK;
+}
+
+static cs_status quad_gradient(void *ctx, const double *x, double *g, cs_error *err)
+{
+    (void)err;
+    const chain *c = ctx;
+    for (int64_t i = 0; i < c->n; ++i) {
+        g[i] = 3.0 * x[i] - c->b[i] - (i > 0 ? x[i - 1] : 0) - (i + 1 < c->n ? x[i + 1] : 0);
+        if (c->negate_gradient) g[i] = -g[i];
+    }
+    return CS_OK;
+}
+
+static cs_status quad_hessian(void *ctx, const double *x, cs_sparse *h, cs_error *err)
+{
+    (void)x;
+    const chain *c = ctx;
+    if (c->hessian_fails != CS_OK) return cs_error_set(err, c->hessian_fails, "test: Hessian refused");
+    for (int64_t i = 0; i < c->n; ++i) cs_sparse_add(h, i, i, 3.0);
+    for (int64_t i = 0; i + 1 < c->n; ++i) cs_sparse_add(h, i, i + 1, -1.0);
+    return CS_OK;
+}
+
+/* Extended Rosenbrock chain: E = sum_i 100 (x_{i+1} - x_i^2)^2 + (1 - x_i)^2. */
+static cs_status rosen_energy(void *ctx, const double *x, double *e, cs_error *err)
+{
+    (void)err;
+    const chain *c = ctx;
+    double s = 0;
+    for (int64_t i = 0; i + 1 < c->n; ++i) {
+        double r = x[i + 1] - x[i] * x[i];
+        s += 100.0 * r * r + (1.0 - x[i]) * (1.0 - x[i]);
+    }
+    *e = s;
+    return CS_OK;
+}
+
+static cs_status rosen_gradient(void *ctx, const double *x, double *g, cs_error *err)
+{
+    (void)err;
+    const chain *c = ctx;
+    memset(g, 0, (size_t)c->n * sizeof *g);
+    for (int64_t i = 0; i + 1 < c->n; ++i) {
+        double r = x[i + 1] - x[i] * x[i];
+        g[i] += -400.0 * x[i] * r - 2.0 * (1.0 - x[i]);
+        g[i + 1] += 200.0 * r;
+    }
+    return CS_OK;
+}
+
+static cs_status rosen_hessian(void *ctx, const double *x, cs_sparse *h, cs_error *err)
+{
+    (void)err;
+    const chain *c = ctx;
+    for (int64_t i = 0; i + 1 < c->n; ++i) {
+        double r = x[i + 1] - x[i] * x[i];
+        int64_t idx[2] = {i, i + 1};
+        double blk[4] = {800.0 * x[i] * x[i] - 400.0 * r + 2.0, -400.0 * x[i], -400.0 * x[i], 200.0};
+        cs_sparse_add_block(h, 2, idx, blk);
+    }
+    return CS_OK;
+}
+
+/* Double well per variable: E = sum (x_i^2 - 1)^2, maximum at 0, minima at +-1. */
+static cs_status well_energy(void *ctx, const double *x, double *e, cs_error *err)
+{
+    (void)err;
+    const chain *c = ctx;
+    double s = 0;
+    for (int64_t i = 0; i < c->n; ++i) s += (x[i] * x[i] - 1) * (x[i] * x[i] - 1);
+    *e = s;
+    return CS_OK;
+}
+
+static cs_status well_gradient(void *ctx, const double *x, double *g, cs_error *err)
+{
+    (void)err;
+    const chain *c = ctx;
+    for (int64_t i = 0; i < c->n; ++i) g[i] = 4 * x[i] * (x[i] * x[i] - 1);
+    return CS_OK;
+}
+
+static cs_status well_hessian(void *ctx, const double *x, cs_sparse *h, cs_error *err)
+{
+    (void)err;
+    const chain *c = ctx;
+    for (int64_t i = 0; i < c->n; ++i) cs_sparse_add(h, i, i, 12 * x[i] * x[i] - 4);
+    return CS_OK;
+}
+
+/* Barrier: E = sum x_i - log x_i (minimum at 1); NaN for x < 0, +Inf at 0. With nan_away,
+ * NaN at every point but x0. */
+static cs_status barrier_energy(void *ctx, const double *x, double *e, cs_error *err)
+{
+    (void)err;
+    const chain *c = ctx;
+    double s = 0;
+    for (int64_t i = 0; i < c->n; ++i) s += x[i] - log(x[i]);
+    *e = (c->nan_away && memcmp(x, c->x0, (size_t)c->n * sizeof *x) != 0) ? NAN : s;
+    return CS_OK;
+}
+
+static cs_status barrier_gradient(void *ctx, const double *x, double *g, cs_error *err)
+{
+    (void)err;
+    const chain *c = ctx;
+    for (int64_t i = 0; i < c->n; ++i) g[i] = 1.0 - 1.0 / x[i];
+    return CS_OK;
+}
+
+static cs_status barrier_hessian(void *ctx, const double *x, cs_sparse *h, cs_error *err)
+{
+    (void)err;
+    const chain *c = ctx;
+    for (int64_t i = 0; i < c->n; ++i) cs_sparse_add(h, i, i, 1.0 / (x[i] * x[i]));
+    return CS_OK;
+}
+
+typedef enum model_kind { QUAD, ROSEN, WELL, BARRIER } model_kind;
+
+static cs_model make_model(chain *c, model_kind kind)
+{
+    cs_model m = {.ctx = c, .nvars = c->n, .hessian_pattern = tridiagonal_pattern,
+                  .accept = count_accept};
+    switch (kind) {
+    case QUAD: m.energy = quad_energy, m.gradient = quad_gradient, m.hessian = quad_hessian; break;
+    case ROSEN: m.energy = rosen_energy, m.gradient = rosen_gradient, m.hessian = rosen_hessian; break;
+    case WELL: m.energy = well_energy, m.gradient = well_gradient, m.hessian = well_hessian; break;
+    case BARRIER:
+        m.energy = barrier_energy, m.gradient = barrier_gradient, m.hessian = barrier_hessian;
+        break;
+    }
+    return m;
+}
+
+static chain make_chain(int64_t n)
+{
+    chain c;
+    memset(&c, 0, sizeof c);
+    c.n = n;
+    for (int64_t i = 0; i < n; ++i) c.b[i] = 1.0 + 0.25 * (double)i;
+    return c;
+}
+
+/* One solve; asserts the solver was created, returns the status. */
+static cs_status run(const cs_model *m, const bool *fixed, const cs_newton_def *def, double *x,
+                     cs_newton_report *rep, cs_error *err)
+{
+    cs_newton *s = cs_newton_create(m, fixed, def, err);
+    assert_non_null(s);
+    cs_status st = cs_newton_solve(s, x, rep, err);
+    cs_newton_destroy(&s);
+    assert_null(s);
+    return st;
+}
+
+/* Dense copy of the free block of h: out[a*k + b] = h(f[a], f[b]); returns k. */
+static int dense_free_block(const cs_sparse *h, const bool *fixed, double *out, int64_t *f)
+{
+    int k = 0;
+    for (int64_t i = 0; i < h->n; ++i)
+        if (!fixed || !fixed[i]) f[k++] = i;
+    for (int a = 0; a < k; ++a)
+        for (int b = 0; b < k; ++b) out[a * k + b] = cs_sparse_get(h, f[a], f[b]);
+    return k;
+}
+
+/* Reference for the quadratic with fixed values: A_ff x_f = b_f - A_fc x_c (dense). */
+static void quad_reference(const chain *c, const bool *fixed, const double *x_start, double *ref)
+{
+    cs_sparse *h = tridiagonal_pattern((void *)c, NULL);
+    quad_hessian((void *)c, x_start, h, NULL);
+    double a[NMAX * NMAX], rhs[NMAX], full[NMAX];
+    int64_t f[NMAX];
+    int k = dense_free_block(h, fixed, a, f);
+    double xc[NMAX];
+    for (int64_t i = 0; i < c->n; ++i) xc[i] = (fixed && fixed[i]) ? x_start[i] : 0.0;
+    cs_sparse_matvec(h, xc, full);
+    for (int j = 0; j < k; ++j) rhs[j] = c->b[f[j]] - full[f[j]];
+    int one = 1, info = 0;
+    dposv_("U", &k, &one, a, &k, rhs, &k, &info);
+    assert_int_equal(info, 0);
+    memcpy(ref, x_start, (size_t)c->n * sizeof *ref);
+    for (int j = 0; j < k; ++j) ref[f[j]] = rhs[j];
+    cs_sparse_destroy(&h);
+}
+
+static void newton_quadratic_one_iteration(void **state)
+{
+    (void)state;
+    chain c = make_chain(10);
+    cs_model m = make_model(&c, QUAD);
+    double x[NMAX] = {0}, ref[NMAX];
+    quad_reference(&c, NULL, x, ref);
+    cs_newton_report rep;
+    cs_error err;
+    assert_int_equal(run(&m, NULL, NULL, x, &rep, &err), CS_OK);
+    assert_int_equal(rep.status, CS_OK);
+    assert_int_equal(rep.iterations, 1);
+    assert_int_equal(rep.shifted_iterations, 0);
+    assert_true(rep.stable);
+    assert_int_equal(c.accepts, 2); /* start + one accepted step */
+    assert_true(rep.grad_norm <= 1e-10 * rep.grad_norm0);
+    assert_int_equal(rep.factorizations, 2); /* one step + the final stability check */
+    assert_true(rep.seconds_total >= rep.seconds_factor && rep.seconds_factor >= 0);
+    CS_CHECK_REL("quadratic: Newton vs dense solution", cs_test_rel_err(x, ref, 10, 1e-300), 1e-14);
+}
+
+static void newton_fixed_variables_keep_values(void **state)
+{
+    (void)state;
+    chain c = make_chain(10);
+    cs_model m = make_model(&c, QUAD);
+    bool fixed[NMAX] = {false};
+    fixed[0] = fixed[4] = fixed[9] = true;
+    double x[NMAX] = {0}, ref[NMAX];
+    x[0] = 2.0, x[4] = -1.5, x[9] = 0.25;
+    quad_reference(&c, fixed, x, ref);
+    cs_newton_report rep;
+    cs_error err;
+    assert_int_equal(run(&m, fixed, NULL, x, &rep, &err), CS_OK);
+    assert_true(x[0] == 2.0 && x[4] == -1.5 && x[9] == 0.25);
+    assert_int_equal(rep.iterations, 1);
+    CS_CHECK_REL("quadratic, 3 fixed: Newton vs dense", cs_test_rel_err(x, ref, 10, 1e-300), 1e-14);
+}
+
+static void newton_all_fixed_is_trivially_converged(void **state)
+{
+    (void)state;
+    chain c = make_chain(4);
+    cs_model m = make_model(&c, ROSEN);
+    bool fixed[4] = {true, true, true, true};
+    double x[4] = {0.5, 0.5, 0.5, 0.5};
+    cs_error err;
+    cs_newton *s = cs_newton_create(&m, fixed, NULL, &err);
+    assert_non_null(s);
+    cs_newton_report rep;
+    assert_int_equal(cs_newton_solve(s, x, &rep, &err), CS_OK);
+    assert_int_equal(rep.iterations, 0);
+    assert_true(rep.stable);
+    assert_true(x[0] == 0.5 && x[3] == 0.5);
+    double g[4];
+    rosen_gradient(&c, x, g, NULL);
+    assert_memory_equal(cs_newton_gradient(s), g, sizeof g); /* reactions on fixed variables */
+    double b[4] = {1, 2, 3, 4}, y[4];
+    assert_int_equal(cs_newton_solve_last(s, b, y, &err), CS_OK);
+    assert_true(y[0] == 0 && y[1] == 0 && y[2] == 0 && y[3] == 0);
+    cs_newton_destroy(&s);
+}
+
+/* Start where the Rosenbrock chain's Hessian is indefinite (x_i = 0, x_{i+1} = 1). */
+static void rosen_start(double *x, int64_t n)
+{
+    for (int64_t i = 0; i < n; ++i) x[i] = (i % 2 == 0) ? 0.0 : 1.0;
+}
+
+static void newton_rosenbrock_shifts_and_converges(void **state)
+{
+    (void)state;
+    chain c = make_chain(12);
+    cs_model m = make_model(&c, ROSEN);
+    double x[NMAX];
+    rosen_start(x, c.n);
+    cs_newton_report rep;
+    cs_error err;
+    assert_int_equal(run(&m, NULL, NULL, x, &rep, &err), CS_OK);
+    printf("    rosenbrock n=12: %d iterations, %d shifted, %lld factorizations, E = %.3e\n",
+           rep.iterations, rep.shifted_iterations, (long long)rep.factorizations, rep.energy);
+    assert_true(rep.shifted_iterations > 0);
+    assert_true(rep.stable);
+    assert_true(rep.grad_norm <= 1e-10 * rep.grad_norm0);
+    assert_int_equal(c.accepts, rep.iterations + 1);
+    double ones[NMAX] = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+    CS_CHECK_REL("rosenbrock chain: x vs global minimum", cs_test_rel_err(x, ones, 12, 1.0), 1e-8);
+    /* the same with a diagonal shift scale M */
+    double scale[NMAX];
+    for (int i = 0; i < NMAX; ++i) scale[i] = 1.0 + 0.1 * i;
+    m.shift_scale = scale;
+    rosen_start(x, c.n);
+    assert_int_equal(run(&m, NULL, NULL, x, &rep, &err), CS_OK);
+    assert_true(rep.shifted_iterations > 0 && rep.stable);
+    assert_true(rep.grad_norm <= 1e-10 * rep.grad_norm0);
+}
+
+static void newton_iteration_limit_not_converged(void **state)
+{
+    (void)state;
+    chain c = make_chain(6);
+    cs_model m = make_model(&c, ROSEN);
+    cs_newton_def def = cs_newton_def_default();
+    def.max_iter = 1;
+    double x[NMAX];
+    rosen_start(x, c.n);
+    double e0;
+    rosen_energy(&c, x, &e0, NULL);
+    cs_newton_report rep;
+    cs_error err;
+    assert_int_equal(run(&m, NULL, &def, x, &rep, &err), CS_NOT_CONVERGED);
+    assert_int_equal(err.status, CS_NOT_CONVERGED);
+    assert_int_equal(rep.iterations, 1);
+    assert_true(rep.energy < e0);
+}
+
+static void newton_saddle_start_converged_but_unstable(void **state)
+{
+    (void)state;
+    chain c = make_chain(5);
+    cs_model m = make_model(&c, WELL);
+    double x[NMAX] = {0.0, 1.0, -1.0, 0.0, 1.0}; /* gradient exactly zero, two maxima directions */
+    cs_error err;
+    cs_newton *s = cs_newton_create(&m, NULL, NULL, &err);
+    cs_newton_report rep;
+    assert_int_equal(cs_newton_solve(s, x, &rep, &err), CS_OK);
+    assert_int_equal(rep.iterations, 0);
+    assert_false(rep.stable);
+    double b[NMAX] = {1, 1, 1, 1, 1}, y[NMAX];
+    assert_int_equal(cs_newton_solve_last(s, b, y, &err), CS_NOT_POSDEF);
+    /* from a perturbed start it leaves the maxima for minima */
+    x[0] = 1e-3, x[3] = -0.2;
+    assert_int_equal(cs_newton_solve(s, x, &rep, &err), CS_OK);
+    assert_true(rep.stable && rep.shifted_iterations > 0);
+    for (int i = 0; i < 5; ++i) assert_true(fabs(fabs(x[i]) - 1.0) < 1e-10);
+    cs_newton_destroy(&s);
+}
+
+static void newton_nan_energy_in_line_search(void **state)
+{
+    (void)state;
+    chain c = make_chain(3);
+    cs_model m = make_model(&c, BARRIER);
+    double x[NMAX] = {3.0, 0.5, 5.0}; /* full Newton steps leave the domain x > 0 */
+    cs_newton_report rep;
+    cs_error err;
+    assert_int_equal(run(&m, NULL, NULL, x, &rep, &err), CS_OK);
+    for (int i = 0; i < 3; ++i) assert_true(fabs(x[i] - 1.0) < 1e-9);
+    /* NaN everywhere but at the start: a stall, with the start point kept */
+    c.nan_away = true;
+    double x0[3] = {3.0, 0.5, 5.0};
+    memcpy(c.x0, x0, sizeof x0);
+    memcpy(x, x0, sizeof x0);
+    assert_int_equal(run(&m, NULL, NULL, x, &rep, &err), CS_STALLED);
+    assert_int_equal(err.status, CS_STALLED);
+    assert_non_null(strstr(err.message, "halvings"));
+    assert_memory_equal(x, x0, sizeof x0);
+    assert_true(rep.stable); /* the barrier's Hessian is positive definite at x0 */
+}
+
+/* Solve the quadratic model of c from x = 0 and check the status in result and report. */
+static void expect_quad_status(chain *c, cs_status want, cs_error *err)
+{
+    cs_model m = make_model(c, QUAD);
+    double x[NMAX] = {0};
+    cs_newton_report rep;
+    assert_int_equal(run(&m, NULL, NULL, x, &rep, err), want);
+    assert_int_equal(rep.status, want);
+    assert_int_equal(err->status, want);
+    assert_int_equal(rep.iterations, 0);
+}
+
+static void newton_wrong_gradient_stalls(void **state)
+{
+    (void)state;
+    chain c = make_chain(8);
+    c.negate_gradient = true; /* Newton "descent" direction is an ascent direction of E */
+    cs_error err;
+    expect_quad_status(&c, CS_STALLED, &err);
+}
+
+static void newton_callback_error_propagates(void **state)
+{
+    (void)state;
+    chain c = make_chain(4);
+    c.hessian_fails = CS_ERR_NUMERIC;
+    cs_error err;
+    expect_quad_status(&c, CS_ERR_NUMERIC, &err);
+    assert_string_equal(err.message, "test: Hessian refused");
+}
+
+/* Create with one def field changed must fail naming the field. */
+static void expect_bad_def(const cs_model *m, cs_newton_def def, const char *field)
+{
+    cs_error err;
+    assert_null(cs_newton_create(m, NULL, &def, &err));
+    assert_int_equal(err.status, CS_ERR_INVALID);
+    if (!strstr(err.message, field)) fail_msg("message '%s' does not name %s", err.message, field);
+}
+
+static void newton_rejects_invalid_input(void **state)
+{
+    (void)state;
+    chain c = make_chain(4);
+    cs_model m = make_model(&c, QUAD);
+    cs_newton_def d0 = cs_newton_def_default(), d;
+    d = d0, d.max_iter = -1, expect_bad_def(&m, d, "max_iter");
+    d = d0, d.gtol_rel = NAN, expect_bad_def(&m, d, "gtol_rel");
+    d = d0, d.gtol_abs = -1e-3, expect_bad_def(&m, d, "gtol_abs");
+    d = d0, d.armijo_c1 = 0.0, expect_bad_def(&m, d, "armijo_c1");
+    d = d0, d.armijo_c1 = 1.5, expect_bad_def(&m, d, "armijo_c1");
+    d = d0, d.max_backtracks = -2, expect_bad_def(&m, d, "max_backtracks");
+    d = d0, d.shift_initial = 0.0, expect_bad_def(&m, d, "shift_initial");
+    d = d0, d.shift_initial = INFINITY, expect_bad_def(&m, d, "shift_initial");
+    d = d0, d.shift_growth = 1.0, expect_bad_def(&m, d, "shift_growth");
+    d = d0, d.max_shifts = 0, expect_bad_def(&m, d, "max_shifts");
+    cs_model bad = m;
+    bad.energy = NULL, expect_bad_def(&bad, d0, "energy");
+    bad = m, bad.nvars = 0, expect_bad_def(&bad, d0, "nvars");
+    bad = m, bad.nvars = 3, expect_bad_def(&bad, d0, "pattern"); /* 4 x 4 pattern */
+    double scale[4] = {1, 1, -1, 1};
+    bad = m, bad.shift_scale = scale, expect_bad_def(&bad, d0, "shift_scale");
+    cs_error err;
+    cs_newton *s = cs_newton_create(&m, NULL, NULL, &err);
+    double x[4] = {0, NAN, 0, 0}, b[4] = {0}, y[4];
+    assert_int_equal(cs_newton_solve(s, x, NULL, &err), CS_ERR_INVALID);
+    assert_int_equal(cs_newton_solve_last(s, b, y, &err), CS_ERR_INVALID); /* before a solve */
+    cs_newton_destroy(&s);
+}
+
+static void newton_solve_last_matches_dense(void **state)
+{
+    (void)state;
+    chain c = make_chain(9);
+    cs_model m = make_model(&c, ROSEN);
+    bool fixed[NMAX] = {false};
+    fixed[2] = fixed[7] = true;
+    double x[NMAX];
+    rosen_start(x, c.n);
+    x[2] = x[7] = 1.0;
+    cs_error err;
+    cs_newton *s = cs_newton_create(&m, fixed, NULL, &err);
+    cs_newton_report rep;
+    assert_int_equal(cs_newton_solve(s, x, &rep, &err), CS_OK);
+    assert_true(rep.stable);
+    double a[NMAX * NMAX], b[NMAX], y[NMAX], ref[NMAX], yf[NMAX];
+    int64_t f[NMAX];
+    int k = dense_free_block(cs_newton_hessian(s), fixed, a, f);
+    for (int i = 0; i < 9; ++i) b[i] = cos(1.0 + i);
+    for (int j = 0; j < k; ++j) ref[j] = b[f[j]];
+    int one = 1, info = 0;
+    dposv_("U", &k, &one, a, &k, ref, &k, &info);
+    assert_int_equal(info, 0);
+    assert_int_equal(cs_newton_solve_last(s, b, y, &err), CS_OK);
+    assert_true(y[2] == 0.0 && y[7] == 0.0);
+    for (int j = 0; j < k; ++j) yf[j] = y[f[j]];
+    CS_CHECK_REL("solve_last vs dense solve of H_ff", cs_test_rel_err(yf, ref, (size_t)k, 1e-300), 1e-12);
+    cs_newton_destroy(&s);
+}
+
+int test_newton_run(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(newton_quadratic_one_iteration),
+        cmocka_unit_test(newton_fixed_variables_keep_values),
+        cmocka_unit_test(newton_all_fixed_is_trivially_converged),
+        cmocka_unit_test(newton_rosenbrock_shifts_and_converges),
+        cmocka_unit_test(newton_iteration_limit_not_converged),
+        cmocka_unit_test(newton_saddle_start_converged_but_unstable),
+        cmocka_unit_test(newton_nan_energy_in_line_search),
+        cmocka_unit_test(newton_wrong_gradient_stalls),
+        cmocka_unit_test(newton_callback_error_propagates),
+        cmocka_unit_test(newton_rejects_invalid_input),
+        cmocka_unit_test(newton_solve_last_matches_dense),
+    };
+    return cmocka_run_group_tests_name("newton", tests, NULL, NULL);
+}
