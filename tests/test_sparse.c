@@ -242,6 +242,8 @@ static void sparse_cholesky_solves_grid_laplacian(void **state)
     (void)state;
     pair_matrix p = grid_laplacian(20, 0.01); /* 400 unknowns, condition ~ 150 */
     cs_cholesky_def def = cs_cholesky_def_default();
+    CS_CHECK_REL("Laplacian 20x20, automatic mode", laplacian_solve_error(&p, def), 1e-12);
+    def.automatic = false;
     CS_CHECK_REL("Laplacian 20x20, supernodal, default ordering",
                  laplacian_solve_error(&p, def), 1e-12);
     def.ordering = 1;
@@ -268,6 +270,7 @@ static void indefinite_detected_and_shift_cures(bool supernodal)
     /* Laplacian minus 3 I on a 8x8 grid: eigenvalues in (-2.9, 4.9) */
     pair_matrix p = grid_laplacian(8, -3.0);
     cs_cholesky_def def = cs_cholesky_def_default();
+    def.automatic = false;
     def.supernodal = supernodal;
     cs_error err;
     cs_cholesky *c = cs_cholesky_create(&def, &err);

@@ -86,11 +86,10 @@ static double reference_twist(const cs_edge_frame *f0, const cs_edge_frame *f1, 
     return m + 2 * CS_PI * round((near - m) / (2 * CS_PI));
 }
 
-/* Geometry of interior vertex i: both edge frames, curvature binormal
+/* Geometry of interior vertex i from its two edge frames: curvature binormal
  * κb = 2 t0×t1 / (1 + t0·t1), material curvature κ and twist m (EQUATIONS.md §DER). */
-bool cs_rod_stencil(const cs_rod *r, const double *x, int64_t i, cs_stencil *s)
+static bool stencil_from_frames(const cs_rod *r, const double *x, int64_t i, cs_stencil *s)
 {
-    if (!cs_rod_edge_frame(r, x, i - 1, &s->f[0]) || !cs_rod_edge_frame(r, x, i, &s->f[1])) return false;
     double chi = 1.0 + v3_dot(s->f[0].t, s->f[1].t);
     if (!(chi > 1e-12)) return false; /* edge folded back onto itself */
     v3_cross(s->f[0].t, s->f[1].t, s->kb);
@@ -100,6 +99,33 @@ bool cs_rod_stencil(const cs_rod *r, const double *x, int64_t i, cs_stencil *s)
     s->mref = reference_twist(&s->f[0], &s->f[1], r->ref_twist[i - 1]);
     s->m = x[3 * r->nv + i] - x[3 * r->nv + i - 1] + s->mref;
     return true;
+}
+
+bool cs_rod_stencil(const cs_rod *r, const double *x, int64_t i, cs_stencil *s)
+{
+    if (!cs_rod_edge_frame(r, x, i - 1, &s->f[0]) || !cs_rod_edge_frame(r, x, i, &s->f[1])) return false;
+    return stencil_from_frames(r, x, i, s);
+}
+
+/* Stencils visited in order share edge frames: each frame is computed once. */
+typedef struct stencil_walk {
+    cs_edge_frame prev;
+    bool prev_ok;
+} stencil_walk;
+
+static void walk_start(const cs_rod *r, const double *x, stencil_walk *w)
+{
+    w->prev_ok = r->ne > 0 && cs_rod_edge_frame(r, x, 0, &w->prev);
+}
+
+/* Stencil of vertex i (called for i = 1, 2, ... in order); false on degenerate geometry. */
+static bool walk_next(const cs_rod *r, const double *x, int64_t i, stencil_walk *w, cs_stencil *s)
+{
+    s->f[0] = w->prev;
+    bool ok0 = w->prev_ok;
+    w->prev_ok = cs_rod_edge_frame(r, x, i, &s->f[1]);
+    w->prev = s->f[1];
+    return ok0 && w->prev_ok && stencil_from_frames(r, x, i, s);
 }
 
 void cs_rod_material_frame(const cs_rod *rod, const double *x, int64_t edge, double t[3],
@@ -393,9 +419,11 @@ double cs_rod_energy(const cs_rod *rod, const double *x, cs_rod_energy_terms *te
 {
     cs_rod_energy_terms t = {0, 0, 0};
     for (int64_t j = 0; j < rod->ne; ++j) t.stretch += stretch_energy_edge(rod, x, j);
+    stencil_walk w;
+    walk_start(rod, x, &w);
     for (int64_t i = 1; i <= rod->ni; ++i) {
         cs_stencil s;
-        if (!cs_rod_stencil(rod, x, i, &s)) {
+        if (!walk_next(rod, x, i, &w, &s)) {
             t.bend = INFINITY; /* degenerate geometry: infinitely bad for a line search */
             break;
         }
@@ -678,9 +706,11 @@ void cs_rod_gradient_add(const cs_rod *rod, const double *x, double *g)
             g[3 * (j + 1) + c] += ge[c];
         }
     }
+    stencil_walk w;
+    walk_start(rod, x, &w);
     for (int64_t i = 1; i <= rod->ni; ++i) {
         cs_stencil s;
-        if (!cs_rod_stencil(rod, x, i, &s)) continue;
+        if (!walk_next(rod, x, i, &w, &s)) continue;
         double gl[8], g11[11];
         int64_t idx[11];
         vertex_local(rod, &s, i, gl, NULL);
@@ -749,9 +779,11 @@ void cs_rod_hessian_add(const cs_rod *rod, const double *x, const int64_t *map, 
         map_indices(map, 6, idx);
         cs_sparse_add_block(h, 6, idx, blk);
     }
+    stencil_walk w;
+    walk_start(rod, x, &w);
     for (int64_t i = 1; i <= rod->ni; ++i) {
         cs_stencil s;
-        if (!cs_rod_stencil(rod, x, i, &s)) continue;
+        if (!walk_next(rod, x, i, &w, &s)) continue;
         double gl[8], Hl[8][8], H11[11][11];
         int64_t idx[11];
         vertex_local(rod, &s, i, gl, Hl);

@@ -29,14 +29,14 @@ struct cs_cholesky {
 
 cs_cholesky_def cs_cholesky_def_default(void)
 {
-    return (cs_cholesky_def){.supernodal = true, .ordering = 0};
+    return (cs_cholesky_def){.automatic = true, .supernodal = true, .ordering = 0};
 }
 
 /* Apply the options to the CHOLMOD context. */
 static void configure(cholmod_common *cm, const cs_cholesky_def *def)
 {
     cm->print = 0;   /* no printing from a library: statuses are reported through cs_error */
-    cm->supernodal = def->supernodal ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL;
+    cm->supernodal = def->automatic ? CHOLMOD_AUTO : def->supernodal ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL;
     cm->final_ll = 1; /* LL' also in simplicial mode: LDL' would not flag negative pivots */
     cm->quick_return_if_not_posdef = 1; /* a Newton shift loop only needs the verdict */
     if (def->ordering == 1) {
