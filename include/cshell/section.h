@@ -6,8 +6,9 @@
  * (closed forms for rectangle and ellipse; Green's theorem for polygons, which
  * covers the L-shape). The torsion constant J = ∫ |(-v, u) + ∇ψ|² dA uses the
  * warping function ψ: Δψ = 0 in Ω, ∇ψ·n = (v, -u)·n on ∂Ω (thesis §2.1), solved
- * with quadratic (P2) triangle finite elements on a constrained Delaunay mesh of
- * the section. ψ is kept so stresses can be sampled later (thesis Appendix A.3). */
+ * with quadratic (P2) triangle finite elements on a conforming Delaunay mesh of
+ * the section (the ellipse on a polygon of equal area). ψ is kept so stresses can
+ * be sampled later (thesis Appendix A.3). */
 #ifndef CSHELL_SECTION_H
 #define CSHELL_SECTION_H
 
@@ -20,7 +21,8 @@ extern "C" {
 typedef enum cs_section_kind {
     CS_SECTION_RECTANGLE = 0, /* width along u, height along v */
     CS_SECTION_ELLIPSE = 1,   /* full axis lengths width (u) and height (v) */
-    CS_SECTION_L = 2,         /* L-shape in its width x height bounding box, legs of given thickness */
+    CS_SECTION_L = 2,         /* L-shape in its width x height bounding box (centred on the input origin),
+                                 legs of given thickness, the corner of the L at (-width/2, -height/2) */
     CS_SECTION_POLYGON = 3    /* arbitrary simple polygon (either orientation) */
 } cs_section_kind;
 
@@ -32,8 +34,9 @@ typedef struct cs_section_def {
     double thickness;     /* L-shape leg thickness (m); default 0 (must be set for L) */
     int polygon_count;    /* number of polygon vertices (CS_SECTION_POLYGON) */
     const double *polygon; /* polygon vertices as (u, v) pairs, any origin; copied */
-    int ellipse_segments; /* boundary segments of the ellipse mesh; default 96 */
-    double mesh_size;     /* target FEM element size relative to the smaller bounding-box side; default 0.1 */
+    int ellipse_segments; /* boundary segments of the ellipse mesh (a polygon of equal area); in [8, 100000]; default 96 */
+    double mesh_size;     /* target FEM element size relative to the smaller bounding-box side (L: to the
+                             thickness); in [0.001, 1]; default 0.1 */
 } cs_section_def;
 
 /* Default definition (a 10 mm x 2 mm rectangle). */
@@ -46,7 +49,7 @@ typedef struct cs_section_props {
     double I_uu;        /* ∫ u² dA (resists bending about d2) */
     double I_uv;        /* ∫ u v dA */
     double I_vv;        /* ∫ v² dA (resists bending about d1) */
-    double J;           /* torsion constant ∫ |(-v, u) + ∇ψ|² dA (FEM) */
+    double J;           /* torsion constant ∫ |(-v, u) + ∇ψ|² dA (FEM: the mesh's J/polar times polar) */
     double polar;       /* I_uu + I_vv, an upper bound of J */
     double max_radius;  /* largest distance from the centroid to the boundary */
 } cs_section_props;
@@ -64,8 +67,10 @@ const cs_section_props *cs_section_properties(const cs_section *s);
 int cs_section_boundary_count(const cs_section *s);
 /* Boundary sample k: position (u, v) about the centroid and ∇ψ there. */
 void cs_section_boundary_sample(const cs_section *s, int k, double uv[2], double grad_psi[2]);
-/* Mesh size for diagnostics: number of nodes and triangles of the FEM mesh. */
+/* Mesh size for diagnostics: number of nodes (P2: vertices and edge midpoints) and triangles of the FEM mesh. */
 void cs_section_mesh_size(const cs_section *s, int *nodes, int *triangles);
+/* Corner mesh (section-owned): vertex (u, v) pairs about the centroid, 3 CCW corners per triangle; returns the triangle count. */
+int cs_section_mesh(const cs_section *s, const double **xy, const int **tri);
 /* Warping function at a point (u, v) about the centroid, interpolated from the FEM
  * solution (0 outside the section); ψ has zero mean over the section. */
 double cs_section_warping(const cs_section *s, const double uv[2]);
@@ -77,7 +82,7 @@ typedef struct cs_section_strain {
     double twist;    /* twist rate τ per unit length (m - m̄)/ℓ̄ */
 } cs_section_strain;
 
-/* Maximum von Mises stress over the boundary samples (Appendix A.3):
+/* Maximum von Mises stress over the boundary samples (Appendix A.3; NaN for NULL arguments):
  * σ_zz = E (ε - u κ1 - v κ2), shear G τ (∂ψ/∂u - v, ∂ψ/∂v + u), σ_v² = σ_zz² + 3|shear|². */
 double cs_section_max_von_mises(const cs_section *s, double youngs, double shear,
                                 const cs_section_strain *strain);

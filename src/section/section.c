@@ -1,0 +1,354 @@
+/* Beam cross-sections: exact area moments, FEM torsion constant, boundary stresses
+ * (see include/cshell/section.h). */
+#include "cshell/section.h"
+
+#include <assert.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "section/mesh2d.h"
+#include "section/warping.h"
+
+#define PI 3.14159265358979323846
+/* Accepted range of def->mesh_size and the largest mesh it may ask for. */
+#define MESH_SIZE_MIN 1e-3
+#define MESH_SIZE_MAX 1.0
+#define MESH_POINTS_MAX 1e6
+/* Polygon vertex limits (the self-intersection check is quadratic). */
+#define POLYGON_MAX 10000
+#define ELLIPSE_SEGMENTS_MIN 8
+#define ELLIPSE_SEGMENTS_MAX 100000
+
+struct cs_section {
+    cs_section_props props;
+    cs_mesh2d mesh;    /* corner mesh, centroidal coordinates */
+    cs_warping warp;   /* P2 nodes and ψ */
+    int nsample;       /* boundary samples: each boundary vertex, then its edge's midpoint */
+    int *sample;       /* their P2 node indices */
+};
+
+cs_section_def cs_section_def_default(void)
+{
+    return (cs_section_def){
+        .kind = CS_SECTION_RECTANGLE,
+        .width = 0.01,
+        .height = 0.002,
+        .thickness = 0.0,
+        .polygon_count = 0,
+        .polygon = NULL,
+        .ellipse_segments = 96,
+        .mesh_size = 0.1,
+    };
+}
+
+/* ---- validation -------------------------------------------------------------------- */
+
+static cs_status check_positive(double x, const char *name, cs_error *err)
+{
+    if (!(x > 0)) return cs_error_set(err, CS_ERR_INVALID, "section: %s must be > 0 (got %g)", name, x);
+    return CS_OK;
+}
+
+/* Two polygon edges i < j share a point they should not: non-adjacent edges must be
+ * disjoint, adjacent ones must not fold back onto each other. */
+static bool edges_clash(int n, const double *p, int i, int j)
+{
+    const double *a = p + 2 * i, *b = p + 2 * ((i + 1) % n);
+    const double *c = p + 2 * j, *d = p + 2 * ((j + 1) % n);
+    if (j == i + 1 || (i == 0 && j == n - 1)) {
+        /* shared vertex s between the other two ends x and y: overlap when collinear
+         * and pointing the same way from s */
+        const double *s = j == i + 1 ? b : a, *x = j == i + 1 ? a : b, *y = j == i + 1 ? d : c;
+        double cross = cs_orient2d(s, x, y);
+        double dot = (x[0] - s[0]) * (y[0] - s[0]) + (x[1] - s[1]) * (y[1] - s[1]);
+        return fabs(cross) <= 1e-12 * fabs(dot) && dot > 0;
+    }
+    return cs_segments_touch(a, b, c, d);
+}
+
+static cs_status check_polygon(const cs_section_def *def, cs_error *err)
+{
+    int n = def->polygon_count;
+    const double *p = def->polygon;
+    if (n < 3 || n > POLYGON_MAX)
+        return cs_error_set(err, CS_ERR_INVALID, "section: polygon_count must be in [3, %d] (got %d)",
+                            POLYGON_MAX, n);
+    if (!p) return cs_error_set(err, CS_ERR_INVALID, "section: polygon is NULL");
+    for (int i = 0; i < n; ++i)
+        if (!cs_all_finite(p + 2 * i, 2))
+            return cs_error_set(err, CS_ERR_INVALID, "section: polygon vertex %d is not finite", i);
+    for (int i = 0; i < n; ++i) {
+        int j = (i + 1) % n;
+        if (p[2 * i] == p[2 * j] && p[2 * i + 1] == p[2 * j + 1])
+            return cs_error_set(err, CS_ERR_INVALID,
+                                "section: polygon vertices %d and %d coincide (duplicate consecutive vertex)", i, j);
+    }
+    double lo[2], hi[2];
+    cs_polygon_box(n, p, lo, hi);
+    double area = cs_polygon_area(n, p);
+    if (!(fabs(area) > 1e-12 * (hi[0] - lo[0]) * (hi[1] - lo[1])))
+        return cs_error_set(err, CS_ERR_INVALID, "section: polygon has zero area");
+    for (int i = 0; i < n; ++i)
+        for (int j = i + 1; j < n; ++j)
+            if (edges_clash(n, p, i, j))
+                return cs_error_set(err, CS_ERR_INVALID,
+                                    "section: polygon is self-intersecting (edges %d and %d meet)", i, j);
+    return CS_OK;
+}
+
+static cs_status check_def(const cs_section_def *def, cs_error *err)
+{
+    if (!def) return cs_error_set(err, CS_ERR_INVALID, "section: def is NULL");
+    if (def->kind < CS_SECTION_RECTANGLE || def->kind > CS_SECTION_POLYGON)
+        return cs_error_set(err, CS_ERR_INVALID, "section: unknown kind %d", (int)def->kind);
+    const double fields[4] = {def->width, def->height, def->thickness, def->mesh_size};
+    const char *names[4] = {"width", "height", "thickness", "mesh_size"};
+    for (int i = 0; i < 4; ++i)
+        if (!isfinite(fields[i])) return cs_error_set(err, CS_ERR_INVALID, "section: %s is not finite", names[i]);
+    if (!(def->mesh_size >= MESH_SIZE_MIN && def->mesh_size <= MESH_SIZE_MAX))
+        return cs_error_set(err, CS_ERR_INVALID, "section: mesh_size must be in [%g, %g] (got %g)",
+                            MESH_SIZE_MIN, MESH_SIZE_MAX, def->mesh_size);
+    if (def->kind == CS_SECTION_POLYGON) return check_polygon(def, err);
+    cs_status st = check_positive(def->width, "width", err);
+    if (st == CS_OK) st = check_positive(def->height, "height", err);
+    if (st != CS_OK) return st;
+    if (def->kind == CS_SECTION_L && !(def->thickness > 0 && def->thickness < fmin(def->width, def->height)))
+        return cs_error_set(err, CS_ERR_INVALID,
+                            "section: thickness of an L must be in (0, min(width, height)) (got %g)", def->thickness);
+    if (def->kind == CS_SECTION_ELLIPSE &&
+        !(def->ellipse_segments >= ELLIPSE_SEGMENTS_MIN && def->ellipse_segments <= ELLIPSE_SEGMENTS_MAX))
+        return cs_error_set(err, CS_ERR_INVALID, "section: ellipse_segments must be in [%d, %d] (got %d)",
+                            ELLIPSE_SEGMENTS_MIN, ELLIPSE_SEGMENTS_MAX, def->ellipse_segments);
+    return CS_OK;
+}
+
+/* ---- outline and exact properties ---------------------------------------------------- */
+
+/* The outline as a counter-clockwise polygon in input coordinates (malloc'd). */
+static double *outline(const cs_section_def *def, int *n)
+{
+    double w = def->width, h = def->height, t = def->thickness;
+    *n = def->kind == CS_SECTION_RECTANGLE ? 4
+         : def->kind == CS_SECTION_L       ? 6
+         : def->kind == CS_SECTION_ELLIPSE ? def->ellipse_segments
+                                           : def->polygon_count;
+    double *p = malloc((size_t)(2 * *n) * sizeof *p);
+    if (!p) return NULL;
+    if (def->kind == CS_SECTION_RECTANGLE) {
+        const double r[8] = {-w / 2, -h / 2, w / 2, -h / 2, w / 2, h / 2, -w / 2, h / 2};
+        memcpy(p, r, sizeof r);
+    } else if (def->kind == CS_SECTION_L) {
+        /* box centred on the origin, the corner of the L at (-w/2, -h/2) */
+        const double x0 = -w / 2, y0 = -h / 2;
+        const double r[12] = {x0, y0, x0 + w, y0, x0 + w, y0 + t, x0 + t, y0 + t, x0 + t, y0 + h, x0, y0 + h};
+        memcpy(p, r, sizeof r);
+    } else if (def->kind == CS_SECTION_ELLIPSE) {
+        /* Vertices at equal parameter steps, scaled so the polygon has the ellipse's
+         * area πab: the N-gon (a cos t_k, b sin t_k) has area (N/2) a b sin(2π/N). */
+        double s = sqrt(2 * PI / (*n * sin(2 * PI / *n)));
+        for (int k = 0; k < *n; ++k) {
+            double a = 2 * PI * k / *n;
+            p[2 * k] = s * w / 2 * cos(a);
+            p[2 * k + 1] = s * h / 2 * sin(a);
+        }
+    } else {
+        memcpy(p, def->polygon, (size_t)(2 * *n) * sizeof *p);
+        if (cs_polygon_area(*n, p) < 0)
+            for (int i = 0, j = *n - 1; i < j; ++i, --j)
+                for (int c = 0; c < 2; ++c) {
+                    double tmp = p[2 * i + c];
+                    p[2 * i + c] = p[2 * j + c];
+                    p[2 * j + c] = tmp;
+                }
+    }
+    return p;
+}
+
+/* Area integrals of a counter-clockwise polygon relative to origin o: m = (∫1, ∫x, ∫y,
+ * ∫x², ∫xy, ∫y²) by Green's theorem, edge by edge with c_i = x_i y_{i+1} - x_{i+1} y_i
+ * (C. Steger, On the Calculation of Arbitrary Moments of Polygons, TU München
+ * FGBV-96-05, 1996): ∫1 = Σc/2, ∫x = Σ(x_i + x_{i+1})c/6,
+ * ∫x² = Σ(x_i² + x_i x_{i+1} + x_{i+1}²)c/12, ∫xy = Σ(2x_i y_i + x_i y_{i+1} + x_{i+1} y_i
+ * + 2 x_{i+1} y_{i+1})c/24. */
+static void polygon_integrals(int n, const double *p, const double o[2], double m[6])
+{
+    memset(m, 0, 6 * sizeof *m);
+    for (int i = 0; i < n; ++i) {
+        int j = (i + 1) % n;
+        double x0 = p[2 * i] - o[0], y0 = p[2 * i + 1] - o[1], x1 = p[2 * j] - o[0], y1 = p[2 * j + 1] - o[1];
+        double c = x0 * y1 - x1 * y0;
+        m[0] += c / 2;
+        m[1] += (x0 + x1) * c / 6;
+        m[2] += (y0 + y1) * c / 6;
+        m[3] += (x0 * x0 + x0 * x1 + x1 * x1) * c / 12;
+        m[4] += (2 * x0 * y0 + x0 * y1 + x1 * y0 + 2 * x1 * y1) * c / 24;
+        m[5] += (y0 * y0 + y0 * y1 + y1 * y1) * c / 12;
+    }
+}
+
+/* Area, centroid and central moments of a polygon: a first pass about the vertex mean
+ * finds the centroid, a second pass about the centroid gives the moments without
+ * the cancellation of the parallel-axis theorem. */
+static void polygon_props(int n, const double *p, cs_section_props *pr)
+{
+    double o[2] = {0, 0}, m[6];
+    for (int i = 0; i < n; ++i) {
+        o[0] += p[2 * i] / n;
+        o[1] += p[2 * i + 1] / n;
+    }
+    polygon_integrals(n, p, o, m);
+    pr->centroid[0] = o[0] + m[1] / m[0];
+    pr->centroid[1] = o[1] + m[2] / m[0];
+    polygon_integrals(n, p, pr->centroid, m);
+    pr->area = m[0];
+    pr->I_uu = m[3];
+    pr->I_uv = m[4];
+    pr->I_vv = m[5];
+    pr->max_radius = 0.0;
+    for (int i = 0; i < n; ++i)
+        pr->max_radius = fmax(pr->max_radius, hypot(p[2 * i] - pr->centroid[0], p[2 * i + 1] - pr->centroid[1]));
+}
+
+/* Exact properties: closed forms for the rectangle (∫u² = h w³/12) and the ellipse
+ * with semi-axes a, b (A = πab, ∫u² = πa³b/4, ∫v² = πab³/4; Timoshenko & Goodier,
+ * Theory of Elasticity, §105), Green's theorem for polygons and the L. */
+static void exact_props(const cs_section_def *def, int n, const double *p, cs_section_props *pr)
+{
+    polygon_props(n, p, pr);
+    double w = def->width, h = def->height, a = w / 2, b = h / 2;
+    if (def->kind == CS_SECTION_RECTANGLE) {
+        *pr = (cs_section_props){.area = w * h, .I_uu = h * w * w * w / 12, .I_vv = w * h * h * h / 12,
+                                 .max_radius = hypot(a, b)};
+    } else if (def->kind == CS_SECTION_ELLIPSE) {
+        *pr = (cs_section_props){.area = PI * a * b, .I_uu = PI * a * a * a * b / 4,
+                                 .I_vv = PI * a * b * b * b / 4, .max_radius = fmax(a, b)};
+    }
+    pr->polar = pr->I_uu + pr->I_vv;
+}
+
+/* Element size: mesh_size times the smaller side of the bounding box (for the L, of
+ * a leg, i.e. its thickness). */
+static double element_size(const cs_section_def *def, int n, const double *p)
+{
+    if (def->kind == CS_SECTION_L) return def->mesh_size * def->thickness;
+    double lo[2], hi[2];
+    cs_polygon_box(n, p, lo, hi);
+    return def->mesh_size * fmin(hi[0] - lo[0], hi[1] - lo[1]);
+}
+
+/* Boundary samples: every boundary vertex followed by the midpoint of its edge. */
+static cs_status collect_samples(cs_section *s, cs_error *err)
+{
+    const cs_mesh2d *m = &s->mesh;
+    s->sample = malloc((size_t)(2 * m->nb) * sizeof *s->sample);
+    if (!s->sample) return cs_error_set(err, CS_ERR_NOMEM, "section: out of memory");
+    for (int k = 0; k < m->nb; ++k) {
+        s->sample[2 * k] = m->bnd[k];
+        s->sample[2 * k + 1] = cs_warping_midpoint(&s->warp, m->bnd[k], m->bnd[(k + 1) % m->nb]);
+    }
+    s->nsample = 2 * m->nb;
+    return CS_OK;
+}
+
+/* Mesh the centroidal outline, solve for ψ and take J from the mesh. */
+static cs_status build_fem(cs_section *s, const cs_section_def *def, int n, double *p, cs_error *err)
+{
+    for (int i = 0; i < n; ++i)
+        for (int c = 0; c < 2; ++c) p[2 * i + c] -= s->props.centroid[c];
+    double h = element_size(def, n, p), perimeter = 0.0;
+    for (int i = 0; i < n; ++i)
+        perimeter += hypot(p[2 * ((i + 1) % n)] - p[2 * i], p[2 * ((i + 1) % n) + 1] - p[2 * i + 1]);
+    /* lattice points (one per h²√3/2) plus boundary points (one per h) */
+    double points = fabs(cs_polygon_area(n, p)) / (h * h * 0.8660254037844386) + perimeter / h;
+    if (!(points <= MESH_POINTS_MAX))
+        return cs_error_set(err, CS_ERR_INVALID, "section: mesh_size %g asks for about %.3g mesh points (max %g)",
+                            def->mesh_size, points, MESH_POINTS_MAX);
+    cs_status st = cs_mesh2d_build(n, p, h, &s->mesh, err);
+    if (st == CS_OK) st = cs_warping_solve(&s->mesh, &s->warp, err);
+    if (st == CS_OK) st = collect_samples(s, err);
+    /* J/polar is what the mesh resolves; scaling it by the exact polar moment is the
+     * identity for polygons and removes the ellipse polygon's O(N^-4) size error,
+     * and keeps J <= polar (J_h = polar_h - ∫|∇ψ_h|² on the mesh). */
+    if (st == CS_OK) s->props.J = s->props.polar * (s->warp.J / s->warp.polar);
+    return st;
+}
+
+cs_section *cs_section_create(const cs_section_def *def, cs_error *err)
+{
+    if (check_def(def, err) != CS_OK) return NULL;
+    int n = 0;
+    double *p = outline(def, &n);
+    cs_section *s = p ? calloc(1, sizeof *s) : NULL;
+    if (!s) {
+        free(p);
+        cs_error_set(err, CS_ERR_NOMEM, "section: out of memory");
+        return NULL;
+    }
+    exact_props(def, n, p, &s->props);
+    cs_status st = build_fem(s, def, n, p, err);
+    free(p);
+    if (st != CS_OK) cs_section_destroy(&s);
+    return s;
+}
+
+void cs_section_destroy(cs_section **s)
+{
+    if (!s || !*s) return;
+    cs_mesh2d_free(&(*s)->mesh);
+    cs_warping_free(&(*s)->warp);
+    free((*s)->sample);
+    free(*s);
+    *s = NULL;
+}
+
+/* ---- queries ------------------------------------------------------------------------- */
+
+const cs_section_props *cs_section_properties(const cs_section *s) { return s ? &s->props : NULL; }
+
+int cs_section_boundary_count(const cs_section *s) { return s ? s->nsample : 0; }
+
+void cs_section_boundary_sample(const cs_section *s, int k, double uv[2], double grad_psi[2])
+{
+    assert(s && k >= 0 && k < s->nsample);
+    int node = s->sample[k];
+    for (int c = 0; c < 2; ++c) {
+        uv[c] = s->warp.xy[2 * node + c];
+        grad_psi[c] = s->warp.grad[2 * node + c];
+    }
+}
+
+void cs_section_mesh_size(const cs_section *s, int *nodes, int *triangles)
+{
+    if (nodes) *nodes = s ? s->warp.nnode : 0;
+    if (triangles) *triangles = s ? s->mesh.nt : 0;
+}
+
+int cs_section_mesh(const cs_section *s, const double **xy, const int **tri)
+{
+    if (xy) *xy = s ? s->mesh.xy : NULL;
+    if (tri) *tri = s ? s->mesh.tri : NULL;
+    return s ? s->mesh.nt : 0;
+}
+
+double cs_section_warping(const cs_section *s, const double uv[2])
+{
+    return s && uv ? cs_warping_value(&s->warp, uv) : 0.0;
+}
+
+/* Appendix A.3: σ_zz = E (ε - u κ1 - v κ2), torsional shear G τ (∂ψ/∂u - v, ∂ψ/∂v + u),
+ * σ_v = sqrt(σ_zz² + 3 |shear|²); σ_v² is subharmonic, so its maximum is on ∂Ω. */
+double cs_section_max_von_mises(const cs_section *s, double youngs, double shear,
+                                const cs_section_strain *strain)
+{
+    if (!s || !strain) return NAN;
+    double best = 0.0;
+    for (int k = 0; k < s->nsample; ++k) {
+        double uv[2], g[2];
+        cs_section_boundary_sample(s, k, uv, g);
+        double szz = youngs * (strain->axial - uv[0] * strain->kappa[0] - uv[1] * strain->kappa[1]);
+        double tu = shear * strain->twist * (g[0] - uv[1]), tv = shear * strain->twist * (g[1] + uv[0]);
+        best = fmax(best, sqrt(szz * szz + 3 * (tu * tu + tv * tv)));
+    }
+    return best;
+}
