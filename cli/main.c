@@ -1,15 +1,204 @@
-/* cshell command-line tool: subcommand dispatch. */
+/* cshell command-line tool: subcommand dispatch and the helpers every subcommand shares
+ * (exit codes, error lines, strict option parsing). */
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
-#include "cshell/cshell.h"
+#include "commands.h"
+
+/* A subcommand: name, one-line summary, entry point (argv[0] is the subcommand name). */
+typedef struct cs_cli_command {
+    const char *name;
+    const char *summary;
+    int (*run)(int argc, char **argv);
+} cs_cli_command;
+
+static const cs_cli_command cs_commands[] = {
+    {"solve", "solve a rod scenario for its equilibrium (cshell.scenario/1 -> cshell.result/1)",
+     cs_cmd_solve},
+};
+
+#define CS_NCOMMANDS (sizeof cs_commands / sizeof cs_commands[0])
+
+static void cs_print_help(FILE *out)
+{
+    fprintf(out, "usage: cshell <command> [options]\n"
+                 "       cshell <command> --help\n"
+                 "       cshell --help | --version\n\n"
+                 "Simulation, design and fabrication of C-shells (deployable gridshells of\n"
+                 "elastic rods).\n\ncommands:\n");
+    for (size_t k = 0; k < CS_NCOMMANDS; ++k)
+        fprintf(out, "  %-8s %s\n", cs_commands[k].name, cs_commands[k].summary);
+    fprintf(out,
+            "\nexit codes:\n"
+            "  0  success\n"
+            "  1  solved, but an equilibrium is not stable (outputs written, warning printed)\n"
+            "  2  usage error (unknown command or option, bad option value)\n"
+            "  3  invalid input file (syntax, structure or values)\n"
+            "  4  a file could not be read or written\n"
+            "  5  the solver did not converge (outputs written, with the status)\n"
+            "  6  internal error (out of memory, numerical breakdown, library failure)\n\n"
+            "Errors are one line on stderr: cshell: <file>: <field>: <problem>\n");
+}
 
 int main(int argc, char **argv)
 {
-    if (argc > 1 && strcmp(argv[1], "--version") == 0) {
-        printf("cshell %s\n", cs_version());
-        return 0;
+    if (argc < 2) {
+        cs_cli_error("missing command: usage: cshell <command> [options] (see 'cshell --help')");
+        return CS_EXIT_USAGE;
     }
-    fprintf(stderr, "usage: cshell <command> [options]\n");
-    return 2;
+    const char *cmd = argv[1];
+    if (strcmp(cmd, "--version") == 0) {
+        printf("cshell %s\n", cs_version());
+        return CS_EXIT_OK;
+    }
+    if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0) {
+        cs_print_help(stdout);
+        return CS_EXIT_OK;
+    }
+    for (size_t k = 0; k < CS_NCOMMANDS; ++k)
+        if (strcmp(cmd, cs_commands[k].name) == 0) return cs_commands[k].run(argc - 1, argv + 1);
+    if (cmd[0] == '-')
+        cs_cli_error("unknown option '%s' (see 'cshell --help')", cmd);
+    else
+        cs_cli_error("unknown command '%s' (see 'cshell --help')", cmd);
+    return CS_EXIT_USAGE;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Shared helpers (commands.h) */
+
+int cs_cli_exit_code(cs_status st)
+{
+    switch (st) {
+    case CS_OK: return CS_EXIT_OK;
+    case CS_NOT_CONVERGED:
+    case CS_STALLED:
+    case CS_NOT_POSDEF: return CS_EXIT_NOT_CONVERGED;
+    case CS_ERR_INVALID:
+    case CS_ERR_PARSE: return CS_EXIT_INPUT;
+    case CS_ERR_IO: return CS_EXIT_IO;
+    case CS_ERR_NOMEM:
+    case CS_ERR_NUMERIC:
+    case CS_ERR_BACKEND: return CS_EXIT_INTERNAL;
+    }
+    return CS_EXIT_INTERNAL;
+}
+
+static void cs_cli_verror(const char *fmt, va_list ap)
+{
+    fputs("cshell: ", stderr);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+}
+
+void cs_cli_error(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    cs_cli_verror(fmt, ap);
+    va_end(ap);
+}
+
+int cs_cli_usage_error(const char *cmd, const char *fmt, ...)
+{
+    char msg[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    cs_cli_error("%s: %s (see 'cshell %s --help')", cmd, msg, cmd);
+    return CS_EXIT_USAGE;
+}
+
+bool cs_cli_int(const char *cmd, const char *option, const char *arg, long lo, long hi, int *out)
+{
+    char *end = NULL;
+    errno = 0;
+    long v = strtol(arg, &end, 10);
+    if (end == arg || *end != '\0' || errno == ERANGE || v < lo || v > hi) {
+        cs_cli_usage_error(cmd, "option '--%s': '%s' is not an integer in [%ld, %ld]", option, arg,
+                           lo, hi);
+        return false;
+    }
+    *out = (int)v;
+    return true;
+}
+
+bool cs_cli_positive(const char *cmd, const char *option, const char *arg, double *out)
+{
+    char *end = NULL;
+    errno = 0;
+    double v = strtod(arg, &end);
+    if (end == arg || *end != '\0' || errno == ERANGE || !isfinite(v) || !(v > 0)) {
+        cs_cli_usage_error(cmd, "option '--%s': '%s' is not a positive number", option, arg);
+        return false;
+    }
+    *out = v;
+    return true;
+}
+
+void cs_cli_args_init(cs_cli_args *a, const char *cmd, int argc, char **argv)
+{
+    a->cmd = cmd;
+    a->argc = argc;
+    a->argv = argv;
+    a->next = 1;
+    a->only_positional = false;
+}
+
+/* Option of opts named by arg ("--name[=value]" or "-c"), or -1; *eq points after '='. */
+static int cs_cli_match(const char *arg, const cs_cli_option *opts, const char **eq)
+{
+    *eq = NULL;
+    if (arg[1] != '-') {
+        for (int k = 0; opts[k].name; ++k)
+            if (opts[k].short_name && arg[1] == opts[k].short_name && arg[2] == '\0') return k;
+        return -1;
+    }
+    const char *name = arg + 2, *sep = strchr(name, '=');
+    size_t len = sep ? (size_t)(sep - name) : strlen(name);
+    for (int k = 0; opts[k].name; ++k)
+        if (strlen(opts[k].name) == len && strncmp(opts[k].name, name, len) == 0) {
+            *eq = sep ? sep + 1 : NULL;
+            return k;
+        }
+    return -1;
+}
+
+int cs_cli_next(cs_cli_args *a, const cs_cli_option *opts, const char **value)
+{
+    *value = NULL;
+    if (a->next >= a->argc) return CS_CLI_END;
+    const char *arg = a->argv[a->next++];
+    if (!a->only_positional && strcmp(arg, "--") == 0) {
+        a->only_positional = true;
+        return cs_cli_next(a, opts, value);
+    }
+    if (a->only_positional || arg[0] != '-' || arg[1] == '\0') {
+        *value = arg;
+        return CS_CLI_POSITIONAL;
+    }
+    const char *eq = NULL;
+    int k = cs_cli_match(arg, opts, &eq);
+    if (k < 0) {
+        cs_cli_usage_error(a->cmd, "unknown option '%s'", arg);
+        return CS_CLI_BAD;
+    }
+    if (!opts[k].has_value && eq) {
+        cs_cli_usage_error(a->cmd, "option '--%s' takes no value", opts[k].name);
+        return CS_CLI_BAD;
+    }
+    if (opts[k].has_value && !eq) {
+        if (a->next >= a->argc) {
+            cs_cli_usage_error(a->cmd, "option '%s' needs a value", arg);
+            return CS_CLI_BAD;
+        }
+        eq = a->argv[a->next++];
+    }
+    *value = eq;
+    return k;
 }

@@ -4,8 +4,11 @@
 #define CSHELL_H
 
 #include "cshell/base.h"
+#include "cshell/io.h"
 #include "cshell/newton.h"
+#include "cshell/render.h"
 #include "cshell/rod.h"
+#include "cshell/scenario.h"
 #include "cshell/section.h"
 #include "cshell/sparse.h"
 

@@ -1,0 +1,61 @@
+/* The cshell tool's subcommands and the helpers they share (exit codes, error lines,
+ * strict option values). Only the public API is used (cshell/cshell.h). */
+#ifndef CS_CLI_COMMANDS_H
+#define CS_CLI_COMMANDS_H
+
+#include <stdbool.h>
+
+#include "cshell/cshell.h"
+
+/* Exit codes of every subcommand (documented in docs/cli.md and `cshell --help`). */
+enum {
+    CS_EXIT_OK = 0,            /* success */
+    CS_EXIT_UNSTABLE = 1,      /* solved, but an equilibrium is not stable (outputs written) */
+    CS_EXIT_USAGE = 2,         /* bad command line */
+    CS_EXIT_INPUT = 3,         /* invalid input file (syntax, structure, values) */
+    CS_EXIT_IO = 4,            /* a file could not be read or written */
+    CS_EXIT_NOT_CONVERGED = 5, /* the solver did not converge (outputs written, with status) */
+    CS_EXIT_INTERNAL = 6       /* out of memory, numerical breakdown, backend failure */
+};
+
+/* Exit code for a fatal library status (negative cs_status). */
+int cs_cli_exit_code(cs_status st);
+/* Print one line "cshell: <message>" to stderr. */
+void cs_cli_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+/* Report a usage error for command cmd ("cshell: cmd: ... (see 'cshell cmd --help')"); returns
+ * CS_EXIT_USAGE. */
+int cs_cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* Whole-argument integer in [lo, hi]; false (message printed) otherwise. */
+bool cs_cli_int(const char *cmd, const char *option, const char *arg, long lo, long hi, int *out);
+/* Whole-argument finite number > 0; false (message printed) otherwise. */
+bool cs_cli_positive(const char *cmd, const char *option, const char *arg, double *out);
+/* One option of a subcommand: "--name", optional "-c", with or without a value. */
+typedef struct cs_cli_option {
+    const char *name; /* long name without the dashes */
+    char short_name;  /* single letter, or 0 */
+    bool has_value;   /* takes "--name VALUE", "--name=VALUE" or "-c VALUE" */
+} cs_cli_option;
+
+/* Walk over a subcommand's arguments (argv[0] is the subcommand's name). */
+typedef struct cs_cli_args {
+    const char *cmd; /* subcommand name, for messages */
+    int argc;
+    char **argv;
+    int next;             /* index of the next argument */
+    bool only_positional; /* after "--" */
+} cs_cli_args;
+
+enum { CS_CLI_END = -1, CS_CLI_POSITIONAL = -2, CS_CLI_BAD = -3 };
+
+/* Start at argv[1]. */
+void cs_cli_args_init(cs_cli_args *a, const char *cmd, int argc, char **argv);
+/* Next item (opts ends with a NULL name): the index of the option found (its value in *value
+ * when it has one), CS_CLI_POSITIONAL (*value = the argument; "-" and everything after "--"
+ * are positional), CS_CLI_END, or CS_CLI_BAD after printing a usage error (unknown option,
+ * missing or unexpected value). */
+int cs_cli_next(cs_cli_args *a, const cs_cli_option *opts, const char **value);
+
+/* `cshell solve`: solve a rod scenario. */
+int cs_cmd_solve(int argc, char **argv);
+
+#endif

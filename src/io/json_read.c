@@ -1,0 +1,336 @@
+/* Strict JSON reading with path-named errors (see json_read.h). */
+#include "io/json_read.h"
+
+#include <inttypes.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+void cs_jr_init(cs_jr *r, const char *source, cs_error *err)
+{
+    r->source = source ? source : "(input)";
+    r->path[0] = '\0';
+    r->len = 0;
+    r->err = err;
+}
+
+json_t *cs_jr_parse(cs_jr *r, const char *text)
+{
+    json_error_t je;
+    /* duplicate keys would silently drop one of two values: reject them */
+    json_t *root = json_loads(text, JSON_REJECT_DUPLICATES, &je);
+    if (!root)
+        cs_error_set(r->err, CS_ERR_PARSE, "%s: line %d, column %d: %s", r->source, je.line,
+                     je.column, je.text);
+    return root;
+}
+
+static size_t cs_jr_append(cs_jr *r, const char *fmt, const char *key, size_t index)
+{
+    size_t mark = r->len;
+    size_t room = sizeof r->path - r->len;
+    int n = key ? snprintf(r->path + r->len, room, fmt, key)
+                : snprintf(r->path + r->len, room, fmt, index);
+    if (n > 0) r->len = (size_t)n < room ? r->len + (size_t)n : sizeof r->path - 1;
+    return mark;
+}
+
+size_t cs_jr_push_key(cs_jr *r, const char *key)
+{
+    return cs_jr_append(r, r->len ? ".%s" : "%s", key, 0);
+}
+
+size_t cs_jr_push_index(cs_jr *r, size_t i) { return cs_jr_append(r, "[%zu]", NULL, i); }
+
+void cs_jr_pop(cs_jr *r, size_t mark)
+{
+    r->len = mark;
+    r->path[mark] = '\0';
+}
+
+static cs_status cs_jr_vfail(cs_jr *r, cs_status st, const char *fmt, va_list ap)
+{
+    char msg[CS_ERROR_MSG_LEN];
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    if (r->len) return cs_error_set(r->err, st, "%s: %s: %s", r->source, r->path, msg);
+    return cs_error_set(r->err, st, "%s: %s", r->source, msg);
+}
+
+cs_status cs_jr_fail(cs_jr *r, cs_status st, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    cs_status out = cs_jr_vfail(r, st, fmt, ap);
+    va_end(ap);
+    return out;
+}
+
+cs_status cs_jr_fail_key(cs_jr *r, const char *key, cs_status st, const char *fmt, ...)
+{
+    size_t mark = cs_jr_push_key(r, key);
+    va_list ap;
+    va_start(ap, fmt);
+    cs_status out = cs_jr_vfail(r, st, fmt, ap);
+    va_end(ap);
+    cs_jr_pop(r, mark);
+    return out;
+}
+
+const char *cs_jr_type_name(const json_t *v)
+{
+    switch (json_typeof(v)) {
+    case JSON_OBJECT: return "an object";
+    case JSON_ARRAY: return "an array";
+    case JSON_STRING: return "a string";
+    case JSON_INTEGER:
+    case JSON_REAL: return "a number";
+    case JSON_TRUE:
+    case JSON_FALSE: return "a boolean";
+    case JSON_NULL: return "null";
+    }
+    return "an unknown value";
+}
+
+static cs_status cs_jr_expect(cs_jr *r, const json_t *v, bool ok, const char *what)
+{
+    if (ok) return CS_OK;
+    return cs_jr_fail(r, CS_ERR_PARSE, "expected %s, got %s", what, cs_jr_type_name(v));
+}
+
+/* Edit distance of two short keys, for "did you mean" hints on typos. */
+static size_t cs_jr_distance(const char *a, const char *b)
+{
+    size_t na = strlen(a), nb = strlen(b);
+    if (na > 63 || nb > 63) return SIZE_MAX;
+    size_t row[64];
+    for (size_t j = 0; j <= nb; ++j) row[j] = j;
+    for (size_t i = 1; i <= na; ++i) {
+        size_t diag = row[0];
+        row[0] = i;
+        for (size_t j = 1; j <= nb; ++j) {
+            size_t up = row[j];
+            size_t best = diag + (a[i - 1] != b[j - 1]);
+            if (up + 1 < best) best = up + 1;
+            if (row[j - 1] + 1 < best) best = row[j - 1] + 1;
+            row[j] = best;
+            diag = up;
+        }
+    }
+    return row[nb];
+}
+
+static cs_status cs_jr_unknown_key(cs_jr *r, const char *key, const char *const *allowed)
+{
+    const char *near = NULL;
+    size_t best = 3; /* at most two edits count as a typo */
+    char list[256] = "";
+    size_t used = 0;
+    for (const char *const *a = allowed; *a; ++a) {
+        size_t d = cs_jr_distance(key, *a);
+        if (d < best) {
+            best = d;
+            near = *a;
+        }
+        int n = snprintf(list + used, sizeof list - used, "%s%s", a == allowed ? "" : ", ", *a);
+        if (n > 0 && (size_t)n < sizeof list - used) used += (size_t)n;
+    }
+    if (near) return cs_jr_fail_key(r, key, CS_ERR_PARSE, "unknown key (did you mean '%s'?)", near);
+    return cs_jr_fail_key(r, key, CS_ERR_PARSE, "unknown key (allowed: %s)", list);
+}
+
+cs_status cs_jr_check_object(cs_jr *r, const json_t *obj, const char *const *allowed)
+{
+    cs_status st = cs_jr_expect(r, obj, json_is_object(obj), "an object");
+    if (st != CS_OK || !allowed) return st;
+    const char *key;
+    json_t *value;
+    json_object_foreach ((json_t *)obj, key, value) {
+        const char *const *a = allowed;
+        while (*a && strcmp(*a, key) != 0) ++a;
+        if (!*a) return cs_jr_unknown_key(r, key, allowed);
+    }
+    return CS_OK;
+}
+
+cs_status cs_jr_as_number(cs_jr *r, const json_t *v, double *out)
+{
+    cs_status st = cs_jr_expect(r, v, json_is_number(v), "a number");
+    if (st != CS_OK) return st;
+    double x = json_number_value(v);
+    /* JSON cannot spell NaN or Inf, but huge literals overflow to Inf */
+    if (!isfinite(x)) return cs_jr_fail(r, CS_ERR_INVALID, "must be a finite number");
+    *out = x;
+    return CS_OK;
+}
+
+cs_status cs_jr_as_vector(cs_jr *r, const json_t *v, int n, double *out)
+{
+    cs_status st = cs_jr_expect(r, v, json_is_array(v), "an array");
+    if (st != CS_OK) return st;
+    if (json_array_size(v) != (size_t)n)
+        return cs_jr_fail(r, CS_ERR_INVALID, "expected %d numbers, got %zu", n, json_array_size(v));
+    for (int i = 0; i < n && st == CS_OK; ++i) {
+        size_t mark = cs_jr_push_index(r, (size_t)i);
+        st = cs_jr_as_number(r, json_array_get(v, (size_t)i), &out[i]);
+        cs_jr_pop(r, mark);
+    }
+    return st;
+}
+
+cs_status cs_jr_as_points(cs_jr *r, const json_t *v, int dim, int64_t min_count, double **out,
+                          int64_t *count)
+{
+    *out = NULL;
+    cs_status st = cs_jr_expect(r, v, json_is_array(v), "an array");
+    if (st != CS_OK) return st;
+    int64_t n = (int64_t)json_array_size(v);
+    if (n < min_count)
+        return cs_jr_fail(r, CS_ERR_INVALID, "needs at least %" PRId64 " points, got %" PRId64,
+                          min_count, n);
+    double *p = malloc((size_t)(n > 0 ? n : 1) * (size_t)dim * sizeof *p);
+    if (!p) return cs_jr_fail(r, CS_ERR_NOMEM, "out of memory");
+    for (int64_t i = 0; i < n && st == CS_OK; ++i) {
+        size_t mark = cs_jr_push_index(r, (size_t)i);
+        st = cs_jr_as_vector(r, json_array_get(v, (size_t)i), dim, p + i * dim);
+        cs_jr_pop(r, mark);
+    }
+    if (st != CS_OK) {
+        free(p);
+        return st;
+    }
+    *out = p;
+    *count = n;
+    return CS_OK;
+}
+
+/* A check applied to a value found under a key (with the key pushed on the path). */
+typedef cs_status (*cs_jr_check_fn)(cs_jr *r, const json_t *v, void *out, const void *arg);
+
+static cs_status cs_jr_key(cs_jr *r, const json_t *obj, const char *key, bool required,
+                           cs_jr_check_fn check, void *out, const void *arg)
+{
+    const json_t *v = json_object_get(obj, key);
+    if (!v) {
+        if (!required) return CS_OK;
+        return cs_jr_fail_key(r, key, CS_ERR_PARSE, "required field is missing");
+    }
+    size_t mark = cs_jr_push_key(r, key);
+    cs_status st = check(r, v, out, arg);
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+static cs_status cs_jr_check_object_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+{
+    (void)arg;
+    cs_status st = cs_jr_expect(r, v, json_is_object(v), "an object");
+    if (st == CS_OK) *(const json_t **)out = v;
+    return st;
+}
+
+static cs_status cs_jr_check_array_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+{
+    (void)arg;
+    cs_status st = cs_jr_expect(r, v, json_is_array(v), "an array");
+    if (st == CS_OK) *(const json_t **)out = v;
+    return st;
+}
+
+static cs_status cs_jr_check_string_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+{
+    (void)arg;
+    cs_status st = cs_jr_expect(r, v, json_is_string(v), "a string");
+    if (st == CS_OK) *(const char **)out = json_string_value(v);
+    return st;
+}
+
+static cs_status cs_jr_check_number_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+{
+    (void)arg;
+    return cs_jr_as_number(r, v, out);
+}
+
+static cs_status cs_jr_check_positive_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+{
+    (void)arg;
+    double x = 0;
+    cs_status st = cs_jr_as_number(r, v, &x);
+    if (st != CS_OK) return st;
+    if (!(x > 0)) return cs_jr_fail(r, CS_ERR_INVALID, "must be > 0, got %g", x);
+    *(double *)out = x;
+    return CS_OK;
+}
+
+static cs_status cs_jr_check_integer_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+{
+    const int64_t *range = arg;
+    cs_status st = cs_jr_expect(r, v, json_is_integer(v), "an integer");
+    if (st != CS_OK) return st;
+    int64_t x = (int64_t)json_integer_value(v);
+    if (x < range[0] || x > range[1])
+        return cs_jr_fail(r, CS_ERR_INVALID, "%" PRId64 " is outside [%" PRId64 ", %" PRId64 "]", x,
+                          range[0], range[1]);
+    *(int64_t *)out = x;
+    return CS_OK;
+}
+
+static cs_status cs_jr_check_bool_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+{
+    (void)arg;
+    cs_status st = cs_jr_expect(r, v, json_is_boolean(v), "a boolean");
+    if (st == CS_OK) *(bool *)out = json_is_true(v);
+    return st;
+}
+
+static cs_status cs_jr_check_vector_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+{
+    return cs_jr_as_vector(r, v, *(const int *)arg, out);
+}
+
+cs_status cs_jr_object(cs_jr *r, const json_t *obj, const char *key, bool required,
+                       const json_t **out)
+{
+    return cs_jr_key(r, obj, key, required, cs_jr_check_object_value, out, NULL);
+}
+
+cs_status cs_jr_array(cs_jr *r, const json_t *obj, const char *key, bool required,
+                      const json_t **out)
+{
+    return cs_jr_key(r, obj, key, required, cs_jr_check_array_value, out, NULL);
+}
+
+cs_status cs_jr_string(cs_jr *r, const json_t *obj, const char *key, bool required,
+                       const char **out)
+{
+    return cs_jr_key(r, obj, key, required, cs_jr_check_string_value, out, NULL);
+}
+
+cs_status cs_jr_number(cs_jr *r, const json_t *obj, const char *key, bool required, double *out)
+{
+    return cs_jr_key(r, obj, key, required, cs_jr_check_number_value, out, NULL);
+}
+
+cs_status cs_jr_positive(cs_jr *r, const json_t *obj, const char *key, bool required, double *out)
+{
+    return cs_jr_key(r, obj, key, required, cs_jr_check_positive_value, out, NULL);
+}
+
+cs_status cs_jr_integer(cs_jr *r, const json_t *obj, const char *key, bool required, int64_t lo,
+                        int64_t hi, int64_t *out)
+{
+    const int64_t range[2] = {lo, hi};
+    return cs_jr_key(r, obj, key, required, cs_jr_check_integer_value, out, range);
+}
+
+cs_status cs_jr_bool(cs_jr *r, const json_t *obj, const char *key, bool required, bool *out)
+{
+    return cs_jr_key(r, obj, key, required, cs_jr_check_bool_value, out, NULL);
+}
+
+cs_status cs_jr_vector(cs_jr *r, const json_t *obj, const char *key, bool required, int n,
+                       double *out)
+{
+    return cs_jr_key(r, obj, key, required, cs_jr_check_vector_value, out, &n);
+}

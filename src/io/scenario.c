@@ -1,0 +1,870 @@
+/* Loading and validation of "cshell.scenario/1" files (see include/cshell/scenario.h and
+ * docs/formats.md). Reading goes top-down in file order; every check reports the JSON
+ * path of the offending field. The rods, their problems and initial states are built
+ * here too, so that loading catches every input error before any solving starts. */
+#include <inttypes.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/io.h"
+#include "io/json_read.h"
+#include "io/scenario_internal.h"
+
+#define CS_SCENARIO_FORMAT "cshell.scenario/1"
+#define CS_DEG (3.14159265358979323846 / 180.0)
+/* Generator limit: far beyond any useful rod, but stops typos like 1e9. */
+#define CS_MAX_EDGES 1000000
+
+static char *cs_scn_strdup(const char *s)
+{
+    size_t n = strlen(s) + 1;
+    char *d = malloc(n);
+    if (d) memcpy(d, s, n);
+    return d;
+}
+
+static cs_status cs_scn_nomem(cs_jr *r) { return cs_jr_fail(r, CS_ERR_NOMEM, "out of memory"); }
+
+/* "a, b or c" for messages listing the accepted words. */
+static void cs_scn_join(const char *const *words, char *out, size_t size)
+{
+    size_t used = 0;
+    out[0] = '\0';
+    for (const char *const *w = words; *w && used < size; ++w) {
+        const char *sep = w == words ? "" : w[1] ? ", " : " or ";
+        int n = snprintf(out + used, size - used, "%s'%s'", sep, *w);
+        if (n > 0) used += (size_t)n;
+    }
+}
+
+/* Index of word in the NULL-terminated list, or -1. */
+static int cs_scn_word(const char *const *words, const char *word)
+{
+    for (int k = 0; words[k]; ++k)
+        if (strcmp(words[k], word) == 0) return k;
+    return -1;
+}
+
+/* A string field that must be one of words; *out gets its index. */
+static cs_status cs_scn_read_word(cs_jr *r, const json_t *obj, const char *key,
+                                  const char *const *words, int *out)
+{
+    const char *s = NULL;
+    cs_status st = cs_jr_string(r, obj, key, true, &s);
+    if (st != CS_OK) return st;
+    *out = cs_scn_word(words, s);
+    if (*out >= 0) return CS_OK;
+    char list[160];
+    cs_scn_join(words, list, sizeof list);
+    return cs_jr_fail_key(r, key, CS_ERR_INVALID, "'%s' is not one of %s", s, list);
+}
+
+/* Position of name among n records of the given size whose first member is `char *name`. */
+static int64_t cs_scn_find_name(const void *records, size_t size, int64_t n, const char *name)
+{
+    for (int64_t i = 0; i < n; ++i) {
+        const char *const *rec = (const void *)((const char *)records + (size_t)i * size);
+        if (strcmp(*rec, name) == 0) return i;
+    }
+    return -1;
+}
+
+/* A field naming one of the records (materials or sections); *out gets the index. */
+static cs_status cs_scn_read_ref(cs_jr *r, const json_t *v, const void *records, size_t size,
+                                 int64_t n, const char *what, int64_t *out)
+{
+    if (!json_is_string(v))
+        return cs_jr_fail(r, CS_ERR_PARSE, "expected a string (a %s name), got %s", what,
+                          cs_jr_type_name(v));
+    *out = cs_scn_find_name(records, size, n, json_string_value(v));
+    if (*out >= 0) return CS_OK;
+    char list[200] = "";
+    size_t used = 0;
+    for (int64_t i = 0; i < n && used < sizeof list; ++i) {
+        const char *const *rec = (const void *)((const char *)records + (size_t)i * size);
+        int k = snprintf(list + used, sizeof list - used, "%s%s", i ? ", " : "", *rec);
+        if (k > 0) used += (size_t)k;
+    }
+    return cs_jr_fail(r, CS_ERR_INVALID, "unknown %s '%s' (defined: %s)", what,
+                      json_string_value(v), list);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Solver options, materials, sections */
+
+/* Reader of one named entry (material or section) into the record rec. */
+typedef cs_status (*cs_scn_entry_fn)(cs_jr *r, const char *name, const json_t *v, void *rec);
+
+static cs_status cs_scn_read_solver(cs_jr *r, const json_t *root, cs_newton_def *nd)
+{
+    static const char *const keys[] = {"max_iterations", "tolerance", "abs_tolerance", "verbose",
+                                       NULL};
+    *nd = cs_newton_def_default();
+    const json_t *v = NULL;
+    cs_status st = cs_jr_object(r, root, "solver", false, &v);
+    if (st != CS_OK || !v) return st;
+    size_t mark = cs_jr_push_key(r, "solver");
+    int64_t iters = nd->max_iter;
+    st = cs_jr_check_object(r, v, keys);
+    if (st == CS_OK) st = cs_jr_integer(r, v, "max_iterations", false, 1, 1000000, &iters);
+    if (st == CS_OK) st = cs_jr_positive(r, v, "tolerance", false, &nd->gtol_rel);
+    if (st == CS_OK) st = cs_jr_positive(r, v, "abs_tolerance", false, &nd->gtol_abs);
+    if (st == CS_OK) st = cs_jr_bool(r, v, "verbose", false, &nd->verbose);
+    nd->max_iter = (int)iters;
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* Shear modulus from exactly one of G and nu (G = E / (2 (1 + nu)), nu in (-1, 1/2)). */
+static cs_status cs_scn_read_shear(cs_jr *r, const json_t *v, cs_scn_material *m)
+{
+    bool has_nu = json_object_get(v, "nu") != NULL, has_g = json_object_get(v, "G") != NULL;
+    if (has_nu == has_g)
+        return cs_jr_fail(r, CS_ERR_PARSE,
+                          "give exactly one of 'nu' (Poisson's ratio) and 'G' "
+                          "(shear modulus)");
+    if (has_g) return cs_jr_positive(r, v, "G", true, &m->G);
+    double nu = 0;
+    cs_status st = cs_jr_number(r, v, "nu", true, &nu);
+    if (st != CS_OK) return st;
+    if (!(nu > -1 && nu < 0.5))
+        return cs_jr_fail_key(r, "nu", CS_ERR_INVALID, "%g is outside (-1, 0.5)", nu);
+    m->G = m->E / (2 * (1 + nu));
+    return CS_OK;
+}
+
+static cs_status cs_scn_read_material(cs_jr *r, const char *name, const json_t *v, void *rec)
+{
+    cs_scn_material *m = rec;
+    static const char *const keys[] = {"E", "nu", "G", "density", NULL};
+    m->name = cs_scn_strdup(name);
+    if (!m->name) return cs_scn_nomem(r);
+    cs_status st = cs_jr_check_object(r, v, keys);
+    if (st == CS_OK) st = cs_jr_positive(r, v, "E", true, &m->E);
+    if (st == CS_OK) st = cs_scn_read_shear(r, v, m);
+    if (st == CS_OK) st = cs_jr_positive(r, v, "density", false, &m->density);
+    return st;
+}
+
+/* The section types of the file and the keys each accepts. */
+typedef struct cs_scn_section_type {
+    const char *name;
+    cs_section_kind kind;
+    const char *const *keys;
+} cs_scn_section_type;
+
+static const char *const cs_box_keys[] = {"type", "width", "height", "mesh_size", NULL};
+static const char *const cs_l_keys[] = {"type", "width", "height", "thickness", "mesh_size", NULL};
+static const char *const cs_polygon_keys[] = {"type", "points", "mesh_size", NULL};
+static const char *const cs_section_type_names[] = {"rectangle", "ellipse", "L", "polygon", NULL};
+static const cs_scn_section_type cs_section_types[] = {
+    {"rectangle", CS_SECTION_RECTANGLE, cs_box_keys},
+    {"ellipse", CS_SECTION_ELLIPSE, cs_box_keys},
+    {"L", CS_SECTION_L, cs_l_keys},
+    {"polygon", CS_SECTION_POLYGON, cs_polygon_keys},
+};
+
+/* Fill a section definition from the fields of its type; polygon points go to *poly. */
+static cs_status cs_scn_read_section_def(cs_jr *r, const json_t *v, cs_section_def *def,
+                                         double **poly)
+{
+    int type = 0;
+    cs_status st = cs_jr_check_object(r, v, NULL);
+    if (st == CS_OK) st = cs_scn_read_word(r, v, "type", cs_section_type_names, &type);
+    if (st != CS_OK) return st;
+    const cs_scn_section_type *t = &cs_section_types[type];
+    def->kind = t->kind;
+    st = cs_jr_check_object(r, v, t->keys);
+    if (st == CS_OK && t->kind != CS_SECTION_POLYGON) {
+        st = cs_jr_positive(r, v, "width", true, &def->width);
+        if (st == CS_OK) st = cs_jr_positive(r, v, "height", true, &def->height);
+    }
+    if (st == CS_OK && t->kind == CS_SECTION_L)
+        st = cs_jr_positive(r, v, "thickness", true, &def->thickness);
+    if (st == CS_OK && t->kind == CS_SECTION_POLYGON) {
+        const json_t *pts = NULL;
+        int64_t n = 0;
+        st = cs_jr_array(r, v, "points", true, &pts);
+        size_t mark = cs_jr_push_key(r, "points");
+        if (st == CS_OK) st = cs_jr_as_points(r, pts, 2, 3, poly, &n);
+        cs_jr_pop(r, mark);
+        def->polygon = *poly;
+        def->polygon_count = (int)n;
+    }
+    if (st == CS_OK) st = cs_jr_positive(r, v, "mesh_size", false, &def->mesh_size);
+    return st;
+}
+
+static cs_status cs_scn_read_section(cs_jr *r, const char *name, const json_t *v, void *rec)
+{
+    cs_scn_section *sec = rec;
+    sec->name = cs_scn_strdup(name);
+    if (!sec->name) return cs_scn_nomem(r);
+    cs_section_def def = cs_section_def_default();
+    double *poly = NULL;
+    cs_status st = cs_scn_read_section_def(r, v, &def, &poly);
+    if (st == CS_OK) {
+        cs_error e;
+        cs_error_clear(&e);
+        sec->section = cs_section_create(&def, &e);
+        if (!sec->section)
+            st = cs_jr_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
+    }
+    free(poly);
+    return st;
+}
+
+/* Read a non-empty object of named records with one reader per entry (records of the given
+ * size, whose first member is `char *name`, allocated into *out). */
+
+static cs_status cs_scn_read_named(cs_jr *r, const json_t *root, const char *key, size_t size,
+                                   cs_scn_entry_fn read, void **out, int64_t *count)
+{
+    const json_t *obj = NULL;
+    cs_status st = cs_jr_object(r, root, key, true, &obj);
+    if (st != CS_OK) return st;
+    size_t n = json_object_size(obj);
+    if (n == 0) return cs_jr_fail_key(r, key, CS_ERR_INVALID, "must define at least one entry");
+    char *recs = calloc(n, size);
+    if (!recs) return cs_scn_nomem(r);
+    *out = recs;
+    *count = 0;
+    size_t mark = cs_jr_push_key(r, key);
+    const char *name;
+    json_t *v;
+    json_object_foreach ((json_t *)obj, name, v) {
+        size_t inner = cs_jr_push_key(r, name);
+        st = read(r, name, v, recs + (size_t)*count * size);
+        ++*count; /* counted even on failure, so destroy frees what was allocated */
+        cs_jr_pop(r, inner);
+        if (st != CS_OK) break;
+    }
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Rod shape: explicit points or a generator */
+
+static cs_status cs_scn_alloc_points(cs_jr *r, int64_t nv, double **out)
+{
+    *out = malloc(sizeof(double) * 3 * (size_t)nv);
+    return *out ? CS_OK : cs_scn_nomem(r);
+}
+
+/* {"line": {"from": [x,y,z], "to": [x,y,z], "edges": N}}: N equal edges. */
+static cs_status cs_scn_read_line(cs_jr *r, const json_t *v, double **pts, int64_t *nv)
+{
+    static const char *const keys[] = {"from", "to", "edges", NULL};
+    double a[3], b[3];
+    int64_t ne = 0;
+    cs_status st = cs_jr_check_object(r, v, keys);
+    if (st == CS_OK) st = cs_jr_vector(r, v, "from", true, 3, a);
+    if (st == CS_OK) st = cs_jr_vector(r, v, "to", true, 3, b);
+    if (st == CS_OK) st = cs_jr_integer(r, v, "edges", true, 1, CS_MAX_EDGES, &ne);
+    if (st == CS_OK) st = cs_scn_alloc_points(r, ne + 1, pts);
+    if (st != CS_OK) return st;
+    for (int64_t k = 0; k <= ne; ++k)
+        for (int c = 0; c < 3; ++c)
+            (*pts)[3 * k + c] = a[c] + (b[c] - a[c]) * (double)k / (double)ne;
+    *nv = ne + 1;
+    return CS_OK;
+}
+
+/* {"arc": {"center", "radius", "start_deg", "end_deg", "edges"}}: a circular arc in the plane
+ * z = center[2], angles from +x towards +y. */
+static cs_status cs_scn_read_arc(cs_jr *r, const json_t *v, double **pts, int64_t *nv)
+{
+    static const char *const keys[] = {"center", "radius", "start_deg", "end_deg", "edges", NULL};
+    double c[3], radius = 0, a0 = 0, a1 = 0;
+    int64_t ne = 0;
+    cs_status st = cs_jr_check_object(r, v, keys);
+    if (st == CS_OK) st = cs_jr_vector(r, v, "center", true, 3, c);
+    if (st == CS_OK) st = cs_jr_positive(r, v, "radius", true, &radius);
+    if (st == CS_OK) st = cs_jr_number(r, v, "start_deg", true, &a0);
+    if (st == CS_OK) st = cs_jr_number(r, v, "end_deg", true, &a1);
+    if (st == CS_OK && !(fabs(a1 - a0) > 0 && fabs(a1 - a0) <= 360))
+        st = cs_jr_fail_key(r, "end_deg", CS_ERR_INVALID,
+                            "the arc must span more than 0 and at most 360 degrees");
+    if (st == CS_OK) st = cs_jr_integer(r, v, "edges", true, 1, CS_MAX_EDGES, &ne);
+    if (st == CS_OK) st = cs_scn_alloc_points(r, ne + 1, pts);
+    if (st != CS_OK) return st;
+    for (int64_t k = 0; k <= ne; ++k) {
+        double a = (a0 + (a1 - a0) * (double)k / (double)ne) * CS_DEG;
+        double *p = *pts + 3 * k;
+        p[0] = c[0] + radius * cos(a);
+        p[1] = c[1] + radius * sin(a);
+        p[2] = c[2];
+    }
+    *nv = ne + 1;
+    return CS_OK;
+}
+
+/* First zero-length edge of a polyline (relative to its total length), or -1. */
+static int64_t cs_scn_zero_edge(const double *p, int64_t nv)
+{
+    double total = 0;
+    for (int64_t j = 0; j + 1 < nv; ++j)
+        total += hypot(hypot(p[3 * j + 3] - p[3 * j], p[3 * j + 4] - p[3 * j + 1]),
+                       p[3 * j + 5] - p[3 * j + 2]);
+    for (int64_t j = 0; j + 1 < nv; ++j) {
+        double l = hypot(hypot(p[3 * j + 3] - p[3 * j], p[3 * j + 4] - p[3 * j + 1]),
+                         p[3 * j + 5] - p[3 * j + 2]);
+        if (!(l > 1e-12 * total)) return j;
+    }
+    return -1;
+}
+
+static cs_status cs_scn_read_shape(cs_jr *r, const json_t *v, const char *rod, double **pts,
+                                   int64_t *nv)
+{
+    static const char *const shapes[] = {"points", "line", "arc", NULL};
+    int given = -1, count = 0;
+    for (int k = 0; shapes[k]; ++k)
+        if (json_object_get(v, shapes[k])) given = k, ++count;
+    if (count != 1)
+        return cs_jr_fail(r, CS_ERR_PARSE,
+                          "give exactly one of 'points', 'line' or 'arc' for "
+                          "the rest shape");
+    const json_t *g = json_object_get(v, shapes[given]);
+    size_t mark = cs_jr_push_key(r, shapes[given]);
+    cs_status st = given == 0   ? cs_jr_as_points(r, g, 3, 2, pts, nv)
+                   : given == 1 ? cs_scn_read_line(r, g, pts, nv)
+                                : cs_scn_read_arc(r, g, pts, nv);
+    int64_t j = st == CS_OK ? cs_scn_zero_edge(*pts, *nv) : -1;
+    if (j >= 0)
+        st = cs_jr_fail(r, CS_ERR_INVALID, "edge %" PRId64 " of rod '%s' has zero length", j, rod);
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Rod fields */
+
+static cs_status cs_scn_read_rod_sections(cs_jr *r, const cs_scenario *s, const json_t *v,
+                                          cs_scn_rod *rod, int64_t ne)
+{
+    const json_t *one = json_object_get(v, "section"), *per = json_object_get(v, "edge_sections");
+    if (!one == !per)
+        return cs_jr_fail(r, CS_ERR_PARSE, "give exactly one of 'section' and 'edge_sections'");
+    rod->edge_section = malloc(sizeof(int64_t) * (size_t)ne);
+    rod->section_name = malloc(sizeof(char *) * (size_t)ne);
+    if (!rod->edge_section || !rod->section_name) return cs_scn_nomem(r);
+    cs_status st = CS_OK;
+    size_t mark = cs_jr_push_key(r, one ? "section" : "edge_sections");
+    if (per && !json_is_array(per))
+        st = cs_jr_fail(r, CS_ERR_PARSE, "expected an array, got %s", cs_jr_type_name(per));
+    else if (per && json_array_size(per) != (size_t)ne)
+        st = cs_jr_fail(r, CS_ERR_INVALID, "expected %" PRId64 " names (one per edge), got %zu", ne,
+                        json_array_size(per));
+    for (int64_t j = 0; j < ne && st == CS_OK; ++j) {
+        size_t inner = per ? cs_jr_push_index(r, (size_t)j) : r->len;
+        st = cs_scn_read_ref(r, per ? json_array_get(per, (size_t)j) : one, s->sections,
+                             sizeof *s->sections, s->nsections, "section", &rod->edge_section[j]);
+        if (st == CS_OK) rod->section_name[j] = s->sections[rod->edge_section[j]].name;
+        cs_jr_pop(r, inner);
+    }
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* "rest_twist": one number for every interior vertex, or an array of nv - 2 (rad). */
+static cs_status cs_scn_read_rest_twist(cs_jr *r, const json_t *v, int64_t nv, double **out)
+{
+    const json_t *t = json_object_get(v, "rest_twist");
+    if (!t) return CS_OK;
+    size_t n = nv > 2 ? (size_t)(nv - 2) : 0;
+    *out = calloc(n ? n : 1, sizeof(double));
+    if (!*out) return cs_scn_nomem(r);
+    size_t mark = cs_jr_push_key(r, "rest_twist");
+    cs_status st;
+    if (json_is_array(t)) {
+        st = cs_jr_as_vector(r, t, (int)n, *out);
+    } else {
+        double m = 0;
+        st = cs_jr_as_number(r, t, &m);
+        for (size_t i = 0; i < n; ++i) (*out)[i] = m;
+    }
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* "initial": {"points": nv points, "theta": ne angles}, either optional; x holds the rest
+ * state on entry. */
+static cs_status cs_scn_read_initial(cs_jr *r, const json_t *v, const char *rod, int64_t nv,
+                                     double *x)
+{
+    static const char *const keys[] = {"points", "theta", NULL};
+    const json_t *init = NULL;
+    cs_status st = cs_jr_object(r, v, "initial", false, &init);
+    if (st != CS_OK || !init) return st;
+    size_t mark = cs_jr_push_key(r, "initial");
+    double *pts = NULL;
+    int64_t n = 0;
+    const json_t *p = json_object_get(init, "points");
+    st = cs_jr_check_object(r, init, keys);
+    if (st == CS_OK && p) {
+        size_t inner = cs_jr_push_key(r, "points");
+        st = cs_jr_as_points(r, p, 3, 0, &pts, &n);
+        if (st == CS_OK && n != nv)
+            st = cs_jr_fail(r, CS_ERR_INVALID,
+                            "expected %" PRId64 " points (one per vertex of rod "
+                            "'%s'), got %" PRId64,
+                            nv, rod, n);
+        int64_t j = st == CS_OK ? cs_scn_zero_edge(pts, nv) : -1;
+        if (j >= 0)
+            st = cs_jr_fail(r, CS_ERR_INVALID, "edge %" PRId64 " of rod '%s' has zero length", j,
+                            rod);
+        if (st == CS_OK) memcpy(x, pts, sizeof(double) * 3 * (size_t)nv);
+        cs_jr_pop(r, inner);
+    }
+    if (st == CS_OK && json_object_get(init, "theta")) {
+        size_t inner = cs_jr_push_key(r, "theta");
+        st = cs_jr_as_vector(r, json_object_get(init, "theta"), (int)(nv - 1), x + 3 * nv);
+        cs_jr_pop(r, inner);
+    }
+    free(pts);
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* "d2": direction of the material director d2 on the first edge (must not be parallel to it). */
+static cs_status cs_scn_read_d2(cs_jr *r, const json_t *v, const double *pts, double d2[3],
+                                bool *given)
+{
+    *given = json_object_get(v, "d2") != NULL;
+    if (!*given) return CS_OK;
+    cs_status st = cs_jr_vector(r, v, "d2", true, 3, d2);
+    if (st != CS_OK) return st;
+    double t[3] = {pts[3] - pts[0], pts[4] - pts[1], pts[5] - pts[2]};
+    double tt = t[0] * t[0] + t[1] * t[1] + t[2] * t[2],
+           dt = d2[0] * t[0] + d2[1] * t[1] + d2[2] * t[2];
+    double dd = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2];
+    if (!(dd - dt * dt / tt > 1e-12 * dd))
+        return cs_jr_fail_key(r, "d2", CS_ERR_INVALID,
+                              dd > 0 ? "is parallel to the first edge" : "must not be zero");
+    return CS_OK;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Supports and loads */
+
+/* Reader of one entry of a rod's list (support or load) into item. */
+typedef cs_status (*cs_scn_item_fn)(cs_jr *r, const json_t *v, const cs_scn_rod *rod, void *item);
+
+static const char *const cs_support_names[] = {"clamp", "pin", "displacement", "twist", NULL};
+static const char *const cs_clamp_keys[] = {"type", "end", NULL};
+static const char *const cs_pin_keys[] = {"type", "vertex", "components", NULL};
+static const char *const cs_displacement_keys[] = {"type", "vertex", "value", NULL};
+static const char *const cs_twist_keys[] = {"type", "end", "angle_deg", NULL};
+static const char *const *const cs_support_keys[] = {cs_clamp_keys, cs_pin_keys,
+                                                     cs_displacement_keys, cs_twist_keys};
+static const char *const cs_load_names[] = {"force", NULL};
+static const char *const cs_force_keys[] = {"type", "vertex", "value", NULL};
+static const char *const cs_end_names[] = {"start", "end", NULL};
+
+/* Check the object, read its "type" among names, then check its keys for that type. */
+static cs_status cs_scn_read_typed(cs_jr *r, const json_t *v, const char *const *names,
+                                   const char *const *const *keys, int *type)
+{
+    cs_status st = cs_jr_check_object(r, v, NULL);
+    if (st == CS_OK) st = cs_scn_read_word(r, v, "type", names, type);
+    if (st == CS_OK) st = cs_jr_check_object(r, v, keys[*type]);
+    return st;
+}
+
+static cs_status cs_scn_read_vertex(cs_jr *r, const json_t *v, const cs_scn_rod *rod,
+                                    int64_t *vertex)
+{
+    cs_status st = cs_jr_integer(r, v, "vertex", true, INT64_MIN, INT64_MAX, vertex);
+    if (st != CS_OK) return st;
+    if (*vertex >= 0 && *vertex < rod->view.nv) return CS_OK;
+    return cs_jr_fail_key(r, "vertex", CS_ERR_INVALID,
+                          "%" PRId64 " is out of range (rod '%s' has %" PRId64 " vertices)",
+                          *vertex, rod->name, rod->view.nv);
+}
+
+/* "components": a non-empty subset of "xyz", each letter at most once. */
+static cs_status cs_scn_read_components(cs_jr *r, const json_t *v, bool mask[3])
+{
+    const char *s = "xyz";
+    cs_status st = cs_jr_string(r, v, "components", false, &s);
+    if (st != CS_OK) return st;
+    mask[0] = mask[1] = mask[2] = false;
+    for (const char *c = s; *c; ++c) {
+        int k = *c - 'x';
+        if (k < 0 || k > 2 || mask[k])
+            return cs_jr_fail_key(r, "components", CS_ERR_INVALID,
+                                  "'%s' must be letters from \"xyz\", each at most once", s);
+        mask[k] = true;
+    }
+    if (!*s) return cs_jr_fail_key(r, "components", CS_ERR_INVALID, "must name at least one axis");
+    return CS_OK;
+}
+
+static cs_status cs_scn_read_support(cs_jr *r, const json_t *v, const cs_scn_rod *rod, void *item)
+{
+    cs_scenario_support *sup = item;
+    int type = 0;
+    cs_status st = cs_scn_read_typed(r, v, cs_support_names, cs_support_keys, &type);
+    if (st != CS_OK) return st;
+    sup->kind = (cs_scenario_support_kind)type;
+    sup->mask[0] = sup->mask[1] = sup->mask[2] = true;
+    switch (sup->kind) {
+    case CS_SUPPORT_CLAMP: return cs_scn_read_word(r, v, "end", cs_end_names, &sup->end);
+    case CS_SUPPORT_PIN:
+        st = cs_scn_read_vertex(r, v, rod, &sup->vertex);
+        return st == CS_OK ? cs_scn_read_components(r, v, sup->mask) : st;
+    case CS_SUPPORT_DISPLACEMENT:
+        st = cs_scn_read_vertex(r, v, rod, &sup->vertex);
+        return st == CS_OK ? cs_jr_vector(r, v, "value", true, 3, sup->value) : st;
+    case CS_SUPPORT_TWIST:
+        st = cs_scn_read_word(r, v, "end", cs_end_names, &sup->end);
+        if (st == CS_OK) st = cs_jr_number(r, v, "angle_deg", true, &sup->angle);
+        sup->angle *= CS_DEG;
+        return st;
+    }
+    return CS_OK;
+}
+
+static cs_status cs_scn_read_force(cs_jr *r, const json_t *v, const cs_scn_rod *rod, void *item)
+{
+    cs_scenario_force *f = item;
+    static const char *const *const keys[] = {cs_force_keys};
+    int type = 0;
+    cs_status st = cs_scn_read_typed(r, v, cs_load_names, keys, &type);
+    if (st == CS_OK) st = cs_scn_read_vertex(r, v, rod, &f->vertex);
+    if (st == CS_OK) st = cs_jr_vector(r, v, "value", true, 3, f->value);
+    return st;
+}
+
+/* An optional array of entries of the given size, each read by one reader. */
+
+static cs_status cs_scn_read_list(cs_jr *r, const json_t *v, const char *key, size_t size,
+                                  const cs_scn_rod *rod, cs_scn_item_fn read, void **out,
+                                  int64_t *count)
+{
+    const json_t *arr = NULL;
+    cs_status st = cs_jr_array(r, v, key, false, &arr);
+    if (st != CS_OK || !arr) return st;
+    size_t n = json_array_size(arr);
+    char *items = calloc(n ? n : 1, size);
+    if (!items) return cs_scn_nomem(r);
+    *out = items;
+    size_t mark = cs_jr_push_key(r, key);
+    for (size_t i = 0; i < n && st == CS_OK; ++i) {
+        size_t inner = cs_jr_push_index(r, i);
+        st = read(r, json_array_get(arr, i), rod, items + i * size);
+        cs_jr_pop(r, inner);
+    }
+    cs_jr_pop(r, mark);
+    *count = (int64_t)n;
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Building a rod, its initial state and its problem */
+
+/* Edge properties from the material and the edge's section: EA = E A, B = E (I_uu, I_uv, I_vv),
+ * GJ = G J, ρA (thesis §2.1; u along d1, v along d2). */
+static cs_rod_edge_props cs_scn_edge_props(const cs_scn_material *m, const cs_section *sec)
+{
+    const cs_section_props *sp = cs_section_properties(sec);
+    cs_rod_edge_props e;
+    e.EA = m->E * sp->area;
+    e.B[0] = m->E * sp->I_uu;
+    e.B[1] = m->E * sp->I_uv;
+    e.B[2] = m->E * sp->I_vv;
+    e.GJ = m->G * sp->J;
+    e.rhoA = m->density * sp->area;
+    return e;
+}
+
+/* Move the initial state by the prescribed displacements and end twists (in file order). */
+static cs_status cs_scn_apply_prescribed(cs_jr *r, cs_scn_rod *rod)
+{
+    int64_t nv = rod->view.nv, ne = nv - 1;
+    double *x = rod->initial;
+    cs_status st = CS_OK;
+    size_t mark = cs_jr_push_key(r, "supports");
+    for (int64_t k = 0; k < rod->view.nsupports && st == CS_OK; ++k) {
+        const cs_scenario_support *sup = &rod->supports[k];
+        size_t inner = cs_jr_push_index(r, (size_t)k);
+        if (sup->kind == CS_SUPPORT_TWIST) x[3 * nv + (sup->end ? ne - 1 : 0)] += sup->angle;
+        if (sup->kind == CS_SUPPORT_DISPLACEMENT) {
+            for (int c = 0; c < 3; ++c) x[3 * sup->vertex + c] += sup->value[c];
+            int64_t j = cs_scn_zero_edge(x, nv);
+            if (j >= 0)
+                st = cs_jr_fail(r, CS_ERR_INVALID,
+                                "the displacement makes edge %" PRId64 " of rod '%s' zero-length",
+                                j, rod->name);
+        }
+        cs_jr_pop(r, inner);
+    }
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* Register the supports and loads with the rod problem (state values are the initial ones). */
+static cs_status cs_scn_setup_problem(cs_scn_rod *rod, const double gravity[3], cs_error *e)
+{
+    cs_rod_problem *p = rod->problem;
+    cs_status st = cs_rod_problem_set_gravity(p, gravity, e);
+    for (int64_t k = 0; k < rod->view.nsupports && st == CS_OK; ++k) {
+        const cs_scenario_support *sup = &rod->supports[k];
+        if (sup->kind == CS_SUPPORT_CLAMP || sup->kind == CS_SUPPORT_TWIST)
+            st = cs_rod_problem_clamp(p, sup->end, e);
+        else
+            st = cs_rod_problem_pin(p, sup->vertex, sup->mask, e);
+    }
+    for (int64_t k = 0; k < rod->view.nforces && st == CS_OK; ++k)
+        st = cs_rod_problem_add_force(p, rod->forces[k].vertex, rod->forces[k].value, e);
+    return st;
+}
+
+static cs_status cs_scn_build_rod(cs_jr *r, const cs_scenario *s, cs_scn_rod *rod, const double *d2,
+                                  const double *rest_twist)
+{
+    int64_t nv = rod->view.nv, ne = nv - 1;
+    cs_rod_edge_props *props = malloc(sizeof *props * (size_t)ne);
+    if (!props) return cs_scn_nomem(r);
+    for (int64_t j = 0; j < ne; ++j)
+        props[j] = cs_scn_edge_props(&s->materials[rod->material],
+                                     s->sections[rod->edge_section[j]].section);
+    cs_rod_def def = cs_rod_def_default();
+    def.nv = nv;
+    def.rest_points = rod->rest;
+    def.rest_d2 = d2;
+    def.rest_twist = rest_twist;
+    def.props = props;
+    cs_error e;
+    cs_error_clear(&e);
+    rod->rod = cs_rod_create(&def, &e);
+    free(props);
+    if (rod->rod) rod->problem = cs_rod_problem_create(rod->rod, &e);
+    if (rod->problem && cs_rod_set_state(rod->rod, rod->initial, &e) == CS_OK &&
+        cs_scn_setup_problem(rod, s->gravity, &e) == CS_OK)
+        return CS_OK;
+    return cs_jr_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
+}
+
+/* Name, uniqueness, material (with a density when gravity is on). */
+static cs_status cs_scn_read_rod_head(cs_jr *r, const cs_scenario *s, const json_t *v,
+                                      int64_t index, cs_scn_rod *rod)
+{
+    const char *name = NULL;
+    cs_status st = cs_jr_string(r, v, "name", true, &name);
+    if (st != CS_OK) return st;
+    int64_t other = cs_scn_find_name(s->rods, sizeof *s->rods, index, name);
+    if (other >= 0)
+        return cs_jr_fail_key(r, "name", CS_ERR_INVALID,
+                              "'%s' is already the name of rods[%" PRId64 "]", name, other);
+    rod->name = cs_scn_strdup(name);
+    if (!rod->name) return cs_scn_nomem(r);
+    const json_t *mat = json_object_get(v, "material");
+    if (!mat) return cs_jr_fail_key(r, "material", CS_ERR_PARSE, "required field is missing");
+    size_t mark = cs_jr_push_key(r, "material");
+    st = cs_scn_read_ref(r, mat, s->materials, sizeof *s->materials, s->nmaterials, "material",
+                         &rod->material);
+    bool gravity = s->gravity[0] != 0 || s->gravity[1] != 0 || s->gravity[2] != 0;
+    if (st == CS_OK && gravity && !(s->materials[rod->material].density > 0))
+        st = cs_jr_fail(r, CS_ERR_INVALID, "material '%s' has no density, which gravity needs",
+                        s->materials[rod->material].name);
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+static cs_status cs_scn_read_rod_body(cs_jr *r, const cs_scenario *s, const json_t *v,
+                                      int64_t index, cs_scn_rod *rod)
+{
+    static const char *const keys[] = {
+        "name", "points",     "line",    "arc",      "material", "section", "edge_sections",
+        "d2",   "rest_twist", "initial", "supports", "loads",    NULL};
+    double d2[3], *twist = NULL;
+    bool has_d2 = false;
+    int64_t nv = 0;
+    cs_status st = cs_jr_check_object(r, v, keys);
+    if (st == CS_OK) st = cs_scn_read_rod_head(r, s, v, index, rod);
+    if (st == CS_OK) st = cs_scn_read_shape(r, v, rod->name, &rod->rest, &nv);
+    rod->view.nv = nv;
+    if (st == CS_OK) st = cs_scn_read_rod_sections(r, s, v, rod, nv - 1);
+    if (st == CS_OK) st = cs_scn_read_d2(r, v, rod->rest, d2, &has_d2);
+    if (st == CS_OK) st = cs_scn_read_rest_twist(r, v, nv, &twist);
+    if (st == CS_OK) {
+        rod->initial = calloc((size_t)(4 * nv - 1), sizeof(double));
+        if (!rod->initial)
+            st = cs_scn_nomem(r);
+        else
+            memcpy(rod->initial, rod->rest, sizeof(double) * 3 * (size_t)nv);
+    }
+    if (st == CS_OK) st = cs_scn_read_initial(r, v, rod->name, nv, rod->initial);
+    if (st == CS_OK)
+        st = cs_scn_read_list(r, v, "supports", sizeof *rod->supports, rod, cs_scn_read_support,
+                              (void **)&rod->supports, &rod->view.nsupports);
+    if (st == CS_OK)
+        st = cs_scn_read_list(r, v, "loads", sizeof *rod->forces, rod, cs_scn_read_force,
+                              (void **)&rod->forces, &rod->view.nforces);
+    if (st == CS_OK) st = cs_scn_apply_prescribed(r, rod);
+    if (st == CS_OK) st = cs_scn_build_rod(r, s, rod, has_d2 ? d2 : NULL, twist);
+    free(twist);
+    return st;
+}
+
+/* Publish the storage through the rod's read-only view. */
+static void cs_scn_fill_view(const cs_scenario *s, cs_scn_rod *rod)
+{
+    cs_scenario_rod *w = &rod->view;
+    w->name = rod->name;
+    w->material = s->materials[rod->material].name;
+    w->sections = rod->section_name;
+    w->rest_points = rod->rest;
+    w->initial = rod->initial;
+    w->supports = rod->supports;
+    w->forces = rod->forces;
+    w->rod = rod->rod;
+}
+
+static cs_status cs_scn_read_rods(cs_jr *r, const json_t *root, cs_scenario *s)
+{
+    const json_t *arr = NULL;
+    cs_status st = cs_jr_array(r, root, "rods", true, &arr);
+    if (st != CS_OK) return st;
+    size_t n = json_array_size(arr);
+    if (n == 0) return cs_jr_fail_key(r, "rods", CS_ERR_INVALID, "must contain at least one rod");
+    s->rods = calloc(n, sizeof *s->rods);
+    if (!s->rods) return cs_scn_nomem(r);
+    size_t mark = cs_jr_push_key(r, "rods");
+    for (size_t i = 0; i < n && st == CS_OK; ++i) {
+        size_t inner = cs_jr_push_index(r, i);
+        s->nrods = (int64_t)i + 1;
+        st = cs_scn_read_rod_body(r, s, json_array_get(arr, i), (int64_t)i, &s->rods[i]);
+        if (st == CS_OK) cs_scn_fill_view(s, &s->rods[i]);
+        cs_jr_pop(r, inner);
+    }
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Top level */
+
+/* Default scenario name: the source's file name without directory and ".json". */
+static char *cs_scn_default_name(const char *source)
+{
+    const char *base = strrchr(source, '/');
+    base = base ? base + 1 : source;
+    char *name = cs_scn_strdup(base);
+    size_t n = name ? strlen(name) : 0;
+    if (n > 5 && strcmp(name + n - 5, ".json") == 0) name[n - 5] = '\0';
+    return name;
+}
+
+static cs_status cs_scn_read_head(cs_jr *r, const json_t *root, cs_scenario *s)
+{
+    static const char *const keys[] = {"format",  "name",   "description", "materials", "sections",
+                                       "gravity", "solver", "rods",        NULL};
+    const char *format = NULL, *name = NULL, *description = NULL;
+    cs_status st = cs_jr_check_object(r, root, NULL);
+    /* the format first: a wrong kind of file should say so, not list unknown keys */
+    if (st == CS_OK) st = cs_jr_string(r, root, "format", true, &format);
+    if (st == CS_OK && strcmp(format, CS_SCENARIO_FORMAT) != 0)
+        st = cs_jr_fail_key(r, "format", CS_ERR_PARSE, "unsupported format '%s' (expected '%s')",
+                            format, CS_SCENARIO_FORMAT);
+    if (st == CS_OK) st = cs_jr_check_object(r, root, keys);
+    if (st == CS_OK) st = cs_jr_string(r, root, "name", false, &name);
+    if (st == CS_OK) st = cs_jr_string(r, root, "description", false, &description);
+    if (st == CS_OK) st = cs_jr_vector(r, root, "gravity", false, 3, s->gravity);
+    if (st == CS_OK) st = cs_scn_read_solver(r, root, &s->newton);
+    if (st != CS_OK) return st;
+    s->name = name ? cs_scn_strdup(name) : cs_scn_default_name(r->source);
+    return s->name ? CS_OK : cs_scn_nomem(r);
+}
+
+static cs_status cs_scn_read(cs_jr *r, const json_t *root, cs_scenario *s)
+{
+    cs_status st = cs_scn_read_head(r, root, s);
+    if (st == CS_OK)
+        st = cs_scn_read_named(r, root, "materials", sizeof *s->materials, cs_scn_read_material,
+                               (void **)&s->materials, &s->nmaterials);
+    if (st == CS_OK)
+        st = cs_scn_read_named(r, root, "sections", sizeof *s->sections, cs_scn_read_section,
+                               (void **)&s->sections, &s->nsections);
+    if (st == CS_OK) st = cs_scn_read_rods(r, root, s);
+    return st;
+}
+
+cs_scenario *cs_scenario_parse(const char *text, const char *source, cs_error *err)
+{
+    cs_jr r;
+    cs_jr_init(&r, source, err);
+    if (!text) {
+        cs_jr_fail(&r, CS_ERR_INVALID, "no scenario text");
+        return NULL;
+    }
+    json_t *root = cs_jr_parse(&r, text);
+    if (!root) return NULL;
+    cs_scenario *s = calloc(1, sizeof *s);
+    cs_status st = s ? cs_scn_read(&r, root, s) : cs_scn_nomem(&r);
+    json_decref(root);
+    if (st != CS_OK) cs_scenario_destroy(&s);
+    return s;
+}
+
+cs_scenario *cs_scenario_load(const char *path, cs_error *err)
+{
+    if (!path) {
+        cs_error_set(err, CS_ERR_INVALID, "no scenario path");
+        return NULL;
+    }
+    char *text = cs_read_file(path, NULL, err);
+    if (!text) return NULL;
+    cs_scenario *s = cs_scenario_parse(text, path, err);
+    free(text);
+    return s;
+}
+
+static void cs_scn_rod_free(cs_scn_rod *rod)
+{
+    cs_rod_problem_destroy(&rod->problem);
+    cs_rod_destroy(&rod->rod);
+    free(rod->name);
+    free(rod->edge_section);
+    free(rod->section_name);
+    free(rod->rest);
+    free(rod->initial);
+    free(rod->supports);
+    free(rod->forces);
+}
+
+void cs_scenario_destroy(cs_scenario **sp)
+{
+    if (!sp || !*sp) return;
+    cs_scenario *s = *sp;
+    for (int64_t i = 0; i < s->nrods; ++i) cs_scn_rod_free(&s->rods[i]);
+    for (int64_t i = 0; i < s->nmaterials; ++i) free(s->materials[i].name);
+    for (int64_t i = 0; i < s->nsections; ++i) {
+        free(s->sections[i].name);
+        cs_section_destroy(&s->sections[i].section);
+    }
+    free(s->rods);
+    free(s->materials);
+    free(s->sections);
+    free(s->name);
+    free(s);
+    *sp = NULL;
+}
+
+const char *cs_scenario_name(const cs_scenario *s) { return s->name; }
+
+int64_t cs_scenario_rod_count(const cs_scenario *s) { return s->nrods; }
+
+const cs_scenario_rod *cs_scenario_rod_at(const cs_scenario *s, int64_t i)
+{
+    return i >= 0 && i < s->nrods ? &s->rods[i].view : NULL;
+}
+
+const double *cs_scenario_gravity(const cs_scenario *s) { return s->gravity; }
+
+cs_newton_def cs_scenario_newton_def(const cs_scenario *s) { return s->newton; }

@@ -1,0 +1,509 @@
+/* PNG pictures of polylines with cairo (see include/cshell/render.h). */
+#include "cshell/render.h"
+
+#include <cairo/cairo.h> /* the build adds no -I for cairo */
+#include <inttypes.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "cshell/io.h"
+
+#define CS_PI 3.14159265358979323846
+
+enum {
+    CS_TITLE_PX = 20,    /* title font size */
+    CS_SUBTITLE_PX = 14, /* subtitle, legend and colour bar font size */
+    CS_BAR_BAND = 130,   /* width reserved on the right for the colour bar */
+    CS_LEGEND_BAND = 34, /* height reserved at the bottom for the legend */
+    CS_MARK = 7,         /* marker half-size (px) */
+    CS_FORCE_ARROW = 56, /* force arrow length in the plot (px) */
+    CS_LEGEND_ARROW = 30 /* and in the legend */
+};
+
+static const double cs_ink[3] = {0.12, 0.12, 0.12};
+
+/* Leak checkers: fontconfig (behind cairo's text) keeps its configuration and font patterns
+ * for the life of the process, and cairo offers no call that releases them. This hook of
+ * LeakSanitizer (sanitizer/lsan_interface.h) is read only by sanitized builds. */
+const char *__lsan_default_suppressions(void);
+const char *__lsan_default_suppressions(void) { return "leak:libfontconfig.so\n"; }
+const char *__lsan_default_options(void);
+const char *__lsan_default_options(void) { return "print_suppressions=0"; }
+
+cs_render_def cs_render_def_default(void)
+{
+    cs_render_def d;
+    d.width = 1200;
+    d.height = 800;
+    d.margin = 40;
+    d.azimuth_deg = -45;
+    d.elevation_deg = 35.264389682754654; /* atan(1/sqrt(2)): the isometric elevation */
+    return d;
+}
+
+void cs_render_colormap(double t, double rgb[3])
+{
+    /* dark blue -> blue -> green -> orange -> red: sequential, readable on white */
+    static const double stops[5][3] = {{0.17, 0.20, 0.58},
+                                       {0.10, 0.52, 0.82},
+                                       {0.18, 0.68, 0.38},
+                                       {0.96, 0.62, 0.10},
+                                       {0.80, 0.08, 0.10}};
+    if (!(t > 0)) t = 0;
+    if (t > 1) t = 1;
+    double s = t * 4;
+    int k = s >= 4 ? 3 : (int)s;
+    double f = s - k;
+    for (int c = 0; c < 3; ++c) rgb[c] = (1 - f) * stops[k][c] + f * stops[k + 1][c];
+}
+
+/* Parallel projection onto the screen basis (right, up), then scale and offset in pixels. */
+typedef struct cs_view {
+    double right[3], up[3];
+    double scale, ox, oy; /* pixel = (ox + scale*s_x, oy - scale*s_y) */
+} cs_view;
+
+static void cs_view_basis(const cs_render_def *def, cs_view *v)
+{
+    double a = def->azimuth_deg * CS_PI / 180, e = def->elevation_deg * CS_PI / 180;
+    double to_viewer[3] = {cos(e) * cos(a), cos(e) * sin(a), sin(e)};
+    /* right = z x to_viewer (horizontal), up = to_viewer x right */
+    v->right[0] = -sin(a);
+    v->right[1] = cos(a);
+    v->right[2] = 0;
+    v->up[0] = to_viewer[1] * v->right[2] - to_viewer[2] * v->right[1];
+    v->up[1] = to_viewer[2] * v->right[0] - to_viewer[0] * v->right[2];
+    v->up[2] = to_viewer[0] * v->right[1] - to_viewer[1] * v->right[0];
+}
+
+static void cs_view_plane(const cs_view *v, const double p[3], double s[2])
+{
+    s[0] = v->right[0] * p[0] + v->right[1] * p[1] + v->right[2] * p[2];
+    s[1] = v->up[0] * p[0] + v->up[1] * p[1] + v->up[2] * p[2];
+}
+
+static void cs_view_pixel(const cs_view *v, const double p[3], double px[2])
+{
+    double s[2];
+    cs_view_plane(v, p, s);
+    px[0] = v->ox + v->scale * s[0];
+    px[1] = v->oy - v->scale * s[1];
+}
+
+static void cs_bbox_add(double box[4], const double p[3], const cs_view *v)
+{
+    double s[2];
+    cs_view_plane(v, p, s);
+    if (s[0] < box[0]) box[0] = s[0];
+    if (s[1] < box[1]) box[1] = s[1];
+    if (s[0] > box[2]) box[2] = s[0];
+    if (s[1] > box[3]) box[3] = s[1];
+}
+
+/* Equal-scale fit of everything drawn into the plot rectangle [x0, x1] x [y0, y1]. */
+static void cs_view_fit(const cs_render_scene *sc, const double rect[4], cs_view *v)
+{
+    double box[4] = {INFINITY, INFINITY, -INFINITY, -INFINITY};
+    for (int64_t i = 0; i < sc->npolylines; ++i)
+        for (int64_t k = 0; k < sc->polylines[i].count; ++k)
+            cs_bbox_add(box, sc->polylines[i].points + 3 * k, v);
+    for (int64_t i = 0; i < sc->nmarkers; ++i) cs_bbox_add(box, sc->markers[i].position, v);
+    if (!(box[2] >= box[0])) box[0] = box[1] = box[2] = box[3] = 0;
+    double bw = box[2] - box[0], bh = box[3] - box[1];
+    double w = rect[2] - rect[0], h = rect[3] - rect[1];
+    double ext = bw > bh ? bw : bh;
+    if (!(ext > 0)) ext = 1; /* a single point: any scale */
+    v->scale = fmin(bw > 0 ? w / bw : INFINITY, bh > 0 ? h / bh : INFINITY);
+    if (!isfinite(v->scale)) v->scale = fmin(w, h) / ext;
+    v->ox = 0.5 * (rect[0] + rect[2]) - v->scale * 0.5 * (box[0] + box[2]);
+    v->oy = 0.5 * (rect[1] + rect[3]) + v->scale * 0.5 * (box[1] + box[3]);
+}
+
+static void cs_set_rgb(cairo_t *cr, const double c[3])
+{
+    cairo_set_source_rgb(cr, c[0], c[1], c[2]);
+}
+
+/* Scalar range [lo, hi] of the colour map (never empty). */
+static void cs_scalar_range(const cs_render_scene *sc, double range[2])
+{
+    range[0] = sc->scalar_min;
+    range[1] = sc->scalar_max;
+    if (!(sc->scalar_min < sc->scalar_max)) {
+        range[0] = INFINITY;
+        range[1] = -INFINITY;
+        for (int64_t i = 0; i < sc->npolylines; ++i) {
+            const cs_render_polyline *pl = &sc->polylines[i];
+            for (int64_t k = 0; pl->values && k < pl->count; ++k) {
+                range[0] = fmin(range[0], pl->values[k]);
+                range[1] = fmax(range[1], pl->values[k]);
+            }
+        }
+    }
+    if (!(range[0] <= range[1])) range[0] = range[1] = 0;
+    if (!(range[1] > range[0])) range[1] = range[0] + (range[0] != 0 ? fabs(range[0]) * 0.1 : 1);
+}
+
+static void cs_value_rgb(double value, const double range[2], double rgb[3])
+{
+    cs_render_colormap((value - range[0]) / (range[1] - range[0]), rgb);
+}
+
+static double cs_line_width(const cs_render_polyline *pl) { return pl->width > 0 ? pl->width : 3; }
+
+/* One segment per edge with a linear gradient between its vertex colours. */
+static void cs_draw_scalar_polyline(cairo_t *cr, const cs_view *v, const cs_render_polyline *pl,
+                                    const double range[2])
+{
+    for (int64_t k = 0; k + 1 < pl->count; ++k) {
+        double a[2], b[2], ca[3], cb[3];
+        cs_view_pixel(v, pl->points + 3 * k, a);
+        cs_view_pixel(v, pl->points + 3 * (k + 1), b);
+        cs_value_rgb(pl->values[k], range, ca);
+        cs_value_rgb(pl->values[k + 1], range, cb);
+        cairo_pattern_t *g = cairo_pattern_create_linear(a[0], a[1], b[0], b[1]);
+        cairo_pattern_add_color_stop_rgb(g, 0, ca[0], ca[1], ca[2]);
+        cairo_pattern_add_color_stop_rgb(g, 1, cb[0], cb[1], cb[2]);
+        cairo_set_source(cr, g);
+        cairo_move_to(cr, a[0], a[1]);
+        cairo_line_to(cr, b[0], b[1]);
+        cairo_stroke(cr);
+        cairo_pattern_destroy(g);
+    }
+}
+
+static void cs_draw_polyline(cairo_t *cr, const cs_view *v, const cs_render_polyline *pl,
+                             const double range[2])
+{
+    if (pl->count < 2) return;
+    cairo_set_line_width(cr, cs_line_width(pl));
+    cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+    cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+    if (pl->values) {
+        cs_draw_scalar_polyline(cr, v, pl, range);
+        return;
+    }
+    for (int64_t k = 0; k < pl->count; ++k) {
+        double a[2];
+        cs_view_pixel(v, pl->points + 3 * k, a);
+        if (k == 0)
+            cairo_move_to(cr, a[0], a[1]);
+        else
+            cairo_line_to(cr, a[0], a[1]);
+    }
+    cs_set_rgb(cr, pl->color);
+    cairo_stroke(cr);
+}
+
+/* Arrow of fixed pixel length whose tip is at (x, y), pointing along screen direction d. */
+static void cs_draw_arrow(cairo_t *cr, double x, double y, const double d[2], double len)
+{
+    double n = hypot(d[0], d[1]);
+    if (!(n > 1e-9)) { /* pointing at the viewer: a circled dot */
+        cairo_arc(cr, x, y, CS_MARK, 0, 2 * CS_PI);
+        cairo_stroke(cr);
+        cairo_arc(cr, x, y, 2, 0, 2 * CS_PI);
+        cairo_fill(cr);
+        return;
+    }
+    double ux = d[0] / n, uy = d[1] / n, head = 11;
+    cairo_move_to(cr, x - ux * len, y - uy * len);
+    cairo_line_to(cr, x - ux * head, y - uy * head);
+    cairo_stroke(cr);
+    cairo_move_to(cr, x, y);
+    cairo_line_to(cr, x - ux * head - uy * head * 0.45, y - uy * head + ux * head * 0.45);
+    cairo_line_to(cr, x - ux * head + uy * head * 0.45, y - uy * head - ux * head * 0.45);
+    cairo_close_path(cr);
+    cairo_fill(cr);
+}
+
+/* A marker symbol centred at pixel (x, y); force arrows end there, along screen direction d. */
+static void cs_draw_symbol(cairo_t *cr, cs_render_marker_kind kind, double x, double y,
+                           const double d[2], double arrow_len)
+{
+    const double m = CS_MARK;
+    cairo_set_line_width(cr, 2);
+    cs_set_rgb(cr, cs_ink);
+    switch (kind) {
+    case CS_RENDER_MARKER_CLAMP:
+        cairo_rectangle(cr, x - m, y - m, 2 * m, 2 * m);
+        cairo_fill(cr);
+        break;
+    case CS_RENDER_MARKER_PIN:
+        cairo_move_to(cr, x, y - m);
+        cairo_line_to(cr, x + m, y + m);
+        cairo_line_to(cr, x - m, y + m);
+        cairo_close_path(cr);
+        cairo_fill(cr);
+        break;
+    case CS_RENDER_MARKER_DISPLACEMENT:
+        cairo_move_to(cr, x, y - m - 2);
+        cairo_line_to(cr, x + m + 2, y);
+        cairo_line_to(cr, x, y + m + 2);
+        cairo_line_to(cr, x - m - 2, y);
+        cairo_close_path(cr);
+        cairo_stroke(cr);
+        break;
+    case CS_RENDER_MARKER_TWIST:
+        cairo_rectangle(cr, x - m, y - m, 2 * m, 2 * m);
+        cairo_fill(cr);
+        cairo_arc(cr, x, y, 2 * m, 0.2 * CS_PI, 1.8 * CS_PI);
+        cairo_stroke(cr);
+        break;
+    case CS_RENDER_MARKER_FORCE:
+        cairo_set_source_rgb(cr, 0.75, 0.05, 0.45);
+        cs_draw_arrow(cr, x, y, d, arrow_len);
+        break;
+    }
+}
+
+static void cs_draw_marker(cairo_t *cr, const cs_view *v, const cs_render_marker *mk)
+{
+    double p[2], s[2] = {0, 0};
+    cs_view_pixel(v, mk->position, p);
+    if (mk->kind == CS_RENDER_MARKER_FORCE) {
+        cs_view_plane(v, mk->direction, s);
+        double n =
+            fmax(fabs(mk->direction[0]), fmax(fabs(mk->direction[1]), fabs(mk->direction[2])));
+        /* compare with the 3D length so a force along the view line counts as "at the viewer" */
+        s[0] = n > 0 ? s[0] / n : 0;
+        s[1] = n > 0 ? -s[1] / n : 0;
+    }
+    cs_draw_symbol(cr, mk->kind, p[0], p[1], s, CS_FORCE_ARROW);
+}
+
+static void cs_font(cairo_t *cr, double size, bool bold)
+{
+    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL,
+                           bold ? CAIRO_FONT_WEIGHT_BOLD : CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_set_font_size(cr, size);
+}
+
+static void cs_text(cairo_t *cr, double x, double y, double size, bool bold, const char *s)
+{
+    cs_font(cr, size, bold);
+    cairo_move_to(cr, x, y);
+    cairo_show_text(cr, s);
+}
+
+static double cs_text_width(cairo_t *cr, const char *s)
+{
+    cairo_text_extents_t ext;
+    cairo_text_extents(cr, s, &ext);
+    return ext.x_advance;
+}
+
+/* Tick spacing 1, 2 or 5 times a power of ten giving about n ticks over span. */
+static double cs_nice_step(double span, int n)
+{
+    double raw = span / n, p = pow(10, floor(log10(raw))), f = raw / p;
+    return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * p;
+}
+
+static void cs_draw_colorbar(cairo_t *cr, const cs_render_scene *sc, const double range[2],
+                             const double rect[4])
+{
+    double unit = sc->scalar_unit > 0 ? sc->scalar_unit : 1;
+    double x = rect[2] + 30, w = 22, y0 = rect[1] + 30, y1 = rect[3] - 10;
+    cairo_pattern_t *g = cairo_pattern_create_linear(0, y1, 0, y0);
+    for (int k = 0; k <= 16; ++k) {
+        double c[3];
+        cs_render_colormap(k / 16.0, c);
+        cairo_pattern_add_color_stop_rgb(g, k / 16.0, c[0], c[1], c[2]);
+    }
+    cairo_rectangle(cr, x, y0, w, y1 - y0);
+    cairo_set_source(cr, g);
+    cairo_fill_preserve(cr);
+    cairo_pattern_destroy(g);
+    cs_set_rgb(cr, cs_ink);
+    cairo_set_line_width(cr, 1);
+    cairo_stroke(cr);
+    cs_font(cr, CS_SUBTITLE_PX, false);
+    double caption = cs_text_width(cr, sc->scalar_label);
+    cs_text(cr, fmin(rect[2] + 10, rect[2] + CS_BAR_BAND - caption), rect[1] + 12, CS_SUBTITLE_PX,
+            false, sc->scalar_label);
+    double lo = range[0] / unit, hi = range[1] / unit, step = cs_nice_step(hi - lo, 5);
+    for (double t = ceil(lo / step - 1e-9) * step; t <= hi + 1e-9 * step; t += step) {
+        double y = y1 - (t - lo) / (hi - lo) * (y1 - y0);
+        char label[32];
+        snprintf(label, sizeof label, "%g", fabs(t) < 1e-9 * step ? 0.0 : t);
+        cairo_move_to(cr, x + w, y);
+        cairo_line_to(cr, x + w + 5, y);
+        cairo_stroke(cr);
+        cs_text(cr, x + w + 8, y + 5, CS_SUBTITLE_PX, false, label);
+    }
+}
+
+/* Small x/y/z axis triad at the plot's bottom-left corner, so the view can be read. */
+static void cs_draw_axes(cairo_t *cr, const cs_view *v, const double rect[4])
+{
+    static const char *names[3] = {"x", "y", "z"};
+    double ox = rect[0] + 45, oy = rect[3] - 45;
+    cairo_set_line_width(cr, 1.5);
+    for (int a = 0; a < 3; ++a) {
+        double e[3] = {a == 0, a == 1, a == 2}, s[2];
+        cs_view_plane(v, e, s);
+        double d[2] = {s[0], -s[1]};
+        cairo_set_source_rgb(cr, 0.35, 0.35, 0.35);
+        cs_draw_arrow(cr, ox + 36 * d[0], oy + 36 * d[1], d, 36);
+        cs_text(cr, ox + 48 * d[0] - 4, oy + 48 * d[1] + 5, CS_SUBTITLE_PX, false, names[a]);
+    }
+}
+
+static const char *cs_marker_names[CS_RENDER_MARKER_KINDS] = {
+    "clamp", "pin", "prescribed displacement", "twisted clamp", "force"};
+
+/* Legend along the bottom: labelled polylines (each label once), then marker kinds present. */
+static void cs_draw_legend(cairo_t *cr, const cs_render_scene *sc, double x, double y,
+                           const double range[2])
+{
+    cs_font(cr, CS_SUBTITLE_PX, false);
+    for (int64_t i = 0; i < sc->npolylines; ++i) {
+        const cs_render_polyline *pl = &sc->polylines[i];
+        bool seen = false;
+        for (int64_t j = 0; j < i && !seen; ++j)
+            seen =
+                sc->polylines[j].label && pl->label && !strcmp(sc->polylines[j].label, pl->label);
+        if (!pl->label || seen) continue;
+        double c[3];
+        if (pl->values)
+            cs_value_rgb(0.5 * (range[0] + range[1]), range, c);
+        else
+            memcpy(c, pl->color, sizeof c);
+        cs_set_rgb(cr, c);
+        cairo_set_line_width(cr, cs_line_width(pl));
+        cairo_move_to(cr, x, y - 5);
+        cairo_line_to(cr, x + 28, y - 5);
+        cairo_stroke(cr);
+        cs_set_rgb(cr, cs_ink);
+        cs_text(cr, x + 36, y, CS_SUBTITLE_PX, false, pl->label);
+        x += 36 + cs_text_width(cr, pl->label) + 24;
+    }
+    for (int k = 0; k < CS_RENDER_MARKER_KINDS; ++k) {
+        bool present = false;
+        for (int64_t i = 0; i < sc->nmarkers && !present; ++i)
+            present = (int)sc->markers[i].kind == k;
+        if (!present) continue;
+        const double right[2] = {1, 0};
+        bool arrow = k == CS_RENDER_MARKER_FORCE;
+        cs_draw_symbol(cr, (cs_render_marker_kind)k, arrow ? x + CS_LEGEND_ARROW : x + 8, y - 5,
+                       right, CS_LEGEND_ARROW);
+        cs_set_rgb(cr, cs_ink);
+        double at = x + (arrow ? CS_LEGEND_ARROW + 8 : 26);
+        cs_text(cr, at, y, CS_SUBTITLE_PX, false, cs_marker_names[k]);
+        x = at + cs_text_width(cr, cs_marker_names[k]) + 24;
+    }
+}
+
+static bool cs_scene_has_scalars(const cs_render_scene *sc)
+{
+    for (int64_t i = 0; i < sc->npolylines; ++i)
+        if (sc->polylines[i].values) return true;
+    return false;
+}
+
+static cs_status cs_scene_check(const cs_render_scene *sc, const cs_render_def *def, cs_error *err)
+{
+    if (def->width < 64 || def->height < 64 || def->width > 16384 || def->height > 16384)
+        return cs_error_set(err, CS_ERR_INVALID, "picture size %dx%d is outside 64..16384",
+                            def->width, def->height);
+    if (!(def->margin >= 0) || !isfinite(def->azimuth_deg) || !isfinite(def->elevation_deg))
+        return cs_error_set(err, CS_ERR_INVALID, "picture margin or view angles are invalid");
+    for (int64_t i = 0; i < sc->npolylines; ++i) {
+        const cs_render_polyline *pl = &sc->polylines[i];
+        if (pl->count < 0 || (pl->count > 0 && !pl->points))
+            return cs_error_set(err, CS_ERR_INVALID, "polyline %" PRId64 " has no points", i);
+        if (!cs_all_finite(pl->points, 3 * (size_t)pl->count) ||
+            (pl->values && !cs_all_finite(pl->values, (size_t)pl->count)))
+            return cs_error_set(err, CS_ERR_INVALID, "polyline %" PRId64 " is not finite", i);
+    }
+    for (int64_t i = 0; i < sc->nmarkers; ++i)
+        if (!cs_all_finite(sc->markers[i].position, 3) ||
+            !cs_all_finite(sc->markers[i].direction, 3))
+            return cs_error_set(err, CS_ERR_INVALID, "marker %" PRId64 " is not finite", i);
+    return CS_OK;
+}
+
+static void cs_draw_scene(cairo_t *cr, const cs_render_scene *sc, const cs_render_def *def)
+{
+    bool bar = sc->scalar_label && cs_scene_has_scalars(sc);
+    double top =
+        def->margin + (sc->title ? CS_TITLE_PX + 10 : 0) + (sc->subtitle ? CS_SUBTITLE_PX + 8 : 0);
+    double rect[4] = {def->margin, top + 20, def->width - def->margin - (bar ? CS_BAR_BAND : 0),
+                      def->height - def->margin - CS_LEGEND_BAND};
+    double range[2];
+    cs_scalar_range(sc, range);
+    cs_view v;
+    cs_view_basis(def, &v);
+    /* inset so that line caps and marker symbols stay inside the plot */
+    double inset[4] = {rect[0] + 20, rect[1] + 20, rect[2] - 20, rect[3] - 20};
+    cs_view_fit(sc, inset, &v);
+
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    cairo_paint(cr);
+    for (int64_t i = 0; i < sc->npolylines; ++i) cs_draw_polyline(cr, &v, &sc->polylines[i], range);
+    for (int64_t i = 0; i < sc->nmarkers; ++i) cs_draw_marker(cr, &v, &sc->markers[i]);
+    cs_draw_axes(cr, &v, rect);
+    if (bar) cs_draw_colorbar(cr, sc, range, rect);
+    cs_set_rgb(cr, cs_ink);
+    double y = def->margin + CS_TITLE_PX;
+    if (sc->title) cs_text(cr, def->margin, y, CS_TITLE_PX, true, sc->title);
+    if (sc->subtitle)
+        cs_text(cr, def->margin, y + (sc->title ? CS_SUBTITLE_PX + 10 : 0), CS_SUBTITLE_PX, false,
+                sc->subtitle);
+    cs_draw_legend(cr, sc, def->margin, def->height - def->margin, range);
+}
+
+/* cairo's PNG encoder writes through this into the atomic file. */
+typedef struct cs_png_sink {
+    cs_atomic_file *file;
+    cs_error *err;
+} cs_png_sink;
+
+static cairo_status_t cs_png_write(void *closure, const unsigned char *data, unsigned int n)
+{
+    cs_png_sink *sink = closure;
+    return cs_atomic_write(sink->file, data, n, sink->err) == CS_OK ? CAIRO_STATUS_SUCCESS
+                                                                    : CAIRO_STATUS_WRITE_ERROR;
+}
+
+static cs_status cs_png_save(cairo_surface_t *surface, const char *path, cs_error *err)
+{
+    cs_atomic_file *f = cs_atomic_open(path, err);
+    if (!f) return err ? err->status : CS_ERR_IO;
+    cs_png_sink sink = {f, err};
+    cairo_status_t cst = cairo_surface_write_to_png_stream(surface, cs_png_write, &sink);
+    if (cst != CAIRO_STATUS_SUCCESS) {
+        cs_atomic_abort(&f);
+        if (cst == CAIRO_STATUS_WRITE_ERROR && err && err->status != CS_OK) return err->status;
+        return cs_error_set(err, CS_ERR_BACKEND, "%s: cairo: %s", path,
+                            cairo_status_to_string(cst));
+    }
+    return cs_atomic_commit(&f, err);
+}
+
+cs_status cs_render_polylines_png(const char *path, const cs_render_scene *scene,
+                                  const cs_render_def *def, cs_error *err)
+{
+    if (!path || !scene) return cs_error_set(err, CS_ERR_INVALID, "picture: no path or scene");
+    cs_render_def d = def ? *def : cs_render_def_default();
+    cs_status st = cs_scene_check(scene, &d, err);
+    if (st != CS_OK) return st;
+    cairo_surface_t *surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, d.width, d.height);
+    cairo_t *cr = cairo_create(surface);
+    cairo_status_t cst = cairo_status(cr);
+    if (cst == CAIRO_STATUS_SUCCESS) {
+        cs_draw_scene(cr, scene, &d);
+        cst = cairo_status(cr);
+    }
+    if (cst == CAIRO_STATUS_SUCCESS) {
+        cairo_surface_flush(surface);
+        st = cs_png_save(surface, path, err);
+    } else {
+        st = cs_error_set(err, CS_ERR_BACKEND, "%s: cairo: %s", path, cairo_status_to_string(cst));
+    }
+    cairo_destroy(cr);
+    cairo_surface_destroy(surface);
+    return st;
+}
