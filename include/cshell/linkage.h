@@ -1,0 +1,153 @@
+/* cshell — a linkage: discrete elastic rods joined at single-axis rotational joints
+ * (thesis §2.2; Panetta et al. 2019, "X-Shells"; EQUATIONS.md "Rotational joints", "Deployment").
+ *
+ * Design note. Rods are cut at the joints into segments; each segment is its own cs_rod with
+ * N edges whose first and last edges are joint edges centred on the joints (half an edge sticks
+ * out past the joint), so a rod passing through a joint has two segments overlapping on that
+ * joint edge, whose stretching stiffness and mass are halved in both. A free rod end (joint -1)
+ * ends at an explicit point instead. Rest shapes: the two segments of a rod at a joint share
+ * one rest joint edge, as long as the smaller of their natural edge lengths (thesis §3.3); the
+ * rest of each centreline is shared evenly by its inner edges (arc length); d2 lies on the
+ * joint normals at rest (a uniform rest twist takes one end's normal to the other's).
+ *
+ * Reduced variables q (the state Newton sees), in this order:
+ *   joint j (9 each, at 9 j): p (3, position), ω (3, rotation vector), α (opening angle from
+ *     rod A's to rod B's tangent about the normal, in (0, π) initially), ℓ_A, ℓ_B (joint-edge lengths);
+ *   segment s (at var_offset from cs_linkage_segment()): its rod variables that no joint
+ *     controls (all but the joint edges' vertices and θ), vertices first (3 each, in order),
+ *     then material angles θ (in order).
+ * Rod A of a joint belongs to family 0 of the bipartite rod graph, rod B to family 1.
+ * The joint map (see src/linkage/joint.h) puts the two vertices of each joint edge at
+ * p ∓ ℓ t / 2 and its material director d2 on the joint normal.
+ *
+ * Rotations are re-based after every accepted state (cs_linkage_set_state, the model's accept):
+ * ω is folded into the joint's stored frame and set to 0, and every segment's reference frames
+ * are transported to the new state. Energy is exact anywhere; gradient and Hessian are exact
+ * at accepted states (ω = 0, frames updated there), which is where Newton evaluates them.
+ *
+ * Average-angle mode (Appendix A.1): for the n actuated joints the opening angles are replaced
+ * by (a_0 … a_{n-2}, ᾱ): α_0 = a_0 + ᾱ, α_k = a_k − a_{k−1} + ᾱ, α_{n−1} = −a_{n−2} + ᾱ.
+ * a_k takes the α slot of the k-th actuated joint (k < n−1) and ᾱ the α slot of the last one,
+ * so the number of variables does not change; ᾱ is the mean opening angle and is fixed in the
+ * default mask, and the torque is τ = ∂E/∂ᾱ. The Hessian keeps O(n) extra non-zeros.
+ *
+ * Evaluation uses scratch held by the linkage: one linkage must not be used from two threads. */
+#ifndef CSHELL_LINKAGE_H
+#define CSHELL_LINKAGE_H
+
+#include "cshell/base.h"
+#include "cshell/newton.h"
+#include "cshell/rod.h"
+#include "cshell/sparse.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* One segment of a rod, between two joints or between a joint and a free end. */
+typedef struct cs_linkage_segment_def {
+    int64_t joint_start, joint_end;     /* joint indices, or -1 for a free rod end */
+    double free_start[3], free_end[3];  /* end point (m) used where the joint is -1 */
+    int64_t npoints;                    /* rest polyline points (>= 2), 0 = straight chord */
+    const double *points;               /* 3 npoints: rest centreline from the start point to the
+                                           end point (joint positions or free points, matched to
+                                           1e-6 of its length), resampled by arc length; copied */
+    cs_rod_edge_props props;            /* properties of every edge (section scale 1) */
+    const cs_rod_edge_props *edge_props; /* optional per-edge properties (edges_per_segment entries),
+                                           overrides props; copied */
+    int64_t rod;                        /* rod id: segments of one rod are consecutive, chained
+                                           (joint_end of one = joint_start of the next) */
+} cs_linkage_segment_def;
+
+/* How to build a linkage. */
+typedef struct cs_linkage_def {
+    int64_t njoints;
+    const double *joint_positions;   /* 3 njoints (m) */
+    const double *joint_normals;     /* optional 3 njoints (normalized here); NULL = +z */
+    int64_t nsegments;
+    const cs_linkage_segment_def *segments;
+    int64_t edges_per_segment;       /* N edges per segment, default 10, at least 5 */
+    int64_t pin_joint;               /* joint whose p and ω are fixed in the mask (rigid motion); default -1 = none */
+    bool average_angle;              /* average-angle variables (header note); default false */
+    int64_t nactuated;               /* actuated joints, in this order; 0 = all joints (default) */
+    const int64_t *actuated;
+} cs_linkage_def;
+
+/* Defaults: empty linkage, N = 10, no pin, plain opening angles. */
+cs_linkage_def cs_linkage_def_default(void);
+/* Defaults of a segment: joints -1, straight chord, zero props (must be set), rod 0. */
+cs_linkage_segment_def cs_linkage_segment_def_default(void);
+
+typedef struct cs_linkage cs_linkage;
+
+/* Validate the definition (joint indices, chains, two rods per joint from different families,
+ * bipartite rod graph, lengths, N >= 5, finite input), build the segments and the initial
+ * state (joints at their positions, rest shapes elsewhere). */
+cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err);
+/* Free a linkage and null the pointer. */
+void cs_linkage_destroy(cs_linkage **lk);
+
+/* Sizes. */
+int64_t cs_linkage_njoints(const cs_linkage *lk);
+int64_t cs_linkage_nsegments(const cs_linkage *lk);
+int64_t cs_linkage_nrods(const cs_linkage *lk);
+int64_t cs_linkage_nvars(const cs_linkage *lk);
+/* Index of joint j's first variable (its p); add CS_LINKAGE_ALPHA etc. */
+int64_t cs_linkage_joint_var(const cs_linkage *lk, int64_t joint);
+enum { CS_LINKAGE_P = 0, CS_LINKAGE_OMEGA = 3, CS_LINKAGE_ALPHA = 6, CS_LINKAGE_LEN_A = 7, CS_LINKAGE_LEN_B = 8 };
+
+/* Topology and layout of one segment. */
+typedef struct cs_linkage_segment_info {
+    int64_t joint_start, joint_end; /* -1 for a free end */
+    int64_t rod;                    /* rod index (0 .. nrods-1, in order of first appearance) */
+    int family;                     /* 0 (rod A at its joints) or 1 (rod B) */
+    int64_t var_offset, nvars;      /* its own variables in q */
+} cs_linkage_segment_info;
+void cs_linkage_segment(const cs_linkage *lk, int64_t seg, cs_linkage_segment_info *info);
+/* The segment's rod (rest quantities, frames of the accepted state); owned by the linkage. */
+const cs_rod *cs_linkage_segment_rod(const cs_linkage *lk, int64_t seg);
+/* Full rod state of the segment at the accepted state (cs_rod_nvars entries, owned). */
+const double *cs_linkage_segment_state(const cs_linkage *lk, int64_t seg);
+
+/* The accepted state q (nvars entries, owned by the linkage). */
+const double *cs_linkage_state(const cs_linkage *lk);
+/* Accept q as the new state (in/out): fold every ω into its joint frame (ω ← 0 in q) and
+ * transport every segment's frames to the new rod states. Valid for a q near the accepted
+ * state (a Newton step); fails on degenerate geometry. */
+cs_status cs_linkage_set_state(cs_linkage *lk, double *q, cs_error *err);
+/* Full rod state x (cs_rod_nvars) of segment seg at q with the stored frames; false when degenerate. */
+bool cs_linkage_rod_state(cs_linkage *lk, const double *q, int64_t seg, double *x);
+/* Tangents of rods A and B and the normal of joint j at q (any ω). */
+void cs_linkage_joint_frame(const cs_linkage *lk, const double *q, int64_t joint, double t_a[3],
+                            double t_b[3], double n[3]);
+/* Opening angle of every joint at q (njoints entries), in either mode. */
+void cs_linkage_opening_angles(const cs_linkage *lk, const double *q, double *alpha);
+
+/* Average-angle mode: index of ᾱ in q, or -1 in plain mode. */
+int64_t cs_linkage_average_angle_index(const cs_linkage *lk);
+
+/* Elastic energy at q (sum of the segment rod energies, stored frames; +inf when degenerate). */
+double cs_linkage_energy(cs_linkage *lk, const double *q, cs_rod_energy_terms *terms);
+/* Gradient ∂E/∂q at an accepted q (ω = 0, else CS_ERR_INVALID). */
+cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_error *err);
+/* New matrix with the Hessian pattern (built once at creation; the caller owns the copy). */
+cs_sparse *cs_linkage_hessian_pattern(const cs_linkage *lk, cs_error *err);
+/* Hessian at an accepted q into h (values overwritten; pattern from cs_linkage_hessian_pattern). */
+cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_error *err);
+/* Torque τ = ∂E/∂ᾱ at an accepted q (average-angle mode only). */
+cs_status cs_linkage_torque(cs_linkage *lk, const double *q, double *tau, cs_error *err);
+
+/* Fixed-variable mask for cs_newton (nvars, owned): the pinned joint's p and ω and, in
+ * average-angle mode, ᾱ. */
+const bool *cs_linkage_fixed(const cs_linkage *lk);
+/* Change one entry of the fixed mask. */
+cs_status cs_linkage_set_fixed(cs_linkage *lk, int64_t var, bool fixed, cs_error *err);
+
+/* The model for cs_newton: energy, gradient, Hessian, pattern and accept (= cs_linkage_set_state);
+ * valid while the linkage lives. */
+cs_model cs_linkage_model(cs_linkage *lk);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

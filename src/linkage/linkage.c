@@ -1,0 +1,847 @@
+/* Linkage topology, creation and state (see include/cshell/linkage.h).
+ *
+ * Creation: validate the definition, group segments into rods (runs of equal rod id, chained
+ * through joints), attach segment ends to joints (exactly two rods per joint), colour the rod
+ * graph (rods = vertices, joints = edges) in two families by breadth-first search (thesis §2.2,
+ * Fig. 2.7), resample every rest centreline into N edges with joint edges centred on the joints,
+ * build the segment rods, then the joints' source frames and the initial state. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "geom/vec3.h"
+#include "linkage/linkage_internal.h"
+#include "rod/rod_internal.h"
+
+cs_linkage_def cs_linkage_def_default(void)
+{
+    cs_linkage_def d;
+    memset(&d, 0, sizeof d);
+    d.edges_per_segment = 10;
+    d.pin_joint = -1;
+    return d;
+}
+
+cs_linkage_segment_def cs_linkage_segment_def_default(void)
+{
+    cs_linkage_segment_def s;
+    memset(&s, 0, sizeof s);
+    s.joint_start = s.joint_end = -1;
+    return s;
+}
+
+int64_t cs_linkage_njoints(const cs_linkage *lk) { return lk->nj; }
+int64_t cs_linkage_nsegments(const cs_linkage *lk) { return lk->ns; }
+int64_t cs_linkage_nrods(const cs_linkage *lk) { return lk->nrods; }
+int64_t cs_linkage_nvars(const cs_linkage *lk) { return lk->nvars; }
+int64_t cs_linkage_joint_var(const cs_linkage *lk, int64_t joint)
+{
+    (void)lk;
+    return CS_JV_N * joint;
+}
+const double *cs_linkage_state(const cs_linkage *lk) { return lk->q; }
+const bool *cs_linkage_fixed(const cs_linkage *lk) { return lk->fixed; }
+const cs_rod *cs_linkage_segment_rod(const cs_linkage *lk, int64_t seg) { return lk->segs[seg].rod; }
+const double *cs_linkage_segment_state(const cs_linkage *lk, int64_t seg) { return lk->segs[seg].xa; }
+
+int64_t cs_linkage_average_angle_index(const cs_linkage *lk)
+{
+    return lk->nact > 0 ? CS_JV_N * lk->act[lk->nact - 1] + CS_JV_ALPHA : -1;
+}
+
+void cs_linkage_segment(const cs_linkage *lk, int64_t seg, cs_linkage_segment_info *info)
+{
+    const cs_lk_segment *s = &lk->segs[seg];
+    info->joint_start = s->joint[0], info->joint_end = s->joint[1];
+    info->rod = s->rod_index;
+    info->family = lk->family[s->rod_index];
+    info->var_offset = s->var0, info->nvars = s->nfree;
+}
+
+cs_status cs_linkage_set_fixed(cs_linkage *lk, int64_t var, bool fixed, cs_error *err)
+{
+    if (!lk || var < 0 || var >= lk->nvars)
+        return cs_error_set(err, CS_ERR_INVALID, "linkage variable %lld is out of range", (long long)var);
+    lk->fixed[var] = fixed;
+    return CS_OK;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Destruction */
+
+static void segment_free(cs_lk_segment *s)
+{
+    cs_rod_destroy(&s->rod);
+    free(s->map), free(s->ctrl), free(s->x), free(s->g), free(s->xa);
+    cs_sparse_destroy(&s->hl);
+    free(s->pos), free(s->zidx), free(s->zloc), free(s->pair), free(s->dense);
+}
+
+void cs_linkage_destroy(cs_linkage **lk)
+{
+    if (!lk || !*lk) return;
+    cs_linkage *l = *lk;
+    if (l->segs)
+        for (int64_t s = 0; s < l->ns; ++s) segment_free(&l->segs[s]);
+    free(l->segs), free(l->joints), free(l->family), free(l->q), free(l->qp), free(l->gp);
+    free(l->fixed), free(l->act), free(l->act_of_joint);
+    cs_sparse_destroy(&l->pattern);
+    free(l);
+    *lk = NULL;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Validation of the definition */
+
+static const double *segment_point(const cs_linkage_def *def, const cs_linkage_segment_def *s, int k)
+{
+    int64_t j = k == 0 ? s->joint_start : s->joint_end;
+    return j >= 0 ? def->joint_positions + 3 * j : (k == 0 ? s->free_start : s->free_end);
+}
+
+static double polyline_length(const double *p, int64_t m)
+{
+    double L = 0;
+    for (int64_t k = 0; k + 1 < m; ++k) {
+        double d[3];
+        v3_sub(p + 3 * (k + 1), p + 3 * k, d);
+        L += v3_norm(d);
+    }
+    return L;
+}
+
+static cs_status validate_segment(const cs_linkage_def *def, int64_t i, cs_error *err)
+{
+    const cs_linkage_segment_def *s = &def->segments[i];
+    for (int k = 0; k < 2; ++k) {
+        int64_t j = k == 0 ? s->joint_start : s->joint_end;
+        if (j < -1 || j >= def->njoints)
+            return cs_error_set(err, CS_ERR_INVALID, "segment %lld: joint %lld is out of range (%lld joints)",
+                                (long long)i, (long long)j, (long long)def->njoints);
+        if (j < 0 && !cs_all_finite(k == 0 ? s->free_start : s->free_end, 3))
+            return cs_error_set(err, CS_ERR_INVALID, "segment %lld: free end point contains NaN or Inf",
+                                (long long)i);
+    }
+    if (s->joint_start < 0 && s->joint_end < 0)
+        return cs_error_set(err, CS_ERR_INVALID, "segment %lld is not attached to any joint", (long long)i);
+    if (s->joint_start >= 0 && s->joint_start == s->joint_end)
+        return cs_error_set(err, CS_ERR_INVALID, "segment %lld starts and ends at joint %lld", (long long)i,
+                            (long long)s->joint_start);
+    const double *a = segment_point(def, s, 0), *b = segment_point(def, s, 1);
+    double chord[3];
+    v3_sub(b, a, chord);
+    double c = v3_norm(chord);
+    if (!(c > 0))
+        return cs_error_set(err, CS_ERR_INVALID, "segment %lld has zero length (its end points coincide)",
+                            (long long)i);
+    if (s->npoints != 0) {
+        if (s->npoints < 2 || !s->points)
+            return cs_error_set(err, CS_ERR_INVALID, "segment %lld: rest polyline needs at least 2 points",
+                                (long long)i);
+        if (!cs_all_finite(s->points, 3 * (size_t)s->npoints))
+            return cs_error_set(err, CS_ERR_INVALID, "segment %lld: rest polyline contains NaN or Inf",
+                                (long long)i);
+        double L = polyline_length(s->points, s->npoints), d0[3], d1[3];
+        v3_sub(s->points, a, d0);
+        v3_sub(s->points + 3 * (s->npoints - 1), b, d1);
+        if (!(L > 0))
+            return cs_error_set(err, CS_ERR_INVALID, "segment %lld has a zero-length rest polyline", (long long)i);
+        if (v3_norm(d0) > 1e-6 * L || v3_norm(d1) > 1e-6 * L)
+            return cs_error_set(err, CS_ERR_INVALID,
+                                "segment %lld: rest polyline does not start and end at its end points",
+                                (long long)i);
+        for (int64_t k = 0; k + 1 < s->npoints; ++k) {
+            double d[3];
+            v3_sub(s->points + 3 * (k + 1), s->points + 3 * k, d);
+            if (!(v3_norm(d) > 0))
+                return cs_error_set(err, CS_ERR_INVALID,
+                                    "segment %lld: rest polyline has a zero-length piece at point %lld",
+                                    (long long)i, (long long)k);
+        }
+    }
+    return CS_OK;
+}
+
+static cs_status validate_def(const cs_linkage_def *def, cs_error *err)
+{
+    if (!def) return cs_error_set(err, CS_ERR_INVALID, "linkage definition is NULL");
+    if (def->njoints < 1 || !def->joint_positions)
+        return cs_error_set(err, CS_ERR_INVALID, "linkage needs at least one joint with a position");
+    if (def->nsegments < 1 || !def->segments)
+        return cs_error_set(err, CS_ERR_INVALID, "linkage needs at least one segment");
+    if (def->edges_per_segment < 5)
+        return cs_error_set(err, CS_ERR_INVALID, "edges_per_segment must be at least 5 (got %lld)",
+                            (long long)def->edges_per_segment);
+    if (!cs_all_finite(def->joint_positions, 3 * (size_t)def->njoints))
+        return cs_error_set(err, CS_ERR_INVALID, "joint positions contain NaN or Inf");
+    if (def->joint_normals) {
+        if (!cs_all_finite(def->joint_normals, 3 * (size_t)def->njoints))
+            return cs_error_set(err, CS_ERR_INVALID, "joint normals contain NaN or Inf");
+        for (int64_t j = 0; j < def->njoints; ++j)
+            if (!(v3_norm(def->joint_normals + 3 * j) > 0))
+                return cs_error_set(err, CS_ERR_INVALID, "joint %lld has a zero normal", (long long)j);
+    }
+    if (def->pin_joint < -1 || def->pin_joint >= def->njoints)
+        return cs_error_set(err, CS_ERR_INVALID, "pin_joint %lld is out of range", (long long)def->pin_joint);
+    if (def->average_angle && def->nactuated < 0)
+        return cs_error_set(err, CS_ERR_INVALID, "nactuated must not be negative");
+    if (def->average_angle && def->nactuated > 0) {
+        if (!def->actuated) return cs_error_set(err, CS_ERR_INVALID, "actuated joint list is NULL");
+        for (int64_t k = 0; k < def->nactuated; ++k)
+            if (def->actuated[k] < 0 || def->actuated[k] >= def->njoints)
+                return cs_error_set(err, CS_ERR_INVALID, "actuated joint %lld is out of range",
+                                    (long long)def->actuated[k]);
+    }
+    for (int64_t i = 0; i < def->nsegments; ++i) {
+        cs_status st = validate_segment(def, i, err);
+        if (st != CS_OK) return st;
+    }
+    return CS_OK;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Topology: rods, joint incidence, families */
+
+static int cmp_i64(const void *a, const void *b)
+{
+    int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+    return (x > y) - (x < y);
+}
+
+/* Rods are maximal runs of equal rod id; each id must form one run whose segments chain. */
+static cs_status build_rods(cs_linkage *lk, const cs_linkage_def *def, cs_error *err)
+{
+    const cs_linkage_segment_def *sd = def->segments;
+    int64_t *ids = malloc(sizeof(int64_t) * (size_t)lk->ns);
+    if (!ids) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    int64_t nr = 0;
+    for (int64_t i = 0; i < lk->ns; ++i) {
+        if (i == 0 || sd[i].rod != sd[i - 1].rod) ids[nr++] = sd[i].rod;
+        else if (sd[i - 1].joint_end < 0 || sd[i - 1].joint_end != sd[i].joint_start) {
+            free(ids);
+            return cs_error_set(err, CS_ERR_INVALID,
+                                "segments %lld and %lld of rod %lld do not chain through a joint "
+                                "(joint_end of one must be joint_start of the next)",
+                                (long long)(i - 1), (long long)i, (long long)sd[i].rod);
+        }
+        lk->segs[i].rod_index = nr - 1;
+    }
+    qsort(ids, (size_t)nr, sizeof(int64_t), cmp_i64);
+    for (int64_t r = 1; r < nr; ++r)
+        if (ids[r] == ids[r - 1]) {
+            int64_t id = ids[r];
+            free(ids);
+            return cs_error_set(err, CS_ERR_INVALID, "segments of rod %lld are not consecutive", (long long)id);
+        }
+    free(ids);
+    lk->nrods = nr;
+    return CS_OK;
+}
+
+/* Per joint: its (at most two) rods and, per rod, its segment ends (at most one arriving
+ * and one leaving). */
+typedef struct joint_incidence {
+    int64_t rod[2];
+    int nends[2];
+    int64_t seg[2][2]; /* [rod slot][end] segment */
+    int kind[2][2];    /* 0: the segment leaves the joint (its start), 1: arrives (its end) */
+} joint_incidence;
+
+static cs_status build_incidence(cs_linkage *lk, const cs_linkage_def *def, joint_incidence *inc,
+                                 cs_error *err)
+{
+    for (int64_t j = 0; j < lk->nj; ++j) inc[j].rod[0] = inc[j].rod[1] = -1, inc[j].nends[0] = inc[j].nends[1] = 0;
+    for (int64_t i = 0; i < lk->ns; ++i)
+        for (int k = 0; k < 2; ++k) {
+            int64_t j = k == 0 ? def->segments[i].joint_start : def->segments[i].joint_end;
+            if (j < 0) continue;
+            int64_t r = lk->segs[i].rod_index;
+            joint_incidence *c = &inc[j];
+            int slot = c->rod[0] == r ? 0 : (c->rod[1] == r ? 1 : -1);
+            if (slot < 0) {
+                if (c->rod[0] < 0) slot = 0;
+                else if (c->rod[1] < 0) slot = 1;
+                else
+                    return cs_error_set(err, CS_ERR_INVALID,
+                                        "joint %lld is shared by three rods (%lld, %lld, %lld); "
+                                        "a joint joins exactly two rods",
+                                        (long long)j, (long long)c->rod[0], (long long)c->rod[1], (long long)r);
+                c->rod[slot] = r;
+            }
+            for (int e = 0; e < c->nends[slot]; ++e)
+                if (c->kind[slot][e] == k)
+                    return cs_error_set(err, CS_ERR_INVALID, "rod %lld passes through joint %lld twice",
+                                        (long long)r, (long long)j);
+            int e = c->nends[slot]++;
+            c->seg[slot][e] = i, c->kind[slot][e] = k;
+        }
+    for (int64_t j = 0; j < lk->nj; ++j) {
+        if (inc[j].rod[0] < 0)
+            return cs_error_set(err, CS_ERR_INVALID, "joint %lld is not used by any segment", (long long)j);
+        if (inc[j].rod[1] < 0)
+            return cs_error_set(err, CS_ERR_INVALID, "joint %lld joins only rod %lld; a joint joins exactly two rods",
+                                (long long)j, (long long)inc[j].rod[0]);
+    }
+    return CS_OK;
+}
+
+/* Append "j" to a message buffer, keeping it terminated. */
+static void append_joint(char *buf, size_t cap, size_t *len, int64_t j, bool first)
+{
+    if (*len >= cap - 1) return;
+    int w = snprintf(buf + *len, cap - *len, "%s%lld", first ? "" : ", ", (long long)j);
+    if (w > 0) *len = (*len + (size_t)w < cap) ? *len + (size_t)w : cap - 1;
+}
+
+/* Two-colour the rod graph by breadth-first search; on a conflict, report the odd cycle
+ * (the two tree paths to the common ancestor plus the closing joint). */
+static cs_status colour_rods(cs_linkage *lk, const joint_incidence *inc, cs_error *err)
+{
+    int64_t nr = lk->nrods, nj = lk->nj;
+    int64_t *adj_start = calloc((size_t)nr + 1, sizeof(int64_t)), *adj = malloc(sizeof(int64_t) * 2 * (size_t)nj);
+    int64_t *queue = malloc(sizeof(int64_t) * (size_t)nr), *parent_joint = malloc(sizeof(int64_t) * (size_t)nr);
+    int64_t *parent = malloc(sizeof(int64_t) * (size_t)nr), *depth = malloc(sizeof(int64_t) * (size_t)nr);
+    cs_status st = CS_OK;
+    if (!adj_start || !adj || !queue || !parent_joint || !parent || !depth) {
+        st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        goto done;
+    }
+    for (int64_t j = 0; j < nj; ++j) ++adj_start[inc[j].rod[0] + 1], ++adj_start[inc[j].rod[1] + 1];
+    for (int64_t r = 0; r < nr; ++r) adj_start[r + 1] += adj_start[r];
+    {
+        int64_t *fill = malloc(sizeof(int64_t) * (size_t)nr);
+        if (!fill) {
+            st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+            goto done;
+        }
+        memcpy(fill, adj_start, sizeof(int64_t) * (size_t)nr);
+        for (int64_t j = 0; j < nj; ++j) adj[fill[inc[j].rod[0]]++] = j, adj[fill[inc[j].rod[1]]++] = j;
+        free(fill);
+    }
+    for (int64_t r = 0; r < nr; ++r) lk->family[r] = -1;
+    for (int64_t root = 0; root < nr && st == CS_OK; ++root) {
+        if (lk->family[root] >= 0) continue;
+        int64_t head = 0, tail = 0;
+        lk->family[root] = 0, parent[root] = -1, parent_joint[root] = -1, depth[root] = 0;
+        queue[tail++] = root;
+        while (head < tail && st == CS_OK) {
+            int64_t u = queue[head++];
+            for (int64_t a = adj_start[u]; a < adj_start[u + 1]; ++a) {
+                int64_t j = adj[a], v = inc[j].rod[0] == u ? inc[j].rod[1] : inc[j].rod[0];
+                if (lk->family[v] < 0) {
+                    lk->family[v] = 1 - lk->family[u], parent[v] = u, parent_joint[v] = j, depth[v] = depth[u] + 1;
+                    queue[tail++] = v;
+                } else if (lk->family[v] == lk->family[u]) {
+                    char buf[256];
+                    size_t len = 0;
+                    int64_t x = u, y = v;
+                    int64_t tailj[64], nt = 0;
+                    append_joint(buf, sizeof buf, &len, j, true);
+                    while (x != y) {
+                        if (depth[x] >= depth[y]) {
+                            append_joint(buf, sizeof buf, &len, parent_joint[x], false);
+                            x = parent[x];
+                        } else {
+                            if (nt < 64) tailj[nt++] = parent_joint[y];
+                            y = parent[y];
+                        }
+                    }
+                    while (nt > 0) append_joint(buf, sizeof buf, &len, tailj[--nt], false);
+                    st = cs_error_set(err, CS_ERR_INVALID,
+                                      "rod connectivity is not bipartite: rods %lld and %lld at joint %lld "
+                                      "are in the same family; odd cycle through joints %s",
+                                      (long long)u, (long long)v, (long long)j, buf);
+                    break;
+                }
+            }
+        }
+    }
+done:
+    free(adj_start), free(adj), free(queue), free(parent_joint), free(parent), free(depth);
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Rest shapes and segment rods */
+
+/* Point at arc length s along a polyline (clamped to its ends). */
+static void polyline_eval(const double *p, int64_t m, double s, double out[3])
+{
+    for (int64_t k = 0; k + 1 < m; ++k) {
+        double d[3];
+        v3_sub(p + 3 * (k + 1), p + 3 * k, d);
+        double l = v3_norm(d);
+        if (s <= l || k + 2 == m) {
+            double f = fmin(fmax(s / l, 0.0), 1.0);
+            v3_axpy(p + 3 * k, f, d, out);
+            return;
+        }
+        s -= l;
+    }
+    v3_copy(p, out);
+}
+
+/* Rest centreline of a segment: its polyline with the exact end points. */
+typedef struct rest_curve {
+    double *p;
+    int64_t m;
+    double L;
+} rest_curve;
+
+/* Rest joint edge shared by all segments of one rod at one joint. */
+typedef struct rest_joint_edge {
+    double lo[3], hi[3]; /* vertices in rod direction, centred on the joint */
+} rest_joint_edge;
+
+static cs_status rest_curves(const cs_linkage_def *def, int64_t ns, rest_curve *rc, cs_error *err)
+{
+    for (int64_t i = 0; i < ns; ++i) {
+        const cs_linkage_segment_def *sd = &def->segments[i];
+        rc[i].m = sd->npoints ? sd->npoints : 2;
+        rc[i].p = malloc(sizeof(double) * 3 * (size_t)rc[i].m);
+        if (!rc[i].p) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        if (sd->npoints) memcpy(rc[i].p, sd->points, sizeof(double) * 3 * (size_t)rc[i].m);
+        v3_copy(segment_point(def, sd, 0), rc[i].p);
+        v3_copy(segment_point(def, sd, 1), rc[i].p + 3 * (rc[i].m - 1));
+        rc[i].L = polyline_length(rc[i].p, rc[i].m);
+    }
+    return CS_OK;
+}
+
+/* Joint edges (thesis §3.3 / EQUATIONS.md "C-shell representation"): the two segments of a
+ * rod passing through a joint share one joint edge, whose length is the smaller of their
+ * natural edge lengths (arc length shared evenly, a joint edge counting half on each side:
+ * L/(N-1), or L/(N-1/2) with a free end); its vertices are the points at arc length ℓ/2 on
+ * either side, shifted so that the edge is centred on the joint. A rod ending at a joint
+ * mirrors its inner vertex through the joint. */
+static void rest_joint_edges(const cs_linkage *lk, const cs_linkage_def *def, const joint_incidence *inc,
+                             const rest_curve *rc, rest_joint_edge *je)
+{
+    int64_t N = lk->N;
+    for (int64_t j = 0; j < lk->nj; ++j)
+        for (int s = 0; s < 2; ++s) {
+            const joint_incidence *c = &inc[j];
+            double len = INFINITY;
+            for (int e = 0; e < c->nends[s]; ++e) {
+                const cs_linkage_segment_def *sd = &def->segments[c->seg[s][e]];
+                int free_ends = (sd->joint_start < 0) + (sd->joint_end < 0);
+                len = fmin(len, rc[c->seg[s][e]].L / ((double)N - 1.0 + 0.5 * free_ends));
+            }
+            rest_joint_edge *x = &je[2 * j + s];
+            bool lo = false, hi = false;
+            for (int e = 0; e < c->nends[s]; ++e) {
+                const rest_curve *r = &rc[c->seg[s][e]];
+                if (c->kind[s][e] == 0) polyline_eval(r->p, r->m, 0.5 * len, x->hi), hi = true;
+                else polyline_eval(r->p, r->m, r->L - 0.5 * len, x->lo), lo = true;
+            }
+            const double *p = def->joint_positions + 3 * j;
+            for (int k = 0; k < 3; ++k) {
+                if (!lo) x->lo[k] = 2 * p[k] - x->hi[k];
+                if (!hi) x->hi[k] = 2 * p[k] - x->lo[k];
+                double shift = p[k] - 0.5 * (x->lo[k] + x->hi[k]);
+                x->lo[k] += shift, x->hi[k] += shift;
+            }
+        }
+}
+
+/* Slot of segment i's rod at joint j. */
+static int rod_slot(const cs_linkage *lk, const joint_incidence *inc, int64_t j, int64_t i)
+{
+    return inc[j].rod[0] == lk->segs[i].rod_index ? 0 : 1;
+}
+
+/* Rest vertices of segment i: joint edges at joint ends, the free end point otherwise, and the
+ * remaining arc between them shared evenly by the inner vertices. */
+static void sample_segment(const cs_linkage *lk, int64_t i, const joint_incidence *inc, const rest_curve *rc,
+                           const rest_joint_edge *je, double *v)
+{
+    int64_t N = lk->N, ia = 0, ib = N;
+    const rest_curve *r = &rc[i];
+    double sa = 0, sb = r->L;
+    for (int k = 0; k < 2; ++k) {
+        int64_t j = lk->segs[i].joint[k];
+        if (j < 0) {
+            v3_copy(k == 0 ? r->p : r->p + 3 * (r->m - 1), v + (k == 0 ? 0 : 3 * N));
+            continue;
+        }
+        const rest_joint_edge *x = &je[2 * j + rod_slot(lk, inc, j, i)];
+        double d[3];
+        v3_sub(x->hi, x->lo, d);
+        double len = v3_norm(d);
+        int64_t e = k == 0 ? 0 : N - 1;
+        v3_copy(x->lo, v + 3 * e), v3_copy(x->hi, v + 3 * (e + 1));
+        if (k == 0) ia = 1, sa = 0.5 * len;
+        else ib = N - 1, sb = r->L - 0.5 * len;
+    }
+    for (int64_t k = ia + 1; k < ib; ++k)
+        polyline_eval(r->p, r->m, sa + (double)(k - ia) * (sb - sa) / (double)(ib - ia), v + 3 * k);
+}
+
+static void joint_normal(const cs_linkage_def *def, int64_t j, double n[3])
+{
+    if (def->joint_normals) v3_copy(def->joint_normals + 3 * j, n), v3_normalize(n);
+    else v3_set(n, 0, 0, 1);
+}
+
+/* Component of n normal to unit t, normalized; false when n is (nearly) parallel to t. */
+static bool project_normal(const double n[3], const double t[3], double out[3])
+{
+    v3_axpy(n, -v3_dot(n, t), t, out);
+    return v3_normalize(out) > 1e-6;
+}
+
+/* Create segment i's rod from its rest vertices v: halve the joint edges shared by two
+ * segments of one rod (EQUATIONS.md "Rotational joints"), put d2 on the joint normals (with a
+ * uniform rest twist taking the first joint's normal to the second's when both ends are joints). */
+static cs_status build_segment_rod(cs_linkage *lk, const cs_linkage_def *def, int64_t i,
+                                   const joint_incidence *inc, const double *v, cs_error *err)
+{
+    const cs_linkage_segment_def *sd = &def->segments[i];
+    int64_t N = lk->N, nv = N + 1;
+    double *tan = malloc(sizeof(double) * 3 * (size_t)N), *twist = calloc((size_t)N, sizeof(double));
+    cs_rod_edge_props *props = malloc(sizeof *props * (size_t)N);
+    cs_status st = CS_OK;
+    if (!tan || !twist || !props) {
+        st = cs_error_set(err, CS_ERR_NOMEM, "out of memory building segment %lld", (long long)i);
+        goto done;
+    }
+    bool at_joint[2] = {sd->joint_start >= 0, sd->joint_end >= 0};
+    for (int64_t e = 0; e < N; ++e) {
+        v3_sub(v + 3 * (e + 1), v + 3 * e, tan + 3 * e);
+        if (!(v3_normalize(tan + 3 * e) > 0)) {
+            st = cs_error_set(err, CS_ERR_INVALID, "segment %lld: resampled edge %lld has zero length",
+                              (long long)i, (long long)e);
+            goto done;
+        }
+        props[e] = sd->edge_props ? sd->edge_props[e] : sd->props;
+    }
+    for (int k = 0; k < 2; ++k) {
+        int64_t j = lk->segs[i].joint[k];
+        if (j >= 0 && inc[j].nends[rod_slot(lk, inc, j, i)] == 2) {
+            cs_rod_edge_props *p = &props[k == 0 ? 0 : N - 1];
+            p->EA *= 0.5, p->rhoA *= 0.5;
+        }
+    }
+    double d2[3], n0[3], n1[3];
+    bool have_d2 = false;
+    if (at_joint[0]) {
+        joint_normal(def, sd->joint_start, n0);
+        if (!project_normal(n0, tan, d2)) {
+            st = cs_error_set(err, CS_ERR_INVALID, "segment %lld leaves joint %lld along the joint normal",
+                              (long long)i, (long long)sd->joint_start);
+            goto done;
+        }
+        have_d2 = true;
+    }
+    if (at_joint[1]) {
+        joint_normal(def, sd->joint_end, n1);
+        double target[3];
+        if (!project_normal(n1, tan + 3 * (N - 1), target)) {
+            st = cs_error_set(err, CS_ERR_INVALID, "segment %lld reaches joint %lld along the joint normal",
+                              (long long)i, (long long)sd->joint_end);
+            goto done;
+        }
+        if (!have_d2) {
+            /* Transport the end joint's normal back to the first edge. */
+            v3_copy(target, d2);
+            for (int64_t e = N - 1; e > 0; --e) v3_transport(tan + 3 * e, tan + 3 * (e - 1), d2, d2);
+            have_d2 = true;
+        } else {
+            double u[3];
+            v3_copy(d2, u);
+            for (int64_t e = 1; e < N; ++e) v3_transport(tan + 3 * (e - 1), tan + 3 * e, u, u);
+            double phi = v3_signed_angle(u, target, tan + 3 * (N - 1));
+            for (int64_t k = 0; k + 2 < nv; ++k) twist[k] = phi / (double)(N - 1);
+        }
+    }
+    cs_rod_def rd = cs_rod_def_default();
+    rd.nv = nv, rd.rest_points = v, rd.props = props, rd.rest_twist = twist;
+    rd.rest_d2 = have_d2 ? d2 : NULL;
+    cs_error e2;
+    lk->segs[i].rod = cs_rod_create(&rd, &e2);
+    if (!lk->segs[i].rod) st = cs_error_set(err, e2.status, "segment %lld: %s", (long long)i, e2.message);
+done:
+    free(tan), free(twist), free(props);
+    return st;
+}
+
+/* Rest shapes of all segments and their rods. */
+static cs_status build_segment_rods(cs_linkage *lk, const cs_linkage_def *def, const joint_incidence *inc,
+                                    cs_error *err)
+{
+    rest_curve *rc = calloc((size_t)lk->ns, sizeof *rc);
+    rest_joint_edge *je = malloc(sizeof *je * 2 * (size_t)lk->nj);
+    double *v = malloc(sizeof(double) * 3 * (size_t)(lk->N + 1));
+    cs_status st = CS_OK;
+    if (!rc || !je || !v) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    if (st == CS_OK) st = rest_curves(def, lk->ns, rc, err);
+    if (st == CS_OK) rest_joint_edges(lk, def, inc, rc, je);
+    for (int64_t i = 0; i < lk->ns && st == CS_OK; ++i) {
+        sample_segment(lk, i, inc, rc, je, v);
+        st = build_segment_rod(lk, def, i, inc, v, err);
+    }
+    if (rc)
+        for (int64_t i = 0; i < lk->ns; ++i) free(rc[i].p);
+    free(rc), free(je), free(v);
+    return st;
+}
+
+/* Rod-direction tangent of a segment's rest joint edge at end k. */
+static void rest_joint_tangent(const cs_rod *rod, int k, double t[3])
+{
+    int64_t e = k == 0 ? 0 : cs_rod_nedges(rod) - 1;
+    v3_sub(rod->rest_points + 3 * (e + 1), rod->rest_points + 3 * e, t);
+    v3_normalize(t);
+}
+
+/* Source frames and initial variables of every joint; orientation of every segment end.
+ * t_A follows rod A's direction; rod B's tangent is flipped (σ = -1) when needed so that the
+ * opening angle α from t_A to t_B about n lies in (0, π) at every joint. */
+static cs_status build_joints(cs_linkage *lk, const cs_linkage_def *def, const joint_incidence *inc,
+                              double *q, cs_error *err)
+{
+    for (int64_t j = 0; j < lk->nj; ++j) {
+        const joint_incidence *c = &inc[j];
+        double n[3], d[2][3], len[2];
+        joint_normal(def, j, n);
+        for (int s = 0; s < 2; ++s) {
+            double sum[3] = {0, 0, 0};
+            len[s] = 0;
+            for (int e = 0; e < c->nends[s]; ++e) {
+                const cs_rod *rod = lk->segs[c->seg[s][e]].rod;
+                double t[3];
+                rest_joint_tangent(rod, c->kind[s][e], t);
+                v3_add(sum, t, sum);
+                len[s] += cs_rod_rest_lengths(rod)[c->kind[s][e] == 0 ? 0 : cs_rod_nedges(rod) - 1];
+            }
+            len[s] /= c->nends[s];
+            if (!project_normal(sum, n, d[s]))
+                return cs_error_set(err, CS_ERR_INVALID, "joint %lld: rod %lld runs along the joint normal",
+                                    (long long)j, (long long)c->rod[s]);
+        }
+        double alpha = v3_signed_angle(d[0], d[1], n), sigma_b = 1;
+        if (alpha <= 0) alpha += CS_PI, sigma_b = -1;
+        if (!(fabs(sin(alpha)) > 1e-9))
+            return cs_error_set(err, CS_ERR_INVALID, "joint %lld: rods %lld and %lld are parallel", (long long)j,
+                                (long long)c->rod[0], (long long)c->rod[1]);
+        cs_joint *jt = &lk->joints[j];
+        v3_copy(n, jt->src_n);
+        v3_rotate(n, 0.5 * alpha, d[0], jt->src_t);
+        double *v = q + CS_JV_N * j;
+        v3_copy(def->joint_positions + 3 * j, v + CS_JV_P);
+        v3_set(v + CS_JV_OMEGA, 0, 0, 0);
+        v[CS_JV_ALPHA] = alpha, v[CS_JV_LEN] = len[0], v[CS_JV_LEN + 1] = len[1];
+        for (int s = 0; s < 2; ++s)
+            for (int e = 0; e < c->nends[s]; ++e) {
+                cs_lk_segment *sg = &lk->segs[c->seg[s][e]];
+                int k = c->kind[s][e];
+                cs_joint_end *je = &sg->end[k];
+                je->joint = j, je->slot = s, je->sigma = s == 0 ? 1.0 : sigma_b;
+                je->edge = k == 0 ? 0 : cs_rod_nedges(sg->rod) - 1;
+                je->theta_ref = 0;
+            }
+    }
+    return CS_OK;
+}
+
+/* Variable layout of each segment: the rod variables no joint controls, vertices then θ. */
+static cs_status build_layout(cs_linkage *lk, double *q, cs_error *err)
+{
+    int64_t off = CS_JV_N * lk->nj;
+    for (int64_t i = 0; i < lk->ns; ++i) {
+        cs_lk_segment *s = &lk->segs[i];
+        s->nx = cs_rod_nvars(s->rod);
+        s->map = malloc(sizeof(int64_t) * (size_t)s->nx);
+        s->ctrl = malloc((size_t)s->nx);
+        s->x = malloc(sizeof(double) * (size_t)s->nx);
+        s->g = malloc(sizeof(double) * (size_t)s->nx);
+        s->xa = malloc(sizeof(double) * (size_t)s->nx);
+        if (!s->map || !s->ctrl || !s->x || !s->g || !s->xa)
+            return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        memset(s->ctrl, -1, (size_t)s->nx);
+        for (int k = 0; k < 2; ++k) {
+            if (s->joint[k] < 0) continue;
+            int64_t idx[CS_JOINT_END_NX];
+            cs_joint_end_indices(&s->end[k], s->rod, idx);
+            for (int r = 0; r < CS_JOINT_END_NX; ++r) s->ctrl[idx[r]] = (int8_t)(CS_JOINT_END_NX * k + r);
+        }
+        s->var0 = off;
+        for (int64_t a = 0; a < s->nx; ++a) s->map[a] = s->ctrl[a] < 0 ? off++ : -1;
+        s->nfree = off - s->var0;
+        cs_rod_rest_state(s->rod, s->x);
+        for (int64_t a = 0; a < s->nx; ++a)
+            if (s->map[a] >= 0) q[s->map[a]] = s->x[a];
+    }
+    lk->nvars = off;
+    return CS_OK;
+}
+
+/* Actuated joints and the fixed mask. */
+static cs_status build_actuation(cs_linkage *lk, const cs_linkage_def *def, cs_error *err)
+{
+    lk->act_of_joint = malloc(sizeof(int64_t) * (size_t)lk->nj);
+    lk->fixed = calloc((size_t)lk->nvars, sizeof(bool));
+    if (!lk->act_of_joint || !lk->fixed) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    for (int64_t j = 0; j < lk->nj; ++j) lk->act_of_joint[j] = -1;
+    if (def->average_angle) {
+        lk->nact = def->nactuated > 0 ? def->nactuated : lk->nj;
+        lk->act = malloc(sizeof(int64_t) * (size_t)lk->nact);
+        if (!lk->act) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        for (int64_t k = 0; k < lk->nact; ++k) {
+            int64_t j = def->nactuated > 0 ? def->actuated[k] : k;
+            if (lk->act_of_joint[j] >= 0)
+                return cs_error_set(err, CS_ERR_INVALID, "joint %lld is listed twice as actuated", (long long)j);
+            lk->act[k] = j, lk->act_of_joint[j] = k;
+        }
+        lk->fixed[cs_linkage_average_angle_index(lk)] = true;
+    }
+    if (def->pin_joint >= 0)
+        for (int c = 0; c < 6; ++c) lk->fixed[CS_JV_N * def->pin_joint + c] = true;
+    return CS_OK;
+}
+
+cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err)
+{
+    if (validate_def(def, err) != CS_OK) return NULL;
+    cs_linkage *lk = calloc(1, sizeof *lk);
+    if (!lk) {
+        cs_error_set(err, CS_ERR_NOMEM, "out of memory creating a linkage");
+        return NULL;
+    }
+    lk->nj = def->njoints, lk->ns = def->nsegments, lk->N = def->edges_per_segment;
+    lk->joints = calloc((size_t)lk->nj, sizeof(cs_joint));
+    lk->segs = calloc((size_t)lk->ns, sizeof(cs_lk_segment));
+    joint_incidence *inc = malloc(sizeof *inc * (size_t)lk->nj);
+    double *q = NULL;
+    cs_status st = CS_OK;
+    if (!lk->joints || !lk->segs || !inc) {
+        st = cs_error_set(err, CS_ERR_NOMEM, "out of memory creating a linkage");
+        goto fail;
+    }
+    for (int64_t i = 0; i < lk->ns; ++i)
+        lk->segs[i].joint[0] = def->segments[i].joint_start, lk->segs[i].joint[1] = def->segments[i].joint_end;
+    if ((st = build_rods(lk, def, err)) != CS_OK) goto fail;
+    lk->family = malloc(sizeof(int) * (size_t)lk->nrods);
+    if (!lk->family) {
+        st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        goto fail;
+    }
+    if ((st = build_incidence(lk, def, inc, err)) != CS_OK) goto fail;
+    if ((st = colour_rods(lk, inc, err)) != CS_OK) goto fail;
+    /* Slot A of every joint is the family-0 rod. */
+    for (int64_t j = 0; j < lk->nj; ++j)
+        if (lk->family[inc[j].rod[0]] != 0) {
+            joint_incidence t = inc[j];
+            for (int s = 0; s < 2; ++s) {
+                inc[j].rod[s] = t.rod[1 - s], inc[j].nends[s] = t.nends[1 - s];
+                memcpy(inc[j].seg[s], t.seg[1 - s], sizeof t.seg[0]);
+                memcpy(inc[j].kind[s], t.kind[1 - s], sizeof t.kind[0]);
+            }
+        }
+    if ((st = build_segment_rods(lk, def, inc, err)) != CS_OK) goto fail;
+    /* Upper bound of the variable count, for the initial state. */
+    int64_t cap = CS_JV_N * lk->nj;
+    for (int64_t i = 0; i < lk->ns; ++i) cap += cs_rod_nvars(lk->segs[i].rod);
+    q = calloc((size_t)cap, sizeof(double));
+    if (!q) {
+        st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        goto fail;
+    }
+    if ((st = build_joints(lk, def, inc, q, err)) != CS_OK) goto fail;
+    if ((st = build_layout(lk, q, err)) != CS_OK) goto fail;
+    if ((st = build_actuation(lk, def, err)) != CS_OK) goto fail;
+    lk->q = malloc(sizeof(double) * (size_t)lk->nvars);
+    lk->qp = malloc(sizeof(double) * (size_t)lk->nvars);
+    lk->gp = malloc(sizeof(double) * (size_t)lk->nvars);
+    if (!lk->q || !lk->qp || !lk->gp) {
+        st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        goto fail;
+    }
+    if ((st = cs_lk_build_pattern(lk, err)) != CS_OK) goto fail;
+    cs_lk_from_plain(lk, q, lk->q);
+    memcpy(q, lk->q, sizeof(double) * (size_t)lk->nvars);
+    if ((st = cs_linkage_set_state(lk, q, err)) != CS_OK) goto fail;
+    free(q), free(inc);
+    return lk;
+fail:
+    free(q), free(inc);
+    cs_linkage_destroy(&lk);
+    (void)st;
+    return NULL;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* State */
+
+bool cs_lk_place(const cs_linkage *lk, const double *qp, int64_t s, double *x)
+{
+    const cs_lk_segment *sg = &lk->segs[s];
+    for (int64_t a = 0; a < sg->nx; ++a)
+        if (sg->map[a] >= 0) x[a] = qp[sg->map[a]];
+    for (int k = 0; k < 2; ++k) {
+        if (sg->joint[k] < 0) continue;
+        int64_t j = sg->joint[k];
+        if (!cs_joint_end_place(&lk->joints[j], qp + CS_JV_N * j, &sg->end[k], sg->rod, x)) return false;
+    }
+    return true;
+}
+
+bool cs_linkage_rod_state(cs_linkage *lk, const double *q, int64_t seg, double *x)
+{
+    cs_lk_to_plain(lk, q, lk->qp);
+    return cs_lk_place(lk, lk->qp, seg, x);
+}
+
+cs_status cs_linkage_set_state(cs_linkage *lk, double *q, cs_error *err)
+{
+    if (!lk || !q) return cs_error_set(err, CS_ERR_INVALID, "linkage state is NULL");
+    if (!cs_all_finite(q, (size_t)lk->nvars))
+        return cs_error_set(err, CS_ERR_INVALID, "linkage state contains NaN or Inf");
+    cs_lk_to_plain(lk, q, lk->qp);
+    /* Check every segment before touching any frame, so a failure leaves the linkage as it was. */
+    for (int64_t s = 0; s < lk->ns; ++s)
+        if (!cs_lk_place(lk, lk->qp, s, lk->segs[s].x) || !isfinite(cs_rod_energy(lk->segs[s].rod, lk->segs[s].x, NULL)))
+            return cs_error_set(err, CS_ERR_INVALID, "segment %lld: degenerate geometry (zero-length or "
+                                "reversed edge, or the rod folds back)", (long long)s);
+    for (int64_t j = 0; j < lk->nj; ++j) {
+        cs_joint_fold(&lk->joints[j], lk->qp + CS_JV_N * j);
+        v3_set(q + CS_JV_N * j + CS_JV_OMEGA, 0, 0, 0);
+    }
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        cs_lk_segment *sg = &lk->segs[s];
+        cs_error e2;
+        if (cs_rod_update_frames(sg->rod, sg->x, &e2) != CS_OK)
+            return cs_error_set(err, e2.status, "segment %lld: %s", (long long)s, e2.message);
+        memcpy(sg->xa, sg->x, sizeof(double) * (size_t)sg->nx);
+        for (int k = 0; k < 2; ++k)
+            if (sg->joint[k] >= 0) sg->end[k].theta_ref = sg->x[cs_rod_theta_index(sg->rod, sg->end[k].edge)];
+    }
+    memcpy(lk->q, q, sizeof(double) * (size_t)lk->nvars);
+    return CS_OK;
+}
+
+void cs_linkage_joint_frame(const cs_linkage *lk, const double *q, int64_t joint, double t_a[3], double t_b[3],
+                            double n[3])
+{
+    double v[CS_JV_N], t[2][3];
+    memcpy(v, q + CS_JV_N * joint, sizeof v);
+    int64_t i[3];
+    double c[3];
+    int m = cs_lk_expand(lk, CS_JV_N * joint + CS_JV_ALPHA, i, c);
+    v[CS_JV_ALPHA] = 0;
+    for (int r = 0; r < m; ++r) v[CS_JV_ALPHA] += c[r] * q[i[r]];
+    cs_joint_frame(&lk->joints[joint], v, t, n);
+    v3_copy(t[0], t_a), v3_copy(t[1], t_b);
+}
+
+void cs_linkage_opening_angles(const cs_linkage *lk, const double *q, double *alpha)
+{
+    for (int64_t j = 0; j < lk->nj; ++j) {
+        int64_t i[3];
+        double c[3];
+        int m = cs_lk_expand(lk, CS_JV_N * j + CS_JV_ALPHA, i, c);
+        alpha[j] = 0;
+        for (int r = 0; r < m; ++r) alpha[j] += c[r] * q[i[r]];
+    }
+}

@@ -1,0 +1,61 @@
+/* Internal view of a linkage, shared by linkage.c (topology, creation, state) and
+ * linkage_model.c (energy, gradient, Hessian assembly, average-angle variables). */
+#ifndef CS_LINKAGE_INTERNAL_H
+#define CS_LINKAGE_INTERNAL_H
+
+#include "cshell/linkage.h"
+#include "linkage/joint.h"
+
+/* One segment: its rod and how its rod variables map to q. */
+typedef struct cs_lk_segment {
+    cs_rod *rod;
+    int64_t nx;            /* rod variables 3 nv + ne */
+    int64_t joint[2];      /* start / end joint, -1 for a free end */
+    int64_t rod_index;     /* rod (chain of segments) it belongs to */
+    cs_joint_end end[2];   /* valid where joint[k] >= 0 */
+    int64_t var0, nfree;   /* its free variables in q */
+    int64_t *map;          /* nx: rod variable -> q index (plain layout), -1 when a joint controls it */
+    int8_t *ctrl;          /* nx: -1 free, else 7 k + r: row r of end k's joint map */
+    double *x, *g;         /* scratch rod state and gradient */
+    double *xa;            /* rod state at the accepted q */
+    /* Hessian assembly */
+    cs_sparse *hl;         /* local rod Hessian on the rod's own pattern */
+    int64_t *pos;          /* hl->nnz: position in the global pattern of free-free entries, -1 otherwise */
+    int64_t nz;            /* local dense block: [joint start 9 | joint end 9 | near free variables] */
+    int64_t zoff[2];       /* offset of each end's joint block in z, -1 when absent */
+    int64_t *zidx;         /* nz: q index (plain layout) of each z entry */
+    int64_t *zloc;         /* nx: z index of a free rod variable coupled to a joint, else -1 */
+    int64_t npairs;        /* structurally non-zero pairs (a <= b) of the dense block */
+    int32_t *pair;         /* 2 npairs */
+    double *dense;         /* nz * nz scratch */
+} cs_lk_segment;
+
+struct cs_linkage {
+    int64_t nj, ns, nrods, nvars, N;
+    cs_joint *joints;       /* nj */
+    cs_lk_segment *segs;    /* ns */
+    int *family;            /* nrods: 0 or 1 */
+    double *q;              /* accepted state (current mode's variables) */
+    double *qp;             /* scratch: state in plain variables */
+    double *gp;             /* scratch: gradient in plain variables */
+    bool *fixed;            /* nvars */
+    cs_sparse *pattern;     /* Hessian pattern (current mode) */
+    /* average-angle variables */
+    int64_t nact;           /* actuated joints (0 in plain mode) */
+    int64_t *act;           /* nact joint indices */
+    int64_t *act_of_joint;  /* nj: position among the actuated, -1 if not actuated */
+};
+
+/* Expansion of the plain variable i into current-mode variables: i = Σ_r c[r] q[idx[r]].
+ * Returns the number of terms (1 to 3). */
+int cs_lk_expand(const cs_linkage *lk, int64_t i, int64_t idx[3], double c[3]);
+/* Plain-variable state from a current-mode state (into out, nvars). */
+void cs_lk_to_plain(const cs_linkage *lk, const double *q, double *out);
+/* Current-mode state from a plain-variable state. */
+void cs_lk_from_plain(const cs_linkage *lk, const double *qp, double *q);
+/* Full rod state of segment s at the plain state qp; false when degenerate. */
+bool cs_lk_place(const cs_linkage *lk, const double *qp, int64_t s, double *x);
+/* Build the Hessian pattern and the per-segment assembly tables (after topology is set). */
+cs_status cs_lk_build_pattern(cs_linkage *lk, cs_error *err);
+
+#endif

@@ -1,0 +1,459 @@
+/* Linkage energy, gradient and Hessian in the reduced variables, the average-angle change of
+ * variables, and the cs_model for Newton (see include/cshell/linkage.h).
+ *
+ * With x(q) the full rod states (identity on the free variables, the joint map on the rest):
+ *   g_q = Jᵀ g_x,   H_q = Jᵀ H_x J + Σ_k g_x,k ∇²x_k(q)   (only joint-controlled x_k are non-linear).
+ * Per segment, the rod Hessian is assembled once on the rod's own pattern; entries between free
+ * variables go straight to their precomputed positions in the global pattern, entries touching
+ * a joint-controlled variable are pulled back through J into a small dense block over
+ * [start joint (9) | end joint (9) | free variables coupled to a joint], which also receives the
+ * second-order term, and the block is scattered into the global matrix.
+ *
+ * Average-angle variables (Appendix A.1): every plain opening angle α_k of an actuated joint is
+ * a combination of at most three new variables (cs_lk_expand); gradients and Hessian blocks are
+ * mapped through that sparse matrix A (g ← Aᵀ g, H ← Aᵀ H A), which adds O(n) non-zeros. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "geom/vec3.h"
+#include "linkage/linkage_internal.h"
+#include "rod/rod_internal.h"
+
+/* ---------------------------------------------------------------------------------- */
+/* Average-angle change of variables */
+
+static int64_t alpha_slot(const cs_linkage *lk, int64_t k) { return CS_JV_N * lk->act[k] + CS_JV_ALPHA; }
+
+int cs_lk_expand(const cs_linkage *lk, int64_t i, int64_t idx[3], double c[3])
+{
+    idx[0] = i, c[0] = 1;
+    if (lk->nact == 0 || i >= CS_JV_N * lk->nj || i % CS_JV_N != CS_JV_ALPHA) return 1;
+    int64_t k = lk->act_of_joint[i / CS_JV_N], n = lk->nact;
+    if (k < 0) return 1;
+    int64_t bar = alpha_slot(lk, n - 1);
+    if (n == 1) return 1;                               /* α_0 = ᾱ */
+    if (k == 0) {                                       /* α_0 = a_0 + ᾱ */
+        idx[1] = bar, c[1] = 1;
+        return 2;
+    }
+    if (k == n - 1) {                                   /* α_{n-1} = -a_{n-2} + ᾱ */
+        idx[0] = alpha_slot(lk, n - 2), c[0] = -1;
+        idx[1] = bar, c[1] = 1;
+        return 2;
+    }
+    idx[1] = alpha_slot(lk, k - 1), c[1] = -1;          /* α_k = a_k - a_{k-1} + ᾱ */
+    idx[2] = bar, c[2] = 1;
+    return 3;
+}
+
+void cs_lk_to_plain(const cs_linkage *lk, const double *q, double *out)
+{
+    memcpy(out, q, sizeof(double) * (size_t)lk->nvars);
+    for (int64_t k = 0; k < lk->nact; ++k) {
+        int64_t idx[3];
+        double c[3];
+        int m = cs_lk_expand(lk, alpha_slot(lk, k), idx, c);
+        double a = 0;
+        for (int r = 0; r < m; ++r) a += c[r] * q[idx[r]];
+        out[alpha_slot(lk, k)] = a;
+    }
+}
+
+/* Inverse map: ᾱ = mean of the α_k, a_k = Σ_{i<=k} (α_i - ᾱ) (the sums telescope). */
+void cs_lk_from_plain(const cs_linkage *lk, const double *qp, double *q)
+{
+    memcpy(q, qp, sizeof(double) * (size_t)lk->nvars);
+    int64_t n = lk->nact;
+    if (n == 0) return;
+    double bar = 0;
+    for (int64_t k = 0; k < n; ++k) bar += qp[alpha_slot(lk, k)];
+    bar /= (double)n;
+    double a = 0;
+    for (int64_t k = 0; k + 1 < n; ++k) {
+        a += qp[alpha_slot(lk, k)] - bar;
+        q[alpha_slot(lk, k)] = a;
+    }
+    q[alpha_slot(lk, n - 1)] = bar;
+}
+
+/* g = Aᵀ gp (gradient in the current mode from the plain gradient). */
+static void gradient_from_plain(const cs_linkage *lk, const double *gp, double *g)
+{
+    memcpy(g, gp, sizeof(double) * (size_t)lk->nvars);
+    for (int64_t k = 0; k < lk->nact; ++k) g[alpha_slot(lk, k)] = 0;
+    for (int64_t k = 0; k < lk->nact; ++k) {
+        int64_t idx[3];
+        double c[3];
+        int m = cs_lk_expand(lk, alpha_slot(lk, k), idx, c);
+        for (int r = 0; r < m; ++r) g[idx[r]] += c[r] * gp[alpha_slot(lk, k)];
+    }
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Energy and gradient */
+
+double cs_linkage_energy(cs_linkage *lk, const double *q, cs_rod_energy_terms *terms)
+{
+    cs_lk_to_plain(lk, q, lk->qp);
+    cs_rod_energy_terms sum = {0, 0, 0};
+    double e = 0;
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        cs_lk_segment *sg = &lk->segs[s];
+        if (!cs_lk_place(lk, lk->qp, s, sg->x)) {
+            e = INFINITY;
+            sum.stretch = INFINITY;
+            break;
+        }
+        cs_rod_energy_terms t;
+        e += cs_rod_energy(sg->rod, sg->x, &t);
+        sum.stretch += t.stretch, sum.bend += t.bend, sum.twist += t.twist;
+    }
+    if (terms) *terms = sum;
+    return e;
+}
+
+/* Derivatives are only implemented at ω = 0 (accepted states, joint.h). */
+static cs_status check_accepted(const cs_linkage *lk, const double *q, cs_error *err)
+{
+    for (int64_t j = 0; j < lk->nj; ++j) {
+        const double *w = q + CS_JV_N * j + CS_JV_OMEGA;
+        if (w[0] != 0 || w[1] != 0 || w[2] != 0)
+            return cs_error_set(err, CS_ERR_INVALID,
+                                "linkage derivatives need an accepted state (joint %lld has ω != 0; call "
+                                "cs_linkage_set_state first)", (long long)j);
+    }
+    return CS_OK;
+}
+
+cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_error *err)
+{
+    if (!lk || !q || !g) return cs_error_set(err, CS_ERR_INVALID, "linkage gradient: NULL argument");
+    cs_status st = check_accepted(lk, q, err);
+    if (st != CS_OK) return st;
+    cs_lk_to_plain(lk, q, lk->qp);
+    double *gp = lk->gp;
+    memset(gp, 0, sizeof(double) * (size_t)lk->nvars);
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        cs_lk_segment *sg = &lk->segs[s];
+        if (!cs_lk_place(lk, lk->qp, s, sg->x))
+            return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate joint edge", (long long)s);
+        memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
+        cs_rod_gradient_add(sg->rod, sg->x, sg->g);
+        for (int64_t a = 0; a < sg->nx; ++a)
+            if (sg->map[a] >= 0) gp[sg->map[a]] += sg->g[a];
+        for (int k = 0; k < 2; ++k) {
+            int64_t j = sg->joint[k];
+            if (j < 0) continue;
+            double J[CS_JOINT_END_NX][CS_JV_N];
+            int64_t idx[CS_JOINT_END_NX];
+            cs_joint_end_indices(&sg->end[k], sg->rod, idx);
+            cs_joint_end_derivatives(&lk->joints[j], lk->qp + CS_JV_N * j, &sg->end[k], J, NULL, NULL);
+            for (int r = 0; r < CS_JOINT_END_NX; ++r)
+                for (int u = 0; u < CS_JV_N; ++u) gp[CS_JV_N * j + u] += J[r][u] * sg->g[idx[r]];
+        }
+    }
+    if (!cs_all_finite(gp, (size_t)lk->nvars))
+        return cs_error_set(err, CS_ERR_NUMERIC, "linkage gradient is not finite");
+    gradient_from_plain(lk, gp, g);
+    return CS_OK;
+}
+
+cs_status cs_linkage_torque(cs_linkage *lk, const double *q, double *tau, cs_error *err)
+{
+    if (!lk || !q || !tau) return cs_error_set(err, CS_ERR_INVALID, "linkage torque: NULL argument");
+    if (lk->nact == 0)
+        return cs_error_set(err, CS_ERR_INVALID, "linkage torque needs the average-angle variables");
+    double *g = malloc(sizeof(double) * (size_t)lk->nvars);
+    if (!g) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    cs_status st = cs_linkage_gradient(lk, q, g, err);
+    if (st == CS_OK) *tau = g[cs_linkage_average_angle_index(lk)];
+    free(g);
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Hessian pattern */
+
+typedef struct pair_list {
+    int64_t n, cap;
+    int64_t *r, *c;
+} pair_list;
+
+static bool pairs_push(pair_list *p, int64_t r, int64_t c)
+{
+    if (p->n == p->cap) {
+        int64_t cap = p->cap ? 2 * p->cap : 1024;
+        int64_t *nr = realloc(p->r, sizeof(int64_t) * (size_t)cap);
+        if (nr) p->r = nr;
+        int64_t *nc = realloc(p->c, sizeof(int64_t) * (size_t)cap);
+        if (nc) p->c = nc;
+        if (!nr || !nc) return false;
+        p->cap = cap;
+    }
+    p->r[p->n] = r, p->c[p->n] = c, ++p->n;
+    return true;
+}
+
+/* z entries that rod variable a of segment sg feeds (the joint block of its end, or its own
+ * near-free entry); returns their number. */
+static int z_support(const cs_lk_segment *sg, int64_t a, int64_t *z)
+{
+    if (sg->ctrl[a] >= 0) {
+        int k = sg->ctrl[a] / CS_JOINT_END_NX;
+        for (int u = 0; u < CS_JV_N; ++u) z[u] = sg->zoff[k] + u;
+        return CS_JV_N;
+    }
+    if (sg->zloc[a] >= 0) {
+        z[0] = sg->zloc[a];
+        return 1;
+    }
+    return 0;
+}
+
+/* Dense-block layout of one segment and its structurally non-zero pairs. */
+static cs_status segment_tables(cs_lk_segment *sg, cs_error *err)
+{
+    sg->hl = cs_rod_hessian_pattern(sg->rod, err);
+    if (!sg->hl) return err ? err->status : CS_ERR_NOMEM;
+    const cs_sparse *hl = sg->hl;
+    sg->zloc = malloc(sizeof(int64_t) * (size_t)sg->nx);
+    sg->pos = malloc(sizeof(int64_t) * (size_t)(hl->nnz > 0 ? hl->nnz : 1));
+    if (!sg->zloc || !sg->pos) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    for (int64_t a = 0; a < sg->nx; ++a) sg->zloc[a] = -1;
+    sg->nz = 0;
+    for (int k = 0; k < 2; ++k) {
+        sg->zoff[k] = sg->joint[k] >= 0 ? sg->nz : -1;
+        if (sg->joint[k] >= 0) sg->nz += CS_JV_N;
+    }
+    for (int64_t jc = 0; jc < hl->n; ++jc)
+        for (int64_t p = hl->colptr[jc]; p < hl->colptr[jc + 1]; ++p) {
+            int64_t i = hl->rowind[p];
+            bool ci = sg->ctrl[i] >= 0, cj = sg->ctrl[jc] >= 0;
+            if (ci && !cj && sg->zloc[jc] < 0) sg->zloc[jc] = sg->nz++;
+            if (cj && !ci && sg->zloc[i] < 0) sg->zloc[i] = sg->nz++;
+        }
+    int64_t nz = sg->nz;
+    sg->zidx = malloc(sizeof(int64_t) * (size_t)nz);
+    sg->dense = malloc(sizeof(double) * (size_t)(nz * nz));
+    bool *mark = calloc((size_t)(nz * nz), sizeof(bool));
+    if (!sg->zidx || !sg->dense || !mark) {
+        free(mark);
+        return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    }
+    for (int k = 0; k < 2; ++k)
+        if (sg->joint[k] >= 0)
+            for (int u = 0; u < CS_JV_N; ++u) {
+                sg->zidx[sg->zoff[k] + u] = CS_JV_N * sg->joint[k] + u;
+                for (int v = 0; v < CS_JV_N; ++v) mark[(sg->zoff[k] + u) * nz + sg->zoff[k] + v] = true;
+            }
+    for (int64_t a = 0; a < sg->nx; ++a)
+        if (sg->zloc[a] >= 0) sg->zidx[sg->zloc[a]] = sg->map[a];
+    for (int64_t jc = 0; jc < hl->n; ++jc)
+        for (int64_t p = hl->colptr[jc]; p < hl->colptr[jc + 1]; ++p) {
+            int64_t i = hl->rowind[p];
+            if (sg->ctrl[i] < 0 && sg->ctrl[jc] < 0) continue;
+            int64_t zi[CS_JV_N], zj[CS_JV_N];
+            int ni = z_support(sg, i, zi), nj = z_support(sg, jc, zj);
+            for (int a = 0; a < ni; ++a)
+                for (int b = 0; b < nj; ++b) mark[zi[a] * nz + zj[b]] = mark[zj[b] * nz + zi[a]] = true;
+        }
+    sg->npairs = 0;
+    for (int64_t a = 0; a < nz; ++a)
+        for (int64_t b = a; b < nz; ++b) sg->npairs += mark[a * nz + b];
+    sg->pair = malloc(sizeof(int32_t) * 2 * (size_t)(sg->npairs > 0 ? sg->npairs : 1));
+    if (!sg->pair) {
+        free(mark);
+        return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    }
+    int64_t n = 0;
+    for (int64_t a = 0; a < nz; ++a)
+        for (int64_t b = a; b < nz; ++b)
+            if (mark[a * nz + b]) sg->pair[2 * n] = (int32_t)a, sg->pair[2 * n + 1] = (int32_t)b, ++n;
+    free(mark);
+    return CS_OK;
+}
+
+cs_status cs_lk_build_pattern(cs_linkage *lk, cs_error *err)
+{
+    pair_list pl = {0, 0, NULL, NULL};
+    cs_status st = CS_OK;
+    for (int64_t s = 0; s < lk->ns && st == CS_OK; ++s) {
+        cs_lk_segment *sg = &lk->segs[s];
+        if ((st = segment_tables(sg, err)) != CS_OK) break;
+        const cs_sparse *hl = sg->hl;
+        bool ok = true;
+        for (int64_t jc = 0; jc < hl->n; ++jc)
+            for (int64_t p = hl->colptr[jc]; p < hl->colptr[jc + 1]; ++p) {
+                int64_t i = hl->rowind[p];
+                if (sg->map[i] >= 0 && sg->map[jc] >= 0) ok = ok && pairs_push(&pl, sg->map[i], sg->map[jc]);
+            }
+        for (int64_t k = 0; k < sg->npairs; ++k) {
+            int64_t ia[3], ib[3];
+            double ca[3], cb[3];
+            int na = cs_lk_expand(lk, sg->zidx[sg->pair[2 * k]], ia, ca);
+            int nb = cs_lk_expand(lk, sg->zidx[sg->pair[2 * k + 1]], ib, cb);
+            for (int r = 0; r < na; ++r)
+                for (int c = 0; c < nb; ++c) ok = ok && pairs_push(&pl, ia[r], ib[c]);
+            for (int r = 0; r < na; ++r) /* pairs within one expansion (a == b) */
+                for (int c = r + 1; c < na; ++c) ok = ok && pairs_push(&pl, ia[r], ia[c]);
+        }
+        if (!ok) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory building the linkage Hessian pattern");
+    }
+    if (st == CS_OK) {
+        lk->pattern = cs_sparse_create(lk->nvars, pl.n, pl.r, pl.c, err);
+        if (!lk->pattern) st = err ? err->status : CS_ERR_NOMEM;
+    }
+    free(pl.r), free(pl.c);
+    if (st != CS_OK) return st;
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        cs_lk_segment *sg = &lk->segs[s];
+        const cs_sparse *hl = sg->hl;
+        for (int64_t jc = 0; jc < hl->n; ++jc)
+            for (int64_t p = hl->colptr[jc]; p < hl->colptr[jc + 1]; ++p) {
+                int64_t i = hl->rowind[p];
+                sg->pos[p] = (sg->map[i] >= 0 && sg->map[jc] >= 0)
+                                 ? cs_sparse_find(lk->pattern, sg->map[i], sg->map[jc])
+                                 : -1;
+            }
+    }
+    return CS_OK;
+}
+
+cs_sparse *cs_linkage_hessian_pattern(const cs_linkage *lk, cs_error *err)
+{
+    if (!lk) {
+        cs_error_set(err, CS_ERR_INVALID, "linkage is NULL");
+        return NULL;
+    }
+    return cs_sparse_clone(lk->pattern, err);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Hessian values */
+
+/* Add v to the full-matrix entries (i, j) and (j, i) (stored once; twice on the diagonal). */
+static void add_sym(cs_sparse *h, int64_t i, int64_t j, double v) { cs_sparse_add(h, i, j, i == j ? 2 * v : v); }
+
+/* Scatter the dense block of a segment through the average-angle expansion: H += Aᵀ D A. */
+static void scatter_dense(const cs_linkage *lk, const cs_lk_segment *sg, cs_sparse *h)
+{
+    int64_t nz = sg->nz;
+    for (int64_t k = 0; k < sg->npairs; ++k) {
+        int64_t a = sg->pair[2 * k], b = sg->pair[2 * k + 1];
+        double val = sg->dense[a * nz + b];
+        if (val == 0) continue;
+        int64_t ia[3], ib[3];
+        double ca[3], cb[3];
+        int na = cs_lk_expand(lk, sg->zidx[a], ia, ca);
+        if (a != b) {
+            int nb = cs_lk_expand(lk, sg->zidx[b], ib, cb);
+            for (int r = 0; r < na; ++r)
+                for (int c = 0; c < nb; ++c) add_sym(h, ia[r], ib[c], ca[r] * cb[c] * val);
+        } else {
+            for (int r = 0; r < na; ++r) {
+                cs_sparse_add(h, ia[r], ia[r], ca[r] * ca[r] * val);
+                for (int c = r + 1; c < na; ++c) add_sym(h, ia[r], ia[c], ca[r] * ca[c] * val);
+            }
+        }
+    }
+}
+
+cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_error *err)
+{
+    if (!lk || !q || !h) return cs_error_set(err, CS_ERR_INVALID, "linkage Hessian: NULL argument");
+    if (h->n != lk->nvars || h->nnz != lk->pattern->nnz)
+        return cs_error_set(err, CS_ERR_INVALID, "linkage Hessian: matrix does not have the linkage's pattern");
+    cs_status st = check_accepted(lk, q, err);
+    if (st != CS_OK) return st;
+    cs_lk_to_plain(lk, q, lk->qp);
+    cs_sparse_zero(h);
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        cs_lk_segment *sg = &lk->segs[s];
+        if (!cs_lk_place(lk, lk->qp, s, sg->x))
+            return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate joint edge", (long long)s);
+        cs_sparse *hl = sg->hl;
+        cs_sparse_zero(hl);
+        cs_rod_hessian_add(sg->rod, sg->x, NULL, hl);
+        memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
+        cs_rod_gradient_add(sg->rod, sg->x, sg->g);
+        int64_t nz = sg->nz;
+        double *D = sg->dense;
+        memset(D, 0, sizeof(double) * (size_t)(nz * nz));
+        double J[2][CS_JOINT_END_NX][CS_JV_N];
+        for (int k = 0; k < 2; ++k) {
+            int64_t j = sg->joint[k];
+            if (j < 0) continue;
+            int64_t idx[CS_JOINT_END_NX];
+            double w[CS_JOINT_END_NX], W[CS_JV_N][CS_JV_N];
+            memset(W, 0, sizeof W);
+            cs_joint_end_indices(&sg->end[k], sg->rod, idx);
+            for (int r = 0; r < CS_JOINT_END_NX; ++r) w[r] = sg->g[idx[r]];
+            cs_joint_end_derivatives(&lk->joints[j], lk->qp + CS_JV_N * j, &sg->end[k], J[k], w, W);
+            for (int u = 0; u < CS_JV_N; ++u)
+                for (int v = 0; v < CS_JV_N; ++v) D[(sg->zoff[k] + u) * nz + sg->zoff[k] + v] += W[u][v];
+        }
+        /* Jᵀ H_x J for the entries touching a joint; the rest goes straight to H. */
+        for (int64_t jc = 0; jc < hl->n; ++jc)
+            for (int64_t p = hl->colptr[jc]; p < hl->colptr[jc + 1]; ++p) {
+                double v = hl->values[p];
+                if (sg->pos[p] >= 0) {
+                    h->values[sg->pos[p]] += v;
+                    continue;
+                }
+                int64_t i = hl->rowind[p], zi[CS_JV_N], zj[CS_JV_N];
+                double ci[CS_JV_N], cj[CS_JV_N];
+                int ni = z_support(sg, i, zi), nj = z_support(sg, jc, zj);
+                for (int a = 0; a < ni; ++a) ci[a] = sg->ctrl[i] >= 0 ? J[sg->ctrl[i] / 7][sg->ctrl[i] % 7][a] : 1.0;
+                for (int b = 0; b < nj; ++b) cj[b] = sg->ctrl[jc] >= 0 ? J[sg->ctrl[jc] / 7][sg->ctrl[jc] % 7][b] : 1.0;
+                for (int a = 0; a < ni; ++a) {
+                    if (ci[a] == 0) continue;
+                    for (int b = 0; b < nj; ++b) {
+                        double t = v * ci[a] * cj[b];
+                        D[zi[a] * nz + zj[b]] += t;
+                        if (i != jc) D[zj[b] * nz + zi[a]] += t;
+                    }
+                }
+            }
+        scatter_dense(lk, sg, h);
+    }
+    if (!cs_all_finite(h->values, (size_t)h->nnz))
+        return cs_error_set(err, CS_ERR_NUMERIC, "linkage Hessian is not finite");
+    return CS_OK;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Model for Newton */
+
+static cs_status model_energy(void *ctx, const double *x, double *e, cs_error *err)
+{
+    (void)err;
+    *e = cs_linkage_energy(ctx, x, NULL);
+    return CS_OK;
+}
+
+static cs_status model_gradient(void *ctx, const double *x, double *g, cs_error *err)
+{
+    return cs_linkage_gradient(ctx, x, g, err);
+}
+
+static cs_status model_hessian(void *ctx, const double *x, cs_sparse *h, cs_error *err)
+{
+    return cs_linkage_hessian(ctx, x, h, err);
+}
+
+static cs_sparse *model_pattern(void *ctx, cs_error *err) { return cs_linkage_hessian_pattern(ctx, err); }
+
+static cs_status model_accept(void *ctx, double *x, cs_error *err) { return cs_linkage_set_state(ctx, x, err); }
+
+cs_model cs_linkage_model(cs_linkage *lk)
+{
+    return (cs_model){.ctx = lk,
+                      .nvars = lk->nvars,
+                      .energy = model_energy,
+                      .gradient = model_gradient,
+                      .hessian = model_hessian,
+                      .hessian_pattern = model_pattern,
+                      .accept = model_accept,
+                      .shift_scale = NULL};
+}

@@ -1,0 +1,584 @@
+/* Linkage: finite-difference tests of the energy's gradient and Hessian in the reduced
+ * variables (plain and average-angle), before and after re-basing the rotations; zero energy
+ * and pantograph motion of a compatible rhombic grid under Newton; sparsity of the
+ * average-angle Hessian; invalid topologies. */
+#include "test_util.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/linkage.h"
+#include "cshell/newton.h"
+#include "geom/vec3.h"
+
+/* ---------------------------------------------------------------------------------- */
+/* Test linkages */
+
+/* A rhombic grid: na rods of family A along u, nb rods of family B along w (angle beta from
+ * u), joint (i, j) = i s w + j s u where A rod i meets B rod j, optional free stubs of length
+ * stub at both ends of every rod. Curvature (bulge) and non-planarity are added by `shape`. */
+typedef struct grid {
+    int na, nb;
+    double s, beta, stub;
+    double bulge_in, bulge_out; /* amplitude of the rest-curve bulge, in plane and along z */
+    double joint_z;             /* amplitude of random joint heights */
+    double normal_tilt;         /* amplitude of random normal tilts */
+    int64_t N;
+    bool random_props, average, pin;
+    uint64_t seed;
+    int64_t nact;        /* actuated joints in average-angle mode (0 = all) */
+    const int64_t *act;
+} grid;
+
+typedef struct grid_data {
+    cs_linkage_def def;
+    double *pos, *nrm, *pts;
+    cs_linkage_segment_def *segs;
+} grid_data;
+
+static int64_t joint_id(const grid *g, int i, int j) { return (int64_t)i * g->nb + j; }
+
+/* Rest polyline of 9 points from a to b with a sine bulge. */
+static void bulged(const double a[3], const double b[3], double bin, double bout, double *p)
+{
+    double d[3], side[3], z[3] = {0, 0, 1};
+    v3_sub(b, a, d);
+    v3_cross(z, d, side);
+    v3_normalize(side);
+    for (int k = 0; k < 9; ++k) {
+        double f = k / 8.0, w = sin(CS_PI * f);
+        for (int c = 0; c < 3; ++c) p[3 * k + c] = a[c] + f * d[c] + w * (bin * side[c] + bout * z[c] * v3_norm(d));
+    }
+}
+
+static cs_rod_edge_props props_for(const grid *g, cs_test_rng *rng)
+{
+    cs_rod_edge_props p = {1.0, {0.02, 0.0, 0.05}, 0.03, 1.0};
+    if (g->random_props) {
+        p.EA = cs_test_uniform(rng, 1, 2);
+        p.B[0] = cs_test_uniform(rng, 0.02, 0.04);
+        p.B[2] = cs_test_uniform(rng, 0.04, 0.08);
+        p.B[1] = cs_test_uniform(rng, -0.01, 0.01);
+        p.GJ = cs_test_uniform(rng, 0.02, 0.05);
+    }
+    return p;
+}
+
+static void grid_build(const grid *g, grid_data *d)
+{
+    cs_test_rng rng = {g->seed ? g->seed : 99};
+    int nj = g->na * g->nb;
+    d->pos = malloc(sizeof(double) * 3 * (size_t)nj);
+    d->nrm = malloc(sizeof(double) * 3 * (size_t)nj);
+    int maxseg = g->na * (g->nb + 1) + g->nb * (g->na + 1);
+    d->segs = malloc(sizeof *d->segs * (size_t)maxseg);
+    d->pts = malloc(sizeof(double) * 27 * (size_t)maxseg);
+    double u[3] = {1, 0, 0}, w[3] = {cos(g->beta), sin(g->beta), 0};
+    for (int i = 0; i < g->na; ++i)
+        for (int j = 0; j < g->nb; ++j) {
+            double *p = d->pos + 3 * joint_id(g, i, j), *n = d->nrm + 3 * joint_id(g, i, j);
+            for (int c = 0; c < 3; ++c) p[c] = i * g->s * w[c] + j * g->s * u[c];
+            p[2] += g->joint_z * cs_test_uniform(&rng, -1, 1);
+            v3_set(n, g->normal_tilt * cs_test_uniform(&rng, -1, 1), g->normal_tilt * cs_test_uniform(&rng, -1, 1), 1);
+        }
+    int ns = 0, rod = 0;
+    /* family A first so that it gets colour 0 */
+    for (int fam = 0; fam < 2; ++fam) {
+        int nr = fam == 0 ? g->na : g->nb, nalong = fam == 0 ? g->nb : g->na;
+        const double *dir = fam == 0 ? u : w;
+        for (int r = 0; r < nr; ++r, ++rod) {
+            for (int k = -1; k < nalong; ++k) {
+                bool first = k == -1, last = k == nalong - 1;
+                if ((first || last) && !(g->stub > 0)) continue;
+                cs_linkage_segment_def sd = cs_linkage_segment_def_default();
+                int64_t ja = first ? -1 : (fam == 0 ? joint_id(g, r, k) : joint_id(g, k, r));
+                int64_t jb = last ? -1 : (fam == 0 ? joint_id(g, r, k + 1) : joint_id(g, k + 1, r));
+                sd.joint_start = ja, sd.joint_end = jb;
+                if (ja < 0) v3_axpy(d->pos + 3 * jb, -g->stub, dir, sd.free_start);
+                if (jb < 0) v3_axpy(d->pos + 3 * ja, g->stub, dir, sd.free_end);
+                const double *a = ja >= 0 ? d->pos + 3 * ja : sd.free_start;
+                const double *b = jb >= 0 ? d->pos + 3 * jb : sd.free_end;
+                if (g->bulge_in != 0 || g->bulge_out != 0) {
+                    double *p = d->pts + 27 * ns;
+                    bulged(a, b, g->bulge_in * cs_test_uniform(&rng, 0.5, 1), g->bulge_out * cs_test_uniform(&rng, -1, 1), p);
+                    sd.npoints = 9, sd.points = p;
+                }
+                sd.props = props_for(g, &rng);
+                sd.rod = rod;
+                d->segs[ns++] = sd;
+            }
+        }
+    }
+    cs_linkage_def def = cs_linkage_def_default();
+    def.njoints = nj, def.joint_positions = d->pos, def.joint_normals = d->nrm;
+    def.nsegments = ns, def.segments = d->segs;
+    def.edges_per_segment = g->N;
+    def.average_angle = g->average;
+    def.pin_joint = g->pin ? 0 : -1;
+    def.nactuated = g->nact, def.actuated = g->act;
+    d->def = def;
+}
+
+static void grid_free(grid_data *d) { free(d->pos), free(d->nrm), free(d->pts), free(d->segs); }
+
+static cs_linkage *grid_linkage(const grid *g)
+{
+    grid_data d;
+    grid_build(g, &d);
+    cs_error err;
+    cs_linkage *lk = cs_linkage_create(&d.def, &err);
+    if (!lk) fail_msg("cs_linkage_create: %s", err.message);
+    grid_free(&d);
+    return lk;
+}
+
+/* The small curved, twisted, non-planar test linkage: 2 x 2 crossings with stubs. */
+static grid curved_grid(bool average)
+{
+    grid g = {2, 2, 1.0, 1.1, 0.5, 0.15, 0.08, 0.1, 0.15, 5, true, average, false, 2024, 0, NULL};
+    return g;
+}
+
+/* Random perturbation of the accepted state (joints: p, ω, α, ℓ; segments: vertices, θ), then
+ * accept it (fold ω, update frames). */
+static double *perturb_and_accept(cs_linkage *lk, cs_test_rng *rng)
+{
+    int64_t n = cs_linkage_nvars(lk), nj = cs_linkage_njoints(lk);
+    double *q = malloc(sizeof(double) * (size_t)n);
+    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
+    for (int64_t j = 0; j < nj; ++j) {
+        double *v = q + cs_linkage_joint_var(lk, j);
+        for (int c = 0; c < 3; ++c) v[CS_LINKAGE_P + c] += cs_test_uniform(rng, -0.02, 0.02);
+        for (int c = 0; c < 3; ++c) v[CS_LINKAGE_OMEGA + c] += cs_test_uniform(rng, -0.15, 0.15);
+        v[CS_LINKAGE_ALPHA] += cs_test_uniform(rng, -0.1, 0.1);
+        v[CS_LINKAGE_LEN_A] *= cs_test_uniform(rng, 0.9, 1.1);
+        v[CS_LINKAGE_LEN_B] *= cs_test_uniform(rng, 0.9, 1.1);
+    }
+    for (int64_t s = 0; s < cs_linkage_nsegments(lk); ++s) {
+        cs_linkage_segment_info info;
+        cs_linkage_segment(lk, s, &info);
+        for (int64_t k = 0; k < info.nvars; ++k) q[info.var_offset + k] += cs_test_uniform(rng, -0.02, 0.02);
+    }
+    /* Accepting re-bases rotations and frames but not the configuration: same energy. */
+    double e_before = cs_linkage_energy(lk, q, NULL);
+    cs_error err;
+    if (cs_linkage_set_state(lk, q, &err) != CS_OK) fail_msg("cs_linkage_set_state: %s", err.message);
+    for (int64_t j = 0; j < nj; ++j)
+        for (int c = 0; c < 3; ++c) assert_true(q[cs_linkage_joint_var(lk, j) + CS_LINKAGE_OMEGA + c] == 0.0);
+    double e_after = cs_linkage_energy(lk, q, NULL);
+    CS_CHECK_REL("energy unchanged by re-basing (accept)", fabs(e_after - e_before) / e_before, 1e-12);
+    return q;
+}
+
+static double energy_at(cs_linkage *lk, const double *q, double *y, int64_t a, double ha, int64_t b, double hb)
+{
+    int64_t n = cs_linkage_nvars(lk);
+    memcpy(y, q, sizeof(double) * (size_t)n);
+    y[a] += ha;
+    if (b >= 0) y[b] += hb;
+    return cs_linkage_energy(lk, y, NULL);
+}
+
+/* Gradient against central differences of the energy, frames fixed at q. */
+static double gradient_fd_error(cs_linkage *lk, const double *q)
+{
+    int64_t n = cs_linkage_nvars(lk);
+    double *g = malloc(sizeof(double) * (size_t)n), *fd = malloc(sizeof(double) * (size_t)n);
+    double *y = malloc(sizeof(double) * (size_t)n);
+    cs_error err;
+    if (cs_linkage_gradient(lk, q, g, &err) != CS_OK) fail_msg("gradient: %s", err.message);
+    const double h = 1e-6;
+    for (int64_t k = 0; k < n; ++k)
+        fd[k] = (energy_at(lk, q, y, k, h, -1, 0) - energy_at(lk, q, y, k, -h, -1, 0)) / (2 * h);
+    double e = cs_test_rel_err(g, fd, (size_t)n, 1e-8);
+    free(g), free(fd), free(y);
+    return e;
+}
+
+/* Hessian against second central differences of the energy (frames fixed at q):
+ * H_ab ≈ [E(+a+b) - E(+a-b) - E(-a+b) + E(-a-b)] / 4h² (upper triangle, mirrored). Also checks
+ * that the matrix holds no value outside the pattern's structural zeros by comparing the dense
+ * matrices entry by entry. */
+static double hessian_fd_error(cs_linkage *lk, const double *q)
+{
+    int64_t n = cs_linkage_nvars(lk);
+    cs_error err;
+    cs_sparse *h = cs_linkage_hessian_pattern(lk, &err);
+    assert_non_null(h);
+    if (cs_linkage_hessian(lk, q, h, &err) != CS_OK) fail_msg("hessian: %s", err.message);
+    double *H = malloc(sizeof(double) * (size_t)(n * n)), *fd = malloc(sizeof(double) * (size_t)(n * n));
+    double *y = malloc(sizeof(double) * (size_t)n);
+    for (int64_t a = 0; a < n; ++a)
+        for (int64_t b = 0; b < n; ++b) H[a * n + b] = cs_sparse_get(h, a, b);
+    const double hh = 1e-4;
+    for (int64_t a = 0; a < n; ++a)
+        for (int64_t b = a; b < n; ++b) {
+            double e0 = energy_at(lk, q, y, a, hh, b, hh), e1 = energy_at(lk, q, y, a, hh, b, -hh);
+            double e2 = energy_at(lk, q, y, a, -hh, b, hh), e3 = energy_at(lk, q, y, a, -hh, b, -hh);
+            fd[a * n + b] = fd[b * n + a] = (e0 - e1 - e2 + e3) / (4 * hh * hh);
+        }
+    /* entries the pattern omits must be zero in the finite differences */
+    double outside = 0, scale = 0;
+    for (int64_t a = 0; a < n; ++a)
+        for (int64_t b = 0; b < n; ++b) {
+            scale = fmax(scale, fabs(fd[a * n + b]));
+            if (cs_sparse_find(h, a, b) < 0) outside = fmax(outside, fabs(fd[a * n + b]));
+        }
+    printf("    max |FD Hessian| outside the pattern %.2e (max entry %.2e)\n", outside, scale);
+    assert_true(outside <= 1e-6 * scale);
+    double e = cs_test_rel_err(H, fd, (size_t)(n * n), 1e-8);
+    free(H), free(fd), free(y);
+    cs_sparse_destroy(&h);
+    return e;
+}
+
+static void derivatives_check(grid g, int npoints)
+{
+    bool average = g.average;
+    cs_linkage *lk = grid_linkage(&g);
+    cs_test_rng rng = {average ? 17u : 5u};
+    printf("    %lld variables, %lld joints, %lld segments\n", (long long)cs_linkage_nvars(lk),
+           (long long)cs_linkage_njoints(lk), (long long)cs_linkage_nsegments(lk));
+    for (int pass = 0; pass < npoints; ++pass) {
+        /* pass 0: first perturbed point; pass 1: a new point after re-basing the rotations */
+        double *q = perturb_and_accept(lk, &rng);
+        cs_rod_energy_terms t;
+        double e = cs_linkage_energy(lk, q, &t);
+        printf("    point %d: energy %.6e (stretch %.3e bend %.3e twist %.3e)\n", pass, e, t.stretch, t.bend, t.twist);
+        assert_true(t.stretch > 0 && t.bend > 0 && t.twist > 0);
+        char label[96];
+        snprintf(label, sizeof label, "%s gradient vs central diff. (point %d)", average ? "avg-angle" : "plain", pass);
+        CS_CHECK_REL(label, gradient_fd_error(lk, q), 1e-6);
+        snprintf(label, sizeof label, "%s Hessian vs energy 2nd diff. (point %d)", average ? "avg-angle" : "plain",
+                 pass);
+        CS_CHECK_REL(label, hessian_fd_error(lk, q), 1e-5);
+        free(q);
+    }
+    cs_linkage_destroy(&lk);
+}
+
+static void linkage_gradient_hessian_plain(void **state)
+{
+    (void)state;
+    derivatives_check(curved_grid(false), 2);
+}
+
+static void linkage_gradient_hessian_average_angle(void **state)
+{
+    (void)state;
+    derivatives_check(curved_grid(true), 2);
+}
+
+/* Joints where rods end (valence 2 and 3: a 2 x 3 grid without stubs), with a subset of the
+ * joints actuated in a non-monotone order. */
+static void linkage_gradient_hessian_rod_ends_subset_actuated(void **state)
+{
+    (void)state;
+    static const int64_t act[3] = {4, 1, 3};
+    grid g = curved_grid(true);
+    g.nb = 3, g.stub = 0, g.nact = 3, g.act = act;
+    derivatives_check(g, 1);
+}
+
+/* The torque ∂E/∂ᾱ equals the sum of the plain opening-angle gradients at the same state, and
+ * the average-angle variables reproduce the plain opening angles and their mean. */
+static void linkage_torque_matches_plain_gradient(void **state)
+{
+    (void)state;
+    grid gp = curved_grid(false), ga = curved_grid(true);
+    cs_linkage *lp = grid_linkage(&gp), *la = grid_linkage(&ga);
+    cs_test_rng rng = {31};
+    double *q = perturb_and_accept(lp, &rng);
+    int64_t n = cs_linkage_nvars(lp), nj = cs_linkage_njoints(lp);
+    assert_int_equal(n, cs_linkage_nvars(la));
+    /* convert: same state in average-angle variables */
+    double *alpha = malloc(sizeof(double) * (size_t)nj), *qa = malloc(sizeof(double) * (size_t)n);
+    cs_linkage_opening_angles(lp, q, alpha);
+    memcpy(qa, q, sizeof(double) * (size_t)n);
+    double mean = 0, a = 0;
+    for (int64_t j = 0; j < nj; ++j) mean += alpha[j] / (double)nj;
+    for (int64_t j = 0; j + 1 < nj; ++j) {
+        a += alpha[j] - mean;
+        qa[cs_linkage_joint_var(la, j) + CS_LINKAGE_ALPHA] = a;
+    }
+    qa[cs_linkage_average_angle_index(la)] = mean;
+    assert_int_equal(cs_linkage_average_angle_index(la), cs_linkage_joint_var(la, nj - 1) + CS_LINKAGE_ALPHA);
+    /* the linkages share their rest shapes; copy the accepted frames by accepting the same state
+     * reached from the same initial state */
+    double *back = malloc(sizeof(double) * (size_t)nj);
+    cs_linkage_opening_angles(la, qa, back);
+    CS_CHECK_REL("opening angles through the average-angle map", cs_test_rel_err(back, alpha, (size_t)nj, 1e-12), 1e-14);
+    free(q), free(qa);
+    cs_linkage_destroy(&lp), cs_linkage_destroy(&la);
+    /* torque on identical states: build both at their initial states (identical frames) */
+    lp = grid_linkage(&gp), la = grid_linkage(&ga);
+    double *g = malloc(sizeof(double) * (size_t)n);
+    assert_int_equal(cs_linkage_gradient(lp, cs_linkage_state(lp), g, NULL), CS_OK);
+    double sum = 0, tau = 0;
+    for (int64_t j = 0; j < nj; ++j) sum += g[cs_linkage_joint_var(lp, j) + CS_LINKAGE_ALPHA];
+    cs_error err;
+    if (cs_linkage_torque(la, cs_linkage_state(la), &tau, &err) != CS_OK) fail_msg("torque: %s", err.message);
+    printf("    torque %.12e, sum of dE/dalpha_k %.12e\n", tau, sum);
+    CS_CHECK_REL("torque = sum of plain dE/dalpha", fabs(tau - sum) / fmax(fabs(sum), 1e-12), 1e-10);
+    assert_true(fabs(sum) > 1e-6);
+    assert_int_equal(cs_linkage_torque(lp, cs_linkage_state(lp), &tau, &err), CS_ERR_INVALID);
+    free(g), free(alpha), free(back);
+    cs_linkage_destroy(&lp), cs_linkage_destroy(&la);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Compatible rhombic grid: zero energy at rest, pantograph under ᾱ */
+
+static double max_abs(const double *v, int64_t n)
+{
+    double m = 0;
+    for (int64_t k = 0; k < n; ++k) m = fmax(m, fabs(v[k]));
+    return m;
+}
+
+static void linkage_flat_grid_pantograph(void **state)
+{
+    (void)state;
+    grid g = {3, 3, 1.0, CS_PI / 3, 0.4, 0, 0, 0, 0, 6, false, true, true, 7, 0, NULL};
+    cs_linkage *lk = grid_linkage(&g);
+    int64_t n = cs_linkage_nvars(lk), nj = cs_linkage_njoints(lk);
+    double *q = malloc(sizeof(double) * (size_t)n), *gr = malloc(sizeof(double) * (size_t)n);
+    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
+    double e0 = cs_linkage_energy(lk, q, NULL);
+    assert_int_equal(cs_linkage_gradient(lk, q, gr, NULL), CS_OK);
+    printf("    rest state: energy %.3e, max |gradient| %.3e (%lld variables)\n", e0, max_abs(gr, n), (long long)n);
+    assert_true(e0 < 1e-24);
+    assert_true(max_abs(gr, n) < 1e-12);
+    int64_t ib = cs_linkage_average_angle_index(lk);
+    const double alpha0 = q[ib];
+    CS_CHECK_REL("initial mean opening angle = 60 deg", fabs(alpha0 - CS_PI / 3) / (CS_PI / 3), 1e-12);
+    cs_model m = cs_linkage_model(lk);
+    cs_newton_def nd = cs_newton_def_default();
+    cs_error err;
+    cs_newton *solver = cs_newton_create(&m, cs_linkage_fixed(lk), &nd, &err);
+    if (!solver) fail_msg("newton: %s", err.message);
+    double *alpha = malloc(sizeof(double) * (size_t)nj);
+    const double steps[] = {0.1, 0.2, 0.3, 0.45, 0.6, 0.3, 0.0, -0.15, -0.3, -0.45};
+    double worst_e = 0, worst_pos = 0;
+    for (size_t k = 0; k < sizeof steps / sizeof steps[0]; ++k) {
+        double delta = steps[k];
+        q[ib] = alpha0 + delta;
+        cs_newton_report rep;
+        cs_status st = cs_newton_solve(solver, q, &rep, &err);
+        if (st != CS_OK) fail_msg("newton at delta %.2f: %s (%s)", delta, cs_status_name(st), err.message);
+        double e = cs_linkage_energy(lk, q, NULL);
+        cs_linkage_opening_angles(lk, q, alpha);
+        double spread = 0;
+        for (int64_t j = 0; j < nj; ++j) spread = fmax(spread, fabs(alpha[j] - (alpha0 + delta)));
+        /* sheared lattice: joint (i, j) = p00 + i s w' + j s u', u' and w' turned by ∓Δ/2 */
+        double u[3] = {1, 0, 0}, w[3] = {cos(g.beta), sin(g.beta), 0}, z[3] = {0, 0, 1};
+        v3_rotate(z, -0.5 * delta, u, u);
+        v3_rotate(z, 0.5 * delta, w, w);
+        double dev = 0;
+        const double *p00 = q + cs_linkage_joint_var(lk, 0);
+        for (int i = 0; i < g.na; ++i)
+            for (int j = 0; j < g.nb; ++j) {
+                const double *p = q + cs_linkage_joint_var(lk, joint_id(&g, i, j));
+                for (int c = 0; c < 3; ++c) dev = fmax(dev, fabs(p[c] - p00[c] - i * g.s * w[c] - j * g.s * u[c]));
+            }
+        printf("    mean angle %+.2f rad from rest: %2d iterations, energy %.3e, |g| %.1e, "
+               "angle spread %.1e, lattice deviation %.1e, stable %d\n",
+               delta, rep.iterations, e, rep.grad_norm, spread, dev, rep.stable);
+        worst_e = fmax(worst_e, e), worst_pos = fmax(worst_pos, fmax(dev, spread));
+        assert_true(rep.stable);
+    }
+    /* energy scale: EA s = 1 J; a 1e-3 strain costs ~5e-7 J */
+    printf("    worst energy %.3e J (tol 1e-16), worst position/angle deviation %.3e (tol 1e-8)\n", worst_e, worst_pos);
+    assert_true(worst_e < 1e-16);
+    assert_true(worst_pos < 1e-8);
+    cs_newton_destroy(&solver);
+    free(q), free(gr), free(alpha);
+    cs_linkage_destroy(&lk);
+}
+
+/* An incompatible (curved, non-planar) linkage deploys under Newton with one joint pinned and
+ * ᾱ fixed: converges to a stable equilibrium with zero free gradient. */
+static void linkage_curved_newton_converges(void **state)
+{
+    (void)state;
+    grid g = curved_grid(true);
+    g.pin = true;
+    g.N = 8;
+    cs_linkage *lk = grid_linkage(&g);
+    int64_t n = cs_linkage_nvars(lk);
+    double *q = malloc(sizeof(double) * (size_t)n);
+    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
+    q[cs_linkage_average_angle_index(lk)] += 0.2;
+    cs_model m = cs_linkage_model(lk);
+    cs_newton_def nd = cs_newton_def_default();
+    cs_error err;
+    cs_newton *solver = cs_newton_create(&m, cs_linkage_fixed(lk), &nd, &err);
+    assert_non_null(solver);
+    cs_newton_report rep;
+    cs_status st = cs_newton_solve(solver, q, &rep, &err);
+    printf("    %s after %d iterations: energy %.6e, |g| %.2e (from %.2e), stable %d\n", cs_status_name(st),
+           rep.iterations, rep.energy, rep.grad_norm, rep.grad_norm0, rep.stable);
+    assert_int_equal(st, CS_OK);
+    assert_true(rep.grad_norm <= 1e-8 * rep.grad_norm0);
+    double tau;
+    assert_int_equal(cs_linkage_torque(lk, q, &tau, NULL), CS_OK);
+    printf("    torque at the equilibrium %.6e N m\n", tau);
+    cs_newton_destroy(&solver);
+    free(q);
+    cs_linkage_destroy(&lk);
+}
+
+/* The average-angle Hessian has O(n_joints) more non-zeros than the plain one. */
+static void linkage_average_angle_sparsity(void **state)
+{
+    (void)state;
+    double per_joint[3];
+    const int sizes[3] = {3, 6, 10};
+    for (int k = 0; k < 3; ++k) {
+        grid g = {sizes[k], sizes[k], 1.0, 1.2, 0.3, 0, 0, 0, 0, 5, false, false, false, 3, 0, NULL};
+        cs_linkage *lp = grid_linkage(&g);
+        g.average = true;
+        cs_linkage *la = grid_linkage(&g);
+        cs_sparse *hp = cs_linkage_hessian_pattern(lp, NULL), *ha = cs_linkage_hessian_pattern(la, NULL);
+        int64_t nj = cs_linkage_njoints(lp), ib = cs_linkage_average_angle_index(la);
+        int64_t col = 0;
+        for (int64_t i = 0; i < ha->n; ++i) col += cs_sparse_find(ha, i, ib) >= 0;
+        per_joint[k] = (double)(ha->nnz - hp->nnz) / (double)nj;
+        printf("    %2dx%-2d grid: %4lld joints, %6lld vars, nnz plain %7lld, average-angle %7lld "
+               "(+%.1f per joint), entries in the abar column %lld\n",
+               sizes[k], sizes[k], (long long)nj, (long long)ha->n, (long long)hp->nnz, (long long)ha->nnz,
+               per_joint[k], (long long)col);
+        assert_true(ha->nnz > hp->nnz);
+        assert_true(col <= 60 * nj);
+        cs_sparse_destroy(&hp), cs_sparse_destroy(&ha);
+        cs_linkage_destroy(&lp), cs_linkage_destroy(&la);
+    }
+    /* constant growth per joint: the largest grid adds at most 1.2 times the smallest's rate */
+    printf("    growth per joint %.1f, %.1f, %.1f (tol: ratio <= 1.2)\n", per_joint[0], per_joint[1], per_joint[2]);
+    assert_true(per_joint[2] <= 1.2 * per_joint[0]);
+    assert_true(per_joint[2] <= 120);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Invalid definitions */
+
+static void expect_error(const cs_linkage_def *def, const char *fragment)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    cs_linkage *lk = cs_linkage_create(def, &err);
+    if (lk) {
+        cs_linkage_destroy(&lk);
+        fail_msg("expected an error containing \"%s\"", fragment);
+    }
+    printf("    rejected: %s\n", err.message);
+    assert_int_equal(err.status, CS_ERR_INVALID);
+    if (!strstr(err.message, fragment)) fail_msg("message \"%s\" lacks \"%s\"", err.message, fragment);
+}
+
+static void linkage_invalid_definitions(void **state)
+{
+    (void)state;
+    const cs_rod_edge_props pr = {1.0, {0.02, 0.0, 0.05}, 0.03, 1.0};
+    /* Three rods crossing pairwise: a triangle in the rod graph (odd cycle). */
+    double tri[9] = {0, 0, 0, 2, 0, 0, 1, 1.7, 0};
+    cs_linkage_segment_def s[9];
+    int ns = 0;
+    const int64_t ends[3][2] = {{0, 1}, {1, 2}, {2, 0}};
+    for (int r = 0; r < 3; ++r) {
+        /* rod r through joints ends[r][0] -> ends[r][1] with stubs */
+        const double *a = tri + 3 * ends[r][0], *b = tri + 3 * ends[r][1];
+        double d[3];
+        v3_sub(b, a, d);
+        for (int k = 0; k < 3; ++k) {
+            s[ns] = cs_linkage_segment_def_default();
+            s[ns].props = pr, s[ns].rod = r;
+            s[ns].joint_start = k == 0 ? -1 : ends[r][k - 1];
+            s[ns].joint_end = k == 2 ? -1 : ends[r][k];
+            v3_axpy(a, -0.3, d, s[ns].free_start);
+            v3_axpy(b, 0.3, d, s[ns].free_end);
+            ++ns;
+        }
+    }
+    cs_linkage_def def = cs_linkage_def_default();
+    def.njoints = 3, def.joint_positions = tri, def.nsegments = ns, def.segments = s;
+    expect_error(&def, "not bipartite");
+    expect_error(&def, "odd cycle through joints");
+
+    /* Three rods at one joint. */
+    double pos3[3] = {0, 0, 0};
+    cs_linkage_segment_def t[3];
+    for (int r = 0; r < 3; ++r) {
+        t[r] = cs_linkage_segment_def_default();
+        t[r].props = pr, t[r].rod = r, t[r].joint_start = 0;
+        v3_set(t[r].free_end, cos(2 * CS_PI * r / 3), sin(2 * CS_PI * r / 3), 0);
+    }
+    cs_linkage_def d3 = cs_linkage_def_default();
+    d3.njoints = 1, d3.joint_positions = pos3, d3.nsegments = 3, d3.segments = t;
+    expect_error(&d3, "joint 0 is shared by three rods");
+
+    /* Zero-length segment: a free end on its joint. */
+    d3.nsegments = 2;
+    t[1].free_end[0] = 0, t[1].free_end[1] = 0;
+    expect_error(&d3, "segment 1 has zero length");
+
+    /* N < 5. */
+    grid g = {2, 2, 1.0, 1.1, 0.4, 0, 0, 0, 0, 4, false, false, false, 1, 0, NULL};
+    grid_data gd;
+    grid_build(&g, &gd);
+    expect_error(&gd.def, "edges_per_segment must be at least 5");
+    gd.def.edges_per_segment = 5;
+    cs_linkage *ok = cs_linkage_create(&gd.def, NULL);
+    assert_non_null(ok);
+    cs_linkage_destroy(&ok);
+    /* Segments of one rod must chain through joints, and be consecutive. */
+    int64_t j0 = gd.segs[1].joint_start, j1 = gd.segs[1].joint_end;
+    gd.segs[1].joint_start = j1, gd.segs[1].joint_end = j0;
+    expect_error(&gd.def, "do not chain through a joint");
+    gd.segs[1].joint_start = j0, gd.segs[1].joint_end = j1;
+    gd.segs[1].rod = 99;
+    expect_error(&gd.def, "segments of rod 0 are not consecutive");
+    gd.segs[1].rod = gd.segs[0].rod;
+    /* A rest polyline must start and end at the segment's end points. */
+    double bad[6] = {0, 0, 0, 5, 5, 5};
+    gd.segs[1].npoints = 2, gd.segs[1].points = bad;
+    expect_error(&gd.def, "does not start and end at its end points");
+    gd.segs[1].npoints = 0, gd.segs[1].points = NULL;
+    gd.pos[0] = NAN;
+    expect_error(&gd.def, "NaN");
+    grid_free(&gd);
+
+    /* A joint with a single rod, and two parallel rods at a joint. */
+    double p1[3] = {0, 0, 0};
+    cs_linkage_segment_def u[4];
+    for (int k = 0; k < 4; ++k) {
+        u[k] = cs_linkage_segment_def_default();
+        u[k].props = pr, u[k].rod = k / 2;
+        if (k % 2 == 0) u[k].joint_end = 0, v3_set(u[k].free_start, -1, 0, 0);
+        else u[k].joint_start = 0, v3_set(u[k].free_end, 1, 0, 0);
+    }
+    cs_linkage_def d1 = cs_linkage_def_default();
+    d1.njoints = 1, d1.joint_positions = p1, d1.nsegments = 2, d1.segments = u;
+    expect_error(&d1, "joint 0 joins only rod 0");
+    d1.nsegments = 4;
+    expect_error(&d1, "are parallel");
+    v3_set(u[2].free_start, 0, -1, 0), v3_set(u[3].free_end, 0, 1, 0);
+    cs_linkage *cross = cs_linkage_create(&d1, NULL);
+    assert_non_null(cross);
+    cs_linkage_destroy(&cross);
+}
+
+int test_linkage_run(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(linkage_gradient_hessian_plain),
+        cmocka_unit_test(linkage_gradient_hessian_average_angle),
+        cmocka_unit_test(linkage_gradient_hessian_rod_ends_subset_actuated),
+        cmocka_unit_test(linkage_torque_matches_plain_gradient),
+        cmocka_unit_test(linkage_flat_grid_pantograph),
+        cmocka_unit_test(linkage_curved_newton_converges),
+        cmocka_unit_test(linkage_average_angle_sparsity),
+        cmocka_unit_test(linkage_invalid_definitions),
+    };
+    return cmocka_run_group_tests_name("linkage", tests, NULL, NULL);
+}
