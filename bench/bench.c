@@ -27,17 +27,23 @@ static double median(double *v, int n)
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-/* A clamped steel strip (20 mm x 2 mm, 1 m) under a tip load bending it by about 30%
- * of its length (PL²/EI = 1), discretized into ne edges; one full Newton solve. */
-static bench_result cantilever(int64_t ne)
+/* A steel strip (20 mm x 2 mm) of ne edges of 1 mm (length ne mm), one full Newton solve:
+ * - cantilever: clamped at one end, tip load bending it by 30% of its length (PL²/EI = 1);
+ * - tensioned: clamped at both ends, stretched by 0.1%, sagging under 100x its weight.
+ * Edges keep their length as the rod grows: at fixed length, 1e5 edges would make the
+ * stiffness ratio EI/h³ : T/L (or EI/L³) exceed what a double-precision Cholesky resolves
+ * (the factorization then reports an indefinite matrix from round-off alone). Pure bending
+ * still has condition ~ n³, so the cantilever stops at 1e4 edges. */
+static bench_result strip(int64_t ne, bool tensioned)
 {
-    const double L = 1.0, E = 2.1e11, w = 0.02, h = 0.002;
+    const double L = 1e-3 * (double)ne, E = 2.1e11, w = 0.02, h = 0.002;
     const double EI_weak = E * w * h * h * h / 12, EI_strong = E * h * w * w * w / 12;
     double *pts = malloc(sizeof(double) * 3 * (size_t)(ne + 1));
     cs_rod_edge_props *props = malloc(sizeof *props * (size_t)ne);
     for (int64_t k = 0; k <= ne; ++k) v3_set(pts + 3 * k, L * (double)k / (double)ne, 0, 0);
     for (int64_t k = 0; k < ne; ++k)
-        props[k] = (cs_rod_edge_props){E * w * h, {EI_strong, 0, EI_weak}, 0.3 * E * w * h * h * h / 3, 0};
+        props[k] = (cs_rod_edge_props){E * w * h, {EI_strong, 0, EI_weak}, 0.3 * E * w * h * h * h / 3,
+                                       7850 * w * h};
     cs_rod_def def = cs_rod_def_default();
     double d2[3] = {0, 0, 1};
     def.nv = ne + 1, def.rest_points = pts, def.props = props, def.rest_d2 = d2;
@@ -45,14 +51,24 @@ static bench_result cantilever(int64_t ne)
     cs_rod *rod = cs_rod_create(&def, &err);
     cs_rod_problem *p = cs_rod_problem_create(rod, &err);
     cs_rod_problem_clamp(p, 0, &err);
-    double f[3] = {0, 0, -EI_weak / (L * L)};
-    cs_rod_problem_add_force(p, ne, f, &err);
+    if (tensioned) {
+        cs_rod_problem_clamp(p, 1, &err);
+        double g[3] = {0, 0, -981.0};
+        cs_rod_problem_set_gravity(p, g, &err);
+    } else {
+        double f[3] = {0, 0, -EI_weak / (L * L)};
+        cs_rod_problem_add_force(p, ne, f, &err);
+    }
     cs_model m = cs_rod_problem_model(p);
     cs_newton_def nd = cs_newton_def_default();
     nd.max_iter = 500;
     cs_newton *s = cs_newton_create(&m, cs_rod_problem_fixed(p), &nd, &err);
     double *x = malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
     cs_rod_rest_state(rod, x);
+    if (tensioned) {
+        for (int64_t k = 0; k <= ne; ++k) x[3 * k] *= 1.001;
+        cs_rod_set_state(rod, x, &err);
+    }
     cs_newton_report rep;
     cs_newton_solve(s, x, &rep, &err);
     bench_result r = {rep.seconds_total, rep.seconds_factor, rep.seconds_assembly, rep.seconds_energy,
@@ -92,8 +108,13 @@ int main(int argc, char **argv)
            "time [s]", "s/iter", "factor", "assembly", "energy", "other");
     for (int k = 0; k < nsizes; ++k) {
         bench_result runs[16];
-        for (int r = 0; r < reps; ++r) runs[r] = cantilever(sizes[k]);
-        report("rod: cantilever PL2/EI=1", sizes[k], runs, reps);
+        for (int r = 0; r < reps; ++r) runs[r] = strip(sizes[k], true);
+        report("rod: tensioned strip", sizes[k], runs, reps);
+    }
+    for (int k = 0; k < nsizes - 1; ++k) {
+        bench_result runs[16];
+        for (int r = 0; r < reps; ++r) runs[r] = strip(sizes[k], false);
+        report("rod: cantilever", sizes[k], runs, reps);
     }
     return 0;
 }
