@@ -53,9 +53,8 @@ static void hold_in_plane(cs_rod_problem *p, int64_t nv)
 /* Is the straight equilibrium under axial compression P stable? Supports: vertex 0 pinned,
  * the last vertex on the axis (free to slide along x), θ^0 fixed; for the clamped-free
  * column the first edge is clamped and the tip is free. Buckling in the xy-plane. */
-static bool straight_column_stable(int64_t ne, double L, double EI, double P, bool clamped_free)
+static cs_rod_problem *column_problem(cs_rod *rod, int64_t ne, double P, bool clamped_free)
 {
-    cs_rod *rod = straight_rod(ne, L, 1e6 * EI / (L * L), EI, EI, 0);
     cs_rod_problem *p = cs_rod_problem_create(rod, NULL);
     if (clamped_free) {
         cs_rod_problem_clamp(p, 0, NULL);
@@ -68,6 +67,13 @@ static bool straight_column_stable(int64_t ne, double L, double EI, double P, bo
     hold_in_plane(p, ne + 1);
     double f[3] = {-P, 0, 0};
     cs_rod_problem_add_force(p, ne, f, NULL);
+    return p;
+}
+
+static bool straight_column_stable(int64_t ne, double L, double EI, double P, bool clamped_free)
+{
+    cs_rod *rod = straight_rod(ne, L, 1e6 * EI / (L * L), EI, EI, 0);
+    cs_rod_problem *p = column_problem(rod, ne, P, clamped_free);
     double *x = malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
     cs_rod_rest_state(rod, x);
     cs_newton_report rep = solve(p, x);
@@ -127,14 +133,7 @@ static void column_buckles_past_euler_load(void **state)
     const int64_t ne = 40;
     const double L = 1, EI = 2, P = 1.3 * CS_PI * CS_PI * EI / (L * L);
     cs_rod *rod = straight_rod(ne, L, 1e6, EI, EI, 0);
-    cs_rod_problem *p = cs_rod_problem_create(rod, NULL);
-    cs_rod_problem_pin(p, 0, NULL, NULL);
-    const bool yz[3] = {false, true, true};
-    cs_rod_problem_pin(p, ne, yz, NULL);
-    cs_rod_problem_fix_theta(p, 0, NULL);
-    hold_in_plane(p, ne + 1);
-    double f[3] = {-P, 0, 0};
-    cs_rod_problem_add_force(p, ne, f, NULL);
+    cs_rod_problem *p = column_problem(rod, ne, P, false);
     double *x = malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
     cs_rod_rest_state(rod, x);
     for (int64_t k = 1; k < ne; ++k) x[3 * k + 1] = 1e-3 * sin(CS_PI * (double)k / (double)ne);
