@@ -1,0 +1,116 @@
+/* cshell — deployment of a linkage by continuation in the average opening angle, and the
+ * von Mises stresses of a linkage state (thesis §2.2, §3.4, Appendix A.1, A.3;
+ * EQUATIONS.md "Deployment", "Stress").
+ *
+ * Design note. The linkage must be in average-angle mode: ᾱ (cs_linkage_average_angle_index)
+ * is a variable pinned in the fixed mask, so each equilibrium x*(ᾱ) = argmin_x E(x) with ᾱ
+ * held is a plain Newton solve. cs_linkage_deploy walks ᾱ from its current value to the
+ * target in K equal steps Δ. Each step
+ *   1. predicts x_pred = x + (∂x* / ∂ᾱ) Δ, the tangent of the equilibrium path from the implicit
+ *      function theorem on ∇_f E(x*(ᾱ), ᾱ) = 0:  ∂x_f* / ∂ᾱ = −H_ff⁻¹ ∂²E/∂x_f∂ᾱ, where the mixed
+ *      column is the ᾱ column of the full Hessian of the previous converged solve
+ *      (cs_newton_hessian) and H_ff⁻¹ reuses that solve's unshifted factorization
+ *      (cs_newton_solve_last). The first step's tangent comes from a solve at the start point.
+ *      No prediction is made where the previous state is not stable (no unshifted factor).
+ *   2. sets ᾱ ← ᾱ + Δ and corrects with Newton (def->newton); the last step is then
+ *      re-solved with the tighter final tolerance.
+ * A flat linkage is a symmetric equilibrium even where it is unstable (it buckles), so the
+ * caller picks the branch with a signed bump (perturbation below). A step that ends on a
+ * saddle (report.stable false) is recorded as such; when the perturbation is non-zero the
+ * bump is added once more and the step re-corrected (escape from the symmetric saddle), and
+ * the step records escaped = true. If the final state is unstable the deployment returns
+ * CS_NOT_POSDEF (a warning: q is the last, unstable, equilibrium).
+ *
+ * Stress (Appendix A.3): at every rod vertex the section's maximum von Mises stress is
+ * evaluated with the strain of each incident edge (its own axial strain l/l̄ − 1, the vertex's
+ * curvature (κ − κ̄)/ℓ̄ and twist (m − m̄)/ℓ̄, zero at the rod ends) and averaged weighted by
+ * the incident edges' rest lengths. */
+#ifndef CSHELL_DEPLOY_H
+#define CSHELL_DEPLOY_H
+
+#include "cshell/base.h"
+#include "cshell/linkage.h"
+#include "cshell/newton.h"
+#include "cshell/rod.h"
+#include "cshell/section.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Material of one segment for stress evaluation. */
+typedef struct cs_stress_material {
+    const cs_section *section; /* cross-section (not owned; must outlive the call) */
+    double youngs;             /* Young's modulus E (Pa) */
+    double shear;              /* shear modulus G (Pa) */
+} cs_stress_material;
+
+struct cs_deploy_step;
+/* Progress callback: called after every step with its 0-based index, K and its record;
+ * return false to stop the deployment (status CS_NOT_CONVERGED, "stopped by callback"). */
+typedef bool (*cs_deploy_progress)(void *ctx, int step, int nsteps, const struct cs_deploy_step *rec);
+
+/* How to deploy. */
+typedef struct cs_deploy_def {
+    double target_angle;       /* target average opening angle ᾱ (rad), in (0, π); default NAN = use delta_angle */
+    double delta_angle;        /* used when target_angle is NAN: target = current ᾱ + delta (rad); default 0 */
+    int steps;                 /* continuation steps K (>= 1); default 40 */
+    bool predictor;            /* first-order predictor along ∂x* / ∂ᾱ; default true */
+    cs_newton_def newton;      /* corrector options; default cs_newton_def_default() with gtol_rel 1e-8 */
+    double final_gtol_rel;     /* the last step is re-solved until |g_free| <= max(final_gtol_abs,
+                                  final_gtol_rel |g_free| at the start of that step's corrector); default 1e-12 */
+    double final_gtol_abs;     /* absolute floor of the final tolerance; default 1e-13 */
+    double perturbation;       /* symmetry breaking (m, signed): before the first step's corrector every
+                                  free out-of-plane coordinate (z of joint positions and of free rod vertices)
+                                  gets z += perturbation · sin(π ξ) sin(π η), (ξ, η) ∈ [0, 1]² the position in
+                                  the xy bounding box of the joints (zero on its border); > 0 pushes the
+                                  interior up (+z), < 0 down, 0 = none (default). Also used once per step to
+                                  escape a saddle (header note). */
+    const cs_stress_material *materials; /* optional nsegments entries: record the max von Mises per step;
+                                            default NULL (max_von_mises = NAN) */
+    cs_deploy_progress progress; /* optional per-step callback; default NULL */
+    void *progress_ctx;          /* passed to progress */
+} cs_deploy_def;
+
+/* Defaults (documented per field above). */
+cs_deploy_def cs_deploy_def_default(void);
+
+/* What one step did (at its converged, accepted state). */
+typedef struct cs_deploy_step {
+    double alpha_bar;            /* ᾱ of the step (rad) */
+    double energy;               /* total elastic energy (J) */
+    cs_rod_energy_terms terms;   /* stretch, bend, twist (J) */
+    double torque;               /* τ = ∂E/∂ᾱ (N m) */
+    double max_von_mises;        /* max over all rod vertices (Pa); NAN without materials */
+    double max_abs_z;            /* max |z| of the joint positions minus that of the first joint (m) */
+    int iterations;              /* Newton iterations of the step (corrector, escape and final solve) */
+    int64_t factorizations;      /* numeric factorizations of the step (including the predictor's solve) */
+    bool stable;                 /* unshifted reduced Hessian positive definite at the end of the step */
+    bool escaped;                /* the step ended on a saddle and was re-corrected from the bump */
+    cs_status status;            /* corrector status (CS_OK when converged) */
+    double seconds;              /* wall time of the step (s) */
+} cs_deploy_step;
+
+/* Deploy lk from its current ᾱ (in q) to the target in def->steps equal steps (header note).
+ * q (in/out, nvars): start state (it is accepted first); on return the last accepted state.
+ * steps: optional def->steps records (those not reached are zeroed, status CS_NOT_CONVERGED).
+ * Returns CS_OK; CS_NOT_POSDEF when the final state is unstable; the corrector's status
+ * (CS_NOT_CONVERGED, CS_STALLED, ...) when a step fails (q = last converged state, the
+ * failed step recorded); CS_ERR_INVALID for a plain-mode linkage, a target outside (0, π),
+ * a bad def or NaN input. */
+cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def, cs_deploy_step *steps,
+                            cs_error *err);
+
+/* Von Mises stress of the state q (accepted frames; any mode). materials: nsegments entries.
+ * per_vertex (optional): the vertex stresses (Pa) segment by segment, each segment's rod
+ * vertices in rod order (cs_rod_nvertices of cs_linkage_segment_rod entries each, the joint
+ * edges' vertices included). max (optional): their maximum. */
+cs_status cs_linkage_von_mises(cs_linkage *lk, const double *q, const cs_stress_material *materials,
+                               double *per_vertex, double *max, cs_error *err);
+/* Number of entries of per_vertex: Σ over segments of the rod's vertex count. */
+int64_t cs_linkage_von_mises_count(const cs_linkage *lk);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,253 @@
+/* Deployment by continuation in the average opening angle ᾱ (thesis §2.2, §3.4, Appendix A.1;
+ * EQUATIONS.md "Deployment"; see include/cshell/deploy.h for the algorithm). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "cshell/deploy.h"
+#include "geom/vec3.h"
+
+cs_deploy_def cs_deploy_def_default(void)
+{
+    cs_deploy_def d;
+    memset(&d, 0, sizeof d);
+    d.target_angle = NAN;
+    d.delta_angle = 0.0;
+    d.steps = 40;
+    d.predictor = true;
+    d.newton = cs_newton_def_default();
+    d.newton.gtol_rel = 1e-8;
+    d.final_gtol_rel = 1e-12;
+    d.final_gtol_abs = 1e-13;
+    d.perturbation = 0.0;
+    return d;
+}
+
+static double seconds_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* The symmetry-breaking bump (cs_deploy_def.perturbation, unit amplitude): sin(πξ) sin(πη) on
+ * the z coordinate of every free joint position and free rod vertex, (ξ, η) the position in the
+ * joints' xy bounding box (a degenerate extent counts as the middle). */
+static void build_bump(const cs_linkage *lk, const double *q, const bool *fixed, double *bump)
+{
+    int64_t n = cs_linkage_nvars(lk), nj = cs_linkage_njoints(lk), ns = cs_linkage_nsegments(lk);
+    memset(bump, 0, sizeof(double) * (size_t)n);
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    for (int64_t j = 0; j < nj; ++j)
+        for (int c = 0; c < 2; ++c) {
+            double v = q[cs_linkage_joint_var(lk, j) + CS_LINKAGE_P + c];
+            lo[c] = fmin(lo[c], v), hi[c] = fmax(hi[c], v);
+        }
+    /* value at (x, y); free vertices outside the box (stubs) are clamped to its border (0) */
+#define CS_BUMP_AT(px, py)                                                                        \
+    (sin(CS_PI * (hi[0] > lo[0] ? fmin(fmax(((px) - lo[0]) / (hi[0] - lo[0]), 0.0), 1.0) : 0.5)) * \
+     sin(CS_PI * (hi[1] > lo[1] ? fmin(fmax(((py) - lo[1]) / (hi[1] - lo[1]), 0.0), 1.0) : 0.5)))
+    for (int64_t j = 0; j < nj; ++j) {
+        int64_t v = cs_linkage_joint_var(lk, j) + CS_LINKAGE_P;
+        if (!fixed[v + 2]) bump[v + 2] = CS_BUMP_AT(q[v], q[v + 1]);
+    }
+    for (int64_t s = 0; s < ns; ++s) {
+        cs_linkage_segment_info info;
+        cs_linkage_segment(lk, s, &info);
+        const cs_rod *rod = cs_linkage_segment_rod(lk, s);
+        /* free variables: vertices first, then θ; each joint end controls two vertices and one θ */
+        int64_t ends = (info.joint_start >= 0) + (info.joint_end >= 0);
+        int64_t nvfree = cs_rod_nvertices(rod) - 2 * ends;
+        if (nvfree < 0 || 3 * nvfree + (cs_rod_nedges(rod) - ends) != info.nvars) continue; /* layout unknown */
+        for (int64_t k = 0; k < nvfree; ++k) {
+            int64_t v = info.var_offset + 3 * k;
+            if (!fixed[v + 2]) bump[v + 2] = CS_BUMP_AT(q[v], q[v + 1]);
+        }
+    }
+#undef CS_BUMP_AT
+}
+
+/* The ᾱ column of the full (upper-triangle) Hessian: col[i] = H[i, ib]. */
+static void mixed_column(const cs_sparse *h, int64_t ib, double *col)
+{
+    memset(col, 0, sizeof(double) * (size_t)h->n);
+    for (int64_t j = 0; j < h->n; ++j)
+        for (int64_t k = h->colptr[j]; k < h->colptr[j + 1]; ++k) {
+            int64_t i = h->rowind[k];
+            if (j == ib) col[i] = h->values[k];
+            else if (i == ib) col[j] = h->values[k];
+        }
+}
+
+static double max_joint_z(const cs_linkage *lk, const double *q)
+{
+    double z0 = q[cs_linkage_joint_var(lk, 0) + 2], m = 0;
+    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j) m = fmax(m, fabs(q[cs_linkage_joint_var(lk, j) + 2] - z0));
+    return m;
+}
+
+static cs_status check_def(const cs_deploy_def *def, cs_error *err)
+{
+    if (def->steps < 1) return cs_error_set(err, CS_ERR_INVALID, "deploy: steps must be >= 1 (got %d)", def->steps);
+    if (!isnan(def->target_angle) && !isfinite(def->target_angle))
+        return cs_error_set(err, CS_ERR_INVALID, "deploy: target_angle must be finite or NAN");
+    if (!isfinite(def->delta_angle)) return cs_error_set(err, CS_ERR_INVALID, "deploy: delta_angle must be finite");
+    if (!isfinite(def->perturbation)) return cs_error_set(err, CS_ERR_INVALID, "deploy: perturbation must be finite");
+    if (!(isfinite(def->final_gtol_rel) && def->final_gtol_rel >= 0) ||
+        !(isfinite(def->final_gtol_abs) && def->final_gtol_abs >= 0))
+        return cs_error_set(err, CS_ERR_INVALID, "deploy: final tolerances must be finite and >= 0");
+    return CS_OK;
+}
+
+/* Newton from q; adds the report to the step record. */
+static cs_status correct(cs_newton *solver, double *q, cs_newton_report *rep, cs_deploy_step *rec, cs_error *err)
+{
+    cs_status st = cs_newton_solve(solver, q, rep, err);
+    rec->iterations += rep->iterations;
+    rec->factorizations += rep->factorizations;
+    return st;
+}
+
+/* Fill the record of a converged step from the accepted state q. */
+static cs_status record_state(cs_linkage *lk, const double *q, const cs_deploy_def *def, cs_deploy_step *rec,
+                              cs_error *err)
+{
+    rec->alpha_bar = q[cs_linkage_average_angle_index(lk)];
+    rec->energy = cs_linkage_energy(lk, q, &rec->terms);
+    rec->max_abs_z = max_joint_z(lk, q);
+    cs_status st = cs_linkage_torque(lk, q, &rec->torque, err);
+    rec->max_von_mises = NAN;
+    if (st == CS_OK && def->materials) st = cs_linkage_von_mises(lk, q, def->materials, NULL, &rec->max_von_mises, err);
+    return st;
+}
+
+cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def, cs_deploy_step *steps,
+                            cs_error *err)
+{
+    cs_error_clear(err);
+    if (!lk || !q || !def) return cs_error_set(err, CS_ERR_INVALID, "deploy: NULL linkage, q or def");
+    int64_t ib = cs_linkage_average_angle_index(lk), n = cs_linkage_nvars(lk);
+    if (ib < 0) return cs_error_set(err, CS_ERR_INVALID, "deploy: the linkage is not in average-angle mode");
+    cs_status st = check_def(def, err);
+    if (st != CS_OK) return st;
+    if (!cs_all_finite(q, (size_t)n)) return cs_error_set(err, CS_ERR_INVALID, "deploy: q contains NaN or Inf");
+    const double alpha0 = q[ib];
+    const double target = isnan(def->target_angle) ? alpha0 + def->delta_angle : def->target_angle;
+    /* both ends in (0, π), hence every step between them */
+    if (!(target > 0 && target < CS_PI) || !(alpha0 > 0 && alpha0 < CS_PI))
+        return cs_error_set(err, CS_ERR_INVALID, "deploy: average angle must stay in (0, pi): start %g, target %g",
+                            alpha0, target);
+    const bool *fixed = cs_linkage_fixed(lk);
+    if (!fixed[ib]) return cs_error_set(err, CS_ERR_INVALID, "deploy: the average angle must be fixed in the mask");
+    const int K = def->steps;
+    if (steps) {
+        memset(steps, 0, sizeof *steps * (size_t)K);
+        for (int k = 0; k < K; ++k) steps[k].status = CS_NOT_CONVERGED, steps[k].max_von_mises = NAN;
+    }
+    double *work = malloc(sizeof(double) * 4 * (size_t)n);
+    if (!work) return cs_error_set(err, CS_ERR_NOMEM, "deploy: out of memory");
+    double *prev = work, *col = work + n, *bump = work + 2 * n, *y = work + 3 * n;
+    cs_model model = cs_linkage_model(lk);
+    cs_newton *solver = cs_newton_create(&model, fixed, &def->newton, err), *tight = NULL;
+    if (!solver) {
+        free(work);
+        return err ? err->status : CS_ERR_INVALID;
+    }
+    cs_newton_report rep;
+    memset(&rep, 0, sizeof rep);
+    bool have_solve = false, stable = true;
+    /* The first step's tangent needs a factorization at the start point. */
+    if (def->predictor) {
+        st = cs_newton_solve(solver, q, &rep, err);
+        if (st != CS_OK) {
+            cs_error_set(err, st, "deploy: equilibrium at the start angle %g: %s", alpha0, err ? err->message : "");
+            goto done;
+        }
+        have_solve = true, stable = rep.stable;
+    }
+    build_bump(lk, q, fixed, bump);
+    const double amp = def->perturbation, delta = (target - alpha0) / K;
+    for (int k = 0; k < K; ++k) {
+        cs_deploy_step rec;
+        memset(&rec, 0, sizeof rec);
+        double t0 = seconds_now();
+        const double abar = k == K - 1 ? target : alpha0 + (k + 1) * delta;
+        memcpy(prev, q, sizeof(double) * (size_t)n);
+        bool predicted = false;
+        /* predictor: ∂x_f* / ∂ᾱ = −H_ff⁻¹ ∂²E/∂x_f∂ᾱ at the last converged state (implicit function theorem) */
+        if (def->predictor && have_solve && stable) {
+            mixed_column(cs_newton_hessian(solver), ib, col);
+            if (cs_newton_solve_last(solver, col, y, NULL) == CS_OK) {
+                for (int64_t i = 0; i < n; ++i) q[i] -= (abar - prev[ib]) * y[i];
+                predicted = true;
+            }
+        }
+        q[ib] = abar;
+        if (k == 0 && amp != 0)
+            for (int64_t i = 0; i < n; ++i) q[i] += amp * bump[i];
+        st = correct(solver, q, &rep, &rec, err);
+        double g_step0 = rep.grad_norm0;
+        if (st != CS_OK && predicted) {
+            /* the prediction left the basin (or the domain): correct from the last state instead */
+            memcpy(q, prev, sizeof(double) * (size_t)n);
+            q[ib] = abar;
+            if (k == 0 && amp != 0)
+                for (int64_t i = 0; i < n; ++i) q[i] += amp * bump[i];
+            st = correct(solver, q, &rep, &rec, err);
+            g_step0 = rep.grad_norm0;
+        }
+        if (st == CS_OK && !rep.stable && amp != 0) {
+            /* a saddle (typically the flat, symmetric state past buckling): push along the bump once */
+            for (int64_t i = 0; i < n; ++i) q[i] += amp * bump[i];
+            st = correct(solver, q, &rep, &rec, err);
+            rec.escaped = true;
+        }
+        have_solve = st == CS_OK, stable = rep.stable;
+        if (st == CS_OK && k == K - 1) {
+            /* tighter tolerance relative to this step's first gradient (the tight solve's own
+             * first gradient is already converged to the corrector's tolerance) */
+            cs_newton_def nd = def->newton;
+            nd.gtol_rel = 0.0;
+            nd.gtol_abs = fmax(def->final_gtol_abs, def->final_gtol_rel * g_step0);
+            tight = cs_newton_create(&model, fixed, &nd, err);
+            if (!tight) {
+                st = err ? err->status : CS_ERR_NOMEM;
+            } else {
+                st = correct(tight, q, &rep, &rec, err);
+                stable = rep.stable;
+            }
+        }
+        rec.stable = stable;
+        rec.status = st;
+        if (st == CS_OK) {
+            cs_status rs = record_state(lk, q, def, &rec, err);
+            if (rs != CS_OK) st = rec.status = rs;
+        } else {
+            rec.alpha_bar = abar;
+        }
+        rec.seconds = seconds_now() - t0;
+        if (steps) steps[k] = rec;
+        if (st != CS_OK) {
+            char msg[CS_ERROR_MSG_LEN];
+            snprintf(msg, sizeof msg, "%s", err ? err->message : "");
+            /* back to the last converged state */
+            memcpy(q, prev, sizeof(double) * (size_t)n);
+            cs_linkage_set_state(lk, q, NULL);
+            cs_error_set(err, st, "deploy: step %d/%d (average angle %.6g) failed: %s", k + 1, K, abar, msg);
+            goto done;
+        }
+        if (def->progress && !def->progress(def->progress_ctx, k, K, &rec)) {
+            st = cs_error_set(err, CS_NOT_CONVERGED, "deploy: stopped by callback after step %d/%d", k + 1, K);
+            goto done;
+        }
+    }
+    if (!stable)
+        st = cs_error_set(err, CS_NOT_POSDEF, "deploy: the final state (average angle %.6g) is not stable", target);
+done:
+    cs_newton_destroy(&solver);
+    cs_newton_destroy(&tight);
+    free(work);
+    return st;
+}

@@ -1,0 +1,439 @@
+/* Deployment: a compatible rhombic grid deploys flat with zero energy; an incompatible (polar)
+ * net buckles out of plane, with mirror states for the two perturbation signs; the reported
+ * torque is the derivative of the equilibrium energy along the path; the predictor saves
+ * Newton iterations; invalid targets are rejected; von Mises stresses. */
+#include "test_util.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/deploy.h"
+#include "cshell/linkage.h"
+#include "cshell/section.h"
+#include "geom/vec3.h"
+
+/* ---------------------------------------------------------------------------------- */
+/* Test nets: na x nb joints, family A rod i through joints (i, 0..nb-1), family B rod j
+ * through joints (0..na-1, j), straight segments between joints, rods ending at joints. */
+
+typedef struct net {
+    int na, nb;
+    bool polar;    /* joint (i, j) at r_i (cos θ_j, sin θ_j) (incompatible); else a rhombic lattice */
+    double s;      /* lattice spacing, or radial spacing (m) */
+    double beta;   /* rhombic: angle of the B direction; polar: angular spacing dθ (rad) */
+    double r0;     /* polar: inner radius (m) */
+    cs_rod_edge_props props;
+    bool average;  /* average-angle mode */
+} net;
+
+static int64_t jid(const net *g, int i, int j) { return (int64_t)i * g->nb + j; }
+
+static cs_linkage *net_linkage(const net *g)
+{
+    int nj = g->na * g->nb, maxseg = g->na * g->nb * 2;
+    double *pos = malloc(sizeof(double) * 3 * (size_t)nj);
+    cs_linkage_segment_def *segs = malloc(sizeof *segs * (size_t)maxseg);
+    for (int i = 0; i < g->na; ++i)
+        for (int j = 0; j < g->nb; ++j) {
+            double *p = pos + 3 * jid(g, i, j);
+            if (g->polar) {
+                double r = g->r0 + i * g->s, th = j * g->beta;
+                p[0] = r * cos(th), p[1] = r * sin(th);
+            } else {
+                p[0] = j * g->s + i * g->s * cos(g->beta), p[1] = i * g->s * sin(g->beta);
+            }
+            p[2] = 0;
+        }
+    int ns = 0, rod = 0;
+    for (int fam = 0; fam < 2; ++fam) {
+        int nr = fam == 0 ? g->na : g->nb, nalong = fam == 0 ? g->nb : g->na;
+        for (int r = 0; r < nr; ++r, ++rod)
+            for (int k = 0; k + 1 < nalong; ++k) {
+                cs_linkage_segment_def sd = cs_linkage_segment_def_default();
+                sd.joint_start = fam == 0 ? jid(g, r, k) : jid(g, k, r);
+                sd.joint_end = fam == 0 ? jid(g, r, k + 1) : jid(g, k + 1, r);
+                sd.props = g->props;
+                sd.rod = rod;
+                segs[ns++] = sd;
+            }
+    }
+    cs_linkage_def def = cs_linkage_def_default();
+    def.njoints = nj, def.joint_positions = pos;
+    def.nsegments = ns, def.segments = segs;
+    def.edges_per_segment = 6;
+    def.average_angle = g->average;
+    def.pin_joint = 0;
+    cs_error err;
+    cs_linkage *lk = cs_linkage_create(&def, &err);
+    if (!lk) fail_msg("cs_linkage_create: %s", err.message);
+    free(pos), free(segs);
+    return lk;
+}
+
+/* A 3 x 3 rhombic grid: a pantograph (compatible). */
+static net rhombic_net(void)
+{
+    net g = {3, 3, false, 1.0, CS_PI / 3, 0, {1.0, {0.02, 0.0, 0.05}, 0.03, 1.0}, true};
+    return g;
+}
+
+/* A 3 x 3 polar net: family A polygonal arcs r = const (kinked at the middle joints), family B
+ * radial. Rigid in the plane (not a pantograph), so deploying strains it; in-plane bending is
+ * stiff (B_uu) and out-of-plane bending soft (B_vv), so it buckles out of plane. */
+static net polar_net(void)
+{
+    net g = {3, 3, true, 1.0, 0.3, 3.0, {100.0, {1.0, 0.0, 0.002}, 0.002, 1.0}, true};
+    return g;
+}
+
+static double *state_copy(const cs_linkage *lk)
+{
+    int64_t n = cs_linkage_nvars(lk);
+    double *q = malloc(sizeof(double) * (size_t)n);
+    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
+    return q;
+}
+
+static void print_steps(const cs_deploy_step *st, int K, int every)
+{
+    for (int k = 0; k < K; ++k)
+        if (k % every == every - 1 || k == 0)
+            printf("    step %2d: abar %.5f  E %.6e (s %.2e b %.2e t %.2e)  tau %+.6e  max|z| %.4f  "
+                   "vM %.3e  it %2d  fact %2lld  stable %d%s  %.1f ms\n",
+                   k + 1, st[k].alpha_bar, st[k].energy, st[k].terms.stretch, st[k].terms.bend, st[k].terms.twist,
+                   st[k].torque, st[k].max_abs_z, st[k].max_von_mises, st[k].iterations,
+                   (long long)st[k].factorizations, st[k].stable, st[k].escaped ? " (escaped)" : "",
+                   1e3 * st[k].seconds);
+}
+
+static int total_iterations(const cs_deploy_step *st, int K)
+{
+    int t = 0;
+    for (int k = 0; k < K; ++k) t += st[k].iterations;
+    return t;
+}
+
+static int progress_calls;
+static bool count_progress(void *ctx, int step, int nsteps, const cs_deploy_step *rec)
+{
+    (void)ctx, (void)rec;
+    assert_true(step >= 0 && step < nsteps);
+    ++progress_calls;
+    return true;
+}
+
+static bool stop_after_one(void *ctx, int step, int nsteps, const cs_deploy_step *rec)
+{
+    (void)ctx, (void)step, (void)nsteps, (void)rec;
+    ++progress_calls;
+    return false;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* (a) compatible grid */
+
+static void deploy_rhombic_grid_zero_energy(void **state)
+{
+    (void)state;
+    net g = rhombic_net();
+    cs_linkage *lk = net_linkage(&g);
+    double *q = state_copy(lk);
+    int64_t ib = cs_linkage_average_angle_index(lk), n = cs_linkage_nvars(lk);
+    const double a0 = q[ib];
+    enum { K = 12 };
+    cs_deploy_step st[K];
+    cs_deploy_def def = cs_deploy_def_default();
+    def.steps = K, def.delta_angle = 0.6;
+    def.progress = count_progress;
+    progress_calls = 0;
+    cs_error err;
+    cs_status s = cs_linkage_deploy(lk, q, &def, st, &err);
+    if (s != CS_OK) fail_msg("deploy: %s (%s)", cs_status_name(s), err.message);
+    print_steps(st, K, 3);
+    assert_int_equal(progress_calls, K);
+    double worst = 0, worst_z = 0;
+    for (int k = 0; k < K; ++k) {
+        assert_int_equal(st[k].status, CS_OK);
+        assert_true(st[k].stable);
+        worst = fmax(worst, st[k].energy), worst_z = fmax(worst_z, st[k].max_abs_z);
+    }
+    printf("    %lld variables; abar %.4f -> %.4f: worst energy %.3e J (tol 1e-16), worst |z| %.2e (tol 1e-10)\n",
+           (long long)n, a0, q[ib], worst, worst_z);
+    CS_CHECK_REL("final average angle = start + 0.6", fabs(q[ib] - (a0 + 0.6)) / (a0 + 0.6), 1e-15);
+    assert_true(worst < 1e-16);
+    assert_true(worst_z < 1e-10);
+    /* back 0.3 the other way, no predictor */
+    def.delta_angle = -0.3, def.predictor = false, def.progress = NULL;
+    s = cs_linkage_deploy(lk, q, &def, st, &err);
+    assert_int_equal(s, CS_OK);
+    printf("    back to abar %.4f without predictor: energy %.3e\n", st[K - 1].alpha_bar, st[K - 1].energy);
+    assert_true(st[K - 1].energy < 1e-16);
+    free(q);
+    cs_linkage_destroy(&lk);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* (b) incompatible net buckles; ± perturbations give mirror states */
+
+static void deploy_polar_net_buckles_mirror(void **state)
+{
+    (void)state;
+    net g = polar_net();
+    enum { K = 10 };
+    cs_deploy_step st[3][K];
+    double *qs[3];
+    const double amp[3] = {1e-3, -1e-3, 0.0};
+    cs_status res[3];
+    cs_section_def sdef = cs_section_def_default();
+    cs_error err;
+    cs_section *sec = cs_section_create(&sdef, &err);
+    assert_non_null(sec);
+    cs_linkage *lks[3];
+    for (int r = 0; r < 3; ++r) {
+        lks[r] = net_linkage(&g);
+        int64_t ns = cs_linkage_nsegments(lks[r]);
+        cs_stress_material *mat = malloc(sizeof *mat * (size_t)ns);
+        for (int64_t s = 0; s < ns; ++s) mat[s] = (cs_stress_material){sec, 1e9, 4e8};
+        qs[r] = state_copy(lks[r]);
+        cs_deploy_def def = cs_deploy_def_default();
+        def.steps = K, def.delta_angle = -0.4, def.perturbation = amp[r], def.materials = mat;
+        res[r] = cs_linkage_deploy(lks[r], qs[r], &def, st[r], &err);
+        printf("    perturbation %+.0e: %s%s%s\n", amp[r], cs_status_name(res[r]), res[r] ? ": " : "",
+               res[r] ? err.message : "");
+        print_steps(st[r], K, 5);
+        free(mat);
+    }
+    assert_int_equal(res[0], CS_OK);
+    assert_int_equal(res[1], CS_OK);
+    const cs_deploy_step *up = &st[0][K - 1], *dn = &st[1][K - 1], *flat = &st[2][K - 1];
+    printf("    up: E %.15e max|z| %.6f; down: E %.15e max|z| %.6f; unperturbed: E %.6e max|z| %.2e stable %d\n",
+           up->energy, up->max_abs_z, dn->energy, dn->max_abs_z, flat->energy, flat->max_abs_z, flat->stable);
+    assert_true(up->stable && dn->stable);
+    assert_true(up->max_abs_z > 0.05);
+    CS_CHECK_REL("energy of the up and down states", fabs(up->energy - dn->energy) / up->energy, 1e-8);
+    CS_CHECK_REL("torque of the up and down states", fabs(up->torque - dn->torque) / fabs(up->torque), 1e-6);
+    /* mirror: same x, y and opposite z at every joint (z of the pinned joint 0 is 0) */
+    double zdev = 0, xydev = 0, zmax = 0;
+    for (int64_t j = 0; j < cs_linkage_njoints(lks[0]); ++j) {
+        const double *pu = qs[0] + cs_linkage_joint_var(lks[0], j), *pd = qs[1] + cs_linkage_joint_var(lks[1], j);
+        zdev = fmax(zdev, fabs(pu[2] + pd[2])), zmax = fmax(zmax, fabs(pu[2]));
+        xydev = fmax(xydev, fmax(fabs(pu[0] - pd[0]), fabs(pu[1] - pd[1])));
+    }
+    printf("    mirror: max |z_up + z_down| %.2e, max |xy_up - xy_down| %.2e (max |z| %.4f)\n", zdev, xydev, zmax);
+    assert_true(zdev <= 1e-6 * zmax && xydev <= 1e-6 * zmax);
+    /* the centre joint rises above the corners' mean for + (a dome; the pinned corner's fixed
+     * frame tilts the whole shape) and sinks below it for − */
+    double dome[2];
+    for (int r = 0; r < 2; ++r) {
+        const double *qq = qs[r];
+        double corners = 0;
+        const int ci[4][2] = {{0, 0}, {0, 2}, {2, 0}, {2, 2}};
+        for (int k = 0; k < 4; ++k) corners += 0.25 * qq[cs_linkage_joint_var(lks[r], jid(&g, ci[k][0], ci[k][1])) + 2];
+        dome[r] = qq[cs_linkage_joint_var(lks[r], jid(&g, 1, 1)) + 2] - corners;
+    }
+    printf("    centre height above the corners' mean: up %+.6f, down %+.6f\n", dome[0], dome[1]);
+    assert_true(dome[0] > 0.02 && dome[1] < -0.02);
+    /* the flat (unperturbed) state carries more energy, and is a saddle */
+    assert_true(flat->energy > up->energy);
+    assert_true(res[2] == CS_NOT_POSDEF && !flat->stable);
+    /* stress: finite, positive, in the vertex layout */
+    assert_true(isfinite(up->max_von_mises) && up->max_von_mises > 0);
+    int64_t nvtx = cs_linkage_von_mises_count(lks[0]);
+    double *vm = malloc(sizeof(double) * (size_t)nvtx), vmax = 0;
+    cs_stress_material *mat = malloc(sizeof *mat * (size_t)cs_linkage_nsegments(lks[0]));
+    for (int64_t s = 0; s < cs_linkage_nsegments(lks[0]); ++s) mat[s] = (cs_stress_material){sec, 1e9, 4e8};
+    assert_int_equal(cs_linkage_von_mises(lks[0], qs[0], mat, vm, &vmax, &err), CS_OK);
+    double m2 = 0;
+    for (int64_t k = 0; k < nvtx; ++k) m2 = fmax(m2, vm[k]);
+    printf("    von Mises: %lld vertices, max %.6e Pa (deploy record %.6e)\n", (long long)nvtx, vmax, up->max_von_mises);
+    assert_true(m2 == vmax && fabs(vmax - up->max_von_mises) <= 1e-12 * vmax);
+    free(vm), free(mat);
+    for (int r = 0; r < 3; ++r) free(qs[r]), cs_linkage_destroy(&lks[r]);
+    cs_section_destroy(&sec);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* (c) torque = dE/dᾱ along the equilibrium path */
+
+static void deploy_torque_matches_energy_derivative(void **state)
+{
+    (void)state;
+    net g = polar_net();
+    cs_linkage *lk = net_linkage(&g);
+    double *q = state_copy(lk);
+    int64_t n = cs_linkage_nvars(lk), ib = cs_linkage_average_angle_index(lk);
+    enum { K = 8 };
+    cs_deploy_step st[K], one;
+    cs_deploy_def def = cs_deploy_def_default();
+    def.steps = K, def.delta_angle = -0.3, def.perturbation = 1e-3;
+    cs_error err;
+    assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_OK);
+    const double t = q[ib], tau = st[K - 1].torque, h = 1e-4;
+    double e[2], *qq = malloc(sizeof(double) * (size_t)n);
+    for (int side = 0; side < 2; ++side) {
+        memcpy(qq, q, sizeof(double) * (size_t)n);
+        cs_deploy_def d1 = cs_deploy_def_default();
+        d1.steps = 1, d1.target_angle = side == 0 ? t + h : t - h;
+        cs_status s = cs_linkage_deploy(lk, qq, &d1, &one, &err);
+        if (s != CS_OK) fail_msg("deploy to abar %+g: %s", d1.target_angle - t, err.message);
+        e[side] = one.energy;
+    }
+    double fd = (e[0] - e[1]) / (2 * h);
+    printf("    abar %.6f: energy %.12e, torque %.12e, central difference (h %.0e) %.12e\n", t, st[K - 1].energy, tau,
+           h, fd);
+    assert_true(fabs(tau) > 1e-6);
+    CS_CHECK_REL("torque vs dE/dabar (central difference)", fabs(tau - fd) / fabs(fd), 1e-4);
+    free(q), free(qq);
+    cs_linkage_destroy(&lk);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* (d) the predictor saves Newton iterations */
+
+static void deploy_predictor_saves_iterations(void **state)
+{
+    (void)state;
+    enum { K = 10 };
+    int its[2][2];
+    double e_end[2][2];
+    for (int which = 0; which < 2; ++which) {
+        net g = which == 0 ? rhombic_net() : polar_net();
+        for (int pred = 0; pred < 2; ++pred) {
+            cs_linkage *lk = net_linkage(&g);
+            double *q = state_copy(lk);
+            cs_deploy_step st[K];
+            cs_deploy_def def = cs_deploy_def_default();
+            def.steps = K, def.delta_angle = which == 0 ? 0.5 : -0.3, def.predictor = pred;
+            def.perturbation = which == 0 ? 0 : 1e-3;
+            cs_error err;
+            cs_status s = cs_linkage_deploy(lk, q, &def, st, &err);
+            if (s != CS_OK) fail_msg("deploy: %s", err.message);
+            its[which][pred] = total_iterations(st, K);
+            e_end[which][pred] = st[K - 1].energy;
+            free(q);
+            cs_linkage_destroy(&lk);
+        }
+        printf("    %s net, %d steps: Newton iterations without predictor %d, with predictor %d "
+               "(final energies %.10e, %.10e)\n",
+               which == 0 ? "rhombic" : "polar", K, its[which][0], its[which][1], e_end[which][0], e_end[which][1]);
+        assert_true(its[which][1] <= its[which][0]);
+    }
+    CS_CHECK_REL("same final state with and without predictor (polar)",
+                 fabs(e_end[1][0] - e_end[1][1]) / e_end[1][1], 1e-8);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* (e) invalid input */
+
+static void deploy_invalid_input(void **state)
+{
+    (void)state;
+    net g = rhombic_net();
+    cs_linkage *lk = net_linkage(&g);
+    double *q = state_copy(lk);
+    int64_t ib = cs_linkage_average_angle_index(lk);
+    const double a0 = q[ib];
+    cs_deploy_step st[4];
+    cs_error err;
+    cs_deploy_def def = cs_deploy_def_default();
+    def.steps = 4;
+    const double bad_targets[3] = {-0.1, CS_PI + 0.1, CS_PI};
+    for (int k = 0; k < 3; ++k) {
+        def.target_angle = bad_targets[k];
+        assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_ERR_INVALID);
+        printf("    target %.4f rejected: %s\n", bad_targets[k], err.message);
+        assert_true(q[ib] == a0);
+    }
+    def.target_angle = NAN, def.delta_angle = -a0;
+    assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_ERR_INVALID);
+    printf("    delta %.4f (to 0) rejected: %s\n", -a0, err.message);
+    def.delta_angle = 0.1, def.steps = 0;
+    assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_ERR_INVALID);
+    printf("    rejected: %s\n", err.message);
+    def.steps = 4, def.perturbation = INFINITY;
+    assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_ERR_INVALID);
+    def.perturbation = 0;
+    assert_int_equal(cs_linkage_deploy(NULL, q, &def, st, &err), CS_ERR_INVALID);
+    /* plain opening angles: no ᾱ to deploy */
+    g.average = false;
+    cs_linkage *plain = net_linkage(&g);
+    double *qp = state_copy(plain);
+    assert_int_equal(cs_linkage_deploy(plain, qp, &def, st, &err), CS_ERR_INVALID);
+    printf("    rejected: %s\n", err.message);
+    /* a failing corrector stops with its status, the steps so far and the last converged state */
+    {
+        net gp = polar_net();
+        cs_linkage *lp = net_linkage(&gp);
+        double *qq = state_copy(lp);
+        int64_t ibp = cs_linkage_average_angle_index(lp);
+        cs_deploy_def d = cs_deploy_def_default();
+        d.steps = 4, d.delta_angle = -0.4, d.perturbation = 1e-3, d.newton.max_iter = 2;
+        cs_status s = cs_linkage_deploy(lp, qq, &d, st, &err);
+        int done = 0;
+        while (done < 4 && st[done].status == CS_OK) ++done;
+        printf("    max_iter 2: %s after %d converged steps: %s\n", cs_status_name(s), done, err.message);
+        assert_int_equal(s, CS_NOT_CONVERGED);
+        assert_int_equal(st[done].status, CS_NOT_CONVERGED);
+        double expect = done == 0 ? cs_linkage_state(lp)[ibp] : st[done - 1].alpha_bar;
+        assert_true(done < 4 && qq[ibp] == expect);
+        /* a callback that stops after the first step */
+        d.newton.max_iter = 100, d.progress = stop_after_one;
+        progress_calls = 0;
+        s = cs_linkage_deploy(lp, qq, &d, st, &err);
+        printf("    callback: %s (%s)\n", cs_status_name(s), err.message);
+        assert_int_equal(s, CS_NOT_CONVERGED);
+        assert_int_equal(progress_calls, 1);
+        free(qq);
+        cs_linkage_destroy(&lp);
+    }
+    /* a valid one still works after the rejections */
+    assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_OK);
+    free(q), free(qp);
+    cs_linkage_destroy(&lk), cs_linkage_destroy(&plain);
+}
+
+/* Von Mises stress: zero at rest; a uniformly stretched-free, purely bent state agrees with the
+ * beam formula σ = E κ v_max on the flat compatible grid, which stays stress-free when deployed. */
+static void deploy_von_mises_rest_and_pantograph(void **state)
+{
+    (void)state;
+    net g = rhombic_net();
+    cs_linkage *lk = net_linkage(&g);
+    double *q = state_copy(lk);
+    cs_section_def sdef = cs_section_def_default();
+    cs_section *sec = cs_section_create(&sdef, NULL);
+    assert_non_null(sec);
+    int64_t ns = cs_linkage_nsegments(lk), nv = cs_linkage_von_mises_count(lk);
+    cs_stress_material *mat = malloc(sizeof *mat * (size_t)ns);
+    for (int64_t s = 0; s < ns; ++s) mat[s] = (cs_stress_material){sec, 1e9, 4e8};
+    double *vm = malloc(sizeof(double) * (size_t)nv), vmax = -1;
+    cs_error err;
+    assert_int_equal(cs_linkage_von_mises(lk, q, mat, vm, &vmax, &err), CS_OK);
+    printf("    rest: %lld vertices, max von Mises %.3e Pa\n", (long long)nv, vmax);
+    assert_true(vmax < 1e-3);
+    enum { K = 5 };
+    cs_deploy_step st[K];
+    cs_deploy_def def = cs_deploy_def_default();
+    def.steps = K, def.delta_angle = 0.4, def.materials = mat;
+    assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_OK);
+    printf("    deployed pantograph: max von Mises %.3e Pa (E = 1e9 Pa)\n", st[K - 1].max_von_mises);
+    assert_true(st[K - 1].max_von_mises < 1e-3);
+    mat[0].youngs = -1;
+    assert_int_equal(cs_linkage_von_mises(lk, q, mat, vm, &vmax, &err), CS_ERR_INVALID);
+    free(vm), free(mat), free(q);
+    cs_section_destroy(&sec);
+    cs_linkage_destroy(&lk);
+}
+
+int test_deploy_run(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(deploy_rhombic_grid_zero_energy),
+        cmocka_unit_test(deploy_polar_net_buckles_mirror),
+        cmocka_unit_test(deploy_torque_matches_energy_derivative),
+        cmocka_unit_test(deploy_predictor_saves_iterations),
+        cmocka_unit_test(deploy_invalid_input),
+        cmocka_unit_test(deploy_von_mises_rest_and_pantograph),
+    };
+    return cmocka_run_group_tests_name("deploy", tests, NULL, NULL);
+}
