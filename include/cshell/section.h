@@ -63,6 +63,9 @@ cs_section *cs_section_create(const cs_section_def *def, cs_error *err);
 void cs_section_destroy(cs_section **s);
 /* Properties (owned by the section). */
 const cs_section_props *cs_section_properties(const cs_section *s);
+/* Outline polygon (section-owned): (u, v) pairs about the centroid, counter-clockwise (the
+ * ellipse as its polygon); returns the vertex count (0 for NULL). */
+int cs_section_outline(const cs_section *s, const double **uv);
 /* Number of boundary sample points used for stress evaluation. */
 int cs_section_boundary_count(const cs_section *s);
 /* Boundary sample k: position (u, v) about the centroid and ∇ψ there. */

@@ -26,6 +26,8 @@ struct cs_section {
     cs_warping warp;   /* P2 nodes and ψ */
     int nsample;       /* boundary samples: each boundary vertex, then its edge's midpoint */
     int *sample;       /* their P2 node indices */
+    int noutline;      /* outline polygon (counter-clockwise, about the centroid) */
+    double *outline;
 };
 
 cs_section_def cs_section_def_default(void)
@@ -287,7 +289,7 @@ cs_section *cs_section_create(const cs_section_def *def, cs_error *err)
     }
     exact_props(def, n, p, &s->props);
     cs_status st = build_fem(s, def, n, p, err);
-    free(p);
+    s->outline = p, s->noutline = n; /* centroidal after build_fem; kept for cs_section_outline */
     if (st != CS_OK) cs_section_destroy(&s);
     return s;
 }
@@ -298,6 +300,7 @@ void cs_section_destroy(cs_section **s)
     cs_mesh2d_free(&(*s)->mesh);
     cs_warping_free(&(*s)->warp);
     free((*s)->sample);
+    free((*s)->outline);
     free(*s);
     *s = NULL;
 }
@@ -307,6 +310,12 @@ void cs_section_destroy(cs_section **s)
 const cs_section_props *cs_section_properties(const cs_section *s) { return s ? &s->props : NULL; }
 
 int cs_section_boundary_count(const cs_section *s) { return s ? s->nsample : 0; }
+
+int cs_section_outline(const cs_section *s, const double **uv)
+{
+    if (uv) *uv = s ? s->outline : NULL;
+    return s ? s->noutline : 0;
+}
 
 void cs_section_boundary_sample(const cs_section *s, int k, double uv[2], double grad_psi[2])
 {
