@@ -1,19 +1,13 @@
-/* cshell benchmarks: fixed scenes of growing size, medians over repeated runs, and the
+/* cshell benchmarks (bench.c: single rods; bench_linkage.c: deployments): fixed scenes of growing size, medians over repeated runs, and the
  * share of time in each stage (factorization, assembly, energy, rest).
  *   cshell_bench [--quick]   --quick: smaller sizes and a single repetition */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "bench.h"
 #include "cshell/cshell.h"
 #include "geom/vec3.h"
-
-typedef struct bench_result {
-    double total, factor, assembly, energy;
-    int iterations;
-    int64_t nvars, factorizations;
-    cs_status status;
-} bench_result;
 
 static int cmp_double(const void *a, const void *b)
 {
@@ -80,7 +74,14 @@ static bench_result strip(int64_t ne, bool tensioned)
     return r;
 }
 
-static void report(const char *name, int64_t size, bench_result *runs, int reps)
+void bench_header(int reps)
+{
+    printf("cshell %s benchmarks (median of %d runs; shares of the total solve time)\n", cs_version(), reps);
+    printf("%-22s %9s %9s %6s %7s %10s %10s %8s %8s %8s %8s\n", "scene", "size", "vars", "iters", "factors",
+           "time [s]", "s/iter", "factor", "assembly", "energy", "other");
+}
+
+void bench_report(const char *name, int64_t size, bench_result *runs, int reps)
 {
     double t[16], per[16], fac[16], asm_[16], en[16];
     for (int k = 0; k < reps; ++k) {
@@ -103,18 +104,18 @@ int main(int argc, char **argv)
     const int reps = quick ? 1 : 3;
     const int64_t sizes[] = {1000, 10000, 100000};
     const int nsizes = quick ? 2 : 3;
-    printf("cshell %s benchmarks (median of %d runs; shares of the total solve time)\n", cs_version(), reps);
-    printf("%-22s %9s %9s %6s %7s %10s %10s %8s %8s %8s %8s\n", "scene", "edges", "vars", "iters", "factors",
-           "time [s]", "s/iter", "factor", "assembly", "energy", "other");
+    bench_header(reps);
+    printf("(size: edges for rods, joints for linkages; deployments: 40 steps, iterations summed)\n");
     for (int k = 0; k < nsizes; ++k) {
         bench_result runs[16];
         for (int r = 0; r < reps; ++r) runs[r] = strip(sizes[k], true);
-        report("rod: tensioned strip", sizes[k], runs, reps);
+        bench_report("rod: tensioned strip", sizes[k], runs, reps);
     }
     for (int k = 0; k < nsizes - 1; ++k) {
         bench_result runs[16];
         for (int r = 0; r < reps; ++r) runs[r] = strip(sizes[k], false);
-        report("rod: cantilever", sizes[k], runs, reps);
+        bench_report("rod: cantilever", sizes[k], runs, reps);
     }
+    bench_linkages(reps, quick);
     return 0;
 }

@@ -26,10 +26,13 @@ static cs_rod *straight_rod(int64_t ne, double L, double EA, double EI, double G
     return rod;
 }
 
-static cs_newton_report solve(cs_rod_problem *p, double *x)
+/* Newton solve; escape = false keeps the solver on a symmetric branch (no negative-curvature
+ * steps) so that the stability of that branch can be examined. */
+static cs_newton_report solve_branch(cs_rod_problem *p, double *x, bool escape)
 {
     cs_model m = cs_rod_problem_model(p);
     cs_newton_def def = cs_newton_def_default();
+    def.negative_curvature = escape;
     def.max_iter = 200;
     def.verbose = getenv("CS_VERBOSE") != NULL;
     cs_error err;
@@ -41,6 +44,8 @@ static cs_newton_report solve(cs_rod_problem *p, double *x)
     cs_newton_destroy(&s);
     return rep;
 }
+
+static cs_newton_report solve(cs_rod_problem *p, double *x) { return solve_branch(p, x, true); }
 
 /* Planar problem: every vertex held in z, which also removes the rigid rotation of a
  * buckled pinned column about the line through its supports. */
@@ -76,7 +81,7 @@ static bool straight_column_stable(int64_t ne, double L, double EI, double P, bo
     cs_rod_problem *p = column_problem(rod, ne, P, clamped_free);
     double *x = malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
     cs_rod_rest_state(rod, x);
-    cs_newton_report rep = solve(p, x);
+    cs_newton_report rep = solve_branch(p, x, false);
     assert_int_equal(rep.status, CS_OK);
     free(x);
     cs_rod_problem_destroy(&p);

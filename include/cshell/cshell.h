@@ -5,6 +5,9 @@
 
 #include "cshell/base.h"
 #include "cshell/io.h"
+#include "cshell/linkage_io.h"
+#include "cshell/linkage.h"
+#include "cshell/deploy.h"
 #include "cshell/newton.h"
 #include "cshell/render.h"
 #include "cshell/rod.h"

@@ -89,6 +89,8 @@ typedef struct cs_deploy_step {
     bool escaped;                /* the step ended on a saddle and was re-corrected from the bump */
     cs_status status;            /* corrector status (CS_OK when converged) */
     double seconds;              /* wall time of the step (s) */
+    double seconds_factor;       /* of which numeric factorizations (s) */
+    double seconds_assembly;     /* of which gradient and Hessian assembly (s) */
 } cs_deploy_step;
 
 /* Deploy lk from its current ᾱ (in q) to the target in def->steps equal steps (header note).

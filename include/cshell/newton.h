@@ -47,6 +47,14 @@ typedef struct cs_newton_def {
     double gtol_abs;      /* ... or |g_free| <= gtol_abs; default 1e-12 */
     double energy_tol;    /* ... or the Newton step predicts an energy decrease -g·d below
                              energy_tol*|E| (round-off floor of stiff problems); default 1e-14 */
+    double step_tol;      /* ... or the unshifted Newton step is below round-off:
+                             max|d| <= step_tol*max(1, max|x_free|); default 1e-13 */
+    bool negative_curvature; /* on an indefinite Hessian, add a direction of negative curvature
+                                (escapes saddles such as a straight column past its Euler load
+                                or a flat linkage that must buckle); default true */
+    const double *escape_hint; /* optional nvars vector (borrowed): at a symmetric saddle (g ⟂ the
+                                  negative-curvature direction) the step goes along +hint's side;
+                                  default NULL (sign from the gradient alone) */
     double armijo_c1;     /* sufficient decrease constant; default 1e-4 */
     int max_backtracks;   /* line search halvings before declaring a stall; default 40 */
     double shift_initial; /* first shift tau when the Hessian is indefinite (relative to mean |diag|); default 1e-8 */

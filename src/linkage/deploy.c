@@ -107,6 +107,8 @@ static cs_status correct(cs_newton *solver, double *q, cs_newton_report *rep, cs
     cs_status st = cs_newton_solve(solver, q, rep, err);
     rec->iterations += rep->iterations;
     rec->factorizations += rep->factorizations;
+    rec->seconds_factor += rep->seconds_factor;
+    rec->seconds_assembly += rep->seconds_assembly;
     return st;
 }
 
@@ -146,11 +148,19 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         memset(steps, 0, sizeof *steps * (size_t)K);
         for (int k = 0; k < K; ++k) steps[k].status = CS_NOT_CONVERGED, steps[k].max_von_mises = NAN;
     }
-    double *work = malloc(sizeof(double) * 4 * (size_t)n);
+    double *work = malloc(sizeof(double) * 5 * (size_t)n);
     if (!work) return cs_error_set(err, CS_ERR_NOMEM, "deploy: out of memory");
-    double *prev = work, *col = work + n, *bump = work + 2 * n, *y = work + 3 * n;
+    double *prev = work, *col = work + n, *bump = work + 2 * n, *y = work + 3 * n, *hint = work + 4 * n;
     cs_model model = cs_linkage_model(lk);
-    cs_newton *solver = cs_newton_create(&model, fixed, &def->newton, err), *tight = NULL;
+    build_bump(lk, q, fixed, bump);
+    const double amp = def->perturbation;
+    /* Saddles are left along the bump's side (up or down); without a bump the solver stays on
+     * the symmetric branch and reports its instability instead of picking a side at random. */
+    for (int64_t i = 0; i < n; ++i) hint[i] = amp * bump[i];
+    cs_newton_def nd0 = def->newton;
+    nd0.negative_curvature = def->newton.negative_curvature && amp != 0;
+    nd0.escape_hint = amp != 0 ? hint : NULL;
+    cs_newton *solver = cs_newton_create(&model, fixed, &nd0, err), *tight = NULL;
     if (!solver) {
         free(work);
         return err ? err->status : CS_ERR_INVALID;
@@ -162,13 +172,14 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
     if (def->predictor) {
         st = cs_newton_solve(solver, q, &rep, err);
         if (st != CS_OK) {
-            cs_error_set(err, st, "deploy: equilibrium at the start angle %g: %s", alpha0, err ? err->message : "");
+            char msg[CS_ERROR_MSG_LEN];
+            snprintf(msg, sizeof msg, "%s", err ? err->message : "");
+            cs_error_set(err, st, "deploy: equilibrium at the start angle %g: %s", alpha0, msg);
             goto done;
         }
         have_solve = true, stable = rep.stable;
     }
-    build_bump(lk, q, fixed, bump);
-    const double amp = def->perturbation, delta = (target - alpha0) / K;
+    const double delta = (target - alpha0) / K;
     for (int k = 0; k < K; ++k) {
         cs_deploy_step rec;
         memset(&rec, 0, sizeof rec);
@@ -208,7 +219,7 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         if (st == CS_OK && k == K - 1) {
             /* tighter tolerance relative to this step's first gradient (the tight solve's own
              * first gradient is already converged to the corrector's tolerance) */
-            cs_newton_def nd = def->newton;
+            cs_newton_def nd = nd0;
             nd.gtol_rel = 0.0;
             nd.gtol_abs = fmax(def->final_gtol_abs, def->final_gtol_rel * g_step0);
             tight = cs_newton_create(&model, fixed, &nd, err);

@@ -29,6 +29,7 @@ struct cs_newton {
     double *g;  /* n: gradient at the current point */
     double *xt; /* n: line-search trial point */
     double *d;  /* nfree: direction; also solve workspace */
+    double *v, *w; /* nfree: negative-curvature direction and a matrix-vector product */
     /* per-solve state */
     double tau_last; /* last successful shift of this solve (0 = none yet) */
     bool h_at_x;     /* h and hf hold the Hessian at the current point */
@@ -42,6 +43,9 @@ cs_newton_def cs_newton_def_default(void)
                            .gtol_rel = 1e-10,
                            .gtol_abs = 1e-12,
                            .energy_tol = 1e-14,
+                           .step_tol = 1e-13,
+                           .negative_curvature = true,
+                           .escape_hint = NULL,
                            .armijo_c1 = 1e-4,
                            .max_backtracks = 40,
                            .shift_initial = 1e-8,
@@ -73,6 +77,7 @@ static cs_status check_def(const cs_newton_def *def, cs_error *err)
     CS_NEED(isfinite(def->gtol_rel) && def->gtol_rel >= 0, gtol_rel, "finite and >= 0");
     CS_NEED(isfinite(def->gtol_abs) && def->gtol_abs >= 0, gtol_abs, "finite and >= 0");
     CS_NEED(isfinite(def->energy_tol) && def->energy_tol >= 0, energy_tol, "finite and >= 0");
+    CS_NEED(isfinite(def->step_tol) && def->step_tol >= 0, step_tol, "finite and >= 0");
     CS_NEED(def->armijo_c1 > 0 && def->armijo_c1 < 1, armijo_c1, "in (0, 1)");
     CS_NEED(def->max_backtracks >= 0, max_backtracks, ">= 0");
     CS_NEED(isfinite(def->shift_initial) && def->shift_initial > 0, shift_initial, "finite and > 0");
@@ -113,6 +118,8 @@ void cs_newton_destroy(cs_newton **s)
     free(p->g);
     free(p->xt);
     free(p->d);
+    free(p->v);
+    free(p->w);
     free(p);
     *s = NULL;
 }
@@ -124,10 +131,13 @@ static cs_status alloc_vectors(cs_newton *s, const bool *fixed, cs_error *err)
     s->free_idx = malloc(nf * sizeof *s->free_idx);
     s->diag = malloc(nf * sizeof *s->diag);
     s->d = malloc(nf * sizeof *s->d);
+    s->v = malloc(nf * sizeof *s->v);
+    s->w = malloc(nf * sizeof *s->w);
     s->g = calloc(n, sizeof *s->g);
     s->xt = malloc(n * sizeof *s->xt);
     if (s->model.shift_scale) s->scale = malloc(nf * sizeof *s->scale);
-    if (!s->free_idx || !s->diag || !s->d || !s->g || !s->xt || (s->model.shift_scale && !s->scale))
+    if (!s->free_idx || !s->diag || !s->d || !s->v || !s->w || !s->g || !s->xt ||
+        (s->model.shift_scale && !s->scale))
         return cs_error_set(err, CS_ERR_NOMEM, "newton: cannot allocate vectors for %lld variables",
                             (long long)s->n);
     int64_t k = 0;
@@ -324,6 +334,53 @@ static cs_status direction(cs_newton *s, double *slope, cs_error *err)
     return CS_OK;
 }
 
+static double dot_free(const cs_newton *s, const double *a, const double *b)
+{
+    double sum = 0.0;
+    for (int64_t k = 0; k < s->nfree; ++k) sum += a[k] * b[k];
+    return sum;
+}
+
+/* Direction of negative curvature for an indefinite Hessian (Moré & Sorensen, "On the use of
+ * directions of negative curvature in a modified Newton method", Math. Prog. 16, 1979): a
+ * few steps of inverse iteration with the shifted factorization (H + τM)⁻¹ already at hand
+ * converge to the eigenvector of the most negative eigenvalue. If its Rayleigh quotient
+ * with the unshifted H is negative, d += β v with g·v <= 0 and β = max(|d|, 1e-3 |x_f|):
+ * near a symmetric saddle g and hence the Newton step vanish, and only the absolute length
+ * lets the iterate leave it; the line search then shortens the step as needed. */
+static void add_negative_curvature(cs_newton *s, const double *x, double *slope)
+{
+    double dn = sqrt(dot_free(s, s->d, s->d)), xn = 0.0;
+    for (int64_t k = 0; k < s->nfree; ++k) {
+        /* Start away from the Newton direction's span only: a fixed, irregular vector. */
+        double h = sin(12.9898 * (double)(k + 1)) * 43758.5453;
+        s->v[k] = (dn > 0 ? s->d[k] / dn : 0.0) + (h - floor(h) - 0.5);
+        xn += x[s->free_idx[k]] * x[s->free_idx[k]];
+    }
+    for (int it = 0; it < 4; ++it) {
+        double vn = sqrt(dot_free(s, s->v, s->v));
+        for (int64_t k = 0; k < s->nfree; ++k) s->v[k] /= vn;
+        if (cs_cholesky_solve(s->chol, s->v, s->v, NULL) != CS_OK) return;
+    }
+    double vn = sqrt(dot_free(s, s->v, s->v));
+    if (!(vn > 0) || !isfinite(vn)) return;
+    for (int64_t k = 0; k < s->nfree; ++k) s->v[k] /= vn;
+    cs_sparse_matvec(s->hf, s->v, s->w);
+    if (dot_free(s, s->v, s->w) >= 0.0) return;
+    double gv = 0.0, gn = 0.0, hv = 0.0;
+    for (int64_t k = 0; k < s->nfree; ++k) {
+        double gk = s->g[s->free_idx[k]];
+        gv += gk * s->v[k], gn += gk * gk;
+        if (s->def.escape_hint) hv += s->def.escape_hint[s->free_idx[k]] * s->v[k];
+    }
+    /* Descent picks the sign, except at a (numerically) symmetric saddle, where g ⟂ v and
+     * the caller's hint chooses the branch (e.g. up or down for a buckling structure). */
+    double sign = gv > 0 ? -1.0 : 1.0, beta = fmax(dn, 1e-3 * sqrt(xn / (double)s->nfree));
+    if (s->def.escape_hint && fabs(gv) <= 1e-6 * sqrt(gn) && hv != 0.0) sign = hv > 0 ? 1.0 : -1.0;
+    for (int64_t k = 0; k < s->nfree; ++k) s->d[k] += sign * beta * s->v[k];
+    *slope += sign * beta * gv;
+}
+
 /* s->xt = x + alpha*d on the free variables; returns whether any entry changed. */
 static bool trial_point(cs_newton *s, const double *x, double alpha)
 {
@@ -360,6 +417,19 @@ static cs_status line_search(cs_newton *s, const double *x, double e0, double sl
                         s->def.max_backtracks, rep->grad_norm);
 }
 
+/* Is the unshifted Newton step below round-off, |d| <= step_tol max(|x_f|, 1) (max norms)?
+ * Then no iteration can improve x: the gradient sits at its floating-point floor (e.g. a
+ * stress-free state, where the energy is ~0 and the decrement test has no scale). */
+static bool tiny_step(const cs_newton *s, const double *x)
+{
+    double dmax = 0.0, xmax = 1.0;
+    for (int64_t k = 0; k < s->nfree; ++k) {
+        dmax = fmax(dmax, fabs(s->d[k]));
+        xmax = fmax(xmax, fabs(x[s->free_idx[k]]));
+    }
+    return dmax <= s->def.step_tol * xmax;
+}
+
 /* One iteration from x (energy rep->energy, gradient s->g): Hessian, factorization,
  * direction, line search, then accept() and the new gradient. *done is set when the
  * (possibly shifted) Newton step predicts an energy decrease -g·d below energy_tol·|E|: the
@@ -373,7 +443,8 @@ static cs_status step(cs_newton *s, double *x, cs_newton_report *rep, bool *done
     cs_status st = assemble(s, x, rep, err);
     if (st == CS_OK) st = factor_shifted(s, &tau, err);
     if (st == CS_OK) st = direction(s, &slope, err);
-    *done = st == CS_OK && -slope <= s->def.energy_tol * fabs(rep->energy);
+    if (st == CS_OK && tau > 0.0 && s->def.negative_curvature) add_negative_curvature(s, x, &slope);
+    *done = st == CS_OK && (-slope <= s->def.energy_tol * fabs(rep->energy) || (tau == 0.0 && tiny_step(s, x)));
     if (st == CS_OK) st = line_search(s, x, rep->energy, slope, &alpha, &e_new, &moved, rep, err);
     if (st != CS_OK) return st;
     memcpy(x, s->xt, (size_t)s->n * sizeof *x);

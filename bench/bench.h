@@ -1,0 +1,27 @@
+/* Shared pieces of the benchmark program: one result per run, a report line per scene
+ * with medians over the runs. */
+#ifndef CS_BENCH_H
+#define CS_BENCH_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "cshell/base.h"
+
+#define M_PI_BENCH 3.14159265358979323846
+
+typedef struct bench_result {
+    double total, factor, assembly, energy; /* seconds */
+    int iterations;                         /* Newton iterations (all steps) */
+    int64_t nvars, factorizations;
+    cs_status status;
+} bench_result;
+
+/* Print the table header. */
+void bench_header(int reps);
+/* Print one line: scene, size, medians of time, time per iteration and shares. */
+void bench_report(const char *name, int64_t size, bench_result *runs, int reps);
+/* Deployment benchmarks (bench_linkage.c). */
+void bench_linkages(int reps, bool quick);
+
+#endif

@@ -1,0 +1,175 @@
+/* Deployment benchmarks: linkages of growing size and the real X-shell linkages of the
+ * ElasticRods project (tests/data/elasticrods, MIT licence), deployed from flat in 40
+ * continuation steps. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "bench.h"
+#include "cshell/cshell.h"
+
+/* Edge properties of a rectangular section w x h of Young's modulus E, ν = 0.3. */
+static cs_rod_edge_props section_props(double E, double w, double h, cs_section **section)
+{
+    cs_section_def sd = cs_section_def_default();
+    sd.kind = CS_SECTION_RECTANGLE, sd.width = w, sd.height = h;
+    *section = cs_section_create(&sd, NULL);
+    const cs_section_props *sp = cs_section_properties(*section);
+    double G = E / (2 * 1.3);
+    return (cs_rod_edge_props){E * sp->area, {E * sp->I_uu, E * sp->I_uv, E * sp->I_vv}, G * sp->J, 0};
+}
+
+/* Joint nearest to the centroid of the joints: pinned to remove rigid motion. */
+static int64_t central_joint(const cs_linkage_def *d)
+{
+    double c[2] = {0, 0};
+    for (int64_t j = 0; j < d->njoints; ++j) c[0] += d->joint_positions[3 * j], c[1] += d->joint_positions[3 * j + 1];
+    c[0] /= (double)d->njoints, c[1] /= (double)d->njoints;
+    int64_t best = 0;
+    double bd = INFINITY;
+    for (int64_t j = 0; j < d->njoints; ++j) {
+        double dx = d->joint_positions[3 * j] - c[0], dy = d->joint_positions[3 * j + 1] - c[1];
+        if (dx * dx + dy * dy < bd) bd = dx * dx + dy * dy, best = j;
+    }
+    return best;
+}
+
+/* Deploy a linkage definition to the target average angle; fills one benchmark result. */
+static bench_result deploy(cs_linkage_def def, double target, double bump, int64_t *njoints)
+{
+    bench_result r;
+    memset(&r, 0, sizeof r);
+    def.average_angle = true;
+    def.pin_joint = central_joint(&def);
+    cs_error err;
+    cs_linkage *lk = cs_linkage_create(&def, &err);
+    if (!lk) {
+        fprintf(stderr, "bench: %s\n", err.message);
+        r.status = err.status;
+        return r;
+    }
+    *njoints = cs_linkage_njoints(lk);
+    r.nvars = cs_linkage_nvars(lk);
+    double *q = malloc(sizeof(double) * (size_t)r.nvars);
+    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)r.nvars);
+    cs_deploy_def dd = cs_deploy_def_default();
+    dd.target_angle = target;
+    dd.perturbation = bump;
+    cs_deploy_step steps[40];
+    dd.newton.verbose = getenv("CS_BENCH_VERBOSE") != NULL;
+    if (getenv("CS_GTOL")) dd.newton.gtol_rel = atof(getenv("CS_GTOL"));
+    if (getenv("CS_BUMP")) dd.perturbation = atof(getenv("CS_BUMP"));
+    r.status = cs_linkage_deploy(lk, q, &dd, steps, &err);
+    if (r.status != CS_OK) fprintf(stderr, "bench: deployment: %s\n", err.message);
+    if (getenv("CS_BENCH_VERBOSE"))
+        for (int k = 0; k < dd.steps; ++k)
+            fprintf(stderr, "step %2d  alpha %.4f  E %.6g  it %d  stable %d  %s\n", k, steps[k].alpha_bar,
+                    steps[k].energy, steps[k].iterations, steps[k].stable, cs_status_name(steps[k].status));
+    for (int k = 0; k < dd.steps; ++k) {
+        r.total += steps[k].seconds;
+        r.factor += steps[k].seconds_factor;
+        r.assembly += steps[k].seconds_assembly;
+        r.iterations += steps[k].iterations;
+        r.factorizations += steps[k].factorizations;
+    }
+    free(q);
+    cs_linkage_destroy(&lk);
+    return r;
+}
+
+/* A regular n x n net of straight rods at ±45° whose spacing grows smoothly across the net:
+ * its quadrilaterals are not rhombi, so it cannot stay flat and buckles like an X-shell. */
+static bench_result graded_grid(int64_t n, int64_t *njoints)
+{
+    double *pos = malloc(sizeof(double) * 3 * (size_t)(n * n));
+    double *off = malloc(sizeof(double) * (size_t)n);
+    for (int64_t i = 0; i < n; ++i) {
+        double s = (double)i / (double)(n - 1);
+        off[i] = 0.1 * (double)(n - 1) * (s + 0.15 * s * s);
+    }
+    const double c = sqrt(0.5);
+    for (int64_t i = 0; i < n; ++i)
+        for (int64_t j = 0; j < n; ++j) {
+            /* intersection of x c + y c = off[i] and x c - y c = off[j] */
+            double *p = pos + 3 * (i * n + j);
+            p[0] = (off[i] + off[j]) / (2 * c), p[1] = (off[i] - off[j]) / (2 * c), p[2] = 0;
+        }
+    cs_section *sec;
+    cs_rod_edge_props props = section_props(2e9, 0.01, 0.002, &sec);
+    int64_t nseg = 2 * n * (n - 1), k = 0;
+    cs_linkage_segment_def *segs = malloc(sizeof *segs * (size_t)nseg);
+    for (int fam = 0; fam < 2; ++fam)
+        for (int64_t i = 0; i < n; ++i)
+            for (int64_t j = 0; j + 1 < n; ++j) {
+                cs_linkage_segment_def s = cs_linkage_segment_def_default();
+                s.joint_start = fam ? j * n + i : i * n + j;
+                s.joint_end = fam ? (j + 1) * n + i : i * n + j + 1;
+                s.props = props;
+                s.rod = fam * n + i;
+                segs[k++] = s;
+            }
+    cs_linkage_def def = cs_linkage_def_default();
+    def.njoints = n * n, def.joint_positions = pos, def.nsegments = nseg, def.segments = segs;
+    /* The joints open from 90° to 110° on average. */
+    bench_result r = deploy(def, 110.0 * M_PI_BENCH / 180.0, 1e-3 * 0.1 * (double)n, njoints);
+    free(pos), free(off), free(segs);
+    cs_section_destroy(&sec);
+    return r;
+}
+
+/* A real X-shell: OBJ line graph + ElasticRods cross-section, deployed to ᾱ = 1.6232 rad. */
+static bench_result real_linkage(const char *obj, const char *section_json, double scale, int64_t *njoints)
+{
+    bench_result r;
+    memset(&r, 0, sizeof r);
+    cs_error err;
+    cs_section_json sj;
+    if (cs_section_json_load(section_json, &sj, &err) != CS_OK) {
+        fprintf(stderr, "bench: %s\n", err.message);
+        r.status = err.status;
+        return r;
+    }
+    cs_section *sec;
+    cs_linkage_obj_def od = cs_linkage_obj_def_default();
+    od.props = section_props(sj.young, sj.section.width, sj.section.height, &sec);
+    od.props.GJ = sj.young / (2 * (1 + sj.poisson)) * cs_section_properties(sec)->J;
+    od.scale = scale;
+    cs_linkage_obj imp;
+    if (cs_linkage_def_from_obj(obj, &od, &imp, &err) != CS_OK) {
+        fprintf(stderr, "bench: %s\n", err.message);
+        r.status = err.status;
+    } else {
+        r = deploy(imp.def, 1.6232, 1e-3, njoints);
+    }
+    cs_linkage_obj_destroy(&imp);
+    cs_section_destroy(&sec);
+    return r;
+}
+
+void bench_linkages(int reps, bool quick)
+{
+    const int64_t sizes[] = {10, 20, 40};
+    int nsizes = quick ? 1 : 3;
+    for (int k = 0; k < nsizes; ++k) {
+        bench_result runs[16];
+        int64_t nj = 0;
+        for (int r = 0; r < reps; ++r) runs[r] = graded_grid(sizes[k], &nj);
+        bench_report("deploy: graded grid", nj, runs, reps);
+    }
+    static const struct {
+        const char *name, *obj, *section;
+        double scale;
+    } real[] = {
+        {"deploy: nonuniform", "tests/data/elasticrods/nonuniform_linkage.obj",
+         "tests/data/elasticrods/cross_sections/Rectangle.json", 1.0},
+        {"deploy: AsymmOverhang", "tests/data/elasticrods/AsymmOverhanging2BumpsArchitecturalScale.obj",
+         "tests/data/elasticrods/cross_sections/Rectangle_12x8.json", 1.0},
+    };
+    for (size_t k = 0; k < sizeof real / sizeof real[0] && !(quick && k > 0); ++k) {
+        bench_result runs[16];
+        int64_t nj = 0;
+        for (int r = 0; r < reps; ++r) runs[r] = real_linkage(real[k].obj, real[k].section, real[k].scale, &nj);
+        bench_report(real[k].name, nj, runs, reps);
+    }
+}
