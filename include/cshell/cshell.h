@@ -8,6 +8,7 @@
 #include "cshell/linkage_io.h"
 #include "cshell/linkage.h"
 #include "cshell/deploy.h"
+#include "cshell/design.h"
 #include "cshell/newton.h"
 #include "cshell/render.h"
 #include "cshell/rod.h"
