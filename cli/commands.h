@@ -57,5 +57,7 @@ int cs_cli_next(cs_cli_args *a, const cs_cli_option *opts, const char **value);
 
 /* `cshell solve`: solve a rod scenario. */
 int cs_cmd_solve(int argc, char **argv);
+/* `cshell deploy`: deploy a linkage (cli/cmd_deploy.c). */
+int cs_cmd_deploy(int argc, char **argv);
 
 #endif

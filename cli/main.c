@@ -19,6 +19,8 @@ typedef struct cs_cli_command {
 static const cs_cli_command cs_commands[] = {
     {"solve", "solve a rod scenario for its equilibrium (cshell.scenario/1 -> cshell.result/1)",
      cs_cmd_solve},
+    {"deploy", "deploy a linkage by opening its joints (cshell.linkage/1 or OBJ -> outputs in a directory)",
+     cs_cmd_deploy},
 };
 
 #define CS_NCOMMANDS (sizeof cs_commands / sizeof cs_commands[0])

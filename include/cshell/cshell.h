@@ -7,6 +7,7 @@
 #include "cshell/io.h"
 #include "cshell/linkage_io.h"
 #include "cshell/linkage.h"
+#include "cshell/linkage_format.h"
 #include "cshell/deploy.h"
 #include "cshell/design.h"
 #include "cshell/newton.h"

@@ -131,5 +131,76 @@ check_error "picture is a directory" 4 "adir: is a directory" "$TOOL" solve exam
 no_temp_files "$TMP" "the output directory"
 no_temp_files examples "examples/"
 
+echo "cli: deploy (linkages)"
+check "deploy --help" 0 "$TOOL" deploy --help
+grep -q -- '--angle' "$OUT" || bad "deploy --help lists the options"
+run "$TOOL" --help
+grep -q '^  deploy' "$OUT" && ok "--help lists deploy" || bad "--help lists deploy"
+# deploy_outputs NAME DIR K: every output of a deployment with K steps
+deploy_outputs() {
+    name=$1; dir=$2; k=$3
+    for f in deployed.json deployment.csv deployed.obj deployed.ply flat.png deployed.png; do
+        [ -s "$dir/$f" ] || bad "$name: $f written"
+    done
+    check_file "$name: deployed.json is JSON" json_ok "$dir/deployed.json"
+    check_file "$name: flat.png is a PNG" png_ok "$dir/flat.png"
+    check_file "$name: deployed.png is a PNG" png_ok "$dir/deployed.png"
+    rows=$(wc -l <"$dir/deployment.csv")
+    if [ "$(head -1 "$dir/deployment.csv")" = "step,angle_deg,energy,stretch,bend,twist,torque,max_von_mises,iterations,stable" ] &&
+       [ "$rows" = $((k + 2)) ]; then ok "$name: CSV header and $((k + 1)) rows (start + $k steps)"
+    else bad "$name: CSV header and rows ($rows lines)"; fi
+    if grep -q '^v ' "$dir/deployed.obj" && grep -q '^f ' "$dir/deployed.obj"; then ok "$name: OBJ has v and f records"
+    else bad "$name: OBJ records"; fi
+    if [ "$(head -1 "$dir/deployed.ply")" = "ply" ] && grep -q '^property float stress' "$dir/deployed.ply"; then ok "$name: PLY header with stress"
+    else bad "$name: PLY header"; fi
+    run python3 -c 'import json,sys
+d = json.load(open(sys.argv[1]))
+assert d["format"] == "cshell.linkage/1"
+s = d["state"]
+assert len(s["joint_frames"]) == len(d["joints"]) and len(s["material_d1"]) > 0 and s["energy"] >= 0' "$dir/deployed.json"
+    if [ "$rc" = 0 ]; then ok "$name: deployed.json has the state"; else bad "$name: deployed.json state"; fi
+}
+for ex in fan_grid rhombic_grid curved_grid; do
+    check "deploy $ex" 0 "$TOOL" deploy "examples/linkages/$ex.json" -o "$TMP/dep_$ex"
+    K=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["deployment"]["steps"])' "examples/linkages/$ex.json")
+    grep -q '^deploy: step 1/.*angle .* deg, energy .* J, torque .* N m, max von Mises .* MPa, .* iterations, stable' "$ERR" ||
+        bad "$ex: progress line per step"
+    [ "$(grep -c '^deploy: step ' "$ERR")" = "$K" ] || bad "$ex: $K progress lines"
+    deploy_outputs "$ex" "$TMP/dep_$ex" "$K"
+done
+check "continue a deployed state (--delta 5)" 0 "$TOOL" deploy "$TMP/dep_fan_grid/deployed.json" --delta 5 --steps 3 -o "$TMP/dep_fan_2"
+deploy_outputs "continued" "$TMP/dep_fan_2" 3
+run python3 -c 'import csv,sys
+a = list(csv.DictReader(open(sys.argv[1])))[-1]; b = list(csv.DictReader(open(sys.argv[2])))
+assert abs(float(b[0]["angle_deg"]) - float(a["angle_deg"])) < 1e-9, "continues at the saved angle"
+assert abs(float(b[0]["energy"]) - float(a["energy"])) <= 1e-9 * abs(float(a["energy"])), "same energy"
+assert abs(float(b[-1]["angle_deg"]) - float(a["angle_deg"]) - 5) < 1e-9' "$TMP/dep_fan_grid/deployment.csv" "$TMP/dep_fan_2/deployment.csv"
+if [ "$rc" = 0 ]; then ok "continued deployment starts at the saved angle and energy"; else bad "continued deployment start"; fi
+check "deploy --down --steps 2" 0 "$TOOL" deploy examples/linkages/fan_grid.json --angle 70 --steps 2 --down -o "$TMP/dep_down"
+deploy_outputs "--down" "$TMP/dep_down" 2
+check_error "deploy: angle outside (0, 180)" 3 "option '--angle': 190 is outside (0, 180)" "$TOOL" deploy examples/linkages/fan_grid.json --angle 190 -o "$TMP/d1"
+check_error "deploy: delta leaves (0, 180)" 3 "option '--delta'" "$TOOL" deploy examples/linkages/fan_grid.json --delta 95 -o "$TMP/d1"
+check_error "deploy: --angle and --delta" 2 "at most one of '--angle' and '--delta'" "$TOOL" deploy examples/linkages/fan_grid.json --angle 50 --delta 5 -o "$TMP/d1"
+check_error "deploy: --up and --down" 2 "at most one of '--up' and '--down'" "$TOOL" deploy examples/linkages/fan_grid.json --up --down -o "$TMP/d1"
+check_error "deploy: missing -o" 2 "missing the output directory" "$TOOL" deploy examples/linkages/fan_grid.json
+check_error "deploy: OBJ without --section" 2 "needs its cross-section" "$TOOL" deploy tests/data/elasticrods/nonuniform_linkage.obj --angle 30 -o "$TMP/d1"
+check_error "deploy: --section with JSON" 2 "'--section' is for OBJ inputs" "$TOOL" deploy examples/linkages/fan_grid.json --section tests/data/elasticrods/cross_sections/Rectangle.json -o "$TMP/d1"
+check_error "deploy: bad angle value" 2 "'--angle': 'ten' is not a number" "$TOOL" deploy examples/linkages/fan_grid.json --angle ten -o "$TMP/d1"
+sed 's/"rods": \[/"rods": [{"joints": [0, 1], "colour": 1}, /' examples/linkages/fan_grid.json >"$TMP/lk_key.json"
+check_error "deploy: unknown key" 3 "lk_key.json: rods[0].colour: unknown key" "$TOOL" deploy "$TMP/lk_key.json" -o "$TMP/d1"
+printf '{"format": "cshell.linkage/1",\n "joints": [}\n' >"$TMP/lk_bad.json"
+check_error "deploy: malformed JSON" 3 "lk_bad.json: line 2, column" "$TOOL" deploy "$TMP/lk_bad.json" -o "$TMP/d1"
+python3 -c 'import json,sys; d = json.load(open(sys.argv[1])); del d["joints"]; json.dump(d, open(sys.argv[2], "w"))' examples/linkages/fan_grid.json "$TMP/lk_nojoints.json"
+check_error "deploy: missing joints" 3 "lk_nojoints.json: joints: required field is missing" "$TOOL" deploy "$TMP/lk_nojoints.json" -o "$TMP/d1"
+python3 -c 'import json,sys; d = json.load(open(sys.argv[1])); d["rods"].append({"joints": [d["rods"][0]["joints"][0]], "start": [5, 5, 0], "end": [6, 6, 0]}); json.dump(d, open(sys.argv[2], "w"))' examples/linkages/fan_grid.json "$TMP/lk_three.json"
+check_error "deploy: three rods at a joint" 3 "lk_three.json: rods[12].joints[0]: joint" "$TOOL" deploy "$TMP/lk_three.json" -o "$TMP/d1"
+python3 -c 'import json,sys; d = json.load(open(sys.argv[1])); d["deployment"]["angle_deg"] = 200; json.dump(d, open(sys.argv[2], "w"))' examples/linkages/fan_grid.json "$TMP/lk_angle.json"
+check_error "deploy: file angle outside (0, 180)" 3 "lk_angle.json: deployment.angle_deg: 200 is outside (0, 180)" "$TOOL" deploy "$TMP/lk_angle.json" -o "$TMP/d1"
+check_error "deploy: missing linkage file" 4 "nope.json: cannot open" "$TOOL" deploy "$TMP/nope.json" --angle 50 -o "$TMP/d1"
+echo "not a directory" >"$TMP/afile"
+check_error "deploy: output is a file" 4 "afile: not a directory" "$TOOL" deploy examples/linkages/fan_grid.json -o "$TMP/afile"
+check_error "deploy: output parent missing" 4 "cannot create the output directory" "$TOOL" deploy examples/linkages/fan_grid.json -o "$TMP/no/such/dir"
+no_temp_files "$TMP" "the deploy output directories"
+
 echo "cli: $pass passed, $fail failed"
 [ "$fail" = 0 ]

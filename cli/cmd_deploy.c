@@ -1,0 +1,416 @@
+/* `cshell deploy`: load a linkage (cshell.linkage/1 or an OBJ line graph with an ElasticRods
+ * cross-section), deploy it by continuation in the average opening angle and write the
+ * deployed linkage with its state, the per-step table, swept solids and pictures (docs/cli.md). */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
+
+#include "cshell/deploy.h"
+#include "cshell/linkage_format.h"
+#include "cshell/linkage_io.h"
+#include "commands.h"
+
+#define CS_PI 3.14159265358979323846
+
+static const char cs_deploy_help[] =
+    "usage: cshell deploy LINKAGE.json|LINKAGE.obj (--angle DEG | --delta DEG) -o OUTDIR [options]\n\n"
+    "Deploy a linkage by opening its joints: continuation in the average opening angle of the\n"
+    "actuated joints, one Newton solve per step (thesis 3.4). The linkage is a cshell.linkage/1\n"
+    "file (a saved state, e.g. a previous deployed.json, is continued from) or an OBJ line graph\n"
+    "with --section. One progress line per step goes to stderr.\n\n"
+    "options:\n"
+    "  -o, --output DIR    output directory (created): deployed.json, deployment.csv,\n"
+    "                      deployed.obj, deployed.ply, flat.png, deployed.png\n"
+    "      --angle DEG     target average opening angle, in (0, 180)\n"
+    "      --delta DEG     change of the average opening angle (either one; default: the\n"
+    "                      file's deployment settings)\n"
+    "      --steps K       continuation steps (default: the file's, else 40)\n"
+    "      --up, --down    buckle the interior up (+z) or down: the perturbation of the file,\n"
+    "                      or 1/1000 of the joints' extent when it has none, with this sign\n"
+    "      --section FILE  ElasticRods cross-section JSON (young in MPa) for an OBJ input\n"
+    "      --verbose       print one line per Newton iteration to stderr\n"
+    "  -h, --help          show this help\n\n"
+    "Output files are written atomically: either the complete new file or nothing.\n\n"
+    "exit codes: 0 success, 1 the final state is not stable (outputs written), 2 usage\n"
+    "error, 3 invalid input (also a target angle outside (0, 180)), 4 file not readable or\n"
+    "writable, 5 a step did not converge (outputs written for the last converged step),\n"
+    "6 internal error.\n";
+
+typedef struct cs_deploy_args {
+    const char *input, *outdir, *section;
+    double angle, delta; /* degrees, NAN when not given */
+    int steps;           /* 0 = the file's */
+    int direction;       /* +1 up, -1 down, 0 the file's perturbation */
+    bool verbose;
+} cs_deploy_args;
+
+enum { CS_OPT_OUTPUT, CS_OPT_ANGLE, CS_OPT_DELTA, CS_OPT_STEPS, CS_OPT_UP, CS_OPT_DOWN, CS_OPT_SECTION,
+       CS_OPT_VERBOSE, CS_OPT_HELP };
+
+static const cs_cli_option cs_deploy_options[] = {
+    [CS_OPT_OUTPUT] = {"output", 'o', true},   [CS_OPT_ANGLE] = {"angle", 0, true},
+    [CS_OPT_DELTA] = {"delta", 0, true},       [CS_OPT_STEPS] = {"steps", 0, true},
+    [CS_OPT_UP] = {"up", 0, false},            [CS_OPT_DOWN] = {"down", 0, false},
+    [CS_OPT_SECTION] = {"section", 0, true},   [CS_OPT_VERBOSE] = {"verbose", 0, false},
+    [CS_OPT_HELP] = {"help", 'h', false},      {NULL, 0, false},
+};
+
+/* Whole-argument finite number. */
+static bool cs_deploy_number(const char *option, const char *arg, double *out)
+{
+    char *end = NULL;
+    errno = 0;
+    double v = strtod(arg, &end);
+    if (end == arg || *end != '\0' || errno == ERANGE || !isfinite(v)) {
+        cs_cli_usage_error("deploy", "option '--%s': '%s' is not a number", option, arg);
+        return false;
+    }
+    *out = v;
+    return true;
+}
+
+static bool cs_deploy_option(int k, const char *value, cs_deploy_args *a)
+{
+    switch (k) {
+    case CS_OPT_OUTPUT: a->outdir = value; return true;
+    case CS_OPT_ANGLE: return cs_deploy_number("angle", value, &a->angle);
+    case CS_OPT_DELTA: return cs_deploy_number("delta", value, &a->delta);
+    case CS_OPT_STEPS: return cs_cli_int("deploy", "steps", value, 1, 100000, &a->steps);
+    case CS_OPT_UP:
+    case CS_OPT_DOWN:
+        if (a->direction != 0) {
+            cs_cli_usage_error("deploy", "give at most one of '--up' and '--down'");
+            return false;
+        }
+        a->direction = k == CS_OPT_UP ? 1 : -1;
+        return true;
+    case CS_OPT_SECTION: a->section = value; return true;
+    case CS_OPT_VERBOSE: a->verbose = true; return true;
+    }
+    return false;
+}
+
+static bool cs_deploy_is_obj(const char *path)
+{
+    size_t n = strlen(path);
+    return n > 4 && strcasecmp(path + n - 4, ".obj") == 0;
+}
+
+/* Parse the command line: CS_EXIT_OK to go on, -1 after --help, else a usage exit code. */
+static int cs_deploy_parse(int argc, char **argv, cs_deploy_args *a)
+{
+    cs_cli_args it;
+    cs_cli_args_init(&it, "deploy", argc, argv);
+    const char *value = NULL;
+    int k;
+    while ((k = cs_cli_next(&it, cs_deploy_options, &value)) != CS_CLI_END) {
+        if (k == CS_CLI_BAD) return CS_EXIT_USAGE;
+        if (k == CS_OPT_HELP) {
+            fputs(cs_deploy_help, stdout);
+            return -1;
+        }
+        if (k == CS_CLI_POSITIONAL) {
+            if (a->input) return cs_cli_usage_error("deploy", "unexpected argument '%s'", value);
+            a->input = value;
+        } else if (!cs_deploy_option(k, value, a)) {
+            return CS_EXIT_USAGE;
+        }
+    }
+    if (!a->input) return cs_cli_usage_error("deploy", "missing the linkage file");
+    if (!a->outdir) return cs_cli_usage_error("deploy", "missing the output directory (-o DIR)");
+    if (!isnan(a->angle) && !isnan(a->delta)) return cs_cli_usage_error("deploy", "give at most one of '--angle' and '--delta'");
+    bool obj = cs_deploy_is_obj(a->input);
+    if (obj && !a->section)
+        return cs_cli_usage_error("deploy", "an OBJ linkage needs its cross-section (--section FILE.json)");
+    if (!obj && a->section)
+        return cs_cli_usage_error("deploy", "'--section' is for OBJ inputs; a cshell.linkage/1 file names its sections");
+    if (!isnan(a->angle) && !(a->angle > 0 && a->angle < 180)) {
+        cs_cli_error("deploy: option '--angle': %g is outside (0, 180) degrees", a->angle);
+        return CS_EXIT_INPUT;
+    }
+    return CS_EXIT_OK;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Progress */
+
+static bool cs_deploy_progress_line(void *ctx, int step, int nsteps, const cs_deploy_step *rec)
+{
+    (void)ctx;
+    fprintf(stderr,
+            "deploy: step %d/%d: angle %.4f deg, energy %.10g J, torque %.6g N m, max von Mises %.4g MPa, "
+            "%d iterations, %s%s\n",
+            step + 1, nsteps, rec->alpha_bar * 180 / CS_PI, rec->energy, rec->torque, rec->max_von_mises * 1e-6,
+            rec->iterations, rec->status != CS_OK ? cs_status_name(rec->status) : rec->stable ? "stable" : "not stable",
+            rec->escaped ? " (escaped a saddle)" : "");
+    return true;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Outputs */
+
+static char *cs_deploy_path(const char *dir, const char *name)
+{
+    size_t n = strlen(dir) + strlen(name) + 2;
+    char *p = malloc(n);
+    if (p) snprintf(p, n, "%s/%s", dir, name);
+    return p;
+}
+
+static cs_status cs_deploy_csv(const char *path, const cs_deploy_step *rows, int nrows, cs_error *err)
+{
+    cs_atomic_file *f = cs_atomic_open(path, err);
+    if (!f) return err->status;
+    cs_atomic_printf(f, err, "step,angle_deg,energy,stretch,bend,twist,torque,max_von_mises,iterations,stable\n");
+    for (int k = 0; k < nrows; ++k) {
+        const cs_deploy_step *r = &rows[k];
+        cs_atomic_printf(f, err, "%d,%.10g,%.12g,%.12g,%.12g,%.12g,%.12g,%.10g,%d,%s\n", k, r->alpha_bar * 180 / CS_PI,
+                         r->energy, r->terms.stretch, r->terms.bend, r->terms.twist, r->torque, r->max_von_mises,
+                         r->iterations, k == 0 ? "" : r->stable ? "true" : "false");
+    }
+    return cs_atomic_commit(&f, err);
+}
+
+/* Every segment's centreline at the accepted state, with its vertex stresses. */
+static cs_status cs_deploy_png(const char *path, cs_linkage *lk, const double *vm, bool top, const char *title,
+                               const char *subtitle, cs_error *err)
+{
+    int64_t ns = cs_linkage_nsegments(lk), total = 0;
+    for (int64_t s = 0; s < ns; ++s) total += cs_rod_nvars(cs_linkage_segment_rod(lk, s));
+    if (ns < 1) return cs_error_set(err, CS_ERR_INVALID, "%s: the linkage has no segments", path);
+    cs_render_polyline *pl = calloc((size_t)ns, sizeof *pl);
+    double *x = malloc(sizeof(double) * (size_t)total);
+    if (!pl || !x) {
+        free(pl), free(x);
+        return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    }
+    int64_t ox = 0, ov = 0;
+    for (int64_t s = 0; s < ns; ++s) {
+        const cs_rod *rod = cs_linkage_segment_rod(lk, s);
+        int64_t nv = cs_rod_nvertices(rod);
+        memcpy(x + ox, cs_linkage_segment_state(lk, s), sizeof(double) * (size_t)cs_rod_nvars(rod));
+        pl[s] = (cs_render_polyline){.count = nv, .points = x + ox, .values = vm + ov, .width = 3};
+        ox += cs_rod_nvars(rod), ov += nv;
+    }
+    double vmax = 0;
+    for (int64_t k = 0; k < ov; ++k) vmax = fmax(vmax, vm[k]);
+    /* a stress-free state (round-off only) gets a fixed 0 .. 1 kPa range instead of a noisy one */
+    cs_render_scene sc = {.title = title, .subtitle = subtitle, .npolylines = ns, .polylines = pl,
+                          .scalar_label = "von Mises stress (MPa)", .scalar_unit = 1e6,
+                          .scalar_min = 0, .scalar_max = fmax(vmax, 1e3)};
+    cs_render_def def = cs_render_def_default();
+    if (top) def.azimuth_deg = -90, def.elevation_deg = 90;
+    cs_status st = cs_render_polylines_png(path, &sc, &def, err);
+    free(pl), free(x);
+    return st;
+}
+
+/* Start-state record (step 0 of the table). */
+static cs_status cs_deploy_start_record(cs_linkage *lk, const cs_stress_material *mat, cs_deploy_step *r,
+                                        cs_error *err)
+{
+    const double *q = cs_linkage_state(lk);
+    memset(r, 0, sizeof *r);
+    r->alpha_bar = q[cs_linkage_average_angle_index(lk)];
+    r->energy = cs_linkage_energy(lk, q, &r->terms);
+    cs_status st = cs_linkage_torque(lk, q, &r->torque, err);
+    if (st == CS_OK) st = cs_linkage_von_mises(lk, q, mat, NULL, &r->max_von_mises, err);
+    return st;
+}
+
+typedef struct cs_deploy_run {
+    const cs_deploy_args *a;
+    cs_linkage_file *file;
+    cs_linkage *lk;
+    double *vm_flat, *vm;
+    cs_deploy_step *rows; /* K + 1 */
+    int nrows;
+} cs_deploy_run;
+
+static cs_status cs_deploy_write(cs_deploy_run *r, const cs_linkage_deployment *dep, cs_error *err)
+{
+    const char *names[] = {"deployed.json", "deployment.csv", "deployed.obj", "deployed.ply", "deployed.png"};
+    char *p[5];
+    for (int k = 0; k < 5; ++k) p[k] = cs_deploy_path(r->a->outdir, names[k]);
+    cs_status st = CS_OK;
+    for (int k = 0; k < 5; ++k)
+        if (!p[k]) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    cs_linkage *lk = r->lk;
+    const double *q = cs_linkage_state(lk);
+    if (st == CS_OK) st = cs_linkage_von_mises(lk, q, cs_linkage_file_stress(r->file), r->vm, NULL, err);
+    if (st == CS_OK) st = cs_linkage_file_write(r->file, lk, dep, p[0], err);
+    if (st == CS_OK) st = cs_deploy_csv(p[1], r->rows, r->nrows, err);
+    const cs_section *sec = cs_linkage_file_section(r->file);
+    if (st == CS_OK) st = cs_export_linkage_mesh(p[2], lk, NULL, sec, r->vm, err);
+    if (st == CS_OK) st = cs_export_linkage_mesh(p[3], lk, NULL, sec, r->vm, err);
+    char sub[160];
+    const cs_deploy_step *last = &r->rows[r->nrows - 1];
+    snprintf(sub, sizeof sub, "average opening angle %.2f deg, max von Mises %.4g MPa", last->alpha_bar * 180 / CS_PI,
+             last->max_von_mises * 1e-6);
+    if (st == CS_OK) st = cs_deploy_png(p[4], lk, r->vm, false, "deployed", sub, err);
+    for (int k = 0; k < 5; ++k) free(p[k]);
+    return st;
+}
+
+static int cs_deploy_mkdir(const char *dir)
+{
+    if (mkdir(dir, 0777) == 0 || errno == EEXIST) {
+        struct stat sb;
+        if (stat(dir, &sb) == 0 && S_ISDIR(sb.st_mode)) return CS_EXIT_OK;
+        cs_cli_error("%s: not a directory", dir);
+        return CS_EXIT_IO;
+    }
+    cs_cli_error("%s: cannot create the output directory: %s", dir, strerror(errno));
+    return CS_EXIT_IO;
+}
+
+/* Perturbation: the file's, or 1/1000 of the joints' extent, signed by --up / --down. */
+static double cs_deploy_perturbation(const cs_linkage_file *f, int direction)
+{
+    double p = cs_linkage_file_deployment(f).perturbation;
+    if (direction == 0) return p;
+    if (p == 0) {
+        const cs_linkage_def *d = cs_linkage_file_def(f);
+        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+        for (int64_t j = 0; j < d->njoints; ++j)
+            for (int c = 0; c < 2; ++c)
+                lo[c] = fmin(lo[c], d->joint_positions[3 * j + c]), hi[c] = fmax(hi[c], d->joint_positions[3 * j + c]);
+        p = 1e-3 * hypot(hi[0] - lo[0], hi[1] - lo[1]);
+    }
+    return direction * fabs(p);
+}
+
+static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
+{
+    const cs_deploy_args *a = r->a;
+    cs_linkage_deployment dep = cs_linkage_file_deployment(r->file);
+    if (!isnan(a->angle)) dep.angle = a->angle * CS_PI / 180, dep.delta = NAN;
+    if (!isnan(a->delta)) dep.delta = a->delta * CS_PI / 180, dep.angle = NAN;
+    if (a->steps > 0) dep.steps = a->steps;
+    dep.perturbation = cs_deploy_perturbation(r->file, a->direction);
+    if (isnan(dep.angle) && isnan(dep.delta))
+        return cs_cli_usage_error("deploy", "missing the target: '--angle DEG' or '--delta DEG' (the file has no "
+                                            "deployment angle)");
+    double start = cs_linkage_state(r->lk)[cs_linkage_average_angle_index(r->lk)];
+    double target = isnan(dep.angle) ? start + dep.delta : dep.angle;
+    if (!(target > 0 && target < CS_PI)) {
+        if (!isnan(a->delta))
+            cs_cli_error("deploy: option '--delta': %g degrees from %.4g takes the average angle to %.4g, outside (0, "
+                         "180) degrees", a->delta, start * 180 / CS_PI, target * 180 / CS_PI);
+        else
+            cs_cli_error("%s: deployment.delta_deg: the average angle would reach %.4g degrees, outside (0, 180)",
+                         a->input, target * 180 / CS_PI);
+        return CS_EXIT_INPUT;
+    }
+    int K = dep.steps;
+    int64_t nvm = cs_linkage_von_mises_count(r->lk);
+    r->rows = calloc((size_t)K + 1, sizeof *r->rows);
+    r->vm_flat = malloc(sizeof(double) * (size_t)nvm);
+    r->vm = malloc(sizeof(double) * (size_t)nvm);
+    if (!r->rows || !r->vm_flat || !r->vm) {
+        cs_cli_error("out of memory");
+        return CS_EXIT_INTERNAL;
+    }
+    const cs_stress_material *mat = cs_linkage_file_stress(r->file);
+    cs_status st = cs_deploy_start_record(r->lk, mat, &r->rows[0], err);
+    if (st == CS_OK)
+        st = cs_linkage_von_mises(r->lk, cs_linkage_state(r->lk), mat, r->vm_flat, NULL, err);
+    if (st != CS_OK) {
+        cs_cli_error("%s: %s", a->input, err->message);
+        return cs_cli_exit_code(st);
+    }
+    char *flat = cs_deploy_path(a->outdir, "flat.png"), sub[160];
+    snprintf(sub, sizeof sub, "average opening angle %.2f deg, max von Mises %.4g MPa",
+             r->rows[0].alpha_bar * 180 / CS_PI, r->rows[0].max_von_mises * 1e-6);
+    st = flat ? cs_deploy_png(flat, r->lk, r->vm_flat, true, "start state (from above)", sub, err)
+              : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    free(flat);
+    if (st != CS_OK) {
+        cs_cli_error("%s", err->message);
+        return cs_cli_exit_code(st);
+    }
+    cs_deploy_def def = cs_deploy_def_default();
+    def.target_angle = target;
+    def.steps = K;
+    def.perturbation = dep.perturbation;
+    def.materials = mat;
+    def.progress = cs_deploy_progress_line;
+    def.newton.verbose = a->verbose;
+    int64_t n = cs_linkage_nvars(r->lk);
+    double *q = malloc(sizeof(double) * (size_t)n);
+    if (!q) {
+        cs_cli_error("out of memory");
+        return CS_EXIT_INTERNAL;
+    }
+    memcpy(q, cs_linkage_state(r->lk), sizeof(double) * (size_t)n);
+    cs_status dst = cs_linkage_deploy(r->lk, q, &def, r->rows + 1, err);
+    free(q);
+    if (dst < 0) {
+        cs_cli_error("%s: deploy: %s", a->input, err->message);
+        return cs_cli_exit_code(dst);
+    }
+    char msg[CS_ERROR_MSG_LEN];
+    snprintf(msg, sizeof msg, "%s", err->message);
+    r->nrows = 1;
+    while (r->nrows <= K && r->rows[r->nrows].status == CS_OK) ++r->nrows;
+    cs_linkage_deployment saved = {NAN, NAN, K, dep.perturbation};
+    cs_error_clear(err);
+    st = cs_deploy_write(r, &saved, err);
+    if (st != CS_OK) {
+        cs_cli_error("%s", err->message);
+        return cs_cli_exit_code(st);
+    }
+    if (dst == CS_NOT_POSDEF) {
+        cs_cli_error("warning: %s: the final state is not stable (a saddle: try --up or --down); outputs written to %s",
+                     a->input, a->outdir);
+        return CS_EXIT_UNSTABLE;
+    }
+    if (dst != CS_OK) {
+        cs_cli_error("warning: %s: step %d did not converge (%s: %s); outputs written to %s for the last converged "
+                     "state", a->input, r->nrows, cs_status_name(dst), msg, a->outdir);
+        return CS_EXIT_NOT_CONVERGED;
+    }
+    return CS_EXIT_OK;
+}
+
+static int cs_deploy_main(const cs_deploy_args *a)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    cs_deploy_run r;
+    memset(&r, 0, sizeof r);
+    r.a = a;
+    r.file = cs_deploy_is_obj(a->input) ? cs_linkage_file_from_obj(a->input, a->section, &err)
+                                        : cs_linkage_file_load(a->input, &err);
+    int code = CS_EXIT_OK;
+    if (!r.file) {
+        cs_cli_error("%s", err.message);
+        return cs_cli_exit_code(err.status);
+    }
+    r.lk = cs_linkage_file_create(r.file, &err);
+    if (!r.lk) {
+        cs_cli_error("%s: %s", a->input, err.message);
+        code = cs_cli_exit_code(err.status);
+    }
+    if (code == CS_EXIT_OK) code = cs_deploy_mkdir(a->outdir);
+    if (code == CS_EXIT_OK) code = cs_deploy_go(&r, &err);
+    cs_linkage_destroy(&r.lk);
+    cs_linkage_file_destroy(&r.file);
+    free(r.rows), free(r.vm), free(r.vm_flat);
+    return code;
+}
+
+int cs_cmd_deploy(int argc, char **argv)
+{
+    cs_deploy_args a;
+    memset(&a, 0, sizeof a);
+    a.angle = a.delta = NAN;
+    int code = cs_deploy_parse(argc, argv, &a);
+    if (code == -1) return CS_EXIT_OK;
+    if (code != CS_EXIT_OK) return code;
+    return cs_deploy_main(&a);
+}

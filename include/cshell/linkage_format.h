@@ -1,0 +1,92 @@
+/* cshell — linkage files: the "cshell.linkage/1" JSON format (docs/formats.md) and OBJ line
+ * graphs with an ElasticRods cross-section, loaded into a linkage definition with per-segment
+ * stress materials, deployment defaults and an optional saved state; and writing a linkage
+ * with its current state back to "cshell.linkage/1".
+ *
+ * Design note (reading). Like the rod scenario, a file is read strictly: unknown keys are
+ * errors, and every problem is one line "<file>: <json.path>: <problem>" (CS_ERR_PARSE for
+ * syntax, types, missing or unknown keys; CS_ERR_INVALID for values). The "materials" and
+ * "sections" objects are read by the scenario's own readers (src/io/material_section.c), so
+ * both formats share their syntax. The topology is checked here before cs_linkage_create, so
+ * that its problems name the rod or joint: indices, a rod passing a joint twice, zero-length
+ * segments, rest polylines that miss their end points, joints on fewer or more than two rods,
+ * a rod graph that is not bipartite. Each rod is a joint sequence; it is cut into segments
+ * between consecutive joints plus one segment from a free "start" point to its first joint and
+ * one from its last joint to a free "end" point.
+ *
+ * Design note (state). A linkage's state is more than its reduced variables q: the joints keep
+ * a source frame and every segment rod keeps reference frames transported along the path of
+ * accepted states (cshell/linkage.h), and θ in q is measured from those. The saved "state"
+ * therefore holds q (ω = 0, an accepted state), each joint's frame at q (bisector tangent and
+ * normal) and the material director d1 of every edge of every segment. Reloading builds the
+ * linkage at rest, walks it to the saved q in CS_LINKAGE_RESTORE_STEPS accepted steps (every
+ * joint turned by the matching fraction of the rotation from its current to its saved frame,
+ * so the frames and the reference twist are transported continuously), then sets each free θ
+ * so that d1 matches the saved one, with every vertex twist on its branch in (−π, π]. The
+ * result has the saved positions and material frames, hence the saved energy (checked against
+ * the saved "energy" to a relative 1e-8; a mismatch is an error). */
+#ifndef CSHELL_LINKAGE_FORMAT_H
+#define CSHELL_LINKAGE_FORMAT_H
+
+#include "cshell/base.h"
+#include "cshell/deploy.h"
+#include "cshell/linkage.h"
+#include "cshell/section.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define CS_LINKAGE_FORMAT "cshell.linkage/1"
+/* Accepted steps from the rest state to a saved state when a state is reloaded. */
+#define CS_LINKAGE_RESTORE_STEPS 16
+
+/* Deployment defaults of a file (its "deployment" object). */
+typedef struct cs_linkage_deployment {
+    double angle;        /* target average opening angle (rad), NAN when not given */
+    double delta;        /* change of the average opening angle (rad), NAN when not given */
+    int steps;           /* continuation steps; default 40 (as cs_deploy_def_default) */
+    double perturbation; /* signed symmetry-breaking bump (m, cs_deploy_def); default 0 */
+} cs_linkage_deployment;
+
+/* A loaded linkage file. */
+typedef struct cs_linkage_file cs_linkage_file;
+
+/* Read, parse and validate a cshell.linkage/1 file (CS_ERR_IO when it cannot be read). */
+cs_linkage_file *cs_linkage_file_load(const char *path, cs_error *err);
+/* Same from text; source names it in messages. */
+cs_linkage_file *cs_linkage_file_parse(const char *text, const char *source, cs_error *err);
+/* Import an OBJ line graph (cshell/linkage_io.h) with one ElasticRods cross-section JSON file
+ * for every rod ("young" read in MPa, the ElasticRods convention; coordinates in metres).
+ * Defaults: 10 edges per segment, every joint actuated, pin at the joint nearest the centroid. */
+cs_linkage_file *cs_linkage_file_from_obj(const char *obj_path, const char *section_json_path, cs_error *err);
+/* Free and null. */
+void cs_linkage_file_destroy(cs_linkage_file **f);
+
+/* The definition (average-angle mode, actuation and pin resolved), valid while f lives. */
+const cs_linkage_def *cs_linkage_file_def(const cs_linkage_file *f);
+/* Stress material of every segment (cs_linkage_file_def(f)->nsegments entries). */
+const cs_stress_material *cs_linkage_file_stress(const cs_linkage_file *f);
+/* The default section (for swept-solid export). */
+const cs_section *cs_linkage_file_section(const cs_linkage_file *f);
+/* Deployment defaults. */
+cs_linkage_deployment cs_linkage_file_deployment(const cs_linkage_file *f);
+/* True when the file has a saved state. */
+bool cs_linkage_file_has_state(const cs_linkage_file *f);
+
+/* Build the linkage (average-angle mode) and, when the file has a state, restore it (design
+ * note); the linkage's accepted state is then the start state. */
+cs_linkage *cs_linkage_file_create(const cs_linkage_file *f, cs_error *err);
+
+/* The file (its definition, deployment settings dep, or the file's when NULL) with the accepted
+ * state of lk (created from f) as cshell.linkage/1 text (free() it). */
+char *cs_linkage_file_json(const cs_linkage_file *f, cs_linkage *lk, const cs_linkage_deployment *dep,
+                           cs_error *err);
+/* Write that text to path atomically. */
+cs_status cs_linkage_file_write(const cs_linkage_file *f, cs_linkage *lk, const cs_linkage_deployment *dep,
+                                const char *path, cs_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,750 @@
+/* Reading of "cshell.linkage/1" files and OBJ line graphs into a linkage definition, and
+ * building the linkage with its saved state (design notes in include/cshell/linkage_format.h).
+ * Writing and state capture: linkage_output.c. */
+#include <inttypes.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/io.h"
+#include "cshell/linkage_format.h"
+#include "cshell/linkage_io.h"
+#include "io/linkage_format_internal.h"
+#include "io/material_section.h"
+
+static const double cs_lf_deg = 3.14159265358979323846 / 180.0;
+
+/* ---------------------------------------------------------------------------------- */
+/* Lifetime */
+
+void cs_linkage_file_destroy(cs_linkage_file **fp)
+{
+    if (!fp || !*fp) return;
+    cs_linkage_file *f = *fp;
+    for (int64_t i = 0; i < f->nmaterials; ++i) free(f->materials[i].name);
+    for (int64_t i = 0; i < f->nsections; ++i) {
+        free(f->sections[i].name);
+        cs_section_destroy(&f->sections[i].section);
+    }
+    for (int64_t i = 0; i < f->nrods; ++i) {
+        cs_lf_rod *r = &f->rods[i];
+        for (int64_t k = 0; k < r->nseg; ++k) free(r->seg_points ? r->seg_points[k] : NULL);
+        free(r->joints), free(r->seg_points), free(r->seg_npoints);
+    }
+    if (f->materials_json) json_decref(f->materials_json);
+    if (f->sections_json) json_decref(f->sections_json);
+    free(f->materials), free(f->sections), free(f->rods);
+    free(f->positions), free(f->normals), free(f->has_normal), free(f->actuated);
+    free(f->segdefs), free(f->stress), free(f->seg_rod);
+    free(f->state_q), free(f->state_frames), free(f->state_d1);
+    free(f->name), free(f->description);
+    free(f);
+    *fp = NULL;
+}
+
+const cs_linkage_def *cs_linkage_file_def(const cs_linkage_file *f) { return &f->def; }
+const cs_stress_material *cs_linkage_file_stress(const cs_linkage_file *f) { return f->stress; }
+const cs_section *cs_linkage_file_section(const cs_linkage_file *f)
+{
+    return f->sections[f->default_section].section;
+}
+cs_linkage_deployment cs_linkage_file_deployment(const cs_linkage_file *f) { return f->deployment; }
+bool cs_linkage_file_has_state(const cs_linkage_file *f) { return f->has_state; }
+
+static cs_linkage_file *cs_lf_new(void)
+{
+    cs_linkage_file *f = calloc(1, sizeof *f);
+    if (!f) return NULL;
+    f->edges_per_segment = 10;
+    f->pin_joint = -1;
+    f->deployment = (cs_linkage_deployment){NAN, NAN, 40, 0.0};
+    return f;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Materials, sections, defaults */
+
+static cs_status cs_lf_read_library(cs_jr *r, const json_t *root, cs_linkage_file *f)
+{
+    cs_status st = cs_scn_read_named(r, root, "materials", sizeof *f->materials, cs_scn_read_material,
+                                     (void **)&f->materials, &f->nmaterials);
+    if (st == CS_OK)
+        st = cs_scn_read_named(r, root, "sections", sizeof *f->sections, cs_scn_read_section,
+                               (void **)&f->sections, &f->nsections);
+    if (st != CS_OK) return st;
+    f->materials_json = json_deep_copy(json_object_get(root, "materials"));
+    f->sections_json = json_deep_copy(json_object_get(root, "sections"));
+    if (!f->materials_json || !f->sections_json) return cs_scn_nomem(r);
+    return CS_OK;
+}
+
+/* obj[key] names a material or a section; *out its index (untouched when absent and optional). */
+static cs_status cs_lf_read_ref(cs_jr *r, const json_t *obj, const char *key, bool required,
+                                const cs_linkage_file *f, bool section, int64_t *out)
+{
+    const json_t *v = json_object_get(obj, key);
+    if (!v) return required ? cs_jr_fail_key(r, key, CS_ERR_PARSE, "required field is missing") : CS_OK;
+    size_t mark = cs_jr_push_key(r, key);
+    cs_status st = section ? cs_scn_read_ref(r, v, f->sections, sizeof *f->sections, f->nsections, "section", out)
+                           : cs_scn_read_ref(r, v, f->materials, sizeof *f->materials, f->nmaterials, "material",
+                                             out);
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Joints */
+
+static cs_status cs_lf_read_joint(cs_jr *r, const json_t *v, cs_linkage_file *f, int64_t j)
+{
+    double *p = f->positions + 3 * j;
+    if (json_is_array(v)) return cs_jr_as_vector(r, v, 3, p);
+    if (!json_is_object(v))
+        return cs_jr_fail(r, CS_ERR_PARSE, "expected [x, y, z] or {\"position\": [..], \"normal\": [..]}, got %s",
+                          cs_jr_type_name(v));
+    static const char *const keys[] = {"position", "normal", NULL};
+    cs_status st = cs_jr_check_object(r, v, keys);
+    if (st == CS_OK) st = cs_jr_vector(r, v, "position", true, 3, p);
+    if (st == CS_OK && json_object_get(v, "normal")) {
+        double *n = f->normals + 3 * j;
+        st = cs_jr_vector(r, v, "normal", true, 3, n);
+        double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        if (st == CS_OK && !(len > 0)) st = cs_jr_fail_key(r, "normal", CS_ERR_INVALID, "must not be zero");
+        f->has_normal[j] = true;
+    }
+    return st;
+}
+
+static cs_status cs_lf_read_joints(cs_jr *r, const json_t *root, cs_linkage_file *f)
+{
+    const json_t *arr = NULL;
+    cs_status st = cs_jr_array(r, root, "joints", true, &arr);
+    if (st != CS_OK) return st;
+    size_t n = json_array_size(arr);
+    if (n == 0) return cs_jr_fail_key(r, "joints", CS_ERR_INVALID, "must contain at least one joint");
+    f->njoints = (int64_t)n;
+    f->positions = calloc(3 * n, sizeof(double));
+    f->normals = calloc(3 * n, sizeof(double));
+    f->has_normal = calloc(n, sizeof(bool));
+    if (!f->positions || !f->normals || !f->has_normal) return cs_scn_nomem(r);
+    for (size_t j = 0; j < n; ++j) f->normals[3 * j + 2] = 1.0;
+    size_t mark = cs_jr_push_key(r, "joints");
+    for (size_t j = 0; j < n && st == CS_OK; ++j) {
+        size_t inner = cs_jr_push_index(r, j);
+        st = cs_lf_read_joint(r, json_array_get(arr, j), f, (int64_t)j);
+        cs_jr_pop(r, inner);
+    }
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Rods */
+
+static double cs_lf_dist(const double *a, const double *b)
+{
+    return sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+}
+
+/* Start point of segment k of rod r (a joint's position or the free start). */
+static const double *cs_lf_seg_end(const cs_linkage_file *f, const cs_lf_rod *r, int64_t k, int which)
+{
+    int64_t idx = k - (r->has_start ? 1 : 0) + which; /* index into r->joints */
+    if (idx < 0) return r->start;
+    if (idx >= r->njoints) return r->end;
+    return f->positions + 3 * r->joints[idx];
+}
+
+static cs_status cs_lf_read_rod_joints(cs_jr *r, const json_t *v, const cs_linkage_file *f, cs_lf_rod *rod)
+{
+    const json_t *arr = NULL;
+    cs_status st = cs_jr_array(r, v, "joints", true, &arr);
+    if (st != CS_OK) return st;
+    size_t n = json_array_size(arr);
+    if (n == 0) return cs_jr_fail_key(r, "joints", CS_ERR_INVALID, "a rod must pass through at least one joint");
+    rod->njoints = (int64_t)n;
+    rod->joints = malloc(sizeof(int64_t) * n);
+    if (!rod->joints) return cs_scn_nomem(r);
+    size_t mark = cs_jr_push_key(r, "joints");
+    for (size_t k = 0; k < n && st == CS_OK; ++k) {
+        size_t inner = cs_jr_push_index(r, k);
+        const json_t *e = json_array_get(arr, k);
+        if (!json_is_integer(e)) {
+            st = cs_jr_fail(r, CS_ERR_PARSE, "expected a joint index (an integer), got %s", cs_jr_type_name(e));
+        } else {
+            json_int_t j = json_integer_value(e);
+            if (j < 0 || j >= f->njoints)
+                st = cs_jr_fail(r, CS_ERR_INVALID, "joint %" JSON_INTEGER_FORMAT " does not exist (joints 0 to %" PRId64 ")",
+                                j, f->njoints - 1);
+            for (size_t m = 0; m < k && st == CS_OK; ++m)
+                if (rod->joints[m] == j)
+                    st = cs_jr_fail(r, CS_ERR_INVALID, "the rod passes joint %" JSON_INTEGER_FORMAT " twice", j);
+            rod->joints[k] = (int64_t)j;
+        }
+        cs_jr_pop(r, inner);
+    }
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* Zero-length segments (consecutive joints or free points at the same place). */
+static cs_status cs_lf_check_lengths(cs_jr *r, const cs_linkage_file *f, cs_lf_rod *rod)
+{
+    for (int64_t k = 0; k < rod->nseg; ++k) {
+        const double *a = cs_lf_seg_end(f, rod, k, 0), *b = cs_lf_seg_end(f, rod, k, 1);
+        if (cs_lf_dist(a, b) > 1e-12 * (1 + fmax(fabs(a[0]) + fabs(a[1]) + fabs(a[2]), 0))) continue;
+        int64_t idx = k - (rod->has_start ? 1 : 0) + 1;
+        if (idx >= rod->njoints) return cs_jr_fail_key(r, "end", CS_ERR_INVALID, "zero-length segment: the end point is on the last joint");
+        if (idx == 0) return cs_jr_fail_key(r, "start", CS_ERR_INVALID, "zero-length segment: the start point is on the first joint");
+        size_t mark = cs_jr_push_key(r, "joints");
+        cs_jr_push_index(r, (size_t)idx);
+        cs_status st = cs_jr_fail(r, CS_ERR_INVALID, "zero-length segment: joints %" PRId64 " and %" PRId64
+                                  " are at the same place", rod->joints[idx - 1], rod->joints[idx]);
+        cs_jr_pop(r, mark);
+        return st;
+    }
+    return CS_OK;
+}
+
+static cs_status cs_lf_read_segments(cs_jr *r, const json_t *v, const cs_linkage_file *f, cs_lf_rod *rod)
+{
+    const json_t *arr = NULL;
+    cs_status st = cs_jr_array(r, v, "segments", false, &arr);
+    if (st != CS_OK || !arr) return st;
+    if ((int64_t)json_array_size(arr) != rod->nseg)
+        return cs_jr_fail_key(r, "segments", CS_ERR_INVALID,
+                              "has %zu entries, but the rod has %" PRId64 " segments (between its joints, plus "
+                              "one per free end)", json_array_size(arr), rod->nseg);
+    size_t mark = cs_jr_push_key(r, "segments");
+    static const char *const keys[] = {"points", NULL};
+    for (int64_t k = 0; k < rod->nseg && st == CS_OK; ++k) {
+        size_t inner = cs_jr_push_index(r, (size_t)k);
+        const json_t *s = json_array_get(arr, (size_t)k);
+        const json_t *pts = NULL;
+        st = cs_jr_check_object(r, s, keys);
+        if (st == CS_OK) st = cs_jr_array(r, s, "points", true, &pts);
+        size_t pm = cs_jr_push_key(r, "points");
+        if (st == CS_OK) st = cs_jr_as_points(r, pts, 3, 2, &rod->seg_points[k], &rod->seg_npoints[k]);
+        if (st == CS_OK) {
+            const double *p = rod->seg_points[k];
+            int64_t m = rod->seg_npoints[k];
+            double len = 0;
+            for (int64_t i = 0; i + 1 < m; ++i) {
+                double l = cs_lf_dist(p + 3 * i, p + 3 * i + 3);
+                if (!(l > 0)) {
+                    st = cs_jr_fail(r, CS_ERR_INVALID, "zero-length segment piece between points %" PRId64 " and %" PRId64,
+                                    i, i + 1);
+                    break;
+                }
+                len += l;
+            }
+            const double *a = cs_lf_seg_end(f, rod, k, 0), *b = cs_lf_seg_end(f, rod, k, 1);
+            if (st == CS_OK && (cs_lf_dist(p, a) > 1e-6 * len || cs_lf_dist(p + 3 * (m - 1), b) > 1e-6 * len))
+                st = cs_jr_fail(r, CS_ERR_INVALID, "the polyline must start and end at the segment's end points "
+                                "(joint positions or free points), to 1e-6 of its length");
+        }
+        cs_jr_pop(r, pm);
+        cs_jr_pop(r, inner);
+    }
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+static cs_status cs_lf_read_rod(cs_jr *r, const json_t *v, cs_linkage_file *f, cs_lf_rod *rod)
+{
+    static const char *const keys[] = {"joints", "start", "end", "segments", "material", "section", NULL};
+    rod->material = rod->section = -1;
+    cs_status st = cs_jr_check_object(r, v, keys);
+    if (st == CS_OK) st = cs_lf_read_rod_joints(r, v, f, rod);
+    if (st == CS_OK && json_object_get(v, "start")) {
+        rod->has_start = true;
+        st = cs_jr_vector(r, v, "start", true, 3, rod->start);
+    }
+    if (st == CS_OK && json_object_get(v, "end")) {
+        rod->has_end = true;
+        st = cs_jr_vector(r, v, "end", true, 3, rod->end);
+    }
+    if (st != CS_OK) return st;
+    rod->nseg = rod->njoints - 1 + rod->has_start + rod->has_end;
+    if (rod->nseg < 1)
+        return cs_jr_fail_key(r, "joints", CS_ERR_INVALID,
+                              "a rod with one joint needs a free 'start' or 'end' point (it has no segment)");
+    rod->seg_points = calloc((size_t)rod->nseg, sizeof(double *));
+    rod->seg_npoints = calloc((size_t)rod->nseg, sizeof(int64_t));
+    if (!rod->seg_points || !rod->seg_npoints) return cs_scn_nomem(r);
+    st = cs_lf_check_lengths(r, f, rod);
+    if (st == CS_OK) st = cs_lf_read_segments(r, v, f, rod);
+    if (st == CS_OK) st = cs_lf_read_ref(r, v, "material", false, f, false, &rod->material);
+    if (st == CS_OK) st = cs_lf_read_ref(r, v, "section", false, f, true, &rod->section);
+    return st;
+}
+
+static cs_status cs_lf_read_rods(cs_jr *r, const json_t *root, cs_linkage_file *f)
+{
+    const json_t *arr = NULL;
+    cs_status st = cs_jr_array(r, root, "rods", true, &arr);
+    if (st != CS_OK) return st;
+    size_t n = json_array_size(arr);
+    if (n == 0) return cs_jr_fail_key(r, "rods", CS_ERR_INVALID, "must contain at least one rod");
+    f->rods = calloc(n, sizeof *f->rods);
+    if (!f->rods) return cs_scn_nomem(r);
+    size_t mark = cs_jr_push_key(r, "rods");
+    for (size_t i = 0; i < n && st == CS_OK; ++i) {
+        size_t inner = cs_jr_push_index(r, i);
+        f->nrods = (int64_t)i + 1;
+        st = cs_lf_read_rod(r, json_array_get(arr, i), f, &f->rods[i]);
+        cs_jr_pop(r, inner);
+    }
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* Every joint on exactly two rods; the rod graph two-coloured (bipartite). */
+static cs_status cs_lf_check_topology(cs_jr *r, const cs_linkage_file *f)
+{
+    int64_t nj = f->njoints, nr = f->nrods;
+    int64_t *on = malloc(sizeof(int64_t) * 2 * (size_t)nj);
+    int *colour = malloc(sizeof(int) * (size_t)nr);
+    int64_t *queue = malloc(sizeof(int64_t) * (size_t)nr);
+    if (!on || !colour || !queue) {
+        free(on), free(colour), free(queue);
+        return cs_scn_nomem(r);
+    }
+    cs_status st = CS_OK;
+    for (int64_t j = 0; j < 2 * nj; ++j) on[j] = -1;
+    for (int64_t i = 0; i < nr && st == CS_OK; ++i)
+        for (int64_t k = 0; k < f->rods[i].njoints && st == CS_OK; ++k) {
+            int64_t j = f->rods[i].joints[k];
+            if (on[2 * j] < 0) on[2 * j] = i;
+            else if (on[2 * j + 1] < 0) on[2 * j + 1] = i;
+            else {
+                char path[64];
+                snprintf(path, sizeof path, "rods[%" PRId64 "].joints[%" PRId64 "]", i, k);
+                size_t mark = cs_jr_push_key(r, path);
+                st = cs_jr_fail(r, CS_ERR_INVALID, "joint %" PRId64 " is already on rods %" PRId64 " and %" PRId64
+                                ": a joint joins exactly two rods", j, on[2 * j], on[2 * j + 1]);
+                cs_jr_pop(r, mark);
+            }
+        }
+    for (int64_t j = 0; j < nj && st == CS_OK; ++j)
+        if (on[2 * j + 1] < 0) {
+            size_t mark = cs_jr_push_key(r, "joints");
+            cs_jr_push_index(r, (size_t)j);
+            st = cs_jr_fail(r, CS_ERR_INVALID, "the joint is on %s rod: a joint joins exactly two rods",
+                            on[2 * j] < 0 ? "no" : "only one");
+            cs_jr_pop(r, mark);
+        }
+    for (int64_t i = 0; i < nr; ++i) colour[i] = -1;
+    for (int64_t s = 0; s < nr && st == CS_OK; ++s) {
+        if (colour[s] >= 0) continue;
+        int64_t head = 0, tail = 0;
+        colour[s] = 0, queue[tail++] = s;
+        while (head < tail && st == CS_OK) {
+            int64_t i = queue[head++];
+            for (int64_t k = 0; k < f->rods[i].njoints && st == CS_OK; ++k) {
+                int64_t j = f->rods[i].joints[k], o = on[2 * j] == i ? on[2 * j + 1] : on[2 * j];
+                if (colour[o] < 0) colour[o] = 1 - colour[i], queue[tail++] = o;
+                else if (colour[o] == colour[i]) {
+                    size_t mark = cs_jr_push_key(r, "rods");
+                    cs_jr_push_index(r, (size_t)o);
+                    st = cs_jr_fail(r, CS_ERR_INVALID, "the rods are not bipartite: rods %" PRId64 " and %" PRId64
+                                    " cross at joint %" PRId64 " but an odd cycle of crossings puts them in the "
+                                    "same family", i, o, j);
+                    cs_jr_pop(r, mark);
+                }
+            }
+        }
+    }
+    free(on), free(colour), free(queue);
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Actuation, pin, deployment, state */
+
+static cs_status cs_lf_read_joint_index(cs_jr *r, const json_t *e, const cs_linkage_file *f, int64_t *out)
+{
+    if (!json_is_integer(e))
+        return cs_jr_fail(r, CS_ERR_PARSE, "expected a joint index (an integer), got %s", cs_jr_type_name(e));
+    json_int_t j = json_integer_value(e);
+    if (j < 0 || j >= f->njoints)
+        return cs_jr_fail(r, CS_ERR_INVALID, "joint %" JSON_INTEGER_FORMAT " does not exist (joints 0 to %" PRId64 ")", j,
+                          f->njoints - 1);
+    *out = (int64_t)j;
+    return CS_OK;
+}
+
+static cs_status cs_lf_read_actuation(cs_jr *r, const json_t *root, cs_linkage_file *f)
+{
+    const json_t *v = NULL, *arr = NULL;
+    cs_status st = cs_jr_object(r, root, "actuation", false, &v);
+    if (st != CS_OK || !v) return st;
+    static const char *const keys[] = {"joints", NULL};
+    size_t mark = cs_jr_push_key(r, "actuation");
+    st = cs_jr_check_object(r, v, keys);
+    if (st == CS_OK) st = cs_jr_array(r, v, "joints", true, &arr);
+    size_t n = arr ? json_array_size(arr) : 0;
+    if (st == CS_OK && n < 1) st = cs_jr_fail_key(r, "joints", CS_ERR_INVALID, "must name at least one joint");
+    if (st == CS_OK) {
+        f->actuated = malloc(sizeof(int64_t) * n);
+        if (!f->actuated) st = cs_scn_nomem(r);
+    }
+    size_t inner0 = cs_jr_push_key(r, "joints");
+    for (size_t k = 0; k < n && st == CS_OK; ++k) {
+        size_t inner = cs_jr_push_index(r, k);
+        st = cs_lf_read_joint_index(r, json_array_get(arr, k), f, &f->actuated[k]);
+        for (size_t m = 0; m < k && st == CS_OK; ++m)
+            if (f->actuated[m] == f->actuated[k])
+                st = cs_jr_fail(r, CS_ERR_INVALID, "joint %" PRId64 " is listed twice", f->actuated[k]);
+        f->nactuated = (int64_t)k + 1;
+        cs_jr_pop(r, inner);
+    }
+    cs_jr_pop(r, inner0);
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+static cs_status cs_lf_angle(cs_jr *r, const json_t *v, const char *key, bool open_interval, double *out)
+{
+    if (!json_object_get(v, key)) return CS_OK;
+    double deg = 0;
+    cs_status st = cs_jr_number(r, v, key, true, &deg);
+    if (st == CS_OK && open_interval && !(deg > 0 && deg < 180))
+        return cs_jr_fail_key(r, key, CS_ERR_INVALID, "%g is outside (0, 180) degrees", deg);
+    if (st == CS_OK && !open_interval && !(deg > -180 && deg < 180 && deg != 0))
+        return cs_jr_fail_key(r, key, CS_ERR_INVALID, "%g is not a non-zero angle in (-180, 180) degrees", deg);
+    *out = deg * cs_lf_deg;
+    return st;
+}
+
+static cs_status cs_lf_read_deployment(cs_jr *r, const json_t *root, cs_linkage_file *f)
+{
+    const json_t *v = NULL;
+    cs_status st = cs_jr_object(r, root, "deployment", false, &v);
+    if (st != CS_OK || !v) return st;
+    static const char *const keys[] = {"angle_deg", "delta_deg", "steps", "perturbation", NULL};
+    size_t mark = cs_jr_push_key(r, "deployment");
+    int64_t steps = f->deployment.steps;
+    st = cs_jr_check_object(r, v, keys);
+    if (st == CS_OK && json_object_get(v, "angle_deg") && json_object_get(v, "delta_deg"))
+        st = cs_jr_fail(r, CS_ERR_PARSE, "give at most one of 'angle_deg' and 'delta_deg'");
+    if (st == CS_OK) st = cs_lf_angle(r, v, "angle_deg", true, &f->deployment.angle);
+    if (st == CS_OK) st = cs_lf_angle(r, v, "delta_deg", false, &f->deployment.delta);
+    if (st == CS_OK) st = cs_jr_integer(r, v, "steps", false, 1, 100000, &steps);
+    if (st == CS_OK) st = cs_jr_number(r, v, "perturbation", false, &f->deployment.perturbation);
+    f->deployment.steps = (int)steps;
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* An array of exactly n number-triples (or flat when triples is false: n numbers) into out. */
+static cs_status cs_lf_read_numbers(cs_jr *r, const json_t *arr, int64_t n, int width, double *out)
+{
+    if (!json_is_array(arr)) return cs_jr_fail(r, CS_ERR_PARSE, "expected an array, got %s", cs_jr_type_name(arr));
+    if ((int64_t)json_array_size(arr) != n)
+        return cs_jr_fail(r, CS_ERR_INVALID, "expected %" PRId64 " entries, got %zu (the state does not belong to "
+                          "this linkage)", n, json_array_size(arr));
+    cs_status st = CS_OK;
+    for (int64_t i = 0; i < n && st == CS_OK; ++i) {
+        size_t mark = cs_jr_push_index(r, (size_t)i);
+        const json_t *e = json_array_get(arr, (size_t)i);
+        st = width == 1 ? cs_jr_as_number(r, e, out + i) : cs_jr_as_vector(r, e, width, out + width * i);
+        cs_jr_pop(r, mark);
+    }
+    return st;
+}
+
+/* The state is read raw here and checked against the linkage's sizes once it exists. */
+static cs_status cs_lf_read_state(cs_jr *r, const json_t *root, cs_linkage_file *f)
+{
+    const json_t *v = NULL;
+    cs_status st = cs_jr_object(r, root, "state", false, &v);
+    if (st != CS_OK || !v) return st;
+    f->state_json = v;
+    static const char *const keys[] = {"average_angle_deg", "energy", "q", "joint_frames", "material_d1", NULL};
+    size_t mark = cs_jr_push_key(r, "state");
+    double dummy = 0;
+    st = cs_jr_check_object(r, v, keys);
+    if (st == CS_OK) st = cs_jr_number(r, v, "average_angle_deg", false, &dummy);
+    if (st == CS_OK) st = cs_jr_number(r, v, "energy", true, &f->state_energy);
+    const json_t *a = NULL;
+    if (st == CS_OK) st = cs_jr_array(r, v, "q", true, &a);
+    if (st == CS_OK) st = cs_jr_array(r, v, "joint_frames", true, &a);
+    if (st == CS_OK) st = cs_jr_array(r, v, "material_d1", true, &a);
+    cs_jr_pop(r, mark);
+    f->has_state = st == CS_OK;
+    return st;
+}
+
+/* Sizes of the built linkage against the state arrays; copies them. */
+static cs_status cs_lf_take_state(cs_jr *r, cs_linkage_file *f, const cs_linkage *lk)
+{
+    const json_t *v = f->state_json;
+    int64_t n = cs_linkage_nvars(lk), nj = cs_linkage_njoints(lk), ns = cs_linkage_nsegments(lk), ne = 0;
+    for (int64_t s = 0; s < ns; ++s) ne += cs_rod_nedges(cs_linkage_segment_rod(lk, s));
+    f->state_q = malloc(sizeof(double) * (size_t)n);
+    f->state_frames = malloc(sizeof(double) * 6 * (size_t)nj);
+    f->state_d1 = malloc(sizeof(double) * 3 * (size_t)ne);
+    if (!f->state_q || !f->state_frames || !f->state_d1) return cs_scn_nomem(r);
+    size_t mark = cs_jr_push_key(r, "state");
+    size_t m2 = cs_jr_push_key(r, "q");
+    cs_status st = cs_lf_read_numbers(r, json_object_get(v, "q"), n, 1, f->state_q);
+    cs_jr_pop(r, m2);
+    m2 = cs_jr_push_key(r, "joint_frames");
+    if (st == CS_OK) st = cs_lf_read_numbers(r, json_object_get(v, "joint_frames"), nj, 6, f->state_frames);
+    cs_jr_pop(r, m2);
+    const json_t *d1 = json_object_get(v, "material_d1");
+    m2 = cs_jr_push_key(r, "material_d1");
+    if (st == CS_OK && (int64_t)json_array_size(d1) != ns)
+        st = cs_jr_fail(r, CS_ERR_INVALID, "expected %" PRId64 " entries (one per segment), got %zu", ns,
+                        json_array_size(d1));
+    for (int64_t s = 0, o = 0; s < ns && st == CS_OK; ++s) {
+        int64_t es = cs_rod_nedges(cs_linkage_segment_rod(lk, s));
+        size_t m3 = cs_jr_push_index(r, (size_t)s);
+        st = cs_lf_read_numbers(r, json_array_get(d1, (size_t)s), es, 3, f->state_d1 + 3 * o);
+        cs_jr_pop(r, m3);
+        o += es;
+    }
+    cs_jr_pop(r, m2);
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Definition */
+
+static cs_status cs_lf_build_def(cs_jr *r, cs_linkage_file *f)
+{
+    int64_t ns = 0;
+    for (int64_t i = 0; i < f->nrods; ++i) ns += f->rods[i].nseg;
+    f->segdefs = calloc((size_t)ns, sizeof *f->segdefs);
+    f->stress = calloc((size_t)ns, sizeof *f->stress);
+    f->seg_rod = calloc((size_t)ns, sizeof *f->seg_rod);
+    if (!f->segdefs || !f->stress || !f->seg_rod) return cs_scn_nomem(r);
+    int64_t s = 0;
+    for (int64_t i = 0; i < f->nrods; ++i) {
+        const cs_lf_rod *rod = &f->rods[i];
+        int64_t m = rod->material >= 0 ? rod->material : f->default_material;
+        int64_t c = rod->section >= 0 ? rod->section : f->default_section;
+        for (int64_t k = 0; k < rod->nseg; ++k, ++s) {
+            cs_linkage_segment_def *d = &f->segdefs[s];
+            *d = cs_linkage_segment_def_default();
+            int64_t a = k - (rod->has_start ? 1 : 0);
+            d->joint_start = a >= 0 ? rod->joints[a] : -1;
+            d->joint_end = a + 1 < rod->njoints ? rod->joints[a + 1] : -1;
+            if (d->joint_start < 0) memcpy(d->free_start, rod->start, sizeof d->free_start);
+            if (d->joint_end < 0) memcpy(d->free_end, rod->end, sizeof d->free_end);
+            d->npoints = rod->seg_points[k] ? rod->seg_npoints[k] : 0;
+            d->points = rod->seg_points[k];
+            d->props = cs_scn_edge_props(&f->materials[m], f->sections[c].section);
+            d->rod = i;
+            f->stress[s] = (cs_stress_material){f->sections[c].section, f->materials[m].E, f->materials[m].G};
+            f->seg_rod[s] = i;
+        }
+    }
+    f->nsegments = ns;
+    bool any_normal = false;
+    for (int64_t j = 0; j < f->njoints; ++j) any_normal |= f->has_normal[j];
+    if (f->pin_joint < 0) { /* the joint nearest the centroid */
+        double c[3] = {0, 0, 0}, best = INFINITY;
+        for (int64_t j = 0; j < f->njoints; ++j)
+            for (int k = 0; k < 3; ++k) c[k] += f->positions[3 * j + k] / (double)f->njoints;
+        for (int64_t j = 0; j < f->njoints; ++j) {
+            double d = cs_lf_dist(c, f->positions + 3 * j);
+            if (d < best) best = d, f->pin_joint = j;
+        }
+    }
+    cs_linkage_def *def = &f->def;
+    *def = cs_linkage_def_default();
+    def->njoints = f->njoints;
+    def->joint_positions = f->positions;
+    def->joint_normals = any_normal ? f->normals : NULL;
+    def->nsegments = ns;
+    def->segments = f->segdefs;
+    def->edges_per_segment = f->edges_per_segment;
+    def->pin_joint = f->pin_joint;
+    def->average_angle = true;
+    def->nactuated = f->nactuated;
+    def->actuated = f->actuated;
+    return CS_OK;
+}
+
+/* Build once to catch what only cs_linkage_create checks, and to size a saved state. */
+static cs_status cs_lf_try_build(cs_jr *r, cs_linkage_file *f)
+{
+    cs_error e;
+    cs_error_clear(&e);
+    cs_linkage *lk = cs_linkage_create(&f->def, &e);
+    if (!lk) {
+        size_t mark = cs_jr_push_key(r, "rods");
+        cs_status st = cs_jr_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
+        cs_jr_pop(r, mark);
+        return st;
+    }
+    cs_status st = f->has_state ? cs_lf_take_state(r, f, lk) : CS_OK;
+    cs_linkage_destroy(&lk);
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Top level */
+
+static cs_status cs_lf_read(cs_jr *r, const json_t *root, cs_linkage_file *f)
+{
+    static const char *const keys[] = {"format",    "name",     "description", "materials",  "sections",
+                                       "material",  "section",  "edges_per_segment", "joints", "rods",
+                                       "actuation", "pin_joint", "deployment", "state",      NULL};
+    const char *format = NULL, *name = NULL, *desc = NULL;
+    cs_status st = cs_jr_check_object(r, root, NULL);
+    if (st == CS_OK) st = cs_jr_string(r, root, "format", true, &format);
+    if (st == CS_OK && strcmp(format, CS_LINKAGE_FORMAT) != 0)
+        st = cs_jr_fail_key(r, "format", CS_ERR_PARSE, "unsupported format '%s' (expected '%s')", format,
+                            CS_LINKAGE_FORMAT);
+    if (st == CS_OK) st = cs_jr_check_object(r, root, keys);
+    if (st == CS_OK) st = cs_jr_string(r, root, "name", false, &name);
+    if (st == CS_OK) st = cs_jr_string(r, root, "description", false, &desc);
+    if (st == CS_OK && name && !(f->name = cs_scn_strdup(name))) st = cs_scn_nomem(r);
+    if (st == CS_OK && desc && !(f->description = cs_scn_strdup(desc))) st = cs_scn_nomem(r);
+    if (st == CS_OK) st = cs_lf_read_library(r, root, f);
+    if (st == CS_OK) st = cs_lf_read_ref(r, root, "material", true, f, false, &f->default_material);
+    if (st == CS_OK) st = cs_lf_read_ref(r, root, "section", true, f, true, &f->default_section);
+    if (st == CS_OK) st = cs_jr_integer(r, root, "edges_per_segment", false, 5, 10000, &f->edges_per_segment);
+    if (st == CS_OK) st = cs_lf_read_joints(r, root, f);
+    if (st == CS_OK) st = cs_lf_read_rods(r, root, f);
+    if (st == CS_OK) st = cs_lf_check_topology(r, f);
+    if (st == CS_OK) st = cs_lf_read_actuation(r, root, f);
+    if (st == CS_OK && json_object_get(root, "pin_joint")) {
+        size_t mark = cs_jr_push_key(r, "pin_joint");
+        st = cs_lf_read_joint_index(r, json_object_get(root, "pin_joint"), f, &f->pin_joint);
+        cs_jr_pop(r, mark);
+    }
+    if (st == CS_OK) st = cs_lf_read_deployment(r, root, f);
+    if (st == CS_OK) st = cs_lf_read_state(r, root, f);
+    if (st == CS_OK) st = cs_lf_build_def(r, f);
+    if (st == CS_OK) st = cs_lf_try_build(r, f);
+    f->state_json = NULL;
+    return st;
+}
+
+cs_linkage_file *cs_linkage_file_parse(const char *text, const char *source, cs_error *err)
+{
+    cs_jr r;
+    cs_jr_init(&r, source ? source : "<linkage>", err);
+    if (!text) {
+        cs_jr_fail(&r, CS_ERR_INVALID, "no linkage text");
+        return NULL;
+    }
+    json_t *root = cs_jr_parse(&r, text);
+    if (!root) return NULL;
+    cs_linkage_file *f = cs_lf_new();
+    cs_status st = f ? cs_lf_read(&r, root, f) : cs_scn_nomem(&r);
+    json_decref(root);
+    if (st != CS_OK) cs_linkage_file_destroy(&f);
+    return f;
+}
+
+cs_linkage_file *cs_linkage_file_load(const char *path, cs_error *err)
+{
+    if (!path) {
+        cs_error_set(err, CS_ERR_INVALID, "no linkage path");
+        return NULL;
+    }
+    char *text = cs_read_file(path, NULL, err);
+    if (!text) return NULL;
+    cs_linkage_file *f = cs_linkage_file_parse(text, path, err);
+    free(text);
+    return f;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* OBJ line graph + ElasticRods cross-section */
+
+static cs_status cs_lf_rods_from_obj(cs_jr *r, const cs_linkage_obj *obj, cs_linkage_file *f)
+{
+    const cs_linkage_def *d = &obj->def;
+    f->njoints = d->njoints;
+    f->positions = malloc(sizeof(double) * 3 * (size_t)d->njoints);
+    f->normals = calloc(3 * (size_t)d->njoints, sizeof(double));
+    f->has_normal = calloc((size_t)d->njoints, sizeof(bool));
+    f->rods = calloc((size_t)(obj->nrods > 0 ? obj->nrods : 1), sizeof *f->rods);
+    if (!f->positions || !f->normals || !f->has_normal || !f->rods) return cs_scn_nomem(r);
+    memcpy(f->positions, d->joint_positions, sizeof(double) * 3 * (size_t)d->njoints);
+    for (int64_t j = 0; j < d->njoints; ++j) f->normals[3 * j + 2] = 1;
+    for (int64_t s0 = 0; s0 < d->nsegments;) {
+        int64_t s1 = s0;
+        while (s1 < d->nsegments && d->segments[s1].rod == d->segments[s0].rod) ++s1;
+        cs_lf_rod *rod = &f->rods[f->nrods++];
+        rod->material = rod->section = -1;
+        rod->nseg = s1 - s0;
+        rod->has_start = d->segments[s0].joint_start < 0;
+        rod->has_end = d->segments[s1 - 1].joint_end < 0;
+        if (rod->has_start) memcpy(rod->start, d->segments[s0].free_start, sizeof rod->start);
+        if (rod->has_end) memcpy(rod->end, d->segments[s1 - 1].free_end, sizeof rod->end);
+        rod->joints = malloc(sizeof(int64_t) * (size_t)(rod->nseg + 1));
+        rod->seg_points = calloc((size_t)rod->nseg, sizeof(double *));
+        rod->seg_npoints = calloc((size_t)rod->nseg, sizeof(int64_t));
+        if (!rod->joints || !rod->seg_points || !rod->seg_npoints) return cs_scn_nomem(r);
+        for (int64_t s = s0; s < s1; ++s) {
+            const cs_linkage_segment_def *sd = &d->segments[s];
+            if (sd->joint_start >= 0 && (rod->njoints == 0 || rod->joints[rod->njoints - 1] != sd->joint_start))
+                rod->joints[rod->njoints++] = sd->joint_start;
+            if (sd->joint_end >= 0) rod->joints[rod->njoints++] = sd->joint_end;
+            if (sd->npoints > 0) {
+                double *p = malloc(sizeof(double) * 3 * (size_t)sd->npoints);
+                if (!p) return cs_scn_nomem(r);
+                memcpy(p, sd->points, sizeof(double) * 3 * (size_t)sd->npoints);
+                rod->seg_points[s - s0] = p, rod->seg_npoints[s - s0] = sd->npoints;
+            }
+        }
+        if (rod->njoints - 1 + rod->has_start + rod->has_end != rod->nseg)
+            return cs_jr_fail(r, CS_ERR_INVALID, "rod %" PRId64 ": segments are not chained", f->nrods - 1);
+        s0 = s1;
+    }
+    f->edges_per_segment = d->edges_per_segment;
+    return CS_OK;
+}
+
+cs_linkage_file *cs_linkage_file_from_obj(const char *obj_path, const char *section_json_path, cs_error *err)
+{
+    if (!obj_path || !section_json_path) {
+        cs_error_set(err, CS_ERR_INVALID, "linkage OBJ import needs an OBJ file and a cross-section JSON file");
+        return NULL;
+    }
+    cs_section_json sj;
+    if (cs_section_json_load(section_json_path, &sj, err) != CS_OK) return NULL;
+    cs_linkage_obj_def od = cs_linkage_obj_def_default();
+    const double E = sj.young * 1e6; /* MPa */
+    cs_section *probe = cs_section_create(&sj.section, err);
+    if (!probe) return NULL;
+    od.props = (cs_rod_edge_props){0};
+    {
+        const cs_section_props *sp = cs_section_properties(probe);
+        od.props.EA = E * sp->area;
+        od.props.B[0] = E * sp->I_uu, od.props.B[1] = E * sp->I_uv, od.props.B[2] = E * sp->I_vv;
+        od.props.GJ = E / (2 * (1 + sj.poisson)) * sp->J;
+    }
+    cs_section_destroy(&probe);
+    cs_linkage_obj obj;
+    if (cs_linkage_def_from_obj(obj_path, &od, &obj, err) != CS_OK) return NULL;
+    /* The material and section as a cshell.linkage/1 library, read by the shared readers. */
+    json_t *root = json_pack("{s:{s:{s:f,s:f}},s:{s:{s:s,s:f,s:f}}}", "materials", "elasticrods", "E", E, "nu",
+                             sj.poisson, "sections", "elasticrods", "type", "rectangle", "width", sj.section.width,
+                             "height", sj.section.height);
+    cs_linkage_file *f = cs_lf_new();
+    cs_jr r;
+    cs_jr_init(&r, section_json_path, err);
+    cs_status st = root && f ? CS_OK : cs_scn_nomem(&r);
+    if (st == CS_OK) st = cs_lf_read_library(&r, root, f);
+    if (st == CS_OK) {
+        cs_jr_init(&r, obj_path, err);
+        st = cs_lf_rods_from_obj(&r, &obj, f);
+    }
+    if (st == CS_OK) st = cs_lf_check_topology(&r, f);
+    if (st == CS_OK) st = cs_lf_build_def(&r, f);
+    if (st == CS_OK) st = cs_lf_try_build(&r, f);
+    if (root) json_decref(root);
+    cs_linkage_obj_destroy(&obj);
+    if (st != CS_OK) cs_linkage_file_destroy(&f);
+    return f;
+}

@@ -1,0 +1,55 @@
+/* Internal layout of a loaded linkage file, shared by reading (linkage_format.c) and by
+ * building, state restore and writing (linkage_output.c). */
+#ifndef CS_IO_LINKAGE_FORMAT_INTERNAL_H
+#define CS_IO_LINKAGE_FORMAT_INTERNAL_H
+
+#include <jansson.h>
+
+#include "cshell/linkage_format.h"
+#include "io/scenario_internal.h"
+
+/* One rod as read: a joint sequence, optional free end points, optional rest polylines. */
+typedef struct cs_lf_rod {
+    int64_t njoints;
+    int64_t *joints;
+    bool has_start, has_end;
+    double start[3], end[3];
+    int64_t nseg;          /* njoints - 1 + has_start + has_end */
+    double **seg_points;   /* nseg: rest polyline (3 seg_npoints[k]) or NULL = straight */
+    int64_t *seg_npoints;
+    int64_t material, section; /* overrides, -1 = the file's default */
+} cs_lf_rod;
+
+struct cs_linkage_file {
+    char *name, *description;
+    json_t *materials_json, *sections_json; /* as read, written back verbatim */
+    int64_t nmaterials, nsections;
+    cs_scn_material *materials;
+    cs_scn_section *sections;
+    int64_t default_material, default_section;
+    int64_t edges_per_segment;
+    int64_t njoints;
+    double *positions, *normals; /* 3 njoints; normals +z where not given */
+    bool *has_normal;
+    int64_t nrods;
+    cs_lf_rod *rods;
+    int64_t nactuated; /* 0 = all */
+    int64_t *actuated;
+    int64_t pin_joint;
+    cs_linkage_deployment deployment;
+    /* built */
+    int64_t nsegments;
+    cs_linkage_segment_def *segdefs;
+    cs_stress_material *stress;
+    int64_t *seg_rod;
+    cs_linkage_def def;
+    /* saved state */
+    const json_t *state_json; /* only while reading */
+    bool has_state;
+    double state_energy;
+    double *state_q;      /* nvars */
+    double *state_frames; /* 6 njoints: bisector tangent, normal */
+    double *state_d1;     /* 3 per edge, segment after segment */
+};
+
+#endif
