@@ -36,7 +36,7 @@ static int64_t central_joint(const cs_linkage_def *d)
 }
 
 /* Deploy a linkage definition to the target average angle; fills one benchmark result. */
-static bench_result deploy(cs_linkage_def def, double target, double bump, int64_t *njoints)
+static bench_result deploy(cs_linkage_def def, double target, double bump, bool relative, int64_t *njoints)
 {
     bench_result r;
     memset(&r, 0, sizeof r);
@@ -56,10 +56,12 @@ static bench_result deploy(cs_linkage_def def, double target, double bump, int64
     cs_deploy_def dd = cs_deploy_def_default();
     dd.target_angle = target;
     dd.perturbation = bump;
+    dd.perturbation_relative = relative;
     cs_deploy_step steps[40];
     dd.newton.verbose = getenv("CS_BENCH_VERBOSE") != NULL;
     if (getenv("CS_GTOL")) dd.newton.gtol_rel = atof(getenv("CS_GTOL"));
     if (getenv("CS_BUMP")) dd.perturbation = atof(getenv("CS_BUMP"));
+    if (getenv("CS_BUMP_REL")) dd.perturbation_relative = atoi(getenv("CS_BUMP_REL")) != 0;
     r.status = cs_linkage_deploy(lk, q, &dd, steps, &err);
     if (r.status != CS_OK) fprintf(stderr, "bench: deployment: %s\n", err.message);
     if (getenv("CS_BENCH_VERBOSE"))
@@ -112,7 +114,7 @@ static bench_result graded_grid(int64_t n, int64_t *njoints)
     cs_linkage_def def = cs_linkage_def_default();
     def.njoints = n * n, def.joint_positions = pos, def.nsegments = nseg, def.segments = segs;
     /* The joints open from 90° to 110° on average. */
-    bench_result r = deploy(def, 110.0 * M_PI_BENCH / 180.0, 1e-3 * 0.1 * (double)n, njoints);
+    bench_result r = deploy(def, 110.0 * M_PI_BENCH / 180.0, 1e-3 * 0.1 * (double)n, false, njoints);
     free(pos), free(off), free(segs);
     cs_section_destroy(&sec);
     return r;
@@ -140,7 +142,7 @@ static bench_result real_linkage(const char *obj, const char *section_json, doub
         fprintf(stderr, "bench: %s\n", err.message);
         r.status = err.status;
     } else {
-        r = deploy(imp.def, 1.6232, 1e-3, njoints);
+        r = deploy(imp.def, 1.6232, 1e-3, true, njoints); /* 1e-3 of the linkage's size */
     }
     cs_linkage_obj_destroy(&imp);
     cs_section_destroy(&sec);
@@ -150,7 +152,7 @@ static bench_result real_linkage(const char *obj, const char *section_json, doub
 void bench_linkages(int reps, bool quick)
 {
     const int64_t sizes[] = {10, 20, 40};
-    int nsizes = quick ? 1 : 3;
+    int nsizes = getenv("CS_BENCH_ONLY") ? 0 : quick ? 1 : 3;
     for (int k = 0; k < nsizes; ++k) {
         bench_result runs[16];
         int64_t nj = 0;
@@ -166,7 +168,10 @@ void bench_linkages(int reps, bool quick)
         {"deploy: AsymmOverhang", "tests/data/elasticrods/AsymmOverhanging2BumpsArchitecturalScale.obj",
          "tests/data/elasticrods/cross_sections/Rectangle_12x8.json", 1.0},
     };
+    /* CS_BENCH_ONLY=word: run only the real linkages whose name contains word */
+    const char *only = getenv("CS_BENCH_ONLY");
     for (size_t k = 0; k < sizeof real / sizeof real[0] && !(quick && k > 0); ++k) {
+        if (only && !strstr(real[k].name, only)) continue;
         bench_result runs[16];
         int64_t nj = 0;
         for (int r = 0; r < reps; ++r) runs[r] = real_linkage(real[k].obj, real[k].section, real[k].scale, &nj);

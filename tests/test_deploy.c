@@ -287,6 +287,41 @@ static void deploy_torque_matches_energy_derivative(void **state)
     cs_linkage_destroy(&lk);
 }
 
+/* A relative perturbation (units of the joints' xy bounding-box diagonal) is the absolute one
+ * scaled by that diagonal: same branch, same iterates. */
+static void deploy_relative_perturbation(void **state)
+{
+    (void)state;
+    net g = polar_net();
+    double r[2] = {0, 0};
+    int it[2] = {0, 0};
+    for (int rel = 0; rel < 2; ++rel) {
+        cs_linkage *lk = net_linkage(&g);
+        double *q = state_copy(lk);
+        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+        for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j)
+            for (int c = 0; c < 2; ++c) {
+                double v = q[cs_linkage_joint_var(lk, j) + CS_LINKAGE_P + c];
+                lo[c] = fmin(lo[c], v), hi[c] = fmax(hi[c], v);
+            }
+        double diag = hypot(hi[0] - lo[0], hi[1] - lo[1]);
+        assert_true(diag > 0);
+        enum { K = 4 };
+        cs_deploy_step st[K];
+        cs_deploy_def def = cs_deploy_def_default();
+        def.steps = K, def.delta_angle = -0.3;
+        def.perturbation = rel ? 1e-3 / diag : 1e-3, def.perturbation_relative = rel;
+        cs_error err;
+        assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_OK);
+        r[rel] = st[K - 1].energy, it[rel] = total_iterations(st, K);
+        assert_true(st[K - 1].max_abs_z > 0);
+        free(q);
+        cs_linkage_destroy(&lk);
+    }
+    printf("    absolute: E %.12e (%d iterations), relative: E %.12e (%d iterations)\n", r[0], it[0], r[1], it[1]);
+    CS_CHECK_REL("relative vs absolute bump energy", fabs(r[1] - r[0]) / fabs(r[0]), 1e-9);
+}
+
 /* ---------------------------------------------------------------------------------- */
 /* (d) the predictor saves Newton iterations */
 
@@ -431,6 +466,7 @@ int test_deploy_run(void)
         cmocka_unit_test(deploy_rhombic_grid_zero_energy),
         cmocka_unit_test(deploy_polar_net_buckles_mirror),
         cmocka_unit_test(deploy_torque_matches_energy_derivative),
+        cmocka_unit_test(deploy_relative_perturbation),
         cmocka_unit_test(deploy_predictor_saves_iterations),
         cmocka_unit_test(deploy_invalid_input),
         cmocka_unit_test(deploy_von_mises_rest_and_pantograph),

@@ -66,6 +66,9 @@ typedef struct cs_deploy_def {
                                   the xy bounding box of the joints (zero on its border); > 0 pushes the
                                   interior up (+z), < 0 down, 0 = none (default). Also used once per step to
                                   escape a saddle (header note). */
+    bool perturbation_relative; /* when true, perturbation is in units of the diagonal of the joints' xy
+                                   bounding box instead of metres (the same relative bump for a 10 cm
+                                   model and a 30 m pavilion); default false */
     const cs_stress_material *materials; /* optional nsegments entries: record the max von Mises per step;
                                             default NULL (max_von_mises = NAN) */
     cs_deploy_progress progress; /* optional per-step callback; default NULL */

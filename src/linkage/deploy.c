@@ -69,6 +69,19 @@ static void build_bump(const cs_linkage *lk, const double *q, const bool *fixed,
 #undef CS_BUMP_AT
 }
 
+/* Diagonal of the joints' xy bounding box (the linkage's size for a relative bump). */
+static double joint_box_diagonal(const cs_linkage *lk, const double *q)
+{
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j)
+        for (int c = 0; c < 2; ++c) {
+            double v = q[cs_linkage_joint_var(lk, j) + CS_LINKAGE_P + c];
+            lo[c] = fmin(lo[c], v), hi[c] = fmax(hi[c], v);
+        }
+    double dx = hi[0] - lo[0], dy = hi[1] - lo[1];
+    return isfinite(dx) && isfinite(dy) ? sqrt(dx * dx + dy * dy) : 0.0;
+}
+
 /* The ᾱ column of the full (upper-triangle) Hessian: col[i] = H[i, ib]. */
 static void mixed_column(const cs_sparse *h, int64_t ib, double *col)
 {
@@ -153,7 +166,7 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
     double *prev = work, *col = work + n, *bump = work + 2 * n, *y = work + 3 * n, *hint = work + 4 * n;
     cs_model model = cs_linkage_model(lk);
     build_bump(lk, q, fixed, bump);
-    const double amp = def->perturbation;
+    const double amp = def->perturbation * (def->perturbation_relative ? joint_box_diagonal(lk, q) : 1.0);
     /* Saddles are left along the bump's side (up or down); without a bump the solver stays on
      * the symmetric branch and reports its instability instead of picking a side at random. */
     for (int64_t i = 0; i < n; ++i) hint[i] = amp * bump[i];

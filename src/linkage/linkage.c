@@ -76,6 +76,7 @@ static void segment_free(cs_lk_segment *s)
     free(s->map), free(s->ctrl), free(s->x), free(s->g), free(s->xa);
     cs_sparse_destroy(&s->hl);
     free(s->pos), free(s->zidx), free(s->zloc), free(s->pair), free(s->dense);
+    free(s->rpos), free(s->scnt), free(s->spos), free(s->scoef);
 }
 
 void cs_linkage_destroy(cs_linkage **lk)

@@ -28,6 +28,10 @@ typedef struct cs_lk_segment {
     int64_t npairs;        /* structurally non-zero pairs (a <= b) of the dense block */
     int32_t *pair;         /* 2 npairs */
     double *dense;         /* nz * nz scratch */
+    int64_t *rpos;         /* cs_rod_hessian_npos: positions of the rod's stencil blocks in hl */
+    int8_t *scnt;          /* npairs: entries of the global pattern each dense pair scatters to */
+    int64_t *spos;         /* Σ scnt: their positions in the global pattern ... */
+    double *scoef;         /* ... and coefficients (expansion products, 2 on a diagonal) */
 } cs_lk_segment;
 
 struct cs_linkage {

@@ -219,7 +219,9 @@ static cs_status segment_tables(cs_lk_segment *sg, cs_error *err)
     const cs_sparse *hl = sg->hl;
     sg->zloc = malloc(sizeof(int64_t) * (size_t)sg->nx);
     sg->pos = malloc(sizeof(int64_t) * (size_t)(hl->nnz > 0 ? hl->nnz : 1));
-    if (!sg->zloc || !sg->pos) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    sg->rpos = malloc(sizeof(int64_t) * (size_t)(cs_rod_hessian_npos(sg->rod) + 1));
+    if (!sg->zloc || !sg->pos || !sg->rpos) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    cs_rod_hessian_positions(sg->rod, NULL, hl, sg->rpos);
     for (int64_t a = 0; a < sg->nx; ++a) sg->zloc[a] = -1;
     sg->nz = 0;
     for (int k = 0; k < 2; ++k) {
@@ -274,6 +276,39 @@ static cs_status segment_tables(cs_lk_segment *sg, cs_error *err)
     return CS_OK;
 }
 
+/* Positions and coefficients of the dense block's scatter through the average-angle expansion
+ * (the entries, in the order, of scatter_dense's former cs_sparse_add calls). */
+static cs_status scatter_tables(const cs_linkage *lk, cs_lk_segment *sg, cs_error *err)
+{
+    size_t cap = (size_t)(sg->npairs > 0 ? sg->npairs : 1);
+    sg->scnt = malloc(cap * sizeof *sg->scnt);
+    sg->spos = malloc(9 * cap * sizeof *sg->spos);
+    sg->scoef = malloc(9 * cap * sizeof *sg->scoef);
+    if (!sg->scnt || !sg->spos || !sg->scoef) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    int64_t m = 0;
+    for (int64_t k = 0; k < sg->npairs; ++k) {
+        int64_t a = sg->pair[2 * k], b = sg->pair[2 * k + 1], ia[3], ib[3], m0 = m;
+        double ca[3], cb[3];
+        int na = cs_lk_expand(lk, sg->zidx[a], ia, ca);
+#define CS_PUSH(i, j, c) (sg->spos[m] = cs_sparse_find(lk->pattern, (i), (j)), sg->scoef[m] = (c), ++m)
+        if (a != b) {
+            int nb = cs_lk_expand(lk, sg->zidx[b], ib, cb);
+            for (int r = 0; r < na; ++r)
+                for (int c = 0; c < nb; ++c) CS_PUSH(ia[r], ib[c], (ia[r] == ib[c] ? 2 : 1) * ca[r] * cb[c]);
+        } else {
+            for (int r = 0; r < na; ++r) {
+                CS_PUSH(ia[r], ia[r], ca[r] * ca[r]);
+                for (int c = r + 1; c < na; ++c) CS_PUSH(ia[r], ia[c], (ia[r] == ia[c] ? 2 : 1) * ca[r] * ca[c]);
+            }
+        }
+#undef CS_PUSH
+        sg->scnt[k] = (int8_t)(m - m0);
+    }
+    for (int64_t k = 0; k < m; ++k)
+        if (sg->spos[k] < 0) return cs_error_set(err, CS_ERR_INVALID, "linkage: scatter entry outside the pattern");
+    return CS_OK;
+}
+
 cs_status cs_lk_build_pattern(cs_linkage *lk, cs_error *err)
 {
     pair_list pl = {0, 0, NULL, NULL};
@@ -316,6 +351,7 @@ cs_status cs_lk_build_pattern(cs_linkage *lk, cs_error *err)
                                  ? cs_sparse_find(lk->pattern, sg->map[i], sg->map[jc])
                                  : -1;
             }
+        if ((st = scatter_tables(lk, sg, err)) != CS_OK) return st;
     }
     return CS_OK;
 }
@@ -332,30 +368,18 @@ cs_sparse *cs_linkage_hessian_pattern(const cs_linkage *lk, cs_error *err)
 /* ---------------------------------------------------------------------------------- */
 /* Hessian values */
 
-/* Add v to the full-matrix entries (i, j) and (j, i) (stored once; twice on the diagonal). */
-static void add_sym(cs_sparse *h, int64_t i, int64_t j, double v) { cs_sparse_add(h, i, j, i == j ? 2 * v : v); }
 
-/* Scatter the dense block of a segment through the average-angle expansion: H += Aᵀ D A. */
-static void scatter_dense(const cs_linkage *lk, const cs_lk_segment *sg, cs_sparse *h)
+/* Scatter the dense block of a segment through the average-angle expansion: H += Aᵀ D A
+ * (positions and coefficients from scatter_tables). */
+static void scatter_dense(const cs_lk_segment *sg, cs_sparse *h)
 {
-    int64_t nz = sg->nz;
+    int64_t nz = sg->nz, m = 0;
     for (int64_t k = 0; k < sg->npairs; ++k) {
-        int64_t a = sg->pair[2 * k], b = sg->pair[2 * k + 1];
+        int64_t a = sg->pair[2 * k], b = sg->pair[2 * k + 1], cnt = sg->scnt[k];
         double val = sg->dense[a * nz + b];
-        if (val == 0) continue;
-        int64_t ia[3], ib[3];
-        double ca[3], cb[3];
-        int na = cs_lk_expand(lk, sg->zidx[a], ia, ca);
-        if (a != b) {
-            int nb = cs_lk_expand(lk, sg->zidx[b], ib, cb);
-            for (int r = 0; r < na; ++r)
-                for (int c = 0; c < nb; ++c) add_sym(h, ia[r], ib[c], ca[r] * cb[c] * val);
-        } else {
-            for (int r = 0; r < na; ++r) {
-                cs_sparse_add(h, ia[r], ia[r], ca[r] * ca[r] * val);
-                for (int c = r + 1; c < na; ++c) add_sym(h, ia[r], ia[c], ca[r] * ca[c] * val);
-            }
-        }
+        if (val != 0)
+            for (int64_t e = 0; e < cnt; ++e) h->values[sg->spos[m + e]] += sg->scoef[m + e] * val;
+        m += cnt;
     }
 }
 
@@ -374,9 +398,8 @@ cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_e
             return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate joint edge", (long long)s);
         cs_sparse *hl = sg->hl;
         cs_sparse_zero(hl);
-        cs_rod_hessian_add(sg->rod, sg->x, NULL, hl);
         memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
-        cs_rod_gradient_add(sg->rod, sg->x, sg->g);
+        cs_rod_hessian_gradient_add_at(sg->rod, sg->x, sg->rpos, hl->values, sg->g);
         int64_t nz = sg->nz;
         double *D = sg->dense;
         memset(D, 0, sizeof(double) * (size_t)(nz * nz));
@@ -415,7 +438,7 @@ cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_e
                     }
                 }
             }
-        scatter_dense(lk, sg, h);
+        scatter_dense(sg, h);
     }
     if (!cs_all_finite(h->values, (size_t)h->nnz))
         return cs_error_set(err, CS_ERR_NUMERIC, "linkage Hessian is not finite");

@@ -794,6 +794,71 @@ void cs_rod_hessian_add(const cs_rod *rod, const double *x, const int64_t *map, 
     }
 }
 
+int64_t cs_rod_hessian_npos(const cs_rod *rod) { return 36 * rod->ne + 121 * rod->ni; }
+
+/* Positions of cs_rod_hessian_add's block entries in h (same rule as cs_sparse_add_block:
+ * entry (r, c) goes to the stored upper triangle when idx[c] >= idx[r], else -1). */
+void cs_rod_hessian_positions(const cs_rod *rod, const int64_t *map, const cs_sparse *h, int64_t *pos)
+{
+    int64_t n = 0, idx[11];
+    for (int64_t j = 0; j < rod->ne; ++j) {
+        for (int a = 0; a < 6; ++a) idx[a] = 3 * j + a;
+        map_indices(map, 6, idx);
+        for (int r = 0; r < 6; ++r)
+            for (int c = 0; c < 6; ++c)
+                pos[n++] = (idx[r] >= 0 && idx[c] >= idx[r]) ? cs_sparse_find(h, idx[r], idx[c]) : -1;
+    }
+    for (int64_t i = 1; i <= rod->ni; ++i) {
+        vertex_indices(rod, i, idx);
+        map_indices(map, 11, idx);
+        for (int r = 0; r < 11; ++r)
+            for (int c = 0; c < 11; ++c)
+                pos[n++] = (idx[r] >= 0 && idx[c] >= idx[r]) ? cs_sparse_find(h, idx[r], idx[c]) : -1;
+    }
+}
+
+/* cs_rod_hessian_add through precomputed positions (cs_rod_hessian_positions) into the value
+ * array hv, and (g != NULL) cs_rod_gradient_add in the same pass: same terms, same order of
+ * summation, hence the same bits as the two separate calls, with one stencil walk. */
+void cs_rod_hessian_gradient_add_at(const cs_rod *rod, const double *x, const int64_t *pos, double *hv, double *g)
+{
+    int64_t n = 0;
+    for (int64_t j = 0; j < rod->ne; ++j, n += 36) {
+        double ge[3];
+        mat3 He;
+        stretch_local(rod, x, j, ge, He);
+        for (int a = 0; a < 6; ++a)
+            for (int b = 0; b < 6; ++b) {
+                int64_t p = pos[n + 6 * a + b];
+                if (p >= 0) hv[p] += ((a < 3) == (b < 3) ? 1 : -1) * He[a % 3][b % 3];
+            }
+        if (g)
+            for (int c = 0; c < 3; ++c) {
+                g[3 * j + c] -= ge[c];
+                g[3 * (j + 1) + c] += ge[c];
+            }
+    }
+    stencil_walk w;
+    walk_start(rod, x, &w);
+    for (int64_t i = 1; i <= rod->ni; ++i, n += 121) {
+        cs_stencil s;
+        if (!walk_next(rod, x, i, &w, &s)) continue;
+        double gl[8], Hl[8][8], H11[11][11];
+        vertex_local(rod, &s, i, gl, Hl);
+        expand_hessian(Hl, H11);
+        const double *hb = &H11[0][0];
+        for (int k = 0; k < 121; ++k)
+            if (pos[n + k] >= 0) hv[pos[n + k]] += hb[k];
+        if (g) {
+            double g11[11];
+            int64_t idx[11];
+            expand_gradient(gl, g11);
+            vertex_indices(rod, i, idx);
+            for (int k = 0; k < 11; ++k) g[idx[k]] += g11[k];
+        }
+    }
+}
+
 /* ---------------------------------------------------------------------------------- */
 /* Mixed derivatives ∂²E/∂x∂p */
 

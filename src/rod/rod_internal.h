@@ -38,4 +38,13 @@ bool cs_rod_stencil(const cs_rod *r, const double *x, int64_t i, cs_stencil *s);
 /* Averaged stiffness B_i, GJ_i and Voronoi rest length of interior vertex i. */
 void cs_rod_vertex_stiffness(const cs_rod *r, int64_t i, double B[3], double *GJ, double *lbar);
 
+/* Hessian assembly through precomputed positions (no search in the hot loop). */
+/* Number of block entries of cs_rod_hessian_add: 36 ne + 121 ni. */
+int64_t cs_rod_hessian_npos(const cs_rod *rod);
+/* Their positions in h's values (map as in cs_rod_hessian_add; -1 = not stored/added). */
+void cs_rod_hessian_positions(const cs_rod *rod, const int64_t *map, const cs_sparse *h, int64_t *pos);
+/* hv[pos] += the Hessian blocks at x (bitwise as cs_rod_hessian_add) and, when g is not NULL,
+ * g += the gradient (bitwise as cs_rod_gradient_add), in one stencil walk. */
+void cs_rod_hessian_gradient_add_at(const cs_rod *rod, const double *x, const int64_t *pos, double *hv, double *g);
+
 #endif
