@@ -232,10 +232,11 @@ static double hessian_fd_error(cs_linkage *lk, const double *q)
     return e;
 }
 
-static void derivatives_check(grid g, int npoints)
+static void derivatives_check(grid g, int npoints, double attraction)
 {
     bool average = g.average;
     cs_linkage *lk = grid_linkage(&g);
+    assert_int_equal(cs_linkage_set_attraction(lk, attraction, NULL, NULL), CS_OK);
     cs_test_rng rng = {average ? 17u : 5u};
     printf("    %lld variables, %lld joints, %lld segments\n", (long long)cs_linkage_nvars(lk),
            (long long)cs_linkage_njoints(lk), (long long)cs_linkage_nsegments(lk));
@@ -260,13 +261,13 @@ static void derivatives_check(grid g, int npoints)
 static void linkage_gradient_hessian_plain(void **state)
 {
     (void)state;
-    derivatives_check(curved_grid(false), 2);
+    derivatives_check(curved_grid(false), 2, 0.0);
 }
 
 static void linkage_gradient_hessian_average_angle(void **state)
 {
     (void)state;
-    derivatives_check(curved_grid(true), 2);
+    derivatives_check(curved_grid(true), 2, 0.0);
 }
 
 /* Joints where rods end (valence 2 and 3: a 2 x 3 grid without stubs), with a subset of the
@@ -277,7 +278,7 @@ static void linkage_gradient_hessian_rod_ends_subset_actuated(void **state)
     static const int64_t act[3] = {4, 1, 3};
     grid g = curved_grid(true);
     g.nb = 3, g.stub = 0, g.nact = 3, g.act = act;
-    derivatives_check(g, 1);
+    derivatives_check(g, 1, 0.0);
 }
 
 /* The torque ∂E/∂ᾱ equals the sum of the plain opening-angle gradients at the same state, and
@@ -426,6 +427,54 @@ static void linkage_curved_newton_converges(void **state)
     cs_newton_destroy(&solver);
     free(q);
     cs_linkage_destroy(&lk);
+}
+
+/* The joint attraction (rigid-motion removal without a pin) is part of the derivatives. */
+static void linkage_gradient_hessian_attraction(void **state)
+{
+    (void)state;
+    derivatives_check(curved_grid(true), 1, 1e-2);
+}
+
+/* Newton at ᾱ + 0.2 with the attraction of thesis §3.4 (weight 1e-5) instead of a pinned
+ * joint: no rigid null space (stable), and nearly the pinned elastic energy. */
+static double curved_equilibrium(bool pin, double attraction, bool *stable)
+{
+    grid g = curved_grid(true);
+    g.pin = pin;
+    g.N = 8;
+    cs_linkage *lk = grid_linkage(&g);
+    assert_int_equal(cs_linkage_set_attraction(lk, attraction, NULL, NULL), CS_OK);
+    int64_t n = cs_linkage_nvars(lk);
+    double *q = malloc(sizeof(double) * (size_t)n);
+    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
+    q[cs_linkage_average_angle_index(lk)] += 0.2;
+    cs_model m = cs_linkage_model(lk);
+    cs_newton_def nd = cs_newton_def_default();
+    cs_error err;
+    cs_newton *solver = cs_newton_create(&m, cs_linkage_fixed(lk), &nd, &err);
+    assert_non_null(solver);
+    cs_newton_report rep;
+    assert_int_equal(cs_newton_solve(solver, q, &rep, &err), CS_OK);
+    *stable = rep.stable;
+    cs_rod_energy_terms t;
+    cs_linkage_energy(lk, q, &t);
+    cs_newton_destroy(&solver);
+    free(q);
+    cs_linkage_destroy(&lk);
+    return t.stretch + t.bend + t.twist;
+}
+
+static void linkage_attraction_replaces_pin(void **state)
+{
+    (void)state;
+    bool stable_pin, stable_attr;
+    double e_pin = curved_equilibrium(true, 0.0, &stable_pin);
+    double e_attr = curved_equilibrium(false, 1e-5, &stable_attr);
+    printf("    elastic energy pinned %.9e, with attraction %.9e, stable %d/%d\n", e_pin, e_attr, stable_pin,
+           stable_attr);
+    assert_true(stable_pin && stable_attr);
+    CS_CHECK_REL("elastic energy with attraction vs pinned joint", fabs(e_attr - e_pin) / e_pin, 1e-3);
 }
 
 /* The average-angle Hessian has O(n_joints) more non-zeros than the plain one. */
@@ -578,6 +627,8 @@ int test_linkage_run(void)
         cmocka_unit_test(linkage_flat_grid_pantograph),
         cmocka_unit_test(linkage_curved_newton_converges),
         cmocka_unit_test(linkage_average_angle_sparsity),
+        cmocka_unit_test(linkage_gradient_hessian_attraction),
+        cmocka_unit_test(linkage_attraction_replaces_pin),
         cmocka_unit_test(linkage_invalid_definitions),
     };
     return cmocka_run_group_tests_name("linkage", tests, NULL, NULL);

@@ -126,7 +126,16 @@ void cs_linkage_opening_angles(const cs_linkage *lk, const double *q, double *al
 /* Average-angle mode: index of ᾱ in q, or -1 in plain mode. */
 int64_t cs_linkage_average_angle_index(const cs_linkage *lk);
 
-/* Elastic energy at q (sum of the segment rod energies, stored frames; +inf when degenerate). */
+/* Attract every joint position to a target (3 per joint; NULL = the current accepted positions)
+ * with E_attr = ½ k Σ |p_j − p̂_j|², k = weight · Y V0 / l0² (Y V0 = Σ EA l̄, l0 = the targets'
+ * bounding-box diagonal; thesis §3.4 and Appendix A.2 use weight 1e-5). An alternative to pinning
+ * a joint for removing rigid motion; included in energy, gradient, Hessian (and hence in deployment
+ * energies and torques). The attraction resists every motion of the joints away from the targets,
+ * in-plane opening included, so it suits states near the targets (e.g. a target shape); for a
+ * deployment from flat, pinning a joint is the unbiased choice. weight 0 = off. */
+cs_status cs_linkage_set_attraction(cs_linkage *lk, double weight, const double *targets, cs_error *err);
+/* Energy at q: the segment rod energies (stored frames; +inf when degenerate) plus the joint
+ * attraction when set (cs_linkage_set_attraction). */
 double cs_linkage_energy(cs_linkage *lk, const double *q, cs_rod_energy_terms *terms);
 /* Gradient ∂E/∂q at an accepted q (ω = 0, else CS_ERR_INVALID). */
 cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_error *err);

@@ -546,7 +546,7 @@ static cs_status cs_lf_build_def(cs_jr *r, cs_linkage_file *f)
     f->nsegments = ns;
     bool any_normal = false;
     for (int64_t j = 0; j < f->njoints; ++j) any_normal |= f->has_normal[j];
-    if (f->pin_joint < 0) { /* the joint nearest the centroid */
+    if (f->pin_joint < 0 && !(f->attraction > 0)) { /* the joint nearest the centroid */
         double c[3] = {0, 0, 0}, best = INFINITY;
         for (int64_t j = 0; j < f->njoints; ++j)
             for (int k = 0; k < 3; ++k) c[k] += f->positions[3 * j + k] / (double)f->njoints;
@@ -594,7 +594,7 @@ static cs_status cs_lf_read(cs_jr *r, const json_t *root, cs_linkage_file *f)
 {
     static const char *const keys[] = {"format",    "name",     "description", "materials",  "sections",
                                        "material",  "section",  "edges_per_segment", "joints", "rods",
-                                       "actuation", "pin_joint", "deployment", "state",      NULL};
+                                       "actuation", "pin_joint", "attraction", "deployment", "state", NULL};
     const char *format = NULL, *name = NULL, *desc = NULL;
     cs_status st = cs_jr_check_object(r, root, NULL);
     if (st == CS_OK) st = cs_jr_string(r, root, "format", true, &format);
@@ -619,6 +619,9 @@ static cs_status cs_lf_read(cs_jr *r, const json_t *root, cs_linkage_file *f)
         st = cs_lf_read_joint_index(r, json_object_get(root, "pin_joint"), f, &f->pin_joint);
         cs_jr_pop(r, mark);
     }
+    if (st == CS_OK) st = cs_jr_number(r, root, "attraction", false, &f->attraction);
+    if (st == CS_OK && !(f->attraction >= 0 && f->attraction <= 1))
+        st = cs_jr_fail_key(r, "attraction", CS_ERR_INVALID, "%g must be in [0, 1] (thesis: 1e-5)", f->attraction);
     if (st == CS_OK) st = cs_lf_read_deployment(r, root, f);
     if (st == CS_OK) st = cs_lf_read_state(r, root, f);
     if (st == CS_OK) st = cs_lf_build_def(r, f);

@@ -36,6 +36,7 @@ struct cs_linkage_file {
     int64_t nactuated; /* 0 = all */
     int64_t *actuated;
     int64_t pin_joint;
+    double attraction; /* joint attraction weight (cs_linkage_set_attraction); 0 = none */
     cs_linkage_deployment deployment;
     /* built */
     int64_t nsegments;

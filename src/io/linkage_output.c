@@ -154,6 +154,8 @@ cs_linkage *cs_linkage_file_create(const cs_linkage_file *f, cs_error *err)
         return NULL;
     }
     cs_linkage *lk = cs_linkage_create(&f->def, err);
+    /* attraction to the flat joints of the file, set before a saved state is restored */
+    if (lk && cs_linkage_set_attraction(lk, f->attraction, NULL, err) != CS_OK) cs_linkage_destroy(&lk);
     if (lk && f->has_state && cs_lo_restore(f, lk, err) != CS_OK) cs_linkage_destroy(&lk);
     return lk;
 }
@@ -267,7 +269,8 @@ char *cs_linkage_file_json(const cs_linkage_file *f, cs_linkage *lk, const cs_li
         for (int64_t k = 0; k < f->nactuated; ++k) json_array_append_new(a, json_integer(f->actuated[k]));
         json_object_set_new(root, "actuation", json_pack("{s:o}", "joints", a));
     }
-    json_object_set_new(root, "pin_joint", json_integer(f->pin_joint));
+    if (f->pin_joint >= 0) json_object_set_new(root, "pin_joint", json_integer(f->pin_joint));
+    if (f->attraction > 0) json_object_set_new(root, "attraction", json_real(f->attraction));
     json_t *dj = json_object();
     if (!isnan(d->angle)) json_object_set_new(dj, "angle_deg", json_real(d->angle * 180 / cs_lo_pi));
     else if (!isnan(d->delta)) json_object_set_new(dj, "delta_deg", json_real(d->delta * 180 / cs_lo_pi));

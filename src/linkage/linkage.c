@@ -86,7 +86,7 @@ void cs_linkage_destroy(cs_linkage **lk)
     if (l->segs)
         for (int64_t s = 0; s < l->ns; ++s) segment_free(&l->segs[s]);
     free(l->segs), free(l->joints), free(l->family), free(l->q), free(l->qp), free(l->gp);
-    free(l->fixed), free(l->act), free(l->act_of_joint);
+    free(l->fixed), free(l->act), free(l->act_of_joint), free(l->attract_target);
     cs_sparse_destroy(&l->pattern);
     free(l);
     *lk = NULL;

@@ -48,7 +48,13 @@ struct cs_linkage {
     int64_t nact;           /* actuated joints (0 in plain mode) */
     int64_t *act;           /* nact joint indices */
     int64_t *act_of_joint;  /* nj: position among the actuated, -1 if not actuated */
+    /* attraction of the joint positions to targets (removes rigid motion, thesis §3.4) */
+    double attract_k;       /* stiffness (N/m); 0 = off */
+    double *attract_target; /* 3 nj, or NULL when off */
 };
+
+/* Attraction energy at q; adds its gradient into g and its Hessian into h when non-NULL. */
+double cs_lk_attraction(const cs_linkage *lk, const double *q, double *g, cs_sparse *h);
 
 /* Expansion of the plain variable i into current-mode variables: i = Σ_r c[r] q[idx[r]].
  * Returns the number of terms (1 to 3). */

@@ -110,7 +110,56 @@ double cs_linkage_energy(cs_linkage *lk, const double *q, cs_rod_energy_terms *t
         sum.stretch += t.stretch, sum.bend += t.bend, sum.twist += t.twist;
     }
     if (terms) *terms = sum;
+    return e + cs_lk_attraction(lk, q, NULL, NULL);
+}
+
+/* E_attr = ½ k Σ_j |p_j − p̂_j|²: joint positions are plain variables in both modes. */
+double cs_lk_attraction(const cs_linkage *lk, const double *q, double *g, cs_sparse *h)
+{
+    if (!(lk->attract_k > 0)) return 0.0;
+    double e = 0.0;
+    for (int64_t j = 0; j < lk->nj; ++j)
+        for (int c = 0; c < 3; ++c) {
+            int64_t i = CS_JV_N * j + CS_JV_P + c;
+            double d = q[i] - lk->attract_target[3 * j + c];
+            e += 0.5 * lk->attract_k * d * d;
+            if (g) g[i] += lk->attract_k * d;
+            if (h) cs_sparse_add(h, i, i, lk->attract_k);
+        }
     return e;
+}
+
+cs_status cs_linkage_set_attraction(cs_linkage *lk, double weight, const double *targets, cs_error *err)
+{
+    if (!lk || !isfinite(weight) || weight < 0)
+        return cs_error_set(err, CS_ERR_INVALID, "linkage attraction: weight must be finite and >= 0");
+    if (targets && !cs_all_finite(targets, 3 * (size_t)lk->nj))
+        return cs_error_set(err, CS_ERR_INVALID, "linkage attraction: targets contain NaN or Inf");
+    if (weight == 0) {
+        lk->attract_k = 0;
+        return CS_OK;
+    }
+    if (!lk->attract_target && !(lk->attract_target = malloc(sizeof(double) * 3 * (size_t)lk->nj)))
+        return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    /* Scale of the thesis' non-dimensionalized objective E/(Y V0) + w T, T = |x − x̂|²/(2 l0²)
+     * (Appendix A.2): k = w Y V0 / l0², with Y V0 = Σ EA l̄ over the rod edges. */
+    double yv = 0, lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        const cs_rod *rod = lk->segs[s].rod;
+        const double *lb = cs_rod_rest_lengths(rod);
+        for (int64_t e = 0; e < cs_rod_nedges(rod); ++e) yv += cs_rod_edge(rod, e)->EA * lb[e];
+    }
+    for (int64_t j = 0; j < lk->nj; ++j)
+        for (int c = 0; c < 3; ++c) {
+            double v = targets ? targets[3 * j + c] : lk->q[CS_JV_N * j + CS_JV_P + c];
+            lk->attract_target[3 * j + c] = v;
+            lo[c] = fmin(lo[c], v), hi[c] = fmax(hi[c], v);
+        }
+    double l0sq = 0;
+    for (int c = 0; c < 3; ++c) l0sq += (hi[c] - lo[c]) * (hi[c] - lo[c]);
+    if (!(l0sq > 0)) return cs_error_set(err, CS_ERR_INVALID, "linkage attraction: joints span no length");
+    lk->attract_k = weight * yv / l0sq;
+    return CS_OK;
 }
 
 /* Derivatives are only implemented at ω = 0 (accepted states, joint.h). */
@@ -156,6 +205,7 @@ cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_err
     if (!cs_all_finite(gp, (size_t)lk->nvars))
         return cs_error_set(err, CS_ERR_NUMERIC, "linkage gradient is not finite");
     gradient_from_plain(lk, gp, g);
+    cs_lk_attraction(lk, q, g, NULL);
     return CS_OK;
 }
 
@@ -440,6 +490,7 @@ cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_e
             }
         scatter_dense(sg, h);
     }
+    cs_lk_attraction(lk, q, NULL, h);
     if (!cs_all_finite(h->values, (size_t)h->nnz))
         return cs_error_set(err, CS_ERR_NUMERIC, "linkage Hessian is not finite");
     return CS_OK;
