@@ -57,6 +57,7 @@ test-unit: $(TESTS)
 	$(TESTS)
 test-cli: $(TOOL)
 	sh tests/cli/run.sh $(TOOL)
+	sh tests/cli/deploy_real.sh $(TOOL)
 
 # Build everything and run the main job on the bundled example.
 demo: $(TOOL)
