@@ -56,9 +56,10 @@ typedef struct cs_deploy_def {
     double delta_angle;        /* used when target_angle is NAN: target = current ᾱ + delta (rad); default 0 */
     int steps;                 /* continuation steps K (>= 1); default 40 */
     bool predictor;            /* first-order predictor along ∂x* / ∂ᾱ; default true */
-    cs_newton_def newton;      /* corrector options; default cs_newton_def_default() with gtol_rel 1e-8 */
+    cs_newton_def newton;      /* corrector options; default cs_newton_def_default() with gtol_rel 1e-8, max_iter 1000 */
     double final_gtol_rel;     /* the last step is re-solved until |g_free| <= max(final_gtol_abs,
-                                  final_gtol_rel |g_free| at the start of that step's corrector); default 1e-12 */
+                                  final_gtol_rel |g_free| at the start of that step's corrector); a stall of
+                                  this tight solve (tolerance below round-off) is accepted; default 1e-12 */
     double final_gtol_abs;     /* absolute floor of the final tolerance; default 1e-13 */
     double perturbation;       /* symmetry breaking (m, signed): before the first step's corrector every
                                   free out-of-plane coordinate (z of joint positions and of free rod vertices)

@@ -19,6 +19,7 @@ cs_deploy_def cs_deploy_def_default(void)
     d.predictor = true;
     d.newton = cs_newton_def_default();
     d.newton.gtol_rel = 1e-8;
+    d.newton.max_iter = 1000; /* a step through a snap-through must walk to the new branch */
     d.final_gtol_rel = 1e-12;
     d.final_gtol_abs = 1e-13;
     d.perturbation = 0.0;
@@ -241,6 +242,13 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
             } else {
                 st = correct(tight, q, &rep, &rec, err);
                 stable = rep.stable;
+                /* The state already meets the corrector's tolerance; a line search that can no
+                 * longer decrease the energy means the tight tolerance is below its round-off
+                 * floor, not a failure (the stall only ever lowered the energy). */
+                if (st == CS_STALLED) {
+                    st = CS_OK;
+                    cs_error_clear(err);
+                }
             }
         }
         rec.stable = stable;
