@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 
 #include "cshell/deploy.h"
+#include "cshell/design_format.h"
 #include "cshell/linkage_format.h"
 #include "cshell/linkage_io.h"
 #include "commands.h"
@@ -17,11 +18,12 @@
 #define CS_PI 3.14159265358979323846
 
 static const char cs_deploy_help[] =
-    "usage: cshell deploy LINKAGE.json|LINKAGE.obj (--angle DEG | --delta DEG) -o OUTDIR [options]\n\n"
+    "usage: cshell deploy LINKAGE.json|DESIGN.json|LINKAGE.obj (--angle DEG | --delta DEG) -o OUTDIR [options]\n\n"
     "Deploy a linkage by opening its joints: continuation in the average opening angle of the\n"
     "actuated joints, one Newton solve per step (thesis 3.4). The linkage is a cshell.linkage/1\n"
     "file (a saved state, e.g. a previous deployed.json, is continued from) or an OBJ line graph\n"
-    "with --section. One progress line per step goes to stderr.\n\n"
+    "with --section, or a design (cshell.design/1: its flat linkage). One progress line per step\n"
+    "goes to stderr.\n\n"
     "options:\n"
     "  -o, --output DIR    output directory (created): deployed.json, deployment.csv,\n"
     "                      deployed.obj, deployed.ply, flat.png, deployed.png\n"
@@ -385,7 +387,7 @@ static int cs_deploy_main(const cs_deploy_args *a)
     memset(&r, 0, sizeof r);
     r.a = a;
     r.file = cs_deploy_is_obj(a->input) ? cs_linkage_file_from_obj(a->input, a->section, &err)
-                                        : cs_linkage_file_load(a->input, &err);
+                                        : cs_design_or_linkage_load(a->input, &err);
     int code = CS_EXIT_OK;
     if (!r.file) {
         cs_cli_error("%s", err.message);

@@ -59,5 +59,7 @@ int cs_cli_next(cs_cli_args *a, const cs_cli_option *opts, const char **value);
 int cs_cmd_solve(int argc, char **argv);
 /* `cshell deploy`: deploy a linkage (cli/cmd_deploy.c). */
 int cs_cmd_deploy(int argc, char **argv);
+/* `cshell layout`: laser-cutting files of a design's flat beams (cli/cmd_layout.c). */
+int cs_cmd_layout(int argc, char **argv);
 
 #endif

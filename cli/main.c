@@ -21,6 +21,8 @@ static const cs_cli_command cs_commands[] = {
      cs_cmd_solve},
     {"deploy", "deploy a linkage by opening its joints (cshell.linkage/1 or OBJ -> outputs in a directory)",
      cs_cmd_deploy},
+    {"layout", "laser-cutting files of a design's flat beams (cshell.design/1 -> SVG or DXF, CSV)",
+     cs_cmd_layout},
 };
 
 #define CS_NCOMMANDS (sizeof cs_commands / sizeof cs_commands[0])

@@ -3,7 +3,7 @@
 # As root: install the missing ones with apt-get. Otherwise: print the exact
 # command and fail, so the build stops with a clear message.
 set -eu
-PKGS="build-essential libsuitesparse-dev libopenblas0-pthread liblapack-dev libjansson-dev libcairo2-dev libcmocka-dev"
+PKGS="build-essential libsuitesparse-dev libopenblas0-pthread liblapack-dev libjansson-dev libcairo2-dev libcmocka-dev python3-ezdxf"
 missing=""
 for p in $PKGS; do
     if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

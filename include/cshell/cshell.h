@@ -10,6 +10,8 @@
 #include "cshell/linkage_format.h"
 #include "cshell/deploy.h"
 #include "cshell/design.h"
+#include "cshell/design_format.h"
+#include "cshell/design_family.h"
 #include "cshell/newton.h"
 #include "cshell/render.h"
 #include "cshell/rod.h"

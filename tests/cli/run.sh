@@ -202,5 +202,7 @@ check_error "deploy: output is a file" 4 "afile: not a directory" "$TOOL" deploy
 check_error "deploy: output parent missing" 4 "cannot create the output directory" "$TOOL" deploy examples/linkages/fan_grid.json -o "$TMP/no/such/dir"
 no_temp_files "$TMP" "the deploy output directories"
 
+. "$(dirname "$0")/layout.sh"
+
 echo "cli: $pass passed, $fail failed"
 [ "$fail" = 0 ]

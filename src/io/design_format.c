@@ -1,0 +1,486 @@
+/* Reading of "cshell.design/1" files into a design, its variables and edge properties, and
+ * their flat linkage as a linkage file (design notes in include/cshell/design_format.h).
+ * The fabrication layout of a design file: layout.c. */
+#include <inttypes.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/design_format.h"
+#include "cshell/io.h"
+#include "io/design_format_internal.h"
+#include "io/material_section.h"
+
+/* ---------------------------------------------------------------------------------- */
+/* Lifetime and accessors */
+
+void cs_design_file_destroy(cs_design_file **fp)
+{
+    if (!fp || !*fp) return;
+    cs_design_file *f = *fp;
+    for (int64_t i = 0; i < f->nmaterials; ++i) free(f->materials[i].name);
+    for (int64_t i = 0; i < f->nsections; ++i) {
+        free(f->sections[i].name);
+        cs_section_destroy(&f->sections[i].section);
+    }
+    free(f->materials), free(f->sections);
+    if (f->extra) json_decref(f->extra);
+    for (int64_t c = 0; c < f->ncurves; ++c) free(f->curve_nodes ? f->curve_nodes[c] : NULL);
+    free(f->curve_nodes), free(f->curves), free(f->nodes), free(f->q), free(f->family);
+    free(f->name), free(f->source);
+    cs_design_destroy(&f->design);
+    free(f);
+    *fp = NULL;
+}
+
+cs_design *cs_design_file_design(const cs_design_file *f) { return f->design; }
+const double *cs_design_file_q(const cs_design_file *f) { return f->q; }
+cs_rod_edge_props cs_design_file_props(const cs_design_file *f) { return f->props; }
+const char *cs_design_file_name(const cs_design_file *f) { return f->name ? f->name : ""; }
+int cs_design_file_family(const cs_design_file *f, int64_t curve)
+{
+    return curve >= 0 && curve < f->ncurves ? f->family[curve] : -1;
+}
+double cs_design_file_beam_width(const cs_design_file *f) { return f->width; }
+double cs_design_file_beam_thickness(const cs_design_file *f) { return f->thickness; }
+
+/* ---------------------------------------------------------------------------------- */
+/* Reading */
+
+static cs_status cs_df_read_ref(cs_jr *r, const json_t *root, const char *key, const cs_design_file *f,
+                                bool section, int64_t *out)
+{
+    const json_t *v = json_object_get(root, key);
+    if (!v) return cs_jr_fail_key(r, key, CS_ERR_PARSE, "required field is missing");
+    size_t mark = cs_jr_push_key(r, key);
+    cs_status st = section ? cs_scn_read_ref(r, v, f->sections, sizeof *f->sections, f->nsections, "section", out)
+                           : cs_scn_read_ref(r, v, f->materials, sizeof *f->materials, f->nmaterials, "material", out);
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* An integer array element e naming a node; *out its index. */
+static cs_status cs_df_node_index(cs_jr *r, const json_t *e, const cs_design_file *f, int64_t *out)
+{
+    if (!json_is_integer(e))
+        return cs_jr_fail(r, CS_ERR_PARSE, "expected a node index (an integer), got %s", cs_jr_type_name(e));
+    json_int_t j = json_integer_value(e);
+    if (j < 0 || j >= f->nnodes)
+        return cs_jr_fail(r, CS_ERR_INVALID, "node %" JSON_INTEGER_FORMAT " does not exist (nodes 0 to %" PRId64 ")", j,
+                          f->nnodes - 1);
+    *out = (int64_t)j;
+    return CS_OK;
+}
+
+static cs_status cs_df_read_curves(cs_jr *r, const json_t *root, cs_design_file *f)
+{
+    const json_t *arr = NULL;
+    cs_status st = cs_jr_array(r, root, "curves", true, &arr);
+    if (st != CS_OK) return st;
+    size_t n = json_array_size(arr);
+    if (n == 0) return cs_jr_fail_key(r, "curves", CS_ERR_INVALID, "must contain at least one curve");
+    f->curves = calloc(n, sizeof *f->curves);
+    f->curve_nodes = calloc(n, sizeof *f->curve_nodes);
+    if (!f->curves || !f->curve_nodes) return cs_scn_nomem(r);
+    f->ncurves = (int64_t)n;
+    size_t mark = cs_jr_push_key(r, "curves");
+    for (size_t c = 0; c < n && st == CS_OK; ++c) {
+        size_t inner = cs_jr_push_index(r, c);
+        const json_t *v = json_array_get(arr, c);
+        size_t m = json_is_array(v) ? json_array_size(v) : 0;
+        if (!json_is_array(v))
+            st = cs_jr_fail(r, CS_ERR_PARSE, "expected an array of node indices, got %s", cs_jr_type_name(v));
+        else if (m < 2)
+            st = cs_jr_fail(r, CS_ERR_INVALID, "a curve needs at least two nodes, got %zu", m);
+        else if (!(f->curve_nodes[c] = malloc(sizeof(int64_t) * m)))
+            st = cs_scn_nomem(r);
+        for (size_t k = 0; k < m && st == CS_OK; ++k) {
+            size_t e = cs_jr_push_index(r, k);
+            st = cs_df_node_index(r, json_array_get(v, k), f, &f->curve_nodes[c][k]);
+            for (size_t i = 0; i < k && st == CS_OK; ++i)
+                if (f->curve_nodes[c][i] == f->curve_nodes[c][k])
+                    st = cs_jr_fail(r, CS_ERR_INVALID, "the curve passes node %" PRId64 " twice", f->curve_nodes[c][k]);
+            if (st == CS_OK && k > 0) {
+                const double *a = f->nodes + 2 * f->curve_nodes[c][k - 1], *b = f->nodes + 2 * f->curve_nodes[c][k];
+                if (!(hypot(b[0] - a[0], b[1] - a[1]) > 1e-12 * (1 + fabs(a[0]) + fabs(a[1]))))
+                    st = cs_jr_fail(r, CS_ERR_INVALID, "zero-length segment: nodes %" PRId64 " and %" PRId64
+                                    " are at the same place", f->curve_nodes[c][k - 1], f->curve_nodes[c][k]);
+            }
+            cs_jr_pop(r, e);
+        }
+        f->curves[c] = (cs_design_curve){(int64_t)m, f->curve_nodes[c]};
+        cs_jr_pop(r, inner);
+    }
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* Fail with msg at curves[c][k] (at curves[c] when k < 0). */
+static cs_status cs_df_fail_at(cs_jr *r, int64_t c, int64_t k, const char *msg)
+{
+    char path[64];
+    if (k >= 0) snprintf(path, sizeof path, "curves[%" PRId64 "][%" PRId64 "]", c, k);
+    else snprintf(path, sizeof path, "curves[%" PRId64 "]", c);
+    size_t mark = cs_jr_push_key(r, path);
+    cs_status st = cs_jr_fail(r, CS_ERR_INVALID, "%s", msg);
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* Every node on one or two curves (on one only at its end); the curve graph two-coloured. */
+static cs_status cs_df_check_topology(cs_jr *r, cs_design_file *f)
+{
+    int64_t nn = f->nnodes, nc = f->ncurves;
+    int64_t *on = malloc(sizeof(int64_t) * 2 * (size_t)nn);
+    int64_t *queue = malloc(sizeof(int64_t) * (size_t)nc);
+    f->family = malloc(sizeof(int) * (size_t)nc);
+    if (!on || !queue || !f->family) {
+        free(on), free(queue);
+        return cs_scn_nomem(r);
+    }
+    cs_status st = CS_OK;
+    char msg[256];
+    for (int64_t j = 0; j < 2 * nn; ++j) on[j] = -1;
+    for (int64_t c = 0; c < nc && st == CS_OK; ++c)
+        for (int64_t k = 0; k < f->curves[c].nnodes && st == CS_OK; ++k) {
+            int64_t j = f->curve_nodes[c][k];
+            if (on[2 * j] < 0) on[2 * j] = c;
+            else if (on[2 * j + 1] < 0) on[2 * j + 1] = c;
+            else {
+                snprintf(msg, sizeof msg, "node %" PRId64 " is already on curves %" PRId64 " and %" PRId64
+                         ": a node joins at most two curves", j, on[2 * j], on[2 * j + 1]);
+                st = cs_df_fail_at(r, c, k, msg);
+            }
+        }
+    for (int64_t j = 0; j < nn && st == CS_OK; ++j) {
+        if (on[2 * j] < 0) {
+            size_t mark = cs_jr_push_key(r, "nodes");
+            cs_jr_push_index(r, (size_t)j);
+            st = cs_jr_fail(r, CS_ERR_INVALID, "the node is on no curve");
+            cs_jr_pop(r, mark);
+        } else if (on[2 * j + 1] < 0) {
+            int64_t c = on[2 * j], m = f->curves[c].nnodes;
+            for (int64_t k = 1; k + 1 < m && st == CS_OK; ++k)
+                if (f->curve_nodes[c][k] == j) {
+                    snprintf(msg, sizeof msg, "node %" PRId64 " is on this curve only, but not at one of its ends "
+                             "(only a curve's end may be free)", j);
+                    st = cs_df_fail_at(r, c, k, msg);
+                }
+        }
+    }
+    for (int64_t c = 0; c < nc; ++c) f->family[c] = -1;
+    for (int64_t s = 0; s < nc && st == CS_OK; ++s) {
+        if (f->family[s] >= 0) continue;
+        int64_t head = 0, tail = 0;
+        f->family[s] = 0, queue[tail++] = s;
+        while (head < tail && st == CS_OK) {
+            int64_t c = queue[head++];
+            for (int64_t k = 0; k < f->curves[c].nnodes && st == CS_OK; ++k) {
+                int64_t j = f->curve_nodes[c][k], o = on[2 * j] == c ? on[2 * j + 1] : on[2 * j];
+                if (o < 0) continue;
+                if (f->family[o] < 0) f->family[o] = 1 - f->family[c], queue[tail++] = o;
+                else if (f->family[o] == f->family[c]) {
+                    snprintf(msg, sizeof msg, "the curves are not bipartite: curves %" PRId64 " and %" PRId64
+                             " cross at node %" PRId64 " but an odd cycle of crossings puts them in the same family",
+                             c, o, j);
+                    st = cs_df_fail_at(r, o, -1, msg);
+                }
+            }
+        }
+    }
+    free(on), free(queue);
+    return st;
+}
+
+static cs_status cs_df_read_offsets(cs_jr *r, const json_t *root, cs_design_file *f)
+{
+    const json_t *arr = NULL;
+    cs_status st = cs_jr_array(r, root, "offsets", false, &arr);
+    if (st != CS_OK || !arr) return st;
+    int64_t ns = cs_design_nsegments(f->design), k = f->k;
+    if ((int64_t)json_array_size(arr) != ns)
+        return cs_jr_fail_key(r, "offsets", CS_ERR_INVALID, "has %zu entries, but the design has %" PRId64
+                              " segments (one list of %" PRId64 " offsets per segment, curve by curve)",
+                              json_array_size(arr), ns, k);
+    size_t mark = cs_jr_push_key(r, "offsets");
+    for (int64_t s = 0; s < ns && st == CS_OK; ++s) {
+        size_t inner = cs_jr_push_index(r, (size_t)s);
+        const json_t *v = json_array_get(arr, (size_t)s);
+        if (!json_is_array(v))
+            st = cs_jr_fail(r, CS_ERR_PARSE, "expected an array of %" PRId64 " offsets (m), got %s", k, cs_jr_type_name(v));
+        else if ((int64_t)json_array_size(v) != k)
+            st = cs_jr_fail(r, CS_ERR_INVALID, "expected %" PRId64 " offsets (control_points), got %zu", k,
+                            json_array_size(v));
+        double *o = f->q + cs_design_offset_index(f->design, s);
+        for (int64_t i = 0; i < k && st == CS_OK; ++i) {
+            size_t e = cs_jr_push_index(r, (size_t)i);
+            st = cs_jr_as_number(r, json_array_get(v, (size_t)i), o + i);
+            cs_jr_pop(r, e);
+        }
+        cs_jr_pop(r, inner);
+    }
+    cs_jr_pop(r, mark);
+    return st;
+}
+
+/* actuation.nodes and pin_node as joint indices into the linkage ("joints" of the equivalent
+ * linkage file), stored in extra as "actuation" and "pin_joint". */
+static cs_status cs_df_joint_of(cs_jr *r, const json_t *e, cs_design_file *f, int64_t *joint)
+{
+    int64_t node = 0;
+    cs_status st = cs_df_node_index(r, e, f, &node);
+    if (st != CS_OK) return st;
+    *joint = cs_design_node_joint(f->design, node);
+    if (*joint < 0) return cs_jr_fail(r, CS_ERR_INVALID, "node %" PRId64 " is a free end, not a joint", node);
+    return CS_OK;
+}
+
+static cs_status cs_df_read_actuation(cs_jr *r, const json_t *root, cs_design_file *f)
+{
+    const json_t *v = NULL, *arr = NULL;
+    cs_status st = cs_jr_object(r, root, "actuation", false, &v);
+    if (st == CS_OK && v) {
+        static const char *const keys[] = {"nodes", NULL};
+        size_t mark = cs_jr_push_key(r, "actuation");
+        st = cs_jr_check_object(r, v, keys);
+        if (st == CS_OK) st = cs_jr_array(r, v, "nodes", true, &arr);
+        size_t n = arr ? json_array_size(arr) : 0;
+        if (st == CS_OK && n < 1) st = cs_jr_fail_key(r, "nodes", CS_ERR_INVALID, "must name at least one node");
+        json_t *joints = json_array();
+        if (!joints) st = cs_scn_nomem(r);
+        size_t m2 = cs_jr_push_key(r, "nodes");
+        for (size_t k = 0; k < n && st == CS_OK; ++k) {
+            size_t inner = cs_jr_push_index(r, k);
+            int64_t j = 0;
+            st = cs_df_joint_of(r, json_array_get(arr, k), f, &j);
+            for (size_t m = 0; m < k && st == CS_OK; ++m)
+                if (json_integer_value(json_array_get(joints, m)) == j)
+                    st = cs_jr_fail(r, CS_ERR_INVALID, "node %" JSON_INTEGER_FORMAT " is listed twice",
+                                    json_integer_value(json_array_get(arr, k)));
+            if (st == CS_OK) json_array_append_new(joints, json_integer(j));
+            cs_jr_pop(r, inner);
+        }
+        cs_jr_pop(r, m2);
+        cs_jr_pop(r, mark);
+        if (st == CS_OK) json_object_set_new(f->extra, "actuation", json_pack("{s:o}", "joints", joints));
+        else if (joints) json_decref(joints);
+    }
+    const json_t *pin = json_object_get(root, "pin_node");
+    if (st == CS_OK && pin) {
+        size_t mark = cs_jr_push_key(r, "pin_node");
+        int64_t j = 0;
+        st = cs_df_joint_of(r, pin, f, &j);
+        if (st == CS_OK) json_object_set_new(f->extra, "pin_joint", json_integer(j));
+        cs_jr_pop(r, mark);
+    }
+    return st;
+}
+
+static cs_status cs_df_read(cs_jr *r, const json_t *root, cs_design_file *f)
+{
+    static const char *const keys[] = {"format",   "name",           "description", "materials", "sections",
+                                       "material", "section",        "control_points", "edges_per_segment",
+                                       "nodes",    "curves",         "offsets",     "actuation", "pin_node",
+                                       "deployment", NULL};
+    const char *format = NULL, *name = NULL, *desc = NULL;
+    cs_status st = cs_jr_check_object(r, root, NULL);
+    if (st == CS_OK) st = cs_jr_string(r, root, "format", true, &format);
+    if (st == CS_OK && strcmp(format, CS_DESIGN_FORMAT) != 0)
+        st = cs_jr_fail_key(r, "format", CS_ERR_PARSE, "unsupported format '%s' (expected '%s')", format,
+                            CS_DESIGN_FORMAT);
+    if (st == CS_OK) st = cs_jr_check_object(r, root, keys);
+    if (st == CS_OK) st = cs_jr_string(r, root, "name", false, &name);
+    if (st == CS_OK) st = cs_jr_string(r, root, "description", false, &desc);
+    if (st == CS_OK && name && !(f->name = cs_scn_strdup(name))) st = cs_scn_nomem(r);
+    f->extra = json_object();
+    if (st == CS_OK && !f->extra) st = cs_scn_nomem(r);
+    if (st == CS_OK && name) json_object_set_new(f->extra, "name", json_string(name));
+    if (st == CS_OK && desc) json_object_set_new(f->extra, "description", json_string(desc));
+    if (st == CS_OK)
+        st = cs_scn_read_named(r, root, "materials", sizeof *f->materials, cs_scn_read_material,
+                               (void **)&f->materials, &f->nmaterials);
+    if (st == CS_OK)
+        st = cs_scn_read_named(r, root, "sections", sizeof *f->sections, cs_scn_read_section, (void **)&f->sections,
+                               &f->nsections);
+    if (st == CS_OK) st = cs_df_read_ref(r, root, "material", f, false, &f->material);
+    if (st == CS_OK) st = cs_df_read_ref(r, root, "section", f, true, &f->section);
+    if (st == CS_OK) {
+        static const char *const copied[] = {"materials", "sections", "material", "section", NULL};
+        for (int k = 0; copied[k]; ++k)
+            json_object_set_new(f->extra, copied[k], json_deep_copy(json_object_get(root, copied[k])));
+        const json_t *dep = json_object_get(root, "deployment");
+        if (dep) json_object_set_new(f->extra, "deployment", json_deep_copy(dep));
+        const cs_section *sec = f->sections[f->section].section;
+        f->props = cs_scn_edge_props(&f->materials[f->material], sec);
+        const double *uv = NULL;
+        int nv = cs_section_outline(sec, &uv);
+        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+        for (int i = 0; i < nv; ++i)
+            for (int c = 0; c < 2; ++c) lo[c] = fmin(lo[c], uv[2 * i + c]), hi[c] = fmax(hi[c], uv[2 * i + c]);
+        f->width = hi[0] - lo[0], f->thickness = hi[1] - lo[1];
+    }
+    cs_design_def def = cs_design_def_default();
+    int64_t k = def.control_points, N = def.edges_per_segment;
+    if (st == CS_OK) st = cs_jr_integer(r, root, "control_points", false, 0, 100, &k);
+    if (st == CS_OK) st = cs_jr_integer(r, root, "edges_per_segment", false, 5, 10000, &N);
+    const json_t *nodes = NULL;
+    if (st == CS_OK) st = cs_jr_array(r, root, "nodes", true, &nodes);
+    if (st == CS_OK) {
+        size_t mark = cs_jr_push_key(r, "nodes");
+        st = cs_jr_as_points(r, nodes, 2, 2, &f->nodes, &f->nnodes);
+        cs_jr_pop(r, mark);
+    }
+    if (st == CS_OK) st = cs_df_read_curves(r, root, f);
+    if (st == CS_OK) st = cs_df_check_topology(r, f);
+    if (st == CS_OK) {
+        f->k = k;
+        def.nnodes = f->nnodes, def.ncurves = f->ncurves, def.curves = f->curves;
+        def.control_points = k, def.edges_per_segment = N;
+        f->def = def;
+        cs_error e;
+        cs_error_clear(&e);
+        f->design = cs_design_create(&def, &e);
+        if (!f->design) {
+            size_t mark = cs_jr_push_key(r, "curves");
+            st = cs_jr_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
+            cs_jr_pop(r, mark);
+        }
+    }
+    if (st == CS_OK) {
+        f->q = calloc((size_t)cs_design_nvars(f->design), sizeof(double));
+        if (!f->q) st = cs_scn_nomem(r);
+        else memcpy(f->q, f->nodes, sizeof(double) * 2 * (size_t)f->nnodes);
+    }
+    if (st == CS_OK) st = cs_df_read_offsets(r, root, f);
+    if (st == CS_OK) st = cs_df_read_actuation(r, root, f);
+    if (st == CS_OK) {
+        /* the flat linkage once: spline degeneracies and what the linkage reader checks */
+        cs_error e;
+        cs_error_clear(&e);
+        cs_linkage_file *lf = cs_design_file_linkage(f, &e);
+        if (!lf) {
+            /* the linkage reader names the source already; keep only its message after it */
+            const char *msg = e.message;
+            size_t n = strlen(r->source);
+            if (strncmp(msg, r->source, n) == 0 && strncmp(msg + n, ": ", 2) == 0) msg += n + 2;
+            st = cs_jr_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", msg);
+        }
+        cs_linkage_file_destroy(&lf);
+    }
+    return st;
+}
+
+cs_design_file *cs_design_file_parse(const char *text, const char *source, cs_error *err)
+{
+    cs_jr r;
+    cs_jr_init(&r, source ? source : "<design>", err);
+    if (!text) {
+        cs_jr_fail(&r, CS_ERR_INVALID, "no design text");
+        return NULL;
+    }
+    json_t *root = cs_jr_parse(&r, text);
+    if (!root) return NULL;
+    cs_design_file *f = calloc(1, sizeof *f);
+    cs_status st = f && (f->source = cs_scn_strdup(r.source)) ? cs_df_read(&r, root, f) : cs_scn_nomem(&r);
+    json_decref(root);
+    if (st != CS_OK) cs_design_file_destroy(&f);
+    return f;
+}
+
+cs_design_file *cs_design_file_load(const char *path, cs_error *err)
+{
+    if (!path) {
+        cs_error_set(err, CS_ERR_INVALID, "no design path");
+        return NULL;
+    }
+    char *text = cs_read_file(path, NULL, err);
+    if (!text) return NULL;
+    cs_design_file *f = cs_design_file_parse(text, path, err);
+    free(text);
+    return f;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* The flat linkage */
+
+static json_t *cs_df_point(const double *p) { return json_pack("[f,f,f]", p[0], p[1], p[2]); }
+
+cs_linkage_file *cs_design_file_linkage(const cs_design_file *f, cs_error *err)
+{
+    cs_design_linkage dl;
+    cs_status st = cs_design_to_linkage_def(f->design, f->q, &f->props, &dl, err);
+    if (st != CS_OK) return NULL;
+    json_t *root = json_deep_copy(f->extra);
+    json_t *joints = json_array(), *rods = json_array();
+    if (!root || !joints || !rods) {
+        if (root) json_decref(root);
+        if (joints) json_decref(joints);
+        if (rods) json_decref(rods);
+        cs_design_linkage_free(&dl);
+        cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        return NULL;
+    }
+    json_object_set_new(root, "format", json_string(CS_LINKAGE_FORMAT));
+    json_object_set_new(root, "edges_per_segment", json_integer(f->def.edges_per_segment));
+    for (int64_t j = 0; j < dl.def.njoints; ++j) json_array_append_new(joints, cs_df_point(dl.joint_positions + 3 * j));
+    int64_t s = 0;
+    for (int64_t c = 0; c < f->ncurves; ++c) {
+        const cs_design_curve *cv = &f->curves[c];
+        json_t *rod = json_object(), *rj = json_array(), *segs = json_array();
+        for (int64_t k = 0; k < cv->nnodes; ++k) {
+            int64_t j = cs_design_node_joint(f->design, cv->nodes[k]);
+            if (j >= 0) json_array_append_new(rj, json_integer(j));
+        }
+        json_object_set_new(rod, "joints", rj);
+        const cs_linkage_segment_def *first = &dl.segments[s], *last = &dl.segments[s + cv->nnodes - 2];
+        if (first->joint_start < 0) json_object_set_new(rod, "start", cs_df_point(first->free_start));
+        if (last->joint_end < 0) json_object_set_new(rod, "end", cs_df_point(last->free_end));
+        for (int64_t k = 0; k + 1 < cv->nnodes; ++k, ++s) {
+            const cs_linkage_segment_def *sd = &dl.segments[s];
+            json_t *pts = json_array();
+            for (int64_t i = 0; i < sd->npoints; ++i) json_array_append_new(pts, cs_df_point(sd->points + 3 * i));
+            json_array_append_new(segs, json_pack("{s:o}", "points", pts));
+        }
+        json_object_set_new(rod, "segments", segs);
+        json_array_append_new(rods, rod);
+    }
+    json_object_set_new(root, "joints", joints);
+    json_object_set_new(root, "rods", rods);
+    cs_design_linkage_free(&dl);
+    char *text = json_dumps(root, JSON_COMPACT | JSON_REAL_PRECISION(17));
+    json_decref(root);
+    if (!text) {
+        cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        return NULL;
+    }
+    cs_linkage_file *lf = cs_linkage_file_parse(text, f->source ? f->source : "<design>", err);
+    free(text);
+    return lf;
+}
+
+cs_linkage_file *cs_design_or_linkage_load(const char *path, cs_error *err)
+{
+    if (!path) {
+        cs_error_set(err, CS_ERR_INVALID, "no linkage path");
+        return NULL;
+    }
+    char *text = cs_read_file(path, NULL, err);
+    if (!text) return NULL;
+    json_t *root = json_loads(text, 0, NULL);
+    const json_t *fmt = json_is_object(root) ? json_object_get(root, "format") : NULL;
+    bool design = json_is_string(fmt) && strcmp(json_string_value(fmt), CS_DESIGN_FORMAT) == 0;
+    if (root) json_decref(root);
+    cs_linkage_file *lf = NULL;
+    if (design) {
+        cs_design_file *f = cs_design_file_parse(text, path, err);
+        if (f) {
+            lf = cs_design_file_linkage(f, err);
+            cs_design_file_destroy(&f);
+        }
+    } else {
+        lf = cs_linkage_file_parse(text, path, err);
+    }
+    free(text);
+    return lf;
+}

@@ -1,0 +1,503 @@
+/* Fabrication layout of a design file: flat beam outlines with joint holes and labels, packed
+ * for cutting, written as SVG, DXF R12 and a beam list CSV (design note in
+ * include/cshell/design_format.h). */
+#include <inttypes.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/design_format.h"
+#include "cshell/io.h"
+#include "io/design_format_internal.h"
+
+#define CS_LY_PI 3.14159265358979323846
+#define CS_LY_OVERSAMPLE 8
+
+cs_cut_def cs_cut_def_default(void)
+{
+    return (cs_cut_def){.hole_diameter = 3, .widen = 0, .square_ends = false, .max_step = 0.5,
+                           .sheet_width = 600, .gap = 5};
+}
+
+void cs_cut_free(cs_cut_layout *l)
+{
+    if (!l) return;
+    for (int64_t b = 0; b < l->nbeams; ++b) free(l->beams[b].outline), free(l->beams[b].holes);
+    free(l->beams);
+    memset(l, 0, sizeof *l);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Growing point lists */
+
+typedef struct cs_ly_pts {
+    double *xy;
+    int64_t n, cap;
+} cs_ly_pts;
+
+static bool cs_ly_push(cs_ly_pts *p, double x, double y)
+{
+    if (p->n == p->cap) {
+        int64_t cap = p->cap ? 2 * p->cap : 256;
+        double *xy = realloc(p->xy, sizeof(double) * 2 * (size_t)cap);
+        if (!xy) return false;
+        p->xy = xy, p->cap = cap;
+    }
+    p->xy[2 * p->n] = x, p->xy[2 * p->n + 1] = y;
+    ++p->n;
+    return true;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Self-intersection (exact orientation tests on doubles, chunked bounding boxes) */
+
+static double cs_ly_orient(const double *a, const double *b, const double *c)
+{
+    return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+}
+
+static bool cs_ly_on_segment(const double *a, const double *b, const double *p)
+{
+    return fmin(a[0], b[0]) <= p[0] && p[0] <= fmax(a[0], b[0]) && fmin(a[1], b[1]) <= p[1] &&
+           p[1] <= fmax(a[1], b[1]);
+}
+
+static bool cs_ly_segments_meet(const double *a, const double *b, const double *c, const double *d)
+{
+    double o1 = cs_ly_orient(a, b, c), o2 = cs_ly_orient(a, b, d), o3 = cs_ly_orient(c, d, a),
+           o4 = cs_ly_orient(c, d, b);
+    if (((o1 > 0 && o2 < 0) || (o1 < 0 && o2 > 0)) && ((o3 > 0 && o4 < 0) || (o3 < 0 && o4 > 0))) return true;
+    if (o1 == 0 && cs_ly_on_segment(a, b, c)) return true;
+    if (o2 == 0 && cs_ly_on_segment(a, b, d)) return true;
+    if (o3 == 0 && cs_ly_on_segment(c, d, a)) return true;
+    if (o4 == 0 && cs_ly_on_segment(c, d, b)) return true;
+    return false;
+}
+
+bool cs_cut_polygon_self_intersects(const double *xy, int64_t n)
+{
+    if (n < 4) return false;
+    enum { CHUNK = 32 };
+    int64_t nchunks = (n + CHUNK - 1) / CHUNK;
+    double *box = malloc(sizeof(double) * 4 * (size_t)nchunks);
+    if (!box) return true; /* cannot tell: report the worst */
+    for (int64_t c = 0; c < nchunks; ++c) {
+        double *bx = box + 4 * c;
+        bx[0] = bx[1] = INFINITY, bx[2] = bx[3] = -INFINITY;
+        for (int64_t e = c * CHUNK; e < (c + 1) * CHUNK && e < n; ++e)
+            for (int k = 0; k < 2; ++k) {
+                const double *p = xy + 2 * ((e + k) % n);
+                bx[0] = fmin(bx[0], p[0]), bx[1] = fmin(bx[1], p[1]);
+                bx[2] = fmax(bx[2], p[0]), bx[3] = fmax(bx[3], p[1]);
+            }
+    }
+    bool hit = false;
+    for (int64_t c1 = 0; c1 < nchunks && !hit; ++c1)
+        for (int64_t c2 = c1; c2 < nchunks && !hit; ++c2) {
+            const double *b1 = box + 4 * c1, *b2 = box + 4 * c2;
+            if (b1[0] > b2[2] || b2[0] > b1[2] || b1[1] > b2[3] || b2[1] > b1[3]) continue;
+            for (int64_t e1 = c1 * CHUNK; e1 < (c1 + 1) * CHUNK && e1 < n && !hit; ++e1)
+                for (int64_t e2 = c2 == c1 ? e1 + 1 : c2 * CHUNK; e2 < (c2 + 1) * CHUNK && e2 < n && !hit; ++e2) {
+                    if (e2 == e1 + 1 || (e1 == 0 && e2 == n - 1)) continue; /* adjacent edges share a vertex */
+                    hit = cs_ly_segments_meet(xy + 2 * e1, xy + 2 * ((e1 + 1) % n), xy + 2 * e2,
+                                              xy + 2 * ((e2 + 1) % n));
+                }
+        }
+    free(box);
+    return hit;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* One beam */
+
+/* Cosine bump of the widening: 1 on [0, a], down to 0 at a + t. */
+static double cs_ly_bump(double x, double a, double t)
+{
+    x = fabs(x);
+    if (x <= a) return 1;
+    if (x >= a + t) return 0;
+    return 0.5 * (1 + cos(CS_LY_PI * (x - a) / t));
+}
+
+typedef struct cs_ly_ctx {
+    const cs_cut_def *def;
+    double half; /* plain half width (mm) */
+} cs_ly_ctx;
+
+/* Outline, holes, label of curve c from its centreline (mm), in design coordinates. */
+static cs_status cs_ly_beam(const cs_ly_ctx *cx, const double *line, int64_t m, const double *joint_s,
+                            int64_t njs, cs_cut_beam *bm, cs_error *err)
+{
+    const cs_cut_def *def = cx->def;
+    double *S = malloc(sizeof(double) * (size_t)m), *h = malloc(sizeof(double) * (size_t)m),
+           *nrm = malloc(sizeof(double) * 2 * (size_t)m);
+    cs_ly_pts out = {0};
+    cs_status st = S && h && nrm ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    if (st != CS_OK) goto done;
+    S[0] = 0;
+    for (int64_t i = 1; i < m; ++i)
+        S[i] = S[i - 1] + hypot(line[2 * i] - line[2 * i - 2], line[2 * i + 1] - line[2 * i - 1]);
+    bm->length = S[m - 1];
+    /* half width */
+    double rh = 0.5 * def->hole_diameter, taper = 2 * cx->half;
+    for (int64_t i = 0; i < m; ++i) {
+        double w = 0;
+        for (int64_t j = 0; j < njs; ++j) {
+            double gap = INFINITY; /* to the neighbouring joints */
+            if (j > 0) gap = fmin(gap, joint_s[j] - joint_s[j - 1]);
+            if (j + 1 < njs) gap = fmin(gap, joint_s[j + 1] - joint_s[j]);
+            double a = rh, t = taper, lim = 0.45 * gap;
+            if (a + t > lim) a *= lim / (a + t), t *= lim / (a + t);
+            w = fmax(w, cs_ly_bump(S[i] - joint_s[j], a, t));
+        }
+        h[i] = cx->half + 0.5 * def->widen * w;
+    }
+    /* vertex normals (left), scaled so that the sides stay at distance h from the edges */
+    bm->min_radius = INFINITY, bm->max_half_width = 0;
+    for (int64_t i = 0; i < m; ++i) {
+        double t0[2] = {0, 0}, t1[2] = {0, 0};
+        if (i > 0) t0[0] = line[2 * i] - line[2 * i - 2], t0[1] = line[2 * i + 1] - line[2 * i - 1];
+        if (i + 1 < m) t1[0] = line[2 * i + 2] - line[2 * i], t1[1] = line[2 * i + 3] - line[2 * i + 1];
+        double l0 = hypot(t0[0], t0[1]), l1 = hypot(t1[0], t1[1]);
+        if (l0 > 0) t0[0] /= l0, t0[1] /= l0;
+        if (l1 > 0) t1[0] /= l1, t1[1] /= l1;
+        if (i == 0) t0[0] = t1[0], t0[1] = t1[1];
+        if (i + 1 == m) t1[0] = t0[0], t1[1] = t0[1];
+        double n[2] = {-(t0[1] + t1[1]), t0[0] + t1[0]}, ln = hypot(n[0], n[1]);
+        if (!(ln > 1e-12)) n[0] = -t1[1], n[1] = t1[0], ln = 1;
+        n[0] /= ln, n[1] /= ln;
+        double c = fmax(n[0] * -t1[1] + n[1] * t1[0], 0.5); /* cos of half the turn, at most 2x */
+        nrm[2 * i] = n[0] / c, nrm[2 * i + 1] = n[1] / c;
+        double cr = t0[0] * t1[1] - t0[1] * t1[0];
+        if (i > 0 && i + 1 < m && fabs(cr) > 1e-15) {
+            /* circumradius of the three vertices */
+            double ax = line[2 * i - 2], ay = line[2 * i - 1], bx = line[2 * i], by = line[2 * i + 1],
+                   qx = line[2 * i + 2], qy = line[2 * i + 3];
+            double ab = hypot(bx - ax, by - ay), bc = hypot(qx - bx, qy - by), ac = hypot(qx - ax, qy - ay);
+            double area2 = fabs((bx - ax) * (qy - ay) - (by - ay) * (qx - ax));
+            if (area2 > 0) bm->min_radius = fmin(bm->min_radius, ab * bc * ac / (2 * area2));
+        }
+        bm->max_half_width = fmax(bm->max_half_width, h[i]);
+    }
+    /* the outline: left side forward, end cap, right side back, start cap (clockwise), then reversed */
+    double step = def->max_step;
+    bool ok = true;
+    for (int64_t i = 0; i < m && ok; ++i)
+        ok = cs_ly_push(&out, line[2 * i] + h[i] * nrm[2 * i], line[2 * i + 1] + h[i] * nrm[2 * i + 1]);
+    for (int end = 1; end >= 0 && ok; --end) {
+        int64_t i = end ? m - 1 : 0;
+        double n[2] = {nrm[2 * i], nrm[2 * i + 1]}, ln = hypot(n[0], n[1]);
+        n[0] /= ln, n[1] /= ln;
+        double sg = end ? 1 : -1; /* the cap starts on +n at the end, on -n at the start */
+        double tx = sg * n[1], ty = -sg * n[0]; /* outward tangent */
+        double px = line[2 * i], py = line[2 * i + 1], r = h[i];
+        if (def->square_ends) {
+            ok = cs_ly_push(&out, px + sg * r * n[0] + r * tx, py + sg * r * n[1] + r * ty) &&
+                 cs_ly_push(&out, px - sg * r * n[0] + r * tx, py - sg * r * n[1] + r * ty);
+        } else {
+            int64_t k = (int64_t)ceil(CS_LY_PI * r / step);
+            if (k < 8) k = 8;
+            double a0 = atan2(sg * n[1], sg * n[0]);
+            for (int64_t u = 1; u < k && ok; ++u) {
+                double a = a0 - CS_LY_PI * (double)u / (double)k;
+                ok = cs_ly_push(&out, px + r * cos(a), py + r * sin(a));
+            }
+        }
+        if (end)
+            for (int64_t j = m - 1; j >= 0 && ok; --j)
+                ok = cs_ly_push(&out, line[2 * j] - h[j] * nrm[2 * j], line[2 * j + 1] - h[j] * nrm[2 * j + 1]);
+    }
+    if (!ok) {
+        st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        goto done;
+    }
+    for (int64_t a = 0, b = out.n - 1; a < b; ++a, --b)
+        for (int k = 0; k < 2; ++k) {
+            double t = out.xy[2 * a + k];
+            out.xy[2 * a + k] = out.xy[2 * b + k], out.xy[2 * b + k] = t;
+        }
+    bm->outline = out.xy, bm->npoints = out.n;
+    out.xy = NULL;
+    /* label: the middle of the longest free stretch between joints and ends */
+    double best = -1, at = 0.5 * S[m - 1];
+    for (int64_t j = 0; j <= njs; ++j) {
+        double a = j == 0 ? 0 : joint_s[j - 1], b = j == njs ? S[m - 1] : joint_s[j];
+        if (b - a > best) best = b - a, at = 0.5 * (a + b);
+    }
+    int64_t i = 0;
+    while (i + 2 < m && S[i + 1] < at) ++i;
+    double u = S[i + 1] > S[i] ? (at - S[i]) / (S[i + 1] - S[i]) : 0;
+    bm->label_at[0] = line[2 * i] + u * (line[2 * i + 2] - line[2 * i]);
+    bm->label_at[1] = line[2 * i + 1] + u * (line[2 * i + 3] - line[2 * i + 1]);
+    bm->label_angle_deg = atan2(line[2 * i + 3] - line[2 * i + 1], line[2 * i + 2] - line[2 * i]) * 180 / CS_LY_PI;
+    bm->label_height = fmin(cx->half, 6.0);
+done:
+    free(S), free(h), free(nrm), free(out.xy);
+    return st;
+}
+
+/* Rotate beam b by angle (rad) about the origin and translate by (dx, dy). */
+static void cs_ly_move(cs_cut_beam *b, double ang, double dx, double dy)
+{
+    double c = cos(ang), s = sin(ang);
+    double *sets[3] = {b->outline, b->holes, b->label_at};
+    int64_t counts[3] = {b->npoints, b->nholes, 1};
+    for (int k = 0; k < 3; ++k)
+        for (int64_t i = 0; i < counts[k]; ++i) {
+            double *p = sets[k] + 2 * i, x = p[0], y = p[1];
+            p[0] = c * x - s * y + dx, p[1] = s * x + c * y + dy;
+        }
+    b->label_angle_deg += ang * 180 / CS_LY_PI;
+    b->bbox[0] = b->bbox[1] = INFINITY, b->bbox[2] = b->bbox[3] = -INFINITY;
+    for (int64_t i = 0; i < b->npoints; ++i) {
+        const double *p = b->outline + 2 * i;
+        b->bbox[0] = fmin(b->bbox[0], p[0]), b->bbox[1] = fmin(b->bbox[1], p[1]);
+        b->bbox[2] = fmax(b->bbox[2], p[0]), b->bbox[3] = fmax(b->bbox[3], p[1]);
+    }
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* The whole layout */
+
+static cs_status cs_ly_check_def(const cs_cut_def *d, double width_mm, cs_error *err)
+{
+    if (!(d->hole_diameter >= 0) || !isfinite(d->hole_diameter))
+        return cs_error_set(err, CS_ERR_INVALID, "layout: the hole diameter must be >= 0, got %g mm", d->hole_diameter);
+    if (!(d->widen >= 0) || !isfinite(d->widen))
+        return cs_error_set(err, CS_ERR_INVALID, "layout: the widening must be >= 0, got %g mm", d->widen);
+    if (!(d->max_step > 0) || !isfinite(d->max_step) || !(d->gap >= 0) || !isfinite(d->gap) ||
+        !(d->sheet_width > 0) || !isfinite(d->sheet_width))
+        return cs_error_set(err, CS_ERR_INVALID, "layout: max_step and sheet_width must be > 0, gap >= 0");
+    if (!(d->hole_diameter < width_mm + d->widen))
+        return cs_error_set(err, CS_ERR_INVALID, "layout: the %g mm hole does not fit in the beam (%g mm wide, %g mm "
+                            "at the joints with the widening)", d->hole_diameter, width_mm, width_mm + d->widen);
+    return CS_OK;
+}
+
+cs_status cs_cut_build(const cs_design_file *f, const cs_cut_def *def_in, cs_cut_layout *out, cs_error *err)
+{
+    if (!out) return cs_error_set(err, CS_ERR_INVALID, "layout: NULL output");
+    memset(out, 0, sizeof *out);
+    if (!f) return cs_error_set(err, CS_ERR_INVALID, "layout: NULL design");
+    cs_cut_def def = def_in ? *def_in : cs_cut_def_default();
+    double W = f->width * 1e3;
+    cs_status st = cs_ly_check_def(&def, W, err);
+    if (st != CS_OK) return st;
+    cs_design_def dd = f->def;
+    dd.oversample = CS_LY_OVERSAMPLE;
+    cs_design *d = cs_design_create(&dd, err);
+    if (!d) return err ? err->status : CS_ERR_INVALID;
+    int64_t ns = cs_design_nsegments(d), np = cs_design_segment_npoints(d), nc = f->ncurves;
+    double *P = malloc(sizeof(double) * (size_t)cs_design_nsamples(d));
+    double *js = malloc(sizeof(double) * (size_t)(ns + 1));
+    out->beams = calloc((size_t)nc, sizeof *out->beams);
+    cs_ly_pts line = {0};
+    if (!P || !js || !out->beams) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    else out->nbeams = nc;
+    if (st == CS_OK) st = cs_design_sample(d, f->q, P, NULL, err);
+    cs_ly_ctx cx = {&def, 0.5 * W};
+    for (int64_t c = 0, s = 0; c < nc && st == CS_OK; ++c) {
+        cs_cut_beam *bm = &out->beams[c];
+        bm->curve = c, bm->family = f->family[c];
+        snprintf(bm->label, sizeof bm->label, "%c%" PRId64, bm->family ? 'B' : 'A', c);
+        line.n = 0;
+        int64_t njs = 0, nseg = f->curves[c].nnodes - 1;
+        bm->holes = malloc(sizeof(double) * 2 * (size_t)(nseg + 1));
+        if (!bm->holes) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        bool ok = st == CS_OK;
+        double len = 0;
+        for (int64_t k = 0; k < nseg && ok; ++k, ++s) {
+            const double *p = P + 2 * np * s;
+            for (int64_t i = k == 0 ? 0 : 1; i < np && ok; ++i) {
+                double x = 1e3 * p[2 * i], y = 1e3 * p[2 * i + 1];
+                if (line.n > 0) {
+                    double px = line.xy[2 * line.n - 2], py = line.xy[2 * line.n - 1], l = hypot(x - px, y - py);
+                    int64_t sub = (int64_t)ceil(l / def.max_step);
+                    for (int64_t u = 1; u < sub && ok; ++u)
+                        ok = cs_ly_push(&line, px + (x - px) * (double)u / (double)sub,
+                                        py + (y - py) * (double)u / (double)sub);
+                    len += l;
+                }
+                if (ok) ok = cs_ly_push(&line, x, y);
+            }
+            for (int e = 0; e < 2; ++e) { /* joints at the segment's ends (each once) */
+                if (e == 0 && k > 0) continue;
+                int64_t node = f->curves[c].nodes[k + e];
+                if (cs_design_node_joint(d, node) < 0) continue;
+                js[njs] = e == 0 ? 0 : len;
+                bm->holes[2 * njs] = 1e3 * f->q[2 * node], bm->holes[2 * njs + 1] = 1e3 * f->q[2 * node + 1];
+                ++njs;
+            }
+        }
+        if (!ok && st == CS_OK) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        if (st != CS_OK) break;
+        bm->nholes = def.hole_diameter > 0 ? njs : 0;
+        st = cs_ly_beam(&cx, line.xy, line.n, js, njs, bm, err);
+        if (st == CS_OK) bm->self_intersecting = cs_cut_polygon_self_intersects(bm->outline, bm->npoints);
+        if (st == CS_OK) {
+            const double *a = line.xy, *b = line.xy + 2 * (line.n - 1);
+            cs_ly_move(bm, -atan2(b[1] - a[1], b[0] - a[0]), 0, 0);
+        }
+    }
+    /* packing: rows of at most sheet_width, family A first, a new row for family B */
+    double x = def.gap, y = def.gap, row = 0, wmax = 0;
+    for (int fam = 0; fam < 2 && st == CS_OK; ++fam) {
+        bool any = false;
+        for (int64_t c = 0; c < nc; ++c) {
+            cs_cut_beam *bm = &out->beams[c];
+            if (bm->family != fam) continue;
+            double w = bm->bbox[2] - bm->bbox[0], hgt = bm->bbox[3] - bm->bbox[1];
+            if (x > def.gap && x + w > def.sheet_width) x = def.gap, y += row + def.gap, row = 0;
+            cs_ly_move(bm, 0, x - bm->bbox[0], y - bm->bbox[1]);
+            x += w + def.gap, row = fmax(row, hgt), wmax = fmax(wmax, x);
+            any = true;
+        }
+        if (any) x = def.gap, y += row + def.gap, row = 0;
+    }
+    out->width = wmax, out->height = y;
+    out->hole_diameter = def.hole_diameter;
+    free(P), free(js), free(line.xy);
+    cs_design_destroy(&d);
+    if (st != CS_OK) cs_cut_free(out);
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Writers */
+
+static const char *const cs_ly_family_name[2] = {"A", "B"};
+static const char *const cs_ly_svg_colour[2] = {"#ff0000", "#0000ff"};
+static const int cs_ly_dxf_colour[2] = {1, 5}; /* ACI red, blue */
+#define CS_LY_ENGRAVE_SVG "#00a000"
+#define CS_LY_ENGRAVE_DXF 3
+
+static void cs_ly_xml_text(cs_atomic_file *af, cs_error *err, const char *s)
+{
+    for (; *s; ++s) {
+        switch (*s) {
+        case '<': cs_atomic_printf(af, err, "&lt;"); break;
+        case '>': cs_atomic_printf(af, err, "&gt;"); break;
+        case '&': cs_atomic_printf(af, err, "&amp;"); break;
+        case '"': cs_atomic_printf(af, err, "&quot;"); break;
+        default: cs_atomic_printf(af, err, "%c", *s);
+        }
+    }
+}
+
+/* Text angle folded into (-90, 90] so that labels read left to right. */
+static double cs_ly_upright(double deg)
+{
+    deg = fmod(deg, 360);
+    if (deg > 180) deg -= 360;
+    if (deg <= -180) deg += 360;
+    if (deg > 90) deg -= 180;
+    if (deg <= -90) deg += 180;
+    return deg;
+}
+
+cs_status cs_cut_write_svg(const cs_cut_layout *l, const char *path, cs_error *err)
+{
+    cs_atomic_file *af = cs_atomic_open(path, err);
+    if (!af) return err ? err->status : CS_ERR_IO;
+    double H = l->height;
+    cs_atomic_printf(af, err,
+                     "<?xml version=\"1.0\" encoding=\"UTF-8\" standalone=\"no\"?>\n"
+                     "<!-- cshell layout: flat beams in millimetres (1 user unit = 1 mm); cut layers family_A, "
+                     "family_B; engrave layer engrave -->\n"
+                     "<svg xmlns=\"http://www.w3.org/2000/svg\" "
+                     "xmlns:inkscape=\"http://www.inkscape.org/namespaces/inkscape\" version=\"1.1\" "
+                     "width=\"%.4fmm\" height=\"%.4fmm\" viewBox=\"0 0 %.4f %.4f\">\n",
+                     l->width, H, l->width, H);
+    for (int fam = 0; fam < 2; ++fam) {
+        cs_atomic_printf(af, err,
+                         "<g id=\"family_%s\" inkscape:label=\"family_%s\" inkscape:groupmode=\"layer\" "
+                         "fill=\"none\" stroke=\"%s\" stroke-width=\"0.025\">\n",
+                         cs_ly_family_name[fam], cs_ly_family_name[fam], cs_ly_svg_colour[fam]);
+        for (int64_t b = 0; b < l->nbeams; ++b) {
+            const cs_cut_beam *bm = &l->beams[b];
+            if (bm->family != fam) continue;
+            cs_atomic_printf(af, err, "<path id=\"beam_%s\" d=\"M", bm->label);
+            for (int64_t i = 0; i < bm->npoints; ++i)
+                cs_atomic_printf(af, err, "%s%.4f,%.4f", i == 0 ? " " : " L", bm->outline[2 * i],
+                                 H - bm->outline[2 * i + 1]);
+            cs_atomic_printf(af, err, " Z\"/>\n");
+            for (int64_t k = 0; k < bm->nholes; ++k)
+                cs_atomic_printf(af, err, "<circle id=\"hole_%s_%" PRId64 "\" cx=\"%.4f\" cy=\"%.4f\" r=\"%.4f\"/>\n",
+                                 bm->label, k, bm->holes[2 * k], H - bm->holes[2 * k + 1], 0.5 * l->hole_diameter);
+        }
+        cs_atomic_printf(af, err, "</g>\n");
+    }
+    cs_atomic_printf(af, err,
+                     "<g id=\"engrave\" inkscape:label=\"engrave\" inkscape:groupmode=\"layer\" fill=\"%s\" "
+                     "stroke=\"none\" font-family=\"sans-serif\" text-anchor=\"middle\" "
+                     "dominant-baseline=\"central\">\n", CS_LY_ENGRAVE_SVG);
+    for (int64_t b = 0; b < l->nbeams; ++b) {
+        const cs_cut_beam *bm = &l->beams[b];
+        double x = bm->label_at[0], y = H - bm->label_at[1], a = cs_ly_upright(bm->label_angle_deg);
+        cs_atomic_printf(af, err, "<text x=\"%.4f\" y=\"%.4f\" font-size=\"%.4f\" transform=\"rotate(%.4f %.4f %.4f)\">",
+                         x, y, bm->label_height, -a, x, y);
+        cs_ly_xml_text(af, err, bm->label);
+        cs_atomic_printf(af, err, "</text>\n");
+    }
+    cs_atomic_printf(af, err, "</g>\n</svg>\n");
+    return cs_atomic_commit(&af, err);
+}
+
+static void cs_ly_dxf_layer(cs_atomic_file *af, cs_error *err, const char *name, int colour)
+{
+    cs_atomic_printf(af, err, "0\nLAYER\n2\n%s\n70\n0\n62\n%d\n6\nCONTINUOUS\n", name, colour);
+}
+
+cs_status cs_cut_write_dxf(const cs_cut_layout *l, const char *path, cs_error *err)
+{
+    cs_atomic_file *af = cs_atomic_open(path, err);
+    if (!af) return err ? err->status : CS_ERR_IO;
+    cs_atomic_printf(af, err,
+                     "999\ncshell layout: flat beams in millimetres\n"
+                     "0\nSECTION\n2\nHEADER\n9\n$ACADVER\n1\nAC1009\n9\n$INSUNITS\n70\n4\n"
+                     "9\n$EXTMIN\n10\n0.0\n20\n0.0\n30\n0.0\n9\n$EXTMAX\n10\n%.4f\n20\n%.4f\n30\n0.0\n0\nENDSEC\n"
+                     "0\nSECTION\n2\nTABLES\n"
+                     "0\nTABLE\n2\nLTYPE\n70\n1\n0\nLTYPE\n2\nCONTINUOUS\n70\n0\n3\nSolid line\n72\n65\n73\n0\n40\n0.0\n"
+                     "0\nENDTAB\n0\nTABLE\n2\nLAYER\n70\n4\n",
+                     l->width, l->height);
+    cs_ly_dxf_layer(af, err, "0", 7);
+    cs_ly_dxf_layer(af, err, "FAMILY_A", cs_ly_dxf_colour[0]);
+    cs_ly_dxf_layer(af, err, "FAMILY_B", cs_ly_dxf_colour[1]);
+    cs_ly_dxf_layer(af, err, "ENGRAVE", CS_LY_ENGRAVE_DXF);
+    cs_atomic_printf(af, err, "0\nENDTAB\n0\nTABLE\n2\nSTYLE\n70\n1\n0\nSTYLE\n2\nSTANDARD\n70\n0\n40\n0.0\n41\n1.0\n"
+                              "50\n0.0\n71\n0\n42\n2.5\n3\ntxt\n4\n\n0\nENDTAB\n0\nENDSEC\n0\nSECTION\n2\nENTITIES\n");
+    for (int64_t b = 0; b < l->nbeams; ++b) {
+        const cs_cut_beam *bm = &l->beams[b];
+        const char *layer = bm->family ? "FAMILY_B" : "FAMILY_A";
+        cs_atomic_printf(af, err, "0\nPOLYLINE\n8\n%s\n66\n1\n10\n0.0\n20\n0.0\n30\n0.0\n70\n1\n", layer);
+        for (int64_t i = 0; i < bm->npoints; ++i)
+            cs_atomic_printf(af, err, "0\nVERTEX\n8\n%s\n10\n%.4f\n20\n%.4f\n30\n0.0\n", layer, bm->outline[2 * i],
+                             bm->outline[2 * i + 1]);
+        cs_atomic_printf(af, err, "0\nSEQEND\n8\n%s\n", layer);
+        for (int64_t k = 0; k < bm->nholes; ++k)
+            cs_atomic_printf(af, err, "0\nCIRCLE\n8\n%s\n10\n%.4f\n20\n%.4f\n30\n0.0\n40\n%.4f\n", layer,
+                             bm->holes[2 * k], bm->holes[2 * k + 1], 0.5 * l->hole_diameter);
+        double x = bm->label_at[0], y = bm->label_at[1];
+        cs_atomic_printf(af, err,
+                         "0\nTEXT\n8\nENGRAVE\n10\n%.4f\n20\n%.4f\n30\n0.0\n40\n%.4f\n1\n%s\n50\n%.4f\n7\nSTANDARD\n"
+                         "72\n1\n11\n%.4f\n21\n%.4f\n31\n0.0\n73\n2\n",
+                         x, y, bm->label_height, bm->label, cs_ly_upright(bm->label_angle_deg), x, y);
+    }
+    cs_atomic_printf(af, err, "0\nENDSEC\n0\nEOF\n");
+    return cs_atomic_commit(&af, err);
+}
+
+cs_status cs_cut_write_csv(const cs_cut_layout *l, const char *path, cs_error *err)
+{
+    cs_atomic_file *af = cs_atomic_open(path, err);
+    if (!af) return err ? err->status : CS_ERR_IO;
+    cs_atomic_printf(af, err, "beam,label,family,length_mm,holes,xmin_mm,ymin_mm,xmax_mm,ymax_mm\n");
+    for (int64_t b = 0; b < l->nbeams; ++b) {
+        const cs_cut_beam *bm = &l->beams[b];
+        cs_atomic_printf(af, err, "%" PRId64 ",%s,%s,%.3f,%" PRId64 ",%.3f,%.3f,%.3f,%.3f\n", bm->curve, bm->label,
+                         cs_ly_family_name[bm->family], bm->length, bm->nholes, bm->bbox[0], bm->bbox[1], bm->bbox[2],
+                         bm->bbox[3]);
+    }
+    return cs_atomic_commit(&af, err);
+}

@@ -1,0 +1,269 @@
+/* Design files and cut layouts: the shipped example designs load (families, beam width, flat
+ * linkage at rest with zero energy), every beam outline is one closed, counter-clockwise,
+ * simple polygon holding its joint holes, the self-intersection test itself, and strict
+ * errors with JSON paths. */
+#include "test_util.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/design_format.h"
+#include "cshell/linkage.h"
+
+#define EXD "examples/designs/"
+
+static const char *const design_format_examples[] = {EXD "curved_lattice.json", EXD "ring.json", EXD "rhombic.json"};
+/* nodes, curves, joints of each example */
+static const int64_t design_format_sizes[3][3] = {{32, 8, 16}, {32, 16, 32}, {25, 10, 25}};
+
+static void design_format_examples_load(void **state)
+{
+    (void)state;
+    for (int e = 0; e < 3; ++e) {
+        cs_error err;
+        cs_error_clear(&err);
+        cs_design_file *f = cs_design_file_load(design_format_examples[e], &err);
+        if (!f) fail_msg("%s: %s", design_format_examples[e], err.message);
+        cs_design *d = cs_design_file_design(f);
+        assert_int_equal(cs_design_nnodes(d), design_format_sizes[e][0]);
+        assert_int_equal(cs_design_ncurves(d), design_format_sizes[e][1]);
+        assert_int_equal(cs_design_njoints(d), design_format_sizes[e][2]);
+        assert_true(fabs(cs_design_file_beam_width(f) - 0.008) < 1e-12);
+        assert_true(fabs(cs_design_file_beam_thickness(f) - 0.002) < 1e-12);
+        int64_t fam[2] = {0, 0};
+        for (int64_t c = 0; c < cs_design_ncurves(d); ++c) ++fam[cs_design_file_family(f, c)];
+        assert_int_equal(fam[0], fam[1]);
+        assert_int_equal(cs_design_file_family(f, 0), 0);
+        /* the flat linkage rests stress-free at the design's joints */
+        cs_linkage_file *lf = cs_design_file_linkage(f, &err);
+        if (!lf) fail_msg("%s: %s", design_format_examples[e], err.message);
+        const cs_linkage_def *ld = cs_linkage_file_def(lf);
+        assert_int_equal(ld->njoints, design_format_sizes[e][2]);
+        assert_int_equal(ld->nsegments, cs_design_nsegments(d));
+        const double *q = cs_design_file_q(f);
+        for (int64_t n = 0; n < cs_design_nnodes(d); ++n) {
+            int64_t j = cs_design_node_joint(d, n);
+            if (j < 0) continue;
+            assert_true(fabs(ld->joint_positions[3 * j] - q[2 * n]) < 1e-15);
+            assert_true(fabs(ld->joint_positions[3 * j + 1] - q[2 * n + 1]) < 1e-15);
+        }
+        cs_linkage *lk = cs_linkage_file_create(lf, &err);
+        if (!lk) fail_msg("%s: %s", design_format_examples[e], err.message);
+        double E = cs_linkage_energy(lk, cs_linkage_state(lk), NULL);
+        assert_true(E < 1e-12);
+        cs_linkage_destroy(&lk);
+        cs_linkage_file_destroy(&lf);
+        /* the deploy hook gives the same linkage */
+        lf = cs_design_or_linkage_load(design_format_examples[e], &err);
+        assert_non_null(lf);
+        assert_int_equal(cs_linkage_file_def(lf)->nsegments, cs_design_nsegments(d));
+        cs_linkage_file_destroy(&lf);
+        cs_design_file_destroy(&f);
+        assert_null(f);
+    }
+}
+
+/* Winding number of point p about the closed polygon. */
+static int winding(const double *xy, int64_t n, const double *p)
+{
+    int w = 0;
+    for (int64_t i = 0; i < n; ++i) {
+        const double *a = xy + 2 * i, *b = xy + 2 * ((i + 1) % n);
+        double cr = (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
+        if (a[1] <= p[1] && b[1] > p[1] && cr > 0) ++w;
+        if (a[1] > p[1] && b[1] <= p[1] && cr < 0) --w;
+    }
+    return w;
+}
+
+/* Distance from p to the polygon's boundary. */
+static double boundary_distance(const double *xy, int64_t n, const double *p)
+{
+    double best = INFINITY;
+    for (int64_t i = 0; i < n; ++i) {
+        const double *a = xy + 2 * i, *b = xy + 2 * ((i + 1) % n);
+        double ex = b[0] - a[0], ey = b[1] - a[1], l2 = ex * ex + ey * ey;
+        double t = l2 > 0 ? ((p[0] - a[0]) * ex + (p[1] - a[1]) * ey) / l2 : 0;
+        t = fmax(0, fmin(1, t));
+        best = fmin(best, hypot(a[0] + t * ex - p[0], a[1] + t * ey - p[1]));
+    }
+    return best;
+}
+
+static void design_format_outlines_closed_simple(void **state)
+{
+    (void)state;
+    for (int e = 0; e < 3; ++e)
+        for (int square = 0; square < 2; ++square) {
+            cs_error err;
+            cs_error_clear(&err);
+            cs_design_file *f = cs_design_file_load(design_format_examples[e], &err);
+            assert_non_null(f);
+            cs_cut_def def = cs_cut_def_default();
+            def.widen = 2, def.hole_diameter = 3.5, def.square_ends = square;
+            cs_cut_layout l;
+            assert_int_equal(cs_cut_build(f, &def, &l, &err), CS_OK);
+            assert_int_equal(l.nbeams, cs_design_ncurves(cs_design_file_design(f)));
+            int64_t holes = 0;
+            for (int64_t b = 0; b < l.nbeams; ++b) {
+                const cs_cut_beam *bm = &l.beams[b];
+                assert_true(bm->npoints > 100);
+                /* closed: no long closing edge; every step short */
+                double maxstep = 0, area = 0;
+                for (int64_t i = 0; i < bm->npoints; ++i) {
+                    const double *p = bm->outline + 2 * i, *q = bm->outline + 2 * ((i + 1) % bm->npoints);
+                    maxstep = fmax(maxstep, hypot(q[0] - p[0], q[1] - p[1]));
+                    area += 0.5 * (p[0] * q[1] - q[0] * p[1]);
+                }
+                assert_true(maxstep <= 2 * bm->max_half_width + 1e-9); /* at most a square cap's side */
+                /* counter-clockwise, about length x width (plus caps and widening) */
+                assert_true(area > 0.98 * bm->length * 8 && area < 1.15 * bm->length * 8 + 200);
+                assert_false(bm->self_intersecting);
+                assert_false(cs_cut_polygon_self_intersects(bm->outline, bm->npoints));
+                assert_true(bm->min_radius > bm->max_half_width);
+                assert_true(fabs(bm->max_half_width - 5) < 1e-9); /* 4 mm + widen / 2 */
+                for (int64_t k = 0; k < bm->nholes; ++k) {
+                    const double *c = bm->holes + 2 * k;
+                    assert_int_equal(winding(bm->outline, bm->npoints, c), 1);
+                    /* the widened beam leaves (width + widen - hole) / 2 of material round the hole */
+                    assert_true(boundary_distance(bm->outline, bm->npoints, c) > 1.75 + 1.5);
+                }
+                assert_int_equal(winding(bm->outline, bm->npoints, bm->label_at), 1);
+                for (int k = 0; k < 2; ++k) assert_true(bm->bbox[k] >= 0 && bm->bbox[k + 2] <= (k ? l.height : l.width));
+                holes += bm->nholes;
+            }
+            /* every joint has a hole on each of its two beams */
+            assert_int_equal(holes, 2 * cs_design_njoints(cs_design_file_design(f)));
+            /* packed beams do not overlap (bounding boxes apart) */
+            for (int64_t a = 0; a < l.nbeams; ++a)
+                for (int64_t b = a + 1; b < l.nbeams; ++b) {
+                    const double *p = l.beams[a].bbox, *q = l.beams[b].bbox;
+                    assert_true(p[2] < q[0] || q[2] < p[0] || p[3] < q[1] || q[3] < p[1]);
+                }
+            cs_cut_free(&l);
+            assert_int_equal(l.nbeams, 0);
+            cs_design_file_destroy(&f);
+        }
+}
+
+static void design_format_self_intersection(void **state)
+{
+    (void)state;
+    const double square[] = {0, 0, 1, 0, 1, 1, 0, 1};
+    const double bowtie[] = {0, 0, 1, 1, 1, 0, 0, 1};
+    const double spike[] = {0, 0, 2, 0, 2, 1, 1, 1, 1, -1}; /* edge 3 crosses edge 0 */
+    assert_false(cs_cut_polygon_self_intersects(square, 4));
+    assert_true(cs_cut_polygon_self_intersects(bowtie, 4));
+    assert_true(cs_cut_polygon_self_intersects(spike, 5));
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Errors */
+
+/* 2 + 2 curves crossing at nodes 0..3, free ends 4..11. */
+static char *design_text(const char *top, const char *nodes, const char *curves)
+{
+    static const char *const def_nodes =
+        "[[0,0],[0.1,0],[0,0.1],[0.1,0.1],[-0.05,0],[0.15,0],[-0.05,0.1],[0.15,0.1],[0,-0.05],[0,0.15],[0.1,-0.05],"
+        "[0.1,0.15]]";
+    static const char *const def_curves = "[[4,0,1,5],[6,2,3,7],[8,0,2,9],[10,1,3,11]]";
+    char *s = malloc(4096);
+    snprintf(s, 4096,
+             "{\"format\": \"cshell.design/1\", \"materials\": {\"m\": {\"E\": 3e9, \"nu\": 0.35}},\n"
+             " \"sections\": {\"s\": {\"type\": \"rectangle\", \"width\": 0.008, \"height\": 0.002}},\n"
+             " \"material\": \"m\", \"section\": \"s\", \"nodes\": %s, \"curves\": %s%s}",
+             nodes ? nodes : def_nodes, curves ? curves : def_curves, top ? top : "");
+    return s;
+}
+
+static void expect_error(const char *top, const char *nodes, const char *curves, cs_status st, const char *text)
+{
+    char *s = design_text(top, nodes, curves);
+    cs_error err;
+    cs_error_clear(&err);
+    cs_design_file *f = cs_design_file_parse(s, "d.json", &err);
+    if (f) fail_msg("no error for %s", s);
+    if (err.status != st || !strstr(err.message, text))
+        fail_msg("status %d, message '%s' (want %d, '%s')", err.status, err.message, st, text);
+    free(s);
+}
+
+static void design_format_errors(void **state)
+{
+    (void)state;
+    char *s = design_text(", \"offsets\": [[0.01],[0],[0],[0],[0],[0],[0],[0],[0],[0],[0],[-0.01]]", NULL, NULL);
+    cs_error err;
+    cs_error_clear(&err);
+    cs_design_file *f = cs_design_file_parse(s, "d.json", &err);
+    if (!f) fail_msg("%s", err.message);
+    assert_int_equal(cs_design_nsegments(cs_design_file_design(f)), 12);
+    assert_true(fabs(cs_design_file_q(f)[cs_design_offset_index(cs_design_file_design(f), 0)] - 0.01) < 1e-15);
+    cs_cut_def def = cs_cut_def_default();
+    def.hole_diameter = 8;
+    cs_cut_layout l;
+    assert_int_equal(cs_cut_build(f, &def, &l, &err), CS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "does not fit"));
+    def.widen = 1;
+    assert_int_equal(cs_cut_build(f, &def, &l, &err), CS_OK);
+    cs_cut_free(&l);
+    cs_design_file_destroy(&f);
+    free(s);
+    /* a small design with a bulge tighter than the half width: the layout flags it */
+    s = design_text(", \"offsets\": [[0.003],[0],[0],[0],[0],[0],[0],[0],[0],[0],[0],[0]]",
+                    "[[0,0],[0.01,0],[0,0.01],[0.01,0.01],[-0.005,0],[0.015,0],[-0.005,0.01],[0.015,0.01],[0,-0.005],"
+                    "[0,0.015],[0.01,-0.005],[0.01,0.015]]", NULL);
+    f = cs_design_file_parse(s, "d.json", &err);
+    if (!f) fail_msg("%s", err.message);
+    assert_int_equal(cs_cut_build(f, NULL, &l, &err), CS_OK);
+    assert_true(l.beams[0].min_radius < 4);
+    assert_true(l.beams[0].self_intersecting);
+    for (int64_t b = 1; b < l.nbeams; ++b) assert_false(l.beams[b].self_intersecting);
+    cs_cut_free(&l);
+    cs_design_file_destroy(&f);
+    free(s);
+
+    expect_error(", \"colour\": 1", NULL, NULL, CS_ERR_PARSE, "d.json: colour: unknown key");
+    expect_error(", \"control_points\": -1", NULL, NULL, CS_ERR_INVALID, "control_points");
+    expect_error(NULL, NULL, "[[4,0,1,5],[6,2,3,12],[8,0,2,9],[10,1,3,11]]", CS_ERR_INVALID,
+                 "curves[1][3]: node 12 does not exist");
+    expect_error(NULL, NULL, "[[4,0,1,5],[6,2,3,7],[8,0,2,9],[10,1,3,11],[0,7]]", CS_ERR_INVALID,
+                 "curves[4][0]: node 0 is already on curves 0 and 2");
+    expect_error(NULL, NULL, "[[4,0,1,5],[6,2,3,7],[8,0,2,9],[10,1,3,11,1]]", CS_ERR_INVALID,
+                 "curves[3][4]: the curve passes node 1 twice");
+    expect_error(NULL, NULL, "[[4,0,5,1],[6,2,3,7],[8,0,2,9],[10,1,3,11]]", CS_ERR_INVALID,
+                 "curves[0][2]: node 5 is on this curve only, but not at one of its ends");
+    expect_error(NULL, NULL, "[[4,0,1,5],[6,2,3,7],[8,0,2,9],[1,3,11]]", CS_ERR_INVALID, "nodes[10]: the node is on no curve");
+    expect_error(NULL, "[[0,0],[1,0],[0.5,1]]", "[[0,1],[1,2],[2,0]]", CS_ERR_INVALID,
+                 "the curves are not bipartite");
+    expect_error(NULL, "[[0,0],[0,0],[0,0.1],[0.1,0.1]]", "[[0,1],[2,3],[0,2],[1,3]]", CS_ERR_INVALID,
+                 "curves[0][1]: zero-length segment");
+    expect_error(", \"offsets\": [[0.01]]", NULL, NULL, CS_ERR_INVALID, "offsets: has 1 entries, but the design has 12");
+    expect_error(", \"offsets\": [[0.01],[0],[0],[0],[0],[0],[0],[0],[0],[0],[0],[1,2]]", NULL, NULL, CS_ERR_INVALID,
+                 "offsets[11]: expected 1 offsets");
+    expect_error(", \"offsets\": [[0.01],[0],[0],[0],[0],[0],[0],[0],[0],[0],[0],[\"x\"]]", NULL, NULL, CS_ERR_PARSE,
+                 "offsets[11][0]");
+    expect_error(", \"actuation\": {\"nodes\": [0, 4]}", NULL, NULL, CS_ERR_INVALID,
+                 "actuation.nodes[1]: node 4 is a free end");
+    expect_error(", \"pin_node\": 40", NULL, NULL, CS_ERR_INVALID, "pin_node: node 40 does not exist");
+    expect_error(", \"deployment\": {\"angle_deg\": 200}", NULL, NULL, CS_ERR_INVALID,
+                 "deployment.angle_deg: 200 is outside (0, 180)");
+    expect_error(", \"section\": \"t\"", NULL, NULL, CS_ERR_PARSE, "section");
+    expect_error(NULL, "[[0,0],[0.1]]", NULL, CS_ERR_INVALID, "nodes[1]: expected 2 numbers");
+    cs_error_clear(&err);
+    assert_null(cs_design_file_parse("{\"format\": \"cshell.linkage/1\"}", "x.json", &err));
+    assert_non_null(strstr(err.message, "x.json: format: unsupported format 'cshell.linkage/1'"));
+    assert_null(cs_design_file_load("no/such/design.json", &err));
+    assert_int_equal(err.status, CS_ERR_IO);
+}
+
+int test_design_format_run(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(design_format_examples_load),
+        cmocka_unit_test(design_format_outlines_closed_simple),
+        cmocka_unit_test(design_format_self_intersection),
+        cmocka_unit_test(design_format_errors),
+    };
+    return cmocka_run_group_tests_name("design_format", tests, NULL, NULL);
+}
