@@ -397,48 +397,9 @@ static void linkage_flat_grid_pantograph(void **state)
     cs_linkage_destroy(&lk);
 }
 
-/* An incompatible (curved, non-planar) linkage deploys under Newton with one joint pinned and
- * ᾱ fixed: converges to a stable equilibrium with zero free gradient. */
-static void linkage_curved_newton_converges(void **state)
-{
-    (void)state;
-    grid g = curved_grid(true);
-    g.pin = true;
-    g.N = 8;
-    cs_linkage *lk = grid_linkage(&g);
-    int64_t n = cs_linkage_nvars(lk);
-    double *q = malloc(sizeof(double) * (size_t)n);
-    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
-    q[cs_linkage_average_angle_index(lk)] += 0.2;
-    cs_model m = cs_linkage_model(lk);
-    cs_newton_def nd = cs_newton_def_default();
-    cs_error err;
-    cs_newton *solver = cs_newton_create(&m, cs_linkage_fixed(lk), &nd, &err);
-    assert_non_null(solver);
-    cs_newton_report rep;
-    cs_status st = cs_newton_solve(solver, q, &rep, &err);
-    printf("    %s after %d iterations: energy %.6e, |g| %.2e (from %.2e), stable %d\n", cs_status_name(st),
-           rep.iterations, rep.energy, rep.grad_norm, rep.grad_norm0, rep.stable);
-    assert_int_equal(st, CS_OK);
-    assert_true(rep.grad_norm <= 1e-8 * rep.grad_norm0);
-    double tau;
-    assert_int_equal(cs_linkage_torque(lk, q, &tau, NULL), CS_OK);
-    printf("    torque at the equilibrium %.6e N m\n", tau);
-    cs_newton_destroy(&solver);
-    free(q);
-    cs_linkage_destroy(&lk);
-}
-
-/* The joint attraction (rigid-motion removal without a pin) is part of the derivatives. */
-static void linkage_gradient_hessian_attraction(void **state)
-{
-    (void)state;
-    derivatives_check(curved_grid(true), 1, 1e-2);
-}
-
-/* Newton at ᾱ + 0.2 with the attraction of thesis §3.4 (weight 1e-5) instead of a pinned
- * joint: no rigid null space (stable), and nearly the pinned elastic energy. */
-static double curved_equilibrium(bool pin, double attraction, bool *stable)
+/* Newton on the curved linkage at ᾱ + 0.2, rigid motion removed by a pinned joint and/or the
+ * joint attraction; returns the report, the elastic energy and the torque at the solution. */
+static cs_newton_report curved_equilibrium(bool pin, double attraction, double *elastic, double *tau)
 {
     grid g = curved_grid(true);
     g.pin = pin;
@@ -455,22 +416,46 @@ static double curved_equilibrium(bool pin, double attraction, bool *stable)
     cs_newton *solver = cs_newton_create(&m, cs_linkage_fixed(lk), &nd, &err);
     assert_non_null(solver);
     cs_newton_report rep;
-    assert_int_equal(cs_newton_solve(solver, q, &rep, &err), CS_OK);
-    *stable = rep.stable;
+    cs_status st = cs_newton_solve(solver, q, &rep, &err);
+    printf("    %s after %d iterations: energy %.6e, |g| %.2e (from %.2e), stable %d\n", cs_status_name(st),
+           rep.iterations, rep.energy, rep.grad_norm, rep.grad_norm0, rep.stable);
+    assert_int_equal(st, CS_OK);
     cs_rod_energy_terms t;
     cs_linkage_energy(lk, q, &t);
+    *elastic = t.stretch + t.bend + t.twist;
+    assert_int_equal(cs_linkage_torque(lk, q, tau, NULL), CS_OK);
     cs_newton_destroy(&solver);
     free(q);
     cs_linkage_destroy(&lk);
-    return t.stretch + t.bend + t.twist;
+    return rep;
 }
 
+/* An incompatible (curved, non-planar) linkage deploys under Newton with one joint pinned and
+ * ᾱ fixed: converges to a stable equilibrium with zero free gradient. */
+static void linkage_curved_newton_converges(void **state)
+{
+    (void)state;
+    double e, tau;
+    cs_newton_report rep = curved_equilibrium(true, 0.0, &e, &tau);
+    assert_true(rep.grad_norm <= 1e-8 * rep.grad_norm0);
+    printf("    torque at the equilibrium %.6e N m\n", tau);
+}
+
+/* The joint attraction (rigid-motion removal without a pin) is part of the derivatives. */
+static void linkage_gradient_hessian_attraction(void **state)
+{
+    (void)state;
+    derivatives_check(curved_grid(true), 1, 1e-2);
+}
+
+/* With the attraction of thesis §3.4 (weight 1e-5) instead of a pinned joint: no rigid null
+ * space (stable), and nearly the pinned elastic energy. */
 static void linkage_attraction_replaces_pin(void **state)
 {
     (void)state;
-    bool stable_pin, stable_attr;
-    double e_pin = curved_equilibrium(true, 0.0, &stable_pin);
-    double e_attr = curved_equilibrium(false, 1e-5, &stable_attr);
+    double e_pin, e_attr, tau;
+    bool stable_pin = curved_equilibrium(true, 0.0, &e_pin, &tau).stable;
+    bool stable_attr = curved_equilibrium(false, 1e-5, &e_attr, &tau).stable;
     printf("    elastic energy pinned %.9e, with attraction %.9e, stable %d/%d\n", e_pin, e_attr, stable_pin,
            stable_attr);
     assert_true(stable_pin && stable_attr);
