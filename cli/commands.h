@@ -61,5 +61,7 @@ int cs_cmd_solve(int argc, char **argv);
 int cs_cmd_deploy(int argc, char **argv);
 /* `cshell layout`: laser-cutting files of a design's flat beams (cli/cmd_layout.c). */
 int cs_cmd_layout(int argc, char **argv);
+/* `cshell generate`: a design from a topology family and edits (cli/cmd_generate.c). */
+int cs_cmd_generate(int argc, char **argv);
 
 #endif

@@ -23,6 +23,8 @@ static const cs_cli_command cs_commands[] = {
      cs_cmd_deploy},
     {"layout", "laser-cutting files of a design's flat beams (cshell.design/1 -> SVG or DXF, CSV)",
      cs_cmd_layout},
+    {"generate", "a design from a topology family and edits (-> cshell.design/1, opening angles)",
+     cs_cmd_generate},
 };
 
 #define CS_NCOMMANDS (sizeof cs_commands / sizeof cs_commands[0])

@@ -79,6 +79,39 @@ cs_linkage_file *cs_design_file_linkage(const cs_design_file *f, cs_error *err);
 cs_linkage_file *cs_design_or_linkage_load(const char *path, cs_error *err);
 
 /* ---------------------------------------------------------------------------------- */
+/* Writing (src/io/design_write.c) */
+
+/* A design to write: one material, one rectangular section for every beam, the nodes, curves
+ * and offsets, optional actuation, pin and deployment defaults. */
+typedef struct cs_design_write_def {
+    const char *name, *description;   /* NULL = left out */
+    const char *material_name;        /* default "beam" */
+    double E, nu, density;            /* Pa, -, kg/m^3 (density <= 0: left out); default GFRP 26e9, 0.28, 1900 */
+    const char *section_name;         /* default "beam" */
+    double width, height;             /* rectangle (m): in-plane width, thickness; default 0.010, 0.0015 */
+    int64_t control_points;           /* k, default 1 */
+    int64_t edges_per_segment;        /* N, default 10 */
+    int64_t nnodes;
+    const double *xy;                 /* 2 nnodes (m) */
+    int64_t ncurves;
+    const cs_design_curve *curves;
+    const double *offsets;            /* k nsegments (m), curve by curve; NULL = all 0 (left out) */
+    int64_t nactuated;                /* actuation.nodes (0 = left out) */
+    const int64_t *actuated;
+    int64_t pin_node;                 /* -1 = left out */
+    double deploy_angle_deg, deploy_delta_deg; /* NAN = left out */
+    int deploy_steps;                 /* 0 = left out */
+    double deploy_perturbation;       /* 0 = left out */
+} cs_design_write_def;
+
+cs_design_write_def cs_design_write_def_default(void);
+/* The cshell.design/1 text of d (malloc'ed; deterministic: the same d gives the same bytes). */
+char *cs_design_file_format_text(const cs_design_write_def *d, cs_error *err);
+/* Format d, check the text with the reader (its error when it does not load: the file is not
+ * written) and write it atomically to path. */
+cs_status cs_design_file_write(const cs_design_write_def *d, const char *path, cs_error *err);
+
+/* ---------------------------------------------------------------------------------- */
 /* Fabrication layout */
 
 typedef struct cs_cut_def {

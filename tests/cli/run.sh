@@ -203,6 +203,7 @@ check_error "deploy: output parent missing" 4 "cannot create the output director
 no_temp_files "$TMP" "the deploy output directories"
 
 . "$(dirname "$0")/layout.sh"
+. "$(dirname "$0")/generate.sh"
 
 echo "cli: $pass passed, $fail failed"
 [ "$fail" = 0 ]
