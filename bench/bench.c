@@ -74,6 +74,12 @@ static bench_result strip(int64_t ne, bool tensioned)
     return r;
 }
 
+int bench_reps_left(const bench_result *runs, int done, int reps)
+{
+    if (done >= reps) return 0;
+    return (done == 1 && runs[0].total > 60.0) ? 0 : reps - done;
+}
+
 void bench_header(int reps)
 {
     printf("cshell %s benchmarks (median of %d runs; shares of the total solve time)\n", cs_version(), reps);
@@ -96,6 +102,7 @@ void bench_report(const char *name, int64_t size, bench_result *runs, int reps)
     printf("%-22s %9lld %9lld %6d %7lld %10.4f %10.5f %7.1f%% %7.1f%% %7.1f%% %7.1f%%  %s\n", name,
            (long long)size, (long long)runs[0].nvars, runs[0].iterations, (long long)runs[0].factorizations, mt,
            mp, 100 * mf, 100 * ma, 100 * me, 100 * (1 - mf - ma - me), cs_status_name(runs[0].status));
+    if (reps == 1) printf("%-22s (one run only: longer than 60 s)\n", "");
 }
 
 int main(int argc, char **argv)
@@ -108,13 +115,15 @@ int main(int argc, char **argv)
     printf("(size: edges for rods, joints for linkages; deployments: 40 steps, iterations summed)\n");
     for (int k = 0; k < nsizes; ++k) {
         bench_result runs[16];
-        for (int r = 0; r < reps; ++r) runs[r] = strip(sizes[k], true);
-        bench_report("rod: tensioned strip", sizes[k], runs, reps);
+        int r = 0;
+        while (bench_reps_left(runs, r, reps)) runs[r] = strip(sizes[k], true), ++r;
+        bench_report("rod: tensioned strip", sizes[k], runs, r);
     }
     for (int k = 0; k < nsizes - 1; ++k) {
         bench_result runs[16];
-        for (int r = 0; r < reps; ++r) runs[r] = strip(sizes[k], false);
-        bench_report("rod: cantilever", sizes[k], runs, reps);
+        int r = 0;
+        while (bench_reps_left(runs, r, reps)) runs[r] = strip(sizes[k], false), ++r;
+        bench_report("rod: cantilever", sizes[k], runs, r);
     }
     bench_linkages(reps, quick);
     return 0;

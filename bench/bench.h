@@ -21,6 +21,9 @@ typedef struct bench_result {
 void bench_header(int reps);
 /* Print one line: scene, size, medians of time, time per iteration and shares. */
 void bench_report(const char *name, int64_t size, bench_result *runs, int reps);
+/* Runs still to do after `done` runs: scenes whose first run exceeds 60 s run once only
+ * (their line says so), to keep `make bench` within minutes. */
+int bench_reps_left(const bench_result *runs, int done, int reps);
 /* Deployment benchmarks (bench_linkage.c). */
 void bench_linkages(int reps, bool quick);
 

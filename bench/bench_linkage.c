@@ -156,8 +156,9 @@ void bench_linkages(int reps, bool quick)
     for (int k = 0; k < nsizes; ++k) {
         bench_result runs[16];
         int64_t nj = 0;
-        for (int r = 0; r < reps; ++r) runs[r] = graded_grid(sizes[k], &nj);
-        bench_report("deploy: graded grid", nj, runs, reps);
+        int r = 0;
+        while (bench_reps_left(runs, r, reps)) runs[r] = graded_grid(sizes[k], &nj), ++r;
+        bench_report("deploy: graded grid", nj, runs, r);
     }
     static const struct {
         const char *name, *obj, *section;
@@ -174,7 +175,8 @@ void bench_linkages(int reps, bool quick)
         if (only && !strstr(real[k].name, only)) continue;
         bench_result runs[16];
         int64_t nj = 0;
-        for (int r = 0; r < reps; ++r) runs[r] = real_linkage(real[k].obj, real[k].section, real[k].scale, &nj);
-        bench_report(real[k].name, nj, runs, reps);
+        int r = 0;
+        while (bench_reps_left(runs, r, reps)) runs[r] = real_linkage(real[k].obj, real[k].section, real[k].scale, &nj), ++r;
+        bench_report(real[k].name, nj, runs, r);
     }
 }
