@@ -112,6 +112,32 @@ cs_status cs_design_to_linkage_def(cs_design *d, const double *q, const cs_rod_e
 void cs_design_linkage_free(cs_design_linkage *out);
 
 /* ---------------------------------------------------------------------------------- */
+/* Rest map (src/design/rest_map.c): q ↦ r = the rest quantities of the flat linkage that
+ * cs_linkage_create builds from cs_design_to_linkage_def(d, q, …), as one vector
+ *   r = [segment 0 rod parameters | segment 1 … | joint positions (3 per joint, z = 0)]
+ * each segment's block in the rod layout of cs_rod_params_get (N = edges_per_segment edges):
+ *   [l̄^0..l̄^{N-1} | κ̄_1..κ̄_{N-1} (2 each) | m̄_1..m̄_{N-1} | s^0..s^{N-1}], 5N - 3 entries,
+ * at offset (5N - 3)·seg; the joint positions start at (5N - 3)·nsegments. The linkage's
+ * resampling is followed step by step (arc-length evaluation on the rest polyline, the joint
+ * edge as long as the smaller neighbouring natural edge length, inner edges sharing the rest of
+ * the arc evenly); planar rods with +z joint normals have κ̄_i = (2 tan(φ_i/2), 0) (φ_i the signed
+ * turning angle about +z), m̄ = 0 and section scales 1 (their derivatives are 0).
+ * Smoothness: r is piecewise smooth in q; the derivatives take the active branch of the joint
+ * edge's min() (ties: the arriving segment) and hold fixed the polyline piece every arc-length
+ * evaluation falls in (as cs_design_jvp does for the spline intervals), so they are one-sided
+ * where a branch switches. Every call samples the design (scratch as for cs_design_sample). */
+/* Length of r for a design built with this edges_per_segment (N): (5N - 3) nsegments + 3 njoints.
+ * The calls below check n against the design's own N (CS_ERR_INVALID on a mismatch). */
+int64_t cs_design_rest_nparams(const cs_design *d, int64_t edges_per_segment);
+/* r at q (n = cs_design_rest_nparams entries). CS_ERR_INVALID as cs_design_sample, or for a
+ * degenerate resampled polyline (zero-length or folded-back edge). */
+cs_status cs_design_rest_params(cs_design *d, const double *q, int64_t n, double *out, cs_error *err);
+/* dr = (∂r/∂q) dq (n entries). */
+cs_status cs_design_rest_jvp(cs_design *d, const double *q, const double *dq, int64_t n, double *dr, cs_error *err);
+/* gq = (∂r/∂q)ᵀ w (w: n entries; gq overwritten, cs_design_nvars entries). */
+cs_status cs_design_rest_vjp(cs_design *d, const double *q, const double *w, int64_t n, double *gq, cs_error *err);
+
+/* ---------------------------------------------------------------------------------- */
 /* Symmetric reduced designs: q = Q(z). */
 typedef struct cs_design_symmetry_def {
     int64_t ncopies;              /* rotation order n >= 1: copy c turns by 2π c / n */

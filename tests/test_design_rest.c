@@ -1,0 +1,240 @@
+/* Tests of the design rest map q ↦ (segment rod rest parameters, flat joint positions)
+ * (src/design/rest_map.c): equality with the rods cs_linkage_create builds from the same design,
+ * the planar curvature formula κ̄ = (2 tan(φ/2), 0), JVP / VJP against central differences and
+ * the adjoint identity, and the length check. Designs: random 3×3 grids with free stubs and
+ * random offsets, as in tests/test_design.c. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "test_util.h"
+
+#include "cshell/design.h"
+#include "cshell/linkage.h"
+#include "cshell/rod.h"
+
+/* Grid designs (after tests/test_design.c): na curves along u, nb along w (angle beta), joint
+ * (i, j) jittered, a free stub node at both ends of every curve (of family A only with
+ * stub_b false: family-B rods then end at joints, whose joint edges are mirrored), random offsets. */
+typedef struct grid_design {
+    cs_design *d;
+    double *q;
+    int64_t *nodes;
+    cs_design_curve *curves;
+    int64_t N;
+} grid_design;
+
+static void grid_build(int na, int nb, double jitter, double offset, int64_t k, int64_t N, int64_t oversample,
+                       bool stub_b, uint64_t seed, grid_design *g)
+{
+    cs_test_rng rng = {seed};
+    const double s = 1.0, beta = 1.2, stub = 0.45;
+    int64_t nj = (int64_t)na * nb, nn = nj + 2 * na + (stub_b ? 2 * nb : 0);
+    g->nodes = malloc(sizeof(int64_t) * (size_t)(na * (nb + 2) + nb * (na + 2)));
+    g->curves = malloc(sizeof *g->curves * (size_t)(na + nb));
+    double u[2] = {1, 0}, w[2] = {cos(beta), sin(beta)};
+    int64_t *p = g->nodes, fr = nj;
+    for (int fam = 0; fam < 2; ++fam)
+        for (int r = 0; r < (fam == 0 ? na : nb); ++r) {
+            bool stubs = fam == 0 || stub_b;
+            int64_t len = (fam == 0 ? nb : na) + (stubs ? 2 : 0);
+            cs_design_curve cv = {len, p};
+            if (stubs) *p++ = fr++;
+            for (int t = 0; t < (fam == 0 ? nb : na); ++t) *p++ = fam == 0 ? (int64_t)r * nb + t : (int64_t)t * nb + r;
+            if (stubs) *p++ = fr++;
+            g->curves[fam == 0 ? r : na + r] = cv;
+        }
+    cs_design_def def = cs_design_def_default();
+    def.nnodes = nn, def.ncurves = na + nb, def.curves = g->curves, def.control_points = k;
+    def.edges_per_segment = N, def.oversample = oversample;
+    g->N = N;
+    cs_error err;
+    g->d = cs_design_create(&def, &err);
+    if (!g->d) fail_msg("cs_design_create: %s", err.message);
+    int64_t nq = cs_design_nvars(g->d);
+    g->q = calloc((size_t)nq, sizeof(double));
+    for (int i = 0; i < na; ++i)
+        for (int j = 0; j < nb; ++j)
+            for (int c = 0; c < 2; ++c)
+                g->q[2 * (i * nb + j) + c] = i * s * w[c] + j * s * u[c] + jitter * cs_test_uniform(&rng, -1, 1);
+    for (int64_t c = 0; c < (stub_b ? na + nb : na); ++c) {
+        const int64_t *nd = g->curves[c].nodes;
+        int64_t L = g->curves[c].nnodes;
+        for (int e = 0; e < 2; ++e) {
+            int64_t f = e ? nd[L - 1] : nd[0], j0 = e ? nd[L - 2] : nd[1], j1 = e ? nd[L - 3] : nd[2];
+            double dx = g->q[2 * j0] - g->q[2 * j1], dy = g->q[2 * j0 + 1] - g->q[2 * j1 + 1], l = hypot(dx, dy);
+            g->q[2 * f] = g->q[2 * j0] + stub * dx / l, g->q[2 * f + 1] = g->q[2 * j0 + 1] + stub * dy / l;
+        }
+    }
+    for (int64_t i = 2 * nn; i < nq; ++i) g->q[i] = offset * cs_test_uniform(&rng, -1, 1);
+}
+
+static void grid_free(grid_design *g)
+{
+    cs_design_destroy(&g->d);
+    free(g->q), free(g->nodes), free(g->curves);
+}
+
+static double dot(const double *a, const double *b, int64_t n)
+{
+    double s = 0;
+    for (int64_t i = 0; i < n; ++i) s += a[i] * b[i];
+    return s;
+}
+
+typedef struct trial_opt {
+    int64_t k, N, oversample;
+    double offset;
+    bool stub_b;
+} trial_opt;
+
+static const trial_opt trials[] = {
+    {1, 10, 1, 0.15, true}, {2, 10, 1, 0.15, true}, {1, 8, 3, 0.2, true}, {3, 12, 2, 0.1, true}, {1, 10, 2, 0.15, false},
+};
+enum { NTRIALS = sizeof trials / sizeof trials[0] };
+
+/* r(q) equals the linkage's own rod parameters and joint positions; κ̄ = (2 tan(φ/2), 0). */
+static void design_rest_matches_linkage(void **state)
+{
+    (void)state;
+    cs_rod_edge_props pr = {1.0, {0.02, 0.0, 0.05}, 0.03, 1.0};
+    double worst_l = 0, worst_k = 0, worst_tw = 0, worst_j = 0, worst_phi = 0;
+    for (int tr = 0; tr < NTRIALS; ++tr) {
+        const trial_opt *o = &trials[tr];
+        grid_design g;
+        grid_build(3, 3, 0.12, o->offset, o->k, o->N, o->oversample, o->stub_b, 500 + (uint64_t)tr, &g);
+        int64_t n = cs_design_rest_nparams(g.d, g.N), N = g.N, np = 5 * N - 3;
+        double *r = malloc(sizeof(double) * (size_t)n);
+        cs_error err;
+        if (cs_design_rest_params(g.d, g.q, n, r, &err) != CS_OK) fail_msg("rest_params: %s", err.message);
+        cs_design_linkage dl;
+        if (cs_design_to_linkage_def(g.d, g.q, &pr, &dl, &err) != CS_OK) fail_msg("to_linkage_def: %s", err.message);
+        cs_linkage *lk = cs_linkage_create(&dl.def, &err);
+        if (!lk) fail_msg("cs_linkage_create: %s", err.message);
+        int64_t ns = cs_linkage_nsegments(lk);
+        assert_int_equal(ns, cs_design_nsegments(g.d));
+        double *p = malloc(sizeof(double) * (size_t)np), *x = NULL;
+        for (int64_t s = 0; s < ns; ++s) {
+            const cs_rod *rod = cs_linkage_segment_rod(lk, s);
+            assert_int_equal(cs_rod_nparams(rod), np);
+            cs_rod_params_get(rod, p);
+            const double *a = r + np * s;
+            worst_l = fmax(worst_l, cs_test_rel_err(a, p, (size_t)N, 1e-300));
+            worst_k = fmax(worst_k, cs_test_rel_err(a + N, p + N, 2 * (size_t)(N - 1), 1e-12));
+            for (int64_t i = 0; i < N - 1; ++i) worst_tw = fmax(worst_tw, fabs(a[3 * N - 2 + i] - p[3 * N - 2 + i]));
+            for (int64_t j = 0; j < N; ++j) assert_true(a[4 * N - 3 + j] == p[4 * N - 3 + j]);
+            /* the planar formula against the rod's own rest polyline */
+            x = realloc(x, sizeof(double) * (size_t)cs_rod_nvars(rod));
+            cs_rod_rest_state(rod, x);
+            for (int64_t i = 1; i < N; ++i) {
+                const double *v0 = x + 3 * (i - 1), *v1 = x + 3 * i, *v2 = x + 3 * (i + 1);
+                double e0[2] = {v1[0] - v0[0], v1[1] - v0[1]}, e1[2] = {v2[0] - v1[0], v2[1] - v1[1]};
+                double phi = atan2(e0[0] * e1[1] - e0[1] * e1[0], e0[0] * e1[0] + e0[1] * e1[1]);
+                double kref = 2 * tan(0.5 * phi);
+                worst_phi = fmax(worst_phi, fabs(p[N + 2 * (i - 1)] - kref) / fmax(fabs(kref), 1e-3));
+                worst_phi = fmax(worst_phi, fabs(p[N + 2 * (i - 1) + 1]) / 1e-3);
+            }
+        }
+        const double *jp = r + np * ns;
+        worst_j = fmax(worst_j, cs_test_rel_err(jp, dl.def.joint_positions, 3 * (size_t)dl.def.njoints, 1e-12));
+        printf("    trial %d (k %lld, N %lld, oversample %lld, %s): %lld segments, %lld params\n", tr, (long long)o->k,
+               (long long)N, (long long)o->oversample, o->stub_b ? "stubs" : "B rods end at joints", (long long)ns,
+               (long long)n);
+        free(p), free(x), free(r);
+        cs_linkage_destroy(&lk);
+        cs_design_linkage_free(&dl);
+        grid_free(&g);
+    }
+    CS_CHECK_REL("rest lengths vs linkage rods", worst_l, 1e-12);
+    CS_CHECK_REL("rest curvatures vs linkage rods", worst_k, 1e-12);
+    CS_CHECK_REL("rest twists vs linkage rods (abs., rad)", worst_tw, 1e-12);
+    CS_CHECK_REL("joint positions vs linkage def", worst_j, 0);
+    CS_CHECK_REL("rod kappa vs (2 tan(phi/2), 0)", worst_phi, 1e-12);
+}
+
+/* JVP against central differences (random directions and every column), VJP against
+ * differences of w.r and against the JVP (adjoint identity). */
+static void design_rest_jvp_vjp_fd(void **state)
+{
+    (void)state;
+    cs_test_rng rng = {777};
+    const double h = 1e-6;
+    for (int tr = 0; tr < NTRIALS; ++tr) {
+        const trial_opt *o = &trials[tr];
+        grid_design g;
+        grid_build(3, 3, 0.12, o->offset, o->k, o->N, o->oversample, o->stub_b, 600 + (uint64_t)tr, &g);
+        int64_t n = cs_design_rest_nparams(g.d, g.N), nq = cs_design_nvars(g.d);
+        double *q = malloc(sizeof(double) * (size_t)nq), *dq = malloc(sizeof(double) * (size_t)nq);
+        double *gq = malloc(sizeof(double) * (size_t)nq);
+        double *rp = malloc(sizeof(double) * (size_t)n), *rm = malloc(sizeof(double) * (size_t)n);
+        double *dr = malloc(sizeof(double) * (size_t)n), *fd = malloc(sizeof(double) * (size_t)n);
+        double *w = malloc(sizeof(double) * (size_t)n);
+        double jvp_err = 0, vjp_err = 0, adj_err = 0, col_err = 0;
+        for (int t = 0; t < 4; ++t) {
+            for (int64_t i = 0; i < nq; ++i) dq[i] = cs_test_uniform(&rng, -1, 1);
+            for (int64_t i = 0; i < n; ++i) w[i] = cs_test_uniform(&rng, -1, 1);
+            assert_int_equal(cs_design_rest_jvp(g.d, g.q, dq, n, dr, NULL), CS_OK);
+            assert_int_equal(cs_design_rest_vjp(g.d, g.q, w, n, gq, NULL), CS_OK);
+            for (int sgn = 0; sgn < 2; ++sgn) {
+                for (int64_t i = 0; i < nq; ++i) q[i] = g.q[i] + (sgn ? -h : h) * dq[i];
+                assert_int_equal(cs_design_rest_params(g.d, q, n, sgn ? rm : rp, NULL), CS_OK);
+            }
+            for (int64_t i = 0; i < n; ++i) fd[i] = (rp[i] - rm[i]) / (2 * h);
+            jvp_err = fmax(jvp_err, cs_test_rel_err(dr, fd, (size_t)n, 1e-12));
+            double lhs = dot(w, dr, n), rhs = dot(gq, dq, nq), fdw = dot(w, fd, n);
+            double scale = sqrt(dot(w, w, n) * dot(dr, dr, n));
+            adj_err = fmax(adj_err, fabs(lhs - rhs) / scale);
+            vjp_err = fmax(vjp_err, fabs(rhs - fdw) / scale);
+        }
+        for (int64_t v = 0; v < nq; ++v) {
+            memset(dq, 0, sizeof(double) * (size_t)nq), dq[v] = 1;
+            assert_int_equal(cs_design_rest_jvp(g.d, g.q, dq, n, dr, NULL), CS_OK);
+            for (int sgn = 0; sgn < 2; ++sgn) {
+                memcpy(q, g.q, sizeof(double) * (size_t)nq), q[v] += sgn ? -h : h;
+                assert_int_equal(cs_design_rest_params(g.d, q, n, sgn ? rm : rp, NULL), CS_OK);
+            }
+            for (int64_t i = 0; i < n; ++i) fd[i] = (rp[i] - rm[i]) / (2 * h);
+            col_err = fmax(col_err, cs_test_rel_err(dr, fd, (size_t)n, 1e-8));
+        }
+        char label[112];
+        printf("    trial %d (k %lld, N %lld, oversample %lld, %lld vars, %lld outputs), h = %.0e\n", tr,
+               (long long)o->k, (long long)o->N, (long long)o->oversample, (long long)nq, (long long)n, h);
+        snprintf(label, sizeof label, "trial %d: JVP vs central diff. (random dirs)", tr);
+        CS_CHECK_REL(label, jvp_err, 1e-6);
+        snprintf(label, sizeof label, "trial %d: JVP columns vs central diff.", tr);
+        CS_CHECK_REL(label, col_err, 1e-6);
+        snprintf(label, sizeof label, "trial %d: VJP vs central diff. of w.r", tr);
+        CS_CHECK_REL(label, vjp_err, 1e-6);
+        snprintf(label, sizeof label, "trial %d: adjoint identity w.(J dq) = (J^T w).dq", tr);
+        CS_CHECK_REL(label, adj_err, 1e-13);
+        free(q), free(dq), free(gq), free(rp), free(rm), free(dr), free(fd), free(w);
+        grid_free(&g);
+    }
+}
+
+/* A wrong length and a NULL output are refused. */
+static void design_rest_invalid_input(void **state)
+{
+    (void)state;
+    grid_design g;
+    grid_build(3, 3, 0.12, 0.15, 1, 10, 1, true, 42, &g);
+    int64_t n = cs_design_rest_nparams(g.d, 10);
+    assert_int_equal(n, cs_design_nsegments(g.d) * 47 + 3 * 9);
+    double *r = malloc(sizeof(double) * (size_t)n);
+    cs_error err;
+    assert_int_equal(cs_design_rest_params(g.d, g.q, n - 1, r, &err), CS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "expected"));
+    assert_int_equal(cs_design_rest_params(g.d, g.q, n, NULL, &err), CS_ERR_INVALID);
+    assert_int_equal(cs_design_rest_params(g.d, g.q, n, r, &err), CS_OK);
+    free(r);
+    grid_free(&g);
+}
+
+int test_design_rest_run(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(design_rest_matches_linkage),
+        cmocka_unit_test(design_rest_jvp_vjp_fd),
+        cmocka_unit_test(design_rest_invalid_input),
+    };
+    return cmocka_run_group_tests_name("design_rest", tests, NULL, NULL);
+}
