@@ -102,7 +102,7 @@ void bench_report(const char *name, int64_t size, bench_result *runs, int reps)
     printf("%-22s %9lld %9lld %6d %7lld %10.4f %10.5f %7.1f%% %7.1f%% %7.1f%% %7.1f%%  %s\n", name,
            (long long)size, (long long)runs[0].nvars, runs[0].iterations, (long long)runs[0].factorizations, mt,
            mp, 100 * mf, 100 * ma, 100 * me, 100 * (1 - mf - ma - me), cs_status_name(runs[0].status));
-    if (reps == 1) printf("%-22s (one run only: longer than 60 s)\n", "");
+    if (reps == 1) printf("%-22s (single run: --quick, or the first run took over 60 s)\n", "");
 }
 
 int main(int argc, char **argv)

@@ -41,6 +41,14 @@ static const char cs_generate_help[] =
     "      --r-inner M, --r-outer M   radii, default 0.15, 0.3\n"
     "      --rhombic             spiral curves between the rings (rhombic cells)\n"
     "      --seam-stub F         free ends at the seam, fraction of its arc in [0, 0.5), default 0.25\n"
+    "      --polar-edit EDIT     edit of the polar rectangle (theta, rho) in [0, 360) x [0, 1]\n"
+    "                            (rho = (r - r_inner)/(r_outer - r_inner)), repeated, applied in\n"
+    "                            order before mapping to r(rho) (cos theta, sin theta); periodic in\n"
+    "                            theta (the seam stays consistent), with or without --rhombic:\n"
+    "        rbf:strength=S,extent=E[,theta=DEG,rho=R]  Gaussian point at (theta, rho) (default 0, 0),\n"
+    "                            S and E in rectangle units (theta in radians): S > 0 repels\n"
+    "        profile:power=P     rho -> rho^P (radial profile; 1 linear)\n"
+    "        twist:angle=DEG     theta -> theta + DEG rho (radial curves become spirals)\n"
     "ring:\n"
     "      --copies N            copies of the curve, default 8 (>= 2)\n"
     "      --r-inner M, --r-outer M   radii, default 0.1, 0.3\n"
@@ -72,6 +80,13 @@ static const char cs_generate_help[] =
     "        Gaussian radial displacement about (X, Y) (default 0, 0): S > 0 repels, < 0 attracts\n"
     "  drop-long:length=L   drop segments with chord longer than L\n"
     "  remove:nodes=i,j,... remove nodes (indices of the layout at that edit)\n\n"
+    "composition (every family; after the edits):\n"
+    "      --compose-with FILE   a second design (cshell.design/1, e.g. from generate): cut both\n"
+    "                            along --cut, merge the nodes that meet on it and continue the\n"
+    "                            curves of the same family across (cs_layout_compose)\n"
+    "      --cut X,Y,DX,DY       the cut line through (X, Y) along (DX, DY): this layout keeps the\n"
+    "                            left side, FILE the right side (required with --compose-with)\n"
+    "      --cut-tol M           nodes within M of the line are on it and merge within M, default 1e-6\n\n"
     "other options:\n"
     "  -o, --output FILE         the design file (required)\n"
     "  -h, --help                show this help\n\n"
@@ -82,7 +97,8 @@ enum { F_LAT = 1, F_RHO = 2, F_ANN = 4, F_RING = 8, F_GRID = F_LAT | F_RHO, F_RA
 
 enum { O_OUTPUT, O_NX, O_NY, O_DX, O_DY, O_ROTATION, O_ORIGIN, O_NANGULAR, O_NRINGS, O_RIN, O_ROUT, O_RHOMBIC,
        O_SEAM, O_COPIES, O_TWIST, O_POWER, O_K, O_EDGES, O_YOUNG, O_POISSON, O_DENSITY, O_WIDTH, O_THICKNESS,
-       O_NAME, O_DESCRIPTION, O_DANGLE, O_DDELTA, O_DSTEPS, O_BINS, O_EDIT, O_HELP, O_COUNT };
+       O_NAME, O_DESCRIPTION, O_DANGLE, O_DDELTA, O_DSTEPS, O_BINS, O_EDIT, O_POLAR, O_COMPOSE, O_CUT, O_CUTTOL,
+       O_HELP, O_COUNT };
 
 static const cs_cli_option cs_gen_options[] = {
     [O_OUTPUT] = {"output", 'o', true},     [O_NX] = {"nx", 0, true},
@@ -100,6 +116,8 @@ static const cs_cli_option cs_gen_options[] = {
     [O_DESCRIPTION] = {"description", 0, true}, [O_DANGLE] = {"deploy-angle", 0, true},
     [O_DDELTA] = {"deploy-delta", 0, true}, [O_DSTEPS] = {"deploy-steps", 0, true},
     [O_BINS] = {"bins", 0, true},           [O_EDIT] = {"edit", 0, true},
+    [O_POLAR] = {"polar-edit", 0, true},    [O_COMPOSE] = {"compose-with", 0, true},
+    [O_CUT] = {"cut", 0, true},             [O_CUTTOL] = {"cut-tol", 0, true},
     [O_HELP] = {"help", 'h', false},        {NULL, 0, false},
 };
 
@@ -111,7 +129,7 @@ static const int cs_gen_option_families[O_COUNT] = {
     [O_POWER] = F_RING, [O_K] = F_ALL, [O_EDGES] = F_ALL, [O_YOUNG] = F_ALL, [O_POISSON] = F_ALL,
     [O_DENSITY] = F_ALL, [O_WIDTH] = F_ALL, [O_THICKNESS] = F_ALL, [O_NAME] = F_ALL, [O_DESCRIPTION] = F_ALL,
     [O_DANGLE] = F_ALL, [O_DDELTA] = F_ALL, [O_DSTEPS] = F_ALL, [O_BINS] = F_ALL, [O_EDIT] = F_ALL,
-    [O_HELP] = F_ALL,
+    [O_POLAR] = F_ANN, [O_COMPOSE] = F_ALL, [O_CUT] = F_ALL, [O_CUTTOL] = F_ALL, [O_HELP] = F_ALL,
 };
 
 static const struct { const char *name; int flag; } cs_gen_families[] = {
@@ -555,6 +573,79 @@ static int cs_gen_apply(cs_layout *L, const cs_gen_edit *e)
 }
 
 /* ---------------------------------------------------------------------------------- */
+/* Polar-rectangle edits of the annulus (--polar-edit): rbf:strength=S,extent=E[,theta=DEG,
+ * rho=R] | profile:power=P | twist:angle=DEG (library: cs_layout_annulus_polar). */
+static bool cs_gen_parse_polar(const char *spec, cs_polar_edit *e)
+{
+    static const char *const kinds[] = {"rbf", "profile", "twist"};
+    static const char *const keys[][5] = {{"strength", "extent", "theta", "rho", NULL}, {"power", NULL}, {"angle", NULL}};
+    static const char *const key_lists[] = {"strength, extent, theta, rho", "power", "angle"};
+    memset(e, 0, sizeof *e);
+    const char *colon = strchr(spec, ':');
+    size_t klen = colon ? (size_t)(colon - spec) : strlen(spec);
+    int kind = -1;
+    for (int k = 0; k < 3; ++k)
+        if (strlen(kinds[k]) == klen && !strncmp(spec, kinds[k], klen)) kind = k;
+    if (kind < 0) {
+        cs_cli_usage_error("generate", "option '--polar-edit' '%s': unknown edit '%.*s' (edits: rbf, profile, twist)", spec,
+                           (int)klen, spec);
+        return false;
+    }
+    e->kind = kind == 0 ? CS_POLAR_RBF : (kind == 1 ? CS_POLAR_PROFILE : CS_POLAR_TWIST);
+    bool seen[4] = {false, false, false, false};
+    for (const char *p = colon ? colon + 1 : ""; *p;) {
+        const char *c = strchr(p, ','), *eq = strchr(p, '=');
+        size_t len = c ? (size_t)(c - p) : strlen(p);
+        if (!eq || (size_t)(eq - p) >= len) {
+            cs_cli_usage_error("generate", "option '--polar-edit' '%s': '%.*s' is not key=value (keys: %s)", spec, (int)len, p,
+                               key_lists[kind]);
+            return false;
+        }
+        size_t kl = (size_t)(eq - p);
+        int ki = -1;
+        for (int i = 0; keys[kind][i]; ++i)
+            if (strlen(keys[kind][i]) == kl && !strncmp(p, keys[kind][i], kl)) ki = i;
+        if (ki < 0) {
+            cs_cli_usage_error("generate", "option '--polar-edit' '%s': unknown key '%.*s' for %s (keys: %s)", spec, (int)kl, p,
+                               kinds[kind], key_lists[kind]);
+            return false;
+        }
+        if (seen[ki]) {
+            cs_cli_usage_error("generate", "option '--polar-edit' '%s': key '%s' given twice", spec, keys[kind][ki]);
+            return false;
+        }
+        double v = 0;
+        if (!cs_gen_strtod(eq + 1, len - kl - 1, &v)) {
+            cs_cli_usage_error("generate", "option '--polar-edit' '%s': key '%s': '%.*s' is not a number", spec, keys[kind][ki],
+                               (int)(len - kl - 1), eq + 1);
+            return false;
+        }
+        seen[ki] = true;
+        if (kind == 0) {
+            if (ki == 0) e->strength = v;
+            else if (ki == 1) e->extent = v;
+            else if (ki == 2) e->theta = v * CS_PI / 180;
+            else e->rho = v;
+        } else if (kind == 1) {
+            e->power = v;
+        } else {
+            e->tau = v * CS_PI / 180;
+        }
+        p = c ? c + 1 : p + len;
+    }
+    const char *missing = kind == 0 ? (!seen[0] ? "strength" : (!seen[1] ? "extent" : NULL)) : (!seen[0] ? keys[kind][0] : NULL);
+    if (missing) {
+        cs_cli_usage_error("generate", "option '--polar-edit' '%s': missing key '%s'", spec, missing);
+        return false;
+    }
+    if ((kind == 0 && !(e->extent > 0)) || (kind == 1 && !(e->power > 0))) {
+        cs_cli_usage_error("generate", "option '--polar-edit' '%s': key '%s' must be > 0", spec, kind == 0 ? "extent" : "power");
+        return false;
+    }
+    return true;
+}
+
+/* ---------------------------------------------------------------------------------- */
 
 typedef struct cs_gen_ring_ctx {
     double twist, power;
@@ -579,6 +670,10 @@ typedef struct cs_gen_args {
     double young_gpa, poisson, density, width_mm, thickness_mm, dangle, ddelta;
     int nedits;
     cs_gen_edit edits[CS_GEN_MAX_EDITS];
+    int npolar;
+    cs_polar_edit polar[CS_GEN_MAX_EDITS];
+    const char *compose_with;
+    cs_compose_def compose;
     int used[O_COUNT];
 } cs_gen_args;
 
@@ -651,6 +746,26 @@ static bool cs_gen_option(cs_gen_args *a, int k, const char *value)
         }
         ++a->nedits;
         return true;
+    case O_COMPOSE: a->compose_with = value; return true;
+    case O_CUT: {
+        double c[4];
+        int nc = 0;
+        if (!cs_gen_list(value, c, 4, &nc) || nc != 4 || !(hypot(c[2], c[3]) > 0)) {
+            cs_cli_usage_error("generate", "option '--cut': '%s' is not X,Y,DX,DY with a nonzero direction", value);
+            return false;
+        }
+        a->compose.point[0] = c[0], a->compose.point[1] = c[1], a->compose.direction[0] = c[2], a->compose.direction[1] = c[3];
+        return true;
+    }
+    case O_CUTTOL: return cs_cli_positive("generate", "cut-tol", value, &a->compose.tol);
+    case O_POLAR:
+        if (a->npolar >= CS_GEN_MAX_EDITS) {
+            cs_cli_usage_error("generate", "option '--polar-edit': at most %d edits", CS_GEN_MAX_EDITS);
+            return false;
+        }
+        if (!cs_gen_parse_polar(value, &a->polar[a->npolar])) return false;
+        ++a->npolar;
+        return true;
     }
     return false;
 }
@@ -703,7 +818,7 @@ static int cs_gen_layout(cs_gen_args *a, cs_layout *L)
         if (!(d.r_outer > d.r_inner))
             return cs_cli_usage_error("generate", "option '--r-outer': %g must be above the inner radius %g", d.r_outer,
                                       d.r_inner);
-        st = cs_layout_annulus(&d, L, &err);
+        st = a->npolar ? cs_layout_annulus_polar(&d, a->npolar, a->polar, L, &err) : cs_layout_annulus(&d, L, &err);
     } else {
         cs_ring_def d = a->ring;
         d.r_inner = a->has_rin ? a->r_inner : 0.1, d.r_outer = a->has_rout ? a->r_outer : 0.3;
@@ -720,6 +835,40 @@ static int cs_gen_layout(cs_gen_args *a, cs_layout *L)
     }
     if (st == CS_OK) return CS_EXIT_OK;
     if (st == CS_ERR_INVALID) return cs_cli_usage_error("generate", "%s: %s", a->family_name, err.message);
+    cs_cli_error("generate: %s", err.message);
+    return cs_cli_exit_code(st);
+}
+
+/* Compose L (left of the cut) with the design file (right of it). Returns an exit code. */
+static int cs_gen_compose(const cs_gen_args *a, cs_layout *L)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    cs_design_file *f = cs_design_file_load(a->compose_with, &err);
+    if (!f) {
+        if (err.status == CS_ERR_INVALID || err.status == CS_ERR_PARSE)
+            return cs_cli_usage_error("generate", "option '--compose-with': %s", err.message);
+        cs_cli_error("%s", err.message);
+        return cs_cli_exit_code(err.status);
+    }
+    cs_design *d = cs_design_file_design(f);
+    int64_t nc = cs_design_ncurves(d);
+    int *fam = malloc(sizeof(int) * (size_t)(nc + 1));
+    cs_layout B, C;
+    memset(&B, 0, sizeof B), memset(&C, 0, sizeof C);
+    cs_status st = fam ? CS_OK : cs_error_set(&err, CS_ERR_NOMEM, "generate: out of memory");
+    for (int64_t c = 0; c < nc && st == CS_OK; ++c) fam[c] = cs_design_file_family(f, c);
+    if (st == CS_OK) st = cs_layout_from_design(d, cs_design_file_q(f), fam, &B, &err);
+    if (st == CS_OK) st = cs_layout_compose(L, &B, &a->compose, &C, &err);
+    free(fam);
+    cs_layout_free(&B);
+    cs_design_file_destroy(&f);
+    if (st == CS_OK) {
+        cs_layout_free(L);
+        *L = C;
+        return CS_EXIT_OK;
+    }
+    if (st == CS_ERR_INVALID) return cs_cli_usage_error("generate", "option '--compose-with': %s", err.message);
     cs_cli_error("generate: %s", err.message);
     return cs_cli_exit_code(st);
 }
@@ -781,6 +930,7 @@ int cs_cmd_generate(int argc, char **argv)
     a->k = 1, a->edges = 8, a->bins = 18;
     a->young_gpa = 26, a->poisson = 0.28, a->density = 1900, a->width_mm = 10, a->thickness_mm = 1.5;
     a->dangle = NAN, a->ddelta = NAN;
+    a->compose = cs_compose_def_default();
 
     int code = CS_EXIT_OK;
     cs_cli_args it;
@@ -803,7 +953,7 @@ int cs_cmd_generate(int argc, char **argv)
                                               value);
             }
         } else {
-            if (a->used[k] && k != O_EDIT)
+            if (a->used[k] && k != O_EDIT && k != O_POLAR)
                 code = cs_cli_usage_error("generate", "option '--%s' given twice", cs_gen_options[k].name);
             else if (!cs_gen_option(a, k, value)) code = CS_EXIT_USAGE;
             a->used[k]++;
@@ -819,10 +969,15 @@ int cs_cmd_generate(int argc, char **argv)
     if (code == CS_EXIT_OK && a->used[O_DANGLE] && a->used[O_DDELTA])
         code = cs_cli_usage_error("generate", "give at most one of '--deploy-angle' and '--deploy-delta'");
 
+    if (code == CS_EXIT_OK && a->compose_with && !a->used[O_CUT])
+        code = cs_cli_usage_error("generate", "option '--compose-with' needs '--cut X,Y,DX,DY'");
+    if (code == CS_EXIT_OK && !a->compose_with && (a->used[O_CUT] || a->used[O_CUTTOL]))
+        code = cs_cli_usage_error("generate", "options '--cut' and '--cut-tol' need '--compose-with'");
     cs_layout L;
     memset(&L, 0, sizeof L);
     if (code == CS_EXIT_OK) code = cs_gen_layout(a, &L);
     for (int e = 0; code == CS_EXIT_OK && e < a->nedits; ++e) code = cs_gen_apply(&L, &a->edits[e]);
+    if (code == CS_EXIT_OK && a->compose_with) code = cs_gen_compose(a, &L);
     char *desc = NULL, *text = NULL;
     cs_error err;
     cs_error_clear(&err);

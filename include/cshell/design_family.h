@@ -189,6 +189,75 @@ cs_status cs_layout_opening_angles(const cs_layout *L, const cs_design_def *opt,
                                    cs_angle_stats *out, cs_error *err);
 void cs_angle_stats_free(cs_angle_stats *s);
 
+
+/* ---- Polar-rectangle edits of the annulus and composition by cutting (src/design/compose.c) ---- */
+
+/* Edits of the polar rectangle (thesis §4.6, Figure 4.5): the annulus lattice lives on the
+ * rectangle (θ, ρ) ∈ [0, 2π) × [0, 1] (ρ = (r - r_inner)/(r_outer - r_inner) of cs_annulus_def)
+ * with θ = 0 and θ = 2π identified. The edits map the rectangle to itself in order, then
+ * (θ, ρ) → r(ρ) (cos θ, sin θ) with r(ρ) = r_inner + (r_outer - r_inner) ρ. Every edit commutes
+ * with θ ↦ θ + 2π (the seam stays consistent: Φ(θ + 2π, ρ) = Φ(θ, ρ) + (2π, 0)):
+ *  - CS_POLAR_RBF: (θ, ρ) += s Σ_{j=-2..2} exp(-d_j²/σ²) (Δθ + 2πj, Δρ)/d_j, Δθ = θ - θ_c wrapped
+ *    to [-π, π), Δρ = ρ - ρ_c, d_j = |(Δθ + 2πj, Δρ)| (no term at d_j = 0): a Gaussian point in
+ *    rectangle units (θ in rad, ρ in [0, 1]); s > 0 repels, s < 0 attracts. A point at ρ_c = 0
+ *    (or 1) edits the inner (outer) ring independently of the other.
+ *  - CS_POLAR_PROFILE: ρ ↦ sign(ρ) |ρ|^p: the radial profile r(ρ) = r_inner + (r_outer - r_inner) ρ^p
+ *    (p = 1 linear; p > 1 rings crowd at the inner radius).
+ *  - CS_POLAR_TWIST: θ ↦ θ + τ ρ (radial curves become spirals).
+ * Segments follow the image of their straight segment in the rectangle (rings: ρ constant;
+ * radial: θ constant; rhombic spirals: both linear), read into the offsets at the chord fractions. */
+typedef enum cs_polar_edit_kind { CS_POLAR_RBF = 0, CS_POLAR_PROFILE = 1, CS_POLAR_TWIST = 2 } cs_polar_edit_kind;
+typedef struct cs_polar_edit {
+    cs_polar_edit_kind kind;
+    double theta, rho;  /* RBF centre (rad, 1) */
+    double strength;    /* RBF s (rectangle units) */
+    double extent;      /* RBF σ > 0 (rectangle units) */
+    double power;       /* profile p > 0 */
+    double tau;         /* twist τ (rad) */
+} cs_polar_edit;
+/* Rectangle points in (θ, ρ pairs, n of them) → out (may alias): the edits in order. */
+void cs_polar_map(int64_t nedits, const cs_polar_edit *edits, int64_t n, const double *in, double *out);
+/* The annulus of def with the polar edits applied (nedits = 0: cs_layout_annulus up to round-off).
+ * CS_ERR_INVALID for a non-finite edit, extent <= 0, power <= 0, a point mapped to r <= 0, or a
+ * fold (the Jacobian of the rectangle map not positive at a node or a sampled segment point). */
+cs_status cs_layout_annulus_polar(const cs_annulus_def *def, int64_t nedits, const cs_polar_edit *edits,
+                                  cs_layout *out, cs_error *err);
+
+/* Composition by cutting and reconnecting (thesis §3.6, "composed by cutting and reconnecting
+ * their boundary curves", Figure 3.3). The cut line passes through `point` along `direction`;
+ * A keeps its part on the left of the line (n·(x - point) >= -tol, n = ẑ × direction / |direction|),
+ * B its part on the right (<= tol). Nodes within tol of the line are on it.
+ *  1. Cut: a segment is kept when both its nodes are on the kept side (segments crossing the
+ *     line are dropped, not split); a curve falls apart into its runs of kept segments.
+ *  2. Seam: each on-line node of B within tol of an on-line node of A is merged into it (A's
+ *     position). A segment of B whose two nodes merge into the two nodes of a segment of A
+ *     (a boundary curve along the cut in both) is dropped: A's copy is kept.
+ *  3. Reconnect (join = true): at a merged node, a curve of A ending there and a curve of B
+ *     ending there of the same family are continued into one curve (offsets kept; a reversed
+ *     run has its offsets reversed and negated). Ends left unpaired stay free ends or joints.
+ *  4. A node left inside a single curve (no crossing curve any more) is merged into the
+ *     segment through it (offsets refitted on the joined control polygons); nodes on no kept
+ *     segment are dropped.
+ * Rejected (CS_ERR_INVALID, a message naming the position): different k; no merged node (the
+ * parts do not meet on the cut); two B nodes merging into one A node; an on-line node of one
+ * part inside an on-line segment chord of the other (spacings that do not match along a shared
+ * boundary curve); a chord of A crossing a chord of B; a node on three or more curves; a
+ * join that would close a curve into a loop or nothing left. The output has no triangulation
+ * (ntris = 0); nodes are A's kept nodes in order, then B's unmerged kept nodes. Joints are
+ * the nodes on two curves. Curvature (offsets) across the cut is not smoothed. */
+typedef struct cs_compose_def {
+    double point[2];     /* default 0 */
+    double direction[2]; /* default (0, 1): A keeps x <= point.x, B keeps x >= point.x */
+    double tol;          /* m, default 1e-6 */
+    bool join;           /* default true */
+} cs_compose_def;
+cs_compose_def cs_compose_def_default(void);
+/* The layout of design d at q (nodes, curves, offsets; family: ncurves entries or NULL = 0;
+ * no triangulation), e.g. of a loaded cshell.design/1 file for cs_layout_compose. */
+cs_status cs_layout_from_design(const cs_design *d, const double *q, const int *family, cs_layout *out, cs_error *err);
+cs_status cs_layout_compose(const cs_layout *A, const cs_layout *B, const cs_compose_def *def, cs_layout *out,
+                            cs_error *err);
+
 #ifdef __cplusplus
 }
 #endif

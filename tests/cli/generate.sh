@@ -56,6 +56,31 @@ gen_ok drop_long lattice --edit rbf:strength=0.05,extent=0.1 --edit drop-long:le
 gen_ok remove lattice --edit remove:nodes=0,5,30,35
 gen_ok composed lattice --nx 8 --ny 8 --control-points 2 --edit bff:corners=0,7,63,56 \
     --edit mobius:height=0.1,rx=15 --edit rbf:strength=0.02,extent=0.1 --edit remove:nodes=0
+# polar-rectangle edits of the annulus and composition by cutting (src/design/compose.c)
+gen_ok polar_rbf annulus --polar-edit rbf:strength=0.1,extent=0.3,theta=180,rho=0
+gen_ok polar_all annulus --nangular 16 --control-points 2 --polar-edit twist:angle=30 --polar-edit profile:power=1.5 \
+    --polar-edit rbf:strength=-0.05,extent=0.5,theta=10,rho=1.2 --edit mobius:height=0.05,rx=10
+gen_ok polar_rhombic annulus --rhombic --polar-edit twist:angle=20
+gen_ok polar_identity annulus --polar-edit profile:power=1
+run "$TOOL" generate annulus -o "$TMP/gen_annulus_plain.json"
+run python3 -c 'import json,sys
+a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert len(a["nodes"]) == len(b["nodes"]) and a["curves"] == b["curves"]
+assert max(abs(p - q) for u, v in zip(a["nodes"], b["nodes"]) for p, q in zip(u, v)) < 1e-12
+assert max(abs(p - q) for u, v in zip(a["offsets"], b["offsets"]) for p, q in zip(u, v)) < 1e-12' "$TMP/gen_polar_identity.json" "$TMP/gen_annulus_plain.json"
+if [ "$rc" = 0 ]; then ok "polar-edit profile:power=1 = the plain annulus"; else bad "polar-edit profile:power=1 = the plain annulus"; fi
+run "$TOOL" generate lattice --nx 4 --ny 5 --origin 0.3,0 -o "$TMP/gen_right.json"
+gen_ok compose_lattices lattice --nx 4 --ny 5 --origin 0,0 --compose-with "$TMP/gen_right.json" --cut 0.3,0,0,1
+run python3 -c 'import json,sys
+d = json.load(open(sys.argv[1]))
+assert len(d["nodes"]) == 35 and len(d["curves"]) == 12 and sorted(len(c) for c in d["curves"]) == [5] * 7 + [7] * 5' "$TMP/gen_compose_lattices.json"
+if [ "$rc" = 0 ]; then ok "compose: 4x5 + 4x5 = a 7x5 lattice"; else bad "compose: 4x5 + 4x5 = a 7x5 lattice"; fi
+run "$TOOL" generate lattice --nx 4 --ny 13 --dx 0.04 --dy 0.05 --origin 0,-0.3 -o "$TMP/gen_half.json"
+gen_ok compose_annulus annulus --polar-edit rbf:strength=0.1,extent=0.4,theta=180,rho=0 --compose-with "$TMP/gen_half.json" --cut 0,0,0,1
+run python3 -c 'import json,sys
+d = json.load(open(sys.argv[1]))
+assert len(d["nodes"]) == 72 and len(d["curves"]) == 18 and sum(len(c) == 13 for c in d["curves"]) == 8' "$TMP/gen_compose_annulus.json"
+if [ "$rc" = 0 ]; then ok "compose: half annulus + lattice counts"; else bad "compose: half annulus + lattice counts"; fi
 check "deploy a generated design" 0 "$TOOL" deploy "$TMP/gen_lattice_params.json" --up -o "$TMP/gen_dep"
 [ -s "$TMP/gen_dep/deployed.png" ] && ok "generated design: deployed.png" || bad "generated design: deployed.png"
 
@@ -128,6 +153,18 @@ check_error "generate: drop-long length" 2 "key 'length': -1 must be > 0" $G lat
 check_error "generate: drop everything" 2 "removed every segment" $G lattice --edit drop-long:length=0.01 $o
 check_error "generate: remove out of range" 2 "key 'nodes': node 99 does not exist (nodes 0 to 35)" $G lattice --edit remove:nodes=1,99 $o
 check_error "generate: remove bad index" 2 "key 'nodes': 'x' is not a node index" $G lattice --edit remove:nodes=1,x $o
+check_error "generate: polar edit kind" 2 "option '--polar-edit' 'swirl:a=1': unknown edit 'swirl'" $G annulus --polar-edit swirl:a=1 $o
+check_error "generate: polar edit key" 2 "unknown key 'pow' for profile (keys: power)" $G annulus --polar-edit profile:pow=1 $o
+check_error "generate: polar edit missing key" 2 "missing key 'extent'" $G annulus --polar-edit rbf:strength=1 $o
+check_error "generate: polar edit power" 2 "key 'power' must be > 0" $G annulus --polar-edit profile:power=0 $o
+check_error "generate: polar edit on a lattice" 2 "option '--polar-edit' does not apply to family 'lattice'" $G lattice --polar-edit profile:power=1 $o
+check_error "generate: polar edit fold" 2 "the edits fold the rectangle" $G annulus --polar-edit rbf:strength=3,extent=0.3,theta=60,rho=0.5 $o
+check_error "generate: compose without cut" 2 "option '--compose-with' needs '--cut X,Y,DX,DY'" $G lattice --compose-with "$TMP/gen_right.json" $o
+check_error "generate: cut without compose" 2 "options '--cut' and '--cut-tol' need '--compose-with'" $G lattice --cut 0,0,0,1 $o
+check_error "generate: bad cut" 2 "option '--cut': '0,0,0,0' is not X,Y,DX,DY" $G lattice --compose-with "$TMP/gen_right.json" --cut 0,0,0,0 $o
+check_error "generate: compose, no shared node" 2 "share no node on the cut line" $G lattice --compose-with "$TMP/gen_right.json" --cut 0,0,0,1 $o
+check_error "generate: compose, spacings" 2 "the spacings along the cut do not match" $G lattice --nx 4 --ny 9 --dy 0.05 --origin 0,0 --compose-with "$TMP/gen_right.json" --cut 0.3,0,0,1 $o
+check_error "generate: compose, k" 2 "different control points per segment" $G lattice --nx 4 --ny 5 --origin 0,0 --control-points 2 --compose-with "$TMP/gen_right.json" --cut 0.3,0,0,1 $o
 [ ! -e "$TMP/gen_err.json" ] && ok "generate: no file after an error" || bad "generate: no file after an error"
 
 echo "cli: generate: files (exit 4)"
