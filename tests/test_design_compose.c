@@ -4,6 +4,7 @@
  * a lattice with a half annulus, infeasible compositions rejected). Every result goes through
  * cs_design_create → cs_design_to_linkage_def → cs_linkage_create with zero flat energy. */
 #include "test_util.h"
+#include "layout_check.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -28,29 +29,9 @@ static int64_t count_joints(const cs_layout *L, int64_t *free_ends)
 /* the design, linkage and flat energy of L; returns the linkage joint count */
 static int64_t check_linkage(const cs_layout *L, const char *label)
 {
-    cs_design_def dd = cs_layout_design_def(L, NULL);
-    dd.edges_per_segment = 6;
-    cs_error err;
-    cs_design *d = cs_design_create(&dd, &err);
-    if (!d) fail_msg("%s: cs_design_create: %s", label, err.message);
-    double *q = malloc(sizeof(double) * (size_t)cs_design_nvars(d));
-    cs_layout_q(L, q);
-    cs_rod_edge_props pr = {1.0, {0.02, 0.0, 0.05}, 0.03, 1.0};
-    cs_design_linkage dl;
-    if (cs_design_to_linkage_def(d, q, &pr, &dl, &err) != CS_OK) fail_msg("%s: to_linkage_def: %s", label, err.message);
-    cs_linkage *lk = cs_linkage_create(&dl.def, &err);
-    if (!lk) fail_msg("%s: cs_linkage_create: %s", label, err.message);
-    double e = cs_linkage_energy(lk, cs_linkage_state(lk), NULL);
-    int64_t nj = cs_linkage_njoints(lk), fe = 0;
-    printf("    %-30s nodes %4lld curves %3lld segments %4lld joints %4lld free ends %3lld, flat energy %.2e\n", label,
-           (long long)L->nnodes, (long long)L->ncurves, (long long)cs_layout_nsegments(L), (long long)nj,
-           (long long)(count_joints(L, &fe), fe), e);
-    assert_true(e < 1e-12);
+    int64_t nj = cs_test_flat_linkage(L, label), fe = 0;
+    printf("    %-30s free ends %3lld\n", "", (long long)(count_joints(L, &fe), fe));
     assert_int_equal(nj, count_joints(L, NULL));
-    cs_linkage_destroy(&lk);
-    cs_design_linkage_free(&dl);
-    cs_design_destroy(&d);
-    free(q);
     return nj;
 }
 
