@@ -152,8 +152,12 @@ static bench_result real_linkage(const char *obj, const char *section_json, doub
 void bench_linkages(int reps, bool quick)
 {
     const int64_t sizes[] = {10, 20, 40};
-    int nsizes = getenv("CS_BENCH_ONLY") ? 0 : quick ? 1 : 3;
-    for (int k = 0; k < nsizes; ++k) {
+    int nsizes = getenv("CS_BENCH_ONLY") ? 0 : quick ? 1 : 3, first = 0;
+    /* CS_BENCH_GRID=n: only the graded grid of n x n joints (10, 20 or 40) */
+    if (getenv("CS_BENCH_GRID"))
+        for (int k = 0; k < 3; ++k)
+            if (sizes[k] == atol(getenv("CS_BENCH_GRID"))) first = k, nsizes = k + 1;
+    for (int k = first; k < nsizes; ++k) {
         bench_result runs[16];
         int64_t nj = 0;
         int r = 0;
