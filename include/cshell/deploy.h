@@ -58,8 +58,9 @@ typedef struct cs_deploy_def {
     bool predictor;            /* first-order predictor along ∂x* / ∂ᾱ; default true */
     cs_newton_def newton;      /* corrector options; default cs_newton_def_default() with gtol_rel 1e-8, max_iter 1000 */
     double final_gtol_rel;     /* the last step is re-solved until |g_free| <= max(final_gtol_abs,
-                                  final_gtol_rel |g_free| at the start of that step's corrector); a stall of
-                                  this tight solve (tolerance below round-off) is accepted; default 1e-12 */
+                                  final_gtol_rel |g_free| at the start of that step's corrector), at most 50
+                                  iterations; a stall or a spent budget of this tight solve (tolerance
+                                  below round-off) is accepted; default 1e-12 */
     double final_gtol_abs;     /* absolute floor of the final tolerance; default 1e-13 */
     double perturbation;       /* symmetry breaking (m, signed): before the first step's corrector every
                                   free out-of-plane coordinate (z of joint positions and of free rod vertices)
