@@ -449,23 +449,36 @@ done:
 /* ---------------------------------------------------------------------------------- */
 /* Edits on layouts */
 
-cs_status cs_layout_map_points(cs_layout *L, cs_point_map map, void *ctx, cs_error *err)
+/* The layout's rest curves, finely sampled (16 edges x 4 per segment) for remapping offsets:
+ * *P (caller frees) holds np points per segment, segment after segment, *ns coordinates. */
+static cs_status sample_rest_curves(const cs_layout *L, double **P, int64_t *ns, int64_t *np, cs_error *err)
 {
+    *P = NULL;
     cs_design_def dd = cs_layout_design_def(L, NULL);
     dd.edges_per_segment = 16, dd.oversample = 4;
     cs_design *d = cs_design_create(&dd, err);
     if (!d) return err ? err->status : CS_ERR_INVALID;
-    int64_t nq = cs_design_nvars(d), ns = cs_design_nsamples(d), np = cs_design_segment_npoints(d);
-    double *q = malloc(sizeof(double) * (size_t)nq), *P = malloc(sizeof(double) * (size_t)ns);
-    cs_status st = (!q || !P) ? cs_error_set(err, CS_ERR_NOMEM, "layout: out of memory") : CS_OK;
-    if (st == CS_OK) cs_layout_q(L, q), st = cs_design_sample(d, q, P, NULL, err);
+    *ns = cs_design_nsamples(d), *np = cs_design_segment_npoints(d);
+    double *q = malloc(sizeof(double) * (size_t)cs_design_nvars(d));
+    *P = malloc(sizeof(double) * (size_t)*ns);
+    cs_status st = (!q || !*P) ? cs_error_set(err, CS_ERR_NOMEM, "layout: out of memory") : CS_OK;
+    if (st == CS_OK) cs_layout_q(L, q), st = cs_design_sample(d, q, *P, NULL, err);
+    free(q);
+    cs_design_destroy(&d);
+    return st;
+}
+
+cs_status cs_layout_map_points(cs_layout *L, cs_point_map map, void *ctx, cs_error *err)
+{
+    double *P;
+    int64_t ns, np;
+    cs_status st = sample_rest_curves(L, &P, &ns, &np, err);
     if (st == CS_OK) st = map(ctx, ns / 2, P, P, err);
     if (st == CS_OK) st = map(ctx, L->nnodes, L->xy, L->xy, err);
     const int64_t k = L->control_points;
     for (int64_t s = 0; s < cs_layout_nsegments(L) && st == CS_OK; ++s)
         cs_fit_offsets(np, P + 2 * np * s, k, L->offsets + k * s);
-    free(q), free(P);
-    cs_design_destroy(&d);
+    free(P);
     return st;
 }
 
@@ -486,15 +499,11 @@ static cs_status mesh_remap_offsets(cs_layout *L, const double *after, cs_error 
 {
     const int64_t k = L->control_points, nt = L->ntris;
     if (k == 0) return CS_OK;
-    cs_design_def dd = cs_layout_design_def(L, NULL);
-    dd.edges_per_segment = 16, dd.oversample = 4;
-    cs_design *d = cs_design_create(&dd, err);
-    if (!d) return err ? err->status : CS_ERR_INVALID;
-    int64_t nq = cs_design_nvars(d), ns = cs_design_nsamples(d), np = cs_design_segment_npoints(d);
-    double *q = malloc(sizeof(double) * (size_t)nq), *P = malloc(sizeof(double) * (size_t)ns);
+    double *P;
+    int64_t ns, np;
+    cs_status st = sample_rest_curves(L, &P, &ns, &np, err);
     dir_edge *he = malloc(sizeof(dir_edge) * 3 * (size_t)nt);
-    cs_status st = (!q || !P || !he) ? cs_error_set(err, CS_ERR_NOMEM, "layout: out of memory") : CS_OK;
-    if (st == CS_OK) cs_layout_q(L, q), st = cs_design_sample(d, q, P, NULL, err);
+    if (st == CS_OK && !he) st = cs_error_set(err, CS_ERR_NOMEM, "layout: out of memory");
     for (int64_t t = 0; t < nt && st == CS_OK; ++t)
         for (int e = 0; e < 3; ++e) {
             dir_edge h = {L->tris[3 * t + e], L->tris[3 * t + (e + 1) % 3], t};
@@ -526,8 +535,7 @@ static cs_status mesh_remap_offsets(cs_layout *L, const double *after, cs_error 
             }
             cs_fit_offsets(np, S, k, L->offsets + k * s);
         }
-    free(q), free(P), free(he);
-    cs_design_destroy(&d);
+    free(P), free(he);
     return st;
 }
 
