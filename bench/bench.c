@@ -105,6 +105,12 @@ void bench_report(const char *name, int64_t size, bench_result *runs, int reps)
     if (reps == 1) printf("%-22s (single run: --quick, or the first run took over 60 s)\n", "");
 }
 
+bool bench_selected(const char *name)
+{
+    const char *only = getenv("CS_BENCH_ONLY");
+    return !only || strstr(name, only) != NULL;
+}
+
 int main(int argc, char **argv)
 {
     bool quick = argc > 1 && strcmp(argv[1], "--quick") == 0;
@@ -113,13 +119,13 @@ int main(int argc, char **argv)
     const int nsizes = quick ? 2 : 3;
     bench_header(reps);
     printf("(size: edges for rods, joints for linkages; deployments: 40 steps, iterations summed)\n");
-    for (int k = 0; k < nsizes; ++k) {
+    for (int k = 0; k < nsizes && bench_selected("rod: tensioned strip"); ++k) {
         bench_result runs[16];
         int r = 0;
         while (bench_reps_left(runs, r, reps)) runs[r] = strip(sizes[k], true), ++r;
         bench_report("rod: tensioned strip", sizes[k], runs, r);
     }
-    for (int k = 0; k < nsizes - 1; ++k) {
+    for (int k = 0; k < nsizes - 1 && bench_selected("rod: cantilever"); ++k) {
         bench_result runs[16];
         int r = 0;
         while (bench_reps_left(runs, r, reps)) runs[r] = strip(sizes[k], false), ++r;

@@ -24,6 +24,8 @@ void bench_report(const char *name, int64_t size, bench_result *runs, int reps);
 /* Runs still to do after `done` runs: scenes whose first run exceeds 60 s run once only
  * (their line says so), to keep `make bench` within minutes. */
 int bench_reps_left(const bench_result *runs, int done, int reps);
+/* Does CS_BENCH_ONLY (unset: everything) select the scene of this name (substring match)? */
+bool bench_selected(const char *name);
 /* Deployment benchmarks (bench_linkage.c). */
 void bench_linkages(int reps, bool quick);
 

@@ -152,7 +152,7 @@ static bench_result real_linkage(const char *obj, const char *section_json, doub
 void bench_linkages(int reps, bool quick)
 {
     const int64_t sizes[] = {10, 20, 40};
-    int nsizes = getenv("CS_BENCH_ONLY") ? 0 : quick ? 1 : 3, first = 0;
+    int nsizes = !bench_selected("deploy: graded grid") ? 0 : quick ? 1 : 3, first = 0;
     /* CS_BENCH_GRID=n: only the graded grid of n x n joints (10, 20 or 40) */
     if (getenv("CS_BENCH_GRID"))
         for (int k = 0; k < 3; ++k)
@@ -173,10 +173,8 @@ void bench_linkages(int reps, bool quick)
         {"deploy: AsymmOverhang", "tests/data/elasticrods/AsymmOverhanging2BumpsArchitecturalScale.obj",
          "tests/data/elasticrods/cross_sections/Rectangle_12x8.json", 1.0},
     };
-    /* CS_BENCH_ONLY=word: run only the real linkages whose name contains word */
-    const char *only = getenv("CS_BENCH_ONLY");
     for (size_t k = 0; k < sizeof real / sizeof real[0] && !(quick && k > 0); ++k) {
-        if (only && !strstr(real[k].name, only)) continue;
+        if (!bench_selected(real[k].name)) continue;
         bench_result runs[16];
         int64_t nj = 0;
         int r = 0;

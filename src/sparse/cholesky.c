@@ -4,7 +4,10 @@
  * side by side). The cs_sparse arrays are wrapped in a cholmod_sparse header without
  * copying: same layout (upper triangle, CSC, sorted, 64-bit indices, stype = 1).
  * The symbolic analysis (ordering, elimination tree, supernodes) is computed once per
- * pattern; every cs_cholesky_factor only redoes the numeric part. Non-positive-
+ * pattern; every cs_cholesky_factor only redoes the numeric part. The matrix is handed to
+ * CHOLMOD already permuted by the fill-reducing ordering (P A Pᵀ, analyzed in natural
+ * order): otherwise every numeric factorization starts with two permuted transposes of A,
+ * which cost 20% of the factorization time of a 5,810-variable linkage Hessian. Non-positive-
  * definiteness is an expected outcome for a Newton solver (CHOLMOD_NOT_POSDEF with
  * L->minor < n), so it is returned as a warning and CHOLMOD never prints. */
 #include "cshell/sparse.h"
@@ -18,9 +21,13 @@
 
 struct cs_cholesky {
     cholmod_common cm;
-    cholmod_factor *L;     /* symbolic analysis, then the last numeric factor */
+    cholmod_factor *L;     /* symbolic analysis of P A Pᵀ, then the last numeric factor */
     cholmod_dense *X, *Y, *E; /* cholmod_l_solve2 workspace, reused across solves */
     int64_t n, nnz;        /* dimension and stored entries of the analyzed pattern */
+    int64_t *perm;         /* n: row k of P A Pᵀ is row perm[k] of A */
+    int64_t *slot;         /* nnz: position of each stored entry of A in P A Pᵀ */
+    cs_sparse *pa;         /* pattern and values of P A Pᵀ (upper triangle) */
+    double *pb;            /* n: permuted right-hand side */
     double *shifted;       /* nnz values of A + shift*diag(d) (cs_cholesky_factor_diag) */
     bool factored;         /* the last numeric factorization succeeded */
     double seconds;        /* time in numeric factorizations */
@@ -37,6 +44,10 @@ static void configure(cholmod_common *cm, const cs_cholesky_def *def)
 {
     cm->print = 0;   /* no printing from a library: statuses are reported through cs_error */
     cm->supernodal = def->automatic ? CHOLMOD_AUTO : def->supernodal ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL;
+    /* CHOLMOD's switch to supernodal at flops/nnz(L) >= 40 is too early for rod networks:
+     * their supernodes are small, and simplicial factors measured 2.3x faster on a 14,886-
+     * variable linkage (ratio 55) and 1.15x faster on a 104,873-variable one (ratio 144). */
+    cm->supernodal_switch = 200;
     cm->final_ll = 1; /* LL' also in simplicial mode: LDL' would not flag negative pivots */
     cm->quick_return_if_not_posdef = 1; /* a Newton shift loop only needs the verdict */
     if (def->ordering == 1) {
@@ -76,6 +87,10 @@ void cs_cholesky_destroy(cs_cholesky **c)
     cholmod_l_free_dense(&s->Y, &s->cm);
     cholmod_l_free_dense(&s->E, &s->cm);
     cholmod_l_finish(&s->cm);
+    free(s->perm);
+    free(s->slot);
+    cs_sparse_destroy(&s->pa);
+    free(s->pb);
     free(s->shifted);
     free(s);
     *c = NULL;
@@ -117,17 +132,71 @@ static cs_status check_matrix(const cs_cholesky *c, const cs_sparse *a, cs_error
     return CS_OK;
 }
 
+/* P A Pᵀ of a's pattern (upper triangle) for the permutation perm, and the position of every
+ * entry of a in it (c->pa, c->slot). */
+static cs_status build_permuted(cs_cholesky *c, const cs_sparse *a, cs_error *err)
+{
+    int64_t n = a->n, nnz = a->nnz;
+    int64_t *inv = malloc((size_t)n * sizeof *inv), *rows = malloc((size_t)nnz * sizeof *rows);
+    int64_t *cols = malloc((size_t)nnz * sizeof *cols);
+    c->slot = malloc((size_t)nnz * sizeof *c->slot);
+    c->pb = malloc((size_t)n * sizeof *c->pb);
+    cs_status st = CS_OK;
+    if (!inv || !rows || !cols || !c->slot || !c->pb) {
+        st = cs_error_set(err, CS_ERR_NOMEM, "cholesky: cannot allocate the permuted pattern");
+        goto done;
+    }
+    for (int64_t k = 0; k < n; ++k) inv[c->perm[k]] = k;
+    for (int64_t j = 0; j < n; ++j)
+        for (int64_t p = a->colptr[j]; p < a->colptr[j + 1]; ++p) rows[p] = inv[a->rowind[p]], cols[p] = inv[j];
+    c->pa = cs_sparse_create(n, nnz, rows, cols, err);
+    if (!c->pa) {
+        st = err ? err->status : CS_ERR_NOMEM;
+        goto done;
+    }
+    for (int64_t p = 0; p < nnz; ++p) {
+        int64_t i = rows[p] < cols[p] ? rows[p] : cols[p], j = rows[p] < cols[p] ? cols[p] : rows[p];
+        c->slot[p] = cs_sparse_find(c->pa, i, j);
+    }
+done:
+    free(inv), free(rows), free(cols);
+    return st;
+}
+
 cs_status cs_cholesky_analyze(cs_cholesky *c, const cs_sparse *a, cs_error *err)
 {
     cs_status st = check_matrix(c, a, err);
     if (st != CS_OK) return st;
     cholmod_l_free_factor(&c->L, &c->cm);
+    free(c->perm), free(c->slot), free(c->pb);
+    c->perm = c->slot = NULL, c->pb = NULL;
+    cs_sparse_destroy(&c->pa);
     c->factored = false;
     double *ws = realloc(c->shifted, (size_t)a->nnz * sizeof *ws);
     if (!ws) return cs_error_set(err, CS_ERR_NOMEM, "cholesky: cannot allocate shift workspace");
     c->shifted = ws;
+    /* 1. ordering (and the simplicial/supernodal choice) on a itself */
     cholmod_sparse A = wrap(a, a->values);
-    c->L = cholmod_l_analyze(&A, &c->cm);
+    cholmod_factor *L0 = cholmod_l_analyze(&A, &c->cm);
+    if (!L0) return backend_error(&c->cm, "symbolic analysis", err);
+    int super = L0->is_super;
+    c->perm = malloc((size_t)a->n * sizeof *c->perm);
+    if (c->perm) memcpy(c->perm, L0->Perm, (size_t)a->n * sizeof *c->perm);
+    cholmod_l_free_factor(&L0, &c->cm);
+    if (!c->perm) return cs_error_set(err, CS_ERR_NOMEM, "cholesky: cannot allocate the permutation");
+    if ((st = build_permuted(c, a, err)) != CS_OK) return st;
+    /* 2. the permuted matrix in natural order (its elimination tree is already postordered) */
+    cholmod_common saved = c->cm;
+    c->cm.nmethods = 1;
+    c->cm.method[0].ordering = CHOLMOD_NATURAL;
+    c->cm.postorder = 0;
+    c->cm.supernodal = super ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL;
+    cholmod_sparse PA = wrap(c->pa, c->pa->values);
+    c->L = cholmod_l_analyze(&PA, &c->cm);
+    c->cm.nmethods = saved.nmethods;
+    c->cm.method[0] = saved.method[0];
+    c->cm.postorder = saved.postorder;
+    c->cm.supernodal = saved.supernodal;
     if (!c->L) return backend_error(&c->cm, "symbolic analysis", err);
     c->n = a->n;
     c->nnz = a->nnz;
@@ -159,9 +228,10 @@ static cs_status factor_values(cs_cholesky *c, const cs_sparse *a, const double 
 {
     if (!cs_all_finite(values, (size_t)a->nnz))
         return cs_error_set(err, CS_ERR_INVALID, "cholesky: matrix has NaN or Inf entries");
-    cholmod_sparse A = wrap(a, values);
-    double b[2] = {beta, 0.0};
     double t0 = now_seconds();
+    for (int64_t p = 0; p < c->nnz; ++p) c->pa->values[c->slot[p]] = values[p];
+    cholmod_sparse A = wrap(c->pa, c->pa->values);
+    double b[2] = {beta, 0.0};
     int ok = cholmod_l_factorize_p(&A, b, NULL, 0, c->L, &c->cm);
     c->seconds += now_seconds() - t0;
     ++c->count;
@@ -214,13 +284,15 @@ cs_status cs_cholesky_solve(cs_cholesky *c, const double *b, double *x, cs_error
     memset(&B, 0, sizeof B);
     B.nrow = B.d = B.nzmax = (size_t)c->n;
     B.ncol = 1;
-    B.x = (void *)b;
+    for (int64_t k = 0; k < c->n; ++k) c->pb[k] = b[c->perm[k]];
+    B.x = c->pb;
     B.xtype = CHOLMOD_REAL;
     B.dtype = CHOLMOD_DOUBLE;
     /* The solution lands in the reusable X, so b and x may alias. */
     if (!cholmod_l_solve2(CHOLMOD_A, c->L, &B, NULL, &c->X, NULL, &c->Y, &c->E, &c->cm))
         return backend_error(&c->cm, "solve", err);
-    memcpy(x, c->X->x, (size_t)c->n * sizeof *x);
+    const double *px = c->X->x;
+    for (int64_t k = 0; k < c->n; ++k) x[c->perm[k]] = px[k];
     return CS_OK;
 }
 
