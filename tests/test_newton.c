@@ -351,6 +351,33 @@ static void newton_iteration_limit_not_converged(void **state)
     assert_true(rep.energy < e0);
 }
 
+/* The same solver, first with a loose tolerance, then tightened with cs_newton_set_stopping,
+ * continues to the tighter tolerance; invalid stopping rules are refused and change nothing. */
+static void newton_set_stopping_tightens_later_solves(void **state)
+{
+    (void)state;
+    chain c = make_chain(6);
+    cs_model m = make_model(&c, ROSEN);
+    cs_newton_def def = cs_newton_def_default();
+    def.gtol_rel = 1e-2, def.gtol_abs = 0.0, def.energy_tol = 0.0, def.step_tol = 0.0;
+    double x[NMAX];
+    rosen_start(x, c.n);
+    cs_error err;
+    cs_newton *s = cs_newton_create(&m, NULL, &def, &err);
+    assert_non_null(s);
+    cs_newton_report rep;
+    assert_int_equal(cs_newton_solve(s, x, &rep, &err), CS_OK);
+    double loose = rep.grad_norm;
+    assert_true(loose <= 1e-2 * rep.grad_norm0 && loose > 1e-10);
+    assert_int_equal(cs_newton_set_stopping(s, -1, 0.0, 1e-10, &err), CS_ERR_INVALID);
+    assert_int_equal(cs_newton_set_stopping(s, 100, 0.0, NAN, &err), CS_ERR_INVALID);
+    assert_int_equal(cs_newton_set_stopping(s, 100, 0.0, 1e-10, &err), CS_OK);
+    assert_int_equal(cs_newton_solve(s, x, &rep, &err), CS_OK);
+    assert_true(rep.iterations >= 1);
+    assert_true(rep.grad_norm <= 1e-10);
+    cs_newton_destroy(&s);
+}
+
 static void newton_saddle_start_converged_but_unstable(void **state)
 {
     (void)state;
@@ -503,6 +530,7 @@ int test_newton_run(void)
         cmocka_unit_test(newton_all_fixed_is_trivially_converged),
         cmocka_unit_test(newton_rosenbrock_shifts_and_converges),
         cmocka_unit_test(newton_iteration_limit_not_converged),
+        cmocka_unit_test(newton_set_stopping_tightens_later_solves),
         cmocka_unit_test(newton_saddle_start_converged_but_unstable),
         cmocka_unit_test(newton_nan_energy_in_line_search),
         cmocka_unit_test(newton_wrong_gradient_stalls),

@@ -90,6 +90,9 @@ cs_newton *cs_newton_create(const cs_model *model, const bool *fixed, const cs_n
                             cs_error *err);
 /* Free the solver and null the pointer. */
 void cs_newton_destroy(cs_newton **s);
+/* Change the stopping rules of later solves (max_iter, gtol_rel, gtol_abs as in cs_newton_def)
+ * without repeating the symbolic analysis. */
+cs_status cs_newton_set_stopping(cs_newton *s, int max_iter, double gtol_rel, double gtol_abs, cs_error *err);
 /* Minimize from x (in/out, nvars entries); fixed entries keep their values. */
 cs_status cs_newton_solve(cs_newton *s, double *x, cs_newton_report *report, cs_error *err);
 /* Solve H_ff y_f = b_f with the last unshifted factorization of the reduced Hessian at the

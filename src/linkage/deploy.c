@@ -174,7 +174,7 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
     cs_newton_def nd0 = def->newton;
     nd0.negative_curvature = def->newton.negative_curvature && amp != 0;
     nd0.escape_hint = amp != 0 ? hint : NULL;
-    cs_newton *solver = cs_newton_create(&model, fixed, &nd0, err), *tight = NULL;
+    cs_newton *solver = cs_newton_create(&model, fixed, &nd0, err);
     if (!solver) {
         free(work);
         return err ? err->status : CS_ERR_INVALID;
@@ -231,23 +231,16 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         }
         have_solve = st == CS_OK, stable = rep.stable;
         if (st == CS_OK && k == K - 1) {
-            /* tighter tolerance relative to this step's first gradient (the tight solve's own
-             * first gradient is already converged to the corrector's tolerance) */
-            cs_newton_def nd = nd0;
-            nd.gtol_rel = 0.0;
-            /* the state already meets the corrector's tolerance: polishing gets a bounded budget */
-            nd.max_iter = nd.max_iter < 50 ? nd.max_iter : 50;
-            nd.gtol_abs = fmax(def->final_gtol_abs, def->final_gtol_rel * g_step0);
-            tight = cs_newton_create(&model, fixed, &nd, err);
-            if (!tight) {
-                st = err ? err->status : CS_ERR_NOMEM;
-            } else {
-                st = correct(tight, q, &rep, &rec, err);
+            /* tighter tolerance relative to this step's first gradient (the corrector's result is
+             * already converged to its own tolerance); polishing gets a bounded budget */
+            st = cs_newton_set_stopping(solver, nd0.max_iter < 50 ? nd0.max_iter : 50, 0.0,
+                                        fmax(def->final_gtol_abs, def->final_gtol_rel * g_step0), err);
+            if (st == CS_OK) {
+                st = correct(solver, q, &rep, &rec, err);
                 stable = rep.stable;
-                /* The state already meets the corrector's tolerance; a line search that can no
-                 * longer decrease the energy, or a spent polishing budget, means the tight
-                 * tolerance is below what round-off allows, not a failure (these iterations only
-                 * ever lowered the energy). */
+                /* A line search that can no longer decrease the energy, or a spent polishing budget,
+                 * means the tight tolerance is below what round-off allows, not a failure (these
+                 * iterations only ever lowered the energy). */
                 if (st == CS_STALLED || st == CS_NOT_CONVERGED) {
                     st = CS_OK;
                     cs_error_clear(err);
@@ -282,7 +275,6 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         st = cs_error_set(err, CS_NOT_POSDEF, "deploy: the final state (average angle %.6g) is not stable", target);
 done:
     cs_newton_destroy(&solver);
-    cs_newton_destroy(&tight);
     free(work);
     return st;
 }

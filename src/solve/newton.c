@@ -211,6 +211,16 @@ cs_newton *cs_newton_create(const cs_model *model, const bool *fixed, const cs_n
     return s;
 }
 
+cs_status cs_newton_set_stopping(cs_newton *s, int max_iter, double gtol_rel, double gtol_abs, cs_error *err)
+{
+    if (!s) return cs_error_set(err, CS_ERR_INVALID, "newton: NULL solver");
+    cs_newton_def d = s->def;
+    d.max_iter = max_iter, d.gtol_rel = gtol_rel, d.gtol_abs = gtol_abs;
+    cs_status st = check_def(&d, err);
+    if (st == CS_OK) s->def = d;
+    return st;
+}
+
 /* ---- model evaluations ------------------------------------------------------------- */
 
 /* A callback's status as ours: errors keep the model's message (or get one). */
