@@ -85,7 +85,7 @@ void cs_linkage_destroy(cs_linkage **lk)
     cs_linkage *l = *lk;
     if (l->segs)
         for (int64_t s = 0; s < l->ns; ++s) segment_free(&l->segs[s]);
-    free(l->segs), free(l->joints), free(l->family), free(l->q), free(l->qp), free(l->gp);
+    free(l->segs), free(l->joints), free(l->family), free(l->q), free(l->qp), free(l->gp), free(l->finite_q);
     free(l->fixed), free(l->act), free(l->act_of_joint), free(l->attract_target);
     cs_sparse_destroy(&l->pattern);
     free(l);
@@ -755,7 +755,8 @@ cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err)
     lk->q = malloc(sizeof(double) * (size_t)lk->nvars);
     lk->qp = malloc(sizeof(double) * (size_t)lk->nvars);
     lk->gp = malloc(sizeof(double) * (size_t)lk->nvars);
-    if (!lk->q || !lk->qp || !lk->gp) {
+    lk->finite_q = malloc(sizeof(double) * (size_t)lk->nvars);
+    if (!lk->q || !lk->qp || !lk->gp || !lk->finite_q) {
         st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         goto fail;
     }
@@ -794,15 +795,19 @@ bool cs_linkage_rod_state(cs_linkage *lk, const double *q, int64_t seg, double *
     return cs_lk_place(lk, lk->qp, seg, x);
 }
 
-cs_status cs_linkage_set_state(cs_linkage *lk, double *q, cs_error *err)
+cs_status cs_linkage_set_state(cs_linkage *lk, double *q, cs_error *err) { return cs_lk_accept(lk, q, err); }
+
+cs_status cs_lk_accept(cs_linkage *lk, double *q, cs_error *err)
 {
     if (!lk || !q) return cs_error_set(err, CS_ERR_INVALID, "linkage state is NULL");
+    bool check_energy = !(lk->finite_known && memcmp(lk->finite_q, q, sizeof(double) * (size_t)lk->nvars) == 0);
     if (!cs_all_finite(q, (size_t)lk->nvars))
         return cs_error_set(err, CS_ERR_INVALID, "linkage state contains NaN or Inf");
     cs_lk_to_plain(lk, q, lk->qp);
     /* Check every segment before touching any frame, so a failure leaves the linkage as it was. */
     for (int64_t s = 0; s < lk->ns; ++s)
-        if (!cs_lk_place(lk, lk->qp, s, lk->segs[s].x) || !isfinite(cs_rod_energy(lk->segs[s].rod, lk->segs[s].x, NULL)))
+        if (!cs_lk_place(lk, lk->qp, s, lk->segs[s].x) ||
+            (check_energy && !isfinite(cs_rod_energy(lk->segs[s].rod, lk->segs[s].x, NULL))))
             return cs_error_set(err, CS_ERR_INVALID, "segment %lld: degenerate geometry (zero-length or "
                                 "reversed edge, or the rod folds back)", (long long)s);
     for (int64_t j = 0; j < lk->nj; ++j) {

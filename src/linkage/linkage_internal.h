@@ -42,6 +42,8 @@ struct cs_linkage {
     double *q;              /* accepted state (current mode's variables) */
     double *qp;             /* scratch: state in plain variables */
     double *gp;             /* scratch: gradient in plain variables */
+    double *finite_q;       /* the last state whose energy was finite (cs_linkage_energy) */
+    bool finite_known;      /* finite_q holds such a state */
     bool *fixed;            /* nvars */
     cs_sparse *pattern;     /* Hessian pattern (current mode) */
     /* average-angle variables */
@@ -65,6 +67,9 @@ void cs_lk_to_plain(const cs_linkage *lk, const double *q, double *out);
 void cs_lk_from_plain(const cs_linkage *lk, const double *qp, double *q);
 /* Full rod state of segment s at the plain state qp; false when degenerate. */
 bool cs_lk_place(const cs_linkage *lk, const double *qp, int64_t s, double *x);
+/* cs_linkage_set_state; the degenerate-geometry check evaluates the rod energies unless the last
+ * finite cs_linkage_energy was at exactly this q (Newton accepts only such points) */
+cs_status cs_lk_accept(cs_linkage *lk, double *q, cs_error *err);
 /* Build the Hessian pattern and the per-segment assembly tables (after topology is set). */
 cs_status cs_lk_build_pattern(cs_linkage *lk, cs_error *err);
 

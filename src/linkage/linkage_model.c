@@ -110,7 +110,10 @@ double cs_linkage_energy(cs_linkage *lk, const double *q, cs_rod_energy_terms *t
         sum.stretch += t.stretch, sum.bend += t.bend, sum.twist += t.twist;
     }
     if (terms) *terms = sum;
-    return e + cs_lk_attraction(lk, q, NULL, NULL);
+    e += cs_lk_attraction(lk, q, NULL, NULL);
+    lk->finite_known = isfinite(e);
+    if (lk->finite_known) memcpy(lk->finite_q, q, sizeof(double) * (size_t)lk->nvars);
+    return e;
 }
 
 /* E_attr = ½ k Σ_j |p_j − p̂_j|²: joint positions are plain variables in both modes. */
@@ -518,7 +521,7 @@ static cs_status model_hessian(void *ctx, const double *x, cs_sparse *h, cs_erro
 
 static cs_sparse *model_pattern(void *ctx, cs_error *err) { return cs_linkage_hessian_pattern(ctx, err); }
 
-static cs_status model_accept(void *ctx, double *x, cs_error *err) { return cs_linkage_set_state(ctx, x, err); }
+static cs_status model_accept(void *ctx, double *x, cs_error *err) { return cs_lk_accept(ctx, x, err); }
 
 cs_model cs_linkage_model(cs_linkage *lk)
 {
