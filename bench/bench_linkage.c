@@ -66,8 +66,9 @@ static bench_result deploy(cs_linkage_def def, double target, double bump, bool 
     if (r.status != CS_OK) fprintf(stderr, "bench: deployment: %s\n", err.message);
     if (getenv("CS_BENCH_VERBOSE"))
         for (int k = 0; k < dd.steps; ++k)
-            fprintf(stderr, "step %2d  alpha %.4f  E %.6g  it %d  stable %d  %s\n", k, steps[k].alpha_bar,
-                    steps[k].energy, steps[k].iterations, steps[k].stable, cs_status_name(steps[k].status));
+            fprintf(stderr, "step %2d  alpha %.4f  E %.10g  torque %.10g  it %d  stable %d  %s\n", k,
+                    steps[k].alpha_bar, steps[k].energy, steps[k].torque, steps[k].iterations, steps[k].stable,
+                    cs_status_name(steps[k].status));
     for (int k = 0; k < dd.steps; ++k) {
         r.total += steps[k].seconds;
         r.factor += steps[k].seconds_factor;

@@ -18,7 +18,11 @@ cs_deploy_def cs_deploy_def_default(void)
     d.steps = 40;
     d.predictor = true;
     d.newton = cs_newton_def_default();
-    d.newton.gtol_rel = 1e-8;
+    /* Intermediate states only need to be accurate enough to report the deployment curve and to
+     * start the next step; on nonuniform_linkage.obj, 1e-6 instead of 1e-8 changes the per-step
+     * energies by <= 7e-9 and torques by <= 5e-5 (relative) and saves 11% of the iterations; the
+     * last step is polished to final_gtol_rel regardless. */
+    d.newton.gtol_rel = 1e-6;
     d.newton.max_iter = 1000; /* a step through a snap-through must walk to the new branch */
     d.final_gtol_rel = 1e-12;
     d.final_gtol_abs = 1e-13;

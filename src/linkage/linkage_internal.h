@@ -28,6 +28,11 @@ typedef struct cs_lk_segment {
     int64_t npairs;        /* structurally non-zero pairs (a <= b) of the dense block */
     int32_t *pair;         /* 2 npairs */
     double *dense;         /* nz * nz scratch */
+    int64_t nl;            /* rod variables in entries that touch a joint-controlled one */
+    int64_t *lidx;         /* nx: their index in [0, nl), else -1 */
+    int64_t *lvar;         /* nl: the rod variable of each */
+    double *wl;            /* nl * nl scratch: those entries of the rod Hessian, both triangles */
+    double *ml;            /* nl * nz scratch: wl T (T: the pull-back, joint maps and unit rows) */
     int64_t *rpos;         /* cs_rod_hessian_npos: positions of the rod's stencil blocks in hl */
     int8_t *scnt;          /* npairs: entries of the global pattern each dense pair scatters to */
     int64_t *spos;         /* Σ scnt: their positions in the global pattern ... */

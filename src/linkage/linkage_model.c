@@ -264,6 +264,32 @@ static int z_support(const cs_lk_segment *sg, int64_t a, int64_t *z)
     return 0;
 }
 
+/* The rod variables of entries touching a joint-controlled variable and their dense scratch
+ * (pull_back). */
+static cs_status pullback_tables(cs_lk_segment *sg, cs_error *err)
+{
+    const cs_sparse *hl = sg->hl;
+    sg->lidx = malloc(sizeof(int64_t) * (size_t)sg->nx);
+    if (!sg->lidx) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    for (int64_t a = 0; a < sg->nx; ++a) sg->lidx[a] = -1;
+    sg->nl = 0;
+    for (int64_t jc = 0; jc < hl->n; ++jc)
+        for (int64_t p = hl->colptr[jc]; p < hl->colptr[jc + 1]; ++p) {
+            int64_t i = hl->rowind[p];
+            if (sg->ctrl[i] < 0 && sg->ctrl[jc] < 0) continue;
+            if (sg->lidx[i] < 0) sg->lidx[i] = sg->nl++;
+            if (sg->lidx[jc] < 0) sg->lidx[jc] = sg->nl++;
+        }
+    size_t nl = (size_t)(sg->nl > 0 ? sg->nl : 1);
+    sg->lvar = malloc(sizeof(int64_t) * nl);
+    sg->wl = malloc(sizeof(double) * nl * nl);
+    sg->ml = malloc(sizeof(double) * nl * (size_t)(sg->nz > 0 ? sg->nz : 1));
+    if (!sg->lvar || !sg->wl || !sg->ml) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    for (int64_t a = 0; a < sg->nx; ++a)
+        if (sg->lidx[a] >= 0) sg->lvar[sg->lidx[a]] = a;
+    return CS_OK;
+}
+
 /* Dense-block layout of one segment and its structurally non-zero pairs. */
 static cs_status segment_tables(cs_lk_segment *sg, cs_error *err)
 {
@@ -326,7 +352,7 @@ static cs_status segment_tables(cs_lk_segment *sg, cs_error *err)
         for (int64_t b = a; b < nz; ++b)
             if (mark[a * nz + b]) sg->pair[2 * n] = (int32_t)a, sg->pair[2 * n + 1] = (int32_t)b, ++n;
     free(mark);
-    return CS_OK;
+    return pullback_tables(sg, err);
 }
 
 /* Positions and coefficients of the dense block's scatter through the average-angle expansion
@@ -436,6 +462,48 @@ static void scatter_dense(const cs_lk_segment *sg, cs_sparse *h)
     }
 }
 
+/* D += Tᵀ wl T: the joint-touching part of the rod Hessian pulled back to the dense block z
+ * (Jᵀ H_x J of the header note). Row a of T is row r of end k's joint map J_k (columns of that
+ * joint's block) for a variable the joint controls, else the unit row of its z entry. */
+static void pull_back(const cs_lk_segment *sg, double J[2][CS_JOINT_END_NX][CS_JV_N], double *D)
+{
+    const int64_t nl = sg->nl, nz = sg->nz;
+    double *M = sg->ml;
+    memset(M, 0, sizeof(double) * (size_t)(nl * nz));
+    for (int64_t la = 0; la < nl; ++la) { /* M = wl T */
+        const double *w = sg->wl + la * nl;
+        double *m = M + la * nz;
+        for (int64_t lb = 0; lb < nl; ++lb) {
+            double v = w[lb];
+            if (v == 0) continue;
+            int64_t b = sg->lvar[lb];
+            if (sg->ctrl[b] < 0) {
+                m[sg->zloc[b]] += v;
+                continue;
+            }
+            const double *jr = J[sg->ctrl[b] / CS_JOINT_END_NX][sg->ctrl[b] % CS_JOINT_END_NX];
+            double *mz = m + sg->zoff[sg->ctrl[b] / CS_JOINT_END_NX];
+            for (int u = 0; u < CS_JV_N; ++u) mz[u] += v * jr[u];
+        }
+    }
+    for (int64_t la = 0; la < nl; ++la) { /* D += Tᵀ M */
+        int64_t a = sg->lvar[la];
+        const double *m = M + la * nz;
+        if (sg->ctrl[a] < 0) {
+            double *d = D + sg->zloc[a] * nz;
+            for (int64_t z = 0; z < nz; ++z) d[z] += m[z];
+            continue;
+        }
+        int k = sg->ctrl[a] / CS_JOINT_END_NX;
+        const double *jr = J[k][sg->ctrl[a] % CS_JOINT_END_NX];
+        for (int u = 0; u < CS_JV_N; ++u) {
+            if (jr[u] == 0) continue;
+            double *d = D + (sg->zoff[k] + u) * nz;
+            for (int64_t z = 0; z < nz; ++z) d[z] += jr[u] * m[z];
+        }
+    }
+}
+
 cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_error *err)
 {
     if (!lk || !q || !h) return cs_error_set(err, CS_ERR_INVALID, "linkage Hessian: NULL argument");
@@ -469,7 +537,9 @@ cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_e
             for (int u = 0; u < CS_JV_N; ++u)
                 for (int v = 0; v < CS_JV_N; ++v) D[(sg->zoff[k] + u) * nz + sg->zoff[k] + v] += W[u][v];
         }
-        /* Jᵀ H_x J for the entries touching a joint; the rest goes straight to H. */
+        /* Entries touching a joint go to wl (both triangles), the rest straight to H. */
+        int64_t nl = sg->nl;
+        memset(sg->wl, 0, sizeof(double) * (size_t)(nl * nl));
         for (int64_t jc = 0; jc < hl->n; ++jc)
             for (int64_t p = hl->colptr[jc]; p < hl->colptr[jc + 1]; ++p) {
                 double v = hl->values[p];
@@ -477,20 +547,11 @@ cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_e
                     h->values[sg->pos[p]] += v;
                     continue;
                 }
-                int64_t i = hl->rowind[p], zi[CS_JV_N], zj[CS_JV_N];
-                double ci[CS_JV_N], cj[CS_JV_N];
-                int ni = z_support(sg, i, zi), nj = z_support(sg, jc, zj);
-                for (int a = 0; a < ni; ++a) ci[a] = sg->ctrl[i] >= 0 ? J[sg->ctrl[i] / 7][sg->ctrl[i] % 7][a] : 1.0;
-                for (int b = 0; b < nj; ++b) cj[b] = sg->ctrl[jc] >= 0 ? J[sg->ctrl[jc] / 7][sg->ctrl[jc] % 7][b] : 1.0;
-                for (int a = 0; a < ni; ++a) {
-                    if (ci[a] == 0) continue;
-                    for (int b = 0; b < nj; ++b) {
-                        double t = v * ci[a] * cj[b];
-                        D[zi[a] * nz + zj[b]] += t;
-                        if (i != jc) D[zj[b] * nz + zi[a]] += t;
-                    }
-                }
+                int64_t li = sg->lidx[hl->rowind[p]], lj = sg->lidx[jc];
+                sg->wl[li * nl + lj] += v;
+                if (li != lj) sg->wl[lj * nl + li] += v;
             }
+        pull_back(sg, J, D);
         scatter_dense(sg, h);
     }
     cs_lk_attraction(lk, q, NULL, h);
