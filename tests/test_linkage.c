@@ -10,6 +10,7 @@
 #include "cshell/linkage.h"
 #include "cshell/newton.h"
 #include "geom/vec3.h"
+#include "linkage/linkage_internal.h"
 
 /* ---------------------------------------------------------------------------------- */
 /* Test linkages */
@@ -255,6 +256,36 @@ static void derivatives_check(grid g, int npoints, double attraction)
         CS_CHECK_REL(label, hessian_fd_error(lk, q), 1e-5);
         free(q);
     }
+    cs_linkage_destroy(&lk);
+}
+
+/* A snapshot taken at an accepted state and restored after further accepts gives back that state
+ * exactly: same q, bit-identical energy and gradient (re-accepting the old q instead re-transports
+ * the frames through the intermediate states and changes them by the holonomy of the loop). */
+static void linkage_snapshot_restores_exactly(void **state)
+{
+    (void)state;
+    grid g = curved_grid(true);
+    cs_linkage *lk = grid_linkage(&g);
+    cs_test_rng rng = {99u};
+    double *q0 = perturb_and_accept(lk, &rng);
+    int64_t n = cs_linkage_nvars(lk);
+    double *snap = malloc(sizeof(double) * (size_t)cs_lk_snapshot_size(lk));
+    double *g0 = malloc(sizeof(double) * (size_t)n), *g1 = malloc(sizeof(double) * (size_t)n);
+    double *q1 = malloc(sizeof(double) * (size_t)n);
+    cs_error err;
+    cs_lk_snapshot_save(lk, snap);
+    double e0 = cs_linkage_energy(lk, q0, NULL);
+    assert_int_equal(cs_linkage_gradient(lk, q0, g0, &err), CS_OK);
+    free(perturb_and_accept(lk, &rng)); /* two more accepted states */
+    free(perturb_and_accept(lk, &rng));
+    cs_lk_snapshot_restore(lk, snap, q1);
+    assert_memory_equal(q0, q1, sizeof(double) * (size_t)n);
+    assert_true(cs_linkage_energy(lk, q1, NULL) == e0);
+    assert_int_equal(cs_linkage_gradient(lk, q1, g1, &err), CS_OK);
+    assert_memory_equal(g0, g1, sizeof(double) * (size_t)n);
+    printf("    restored energy %.17g = saved\n", e0);
+    free(q0), free(q1), free(g0), free(g1), free(snap);
     cs_linkage_destroy(&lk);
 }
 
@@ -606,6 +637,7 @@ int test_linkage_run(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(linkage_gradient_hessian_plain),
+        cmocka_unit_test(linkage_snapshot_restores_exactly),
         cmocka_unit_test(linkage_gradient_hessian_average_angle),
         cmocka_unit_test(linkage_gradient_hessian_rod_ends_subset_actuated),
         cmocka_unit_test(linkage_torque_matches_plain_gradient),

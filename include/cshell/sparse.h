@@ -56,8 +56,9 @@ void cs_sparse_submatrix_update(const cs_sparse *a, const int64_t *map, cs_spars
 /* Options of the Cholesky backend. */
 typedef struct cs_cholesky_def {
     bool automatic;  /* let CHOLMOD pick supernodal or simplicial from the flop count of the
-                        analysis (CHOLMOD_AUTO); default true. Banded systems (single rods)
-                        factor several times faster simplicial, 2D-like graphs supernodal */
+                        analysis (CHOLMOD_AUTO, switching at 200 flops per entry of L); default
+                        true. Rods and rod networks (up to 10^5 variables measured) factor
+                        faster simplicial; denser 2D/3D meshes supernodal */
     bool supernodal; /* when not automatic: supernodal (BLAS-3) factorization; default true */
     int ordering;    /* 0 = CHOLMOD default (AMD, then METIS if better), 1 = AMD only; default 0 */
 } cs_cholesky_def;

@@ -327,7 +327,7 @@ cs_status cs_design_rest_jvp(cs_design *d, const double *q, const double *dq, in
     for (int64_t i = 0; i < 2 * ns; ++i) {
         const jedge *x = &c.je[i];
         if (!x->used) continue;
-        double dlen = dS[m * x->smin + m - 1] / x->den, dlo[2], dhi[2];
+        double dlen = dS[m * x->smin + m - 1] / x->den, dlo[2] = {0, 0}, dhi[2] = {0, 0};
         const double *dp = dq + 2 * x->node;
         if (x->sb >= 0)
             eval_jvp(&c, x->sb, &x->eb, dR + 2 * m * x->sb, dS + m * x->sb, dl + (m - 1) * x->sb, 0.5 * dlen, dhi);

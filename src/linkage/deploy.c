@@ -8,6 +8,7 @@
 
 #include "cshell/deploy.h"
 #include "geom/vec3.h"
+#include "linkage/linkage_internal.h"
 
 cs_deploy_def cs_deploy_def_default(void)
 {
@@ -143,6 +144,95 @@ static cs_status record_state(cs_linkage *lk, const double *q, const cs_deploy_d
     return st;
 }
 
+/* State of one deployment, shared by its substeps. */
+typedef struct deploy_run {
+    cs_linkage *lk;
+    const cs_deploy_def *def;
+    cs_newton *solver;
+    int64_t n, ib;
+    double *col, *y, *bump; /* n each: mixed column, tangent solve, unit bump */
+    double *snap;           /* the last converged state (cs_lk_snapshot_save) */
+    double amp;             /* bump amplitude (m) */
+    bool have_solve;        /* the solver's last factorization is at the converged state */
+    bool stable;            /* ... and that state is stable */
+    bool bumped;            /* a substep with the initial bump has converged */
+    double g0;              /* first gradient norm of the last corrector */
+    cs_newton_report rep;
+} deploy_run;
+
+static void add_bump(const deploy_run *r, double *q, double scale)
+{
+    for (int64_t i = 0; i < r->n; ++i) q[i] += scale * r->amp * r->bump[i];
+}
+
+/* q ← the converged state advanced to ᾱ = abar along the tangent ∂x* / ∂ᾱ = −H_ff⁻¹ ∂²E/∂x_f∂ᾱ
+ * (implicit function theorem; the solve reuses the converged state's unshifted factorization).
+ * Returns whether a prediction was made (not after an unstable state: no such factorization). */
+static bool predict(deploy_run *r, double *q, double abar)
+{
+    bool ok = false;
+    if (r->def->predictor && r->have_solve && r->stable) {
+        mixed_column(cs_newton_hessian(r->solver), r->ib, r->col);
+        ok = cs_newton_solve_last(r->solver, r->col, r->y, NULL) == CS_OK;
+    }
+    double h = abar - q[r->ib];
+    if (ok)
+        for (int64_t i = 0; i < r->n; ++i) q[i] -= h * r->y[i];
+    q[r->ib] = abar;
+    return ok;
+}
+
+/* One step from the converged state q to ᾱ = abar: predict, correct (from the unpredicted state
+ * when the prediction leads nowhere), leave a saddle along the bump. On failure q and the
+ * linkage's frames are back at the converged state, exactly. */
+static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *rec, cs_error *err)
+{
+    cs_lk_snapshot_save(r->lk, r->snap);
+    bool predicted = predict(r, q, abar);
+    if (!r->bumped) add_bump(r, q, 1.0);
+    cs_status st = correct(r->solver, q, &r->rep, rec, err);
+    if (st != CS_OK && predicted) {
+        /* the prediction left the basin (or the domain): correct from the converged state instead */
+        cs_lk_snapshot_restore(r->lk, r->snap, q);
+        q[r->ib] = abar;
+        if (!r->bumped) add_bump(r, q, 1.0);
+        st = correct(r->solver, q, &r->rep, rec, err);
+    }
+    r->g0 = r->rep.grad_norm0;
+    if (st == CS_OK && !r->rep.stable && r->amp != 0) {
+        /* a saddle (typically the flat, symmetric state past buckling): push along the bump once */
+        add_bump(r, q, 1.0);
+        st = correct(r->solver, q, &r->rep, rec, err);
+        rec->escaped = true;
+    }
+    if (st != CS_OK) {
+        cs_lk_snapshot_restore(r->lk, r->snap, q);
+        return st;
+    }
+    r->have_solve = true, r->stable = r->rep.stable, r->bumped = true;
+    return CS_OK;
+}
+
+/* The last step's polish: tighter tolerance relative to the first gradient of its corrector
+ * (whose result already meets its own tolerance), with a bounded budget. */
+static cs_status polish(deploy_run *r, double *q, cs_deploy_step *rec, cs_error *err)
+{
+    const cs_deploy_def *def = r->def;
+    int budget = def->newton.max_iter < 50 ? def->newton.max_iter : 50;
+    cs_status st = cs_newton_set_stopping(r->solver, budget, 0.0, fmax(def->final_gtol_abs, def->final_gtol_rel * r->g0), err);
+    if (st != CS_OK) return st;
+    st = correct(r->solver, q, &r->rep, rec, err);
+    r->stable = r->rep.stable;
+    /* A line search that can no longer decrease the energy, or a spent polishing budget, means the
+     * tight tolerance is below what round-off allows, not a failure (these iterations only ever
+     * lowered the energy). */
+    if (st == CS_STALLED || st == CS_NOT_CONVERGED) {
+        st = CS_OK;
+        cs_error_clear(err);
+    }
+    return st;
+}
+
 cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def, cs_deploy_step *steps,
                             cs_error *err)
 {
@@ -166,36 +256,39 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         memset(steps, 0, sizeof *steps * (size_t)K);
         for (int k = 0; k < K; ++k) steps[k].status = CS_NOT_CONVERGED, steps[k].max_von_mises = NAN;
     }
-    double *work = malloc(sizeof(double) * 5 * (size_t)n);
+    deploy_run r;
+    memset(&r, 0, sizeof r);
+    r.lk = lk, r.def = def, r.n = n, r.ib = ib;
+    double *work = malloc(sizeof(double) * (size_t)(4 * n + cs_lk_snapshot_size(lk)));
     if (!work) return cs_error_set(err, CS_ERR_NOMEM, "deploy: out of memory");
-    double *prev = work, *col = work + n, *bump = work + 2 * n, *y = work + 3 * n, *hint = work + 4 * n;
+    double *hint = work;
+    r.col = work + n, r.y = work + 2 * n, r.bump = work + 3 * n, r.snap = work + 4 * n;
     cs_model model = cs_linkage_model(lk);
-    build_bump(lk, q, fixed, bump);
-    const double amp = def->perturbation * (def->perturbation_relative ? joint_box_diagonal(lk, q) : 1.0);
+    build_bump(lk, q, fixed, r.bump);
+    r.amp = def->perturbation * (def->perturbation_relative ? joint_box_diagonal(lk, q) : 1.0);
+    r.bumped = r.amp == 0;
     /* Saddles are left along the bump's side (up or down); without a bump the solver stays on
      * the symmetric branch and reports its instability instead of picking a side at random. */
-    for (int64_t i = 0; i < n; ++i) hint[i] = amp * bump[i];
+    for (int64_t i = 0; i < n; ++i) hint[i] = r.amp * r.bump[i];
     cs_newton_def nd0 = def->newton;
-    nd0.negative_curvature = def->newton.negative_curvature && amp != 0;
-    nd0.escape_hint = amp != 0 ? hint : NULL;
-    cs_newton *solver = cs_newton_create(&model, fixed, &nd0, err);
-    if (!solver) {
+    nd0.negative_curvature = def->newton.negative_curvature && r.amp != 0;
+    nd0.escape_hint = r.amp != 0 ? hint : NULL;
+    r.solver = cs_newton_create(&model, fixed, &nd0, err);
+    if (!r.solver) {
         free(work);
         return err ? err->status : CS_ERR_INVALID;
     }
-    cs_newton_report rep;
-    memset(&rep, 0, sizeof rep);
-    bool have_solve = false, stable = true;
+    r.stable = true;
     /* The first step's tangent needs a factorization at the start point. */
     if (def->predictor) {
-        st = cs_newton_solve(solver, q, &rep, err);
+        st = cs_newton_solve(r.solver, q, &r.rep, err);
         if (st != CS_OK) {
             char msg[CS_ERROR_MSG_LEN];
             snprintf(msg, sizeof msg, "%s", err ? err->message : "");
             cs_error_set(err, st, "deploy: equilibrium at the start angle %g: %s", alpha0, msg);
             goto done;
         }
-        have_solve = true, stable = rep.stable;
+        r.have_solve = true, r.stable = r.rep.stable;
     }
     const double delta = (target - alpha0) / K;
     for (int k = 0; k < K; ++k) {
@@ -203,55 +296,9 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         memset(&rec, 0, sizeof rec);
         double t0 = seconds_now();
         const double abar = k == K - 1 ? target : alpha0 + (k + 1) * delta;
-        memcpy(prev, q, sizeof(double) * (size_t)n);
-        bool predicted = false;
-        /* predictor: ∂x_f* / ∂ᾱ = −H_ff⁻¹ ∂²E/∂x_f∂ᾱ at the last converged state (implicit function theorem) */
-        if (def->predictor && have_solve && stable) {
-            mixed_column(cs_newton_hessian(solver), ib, col);
-            if (cs_newton_solve_last(solver, col, y, NULL) == CS_OK) {
-                for (int64_t i = 0; i < n; ++i) q[i] -= (abar - prev[ib]) * y[i];
-                predicted = true;
-            }
-        }
-        q[ib] = abar;
-        if (k == 0 && amp != 0)
-            for (int64_t i = 0; i < n; ++i) q[i] += amp * bump[i];
-        st = correct(solver, q, &rep, &rec, err);
-        double g_step0 = rep.grad_norm0;
-        if (st != CS_OK && predicted) {
-            /* the prediction left the basin (or the domain): correct from the last state instead */
-            memcpy(q, prev, sizeof(double) * (size_t)n);
-            q[ib] = abar;
-            if (k == 0 && amp != 0)
-                for (int64_t i = 0; i < n; ++i) q[i] += amp * bump[i];
-            st = correct(solver, q, &rep, &rec, err);
-            g_step0 = rep.grad_norm0;
-        }
-        if (st == CS_OK && !rep.stable && amp != 0) {
-            /* a saddle (typically the flat, symmetric state past buckling): push along the bump once */
-            for (int64_t i = 0; i < n; ++i) q[i] += amp * bump[i];
-            st = correct(solver, q, &rep, &rec, err);
-            rec.escaped = true;
-        }
-        have_solve = st == CS_OK, stable = rep.stable;
-        if (st == CS_OK && k == K - 1) {
-            /* tighter tolerance relative to this step's first gradient (the corrector's result is
-             * already converged to its own tolerance); polishing gets a bounded budget */
-            st = cs_newton_set_stopping(solver, nd0.max_iter < 50 ? nd0.max_iter : 50, 0.0,
-                                        fmax(def->final_gtol_abs, def->final_gtol_rel * g_step0), err);
-            if (st == CS_OK) {
-                st = correct(solver, q, &rep, &rec, err);
-                stable = rep.stable;
-                /* A line search that can no longer decrease the energy, or a spent polishing budget,
-                 * means the tight tolerance is below what round-off allows, not a failure (these
-                 * iterations only ever lowered the energy). */
-                if (st == CS_STALLED || st == CS_NOT_CONVERGED) {
-                    st = CS_OK;
-                    cs_error_clear(err);
-                }
-            }
-        }
-        rec.stable = stable;
+        st = step_to(&r, q, abar, &rec, err);
+        if (st == CS_OK && k == K - 1) st = polish(&r, q, &rec, err);
+        rec.stable = r.stable;
         rec.status = st;
         if (st == CS_OK) {
             cs_status rs = record_state(lk, q, def, &rec, err);
@@ -262,11 +309,9 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         rec.seconds = seconds_now() - t0;
         if (steps) steps[k] = rec;
         if (st != CS_OK) {
+            /* q and the linkage are at the last converged state (substep restores them) */
             char msg[CS_ERROR_MSG_LEN];
             snprintf(msg, sizeof msg, "%s", err ? err->message : "");
-            /* back to the last converged state */
-            memcpy(q, prev, sizeof(double) * (size_t)n);
-            cs_linkage_set_state(lk, q, NULL);
             cs_error_set(err, st, "deploy: step %d/%d (average angle %.6g) failed: %s", k + 1, K, abar, msg);
             goto done;
         }
@@ -275,10 +320,10 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
             goto done;
         }
     }
-    if (!stable)
+    if (!r.stable)
         st = cs_error_set(err, CS_NOT_POSDEF, "deploy: the final state (average angle %.6g) is not stable", target);
 done:
-    cs_newton_destroy(&solver);
+    cs_newton_destroy(&r.solver);
     free(work);
     return st;
 }

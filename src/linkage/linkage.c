@@ -828,6 +828,54 @@ cs_status cs_lk_accept(cs_linkage *lk, double *q, cs_error *err)
     return CS_OK;
 }
 
+/* Snapshot layout: q | per joint src_t, src_n | per segment xa, src_t, src_a, ref_twist, theta_ref[2]. */
+int64_t cs_lk_snapshot_size(const cs_linkage *lk)
+{
+    int64_t n = lk->nvars + 6 * lk->nj;
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        const cs_rod *r = lk->segs[s].rod;
+        n += lk->segs[s].nx + 6 * r->ne + r->ni + 2;
+    }
+    return n;
+}
+
+/* Copy len doubles between a linkage field and the buffer, in the direction of save. */
+static void snap_copy(double *field, double *buf, int64_t *at, int64_t len, bool save)
+{
+    if (save) memcpy(buf + *at, field, sizeof(double) * (size_t)len);
+    else memcpy(field, buf + *at, sizeof(double) * (size_t)len);
+    *at += len;
+}
+
+static void snapshot(cs_linkage *lk, double *buf, bool save)
+{
+    int64_t at = 0;
+    snap_copy(lk->q, buf, &at, lk->nvars, save);
+    for (int64_t j = 0; j < lk->nj; ++j) {
+        snap_copy(lk->joints[j].src_t, buf, &at, 3, save);
+        snap_copy(lk->joints[j].src_n, buf, &at, 3, save);
+    }
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        cs_lk_segment *sg = &lk->segs[s];
+        cs_rod *r = sg->rod;
+        snap_copy(sg->xa, buf, &at, sg->nx, save);
+        snap_copy(r->src_t, buf, &at, 3 * r->ne, save);
+        snap_copy(r->src_a, buf, &at, 3 * r->ne, save);
+        snap_copy(r->ref_twist, buf, &at, r->ni, save);
+        snap_copy(&sg->end[0].theta_ref, buf, &at, 1, save);
+        snap_copy(&sg->end[1].theta_ref, buf, &at, 1, save);
+    }
+}
+
+void cs_lk_snapshot_save(const cs_linkage *lk, double *buf) { snapshot((cs_linkage *)lk, buf, true); }
+
+void cs_lk_snapshot_restore(cs_linkage *lk, const double *buf, double *q)
+{
+    snapshot(lk, (double *)buf, false);
+    lk->finite_known = false;
+    memcpy(q, lk->q, sizeof(double) * (size_t)lk->nvars);
+}
+
 void cs_linkage_joint_frame(const cs_linkage *lk, const double *q, int64_t joint, double t_a[3], double t_b[3],
                             double n[3])
 {

@@ -75,6 +75,14 @@ bool cs_lk_place(const cs_linkage *lk, const double *qp, int64_t s, double *x);
 /* cs_linkage_set_state; the degenerate-geometry check evaluates the rod energies unless the last
  * finite cs_linkage_energy was at exactly this q (Newton accepts only such points) */
 cs_status cs_lk_accept(cs_linkage *lk, double *q, cs_error *err);
+/* Doubles needed to save the accepted state with its frames (joint frames, rod reference-frame
+ * sources and reference twists, joint-edge branch references): restoring it undoes every
+ * accept since, exactly (cs_linkage_set_state on an old q would re-transport the frames). */
+int64_t cs_lk_snapshot_size(const cs_linkage *lk);
+/* Save into buf (cs_lk_snapshot_size doubles). */
+void cs_lk_snapshot_save(const cs_linkage *lk, double *buf);
+/* Restore from buf; q (nvars) receives the saved accepted state. */
+void cs_lk_snapshot_restore(cs_linkage *lk, const double *buf, double *q);
 /* Build the Hessian pattern and the per-segment assembly tables (after topology is set). */
 cs_status cs_lk_build_pattern(cs_linkage *lk, cs_error *err);
 
