@@ -289,6 +289,78 @@ static void linkage_snapshot_restores_exactly(void **state)
     cs_linkage_destroy(&lk);
 }
 
+/* Largest |ℓ(q2) − (ℓ(q0) + t0·(e(q1) − e(q0)))| over the non-joint edges: how far the edges at q2
+ * are from the first-order lengths of the straight step from the accepted q0 to q1. */
+static double length_excess(cs_linkage *lk, const double *q0, const double *q1, const double *q2)
+{
+    double worst = 0.0;
+    for (int64_t s = 0; s < cs_linkage_nsegments(lk); ++s) {
+        cs_linkage_segment_info info;
+        cs_linkage_segment(lk, s, &info);
+        int64_t nx = cs_rod_nvars(cs_linkage_segment_rod(lk, s)), ne = cs_rod_nedges(cs_linkage_segment_rod(lk, s));
+        double *x = malloc(sizeof(double) * (size_t)(3 * nx));
+        assert_true(cs_linkage_rod_state(lk, q0, s, x) && cs_linkage_rod_state(lk, q1, s, x + nx) &&
+                    cs_linkage_rod_state(lk, q2, s, x + 2 * nx));
+        for (int64_t i = (info.joint_start >= 0); i < ne - (info.joint_end >= 0); ++i) {
+            double e0[3], e1[3], e2[3], de[3];
+            v3_sub(x + 3 * (i + 1), x + 3 * i, e0);
+            v3_sub(x + nx + 3 * (i + 1), x + nx + 3 * i, e1);
+            v3_sub(x + 2 * nx + 3 * (i + 1), x + 2 * nx + 3 * i, e2);
+            v3_sub(e1, e0, de);
+            double l0 = v3_norm(e0);
+            worst = fmax(worst, fabs(v3_norm(e2) - (l0 + v3_dot(e0, de) / l0)));
+        }
+        free(x);
+    }
+    return worst;
+}
+
+/* The retraction of Newton's trial points (retract.c): it removes the second-order stretch of a
+ * straight step (length excess down by orders of magnitude), its correction is second order in
+ * the step (so the search path leaves q0 along d), and it moves vertex positions only: fixed
+ * variables and the joints' rotations, angles and edge lengths keep their values. */
+static void linkage_retraction_second_order(void **state)
+{
+    (void)state;
+    grid g = curved_grid(true);
+    cs_linkage *lk = grid_linkage(&g);
+    cs_test_rng rng = {7u};
+    double *q0 = perturb_and_accept(lk, &rng);
+    int64_t n = cs_linkage_nvars(lk), fixed_var = cs_linkage_joint_var(lk, 1) + CS_LINKAGE_P + 2;
+    assert_int_equal(cs_linkage_set_fixed(lk, fixed_var, true, NULL), CS_OK);
+    double *d = malloc(sizeof(double) * (size_t)n), *q1 = malloc(sizeof(double) * (size_t)n);
+    double *q2 = malloc(sizeof(double) * (size_t)n);
+    const bool *fixed = cs_linkage_fixed(lk);
+    for (int64_t i = 0; i < n; ++i) d[i] = fixed[i] ? 0.0 : cs_test_uniform(&rng, -1, 1);
+    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j) /* rotations and angles: radians */
+        for (int c = CS_LINKAGE_OMEGA; c <= CS_LINKAGE_ALPHA; ++c) d[cs_linkage_joint_var(lk, j) + c] *= 0.5;
+    cs_model m = cs_linkage_model(lk);
+    double ratio_prev = 0.0, gain_prev = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        double a = 0.01 / (double)(1 << k), cn = 0.0;
+        for (int64_t i = 0; i < n; ++i) q1[i] = q2[i] = q0[i] + a * d[i];
+        assert_int_equal(m.retract(m.ctx, q0, q2, NULL), CS_OK);
+        for (int64_t i = 0; i < n; ++i) {
+            cn = fmax(cn, fabs(q2[i] - q1[i]));
+            if (fixed[i]) assert_true(q2[i] == q1[i]);
+        }
+        for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j)
+            for (int c = CS_LINKAGE_OMEGA; c < CS_JV_N; ++c)
+                assert_true(q2[cs_linkage_joint_var(lk, j) + c] == q1[cs_linkage_joint_var(lk, j) + c]);
+        double before = length_excess(lk, q0, q1, q1), after = length_excess(lk, q0, q1, q2), ratio = cn / (a * a);
+        printf("    step %.4f: length excess %.3e -> %.3e, |correction| / step^2 = %.4f\n", a, before, after, ratio);
+        /* excess O(a²) removed up to O(a⁴): the remaining fraction falls ~4x per halving */
+        assert_true(after <= 0.1 * before);
+        if (k > 0) {
+            assert_true(after / before <= 0.35 * gain_prev);
+            CS_CHECK_REL("retraction correction is second order", fabs(ratio - ratio_prev) / ratio, 0.15);
+        }
+        ratio_prev = ratio, gain_prev = after / before;
+    }
+    free(q0), free(q1), free(q2), free(d);
+    cs_linkage_destroy(&lk);
+}
+
 static void linkage_gradient_hessian_plain(void **state)
 {
     (void)state;
@@ -638,6 +710,7 @@ int test_linkage_run(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(linkage_gradient_hessian_plain),
         cmocka_unit_test(linkage_snapshot_restores_exactly),
+        cmocka_unit_test(linkage_retraction_second_order),
         cmocka_unit_test(linkage_gradient_hessian_average_angle),
         cmocka_unit_test(linkage_gradient_hessian_rod_ends_subset_actuated),
         cmocka_unit_test(linkage_torque_matches_plain_gradient),

@@ -36,6 +36,10 @@ typedef struct cs_model {
     /* Called once at the start and after every accepted step (e.g. to update reference
      * frames); x may be modified in place (e.g. re-basing of rotation variables). May be NULL. */
     cs_status (*accept)(void *ctx, double *x, cs_error *err);
+    /* Optional: correct the line search's trial point xt = x + alpha d in place (x: the current
+     * accepted point), by a second-order amount (a retraction, e.g. restoring lengths that a
+     * straight step stretches); fixed entries must stay. May be NULL. */
+    cs_status (*retract)(void *ctx, const double *x, double *xt, cs_error *err);
     /* Optional diagonal scale (nvars entries) for the Hessian shift; NULL = identity. */
     const double *shift_scale;
 } cs_model;

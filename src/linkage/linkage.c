@@ -89,6 +89,7 @@ void cs_linkage_destroy(cs_linkage **lk)
     free(l->segs), free(l->joints), free(l->family), free(l->q), free(l->qp), free(l->gp), free(l->finite_q);
     free(l->fixed), free(l->act), free(l->act_of_joint), free(l->attract_target);
     cs_sparse_destroy(&l->pattern);
+    cs_lk_retract_destroy(&l->retract);
     free(l);
     *lk = NULL;
 }
@@ -762,6 +763,10 @@ cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err)
         goto fail;
     }
     if ((st = cs_lk_build_pattern(lk, err)) != CS_OK) goto fail;
+    if (!(lk->retract = cs_lk_retract_create(lk, err))) {
+        st = err ? err->status : CS_ERR_NOMEM;
+        goto fail;
+    }
     cs_lk_from_plain(lk, q, lk->q);
     memcpy(q, lk->q, sizeof(double) * (size_t)lk->nvars);
     if ((st = cs_linkage_set_state(lk, q, err)) != CS_OK) goto fail;

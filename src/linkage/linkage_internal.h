@@ -39,6 +39,8 @@ typedef struct cs_lk_segment {
     double *scoef;         /* ... and coefficients (expansion products, 2 on a diagonal) */
 } cs_lk_segment;
 
+typedef struct cs_lk_retract cs_lk_retract;
+
 struct cs_linkage {
     int64_t nj, ns, nrods, nvars, N;
     cs_joint *joints;       /* nj */
@@ -58,7 +60,16 @@ struct cs_linkage {
     /* attraction of the joint positions to targets (removes rigid motion, thesis §3.4) */
     double attract_k;       /* stiffness (N/m); 0 = off */
     double *attract_target; /* 3 nj, or NULL when off */
+    cs_lk_retract *retract; /* length-preserving trial points (retract.c), created with the pattern */
 };
+
+/* The retraction's tables for lk (edges, J Jᵀ pattern and analysis); NULL on failure. */
+cs_lk_retract *cs_lk_retract_create(const cs_linkage *lk, cs_error *err);
+/* Free it and null the pointer. */
+void cs_lk_retract_destroy(cs_lk_retract **rt);
+/* q1 (a trial point near the accepted q0) ← q1 with every non-joint edge moved back to its
+ * first-order length, by vertex positions only (fixed variables untouched). */
+cs_status cs_lk_retract_apply(cs_linkage *lk, const double *q0, double *q1, cs_error *err);
 
 /* Attraction energy at q; adds its gradient into g and its Hessian into h when non-NULL. */
 double cs_lk_attraction(const cs_linkage *lk, const double *q, double *g, cs_sparse *h);

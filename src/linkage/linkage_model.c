@@ -584,6 +584,11 @@ static cs_sparse *model_pattern(void *ctx, cs_error *err) { return cs_linkage_he
 
 static cs_status model_accept(void *ctx, double *x, cs_error *err) { return cs_lk_accept(ctx, x, err); }
 
+static cs_status model_retract(void *ctx, const double *x, double *xt, cs_error *err)
+{
+    return cs_lk_retract_apply(ctx, x, xt, err);
+}
+
 cs_model cs_linkage_model(cs_linkage *lk)
 {
     return (cs_model){.ctx = lk,
@@ -593,5 +598,6 @@ cs_model cs_linkage_model(cs_linkage *lk)
                       .hessian = model_hessian,
                       .hessian_pattern = model_pattern,
                       .accept = model_accept,
+                      .retract = model_retract,
                       .shift_scale = NULL};
 }
