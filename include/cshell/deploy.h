@@ -12,8 +12,12 @@
  *      (cs_newton_hessian) and H_ff⁻¹ reuses that solve's unshifted factorization
  *      (cs_newton_solve_last). The first step's tangent comes from a solve at the start point.
  *      No prediction is made where the previous state is not stable (no unshifted factor).
- *   2. sets ᾱ ← ᾱ + Δ and corrects with Newton (def->newton); the last step is then
- *      re-solved with the tighter final tolerance.
+ *   2. sets ᾱ ← ᾱ + Δ and corrects with Newton (def->newton; the linkage model's trial points
+ *      keep edge lengths to first order, see linkage.h); the last step is then re-solved with
+ *      the tighter final tolerance, by the same solver (no second symbolic analysis).
+ *   A prediction that leads the corrector nowhere is retried from the converged state, and a
+ *   failed step leaves q and the linkage exactly at the last converged state (frames
+ *   included: the state is restored from a snapshot, not re-accepted).
  * A flat linkage is a symmetric equilibrium even where it is unstable (it buckles), so the
  * caller picks the branch with a signed bump (perturbation below). A step that ends on a
  * saddle (report.stable false) is recorded as such; when the perturbation is non-zero the

@@ -152,8 +152,11 @@ const bool *cs_linkage_fixed(const cs_linkage *lk);
 /* Change one entry of the fixed mask. */
 cs_status cs_linkage_set_fixed(cs_linkage *lk, int64_t var, bool fixed, cs_error *err);
 
-/* The model for cs_newton: energy, gradient, Hessian, pattern and accept (= cs_linkage_set_state);
- * valid while the linkage lives. */
+/* The model for cs_newton: energy, gradient, Hessian, pattern, accept (= cs_linkage_set_state)
+ * and a retraction of trial points (every non-joint edge back to its first-order length by one
+ * Gauss-Newton projection of the vertex positions: a straight Newton step lengthens every edge
+ * it turns, and the stiff stretching would make the next iteration undo it); valid while the
+ * linkage lives. */
 cs_model cs_linkage_model(cs_linkage *lk);
 
 #ifdef __cplusplus
