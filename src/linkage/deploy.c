@@ -144,7 +144,7 @@ static cs_status record_state(cs_linkage *lk, const double *q, const cs_deploy_d
     return st;
 }
 
-/* State of one deployment, shared by its substeps. */
+/* State of one deployment, shared by its steps. */
 typedef struct deploy_run {
     cs_linkage *lk;
     const cs_deploy_def *def;
@@ -155,14 +155,14 @@ typedef struct deploy_run {
     double amp;             /* bump amplitude (m) */
     bool have_solve;        /* the solver's last factorization is at the converged state */
     bool stable;            /* ... and that state is stable */
-    bool bumped;            /* a substep with the initial bump has converged */
+    bool bumped;            /* a step with the initial bump has converged */
     double g0;              /* first gradient norm of the last corrector */
     cs_newton_report rep;
 } deploy_run;
 
-static void add_bump(const deploy_run *r, double *q, double scale)
+static void add_bump(const deploy_run *r, double *q)
 {
-    for (int64_t i = 0; i < r->n; ++i) q[i] += scale * r->amp * r->bump[i];
+    for (int64_t i = 0; i < r->n; ++i) q[i] += r->amp * r->bump[i];
 }
 
 /* q ← the converged state advanced to ᾱ = abar along the tangent ∂x* / ∂ᾱ = −H_ff⁻¹ ∂²E/∂x_f∂ᾱ
@@ -189,19 +189,19 @@ static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *
 {
     cs_lk_snapshot_save(r->lk, r->snap);
     bool predicted = predict(r, q, abar);
-    if (!r->bumped) add_bump(r, q, 1.0);
+    if (!r->bumped) add_bump(r, q);
     cs_status st = correct(r->solver, q, &r->rep, rec, err);
     if (st != CS_OK && predicted) {
         /* the prediction left the basin (or the domain): correct from the converged state instead */
         cs_lk_snapshot_restore(r->lk, r->snap, q);
         q[r->ib] = abar;
-        if (!r->bumped) add_bump(r, q, 1.0);
+        if (!r->bumped) add_bump(r, q);
         st = correct(r->solver, q, &r->rep, rec, err);
     }
     r->g0 = r->rep.grad_norm0;
     if (st == CS_OK && !r->rep.stable && r->amp != 0) {
         /* a saddle (typically the flat, symmetric state past buckling): push along the bump once */
-        add_bump(r, q, 1.0);
+        add_bump(r, q);
         st = correct(r->solver, q, &r->rep, rec, err);
         rec->escaped = true;
     }
@@ -219,7 +219,8 @@ static cs_status polish(deploy_run *r, double *q, cs_deploy_step *rec, cs_error 
 {
     const cs_deploy_def *def = r->def;
     int budget = def->newton.max_iter < 50 ? def->newton.max_iter : 50;
-    cs_status st = cs_newton_set_stopping(r->solver, budget, 0.0, fmax(def->final_gtol_abs, def->final_gtol_rel * r->g0), err);
+    double tol = fmax(def->final_gtol_abs, def->final_gtol_rel * r->g0);
+    cs_status st = cs_newton_set_stopping(r->solver, budget, 0.0, tol, err);
     if (st != CS_OK) return st;
     st = correct(r->solver, q, &r->rep, rec, err);
     r->stable = r->rep.stable;
