@@ -58,6 +58,7 @@ test-unit: $(TESTS)
 test-cli: $(TOOL)
 	sh tests/cli/run.sh $(TOOL)
 	sh tests/cli/deploy_real.sh $(TOOL)
+	sh tests/cli/deploy_examples.sh $(TOOL)
 
 # Build everything and run the main job on the bundled example.
 demo: $(TOOL)

@@ -60,7 +60,7 @@ typedef struct cs_deploy_def {
     double delta_angle;        /* used when target_angle is NAN: target = current ᾱ + delta (rad); default 0 */
     int steps;                 /* continuation steps K (>= 1); default 40 */
     bool predictor;            /* first-order predictor along ∂x* / ∂ᾱ; default true */
-    cs_newton_def newton;      /* corrector options; default cs_newton_def_default() with gtol_rel 1e-6, max_iter 1000 */
+    cs_newton_def newton;      /* corrector options; default cs_newton_def_default() with gtol_rel 1e-7, max_iter 1000 */
     double final_gtol_rel;     /* the last step is re-solved until |g_free| <= max(final_gtol_abs,
                                   final_gtol_rel |g_free| at the start of that step's corrector), at most 50
                                   iterations; a stall or a spent budget of this tight solve (tolerance
