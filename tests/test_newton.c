@@ -20,6 +20,7 @@ typedef struct chain {
     bool nan_away;        /* energy NaN everywhere but at x0 */
     double x0[NMAX];
     int accepts;          /* accept() calls */
+    int retracts;         /* retract() calls */
     cs_status hessian_fails; /* returned by the Hessian when != CS_OK */
 } chain;
 
@@ -351,6 +352,40 @@ static void newton_iteration_limit_not_converged(void **state)
     assert_true(rep.energy < e0);
 }
 
+/* A retraction that halves the trial step's change of x[0] and fails on every third call (then
+ * the straight point is used). */
+static cs_status halving_retract(void *ctx, const double *x, double *xt, cs_error *err)
+{
+    chain *c = ctx;
+    if (++c->retracts % 3 == 0) return cs_error_set(err, CS_ERR_NUMERIC, "retract: test failure");
+    xt[0] = x[0] + 0.5 * (xt[0] - x[0]);
+    return CS_OK;
+}
+
+/* The model's retraction shapes the line search's trial points: the solve still converges (the
+ * retracted path is a descent path here), the callback runs, its failures fall back to the
+ * straight point, and fixed variables keep their values. */
+static void newton_retraction_hook(void **state)
+{
+    (void)state;
+    chain c = make_chain(6);
+    cs_model m = make_model(&c, ROSEN);
+    m.retract = halving_retract;
+    bool fixed[NMAX] = {false};
+    fixed[3] = true;
+    double x[NMAX];
+    rosen_start(x, c.n);
+    double x3 = x[3];
+    cs_newton_report rep;
+    cs_error err;
+    cs_newton_def def = cs_newton_def_default();
+    def.max_iter = 400;
+    assert_int_equal(run(&m, fixed, &def, x, &rep, &err), CS_OK);
+    printf("    %d iterations, %d retractions, |g| %.2e\n", rep.iterations, c.retracts, rep.grad_norm);
+    assert_true(c.retracts >= rep.iterations && rep.iterations > 0);
+    assert_true(x[3] == x3);
+}
+
 /* The same solver, first with a loose tolerance, then tightened with cs_newton_set_stopping,
  * continues to the tighter tolerance; invalid stopping rules are refused and change nothing. */
 static void newton_set_stopping_tightens_later_solves(void **state)
@@ -531,6 +566,7 @@ int test_newton_run(void)
         cmocka_unit_test(newton_rosenbrock_shifts_and_converges),
         cmocka_unit_test(newton_iteration_limit_not_converged),
         cmocka_unit_test(newton_set_stopping_tightens_later_solves),
+        cmocka_unit_test(newton_retraction_hook),
         cmocka_unit_test(newton_saddle_start_converged_but_unstable),
         cmocka_unit_test(newton_nan_energy_in_line_search),
         cmocka_unit_test(newton_wrong_gradient_stalls),
