@@ -801,11 +801,11 @@ bool cs_linkage_rod_state(cs_linkage *lk, const double *q, int64_t seg, double *
     return cs_lk_place(lk, lk->qp, seg, x);
 }
 
-cs_status cs_linkage_set_state(cs_linkage *lk, double *q, cs_error *err) { return cs_lk_accept(lk, q, err); }
-
-cs_status cs_lk_accept(cs_linkage *lk, double *q, cs_error *err)
+cs_status cs_linkage_set_state(cs_linkage *lk, double *q, cs_error *err)
 {
     if (!lk || !q) return cs_error_set(err, CS_ERR_INVALID, "linkage state is NULL");
+    /* the degenerate-geometry check evaluates the rod energies unless the last finite
+     * cs_linkage_energy was at exactly this q (Newton accepts only such points) */
     bool check_energy = !(lk->finite_known && memcmp(lk->finite_q, q, sizeof(double) * (size_t)lk->nvars) == 0);
     if (!cs_all_finite(q, (size_t)lk->nvars))
         return cs_error_set(err, CS_ERR_INVALID, "linkage state contains NaN or Inf");

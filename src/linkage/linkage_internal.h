@@ -83,9 +83,6 @@ void cs_lk_to_plain(const cs_linkage *lk, const double *q, double *out);
 void cs_lk_from_plain(const cs_linkage *lk, const double *qp, double *q);
 /* Full rod state of segment s at the plain state qp; false when degenerate. */
 bool cs_lk_place(const cs_linkage *lk, const double *qp, int64_t s, double *x);
-/* cs_linkage_set_state; the degenerate-geometry check evaluates the rod energies unless the last
- * finite cs_linkage_energy was at exactly this q (Newton accepts only such points) */
-cs_status cs_lk_accept(cs_linkage *lk, double *q, cs_error *err);
 /* Doubles needed to save the accepted state with its frames (joint frames, rod reference-frame
  * sources and reference twists, joint-edge branch references): restoring it undoes every
  * accept since, exactly (cs_linkage_set_state on an old q would re-transport the frames). */

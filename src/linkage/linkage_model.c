@@ -582,7 +582,7 @@ static cs_status model_hessian(void *ctx, const double *x, cs_sparse *h, cs_erro
 
 static cs_sparse *model_pattern(void *ctx, cs_error *err) { return cs_linkage_hessian_pattern(ctx, err); }
 
-static cs_status model_accept(void *ctx, double *x, cs_error *err) { return cs_lk_accept(ctx, x, err); }
+static cs_status model_accept(void *ctx, double *x, cs_error *err) { return cs_linkage_set_state(ctx, x, err); }
 
 static cs_status model_retract(void *ctx, const double *x, double *xt, cs_error *err)
 {

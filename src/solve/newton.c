@@ -391,17 +391,19 @@ static void add_negative_curvature(cs_newton *s, const double *x, double *slope)
     *slope += sign * beta * gv;
 }
 
+/* s->xt = x + alpha*d (fixed entries copied from x). */
+static void straight_point(cs_newton *s, const double *x, double alpha)
+{
+    memcpy(s->xt, x, (size_t)s->n * sizeof *x);
+    for (int64_t k = 0; k < s->nfree; ++k) s->xt[s->free_idx[k]] = x[s->free_idx[k]] + alpha * s->d[k];
+}
+
 /* s->xt = x + alpha*d on the free variables (then the model's retraction); returns whether any
  * entry changed. A failing retraction leaves the straight point. */
 static bool trial_point(cs_newton *s, const double *x, double alpha)
 {
-    memcpy(s->xt, x, (size_t)s->n * sizeof *x);
-    for (int64_t k = 0; k < s->nfree; ++k) {
-        int64_t i = s->free_idx[k];
-        s->xt[i] = x[i] + alpha * s->d[k];
-    }
-    if (s->model.retract && s->model.retract(s->model.ctx, x, s->xt, NULL) != CS_OK)
-        for (int64_t k = 0; k < s->nfree; ++k) s->xt[s->free_idx[k]] = x[s->free_idx[k]] + alpha * s->d[k];
+    straight_point(s, x, alpha);
+    if (s->model.retract && s->model.retract(s->model.ctx, x, s->xt, NULL) != CS_OK) straight_point(s, x, alpha);
     bool moved = false;
     for (int64_t k = 0; k < s->nfree; ++k) moved |= s->xt[s->free_idx[k]] != x[s->free_idx[k]];
     return moved;
