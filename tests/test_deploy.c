@@ -358,6 +358,121 @@ static void deploy_predictor_saves_iterations(void **state)
 }
 
 /* ---------------------------------------------------------------------------------- */
+/* (d') the path's second-order term */
+
+/* Squared distance of the position variables (joint positions and free rod vertices: the same
+ * in every chart) of a and b. */
+static double position_distance2(const cs_linkage *lk, const double *a, const double *b)
+{
+    double s = 0.0;
+    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j)
+        for (int c = 0; c < 3; ++c) {
+            int64_t i = cs_linkage_joint_var(lk, j) + CS_LINKAGE_P + c;
+            s += (a[i] - b[i]) * (a[i] - b[i]);
+        }
+    for (int64_t k = 0; k < cs_linkage_nsegments(lk); ++k) {
+        cs_linkage_segment_info info;
+        cs_linkage_segment(lk, k, &info);
+        int64_t ends = (info.joint_start >= 0) + (info.joint_end >= 0);
+        int64_t nvfree = cs_rod_nvertices(cs_linkage_segment_rod(lk, k)) - 2 * ends; /* vertices first */
+        for (int64_t v = 0; v < 3 * nvfree; ++v) {
+            int64_t i = info.var_offset + v;
+            s += (a[i] - b[i]) * (a[i] - b[i]);
+        }
+    }
+    return s;
+}
+
+/* At an equilibrium of the buckled polar net: (1) D³E[u, u] of cs_linkage_gradient_curvature
+ * along the path's tangent u = (∂x* / ∂ᾱ, 1) h agrees with a third difference of the energy,
+ * w·D³E[u, u] ≈ (f(a,b) − 2 f(a,0) + f(a,−b) − f(−a,b) + 2 f(−a,0) − f(−a,−b)) / (2 a b²),
+ * f(a, b) = E(q + a w + b u), for random free w; (2) the second-order prediction
+ * q + u − ½ H⁻¹ D³E[u, u] of the equilibrium at ᾱ + h errs by O(h³), the tangent alone by O(h²). */
+static void deploy_path_curvature(void **state)
+{
+    (void)state;
+    net g = polar_net();
+    cs_linkage *lk = net_linkage(&g);
+    double *q = state_copy(lk);
+    int64_t n = cs_linkage_nvars(lk), ib = cs_linkage_average_angle_index(lk);
+    enum { K = 4 };
+    cs_deploy_step st[K];
+    cs_deploy_def def = cs_deploy_def_default();
+    def.steps = K, def.delta_angle = -0.3, def.perturbation = 1e-3;
+    cs_error err;
+    assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_OK);
+    assert_true(st[K - 1].max_abs_z > 1e-3); /* buckled: the path is curved */
+    cs_model m = cs_linkage_model(lk);
+    cs_newton_def nd = cs_newton_def_default();
+    nd.gtol_rel = 0, nd.gtol_abs = 1e-13;
+    cs_newton *s = cs_newton_create(&m, cs_linkage_fixed(lk), &nd, &err);
+    assert_non_null(s);
+    cs_newton_report rep;
+    assert_int_equal(cs_newton_solve(s, q, &rep, &err), CS_OK);
+    assert_true(rep.stable);
+    double *e = calloc((size_t)n, sizeof *e), *col = malloc(sizeof(double) * (size_t)n);
+    double *y = malloc(sizeof(double) * (size_t)n), *u = malloc(sizeof(double) * (size_t)n);
+    double *t = malloc(sizeof(double) * (size_t)n), *c = malloc(sizeof(double) * (size_t)n);
+    double *w = malloc(sizeof(double) * (size_t)n), *qt = malloc(sizeof(double) * (size_t)n);
+    double *q0 = state_copy(lk);
+    e[ib] = 1;
+    cs_sparse_matvec(cs_newton_hessian(s), e, col);
+    assert_int_equal(cs_newton_solve_last(s, col, y, &err), CS_OK);
+    const bool *fixed = cs_linkage_fixed(lk);
+    cs_test_rng rng = {11u};
+    double err1[2], err2[2];
+    for (int k = 0; k < 2; ++k) {
+        double h = -0.02 / (double)(1 << k);
+        for (int64_t i = 0; i < n; ++i) u[i] = -h * y[i];
+        u[ib] = h;
+        assert_int_equal(cs_linkage_gradient_curvature(lk, q0, NULL, u, t, &err), CS_OK);
+        if (k == 0) /* (1) against the energy's third difference, three random directions */
+            for (int trial = 0; trial < 3; ++trial) {
+                double un = 0.0, wn = 0.0;
+                for (int64_t i = 0; i < n; ++i) {
+                    w[i] = fixed[i] ? 0.0 : cs_test_uniform(&rng, -1, 1);
+                    un += u[i] * u[i], wn += w[i] * w[i];
+                }
+                for (int64_t i = 0; i < n; ++i) w[i] *= sqrt(un / wn);
+                double a = 0.05, b = 0.05, f[2][3], wt = 0.0;
+                for (int sa = 0; sa < 2; ++sa)
+                    for (int sb = 0; sb < 3; ++sb) {
+                        for (int64_t i = 0; i < n; ++i) qt[i] = q0[i] + (sa ? -a : a) * w[i] + (sb - 1) * b * u[i];
+                        f[sa][sb] = cs_linkage_energy(lk, qt, NULL);
+                    }
+                double fd = ((f[0][2] - 2 * f[0][1] + f[0][0]) - (f[1][2] - 2 * f[1][1] + f[1][0])) / (2 * a * b * b);
+                for (int64_t i = 0; i < n; ++i) wt += w[i] * t[i];
+                printf("    w.D3E[u,u] %.10e, energy third difference %.10e\n", wt, fd);
+                CS_CHECK_REL("D3E[u, u] vs energy third difference", fabs(wt - fd) / fabs(fd), 1e-3);
+            }
+        /* (2) predictions against the equilibrium at abar + h */
+        for (int64_t i = 0; i < n; ++i) t[i] *= -0.5;
+        assert_int_equal(cs_newton_solve_last(s, t, c, &err), CS_OK);
+        for (int64_t i = 0; i < n; ++i) qt[i] = q0[i] + u[i] + c[i];
+        assert_int_equal(cs_newton_solve(s, qt, &rep, &err), CS_OK);
+        for (int64_t i = 0; i < n; ++i) w[i] = q0[i] + u[i];
+        err1[k] = sqrt(position_distance2(lk, qt, w));
+        for (int64_t i = 0; i < n; ++i) w[i] += c[i];
+        err2[k] = sqrt(position_distance2(lk, qt, w));
+        printf("    h %+.4f: position error of the tangent prediction %.3e, with the second-order term %.3e\n", h,
+               err1[k], err2[k]);
+        /* back to q0 and its factorization */
+        memcpy(qt, q0, sizeof(double) * (size_t)n);
+        assert_int_equal(cs_linkage_set_state(lk, qt, &err), CS_OK);
+        assert_int_equal(cs_newton_solve(s, qt, &rep, &err), CS_OK);
+        memcpy(q0, qt, sizeof(double) * (size_t)n);
+    }
+    printf("    halving h: tangent error / %.2f (O(h^2): 4), second order / %.2f (O(h^3): 8)\n", err1[0] / err1[1],
+           err2[0] / err2[1]);
+    assert_true(err2[0] < 0.2 * err1[0]);
+    assert_true(err1[0] / err1[1] > 3.0 && err1[0] / err1[1] < 5.0);
+    assert_true(err2[0] / err2[1] > 6.0);
+    free(q), free(q0), free(e), free(col), free(y), free(u), free(t), free(c), free(w), free(qt);
+    cs_newton_destroy(&s);
+    cs_linkage_destroy(&lk);
+}
+
+/* ---------------------------------------------------------------------------------- */
 /* (e) invalid input */
 
 static void deploy_invalid_input(void **state)
@@ -387,6 +502,12 @@ static void deploy_invalid_input(void **state)
     printf("    rejected: %s\n", err.message);
     def.steps = 4, def.perturbation = INFINITY;
     assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_ERR_INVALID);
+    def.perturbation = 0, def.curvature_weight = 1.5;
+    assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_ERR_INVALID);
+    printf("    rejected: %s\n", err.message);
+    def.curvature_weight = NAN;
+    assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_ERR_INVALID);
+    def.curvature_weight = 0.9;
     def.perturbation = 0;
     assert_int_equal(cs_linkage_deploy(NULL, q, &def, st, &err), CS_ERR_INVALID);
     /* plain opening angles: no ᾱ to deploy */
@@ -468,6 +589,7 @@ int test_deploy_run(void)
         cmocka_unit_test(deploy_torque_matches_energy_derivative),
         cmocka_unit_test(deploy_relative_perturbation),
         cmocka_unit_test(deploy_predictor_saves_iterations),
+        cmocka_unit_test(deploy_path_curvature),
         cmocka_unit_test(deploy_invalid_input),
         cmocka_unit_test(deploy_von_mises_rest_and_pantograph),
     };

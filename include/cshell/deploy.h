@@ -12,6 +12,17 @@
  *      (cs_newton_hessian) and H_ff⁻¹ reuses that solve's unshifted factorization
  *      (cs_newton_solve_last). The first step's tangent comes from a solve at the start point.
  *      No prediction is made where the previous state is not stable (no unshifted factor).
+ *      The prediction then adds w times the path's second-order term: with u = (∂x* / ∂ᾱ, 1) Δ,
+ *      differentiating ∇_f E = 0 twice along the path gives ½ Δ² ∂²x_f* / ∂ᾱ² = −½ H_ff⁻¹ D³E[u, u]_f
+ *      (D³E[u, u] by cs_linkage_gradient_curvature, the same factorization). The tangent alone
+ *      moves rod vertices along straight lines where the rods turn, and the stretch it creates
+ *      dominates the first corrector iterations (nonuniform_linkage.obj: the predicted energy is
+ *      6x the equilibrium's; with the term, 0.4% above it). The weight w < 1 keeps a little of that
+ *      stretch: at the full second-order point these nearly singular states often have an
+ *      indefinite Hessian, which costs the first iteration extra factorizations. The term is
+ *      skipped after a step whose corrector needed at most one iteration (it costs about one).
+ *      Each corrector stops at |g_f| <= gtol_rel Δ |∂²E/∂x_f∂ᾱ| (the gradient the step would cause
+ *      if x stayed): relative to a property of the step, not of the prediction.
  *   2. sets ᾱ ← ᾱ + Δ and corrects with Newton (def->newton; the linkage model's trial points
  *      keep edge lengths to first order, see linkage.h); the last step is then re-solved with
  *      the tighter final tolerance, by the same solver (no second symbolic analysis).
@@ -60,7 +71,10 @@ typedef struct cs_deploy_def {
     double delta_angle;        /* used when target_angle is NAN: target = current ᾱ + delta (rad); default 0 */
     int steps;                 /* continuation steps K (>= 1); default 40 */
     bool predictor;            /* first-order predictor along ∂x* / ∂ᾱ; default true */
-    cs_newton_def newton;      /* corrector options; default cs_newton_def_default() with gtol_rel 1e-7, max_iter 1000 */
+    double curvature_weight;   /* weight in [0, 1] of the path's second-order term in the prediction
+                                  (header note); 0 = first order only; default 0.9 */
+    cs_newton_def newton;      /* corrector options; default cs_newton_def_default() with gtol_rel 1e-7 (relative
+                                  to Δ |∂²E/∂x_f∂ᾱ| where a prediction was made, header note), max_iter 1000 */
     double final_gtol_rel;     /* the last step is re-solved until |g_free| <= max(final_gtol_abs,
                                   final_gtol_rel |g_free| at the start of that step's corrector), at most 50
                                   iterations; a stall or a spent budget of this tight solve (tolerance

@@ -143,6 +143,16 @@ cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_err
 cs_sparse *cs_linkage_hessian_pattern(const cs_linkage *lk, cs_error *err);
 /* Hessian at an accepted q into h (values overwritten; pattern from cs_linkage_hessian_pattern). */
 cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_error *err);
+/* Second directional derivative of the gradient, out = D³E(q)[d, d] (nvars), at the accepted
+ * state q (cs_linkage_state) with gradient g (NULL: computed): central differences
+ * (g(q + εd) + g(q − εd) − 2 g(q)) / ε² of gradients at accepted points, ε = min(1, 10⁻³ ℓ̄ /
+ * max |d| over position variables), ℓ̄ the mean rest edge length. Each point's gradient is in its
+ * own chart (re-based rotations, transported frames); the charts' differences add terms
+ * proportional to the free part of H d and to g, which both vanish for the tangent of an
+ * equilibrium path at an equilibrium (its use in cs_linkage_deploy). The linkage is left
+ * exactly at q (frames included). */
+cs_status cs_linkage_gradient_curvature(cs_linkage *lk, const double *q, const double *g, const double *d,
+                                        double *out, cs_error *err);
 /* Torque τ = ∂E/∂ᾱ at an accepted q (average-angle mode only). */
 cs_status cs_linkage_torque(cs_linkage *lk, const double *q, double *tau, cs_error *err);
 

@@ -18,6 +18,10 @@ cs_deploy_def cs_deploy_def_default(void)
     d.delta_angle = 0.0;
     d.steps = 40;
     d.predictor = true;
+    /* Measured (make bench): nonuniform_linkage.obj 332 -> 239 iterations, AsymmOverhanging 288 ->
+     * 246; at weight 1 the predicted point is often where these nearly singular states have an
+     * indefinite Hessian (AsymmOverhanging: 433 instead of 339 factorizations). */
+    d.curvature_weight = 0.9;
     d.newton = cs_newton_def_default();
     /* Intermediate states only need to be accurate enough to report the deployment curve and to
      * start the next step on the right branch; the last step is polished to final_gtol_rel. On
@@ -115,6 +119,9 @@ static cs_status check_def(const cs_deploy_def *def, cs_error *err)
     if (!isnan(def->target_angle) && !isfinite(def->target_angle))
         return cs_error_set(err, CS_ERR_INVALID, "deploy: target_angle must be finite or NAN");
     if (!isfinite(def->delta_angle)) return cs_error_set(err, CS_ERR_INVALID, "deploy: delta_angle must be finite");
+    if (!(def->curvature_weight >= 0 && def->curvature_weight <= 1))
+        return cs_error_set(err, CS_ERR_INVALID, "deploy: curvature_weight must be in [0, 1] (got %g)",
+                            def->curvature_weight);
     if (!isfinite(def->perturbation)) return cs_error_set(err, CS_ERR_INVALID, "deploy: perturbation must be finite");
     if (!(isfinite(def->final_gtol_rel) && def->final_gtol_rel >= 0) ||
         !(isfinite(def->final_gtol_abs) && def->final_gtol_abs >= 0))
@@ -153,12 +160,16 @@ typedef struct deploy_run {
     cs_newton *solver;
     int64_t n, ib;
     double *col, *y, *bump; /* n each: mixed column, tangent solve, unit bump */
+    double *u, *t, *u1;     /* n each: predicted step, its curvature, the first-order step */
+    bool curved;            /* the last prediction includes the curvature term */
     double *snap;           /* the last converged state (cs_lk_snapshot_save) */
     double amp;             /* bump amplitude (m) */
     bool have_solve;        /* the solver's last factorization is at the converged state */
     bool stable;            /* ... and that state is stable */
     bool bumped;            /* a step with the initial bump has converged */
     double g0;              /* first gradient norm of the last corrector */
+    double scale;           /* h |∂g_f/∂ᾱ| of the step (0 = unknown): its corrector's tolerance scale */
+    int last_iterations;    /* Newton iterations of the last step's corrector */
     cs_newton_report rep;
 } deploy_run;
 
@@ -167,21 +178,72 @@ static void add_bump(const deploy_run *r, double *q)
     for (int64_t i = 0; i < r->n; ++i) q[i] += r->amp * r->bump[i];
 }
 
+static double free_norm(const deploy_run *r, const double *v)
+{
+    const bool *fixed = cs_linkage_fixed(r->lk);
+    double s = 0.0;
+    for (int64_t i = 0; i < r->n; ++i) s += fixed[i] ? 0.0 : v[i] * v[i];
+    return sqrt(s);
+}
+
+static double norm2(const double *v, int64_t n)
+{
+    double s = 0.0;
+    for (int64_t i = 0; i < n; ++i) s += v[i] * v[i];
+    return sqrt(s);
+}
+
+/* The second-order term of the path: with u = (∂x* / ∂ᾱ, 1) h, differentiating ∇_f E(x*(ᾱ), ᾱ) = 0
+ * twice gives ½ h² ∂²x_f* / ∂ᾱ² = −½ H_ff⁻¹ D³E[u, u]_f (cs_linkage_gradient_curvature; the same
+ * factorization). u += w c (w = def->curvature_weight), unless c is not small against u (far
+ * from the path's Taylor regime, e.g. near a bifurcation). */
+static bool add_curvature(deploy_run *r, const double *q)
+{
+    const double *g = cs_newton_gradient(r->solver);
+    if (cs_linkage_gradient_curvature(r->lk, q, g, r->u, r->t, NULL) != CS_OK) return false;
+    for (int64_t i = 0; i < r->n; ++i) r->t[i] *= -0.5;
+    if (cs_newton_solve_last(r->solver, r->t, r->y, NULL) != CS_OK) return false;
+    if (!(norm2(r->y, r->n) <= 0.5 * norm2(r->u, r->n))) return false;
+    memcpy(r->u1, r->u, sizeof(double) * (size_t)r->n);
+    for (int64_t i = 0; i < r->n; ++i) r->u[i] += r->def->curvature_weight * r->y[i];
+    return true;
+}
+
 /* q ← the converged state advanced to ᾱ = abar along the tangent ∂x* / ∂ᾱ = −H_ff⁻¹ ∂²E/∂x_f∂ᾱ
- * (implicit function theorem; the solve reuses the converged state's unshifted factorization).
- * Returns whether a prediction was made (not after an unstable state: no such factorization). */
+ * (implicit function theorem; the solve reuses the converged state's unshifted factorization),
+ * plus the path's curvature term (def->curvature_weight > 0, after the bumped first step, and not
+ * after a step whose corrector needed at most one iteration: the tangent is enough there and the
+ * term costs about one). Sets r->scale = |h| |∂²E/∂x_f∂ᾱ|, the
+ * gradient the step would cause if x stayed. Returns whether a prediction was made (not after
+ * an unstable state: no such factorization). */
 static bool predict(deploy_run *r, double *q, double abar)
 {
     bool ok = false;
+    double h = abar - q[r->ib];
+    r->scale = 0.0, r->curved = false;
     if (r->def->predictor && r->have_solve && r->stable) {
         mixed_column(cs_newton_hessian(r->solver), r->ib, r->col);
+        r->scale = fabs(h) * free_norm(r, r->col);
         ok = cs_newton_solve_last(r->solver, r->col, r->y, NULL) == CS_OK;
     }
-    double h = abar - q[r->ib];
-    if (ok)
-        for (int64_t i = 0; i < r->n; ++i) q[i] -= h * r->y[i];
+    if (ok) {
+        for (int64_t i = 0; i < r->n; ++i) r->u[i] = -h * r->y[i];
+        r->u[r->ib] = h;
+        if (r->def->curvature_weight > 0 && r->bumped && r->last_iterations > 1) r->curved = add_curvature(r, q);
+        for (int64_t i = 0; i < r->n; ++i) q[i] += r->u[i];
+    }
     q[r->ib] = abar;
     return ok;
+}
+
+/* The corrector's stopping rule: relative to the step's scale when known and wanted (the first
+ * gradient would reward a poor prediction with a loose tolerance), else to its first gradient. */
+static cs_status set_tolerance(deploy_run *r, bool use_scale, cs_error *err)
+{
+    const cs_newton_def *nd = &r->def->newton;
+    if (use_scale && r->scale > 0)
+        return cs_newton_set_stopping(r->solver, nd->max_iter, 0.0, fmax(nd->gtol_abs, nd->gtol_rel * r->scale), err);
+    return cs_newton_set_stopping(r->solver, nd->max_iter, nd->gtol_rel, nd->gtol_abs, err);
 }
 
 /* One step from the converged state q to ᾱ = abar: predict, correct (from the unpredicted state
@@ -192,7 +254,9 @@ static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *
     cs_lk_snapshot_save(r->lk, r->snap);
     bool predicted = predict(r, q, abar);
     if (!r->bumped) add_bump(r, q);
-    cs_status st = correct(r->solver, q, &r->rep, rec, err);
+    cs_status st = set_tolerance(r, true, err);
+    if (st != CS_OK) return st;
+    st = correct(r->solver, q, &r->rep, rec, err);
     if (st != CS_OK && predicted) {
         /* the prediction left the basin (or the domain): correct from the converged state instead */
         cs_lk_snapshot_restore(r->lk, r->snap, q);
@@ -200,7 +264,23 @@ static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *
         if (!r->bumped) add_bump(r, q);
         st = correct(r->solver, q, &r->rep, rec, err);
     }
+    if (st == CS_OK && !r->rep.stable && predicted && r->bumped) {
+        /* A saddle where a branch has just lost stability: the curvature term follows that branch
+         * faithfully, and the step's tolerance scale can stop Newton on it before its negative-
+         * curvature steps leave it. Redo the step from the first-order prediction with the
+         * tolerance relative to the first gradient, as Newton then finds the stable state (the
+         * lattice_rbf example's second step). */
+        cs_lk_snapshot_restore(r->lk, r->snap, q);
+        if (r->curved)
+            for (int64_t i = 0; i < r->n; ++i) q[i] += r->u1[i];
+        else
+            for (int64_t i = 0; i < r->n; ++i) q[i] += r->u[i];
+        q[r->ib] = abar;
+        st = set_tolerance(r, false, err);
+        if (st == CS_OK) st = correct(r->solver, q, &r->rep, rec, err);
+    }
     r->g0 = r->rep.grad_norm0;
+    r->last_iterations = rec->iterations;
     if (st == CS_OK && !r->rep.stable && r->amp != 0) {
         /* a saddle (typically the flat, symmetric state past buckling): push along the bump once */
         add_bump(r, q);
@@ -221,7 +301,7 @@ static cs_status polish(deploy_run *r, double *q, cs_deploy_step *rec, cs_error 
 {
     const cs_deploy_def *def = r->def;
     int budget = def->newton.max_iter < 50 ? def->newton.max_iter : 50;
-    double tol = fmax(def->final_gtol_abs, def->final_gtol_rel * r->g0);
+    double tol = fmax(def->final_gtol_abs, def->final_gtol_rel * (r->scale > 0 ? r->scale : r->g0));
     cs_status st = cs_newton_set_stopping(r->solver, budget, 0.0, tol, err);
     if (st != CS_OK) return st;
     st = correct(r->solver, q, &r->rep, rec, err);
@@ -262,10 +342,11 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
     deploy_run r;
     memset(&r, 0, sizeof r);
     r.lk = lk, r.def = def, r.n = n, r.ib = ib;
-    double *work = malloc(sizeof(double) * (size_t)(4 * n + cs_lk_snapshot_size(lk)));
+    double *work = malloc(sizeof(double) * (size_t)(7 * n + cs_lk_snapshot_size(lk)));
     if (!work) return cs_error_set(err, CS_ERR_NOMEM, "deploy: out of memory");
     double *hint = work;
-    r.col = work + n, r.y = work + 2 * n, r.bump = work + 3 * n, r.snap = work + 4 * n;
+    r.col = work + n, r.y = work + 2 * n, r.bump = work + 3 * n, r.u = work + 4 * n, r.t = work + 5 * n;
+    r.u1 = work + 6 * n, r.snap = work + 7 * n;
     cs_model model = cs_linkage_model(lk);
     build_bump(lk, q, fixed, r.bump);
     r.amp = def->perturbation * (def->perturbation_relative ? joint_box_diagonal(lk, q) : 1.0);

@@ -212,6 +212,61 @@ cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_err
     return CS_OK;
 }
 
+/* Largest |d| over the position variables (joint positions and free rod vertices). */
+static double max_position_step(const cs_linkage *lk, const double *d)
+{
+    double m = 0.0;
+    for (int64_t j = 0; j < lk->nj; ++j)
+        for (int c = 0; c < 3; ++c) m = fmax(m, fabs(d[CS_JV_N * j + CS_JV_P + c]));
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        const cs_lk_segment *sg = &lk->segs[s];
+        for (int64_t a = 0; a < 3 * cs_rod_nvertices(sg->rod); ++a)
+            if (sg->map[a] >= 0) m = fmax(m, fabs(d[sg->map[a]]));
+    }
+    return m;
+}
+
+static double mean_rest_edge(const cs_linkage *lk)
+{
+    double sum = 0.0;
+    int64_t ne = 0;
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        const cs_rod *r = lk->segs[s].rod;
+        const double *l = cs_rod_rest_lengths(r);
+        for (int64_t e = 0; e < cs_rod_nedges(r); ++e) sum += l[e], ++ne;
+    }
+    return ne > 0 ? sum / (double)ne : 1.0;
+}
+
+cs_status cs_linkage_gradient_curvature(cs_linkage *lk, const double *q, const double *g, const double *d,
+                                        double *out, cs_error *err)
+{
+    if (!lk || !q || !d || !out) return cs_error_set(err, CS_ERR_INVALID, "linkage curvature: NULL argument");
+    int64_t n = lk->nvars;
+    if (!cs_all_finite(d, (size_t)n)) return cs_error_set(err, CS_ERR_INVALID, "linkage curvature: d is not finite");
+    if (memcmp(q, lk->q, sizeof(double) * (size_t)n) != 0)
+        return cs_error_set(err, CS_ERR_INVALID, "linkage curvature: q must be the accepted state");
+    cs_status st = CS_OK;
+    double dmax = max_position_step(lk, d);
+    double eps = dmax > 0 ? fmin(1.0, 1e-3 * mean_rest_edge(lk) / dmax) : 1.0;
+    double *qt = malloc(sizeof(double) * (size_t)(2 * n + cs_lk_snapshot_size(lk))), *gt = qt + n, *snap = gt + n;
+    if (!qt) return cs_error_set(err, CS_ERR_NOMEM, "linkage curvature: out of memory");
+    cs_lk_snapshot_save(lk, snap);
+    if (g) memcpy(out, g, sizeof(double) * (size_t)n);
+    else st = cs_linkage_gradient(lk, q, out, err);
+    for (int64_t i = 0; i < n && st == CS_OK; ++i) out[i] *= -2.0;
+    for (int side = 0; side < 2 && st == CS_OK; ++side) {
+        for (int64_t i = 0; i < n; ++i) qt[i] = q[i] + (side ? -eps : eps) * d[i];
+        st = cs_linkage_set_state(lk, qt, err);
+        if (st == CS_OK) st = cs_linkage_gradient(lk, qt, gt, err);
+        for (int64_t i = 0; i < n && st == CS_OK; ++i) out[i] += gt[i];
+        cs_lk_snapshot_restore(lk, snap, qt);
+    }
+    for (int64_t i = 0; i < n && st == CS_OK; ++i) out[i] /= eps * eps;
+    free(qt);
+    return st;
+}
+
 cs_status cs_linkage_torque(cs_linkage *lk, const double *q, double *tau, cs_error *err)
 {
     if (!lk || !q || !tau) return cs_error_set(err, CS_ERR_INVALID, "linkage torque: NULL argument");
