@@ -18,9 +18,10 @@ cs_deploy_def cs_deploy_def_default(void)
     d.delta_angle = 0.0;
     d.steps = 40;
     d.predictor = true;
-    /* Measured (make bench): nonuniform_linkage.obj 332 -> 239 iterations, AsymmOverhanging 288 ->
-     * 246; at weight 1 the predicted point is often where these nearly singular states have an
-     * indefinite Hessian (AsymmOverhanging: 433 instead of 339 factorizations). */
+    /* Measured (make bench, CS_CURVATURE): Newton iterations / factorizations for weights 0, 0.9
+     * and 1: nonuniform_linkage.obj 345/447, 240/351, 269/537; AsymmOverhanging 294/366, 259/367,
+     * 290/482. At weight 1 the predicted point is often where these nearly singular states have
+     * an indefinite Hessian, and the first iteration pays for shifted factorizations. */
     d.curvature_weight = 0.9;
     d.newton = cs_newton_def_default();
     /* Intermediate states only need to be accurate enough to report the deployment curve and to
@@ -161,7 +162,6 @@ typedef struct deploy_run {
     int64_t n, ib;
     double *col, *y, *bump; /* n each: mixed column, tangent solve, unit bump */
     double *u, *t, *u1;     /* n each: predicted step, its curvature, the first-order step */
-    bool curved;            /* the last prediction includes the curvature term */
     double *snap;           /* the last converged state (cs_lk_snapshot_save) */
     double amp;             /* bump amplitude (m) */
     bool have_solve;        /* the solver's last factorization is at the converged state */
@@ -197,30 +197,28 @@ static double norm2(const double *v, int64_t n)
  * twice gives ½ h² ∂²x_f* / ∂ᾱ² = −½ H_ff⁻¹ D³E[u, u]_f (cs_linkage_gradient_curvature; the same
  * factorization). u += w c (w = def->curvature_weight), unless c is not small against u (far
  * from the path's Taylor regime, e.g. near a bifurcation). */
-static bool add_curvature(deploy_run *r, const double *q)
+static void add_curvature(deploy_run *r, const double *q)
 {
     const double *g = cs_newton_gradient(r->solver);
-    if (cs_linkage_gradient_curvature(r->lk, q, g, r->u, r->t, NULL) != CS_OK) return false;
+    if (cs_linkage_gradient_curvature(r->lk, q, g, r->u, r->t, NULL) != CS_OK) return;
     for (int64_t i = 0; i < r->n; ++i) r->t[i] *= -0.5;
-    if (cs_newton_solve_last(r->solver, r->t, r->y, NULL) != CS_OK) return false;
-    if (!(norm2(r->y, r->n) <= 0.5 * norm2(r->u, r->n))) return false;
-    memcpy(r->u1, r->u, sizeof(double) * (size_t)r->n);
+    if (cs_newton_solve_last(r->solver, r->t, r->y, NULL) != CS_OK) return;
+    if (!(norm2(r->y, r->n) <= 0.5 * norm2(r->u, r->n))) return;
     for (int64_t i = 0; i < r->n; ++i) r->u[i] += r->def->curvature_weight * r->y[i];
-    return true;
 }
 
 /* q ← the converged state advanced to ᾱ = abar along the tangent ∂x* / ∂ᾱ = −H_ff⁻¹ ∂²E/∂x_f∂ᾱ
  * (implicit function theorem; the solve reuses the converged state's unshifted factorization),
  * plus the path's curvature term (def->curvature_weight > 0, after the bumped first step, and not
  * after a step whose corrector needed at most one iteration: the tangent is enough there and the
- * term costs about one). Sets r->scale = |h| |∂²E/∂x_f∂ᾱ|, the
+ * term costs about one); r->u1 keeps the first-order step. Sets r->scale = |h| |∂²E/∂x_f∂ᾱ|, the
  * gradient the step would cause if x stayed. Returns whether a prediction was made (not after
  * an unstable state: no such factorization). */
 static bool predict(deploy_run *r, double *q, double abar)
 {
     bool ok = false;
     double h = abar - q[r->ib];
-    r->scale = 0.0, r->curved = false;
+    r->scale = 0.0;
     if (r->def->predictor && r->have_solve && r->stable) {
         mixed_column(cs_newton_hessian(r->solver), r->ib, r->col);
         r->scale = fabs(h) * free_norm(r, r->col);
@@ -229,7 +227,8 @@ static bool predict(deploy_run *r, double *q, double abar)
     if (ok) {
         for (int64_t i = 0; i < r->n; ++i) r->u[i] = -h * r->y[i];
         r->u[r->ib] = h;
-        if (r->def->curvature_weight > 0 && r->bumped && r->last_iterations > 1) r->curved = add_curvature(r, q);
+        memcpy(r->u1, r->u, sizeof(double) * (size_t)r->n);
+        if (r->def->curvature_weight > 0 && r->bumped && r->last_iterations > 1) add_curvature(r, q);
         for (int64_t i = 0; i < r->n; ++i) q[i] += r->u[i];
     }
     q[r->ib] = abar;
@@ -247,8 +246,9 @@ static cs_status set_tolerance(deploy_run *r, bool use_scale, cs_error *err)
 }
 
 /* One step from the converged state q to ᾱ = abar: predict, correct (from the unpredicted state
- * when the prediction leads nowhere), leave a saddle along the bump. On failure q and the
- * linkage's frames are back at the converged state, exactly. */
+ * when the prediction leads nowhere; from the first-order prediction with the first-gradient
+ * tolerance when it ends on a saddle), leave a remaining saddle along the bump. On failure q and
+ * the linkage's frames are back at the converged state, exactly. */
 static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *rec, cs_error *err)
 {
     cs_lk_snapshot_save(r->lk, r->snap);
@@ -271,10 +271,7 @@ static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *
          * tolerance relative to the first gradient, as Newton then finds the stable state (the
          * lattice_rbf example's second step). */
         cs_lk_snapshot_restore(r->lk, r->snap, q);
-        if (r->curved)
-            for (int64_t i = 0; i < r->n; ++i) q[i] += r->u1[i];
-        else
-            for (int64_t i = 0; i < r->n; ++i) q[i] += r->u[i];
+        for (int64_t i = 0; i < r->n; ++i) q[i] += r->u1[i];
         q[r->ib] = abar;
         st = set_tolerance(r, false, err);
         if (st == CS_OK) st = correct(r->solver, q, &r->rep, rec, err);
