@@ -31,9 +31,12 @@
  *   included: the state is restored from a snapshot, not re-accepted).
  * A flat linkage is a symmetric equilibrium even where it is unstable (it buckles), so the
  * caller picks the branch with a signed bump (perturbation below). A step that ends on a
- * saddle (report.stable false) is recorded as such; when the perturbation is non-zero the
- * bump is added once more and the step re-corrected (escape from the symmetric saddle), and
- * the step records escaped = true. If the final state is unstable the deployment returns
+ * saddle (report.stable false) is first redone from the first-order prediction with the
+ * tolerance relative to its first gradient (the second-order prediction and the step's scale
+ * can stop Newton on a branch that has just lost stability, before its negative-curvature
+ * steps leave it). If it still ends on a saddle and the perturbation is non-zero, the bump is
+ * added once more and the step re-corrected (escape from the symmetric saddle), and the step
+ * records escaped = true. If the final state is unstable the deployment returns
  * CS_NOT_POSDEF (a warning: q is the last, unstable, equilibrium).
  *
  * Stress (Appendix A.3): at every rod vertex the section's maximum von Mises stress is
