@@ -541,20 +541,22 @@ static void pull_back(const cs_lk_segment *sg, double J[2][CS_JOINT_END_NX][CS_J
             for (int u = 0; u < CS_JV_N; ++u) mz[u] += v * jr[u];
         }
     }
-    for (int64_t la = 0; la < nl; ++la) { /* D += Tᵀ M */
+    for (int64_t la = 0; la < nl; ++la) { /* D += Tᵀ M, upper triangle (scatter_dense reads no more) */
         int64_t a = sg->lvar[la];
         const double *m = M + la * nz;
         if (sg->ctrl[a] < 0) {
-            double *d = D + sg->zloc[a] * nz;
-            for (int64_t z = 0; z < nz; ++z) d[z] += m[z];
+            int64_t row = sg->zloc[a];
+            double *d = D + row * nz;
+            for (int64_t z = row; z < nz; ++z) d[z] += m[z];
             continue;
         }
         int k = sg->ctrl[a] / CS_JOINT_END_NX;
         const double *jr = J[k][sg->ctrl[a] % CS_JOINT_END_NX];
         for (int u = 0; u < CS_JV_N; ++u) {
             if (jr[u] == 0) continue;
-            double *d = D + (sg->zoff[k] + u) * nz;
-            for (int64_t z = 0; z < nz; ++z) d[z] += jr[u] * m[z];
+            int64_t row = sg->zoff[k] + u;
+            double *d = D + row * nz;
+            for (int64_t z = row; z < nz; ++z) d[z] += jr[u] * m[z];
         }
     }
 }
