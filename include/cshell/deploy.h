@@ -79,7 +79,8 @@ typedef struct cs_deploy_def {
     cs_newton_def newton;      /* corrector options; default cs_newton_def_default() with gtol_rel 1e-7 (relative
                                   to Δ |∂²E/∂x_f∂ᾱ| where a prediction was made, header note), max_iter 1000 */
     double final_gtol_rel;     /* the last step is re-solved until |g_free| <= max(final_gtol_abs,
-                                  final_gtol_rel |g_free| at the start of that step's corrector), at most 50
+                                  final_gtol_rel s), s the step's scale Δ |∂²E/∂x_f∂ᾱ| where a prediction was
+                                  made, else |g_free| at the start of that step's corrector; at most 50
                                   iterations; a stall or a spent budget of this tight solve (tolerance
                                   below round-off) is accepted; default 1e-12 */
     double final_gtol_abs;     /* absolute floor of the final tolerance; default 1e-13 */

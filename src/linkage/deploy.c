@@ -292,8 +292,9 @@ static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *
     return CS_OK;
 }
 
-/* The last step's polish: tighter tolerance relative to the first gradient of its corrector
- * (whose result already meets its own tolerance), with a bounded budget. */
+/* The last step's polish: tighter tolerance relative to the step's scale (else to the first
+ * gradient of its corrector, whose result already meets its own tolerance), with a bounded
+ * budget. */
 static cs_status polish(deploy_run *r, double *q, cs_deploy_step *rec, cs_error *err)
 {
     const cs_deploy_def *def = r->def;
