@@ -75,7 +75,7 @@ static void segment_free(cs_lk_segment *s)
     cs_rod_destroy(&s->rod);
     free(s->map), free(s->ctrl), free(s->x), free(s->g), free(s->xa);
     cs_sparse_destroy(&s->hl);
-    free(s->pos), free(s->zidx), free(s->zloc), free(s->pair), free(s->dense);
+    free(s->pos), free(s->zidx), free(s->zloc), free(s->pair), free(s->prow), free(s->dense);
     free(s->rpos), free(s->scnt), free(s->spos), free(s->scoef);
     free(s->lidx), free(s->lvar), free(s->wl), free(s->ml);
 }

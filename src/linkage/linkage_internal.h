@@ -26,7 +26,8 @@ typedef struct cs_lk_segment {
     int64_t *zidx;         /* nz: q index (plain layout) of each z entry */
     int64_t *zloc;         /* nx: z index of a free rod variable coupled to a joint, else -1 */
     int64_t npairs;        /* structurally non-zero pairs (a <= b) of the dense block */
-    int32_t *pair;         /* 2 npairs */
+    int32_t *pair;         /* 2 npairs, sorted by row then column */
+    int64_t *prow;         /* nz + 1: the pairs of row a are prow[a] .. prow[a + 1] - 1 */
     double *dense;         /* nz * nz scratch */
     int64_t nl;            /* rod variables in entries that touch a joint-controlled one */
     int64_t *lidx;         /* nx: their index in [0, nl), else -1 */

@@ -371,7 +371,7 @@ static cs_status segment_tables(cs_lk_segment *sg, cs_error *err)
         }
     int64_t nz = sg->nz;
     sg->zidx = malloc(sizeof(int64_t) * (size_t)nz);
-    sg->dense = malloc(sizeof(double) * (size_t)(nz * nz));
+    sg->dense = calloc((size_t)(nz * nz), sizeof(double)); /* kept zero between assemblies */
     bool *mark = calloc((size_t)(nz * nz), sizeof(bool));
     if (!sg->zidx || !sg->dense || !mark) {
         free(mark);
@@ -394,11 +394,16 @@ static cs_status segment_tables(cs_lk_segment *sg, cs_error *err)
             for (int a = 0; a < ni; ++a)
                 for (int b = 0; b < nj; ++b) mark[zi[a] * nz + zj[b]] = mark[zj[b] * nz + zi[a]] = true;
         }
+    for (int k = 0; k < 2; ++k) /* each joint's own block (the joint terms of the Hessian) */
+        if (sg->joint[k] >= 0)
+            for (int u = 0; u < CS_JV_N; ++u)
+                for (int v = 0; v < CS_JV_N; ++v) mark[(sg->zoff[k] + u) * nz + sg->zoff[k] + v] = true;
     sg->npairs = 0;
     for (int64_t a = 0; a < nz; ++a)
         for (int64_t b = a; b < nz; ++b) sg->npairs += mark[a * nz + b];
     sg->pair = malloc(sizeof(int32_t) * 2 * (size_t)(sg->npairs > 0 ? sg->npairs : 1));
-    if (!sg->pair) {
+    sg->prow = calloc((size_t)(nz + 1), sizeof(int64_t));
+    if (!sg->pair || !sg->prow) {
         free(mark);
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     }
@@ -406,6 +411,8 @@ static cs_status segment_tables(cs_lk_segment *sg, cs_error *err)
     for (int64_t a = 0; a < nz; ++a)
         for (int64_t b = a; b < nz; ++b)
             if (mark[a * nz + b]) sg->pair[2 * n] = (int32_t)a, sg->pair[2 * n + 1] = (int32_t)b, ++n;
+    for (int64_t k = 0; k < sg->npairs; ++k) sg->prow[sg->pair[2 * k] + 1]++;
+    for (int64_t a = 0; a < nz; ++a) sg->prow[a + 1] += sg->prow[a];
     free(mark);
     return pullback_tables(sg, err);
 }
@@ -504,13 +511,15 @@ cs_sparse *cs_linkage_hessian_pattern(const cs_linkage *lk, cs_error *err)
 
 
 /* Scatter the dense block of a segment through the average-angle expansion: H += Aᵀ D A
- * (positions and coefficients from scatter_tables). */
+ * (positions and coefficients from scatter_tables), and zero the block again: only its pairs
+ * are ever written (pull_back, the joint terms), so no assembly has to clear all of it. */
 static void scatter_dense(const cs_lk_segment *sg, cs_sparse *h)
 {
     int64_t nz = sg->nz, m = 0;
     for (int64_t k = 0; k < sg->npairs; ++k) {
         int64_t a = sg->pair[2 * k], b = sg->pair[2 * k + 1], cnt = sg->scnt[k];
         double val = sg->dense[a * nz + b];
+        sg->dense[a * nz + b] = 0.0;
         if (val != 0)
             for (int64_t e = 0; e < cnt; ++e) h->values[sg->spos[m + e]] += sg->scoef[m + e] * val;
         m += cnt;
@@ -541,13 +550,13 @@ static void pull_back(const cs_lk_segment *sg, double J[2][CS_JOINT_END_NX][CS_J
             for (int u = 0; u < CS_JV_N; ++u) mz[u] += v * jr[u];
         }
     }
-    for (int64_t la = 0; la < nl; ++la) { /* D += Tᵀ M, upper triangle (scatter_dense reads no more) */
+    for (int64_t la = 0; la < nl; ++la) { /* D += Tᵀ M at the pairs only (all scatter_dense reads) */
         int64_t a = sg->lvar[la];
         const double *m = M + la * nz;
         if (sg->ctrl[a] < 0) {
             int64_t row = sg->zloc[a];
             double *d = D + row * nz;
-            for (int64_t z = row; z < nz; ++z) d[z] += m[z];
+            for (int64_t p = sg->prow[row]; p < sg->prow[row + 1]; ++p) d[sg->pair[2 * p + 1]] += m[sg->pair[2 * p + 1]];
             continue;
         }
         int k = sg->ctrl[a] / CS_JOINT_END_NX;
@@ -556,7 +565,8 @@ static void pull_back(const cs_lk_segment *sg, double J[2][CS_JOINT_END_NX][CS_J
             if (jr[u] == 0) continue;
             int64_t row = sg->zoff[k] + u;
             double *d = D + row * nz;
-            for (int64_t z = row; z < nz; ++z) d[z] += jr[u] * m[z];
+            for (int64_t p = sg->prow[row]; p < sg->prow[row + 1]; ++p)
+                d[sg->pair[2 * p + 1]] += jr[u] * m[sg->pair[2 * p + 1]];
         }
     }
 }
@@ -579,8 +589,7 @@ cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_e
         memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
         cs_rod_hessian_gradient_add_at(sg->rod, sg->x, sg->rpos, hl->values, sg->g);
         int64_t nz = sg->nz;
-        double *D = sg->dense;
-        memset(D, 0, sizeof(double) * (size_t)(nz * nz));
+        double *D = sg->dense; /* zero, and only its pairs are written */
         double J[2][CS_JOINT_END_NX][CS_JV_N];
         for (int k = 0; k < 2; ++k) {
             int64_t j = sg->joint[k];
@@ -591,8 +600,8 @@ cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_e
             cs_joint_end_indices(&sg->end[k], sg->rod, idx);
             for (int r = 0; r < CS_JOINT_END_NX; ++r) w[r] = sg->g[idx[r]];
             cs_joint_end_derivatives(&lk->joints[j], lk->qp + CS_JV_N * j, &sg->end[k], J[k], w, W);
-            for (int u = 0; u < CS_JV_N; ++u)
-                for (int v = 0; v < CS_JV_N; ++v) D[(sg->zoff[k] + u) * nz + sg->zoff[k] + v] += W[u][v];
+            for (int u = 0; u < CS_JV_N; ++u) /* upper triangle: the joint block's pairs */
+                for (int v = u; v < CS_JV_N; ++v) D[(sg->zoff[k] + u) * nz + sg->zoff[k] + v] += W[u][v];
         }
         /* Entries touching a joint go to wl (both triangles), the rest straight to H. */
         int64_t nl = sg->nl;
