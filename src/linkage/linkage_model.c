@@ -337,7 +337,7 @@ static cs_status pullback_tables(cs_lk_segment *sg, cs_error *err)
         }
     size_t nl = (size_t)(sg->nl > 0 ? sg->nl : 1);
     sg->lvar = malloc(sizeof(int64_t) * nl);
-    sg->wl = malloc(sizeof(double) * nl * nl);
+    sg->wl = calloc(nl * nl, sizeof(double)); /* kept zero between assemblies (clear_wl) */
     sg->ml = malloc(sizeof(double) * nl * (size_t)(sg->nz > 0 ? sg->nz : 1));
     if (!sg->lvar || !sg->wl || !sg->ml) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     for (int64_t a = 0; a < sg->nx; ++a)
@@ -526,6 +526,19 @@ static void scatter_dense(const cs_lk_segment *sg, cs_sparse *h)
     }
 }
 
+/* Zero wl where the assembly wrote it (the rod Hessian entries that touch a joint). */
+static void clear_wl(cs_lk_segment *sg)
+{
+    const cs_sparse *hl = sg->hl;
+    int64_t nl = sg->nl;
+    for (int64_t jc = 0; jc < hl->n; ++jc)
+        for (int64_t p = hl->colptr[jc]; p < hl->colptr[jc + 1]; ++p)
+            if (sg->pos[p] < 0) {
+                int64_t li = sg->lidx[hl->rowind[p]], lj = sg->lidx[jc];
+                sg->wl[li * nl + lj] = sg->wl[lj * nl + li] = 0.0;
+            }
+}
+
 /* D += Tᵀ wl T: the joint-touching part of the rod Hessian pulled back to the dense block z
  * (Jᵀ H_x J of the header note). Row a of T is row r of end k's joint map J_k (columns of that
  * joint's block) for a variable the joint controls, else the unit row of its z entry. */
@@ -533,18 +546,19 @@ static void pull_back(const cs_lk_segment *sg, double J[2][CS_JOINT_END_NX][CS_J
 {
     const int64_t nl = sg->nl, nz = sg->nz;
     double *M = sg->ml;
-    memset(M, 0, sizeof(double) * (size_t)(nl * nz));
-    for (int64_t la = 0; la < nl; ++la) { /* M = wl T */
+    for (int64_t la = 0; la < nl; ++la) { /* M = wl T, every entry written: */
         const double *w = sg->wl + la * nl;
         double *m = M + la * nz;
+        for (int k = 0; k < 2; ++k)
+            if (sg->zoff[k] >= 0) memset(m + sg->zoff[k], 0, sizeof(double) * CS_JV_N);
         for (int64_t lb = 0; lb < nl; ++lb) {
             double v = w[lb];
-            if (v == 0) continue;
             int64_t b = sg->lvar[lb];
-            if (sg->ctrl[b] < 0) {
-                m[sg->zloc[b]] += v;
+            if (sg->ctrl[b] < 0) { /* the free columns of z are exactly the free variables of l */
+                m[sg->zloc[b]] = v;
                 continue;
             }
+            if (v == 0) continue;
             const double *jr = J[sg->ctrl[b] / CS_JOINT_END_NX][sg->ctrl[b] % CS_JOINT_END_NX];
             double *mz = m + sg->zoff[sg->ctrl[b] / CS_JOINT_END_NX];
             for (int u = 0; u < CS_JV_N; ++u) mz[u] += v * jr[u];
@@ -603,9 +617,9 @@ cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_e
             for (int u = 0; u < CS_JV_N; ++u) /* upper triangle: the joint block's pairs */
                 for (int v = u; v < CS_JV_N; ++v) D[(sg->zoff[k] + u) * nz + sg->zoff[k] + v] += W[u][v];
         }
-        /* Entries touching a joint go to wl (both triangles), the rest straight to H. */
+        /* Entries touching a joint go to wl (both triangles; zero outside them), the rest straight
+         * to H. */
         int64_t nl = sg->nl;
-        memset(sg->wl, 0, sizeof(double) * (size_t)(nl * nl));
         for (int64_t jc = 0; jc < hl->n; ++jc)
             for (int64_t p = hl->colptr[jc]; p < hl->colptr[jc + 1]; ++p) {
                 double v = hl->values[p];
@@ -618,6 +632,7 @@ cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_e
                 if (li != lj) sg->wl[lj * nl + li] += v;
             }
         pull_back(sg, J, D);
+        clear_wl(sg);
         scatter_dense(sg, h);
     }
     cs_lk_attraction(lk, q, NULL, h);
