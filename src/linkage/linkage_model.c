@@ -585,15 +585,12 @@ static void pull_back(const cs_lk_segment *sg, double J[2][CS_JOINT_END_NX][CS_J
     }
 }
 
-cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_error *err)
+/* h += the Hessian at the accepted q (h has the linkage's pattern). */
+static cs_status hessian_add(cs_linkage *lk, const double *q, cs_sparse *h, cs_error *err)
 {
-    if (!lk || !q || !h) return cs_error_set(err, CS_ERR_INVALID, "linkage Hessian: NULL argument");
-    if (h->n != lk->nvars || h->nnz != lk->pattern->nnz)
-        return cs_error_set(err, CS_ERR_INVALID, "linkage Hessian: matrix does not have the linkage's pattern");
     cs_status st = check_accepted(lk, q, err);
     if (st != CS_OK) return st;
     cs_lk_to_plain(lk, q, lk->qp);
-    cs_sparse_zero(h);
     for (int64_t s = 0; s < lk->ns; ++s) {
         cs_lk_segment *sg = &lk->segs[s];
         if (!cs_lk_place(lk, lk->qp, s, sg->x))
@@ -641,6 +638,15 @@ cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_e
     return CS_OK;
 }
 
+cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_error *err)
+{
+    if (!lk || !q || !h) return cs_error_set(err, CS_ERR_INVALID, "linkage Hessian: NULL argument");
+    if (h->n != lk->nvars || h->nnz != lk->pattern->nnz)
+        return cs_error_set(err, CS_ERR_INVALID, "linkage Hessian: matrix does not have the linkage's pattern");
+    cs_sparse_zero(h);
+    return hessian_add(lk, q, h, err);
+}
+
 /* ---------------------------------------------------------------------------------- */
 /* Model for Newton */
 
@@ -656,9 +662,10 @@ static cs_status model_gradient(void *ctx, const double *x, double *g, cs_error 
     return cs_linkage_gradient(ctx, x, g, err);
 }
 
+/* The solver hands over h already zeroed (newton.h), so a second clearing is saved. */
 static cs_status model_hessian(void *ctx, const double *x, cs_sparse *h, cs_error *err)
 {
-    return cs_linkage_hessian(ctx, x, h, err);
+    return hessian_add(ctx, x, h, err);
 }
 
 static cs_sparse *model_pattern(void *ctx, cs_error *err) { return cs_linkage_hessian_pattern(ctx, err); }
