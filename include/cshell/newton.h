@@ -31,6 +31,11 @@ typedef struct cs_model {
     cs_status (*gradient)(void *ctx, const double *x, double *grad, cs_error *err);
     /* Hessian at x into h (pattern from hessian_pattern, values zeroed by the solver). */
     cs_status (*hessian)(void *ctx, const double *x, cs_sparse *h, cs_error *err);
+    /* Optional: gradient and Hessian at x in one call (h zeroed by the solver), for models whose
+     * Hessian assembly computes the gradient anyway. Used at the initial and every accepted
+     * point, where the Hessian is always needed next (the next step, or the final stability
+     * check). NULL: gradient and hessian are called separately. */
+    cs_status (*gradient_hessian)(void *ctx, const double *x, double *grad, cs_sparse *h, cs_error *err);
     /* New matrix holding the Hessian's pattern (the solver owns and destroys it). */
     cs_sparse *(*hessian_pattern)(void *ctx, cs_error *err);
     /* Called once at the start and after every accepted step (e.g. to update reference

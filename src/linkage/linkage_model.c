@@ -178,6 +178,36 @@ static cs_status check_accepted(const cs_linkage *lk, const double *q, cs_error 
     return CS_OK;
 }
 
+/* gp += segment sg's rod gradient sg->g pulled back to plain variables: free entries directly,
+ * joint-controlled ones through the joint maps' Jacobians J (NULL: computed here). */
+static void segment_gradient(const cs_linkage *lk, const cs_lk_segment *sg,
+                             double (*J)[CS_JOINT_END_NX][CS_JV_N], double *gp)
+{
+    for (int64_t a = 0; a < sg->nx; ++a)
+        if (sg->map[a] >= 0) gp[sg->map[a]] += sg->g[a];
+    for (int k = 0; k < 2; ++k) {
+        int64_t j = sg->joint[k];
+        if (j < 0) continue;
+        double Jk[CS_JOINT_END_NX][CS_JV_N];
+        int64_t idx[CS_JOINT_END_NX];
+        cs_joint_end_indices(&sg->end[k], sg->rod, idx);
+        if (!J) cs_joint_end_derivatives(&lk->joints[j], lk->qp + CS_JV_N * j, &sg->end[k], Jk, NULL, NULL);
+        const double(*Jr)[CS_JV_N] = J ? J[k] : Jk;
+        for (int r = 0; r < CS_JOINT_END_NX; ++r)
+            for (int u = 0; u < CS_JV_N; ++u) gp[CS_JV_N * j + u] += Jr[r][u] * sg->g[idx[r]];
+    }
+}
+
+/* g = the gradient from its plain accumulation gp (after every segment). */
+static cs_status finish_gradient(cs_linkage *lk, const double *q, const double *gp, double *g, cs_error *err)
+{
+    if (!cs_all_finite(gp, (size_t)lk->nvars))
+        return cs_error_set(err, CS_ERR_NUMERIC, "linkage gradient is not finite");
+    gradient_from_plain(lk, gp, g);
+    cs_lk_attraction(lk, q, g, NULL);
+    return CS_OK;
+}
+
 cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_error *err)
 {
     if (!lk || !q || !g) return cs_error_set(err, CS_ERR_INVALID, "linkage gradient: NULL argument");
@@ -192,24 +222,9 @@ cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_err
             return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate joint edge", (long long)s);
         memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
         cs_rod_gradient_add(sg->rod, sg->x, sg->g);
-        for (int64_t a = 0; a < sg->nx; ++a)
-            if (sg->map[a] >= 0) gp[sg->map[a]] += sg->g[a];
-        for (int k = 0; k < 2; ++k) {
-            int64_t j = sg->joint[k];
-            if (j < 0) continue;
-            double J[CS_JOINT_END_NX][CS_JV_N];
-            int64_t idx[CS_JOINT_END_NX];
-            cs_joint_end_indices(&sg->end[k], sg->rod, idx);
-            cs_joint_end_derivatives(&lk->joints[j], lk->qp + CS_JV_N * j, &sg->end[k], J, NULL, NULL);
-            for (int r = 0; r < CS_JOINT_END_NX; ++r)
-                for (int u = 0; u < CS_JV_N; ++u) gp[CS_JV_N * j + u] += J[r][u] * sg->g[idx[r]];
-        }
+        segment_gradient(lk, sg, NULL, gp);
     }
-    if (!cs_all_finite(gp, (size_t)lk->nvars))
-        return cs_error_set(err, CS_ERR_NUMERIC, "linkage gradient is not finite");
-    gradient_from_plain(lk, gp, g);
-    cs_lk_attraction(lk, q, g, NULL);
-    return CS_OK;
+    return finish_gradient(lk, q, gp, g, err);
 }
 
 /* Largest |d| over the position variables (joint positions and free rod vertices). */
@@ -585,12 +600,15 @@ static void pull_back(const cs_lk_segment *sg, double J[2][CS_JOINT_END_NX][CS_J
     }
 }
 
-/* h += the Hessian at the accepted q (h has the linkage's pattern). */
-static cs_status hessian_add(cs_linkage *lk, const double *q, cs_sparse *h, cs_error *err)
+/* h += the Hessian at the accepted q (h has the linkage's pattern) and, when g is not NULL,
+ * g = the gradient there: the rod stencils' fused walk computes it anyway (bitwise as
+ * cs_linkage_gradient). */
+static cs_status hessian_add(cs_linkage *lk, const double *q, cs_sparse *h, double *g, cs_error *err)
 {
     cs_status st = check_accepted(lk, q, err);
     if (st != CS_OK) return st;
     cs_lk_to_plain(lk, q, lk->qp);
+    if (g) memset(lk->gp, 0, sizeof(double) * (size_t)lk->nvars);
     for (int64_t s = 0; s < lk->ns; ++s) {
         cs_lk_segment *sg = &lk->segs[s];
         if (!cs_lk_place(lk, lk->qp, s, sg->x))
@@ -614,6 +632,7 @@ static cs_status hessian_add(cs_linkage *lk, const double *q, cs_sparse *h, cs_e
             for (int u = 0; u < CS_JV_N; ++u) /* upper triangle: the joint block's pairs */
                 for (int v = u; v < CS_JV_N; ++v) D[(sg->zoff[k] + u) * nz + sg->zoff[k] + v] += W[u][v];
         }
+        if (g) segment_gradient(lk, sg, J, lk->gp);
         /* Entries touching a joint go to wl (both triangles; zero outside them), the rest straight
          * to H. */
         int64_t nl = sg->nl;
@@ -635,7 +654,7 @@ static cs_status hessian_add(cs_linkage *lk, const double *q, cs_sparse *h, cs_e
     cs_lk_attraction(lk, q, NULL, h);
     if (!cs_all_finite(h->values, (size_t)h->nnz))
         return cs_error_set(err, CS_ERR_NUMERIC, "linkage Hessian is not finite");
-    return CS_OK;
+    return g ? finish_gradient(lk, q, lk->gp, g, err) : CS_OK;
 }
 
 cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_error *err)
@@ -644,7 +663,7 @@ cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_e
     if (h->n != lk->nvars || h->nnz != lk->pattern->nnz)
         return cs_error_set(err, CS_ERR_INVALID, "linkage Hessian: matrix does not have the linkage's pattern");
     cs_sparse_zero(h);
-    return hessian_add(lk, q, h, err);
+    return hessian_add(lk, q, h, NULL, err);
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -665,7 +684,12 @@ static cs_status model_gradient(void *ctx, const double *x, double *g, cs_error 
 /* The solver hands over h already zeroed (newton.h), so a second clearing is saved. */
 static cs_status model_hessian(void *ctx, const double *x, cs_sparse *h, cs_error *err)
 {
-    return hessian_add(ctx, x, h, err);
+    return hessian_add(ctx, x, h, NULL, err);
+}
+
+static cs_status model_gradient_hessian(void *ctx, const double *x, double *g, cs_sparse *h, cs_error *err)
+{
+    return hessian_add(ctx, x, h, g, err);
 }
 
 static cs_sparse *model_pattern(void *ctx, cs_error *err) { return cs_linkage_hessian_pattern(ctx, err); }
@@ -684,6 +708,7 @@ cs_model cs_linkage_model(cs_linkage *lk)
                       .energy = model_energy,
                       .gradient = model_gradient,
                       .hessian = model_hessian,
+                      .gradient_hessian = model_gradient_hessian,
                       .hessian_pattern = model_pattern,
                       .accept = model_accept,
                       .retract = model_retract,

@@ -251,11 +251,21 @@ static double free_norm(const cs_newton *s, const double *v)
     return sqrt(sum);
 }
 
-/* Gradient at x into s->g and its free norm into rep->grad_norm. */
+static cs_status check_hessian(cs_newton *s, cs_error *err);
+
+/* Gradient at x into s->g and its free norm into rep->grad_norm (with the model's
+ * gradient_hessian, also the Hessian at x: s->h_at_x). */
 static cs_status eval_gradient(cs_newton *s, const double *x, cs_newton_report *rep, cs_error *err)
 {
     double t0 = now_seconds();
-    cs_status st = callback_status(s->model.gradient(s->model.ctx, x, s->g, err), "gradient", err);
+    cs_status st;
+    if (s->model.gradient_hessian) {
+        cs_sparse_zero(s->h);
+        st = callback_status(s->model.gradient_hessian(s->model.ctx, x, s->g, s->h, err), "gradient_hessian", err);
+        if (st == CS_OK) st = check_hessian(s, err);
+    } else {
+        st = callback_status(s->model.gradient(s->model.ctx, x, s->g, err), "gradient", err);
+    }
     rep->seconds_assembly += now_seconds() - t0;
     if (st != CS_OK) return st;
     if (!cs_all_finite(s->g, (size_t)s->n))
@@ -271,7 +281,12 @@ static cs_status assemble(cs_newton *s, const double *x, cs_newton_report *rep, 
     cs_sparse_zero(s->h);
     cs_status st = callback_status(s->model.hessian(s->model.ctx, x, s->h, err), "hessian", err);
     rep->seconds_assembly += now_seconds() - t0;
-    if (st != CS_OK) return st;
+    return st == CS_OK ? check_hessian(s, err) : st;
+}
+
+/* The freshly assembled s->h: finite, copied to H_ff, marked as being at the current point. */
+static cs_status check_hessian(cs_newton *s, cs_error *err)
+{
     if (!cs_all_finite(s->h->values, (size_t)s->h->nnz))
         return cs_error_set(err, CS_ERR_NUMERIC, "newton: Hessian has NaN or Inf entries");
     if (s->hf) cs_sparse_submatrix_update(s->h, s->map, s->hf);
@@ -455,7 +470,7 @@ static cs_status step(cs_newton *s, double *x, cs_newton_report *rep, bool *done
 {
     double tau = 0.0, slope = 0.0, alpha = 0.0, e_new = 0.0;
     bool moved = false;
-    cs_status st = assemble(s, x, rep, err);
+    cs_status st = s->h_at_x ? CS_OK : assemble(s, x, rep, err);
     if (st == CS_OK) st = factor_shifted(s, &tau, err);
     if (st == CS_OK) st = direction(s, &slope, err);
     if (st == CS_OK && tau > 0.0 && s->def.negative_curvature) add_negative_curvature(s, x, &slope);
