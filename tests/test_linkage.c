@@ -361,6 +361,35 @@ static void linkage_retraction_second_order(void **state)
     cs_linkage_destroy(&lk);
 }
 
+/* The model's fused gradient_hessian equals cs_linkage_gradient and cs_linkage_hessian bit for
+ * bit (the Newton iterates must not depend on which path computed them). */
+static void linkage_fused_gradient_hessian(void **state)
+{
+    (void)state;
+    grid g = curved_grid(true);
+    cs_linkage *lk = grid_linkage(&g);
+    cs_test_rng rng = {5u};
+    double *q = perturb_and_accept(lk, &rng);
+    int64_t n = cs_linkage_nvars(lk);
+    double *g1 = malloc(sizeof(double) * (size_t)n), *g2 = malloc(sizeof(double) * (size_t)n);
+    cs_sparse *h1 = cs_linkage_hessian_pattern(lk, NULL), *h2 = cs_linkage_hessian_pattern(lk, NULL);
+    assert_int_equal(cs_linkage_gradient(lk, q, g1, NULL), CS_OK);
+    assert_int_equal(cs_linkage_hessian(lk, q, h1, NULL), CS_OK);
+    cs_model m = cs_linkage_model(lk);
+    assert_non_null(m.gradient_hessian);
+    for (int rep = 0; rep < 2; ++rep) { /* twice: the assembly's scratch must come back clean */
+        cs_sparse_zero(h2);
+        assert_int_equal(m.gradient_hessian(m.ctx, q, g2, h2, NULL), CS_OK);
+        assert_memory_equal(g1, g2, sizeof(double) * (size_t)n);
+        assert_memory_equal(h1->values, h2->values, sizeof(double) * (size_t)h1->nnz);
+    }
+    printf("    %lld variables, %lld Hessian entries: fused gradient and Hessian identical\n", (long long)n,
+           (long long)h1->nnz);
+    free(q), free(g1), free(g2);
+    cs_sparse_destroy(&h1), cs_sparse_destroy(&h2);
+    cs_linkage_destroy(&lk);
+}
+
 static void linkage_gradient_hessian_plain(void **state)
 {
     (void)state;
@@ -711,6 +740,7 @@ int test_linkage_run(void)
         cmocka_unit_test(linkage_gradient_hessian_plain),
         cmocka_unit_test(linkage_snapshot_restores_exactly),
         cmocka_unit_test(linkage_retraction_second_order),
+        cmocka_unit_test(linkage_fused_gradient_hessian),
         cmocka_unit_test(linkage_gradient_hessian_average_angle),
         cmocka_unit_test(linkage_gradient_hessian_rod_ends_subset_actuated),
         cmocka_unit_test(linkage_torque_matches_plain_gradient),

@@ -21,6 +21,7 @@ typedef struct chain {
     double x0[NMAX];
     int accepts;          /* accept() calls */
     int retracts;         /* retract() calls */
+    int fused;            /* gradient_hessian() calls */
     cs_status hessian_fails; /* returned by the Hessian when != CS_OK */
 } chain;
 
@@ -386,6 +387,55 @@ static void newton_retraction_hook(void **state)
     assert_true(x[3] == x3);
 }
 
+/* Rosenbrock's gradient and Hessian in one call (counted). */
+static cs_status rosen_gradient_hessian(void *ctx, const double *x, double *g, cs_sparse *h, cs_error *err)
+{
+    ((chain *)ctx)->fused++;
+    cs_status st = rosen_gradient(ctx, x, g, err);
+    return st == CS_OK ? rosen_hessian(ctx, x, h, err) : st;
+}
+
+static cs_status unexpected_gradient(void *ctx, const double *x, double *g, cs_error *err)
+{
+    (void)ctx, (void)x, (void)g, (void)err;
+    fail_msg("model.gradient called although model.gradient_hessian is set");
+    return CS_ERR_INVALID;
+}
+
+static cs_status unexpected_hessian(void *ctx, const double *x, cs_sparse *h, cs_error *err)
+{
+    (void)ctx, (void)x, (void)h, (void)err;
+    fail_msg("model.hessian called although model.gradient_hessian is set");
+    return CS_ERR_INVALID;
+}
+
+/* A model's gradient_hessian replaces the separate gradient and Hessian calls at the initial
+ * and every accepted point: one call per point, the same iterates bit for bit, and the last
+ * Hessian (kept for cs_newton_solve_last) is the one at the final point. */
+static void newton_gradient_hessian_hook(void **state)
+{
+    (void)state;
+    double x[2][NMAX];
+    cs_newton_report rep[2];
+    chain c[2] = {make_chain(6), make_chain(6)};
+    for (int k = 0; k < 2; ++k) {
+        cs_model m = make_model(&c[k], ROSEN);
+        if (k == 1)
+            m.gradient = unexpected_gradient, m.hessian = unexpected_hessian, m.gradient_hessian = rosen_gradient_hessian;
+        rosen_start(x[k], c[k].n);
+        cs_newton_def def = cs_newton_def_default();
+        def.max_iter = 400;
+        cs_error err;
+        assert_int_equal(run(&m, NULL, &def, x[k], &rep[k], &err), CS_OK);
+    }
+    printf("    separate: %d iterations; fused: %d iterations, %d gradient_hessian calls\n", rep[0].iterations,
+           rep[1].iterations, c[1].fused);
+    assert_int_equal(rep[0].iterations, rep[1].iterations);
+    assert_int_equal(c[1].fused, rep[1].iterations + 1);
+    assert_memory_equal(x[0], x[1], sizeof(double) * (size_t)c[0].n);
+    assert_true(rep[0].energy == rep[1].energy && rep[0].stable == rep[1].stable);
+}
+
 /* The same solver, first with a loose tolerance, then tightened with cs_newton_set_stopping,
  * continues to the tighter tolerance; invalid stopping rules are refused and change nothing. */
 static void newton_set_stopping_tightens_later_solves(void **state)
@@ -567,6 +617,7 @@ int test_newton_run(void)
         cmocka_unit_test(newton_iteration_limit_not_converged),
         cmocka_unit_test(newton_set_stopping_tightens_later_solves),
         cmocka_unit_test(newton_retraction_hook),
+        cmocka_unit_test(newton_gradient_hessian_hook),
         cmocka_unit_test(newton_saddle_start_converged_but_unstable),
         cmocka_unit_test(newton_nan_energy_in_line_search),
         cmocka_unit_test(newton_wrong_gradient_stalls),
