@@ -245,6 +245,16 @@ static cs_status set_tolerance(deploy_run *r, bool use_scale, cs_error *err)
     return cs_newton_set_stopping(r->solver, nd->max_iter, nd->gtol_rel, nd->gtol_abs, err);
 }
 
+/* q ← the converged state (restored exactly, frames included), moved by step when not NULL, at
+ * ᾱ = abar. */
+static void restart(deploy_run *r, double *q, const double *step, double abar)
+{
+    cs_lk_snapshot_restore(r->lk, r->snap, q);
+    if (step)
+        for (int64_t i = 0; i < r->n; ++i) q[i] += step[i];
+    q[r->ib] = abar;
+}
+
 /* One step from the converged state q to ᾱ = abar: predict, correct (from the unpredicted state
  * when the prediction leads nowhere; from the first-order prediction with the first-gradient
  * tolerance when it ends on a saddle), leave a remaining saddle along the bump. On failure q and
@@ -259,8 +269,7 @@ static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *
     st = correct(r->solver, q, &r->rep, rec, err);
     if (st != CS_OK && predicted) {
         /* the prediction left the basin (or the domain): correct from the converged state instead */
-        cs_lk_snapshot_restore(r->lk, r->snap, q);
-        q[r->ib] = abar;
+        restart(r, q, NULL, abar);
         if (!r->bumped) add_bump(r, q);
         st = correct(r->solver, q, &r->rep, rec, err);
     }
@@ -270,9 +279,7 @@ static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *
          * curvature steps leave it. Redo the step from the first-order prediction with the
          * tolerance relative to the first gradient, as Newton then finds the stable state (the
          * lattice_rbf example's second step). */
-        cs_lk_snapshot_restore(r->lk, r->snap, q);
-        for (int64_t i = 0; i < r->n; ++i) q[i] += r->u1[i];
-        q[r->ib] = abar;
+        restart(r, q, r->u1, abar);
         st = set_tolerance(r, false, err);
         if (st == CS_OK) st = correct(r->solver, q, &r->rep, rec, err);
     }
@@ -391,7 +398,7 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         rec.seconds = seconds_now() - t0;
         if (steps) steps[k] = rec;
         if (st != CS_OK) {
-            /* q and the linkage are at the last converged state (substep restores them) */
+            /* q and the linkage are at the last converged state (step_to restores them) */
             char msg[CS_ERROR_MSG_LEN];
             snprintf(msg, sizeof msg, "%s", err ? err->message : "");
             cs_error_set(err, st, "deploy: step %d/%d (average angle %.6g) failed: %s", k + 1, K, abar, msg);

@@ -554,6 +554,13 @@ static void clear_wl(cs_lk_segment *sg)
             }
 }
 
+/* Row `row` of D += c m at that row's pairs (the only entries scatter_dense reads). */
+static void add_pair_row(const cs_lk_segment *sg, double *D, int64_t row, double c, const double *m)
+{
+    double *d = D + row * sg->nz;
+    for (int64_t p = sg->prow[row]; p < sg->prow[row + 1]; ++p) d[sg->pair[2 * p + 1]] += c * m[sg->pair[2 * p + 1]];
+}
+
 /* D += Tᵀ wl T: the joint-touching part of the rod Hessian pulled back to the dense block z
  * (Jᵀ H_x J of the header note). Row a of T is row r of end k's joint map J_k (columns of that
  * joint's block) for a variable the joint controls, else the unit row of its z entry. */
@@ -579,24 +586,17 @@ static void pull_back(const cs_lk_segment *sg, double J[2][CS_JOINT_END_NX][CS_J
             for (int u = 0; u < CS_JV_N; ++u) mz[u] += v * jr[u];
         }
     }
-    for (int64_t la = 0; la < nl; ++la) { /* D += Tᵀ M at the pairs only (all scatter_dense reads) */
+    for (int64_t la = 0; la < nl; ++la) { /* D += Tᵀ M */
         int64_t a = sg->lvar[la];
         const double *m = M + la * nz;
         if (sg->ctrl[a] < 0) {
-            int64_t row = sg->zloc[a];
-            double *d = D + row * nz;
-            for (int64_t p = sg->prow[row]; p < sg->prow[row + 1]; ++p) d[sg->pair[2 * p + 1]] += m[sg->pair[2 * p + 1]];
+            add_pair_row(sg, D, sg->zloc[a], 1.0, m);
             continue;
         }
         int k = sg->ctrl[a] / CS_JOINT_END_NX;
         const double *jr = J[k][sg->ctrl[a] % CS_JOINT_END_NX];
-        for (int u = 0; u < CS_JV_N; ++u) {
-            if (jr[u] == 0) continue;
-            int64_t row = sg->zoff[k] + u;
-            double *d = D + row * nz;
-            for (int64_t p = sg->prow[row]; p < sg->prow[row + 1]; ++p)
-                d[sg->pair[2 * p + 1]] += jr[u] * m[sg->pair[2 * p + 1]];
-        }
+        for (int u = 0; u < CS_JV_N; ++u)
+            if (jr[u] != 0) add_pair_row(sg, D, sg->zoff[k] + u, jr[u], m);
     }
 }
 
