@@ -118,7 +118,8 @@ int main(int argc, char **argv)
     const int64_t sizes[] = {1000, 10000, 100000};
     const int nsizes = quick ? 2 : 3;
     bench_header(reps);
-    printf("(size: edges for rods, joints for linkages; deployments: 40 steps, iterations summed)\n");
+    printf("(size: edges for rods, joints for linkages; deployments: %s steps, iterations summed)\n",
+           getenv("CS_STEPS") ? getenv("CS_STEPS") : "40");
     for (int k = 0; k < nsizes && bench_selected("rod: tensioned strip"); ++k) {
         bench_result runs[16];
         int r = 0;

@@ -57,7 +57,11 @@ static bench_result deploy(cs_linkage_def def, double target, double bump, bool 
     dd.target_angle = target;
     dd.perturbation = bump;
     dd.perturbation_relative = relative;
-    cs_deploy_step steps[40];
+    /* CS_STEPS overrides the 40 continuation steps (1 to 400) */
+    enum { MAX_STEPS = 400 };
+    if (getenv("CS_STEPS")) dd.steps = atoi(getenv("CS_STEPS"));
+    if (dd.steps < 1 || dd.steps > MAX_STEPS) dd.steps = 40;
+    cs_deploy_step steps[MAX_STEPS];
     dd.newton.verbose = getenv("CS_BENCH_VERBOSE") != NULL;
     if (getenv("CS_GTOL")) dd.newton.gtol_rel = atof(getenv("CS_GTOL"));
     if (getenv("CS_CURVATURE")) dd.curvature_weight = atof(getenv("CS_CURVATURE"));
