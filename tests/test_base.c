@@ -1,6 +1,8 @@
 /* Tests of status codes and error reports. */
 #include "test_util.h"
 
+#include <float.h>
+#include <math.h>
 #include <string.h>
 
 #include "cshell/base.h"
@@ -39,6 +41,24 @@ static void finite_check_detects_nan_and_inf(void **state)
     assert_false(cs_all_finite(v, 3));
     v[1] = INFINITY;
     assert_false(cs_all_finite(v, 3));
+    /* the check runs over blocks: every position of a longer vector, both signs, NaN and Inf,
+     * while the largest finite values, subnormals and -0 pass */
+    enum { N = 700 };
+    double w[N];
+    for (int i = 0; i < N; ++i) w[i] = i % 3 == 0 ? -DBL_MAX : i % 3 == 1 ? DBL_TRUE_MIN : -0.0;
+    assert_true(cs_all_finite(w, N));
+    assert_true(cs_all_finite(w, 0));
+    const double bad[4] = {NAN, -NAN, INFINITY, -INFINITY};
+    for (int i = 0; i < N; i += 37)
+        for (int k = 0; k < 4; ++k) {
+            double keep = w[i];
+            w[i] = bad[k];
+            assert_false(cs_all_finite(w, N));
+            assert_true(cs_all_finite(w, (size_t)i)); /* the entries before it are finite */
+            w[i] = keep;
+        }
+    w[N - 1] = NAN;
+    assert_false(cs_all_finite(w, N));
 }
 
 int test_base_run(void)

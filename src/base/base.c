@@ -3,7 +3,9 @@
 
 #include <math.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
+#include <string.h>
 
 void cs_error_clear(cs_error *err)
 {
@@ -40,10 +42,21 @@ const char *cs_status_name(cs_status status)
     return "unknown";
 }
 
+/* Branch-free over blocks (an exponent of all ones is Inf or NaN), so the compiler can vectorize
+ * it: the Newton solver checks every Hessian, 2% of a deployment with the isfinite loop. */
 bool cs_all_finite(const double *v, size_t n)
 {
-    for (size_t i = 0; i < n; ++i)
-        if (!isfinite(v[i])) return false;
+    enum { BLOCK = 256 };
+    for (size_t i0 = 0; i0 < n; i0 += BLOCK) {
+        size_t i1 = n - i0 < BLOCK ? n : i0 + BLOCK;
+        uint64_t bad = 0;
+        for (size_t i = i0; i < i1; ++i) {
+            uint64_t b;
+            memcpy(&b, v + i, sizeof b);
+            bad |= (~b & 0x7ff0000000000000ULL) == 0;
+        }
+        if (bad) return false;
+    }
     return true;
 }
 

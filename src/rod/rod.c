@@ -392,7 +392,8 @@ cs_status cs_rod_params_set(cs_rod *rod, const double *p, cs_error *err)
 void cs_rod_vertex_stiffness(const cs_rod *r, int64_t i, double B[3], double *GJ, double *lbar)
 {
     const double *s = section_scale(r);
-    double w0 = 0.5 * pow(s[i - 1], 4), w1 = 0.5 * pow(s[i], 4);
+    double s0 = s[i - 1] * s[i - 1], s1 = s[i] * s[i]; /* pow(s, 4) costs a libm call per stencil */
+    double w0 = 0.5 * s0 * s0, w1 = 0.5 * s1 * s1;
     const cs_rod_edge_props *p0 = &r->props[i - 1], *p1 = &r->props[i];
     double wb = (r->terms & CS_ROD_BEND) ? 1.0 : 0.0, wt = (r->terms & CS_ROD_TWIST) ? 1.0 : 0.0;
     for (int k = 0; k < 3; ++k) B[k] = wb * (w0 * p0->B[k] + w1 * p1->B[k]);
@@ -491,22 +492,20 @@ static void kb_hessian_add(const cs_stencil *s, const double w[3], double c, dou
     v3_axpy(f0->e, f0->l, f1->t, gd + 3);
     mat3 wx;
     cross_matrix(w, 1.0, wx);
-    double r0 = f1->l / f0->l, r1 = f0->l / f1->l;
+    /* v_ab = 2 ∂²ν/d − 2 (∂ν ∂d + ∂d ∂ν)/d² − 2 ν ∂²d/d² + 4 ν ∂d ∂d/d³, by blocks of (e0, e1): the
+     * rank-two terms everywhere, ∂²ν = ∓[w]× off the diagonal blocks, ∂²d = (l1/l0)(I − t0 t0ᵀ),
+     * (l0/l1)(I − t1 t1ᵀ) on them and t0 t1ᵀ + I, t1 t0ᵀ + I off them. */
+    double id = 1.0 / d, a1 = 2 * c * id, a2 = -2 * c * id * id, a3 = 4 * c * nu * id * id * id, a4 = -2 * c * nu * id * id;
     for (int a = 0; a < 6; ++a)
-        for (int b = 0; b < 6; ++b) {
-            int ia = a % 3, ib = b % 3;
-            bool A1 = a >= 3, B1 = b >= 3;
-            double hnu = 0, hd;
-            if (!A1 && B1) hnu = -wx[ia][ib];
-            if (A1 && !B1) hnu = wx[ia][ib];
-            double id = ia == ib ? 1.0 : 0.0;
-            if (!A1 && !B1) hd = r0 * (id - f0->t[ia] * f0->t[ib]);
-            else if (A1 && B1) hd = r1 * (id - f1->t[ia] * f1->t[ib]);
-            else if (!A1) hd = f0->t[ia] * f1->t[ib] + id;
-            else hd = f1->t[ia] * f0->t[ib] + id;
-            double v = 2 * hnu / d - 2 * (gn[a] * gd[b] + gd[a] * gn[b]) / (d * d) - 2 * nu * hd / (d * d) +
-                       4 * nu * gd[a] * gd[b] / (d * d * d);
-            H[a][b] += c * v;
+        for (int b = 0; b < 6; ++b) H[a][b] += a2 * (gn[a] * gd[b] + gd[a] * gn[b]) + a3 * gd[a] * gd[b];
+    double r0 = a4 * f1->l / f0->l, r1 = a4 * f0->l / f1->l;
+    for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) {
+            double dik = i == k ? a4 : 0.0;
+            H[i][k] += (i == k ? r0 : 0.0) - r0 * f0->t[i] * f0->t[k];
+            H[3 + i][3 + k] += (i == k ? r1 : 0.0) - r1 * f1->t[i] * f1->t[k];
+            H[i][3 + k] += -a1 * wx[i][k] + a4 * f0->t[i] * f1->t[k] + dik;
+            H[3 + i][k] += a1 * wx[i][k] + a4 * f1->t[i] * f0->t[k] + dik;
         }
 }
 
@@ -608,7 +607,6 @@ static double vertex_local(const cs_rod *r, const cs_stencil *s, int64_t i, doub
     stencil_gradients(s, dk, gk, gm);
     for (int a = 0; a < 8; ++a) g[a] = mu[0] * gk[0][a] + mu[1] * gk[1][a] + tq * gm[a];
     if (H) {
-        memset(H, 0, sizeof(double) * 64);
         for (int a = 0; a < 8; ++a)
             for (int b = 0; b < 8; ++b)
                 H[a][b] = (B[0] * gk[0][a] * gk[0][b] + B[1] * (gk[0][a] * gk[1][b] + gk[1][a] * gk[0][b]) +
@@ -650,30 +648,32 @@ static void restrict_vector(const double w[11], double y[8])
     y[6] = w[9], y[7] = w[10];
 }
 
-/* H11 = Sᵀ H8 S. Row a of S picks vertex blocks with signs: edge p spans vertices p, p+1. */
+/* H11 = Sᵀ H8 S, written out by blocks: vertex 0 sees −e0, vertex 1 sees e0 − e1, vertex 2
+ * sees e1, so with H_pq the 3x3 blocks of edges p, q and h_p the edge-θ columns:
+ *   out_00 = H00, out_01 = H01 − H00, out_02 = −H01, out_11 = H00 − H01 − H10 + H11,
+ *   out_12 = H01 − H11, out_22 = H11; θ columns −h0, h0 − h1, h1 (the loop form with signs
+ * cost 4% of a linkage deployment). */
 static void expand_hessian(double H[8][8], double out[11][11])
 {
-    static const double sgn[2][3] = {{-1, 1, 0}, {0, -1, 1}};
-    memset(out, 0, sizeof(double) * 121);
-    for (int p = 0; p < 2; ++p)
-        for (int q = 0; q < 2; ++q)
-            for (int va = 0; va < 3; ++va)
-                for (int vb = 0; vb < 3; ++vb) {
-                    double c = sgn[p][va] * sgn[q][vb];
-                    if (c == 0) continue;
-                    for (int a = 0; a < 3; ++a)
-                        for (int b = 0; b < 3; ++b) out[3 * va + a][3 * vb + b] += c * H[3 * p + a][3 * q + b];
-                }
-    for (int p = 0; p < 2; ++p)
-        for (int va = 0; va < 3; ++va) {
-            double c = sgn[p][va];
-            if (c == 0) continue;
-            for (int a = 0; a < 3; ++a)
-                for (int k = 0; k < 2; ++k) {
-                    out[3 * va + a][9 + k] += c * H[3 * p + a][6 + k];
-                    out[9 + k][3 * va + a] += c * H[6 + k][3 * p + a];
-                }
+    for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b < 3; ++b) {
+            double h00 = H[a][b], h01 = H[a][3 + b], h10 = H[3 + a][b], h11 = H[3 + a][3 + b];
+            out[a][b] = h00;
+            out[a][3 + b] = h01 - h00;
+            out[a][6 + b] = -h01;
+            out[3 + a][b] = h10 - h00;
+            out[3 + a][3 + b] = h00 - h01 - h10 + h11;
+            out[3 + a][6 + b] = h01 - h11;
+            out[6 + a][b] = -h10;
+            out[6 + a][3 + b] = h10 - h11;
+            out[6 + a][6 + b] = h11;
         }
+        for (int k = 0; k < 2; ++k) {
+            double c0 = H[a][6 + k], c1 = H[3 + a][6 + k], r0 = H[6 + k][a], r1 = H[6 + k][3 + a];
+            out[a][9 + k] = -c0, out[3 + a][9 + k] = c0 - c1, out[6 + a][9 + k] = c1;
+            out[9 + k][a] = -r0, out[9 + k][3 + a] = r0 - r1, out[9 + k][6 + a] = r1;
+        }
+    }
     for (int k = 0; k < 2; ++k)
         for (int m = 0; m < 2; ++m) out[9 + k][9 + m] = H[6 + k][6 + m];
 }
