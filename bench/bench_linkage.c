@@ -66,6 +66,7 @@ static bench_result deploy(cs_linkage_def def, double target, double bump, bool 
     if (getenv("CS_GTOL")) dd.newton.gtol_rel = atof(getenv("CS_GTOL"));
     if (getenv("CS_CURVATURE")) dd.curvature_weight = atof(getenv("CS_CURVATURE"));
     if (getenv("CS_BUMP")) dd.perturbation = atof(getenv("CS_BUMP"));
+    if (getenv("CS_EXPANSIONS")) dd.newton.max_expansions = atoi(getenv("CS_EXPANSIONS"));
     if (getenv("CS_BUMP_REL")) dd.perturbation_relative = atoi(getenv("CS_BUMP_REL")) != 0;
     r.status = cs_linkage_deploy(lk, q, &dd, steps, &err);
     if (r.status != CS_OK) fprintf(stderr, "bench: deployment: %s\n", err.message);

@@ -140,6 +140,32 @@ static cs_status well_hessian(void *ctx, const double *x, cs_sparse *h, cs_error
     return CS_OK;
 }
 
+/* A stiff spring next to a soft double well: E = ½ K x0² + ε (x1⁴/4 − x1²/2), K = 1e8, ε = 1e-3.
+ * Near x1 = 0 the Hessian is indefinite with curvature −ε, while the shift that makes it definite
+ * is scaled by the mean |diagonal| (K/2): the shifted steps in x1 are about ε/τ ~ 1e-3 of Newton's. */
+enum { SOFT_K = 100000000, SOFT_EPS_INV = 1000 };
+static cs_status soft_energy(void *ctx, const double *x, double *e, cs_error *err)
+{
+    (void)ctx, (void)err;
+    *e = 0.5 * SOFT_K * x[0] * x[0] + (x[1] * x[1] * x[1] * x[1] / 4 - x[1] * x[1] / 2) / SOFT_EPS_INV;
+    return CS_OK;
+}
+
+static cs_status soft_gradient(void *ctx, const double *x, double *g, cs_error *err)
+{
+    (void)ctx, (void)err;
+    g[0] = SOFT_K * x[0], g[1] = (x[1] * x[1] * x[1] - x[1]) / SOFT_EPS_INV;
+    return CS_OK;
+}
+
+static cs_status soft_hessian(void *ctx, const double *x, cs_sparse *h, cs_error *err)
+{
+    (void)ctx, (void)err;
+    cs_sparse_add(h, 0, 0, SOFT_K);
+    cs_sparse_add(h, 1, 1, (3 * x[1] * x[1] - 1) / SOFT_EPS_INV);
+    return CS_OK;
+}
+
 /* Barrier: E = sum x_i - log x_i (minimum at 1); NaN for x < 0, +Inf at 0. With nan_away,
  * NaN at every point but x0. */
 static cs_status barrier_energy(void *ctx, const double *x, double *e, cs_error *err)
@@ -168,7 +194,7 @@ static cs_status barrier_hessian(void *ctx, const double *x, cs_sparse *h, cs_er
     return CS_OK;
 }
 
-typedef enum model_kind { QUAD, ROSEN, WELL, BARRIER } model_kind;
+typedef enum model_kind { QUAD, ROSEN, WELL, BARRIER, SOFT } model_kind;
 
 static cs_model make_model(chain *c, model_kind kind)
 {
@@ -178,6 +204,7 @@ static cs_model make_model(chain *c, model_kind kind)
     case QUAD: m.energy = quad_energy, m.gradient = quad_gradient, m.hessian = quad_hessian; break;
     case ROSEN: m.energy = rosen_energy, m.gradient = rosen_gradient, m.hessian = rosen_hessian; break;
     case WELL: m.energy = well_energy, m.gradient = well_gradient, m.hessian = well_hessian; break;
+    case SOFT: m.energy = soft_energy, m.gradient = soft_gradient, m.hessian = soft_hessian; break;
     case BARRIER:
         m.energy = barrier_energy, m.gradient = barrier_gradient, m.hessian = barrier_hessian;
         break;
@@ -485,6 +512,31 @@ static void newton_saddle_start_converged_but_unstable(void **state)
     cs_newton_destroy(&s);
 }
 
+/* Leaving a soft saddle: the shifted Newton steps crawl (about 1e-3 of the distance per step),
+ * the extrapolating line search doubles them while the energy falls. */
+static void newton_expansion_leaves_soft_saddle(void **state)
+{
+    (void)state;
+    chain c = make_chain(2);
+    cs_model m = make_model(&c, SOFT);
+    cs_newton_def d = cs_newton_def_default();
+    d.max_iter = 300;
+    cs_newton_report rep;
+    cs_error err;
+    double x[2] = {0.0, 1e-2};
+    assert_int_equal(run(&m, NULL, &d, x, &rep, &err), CS_OK);
+    assert_true(rep.stable);
+    assert_true(fabs(x[0]) < 1e-12 && fabs(x[1] - 1.0) < 1e-8);
+    int with = rep.iterations;
+    d.max_expansions = 0;
+    x[0] = 0.0, x[1] = 1e-2;
+    cs_status st = run(&m, NULL, &d, x, &rep, &err);
+    print_message("    soft saddle: %d iterations with expansion, %s after %d without (x1 = %.3g)\n", with,
+                  cs_status_name(st), rep.iterations, x[1]);
+    assert_true(with <= 40);
+    assert_true(st == CS_NOT_CONVERGED || rep.iterations > 5 * with);
+}
+
 static void newton_nan_energy_in_line_search(void **state)
 {
     (void)state;
@@ -559,6 +611,8 @@ static void newton_rejects_invalid_input(void **state)
     d = d0, d.armijo_c1 = 0.0, expect_bad_def(&m, d, "armijo_c1");
     d = d0, d.armijo_c1 = 1.5, expect_bad_def(&m, d, "armijo_c1");
     d = d0, d.max_backtracks = -2, expect_bad_def(&m, d, "max_backtracks");
+    d = d0, d.max_expansions = -1, expect_bad_def(&m, d, "max_expansions");
+    d = d0, d.max_expansions = 61, expect_bad_def(&m, d, "max_expansions");
     d = d0, d.shift_initial = 0.0, expect_bad_def(&m, d, "shift_initial");
     d = d0, d.shift_initial = INFINITY, expect_bad_def(&m, d, "shift_initial");
     d = d0, d.shift_growth = 1.0, expect_bad_def(&m, d, "shift_growth");
@@ -619,6 +673,7 @@ int test_newton_run(void)
         cmocka_unit_test(newton_retraction_hook),
         cmocka_unit_test(newton_gradient_hessian_hook),
         cmocka_unit_test(newton_saddle_start_converged_but_unstable),
+        cmocka_unit_test(newton_expansion_leaves_soft_saddle),
         cmocka_unit_test(newton_nan_energy_in_line_search),
         cmocka_unit_test(newton_wrong_gradient_stalls),
         cmocka_unit_test(newton_callback_error_propagates),

@@ -7,7 +7,8 @@
  * reduced Hessian with CHOLMOD (symbolic analysis reused); an indefinite Hessian
  * is shifted by tau*M (M = model's diagonal scale, identity by default), tau grown
  * until the factorization succeeds; the step is accepted by Armijo backtracking
- * on the energy. Convergence is on the norm of the free gradient, relative to the
+ * on the energy, and after a shifted factorization also lengthened (doubled while the energy
+ * keeps falling: the shift, not the energy, set its length). Convergence is on the norm of the free gradient, relative to the
  * first iterate's (plus an absolute floor), or on the Newton decrement when the
  * predicted energy decrease falls below the energy's own precision. The final state is called stable when
  * the unmodified reduced Hessian factors (positive definite). */
@@ -66,6 +67,8 @@ typedef struct cs_newton_def {
                                   default NULL (sign from the gradient alone) */
     double armijo_c1;     /* sufficient decrease constant; default 1e-4 */
     int max_backtracks;   /* line search halvings before declaring a stall; default 40 */
+    int max_expansions;   /* doublings of the step beyond alpha = 1 after a shifted (indefinite)
+                             Hessian, while the energy keeps falling; default 10 (0 = none) */
     double shift_initial; /* first shift tau when the Hessian is indefinite (relative to mean |diag|); default 1e-8 */
     double shift_growth;  /* tau <- growth*tau until the factorization succeeds; default 4 */
     int max_shifts;       /* shift increases before giving up (CS_NOT_POSDEF); default 60 */

@@ -48,6 +48,7 @@ cs_newton_def cs_newton_def_default(void)
                            .escape_hint = NULL,
                            .armijo_c1 = 1e-4,
                            .max_backtracks = 40,
+                           .max_expansions = 10,
                            .shift_initial = 1e-8,
                            .shift_growth = 4.0,
                            .max_shifts = 60,
@@ -80,6 +81,7 @@ static cs_status check_def(const cs_newton_def *def, cs_error *err)
     CS_NEED(isfinite(def->step_tol) && def->step_tol >= 0, step_tol, "finite and >= 0");
     CS_NEED(def->armijo_c1 > 0 && def->armijo_c1 < 1, armijo_c1, "in (0, 1)");
     CS_NEED(def->max_backtracks >= 0, max_backtracks, ">= 0");
+    CS_NEED(def->max_expansions >= 0 && def->max_expansions <= 60, max_expansions, "in [0, 60]");
     CS_NEED(isfinite(def->shift_initial) && def->shift_initial > 0, shift_initial, "finite and > 0");
     CS_NEED(isfinite(def->shift_growth) && def->shift_growth > 1, shift_growth, "finite and > 1");
     CS_NEED(def->max_shifts >= 1, max_shifts, ">= 1");
@@ -424,23 +426,58 @@ static bool trial_point(cs_newton *s, const double *x, double alpha)
     return moved;
 }
 
-/* Armijo backtracking (N&W eq. 3.4) by halving from alpha = 1. The absolute slack
- * 1e-14*max(1, |E|) accepts steps whose energy change is below the round-off of E,
- * which near the minimum would otherwise look like a failed decrease. A NaN/Inf trial
- * energy (e.g. outside the model's domain) counts as a failed trial. */
-static cs_status line_search(cs_newton *s, const double *x, double e0, double slope, double *alpha,
-                             double *e_new, bool *moved, cs_newton_report *rep, cs_error *err)
+/* Trial point at alpha and its energy (NaN/Inf outside the model's domain). */
+static cs_status trial_energy(cs_newton *s, const double *x, double alpha, double *e, bool *moved,
+                              cs_newton_report *rep, cs_error *err)
 {
-    double a = 1.0, slack = 1e-14 * fmax(1.0, fabs(e0));
-    for (int k = 0; k <= s->def.max_backtracks; ++k, a *= 0.5) {
-        *moved = trial_point(s, x, a);
-        double e;
-        cs_status st = eval_energy(s, s->xt, &e, rep, err);
+    *moved = trial_point(s, x, alpha);
+    return eval_energy(s, s->xt, e, rep, err);
+}
+
+/* Is e an Armijo decrease (N&W eq. 3.4) for the step alpha? The absolute slack
+ * 1e-14*max(1, |E|) accepts steps whose energy change is below the round-off of E, which near the
+ * minimum would otherwise look like a failed decrease. */
+static bool sufficient(const cs_newton *s, double e0, double slope, double alpha, double e)
+{
+    return isfinite(e) && e <= e0 + s->def.armijo_c1 * alpha * slope + 1e-14 * fmax(1.0, fabs(e0));
+}
+
+/* After a full step was accepted from a shifted Hessian: double alpha while the energy keeps
+ * falling (and stays an Armijo decrease), at most max_expansions times, and leave s->xt at the
+ * best point. Why: the shift that makes an indefinite Hessian definite fixes the step's length,
+ * not the energy; next to a fold or a saddle it is far larger than the soft modes' curvature and
+ * damps them, and the iterates crawl (an extrapolation phase as in N&W Algorithm 3.5). */
+static cs_status expand(cs_newton *s, const double *x, double e0, double slope, double *alpha, double *e_new,
+                        bool *moved, cs_newton_report *rep, cs_error *err)
+{
+    double last = *alpha;
+    for (int k = 0; k < s->def.max_expansions; ++k) {
+        double a = 2.0 * *alpha, e;
+        bool mv;
+        cs_status st = trial_energy(s, x, a, &e, &mv, rep, err);
         if (st != CS_OK) return st;
-        if (isfinite(e) && e <= e0 + s->def.armijo_c1 * a * slope + slack) {
+        last = a;
+        if (!(sufficient(s, e0, slope, a, e) && e < *e_new)) break;
+        *alpha = a, *e_new = e, *moved = mv;
+    }
+    if (last != *alpha) *moved = trial_point(s, x, *alpha);
+    return CS_OK;
+}
+
+/* Armijo backtracking by halving from alpha = 1 (a NaN/Inf trial energy counts as a failed
+ * trial), then the extrapolation above when the Hessian was shifted and alpha = 1 passed. */
+static cs_status line_search(cs_newton *s, const double *x, double e0, double slope, bool shifted,
+                             double *alpha, double *e_new, bool *moved, cs_newton_report *rep, cs_error *err)
+{
+    double a = 1.0;
+    for (int k = 0; k <= s->def.max_backtracks; ++k, a *= 0.5) {
+        double e;
+        cs_status st = trial_energy(s, x, a, &e, moved, rep, err);
+        if (st != CS_OK) return st;
+        if (sufficient(s, e0, slope, a, e)) {
             *alpha = a;
             *e_new = e;
-            return CS_OK;
+            return k == 0 && shifted ? expand(s, x, e0, slope, alpha, e_new, moved, rep, err) : CS_OK;
         }
     }
     return cs_error_set(err, CS_STALLED, "newton: no sufficient decrease after %d halvings (|g| = %g)",
@@ -475,7 +512,7 @@ static cs_status step(cs_newton *s, double *x, cs_newton_report *rep, bool *done
     if (st == CS_OK) st = direction(s, &slope, err);
     if (st == CS_OK && tau > 0.0 && s->def.negative_curvature) add_negative_curvature(s, x, &slope);
     *done = st == CS_OK && (-slope <= s->def.energy_tol * fabs(rep->energy) || (tau == 0.0 && tiny_step(s, x)));
-    if (st == CS_OK) st = line_search(s, x, rep->energy, slope, &alpha, &e_new, &moved, rep, err);
+    if (st == CS_OK) st = line_search(s, x, rep->energy, slope, tau > 0.0, &alpha, &e_new, &moved, rep, err);
     if (st != CS_OK) return st;
     memcpy(x, s->xt, (size_t)s->n * sizeof *x);
     s->h_at_x = false;
