@@ -35,21 +35,13 @@ static int64_t central_joint(const cs_linkage_def *d)
     return best;
 }
 
-/* Deploy a linkage definition to the target average angle; fills one benchmark result. */
-static bench_result deploy(cs_linkage_def def, double target, double bump, bool relative, int64_t *njoints)
+/* Deploy lk (average-angle mode) from its state to the target average angle; fills one
+ * benchmark result. */
+static bench_result deploy_linkage(cs_linkage *lk, double target, double bump, bool relative)
 {
     bench_result r;
     memset(&r, 0, sizeof r);
-    def.average_angle = true;
-    def.pin_joint = central_joint(&def);
     cs_error err;
-    cs_linkage *lk = cs_linkage_create(&def, &err);
-    if (!lk) {
-        fprintf(stderr, "bench: %s\n", err.message);
-        r.status = err.status;
-        return r;
-    }
-    *njoints = cs_linkage_njoints(lk);
     r.nvars = cs_linkage_nvars(lk);
     double *q = malloc(sizeof(double) * (size_t)r.nvars);
     memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)r.nvars);
@@ -83,7 +75,47 @@ static bench_result deploy(cs_linkage_def def, double target, double bump, bool 
         r.factorizations += steps[k].factorizations;
     }
     free(q);
+    return r;
+}
+
+/* Deploy a linkage definition (average angle, the central joint pinned). */
+static bench_result deploy(cs_linkage_def def, double target, double bump, bool relative, int64_t *njoints)
+{
+    bench_result r;
+    memset(&r, 0, sizeof r);
+    def.average_angle = true;
+    def.pin_joint = central_joint(&def);
+    cs_error err;
+    cs_linkage *lk = cs_linkage_create(&def, &err);
+    if (!lk) {
+        fprintf(stderr, "bench: %s\n", err.message);
+        r.status = err.status;
+        return r;
+    }
+    *njoints = cs_linkage_njoints(lk);
+    r = deploy_linkage(lk, target, bump, relative);
     cs_linkage_destroy(&lk);
+    return r;
+}
+
+/* A C-shell design file (its flat linkage, pinned and actuated as the file says), deployed to the
+ * file's target angle from above (bump 1e-3 of the joints' extent, as `cshell deploy --up`). */
+static bench_result design_scene(const char *path, int64_t *njoints)
+{
+    bench_result r;
+    memset(&r, 0, sizeof r);
+    cs_error err;
+    cs_linkage_file *f = cs_design_or_linkage_load(path, &err);
+    cs_linkage *lk = f ? cs_linkage_file_create(f, &err) : NULL;
+    if (!lk) {
+        fprintf(stderr, "bench: %s: %s\n", path, err.message);
+        r.status = err.status;
+    } else {
+        *njoints = cs_linkage_njoints(lk);
+        r = deploy_linkage(lk, cs_linkage_file_deployment(f).angle, 1e-3, true);
+    }
+    cs_linkage_destroy(&lk);
+    cs_linkage_file_destroy(&f);
     return r;
 }
 
@@ -187,5 +219,16 @@ void bench_linkages(int reps, bool quick)
         int r = 0;
         while (bench_reps_left(runs, r, reps)) runs[r] = real_linkage(real[k].obj, real[k].section, real[k].scale, &nj), ++r;
         bench_report(real[k].name, nj, runs, r);
+    }
+    /* bench/data/lattice12_rbf.json: 12 x 12 C-shell lattice (144 joints, 264 curved segments of
+     * 10 edges), made by `cshell generate lattice --nx 12 --ny 12 --dx 0.07 --dy 0.07
+     * --control-points 2 --edges-per-segment 10 --edit rbf:strength=0.085,extent=0.2
+     * --deploy-angle 75 --deploy-steps 40`; 90 to 75 degrees, through a snap-through at 85 */
+    if (!quick && bench_selected("deploy: C-shell 12x12")) {
+        bench_result runs[16];
+        int64_t nj = 0;
+        int r = 0;
+        while (bench_reps_left(runs, r, reps)) runs[r] = design_scene("bench/data/lattice12_rbf.json", &nj), ++r;
+        bench_report("deploy: C-shell 12x12", nj, runs, r);
     }
 }
