@@ -23,6 +23,7 @@ typedef struct chain {
     int retracts;         /* retract() calls */
     int fused;            /* gradient_hessian() calls */
     cs_status hessian_fails; /* returned by the Hessian when != CS_OK */
+    double stiff;         /* K of the SOFT model (0: 1e8) */
 } chain;
 
 static cs_sparse *tridiagonal_pattern(void *ctx, cs_error *err)
@@ -140,28 +141,31 @@ static cs_status well_hessian(void *ctx, const double *x, cs_sparse *h, cs_error
     return CS_OK;
 }
 
-/* A stiff spring next to a soft double well: E = ½ K x0² + ε (x1⁴/4 − x1²/2), K = 1e8, ε = 1e-3.
- * Near x1 = 0 the Hessian is indefinite with curvature −ε, while the shift that makes it definite
- * is scaled by the mean |diagonal| (K/2): the shifted steps in x1 are about ε/τ ~ 1e-3 of Newton's. */
-enum { SOFT_K = 100000000, SOFT_EPS_INV = 1000 };
+/* A stiff spring next to a soft double well: E = ½ K x0² + ε (x1⁴/4 − x1²/2), K = 1e8 (or
+ * chain.stiff), ε = 1e-3. Near x1 = 0 the Hessian is indefinite with curvature −ε, while the shift
+ * that makes it definite is scaled by the mean |diagonal| (K/2): the shifted steps in x1 are about
+ * ε/τ ~ 1e-3 of Newton's for K = 1e8. */
+enum { SOFT_EPS_INV = 1000 };
+static double soft_k(const chain *c) { return c->stiff > 0 ? c->stiff : 1e8; }
+
 static cs_status soft_energy(void *ctx, const double *x, double *e, cs_error *err)
 {
-    (void)ctx, (void)err;
-    *e = 0.5 * SOFT_K * x[0] * x[0] + (x[1] * x[1] * x[1] * x[1] / 4 - x[1] * x[1] / 2) / SOFT_EPS_INV;
+    (void)err;
+    *e = 0.5 * soft_k(ctx) * x[0] * x[0] + (x[1] * x[1] * x[1] * x[1] / 4 - x[1] * x[1] / 2) / SOFT_EPS_INV;
     return CS_OK;
 }
 
 static cs_status soft_gradient(void *ctx, const double *x, double *g, cs_error *err)
 {
-    (void)ctx, (void)err;
-    g[0] = SOFT_K * x[0], g[1] = (x[1] * x[1] * x[1] - x[1]) / SOFT_EPS_INV;
+    (void)err;
+    g[0] = soft_k(ctx) * x[0], g[1] = (x[1] * x[1] * x[1] - x[1]) / SOFT_EPS_INV;
     return CS_OK;
 }
 
 static cs_status soft_hessian(void *ctx, const double *x, cs_sparse *h, cs_error *err)
 {
-    (void)ctx, (void)err;
-    cs_sparse_add(h, 0, 0, SOFT_K);
+    (void)err;
+    cs_sparse_add(h, 0, 0, soft_k(ctx));
     cs_sparse_add(h, 1, 1, (3 * x[1] * x[1] - 1) / SOFT_EPS_INV);
     return CS_OK;
 }
@@ -537,6 +541,30 @@ static void newton_expansion_leaves_soft_saddle(void **state)
     assert_true(st == CS_NOT_CONVERGED || rep.iterations > 5 * with);
 }
 
+/* With K = 1e10 the shift damps x1 by about 5e4, more than the line search's 2^10 lengthening:
+ * lowering the start of the shift search after such steps (shift_floor_min) cuts the crawl. */
+static void newton_shift_floor_adapts_to_overdamping(void **state)
+{
+    (void)state;
+    chain c = make_chain(2);
+    c.stiff = 1e10;
+    cs_model m = make_model(&c, SOFT);
+    cs_newton_def d = cs_newton_def_default();
+    d.max_iter = 300;
+    cs_newton_report rep;
+    cs_error err;
+    int its[2];
+    for (int k = 0; k < 2; ++k) {
+        d.shift_floor_min = k == 0 ? 1e-2 : 1.0;
+        double x[2] = {0.0, 1e-2};
+        assert_int_equal(run(&m, NULL, &d, x, &rep, &err), CS_OK);
+        assert_true(rep.stable && fabs(x[1] - 1.0) < 1e-8);
+        its[k] = rep.iterations;
+    }
+    print_message("    over-damped shifts: %d iterations with the adaptive floor, %d without\n", its[0], its[1]);
+    assert_true(its[0] < its[1]);
+}
+
 static void newton_nan_energy_in_line_search(void **state)
 {
     (void)state;
@@ -617,6 +645,8 @@ static void newton_rejects_invalid_input(void **state)
     d = d0, d.shift_initial = INFINITY, expect_bad_def(&m, d, "shift_initial");
     d = d0, d.shift_growth = 1.0, expect_bad_def(&m, d, "shift_growth");
     d = d0, d.max_shifts = 0, expect_bad_def(&m, d, "max_shifts");
+    d = d0, d.shift_floor_min = 0.0, expect_bad_def(&m, d, "shift_floor_min");
+    d = d0, d.shift_floor_min = 1.5, expect_bad_def(&m, d, "shift_floor_min");
     cs_model bad = m;
     bad.energy = NULL, expect_bad_def(&bad, d0, "energy");
     bad = m, bad.nvars = 0, expect_bad_def(&bad, d0, "nvars");
@@ -674,6 +704,7 @@ int test_newton_run(void)
         cmocka_unit_test(newton_gradient_hessian_hook),
         cmocka_unit_test(newton_saddle_start_converged_but_unstable),
         cmocka_unit_test(newton_expansion_leaves_soft_saddle),
+        cmocka_unit_test(newton_shift_floor_adapts_to_overdamping),
         cmocka_unit_test(newton_nan_energy_in_line_search),
         cmocka_unit_test(newton_wrong_gradient_stalls),
         cmocka_unit_test(newton_callback_error_propagates),

@@ -8,7 +8,8 @@
  * is shifted by tau*M (M = model's diagonal scale, identity by default), tau grown
  * until the factorization succeeds; the step is accepted by Armijo backtracking
  * on the energy, and after a shifted factorization also lengthened (doubled while the energy
- * keeps falling: the shift, not the energy, set its length). Convergence is on the norm of the free gradient, relative to the
+ * keeps falling: the shift, not the energy, set its length); a much lengthened step also lets
+ * the next shift search start lower. Convergence is on the norm of the free gradient, relative to the
  * first iterate's (plus an absolute floor), or on the Newton decrement when the
  * predicted energy decrease falls below the energy's own precision. The final state is called stable when
  * the unmodified reduced Hessian factors (positive definite). */
@@ -71,6 +72,10 @@ typedef struct cs_newton_def {
                              Hessian, while the energy keeps falling; default 10 (0 = none) */
     double shift_initial; /* first shift tau when the Hessian is indefinite (relative to mean |diag|); default 1e-8 */
     double shift_growth;  /* tau <- growth*tau until the factorization succeeds; default 4 */
+    double shift_floor_min; /* after a shifted step that had to be lengthened growth² times or more,
+                               the next shift search starts growth times lower, down to this
+                               fraction of shift_initial (a step that backtracks raises it back);
+                               default 1e-2, 1 = always start at shift_initial */
     int max_shifts;       /* shift increases before giving up (CS_NOT_POSDEF); default 60 */
     bool verbose;         /* print one line per iteration to stderr; default false */
 } cs_newton_def;

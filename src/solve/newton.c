@@ -32,6 +32,7 @@ struct cs_newton {
     double *v, *w; /* nfree: negative-curvature direction and a matrix-vector product */
     /* per-solve state */
     double tau_last; /* last successful shift of this solve (0 = none yet) */
+    double floor;    /* start of the shift search, relative to shift_initial (adapt_floor) */
     bool h_at_x;     /* h and hf hold the Hessian at the current point */
     int unshifted;   /* at the current point: -1 not tried, 0 indefinite, 1 chol holds L L^T = H_ff */
     bool solved;     /* a solve has reached its final point */
@@ -51,6 +52,7 @@ cs_newton_def cs_newton_def_default(void)
                            .max_expansions = 10,
                            .shift_initial = 1e-8,
                            .shift_growth = 4.0,
+                           .shift_floor_min = 1e-2,
                            .max_shifts = 60,
                            .verbose = false};
 }
@@ -84,6 +86,7 @@ static cs_status check_def(const cs_newton_def *def, cs_error *err)
     CS_NEED(def->max_expansions >= 0 && def->max_expansions <= 60, max_expansions, "in [0, 60]");
     CS_NEED(isfinite(def->shift_initial) && def->shift_initial > 0, shift_initial, "finite and > 0");
     CS_NEED(isfinite(def->shift_growth) && def->shift_growth > 1, shift_growth, "finite and > 1");
+    CS_NEED(def->shift_floor_min > 0 && def->shift_floor_min <= 1, shift_floor_min, "in (0, 1]");
     CS_NEED(def->max_shifts >= 1, max_shifts, ">= 1");
     return CS_OK;
 }
@@ -315,15 +318,16 @@ static cs_status factor_with_shift(cs_newton *s, double tau, cs_error *err)
 
 /* Factor H_ff, or H_ff + tau*M_ff with the smallest tau of the sequence tau0*growth^k that
  * makes it positive definite (N&W Algorithm 3.3). tau0 is relative to the Hessian's scale
- * (mean |diag|, divided by mean M so that tau*M has that scale); starting from the last
- * successful tau / growth saves the failed factorizations of the previous iterations. */
+ * (mean |diag|, divided by mean M so that tau*M has that scale) times the adaptive floor
+ * (adapt_floor); starting from the last successful tau / growth saves the failed
+ * factorizations of the previous iterations. */
 static cs_status factor_shifted(cs_newton *s, double *tau_used, cs_error *err)
 {
     *tau_used = 0.0;
     cs_status st = cs_cholesky_factor(s->chol, s->hf, 0.0, err);
     s->unshifted = st == CS_OK;
     if (st != CS_NOT_POSDEF) return st;
-    double tau = fmax(s->def.shift_initial * mean_abs_diag(s) / s->scale_mean,
+    double tau = fmax(s->def.shift_initial * s->floor * mean_abs_diag(s) / s->scale_mean,
                       s->tau_last / s->def.shift_growth);
     if (!(tau > 0)) tau = s->def.shift_initial; /* zero diagonal: no scale to go by */
     for (int k = 0; k <= s->def.max_shifts; ++k, tau *= s->def.shift_growth) {
@@ -497,6 +501,16 @@ static bool tiny_step(const cs_newton *s, const double *x)
     return dmax <= s->def.step_tol * xmax;
 }
 
+/* After a shifted step: one lengthened growth² times or more was over-damped (the shift, scaled
+ * by the stiff diagonal, dwarfs the soft modes' curvature, e.g. next to a fold), so the next shift
+ * search may start lower; one that backtracked raises the start again. */
+static void adapt_floor(cs_newton *s, double tau, double alpha)
+{
+    double g = s->def.shift_growth;
+    if (tau > 0.0 && alpha >= g * g) s->floor = fmax(s->def.shift_floor_min, s->floor / g);
+    else if (tau > 0.0 && alpha < 1.0) s->floor = fmin(1.0, s->floor * g);
+}
+
 /* One iteration from x (energy rep->energy, gradient s->g): Hessian, factorization,
  * direction, line search, then accept() and the new gradient. *done is set when the
  * (possibly shifted) Newton step predicts an energy decrease -g·d below energy_tol·|E|: the
@@ -514,6 +528,7 @@ static cs_status step(cs_newton *s, double *x, cs_newton_report *rep, bool *done
     *done = st == CS_OK && (-slope <= s->def.energy_tol * fabs(rep->energy) || (tau == 0.0 && tiny_step(s, x)));
     if (st == CS_OK) st = line_search(s, x, rep->energy, slope, tau > 0.0, &alpha, &e_new, &moved, rep, err);
     if (st != CS_OK) return st;
+    adapt_floor(s, tau, alpha);
     memcpy(x, s->xt, (size_t)s->n * sizeof *x);
     s->h_at_x = false;
     rep->energy = e_new;
@@ -593,6 +608,7 @@ cs_status cs_newton_solve(cs_newton *s, double *x, cs_newton_report *report, cs_
     double t0 = now_seconds(), f0 = cs_cholesky_factor_seconds(s->chol);
     int64_t c0 = cs_cholesky_factor_count(s->chol);
     s->tau_last = 0.0;
+    s->floor = 1.0;
     s->h_at_x = false;
     s->unshifted = -1;
     s->solved = false;
