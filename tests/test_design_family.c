@@ -487,6 +487,19 @@ static void design_family_rbf(void **state)
     check_linkage(&L, "RBF lattice 7x7");
     free(before);
     cs_layout_free(&L);
+    /* an attracting point strong enough to pull nodes past its centre folds the lattice: refused,
+     * naming the cell; a weaker one passes */
+    cs_rbf_point fold = {{1.5, 1.5}, -1.5, 0.6};
+    ed.nrbf = 1, ed.rbf = &fold;
+    assert_int_equal(cs_layout_lattice(&ld, &L, &err), CS_OK);
+    assert_int_equal(cs_layout_apply_edits(&L, 1, &ed, &err), CS_ERR_INVALID);
+    printf("    folding RBF: %s\n", err.message);
+    assert_non_null(strstr(err.message, "folds the layout"));
+    cs_layout_free(&L);
+    fold.strength = -0.1;
+    assert_int_equal(cs_layout_lattice(&ld, &L, &err), CS_OK);
+    assert_int_equal(cs_layout_apply_edits(&L, 1, &ed, &err), CS_OK);
+    cs_layout_free(&L);
 }
 
 static void design_family_topology(void **state)

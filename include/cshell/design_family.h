@@ -167,7 +167,9 @@ typedef struct cs_edit {
     int64_t nremove; const int64_t *remove;                         /* remove nodes */
 } cs_edit;
 /* Apply the edits in order (in/out layout). Node indices change with topology edits (nodes
- * renumbered in order, the triangulation dropped). */
+ * renumbered in order, the triangulation dropped). A point map (Möbius, RBF, harmonic, BFF) that
+ * turns over or collapses a cell of the triangulation fails with CS_ERR_INVALID, naming the
+ * cell (the layout is then left as that map made it). */
 cs_status cs_layout_apply_edits(cs_layout *L, int64_t nedits, const cs_edit *edits, cs_error *err);
 /* Topology edits by themselves (see the note at the top). */
 cs_status cs_layout_drop_long(cs_layout *L, double max_length, cs_error *err);

@@ -555,29 +555,63 @@ static cs_status rbf_cb(void *ctx, int64_t n, const double *in, double *out, cs_
     return CS_OK;
 }
 
+static double tri_area(const double *xy, const int64_t *T)
+{
+    const double *a = xy + 2 * T[0], *b = xy + 2 * T[1], *c = xy + 2 * T[2];
+    return 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
+}
+
+/* A point map must keep every cell of the layout oriented (signed area of its triangles of the
+ * same sign and not collapsed): one that folds it, e.g. an attracting RBF point strong enough to
+ * pull nodes past its centre, would cross the beams and make degenerate rods further on. */
+static cs_status check_unfolded(const cs_layout *L, const double *before, int64_t e, const char *what, cs_error *err)
+{
+    for (int64_t t = 0; t < L->ntris; ++t) {
+        const int64_t *T = L->tris + 3 * t;
+        double a0 = tri_area(before, T), a1 = tri_area(L->xy, T);
+        if (a0 != 0 && !(a1 / a0 > 1e-6))
+            return cs_error_set(err, CS_ERR_INVALID,
+                                "edits: edit %lld (%s) folds the layout: cell %lld (nodes %lld, %lld, %lld) is %s; a "
+                                "weaker or wider edit keeps the map one-to-one",
+                                (long long)e, what, (long long)t, (long long)T[0], (long long)T[1], (long long)T[2],
+                                a1 / a0 < 0 ? "turned over" : "collapsed");
+    }
+    return CS_OK;
+}
+
 cs_status cs_layout_apply_edits(cs_layout *L, int64_t nedits, const cs_edit *edits, cs_error *err)
 {
     if (!L || (nedits > 0 && !edits)) return cs_error_set(err, CS_ERR_INVALID, "edits: NULL argument");
     for (int64_t e = 0; e < nedits; ++e) {
         const cs_edit *E = edits + e;
         cs_status st = CS_OK;
+        double *before = NULL; /* node positions before a point map, for check_unfolded */
+        bool map = E->kind == CS_EDIT_MOBIUS || E->kind == CS_EDIT_RBF || E->kind == CS_EDIT_HARMONIC || E->kind == CS_EDIT_BFF;
+        if (map && L->ntris > 0) {
+            before = malloc(sizeof(double) * 2 * (size_t)L->nnodes);
+            if (!before) return cs_error_set(err, CS_ERR_NOMEM, "edits: out of memory");
+            memcpy(before, L->xy, sizeof(double) * 2 * (size_t)L->nnodes);
+        }
         switch (E->kind) {
         case CS_EDIT_MOBIUS: st = cs_layout_map_points(L, mobius_cb, (void *)&E->mobius, err); break;
         case CS_EDIT_RBF: {
-            for (int64_t p = 0; p < E->nrbf; ++p) {
+            for (int64_t p = 0; p < E->nrbf && st == CS_OK; ++p) {
                 double v[4] = {E->rbf[p].centre[0], E->rbf[p].centre[1], E->rbf[p].strength, E->rbf[p].extent};
                 if (!cs_all_finite(v, 4) || !(E->rbf[p].extent > 0))
-                    return cs_error_set(err, CS_ERR_INVALID, "edits: RBF point %lld must be finite with extent > 0", (long long)p);
+                    st = cs_error_set(err, CS_ERR_INVALID, "edits: RBF point %lld must be finite with extent > 0", (long long)p);
             }
             rbf_ctx c = {E->nrbf, E->rbf};
-            st = cs_layout_map_points(L, rbf_cb, &c, err);
+            if (st == CS_OK) st = cs_layout_map_points(L, rbf_cb, &c, err);
             break;
         }
         case CS_EDIT_HARMONIC:
         case CS_EDIT_BFF: {
             if (L->ntris == 0) return cs_error_set(err, CS_ERR_INVALID, "edits: edit %lld needs a triangulated layout", (long long)e);
             double *o = malloc(sizeof(double) * 2 * (size_t)L->nnodes);
-            if (!o) return cs_error_set(err, CS_ERR_NOMEM, "edits: out of memory");
+            if (!o) {
+                free(before);
+                return cs_error_set(err, CS_ERR_NOMEM, "edits: out of memory");
+            }
             st = E->kind == CS_EDIT_HARMONIC
                      ? cs_harmonic_map(L->nnodes, L->xy, L->ntris, L->tris, E->npoly, E->poly, E->weights, o, err)
                      : cs_bff_map(L->nnodes, L->xy, L->ntris, L->tris, E->bff_target, E->bff_value, o, err);
@@ -590,6 +624,10 @@ cs_status cs_layout_apply_edits(cs_layout *L, int64_t nedits, const cs_edit *edi
         case CS_EDIT_REMOVE_NODES: st = cs_layout_remove_nodes(L, E->nremove, E->remove, err); break;
         default: st = cs_error_set(err, CS_ERR_INVALID, "edits: unknown kind %d", (int)E->kind);
         }
+        static const char *names[] = {[CS_EDIT_MOBIUS] = "mobius", [CS_EDIT_RBF] = "rbf", [CS_EDIT_HARMONIC] = "harmonic",
+                                      [CS_EDIT_BFF] = "bff"};
+        if (st == CS_OK && before) st = check_unfolded(L, before, e, names[E->kind], err);
+        free(before);
         if (st != CS_OK) return st;
     }
     return CS_OK;

@@ -146,6 +146,7 @@ check_error "generate: clockwise polygon" 2 "must be counter-clockwise" $G latti
 check_error "generate: bad polygon vertex" 2 "vertex 1 '1' is not X,Y" $G lattice --edit 'harmonic:polygon=0,0;1;1,1' $o
 check_error "generate: bad weights" 2 "key 'weights': 'uniform'" $G lattice --edit 'harmonic:polygon=0,0;1,0;1,1,weights=uniform' $o
 check_error "generate: harmonic on an annulus" 2 "needs a triangulated layout" $G annulus --edit 'harmonic:polygon=0,0;1,0;1,1' $o
+check_error "generate: folding rbf" 2 "edit 0 (rbf) folds the layout: cell" $G lattice --nx 9 --ny 12 --dx 0.06 --dy 0.08 --edit rbf:strength=-0.05,extent=0.15 $o
 check_error "generate: bff corner inside" 2 "node 14 is not on the boundary" $G lattice --edit bff:corners=0,5,14 $o
 check_error "generate: bff angles" 2 "the turning angles sum to 300" $G lattice --edit bff:corners=0,5,35,angles=100,100,100 $o
 check_error "generate: bff two targets" 2 "give one of 'shape', 'corners' and 'scale'" $G lattice --edit bff:scale=0,corners=0,5,35 $o
