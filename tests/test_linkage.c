@@ -688,6 +688,15 @@ static void linkage_invalid_definitions(void **state)
     t[1].free_end[0] = 0, t[1].free_end[1] = 0;
     expect_error(&d3, "segment 1 has zero length");
 
+    /* A rest polyline that turns back on itself (a hairpin: out along x and back): no frame can be
+     * transported through the cusp. */
+    t[1].free_end[0] = 0, t[1].free_end[1] = 1;
+    const double hairpin[9] = {0, 0, 0, 1, 0, 0, 0.5, 0, 0};
+    t[0].npoints = 3, t[0].points = hairpin;
+    v3_set(t[0].free_end, 0.5, 0, 0);
+    expect_error(&d3, "segment 0: rest polyline folds back at vertex");
+    t[0].npoints = 0, t[0].points = NULL;
+
     /* N < 5. */
     grid g = {2, 2, 1.0, 1.1, 0.4, 0, 0, 0, 0, 4, false, false, false, 1, 0, NULL};
     grid_data gd;
