@@ -694,7 +694,7 @@ static void linkage_invalid_definitions(void **state)
     const double hairpin[9] = {0, 0, 0, 1, 0, 0, 0.5, 0, 0};
     t[0].npoints = 3, t[0].points = hairpin;
     v3_set(t[0].free_end, 0.5, 0, 0);
-    expect_error(&d3, "segment 0: rest polyline folds back at vertex");
+    expect_error(&d3, "segment 0: rod rest polyline folds back at vertex");
     t[0].npoints = 0, t[0].points = NULL;
 
     /* N < 5. */

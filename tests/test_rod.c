@@ -328,6 +328,9 @@ static void invalid_rods_are_rejected(void **state)
     assert_null(cs_rod_create(&def, &err));
     assert_int_equal(err.status, CS_ERR_INVALID);
     assert_non_null(strstr(err.message, "zero rest length"));
+    pts[6] = 0.5; /* out along x and back: a cusp at vertex 1 */
+    assert_null(cs_rod_create(&def, &err));
+    assert_non_null(strstr(err.message, "rest polyline folds back at vertex 1"));
     pts[6] = 2;
     props[1].GJ = -1;
     assert_null(cs_rod_create(&def, &err));

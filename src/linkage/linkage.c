@@ -517,12 +517,6 @@ static cs_status build_segment_rod(cs_linkage *lk, const cs_linkage_def *def, in
                               (long long)i, (long long)e);
             goto done;
         }
-        /* a cusp: parallel transport (the frames and the rest twist below) is undefined there */
-        if (e > 0 && v3_dot(tan + 3 * (e - 1), tan + 3 * e) <= -1.0 + 1e-12) {
-            st = cs_error_set(err, CS_ERR_INVALID, "segment %lld: rest polyline folds back at vertex %lld",
-                              (long long)i, (long long)e);
-            goto done;
-        }
         props[e] = sd->edge_props ? sd->edge_props[e] : sd->props;
     }
     for (int k = 0; k < 2; ++k) {

@@ -229,6 +229,7 @@ static cs_status validate_def(const cs_rod_def *def, cs_error *err)
         return cs_error_set(err, CS_ERR_INVALID, "rod needs at least 2 rest points and edge properties");
     if (!cs_all_finite(def->rest_points, 3 * (size_t)def->nv))
         return cs_error_set(err, CS_ERR_INVALID, "rod rest points contain NaN or Inf");
+    double prev[3] = {0, 0, 0}; /* unit direction of the previous rest edge */
     for (int64_t j = 0; j + 1 < def->nv; ++j) {
         const cs_rod_edge_props *e = &def->props[j];
         double det = e->B[0] * e->B[2] - e->B[1] * e->B[1];
@@ -238,8 +239,13 @@ static cs_status validate_def(const cs_rod_def *def, cs_error *err)
                                 "rod edge %lld: stiffness must be positive and finite", (long long)j);
         double d[3];
         v3_sub(def->rest_points + 3 * (j + 1), def->rest_points + 3 * j, d);
-        if (!(v3_norm(d) > 0))
+        if (!(v3_normalize(d) > 0))
             return cs_error_set(err, CS_ERR_INVALID, "rod edge %lld has zero rest length", (long long)j);
+        /* A cusp: no frame can be transported through it. Checked before the rest twist, which a
+         * caller that transports frames along the polyline (the linkage) computes as NaN there. */
+        if (j > 0 && v3_dot(prev, d) <= -1.0 + 1e-12)
+            return cs_error_set(err, CS_ERR_INVALID, "rod rest polyline folds back at vertex %lld", (long long)j);
+        v3_copy(d, prev);
     }
     if (def->rest_twist && !cs_all_finite(def->rest_twist, (size_t)(def->nv - 2)))
         return cs_error_set(err, CS_ERR_INVALID, "rod rest twist contains NaN or Inf");
@@ -264,10 +270,7 @@ static cs_status build_rest_frames(cs_rod *r, const cs_rod_def *def, cs_error *e
         v3_any_orthogonal(t, d2);
     }
     v3_cross(d2, t, d1); /* (t, d1, d2) right-handed: d1 = d2 × t */
-    for (int64_t j = 1; j < r->ne; ++j) {
-        if (v3_dot(t + 3 * (j - 1), t + 3 * j) <= -1.0 + 1e-12)
-            return cs_error_set(err, CS_ERR_INVALID, "rod rest polyline folds back at vertex %lld",
-                                (long long)j);
+    for (int64_t j = 1; j < r->ne; ++j) { /* no cusp: validate_def */
         v3_transport(t + 3 * (j - 1), t + 3 * j, d1 + 3 * (j - 1), d1 + 3 * j);
         v3_rotate(t + 3 * j, rest_twist(r)[j - 1], d1 + 3 * j, d1 + 3 * j);
     }

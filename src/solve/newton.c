@@ -32,7 +32,7 @@ struct cs_newton {
     double *v, *w; /* nfree: negative-curvature direction and a matrix-vector product */
     /* per-solve state */
     double tau_last; /* last successful shift of this solve (0 = none yet) */
-    double floor;    /* start of the shift search, relative to shift_initial (adapt_floor) */
+    double shift_floor; /* start of the shift search, relative to shift_initial (adapt_floor) */
     bool h_at_x;     /* h and hf hold the Hessian at the current point */
     int unshifted;   /* at the current point: -1 not tried, 0 indefinite, 1 chol holds L L^T = H_ff */
     bool solved;     /* a solve has reached its final point */
@@ -327,7 +327,7 @@ static cs_status factor_shifted(cs_newton *s, double *tau_used, cs_error *err)
     cs_status st = cs_cholesky_factor(s->chol, s->hf, 0.0, err);
     s->unshifted = st == CS_OK;
     if (st != CS_NOT_POSDEF) return st;
-    double tau = fmax(s->def.shift_initial * s->floor * mean_abs_diag(s) / s->scale_mean,
+    double tau = fmax(s->def.shift_initial * s->shift_floor * mean_abs_diag(s) / s->scale_mean,
                       s->tau_last / s->def.shift_growth);
     if (!(tau > 0)) tau = s->def.shift_initial; /* zero diagonal: no scale to go by */
     for (int k = 0; k <= s->def.max_shifts; ++k, tau *= s->def.shift_growth) {
@@ -507,8 +507,8 @@ static bool tiny_step(const cs_newton *s, const double *x)
 static void adapt_floor(cs_newton *s, double tau, double alpha)
 {
     double g = s->def.shift_growth;
-    if (tau > 0.0 && alpha >= g * g) s->floor = fmax(s->def.shift_floor_min, s->floor / g);
-    else if (tau > 0.0 && alpha < 1.0) s->floor = fmin(1.0, s->floor * g);
+    if (tau > 0.0 && alpha >= g * g) s->shift_floor = fmax(s->def.shift_floor_min, s->shift_floor / g);
+    else if (tau > 0.0 && alpha < 1.0) s->shift_floor = fmin(1.0, s->shift_floor * g);
 }
 
 /* One iteration from x (energy rep->energy, gradient s->g): Hessian, factorization,
@@ -608,7 +608,7 @@ cs_status cs_newton_solve(cs_newton *s, double *x, cs_newton_report *report, cs_
     double t0 = now_seconds(), f0 = cs_cholesky_factor_seconds(s->chol);
     int64_t c0 = cs_cholesky_factor_count(s->chol);
     s->tau_last = 0.0;
-    s->floor = 1.0;
+    s->shift_floor = 1.0;
     s->h_at_x = false;
     s->unshifted = -1;
     s->solved = false;
