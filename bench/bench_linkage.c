@@ -183,7 +183,7 @@ static bench_result real_linkage(const char *obj, const char *section_json, doub
     } else {
         r = deploy(imp.def, 1.6232, 1e-3, true, njoints); /* 1e-3 of the linkage's size */
     }
-    cs_linkage_obj_destroy(&imp);
+    cs_linkage_obj_free(&imp);
     cs_section_destroy(&sec);
     return r;
 }

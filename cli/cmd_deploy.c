@@ -12,7 +12,7 @@
 #include "cshell/deploy.h"
 #include "cshell/design_format.h"
 #include "cshell/linkage_format.h"
-#include "cshell/linkage_io.h"
+#include "cshell/mesh_export.h"
 #include "commands.h"
 
 #define CS_PI 3.14159265358979323846

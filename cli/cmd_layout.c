@@ -9,6 +9,7 @@
 #include <strings.h>
 
 #include "cshell/design_format.h"
+#include "cshell/fab.h"
 #include "commands.h"
 
 static const char cs_layout_help[] =
@@ -106,8 +107,10 @@ int cs_cmd_layout(int argc, char **argv)
         cs_cli_error("%s", err.message);
         return cs_cli_exit_code(err.status);
     }
+    cs_cut_source src = {cs_design_file_def(f), cs_design_file_q(f), cs_design_file_families(f),
+                         cs_design_file_beam_width(f)};
     cs_cut_layout l;
-    cs_status st = cs_cut_build(f, &def, &l, &err);
+    cs_status st = cs_cut_build(&src, &def, &l, &err);
     if (st != CS_OK) {
         cs_cli_error("%s: %s", input, err.message);
         cs_design_file_destroy(&f);

@@ -123,7 +123,7 @@ static cs_status cs_solve_write(const cs_scenario *s, const cs_scenario_result *
     } else {
         st = cs_scenario_result_write(r, a->output, err);
     }
-    if (st == CS_OK && a->png) st = cs_scenario_picture_png(s, r, a->png, NULL, err);
+    if (st == CS_OK && a->png) st = cs_scenario_picture_png(cs_scenario_definition(s), r, a->png, NULL, err);
     return st;
 }
 
@@ -158,7 +158,7 @@ static int cs_solve_run(const cs_solve_args *a)
     if (code == CS_EXIT_OK && a->png) code = cs_solve_probe(a->png);
     if (code != CS_EXIT_OK) return code;
     cs_scenario *s = cs_scenario_load(a->scenario, &err);
-    cs_scenario_result *r = s ? cs_scenario_solve(s, &a->def, &err) : NULL;
+    cs_scenario_result *r = s ? cs_scenario_solve(cs_scenario_definition(s), &a->def, &err) : NULL;
     cs_status st = r ? cs_solve_write(s, r, a, &err) : err.status;
     if (st != CS_OK) {
         cs_cli_error("%s", err.message);

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "cshell/design_format.h"
+#include "cshell/fab.h"
 #include "cshell/linkage.h"
 
 #define EXD "examples/designs/"
@@ -65,6 +66,13 @@ static void design_format_examples_load(void **state)
 }
 
 /* Winding number of point p about the closed polygon. */
+/* The flat beams of a design file. */
+static cs_cut_source cut_source(const cs_design_file *f)
+{
+    return (cs_cut_source){cs_design_file_def(f), cs_design_file_q(f), cs_design_file_families(f),
+                           cs_design_file_beam_width(f)};
+}
+
 static int winding(const double *xy, int64_t n, const double *p)
 {
     int w = 0;
@@ -103,7 +111,8 @@ static void design_format_outlines_closed_simple(void **state)
             cs_cut_def def = cs_cut_def_default();
             def.widen = 2, def.hole_diameter = 3.5, def.square_ends = square;
             cs_cut_layout l;
-            assert_int_equal(cs_cut_build(f, &def, &l, &err), CS_OK);
+            cs_cut_source src = cut_source(f);
+            assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_OK);
             assert_int_equal(l.nbeams, cs_design_ncurves(cs_design_file_design(f)));
             int64_t holes = 0;
             for (int64_t b = 0; b < l.nbeams; ++b) {
@@ -202,10 +211,11 @@ static void design_format_errors(void **state)
     cs_cut_def def = cs_cut_def_default();
     def.hole_diameter = 8;
     cs_cut_layout l;
-    assert_int_equal(cs_cut_build(f, &def, &l, &err), CS_ERR_INVALID);
+    cs_cut_source src = cut_source(f);
+    assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_ERR_INVALID);
     assert_non_null(strstr(err.message, "does not fit"));
     def.widen = 1;
-    assert_int_equal(cs_cut_build(f, &def, &l, &err), CS_OK);
+    assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_OK);
     cs_cut_free(&l);
     cs_design_file_destroy(&f);
     free(s);
@@ -215,7 +225,8 @@ static void design_format_errors(void **state)
                     "[0,0.015],[0.01,-0.005],[0.01,0.015]]", NULL);
     f = cs_design_file_parse(s, "d.json", &err);
     if (!f) fail_msg("%s", err.message);
-    assert_int_equal(cs_cut_build(f, NULL, &l, &err), CS_OK);
+    src = cut_source(f);
+    assert_int_equal(cs_cut_build(&src, NULL, &l, &err), CS_OK);
     assert_true(l.beams[0].min_radius < 4);
     assert_true(l.beams[0].self_intersecting);
     for (int64_t b = 1; b < l.nbeams; ++b) assert_false(l.beams[b].self_intersecting);

@@ -10,7 +10,9 @@
 
 #include "cshell/io.h"
 #include "cshell/linkage.h"
-#include "cshell/linkage_io.h"
+#include "cshell/linkage_obj.h"
+#include "cshell/mesh_export.h"
+#include "cshell/section_json.h"
 #include "cshell/section.h"
 
 #define DATA "tests/data/elasticrods/"
@@ -83,7 +85,7 @@ static void linkage_io_imports_shipped_linkages(void **state)
         assert_true(fam[0] > 0 && fam[1] > 0);
         assert_int_equal(fam[0] + fam[1], obj.nrods);
         cs_linkage_destroy(&lk);
-        cs_linkage_obj_destroy(&obj);
+        cs_linkage_obj_free(&obj);
         assert_null(obj.segments);
     }
 }
@@ -131,7 +133,7 @@ static void linkage_io_obj_grid_topology(void **state)
     if (!lk) fail_msg("%s", err.message);
     assert_int_equal(cs_linkage_nrods(lk), 4);
     cs_linkage_destroy(&lk);
-    cs_linkage_obj_destroy(&obj);
+    cs_linkage_obj_free(&obj);
 }
 
 /* Corners (valence 2) join two rod ends; with continue_angle_deg a nearly straight valence-2
@@ -150,7 +152,7 @@ static void linkage_io_obj_corners_and_bent_rods(void **state)
     assert_int_equal(cs_linkage_def_from_obj_text(kite_obj, "kite", &o, &obj, &err), CS_OK);
     assert_int_equal(obj.def.njoints, 4);
     assert_int_equal(obj.def.nsegments, 5);
-    cs_linkage_obj_destroy(&obj);
+    cs_linkage_obj_free(&obj);
     /* 150°: the 170° vertex 2 continues rod 1-2-3; joints 1, 3, 4 (valence 3 at 4) */
     o.continue_angle_deg = 150;
     assert_int_equal(cs_linkage_def_from_obj_text(kite_obj, "kite", &o, &obj, &err), CS_OK);
@@ -170,7 +172,7 @@ static void linkage_io_obj_corners_and_bent_rods(void **state)
     assert_null(cs_linkage_create(&obj.def, &err));
     printf("    kite at 150 degrees: %s\n", err.message);
     assert_non_null(strstr(err.message, "not bipartite"));
-    cs_linkage_obj_destroy(&obj);
+    cs_linkage_obj_free(&obj);
 }
 
 typedef struct bad_obj {
@@ -502,7 +504,7 @@ static void linkage_io_linkage_mesh_export(void **state)
     free(vals);
     cs_section_destroy(&sec);
     cs_linkage_destroy(&lk);
-    cs_linkage_obj_destroy(&obj);
+    cs_linkage_obj_free(&obj);
 }
 
 static int cleanup(void **state)

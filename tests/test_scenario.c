@@ -351,7 +351,7 @@ static cs_scenario_result *cs_test_solve(const char *text, const cs_scenario_sol
     cs_error_clear(&err);
     *s = cs_test_parse(text, &err);
     if (!*s) fail_msg("%s", err.message);
-    cs_scenario_result *r = cs_scenario_solve(*s, def, &err);
+    cs_scenario_result *r = cs_scenario_solve(cs_scenario_definition(*s), def, &err);
     if (!r) fail_msg("%s", err.message);
     return r;
 }

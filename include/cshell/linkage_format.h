@@ -56,7 +56,7 @@ typedef struct cs_linkage_file cs_linkage_file;
 cs_linkage_file *cs_linkage_file_load(const char *path, cs_error *err);
 /* Same from text; source names it in messages. */
 cs_linkage_file *cs_linkage_file_parse(const char *text, const char *source, cs_error *err);
-/* Import an OBJ line graph (cshell/linkage_io.h) with one ElasticRods cross-section JSON file
+/* Import an OBJ line graph (cshell/linkage_obj.h) with one ElasticRods cross-section JSON file
  * for every rod ("young" read in MPa, the ElasticRods convention; coordinates in metres).
  * Defaults: 10 edges per segment, every joint actuated, pin at the joint nearest the centroid. */
 cs_linkage_file *cs_linkage_file_from_obj(const char *obj_path, const char *section_json_path, cs_error *err);

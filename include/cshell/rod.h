@@ -135,6 +135,8 @@ typedef struct cs_rod_problem cs_rod_problem;
 cs_rod_problem *cs_rod_problem_create(cs_rod *rod, cs_error *err);
 /* Free the problem and null the pointer (the rod is not freed). */
 void cs_rod_problem_destroy(cs_rod_problem **p);
+/* The rod of the problem (borrowed at creation). */
+cs_rod *cs_rod_problem_rod(const cs_rod_problem *p);
 /* Clamp an end (end = 0: vertices 0, 1 and θ^0; end = 1: the last two vertices and last θ). */
 cs_status cs_rod_problem_clamp(cs_rod_problem *p, int end, cs_error *err);
 /* Fix the position of one vertex (pin); components with mask[c] false stay free (mask NULL = all). */

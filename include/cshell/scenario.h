@@ -1,21 +1,20 @@
-/* cshell — rod scenarios: load and validate a "cshell.scenario/1" file, solve every
- * rod for its equilibrium, and write the "cshell.result/1" file (docs/formats.md).
+/* cshell — rod scenarios: a set of independent rod problems (each a built rod with its
+ * supports and loads), solved for their static equilibria, and the results (deformed state,
+ * frames, energies, reactions, von Mises stress). The "cshell.scenario/1" file that defines
+ * a scenario and the "cshell.result/1" file are in cshell/scenario_format.h, the picture in
+ * cshell/scenario_picture.h.
  *
- * Design note: a scenario is a set of independent rods, each with its own supports
- * and loads. Loading validates everything that can be checked before solving
- * (structure, types, ranges, names, indices, section meshes, rod construction,
- * initial state), so an input error is always reported before any time is spent,
- * as one line "<file>: <json.path>: <problem>" (CS_ERR_PARSE for the file's
- * structure: syntax, types, missing or unknown keys; CS_ERR_INVALID for values).
- * Solving leaves each rod at its equilibrium and copies everything the result file
- * needs into a result object that no longer refers to the scenario. */
+ * Design note: a scenario definition is plain data that borrows everything (the file reader
+ * builds and owns it, and checks it completely before any solving). Solving leaves each rod at
+ * its equilibrium and copies everything a result file or a picture needs into a result object
+ * that no longer refers to the definition. */
 #ifndef CSHELL_SCENARIO_H
 #define CSHELL_SCENARIO_H
 
 #include "cshell/base.h"
 #include "cshell/newton.h"
-#include "cshell/render.h"
 #include "cshell/rod.h"
+#include "cshell/section.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -45,7 +44,7 @@ typedef struct cs_scenario_force {
     double value[3];
 } cs_scenario_force;
 
-/* One rod of a loaded scenario (read-only view, owned by the scenario). */
+/* One rod of a scenario (read-only view; everything borrowed from its owner). */
 typedef struct cs_scenario_rod {
     const char *name;
     const char *material;        /* material name */
@@ -58,26 +57,24 @@ typedef struct cs_scenario_rod {
     int64_t nforces;
     const cs_scenario_force *forces;
     const cs_rod *rod; /* the rod built from it (state = initial) */
+    /* what solving needs */
+    cs_rod_problem *problem;                /* the rod with its supports and loads (solving moves
+                                               the rod's state) */
+    double youngs, shear;                   /* the material's E and G (Pa), for the stress */
+    const cs_section *const *edge_sections; /* section of every edge (ne entries), for the stress */
 } cs_scenario_rod;
 
-typedef struct cs_scenario cs_scenario;
+/* A scenario to solve (all arrays borrowed). */
+typedef struct cs_scenario_def {
+    const char *name;            /* title (result files, pictures) */
+    double gravity[3];           /* m/s² (pictures; the problems hold their own) */
+    cs_newton_def newton;        /* Newton options of every rod */
+    int64_t nrods;
+    const cs_scenario_rod *rods;
+} cs_scenario_def;
 
-/* Read, parse and validate a scenario file (CS_ERR_IO when it cannot be read). */
-cs_scenario *cs_scenario_load(const char *path, cs_error *err);
-/* Parse and validate scenario text; source names it in error messages. */
-cs_scenario *cs_scenario_parse(const char *text, const char *source, cs_error *err);
-/* Free a scenario and null the pointer. */
-void cs_scenario_destroy(cs_scenario **s);
-/* Scenario name (the "name" field, else the source's file name without directory and .json). */
-const char *cs_scenario_name(const cs_scenario *s);
-/* Number of rods. */
-int64_t cs_scenario_rod_count(const cs_scenario *s);
-/* Rod i (0 <= i < count). */
-const cs_scenario_rod *cs_scenario_rod_at(const cs_scenario *s, int64_t i);
-/* Gravity acceleration (m/s², 3 entries; zero when the file has none). */
-const double *cs_scenario_gravity(const cs_scenario *s);
-/* Newton options from the file's "solver" object (defaults where absent). */
-cs_newton_def cs_scenario_newton_def(const cs_scenario *s);
+/* Empty definition: no name, no rods, no gravity, cs_newton_def_default(). */
+cs_scenario_def cs_scenario_def_default(void);
 
 /* A reaction at a support: a force on a fixed vertex or a torque on a fixed edge angle. */
 typedef struct cs_scenario_reaction {
@@ -103,7 +100,7 @@ typedef struct cs_scenario_rod_result {
     const cs_scenario_reaction *reactions;
 } cs_scenario_rod_result;
 
-/* Options of a scenario solve; each override beats the file's solver settings. */
+/* Options of a scenario solve; each override beats the definition's Newton options. */
 typedef struct cs_scenario_solve_def {
     int max_iterations; /* > 0: iteration limit per rod; default 0 (the file's) */
     double tolerance;   /* > 0: relative gradient tolerance; default 0 (the file's) */
@@ -118,12 +115,15 @@ cs_scenario_solve_def cs_scenario_solve_def_default(void);
 
 typedef struct cs_scenario_result cs_scenario_result;
 
-/* Solve every rod from its initial state. A rod that does not converge is not an error
- * (see cs_scenario_result_status); NULL only on a fatal error (err says which). */
-cs_scenario_result *cs_scenario_solve(cs_scenario *s, const cs_scenario_solve_def *def,
+/* Solve every rod from its initial state (the rods' states change). A rod that does not
+ * converge is not an error (see cs_scenario_result_status); NULL only on a fatal error (err
+ * says which). */
+cs_scenario_result *cs_scenario_solve(const cs_scenario_def *s, const cs_scenario_solve_def *def,
                                       cs_error *err);
 /* Free a result and null the pointer. */
 void cs_scenario_result_destroy(cs_scenario_result **r);
+/* Name of the solved scenario (copied from its definition). */
+const char *cs_scenario_result_name(const cs_scenario_result *r);
 /* Number of rods. */
 int64_t cs_scenario_result_count(const cs_scenario_result *r);
 /* Rod i (0 <= i < count). */
@@ -132,14 +132,6 @@ const cs_scenario_rod_result *cs_scenario_result_rod(const cs_scenario_result *r
 cs_status cs_scenario_result_status(const cs_scenario_result *r);
 /* True when every rod's equilibrium is stable (reduced Hessian positive definite). */
 bool cs_scenario_result_stable(const cs_scenario_result *r);
-/* The result as "cshell.result/1" JSON text (free() it). */
-char *cs_scenario_result_json(const cs_scenario_result *r, cs_error *err);
-/* Write the result file atomically. */
-cs_status cs_scenario_result_write(const cs_scenario_result *r, const char *path, cs_error *err);
-/* Picture of the solved scenario: rest shapes in grey, deformed shapes coloured by von Mises
- * stress, supports and loads marked (def NULL = cs_render_def_default()). */
-cs_status cs_scenario_picture_png(const cs_scenario *s, const cs_scenario_result *r,
-                                  const char *path, const cs_render_def *def, cs_error *err);
 
 #ifdef __cplusplus
 }

@@ -1,6 +1,6 @@
 /* Reading of "cshell.design/1" files into a design, its variables and edge properties, and
  * their flat linkage as a linkage file (design notes in include/cshell/design_format.h).
- * The fabrication layout of a design file: layout.c. */
+ * The cut files of a design's flat beams: src/fab/cut.c. */
 #include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
@@ -9,8 +9,31 @@
 
 #include "cshell/design_format.h"
 #include "cshell/io.h"
-#include "io/design_format_internal.h"
 #include "io/material_section.h"
+
+/* A loaded design file. */
+struct cs_design_file {
+    char *name;
+    char *source;  /* file name for messages */
+    json_t *extra; /* the linkage-format keys: name, description, materials, sections, material,
+                      section, deployment, actuation (as joints), pin_joint */
+    int64_t nmaterials, nsections;
+    cs_scn_material *materials;
+    cs_scn_section *sections;
+    int64_t material, section; /* the beams' */
+    cs_rod_edge_props props;
+    double width, thickness; /* section extents along u and v (m) */
+    int64_t nnodes;
+    double *nodes; /* 2 nnodes */
+    int64_t ncurves;
+    cs_design_curve *curves;
+    int64_t **curve_nodes;
+    int *family; /* ncurves: 0 or 1 */
+    int64_t k;
+    cs_design_def def; /* curves point into curves */
+    cs_design *design;
+    double *q;
+};
 
 /* ---------------------------------------------------------------------------------- */
 /* Lifetime and accessors */
@@ -42,6 +65,8 @@ int cs_design_file_family(const cs_design_file *f, int64_t curve)
 {
     return curve >= 0 && curve < f->ncurves ? f->family[curve] : -1;
 }
+const int *cs_design_file_families(const cs_design_file *f) { return f->family; }
+const cs_design_def *cs_design_file_def(const cs_design_file *f) { return &f->def; }
 double cs_design_file_beam_width(const cs_design_file *f) { return f->width; }
 double cs_design_file_beam_thickness(const cs_design_file *f) { return f->thickness; }
 

@@ -9,7 +9,8 @@
 
 #include "cshell/io.h"
 #include "cshell/linkage_format.h"
-#include "cshell/linkage_io.h"
+#include "cshell/linkage_obj.h"
+#include "cshell/section_json.h"
 #include "io/linkage_format_internal.h"
 #include "io/material_section.h"
 
@@ -747,7 +748,7 @@ cs_linkage_file *cs_linkage_file_from_obj(const char *obj_path, const char *sect
     if (st == CS_OK) st = cs_lf_build_def(&r, f);
     if (st == CS_OK) st = cs_lf_try_build(&r, f);
     if (root) json_decref(root);
-    cs_linkage_obj_destroy(&obj);
+    cs_linkage_obj_free(&obj);
     if (st != CS_OK) cs_linkage_file_destroy(&f);
     return f;
 }

@@ -1,5 +1,5 @@
 /* OBJ line-graph import: vertices and `l` lines to rods, joints and segments (design note in
- * cshell/linkage_io.h). */
+ * cshell/linkage_obj.h). */
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
@@ -7,7 +7,7 @@
 #include <string.h>
 
 #include "cshell/io.h"
-#include "cshell/linkage_io.h"
+#include "cshell/linkage_obj.h"
 #include "geom/vec3.h"
 
 #define MAX_VALENCE 4
@@ -22,7 +22,7 @@ cs_linkage_obj_def cs_linkage_obj_def_default(void)
     };
 }
 
-void cs_linkage_obj_destroy(cs_linkage_obj *obj)
+void cs_linkage_obj_free(cs_linkage_obj *obj)
 {
     if (!obj) return;
     free(obj->vertex_joint), free(obj->joint_vertex), free(obj->joint_positions);
@@ -459,7 +459,7 @@ cs_status cs_linkage_def_from_obj_text(const char *text, const char *source, con
     out->nvertices = g.nv, out->nlines = g.ne;
     topo_free(&t);
     graph_free(&g);
-    if (st != CS_OK) cs_linkage_obj_destroy(out);
+    if (st != CS_OK) cs_linkage_obj_free(out);
     return st;
 }
 

@@ -1,4 +1,4 @@
-/* Loading and validation of "cshell.scenario/1" files (see include/cshell/scenario.h and
+/* Loading and validation of "cshell.scenario/1" files (see include/cshell/scenario_format.h and
  * docs/formats.md). Reading goes top-down in file order; every check reports the JSON
  * path of the offending field. The rods, their problems and initial states are built
  * here too, so that loading catches every input error before any solving starts. */
@@ -149,7 +149,8 @@ static cs_status cs_scn_read_rod_sections(cs_jr *r, const cs_scenario *s, const 
         return cs_jr_fail(r, CS_ERR_PARSE, "give exactly one of 'section' and 'edge_sections'");
     rod->edge_section = malloc(sizeof(int64_t) * (size_t)ne);
     rod->section_name = malloc(sizeof(char *) * (size_t)ne);
-    if (!rod->edge_section || !rod->section_name) return cs_scn_nomem(r);
+    rod->edge_sec = malloc(sizeof(cs_section *) * (size_t)ne);
+    if (!rod->edge_section || !rod->section_name || !rod->edge_sec) return cs_scn_nomem(r);
     cs_status st = CS_OK;
     size_t mark = cs_jr_push_key(r, one ? "section" : "edge_sections");
     if (per && !json_is_array(per))
@@ -162,6 +163,7 @@ static cs_status cs_scn_read_rod_sections(cs_jr *r, const cs_scenario *s, const 
         st = cs_scn_read_ref(r, per ? json_array_get(per, (size_t)j) : one, s->sections,
                              sizeof *s->sections, s->nsections, "section", &rod->edge_section[j]);
         if (st == CS_OK) rod->section_name[j] = s->sections[rod->edge_section[j]].name;
+        if (st == CS_OK) rod->edge_sec[j] = s->sections[rod->edge_section[j]].section;
         cs_jr_pop(r, inner);
     }
     cs_jr_pop(r, mark);
@@ -508,6 +510,25 @@ static void cs_scn_fill_view(const cs_scenario *s, cs_scn_rod *rod)
     w->supports = rod->supports;
     w->forces = rod->forces;
     w->rod = rod->rod;
+    w->problem = rod->problem;
+    w->youngs = s->materials[rod->material].E;
+    w->shear = s->materials[rod->material].G;
+    w->edge_sections = rod->edge_sec;
+}
+
+/* The definition: the rods' views side by side, name, gravity and Newton options. */
+static cs_status cs_scn_fill_def(cs_jr *r, cs_scenario *s)
+{
+    s->views = calloc((size_t)s->nrods, sizeof *s->views);
+    if (!s->views) return cs_scn_nomem(r);
+    for (int64_t i = 0; i < s->nrods; ++i) s->views[i] = s->rods[i].view;
+    s->def = cs_scenario_def_default();
+    s->def.name = s->name;
+    memcpy(s->def.gravity, s->gravity, sizeof s->def.gravity);
+    s->def.newton = s->newton;
+    s->def.nrods = s->nrods;
+    s->def.rods = s->views;
+    return CS_OK;
 }
 
 static cs_status cs_scn_read_rods(cs_jr *r, const json_t *root, cs_scenario *s)
@@ -576,6 +597,7 @@ static cs_status cs_scn_read(cs_jr *r, const json_t *root, cs_scenario *s)
         st = cs_scn_read_named(r, root, "sections", sizeof *s->sections, cs_scn_read_section,
                                (void **)&s->sections, &s->nsections);
     if (st == CS_OK) st = cs_scn_read_rods(r, root, s);
+    if (st == CS_OK) st = cs_scn_fill_def(r, s);
     return st;
 }
 
@@ -616,6 +638,7 @@ static void cs_scn_rod_free(cs_scn_rod *rod)
     free(rod->name);
     free(rod->edge_section);
     free(rod->section_name);
+    free(rod->edge_sec);
     free(rod->rest);
     free(rod->initial);
     free(rod->supports);
@@ -633,12 +656,15 @@ void cs_scenario_destroy(cs_scenario **sp)
         cs_section_destroy(&s->sections[i].section);
     }
     free(s->rods);
+    free(s->views);
     free(s->materials);
     free(s->sections);
     free(s->name);
     free(s);
     *sp = NULL;
 }
+
+const cs_scenario_def *cs_scenario_definition(const cs_scenario *s) { return &s->def; }
 
 const char *cs_scenario_name(const cs_scenario *s) { return s->name; }
 

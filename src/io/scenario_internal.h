@@ -1,9 +1,10 @@
-/* Internal layout of a loaded scenario, shared by loading (scenario.c) and solving and
- * output (scenario_result.c). */
+/* Internal layout of a loaded scenario (scenario.c); its materials and sections are the
+ * records of the shared readers (material_section.h), also used by the linkage and design
+ * formats. */
 #ifndef CS_IO_SCENARIO_INTERNAL_H
 #define CS_IO_SCENARIO_INTERNAL_H
 
-#include "cshell/scenario.h"
+#include "cshell/scenario_format.h"
 #include "cshell/section.h"
 
 /* A named material: Young's modulus, shear modulus, density. */
@@ -28,6 +29,7 @@ typedef struct cs_scn_rod {
     int64_t material;          /* index into materials */
     int64_t *edge_section;     /* ne indices into sections */
     const char **section_name; /* ne names (borrowed from sections) */
+    const cs_section **edge_sec; /* ne sections (borrowed from sections) */
     double *rest;              /* 3 nv */
     double *initial;           /* nvars */
     cs_scenario_support *supports;
@@ -44,6 +46,8 @@ struct cs_scenario {
     cs_scn_material *materials;
     cs_scn_section *sections;
     cs_scn_rod *rods;
+    cs_scenario_rod *views; /* nrods: the rods' views, contiguous for def */
+    cs_scenario_def def;    /* the definition lent to the solver */
 };
 
 #endif

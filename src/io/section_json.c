@@ -4,7 +4,7 @@
 #include <string.h>
 
 #include "cshell/io.h"
-#include "cshell/linkage_io.h"
+#include "cshell/section_json.h"
 #include "io/json_read.h"
 
 cs_status cs_section_json_parse(const char *text, const char *source, cs_section_json *out, cs_error *err)

@@ -42,6 +42,8 @@ void cs_rod_problem_destroy(cs_rod_problem **p)
     *p = NULL;
 }
 
+cs_rod *cs_rod_problem_rod(const cs_rod_problem *p) { return p->rod; }
+
 static cs_status check_vertex(const cs_rod_problem *p, int64_t v, cs_error *err)
 {
     if (v < 0 || v >= p->rod->nv)

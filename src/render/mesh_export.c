@@ -1,13 +1,13 @@
 /* Swept-solid export of rod centrelines: outline rings in averaged material frames, quads
  * between rings, polygon caps; OBJ or PLY ASCII through the atomic writer (design note in
- * cshell/linkage_io.h). */
+ * cshell/mesh_export.h). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 
 #include "cshell/io.h"
-#include "cshell/linkage_io.h"
+#include "cshell/mesh_export.h"
 #include "cshell/render.h"
 #include "geom/vec3.h"
 

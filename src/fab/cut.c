@@ -1,15 +1,13 @@
-/* Fabrication layout of a design file: flat beam outlines with joint holes and labels, packed
- * for cutting, written as SVG, DXF R12 and a beam list CSV (design note in
- * include/cshell/design_format.h). */
+/* Cut files of a design's flat beams: outlines with joint holes and labels, packed for cutting,
+ * written as SVG, DXF R12 and a beam list CSV (design note in include/cshell/fab.h). */
 #include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "cshell/design_format.h"
+#include "cshell/fab.h"
 #include "cshell/io.h"
-#include "io/design_format_internal.h"
 
 #define CS_LY_PI 3.14159265358979323846
 #define CS_LY_OVERSAMPLE 8
@@ -275,34 +273,34 @@ static cs_status cs_ly_check_def(const cs_cut_def *d, double width_mm, cs_error 
     return CS_OK;
 }
 
-cs_status cs_cut_build(const cs_design_file *f, const cs_cut_def *def_in, cs_cut_layout *out, cs_error *err)
+cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cut_layout *out, cs_error *err)
 {
     if (!out) return cs_error_set(err, CS_ERR_INVALID, "layout: NULL output");
     memset(out, 0, sizeof *out);
-    if (!f) return cs_error_set(err, CS_ERR_INVALID, "layout: NULL design");
+    if (!src || !src->design || !src->q || !src->family) return cs_error_set(err, CS_ERR_INVALID, "layout: NULL design");
     cs_cut_def def = def_in ? *def_in : cs_cut_def_default();
-    double W = f->width * 1e3;
+    double W = src->beam_width * 1e3;
     cs_status st = cs_ly_check_def(&def, W, err);
     if (st != CS_OK) return st;
-    cs_design_def dd = f->def;
+    cs_design_def dd = *src->design;
     dd.oversample = CS_LY_OVERSAMPLE;
     cs_design *d = cs_design_create(&dd, err);
     if (!d) return err ? err->status : CS_ERR_INVALID;
-    int64_t ns = cs_design_nsegments(d), np = cs_design_segment_npoints(d), nc = f->ncurves;
+    int64_t ns = cs_design_nsegments(d), np = cs_design_segment_npoints(d), nc = src->design->ncurves;
     double *P = malloc(sizeof(double) * (size_t)cs_design_nsamples(d));
     double *js = malloc(sizeof(double) * (size_t)(ns + 1));
     out->beams = calloc((size_t)nc, sizeof *out->beams);
     cs_ly_pts line = {0};
     if (!P || !js || !out->beams) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     else out->nbeams = nc;
-    if (st == CS_OK) st = cs_design_sample(d, f->q, P, NULL, err);
+    if (st == CS_OK) st = cs_design_sample(d, src->q, P, NULL, err);
     cs_ly_ctx cx = {&def, 0.5 * W};
     for (int64_t c = 0, s = 0; c < nc && st == CS_OK; ++c) {
         cs_cut_beam *bm = &out->beams[c];
-        bm->curve = c, bm->family = f->family[c];
+        bm->curve = c, bm->family = src->family[c];
         snprintf(bm->label, sizeof bm->label, "%c%" PRId64, bm->family ? 'B' : 'A', c);
         line.n = 0;
-        int64_t njs = 0, nseg = f->curves[c].nnodes - 1;
+        int64_t njs = 0, nseg = src->design->curves[c].nnodes - 1;
         bm->holes = malloc(sizeof(double) * 2 * (size_t)(nseg + 1));
         if (!bm->holes) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         bool ok = st == CS_OK;
@@ -323,10 +321,10 @@ cs_status cs_cut_build(const cs_design_file *f, const cs_cut_def *def_in, cs_cut
             }
             for (int e = 0; e < 2; ++e) { /* joints at the segment's ends (each once) */
                 if (e == 0 && k > 0) continue;
-                int64_t node = f->curves[c].nodes[k + e];
+                int64_t node = src->design->curves[c].nodes[k + e];
                 if (cs_design_node_joint(d, node) < 0) continue;
                 js[njs] = e == 0 ? 0 : len;
-                bm->holes[2 * njs] = 1e3 * f->q[2 * node], bm->holes[2 * njs + 1] = 1e3 * f->q[2 * node + 1];
+                bm->holes[2 * njs] = 1e3 * src->q[2 * node], bm->holes[2 * njs + 1] = 1e3 * src->q[2 * node + 1];
                 ++njs;
             }
         }

@@ -1,0 +1,191 @@
+/* The picture of a solved rod scenario (see include/cshell/scenario_picture.h). */
+#include <inttypes.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/render.h"
+#include "cshell/scenario_picture.h"
+
+/* Marker of one support, placed at the deformed position of the vertex it holds. */
+static cs_render_marker cs_scn_support_marker(const cs_scenario_support *sup,
+                                              const cs_scenario_rod_result *v)
+{
+    static const cs_render_marker_kind kinds[] = {CS_RENDER_MARKER_CLAMP, CS_RENDER_MARKER_PIN,
+                                                  CS_RENDER_MARKER_DISPLACEMENT,
+                                                  CS_RENDER_MARKER_TWIST};
+    cs_render_marker m;
+    memset(&m, 0, sizeof m);
+    m.kind = kinds[sup->kind];
+    bool at_end = sup->kind == CS_SUPPORT_CLAMP || sup->kind == CS_SUPPORT_TWIST;
+    int64_t vertex = at_end ? (sup->end ? v->nv - 1 : 0) : sup->vertex;
+    memcpy(m.position, v->points + 3 * vertex, sizeof m.position);
+    return m;
+}
+
+/* Ticks across the deformed rods along d1 show how the sections turn (twist); at most
+ * CS_MAX_TICKS per rod. */
+#define CS_MAX_TICKS 60
+
+static int64_t cs_scn_tick_stride(int64_t ne) { return (ne + CS_MAX_TICKS - 1) / CS_MAX_TICKS; }
+
+static int64_t cs_scn_tick_count(int64_t ne)
+{
+    return (ne + cs_scn_tick_stride(ne) - 1) / cs_scn_tick_stride(ne);
+}
+
+/* The scene's arrays: per rod its rest polyline, d1 ticks and deformed polyline; markers. */
+typedef struct cs_scn_scene {
+    cs_render_scene scene;
+    cs_render_polyline *lines;
+    cs_render_marker *marks;
+    double *ticks; /* 6 per tick: both ends */
+    char subtitle[200];
+} cs_scn_scene;
+
+/* Largest extent of the rest shapes' bounding box: the tick length is a fraction of it. */
+static double cs_scn_extent(const cs_scenario_def *s)
+{
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (int64_t i = 0; i < s->nrods; ++i)
+        for (int64_t k = 0; k < s->rods[i].nv; ++k)
+            for (int c = 0; c < 3; ++c) {
+                lo[c] = fmin(lo[c], s->rods[i].rest_points[3 * k + c]);
+                hi[c] = fmax(hi[c], s->rods[i].rest_points[3 * k + c]);
+            }
+    return fmax(hi[0] - lo[0], fmax(hi[1] - lo[1], hi[2] - lo[2]));
+}
+
+/* Bars of length len centred on edge midpoints along d1; returns the number of polylines. */
+static int64_t cs_scn_rod_ticks(const cs_scenario_rod_result *v, double len, double *pts,
+                                cs_render_polyline *lines)
+{
+    int64_t stride = cs_scn_tick_stride(v->ne), n = 0;
+    for (int64_t j = 0; j < v->ne; j += stride, ++n) {
+        const double *a = v->points + 3 * j, *d1 = v->frames + 9 * j + 3;
+        double *q = pts + 6 * n;
+        for (int c = 0; c < 3; ++c) {
+            double mid = 0.5 * (a[c] + a[c + 3]);
+            q[c] = mid - 0.5 * len * d1[c];
+            q[c + 3] = mid + 0.5 * len * d1[c];
+        }
+        cs_render_polyline *t = &lines[n];
+        t->count = 2;
+        t->points = q;
+        t->color[0] = t->color[1] = t->color[2] = 0.35;
+        t->width = 1.2;
+        t->label = "section orientation (d1)";
+    }
+    return n;
+}
+
+/* All polylines, in drawing order; returns their number. */
+static int64_t cs_scn_scene_lines(const cs_scenario_def *s, const cs_scenario_result *r,
+                                  cs_scn_scene *out)
+{
+    double len = 0.04 * cs_scn_extent(s);
+    int64_t n = 0, nt = 0;
+    for (int64_t i = 0; i < cs_scenario_result_count(r); ++i) {
+        const cs_scenario_rod_result *v = cs_scenario_result_rod(r, i);
+        cs_render_polyline *rest = &out->lines[n++];
+        rest->count = v->nv;
+        rest->points = s->rods[i].rest_points;
+        rest->color[0] = rest->color[1] = rest->color[2] = 0.75;
+        rest->width = 2;
+        rest->label = "rest shape";
+        int64_t k = cs_scn_rod_ticks(v, len, out->ticks + 6 * nt, out->lines + n);
+        n += k;
+        nt += k;
+        cs_render_polyline *def = &out->lines[n++];
+        def->count = v->nv;
+        def->points = v->points;
+        def->values = v->von_mises;
+        def->width = 4;
+        def->label = "deformed shape";
+        out->scene.scalar_max = fmax(out->scene.scalar_max, v->max_von_mises);
+    }
+    return n;
+}
+
+static int64_t cs_scn_scene_marks(const cs_scenario_def *s, const cs_scenario_result *r,
+                                  cs_render_marker *marks)
+{
+    int64_t n = 0;
+    for (int64_t i = 0; i < cs_scenario_result_count(r); ++i) {
+        const cs_scenario_rod *rod = &s->rods[i];
+        const cs_scenario_rod_result *v = cs_scenario_result_rod(r, i);
+        for (int64_t k = 0; k < rod->nsupports; ++k)
+            marks[n++] = cs_scn_support_marker(&rod->supports[k], v);
+        for (int64_t k = 0; k < rod->nforces; ++k, ++n) {
+            memset(&marks[n], 0, sizeof marks[n]);
+            marks[n].kind = CS_RENDER_MARKER_FORCE;
+            memcpy(marks[n].position, v->points + 3 * rod->forces[k].vertex,
+                   sizeof marks[n].position);
+            memcpy(marks[n].direction, rod->forces[k].value, sizeof marks[n].direction);
+        }
+    }
+    return n;
+}
+
+static void cs_scn_subtitle(const cs_scenario_def *s, const cs_scenario_result *r, char *out,
+                            size_t size)
+{
+    double vm = 0;
+    int iterations = 0;
+    int64_t nrods = cs_scenario_result_count(r);
+    for (int64_t i = 0; i < nrods; ++i) {
+        vm = fmax(vm, cs_scenario_result_rod(r, i)->max_von_mises);
+        iterations += cs_scenario_result_rod(r, i)->report.iterations;
+    }
+    cs_status st = cs_scenario_result_status(r);
+    const double *g = s->gravity;
+    char gravity[64] = "";
+    if (g[0] != 0 || g[1] != 0 || g[2] != 0)
+        snprintf(gravity, sizeof gravity, ", gravity (%g, %g, %g) m/s²", g[0], g[1], g[2]);
+    snprintf(out, size,
+             "%" PRId64 " rod%s, %s after %d Newton iterations%s, max von Mises %.4g MPa%s",
+             nrods, nrods == 1 ? "" : "s", st == CS_OK ? "converged" : cs_status_name(st),
+             iterations, cs_scenario_result_stable(r) ? "" : " (not stable)", vm * 1e-6, gravity);
+}
+
+static void cs_scn_scene_free(cs_scn_scene *sc)
+{
+    free(sc->lines);
+    free(sc->marks);
+    free(sc->ticks);
+}
+
+cs_status cs_scenario_picture_png(const cs_scenario_def *s, const cs_scenario_result *r,
+                                  const char *path, const cs_render_def *def, cs_error *err)
+{
+    if (!s || !r || cs_scenario_result_count(r) != s->nrods)
+        return cs_error_set(err, CS_ERR_INVALID, "picture needs a scenario and its result");
+    int64_t nmarks = 0, nticks = 0;
+    for (int64_t i = 0; i < s->nrods; ++i) {
+        nmarks += s->rods[i].nsupports + s->rods[i].nforces;
+        nticks += cs_scn_tick_count(s->rods[i].nv - 1);
+    }
+    cs_scn_scene sc;
+    memset(&sc, 0, sizeof sc);
+    sc.lines = calloc((size_t)(2 * cs_scenario_result_count(r) + nticks), sizeof *sc.lines);
+    sc.marks = calloc((size_t)(nmarks ? nmarks : 1), sizeof *sc.marks);
+    sc.ticks = malloc(sizeof(double) * 6 * (size_t)nticks);
+    if (!sc.lines || !sc.marks || !sc.ticks) {
+        cs_scn_scene_free(&sc);
+        return cs_error_set(err, CS_ERR_NOMEM, "out of memory drawing the picture");
+    }
+    sc.scene.npolylines = cs_scn_scene_lines(s, r, &sc);
+    sc.scene.polylines = sc.lines;
+    sc.scene.nmarkers = cs_scn_scene_marks(s, r, sc.marks);
+    sc.scene.markers = sc.marks;
+    cs_scn_subtitle(s, r, sc.subtitle, sizeof sc.subtitle);
+    sc.scene.title = s->name;
+    sc.scene.subtitle = sc.subtitle;
+    sc.scene.scalar_label = "von Mises stress (MPa)";
+    sc.scene.scalar_unit = 1e6;
+    sc.scene.scalar_min = 0; /* stress magnitude: the colour scale starts at zero */
+    cs_status st = cs_render_polylines_png(path, &sc.scene, def, err);
+    cs_scn_scene_free(&sc);
+    return st;
+}
