@@ -26,8 +26,8 @@ static void random_spline(cs_test_rng *rng, int64_t n, double *y, double *u, dou
 {
     for (int64_t i = 0; i < n; ++i)
         y[2 * i] = (double)i + cs_test_uniform(rng, -0.3, 0.3), y[2 * i + 1] = cs_test_uniform(rng, -1, 1);
-    assert_true(cs_spline_chord_knots(n, y, u));
-    assert_true(cs_spline_fit(n, u, y, M, work));
+    assert_true(csi_spline_chord_knots(n, y, u));
+    assert_true(csi_spline_fit(n, u, y, M, work));
 }
 
 static void design_spline_interpolates_natural_c2(void **state)
@@ -40,19 +40,19 @@ static void design_spline_interpolates_natural_c2(void **state)
     double interp = 0, ends = 0, c1 = 0, c2 = 0, scale = max_abs(M, 2 * n);
     for (int64_t i = 0; i < n; ++i) {
         double S[2];
-        cs_spline_eval(n, u, y, M, u[i], S, NULL, NULL);
+        csi_spline_eval(n, u, y, M, u[i], S, NULL, NULL);
         interp = fmax(interp, hypot(S[0] - y[2 * i], S[1] - y[2 * i + 1]));
         if (i > 0 && i + 1 < n) { /* one-sided values of S', S'' at an interior knot */
             double l1[2], l2[2], r1[2], r2[2];
-            cs_spline_eval_on(u, y, M, i - 1, u[i], NULL, l1, l2);
-            cs_spline_eval_on(u, y, M, i, u[i], NULL, r1, r2);
+            csi_spline_eval_on(u, y, M, i - 1, u[i], NULL, l1, l2);
+            csi_spline_eval_on(u, y, M, i, u[i], NULL, r1, r2);
             c1 = fmax(c1, hypot(l1[0] - r1[0], l1[1] - r1[1]));
             c2 = fmax(c2, hypot(l2[0] - r2[0], l2[1] - r2[1]) / scale);
         }
     }
     for (int e = 0; e < 2; ++e) {
         double S2[2];
-        cs_spline_eval(n, u, y, M, e ? 1.0 : 0.0, NULL, NULL, S2);
+        csi_spline_eval(n, u, y, M, e ? 1.0 : 0.0, NULL, NULL, S2);
         ends = fmax(ends, hypot(S2[0], S2[1]) / scale);
     }
     printf("    interpolation %.2e, |S''| at ends / max|M| %.2e, S' jump %.2e, S'' jump %.2e\n", interp, ends,
@@ -62,8 +62,8 @@ static void design_spline_interpolates_natural_c2(void **state)
     assert_true(c1 < 1e-12 && c2 < 1e-12);
     /* points on a straight line: the spline is that line (M = 0) */
     for (int64_t i = 0; i < n; ++i) y[2 * i] = 0.5 + 2 * (double)i * (double)i, y[2 * i + 1] = -1 + (double)i * (double)i;
-    assert_true(cs_spline_chord_knots(n, y, u));
-    assert_true(cs_spline_fit(n, u, y, M, work));
+    assert_true(csi_spline_chord_knots(n, y, u));
+    assert_true(csi_spline_fit(n, u, y, M, work));
     printf("    collinear points: max |M| %.2e\n", max_abs(M, 2 * n));
     assert_true(max_abs(M, 2 * n) < 1e-11);
 }
@@ -79,11 +79,11 @@ static void design_spline_derivatives_in_t(void **state)
     const double h = 1e-6;
     for (int k = 0; k < 40; ++k) {
         double t = cs_test_uniform(&rng, 0.01, 0.99);
-        int64_t i = cs_spline_interval(n, u, t);
+        int64_t i = csi_spline_interval(n, u, t);
         double S1[2], S2[2], a[2], b[2], a1[2], b1[2];
-        cs_spline_eval_on(u, y, M, i, t, NULL, S1, S2);
-        cs_spline_eval_on(u, y, M, i, t + h, a, a1, NULL);
-        cs_spline_eval_on(u, y, M, i, t - h, b, b1, NULL);
+        csi_spline_eval_on(u, y, M, i, t, NULL, S1, S2);
+        csi_spline_eval_on(u, y, M, i, t + h, a, a1, NULL);
+        csi_spline_eval_on(u, y, M, i, t - h, b, b1, NULL);
         double fd1[2] = {(a[0] - b[0]) / (2 * h), (a[1] - b[1]) / (2 * h)};
         double fd2[2] = {(a1[0] - b1[0]) / (2 * h), (a1[1] - b1[1]) / (2 * h)};
         worst1 = fmax(worst1, cs_test_rel_err(S1, fd1, 2, 1e-3));

@@ -270,16 +270,16 @@ static void linkage_snapshot_restores_exactly(void **state)
     cs_test_rng rng = {99u};
     double *q0 = perturb_and_accept(lk, &rng);
     int64_t n = cs_linkage_nvars(lk);
-    double *snap = malloc(sizeof(double) * (size_t)cs_lk_snapshot_size(lk));
+    double *snap = malloc(sizeof(double) * (size_t)csi_lk_snapshot_size(lk));
     double *g0 = malloc(sizeof(double) * (size_t)n), *g1 = malloc(sizeof(double) * (size_t)n);
     double *q1 = malloc(sizeof(double) * (size_t)n);
     cs_error err;
-    cs_lk_snapshot_save(lk, snap);
+    csi_lk_snapshot_save(lk, snap);
     double e0 = cs_linkage_energy(lk, q0, NULL);
     assert_int_equal(cs_linkage_gradient(lk, q0, g0, &err), CS_OK);
     free(perturb_and_accept(lk, &rng)); /* two more accepted states */
     free(perturb_and_accept(lk, &rng));
-    cs_lk_snapshot_restore(lk, snap, q1);
+    csi_lk_snapshot_restore(lk, snap, q1);
     assert_memory_equal(q0, q1, sizeof(double) * (size_t)n);
     assert_true(cs_linkage_energy(lk, q1, NULL) == e0);
     assert_int_equal(cs_linkage_gradient(lk, q1, g1, &err), CS_OK);

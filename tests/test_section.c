@@ -213,7 +213,7 @@ static void transform(int n, const double *in, double th, double tx, double ty, 
 static double min_box_side(int n, const double *xy)
 {
     double lo[2], hi[2];
-    cs_polygon_box(n, xy, lo, hi);
+    csi_mesh2d_polygon_box(n, xy, lo, hi);
     return fmin(hi[0] - lo[0], hi[1] - lo[1]);
 }
 
@@ -277,7 +277,7 @@ static double free_length_on(const double *xy, const int64_t *keys, int m, int64
         int j = i;
         while (j < m && keys[j] == keys[i]) ++j;
         const double *p = xy + 2 * (keys[i] / nv), *q = xy + 2 * (keys[i] % nv);
-        if (j - i == 1 && (!a || (cs_segment_distance(a, b, p) <= tol && cs_segment_distance(a, b, q) <= tol)))
+        if (j - i == 1 && (!a || (csi_mesh2d_segment_distance(a, b, p) <= tol && csi_mesh2d_segment_distance(a, b, q) <= tol)))
             len += hypot(q[0] - p[0], q[1] - p[1]);
         i = j;
     }
@@ -295,15 +295,15 @@ static void check_mesh(const cs_section *s, int n, const double *poly, const cha
     for (int i = 0; i < 3 * nt; ++i) nv = tri[i] + 1 > nv ? tri[i] + 1 : nv;
     double sum = 0.0, size = 0.0;
     for (int t = 0; t < nt; ++t) {
-        double a2 = cs_orient2d(xy + 2 * tri[3 * t], xy + 2 * tri[3 * t + 1], xy + 2 * tri[3 * t + 2]);
+        double a2 = csi_mesh2d_orient2d(xy + 2 * tri[3 * t], xy + 2 * tri[3 * t + 1], xy + 2 * tri[3 * t + 2]);
         if (!(a2 > 0)) fail_msg("%s: triangle %d not counter-clockwise", label, t);
         sum += a2 / 2;
     }
     for (int i = 0; i < 2 * n; ++i) size = fmax(size, fabs(poly[i]));
     char line[128];
     snprintf(line, sizeof line, "%s mesh: area sum (%d triangles)", label, nt);
-    CS_CHECK_REL(line, rel(sum, fabs(cs_polygon_area(n, poly))), 1e-12);
-    int64_t *keys = cs_mesh2d_edge_keys(nv, nt, tri);
+    CS_CHECK_REL(line, rel(sum, fabs(csi_mesh2d_polygon_area(n, poly))), 1e-12);
+    int64_t *keys = csi_mesh2d_edge_keys(nv, nt, tri);
     for (int i = 0; i + 2 < 3 * nt; ++i)
         if (keys[i] == keys[i + 2]) fail_msg("%s: edge in three triangles", label);
     double worst = 0.0, perimeter = 0.0;
@@ -348,7 +348,7 @@ static void section_meshes_are_valid(void **state)
         el[2 * k + 1] = f * 0.001 * sin(2 * PI * k / N);
     }
     check_mesh(s, N, el, "ellipse");
-    CS_CHECK_REL("ellipse polygon area = pi a b", rel(fabs(cs_polygon_area(N, el)), cs_section_properties(s)->area), 1e-14);
+    CS_CHECK_REL("ellipse polygon area = pi a b", rel(fabs(csi_mesh2d_polygon_area(N, el)), cs_section_properties(s)->area), 1e-14);
     free(el);
     cs_section_destroy(&s);
 
@@ -493,17 +493,17 @@ static void section_warping_energy_identity_and_zero_mean(void **state)
     (void)state;
     double st[20];
     star(st);
-    cs_mesh2d m;
-    cs_warping w;
+    csi_mesh2d m;
+    csi_warping w;
     cs_error err;
-    assert_int_equal(cs_mesh2d_build(10, st, 0.1, &m, &err), CS_OK);
-    assert_int_equal(cs_warping_solve(&m, &w, &err), CS_OK);
+    assert_int_equal(csi_mesh2d_build(10, st, 0.1, &m, &err), CS_OK);
+    assert_int_equal(csi_warping_solve(&m, &w, &err), CS_OK);
     CS_CHECK_REL("J direct vs polar - int |grad psi|^2", rel(w.J_energy, w.J), 1e-11);
-    CS_CHECK_REL("mesh area vs polygon area", rel(w.area, cs_polygon_area(10, st)), 1e-13);
+    CS_CHECK_REL("mesh area vs polygon area", rel(w.area, csi_mesh2d_polygon_area(10, st)), 1e-13);
     double integral = 0.0, scale = 0.0;
     for (int t = 0; t < w.nt; ++t) {
         const int *n = w.tri6 + 6 * t;
-        double A = cs_orient2d(w.xy + 2 * n[0], w.xy + 2 * n[1], w.xy + 2 * n[2]) / 2;
+        double A = csi_mesh2d_orient2d(w.xy + 2 * n[0], w.xy + 2 * n[1], w.xy + 2 * n[2]) / 2;
         for (int e = 3; e < 6; ++e) {
             integral += A / 3 * w.psi[n[e]];
             scale += A / 3 * fabs(w.psi[n[e]]);
@@ -512,8 +512,8 @@ static void section_warping_energy_identity_and_zero_mean(void **state)
     CS_CHECK_REL("int psi dA / int |psi| dA", fabs(integral) / scale, 1e-12);
     /* the star is not centred at the origin here: J does not depend on it */
     assert_true(w.J > 0 && w.J < w.polar);
-    cs_warping_free(&w);
-    cs_mesh2d_free(&m);
+    csi_warping_free(&w);
+    csi_mesh2d_free(&m);
 }
 
 static void section_ellipse_warping_is_exact(void **state)

@@ -129,7 +129,7 @@ cs_status cs_layout_annulus_polar(const cs_annulus_def *def, int64_t nedits, con
                                       "polar annulus: the edits fold the rectangle or reach r <= 0 near (theta %g rad, rho %g)",
                                       p[0], p[1]);
             }
-            if (st == CS_OK) cs_fit_offsets(POLAR_SAMPLES, pts, k, L.offsets + k * (i - cu));
+            if (st == CS_OK) csi_layout_fit_offsets(POLAR_SAMPLES, pts, k, L.offsets + k * (i - cu));
         }
     for (int64_t v = 0; v < L.nnodes && st == CS_OK; ++v)
         if (!polar_to_plane(&c, tr + 2 * v, L.xy + 2 * v))
@@ -481,7 +481,7 @@ cs_status cs_layout_compose(const cs_layout *A, const cs_layout *B, const cs_com
                 }
             for (int64_t v = 0; v < nA + nB; ++v)
                 if (renum[v] == 0) renum[v] = nv++;
-            if (!cs_layout_alloc(out, nv, nc, nout_cn, k, 0)) st = cs_error_set(err, CS_ERR_NOMEM, "compose: out of memory");
+            if (!csi_layout_alloc(out, nv, nc, nout_cn, k, 0)) st = cs_error_set(err, CS_ERR_NOMEM, "compose: out of memory");
             for (int64_t v = 0; v < nA + nB && st == CS_OK; ++v)
                 if (renum[v] >= 0) out->xy[2 * renum[v]] = w.xy[2 * v], out->xy[2 * renum[v] + 1] = w.xy[2 * v + 1];
             int64_t q = 0, oseg = 0, iseg = 0;
@@ -498,13 +498,13 @@ cs_status cs_layout_compose(const cs_layout *A, const cs_layout *B, const cs_com
                     if (through) continue;
                     out->curve_nodes[q++] = renum[v];
                     if (nsub == 1) memcpy(out->offsets + k * oseg, co + k * iseg, sizeof(double) * (size_t)k);
-                    else cs_fit_offsets(npl, poly, k, out->offsets + k * oseg);
+                    else csi_layout_fit_offsets(npl, poly, k, out->offsets + k * oseg);
                     ++oseg, npl = 0, nsub = 0;
                 }
             }
             if (st == CS_OK) {
                 out->curve_start[nc] = q;
-                cs_layout_finish(out);
+                csi_layout_finish(out);
             }
         }
         free(cn), free(cs), free(cf), free(co), free(done_run), free(poly), free(seg), free(renum);
@@ -522,7 +522,7 @@ cs_status cs_layout_from_design(const cs_design *d, const double *q, const int *
     memset(out, 0, sizeof *out);
     const int64_t nn = cs_design_nnodes(d), nc = cs_design_ncurves(d), ns = cs_design_nsegments(d);
     const int64_t k = ns > 0 ? (cs_design_nvars(d) - 2 * nn) / ns : 0;
-    if (!cs_layout_alloc(out, nn, nc, ns + nc, k, 0)) return cs_error_set(err, CS_ERR_NOMEM, "layout: out of memory");
+    if (!csi_layout_alloc(out, nn, nc, ns + nc, k, 0)) return cs_error_set(err, CS_ERR_NOMEM, "layout: out of memory");
     memcpy(out->xy, q, sizeof(double) * 2 * (size_t)nn);
     int64_t p = 0, prev = -1;
     for (int64_t s = 0; s < ns; ++s) {
@@ -537,6 +537,6 @@ cs_status cs_layout_from_design(const cs_design *d, const double *q, const int *
         memcpy(out->offsets + k * s, q + cs_design_offset_index(d, s), sizeof(double) * (size_t)k);
     }
     out->curve_start[nc] = p;
-    cs_layout_finish(out);
+    csi_layout_finish(out);
     return CS_OK;
 }

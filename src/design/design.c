@@ -331,9 +331,9 @@ static void sample_level(level *L, const span_sampler *s, bool shared, double *o
                 continue;
             }
             double lam = (double)j / (double)s->per, t = L->u[ia] + lam * (L->u[ib] - L->u[ia]);
-            int64_t iv = ia + cs_spline_interval(ib - ia + 1, L->u + ia, t);
+            int64_t iv = ia + csi_spline_interval(ib - ia + 1, L->u + ia, t);
             L->ival[o] = iv;
-            cs_spline_eval_on(L->u, L->y, L->M, iv, t, p, NULL, NULL);
+            csi_spline_eval_on(L->u, L->y, L->M, iv, t, p, NULL, NULL);
         }
     }
 }
@@ -353,7 +353,7 @@ static void sample_level_jvp(const level *L, const span_sampler *s, bool shared,
             }
             double lam = (double)j / (double)s->per, t = L->u[ia] + lam * (L->u[ib] - L->u[ia]);
             double dt = L->du[ia] + lam * (L->du[ib] - L->du[ia]);
-            cs_spline_eval_jvp(L->u, L->y, L->M, L->ival[o], t, dt, L->du, L->dy, L->dM, p);
+            csi_spline_eval_jvp(L->u, L->y, L->M, L->ival[o], t, dt, L->du, L->dy, L->dM, p);
         }
     }
 }
@@ -373,7 +373,7 @@ static void sample_level_vjp(level *L, const span_sampler *s, bool shared, const
                 continue;
             }
             double lam = (double)j / (double)s->per, t = L->u[ia] + lam * (L->u[ib] - L->u[ia]), tbar = 0;
-            cs_spline_eval_vjp(L->u, L->y, L->M, L->ival[o], t, w, &tbar, L->du, L->dy, L->dM);
+            csi_spline_eval_vjp(L->u, L->y, L->M, L->ival[o], t, w, &tbar, L->du, L->dy, L->dM);
             L->du[ia] += (1 - lam) * tbar, L->du[ib] += lam * tbar;
         }
     }
@@ -403,7 +403,7 @@ static cs_status curve_forward(cs_design *d, int64_t c, const double *q, double 
     stage0(d, cv, q, cv->lv[0].y);
     for (int64_t l = 0; l <= d->iters; ++l) {
         level *L = &cv->lv[l];
-        if (!cs_spline_chord_knots(L->n, L->y, L->u) || !cs_spline_fit(L->n, L->u, L->y, L->M, d->work))
+        if (!csi_spline_chord_knots(L->n, L->y, L->u) || !csi_spline_fit(L->n, L->u, L->y, L->M, d->work))
             return cs_error_set(err, CS_ERR_INVALID,
                                 "design: curve %lld: degenerate spline at refinement %lld (coincident "
                                 "interpolation points: offsets too large?)",
@@ -425,8 +425,8 @@ static void curve_jvp(cs_design *d, int64_t c, const double *q, const double *dq
     stage0_jvp(d, cv, q, dq, cv->lv[0].dy);
     for (int64_t l = 0; l <= d->iters; ++l) {
         level *L = &cv->lv[l];
-        cs_spline_chord_knots_jvp(L->n, L->y, L->dy, L->du);
-        cs_spline_fit_jvp(L->n, L->u, L->y, L->M, L->du, L->dy, L->dM, d->work);
+        csi_spline_chord_knots_jvp(L->n, L->y, L->dy, L->du);
+        csi_spline_fit_jvp(L->n, L->u, L->y, L->M, L->du, L->dy, L->dM, d->work);
         if (l < d->iters) {
             span_sampler s = refine_sampler(d, cv, L);
             sample_level_jvp(L, &s, true, cv->lv[l + 1].dy);
@@ -451,8 +451,8 @@ static void curve_vjp(cs_design *d, int64_t c, const double *q, const double *w,
     sample_level_vjp(L, &s, false, w + 2 * d->np * cv->seg0);
     for (int64_t l = d->iters; l >= 0; --l) {
         L = &cv->lv[l];
-        cs_spline_fit_vjp(L->n, L->u, L->y, L->M, L->dM, L->du, L->dy, d->work);
-        cs_spline_chord_knots_vjp(L->n, L->y, L->du, L->dy);
+        csi_spline_fit_vjp(L->n, L->u, L->y, L->M, L->dM, L->du, L->dy, d->work);
+        csi_spline_chord_knots_vjp(L->n, L->y, L->du, L->dy);
         if (l > 0) {
             level *prev = &cv->lv[l - 1];
             span_sampler sp = refine_sampler(d, cv, prev);
@@ -470,7 +470,7 @@ static double curve_speed_dev(const cs_design *d, int64_t c)
     double mean = 0, lo = INFINITY, hi = 0;
     for (int64_t j = 0; j <= T; ++j) {
         double t = (double)j / (double)T, S1[2];
-        cs_spline_eval(L->n, L->u, L->y, L->M, t, NULL, S1, NULL);
+        csi_spline_eval(L->n, L->u, L->y, L->M, t, NULL, S1, NULL);
         double v = hypot(S1[0], S1[1]);
         mean += (j == 0 || j == T ? 0.5 : 1.0) * v / (double)T;
         lo = fmin(lo, v), hi = fmax(hi, v);

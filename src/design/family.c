@@ -14,7 +14,7 @@ void cs_layout_free(cs_layout *L)
     memset(L, 0, sizeof *L);
 }
 
-bool cs_layout_alloc(cs_layout *L, int64_t nnodes, int64_t ncurves, int64_t ncurve_nodes, int64_t k,
+bool csi_layout_alloc(cs_layout *L, int64_t nnodes, int64_t ncurves, int64_t ncurve_nodes, int64_t k,
                      int64_t ntris)
 {
     memset(L, 0, sizeof *L);
@@ -34,7 +34,7 @@ bool cs_layout_alloc(cs_layout *L, int64_t nnodes, int64_t ncurves, int64_t ncur
     return true;
 }
 
-void cs_layout_finish(cs_layout *L)
+void csi_layout_finish(cs_layout *L)
 {
     for (int64_t c = 0; c < L->ncurves; ++c)
         L->curves[c].nnodes = L->curve_start[c + 1] - L->curve_start[c],
@@ -62,7 +62,7 @@ void cs_layout_q(const cs_layout *L, double *q)
 cs_status cs_layout_copy(const cs_layout *s, cs_layout *d, cs_error *err)
 {
     if (!s || !d) return cs_error_set(err, CS_ERR_INVALID, "layout: NULL argument");
-    if (!cs_layout_alloc(d, s->nnodes, s->ncurves, s->curve_start[s->ncurves], s->control_points, s->ntris))
+    if (!csi_layout_alloc(d, s->nnodes, s->ncurves, s->curve_start[s->ncurves], s->control_points, s->ntris))
         return cs_error_set(err, CS_ERR_NOMEM, "layout: out of memory");
     memcpy(d->xy, s->xy, sizeof(double) * 2 * (size_t)s->nnodes);
     memcpy(d->curve_start, s->curve_start, sizeof(int64_t) * (size_t)(s->ncurves + 1));
@@ -70,11 +70,11 @@ cs_status cs_layout_copy(const cs_layout *s, cs_layout *d, cs_error *err)
     memcpy(d->family, s->family, sizeof(int) * (size_t)s->ncurves);
     memcpy(d->offsets, s->offsets, sizeof(double) * (size_t)(s->control_points * cs_layout_nsegments(s)));
     memcpy(d->tris, s->tris, sizeof(int64_t) * 3 * (size_t)s->ntris);
-    cs_layout_finish(d);
+    csi_layout_finish(d);
     return CS_OK;
 }
 
-void cs_fit_offsets(int64_t npts, const double *p, int64_t k, double *off)
+void csi_layout_fit_offsets(int64_t npts, const double *p, int64_t k, double *off)
 {
     const double *a = p, *b = p + 2 * (npts - 1);
     double e[2] = {b[0] - a[0], b[1] - a[1]}, len2 = e[0] * e[0] + e[1] * e[1], len = sqrt(len2);
@@ -187,7 +187,7 @@ cs_status cs_layout_lattice(const cs_lattice_def *def, cs_layout *out, cs_error 
         }
         if (!pass) {
             ncurves = c, ncn = p, ntris = t;
-            if (!cs_layout_alloc(out, nn, ncurves, ncn, def->control_points, ntris)) {
+            if (!csi_layout_alloc(out, nn, ncurves, ncn, def->control_points, ntris)) {
                 free(id);
                 return cs_error_set(err, CS_ERR_NOMEM, "lattice: out of memory");
             }
@@ -205,7 +205,7 @@ cs_status cs_layout_lattice(const cs_lattice_def *def, cs_layout *out, cs_error 
         }
 #undef ID
     free(id);
-    cs_layout_finish(out);
+    csi_layout_finish(out);
     return CS_OK;
 }
 
@@ -218,7 +218,7 @@ static void fit_segment(cs_layout *L, int64_t seg, curve_fn f, const void *ctx)
 {
     double pts[2 * FIT_SAMPLES];
     for (int j = 0; j < FIT_SAMPLES; ++j) f(ctx, (double)j / (FIT_SAMPLES - 1), pts + 2 * j);
-    cs_fit_offsets(FIT_SAMPLES, pts, L->control_points, L->offsets + seg * L->control_points);
+    csi_layout_fit_offsets(FIT_SAMPLES, pts, L->control_points, L->offsets + seg * L->control_points);
 }
 
 typedef struct polar_seg {
@@ -253,7 +253,7 @@ cs_status cs_layout_annulus(const cs_annulus_def *def, cs_layout *out, cs_error 
     if (!def->rhombic) {
         bool stub = def->seam_stub > 0;
         int64_t nj = M * R, nn = nj + (stub ? 2 * R : 0), ncn = R * (M + (stub ? 2 : 0)) + M * R;
-        if (!cs_layout_alloc(out, nn, R + M, ncn, k, 0)) return cs_error_set(err, CS_ERR_NOMEM, "annulus: out of memory");
+        if (!csi_layout_alloc(out, nn, R + M, ncn, k, 0)) return cs_error_set(err, CS_ERR_NOMEM, "annulus: out of memory");
         for (int64_t i = 0; i < R; ++i)
             for (int64_t m = 0; m < M; ++m) {
                 double r = def->r_inner + (double)i * dr, th = (double)m * dth;
@@ -294,7 +294,7 @@ cs_status cs_layout_annulus(const cs_annulus_def *def, cs_layout *out, cs_error 
         out->curve_start[R + M] = p;
     } else {
         const int64_t H = M / 2;
-        if (!cs_layout_alloc(out, H * R, M, M * R, k, 0)) return cs_error_set(err, CS_ERR_NOMEM, "annulus: out of memory");
+        if (!csi_layout_alloc(out, H * R, M, M * R, k, 0)) return cs_error_set(err, CS_ERR_NOMEM, "annulus: out of memory");
         for (int64_t i = 0; i < R; ++i)
             for (int64_t m = i % 2; m < M; m += 2) {
                 double r = def->r_inner + (double)i * dr, th = (double)m * dth;
@@ -317,7 +317,7 @@ cs_status cs_layout_annulus(const cs_annulus_def *def, cs_layout *out, cs_error 
             }
         out->curve_start[c] = p;
     }
-    cs_layout_finish(out);
+    csi_layout_finish(out);
     return CS_OK;
 }
 
@@ -378,7 +378,7 @@ cs_status cs_layout_ring(const cs_ring_def *def, cs_layout *out, cs_error *err)
         }
         s[m] = 0.5 * (lo + hi);
     }
-    if (!cs_layout_alloc(out, J * n, 2 * n, 2 * n * J, k, 0)) {
+    if (!csi_layout_alloc(out, J * n, 2 * n, 2 * n * J, k, 0)) {
         free(s);
         return cs_error_set(err, CS_ERR_NOMEM, "ring: out of memory");
     }
@@ -403,6 +403,6 @@ cs_status cs_layout_ring(const cs_ring_def *def, cs_layout *out, cs_error *err)
         }
     out->curve_start[2 * n] = p;
     free(s);
-    cs_layout_finish(out);
+    csi_layout_finish(out);
     return CS_OK;
 }

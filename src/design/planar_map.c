@@ -468,7 +468,7 @@ static cs_status sample_rest_curves(const cs_layout *L, double **P, int64_t *ns,
     return st;
 }
 
-cs_status cs_layout_map_points(cs_layout *L, cs_point_map map, void *ctx, cs_error *err)
+cs_status csi_layout_map_points(cs_layout *L, csi_layout_point_map map, void *ctx, cs_error *err)
 {
     double *P;
     int64_t ns, np;
@@ -477,7 +477,7 @@ cs_status cs_layout_map_points(cs_layout *L, cs_point_map map, void *ctx, cs_err
     if (st == CS_OK) st = map(ctx, L->nnodes, L->xy, L->xy, err);
     const int64_t k = L->control_points;
     for (int64_t s = 0; s < cs_layout_nsegments(L) && st == CS_OK; ++s)
-        cs_fit_offsets(np, P + 2 * np * s, k, L->offsets + k * s);
+        csi_layout_fit_offsets(np, P + 2 * np * s, k, L->offsets + k * s);
     free(P);
     return st;
 }
@@ -533,7 +533,7 @@ static cs_status mesh_remap_offsets(cs_layout *L, const double *after, cs_error 
                 const double *w0 = after + 2 * T[0], *w1 = after + 2 * T[1], *w2 = after + 2 * T[2];
                 x[0] = l0 * w0[0] + l1 * w1[0] + l2 * w2[0], x[1] = l0 * w0[1] + l1 * w1[1] + l2 * w2[1];
             }
-            cs_fit_offsets(np, S, k, L->offsets + k * s);
+            csi_layout_fit_offsets(np, S, k, L->offsets + k * s);
         }
     free(P), free(he);
     return st;
@@ -593,7 +593,7 @@ cs_status cs_layout_apply_edits(cs_layout *L, int64_t nedits, const cs_edit *edi
             memcpy(before, L->xy, sizeof(double) * 2 * (size_t)L->nnodes);
         }
         switch (E->kind) {
-        case CS_EDIT_MOBIUS: st = cs_layout_map_points(L, mobius_cb, (void *)&E->mobius, err); break;
+        case CS_EDIT_MOBIUS: st = csi_layout_map_points(L, mobius_cb, (void *)&E->mobius, err); break;
         case CS_EDIT_RBF: {
             for (int64_t p = 0; p < E->nrbf && st == CS_OK; ++p) {
                 double v[4] = {E->rbf[p].centre[0], E->rbf[p].centre[1], E->rbf[p].strength, E->rbf[p].extent};
@@ -601,7 +601,7 @@ cs_status cs_layout_apply_edits(cs_layout *L, int64_t nedits, const cs_edit *edi
                     st = cs_error_set(err, CS_ERR_INVALID, "edits: RBF point %lld must be finite with extent > 0", (long long)p);
             }
             rbf_ctx c = {E->nrbf, E->rbf};
-            if (st == CS_OK) st = cs_layout_map_points(L, rbf_cb, &c, err);
+            if (st == CS_OK) st = csi_layout_map_points(L, rbf_cb, &c, err);
             break;
         }
         case CS_EDIT_HARMONIC:

@@ -9,16 +9,16 @@
 #endif
 
 /* Allocate L's arrays (zeroed) for the given sizes; false when out of memory (L freed). */
-bool cs_layout_alloc(cs_layout *L, int64_t nnodes, int64_t ncurves, int64_t ncurve_nodes, int64_t k,
+bool csi_layout_alloc(cs_layout *L, int64_t nnodes, int64_t ncurves, int64_t ncurve_nodes, int64_t k,
                      int64_t ntris);
 /* Point the curve views into curve_nodes (after curve_start is filled). */
-void cs_layout_finish(cs_layout *L);
+void csi_layout_finish(cs_layout *L);
 /* Offsets (k) of a segment whose rest curve is the polyline pts (npts points, first and last
  * = the segment's nodes): at each chord fraction f_i = i/(k+1), the signed distance along the
  * chord's left normal of the first polyline point whose chord projection reaches f_i. */
-void cs_fit_offsets(int64_t npts, const double *pts, int64_t k, double *off);
+void csi_layout_fit_offsets(int64_t npts, const double *pts, int64_t k, double *off);
 /* Pointwise map applied to a layout: nodes and (through the sampled rest curves) offsets. */
-typedef cs_status (*cs_point_map)(void *ctx, int64_t n, const double *in, double *out, cs_error *err);
-cs_status cs_layout_map_points(cs_layout *L, cs_point_map map, void *ctx, cs_error *err);
+typedef cs_status (*csi_layout_point_map)(void *ctx, int64_t n, const double *in, double *out, cs_error *err);
+cs_status csi_layout_map_points(cs_layout *L, csi_layout_point_map map, void *ctx, cs_error *err);
 
 #endif

@@ -6,7 +6,7 @@
 
 #include "cshell/base.h"
 
-bool cs_spline_chord_knots(int64_t n, const double *y, double *u)
+bool csi_spline_chord_knots(int64_t n, const double *y, double *u)
 {
     u[0] = 0;
     for (int64_t i = 1; i < n; ++i) {
@@ -37,7 +37,7 @@ static double total_chord(int64_t n, const double *y)
 }
 
 /* u_i = C_i / L: du_i = (dC_i - u_i dL) / L, dC_i = Σ_{k<i} e_k·(dy_{k+1} - dy_k), dL = dC_{n-1}. */
-void cs_spline_chord_knots_jvp(int64_t n, const double *y, const double *dy, double *du)
+void csi_spline_chord_knots_jvp(int64_t n, const double *y, const double *dy, double *du)
 {
     double L = total_chord(n, y), C = 0, dC = 0;
     du[0] = 0;
@@ -57,7 +57,7 @@ void cs_spline_chord_knots_jvp(int64_t n, const double *y, const double *dy, dou
     du[n - 1] = 0; /* u_{n-1} = 1 identically */
 }
 
-void cs_spline_chord_knots_vjp(int64_t n, const double *y, const double *ubar, double *ybar)
+void csi_spline_chord_knots_vjp(int64_t n, const double *y, const double *ubar, double *ybar)
 {
     double L = total_chord(n, y), C = 0, Lbar = 0;
     /* Cbar_i = ubar_i / L for i = 1 .. n-2 (u_{n-1} is constant), Lbar = -Σ ubar_i C_i / L². */
@@ -101,7 +101,7 @@ static void tridiag_solve(int64_t n, const double *u, double *X, double *work)
     }
 }
 
-bool cs_spline_fit(int64_t n, const double *u, const double *y, double *M, double *work)
+bool csi_spline_fit(int64_t n, const double *u, const double *y, double *M, double *work)
 {
     for (int64_t i = 0; i + 1 < n; ++i)
         if (!(u[i + 1] > u[i])) return false;
@@ -115,7 +115,7 @@ bool cs_spline_fit(int64_t n, const double *u, const double *y, double *M, doubl
     return cs_all_finite(M, 2 * (size_t)n);
 }
 
-void cs_spline_fit_jvp(int64_t n, const double *u, const double *y, const double *M, const double *du,
+void csi_spline_fit_jvp(int64_t n, const double *u, const double *y, const double *M, const double *du,
                        const double *dy, double *dM, double *work)
 {
     memset(dM, 0, sizeof(double) * 2 * (size_t)n);
@@ -134,7 +134,7 @@ void cs_spline_fit_jvp(int64_t n, const double *u, const double *y, const double
     tridiag_solve(n, u, dM, work);
 }
 
-void cs_spline_fit_vjp(int64_t n, const double *u, const double *y, const double *M, const double *Mbar,
+void csi_spline_fit_vjp(int64_t n, const double *u, const double *y, const double *M, const double *Mbar,
                        double *ubar, double *ybar, double *work)
 {
     if (n <= 2) return;
@@ -161,7 +161,7 @@ void cs_spline_fit_vjp(int64_t n, const double *u, const double *y, const double
     }
 }
 
-int64_t cs_spline_interval(int64_t n, const double *u, double t)
+int64_t csi_spline_interval(int64_t n, const double *u, double t)
 {
     int64_t lo = 0, hi = n - 1; /* u[lo] <= t < u[hi] after clamping */
     if (!(t > u[0])) return 0;
@@ -193,7 +193,7 @@ static void eval_local_at(const double *u, const double *y, const double *M, int
     }
 }
 
-void cs_spline_eval_on(const double *u, const double *y, const double *M, int64_t i, double t, double S[2],
+void csi_spline_eval_on(const double *u, const double *y, const double *M, int64_t i, double t, double S[2],
                        double S1[2], double S2[2])
 {
     eval_local e;
@@ -206,15 +206,15 @@ void cs_spline_eval_on(const double *u, const double *y, const double *M, int64_
     }
 }
 
-void cs_spline_eval(int64_t n, const double *u, const double *y, const double *M, double t, double S[2],
+void csi_spline_eval(int64_t n, const double *u, const double *y, const double *M, double t, double S[2],
                     double S1[2], double S2[2])
 {
-    cs_spline_eval_on(u, y, M, cs_spline_interval(n, u, t), t, S, S1, S2);
+    csi_spline_eval_on(u, y, M, csi_spline_interval(n, u, t), t, S, S1, S2);
 }
 
 /* dA = (du_{i+1} - dt - A dh)/h, dB = (dt - du_i - B dh)/h, dh = du_{i+1} - du_i;
  * dS = S_A dA + S_B dB + S_h dh + A dy_i + B dy_{i+1} + wA dM_i + wB dM_{i+1}. */
-void cs_spline_eval_jvp(const double *u, const double *y, const double *M, int64_t i, double t, double dt,
+void csi_spline_eval_jvp(const double *u, const double *y, const double *M, int64_t i, double t, double dt,
                         const double *du, const double *dy, const double *dM, double dS[2])
 {
     eval_local e;
@@ -226,7 +226,7 @@ void cs_spline_eval_jvp(const double *u, const double *y, const double *M, int64
                 e.wA * dM[2 * i + c] + e.wB * dM[2 * i + 2 + c];
 }
 
-void cs_spline_eval_vjp(const double *u, const double *y, const double *M, int64_t i, double t,
+void csi_spline_eval_vjp(const double *u, const double *y, const double *M, int64_t i, double t,
                         const double Sbar[2], double *tbar, double *ubar, double *ybar, double *Mbar)
 {
     eval_local e;

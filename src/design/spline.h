@@ -13,7 +13,7 @@
  * Every stage has a _jvp (tangents in, tangents out) and a _vjp (adjoints accumulated with +=)
  * written by hand; the interval of an evaluation is an input of the derivatives, so they
  * differentiate the map as evaluated (piecewise smooth in t). Internal module (prefix
- * cs_spline_), used by src/design/design.c; no allocation: callers pass work arrays. */
+ * csi_spline_), used by src/design/design.c; no allocation: callers pass work arrays. */
 #ifndef CSHELL_DESIGN_SPLINE_H
 #define CSHELL_DESIGN_SPLINE_H
 
@@ -22,35 +22,35 @@
 
 /* Knots at normalized cumulative chord length (u_0 = 0, u_{n-1} = 1); false when two
  * consecutive points coincide (zero chord). */
-bool cs_spline_chord_knots(int64_t n, const double *y, double *u);
+bool csi_spline_chord_knots(int64_t n, const double *y, double *u);
 /* du from dy (n entries out). */
-void cs_spline_chord_knots_jvp(int64_t n, const double *y, const double *dy, double *du);
+void csi_spline_chord_knots_jvp(int64_t n, const double *y, const double *dy, double *du);
 /* ybar += (∂u/∂y)ᵀ ubar. */
-void cs_spline_chord_knots_vjp(int64_t n, const double *y, const double *ubar, double *ybar);
+void csi_spline_chord_knots_vjp(int64_t n, const double *y, const double *ubar, double *ybar);
 
 /* Second derivatives M (2n) of the natural spline through y at knots u; work holds 3n doubles (also for _jvp, _vjp).
  * False when the knots are not strictly increasing or a value is not finite. */
-bool cs_spline_fit(int64_t n, const double *u, const double *y, double *M, double *work);
+bool csi_spline_fit(int64_t n, const double *u, const double *y, double *M, double *work);
 /* dM (2n) from du, dy at a fitted spline (u, y, M). */
-void cs_spline_fit_jvp(int64_t n, const double *u, const double *y, const double *M, const double *du,
+void csi_spline_fit_jvp(int64_t n, const double *u, const double *y, const double *M, const double *du,
                        const double *dy, double *dM, double *work);
 /* ubar += (∂M/∂u)ᵀ Mbar, ybar += (∂M/∂y)ᵀ Mbar (Mbar 2n, its end rows ignored). */
-void cs_spline_fit_vjp(int64_t n, const double *u, const double *y, const double *M, const double *Mbar,
+void csi_spline_fit_vjp(int64_t n, const double *u, const double *y, const double *M, const double *Mbar,
                        double *ubar, double *ybar, double *work);
 
 /* Interval i (0 .. n-2) with u_i <= t < u_{i+1}, clamped to the ends. */
-int64_t cs_spline_interval(int64_t n, const double *u, double t);
+int64_t csi_spline_interval(int64_t n, const double *u, double t);
 /* Position, first and second derivative at t on interval i (any output may be NULL). */
-void cs_spline_eval_on(const double *u, const double *y, const double *M, int64_t i, double t, double S[2],
+void csi_spline_eval_on(const double *u, const double *y, const double *M, int64_t i, double t, double S[2],
                        double S1[2], double S2[2]);
 /* Same, locating the interval. */
-void cs_spline_eval(int64_t n, const double *u, const double *y, const double *M, double t, double S[2],
+void csi_spline_eval(int64_t n, const double *u, const double *y, const double *M, double t, double S[2],
                     double S1[2], double S2[2]);
 /* dS at t on interval i for tangents dt, du, dy, dM (full arrays, only entries i, i+1 read). */
-void cs_spline_eval_jvp(const double *u, const double *y, const double *M, int64_t i, double t, double dt,
+void csi_spline_eval_jvp(const double *u, const double *y, const double *M, int64_t i, double t, double dt,
                         const double *du, const double *dy, const double *dM, double dS[2]);
-/* Adjoint of cs_spline_eval_jvp: *tbar, ubar, ybar, Mbar += ... for the output adjoint Sbar. */
-void cs_spline_eval_vjp(const double *u, const double *y, const double *M, int64_t i, double t,
+/* Adjoint of csi_spline_eval_jvp: *tbar, ubar, ybar, Mbar += ... for the output adjoint Sbar. */
+void csi_spline_eval_vjp(const double *u, const double *y, const double *M, int64_t i, double t,
                         const double Sbar[2], double *tbar, double *ubar, double *ybar, double *Mbar);
 
 #endif

@@ -50,7 +50,7 @@ static cs_status rebuild(cs_layout *L, bool *keep, cs_error *err)
     for (int64_t s = 0; s < ns; ++s) nkept += keep[s];
     int64_t maxpts = nkept * (k + 1) + 1;
     double *poly = malloc(sizeof(double) * 2 * (size_t)maxpts), *segpts = malloc(sizeof(double) * 2 * (size_t)(k + 2));
-    if (!poly || !segpts || !cs_layout_alloc(&N, nn, nkept, 2 * nkept, k, 0)) {
+    if (!poly || !segpts || !csi_layout_alloc(&N, nn, nkept, 2 * nkept, k, 0)) {
         free(deg), free(segc), free(renum), free(poly), free(segpts);
         return cs_error_set(err, CS_ERR_NOMEM, "topology: out of memory");
     }
@@ -72,7 +72,7 @@ static cs_status rebuild(cs_layout *L, bool *keep, cs_error *err)
                     if (!(deg[b] == 2 && s < s1 && keep[s])) break;
                 }
                 N.curve_nodes[p++] = SEG_B(s - 1);
-                cs_fit_offsets(npl, poly, k, N.offsets + k * nseg);
+                csi_layout_fit_offsets(npl, poly, k, N.offsets + k * nseg);
                 if (npl == k + 2) memcpy(N.offsets + k * nseg, L->offsets + k * (s - 1), sizeof(double) * (size_t)k);
                 ++nseg;
             }
@@ -92,7 +92,7 @@ static cs_status rebuild(cs_layout *L, bool *keep, cs_error *err)
         }
     for (int64_t i = 0; i < p; ++i) N.curve_nodes[i] = renum[N.curve_nodes[i]];
     N.nnodes = nv;
-    cs_layout_finish(&N);
+    csi_layout_finish(&N);
     free(deg), free(segc), free(renum), free(poly), free(segpts);
 #undef SEG_A
 #undef SEG_B

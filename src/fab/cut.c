@@ -29,12 +29,12 @@ void cs_cut_free(cs_cut_layout *l)
 /* ---------------------------------------------------------------------------------- */
 /* Growing point lists */
 
-typedef struct cs_ly_pts {
+typedef struct ly_pts {
     double *xy;
     int64_t n, cap;
-} cs_ly_pts;
+} ly_pts;
 
-static bool cs_ly_push(cs_ly_pts *p, double x, double y)
+static bool ly_push(ly_pts *p, double x, double y)
 {
     if (p->n == p->cap) {
         int64_t cap = p->cap ? 2 * p->cap : 256;
@@ -50,26 +50,26 @@ static bool cs_ly_push(cs_ly_pts *p, double x, double y)
 /* ---------------------------------------------------------------------------------- */
 /* Self-intersection (exact orientation tests on doubles, chunked bounding boxes) */
 
-static double cs_ly_orient(const double *a, const double *b, const double *c)
+static double ly_orient(const double *a, const double *b, const double *c)
 {
     return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
 }
 
-static bool cs_ly_on_segment(const double *a, const double *b, const double *p)
+static bool ly_on_segment(const double *a, const double *b, const double *p)
 {
     return fmin(a[0], b[0]) <= p[0] && p[0] <= fmax(a[0], b[0]) && fmin(a[1], b[1]) <= p[1] &&
            p[1] <= fmax(a[1], b[1]);
 }
 
-static bool cs_ly_segments_meet(const double *a, const double *b, const double *c, const double *d)
+static bool ly_segments_meet(const double *a, const double *b, const double *c, const double *d)
 {
-    double o1 = cs_ly_orient(a, b, c), o2 = cs_ly_orient(a, b, d), o3 = cs_ly_orient(c, d, a),
-           o4 = cs_ly_orient(c, d, b);
+    double o1 = ly_orient(a, b, c), o2 = ly_orient(a, b, d), o3 = ly_orient(c, d, a),
+           o4 = ly_orient(c, d, b);
     if (((o1 > 0 && o2 < 0) || (o1 < 0 && o2 > 0)) && ((o3 > 0 && o4 < 0) || (o3 < 0 && o4 > 0))) return true;
-    if (o1 == 0 && cs_ly_on_segment(a, b, c)) return true;
-    if (o2 == 0 && cs_ly_on_segment(a, b, d)) return true;
-    if (o3 == 0 && cs_ly_on_segment(c, d, a)) return true;
-    if (o4 == 0 && cs_ly_on_segment(c, d, b)) return true;
+    if (o1 == 0 && ly_on_segment(a, b, c)) return true;
+    if (o2 == 0 && ly_on_segment(a, b, d)) return true;
+    if (o3 == 0 && ly_on_segment(c, d, a)) return true;
+    if (o4 == 0 && ly_on_segment(c, d, b)) return true;
     return false;
 }
 
@@ -98,7 +98,7 @@ bool cs_cut_polygon_self_intersects(const double *xy, int64_t n)
             for (int64_t e1 = c1 * CHUNK; e1 < (c1 + 1) * CHUNK && e1 < n && !hit; ++e1)
                 for (int64_t e2 = c2 == c1 ? e1 + 1 : c2 * CHUNK; e2 < (c2 + 1) * CHUNK && e2 < n && !hit; ++e2) {
                     if (e2 == e1 + 1 || (e1 == 0 && e2 == n - 1)) continue; /* adjacent edges share a vertex */
-                    hit = cs_ly_segments_meet(xy + 2 * e1, xy + 2 * ((e1 + 1) % n), xy + 2 * e2,
+                    hit = ly_segments_meet(xy + 2 * e1, xy + 2 * ((e1 + 1) % n), xy + 2 * e2,
                                               xy + 2 * ((e2 + 1) % n));
                 }
         }
@@ -110,7 +110,7 @@ bool cs_cut_polygon_self_intersects(const double *xy, int64_t n)
 /* One beam */
 
 /* Cosine bump of the widening: 1 on [0, a], down to 0 at a + t. */
-static double cs_ly_bump(double x, double a, double t)
+static double ly_bump(double x, double a, double t)
 {
     x = fabs(x);
     if (x <= a) return 1;
@@ -118,19 +118,19 @@ static double cs_ly_bump(double x, double a, double t)
     return 0.5 * (1 + cos(CS_LY_PI * (x - a) / t));
 }
 
-typedef struct cs_ly_ctx {
+typedef struct ly_ctx {
     const cs_cut_def *def;
     double half; /* plain half width (mm) */
-} cs_ly_ctx;
+} ly_ctx;
 
 /* Outline, holes, label of curve c from its centreline (mm), in design coordinates. */
-static cs_status cs_ly_beam(const cs_ly_ctx *cx, const double *line, int64_t m, const double *joint_s,
+static cs_status ly_beam(const ly_ctx *cx, const double *line, int64_t m, const double *joint_s,
                             int64_t njs, cs_cut_beam *bm, cs_error *err)
 {
     const cs_cut_def *def = cx->def;
     double *S = malloc(sizeof(double) * (size_t)m), *h = malloc(sizeof(double) * (size_t)m),
            *nrm = malloc(sizeof(double) * 2 * (size_t)m);
-    cs_ly_pts out = {0};
+    ly_pts out = {0};
     cs_status st = S && h && nrm ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     if (st != CS_OK) goto done;
     S[0] = 0;
@@ -147,7 +147,7 @@ static cs_status cs_ly_beam(const cs_ly_ctx *cx, const double *line, int64_t m, 
             if (j + 1 < njs) gap = fmin(gap, joint_s[j + 1] - joint_s[j]);
             double a = rh, t = taper, lim = 0.45 * gap;
             if (a + t > lim) a *= lim / (a + t), t *= lim / (a + t);
-            w = fmax(w, cs_ly_bump(S[i] - joint_s[j], a, t));
+            w = fmax(w, ly_bump(S[i] - joint_s[j], a, t));
         }
         h[i] = cx->half + 0.5 * def->widen * w;
     }
@@ -182,7 +182,7 @@ static cs_status cs_ly_beam(const cs_ly_ctx *cx, const double *line, int64_t m, 
     double step = def->max_step;
     bool ok = true;
     for (int64_t i = 0; i < m && ok; ++i)
-        ok = cs_ly_push(&out, line[2 * i] + h[i] * nrm[2 * i], line[2 * i + 1] + h[i] * nrm[2 * i + 1]);
+        ok = ly_push(&out, line[2 * i] + h[i] * nrm[2 * i], line[2 * i + 1] + h[i] * nrm[2 * i + 1]);
     for (int end = 1; end >= 0 && ok; --end) {
         int64_t i = end ? m - 1 : 0;
         double n[2] = {nrm[2 * i], nrm[2 * i + 1]}, ln = hypot(n[0], n[1]);
@@ -191,20 +191,20 @@ static cs_status cs_ly_beam(const cs_ly_ctx *cx, const double *line, int64_t m, 
         double tx = sg * n[1], ty = -sg * n[0]; /* outward tangent */
         double px = line[2 * i], py = line[2 * i + 1], r = h[i];
         if (def->square_ends) {
-            ok = cs_ly_push(&out, px + sg * r * n[0] + r * tx, py + sg * r * n[1] + r * ty) &&
-                 cs_ly_push(&out, px - sg * r * n[0] + r * tx, py - sg * r * n[1] + r * ty);
+            ok = ly_push(&out, px + sg * r * n[0] + r * tx, py + sg * r * n[1] + r * ty) &&
+                 ly_push(&out, px - sg * r * n[0] + r * tx, py - sg * r * n[1] + r * ty);
         } else {
             int64_t k = (int64_t)ceil(CS_LY_PI * r / step);
             if (k < 8) k = 8;
             double a0 = atan2(sg * n[1], sg * n[0]);
             for (int64_t u = 1; u < k && ok; ++u) {
                 double a = a0 - CS_LY_PI * (double)u / (double)k;
-                ok = cs_ly_push(&out, px + r * cos(a), py + r * sin(a));
+                ok = ly_push(&out, px + r * cos(a), py + r * sin(a));
             }
         }
         if (end)
             for (int64_t j = m - 1; j >= 0 && ok; --j)
-                ok = cs_ly_push(&out, line[2 * j] - h[j] * nrm[2 * j], line[2 * j + 1] - h[j] * nrm[2 * j + 1]);
+                ok = ly_push(&out, line[2 * j] - h[j] * nrm[2 * j], line[2 * j + 1] - h[j] * nrm[2 * j + 1]);
     }
     if (!ok) {
         st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
@@ -236,7 +236,7 @@ done:
 }
 
 /* Rotate beam b by angle (rad) about the origin and translate by (dx, dy). */
-static void cs_ly_move(cs_cut_beam *b, double ang, double dx, double dy)
+static void ly_move(cs_cut_beam *b, double ang, double dx, double dy)
 {
     double c = cos(ang), s = sin(ang);
     double *sets[3] = {b->outline, b->holes, b->label_at};
@@ -258,7 +258,7 @@ static void cs_ly_move(cs_cut_beam *b, double ang, double dx, double dy)
 /* ---------------------------------------------------------------------------------- */
 /* The whole layout */
 
-static cs_status cs_ly_check_def(const cs_cut_def *d, double width_mm, cs_error *err)
+static cs_status ly_check_def(const cs_cut_def *d, double width_mm, cs_error *err)
 {
     if (!(d->hole_diameter >= 0) || !isfinite(d->hole_diameter))
         return cs_error_set(err, CS_ERR_INVALID, "layout: the hole diameter must be >= 0, got %g mm", d->hole_diameter);
@@ -280,7 +280,7 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
     if (!src || !src->design || !src->q || !src->family) return cs_error_set(err, CS_ERR_INVALID, "layout: NULL design");
     cs_cut_def def = def_in ? *def_in : cs_cut_def_default();
     double W = src->beam_width * 1e3;
-    cs_status st = cs_ly_check_def(&def, W, err);
+    cs_status st = ly_check_def(&def, W, err);
     if (st != CS_OK) return st;
     cs_design_def dd = *src->design;
     dd.oversample = CS_LY_OVERSAMPLE;
@@ -290,11 +290,11 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
     double *P = malloc(sizeof(double) * (size_t)cs_design_nsamples(d));
     double *js = malloc(sizeof(double) * (size_t)(ns + 1));
     out->beams = calloc((size_t)nc, sizeof *out->beams);
-    cs_ly_pts line = {0};
+    ly_pts line = {0};
     if (!P || !js || !out->beams) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     else out->nbeams = nc;
     if (st == CS_OK) st = cs_design_sample(d, src->q, P, NULL, err);
-    cs_ly_ctx cx = {&def, 0.5 * W};
+    ly_ctx cx = {&def, 0.5 * W};
     for (int64_t c = 0, s = 0; c < nc && st == CS_OK; ++c) {
         cs_cut_beam *bm = &out->beams[c];
         bm->curve = c, bm->family = src->family[c];
@@ -313,11 +313,11 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
                     double px = line.xy[2 * line.n - 2], py = line.xy[2 * line.n - 1], l = hypot(x - px, y - py);
                     int64_t sub = (int64_t)ceil(l / def.max_step);
                     for (int64_t u = 1; u < sub && ok; ++u)
-                        ok = cs_ly_push(&line, px + (x - px) * (double)u / (double)sub,
+                        ok = ly_push(&line, px + (x - px) * (double)u / (double)sub,
                                         py + (y - py) * (double)u / (double)sub);
                     len += l;
                 }
-                if (ok) ok = cs_ly_push(&line, x, y);
+                if (ok) ok = ly_push(&line, x, y);
             }
             for (int e = 0; e < 2; ++e) { /* joints at the segment's ends (each once) */
                 if (e == 0 && k > 0) continue;
@@ -331,11 +331,11 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
         if (!ok && st == CS_OK) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         if (st != CS_OK) break;
         bm->nholes = def.hole_diameter > 0 ? njs : 0;
-        st = cs_ly_beam(&cx, line.xy, line.n, js, njs, bm, err);
+        st = ly_beam(&cx, line.xy, line.n, js, njs, bm, err);
         if (st == CS_OK) bm->self_intersecting = cs_cut_polygon_self_intersects(bm->outline, bm->npoints);
         if (st == CS_OK) {
             const double *a = line.xy, *b = line.xy + 2 * (line.n - 1);
-            cs_ly_move(bm, -atan2(b[1] - a[1], b[0] - a[0]), 0, 0);
+            ly_move(bm, -atan2(b[1] - a[1], b[0] - a[0]), 0, 0);
         }
     }
     /* packing: rows of at most sheet_width, family A first, a new row for family B */
@@ -347,7 +347,7 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
             if (bm->family != fam) continue;
             double w = bm->bbox[2] - bm->bbox[0], hgt = bm->bbox[3] - bm->bbox[1];
             if (x > def.gap && x + w > def.sheet_width) x = def.gap, y += row + def.gap, row = 0;
-            cs_ly_move(bm, 0, x - bm->bbox[0], y - bm->bbox[1]);
+            ly_move(bm, 0, x - bm->bbox[0], y - bm->bbox[1]);
             x += w + def.gap, row = fmax(row, hgt), wmax = fmax(wmax, x);
             any = true;
         }
@@ -364,13 +364,13 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
 /* ---------------------------------------------------------------------------------- */
 /* Writers */
 
-static const char *const cs_ly_family_name[2] = {"A", "B"};
-static const char *const cs_ly_svg_colour[2] = {"#ff0000", "#0000ff"};
-static const int cs_ly_dxf_colour[2] = {1, 5}; /* ACI red, blue */
+static const char *const ly_family_name[2] = {"A", "B"};
+static const char *const ly_svg_colour[2] = {"#ff0000", "#0000ff"};
+static const int ly_dxf_colour[2] = {1, 5}; /* ACI red, blue */
 #define CS_LY_ENGRAVE_SVG "#00a000"
 #define CS_LY_ENGRAVE_DXF 3
 
-static void cs_ly_xml_text(cs_atomic_file *af, cs_error *err, const char *s)
+static void ly_xml_text(cs_atomic_file *af, cs_error *err, const char *s)
 {
     for (; *s; ++s) {
         switch (*s) {
@@ -384,7 +384,7 @@ static void cs_ly_xml_text(cs_atomic_file *af, cs_error *err, const char *s)
 }
 
 /* Text angle folded into (-90, 90] so that labels read left to right. */
-static double cs_ly_upright(double deg)
+static double ly_upright(double deg)
 {
     deg = fmod(deg, 360);
     if (deg > 180) deg -= 360;
@@ -411,7 +411,7 @@ cs_status cs_cut_write_svg(const cs_cut_layout *l, const char *path, cs_error *e
         cs_atomic_printf(af, err,
                          "<g id=\"family_%s\" inkscape:label=\"family_%s\" inkscape:groupmode=\"layer\" "
                          "fill=\"none\" stroke=\"%s\" stroke-width=\"0.025\">\n",
-                         cs_ly_family_name[fam], cs_ly_family_name[fam], cs_ly_svg_colour[fam]);
+                         ly_family_name[fam], ly_family_name[fam], ly_svg_colour[fam]);
         for (int64_t b = 0; b < l->nbeams; ++b) {
             const cs_cut_beam *bm = &l->beams[b];
             if (bm->family != fam) continue;
@@ -432,17 +432,17 @@ cs_status cs_cut_write_svg(const cs_cut_layout *l, const char *path, cs_error *e
                      "dominant-baseline=\"central\">\n", CS_LY_ENGRAVE_SVG);
     for (int64_t b = 0; b < l->nbeams; ++b) {
         const cs_cut_beam *bm = &l->beams[b];
-        double x = bm->label_at[0], y = H - bm->label_at[1], a = cs_ly_upright(bm->label_angle_deg);
+        double x = bm->label_at[0], y = H - bm->label_at[1], a = ly_upright(bm->label_angle_deg);
         cs_atomic_printf(af, err, "<text x=\"%.4f\" y=\"%.4f\" font-size=\"%.4f\" transform=\"rotate(%.4f %.4f %.4f)\">",
                          x, y, bm->label_height, -a, x, y);
-        cs_ly_xml_text(af, err, bm->label);
+        ly_xml_text(af, err, bm->label);
         cs_atomic_printf(af, err, "</text>\n");
     }
     cs_atomic_printf(af, err, "</g>\n</svg>\n");
     return cs_atomic_commit(&af, err);
 }
 
-static void cs_ly_dxf_layer(cs_atomic_file *af, cs_error *err, const char *name, int colour)
+static void ly_dxf_layer(cs_atomic_file *af, cs_error *err, const char *name, int colour)
 {
     cs_atomic_printf(af, err, "0\nLAYER\n2\n%s\n70\n0\n62\n%d\n6\nCONTINUOUS\n", name, colour);
 }
@@ -459,10 +459,10 @@ cs_status cs_cut_write_dxf(const cs_cut_layout *l, const char *path, cs_error *e
                      "0\nTABLE\n2\nLTYPE\n70\n1\n0\nLTYPE\n2\nCONTINUOUS\n70\n0\n3\nSolid line\n72\n65\n73\n0\n40\n0.0\n"
                      "0\nENDTAB\n0\nTABLE\n2\nLAYER\n70\n4\n",
                      l->width, l->height);
-    cs_ly_dxf_layer(af, err, "0", 7);
-    cs_ly_dxf_layer(af, err, "FAMILY_A", cs_ly_dxf_colour[0]);
-    cs_ly_dxf_layer(af, err, "FAMILY_B", cs_ly_dxf_colour[1]);
-    cs_ly_dxf_layer(af, err, "ENGRAVE", CS_LY_ENGRAVE_DXF);
+    ly_dxf_layer(af, err, "0", 7);
+    ly_dxf_layer(af, err, "FAMILY_A", ly_dxf_colour[0]);
+    ly_dxf_layer(af, err, "FAMILY_B", ly_dxf_colour[1]);
+    ly_dxf_layer(af, err, "ENGRAVE", CS_LY_ENGRAVE_DXF);
     cs_atomic_printf(af, err, "0\nENDTAB\n0\nTABLE\n2\nSTYLE\n70\n1\n0\nSTYLE\n2\nSTANDARD\n70\n0\n40\n0.0\n41\n1.0\n"
                               "50\n0.0\n71\n0\n42\n2.5\n3\ntxt\n4\n\n0\nENDTAB\n0\nENDSEC\n0\nSECTION\n2\nENTITIES\n");
     for (int64_t b = 0; b < l->nbeams; ++b) {
@@ -480,7 +480,7 @@ cs_status cs_cut_write_dxf(const cs_cut_layout *l, const char *path, cs_error *e
         cs_atomic_printf(af, err,
                          "0\nTEXT\n8\nENGRAVE\n10\n%.4f\n20\n%.4f\n30\n0.0\n40\n%.4f\n1\n%s\n50\n%.4f\n7\nSTANDARD\n"
                          "72\n1\n11\n%.4f\n21\n%.4f\n31\n0.0\n73\n2\n",
-                         x, y, bm->label_height, bm->label, cs_ly_upright(bm->label_angle_deg), x, y);
+                         x, y, bm->label_height, bm->label, ly_upright(bm->label_angle_deg), x, y);
     }
     cs_atomic_printf(af, err, "0\nENDSEC\n0\nEOF\n");
     return cs_atomic_commit(&af, err);
@@ -494,7 +494,7 @@ cs_status cs_cut_write_csv(const cs_cut_layout *l, const char *path, cs_error *e
     for (int64_t b = 0; b < l->nbeams; ++b) {
         const cs_cut_beam *bm = &l->beams[b];
         cs_atomic_printf(af, err, "%" PRId64 ",%s,%s,%.3f,%" PRId64 ",%.3f,%.3f,%.3f,%.3f\n", bm->curve, bm->label,
-                         cs_ly_family_name[bm->family], bm->length, bm->nholes, bm->bbox[0], bm->bbox[1], bm->bbox[2],
+                         ly_family_name[bm->family], bm->length, bm->nholes, bm->bbox[0], bm->bbox[1], bm->bbox[2],
                          bm->bbox[3]);
     }
     return cs_atomic_commit(&af, err);

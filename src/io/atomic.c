@@ -18,7 +18,7 @@ struct cs_atomic_file {
     cs_status failed; /* first write failure, CS_OK if none */
 };
 
-static char *cs_strdup(const char *s)
+static char *dup_string(const char *s)
 {
     size_t n = strlen(s) + 1;
     char *d = malloc(n);
@@ -27,7 +27,7 @@ static char *cs_strdup(const char *s)
 }
 
 /* "<dir>/.<base>.tmp-XXXXXX": hidden, and in the same directory so rename() is atomic. */
-static char *cs_atomic_temp_name(const char *path)
+static char *atomic_temp_name(const char *path)
 {
     const char *slash = strrchr(path, '/');
     size_t dir_len = slash ? (size_t)(slash - path) + 1 : 0;
@@ -40,10 +40,10 @@ static char *cs_atomic_temp_name(const char *path)
 }
 
 /* Directory part of path ("." when it has none), for the fsync after rename. */
-static void cs_sync_parent_dir(const char *path)
+static void sync_parent_dir(const char *path)
 {
     const char *slash = strrchr(path, '/');
-    char *dir = slash ? cs_strdup(path) : cs_strdup(".");
+    char *dir = slash ? dup_string(path) : dup_string(".");
     if (!dir) return;
     if (slash) dir[slash == path ? 1 : (size_t)(slash - path)] = '\0';
     int fd = open(dir, O_RDONLY | O_DIRECTORY);
@@ -56,7 +56,7 @@ static void cs_sync_parent_dir(const char *path)
 
 /* mkstemp creates mode 0600; give the file the mode a plain fopen() would (or keep the
  * mode of the file being replaced). umask() can only be read by setting it. */
-static void cs_atomic_set_mode(int fd, const char *path)
+static void atomic_set_mode(int fd, const char *path)
 {
     struct stat st;
     mode_t mode;
@@ -70,7 +70,7 @@ static void cs_atomic_set_mode(int fd, const char *path)
     (void)fchmod(fd, mode);
 }
 
-static void cs_atomic_free(cs_atomic_file **f)
+static void atomic_free(cs_atomic_file **f)
 {
     if (!f || !*f) return;
     free((*f)->path);
@@ -92,11 +92,11 @@ cs_atomic_file *cs_atomic_open(const char *path, cs_error *err)
     }
     cs_atomic_file *f = calloc(1, sizeof *f);
     if (f) {
-        f->path = cs_strdup(path);
-        f->tmp = cs_atomic_temp_name(path);
+        f->path = dup_string(path);
+        f->tmp = atomic_temp_name(path);
     }
     if (!f || !f->path || !f->tmp) {
-        cs_atomic_free(&f);
+        atomic_free(&f);
         cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", path);
         return NULL;
     }
@@ -104,10 +104,10 @@ cs_atomic_file *cs_atomic_open(const char *path, cs_error *err)
     if (f->fd < 0) {
         cs_error_set(err, CS_ERR_IO, "%s: cannot create a file in its directory: %s", path,
                      strerror(errno));
-        cs_atomic_free(&f);
+        atomic_free(&f);
         return NULL;
     }
-    cs_atomic_set_mode(f->fd, path);
+    atomic_set_mode(f->fd, path);
     f->failed = CS_OK;
     return f;
 }
@@ -156,7 +156,7 @@ void cs_atomic_abort(cs_atomic_file **f)
     if (!f || !*f) return;
     if ((*f)->fd >= 0) close((*f)->fd);
     unlink((*f)->tmp);
-    cs_atomic_free(f);
+    atomic_free(f);
 }
 
 cs_status cs_atomic_commit(cs_atomic_file **fp, cs_error *err)
@@ -181,8 +181,8 @@ cs_status cs_atomic_commit(cs_atomic_file **fp, cs_error *err)
         cs_atomic_abort(fp);
         return st;
     }
-    cs_sync_parent_dir(f->path);
-    cs_atomic_free(fp);
+    sync_parent_dir(f->path);
+    atomic_free(fp);
     return CS_OK;
 }
 

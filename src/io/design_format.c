@@ -18,8 +18,8 @@ struct cs_design_file {
     json_t *extra; /* the linkage-format keys: name, description, materials, sections, material,
                       section, deployment, actuation (as joints), pin_joint */
     int64_t nmaterials, nsections;
-    cs_scn_material *materials;
-    cs_scn_section *sections;
+    csi_scn_material *materials;
+    csi_scn_section *sections;
     int64_t material, section; /* the beams' */
     cs_rod_edge_props props;
     double width, thickness; /* section extents along u and v (m) */
@@ -73,88 +73,88 @@ double cs_design_file_beam_thickness(const cs_design_file *f) { return f->thickn
 /* ---------------------------------------------------------------------------------- */
 /* Reading */
 
-static cs_status cs_df_read_ref(cs_jr *r, const json_t *root, const char *key, const cs_design_file *f,
+static cs_status df_read_ref(csi_json_reader *r, const json_t *root, const char *key, const cs_design_file *f,
                                 bool section, int64_t *out)
 {
     const json_t *v = json_object_get(root, key);
-    if (!v) return cs_jr_fail_key(r, key, CS_ERR_PARSE, "required field is missing");
-    size_t mark = cs_jr_push_key(r, key);
-    cs_status st = section ? cs_scn_read_ref(r, v, f->sections, sizeof *f->sections, f->nsections, "section", out)
-                           : cs_scn_read_ref(r, v, f->materials, sizeof *f->materials, f->nmaterials, "material", out);
-    cs_jr_pop(r, mark);
+    if (!v) return csi_json_fail_key(r, key, CS_ERR_PARSE, "required field is missing");
+    size_t mark = csi_json_push_key(r, key);
+    cs_status st = section ? csi_scn_read_ref(r, v, f->sections, sizeof *f->sections, f->nsections, "section", out)
+                           : csi_scn_read_ref(r, v, f->materials, sizeof *f->materials, f->nmaterials, "material", out);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* An integer array element e naming a node; *out its index. */
-static cs_status cs_df_node_index(cs_jr *r, const json_t *e, const cs_design_file *f, int64_t *out)
+static cs_status df_node_index(csi_json_reader *r, const json_t *e, const cs_design_file *f, int64_t *out)
 {
     if (!json_is_integer(e))
-        return cs_jr_fail(r, CS_ERR_PARSE, "expected a node index (an integer), got %s", cs_jr_type_name(e));
+        return csi_json_fail(r, CS_ERR_PARSE, "expected a node index (an integer), got %s", csi_json_type_name(e));
     json_int_t j = json_integer_value(e);
     if (j < 0 || j >= f->nnodes)
-        return cs_jr_fail(r, CS_ERR_INVALID, "node %" JSON_INTEGER_FORMAT " does not exist (nodes 0 to %" PRId64 ")", j,
+        return csi_json_fail(r, CS_ERR_INVALID, "node %" JSON_INTEGER_FORMAT " does not exist (nodes 0 to %" PRId64 ")", j,
                           f->nnodes - 1);
     *out = (int64_t)j;
     return CS_OK;
 }
 
-static cs_status cs_df_read_curves(cs_jr *r, const json_t *root, cs_design_file *f)
+static cs_status df_read_curves(csi_json_reader *r, const json_t *root, cs_design_file *f)
 {
     const json_t *arr = NULL;
-    cs_status st = cs_jr_array(r, root, "curves", true, &arr);
+    cs_status st = csi_json_array(r, root, "curves", true, &arr);
     if (st != CS_OK) return st;
     size_t n = json_array_size(arr);
-    if (n == 0) return cs_jr_fail_key(r, "curves", CS_ERR_INVALID, "must contain at least one curve");
+    if (n == 0) return csi_json_fail_key(r, "curves", CS_ERR_INVALID, "must contain at least one curve");
     f->curves = calloc(n, sizeof *f->curves);
     f->curve_nodes = calloc(n, sizeof *f->curve_nodes);
-    if (!f->curves || !f->curve_nodes) return cs_scn_nomem(r);
+    if (!f->curves || !f->curve_nodes) return csi_scn_nomem(r);
     f->ncurves = (int64_t)n;
-    size_t mark = cs_jr_push_key(r, "curves");
+    size_t mark = csi_json_push_key(r, "curves");
     for (size_t c = 0; c < n && st == CS_OK; ++c) {
-        size_t inner = cs_jr_push_index(r, c);
+        size_t inner = csi_json_push_index(r, c);
         const json_t *v = json_array_get(arr, c);
         size_t m = json_is_array(v) ? json_array_size(v) : 0;
         if (!json_is_array(v))
-            st = cs_jr_fail(r, CS_ERR_PARSE, "expected an array of node indices, got %s", cs_jr_type_name(v));
+            st = csi_json_fail(r, CS_ERR_PARSE, "expected an array of node indices, got %s", csi_json_type_name(v));
         else if (m < 2)
-            st = cs_jr_fail(r, CS_ERR_INVALID, "a curve needs at least two nodes, got %zu", m);
+            st = csi_json_fail(r, CS_ERR_INVALID, "a curve needs at least two nodes, got %zu", m);
         else if (!(f->curve_nodes[c] = malloc(sizeof(int64_t) * m)))
-            st = cs_scn_nomem(r);
+            st = csi_scn_nomem(r);
         for (size_t k = 0; k < m && st == CS_OK; ++k) {
-            size_t e = cs_jr_push_index(r, k);
-            st = cs_df_node_index(r, json_array_get(v, k), f, &f->curve_nodes[c][k]);
+            size_t e = csi_json_push_index(r, k);
+            st = df_node_index(r, json_array_get(v, k), f, &f->curve_nodes[c][k]);
             for (size_t i = 0; i < k && st == CS_OK; ++i)
                 if (f->curve_nodes[c][i] == f->curve_nodes[c][k])
-                    st = cs_jr_fail(r, CS_ERR_INVALID, "the curve passes node %" PRId64 " twice", f->curve_nodes[c][k]);
+                    st = csi_json_fail(r, CS_ERR_INVALID, "the curve passes node %" PRId64 " twice", f->curve_nodes[c][k]);
             if (st == CS_OK && k > 0) {
                 const double *a = f->nodes + 2 * f->curve_nodes[c][k - 1], *b = f->nodes + 2 * f->curve_nodes[c][k];
                 if (!(hypot(b[0] - a[0], b[1] - a[1]) > 1e-12 * (1 + fabs(a[0]) + fabs(a[1]))))
-                    st = cs_jr_fail(r, CS_ERR_INVALID, "zero-length segment: nodes %" PRId64 " and %" PRId64
+                    st = csi_json_fail(r, CS_ERR_INVALID, "zero-length segment: nodes %" PRId64 " and %" PRId64
                                     " are at the same place", f->curve_nodes[c][k - 1], f->curve_nodes[c][k]);
             }
-            cs_jr_pop(r, e);
+            csi_json_pop(r, e);
         }
         f->curves[c] = (cs_design_curve){(int64_t)m, f->curve_nodes[c]};
-        cs_jr_pop(r, inner);
+        csi_json_pop(r, inner);
     }
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* Fail with msg at curves[c][k] (at curves[c] when k < 0). */
-static cs_status cs_df_fail_at(cs_jr *r, int64_t c, int64_t k, const char *msg)
+static cs_status df_fail_at(csi_json_reader *r, int64_t c, int64_t k, const char *msg)
 {
     char path[64];
     if (k >= 0) snprintf(path, sizeof path, "curves[%" PRId64 "][%" PRId64 "]", c, k);
     else snprintf(path, sizeof path, "curves[%" PRId64 "]", c);
-    size_t mark = cs_jr_push_key(r, path);
-    cs_status st = cs_jr_fail(r, CS_ERR_INVALID, "%s", msg);
-    cs_jr_pop(r, mark);
+    size_t mark = csi_json_push_key(r, path);
+    cs_status st = csi_json_fail(r, CS_ERR_INVALID, "%s", msg);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* Every node on one or two curves (on one only at its end); the curve graph two-coloured. */
-static cs_status cs_df_check_topology(cs_jr *r, cs_design_file *f)
+static cs_status df_check_topology(csi_json_reader *r, cs_design_file *f)
 {
     int64_t nn = f->nnodes, nc = f->ncurves;
     int64_t *on = malloc(sizeof(int64_t) * 2 * (size_t)nn);
@@ -162,7 +162,7 @@ static cs_status cs_df_check_topology(cs_jr *r, cs_design_file *f)
     f->family = malloc(sizeof(int) * (size_t)nc);
     if (!on || !queue || !f->family) {
         free(on), free(queue);
-        return cs_scn_nomem(r);
+        return csi_scn_nomem(r);
     }
     cs_status st = CS_OK;
     char msg[256];
@@ -175,22 +175,22 @@ static cs_status cs_df_check_topology(cs_jr *r, cs_design_file *f)
             else {
                 snprintf(msg, sizeof msg, "node %" PRId64 " is already on curves %" PRId64 " and %" PRId64
                          ": a node joins at most two curves", j, on[2 * j], on[2 * j + 1]);
-                st = cs_df_fail_at(r, c, k, msg);
+                st = df_fail_at(r, c, k, msg);
             }
         }
     for (int64_t j = 0; j < nn && st == CS_OK; ++j) {
         if (on[2 * j] < 0) {
-            size_t mark = cs_jr_push_key(r, "nodes");
-            cs_jr_push_index(r, (size_t)j);
-            st = cs_jr_fail(r, CS_ERR_INVALID, "the node is on no curve");
-            cs_jr_pop(r, mark);
+            size_t mark = csi_json_push_key(r, "nodes");
+            csi_json_push_index(r, (size_t)j);
+            st = csi_json_fail(r, CS_ERR_INVALID, "the node is on no curve");
+            csi_json_pop(r, mark);
         } else if (on[2 * j + 1] < 0) {
             int64_t c = on[2 * j], m = f->curves[c].nnodes;
             for (int64_t k = 1; k + 1 < m && st == CS_OK; ++k)
                 if (f->curve_nodes[c][k] == j) {
                     snprintf(msg, sizeof msg, "node %" PRId64 " is on this curve only, but not at one of its ends "
                              "(only a curve's end may be free)", j);
-                    st = cs_df_fail_at(r, c, k, msg);
+                    st = df_fail_at(r, c, k, msg);
                 }
         }
     }
@@ -209,7 +209,7 @@ static cs_status cs_df_check_topology(cs_jr *r, cs_design_file *f)
                     snprintf(msg, sizeof msg, "the curves are not bipartite: curves %" PRId64 " and %" PRId64
                              " cross at node %" PRId64 " but an odd cycle of crossings puts them in the same family",
                              c, o, j);
-                    st = cs_df_fail_at(r, o, -1, msg);
+                    st = df_fail_at(r, o, -1, msg);
                 }
             }
         }
@@ -218,118 +218,118 @@ static cs_status cs_df_check_topology(cs_jr *r, cs_design_file *f)
     return st;
 }
 
-static cs_status cs_df_read_offsets(cs_jr *r, const json_t *root, cs_design_file *f)
+static cs_status df_read_offsets(csi_json_reader *r, const json_t *root, cs_design_file *f)
 {
     const json_t *arr = NULL;
-    cs_status st = cs_jr_array(r, root, "offsets", false, &arr);
+    cs_status st = csi_json_array(r, root, "offsets", false, &arr);
     if (st != CS_OK || !arr) return st;
     int64_t ns = cs_design_nsegments(f->design), k = f->k;
     if ((int64_t)json_array_size(arr) != ns)
-        return cs_jr_fail_key(r, "offsets", CS_ERR_INVALID, "has %zu entries, but the design has %" PRId64
+        return csi_json_fail_key(r, "offsets", CS_ERR_INVALID, "has %zu entries, but the design has %" PRId64
                               " segments (one list of %" PRId64 " offsets per segment, curve by curve)",
                               json_array_size(arr), ns, k);
-    size_t mark = cs_jr_push_key(r, "offsets");
+    size_t mark = csi_json_push_key(r, "offsets");
     for (int64_t s = 0; s < ns && st == CS_OK; ++s) {
-        size_t inner = cs_jr_push_index(r, (size_t)s);
+        size_t inner = csi_json_push_index(r, (size_t)s);
         const json_t *v = json_array_get(arr, (size_t)s);
         if (!json_is_array(v))
-            st = cs_jr_fail(r, CS_ERR_PARSE, "expected an array of %" PRId64 " offsets (m), got %s", k, cs_jr_type_name(v));
+            st = csi_json_fail(r, CS_ERR_PARSE, "expected an array of %" PRId64 " offsets (m), got %s", k, csi_json_type_name(v));
         else if ((int64_t)json_array_size(v) != k)
-            st = cs_jr_fail(r, CS_ERR_INVALID, "expected %" PRId64 " offsets (control_points), got %zu", k,
+            st = csi_json_fail(r, CS_ERR_INVALID, "expected %" PRId64 " offsets (control_points), got %zu", k,
                             json_array_size(v));
         double *o = f->q + cs_design_offset_index(f->design, s);
         for (int64_t i = 0; i < k && st == CS_OK; ++i) {
-            size_t e = cs_jr_push_index(r, (size_t)i);
-            st = cs_jr_as_number(r, json_array_get(v, (size_t)i), o + i);
-            cs_jr_pop(r, e);
+            size_t e = csi_json_push_index(r, (size_t)i);
+            st = csi_json_as_number(r, json_array_get(v, (size_t)i), o + i);
+            csi_json_pop(r, e);
         }
-        cs_jr_pop(r, inner);
+        csi_json_pop(r, inner);
     }
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* actuation.nodes and pin_node as joint indices into the linkage ("joints" of the equivalent
  * linkage file), stored in extra as "actuation" and "pin_joint". */
-static cs_status cs_df_joint_of(cs_jr *r, const json_t *e, cs_design_file *f, int64_t *joint)
+static cs_status df_joint_of(csi_json_reader *r, const json_t *e, cs_design_file *f, int64_t *joint)
 {
     int64_t node = 0;
-    cs_status st = cs_df_node_index(r, e, f, &node);
+    cs_status st = df_node_index(r, e, f, &node);
     if (st != CS_OK) return st;
     *joint = cs_design_node_joint(f->design, node);
-    if (*joint < 0) return cs_jr_fail(r, CS_ERR_INVALID, "node %" PRId64 " is a free end, not a joint", node);
+    if (*joint < 0) return csi_json_fail(r, CS_ERR_INVALID, "node %" PRId64 " is a free end, not a joint", node);
     return CS_OK;
 }
 
-static cs_status cs_df_read_actuation(cs_jr *r, const json_t *root, cs_design_file *f)
+static cs_status df_read_actuation(csi_json_reader *r, const json_t *root, cs_design_file *f)
 {
     const json_t *v = NULL, *arr = NULL;
-    cs_status st = cs_jr_object(r, root, "actuation", false, &v);
+    cs_status st = csi_json_object(r, root, "actuation", false, &v);
     if (st == CS_OK && v) {
         static const char *const keys[] = {"nodes", NULL};
-        size_t mark = cs_jr_push_key(r, "actuation");
-        st = cs_jr_check_object(r, v, keys);
-        if (st == CS_OK) st = cs_jr_array(r, v, "nodes", true, &arr);
+        size_t mark = csi_json_push_key(r, "actuation");
+        st = csi_json_check_object(r, v, keys);
+        if (st == CS_OK) st = csi_json_array(r, v, "nodes", true, &arr);
         size_t n = arr ? json_array_size(arr) : 0;
-        if (st == CS_OK && n < 1) st = cs_jr_fail_key(r, "nodes", CS_ERR_INVALID, "must name at least one node");
+        if (st == CS_OK && n < 1) st = csi_json_fail_key(r, "nodes", CS_ERR_INVALID, "must name at least one node");
         json_t *joints = json_array();
-        if (!joints) st = cs_scn_nomem(r);
-        size_t m2 = cs_jr_push_key(r, "nodes");
+        if (!joints) st = csi_scn_nomem(r);
+        size_t m2 = csi_json_push_key(r, "nodes");
         for (size_t k = 0; k < n && st == CS_OK; ++k) {
-            size_t inner = cs_jr_push_index(r, k);
+            size_t inner = csi_json_push_index(r, k);
             int64_t j = 0;
-            st = cs_df_joint_of(r, json_array_get(arr, k), f, &j);
+            st = df_joint_of(r, json_array_get(arr, k), f, &j);
             for (size_t m = 0; m < k && st == CS_OK; ++m)
                 if (json_integer_value(json_array_get(joints, m)) == j)
-                    st = cs_jr_fail(r, CS_ERR_INVALID, "node %" JSON_INTEGER_FORMAT " is listed twice",
+                    st = csi_json_fail(r, CS_ERR_INVALID, "node %" JSON_INTEGER_FORMAT " is listed twice",
                                     json_integer_value(json_array_get(arr, k)));
             if (st == CS_OK) json_array_append_new(joints, json_integer(j));
-            cs_jr_pop(r, inner);
+            csi_json_pop(r, inner);
         }
-        cs_jr_pop(r, m2);
-        cs_jr_pop(r, mark);
+        csi_json_pop(r, m2);
+        csi_json_pop(r, mark);
         if (st == CS_OK) json_object_set_new(f->extra, "actuation", json_pack("{s:o}", "joints", joints));
         else if (joints) json_decref(joints);
     }
     const json_t *pin = json_object_get(root, "pin_node");
     if (st == CS_OK && pin) {
-        size_t mark = cs_jr_push_key(r, "pin_node");
+        size_t mark = csi_json_push_key(r, "pin_node");
         int64_t j = 0;
-        st = cs_df_joint_of(r, pin, f, &j);
+        st = df_joint_of(r, pin, f, &j);
         if (st == CS_OK) json_object_set_new(f->extra, "pin_joint", json_integer(j));
-        cs_jr_pop(r, mark);
+        csi_json_pop(r, mark);
     }
     return st;
 }
 
-static cs_status cs_df_read(cs_jr *r, const json_t *root, cs_design_file *f)
+static cs_status df_read(csi_json_reader *r, const json_t *root, cs_design_file *f)
 {
     static const char *const keys[] = {"format",   "name",           "description", "materials", "sections",
                                        "material", "section",        "control_points", "edges_per_segment",
                                        "nodes",    "curves",         "offsets",     "actuation", "pin_node",
                                        "deployment", NULL};
     const char *format = NULL, *name = NULL, *desc = NULL;
-    cs_status st = cs_jr_check_object(r, root, NULL);
-    if (st == CS_OK) st = cs_jr_string(r, root, "format", true, &format);
+    cs_status st = csi_json_check_object(r, root, NULL);
+    if (st == CS_OK) st = csi_json_string(r, root, "format", true, &format);
     if (st == CS_OK && strcmp(format, CS_DESIGN_FORMAT) != 0)
-        st = cs_jr_fail_key(r, "format", CS_ERR_PARSE, "unsupported format '%s' (expected '%s')", format,
+        st = csi_json_fail_key(r, "format", CS_ERR_PARSE, "unsupported format '%s' (expected '%s')", format,
                             CS_DESIGN_FORMAT);
-    if (st == CS_OK) st = cs_jr_check_object(r, root, keys);
-    if (st == CS_OK) st = cs_jr_string(r, root, "name", false, &name);
-    if (st == CS_OK) st = cs_jr_string(r, root, "description", false, &desc);
-    if (st == CS_OK && name && !(f->name = cs_scn_strdup(name))) st = cs_scn_nomem(r);
+    if (st == CS_OK) st = csi_json_check_object(r, root, keys);
+    if (st == CS_OK) st = csi_json_string(r, root, "name", false, &name);
+    if (st == CS_OK) st = csi_json_string(r, root, "description", false, &desc);
+    if (st == CS_OK && name && !(f->name = csi_scn_strdup(name))) st = csi_scn_nomem(r);
     f->extra = json_object();
-    if (st == CS_OK && !f->extra) st = cs_scn_nomem(r);
+    if (st == CS_OK && !f->extra) st = csi_scn_nomem(r);
     if (st == CS_OK && name) json_object_set_new(f->extra, "name", json_string(name));
     if (st == CS_OK && desc) json_object_set_new(f->extra, "description", json_string(desc));
     if (st == CS_OK)
-        st = cs_scn_read_named(r, root, "materials", sizeof *f->materials, cs_scn_read_material,
+        st = csi_scn_read_named(r, root, "materials", sizeof *f->materials, csi_scn_read_material,
                                (void **)&f->materials, &f->nmaterials);
     if (st == CS_OK)
-        st = cs_scn_read_named(r, root, "sections", sizeof *f->sections, cs_scn_read_section, (void **)&f->sections,
+        st = csi_scn_read_named(r, root, "sections", sizeof *f->sections, csi_scn_read_section, (void **)&f->sections,
                                &f->nsections);
-    if (st == CS_OK) st = cs_df_read_ref(r, root, "material", f, false, &f->material);
-    if (st == CS_OK) st = cs_df_read_ref(r, root, "section", f, true, &f->section);
+    if (st == CS_OK) st = df_read_ref(r, root, "material", f, false, &f->material);
+    if (st == CS_OK) st = df_read_ref(r, root, "section", f, true, &f->section);
     if (st == CS_OK) {
         static const char *const copied[] = {"materials", "sections", "material", "section", NULL};
         for (int k = 0; copied[k]; ++k)
@@ -337,7 +337,7 @@ static cs_status cs_df_read(cs_jr *r, const json_t *root, cs_design_file *f)
         const json_t *dep = json_object_get(root, "deployment");
         if (dep) json_object_set_new(f->extra, "deployment", json_deep_copy(dep));
         const cs_section *sec = f->sections[f->section].section;
-        f->props = cs_scn_edge_props(&f->materials[f->material], sec);
+        f->props = csi_scn_edge_props(&f->materials[f->material], sec);
         const double *uv = NULL;
         int nv = cs_section_outline(sec, &uv);
         double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
@@ -347,17 +347,17 @@ static cs_status cs_df_read(cs_jr *r, const json_t *root, cs_design_file *f)
     }
     cs_design_def def = cs_design_def_default();
     int64_t k = def.control_points, N = def.edges_per_segment;
-    if (st == CS_OK) st = cs_jr_integer(r, root, "control_points", false, 0, 100, &k);
-    if (st == CS_OK) st = cs_jr_integer(r, root, "edges_per_segment", false, 5, 10000, &N);
+    if (st == CS_OK) st = csi_json_integer(r, root, "control_points", false, 0, 100, &k);
+    if (st == CS_OK) st = csi_json_integer(r, root, "edges_per_segment", false, 5, 10000, &N);
     const json_t *nodes = NULL;
-    if (st == CS_OK) st = cs_jr_array(r, root, "nodes", true, &nodes);
+    if (st == CS_OK) st = csi_json_array(r, root, "nodes", true, &nodes);
     if (st == CS_OK) {
-        size_t mark = cs_jr_push_key(r, "nodes");
-        st = cs_jr_as_points(r, nodes, 2, 2, &f->nodes, &f->nnodes);
-        cs_jr_pop(r, mark);
+        size_t mark = csi_json_push_key(r, "nodes");
+        st = csi_json_as_points(r, nodes, 2, 2, &f->nodes, &f->nnodes);
+        csi_json_pop(r, mark);
     }
-    if (st == CS_OK) st = cs_df_read_curves(r, root, f);
-    if (st == CS_OK) st = cs_df_check_topology(r, f);
+    if (st == CS_OK) st = df_read_curves(r, root, f);
+    if (st == CS_OK) st = df_check_topology(r, f);
     if (st == CS_OK) {
         f->k = k;
         def.nnodes = f->nnodes, def.ncurves = f->ncurves, def.curves = f->curves;
@@ -367,18 +367,18 @@ static cs_status cs_df_read(cs_jr *r, const json_t *root, cs_design_file *f)
         cs_error_clear(&e);
         f->design = cs_design_create(&def, &e);
         if (!f->design) {
-            size_t mark = cs_jr_push_key(r, "curves");
-            st = cs_jr_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
-            cs_jr_pop(r, mark);
+            size_t mark = csi_json_push_key(r, "curves");
+            st = csi_json_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
+            csi_json_pop(r, mark);
         }
     }
     if (st == CS_OK) {
         f->q = calloc((size_t)cs_design_nvars(f->design), sizeof(double));
-        if (!f->q) st = cs_scn_nomem(r);
+        if (!f->q) st = csi_scn_nomem(r);
         else memcpy(f->q, f->nodes, sizeof(double) * 2 * (size_t)f->nnodes);
     }
-    if (st == CS_OK) st = cs_df_read_offsets(r, root, f);
-    if (st == CS_OK) st = cs_df_read_actuation(r, root, f);
+    if (st == CS_OK) st = df_read_offsets(r, root, f);
+    if (st == CS_OK) st = df_read_actuation(r, root, f);
     if (st == CS_OK) {
         /* the flat linkage once: spline degeneracies and what the linkage reader checks */
         cs_error e;
@@ -389,7 +389,7 @@ static cs_status cs_df_read(cs_jr *r, const json_t *root, cs_design_file *f)
             const char *msg = e.message;
             size_t n = strlen(r->source);
             if (strncmp(msg, r->source, n) == 0 && strncmp(msg + n, ": ", 2) == 0) msg += n + 2;
-            st = cs_jr_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", msg);
+            st = csi_json_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", msg);
         }
         cs_linkage_file_destroy(&lf);
     }
@@ -398,16 +398,16 @@ static cs_status cs_df_read(cs_jr *r, const json_t *root, cs_design_file *f)
 
 cs_design_file *cs_design_file_parse(const char *text, const char *source, cs_error *err)
 {
-    cs_jr r;
-    cs_jr_init(&r, source ? source : "<design>", err);
+    csi_json_reader r;
+    csi_json_init(&r, source ? source : "<design>", err);
     if (!text) {
-        cs_jr_fail(&r, CS_ERR_INVALID, "no design text");
+        csi_json_fail(&r, CS_ERR_INVALID, "no design text");
         return NULL;
     }
-    json_t *root = cs_jr_parse(&r, text);
+    json_t *root = csi_json_parse(&r, text);
     if (!root) return NULL;
     cs_design_file *f = calloc(1, sizeof *f);
-    cs_status st = f && (f->source = cs_scn_strdup(r.source)) ? cs_df_read(&r, root, f) : cs_scn_nomem(&r);
+    cs_status st = f && (f->source = csi_scn_strdup(r.source)) ? df_read(&r, root, f) : csi_scn_nomem(&r);
     json_decref(root);
     if (st != CS_OK) cs_design_file_destroy(&f);
     return f;
@@ -429,7 +429,7 @@ cs_design_file *cs_design_file_load(const char *path, cs_error *err)
 /* ---------------------------------------------------------------------------------- */
 /* The flat linkage */
 
-static json_t *cs_df_point(const double *p) { return json_pack("[f,f,f]", p[0], p[1], p[2]); }
+static json_t *df_point(const double *p) { return json_pack("[f,f,f]", p[0], p[1], p[2]); }
 
 cs_linkage_file *cs_design_file_linkage(const cs_design_file *f, cs_error *err)
 {
@@ -448,7 +448,7 @@ cs_linkage_file *cs_design_file_linkage(const cs_design_file *f, cs_error *err)
     }
     json_object_set_new(root, "format", json_string(CS_LINKAGE_FORMAT));
     json_object_set_new(root, "edges_per_segment", json_integer(f->def.edges_per_segment));
-    for (int64_t j = 0; j < dl.def.njoints; ++j) json_array_append_new(joints, cs_df_point(dl.joint_positions + 3 * j));
+    for (int64_t j = 0; j < dl.def.njoints; ++j) json_array_append_new(joints, df_point(dl.joint_positions + 3 * j));
     int64_t s = 0;
     for (int64_t c = 0; c < f->ncurves; ++c) {
         const cs_design_curve *cv = &f->curves[c];
@@ -459,12 +459,12 @@ cs_linkage_file *cs_design_file_linkage(const cs_design_file *f, cs_error *err)
         }
         json_object_set_new(rod, "joints", rj);
         const cs_linkage_segment_def *first = &dl.segments[s], *last = &dl.segments[s + cv->nnodes - 2];
-        if (first->joint_start < 0) json_object_set_new(rod, "start", cs_df_point(first->free_start));
-        if (last->joint_end < 0) json_object_set_new(rod, "end", cs_df_point(last->free_end));
+        if (first->joint_start < 0) json_object_set_new(rod, "start", df_point(first->free_start));
+        if (last->joint_end < 0) json_object_set_new(rod, "end", df_point(last->free_end));
         for (int64_t k = 0; k + 1 < cv->nnodes; ++k, ++s) {
             const cs_linkage_segment_def *sd = &dl.segments[s];
             json_t *pts = json_array();
-            for (int64_t i = 0; i < sd->npoints; ++i) json_array_append_new(pts, cs_df_point(sd->points + 3 * i));
+            for (int64_t i = 0; i < sd->npoints; ++i) json_array_append_new(pts, df_point(sd->points + 3 * i));
             json_array_append_new(segs, json_pack("{s:o}", "points", pts));
         }
         json_object_set_new(rod, "segments", segs);

@@ -28,14 +28,14 @@ cs_design_write_def cs_design_write_def_default(void)
 }
 
 /* A growing text buffer; after a failure (out of memory) every append is a no-op. */
-typedef struct cs_dw_buf {
+typedef struct dw_buf {
     char *s;
     size_t n, cap;
     bool failed;
-} cs_dw_buf;
+} dw_buf;
 
-static void cs_dw_put(cs_dw_buf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void cs_dw_put(cs_dw_buf *b, const char *fmt, ...)
+static void dw_put(dw_buf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void dw_put(dw_buf *b, const char *fmt, ...)
 {
     if (b->failed) return;
     for (;;) {
@@ -63,25 +63,25 @@ static void cs_dw_put(cs_dw_buf *b, const char *fmt, ...)
 }
 
 /* A JSON string literal (control characters escaped as \u00XX). */
-static void cs_dw_string(cs_dw_buf *b, const char *s)
+static void dw_string(dw_buf *b, const char *s)
 {
-    cs_dw_put(b, "\"");
+    dw_put(b, "\"");
     for (const unsigned char *p = (const unsigned char *)s; *p; ++p) {
-        if (*p == '"' || *p == '\\') cs_dw_put(b, "\\%c", *p);
-        else if (*p < 0x20) cs_dw_put(b, "\\u%04x", *p);
-        else cs_dw_put(b, "%c", *p);
+        if (*p == '"' || *p == '\\') dw_put(b, "\\%c", *p);
+        else if (*p < 0x20) dw_put(b, "\\u%04x", *p);
+        else dw_put(b, "%c", *p);
     }
-    cs_dw_put(b, "\"");
+    dw_put(b, "\"");
 }
 
 /* A number: %.10g, tiny magnitudes (and -0) as 0. */
-static void cs_dw_num(cs_dw_buf *b, double v)
+static void dw_num(dw_buf *b, double v)
 {
     if (fabs(v) < 1e-13) v = 0;
-    cs_dw_put(b, "%.10g", v);
+    dw_put(b, "%.10g", v);
 }
 
-static cs_status cs_dw_check(const cs_design_write_def *d, cs_error *err)
+static cs_status dw_check(const cs_design_write_def *d, cs_error *err)
 {
     if (!d) return cs_error_set(err, CS_ERR_INVALID, "design writer: NULL definition");
     if (d->nnodes < 2 || !d->xy) return cs_error_set(err, CS_ERR_INVALID, "design writer: needs at least two nodes");
@@ -98,63 +98,63 @@ static cs_status cs_dw_check(const cs_design_write_def *d, cs_error *err)
 
 char *cs_design_file_format_text(const cs_design_write_def *d, cs_error *err)
 {
-    if (cs_dw_check(d, err) != CS_OK) return NULL;
-    cs_dw_buf b = {NULL, 0, 0, false};
-    cs_dw_put(&b, "{\n  \"format\": \"%s\",\n", CS_DESIGN_FORMAT);
-    if (d->name) cs_dw_put(&b, "  \"name\": "), cs_dw_string(&b, d->name), cs_dw_put(&b, ",\n");
-    if (d->description) cs_dw_put(&b, "  \"description\": "), cs_dw_string(&b, d->description), cs_dw_put(&b, ",\n");
-    cs_dw_put(&b, "  \"materials\": {"), cs_dw_string(&b, d->material_name), cs_dw_put(&b, ": {\"E\": ");
-    cs_dw_num(&b, d->E), cs_dw_put(&b, ", \"nu\": "), cs_dw_num(&b, d->nu);
-    if (d->density > 0) cs_dw_put(&b, ", \"density\": "), cs_dw_num(&b, d->density);
-    cs_dw_put(&b, "}},\n  \"sections\": {"), cs_dw_string(&b, d->section_name);
-    cs_dw_put(&b, ": {\"type\": \"rectangle\", \"width\": "), cs_dw_num(&b, d->width);
-    cs_dw_put(&b, ", \"height\": "), cs_dw_num(&b, d->height), cs_dw_put(&b, "}},\n");
-    cs_dw_put(&b, "  \"material\": "), cs_dw_string(&b, d->material_name), cs_dw_put(&b, ",\n");
-    cs_dw_put(&b, "  \"section\": "), cs_dw_string(&b, d->section_name), cs_dw_put(&b, ",\n");
-    cs_dw_put(&b, "  \"control_points\": %" PRId64 ",\n  \"edges_per_segment\": %" PRId64 ",\n", d->control_points,
+    if (dw_check(d, err) != CS_OK) return NULL;
+    dw_buf b = {NULL, 0, 0, false};
+    dw_put(&b, "{\n  \"format\": \"%s\",\n", CS_DESIGN_FORMAT);
+    if (d->name) dw_put(&b, "  \"name\": "), dw_string(&b, d->name), dw_put(&b, ",\n");
+    if (d->description) dw_put(&b, "  \"description\": "), dw_string(&b, d->description), dw_put(&b, ",\n");
+    dw_put(&b, "  \"materials\": {"), dw_string(&b, d->material_name), dw_put(&b, ": {\"E\": ");
+    dw_num(&b, d->E), dw_put(&b, ", \"nu\": "), dw_num(&b, d->nu);
+    if (d->density > 0) dw_put(&b, ", \"density\": "), dw_num(&b, d->density);
+    dw_put(&b, "}},\n  \"sections\": {"), dw_string(&b, d->section_name);
+    dw_put(&b, ": {\"type\": \"rectangle\", \"width\": "), dw_num(&b, d->width);
+    dw_put(&b, ", \"height\": "), dw_num(&b, d->height), dw_put(&b, "}},\n");
+    dw_put(&b, "  \"material\": "), dw_string(&b, d->material_name), dw_put(&b, ",\n");
+    dw_put(&b, "  \"section\": "), dw_string(&b, d->section_name), dw_put(&b, ",\n");
+    dw_put(&b, "  \"control_points\": %" PRId64 ",\n  \"edges_per_segment\": %" PRId64 ",\n", d->control_points,
               d->edges_per_segment);
-    cs_dw_put(&b, "  \"nodes\": [\n");
+    dw_put(&b, "  \"nodes\": [\n");
     for (int64_t i = 0; i < d->nnodes; ++i) {
-        cs_dw_put(&b, "    ["), cs_dw_num(&b, d->xy[2 * i]), cs_dw_put(&b, ", "), cs_dw_num(&b, d->xy[2 * i + 1]);
-        cs_dw_put(&b, "]%s\n", i + 1 < d->nnodes ? "," : "");
+        dw_put(&b, "    ["), dw_num(&b, d->xy[2 * i]), dw_put(&b, ", "), dw_num(&b, d->xy[2 * i + 1]);
+        dw_put(&b, "]%s\n", i + 1 < d->nnodes ? "," : "");
     }
-    cs_dw_put(&b, "  ],\n  \"curves\": [\n");
+    dw_put(&b, "  ],\n  \"curves\": [\n");
     int64_t nseg = 0;
     for (int64_t c = 0; c < d->ncurves; ++c) {
-        cs_dw_put(&b, "    [");
+        dw_put(&b, "    [");
         for (int64_t k = 0; k < d->curves[c].nnodes; ++k)
-            cs_dw_put(&b, "%s%" PRId64, k ? ", " : "", d->curves[c].nodes[k]);
-        cs_dw_put(&b, "]%s\n", c + 1 < d->ncurves ? "," : "");
+            dw_put(&b, "%s%" PRId64, k ? ", " : "", d->curves[c].nodes[k]);
+        dw_put(&b, "]%s\n", c + 1 < d->ncurves ? "," : "");
         nseg += d->curves[c].nnodes > 1 ? d->curves[c].nnodes - 1 : 0;
     }
-    cs_dw_put(&b, "  ]");
+    dw_put(&b, "  ]");
     if (d->offsets && d->control_points > 0 && nseg > 0) {
-        cs_dw_put(&b, ",\n  \"offsets\": [\n");
+        dw_put(&b, ",\n  \"offsets\": [\n");
         for (int64_t s = 0; s < nseg; ++s) {
-            cs_dw_put(&b, "    [");
+            dw_put(&b, "    [");
             for (int64_t i = 0; i < d->control_points; ++i)
-                cs_dw_put(&b, "%s", i ? ", " : ""), cs_dw_num(&b, d->offsets[s * d->control_points + i]);
-            cs_dw_put(&b, "]%s\n", s + 1 < nseg ? "," : "");
+                dw_put(&b, "%s", i ? ", " : ""), dw_num(&b, d->offsets[s * d->control_points + i]);
+            dw_put(&b, "]%s\n", s + 1 < nseg ? "," : "");
         }
-        cs_dw_put(&b, "  ]");
+        dw_put(&b, "  ]");
     }
     if (d->nactuated > 0 && d->actuated) {
-        cs_dw_put(&b, ",\n  \"actuation\": {\"nodes\": [");
-        for (int64_t i = 0; i < d->nactuated; ++i) cs_dw_put(&b, "%s%" PRId64, i ? ", " : "", d->actuated[i]);
-        cs_dw_put(&b, "]}");
+        dw_put(&b, ",\n  \"actuation\": {\"nodes\": [");
+        for (int64_t i = 0; i < d->nactuated; ++i) dw_put(&b, "%s%" PRId64, i ? ", " : "", d->actuated[i]);
+        dw_put(&b, "]}");
     }
-    if (d->pin_node >= 0) cs_dw_put(&b, ",\n  \"pin_node\": %" PRId64, d->pin_node);
+    if (d->pin_node >= 0) dw_put(&b, ",\n  \"pin_node\": %" PRId64, d->pin_node);
     bool angle = isfinite(d->deploy_angle_deg), delta = isfinite(d->deploy_delta_deg);
     if (angle || delta || d->deploy_steps > 0 || d->deploy_perturbation != 0) {
         const char *sep = "";
-        cs_dw_put(&b, ",\n  \"deployment\": {");
-        if (angle) cs_dw_put(&b, "\"angle_deg\": "), cs_dw_num(&b, d->deploy_angle_deg), sep = ", ";
-        if (delta) cs_dw_put(&b, "%s\"delta_deg\": ", sep), cs_dw_num(&b, d->deploy_delta_deg), sep = ", ";
-        if (d->deploy_steps > 0) cs_dw_put(&b, "%s\"steps\": %d", sep, d->deploy_steps), sep = ", ";
-        if (d->deploy_perturbation != 0) cs_dw_put(&b, "%s\"perturbation\": ", sep), cs_dw_num(&b, d->deploy_perturbation);
-        cs_dw_put(&b, "}");
+        dw_put(&b, ",\n  \"deployment\": {");
+        if (angle) dw_put(&b, "\"angle_deg\": "), dw_num(&b, d->deploy_angle_deg), sep = ", ";
+        if (delta) dw_put(&b, "%s\"delta_deg\": ", sep), dw_num(&b, d->deploy_delta_deg), sep = ", ";
+        if (d->deploy_steps > 0) dw_put(&b, "%s\"steps\": %d", sep, d->deploy_steps), sep = ", ";
+        if (d->deploy_perturbation != 0) dw_put(&b, "%s\"perturbation\": ", sep), dw_num(&b, d->deploy_perturbation);
+        dw_put(&b, "}");
     }
-    cs_dw_put(&b, "\n}\n");
+    dw_put(&b, "\n}\n");
     if (b.failed) {
         free(b.s);
         cs_error_set(err, CS_ERR_NOMEM, "design writer: out of memory");

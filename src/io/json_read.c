@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-void cs_jr_init(cs_jr *r, const char *source, cs_error *err)
+void csi_json_init(csi_json_reader *r, const char *source, cs_error *err)
 {
     r->source = source ? source : "(input)";
     r->path[0] = '\0';
@@ -16,7 +16,7 @@ void cs_jr_init(cs_jr *r, const char *source, cs_error *err)
     r->err = err;
 }
 
-json_t *cs_jr_parse(cs_jr *r, const char *text)
+json_t *csi_json_parse(csi_json_reader *r, const char *text)
 {
     json_error_t je;
     /* duplicate keys would silently drop one of two values: reject them */
@@ -27,7 +27,7 @@ json_t *cs_jr_parse(cs_jr *r, const char *text)
     return root;
 }
 
-static size_t cs_jr_append(cs_jr *r, const char *fmt, const char *key, size_t index)
+static size_t jr_append(csi_json_reader *r, const char *fmt, const char *key, size_t index)
 {
     size_t mark = r->len;
     size_t room = sizeof r->path - r->len;
@@ -37,20 +37,20 @@ static size_t cs_jr_append(cs_jr *r, const char *fmt, const char *key, size_t in
     return mark;
 }
 
-size_t cs_jr_push_key(cs_jr *r, const char *key)
+size_t csi_json_push_key(csi_json_reader *r, const char *key)
 {
-    return cs_jr_append(r, r->len ? ".%s" : "%s", key, 0);
+    return jr_append(r, r->len ? ".%s" : "%s", key, 0);
 }
 
-size_t cs_jr_push_index(cs_jr *r, size_t i) { return cs_jr_append(r, "[%zu]", NULL, i); }
+size_t csi_json_push_index(csi_json_reader *r, size_t i) { return jr_append(r, "[%zu]", NULL, i); }
 
-void cs_jr_pop(cs_jr *r, size_t mark)
+void csi_json_pop(csi_json_reader *r, size_t mark)
 {
     r->len = mark;
     r->path[mark] = '\0';
 }
 
-static cs_status cs_jr_vfail(cs_jr *r, cs_status st, const char *fmt, va_list ap)
+static cs_status jr_vfail(csi_json_reader *r, cs_status st, const char *fmt, va_list ap)
 {
     char msg[CS_ERROR_MSG_LEN];
     vsnprintf(msg, sizeof msg, fmt, ap);
@@ -58,27 +58,27 @@ static cs_status cs_jr_vfail(cs_jr *r, cs_status st, const char *fmt, va_list ap
     return cs_error_set(r->err, st, "%s: %s", r->source, msg);
 }
 
-cs_status cs_jr_fail(cs_jr *r, cs_status st, const char *fmt, ...)
+cs_status csi_json_fail(csi_json_reader *r, cs_status st, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
-    cs_status out = cs_jr_vfail(r, st, fmt, ap);
+    cs_status out = jr_vfail(r, st, fmt, ap);
     va_end(ap);
     return out;
 }
 
-cs_status cs_jr_fail_key(cs_jr *r, const char *key, cs_status st, const char *fmt, ...)
+cs_status csi_json_fail_key(csi_json_reader *r, const char *key, cs_status st, const char *fmt, ...)
 {
-    size_t mark = cs_jr_push_key(r, key);
+    size_t mark = csi_json_push_key(r, key);
     va_list ap;
     va_start(ap, fmt);
-    cs_status out = cs_jr_vfail(r, st, fmt, ap);
+    cs_status out = jr_vfail(r, st, fmt, ap);
     va_end(ap);
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return out;
 }
 
-const char *cs_jr_type_name(const json_t *v)
+const char *csi_json_type_name(const json_t *v)
 {
     switch (json_typeof(v)) {
     case JSON_OBJECT: return "an object";
@@ -93,14 +93,14 @@ const char *cs_jr_type_name(const json_t *v)
     return "an unknown value";
 }
 
-static cs_status cs_jr_expect(cs_jr *r, const json_t *v, bool ok, const char *what)
+static cs_status jr_expect(csi_json_reader *r, const json_t *v, bool ok, const char *what)
 {
     if (ok) return CS_OK;
-    return cs_jr_fail(r, CS_ERR_PARSE, "expected %s, got %s", what, cs_jr_type_name(v));
+    return csi_json_fail(r, CS_ERR_PARSE, "expected %s, got %s", what, csi_json_type_name(v));
 }
 
 /* Edit distance of two short keys, for "did you mean" hints on typos. */
-static size_t cs_jr_distance(const char *a, const char *b)
+static size_t jr_distance(const char *a, const char *b)
 {
     size_t na = strlen(a), nb = strlen(b);
     if (na > 63 || nb > 63) return SIZE_MAX;
@@ -121,14 +121,14 @@ static size_t cs_jr_distance(const char *a, const char *b)
     return row[nb];
 }
 
-static cs_status cs_jr_unknown_key(cs_jr *r, const char *key, const char *const *allowed)
+static cs_status jr_unknown_key(csi_json_reader *r, const char *key, const char *const *allowed)
 {
     const char *near = NULL;
     size_t best = 3; /* at most two edits count as a typo */
     char list[256] = "";
     size_t used = 0;
     for (const char *const *a = allowed; *a; ++a) {
-        size_t d = cs_jr_distance(key, *a);
+        size_t d = jr_distance(key, *a);
         if (d < best) {
             best = d;
             near = *a;
@@ -136,65 +136,65 @@ static cs_status cs_jr_unknown_key(cs_jr *r, const char *key, const char *const 
         int n = snprintf(list + used, sizeof list - used, "%s%s", a == allowed ? "" : ", ", *a);
         if (n > 0 && (size_t)n < sizeof list - used) used += (size_t)n;
     }
-    if (near) return cs_jr_fail_key(r, key, CS_ERR_PARSE, "unknown key (did you mean '%s'?)", near);
-    return cs_jr_fail_key(r, key, CS_ERR_PARSE, "unknown key (allowed: %s)", list);
+    if (near) return csi_json_fail_key(r, key, CS_ERR_PARSE, "unknown key (did you mean '%s'?)", near);
+    return csi_json_fail_key(r, key, CS_ERR_PARSE, "unknown key (allowed: %s)", list);
 }
 
-cs_status cs_jr_check_object(cs_jr *r, const json_t *obj, const char *const *allowed)
+cs_status csi_json_check_object(csi_json_reader *r, const json_t *obj, const char *const *allowed)
 {
-    cs_status st = cs_jr_expect(r, obj, json_is_object(obj), "an object");
+    cs_status st = jr_expect(r, obj, json_is_object(obj), "an object");
     if (st != CS_OK || !allowed) return st;
     const char *key;
     json_t *value;
     json_object_foreach ((json_t *)obj, key, value) {
         const char *const *a = allowed;
         while (*a && strcmp(*a, key) != 0) ++a;
-        if (!*a) return cs_jr_unknown_key(r, key, allowed);
+        if (!*a) return jr_unknown_key(r, key, allowed);
     }
     return CS_OK;
 }
 
-cs_status cs_jr_as_number(cs_jr *r, const json_t *v, double *out)
+cs_status csi_json_as_number(csi_json_reader *r, const json_t *v, double *out)
 {
-    cs_status st = cs_jr_expect(r, v, json_is_number(v), "a number");
+    cs_status st = jr_expect(r, v, json_is_number(v), "a number");
     if (st != CS_OK) return st;
     double x = json_number_value(v);
     /* JSON cannot spell NaN or Inf, but huge literals overflow to Inf */
-    if (!isfinite(x)) return cs_jr_fail(r, CS_ERR_INVALID, "must be a finite number");
+    if (!isfinite(x)) return csi_json_fail(r, CS_ERR_INVALID, "must be a finite number");
     *out = x;
     return CS_OK;
 }
 
-cs_status cs_jr_as_vector(cs_jr *r, const json_t *v, int n, double *out)
+cs_status csi_json_as_vector(csi_json_reader *r, const json_t *v, int n, double *out)
 {
-    cs_status st = cs_jr_expect(r, v, json_is_array(v), "an array");
+    cs_status st = jr_expect(r, v, json_is_array(v), "an array");
     if (st != CS_OK) return st;
     if (json_array_size(v) != (size_t)n)
-        return cs_jr_fail(r, CS_ERR_INVALID, "expected %d numbers, got %zu", n, json_array_size(v));
+        return csi_json_fail(r, CS_ERR_INVALID, "expected %d numbers, got %zu", n, json_array_size(v));
     for (int i = 0; i < n && st == CS_OK; ++i) {
-        size_t mark = cs_jr_push_index(r, (size_t)i);
-        st = cs_jr_as_number(r, json_array_get(v, (size_t)i), &out[i]);
-        cs_jr_pop(r, mark);
+        size_t mark = csi_json_push_index(r, (size_t)i);
+        st = csi_json_as_number(r, json_array_get(v, (size_t)i), &out[i]);
+        csi_json_pop(r, mark);
     }
     return st;
 }
 
-cs_status cs_jr_as_points(cs_jr *r, const json_t *v, int dim, int64_t min_count, double **out,
+cs_status csi_json_as_points(csi_json_reader *r, const json_t *v, int dim, int64_t min_count, double **out,
                           int64_t *count)
 {
     *out = NULL;
-    cs_status st = cs_jr_expect(r, v, json_is_array(v), "an array");
+    cs_status st = jr_expect(r, v, json_is_array(v), "an array");
     if (st != CS_OK) return st;
     int64_t n = (int64_t)json_array_size(v);
     if (n < min_count)
-        return cs_jr_fail(r, CS_ERR_INVALID, "needs at least %" PRId64 " points, got %" PRId64,
+        return csi_json_fail(r, CS_ERR_INVALID, "needs at least %" PRId64 " points, got %" PRId64,
                           min_count, n);
     double *p = malloc((size_t)(n > 0 ? n : 1) * (size_t)dim * sizeof *p);
-    if (!p) return cs_jr_fail(r, CS_ERR_NOMEM, "out of memory");
+    if (!p) return csi_json_fail(r, CS_ERR_NOMEM, "out of memory");
     for (int64_t i = 0; i < n && st == CS_OK; ++i) {
-        size_t mark = cs_jr_push_index(r, (size_t)i);
-        st = cs_jr_as_vector(r, json_array_get(v, (size_t)i), dim, p + i * dim);
-        cs_jr_pop(r, mark);
+        size_t mark = csi_json_push_index(r, (size_t)i);
+        st = csi_json_as_vector(r, json_array_get(v, (size_t)i), dim, p + i * dim);
+        csi_json_pop(r, mark);
     }
     if (st != CS_OK) {
         free(p);
@@ -206,131 +206,131 @@ cs_status cs_jr_as_points(cs_jr *r, const json_t *v, int dim, int64_t min_count,
 }
 
 /* A check applied to a value found under a key (with the key pushed on the path). */
-typedef cs_status (*cs_jr_check_fn)(cs_jr *r, const json_t *v, void *out, const void *arg);
+typedef cs_status (*jr_check_fn)(csi_json_reader *r, const json_t *v, void *out, const void *arg);
 
-static cs_status cs_jr_key(cs_jr *r, const json_t *obj, const char *key, bool required,
-                           cs_jr_check_fn check, void *out, const void *arg)
+static cs_status jr_key(csi_json_reader *r, const json_t *obj, const char *key, bool required,
+                           jr_check_fn check, void *out, const void *arg)
 {
     const json_t *v = json_object_get(obj, key);
     if (!v) {
         if (!required) return CS_OK;
-        return cs_jr_fail_key(r, key, CS_ERR_PARSE, "required field is missing");
+        return csi_json_fail_key(r, key, CS_ERR_PARSE, "required field is missing");
     }
-    size_t mark = cs_jr_push_key(r, key);
+    size_t mark = csi_json_push_key(r, key);
     cs_status st = check(r, v, out, arg);
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
-static cs_status cs_jr_check_object_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+static cs_status jr_check_object_value(csi_json_reader *r, const json_t *v, void *out, const void *arg)
 {
     (void)arg;
-    cs_status st = cs_jr_expect(r, v, json_is_object(v), "an object");
+    cs_status st = jr_expect(r, v, json_is_object(v), "an object");
     if (st == CS_OK) *(const json_t **)out = v;
     return st;
 }
 
-static cs_status cs_jr_check_array_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+static cs_status jr_check_array_value(csi_json_reader *r, const json_t *v, void *out, const void *arg)
 {
     (void)arg;
-    cs_status st = cs_jr_expect(r, v, json_is_array(v), "an array");
+    cs_status st = jr_expect(r, v, json_is_array(v), "an array");
     if (st == CS_OK) *(const json_t **)out = v;
     return st;
 }
 
-static cs_status cs_jr_check_string_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+static cs_status jr_check_string_value(csi_json_reader *r, const json_t *v, void *out, const void *arg)
 {
     (void)arg;
-    cs_status st = cs_jr_expect(r, v, json_is_string(v), "a string");
+    cs_status st = jr_expect(r, v, json_is_string(v), "a string");
     if (st == CS_OK) *(const char **)out = json_string_value(v);
     return st;
 }
 
-static cs_status cs_jr_check_number_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+static cs_status jr_check_number_value(csi_json_reader *r, const json_t *v, void *out, const void *arg)
 {
     (void)arg;
-    return cs_jr_as_number(r, v, out);
+    return csi_json_as_number(r, v, out);
 }
 
-static cs_status cs_jr_check_positive_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+static cs_status jr_check_positive_value(csi_json_reader *r, const json_t *v, void *out, const void *arg)
 {
     (void)arg;
     double x = 0;
-    cs_status st = cs_jr_as_number(r, v, &x);
+    cs_status st = csi_json_as_number(r, v, &x);
     if (st != CS_OK) return st;
-    if (!(x > 0)) return cs_jr_fail(r, CS_ERR_INVALID, "must be > 0, got %g", x);
+    if (!(x > 0)) return csi_json_fail(r, CS_ERR_INVALID, "must be > 0, got %g", x);
     *(double *)out = x;
     return CS_OK;
 }
 
-static cs_status cs_jr_check_integer_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+static cs_status jr_check_integer_value(csi_json_reader *r, const json_t *v, void *out, const void *arg)
 {
     const int64_t *range = arg;
-    cs_status st = cs_jr_expect(r, v, json_is_integer(v), "an integer");
+    cs_status st = jr_expect(r, v, json_is_integer(v), "an integer");
     if (st != CS_OK) return st;
     int64_t x = (int64_t)json_integer_value(v);
     if (x < range[0] || x > range[1])
-        return cs_jr_fail(r, CS_ERR_INVALID, "%" PRId64 " is outside [%" PRId64 ", %" PRId64 "]", x,
+        return csi_json_fail(r, CS_ERR_INVALID, "%" PRId64 " is outside [%" PRId64 ", %" PRId64 "]", x,
                           range[0], range[1]);
     *(int64_t *)out = x;
     return CS_OK;
 }
 
-static cs_status cs_jr_check_bool_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+static cs_status jr_check_bool_value(csi_json_reader *r, const json_t *v, void *out, const void *arg)
 {
     (void)arg;
-    cs_status st = cs_jr_expect(r, v, json_is_boolean(v), "a boolean");
+    cs_status st = jr_expect(r, v, json_is_boolean(v), "a boolean");
     if (st == CS_OK) *(bool *)out = json_is_true(v);
     return st;
 }
 
-static cs_status cs_jr_check_vector_value(cs_jr *r, const json_t *v, void *out, const void *arg)
+static cs_status jr_check_vector_value(csi_json_reader *r, const json_t *v, void *out, const void *arg)
 {
-    return cs_jr_as_vector(r, v, *(const int *)arg, out);
+    return csi_json_as_vector(r, v, *(const int *)arg, out);
 }
 
-cs_status cs_jr_object(cs_jr *r, const json_t *obj, const char *key, bool required,
+cs_status csi_json_object(csi_json_reader *r, const json_t *obj, const char *key, bool required,
                        const json_t **out)
 {
-    return cs_jr_key(r, obj, key, required, cs_jr_check_object_value, out, NULL);
+    return jr_key(r, obj, key, required, jr_check_object_value, out, NULL);
 }
 
-cs_status cs_jr_array(cs_jr *r, const json_t *obj, const char *key, bool required,
+cs_status csi_json_array(csi_json_reader *r, const json_t *obj, const char *key, bool required,
                       const json_t **out)
 {
-    return cs_jr_key(r, obj, key, required, cs_jr_check_array_value, out, NULL);
+    return jr_key(r, obj, key, required, jr_check_array_value, out, NULL);
 }
 
-cs_status cs_jr_string(cs_jr *r, const json_t *obj, const char *key, bool required,
+cs_status csi_json_string(csi_json_reader *r, const json_t *obj, const char *key, bool required,
                        const char **out)
 {
-    return cs_jr_key(r, obj, key, required, cs_jr_check_string_value, out, NULL);
+    return jr_key(r, obj, key, required, jr_check_string_value, out, NULL);
 }
 
-cs_status cs_jr_number(cs_jr *r, const json_t *obj, const char *key, bool required, double *out)
+cs_status csi_json_number(csi_json_reader *r, const json_t *obj, const char *key, bool required, double *out)
 {
-    return cs_jr_key(r, obj, key, required, cs_jr_check_number_value, out, NULL);
+    return jr_key(r, obj, key, required, jr_check_number_value, out, NULL);
 }
 
-cs_status cs_jr_positive(cs_jr *r, const json_t *obj, const char *key, bool required, double *out)
+cs_status csi_json_positive(csi_json_reader *r, const json_t *obj, const char *key, bool required, double *out)
 {
-    return cs_jr_key(r, obj, key, required, cs_jr_check_positive_value, out, NULL);
+    return jr_key(r, obj, key, required, jr_check_positive_value, out, NULL);
 }
 
-cs_status cs_jr_integer(cs_jr *r, const json_t *obj, const char *key, bool required, int64_t lo,
+cs_status csi_json_integer(csi_json_reader *r, const json_t *obj, const char *key, bool required, int64_t lo,
                         int64_t hi, int64_t *out)
 {
     const int64_t range[2] = {lo, hi};
-    return cs_jr_key(r, obj, key, required, cs_jr_check_integer_value, out, range);
+    return jr_key(r, obj, key, required, jr_check_integer_value, out, range);
 }
 
-cs_status cs_jr_bool(cs_jr *r, const json_t *obj, const char *key, bool required, bool *out)
+cs_status csi_json_bool(csi_json_reader *r, const json_t *obj, const char *key, bool required, bool *out)
 {
-    return cs_jr_key(r, obj, key, required, cs_jr_check_bool_value, out, NULL);
+    return jr_key(r, obj, key, required, jr_check_bool_value, out, NULL);
 }
 
-cs_status cs_jr_vector(cs_jr *r, const json_t *obj, const char *key, bool required, int n,
+cs_status csi_json_vector(csi_json_reader *r, const json_t *obj, const char *key, bool required, int n,
                        double *out)
 {
-    return cs_jr_key(r, obj, key, required, cs_jr_check_vector_value, out, &n);
+    return jr_key(r, obj, key, required, jr_check_vector_value, out, &n);
 }

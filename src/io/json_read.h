@@ -18,60 +18,60 @@
 #define CS_JR_PATH_LEN 256
 
 /* Reader state: where errors go and the path of the value being read. */
-typedef struct cs_jr {
+typedef struct csi_json_reader {
     const char *source;        /* file name (or any label) that starts every message */
     char path[CS_JR_PATH_LEN]; /* current JSON path, "" at the top level */
     size_t len;                /* strlen(path) */
     cs_error *err;             /* may be NULL */
-} cs_jr;
+} csi_json_reader;
 
 /* Start reading source at the top level. */
-void cs_jr_init(cs_jr *r, const char *source, cs_error *err);
+void csi_json_init(csi_json_reader *r, const char *source, cs_error *err);
 /* Parse text; a syntax error is reported with its line and column (CS_ERR_PARSE). */
-json_t *cs_jr_parse(cs_jr *r, const char *text);
-/* Append ".key" (or "key" at the top level) to the path; returns the mark for cs_jr_pop. */
-size_t cs_jr_push_key(cs_jr *r, const char *key);
-/* Append "[i]" to the path; returns the mark for cs_jr_pop. */
-size_t cs_jr_push_index(cs_jr *r, size_t i);
+json_t *csi_json_parse(csi_json_reader *r, const char *text);
+/* Append ".key" (or "key" at the top level) to the path; returns the mark for csi_json_pop. */
+size_t csi_json_push_key(csi_json_reader *r, const char *key);
+/* Append "[i]" to the path; returns the mark for csi_json_pop. */
+size_t csi_json_push_index(csi_json_reader *r, size_t i);
 /* Restore the path to a mark. */
-void cs_jr_pop(cs_jr *r, size_t mark);
+void csi_json_pop(csi_json_reader *r, size_t mark);
 /* Report "<source>: <path>: <message>" with status st; returns st. */
-cs_status cs_jr_fail(cs_jr *r, cs_status st, const char *fmt, ...)
+cs_status csi_json_fail(csi_json_reader *r, cs_status st, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
-/* Like cs_jr_fail for the field key of the current object. */
-cs_status cs_jr_fail_key(cs_jr *r, const char *key, cs_status st, const char *fmt, ...)
+/* Like csi_json_fail for the field key of the current object. */
+cs_status csi_json_fail_key(csi_json_reader *r, const char *key, cs_status st, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));
 /* Name of a JSON value's type for messages ("string", "array", ...). */
-const char *cs_jr_type_name(const json_t *v);
+const char *csi_json_type_name(const json_t *v);
 
 /* Check that the current value is an object whose keys are all in allowed (NULL-terminated;
  * allowed NULL: any keys). */
-cs_status cs_jr_check_object(cs_jr *r, const json_t *obj, const char *const *allowed);
+cs_status csi_json_check_object(csi_json_reader *r, const json_t *obj, const char *const *allowed);
 /* The current value as a finite number. */
-cs_status cs_jr_as_number(cs_jr *r, const json_t *v, double *out);
+cs_status csi_json_as_number(csi_json_reader *r, const json_t *v, double *out);
 /* The current value as an array of exactly n finite numbers. */
-cs_status cs_jr_as_vector(cs_jr *r, const json_t *v, int n, double *out);
+cs_status csi_json_as_vector(csi_json_reader *r, const json_t *v, int n, double *out);
 /* The current value as an array of at least min_count points of dim numbers each, copied
  * into a new array (*out, dim * *count entries, free() it). */
-cs_status cs_jr_as_points(cs_jr *r, const json_t *v, int dim, int64_t min_count, double **out,
+cs_status csi_json_as_points(csi_json_reader *r, const json_t *v, int dim, int64_t min_count, double **out,
                           int64_t *count);
 
 /* Key getters: a missing key is an error only when required (else *out is untouched). */
-cs_status cs_jr_object(cs_jr *r, const json_t *obj, const char *key, bool required,
+cs_status csi_json_object(csi_json_reader *r, const json_t *obj, const char *key, bool required,
                        const json_t **out);
-cs_status cs_jr_array(cs_jr *r, const json_t *obj, const char *key, bool required,
+cs_status csi_json_array(csi_json_reader *r, const json_t *obj, const char *key, bool required,
                       const json_t **out);
-cs_status cs_jr_string(cs_jr *r, const json_t *obj, const char *key, bool required,
+cs_status csi_json_string(csi_json_reader *r, const json_t *obj, const char *key, bool required,
                        const char **out);
-cs_status cs_jr_number(cs_jr *r, const json_t *obj, const char *key, bool required, double *out);
+cs_status csi_json_number(csi_json_reader *r, const json_t *obj, const char *key, bool required, double *out);
 /* An integer in [lo, hi]. */
-cs_status cs_jr_integer(cs_jr *r, const json_t *obj, const char *key, bool required, int64_t lo,
+cs_status csi_json_integer(csi_json_reader *r, const json_t *obj, const char *key, bool required, int64_t lo,
                         int64_t hi, int64_t *out);
-cs_status cs_jr_bool(cs_jr *r, const json_t *obj, const char *key, bool required, bool *out);
+cs_status csi_json_bool(csi_json_reader *r, const json_t *obj, const char *key, bool required, bool *out);
 /* An array of exactly n finite numbers. */
-cs_status cs_jr_vector(cs_jr *r, const json_t *obj, const char *key, bool required, int n,
+cs_status csi_json_vector(csi_json_reader *r, const json_t *obj, const char *key, bool required, int n,
                        double *out);
 /* A number that must be > 0. */
-cs_status cs_jr_positive(cs_jr *r, const json_t *obj, const char *key, bool required, double *out);
+cs_status csi_json_positive(csi_json_reader *r, const json_t *obj, const char *key, bool required, double *out);
 
 #endif

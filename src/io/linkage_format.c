@@ -14,7 +14,7 @@
 #include "io/linkage_format_internal.h"
 #include "io/material_section.h"
 
-static const double cs_lf_deg = 3.14159265358979323846 / 180.0;
+static const double lf_deg = 3.14159265358979323846 / 180.0;
 
 /* ---------------------------------------------------------------------------------- */
 /* Lifetime */
@@ -29,7 +29,7 @@ void cs_linkage_file_destroy(cs_linkage_file **fp)
         cs_section_destroy(&f->sections[i].section);
     }
     for (int64_t i = 0; i < f->nrods; ++i) {
-        cs_lf_rod *r = &f->rods[i];
+        csi_lf_rod *r = &f->rods[i];
         for (int64_t k = 0; k < r->nseg; ++k) free(r->seg_points ? r->seg_points[k] : NULL);
         free(r->joints), free(r->seg_points), free(r->seg_npoints);
     }
@@ -53,7 +53,7 @@ const cs_section *cs_linkage_file_section(const cs_linkage_file *f)
 cs_linkage_deployment cs_linkage_file_deployment(const cs_linkage_file *f) { return f->deployment; }
 bool cs_linkage_file_has_state(const cs_linkage_file *f) { return f->has_state; }
 
-static cs_linkage_file *cs_lf_new(void)
+static cs_linkage_file *lf_new(void)
 {
     cs_linkage_file *f = calloc(1, sizeof *f);
     if (!f) return NULL;
@@ -66,90 +66,90 @@ static cs_linkage_file *cs_lf_new(void)
 /* ---------------------------------------------------------------------------------- */
 /* Materials, sections, defaults */
 
-static cs_status cs_lf_read_library(cs_jr *r, const json_t *root, cs_linkage_file *f)
+static cs_status lf_read_library(csi_json_reader *r, const json_t *root, cs_linkage_file *f)
 {
-    cs_status st = cs_scn_read_named(r, root, "materials", sizeof *f->materials, cs_scn_read_material,
+    cs_status st = csi_scn_read_named(r, root, "materials", sizeof *f->materials, csi_scn_read_material,
                                      (void **)&f->materials, &f->nmaterials);
     if (st == CS_OK)
-        st = cs_scn_read_named(r, root, "sections", sizeof *f->sections, cs_scn_read_section,
+        st = csi_scn_read_named(r, root, "sections", sizeof *f->sections, csi_scn_read_section,
                                (void **)&f->sections, &f->nsections);
     if (st != CS_OK) return st;
     f->materials_json = json_deep_copy(json_object_get(root, "materials"));
     f->sections_json = json_deep_copy(json_object_get(root, "sections"));
-    if (!f->materials_json || !f->sections_json) return cs_scn_nomem(r);
+    if (!f->materials_json || !f->sections_json) return csi_scn_nomem(r);
     return CS_OK;
 }
 
 /* obj[key] names a material or a section; *out its index (untouched when absent and optional). */
-static cs_status cs_lf_read_ref(cs_jr *r, const json_t *obj, const char *key, bool required,
+static cs_status lf_read_ref(csi_json_reader *r, const json_t *obj, const char *key, bool required,
                                 const cs_linkage_file *f, bool section, int64_t *out)
 {
     const json_t *v = json_object_get(obj, key);
-    if (!v) return required ? cs_jr_fail_key(r, key, CS_ERR_PARSE, "required field is missing") : CS_OK;
-    size_t mark = cs_jr_push_key(r, key);
-    cs_status st = section ? cs_scn_read_ref(r, v, f->sections, sizeof *f->sections, f->nsections, "section", out)
-                           : cs_scn_read_ref(r, v, f->materials, sizeof *f->materials, f->nmaterials, "material",
+    if (!v) return required ? csi_json_fail_key(r, key, CS_ERR_PARSE, "required field is missing") : CS_OK;
+    size_t mark = csi_json_push_key(r, key);
+    cs_status st = section ? csi_scn_read_ref(r, v, f->sections, sizeof *f->sections, f->nsections, "section", out)
+                           : csi_scn_read_ref(r, v, f->materials, sizeof *f->materials, f->nmaterials, "material",
                                              out);
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* ---------------------------------------------------------------------------------- */
 /* Joints */
 
-static cs_status cs_lf_read_joint(cs_jr *r, const json_t *v, cs_linkage_file *f, int64_t j)
+static cs_status lf_read_joint(csi_json_reader *r, const json_t *v, cs_linkage_file *f, int64_t j)
 {
     double *p = f->positions + 3 * j;
-    if (json_is_array(v)) return cs_jr_as_vector(r, v, 3, p);
+    if (json_is_array(v)) return csi_json_as_vector(r, v, 3, p);
     if (!json_is_object(v))
-        return cs_jr_fail(r, CS_ERR_PARSE, "expected [x, y, z] or {\"position\": [..], \"normal\": [..]}, got %s",
-                          cs_jr_type_name(v));
+        return csi_json_fail(r, CS_ERR_PARSE, "expected [x, y, z] or {\"position\": [..], \"normal\": [..]}, got %s",
+                          csi_json_type_name(v));
     static const char *const keys[] = {"position", "normal", NULL};
-    cs_status st = cs_jr_check_object(r, v, keys);
-    if (st == CS_OK) st = cs_jr_vector(r, v, "position", true, 3, p);
+    cs_status st = csi_json_check_object(r, v, keys);
+    if (st == CS_OK) st = csi_json_vector(r, v, "position", true, 3, p);
     if (st == CS_OK && json_object_get(v, "normal")) {
         double *n = f->normals + 3 * j;
-        st = cs_jr_vector(r, v, "normal", true, 3, n);
+        st = csi_json_vector(r, v, "normal", true, 3, n);
         double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-        if (st == CS_OK && !(len > 0)) st = cs_jr_fail_key(r, "normal", CS_ERR_INVALID, "must not be zero");
+        if (st == CS_OK && !(len > 0)) st = csi_json_fail_key(r, "normal", CS_ERR_INVALID, "must not be zero");
         f->has_normal[j] = true;
     }
     return st;
 }
 
-static cs_status cs_lf_read_joints(cs_jr *r, const json_t *root, cs_linkage_file *f)
+static cs_status lf_read_joints(csi_json_reader *r, const json_t *root, cs_linkage_file *f)
 {
     const json_t *arr = NULL;
-    cs_status st = cs_jr_array(r, root, "joints", true, &arr);
+    cs_status st = csi_json_array(r, root, "joints", true, &arr);
     if (st != CS_OK) return st;
     size_t n = json_array_size(arr);
-    if (n == 0) return cs_jr_fail_key(r, "joints", CS_ERR_INVALID, "must contain at least one joint");
+    if (n == 0) return csi_json_fail_key(r, "joints", CS_ERR_INVALID, "must contain at least one joint");
     f->njoints = (int64_t)n;
     f->positions = calloc(3 * n, sizeof(double));
     f->normals = calloc(3 * n, sizeof(double));
     f->has_normal = calloc(n, sizeof(bool));
-    if (!f->positions || !f->normals || !f->has_normal) return cs_scn_nomem(r);
+    if (!f->positions || !f->normals || !f->has_normal) return csi_scn_nomem(r);
     for (size_t j = 0; j < n; ++j) f->normals[3 * j + 2] = 1.0;
-    size_t mark = cs_jr_push_key(r, "joints");
+    size_t mark = csi_json_push_key(r, "joints");
     for (size_t j = 0; j < n && st == CS_OK; ++j) {
-        size_t inner = cs_jr_push_index(r, j);
-        st = cs_lf_read_joint(r, json_array_get(arr, j), f, (int64_t)j);
-        cs_jr_pop(r, inner);
+        size_t inner = csi_json_push_index(r, j);
+        st = lf_read_joint(r, json_array_get(arr, j), f, (int64_t)j);
+        csi_json_pop(r, inner);
     }
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* ---------------------------------------------------------------------------------- */
 /* Rods */
 
-static double cs_lf_dist(const double *a, const double *b)
+static double lf_dist(const double *a, const double *b)
 {
     return sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
 }
 
 /* Start point of segment k of rod r (a joint's position or the free start). */
-static const double *cs_lf_seg_end(const cs_linkage_file *f, const cs_lf_rod *r, int64_t k, int which)
+static const double *lf_seg_end(const cs_linkage_file *f, const csi_lf_rod *r, int64_t k, int which)
 {
     int64_t idx = k - (r->has_start ? 1 : 0) + which; /* index into r->joints */
     if (idx < 0) return r->start;
@@ -157,152 +157,152 @@ static const double *cs_lf_seg_end(const cs_linkage_file *f, const cs_lf_rod *r,
     return f->positions + 3 * r->joints[idx];
 }
 
-static cs_status cs_lf_read_rod_joints(cs_jr *r, const json_t *v, const cs_linkage_file *f, cs_lf_rod *rod)
+static cs_status lf_read_rod_joints(csi_json_reader *r, const json_t *v, const cs_linkage_file *f, csi_lf_rod *rod)
 {
     const json_t *arr = NULL;
-    cs_status st = cs_jr_array(r, v, "joints", true, &arr);
+    cs_status st = csi_json_array(r, v, "joints", true, &arr);
     if (st != CS_OK) return st;
     size_t n = json_array_size(arr);
-    if (n == 0) return cs_jr_fail_key(r, "joints", CS_ERR_INVALID, "a rod must pass through at least one joint");
+    if (n == 0) return csi_json_fail_key(r, "joints", CS_ERR_INVALID, "a rod must pass through at least one joint");
     rod->njoints = (int64_t)n;
     rod->joints = malloc(sizeof(int64_t) * n);
-    if (!rod->joints) return cs_scn_nomem(r);
-    size_t mark = cs_jr_push_key(r, "joints");
+    if (!rod->joints) return csi_scn_nomem(r);
+    size_t mark = csi_json_push_key(r, "joints");
     for (size_t k = 0; k < n && st == CS_OK; ++k) {
-        size_t inner = cs_jr_push_index(r, k);
+        size_t inner = csi_json_push_index(r, k);
         const json_t *e = json_array_get(arr, k);
         if (!json_is_integer(e)) {
-            st = cs_jr_fail(r, CS_ERR_PARSE, "expected a joint index (an integer), got %s", cs_jr_type_name(e));
+            st = csi_json_fail(r, CS_ERR_PARSE, "expected a joint index (an integer), got %s", csi_json_type_name(e));
         } else {
             json_int_t j = json_integer_value(e);
             if (j < 0 || j >= f->njoints)
-                st = cs_jr_fail(r, CS_ERR_INVALID, "joint %" JSON_INTEGER_FORMAT " does not exist (joints 0 to %" PRId64 ")",
+                st = csi_json_fail(r, CS_ERR_INVALID, "joint %" JSON_INTEGER_FORMAT " does not exist (joints 0 to %" PRId64 ")",
                                 j, f->njoints - 1);
             for (size_t m = 0; m < k && st == CS_OK; ++m)
                 if (rod->joints[m] == j)
-                    st = cs_jr_fail(r, CS_ERR_INVALID, "the rod passes joint %" JSON_INTEGER_FORMAT " twice", j);
+                    st = csi_json_fail(r, CS_ERR_INVALID, "the rod passes joint %" JSON_INTEGER_FORMAT " twice", j);
             rod->joints[k] = (int64_t)j;
         }
-        cs_jr_pop(r, inner);
+        csi_json_pop(r, inner);
     }
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* Zero-length segments (consecutive joints or free points at the same place). */
-static cs_status cs_lf_check_lengths(cs_jr *r, const cs_linkage_file *f, cs_lf_rod *rod)
+static cs_status lf_check_lengths(csi_json_reader *r, const cs_linkage_file *f, csi_lf_rod *rod)
 {
     for (int64_t k = 0; k < rod->nseg; ++k) {
-        const double *a = cs_lf_seg_end(f, rod, k, 0), *b = cs_lf_seg_end(f, rod, k, 1);
-        if (cs_lf_dist(a, b) > 1e-12 * (1 + fmax(fabs(a[0]) + fabs(a[1]) + fabs(a[2]), 0))) continue;
+        const double *a = lf_seg_end(f, rod, k, 0), *b = lf_seg_end(f, rod, k, 1);
+        if (lf_dist(a, b) > 1e-12 * (1 + fmax(fabs(a[0]) + fabs(a[1]) + fabs(a[2]), 0))) continue;
         int64_t idx = k - (rod->has_start ? 1 : 0) + 1;
-        if (idx >= rod->njoints) return cs_jr_fail_key(r, "end", CS_ERR_INVALID, "zero-length segment: the end point is on the last joint");
-        if (idx == 0) return cs_jr_fail_key(r, "start", CS_ERR_INVALID, "zero-length segment: the start point is on the first joint");
-        size_t mark = cs_jr_push_key(r, "joints");
-        cs_jr_push_index(r, (size_t)idx);
-        cs_status st = cs_jr_fail(r, CS_ERR_INVALID, "zero-length segment: joints %" PRId64 " and %" PRId64
+        if (idx >= rod->njoints) return csi_json_fail_key(r, "end", CS_ERR_INVALID, "zero-length segment: the end point is on the last joint");
+        if (idx == 0) return csi_json_fail_key(r, "start", CS_ERR_INVALID, "zero-length segment: the start point is on the first joint");
+        size_t mark = csi_json_push_key(r, "joints");
+        csi_json_push_index(r, (size_t)idx);
+        cs_status st = csi_json_fail(r, CS_ERR_INVALID, "zero-length segment: joints %" PRId64 " and %" PRId64
                                   " are at the same place", rod->joints[idx - 1], rod->joints[idx]);
-        cs_jr_pop(r, mark);
+        csi_json_pop(r, mark);
         return st;
     }
     return CS_OK;
 }
 
-static cs_status cs_lf_read_segments(cs_jr *r, const json_t *v, const cs_linkage_file *f, cs_lf_rod *rod)
+static cs_status lf_read_segments(csi_json_reader *r, const json_t *v, const cs_linkage_file *f, csi_lf_rod *rod)
 {
     const json_t *arr = NULL;
-    cs_status st = cs_jr_array(r, v, "segments", false, &arr);
+    cs_status st = csi_json_array(r, v, "segments", false, &arr);
     if (st != CS_OK || !arr) return st;
     if ((int64_t)json_array_size(arr) != rod->nseg)
-        return cs_jr_fail_key(r, "segments", CS_ERR_INVALID,
+        return csi_json_fail_key(r, "segments", CS_ERR_INVALID,
                               "has %zu entries, but the rod has %" PRId64 " segments (between its joints, plus "
                               "one per free end)", json_array_size(arr), rod->nseg);
-    size_t mark = cs_jr_push_key(r, "segments");
+    size_t mark = csi_json_push_key(r, "segments");
     static const char *const keys[] = {"points", NULL};
     for (int64_t k = 0; k < rod->nseg && st == CS_OK; ++k) {
-        size_t inner = cs_jr_push_index(r, (size_t)k);
+        size_t inner = csi_json_push_index(r, (size_t)k);
         const json_t *s = json_array_get(arr, (size_t)k);
         const json_t *pts = NULL;
-        st = cs_jr_check_object(r, s, keys);
-        if (st == CS_OK) st = cs_jr_array(r, s, "points", true, &pts);
-        size_t pm = cs_jr_push_key(r, "points");
-        if (st == CS_OK) st = cs_jr_as_points(r, pts, 3, 2, &rod->seg_points[k], &rod->seg_npoints[k]);
+        st = csi_json_check_object(r, s, keys);
+        if (st == CS_OK) st = csi_json_array(r, s, "points", true, &pts);
+        size_t pm = csi_json_push_key(r, "points");
+        if (st == CS_OK) st = csi_json_as_points(r, pts, 3, 2, &rod->seg_points[k], &rod->seg_npoints[k]);
         if (st == CS_OK) {
             const double *p = rod->seg_points[k];
             int64_t m = rod->seg_npoints[k];
             double len = 0;
             for (int64_t i = 0; i + 1 < m; ++i) {
-                double l = cs_lf_dist(p + 3 * i, p + 3 * i + 3);
+                double l = lf_dist(p + 3 * i, p + 3 * i + 3);
                 if (!(l > 0)) {
-                    st = cs_jr_fail(r, CS_ERR_INVALID, "zero-length segment piece between points %" PRId64 " and %" PRId64,
+                    st = csi_json_fail(r, CS_ERR_INVALID, "zero-length segment piece between points %" PRId64 " and %" PRId64,
                                     i, i + 1);
                     break;
                 }
                 len += l;
             }
-            const double *a = cs_lf_seg_end(f, rod, k, 0), *b = cs_lf_seg_end(f, rod, k, 1);
-            if (st == CS_OK && (cs_lf_dist(p, a) > 1e-6 * len || cs_lf_dist(p + 3 * (m - 1), b) > 1e-6 * len))
-                st = cs_jr_fail(r, CS_ERR_INVALID, "the polyline must start and end at the segment's end points "
+            const double *a = lf_seg_end(f, rod, k, 0), *b = lf_seg_end(f, rod, k, 1);
+            if (st == CS_OK && (lf_dist(p, a) > 1e-6 * len || lf_dist(p + 3 * (m - 1), b) > 1e-6 * len))
+                st = csi_json_fail(r, CS_ERR_INVALID, "the polyline must start and end at the segment's end points "
                                 "(joint positions or free points), to 1e-6 of its length");
         }
-        cs_jr_pop(r, pm);
-        cs_jr_pop(r, inner);
+        csi_json_pop(r, pm);
+        csi_json_pop(r, inner);
     }
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
-static cs_status cs_lf_read_rod(cs_jr *r, const json_t *v, cs_linkage_file *f, cs_lf_rod *rod)
+static cs_status lf_read_rod(csi_json_reader *r, const json_t *v, cs_linkage_file *f, csi_lf_rod *rod)
 {
     static const char *const keys[] = {"joints", "start", "end", "segments", "material", "section", NULL};
     rod->material = rod->section = -1;
-    cs_status st = cs_jr_check_object(r, v, keys);
-    if (st == CS_OK) st = cs_lf_read_rod_joints(r, v, f, rod);
+    cs_status st = csi_json_check_object(r, v, keys);
+    if (st == CS_OK) st = lf_read_rod_joints(r, v, f, rod);
     if (st == CS_OK && json_object_get(v, "start")) {
         rod->has_start = true;
-        st = cs_jr_vector(r, v, "start", true, 3, rod->start);
+        st = csi_json_vector(r, v, "start", true, 3, rod->start);
     }
     if (st == CS_OK && json_object_get(v, "end")) {
         rod->has_end = true;
-        st = cs_jr_vector(r, v, "end", true, 3, rod->end);
+        st = csi_json_vector(r, v, "end", true, 3, rod->end);
     }
     if (st != CS_OK) return st;
     rod->nseg = rod->njoints - 1 + rod->has_start + rod->has_end;
     if (rod->nseg < 1)
-        return cs_jr_fail_key(r, "joints", CS_ERR_INVALID,
+        return csi_json_fail_key(r, "joints", CS_ERR_INVALID,
                               "a rod with one joint needs a free 'start' or 'end' point (it has no segment)");
     rod->seg_points = calloc((size_t)rod->nseg, sizeof(double *));
     rod->seg_npoints = calloc((size_t)rod->nseg, sizeof(int64_t));
-    if (!rod->seg_points || !rod->seg_npoints) return cs_scn_nomem(r);
-    st = cs_lf_check_lengths(r, f, rod);
-    if (st == CS_OK) st = cs_lf_read_segments(r, v, f, rod);
-    if (st == CS_OK) st = cs_lf_read_ref(r, v, "material", false, f, false, &rod->material);
-    if (st == CS_OK) st = cs_lf_read_ref(r, v, "section", false, f, true, &rod->section);
+    if (!rod->seg_points || !rod->seg_npoints) return csi_scn_nomem(r);
+    st = lf_check_lengths(r, f, rod);
+    if (st == CS_OK) st = lf_read_segments(r, v, f, rod);
+    if (st == CS_OK) st = lf_read_ref(r, v, "material", false, f, false, &rod->material);
+    if (st == CS_OK) st = lf_read_ref(r, v, "section", false, f, true, &rod->section);
     return st;
 }
 
-static cs_status cs_lf_read_rods(cs_jr *r, const json_t *root, cs_linkage_file *f)
+static cs_status lf_read_rods(csi_json_reader *r, const json_t *root, cs_linkage_file *f)
 {
     const json_t *arr = NULL;
-    cs_status st = cs_jr_array(r, root, "rods", true, &arr);
+    cs_status st = csi_json_array(r, root, "rods", true, &arr);
     if (st != CS_OK) return st;
     size_t n = json_array_size(arr);
-    if (n == 0) return cs_jr_fail_key(r, "rods", CS_ERR_INVALID, "must contain at least one rod");
+    if (n == 0) return csi_json_fail_key(r, "rods", CS_ERR_INVALID, "must contain at least one rod");
     f->rods = calloc(n, sizeof *f->rods);
-    if (!f->rods) return cs_scn_nomem(r);
-    size_t mark = cs_jr_push_key(r, "rods");
+    if (!f->rods) return csi_scn_nomem(r);
+    size_t mark = csi_json_push_key(r, "rods");
     for (size_t i = 0; i < n && st == CS_OK; ++i) {
-        size_t inner = cs_jr_push_index(r, i);
+        size_t inner = csi_json_push_index(r, i);
         f->nrods = (int64_t)i + 1;
-        st = cs_lf_read_rod(r, json_array_get(arr, i), f, &f->rods[i]);
-        cs_jr_pop(r, inner);
+        st = lf_read_rod(r, json_array_get(arr, i), f, &f->rods[i]);
+        csi_json_pop(r, inner);
     }
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* Every joint on exactly two rods; the rod graph two-coloured (bipartite). */
-static cs_status cs_lf_check_topology(cs_jr *r, const cs_linkage_file *f)
+static cs_status lf_check_topology(csi_json_reader *r, const cs_linkage_file *f)
 {
     int64_t nj = f->njoints, nr = f->nrods;
     int64_t *on = malloc(sizeof(int64_t) * 2 * (size_t)nj);
@@ -310,7 +310,7 @@ static cs_status cs_lf_check_topology(cs_jr *r, const cs_linkage_file *f)
     int64_t *queue = malloc(sizeof(int64_t) * (size_t)nr);
     if (!on || !colour || !queue) {
         free(on), free(colour), free(queue);
-        return cs_scn_nomem(r);
+        return csi_scn_nomem(r);
     }
     cs_status st = CS_OK;
     for (int64_t j = 0; j < 2 * nj; ++j) on[j] = -1;
@@ -322,19 +322,19 @@ static cs_status cs_lf_check_topology(cs_jr *r, const cs_linkage_file *f)
             else {
                 char path[64];
                 snprintf(path, sizeof path, "rods[%" PRId64 "].joints[%" PRId64 "]", i, k);
-                size_t mark = cs_jr_push_key(r, path);
-                st = cs_jr_fail(r, CS_ERR_INVALID, "joint %" PRId64 " is already on rods %" PRId64 " and %" PRId64
+                size_t mark = csi_json_push_key(r, path);
+                st = csi_json_fail(r, CS_ERR_INVALID, "joint %" PRId64 " is already on rods %" PRId64 " and %" PRId64
                                 ": a joint joins exactly two rods", j, on[2 * j], on[2 * j + 1]);
-                cs_jr_pop(r, mark);
+                csi_json_pop(r, mark);
             }
         }
     for (int64_t j = 0; j < nj && st == CS_OK; ++j)
         if (on[2 * j + 1] < 0) {
-            size_t mark = cs_jr_push_key(r, "joints");
-            cs_jr_push_index(r, (size_t)j);
-            st = cs_jr_fail(r, CS_ERR_INVALID, "the joint is on %s rod: a joint joins exactly two rods",
+            size_t mark = csi_json_push_key(r, "joints");
+            csi_json_push_index(r, (size_t)j);
+            st = csi_json_fail(r, CS_ERR_INVALID, "the joint is on %s rod: a joint joins exactly two rods",
                             on[2 * j] < 0 ? "no" : "only one");
-            cs_jr_pop(r, mark);
+            csi_json_pop(r, mark);
         }
     for (int64_t i = 0; i < nr; ++i) colour[i] = -1;
     for (int64_t s = 0; s < nr && st == CS_OK; ++s) {
@@ -347,12 +347,12 @@ static cs_status cs_lf_check_topology(cs_jr *r, const cs_linkage_file *f)
                 int64_t j = f->rods[i].joints[k], o = on[2 * j] == i ? on[2 * j + 1] : on[2 * j];
                 if (colour[o] < 0) colour[o] = 1 - colour[i], queue[tail++] = o;
                 else if (colour[o] == colour[i]) {
-                    size_t mark = cs_jr_push_key(r, "rods");
-                    cs_jr_push_index(r, (size_t)o);
-                    st = cs_jr_fail(r, CS_ERR_INVALID, "the rods are not bipartite: rods %" PRId64 " and %" PRId64
+                    size_t mark = csi_json_push_key(r, "rods");
+                    csi_json_push_index(r, (size_t)o);
+                    st = csi_json_fail(r, CS_ERR_INVALID, "the rods are not bipartite: rods %" PRId64 " and %" PRId64
                                     " cross at joint %" PRId64 " but an odd cycle of crossings puts them in the "
                                     "same family", i, o, j);
-                    cs_jr_pop(r, mark);
+                    csi_json_pop(r, mark);
                 }
             }
         }
@@ -364,122 +364,122 @@ static cs_status cs_lf_check_topology(cs_jr *r, const cs_linkage_file *f)
 /* ---------------------------------------------------------------------------------- */
 /* Actuation, pin, deployment, state */
 
-static cs_status cs_lf_read_joint_index(cs_jr *r, const json_t *e, const cs_linkage_file *f, int64_t *out)
+static cs_status lf_read_joint_index(csi_json_reader *r, const json_t *e, const cs_linkage_file *f, int64_t *out)
 {
     if (!json_is_integer(e))
-        return cs_jr_fail(r, CS_ERR_PARSE, "expected a joint index (an integer), got %s", cs_jr_type_name(e));
+        return csi_json_fail(r, CS_ERR_PARSE, "expected a joint index (an integer), got %s", csi_json_type_name(e));
     json_int_t j = json_integer_value(e);
     if (j < 0 || j >= f->njoints)
-        return cs_jr_fail(r, CS_ERR_INVALID, "joint %" JSON_INTEGER_FORMAT " does not exist (joints 0 to %" PRId64 ")", j,
+        return csi_json_fail(r, CS_ERR_INVALID, "joint %" JSON_INTEGER_FORMAT " does not exist (joints 0 to %" PRId64 ")", j,
                           f->njoints - 1);
     *out = (int64_t)j;
     return CS_OK;
 }
 
-static cs_status cs_lf_read_actuation(cs_jr *r, const json_t *root, cs_linkage_file *f)
+static cs_status lf_read_actuation(csi_json_reader *r, const json_t *root, cs_linkage_file *f)
 {
     const json_t *v = NULL, *arr = NULL;
-    cs_status st = cs_jr_object(r, root, "actuation", false, &v);
+    cs_status st = csi_json_object(r, root, "actuation", false, &v);
     if (st != CS_OK || !v) return st;
     static const char *const keys[] = {"joints", NULL};
-    size_t mark = cs_jr_push_key(r, "actuation");
-    st = cs_jr_check_object(r, v, keys);
-    if (st == CS_OK) st = cs_jr_array(r, v, "joints", true, &arr);
+    size_t mark = csi_json_push_key(r, "actuation");
+    st = csi_json_check_object(r, v, keys);
+    if (st == CS_OK) st = csi_json_array(r, v, "joints", true, &arr);
     size_t n = arr ? json_array_size(arr) : 0;
-    if (st == CS_OK && n < 1) st = cs_jr_fail_key(r, "joints", CS_ERR_INVALID, "must name at least one joint");
+    if (st == CS_OK && n < 1) st = csi_json_fail_key(r, "joints", CS_ERR_INVALID, "must name at least one joint");
     if (st == CS_OK) {
         f->actuated = malloc(sizeof(int64_t) * n);
-        if (!f->actuated) st = cs_scn_nomem(r);
+        if (!f->actuated) st = csi_scn_nomem(r);
     }
-    size_t inner0 = cs_jr_push_key(r, "joints");
+    size_t inner0 = csi_json_push_key(r, "joints");
     for (size_t k = 0; k < n && st == CS_OK; ++k) {
-        size_t inner = cs_jr_push_index(r, k);
-        st = cs_lf_read_joint_index(r, json_array_get(arr, k), f, &f->actuated[k]);
+        size_t inner = csi_json_push_index(r, k);
+        st = lf_read_joint_index(r, json_array_get(arr, k), f, &f->actuated[k]);
         for (size_t m = 0; m < k && st == CS_OK; ++m)
             if (f->actuated[m] == f->actuated[k])
-                st = cs_jr_fail(r, CS_ERR_INVALID, "joint %" PRId64 " is listed twice", f->actuated[k]);
+                st = csi_json_fail(r, CS_ERR_INVALID, "joint %" PRId64 " is listed twice", f->actuated[k]);
         f->nactuated = (int64_t)k + 1;
-        cs_jr_pop(r, inner);
+        csi_json_pop(r, inner);
     }
-    cs_jr_pop(r, inner0);
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, inner0);
+    csi_json_pop(r, mark);
     return st;
 }
 
-static cs_status cs_lf_angle(cs_jr *r, const json_t *v, const char *key, bool open_interval, double *out)
+static cs_status lf_angle(csi_json_reader *r, const json_t *v, const char *key, bool open_interval, double *out)
 {
     if (!json_object_get(v, key)) return CS_OK;
     double deg = 0;
-    cs_status st = cs_jr_number(r, v, key, true, &deg);
+    cs_status st = csi_json_number(r, v, key, true, &deg);
     if (st == CS_OK && open_interval && !(deg > 0 && deg < 180))
-        return cs_jr_fail_key(r, key, CS_ERR_INVALID, "%g is outside (0, 180) degrees", deg);
+        return csi_json_fail_key(r, key, CS_ERR_INVALID, "%g is outside (0, 180) degrees", deg);
     if (st == CS_OK && !open_interval && !(deg > -180 && deg < 180 && deg != 0))
-        return cs_jr_fail_key(r, key, CS_ERR_INVALID, "%g is not a non-zero angle in (-180, 180) degrees", deg);
-    *out = deg * cs_lf_deg;
+        return csi_json_fail_key(r, key, CS_ERR_INVALID, "%g is not a non-zero angle in (-180, 180) degrees", deg);
+    *out = deg * lf_deg;
     return st;
 }
 
-static cs_status cs_lf_read_deployment(cs_jr *r, const json_t *root, cs_linkage_file *f)
+static cs_status lf_read_deployment(csi_json_reader *r, const json_t *root, cs_linkage_file *f)
 {
     const json_t *v = NULL;
-    cs_status st = cs_jr_object(r, root, "deployment", false, &v);
+    cs_status st = csi_json_object(r, root, "deployment", false, &v);
     if (st != CS_OK || !v) return st;
     static const char *const keys[] = {"angle_deg", "delta_deg", "steps", "perturbation", NULL};
-    size_t mark = cs_jr_push_key(r, "deployment");
+    size_t mark = csi_json_push_key(r, "deployment");
     int64_t steps = f->deployment.steps;
-    st = cs_jr_check_object(r, v, keys);
+    st = csi_json_check_object(r, v, keys);
     if (st == CS_OK && json_object_get(v, "angle_deg") && json_object_get(v, "delta_deg"))
-        st = cs_jr_fail(r, CS_ERR_PARSE, "give at most one of 'angle_deg' and 'delta_deg'");
-    if (st == CS_OK) st = cs_lf_angle(r, v, "angle_deg", true, &f->deployment.angle);
-    if (st == CS_OK) st = cs_lf_angle(r, v, "delta_deg", false, &f->deployment.delta);
-    if (st == CS_OK) st = cs_jr_integer(r, v, "steps", false, 1, 100000, &steps);
-    if (st == CS_OK) st = cs_jr_number(r, v, "perturbation", false, &f->deployment.perturbation);
+        st = csi_json_fail(r, CS_ERR_PARSE, "give at most one of 'angle_deg' and 'delta_deg'");
+    if (st == CS_OK) st = lf_angle(r, v, "angle_deg", true, &f->deployment.angle);
+    if (st == CS_OK) st = lf_angle(r, v, "delta_deg", false, &f->deployment.delta);
+    if (st == CS_OK) st = csi_json_integer(r, v, "steps", false, 1, 100000, &steps);
+    if (st == CS_OK) st = csi_json_number(r, v, "perturbation", false, &f->deployment.perturbation);
     f->deployment.steps = (int)steps;
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* An array of exactly n number-triples (or flat when triples is false: n numbers) into out. */
-static cs_status cs_lf_read_numbers(cs_jr *r, const json_t *arr, int64_t n, int width, double *out)
+static cs_status lf_read_numbers(csi_json_reader *r, const json_t *arr, int64_t n, int width, double *out)
 {
-    if (!json_is_array(arr)) return cs_jr_fail(r, CS_ERR_PARSE, "expected an array, got %s", cs_jr_type_name(arr));
+    if (!json_is_array(arr)) return csi_json_fail(r, CS_ERR_PARSE, "expected an array, got %s", csi_json_type_name(arr));
     if ((int64_t)json_array_size(arr) != n)
-        return cs_jr_fail(r, CS_ERR_INVALID, "expected %" PRId64 " entries, got %zu (the state does not belong to "
+        return csi_json_fail(r, CS_ERR_INVALID, "expected %" PRId64 " entries, got %zu (the state does not belong to "
                           "this linkage)", n, json_array_size(arr));
     cs_status st = CS_OK;
     for (int64_t i = 0; i < n && st == CS_OK; ++i) {
-        size_t mark = cs_jr_push_index(r, (size_t)i);
+        size_t mark = csi_json_push_index(r, (size_t)i);
         const json_t *e = json_array_get(arr, (size_t)i);
-        st = width == 1 ? cs_jr_as_number(r, e, out + i) : cs_jr_as_vector(r, e, width, out + width * i);
-        cs_jr_pop(r, mark);
+        st = width == 1 ? csi_json_as_number(r, e, out + i) : csi_json_as_vector(r, e, width, out + width * i);
+        csi_json_pop(r, mark);
     }
     return st;
 }
 
 /* The state is read raw here and checked against the linkage's sizes once it exists. */
-static cs_status cs_lf_read_state(cs_jr *r, const json_t *root, cs_linkage_file *f)
+static cs_status lf_read_state(csi_json_reader *r, const json_t *root, cs_linkage_file *f)
 {
     const json_t *v = NULL;
-    cs_status st = cs_jr_object(r, root, "state", false, &v);
+    cs_status st = csi_json_object(r, root, "state", false, &v);
     if (st != CS_OK || !v) return st;
     f->state_json = v;
     static const char *const keys[] = {"average_angle_deg", "energy", "q", "joint_frames", "material_d1", NULL};
-    size_t mark = cs_jr_push_key(r, "state");
+    size_t mark = csi_json_push_key(r, "state");
     double dummy = 0;
-    st = cs_jr_check_object(r, v, keys);
-    if (st == CS_OK) st = cs_jr_number(r, v, "average_angle_deg", false, &dummy);
-    if (st == CS_OK) st = cs_jr_number(r, v, "energy", true, &f->state_energy);
+    st = csi_json_check_object(r, v, keys);
+    if (st == CS_OK) st = csi_json_number(r, v, "average_angle_deg", false, &dummy);
+    if (st == CS_OK) st = csi_json_number(r, v, "energy", true, &f->state_energy);
     const json_t *a = NULL;
-    if (st == CS_OK) st = cs_jr_array(r, v, "q", true, &a);
-    if (st == CS_OK) st = cs_jr_array(r, v, "joint_frames", true, &a);
-    if (st == CS_OK) st = cs_jr_array(r, v, "material_d1", true, &a);
-    cs_jr_pop(r, mark);
+    if (st == CS_OK) st = csi_json_array(r, v, "q", true, &a);
+    if (st == CS_OK) st = csi_json_array(r, v, "joint_frames", true, &a);
+    if (st == CS_OK) st = csi_json_array(r, v, "material_d1", true, &a);
+    csi_json_pop(r, mark);
     f->has_state = st == CS_OK;
     return st;
 }
 
 /* Sizes of the built linkage against the state arrays; copies them. */
-static cs_status cs_lf_take_state(cs_jr *r, cs_linkage_file *f, const cs_linkage *lk)
+static cs_status lf_take_state(csi_json_reader *r, cs_linkage_file *f, const cs_linkage *lk)
 {
     const json_t *v = f->state_json;
     int64_t n = cs_linkage_nvars(lk), nj = cs_linkage_njoints(lk), ns = cs_linkage_nsegments(lk), ne = 0;
@@ -487,45 +487,45 @@ static cs_status cs_lf_take_state(cs_jr *r, cs_linkage_file *f, const cs_linkage
     f->state_q = malloc(sizeof(double) * (size_t)n);
     f->state_frames = malloc(sizeof(double) * 6 * (size_t)nj);
     f->state_d1 = malloc(sizeof(double) * 3 * (size_t)ne);
-    if (!f->state_q || !f->state_frames || !f->state_d1) return cs_scn_nomem(r);
-    size_t mark = cs_jr_push_key(r, "state");
-    size_t m2 = cs_jr_push_key(r, "q");
-    cs_status st = cs_lf_read_numbers(r, json_object_get(v, "q"), n, 1, f->state_q);
-    cs_jr_pop(r, m2);
-    m2 = cs_jr_push_key(r, "joint_frames");
-    if (st == CS_OK) st = cs_lf_read_numbers(r, json_object_get(v, "joint_frames"), nj, 6, f->state_frames);
-    cs_jr_pop(r, m2);
+    if (!f->state_q || !f->state_frames || !f->state_d1) return csi_scn_nomem(r);
+    size_t mark = csi_json_push_key(r, "state");
+    size_t m2 = csi_json_push_key(r, "q");
+    cs_status st = lf_read_numbers(r, json_object_get(v, "q"), n, 1, f->state_q);
+    csi_json_pop(r, m2);
+    m2 = csi_json_push_key(r, "joint_frames");
+    if (st == CS_OK) st = lf_read_numbers(r, json_object_get(v, "joint_frames"), nj, 6, f->state_frames);
+    csi_json_pop(r, m2);
     const json_t *d1 = json_object_get(v, "material_d1");
-    m2 = cs_jr_push_key(r, "material_d1");
+    m2 = csi_json_push_key(r, "material_d1");
     if (st == CS_OK && (int64_t)json_array_size(d1) != ns)
-        st = cs_jr_fail(r, CS_ERR_INVALID, "expected %" PRId64 " entries (one per segment), got %zu", ns,
+        st = csi_json_fail(r, CS_ERR_INVALID, "expected %" PRId64 " entries (one per segment), got %zu", ns,
                         json_array_size(d1));
     for (int64_t s = 0, o = 0; s < ns && st == CS_OK; ++s) {
         int64_t es = cs_rod_nedges(cs_linkage_segment_rod(lk, s));
-        size_t m3 = cs_jr_push_index(r, (size_t)s);
-        st = cs_lf_read_numbers(r, json_array_get(d1, (size_t)s), es, 3, f->state_d1 + 3 * o);
-        cs_jr_pop(r, m3);
+        size_t m3 = csi_json_push_index(r, (size_t)s);
+        st = lf_read_numbers(r, json_array_get(d1, (size_t)s), es, 3, f->state_d1 + 3 * o);
+        csi_json_pop(r, m3);
         o += es;
     }
-    cs_jr_pop(r, m2);
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, m2);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* ---------------------------------------------------------------------------------- */
 /* Definition */
 
-static cs_status cs_lf_build_def(cs_jr *r, cs_linkage_file *f)
+static cs_status lf_build_def(csi_json_reader *r, cs_linkage_file *f)
 {
     int64_t ns = 0;
     for (int64_t i = 0; i < f->nrods; ++i) ns += f->rods[i].nseg;
     f->segdefs = calloc((size_t)ns, sizeof *f->segdefs);
     f->stress = calloc((size_t)ns, sizeof *f->stress);
     f->seg_rod = calloc((size_t)ns, sizeof *f->seg_rod);
-    if (!f->segdefs || !f->stress || !f->seg_rod) return cs_scn_nomem(r);
+    if (!f->segdefs || !f->stress || !f->seg_rod) return csi_scn_nomem(r);
     int64_t s = 0;
     for (int64_t i = 0; i < f->nrods; ++i) {
-        const cs_lf_rod *rod = &f->rods[i];
+        const csi_lf_rod *rod = &f->rods[i];
         int64_t m = rod->material >= 0 ? rod->material : f->default_material;
         int64_t c = rod->section >= 0 ? rod->section : f->default_section;
         for (int64_t k = 0; k < rod->nseg; ++k, ++s) {
@@ -538,7 +538,7 @@ static cs_status cs_lf_build_def(cs_jr *r, cs_linkage_file *f)
             if (d->joint_end < 0) memcpy(d->free_end, rod->end, sizeof d->free_end);
             d->npoints = rod->seg_points[k] ? rod->seg_npoints[k] : 0;
             d->points = rod->seg_points[k];
-            d->props = cs_scn_edge_props(&f->materials[m], f->sections[c].section);
+            d->props = csi_scn_edge_props(&f->materials[m], f->sections[c].section);
             d->rod = i;
             f->stress[s] = (cs_stress_material){f->sections[c].section, f->materials[m].E, f->materials[m].G};
             f->seg_rod[s] = i;
@@ -552,7 +552,7 @@ static cs_status cs_lf_build_def(cs_jr *r, cs_linkage_file *f)
         for (int64_t j = 0; j < f->njoints; ++j)
             for (int k = 0; k < 3; ++k) c[k] += f->positions[3 * j + k] / (double)f->njoints;
         for (int64_t j = 0; j < f->njoints; ++j) {
-            double d = cs_lf_dist(c, f->positions + 3 * j);
+            double d = lf_dist(c, f->positions + 3 * j);
             if (d < best) best = d, f->pin_joint = j;
         }
     }
@@ -572,18 +572,18 @@ static cs_status cs_lf_build_def(cs_jr *r, cs_linkage_file *f)
 }
 
 /* Build once to catch what only cs_linkage_create checks, and to size a saved state. */
-static cs_status cs_lf_try_build(cs_jr *r, cs_linkage_file *f)
+static cs_status lf_try_build(csi_json_reader *r, cs_linkage_file *f)
 {
     cs_error e;
     cs_error_clear(&e);
     cs_linkage *lk = cs_linkage_create(&f->def, &e);
     if (!lk) {
-        size_t mark = cs_jr_push_key(r, "rods");
-        cs_status st = cs_jr_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
-        cs_jr_pop(r, mark);
+        size_t mark = csi_json_push_key(r, "rods");
+        cs_status st = csi_json_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
+        csi_json_pop(r, mark);
         return st;
     }
-    cs_status st = f->has_state ? cs_lf_take_state(r, f, lk) : CS_OK;
+    cs_status st = f->has_state ? lf_take_state(r, f, lk) : CS_OK;
     cs_linkage_destroy(&lk);
     return st;
 }
@@ -591,58 +591,58 @@ static cs_status cs_lf_try_build(cs_jr *r, cs_linkage_file *f)
 /* ---------------------------------------------------------------------------------- */
 /* Top level */
 
-static cs_status cs_lf_read(cs_jr *r, const json_t *root, cs_linkage_file *f)
+static cs_status lf_read(csi_json_reader *r, const json_t *root, cs_linkage_file *f)
 {
     static const char *const keys[] = {"format",    "name",     "description", "materials",  "sections",
                                        "material",  "section",  "edges_per_segment", "joints", "rods",
                                        "actuation", "pin_joint", "attraction", "deployment", "state", NULL};
     const char *format = NULL, *name = NULL, *desc = NULL;
-    cs_status st = cs_jr_check_object(r, root, NULL);
-    if (st == CS_OK) st = cs_jr_string(r, root, "format", true, &format);
+    cs_status st = csi_json_check_object(r, root, NULL);
+    if (st == CS_OK) st = csi_json_string(r, root, "format", true, &format);
     if (st == CS_OK && strcmp(format, CS_LINKAGE_FORMAT) != 0)
-        st = cs_jr_fail_key(r, "format", CS_ERR_PARSE, "unsupported format '%s' (expected '%s')", format,
+        st = csi_json_fail_key(r, "format", CS_ERR_PARSE, "unsupported format '%s' (expected '%s')", format,
                             CS_LINKAGE_FORMAT);
-    if (st == CS_OK) st = cs_jr_check_object(r, root, keys);
-    if (st == CS_OK) st = cs_jr_string(r, root, "name", false, &name);
-    if (st == CS_OK) st = cs_jr_string(r, root, "description", false, &desc);
-    if (st == CS_OK && name && !(f->name = cs_scn_strdup(name))) st = cs_scn_nomem(r);
-    if (st == CS_OK && desc && !(f->description = cs_scn_strdup(desc))) st = cs_scn_nomem(r);
-    if (st == CS_OK) st = cs_lf_read_library(r, root, f);
-    if (st == CS_OK) st = cs_lf_read_ref(r, root, "material", true, f, false, &f->default_material);
-    if (st == CS_OK) st = cs_lf_read_ref(r, root, "section", true, f, true, &f->default_section);
-    if (st == CS_OK) st = cs_jr_integer(r, root, "edges_per_segment", false, 5, 10000, &f->edges_per_segment);
-    if (st == CS_OK) st = cs_lf_read_joints(r, root, f);
-    if (st == CS_OK) st = cs_lf_read_rods(r, root, f);
-    if (st == CS_OK) st = cs_lf_check_topology(r, f);
-    if (st == CS_OK) st = cs_lf_read_actuation(r, root, f);
+    if (st == CS_OK) st = csi_json_check_object(r, root, keys);
+    if (st == CS_OK) st = csi_json_string(r, root, "name", false, &name);
+    if (st == CS_OK) st = csi_json_string(r, root, "description", false, &desc);
+    if (st == CS_OK && name && !(f->name = csi_scn_strdup(name))) st = csi_scn_nomem(r);
+    if (st == CS_OK && desc && !(f->description = csi_scn_strdup(desc))) st = csi_scn_nomem(r);
+    if (st == CS_OK) st = lf_read_library(r, root, f);
+    if (st == CS_OK) st = lf_read_ref(r, root, "material", true, f, false, &f->default_material);
+    if (st == CS_OK) st = lf_read_ref(r, root, "section", true, f, true, &f->default_section);
+    if (st == CS_OK) st = csi_json_integer(r, root, "edges_per_segment", false, 5, 10000, &f->edges_per_segment);
+    if (st == CS_OK) st = lf_read_joints(r, root, f);
+    if (st == CS_OK) st = lf_read_rods(r, root, f);
+    if (st == CS_OK) st = lf_check_topology(r, f);
+    if (st == CS_OK) st = lf_read_actuation(r, root, f);
     if (st == CS_OK && json_object_get(root, "pin_joint")) {
-        size_t mark = cs_jr_push_key(r, "pin_joint");
-        st = cs_lf_read_joint_index(r, json_object_get(root, "pin_joint"), f, &f->pin_joint);
-        cs_jr_pop(r, mark);
+        size_t mark = csi_json_push_key(r, "pin_joint");
+        st = lf_read_joint_index(r, json_object_get(root, "pin_joint"), f, &f->pin_joint);
+        csi_json_pop(r, mark);
     }
-    if (st == CS_OK) st = cs_jr_number(r, root, "attraction", false, &f->attraction);
+    if (st == CS_OK) st = csi_json_number(r, root, "attraction", false, &f->attraction);
     if (st == CS_OK && !(f->attraction >= 0 && f->attraction <= 1))
-        st = cs_jr_fail_key(r, "attraction", CS_ERR_INVALID, "%g must be in [0, 1] (thesis: 1e-5)", f->attraction);
-    if (st == CS_OK) st = cs_lf_read_deployment(r, root, f);
-    if (st == CS_OK) st = cs_lf_read_state(r, root, f);
-    if (st == CS_OK) st = cs_lf_build_def(r, f);
-    if (st == CS_OK) st = cs_lf_try_build(r, f);
+        st = csi_json_fail_key(r, "attraction", CS_ERR_INVALID, "%g must be in [0, 1] (thesis: 1e-5)", f->attraction);
+    if (st == CS_OK) st = lf_read_deployment(r, root, f);
+    if (st == CS_OK) st = lf_read_state(r, root, f);
+    if (st == CS_OK) st = lf_build_def(r, f);
+    if (st == CS_OK) st = lf_try_build(r, f);
     f->state_json = NULL;
     return st;
 }
 
 cs_linkage_file *cs_linkage_file_parse(const char *text, const char *source, cs_error *err)
 {
-    cs_jr r;
-    cs_jr_init(&r, source ? source : "<linkage>", err);
+    csi_json_reader r;
+    csi_json_init(&r, source ? source : "<linkage>", err);
     if (!text) {
-        cs_jr_fail(&r, CS_ERR_INVALID, "no linkage text");
+        csi_json_fail(&r, CS_ERR_INVALID, "no linkage text");
         return NULL;
     }
-    json_t *root = cs_jr_parse(&r, text);
+    json_t *root = csi_json_parse(&r, text);
     if (!root) return NULL;
-    cs_linkage_file *f = cs_lf_new();
-    cs_status st = f ? cs_lf_read(&r, root, f) : cs_scn_nomem(&r);
+    cs_linkage_file *f = lf_new();
+    cs_status st = f ? lf_read(&r, root, f) : csi_scn_nomem(&r);
     json_decref(root);
     if (st != CS_OK) cs_linkage_file_destroy(&f);
     return f;
@@ -664,7 +664,7 @@ cs_linkage_file *cs_linkage_file_load(const char *path, cs_error *err)
 /* ---------------------------------------------------------------------------------- */
 /* OBJ line graph + ElasticRods cross-section */
 
-static cs_status cs_lf_rods_from_obj(cs_jr *r, const cs_linkage_obj *obj, cs_linkage_file *f)
+static cs_status lf_rods_from_obj(csi_json_reader *r, const cs_linkage_obj *obj, cs_linkage_file *f)
 {
     const cs_linkage_def *d = &obj->def;
     f->njoints = d->njoints;
@@ -672,13 +672,13 @@ static cs_status cs_lf_rods_from_obj(cs_jr *r, const cs_linkage_obj *obj, cs_lin
     f->normals = calloc(3 * (size_t)d->njoints, sizeof(double));
     f->has_normal = calloc((size_t)d->njoints, sizeof(bool));
     f->rods = calloc((size_t)(obj->nrods > 0 ? obj->nrods : 1), sizeof *f->rods);
-    if (!f->positions || !f->normals || !f->has_normal || !f->rods) return cs_scn_nomem(r);
+    if (!f->positions || !f->normals || !f->has_normal || !f->rods) return csi_scn_nomem(r);
     memcpy(f->positions, d->joint_positions, sizeof(double) * 3 * (size_t)d->njoints);
     for (int64_t j = 0; j < d->njoints; ++j) f->normals[3 * j + 2] = 1;
     for (int64_t s0 = 0; s0 < d->nsegments;) {
         int64_t s1 = s0;
         while (s1 < d->nsegments && d->segments[s1].rod == d->segments[s0].rod) ++s1;
-        cs_lf_rod *rod = &f->rods[f->nrods++];
+        csi_lf_rod *rod = &f->rods[f->nrods++];
         rod->material = rod->section = -1;
         rod->nseg = s1 - s0;
         rod->has_start = d->segments[s0].joint_start < 0;
@@ -688,7 +688,7 @@ static cs_status cs_lf_rods_from_obj(cs_jr *r, const cs_linkage_obj *obj, cs_lin
         rod->joints = malloc(sizeof(int64_t) * (size_t)(rod->nseg + 1));
         rod->seg_points = calloc((size_t)rod->nseg, sizeof(double *));
         rod->seg_npoints = calloc((size_t)rod->nseg, sizeof(int64_t));
-        if (!rod->joints || !rod->seg_points || !rod->seg_npoints) return cs_scn_nomem(r);
+        if (!rod->joints || !rod->seg_points || !rod->seg_npoints) return csi_scn_nomem(r);
         for (int64_t s = s0; s < s1; ++s) {
             const cs_linkage_segment_def *sd = &d->segments[s];
             if (sd->joint_start >= 0 && (rod->njoints == 0 || rod->joints[rod->njoints - 1] != sd->joint_start))
@@ -696,13 +696,13 @@ static cs_status cs_lf_rods_from_obj(cs_jr *r, const cs_linkage_obj *obj, cs_lin
             if (sd->joint_end >= 0) rod->joints[rod->njoints++] = sd->joint_end;
             if (sd->npoints > 0) {
                 double *p = malloc(sizeof(double) * 3 * (size_t)sd->npoints);
-                if (!p) return cs_scn_nomem(r);
+                if (!p) return csi_scn_nomem(r);
                 memcpy(p, sd->points, sizeof(double) * 3 * (size_t)sd->npoints);
                 rod->seg_points[s - s0] = p, rod->seg_npoints[s - s0] = sd->npoints;
             }
         }
         if (rod->njoints - 1 + rod->has_start + rod->has_end != rod->nseg)
-            return cs_jr_fail(r, CS_ERR_INVALID, "rod %" PRId64 ": segments are not chained", f->nrods - 1);
+            return csi_json_fail(r, CS_ERR_INVALID, "rod %" PRId64 ": segments are not chained", f->nrods - 1);
         s0 = s1;
     }
     f->edges_per_segment = d->edges_per_segment;
@@ -735,18 +735,18 @@ cs_linkage_file *cs_linkage_file_from_obj(const char *obj_path, const char *sect
     json_t *root = json_pack("{s:{s:{s:f,s:f}},s:{s:{s:s,s:f,s:f}}}", "materials", "elasticrods", "E", E, "nu",
                              sj.poisson, "sections", "elasticrods", "type", "rectangle", "width", sj.section.width,
                              "height", sj.section.height);
-    cs_linkage_file *f = cs_lf_new();
-    cs_jr r;
-    cs_jr_init(&r, section_json_path, err);
-    cs_status st = root && f ? CS_OK : cs_scn_nomem(&r);
-    if (st == CS_OK) st = cs_lf_read_library(&r, root, f);
+    cs_linkage_file *f = lf_new();
+    csi_json_reader r;
+    csi_json_init(&r, section_json_path, err);
+    cs_status st = root && f ? CS_OK : csi_scn_nomem(&r);
+    if (st == CS_OK) st = lf_read_library(&r, root, f);
     if (st == CS_OK) {
-        cs_jr_init(&r, obj_path, err);
-        st = cs_lf_rods_from_obj(&r, &obj, f);
+        csi_json_init(&r, obj_path, err);
+        st = lf_rods_from_obj(&r, &obj, f);
     }
-    if (st == CS_OK) st = cs_lf_check_topology(&r, f);
-    if (st == CS_OK) st = cs_lf_build_def(&r, f);
-    if (st == CS_OK) st = cs_lf_try_build(&r, f);
+    if (st == CS_OK) st = lf_check_topology(&r, f);
+    if (st == CS_OK) st = lf_build_def(&r, f);
+    if (st == CS_OK) st = lf_try_build(&r, f);
     if (root) json_decref(root);
     cs_linkage_obj_free(&obj);
     if (st != CS_OK) cs_linkage_file_destroy(&f);

@@ -6,10 +6,10 @@
 #include <jansson.h>
 
 #include "cshell/linkage_format.h"
-#include "io/scenario_internal.h"
+#include "io/material_section.h"
 
 /* One rod as read: a joint sequence, optional free end points, optional rest polylines. */
-typedef struct cs_lf_rod {
+typedef struct csi_lf_rod {
     int64_t njoints;
     int64_t *joints;
     bool has_start, has_end;
@@ -18,21 +18,21 @@ typedef struct cs_lf_rod {
     double **seg_points;   /* nseg: rest polyline (3 seg_npoints[k]) or NULL = straight */
     int64_t *seg_npoints;
     int64_t material, section; /* overrides, -1 = the file's default */
-} cs_lf_rod;
+} csi_lf_rod;
 
 struct cs_linkage_file {
     char *name, *description;
     json_t *materials_json, *sections_json; /* as read, written back verbatim */
     int64_t nmaterials, nsections;
-    cs_scn_material *materials;
-    cs_scn_section *sections;
+    csi_scn_material *materials;
+    csi_scn_section *sections;
     int64_t default_material, default_section;
     int64_t edges_per_segment;
     int64_t njoints;
     double *positions, *normals; /* 3 njoints; normals +z where not given */
     bool *has_normal;
     int64_t nrods;
-    cs_lf_rod *rods;
+    csi_lf_rod *rods;
     int64_t nactuated; /* 0 = all */
     int64_t *actuated;
     int64_t pin_joint;

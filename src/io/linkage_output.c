@@ -11,13 +11,13 @@
 #include "geom/vec3.h"
 #include "io/linkage_format_internal.h"
 
-static const double cs_lo_pi = 3.14159265358979323846;
+static const double lo_pi = 3.14159265358979323846;
 
 /* ---------------------------------------------------------------------------------- */
 /* Frames */
 
 /* Joint frame at q: bisector tangent of rods A and B, and the normal (6 entries). */
-static void cs_lo_joint_frame(const cs_linkage *lk, const double *q, int64_t j, double out[6])
+static void lo_joint_frame(const cs_linkage *lk, const double *q, int64_t j, double out[6])
 {
     double ta[3], tb[3], n[3], t[3];
     cs_linkage_joint_frame(lk, q, j, ta, tb, n);
@@ -27,7 +27,7 @@ static void cs_lo_joint_frame(const cs_linkage *lk, const double *q, int64_t j, 
 }
 
 /* Rotation vector of the rotation taking frame a (t, n) to frame b (t, n). */
-static void cs_lo_frame_rotation(const double a[6], const double b[6], double w[3])
+static void lo_frame_rotation(const double a[6], const double b[6], double w[3])
 {
     double fa[3][3], fb[3][3], R[3][3];
     for (int k = 0; k < 3; ++k) fa[k][0] = a[k], fa[k][1] = a[3 + k], fb[k][0] = b[k], fb[k][1] = b[3 + k];
@@ -60,7 +60,7 @@ static void cs_lo_frame_rotation(const double a[6], const double b[6], double w[
 }
 
 /* Free edges of a segment: [first, last] (joint edges excluded); first index of its θ in q. */
-static void cs_lo_free_edges(const cs_linkage *lk, int64_t s, int64_t *first, int64_t *last, int64_t *theta0)
+static void lo_free_edges(const cs_linkage *lk, int64_t s, int64_t *first, int64_t *last, int64_t *theta0)
 {
     cs_linkage_segment_info info;
     cs_linkage_segment(lk, s, &info);
@@ -75,7 +75,7 @@ static void cs_lo_free_edges(const cs_linkage *lk, int64_t s, int64_t *first, in
 /* ---------------------------------------------------------------------------------- */
 /* State restore */
 
-static cs_status cs_lo_restore(const cs_linkage_file *f, cs_linkage *lk, cs_error *err)
+static cs_status lo_restore(const cs_linkage_file *f, cs_linkage *lk, cs_error *err)
 {
     int64_t n = cs_linkage_nvars(lk), nj = cs_linkage_njoints(lk), ns = cs_linkage_nsegments(lk);
     const double *qs = f->state_q;
@@ -90,7 +90,7 @@ static cs_status cs_lo_restore(const cs_linkage_file *f, cs_linkage *lk, cs_erro
         for (int c = 0; c < 3; ++c) kind[cs_linkage_joint_var(lk, j) + CS_LINKAGE_OMEGA + c] = 1;
     for (int64_t s = 0; s < ns; ++s) {
         int64_t a, b, t0;
-        cs_lo_free_edges(lk, s, &a, &b, &t0);
+        lo_free_edges(lk, s, &a, &b, &t0);
         for (int64_t e = a; e <= b; ++e) kind[t0 + e - a] = 2;
     }
     cs_status st = CS_OK;
@@ -101,8 +101,8 @@ static cs_status cs_lo_restore(const cs_linkage_file *f, cs_linkage *lk, cs_erro
             qn[k] = kind[k] == 0 ? (i == M ? qs[k] : q[k] + r * (qs[k] - q[k])) : kind[k] == 1 ? 0.0 : q[k];
         for (int64_t j = 0; j < nj; ++j) {
             double cur[6], w[3];
-            cs_lo_joint_frame(lk, q, j, cur);
-            cs_lo_frame_rotation(cur, f->state_frames + 6 * j, w);
+            lo_joint_frame(lk, q, j, cur);
+            lo_frame_rotation(cur, f->state_frames + 6 * j, w);
             for (int c = 0; c < 3; ++c) qn[cs_linkage_joint_var(lk, j) + CS_LINKAGE_OMEGA + c] = r * w[c];
         }
         st = cs_linkage_set_state(lk, qn, err);
@@ -112,7 +112,7 @@ static cs_status cs_lo_restore(const cs_linkage_file *f, cs_linkage *lk, cs_erro
     for (int64_t s = 0, off = 0; s < ns && st == CS_OK; ++s) {
         const cs_rod *rod = cs_linkage_segment_rod(lk, s);
         int64_t nx = cs_rod_nvars(rod), ne = cs_rod_nedges(rod), a, b, t0;
-        cs_lo_free_edges(lk, s, &a, &b, &t0);
+        lo_free_edges(lk, s, &a, &b, &t0);
         double *x = malloc(sizeof(double) * (size_t)nx);
         if (!x) {
             st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
@@ -127,8 +127,8 @@ static cs_status cs_lo_restore(const cs_linkage_file *f, cs_linkage *lk, cs_erro
             x[it] += atan2(v3_dot(want, d2), v3_dot(want, d1));
             if (e >= 1) {
                 cs_rod_vertex_strain(rod, x, e, kappa, &tw);
-                while (tw > cs_lo_pi) x[it] -= 2 * cs_lo_pi, tw -= 2 * cs_lo_pi;
-                while (tw <= -cs_lo_pi) x[it] += 2 * cs_lo_pi, tw += 2 * cs_lo_pi;
+                while (tw > lo_pi) x[it] -= 2 * lo_pi, tw -= 2 * lo_pi;
+                while (tw <= -lo_pi) x[it] += 2 * lo_pi, tw += 2 * lo_pi;
             }
             q[t0 + e - a] = x[it];
         }
@@ -156,27 +156,27 @@ cs_linkage *cs_linkage_file_create(const cs_linkage_file *f, cs_error *err)
     cs_linkage *lk = cs_linkage_create(&f->def, err);
     /* attraction to the flat joints of the file, set before a saved state is restored */
     if (lk && cs_linkage_set_attraction(lk, f->attraction, NULL, err) != CS_OK) cs_linkage_destroy(&lk);
-    if (lk && f->has_state && cs_lo_restore(f, lk, err) != CS_OK) cs_linkage_destroy(&lk);
+    if (lk && f->has_state && lo_restore(f, lk, err) != CS_OK) cs_linkage_destroy(&lk);
     return lk;
 }
 
 /* ---------------------------------------------------------------------------------- */
 /* Writing */
 
-static json_t *cs_lo_vec(const double *v, int n)
+static json_t *lo_vec(const double *v, int n)
 {
     json_t *a = json_array();
     for (int k = 0; a && k < n; ++k) json_array_append_new(a, json_real(v[k]));
     return a;
 }
 
-static json_t *cs_lo_rod_json(const cs_linkage_file *f, const cs_lf_rod *rod)
+static json_t *lo_rod_json(const cs_linkage_file *f, const csi_lf_rod *rod)
 {
     json_t *o = json_object(), *js = json_array();
     for (int64_t k = 0; k < rod->njoints; ++k) json_array_append_new(js, json_integer(rod->joints[k]));
     json_object_set_new(o, "joints", js);
-    if (rod->has_start) json_object_set_new(o, "start", cs_lo_vec(rod->start, 3));
-    if (rod->has_end) json_object_set_new(o, "end", cs_lo_vec(rod->end, 3));
+    if (rod->has_start) json_object_set_new(o, "start", lo_vec(rod->start, 3));
+    if (rod->has_end) json_object_set_new(o, "end", lo_vec(rod->end, 3));
     bool curved = false;
     for (int64_t k = 0; k < rod->nseg; ++k) curved |= rod->seg_points[k] != NULL;
     if (curved) {
@@ -185,13 +185,13 @@ static json_t *cs_lo_rod_json(const cs_linkage_file *f, const cs_lf_rod *rod)
             json_t *pts = json_array();
             if (rod->seg_points[k]) {
                 for (int64_t i = 0; i < rod->seg_npoints[k]; ++i)
-                    json_array_append_new(pts, cs_lo_vec(rod->seg_points[k] + 3 * i, 3));
+                    json_array_append_new(pts, lo_vec(rod->seg_points[k] + 3 * i, 3));
             } else { /* straight: its two end points */
                 int64_t a = k - (rod->has_start ? 1 : 0);
                 const double *p0 = a >= 0 ? f->positions + 3 * rod->joints[a] : rod->start;
                 const double *p1 = a + 1 < rod->njoints ? f->positions + 3 * rod->joints[a + 1] : rod->end;
-                json_array_append_new(pts, cs_lo_vec(p0, 3));
-                json_array_append_new(pts, cs_lo_vec(p1, 3));
+                json_array_append_new(pts, lo_vec(p0, 3));
+                json_array_append_new(pts, lo_vec(p1, 3));
             }
             json_array_append_new(segs, json_pack("{s:o}", "points", pts));
         }
@@ -202,19 +202,19 @@ static json_t *cs_lo_rod_json(const cs_linkage_file *f, const cs_lf_rod *rod)
     return o;
 }
 
-static json_t *cs_lo_state_json(const cs_linkage_file *f, cs_linkage *lk)
+static json_t *lo_state_json(const cs_linkage_file *f, cs_linkage *lk)
 {
     (void)f;
     const double *q = cs_linkage_state(lk);
     int64_t n = cs_linkage_nvars(lk), nj = cs_linkage_njoints(lk), ns = cs_linkage_nsegments(lk);
     json_t *st = json_object(), *jq = json_array(), *jf = json_array(), *jd = json_array();
-    json_object_set_new(st, "average_angle_deg", json_real(q[cs_linkage_average_angle_index(lk)] * 180 / cs_lo_pi));
+    json_object_set_new(st, "average_angle_deg", json_real(q[cs_linkage_average_angle_index(lk)] * 180 / lo_pi));
     json_object_set_new(st, "energy", json_real(cs_linkage_energy(lk, q, NULL)));
     for (int64_t k = 0; k < n; ++k) json_array_append_new(jq, json_real(q[k]));
     for (int64_t j = 0; j < nj; ++j) {
         double fr[6];
-        cs_lo_joint_frame(lk, q, j, fr);
-        json_array_append_new(jf, cs_lo_vec(fr, 6));
+        lo_joint_frame(lk, q, j, fr);
+        json_array_append_new(jf, lo_vec(fr, 6));
     }
     for (int64_t s = 0; s < ns; ++s) {
         const cs_rod *rod = cs_linkage_segment_rod(lk, s);
@@ -223,7 +223,7 @@ static json_t *cs_lo_state_json(const cs_linkage_file *f, cs_linkage *lk)
         for (int64_t e = 0; e < cs_rod_nedges(rod); ++e) {
             double t[3], d1[3], d2[3];
             cs_rod_material_frame(rod, x, e, t, d1, d2);
-            json_array_append_new(seg, cs_lo_vec(d1, 3));
+            json_array_append_new(seg, lo_vec(d1, 3));
         }
         json_array_append_new(jd, seg);
     }
@@ -257,12 +257,12 @@ char *cs_linkage_file_json(const cs_linkage_file *f, cs_linkage *lk, const cs_li
     json_t *joints = json_array();
     for (int64_t j = 0; j < f->njoints; ++j)
         json_array_append_new(joints, f->has_normal[j] ? json_pack("{s:o,s:o}", "position",
-                                                                   cs_lo_vec(f->positions + 3 * j, 3), "normal",
-                                                                   cs_lo_vec(f->normals + 3 * j, 3))
-                                                       : cs_lo_vec(f->positions + 3 * j, 3));
+                                                                   lo_vec(f->positions + 3 * j, 3), "normal",
+                                                                   lo_vec(f->normals + 3 * j, 3))
+                                                       : lo_vec(f->positions + 3 * j, 3));
     json_object_set_new(root, "joints", joints);
     json_t *rods = json_array();
-    for (int64_t i = 0; i < f->nrods; ++i) json_array_append_new(rods, cs_lo_rod_json(f, &f->rods[i]));
+    for (int64_t i = 0; i < f->nrods; ++i) json_array_append_new(rods, lo_rod_json(f, &f->rods[i]));
     json_object_set_new(root, "rods", rods);
     if (f->nactuated > 0) {
         json_t *a = json_array();
@@ -272,12 +272,12 @@ char *cs_linkage_file_json(const cs_linkage_file *f, cs_linkage *lk, const cs_li
     if (f->pin_joint >= 0) json_object_set_new(root, "pin_joint", json_integer(f->pin_joint));
     if (f->attraction > 0) json_object_set_new(root, "attraction", json_real(f->attraction));
     json_t *dj = json_object();
-    if (!isnan(d->angle)) json_object_set_new(dj, "angle_deg", json_real(d->angle * 180 / cs_lo_pi));
-    else if (!isnan(d->delta)) json_object_set_new(dj, "delta_deg", json_real(d->delta * 180 / cs_lo_pi));
+    if (!isnan(d->angle)) json_object_set_new(dj, "angle_deg", json_real(d->angle * 180 / lo_pi));
+    else if (!isnan(d->delta)) json_object_set_new(dj, "delta_deg", json_real(d->delta * 180 / lo_pi));
     json_object_set_new(dj, "steps", json_integer(d->steps));
     json_object_set_new(dj, "perturbation", json_real(d->perturbation));
     json_object_set_new(root, "deployment", dj);
-    json_object_set_new(root, "state", cs_lo_state_json(f, lk));
+    json_object_set_new(root, "state", lo_state_json(f, lk));
     char *text = json_dumps(root, JSON_INDENT(1) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(17));
     json_decref(root);
     if (!text) cs_error_set(err, CS_ERR_NOMEM, "linkage output: out of memory");

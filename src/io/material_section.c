@@ -9,7 +9,7 @@
 
 #include "io/material_section.h"
 
-char *cs_scn_strdup(const char *s)
+char *csi_scn_strdup(const char *s)
 {
     size_t n = strlen(s) + 1;
     char *d = malloc(n);
@@ -17,10 +17,10 @@ char *cs_scn_strdup(const char *s)
     return d;
 }
 
-cs_status cs_scn_nomem(cs_jr *r) { return cs_jr_fail(r, CS_ERR_NOMEM, "out of memory"); }
+cs_status csi_scn_nomem(csi_json_reader *r) { return csi_json_fail(r, CS_ERR_NOMEM, "out of memory"); }
 
 /* "a, b or c" for messages listing the accepted words. */
-static void cs_scn_join(const char *const *words, char *out, size_t size)
+static void scn_join(const char *const *words, char *out, size_t size)
 {
     size_t used = 0;
     out[0] = '\0';
@@ -32,7 +32,7 @@ static void cs_scn_join(const char *const *words, char *out, size_t size)
 }
 
 /* Index of word in the NULL-terminated list, or -1. */
-static int cs_scn_word(const char *const *words, const char *word)
+static int scn_word(const char *const *words, const char *word)
 {
     for (int k = 0; words[k]; ++k)
         if (strcmp(words[k], word) == 0) return k;
@@ -40,21 +40,21 @@ static int cs_scn_word(const char *const *words, const char *word)
 }
 
 /* A string field that must be one of words; *out gets its index. */
-cs_status cs_scn_read_word(cs_jr *r, const json_t *obj, const char *key,
+cs_status csi_scn_read_word(csi_json_reader *r, const json_t *obj, const char *key,
                                   const char *const *words, int *out)
 {
     const char *s = NULL;
-    cs_status st = cs_jr_string(r, obj, key, true, &s);
+    cs_status st = csi_json_string(r, obj, key, true, &s);
     if (st != CS_OK) return st;
-    *out = cs_scn_word(words, s);
+    *out = scn_word(words, s);
     if (*out >= 0) return CS_OK;
     char list[160];
-    cs_scn_join(words, list, sizeof list);
-    return cs_jr_fail_key(r, key, CS_ERR_INVALID, "'%s' is not one of %s", s, list);
+    scn_join(words, list, sizeof list);
+    return csi_json_fail_key(r, key, CS_ERR_INVALID, "'%s' is not one of %s", s, list);
 }
 
 /* Position of name among n records of the given size whose first member is `char *name`. */
-int64_t cs_scn_find_name(const void *records, size_t size, int64_t n, const char *name)
+int64_t csi_scn_find_name(const void *records, size_t size, int64_t n, const char *name)
 {
     for (int64_t i = 0; i < n; ++i) {
         const char *const *rec = (const void *)((const char *)records + (size_t)i * size);
@@ -64,13 +64,13 @@ int64_t cs_scn_find_name(const void *records, size_t size, int64_t n, const char
 }
 
 /* A field naming one of the records (materials or sections); *out gets the index. */
-cs_status cs_scn_read_ref(cs_jr *r, const json_t *v, const void *records, size_t size,
+cs_status csi_scn_read_ref(csi_json_reader *r, const json_t *v, const void *records, size_t size,
                                  int64_t n, const char *what, int64_t *out)
 {
     if (!json_is_string(v))
-        return cs_jr_fail(r, CS_ERR_PARSE, "expected a string (a %s name), got %s", what,
-                          cs_jr_type_name(v));
-    *out = cs_scn_find_name(records, size, n, json_string_value(v));
+        return csi_json_fail(r, CS_ERR_PARSE, "expected a string (a %s name), got %s", what,
+                          csi_json_type_name(v));
+    *out = csi_scn_find_name(records, size, n, json_string_value(v));
     if (*out >= 0) return CS_OK;
     char list[200] = "";
     size_t used = 0;
@@ -79,103 +79,103 @@ cs_status cs_scn_read_ref(cs_jr *r, const json_t *v, const void *records, size_t
         int k = snprintf(list + used, sizeof list - used, "%s%s", i ? ", " : "", *rec);
         if (k > 0) used += (size_t)k;
     }
-    return cs_jr_fail(r, CS_ERR_INVALID, "unknown %s '%s' (defined: %s)", what,
+    return csi_json_fail(r, CS_ERR_INVALID, "unknown %s '%s' (defined: %s)", what,
                       json_string_value(v), list);
 }
 
-static cs_status cs_scn_read_shear(cs_jr *r, const json_t *v, cs_scn_material *m)
+static cs_status scn_read_shear(csi_json_reader *r, const json_t *v, csi_scn_material *m)
 {
     bool has_nu = json_object_get(v, "nu") != NULL, has_g = json_object_get(v, "G") != NULL;
     if (has_nu == has_g)
-        return cs_jr_fail(r, CS_ERR_PARSE,
+        return csi_json_fail(r, CS_ERR_PARSE,
                           "give exactly one of 'nu' (Poisson's ratio) and 'G' "
                           "(shear modulus)");
-    if (has_g) return cs_jr_positive(r, v, "G", true, &m->G);
+    if (has_g) return csi_json_positive(r, v, "G", true, &m->G);
     double nu = 0;
-    cs_status st = cs_jr_number(r, v, "nu", true, &nu);
+    cs_status st = csi_json_number(r, v, "nu", true, &nu);
     if (st != CS_OK) return st;
     if (!(nu > -1 && nu < 0.5))
-        return cs_jr_fail_key(r, "nu", CS_ERR_INVALID, "%g is outside (-1, 0.5)", nu);
+        return csi_json_fail_key(r, "nu", CS_ERR_INVALID, "%g is outside (-1, 0.5)", nu);
     m->G = m->E / (2 * (1 + nu));
     return CS_OK;
 }
 
-cs_status cs_scn_read_material(cs_jr *r, const char *name, const json_t *v, void *rec)
+cs_status csi_scn_read_material(csi_json_reader *r, const char *name, const json_t *v, void *rec)
 {
-    cs_scn_material *m = rec;
+    csi_scn_material *m = rec;
     static const char *const keys[] = {"E", "nu", "G", "density", NULL};
-    m->name = cs_scn_strdup(name);
-    if (!m->name) return cs_scn_nomem(r);
-    cs_status st = cs_jr_check_object(r, v, keys);
-    if (st == CS_OK) st = cs_jr_positive(r, v, "E", true, &m->E);
-    if (st == CS_OK) st = cs_scn_read_shear(r, v, m);
-    if (st == CS_OK) st = cs_jr_positive(r, v, "density", false, &m->density);
+    m->name = csi_scn_strdup(name);
+    if (!m->name) return csi_scn_nomem(r);
+    cs_status st = csi_json_check_object(r, v, keys);
+    if (st == CS_OK) st = csi_json_positive(r, v, "E", true, &m->E);
+    if (st == CS_OK) st = scn_read_shear(r, v, m);
+    if (st == CS_OK) st = csi_json_positive(r, v, "density", false, &m->density);
     return st;
 }
 
 /* The section types of the file and the keys each accepts. */
-typedef struct cs_scn_section_type {
+typedef struct scn_section_type {
     const char *name;
     cs_section_kind kind;
     const char *const *keys;
-} cs_scn_section_type;
+} scn_section_type;
 
-static const char *const cs_box_keys[] = {"type", "width", "height", "mesh_size", NULL};
-static const char *const cs_l_keys[] = {"type", "width", "height", "thickness", "mesh_size", NULL};
-static const char *const cs_polygon_keys[] = {"type", "points", "mesh_size", NULL};
-static const char *const cs_section_type_names[] = {"rectangle", "ellipse", "L", "polygon", NULL};
-static const cs_scn_section_type cs_section_types[] = {
-    {"rectangle", CS_SECTION_RECTANGLE, cs_box_keys},
-    {"ellipse", CS_SECTION_ELLIPSE, cs_box_keys},
-    {"L", CS_SECTION_L, cs_l_keys},
-    {"polygon", CS_SECTION_POLYGON, cs_polygon_keys},
+static const char *const box_keys[] = {"type", "width", "height", "mesh_size", NULL};
+static const char *const l_keys[] = {"type", "width", "height", "thickness", "mesh_size", NULL};
+static const char *const polygon_keys[] = {"type", "points", "mesh_size", NULL};
+static const char *const section_type_names[] = {"rectangle", "ellipse", "L", "polygon", NULL};
+static const scn_section_type section_types[] = {
+    {"rectangle", CS_SECTION_RECTANGLE, box_keys},
+    {"ellipse", CS_SECTION_ELLIPSE, box_keys},
+    {"L", CS_SECTION_L, l_keys},
+    {"polygon", CS_SECTION_POLYGON, polygon_keys},
 };
 
 /* Fill a section definition from the fields of its type; polygon points go to *poly. */
-static cs_status cs_scn_read_section_def(cs_jr *r, const json_t *v, cs_section_def *def,
+static cs_status scn_read_section_def(csi_json_reader *r, const json_t *v, cs_section_def *def,
                                          double **poly)
 {
     int type = 0;
-    cs_status st = cs_jr_check_object(r, v, NULL);
-    if (st == CS_OK) st = cs_scn_read_word(r, v, "type", cs_section_type_names, &type);
+    cs_status st = csi_json_check_object(r, v, NULL);
+    if (st == CS_OK) st = csi_scn_read_word(r, v, "type", section_type_names, &type);
     if (st != CS_OK) return st;
-    const cs_scn_section_type *t = &cs_section_types[type];
+    const scn_section_type *t = &section_types[type];
     def->kind = t->kind;
-    st = cs_jr_check_object(r, v, t->keys);
+    st = csi_json_check_object(r, v, t->keys);
     if (st == CS_OK && t->kind != CS_SECTION_POLYGON) {
-        st = cs_jr_positive(r, v, "width", true, &def->width);
-        if (st == CS_OK) st = cs_jr_positive(r, v, "height", true, &def->height);
+        st = csi_json_positive(r, v, "width", true, &def->width);
+        if (st == CS_OK) st = csi_json_positive(r, v, "height", true, &def->height);
     }
     if (st == CS_OK && t->kind == CS_SECTION_L)
-        st = cs_jr_positive(r, v, "thickness", true, &def->thickness);
+        st = csi_json_positive(r, v, "thickness", true, &def->thickness);
     if (st == CS_OK && t->kind == CS_SECTION_POLYGON) {
         const json_t *pts = NULL;
         int64_t n = 0;
-        st = cs_jr_array(r, v, "points", true, &pts);
-        size_t mark = cs_jr_push_key(r, "points");
-        if (st == CS_OK) st = cs_jr_as_points(r, pts, 2, 3, poly, &n);
-        cs_jr_pop(r, mark);
+        st = csi_json_array(r, v, "points", true, &pts);
+        size_t mark = csi_json_push_key(r, "points");
+        if (st == CS_OK) st = csi_json_as_points(r, pts, 2, 3, poly, &n);
+        csi_json_pop(r, mark);
         def->polygon = *poly;
         def->polygon_count = (int)n;
     }
-    if (st == CS_OK) st = cs_jr_positive(r, v, "mesh_size", false, &def->mesh_size);
+    if (st == CS_OK) st = csi_json_positive(r, v, "mesh_size", false, &def->mesh_size);
     return st;
 }
 
-cs_status cs_scn_read_section(cs_jr *r, const char *name, const json_t *v, void *rec)
+cs_status csi_scn_read_section(csi_json_reader *r, const char *name, const json_t *v, void *rec)
 {
-    cs_scn_section *sec = rec;
-    sec->name = cs_scn_strdup(name);
-    if (!sec->name) return cs_scn_nomem(r);
+    csi_scn_section *sec = rec;
+    sec->name = csi_scn_strdup(name);
+    if (!sec->name) return csi_scn_nomem(r);
     cs_section_def def = cs_section_def_default();
     double *poly = NULL;
-    cs_status st = cs_scn_read_section_def(r, v, &def, &poly);
+    cs_status st = scn_read_section_def(r, v, &def, &poly);
     if (st == CS_OK) {
         cs_error e;
         cs_error_clear(&e);
         sec->section = cs_section_create(&def, &e);
         if (!sec->section)
-            st = cs_jr_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
+            st = csi_json_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
     }
     free(poly);
     return st;
@@ -184,35 +184,35 @@ cs_status cs_scn_read_section(cs_jr *r, const char *name, const json_t *v, void 
 /* Read a non-empty object of named records with one reader per entry (records of the given
  * size, whose first member is `char *name`, allocated into *out). */
 
-cs_status cs_scn_read_named(cs_jr *r, const json_t *root, const char *key, size_t size,
-                                   cs_scn_entry_fn read, void **out, int64_t *count)
+cs_status csi_scn_read_named(csi_json_reader *r, const json_t *root, const char *key, size_t size,
+                                   csi_scn_entry_fn read, void **out, int64_t *count)
 {
     const json_t *obj = NULL;
-    cs_status st = cs_jr_object(r, root, key, true, &obj);
+    cs_status st = csi_json_object(r, root, key, true, &obj);
     if (st != CS_OK) return st;
     size_t n = json_object_size(obj);
-    if (n == 0) return cs_jr_fail_key(r, key, CS_ERR_INVALID, "must define at least one entry");
+    if (n == 0) return csi_json_fail_key(r, key, CS_ERR_INVALID, "must define at least one entry");
     char *recs = calloc(n, size);
-    if (!recs) return cs_scn_nomem(r);
+    if (!recs) return csi_scn_nomem(r);
     *out = recs;
     *count = 0;
-    size_t mark = cs_jr_push_key(r, key);
+    size_t mark = csi_json_push_key(r, key);
     const char *name;
     json_t *v;
     json_object_foreach ((json_t *)obj, name, v) {
-        size_t inner = cs_jr_push_key(r, name);
+        size_t inner = csi_json_push_key(r, name);
         st = read(r, name, v, recs + (size_t)*count * size);
         ++*count; /* counted even on failure, so destroy frees what was allocated */
-        cs_jr_pop(r, inner);
+        csi_json_pop(r, inner);
         if (st != CS_OK) break;
     }
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* Edge properties from the material and the edge's section: EA = E A, B = E (I_uu, I_uv, I_vv),
  * GJ = G J, ρA (thesis §2.1; u along d1, v along d2). */
-cs_rod_edge_props cs_scn_edge_props(const cs_scn_material *m, const cs_section *sec)
+cs_rod_edge_props csi_scn_edge_props(const csi_scn_material *m, const cs_section *sec)
 {
     const cs_section_props *sp = cs_section_properties(sec);
     cs_rod_edge_props e;

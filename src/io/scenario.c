@@ -9,9 +9,38 @@
 #include <string.h>
 
 #include "cshell/io.h"
+#include "cshell/scenario_format.h"
 #include "io/json_read.h"
 #include "io/material_section.h"
-#include "io/scenario_internal.h"
+
+/* A rod with the storage behind its public view. The view comes first: its name is then
+ * the record's first member, as for materials and sections (lookup by name relies on it). */
+typedef struct scn_rod {
+    cs_scenario_rod view;
+    char *name;
+    int64_t material;          /* index into materials */
+    int64_t *edge_section;     /* ne indices into sections */
+    const char **section_name; /* ne names (borrowed from sections) */
+    const cs_section **edge_sec; /* ne sections (borrowed from sections) */
+    double *rest;              /* 3 nv */
+    double *initial;           /* nvars */
+    cs_scenario_support *supports;
+    cs_scenario_force *forces;
+    cs_rod *rod;
+    cs_rod_problem *problem;
+} scn_rod;
+
+struct cs_scenario {
+    char *name;
+    double gravity[3];
+    cs_newton_def newton;
+    int64_t nmaterials, nsections, nrods;
+    csi_scn_material *materials;
+    csi_scn_section *sections;
+    scn_rod *rods;
+    cs_scenario_rod *views; /* nrods: the rods' views, contiguous for def */
+    cs_scenario_def def;    /* the definition lent to the solver */
+};
 
 #define CS_SCENARIO_FORMAT "cshell.scenario/1"
 #define CS_DEG (3.14159265358979323846 / 180.0)
@@ -21,23 +50,23 @@
 /* ---------------------------------------------------------------------------------- */
 /* Solver options (materials and sections: io/material_section.c) */
 
-static cs_status cs_scn_read_solver(cs_jr *r, const json_t *root, cs_newton_def *nd)
+static cs_status scn_read_solver(csi_json_reader *r, const json_t *root, cs_newton_def *nd)
 {
     static const char *const keys[] = {"max_iterations", "tolerance", "abs_tolerance", "verbose",
                                        NULL};
     *nd = cs_newton_def_default();
     const json_t *v = NULL;
-    cs_status st = cs_jr_object(r, root, "solver", false, &v);
+    cs_status st = csi_json_object(r, root, "solver", false, &v);
     if (st != CS_OK || !v) return st;
-    size_t mark = cs_jr_push_key(r, "solver");
+    size_t mark = csi_json_push_key(r, "solver");
     int64_t iters = nd->max_iter;
-    st = cs_jr_check_object(r, v, keys);
-    if (st == CS_OK) st = cs_jr_integer(r, v, "max_iterations", false, 1, 1000000, &iters);
-    if (st == CS_OK) st = cs_jr_positive(r, v, "tolerance", false, &nd->gtol_rel);
-    if (st == CS_OK) st = cs_jr_positive(r, v, "abs_tolerance", false, &nd->gtol_abs);
-    if (st == CS_OK) st = cs_jr_bool(r, v, "verbose", false, &nd->verbose);
+    st = csi_json_check_object(r, v, keys);
+    if (st == CS_OK) st = csi_json_integer(r, v, "max_iterations", false, 1, 1000000, &iters);
+    if (st == CS_OK) st = csi_json_positive(r, v, "tolerance", false, &nd->gtol_rel);
+    if (st == CS_OK) st = csi_json_positive(r, v, "abs_tolerance", false, &nd->gtol_abs);
+    if (st == CS_OK) st = csi_json_bool(r, v, "verbose", false, &nd->verbose);
     nd->max_iter = (int)iters;
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
@@ -46,23 +75,23 @@ static cs_status cs_scn_read_solver(cs_jr *r, const json_t *root, cs_newton_def 
 /* ---------------------------------------------------------------------------------- */
 /* Rod shape: explicit points or a generator */
 
-static cs_status cs_scn_alloc_points(cs_jr *r, int64_t nv, double **out)
+static cs_status scn_alloc_points(csi_json_reader *r, int64_t nv, double **out)
 {
     *out = malloc(sizeof(double) * 3 * (size_t)nv);
-    return *out ? CS_OK : cs_scn_nomem(r);
+    return *out ? CS_OK : csi_scn_nomem(r);
 }
 
 /* {"line": {"from": [x,y,z], "to": [x,y,z], "edges": N}}: N equal edges. */
-static cs_status cs_scn_read_line(cs_jr *r, const json_t *v, double **pts, int64_t *nv)
+static cs_status scn_read_line(csi_json_reader *r, const json_t *v, double **pts, int64_t *nv)
 {
     static const char *const keys[] = {"from", "to", "edges", NULL};
     double a[3], b[3];
     int64_t ne = 0;
-    cs_status st = cs_jr_check_object(r, v, keys);
-    if (st == CS_OK) st = cs_jr_vector(r, v, "from", true, 3, a);
-    if (st == CS_OK) st = cs_jr_vector(r, v, "to", true, 3, b);
-    if (st == CS_OK) st = cs_jr_integer(r, v, "edges", true, 1, CS_MAX_EDGES, &ne);
-    if (st == CS_OK) st = cs_scn_alloc_points(r, ne + 1, pts);
+    cs_status st = csi_json_check_object(r, v, keys);
+    if (st == CS_OK) st = csi_json_vector(r, v, "from", true, 3, a);
+    if (st == CS_OK) st = csi_json_vector(r, v, "to", true, 3, b);
+    if (st == CS_OK) st = csi_json_integer(r, v, "edges", true, 1, CS_MAX_EDGES, &ne);
+    if (st == CS_OK) st = scn_alloc_points(r, ne + 1, pts);
     if (st != CS_OK) return st;
     for (int64_t k = 0; k <= ne; ++k)
         for (int c = 0; c < 3; ++c)
@@ -73,21 +102,21 @@ static cs_status cs_scn_read_line(cs_jr *r, const json_t *v, double **pts, int64
 
 /* {"arc": {"center", "radius", "start_deg", "end_deg", "edges"}}: a circular arc in the plane
  * z = center[2], angles from +x towards +y. */
-static cs_status cs_scn_read_arc(cs_jr *r, const json_t *v, double **pts, int64_t *nv)
+static cs_status scn_read_arc(csi_json_reader *r, const json_t *v, double **pts, int64_t *nv)
 {
     static const char *const keys[] = {"center", "radius", "start_deg", "end_deg", "edges", NULL};
     double c[3], radius = 0, a0 = 0, a1 = 0;
     int64_t ne = 0;
-    cs_status st = cs_jr_check_object(r, v, keys);
-    if (st == CS_OK) st = cs_jr_vector(r, v, "center", true, 3, c);
-    if (st == CS_OK) st = cs_jr_positive(r, v, "radius", true, &radius);
-    if (st == CS_OK) st = cs_jr_number(r, v, "start_deg", true, &a0);
-    if (st == CS_OK) st = cs_jr_number(r, v, "end_deg", true, &a1);
+    cs_status st = csi_json_check_object(r, v, keys);
+    if (st == CS_OK) st = csi_json_vector(r, v, "center", true, 3, c);
+    if (st == CS_OK) st = csi_json_positive(r, v, "radius", true, &radius);
+    if (st == CS_OK) st = csi_json_number(r, v, "start_deg", true, &a0);
+    if (st == CS_OK) st = csi_json_number(r, v, "end_deg", true, &a1);
     if (st == CS_OK && !(fabs(a1 - a0) > 0 && fabs(a1 - a0) <= 360))
-        st = cs_jr_fail_key(r, "end_deg", CS_ERR_INVALID,
+        st = csi_json_fail_key(r, "end_deg", CS_ERR_INVALID,
                             "the arc must span more than 0 and at most 360 degrees");
-    if (st == CS_OK) st = cs_jr_integer(r, v, "edges", true, 1, CS_MAX_EDGES, &ne);
-    if (st == CS_OK) st = cs_scn_alloc_points(r, ne + 1, pts);
+    if (st == CS_OK) st = csi_json_integer(r, v, "edges", true, 1, CS_MAX_EDGES, &ne);
+    if (st == CS_OK) st = scn_alloc_points(r, ne + 1, pts);
     if (st != CS_OK) return st;
     for (int64_t k = 0; k <= ne; ++k) {
         double a = (a0 + (a1 - a0) * (double)k / (double)ne) * CS_DEG;
@@ -101,7 +130,7 @@ static cs_status cs_scn_read_arc(cs_jr *r, const json_t *v, double **pts, int64_
 }
 
 /* First zero-length edge of a polyline (relative to its total length), or -1. */
-static int64_t cs_scn_zero_edge(const double *p, int64_t nv)
+static int64_t scn_zero_edge(const double *p, int64_t nv)
 {
     double total = 0;
     for (int64_t j = 0; j + 1 < nv; ++j)
@@ -115,7 +144,7 @@ static int64_t cs_scn_zero_edge(const double *p, int64_t nv)
     return -1;
 }
 
-static cs_status cs_scn_read_shape(cs_jr *r, const json_t *v, const char *rod, double **pts,
+static cs_status scn_read_shape(csi_json_reader *r, const json_t *v, const char *rod, double **pts,
                                    int64_t *nv)
 {
     static const char *const shapes[] = {"points", "line", "arc", NULL};
@@ -123,127 +152,127 @@ static cs_status cs_scn_read_shape(cs_jr *r, const json_t *v, const char *rod, d
     for (int k = 0; shapes[k]; ++k)
         if (json_object_get(v, shapes[k])) given = k, ++count;
     if (count != 1)
-        return cs_jr_fail(r, CS_ERR_PARSE,
+        return csi_json_fail(r, CS_ERR_PARSE,
                           "give exactly one of 'points', 'line' or 'arc' for "
                           "the rest shape");
     const json_t *g = json_object_get(v, shapes[given]);
-    size_t mark = cs_jr_push_key(r, shapes[given]);
-    cs_status st = given == 0   ? cs_jr_as_points(r, g, 3, 2, pts, nv)
-                   : given == 1 ? cs_scn_read_line(r, g, pts, nv)
-                                : cs_scn_read_arc(r, g, pts, nv);
-    int64_t j = st == CS_OK ? cs_scn_zero_edge(*pts, *nv) : -1;
+    size_t mark = csi_json_push_key(r, shapes[given]);
+    cs_status st = given == 0   ? csi_json_as_points(r, g, 3, 2, pts, nv)
+                   : given == 1 ? scn_read_line(r, g, pts, nv)
+                                : scn_read_arc(r, g, pts, nv);
+    int64_t j = st == CS_OK ? scn_zero_edge(*pts, *nv) : -1;
     if (j >= 0)
-        st = cs_jr_fail(r, CS_ERR_INVALID, "edge %" PRId64 " of rod '%s' has zero length", j, rod);
-    cs_jr_pop(r, mark);
+        st = csi_json_fail(r, CS_ERR_INVALID, "edge %" PRId64 " of rod '%s' has zero length", j, rod);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* ---------------------------------------------------------------------------------- */
 /* Rod fields */
 
-static cs_status cs_scn_read_rod_sections(cs_jr *r, const cs_scenario *s, const json_t *v,
-                                          cs_scn_rod *rod, int64_t ne)
+static cs_status scn_read_rod_sections(csi_json_reader *r, const cs_scenario *s, const json_t *v,
+                                          scn_rod *rod, int64_t ne)
 {
     const json_t *one = json_object_get(v, "section"), *per = json_object_get(v, "edge_sections");
     if (!one == !per)
-        return cs_jr_fail(r, CS_ERR_PARSE, "give exactly one of 'section' and 'edge_sections'");
+        return csi_json_fail(r, CS_ERR_PARSE, "give exactly one of 'section' and 'edge_sections'");
     rod->edge_section = malloc(sizeof(int64_t) * (size_t)ne);
     rod->section_name = malloc(sizeof(char *) * (size_t)ne);
     rod->edge_sec = malloc(sizeof(cs_section *) * (size_t)ne);
-    if (!rod->edge_section || !rod->section_name || !rod->edge_sec) return cs_scn_nomem(r);
+    if (!rod->edge_section || !rod->section_name || !rod->edge_sec) return csi_scn_nomem(r);
     cs_status st = CS_OK;
-    size_t mark = cs_jr_push_key(r, one ? "section" : "edge_sections");
+    size_t mark = csi_json_push_key(r, one ? "section" : "edge_sections");
     if (per && !json_is_array(per))
-        st = cs_jr_fail(r, CS_ERR_PARSE, "expected an array, got %s", cs_jr_type_name(per));
+        st = csi_json_fail(r, CS_ERR_PARSE, "expected an array, got %s", csi_json_type_name(per));
     else if (per && json_array_size(per) != (size_t)ne)
-        st = cs_jr_fail(r, CS_ERR_INVALID, "expected %" PRId64 " names (one per edge), got %zu", ne,
+        st = csi_json_fail(r, CS_ERR_INVALID, "expected %" PRId64 " names (one per edge), got %zu", ne,
                         json_array_size(per));
     for (int64_t j = 0; j < ne && st == CS_OK; ++j) {
-        size_t inner = per ? cs_jr_push_index(r, (size_t)j) : r->len;
-        st = cs_scn_read_ref(r, per ? json_array_get(per, (size_t)j) : one, s->sections,
+        size_t inner = per ? csi_json_push_index(r, (size_t)j) : r->len;
+        st = csi_scn_read_ref(r, per ? json_array_get(per, (size_t)j) : one, s->sections,
                              sizeof *s->sections, s->nsections, "section", &rod->edge_section[j]);
         if (st == CS_OK) rod->section_name[j] = s->sections[rod->edge_section[j]].name;
         if (st == CS_OK) rod->edge_sec[j] = s->sections[rod->edge_section[j]].section;
-        cs_jr_pop(r, inner);
+        csi_json_pop(r, inner);
     }
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* "rest_twist": one number for every interior vertex, or an array of nv - 2 (rad). */
-static cs_status cs_scn_read_rest_twist(cs_jr *r, const json_t *v, int64_t nv, double **out)
+static cs_status scn_read_rest_twist(csi_json_reader *r, const json_t *v, int64_t nv, double **out)
 {
     const json_t *t = json_object_get(v, "rest_twist");
     if (!t) return CS_OK;
     size_t n = nv > 2 ? (size_t)(nv - 2) : 0;
     *out = calloc(n ? n : 1, sizeof(double));
-    if (!*out) return cs_scn_nomem(r);
-    size_t mark = cs_jr_push_key(r, "rest_twist");
+    if (!*out) return csi_scn_nomem(r);
+    size_t mark = csi_json_push_key(r, "rest_twist");
     cs_status st;
     if (json_is_array(t)) {
-        st = cs_jr_as_vector(r, t, (int)n, *out);
+        st = csi_json_as_vector(r, t, (int)n, *out);
     } else {
         double m = 0;
-        st = cs_jr_as_number(r, t, &m);
+        st = csi_json_as_number(r, t, &m);
         for (size_t i = 0; i < n; ++i) (*out)[i] = m;
     }
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* "initial": {"points": nv points, "theta": ne angles}, either optional; x holds the rest
  * state on entry. */
-static cs_status cs_scn_read_initial(cs_jr *r, const json_t *v, const char *rod, int64_t nv,
+static cs_status scn_read_initial(csi_json_reader *r, const json_t *v, const char *rod, int64_t nv,
                                      double *x)
 {
     static const char *const keys[] = {"points", "theta", NULL};
     const json_t *init = NULL;
-    cs_status st = cs_jr_object(r, v, "initial", false, &init);
+    cs_status st = csi_json_object(r, v, "initial", false, &init);
     if (st != CS_OK || !init) return st;
-    size_t mark = cs_jr_push_key(r, "initial");
+    size_t mark = csi_json_push_key(r, "initial");
     double *pts = NULL;
     int64_t n = 0;
     const json_t *p = json_object_get(init, "points");
-    st = cs_jr_check_object(r, init, keys);
+    st = csi_json_check_object(r, init, keys);
     if (st == CS_OK && p) {
-        size_t inner = cs_jr_push_key(r, "points");
-        st = cs_jr_as_points(r, p, 3, 0, &pts, &n);
+        size_t inner = csi_json_push_key(r, "points");
+        st = csi_json_as_points(r, p, 3, 0, &pts, &n);
         if (st == CS_OK && n != nv)
-            st = cs_jr_fail(r, CS_ERR_INVALID,
+            st = csi_json_fail(r, CS_ERR_INVALID,
                             "expected %" PRId64 " points (one per vertex of rod "
                             "'%s'), got %" PRId64,
                             nv, rod, n);
-        int64_t j = st == CS_OK ? cs_scn_zero_edge(pts, nv) : -1;
+        int64_t j = st == CS_OK ? scn_zero_edge(pts, nv) : -1;
         if (j >= 0)
-            st = cs_jr_fail(r, CS_ERR_INVALID, "edge %" PRId64 " of rod '%s' has zero length", j,
+            st = csi_json_fail(r, CS_ERR_INVALID, "edge %" PRId64 " of rod '%s' has zero length", j,
                             rod);
         if (st == CS_OK) memcpy(x, pts, sizeof(double) * 3 * (size_t)nv);
-        cs_jr_pop(r, inner);
+        csi_json_pop(r, inner);
     }
     if (st == CS_OK && json_object_get(init, "theta")) {
-        size_t inner = cs_jr_push_key(r, "theta");
-        st = cs_jr_as_vector(r, json_object_get(init, "theta"), (int)(nv - 1), x + 3 * nv);
-        cs_jr_pop(r, inner);
+        size_t inner = csi_json_push_key(r, "theta");
+        st = csi_json_as_vector(r, json_object_get(init, "theta"), (int)(nv - 1), x + 3 * nv);
+        csi_json_pop(r, inner);
     }
     free(pts);
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* "d2": direction of the material director d2 on the first edge (must not be parallel to it). */
-static cs_status cs_scn_read_d2(cs_jr *r, const json_t *v, const double *pts, double d2[3],
+static cs_status scn_read_d2(csi_json_reader *r, const json_t *v, const double *pts, double d2[3],
                                 bool *given)
 {
     *given = json_object_get(v, "d2") != NULL;
     if (!*given) return CS_OK;
-    cs_status st = cs_jr_vector(r, v, "d2", true, 3, d2);
+    cs_status st = csi_json_vector(r, v, "d2", true, 3, d2);
     if (st != CS_OK) return st;
     double t[3] = {pts[3] - pts[0], pts[4] - pts[1], pts[5] - pts[2]};
     double tt = t[0] * t[0] + t[1] * t[1] + t[2] * t[2],
            dt = d2[0] * t[0] + d2[1] * t[1] + d2[2] * t[2];
     double dd = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2];
     if (!(dd - dt * dt / tt > 1e-12 * dd))
-        return cs_jr_fail_key(r, "d2", CS_ERR_INVALID,
+        return csi_json_fail_key(r, "d2", CS_ERR_INVALID,
                               dd > 0 ? "is parallel to the first edge" : "must not be zero");
     return CS_OK;
 }
@@ -252,114 +281,114 @@ static cs_status cs_scn_read_d2(cs_jr *r, const json_t *v, const double *pts, do
 /* Supports and loads */
 
 /* Reader of one entry of a rod's list (support or load) into item. */
-typedef cs_status (*cs_scn_item_fn)(cs_jr *r, const json_t *v, const cs_scn_rod *rod, void *item);
+typedef cs_status (*scn_item_fn)(csi_json_reader *r, const json_t *v, const scn_rod *rod, void *item);
 
-static const char *const cs_support_names[] = {"clamp", "pin", "displacement", "twist", NULL};
-static const char *const cs_clamp_keys[] = {"type", "end", NULL};
-static const char *const cs_pin_keys[] = {"type", "vertex", "components", NULL};
-static const char *const cs_displacement_keys[] = {"type", "vertex", "value", NULL};
-static const char *const cs_twist_keys[] = {"type", "end", "angle_deg", NULL};
-static const char *const *const cs_support_keys[] = {cs_clamp_keys, cs_pin_keys,
-                                                     cs_displacement_keys, cs_twist_keys};
-static const char *const cs_load_names[] = {"force", NULL};
-static const char *const cs_force_keys[] = {"type", "vertex", "value", NULL};
-static const char *const cs_end_names[] = {"start", "end", NULL};
+static const char *const support_names[] = {"clamp", "pin", "displacement", "twist", NULL};
+static const char *const clamp_keys[] = {"type", "end", NULL};
+static const char *const pin_keys[] = {"type", "vertex", "components", NULL};
+static const char *const displacement_keys[] = {"type", "vertex", "value", NULL};
+static const char *const twist_keys[] = {"type", "end", "angle_deg", NULL};
+static const char *const *const support_keys[] = {clamp_keys, pin_keys,
+                                                     displacement_keys, twist_keys};
+static const char *const load_names[] = {"force", NULL};
+static const char *const force_keys[] = {"type", "vertex", "value", NULL};
+static const char *const end_names[] = {"start", "end", NULL};
 
 /* Check the object, read its "type" among names, then check its keys for that type. */
-static cs_status cs_scn_read_typed(cs_jr *r, const json_t *v, const char *const *names,
+static cs_status scn_read_typed(csi_json_reader *r, const json_t *v, const char *const *names,
                                    const char *const *const *keys, int *type)
 {
-    cs_status st = cs_jr_check_object(r, v, NULL);
-    if (st == CS_OK) st = cs_scn_read_word(r, v, "type", names, type);
-    if (st == CS_OK) st = cs_jr_check_object(r, v, keys[*type]);
+    cs_status st = csi_json_check_object(r, v, NULL);
+    if (st == CS_OK) st = csi_scn_read_word(r, v, "type", names, type);
+    if (st == CS_OK) st = csi_json_check_object(r, v, keys[*type]);
     return st;
 }
 
-static cs_status cs_scn_read_vertex(cs_jr *r, const json_t *v, const cs_scn_rod *rod,
+static cs_status scn_read_vertex(csi_json_reader *r, const json_t *v, const scn_rod *rod,
                                     int64_t *vertex)
 {
-    cs_status st = cs_jr_integer(r, v, "vertex", true, INT64_MIN, INT64_MAX, vertex);
+    cs_status st = csi_json_integer(r, v, "vertex", true, INT64_MIN, INT64_MAX, vertex);
     if (st != CS_OK) return st;
     if (*vertex >= 0 && *vertex < rod->view.nv) return CS_OK;
-    return cs_jr_fail_key(r, "vertex", CS_ERR_INVALID,
+    return csi_json_fail_key(r, "vertex", CS_ERR_INVALID,
                           "%" PRId64 " is out of range (rod '%s' has %" PRId64 " vertices)",
                           *vertex, rod->name, rod->view.nv);
 }
 
 /* "components": a non-empty subset of "xyz", each letter at most once. */
-static cs_status cs_scn_read_components(cs_jr *r, const json_t *v, bool mask[3])
+static cs_status scn_read_components(csi_json_reader *r, const json_t *v, bool mask[3])
 {
     const char *s = "xyz";
-    cs_status st = cs_jr_string(r, v, "components", false, &s);
+    cs_status st = csi_json_string(r, v, "components", false, &s);
     if (st != CS_OK) return st;
     mask[0] = mask[1] = mask[2] = false;
     for (const char *c = s; *c; ++c) {
         int k = *c - 'x';
         if (k < 0 || k > 2 || mask[k])
-            return cs_jr_fail_key(r, "components", CS_ERR_INVALID,
+            return csi_json_fail_key(r, "components", CS_ERR_INVALID,
                                   "'%s' must be letters from \"xyz\", each at most once", s);
         mask[k] = true;
     }
-    if (!*s) return cs_jr_fail_key(r, "components", CS_ERR_INVALID, "must name at least one axis");
+    if (!*s) return csi_json_fail_key(r, "components", CS_ERR_INVALID, "must name at least one axis");
     return CS_OK;
 }
 
-static cs_status cs_scn_read_support(cs_jr *r, const json_t *v, const cs_scn_rod *rod, void *item)
+static cs_status scn_read_support(csi_json_reader *r, const json_t *v, const scn_rod *rod, void *item)
 {
     cs_scenario_support *sup = item;
     int type = 0;
-    cs_status st = cs_scn_read_typed(r, v, cs_support_names, cs_support_keys, &type);
+    cs_status st = scn_read_typed(r, v, support_names, support_keys, &type);
     if (st != CS_OK) return st;
     sup->kind = (cs_scenario_support_kind)type;
     sup->mask[0] = sup->mask[1] = sup->mask[2] = true;
     switch (sup->kind) {
-    case CS_SUPPORT_CLAMP: return cs_scn_read_word(r, v, "end", cs_end_names, &sup->end);
+    case CS_SUPPORT_CLAMP: return csi_scn_read_word(r, v, "end", end_names, &sup->end);
     case CS_SUPPORT_PIN:
-        st = cs_scn_read_vertex(r, v, rod, &sup->vertex);
-        return st == CS_OK ? cs_scn_read_components(r, v, sup->mask) : st;
+        st = scn_read_vertex(r, v, rod, &sup->vertex);
+        return st == CS_OK ? scn_read_components(r, v, sup->mask) : st;
     case CS_SUPPORT_DISPLACEMENT:
-        st = cs_scn_read_vertex(r, v, rod, &sup->vertex);
-        return st == CS_OK ? cs_jr_vector(r, v, "value", true, 3, sup->value) : st;
+        st = scn_read_vertex(r, v, rod, &sup->vertex);
+        return st == CS_OK ? csi_json_vector(r, v, "value", true, 3, sup->value) : st;
     case CS_SUPPORT_TWIST:
-        st = cs_scn_read_word(r, v, "end", cs_end_names, &sup->end);
-        if (st == CS_OK) st = cs_jr_number(r, v, "angle_deg", true, &sup->angle);
+        st = csi_scn_read_word(r, v, "end", end_names, &sup->end);
+        if (st == CS_OK) st = csi_json_number(r, v, "angle_deg", true, &sup->angle);
         sup->angle *= CS_DEG;
         return st;
     }
     return CS_OK;
 }
 
-static cs_status cs_scn_read_force(cs_jr *r, const json_t *v, const cs_scn_rod *rod, void *item)
+static cs_status scn_read_force(csi_json_reader *r, const json_t *v, const scn_rod *rod, void *item)
 {
     cs_scenario_force *f = item;
-    static const char *const *const keys[] = {cs_force_keys};
+    static const char *const *const keys[] = {force_keys};
     int type = 0;
-    cs_status st = cs_scn_read_typed(r, v, cs_load_names, keys, &type);
-    if (st == CS_OK) st = cs_scn_read_vertex(r, v, rod, &f->vertex);
-    if (st == CS_OK) st = cs_jr_vector(r, v, "value", true, 3, f->value);
+    cs_status st = scn_read_typed(r, v, load_names, keys, &type);
+    if (st == CS_OK) st = scn_read_vertex(r, v, rod, &f->vertex);
+    if (st == CS_OK) st = csi_json_vector(r, v, "value", true, 3, f->value);
     return st;
 }
 
 /* An optional array of entries of the given size, each read by one reader. */
 
-static cs_status cs_scn_read_list(cs_jr *r, const json_t *v, const char *key, size_t size,
-                                  const cs_scn_rod *rod, cs_scn_item_fn read, void **out,
+static cs_status scn_read_list(csi_json_reader *r, const json_t *v, const char *key, size_t size,
+                                  const scn_rod *rod, scn_item_fn read, void **out,
                                   int64_t *count)
 {
     const json_t *arr = NULL;
-    cs_status st = cs_jr_array(r, v, key, false, &arr);
+    cs_status st = csi_json_array(r, v, key, false, &arr);
     if (st != CS_OK || !arr) return st;
     size_t n = json_array_size(arr);
     char *items = calloc(n ? n : 1, size);
-    if (!items) return cs_scn_nomem(r);
+    if (!items) return csi_scn_nomem(r);
     *out = items;
-    size_t mark = cs_jr_push_key(r, key);
+    size_t mark = csi_json_push_key(r, key);
     for (size_t i = 0; i < n && st == CS_OK; ++i) {
-        size_t inner = cs_jr_push_index(r, i);
+        size_t inner = csi_json_push_index(r, i);
         st = read(r, json_array_get(arr, i), rod, items + i * size);
-        cs_jr_pop(r, inner);
+        csi_json_pop(r, inner);
     }
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     *count = (int64_t)n;
     return st;
 }
@@ -369,32 +398,32 @@ static cs_status cs_scn_read_list(cs_jr *r, const json_t *v, const char *key, si
 
 
 /* Move the initial state by the prescribed displacements and end twists (in file order). */
-static cs_status cs_scn_apply_prescribed(cs_jr *r, cs_scn_rod *rod)
+static cs_status scn_apply_prescribed(csi_json_reader *r, scn_rod *rod)
 {
     int64_t nv = rod->view.nv, ne = nv - 1;
     double *x = rod->initial;
     cs_status st = CS_OK;
-    size_t mark = cs_jr_push_key(r, "supports");
+    size_t mark = csi_json_push_key(r, "supports");
     for (int64_t k = 0; k < rod->view.nsupports && st == CS_OK; ++k) {
         const cs_scenario_support *sup = &rod->supports[k];
-        size_t inner = cs_jr_push_index(r, (size_t)k);
+        size_t inner = csi_json_push_index(r, (size_t)k);
         if (sup->kind == CS_SUPPORT_TWIST) x[3 * nv + (sup->end ? ne - 1 : 0)] += sup->angle;
         if (sup->kind == CS_SUPPORT_DISPLACEMENT) {
             for (int c = 0; c < 3; ++c) x[3 * sup->vertex + c] += sup->value[c];
-            int64_t j = cs_scn_zero_edge(x, nv);
+            int64_t j = scn_zero_edge(x, nv);
             if (j >= 0)
-                st = cs_jr_fail(r, CS_ERR_INVALID,
+                st = csi_json_fail(r, CS_ERR_INVALID,
                                 "the displacement makes edge %" PRId64 " of rod '%s' zero-length",
                                 j, rod->name);
         }
-        cs_jr_pop(r, inner);
+        csi_json_pop(r, inner);
     }
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
 /* Register the supports and loads with the rod problem (state values are the initial ones). */
-static cs_status cs_scn_setup_problem(cs_scn_rod *rod, const double gravity[3], cs_error *e)
+static cs_status scn_setup_problem(scn_rod *rod, const double gravity[3], cs_error *e)
 {
     cs_rod_problem *p = rod->problem;
     cs_status st = cs_rod_problem_set_gravity(p, gravity, e);
@@ -410,14 +439,14 @@ static cs_status cs_scn_setup_problem(cs_scn_rod *rod, const double gravity[3], 
     return st;
 }
 
-static cs_status cs_scn_build_rod(cs_jr *r, const cs_scenario *s, cs_scn_rod *rod, const double *d2,
+static cs_status scn_build_rod(csi_json_reader *r, const cs_scenario *s, scn_rod *rod, const double *d2,
                                   const double *rest_twist)
 {
     int64_t nv = rod->view.nv, ne = nv - 1;
     cs_rod_edge_props *props = malloc(sizeof *props * (size_t)ne);
-    if (!props) return cs_scn_nomem(r);
+    if (!props) return csi_scn_nomem(r);
     for (int64_t j = 0; j < ne; ++j)
-        props[j] = cs_scn_edge_props(&s->materials[rod->material],
+        props[j] = csi_scn_edge_props(&s->materials[rod->material],
                                      s->sections[rod->edge_section[j]].section);
     cs_rod_def def = cs_rod_def_default();
     def.nv = nv;
@@ -431,39 +460,39 @@ static cs_status cs_scn_build_rod(cs_jr *r, const cs_scenario *s, cs_scn_rod *ro
     free(props);
     if (rod->rod) rod->problem = cs_rod_problem_create(rod->rod, &e);
     if (rod->problem && cs_rod_set_state(rod->rod, rod->initial, &e) == CS_OK &&
-        cs_scn_setup_problem(rod, s->gravity, &e) == CS_OK)
+        scn_setup_problem(rod, s->gravity, &e) == CS_OK)
         return CS_OK;
-    return cs_jr_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
+    return csi_json_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
 }
 
 /* Name, uniqueness, material (with a density when gravity is on). */
-static cs_status cs_scn_read_rod_head(cs_jr *r, const cs_scenario *s, const json_t *v,
-                                      int64_t index, cs_scn_rod *rod)
+static cs_status scn_read_rod_head(csi_json_reader *r, const cs_scenario *s, const json_t *v,
+                                      int64_t index, scn_rod *rod)
 {
     const char *name = NULL;
-    cs_status st = cs_jr_string(r, v, "name", true, &name);
+    cs_status st = csi_json_string(r, v, "name", true, &name);
     if (st != CS_OK) return st;
-    int64_t other = cs_scn_find_name(s->rods, sizeof *s->rods, index, name);
+    int64_t other = csi_scn_find_name(s->rods, sizeof *s->rods, index, name);
     if (other >= 0)
-        return cs_jr_fail_key(r, "name", CS_ERR_INVALID,
+        return csi_json_fail_key(r, "name", CS_ERR_INVALID,
                               "'%s' is already the name of rods[%" PRId64 "]", name, other);
-    rod->name = cs_scn_strdup(name);
-    if (!rod->name) return cs_scn_nomem(r);
+    rod->name = csi_scn_strdup(name);
+    if (!rod->name) return csi_scn_nomem(r);
     const json_t *mat = json_object_get(v, "material");
-    if (!mat) return cs_jr_fail_key(r, "material", CS_ERR_PARSE, "required field is missing");
-    size_t mark = cs_jr_push_key(r, "material");
-    st = cs_scn_read_ref(r, mat, s->materials, sizeof *s->materials, s->nmaterials, "material",
+    if (!mat) return csi_json_fail_key(r, "material", CS_ERR_PARSE, "required field is missing");
+    size_t mark = csi_json_push_key(r, "material");
+    st = csi_scn_read_ref(r, mat, s->materials, sizeof *s->materials, s->nmaterials, "material",
                          &rod->material);
     bool gravity = s->gravity[0] != 0 || s->gravity[1] != 0 || s->gravity[2] != 0;
     if (st == CS_OK && gravity && !(s->materials[rod->material].density > 0))
-        st = cs_jr_fail(r, CS_ERR_INVALID, "material '%s' has no density, which gravity needs",
+        st = csi_json_fail(r, CS_ERR_INVALID, "material '%s' has no density, which gravity needs",
                         s->materials[rod->material].name);
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
-static cs_status cs_scn_read_rod_body(cs_jr *r, const cs_scenario *s, const json_t *v,
-                                      int64_t index, cs_scn_rod *rod)
+static cs_status scn_read_rod_body(csi_json_reader *r, const cs_scenario *s, const json_t *v,
+                                      int64_t index, scn_rod *rod)
 {
     static const char *const keys[] = {
         "name", "points",     "line",    "arc",      "material", "section", "edge_sections",
@@ -471,35 +500,35 @@ static cs_status cs_scn_read_rod_body(cs_jr *r, const cs_scenario *s, const json
     double d2[3], *twist = NULL;
     bool has_d2 = false;
     int64_t nv = 0;
-    cs_status st = cs_jr_check_object(r, v, keys);
-    if (st == CS_OK) st = cs_scn_read_rod_head(r, s, v, index, rod);
-    if (st == CS_OK) st = cs_scn_read_shape(r, v, rod->name, &rod->rest, &nv);
+    cs_status st = csi_json_check_object(r, v, keys);
+    if (st == CS_OK) st = scn_read_rod_head(r, s, v, index, rod);
+    if (st == CS_OK) st = scn_read_shape(r, v, rod->name, &rod->rest, &nv);
     rod->view.nv = nv;
-    if (st == CS_OK) st = cs_scn_read_rod_sections(r, s, v, rod, nv - 1);
-    if (st == CS_OK) st = cs_scn_read_d2(r, v, rod->rest, d2, &has_d2);
-    if (st == CS_OK) st = cs_scn_read_rest_twist(r, v, nv, &twist);
+    if (st == CS_OK) st = scn_read_rod_sections(r, s, v, rod, nv - 1);
+    if (st == CS_OK) st = scn_read_d2(r, v, rod->rest, d2, &has_d2);
+    if (st == CS_OK) st = scn_read_rest_twist(r, v, nv, &twist);
     if (st == CS_OK) {
         rod->initial = calloc((size_t)(4 * nv - 1), sizeof(double));
         if (!rod->initial)
-            st = cs_scn_nomem(r);
+            st = csi_scn_nomem(r);
         else
             memcpy(rod->initial, rod->rest, sizeof(double) * 3 * (size_t)nv);
     }
-    if (st == CS_OK) st = cs_scn_read_initial(r, v, rod->name, nv, rod->initial);
+    if (st == CS_OK) st = scn_read_initial(r, v, rod->name, nv, rod->initial);
     if (st == CS_OK)
-        st = cs_scn_read_list(r, v, "supports", sizeof *rod->supports, rod, cs_scn_read_support,
+        st = scn_read_list(r, v, "supports", sizeof *rod->supports, rod, scn_read_support,
                               (void **)&rod->supports, &rod->view.nsupports);
     if (st == CS_OK)
-        st = cs_scn_read_list(r, v, "loads", sizeof *rod->forces, rod, cs_scn_read_force,
+        st = scn_read_list(r, v, "loads", sizeof *rod->forces, rod, scn_read_force,
                               (void **)&rod->forces, &rod->view.nforces);
-    if (st == CS_OK) st = cs_scn_apply_prescribed(r, rod);
-    if (st == CS_OK) st = cs_scn_build_rod(r, s, rod, has_d2 ? d2 : NULL, twist);
+    if (st == CS_OK) st = scn_apply_prescribed(r, rod);
+    if (st == CS_OK) st = scn_build_rod(r, s, rod, has_d2 ? d2 : NULL, twist);
     free(twist);
     return st;
 }
 
 /* Publish the storage through the rod's read-only view. */
-static void cs_scn_fill_view(const cs_scenario *s, cs_scn_rod *rod)
+static void scn_fill_view(const cs_scenario *s, scn_rod *rod)
 {
     cs_scenario_rod *w = &rod->view;
     w->name = rod->name;
@@ -517,10 +546,10 @@ static void cs_scn_fill_view(const cs_scenario *s, cs_scn_rod *rod)
 }
 
 /* The definition: the rods' views side by side, name, gravity and Newton options. */
-static cs_status cs_scn_fill_def(cs_jr *r, cs_scenario *s)
+static cs_status scn_fill_def(csi_json_reader *r, cs_scenario *s)
 {
     s->views = calloc((size_t)s->nrods, sizeof *s->views);
-    if (!s->views) return cs_scn_nomem(r);
+    if (!s->views) return csi_scn_nomem(r);
     for (int64_t i = 0; i < s->nrods; ++i) s->views[i] = s->rods[i].view;
     s->def = cs_scenario_def_default();
     s->def.name = s->name;
@@ -531,24 +560,24 @@ static cs_status cs_scn_fill_def(cs_jr *r, cs_scenario *s)
     return CS_OK;
 }
 
-static cs_status cs_scn_read_rods(cs_jr *r, const json_t *root, cs_scenario *s)
+static cs_status scn_read_rods(csi_json_reader *r, const json_t *root, cs_scenario *s)
 {
     const json_t *arr = NULL;
-    cs_status st = cs_jr_array(r, root, "rods", true, &arr);
+    cs_status st = csi_json_array(r, root, "rods", true, &arr);
     if (st != CS_OK) return st;
     size_t n = json_array_size(arr);
-    if (n == 0) return cs_jr_fail_key(r, "rods", CS_ERR_INVALID, "must contain at least one rod");
+    if (n == 0) return csi_json_fail_key(r, "rods", CS_ERR_INVALID, "must contain at least one rod");
     s->rods = calloc(n, sizeof *s->rods);
-    if (!s->rods) return cs_scn_nomem(r);
-    size_t mark = cs_jr_push_key(r, "rods");
+    if (!s->rods) return csi_scn_nomem(r);
+    size_t mark = csi_json_push_key(r, "rods");
     for (size_t i = 0; i < n && st == CS_OK; ++i) {
-        size_t inner = cs_jr_push_index(r, i);
+        size_t inner = csi_json_push_index(r, i);
         s->nrods = (int64_t)i + 1;
-        st = cs_scn_read_rod_body(r, s, json_array_get(arr, i), (int64_t)i, &s->rods[i]);
-        if (st == CS_OK) cs_scn_fill_view(s, &s->rods[i]);
-        cs_jr_pop(r, inner);
+        st = scn_read_rod_body(r, s, json_array_get(arr, i), (int64_t)i, &s->rods[i]);
+        if (st == CS_OK) scn_fill_view(s, &s->rods[i]);
+        csi_json_pop(r, inner);
     }
-    cs_jr_pop(r, mark);
+    csi_json_pop(r, mark);
     return st;
 }
 
@@ -556,63 +585,63 @@ static cs_status cs_scn_read_rods(cs_jr *r, const json_t *root, cs_scenario *s)
 /* Top level */
 
 /* Default scenario name: the source's file name without directory and ".json". */
-static char *cs_scn_default_name(const char *source)
+static char *scn_default_name(const char *source)
 {
     const char *base = strrchr(source, '/');
     base = base ? base + 1 : source;
-    char *name = cs_scn_strdup(base);
+    char *name = csi_scn_strdup(base);
     size_t n = name ? strlen(name) : 0;
     if (n > 5 && strcmp(name + n - 5, ".json") == 0) name[n - 5] = '\0';
     return name;
 }
 
-static cs_status cs_scn_read_head(cs_jr *r, const json_t *root, cs_scenario *s)
+static cs_status scn_read_head(csi_json_reader *r, const json_t *root, cs_scenario *s)
 {
     static const char *const keys[] = {"format",  "name",   "description", "materials", "sections",
                                        "gravity", "solver", "rods",        NULL};
     const char *format = NULL, *name = NULL, *description = NULL;
-    cs_status st = cs_jr_check_object(r, root, NULL);
+    cs_status st = csi_json_check_object(r, root, NULL);
     /* the format first: a wrong kind of file should say so, not list unknown keys */
-    if (st == CS_OK) st = cs_jr_string(r, root, "format", true, &format);
+    if (st == CS_OK) st = csi_json_string(r, root, "format", true, &format);
     if (st == CS_OK && strcmp(format, CS_SCENARIO_FORMAT) != 0)
-        st = cs_jr_fail_key(r, "format", CS_ERR_PARSE, "unsupported format '%s' (expected '%s')",
+        st = csi_json_fail_key(r, "format", CS_ERR_PARSE, "unsupported format '%s' (expected '%s')",
                             format, CS_SCENARIO_FORMAT);
-    if (st == CS_OK) st = cs_jr_check_object(r, root, keys);
-    if (st == CS_OK) st = cs_jr_string(r, root, "name", false, &name);
-    if (st == CS_OK) st = cs_jr_string(r, root, "description", false, &description);
-    if (st == CS_OK) st = cs_jr_vector(r, root, "gravity", false, 3, s->gravity);
-    if (st == CS_OK) st = cs_scn_read_solver(r, root, &s->newton);
+    if (st == CS_OK) st = csi_json_check_object(r, root, keys);
+    if (st == CS_OK) st = csi_json_string(r, root, "name", false, &name);
+    if (st == CS_OK) st = csi_json_string(r, root, "description", false, &description);
+    if (st == CS_OK) st = csi_json_vector(r, root, "gravity", false, 3, s->gravity);
+    if (st == CS_OK) st = scn_read_solver(r, root, &s->newton);
     if (st != CS_OK) return st;
-    s->name = name ? cs_scn_strdup(name) : cs_scn_default_name(r->source);
-    return s->name ? CS_OK : cs_scn_nomem(r);
+    s->name = name ? csi_scn_strdup(name) : scn_default_name(r->source);
+    return s->name ? CS_OK : csi_scn_nomem(r);
 }
 
-static cs_status cs_scn_read(cs_jr *r, const json_t *root, cs_scenario *s)
+static cs_status scn_read(csi_json_reader *r, const json_t *root, cs_scenario *s)
 {
-    cs_status st = cs_scn_read_head(r, root, s);
+    cs_status st = scn_read_head(r, root, s);
     if (st == CS_OK)
-        st = cs_scn_read_named(r, root, "materials", sizeof *s->materials, cs_scn_read_material,
+        st = csi_scn_read_named(r, root, "materials", sizeof *s->materials, csi_scn_read_material,
                                (void **)&s->materials, &s->nmaterials);
     if (st == CS_OK)
-        st = cs_scn_read_named(r, root, "sections", sizeof *s->sections, cs_scn_read_section,
+        st = csi_scn_read_named(r, root, "sections", sizeof *s->sections, csi_scn_read_section,
                                (void **)&s->sections, &s->nsections);
-    if (st == CS_OK) st = cs_scn_read_rods(r, root, s);
-    if (st == CS_OK) st = cs_scn_fill_def(r, s);
+    if (st == CS_OK) st = scn_read_rods(r, root, s);
+    if (st == CS_OK) st = scn_fill_def(r, s);
     return st;
 }
 
 cs_scenario *cs_scenario_parse(const char *text, const char *source, cs_error *err)
 {
-    cs_jr r;
-    cs_jr_init(&r, source, err);
+    csi_json_reader r;
+    csi_json_init(&r, source, err);
     if (!text) {
-        cs_jr_fail(&r, CS_ERR_INVALID, "no scenario text");
+        csi_json_fail(&r, CS_ERR_INVALID, "no scenario text");
         return NULL;
     }
-    json_t *root = cs_jr_parse(&r, text);
+    json_t *root = csi_json_parse(&r, text);
     if (!root) return NULL;
     cs_scenario *s = calloc(1, sizeof *s);
-    cs_status st = s ? cs_scn_read(&r, root, s) : cs_scn_nomem(&r);
+    cs_status st = s ? scn_read(&r, root, s) : csi_scn_nomem(&r);
     json_decref(root);
     if (st != CS_OK) cs_scenario_destroy(&s);
     return s;
@@ -631,7 +660,7 @@ cs_scenario *cs_scenario_load(const char *path, cs_error *err)
     return s;
 }
 
-static void cs_scn_rod_free(cs_scn_rod *rod)
+static void scn_rod_free(scn_rod *rod)
 {
     cs_rod_problem_destroy(&rod->problem);
     cs_rod_destroy(&rod->rod);
@@ -649,7 +678,7 @@ void cs_scenario_destroy(cs_scenario **sp)
 {
     if (!sp || !*sp) return;
     cs_scenario *s = *sp;
-    for (int64_t i = 0; i < s->nrods; ++i) cs_scn_rod_free(&s->rods[i]);
+    for (int64_t i = 0; i < s->nrods; ++i) scn_rod_free(&s->rods[i]);
     for (int64_t i = 0; i < s->nmaterials; ++i) free(s->materials[i].name);
     for (int64_t i = 0; i < s->nsections; ++i) {
         free(s->sections[i].name);

@@ -16,13 +16,13 @@
 
 /* JSON builders: each returns NULL when out of memory (jansson then ignores the value,
  * and the final check on the whole tree reports it). */
-static json_t *cs_jnum(double v) { return isfinite(v) ? json_real(v) : json_null(); }
+static json_t *jnum(double v) { return isfinite(v) ? json_real(v) : json_null(); }
 
-static json_t *cs_jvec(const double *v, size_t n)
+static json_t *jvec(const double *v, size_t n)
 {
     json_t *a = json_array();
     for (size_t i = 0; a && i < n; ++i)
-        if (json_array_append_new(a, cs_jnum(v[i])) != 0) {
+        if (json_array_append_new(a, jnum(v[i])) != 0) {
             json_decref(a);
             return NULL;
         }
@@ -30,11 +30,11 @@ static json_t *cs_jvec(const double *v, size_t n)
 }
 
 /* Array of count vectors of dim numbers each. */
-static json_t *cs_jvecs(const double *v, int64_t count, size_t dim)
+static json_t *jvecs(const double *v, int64_t count, size_t dim)
 {
     json_t *a = json_array();
     for (int64_t i = 0; a && i < count; ++i)
-        if (json_array_append_new(a, cs_jvec(v + (size_t)i * dim, dim)) != 0) {
+        if (json_array_append_new(a, jvec(v + (size_t)i * dim, dim)) != 0) {
             json_decref(a);
             return NULL;
         }
@@ -42,47 +42,47 @@ static json_t *cs_jvecs(const double *v, int64_t count, size_t dim)
 }
 
 /* Set key to value in obj; false (and value released) on failure. */
-static bool cs_jset(json_t *obj, const char *key, json_t *value)
+static bool jset(json_t *obj, const char *key, json_t *value)
 {
     return json_object_set_new(obj, key, value) == 0;
 }
 
-static json_t *cs_json_energy(const cs_scenario_rod_result *v)
+static json_t *json_energy(const cs_scenario_rod_result *v)
 {
     json_t *o = json_object();
-    bool ok = cs_jset(o, "stretch", cs_jnum(v->energy.stretch));
-    ok = ok && cs_jset(o, "bend", cs_jnum(v->energy.bend));
-    ok = ok && cs_jset(o, "twist", cs_jnum(v->energy.twist));
-    ok = ok && cs_jset(o, "external", cs_jnum(v->external_energy));
-    ok = ok && cs_jset(o, "total", cs_jnum(v->total_energy));
+    bool ok = jset(o, "stretch", jnum(v->energy.stretch));
+    ok = ok && jset(o, "bend", jnum(v->energy.bend));
+    ok = ok && jset(o, "twist", jnum(v->energy.twist));
+    ok = ok && jset(o, "external", jnum(v->external_energy));
+    ok = ok && jset(o, "total", jnum(v->total_energy));
     if (!ok) json_decref(o);
     return ok ? o : NULL;
 }
 
-static json_t *cs_json_frame(const cs_scenario_rod_result *v, int64_t j)
+static json_t *json_frame(const cs_scenario_rod_result *v, int64_t j)
 {
     const double *f = v->frames + 9 * j;
     json_t *o = json_object();
-    bool ok = cs_jset(o, "t", cs_jvec(f, 3)) && cs_jset(o, "d1", cs_jvec(f + 3, 3)) &&
-              cs_jset(o, "d2", cs_jvec(f + 6, 3));
+    bool ok = jset(o, "t", jvec(f, 3)) && jset(o, "d1", jvec(f + 3, 3)) &&
+              jset(o, "d2", jvec(f + 6, 3));
     if (!ok) json_decref(o);
     return ok ? o : NULL;
 }
 
-static json_t *cs_json_reaction(const cs_scenario_rod_result *v, int64_t k)
+static json_t *json_reaction(const cs_scenario_rod_result *v, int64_t k)
 {
     const cs_scenario_reaction *re = &v->reactions[k];
     json_t *o = json_object();
-    bool ok = re->is_torque ? cs_jset(o, "edge", json_integer(re->index)) &&
-                                  cs_jset(o, "torque", cs_jnum(re->value[0]))
-                            : cs_jset(o, "vertex", json_integer(re->index)) &&
-                                  cs_jset(o, "force", cs_jvec(re->value, 3));
+    bool ok = re->is_torque ? jset(o, "edge", json_integer(re->index)) &&
+                                  jset(o, "torque", jnum(re->value[0]))
+                            : jset(o, "vertex", json_integer(re->index)) &&
+                                  jset(o, "force", jvec(re->value, 3));
     if (!ok) json_decref(o);
     return ok ? o : NULL;
 }
 
 /* Array of n entries item(v, k). */
-static json_t *cs_json_list(const cs_scenario_rod_result *v, int64_t n,
+static json_t *json_list(const cs_scenario_rod_result *v, int64_t n,
                             json_t *(*item)(const cs_scenario_rod_result *v, int64_t k))
 {
     json_t *a = json_array();
@@ -94,37 +94,37 @@ static json_t *cs_json_list(const cs_scenario_rod_result *v, int64_t n,
     return a;
 }
 
-static json_t *cs_json_rod(const cs_scenario_rod_result *v)
+static json_t *json_rod(const cs_scenario_rod_result *v)
 {
     json_t *o = json_object();
-    bool ok = cs_jset(o, "name", json_string(v->name));
-    ok = ok && cs_jset(o, "status", json_string(cs_status_name(v->report.status)));
-    ok = ok && cs_jset(o, "iterations", json_integer(v->report.iterations));
-    ok = ok && cs_jset(o, "stable", json_boolean(v->report.stable));
-    ok = ok && cs_jset(o, "gradient_norm", cs_jnum(v->report.grad_norm));
-    ok = ok && cs_jset(o, "energy", cs_json_energy(v));
-    ok = ok && cs_jset(o, "max_von_mises", cs_jnum(v->max_von_mises));
-    ok = ok && cs_jset(o, "points", cs_jvecs(v->points, v->nv, 3));
-    ok = ok && cs_jset(o, "theta", cs_jvec(v->theta, (size_t)v->ne));
-    ok = ok && cs_jset(o, "frames", cs_json_list(v, v->ne, cs_json_frame));
-    ok = ok && cs_jset(o, "von_mises", cs_jvec(v->von_mises, (size_t)v->nv));
-    ok = ok && cs_jset(o, "reactions", cs_json_list(v, v->nreactions, cs_json_reaction));
+    bool ok = jset(o, "name", json_string(v->name));
+    ok = ok && jset(o, "status", json_string(cs_status_name(v->report.status)));
+    ok = ok && jset(o, "iterations", json_integer(v->report.iterations));
+    ok = ok && jset(o, "stable", json_boolean(v->report.stable));
+    ok = ok && jset(o, "gradient_norm", jnum(v->report.grad_norm));
+    ok = ok && jset(o, "energy", json_energy(v));
+    ok = ok && jset(o, "max_von_mises", jnum(v->max_von_mises));
+    ok = ok && jset(o, "points", jvecs(v->points, v->nv, 3));
+    ok = ok && jset(o, "theta", jvec(v->theta, (size_t)v->ne));
+    ok = ok && jset(o, "frames", json_list(v, v->ne, json_frame));
+    ok = ok && jset(o, "von_mises", jvec(v->von_mises, (size_t)v->nv));
+    ok = ok && jset(o, "reactions", json_list(v, v->nreactions, json_reaction));
     if (!ok) json_decref(o);
     return ok ? o : NULL;
 }
 
-static json_t *cs_json_result(const cs_scenario_result *r)
+static json_t *json_result(const cs_scenario_result *r)
 {
     char generator[64];
     snprintf(generator, sizeof generator, "cshell %s", cs_version());
     json_t *root = json_object();
-    bool ok = cs_jset(root, "format", json_string(CS_RESULT_FORMAT));
-    ok = ok && cs_jset(root, "generator", json_string(generator));
-    ok = ok && cs_jset(root, "scenario", json_string(cs_scenario_result_name(r)));
-    ok = ok && cs_jset(root, "rods", json_array());
+    bool ok = jset(root, "format", json_string(CS_RESULT_FORMAT));
+    ok = ok && jset(root, "generator", json_string(generator));
+    ok = ok && jset(root, "scenario", json_string(cs_scenario_result_name(r)));
+    ok = ok && jset(root, "rods", json_array());
     json_t *rods = json_object_get(root, "rods");
     for (int64_t i = 0; ok && i < cs_scenario_result_count(r); ++i)
-        ok = json_array_append_new(rods, cs_json_rod(cs_scenario_result_rod(r, i))) == 0;
+        ok = json_array_append_new(rods, json_rod(cs_scenario_result_rod(r, i))) == 0;
     if (!ok) json_decref(root);
     return ok ? root : NULL;
 }
@@ -135,7 +135,7 @@ char *cs_scenario_result_json(const cs_scenario_result *r, cs_error *err)
         cs_error_set(err, CS_ERR_INVALID, "no result");
         return NULL;
     }
-    json_t *root = cs_json_result(r);
+    json_t *root = json_result(r);
     char *text = root ? json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17)) : NULL;
     json_decref(root);
     if (!text) cs_error_set(err, CS_ERR_NOMEM, "out of memory writing the result");

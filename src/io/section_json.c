@@ -12,26 +12,26 @@ cs_status cs_section_json_parse(const char *text, const char *source, cs_section
     if (!out) return cs_error_set(err, CS_ERR_INVALID, "cross-section JSON: output is NULL");
     const char *src = source ? source : "<cross-section>";
     if (!text) return cs_error_set(err, CS_ERR_INVALID, "%s: text is NULL", src);
-    cs_jr r;
-    cs_jr_init(&r, src, err);
-    json_t *root = cs_jr_parse(&r, text);
+    csi_json_reader r;
+    csi_json_init(&r, src, err);
+    json_t *root = csi_json_parse(&r, text);
     if (!root) return err ? err->status : CS_ERR_PARSE;
     static const char *const keys[] = {"type", "young", "poisson", "params", NULL};
     cs_section_json o = {cs_section_def_default(), 0, 0};
     const char *type = NULL;
     double params[2];
-    cs_status st = cs_jr_check_object(&r, root, keys);
-    if (st == CS_OK) st = cs_jr_string(&r, root, "type", true, &type);
+    cs_status st = csi_json_check_object(&r, root, keys);
+    if (st == CS_OK) st = csi_json_string(&r, root, "type", true, &type);
     if (st == CS_OK && strcmp(type, "Rectangle") != 0)
-        st = cs_jr_fail_key(&r, "type", CS_ERR_PARSE, "unsupported cross-section type \"%s\" (only \"Rectangle\")",
+        st = csi_json_fail_key(&r, "type", CS_ERR_PARSE, "unsupported cross-section type \"%s\" (only \"Rectangle\")",
                             type);
-    if (st == CS_OK) st = cs_jr_positive(&r, root, "young", true, &o.young);
-    if (st == CS_OK) st = cs_jr_number(&r, root, "poisson", true, &o.poisson);
+    if (st == CS_OK) st = csi_json_positive(&r, root, "young", true, &o.young);
+    if (st == CS_OK) st = csi_json_number(&r, root, "poisson", true, &o.poisson);
     if (st == CS_OK && !(o.poisson > -1.0 && o.poisson < 0.5))
-        st = cs_jr_fail_key(&r, "poisson", CS_ERR_PARSE, "must be in (-1, 0.5) (got %g)", o.poisson);
-    if (st == CS_OK) st = cs_jr_vector(&r, root, "params", true, 2, params);
+        st = csi_json_fail_key(&r, "poisson", CS_ERR_PARSE, "must be in (-1, 0.5) (got %g)", o.poisson);
+    if (st == CS_OK) st = csi_json_vector(&r, root, "params", true, 2, params);
     if (st == CS_OK && !(params[0] > 0 && params[1] > 0))
-        st = cs_jr_fail_key(&r, "params", CS_ERR_PARSE, "rectangle width and height must be positive (got %g, %g)",
+        st = csi_json_fail_key(&r, "params", CS_ERR_PARSE, "rectangle width and height must be positive (got %g, %g)",
                             params[0], params[1]);
     json_decref(root);
     if (st != CS_OK) return st;

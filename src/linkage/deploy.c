@@ -162,7 +162,7 @@ typedef struct deploy_run {
     int64_t n, ib;
     double *col, *y, *bump; /* n each: mixed column, tangent solve, unit bump */
     double *u, *t, *u1;     /* n each: predicted step, its curvature, the first-order step */
-    double *snap;           /* the last converged state (cs_lk_snapshot_save) */
+    double *snap;           /* the last converged state (csi_lk_snapshot_save) */
     double amp;             /* bump amplitude (m) */
     bool have_solve;        /* the solver's last factorization is at the converged state */
     bool stable;            /* ... and that state is stable */
@@ -249,7 +249,7 @@ static cs_status set_tolerance(deploy_run *r, bool use_scale, cs_error *err)
  * ᾱ = abar. */
 static void restart(deploy_run *r, double *q, const double *step, double abar)
 {
-    cs_lk_snapshot_restore(r->lk, r->snap, q);
+    csi_lk_snapshot_restore(r->lk, r->snap, q);
     if (step)
         for (int64_t i = 0; i < r->n; ++i) q[i] += step[i];
     q[r->ib] = abar;
@@ -261,7 +261,7 @@ static void restart(deploy_run *r, double *q, const double *step, double abar)
  * the linkage's frames are back at the converged state, exactly. */
 static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *rec, cs_error *err)
 {
-    cs_lk_snapshot_save(r->lk, r->snap);
+    csi_lk_snapshot_save(r->lk, r->snap);
     bool predicted = predict(r, q, abar);
     if (!r->bumped) add_bump(r, q);
     cs_status st = set_tolerance(r, true, err);
@@ -292,7 +292,7 @@ static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *
         rec->escaped = true;
     }
     if (st != CS_OK) {
-        cs_lk_snapshot_restore(r->lk, r->snap, q);
+        csi_lk_snapshot_restore(r->lk, r->snap, q);
         return st;
     }
     r->have_solve = true, r->stable = r->rep.stable, r->bumped = true;
@@ -347,7 +347,7 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
     deploy_run r;
     memset(&r, 0, sizeof r);
     r.lk = lk, r.def = def, r.n = n, r.ib = ib;
-    double *work = malloc(sizeof(double) * (size_t)(7 * n + cs_lk_snapshot_size(lk)));
+    double *work = malloc(sizeof(double) * (size_t)(7 * n + csi_lk_snapshot_size(lk)));
     if (!work) return cs_error_set(err, CS_ERR_NOMEM, "deploy: out of memory");
     double *hint = work;
     r.col = work + n, r.y = work + 2 * n, r.bump = work + 3 * n, r.u = work + 4 * n, r.t = work + 5 * n;

@@ -37,7 +37,7 @@ static void rotate_by_vector(const double omega[3], const double v[3], double o[
 /* Sign of the opening-angle rotation of each slot: t_A turns by -α/2, t_B by +α/2. */
 static double slot_sign(int slot) { return slot == 0 ? -1.0 : 1.0; }
 
-void cs_joint_frame(const cs_joint *j, const double *v, double t[2][3], double n[3])
+void csi_joint_frame(const csi_joint *j, const double *v, double t[2][3], double n[3])
 {
     const double *omega = v + CS_JV_OMEGA, alpha = v[CS_JV_ALPHA];
     for (int s = 0; s < 2; ++s) {
@@ -48,7 +48,7 @@ void cs_joint_frame(const cs_joint *j, const double *v, double t[2][3], double n
     rotate_by_vector(omega, j->src_n, n);
 }
 
-void cs_joint_fold(cs_joint *j, double *v)
+void csi_joint_fold(csi_joint *j, double *v)
 {
     double *omega = v + CS_JV_OMEGA;
     rotate_by_vector(omega, j->src_t, j->src_t);
@@ -61,17 +61,17 @@ void cs_joint_fold(cs_joint *j, double *v)
 }
 
 /* Vertex order along the segment: the joint edge is (lo, hi) = (p - σe/2, p + σe/2). */
-void cs_joint_end_indices(const cs_joint_end *e, const cs_rod *rod, int64_t idx[CS_JOINT_END_NX])
+void csi_joint_end_indices(const csi_joint_end *e, const cs_rod *rod, int64_t idx[CS_JOINT_END_NX])
 {
     for (int c = 0; c < 6; ++c) idx[c] = 3 * e->edge + c;
     idx[6] = cs_rod_theta_index(rod, e->edge);
 }
 
-bool cs_joint_end_place(const cs_joint *j, const double *v, const cs_joint_end *e, const cs_rod *rod,
+bool csi_joint_end_place(const csi_joint *j, const double *v, const csi_joint_end *e, const cs_rod *rod,
                         double *x)
 {
     double t[2][3], n[3];
-    cs_joint_frame(j, v, t, n);
+    csi_joint_frame(j, v, t, n);
     double len = v[CS_JV_LEN + e->slot];
     if (!(len > 0) || !isfinite(len)) return false;
     double tau[3];
@@ -81,7 +81,7 @@ bool cs_joint_end_place(const cs_joint *j, const double *v, const cs_joint_end *
         lo[c] = v[CS_JV_P + c] - 0.5 * len * tau[c];
         hi[c] = v[CS_JV_P + c] + 0.5 * len * tau[c];
     }
-    /* Reference director exactly as cs_rod_edge_frame builds it (transport, re-orthonormalize). */
+    /* Reference director exactly as csi_rod_edge_frame builds it (transport, re-orthonormalize). */
     const double *ts = rod->src_t + 3 * e->edge, *as = rod->src_a + 3 * e->edge;
     if (!(v3_dot(ts, tau) > -1.0 + 1e-12)) return false;
     double a[3], b[3];
@@ -95,12 +95,12 @@ bool cs_joint_end_place(const cs_joint *j, const double *v, const cs_joint_end *
     return isfinite(th) && cs_all_finite(lo, 6);
 }
 
-void cs_joint_end_derivatives(const cs_joint *j, const double *v, const cs_joint_end *e,
+void csi_joint_end_derivatives(const csi_joint *j, const double *v, const csi_joint_end *e,
                               double J[CS_JOINT_END_NX][CS_JV_N], const double *w,
                               double W[CS_JV_N][CS_JV_N])
 {
     double t2[2][3], n[3];
-    cs_joint_frame(j, v, t2, n); /* ω = 0 is assumed: then n = n_s */
+    csi_joint_frame(j, v, t2, n); /* ω = 0 is assumed: then n = n_s */
     const double *t = t2[e->slot], sg = slot_sign(e->slot), sig = e->sigma;
     double len = v[CS_JV_LEN + e->slot];
     double tau[3], d1[3], nxt[3];

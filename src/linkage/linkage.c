@@ -52,7 +52,7 @@ int64_t cs_linkage_average_angle_index(const cs_linkage *lk)
 
 void cs_linkage_segment(const cs_linkage *lk, int64_t seg, cs_linkage_segment_info *info)
 {
-    const cs_lk_segment *s = &lk->segs[seg];
+    const csi_lk_segment *s = &lk->segs[seg];
     info->joint_start = s->joint[0], info->joint_end = s->joint[1];
     info->rod = s->rod_index;
     info->family = lk->family[s->rod_index];
@@ -70,7 +70,7 @@ cs_status cs_linkage_set_fixed(cs_linkage *lk, int64_t var, bool fixed, cs_error
 /* ---------------------------------------------------------------------------------- */
 /* Destruction */
 
-static void segment_free(cs_lk_segment *s)
+static void segment_free(csi_lk_segment *s)
 {
     cs_rod_destroy(&s->rod);
     free(s->map), free(s->ctrl), free(s->x), free(s->g), free(s->xa);
@@ -89,7 +89,7 @@ void cs_linkage_destroy(cs_linkage **lk)
     free(l->segs), free(l->joints), free(l->family), free(l->q), free(l->qp), free(l->gp), free(l->finite_q);
     free(l->fixed), free(l->act), free(l->act_of_joint), free(l->attract_target);
     cs_sparse_destroy(&l->pattern);
-    cs_lk_retract_destroy(&l->retract);
+    csi_lk_retract_destroy(&l->retract);
     free(l);
     *lk = NULL;
 }
@@ -628,7 +628,7 @@ static cs_status build_joints(cs_linkage *lk, const cs_linkage_def *def, const j
         if (!(fabs(sin(alpha)) > 1e-9))
             return cs_error_set(err, CS_ERR_INVALID, "joint %lld: rods %lld and %lld are parallel", (long long)j,
                                 (long long)c->rod[0], (long long)c->rod[1]);
-        cs_joint *jt = &lk->joints[j];
+        csi_joint *jt = &lk->joints[j];
         v3_copy(n, jt->src_n);
         v3_rotate(n, 0.5 * alpha, d[0], jt->src_t);
         double *v = q + CS_JV_N * j;
@@ -637,9 +637,9 @@ static cs_status build_joints(cs_linkage *lk, const cs_linkage_def *def, const j
         v[CS_JV_ALPHA] = alpha, v[CS_JV_LEN] = len[0], v[CS_JV_LEN + 1] = len[1];
         for (int s = 0; s < 2; ++s)
             for (int e = 0; e < c->nends[s]; ++e) {
-                cs_lk_segment *sg = &lk->segs[c->seg[s][e]];
+                csi_lk_segment *sg = &lk->segs[c->seg[s][e]];
                 int k = c->kind[s][e];
-                cs_joint_end *je = &sg->end[k];
+                csi_joint_end *je = &sg->end[k];
                 je->joint = j, je->slot = s, je->sigma = s == 0 ? 1.0 : sigma_b;
                 je->edge = k == 0 ? 0 : cs_rod_nedges(sg->rod) - 1;
                 je->theta_ref = 0;
@@ -653,7 +653,7 @@ static cs_status build_layout(cs_linkage *lk, double *q, cs_error *err)
 {
     int64_t off = CS_JV_N * lk->nj;
     for (int64_t i = 0; i < lk->ns; ++i) {
-        cs_lk_segment *s = &lk->segs[i];
+        csi_lk_segment *s = &lk->segs[i];
         s->nx = cs_rod_nvars(s->rod);
         s->map = malloc(sizeof(int64_t) * (size_t)s->nx);
         s->ctrl = malloc((size_t)s->nx);
@@ -666,7 +666,7 @@ static cs_status build_layout(cs_linkage *lk, double *q, cs_error *err)
         for (int k = 0; k < 2; ++k) {
             if (s->joint[k] < 0) continue;
             int64_t idx[CS_JOINT_END_NX];
-            cs_joint_end_indices(&s->end[k], s->rod, idx);
+            csi_joint_end_indices(&s->end[k], s->rod, idx);
             for (int r = 0; r < CS_JOINT_END_NX; ++r) s->ctrl[idx[r]] = (int8_t)(CS_JOINT_END_NX * k + r);
         }
         s->var0 = off;
@@ -713,8 +713,8 @@ cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err)
         return NULL;
     }
     lk->nj = def->njoints, lk->ns = def->nsegments, lk->N = def->edges_per_segment;
-    lk->joints = calloc((size_t)lk->nj, sizeof(cs_joint));
-    lk->segs = calloc((size_t)lk->ns, sizeof(cs_lk_segment));
+    lk->joints = calloc((size_t)lk->nj, sizeof(csi_joint));
+    lk->segs = calloc((size_t)lk->ns, sizeof(csi_lk_segment));
     joint_incidence *inc = malloc(sizeof *inc * (size_t)lk->nj);
     double *q = NULL;
     cs_status st = CS_OK;
@@ -762,12 +762,12 @@ cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err)
         st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         goto fail;
     }
-    if ((st = cs_lk_build_pattern(lk, err)) != CS_OK) goto fail;
-    if (!(lk->retract = cs_lk_retract_create(lk, err))) {
+    if ((st = csi_lk_build_pattern(lk, err)) != CS_OK) goto fail;
+    if (!(lk->retract = csi_lk_retract_create(lk, err))) {
         st = err ? err->status : CS_ERR_NOMEM;
         goto fail;
     }
-    cs_lk_from_plain(lk, q, lk->q);
+    csi_lk_from_plain(lk, q, lk->q);
     memcpy(q, lk->q, sizeof(double) * (size_t)lk->nvars);
     if ((st = cs_linkage_set_state(lk, q, err)) != CS_OK) goto fail;
     free(q), free(inc);
@@ -782,23 +782,23 @@ fail:
 /* ---------------------------------------------------------------------------------- */
 /* State */
 
-bool cs_lk_place(const cs_linkage *lk, const double *qp, int64_t s, double *x)
+bool csi_lk_place(const cs_linkage *lk, const double *qp, int64_t s, double *x)
 {
-    const cs_lk_segment *sg = &lk->segs[s];
+    const csi_lk_segment *sg = &lk->segs[s];
     for (int64_t a = 0; a < sg->nx; ++a)
         if (sg->map[a] >= 0) x[a] = qp[sg->map[a]];
     for (int k = 0; k < 2; ++k) {
         if (sg->joint[k] < 0) continue;
         int64_t j = sg->joint[k];
-        if (!cs_joint_end_place(&lk->joints[j], qp + CS_JV_N * j, &sg->end[k], sg->rod, x)) return false;
+        if (!csi_joint_end_place(&lk->joints[j], qp + CS_JV_N * j, &sg->end[k], sg->rod, x)) return false;
     }
     return true;
 }
 
 bool cs_linkage_rod_state(cs_linkage *lk, const double *q, int64_t seg, double *x)
 {
-    cs_lk_to_plain(lk, q, lk->qp);
-    return cs_lk_place(lk, lk->qp, seg, x);
+    csi_lk_to_plain(lk, q, lk->qp);
+    return csi_lk_place(lk, lk->qp, seg, x);
 }
 
 cs_status cs_linkage_set_state(cs_linkage *lk, double *q, cs_error *err)
@@ -809,19 +809,19 @@ cs_status cs_linkage_set_state(cs_linkage *lk, double *q, cs_error *err)
     bool check_energy = !(lk->finite_known && memcmp(lk->finite_q, q, sizeof(double) * (size_t)lk->nvars) == 0);
     if (!cs_all_finite(q, (size_t)lk->nvars))
         return cs_error_set(err, CS_ERR_INVALID, "linkage state contains NaN or Inf");
-    cs_lk_to_plain(lk, q, lk->qp);
+    csi_lk_to_plain(lk, q, lk->qp);
     /* Check every segment before touching any frame, so a failure leaves the linkage as it was. */
     for (int64_t s = 0; s < lk->ns; ++s)
-        if (!cs_lk_place(lk, lk->qp, s, lk->segs[s].x) ||
+        if (!csi_lk_place(lk, lk->qp, s, lk->segs[s].x) ||
             (check_energy && !isfinite(cs_rod_energy(lk->segs[s].rod, lk->segs[s].x, NULL))))
             return cs_error_set(err, CS_ERR_INVALID, "segment %lld: degenerate geometry (zero-length or "
                                 "reversed edge, or the rod folds back)", (long long)s);
     for (int64_t j = 0; j < lk->nj; ++j) {
-        cs_joint_fold(&lk->joints[j], lk->qp + CS_JV_N * j);
+        csi_joint_fold(&lk->joints[j], lk->qp + CS_JV_N * j);
         v3_set(q + CS_JV_N * j + CS_JV_OMEGA, 0, 0, 0);
     }
     for (int64_t s = 0; s < lk->ns; ++s) {
-        cs_lk_segment *sg = &lk->segs[s];
+        csi_lk_segment *sg = &lk->segs[s];
         cs_error e2;
         if (cs_rod_update_frames(sg->rod, sg->x, &e2) != CS_OK)
             return cs_error_set(err, e2.status, "segment %lld: %s", (long long)s, e2.message);
@@ -834,7 +834,7 @@ cs_status cs_linkage_set_state(cs_linkage *lk, double *q, cs_error *err)
 }
 
 /* Snapshot layout: q | per joint src_t, src_n | per segment xa, src_t, src_a, ref_twist, theta_ref[2]. */
-int64_t cs_lk_snapshot_size(const cs_linkage *lk)
+int64_t csi_lk_snapshot_size(const cs_linkage *lk)
 {
     int64_t n = lk->nvars + 6 * lk->nj;
     for (int64_t s = 0; s < lk->ns; ++s) {
@@ -861,7 +861,7 @@ static void snapshot(cs_linkage *lk, double *buf, bool save)
         snap_copy(lk->joints[j].src_n, buf, &at, 3, save);
     }
     for (int64_t s = 0; s < lk->ns; ++s) {
-        cs_lk_segment *sg = &lk->segs[s];
+        csi_lk_segment *sg = &lk->segs[s];
         cs_rod *r = sg->rod;
         snap_copy(sg->xa, buf, &at, sg->nx, save);
         snap_copy(r->src_t, buf, &at, 3 * r->ne, save);
@@ -872,9 +872,9 @@ static void snapshot(cs_linkage *lk, double *buf, bool save)
     }
 }
 
-void cs_lk_snapshot_save(const cs_linkage *lk, double *buf) { snapshot((cs_linkage *)lk, buf, true); }
+void csi_lk_snapshot_save(const cs_linkage *lk, double *buf) { snapshot((cs_linkage *)lk, buf, true); }
 
-void cs_lk_snapshot_restore(cs_linkage *lk, const double *buf, double *q)
+void csi_lk_snapshot_restore(cs_linkage *lk, const double *buf, double *q)
 {
     snapshot(lk, (double *)buf, false);
     lk->finite_known = false;
@@ -888,10 +888,10 @@ void cs_linkage_joint_frame(const cs_linkage *lk, const double *q, int64_t joint
     memcpy(v, q + CS_JV_N * joint, sizeof v);
     int64_t i[3];
     double c[3];
-    int m = cs_lk_expand(lk, CS_JV_N * joint + CS_JV_ALPHA, i, c);
+    int m = csi_lk_expand(lk, CS_JV_N * joint + CS_JV_ALPHA, i, c);
     v[CS_JV_ALPHA] = 0;
     for (int r = 0; r < m; ++r) v[CS_JV_ALPHA] += c[r] * q[i[r]];
-    cs_joint_frame(&lk->joints[joint], v, t, n);
+    csi_joint_frame(&lk->joints[joint], v, t, n);
     v3_copy(t[0], t_a), v3_copy(t[1], t_b);
 }
 
@@ -900,7 +900,7 @@ void cs_linkage_opening_angles(const cs_linkage *lk, const double *q, double *al
     for (int64_t j = 0; j < lk->nj; ++j) {
         int64_t i[3];
         double c[3];
-        int m = cs_lk_expand(lk, CS_JV_N * j + CS_JV_ALPHA, i, c);
+        int m = csi_lk_expand(lk, CS_JV_N * j + CS_JV_ALPHA, i, c);
         alpha[j] = 0;
         for (int r = 0; r < m; ++r) alpha[j] += c[r] * q[i[r]];
     }

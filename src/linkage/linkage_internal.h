@@ -7,12 +7,12 @@
 #include "linkage/joint.h"
 
 /* One segment: its rod and how its rod variables map to q. */
-typedef struct cs_lk_segment {
+typedef struct csi_lk_segment {
     cs_rod *rod;
     int64_t nx;            /* rod variables 3 nv + ne */
     int64_t joint[2];      /* start / end joint, -1 for a free end */
     int64_t rod_index;     /* rod (chain of segments) it belongs to */
-    cs_joint_end end[2];   /* valid where joint[k] >= 0 */
+    csi_joint_end end[2];   /* valid where joint[k] >= 0 */
     int64_t var0, nfree;   /* its free variables in q */
     int64_t *map;          /* nx: rod variable -> q index (plain layout), -1 when a joint controls it */
     int8_t *ctrl;          /* nx: -1 free, else 7 k + r: row r of end k's joint map */
@@ -34,18 +34,18 @@ typedef struct cs_lk_segment {
     int64_t *lvar;         /* nl: the rod variable of each */
     double *wl;            /* nl * nl scratch: those entries of the rod Hessian, both triangles */
     double *ml;            /* nl * nz scratch: wl T (T: the pull-back, joint maps and unit rows) */
-    int64_t *rpos;         /* cs_rod_hessian_npos: positions of the rod's stencil blocks in hl */
+    int64_t *rpos;         /* csi_rod_hessian_npos: positions of the rod's stencil blocks in hl */
     int8_t *scnt;          /* npairs: entries of the global pattern each dense pair scatters to */
     int64_t *spos;         /* Σ scnt: their positions in the global pattern ... */
     double *scoef;         /* ... and coefficients (expansion products, 2 on a diagonal) */
-} cs_lk_segment;
+} csi_lk_segment;
 
-typedef struct cs_lk_retract cs_lk_retract;
+typedef struct csi_lk_retract csi_lk_retract;
 
 struct cs_linkage {
     int64_t nj, ns, nrods, nvars, N;
-    cs_joint *joints;       /* nj */
-    cs_lk_segment *segs;    /* ns */
+    csi_joint *joints;       /* nj */
+    csi_lk_segment *segs;    /* ns */
     int *family;            /* nrods: 0 or 1 */
     double *q;              /* accepted state (current mode's variables) */
     double *qp;             /* scratch: state in plain variables */
@@ -61,38 +61,38 @@ struct cs_linkage {
     /* attraction of the joint positions to targets (removes rigid motion, thesis §3.4) */
     double attract_k;       /* stiffness (N/m); 0 = off */
     double *attract_target; /* 3 nj, or NULL when off */
-    cs_lk_retract *retract; /* length-preserving trial points (retract.c), created with the pattern */
+    csi_lk_retract *retract; /* length-preserving trial points (retract.c), created with the pattern */
 };
 
 /* The retraction's tables for lk (edges, J Jᵀ pattern and analysis); NULL on failure. */
-cs_lk_retract *cs_lk_retract_create(const cs_linkage *lk, cs_error *err);
+csi_lk_retract *csi_lk_retract_create(const cs_linkage *lk, cs_error *err);
 /* Free it and null the pointer. */
-void cs_lk_retract_destroy(cs_lk_retract **rt);
+void csi_lk_retract_destroy(csi_lk_retract **rt);
 /* q1 (a trial point near the accepted q0) ← q1 with every non-joint edge moved back to its
  * first-order length, by vertex positions only (fixed variables untouched). */
-cs_status cs_lk_retract_apply(cs_linkage *lk, const double *q0, double *q1, cs_error *err);
+cs_status csi_lk_retract_apply(cs_linkage *lk, const double *q0, double *q1, cs_error *err);
 
 /* Attraction energy at q; adds its gradient into g and its Hessian into h when non-NULL. */
-double cs_lk_attraction(const cs_linkage *lk, const double *q, double *g, cs_sparse *h);
+double csi_lk_attraction(const cs_linkage *lk, const double *q, double *g, cs_sparse *h);
 
 /* Expansion of the plain variable i into current-mode variables: i = Σ_r c[r] q[idx[r]].
  * Returns the number of terms (1 to 3). */
-int cs_lk_expand(const cs_linkage *lk, int64_t i, int64_t idx[3], double c[3]);
+int csi_lk_expand(const cs_linkage *lk, int64_t i, int64_t idx[3], double c[3]);
 /* Plain-variable state from a current-mode state (into out, nvars). */
-void cs_lk_to_plain(const cs_linkage *lk, const double *q, double *out);
+void csi_lk_to_plain(const cs_linkage *lk, const double *q, double *out);
 /* Current-mode state from a plain-variable state. */
-void cs_lk_from_plain(const cs_linkage *lk, const double *qp, double *q);
+void csi_lk_from_plain(const cs_linkage *lk, const double *qp, double *q);
 /* Full rod state of segment s at the plain state qp; false when degenerate. */
-bool cs_lk_place(const cs_linkage *lk, const double *qp, int64_t s, double *x);
+bool csi_lk_place(const cs_linkage *lk, const double *qp, int64_t s, double *x);
 /* Doubles needed to save the accepted state with its frames (joint frames, rod reference-frame
  * sources and reference twists, joint-edge branch references): restoring it undoes every
  * accept since, exactly (cs_linkage_set_state on an old q would re-transport the frames). */
-int64_t cs_lk_snapshot_size(const cs_linkage *lk);
-/* Save into buf (cs_lk_snapshot_size doubles). */
-void cs_lk_snapshot_save(const cs_linkage *lk, double *buf);
+int64_t csi_lk_snapshot_size(const cs_linkage *lk);
+/* Save into buf (csi_lk_snapshot_size doubles). */
+void csi_lk_snapshot_save(const cs_linkage *lk, double *buf);
 /* Restore from buf; q (nvars) receives the saved accepted state. */
-void cs_lk_snapshot_restore(cs_linkage *lk, const double *buf, double *q);
+void csi_lk_snapshot_restore(cs_linkage *lk, const double *buf, double *q);
 /* Build the Hessian pattern and the per-segment assembly tables (after topology is set). */
-cs_status cs_lk_build_pattern(cs_linkage *lk, cs_error *err);
+cs_status csi_lk_build_pattern(cs_linkage *lk, cs_error *err);
 
 #endif

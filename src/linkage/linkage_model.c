@@ -10,7 +10,7 @@
  * second-order term, and the block is scattered into the global matrix.
  *
  * Average-angle variables (Appendix A.1): every plain opening angle α_k of an actuated joint is
- * a combination of at most three new variables (cs_lk_expand); gradients and Hessian blocks are
+ * a combination of at most three new variables (csi_lk_expand); gradients and Hessian blocks are
  * mapped through that sparse matrix A (g ← Aᵀ g, H ← Aᵀ H A), which adds O(n) non-zeros. */
 #include <math.h>
 #include <stdlib.h>
@@ -25,7 +25,7 @@
 
 static int64_t alpha_slot(const cs_linkage *lk, int64_t k) { return CS_JV_N * lk->act[k] + CS_JV_ALPHA; }
 
-int cs_lk_expand(const cs_linkage *lk, int64_t i, int64_t idx[3], double c[3])
+int csi_lk_expand(const cs_linkage *lk, int64_t i, int64_t idx[3], double c[3])
 {
     idx[0] = i, c[0] = 1;
     if (lk->nact == 0 || i >= CS_JV_N * lk->nj || i % CS_JV_N != CS_JV_ALPHA) return 1;
@@ -47,13 +47,13 @@ int cs_lk_expand(const cs_linkage *lk, int64_t i, int64_t idx[3], double c[3])
     return 3;
 }
 
-void cs_lk_to_plain(const cs_linkage *lk, const double *q, double *out)
+void csi_lk_to_plain(const cs_linkage *lk, const double *q, double *out)
 {
     memcpy(out, q, sizeof(double) * (size_t)lk->nvars);
     for (int64_t k = 0; k < lk->nact; ++k) {
         int64_t idx[3];
         double c[3];
-        int m = cs_lk_expand(lk, alpha_slot(lk, k), idx, c);
+        int m = csi_lk_expand(lk, alpha_slot(lk, k), idx, c);
         double a = 0;
         for (int r = 0; r < m; ++r) a += c[r] * q[idx[r]];
         out[alpha_slot(lk, k)] = a;
@@ -61,7 +61,7 @@ void cs_lk_to_plain(const cs_linkage *lk, const double *q, double *out)
 }
 
 /* Inverse map: ᾱ = mean of the α_k, a_k = Σ_{i<=k} (α_i - ᾱ) (the sums telescope). */
-void cs_lk_from_plain(const cs_linkage *lk, const double *qp, double *q)
+void csi_lk_from_plain(const cs_linkage *lk, const double *qp, double *q)
 {
     memcpy(q, qp, sizeof(double) * (size_t)lk->nvars);
     int64_t n = lk->nact;
@@ -85,7 +85,7 @@ static void gradient_from_plain(const cs_linkage *lk, const double *gp, double *
     for (int64_t k = 0; k < lk->nact; ++k) {
         int64_t idx[3];
         double c[3];
-        int m = cs_lk_expand(lk, alpha_slot(lk, k), idx, c);
+        int m = csi_lk_expand(lk, alpha_slot(lk, k), idx, c);
         for (int r = 0; r < m; ++r) g[idx[r]] += c[r] * gp[alpha_slot(lk, k)];
     }
 }
@@ -95,12 +95,12 @@ static void gradient_from_plain(const cs_linkage *lk, const double *gp, double *
 
 double cs_linkage_energy(cs_linkage *lk, const double *q, cs_rod_energy_terms *terms)
 {
-    cs_lk_to_plain(lk, q, lk->qp);
+    csi_lk_to_plain(lk, q, lk->qp);
     cs_rod_energy_terms sum = {0, 0, 0};
     double e = 0;
     for (int64_t s = 0; s < lk->ns; ++s) {
-        cs_lk_segment *sg = &lk->segs[s];
-        if (!cs_lk_place(lk, lk->qp, s, sg->x)) {
+        csi_lk_segment *sg = &lk->segs[s];
+        if (!csi_lk_place(lk, lk->qp, s, sg->x)) {
             e = INFINITY;
             sum.stretch = INFINITY;
             break;
@@ -110,14 +110,14 @@ double cs_linkage_energy(cs_linkage *lk, const double *q, cs_rod_energy_terms *t
         sum.stretch += t.stretch, sum.bend += t.bend, sum.twist += t.twist;
     }
     if (terms) *terms = sum;
-    e += cs_lk_attraction(lk, q, NULL, NULL);
+    e += csi_lk_attraction(lk, q, NULL, NULL);
     lk->finite_known = isfinite(e);
     if (lk->finite_known) memcpy(lk->finite_q, q, sizeof(double) * (size_t)lk->nvars);
     return e;
 }
 
 /* E_attr = ½ k Σ_j |p_j − p̂_j|²: joint positions are plain variables in both modes. */
-double cs_lk_attraction(const cs_linkage *lk, const double *q, double *g, cs_sparse *h)
+double csi_lk_attraction(const cs_linkage *lk, const double *q, double *g, cs_sparse *h)
 {
     if (!(lk->attract_k > 0)) return 0.0;
     double e = 0.0;
@@ -180,7 +180,7 @@ static cs_status check_accepted(const cs_linkage *lk, const double *q, cs_error 
 
 /* gp += segment sg's rod gradient sg->g pulled back to plain variables: free entries directly,
  * joint-controlled ones through the joint maps' Jacobians J (NULL: computed here). */
-static void segment_gradient(const cs_linkage *lk, const cs_lk_segment *sg,
+static void segment_gradient(const cs_linkage *lk, const csi_lk_segment *sg,
                              double (*J)[CS_JOINT_END_NX][CS_JV_N], double *gp)
 {
     for (int64_t a = 0; a < sg->nx; ++a)
@@ -190,8 +190,8 @@ static void segment_gradient(const cs_linkage *lk, const cs_lk_segment *sg,
         if (j < 0) continue;
         double Jk[CS_JOINT_END_NX][CS_JV_N];
         int64_t idx[CS_JOINT_END_NX];
-        cs_joint_end_indices(&sg->end[k], sg->rod, idx);
-        if (!J) cs_joint_end_derivatives(&lk->joints[j], lk->qp + CS_JV_N * j, &sg->end[k], Jk, NULL, NULL);
+        csi_joint_end_indices(&sg->end[k], sg->rod, idx);
+        if (!J) csi_joint_end_derivatives(&lk->joints[j], lk->qp + CS_JV_N * j, &sg->end[k], Jk, NULL, NULL);
         const double(*Jr)[CS_JV_N] = J ? J[k] : Jk;
         for (int r = 0; r < CS_JOINT_END_NX; ++r)
             for (int u = 0; u < CS_JV_N; ++u) gp[CS_JV_N * j + u] += Jr[r][u] * sg->g[idx[r]];
@@ -204,7 +204,7 @@ static cs_status finish_gradient(cs_linkage *lk, const double *q, const double *
     if (!cs_all_finite(gp, (size_t)lk->nvars))
         return cs_error_set(err, CS_ERR_NUMERIC, "linkage gradient is not finite");
     gradient_from_plain(lk, gp, g);
-    cs_lk_attraction(lk, q, g, NULL);
+    csi_lk_attraction(lk, q, g, NULL);
     return CS_OK;
 }
 
@@ -213,12 +213,12 @@ cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_err
     if (!lk || !q || !g) return cs_error_set(err, CS_ERR_INVALID, "linkage gradient: NULL argument");
     cs_status st = check_accepted(lk, q, err);
     if (st != CS_OK) return st;
-    cs_lk_to_plain(lk, q, lk->qp);
+    csi_lk_to_plain(lk, q, lk->qp);
     double *gp = lk->gp;
     memset(gp, 0, sizeof(double) * (size_t)lk->nvars);
     for (int64_t s = 0; s < lk->ns; ++s) {
-        cs_lk_segment *sg = &lk->segs[s];
-        if (!cs_lk_place(lk, lk->qp, s, sg->x))
+        csi_lk_segment *sg = &lk->segs[s];
+        if (!csi_lk_place(lk, lk->qp, s, sg->x))
             return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate joint edge", (long long)s);
         memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
         cs_rod_gradient_add(sg->rod, sg->x, sg->g);
@@ -234,7 +234,7 @@ static double max_position_step(const cs_linkage *lk, const double *d)
     for (int64_t j = 0; j < lk->nj; ++j)
         for (int c = 0; c < 3; ++c) m = fmax(m, fabs(d[CS_JV_N * j + CS_JV_P + c]));
     for (int64_t s = 0; s < lk->ns; ++s) {
-        const cs_lk_segment *sg = &lk->segs[s];
+        const csi_lk_segment *sg = &lk->segs[s];
         for (int64_t a = 0; a < 3 * cs_rod_nvertices(sg->rod); ++a)
             if (sg->map[a] >= 0) m = fmax(m, fabs(d[sg->map[a]]));
     }
@@ -264,9 +264,9 @@ cs_status cs_linkage_gradient_curvature(cs_linkage *lk, const double *q, const d
     cs_status st = CS_OK;
     double dmax = max_position_step(lk, d);
     double eps = dmax > 0 ? fmin(1.0, 1e-3 * mean_rest_edge(lk) / dmax) : 1.0;
-    double *qt = malloc(sizeof(double) * (size_t)(2 * n + cs_lk_snapshot_size(lk))), *gt = qt + n, *snap = gt + n;
+    double *qt = malloc(sizeof(double) * (size_t)(2 * n + csi_lk_snapshot_size(lk))), *gt = qt + n, *snap = gt + n;
     if (!qt) return cs_error_set(err, CS_ERR_NOMEM, "linkage curvature: out of memory");
-    cs_lk_snapshot_save(lk, snap);
+    csi_lk_snapshot_save(lk, snap);
     if (g) memcpy(out, g, sizeof(double) * (size_t)n);
     else st = cs_linkage_gradient(lk, q, out, err);
     for (int64_t i = 0; i < n && st == CS_OK; ++i) out[i] *= -2.0;
@@ -275,7 +275,7 @@ cs_status cs_linkage_gradient_curvature(cs_linkage *lk, const double *q, const d
         st = cs_linkage_set_state(lk, qt, err);
         if (st == CS_OK) st = cs_linkage_gradient(lk, qt, gt, err);
         for (int64_t i = 0; i < n && st == CS_OK; ++i) out[i] += gt[i];
-        cs_lk_snapshot_restore(lk, snap, qt);
+        csi_lk_snapshot_restore(lk, snap, qt);
     }
     for (int64_t i = 0; i < n && st == CS_OK; ++i) out[i] /= eps * eps;
     free(qt);
@@ -320,7 +320,7 @@ static bool pairs_push(pair_list *p, int64_t r, int64_t c)
 
 /* z entries that rod variable a of segment sg feeds (the joint block of its end, or its own
  * near-free entry); returns their number. */
-static int z_support(const cs_lk_segment *sg, int64_t a, int64_t *z)
+static int z_support(const csi_lk_segment *sg, int64_t a, int64_t *z)
 {
     if (sg->ctrl[a] >= 0) {
         int k = sg->ctrl[a] / CS_JOINT_END_NX;
@@ -336,7 +336,7 @@ static int z_support(const cs_lk_segment *sg, int64_t a, int64_t *z)
 
 /* The rod variables of entries touching a joint-controlled variable and their dense scratch
  * (pull_back). */
-static cs_status pullback_tables(cs_lk_segment *sg, cs_error *err)
+static cs_status pullback_tables(csi_lk_segment *sg, cs_error *err)
 {
     const cs_sparse *hl = sg->hl;
     sg->lidx = malloc(sizeof(int64_t) * (size_t)sg->nx);
@@ -361,16 +361,16 @@ static cs_status pullback_tables(cs_lk_segment *sg, cs_error *err)
 }
 
 /* Dense-block layout of one segment and its structurally non-zero pairs. */
-static cs_status segment_tables(cs_lk_segment *sg, cs_error *err)
+static cs_status segment_tables(csi_lk_segment *sg, cs_error *err)
 {
     sg->hl = cs_rod_hessian_pattern(sg->rod, err);
     if (!sg->hl) return err ? err->status : CS_ERR_NOMEM;
     const cs_sparse *hl = sg->hl;
     sg->zloc = malloc(sizeof(int64_t) * (size_t)sg->nx);
     sg->pos = malloc(sizeof(int64_t) * (size_t)(hl->nnz > 0 ? hl->nnz : 1));
-    sg->rpos = malloc(sizeof(int64_t) * (size_t)(cs_rod_hessian_npos(sg->rod) + 1));
+    sg->rpos = malloc(sizeof(int64_t) * (size_t)(csi_rod_hessian_npos(sg->rod) + 1));
     if (!sg->zloc || !sg->pos || !sg->rpos) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    cs_rod_hessian_positions(sg->rod, NULL, hl, sg->rpos);
+    csi_rod_hessian_positions(sg->rod, NULL, hl, sg->rpos);
     for (int64_t a = 0; a < sg->nx; ++a) sg->zloc[a] = -1;
     sg->nz = 0;
     for (int k = 0; k < 2; ++k) {
@@ -434,7 +434,7 @@ static cs_status segment_tables(cs_lk_segment *sg, cs_error *err)
 
 /* Positions and coefficients of the dense block's scatter through the average-angle expansion
  * (the entries, in the order, of scatter_dense's former cs_sparse_add calls). */
-static cs_status scatter_tables(const cs_linkage *lk, cs_lk_segment *sg, cs_error *err)
+static cs_status scatter_tables(const cs_linkage *lk, csi_lk_segment *sg, cs_error *err)
 {
     size_t cap = (size_t)(sg->npairs > 0 ? sg->npairs : 1);
     sg->scnt = malloc(cap * sizeof *sg->scnt);
@@ -445,10 +445,10 @@ static cs_status scatter_tables(const cs_linkage *lk, cs_lk_segment *sg, cs_erro
     for (int64_t k = 0; k < sg->npairs; ++k) {
         int64_t a = sg->pair[2 * k], b = sg->pair[2 * k + 1], ia[3], ib[3], m0 = m;
         double ca[3], cb[3];
-        int na = cs_lk_expand(lk, sg->zidx[a], ia, ca);
+        int na = csi_lk_expand(lk, sg->zidx[a], ia, ca);
 #define CS_PUSH(i, j, c) (sg->spos[m] = cs_sparse_find(lk->pattern, (i), (j)), sg->scoef[m] = (c), ++m)
         if (a != b) {
-            int nb = cs_lk_expand(lk, sg->zidx[b], ib, cb);
+            int nb = csi_lk_expand(lk, sg->zidx[b], ib, cb);
             for (int r = 0; r < na; ++r)
                 for (int c = 0; c < nb; ++c) CS_PUSH(ia[r], ib[c], (ia[r] == ib[c] ? 2 : 1) * ca[r] * cb[c]);
         } else {
@@ -465,12 +465,12 @@ static cs_status scatter_tables(const cs_linkage *lk, cs_lk_segment *sg, cs_erro
     return CS_OK;
 }
 
-cs_status cs_lk_build_pattern(cs_linkage *lk, cs_error *err)
+cs_status csi_lk_build_pattern(cs_linkage *lk, cs_error *err)
 {
     pair_list pl = {0, 0, NULL, NULL};
     cs_status st = CS_OK;
     for (int64_t s = 0; s < lk->ns && st == CS_OK; ++s) {
-        cs_lk_segment *sg = &lk->segs[s];
+        csi_lk_segment *sg = &lk->segs[s];
         if ((st = segment_tables(sg, err)) != CS_OK) break;
         const cs_sparse *hl = sg->hl;
         bool ok = true;
@@ -482,8 +482,8 @@ cs_status cs_lk_build_pattern(cs_linkage *lk, cs_error *err)
         for (int64_t k = 0; k < sg->npairs; ++k) {
             int64_t ia[3], ib[3];
             double ca[3], cb[3];
-            int na = cs_lk_expand(lk, sg->zidx[sg->pair[2 * k]], ia, ca);
-            int nb = cs_lk_expand(lk, sg->zidx[sg->pair[2 * k + 1]], ib, cb);
+            int na = csi_lk_expand(lk, sg->zidx[sg->pair[2 * k]], ia, ca);
+            int nb = csi_lk_expand(lk, sg->zidx[sg->pair[2 * k + 1]], ib, cb);
             for (int r = 0; r < na; ++r)
                 for (int c = 0; c < nb; ++c) ok = ok && pairs_push(&pl, ia[r], ib[c]);
             for (int r = 0; r < na; ++r) /* pairs within one expansion (a == b) */
@@ -498,7 +498,7 @@ cs_status cs_lk_build_pattern(cs_linkage *lk, cs_error *err)
     free(pl.r), free(pl.c);
     if (st != CS_OK) return st;
     for (int64_t s = 0; s < lk->ns; ++s) {
-        cs_lk_segment *sg = &lk->segs[s];
+        csi_lk_segment *sg = &lk->segs[s];
         const cs_sparse *hl = sg->hl;
         for (int64_t jc = 0; jc < hl->n; ++jc)
             for (int64_t p = hl->colptr[jc]; p < hl->colptr[jc + 1]; ++p) {
@@ -528,7 +528,7 @@ cs_sparse *cs_linkage_hessian_pattern(const cs_linkage *lk, cs_error *err)
 /* Scatter the dense block of a segment through the average-angle expansion: H += Aᵀ D A
  * (positions and coefficients from scatter_tables), and zero the block again: only its pairs
  * are ever written (pull_back, the joint terms), so no assembly has to clear all of it. */
-static void scatter_dense(const cs_lk_segment *sg, cs_sparse *h)
+static void scatter_dense(const csi_lk_segment *sg, cs_sparse *h)
 {
     int64_t nz = sg->nz, m = 0;
     for (int64_t k = 0; k < sg->npairs; ++k) {
@@ -542,7 +542,7 @@ static void scatter_dense(const cs_lk_segment *sg, cs_sparse *h)
 }
 
 /* Zero wl where the assembly wrote it (the rod Hessian entries that touch a joint). */
-static void clear_wl(cs_lk_segment *sg)
+static void clear_wl(csi_lk_segment *sg)
 {
     const cs_sparse *hl = sg->hl;
     int64_t nl = sg->nl;
@@ -555,7 +555,7 @@ static void clear_wl(cs_lk_segment *sg)
 }
 
 /* Row `row` of D += c m at that row's pairs (the only entries scatter_dense reads). */
-static void add_pair_row(const cs_lk_segment *sg, double *D, int64_t row, double c, const double *m)
+static void add_pair_row(const csi_lk_segment *sg, double *D, int64_t row, double c, const double *m)
 {
     double *d = D + row * sg->nz;
     for (int64_t p = sg->prow[row]; p < sg->prow[row + 1]; ++p) d[sg->pair[2 * p + 1]] += c * m[sg->pair[2 * p + 1]];
@@ -564,7 +564,7 @@ static void add_pair_row(const cs_lk_segment *sg, double *D, int64_t row, double
 /* D += Tᵀ wl T: the joint-touching part of the rod Hessian pulled back to the dense block z
  * (Jᵀ H_x J of the header note). Row a of T is row r of end k's joint map J_k (columns of that
  * joint's block) for a variable the joint controls, else the unit row of its z entry. */
-static void pull_back(const cs_lk_segment *sg, double J[2][CS_JOINT_END_NX][CS_JV_N], double *D)
+static void pull_back(const csi_lk_segment *sg, double J[2][CS_JOINT_END_NX][CS_JV_N], double *D)
 {
     const int64_t nl = sg->nl, nz = sg->nz;
     double *M = sg->ml;
@@ -607,16 +607,16 @@ static cs_status hessian_add(cs_linkage *lk, const double *q, cs_sparse *h, doub
 {
     cs_status st = check_accepted(lk, q, err);
     if (st != CS_OK) return st;
-    cs_lk_to_plain(lk, q, lk->qp);
+    csi_lk_to_plain(lk, q, lk->qp);
     if (g) memset(lk->gp, 0, sizeof(double) * (size_t)lk->nvars);
     for (int64_t s = 0; s < lk->ns; ++s) {
-        cs_lk_segment *sg = &lk->segs[s];
-        if (!cs_lk_place(lk, lk->qp, s, sg->x))
+        csi_lk_segment *sg = &lk->segs[s];
+        if (!csi_lk_place(lk, lk->qp, s, sg->x))
             return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate joint edge", (long long)s);
         cs_sparse *hl = sg->hl;
         cs_sparse_zero(hl);
         memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
-        cs_rod_hessian_gradient_add_at(sg->rod, sg->x, sg->rpos, hl->values, sg->g);
+        csi_rod_hessian_gradient_add_at(sg->rod, sg->x, sg->rpos, hl->values, sg->g);
         int64_t nz = sg->nz;
         double *D = sg->dense; /* zero, and only its pairs are written */
         double J[2][CS_JOINT_END_NX][CS_JV_N];
@@ -626,9 +626,9 @@ static cs_status hessian_add(cs_linkage *lk, const double *q, cs_sparse *h, doub
             int64_t idx[CS_JOINT_END_NX];
             double w[CS_JOINT_END_NX], W[CS_JV_N][CS_JV_N];
             memset(W, 0, sizeof W);
-            cs_joint_end_indices(&sg->end[k], sg->rod, idx);
+            csi_joint_end_indices(&sg->end[k], sg->rod, idx);
             for (int r = 0; r < CS_JOINT_END_NX; ++r) w[r] = sg->g[idx[r]];
-            cs_joint_end_derivatives(&lk->joints[j], lk->qp + CS_JV_N * j, &sg->end[k], J[k], w, W);
+            csi_joint_end_derivatives(&lk->joints[j], lk->qp + CS_JV_N * j, &sg->end[k], J[k], w, W);
             for (int u = 0; u < CS_JV_N; ++u) /* upper triangle: the joint block's pairs */
                 for (int v = u; v < CS_JV_N; ++v) D[(sg->zoff[k] + u) * nz + sg->zoff[k] + v] += W[u][v];
         }
@@ -651,7 +651,7 @@ static cs_status hessian_add(cs_linkage *lk, const double *q, cs_sparse *h, doub
         clear_wl(sg);
         scatter_dense(sg, h);
     }
-    cs_lk_attraction(lk, q, NULL, h);
+    csi_lk_attraction(lk, q, NULL, h);
     if (!cs_all_finite(h->values, (size_t)h->nnz))
         return cs_error_set(err, CS_ERR_NUMERIC, "linkage Hessian is not finite");
     return g ? finish_gradient(lk, q, lk->gp, g, err) : CS_OK;
@@ -698,7 +698,7 @@ static cs_status model_accept(void *ctx, double *x, cs_error *err) { return cs_l
 
 static cs_status model_retract(void *ctx, const double *x, double *xt, cs_error *err)
 {
-    return cs_lk_retract_apply(ctx, x, xt, err);
+    return csi_lk_retract_apply(ctx, x, xt, err);
 }
 
 cs_model cs_linkage_model(cs_linkage *lk)

@@ -28,7 +28,7 @@ typedef struct rt_edge {
     int64_t seg, edge, blk[2];
 } rt_edge;
 
-struct cs_lk_retract {
+struct csi_lk_retract {
     int64_t ne;          /* constrained edges */
     rt_edge *e;
     int64_t npairs;      /* (edge, edge) products through a shared block: */
@@ -41,10 +41,10 @@ struct cs_lk_retract {
     double *x0, *x1;     /* rod state scratch (largest segment) */
 };
 
-void cs_lk_retract_destroy(cs_lk_retract **rt)
+void csi_lk_retract_destroy(csi_lk_retract **rt)
 {
     if (!rt || !*rt) return;
-    cs_lk_retract *p = *rt;
+    csi_lk_retract *p = *rt;
     free(p->e), free(p->pa), free(p->pb), free(p->ppos), free(p->pblk);
     cs_sparse_destroy(&p->jj);
     cs_cholesky_destroy(&p->chol);
@@ -54,13 +54,13 @@ void cs_lk_retract_destroy(cs_lk_retract **rt)
 }
 
 /* Block of rod vertex v of segment sg. */
-static int64_t vertex_block(const cs_lk_segment *sg, int64_t v)
+static int64_t vertex_block(const csi_lk_segment *sg, int64_t v)
 {
     if (sg->map[3 * v] >= 0) return sg->map[3 * v];
     return CS_JV_N * sg->joint[sg->ctrl[3 * v] / CS_JOINT_END_NX] + CS_JV_P;
 }
 
-static bool is_joint_edge(const cs_lk_segment *sg, int64_t i)
+static bool is_joint_edge(const csi_lk_segment *sg, int64_t i)
 {
     for (int k = 0; k < 2; ++k)
         if (sg->joint[k] >= 0 && sg->end[k].edge == i) return true;
@@ -79,7 +79,7 @@ static int cmp_side(const void *a, const void *b)
 }
 
 /* Edges, their sides sorted by block, and the products of sides sharing a block. */
-static cs_status build_products(const cs_linkage *lk, cs_lk_retract *rt, cs_error *err)
+static cs_status build_products(const cs_linkage *lk, csi_lk_retract *rt, cs_error *err)
 {
     int64_t cap = 0;
     for (int64_t s = 0; s < lk->ns; ++s) cap += lk->segs[s].rod->ne;
@@ -90,7 +90,7 @@ static cs_status build_products(const cs_linkage *lk, cs_lk_retract *rt, cs_erro
         return cs_error_set(err, CS_ERR_NOMEM, "retraction: out of memory");
     }
     for (int64_t s = 0; s < lk->ns; ++s) {
-        const cs_lk_segment *sg = &lk->segs[s];
+        const csi_lk_segment *sg = &lk->segs[s];
         for (int64_t i = 0; i < sg->rod->ne; ++i) {
             if (is_joint_edge(sg, i)) continue;
             rt_edge *e = &rt->e[rt->ne];
@@ -123,9 +123,9 @@ static cs_status build_products(const cs_linkage *lk, cs_lk_retract *rt, cs_erro
     return CS_OK;
 }
 
-cs_lk_retract *cs_lk_retract_create(const cs_linkage *lk, cs_error *err)
+csi_lk_retract *csi_lk_retract_create(const cs_linkage *lk, cs_error *err)
 {
-    cs_lk_retract *rt = calloc(1, sizeof *rt);
+    csi_lk_retract *rt = calloc(1, sizeof *rt);
     if (!rt) {
         cs_error_set(err, CS_ERR_NOMEM, "retraction: out of memory");
         return NULL;
@@ -158,19 +158,19 @@ cs_lk_retract *cs_lk_retract_create(const cs_linkage *lk, cs_error *err)
     rt->x1 = malloc(sizeof(double) * (size_t)nxmax);
     if (st == CS_OK && (!rt->t || !rt->r || !rt->y || !rt->x0 || !rt->x1))
         st = cs_error_set(err, CS_ERR_NOMEM, "retraction: out of memory");
-    if (st != CS_OK) cs_lk_retract_destroy(&rt);
+    if (st != CS_OK) csi_lk_retract_destroy(&rt);
     return rt;
 }
 
 /* Residuals r_i = |e_i(x1)| − (ℓ_i + t_i·(e_i(x1) − e_i(x0))) and the unit tangents at x1. */
-static bool residuals(cs_linkage *lk, cs_lk_retract *rt, const double *qp0, const double *qp1)
+static bool residuals(cs_linkage *lk, csi_lk_retract *rt, const double *qp0, const double *qp1)
 {
     int64_t cur = -1;
     for (int64_t i = 0; i < rt->ne; ++i) {
         const rt_edge *e = &rt->e[i];
         if (e->seg != cur) {
             cur = e->seg;
-            if (!cs_lk_place(lk, qp0, cur, rt->x0) || !cs_lk_place(lk, qp1, cur, rt->x1)) return false;
+            if (!csi_lk_place(lk, qp0, cur, rt->x0) || !csi_lk_place(lk, qp1, cur, rt->x1)) return false;
         }
         double e0[3], e1[3];
         v3_sub(rt->x0 + 3 * (e->edge + 1), rt->x0 + 3 * e->edge, e0);
@@ -188,13 +188,13 @@ static bool residuals(cs_linkage *lk, cs_lk_retract *rt, const double *qp0, cons
 /* Sign of side code (start vertex −1, end vertex +1). */
 static double side_sign(int64_t code) { return (code & 1) ? 1.0 : -1.0; }
 
-cs_status cs_lk_retract_apply(cs_linkage *lk, const double *q0, double *q1, cs_error *err)
+cs_status csi_lk_retract_apply(cs_linkage *lk, const double *q0, double *q1, cs_error *err)
 {
-    cs_lk_retract *rt = lk->retract;
+    csi_lk_retract *rt = lk->retract;
     if (!rt || rt->ne == 0) return CS_OK;
     double *qp0 = lk->qp, *qp1 = lk->gp; /* scratch: plain states */
-    cs_lk_to_plain(lk, q0, qp0);
-    cs_lk_to_plain(lk, q1, qp1);
+    csi_lk_to_plain(lk, q0, qp0);
+    csi_lk_to_plain(lk, q1, qp1);
     if (!residuals(lk, rt, qp0, qp1)) return CS_OK; /* degenerate: leave the linear point to the line search */
     cs_sparse_zero(rt->jj);
     for (int64_t p = 0; p < rt->npairs; ++p) {

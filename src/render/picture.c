@@ -21,7 +21,7 @@ enum {
     CS_LEGEND_ARROW = 30 /* and in the legend */
 };
 
-static const double cs_ink[3] = {0.12, 0.12, 0.12};
+static const double ink[3] = {0.12, 0.12, 0.12};
 
 /* Leak checkers: fontconfig (behind cairo's text) keeps its configuration and font patterns
  * for the life of the process, and cairo offers no call that releases them. This hook of
@@ -59,12 +59,12 @@ void cs_render_colormap(double t, double rgb[3])
 }
 
 /* Parallel projection onto the screen basis (right, up), then scale and offset in pixels. */
-typedef struct cs_view {
+typedef struct view {
     double right[3], up[3];
     double scale, ox, oy; /* pixel = (ox + scale*s_x, oy - scale*s_y) */
-} cs_view;
+} view;
 
-static void cs_view_basis(const cs_render_def *def, cs_view *v)
+static void view_basis(const cs_render_def *def, view *v)
 {
     double a = def->azimuth_deg * CS_PI / 180, e = def->elevation_deg * CS_PI / 180;
     double to_viewer[3] = {cos(e) * cos(a), cos(e) * sin(a), sin(e)};
@@ -77,24 +77,24 @@ static void cs_view_basis(const cs_render_def *def, cs_view *v)
     v->up[2] = to_viewer[0] * v->right[1] - to_viewer[1] * v->right[0];
 }
 
-static void cs_view_plane(const cs_view *v, const double p[3], double s[2])
+static void view_plane(const view *v, const double p[3], double s[2])
 {
     s[0] = v->right[0] * p[0] + v->right[1] * p[1] + v->right[2] * p[2];
     s[1] = v->up[0] * p[0] + v->up[1] * p[1] + v->up[2] * p[2];
 }
 
-static void cs_view_pixel(const cs_view *v, const double p[3], double px[2])
+static void view_pixel(const view *v, const double p[3], double px[2])
 {
     double s[2];
-    cs_view_plane(v, p, s);
+    view_plane(v, p, s);
     px[0] = v->ox + v->scale * s[0];
     px[1] = v->oy - v->scale * s[1];
 }
 
-static void cs_bbox_add(double box[4], const double p[3], const cs_view *v)
+static void bbox_add(double box[4], const double p[3], const view *v)
 {
     double s[2];
-    cs_view_plane(v, p, s);
+    view_plane(v, p, s);
     if (s[0] < box[0]) box[0] = s[0];
     if (s[1] < box[1]) box[1] = s[1];
     if (s[0] > box[2]) box[2] = s[0];
@@ -102,13 +102,13 @@ static void cs_bbox_add(double box[4], const double p[3], const cs_view *v)
 }
 
 /* Equal-scale fit of everything drawn into the plot rectangle [x0, x1] x [y0, y1]. */
-static void cs_view_fit(const cs_render_scene *sc, const double rect[4], cs_view *v)
+static void view_fit(const cs_render_scene *sc, const double rect[4], view *v)
 {
     double box[4] = {INFINITY, INFINITY, -INFINITY, -INFINITY};
     for (int64_t i = 0; i < sc->npolylines; ++i)
         for (int64_t k = 0; k < sc->polylines[i].count; ++k)
-            cs_bbox_add(box, sc->polylines[i].points + 3 * k, v);
-    for (int64_t i = 0; i < sc->nmarkers; ++i) cs_bbox_add(box, sc->markers[i].position, v);
+            bbox_add(box, sc->polylines[i].points + 3 * k, v);
+    for (int64_t i = 0; i < sc->nmarkers; ++i) bbox_add(box, sc->markers[i].position, v);
     if (!(box[2] >= box[0])) box[0] = box[1] = box[2] = box[3] = 0;
     double bw = box[2] - box[0], bh = box[3] - box[1];
     double w = rect[2] - rect[0], h = rect[3] - rect[1];
@@ -120,13 +120,13 @@ static void cs_view_fit(const cs_render_scene *sc, const double rect[4], cs_view
     v->oy = 0.5 * (rect[1] + rect[3]) + v->scale * 0.5 * (box[1] + box[3]);
 }
 
-static void cs_set_rgb(cairo_t *cr, const double c[3])
+static void set_rgb(cairo_t *cr, const double c[3])
 {
     cairo_set_source_rgb(cr, c[0], c[1], c[2]);
 }
 
 /* Scalar range [lo, hi] of the colour map (never empty). */
-static void cs_scalar_range(const cs_render_scene *sc, double range[2])
+static void scalar_range(const cs_render_scene *sc, double range[2])
 {
     range[0] = sc->scalar_min;
     range[1] = sc->scalar_max;
@@ -145,23 +145,23 @@ static void cs_scalar_range(const cs_render_scene *sc, double range[2])
     if (!(range[1] > range[0])) range[1] = range[0] + (range[0] != 0 ? fabs(range[0]) * 0.1 : 1);
 }
 
-static void cs_value_rgb(double value, const double range[2], double rgb[3])
+static void value_rgb(double value, const double range[2], double rgb[3])
 {
     cs_render_colormap((value - range[0]) / (range[1] - range[0]), rgb);
 }
 
-static double cs_line_width(const cs_render_polyline *pl) { return pl->width > 0 ? pl->width : 3; }
+static double line_width(const cs_render_polyline *pl) { return pl->width > 0 ? pl->width : 3; }
 
 /* One segment per edge with a linear gradient between its vertex colours. */
-static void cs_draw_scalar_polyline(cairo_t *cr, const cs_view *v, const cs_render_polyline *pl,
+static void draw_scalar_polyline(cairo_t *cr, const view *v, const cs_render_polyline *pl,
                                     const double range[2])
 {
     for (int64_t k = 0; k + 1 < pl->count; ++k) {
         double a[2], b[2], ca[3], cb[3];
-        cs_view_pixel(v, pl->points + 3 * k, a);
-        cs_view_pixel(v, pl->points + 3 * (k + 1), b);
-        cs_value_rgb(pl->values[k], range, ca);
-        cs_value_rgb(pl->values[k + 1], range, cb);
+        view_pixel(v, pl->points + 3 * k, a);
+        view_pixel(v, pl->points + 3 * (k + 1), b);
+        value_rgb(pl->values[k], range, ca);
+        value_rgb(pl->values[k + 1], range, cb);
         cairo_pattern_t *g = cairo_pattern_create_linear(a[0], a[1], b[0], b[1]);
         cairo_pattern_add_color_stop_rgb(g, 0, ca[0], ca[1], ca[2]);
         cairo_pattern_add_color_stop_rgb(g, 1, cb[0], cb[1], cb[2]);
@@ -173,31 +173,31 @@ static void cs_draw_scalar_polyline(cairo_t *cr, const cs_view *v, const cs_rend
     }
 }
 
-static void cs_draw_polyline(cairo_t *cr, const cs_view *v, const cs_render_polyline *pl,
+static void draw_polyline(cairo_t *cr, const view *v, const cs_render_polyline *pl,
                              const double range[2])
 {
     if (pl->count < 2) return;
-    cairo_set_line_width(cr, cs_line_width(pl));
+    cairo_set_line_width(cr, line_width(pl));
     cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
     cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
     if (pl->values) {
-        cs_draw_scalar_polyline(cr, v, pl, range);
+        draw_scalar_polyline(cr, v, pl, range);
         return;
     }
     for (int64_t k = 0; k < pl->count; ++k) {
         double a[2];
-        cs_view_pixel(v, pl->points + 3 * k, a);
+        view_pixel(v, pl->points + 3 * k, a);
         if (k == 0)
             cairo_move_to(cr, a[0], a[1]);
         else
             cairo_line_to(cr, a[0], a[1]);
     }
-    cs_set_rgb(cr, pl->color);
+    set_rgb(cr, pl->color);
     cairo_stroke(cr);
 }
 
 /* Arrow of fixed pixel length whose tip is at (x, y), pointing along screen direction d. */
-static void cs_draw_arrow(cairo_t *cr, double x, double y, const double d[2], double len)
+static void draw_arrow(cairo_t *cr, double x, double y, const double d[2], double len)
 {
     double n = hypot(d[0], d[1]);
     if (!(n > 1e-9)) { /* pointing at the viewer: a circled dot */
@@ -219,12 +219,12 @@ static void cs_draw_arrow(cairo_t *cr, double x, double y, const double d[2], do
 }
 
 /* A marker symbol centred at pixel (x, y); force arrows end there, along screen direction d. */
-static void cs_draw_symbol(cairo_t *cr, cs_render_marker_kind kind, double x, double y,
+static void draw_symbol(cairo_t *cr, cs_render_marker_kind kind, double x, double y,
                            const double d[2], double arrow_len)
 {
     const double m = CS_MARK;
     cairo_set_line_width(cr, 2);
-    cs_set_rgb(cr, cs_ink);
+    set_rgb(cr, ink);
     switch (kind) {
     case CS_RENDER_MARKER_CLAMP:
         cairo_rectangle(cr, x - m, y - m, 2 * m, 2 * m);
@@ -253,41 +253,41 @@ static void cs_draw_symbol(cairo_t *cr, cs_render_marker_kind kind, double x, do
         break;
     case CS_RENDER_MARKER_FORCE:
         cairo_set_source_rgb(cr, 0.75, 0.05, 0.45);
-        cs_draw_arrow(cr, x, y, d, arrow_len);
+        draw_arrow(cr, x, y, d, arrow_len);
         break;
     }
 }
 
-static void cs_draw_marker(cairo_t *cr, const cs_view *v, const cs_render_marker *mk)
+static void draw_marker(cairo_t *cr, const view *v, const cs_render_marker *mk)
 {
     double p[2], s[2] = {0, 0};
-    cs_view_pixel(v, mk->position, p);
+    view_pixel(v, mk->position, p);
     if (mk->kind == CS_RENDER_MARKER_FORCE) {
-        cs_view_plane(v, mk->direction, s);
+        view_plane(v, mk->direction, s);
         double n =
             fmax(fabs(mk->direction[0]), fmax(fabs(mk->direction[1]), fabs(mk->direction[2])));
         /* compare with the 3D length so a force along the view line counts as "at the viewer" */
         s[0] = n > 0 ? s[0] / n : 0;
         s[1] = n > 0 ? -s[1] / n : 0;
     }
-    cs_draw_symbol(cr, mk->kind, p[0], p[1], s, CS_FORCE_ARROW);
+    draw_symbol(cr, mk->kind, p[0], p[1], s, CS_FORCE_ARROW);
 }
 
-static void cs_font(cairo_t *cr, double size, bool bold)
+static void set_font(cairo_t *cr, double size, bool bold)
 {
     cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL,
                            bold ? CAIRO_FONT_WEIGHT_BOLD : CAIRO_FONT_WEIGHT_NORMAL);
     cairo_set_font_size(cr, size);
 }
 
-static void cs_text(cairo_t *cr, double x, double y, double size, bool bold, const char *s)
+static void draw_text(cairo_t *cr, double x, double y, double size, bool bold, const char *s)
 {
-    cs_font(cr, size, bold);
+    set_font(cr, size, bold);
     cairo_move_to(cr, x, y);
     cairo_show_text(cr, s);
 }
 
-static double cs_text_width(cairo_t *cr, const char *s)
+static double text_width(cairo_t *cr, const char *s)
 {
     cairo_text_extents_t ext;
     cairo_text_extents(cr, s, &ext);
@@ -295,13 +295,13 @@ static double cs_text_width(cairo_t *cr, const char *s)
 }
 
 /* Tick spacing 1, 2 or 5 times a power of ten giving about n ticks over span. */
-static double cs_nice_step(double span, int n)
+static double nice_step(double span, int n)
 {
     double raw = span / n, p = pow(10, floor(log10(raw))), f = raw / p;
     return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * p;
 }
 
-static void cs_draw_colorbar(cairo_t *cr, const cs_render_scene *sc, const double range[2],
+static void draw_colorbar(cairo_t *cr, const cs_render_scene *sc, const double range[2],
                              const double rect[4])
 {
     double unit = sc->scalar_unit > 0 ? sc->scalar_unit : 1;
@@ -316,14 +316,14 @@ static void cs_draw_colorbar(cairo_t *cr, const cs_render_scene *sc, const doubl
     cairo_set_source(cr, g);
     cairo_fill_preserve(cr);
     cairo_pattern_destroy(g);
-    cs_set_rgb(cr, cs_ink);
+    set_rgb(cr, ink);
     cairo_set_line_width(cr, 1);
     cairo_stroke(cr);
-    cs_font(cr, CS_SUBTITLE_PX, false);
-    double caption = cs_text_width(cr, sc->scalar_label);
-    cs_text(cr, fmin(rect[2] + 10, rect[2] + CS_BAR_BAND - caption), rect[1] + 12, CS_SUBTITLE_PX,
+    set_font(cr, CS_SUBTITLE_PX, false);
+    double caption = text_width(cr, sc->scalar_label);
+    draw_text(cr, fmin(rect[2] + 10, rect[2] + CS_BAR_BAND - caption), rect[1] + 12, CS_SUBTITLE_PX,
             false, sc->scalar_label);
-    double lo = range[0] / unit, hi = range[1] / unit, step = cs_nice_step(hi - lo, 5);
+    double lo = range[0] / unit, hi = range[1] / unit, step = nice_step(hi - lo, 5);
     for (double t = ceil(lo / step - 1e-9) * step; t <= hi + 1e-9 * step; t += step) {
         double y = y1 - (t - lo) / (hi - lo) * (y1 - y0);
         char label[32];
@@ -331,34 +331,34 @@ static void cs_draw_colorbar(cairo_t *cr, const cs_render_scene *sc, const doubl
         cairo_move_to(cr, x + w, y);
         cairo_line_to(cr, x + w + 5, y);
         cairo_stroke(cr);
-        cs_text(cr, x + w + 8, y + 5, CS_SUBTITLE_PX, false, label);
+        draw_text(cr, x + w + 8, y + 5, CS_SUBTITLE_PX, false, label);
     }
 }
 
 /* Small x/y/z axis triad at the plot's bottom-left corner, so the view can be read. */
-static void cs_draw_axes(cairo_t *cr, const cs_view *v, const double rect[4])
+static void draw_axes(cairo_t *cr, const view *v, const double rect[4])
 {
     static const char *names[3] = {"x", "y", "z"};
     double ox = rect[0] + 45, oy = rect[3] - 45;
     cairo_set_line_width(cr, 1.5);
     for (int a = 0; a < 3; ++a) {
         double e[3] = {a == 0, a == 1, a == 2}, s[2];
-        cs_view_plane(v, e, s);
+        view_plane(v, e, s);
         double d[2] = {s[0], -s[1]};
         cairo_set_source_rgb(cr, 0.35, 0.35, 0.35);
-        cs_draw_arrow(cr, ox + 36 * d[0], oy + 36 * d[1], d, 36);
-        cs_text(cr, ox + 48 * d[0] - 4, oy + 48 * d[1] + 5, CS_SUBTITLE_PX, false, names[a]);
+        draw_arrow(cr, ox + 36 * d[0], oy + 36 * d[1], d, 36);
+        draw_text(cr, ox + 48 * d[0] - 4, oy + 48 * d[1] + 5, CS_SUBTITLE_PX, false, names[a]);
     }
 }
 
-static const char *cs_marker_names[CS_RENDER_MARKER_KINDS] = {
+static const char *marker_names[CS_RENDER_MARKER_KINDS] = {
     "clamp", "pin", "prescribed displacement", "twisted clamp", "force"};
 
 /* Legend along the bottom: labelled polylines (each label once), then marker kinds present. */
-static void cs_draw_legend(cairo_t *cr, const cs_render_scene *sc, double x, double y,
+static void draw_legend(cairo_t *cr, const cs_render_scene *sc, double x, double y,
                            const double range[2])
 {
-    cs_font(cr, CS_SUBTITLE_PX, false);
+    set_font(cr, CS_SUBTITLE_PX, false);
     for (int64_t i = 0; i < sc->npolylines; ++i) {
         const cs_render_polyline *pl = &sc->polylines[i];
         bool seen = false;
@@ -368,17 +368,17 @@ static void cs_draw_legend(cairo_t *cr, const cs_render_scene *sc, double x, dou
         if (!pl->label || seen) continue;
         double c[3];
         if (pl->values)
-            cs_value_rgb(0.5 * (range[0] + range[1]), range, c);
+            value_rgb(0.5 * (range[0] + range[1]), range, c);
         else
             memcpy(c, pl->color, sizeof c);
-        cs_set_rgb(cr, c);
-        cairo_set_line_width(cr, cs_line_width(pl));
+        set_rgb(cr, c);
+        cairo_set_line_width(cr, line_width(pl));
         cairo_move_to(cr, x, y - 5);
         cairo_line_to(cr, x + 28, y - 5);
         cairo_stroke(cr);
-        cs_set_rgb(cr, cs_ink);
-        cs_text(cr, x + 36, y, CS_SUBTITLE_PX, false, pl->label);
-        x += 36 + cs_text_width(cr, pl->label) + 24;
+        set_rgb(cr, ink);
+        draw_text(cr, x + 36, y, CS_SUBTITLE_PX, false, pl->label);
+        x += 36 + text_width(cr, pl->label) + 24;
     }
     for (int k = 0; k < CS_RENDER_MARKER_KINDS; ++k) {
         bool present = false;
@@ -387,23 +387,23 @@ static void cs_draw_legend(cairo_t *cr, const cs_render_scene *sc, double x, dou
         if (!present) continue;
         const double right[2] = {1, 0};
         bool arrow = k == CS_RENDER_MARKER_FORCE;
-        cs_draw_symbol(cr, (cs_render_marker_kind)k, arrow ? x + CS_LEGEND_ARROW : x + 8, y - 5,
+        draw_symbol(cr, (cs_render_marker_kind)k, arrow ? x + CS_LEGEND_ARROW : x + 8, y - 5,
                        right, CS_LEGEND_ARROW);
-        cs_set_rgb(cr, cs_ink);
+        set_rgb(cr, ink);
         double at = x + (arrow ? CS_LEGEND_ARROW + 8 : 26);
-        cs_text(cr, at, y, CS_SUBTITLE_PX, false, cs_marker_names[k]);
-        x = at + cs_text_width(cr, cs_marker_names[k]) + 24;
+        draw_text(cr, at, y, CS_SUBTITLE_PX, false, marker_names[k]);
+        x = at + text_width(cr, marker_names[k]) + 24;
     }
 }
 
-static bool cs_scene_has_scalars(const cs_render_scene *sc)
+static bool scene_has_scalars(const cs_render_scene *sc)
 {
     for (int64_t i = 0; i < sc->npolylines; ++i)
         if (sc->polylines[i].values) return true;
     return false;
 }
 
-static cs_status cs_scene_check(const cs_render_scene *sc, const cs_render_def *def, cs_error *err)
+static cs_status scene_check(const cs_render_scene *sc, const cs_render_def *def, cs_error *err)
 {
     if (def->width < 64 || def->height < 64 || def->width > 16384 || def->height > 16384)
         return cs_error_set(err, CS_ERR_INVALID, "picture size %dx%d is outside 64..16384",
@@ -425,55 +425,55 @@ static cs_status cs_scene_check(const cs_render_scene *sc, const cs_render_def *
     return CS_OK;
 }
 
-static void cs_draw_scene(cairo_t *cr, const cs_render_scene *sc, const cs_render_def *def)
+static void draw_scene(cairo_t *cr, const cs_render_scene *sc, const cs_render_def *def)
 {
-    bool bar = sc->scalar_label && cs_scene_has_scalars(sc);
+    bool bar = sc->scalar_label && scene_has_scalars(sc);
     double top =
         def->margin + (sc->title ? CS_TITLE_PX + 10 : 0) + (sc->subtitle ? CS_SUBTITLE_PX + 8 : 0);
     double rect[4] = {def->margin, top + 20, def->width - def->margin - (bar ? CS_BAR_BAND : 0),
                       def->height - def->margin - CS_LEGEND_BAND};
     double range[2];
-    cs_scalar_range(sc, range);
-    cs_view v;
-    cs_view_basis(def, &v);
+    scalar_range(sc, range);
+    view v;
+    view_basis(def, &v);
     /* inset so that line caps and marker symbols stay inside the plot */
     double inset[4] = {rect[0] + 20, rect[1] + 20, rect[2] - 20, rect[3] - 20};
-    cs_view_fit(sc, inset, &v);
+    view_fit(sc, inset, &v);
 
     cairo_set_source_rgb(cr, 1, 1, 1);
     cairo_paint(cr);
-    for (int64_t i = 0; i < sc->npolylines; ++i) cs_draw_polyline(cr, &v, &sc->polylines[i], range);
-    for (int64_t i = 0; i < sc->nmarkers; ++i) cs_draw_marker(cr, &v, &sc->markers[i]);
-    cs_draw_axes(cr, &v, rect);
-    if (bar) cs_draw_colorbar(cr, sc, range, rect);
-    cs_set_rgb(cr, cs_ink);
+    for (int64_t i = 0; i < sc->npolylines; ++i) draw_polyline(cr, &v, &sc->polylines[i], range);
+    for (int64_t i = 0; i < sc->nmarkers; ++i) draw_marker(cr, &v, &sc->markers[i]);
+    draw_axes(cr, &v, rect);
+    if (bar) draw_colorbar(cr, sc, range, rect);
+    set_rgb(cr, ink);
     double y = def->margin + CS_TITLE_PX;
-    if (sc->title) cs_text(cr, def->margin, y, CS_TITLE_PX, true, sc->title);
+    if (sc->title) draw_text(cr, def->margin, y, CS_TITLE_PX, true, sc->title);
     if (sc->subtitle)
-        cs_text(cr, def->margin, y + (sc->title ? CS_SUBTITLE_PX + 10 : 0), CS_SUBTITLE_PX, false,
+        draw_text(cr, def->margin, y + (sc->title ? CS_SUBTITLE_PX + 10 : 0), CS_SUBTITLE_PX, false,
                 sc->subtitle);
-    cs_draw_legend(cr, sc, def->margin, def->height - def->margin, range);
+    draw_legend(cr, sc, def->margin, def->height - def->margin, range);
 }
 
 /* cairo's PNG encoder writes through this into the atomic file. */
-typedef struct cs_png_sink {
+typedef struct png_sink {
     cs_atomic_file *file;
     cs_error *err;
-} cs_png_sink;
+} png_sink;
 
-static cairo_status_t cs_png_write(void *closure, const unsigned char *data, unsigned int n)
+static cairo_status_t png_write(void *closure, const unsigned char *data, unsigned int n)
 {
-    cs_png_sink *sink = closure;
+    png_sink *sink = closure;
     return cs_atomic_write(sink->file, data, n, sink->err) == CS_OK ? CAIRO_STATUS_SUCCESS
                                                                     : CAIRO_STATUS_WRITE_ERROR;
 }
 
-static cs_status cs_png_save(cairo_surface_t *surface, const char *path, cs_error *err)
+static cs_status png_save(cairo_surface_t *surface, const char *path, cs_error *err)
 {
     cs_atomic_file *f = cs_atomic_open(path, err);
     if (!f) return err ? err->status : CS_ERR_IO;
-    cs_png_sink sink = {f, err};
-    cairo_status_t cst = cairo_surface_write_to_png_stream(surface, cs_png_write, &sink);
+    png_sink sink = {f, err};
+    cairo_status_t cst = cairo_surface_write_to_png_stream(surface, png_write, &sink);
     if (cst != CAIRO_STATUS_SUCCESS) {
         cs_atomic_abort(&f);
         if (cst == CAIRO_STATUS_WRITE_ERROR && err && err->status != CS_OK) return err->status;
@@ -488,18 +488,18 @@ cs_status cs_render_polylines_png(const char *path, const cs_render_scene *scene
 {
     if (!path || !scene) return cs_error_set(err, CS_ERR_INVALID, "picture: no path or scene");
     cs_render_def d = def ? *def : cs_render_def_default();
-    cs_status st = cs_scene_check(scene, &d, err);
+    cs_status st = scene_check(scene, &d, err);
     if (st != CS_OK) return st;
     cairo_surface_t *surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, d.width, d.height);
     cairo_t *cr = cairo_create(surface);
     cairo_status_t cst = cairo_status(cr);
     if (cst == CAIRO_STATUS_SUCCESS) {
-        cs_draw_scene(cr, scene, &d);
+        draw_scene(cr, scene, &d);
         cst = cairo_status(cr);
     }
     if (cst == CAIRO_STATUS_SUCCESS) {
         cairo_surface_flush(surface);
-        st = cs_png_save(surface, path, err);
+        st = png_save(surface, path, err);
     } else {
         st = cs_error_set(err, CS_ERR_BACKEND, "%s: cairo: %s", path, cairo_status_to_string(cst));
     }

@@ -9,7 +9,7 @@
 #include "cshell/scenario_picture.h"
 
 /* Marker of one support, placed at the deformed position of the vertex it holds. */
-static cs_render_marker cs_scn_support_marker(const cs_scenario_support *sup,
+static cs_render_marker scn_support_marker(const cs_scenario_support *sup,
                                               const cs_scenario_rod_result *v)
 {
     static const cs_render_marker_kind kinds[] = {CS_RENDER_MARKER_CLAMP, CS_RENDER_MARKER_PIN,
@@ -28,24 +28,24 @@ static cs_render_marker cs_scn_support_marker(const cs_scenario_support *sup,
  * CS_MAX_TICKS per rod. */
 #define CS_MAX_TICKS 60
 
-static int64_t cs_scn_tick_stride(int64_t ne) { return (ne + CS_MAX_TICKS - 1) / CS_MAX_TICKS; }
+static int64_t scn_tick_stride(int64_t ne) { return (ne + CS_MAX_TICKS - 1) / CS_MAX_TICKS; }
 
-static int64_t cs_scn_tick_count(int64_t ne)
+static int64_t scn_tick_count(int64_t ne)
 {
-    return (ne + cs_scn_tick_stride(ne) - 1) / cs_scn_tick_stride(ne);
+    return (ne + scn_tick_stride(ne) - 1) / scn_tick_stride(ne);
 }
 
 /* The scene's arrays: per rod its rest polyline, d1 ticks and deformed polyline; markers. */
-typedef struct cs_scn_scene {
+typedef struct scn_scene {
     cs_render_scene scene;
     cs_render_polyline *lines;
     cs_render_marker *marks;
     double *ticks; /* 6 per tick: both ends */
     char subtitle[200];
-} cs_scn_scene;
+} scn_scene;
 
 /* Largest extent of the rest shapes' bounding box: the tick length is a fraction of it. */
-static double cs_scn_extent(const cs_scenario_def *s)
+static double scn_extent(const cs_scenario_def *s)
 {
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (int64_t i = 0; i < s->nrods; ++i)
@@ -58,10 +58,10 @@ static double cs_scn_extent(const cs_scenario_def *s)
 }
 
 /* Bars of length len centred on edge midpoints along d1; returns the number of polylines. */
-static int64_t cs_scn_rod_ticks(const cs_scenario_rod_result *v, double len, double *pts,
+static int64_t scn_rod_ticks(const cs_scenario_rod_result *v, double len, double *pts,
                                 cs_render_polyline *lines)
 {
-    int64_t stride = cs_scn_tick_stride(v->ne), n = 0;
+    int64_t stride = scn_tick_stride(v->ne), n = 0;
     for (int64_t j = 0; j < v->ne; j += stride, ++n) {
         const double *a = v->points + 3 * j, *d1 = v->frames + 9 * j + 3;
         double *q = pts + 6 * n;
@@ -81,10 +81,10 @@ static int64_t cs_scn_rod_ticks(const cs_scenario_rod_result *v, double len, dou
 }
 
 /* All polylines, in drawing order; returns their number. */
-static int64_t cs_scn_scene_lines(const cs_scenario_def *s, const cs_scenario_result *r,
-                                  cs_scn_scene *out)
+static int64_t scn_scene_lines(const cs_scenario_def *s, const cs_scenario_result *r,
+                                  scn_scene *out)
 {
-    double len = 0.04 * cs_scn_extent(s);
+    double len = 0.04 * scn_extent(s);
     int64_t n = 0, nt = 0;
     for (int64_t i = 0; i < cs_scenario_result_count(r); ++i) {
         const cs_scenario_rod_result *v = cs_scenario_result_rod(r, i);
@@ -94,7 +94,7 @@ static int64_t cs_scn_scene_lines(const cs_scenario_def *s, const cs_scenario_re
         rest->color[0] = rest->color[1] = rest->color[2] = 0.75;
         rest->width = 2;
         rest->label = "rest shape";
-        int64_t k = cs_scn_rod_ticks(v, len, out->ticks + 6 * nt, out->lines + n);
+        int64_t k = scn_rod_ticks(v, len, out->ticks + 6 * nt, out->lines + n);
         n += k;
         nt += k;
         cs_render_polyline *def = &out->lines[n++];
@@ -108,7 +108,7 @@ static int64_t cs_scn_scene_lines(const cs_scenario_def *s, const cs_scenario_re
     return n;
 }
 
-static int64_t cs_scn_scene_marks(const cs_scenario_def *s, const cs_scenario_result *r,
+static int64_t scn_scene_marks(const cs_scenario_def *s, const cs_scenario_result *r,
                                   cs_render_marker *marks)
 {
     int64_t n = 0;
@@ -116,7 +116,7 @@ static int64_t cs_scn_scene_marks(const cs_scenario_def *s, const cs_scenario_re
         const cs_scenario_rod *rod = &s->rods[i];
         const cs_scenario_rod_result *v = cs_scenario_result_rod(r, i);
         for (int64_t k = 0; k < rod->nsupports; ++k)
-            marks[n++] = cs_scn_support_marker(&rod->supports[k], v);
+            marks[n++] = scn_support_marker(&rod->supports[k], v);
         for (int64_t k = 0; k < rod->nforces; ++k, ++n) {
             memset(&marks[n], 0, sizeof marks[n]);
             marks[n].kind = CS_RENDER_MARKER_FORCE;
@@ -128,7 +128,7 @@ static int64_t cs_scn_scene_marks(const cs_scenario_def *s, const cs_scenario_re
     return n;
 }
 
-static void cs_scn_subtitle(const cs_scenario_def *s, const cs_scenario_result *r, char *out,
+static void scn_subtitle(const cs_scenario_def *s, const cs_scenario_result *r, char *out,
                             size_t size)
 {
     double vm = 0;
@@ -149,7 +149,7 @@ static void cs_scn_subtitle(const cs_scenario_def *s, const cs_scenario_result *
              iterations, cs_scenario_result_stable(r) ? "" : " (not stable)", vm * 1e-6, gravity);
 }
 
-static void cs_scn_scene_free(cs_scn_scene *sc)
+static void scn_scene_free(scn_scene *sc)
 {
     free(sc->lines);
     free(sc->marks);
@@ -164,28 +164,28 @@ cs_status cs_scenario_picture_png(const cs_scenario_def *s, const cs_scenario_re
     int64_t nmarks = 0, nticks = 0;
     for (int64_t i = 0; i < s->nrods; ++i) {
         nmarks += s->rods[i].nsupports + s->rods[i].nforces;
-        nticks += cs_scn_tick_count(s->rods[i].nv - 1);
+        nticks += scn_tick_count(s->rods[i].nv - 1);
     }
-    cs_scn_scene sc;
+    scn_scene sc;
     memset(&sc, 0, sizeof sc);
     sc.lines = calloc((size_t)(2 * cs_scenario_result_count(r) + nticks), sizeof *sc.lines);
     sc.marks = calloc((size_t)(nmarks ? nmarks : 1), sizeof *sc.marks);
     sc.ticks = malloc(sizeof(double) * 6 * (size_t)nticks);
     if (!sc.lines || !sc.marks || !sc.ticks) {
-        cs_scn_scene_free(&sc);
+        scn_scene_free(&sc);
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory drawing the picture");
     }
-    sc.scene.npolylines = cs_scn_scene_lines(s, r, &sc);
+    sc.scene.npolylines = scn_scene_lines(s, r, &sc);
     sc.scene.polylines = sc.lines;
-    sc.scene.nmarkers = cs_scn_scene_marks(s, r, sc.marks);
+    sc.scene.nmarkers = scn_scene_marks(s, r, sc.marks);
     sc.scene.markers = sc.marks;
-    cs_scn_subtitle(s, r, sc.subtitle, sizeof sc.subtitle);
+    scn_subtitle(s, r, sc.subtitle, sizeof sc.subtitle);
     sc.scene.title = s->name;
     sc.scene.subtitle = sc.subtitle;
     sc.scene.scalar_label = "von Mises stress (MPa)";
     sc.scene.scalar_unit = 1e6;
     sc.scene.scalar_min = 0; /* stress magnitude: the colour scale starts at zero */
     cs_status st = cs_render_polylines_png(path, &sc.scene, def, err);
-    cs_scn_scene_free(&sc);
+    scn_scene_free(&sc);
     return st;
 }

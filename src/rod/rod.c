@@ -55,7 +55,7 @@ void cs_rod_rest_state(const cs_rod *rod, double *x)
 /* Edge vector, tangent, length, reference director (time-parallel transport of the
  * stored source, Bergou 2010 §4) and material directors of edge j at x.
  * Returns false for a zero-length edge or a tangent that flipped against its source. */
-bool cs_rod_edge_frame(const cs_rod *r, const double *x, int64_t j, cs_edge_frame *f)
+bool csi_rod_edge_frame(const cs_rod *r, const double *x, int64_t j, csi_rod_frame *f)
 {
     v3_sub(x + 3 * (j + 1), x + 3 * j, f->e);
     f->l = v3_norm(f->e);
@@ -78,7 +78,7 @@ bool cs_rod_edge_frame(const cs_rod *r, const double *x, int64_t j, cs_edge_fram
 
 /* Reference twist at interior vertex i: signed angle from P(t0→t1) a0 to a1 about t1,
  * unwrapped to the 2π-branch nearest to the stored value so it stays continuous. */
-static double reference_twist(const cs_edge_frame *f0, const cs_edge_frame *f1, double near)
+static double reference_twist(const csi_rod_frame *f0, const csi_rod_frame *f1, double near)
 {
     double u[3];
     v3_transport(f0->t, f1->t, f0->a, u);
@@ -88,7 +88,7 @@ static double reference_twist(const cs_edge_frame *f0, const cs_edge_frame *f1, 
 
 /* Geometry of interior vertex i from its two edge frames: curvature binormal
  * κb = 2 t0×t1 / (1 + t0·t1), material curvature κ and twist m (EQUATIONS.md §DER). */
-static bool stencil_from_frames(const cs_rod *r, const double *x, int64_t i, cs_stencil *s)
+static bool stencil_from_frames(const cs_rod *r, const double *x, int64_t i, csi_rod_stencil *s)
 {
     double chi = 1.0 + v3_dot(s->f[0].t, s->f[1].t);
     if (!(chi > 1e-12)) return false; /* edge folded back onto itself */
@@ -101,29 +101,29 @@ static bool stencil_from_frames(const cs_rod *r, const double *x, int64_t i, cs_
     return true;
 }
 
-bool cs_rod_stencil(const cs_rod *r, const double *x, int64_t i, cs_stencil *s)
+bool csi_rod_stencil_at(const cs_rod *r, const double *x, int64_t i, csi_rod_stencil *s)
 {
-    if (!cs_rod_edge_frame(r, x, i - 1, &s->f[0]) || !cs_rod_edge_frame(r, x, i, &s->f[1])) return false;
+    if (!csi_rod_edge_frame(r, x, i - 1, &s->f[0]) || !csi_rod_edge_frame(r, x, i, &s->f[1])) return false;
     return stencil_from_frames(r, x, i, s);
 }
 
 /* Stencils visited in order share edge frames: each frame is computed once. */
 typedef struct stencil_walk {
-    cs_edge_frame prev;
+    csi_rod_frame prev;
     bool prev_ok;
 } stencil_walk;
 
 static void walk_start(const cs_rod *r, const double *x, stencil_walk *w)
 {
-    w->prev_ok = r->ne > 0 && cs_rod_edge_frame(r, x, 0, &w->prev);
+    w->prev_ok = r->ne > 0 && csi_rod_edge_frame(r, x, 0, &w->prev);
 }
 
 /* Stencil of vertex i (called for i = 1, 2, ... in order); false on degenerate geometry. */
-static bool walk_next(const cs_rod *r, const double *x, int64_t i, stencil_walk *w, cs_stencil *s)
+static bool walk_next(const cs_rod *r, const double *x, int64_t i, stencil_walk *w, csi_rod_stencil *s)
 {
     s->f[0] = w->prev;
     bool ok0 = w->prev_ok;
-    w->prev_ok = cs_rod_edge_frame(r, x, i, &s->f[1]);
+    w->prev_ok = csi_rod_edge_frame(r, x, i, &s->f[1]);
     w->prev = s->f[1];
     return ok0 && w->prev_ok && stencil_from_frames(r, x, i, s);
 }
@@ -131,8 +131,8 @@ static bool walk_next(const cs_rod *r, const double *x, int64_t i, stencil_walk 
 void cs_rod_material_frame(const cs_rod *rod, const double *x, int64_t edge, double t[3],
                            double d1[3], double d2[3])
 {
-    cs_edge_frame f;
-    if (!cs_rod_edge_frame(rod, x, edge, &f)) {
+    csi_rod_frame f;
+    if (!csi_rod_edge_frame(rod, x, edge, &f)) {
         v3_set(t, NAN, NAN, NAN), v3_copy(t, d1), v3_copy(t, d2);
         return;
     }
@@ -142,8 +142,8 @@ void cs_rod_material_frame(const cs_rod *rod, const double *x, int64_t edge, dou
 void cs_rod_vertex_strain(const cs_rod *rod, const double *x, int64_t vertex, double kappa[2],
                           double *twist)
 {
-    cs_stencil s;
-    if (!cs_rod_stencil(rod, x, vertex, &s)) {
+    csi_rod_stencil s;
+    if (!csi_rod_stencil_at(rod, x, vertex, &s)) {
         kappa[0] = kappa[1] = *twist = NAN;
         return;
     }
@@ -163,16 +163,16 @@ static cs_status move_frames(cs_rod *r, const double *x, bool from_rest, cs_erro
         memcpy(r->ref_twist, rest_twist(r), sizeof(double) * (size_t)r->ni);
     }
     for (int64_t j = 0; j < r->ne; ++j) {
-        cs_edge_frame f;
-        if (!cs_rod_edge_frame(r, x, j, &f))
+        csi_rod_frame f;
+        if (!csi_rod_edge_frame(r, x, j, &f))
             return cs_error_set(err, CS_ERR_INVALID,
                                 "rod edge %lld has zero length or reversed direction", (long long)j);
         v3_copy(f.t, r->src_t + 3 * j);
         v3_copy(f.a, r->src_a + 3 * j);
     }
     for (int64_t i = 1; i <= r->ni; ++i) {
-        cs_stencil s;
-        if (!cs_rod_stencil(r, x, i, &s))
+        csi_rod_stencil s;
+        if (!csi_rod_stencil_at(r, x, i, &s))
             return cs_error_set(err, CS_ERR_INVALID, "rod folds back at vertex %lld", (long long)i);
         r->ref_twist[i - 1] = s.mref;
     }
@@ -331,8 +331,8 @@ cs_rod *cs_rod_create(const cs_rod_def *def, cs_error *err)
     }
     cs_rod_rest_state(r, x);
     for (int64_t i = 1; i <= r->ni; ++i) {
-        cs_stencil s;
-        cs_rod_stencil(r, x, i, &s);
+        csi_rod_stencil s;
+        csi_rod_stencil_at(r, x, i, &s);
         rest_kappa(r)[2 * (i - 1)] = s.kappa[0];
         rest_kappa(r)[2 * (i - 1) + 1] = s.kappa[1];
         r->ref_twist[i - 1] = s.mref;
@@ -392,7 +392,7 @@ cs_status cs_rod_params_set(cs_rod *rod, const double *p, cs_error *err)
 /* ---------------------------------------------------------------------------------- */
 /* Stiffness of a vertex stencil: B_i and GJ_i averaged over the two edges (scaled by s⁴),
  * Voronoi rest length ℓ̄_i = (l̄^{i-1} + l̄^i)/2. */
-void cs_rod_vertex_stiffness(const cs_rod *r, int64_t i, double B[3], double *GJ, double *lbar)
+void csi_rod_vertex_stiffness(const cs_rod *r, int64_t i, double B[3], double *GJ, double *lbar)
 {
     const double *s = section_scale(r);
     double s0 = s[i - 1] * s[i - 1], s1 = s[i] * s[i]; /* pow(s, 4) costs a libm call per stencil */
@@ -426,13 +426,13 @@ double cs_rod_energy(const cs_rod *rod, const double *x, cs_rod_energy_terms *te
     stencil_walk w;
     walk_start(rod, x, &w);
     for (int64_t i = 1; i <= rod->ni; ++i) {
-        cs_stencil s;
+        csi_rod_stencil s;
         if (!walk_next(rod, x, i, &w, &s)) {
             t.bend = INFINITY; /* degenerate geometry: infinitely bad for a line search */
             break;
         }
         double B[3], GJ, lb;
-        cs_rod_vertex_stiffness(rod, i, B, &GJ, &lb);
+        csi_rod_vertex_stiffness(rod, i, B, &GJ, &lb);
         const double *kb = rest_kappa(rod) + 2 * (i - 1);
         double d0 = s.kappa[0] - kb[0], d1 = s.kappa[1] - kb[1], dm = s.m - rest_twist(rod)[i - 1];
         t.bend += 0.5 * (B[0] * d0 * d0 + 2 * B[1] * d0 * d1 + B[2] * d1 * d1) / lb;
@@ -456,9 +456,9 @@ static void cross_matrix(const double w[3], double s, mat3 m)
 
 /* ∂κb/∂e0 and ∂κb/∂e1 with κb = 2 e0×e1 / (l0 l1 + e0·e1):
  * ∂κb/∂e0 = (-2[e1]× - κb (l1 t0 + e1)ᵀ)/d, ∂κb/∂e1 = (2[e0]× - κb (l0 t1 + e0)ᵀ)/d. */
-static void kb_jacobian(const cs_stencil *s, mat3 dk[2])
+static void kb_jacobian(const csi_rod_stencil *s, mat3 dk[2])
 {
-    const cs_edge_frame *f0 = &s->f[0], *f1 = &s->f[1];
+    const csi_rod_frame *f0 = &s->f[0], *f1 = &s->f[1];
     double d = f0->l * f1->l + v3_dot(f0->e, f1->e);
     double g0[3], g1[3];
     v3_axpy(f1->e, f1->l, f0->t, g0);
@@ -481,9 +481,9 @@ static void mtv_add(mat3 m, const double v[3], double c, double *out)
 /* Hessian (6x6, into the top-left of an 8x8) of w·κb for fixed w:
  * f = 2ν/d, ν = w·(e0×e1), d = l0 l1 + e0·e1,
  * ∇²f = 2∇²ν/d - 2(∇ν∇dᵀ + ∇d∇νᵀ)/d² - 2ν∇²d/d² + 4ν∇d∇dᵀ/d³. */
-static void kb_hessian_add(const cs_stencil *s, const double w[3], double c, double H[8][8])
+static void kb_hessian_add(const csi_rod_stencil *s, const double w[3], double c, double H[8][8])
 {
-    const cs_edge_frame *f0 = &s->f[0], *f1 = &s->f[1];
+    const csi_rod_frame *f0 = &s->f[0], *f1 = &s->f[1];
     double d = f0->l * f1->l + v3_dot(f0->e, f1->e);
     double e01[3];
     v3_cross(f0->e, f1->e, e01);
@@ -515,7 +515,7 @@ static void kb_hessian_add(const cs_stencil *s, const double w[3], double c, dou
 /* Gradients of κ1, κ2 and m in y (8 entries each). κ = ½ κb·W with W = Σ d2 (κ1) or
  * -Σ d1 (κ2); director variations vanish against κb (κb ⟂ t) so only ∂κb enters the e-part.
  * ∂m/∂e_j = κb / (2 l_j) (Bergou 2010 §5), ∂m/∂θ0 = -1, ∂m/∂θ1 = 1. */
-static void stencil_gradients(const cs_stencil *s, mat3 dk[2], double gk[2][8], double gm[8])
+static void stencil_gradients(const csi_rod_stencil *s, mat3 dk[2], double gk[2][8], double gm[8])
 {
     double W1[3], W2[3];
     v3_add(s->f[0].d2, s->f[1].d2, W1);
@@ -536,7 +536,7 @@ static void stencil_gradients(const cs_stencil *s, mat3 dk[2], double gk[2][8], 
  * bending moments μ. Uses the exact second derivative of a time-parallel transported
  * director at its source, κb·∂²d/∂e² = -(d κbᵀ + κb dᵀ)/(2 l²), with c^j = μ1 d2^j - μ2 d1^j
  * (combined director), s^j = μ1 d1^j + μ2 d2^j (its θ-derivative up to sign). */
-static void curvature_hessian_add(const cs_stencil *st, mat3 dk[2], const double mu[2], double H[8][8])
+static void curvature_hessian_add(const csi_rod_stencil *st, mat3 dk[2], const double mu[2], double H[8][8])
 {
     double c[2][3], sj[2][3], C[3];
     for (int j = 0; j < 2; ++j)
@@ -577,7 +577,7 @@ static void curvature_hessian_add(const cs_stencil *st, mat3 dk[2], const double
 /* H += c ∇²m. At the source frames the Hessian of the reference twist is the symmetric
  * part of the Jacobian of the gradient field (κb/(2 l0), κb/(2 l1)): the antisymmetric
  * part is the holonomy of time-parallel transport, absent for fixed source frames. */
-static void twist_hessian_add(const cs_stencil *s, mat3 dk[2], double c, double H[8][8])
+static void twist_hessian_add(const csi_rod_stencil *s, mat3 dk[2], double c, double H[8][8])
 {
     double J[6][6];
     for (int r = 0; r < 2; ++r)       /* gradient block of e_r */
@@ -595,10 +595,10 @@ static void twist_hessian_add(const cs_stencil *s, mat3 dk[2], double c, double 
 }
 
 /* Energy, gradient and (optionally) Hessian of bending + twisting at vertex i, in y. */
-static double vertex_local(const cs_rod *r, const cs_stencil *s, int64_t i, double g[8], double (*H)[8])
+static double vertex_local(const cs_rod *r, const csi_rod_stencil *s, int64_t i, double g[8], double (*H)[8])
 {
     double B[3], GJ, lb;
-    cs_rod_vertex_stiffness(r, i, B, &GJ, &lb);
+    csi_rod_vertex_stiffness(r, i, B, &GJ, &lb);
     const double *kbar = rest_kappa(r) + 2 * (i - 1);
     double dk0 = s->kappa[0] - kbar[0], dk1 = s->kappa[1] - kbar[1];
     double dm = s->m - rest_twist(r)[i - 1];
@@ -712,7 +712,7 @@ void cs_rod_gradient_add(const cs_rod *rod, const double *x, double *g)
     stencil_walk w;
     walk_start(rod, x, &w);
     for (int64_t i = 1; i <= rod->ni; ++i) {
-        cs_stencil s;
+        csi_rod_stencil s;
         if (!walk_next(rod, x, i, &w, &s)) continue;
         double gl[8], g11[11];
         int64_t idx[11];
@@ -785,7 +785,7 @@ void cs_rod_hessian_add(const cs_rod *rod, const double *x, const int64_t *map, 
     stencil_walk w;
     walk_start(rod, x, &w);
     for (int64_t i = 1; i <= rod->ni; ++i) {
-        cs_stencil s;
+        csi_rod_stencil s;
         if (!walk_next(rod, x, i, &w, &s)) continue;
         double gl[8], Hl[8][8], H11[11][11];
         int64_t idx[11];
@@ -797,11 +797,11 @@ void cs_rod_hessian_add(const cs_rod *rod, const double *x, const int64_t *map, 
     }
 }
 
-int64_t cs_rod_hessian_npos(const cs_rod *rod) { return 36 * rod->ne + 121 * rod->ni; }
+int64_t csi_rod_hessian_npos(const cs_rod *rod) { return 36 * rod->ne + 121 * rod->ni; }
 
 /* Positions of cs_rod_hessian_add's block entries in h (same rule as cs_sparse_add_block:
  * entry (r, c) goes to the stored upper triangle when idx[c] >= idx[r], else -1). */
-void cs_rod_hessian_positions(const cs_rod *rod, const int64_t *map, const cs_sparse *h, int64_t *pos)
+void csi_rod_hessian_positions(const cs_rod *rod, const int64_t *map, const cs_sparse *h, int64_t *pos)
 {
     int64_t n = 0, idx[11];
     for (int64_t j = 0; j < rod->ne; ++j) {
@@ -820,10 +820,10 @@ void cs_rod_hessian_positions(const cs_rod *rod, const int64_t *map, const cs_sp
     }
 }
 
-/* cs_rod_hessian_add through precomputed positions (cs_rod_hessian_positions) into the value
+/* cs_rod_hessian_add through precomputed positions (csi_rod_hessian_positions) into the value
  * array hv, and (g != NULL) cs_rod_gradient_add in the same pass: same terms, same order of
  * summation, hence the same bits as the two separate calls, with one stencil walk. */
-void cs_rod_hessian_gradient_add_at(const cs_rod *rod, const double *x, const int64_t *pos, double *hv, double *g)
+void csi_rod_hessian_gradient_add_at(const cs_rod *rod, const double *x, const int64_t *pos, double *hv, double *g)
 {
     int64_t n = 0;
     for (int64_t j = 0; j < rod->ne; ++j, n += 36) {
@@ -844,7 +844,7 @@ void cs_rod_hessian_gradient_add_at(const cs_rod *rod, const double *x, const in
     stencil_walk w;
     walk_start(rod, x, &w);
     for (int64_t i = 1; i <= rod->ni; ++i, n += 121) {
-        cs_stencil s;
+        csi_rod_stencil s;
         if (!walk_next(rod, x, i, &w, &s)) continue;
         double gl[8], Hl[8][8], H11[11][11];
         vertex_local(rod, &s, i, gl, Hl);
@@ -869,10 +869,10 @@ void cs_rod_hessian_gradient_add_at(const cs_rod *rod, const double *x, const in
  * (κ̄1, κ̄2, m̄, l̄^{i-1}, l̄^i, s^{i-1}, s^i), and their global parameter indices. */
 static bool vertex_mixed(const cs_rod *r, const double *x, int64_t i, double M[7][8], int64_t pidx[7])
 {
-    cs_stencil s;
-    if (!cs_rod_stencil(r, x, i, &s)) return false;
+    csi_rod_stencil s;
+    if (!csi_rod_stencil_at(r, x, i, &s)) return false;
     double B[3], GJ, lb;
-    cs_rod_vertex_stiffness(r, i, B, &GJ, &lb);
+    csi_rod_vertex_stiffness(r, i, B, &GJ, &lb);
     const double *kbar = rest_kappa(r) + 2 * (i - 1), *sc = section_scale(r);
     double dk[2] = {s.kappa[0] - kbar[0], s.kappa[1] - kbar[1]};
     double dm = s.m - rest_twist(r)[i - 1];

@@ -17,34 +17,34 @@ struct cs_rod {
 };
 
 /* Frame data of one edge at some state x. */
-typedef struct cs_edge_frame {
+typedef struct csi_rod_frame {
     double e[3], t[3], l; /* edge vector, unit tangent, length */
     double a[3], b[3];    /* reference directors */
     double d1[3], d2[3];  /* material directors */
-} cs_edge_frame;
+} csi_rod_frame;
 
 /* Geometry of an interior vertex stencil. */
-typedef struct cs_stencil {
-    cs_edge_frame f[2]; /* edges i-1 and i */
+typedef struct csi_rod_stencil {
+    csi_rod_frame f[2]; /* edges i-1 and i */
     double kb[3];       /* curvature binormal */
     double kappa[2];    /* material curvature (integrated) */
     double mref, m;     /* reference twist and total twist */
-} cs_stencil;
+} csi_rod_stencil;
 
 /* Frame of edge j at x; false for a zero-length or flipped edge. */
-bool cs_rod_edge_frame(const cs_rod *r, const double *x, int64_t j, cs_edge_frame *f);
+bool csi_rod_edge_frame(const cs_rod *r, const double *x, int64_t j, csi_rod_frame *f);
 /* Stencil of interior vertex i (1..nv-2) at x; false on degenerate geometry. */
-bool cs_rod_stencil(const cs_rod *r, const double *x, int64_t i, cs_stencil *s);
+bool csi_rod_stencil_at(const cs_rod *r, const double *x, int64_t i, csi_rod_stencil *s);
 /* Averaged stiffness B_i, GJ_i and Voronoi rest length of interior vertex i. */
-void cs_rod_vertex_stiffness(const cs_rod *r, int64_t i, double B[3], double *GJ, double *lbar);
+void csi_rod_vertex_stiffness(const cs_rod *r, int64_t i, double B[3], double *GJ, double *lbar);
 
 /* Hessian assembly through precomputed positions (no search in the hot loop). */
 /* Number of block entries of cs_rod_hessian_add: 36 ne + 121 ni. */
-int64_t cs_rod_hessian_npos(const cs_rod *rod);
+int64_t csi_rod_hessian_npos(const cs_rod *rod);
 /* Their positions in h's values (map as in cs_rod_hessian_add; -1 = not stored/added). */
-void cs_rod_hessian_positions(const cs_rod *rod, const int64_t *map, const cs_sparse *h, int64_t *pos);
+void csi_rod_hessian_positions(const cs_rod *rod, const int64_t *map, const cs_sparse *h, int64_t *pos);
 /* hv[pos] += the Hessian blocks at x (bitwise as cs_rod_hessian_add) and, when g is not NULL,
  * g += the gradient (bitwise as cs_rod_gradient_add), in one stencil walk. */
-void cs_rod_hessian_gradient_add_at(const cs_rod *rod, const double *x, const int64_t *pos, double *hv, double *g);
+void csi_rod_hessian_gradient_add_at(const cs_rod *rod, const double *x, const int64_t *pos, double *hv, double *g);
 
 #endif

@@ -15,17 +15,17 @@ cs_scenario_def cs_scenario_def_default(void)
 }
 
 /* A solved rod with the storage behind its public view. */
-typedef struct cs_scn_rod_result {
+typedef struct scn_rod_result {
     cs_scenario_rod_result view;
     char *name;
     double *points, *theta, *frames, *von_mises;
     cs_scenario_reaction *reactions;
-} cs_scn_rod_result;
+} scn_rod_result;
 
 struct cs_scenario_result {
     char *scenario;
     int64_t nrods;
-    cs_scn_rod_result *rods;
+    scn_rod_result *rods;
 };
 
 cs_scenario_solve_def cs_scenario_solve_def_default(void)
@@ -44,7 +44,7 @@ cs_scenario_solve_def cs_scenario_solve_def_default(void)
 
 /* von Mises stress of strain e on the section of edge j, for the edge's section scale s:
  * coordinates on the section scale with s, so curvature and twist act as if multiplied by s. */
-static double cs_scn_edge_stress(const cs_scenario_rod *rod, const double *p, int64_t j,
+static double scn_edge_stress(const cs_scenario_rod *rod, const double *p, int64_t j,
                                  const cs_section_strain *e)
 {
     int64_t ne = rod->nv - 1, ni = ne - 1;
@@ -57,7 +57,7 @@ static double cs_scn_edge_stress(const cs_scenario_rod *rod, const double *p, in
 }
 
 /* Axial strain l/l̄ - 1 of edge j at x. */
-static double cs_scn_edge_strain(const double *x, const double *p, int64_t j)
+static double scn_edge_strain(const double *x, const double *p, int64_t j)
 {
     const double *a = x + 3 * j, *b = a + 3;
     return hypot(hypot(b[0] - a[0], b[1] - a[1]), b[2] - a[2]) / p[j] - 1;
@@ -66,32 +66,32 @@ static double cs_scn_edge_strain(const double *x, const double *p, int64_t j)
 /* Per-vertex von Mises stress: at interior vertices from the axial strain (mean of the two
  * edges), curvature (κ - κ̄)/ℓ̄ and twist rate (m - m̄)/ℓ̄, the larger of the two adjacent
  * sections; at the two ends, where no curvature is defined, from the end edge's axial strain. */
-static void cs_scn_vertex_stresses(const cs_scenario_rod *rod, const double *x, const double *p,
+static void scn_vertex_stresses(const cs_scenario_rod *rod, const double *x, const double *p,
                                    double *vm)
 {
     int64_t nv = rod->nv, ne = nv - 1, ni = nv - 2;
     const double *kbar = p + ne, *mbar = p + ne + 2 * ni;
     for (int64_t end = 0; end < 2; ++end) {
         int64_t j = end ? ne - 1 : 0;
-        cs_section_strain e = {cs_scn_edge_strain(x, p, j), {0, 0}, 0};
-        vm[end ? nv - 1 : 0] = cs_scn_edge_stress(rod, p, j, &e);
+        cs_section_strain e = {scn_edge_strain(x, p, j), {0, 0}, 0};
+        vm[end ? nv - 1 : 0] = scn_edge_stress(rod, p, j, &e);
     }
     for (int64_t i = 1; i <= ni; ++i) {
         double kappa[2], m = 0, lv = 0.5 * (p[i - 1] + p[i]);
         cs_rod_vertex_strain(rod->rod, x, i, kappa, &m);
         cs_section_strain e;
-        e.axial = 0.5 * (cs_scn_edge_strain(x, p, i - 1) + cs_scn_edge_strain(x, p, i));
+        e.axial = 0.5 * (scn_edge_strain(x, p, i - 1) + scn_edge_strain(x, p, i));
         e.kappa[0] = (kappa[0] - kbar[2 * (i - 1)]) / lv;
         e.kappa[1] = (kappa[1] - kbar[2 * (i - 1) + 1]) / lv;
         e.twist = (m - mbar[i - 1]) / lv;
-        vm[i] = fmax(cs_scn_edge_stress(rod, p, i - 1, &e), cs_scn_edge_stress(rod, p, i, &e));
+        vm[i] = fmax(scn_edge_stress(rod, p, i - 1, &e), scn_edge_stress(rod, p, i, &e));
     }
 }
 
 /* ---------------------------------------------------------------------------------- */
 /* Collecting one rod's result */
 
-static void cs_scn_result_rod_free(cs_scn_rod_result *rr)
+static void scn_result_rod_free(scn_rod_result *rr)
 {
     free(rr->name);
     free(rr->points);
@@ -102,8 +102,8 @@ static void cs_scn_result_rod_free(cs_scn_rod_result *rr)
 }
 
 /* Reactions: one force per vertex with a fixed component, one torque per fixed edge angle. */
-static cs_status cs_scn_collect_reactions(const cs_scenario_rod *rod, const double *x,
-                                          cs_scn_rod_result *rr, cs_error *err)
+static cs_status scn_collect_reactions(const cs_scenario_rod *rod, const double *x,
+                                          scn_rod_result *rr, cs_error *err)
 {
     int64_t nv = rod->nv, ne = nv - 1, nvars = 3 * nv + ne;
     const bool *fixed = cs_rod_problem_fixed(rod->problem);
@@ -133,8 +133,8 @@ static cs_status cs_scn_collect_reactions(const cs_scenario_rod *rod, const doub
     return CS_OK;
 }
 
-static cs_status cs_scn_collect_fields(const cs_scenario_rod *rod, const double *x,
-                                       cs_scn_rod_result *rr, cs_error *err)
+static cs_status scn_collect_fields(const cs_scenario_rod *rod, const double *x,
+                                       scn_rod_result *rr, cs_error *err)
 {
     int64_t nv = rod->nv, ne = nv - 1;
     int64_t np = cs_rod_nparams(rod->rod);
@@ -154,7 +154,7 @@ static cs_status cs_scn_collect_fields(const cs_scenario_rod *rod, const double 
         cs_rod_material_frame(rod->rod, x, j, f, f + 3, f + 6);
     }
     cs_rod_params_get(rod->rod, p);
-    cs_scn_vertex_stresses(rod, x, p, rr->von_mises);
+    scn_vertex_stresses(rod, x, p, rr->von_mises);
     free(p);
     rr->view.max_von_mises = 0;
     for (int64_t i = 0; i < nv; ++i)
@@ -162,15 +162,15 @@ static cs_status cs_scn_collect_fields(const cs_scenario_rod *rod, const double 
     return CS_OK;
 }
 
-static cs_status cs_scn_collect(const cs_scenario_rod *rod, const double *x,
-                                const cs_newton_report *report, cs_scn_rod_result *rr,
+static cs_status scn_collect(const cs_scenario_rod *rod, const double *x,
+                                const cs_newton_report *report, scn_rod_result *rr,
                                 cs_error *err)
 {
     rr->name = malloc(strlen(rod->name) + 1);
     if (!rr->name) return cs_error_set(err, CS_ERR_NOMEM, "out of memory collecting results");
     strcpy(rr->name, rod->name);
-    cs_status st = cs_scn_collect_fields(rod, x, rr, err);
-    if (st == CS_OK) st = cs_scn_collect_reactions(rod, x, rr, err);
+    cs_status st = scn_collect_fields(rod, x, rr, err);
+    if (st == CS_OK) st = scn_collect_reactions(rod, x, rr, err);
     if (st != CS_OK) return st;
     cs_scenario_rod_result *v = &rr->view;
     v->name = rr->name;
@@ -191,7 +191,7 @@ static cs_status cs_scn_collect(const cs_scenario_rod *rod, const double *x,
 /* ---------------------------------------------------------------------------------- */
 /* Solving */
 
-static cs_newton_def cs_scn_solver_options(const cs_scenario_def *s, const cs_scenario_solve_def *def)
+static cs_newton_def scn_solver_options(const cs_scenario_def *s, const cs_scenario_solve_def *def)
 {
     cs_newton_def nd = s->newton;
     if (def->max_iterations > 0) nd.max_iter = def->max_iterations;
@@ -201,8 +201,8 @@ static cs_newton_def cs_scn_solver_options(const cs_scenario_def *s, const cs_sc
 }
 
 /* Solve one rod from its initial state and collect its result. */
-static cs_status cs_scn_solve_rod(const cs_scenario_rod *rod, const cs_newton_def *nd,
-                                  cs_scn_rod_result *rr, cs_error *err)
+static cs_status scn_solve_rod(const cs_scenario_rod *rod, const cs_newton_def *nd,
+                                  scn_rod_result *rr, cs_error *err)
 {
     int64_t nvars = cs_rod_nvars(rod->rod);
     double *x = malloc(sizeof(double) * (size_t)nvars);
@@ -218,7 +218,7 @@ static cs_status cs_scn_solve_rod(const cs_scenario_rod *rod, const cs_newton_de
         st = newton ? cs_newton_solve(newton, x, &report, err) : (err ? err->status : CS_ERR_NOMEM);
     }
     cs_newton_destroy(&newton);
-    if (st >= CS_OK) st = cs_scn_collect(rod, x, &report, rr, err);
+    if (st >= CS_OK) st = scn_collect(rod, x, &report, rr, err);
     free(x);
     return st;
 }
@@ -231,7 +231,7 @@ cs_scenario_result *cs_scenario_solve(const cs_scenario_def *s, const cs_scenari
         return NULL;
     }
     cs_scenario_solve_def d = def ? *def : cs_scenario_solve_def_default();
-    cs_newton_def nd = cs_scn_solver_options(s, &d);
+    cs_newton_def nd = scn_solver_options(s, &d);
     const char *name = s->name ? s->name : "";
     cs_scenario_result *r = calloc(1, sizeof *r);
     if (r) r->rods = calloc((size_t)s->nrods, sizeof *r->rods);
@@ -246,7 +246,7 @@ cs_scenario_result *cs_scenario_solve(const cs_scenario_def *s, const cs_scenari
         r->nrods = i + 1;
         cs_error e;
         cs_error_clear(&e);
-        if (cs_scn_solve_rod(&s->rods[i], &nd, &r->rods[i], &e) < CS_OK) {
+        if (scn_solve_rod(&s->rods[i], &nd, &r->rods[i], &e) < CS_OK) {
             cs_error_set(err, e.status, "rod '%s': %s", s->rods[i].name, e.message);
             cs_scenario_result_destroy(&r);
             return NULL;
@@ -260,7 +260,7 @@ void cs_scenario_result_destroy(cs_scenario_result **rp)
 {
     if (!rp || !*rp) return;
     cs_scenario_result *r = *rp;
-    for (int64_t i = 0; r->rods && i < r->nrods; ++i) cs_scn_result_rod_free(&r->rods[i]);
+    for (int64_t i = 0; r->rods && i < r->nrods; ++i) scn_result_rod_free(&r->rods[i]);
     free(r->rods);
     free(r->scenario);
     free(r);

@@ -20,20 +20,20 @@
 
 /* ---- polygon helpers ------------------------------------------------------------ */
 
-double cs_orient2d(const double a[2], const double b[2], const double c[2])
+double csi_mesh2d_orient2d(const double a[2], const double b[2], const double c[2])
 {
     return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
 }
 
-double cs_polygon_area(int n, const double *xy)
+double csi_mesh2d_polygon_area(int n, const double *xy)
 {
     /* Shoelace formula (Green's theorem), relative to vertex 0 to limit cancellation. */
     double s = 0.0;
-    for (int i = 1; i + 1 < n; ++i) s += cs_orient2d(xy, xy + 2 * i, xy + 2 * (i + 1));
+    for (int i = 1; i + 1 < n; ++i) s += csi_mesh2d_orient2d(xy, xy + 2 * i, xy + 2 * (i + 1));
     return 0.5 * s;
 }
 
-bool cs_polygon_contains(int n, const double *xy, const double p[2])
+bool csi_mesh2d_polygon_contains(int n, const double *xy, const double p[2])
 {
     bool in = false;
     for (int i = 0, j = n - 1; i < n; j = i++) {
@@ -46,7 +46,7 @@ bool cs_polygon_contains(int n, const double *xy, const double p[2])
     return in;
 }
 
-double cs_segment_distance(const double a[2], const double b[2], const double p[2])
+double csi_mesh2d_segment_distance(const double a[2], const double b[2], const double p[2])
 {
     double dx = b[0] - a[0], dy = b[1] - a[1];
     double ll = dx * dx + dy * dy;
@@ -55,7 +55,7 @@ double cs_segment_distance(const double a[2], const double b[2], const double p[
     return hypot(p[0] - a[0] - t * dx, p[1] - a[1] - t * dy);
 }
 
-void cs_polygon_box(int n, const double *xy, double lo[2], double hi[2])
+void csi_mesh2d_polygon_box(int n, const double *xy, double lo[2], double hi[2])
 {
     lo[0] = lo[1] = INFINITY;
     hi[0] = hi[1] = -INFINITY;
@@ -81,7 +81,7 @@ static bool within_box(const double *a, const double *b, const double *q)
            q[1] <= fmax(a[1], b[1]);
 }
 
-bool cs_segments_touch(const double a[2], const double b[2], const double c[2], const double d[2])
+bool csi_mesh2d_segments_touch(const double a[2], const double b[2], const double c[2], const double d[2])
 {
     int o1 = orient_sign(a, b, c), o2 = orient_sign(a, b, d);
     int o3 = orient_sign(c, d, a), o4 = orient_sign(c, d, b);
@@ -372,9 +372,9 @@ static cs_status insert_boundary(builder *b, int n, const double *poly, double h
 /* Lattice point p is kept when strictly inside and far enough from every edge. */
 static bool lattice_keeps(int n, const double *poly, double clearance, const double p[2])
 {
-    if (!cs_polygon_contains(n, poly, p)) return false;
+    if (!csi_mesh2d_polygon_contains(n, poly, p)) return false;
     for (int i = 0; i < n; ++i)
-        if (cs_segment_distance(poly + 2 * i, poly + 2 * ((i + 1) % n), p) < clearance) return false;
+        if (csi_mesh2d_segment_distance(poly + 2 * i, poly + 2 * ((i + 1) % n), p) < clearance) return false;
     return true;
 }
 
@@ -400,32 +400,32 @@ static cs_status insert_lattice(builder *b, int n, const double *poly, double h,
     return CS_OK;
 }
 
-int cs_mesh2d_cmp_key(const void *pa, const void *pb)
+int csi_mesh2d_cmp_key(const void *pa, const void *pb)
 {
     int64_t a = *(const int64_t *)pa, b = *(const int64_t *)pb;
     return (a > b) - (a < b);
 }
 
-int64_t cs_mesh2d_edge_key(int nv, int a, int b)
+int64_t csi_mesh2d_edge_key(int nv, int a, int b)
 {
     return a < b ? (int64_t)a * nv + b : (int64_t)b * nv + a;
 }
 
-int64_t *cs_mesh2d_edge_keys(int nv, int nt, const int *tri)
+int64_t *csi_mesh2d_edge_keys(int nv, int nt, const int *tri)
 {
     int64_t *k = malloc((size_t)(3 * nt + 1) * sizeof *k);
     if (!k) return NULL;
     for (int t = 0; t < nt; ++t)
-        for (int i = 0; i < 3; ++i) k[3 * t + i] = cs_mesh2d_edge_key(nv, tri[3 * t + i], tri[3 * t + (i + 1) % 3]);
-    qsort(k, (size_t)(3 * nt), sizeof *k, cs_mesh2d_cmp_key);
+        for (int i = 0; i < 3; ++i) k[3 * t + i] = csi_mesh2d_edge_key(nv, tri[3 * t + i], tri[3 * t + (i + 1) % 3]);
+    qsort(k, (size_t)(3 * nt), sizeof *k, csi_mesh2d_cmp_key);
     return k;
 }
 
 /* How many times edge (a, b) occurs among the sorted keys. */
 static int edge_count(const int64_t *keys, int m, int nv, int a, int b)
 {
-    int64_t key = cs_mesh2d_edge_key(nv, a, b);
-    const int64_t *hit = bsearch(&key, keys, (size_t)m, sizeof key, cs_mesh2d_cmp_key);
+    int64_t key = csi_mesh2d_edge_key(nv, a, b);
+    const int64_t *hit = bsearch(&key, keys, (size_t)m, sizeof key, csi_mesh2d_cmp_key);
     if (!hit) return 0;
     const int64_t *lo = hit, *hi = hit;
     while (lo > keys && lo[-1] == key) --lo;
@@ -437,7 +437,7 @@ static int edge_count(const int64_t *keys, int m, int nv, int a, int b)
  * *done tells whether all were already present. */
 static cs_status split_missing(builder *b, bool *done)
 {
-    int64_t *keys = cs_mesh2d_edge_keys(b->d.nv, b->d.nt, b->d.v);
+    int64_t *keys = csi_mesh2d_edge_keys(b->d.nv, b->d.nt, b->d.v);
     if (!keys) return cs_error_set(b->err, CS_ERR_NOMEM, "section mesh: out of memory");
     int nv = b->d.nv, n = b->nloop;
     int *old = b->loop;
@@ -508,7 +508,7 @@ static cs_status mark_outside(builder *b, bool *outside)
 }
 
 /* Copy the inside triangles into m, renumbering vertices without the super-triangle. */
-static cs_status extract(builder *b, const bool *outside, cs_mesh2d *m)
+static cs_status extract(builder *b, const bool *outside, csi_mesh2d *m)
 {
     dt *d = &b->d;
     int *map = malloc((size_t)d->nv * sizeof *map);
@@ -542,13 +542,13 @@ static cs_status extract(builder *b, const bool *outside, cs_mesh2d *m)
     return st;
 }
 
-cs_status cs_mesh2d_build(int n, const double *poly, double h, cs_mesh2d *m, cs_error *err)
+cs_status csi_mesh2d_build(int n, const double *poly, double h, csi_mesh2d *m, cs_error *err)
 {
     memset(m, 0, sizeof *m);
-    if (n < 3 || !poly || !(h > 0) || cs_polygon_area(n, poly) <= 0)
+    if (n < 3 || !poly || !(h > 0) || csi_mesh2d_polygon_area(n, poly) <= 0)
         return cs_error_set(err, CS_ERR_INVALID, "section mesh: need a counter-clockwise polygon and h > 0");
     double lo[2], hi[2];
-    cs_polygon_box(n, poly, lo, hi);
+    csi_mesh2d_polygon_box(n, poly, lo, hi);
     builder b = {.err = err};
     cs_status st = dt_init(&b.d, lo, hi) ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "section mesh: out of memory");
     if (st == CS_OK) st = insert_boundary(&b, n, poly, h);
@@ -558,24 +558,24 @@ cs_status cs_mesh2d_build(int n, const double *poly, double h, cs_mesh2d *m, cs_
     if (st == CS_OK && !outside) st = cs_error_set(err, CS_ERR_NOMEM, "section mesh: out of memory");
     if (st == CS_OK) st = mark_outside(&b, outside);
     if (st == CS_OK) st = extract(&b, outside, m);
-    if (st == CS_OK) st = cs_mesh2d_check(m, n, poly, err);
+    if (st == CS_OK) st = csi_mesh2d_check(m, n, poly, err);
     free(outside);
     free(b.stack);
     free(b.loop);
     dt_free(&b.d);
-    if (st != CS_OK) cs_mesh2d_free(m);
+    if (st != CS_OK) csi_mesh2d_free(m);
     return st;
 }
 
 /* ---- verification ------------------------------------------------------------------ */
 
 /* Every triangle counter-clockwise and the areas summing to the polygon's. */
-static cs_status check_areas(const cs_mesh2d *m, double poly_area, cs_error *err)
+static cs_status check_areas(const csi_mesh2d *m, double poly_area, cs_error *err)
 {
     double sum = 0.0;
     for (int t = 0; t < m->nt; ++t) {
         const int *v = m->tri + 3 * t;
-        double a2 = cs_orient2d(m->xy + 2 * v[0], m->xy + 2 * v[1], m->xy + 2 * v[2]);
+        double a2 = csi_mesh2d_orient2d(m->xy + 2 * v[0], m->xy + 2 * v[1], m->xy + 2 * v[2]);
         if (!(a2 > 0))
             return cs_error_set(err, CS_ERR_NUMERIC, "section mesh: triangle %d is not counter-clockwise", t);
         sum += 0.5 * a2;
@@ -590,13 +590,13 @@ static cs_status check_areas(const cs_mesh2d *m, double poly_area, cs_error *err
 static double boundary_distance(int n, const double *poly, const double p[2])
 {
     double dmin = INFINITY;
-    for (int i = 0; i < n; ++i) dmin = fmin(dmin, cs_segment_distance(poly + 2 * i, poly + 2 * ((i + 1) % n), p));
+    for (int i = 0; i < n; ++i) dmin = fmin(dmin, csi_mesh2d_segment_distance(poly + 2 * i, poly + 2 * ((i + 1) % n), p));
     return dmin;
 }
 
 /* The boundary loop: its edges are exactly the mesh edges with one triangle, they lie on
  * the polygon boundary and their lengths add up to the perimeter. */
-static cs_status check_boundary(const cs_mesh2d *m, int n, const double *poly, const int64_t *keys,
+static cs_status check_boundary(const csi_mesh2d *m, int n, const double *poly, const int64_t *keys,
                                 cs_error *err)
 {
     int m3 = 3 * m->nt, single = 0;
@@ -628,18 +628,18 @@ static cs_status check_boundary(const cs_mesh2d *m, int n, const double *poly, c
     return CS_OK;
 }
 
-cs_status cs_mesh2d_check(const cs_mesh2d *m, int n, const double *poly, cs_error *err)
+cs_status csi_mesh2d_check(const csi_mesh2d *m, int n, const double *poly, cs_error *err)
 {
-    cs_status st = check_areas(m, fabs(cs_polygon_area(n, poly)), err);
+    cs_status st = check_areas(m, fabs(csi_mesh2d_polygon_area(n, poly)), err);
     if (st != CS_OK) return st;
-    int64_t *keys = cs_mesh2d_edge_keys(m->nv, m->nt, m->tri);
+    int64_t *keys = csi_mesh2d_edge_keys(m->nv, m->nt, m->tri);
     if (!keys) return cs_error_set(err, CS_ERR_NOMEM, "section mesh: out of memory");
     st = check_boundary(m, n, poly, keys, err);
     free(keys);
     return st;
 }
 
-void cs_mesh2d_free(cs_mesh2d *m)
+void csi_mesh2d_free(csi_mesh2d *m)
 {
     free(m->xy);
     free(m->tri);

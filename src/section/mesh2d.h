@@ -17,7 +17,7 @@
 #include "cshell/base.h"
 
 /* A triangle mesh of a polygon. */
-typedef struct cs_mesh2d {
+typedef struct csi_mesh2d {
     int nv;      /* vertices */
     double *xy;  /* 2 nv coordinates */
     int nt;      /* triangles */
@@ -25,35 +25,35 @@ typedef struct cs_mesh2d {
     int nb;      /* boundary vertices (= boundary edges) */
     int *bnd;    /* nb vertex indices along the boundary, counter-clockwise;
                     edge k joins bnd[k] and bnd[(k + 1) % nb] */
-} cs_mesh2d;
+} csi_mesh2d;
 
 /* Twice the signed area of triangle (a, b, c): positive when counter-clockwise. */
-double cs_orient2d(const double a[2], const double b[2], const double c[2]);
+double csi_mesh2d_orient2d(const double a[2], const double b[2], const double c[2]);
 /* Signed area of the polygon of n vertices (positive when counter-clockwise). */
-double cs_polygon_area(int n, const double *xy);
+double csi_mesh2d_polygon_area(int n, const double *xy);
 /* True when p is strictly inside the polygon (crossing-number test). */
-bool cs_polygon_contains(int n, const double *xy, const double p[2]);
+bool csi_mesh2d_polygon_contains(int n, const double *xy, const double p[2]);
 /* Distance from p to the segment [a, b]. */
-double cs_segment_distance(const double a[2], const double b[2], const double p[2]);
+double csi_mesh2d_segment_distance(const double a[2], const double b[2], const double p[2]);
 /* True when closed segments [a, b] and [c, d] share a point. */
-bool cs_segments_touch(const double a[2], const double b[2], const double c[2], const double d[2]);
+bool csi_mesh2d_segments_touch(const double a[2], const double b[2], const double c[2], const double d[2]);
 /* Bounding box [lo, hi] of n points. */
-void cs_polygon_box(int n, const double *xy, double lo[2], double hi[2]);
+void csi_mesh2d_polygon_box(int n, const double *xy, double lo[2], double hi[2]);
 
 /* Key of the undirected edge (a, b) among nv vertices: min(a, b) nv + max(a, b). */
-int64_t cs_mesh2d_edge_key(int nv, int a, int b);
+int64_t csi_mesh2d_edge_key(int nv, int a, int b);
 /* qsort/bsearch comparison of int64_t values. */
-int cs_mesh2d_cmp_key(const void *pa, const void *pb);
+int csi_mesh2d_cmp_key(const void *pa, const void *pb);
 /* Sorted keys of the 3 nt edges of triangles tri (interior edges appear twice), malloc'd. */
-int64_t *cs_mesh2d_edge_keys(int nv, int nt, const int *tri);
+int64_t *csi_mesh2d_edge_keys(int nv, int nt, const int *tri);
 
 /* Mesh a simple counter-clockwise polygon (n vertices, no repeated vertex) with
  * elements of size about h. On failure m is left empty. */
-cs_status cs_mesh2d_build(int n, const double *poly, double h, cs_mesh2d *m, cs_error *err);
+cs_status csi_mesh2d_build(int n, const double *poly, double h, csi_mesh2d *m, cs_error *err);
 /* Check that every polygon edge is covered by mesh boundary edges, that all triangles
  * are counter-clockwise and that their areas sum to the polygon area (CS_ERR_NUMERIC). */
-cs_status cs_mesh2d_check(const cs_mesh2d *m, int n, const double *poly, cs_error *err);
+cs_status csi_mesh2d_check(const csi_mesh2d *m, int n, const double *poly, cs_error *err);
 /* Release the arrays of a mesh and empty it. */
-void cs_mesh2d_free(cs_mesh2d *m);
+void csi_mesh2d_free(csi_mesh2d *m);
 
 #endif

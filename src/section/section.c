@@ -22,8 +22,8 @@
 
 struct cs_section {
     cs_section_props props;
-    cs_mesh2d mesh;    /* corner mesh, centroidal coordinates */
-    cs_warping warp;   /* P2 nodes and ψ */
+    csi_mesh2d mesh;    /* corner mesh, centroidal coordinates */
+    csi_warping warp;   /* P2 nodes and ψ */
     int nsample;       /* boundary samples: each boundary vertex, then its edge's midpoint */
     int *sample;       /* their P2 node indices */
     int noutline;      /* outline polygon (counter-clockwise, about the centroid) */
@@ -62,11 +62,11 @@ static bool edges_clash(int n, const double *p, int i, int j)
         /* shared vertex s between the other two ends x and y: overlap when collinear
          * and pointing the same way from s */
         const double *s = j == i + 1 ? b : a, *x = j == i + 1 ? a : b, *y = j == i + 1 ? d : c;
-        double cross = cs_orient2d(s, x, y);
+        double cross = csi_mesh2d_orient2d(s, x, y);
         double dot = (x[0] - s[0]) * (y[0] - s[0]) + (x[1] - s[1]) * (y[1] - s[1]);
         return fabs(cross) <= 1e-12 * fabs(dot) && dot > 0;
     }
-    return cs_segments_touch(a, b, c, d);
+    return csi_mesh2d_segments_touch(a, b, c, d);
 }
 
 static cs_status check_polygon(const cs_section_def *def, cs_error *err)
@@ -87,8 +87,8 @@ static cs_status check_polygon(const cs_section_def *def, cs_error *err)
                                 "section: polygon vertices %d and %d coincide (duplicate consecutive vertex)", i, j);
     }
     double lo[2], hi[2];
-    cs_polygon_box(n, p, lo, hi);
-    double area = cs_polygon_area(n, p);
+    csi_mesh2d_polygon_box(n, p, lo, hi);
+    double area = csi_mesh2d_polygon_area(n, p);
     if (!(fabs(area) > 1e-12 * (hi[0] - lo[0]) * (hi[1] - lo[1])))
         return cs_error_set(err, CS_ERR_INVALID, "section: polygon has zero area");
     for (int i = 0; i < n; ++i)
@@ -156,7 +156,7 @@ static double *outline(const cs_section_def *def, int *n)
         }
     } else {
         memcpy(p, def->polygon, (size_t)(2 * *n) * sizeof *p);
-        if (cs_polygon_area(*n, p) < 0)
+        if (csi_mesh2d_polygon_area(*n, p) < 0)
             for (int i = 0, j = *n - 1; i < j; ++i, --j)
                 for (int c = 0; c < 2; ++c) {
                     double tmp = p[2 * i + c];
@@ -235,19 +235,19 @@ static double element_size(const cs_section_def *def, int n, const double *p)
 {
     if (def->kind == CS_SECTION_L) return def->mesh_size * def->thickness;
     double lo[2], hi[2];
-    cs_polygon_box(n, p, lo, hi);
+    csi_mesh2d_polygon_box(n, p, lo, hi);
     return def->mesh_size * fmin(hi[0] - lo[0], hi[1] - lo[1]);
 }
 
 /* Boundary samples: every boundary vertex followed by the midpoint of its edge. */
 static cs_status collect_samples(cs_section *s, cs_error *err)
 {
-    const cs_mesh2d *m = &s->mesh;
+    const csi_mesh2d *m = &s->mesh;
     s->sample = malloc((size_t)(2 * m->nb) * sizeof *s->sample);
     if (!s->sample) return cs_error_set(err, CS_ERR_NOMEM, "section: out of memory");
     for (int k = 0; k < m->nb; ++k) {
         s->sample[2 * k] = m->bnd[k];
-        s->sample[2 * k + 1] = cs_warping_midpoint(&s->warp, m->bnd[k], m->bnd[(k + 1) % m->nb]);
+        s->sample[2 * k + 1] = csi_warping_midpoint(&s->warp, m->bnd[k], m->bnd[(k + 1) % m->nb]);
     }
     s->nsample = 2 * m->nb;
     return CS_OK;
@@ -262,12 +262,12 @@ static cs_status build_fem(cs_section *s, const cs_section_def *def, int n, doub
     for (int i = 0; i < n; ++i)
         perimeter += hypot(p[2 * ((i + 1) % n)] - p[2 * i], p[2 * ((i + 1) % n) + 1] - p[2 * i + 1]);
     /* lattice points (one per h²√3/2) plus boundary points (one per h) */
-    double points = fabs(cs_polygon_area(n, p)) / (h * h * 0.8660254037844386) + perimeter / h;
+    double points = fabs(csi_mesh2d_polygon_area(n, p)) / (h * h * 0.8660254037844386) + perimeter / h;
     if (!(points <= MESH_POINTS_MAX))
         return cs_error_set(err, CS_ERR_INVALID, "section: mesh_size %g asks for about %.3g mesh points (max %g)",
                             def->mesh_size, points, MESH_POINTS_MAX);
-    cs_status st = cs_mesh2d_build(n, p, h, &s->mesh, err);
-    if (st == CS_OK) st = cs_warping_solve(&s->mesh, &s->warp, err);
+    cs_status st = csi_mesh2d_build(n, p, h, &s->mesh, err);
+    if (st == CS_OK) st = csi_warping_solve(&s->mesh, &s->warp, err);
     if (st == CS_OK) st = collect_samples(s, err);
     /* J/polar is what the mesh resolves; scaling it by the exact polar moment is the
      * identity for polygons and removes the ellipse polygon's O(N^-4) size error,
@@ -297,8 +297,8 @@ cs_section *cs_section_create(const cs_section_def *def, cs_error *err)
 void cs_section_destroy(cs_section **s)
 {
     if (!s || !*s) return;
-    cs_mesh2d_free(&(*s)->mesh);
-    cs_warping_free(&(*s)->warp);
+    csi_mesh2d_free(&(*s)->mesh);
+    csi_warping_free(&(*s)->warp);
     free((*s)->sample);
     free((*s)->outline);
     free(*s);
@@ -342,7 +342,7 @@ int cs_section_mesh(const cs_section *s, const double **xy, const int **tri)
 
 double cs_section_warping(const cs_section *s, const double uv[2])
 {
-    return s && uv ? cs_warping_value(&s->warp, uv) : 0.0;
+    return s && uv ? csi_warping_value(&s->warp, uv) : 0.0;
 }
 
 /* Appendix A.3: σ_zz = E (ε - u κ1 - v κ2), torsional shear G τ (∂ψ/∂u - v, ∂ψ/∂v + u),

@@ -21,12 +21,12 @@ typedef struct p2_tri {
     double dl[3][2]; /* ∇λ_i */
 } p2_tri;
 
-static p2_tri tri_geometry(const cs_warping *w, int t)
+static p2_tri tri_geometry(const csi_warping *w, int t)
 {
     p2_tri g;
     const int *n = w->tri6 + 6 * t;
     for (int i = 0; i < 3; ++i) g.x[i] = w->xy + 2 * n[i];
-    double a2 = cs_orient2d(g.x[0], g.x[1], g.x[2]);
+    double a2 = csi_mesh2d_orient2d(g.x[0], g.x[1], g.x[2]);
     g.area = 0.5 * a2;
     /* ∇λ_i is the inward normal of the opposite edge divided by the height:
      * (y_j - y_k, x_k - x_j) / 2A with (i, j, k) cyclic. */
@@ -58,7 +58,7 @@ static void p2_gradients(const p2_tri *g, const double l[3], double G[6][2])
 }
 
 /* ∇ψ_h at barycentric point l of triangle t. */
-static void grad_at(const cs_warping *w, int t, const p2_tri *g, const double l[3], double out[2])
+static void grad_at(const csi_warping *w, int t, const p2_tri *g, const double l[3], double out[2])
 {
     double G[6][2];
     p2_gradients(g, l, G);
@@ -87,19 +87,19 @@ static void p2_stiffness(const p2_tri *g, double K[36])
     }
 }
 
-int cs_warping_midpoint(const cs_warping *w, int a, int b)
+int csi_warping_midpoint(const csi_warping *w, int a, int b)
 {
-    int64_t key = cs_mesh2d_edge_key(w->nv, a, b);
-    const int64_t *hit = bsearch(&key, w->edges, (size_t)(w->nnode - w->nv), sizeof key, cs_mesh2d_cmp_key);
+    int64_t key = csi_mesh2d_edge_key(w->nv, a, b);
+    const int64_t *hit = bsearch(&key, w->edges, (size_t)(w->nnode - w->nv), sizeof key, csi_mesh2d_cmp_key);
     return hit ? w->nv + (int)(hit - w->edges) : -1;
 }
 
 /* Number the P2 nodes: mesh vertices, then the sorted unique mesh edges. */
-static cs_status number_nodes(const cs_mesh2d *m, cs_warping *w, cs_error *err)
+static cs_status number_nodes(const csi_mesh2d *m, csi_warping *w, cs_error *err)
 {
     w->nv = m->nv;
     w->nt = m->nt;
-    w->edges = cs_mesh2d_edge_keys(m->nv, m->nt, m->tri);
+    w->edges = csi_mesh2d_edge_keys(m->nv, m->nt, m->tri);
     w->tri6 = malloc((size_t)(6 * m->nt + 1) * sizeof *w->tri6);
     if (!w->edges || !w->tri6) return cs_error_set(err, CS_ERR_NOMEM, "section warping: out of memory");
     int ne = 0;
@@ -117,13 +117,13 @@ static cs_status number_nodes(const cs_mesh2d *m, cs_warping *w, cs_error *err)
         const int *v = m->tri + 3 * t;
         for (int i = 0; i < 3; ++i) w->tri6[6 * t + i] = v[i];
         for (int e = 0; e < 3; ++e)
-            w->tri6[6 * t + 3 + e] = cs_warping_midpoint(w, v[EDGE_CORNERS[e][0]], v[EDGE_CORNERS[e][1]]);
+            w->tri6[6 * t + 3 + e] = csi_warping_midpoint(w, v[EDGE_CORNERS[e][0]], v[EDGE_CORNERS[e][1]]);
     }
     return CS_OK;
 }
 
 /* Assemble the global stiffness on the pattern of all element node pairs. */
-static cs_sparse *assemble_stiffness(const cs_warping *w, cs_error *err)
+static cs_sparse *assemble_stiffness(const csi_warping *w, cs_error *err)
 {
     /* 21 pairs (a <= b) per element: the pattern is symmetric */
     int64_t m = 21 * (int64_t)w->nt, k = 0;
@@ -157,14 +157,14 @@ static cs_sparse *assemble_stiffness(const cs_warping *w, cs_error *err)
 /* Boundary load f_k = ∫_∂Ω N_k (v, -u)·n ds. On a counter-clockwise edge from a to b,
  * n ds = (dy, -dx) dt with (dx, dy) = b - a, so the integrand is N_k (v dy + u dx);
  * it is cubic along the edge and 3-point Gauss-Legendre integrates it exactly. */
-static void boundary_load(const cs_mesh2d *m, const cs_warping *w, double *f)
+static void boundary_load(const csi_mesh2d *m, const csi_warping *w, double *f)
 {
     static const double gs[3] = {0.11270166537925831, 0.5, 0.88729833462074169};
     static const double gw[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
     memset(f, 0, (size_t)w->nnode * sizeof *f);
     for (int k = 0; k < m->nb; ++k) {
         int a = m->bnd[k], b = m->bnd[(k + 1) % m->nb];
-        int node[3] = {a, cs_warping_midpoint(w, a, b), b};
+        int node[3] = {a, csi_warping_midpoint(w, a, b), b};
         const double *pa = m->xy + 2 * a, *pb = m->xy + 2 * b;
         double dx = pb[0] - pa[0], dy = pb[1] - pa[1];
         for (int q = 0; q < 3; ++q) {
@@ -213,7 +213,7 @@ static cs_status solve_pinned(const cs_sparse *K, const double *f, double *psi, 
 }
 
 /* Remove the mean of ψ: ∫ N_k dA is 0 for P2 corner functions and A/3 for midpoints. */
-static void remove_mean(cs_warping *w)
+static void remove_mean(csi_warping *w)
 {
     double integral = 0.0, area = 0.0;
     for (int t = 0; t < w->nt; ++t) {
@@ -228,7 +228,7 @@ static void remove_mean(cs_warping *w)
 
 /* J = ∫ |(-v, u) + ∇ψ|² dA (thesis §2.1) and the energy form ∫ (u² + v²) - ∫ |∇ψ|²,
  * with the exact edge-midpoint rule; also the averaged nodal gradients. */
-static void integrate(cs_warping *w, int *count)
+static void integrate(csi_warping *w, int *count)
 {
     double J = 0.0, polar = 0.0, dirichlet = 0.0, area = 0.0;
     memset(w->grad, 0, (size_t)(2 * w->nnode) * sizeof *w->grad);
@@ -265,7 +265,7 @@ static void integrate(cs_warping *w, int *count)
 }
 
 /* Triangle t's bounding box in grid cells. */
-static void tri_cells(const cs_warping *w, int t, int c0[2], int c1[2])
+static void tri_cells(const csi_warping *w, int t, int c0[2], int c1[2])
 {
     const int *n = w->tri6 + 6 * t;
     int dims[2] = {w->gx, w->gy};
@@ -284,10 +284,10 @@ static void tri_cells(const cs_warping *w, int t, int c0[2], int c1[2])
 
 /* Uniform grid of about one triangle per cell for point location: pass 0 counts the
  * triangles per cell, pass 1 fills the lists. */
-static cs_status build_grid(cs_warping *w, cs_error *err)
+static cs_status build_grid(csi_warping *w, cs_error *err)
 {
     double lo[2], hi[2];
-    cs_polygon_box(w->nv, w->xy, lo, hi);
+    csi_mesh2d_polygon_box(w->nv, w->xy, lo, hi);
     w->cell = sqrt((hi[0] - lo[0]) * (hi[1] - lo[1]) / w->nt);
     w->lo[0] = lo[0];
     w->lo[1] = lo[1];
@@ -321,7 +321,7 @@ static cs_status build_grid(cs_warping *w, cs_error *err)
     return CS_OK;
 }
 
-double cs_warping_value(const cs_warping *w, const double p[2])
+double csi_warping_value(const csi_warping *w, const double p[2])
 {
     int i = (int)floor((p[0] - w->lo[0]) / w->cell), j = (int)floor((p[1] - w->lo[1]) / w->cell);
     if (!(i >= 0 && i < w->gx && j >= 0 && j < w->gy)) return 0.0;
@@ -346,7 +346,7 @@ double cs_warping_value(const cs_warping *w, const double p[2])
     return 0.0;
 }
 
-cs_status cs_warping_solve(const cs_mesh2d *m, cs_warping *w, cs_error *err)
+cs_status csi_warping_solve(const csi_mesh2d *m, csi_warping *w, cs_error *err)
 {
     memset(w, 0, sizeof *w);
     cs_status st = number_nodes(m, w, err);
@@ -375,11 +375,11 @@ cs_status cs_warping_solve(const cs_mesh2d *m, cs_warping *w, cs_error *err)
     cs_sparse_destroy(&K);
     free(f);
     free(count);
-    if (st != CS_OK) cs_warping_free(w);
+    if (st != CS_OK) csi_warping_free(w);
     return st;
 }
 
-void cs_warping_free(cs_warping *w)
+void csi_warping_free(csi_warping *w)
 {
     free(w->xy);
     free(w->tri6);

@@ -2,7 +2,7 @@
  *
  * Design note: the warping function ψ solves Δψ = 0 in Ω with ∇ψ·n = (v, -u)·n on ∂Ω
  * (thesis §2.1; Timoshenko & Goodier, Theory of Elasticity, §104). It is
- * discretized with quadratic (P2, 6-node) triangles on a cs_mesh2d whose
+ * discretized with quadratic (P2, 6-node) triangles on a csi_mesh2d whose
  * coordinates are already centroidal: the stiffness and the energies are
  * integrated exactly (their integrands are quadratic on straight triangles),
  * the boundary load with Gauss quadrature on each boundary edge. The Neumann
@@ -15,7 +15,7 @@
 #include "section/mesh2d.h"
 
 /* P2 warping solution on a triangle mesh. */
-typedef struct cs_warping {
+typedef struct csi_warping {
     int nv;          /* mesh vertices (the first nv nodes) */
     int nnode;       /* nodes: vertices, then one midpoint per mesh edge */
     double *xy;      /* 2 nnode node coordinates */
@@ -34,15 +34,15 @@ typedef struct cs_warping {
     int gx, gy;      /* grid cells per direction */
     int *cell_start; /* gx gy + 1 offsets into cell_tri */
     int *cell_tri;   /* triangles overlapping each cell */
-} cs_warping;
+} csi_warping;
 
 /* Solve for ψ on mesh m (centroidal coordinates) and integrate J. On failure w is empty. */
-cs_status cs_warping_solve(const cs_mesh2d *m, cs_warping *w, cs_error *err);
+cs_status csi_warping_solve(const csi_mesh2d *m, csi_warping *w, cs_error *err);
 /* Node at the midpoint of mesh edge (a, b), or -1 when (a, b) is not an edge. */
-int cs_warping_midpoint(const cs_warping *w, int a, int b);
+int csi_warping_midpoint(const csi_warping *w, int a, int b);
 /* ψ at point p by P2 interpolation in the containing triangle; 0 outside the mesh. */
-double cs_warping_value(const cs_warping *w, const double p[2]);
+double csi_warping_value(const csi_warping *w, const double p[2]);
 /* Release a solution and empty it. */
-void cs_warping_free(cs_warping *w);
+void csi_warping_free(csi_warping *w);
 
 #endif
