@@ -8,8 +8,6 @@
 
 #include "cshell/base.h"
 
-#define M_PI_BENCH 3.14159265358979323846
-
 typedef struct bench_result {
     double total, factor, assembly, energy; /* seconds */
     int iterations;                         /* Newton iterations (all steps) */

@@ -153,7 +153,7 @@ static bench_result graded_grid(int64_t n, int64_t *njoints)
     cs_linkage_def def = cs_linkage_def_default();
     def.njoints = n * n, def.joint_positions = pos, def.nsegments = nseg, def.segments = segs;
     /* The joints open from 90° to 110° on average. */
-    bench_result r = deploy(def, 110.0 * M_PI_BENCH / 180.0, 1e-3 * 0.1 * (double)n, false, njoints);
+    bench_result r = deploy(def, 110.0 * CS_PI / 180.0, 1e-3 * 0.1 * (double)n, false, njoints);
     free(pos), free(off), free(segs);
     cs_section_destroy(&sec);
     return r;

@@ -15,8 +15,6 @@
 #include "cshell/mesh_export.h"
 #include "commands.h"
 
-#define CS_PI 3.14159265358979323846
-
 static const char cs_deploy_help[] =
     "usage: cshell deploy LINKAGE.json|DESIGN.json|LINKAGE.obj (--angle DEG | --delta DEG) -o OUTDIR [options]\n\n"
     "Deploy a linkage by opening its joints: continuation in the average opening angle of the\n"

@@ -15,7 +15,6 @@
 #include "cshell/io.h"
 #include "commands.h"
 
-#define CS_PI 3.14159265358979323846
 #define CS_GEN_MAX_EDITS 64
 
 static const char cs_generate_help[] =

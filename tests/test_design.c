@@ -387,7 +387,7 @@ static void design_symmetry_rotational(void **state)
     if (!sym) fail_msg("symmetry: %s", err.message);
     assert_int_equal(cs_design_symmetry_nvars(sym), 6 + 3 * k);
     /* base: X_0 on the unit circle about the centre, X_1 the next one; A_0 before X_0, B_0 past X_1 */
-    double a1 = 2 * 3.14159265358979323846 / ncop, X0[2] = {1, 0}, X1[2] = {cos(a1), sin(a1)};
+    double a1 = 2 * CS_PI / ncop, X0[2] = {1, 0}, X1[2] = {cos(a1), sin(a1)};
     double z[6 + 3 * k];
     for (int c = 0; c < 2; ++c) {
         z[2 + c] = sd.centre[c] + X0[c];

@@ -12,10 +12,6 @@
 #include "cshell/design_family.h"
 #include "cshell/linkage.h"
 
-#ifndef M_PI
-#define M_PI 3.14159265358979323846
-#endif
-
 static int64_t count_joints(const cs_layout *L, int64_t *free_ends)
 {
     int64_t *cnt = calloc((size_t)L->nnodes, sizeof(int64_t)), j = 0, f = 0;
@@ -82,12 +78,12 @@ static void design_compose_polar_seam(void **state)
     /* the map commutes with θ ↦ θ + 2π */
     double worst = 0;
     for (int i = 0; i <= 20; ++i) {
-        double rho = i / 20.0, in[4] = {0.0, rho, 2 * M_PI, rho}, o[4];
+        double rho = i / 20.0, in[4] = {0.0, rho, 2 * CS_PI, rho}, o[4];
         cs_polar_map(3, E, 2, in, o);
-        worst = fmax(worst, fmax(fabs(o[2] - o[0] - 2 * M_PI), fabs(o[3] - o[1])));
-        double in2[4] = {0.1, rho, 0.1 - 4 * M_PI, rho}, o2[4];
+        worst = fmax(worst, fmax(fabs(o[2] - o[0] - 2 * CS_PI), fabs(o[3] - o[1])));
+        double in2[4] = {0.1, rho, 0.1 - 4 * CS_PI, rho}, o2[4];
         cs_polar_map(3, E, 2, in2, o2);
-        worst = fmax(worst, fmax(fabs(o2[0] - o2[2] - 4 * M_PI), fabs(o2[3] - o2[1])));
+        worst = fmax(worst, fmax(fabs(o2[0] - o2[2] - 4 * CS_PI), fabs(o2[3] - o2[1])));
     }
     printf("    polar map at theta and theta + 2 pi k: max mismatch %.2e\n", worst);
     assert_true(worst < 1e-12);
@@ -97,11 +93,11 @@ static void design_compose_polar_seam(void **state)
     cs_layout L;
     assert_int_equal(cs_layout_annulus_polar(&ad, 3, E, &L, &err), CS_OK);
     const int64_t M = ad.nangular, R = ad.nrings;
-    const double dth = 2 * M_PI / (double)M;
+    const double dth = 2 * CS_PI / (double)M;
     double seam = 0, moved = 0;
     for (int64_t i = 0; i < R; ++i) {
-        double rho = (double)i / (double)(R - 1), pts[4] = {2 * M_PI - ad.seam_stub * dth, rho,
-                                                             2 * M_PI - (1 - ad.seam_stub) * dth, rho};
+        double rho = (double)i / (double)(R - 1), pts[4] = {2 * CS_PI - ad.seam_stub * dth, rho,
+                                                             2 * CS_PI - (1 - ad.seam_stub) * dth, rho};
         cs_polar_map(3, E, 2, pts, pts);
         for (int s = 0; s < 2; ++s) {
             double r = ad.r_inner + (ad.r_outer - ad.r_inner) * pts[2 * s + 1];
@@ -135,7 +131,7 @@ static void design_compose_polar_rings(void **state)
     /* a repelling point on the inner ring at θ = π: the inner ring moves, the outer one barely */
     cs_polar_edit e;
     memset(&e, 0, sizeof e);
-    e.kind = CS_POLAR_RBF, e.theta = M_PI, e.rho = -0.05, e.strength = 0.1, e.extent = 0.3;
+    e.kind = CS_POLAR_RBF, e.theta = CS_PI, e.rho = -0.05, e.strength = 0.1, e.extent = 0.3;
     assert_int_equal(cs_layout_annulus_polar(&ad, 1, &e, &L, &err), CS_OK);
     double inner = 0, outer = 0;
     for (int64_t m = 0; m < ad.nangular; ++m) {

@@ -11,10 +11,6 @@
 #include "cshell/design_family.h"
 #include "cshell/linkage.h"
 
-#ifndef M_PI
-#define M_PI 3.14159265358979323846
-#endif
-
 /* cs_design_create + cs_design_to_linkage_def + cs_linkage_create accept L; energy ~ 0. */
 static void check_linkage(const cs_layout *L, const char *label) { (void)cs_test_flat_linkage(L, label); }
 
@@ -40,9 +36,9 @@ static void design_family_lattices(void **state)
     check_linkage(&L, "rect lattice 6x5");
     cs_angle_stats as;
     assert_int_equal(cs_layout_opening_angles(&L, NULL, 8, &as, &err), CS_OK);
-    printf("    rect lattice: %lld joints, angles [%.15f, %.15f] (π/2 = %.15f)\n", (long long)as.njoints, as.min, as.max, M_PI / 2);
+    printf("    rect lattice: %lld joints, angles [%.15f, %.15f] (π/2 = %.15f)\n", (long long)as.njoints, as.min, as.max, CS_PI / 2);
     assert_int_equal(as.njoints, 30);
-    assert_true(fabs(as.min - M_PI / 2) < 1e-9 && fabs(as.max - M_PI / 2) < 1e-9);
+    assert_true(fabs(as.min - CS_PI / 2) < 1e-9 && fabs(as.max - CS_PI / 2) < 1e-9);
     assert_int_equal(as.hist[3] + as.hist[4], 30); /* at the bin edge π/2, up to round-off */
     cs_angle_stats_free(&as);
     cs_layout_free(&L);
@@ -56,7 +52,7 @@ static void design_family_lattices(void **state)
     check_linkage(&L, "rhombic lattice 7x6");
     assert_int_equal(cs_layout_opening_angles(&L, NULL, 8, &as, &err), CS_OK);
     double expect = 2 * atan2(0.6, 1.0); /* from the +x+y diagonal to the +x-y one, mod π */
-    expect = M_PI - expect;
+    expect = CS_PI - expect;
     printf("    rhombic lattice: %lld joints, angles [%.12f, %.12f], expected %.12f\n", (long long)as.njoints, as.min, as.max, expect);
     assert_true(fabs(as.min - expect) < 1e-9 && fabs(as.max - expect) < 1e-9);
     cs_angle_stats_free(&as);
@@ -117,7 +113,7 @@ static void design_family_annulus(void **state)
     cs_angle_stats as;
     assert_int_equal(cs_layout_opening_angles(&L, NULL, 10, &as, &err), CS_OK);
     printf("    rhombic annulus angles: min %.4f max %.4f range %.4f\n", as.min, as.max, as.range);
-    assert_true(as.min > 0.2 && as.max < M_PI - 0.2);
+    assert_true(as.min > 0.2 && as.max < CS_PI - 0.2);
     cs_angle_stats_free(&as);
     cs_layout_free(&L);
     ad.nangular = 15;
@@ -210,7 +206,7 @@ static void design_family_mobius_conformal(void **state)
                 int64_t e = j * n + i + 1, w = j * n + i - 1, no = (j + 1) * n + i, so = (j - 1) * n + i;
                 double a0 = atan2(y[2 * no + 1] - y[2 * so + 1], y[2 * no] - y[2 * so]) -
                             atan2(y[2 * e + 1] - y[2 * w + 1], y[2 * e] - y[2 * w]);
-                change[lev] = fmax(change[lev], fabs(remainder(a0 - M_PI / 2, 2 * M_PI)));
+                change[lev] = fmax(change[lev], fabs(remainder(a0 - CS_PI / 2, 2 * CS_PI)));
             }
         if (lev == 1) { /* design opening angles before and after (splines, remapped offsets) */
             cs_angle_stats a, b;
@@ -599,7 +595,7 @@ static void design_family_opening_angles(void **state)
         cs_linkage_opening_angles(lk, cs_linkage_state(lk), al);
         worst[lev] = 0;
         for (int64_t j = 0; j < as.njoints; ++j)
-            worst[lev] = fmax(worst[lev], fmin(fabs(al[j] - as.angles[j]), fabs(al[j] - (M_PI - as.angles[j]))));
+            worst[lev] = fmax(worst[lev], fmin(fabs(al[j] - as.angles[j]), fabs(al[j] - (CS_PI - as.angles[j]))));
         free(al), free(q);
         cs_linkage_destroy(&lk);
         cs_design_linkage_free(&dl);

@@ -13,7 +13,6 @@
 
 #define EX "examples/linkages/"
 #define DATA "tests/data/elasticrods/"
-#define CS_PI_TEST 3.14159265358979323846
 
 /* ---- errors ---------------------------------------------------------------------------- */
 
@@ -48,7 +47,7 @@ static void linkage_format_minimal_loads(void **state)
     cs_linkage *lk = cs_linkage_file_create(f, &err);
     assert_non_null(lk);
     double a = cs_linkage_state(lk)[cs_linkage_average_angle_index(lk)];
-    assert_true(fabs(a - CS_PI_TEST / 2) < 1e-12);
+    assert_true(fabs(a - CS_PI / 2) < 1e-12);
     cs_linkage_destroy(&lk);
     cs_linkage_file_destroy(&f);
     assert_null(f);
@@ -132,7 +131,7 @@ static void linkage_format_examples_load(void **state)
         assert_non_null(lk);
         assert_false(cs_linkage_file_has_state(f));
         cs_linkage_deployment dep = cs_linkage_file_deployment(f);
-        assert_true(dep.angle > 0 && dep.angle < CS_PI_TEST);
+        assert_true(dep.angle > 0 && dep.angle < CS_PI);
         cs_linkage_destroy(&lk);
         cs_linkage_file_destroy(&f);
     }

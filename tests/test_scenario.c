@@ -12,8 +12,6 @@
 
 #include "cshell/cshell.h"
 
-#define CS_TEST_PI 3.14159265358979323846
-
 #define HEAD                                                                                       \
     "{'format': 'cshell.scenario/1',"                                                              \
     " 'materials': {'steel': {'E': 2.1e11, 'nu': 0.3, 'density': 7850}},"                          \
@@ -269,7 +267,7 @@ static void scenario_valid_scenario_loads(void **state)
     assert_int_equal(beam->nsupports, 3);
     assert_int_equal(beam->supports[1].kind, CS_SUPPORT_TWIST);
     assert_int_equal(beam->supports[1].end, 1);
-    assert_true(fabs(beam->supports[1].angle - CS_TEST_PI / 2) < 1e-15);
+    assert_true(fabs(beam->supports[1].angle - CS_PI / 2) < 1e-15);
     assert_int_equal(beam->supports[2].kind, CS_SUPPORT_PIN);
     assert_true(beam->supports[2].mask[0] && !beam->supports[2].mask[1] &&
                 beam->supports[2].mask[2]);
@@ -277,7 +275,7 @@ static void scenario_valid_scenario_loads(void **state)
     assert_true(beam->forces[0].vertex == 20 && beam->forces[0].value[2] == -1);
     assert_true(fabs(beam->rest_points[3 * 20] - 0.5) < 1e-15);
     /* the twist turns the last edge's angle in the initial state */
-    assert_true(fabs(beam->initial[3 * 41 + 39] - CS_TEST_PI / 2) < 1e-15);
+    assert_true(fabs(beam->initial[3 * 41 + 39] - CS_PI / 2) < 1e-15);
     /* EA = E A, B = E I, GJ = G J with G = E / (2 (1 + nu)) */
     const cs_rod_edge_props *e = cs_rod_edge(beam->rod, 0);
     CS_CHECK_REL("EA of the strip", fabs(e->EA - 2e11 * 0.02 * 0.002) / e->EA, 1e-12);
@@ -403,11 +401,11 @@ static void scenario_twist_gives_uniform_torque(void **state)
     const cs_scenario_rod_result *v = cs_scenario_result_rod(r, 0);
     assert_int_equal(v->report.status, CS_OK);
     double GJ = cs_rod_edge(cs_scenario_rod_at(s, 0)->rod, 0)->GJ, Leff = 39 * 0.05;
-    double torque = GJ * 2 * CS_TEST_PI / Leff, G = 4e10 / 2.6;
+    double torque = GJ * 2 * CS_PI / Leff, G = 4e10 / 2.6;
     const cs_scenario_reaction *last = &v->reactions[v->nreactions - 1];
     assert_true(last->is_torque && last->index == 39);
     CS_CHECK_REL("end torque vs GJ phi / L", fabs(last->value[0] - torque) / torque, 1e-8);
-    double shear = sqrt(3) * G * (2 * CS_TEST_PI / Leff) * 0.003;
+    double shear = sqrt(3) * G * (2 * CS_PI / Leff) * 0.003;
     CS_CHECK_REL("von Mises vs sqrt(3) G tau r", fabs(v->von_mises[20] - shear) / shear, 2e-2);
     cs_scenario_result_destroy(&r);
     cs_scenario_destroy(&s);

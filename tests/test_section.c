@@ -7,13 +7,10 @@
 
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "cshell/section.h"
 #include "section/mesh2d.h"
 #include "section/warping.h"
-
-#define PI 3.14159265358979323846
 
 static double rel(double a, double b) { return fabs(a - b) / fabs(b); }
 
@@ -54,7 +51,7 @@ static cs_section_def polygon(int n, const double *xy)
 static void star(double xy[20])
 {
     for (int i = 0; i < 10; ++i) {
-        double t = PI / 2 + PI * i / 5, r = i % 2 ? 0.45 : 1.0;
+        double t = CS_PI / 2 + CS_PI * i / 5, r = i % 2 ? 0.45 : 1.0;
         xy[2 * i] = 0.3 + r * cos(t);
         xy[2 * i + 1] = -0.2 + r * sin(t);
     }
@@ -65,12 +62,12 @@ static void star(double xy[20])
 static double rectangle_J(double w, double h)
 {
     double a = fmax(w, h), b = fmin(w, h), sum = 0.0;
-    for (int n = 1; n < 1000; n += 2) sum += tanh(n * PI * a / (2 * b)) / pow(n, 5);
-    return a * b * b * b * (1.0 / 3.0 - 64.0 / pow(PI, 5) * (b / a) * sum);
+    for (int n = 1; n < 1000; n += 2) sum += tanh(n * CS_PI * a / (2 * b)) / pow(n, 5);
+    return a * b * b * b * (1.0 / 3.0 - 64.0 / pow(CS_PI, 5) * (b / a) * sum);
 }
 
 /* Torsion constant of an ellipse with semi-axes a, b: πa³b³/(a² + b²) (T&G §105). */
-static double ellipse_J(double a, double b) { return PI * a * a * a * b * b * b / (a * a + b * b); }
+static double ellipse_J(double a, double b) { return CS_PI * a * a * a * b * b * b / (a * a + b * b); }
 
 /* ---- exact area moments -------------------------------------------------------------- */
 
@@ -109,9 +106,9 @@ static void section_ellipse_moments_are_exact(void **state)
     cs_section_def d = ellipse(2 * a, 2 * b);
     cs_section *s = make(&d);
     const cs_section_props *p = cs_section_properties(s);
-    CS_CHECK_REL("ellipse area pi a b", rel(p->area, PI * a * b), 1e-15);
-    CS_CHECK_REL("ellipse I_uu = pi a^3 b/4", rel(p->I_uu, PI * a * a * a * b / 4), 1e-15);
-    CS_CHECK_REL("ellipse I_vv = pi a b^3/4", rel(p->I_vv, PI * a * b * b * b / 4), 1e-15);
+    CS_CHECK_REL("ellipse area pi a b", rel(p->area, CS_PI * a * b), 1e-15);
+    CS_CHECK_REL("ellipse I_uu = pi a^3 b/4", rel(p->I_uu, CS_PI * a * a * a * b / 4), 1e-15);
+    CS_CHECK_REL("ellipse I_vv = pi a b^3/4", rel(p->I_vv, CS_PI * a * b * b * b / 4), 1e-15);
     CS_CHECK_REL("ellipse max_radius = a", rel(p->max_radius, a), 1e-15);
     /* Independent check: an inscribed N-gon (Green's theorem) converges to the closed
      * forms as O(N^-2): the area ratio is 1 - (2π/N)²/6 + ..., 4.1e-7 for N = 4000, and the
@@ -119,14 +116,14 @@ static void section_ellipse_moments_are_exact(void **state)
     enum { N = 4000 };
     double *xy = malloc(2 * N * sizeof *xy);
     for (int k = 0; k < N; ++k) {
-        xy[2 * k] = a * cos(2 * PI * k / N);
-        xy[2 * k + 1] = b * sin(2 * PI * k / N);
+        xy[2 * k] = a * cos(2 * CS_PI * k / N);
+        xy[2 * k + 1] = b * sin(2 * CS_PI * k / N);
     }
     cs_section_def dp = polygon(N, xy);
     dp.mesh_size = 1.0;
     cs_section *q = make(&dp);
     const cs_section_props *pq = cs_section_properties(q);
-    double e2 = (2 * PI / N) * (2 * PI / N) / 6;
+    double e2 = (2 * CS_PI / N) * (2 * CS_PI / N) / 6;
     CS_CHECK_REL("ellipse vs inscribed 4000-gon: area", rel(pq->area, p->area), 1.05 * e2);
     CS_CHECK_REL("ellipse vs inscribed 4000-gon: I_uu", rel(pq->I_uu, p->I_uu), 2.1 * e2);
     CS_CHECK_REL("ellipse vs inscribed 4000-gon: I_vv", rel(pq->I_vv, p->I_vv), 2.1 * e2);
@@ -342,10 +339,10 @@ static void section_meshes_are_valid(void **state)
     cs_section_def de = ellipse(0.006, 0.002);
     s = make(&de);
     int N = de.ellipse_segments;
-    double *el = malloc((size_t)(2 * N) * sizeof *el), f = sqrt(2 * PI / (N * sin(2 * PI / N)));
+    double *el = malloc((size_t)(2 * N) * sizeof *el), f = sqrt(2 * CS_PI / (N * sin(2 * CS_PI / N)));
     for (int k = 0; k < N; ++k) {
-        el[2 * k] = f * 0.003 * cos(2 * PI * k / N);
-        el[2 * k + 1] = f * 0.001 * sin(2 * PI * k / N);
+        el[2 * k] = f * 0.003 * cos(2 * CS_PI * k / N);
+        el[2 * k + 1] = f * 0.001 * sin(2 * CS_PI * k / N);
     }
     check_mesh(s, N, el, "ellipse");
     CS_CHECK_REL("ellipse polygon area = pi a b", rel(fabs(csi_mesh2d_polygon_area(N, el)), cs_section_properties(s)->area), 1e-14);
@@ -467,7 +464,7 @@ static void section_circle_has_no_warping(void **state)
     cs_section_def d = ellipse(2 * r, 2 * r);
     cs_section *s = make(&d);
     const cs_section_props *p = cs_section_properties(s);
-    CS_CHECK_REL("circle (default mesh) J vs polar pi r^4/2", rel(p->J, PI * r * r * r * r / 2), 1e-6);
+    CS_CHECK_REL("circle (default mesh) J vs polar pi r^4/2", rel(p->J, CS_PI * r * r * r * r / 2), 1e-6);
     warping_extent(s, &psi_max, &grad_max);
     CS_CHECK_REL("circle (default mesh) max |psi| / r^2", psi_max / (r * r), 1e-12);
     CS_CHECK_REL("circle (default mesh) max |grad psi| / r", grad_max / r, 1e-12);
@@ -477,7 +474,7 @@ static void section_circle_has_no_warping(void **state)
     d.mesh_size = 0.02;
     s = make(&d);
     p = cs_section_properties(s);
-    CS_CHECK_REL("circle (fine mesh) J vs polar pi r^4/2", rel(p->J, PI * r * r * r * r / 2), 2e-5);
+    CS_CHECK_REL("circle (fine mesh) J vs polar pi r^4/2", rel(p->J, CS_PI * r * r * r * r / 2), 2e-5);
     CS_CHECK_REL("circle (fine mesh) J vs its polar moment", rel(p->J, p->polar), 2e-5);
     assert_true(p->J <= p->polar);
     warping_extent(s, &psi_max, &grad_max);
@@ -546,7 +543,7 @@ static void section_ellipse_torsion_shear(void **state)
     cs_section *s = make(&d);
     cs_section_strain e = {.axial = 0, .kappa = {0, 0}, .twist = tau};
     /* T&G §105: τ_max = 2T/(πab²) with T = G J τ, at the ends of the minor axis */
-    double expect = 2 * G * ellipse_J(a, b) * tau / (PI * a * b * b);
+    double expect = 2 * G * ellipse_J(a, b) * tau / (CS_PI * a * b * b);
     double vm = cs_section_max_von_mises(s, 2e11, G, &e);
     /* the 96-gon's vertex at the minor-axis end lies 3.6e-4 b outside the ellipse */
     CS_CHECK_REL("ellipse torsion max shear 2T/(pi a b^2)", rel(vm / sqrt(3.0), expect), 1e-3);
@@ -657,13 +654,6 @@ static void section_bad_definitions_are_rejected(void **state)
 
 /* ---- cost ---------------------------------------------------------------------------------- */
 
-static double seconds(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
 static void section_default_sections_build_quickly(void **state)
 {
     (void)state;
@@ -674,9 +664,9 @@ static void section_default_sections_build_quickly(void **state)
     defs[2].thickness = 0.0005;
     const char *names[4] = {"rectangle 10x2 mm", "ellipse 10x2 mm", "L 10x2 mm, t 0.5 mm", "star polygon"};
     for (int k = 0; k < 4; ++k) {
-        double t0 = seconds();
+        double t0 = cs_clock_seconds();
         cs_section *s = make(&defs[k]);
-        double dt = seconds() - t0;
+        double dt = cs_clock_seconds() - t0;
         int nodes, tris;
         cs_section_mesh_size(s, &nodes, &tris);
         printf("    %-22s %6d P2 nodes %6d triangles  built in %.1f ms\n", names[k], nodes, tris, 1e3 * dt);

@@ -1,4 +1,5 @@
-/* cshell — base types shared by every module: status codes and error reports.
+/* cshell — base types shared by every module: status codes and error reports, constants,
+ * a monotonic clock.
  *
  * Design note: numerical outcomes (not converged, indefinite Hessian, stalled
  * line search) are positive statuses, not errors, so callers can decide what to
@@ -51,6 +52,13 @@ bool cs_all_finite(const double *v, size_t n);
 
 /* Library version string, e.g. "0.1.0". */
 const char *cs_version(void);
+
+/* π, and one degree in radians (angles in files and options are in degrees). */
+#define CS_PI 3.14159265358979323846
+#define CS_DEG (CS_PI / 180.0)
+
+/* Seconds on a monotonic clock (CLOCK_MONOTONIC) since an arbitrary origin: for timings. */
+double cs_clock_seconds(void);
 
 #ifdef __cplusplus
 }

@@ -1,4 +1,4 @@
-/* Status codes and error reports (see include/cshell/base.h). */
+/* Status codes, error reports and the monotonic clock (see include/cshell/base.h). */
 #include "cshell/base.h"
 
 #include <math.h>
@@ -6,6 +6,7 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
+#include <time.h>
 
 void cs_error_clear(cs_error *err)
 {
@@ -61,3 +62,10 @@ bool cs_all_finite(const double *v, size_t n)
 }
 
 const char *cs_version(void) { return "0.1.0"; }
+
+double cs_clock_seconds(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}

@@ -13,9 +13,9 @@
 /* a wrapped to [-π, π) */
 static double wrap_pi(double a)
 {
-    double w = fmod(a + M_PI, 2 * M_PI);
-    if (w < 0) w += 2 * M_PI;
-    return w - M_PI;
+    double w = fmod(a + CS_PI, 2 * CS_PI);
+    if (w < 0) w += 2 * CS_PI;
+    return w - CS_PI;
 }
 
 static void polar_map1(int64_t ne, const cs_polar_edit *E, double p[2])
@@ -26,7 +26,7 @@ static void polar_map1(int64_t ne, const cs_polar_edit *E, double p[2])
         case CS_POLAR_RBF: {
             double dt0 = wrap_pi(p[0] - x->theta), dr = p[1] - x->rho, g0 = 0, g1 = 0;
             for (int j = -2; j <= 2; ++j) {
-                double dt = dt0 + 2 * M_PI * j, d = hypot(dt, dr);
+                double dt = dt0 + 2 * CS_PI * j, d = hypot(dt, dr);
                 if (d > 0) {
                     double w = x->strength * exp(-d * d / (x->extent * x->extent)) / d;
                     g0 += w * dt, g1 += w * dr;

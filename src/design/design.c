@@ -637,7 +637,7 @@ cs_design_symmetry *cs_design_symmetry_create(const cs_design *d, const cs_desig
     memcpy(s->node_base, def->node_base, sizeof(int64_t) * (size_t)nn);
     if (no > 0) memcpy(s->offset_base, def->offset_base, sizeof(int64_t) * (size_t)no);
     for (int64_t j = 0; j < nn; ++j) {
-        double a = 2 * 3.14159265358979323846 * (double)def->node_copy[j] / (double)def->ncopies;
+        double a = 2 * CS_PI * (double)def->node_copy[j] / (double)def->ncopies;
         double *R = s->rot + 4 * j;
         R[0] = cos(a), R[1] = -sin(a), R[2] = sin(a), R[3] = cos(a);
     }

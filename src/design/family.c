@@ -248,7 +248,7 @@ cs_status cs_layout_annulus(const cs_annulus_def *def, cs_layout *out, cs_error 
         return cs_error_set(err, CS_ERR_INVALID, "annulus: needs 0 < r_inner < r_outer");
     if (!def->rhombic && !(def->seam_stub >= 0 && def->seam_stub < 0.5))
         return cs_error_set(err, CS_ERR_INVALID, "annulus: seam_stub must lie in [0, 0.5)");
-    const double dth = 2 * M_PI / (double)M, dr = (def->r_outer - def->r_inner) / (double)(R - 1);
+    const double dth = 2 * CS_PI / (double)M, dr = (def->r_outer - def->r_inner) / (double)(R - 1);
     const int64_t k = def->control_points;
     if (!def->rhombic) {
         bool stub = def->seam_stub > 0;
@@ -325,7 +325,7 @@ cs_status cs_layout_annulus(const cs_annulus_def *def, cs_layout *out, cs_error 
 
 cs_ring_def cs_ring_def_default(void)
 {
-    cs_ring_def d = {8, 1.0, 3.0, NULL, NULL, M_PI / 2, 1};
+    cs_ring_def d = {8, 1.0, 3.0, NULL, NULL, CS_PI / 2, 1};
     return d;
 }
 
@@ -362,14 +362,14 @@ cs_status cs_layout_ring(const cs_ring_def *def, cs_layout *out, cs_error *err)
         if (!isfinite(t) || !(t > prev)) return cs_error_set(err, CS_ERR_INVALID, "ring: θ(s) must be finite and strictly increasing");
         prev = t;
     }
-    int64_t Mx = (int64_t)floor((double)n * (th1 - th0) / M_PI + 1e-12);
+    int64_t Mx = (int64_t)floor((double)n * (th1 - th0) / CS_PI + 1e-12);
     if (Mx < 1 || Mx > 100000)
         return cs_error_set(err, CS_ERR_INVALID, "ring: the curve turns by %g rad; needs at least π/ncopies", th1 - th0);
     int64_t J = Mx + 1; /* joints per curve */
     double *s = malloc(sizeof(double) * (size_t)J);
     if (!s) return cs_error_set(err, CS_ERR_NOMEM, "ring: out of memory");
     for (int64_t m = 0; m < J; ++m) { /* θ(s_m) - θ0 = π m / n by bisection */
-        double target = M_PI * (double)m / (double)n, lo = 0, hi = 1;
+        double target = CS_PI * (double)m / (double)n, lo = 0, hi = 1;
         if (m == 0) { s[m] = 0; continue; }
         for (int it = 0; it < 200 && hi - lo > 1e-16; ++it) {
             double mid = 0.5 * (lo + hi);
@@ -385,7 +385,7 @@ cs_status cs_layout_ring(const cs_ring_def *def, cs_layout *out, cs_error *err)
     for (int64_t m = 0; m < J; ++m)
         for (int64_t c = 0; c < n; ++c) {
             double r = def->r_inner + s[m] * (def->r_outer - def->r_inner);
-            double th = 2 * M_PI * (double)c / (double)n + M_PI * (double)m / (double)n;
+            double th = 2 * CS_PI * (double)c / (double)n + CS_PI * (double)m / (double)n;
             out->xy[2 * (m * n + c)] = r * cos(th), out->xy[2 * (m * n + c) + 1] = r * sin(th);
         }
     int64_t p = 0, seg = 0;
@@ -396,7 +396,7 @@ cs_status cs_layout_ring(const cs_ring_def *def, cs_layout *out, cs_error *err)
             for (int64_t m = 0; m < J; ++m) {
                 out->curve_nodes[p++] = m * n + (fam == 0 ? c : (((c - m) % n) + n) % n);
                 if (m + 1 < J) {
-                    ring_ctx rc = {def, th0, 2 * M_PI * (double)c / (double)n, fam == 0 ? 1.0 : -1.0, s[m], s[m + 1]};
+                    ring_ctx rc = {def, th0, 2 * CS_PI * (double)c / (double)n, fam == 0 ? 1.0 : -1.0, s[m], s[m + 1]};
                     fit_segment(out, seg++, ring_curve, &rc);
                 }
             }

@@ -335,7 +335,7 @@ cs_status cs_bff_map(int64_t nv, const double *xy, int64_t ntri, const int64_t *
     if (!wb || !k || !u || !kt || !Lu || !l || !lt || !T) st = cs_error_set(err, CS_ERR_NOMEM, "bff: out of memory");
     if (st == CS_OK) st = cotan_factor(&m, wb, &A, &F, err);
     if (st != CS_OK) goto done;
-    for (int64_t v = 0; v < nv; ++v) k[v] = M_PI;
+    for (int64_t v = 0; v < nv; ++v) k[v] = CS_PI;
     for (int64_t t = 0; t < ntri; ++t)
         for (int e = 0; e < 3; ++e) k[tri[3 * t + e]] -= corner_angle(&m, t, e);
     for (int64_t j = 0; j < nb; ++j) {
@@ -359,10 +359,10 @@ cs_status cs_bff_map(int64_t nv, const double *xy, int64_t ntri, const int64_t *
         for (int64_t j = 0; j < nb; ++j) per += l[j];
         for (int64_t j = 0; j < nb; ++j) {
             int64_t v = m.loop[j];
-            kt[v] = value ? value[v] : 2 * M_PI * 0.5 * (l[j] + l[(j + nb - 1) % nb]) / per;
+            kt[v] = value ? value[v] : 2 * CS_PI * 0.5 * (l[j] + l[(j + nb - 1) % nb]) / per;
             sum += kt[v];
         }
-        if (fabs(sum - 2 * M_PI) > 1e-8) { st = cs_error_set(err, CS_ERR_INVALID, "bff: target curvature sums to %.17g, not 2π", sum); goto done; }
+        if (fabs(sum - 2 * CS_PI) > 1e-8) { st = cs_error_set(err, CS_ERR_INVALID, "bff: target curvature sums to %.17g, not 2π", sum); goto done; }
         /* Neumann problem L u = [0; κ̃ - k], u = 0 at loop[0] (the constant), all other used
          * vertices unknowns */
         int64_t *var = malloc(sizeof(int64_t) * (size_t)nv), nvar = 0;
@@ -394,7 +394,7 @@ cs_status cs_bff_map(int64_t nv, const double *xy, int64_t ntri, const int64_t *
             if (it > 0) {
                 double pt = 0;
                 for (int64_t j = 0; j < nb; ++j) lt[j] = exp(0.5 * (u[m.loop[j]] + u[m.loop[(j + 1) % nb]])) * l[j], pt += lt[j];
-                for (int64_t j = 0; j < nb; ++j) kt[m.loop[j]] = 2 * M_PI * 0.5 * (lt[j] + lt[(j + nb - 1) % nb]) / pt;
+                for (int64_t j = 0; j < nb; ++j) kt[m.loop[j]] = 2 * CS_PI * 0.5 * (lt[j] + lt[(j + nb - 1) % nb]) / pt;
             }
             memset(b, 0, sizeof(double) * (size_t)nv);
             for (int64_t j = 0; j < nb; ++j)

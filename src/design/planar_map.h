@@ -4,10 +4,6 @@
 
 #include "cshell/design_family.h"
 
-#ifndef M_PI
-#define M_PI 3.14159265358979323846
-#endif
-
 /* Allocate L's arrays (zeroed) for the given sizes; false when out of memory (L freed). */
 bool csi_layout_alloc(cs_layout *L, int64_t nnodes, int64_t ncurves, int64_t ncurve_nodes, int64_t k,
                      int64_t ntris);

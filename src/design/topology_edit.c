@@ -187,11 +187,11 @@ cs_status cs_layout_opening_angles(const cs_layout *L, const cs_design_def *opt,
             if (cnt[v] != 2) continue;
             const double *a = tan_ + 4 * v, *b = a + 2;
             double al = atan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1]);
-            if (al < 0) al += M_PI;
-            if (al >= M_PI) al -= M_PI;
+            if (al < 0) al += CS_PI;
+            if (al >= CS_PI) al -= CS_PI;
             out->angles[j++] = al, sum += al;
             out->min = fmin(out->min, al), out->max = fmax(out->max, al);
-            int64_t bin = (int64_t)(al / M_PI * (double)nbins);
+            int64_t bin = (int64_t)(al / CS_PI * (double)nbins);
             out->hist[bin < 0 ? 0 : (bin >= nbins ? nbins - 1 : bin)]++;
         }
         out->range = out->max - out->min, out->mean = j ? sum / (double)j : 0;

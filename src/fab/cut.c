@@ -9,7 +9,6 @@
 #include "cshell/fab.h"
 #include "cshell/io.h"
 
-#define CS_LY_PI 3.14159265358979323846
 #define CS_LY_OVERSAMPLE 8
 
 cs_cut_def cs_cut_def_default(void)
@@ -115,7 +114,7 @@ static double ly_bump(double x, double a, double t)
     x = fabs(x);
     if (x <= a) return 1;
     if (x >= a + t) return 0;
-    return 0.5 * (1 + cos(CS_LY_PI * (x - a) / t));
+    return 0.5 * (1 + cos(CS_PI * (x - a) / t));
 }
 
 typedef struct ly_ctx {
@@ -194,11 +193,11 @@ static cs_status ly_beam(const ly_ctx *cx, const double *line, int64_t m, const 
             ok = ly_push(&out, px + sg * r * n[0] + r * tx, py + sg * r * n[1] + r * ty) &&
                  ly_push(&out, px - sg * r * n[0] + r * tx, py - sg * r * n[1] + r * ty);
         } else {
-            int64_t k = (int64_t)ceil(CS_LY_PI * r / step);
+            int64_t k = (int64_t)ceil(CS_PI * r / step);
             if (k < 8) k = 8;
             double a0 = atan2(sg * n[1], sg * n[0]);
             for (int64_t u = 1; u < k && ok; ++u) {
-                double a = a0 - CS_LY_PI * (double)u / (double)k;
+                double a = a0 - CS_PI * (double)u / (double)k;
                 ok = ly_push(&out, px + r * cos(a), py + r * sin(a));
             }
         }
@@ -228,7 +227,7 @@ static cs_status ly_beam(const ly_ctx *cx, const double *line, int64_t m, const 
     double u = S[i + 1] > S[i] ? (at - S[i]) / (S[i + 1] - S[i]) : 0;
     bm->label_at[0] = line[2 * i] + u * (line[2 * i + 2] - line[2 * i]);
     bm->label_at[1] = line[2 * i + 1] + u * (line[2 * i + 3] - line[2 * i + 1]);
-    bm->label_angle_deg = atan2(line[2 * i + 3] - line[2 * i + 1], line[2 * i + 2] - line[2 * i]) * 180 / CS_LY_PI;
+    bm->label_angle_deg = atan2(line[2 * i + 3] - line[2 * i + 1], line[2 * i + 2] - line[2 * i]) * 180 / CS_PI;
     bm->label_height = fmin(cx->half, 6.0);
 done:
     free(S), free(h), free(nrm), free(out.xy);
@@ -246,7 +245,7 @@ static void ly_move(cs_cut_beam *b, double ang, double dx, double dy)
             double *p = sets[k] + 2 * i, x = p[0], y = p[1];
             p[0] = c * x - s * y + dx, p[1] = s * x + c * y + dy;
         }
-    b->label_angle_deg += ang * 180 / CS_LY_PI;
+    b->label_angle_deg += ang * 180 / CS_PI;
     b->bbox[0] = b->bbox[1] = INFINITY, b->bbox[2] = b->bbox[3] = -INFINITY;
     for (int64_t i = 0; i < b->npoints; ++i) {
         const double *p = b->outline + 2 * i;

@@ -6,7 +6,7 @@
 
 #include <math.h>
 
-#define CS_PI 3.14159265358979323846
+#include "cshell/base.h"
 
 static inline void v3_set(double o[3], double x, double y, double z) { o[0] = x; o[1] = y; o[2] = z; }
 static inline void v3_copy(const double a[3], double o[3]) { o[0] = a[0]; o[1] = a[1]; o[2] = a[2]; }

@@ -9,6 +9,7 @@
 
 #include "cshell/design_format.h"
 #include "cshell/io.h"
+#include "geom/graph.h"
 #include "io/material_section.h"
 
 /* A loaded design file. */
@@ -157,11 +158,11 @@ static cs_status df_fail_at(csi_json_reader *r, int64_t c, int64_t k, const char
 static cs_status df_check_topology(csi_json_reader *r, cs_design_file *f)
 {
     int64_t nn = f->nnodes, nc = f->ncurves;
-    int64_t *on = malloc(sizeof(int64_t) * 2 * (size_t)nn);
-    int64_t *queue = malloc(sizeof(int64_t) * (size_t)nc);
+    int64_t *on = malloc(sizeof(int64_t) * 2 * (size_t)nn), *len = malloc(sizeof(int64_t) * (size_t)nc);
+    const int64_t **seq = malloc(sizeof(int64_t *) * (size_t)nc);
     f->family = malloc(sizeof(int) * (size_t)nc);
-    if (!on || !queue || !f->family) {
-        free(on), free(queue);
+    if (!on || !len || !seq || !f->family) {
+        free(on), free(len), free(seq);
         return csi_scn_nomem(r);
     }
     cs_status st = CS_OK;
@@ -194,27 +195,18 @@ static cs_status df_check_topology(csi_json_reader *r, cs_design_file *f)
                 }
         }
     }
-    for (int64_t c = 0; c < nc; ++c) f->family[c] = -1;
-    for (int64_t s = 0; s < nc && st == CS_OK; ++s) {
-        if (f->family[s] >= 0) continue;
-        int64_t head = 0, tail = 0;
-        f->family[s] = 0, queue[tail++] = s;
-        while (head < tail && st == CS_OK) {
-            int64_t c = queue[head++];
-            for (int64_t k = 0; k < f->curves[c].nnodes && st == CS_OK; ++k) {
-                int64_t j = f->curve_nodes[c][k], o = on[2 * j] == c ? on[2 * j + 1] : on[2 * j];
-                if (o < 0) continue;
-                if (f->family[o] < 0) f->family[o] = 1 - f->family[c], queue[tail++] = o;
-                else if (f->family[o] == f->family[c]) {
-                    snprintf(msg, sizeof msg, "the curves are not bipartite: curves %" PRId64 " and %" PRId64
-                             " cross at node %" PRId64 " but an odd cycle of crossings puts them in the same family",
-                             c, o, j);
-                    st = df_fail_at(r, o, -1, msg);
-                }
-            }
-        }
+    for (int64_t c = 0; c < nc; ++c) len[c] = f->curves[c].nnodes, seq[c] = f->curves[c].nodes;
+    csi_graph_conflict cf;
+    cs_status cst = st == CS_OK ? csi_graph_two_colour_sequences(nc, len, seq, on, f->family, &cf) : CS_OK;
+    if (cst == CS_ERR_NOMEM) {
+        st = csi_scn_nomem(r);
+    } else if (cst != CS_OK) {
+        snprintf(msg, sizeof msg, "the curves are not bipartite: curves %" PRId64 " and %" PRId64
+                 " cross at node %" PRId64 " but an odd cycle of crossings puts them in the same family",
+                 cf.u, cf.v, cf.label);
+        st = df_fail_at(r, cf.v, -1, msg);
     }
-    free(on), free(queue);
+    free(on), free(len), free(seq);
     return st;
 }
 

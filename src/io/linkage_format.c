@@ -11,10 +11,9 @@
 #include "cshell/linkage_format.h"
 #include "cshell/linkage_obj.h"
 #include "cshell/section_json.h"
+#include "geom/graph.h"
 #include "io/linkage_format_internal.h"
 #include "io/material_section.h"
-
-static const double lf_deg = 3.14159265358979323846 / 180.0;
 
 /* ---------------------------------------------------------------------------------- */
 /* Lifetime */
@@ -307,9 +306,10 @@ static cs_status lf_check_topology(csi_json_reader *r, const cs_linkage_file *f)
     int64_t nj = f->njoints, nr = f->nrods;
     int64_t *on = malloc(sizeof(int64_t) * 2 * (size_t)nj);
     int *colour = malloc(sizeof(int) * (size_t)nr);
-    int64_t *queue = malloc(sizeof(int64_t) * (size_t)nr);
-    if (!on || !colour || !queue) {
-        free(on), free(colour), free(queue);
+    int64_t *len = malloc(sizeof(int64_t) * (size_t)nr);
+    const int64_t **seq = malloc(sizeof(int64_t *) * (size_t)nr);
+    if (!on || !colour || !len || !seq) {
+        free(on), free(colour), free(len), free(seq);
         return csi_scn_nomem(r);
     }
     cs_status st = CS_OK;
@@ -336,28 +336,20 @@ static cs_status lf_check_topology(csi_json_reader *r, const cs_linkage_file *f)
                             on[2 * j] < 0 ? "no" : "only one");
             csi_json_pop(r, mark);
         }
-    for (int64_t i = 0; i < nr; ++i) colour[i] = -1;
-    for (int64_t s = 0; s < nr && st == CS_OK; ++s) {
-        if (colour[s] >= 0) continue;
-        int64_t head = 0, tail = 0;
-        colour[s] = 0, queue[tail++] = s;
-        while (head < tail && st == CS_OK) {
-            int64_t i = queue[head++];
-            for (int64_t k = 0; k < f->rods[i].njoints && st == CS_OK; ++k) {
-                int64_t j = f->rods[i].joints[k], o = on[2 * j] == i ? on[2 * j + 1] : on[2 * j];
-                if (colour[o] < 0) colour[o] = 1 - colour[i], queue[tail++] = o;
-                else if (colour[o] == colour[i]) {
-                    size_t mark = csi_json_push_key(r, "rods");
-                    csi_json_push_index(r, (size_t)o);
-                    st = csi_json_fail(r, CS_ERR_INVALID, "the rods are not bipartite: rods %" PRId64 " and %" PRId64
-                                    " cross at joint %" PRId64 " but an odd cycle of crossings puts them in the "
-                                    "same family", i, o, j);
-                    csi_json_pop(r, mark);
-                }
-            }
-        }
+    for (int64_t i = 0; i < nr; ++i) len[i] = f->rods[i].njoints, seq[i] = f->rods[i].joints;
+    csi_graph_conflict c;
+    cs_status cst = st == CS_OK ? csi_graph_two_colour_sequences(nr, len, seq, on, colour, &c) : CS_OK;
+    if (cst == CS_ERR_NOMEM) {
+        st = csi_scn_nomem(r);
+    } else if (cst != CS_OK) {
+        size_t mark = csi_json_push_key(r, "rods");
+        csi_json_push_index(r, (size_t)c.v);
+        st = csi_json_fail(r, CS_ERR_INVALID, "the rods are not bipartite: rods %" PRId64 " and %" PRId64
+                           " cross at joint %" PRId64 " but an odd cycle of crossings puts them in the "
+                           "same family", c.u, c.v, c.label);
+        csi_json_pop(r, mark);
     }
-    free(on), free(colour), free(queue);
+    free(on), free(colour), free(len), free(seq);
     return st;
 }
 
@@ -415,7 +407,7 @@ static cs_status lf_angle(csi_json_reader *r, const json_t *v, const char *key, 
         return csi_json_fail_key(r, key, CS_ERR_INVALID, "%g is outside (0, 180) degrees", deg);
     if (st == CS_OK && !open_interval && !(deg > -180 && deg < 180 && deg != 0))
         return csi_json_fail_key(r, key, CS_ERR_INVALID, "%g is not a non-zero angle in (-180, 180) degrees", deg);
-    *out = deg * lf_deg;
+    *out = deg * CS_DEG;
     return st;
 }
 

@@ -11,8 +11,6 @@
 #include "geom/vec3.h"
 #include "io/linkage_format_internal.h"
 
-static const double lo_pi = 3.14159265358979323846;
-
 /* ---------------------------------------------------------------------------------- */
 /* Frames */
 
@@ -127,8 +125,8 @@ static cs_status lo_restore(const cs_linkage_file *f, cs_linkage *lk, cs_error *
             x[it] += atan2(v3_dot(want, d2), v3_dot(want, d1));
             if (e >= 1) {
                 cs_rod_vertex_strain(rod, x, e, kappa, &tw);
-                while (tw > lo_pi) x[it] -= 2 * lo_pi, tw -= 2 * lo_pi;
-                while (tw <= -lo_pi) x[it] += 2 * lo_pi, tw += 2 * lo_pi;
+                while (tw > CS_PI) x[it] -= 2 * CS_PI, tw -= 2 * CS_PI;
+                while (tw <= -CS_PI) x[it] += 2 * CS_PI, tw += 2 * CS_PI;
             }
             q[t0 + e - a] = x[it];
         }
@@ -208,7 +206,7 @@ static json_t *lo_state_json(const cs_linkage_file *f, cs_linkage *lk)
     const double *q = cs_linkage_state(lk);
     int64_t n = cs_linkage_nvars(lk), nj = cs_linkage_njoints(lk), ns = cs_linkage_nsegments(lk);
     json_t *st = json_object(), *jq = json_array(), *jf = json_array(), *jd = json_array();
-    json_object_set_new(st, "average_angle_deg", json_real(q[cs_linkage_average_angle_index(lk)] * 180 / lo_pi));
+    json_object_set_new(st, "average_angle_deg", json_real(q[cs_linkage_average_angle_index(lk)] * 180 / CS_PI));
     json_object_set_new(st, "energy", json_real(cs_linkage_energy(lk, q, NULL)));
     for (int64_t k = 0; k < n; ++k) json_array_append_new(jq, json_real(q[k]));
     for (int64_t j = 0; j < nj; ++j) {
@@ -272,8 +270,8 @@ char *cs_linkage_file_json(const cs_linkage_file *f, cs_linkage *lk, const cs_li
     if (f->pin_joint >= 0) json_object_set_new(root, "pin_joint", json_integer(f->pin_joint));
     if (f->attraction > 0) json_object_set_new(root, "attraction", json_real(f->attraction));
     json_t *dj = json_object();
-    if (!isnan(d->angle)) json_object_set_new(dj, "angle_deg", json_real(d->angle * 180 / lo_pi));
-    else if (!isnan(d->delta)) json_object_set_new(dj, "delta_deg", json_real(d->delta * 180 / lo_pi));
+    if (!isnan(d->angle)) json_object_set_new(dj, "angle_deg", json_real(d->angle * 180 / CS_PI));
+    else if (!isnan(d->delta)) json_object_set_new(dj, "delta_deg", json_real(d->delta * 180 / CS_PI));
     json_object_set_new(dj, "steps", json_integer(d->steps));
     json_object_set_new(dj, "perturbation", json_real(d->perturbation));
     json_object_set_new(root, "deployment", dj);

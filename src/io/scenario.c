@@ -43,7 +43,6 @@ struct cs_scenario {
 };
 
 #define CS_SCENARIO_FORMAT "cshell.scenario/1"
-#define CS_DEG (3.14159265358979323846 / 180.0)
 /* Generator limit: far beyond any useful rod, but stops typos like 1e9. */
 #define CS_MAX_EDGES 1000000
 

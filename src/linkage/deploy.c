@@ -4,7 +4,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "cshell/deploy.h"
 #include "geom/vec3.h"
@@ -36,13 +35,6 @@ cs_deploy_def cs_deploy_def_default(void)
     d.final_gtol_abs = 1e-13;
     d.perturbation = 0.0;
     return d;
-}
-
-static double seconds_now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
 /* The symmetry-breaking bump (cs_deploy_def.perturbation, unit amplitude): sin(πξ) sin(πη) on
@@ -383,7 +375,7 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
     for (int k = 0; k < K; ++k) {
         cs_deploy_step rec;
         memset(&rec, 0, sizeof rec);
-        double t0 = seconds_now();
+        double t0 = cs_clock_seconds();
         const double abar = k == K - 1 ? target : alpha0 + (k + 1) * delta;
         st = step_to(&r, q, abar, &rec, err);
         if (st == CS_OK && k == K - 1) st = polish(&r, q, &rec, err);
@@ -395,7 +387,7 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         } else {
             rec.alpha_bar = abar;
         }
-        rec.seconds = seconds_now() - t0;
+        rec.seconds = cs_clock_seconds() - t0;
         if (steps) steps[k] = rec;
         if (st != CS_OK) {
             /* q and the linkage are at the last converged state (step_to restores them) */

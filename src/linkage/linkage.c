@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "geom/graph.h"
 #include "geom/vec3.h"
 #include "linkage/linkage_internal.h"
 #include "rod/rod_internal.h"
@@ -297,71 +298,42 @@ static void append_joint(char *buf, size_t cap, size_t *len, int64_t j, bool fir
     if (w > 0) *len = (*len + (size_t)w < cap) ? *len + (size_t)w : cap - 1;
 }
 
-/* Two-colour the rod graph by breadth-first search; on a conflict, report the odd cycle
- * (the two tree paths to the common ancestor plus the closing joint). */
+/* Two-colour the rod graph (rods adjacent through their joints, in joint order); on a conflict,
+ * report the odd cycle (the two tree paths to the common ancestor plus the closing joint). */
 static cs_status colour_rods(cs_linkage *lk, const joint_incidence *inc, cs_error *err)
 {
     int64_t nr = lk->nrods, nj = lk->nj;
     int64_t *adj_start = calloc((size_t)nr + 1, sizeof(int64_t)), *adj = malloc(sizeof(int64_t) * 2 * (size_t)nj);
-    int64_t *queue = malloc(sizeof(int64_t) * (size_t)nr), *parent_joint = malloc(sizeof(int64_t) * (size_t)nr);
-    int64_t *parent = malloc(sizeof(int64_t) * (size_t)nr), *depth = malloc(sizeof(int64_t) * (size_t)nr);
+    int64_t *label = malloc(sizeof(int64_t) * 2 * (size_t)nj), *fill = malloc(sizeof(int64_t) * (size_t)nr);
     cs_status st = CS_OK;
-    if (!adj_start || !adj || !queue || !parent_joint || !parent || !depth) {
+    if (!adj_start || !adj || !label || !fill) {
         st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         goto done;
     }
     for (int64_t j = 0; j < nj; ++j) ++adj_start[inc[j].rod[0] + 1], ++adj_start[inc[j].rod[1] + 1];
     for (int64_t r = 0; r < nr; ++r) adj_start[r + 1] += adj_start[r];
-    {
-        int64_t *fill = malloc(sizeof(int64_t) * (size_t)nr);
-        if (!fill) {
-            st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-            goto done;
+    memcpy(fill, adj_start, sizeof(int64_t) * (size_t)nr);
+    for (int64_t j = 0; j < nj; ++j)
+        for (int e = 0; e < 2; ++e) {
+            int64_t k = fill[inc[j].rod[e]]++;
+            adj[k] = inc[j].rod[1 - e], label[k] = j;
         }
-        memcpy(fill, adj_start, sizeof(int64_t) * (size_t)nr);
-        for (int64_t j = 0; j < nj; ++j) adj[fill[inc[j].rod[0]]++] = j, adj[fill[inc[j].rod[1]]++] = j;
-        free(fill);
-    }
-    for (int64_t r = 0; r < nr; ++r) lk->family[r] = -1;
-    for (int64_t root = 0; root < nr && st == CS_OK; ++root) {
-        if (lk->family[root] >= 0) continue;
-        int64_t head = 0, tail = 0;
-        lk->family[root] = 0, parent[root] = -1, parent_joint[root] = -1, depth[root] = 0;
-        queue[tail++] = root;
-        while (head < tail && st == CS_OK) {
-            int64_t u = queue[head++];
-            for (int64_t a = adj_start[u]; a < adj_start[u + 1]; ++a) {
-                int64_t j = adj[a], v = inc[j].rod[0] == u ? inc[j].rod[1] : inc[j].rod[0];
-                if (lk->family[v] < 0) {
-                    lk->family[v] = 1 - lk->family[u], parent[v] = u, parent_joint[v] = j, depth[v] = depth[u] + 1;
-                    queue[tail++] = v;
-                } else if (lk->family[v] == lk->family[u]) {
-                    char buf[256];
-                    size_t len = 0;
-                    int64_t x = u, y = v;
-                    int64_t tailj[64], nt = 0;
-                    append_joint(buf, sizeof buf, &len, j, true);
-                    while (x != y) {
-                        if (depth[x] >= depth[y]) {
-                            append_joint(buf, sizeof buf, &len, parent_joint[x], false);
-                            x = parent[x];
-                        } else {
-                            if (nt < 64) tailj[nt++] = parent_joint[y];
-                            y = parent[y];
-                        }
-                    }
-                    while (nt > 0) append_joint(buf, sizeof buf, &len, tailj[--nt], false);
-                    st = cs_error_set(err, CS_ERR_INVALID,
-                                      "rod connectivity is not bipartite: rods %lld and %lld at joint %lld "
-                                      "are in the same family; odd cycle through joints %s",
-                                      (long long)u, (long long)v, (long long)j, buf);
-                    break;
-                }
-            }
-        }
+    csi_graph_conflict c;
+    st = csi_graph_two_colour(nr, adj_start, adj, label, lk->family, &c);
+    if (st == CS_ERR_NOMEM) {
+        cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    } else if (st != CS_OK) {
+        char buf[256];
+        size_t len = 0;
+        for (int64_t k = 0; k < c.ncycle && k < CSI_GRAPH_CYCLE_MAX; ++k)
+            append_joint(buf, sizeof buf, &len, c.cycle[k], k == 0);
+        st = cs_error_set(err, CS_ERR_INVALID,
+                          "rod connectivity is not bipartite: rods %lld and %lld at joint %lld "
+                          "are in the same family; odd cycle through joints %s",
+                          (long long)c.u, (long long)c.v, (long long)c.label, buf);
     }
 done:
-    free(adj_start), free(adj), free(queue), free(parent_joint), free(parent), free(depth);
+    free(adj_start), free(adj), free(label), free(fill);
     return st;
 }
 

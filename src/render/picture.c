@@ -9,8 +9,6 @@
 
 #include "cshell/io.h"
 
-#define CS_PI 3.14159265358979323846
-
 enum {
     CS_TITLE_PX = 20,    /* title font size */
     CS_SUBTITLE_PX = 14, /* subtitle, legend and colour bar font size */

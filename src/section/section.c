@@ -10,7 +10,6 @@
 #include "section/mesh2d.h"
 #include "section/warping.h"
 
-#define PI 3.14159265358979323846
 /* Accepted range of def->mesh_size and the largest mesh it may ask for. */
 #define MESH_SIZE_MIN 1e-3
 #define MESH_SIZE_MAX 1.0
@@ -148,9 +147,9 @@ static double *outline(const cs_section_def *def, int *n)
     } else if (def->kind == CS_SECTION_ELLIPSE) {
         /* Vertices at equal parameter steps, scaled so the polygon has the ellipse's
          * area πab: the N-gon (a cos t_k, b sin t_k) has area (N/2) a b sin(2π/N). */
-        double s = sqrt(2 * PI / (*n * sin(2 * PI / *n)));
+        double s = sqrt(2 * CS_PI / (*n * sin(2 * CS_PI / *n)));
         for (int k = 0; k < *n; ++k) {
-            double a = 2 * PI * k / *n;
+            double a = 2 * CS_PI * k / *n;
             p[2 * k] = s * w / 2 * cos(a);
             p[2 * k + 1] = s * h / 2 * sin(a);
         }
@@ -223,8 +222,8 @@ static void exact_props(const cs_section_def *def, int n, const double *p, cs_se
         *pr = (cs_section_props){.area = w * h, .I_uu = h * w * w * w / 12, .I_vv = w * h * h * h / 12,
                                  .max_radius = hypot(a, b)};
     } else if (def->kind == CS_SECTION_ELLIPSE) {
-        *pr = (cs_section_props){.area = PI * a * b, .I_uu = PI * a * a * a * b / 4,
-                                 .I_vv = PI * a * b * b * b / 4, .max_radius = fmax(a, b)};
+        *pr = (cs_section_props){.area = CS_PI * a * b, .I_uu = CS_PI * a * a * a * b / 4,
+                                 .I_vv = CS_PI * a * b * b * b / 4, .max_radius = fmax(a, b)};
     }
     pr->polar = pr->I_uu + pr->I_vv;
 }

@@ -12,7 +12,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 struct cs_newton {
     cs_model model;
@@ -55,13 +54,6 @@ cs_newton_def cs_newton_def_default(void)
                            .shift_floor_min = 1e-2,
                            .max_shifts = 60,
                            .verbose = false};
-}
-
-static double now_seconds(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
 /* ---- validation ------------------------------------------------------------------- */
@@ -243,9 +235,9 @@ static cs_status callback_status(cs_status st, const char *name, cs_error *err)
 static cs_status eval_energy(cs_newton *s, const double *x, double *e, cs_newton_report *rep,
                              cs_error *err)
 {
-    double t0 = now_seconds();
+    double t0 = cs_clock_seconds();
     cs_status st = s->model.energy(s->model.ctx, x, e, err);
-    rep->seconds_energy += now_seconds() - t0;
+    rep->seconds_energy += cs_clock_seconds() - t0;
     return callback_status(st, "energy", err);
 }
 
@@ -262,7 +254,7 @@ static cs_status check_hessian(cs_newton *s, cs_error *err);
  * gradient_hessian, also the Hessian at x: s->h_at_x). */
 static cs_status eval_gradient(cs_newton *s, const double *x, cs_newton_report *rep, cs_error *err)
 {
-    double t0 = now_seconds();
+    double t0 = cs_clock_seconds();
     cs_status st;
     if (s->model.gradient_hessian) {
         cs_sparse_zero(s->h);
@@ -271,7 +263,7 @@ static cs_status eval_gradient(cs_newton *s, const double *x, cs_newton_report *
     } else {
         st = callback_status(s->model.gradient(s->model.ctx, x, s->g, err), "gradient", err);
     }
-    rep->seconds_assembly += now_seconds() - t0;
+    rep->seconds_assembly += cs_clock_seconds() - t0;
     if (st != CS_OK) return st;
     if (!cs_all_finite(s->g, (size_t)s->n))
         return cs_error_set(err, CS_ERR_NUMERIC, "newton: gradient has NaN or Inf entries");
@@ -282,10 +274,10 @@ static cs_status eval_gradient(cs_newton *s, const double *x, cs_newton_report *
 /* Hessian at x into s->h and its free part into s->hf. */
 static cs_status assemble(cs_newton *s, const double *x, cs_newton_report *rep, cs_error *err)
 {
-    double t0 = now_seconds();
+    double t0 = cs_clock_seconds();
     cs_sparse_zero(s->h);
     cs_status st = callback_status(s->model.hessian(s->model.ctx, x, s->h, err), "hessian", err);
-    rep->seconds_assembly += now_seconds() - t0;
+    rep->seconds_assembly += cs_clock_seconds() - t0;
     return st == CS_OK ? check_hessian(s, err) : st;
 }
 
@@ -605,7 +597,7 @@ cs_status cs_newton_solve(cs_newton *s, double *x, cs_newton_report *report, cs_
     if (!s || !x) return cs_error_set(err, CS_ERR_INVALID, "newton: NULL solver or x");
     if (!cs_all_finite(x, (size_t)s->n))
         return cs_error_set(err, CS_ERR_INVALID, "newton: x has NaN or Inf entries");
-    double t0 = now_seconds(), f0 = cs_cholesky_factor_seconds(s->chol);
+    double t0 = cs_clock_seconds(), f0 = cs_cholesky_factor_seconds(s->chol);
     int64_t c0 = cs_cholesky_factor_count(s->chol);
     s->tau_last = 0.0;
     s->shift_floor = 1.0;
@@ -619,7 +611,7 @@ cs_status cs_newton_solve(cs_newton *s, double *x, cs_newton_report *report, cs_
         if (fin < 0) st = fin;
     }
     rep.status = st;
-    rep.seconds_total = now_seconds() - t0;
+    rep.seconds_total = cs_clock_seconds() - t0;
     rep.seconds_factor = cs_cholesky_factor_seconds(s->chol) - f0;
     rep.factorizations = cs_cholesky_factor_count(s->chol) - c0;
     if (report) *report = rep;

@@ -15,7 +15,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include <cholmod.h>
 
@@ -215,25 +214,18 @@ static cs_status ensure_analyzed(cs_cholesky *c, const cs_sparse *a, cs_error *e
     return CS_OK;
 }
 
-static double now_seconds(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
 /* Numeric factorization of (pattern of a, values) + beta*I, timed and counted. */
 static cs_status factor_values(cs_cholesky *c, const cs_sparse *a, const double *values,
                                double beta, cs_error *err)
 {
     if (!cs_all_finite(values, (size_t)a->nnz))
         return cs_error_set(err, CS_ERR_INVALID, "cholesky: matrix has NaN or Inf entries");
-    double t0 = now_seconds();
+    double t0 = cs_clock_seconds();
     for (int64_t p = 0; p < c->nnz; ++p) c->pa->values[c->slot[p]] = values[p];
     cholmod_sparse A = wrap(c->pa, c->pa->values);
     double b[2] = {beta, 0.0};
     int ok = cholmod_l_factorize_p(&A, b, NULL, 0, c->L, &c->cm);
-    c->seconds += now_seconds() - t0;
+    c->seconds += cs_clock_seconds() - t0;
     ++c->count;
     c->factored = false;
     if (c->cm.status == CHOLMOD_NOT_POSDEF || (ok && c->L->minor < (size_t)c->n))
