@@ -32,8 +32,8 @@ static bench_result strip(int64_t ne, bool tensioned)
 {
     const double L = 1e-3 * (double)ne, E = 2.1e11, w = 0.02, h = 0.002;
     const double EI_weak = E * w * h * h * h / 12, EI_strong = E * h * w * w * w / 12;
-    double *pts = malloc(sizeof(double) * 3 * (size_t)(ne + 1));
-    cs_rod_edge_props *props = malloc(sizeof *props * (size_t)ne);
+    double *pts = cs_malloc(sizeof(double) * 3 * (size_t)(ne + 1));
+    cs_rod_edge_props *props = cs_malloc(sizeof *props * (size_t)ne);
     for (int64_t k = 0; k <= ne; ++k) v3_set(pts + 3 * k, L * (double)k / (double)ne, 0, 0);
     for (int64_t k = 0; k < ne; ++k)
         props[k] = (cs_rod_edge_props){E * w * h, {EI_strong, 0, EI_weak}, 0.3 * E * w * h * h * h / 3,
@@ -57,7 +57,7 @@ static bench_result strip(int64_t ne, bool tensioned)
     cs_newton_def nd = cs_newton_def_default();
     nd.max_iter = 500;
     cs_newton *s = cs_newton_create(&m, cs_rod_problem_fixed(p), &nd, &err);
-    double *x = malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
+    double *x = cs_malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
     cs_rod_rest_state(rod, x);
     if (tensioned) {
         for (int64_t k = 0; k <= ne; ++k) x[3 * k] *= 1.001;
@@ -67,7 +67,7 @@ static bench_result strip(int64_t ne, bool tensioned)
     cs_newton_solve(s, x, &rep, &err);
     bench_result r = {rep.seconds_total, rep.seconds_factor, rep.seconds_assembly, rep.seconds_energy,
                       rep.iterations, cs_rod_nvars(rod), rep.factorizations, rep.status};
-    free(x), free(pts), free(props);
+    cs_free(x), cs_free(pts), cs_free(props);
     cs_newton_destroy(&s);
     cs_rod_problem_destroy(&p);
     cs_rod_destroy(&rod);

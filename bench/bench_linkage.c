@@ -43,7 +43,7 @@ static bench_result deploy_linkage(cs_linkage *lk, double target, double bump, b
     memset(&r, 0, sizeof r);
     cs_error err;
     r.nvars = cs_linkage_nvars(lk);
-    double *q = malloc(sizeof(double) * (size_t)r.nvars);
+    double *q = cs_malloc(sizeof(double) * (size_t)r.nvars);
     memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)r.nvars);
     cs_deploy_def dd = cs_deploy_def_default();
     dd.target_angle = target;
@@ -74,7 +74,7 @@ static bench_result deploy_linkage(cs_linkage *lk, double target, double bump, b
         r.iterations += steps[k].iterations;
         r.factorizations += steps[k].factorizations;
     }
-    free(q);
+    cs_free(q);
     return r;
 }
 
@@ -123,8 +123,8 @@ static bench_result design_scene(const char *path, int64_t *njoints)
  * its quadrilaterals are not rhombi, so it cannot stay flat and buckles like an X-shell. */
 static bench_result graded_grid(int64_t n, int64_t *njoints)
 {
-    double *pos = malloc(sizeof(double) * 3 * (size_t)(n * n));
-    double *off = malloc(sizeof(double) * (size_t)n);
+    double *pos = cs_malloc(sizeof(double) * 3 * (size_t)(n * n));
+    double *off = cs_malloc(sizeof(double) * (size_t)n);
     for (int64_t i = 0; i < n; ++i) {
         double s = (double)i / (double)(n - 1);
         off[i] = 0.1 * (double)(n - 1) * (s + 0.15 * s * s);
@@ -139,7 +139,7 @@ static bench_result graded_grid(int64_t n, int64_t *njoints)
     cs_section *sec;
     cs_rod_edge_props props = section_props(2e9, 0.01, 0.002, &sec);
     int64_t nseg = 2 * n * (n - 1), k = 0;
-    cs_linkage_segment_def *segs = malloc(sizeof *segs * (size_t)nseg);
+    cs_linkage_segment_def *segs = cs_malloc(sizeof *segs * (size_t)nseg);
     for (int fam = 0; fam < 2; ++fam)
         for (int64_t i = 0; i < n; ++i)
             for (int64_t j = 0; j + 1 < n; ++j) {
@@ -154,7 +154,7 @@ static bench_result graded_grid(int64_t n, int64_t *njoints)
     def.njoints = n * n, def.joint_positions = pos, def.nsegments = nseg, def.segments = segs;
     /* The joints open from 90° to 110° on average. */
     bench_result r = deploy(def, 110.0 * CS_PI / 180.0, 1e-3 * 0.1 * (double)n, false, njoints);
-    free(pos), free(off), free(segs);
+    cs_free(pos), cs_free(off), cs_free(segs);
     cs_section_destroy(&sec);
     return r;
 }

@@ -156,7 +156,7 @@ static bool cs_deploy_progress_line(void *ctx, int step, int nsteps, const cs_de
 static char *cs_deploy_path(const char *dir, const char *name)
 {
     size_t n = strlen(dir) + strlen(name) + 2;
-    char *p = malloc(n);
+    char *p = cs_malloc(n);
     if (p) snprintf(p, n, "%s/%s", dir, name);
     return p;
 }
@@ -182,10 +182,10 @@ static cs_status cs_deploy_png(const char *path, cs_linkage *lk, const double *v
     int64_t ns = cs_linkage_nsegments(lk), total = 0;
     for (int64_t s = 0; s < ns; ++s) total += cs_rod_nvars(cs_linkage_segment_rod(lk, s));
     if (ns < 1) return cs_error_set(err, CS_ERR_INVALID, "%s: the linkage has no segments", path);
-    cs_render_polyline *pl = calloc((size_t)ns, sizeof *pl);
-    double *x = malloc(sizeof(double) * (size_t)total);
+    cs_render_polyline *pl = cs_calloc((size_t)ns, sizeof *pl);
+    double *x = cs_malloc(sizeof(double) * (size_t)total);
     if (!pl || !x) {
-        free(pl), free(x);
+        cs_free(pl), cs_free(x);
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     }
     int64_t ox = 0, ov = 0;
@@ -205,7 +205,7 @@ static cs_status cs_deploy_png(const char *path, cs_linkage *lk, const double *v
     cs_render_def def = cs_render_def_default();
     if (top) def.azimuth_deg = -90, def.elevation_deg = 90;
     cs_status st = cs_render_polylines_png(path, &sc, &def, err);
-    free(pl), free(x);
+    cs_free(pl), cs_free(x);
     return st;
 }
 
@@ -252,7 +252,7 @@ static cs_status cs_deploy_write(cs_deploy_run *r, const cs_linkage_deployment *
     snprintf(sub, sizeof sub, "average opening angle %.2f deg, max von Mises %.4g MPa", last->alpha_bar * 180 / CS_PI,
              last->max_von_mises * 1e-6);
     if (st == CS_OK) st = cs_deploy_png(p[4], lk, r->vm, false, "deployed", sub, err);
-    for (int k = 0; k < 5; ++k) free(p[k]);
+    for (int k = 0; k < 5; ++k) cs_free(p[k]);
     return st;
 }
 
@@ -308,9 +308,9 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     }
     int K = dep.steps;
     int64_t nvm = cs_linkage_von_mises_count(r->lk);
-    r->rows = calloc((size_t)K + 1, sizeof *r->rows);
-    r->vm_flat = malloc(sizeof(double) * (size_t)nvm);
-    r->vm = malloc(sizeof(double) * (size_t)nvm);
+    r->rows = cs_calloc((size_t)K + 1, sizeof *r->rows);
+    r->vm_flat = cs_malloc(sizeof(double) * (size_t)nvm);
+    r->vm = cs_malloc(sizeof(double) * (size_t)nvm);
     if (!r->rows || !r->vm_flat || !r->vm) {
         cs_cli_error("out of memory");
         return CS_EXIT_INTERNAL;
@@ -328,7 +328,7 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
              r->rows[0].alpha_bar * 180 / CS_PI, r->rows[0].max_von_mises * 1e-6);
     st = flat ? cs_deploy_png(flat, r->lk, r->vm_flat, true, "start state (from above)", sub, err)
               : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    free(flat);
+    cs_free(flat);
     if (st != CS_OK) {
         cs_cli_error("%s", err->message);
         return cs_cli_exit_code(st);
@@ -341,14 +341,14 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     def.progress = cs_deploy_progress_line;
     def.newton.verbose = a->verbose;
     int64_t n = cs_linkage_nvars(r->lk);
-    double *q = malloc(sizeof(double) * (size_t)n);
+    double *q = cs_malloc(sizeof(double) * (size_t)n);
     if (!q) {
         cs_cli_error("out of memory");
         return CS_EXIT_INTERNAL;
     }
     memcpy(q, cs_linkage_state(r->lk), sizeof(double) * (size_t)n);
     cs_status dst = cs_linkage_deploy(r->lk, q, &def, r->rows + 1, err);
-    free(q);
+    cs_free(q);
     if (dst < 0) {
         cs_cli_error("%s: deploy: %s", a->input, err->message);
         return cs_cli_exit_code(dst);
@@ -400,7 +400,7 @@ static int cs_deploy_main(const cs_deploy_args *a)
     if (code == CS_EXIT_OK) code = cs_deploy_go(&r, &err);
     cs_linkage_destroy(&r.lk);
     cs_linkage_file_destroy(&r.file);
-    free(r.rows), free(r.vm), free(r.vm_flat);
+    cs_free(r.rows), cs_free(r.vm), cs_free(r.vm_flat);
     return code;
 }
 

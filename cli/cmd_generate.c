@@ -240,7 +240,7 @@ typedef struct cs_gen_edit {
 
 static void cs_gen_edit_free(cs_gen_edit *e)
 {
-    free(e->poly), free(e->corners), free(e->angles), free(e->remove);
+    cs_free(e->poly), cs_free(e->corners), cs_free(e->angles), cs_free(e->remove);
     memset(e, 0, sizeof *e);
 }
 
@@ -271,7 +271,7 @@ static bool cs_gen_node_list(const char *spec, const char *key, const char *val,
 {
     size_t cap = 1;
     for (const char *p = val; *p; ++p) cap += *p == ',';
-    *out = malloc(sizeof(int64_t) * cap);
+    *out = cs_malloc(sizeof(int64_t) * cap);
     if (!*out) return cs_gen_edit_error(spec, "out of memory");
     *n = 0;
     for (const char *p = val;;) {
@@ -323,7 +323,7 @@ static bool cs_gen_edit_key(cs_gen_edit *e, const char *key, const char *val)
         } else {
             size_t cap = 1;
             for (const char *p = val; *p; ++p) cap += *p == ';';
-            e->poly = malloc(sizeof(double) * 2 * cap);
+            e->poly = cs_malloc(sizeof(double) * 2 * cap);
             if (!e->poly) return cs_gen_edit_error(spec, "out of memory");
             for (const char *p = val;;) {
                 const char *c = strchr(p, ';');
@@ -356,7 +356,7 @@ static bool cs_gen_edit_key(cs_gen_edit *e, const char *key, const char *val)
         } else if (!strcmp(key, "angles")) {
             size_t cap = 1;
             for (const char *p = val; *p; ++p) cap += *p == ',';
-            e->angles = malloc(sizeof(double) * cap);
+            e->angles = cs_malloc(sizeof(double) * cap);
             if (!e->angles) return cs_gen_edit_error(spec, "out of memory");
             int n = 0;
             if (!cs_gen_list(val, e->angles, (int)cap, &n))
@@ -402,7 +402,7 @@ static bool cs_gen_parse_edit(const char *spec, cs_gen_edit *e)
     /* split into key=value items */
     const char *body = colon ? colon + 1 : "";
     size_t blen = strlen(body);
-    char *buf = malloc(blen + 1);
+    char *buf = cs_malloc(blen + 1);
     if (!buf) return cs_gen_edit_error(spec, "out of memory");
     memcpy(buf, body, blen + 1);
     bool seen[8] = {false}, ok = true;
@@ -443,7 +443,7 @@ static bool cs_gen_parse_edit(const char *spec, cs_gen_edit *e)
         else seen[ki] = true, ok = cs_gen_edit_key(e, p, val);
         p = last ? end : end + 1;
     }
-    free(buf);
+    cs_free(buf);
     if (!ok) return false;
     /* required keys and combinations */
     switch (e->kind) {
@@ -518,10 +518,10 @@ static int cs_gen_apply(cs_layout *L, const cs_gen_edit *e)
         if (e->bff_mode == 0) {
             E.bff_target = CS_BFF_CURVATURE;
         } else {
-            value = calloc((size_t)L->nnodes, sizeof(double));
-            int64_t *loop = malloc(sizeof(int64_t) * (size_t)L->nnodes);
+            value = cs_calloc((size_t)L->nnodes, sizeof(double));
+            int64_t *loop = cs_malloc(sizeof(int64_t) * (size_t)L->nnodes);
             if (!value || !loop) {
-                free(value), free(loop);
+                cs_free(value), cs_free(loop);
                 cs_cli_error("generate: out of memory");
                 return CS_EXIT_INTERNAL;
             }
@@ -537,14 +537,14 @@ static int cs_gen_apply(cs_layout *L, const cs_gen_edit *e)
                     bool on = false;
                     for (int64_t j = 0; j < nb && !on; ++j) on = loop[j] == c;
                     if (!on) {
-                        free(value), free(loop);
+                        cs_free(value), cs_free(loop);
                         cs_gen_edit_error(e->spec, "key 'corners': node %" PRId64 " is not on the boundary of the layout", c);
                         return CS_EXIT_USAGE;
                     }
                     value[c] = (e->angles ? e->angles[i] : 360.0 / (double)e->ncorners) * CS_PI / 180;
                 }
             }
-            free(loop);
+            cs_free(loop);
             E.bff_value = value;
         }
         break;
@@ -561,7 +561,7 @@ static int cs_gen_apply(cs_layout *L, const cs_gen_edit *e)
         break;
     }
     cs_status st = cs_layout_apply_edits(L, 1, &E, &err);
-    free(value);
+    cs_free(value);
     if (st == CS_OK) return CS_EXIT_OK;
     if (st == CS_ERR_INVALID || st == CS_ERR_NUMERIC) {
         cs_gen_edit_error(e->spec, "%s", err.message);
@@ -774,7 +774,7 @@ static char *cs_gen_command_line(int argc, char **argv)
 {
     size_t n = 32;
     for (int i = 0; i < argc; ++i) n += strlen(argv[i]) + 3;
-    char *s = malloc(n);
+    char *s = cs_malloc(n);
     if (!s) return NULL;
     strcpy(s, "cshell generate");
     for (int i = 1; i < argc; ++i) {
@@ -852,14 +852,14 @@ static int cs_gen_compose(const cs_gen_args *a, cs_layout *L)
     }
     cs_design *d = cs_design_file_design(f);
     int64_t nc = cs_design_ncurves(d);
-    int *fam = malloc(sizeof(int) * (size_t)(nc + 1));
+    int *fam = cs_malloc(sizeof(int) * (size_t)(nc + 1));
     cs_layout B, C;
     memset(&B, 0, sizeof B), memset(&C, 0, sizeof C);
     cs_status st = fam ? CS_OK : cs_error_set(&err, CS_ERR_NOMEM, "generate: out of memory");
     for (int64_t c = 0; c < nc && st == CS_OK; ++c) fam[c] = cs_design_file_family(f, c);
     if (st == CS_OK) st = cs_layout_from_design(d, cs_design_file_q(f), fam, &B, &err);
     if (st == CS_OK) st = cs_layout_compose(L, &B, &a->compose, &C, &err);
-    free(fam);
+    cs_free(fam);
     cs_layout_free(&B);
     cs_design_file_destroy(&f);
     if (st == CS_OK) {
@@ -916,7 +916,7 @@ static int cs_gen_angles(const cs_gen_args *a, const cs_layout *L)
 
 int cs_cmd_generate(int argc, char **argv)
 {
-    cs_gen_args *a = calloc(1, sizeof *a);
+    cs_gen_args *a = cs_calloc(1, sizeof *a);
     if (!a) {
         cs_cli_error("generate: out of memory");
         return CS_EXIT_INTERNAL;
@@ -1012,22 +1012,22 @@ int cs_cmd_generate(int argc, char **argv)
             code = cs_cli_exit_code(st);
         } else {
             int64_t free_ends = L.nnodes;
-            int64_t *cnt = calloc((size_t)L.nnodes + 1, sizeof(int64_t));
+            int64_t *cnt = cs_calloc((size_t)L.nnodes + 1, sizeof(int64_t));
             if (cnt) {
                 for (int64_t i = 0; i < L.curve_start[L.ncurves]; ++i) ++cnt[L.curve_nodes[i]];
                 free_ends = 0;
                 for (int64_t i = 0; i < L.nnodes; ++i) free_ends += cnt[i] == 1;
-                free(cnt);
+                cs_free(cnt);
             }
             fprintf(stderr, "generate: %s: %" PRId64 " nodes (%" PRId64 " joints, %" PRId64 " free ends), %" PRId64
                     " curves, %" PRId64 " segments, k = %" PRId64 " -> %s\n", a->family_name, L.nnodes,
                     L.nnodes - free_ends, free_ends, L.ncurves, cs_layout_nsegments(&L), L.control_points, a->output);
         }
     }
-    free(text);
-    free(desc);
+    cs_free(text);
+    cs_free(desc);
     cs_layout_free(&L);
     for (int e = 0; e < a->nedits; ++e) cs_gen_edit_free(&a->edits[e]);
-    free(a);
+    cs_free(a);
     return code < 0 ? CS_EXIT_OK : code;
 }

@@ -119,7 +119,7 @@ static cs_status cs_solve_write(const cs_scenario *s, const cs_scenario_result *
         st = text ? CS_OK : err->status;
         if (text && (puts(text) < 0 || fflush(stdout) != 0))
             st = cs_error_set(err, CS_ERR_IO, "<stdout>: write failed");
-        free(text);
+        cs_free(text);
     } else {
         st = cs_scenario_result_write(r, a->output, err);
     }

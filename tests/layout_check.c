@@ -14,7 +14,7 @@ int64_t cs_test_flat_linkage(const cs_layout *L, const char *label)
     cs_error err;
     cs_design *d = cs_design_create(&dd, &err);
     if (!d) fail_msg("%s: cs_design_create: %s", label, err.message);
-    double *q = malloc(sizeof(double) * (size_t)cs_design_nvars(d));
+    double *q = cs_malloc(sizeof(double) * (size_t)cs_design_nvars(d));
     cs_layout_q(L, q);
     cs_rod_edge_props pr = {1.0, {0.02, 0.0, 0.05}, 0.03, 1.0};
     cs_design_linkage dl;
@@ -29,6 +29,6 @@ int64_t cs_test_flat_linkage(const cs_layout *L, const char *label)
     cs_linkage_destroy(&lk);
     cs_design_linkage_free(&dl);
     cs_design_destroy(&d);
-    free(q);
+    cs_free(q);
     return nj;
 }

@@ -1,11 +1,14 @@
-/* Tests of status codes and error reports. */
+/* Tests of status codes, error reports and the allocator. */
 #include "test_util.h"
 
 #include <float.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "cshell/base.h"
+#include "cshell/rod.h"
+#include "test_alloc.h"
 
 static void error_set_formats_message(void **state)
 {
@@ -61,12 +64,85 @@ static void finite_check_detects_nan_and_inf(void **state)
     assert_false(cs_all_finite(w, N));
 }
 
+/* The counters follow every block (bytes, blocks, calls), blocks are 16-byte aligned and zeroed
+ * by cs_calloc, and an overflowing size fails instead of wrapping. */
+static void allocator_counts_blocks(void **state)
+{
+    (void)state;
+    cs_alloc_stats s0 = cs_alloc_stats_get();
+    char *a = cs_malloc(100);
+    double *b = cs_calloc(10, sizeof(double));
+    char *c = cs_strdup("cshell");
+    assert_non_null(a), assert_non_null(b), assert_non_null(c);
+    assert_int_equal((uintptr_t)a % 16, 0), assert_int_equal((uintptr_t)b % 16, 0);
+    for (int i = 0; i < 10; ++i) assert_true(b[i] == 0.0);
+    assert_string_equal(c, "cshell");
+    cs_alloc_stats s1 = cs_alloc_stats_get();
+    assert_int_equal(s1.bytes - s0.bytes, 100 + 10 * sizeof(double) + 7);
+    assert_int_equal(s1.blocks - s0.blocks, 3);
+    assert_int_equal(s1.calls - s0.calls, 3);
+    assert_true(s1.peak_bytes >= s1.bytes);
+    memset(a, 'x', 100);
+    a = cs_realloc(a, 300);
+    assert_non_null(a);
+    assert_true(a[99] == 'x');
+    assert_int_equal(cs_alloc_stats_get().bytes - s0.bytes, 300 + 10 * sizeof(double) + 7);
+    assert_null(cs_calloc(SIZE_MAX / 2, 4));
+    assert_null(cs_malloc(SIZE_MAX));
+    assert_int_equal(cs_alloc_stats_get().failures - s0.failures, 2);
+    cs_free(a), cs_free(b), cs_free(c), cs_free(NULL);
+    cs_alloc_stats s2 = cs_alloc_stats_get();
+    assert_int_equal(s2.bytes, s0.bytes);
+    assert_int_equal(s2.blocks, s0.blocks);
+}
+
+/* Failure injection: whichever allocation of cs_rod_create fails, it returns NULL with
+ * CS_ERR_NOMEM and leaves nothing allocated. */
+static void allocator_failure_injection(void **state)
+{
+    (void)state;
+    double pts[15];
+    cs_rod_edge_props props[4];
+    for (int i = 0; i < 5; ++i) pts[3 * i] = 0.1 * i, pts[3 * i + 1] = 0.01 * i * i, pts[3 * i + 2] = 0;
+    for (int j = 0; j < 4; ++j) props[j] = (cs_rod_edge_props){1e3, {1, 0, 2}, 0.5, 0};
+    cs_rod_def def = cs_rod_def_default();
+    def.nv = 5, def.rest_points = pts, def.props = props;
+    cs_error err;
+    test_alloc_install();
+    /* the whole call once, counted */
+    cs_alloc_stats s0 = cs_alloc_stats_get();
+    cs_rod *rod = cs_rod_create(&def, &err);
+    assert_non_null(rod);
+    long n = test_alloc_calls();
+    assert_true(n > 1);
+    cs_rod_destroy(&rod);
+    printf("    cs_rod_create: %ld allocations\n", n);
+    for (long k = 1; k <= n; ++k) {
+        test_alloc_fail_at(k);
+        cs_error_clear(&err);
+        rod = cs_rod_create(&def, &err);
+        if (rod) fail_msg("allocation %ld of %ld failed, but cs_rod_create succeeded", k, n);
+        assert_true(test_alloc_failed());
+        assert_int_equal(err.status, CS_ERR_NOMEM);
+        assert_int_equal(cs_alloc_stats_get().bytes, s0.bytes);
+        assert_int_equal(cs_alloc_stats_get().blocks, s0.blocks);
+    }
+    test_alloc_fail_at(n + 1);
+    rod = cs_rod_create(&def, &err);
+    assert_non_null(rod);
+    assert_false(test_alloc_failed());
+    cs_rod_destroy(&rod);
+    test_alloc_uninstall();
+}
+
 int test_base_run(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(error_set_formats_message),
         cmocka_unit_test(status_names_are_distinct),
         cmocka_unit_test(finite_check_detects_nan_and_inf),
+        cmocka_unit_test(allocator_counts_blocks),
+        cmocka_unit_test(allocator_failure_injection),
     };
     return cmocka_run_group_tests_name("base", tests, NULL, NULL);
 }

@@ -31,8 +31,8 @@ static int64_t jid(const net *g, int i, int j) { return (int64_t)i * g->nb + j; 
 static cs_linkage *net_linkage(const net *g)
 {
     int nj = g->na * g->nb, maxseg = g->na * g->nb * 2;
-    double *pos = malloc(sizeof(double) * 3 * (size_t)nj);
-    cs_linkage_segment_def *segs = malloc(sizeof *segs * (size_t)maxseg);
+    double *pos = cs_malloc(sizeof(double) * 3 * (size_t)nj);
+    cs_linkage_segment_def *segs = cs_malloc(sizeof *segs * (size_t)maxseg);
     for (int i = 0; i < g->na; ++i)
         for (int j = 0; j < g->nb; ++j) {
             double *p = pos + 3 * jid(g, i, j);
@@ -66,7 +66,7 @@ static cs_linkage *net_linkage(const net *g)
     cs_error err;
     cs_linkage *lk = cs_linkage_create(&def, &err);
     if (!lk) fail_msg("cs_linkage_create: %s", err.message);
-    free(pos), free(segs);
+    cs_free(pos), cs_free(segs);
     return lk;
 }
 
@@ -89,7 +89,7 @@ static net polar_net(void)
 static double *state_copy(const cs_linkage *lk)
 {
     int64_t n = cs_linkage_nvars(lk);
-    double *q = malloc(sizeof(double) * (size_t)n);
+    double *q = cs_malloc(sizeof(double) * (size_t)n);
     memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
     return q;
 }
@@ -168,7 +168,7 @@ static void deploy_rhombic_grid_zero_energy(void **state)
     assert_int_equal(s, CS_OK);
     printf("    back to abar %.4f without predictor: energy %.3e\n", st[K - 1].alpha_bar, st[K - 1].energy);
     assert_true(st[K - 1].energy < 1e-16);
-    free(q);
+    cs_free(q);
     cs_linkage_destroy(&lk);
 }
 
@@ -192,7 +192,7 @@ static void deploy_polar_net_buckles_mirror(void **state)
     for (int r = 0; r < 3; ++r) {
         lks[r] = net_linkage(&g);
         int64_t ns = cs_linkage_nsegments(lks[r]);
-        cs_stress_material *mat = malloc(sizeof *mat * (size_t)ns);
+        cs_stress_material *mat = cs_malloc(sizeof *mat * (size_t)ns);
         for (int64_t s = 0; s < ns; ++s) mat[s] = (cs_stress_material){sec, 1e9, 4e8};
         qs[r] = state_copy(lks[r]);
         cs_deploy_def def = cs_deploy_def_default();
@@ -201,7 +201,7 @@ static void deploy_polar_net_buckles_mirror(void **state)
         printf("    perturbation %+.0e: %s%s%s\n", amp[r], cs_status_name(res[r]), res[r] ? ": " : "",
                res[r] ? err.message : "");
         print_steps(st[r], K, 5);
-        free(mat);
+        cs_free(mat);
     }
     assert_int_equal(res[0], CS_OK);
     assert_int_equal(res[1], CS_OK);
@@ -239,16 +239,16 @@ static void deploy_polar_net_buckles_mirror(void **state)
     /* stress: finite, positive, in the vertex layout */
     assert_true(isfinite(up->max_von_mises) && up->max_von_mises > 0);
     int64_t nvtx = cs_linkage_von_mises_count(lks[0]);
-    double *vm = malloc(sizeof(double) * (size_t)nvtx), vmax = 0;
-    cs_stress_material *mat = malloc(sizeof *mat * (size_t)cs_linkage_nsegments(lks[0]));
+    double *vm = cs_malloc(sizeof(double) * (size_t)nvtx), vmax = 0;
+    cs_stress_material *mat = cs_malloc(sizeof *mat * (size_t)cs_linkage_nsegments(lks[0]));
     for (int64_t s = 0; s < cs_linkage_nsegments(lks[0]); ++s) mat[s] = (cs_stress_material){sec, 1e9, 4e8};
     assert_int_equal(cs_linkage_von_mises(lks[0], qs[0], mat, vm, &vmax, &err), CS_OK);
     double m2 = 0;
     for (int64_t k = 0; k < nvtx; ++k) m2 = fmax(m2, vm[k]);
     printf("    von Mises: %lld vertices, max %.6e Pa (deploy record %.6e)\n", (long long)nvtx, vmax, up->max_von_mises);
     assert_true(m2 == vmax && fabs(vmax - up->max_von_mises) <= 1e-12 * vmax);
-    free(vm), free(mat);
-    for (int r = 0; r < 3; ++r) free(qs[r]), cs_linkage_destroy(&lks[r]);
+    cs_free(vm), cs_free(mat);
+    for (int r = 0; r < 3; ++r) cs_free(qs[r]), cs_linkage_destroy(&lks[r]);
     cs_section_destroy(&sec);
 }
 
@@ -269,7 +269,7 @@ static void deploy_torque_matches_energy_derivative(void **state)
     cs_error err;
     assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_OK);
     const double t = q[ib], tau = st[K - 1].torque, h = 1e-4;
-    double e[2], *qq = malloc(sizeof(double) * (size_t)n);
+    double e[2], *qq = cs_malloc(sizeof(double) * (size_t)n);
     for (int side = 0; side < 2; ++side) {
         memcpy(qq, q, sizeof(double) * (size_t)n);
         cs_deploy_def d1 = cs_deploy_def_default();
@@ -283,7 +283,7 @@ static void deploy_torque_matches_energy_derivative(void **state)
            h, fd);
     assert_true(fabs(tau) > 1e-6);
     CS_CHECK_REL("torque vs dE/dabar (central difference)", fabs(tau - fd) / fabs(fd), 1e-4);
-    free(q), free(qq);
+    cs_free(q), cs_free(qq);
     cs_linkage_destroy(&lk);
 }
 
@@ -315,7 +315,7 @@ static void deploy_relative_perturbation(void **state)
         assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_OK);
         r[rel] = st[K - 1].energy, it[rel] = total_iterations(st, K);
         assert_true(st[K - 1].max_abs_z > 0);
-        free(q);
+        cs_free(q);
         cs_linkage_destroy(&lk);
     }
     printf("    absolute: E %.12e (%d iterations), relative: E %.12e (%d iterations)\n", r[0], it[0], r[1], it[1]);
@@ -345,7 +345,7 @@ static void deploy_predictor_saves_iterations(void **state)
             if (s != CS_OK) fail_msg("deploy: %s", err.message);
             its[which][pred] = total_iterations(st, K);
             e_end[which][pred] = st[K - 1].energy;
-            free(q);
+            cs_free(q);
             cs_linkage_destroy(&lk);
         }
         printf("    %s net, %d steps: Newton iterations without predictor %d, with predictor %d "
@@ -410,10 +410,10 @@ static void deploy_path_curvature(void **state)
     cs_newton_report rep;
     assert_int_equal(cs_newton_solve(s, q, &rep, &err), CS_OK);
     assert_true(rep.stable);
-    double *e = calloc((size_t)n, sizeof *e), *col = malloc(sizeof(double) * (size_t)n);
-    double *y = malloc(sizeof(double) * (size_t)n), *u = malloc(sizeof(double) * (size_t)n);
-    double *t = malloc(sizeof(double) * (size_t)n), *c = malloc(sizeof(double) * (size_t)n);
-    double *w = malloc(sizeof(double) * (size_t)n), *qt = malloc(sizeof(double) * (size_t)n);
+    double *e = cs_calloc((size_t)n, sizeof *e), *col = cs_malloc(sizeof(double) * (size_t)n);
+    double *y = cs_malloc(sizeof(double) * (size_t)n), *u = cs_malloc(sizeof(double) * (size_t)n);
+    double *t = cs_malloc(sizeof(double) * (size_t)n), *c = cs_malloc(sizeof(double) * (size_t)n);
+    double *w = cs_malloc(sizeof(double) * (size_t)n), *qt = cs_malloc(sizeof(double) * (size_t)n);
     double *q0 = state_copy(lk);
     e[ib] = 1;
     cs_sparse_matvec(cs_newton_hessian(s), e, col);
@@ -467,7 +467,7 @@ static void deploy_path_curvature(void **state)
     assert_true(err2[0] < 0.2 * err1[0]);
     assert_true(err1[0] / err1[1] > 3.0 && err1[0] / err1[1] < 5.0);
     assert_true(err2[0] / err2[1] > 6.0);
-    free(q), free(q0), free(e), free(col), free(y), free(u), free(t), free(c), free(w), free(qt);
+    cs_free(q), cs_free(q0), cs_free(e), cs_free(col), cs_free(y), cs_free(u), cs_free(t), cs_free(c), cs_free(w), cs_free(qt);
     cs_newton_destroy(&s);
     cs_linkage_destroy(&lk);
 }
@@ -539,12 +539,12 @@ static void deploy_invalid_input(void **state)
         printf("    callback: %s (%s)\n", cs_status_name(s), err.message);
         assert_int_equal(s, CS_NOT_CONVERGED);
         assert_int_equal(progress_calls, 1);
-        free(qq);
+        cs_free(qq);
         cs_linkage_destroy(&lp);
     }
     /* a valid one still works after the rejections */
     assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_OK);
-    free(q), free(qp);
+    cs_free(q), cs_free(qp);
     cs_linkage_destroy(&lk), cs_linkage_destroy(&plain);
 }
 
@@ -560,9 +560,9 @@ static void deploy_von_mises_rest_and_pantograph(void **state)
     cs_section *sec = cs_section_create(&sdef, NULL);
     assert_non_null(sec);
     int64_t ns = cs_linkage_nsegments(lk), nv = cs_linkage_von_mises_count(lk);
-    cs_stress_material *mat = malloc(sizeof *mat * (size_t)ns);
+    cs_stress_material *mat = cs_malloc(sizeof *mat * (size_t)ns);
     for (int64_t s = 0; s < ns; ++s) mat[s] = (cs_stress_material){sec, 1e9, 4e8};
-    double *vm = malloc(sizeof(double) * (size_t)nv), vmax = -1;
+    double *vm = cs_malloc(sizeof(double) * (size_t)nv), vmax = -1;
     cs_error err;
     assert_int_equal(cs_linkage_von_mises(lk, q, mat, vm, &vmax, &err), CS_OK);
     printf("    rest: %lld vertices, max von Mises %.3e Pa\n", (long long)nv, vmax);
@@ -576,7 +576,7 @@ static void deploy_von_mises_rest_and_pantograph(void **state)
     assert_true(st[K - 1].max_von_mises < 1e-3);
     mat[0].youngs = -1;
     assert_int_equal(cs_linkage_von_mises(lk, q, mat, vm, &vmax, &err), CS_ERR_INVALID);
-    free(vm), free(mat), free(q);
+    cs_free(vm), cs_free(mat), cs_free(q);
     cs_section_destroy(&sec);
     cs_linkage_destroy(&lk);
 }

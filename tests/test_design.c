@@ -111,8 +111,8 @@ static void grid_design_build_opt(int na, int nb, double jitter, double offset, 
     cs_test_rng rng = {seed};
     const double s = 1.0, beta = 1.2, stub = 0.45;
     int64_t nj = (int64_t)na * nb, nn = nj + 2 * (na + nb);
-    g->nodes = malloc(sizeof(int64_t) * (size_t)(na * (nb + 2) + nb * (na + 2)));
-    g->curves = malloc(sizeof *g->curves * (size_t)(na + nb));
+    g->nodes = cs_malloc(sizeof(int64_t) * (size_t)(na * (nb + 2) + nb * (na + 2)));
+    g->curves = cs_malloc(sizeof *g->curves * (size_t)(na + nb));
     double u[2] = {1, 0}, w[2] = {cos(beta), sin(beta)};
     int64_t *p = g->nodes, fr = nj;
     for (int fam = 0; fam < 2; ++fam)
@@ -130,7 +130,7 @@ static void grid_design_build_opt(int na, int nb, double jitter, double offset, 
     g->d = cs_design_create(&def, &err);
     if (!g->d) fail_msg("cs_design_create: %s", err.message);
     int64_t nq = cs_design_nvars(g->d);
-    g->q = calloc((size_t)nq, sizeof(double));
+    g->q = cs_calloc((size_t)nq, sizeof(double));
     for (int i = 0; i < na; ++i)
         for (int j = 0; j < nb; ++j)
             for (int c = 0; c < 2; ++c)
@@ -157,7 +157,7 @@ static void grid_design_build(int na, int nb, double jitter, double offset, int6
 static void grid_design_free(grid_design *g)
 {
     cs_design_destroy(&g->d);
-    free(g->q), free(g->nodes), free(g->curves);
+    cs_free(g->q), cs_free(g->nodes), cs_free(g->curves);
 }
 
 static void design_constant_speed(void **state)
@@ -165,7 +165,7 @@ static void design_constant_speed(void **state)
     (void)state;
     grid_design g;
     grid_design_build(3, 3, 0.1, 0.12, 1, 11, &g);
-    double *P = malloc(sizeof(double) * (size_t)cs_design_nsamples(g.d));
+    double *P = cs_malloc(sizeof(double) * (size_t)cs_design_nsamples(g.d));
     /* same topology: refinement iterations 0 .. 3 at the default 16 samples, then 8 and 32 */
     const int iters[] = {0, 1, 2, 3, 2, 2}, samples[] = {16, 16, 16, 16, 8, 32};
     double dev[6];
@@ -186,7 +186,7 @@ static void design_constant_speed(void **state)
     def.nnodes = cs_design_nnodes(g.d), def.ncurves = 6, def.curves = g.curves, def.oversample = 32;
     cs_design *fine = cs_design_create(&def, NULL);
     assert_non_null(fine);
-    double *F = malloc(sizeof(double) * (size_t)cs_design_nsamples(fine));
+    double *F = cs_malloc(sizeof(double) * (size_t)cs_design_nsamples(fine));
     assert_int_equal(cs_design_sample(fine, g.q, F, NULL, NULL), CS_OK);
     int64_t np = cs_design_segment_npoints(fine);
     double spread = 0;
@@ -203,13 +203,13 @@ static void design_constant_speed(void **state)
         spread = fmax(spread, hi / lo - 1);
     }
     printf("    default refinement: arc lengths between samples, max/min - 1 = %.3e\n", spread);
-    free(F);
+    cs_free(F);
     cs_design_destroy(&fine);
     assert_true(dev[0] > 1e-2); /* chord-length spline: far from constant speed */
     assert_true(dev[2] < 1e-3); /* stated tolerance after the default refinement */
     assert_true(dev[5] < 0.3 * dev[2] && dev[2] < 0.3 * dev[4]); /* second order in the sample spacing */
     assert_true(spread < 1e-3); /* stated tolerance: equal arc lengths */
-    free(P);
+    cs_free(P);
     grid_design_free(&g);
 }
 
@@ -238,7 +238,7 @@ static void design_flat_linkage_zero_energy(void **state)
         cs_linkage *lk = cs_linkage_create(&dl.def, &err);
         if (!lk) fail_msg("cs_linkage_create: %s", err.message);
         int64_t n = cs_linkage_nvars(lk);
-        double *gr = malloc(sizeof(double) * (size_t)n);
+        double *gr = cs_malloc(sizeof(double) * (size_t)n);
         const double *x = cs_linkage_state(lk);
         cs_rod_energy_terms t;
         double e = cs_linkage_energy(lk, x, &t);
@@ -248,7 +248,7 @@ static void design_flat_linkage_zero_energy(void **state)
                t.twist, max_abs(gr, n));
         worst_e = fmax(worst_e, e), worst_g = fmax(worst_g, max_abs(gr, n));
         assert_int_equal(cs_linkage_njoints(lk), 9);
-        free(gr);
+        cs_free(gr);
         cs_linkage_destroy(&lk);
         cs_design_linkage_free(&dl);
         grid_design_free(&g);
@@ -274,12 +274,12 @@ static void check_derivatives(cs_design *d, const cs_design_symmetry *sym, const
                               const char *name)
 {
     int64_t nq = cs_design_nvars(d), nx = sym ? cs_design_symmetry_nvars(sym) : nq, nP = cs_design_nsamples(d);
-    double *x = malloc(sizeof(double) * (size_t)nx), *dx = malloc(sizeof(double) * (size_t)nx);
-    double *q = malloc(sizeof(double) * (size_t)nq), *dq = malloc(sizeof(double) * (size_t)nq);
-    double *gq = malloc(sizeof(double) * (size_t)nq), *gx = malloc(sizeof(double) * (size_t)nx);
-    double *Pp = malloc(sizeof(double) * (size_t)nP), *Pm = malloc(sizeof(double) * (size_t)nP);
-    double *dP = malloc(sizeof(double) * (size_t)nP), *fd = malloc(sizeof(double) * (size_t)nP);
-    double *w = malloc(sizeof(double) * (size_t)nP);
+    double *x = cs_malloc(sizeof(double) * (size_t)nx), *dx = cs_malloc(sizeof(double) * (size_t)nx);
+    double *q = cs_malloc(sizeof(double) * (size_t)nq), *dq = cs_malloc(sizeof(double) * (size_t)nq);
+    double *gq = cs_malloc(sizeof(double) * (size_t)nq), *gx = cs_malloc(sizeof(double) * (size_t)nx);
+    double *Pp = cs_malloc(sizeof(double) * (size_t)nP), *Pm = cs_malloc(sizeof(double) * (size_t)nP);
+    double *dP = cs_malloc(sizeof(double) * (size_t)nP), *fd = cs_malloc(sizeof(double) * (size_t)nP);
+    double *w = cs_malloc(sizeof(double) * (size_t)nP);
     const double h = 1e-6;
     double jvp_err = 0, vjp_err = 0, adj_err = 0;
     for (int trial = 0; trial < 4; ++trial) {
@@ -332,7 +332,7 @@ static void check_derivatives(cs_design *d, const cs_design_symmetry *sym, const
     CS_CHECK_REL(label, vjp_err, 1e-6);
     snprintf(label, sizeof label, "%s: adjoint identity w.(J dq) = (J^T w).dq", name);
     CS_CHECK_REL(label, adj_err, 1e-13);
-    free(x), free(dx), free(q), free(dq), free(gq), free(gx), free(Pp), free(Pm), free(dP), free(fd), free(w);
+    cs_free(x), cs_free(dx), cs_free(q), cs_free(dq), cs_free(gq), cs_free(gx), cs_free(Pp), cs_free(Pm), cs_free(dP), cs_free(fd), cs_free(w);
 }
 
 static void design_jvp_vjp_fd(void **state)
@@ -398,7 +398,7 @@ static void design_symmetry_rotational(void **state)
     for (int o = 0; o < 3 * k; ++o) z[6 + o] = cs_test_uniform(&rng, -0.08, 0.08);
     /* the expanded design has the rotational symmetry: copy c's X node is X_0 turned by c a1 */
     int64_t nq = cs_design_nvars(d);
-    double *q = malloc(sizeof(double) * (size_t)nq);
+    double *q = cs_malloc(sizeof(double) * (size_t)nq);
     cs_design_symmetry_expand(sym, z, q);
     double sym_err = 0;
     for (int c = 0; c < ncop; ++c) {
@@ -415,13 +415,13 @@ static void design_symmetry_rotational(void **state)
     cs_linkage *lk = cs_linkage_create(&dl.def, &err);
     if (!lk) fail_msg("cs_linkage_create: %s", err.message);
     int64_t n = cs_linkage_nvars(lk);
-    double *gr = malloc(sizeof(double) * (size_t)n);
+    double *gr = cs_malloc(sizeof(double) * (size_t)n);
     double e = cs_linkage_energy(lk, cs_linkage_state(lk), NULL);
     assert_int_equal(cs_linkage_gradient(lk, cs_linkage_state(lk), gr, NULL), CS_OK);
     printf("    ring linkage (%lld joints): energy %.3e, max |grad| %.3e\n", (long long)cs_linkage_njoints(lk), e,
            max_abs(gr, n));
     assert_true(e < 1e-24 && max_abs(gr, n) < 1e-12);
-    free(gr), free(q);
+    cs_free(gr), cs_free(q);
     cs_linkage_destroy(&lk);
     cs_design_linkage_free(&dl);
     cs_design_symmetry_destroy(&sym);
@@ -455,7 +455,7 @@ static void design_invalid_input(void **state)
     cs_design *d = cs_design_create(&def, NULL);
     assert_non_null(d);
     double q[2 * 5 + 4] = {-1, 0, 0, 0, 1, 0, 0, -1, 0, 1, 0.1, -0.1, 0.05, 0};
-    double *P = malloc(sizeof(double) * (size_t)cs_design_nsamples(d));
+    double *P = cs_malloc(sizeof(double) * (size_t)cs_design_nsamples(d));
     cs_error err;
     assert_int_equal(cs_design_sample(d, q, P, NULL, &err), CS_OK);
     double bad[14];
@@ -474,7 +474,7 @@ static void design_invalid_input(void **state)
     double dq[14] = {0}, g[14];
     assert_int_equal(cs_design_jvp(d, bad, dq, P, &err), CS_ERR_INVALID);
     assert_int_equal(cs_design_vjp(d, bad, P, g, &err), CS_ERR_INVALID);
-    free(P);
+    cs_free(P);
     cs_design_destroy(&d);
     assert_null(d);
 

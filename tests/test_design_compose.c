@@ -14,10 +14,10 @@
 
 static int64_t count_joints(const cs_layout *L, int64_t *free_ends)
 {
-    int64_t *cnt = calloc((size_t)L->nnodes, sizeof(int64_t)), j = 0, f = 0;
+    int64_t *cnt = cs_calloc((size_t)L->nnodes, sizeof(int64_t)), j = 0, f = 0;
     for (int64_t i = 0; i < L->curve_start[L->ncurves]; ++i) ++cnt[L->curve_nodes[i]];
     for (int64_t v = 0; v < L->nnodes; ++v) j += cnt[v] == 2, f += cnt[v] == 1;
-    free(cnt);
+    cs_free(cnt);
     if (free_ends) *free_ends = f;
     return j;
 }
@@ -348,13 +348,13 @@ static void hand_layout(cs_layout *L, int64_t nn, const double *xy, int64_t nc, 
 {
     memset(L, 0, sizeof *L);
     L->nnodes = nn, L->ncurves = nc, L->control_points = 1;
-    L->xy = malloc(sizeof(double) * 2 * (size_t)nn), memcpy(L->xy, xy, sizeof(double) * 2 * (size_t)nn);
-    L->curve_start = malloc(sizeof(int64_t) * (size_t)(nc + 1)), memcpy(L->curve_start, start, sizeof(int64_t) * (size_t)(nc + 1));
-    L->curve_nodes = malloc(sizeof(int64_t) * (size_t)start[nc]), memcpy(L->curve_nodes, nodes, sizeof(int64_t) * (size_t)start[nc]);
-    L->family = malloc(sizeof(int) * (size_t)nc), memcpy(L->family, fam, sizeof(int) * (size_t)nc);
-    L->offsets = malloc(sizeof(double) * (size_t)(start[nc] - nc)), memcpy(L->offsets, off, sizeof(double) * (size_t)(start[nc] - nc));
-    L->tris = malloc(sizeof(int64_t));
-    L->curves = malloc(sizeof(cs_design_curve) * (size_t)nc);
+    L->xy = cs_malloc(sizeof(double) * 2 * (size_t)nn), memcpy(L->xy, xy, sizeof(double) * 2 * (size_t)nn);
+    L->curve_start = cs_malloc(sizeof(int64_t) * (size_t)(nc + 1)), memcpy(L->curve_start, start, sizeof(int64_t) * (size_t)(nc + 1));
+    L->curve_nodes = cs_malloc(sizeof(int64_t) * (size_t)start[nc]), memcpy(L->curve_nodes, nodes, sizeof(int64_t) * (size_t)start[nc]);
+    L->family = cs_malloc(sizeof(int) * (size_t)nc), memcpy(L->family, fam, sizeof(int) * (size_t)nc);
+    L->offsets = cs_malloc(sizeof(double) * (size_t)(start[nc] - nc)), memcpy(L->offsets, off, sizeof(double) * (size_t)(start[nc] - nc));
+    L->tris = cs_malloc(sizeof(int64_t));
+    L->curves = cs_malloc(sizeof(cs_design_curve) * (size_t)nc);
     for (int64_t c = 0; c < nc; ++c) L->curves[c].nnodes = start[c + 1] - start[c], L->curves[c].nodes = L->curve_nodes + start[c];
 }
 

@@ -65,7 +65,7 @@ static double annulus_ring_deviation(const cs_layout *L, const cs_annulus_def *a
     cs_design_def dd = cs_layout_design_def(L, NULL);
     cs_design *d = cs_design_create(&dd, NULL);
     assert_non_null(d);
-    double *q = malloc(sizeof(double) * (size_t)cs_design_nvars(d)), *P = malloc(sizeof(double) * (size_t)cs_design_nsamples(d));
+    double *q = cs_malloc(sizeof(double) * (size_t)cs_design_nvars(d)), *P = cs_malloc(sizeof(double) * (size_t)cs_design_nsamples(d));
     cs_layout_q(L, q);
     assert_int_equal(cs_design_sample(d, q, P, NULL, NULL), CS_OK);
     int64_t np = cs_design_segment_npoints(d);
@@ -77,7 +77,7 @@ static double annulus_ring_deviation(const cs_layout *L, const cs_annulus_def *a
             for (int64_t j = 0; j < np; ++j) dev = fmax(dev, fabs(hypot(P[2 * (np * s + j)], P[2 * (np * s + j) + 1]) - r0));
     }
     (void)ad;
-    free(q), free(P);
+    cs_free(q), cs_free(P);
     cs_design_destroy(&d);
     return dev;
 }
@@ -197,7 +197,7 @@ static void design_family_mobius_conformal(void **state)
         ld.nx = ld.ny = lev ? 21 : 11, ld.dx = ld.dy = 1.0 / (double)(ld.nx - 1), ld.origin[0] = ld.origin[1] = -0.5;
         cs_layout L;
         assert_int_equal(cs_layout_lattice(&ld, &L, &err), CS_OK);
-        double *y = malloc(sizeof(double) * 2 * (size_t)L.nnodes);
+        double *y = cs_malloc(sizeof(double) * 2 * (size_t)L.nnodes);
         assert_int_equal(cs_mobius_map(&md, L.nnodes, L.xy, y, &err), CS_OK);
         int64_t n = ld.nx;
         change[lev] = 0;
@@ -229,7 +229,7 @@ static void design_family_mobius_conformal(void **state)
             check_linkage(&L, "Möbius lattice 21x21");
             cs_angle_stats_free(&a), cs_angle_stats_free(&b);
         }
-        free(y);
+        cs_free(y);
         cs_layout_free(&L);
     }
     printf("    chord-limit joint angle change: h = 0.1 %.3e, h = 0.05 %.3e, ratio %.2f (O(h²): ~4)\n", change[0], change[1],
@@ -254,7 +254,7 @@ static void design_family_harmonic(void **state)
     ld.nx = ld.ny = 9, ld.dx = ld.dy = 0.25;
     cs_layout L;
     assert_int_equal(cs_layout_lattice(&ld, &L, &err), CS_OK);
-    double *out = malloc(sizeof(double) * 2 * (size_t)L.nnodes);
+    double *out = cs_malloc(sizeof(double) * 2 * (size_t)L.nnodes);
     /* linear precision: the lattice onto its own square boundary is the identity */
     double sq[8] = {0, 0, 2, 0, 2, 2, 0, 2};
     for (int w = 0; w < 2; ++w) {
@@ -289,7 +289,7 @@ static void design_family_harmonic(void **state)
         assert_int_equal(cs_layout_copy(&L, &S, &err), CS_OK);
         cs_test_rng rng = {3};
         for (int64_t s = 0; s < cs_layout_nsegments(&S); ++s) S.offsets[s] = cs_test_uniform(&rng, -0.03, 0.03);
-        double *old = malloc(sizeof(double) * (size_t)cs_layout_nsegments(&S));
+        double *old = cs_malloc(sizeof(double) * (size_t)cs_layout_nsegments(&S));
         memcpy(old, S.offsets, sizeof(double) * (size_t)cs_layout_nsegments(&S));
         const double sc = 1.7, th = 0.4;
         double sim[8];
@@ -303,7 +303,7 @@ static void design_family_harmonic(void **state)
         for (int64_t s = 0; s < cs_layout_nsegments(&S); ++s) oe = fmax(oe, fabs(S.offsets[s] - sc * old[s])), om = fmax(om, fabs(sc * old[s]));
         printf("    offsets through the harmonic similarity: max |c⊥ - 1.7 c⊥_old| %.2e (tol 1e-3 of %.3f)\n", oe, om);
         assert_true(oe < 1e-3 * om);
-        free(old);
+        cs_free(old);
         cs_layout_free(&S);
     }
     cs_edit ed = {0};
@@ -314,7 +314,7 @@ static void design_family_harmonic(void **state)
     cs_layout R;
     ld.rhombic = true, ld.nx = 11, ld.ny = 9;
     assert_int_equal(cs_layout_lattice(&ld, &R, &err), CS_OK);
-    double *ro = malloc(sizeof(double) * 2 * (size_t)R.nnodes);
+    double *ro = cs_malloc(sizeof(double) * 2 * (size_t)R.nnodes);
     for (int w = 0; w < 2; ++w) {
         assert_int_equal(cs_harmonic_map(R.nnodes, R.xy, R.ntris, R.tris, 6, hex, (cs_harmonic_weights)w, ro, &err), CS_OK);
         double amin = 1e300;
@@ -322,11 +322,11 @@ static void design_family_harmonic(void **state)
         printf("    rhombic 11x9, %s weights onto the hexagon: min triangle area %.4e (> 0)\n", w ? "mean value" : "cotangent", amin);
         assert_true(amin > 0);
     }
-    free(ro);
+    cs_free(ro);
     cs_layout_free(&R);
     double cw[8] = {0, 0, 0, 2, 2, 2, 2, 0};
     assert_int_equal(cs_harmonic_map(L.nnodes, L.xy, L.ntris, L.tris, 4, cw, CS_HARMONIC_COTAN, out, &err), CS_ERR_INVALID);
-    free(out);
+    cs_free(out);
     cs_layout_free(&L);
 }
 
@@ -384,8 +384,8 @@ static void design_family_bff(void **state)
         cs_layout L;
         assert_int_equal(cs_layout_lattice(&ld, &L, &err), CS_OK);
         int64_t n = L.nnodes;
-        double *out = malloc(sizeof(double) * 2 * (size_t)n), *ex = malloc(sizeof(double) * 2 * (size_t)n);
-        double *u = calloc((size_t)n, sizeof(double));
+        double *out = cs_malloc(sizeof(double) * 2 * (size_t)n), *ex = cs_malloc(sizeof(double) * 2 * (size_t)n);
+        double *u = cs_calloc((size_t)n, sizeof(double));
         if (lev == 0) { /* u_B = 0: the identity */
             assert_int_equal(cs_bff_map(n, L.xy, L.ntris, L.tris, CS_BFF_SCALE, NULL, out, &err), CS_OK);
             double id = 0;
@@ -426,15 +426,15 @@ static void design_family_bff(void **state)
                    (rmax - rmin) / rmax, amin, amean);
             assert_true((rmax - rmin) / rmax < 1e-2);
             assert_true(amin > 0);
-            double *bad = calloc((size_t)n, sizeof(double)); /* curvature summing to 0, not 2π */
+            double *bad = cs_calloc((size_t)n, sizeof(double)); /* curvature summing to 0, not 2π */
             assert_int_equal(cs_bff_map(n, L.xy, L.ntris, L.tris, CS_BFF_CURVATURE, bad, out, &err), CS_ERR_INVALID);
-            free(bad);
+            cs_free(bad);
             cs_edit ed = {0};
             ed.kind = CS_EDIT_BFF, ed.bff_target = CS_BFF_SCALE, ed.bff_value = u;
             assert_int_equal(cs_layout_apply_edits(&L, 1, &ed, &err), CS_OK);
             check_linkage(&L, "BFF Möbius 25x25");
         }
-        free(out), free(ex), free(u);
+        cs_free(out), cs_free(ex), cs_free(u);
         cs_layout_free(&L);
     }
     printf("    refinement: deviation ratio %.2f, mean angle distortion ratio %.2f\n", res[0] / res[1], dist[0] / dist[1]);
@@ -467,7 +467,7 @@ static void design_family_rbf(void **state)
     cs_layout L;
     assert_int_equal(cs_layout_lattice(&ld, &L, &err), CS_OK);
     cs_rbf_point q[2] = {{{1.5, 1.5}, 0.2, 0.8}, {{0.4, 2.6}, -0.15, 0.6}};
-    double *before = malloc(sizeof(double) * 2 * (size_t)L.nnodes);
+    double *before = cs_malloc(sizeof(double) * 2 * (size_t)L.nnodes);
     memcpy(before, L.xy, sizeof(double) * 2 * (size_t)L.nnodes);
     cs_edit ed = {0};
     ed.kind = CS_EDIT_RBF, ed.nrbf = 2, ed.rbf = q;
@@ -481,7 +481,7 @@ static void design_family_rbf(void **state)
     printf("    remapped offsets: max |c⊥| %.4f m (curved segments)\n", offmax);
     assert_true(offmax > 1e-3);
     check_linkage(&L, "RBF lattice 7x7");
-    free(before);
+    cs_free(before);
     cs_layout_free(&L);
     /* an attracting point strong enough to pull nodes past its centre folds the lattice: refused,
      * naming the cell; a weaker one passes */
@@ -583,7 +583,7 @@ static void design_family_opening_angles(void **state)
         dd.edges_per_segment = Ns[lev];
         cs_design *d = cs_design_create(&dd, &err);
         assert_non_null(d);
-        double *q = malloc(sizeof(double) * (size_t)cs_design_nvars(d));
+        double *q = cs_malloc(sizeof(double) * (size_t)cs_design_nvars(d));
         cs_layout_q(&L, q);
         cs_rod_edge_props pr = {1.0, {0.02, 0.0, 0.05}, 0.03, 1.0};
         cs_design_linkage dl;
@@ -591,12 +591,12 @@ static void design_family_opening_angles(void **state)
         cs_linkage *lk = cs_linkage_create(&dl.def, &err);
         assert_non_null(lk);
         assert_int_equal(cs_linkage_njoints(lk), as.njoints);
-        double *al = malloc(sizeof(double) * (size_t)cs_linkage_njoints(lk));
+        double *al = cs_malloc(sizeof(double) * (size_t)cs_linkage_njoints(lk));
         cs_linkage_opening_angles(lk, cs_linkage_state(lk), al);
         worst[lev] = 0;
         for (int64_t j = 0; j < as.njoints; ++j)
             worst[lev] = fmax(worst[lev], fmin(fabs(al[j] - as.angles[j]), fabs(al[j] - (CS_PI - as.angles[j]))));
-        free(al), free(q);
+        cs_free(al), cs_free(q);
         cs_linkage_destroy(&lk);
         cs_design_linkage_free(&dl);
         cs_design_destroy(&d);

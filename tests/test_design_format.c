@@ -177,7 +177,7 @@ static char *design_text(const char *top, const char *nodes, const char *curves)
         "[[0,0],[0.1,0],[0,0.1],[0.1,0.1],[-0.05,0],[0.15,0],[-0.05,0.1],[0.15,0.1],[0,-0.05],[0,0.15],[0.1,-0.05],"
         "[0.1,0.15]]";
     static const char *const def_curves = "[[4,0,1,5],[6,2,3,7],[8,0,2,9],[10,1,3,11]]";
-    char *s = malloc(4096);
+    char *s = cs_malloc(4096);
     snprintf(s, 4096,
              "{\"format\": \"cshell.design/1\", \"materials\": {\"m\": {\"E\": 3e9, \"nu\": 0.35}},\n"
              " \"sections\": {\"s\": {\"type\": \"rectangle\", \"width\": 0.008, \"height\": 0.002}},\n"
@@ -195,7 +195,7 @@ static void expect_error(const char *top, const char *nodes, const char *curves,
     if (f) fail_msg("no error for %s", s);
     if (err.status != st || !strstr(err.message, text))
         fail_msg("status %d, message '%s' (want %d, '%s')", err.status, err.message, st, text);
-    free(s);
+    cs_free(s);
 }
 
 static void design_format_errors(void **state)
@@ -218,7 +218,7 @@ static void design_format_errors(void **state)
     assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_OK);
     cs_cut_free(&l);
     cs_design_file_destroy(&f);
-    free(s);
+    cs_free(s);
     /* a small design with a bulge tighter than the half width: the layout flags it */
     s = design_text(", \"offsets\": [[0.003],[0],[0],[0],[0],[0],[0],[0],[0],[0],[0],[0]]",
                     "[[0,0],[0.01,0],[0,0.01],[0.01,0.01],[-0.005,0],[0.015,0],[-0.005,0.01],[0.015,0.01],[0,-0.005],"
@@ -232,7 +232,7 @@ static void design_format_errors(void **state)
     for (int64_t b = 1; b < l.nbeams; ++b) assert_false(l.beams[b].self_intersecting);
     cs_cut_free(&l);
     cs_design_file_destroy(&f);
-    free(s);
+    cs_free(s);
 
     expect_error(", \"colour\": 1", NULL, NULL, CS_ERR_PARSE, "d.json: colour: unknown key");
     expect_error(", \"control_points\": -1", NULL, NULL, CS_ERR_INVALID, "control_points");

@@ -29,8 +29,8 @@ static void grid_build(int na, int nb, double jitter, double offset, int64_t k, 
     cs_test_rng rng = {seed};
     const double s = 1.0, beta = 1.2, stub = 0.45;
     int64_t nj = (int64_t)na * nb, nn = nj + 2 * na + (stub_b ? 2 * nb : 0);
-    g->nodes = malloc(sizeof(int64_t) * (size_t)(na * (nb + 2) + nb * (na + 2)));
-    g->curves = malloc(sizeof *g->curves * (size_t)(na + nb));
+    g->nodes = cs_malloc(sizeof(int64_t) * (size_t)(na * (nb + 2) + nb * (na + 2)));
+    g->curves = cs_malloc(sizeof *g->curves * (size_t)(na + nb));
     double u[2] = {1, 0}, w[2] = {cos(beta), sin(beta)};
     int64_t *p = g->nodes, fr = nj;
     for (int fam = 0; fam < 2; ++fam)
@@ -51,7 +51,7 @@ static void grid_build(int na, int nb, double jitter, double offset, int64_t k, 
     g->d = cs_design_create(&def, &err);
     if (!g->d) fail_msg("cs_design_create: %s", err.message);
     int64_t nq = cs_design_nvars(g->d);
-    g->q = calloc((size_t)nq, sizeof(double));
+    g->q = cs_calloc((size_t)nq, sizeof(double));
     for (int i = 0; i < na; ++i)
         for (int j = 0; j < nb; ++j)
             for (int c = 0; c < 2; ++c)
@@ -71,7 +71,7 @@ static void grid_build(int na, int nb, double jitter, double offset, int64_t k, 
 static void grid_free(grid_design *g)
 {
     cs_design_destroy(&g->d);
-    free(g->q), free(g->nodes), free(g->curves);
+    cs_free(g->q), cs_free(g->nodes), cs_free(g->curves);
 }
 
 static double dot(const double *a, const double *b, int64_t n)
@@ -103,7 +103,7 @@ static void design_rest_matches_linkage(void **state)
         grid_design g;
         grid_build(3, 3, 0.12, o->offset, o->k, o->N, o->oversample, o->stub_b, 500 + (uint64_t)tr, &g);
         int64_t n = cs_design_rest_nparams(g.d, g.N), N = g.N, np = 5 * N - 3;
-        double *r = malloc(sizeof(double) * (size_t)n);
+        double *r = cs_malloc(sizeof(double) * (size_t)n);
         cs_error err;
         if (cs_design_rest_params(g.d, g.q, n, r, &err) != CS_OK) fail_msg("rest_params: %s", err.message);
         cs_design_linkage dl;
@@ -112,7 +112,7 @@ static void design_rest_matches_linkage(void **state)
         if (!lk) fail_msg("cs_linkage_create: %s", err.message);
         int64_t ns = cs_linkage_nsegments(lk);
         assert_int_equal(ns, cs_design_nsegments(g.d));
-        double *p = malloc(sizeof(double) * (size_t)np), *x = NULL;
+        double *p = cs_malloc(sizeof(double) * (size_t)np), *x = NULL;
         for (int64_t s = 0; s < ns; ++s) {
             const cs_rod *rod = cs_linkage_segment_rod(lk, s);
             assert_int_equal(cs_rod_nparams(rod), np);
@@ -123,7 +123,7 @@ static void design_rest_matches_linkage(void **state)
             for (int64_t i = 0; i < N - 1; ++i) worst_tw = fmax(worst_tw, fabs(a[3 * N - 2 + i] - p[3 * N - 2 + i]));
             for (int64_t j = 0; j < N; ++j) assert_true(a[4 * N - 3 + j] == p[4 * N - 3 + j]);
             /* the planar formula against the rod's own rest polyline */
-            x = realloc(x, sizeof(double) * (size_t)cs_rod_nvars(rod));
+            x = cs_realloc(x, sizeof(double) * (size_t)cs_rod_nvars(rod));
             cs_rod_rest_state(rod, x);
             for (int64_t i = 1; i < N; ++i) {
                 const double *v0 = x + 3 * (i - 1), *v1 = x + 3 * i, *v2 = x + 3 * (i + 1);
@@ -139,7 +139,7 @@ static void design_rest_matches_linkage(void **state)
         printf("    trial %d (k %lld, N %lld, oversample %lld, %s): %lld segments, %lld params\n", tr, (long long)o->k,
                (long long)N, (long long)o->oversample, o->stub_b ? "stubs" : "B rods end at joints", (long long)ns,
                (long long)n);
-        free(p), free(x), free(r);
+        cs_free(p), cs_free(x), cs_free(r);
         cs_linkage_destroy(&lk);
         cs_design_linkage_free(&dl);
         grid_free(&g);
@@ -163,11 +163,11 @@ static void design_rest_jvp_vjp_fd(void **state)
         grid_design g;
         grid_build(3, 3, 0.12, o->offset, o->k, o->N, o->oversample, o->stub_b, 600 + (uint64_t)tr, &g);
         int64_t n = cs_design_rest_nparams(g.d, g.N), nq = cs_design_nvars(g.d);
-        double *q = malloc(sizeof(double) * (size_t)nq), *dq = malloc(sizeof(double) * (size_t)nq);
-        double *gq = malloc(sizeof(double) * (size_t)nq);
-        double *rp = malloc(sizeof(double) * (size_t)n), *rm = malloc(sizeof(double) * (size_t)n);
-        double *dr = malloc(sizeof(double) * (size_t)n), *fd = malloc(sizeof(double) * (size_t)n);
-        double *w = malloc(sizeof(double) * (size_t)n);
+        double *q = cs_malloc(sizeof(double) * (size_t)nq), *dq = cs_malloc(sizeof(double) * (size_t)nq);
+        double *gq = cs_malloc(sizeof(double) * (size_t)nq);
+        double *rp = cs_malloc(sizeof(double) * (size_t)n), *rm = cs_malloc(sizeof(double) * (size_t)n);
+        double *dr = cs_malloc(sizeof(double) * (size_t)n), *fd = cs_malloc(sizeof(double) * (size_t)n);
+        double *w = cs_malloc(sizeof(double) * (size_t)n);
         double jvp_err = 0, vjp_err = 0, adj_err = 0, col_err = 0;
         for (int t = 0; t < 4; ++t) {
             for (int64_t i = 0; i < nq; ++i) dq[i] = cs_test_uniform(&rng, -1, 1);
@@ -206,7 +206,7 @@ static void design_rest_jvp_vjp_fd(void **state)
         CS_CHECK_REL(label, vjp_err, 1e-6);
         snprintf(label, sizeof label, "trial %d: adjoint identity w.(J dq) = (J^T w).dq", tr);
         CS_CHECK_REL(label, adj_err, 1e-13);
-        free(q), free(dq), free(gq), free(rp), free(rm), free(dr), free(fd), free(w);
+        cs_free(q), cs_free(dq), cs_free(gq), cs_free(rp), cs_free(rm), cs_free(dr), cs_free(fd), cs_free(w);
         grid_free(&g);
     }
 }
@@ -219,13 +219,13 @@ static void design_rest_invalid_input(void **state)
     grid_build(3, 3, 0.12, 0.15, 1, 10, 1, true, 42, &g);
     int64_t n = cs_design_rest_nparams(g.d, 10);
     assert_int_equal(n, cs_design_nsegments(g.d) * 47 + 3 * 9);
-    double *r = malloc(sizeof(double) * (size_t)n);
+    double *r = cs_malloc(sizeof(double) * (size_t)n);
     cs_error err;
     assert_int_equal(cs_design_rest_params(g.d, g.q, n - 1, r, &err), CS_ERR_INVALID);
     assert_non_null(strstr(err.message, "expected"));
     assert_int_equal(cs_design_rest_params(g.d, g.q, n, NULL, &err), CS_ERR_INVALID);
     assert_int_equal(cs_design_rest_params(g.d, g.q, n, r, &err), CS_OK);
-    free(r);
+    cs_free(r);
     grid_free(&g);
 }
 

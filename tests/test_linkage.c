@@ -69,11 +69,11 @@ static void grid_build(const grid *g, grid_data *d)
 {
     cs_test_rng rng = {g->seed ? g->seed : 99};
     int nj = g->na * g->nb;
-    d->pos = malloc(sizeof(double) * 3 * (size_t)nj);
-    d->nrm = malloc(sizeof(double) * 3 * (size_t)nj);
+    d->pos = cs_malloc(sizeof(double) * 3 * (size_t)nj);
+    d->nrm = cs_malloc(sizeof(double) * 3 * (size_t)nj);
     int maxseg = g->na * (g->nb + 1) + g->nb * (g->na + 1);
-    d->segs = malloc(sizeof *d->segs * (size_t)maxseg);
-    d->pts = malloc(sizeof(double) * 27 * (size_t)maxseg);
+    d->segs = cs_malloc(sizeof *d->segs * (size_t)maxseg);
+    d->pts = cs_malloc(sizeof(double) * 27 * (size_t)maxseg);
     double u[3] = {1, 0, 0}, w[3] = {cos(g->beta), sin(g->beta), 0};
     for (int i = 0; i < g->na; ++i)
         for (int j = 0; j < g->nb; ++j) {
@@ -120,7 +120,7 @@ static void grid_build(const grid *g, grid_data *d)
     d->def = def;
 }
 
-static void grid_free(grid_data *d) { free(d->pos), free(d->nrm), free(d->pts), free(d->segs); }
+static void grid_free(grid_data *d) { cs_free(d->pos), cs_free(d->nrm), cs_free(d->pts), cs_free(d->segs); }
 
 static cs_linkage *grid_linkage(const grid *g)
 {
@@ -145,7 +145,7 @@ static grid curved_grid(bool average)
 static double *perturb_and_accept(cs_linkage *lk, cs_test_rng *rng)
 {
     int64_t n = cs_linkage_nvars(lk), nj = cs_linkage_njoints(lk);
-    double *q = malloc(sizeof(double) * (size_t)n);
+    double *q = cs_malloc(sizeof(double) * (size_t)n);
     memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
     for (int64_t j = 0; j < nj; ++j) {
         double *v = q + cs_linkage_joint_var(lk, j);
@@ -184,15 +184,15 @@ static double energy_at(cs_linkage *lk, const double *q, double *y, int64_t a, d
 static double gradient_fd_error(cs_linkage *lk, const double *q)
 {
     int64_t n = cs_linkage_nvars(lk);
-    double *g = malloc(sizeof(double) * (size_t)n), *fd = malloc(sizeof(double) * (size_t)n);
-    double *y = malloc(sizeof(double) * (size_t)n);
+    double *g = cs_malloc(sizeof(double) * (size_t)n), *fd = cs_malloc(sizeof(double) * (size_t)n);
+    double *y = cs_malloc(sizeof(double) * (size_t)n);
     cs_error err;
     if (cs_linkage_gradient(lk, q, g, &err) != CS_OK) fail_msg("gradient: %s", err.message);
     const double h = 1e-6;
     for (int64_t k = 0; k < n; ++k)
         fd[k] = (energy_at(lk, q, y, k, h, -1, 0) - energy_at(lk, q, y, k, -h, -1, 0)) / (2 * h);
     double e = cs_test_rel_err(g, fd, (size_t)n, 1e-8);
-    free(g), free(fd), free(y);
+    cs_free(g), cs_free(fd), cs_free(y);
     return e;
 }
 
@@ -207,8 +207,8 @@ static double hessian_fd_error(cs_linkage *lk, const double *q)
     cs_sparse *h = cs_linkage_hessian_pattern(lk, &err);
     assert_non_null(h);
     if (cs_linkage_hessian(lk, q, h, &err) != CS_OK) fail_msg("hessian: %s", err.message);
-    double *H = malloc(sizeof(double) * (size_t)(n * n)), *fd = malloc(sizeof(double) * (size_t)(n * n));
-    double *y = malloc(sizeof(double) * (size_t)n);
+    double *H = cs_malloc(sizeof(double) * (size_t)(n * n)), *fd = cs_malloc(sizeof(double) * (size_t)(n * n));
+    double *y = cs_malloc(sizeof(double) * (size_t)n);
     for (int64_t a = 0; a < n; ++a)
         for (int64_t b = 0; b < n; ++b) H[a * n + b] = cs_sparse_get(h, a, b);
     const double hh = 1e-4;
@@ -228,7 +228,7 @@ static double hessian_fd_error(cs_linkage *lk, const double *q)
     printf("    max |FD Hessian| outside the pattern %.2e (max entry %.2e)\n", outside, scale);
     assert_true(outside <= 1e-6 * scale);
     double e = cs_test_rel_err(H, fd, (size_t)(n * n), 1e-8);
-    free(H), free(fd), free(y);
+    cs_free(H), cs_free(fd), cs_free(y);
     cs_sparse_destroy(&h);
     return e;
 }
@@ -254,7 +254,7 @@ static void derivatives_check(grid g, int npoints, double attraction)
         snprintf(label, sizeof label, "%s Hessian vs energy 2nd diff. (point %d)", average ? "avg-angle" : "plain",
                  pass);
         CS_CHECK_REL(label, hessian_fd_error(lk, q), 1e-5);
-        free(q);
+        cs_free(q);
     }
     cs_linkage_destroy(&lk);
 }
@@ -270,22 +270,22 @@ static void linkage_snapshot_restores_exactly(void **state)
     cs_test_rng rng = {99u};
     double *q0 = perturb_and_accept(lk, &rng);
     int64_t n = cs_linkage_nvars(lk);
-    double *snap = malloc(sizeof(double) * (size_t)csi_lk_snapshot_size(lk));
-    double *g0 = malloc(sizeof(double) * (size_t)n), *g1 = malloc(sizeof(double) * (size_t)n);
-    double *q1 = malloc(sizeof(double) * (size_t)n);
+    double *snap = cs_malloc(sizeof(double) * (size_t)csi_lk_snapshot_size(lk));
+    double *g0 = cs_malloc(sizeof(double) * (size_t)n), *g1 = cs_malloc(sizeof(double) * (size_t)n);
+    double *q1 = cs_malloc(sizeof(double) * (size_t)n);
     cs_error err;
     csi_lk_snapshot_save(lk, snap);
     double e0 = cs_linkage_energy(lk, q0, NULL);
     assert_int_equal(cs_linkage_gradient(lk, q0, g0, &err), CS_OK);
-    free(perturb_and_accept(lk, &rng)); /* two more accepted states */
-    free(perturb_and_accept(lk, &rng));
+    cs_free(perturb_and_accept(lk, &rng)); /* two more accepted states */
+    cs_free(perturb_and_accept(lk, &rng));
     csi_lk_snapshot_restore(lk, snap, q1);
     assert_memory_equal(q0, q1, sizeof(double) * (size_t)n);
     assert_true(cs_linkage_energy(lk, q1, NULL) == e0);
     assert_int_equal(cs_linkage_gradient(lk, q1, g1, &err), CS_OK);
     assert_memory_equal(g0, g1, sizeof(double) * (size_t)n);
     printf("    restored energy %.17g = saved\n", e0);
-    free(q0), free(q1), free(g0), free(g1), free(snap);
+    cs_free(q0), cs_free(q1), cs_free(g0), cs_free(g1), cs_free(snap);
     cs_linkage_destroy(&lk);
 }
 
@@ -298,7 +298,7 @@ static double length_excess(cs_linkage *lk, const double *q0, const double *q1, 
         cs_linkage_segment_info info;
         cs_linkage_segment(lk, s, &info);
         int64_t nx = cs_rod_nvars(cs_linkage_segment_rod(lk, s)), ne = cs_rod_nedges(cs_linkage_segment_rod(lk, s));
-        double *x = malloc(sizeof(double) * (size_t)(3 * nx));
+        double *x = cs_malloc(sizeof(double) * (size_t)(3 * nx));
         assert_true(cs_linkage_rod_state(lk, q0, s, x) && cs_linkage_rod_state(lk, q1, s, x + nx) &&
                     cs_linkage_rod_state(lk, q2, s, x + 2 * nx));
         for (int64_t i = (info.joint_start >= 0); i < ne - (info.joint_end >= 0); ++i) {
@@ -310,7 +310,7 @@ static double length_excess(cs_linkage *lk, const double *q0, const double *q1, 
             double l0 = v3_norm(e0);
             worst = fmax(worst, fabs(v3_norm(e2) - (l0 + v3_dot(e0, de) / l0)));
         }
-        free(x);
+        cs_free(x);
     }
     return worst;
 }
@@ -328,8 +328,8 @@ static void linkage_retraction_second_order(void **state)
     double *q0 = perturb_and_accept(lk, &rng);
     int64_t n = cs_linkage_nvars(lk), fixed_var = cs_linkage_joint_var(lk, 1) + CS_LINKAGE_P + 2;
     assert_int_equal(cs_linkage_set_fixed(lk, fixed_var, true, NULL), CS_OK);
-    double *d = malloc(sizeof(double) * (size_t)n), *q1 = malloc(sizeof(double) * (size_t)n);
-    double *q2 = malloc(sizeof(double) * (size_t)n);
+    double *d = cs_malloc(sizeof(double) * (size_t)n), *q1 = cs_malloc(sizeof(double) * (size_t)n);
+    double *q2 = cs_malloc(sizeof(double) * (size_t)n);
     const bool *fixed = cs_linkage_fixed(lk);
     for (int64_t i = 0; i < n; ++i) d[i] = fixed[i] ? 0.0 : cs_test_uniform(&rng, -1, 1);
     for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j) /* rotations and angles: radians */
@@ -357,7 +357,7 @@ static void linkage_retraction_second_order(void **state)
         }
         ratio_prev = ratio, gain_prev = after / before;
     }
-    free(q0), free(q1), free(q2), free(d);
+    cs_free(q0), cs_free(q1), cs_free(q2), cs_free(d);
     cs_linkage_destroy(&lk);
 }
 
@@ -371,7 +371,7 @@ static void linkage_fused_gradient_hessian(void **state)
     cs_test_rng rng = {5u};
     double *q = perturb_and_accept(lk, &rng);
     int64_t n = cs_linkage_nvars(lk);
-    double *g1 = malloc(sizeof(double) * (size_t)n), *g2 = malloc(sizeof(double) * (size_t)n);
+    double *g1 = cs_malloc(sizeof(double) * (size_t)n), *g2 = cs_malloc(sizeof(double) * (size_t)n);
     cs_sparse *h1 = cs_linkage_hessian_pattern(lk, NULL), *h2 = cs_linkage_hessian_pattern(lk, NULL);
     assert_int_equal(cs_linkage_gradient(lk, q, g1, NULL), CS_OK);
     assert_int_equal(cs_linkage_hessian(lk, q, h1, NULL), CS_OK);
@@ -385,7 +385,7 @@ static void linkage_fused_gradient_hessian(void **state)
     }
     printf("    %lld variables, %lld Hessian entries: fused gradient and Hessian identical\n", (long long)n,
            (long long)h1->nnz);
-    free(q), free(g1), free(g2);
+    cs_free(q), cs_free(g1), cs_free(g2);
     cs_sparse_destroy(&h1), cs_sparse_destroy(&h2);
     cs_linkage_destroy(&lk);
 }
@@ -425,7 +425,7 @@ static void linkage_torque_matches_plain_gradient(void **state)
     int64_t n = cs_linkage_nvars(lp), nj = cs_linkage_njoints(lp);
     assert_int_equal(n, cs_linkage_nvars(la));
     /* convert: same state in average-angle variables */
-    double *alpha = malloc(sizeof(double) * (size_t)nj), *qa = malloc(sizeof(double) * (size_t)n);
+    double *alpha = cs_malloc(sizeof(double) * (size_t)nj), *qa = cs_malloc(sizeof(double) * (size_t)n);
     cs_linkage_opening_angles(lp, q, alpha);
     memcpy(qa, q, sizeof(double) * (size_t)n);
     double mean = 0, a = 0;
@@ -438,14 +438,14 @@ static void linkage_torque_matches_plain_gradient(void **state)
     assert_int_equal(cs_linkage_average_angle_index(la), cs_linkage_joint_var(la, nj - 1) + CS_LINKAGE_ALPHA);
     /* the linkages share their rest shapes; copy the accepted frames by accepting the same state
      * reached from the same initial state */
-    double *back = malloc(sizeof(double) * (size_t)nj);
+    double *back = cs_malloc(sizeof(double) * (size_t)nj);
     cs_linkage_opening_angles(la, qa, back);
     CS_CHECK_REL("opening angles through the average-angle map", cs_test_rel_err(back, alpha, (size_t)nj, 1e-12), 1e-14);
-    free(q), free(qa);
+    cs_free(q), cs_free(qa);
     cs_linkage_destroy(&lp), cs_linkage_destroy(&la);
     /* torque on identical states: build both at their initial states (identical frames) */
     lp = grid_linkage(&gp), la = grid_linkage(&ga);
-    double *g = malloc(sizeof(double) * (size_t)n);
+    double *g = cs_malloc(sizeof(double) * (size_t)n);
     assert_int_equal(cs_linkage_gradient(lp, cs_linkage_state(lp), g, NULL), CS_OK);
     double sum = 0, tau = 0;
     for (int64_t j = 0; j < nj; ++j) sum += g[cs_linkage_joint_var(lp, j) + CS_LINKAGE_ALPHA];
@@ -455,7 +455,7 @@ static void linkage_torque_matches_plain_gradient(void **state)
     CS_CHECK_REL("torque = sum of plain dE/dalpha", fabs(tau - sum) / fmax(fabs(sum), 1e-12), 1e-10);
     assert_true(fabs(sum) > 1e-6);
     assert_int_equal(cs_linkage_torque(lp, cs_linkage_state(lp), &tau, &err), CS_ERR_INVALID);
-    free(g), free(alpha), free(back);
+    cs_free(g), cs_free(alpha), cs_free(back);
     cs_linkage_destroy(&lp), cs_linkage_destroy(&la);
 }
 
@@ -475,7 +475,7 @@ static void linkage_flat_grid_pantograph(void **state)
     grid g = {3, 3, 1.0, CS_PI / 3, 0.4, 0, 0, 0, 0, 6, false, true, true, 7, 0, NULL};
     cs_linkage *lk = grid_linkage(&g);
     int64_t n = cs_linkage_nvars(lk), nj = cs_linkage_njoints(lk);
-    double *q = malloc(sizeof(double) * (size_t)n), *gr = malloc(sizeof(double) * (size_t)n);
+    double *q = cs_malloc(sizeof(double) * (size_t)n), *gr = cs_malloc(sizeof(double) * (size_t)n);
     memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
     double e0 = cs_linkage_energy(lk, q, NULL);
     assert_int_equal(cs_linkage_gradient(lk, q, gr, NULL), CS_OK);
@@ -490,7 +490,7 @@ static void linkage_flat_grid_pantograph(void **state)
     cs_error err;
     cs_newton *solver = cs_newton_create(&m, cs_linkage_fixed(lk), &nd, &err);
     if (!solver) fail_msg("newton: %s", err.message);
-    double *alpha = malloc(sizeof(double) * (size_t)nj);
+    double *alpha = cs_malloc(sizeof(double) * (size_t)nj);
     const double steps[] = {0.1, 0.2, 0.3, 0.45, 0.6, 0.3, 0.0, -0.15, -0.3, -0.45};
     double worst_e = 0, worst_pos = 0;
     for (size_t k = 0; k < sizeof steps / sizeof steps[0]; ++k) {
@@ -525,7 +525,7 @@ static void linkage_flat_grid_pantograph(void **state)
     assert_true(worst_e < 1e-16);
     assert_true(worst_pos < 1e-8);
     cs_newton_destroy(&solver);
-    free(q), free(gr), free(alpha);
+    cs_free(q), cs_free(gr), cs_free(alpha);
     cs_linkage_destroy(&lk);
 }
 
@@ -539,7 +539,7 @@ static cs_newton_report curved_equilibrium(bool pin, double attraction, double *
     cs_linkage *lk = grid_linkage(&g);
     assert_int_equal(cs_linkage_set_attraction(lk, attraction, NULL, NULL), CS_OK);
     int64_t n = cs_linkage_nvars(lk);
-    double *q = malloc(sizeof(double) * (size_t)n);
+    double *q = cs_malloc(sizeof(double) * (size_t)n);
     memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
     q[cs_linkage_average_angle_index(lk)] += 0.2;
     cs_model m = cs_linkage_model(lk);
@@ -557,7 +557,7 @@ static cs_newton_report curved_equilibrium(bool pin, double attraction, double *
     *elastic = t.stretch + t.bend + t.twist;
     assert_int_equal(cs_linkage_torque(lk, q, tau, NULL), CS_OK);
     cs_newton_destroy(&solver);
-    free(q);
+    cs_free(q);
     cs_linkage_destroy(&lk);
     return rep;
 }

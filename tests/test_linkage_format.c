@@ -145,7 +145,7 @@ static void roundtrip(const cs_linkage_file *f, cs_linkage *lk, double delta, in
 {
     cs_error err;
     int64_t n = cs_linkage_nvars(lk);
-    double *q = malloc(sizeof(double) * (size_t)n);
+    double *q = cs_malloc(sizeof(double) * (size_t)n);
     memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
     cs_deploy_def def = cs_deploy_def_default();
     def.delta_angle = delta, def.steps = K, def.perturbation = 1e-3;
@@ -155,7 +155,7 @@ static void roundtrip(const cs_linkage_file *f, cs_linkage *lk, double delta, in
     char *text = cs_linkage_file_json(f, lk, NULL, &err);
     assert_non_null(text);
     cs_linkage_file *g = cs_linkage_file_parse(text, "saved.json", &err);
-    free(text);
+    cs_free(text);
     if (!g) fail_msg("%s", err.message);
     assert_true(cs_linkage_file_has_state(g));
     cs_linkage *lk2 = cs_linkage_file_create(g, &err);
@@ -171,7 +171,7 @@ static void roundtrip(const cs_linkage_file *f, cs_linkage *lk, double delta, in
     }
     CS_CHECK_REL("positions after reload", sqrt(num / den), 1e-13);
     /* the reloaded state is an equilibrium too: the gradient of the free variables is small */
-    double *g0 = malloc(sizeof(double) * (size_t)n), *g1 = malloc(sizeof(double) * (size_t)n);
+    double *g0 = cs_malloc(sizeof(double) * (size_t)n), *g1 = cs_malloc(sizeof(double) * (size_t)n);
     assert_int_equal(cs_linkage_gradient(lk, cs_linkage_state(lk), g0, &err), CS_OK);
     assert_int_equal(cs_linkage_gradient(lk2, cs_linkage_state(lk2), g1, &err), CS_OK);
     const bool *fixed = cs_linkage_fixed(lk2);
@@ -180,7 +180,7 @@ static void roundtrip(const cs_linkage_file *f, cs_linkage *lk, double delta, in
         if (!fixed[i]) n0 += g0[i] * g0[i], n1 += g1[i] * g1[i];
     printf("    |g_free| saved %.3e, reloaded %.3e\n", sqrt(n0), sqrt(n1));
     assert_true(sqrt(n1) <= 1e-6 * (1 + fabs(E0)) + 10 * sqrt(n0));
-    free(g0), free(g1), free(q);
+    cs_free(g0), cs_free(g1), cs_free(q);
     *out = g, *out_lk = lk2;
 }
 
@@ -231,7 +231,7 @@ static void linkage_format_state_mismatch_is_an_error(void **state)
     } else {
         assert_non_null(strstr(err.message, "state.q"));
     }
-    free(text);
+    cs_free(text);
     cs_linkage_destroy(&lk);
     cs_linkage_file_destroy(&f);
 }
@@ -260,7 +260,7 @@ static void linkage_format_obj_input(void **state)
     cs_linkage_file *g = cs_linkage_file_parse(text, "obj.json", &err);
     if (!g) fail_msg("%s", err.message);
     assert_int_equal(cs_linkage_file_def(g)->nsegments, 170);
-    free(text);
+    cs_free(text);
     cs_linkage_file_destroy(&g);
     cs_linkage_destroy(&lk);
     cs_linkage_file_destroy(&f);

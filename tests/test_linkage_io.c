@@ -307,7 +307,7 @@ typedef struct mesh {
     double *scalar;
 } mesh;
 
-static void mesh_free(mesh *m) { free(m->v), free(m->fstart), free(m->fv), free(m->scalar), memset(m, 0, sizeof *m); }
+static void mesh_free(mesh *m) { cs_free(m->v), cs_free(m->fstart), cs_free(m->fv), cs_free(m->scalar), memset(m, 0, sizeof *m); }
 
 /* Read back an OBJ (v, f) or an ASCII PLY written by the exporter. */
 static void read_mesh(const char *path, bool ply, mesh *m)
@@ -316,8 +316,8 @@ static void read_mesh(const char *path, bool ply, mesh *m)
     char *text = cs_read_file(path, NULL, NULL);
     assert_non_null(text);
     size_t cap = 1 << 20;
-    m->v = malloc(cap * sizeof(double)), m->fv = malloc(cap * sizeof(int64_t)), m->fstart = malloc(cap * sizeof(int64_t));
-    m->scalar = malloc(cap * sizeof(double));
+    m->v = cs_malloc(cap * sizeof(double)), m->fv = cs_malloc(cap * sizeof(int64_t)), m->fstart = cs_malloc(cap * sizeof(int64_t));
+    m->scalar = cs_malloc(cap * sizeof(double));
     m->fstart[0] = 0;
     int64_t want_v = -1, want_f = -1, nfv = 0;
     bool has_scalar = false, in_header = ply;
@@ -364,7 +364,7 @@ static void read_mesh(const char *path, bool ply, mesh *m)
         assert_int_equal(m->nf, want_f);
         assert_true(has_scalar || m->scalar);
     }
-    free(text);
+    cs_free(text);
 }
 
 static int cmp_pair(const void *a, const void *b)
@@ -377,7 +377,7 @@ static int cmp_pair(const void *a, const void *b)
 /* Closed, consistently oriented 2-manifold: every directed edge once, and its reverse once. */
 static void assert_closed_manifold(const mesh *m)
 {
-    int64_t ne = m->fstart[m->nf], *d = malloc((size_t)(2 * ne) * sizeof(int64_t));
+    int64_t ne = m->fstart[m->nf], *d = cs_malloc((size_t)(2 * ne) * sizeof(int64_t));
     for (int64_t f = 0; f < m->nf; ++f)
         for (int64_t k = m->fstart[f]; k < m->fstart[f + 1]; ++k) {
             int64_t n = k + 1 < m->fstart[f + 1] ? k + 1 : m->fstart[f];
@@ -390,7 +390,7 @@ static void assert_closed_manifold(const mesh *m)
         int64_t key[2] = {d[2 * i + 1], d[2 * i]};
         assert_non_null(bsearch(key, d, (size_t)ne, 2 * sizeof(int64_t), cmp_pair));
     }
-    free(d);
+    cs_free(d);
 }
 
 /* Volume by the divergence theorem (fan triangulation of each face). */
@@ -486,7 +486,7 @@ static void linkage_io_linkage_mesh_export(void **state)
     assert_non_null(sec);
     int64_t ns = cs_linkage_nsegments(lk), total = 0;
     for (int64_t s = 0; s < ns; ++s) total += cs_rod_nvertices(cs_linkage_segment_rod(lk, s));
-    double *vals = malloc((size_t)total * sizeof(double));
+    double *vals = cs_malloc((size_t)total * sizeof(double));
     for (int64_t i = 0; i < total; ++i) vals[i] = (double)i / (double)total;
     const char *path = tmp_path("linkage.ply");
     assert_int_equal(cs_export_linkage_mesh(path, lk, NULL, sec, vals, &err), CS_OK);
@@ -501,7 +501,7 @@ static void linkage_io_linkage_mesh_export(void **state)
     read_mesh(pobj, false, &m);
     assert_int_equal(m.nv, 4 * total);
     mesh_free(&m);
-    free(vals);
+    cs_free(vals);
     cs_section_destroy(&sec);
     cs_linkage_destroy(&lk);
     cs_linkage_obj_free(&obj);

@@ -16,8 +16,8 @@ enum { NV = 7 };
  * bending stiffness per edge and random rest twist. */
 static cs_rod *random_rod(cs_test_rng *rng, int64_t nv)
 {
-    double *pts = malloc(sizeof(double) * 3 * (size_t)nv), *twist = malloc(sizeof(double) * (size_t)nv);
-    cs_rod_edge_props *props = malloc(sizeof *props * (size_t)nv);
+    double *pts = cs_malloc(sizeof(double) * 3 * (size_t)nv), *twist = cs_malloc(sizeof(double) * (size_t)nv);
+    cs_rod_edge_props *props = cs_malloc(sizeof *props * (size_t)nv);
     for (int64_t k = 0; k < nv; ++k) {
         double s = 0.6 * (double)k;
         v3_set(pts + 3 * k, cos(s) + cs_test_uniform(rng, -0.1, 0.1), sin(s) + cs_test_uniform(rng, -0.1, 0.1),
@@ -35,7 +35,7 @@ static cs_rod *random_rod(cs_test_rng *rng, int64_t nv)
     cs_error err;
     cs_rod *rod = cs_rod_create(&def, &err);
     if (!rod) fail_msg("cs_rod_create: %s", err.message);
-    free(pts), free(twist), free(props);
+    cs_free(pts), cs_free(twist), cs_free(props);
     return rod;
 }
 
@@ -44,27 +44,27 @@ static cs_rod *random_rod(cs_test_rng *rng, int64_t nv)
 static double *random_state(cs_test_rng *rng, cs_rod *rod)
 {
     int64_t n = cs_rod_nvars(rod);
-    double *x = malloc(sizeof(double) * (size_t)n);
+    double *x = cs_malloc(sizeof(double) * (size_t)n);
     cs_rod_rest_state(rod, x);
     for (int64_t k = 0; k < n; ++k) x[k] += cs_test_uniform(rng, -0.15, 0.15);
     cs_error err;
     assert_int_equal(cs_rod_set_state(rod, x, &err), CS_OK);
     int64_t np = cs_rod_nparams(rod);
-    double *p = malloc(sizeof(double) * (size_t)np);
+    double *p = cs_malloc(sizeof(double) * (size_t)np);
     cs_rod_params_get(rod, p);
     for (int64_t k = 0; k < np; ++k) p[k] *= cs_test_uniform(rng, 0.9, 1.1);
     assert_int_equal(cs_rod_params_set(rod, p, &err), CS_OK);
-    free(p);
+    cs_free(p);
     return x;
 }
 
 static double energy_at(const cs_rod *rod, const double *x, int64_t k, double h)
 {
-    double *y = malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
+    double *y = cs_malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
     memcpy(y, x, sizeof(double) * (size_t)cs_rod_nvars(rod));
     y[k] += h;
     double e = cs_rod_energy(rod, y, NULL);
-    free(y);
+    cs_free(y);
     return e;
 }
 
@@ -72,12 +72,12 @@ static double energy_at(const cs_rod *rod, const double *x, int64_t k, double h)
 static double gradient_fd_error(const cs_rod *rod, const double *x)
 {
     int64_t n = cs_rod_nvars(rod);
-    double *g = calloc((size_t)n, sizeof(double)), *fd = calloc((size_t)n, sizeof(double));
+    double *g = cs_calloc((size_t)n, sizeof(double)), *fd = cs_calloc((size_t)n, sizeof(double));
     cs_rod_gradient_add(rod, x, g);
     const double h = 1e-6;
     for (int64_t k = 0; k < n; ++k) fd[k] = (energy_at(rod, x, k, h) - energy_at(rod, x, k, -h)) / (2 * h);
     double e = cs_test_rel_err(g, fd, (size_t)n, 1e-8);
-    free(g), free(fd);
+    cs_free(g), cs_free(fd);
     return e;
 }
 
@@ -87,7 +87,7 @@ static double *dense_hessian(const cs_rod *rod, const double *x)
     cs_sparse *h = cs_rod_hessian_pattern(rod, NULL);
     assert_non_null(h);
     cs_rod_hessian_add(rod, x, NULL, h);
-    double *H = malloc(sizeof(double) * (size_t)(n * n));
+    double *H = cs_malloc(sizeof(double) * (size_t)(n * n));
     for (int64_t a = 0; a < n; ++a)
         for (int64_t b = 0; b < n; ++b) H[a * n + b] = cs_sparse_get(h, a, b);
     cs_sparse_destroy(&h);
@@ -99,8 +99,8 @@ static double *dense_hessian(const cs_rod *rod, const double *x)
 static double hessian_fd_error(const cs_rod *rod, const double *x)
 {
     int64_t n = cs_rod_nvars(rod);
-    double *H = dense_hessian(rod, x), *fd = malloc(sizeof(double) * (size_t)(n * n));
-    double *y = malloc(sizeof(double) * (size_t)n);
+    double *H = dense_hessian(rod, x), *fd = cs_malloc(sizeof(double) * (size_t)(n * n));
+    double *y = cs_malloc(sizeof(double) * (size_t)n);
     const double h = 1e-4;
     for (int64_t a = 0; a < n; ++a)
         for (int64_t b = 0; b < n; ++b) {
@@ -114,7 +114,7 @@ static double hessian_fd_error(const cs_rod *rod, const double *x)
             fd[a * n + b] = (e[0] - e[1] - e[2] + e[3]) / (4 * h * h);
         }
     double err = cs_test_rel_err(H, fd, (size_t)(n * n), 1e-8);
-    free(H), free(fd), free(y);
+    cs_free(H), cs_free(fd), cs_free(y);
     return err;
 }
 
@@ -123,9 +123,9 @@ static double hessian_fd_error(const cs_rod *rod, const double *x)
 static double hessian_jacobian_error(const cs_rod *rod, const double *x)
 {
     int64_t n = cs_rod_nvars(rod);
-    double *H = dense_hessian(rod, x), *J = calloc((size_t)(n * n), sizeof(double));
-    double *y = malloc(sizeof(double) * (size_t)n), *gp = malloc(sizeof(double) * (size_t)n),
-           *gm = malloc(sizeof(double) * (size_t)n);
+    double *H = dense_hessian(rod, x), *J = cs_calloc((size_t)(n * n), sizeof(double));
+    double *y = cs_malloc(sizeof(double) * (size_t)n), *gp = cs_malloc(sizeof(double) * (size_t)n),
+           *gm = cs_malloc(sizeof(double) * (size_t)n);
     const double h = 1e-6;
     for (int64_t b = 0; b < n; ++b) {
         for (int side = 0; side < 2; ++side) {
@@ -143,7 +143,7 @@ static double hessian_jacobian_error(const cs_rod *rod, const double *x)
     for (int64_t a = 0; a < n; ++a)
         for (int64_t b = 0; b < a; ++b) J[a * n + b] = J[b * n + a] = 0.5 * (J[a * n + b] + J[b * n + a]);
     double err = cs_test_rel_err(H, J, (size_t)(n * n), 1e-8);
-    free(H), free(J), free(y), free(gp), free(gm);
+    cs_free(H), cs_free(J), cs_free(y), cs_free(gp), cs_free(gm);
     return err;
 }
 
@@ -174,7 +174,7 @@ static void derivatives_per_term(void **state, int which)
                 CS_CHECK_REL(label, hessian_jacobian_error(rod, x), 1e-6);
             }
         }
-        free(x);
+        cs_free(x);
         cs_rod_destroy(&rod);
     }
 }
@@ -191,10 +191,10 @@ static void mixed_derivative_matches_finite_differences(void **state)
     cs_rod *rod = random_rod(&rng, NV);
     double *x = random_state(&rng, rod);
     int64_t n = cs_rod_nvars(rod), np = cs_rod_nparams(rod);
-    double *p = malloc(sizeof(double) * (size_t)np), *dp = malloc(sizeof(double) * (size_t)np);
-    double *q = malloc(sizeof(double) * (size_t)np), *w = malloc(sizeof(double) * (size_t)n);
-    double *jv = calloc((size_t)n, sizeof(double)), *fd = calloc((size_t)n, sizeof(double));
-    double *gp = calloc((size_t)n, sizeof(double)), *vj = calloc((size_t)np, sizeof(double));
+    double *p = cs_malloc(sizeof(double) * (size_t)np), *dp = cs_malloc(sizeof(double) * (size_t)np);
+    double *q = cs_malloc(sizeof(double) * (size_t)np), *w = cs_malloc(sizeof(double) * (size_t)n);
+    double *jv = cs_calloc((size_t)n, sizeof(double)), *fd = cs_calloc((size_t)n, sizeof(double));
+    double *gp = cs_calloc((size_t)n, sizeof(double)), *vj = cs_calloc((size_t)np, sizeof(double));
     cs_rod_params_get(rod, p);
     for (size_t t = 0; t < sizeof TERMS / sizeof TERMS[0]; ++t) {
         cs_rod_set_terms(rod, TERMS[t].mask);
@@ -222,7 +222,7 @@ static void mixed_derivative_matches_finite_differences(void **state)
         snprintf(label, sizeof label, "mixed VJP adjoint of JVP %s", TERMS[t].name);
         CS_CHECK_REL(label, fabs(a - b) / fmax(fabs(b), 1e-12), 1e-12);
     }
-    free(p), free(dp), free(q), free(w), free(jv), free(fd), free(gp), free(vj), free(x);
+    cs_free(p), cs_free(dp), cs_free(q), cs_free(w), cs_free(jv), cs_free(fd), cs_free(gp), cs_free(vj), cs_free(x);
     cs_rod_destroy(&rod);
 }
 
@@ -233,7 +233,7 @@ static void rest_state_has_zero_energy_and_gradient(void **state)
     cs_test_rng rng = {777};
     cs_rod *rod = random_rod(&rng, 12);
     int64_t n = cs_rod_nvars(rod);
-    double *x = malloc(sizeof(double) * (size_t)n), *g = calloc((size_t)n, sizeof(double));
+    double *x = cs_malloc(sizeof(double) * (size_t)n), *g = cs_calloc((size_t)n, sizeof(double));
     cs_rod_rest_state(rod, x);
     assert_int_equal(cs_rod_set_state(rod, x, NULL), CS_OK);
     cs_rod_energy_terms t;
@@ -246,10 +246,10 @@ static void rest_state_has_zero_energy_and_gradient(void **state)
     assert_true(e < 1e-24);
     assert_true(gn < 1e-12);
     /* The rest curvature is really non-zero: the test is not about a straight rod. */
-    double *p = malloc(sizeof(double) * (size_t)cs_rod_nparams(rod));
+    double *p = cs_malloc(sizeof(double) * (size_t)cs_rod_nparams(rod));
     cs_rod_params_get(rod, p);
     assert_true(fabs(p[cs_rod_nedges(rod)]) + fabs(p[cs_rod_nedges(rod) + 1]) > 0.1);
-    free(p), free(x), free(g);
+    cs_free(p), cs_free(x), cs_free(g);
     cs_rod_destroy(&rod);
 }
 
@@ -264,7 +264,7 @@ static void energy_is_invariant_under_rigid_motion(void **state)
     double e0 = cs_rod_energy(rod, x, NULL);
     cs_rod *c = cs_rod_clone(rod, NULL);
     int64_t n = cs_rod_nvars(rod);
-    double *y = malloc(sizeof(double) * (size_t)n);
+    double *y = cs_malloc(sizeof(double) * (size_t)n);
     memcpy(y, x, sizeof(double) * (size_t)n);
     double axis[3] = {0.3, -0.5, 0.8}, shift[3] = {1.5, -2.0, 0.7};
     v3_normalize(axis);
@@ -279,7 +279,7 @@ static void energy_is_invariant_under_rigid_motion(void **state)
     }
     double e1 = cs_rod_energy(c, y, NULL);
     CS_CHECK_REL("energy after rotation + translation", fabs(e1 - e0) / e0, 1e-12);
-    free(x), free(y);
+    cs_free(x), cs_free(y);
     cs_rod_destroy(&c);
     cs_rod_destroy(&rod);
 }

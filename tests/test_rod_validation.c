@@ -13,8 +13,8 @@
 /* A straight rod of n edges along +x, length L, isotropic bending stiffness EI. */
 static cs_rod *straight_rod(int64_t ne, double L, double EA, double EI, double GJ, double rhoA)
 {
-    double *pts = malloc(sizeof(double) * 3 * (size_t)(ne + 1));
-    cs_rod_edge_props *props = malloc(sizeof *props * (size_t)ne);
+    double *pts = cs_malloc(sizeof(double) * 3 * (size_t)(ne + 1));
+    cs_rod_edge_props *props = cs_malloc(sizeof *props * (size_t)ne);
     for (int64_t k = 0; k <= ne; ++k) v3_set(pts + 3 * k, L * (double)k / (double)ne, 0, 0);
     for (int64_t k = 0; k < ne; ++k) props[k] = (cs_rod_edge_props){EA, {EI, 0, EI}, GJ, rhoA};
     cs_rod_def def = cs_rod_def_default();
@@ -22,7 +22,7 @@ static cs_rod *straight_rod(int64_t ne, double L, double EA, double EI, double G
     def.nv = ne + 1, def.rest_points = pts, def.props = props, def.rest_d2 = d2;
     cs_rod *rod = cs_rod_create(&def, NULL);
     assert_non_null(rod);
-    free(pts), free(props);
+    cs_free(pts), cs_free(props);
     return rod;
 }
 
@@ -79,11 +79,11 @@ static bool straight_column_stable(int64_t ne, double L, double EI, double P, bo
 {
     cs_rod *rod = straight_rod(ne, L, 1e6 * EI / (L * L), EI, EI, 0);
     cs_rod_problem *p = column_problem(rod, ne, P, clamped_free);
-    double *x = malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
+    double *x = cs_malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
     cs_rod_rest_state(rod, x);
     cs_newton_report rep = solve_branch(p, x, false);
     assert_int_equal(rep.status, CS_OK);
-    free(x);
+    cs_free(x);
     cs_rod_problem_destroy(&p);
     cs_rod_destroy(&rod);
     return rep.stable;
@@ -139,7 +139,7 @@ static void column_buckles_past_euler_load(void **state)
     const double L = 1, EI = 2, P = 1.3 * CS_PI * CS_PI * EI / (L * L);
     cs_rod *rod = straight_rod(ne, L, 1e6, EI, EI, 0);
     cs_rod_problem *p = column_problem(rod, ne, P, false);
-    double *x = malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
+    double *x = cs_malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
     cs_rod_rest_state(rod, x);
     for (int64_t k = 1; k < ne; ++k) x[3 * k + 1] = 1e-3 * sin(CS_PI * (double)k / (double)ne);
     cs_rod_set_state(rod, x, NULL);
@@ -160,7 +160,7 @@ static void column_buckles_past_euler_load(void **state)
     double expected = lo / elliptic_k(lo) * L;
     printf("    elastica midspan deflection %.5f L\n", expected / L);
     CS_CHECK_REL("buckled column midspan deflection, 40 edges", fabs(mid - expected) / expected, 5e-3);
-    free(x);
+    cs_free(x);
     cs_rod_problem_destroy(&p);
     cs_rod_destroy(&rod);
 }
@@ -185,7 +185,7 @@ static void cantilever_large_deflection(void **state)
         double x0 = 0.5 * L / (double)ne, Lb = L - x0;
         double f[3] = {0, -table[k].alpha * EI / (Lb * Lb), 0};
         cs_rod_problem_add_force(p, ne, f, NULL);
-        double *x = malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
+        double *x = cs_malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
         cs_rod_rest_state(rod, x);
         cs_newton_report rep = solve(p, x);
         assert_int_equal(rep.status, CS_OK);
@@ -197,7 +197,7 @@ static void cantilever_large_deflection(void **state)
         CS_CHECK_REL(label, fabs(v - table[k].v) / table[k].v, 3e-3);
         snprintf(label, sizeof label, "cantilever tip shortening, alpha = %g", table[k].alpha);
         CS_CHECK_REL(label, fabs(u - table[k].u) / table[k].u, 5e-3);
-        free(x);
+        cs_free(x);
         cs_rod_problem_destroy(&p);
         cs_rod_destroy(&rod);
     }
@@ -217,7 +217,7 @@ static void torque_of_rod_twisted_between_clamps(void **state)
         cs_rod_problem_clamp(p, 0, NULL);
         cs_rod_problem_clamp(p, 1, NULL);
         int64_t n = cs_rod_nvars(rod);
-        double *x = malloc(sizeof(double) * (size_t)n), *r = malloc(sizeof(double) * (size_t)n);
+        double *x = cs_malloc(sizeof(double) * (size_t)n), *r = cs_malloc(sizeof(double) * (size_t)n);
         cs_rod_rest_state(rod, x);
         x[cs_rod_theta_index(rod, ne - 1)] = angles[k];
         cs_rod_set_state(rod, x, NULL);
@@ -230,7 +230,7 @@ static void torque_of_rod_twisted_between_clamps(void **state)
                Tstart);
         CS_CHECK_REL("torque of the twisted rod", fabs(Tend - T) / T, 1e-9);
         CS_CHECK_REL("torque balance between the clamps", fabs(Tend + Tstart) / T, 1e-9);
-        free(x), free(r);
+        cs_free(x), cs_free(r);
         cs_rod_problem_destroy(&p);
         cs_rod_destroy(&rod);
     }
@@ -249,7 +249,7 @@ static void cantilever_under_self_weight(void **state)
     cs_rod_problem_clamp(p, 0, NULL);
     double gv[3] = {0, 0, -g};
     cs_rod_problem_set_gravity(p, gv, NULL);
-    double *x = malloc(sizeof(double) * (size_t)n), *r = malloc(sizeof(double) * (size_t)n);
+    double *x = cs_malloc(sizeof(double) * (size_t)n), *r = cs_malloc(sizeof(double) * (size_t)n);
     cs_rod_rest_state(rod, x);
     cs_newton_report rep = solve(p, x);
     assert_int_equal(rep.status, CS_OK);
@@ -261,7 +261,7 @@ static void cantilever_under_self_weight(void **state)
     cs_rod_problem_reactions(p, x, r);
     double Rz = r[2] + r[5], W = q * L;
     CS_CHECK_REL("vertical reaction equals the weight", fabs(Rz - W) / W, 1e-9);
-    free(x), free(r);
+    cs_free(x), cs_free(r);
     cs_rod_problem_destroy(&p);
     cs_rod_destroy(&rod);
 }

@@ -25,7 +25,7 @@
 /* The text with every ' turned into ". */
 static char *cs_test_json(const char *text)
 {
-    char *s = strdup(text);
+    char *s = cs_strdup(text);
     for (char *c = s; *c; ++c)
         if (*c == '\'') *c = '"';
     return s;
@@ -35,7 +35,7 @@ static cs_scenario *cs_test_parse(const char *text, cs_error *err)
 {
     char *json = cs_test_json(text);
     cs_scenario *s = cs_scenario_parse(json, "test.json", err);
-    free(json);
+    cs_free(json);
     return s;
 }
 
@@ -501,7 +501,7 @@ static void scenario_atomic_commit_and_abort(void **state)
     assert_int_equal(cs_count_entries(".tmp-"), 0);
     char *text = cs_read_file(path, NULL, &err);
     assert_string_equal(text, "old\n"); /* an aborted write leaves the old file */
-    free(text);
+    cs_free(text);
     assert_int_equal(chmod(path, 0640), 0); /* the replacement keeps the old file's mode */
     f = cs_atomic_open(path, &err);
     assert_int_equal(cs_atomic_printf(f, &err, "%s %d\n", "new", 2), CS_OK);
@@ -511,7 +511,7 @@ static void scenario_atomic_commit_and_abort(void **state)
     text = cs_read_file(path, &n, &err);
     assert_string_equal(text, "new 2\n");
     assert_int_equal(n, 6);
-    free(text);
+    cs_free(text);
     struct stat st;
     assert_int_equal(stat(path, &st), 0);
     assert_int_equal(st.st_mode & 0777, 0640);
@@ -578,7 +578,7 @@ static void scenario_picture_is_a_png(void **state)
     char *data = cs_read_file(path, &n, &err);
     assert_non_null(data);
     assert_true(n > 8 && memcmp(data, "\x89PNG\r\n\x1a\n", 8) == 0);
-    free(data);
+    cs_free(data);
     double bad[9] = {0, 0, 0, NAN, 0, 0, 1, 1, 1};
     line.points = bad;
     assert_int_equal(cs_render_polylines_png(path, &sc, NULL, &err), CS_ERR_INVALID);

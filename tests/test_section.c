@@ -114,7 +114,7 @@ static void section_ellipse_moments_are_exact(void **state)
      * forms as O(N^-2): the area ratio is 1 - (2π/N)²/6 + ..., 4.1e-7 for N = 4000, and the
      * second moments' twice that. */
     enum { N = 4000 };
-    double *xy = malloc(2 * N * sizeof *xy);
+    double *xy = cs_malloc(2 * N * sizeof *xy);
     for (int k = 0; k < N; ++k) {
         xy[2 * k] = a * cos(2 * CS_PI * k / N);
         xy[2 * k + 1] = b * sin(2 * CS_PI * k / N);
@@ -127,7 +127,7 @@ static void section_ellipse_moments_are_exact(void **state)
     CS_CHECK_REL("ellipse vs inscribed 4000-gon: area", rel(pq->area, p->area), 1.05 * e2);
     CS_CHECK_REL("ellipse vs inscribed 4000-gon: I_uu", rel(pq->I_uu, p->I_uu), 2.1 * e2);
     CS_CHECK_REL("ellipse vs inscribed 4000-gon: I_vv", rel(pq->I_vv, p->I_vv), 2.1 * e2);
-    free(xy);
+    cs_free(xy);
     cs_section_destroy(&s);
     cs_section_destroy(&q);
 }
@@ -218,7 +218,7 @@ static double min_box_side(int n, const double *xy)
  * turns the second-moment tensor into R I Rᵀ; reversing its orientation changes nothing. */
 static void check_invariance(int n, const double *xy, double J_tol, const char *label)
 {
-    double *moved = malloc((size_t)(4 * n) * sizeof *moved), *reversed = moved + 2 * n;
+    double *moved = cs_malloc((size_t)(4 * n) * sizeof *moved), *reversed = moved + 2 * n;
     double th = 0.7, tx = 3.0, ty = -2.0, C = cos(th), S = sin(th);
     transform(n, xy, th, tx, ty, moved);
     for (int i = 0; i < n; ++i) memcpy(reversed + 2 * i, xy + 2 * (n - 1 - i), 2 * sizeof(double));
@@ -247,7 +247,7 @@ static void check_invariance(int n, const double *xy, double J_tol, const char *
     cs_section_destroy(&s0);
     cs_section_destroy(&s1);
     cs_section_destroy(&s2);
-    free(moved);
+    cs_free(moved);
 }
 
 static void section_polygon_is_rotation_and_translation_invariant(void **state)
@@ -314,7 +314,7 @@ static void check_mesh(const cs_section *s, int n, const double *poly, const cha
     CS_CHECK_REL(line, worst, 1e-12);
     snprintf(line, sizeof line, "%s mesh: free edges = perimeter", label);
     CS_CHECK_REL(line, rel(free_length_on(xy, keys, 3 * nt, nv, NULL, NULL, 0.0), perimeter), 1e-12);
-    free(keys);
+    cs_free(keys);
 }
 
 /* Outline vertices shifted to the centroid. */
@@ -339,14 +339,14 @@ static void section_meshes_are_valid(void **state)
     cs_section_def de = ellipse(0.006, 0.002);
     s = make(&de);
     int N = de.ellipse_segments;
-    double *el = malloc((size_t)(2 * N) * sizeof *el), f = sqrt(2 * CS_PI / (N * sin(2 * CS_PI / N)));
+    double *el = cs_malloc((size_t)(2 * N) * sizeof *el), f = sqrt(2 * CS_PI / (N * sin(2 * CS_PI / N)));
     for (int k = 0; k < N; ++k) {
         el[2 * k] = f * 0.003 * cos(2 * CS_PI * k / N);
         el[2 * k + 1] = f * 0.001 * sin(2 * CS_PI * k / N);
     }
     check_mesh(s, N, el, "ellipse");
     CS_CHECK_REL("ellipse polygon area = pi a b", rel(fabs(csi_mesh2d_polygon_area(N, el)), cs_section_properties(s)->area), 1e-14);
-    free(el);
+    cs_free(el);
     cs_section_destroy(&s);
 
     double l[12], lc[12];
@@ -622,10 +622,10 @@ static void section_bad_definitions_are_rejected(void **state)
     const double sq[8] = {0, 0, 1, 0, 1, 1, 0, 1};
     d = polygon(2, sq);
     expect_invalid(&d, "polygon_count");
-    double *many = calloc(2 * 10001, sizeof *many); /* over the vertex limit */
+    double *many = cs_calloc(2 * 10001, sizeof *many); /* over the vertex limit */
     d = polygon(10001, many);
     expect_invalid(&d, "polygon_count");
-    free(many);
+    cs_free(many);
     d = polygon(4, NULL);
     expect_invalid(&d, "polygon is NULL");
     const double nan_v[8] = {0, 0, 1, 0, NAN, 1, 0, 1};

@@ -36,26 +36,26 @@ static void put(pair_matrix *m, int64_t i, int64_t j, double v)
 static pair_matrix grid_laplacian(int64_t g, double diag_extra)
 {
     int64_t n = g * g, m = 0;
-    int64_t *ri = calloc((size_t)(2 * n), sizeof *ri), *ci = calloc((size_t)(2 * n), sizeof *ci);
+    int64_t *ri = cs_calloc((size_t)(2 * n), sizeof *ri), *ci = cs_calloc((size_t)(2 * n), sizeof *ci);
     for (int64_t y = 0; y < g; ++y)
         for (int64_t x = 0; x < g; ++x) {
             int64_t k = y * g + x;
             if (x + 1 < g) ri[m] = k, ci[m++] = k + 1;
             if (y + 1 < g) ri[m] = k + g, ci[m++] = k; /* lower triangle on purpose */
         }
-    pair_matrix p = {cs_sparse_create(n, m, ri, ci, NULL), calloc((size_t)(n * n), sizeof(double))};
+    pair_matrix p = {cs_sparse_create(n, m, ri, ci, NULL), cs_calloc((size_t)(n * n), sizeof(double))};
     assert_non_null(p.a);
     for (int64_t k = 0; k < n; ++k) put(&p, k, k, 4.0 + diag_extra);
     for (int64_t e = 0; e < m; ++e) put(&p, ri[e], ci[e], -1.0);
-    free(ri);
-    free(ci);
+    cs_free(ri);
+    cs_free(ci);
     return p;
 }
 
 static void pair_free(pair_matrix *p)
 {
     cs_sparse_destroy(&p->a);
-    free(p->dense);
+    cs_free(p->dense);
 }
 
 static void sparse_pattern_merges_duplicates_and_triangles(void **state)
@@ -136,17 +136,17 @@ static void sparse_add_block_scatters_symmetric_blocks(void **state)
 /* Random SPD matrix on a random pattern: B + B^T plus a dominant diagonal. */
 static pair_matrix random_spd(int64_t n, int64_t m, cs_test_rng *rng)
 {
-    int64_t *ri = calloc((size_t)m, sizeof *ri), *ci = calloc((size_t)m, sizeof *ci);
+    int64_t *ri = cs_calloc((size_t)m, sizeof *ri), *ci = cs_calloc((size_t)m, sizeof *ci);
     for (int64_t k = 0; k < m; ++k) {
         ri[k] = (int64_t)cs_test_uniform(rng, 0, (double)n);
         ci[k] = (int64_t)cs_test_uniform(rng, 0, (double)n);
     }
-    pair_matrix p = {cs_sparse_create(n, m, ri, ci, NULL), calloc((size_t)(n * n), sizeof(double))};
+    pair_matrix p = {cs_sparse_create(n, m, ri, ci, NULL), cs_calloc((size_t)(n * n), sizeof(double))};
     assert_non_null(p.a);
     for (int64_t k = 0; k < m; ++k) put(&p, ri[k], ci[k], cs_test_uniform(rng, -1, 1));
     for (int64_t i = 0; i < n; ++i) put(&p, i, i, 2.0 * (double)m / (double)n + 1.0);
-    free(ri);
-    free(ci);
+    cs_free(ri);
+    cs_free(ci);
     return p;
 }
 
@@ -202,7 +202,7 @@ static void sparse_submatrix_maps_and_updates(void **state)
     int64_t *map2 = NULL;
     assert_null(cs_sparse_submatrix(p.a, none, &map2, &err));
     assert_int_equal(err.status, CS_ERR_INVALID);
-    free(map);
+    cs_free(map);
     cs_sparse_destroy(&s);
     pair_free(&p);
 }
@@ -211,8 +211,8 @@ static void sparse_submatrix_maps_and_updates(void **state)
 static double laplacian_solve_error(const pair_matrix *p, cs_cholesky_def def)
 {
     int64_t n = p->a->n;
-    double *b = malloc((size_t)n * sizeof *b), *x = malloc((size_t)n * sizeof *x);
-    double *ref = malloc((size_t)n * sizeof *ref), *dense = malloc((size_t)(n * n) * sizeof *dense);
+    double *b = cs_malloc((size_t)n * sizeof *b), *x = cs_malloc((size_t)n * sizeof *x);
+    double *ref = cs_malloc((size_t)n * sizeof *ref), *dense = cs_malloc((size_t)(n * n) * sizeof *dense);
     cs_test_rng rng = {777};
     for (int64_t i = 0; i < n; ++i) ref[i] = b[i] = cs_test_uniform(&rng, -1, 1);
     memcpy(dense, p->dense, (size_t)(n * n) * sizeof *dense);
@@ -230,10 +230,10 @@ static double laplacian_solve_error(const pair_matrix *p, cs_cholesky_def def)
     assert_true(cs_test_rel_err(b, x, (size_t)n, 1e-300) == 0.0);
     cs_cholesky_destroy(&c);
     assert_null(c);
-    free(b);
-    free(x);
-    free(ref);
-    free(dense);
+    cs_free(b);
+    cs_free(x);
+    cs_free(ref);
+    cs_free(dense);
     return e;
 }
 

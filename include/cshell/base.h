@@ -1,5 +1,5 @@
 /* cshell — base types shared by every module: status codes and error reports, constants,
- * a monotonic clock.
+ * a monotonic clock, the allocator and assertions.
  *
  * Design note: numerical outcomes (not converged, indefinite Hessian, stalled
  * line search) are positive statuses, not errors, so callers can decide what to
@@ -59,6 +59,63 @@ const char *cs_version(void);
 
 /* Seconds on a monotonic clock (CLOCK_MONOTONIC) since an arbitrary origin: for timings. */
 double cs_clock_seconds(void);
+
+/* ---- Allocation ----------------------------------------------------------------------
+ * Every allocation of the library (and of the cshell tool) goes through cs_malloc, cs_calloc,
+ * cs_realloc and cs_free, and so does jansson's, which the library points at them
+ * (json_set_alloc_funcs) before its first JSON call; CHOLMOD and cairo keep their own. Memory
+ * the library hands out (text, arrays of caller-owned structs) is released with cs_free or the
+ * matching cs_xxx_free. Each block carries a 16-byte header in front holding its size, so that
+ * frees are counted in bytes (and jansson, whose free gets no size, can use them); blocks stay
+ * 16-byte aligned when the allocator's are.
+ *
+ * The allocator is process-wide state (like Box2D's b2SetAllocator): set it before any other
+ * call of the library, and never while other threads use the library. A block must be freed
+ * under the allocator that made it (or by one that frees the same way). The counters are
+ * atomic, so they stay exact under threads. */
+
+/* A caller-supplied allocator: every function gets ctx. alloc and free are required; realloc
+ * may be NULL (then alloc, copy, free). Blocks must be aligned to 16 bytes. */
+typedef struct cs_allocator {
+    void *(*alloc)(void *ctx, size_t size);
+    void *(*realloc)(void *ctx, void *p, size_t size);
+    void (*free)(void *ctx, void *p);
+    void *ctx;
+} cs_allocator;
+
+/* Use a (copied); NULL restores the default (malloc, realloc, free). */
+void cs_set_allocator(const cs_allocator *a);
+/* size bytes (cs_malloc(0) gives a valid block), or NULL when out of memory. */
+void *cs_malloc(size_t size);
+/* n × size zeroed bytes, or NULL (also when n × size overflows). */
+void *cs_calloc(size_t n, size_t size);
+/* Resize p (NULL: like cs_malloc) to size bytes; NULL on failure, p then untouched. */
+void *cs_realloc(void *p, size_t size);
+/* Free a block of cs_malloc, cs_calloc, cs_realloc or cs_strdup (NULL: nothing). */
+void cs_free(void *p);
+/* Copy of s in a new block, or NULL. */
+char *cs_strdup(const char *s);
+
+/* Allocation counters since the start of the process. */
+typedef struct cs_alloc_stats {
+    size_t bytes;      /* bytes in live blocks (without headers) */
+    size_t peak_bytes; /* the largest value bytes has had */
+    uint64_t blocks;   /* live blocks */
+    uint64_t calls;    /* calls of cs_malloc, cs_calloc, cs_realloc, cs_strdup */
+    uint64_t failures; /* of those, the ones that returned NULL */
+} cs_alloc_stats;
+
+/* The counters now. */
+cs_alloc_stats cs_alloc_stats_get(void);
+
+/* ---- Assertions ----------------------------------------------------------------------
+ * CS_ASSERT(cond) guards against caller bugs (a NULL object, an index out of range): when
+ * cond is false it prints "cshell: <file>:<line>: assertion failed: <cond>" to stderr and
+ * aborts. It is active in every build (it does not depend on NDEBUG). Runtime and numerical
+ * outcomes are statuses, never assertions. */
+#define CS_ASSERT(cond) ((cond) ? (void)0 : cs_assert_fail(#cond, __FILE__, __LINE__))
+/* Report a failed CS_ASSERT and abort. */
+void cs_assert_fail(const char *cond, const char *file, int line) __attribute__((noreturn));
 
 #ifdef __cplusplus
 }

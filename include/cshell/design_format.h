@@ -92,7 +92,7 @@ typedef struct cs_design_write_def {
 } cs_design_write_def;
 
 cs_design_write_def cs_design_write_def_default(void);
-/* The cshell.design/1 text of d (malloc'ed; deterministic: the same d gives the same bytes). */
+/* The cshell.design/1 text of d (cs_free() it; deterministic: the same d gives the same bytes). */
 char *cs_design_file_format_text(const cs_design_write_def *d, cs_error *err);
 /* Format d, check the text with the reader (its error when it does not load: the file is not
  * written) and write it atomically to path. */

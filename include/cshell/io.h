@@ -36,7 +36,7 @@ const char *cs_atomic_path(const cs_atomic_file *f);
 
 /* Write a whole buffer to path atomically. */
 cs_status cs_write_file_atomic(const char *path, const void *data, size_t n, cs_error *err);
-/* Read a whole file into a NUL-terminated buffer (free() it); *n_out gets the size (may be NULL).
+/* Read a whole file into a NUL-terminated buffer (cs_free() it); *n_out gets the size (may be NULL).
  */
 char *cs_read_file(const char *path, size_t *n_out, cs_error *err);
 

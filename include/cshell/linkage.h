@@ -92,7 +92,7 @@ int64_t cs_linkage_njoints(const cs_linkage *lk);
 int64_t cs_linkage_nsegments(const cs_linkage *lk);
 int64_t cs_linkage_nrods(const cs_linkage *lk);
 int64_t cs_linkage_nvars(const cs_linkage *lk);
-/* Index of joint j's first variable (its p); add CS_LINKAGE_ALPHA etc. */
+/* Index of joint j's first variable (its p); add CS_LINKAGE_ALPHA etc. (CS_ASSERT: 0 <= j < njoints). */
 int64_t cs_linkage_joint_var(const cs_linkage *lk, int64_t joint);
 enum { CS_LINKAGE_P = 0, CS_LINKAGE_OMEGA = 3, CS_LINKAGE_ALPHA = 6, CS_LINKAGE_LEN_A = 7, CS_LINKAGE_LEN_B = 8 };
 
@@ -103,6 +103,7 @@ typedef struct cs_linkage_segment_info {
     int family;                     /* 0 (rod A at its joints) or 1 (rod B) */
     int64_t var_offset, nvars;      /* its own variables in q */
 } cs_linkage_segment_info;
+/* Segment seg's topology (CS_ASSERT: 0 <= seg < nsegments, here and in the segment accessors below). */
 void cs_linkage_segment(const cs_linkage *lk, int64_t seg, cs_linkage_segment_info *info);
 /* The segment's rod (rest quantities, frames of the accepted state); owned by the linkage. */
 const cs_rod *cs_linkage_segment_rod(const cs_linkage *lk, int64_t seg);

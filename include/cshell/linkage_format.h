@@ -79,7 +79,7 @@ bool cs_linkage_file_has_state(const cs_linkage_file *f);
 cs_linkage *cs_linkage_file_create(const cs_linkage_file *f, cs_error *err);
 
 /* The file (its definition, deployment settings dep, or the file's when NULL) with the accepted
- * state of lk (created from f) as cshell.linkage/1 text (free() it). */
+ * state of lk (created from f) as cshell.linkage/1 text (cs_free() it). */
 char *cs_linkage_file_json(const cs_linkage_file *f, cs_linkage *lk, const cs_linkage_deployment *dep,
                            cs_error *err);
 /* Write that text to path atomically. */

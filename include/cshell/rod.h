@@ -113,7 +113,8 @@ void cs_rod_mixed_jvp(const cs_rod *rod, const double *x, const double *dp, doub
 /* out_p += wᵀ (∂²E/∂x∂p): the adjoint product. */
 void cs_rod_mixed_vjp(const cs_rod *rod, const double *x, const double *w, double *out_p);
 
-/* Per-edge properties (section scale 1) of edge j (owned by the rod). */
+/* Per-edge properties (section scale 1) of edge j (owned by the rod). Here and in the next two
+ * accessors an index out of range is a caller bug (CS_ASSERT). */
 const cs_rod_edge_props *cs_rod_edge(const cs_rod *rod, int64_t edge);
 /* Material frame (d1, d2) and tangent t of edge j at x with the stored frames. */
 void cs_rod_material_frame(const cs_rod *rod, const double *x, int64_t edge, double t[3],

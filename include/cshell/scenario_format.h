@@ -40,7 +40,7 @@ const double *cs_scenario_gravity(const cs_scenario *s);
 /* Newton options from the file's "solver" object (defaults where absent). */
 cs_newton_def cs_scenario_newton_def(const cs_scenario *s);
 
-/* The result as "cshell.result/1" JSON text (free() it). */
+/* The result as "cshell.result/1" JSON text (cs_free() it). */
 char *cs_scenario_result_json(const cs_scenario_result *r, cs_error *err);
 /* Write the result file atomically. */
 cs_status cs_scenario_result_write(const cs_scenario_result *r, const char *path, cs_error *err);

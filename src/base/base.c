@@ -1,10 +1,12 @@
-/* Status codes, error reports and the monotonic clock (see include/cshell/base.h). */
+/* Status codes, error reports, the monotonic clock and assertions (see include/cshell/base.h).
+ * The allocator: alloc.c. */
 #include "cshell/base.h"
 
 #include <math.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
@@ -68,4 +70,11 @@ double cs_clock_seconds(void)
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+void cs_assert_fail(const char *cond, const char *file, int line)
+{
+    fprintf(stderr, "cshell: %s:%d: assertion failed: %s\n", file, line, cond);
+    fflush(stderr);
+    abort();
 }

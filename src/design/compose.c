@@ -106,9 +106,9 @@ cs_status cs_layout_annulus_polar(const cs_annulus_def *def, int64_t nedits, con
     if (st != CS_OK) return st;
     polar_ctx c = {nedits, edits, def->r_inner, def->r_outer - def->r_inner};
     /* rectangle coordinates of the nodes (the plain annulus: r linear in ρ) */
-    double *tr = malloc(sizeof(double) * 2 * (size_t)L.nnodes), *pts = malloc(sizeof(double) * 2 * POLAR_SAMPLES);
+    double *tr = cs_malloc(sizeof(double) * 2 * (size_t)L.nnodes), *pts = cs_malloc(sizeof(double) * 2 * POLAR_SAMPLES);
     if (!tr || !pts) {
-        free(tr), free(pts), cs_layout_free(&L);
+        cs_free(tr), cs_free(pts), cs_layout_free(&L);
         return cs_error_set(err, CS_ERR_NOMEM, "polar annulus: out of memory");
     }
     for (int64_t v = 0; v < L.nnodes; ++v) {
@@ -135,7 +135,7 @@ cs_status cs_layout_annulus_polar(const cs_annulus_def *def, int64_t nedits, con
         if (!polar_to_plane(&c, tr + 2 * v, L.xy + 2 * v))
             st = cs_error_set(err, CS_ERR_INVALID,
                               "polar annulus: the edits fold the rectangle or reach r <= 0 at node %lld", (long long)v);
-    free(tr), free(pts);
+    cs_free(tr), cs_free(pts);
     if (st != CS_OK) {
         cs_layout_free(&L);
         return st;
@@ -209,8 +209,8 @@ typedef struct comp_ws {
 
 static void comp_ws_free(comp_ws *w)
 {
-    free(w->xy), free(w->gid), free(w->nodes), free(w->off), free(w->runs), free(w->link), free(w->uf);
-    free(w->cnt), free(w->inner);
+    cs_free(w->xy), cs_free(w->gid), cs_free(w->nodes), cs_free(w->off), cs_free(w->runs), cs_free(w->link), cs_free(w->uf);
+    cs_free(w->cnt), cs_free(w->inner);
 }
 
 static int64_t uf_find(int64_t *uf, int64_t x)
@@ -268,19 +268,19 @@ cs_status cs_layout_compose(const cs_layout *A, const cs_layout *B, const cs_com
     comp_ws w;
     memset(&w, 0, sizeof w);
     w.nA = nA, w.nB = nB, w.k = k;
-    w.xy = malloc(sizeof(double) * 2 * (size_t)(nA + nB));
-    w.gid = malloc(sizeof(int64_t) * (size_t)nB);
-    w.nodes = malloc(sizeof(int64_t) * (size_t)(2 * ns + 1));
-    w.off = malloc(sizeof(double) * (size_t)(k * ns + 1));
-    w.runs = malloc(sizeof(comp_run) * (size_t)(ns + 1));
-    w.link = malloc(sizeof(int64_t) * (size_t)(2 * ns + 2));
-    w.uf = malloc(sizeof(int64_t) * (size_t)(ns + 1));
-    w.cnt = calloc((size_t)(nA + nB), sizeof(int64_t));
-    w.inner = calloc((size_t)(nA + nB), sizeof(bool));
-    bool *keepA = calloc((size_t)nsA + 1, sizeof(bool)), *keepB = calloc((size_t)nsB + 1, sizeof(bool));
-    double *sA = malloc(sizeof(double) * (size_t)nA), *sB = malloc(sizeof(double) * (size_t)nB);
-    bool *usedA = calloc((size_t)nA, sizeof(bool)), *usedB = calloc((size_t)nB, sizeof(bool));
-    int64_t *mergedA = malloc(sizeof(int64_t) * (size_t)nA); /* A node → B node merged into it, or -1 */
+    w.xy = cs_malloc(sizeof(double) * 2 * (size_t)(nA + nB));
+    w.gid = cs_malloc(sizeof(int64_t) * (size_t)nB);
+    w.nodes = cs_malloc(sizeof(int64_t) * (size_t)(2 * ns + 1));
+    w.off = cs_malloc(sizeof(double) * (size_t)(k * ns + 1));
+    w.runs = cs_malloc(sizeof(comp_run) * (size_t)(ns + 1));
+    w.link = cs_malloc(sizeof(int64_t) * (size_t)(2 * ns + 2));
+    w.uf = cs_malloc(sizeof(int64_t) * (size_t)(ns + 1));
+    w.cnt = cs_calloc((size_t)(nA + nB), sizeof(int64_t));
+    w.inner = cs_calloc((size_t)(nA + nB), sizeof(bool));
+    bool *keepA = cs_calloc((size_t)nsA + 1, sizeof(bool)), *keepB = cs_calloc((size_t)nsB + 1, sizeof(bool));
+    double *sA = cs_malloc(sizeof(double) * (size_t)nA), *sB = cs_malloc(sizeof(double) * (size_t)nB);
+    bool *usedA = cs_calloc((size_t)nA, sizeof(bool)), *usedB = cs_calloc((size_t)nB, sizeof(bool));
+    int64_t *mergedA = cs_malloc(sizeof(int64_t) * (size_t)nA); /* A node → B node merged into it, or -1 */
     cs_status st = CS_OK;
     if (!w.xy || !w.gid || !w.nodes || !w.off || !w.runs || !w.link || !w.uf || !w.cnt || !w.inner || !keepA || !keepB ||
         !sA || !sB || !usedA || !usedB || !mergedA)
@@ -422,12 +422,12 @@ cs_status cs_layout_compose(const cs_layout *A, const cs_layout *B, const cs_com
     if (st != CS_OK) goto done;
     /* chains → curves (node lists with offsets, into temporary arrays) */
     {
-        int64_t *cn = malloc(sizeof(int64_t) * (size_t)(w.nnodes_used + 1)), *cs = malloc(sizeof(int64_t) * (size_t)(w.nruns + 2));
-        int *cf = malloc(sizeof(int) * (size_t)(w.nruns + 1));
-        double *co = malloc(sizeof(double) * (size_t)(k * ns + 1));
-        bool *done_run = calloc((size_t)w.nruns, sizeof(bool));
-        double *poly = malloc(sizeof(double) * 2 * (size_t)((k + 1) * ns + 2)), *seg = malloc(sizeof(double) * 2 * (size_t)(k + 2));
-        int64_t *renum = malloc(sizeof(int64_t) * (size_t)(nA + nB));
+        int64_t *cn = cs_malloc(sizeof(int64_t) * (size_t)(w.nnodes_used + 1)), *cs = cs_malloc(sizeof(int64_t) * (size_t)(w.nruns + 2));
+        int *cf = cs_malloc(sizeof(int) * (size_t)(w.nruns + 1));
+        double *co = cs_malloc(sizeof(double) * (size_t)(k * ns + 1));
+        bool *done_run = cs_calloc((size_t)w.nruns, sizeof(bool));
+        double *poly = cs_malloc(sizeof(double) * 2 * (size_t)((k + 1) * ns + 2)), *seg = cs_malloc(sizeof(double) * 2 * (size_t)(k + 2));
+        int64_t *renum = cs_malloc(sizeof(int64_t) * (size_t)(nA + nB));
         if (!cn || !cs || !cf || !co || !done_run || !poly || !seg || !renum) {
             st = cs_error_set(err, CS_ERR_NOMEM, "compose: out of memory");
         }
@@ -507,11 +507,11 @@ cs_status cs_layout_compose(const cs_layout *A, const cs_layout *B, const cs_com
                 csi_layout_finish(out);
             }
         }
-        free(cn), free(cs), free(cf), free(co), free(done_run), free(poly), free(seg), free(renum);
+        cs_free(cn), cs_free(cs), cs_free(cf), cs_free(co), cs_free(done_run), cs_free(poly), cs_free(seg), cs_free(renum);
     }
 done:
     comp_ws_free(&w);
-    free(keepA), free(keepB), free(sA), free(sB), free(usedA), free(usedB), free(mergedA);
+    cs_free(keepA), cs_free(keepB), cs_free(sA), cs_free(sB), cs_free(usedA), cs_free(usedB), cs_free(mergedA);
     if (st != CS_OK) cs_layout_free(out);
     return st;
 }

@@ -51,16 +51,16 @@ void cs_design_destroy(cs_design **dp)
     if (d->curves)
         for (int64_t c = 0; c < d->ncurves; ++c) {
             curve *cv = &d->curves[c];
-            free(cv->nodes);
+            cs_free(cv->nodes);
             if (cv->lv)
                 for (int64_t l = 0; l <= d->iters; ++l) {
                     level *L = &cv->lv[l];
-                    free(L->y), free(L->u), free(L->M), free(L->dy), free(L->du), free(L->dM), free(L->ival);
+                    cs_free(L->y), cs_free(L->u), cs_free(L->M), cs_free(L->dy), cs_free(L->du), cs_free(L->dM), cs_free(L->ival);
                 }
-            free(cv->lv);
+            cs_free(cv->lv);
         }
-    free(d->curves), free(d->node_joint), free(d->seg_curve), free(d->seg_a), free(d->seg_b), free(d->work), free(d->scratch);
-    free(d);
+    cs_free(d->curves), cs_free(d->node_joint), cs_free(d->seg_curve), cs_free(d->seg_a), cs_free(d->seg_b), cs_free(d->work), cs_free(d->scratch);
+    cs_free(d);
     *dp = NULL;
 }
 
@@ -80,7 +80,7 @@ static cs_status check_def(const cs_design_def *def, cs_error *err)
     if (def->refine_iterations < 0 || def->refine_iterations > DESIGN_MAX_ITERATIONS)
         return cs_error_set(err, CS_ERR_INVALID, "design: refine_iterations %lld not in [0, %d]",
                             (long long)def->refine_iterations, DESIGN_MAX_ITERATIONS);
-    int64_t *refs = calloc((size_t)def->nnodes, sizeof *refs);
+    int64_t *refs = cs_calloc((size_t)def->nnodes, sizeof *refs);
     if (!refs) return cs_error_set(err, CS_ERR_NOMEM, "design: out of memory");
     cs_status st = CS_OK;
     for (int64_t c = 0; c < def->ncurves && st == CS_OK; ++c) {
@@ -117,40 +117,40 @@ static cs_status check_def(const cs_design_def *def, cs_error *err)
                 break;
             }
     }
-    free(refs);
+    cs_free(refs);
     return st;
 }
 
 static bool alloc_level(level *L, int64_t n, int64_t nnext)
 {
     L->n = n;
-    L->y = malloc(sizeof(double) * 2 * (size_t)n), L->dy = malloc(sizeof(double) * 2 * (size_t)n);
-    L->M = malloc(sizeof(double) * 2 * (size_t)n), L->dM = malloc(sizeof(double) * 2 * (size_t)n);
-    L->u = malloc(sizeof(double) * (size_t)n), L->du = malloc(sizeof(double) * (size_t)n);
-    L->ival = malloc(sizeof(int64_t) * (size_t)nnext);
+    L->y = cs_malloc(sizeof(double) * 2 * (size_t)n), L->dy = cs_malloc(sizeof(double) * 2 * (size_t)n);
+    L->M = cs_malloc(sizeof(double) * 2 * (size_t)n), L->dM = cs_malloc(sizeof(double) * 2 * (size_t)n);
+    L->u = cs_malloc(sizeof(double) * (size_t)n), L->du = cs_malloc(sizeof(double) * (size_t)n);
+    L->ival = cs_malloc(sizeof(int64_t) * (size_t)nnext);
     return L->y && L->dy && L->M && L->dM && L->u && L->du && L->ival;
 }
 
 cs_design *cs_design_create(const cs_design_def *def, cs_error *err)
 {
     if (check_def(def, err) != CS_OK) return NULL;
-    cs_design *d = calloc(1, sizeof *d);
+    cs_design *d = cs_calloc(1, sizeof *d);
     if (!d) return cs_error_set(err, CS_ERR_NOMEM, "design: out of memory"), NULL;
     d->nnodes = def->nnodes, d->ncurves = def->ncurves, d->k = def->control_points;
     d->N = def->edges_per_segment, d->np = def->edges_per_segment * def->oversample + 1;
     d->r = def->refine_samples, d->iters = def->refine_iterations;
     for (int64_t c = 0; c < d->ncurves; ++c) d->nseg += def->curves[c].nnodes - 1;
-    d->curves = calloc((size_t)d->ncurves, sizeof *d->curves);
-    d->node_joint = malloc(sizeof(int64_t) * (size_t)d->nnodes);
-    d->seg_curve = malloc(sizeof(int64_t) * (size_t)d->nseg);
-    d->seg_a = malloc(sizeof(int64_t) * (size_t)d->nseg), d->seg_b = malloc(sizeof(int64_t) * (size_t)d->nseg);
+    d->curves = cs_calloc((size_t)d->ncurves, sizeof *d->curves);
+    d->node_joint = cs_malloc(sizeof(int64_t) * (size_t)d->nnodes);
+    d->seg_curve = cs_malloc(sizeof(int64_t) * (size_t)d->nseg);
+    d->seg_a = cs_malloc(sizeof(int64_t) * (size_t)d->nseg), d->seg_b = cs_malloc(sizeof(int64_t) * (size_t)d->nseg);
     bool ok = d->curves && d->node_joint && d->seg_curve && d->seg_a && d->seg_b;
     int64_t s = 0;
     for (int64_t c = 0; c < d->ncurves && ok; ++c) {
         curve *cv = &d->curves[c];
         cv->m = def->curves[c].nnodes, cv->seg0 = s;
-        cv->nodes = malloc(sizeof(int64_t) * (size_t)cv->m);
-        cv->lv = calloc((size_t)d->iters + 1, sizeof *cv->lv);
+        cv->nodes = cs_malloc(sizeof(int64_t) * (size_t)cv->m);
+        cv->lv = cs_calloc((size_t)d->iters + 1, sizeof *cv->lv);
         if (!cv->nodes || !cv->lv) {
             ok = false;
             break;
@@ -167,8 +167,8 @@ cs_design *cs_design_create(const cs_design_def *def, cs_error *err)
             if (n > d->maxn) d->maxn = n;
         }
     }
-    if (ok) ok = (d->work = malloc(sizeof(double) * 3 * (size_t)d->maxn)) != NULL;
-    if (ok) ok = (d->scratch = malloc(sizeof(double) * (size_t)cs_design_nsamples(d))) != NULL;
+    if (ok) ok = (d->work = cs_malloc(sizeof(double) * 3 * (size_t)d->maxn)) != NULL;
+    if (ok) ok = (d->scratch = cs_malloc(sizeof(double) * (size_t)cs_design_nsamples(d))) != NULL;
     if (!ok) {
         cs_design_destroy(&d);
         return cs_error_set(err, CS_ERR_NOMEM, "design: out of memory"), NULL;
@@ -526,7 +526,7 @@ cs_status cs_design_vjp(cs_design *d, const double *q, const double *w, double *
 void cs_design_linkage_free(cs_design_linkage *out)
 {
     if (!out) return;
-    free(out->joint_positions), free(out->segments), free(out->points);
+    cs_free(out->joint_positions), cs_free(out->segments), cs_free(out->points);
     memset(out, 0, sizeof *out);
 }
 
@@ -541,9 +541,9 @@ cs_status cs_design_to_linkage_def(cs_design *d, const double *q, const cs_rod_e
         return cs_error_set(err, CS_ERR_INVALID, "design: edge properties must be finite with EA > 0");
     int64_t ns = d->nseg, np = d->np;
     double *P = d->scratch;
-    out->joint_positions = calloc(3 * (size_t)(d->njoints > 0 ? d->njoints : 1), sizeof(double));
-    out->segments = malloc(sizeof *out->segments * (size_t)ns);
-    out->points = malloc(sizeof(double) * 3 * (size_t)(np * ns));
+    out->joint_positions = cs_calloc(3 * (size_t)(d->njoints > 0 ? d->njoints : 1), sizeof(double));
+    out->segments = cs_malloc(sizeof *out->segments * (size_t)ns);
+    out->points = cs_malloc(sizeof(double) * 3 * (size_t)(np * ns));
     if (!out->joint_positions || !out->segments || !out->points) {
         cs_design_linkage_free(out);
         return cs_error_set(err, CS_ERR_NOMEM, "design: out of memory");
@@ -598,7 +598,7 @@ cs_design_symmetry_def cs_design_symmetry_def_default(void)
 void cs_design_symmetry_destroy(cs_design_symmetry **sp)
 {
     if (!sp || !*sp) return;
-    free((*sp)->node_base), free((*sp)->offset_base), free((*sp)->rot), free(*sp);
+    cs_free((*sp)->node_base), cs_free((*sp)->offset_base), cs_free((*sp)->rot), cs_free(*sp);
     *sp = NULL;
 }
 
@@ -623,13 +623,13 @@ cs_design_symmetry *cs_design_symmetry_create(const cs_design *d, const cs_desig
             return cs_error_set(err, CS_ERR_INVALID, "symmetry: offset %lld: base %lld out of range", (long long)o,
                                 (long long)def->offset_base[o]),
                    NULL;
-    cs_design_symmetry *s = calloc(1, sizeof *s);
+    cs_design_symmetry *s = cs_calloc(1, sizeof *s);
     if (!s) return cs_error_set(err, CS_ERR_NOMEM, "symmetry: out of memory"), NULL;
     s->nnodes = nn, s->noffsets = no, s->nbase_nodes = def->nbase_nodes, s->nbase_offsets = def->nbase_offsets;
     s->centre[0] = def->centre[0], s->centre[1] = def->centre[1];
-    s->node_base = malloc(sizeof(int64_t) * (size_t)nn);
-    s->offset_base = malloc(sizeof(int64_t) * (size_t)(no > 0 ? no : 1));
-    s->rot = malloc(sizeof(double) * 4 * (size_t)nn);
+    s->node_base = cs_malloc(sizeof(int64_t) * (size_t)nn);
+    s->offset_base = cs_malloc(sizeof(int64_t) * (size_t)(no > 0 ? no : 1));
+    s->rot = cs_malloc(sizeof(double) * 4 * (size_t)nn);
     if (!s->node_base || !s->offset_base || !s->rot) {
         cs_design_symmetry_destroy(&s);
         return cs_error_set(err, CS_ERR_NOMEM, "symmetry: out of memory"), NULL;

@@ -9,8 +9,8 @@
 void cs_layout_free(cs_layout *L)
 {
     if (!L) return;
-    free(L->xy), free(L->curve_start), free(L->curve_nodes), free(L->family), free(L->offsets);
-    free(L->tris), free(L->curves);
+    cs_free(L->xy), cs_free(L->curve_start), cs_free(L->curve_nodes), cs_free(L->family), cs_free(L->offsets);
+    cs_free(L->tris), cs_free(L->curves);
     memset(L, 0, sizeof *L);
 }
 
@@ -20,13 +20,13 @@ bool csi_layout_alloc(cs_layout *L, int64_t nnodes, int64_t ncurves, int64_t ncu
     memset(L, 0, sizeof *L);
     L->nnodes = nnodes, L->ncurves = ncurves, L->control_points = k, L->ntris = ntris;
     int64_t nseg = ncurve_nodes - ncurves;
-    L->xy = calloc((size_t)(2 * nnodes) + 1, sizeof(double));
-    L->curve_start = calloc((size_t)ncurves + 1, sizeof(int64_t));
-    L->curve_nodes = calloc((size_t)ncurve_nodes + 1, sizeof(int64_t));
-    L->family = calloc((size_t)ncurves + 1, sizeof(int));
-    L->offsets = calloc((size_t)(k * (nseg > 0 ? nseg : 0)) + 1, sizeof(double));
-    L->tris = calloc((size_t)(3 * ntris) + 1, sizeof(int64_t));
-    L->curves = calloc((size_t)ncurves + 1, sizeof(cs_design_curve));
+    L->xy = cs_calloc((size_t)(2 * nnodes) + 1, sizeof(double));
+    L->curve_start = cs_calloc((size_t)ncurves + 1, sizeof(int64_t));
+    L->curve_nodes = cs_calloc((size_t)ncurve_nodes + 1, sizeof(int64_t));
+    L->family = cs_calloc((size_t)ncurves + 1, sizeof(int));
+    L->offsets = cs_calloc((size_t)(k * (nseg > 0 ? nseg : 0)) + 1, sizeof(double));
+    L->tris = cs_calloc((size_t)(3 * ntris) + 1, sizeof(int64_t));
+    L->curves = cs_calloc((size_t)ncurves + 1, sizeof(cs_design_curve));
     if (!L->xy || !L->curve_start || !L->curve_nodes || !L->family || !L->offsets || !L->tris || !L->curves) {
         cs_layout_free(L);
         return false;
@@ -115,7 +115,7 @@ cs_status cs_layout_lattice(const cs_lattice_def *def, cs_layout *out, cs_error 
     double vals[5] = {def->dx, def->dy, def->rotation, def->origin[0], def->origin[1]};
     if (!cs_all_finite(vals, 5) || !(def->dx > 0) || !(def->dy > 0))
         return cs_error_set(err, CS_ERR_INVALID, "lattice: spacings must be finite and > 0");
-    int64_t *id = malloc(sizeof(int64_t) * (size_t)(nx * ny));
+    int64_t *id = cs_malloc(sizeof(int64_t) * (size_t)(nx * ny));
     if (!id) return cs_error_set(err, CS_ERR_NOMEM, "lattice: out of memory");
     int64_t nn = 0;
     for (int64_t j = 0; j < ny; ++j)
@@ -188,7 +188,7 @@ cs_status cs_layout_lattice(const cs_lattice_def *def, cs_layout *out, cs_error 
         if (!pass) {
             ncurves = c, ncn = p, ntris = t;
             if (!csi_layout_alloc(out, nn, ncurves, ncn, def->control_points, ntris)) {
-                free(id);
+                cs_free(id);
                 return cs_error_set(err, CS_ERR_NOMEM, "lattice: out of memory");
             }
         } else {
@@ -204,7 +204,7 @@ cs_status cs_layout_lattice(const cs_lattice_def *def, cs_layout *out, cs_error 
             out->xy[2 * v] = def->origin[0] + cr * x - sr * y, out->xy[2 * v + 1] = def->origin[1] + sr * x + cr * y;
         }
 #undef ID
-    free(id);
+    cs_free(id);
     csi_layout_finish(out);
     return CS_OK;
 }
@@ -366,7 +366,7 @@ cs_status cs_layout_ring(const cs_ring_def *def, cs_layout *out, cs_error *err)
     if (Mx < 1 || Mx > 100000)
         return cs_error_set(err, CS_ERR_INVALID, "ring: the curve turns by %g rad; needs at least π/ncopies", th1 - th0);
     int64_t J = Mx + 1; /* joints per curve */
-    double *s = malloc(sizeof(double) * (size_t)J);
+    double *s = cs_malloc(sizeof(double) * (size_t)J);
     if (!s) return cs_error_set(err, CS_ERR_NOMEM, "ring: out of memory");
     for (int64_t m = 0; m < J; ++m) { /* θ(s_m) - θ0 = π m / n by bisection */
         double target = CS_PI * (double)m / (double)n, lo = 0, hi = 1;
@@ -379,7 +379,7 @@ cs_status cs_layout_ring(const cs_ring_def *def, cs_layout *out, cs_error *err)
         s[m] = 0.5 * (lo + hi);
     }
     if (!csi_layout_alloc(out, J * n, 2 * n, 2 * n * J, k, 0)) {
-        free(s);
+        cs_free(s);
         return cs_error_set(err, CS_ERR_NOMEM, "ring: out of memory");
     }
     for (int64_t m = 0; m < J; ++m)
@@ -402,7 +402,7 @@ cs_status cs_layout_ring(const cs_ring_def *def, cs_layout *out, cs_error *err)
             }
         }
     out->curve_start[2 * n] = p;
-    free(s);
+    cs_free(s);
     csi_layout_finish(out);
     return CS_OK;
 }

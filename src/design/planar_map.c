@@ -77,8 +77,8 @@ int64_t cs_mesh_boundary_loop(int64_t nv, int64_t ntri, const int64_t *tri, int6
 {
     /* boundary half-edges: those whose undirected edge appears once (sorted edge list);
      * next[a] = b for each, then follow the chain from one of them */
-    int64_t *next = malloc(sizeof(int64_t) * (size_t)(nv > 0 ? nv : 1));
-    half_edge *he = malloc(sizeof(half_edge) * 3 * (size_t)(ntri > 0 ? ntri : 1));
+    int64_t *next = cs_malloc(sizeof(int64_t) * (size_t)(nv > 0 ? nv : 1));
+    half_edge *he = cs_malloc(sizeof(half_edge) * 3 * (size_t)(ntri > 0 ? ntri : 1));
     int64_t nb = 0, start = -1;
     if (!next || !he) { nb = -1; goto done; }
     for (int64_t v = 0; v < nv; ++v) next[v] = -1;
@@ -103,7 +103,7 @@ int64_t cs_mesh_boundary_loop(int64_t nv, int64_t ntri, const int64_t *tri, int6
     } while (v != start);
     nb = len == nb ? len : -1;
 done:
-    free(next), free(he);
+    cs_free(next), cs_free(he);
     return nb;
 }
 
@@ -119,7 +119,7 @@ typedef struct mesh {
 
 static void mesh_free(mesh *m)
 {
-    free(m->loop), free(m->var), free(m->used);
+    cs_free(m->loop), cs_free(m->var), cs_free(m->used);
 }
 
 static cs_status mesh_build(int64_t nv, const double *xy, int64_t ntri, const int64_t *tri, mesh *m, cs_error *err)
@@ -128,8 +128,8 @@ static cs_status mesh_build(int64_t nv, const double *xy, int64_t ntri, const in
     if (nv < 3 || ntri < 1 || !xy || !tri) return cs_error_set(err, CS_ERR_INVALID, "map: needs a triangulated mesh");
     if (!cs_all_finite(xy, 2 * (size_t)nv)) return cs_error_set(err, CS_ERR_INVALID, "map: positions not finite");
     m->nv = nv, m->ntri = ntri, m->xy = xy, m->tri = tri;
-    m->loop = malloc(sizeof(int64_t) * (size_t)nv), m->var = malloc(sizeof(int64_t) * (size_t)nv);
-    m->used = calloc((size_t)nv, sizeof(bool));
+    m->loop = cs_malloc(sizeof(int64_t) * (size_t)nv), m->var = cs_malloc(sizeof(int64_t) * (size_t)nv);
+    m->used = cs_calloc((size_t)nv, sizeof(bool));
     if (!m->loop || !m->var || !m->used) return mesh_free(m), cs_error_set(err, CS_ERR_NOMEM, "map: out of memory");
     for (int64_t t = 0; t < ntri; ++t) {
         for (int e = 0; e < 3; ++e) {
@@ -169,15 +169,15 @@ static cs_status cotan_factor(const mesh *m, double *wb, cs_sparse **A, cs_chole
     for (int64_t t = 0; t < m->ntri; ++t)
         for (int e = 0; e < 3; ++e) wb[3 * t + e] = 0.5 / tan(corner_angle(m, t, (e + 2) % 3));
     if (m->nint == 0) return CS_OK;
-    int64_t *r = malloc(sizeof(int64_t) * 3 * (size_t)m->ntri), *c = malloc(sizeof(int64_t) * 3 * (size_t)m->ntri), k = 0;
-    if (!r || !c) return free(r), free(c), cs_error_set(err, CS_ERR_NOMEM, "map: out of memory");
+    int64_t *r = cs_malloc(sizeof(int64_t) * 3 * (size_t)m->ntri), *c = cs_malloc(sizeof(int64_t) * 3 * (size_t)m->ntri), k = 0;
+    if (!r || !c) return cs_free(r), cs_free(c), cs_error_set(err, CS_ERR_NOMEM, "map: out of memory");
     for (int64_t t = 0; t < m->ntri; ++t)
         for (int e = 0; e < 3; ++e) {
             int64_t a = m->var[m->tri[3 * t + e]], b = m->var[m->tri[3 * t + (e + 1) % 3]];
             if (a >= 0 && b >= 0) r[k] = a, c[k] = b, ++k;
         }
     *A = cs_sparse_create(m->nint, k, r, c, err);
-    free(r), free(c);
+    cs_free(r), cs_free(c);
     if (!*A) return err ? err->status : CS_ERR_NOMEM;
     for (int64_t t = 0; t < m->ntri; ++t)
         for (int e = 0; e < 3; ++e) {
@@ -201,7 +201,7 @@ static cs_status cotan_factor(const mesh *m, double *wb, cs_sparse **A, cs_chole
 static cs_status cotan_extend(const mesh *m, const double *wb, cs_cholesky *F, int ncomp, double *out, cs_error *err)
 {
     if (m->nint == 0) return CS_OK;
-    double *b = malloc(sizeof(double) * (size_t)m->nint);
+    double *b = cs_malloc(sizeof(double) * (size_t)m->nint);
     if (!b) return cs_error_set(err, CS_ERR_NOMEM, "map: out of memory");
     cs_status st = CS_OK;
     for (int comp = 0; comp < ncomp && st == CS_OK; ++comp) {
@@ -217,7 +217,7 @@ static cs_status cotan_extend(const mesh *m, const double *wb, cs_cholesky *F, i
         for (int64_t v = 0; v < m->nv && st == CS_OK; ++v)
             if (m->var[v] >= 0) out[ncomp * v + comp] = b[m->var[v]];
     }
-    free(b);
+    cs_free(b);
     return st;
 }
 
@@ -269,20 +269,20 @@ cs_status cs_harmonic_map(int64_t nv, const double *xy, int64_t ntri, const int6
     }
     if (m.nint == 0) return mesh_free(&m), CS_OK;
     if (wk == CS_HARMONIC_COTAN) {
-        double *wb = malloc(sizeof(double) * 3 * (size_t)ntri);
+        double *wb = cs_malloc(sizeof(double) * 3 * (size_t)ntri);
         cs_sparse *A = NULL;
         cs_cholesky *F = NULL;
         st = wb ? cotan_factor(&m, wb, &A, &F, err) : cs_error_set(err, CS_ERR_NOMEM, "harmonic: out of memory");
         if (st == CS_OK) st = cotan_extend(&m, wb, F, 2, out, err);
-        free(wb), cs_cholesky_destroy(&F), cs_sparse_destroy(&A);
+        cs_free(wb), cs_cholesky_destroy(&F), cs_sparse_destroy(&A);
     } else {
         /* Floater 2003 mean value weights w_ij = (tan(δ_ij/2) + tan(γ_ij/2)) / |x_j - x_i|, the
          * angles at x_i beside edge ij; not symmetric, so a dense LU (LAPACK) */
         int n = (int)m.nint, nrhs = 2, info = 0;
         if (m.nint > 3000) st = cs_error_set(err, CS_ERR_INVALID, "harmonic: mean value weights limited to 3000 interior nodes");
-        double *A = st == CS_OK ? calloc((size_t)n * (size_t)n, sizeof(double)) : NULL;
-        double *B = st == CS_OK ? calloc(2 * (size_t)n, sizeof(double)) : NULL;
-        int *piv = st == CS_OK ? malloc(sizeof(int) * (size_t)n) : NULL;
+        double *A = st == CS_OK ? cs_calloc((size_t)n * (size_t)n, sizeof(double)) : NULL;
+        double *B = st == CS_OK ? cs_calloc(2 * (size_t)n, sizeof(double)) : NULL;
+        int *piv = st == CS_OK ? cs_malloc(sizeof(int) * (size_t)n) : NULL;
         if (st == CS_OK && (!A || !B || !piv)) st = cs_error_set(err, CS_ERR_NOMEM, "harmonic: out of memory");
         for (int64_t t = 0; t < ntri && st == CS_OK; ++t)
             for (int e = 0; e < 3; ++e) {
@@ -304,7 +304,7 @@ cs_status cs_harmonic_map(int64_t nv, const double *xy, int64_t ntri, const int6
         }
         for (int64_t v = 0; v < nv && st == CS_OK; ++v)
             if (m.var[v] >= 0) out[2 * v] = B[m.var[v]], out[2 * v + 1] = B[n + m.var[v]];
-        free(A), free(B), free(piv);
+        cs_free(A), cs_free(B), cs_free(piv);
     }
     mesh_free(&m);
     return st;
@@ -326,10 +326,10 @@ cs_status cs_bff_map(int64_t nv, const double *xy, int64_t ntri, const int64_t *
     cs_status st = mesh_build(nv, xy, ntri, tri, &m, err);
     if (st != CS_OK) return st;
     const int64_t nb = m.nb;
-    double *wb = malloc(sizeof(double) * 3 * (size_t)ntri), *k = calloc((size_t)nv, sizeof(double));
-    double *u = calloc((size_t)nv, sizeof(double)), *kt = calloc((size_t)nv, sizeof(double));
-    double *Lu = calloc((size_t)nv, sizeof(double)), *l = malloc(sizeof(double) * (size_t)nb);
-    double *lt = malloc(sizeof(double) * (size_t)nb), *T = malloc(sizeof(double) * 2 * (size_t)nb);
+    double *wb = cs_malloc(sizeof(double) * 3 * (size_t)ntri), *k = cs_calloc((size_t)nv, sizeof(double));
+    double *u = cs_calloc((size_t)nv, sizeof(double)), *kt = cs_calloc((size_t)nv, sizeof(double));
+    double *Lu = cs_calloc((size_t)nv, sizeof(double)), *l = cs_malloc(sizeof(double) * (size_t)nb);
+    double *lt = cs_malloc(sizeof(double) * (size_t)nb), *T = cs_malloc(sizeof(double) * 2 * (size_t)nb);
     cs_sparse *A = NULL, *AN = NULL;
     cs_cholesky *F = NULL, *FN = NULL;
     if (!wb || !k || !u || !kt || !Lu || !l || !lt || !T) st = cs_error_set(err, CS_ERR_NOMEM, "bff: out of memory");
@@ -365,9 +365,9 @@ cs_status cs_bff_map(int64_t nv, const double *xy, int64_t ntri, const int64_t *
         if (fabs(sum - 2 * CS_PI) > 1e-8) { st = cs_error_set(err, CS_ERR_INVALID, "bff: target curvature sums to %.17g, not 2π", sum); goto done; }
         /* Neumann problem L u = [0; κ̃ - k], u = 0 at loop[0] (the constant), all other used
          * vertices unknowns */
-        int64_t *var = malloc(sizeof(int64_t) * (size_t)nv), nvar = 0;
-        int64_t *r = malloc(sizeof(int64_t) * 3 * (size_t)ntri), *c = malloc(sizeof(int64_t) * 3 * (size_t)ntri), q = 0;
-        double *b = calloc((size_t)nv, sizeof(double));
+        int64_t *var = cs_malloc(sizeof(int64_t) * (size_t)nv), nvar = 0;
+        int64_t *r = cs_malloc(sizeof(int64_t) * 3 * (size_t)ntri), *c = cs_malloc(sizeof(int64_t) * 3 * (size_t)ntri), q = 0;
+        double *b = cs_calloc((size_t)nv, sizeof(double));
         if (!var || !r || !c || !b) st = cs_error_set(err, CS_ERR_NOMEM, "bff: out of memory");
         for (int64_t v = 0; v < nv && st == CS_OK; ++v) var[v] = (m.used[v] && v != m.loop[0]) ? nvar++ : -1;
         for (int64_t t = 0; t < ntri && st == CS_OK; ++t)
@@ -402,7 +402,7 @@ cs_status cs_bff_map(int64_t nv, const double *xy, int64_t ntri, const int64_t *
             st = cs_cholesky_solve(FN, b, b, err);
             for (int64_t v = 0; v < nv && st == CS_OK; ++v) u[v] = var[v] >= 0 ? b[var[v]] : 0.0;
         }
-        free(var), free(r), free(c), free(b);
+        cs_free(var), cs_free(r), cs_free(c), cs_free(b);
         if (st != CS_OK) goto done;
     }
     {
@@ -440,7 +440,7 @@ cs_status cs_bff_map(int64_t nv, const double *xy, int64_t ntri, const int64_t *
             if (m.used[v]) out[2 * v] += (ci[0] - co[0]) / (double)nu, out[2 * v + 1] += (ci[1] - co[1]) / (double)nu;
     }
 done:
-    free(wb), free(k), free(u), free(kt), free(Lu), free(l), free(lt), free(T);
+    cs_free(wb), cs_free(k), cs_free(u), cs_free(kt), cs_free(Lu), cs_free(l), cs_free(lt), cs_free(T);
     cs_cholesky_destroy(&F), cs_cholesky_destroy(&FN), cs_sparse_destroy(&A), cs_sparse_destroy(&AN);
     mesh_free(&m);
     return st;
@@ -459,11 +459,11 @@ static cs_status sample_rest_curves(const cs_layout *L, double **P, int64_t *ns,
     cs_design *d = cs_design_create(&dd, err);
     if (!d) return err ? err->status : CS_ERR_INVALID;
     *ns = cs_design_nsamples(d), *np = cs_design_segment_npoints(d);
-    double *q = malloc(sizeof(double) * (size_t)cs_design_nvars(d));
-    *P = malloc(sizeof(double) * (size_t)*ns);
+    double *q = cs_malloc(sizeof(double) * (size_t)cs_design_nvars(d));
+    *P = cs_malloc(sizeof(double) * (size_t)*ns);
     cs_status st = (!q || !*P) ? cs_error_set(err, CS_ERR_NOMEM, "layout: out of memory") : CS_OK;
     if (st == CS_OK) cs_layout_q(L, q), st = cs_design_sample(d, q, *P, NULL, err);
-    free(q);
+    cs_free(q);
     cs_design_destroy(&d);
     return st;
 }
@@ -478,7 +478,7 @@ cs_status csi_layout_map_points(cs_layout *L, csi_layout_point_map map, void *ct
     const int64_t k = L->control_points;
     for (int64_t s = 0; s < cs_layout_nsegments(L) && st == CS_OK; ++s)
         csi_layout_fit_offsets(np, P + 2 * np * s, k, L->offsets + k * s);
-    free(P);
+    cs_free(P);
     return st;
 }
 
@@ -502,7 +502,7 @@ static cs_status mesh_remap_offsets(cs_layout *L, const double *after, cs_error 
     double *P;
     int64_t ns, np;
     cs_status st = sample_rest_curves(L, &P, &ns, &np, err);
-    dir_edge *he = malloc(sizeof(dir_edge) * 3 * (size_t)nt);
+    dir_edge *he = cs_malloc(sizeof(dir_edge) * 3 * (size_t)nt);
     if (st == CS_OK && !he) st = cs_error_set(err, CS_ERR_NOMEM, "layout: out of memory");
     for (int64_t t = 0; t < nt && st == CS_OK; ++t)
         for (int e = 0; e < 3; ++e) {
@@ -535,7 +535,7 @@ static cs_status mesh_remap_offsets(cs_layout *L, const double *after, cs_error 
             }
             csi_layout_fit_offsets(np, S, k, L->offsets + k * s);
         }
-    free(P), free(he);
+    cs_free(P), cs_free(he);
     return st;
 }
 
@@ -588,7 +588,7 @@ cs_status cs_layout_apply_edits(cs_layout *L, int64_t nedits, const cs_edit *edi
         double *before = NULL; /* node positions before a point map, for check_unfolded */
         bool map = E->kind == CS_EDIT_MOBIUS || E->kind == CS_EDIT_RBF || E->kind == CS_EDIT_HARMONIC || E->kind == CS_EDIT_BFF;
         if (map && L->ntris > 0) {
-            before = malloc(sizeof(double) * 2 * (size_t)L->nnodes);
+            before = cs_malloc(sizeof(double) * 2 * (size_t)L->nnodes);
             if (!before) return cs_error_set(err, CS_ERR_NOMEM, "edits: out of memory");
             memcpy(before, L->xy, sizeof(double) * 2 * (size_t)L->nnodes);
         }
@@ -607,9 +607,9 @@ cs_status cs_layout_apply_edits(cs_layout *L, int64_t nedits, const cs_edit *edi
         case CS_EDIT_HARMONIC:
         case CS_EDIT_BFF: {
             if (L->ntris == 0) return cs_error_set(err, CS_ERR_INVALID, "edits: edit %lld needs a triangulated layout", (long long)e);
-            double *o = malloc(sizeof(double) * 2 * (size_t)L->nnodes);
+            double *o = cs_malloc(sizeof(double) * 2 * (size_t)L->nnodes);
             if (!o) {
-                free(before);
+                cs_free(before);
                 return cs_error_set(err, CS_ERR_NOMEM, "edits: out of memory");
             }
             st = E->kind == CS_EDIT_HARMONIC
@@ -617,7 +617,7 @@ cs_status cs_layout_apply_edits(cs_layout *L, int64_t nedits, const cs_edit *edi
                      : cs_bff_map(L->nnodes, L->xy, L->ntris, L->tris, E->bff_target, E->bff_value, o, err);
             if (st == CS_OK) st = mesh_remap_offsets(L, o, err);
             if (st == CS_OK) memcpy(L->xy, o, sizeof(double) * 2 * (size_t)L->nnodes);
-            free(o);
+            cs_free(o);
             break;
         }
         case CS_EDIT_DROP_LONG: st = cs_layout_drop_long(L, E->max_length, err); break;
@@ -627,7 +627,7 @@ cs_status cs_layout_apply_edits(cs_layout *L, int64_t nedits, const cs_edit *edi
         static const char *names[] = {[CS_EDIT_MOBIUS] = "mobius", [CS_EDIT_RBF] = "rbf", [CS_EDIT_HARMONIC] = "harmonic",
                                       [CS_EDIT_BFF] = "bff"};
         if (st == CS_OK && before) st = check_unfolded(L, before, e, names[E->kind], err);
-        free(before);
+        cs_free(before);
         if (st != CS_OK) return st;
     }
     return CS_OK;

@@ -65,8 +65,8 @@ typedef struct rest_ctx {
 
 static void ctx_free(rest_ctx *c)
 {
-    free(c->na), free(c->nb), free(c->ce), free(c->nfree), free(c->joint_node), free(c->R), free(c->l), free(c->t);
-    free(c->S), free(c->je), free(c->V), free(c->ev), free(c->ia), free(c->ib), free(c->P);
+    cs_free(c->na), cs_free(c->nb), cs_free(c->ce), cs_free(c->nfree), cs_free(c->joint_node), cs_free(c->R), cs_free(c->l), cs_free(c->t);
+    cs_free(c->S), cs_free(c->je), cs_free(c->V), cs_free(c->ev), cs_free(c->ia), cs_free(c->ib), cs_free(c->P);
     memset(c, 0, sizeof *c);
 }
 
@@ -132,15 +132,15 @@ static cs_status rest_forward(cs_design *d, const double *q, int64_t n, double *
         return cs_error_set(err, CS_ERR_INVALID, "design rest map: length %lld, expected %lld (edges_per_segment %lld)",
                             (long long)n, (long long)(ns * c->nseg_p + 3 * c->nj), (long long)N);
     }
-    c->na = malloc(sizeof(int64_t) * (size_t)ns), c->nb = malloc(sizeof(int64_t) * (size_t)ns);
-    c->ce = malloc(sizeof(int64_t) * 2 * (size_t)ns), c->nfree = malloc(sizeof(int64_t) * (size_t)ns);
-    c->joint_node = malloc(sizeof(int64_t) * (size_t)(c->nj > 0 ? c->nj : 1));
-    c->R = malloc(sizeof(double) * 2 * (size_t)(m * ns)), c->l = malloc(sizeof(double) * (size_t)((m - 1) * ns));
-    c->t = malloc(sizeof(double) * 2 * (size_t)((m - 1) * ns)), c->S = malloc(sizeof(double) * (size_t)(m * ns));
-    c->je = calloc(2 * (size_t)ns, sizeof(jedge)), c->V = malloc(sizeof(double) * 2 * (size_t)((N + 1) * ns));
-    c->ev = calloc((size_t)((N + 1) * ns), sizeof(ev_rec));
-    c->ia = malloc(sizeof(int64_t) * (size_t)ns), c->ib = malloc(sizeof(int64_t) * (size_t)ns);
-    c->P = malloc(sizeof(double) * 2 * (size_t)(m * ns));
+    c->na = cs_malloc(sizeof(int64_t) * (size_t)ns), c->nb = cs_malloc(sizeof(int64_t) * (size_t)ns);
+    c->ce = cs_malloc(sizeof(int64_t) * 2 * (size_t)ns), c->nfree = cs_malloc(sizeof(int64_t) * (size_t)ns);
+    c->joint_node = cs_malloc(sizeof(int64_t) * (size_t)(c->nj > 0 ? c->nj : 1));
+    c->R = cs_malloc(sizeof(double) * 2 * (size_t)(m * ns)), c->l = cs_malloc(sizeof(double) * (size_t)((m - 1) * ns));
+    c->t = cs_malloc(sizeof(double) * 2 * (size_t)((m - 1) * ns)), c->S = cs_malloc(sizeof(double) * (size_t)(m * ns));
+    c->je = cs_calloc(2 * (size_t)ns, sizeof(jedge)), c->V = cs_malloc(sizeof(double) * 2 * (size_t)((N + 1) * ns));
+    c->ev = cs_calloc((size_t)((N + 1) * ns), sizeof(ev_rec));
+    c->ia = cs_malloc(sizeof(int64_t) * (size_t)ns), c->ib = cs_malloc(sizeof(int64_t) * (size_t)ns);
+    c->P = cs_malloc(sizeof(double) * 2 * (size_t)(m * ns));
     if (!c->na || !c->nb || !c->ce || !c->nfree || !c->joint_node || !c->R || !c->l || !c->t || !c->S || !c->je ||
         !c->V || !c->ev || !c->ia || !c->ib || !c->P) {
         cs_design_linkage_free(&dl), ctx_free(c);
@@ -303,9 +303,9 @@ cs_status cs_design_rest_jvp(cs_design *d, const double *q, const double *dq, in
     cs_status st = rest_forward(d, q, n, NULL, &c, err);
     if (st != CS_OK) return st;
     int64_t ns = c.ns, m = c.m, N = c.N;
-    double *dR = malloc(sizeof(double) * 2 * (size_t)(m * ns)), *dl = malloc(sizeof(double) * (size_t)((m - 1) * ns));
-    double *dS = malloc(sizeof(double) * (size_t)(m * ns)), *dje = calloc(4 * 2 * (size_t)ns, sizeof(double));
-    double *dV = malloc(sizeof(double) * 2 * (size_t)(N + 1));
+    double *dR = cs_malloc(sizeof(double) * 2 * (size_t)(m * ns)), *dl = cs_malloc(sizeof(double) * (size_t)((m - 1) * ns));
+    double *dS = cs_malloc(sizeof(double) * (size_t)(m * ns)), *dje = cs_calloc(4 * 2 * (size_t)ns, sizeof(double));
+    double *dV = cs_malloc(sizeof(double) * 2 * (size_t)(N + 1));
     if (!dR || !dl || !dS || !dje || !dV) {
         st = cs_error_set(err, CS_ERR_NOMEM, "design rest map: out of memory");
         goto done;
@@ -387,7 +387,7 @@ cs_status cs_design_rest_jvp(cs_design *d, const double *q, const double *dq, in
             jp[3 * j] = dq[2 * c.joint_node[j]], jp[3 * j + 1] = dq[2 * c.joint_node[j] + 1], jp[3 * j + 2] = 0;
     }
 done:
-    free(dR), free(dl), free(dS), free(dje), free(dV);
+    cs_free(dR), cs_free(dl), cs_free(dS), cs_free(dje), cs_free(dV);
     ctx_free(&c);
     return st;
 }
@@ -399,9 +399,9 @@ cs_status cs_design_rest_vjp(cs_design *d, const double *q, const double *w, int
     cs_status st = rest_forward(d, q, n, NULL, &c, err);
     if (st != CS_OK) return st;
     int64_t ns = c.ns, m = c.m, N = c.N;
-    double *Rb = calloc(2 * (size_t)(m * ns), sizeof(double)), *lb = calloc((size_t)((m - 1) * ns), sizeof(double));
-    double *Sb = calloc((size_t)(m * ns), sizeof(double)), *jb = calloc(4 * 2 * (size_t)ns, sizeof(double));
-    double *Vb = malloc(sizeof(double) * 2 * (size_t)(N + 1)), *gn = calloc(2 * (size_t)c.nn, sizeof(double));
+    double *Rb = cs_calloc(2 * (size_t)(m * ns), sizeof(double)), *lb = cs_calloc((size_t)((m - 1) * ns), sizeof(double));
+    double *Sb = cs_calloc((size_t)(m * ns), sizeof(double)), *jb = cs_calloc(4 * 2 * (size_t)ns, sizeof(double));
+    double *Vb = cs_malloc(sizeof(double) * 2 * (size_t)(N + 1)), *gn = cs_calloc(2 * (size_t)c.nn, sizeof(double));
     if (!Rb || !lb || !Sb || !jb || !Vb || !gn) {
         st = cs_error_set(err, CS_ERR_NOMEM, "design rest map: out of memory");
         goto done;
@@ -490,7 +490,7 @@ cs_status cs_design_rest_vjp(cs_design *d, const double *q, const double *w, int
     if ((st = cs_design_vjp(d, q, Rb, gq, err)) != CS_OK) goto done;
     for (int64_t i = 0; i < 2 * c.nn; ++i) gq[i] += gn[i];
 done:
-    free(Rb), free(lb), free(Sb), free(jb), free(Vb), free(gn);
+    cs_free(Rb), cs_free(lb), cs_free(Sb), cs_free(jb), cs_free(Vb), cs_free(gn);
     ctx_free(&c);
     return st;
 }

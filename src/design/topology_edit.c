@@ -26,9 +26,9 @@ static void segment_polyline(const cs_layout *L, int64_t a, int64_t b, int64_t s
 static cs_status rebuild(cs_layout *L, bool *keep, cs_error *err)
 {
     const int64_t nn = L->nnodes, ns = cs_layout_nsegments(L), k = L->control_points;
-    int64_t *deg = calloc((size_t)nn, sizeof(int64_t)), *segc = malloc(sizeof(int64_t) * (size_t)(ns + 1));
-    int64_t *renum = malloc(sizeof(int64_t) * (size_t)nn);
-    if (!deg || !segc || !renum) return free(deg), free(segc), free(renum), cs_error_set(err, CS_ERR_NOMEM, "topology: out of memory");
+    int64_t *deg = cs_calloc((size_t)nn, sizeof(int64_t)), *segc = cs_malloc(sizeof(int64_t) * (size_t)(ns + 1));
+    int64_t *renum = cs_malloc(sizeof(int64_t) * (size_t)nn);
+    if (!deg || !segc || !renum) return cs_free(deg), cs_free(segc), cs_free(renum), cs_error_set(err, CS_ERR_NOMEM, "topology: out of memory");
 #define SEG_A(s) L->curve_nodes[(s) + segc[s]]
 #define SEG_B(s) L->curve_nodes[(s) + segc[s] + 1]
     for (int64_t c = 0; c < L->ncurves; ++c)
@@ -49,9 +49,9 @@ static cs_status rebuild(cs_layout *L, bool *keep, cs_error *err)
     int64_t nkept = 0;
     for (int64_t s = 0; s < ns; ++s) nkept += keep[s];
     int64_t maxpts = nkept * (k + 1) + 1;
-    double *poly = malloc(sizeof(double) * 2 * (size_t)maxpts), *segpts = malloc(sizeof(double) * 2 * (size_t)(k + 2));
+    double *poly = cs_malloc(sizeof(double) * 2 * (size_t)maxpts), *segpts = cs_malloc(sizeof(double) * 2 * (size_t)(k + 2));
     if (!poly || !segpts || !csi_layout_alloc(&N, nn, nkept, 2 * nkept, k, 0)) {
-        free(deg), free(segc), free(renum), free(poly), free(segpts);
+        cs_free(deg), cs_free(segc), cs_free(renum), cs_free(poly), cs_free(segpts);
         return cs_error_set(err, CS_ERR_NOMEM, "topology: out of memory");
     }
     int64_t nc = 0, p = 0, nseg = 0;
@@ -93,7 +93,7 @@ static cs_status rebuild(cs_layout *L, bool *keep, cs_error *err)
     for (int64_t i = 0; i < p; ++i) N.curve_nodes[i] = renum[N.curve_nodes[i]];
     N.nnodes = nv;
     csi_layout_finish(&N);
-    free(deg), free(segc), free(renum), free(poly), free(segpts);
+    cs_free(deg), cs_free(segc), cs_free(renum), cs_free(poly), cs_free(segpts);
 #undef SEG_A
 #undef SEG_B
     cs_layout_free(L);
@@ -106,7 +106,7 @@ cs_status cs_layout_drop_long(cs_layout *L, double max_length, cs_error *err)
 {
     if (!L || !(max_length > 0)) return cs_error_set(err, CS_ERR_INVALID, "topology: needs a layout and max_length > 0");
     int64_t ns = cs_layout_nsegments(L);
-    bool *keep = malloc(sizeof(bool) * (size_t)(ns + 1));
+    bool *keep = cs_malloc(sizeof(bool) * (size_t)(ns + 1));
     if (!keep) return cs_error_set(err, CS_ERR_NOMEM, "topology: out of memory");
     for (int64_t c = 0; c < L->ncurves; ++c)
         for (int64_t i = L->curve_start[c]; i + 1 < L->curve_start[c + 1]; ++i) {
@@ -114,7 +114,7 @@ cs_status cs_layout_drop_long(cs_layout *L, double max_length, cs_error *err)
             keep[i - c] = hypot(b[0] - a[0], b[1] - a[1]) <= max_length;
         }
     cs_status st = rebuild(L, keep, err);
-    free(keep);
+    cs_free(keep);
     return st;
 }
 
@@ -125,14 +125,14 @@ cs_status cs_layout_remove_nodes(cs_layout *L, int64_t n, const int64_t *nodes, 
         if (nodes[i] < 0 || nodes[i] >= L->nnodes)
             return cs_error_set(err, CS_ERR_INVALID, "topology: node %lld out of range", (long long)nodes[i]);
     int64_t ns = cs_layout_nsegments(L);
-    bool *keep = malloc(sizeof(bool) * (size_t)(ns + 1)), *gone = calloc((size_t)L->nnodes, sizeof(bool));
-    if (!keep || !gone) return free(keep), free(gone), cs_error_set(err, CS_ERR_NOMEM, "topology: out of memory");
+    bool *keep = cs_malloc(sizeof(bool) * (size_t)(ns + 1)), *gone = cs_calloc((size_t)L->nnodes, sizeof(bool));
+    if (!keep || !gone) return cs_free(keep), cs_free(gone), cs_error_set(err, CS_ERR_NOMEM, "topology: out of memory");
     for (int64_t i = 0; i < n; ++i) gone[nodes[i]] = true;
     for (int64_t c = 0; c < L->ncurves; ++c)
         for (int64_t i = L->curve_start[c]; i + 1 < L->curve_start[c + 1]; ++i)
             keep[i - c] = !gone[L->curve_nodes[i]] && !gone[L->curve_nodes[i + 1]];
     cs_status st = rebuild(L, keep, err);
-    free(keep), free(gone);
+    cs_free(keep), cs_free(gone);
     return st;
 }
 
@@ -141,7 +141,7 @@ cs_status cs_layout_remove_nodes(cs_layout *L, int64_t n, const int64_t *nodes, 
 void cs_angle_stats_free(cs_angle_stats *s)
 {
     if (!s) return;
-    free(s->hist), free(s->angles);
+    cs_free(s->hist), cs_free(s->angles);
     memset(s, 0, sizeof *s);
 }
 
@@ -156,10 +156,10 @@ cs_status cs_layout_opening_angles(const cs_layout *L, const cs_design_def *opt,
     if (!d) return err ? err->status : CS_ERR_INVALID;
     int64_t nq = cs_design_nvars(d), ns = cs_design_nsamples(d), np = cs_design_segment_npoints(d);
     int64_t nj = cs_design_njoints(d);
-    double *q = malloc(sizeof(double) * (size_t)nq), *P = malloc(sizeof(double) * (size_t)ns);
-    double *tan_ = calloc(4 * (size_t)L->nnodes, sizeof(double)); /* two tangents per node, first curve first */
-    int *cnt = calloc((size_t)L->nnodes, sizeof(int));
-    out->hist = calloc((size_t)nbins, sizeof(int64_t)), out->angles = malloc(sizeof(double) * (size_t)(nj + 1));
+    double *q = cs_malloc(sizeof(double) * (size_t)nq), *P = cs_malloc(sizeof(double) * (size_t)ns);
+    double *tan_ = cs_calloc(4 * (size_t)L->nnodes, sizeof(double)); /* two tangents per node, first curve first */
+    int *cnt = cs_calloc((size_t)L->nnodes, sizeof(int));
+    out->hist = cs_calloc((size_t)nbins, sizeof(int64_t)), out->angles = cs_malloc(sizeof(double) * (size_t)(nj + 1));
     cs_status st = (!q || !P || !tan_ || !cnt || !out->hist || !out->angles) ? cs_error_set(err, CS_ERR_NOMEM, "angles: out of memory") : CS_OK;
     if (st == CS_OK) cs_layout_q(L, q), st = cs_design_sample(d, q, P, NULL, err);
     for (int64_t c = 0; c < L->ncurves && st == CS_OK; ++c) {
@@ -196,7 +196,7 @@ cs_status cs_layout_opening_angles(const cs_layout *L, const cs_design_def *opt,
         }
         out->range = out->max - out->min, out->mean = j ? sum / (double)j : 0;
     }
-    free(q), free(P), free(tan_), free(cnt);
+    cs_free(q), cs_free(P), cs_free(tan_), cs_free(cnt);
     cs_design_destroy(&d);
     if (st != CS_OK) cs_angle_stats_free(out);
     return st;

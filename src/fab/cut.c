@@ -20,8 +20,8 @@ cs_cut_def cs_cut_def_default(void)
 void cs_cut_free(cs_cut_layout *l)
 {
     if (!l) return;
-    for (int64_t b = 0; b < l->nbeams; ++b) free(l->beams[b].outline), free(l->beams[b].holes);
-    free(l->beams);
+    for (int64_t b = 0; b < l->nbeams; ++b) cs_free(l->beams[b].outline), cs_free(l->beams[b].holes);
+    cs_free(l->beams);
     memset(l, 0, sizeof *l);
 }
 
@@ -37,7 +37,7 @@ static bool ly_push(ly_pts *p, double x, double y)
 {
     if (p->n == p->cap) {
         int64_t cap = p->cap ? 2 * p->cap : 256;
-        double *xy = realloc(p->xy, sizeof(double) * 2 * (size_t)cap);
+        double *xy = cs_realloc(p->xy, sizeof(double) * 2 * (size_t)cap);
         if (!xy) return false;
         p->xy = xy, p->cap = cap;
     }
@@ -77,7 +77,7 @@ bool cs_cut_polygon_self_intersects(const double *xy, int64_t n)
     if (n < 4) return false;
     enum { CHUNK = 32 };
     int64_t nchunks = (n + CHUNK - 1) / CHUNK;
-    double *box = malloc(sizeof(double) * 4 * (size_t)nchunks);
+    double *box = cs_malloc(sizeof(double) * 4 * (size_t)nchunks);
     if (!box) return true; /* cannot tell: report the worst */
     for (int64_t c = 0; c < nchunks; ++c) {
         double *bx = box + 4 * c;
@@ -101,7 +101,7 @@ bool cs_cut_polygon_self_intersects(const double *xy, int64_t n)
                                               xy + 2 * ((e2 + 1) % n));
                 }
         }
-    free(box);
+    cs_free(box);
     return hit;
 }
 
@@ -127,8 +127,8 @@ static cs_status ly_beam(const ly_ctx *cx, const double *line, int64_t m, const 
                             int64_t njs, cs_cut_beam *bm, cs_error *err)
 {
     const cs_cut_def *def = cx->def;
-    double *S = malloc(sizeof(double) * (size_t)m), *h = malloc(sizeof(double) * (size_t)m),
-           *nrm = malloc(sizeof(double) * 2 * (size_t)m);
+    double *S = cs_malloc(sizeof(double) * (size_t)m), *h = cs_malloc(sizeof(double) * (size_t)m),
+           *nrm = cs_malloc(sizeof(double) * 2 * (size_t)m);
     ly_pts out = {0};
     cs_status st = S && h && nrm ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     if (st != CS_OK) goto done;
@@ -230,7 +230,7 @@ static cs_status ly_beam(const ly_ctx *cx, const double *line, int64_t m, const 
     bm->label_angle_deg = atan2(line[2 * i + 3] - line[2 * i + 1], line[2 * i + 2] - line[2 * i]) * 180 / CS_PI;
     bm->label_height = fmin(cx->half, 6.0);
 done:
-    free(S), free(h), free(nrm), free(out.xy);
+    cs_free(S), cs_free(h), cs_free(nrm), cs_free(out.xy);
     return st;
 }
 
@@ -286,9 +286,9 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
     cs_design *d = cs_design_create(&dd, err);
     if (!d) return err ? err->status : CS_ERR_INVALID;
     int64_t ns = cs_design_nsegments(d), np = cs_design_segment_npoints(d), nc = src->design->ncurves;
-    double *P = malloc(sizeof(double) * (size_t)cs_design_nsamples(d));
-    double *js = malloc(sizeof(double) * (size_t)(ns + 1));
-    out->beams = calloc((size_t)nc, sizeof *out->beams);
+    double *P = cs_malloc(sizeof(double) * (size_t)cs_design_nsamples(d));
+    double *js = cs_malloc(sizeof(double) * (size_t)(ns + 1));
+    out->beams = cs_calloc((size_t)nc, sizeof *out->beams);
     ly_pts line = {0};
     if (!P || !js || !out->beams) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     else out->nbeams = nc;
@@ -300,7 +300,7 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
         snprintf(bm->label, sizeof bm->label, "%c%" PRId64, bm->family ? 'B' : 'A', c);
         line.n = 0;
         int64_t njs = 0, nseg = src->design->curves[c].nnodes - 1;
-        bm->holes = malloc(sizeof(double) * 2 * (size_t)(nseg + 1));
+        bm->holes = cs_malloc(sizeof(double) * 2 * (size_t)(nseg + 1));
         if (!bm->holes) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         bool ok = st == CS_OK;
         double len = 0;
@@ -354,7 +354,7 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
     }
     out->width = wmax, out->height = y;
     out->hole_diameter = def.hole_diameter;
-    free(P), free(js), free(line.xy);
+    cs_free(P), cs_free(js), cs_free(line.xy);
     cs_design_destroy(&d);
     if (st != CS_OK) cs_cut_free(out);
     return st;

@@ -31,8 +31,8 @@ cs_status csi_graph_two_colour(int64_t nv, const int64_t *start, const int64_t *
                                int *colour, csi_graph_conflict *conflict)
 {
     size_t n = nv > 0 ? (size_t)nv : 1;
-    int64_t *queue = malloc(sizeof(int64_t) * n), *parent = malloc(sizeof(int64_t) * n);
-    int64_t *parent_label = malloc(sizeof(int64_t) * n), *depth = malloc(sizeof(int64_t) * n);
+    int64_t *queue = cs_malloc(sizeof(int64_t) * n), *parent = cs_malloc(sizeof(int64_t) * n);
+    int64_t *parent_label = cs_malloc(sizeof(int64_t) * n), *depth = cs_malloc(sizeof(int64_t) * n);
     cs_status st = queue && parent && parent_label && depth ? CS_OK : CS_ERR_NOMEM;
     for (int64_t i = 0; i < nv && st == CS_OK; ++i) colour[i] = -1;
     for (int64_t root = 0; root < nv && st == CS_OK; ++root) {
@@ -56,19 +56,19 @@ cs_status csi_graph_two_colour(int64_t nv, const int64_t *start, const int64_t *
             }
         }
     }
-    free(queue), free(parent), free(parent_label), free(depth);
+    cs_free(queue), cs_free(parent), cs_free(parent_label), cs_free(depth);
     return st;
 }
 
 cs_status csi_graph_two_colour_sequences(int64_t nv, const int64_t *len, const int64_t *const *seq,
                                          const int64_t *owner, int *colour, csi_graph_conflict *conflict)
 {
-    int64_t *start = malloc(sizeof(int64_t) * ((size_t)(nv > 0 ? nv : 0) + 1));
+    int64_t *start = cs_malloc(sizeof(int64_t) * ((size_t)(nv > 0 ? nv : 0) + 1));
     if (!start) return CS_ERR_NOMEM;
     start[0] = 0;
     for (int64_t i = 0; i < nv; ++i) start[i + 1] = start[i] + len[i];
     size_t m = start[nv] > 0 ? (size_t)start[nv] : 1;
-    int64_t *adj = malloc(sizeof(int64_t) * m), *label = malloc(sizeof(int64_t) * m);
+    int64_t *adj = cs_malloc(sizeof(int64_t) * m), *label = cs_malloc(sizeof(int64_t) * m);
     cs_status st = adj && label ? CS_OK : CS_ERR_NOMEM;
     for (int64_t i = 0; i < nv && st == CS_OK; ++i)
         for (int64_t k = 0; k < len[i]; ++k) {
@@ -77,6 +77,6 @@ cs_status csi_graph_two_colour_sequences(int64_t nv, const int64_t *len, const i
             label[start[i] + k] = t;
         }
     if (st == CS_OK) st = csi_graph_two_colour(nv, start, adj, label, colour, conflict);
-    free(start), free(adj), free(label);
+    cs_free(start), cs_free(adj), cs_free(label);
     return st;
 }

@@ -18,14 +18,6 @@ struct cs_atomic_file {
     cs_status failed; /* first write failure, CS_OK if none */
 };
 
-static char *dup_string(const char *s)
-{
-    size_t n = strlen(s) + 1;
-    char *d = malloc(n);
-    if (d) memcpy(d, s, n);
-    return d;
-}
-
 /* "<dir>/.<base>.tmp-XXXXXX": hidden, and in the same directory so rename() is atomic. */
 static char *atomic_temp_name(const char *path)
 {
@@ -33,7 +25,7 @@ static char *atomic_temp_name(const char *path)
     size_t dir_len = slash ? (size_t)(slash - path) + 1 : 0;
     const char *base = path + dir_len;
     size_t n = dir_len + strlen(base) + sizeof "..tmp-XXXXXX";
-    char *tmp = malloc(n);
+    char *tmp = cs_malloc(n);
     if (!tmp) return NULL;
     snprintf(tmp, n, "%.*s.%s.tmp-XXXXXX", (int)dir_len, path, base);
     return tmp;
@@ -43,7 +35,7 @@ static char *atomic_temp_name(const char *path)
 static void sync_parent_dir(const char *path)
 {
     const char *slash = strrchr(path, '/');
-    char *dir = slash ? dup_string(path) : dup_string(".");
+    char *dir = slash ? cs_strdup(path) : cs_strdup(".");
     if (!dir) return;
     if (slash) dir[slash == path ? 1 : (size_t)(slash - path)] = '\0';
     int fd = open(dir, O_RDONLY | O_DIRECTORY);
@@ -51,7 +43,7 @@ static void sync_parent_dir(const char *path)
         (void)fsync(fd); /* best effort: the rename itself has already succeeded */
         close(fd);
     }
-    free(dir);
+    cs_free(dir);
 }
 
 /* mkstemp creates mode 0600; give the file the mode a plain fopen() would (or keep the
@@ -73,9 +65,9 @@ static void atomic_set_mode(int fd, const char *path)
 static void atomic_free(cs_atomic_file **f)
 {
     if (!f || !*f) return;
-    free((*f)->path);
-    free((*f)->tmp);
-    free(*f);
+    cs_free((*f)->path);
+    cs_free((*f)->tmp);
+    cs_free(*f);
     *f = NULL;
 }
 
@@ -90,9 +82,9 @@ cs_atomic_file *cs_atomic_open(const char *path, cs_error *err)
         cs_error_set(err, CS_ERR_IO, "%s: is a directory", path);
         return NULL;
     }
-    cs_atomic_file *f = calloc(1, sizeof *f);
+    cs_atomic_file *f = cs_calloc(1, sizeof *f);
     if (f) {
-        f->path = dup_string(path);
+        f->path = cs_strdup(path);
         f->tmp = atomic_temp_name(path);
     }
     if (!f || !f->path || !f->tmp) {
@@ -141,13 +133,13 @@ cs_status cs_atomic_printf(cs_atomic_file *f, cs_error *err, const char *fmt, ..
     va_end(ap);
     if (n < 0) return cs_error_set(err, CS_ERR_INVALID, "cs_atomic_printf: bad format");
     if ((size_t)n < sizeof small) return cs_atomic_write(f, small, (size_t)n, err);
-    char *big = malloc((size_t)n + 1);
+    char *big = cs_malloc((size_t)n + 1);
     if (!big) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     va_start(ap, fmt);
     vsnprintf(big, (size_t)n + 1, fmt, ap);
     va_end(ap);
     cs_status st = cs_atomic_write(f, big, (size_t)n, err);
-    free(big);
+    cs_free(big);
     return st;
 }
 
@@ -208,13 +200,13 @@ char *cs_read_file(const char *path, size_t *n_out, cs_error *err)
         return NULL;
     }
     size_t cap = 4096, n = 0;
-    char *buf = malloc(cap);
+    char *buf = cs_malloc(cap);
     while (buf) {
         n += fread(buf + n, 1, cap - 1 - n, fp);
         if (n < cap - 1) break;
-        char *grown = realloc(buf, cap * 2);
+        char *grown = cs_realloc(buf, cap * 2);
         if (!grown) {
-            free(buf);
+            cs_free(buf);
             buf = NULL;
             break;
         }
@@ -229,7 +221,7 @@ char *cs_read_file(const char *path, size_t *n_out, cs_error *err)
         return NULL;
     }
     if (failed) {
-        free(buf);
+        cs_free(buf);
         cs_error_set(err, CS_ERR_IO, "%s: read failed: %s", path, strerror(saved));
         return NULL;
     }

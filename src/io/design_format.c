@@ -43,18 +43,18 @@ void cs_design_file_destroy(cs_design_file **fp)
 {
     if (!fp || !*fp) return;
     cs_design_file *f = *fp;
-    for (int64_t i = 0; i < f->nmaterials; ++i) free(f->materials[i].name);
+    for (int64_t i = 0; i < f->nmaterials; ++i) cs_free(f->materials[i].name);
     for (int64_t i = 0; i < f->nsections; ++i) {
-        free(f->sections[i].name);
+        cs_free(f->sections[i].name);
         cs_section_destroy(&f->sections[i].section);
     }
-    free(f->materials), free(f->sections);
+    cs_free(f->materials), cs_free(f->sections);
     if (f->extra) json_decref(f->extra);
-    for (int64_t c = 0; c < f->ncurves; ++c) free(f->curve_nodes ? f->curve_nodes[c] : NULL);
-    free(f->curve_nodes), free(f->curves), free(f->nodes), free(f->q), free(f->family);
-    free(f->name), free(f->source);
+    for (int64_t c = 0; c < f->ncurves; ++c) cs_free(f->curve_nodes ? f->curve_nodes[c] : NULL);
+    cs_free(f->curve_nodes), cs_free(f->curves), cs_free(f->nodes), cs_free(f->q), cs_free(f->family);
+    cs_free(f->name), cs_free(f->source);
     cs_design_destroy(&f->design);
-    free(f);
+    cs_free(f);
     *fp = NULL;
 }
 
@@ -106,8 +106,8 @@ static cs_status df_read_curves(csi_json_reader *r, const json_t *root, cs_desig
     if (st != CS_OK) return st;
     size_t n = json_array_size(arr);
     if (n == 0) return csi_json_fail_key(r, "curves", CS_ERR_INVALID, "must contain at least one curve");
-    f->curves = calloc(n, sizeof *f->curves);
-    f->curve_nodes = calloc(n, sizeof *f->curve_nodes);
+    f->curves = cs_calloc(n, sizeof *f->curves);
+    f->curve_nodes = cs_calloc(n, sizeof *f->curve_nodes);
     if (!f->curves || !f->curve_nodes) return csi_scn_nomem(r);
     f->ncurves = (int64_t)n;
     size_t mark = csi_json_push_key(r, "curves");
@@ -119,7 +119,7 @@ static cs_status df_read_curves(csi_json_reader *r, const json_t *root, cs_desig
             st = csi_json_fail(r, CS_ERR_PARSE, "expected an array of node indices, got %s", csi_json_type_name(v));
         else if (m < 2)
             st = csi_json_fail(r, CS_ERR_INVALID, "a curve needs at least two nodes, got %zu", m);
-        else if (!(f->curve_nodes[c] = malloc(sizeof(int64_t) * m)))
+        else if (!(f->curve_nodes[c] = cs_malloc(sizeof(int64_t) * m)))
             st = csi_scn_nomem(r);
         for (size_t k = 0; k < m && st == CS_OK; ++k) {
             size_t e = csi_json_push_index(r, k);
@@ -158,11 +158,11 @@ static cs_status df_fail_at(csi_json_reader *r, int64_t c, int64_t k, const char
 static cs_status df_check_topology(csi_json_reader *r, cs_design_file *f)
 {
     int64_t nn = f->nnodes, nc = f->ncurves;
-    int64_t *on = malloc(sizeof(int64_t) * 2 * (size_t)nn), *len = malloc(sizeof(int64_t) * (size_t)nc);
-    const int64_t **seq = malloc(sizeof(int64_t *) * (size_t)nc);
-    f->family = malloc(sizeof(int) * (size_t)nc);
+    int64_t *on = cs_malloc(sizeof(int64_t) * 2 * (size_t)nn), *len = cs_malloc(sizeof(int64_t) * (size_t)nc);
+    const int64_t **seq = cs_malloc(sizeof(int64_t *) * (size_t)nc);
+    f->family = cs_malloc(sizeof(int) * (size_t)nc);
     if (!on || !len || !seq || !f->family) {
-        free(on), free(len), free(seq);
+        cs_free(on), cs_free(len), cs_free(seq);
         return csi_scn_nomem(r);
     }
     cs_status st = CS_OK;
@@ -206,7 +206,7 @@ static cs_status df_check_topology(csi_json_reader *r, cs_design_file *f)
                  cf.u, cf.v, cf.label);
         st = df_fail_at(r, cf.v, -1, msg);
     }
-    free(on), free(len), free(seq);
+    cs_free(on), cs_free(len), cs_free(seq);
     return st;
 }
 
@@ -309,7 +309,7 @@ static cs_status df_read(csi_json_reader *r, const json_t *root, cs_design_file 
     if (st == CS_OK) st = csi_json_check_object(r, root, keys);
     if (st == CS_OK) st = csi_json_string(r, root, "name", false, &name);
     if (st == CS_OK) st = csi_json_string(r, root, "description", false, &desc);
-    if (st == CS_OK && name && !(f->name = csi_scn_strdup(name))) st = csi_scn_nomem(r);
+    if (st == CS_OK && name && !(f->name = cs_strdup(name))) st = csi_scn_nomem(r);
     f->extra = json_object();
     if (st == CS_OK && !f->extra) st = csi_scn_nomem(r);
     if (st == CS_OK && name) json_object_set_new(f->extra, "name", json_string(name));
@@ -365,7 +365,7 @@ static cs_status df_read(csi_json_reader *r, const json_t *root, cs_design_file 
         }
     }
     if (st == CS_OK) {
-        f->q = calloc((size_t)cs_design_nvars(f->design), sizeof(double));
+        f->q = cs_calloc((size_t)cs_design_nvars(f->design), sizeof(double));
         if (!f->q) st = csi_scn_nomem(r);
         else memcpy(f->q, f->nodes, sizeof(double) * 2 * (size_t)f->nnodes);
     }
@@ -398,8 +398,8 @@ cs_design_file *cs_design_file_parse(const char *text, const char *source, cs_er
     }
     json_t *root = csi_json_parse(&r, text);
     if (!root) return NULL;
-    cs_design_file *f = calloc(1, sizeof *f);
-    cs_status st = f && (f->source = csi_scn_strdup(r.source)) ? df_read(&r, root, f) : csi_scn_nomem(&r);
+    cs_design_file *f = cs_calloc(1, sizeof *f);
+    cs_status st = f && (f->source = cs_strdup(r.source)) ? df_read(&r, root, f) : csi_scn_nomem(&r);
     json_decref(root);
     if (st != CS_OK) cs_design_file_destroy(&f);
     return f;
@@ -414,7 +414,7 @@ cs_design_file *cs_design_file_load(const char *path, cs_error *err)
     char *text = cs_read_file(path, NULL, err);
     if (!text) return NULL;
     cs_design_file *f = cs_design_file_parse(text, path, err);
-    free(text);
+    cs_free(text);
     return f;
 }
 
@@ -425,6 +425,7 @@ static json_t *df_point(const double *p) { return json_pack("[f,f,f]", p[0], p[1
 
 cs_linkage_file *cs_design_file_linkage(const cs_design_file *f, cs_error *err)
 {
+    csi_json_use_allocator();
     cs_design_linkage dl;
     cs_status st = cs_design_to_linkage_def(f->design, f->q, &f->props, &dl, err);
     if (st != CS_OK) return NULL;
@@ -472,7 +473,7 @@ cs_linkage_file *cs_design_file_linkage(const cs_design_file *f, cs_error *err)
         return NULL;
     }
     cs_linkage_file *lf = cs_linkage_file_parse(text, f->source ? f->source : "<design>", err);
-    free(text);
+    cs_free(text);
     return lf;
 }
 
@@ -498,6 +499,6 @@ cs_linkage_file *cs_design_or_linkage_load(const char *path, cs_error *err)
     } else {
         lf = cs_linkage_file_parse(text, path, err);
     }
-    free(text);
+    cs_free(text);
     return lf;
 }

@@ -53,7 +53,7 @@ static void dw_put(dw_buf *b, const char *fmt, ...)
         }
         size_t cap = b->cap ? b->cap : 4096;
         while (cap <= b->n + (size_t)m) cap *= 2;
-        char *s = realloc(b->s, cap);
+        char *s = cs_realloc(b->s, cap);
         if (!s) {
             b->failed = true;
             return;
@@ -156,7 +156,7 @@ char *cs_design_file_format_text(const cs_design_write_def *d, cs_error *err)
     }
     dw_put(&b, "\n}\n");
     if (b.failed) {
-        free(b.s);
+        cs_free(b.s);
         cs_error_set(err, CS_ERR_NOMEM, "design writer: out of memory");
         return NULL;
     }
@@ -170,11 +170,11 @@ cs_status cs_design_file_write(const cs_design_write_def *d, const char *path, c
     if (!text) return err ? err->status : CS_ERR_INVALID;
     cs_design_file *f = cs_design_file_parse(text, path, err);
     if (!f) {
-        free(text);
+        cs_free(text);
         return err ? err->status : CS_ERR_INVALID;
     }
     cs_design_file_destroy(&f);
     cs_status st = cs_write_file_atomic(path, text, strlen(text), err);
-    free(text);
+    cs_free(text);
     return st;
 }

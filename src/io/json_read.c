@@ -3,10 +3,17 @@
 
 #include <inttypes.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+static pthread_once_t json_alloc_once = PTHREAD_ONCE_INIT;
+
+static void json_alloc_set(void) { json_set_alloc_funcs(cs_malloc, cs_free); }
+
+void csi_json_use_allocator(void) { pthread_once(&json_alloc_once, json_alloc_set); }
 
 void csi_json_init(csi_json_reader *r, const char *source, cs_error *err)
 {
@@ -18,6 +25,7 @@ void csi_json_init(csi_json_reader *r, const char *source, cs_error *err)
 
 json_t *csi_json_parse(csi_json_reader *r, const char *text)
 {
+    csi_json_use_allocator();
     json_error_t je;
     /* duplicate keys would silently drop one of two values: reject them */
     json_t *root = json_loads(text, JSON_REJECT_DUPLICATES, &je);
@@ -189,7 +197,7 @@ cs_status csi_json_as_points(csi_json_reader *r, const json_t *v, int dim, int64
     if (n < min_count)
         return csi_json_fail(r, CS_ERR_INVALID, "needs at least %" PRId64 " points, got %" PRId64,
                           min_count, n);
-    double *p = malloc((size_t)(n > 0 ? n : 1) * (size_t)dim * sizeof *p);
+    double *p = cs_malloc((size_t)(n > 0 ? n : 1) * (size_t)dim * sizeof *p);
     if (!p) return csi_json_fail(r, CS_ERR_NOMEM, "out of memory");
     for (int64_t i = 0; i < n && st == CS_OK; ++i) {
         size_t mark = csi_json_push_index(r, (size_t)i);
@@ -197,7 +205,7 @@ cs_status csi_json_as_points(csi_json_reader *r, const json_t *v, int dim, int64
         csi_json_pop(r, mark);
     }
     if (st != CS_OK) {
-        free(p);
+        cs_free(p);
         return st;
     }
     *out = p;

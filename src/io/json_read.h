@@ -25,6 +25,10 @@ typedef struct csi_json_reader {
     cs_error *err;             /* may be NULL */
 } csi_json_reader;
 
+/* Route jansson's allocation through cs_malloc and cs_free (once per process; every io entry
+ * that makes jansson values calls it first, so that all of them come from the library's
+ * allocator and text from json_dumps is released with cs_free). */
+void csi_json_use_allocator(void);
 /* Start reading source at the top level. */
 void csi_json_init(csi_json_reader *r, const char *source, cs_error *err);
 /* Parse text; a syntax error is reported with its line and column (CS_ERR_PARSE). */
@@ -52,7 +56,7 @@ cs_status csi_json_as_number(csi_json_reader *r, const json_t *v, double *out);
 /* The current value as an array of exactly n finite numbers. */
 cs_status csi_json_as_vector(csi_json_reader *r, const json_t *v, int n, double *out);
 /* The current value as an array of at least min_count points of dim numbers each, copied
- * into a new array (*out, dim * *count entries, free() it). */
+ * into a new array (*out, dim * *count entries, cs_free() it). */
 cs_status csi_json_as_points(csi_json_reader *r, const json_t *v, int dim, int64_t min_count, double **out,
                           int64_t *count);
 

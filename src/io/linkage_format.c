@@ -22,24 +22,24 @@ void cs_linkage_file_destroy(cs_linkage_file **fp)
 {
     if (!fp || !*fp) return;
     cs_linkage_file *f = *fp;
-    for (int64_t i = 0; i < f->nmaterials; ++i) free(f->materials[i].name);
+    for (int64_t i = 0; i < f->nmaterials; ++i) cs_free(f->materials[i].name);
     for (int64_t i = 0; i < f->nsections; ++i) {
-        free(f->sections[i].name);
+        cs_free(f->sections[i].name);
         cs_section_destroy(&f->sections[i].section);
     }
     for (int64_t i = 0; i < f->nrods; ++i) {
         csi_lf_rod *r = &f->rods[i];
-        for (int64_t k = 0; k < r->nseg; ++k) free(r->seg_points ? r->seg_points[k] : NULL);
-        free(r->joints), free(r->seg_points), free(r->seg_npoints);
+        for (int64_t k = 0; k < r->nseg; ++k) cs_free(r->seg_points ? r->seg_points[k] : NULL);
+        cs_free(r->joints), cs_free(r->seg_points), cs_free(r->seg_npoints);
     }
     if (f->materials_json) json_decref(f->materials_json);
     if (f->sections_json) json_decref(f->sections_json);
-    free(f->materials), free(f->sections), free(f->rods);
-    free(f->positions), free(f->normals), free(f->has_normal), free(f->actuated);
-    free(f->segdefs), free(f->stress), free(f->seg_rod);
-    free(f->state_q), free(f->state_frames), free(f->state_d1);
-    free(f->name), free(f->description);
-    free(f);
+    cs_free(f->materials), cs_free(f->sections), cs_free(f->rods);
+    cs_free(f->positions), cs_free(f->normals), cs_free(f->has_normal), cs_free(f->actuated);
+    cs_free(f->segdefs), cs_free(f->stress), cs_free(f->seg_rod);
+    cs_free(f->state_q), cs_free(f->state_frames), cs_free(f->state_d1);
+    cs_free(f->name), cs_free(f->description);
+    cs_free(f);
     *fp = NULL;
 }
 
@@ -54,7 +54,7 @@ bool cs_linkage_file_has_state(const cs_linkage_file *f) { return f->has_state; 
 
 static cs_linkage_file *lf_new(void)
 {
-    cs_linkage_file *f = calloc(1, sizeof *f);
+    cs_linkage_file *f = cs_calloc(1, sizeof *f);
     if (!f) return NULL;
     f->edges_per_segment = 10;
     f->pin_joint = -1;
@@ -124,9 +124,9 @@ static cs_status lf_read_joints(csi_json_reader *r, const json_t *root, cs_linka
     size_t n = json_array_size(arr);
     if (n == 0) return csi_json_fail_key(r, "joints", CS_ERR_INVALID, "must contain at least one joint");
     f->njoints = (int64_t)n;
-    f->positions = calloc(3 * n, sizeof(double));
-    f->normals = calloc(3 * n, sizeof(double));
-    f->has_normal = calloc(n, sizeof(bool));
+    f->positions = cs_calloc(3 * n, sizeof(double));
+    f->normals = cs_calloc(3 * n, sizeof(double));
+    f->has_normal = cs_calloc(n, sizeof(bool));
     if (!f->positions || !f->normals || !f->has_normal) return csi_scn_nomem(r);
     for (size_t j = 0; j < n; ++j) f->normals[3 * j + 2] = 1.0;
     size_t mark = csi_json_push_key(r, "joints");
@@ -164,7 +164,7 @@ static cs_status lf_read_rod_joints(csi_json_reader *r, const json_t *v, const c
     size_t n = json_array_size(arr);
     if (n == 0) return csi_json_fail_key(r, "joints", CS_ERR_INVALID, "a rod must pass through at least one joint");
     rod->njoints = (int64_t)n;
-    rod->joints = malloc(sizeof(int64_t) * n);
+    rod->joints = cs_malloc(sizeof(int64_t) * n);
     if (!rod->joints) return csi_scn_nomem(r);
     size_t mark = csi_json_push_key(r, "joints");
     for (size_t k = 0; k < n && st == CS_OK; ++k) {
@@ -270,8 +270,8 @@ static cs_status lf_read_rod(csi_json_reader *r, const json_t *v, cs_linkage_fil
     if (rod->nseg < 1)
         return csi_json_fail_key(r, "joints", CS_ERR_INVALID,
                               "a rod with one joint needs a free 'start' or 'end' point (it has no segment)");
-    rod->seg_points = calloc((size_t)rod->nseg, sizeof(double *));
-    rod->seg_npoints = calloc((size_t)rod->nseg, sizeof(int64_t));
+    rod->seg_points = cs_calloc((size_t)rod->nseg, sizeof(double *));
+    rod->seg_npoints = cs_calloc((size_t)rod->nseg, sizeof(int64_t));
     if (!rod->seg_points || !rod->seg_npoints) return csi_scn_nomem(r);
     st = lf_check_lengths(r, f, rod);
     if (st == CS_OK) st = lf_read_segments(r, v, f, rod);
@@ -287,7 +287,7 @@ static cs_status lf_read_rods(csi_json_reader *r, const json_t *root, cs_linkage
     if (st != CS_OK) return st;
     size_t n = json_array_size(arr);
     if (n == 0) return csi_json_fail_key(r, "rods", CS_ERR_INVALID, "must contain at least one rod");
-    f->rods = calloc(n, sizeof *f->rods);
+    f->rods = cs_calloc(n, sizeof *f->rods);
     if (!f->rods) return csi_scn_nomem(r);
     size_t mark = csi_json_push_key(r, "rods");
     for (size_t i = 0; i < n && st == CS_OK; ++i) {
@@ -304,12 +304,12 @@ static cs_status lf_read_rods(csi_json_reader *r, const json_t *root, cs_linkage
 static cs_status lf_check_topology(csi_json_reader *r, const cs_linkage_file *f)
 {
     int64_t nj = f->njoints, nr = f->nrods;
-    int64_t *on = malloc(sizeof(int64_t) * 2 * (size_t)nj);
-    int *colour = malloc(sizeof(int) * (size_t)nr);
-    int64_t *len = malloc(sizeof(int64_t) * (size_t)nr);
-    const int64_t **seq = malloc(sizeof(int64_t *) * (size_t)nr);
+    int64_t *on = cs_malloc(sizeof(int64_t) * 2 * (size_t)nj);
+    int *colour = cs_malloc(sizeof(int) * (size_t)nr);
+    int64_t *len = cs_malloc(sizeof(int64_t) * (size_t)nr);
+    const int64_t **seq = cs_malloc(sizeof(int64_t *) * (size_t)nr);
     if (!on || !colour || !len || !seq) {
-        free(on), free(colour), free(len), free(seq);
+        cs_free(on), cs_free(colour), cs_free(len), cs_free(seq);
         return csi_scn_nomem(r);
     }
     cs_status st = CS_OK;
@@ -349,7 +349,7 @@ static cs_status lf_check_topology(csi_json_reader *r, const cs_linkage_file *f)
                            "same family", c.u, c.v, c.label);
         csi_json_pop(r, mark);
     }
-    free(on), free(colour), free(len), free(seq);
+    cs_free(on), cs_free(colour), cs_free(len), cs_free(seq);
     return st;
 }
 
@@ -380,7 +380,7 @@ static cs_status lf_read_actuation(csi_json_reader *r, const json_t *root, cs_li
     size_t n = arr ? json_array_size(arr) : 0;
     if (st == CS_OK && n < 1) st = csi_json_fail_key(r, "joints", CS_ERR_INVALID, "must name at least one joint");
     if (st == CS_OK) {
-        f->actuated = malloc(sizeof(int64_t) * n);
+        f->actuated = cs_malloc(sizeof(int64_t) * n);
         if (!f->actuated) st = csi_scn_nomem(r);
     }
     size_t inner0 = csi_json_push_key(r, "joints");
@@ -476,9 +476,9 @@ static cs_status lf_take_state(csi_json_reader *r, cs_linkage_file *f, const cs_
     const json_t *v = f->state_json;
     int64_t n = cs_linkage_nvars(lk), nj = cs_linkage_njoints(lk), ns = cs_linkage_nsegments(lk), ne = 0;
     for (int64_t s = 0; s < ns; ++s) ne += cs_rod_nedges(cs_linkage_segment_rod(lk, s));
-    f->state_q = malloc(sizeof(double) * (size_t)n);
-    f->state_frames = malloc(sizeof(double) * 6 * (size_t)nj);
-    f->state_d1 = malloc(sizeof(double) * 3 * (size_t)ne);
+    f->state_q = cs_malloc(sizeof(double) * (size_t)n);
+    f->state_frames = cs_malloc(sizeof(double) * 6 * (size_t)nj);
+    f->state_d1 = cs_malloc(sizeof(double) * 3 * (size_t)ne);
     if (!f->state_q || !f->state_frames || !f->state_d1) return csi_scn_nomem(r);
     size_t mark = csi_json_push_key(r, "state");
     size_t m2 = csi_json_push_key(r, "q");
@@ -511,9 +511,9 @@ static cs_status lf_build_def(csi_json_reader *r, cs_linkage_file *f)
 {
     int64_t ns = 0;
     for (int64_t i = 0; i < f->nrods; ++i) ns += f->rods[i].nseg;
-    f->segdefs = calloc((size_t)ns, sizeof *f->segdefs);
-    f->stress = calloc((size_t)ns, sizeof *f->stress);
-    f->seg_rod = calloc((size_t)ns, sizeof *f->seg_rod);
+    f->segdefs = cs_calloc((size_t)ns, sizeof *f->segdefs);
+    f->stress = cs_calloc((size_t)ns, sizeof *f->stress);
+    f->seg_rod = cs_calloc((size_t)ns, sizeof *f->seg_rod);
     if (!f->segdefs || !f->stress || !f->seg_rod) return csi_scn_nomem(r);
     int64_t s = 0;
     for (int64_t i = 0; i < f->nrods; ++i) {
@@ -597,8 +597,8 @@ static cs_status lf_read(csi_json_reader *r, const json_t *root, cs_linkage_file
     if (st == CS_OK) st = csi_json_check_object(r, root, keys);
     if (st == CS_OK) st = csi_json_string(r, root, "name", false, &name);
     if (st == CS_OK) st = csi_json_string(r, root, "description", false, &desc);
-    if (st == CS_OK && name && !(f->name = csi_scn_strdup(name))) st = csi_scn_nomem(r);
-    if (st == CS_OK && desc && !(f->description = csi_scn_strdup(desc))) st = csi_scn_nomem(r);
+    if (st == CS_OK && name && !(f->name = cs_strdup(name))) st = csi_scn_nomem(r);
+    if (st == CS_OK && desc && !(f->description = cs_strdup(desc))) st = csi_scn_nomem(r);
     if (st == CS_OK) st = lf_read_library(r, root, f);
     if (st == CS_OK) st = lf_read_ref(r, root, "material", true, f, false, &f->default_material);
     if (st == CS_OK) st = lf_read_ref(r, root, "section", true, f, true, &f->default_section);
@@ -649,7 +649,7 @@ cs_linkage_file *cs_linkage_file_load(const char *path, cs_error *err)
     char *text = cs_read_file(path, NULL, err);
     if (!text) return NULL;
     cs_linkage_file *f = cs_linkage_file_parse(text, path, err);
-    free(text);
+    cs_free(text);
     return f;
 }
 
@@ -660,10 +660,10 @@ static cs_status lf_rods_from_obj(csi_json_reader *r, const cs_linkage_obj *obj,
 {
     const cs_linkage_def *d = &obj->def;
     f->njoints = d->njoints;
-    f->positions = malloc(sizeof(double) * 3 * (size_t)d->njoints);
-    f->normals = calloc(3 * (size_t)d->njoints, sizeof(double));
-    f->has_normal = calloc((size_t)d->njoints, sizeof(bool));
-    f->rods = calloc((size_t)(obj->nrods > 0 ? obj->nrods : 1), sizeof *f->rods);
+    f->positions = cs_malloc(sizeof(double) * 3 * (size_t)d->njoints);
+    f->normals = cs_calloc(3 * (size_t)d->njoints, sizeof(double));
+    f->has_normal = cs_calloc((size_t)d->njoints, sizeof(bool));
+    f->rods = cs_calloc((size_t)(obj->nrods > 0 ? obj->nrods : 1), sizeof *f->rods);
     if (!f->positions || !f->normals || !f->has_normal || !f->rods) return csi_scn_nomem(r);
     memcpy(f->positions, d->joint_positions, sizeof(double) * 3 * (size_t)d->njoints);
     for (int64_t j = 0; j < d->njoints; ++j) f->normals[3 * j + 2] = 1;
@@ -677,9 +677,9 @@ static cs_status lf_rods_from_obj(csi_json_reader *r, const cs_linkage_obj *obj,
         rod->has_end = d->segments[s1 - 1].joint_end < 0;
         if (rod->has_start) memcpy(rod->start, d->segments[s0].free_start, sizeof rod->start);
         if (rod->has_end) memcpy(rod->end, d->segments[s1 - 1].free_end, sizeof rod->end);
-        rod->joints = malloc(sizeof(int64_t) * (size_t)(rod->nseg + 1));
-        rod->seg_points = calloc((size_t)rod->nseg, sizeof(double *));
-        rod->seg_npoints = calloc((size_t)rod->nseg, sizeof(int64_t));
+        rod->joints = cs_malloc(sizeof(int64_t) * (size_t)(rod->nseg + 1));
+        rod->seg_points = cs_calloc((size_t)rod->nseg, sizeof(double *));
+        rod->seg_npoints = cs_calloc((size_t)rod->nseg, sizeof(int64_t));
         if (!rod->joints || !rod->seg_points || !rod->seg_npoints) return csi_scn_nomem(r);
         for (int64_t s = s0; s < s1; ++s) {
             const cs_linkage_segment_def *sd = &d->segments[s];
@@ -687,7 +687,7 @@ static cs_status lf_rods_from_obj(csi_json_reader *r, const cs_linkage_obj *obj,
                 rod->joints[rod->njoints++] = sd->joint_start;
             if (sd->joint_end >= 0) rod->joints[rod->njoints++] = sd->joint_end;
             if (sd->npoints > 0) {
-                double *p = malloc(sizeof(double) * 3 * (size_t)sd->npoints);
+                double *p = cs_malloc(sizeof(double) * 3 * (size_t)sd->npoints);
                 if (!p) return csi_scn_nomem(r);
                 memcpy(p, sd->points, sizeof(double) * 3 * (size_t)sd->npoints);
                 rod->seg_points[s - s0] = p, rod->seg_npoints[s - s0] = sd->npoints;
@@ -703,6 +703,7 @@ static cs_status lf_rods_from_obj(csi_json_reader *r, const cs_linkage_obj *obj,
 
 cs_linkage_file *cs_linkage_file_from_obj(const char *obj_path, const char *section_json_path, cs_error *err)
 {
+    csi_json_use_allocator();
     if (!obj_path || !section_json_path) {
         cs_error_set(err, CS_ERR_INVALID, "linkage OBJ import needs an OBJ file and a cross-section JSON file");
         return NULL;

@@ -25,8 +25,8 @@ cs_linkage_obj_def cs_linkage_obj_def_default(void)
 void cs_linkage_obj_free(cs_linkage_obj *obj)
 {
     if (!obj) return;
-    free(obj->vertex_joint), free(obj->joint_vertex), free(obj->joint_positions);
-    free(obj->segments), free(obj->points);
+    cs_free(obj->vertex_joint), cs_free(obj->joint_vertex), cs_free(obj->joint_positions);
+    cs_free(obj->segments), cs_free(obj->points);
     memset(obj, 0, sizeof *obj);
 }
 
@@ -40,14 +40,14 @@ typedef struct graph {
     int64_t *eline; /* source line of each line */
 } graph;
 
-static void graph_free(graph *g) { free(g->v), free(g->vline), free(g->e), free(g->eline); }
+static void graph_free(graph *g) { cs_free(g->v), cs_free(g->vline), cs_free(g->e), cs_free(g->eline); }
 
 static bool grow(void **p, int64_t *cap, int64_t need, size_t elem)
 {
     if (need <= *cap) return true;
     int64_t c = *cap ? 2 * *cap : 256;
     while (c < need) c *= 2;
-    void *q = realloc(*p, (size_t)c * elem);
+    void *q = cs_realloc(*p, (size_t)c * elem);
     if (!q) return false;
     *p = q, *cap = c;
     return true;
@@ -92,7 +92,7 @@ static bool parse_index(char *t, int64_t nv_so_far, int64_t *out)
 static cs_status parse_text(const char *text, const char *src, graph *g, cs_error *err)
 {
     size_t n = strlen(text);
-    char *buf = malloc(n + 1);
+    char *buf = cs_malloc(n + 1);
     if (!buf) return cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", src);
     memcpy(buf, text, n + 1);
     cs_status st = CS_OK;
@@ -121,7 +121,7 @@ static cs_status parse_text(const char *text, const char *src, graph *g, cs_erro
                 break;
             }
             if (!grow((void **)&g->v, &g->cap_v, g->nv + 1, 3 * sizeof(double)) ||
-                !(g->vline = realloc(g->vline, (size_t)g->cap_v * sizeof(int64_t)))) {
+                !(g->vline = cs_realloc(g->vline, (size_t)g->cap_v * sizeof(int64_t)))) {
                 st = cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", src);
                 break;
             }
@@ -139,7 +139,7 @@ static cs_status parse_text(const char *text, const char *src, graph *g, cs_erro
                 }
                 if (count++ > 0) {
                     if (!grow((void **)&g->e, &g->cap_e, g->ne + 1, 2 * sizeof(int64_t)) ||
-                        !(g->eline = realloc(g->eline, (size_t)g->cap_e * sizeof(int64_t)))) {
+                        !(g->eline = cs_realloc(g->eline, (size_t)g->cap_e * sizeof(int64_t)))) {
                         st = cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", src);
                         break;
                     }
@@ -155,7 +155,7 @@ static cs_status parse_text(const char *text, const char *src, graph *g, cs_erro
         /* other records (o, g, s, usemtl, f, vt, ...) carry nothing for a line graph */
         line = next;
     }
-    free(buf);
+    cs_free(buf);
     return st;
 }
 
@@ -189,7 +189,7 @@ static cs_status check_lines(const graph *g, const char *src, cs_error *err)
             return cs_error_set(err, CS_ERR_PARSE, "%s:%lld: zero-length line between vertices %lld and %lld", src,
                                 (long long)g->eline[e], (long long)(a + 1), (long long)(b + 1));
     }
-    edge_key *k = malloc((size_t)g->ne * sizeof *k);
+    edge_key *k = cs_malloc((size_t)g->ne * sizeof *k);
     if (!k) return cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", src);
     for (int64_t e = 0; e < g->ne; ++e) {
         int64_t a = g->e[2 * e], b = g->e[2 * e + 1];
@@ -202,7 +202,7 @@ static cs_status check_lines(const graph *g, const char *src, cs_error *err)
             st = cs_error_set(err, CS_ERR_PARSE, "%s:%lld: duplicate line between vertices %lld and %lld (first at line %lld)",
                               src, (long long)g->eline[k[i].e], (long long)(k[i].a + 1), (long long)(k[i].b + 1),
                               (long long)g->eline[k[i - 1].e]);
-    free(k);
+    cs_free(k);
     return st;
 }
 
@@ -219,7 +219,7 @@ typedef struct topo {
 
 static void topo_free(topo *t)
 {
-    free(t->start), free(t->ends), free(t->partner), free(t->rod), free(t->seq), free(t->seq_off);
+    cs_free(t->start), cs_free(t->ends), cs_free(t->partner), cs_free(t->rod), cs_free(t->seq), cs_free(t->seq_off);
 }
 
 static int64_t end_vertex(const graph *g, int64_t end) { return g->e[end]; }
@@ -267,8 +267,8 @@ static cs_status pair_ends(const graph *g, const cs_linkage_obj_def *o, const ch
  * first vertex at the end). */
 static cs_status trace_rods(const graph *g, const char *src, topo *t, cs_error *err)
 {
-    t->seq = malloc((size_t)(2 * g->ne) * sizeof(int64_t));
-    t->seq_off = malloc((size_t)(g->ne + 1) * sizeof(int64_t));
+    t->seq = cs_malloc((size_t)(2 * g->ne) * sizeof(int64_t));
+    t->seq_off = cs_malloc((size_t)(g->ne + 1) * sizeof(int64_t));
     if (!t->seq || !t->seq_off) return cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", src);
     for (int64_t e = 0; e < g->ne; ++e) t->rod[e] = -1;
     int64_t len = 0;
@@ -304,10 +304,10 @@ static cs_status build_def(const graph *g, const cs_linkage_obj_def *o, const ch
                            cs_linkage_obj *out, cs_error *err)
 {
     int64_t nv = g->nv;
-    int64_t *nrods_at = calloc((size_t)nv, sizeof(int64_t)), *rod_at = malloc((size_t)nv * sizeof(int64_t));
-    out->vertex_joint = malloc((size_t)nv * sizeof(int64_t));
+    int64_t *nrods_at = cs_calloc((size_t)nv, sizeof(int64_t)), *rod_at = cs_malloc((size_t)nv * sizeof(int64_t));
+    out->vertex_joint = cs_malloc((size_t)nv * sizeof(int64_t));
     if (!nrods_at || !rod_at || !out->vertex_joint) {
-        free(nrods_at), free(rod_at);
+        cs_free(nrods_at), cs_free(rod_at);
         return cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", src);
     }
     /* distinct rods touching each vertex: a joint where two meet */
@@ -329,15 +329,15 @@ static cs_status build_def(const graph *g, const cs_linkage_obj_def *o, const ch
                               "%s:%lld: vertex %lld: rod %lld meets itself there (it crosses or touches itself)", src,
                               (long long)g->vline[v], (long long)(v + 1), (long long)rod_at[v]);
     }
-    free(nrods_at), free(rod_at);
+    cs_free(nrods_at), cs_free(rod_at);
     if (st != CS_OK) return st;
     if (nj == 0) return cs_error_set(err, CS_ERR_INVALID, "%s: no joints: no two rods meet at a vertex", src);
 
-    out->joint_vertex = malloc((size_t)nj * sizeof(int64_t));
-    out->joint_positions = malloc((size_t)(3 * nj) * sizeof(double));
+    out->joint_vertex = cs_malloc((size_t)nj * sizeof(int64_t));
+    out->joint_positions = cs_malloc((size_t)(3 * nj) * sizeof(double));
     /* at most one segment per line; points: at most every sequence entry plus one per segment */
-    out->segments = malloc((size_t)g->ne * sizeof(cs_linkage_segment_def));
-    out->points = malloc((size_t)(3 * (t->seq_off[t->nrods] + g->ne)) * sizeof(double));
+    out->segments = cs_malloc((size_t)g->ne * sizeof(cs_linkage_segment_def));
+    out->points = cs_malloc((size_t)(3 * (t->seq_off[t->nrods] + g->ne)) * sizeof(double));
     if (!out->joint_vertex || !out->joint_positions || !out->segments || !out->points)
         return cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", src);
     for (int64_t v = 0; v < nv; ++v)
@@ -348,7 +348,7 @@ static cs_status build_def(const graph *g, const cs_linkage_obj_def *o, const ch
         }
 
     int64_t ns = 0, np = 0, nfree = 0;
-    int64_t *rot = malloc((size_t)(g->ne + 1) * sizeof(int64_t));
+    int64_t *rot = cs_malloc((size_t)(g->ne + 1) * sizeof(int64_t));
     if (!rot) return cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", src);
     for (int64_t r = 0; r < t->nrods && st == CS_OK; ++r) {
         const int64_t *w = t->seq + t->seq_off[r];
@@ -394,7 +394,7 @@ static cs_status build_def(const graph *g, const cs_linkage_obj_def *o, const ch
             a = b;
         }
     }
-    free(rot);
+    cs_free(rot);
     if (st != CS_OK) return st;
     out->nrods = t->nrods;
     out->nfree_ends = nfree;
@@ -436,21 +436,21 @@ cs_status cs_linkage_def_from_obj_text(const char *text, const char *source, con
     st = parse_text(text, src, &g, err);
     if (st == CS_OK) st = check_lines(&g, src, err);
     if (st == CS_OK) {
-        t.start = calloc((size_t)g.nv + 1, sizeof(int64_t));
-        t.ends = malloc((size_t)(2 * g.ne) * sizeof(int64_t));
-        t.partner = malloc((size_t)(2 * g.ne) * sizeof(int64_t));
-        t.rod = malloc((size_t)g.ne * sizeof(int64_t));
+        t.start = cs_calloc((size_t)g.nv + 1, sizeof(int64_t));
+        t.ends = cs_malloc((size_t)(2 * g.ne) * sizeof(int64_t));
+        t.partner = cs_malloc((size_t)(2 * g.ne) * sizeof(int64_t));
+        t.rod = cs_malloc((size_t)g.ne * sizeof(int64_t));
         if (!t.start || !t.ends || !t.partner || !t.rod) st = cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", src);
     }
     if (st == CS_OK) {
         for (int64_t i = 0; i < 2 * g.ne; ++i) ++t.start[g.e[i] + 1], t.partner[i] = -1;
         for (int64_t v = 0; v < g.nv; ++v) t.start[v + 1] += t.start[v];
-        int64_t *fill = malloc((size_t)(g.nv + 1) * sizeof(int64_t));
+        int64_t *fill = cs_malloc((size_t)(g.nv + 1) * sizeof(int64_t));
         if (!fill) st = cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", src);
         else {
             memcpy(fill, t.start, (size_t)(g.nv + 1) * sizeof(int64_t));
             for (int64_t i = 0; i < 2 * g.ne; ++i) t.ends[fill[g.e[i]]++] = i;
-            free(fill);
+            cs_free(fill);
         }
     }
     if (st == CS_OK) st = pair_ends(&g, opts, src, &t, err);
@@ -471,6 +471,6 @@ cs_status cs_linkage_def_from_obj(const char *path, const cs_linkage_obj_def *op
     char *text = cs_read_file(path, NULL, err);
     if (!text) return err ? err->status : CS_ERR_IO;
     cs_status st = cs_linkage_def_from_obj_text(text, path, opts, out, err);
-    free(text);
+    cs_free(text);
     return st;
 }

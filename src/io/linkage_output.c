@@ -77,10 +77,10 @@ static cs_status lo_restore(const cs_linkage_file *f, cs_linkage *lk, cs_error *
 {
     int64_t n = cs_linkage_nvars(lk), nj = cs_linkage_njoints(lk), ns = cs_linkage_nsegments(lk);
     const double *qs = f->state_q;
-    double *q = malloc(sizeof(double) * (size_t)n), *qn = malloc(sizeof(double) * (size_t)n);
-    char *kind = calloc((size_t)n, 1); /* 0 interpolated, 1 ω, 2 free θ */
+    double *q = cs_malloc(sizeof(double) * (size_t)n), *qn = cs_malloc(sizeof(double) * (size_t)n);
+    char *kind = cs_calloc((size_t)n, 1); /* 0 interpolated, 1 ω, 2 free θ */
     if (!q || !qn || !kind) {
-        free(q), free(qn), free(kind);
+        cs_free(q), cs_free(qn), cs_free(kind);
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     }
     memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
@@ -111,7 +111,7 @@ static cs_status lo_restore(const cs_linkage_file *f, cs_linkage *lk, cs_error *
         const cs_rod *rod = cs_linkage_segment_rod(lk, s);
         int64_t nx = cs_rod_nvars(rod), ne = cs_rod_nedges(rod), a, b, t0;
         lo_free_edges(lk, s, &a, &b, &t0);
-        double *x = malloc(sizeof(double) * (size_t)nx);
+        double *x = cs_malloc(sizeof(double) * (size_t)nx);
         if (!x) {
             st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
             break;
@@ -130,7 +130,7 @@ static cs_status lo_restore(const cs_linkage_file *f, cs_linkage *lk, cs_error *
             }
             q[t0 + e - a] = x[it];
         }
-        free(x);
+        cs_free(x);
         off += ne;
     }
     if (st == CS_OK) st = cs_linkage_set_state(lk, q, err);
@@ -141,7 +141,7 @@ static cs_status lo_restore(const cs_linkage_file *f, cs_linkage *lk, cs_error *
             st = cs_error_set(err, CS_ERR_INVALID, "state: the restored state has energy %.17g J, but the file "
                               "says %.17g J (the state does not belong to this linkage)", E, f->state_energy);
     }
-    free(q), free(qn), free(kind);
+    cs_free(q), cs_free(qn), cs_free(kind);
     return st;
 }
 
@@ -234,6 +234,7 @@ static json_t *lo_state_json(const cs_linkage_file *f, cs_linkage *lk)
 char *cs_linkage_file_json(const cs_linkage_file *f, cs_linkage *lk, const cs_linkage_deployment *dep,
                            cs_error *err)
 {
+    csi_json_use_allocator();
     if (!f || !lk) {
         cs_error_set(err, CS_ERR_INVALID, "linkage output: file or linkage is NULL");
         return NULL;
@@ -290,6 +291,6 @@ cs_status cs_linkage_file_write(const cs_linkage_file *f, cs_linkage *lk, const 
     size_t n = strlen(text);
     text[n] = '\n'; /* replace the terminator: write n + 1 bytes ending in a newline */
     cs_status st = cs_write_file_atomic(path, text, n + 1, err);
-    free(text);
+    cs_free(text);
     return st;
 }

@@ -9,14 +9,6 @@
 
 #include "io/material_section.h"
 
-char *csi_scn_strdup(const char *s)
-{
-    size_t n = strlen(s) + 1;
-    char *d = malloc(n);
-    if (d) memcpy(d, s, n);
-    return d;
-}
-
 cs_status csi_scn_nomem(csi_json_reader *r) { return csi_json_fail(r, CS_ERR_NOMEM, "out of memory"); }
 
 /* "a, b or c" for messages listing the accepted words. */
@@ -104,7 +96,7 @@ cs_status csi_scn_read_material(csi_json_reader *r, const char *name, const json
 {
     csi_scn_material *m = rec;
     static const char *const keys[] = {"E", "nu", "G", "density", NULL};
-    m->name = csi_scn_strdup(name);
+    m->name = cs_strdup(name);
     if (!m->name) return csi_scn_nomem(r);
     cs_status st = csi_json_check_object(r, v, keys);
     if (st == CS_OK) st = csi_json_positive(r, v, "E", true, &m->E);
@@ -165,7 +157,7 @@ static cs_status scn_read_section_def(csi_json_reader *r, const json_t *v, cs_se
 cs_status csi_scn_read_section(csi_json_reader *r, const char *name, const json_t *v, void *rec)
 {
     csi_scn_section *sec = rec;
-    sec->name = csi_scn_strdup(name);
+    sec->name = cs_strdup(name);
     if (!sec->name) return csi_scn_nomem(r);
     cs_section_def def = cs_section_def_default();
     double *poly = NULL;
@@ -177,7 +169,7 @@ cs_status csi_scn_read_section(csi_json_reader *r, const char *name, const json_
         if (!sec->section)
             st = csi_json_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
     }
-    free(poly);
+    cs_free(poly);
     return st;
 }
 
@@ -192,7 +184,7 @@ cs_status csi_scn_read_named(csi_json_reader *r, const json_t *root, const char 
     if (st != CS_OK) return st;
     size_t n = json_object_size(obj);
     if (n == 0) return csi_json_fail_key(r, key, CS_ERR_INVALID, "must define at least one entry");
-    char *recs = calloc(n, size);
+    char *recs = cs_calloc(n, size);
     if (!recs) return csi_scn_nomem(r);
     *out = recs;
     *count = 0;

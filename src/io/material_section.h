@@ -27,8 +27,6 @@ typedef struct csi_scn_section {
     cs_section *section;
 } csi_scn_section;
 
-/* strdup (NULL when out of memory). */
-char *csi_scn_strdup(const char *s);
 /* Report "out of memory" at the current path. */
 cs_status csi_scn_nomem(csi_json_reader *r);
 /* A string field that must be one of words (NULL-terminated); *out gets its index. */

@@ -76,7 +76,7 @@ static cs_status scn_read_solver(csi_json_reader *r, const json_t *root, cs_newt
 
 static cs_status scn_alloc_points(csi_json_reader *r, int64_t nv, double **out)
 {
-    *out = malloc(sizeof(double) * 3 * (size_t)nv);
+    *out = cs_malloc(sizeof(double) * 3 * (size_t)nv);
     return *out ? CS_OK : csi_scn_nomem(r);
 }
 
@@ -175,9 +175,9 @@ static cs_status scn_read_rod_sections(csi_json_reader *r, const cs_scenario *s,
     const json_t *one = json_object_get(v, "section"), *per = json_object_get(v, "edge_sections");
     if (!one == !per)
         return csi_json_fail(r, CS_ERR_PARSE, "give exactly one of 'section' and 'edge_sections'");
-    rod->edge_section = malloc(sizeof(int64_t) * (size_t)ne);
-    rod->section_name = malloc(sizeof(char *) * (size_t)ne);
-    rod->edge_sec = malloc(sizeof(cs_section *) * (size_t)ne);
+    rod->edge_section = cs_malloc(sizeof(int64_t) * (size_t)ne);
+    rod->section_name = cs_malloc(sizeof(char *) * (size_t)ne);
+    rod->edge_sec = cs_malloc(sizeof(cs_section *) * (size_t)ne);
     if (!rod->edge_section || !rod->section_name || !rod->edge_sec) return csi_scn_nomem(r);
     cs_status st = CS_OK;
     size_t mark = csi_json_push_key(r, one ? "section" : "edge_sections");
@@ -204,7 +204,7 @@ static cs_status scn_read_rest_twist(csi_json_reader *r, const json_t *v, int64_
     const json_t *t = json_object_get(v, "rest_twist");
     if (!t) return CS_OK;
     size_t n = nv > 2 ? (size_t)(nv - 2) : 0;
-    *out = calloc(n ? n : 1, sizeof(double));
+    *out = cs_calloc(n ? n : 1, sizeof(double));
     if (!*out) return csi_scn_nomem(r);
     size_t mark = csi_json_push_key(r, "rest_twist");
     cs_status st;
@@ -253,7 +253,7 @@ static cs_status scn_read_initial(csi_json_reader *r, const json_t *v, const cha
         st = csi_json_as_vector(r, json_object_get(init, "theta"), (int)(nv - 1), x + 3 * nv);
         csi_json_pop(r, inner);
     }
-    free(pts);
+    cs_free(pts);
     csi_json_pop(r, mark);
     return st;
 }
@@ -378,7 +378,7 @@ static cs_status scn_read_list(csi_json_reader *r, const json_t *v, const char *
     cs_status st = csi_json_array(r, v, key, false, &arr);
     if (st != CS_OK || !arr) return st;
     size_t n = json_array_size(arr);
-    char *items = calloc(n ? n : 1, size);
+    char *items = cs_calloc(n ? n : 1, size);
     if (!items) return csi_scn_nomem(r);
     *out = items;
     size_t mark = csi_json_push_key(r, key);
@@ -442,7 +442,7 @@ static cs_status scn_build_rod(csi_json_reader *r, const cs_scenario *s, scn_rod
                                   const double *rest_twist)
 {
     int64_t nv = rod->view.nv, ne = nv - 1;
-    cs_rod_edge_props *props = malloc(sizeof *props * (size_t)ne);
+    cs_rod_edge_props *props = cs_malloc(sizeof *props * (size_t)ne);
     if (!props) return csi_scn_nomem(r);
     for (int64_t j = 0; j < ne; ++j)
         props[j] = csi_scn_edge_props(&s->materials[rod->material],
@@ -456,7 +456,7 @@ static cs_status scn_build_rod(csi_json_reader *r, const cs_scenario *s, scn_rod
     cs_error e;
     cs_error_clear(&e);
     rod->rod = cs_rod_create(&def, &e);
-    free(props);
+    cs_free(props);
     if (rod->rod) rod->problem = cs_rod_problem_create(rod->rod, &e);
     if (rod->problem && cs_rod_set_state(rod->rod, rod->initial, &e) == CS_OK &&
         scn_setup_problem(rod, s->gravity, &e) == CS_OK)
@@ -475,7 +475,7 @@ static cs_status scn_read_rod_head(csi_json_reader *r, const cs_scenario *s, con
     if (other >= 0)
         return csi_json_fail_key(r, "name", CS_ERR_INVALID,
                               "'%s' is already the name of rods[%" PRId64 "]", name, other);
-    rod->name = csi_scn_strdup(name);
+    rod->name = cs_strdup(name);
     if (!rod->name) return csi_scn_nomem(r);
     const json_t *mat = json_object_get(v, "material");
     if (!mat) return csi_json_fail_key(r, "material", CS_ERR_PARSE, "required field is missing");
@@ -507,7 +507,7 @@ static cs_status scn_read_rod_body(csi_json_reader *r, const cs_scenario *s, con
     if (st == CS_OK) st = scn_read_d2(r, v, rod->rest, d2, &has_d2);
     if (st == CS_OK) st = scn_read_rest_twist(r, v, nv, &twist);
     if (st == CS_OK) {
-        rod->initial = calloc((size_t)(4 * nv - 1), sizeof(double));
+        rod->initial = cs_calloc((size_t)(4 * nv - 1), sizeof(double));
         if (!rod->initial)
             st = csi_scn_nomem(r);
         else
@@ -522,7 +522,7 @@ static cs_status scn_read_rod_body(csi_json_reader *r, const cs_scenario *s, con
                               (void **)&rod->forces, &rod->view.nforces);
     if (st == CS_OK) st = scn_apply_prescribed(r, rod);
     if (st == CS_OK) st = scn_build_rod(r, s, rod, has_d2 ? d2 : NULL, twist);
-    free(twist);
+    cs_free(twist);
     return st;
 }
 
@@ -547,7 +547,7 @@ static void scn_fill_view(const cs_scenario *s, scn_rod *rod)
 /* The definition: the rods' views side by side, name, gravity and Newton options. */
 static cs_status scn_fill_def(csi_json_reader *r, cs_scenario *s)
 {
-    s->views = calloc((size_t)s->nrods, sizeof *s->views);
+    s->views = cs_calloc((size_t)s->nrods, sizeof *s->views);
     if (!s->views) return csi_scn_nomem(r);
     for (int64_t i = 0; i < s->nrods; ++i) s->views[i] = s->rods[i].view;
     s->def = cs_scenario_def_default();
@@ -566,7 +566,7 @@ static cs_status scn_read_rods(csi_json_reader *r, const json_t *root, cs_scenar
     if (st != CS_OK) return st;
     size_t n = json_array_size(arr);
     if (n == 0) return csi_json_fail_key(r, "rods", CS_ERR_INVALID, "must contain at least one rod");
-    s->rods = calloc(n, sizeof *s->rods);
+    s->rods = cs_calloc(n, sizeof *s->rods);
     if (!s->rods) return csi_scn_nomem(r);
     size_t mark = csi_json_push_key(r, "rods");
     for (size_t i = 0; i < n && st == CS_OK; ++i) {
@@ -588,7 +588,7 @@ static char *scn_default_name(const char *source)
 {
     const char *base = strrchr(source, '/');
     base = base ? base + 1 : source;
-    char *name = csi_scn_strdup(base);
+    char *name = cs_strdup(base);
     size_t n = name ? strlen(name) : 0;
     if (n > 5 && strcmp(name + n - 5, ".json") == 0) name[n - 5] = '\0';
     return name;
@@ -611,7 +611,7 @@ static cs_status scn_read_head(csi_json_reader *r, const json_t *root, cs_scenar
     if (st == CS_OK) st = csi_json_vector(r, root, "gravity", false, 3, s->gravity);
     if (st == CS_OK) st = scn_read_solver(r, root, &s->newton);
     if (st != CS_OK) return st;
-    s->name = name ? csi_scn_strdup(name) : scn_default_name(r->source);
+    s->name = name ? cs_strdup(name) : scn_default_name(r->source);
     return s->name ? CS_OK : csi_scn_nomem(r);
 }
 
@@ -639,7 +639,7 @@ cs_scenario *cs_scenario_parse(const char *text, const char *source, cs_error *e
     }
     json_t *root = csi_json_parse(&r, text);
     if (!root) return NULL;
-    cs_scenario *s = calloc(1, sizeof *s);
+    cs_scenario *s = cs_calloc(1, sizeof *s);
     cs_status st = s ? scn_read(&r, root, s) : csi_scn_nomem(&r);
     json_decref(root);
     if (st != CS_OK) cs_scenario_destroy(&s);
@@ -655,7 +655,7 @@ cs_scenario *cs_scenario_load(const char *path, cs_error *err)
     char *text = cs_read_file(path, NULL, err);
     if (!text) return NULL;
     cs_scenario *s = cs_scenario_parse(text, path, err);
-    free(text);
+    cs_free(text);
     return s;
 }
 
@@ -663,14 +663,14 @@ static void scn_rod_free(scn_rod *rod)
 {
     cs_rod_problem_destroy(&rod->problem);
     cs_rod_destroy(&rod->rod);
-    free(rod->name);
-    free(rod->edge_section);
-    free(rod->section_name);
-    free(rod->edge_sec);
-    free(rod->rest);
-    free(rod->initial);
-    free(rod->supports);
-    free(rod->forces);
+    cs_free(rod->name);
+    cs_free(rod->edge_section);
+    cs_free(rod->section_name);
+    cs_free(rod->edge_sec);
+    cs_free(rod->rest);
+    cs_free(rod->initial);
+    cs_free(rod->supports);
+    cs_free(rod->forces);
 }
 
 void cs_scenario_destroy(cs_scenario **sp)
@@ -678,17 +678,17 @@ void cs_scenario_destroy(cs_scenario **sp)
     if (!sp || !*sp) return;
     cs_scenario *s = *sp;
     for (int64_t i = 0; i < s->nrods; ++i) scn_rod_free(&s->rods[i]);
-    for (int64_t i = 0; i < s->nmaterials; ++i) free(s->materials[i].name);
+    for (int64_t i = 0; i < s->nmaterials; ++i) cs_free(s->materials[i].name);
     for (int64_t i = 0; i < s->nsections; ++i) {
-        free(s->sections[i].name);
+        cs_free(s->sections[i].name);
         cs_section_destroy(&s->sections[i].section);
     }
-    free(s->rods);
-    free(s->views);
-    free(s->materials);
-    free(s->sections);
-    free(s->name);
-    free(s);
+    cs_free(s->rods);
+    cs_free(s->views);
+    cs_free(s->materials);
+    cs_free(s->sections);
+    cs_free(s->name);
+    cs_free(s);
     *sp = NULL;
 }
 

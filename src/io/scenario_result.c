@@ -8,6 +8,7 @@
 
 #include "cshell/io.h"
 #include "cshell/scenario_format.h"
+#include "io/json_read.h"
 
 #define CS_RESULT_FORMAT "cshell.result/1"
 
@@ -131,6 +132,7 @@ static json_t *json_result(const cs_scenario_result *r)
 
 char *cs_scenario_result_json(const cs_scenario_result *r, cs_error *err)
 {
+    csi_json_use_allocator();
     if (!r) {
         cs_error_set(err, CS_ERR_INVALID, "no result");
         return NULL;
@@ -149,6 +151,6 @@ cs_status cs_scenario_result_write(const cs_scenario_result *r, const char *path
     size_t n = strlen(text);
     text[n] = '\n'; /* end the file with a newline (replaces the terminator, size passed) */
     cs_status st = cs_write_file_atomic(path, text, n + 1, err);
-    free(text);
+    cs_free(text);
     return st;
 }

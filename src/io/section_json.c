@@ -47,6 +47,6 @@ cs_status cs_section_json_load(const char *path, cs_section_json *out, cs_error 
     char *text = cs_read_file(path, NULL, err);
     if (!text) return err ? err->status : CS_ERR_IO;
     cs_status st = cs_section_json_parse(text, path, out, err);
-    free(text);
+    cs_free(text);
     return st;
 }

@@ -339,7 +339,7 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
     deploy_run r;
     memset(&r, 0, sizeof r);
     r.lk = lk, r.def = def, r.n = n, r.ib = ib;
-    double *work = malloc(sizeof(double) * (size_t)(7 * n + csi_lk_snapshot_size(lk)));
+    double *work = cs_malloc(sizeof(double) * (size_t)(7 * n + csi_lk_snapshot_size(lk)));
     if (!work) return cs_error_set(err, CS_ERR_NOMEM, "deploy: out of memory");
     double *hint = work;
     r.col = work + n, r.y = work + 2 * n, r.bump = work + 3 * n, r.u = work + 4 * n, r.t = work + 5 * n;
@@ -356,7 +356,7 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
     nd0.escape_hint = r.amp != 0 ? hint : NULL;
     r.solver = cs_newton_create(&model, fixed, &nd0, err);
     if (!r.solver) {
-        free(work);
+        cs_free(work);
         return err ? err->status : CS_ERR_INVALID;
     }
     r.stable = true;
@@ -405,6 +405,6 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         st = cs_error_set(err, CS_NOT_POSDEF, "deploy: the final state (average angle %.6g) is not stable", target);
 done:
     cs_newton_destroy(&r.solver);
-    free(work);
+    cs_free(work);
     return st;
 }

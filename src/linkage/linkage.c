@@ -38,13 +38,21 @@ int64_t cs_linkage_nrods(const cs_linkage *lk) { return lk->nrods; }
 int64_t cs_linkage_nvars(const cs_linkage *lk) { return lk->nvars; }
 int64_t cs_linkage_joint_var(const cs_linkage *lk, int64_t joint)
 {
-    (void)lk;
+    CS_ASSERT(lk && joint >= 0 && joint < lk->nj);
     return CS_JV_N * joint;
 }
 const double *cs_linkage_state(const cs_linkage *lk) { return lk->q; }
 const bool *cs_linkage_fixed(const cs_linkage *lk) { return lk->fixed; }
-const cs_rod *cs_linkage_segment_rod(const cs_linkage *lk, int64_t seg) { return lk->segs[seg].rod; }
-const double *cs_linkage_segment_state(const cs_linkage *lk, int64_t seg) { return lk->segs[seg].xa; }
+const cs_rod *cs_linkage_segment_rod(const cs_linkage *lk, int64_t seg)
+{
+    CS_ASSERT(lk && seg >= 0 && seg < lk->ns);
+    return lk->segs[seg].rod;
+}
+const double *cs_linkage_segment_state(const cs_linkage *lk, int64_t seg)
+{
+    CS_ASSERT(lk && seg >= 0 && seg < lk->ns);
+    return lk->segs[seg].xa;
+}
 
 int64_t cs_linkage_average_angle_index(const cs_linkage *lk)
 {
@@ -53,6 +61,7 @@ int64_t cs_linkage_average_angle_index(const cs_linkage *lk)
 
 void cs_linkage_segment(const cs_linkage *lk, int64_t seg, cs_linkage_segment_info *info)
 {
+    CS_ASSERT(lk && seg >= 0 && seg < lk->ns && info);
     const csi_lk_segment *s = &lk->segs[seg];
     info->joint_start = s->joint[0], info->joint_end = s->joint[1];
     info->rod = s->rod_index;
@@ -74,11 +83,11 @@ cs_status cs_linkage_set_fixed(cs_linkage *lk, int64_t var, bool fixed, cs_error
 static void segment_free(csi_lk_segment *s)
 {
     cs_rod_destroy(&s->rod);
-    free(s->map), free(s->ctrl), free(s->x), free(s->g), free(s->xa);
+    cs_free(s->map), cs_free(s->ctrl), cs_free(s->x), cs_free(s->g), cs_free(s->xa);
     cs_sparse_destroy(&s->hl);
-    free(s->pos), free(s->zidx), free(s->zloc), free(s->pair), free(s->prow), free(s->dense);
-    free(s->rpos), free(s->scnt), free(s->spos), free(s->scoef);
-    free(s->lidx), free(s->lvar), free(s->wl), free(s->ml);
+    cs_free(s->pos), cs_free(s->zidx), cs_free(s->zloc), cs_free(s->pair), cs_free(s->prow), cs_free(s->dense);
+    cs_free(s->rpos), cs_free(s->scnt), cs_free(s->spos), cs_free(s->scoef);
+    cs_free(s->lidx), cs_free(s->lvar), cs_free(s->wl), cs_free(s->ml);
 }
 
 void cs_linkage_destroy(cs_linkage **lk)
@@ -87,11 +96,11 @@ void cs_linkage_destroy(cs_linkage **lk)
     cs_linkage *l = *lk;
     if (l->segs)
         for (int64_t s = 0; s < l->ns; ++s) segment_free(&l->segs[s]);
-    free(l->segs), free(l->joints), free(l->family), free(l->q), free(l->qp), free(l->gp), free(l->finite_q);
-    free(l->fixed), free(l->act), free(l->act_of_joint), free(l->attract_target);
+    cs_free(l->segs), cs_free(l->joints), cs_free(l->family), cs_free(l->q), cs_free(l->qp), cs_free(l->gp), cs_free(l->finite_q);
+    cs_free(l->fixed), cs_free(l->act), cs_free(l->act_of_joint), cs_free(l->attract_target);
     cs_sparse_destroy(&l->pattern);
     csi_lk_retract_destroy(&l->retract);
-    free(l);
+    cs_free(l);
     *lk = NULL;
 }
 
@@ -217,13 +226,13 @@ static int cmp_i64(const void *a, const void *b)
 static cs_status build_rods(cs_linkage *lk, const cs_linkage_def *def, cs_error *err)
 {
     const cs_linkage_segment_def *sd = def->segments;
-    int64_t *ids = malloc(sizeof(int64_t) * (size_t)lk->ns);
+    int64_t *ids = cs_malloc(sizeof(int64_t) * (size_t)lk->ns);
     if (!ids) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     int64_t nr = 0;
     for (int64_t i = 0; i < lk->ns; ++i) {
         if (i == 0 || sd[i].rod != sd[i - 1].rod) ids[nr++] = sd[i].rod;
         else if (sd[i - 1].joint_end < 0 || sd[i - 1].joint_end != sd[i].joint_start) {
-            free(ids);
+            cs_free(ids);
             return cs_error_set(err, CS_ERR_INVALID,
                                 "segments %lld and %lld of rod %lld do not chain through a joint "
                                 "(joint_end of one must be joint_start of the next)",
@@ -235,10 +244,10 @@ static cs_status build_rods(cs_linkage *lk, const cs_linkage_def *def, cs_error 
     for (int64_t r = 1; r < nr; ++r)
         if (ids[r] == ids[r - 1]) {
             int64_t id = ids[r];
-            free(ids);
+            cs_free(ids);
             return cs_error_set(err, CS_ERR_INVALID, "segments of rod %lld are not consecutive", (long long)id);
         }
-    free(ids);
+    cs_free(ids);
     lk->nrods = nr;
     return CS_OK;
 }
@@ -303,8 +312,8 @@ static void append_joint(char *buf, size_t cap, size_t *len, int64_t j, bool fir
 static cs_status colour_rods(cs_linkage *lk, const joint_incidence *inc, cs_error *err)
 {
     int64_t nr = lk->nrods, nj = lk->nj;
-    int64_t *adj_start = calloc((size_t)nr + 1, sizeof(int64_t)), *adj = malloc(sizeof(int64_t) * 2 * (size_t)nj);
-    int64_t *label = malloc(sizeof(int64_t) * 2 * (size_t)nj), *fill = malloc(sizeof(int64_t) * (size_t)nr);
+    int64_t *adj_start = cs_calloc((size_t)nr + 1, sizeof(int64_t)), *adj = cs_malloc(sizeof(int64_t) * 2 * (size_t)nj);
+    int64_t *label = cs_malloc(sizeof(int64_t) * 2 * (size_t)nj), *fill = cs_malloc(sizeof(int64_t) * (size_t)nr);
     cs_status st = CS_OK;
     if (!adj_start || !adj || !label || !fill) {
         st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
@@ -333,7 +342,7 @@ static cs_status colour_rods(cs_linkage *lk, const joint_incidence *inc, cs_erro
                           (long long)c.u, (long long)c.v, (long long)c.label, buf);
     }
 done:
-    free(adj_start), free(adj), free(label), free(fill);
+    cs_free(adj_start), cs_free(adj), cs_free(label), cs_free(fill);
     return st;
 }
 
@@ -374,7 +383,7 @@ static cs_status rest_curves(const cs_linkage_def *def, int64_t ns, rest_curve *
     for (int64_t i = 0; i < ns; ++i) {
         const cs_linkage_segment_def *sd = &def->segments[i];
         rc[i].m = sd->npoints ? sd->npoints : 2;
-        rc[i].p = malloc(sizeof(double) * 3 * (size_t)rc[i].m);
+        rc[i].p = cs_malloc(sizeof(double) * 3 * (size_t)rc[i].m);
         if (!rc[i].p) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         if (sd->npoints) memcpy(rc[i].p, sd->points, sizeof(double) * 3 * (size_t)rc[i].m);
         v3_copy(segment_point(def, sd, 0), rc[i].p);
@@ -474,8 +483,8 @@ static cs_status build_segment_rod(cs_linkage *lk, const cs_linkage_def *def, in
 {
     const cs_linkage_segment_def *sd = &def->segments[i];
     int64_t N = lk->N, nv = N + 1;
-    double *tan = malloc(sizeof(double) * 3 * (size_t)N), *twist = calloc((size_t)N, sizeof(double));
-    cs_rod_edge_props *props = malloc(sizeof *props * (size_t)N);
+    double *tan = cs_malloc(sizeof(double) * 3 * (size_t)N), *twist = cs_calloc((size_t)N, sizeof(double));
+    cs_rod_edge_props *props = cs_malloc(sizeof *props * (size_t)N);
     cs_status st = CS_OK;
     if (!tan || !twist || !props) {
         st = cs_error_set(err, CS_ERR_NOMEM, "out of memory building segment %lld", (long long)i);
@@ -537,7 +546,7 @@ static cs_status build_segment_rod(cs_linkage *lk, const cs_linkage_def *def, in
     lk->segs[i].rod = cs_rod_create(&rd, &e2);
     if (!lk->segs[i].rod) st = cs_error_set(err, e2.status, "segment %lld: %s", (long long)i, e2.message);
 done:
-    free(tan), free(twist), free(props);
+    cs_free(tan), cs_free(twist), cs_free(props);
     return st;
 }
 
@@ -545,9 +554,9 @@ done:
 static cs_status build_segment_rods(cs_linkage *lk, const cs_linkage_def *def, const joint_incidence *inc,
                                     cs_error *err)
 {
-    rest_curve *rc = calloc((size_t)lk->ns, sizeof *rc);
-    rest_joint_edge *je = malloc(sizeof *je * 2 * (size_t)lk->nj);
-    double *v = malloc(sizeof(double) * 3 * (size_t)(lk->N + 1));
+    rest_curve *rc = cs_calloc((size_t)lk->ns, sizeof *rc);
+    rest_joint_edge *je = cs_malloc(sizeof *je * 2 * (size_t)lk->nj);
+    double *v = cs_malloc(sizeof(double) * 3 * (size_t)(lk->N + 1));
     cs_status st = CS_OK;
     if (!rc || !je || !v) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     if (st == CS_OK) st = rest_curves(def, lk->ns, rc, err);
@@ -557,8 +566,8 @@ static cs_status build_segment_rods(cs_linkage *lk, const cs_linkage_def *def, c
         st = build_segment_rod(lk, def, i, inc, v, err);
     }
     if (rc)
-        for (int64_t i = 0; i < lk->ns; ++i) free(rc[i].p);
-    free(rc), free(je), free(v);
+        for (int64_t i = 0; i < lk->ns; ++i) cs_free(rc[i].p);
+    cs_free(rc), cs_free(je), cs_free(v);
     return st;
 }
 
@@ -627,11 +636,11 @@ static cs_status build_layout(cs_linkage *lk, double *q, cs_error *err)
     for (int64_t i = 0; i < lk->ns; ++i) {
         csi_lk_segment *s = &lk->segs[i];
         s->nx = cs_rod_nvars(s->rod);
-        s->map = malloc(sizeof(int64_t) * (size_t)s->nx);
-        s->ctrl = malloc((size_t)s->nx);
-        s->x = malloc(sizeof(double) * (size_t)s->nx);
-        s->g = malloc(sizeof(double) * (size_t)s->nx);
-        s->xa = malloc(sizeof(double) * (size_t)s->nx);
+        s->map = cs_malloc(sizeof(int64_t) * (size_t)s->nx);
+        s->ctrl = cs_malloc((size_t)s->nx);
+        s->x = cs_malloc(sizeof(double) * (size_t)s->nx);
+        s->g = cs_malloc(sizeof(double) * (size_t)s->nx);
+        s->xa = cs_malloc(sizeof(double) * (size_t)s->nx);
         if (!s->map || !s->ctrl || !s->x || !s->g || !s->xa)
             return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         memset(s->ctrl, -1, (size_t)s->nx);
@@ -655,13 +664,13 @@ static cs_status build_layout(cs_linkage *lk, double *q, cs_error *err)
 /* Actuated joints and the fixed mask. */
 static cs_status build_actuation(cs_linkage *lk, const cs_linkage_def *def, cs_error *err)
 {
-    lk->act_of_joint = malloc(sizeof(int64_t) * (size_t)lk->nj);
-    lk->fixed = calloc((size_t)lk->nvars, sizeof(bool));
+    lk->act_of_joint = cs_malloc(sizeof(int64_t) * (size_t)lk->nj);
+    lk->fixed = cs_calloc((size_t)lk->nvars, sizeof(bool));
     if (!lk->act_of_joint || !lk->fixed) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     for (int64_t j = 0; j < lk->nj; ++j) lk->act_of_joint[j] = -1;
     if (def->average_angle) {
         lk->nact = def->nactuated > 0 ? def->nactuated : lk->nj;
-        lk->act = malloc(sizeof(int64_t) * (size_t)lk->nact);
+        lk->act = cs_malloc(sizeof(int64_t) * (size_t)lk->nact);
         if (!lk->act) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         for (int64_t k = 0; k < lk->nact; ++k) {
             int64_t j = def->nactuated > 0 ? def->actuated[k] : k;
@@ -679,15 +688,15 @@ static cs_status build_actuation(cs_linkage *lk, const cs_linkage_def *def, cs_e
 cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err)
 {
     if (validate_def(def, err) != CS_OK) return NULL;
-    cs_linkage *lk = calloc(1, sizeof *lk);
+    cs_linkage *lk = cs_calloc(1, sizeof *lk);
     if (!lk) {
         cs_error_set(err, CS_ERR_NOMEM, "out of memory creating a linkage");
         return NULL;
     }
     lk->nj = def->njoints, lk->ns = def->nsegments, lk->N = def->edges_per_segment;
-    lk->joints = calloc((size_t)lk->nj, sizeof(csi_joint));
-    lk->segs = calloc((size_t)lk->ns, sizeof(csi_lk_segment));
-    joint_incidence *inc = malloc(sizeof *inc * (size_t)lk->nj);
+    lk->joints = cs_calloc((size_t)lk->nj, sizeof(csi_joint));
+    lk->segs = cs_calloc((size_t)lk->ns, sizeof(csi_lk_segment));
+    joint_incidence *inc = cs_malloc(sizeof *inc * (size_t)lk->nj);
     double *q = NULL;
     cs_status st = CS_OK;
     if (!lk->joints || !lk->segs || !inc) {
@@ -697,7 +706,7 @@ cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err)
     for (int64_t i = 0; i < lk->ns; ++i)
         lk->segs[i].joint[0] = def->segments[i].joint_start, lk->segs[i].joint[1] = def->segments[i].joint_end;
     if ((st = build_rods(lk, def, err)) != CS_OK) goto fail;
-    lk->family = malloc(sizeof(int) * (size_t)lk->nrods);
+    lk->family = cs_malloc(sizeof(int) * (size_t)lk->nrods);
     if (!lk->family) {
         st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         goto fail;
@@ -718,7 +727,7 @@ cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err)
     /* Upper bound of the variable count, for the initial state. */
     int64_t cap = CS_JV_N * lk->nj;
     for (int64_t i = 0; i < lk->ns; ++i) cap += cs_rod_nvars(lk->segs[i].rod);
-    q = calloc((size_t)cap, sizeof(double));
+    q = cs_calloc((size_t)cap, sizeof(double));
     if (!q) {
         st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         goto fail;
@@ -726,10 +735,10 @@ cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err)
     if ((st = build_joints(lk, def, inc, q, err)) != CS_OK) goto fail;
     if ((st = build_layout(lk, q, err)) != CS_OK) goto fail;
     if ((st = build_actuation(lk, def, err)) != CS_OK) goto fail;
-    lk->q = malloc(sizeof(double) * (size_t)lk->nvars);
-    lk->qp = malloc(sizeof(double) * (size_t)lk->nvars);
-    lk->gp = malloc(sizeof(double) * (size_t)lk->nvars);
-    lk->finite_q = malloc(sizeof(double) * (size_t)lk->nvars);
+    lk->q = cs_malloc(sizeof(double) * (size_t)lk->nvars);
+    lk->qp = cs_malloc(sizeof(double) * (size_t)lk->nvars);
+    lk->gp = cs_malloc(sizeof(double) * (size_t)lk->nvars);
+    lk->finite_q = cs_malloc(sizeof(double) * (size_t)lk->nvars);
     if (!lk->q || !lk->qp || !lk->gp || !lk->finite_q) {
         st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         goto fail;
@@ -742,10 +751,10 @@ cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err)
     csi_lk_from_plain(lk, q, lk->q);
     memcpy(q, lk->q, sizeof(double) * (size_t)lk->nvars);
     if ((st = cs_linkage_set_state(lk, q, err)) != CS_OK) goto fail;
-    free(q), free(inc);
+    cs_free(q), cs_free(inc);
     return lk;
 fail:
-    free(q), free(inc);
+    cs_free(q), cs_free(inc);
     cs_linkage_destroy(&lk);
     (void)st;
     return NULL;

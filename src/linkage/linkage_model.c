@@ -142,7 +142,7 @@ cs_status cs_linkage_set_attraction(cs_linkage *lk, double weight, const double 
         lk->attract_k = 0;
         return CS_OK;
     }
-    if (!lk->attract_target && !(lk->attract_target = malloc(sizeof(double) * 3 * (size_t)lk->nj)))
+    if (!lk->attract_target && !(lk->attract_target = cs_malloc(sizeof(double) * 3 * (size_t)lk->nj)))
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     /* Scale of the thesis' non-dimensionalized objective E/(Y V0) + w T, T = |x − x̂|²/(2 l0²)
      * (Appendix A.2): k = w Y V0 / l0², with Y V0 = Σ EA l̄ over the rod edges. */
@@ -264,7 +264,7 @@ cs_status cs_linkage_gradient_curvature(cs_linkage *lk, const double *q, const d
     cs_status st = CS_OK;
     double dmax = max_position_step(lk, d);
     double eps = dmax > 0 ? fmin(1.0, 1e-3 * mean_rest_edge(lk) / dmax) : 1.0;
-    double *qt = malloc(sizeof(double) * (size_t)(2 * n + csi_lk_snapshot_size(lk))), *gt = qt + n, *snap = gt + n;
+    double *qt = cs_malloc(sizeof(double) * (size_t)(2 * n + csi_lk_snapshot_size(lk))), *gt = qt + n, *snap = gt + n;
     if (!qt) return cs_error_set(err, CS_ERR_NOMEM, "linkage curvature: out of memory");
     csi_lk_snapshot_save(lk, snap);
     if (g) memcpy(out, g, sizeof(double) * (size_t)n);
@@ -278,7 +278,7 @@ cs_status cs_linkage_gradient_curvature(cs_linkage *lk, const double *q, const d
         csi_lk_snapshot_restore(lk, snap, qt);
     }
     for (int64_t i = 0; i < n && st == CS_OK; ++i) out[i] /= eps * eps;
-    free(qt);
+    cs_free(qt);
     return st;
 }
 
@@ -287,11 +287,11 @@ cs_status cs_linkage_torque(cs_linkage *lk, const double *q, double *tau, cs_err
     if (!lk || !q || !tau) return cs_error_set(err, CS_ERR_INVALID, "linkage torque: NULL argument");
     if (lk->nact == 0)
         return cs_error_set(err, CS_ERR_INVALID, "linkage torque needs the average-angle variables");
-    double *g = malloc(sizeof(double) * (size_t)lk->nvars);
+    double *g = cs_malloc(sizeof(double) * (size_t)lk->nvars);
     if (!g) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     cs_status st = cs_linkage_gradient(lk, q, g, err);
     if (st == CS_OK) *tau = g[cs_linkage_average_angle_index(lk)];
-    free(g);
+    cs_free(g);
     return st;
 }
 
@@ -307,9 +307,9 @@ static bool pairs_push(pair_list *p, int64_t r, int64_t c)
 {
     if (p->n == p->cap) {
         int64_t cap = p->cap ? 2 * p->cap : 1024;
-        int64_t *nr = realloc(p->r, sizeof(int64_t) * (size_t)cap);
+        int64_t *nr = cs_realloc(p->r, sizeof(int64_t) * (size_t)cap);
         if (nr) p->r = nr;
-        int64_t *nc = realloc(p->c, sizeof(int64_t) * (size_t)cap);
+        int64_t *nc = cs_realloc(p->c, sizeof(int64_t) * (size_t)cap);
         if (nc) p->c = nc;
         if (!nr || !nc) return false;
         p->cap = cap;
@@ -339,7 +339,7 @@ static int z_support(const csi_lk_segment *sg, int64_t a, int64_t *z)
 static cs_status pullback_tables(csi_lk_segment *sg, cs_error *err)
 {
     const cs_sparse *hl = sg->hl;
-    sg->lidx = malloc(sizeof(int64_t) * (size_t)sg->nx);
+    sg->lidx = cs_malloc(sizeof(int64_t) * (size_t)sg->nx);
     if (!sg->lidx) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     for (int64_t a = 0; a < sg->nx; ++a) sg->lidx[a] = -1;
     sg->nl = 0;
@@ -351,9 +351,9 @@ static cs_status pullback_tables(csi_lk_segment *sg, cs_error *err)
             if (sg->lidx[jc] < 0) sg->lidx[jc] = sg->nl++;
         }
     size_t nl = (size_t)(sg->nl > 0 ? sg->nl : 1);
-    sg->lvar = malloc(sizeof(int64_t) * nl);
-    sg->wl = calloc(nl * nl, sizeof(double)); /* kept zero between assemblies (clear_wl) */
-    sg->ml = malloc(sizeof(double) * nl * (size_t)(sg->nz > 0 ? sg->nz : 1));
+    sg->lvar = cs_malloc(sizeof(int64_t) * nl);
+    sg->wl = cs_calloc(nl * nl, sizeof(double)); /* kept zero between assemblies (clear_wl) */
+    sg->ml = cs_malloc(sizeof(double) * nl * (size_t)(sg->nz > 0 ? sg->nz : 1));
     if (!sg->lvar || !sg->wl || !sg->ml) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     for (int64_t a = 0; a < sg->nx; ++a)
         if (sg->lidx[a] >= 0) sg->lvar[sg->lidx[a]] = a;
@@ -366,9 +366,9 @@ static cs_status segment_tables(csi_lk_segment *sg, cs_error *err)
     sg->hl = cs_rod_hessian_pattern(sg->rod, err);
     if (!sg->hl) return err ? err->status : CS_ERR_NOMEM;
     const cs_sparse *hl = sg->hl;
-    sg->zloc = malloc(sizeof(int64_t) * (size_t)sg->nx);
-    sg->pos = malloc(sizeof(int64_t) * (size_t)(hl->nnz > 0 ? hl->nnz : 1));
-    sg->rpos = malloc(sizeof(int64_t) * (size_t)(csi_rod_hessian_npos(sg->rod) + 1));
+    sg->zloc = cs_malloc(sizeof(int64_t) * (size_t)sg->nx);
+    sg->pos = cs_malloc(sizeof(int64_t) * (size_t)(hl->nnz > 0 ? hl->nnz : 1));
+    sg->rpos = cs_malloc(sizeof(int64_t) * (size_t)(csi_rod_hessian_npos(sg->rod) + 1));
     if (!sg->zloc || !sg->pos || !sg->rpos) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     csi_rod_hessian_positions(sg->rod, NULL, hl, sg->rpos);
     for (int64_t a = 0; a < sg->nx; ++a) sg->zloc[a] = -1;
@@ -385,11 +385,11 @@ static cs_status segment_tables(csi_lk_segment *sg, cs_error *err)
             if (cj && !ci && sg->zloc[i] < 0) sg->zloc[i] = sg->nz++;
         }
     int64_t nz = sg->nz;
-    sg->zidx = malloc(sizeof(int64_t) * (size_t)nz);
-    sg->dense = calloc((size_t)(nz * nz), sizeof(double)); /* kept zero between assemblies */
-    bool *mark = calloc((size_t)(nz * nz), sizeof(bool));
+    sg->zidx = cs_malloc(sizeof(int64_t) * (size_t)nz);
+    sg->dense = cs_calloc((size_t)(nz * nz), sizeof(double)); /* kept zero between assemblies */
+    bool *mark = cs_calloc((size_t)(nz * nz), sizeof(bool));
     if (!sg->zidx || !sg->dense || !mark) {
-        free(mark);
+        cs_free(mark);
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     }
     for (int k = 0; k < 2; ++k)
@@ -416,10 +416,10 @@ static cs_status segment_tables(csi_lk_segment *sg, cs_error *err)
     sg->npairs = 0;
     for (int64_t a = 0; a < nz; ++a)
         for (int64_t b = a; b < nz; ++b) sg->npairs += mark[a * nz + b];
-    sg->pair = malloc(sizeof(int32_t) * 2 * (size_t)(sg->npairs > 0 ? sg->npairs : 1));
-    sg->prow = calloc((size_t)(nz + 1), sizeof(int64_t));
+    sg->pair = cs_malloc(sizeof(int32_t) * 2 * (size_t)(sg->npairs > 0 ? sg->npairs : 1));
+    sg->prow = cs_calloc((size_t)(nz + 1), sizeof(int64_t));
     if (!sg->pair || !sg->prow) {
-        free(mark);
+        cs_free(mark);
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     }
     int64_t n = 0;
@@ -428,7 +428,7 @@ static cs_status segment_tables(csi_lk_segment *sg, cs_error *err)
             if (mark[a * nz + b]) sg->pair[2 * n] = (int32_t)a, sg->pair[2 * n + 1] = (int32_t)b, ++n;
     for (int64_t k = 0; k < sg->npairs; ++k) sg->prow[sg->pair[2 * k] + 1]++;
     for (int64_t a = 0; a < nz; ++a) sg->prow[a + 1] += sg->prow[a];
-    free(mark);
+    cs_free(mark);
     return pullback_tables(sg, err);
 }
 
@@ -437,9 +437,9 @@ static cs_status segment_tables(csi_lk_segment *sg, cs_error *err)
 static cs_status scatter_tables(const cs_linkage *lk, csi_lk_segment *sg, cs_error *err)
 {
     size_t cap = (size_t)(sg->npairs > 0 ? sg->npairs : 1);
-    sg->scnt = malloc(cap * sizeof *sg->scnt);
-    sg->spos = malloc(9 * cap * sizeof *sg->spos);
-    sg->scoef = malloc(9 * cap * sizeof *sg->scoef);
+    sg->scnt = cs_malloc(cap * sizeof *sg->scnt);
+    sg->spos = cs_malloc(9 * cap * sizeof *sg->spos);
+    sg->scoef = cs_malloc(9 * cap * sizeof *sg->scoef);
     if (!sg->scnt || !sg->spos || !sg->scoef) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     int64_t m = 0;
     for (int64_t k = 0; k < sg->npairs; ++k) {
@@ -495,7 +495,7 @@ cs_status csi_lk_build_pattern(cs_linkage *lk, cs_error *err)
         lk->pattern = cs_sparse_create(lk->nvars, pl.n, pl.r, pl.c, err);
         if (!lk->pattern) st = err ? err->status : CS_ERR_NOMEM;
     }
-    free(pl.r), free(pl.c);
+    cs_free(pl.r), cs_free(pl.c);
     if (st != CS_OK) return st;
     for (int64_t s = 0; s < lk->ns; ++s) {
         csi_lk_segment *sg = &lk->segs[s];

@@ -45,11 +45,11 @@ void csi_lk_retract_destroy(csi_lk_retract **rt)
 {
     if (!rt || !*rt) return;
     csi_lk_retract *p = *rt;
-    free(p->e), free(p->pa), free(p->pb), free(p->ppos), free(p->pblk);
+    cs_free(p->e), cs_free(p->pa), cs_free(p->pb), cs_free(p->ppos), cs_free(p->pblk);
     cs_sparse_destroy(&p->jj);
     cs_cholesky_destroy(&p->chol);
-    free(p->t), free(p->r), free(p->y), free(p->x0), free(p->x1);
-    free(p);
+    cs_free(p->t), cs_free(p->r), cs_free(p->y), cs_free(p->x0), cs_free(p->x1);
+    cs_free(p);
     *rt = NULL;
 }
 
@@ -83,10 +83,10 @@ static cs_status build_products(const cs_linkage *lk, csi_lk_retract *rt, cs_err
 {
     int64_t cap = 0;
     for (int64_t s = 0; s < lk->ns; ++s) cap += lk->segs[s].rod->ne;
-    rt->e = malloc(sizeof *rt->e * (size_t)(cap > 0 ? cap : 1));
-    side *sd = malloc(sizeof *sd * (size_t)(2 * cap > 0 ? 2 * cap : 1));
+    rt->e = cs_malloc(sizeof *rt->e * (size_t)(cap > 0 ? cap : 1));
+    side *sd = cs_malloc(sizeof *sd * (size_t)(2 * cap > 0 ? 2 * cap : 1));
     if (!rt->e || !sd) {
-        free(sd);
+        cs_free(sd);
         return cs_error_set(err, CS_ERR_NOMEM, "retraction: out of memory");
     }
     for (int64_t s = 0; s < lk->ns; ++s) {
@@ -105,12 +105,12 @@ static cs_status build_products(const cs_linkage *lk, csi_lk_retract *rt, cs_err
         for (b = a; b < 2 * rt->ne && sd[b].blk == sd[a].blk; ++b) {}
         np += (b - a) * (b - a + 1) / 2;
     }
-    rt->pa = malloc(sizeof(int64_t) * (size_t)(np > 0 ? np : 1));
-    rt->pb = malloc(sizeof(int64_t) * (size_t)(np > 0 ? np : 1));
-    rt->pblk = malloc(sizeof(int64_t) * (size_t)(np > 0 ? np : 1));
-    rt->ppos = malloc(sizeof(int64_t) * (size_t)(np > 0 ? np : 1));
+    rt->pa = cs_malloc(sizeof(int64_t) * (size_t)(np > 0 ? np : 1));
+    rt->pb = cs_malloc(sizeof(int64_t) * (size_t)(np > 0 ? np : 1));
+    rt->pblk = cs_malloc(sizeof(int64_t) * (size_t)(np > 0 ? np : 1));
+    rt->ppos = cs_malloc(sizeof(int64_t) * (size_t)(np > 0 ? np : 1));
     if (!rt->pa || !rt->pb || !rt->pblk || !rt->ppos) {
-        free(sd);
+        cs_free(sd);
         return cs_error_set(err, CS_ERR_NOMEM, "retraction: out of memory");
     }
     for (int64_t a = 0, b; a < 2 * rt->ne; a = b) {
@@ -119,13 +119,13 @@ static cs_status build_products(const cs_linkage *lk, csi_lk_retract *rt, cs_err
             for (int64_t v = u; v < b; ++v)
                 rt->pa[rt->npairs] = sd[u].code, rt->pb[rt->npairs] = sd[v].code, rt->pblk[rt->npairs++] = sd[a].blk;
     }
-    free(sd);
+    cs_free(sd);
     return CS_OK;
 }
 
 csi_lk_retract *csi_lk_retract_create(const cs_linkage *lk, cs_error *err)
 {
-    csi_lk_retract *rt = calloc(1, sizeof *rt);
+    csi_lk_retract *rt = cs_calloc(1, sizeof *rt);
     if (!rt) {
         cs_error_set(err, CS_ERR_NOMEM, "retraction: out of memory");
         return NULL;
@@ -134,12 +134,12 @@ csi_lk_retract *csi_lk_retract_create(const cs_linkage *lk, cs_error *err)
     int64_t ne = rt->ne, nxmax = 1;
     for (int64_t s = 0; s < lk->ns; ++s) nxmax = lk->segs[s].nx > nxmax ? lk->segs[s].nx : nxmax;
     if (st == CS_OK && ne > 0) {
-        int64_t *ri = malloc(sizeof(int64_t) * (size_t)rt->npairs), *ci = malloc(sizeof(int64_t) * (size_t)rt->npairs);
+        int64_t *ri = cs_malloc(sizeof(int64_t) * (size_t)rt->npairs), *ci = cs_malloc(sizeof(int64_t) * (size_t)rt->npairs);
         if (ri && ci) {
             for (int64_t p = 0; p < rt->npairs; ++p) ri[p] = rt->pa[p] / 2, ci[p] = rt->pb[p] / 2;
             rt->jj = cs_sparse_create(ne, rt->npairs, ri, ci, err);
         }
-        free(ri), free(ci);
+        cs_free(ri), cs_free(ci);
         if (!rt->jj) st = err && err->status != CS_OK ? err->status : cs_error_set(err, CS_ERR_NOMEM, "retraction: out of memory");
     }
     if (st == CS_OK && ne > 0) {
@@ -151,11 +151,11 @@ csi_lk_retract *csi_lk_retract_create(const cs_linkage *lk, cs_error *err)
         rt->chol = cs_cholesky_create(&cd, err);
         st = rt->chol ? cs_cholesky_analyze(rt->chol, rt->jj, err) : CS_ERR_NOMEM;
     }
-    rt->t = malloc(sizeof(double) * (size_t)(3 * ne + 1));
-    rt->r = malloc(sizeof(double) * (size_t)(ne + 1));
-    rt->y = malloc(sizeof(double) * (size_t)(ne + 1));
-    rt->x0 = malloc(sizeof(double) * (size_t)nxmax);
-    rt->x1 = malloc(sizeof(double) * (size_t)nxmax);
+    rt->t = cs_malloc(sizeof(double) * (size_t)(3 * ne + 1));
+    rt->r = cs_malloc(sizeof(double) * (size_t)(ne + 1));
+    rt->y = cs_malloc(sizeof(double) * (size_t)(ne + 1));
+    rt->x0 = cs_malloc(sizeof(double) * (size_t)nxmax);
+    rt->x1 = cs_malloc(sizeof(double) * (size_t)nxmax);
     if (st == CS_OK && (!rt->t || !rt->r || !rt->y || !rt->x0 || !rt->x1))
         st = cs_error_set(err, CS_ERR_NOMEM, "retraction: out of memory");
     if (st != CS_OK) csi_lk_retract_destroy(&rt);

@@ -42,7 +42,7 @@ cs_status cs_linkage_von_mises(cs_linkage *lk, const double *q, const cs_stress_
         if (cs_rod_nvars(rod) > cap_x) cap_x = cs_rod_nvars(rod);
         if (cs_rod_nparams(rod) > cap_p) cap_p = cs_rod_nparams(rod);
     }
-    double *x = malloc(sizeof(double) * (size_t)(cap_x + cap_p + 1));
+    double *x = cs_malloc(sizeof(double) * (size_t)(cap_x + cap_p + 1));
     if (!x) return cs_error_set(err, CS_ERR_NOMEM, "von_mises: out of memory");
     double *p = x + cap_x, worst = 0.0;
     int64_t out = 0;
@@ -83,7 +83,7 @@ cs_status cs_linkage_von_mises(cs_linkage *lk, const double *q, const cs_stress_
             worst = fmax(worst, v);
         }
     }
-    free(x);
+    cs_free(x);
     if (st == CS_OK && max) *max = worst;
     return st;
 }

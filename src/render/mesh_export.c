@@ -190,11 +190,11 @@ cs_status cs_export_linkage_mesh(const char *path, cs_linkage *lk, const double 
         const cs_rod *rod = cs_linkage_segment_rod(lk, s);
         total_v += cs_rod_nvertices(rod), total_x += cs_rod_nvars(rod);
     }
-    cs_export_polyline *pl = calloc((size_t)ns, sizeof *pl);
-    double *x = malloc((size_t)total_x * sizeof(double));
-    double *frames = malloc((size_t)(6 * total_v) * sizeof(double));
+    cs_export_polyline *pl = cs_calloc((size_t)ns, sizeof *pl);
+    double *x = cs_malloc((size_t)total_x * sizeof(double));
+    double *frames = cs_malloc((size_t)(6 * total_v) * sizeof(double));
     if (!pl || !x || !frames) {
-        free(pl), free(x), free(frames);
+        cs_free(pl), cs_free(x), cs_free(frames);
         return cs_error_set(err, CS_ERR_NOMEM, "linkage mesh export: out of memory");
     }
     cs_status st = CS_OK;
@@ -219,6 +219,6 @@ cs_status cs_export_linkage_mesh(const char *path, cs_linkage *lk, const double 
         cs_export_rods sc = {.npolylines = ns, .polylines = pl, .outline_count = m, .outline = uv, .outline_scale = 1};
         st = cs_export_rods_mesh(path, &sc, err);
     }
-    free(pl), free(x), free(frames);
+    cs_free(pl), cs_free(x), cs_free(frames);
     return st;
 }

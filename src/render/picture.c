@@ -21,14 +21,6 @@ enum {
 
 static const double ink[3] = {0.12, 0.12, 0.12};
 
-/* Leak checkers: fontconfig (behind cairo's text) keeps its configuration and font patterns
- * for the life of the process, and cairo offers no call that releases them. This hook of
- * LeakSanitizer (sanitizer/lsan_interface.h) is read only by sanitized builds. */
-const char *__lsan_default_suppressions(void);
-const char *__lsan_default_suppressions(void) { return "leak:libfontconfig.so\n"; }
-const char *__lsan_default_options(void);
-const char *__lsan_default_options(void) { return "print_suppressions=0"; }
-
 cs_render_def cs_render_def_default(void)
 {
     cs_render_def d;

@@ -151,9 +151,9 @@ static void scn_subtitle(const cs_scenario_def *s, const cs_scenario_result *r, 
 
 static void scn_scene_free(scn_scene *sc)
 {
-    free(sc->lines);
-    free(sc->marks);
-    free(sc->ticks);
+    cs_free(sc->lines);
+    cs_free(sc->marks);
+    cs_free(sc->ticks);
 }
 
 cs_status cs_scenario_picture_png(const cs_scenario_def *s, const cs_scenario_result *r,
@@ -168,9 +168,9 @@ cs_status cs_scenario_picture_png(const cs_scenario_def *s, const cs_scenario_re
     }
     scn_scene sc;
     memset(&sc, 0, sizeof sc);
-    sc.lines = calloc((size_t)(2 * cs_scenario_result_count(r) + nticks), sizeof *sc.lines);
-    sc.marks = calloc((size_t)(nmarks ? nmarks : 1), sizeof *sc.marks);
-    sc.ticks = malloc(sizeof(double) * 6 * (size_t)nticks);
+    sc.lines = cs_calloc((size_t)(2 * cs_scenario_result_count(r) + nticks), sizeof *sc.lines);
+    sc.marks = cs_calloc((size_t)(nmarks ? nmarks : 1), sizeof *sc.marks);
+    sc.ticks = cs_malloc(sizeof(double) * 6 * (size_t)nticks);
     if (!sc.lines || !sc.marks || !sc.ticks) {
         scn_scene_free(&sc);
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory drawing the picture");

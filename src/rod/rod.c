@@ -40,7 +40,11 @@ int64_t cs_rod_nvertices(const cs_rod *rod) { return rod->nv; }
 int64_t cs_rod_nedges(const cs_rod *rod) { return rod->ne; }
 int64_t cs_rod_nvars(const cs_rod *rod) { return 3 * rod->nv + rod->ne; }
 int64_t cs_rod_theta_index(const cs_rod *rod, int64_t edge) { return 3 * rod->nv + edge; }
-const cs_rod_edge_props *cs_rod_edge(const cs_rod *rod, int64_t edge) { return &rod->props[edge]; }
+const cs_rod_edge_props *cs_rod_edge(const cs_rod *rod, int64_t edge)
+{
+    CS_ASSERT(rod && edge >= 0 && edge < rod->ne);
+    return &rod->props[edge];
+}
 const double *cs_rod_rest_lengths(const cs_rod *rod) { return rest_len(rod); }
 
 void cs_rod_rest_state(const cs_rod *rod, double *x)
@@ -131,6 +135,7 @@ static bool walk_next(const cs_rod *r, const double *x, int64_t i, stencil_walk 
 void cs_rod_material_frame(const cs_rod *rod, const double *x, int64_t edge, double t[3],
                            double d1[3], double d2[3])
 {
+    CS_ASSERT(rod && x && edge >= 0 && edge < rod->ne);
     csi_rod_frame f;
     if (!csi_rod_edge_frame(rod, x, edge, &f)) {
         v3_set(t, NAN, NAN, NAN), v3_copy(t, d1), v3_copy(t, d2);
@@ -142,6 +147,7 @@ void cs_rod_material_frame(const cs_rod *rod, const double *x, int64_t edge, dou
 void cs_rod_vertex_strain(const cs_rod *rod, const double *x, int64_t vertex, double kappa[2],
                           double *twist)
 {
+    CS_ASSERT(rod && x && vertex >= 1 && vertex <= rod->nv - 2);
     csi_rod_stencil s;
     if (!csi_rod_stencil_at(rod, x, vertex, &s)) {
         kappa[0] = kappa[1] = *twist = NAN;
@@ -279,19 +285,19 @@ static cs_status build_rest_frames(cs_rod *r, const cs_rod_def *def, cs_error *e
 
 static cs_rod *rod_alloc(int64_t nv)
 {
-    cs_rod *r = calloc(1, sizeof *r);
+    cs_rod *r = cs_calloc(1, sizeof *r);
     if (!r) return NULL;
     r->nv = nv, r->ne = nv - 1, r->ni = nv - 2;
     r->terms = CS_ROD_ALL;
     size_t ne = (size_t)r->ne;
-    r->rest_points = malloc(sizeof(double) * 3 * (size_t)nv);
-    r->props = malloc(sizeof(cs_rod_edge_props) * ne);
-    r->p = calloc((size_t)cs_rod_nparams(r), sizeof(double));
-    r->rest_t = malloc(sizeof(double) * 3 * ne);
-    r->rest_d1 = malloc(sizeof(double) * 3 * ne);
-    r->src_t = malloc(sizeof(double) * 3 * ne);
-    r->src_a = malloc(sizeof(double) * 3 * ne);
-    r->ref_twist = calloc((size_t)(r->ni > 0 ? r->ni : 1), sizeof(double));
+    r->rest_points = cs_malloc(sizeof(double) * 3 * (size_t)nv);
+    r->props = cs_malloc(sizeof(cs_rod_edge_props) * ne);
+    r->p = cs_calloc((size_t)cs_rod_nparams(r), sizeof(double));
+    r->rest_t = cs_malloc(sizeof(double) * 3 * ne);
+    r->rest_d1 = cs_malloc(sizeof(double) * 3 * ne);
+    r->src_t = cs_malloc(sizeof(double) * 3 * ne);
+    r->src_a = cs_malloc(sizeof(double) * 3 * ne);
+    r->ref_twist = cs_calloc((size_t)(r->ni > 0 ? r->ni : 1), sizeof(double));
     if (!r->rest_points || !r->props || !r->p || !r->rest_t || !r->rest_d1 || !r->src_t || !r->src_a ||
         !r->ref_twist)
         cs_rod_destroy(&r);
@@ -323,7 +329,7 @@ cs_rod *cs_rod_create(const cs_rod_def *def, cs_error *err)
     memcpy(r->src_t, r->rest_t, sizeof(double) * 3 * (size_t)r->ne);
     memcpy(r->src_a, r->rest_d1, sizeof(double) * 3 * (size_t)r->ne);
     memcpy(r->ref_twist, rest_twist(r), sizeof(double) * (size_t)r->ni);
-    double *x = malloc(sizeof(double) * (size_t)cs_rod_nvars(r));
+    double *x = cs_malloc(sizeof(double) * (size_t)cs_rod_nvars(r));
     if (!x) {
         cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         cs_rod_destroy(&r);
@@ -337,7 +343,7 @@ cs_rod *cs_rod_create(const cs_rod_def *def, cs_error *err)
         rest_kappa(r)[2 * (i - 1) + 1] = s.kappa[1];
         r->ref_twist[i - 1] = s.mref;
     }
-    free(x);
+    cs_free(x);
     return r;
 }
 
@@ -345,9 +351,9 @@ void cs_rod_destroy(cs_rod **rod)
 {
     if (!rod || !*rod) return;
     cs_rod *r = *rod;
-    free(r->rest_points), free(r->props), free(r->p), free(r->rest_t), free(r->rest_d1);
-    free(r->src_t), free(r->src_a), free(r->ref_twist);
-    free(r);
+    cs_free(r->rest_points), cs_free(r->props), cs_free(r->p), cs_free(r->rest_t), cs_free(r->rest_d1);
+    cs_free(r->src_t), cs_free(r->src_a), cs_free(r->ref_twist);
+    cs_free(r);
     *rod = NULL;
 }
 
@@ -751,7 +757,7 @@ int64_t cs_rod_hessian_pattern_pairs(const cs_rod *rod, int64_t *rows, int64_t *
 cs_sparse *cs_rod_hessian_pattern(const cs_rod *rod, cs_error *err)
 {
     int64_t m = cs_rod_hessian_pattern_pairs(rod, NULL, NULL);
-    int64_t *rows = malloc(sizeof(int64_t) * (size_t)m), *cols = malloc(sizeof(int64_t) * (size_t)m);
+    int64_t *rows = cs_malloc(sizeof(int64_t) * (size_t)m), *cols = cs_malloc(sizeof(int64_t) * (size_t)m);
     cs_sparse *h = NULL;
     if (rows && cols) {
         cs_rod_hessian_pattern_pairs(rod, rows, cols);
@@ -759,7 +765,7 @@ cs_sparse *cs_rod_hessian_pattern(const cs_rod *rod, cs_error *err)
     } else {
         cs_error_set(err, CS_ERR_NOMEM, "out of memory building the rod Hessian pattern");
     }
-    free(rows), free(cols);
+    cs_free(rows), cs_free(cols);
     return h;
 }
 

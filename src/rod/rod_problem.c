@@ -23,10 +23,10 @@ cs_rod_problem *cs_rod_problem_create(cs_rod *rod, cs_error *err)
         cs_error_set(err, CS_ERR_INVALID, "rod problem needs a rod");
         return NULL;
     }
-    cs_rod_problem *p = calloc(1, sizeof *p);
-    if (p) p->fixed = calloc((size_t)cs_rod_nvars(rod), sizeof(bool));
+    cs_rod_problem *p = cs_calloc(1, sizeof *p);
+    if (p) p->fixed = cs_calloc((size_t)cs_rod_nvars(rod), sizeof(bool));
     if (!p || !p->fixed) {
-        free(p);
+        cs_free(p);
         cs_error_set(err, CS_ERR_NOMEM, "out of memory creating a rod problem");
         return NULL;
     }
@@ -37,8 +37,8 @@ cs_rod_problem *cs_rod_problem_create(cs_rod *rod, cs_error *err)
 void cs_rod_problem_destroy(cs_rod_problem **p)
 {
     if (!p || !*p) return;
-    free((*p)->fixed), free((*p)->force_vertex), free((*p)->force);
-    free(*p);
+    cs_free((*p)->fixed), cs_free((*p)->force_vertex), cs_free((*p)->force);
+    cs_free(*p);
     *p = NULL;
 }
 
@@ -84,9 +84,9 @@ cs_status cs_rod_problem_add_force(cs_rod_problem *p, int64_t vertex, const doub
     if (!cs_all_finite(f, 3)) return cs_error_set(err, CS_ERR_INVALID, "force contains NaN or Inf");
     if (p->nforces == p->cap) {
         int64_t cap = p->cap ? 2 * p->cap : 8;
-        int64_t *fv = realloc(p->force_vertex, sizeof(int64_t) * (size_t)cap);
+        int64_t *fv = cs_realloc(p->force_vertex, sizeof(int64_t) * (size_t)cap);
         if (fv) p->force_vertex = fv;
-        double *ff = realloc(p->force, sizeof(double) * 3 * (size_t)cap);
+        double *ff = cs_realloc(p->force, sizeof(double) * 3 * (size_t)cap);
         if (ff) p->force = ff;
         if (!fv || !ff) return cs_error_set(err, CS_ERR_NOMEM, "out of memory adding a force");
         p->cap = cap;

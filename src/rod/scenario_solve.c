@@ -93,12 +93,12 @@ static void scn_vertex_stresses(const cs_scenario_rod *rod, const double *x, con
 
 static void scn_result_rod_free(scn_rod_result *rr)
 {
-    free(rr->name);
-    free(rr->points);
-    free(rr->theta);
-    free(rr->frames);
-    free(rr->von_mises);
-    free(rr->reactions);
+    cs_free(rr->name);
+    cs_free(rr->points);
+    cs_free(rr->theta);
+    cs_free(rr->frames);
+    cs_free(rr->von_mises);
+    cs_free(rr->reactions);
 }
 
 /* Reactions: one force per vertex with a fixed component, one torque per fixed edge angle. */
@@ -107,10 +107,10 @@ static cs_status scn_collect_reactions(const cs_scenario_rod *rod, const double 
 {
     int64_t nv = rod->nv, ne = nv - 1, nvars = 3 * nv + ne;
     const bool *fixed = cs_rod_problem_fixed(rod->problem);
-    double *r = malloc(sizeof(double) * (size_t)nvars);
-    rr->reactions = calloc((size_t)(nv + ne), sizeof *rr->reactions);
+    double *r = cs_malloc(sizeof(double) * (size_t)nvars);
+    rr->reactions = cs_calloc((size_t)(nv + ne), sizeof *rr->reactions);
     if (!r || !rr->reactions) {
-        free(r);
+        cs_free(r);
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory collecting reactions");
     }
     cs_rod_problem_reactions(rod->problem, x, r);
@@ -128,7 +128,7 @@ static cs_status scn_collect_reactions(const cs_scenario_rod *rod, const double 
         re->index = j;
         re->value[0] = r[3 * nv + j];
     }
-    free(r);
+    cs_free(r);
     rr->view.nreactions = n;
     return CS_OK;
 }
@@ -138,13 +138,13 @@ static cs_status scn_collect_fields(const cs_scenario_rod *rod, const double *x,
 {
     int64_t nv = rod->nv, ne = nv - 1;
     int64_t np = cs_rod_nparams(rod->rod);
-    double *p = malloc(sizeof(double) * (size_t)np);
-    rr->points = malloc(sizeof(double) * 3 * (size_t)nv);
-    rr->theta = malloc(sizeof(double) * (size_t)ne);
-    rr->frames = malloc(sizeof(double) * 9 * (size_t)ne);
-    rr->von_mises = malloc(sizeof(double) * (size_t)nv);
+    double *p = cs_malloc(sizeof(double) * (size_t)np);
+    rr->points = cs_malloc(sizeof(double) * 3 * (size_t)nv);
+    rr->theta = cs_malloc(sizeof(double) * (size_t)ne);
+    rr->frames = cs_malloc(sizeof(double) * 9 * (size_t)ne);
+    rr->von_mises = cs_malloc(sizeof(double) * (size_t)nv);
     if (!p || !rr->points || !rr->theta || !rr->frames || !rr->von_mises) {
-        free(p);
+        cs_free(p);
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory collecting results");
     }
     memcpy(rr->points, x, sizeof(double) * 3 * (size_t)nv);
@@ -155,7 +155,7 @@ static cs_status scn_collect_fields(const cs_scenario_rod *rod, const double *x,
     }
     cs_rod_params_get(rod->rod, p);
     scn_vertex_stresses(rod, x, p, rr->von_mises);
-    free(p);
+    cs_free(p);
     rr->view.max_von_mises = 0;
     for (int64_t i = 0; i < nv; ++i)
         rr->view.max_von_mises = fmax(rr->view.max_von_mises, rr->von_mises[i]);
@@ -166,7 +166,7 @@ static cs_status scn_collect(const cs_scenario_rod *rod, const double *x,
                                 const cs_newton_report *report, scn_rod_result *rr,
                                 cs_error *err)
 {
-    rr->name = malloc(strlen(rod->name) + 1);
+    rr->name = cs_malloc(strlen(rod->name) + 1);
     if (!rr->name) return cs_error_set(err, CS_ERR_NOMEM, "out of memory collecting results");
     strcpy(rr->name, rod->name);
     cs_status st = scn_collect_fields(rod, x, rr, err);
@@ -205,7 +205,7 @@ static cs_status scn_solve_rod(const cs_scenario_rod *rod, const cs_newton_def *
                                   scn_rod_result *rr, cs_error *err)
 {
     int64_t nvars = cs_rod_nvars(rod->rod);
-    double *x = malloc(sizeof(double) * (size_t)nvars);
+    double *x = cs_malloc(sizeof(double) * (size_t)nvars);
     if (!x) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     memcpy(x, rod->initial, sizeof(double) * (size_t)nvars);
     cs_newton *newton = NULL;
@@ -219,7 +219,7 @@ static cs_status scn_solve_rod(const cs_scenario_rod *rod, const cs_newton_def *
     }
     cs_newton_destroy(&newton);
     if (st >= CS_OK) st = scn_collect(rod, x, &report, rr, err);
-    free(x);
+    cs_free(x);
     return st;
 }
 
@@ -233,9 +233,9 @@ cs_scenario_result *cs_scenario_solve(const cs_scenario_def *s, const cs_scenari
     cs_scenario_solve_def d = def ? *def : cs_scenario_solve_def_default();
     cs_newton_def nd = scn_solver_options(s, &d);
     const char *name = s->name ? s->name : "";
-    cs_scenario_result *r = calloc(1, sizeof *r);
-    if (r) r->rods = calloc((size_t)s->nrods, sizeof *r->rods);
-    if (r && r->rods) r->scenario = malloc(strlen(name) + 1);
+    cs_scenario_result *r = cs_calloc(1, sizeof *r);
+    if (r) r->rods = cs_calloc((size_t)s->nrods, sizeof *r->rods);
+    if (r && r->rods) r->scenario = cs_malloc(strlen(name) + 1);
     if (!r || !r->rods || !r->scenario) {
         cs_scenario_result_destroy(&r);
         cs_error_set(err, CS_ERR_NOMEM, "out of memory");
@@ -261,9 +261,9 @@ void cs_scenario_result_destroy(cs_scenario_result **rp)
     if (!rp || !*rp) return;
     cs_scenario_result *r = *rp;
     for (int64_t i = 0; r->rods && i < r->nrods; ++i) scn_result_rod_free(&r->rods[i]);
-    free(r->rods);
-    free(r->scenario);
-    free(r);
+    cs_free(r->rods);
+    cs_free(r->scenario);
+    cs_free(r);
     *rp = NULL;
 }
 

@@ -108,7 +108,7 @@ static bool grow(void **p, int *cap, int need, size_t elem)
     if (need <= *cap) return true;
     int c = *cap ? *cap : 64;
     while (c < need) c *= 2;
-    void *q = realloc(*p, (size_t)c * elem);
+    void *q = cs_realloc(*p, (size_t)c * elem);
     if (!q) return false;
     *p = q;
     *cap = c;
@@ -117,9 +117,9 @@ static bool grow(void **p, int *cap, int need, size_t elem)
 
 static void dt_free(dt *d)
 {
-    free(d->xy);
-    free(d->v);
-    free(d->n);
+    cs_free(d->xy);
+    cs_free(d->v);
+    cs_free(d->n);
     memset(d, 0, sizeof *d);
 }
 
@@ -413,7 +413,7 @@ int64_t csi_mesh2d_edge_key(int nv, int a, int b)
 
 int64_t *csi_mesh2d_edge_keys(int nv, int nt, const int *tri)
 {
-    int64_t *k = malloc((size_t)(3 * nt + 1) * sizeof *k);
+    int64_t *k = cs_malloc((size_t)(3 * nt + 1) * sizeof *k);
     if (!k) return NULL;
     for (int t = 0; t < nt; ++t)
         for (int i = 0; i < 3; ++i) k[3 * t + i] = csi_mesh2d_edge_key(nv, tri[3 * t + i], tri[3 * t + (i + 1) % 3]);
@@ -457,8 +457,8 @@ static cs_status split_missing(builder *b, bool *done)
             st = cs_error_set(b->err, CS_ERR_NUMERIC, "section mesh: segment midpoint is a vertex");
         if (st == CS_OK) st = loop_push(b, id);
     }
-    free(old);
-    free(keys);
+    cs_free(old);
+    cs_free(keys);
     return st;
 }
 
@@ -480,10 +480,10 @@ static cs_status recover_segments(builder *b)
 static cs_status mark_outside(builder *b, bool *outside)
 {
     dt *d = &b->d;
-    int *next = malloc((size_t)d->nv * sizeof *next), *queue = malloc((size_t)d->nt * sizeof *queue);
+    int *next = cs_malloc((size_t)d->nv * sizeof *next), *queue = cs_malloc((size_t)d->nt * sizeof *queue);
     if (!next || !queue) {
-        free(next);
-        free(queue);
+        cs_free(next);
+        cs_free(queue);
         return cs_error_set(b->err, CS_ERR_NOMEM, "section mesh: out of memory");
     }
     for (int i = 0; i < d->nv; ++i) next[i] = -1;
@@ -502,8 +502,8 @@ static cs_status mark_outside(builder *b, bool *outside)
             queue[tail++] = o;
         }
     }
-    free(next);
-    free(queue);
+    cs_free(next);
+    cs_free(queue);
     return CS_OK;
 }
 
@@ -511,12 +511,12 @@ static cs_status mark_outside(builder *b, bool *outside)
 static cs_status extract(builder *b, const bool *outside, csi_mesh2d *m)
 {
     dt *d = &b->d;
-    int *map = malloc((size_t)d->nv * sizeof *map);
-    m->tri = malloc((size_t)(3 * d->nt) * sizeof *m->tri);
-    m->xy = malloc((size_t)(2 * d->nv) * sizeof *m->xy);
-    m->bnd = malloc((size_t)b->nloop * sizeof *m->bnd);
+    int *map = cs_malloc((size_t)d->nv * sizeof *map);
+    m->tri = cs_malloc((size_t)(3 * d->nt) * sizeof *m->tri);
+    m->xy = cs_malloc((size_t)(2 * d->nv) * sizeof *m->xy);
+    m->bnd = cs_malloc((size_t)b->nloop * sizeof *m->bnd);
     if (!map || !m->tri || !m->xy || !m->bnd) {
-        free(map);
+        cs_free(map);
         return cs_error_set(b->err, CS_ERR_NOMEM, "section mesh: out of memory");
     }
     for (int i = 0; i < d->nv; ++i) map[i] = -1;
@@ -538,7 +538,7 @@ static cs_status extract(builder *b, const bool *outside, csi_mesh2d *m)
         if (map[b->loop[k]] < 0)
             st = cs_error_set(b->err, CS_ERR_NUMERIC, "section mesh: boundary vertex outside the mesh");
     }
-    free(map);
+    cs_free(map);
     return st;
 }
 
@@ -554,14 +554,14 @@ cs_status csi_mesh2d_build(int n, const double *poly, double h, csi_mesh2d *m, c
     if (st == CS_OK) st = insert_boundary(&b, n, poly, h);
     if (st == CS_OK) st = insert_lattice(&b, n, poly, h, lo, hi);
     if (st == CS_OK) st = recover_segments(&b);
-    bool *outside = st == CS_OK ? malloc((size_t)b.d.nt * sizeof *outside) : NULL;
+    bool *outside = st == CS_OK ? cs_malloc((size_t)b.d.nt * sizeof *outside) : NULL;
     if (st == CS_OK && !outside) st = cs_error_set(err, CS_ERR_NOMEM, "section mesh: out of memory");
     if (st == CS_OK) st = mark_outside(&b, outside);
     if (st == CS_OK) st = extract(&b, outside, m);
     if (st == CS_OK) st = csi_mesh2d_check(m, n, poly, err);
-    free(outside);
-    free(b.stack);
-    free(b.loop);
+    cs_free(outside);
+    cs_free(b.stack);
+    cs_free(b.loop);
     dt_free(&b.d);
     if (st != CS_OK) csi_mesh2d_free(m);
     return st;
@@ -635,14 +635,14 @@ cs_status csi_mesh2d_check(const csi_mesh2d *m, int n, const double *poly, cs_er
     int64_t *keys = csi_mesh2d_edge_keys(m->nv, m->nt, m->tri);
     if (!keys) return cs_error_set(err, CS_ERR_NOMEM, "section mesh: out of memory");
     st = check_boundary(m, n, poly, keys, err);
-    free(keys);
+    cs_free(keys);
     return st;
 }
 
 void csi_mesh2d_free(csi_mesh2d *m)
 {
-    free(m->xy);
-    free(m->tri);
-    free(m->bnd);
+    cs_free(m->xy);
+    cs_free(m->tri);
+    cs_free(m->bnd);
     memset(m, 0, sizeof *m);
 }

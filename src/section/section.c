@@ -134,7 +134,7 @@ static double *outline(const cs_section_def *def, int *n)
          : def->kind == CS_SECTION_L       ? 6
          : def->kind == CS_SECTION_ELLIPSE ? def->ellipse_segments
                                            : def->polygon_count;
-    double *p = malloc((size_t)(2 * *n) * sizeof *p);
+    double *p = cs_malloc((size_t)(2 * *n) * sizeof *p);
     if (!p) return NULL;
     if (def->kind == CS_SECTION_RECTANGLE) {
         const double r[8] = {-w / 2, -h / 2, w / 2, -h / 2, w / 2, h / 2, -w / 2, h / 2};
@@ -242,7 +242,7 @@ static double element_size(const cs_section_def *def, int n, const double *p)
 static cs_status collect_samples(cs_section *s, cs_error *err)
 {
     const csi_mesh2d *m = &s->mesh;
-    s->sample = malloc((size_t)(2 * m->nb) * sizeof *s->sample);
+    s->sample = cs_malloc((size_t)(2 * m->nb) * sizeof *s->sample);
     if (!s->sample) return cs_error_set(err, CS_ERR_NOMEM, "section: out of memory");
     for (int k = 0; k < m->nb; ++k) {
         s->sample[2 * k] = m->bnd[k];
@@ -280,9 +280,9 @@ cs_section *cs_section_create(const cs_section_def *def, cs_error *err)
     if (check_def(def, err) != CS_OK) return NULL;
     int n = 0;
     double *p = outline(def, &n);
-    cs_section *s = p ? calloc(1, sizeof *s) : NULL;
+    cs_section *s = p ? cs_calloc(1, sizeof *s) : NULL;
     if (!s) {
-        free(p);
+        cs_free(p);
         cs_error_set(err, CS_ERR_NOMEM, "section: out of memory");
         return NULL;
     }
@@ -298,9 +298,9 @@ void cs_section_destroy(cs_section **s)
     if (!s || !*s) return;
     csi_mesh2d_free(&(*s)->mesh);
     csi_warping_free(&(*s)->warp);
-    free((*s)->sample);
-    free((*s)->outline);
-    free(*s);
+    cs_free((*s)->sample);
+    cs_free((*s)->outline);
+    cs_free(*s);
     *s = NULL;
 }
 

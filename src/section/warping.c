@@ -100,13 +100,13 @@ static cs_status number_nodes(const csi_mesh2d *m, csi_warping *w, cs_error *err
     w->nv = m->nv;
     w->nt = m->nt;
     w->edges = csi_mesh2d_edge_keys(m->nv, m->nt, m->tri);
-    w->tri6 = malloc((size_t)(6 * m->nt + 1) * sizeof *w->tri6);
+    w->tri6 = cs_malloc((size_t)(6 * m->nt + 1) * sizeof *w->tri6);
     if (!w->edges || !w->tri6) return cs_error_set(err, CS_ERR_NOMEM, "section warping: out of memory");
     int ne = 0;
     for (int i = 0; i < 3 * m->nt; ++i)
         if (ne == 0 || w->edges[i] != w->edges[ne - 1]) w->edges[ne++] = w->edges[i];
     w->nnode = m->nv + ne;
-    w->xy = malloc((size_t)(2 * w->nnode) * sizeof *w->xy);
+    w->xy = cs_malloc((size_t)(2 * w->nnode) * sizeof *w->xy);
     if (!w->xy) return cs_error_set(err, CS_ERR_NOMEM, "section warping: out of memory");
     memcpy(w->xy, m->xy, (size_t)(2 * m->nv) * sizeof *w->xy);
     for (int e = 0; e < ne; ++e) {
@@ -127,7 +127,7 @@ static cs_sparse *assemble_stiffness(const csi_warping *w, cs_error *err)
 {
     /* 21 pairs (a <= b) per element: the pattern is symmetric */
     int64_t m = 21 * (int64_t)w->nt, k = 0;
-    int64_t *rows = malloc((size_t)m * sizeof *rows), *cols = malloc((size_t)m * sizeof *cols);
+    int64_t *rows = cs_malloc((size_t)m * sizeof *rows), *cols = cs_malloc((size_t)m * sizeof *cols);
     cs_sparse *K = NULL;
     if (!rows || !cols) {
         cs_error_set(err, CS_ERR_NOMEM, "section warping: out of memory");
@@ -140,8 +140,8 @@ static cs_sparse *assemble_stiffness(const csi_warping *w, cs_error *err)
                 }
         K = cs_sparse_create(w->nnode, m, rows, cols, err);
     }
-    free(rows);
-    free(cols);
+    cs_free(rows);
+    cs_free(cols);
     if (!K) return NULL;
     for (int t = 0; t < w->nt; ++t) {
         p2_tri g = tri_geometry(w, t);
@@ -181,11 +181,11 @@ static void boundary_load(const csi_mesh2d *m, const csi_warping *w, double *f)
 static cs_status solve_pinned(const cs_sparse *K, const double *f, double *psi, cs_error *err)
 {
     int64_t n = K->n, *map = NULL;
-    bool *keep = malloc((size_t)n * sizeof *keep);
-    double *rhs = malloc((size_t)n * sizeof *rhs);
+    bool *keep = cs_malloc((size_t)n * sizeof *keep);
+    double *rhs = cs_malloc((size_t)n * sizeof *rhs);
     if (!keep || !rhs) {
-        free(keep);
-        free(rhs);
+        cs_free(keep);
+        cs_free(rhs);
         return cs_error_set(err, CS_ERR_NOMEM, "section warping: out of memory");
     }
     for (int64_t i = 0; i < n; ++i) keep[i] = i != 0;
@@ -206,9 +206,9 @@ static cs_status solve_pinned(const cs_sparse *K, const double *f, double *psi, 
     }
     cs_cholesky_destroy(&chol);
     cs_sparse_destroy(&sub);
-    free(map);
-    free(keep);
-    free(rhs);
+    cs_free(map);
+    cs_free(keep);
+    cs_free(rhs);
     return st;
 }
 
@@ -294,7 +294,7 @@ static cs_status build_grid(csi_warping *w, cs_error *err)
     w->gx = (int)((hi[0] - lo[0]) / w->cell) + 1;
     w->gy = (int)((hi[1] - lo[1]) / w->cell) + 1;
     int cells = w->gx * w->gy;
-    w->cell_start = calloc((size_t)cells + 1, sizeof *w->cell_start);
+    w->cell_start = cs_calloc((size_t)cells + 1, sizeof *w->cell_start);
     if (!w->cell_start) return cs_error_set(err, CS_ERR_NOMEM, "section warping: out of memory");
     for (int pass = 0; pass < 2; ++pass) {
         for (int t = 0; t < w->nt; ++t) {
@@ -311,7 +311,7 @@ static cs_status build_grid(csi_warping *w, cs_error *err)
         }
         if (pass == 0) {
             for (int c = 0; c < cells; ++c) w->cell_start[c + 1] += w->cell_start[c];
-            w->cell_tri = malloc((size_t)w->cell_start[cells] * sizeof *w->cell_tri);
+            w->cell_tri = cs_malloc((size_t)w->cell_start[cells] * sizeof *w->cell_tri);
             if (!w->cell_tri) return cs_error_set(err, CS_ERR_NOMEM, "section warping: out of memory");
         }
     }
@@ -355,10 +355,10 @@ cs_status csi_warping_solve(const csi_mesh2d *m, csi_warping *w, cs_error *err)
     double *f = NULL;
     int *count = NULL;
     if (st == CS_OK) {
-        f = malloc((size_t)w->nnode * sizeof *f);
-        count = malloc((size_t)w->nnode * sizeof *count);
-        w->psi = malloc((size_t)w->nnode * sizeof *w->psi);
-        w->grad = malloc((size_t)(2 * w->nnode) * sizeof *w->grad);
+        f = cs_malloc((size_t)w->nnode * sizeof *f);
+        count = cs_malloc((size_t)w->nnode * sizeof *count);
+        w->psi = cs_malloc((size_t)w->nnode * sizeof *w->psi);
+        w->grad = cs_malloc((size_t)(2 * w->nnode) * sizeof *w->grad);
         if (!f || !count || !w->psi || !w->grad) st = cs_error_set(err, CS_ERR_NOMEM, "section warping: out of memory");
     }
     if (st == CS_OK) {
@@ -373,20 +373,20 @@ cs_status csi_warping_solve(const csi_mesh2d *m, csi_warping *w, cs_error *err)
     if (st == CS_OK && !(isfinite(w->J) && w->J > 0))
         st = cs_error_set(err, CS_ERR_NUMERIC, "section warping: torsion constant %g is not positive", w->J);
     cs_sparse_destroy(&K);
-    free(f);
-    free(count);
+    cs_free(f);
+    cs_free(count);
     if (st != CS_OK) csi_warping_free(w);
     return st;
 }
 
 void csi_warping_free(csi_warping *w)
 {
-    free(w->xy);
-    free(w->tri6);
-    free(w->psi);
-    free(w->grad);
-    free(w->edges);
-    free(w->cell_start);
-    free(w->cell_tri);
+    cs_free(w->xy);
+    cs_free(w->tri6);
+    cs_free(w->psi);
+    cs_free(w->grad);
+    cs_free(w->edges);
+    cs_free(w->cell_start);
+    cs_free(w->cell_tri);
     memset(w, 0, sizeof *w);
 }

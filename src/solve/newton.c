@@ -105,34 +105,34 @@ void cs_newton_destroy(cs_newton **s)
 {
     if (!s || !*s) return;
     cs_newton *p = *s;
-    free(p->free_idx);
+    cs_free(p->free_idx);
     cs_sparse_destroy(&p->h);
     cs_sparse_destroy(&p->hf);
-    free(p->map);
-    free(p->diag);
-    free(p->scale);
+    cs_free(p->map);
+    cs_free(p->diag);
+    cs_free(p->scale);
     cs_cholesky_destroy(&p->chol);
-    free(p->g);
-    free(p->xt);
-    free(p->d);
-    free(p->v);
-    free(p->w);
-    free(p);
+    cs_free(p->g);
+    cs_free(p->xt);
+    cs_free(p->d);
+    cs_free(p->v);
+    cs_free(p->w);
+    cs_free(p);
     *s = NULL;
 }
 
-/* Vectors of the solver; sizes are at least 1 so that malloc(0) is never taken for failure. */
+/* Vectors of the solver; sizes are at least 1 so that cs_malloc(0) is never taken for failure. */
 static cs_status alloc_vectors(cs_newton *s, const bool *fixed, cs_error *err)
 {
     size_t n = (size_t)s->n, nf = (size_t)(s->nfree > 0 ? s->nfree : 1);
-    s->free_idx = malloc(nf * sizeof *s->free_idx);
-    s->diag = malloc(nf * sizeof *s->diag);
-    s->d = malloc(nf * sizeof *s->d);
-    s->v = malloc(nf * sizeof *s->v);
-    s->w = malloc(nf * sizeof *s->w);
-    s->g = calloc(n, sizeof *s->g);
-    s->xt = malloc(n * sizeof *s->xt);
-    if (s->model.shift_scale) s->scale = malloc(nf * sizeof *s->scale);
+    s->free_idx = cs_malloc(nf * sizeof *s->free_idx);
+    s->diag = cs_malloc(nf * sizeof *s->diag);
+    s->d = cs_malloc(nf * sizeof *s->d);
+    s->v = cs_malloc(nf * sizeof *s->v);
+    s->w = cs_malloc(nf * sizeof *s->w);
+    s->g = cs_calloc(n, sizeof *s->g);
+    s->xt = cs_malloc(n * sizeof *s->xt);
+    if (s->model.shift_scale) s->scale = cs_malloc(nf * sizeof *s->scale);
     if (!s->free_idx || !s->diag || !s->d || !s->v || !s->w || !s->g || !s->xt ||
         (s->model.shift_scale && !s->scale))
         return cs_error_set(err, CS_ERR_NOMEM, "newton: cannot allocate vectors for %lld variables",
@@ -174,11 +174,11 @@ static cs_status setup_matrices(cs_newton *s, const bool *fixed, cs_error *err)
         return cs_error_set(err, CS_ERR_INVALID, "newton: Hessian pattern is %lld x %lld, model.nvars = %lld",
                             (long long)s->h->n, (long long)s->h->n, (long long)s->n);
     if (s->nfree == 0) return CS_OK;
-    bool *keep = malloc((size_t)s->n * sizeof *keep);
+    bool *keep = cs_malloc((size_t)s->n * sizeof *keep);
     if (!keep) return cs_error_set(err, CS_ERR_NOMEM, "newton: cannot allocate the free-variable mask");
     for (int64_t i = 0; i < s->n; ++i) keep[i] = !fixed || !fixed[i];
     s->hf = cs_sparse_submatrix(s->h, keep, &s->map, err);
-    free(keep);
+    cs_free(keep);
     if (!s->hf) return err ? err->status : CS_ERR_NOMEM;
     for (int64_t k = 0; k < s->nfree; ++k) s->diag[k] = cs_sparse_find(s->hf, k, k);
     cs_cholesky_def cdef = cs_cholesky_def_default();
@@ -193,7 +193,7 @@ cs_newton *cs_newton_create(const cs_model *model, const bool *fixed, const cs_n
     cs_error_clear(err);
     cs_newton_def d = def ? *def : cs_newton_def_default();
     if (check_model(model, err) != CS_OK || check_def(&d, err) != CS_OK) return NULL;
-    cs_newton *s = calloc(1, sizeof *s);
+    cs_newton *s = cs_calloc(1, sizeof *s);
     if (!s) {
         cs_error_set(err, CS_ERR_NOMEM, "newton: cannot allocate the solver");
         return NULL;

@@ -63,13 +63,13 @@ cs_cholesky *cs_cholesky_create(const cs_cholesky_def *def, cs_error *err)
         cs_error_set(err, CS_ERR_INVALID, "cholesky: def.ordering = %d must be 0 or 1", d.ordering);
         return NULL;
     }
-    cs_cholesky *c = calloc(1, sizeof *c);
+    cs_cholesky *c = cs_calloc(1, sizeof *c);
     if (!c) {
         cs_error_set(err, CS_ERR_NOMEM, "cholesky: cannot allocate the factorization object");
         return NULL;
     }
     if (!cholmod_l_start(&c->cm)) {
-        free(c);
+        cs_free(c);
         cs_error_set(err, CS_ERR_BACKEND, "cholesky: cholmod_l_start failed");
         return NULL;
     }
@@ -86,12 +86,12 @@ void cs_cholesky_destroy(cs_cholesky **c)
     cholmod_l_free_dense(&s->Y, &s->cm);
     cholmod_l_free_dense(&s->E, &s->cm);
     cholmod_l_finish(&s->cm);
-    free(s->perm);
-    free(s->slot);
+    cs_free(s->perm);
+    cs_free(s->slot);
     cs_sparse_destroy(&s->pa);
-    free(s->pb);
-    free(s->shifted);
-    free(s);
+    cs_free(s->pb);
+    cs_free(s->shifted);
+    cs_free(s);
     *c = NULL;
 }
 
@@ -136,10 +136,10 @@ static cs_status check_matrix(const cs_cholesky *c, const cs_sparse *a, cs_error
 static cs_status build_permuted(cs_cholesky *c, const cs_sparse *a, cs_error *err)
 {
     int64_t n = a->n, nnz = a->nnz;
-    int64_t *inv = malloc((size_t)n * sizeof *inv), *rows = malloc((size_t)nnz * sizeof *rows);
-    int64_t *cols = malloc((size_t)nnz * sizeof *cols);
-    c->slot = malloc((size_t)nnz * sizeof *c->slot);
-    c->pb = malloc((size_t)n * sizeof *c->pb);
+    int64_t *inv = cs_malloc((size_t)n * sizeof *inv), *rows = cs_malloc((size_t)nnz * sizeof *rows);
+    int64_t *cols = cs_malloc((size_t)nnz * sizeof *cols);
+    c->slot = cs_malloc((size_t)nnz * sizeof *c->slot);
+    c->pb = cs_malloc((size_t)n * sizeof *c->pb);
     cs_status st = CS_OK;
     if (!inv || !rows || !cols || !c->slot || !c->pb) {
         st = cs_error_set(err, CS_ERR_NOMEM, "cholesky: cannot allocate the permuted pattern");
@@ -158,7 +158,7 @@ static cs_status build_permuted(cs_cholesky *c, const cs_sparse *a, cs_error *er
         c->slot[p] = cs_sparse_find(c->pa, i, j);
     }
 done:
-    free(inv), free(rows), free(cols);
+    cs_free(inv), cs_free(rows), cs_free(cols);
     return st;
 }
 
@@ -167,11 +167,11 @@ cs_status cs_cholesky_analyze(cs_cholesky *c, const cs_sparse *a, cs_error *err)
     cs_status st = check_matrix(c, a, err);
     if (st != CS_OK) return st;
     cholmod_l_free_factor(&c->L, &c->cm);
-    free(c->perm), free(c->slot), free(c->pb);
+    cs_free(c->perm), cs_free(c->slot), cs_free(c->pb);
     c->perm = c->slot = NULL, c->pb = NULL;
     cs_sparse_destroy(&c->pa);
     c->factored = false;
-    double *ws = realloc(c->shifted, (size_t)a->nnz * sizeof *ws);
+    double *ws = cs_realloc(c->shifted, (size_t)a->nnz * sizeof *ws);
     if (!ws) return cs_error_set(err, CS_ERR_NOMEM, "cholesky: cannot allocate shift workspace");
     c->shifted = ws;
     /* 1. ordering (and the simplicial/supernodal choice) on a itself */
@@ -179,7 +179,7 @@ cs_status cs_cholesky_analyze(cs_cholesky *c, const cs_sparse *a, cs_error *err)
     cholmod_factor *L0 = cholmod_l_analyze(&A, &c->cm);
     if (!L0) return backend_error(&c->cm, "symbolic analysis", err);
     int super = L0->is_super;
-    c->perm = malloc((size_t)a->n * sizeof *c->perm);
+    c->perm = cs_malloc((size_t)a->n * sizeof *c->perm);
     if (c->perm) memcpy(c->perm, L0->Perm, (size_t)a->n * sizeof *c->perm);
     cholmod_l_free_factor(&L0, &c->cm);
     if (!c->perm) return cs_error_set(err, CS_ERR_NOMEM, "cholesky: cannot allocate the permutation");

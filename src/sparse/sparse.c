@@ -13,14 +13,14 @@
 /* Allocate a matrix with room for nnz entries (colptr, rowind, values uninitialized). */
 static cs_sparse *sparse_alloc(int64_t n, int64_t nnz, cs_error *err)
 {
-    cs_sparse *a = calloc(1, sizeof *a);
+    cs_sparse *a = cs_calloc(1, sizeof *a);
     if (a) {
         a->n = n;
         a->nnz = nnz;
-        a->colptr = malloc((size_t)(n + 1) * sizeof *a->colptr);
-        /* at least one element, so that malloc(0) returning NULL is not taken for failure */
-        a->rowind = malloc((size_t)(nnz > 0 ? nnz : 1) * sizeof *a->rowind);
-        a->values = malloc((size_t)(nnz > 0 ? nnz : 1) * sizeof *a->values);
+        a->colptr = cs_malloc((size_t)(n + 1) * sizeof *a->colptr);
+        /* at least one element, so that cs_malloc(0) returning NULL is not taken for failure */
+        a->rowind = cs_malloc((size_t)(nnz > 0 ? nnz : 1) * sizeof *a->rowind);
+        a->values = cs_malloc((size_t)(nnz > 0 ? nnz : 1) * sizeof *a->values);
     }
     if (!a || !a->colptr || !a->rowind || !a->values) {
         cs_sparse_destroy(&a);
@@ -34,10 +34,10 @@ static cs_sparse *sparse_alloc(int64_t n, int64_t nnz, cs_error *err)
 void cs_sparse_destroy(cs_sparse **a)
 {
     if (!a || !*a) return;
-    free((*a)->colptr);
-    free((*a)->rowind);
-    free((*a)->values);
-    free(*a);
+    cs_free((*a)->colptr);
+    cs_free((*a)->rowind);
+    cs_free((*a)->values);
+    cs_free(*a);
     *a = NULL;
 }
 
@@ -97,9 +97,9 @@ static void compress_columns(const int64_t *start, int64_t *rows, cs_sparse *a)
 /* Give back the room of dropped duplicates (a failed shrink keeps the larger arrays). */
 static void shrink(cs_sparse *a)
 {
-    int64_t *r = realloc(a->rowind, (size_t)a->nnz * sizeof *r);
+    int64_t *r = cs_realloc(a->rowind, (size_t)a->nnz * sizeof *r);
     if (r) a->rowind = r;
-    double *v = realloc(a->values, (size_t)a->nnz * sizeof *v);
+    double *v = cs_realloc(a->values, (size_t)a->nnz * sizeof *v);
     if (v) a->values = v;
 }
 
@@ -108,9 +108,9 @@ cs_sparse *cs_sparse_create(int64_t n, int64_t m, const int64_t *rows, const int
 {
     if (check_pairs(n, m, rows, cols, err) != CS_OK) return NULL;
     int64_t total = m + n;
-    int64_t *start = malloc((size_t)(n + 1) * sizeof *start);
-    int64_t *next = malloc((size_t)n * sizeof *next);
-    int64_t *tmp = malloc((size_t)total * sizeof *tmp);
+    int64_t *start = cs_malloc((size_t)(n + 1) * sizeof *start);
+    int64_t *next = cs_malloc((size_t)n * sizeof *next);
+    int64_t *tmp = cs_malloc((size_t)total * sizeof *tmp);
     cs_sparse *a = NULL;
     if (!start || !next || !tmp)
         cs_error_set(err, CS_ERR_NOMEM, "sparse: cannot allocate pattern workspace (%lld pairs)",
@@ -121,9 +121,9 @@ cs_sparse *cs_sparse_create(int64_t n, int64_t m, const int64_t *rows, const int
         shrink(a);
         cs_sparse_zero(a);
     }
-    free(start);
-    free(next);
-    free(tmp);
+    cs_free(start);
+    cs_free(next);
+    cs_free(tmp);
     return a;
 }
 
@@ -235,7 +235,7 @@ cs_sparse *cs_sparse_submatrix(const cs_sparse *a, const bool *keep, int64_t **m
         return NULL;
     }
     *map = NULL;
-    int64_t *newidx = calloc((size_t)a->n, sizeof *newidx);
+    int64_t *newidx = cs_calloc((size_t)a->n, sizeof *newidx);
     if (!newidx) {
         cs_error_set(err, CS_ERR_NOMEM, "sparse: cannot allocate submatrix workspace");
         return NULL;
@@ -246,7 +246,7 @@ cs_sparse *cs_sparse_submatrix(const cs_sparse *a, const bool *keep, int64_t **m
     if (k == 0) {
         cs_error_set(err, CS_ERR_INVALID, "sparse: submatrix keeps no variable");
     } else if ((sub = sparse_alloc(k, nz, err)) != NULL) {
-        *map = malloc((size_t)(nz > 0 ? nz : 1) * sizeof **map);
+        *map = cs_malloc((size_t)(nz > 0 ? nz : 1) * sizeof **map);
         if (*map)
             sub_entries(a, newidx, sub, *map);
         else {
@@ -254,7 +254,7 @@ cs_sparse *cs_sparse_submatrix(const cs_sparse *a, const bool *keep, int64_t **m
             cs_error_set(err, CS_ERR_NOMEM, "sparse: cannot allocate submatrix map");
         }
     }
-    free(newidx);
+    cs_free(newidx);
     return sub;
 }
 
