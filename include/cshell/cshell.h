@@ -23,5 +23,6 @@
 #include "cshell/section.h"
 #include "cshell/section_json.h"
 #include "cshell/sparse.h"
+#include "cshell/stress.h"
 
 #endif

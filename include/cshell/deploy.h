@@ -1,6 +1,5 @@
-/* cshell — deployment of a linkage by continuation in the average opening angle, and the
- * von Mises stresses of a linkage state (thesis §2.2, §3.4, Appendix A.1, A.3;
- * EQUATIONS.md "Deployment", "Stress").
+/* cshell — deployment of a linkage by continuation in the average opening angle (thesis §2.2,
+ * §3.4, Appendix A.1; docs/equations.md "Deployment").
  *
  * Design note. The linkage must be in average-angle mode: ᾱ (cs_linkage_average_angle_index)
  * is a variable pinned in the fixed mask, so each equilibrium x*(ᾱ) = argmin_x E(x) with ᾱ
@@ -39,10 +38,7 @@
  * records escaped = true. If the final state is unstable the deployment returns
  * CS_NOT_POSDEF (a warning: q is the last, unstable, equilibrium).
  *
- * Stress (Appendix A.3): at every rod vertex the section's maximum von Mises stress is
- * evaluated with the strain of each incident edge (its own axial strain l/l̄ − 1, the vertex's
- * curvature (κ − κ̄)/ℓ̄ and twist (m − m̄)/ℓ̄, zero at the rod ends) and averaged weighted by
- * the incident edges' rest lengths. */
+ * Stress: the per-step maximum comes from cs_linkage_von_mises (cshell/stress.h). */
 #ifndef CSHELL_DEPLOY_H
 #define CSHELL_DEPLOY_H
 
@@ -51,17 +47,11 @@
 #include "cshell/newton.h"
 #include "cshell/rod.h"
 #include "cshell/section.h"
+#include "cshell/stress.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-/* Material of one segment for stress evaluation. */
-typedef struct cs_stress_material {
-    const cs_section *section; /* cross-section (not owned; must outlive the call) */
-    double youngs;             /* Young's modulus E (Pa) */
-    double shear;              /* shear modulus G (Pa) */
-} cs_stress_material;
 
 struct cs_deploy_step;
 /* Progress callback: called after every step with its 0-based index, K and its record;
@@ -130,14 +120,6 @@ typedef struct cs_deploy_step {
 cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def, cs_deploy_step *steps,
                             cs_error *err);
 
-/* Von Mises stress of the state q (accepted frames; any mode). materials: nsegments entries.
- * per_vertex (optional): the vertex stresses (Pa) segment by segment, each segment's rod
- * vertices in rod order (cs_rod_nvertices of cs_linkage_segment_rod entries each, the joint
- * edges' vertices included). max (optional): their maximum. */
-cs_status cs_linkage_von_mises(cs_linkage *lk, const double *q, const cs_stress_material *materials,
-                               double *per_vertex, double *max, cs_error *err);
-/* Number of entries of per_vertex: Σ over segments of the rod's vertex count. */
-int64_t cs_linkage_von_mises_count(const cs_linkage *lk);
 
 #ifdef __cplusplus
 }

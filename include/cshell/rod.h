@@ -122,8 +122,13 @@ void cs_rod_material_frame(const cs_rod *rod, const double *x, int64_t edge, dou
 /* Strains at interior vertex i (1..nv-2): material curvature κ_i (integrated), twist m_i. */
 void cs_rod_vertex_strain(const cs_rod *rod, const double *x, int64_t vertex, double kappa[2],
                           double *twist);
-/* Rest lengths of edges (owned by the rod, ne entries). */
+/* Views of the rest parameters (owned by the rod; layout in the header note): rest lengths
+ * l̄ (ne entries), rest curvatures κ̄ (2 per interior vertex, vertex i at 2 (i − 1)), rest twists
+ * m̄ (one per interior vertex, vertex i at i − 1), section scales s (ne entries). */
 const double *cs_rod_rest_lengths(const cs_rod *rod);
+const double *cs_rod_rest_curvatures(const cs_rod *rod);
+const double *cs_rod_rest_twists(const cs_rod *rod);
+const double *cs_rod_section_scales(const cs_rod *rod);
 
 /* ------------------------------------------------------------------------------------
  * A rod problem: one rod plus supports and loads, exposed as a cs_model for Newton.

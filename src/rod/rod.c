@@ -46,6 +46,9 @@ const cs_rod_edge_props *cs_rod_edge(const cs_rod *rod, int64_t edge)
     return &rod->props[edge];
 }
 const double *cs_rod_rest_lengths(const cs_rod *rod) { return rest_len(rod); }
+const double *cs_rod_rest_curvatures(const cs_rod *rod) { return rest_kappa(rod); }
+const double *cs_rod_rest_twists(const cs_rod *rod) { return rest_twist(rod); }
+const double *cs_rod_section_scales(const cs_rod *rod) { return section_scale(rod); }
 
 void cs_rod_rest_state(const cs_rod *rod, double *x)
 {

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "cshell/scenario.h"
+#include "cshell/stress.h"
 
 cs_scenario_def cs_scenario_def_default(void)
 {
@@ -37,55 +38,6 @@ cs_scenario_solve_def cs_scenario_solve_def_default(void)
     d.progress = NULL;
     d.progress_ctx = NULL;
     return d;
-}
-
-/* ---------------------------------------------------------------------------------- */
-/* Stresses (thesis Appendix A.3) */
-
-/* von Mises stress of strain e on the section of edge j, for the edge's section scale s:
- * coordinates on the section scale with s, so curvature and twist act as if multiplied by s. */
-static double scn_edge_stress(const cs_scenario_rod *rod, const double *p, int64_t j,
-                                 const cs_section_strain *e)
-{
-    int64_t ne = rod->nv - 1, ni = ne - 1;
-    double scale = p[ne + 3 * ni + j];
-    cs_section_strain scaled = *e;
-    scaled.kappa[0] *= scale;
-    scaled.kappa[1] *= scale;
-    scaled.twist *= scale;
-    return cs_section_max_von_mises(rod->edge_sections[j], rod->youngs, rod->shear, &scaled);
-}
-
-/* Axial strain l/l̄ - 1 of edge j at x. */
-static double scn_edge_strain(const double *x, const double *p, int64_t j)
-{
-    const double *a = x + 3 * j, *b = a + 3;
-    return hypot(hypot(b[0] - a[0], b[1] - a[1]), b[2] - a[2]) / p[j] - 1;
-}
-
-/* Per-vertex von Mises stress: at interior vertices from the axial strain (mean of the two
- * edges), curvature (κ - κ̄)/ℓ̄ and twist rate (m - m̄)/ℓ̄, the larger of the two adjacent
- * sections; at the two ends, where no curvature is defined, from the end edge's axial strain. */
-static void scn_vertex_stresses(const cs_scenario_rod *rod, const double *x, const double *p,
-                                   double *vm)
-{
-    int64_t nv = rod->nv, ne = nv - 1, ni = nv - 2;
-    const double *kbar = p + ne, *mbar = p + ne + 2 * ni;
-    for (int64_t end = 0; end < 2; ++end) {
-        int64_t j = end ? ne - 1 : 0;
-        cs_section_strain e = {scn_edge_strain(x, p, j), {0, 0}, 0};
-        vm[end ? nv - 1 : 0] = scn_edge_stress(rod, p, j, &e);
-    }
-    for (int64_t i = 1; i <= ni; ++i) {
-        double kappa[2], m = 0, lv = 0.5 * (p[i - 1] + p[i]);
-        cs_rod_vertex_strain(rod->rod, x, i, kappa, &m);
-        cs_section_strain e;
-        e.axial = 0.5 * (scn_edge_strain(x, p, i - 1) + scn_edge_strain(x, p, i));
-        e.kappa[0] = (kappa[0] - kbar[2 * (i - 1)]) / lv;
-        e.kappa[1] = (kappa[1] - kbar[2 * (i - 1) + 1]) / lv;
-        e.twist = (m - mbar[i - 1]) / lv;
-        vm[i] = fmax(scn_edge_stress(rod, p, i - 1, &e), scn_edge_stress(rod, p, i, &e));
-    }
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -137,14 +89,13 @@ static cs_status scn_collect_fields(const cs_scenario_rod *rod, const double *x,
                                        scn_rod_result *rr, cs_error *err)
 {
     int64_t nv = rod->nv, ne = nv - 1;
-    int64_t np = cs_rod_nparams(rod->rod);
-    double *p = cs_malloc(sizeof(double) * (size_t)np);
+    cs_stress_material *mat = cs_malloc(sizeof *mat * (size_t)ne);
     rr->points = cs_malloc(sizeof(double) * 3 * (size_t)nv);
     rr->theta = cs_malloc(sizeof(double) * (size_t)ne);
     rr->frames = cs_malloc(sizeof(double) * 9 * (size_t)ne);
     rr->von_mises = cs_malloc(sizeof(double) * (size_t)nv);
-    if (!p || !rr->points || !rr->theta || !rr->frames || !rr->von_mises) {
-        cs_free(p);
+    if (!mat || !rr->points || !rr->theta || !rr->frames || !rr->von_mises) {
+        cs_free(mat);
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory collecting results");
     }
     memcpy(rr->points, x, sizeof(double) * 3 * (size_t)nv);
@@ -153,13 +104,10 @@ static cs_status scn_collect_fields(const cs_scenario_rod *rod, const double *x,
         double *f = rr->frames + 9 * j;
         cs_rod_material_frame(rod->rod, x, j, f, f + 3, f + 6);
     }
-    cs_rod_params_get(rod->rod, p);
-    scn_vertex_stresses(rod, x, p, rr->von_mises);
-    cs_free(p);
-    rr->view.max_von_mises = 0;
-    for (int64_t i = 0; i < nv; ++i)
-        rr->view.max_von_mises = fmax(rr->view.max_von_mises, rr->von_mises[i]);
-    return CS_OK;
+    for (int64_t j = 0; j < ne; ++j) mat[j] = (cs_stress_material){rod->edge_sections[j], rod->youngs, rod->shear};
+    cs_status st = cs_rod_von_mises(rod->rod, x, mat, rr->von_mises, &rr->view.max_von_mises, err);
+    cs_free(mat);
+    return st;
 }
 
 static cs_status scn_collect(const cs_scenario_rod *rod, const double *x,

@@ -1,0 +1,270 @@
+/* Von Mises stress (the one definition, cshell/stress.h): closed forms on prescribed rod states
+ * with uneven edges and a section scale s ≠ 1 (pure bending about each principal axis: σ = E κ s c,
+ * Timoshenko & Gere, "Mechanics of Materials", §5.4; pure torsion of a circular shaft: τ_max = G τ r,
+ * hence σ_v = √3 G τ r, ibid. §3.3), a twisted and curved rest shape that must be stress-free, and
+ * a linkage whose segment stresses are those of its rods. */
+#include "test_util.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/linkage.h"
+#include "cshell/rod.h"
+#include "cshell/section.h"
+#include "cshell/stress.h"
+#include "geom/vec3.h"
+
+enum { NE = 24 };
+
+/* Uneven edge lengths around h: h (0.5 + k-th pseudo-random in [0, 1)). */
+static void uneven_lengths(double h, double *len)
+{
+    cs_test_rng rng = {0x9e3779b97f4a7c15ULL};
+    for (int k = 0; k < NE; ++k) len[k] = h * cs_test_uniform(&rng, 0.5, 1.5);
+}
+
+/* A straight rest rod along x with the given edge lengths, d2 = +z, every edge's props p,
+ * and every section scale set to s. */
+static cs_rod *straight_rod(const double *len, cs_rod_edge_props p, double s)
+{
+    double pts[3 * (NE + 1)], d2[3] = {0, 0, 1};
+    cs_rod_edge_props props[NE];
+    v3_set(pts, 0, 0, 0);
+    for (int k = 0; k < NE; ++k) {
+        v3_set(pts + 3 * (k + 1), pts[3 * k] + len[k], 0, 0);
+        props[k] = p;
+    }
+    cs_rod_def def = cs_rod_def_default();
+    def.nv = NE + 1, def.rest_points = pts, def.rest_d2 = d2, def.props = props;
+    cs_rod *rod = cs_rod_create(&def, NULL);
+    assert_non_null(rod);
+    int64_t np = cs_rod_nparams(rod);
+    double *par = cs_malloc(sizeof(double) * (size_t)np);
+    cs_rod_params_get(rod, par);
+    for (int k = 0; k < NE; ++k) par[np - NE + k] = s;
+    assert_int_equal(cs_rod_params_set(rod, par, NULL), CS_OK);
+    cs_free(par);
+    return rod;
+}
+
+static cs_section *make_section(cs_section_kind kind, double w, double h)
+{
+    cs_section_def d = cs_section_def_default();
+    d.kind = kind, d.width = w, d.height = h, d.ellipse_segments = 400, d.mesh_size = 0.05;
+    cs_section *sec = cs_section_create(&d, NULL);
+    assert_non_null(sec);
+    return sec;
+}
+
+/* Max relative deviation of the interior vertex stresses from expect. */
+static double interior_error(const cs_rod *rod, const double *x, const cs_stress_material *m, double expect,
+                             double *vm)
+{
+    cs_stress_material mat[NE];
+    for (int k = 0; k < NE; ++k) mat[k] = *m;
+    cs_error err;
+    assert_int_equal(cs_rod_von_mises(rod, x, mat, vm, NULL, &err), CS_OK);
+    double worst = 0;
+    for (int i = 1; i < NE; ++i) worst = fmax(worst, fabs(vm[i] - expect) / expect);
+    return worst;
+}
+
+/* An arc of radius R whose chords have the rod's rest lengths (no axial strain), in the plane
+ * spanned by x and the unit axis b (y: bending about d1's normal, z: about the other axis). */
+static void bend_to_arc(const cs_rod *rod, const double *len, double R, int plane_axis, double *x)
+{
+    double phi = 0;
+    memset(x, 0, sizeof(double) * (size_t)cs_rod_nvars(rod));
+    for (int k = 0; k < NE; ++k) {
+        double a = 2 * asin(0.5 * len[k] / R);
+        phi += a;
+        x[3 * (k + 1)] = R * sin(phi);
+        x[3 * (k + 1) + plane_axis] = R * (1 - cos(phi));
+    }
+    assert_int_equal(cs_rod_set_state((cs_rod *)rod, x, NULL), CS_OK);
+}
+
+static void stress_bending_closed_form(void **state)
+{
+    (void)state;
+    double len[NE], R = 1.5, s = 1.3, E = 2e9, G = 7e8, a = 0.02, b = 0.006;
+    uneven_lengths(2e-3, len);
+    cs_section *sec = make_section(CS_SECTION_RECTANGLE, a, b);
+    cs_rod_edge_props p = {1, {1, 0, 2}, 1, 0};
+    cs_rod *rod = straight_rod(len, p, s);
+    double x[4 * (NE + 1)], vm[NE + 1];
+    cs_stress_material m = {sec, E, G};
+    /* In the xy plane the curvature binormal is along d2 = z: κ1 = κb·d2, fibres at u = ±a/2. */
+    bend_to_arc(rod, len, R, 1, x);
+    CS_CHECK_REL("bending in the d1 plane vs E s a/(2R)", interior_error(rod, x, &m, E * s * 0.5 * a / R, vm), 1e-6);
+    assert_true(vm[0] < 1e-9 * E && vm[NE] < 1e-9 * E);
+    /* In the xz plane the binormal is along d1 = y: κ2 = -κb·d1, fibres at v = ±b/2. */
+    bend_to_arc(rod, len, R, 2, x);
+    CS_CHECK_REL("bending in the d2 plane vs E s b/(2R)", interior_error(rod, x, &m, E * s * 0.5 * b / R, vm), 1e-6);
+    cs_rod_destroy(&rod);
+    cs_section_destroy(&sec);
+}
+
+/* Bending in the d1 plane plus a different axial strain ε_j on every edge: the vertex value is
+ * the rest-length-weighted mean of the edges' E (ε_j + s κ_i a/2), κ_i = 2 tan(φ_i/2)/ℓ̄_i. */
+static void stress_bending_and_uneven_stretch(void **state)
+{
+    (void)state;
+    double len[NE], chord[NE], eps[NE], R = 1.5, s = 1.3, E = 2e9, G = 7e8, a = 0.02, b = 0.006;
+    uneven_lengths(2e-3, len);
+    for (int k = 0; k < NE; ++k) eps[k] = 1e-3 * (1 + k % 3), chord[k] = len[k] * (1 + eps[k]);
+    cs_section *sec = make_section(CS_SECTION_RECTANGLE, a, b);
+    cs_rod *rod = straight_rod(len, (cs_rod_edge_props){1, {1, 0, 2}, 1, 0}, s);
+    double x[4 * (NE + 1)], vm[NE + 1];
+    bend_to_arc(rod, chord, R, 1, x);
+    cs_stress_material mat[NE];
+    for (int k = 0; k < NE; ++k) mat[k] = (cs_stress_material){sec, E, G};
+    assert_int_equal(cs_rod_von_mises(rod, x, mat, vm, NULL, NULL), CS_OK);
+    double worst = 0;
+    for (int i = 1; i < NE; ++i) {
+        double a0 = 2 * asin(0.5 * chord[i - 1] / R), a1 = 2 * asin(0.5 * chord[i] / R);
+        double kappa = 2 * tan(0.25 * (a0 + a1)) / (0.5 * (len[i - 1] + len[i]));
+        double s0 = E * (eps[i - 1] + s * kappa * 0.5 * a), s1 = E * (eps[i] + s * kappa * 0.5 * a);
+        double expect = (len[i - 1] * s0 + len[i] * s1) / (len[i - 1] + len[i]);
+        worst = fmax(worst, fabs(vm[i] - expect) / expect);
+    }
+    CS_CHECK_REL("bending + per-edge stretch vs weighted edge stresses", worst, 1e-8);
+    CS_CHECK_REL("end vertex: its edge's axial stress", fabs(vm[0] - E * eps[0]) / (E * eps[0]), 1e-9);
+    cs_rod_destroy(&rod);
+    cs_section_destroy(&sec);
+}
+
+static void stress_torsion_closed_form(void **state)
+{
+    (void)state;
+    double len[NE], s = 0.8, E = 2e9, G = 7e8, r = 0.004, tau = 0.7;
+    uneven_lengths(2e-3, len);
+    cs_section *sec = make_section(CS_SECTION_ELLIPSE, 2 * r, 2 * r);
+    cs_rod_edge_props p = {1, {1, 0, 1}, 1, 0};
+    cs_rod *rod = straight_rod(len, p, s);
+    double x[4 * (NE + 1)], vm[NE + 1], arc = 0;
+    cs_rod_rest_state(rod, x);
+    for (int k = 0; k < NE; ++k) {
+        x[cs_rod_theta_index(rod, k)] = tau * (arc + 0.5 * len[k]);
+        arc += len[k];
+    }
+    cs_stress_material m = {sec, E, G};
+    /* The twist rate (θ^i − θ^{i−1})/ℓ̄_i is exactly τ on uneven edges: the section's own maximum. */
+    cs_section_strain e = {0, {0, 0}, tau * s};
+    double exact = cs_section_max_von_mises(sec, E, G, &e);
+    CS_CHECK_REL("torsion vs the section at strain τ s", interior_error(rod, x, &m, exact, vm), 1e-12);
+    /* Against the shaft: √3 G τ s r, up to the polygon and P2 discretization of the section. */
+    CS_CHECK_REL("torsion vs sqrt(3) G tau s r", interior_error(rod, x, &m, sqrt(3.0) * G * tau * s * r, vm), 1e-4);
+    cs_rod_destroy(&rod);
+    cs_section_destroy(&sec);
+}
+
+/* A helix rest shape with a non-zero rest twist: its rest state carries no stress, which needs the
+ * per-edge rest curvatures (the edge frames differ by the twist). */
+static void stress_twisted_rest_is_free(void **state)
+{
+    (void)state;
+    double pts[3 * (NE + 1)], twist[NE - 1], R = 0.05, c = 0.02;
+    cs_rod_edge_props props[NE];
+    for (int k = 0; k <= NE; ++k) {
+        double t = 0.15 * k;
+        v3_set(pts + 3 * k, R * cos(t), R * sin(t), c * t);
+    }
+    for (int k = 0; k < NE; ++k) props[k] = (cs_rod_edge_props){1, {1, 0, 3}, 1, 0};
+    for (int k = 0; k < NE - 1; ++k) twist[k] = 0.3;
+    cs_rod_def def = cs_rod_def_default();
+    def.nv = NE + 1, def.rest_points = pts, def.props = props, def.rest_twist = twist;
+    cs_rod *rod = cs_rod_create(&def, NULL);
+    assert_non_null(rod);
+    cs_section *sec = make_section(CS_SECTION_RECTANGLE, 0.004, 0.001);
+    cs_stress_material mat[NE];
+    for (int k = 0; k < NE; ++k) mat[k] = (cs_stress_material){sec, 1e9, 4e8};
+    double x[4 * (NE + 1)], vm[NE + 1], vmax;
+    /* At rest θ = 0: the material frames are the rest frames, twisted by m̄ from edge to edge. */
+    cs_rod_rest_state(rod, x);
+    double kappa[2], m;
+    cs_rod_vertex_strain(rod, x, 5, kappa, &m);
+    assert_int_equal(cs_rod_von_mises(rod, x, mat, vm, &vmax, NULL), CS_OK);
+    /* Scale: the bending stress of the helix itself, E κ c with κ ≈ R/(R² + c²). */
+    double scale = 1e9 * (R / (R * R + c * c)) * 0.002;
+    printf("    helix rest: total twist %.3f, max von Mises %.3e Pa (scale %.3e Pa)\n", m, vmax, scale);
+    assert_true(vmax < 1e-9 * scale);
+    cs_rod_destroy(&rod);
+    cs_section_destroy(&sec);
+}
+
+/* Two crossing straight rods (one joint at the origin), deployed out of its rest opening. */
+static cs_linkage *cross_linkage(void)
+{
+    double pos[3] = {0, 0, 0};
+    cs_linkage_segment_def seg[4];
+    double ends[4][3] = {{-0.1, -0.02, 0}, {0.1, 0.03, 0}, {0.02, -0.1, 0}, {-0.03, 0.1, 0}};
+    for (int k = 0; k < 4; ++k) {
+        seg[k] = cs_linkage_segment_def_default();
+        seg[k].props = (cs_rod_edge_props){1e4, {1e-2, 0, 2e-2}, 1e-2, 0};
+        seg[k].rod = k / 2;
+        if (k % 2 == 0) seg[k].joint_end = 0, memcpy(seg[k].free_start, ends[k], sizeof ends[k]);
+        else seg[k].joint_start = 0, memcpy(seg[k].free_end, ends[k], sizeof ends[k]);
+    }
+    cs_linkage_def def = cs_linkage_def_default();
+    def.njoints = 1, def.joint_positions = pos, def.nsegments = 4, def.segments = seg, def.pin_joint = 0;
+    cs_error err;
+    cs_linkage *lk = cs_linkage_create(&def, &err);
+    if (!lk) fail_msg("%s", err.message);
+    return lk;
+}
+
+static void stress_linkage_segments_are_rods(void **state)
+{
+    (void)state;
+    cs_linkage *lk = cross_linkage();
+    int64_t nq = cs_linkage_nvars(lk), ns = cs_linkage_nsegments(lk);
+    double *q = cs_malloc(sizeof(double) * (size_t)nq);
+    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)nq);
+    /* Bend and twist the free vertices a little, then accept that state (frames transported). */
+    cs_test_rng rng = {42};
+    for (int64_t i = 9; i < nq; ++i) q[i] += cs_test_uniform(&rng, -1e-3, 1e-3);
+    q[6] += 0.2;
+    assert_int_equal(cs_linkage_set_state(lk, q, NULL), CS_OK);
+    cs_section *sec = make_section(CS_SECTION_RECTANGLE, 0.01, 0.003);
+    cs_stress_material mat[4];
+    for (int s = 0; s < 4; ++s) mat[s] = (cs_stress_material){sec, 1e9 * (1 + s), 4e8};
+    int64_t nv = cs_linkage_von_mises_count(lk);
+    double *vm = cs_malloc(sizeof(double) * (size_t)nv), vmax;
+    assert_int_equal(cs_linkage_von_mises(lk, q, mat, vm, &vmax, NULL), CS_OK);
+    int64_t off = 0;
+    double worst = 0;
+    for (int64_t s = 0; s < ns; ++s) {
+        const cs_rod *rod = cs_linkage_segment_rod(lk, s);
+        int64_t n = cs_rod_nvertices(rod), ne = cs_rod_nedges(rod);
+        cs_stress_material *em = cs_malloc(sizeof *em * (size_t)ne);
+        double *rv = cs_malloc(sizeof(double) * (size_t)n), m;
+        for (int64_t e = 0; e < ne; ++e) em[e] = mat[s];
+        assert_int_equal(cs_rod_von_mises(rod, cs_linkage_segment_state(lk, s), em, rv, &m, NULL), CS_OK);
+        for (int64_t i = 0; i < n; ++i) assert_true(rv[i] == vm[off + i]);
+        worst = fmax(worst, m);
+        off += n;
+        cs_free(em), cs_free(rv);
+    }
+    printf("    %lld vertices, max von Mises %.4e Pa, equal to the segment rods'\n", (long long)nv, vmax);
+    assert_true(vmax == worst && vmax > 1e3);
+    mat[2].shear = NAN;
+    cs_error err;
+    assert_int_equal(cs_linkage_von_mises(lk, q, mat, vm, &vmax, &err), CS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "segment 2"));
+    cs_free(vm), cs_free(q);
+    cs_section_destroy(&sec);
+    cs_linkage_destroy(&lk);
+}
+
+int test_stress_run(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(stress_bending_closed_form),
+        cmocka_unit_test(stress_bending_and_uneven_stretch),
+        cmocka_unit_test(stress_torsion_closed_form),
+        cmocka_unit_test(stress_twisted_rest_is_free),
+        cmocka_unit_test(stress_linkage_segments_are_rods),
+    };
+    return cmocka_run_group_tests_name("stress", tests, NULL, NULL);
+}
