@@ -157,6 +157,27 @@ cs_status cs_linkage_gradient_curvature(cs_linkage *lk, const double *q, const d
 /* Torque τ = ∂E/∂ᾱ at an accepted q (average-angle mode only). */
 cs_status cs_linkage_torque(cs_linkage *lk, const double *q, double *tau, cs_error *err);
 
+/* Rest parameters p of the linkage: the rod parameters of every segment in segment order, each
+ * segment's block in the layout of cs_rod_params_get (rest lengths, rest curvatures, rest twists,
+ * section scales; the same per-segment blocks as cs_design_rest_params). The two segments of a rod
+ * that overlap on a joint edge each hold its rest length. The joint attraction's stiffness
+ * (cs_linkage_set_attraction) is a constant fixed when set; the derivatives below do not include it. */
+int64_t cs_linkage_nparams(const cs_linkage *lk);
+/* Offset of segment seg's block in p. */
+int64_t cs_linkage_param_offset(const cs_linkage *lk, int64_t seg);
+/* Copy p (cs_linkage_nparams entries). */
+void cs_linkage_params_get(const cs_linkage *lk, double *p);
+/* Replace p: every segment validated first (positive lengths and scales, finite values), then
+ * applied, so a refused p changes nothing (CS_ERR_INVALID naming the segment). */
+cs_status cs_linkage_params_set(cs_linkage *lk, const double *p, cs_error *err);
+/* gp = ∂E/∂p at q with the stored frames (nparams entries; any mode). */
+cs_status cs_linkage_param_gradient(cs_linkage *lk, const double *q, double *gp, cs_error *err);
+/* out_q = (∂²E/∂q∂p) dp at an accepted q: the change of the gradient cs_linkage_gradient for a
+ * change dp of the rest parameters (nvars entries, overwritten). */
+cs_status cs_linkage_mixed_jvp(cs_linkage *lk, const double *q, const double *dp, double *out_q, cs_error *err);
+/* out_p = (∂²E/∂q∂p)ᵀ w at an accepted q (the adjoint product; nparams entries, overwritten). */
+cs_status cs_linkage_mixed_vjp(cs_linkage *lk, const double *q, const double *w, double *out_p, cs_error *err);
+
 /* Fixed-variable mask for cs_newton (nvars, owned): the pinned joint's p and ω and, in
  * average-angle mode, ᾱ. */
 const bool *cs_linkage_fixed(const cs_linkage *lk);

@@ -92,6 +92,18 @@ int64_t csi_lk_snapshot_size(const cs_linkage *lk);
 void csi_lk_snapshot_save(const cs_linkage *lk, double *buf);
 /* Restore from buf; q (nvars) receives the saved accepted state. */
 void csi_lk_snapshot_restore(cs_linkage *lk, const double *buf, double *q);
+/* CS_ERR_INVALID unless q is an accepted state (every ω = 0), where the derivatives are exact. */
+cs_status csi_lk_check_accepted(const cs_linkage *lk, const double *q, cs_error *err);
+/* gp += the rod-space vector v (sg->nx entries, e.g. a rod gradient) of segment sg pulled back to
+ * plain variables: free entries directly, joint-controlled ones through the transposed joint-map
+ * Jacobians J (NULL: computed at lk->qp, which must hold the plain state). */
+void csi_lk_pull_back(const cs_linkage *lk, const csi_lk_segment *sg, double (*J)[CS_JOINT_END_NX][CS_JV_N],
+                      const double *v, double *gp);
+/* dx = (∂x/∂q) dqp: the rod-space change of segment sg for a plain-variable change dqp (joint maps
+ * linearized at lk->qp, ω = 0). */
+void csi_lk_push_forward(const cs_linkage *lk, const csi_lk_segment *sg, const double *dqp, double *dx);
+/* g = Aᵀ gp: a gradient in the current variables from its plain accumulation. */
+void csi_lk_gradient_from_plain(const cs_linkage *lk, const double *gp, double *g);
 /* Build the Hessian pattern and the per-segment assembly tables (after topology is set). */
 cs_status csi_lk_build_pattern(cs_linkage *lk, cs_error *err);
 

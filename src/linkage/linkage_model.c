@@ -78,7 +78,7 @@ void csi_lk_from_plain(const cs_linkage *lk, const double *qp, double *q)
 }
 
 /* g = Aᵀ gp (gradient in the current mode from the plain gradient). */
-static void gradient_from_plain(const cs_linkage *lk, const double *gp, double *g)
+void csi_lk_gradient_from_plain(const cs_linkage *lk, const double *gp, double *g)
 {
     memcpy(g, gp, sizeof(double) * (size_t)lk->nvars);
     for (int64_t k = 0; k < lk->nact; ++k) g[alpha_slot(lk, k)] = 0;
@@ -166,7 +166,7 @@ cs_status cs_linkage_set_attraction(cs_linkage *lk, double weight, const double 
 }
 
 /* Derivatives are only implemented at ω = 0 (accepted states, joint.h). */
-static cs_status check_accepted(const cs_linkage *lk, const double *q, cs_error *err)
+cs_status csi_lk_check_accepted(const cs_linkage *lk, const double *q, cs_error *err)
 {
     for (int64_t j = 0; j < lk->nj; ++j) {
         const double *w = q + CS_JV_N * j + CS_JV_OMEGA;
@@ -178,13 +178,11 @@ static cs_status check_accepted(const cs_linkage *lk, const double *q, cs_error 
     return CS_OK;
 }
 
-/* gp += segment sg's rod gradient sg->g pulled back to plain variables: free entries directly,
- * joint-controlled ones through the joint maps' Jacobians J (NULL: computed here). */
-static void segment_gradient(const cs_linkage *lk, const csi_lk_segment *sg,
-                             double (*J)[CS_JOINT_END_NX][CS_JV_N], double *gp)
+void csi_lk_pull_back(const cs_linkage *lk, const csi_lk_segment *sg, double (*J)[CS_JOINT_END_NX][CS_JV_N],
+                      const double *v, double *gp)
 {
     for (int64_t a = 0; a < sg->nx; ++a)
-        if (sg->map[a] >= 0) gp[sg->map[a]] += sg->g[a];
+        if (sg->map[a] >= 0) gp[sg->map[a]] += v[a];
     for (int k = 0; k < 2; ++k) {
         int64_t j = sg->joint[k];
         if (j < 0) continue;
@@ -194,7 +192,25 @@ static void segment_gradient(const cs_linkage *lk, const csi_lk_segment *sg,
         if (!J) csi_joint_end_derivatives(&lk->joints[j], lk->qp + CS_JV_N * j, &sg->end[k], Jk, NULL, NULL);
         const double(*Jr)[CS_JV_N] = J ? J[k] : Jk;
         for (int r = 0; r < CS_JOINT_END_NX; ++r)
-            for (int u = 0; u < CS_JV_N; ++u) gp[CS_JV_N * j + u] += Jr[r][u] * sg->g[idx[r]];
+            for (int u = 0; u < CS_JV_N; ++u) gp[CS_JV_N * j + u] += Jr[r][u] * v[idx[r]];
+    }
+}
+
+void csi_lk_push_forward(const cs_linkage *lk, const csi_lk_segment *sg, const double *dqp, double *dx)
+{
+    for (int64_t a = 0; a < sg->nx; ++a) dx[a] = sg->map[a] >= 0 ? dqp[sg->map[a]] : 0.0;
+    for (int k = 0; k < 2; ++k) {
+        int64_t j = sg->joint[k];
+        if (j < 0) continue;
+        double Jk[CS_JOINT_END_NX][CS_JV_N];
+        int64_t idx[CS_JOINT_END_NX];
+        csi_joint_end_indices(&sg->end[k], sg->rod, idx);
+        csi_joint_end_derivatives(&lk->joints[j], lk->qp + CS_JV_N * j, &sg->end[k], Jk, NULL, NULL);
+        for (int r = 0; r < CS_JOINT_END_NX; ++r) {
+            double acc = 0;
+            for (int u = 0; u < CS_JV_N; ++u) acc += Jk[r][u] * dqp[CS_JV_N * j + u];
+            dx[idx[r]] = acc;
+        }
     }
 }
 
@@ -203,7 +219,7 @@ static cs_status finish_gradient(cs_linkage *lk, const double *q, const double *
 {
     if (!cs_all_finite(gp, (size_t)lk->nvars))
         return cs_error_set(err, CS_ERR_NUMERIC, "linkage gradient is not finite");
-    gradient_from_plain(lk, gp, g);
+    csi_lk_gradient_from_plain(lk, gp, g);
     csi_lk_attraction(lk, q, g, NULL);
     return CS_OK;
 }
@@ -211,7 +227,7 @@ static cs_status finish_gradient(cs_linkage *lk, const double *q, const double *
 cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_error *err)
 {
     if (!lk || !q || !g) return cs_error_set(err, CS_ERR_INVALID, "linkage gradient: NULL argument");
-    cs_status st = check_accepted(lk, q, err);
+    cs_status st = csi_lk_check_accepted(lk, q, err);
     if (st != CS_OK) return st;
     csi_lk_to_plain(lk, q, lk->qp);
     double *gp = lk->gp;
@@ -222,7 +238,7 @@ cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_err
             return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate joint edge", (long long)s);
         memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
         cs_rod_gradient_add(sg->rod, sg->x, sg->g);
-        segment_gradient(lk, sg, NULL, gp);
+        csi_lk_pull_back(lk, sg, NULL, sg->g, gp);
     }
     return finish_gradient(lk, q, gp, g, err);
 }
@@ -605,7 +621,7 @@ static void pull_back(const csi_lk_segment *sg, double J[2][CS_JOINT_END_NX][CS_
  * cs_linkage_gradient). */
 static cs_status hessian_add(cs_linkage *lk, const double *q, cs_sparse *h, double *g, cs_error *err)
 {
-    cs_status st = check_accepted(lk, q, err);
+    cs_status st = csi_lk_check_accepted(lk, q, err);
     if (st != CS_OK) return st;
     csi_lk_to_plain(lk, q, lk->qp);
     if (g) memset(lk->gp, 0, sizeof(double) * (size_t)lk->nvars);
@@ -632,7 +648,7 @@ static cs_status hessian_add(cs_linkage *lk, const double *q, cs_sparse *h, doub
             for (int u = 0; u < CS_JV_N; ++u) /* upper triangle: the joint block's pairs */
                 for (int v = u; v < CS_JV_N; ++v) D[(sg->zoff[k] + u) * nz + sg->zoff[k] + v] += W[u][v];
         }
-        if (g) segment_gradient(lk, sg, J, lk->gp);
+        if (g) csi_lk_pull_back(lk, sg, J, sg->g, lk->gp);
         /* Entries touching a joint go to wl (both triangles; zero outside them), the rest straight
          * to H. */
         int64_t nl = sg->nl;

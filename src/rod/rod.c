@@ -971,3 +971,57 @@ void cs_rod_mixed_vjp(const cs_rod *rod, const double *x, const double *w, doubl
 {
     mixed_apply(rod, x, w, out_p, true);
 }
+
+/* ---------------------------------------------------------------------------------- */
+/* Gradient with respect to the rest parameters, ∂E/∂p at fixed x and frames */
+
+/* Stretching of edge j, E = ½ EA s² (l − l̄)²/l̄: ∂E/∂l̄ = ½ EA s² (1 − l²/l̄²),
+ * ∂E/∂s = EA s (l/l̄ − 1)² l̄. */
+static void stretch_param_gradient(const cs_rod *r, const double *x, int64_t j, double *gp)
+{
+    double e[3];
+    v3_sub(x + 3 * (j + 1), x + 3 * j, e);
+    double l = v3_norm(e), lb = rest_len(r)[j], s = section_scale(r)[j], k = stretch_stiffness(r, j);
+    double strain = l / lb - 1.0;
+    gp[j] += 0.5 * k * s * s * (1.0 - (l * l) / (lb * lb));
+    gp[param_scale(r, j)] += k * s * strain * strain * lb;
+}
+
+/* Bending and twisting at vertex i, E = ½ Δκᵀ B Δκ / ℓ̄ + ½ GJ Δm² / ℓ̄ with B, GJ the averages
+ * ½ Σ_j s_j⁴ (B_j, GJ_j): ∂E/∂κ̄ = −B Δκ/ℓ̄, ∂E/∂m̄ = −GJ Δm/ℓ̄, ∂E/∂l̄ = −E/(2ℓ̄) for both
+ * edges (ℓ̄ = (l̄^{i−1} + l̄^i)/2), ∂E/∂s_j = 2 s_j³ (½ Δκᵀ B_j Δκ + ½ GJ_j Δm²)/ℓ̄. */
+static void vertex_param_gradient(const cs_rod *r, const csi_rod_stencil *st, int64_t i, double *gp)
+{
+    double B[3], GJ, lb;
+    csi_rod_vertex_stiffness(r, i, B, &GJ, &lb);
+    const double *kbar = rest_kappa(r) + 2 * (i - 1), *sc = section_scale(r);
+    double dk0 = st->kappa[0] - kbar[0], dk1 = st->kappa[1] - kbar[1], dm = st->m - rest_twist(r)[i - 1];
+    double mu0 = (B[0] * dk0 + B[1] * dk1) / lb, mu1 = (B[1] * dk0 + B[2] * dk1) / lb, tq = GJ * dm / lb;
+    double e = 0.5 * (mu0 * dk0 + mu1 * dk1) + 0.5 * tq * dm;
+    gp[param_kappa(r, i)] -= mu0;
+    gp[param_kappa(r, i) + 1] -= mu1;
+    gp[param_twist(r, i)] -= tq;
+    gp[i - 1] -= 0.5 * e / lb;
+    gp[i] -= 0.5 * e / lb;
+    double wb = (r->terms & CS_ROD_BEND) ? 1.0 : 0.0, wt = (r->terms & CS_ROD_TWIST) ? 1.0 : 0.0;
+    for (int j = 0; j < 2; ++j) {
+        const cs_rod_edge_props *p = &r->props[i - 1 + j];
+        double sj = sc[i - 1 + j];
+        double eb = 0.5 * (p->B[0] * dk0 * dk0 + 2 * p->B[1] * dk0 * dk1 + p->B[2] * dk1 * dk1);
+        gp[param_scale(r, i - 1 + j)] += 2 * sj * sj * sj * (wb * eb + wt * 0.5 * p->GJ * dm * dm) / lb;
+    }
+}
+
+bool cs_rod_param_gradient_add(const cs_rod *rod, const double *x, double *gp)
+{
+    for (int64_t j = 0; j < rod->ne; ++j) stretch_param_gradient(rod, x, j, gp);
+    stencil_walk w;
+    walk_start(rod, x, &w);
+    for (int64_t i = 1; i <= rod->ni; ++i) {
+        csi_rod_stencil s;
+        if (!walk_next(rod, x, i, &w, &s)) return false;
+        vertex_param_gradient(rod, &s, i, gp);
+    }
+    return true;
+}
+
