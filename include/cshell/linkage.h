@@ -59,11 +59,29 @@ typedef struct cs_linkage_segment_def {
                                            (joint_end of one = joint_start of the next) */
 } cs_linkage_segment_def;
 
+/* Rest state of the segment rods. */
+typedef enum cs_linkage_rest {
+    CS_LINKAGE_REST_FLAT = 0,    /* the given layout (rest polylines, joint edges, stacking) is
+                                    stress-free: what C-shell designs are built as */
+    CS_LINKAGE_REST_STRAIGHT = 1 /* every segment rod is straight and untwisted at rest (zero rest
+                                    curvature and twist), with rest lengths from its length L_s
+                                    (segment_rest_lengths, or the layout's arc length): what X-shells
+                                    of straight strips are, pre-stressed where they kink at joints */
+} cs_linkage_rest;
+
 /* How to build a linkage. */
 typedef struct cs_linkage_def {
     int64_t njoints;
     const double *joint_positions;   /* 3 njoints (m) */
     const double *joint_normals;     /* optional 3 njoints (normalized here); NULL = +z */
+    const double *joint_offsets;     /* optional 2 njoints: stacking offsets of rod A and rod B of each
+                                        joint along its normal (m), e.g. (+h_A/2, −h_B/2) for rod A on
+                                        top of rod B as in the real assembly; NULL = 0 (both rods
+                                        through the joint point). Rest shapes include the offsets. */
+    cs_linkage_rest rest;            /* rest state, default CS_LINKAGE_REST_FLAT */
+    const double *segment_rest_lengths; /* optional nsegments (m), CS_LINKAGE_REST_STRAIGHT only: the
+                                        rest length L_s of every segment (e.g. from
+                                        cs_linkage_rest_length_solve); NULL = its rest curve's length */
     int64_t nsegments;
     const cs_linkage_segment_def *segments;
     int64_t edges_per_segment;       /* N edges per segment, default 10, at least 5 */
@@ -177,6 +195,48 @@ cs_status cs_linkage_param_gradient(cs_linkage *lk, const double *q, double *gp,
 cs_status cs_linkage_mixed_jvp(cs_linkage *lk, const double *q, const double *dp, double *out_q, cs_error *err);
 /* out_p = (∂²E/∂q∂p)ᵀ w at an accepted q (the adjoint product; nparams entries, overwritten). */
 cs_status cs_linkage_mixed_vjp(cs_linkage *lk, const double *q, const double *w, double *out_p, cs_error *err);
+
+/* Rest state (cs_linkage_def.rest). */
+cs_linkage_rest cs_linkage_rest_state(const cs_linkage *lk);
+/* Segment rest lengths L_s (nsegments entries; straight rest state only, else CS_ERR_INVALID). */
+cs_status cs_linkage_segment_rest_lengths(const cs_linkage *lk, double *L, cs_error *err);
+/* Replace them (straight rest state only): every edge's rest length follows (cs_linkage_def.rest);
+ * CS_ERR_INVALID, nothing changed, when an edge would not have a positive length. */
+cs_status cs_linkage_set_segment_rest_lengths(cs_linkage *lk, const double *L, cs_error *err);
+
+/* gL = ∂E/∂L at q (nsegments entries; straight rest state only): the energy's change with the
+ * segment rest lengths through the map to the edges' rest lengths, at fixed q and frames. */
+cs_status cs_linkage_segment_length_gradient(cs_linkage *lk, const double *q, double *gL, cs_error *err);
+
+/* Options of the rest-length solve. */
+typedef struct cs_rest_length_def {
+    int max_iterations;   /* Newton iterations on the segment lengths; default 30 */
+    double gtol_rel;      /* stop when |∂f/∂L| <= gtol_rel |∂f/∂L| at the start ...; default 1e-9 */
+    double gtol_abs;      /* ... or |∂f/∂L| <= gtol_abs (N); default 1e-14 */
+    double energy_tol;    /* ... or the Newton step predicts a decrease below energy_tol |f|; default 1e-14 */
+    cs_newton_def newton; /* the held equilibrium solves; default cs_newton_def_default(), 200 iterations */
+    bool verbose;         /* one line per iteration on stderr; default false */
+} cs_rest_length_def;
+/* Defaults (documented per field). */
+cs_rest_length_def cs_rest_length_def_default(void);
+
+/* What a rest-length solve did. */
+typedef struct cs_rest_length_report {
+    cs_status status;        /* CS_OK, CS_NOT_CONVERGED, CS_STALLED or the equilibrium's failure */
+    int iterations;          /* Newton iterations on L */
+    int newton_iterations;   /* iterations of all held equilibrium solves */
+    double energy0, energy;  /* held equilibrium energy before and after (J) */
+    double grad_norm0, grad_norm; /* |∂f/∂L| before and after (N) */
+    double seconds;
+} cs_rest_length_report;
+
+/* Straight rest state only: choose the segment rest lengths L that minimize the energy of the
+ * assembled state with every joint position and free rod end held at its place (and the linkage's
+ * own fixed variables), f(L) = min_q E(q, L), as X-shell tools do before deploying (Panetta et al.
+ * 2019); Newton's method on L with the exact reduced Hessian (src/linkage/rest_length.c). The
+ * linkage is left at the held equilibrium of the solution (its new start state). def NULL = defaults. */
+cs_status cs_linkage_rest_length_solve(cs_linkage *lk, const cs_rest_length_def *def, cs_rest_length_report *rep,
+                                       cs_error *err);
 
 /* Fixed-variable mask for cs_newton (nvars, owned): the pinned joint's p and ω and, in
  * average-angle mode, ᾱ. */

@@ -78,8 +78,9 @@ bool csi_joint_end_place(const csi_joint *j, const double *v, const csi_joint_en
     v3_scale(t[e->slot], e->sigma, tau);
     double *lo = x + 3 * e->edge, *hi = lo + 3;
     for (int c = 0; c < 3; ++c) {
-        lo[c] = v[CS_JV_P + c] - 0.5 * len * tau[c];
-        hi[c] = v[CS_JV_P + c] + 0.5 * len * tau[c];
+        double mid = v[CS_JV_P + c] + e->offset * n[c];
+        lo[c] = mid - 0.5 * len * tau[c];
+        hi[c] = mid + 0.5 * len * tau[c];
     }
     /* Reference director exactly as csi_rod_edge_frame builds it (transport, re-orthonormalize). */
     const double *ts = rod->src_t + 3 * e->edge, *as = rod->src_a + 3 * e->edge;
@@ -118,21 +119,23 @@ void csi_joint_end_derivatives(const csi_joint *j, const double *v, const csi_jo
     }
     v3_scale(nxt, 0.5 * sg, tu[CS_JV_ALPHA]); /* ∂/∂α R_n(±α/2) t = ±½ n × t */
     lu[CS_JV_LEN + e->slot] = 1;
-    /* Rows: first vertex p - σe/2, second vertex p + σe/2 (e = ℓ t), then θ. */
+    /* Rows: first vertex p + o n - σe/2, second vertex p + o n + σe/2 (e = ℓ t), then θ. */
+    double off = e->offset;
     for (int u = 0; u < CS_JV_N; ++u) {
         double eu[3];
         for (int c = 0; c < 3; ++c) eu[c] = lu[u] * t[c] + len * tu[u][c];
         for (int c = 0; c < 3; ++c) {
             double pu = (u == CS_JV_P + c) ? 1.0 : 0.0;
-            J[c][u] = pu - 0.5 * sig * eu[c];
-            J[3 + c][u] = pu + 0.5 * sig * eu[c];
+            J[c][u] = pu + off * nu[u][c] - 0.5 * sig * eu[c];
+            J[3 + c][u] = pu + off * nu[u][c] + 0.5 * sig * eu[c];
         }
         J[6][u] = -v3_dot(d1, nu[u]);
     }
     if (!w) return;
-    /* W_uv = (σ/2) (w_hi - w_lo)·e_uv + w_θ θ_uv, with e_uv = ℓ_u t_v + ℓ_v t_u + ℓ t_uv. */
-    double dw[3];
-    for (int c = 0; c < 3; ++c) dw[c] = 0.5 * sig * (w[3 + c] - w[c]);
+    /* W_uv = (σ/2) (w_hi - w_lo)·e_uv + o (w_lo + w_hi)·n_uv + w_θ θ_uv, with
+     * e_uv = ℓ_u t_v + ℓ_v t_u + ℓ t_uv. */
+    double dw[3], sw[3];
+    for (int c = 0; c < 3; ++c) dw[c] = 0.5 * sig * (w[3 + c] - w[c]), sw[c] = off * (w[3 + c] + w[c]);
     double wth = w[6];
     double ntu[CS_JV_N], dtu[CS_JV_N]; /* n·τ_u and d1·τ_u */
     for (int u = 0; u < CS_JV_N; ++u) {
@@ -162,7 +165,7 @@ void csi_joint_end_derivatives(const csi_joint *j, const double *v, const csi_jo
             double euv[3];
             for (int c = 0; c < 3; ++c) euv[c] = lu[u] * tu[q][c] + lu[q] * tu[u][c] + len * tuv[c];
             double th = -0.5 * (ntu[u] * dtu[q] + ntu[q] * dtu[u]) - v3_dot(d1, nuv);
-            double val = v3_dot(dw, euv) + wth * th;
+            double val = v3_dot(dw, euv) + v3_dot(sw, nuv) + wth * th;
             W[u][q] += val;
             if (q != u) W[q][u] += val;
         }

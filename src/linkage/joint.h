@@ -5,8 +5,11 @@
  *   t_A = R(ω) R_{n_s}(-α/2) t_s,   t_B = R(ω) R_{n_s}(+α/2) t_s,   n = R(ω) n_s,
  * so α is the signed angle from t_A to t_B about n. Every segment end attached to the joint
  * owns one joint edge: edge vector σ ℓ_X t_X (σ = ±1 its direction relative to t_X), end
- * vertices p ∓ σ ℓ_X t_X / 2 (first, second in segment order), and its material angle θ is
- * the one that puts the material director d2 on n.
+ * vertices p + o n ∓ σ ℓ_X t_X / 2 (first, second in segment order), and its material angle θ
+ * is the one that puts the material director d2 on n. The stacking offset o of the end (thesis
+ * §2.2: the two families of a real joint lie on top of each other, "up to the z-offset between
+ * the two families of beams") moves the joint edge along the normal: +h_A/2 for rod A above the
+ * joint plane, −h_B/2 for rod B below it; o = 0 passes both rods through p.
  *
  * After every accepted step ω is folded into the source frame (csi_joint_fold), so the
  * derivatives (csi_joint_end_derivatives) are only needed at ω = 0, where
@@ -37,6 +40,8 @@ typedef struct csi_joint_end {
     double sigma;     /* +1 when the segment runs along t_slot through the joint, -1 against */
     int64_t edge;     /* rod edge index of the joint edge (0 or ne-1) */
     double theta_ref; /* θ of the joint edge at the last accepted state (branch reference) */
+    double offset;    /* stacking: the joint edge's offset along the joint normal n (m), e.g. +h/2 for
+                         the rod on top; 0 = through the joint point */
 } csi_joint_end;
 
 /* Number of rod variables a joint controls per segment end: two vertices and one θ. */

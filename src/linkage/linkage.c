@@ -98,6 +98,7 @@ void cs_linkage_destroy(cs_linkage **lk)
         for (int64_t s = 0; s < l->ns; ++s) segment_free(&l->segs[s]);
     cs_free(l->segs), cs_free(l->joints), cs_free(l->family), cs_free(l->q), cs_free(l->qp), cs_free(l->gp), cs_free(l->finite_q);
     cs_free(l->fixed), cs_free(l->act), cs_free(l->act_of_joint), cs_free(l->attract_target);
+    cs_free(l->seg_len), cs_free(l->rest_ctrl);
     cs_sparse_destroy(&l->pattern);
     csi_lk_retract_destroy(&l->retract);
     cs_free(l);
@@ -148,6 +149,13 @@ static cs_status validate_segment(const cs_linkage_def *def, int64_t i, cs_error
     if (!(c > 0))
         return cs_error_set(err, CS_ERR_INVALID, "segment %lld has zero length (its end points coincide)",
                             (long long)i);
+    for (int k = 0; k < 2 && def->joint_offsets; ++k) {
+        int64_t j = k == 0 ? s->joint_start : s->joint_end;
+        if (j >= 0 && (fabs(def->joint_offsets[2 * j]) > 0.5 * c || fabs(def->joint_offsets[2 * j + 1]) > 0.5 * c))
+            return cs_error_set(err, CS_ERR_INVALID,
+                                "joint %lld: stacking offset exceeds half the length of segment %lld", (long long)j,
+                                (long long)i);
+    }
     if (s->npoints != 0) {
         if (s->npoints < 2 || !s->points)
             return cs_error_set(err, CS_ERR_INVALID, "segment %lld: rest polyline needs at least 2 points",
@@ -194,6 +202,18 @@ static cs_status validate_def(const cs_linkage_def *def, cs_error *err)
         for (int64_t j = 0; j < def->njoints; ++j)
             if (!(v3_norm(def->joint_normals + 3 * j) > 0))
                 return cs_error_set(err, CS_ERR_INVALID, "joint %lld has a zero normal", (long long)j);
+    }
+    if (def->joint_offsets && !cs_all_finite(def->joint_offsets, 2 * (size_t)def->njoints))
+        return cs_error_set(err, CS_ERR_INVALID, "joint offsets contain NaN or Inf");
+    if (def->rest != CS_LINKAGE_REST_FLAT && def->rest != CS_LINKAGE_REST_STRAIGHT)
+        return cs_error_set(err, CS_ERR_INVALID, "unknown rest state %d", (int)def->rest);
+    if (def->segment_rest_lengths) {
+        if (def->rest != CS_LINKAGE_REST_STRAIGHT)
+            return cs_error_set(err, CS_ERR_INVALID, "segment rest lengths need the straight rest state");
+        for (int64_t i = 0; i < def->nsegments; ++i)
+            if (!(isfinite(def->segment_rest_lengths[i]) && def->segment_rest_lengths[i] > 0))
+                return cs_error_set(err, CS_ERR_INVALID, "segment %lld: rest length must be finite and > 0",
+                                    (long long)i);
     }
     if (def->pin_joint < -1 || def->pin_joint >= def->njoints)
         return cs_error_set(err, CS_ERR_INVALID, "pin_joint %lld is out of range", (long long)def->pin_joint);
@@ -393,6 +413,17 @@ static cs_status rest_curves(const cs_linkage_def *def, int64_t ns, rest_curve *
     return CS_OK;
 }
 
+static void joint_normal(const cs_linkage_def *def, int64_t j, double n[3]);
+
+/* Stacking offset of slot s at joint j as a vector, o n (zero without offsets). */
+static void joint_offset_vector(const cs_linkage_def *def, int64_t j, int s, double o[3])
+{
+    v3_set(o, 0, 0, 0);
+    if (!def->joint_offsets) return;
+    joint_normal(def, j, o);
+    v3_scale(o, def->joint_offsets[2 * j + s], o);
+}
+
 /* Joint edges (thesis §3.3 / EQUATIONS.md "C-shell representation"): the two segments of a
  * rod passing through a joint share one joint edge, whose length is the smaller of their
  * natural edge lengths (arc length shared evenly, a joint edge counting half on each side:
@@ -420,10 +451,12 @@ static void rest_joint_edges(const cs_linkage *lk, const cs_linkage_def *def, co
                 else polyline_eval(r->p, r->m, r->L - 0.5 * len, x->lo), lo = true;
             }
             const double *p = def->joint_positions + 3 * j;
+            double o[3];
+            joint_offset_vector(def, j, s, o);
             for (int k = 0; k < 3; ++k) {
                 if (!lo) x->lo[k] = 2 * p[k] - x->hi[k];
                 if (!hi) x->hi[k] = 2 * p[k] - x->lo[k];
-                double shift = p[k] - 0.5 * (x->lo[k] + x->hi[k]);
+                double shift = p[k] + o[k] - 0.5 * (x->lo[k] + x->hi[k]);
                 x->lo[k] += shift, x->hi[k] += shift;
             }
         }
@@ -437,16 +470,24 @@ static int rod_slot(const cs_linkage *lk, const joint_incidence *inc, int64_t j,
 
 /* Rest vertices of segment i: joint edges at joint ends, the free end point otherwise, and the
  * remaining arc between them shared evenly by the inner vertices. */
-static void sample_segment(const cs_linkage *lk, int64_t i, const joint_incidence *inc, const rest_curve *rc,
-                           const rest_joint_edge *je, double *v)
+static void sample_segment(const cs_linkage *lk, const cs_linkage_def *def, int64_t i, const joint_incidence *inc,
+                           const rest_curve *rc, const rest_joint_edge *je, double *v)
 {
     int64_t N = lk->N, ia = 0, ib = N;
     const rest_curve *r = &rc[i];
-    double sa = 0, sb = r->L;
+    double sa = 0, sb = r->L, off[2][3];
+    /* Stacking offsets at the two ends (a free end moves with its segment's joint end). */
+    for (int k = 0; k < 2; ++k) {
+        int64_t j = lk->segs[i].joint[k];
+        if (j >= 0) joint_offset_vector(def, j, rod_slot(lk, inc, j, i), off[k]);
+    }
+    for (int k = 0; k < 2; ++k)
+        if (lk->segs[i].joint[k] < 0) v3_copy(off[1 - k], off[k]);
     for (int k = 0; k < 2; ++k) {
         int64_t j = lk->segs[i].joint[k];
         if (j < 0) {
-            v3_copy(k == 0 ? r->p : r->p + 3 * (r->m - 1), v + (k == 0 ? 0 : 3 * N));
+            double *out = v + (k == 0 ? 0 : 3 * N);
+            v3_add(k == 0 ? r->p : r->p + 3 * (r->m - 1), off[k], out);
             continue;
         }
         const rest_joint_edge *x = &je[2 * j + rod_slot(lk, inc, j, i)];
@@ -458,8 +499,12 @@ static void sample_segment(const cs_linkage *lk, int64_t i, const joint_incidenc
         if (k == 0) ia = 1, sa = 0.5 * len;
         else ib = N - 1, sb = r->L - 0.5 * len;
     }
-    for (int64_t k = ia + 1; k < ib; ++k)
-        polyline_eval(r->p, r->m, sa + (double)(k - ia) * (sb - sa) / (double)(ib - ia), v + 3 * k);
+    for (int64_t k = ia + 1; k < ib; ++k) {
+        double f = (double)(k - ia) / (double)(ib - ia), o[3];
+        polyline_eval(r->p, r->m, sa + f * (sb - sa), v + 3 * k);
+        for (int c = 0; c < 3; ++c) o[c] = (1 - f) * off[0][c] + f * off[1][c];
+        v3_add(v + 3 * k, o, v + 3 * k);
+    }
 }
 
 static void joint_normal(const cs_linkage_def *def, int64_t j, double n[3])
@@ -561,14 +606,39 @@ static cs_status build_segment_rods(cs_linkage *lk, const cs_linkage_def *def, c
     if (!rc || !je || !v) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     if (st == CS_OK) st = rest_curves(def, lk->ns, rc, err);
     if (st == CS_OK) rest_joint_edges(lk, def, inc, rc, je);
+    for (int64_t i = 0; i < lk->ns && st == CS_OK; ++i) lk->seg_len[i] = rc[i].L;
     for (int64_t i = 0; i < lk->ns && st == CS_OK; ++i) {
-        sample_segment(lk, i, inc, rc, je, v);
+        sample_segment(lk, def, i, inc, rc, je, v);
         st = build_segment_rod(lk, def, i, inc, v, err);
     }
     if (rc)
         for (int64_t i = 0; i < lk->ns; ++i) cs_free(rc[i].p);
     cs_free(rc), cs_free(je), cs_free(v);
     return st;
+}
+
+/* Straight rest state: the joint edge of each rod at each joint is controlled by the segment with
+ * the shortest natural joint edge L/(N − 1 + ½ f) (the choice made here once, from the layout, so
+ * that the map from segment lengths to rest lengths stays linear), then the rest lengths follow
+ * from the given or natural segment lengths. */
+static cs_status build_straight_rest(cs_linkage *lk, const cs_linkage_def *def, const joint_incidence *inc,
+                                     cs_error *err)
+{
+    lk->rest = def->rest;
+    for (int64_t j = 0; j < lk->nj; ++j)
+        for (int s = 0; s < 2; ++s) {
+            double best = INFINITY;
+            for (int e = 0; e < inc[j].nends[s]; ++e) {
+                int64_t c = inc[j].seg[s][e];
+                int f = (lk->segs[c].joint[0] < 0) + (lk->segs[c].joint[1] < 0);
+                double l = lk->seg_len[c] / ((double)lk->N - 1.0 + 0.5 * f);
+                if (l < best) best = l, lk->rest_ctrl[2 * j + s] = c;
+            }
+        }
+    if (def->rest != CS_LINKAGE_REST_STRAIGHT) return CS_OK;
+    if (def->segment_rest_lengths)
+        memcpy(lk->seg_len, def->segment_rest_lengths, sizeof(double) * (size_t)lk->ns);
+    return csi_lk_set_straight_rest(lk, lk->seg_len, err);
 }
 
 /* Rod-direction tangent of a segment's rest joint edge at end k. */
@@ -624,6 +694,7 @@ static cs_status build_joints(cs_linkage *lk, const cs_linkage_def *def, const j
                 je->joint = j, je->slot = s, je->sigma = s == 0 ? 1.0 : sigma_b;
                 je->edge = k == 0 ? 0 : cs_rod_nedges(sg->rod) - 1;
                 je->theta_ref = 0;
+                je->offset = def->joint_offsets ? def->joint_offsets[2 * j + s] : 0.0;
             }
     }
     return CS_OK;
@@ -723,6 +794,12 @@ cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err)
                 memcpy(inc[j].kind[s], t.kind[1 - s], sizeof t.kind[0]);
             }
         }
+    lk->seg_len = cs_malloc(sizeof(double) * (size_t)lk->ns);
+    lk->rest_ctrl = cs_malloc(sizeof(int64_t) * 2 * (size_t)lk->nj);
+    if (!lk->seg_len || !lk->rest_ctrl) {
+        st = cs_error_set(err, CS_ERR_NOMEM, "out of memory creating a linkage");
+        goto fail;
+    }
     if ((st = build_segment_rods(lk, def, inc, err)) != CS_OK) goto fail;
     /* Upper bound of the variable count, for the initial state. */
     int64_t cap = CS_JV_N * lk->nj;
@@ -733,6 +810,9 @@ cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err)
         goto fail;
     }
     if ((st = build_joints(lk, def, inc, q, err)) != CS_OK) goto fail;
+    /* After the joints: the initial joint-edge lengths are the layout's, and the straight rest map
+     * needs every segment end's slot. */
+    if ((st = build_straight_rest(lk, def, inc, err)) != CS_OK) goto fail;
     if ((st = build_layout(lk, q, err)) != CS_OK) goto fail;
     if ((st = build_actuation(lk, def, err)) != CS_OK) goto fail;
     lk->q = cs_malloc(sizeof(double) * (size_t)lk->nvars);

@@ -62,6 +62,10 @@ struct cs_linkage {
     double attract_k;       /* stiffness (N/m); 0 = off */
     double *attract_target; /* 3 nj, or NULL when off */
     csi_lk_retract *retract; /* length-preserving trial points (retract.c), created with the pattern */
+    /* rest state (rest_length.c) */
+    cs_linkage_rest rest;    /* flat or straight */
+    double *seg_len;        /* ns: rest length L_s of every segment (straight), else its layout length */
+    int64_t *rest_ctrl;     /* 2 nj: segment whose L_s sets the joint edge of slot A, B (straight) */
 };
 
 /* The retraction's tables for lk (edges, J Jᵀ pattern and analysis); NULL on failure. */
@@ -104,6 +108,16 @@ void csi_lk_pull_back(const cs_linkage *lk, const csi_lk_segment *sg, double (*J
 void csi_lk_push_forward(const cs_linkage *lk, const csi_lk_segment *sg, const double *dqp, double *dx);
 /* g = Aᵀ gp: a gradient in the current variables from its plain accumulation. */
 void csi_lk_gradient_from_plain(const cs_linkage *lk, const double *gp, double *g);
+/* Straight rest state (rest_length.c): the rest lengths of segment s for segment lengths L (ns):
+ * joint edges L_c / (N − 1 + ½ f_c) of their controlling segment c (f_c its free ends), the other
+ * edges sharing the rest evenly (N entries). */
+void csi_lk_straight_lengths(const cs_linkage *lk, const double *L, int64_t s, double *lbar);
+/* gL += Mᵀ gl: the transpose of that linear map, gl holding ∂/∂l̄ of every segment (N each). */
+void csi_lk_straight_lengths_vjp(const cs_linkage *lk, const double *gl, double *gL);
+/* Apply the straight rest state for segment lengths L: rest lengths from the map, zero rest
+ * curvature and twist, section scales kept. CS_ERR_INVALID (naming the segment) when an edge
+ * would not have a positive rest length. */
+cs_status csi_lk_set_straight_rest(cs_linkage *lk, const double *L, cs_error *err);
 /* Build the Hessian pattern and the per-segment assembly tables (after topology is set). */
 cs_status csi_lk_build_pattern(cs_linkage *lk, cs_error *err);
 

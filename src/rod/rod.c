@@ -1025,3 +1025,28 @@ bool cs_rod_param_gradient_add(const cs_rod *rod, const double *x, double *gp)
     return true;
 }
 
+/* Second derivative in the rest lengths alone: stretching ∂²E/∂l̄² = EA s² l²/l̄³ per edge; a vertex
+ * energy E_v = c/ℓ̄ (c independent of l̄, ℓ̄ = (l̄^{i−1} + l̄^i)/2) has ∂²E_v/∂l̄^a∂l̄^b = E_v/(2ℓ̄²)
+ * for all four pairs of its two edges. */
+bool cs_rod_rest_length_hvp(const cs_rod *rod, const double *x, const double *dl, double *out)
+{
+    for (int64_t j = 0; j < rod->ne; ++j) {
+        double e[3];
+        v3_sub(x + 3 * (j + 1), x + 3 * j, e);
+        double l2 = v3_dot(e, e), lb = rest_len(rod)[j], s = section_scale(rod)[j];
+        out[j] += stretch_stiffness(rod, j) * s * s * l2 / (lb * lb * lb) * dl[j];
+    }
+    stencil_walk w;
+    walk_start(rod, x, &w);
+    for (int64_t i = 1; i <= rod->ni; ++i) {
+        csi_rod_stencil st;
+        if (!walk_next(rod, x, i, &w, &st)) return false;
+        double g[8], lb;
+        double ev = vertex_local(rod, &st, i, g, NULL);
+        lb = 0.5 * (rest_len(rod)[i - 1] + rest_len(rod)[i]);
+        double c = ev / (2 * lb * lb) * (dl[i - 1] + dl[i]);
+        out[i - 1] += c, out[i] += c;
+    }
+    return true;
+}
+

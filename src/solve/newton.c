@@ -18,6 +18,7 @@ struct cs_newton {
     cs_newton_def def;
     int64_t n, nfree;
     int64_t *free_idx; /* nfree indices of the free variables, increasing */
+    int64_t *fixed_idx; /* n - nfree indices of the fixed variables, increasing */
     cs_sparse *h;      /* full Hessian (pattern from the model) */
     cs_sparse *hf;     /* reduced Hessian H_ff; NULL when every variable is fixed */
     int64_t *map;      /* hf->values[k] = h->values[map[k]] */
@@ -106,6 +107,7 @@ void cs_newton_destroy(cs_newton **s)
     if (!s || !*s) return;
     cs_newton *p = *s;
     cs_free(p->free_idx);
+    cs_free(p->fixed_idx);
     cs_sparse_destroy(&p->h);
     cs_sparse_destroy(&p->hf);
     cs_free(p->map);
@@ -126,6 +128,7 @@ static cs_status alloc_vectors(cs_newton *s, const bool *fixed, cs_error *err)
 {
     size_t n = (size_t)s->n, nf = (size_t)(s->nfree > 0 ? s->nfree : 1);
     s->free_idx = cs_malloc(nf * sizeof *s->free_idx);
+    s->fixed_idx = cs_malloc((n - (size_t)s->nfree + 1) * sizeof *s->fixed_idx);
     s->diag = cs_malloc(nf * sizeof *s->diag);
     s->d = cs_malloc(nf * sizeof *s->d);
     s->v = cs_malloc(nf * sizeof *s->v);
@@ -133,13 +136,15 @@ static cs_status alloc_vectors(cs_newton *s, const bool *fixed, cs_error *err)
     s->g = cs_calloc(n, sizeof *s->g);
     s->xt = cs_malloc(n * sizeof *s->xt);
     if (s->model.shift_scale) s->scale = cs_malloc(nf * sizeof *s->scale);
-    if (!s->free_idx || !s->diag || !s->d || !s->v || !s->w || !s->g || !s->xt ||
+    if (!s->free_idx || !s->fixed_idx || !s->diag || !s->d || !s->v || !s->w || !s->g || !s->xt ||
         (s->model.shift_scale && !s->scale))
         return cs_error_set(err, CS_ERR_NOMEM, "newton: cannot allocate vectors for %lld variables",
                             (long long)s->n);
-    int64_t k = 0;
-    for (int64_t i = 0; i < s->n; ++i)
+    int64_t k = 0, m = 0;
+    for (int64_t i = 0; i < s->n; ++i) {
         if (!fixed || !fixed[i]) s->free_idx[k++] = i;
+        else s->fixed_idx[m++] = i;
+    }
     return CS_OK;
 }
 
@@ -417,6 +422,8 @@ static bool trial_point(cs_newton *s, const double *x, double alpha)
 {
     straight_point(s, x, alpha);
     if (s->model.retract && s->model.retract(s->model.ctx, x, s->xt, NULL) != CS_OK) straight_point(s, x, alpha);
+    /* The solver's fixed variables stay, whatever the model's retraction knows of them. */
+    for (int64_t k = 0; k < s->n - s->nfree; ++k) s->xt[s->fixed_idx[k]] = x[s->fixed_idx[k]];
     bool moved = false;
     for (int64_t k = 0; k < s->nfree; ++k) moved |= s->xt[s->free_idx[k]] != x[s->free_idx[k]];
     return moved;
