@@ -32,6 +32,16 @@ static const char cs_deploy_help[] =
     "      --up, --down    buckle the interior up (+z) or down: the perturbation of the file,\n"
     "                      or 1/1000 of the joints' extent when it has none, with this sign\n"
     "      --section FILE  ElasticRods cross-section JSON (young in MPa) for an OBJ input\n"
+    "      --rest flat|straight\n"
+    "                      rest state of the rods: 'flat' (the layout is stress-free, the\n"
+    "                      default of linkage and design files) or 'straight' (straight strips,\n"
+    "                      pre-stressed where they kink at joints; the default of OBJ inputs)\n"
+    "      --no-rest-length-solve\n"
+    "                      with straight rods, keep the layout's segment lengths instead of\n"
+    "                      relaxing the assembled state by a rest-length solve first\n"
+    "      --stacking sections|none\n"
+    "                      rods of a joint on top of each other, sections touching (default),\n"
+    "                      or both through the joint point\n"
     "      --verbose       print one line per Newton iteration to stderr\n"
     "  -h, --help          show this help\n\n"
     "Output files are written atomically: either the complete new file or nothing.\n\n"
@@ -46,17 +56,22 @@ typedef struct cs_deploy_args {
     int steps;           /* 0 = the file's */
     int direction;       /* +1 up, -1 down, 0 the file's perturbation */
     bool verbose;
+    int rest;            /* -1 the file's, else a cs_linkage_rest */
+    int stacking;        /* -1 the file's, else a cs_linkage_stacking */
+    bool no_rest_solve;
 } cs_deploy_args;
 
 enum { CS_OPT_OUTPUT, CS_OPT_ANGLE, CS_OPT_DELTA, CS_OPT_STEPS, CS_OPT_UP, CS_OPT_DOWN, CS_OPT_SECTION,
-       CS_OPT_VERBOSE, CS_OPT_HELP };
+       CS_OPT_VERBOSE, CS_OPT_REST, CS_OPT_NO_REST_SOLVE, CS_OPT_STACKING, CS_OPT_HELP };
 
 static const cs_cli_option cs_deploy_options[] = {
     [CS_OPT_OUTPUT] = {"output", 'o', true},   [CS_OPT_ANGLE] = {"angle", 0, true},
     [CS_OPT_DELTA] = {"delta", 0, true},       [CS_OPT_STEPS] = {"steps", 0, true},
     [CS_OPT_UP] = {"up", 0, false},            [CS_OPT_DOWN] = {"down", 0, false},
     [CS_OPT_SECTION] = {"section", 0, true},   [CS_OPT_VERBOSE] = {"verbose", 0, false},
-    [CS_OPT_HELP] = {"help", 'h', false},      {NULL, 0, false},
+    [CS_OPT_REST] = {"rest", 0, true},         [CS_OPT_NO_REST_SOLVE] = {"no-rest-length-solve", 0, false},
+    [CS_OPT_STACKING] = {"stacking", 0, true}, [CS_OPT_HELP] = {"help", 'h', false},
+    {NULL, 0, false},
 };
 
 /* Whole-argument finite number. */
@@ -71,6 +86,17 @@ static bool cs_deploy_number(const char *option, const char *arg, double *out)
     }
     *out = v;
     return true;
+}
+
+/* One of two words: 0 for the first, 1 for the second. */
+static bool cs_deploy_choice(const char *option, const char *arg, const char *w0, const char *w1, int *out)
+{
+    if (strcmp(arg, w0) == 0 || strcmp(arg, w1) == 0) {
+        *out = strcmp(arg, w0) == 0 ? 0 : 1;
+        return true;
+    }
+    cs_cli_usage_error("deploy", "option '--%s': '%s' is not '%s' or '%s'", option, arg, w0, w1);
+    return false;
 }
 
 static bool cs_deploy_option(int k, const char *value, cs_deploy_args *a)
@@ -90,6 +116,9 @@ static bool cs_deploy_option(int k, const char *value, cs_deploy_args *a)
         return true;
     case CS_OPT_SECTION: a->section = value; return true;
     case CS_OPT_VERBOSE: a->verbose = true; return true;
+    case CS_OPT_REST: return cs_deploy_choice("rest", value, "flat", "straight", &a->rest);
+    case CS_OPT_NO_REST_SOLVE: a->no_rest_solve = true; return true;
+    case CS_OPT_STACKING: return cs_deploy_choice("stacking", value, "sections", "none", &a->stacking);
     }
     return false;
 }
@@ -377,6 +406,34 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     return CS_EXIT_OK;
 }
 
+/* The command line's model choices over the file's. */
+static int cs_deploy_model(cs_linkage_file *f, const cs_deploy_args *a)
+{
+    cs_linkage_model_def m = cs_linkage_file_model(f);
+    if (a->rest < 0 && a->stacking < 0 && !a->no_rest_solve) return CS_EXIT_OK;
+    if (a->rest >= 0) m.rest = a->rest == 0 ? CS_LINKAGE_REST_FLAT : CS_LINKAGE_REST_STRAIGHT;
+    if (a->stacking >= 0) m.stacking = a->stacking == 0 ? CS_LINKAGE_STACK_SECTIONS : CS_LINKAGE_STACK_NONE;
+    if (a->no_rest_solve) m.rest_length_solve = false;
+    cs_error err;
+    if (cs_linkage_file_set_model(f, &m, &err) != CS_OK) {
+        cs_cli_error("%s: %s", a->input, err.message);
+        return cs_cli_exit_code(err.status);
+    }
+    return CS_EXIT_OK;
+}
+
+/* The linkage, with a line on its rest-length solve when one ran. */
+static cs_linkage *cs_deploy_create(const cs_linkage_file *f, const cs_deploy_args *a, cs_error *err)
+{
+    cs_rest_length_report rep;
+    cs_linkage *lk = cs_linkage_file_create_report(f, &rep, err);
+    if (lk && rep.iterations + rep.newton_iterations > 0)
+        fprintf(stderr, "deploy: %s: rest lengths of the assembled state: energy %.6g -> %.6g J, %d iterations "
+                "(%d Newton), %.2f s\n", a->input, rep.energy0, rep.energy, rep.iterations, rep.newton_iterations,
+                rep.seconds);
+    return lk;
+}
+
 static int cs_deploy_main(const cs_deploy_args *a)
 {
     cs_error err;
@@ -391,8 +448,8 @@ static int cs_deploy_main(const cs_deploy_args *a)
         cs_cli_error("%s", err.message);
         return cs_cli_exit_code(err.status);
     }
-    r.lk = cs_linkage_file_create(r.file, &err);
-    if (!r.lk) {
+    code = cs_deploy_model(r.file, a);
+    if (code == CS_EXIT_OK && !(r.lk = cs_deploy_create(r.file, a, &err))) {
         cs_cli_error("%s: %s", a->input, err.message);
         code = cs_cli_exit_code(err.status);
     }
@@ -409,6 +466,7 @@ int cs_cmd_deploy(int argc, char **argv)
     cs_deploy_args a;
     memset(&a, 0, sizeof a);
     a.angle = a.delta = NAN;
+    a.rest = a.stacking = -1;
     int code = cs_deploy_parse(argc, argv, &a);
     if (code == -1) return CS_EXIT_OK;
     if (code != CS_EXIT_OK) return code;

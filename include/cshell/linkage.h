@@ -57,6 +57,11 @@ typedef struct cs_linkage_segment_def {
                                            overrides props; copied */
     int64_t rod;                        /* rod id: segments of one rod are consecutive, chained
                                            (joint_end of one = joint_start of the next) */
+    double extent_below, extent_above;  /* the section's extent below and above the centreline along
+                                           d2 (m, >= 0), for stacking when joint_offsets is NULL:
+                                           rod A of a joint lies on top of rod B, their faces touching
+                                           on the joint plane (offsets +extent_below of A, −extent_above
+                                           of B); default 0 = both through the joint point */
 } cs_linkage_segment_def;
 
 /* Rest state of the segment rods. */
@@ -76,8 +81,8 @@ typedef struct cs_linkage_def {
     const double *joint_normals;     /* optional 3 njoints (normalized here); NULL = +z */
     const double *joint_offsets;     /* optional 2 njoints: stacking offsets of rod A and rod B of each
                                         joint along its normal (m), e.g. (+h_A/2, −h_B/2) for rod A on
-                                        top of rod B as in the real assembly; NULL = 0 (both rods
-                                        through the joint point). Rest shapes include the offsets. */
+                                        top of rod B as in the real assembly; NULL = from the segments'
+                                        section extents (0 by default). Rest shapes include them. */
     cs_linkage_rest rest;            /* rest state, default CS_LINKAGE_REST_FLAT */
     const double *segment_rest_lengths; /* optional nsegments (m), CS_LINKAGE_REST_STRAIGHT only: the
                                         rest length L_s of every segment (e.g. from
@@ -141,6 +146,9 @@ void cs_linkage_joint_frame(const cs_linkage *lk, const double *q, int64_t joint
                             double t_b[3], double n[3]);
 /* Opening angle of every joint at q (njoints entries), in either mode. */
 void cs_linkage_opening_angles(const cs_linkage *lk, const double *q, double *alpha);
+
+/* Stacking offsets of rod A and rod B at joint j along its normal (m; cs_linkage_def.joint_offsets). */
+void cs_linkage_joint_offsets(const cs_linkage *lk, int64_t joint, double offsets[2]);
 
 /* Average-angle mode: index of ᾱ in q, or -1 in plain mode. */
 int64_t cs_linkage_average_angle_index(const cs_linkage *lk);

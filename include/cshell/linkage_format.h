@@ -49,6 +49,21 @@ typedef struct cs_linkage_deployment {
     double perturbation; /* signed symmetry-breaking bump (m, cs_deploy_def); default 0 */
 } cs_linkage_deployment;
 
+/* How a file's joints are stacked ("stacking", docs/formats.md). */
+typedef enum cs_linkage_stacking {
+    CS_LINKAGE_STACK_SECTIONS = 0, /* rod A on top of rod B, their sections touching on the joint plane */
+    CS_LINKAGE_STACK_NONE = 1,     /* both rods through the joint point */
+    CS_LINKAGE_STACK_OFFSETS = 2   /* explicit offsets per joint */
+} cs_linkage_stacking;
+
+/* Mechanical model choices of a file that a caller may override (e.g. for OBJ imports). */
+typedef struct cs_linkage_model_def {
+    cs_linkage_rest rest;     /* flat or straight rest rods */
+    bool rest_length_solve;   /* straight: solve the rest lengths of the assembled state (when the file
+                                 gives none) before anything else */
+    cs_linkage_stacking stacking; /* CS_LINKAGE_STACK_SECTIONS or CS_LINKAGE_STACK_NONE */
+} cs_linkage_model_def;
+
 /* A loaded linkage file. */
 typedef struct cs_linkage_file cs_linkage_file;
 
@@ -74,8 +89,19 @@ cs_linkage_deployment cs_linkage_file_deployment(const cs_linkage_file *f);
 /* True when the file has a saved state. */
 bool cs_linkage_file_has_state(const cs_linkage_file *f);
 
+/* The file's model choices. */
+cs_linkage_model_def cs_linkage_file_model(const cs_linkage_file *f);
+/* Override them (rest state, rest-length solve, stacking: sections or none); a file's own rest
+ * lengths are dropped when the rest state changes. Validated by building the linkage once. */
+cs_status cs_linkage_file_set_model(cs_linkage_file *f, const cs_linkage_model_def *m, cs_error *err);
+
 /* Build the linkage (average-angle mode) and, when the file has a state, restore it (design
- * note); the linkage's accepted state is then the start state. */
+ * note); the linkage's accepted state is then the start state. A straight-rest file without rest
+ * lengths and with the rest-length solve on (the default for OBJ imports) is first relaxed by
+ * cs_linkage_rest_length_solve (defaults), whose report goes to rep when not NULL (zeroed when no
+ * solve ran); its failure is an error. */
+cs_linkage *cs_linkage_file_create_report(const cs_linkage_file *f, cs_rest_length_report *rep, cs_error *err);
+/* The same without the report. */
 cs_linkage *cs_linkage_file_create(const cs_linkage_file *f, cs_error *err);
 
 /* The file (its definition, deployment settings dep, or the file's when NULL) with the accepted

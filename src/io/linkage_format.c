@@ -38,6 +38,7 @@ void cs_linkage_file_destroy(cs_linkage_file **fp)
     cs_free(f->positions), cs_free(f->normals), cs_free(f->has_normal), cs_free(f->actuated);
     cs_free(f->segdefs), cs_free(f->stress), cs_free(f->seg_rod);
     cs_free(f->state_q), cs_free(f->state_frames), cs_free(f->state_d1);
+    cs_free(f->rest_lengths), cs_free(f->offsets);
     cs_free(f->name), cs_free(f->description);
     cs_free(f);
     *fp = NULL;
@@ -59,6 +60,9 @@ static cs_linkage_file *lf_new(void)
     f->edges_per_segment = 10;
     f->pin_joint = -1;
     f->deployment = (cs_linkage_deployment){NAN, NAN, 40, 0.0};
+    f->rest = CS_LINKAGE_REST_FLAT;
+    f->rest_solve = true;
+    f->stacking = CS_LINKAGE_STACK_SECTIONS;
     return f;
 }
 
@@ -431,6 +435,69 @@ static cs_status lf_read_deployment(csi_json_reader *r, const json_t *root, cs_l
     return st;
 }
 
+/* "rest": "flat" | "straight", "rest_lengths" (straight: one per segment, m), "rest_length_solve". */
+static cs_status lf_read_rest(csi_json_reader *r, const json_t *root, cs_linkage_file *f)
+{
+    const char *rest = NULL;
+    const json_t *arr = NULL;
+    cs_status st = csi_json_string(r, root, "rest", false, &rest);
+    if (st == CS_OK && rest) {
+        if (strcmp(rest, "straight") == 0) f->rest = CS_LINKAGE_REST_STRAIGHT;
+        else if (strcmp(rest, "flat") != 0)
+            st = csi_json_fail_key(r, "rest", CS_ERR_INVALID, "'%s' is not 'flat' or 'straight'", rest);
+    }
+    if (st == CS_OK) st = csi_json_bool(r, root, "rest_length_solve", false, &f->rest_solve);
+    if (st == CS_OK) st = csi_json_array(r, root, "rest_lengths", false, &arr);
+    if (st != CS_OK || !arr) return st;
+    size_t mark = csi_json_push_key(r, "rest_lengths");
+    int64_t ns = 0;
+    for (int64_t i = 0; i < f->nrods; ++i) ns += f->rods[i].nseg;
+    if (f->rest != CS_LINKAGE_REST_STRAIGHT) st = csi_json_fail(r, CS_ERR_INVALID, "needs \"rest\": \"straight\"");
+    else if ((int64_t)json_array_size(arr) != ns)
+        st = csi_json_fail(r, CS_ERR_INVALID, "expected %" PRId64 " entries (one per segment), got %zu", ns,
+                           json_array_size(arr));
+    else if (!(f->rest_lengths = cs_malloc(sizeof(double) * (size_t)ns))) st = csi_scn_nomem(r);
+    for (int64_t k = 0; k < ns && st == CS_OK; ++k) {
+        size_t inner = csi_json_push_index(r, (size_t)k);
+        st = csi_json_as_number(r, json_array_get(arr, (size_t)k), &f->rest_lengths[k]);
+        if (st == CS_OK && !(f->rest_lengths[k] > 0 && isfinite(f->rest_lengths[k])))
+            st = csi_json_fail(r, CS_ERR_INVALID, "%g must be a finite length > 0", f->rest_lengths[k]);
+        csi_json_pop(r, inner);
+    }
+    csi_json_pop(r, mark);
+    return st;
+}
+
+/* "stacking": "sections" | "none" | [[offset A, offset B], ...] one pair per joint (m). */
+static cs_status lf_read_stacking(csi_json_reader *r, const json_t *root, cs_linkage_file *f)
+{
+    const json_t *v = json_object_get(root, "stacking");
+    if (!v) return CS_OK;
+    size_t mark = csi_json_push_key(r, "stacking");
+    cs_status st = CS_OK;
+    if (json_is_string(v)) {
+        const char *m = json_string_value(v);
+        if (strcmp(m, "none") == 0) f->stacking = CS_LINKAGE_STACK_NONE;
+        else if (strcmp(m, "sections") != 0) st = csi_json_fail(r, CS_ERR_INVALID, "'%s' is not 'sections' or 'none'", m);
+    } else if (!json_is_array(v)) {
+        st = csi_json_fail(r, CS_ERR_PARSE, "expected 'sections', 'none' or an array, got %s", csi_json_type_name(v));
+    } else if ((int64_t)json_array_size(v) != f->njoints) {
+        st = csi_json_fail(r, CS_ERR_INVALID, "expected %" PRId64 " offset pairs (one per joint), got %zu", f->njoints,
+                           json_array_size(v));
+    } else if (!(f->offsets = cs_malloc(sizeof(double) * 2 * (size_t)f->njoints))) {
+        st = csi_scn_nomem(r);
+    } else {
+        f->stacking = CS_LINKAGE_STACK_OFFSETS;
+        for (int64_t j = 0; j < f->njoints && st == CS_OK; ++j) {
+            size_t inner = csi_json_push_index(r, (size_t)j);
+            st = csi_json_as_vector(r, json_array_get(v, (size_t)j), 2, f->offsets + 2 * j);
+            csi_json_pop(r, inner);
+        }
+    }
+    csi_json_pop(r, mark);
+    return st;
+}
+
 /* An array of exactly n number-triples (or flat when triples is false: n numbers) into out. */
 static cs_status lf_read_numbers(csi_json_reader *r, const json_t *arr, int64_t n, int width, double *out)
 {
@@ -507,6 +574,17 @@ static cs_status lf_take_state(csi_json_reader *r, cs_linkage_file *f, const cs_
 /* ---------------------------------------------------------------------------------- */
 /* Definition */
 
+/* Extents of a section below and above its centroid along v (= d2 = the joint normal), for
+ * stacking: the rods of a joint touch on the joint plane. */
+static void lf_section_extents(const cs_section *sec, cs_linkage_segment_def *d)
+{
+    const double *uv = NULL;
+    int n = cs_section_outline(sec, &uv);
+    double lo = 0, hi = 0;
+    for (int k = 0; k < n; ++k) lo = fmin(lo, uv[2 * k + 1]), hi = fmax(hi, uv[2 * k + 1]);
+    d->extent_below = -lo, d->extent_above = hi;
+}
+
 static cs_status lf_build_def(csi_json_reader *r, cs_linkage_file *f)
 {
     int64_t ns = 0;
@@ -532,6 +610,7 @@ static cs_status lf_build_def(csi_json_reader *r, cs_linkage_file *f)
             d->points = rod->seg_points[k];
             d->props = csi_scn_edge_props(&f->materials[m], f->sections[c].section);
             d->rod = i;
+            if (f->stacking == CS_LINKAGE_STACK_SECTIONS) lf_section_extents(f->sections[c].section, d);
             f->stress[s] = (cs_stress_material){f->sections[c].section, f->materials[m].E, f->materials[m].G};
             f->seg_rod[s] = i;
         }
@@ -560,6 +639,9 @@ static cs_status lf_build_def(csi_json_reader *r, cs_linkage_file *f)
     def->average_angle = true;
     def->nactuated = f->nactuated;
     def->actuated = f->actuated;
+    def->rest = f->rest;
+    def->segment_rest_lengths = f->rest == CS_LINKAGE_REST_STRAIGHT ? f->rest_lengths : NULL;
+    def->joint_offsets = f->stacking == CS_LINKAGE_STACK_OFFSETS ? f->offsets : NULL;
     return CS_OK;
 }
 
@@ -580,6 +662,38 @@ static cs_status lf_try_build(csi_json_reader *r, cs_linkage_file *f)
     return st;
 }
 
+cs_linkage_model_def cs_linkage_file_model(const cs_linkage_file *f)
+{
+    return (cs_linkage_model_def){f->rest, f->rest_solve, f->stacking};
+}
+
+cs_status cs_linkage_file_set_model(cs_linkage_file *f, const cs_linkage_model_def *m, cs_error *err)
+{
+    if (!f || !m) return cs_error_set(err, CS_ERR_INVALID, "linkage model: NULL argument");
+    if ((m->rest != CS_LINKAGE_REST_FLAT && m->rest != CS_LINKAGE_REST_STRAIGHT) ||
+        (m->stacking != CS_LINKAGE_STACK_SECTIONS && m->stacking != CS_LINKAGE_STACK_NONE))
+        return cs_error_set(err, CS_ERR_INVALID, "linkage model: unknown rest state or stacking");
+    if (m->rest != f->rest) cs_free(f->rest_lengths), f->rest_lengths = NULL;
+    f->rest = m->rest, f->rest_solve = m->rest_length_solve, f->stacking = m->stacking;
+    int64_t s = 0;
+    for (int64_t i = 0; i < f->nrods; ++i) {
+        const csi_lf_rod *rod = &f->rods[i];
+        int64_t c = rod->section >= 0 ? rod->section : f->default_section;
+        for (int64_t k = 0; k < rod->nseg; ++k, ++s) {
+            cs_linkage_segment_def *d = &f->segdefs[s];
+            d->extent_below = d->extent_above = 0;
+            if (f->stacking == CS_LINKAGE_STACK_SECTIONS) lf_section_extents(f->sections[c].section, d);
+        }
+    }
+    f->def.rest = f->rest;
+    f->def.segment_rest_lengths = f->rest_lengths;
+    f->def.joint_offsets = NULL;
+    cs_linkage *lk = cs_linkage_create(&f->def, err);
+    cs_status st = lk ? CS_OK : (err ? err->status : CS_ERR_INVALID);
+    cs_linkage_destroy(&lk);
+    return st;
+}
+
 /* ---------------------------------------------------------------------------------- */
 /* Top level */
 
@@ -587,7 +701,8 @@ static cs_status lf_read(csi_json_reader *r, const json_t *root, cs_linkage_file
 {
     static const char *const keys[] = {"format",    "name",     "description", "materials",  "sections",
                                        "material",  "section",  "edges_per_segment", "joints", "rods",
-                                       "actuation", "pin_joint", "attraction", "deployment", "state", NULL};
+                                       "actuation", "pin_joint", "attraction", "deployment", "rest",
+                                       "rest_lengths", "rest_length_solve", "stacking", "state", NULL};
     const char *format = NULL, *name = NULL, *desc = NULL;
     cs_status st = csi_json_check_object(r, root, NULL);
     if (st == CS_OK) st = csi_json_string(r, root, "format", true, &format);
@@ -616,6 +731,8 @@ static cs_status lf_read(csi_json_reader *r, const json_t *root, cs_linkage_file
     if (st == CS_OK && !(f->attraction >= 0 && f->attraction <= 1))
         st = csi_json_fail_key(r, "attraction", CS_ERR_INVALID, "%g must be in [0, 1] (thesis: 1e-5)", f->attraction);
     if (st == CS_OK) st = lf_read_deployment(r, root, f);
+    if (st == CS_OK) st = lf_read_rest(r, root, f);
+    if (st == CS_OK) st = lf_read_stacking(r, root, f);
     if (st == CS_OK) st = lf_read_state(r, root, f);
     if (st == CS_OK) st = lf_build_def(r, f);
     if (st == CS_OK) st = lf_try_build(r, f);
@@ -738,6 +855,9 @@ cs_linkage_file *cs_linkage_file_from_obj(const char *obj_path, const char *sect
         st = lf_rods_from_obj(&r, &obj, f);
     }
     if (st == CS_OK) st = lf_check_topology(&r, f);
+    /* X-shells are straight strips: straight rest rods whose lengths relax the assembled state, as
+     * the reference X-shell tools build them (Panetta et al. 2019), stacked as assembled. */
+    if (f) f->rest = CS_LINKAGE_REST_STRAIGHT, f->rest_solve = true;
     if (st == CS_OK) st = lf_build_def(&r, f);
     if (st == CS_OK) st = lf_try_build(&r, f);
     if (root) json_decref(root);

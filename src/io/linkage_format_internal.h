@@ -37,6 +37,12 @@ struct cs_linkage_file {
     int64_t *actuated;
     int64_t pin_joint;
     double attraction; /* joint attraction weight (cs_linkage_set_attraction); 0 = none */
+    /* rest state and stacking (docs/formats.md "rest", "stacking") */
+    cs_linkage_rest rest;
+    bool rest_solve;       /* straight: run the rest-length solve when no rest_lengths are given */
+    double *rest_lengths;  /* nsegments segment rest lengths, or NULL */
+    cs_linkage_stacking stacking;
+    double *offsets;       /* 2 njoints explicit stacking offsets (CS_LINKAGE_STACK_OFFSETS) */
     cs_linkage_deployment deployment;
     /* built */
     int64_t nsegments;

@@ -145,8 +145,20 @@ static cs_status lo_restore(const cs_linkage_file *f, cs_linkage *lk, cs_error *
     return st;
 }
 
-cs_linkage *cs_linkage_file_create(const cs_linkage_file *f, cs_error *err)
+/* The rest-length solve of a straight-rest file without rest lengths (linkage_format.h). */
+static cs_status lo_rest_length_solve(const cs_linkage_file *f, cs_linkage *lk, cs_rest_length_report *rep,
+                                      cs_error *err)
 {
+    if (f->rest != CS_LINKAGE_REST_STRAIGHT || !f->rest_solve || f->rest_lengths || f->has_state) return CS_OK;
+    cs_error e2;
+    cs_status st = cs_linkage_rest_length_solve(lk, NULL, rep, &e2);
+    if (st != CS_OK) cs_error_set(err, st, "rest lengths of the assembled state: %s", e2.message);
+    return st;
+}
+
+cs_linkage *cs_linkage_file_create_report(const cs_linkage_file *f, cs_rest_length_report *rep, cs_error *err)
+{
+    if (rep) memset(rep, 0, sizeof *rep);
     if (!f) {
         cs_error_set(err, CS_ERR_INVALID, "linkage file is NULL");
         return NULL;
@@ -155,7 +167,13 @@ cs_linkage *cs_linkage_file_create(const cs_linkage_file *f, cs_error *err)
     /* attraction to the flat joints of the file, set before a saved state is restored */
     if (lk && cs_linkage_set_attraction(lk, f->attraction, NULL, err) != CS_OK) cs_linkage_destroy(&lk);
     if (lk && f->has_state && lo_restore(f, lk, err) != CS_OK) cs_linkage_destroy(&lk);
+    if (lk && lo_rest_length_solve(f, lk, rep, err) != CS_OK) cs_linkage_destroy(&lk);
     return lk;
+}
+
+cs_linkage *cs_linkage_file_create(const cs_linkage_file *f, cs_error *err)
+{
+    return cs_linkage_file_create_report(f, NULL, err);
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -231,6 +249,28 @@ static json_t *lo_state_json(const cs_linkage_file *f, cs_linkage *lk)
     return st;
 }
 
+/* Rest state (with the linkage's segment rest lengths, so that a reload is exact) and stacking. */
+static void lo_model_json(const cs_linkage_file *f, const cs_linkage *lk, json_t *root)
+{
+    if (f->rest == CS_LINKAGE_REST_STRAIGHT) {
+        int64_t ns = cs_linkage_nsegments(lk);
+        double *L = cs_malloc(sizeof(double) * (size_t)(ns > 0 ? ns : 1));
+        json_object_set_new(root, "rest", json_string("straight"));
+        if (L && cs_linkage_segment_rest_lengths(lk, L, NULL) == CS_OK) {
+            json_t *a = json_array();
+            for (int64_t k = 0; k < ns; ++k) json_array_append_new(a, json_real(L[k]));
+            json_object_set_new(root, "rest_lengths", a);
+        }
+        cs_free(L);
+    }
+    if (f->stacking == CS_LINKAGE_STACK_NONE) json_object_set_new(root, "stacking", json_string("none"));
+    if (f->stacking == CS_LINKAGE_STACK_OFFSETS) {
+        json_t *a = json_array();
+        for (int64_t j = 0; j < f->njoints; ++j) json_array_append_new(a, lo_vec(f->offsets + 2 * j, 2));
+        json_object_set_new(root, "stacking", a);
+    }
+}
+
 char *cs_linkage_file_json(const cs_linkage_file *f, cs_linkage *lk, const cs_linkage_deployment *dep,
                            cs_error *err)
 {
@@ -276,6 +316,7 @@ char *cs_linkage_file_json(const cs_linkage_file *f, cs_linkage *lk, const cs_li
     json_object_set_new(dj, "steps", json_integer(d->steps));
     json_object_set_new(dj, "perturbation", json_real(d->perturbation));
     json_object_set_new(root, "deployment", dj);
+    lo_model_json(f, lk, root);
     json_object_set_new(root, "state", lo_state_json(f, lk));
     char *text = json_dumps(root, JSON_INDENT(1) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(17));
     json_decref(root);

@@ -98,7 +98,7 @@ void cs_linkage_destroy(cs_linkage **lk)
         for (int64_t s = 0; s < l->ns; ++s) segment_free(&l->segs[s]);
     cs_free(l->segs), cs_free(l->joints), cs_free(l->family), cs_free(l->q), cs_free(l->qp), cs_free(l->gp), cs_free(l->finite_q);
     cs_free(l->fixed), cs_free(l->act), cs_free(l->act_of_joint), cs_free(l->attract_target);
-    cs_free(l->seg_len), cs_free(l->rest_ctrl);
+    cs_free(l->seg_len), cs_free(l->rest_ctrl), cs_free(l->offsets);
     cs_sparse_destroy(&l->pattern);
     csi_lk_retract_destroy(&l->retract);
     cs_free(l);
@@ -149,13 +149,7 @@ static cs_status validate_segment(const cs_linkage_def *def, int64_t i, cs_error
     if (!(c > 0))
         return cs_error_set(err, CS_ERR_INVALID, "segment %lld has zero length (its end points coincide)",
                             (long long)i);
-    for (int k = 0; k < 2 && def->joint_offsets; ++k) {
-        int64_t j = k == 0 ? s->joint_start : s->joint_end;
-        if (j >= 0 && (fabs(def->joint_offsets[2 * j]) > 0.5 * c || fabs(def->joint_offsets[2 * j + 1]) > 0.5 * c))
-            return cs_error_set(err, CS_ERR_INVALID,
-                                "joint %lld: stacking offset exceeds half the length of segment %lld", (long long)j,
-                                (long long)i);
-    }
+
     if (s->npoints != 0) {
         if (s->npoints < 2 || !s->points)
             return cs_error_set(err, CS_ERR_INVALID, "segment %lld: rest polyline needs at least 2 points",
@@ -205,6 +199,11 @@ static cs_status validate_def(const cs_linkage_def *def, cs_error *err)
     }
     if (def->joint_offsets && !cs_all_finite(def->joint_offsets, 2 * (size_t)def->njoints))
         return cs_error_set(err, CS_ERR_INVALID, "joint offsets contain NaN or Inf");
+    for (int64_t i = 0; i < def->nsegments; ++i)
+        if (!(def->segments[i].extent_below >= 0 && def->segments[i].extent_above >= 0) ||
+            !isfinite(def->segments[i].extent_below) || !isfinite(def->segments[i].extent_above))
+            return cs_error_set(err, CS_ERR_INVALID, "segment %lld: section extents must be finite and >= 0",
+                                (long long)i);
     if (def->rest != CS_LINKAGE_REST_FLAT && def->rest != CS_LINKAGE_REST_STRAIGHT)
         return cs_error_set(err, CS_ERR_INVALID, "unknown rest state %d", (int)def->rest);
     if (def->segment_rest_lengths) {
@@ -415,13 +414,43 @@ static cs_status rest_curves(const cs_linkage_def *def, int64_t ns, rest_curve *
 
 static void joint_normal(const cs_linkage_def *def, int64_t j, double n[3]);
 
-/* Stacking offset of slot s at joint j as a vector, o n (zero without offsets). */
-static void joint_offset_vector(const cs_linkage_def *def, int64_t j, int s, double o[3])
+/* Stacking offset of slot s at joint j as a vector, o n. */
+static void joint_offset_vector(const cs_linkage *lk, const cs_linkage_def *def, int64_t j, int s, double o[3])
 {
-    v3_set(o, 0, 0, 0);
-    if (!def->joint_offsets) return;
     joint_normal(def, j, o);
-    v3_scale(o, def->joint_offsets[2 * j + s], o);
+    v3_scale(o, lk->offsets[2 * j + s], o);
+}
+
+/* Stacking offsets: given, or rod A on top of rod B with their section faces on the joint plane. */
+static void build_offsets(cs_linkage *lk, const cs_linkage_def *def, const joint_incidence *inc)
+{
+    for (int64_t j = 0; j < lk->nj; ++j)
+        for (int s = 0; s < 2; ++s) {
+            double o = 0;
+            for (int e = 0; e < inc[j].nends[s]; ++e) {
+                const cs_linkage_segment_def *sd = &def->segments[inc[j].seg[s][e]];
+                o = fmax(o, s == 0 ? sd->extent_below : sd->extent_above);
+            }
+            lk->offsets[2 * j + s] = def->joint_offsets ? def->joint_offsets[2 * j + s] : (s == 0 ? o : -o);
+        }
+}
+
+/* A stacking offset may not exceed half the chord of a segment at its joint. */
+static cs_status check_offsets(const cs_linkage *lk, const cs_linkage_def *def, cs_error *err)
+{
+    for (int64_t i = 0; i < lk->ns; ++i) {
+        const cs_linkage_segment_def *sd = &def->segments[i];
+        double c[3];
+        v3_sub(segment_point(def, sd, 1), segment_point(def, sd, 0), c);
+        for (int k = 0; k < 2; ++k) {
+            int64_t j = k == 0 ? sd->joint_start : sd->joint_end;
+            if (j >= 0 && fmax(fabs(lk->offsets[2 * j]), fabs(lk->offsets[2 * j + 1])) > 0.5 * v3_norm(c))
+                return cs_error_set(err, CS_ERR_INVALID,
+                                    "joint %lld: stacking offset exceeds half the length of segment %lld", (long long)j,
+                                    (long long)i);
+        }
+    }
+    return CS_OK;
 }
 
 /* Joint edges (thesis §3.3 / EQUATIONS.md "C-shell representation"): the two segments of a
@@ -452,7 +481,7 @@ static void rest_joint_edges(const cs_linkage *lk, const cs_linkage_def *def, co
             }
             const double *p = def->joint_positions + 3 * j;
             double o[3];
-            joint_offset_vector(def, j, s, o);
+            joint_offset_vector(lk, def, j, s, o);
             for (int k = 0; k < 3; ++k) {
                 if (!lo) x->lo[k] = 2 * p[k] - x->hi[k];
                 if (!hi) x->hi[k] = 2 * p[k] - x->lo[k];
@@ -479,7 +508,7 @@ static void sample_segment(const cs_linkage *lk, const cs_linkage_def *def, int6
     /* Stacking offsets at the two ends (a free end moves with its segment's joint end). */
     for (int k = 0; k < 2; ++k) {
         int64_t j = lk->segs[i].joint[k];
-        if (j >= 0) joint_offset_vector(def, j, rod_slot(lk, inc, j, i), off[k]);
+        if (j >= 0) joint_offset_vector(lk, def, j, rod_slot(lk, inc, j, i), off[k]);
     }
     for (int k = 0; k < 2; ++k)
         if (lk->segs[i].joint[k] < 0) v3_copy(off[1 - k], off[k]);
@@ -694,7 +723,7 @@ static cs_status build_joints(cs_linkage *lk, const cs_linkage_def *def, const j
                 je->joint = j, je->slot = s, je->sigma = s == 0 ? 1.0 : sigma_b;
                 je->edge = k == 0 ? 0 : cs_rod_nedges(sg->rod) - 1;
                 je->theta_ref = 0;
-                je->offset = def->joint_offsets ? def->joint_offsets[2 * j + s] : 0.0;
+                je->offset = lk->offsets[2 * j + s];
             }
     }
     return CS_OK;
@@ -796,10 +825,13 @@ cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err)
         }
     lk->seg_len = cs_malloc(sizeof(double) * (size_t)lk->ns);
     lk->rest_ctrl = cs_malloc(sizeof(int64_t) * 2 * (size_t)lk->nj);
-    if (!lk->seg_len || !lk->rest_ctrl) {
+    lk->offsets = cs_malloc(sizeof(double) * 2 * (size_t)lk->nj);
+    if (!lk->seg_len || !lk->rest_ctrl || !lk->offsets) {
         st = cs_error_set(err, CS_ERR_NOMEM, "out of memory creating a linkage");
         goto fail;
     }
+    build_offsets(lk, def, inc);
+    if ((st = check_offsets(lk, def, err)) != CS_OK) goto fail;
     if ((st = build_segment_rods(lk, def, inc, err)) != CS_OK) goto fail;
     /* Upper bound of the variable count, for the initial state. */
     int64_t cap = CS_JV_N * lk->nj;
@@ -940,6 +972,12 @@ void csi_lk_snapshot_restore(cs_linkage *lk, const double *buf, double *q)
     snapshot(lk, (double *)buf, false);
     lk->finite_known = false;
     memcpy(q, lk->q, sizeof(double) * (size_t)lk->nvars);
+}
+
+void cs_linkage_joint_offsets(const cs_linkage *lk, int64_t joint, double offsets[2])
+{
+    CS_ASSERT(lk && joint >= 0 && joint < lk->nj);
+    offsets[0] = lk->offsets[2 * joint], offsets[1] = lk->offsets[2 * joint + 1];
 }
 
 void cs_linkage_joint_frame(const cs_linkage *lk, const double *q, int64_t joint, double t_a[3], double t_b[3],

@@ -65,6 +65,7 @@ struct cs_linkage {
     /* rest state (rest_length.c) */
     cs_linkage_rest rest;    /* flat or straight */
     double *seg_len;        /* ns: rest length L_s of every segment (straight), else its layout length */
+    double *offsets;        /* 2 nj: stacking offsets of rod A and rod B along each joint normal */
     int64_t *rest_ctrl;     /* 2 nj: segment whose L_s sets the joint edge of slot A, B (straight) */
 };
 
