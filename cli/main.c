@@ -1,7 +1,5 @@
 /* cshell command-line tool: subcommand dispatch and the helpers every subcommand shares
  * (exit codes, error lines, strict option parsing). */
-#include <errno.h>
-#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -122,10 +120,8 @@ int cs_cli_usage_error(const char *cmd, const char *fmt, ...)
 
 bool cs_cli_int(const char *cmd, const char *option, const char *arg, long lo, long hi, int *out)
 {
-    char *end = NULL;
-    errno = 0;
-    long v = strtol(arg, &end, 10);
-    if (end == arg || *end != '\0' || errno == ERANGE || v < lo || v > hi) {
+    int64_t v = 0;
+    if (!cs_parse_int64(arg, strlen(arg), lo, hi, &v)) {
         cs_cli_usage_error(cmd, "option '--%s': '%s' is not an integer in [%ld, %ld]", option, arg,
                            lo, hi);
         return false;
@@ -136,10 +132,8 @@ bool cs_cli_int(const char *cmd, const char *option, const char *arg, long lo, l
 
 bool cs_cli_positive(const char *cmd, const char *option, const char *arg, double *out)
 {
-    char *end = NULL;
-    errno = 0;
-    double v = strtod(arg, &end);
-    if (end == arg || *end != '\0' || errno == ERANGE || !isfinite(v) || !(v > 0)) {
+    double v = 0;
+    if (!cs_parse_double(arg, strlen(arg), &v) || !(v > 0)) {
         cs_cli_usage_error(cmd, "option '--%s': '%s' is not a positive number", option, arg);
         return false;
     }

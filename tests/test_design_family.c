@@ -211,7 +211,7 @@ static void design_family_mobius_conformal(void **state)
         if (lev == 1) { /* design opening angles before and after (splines, remapped offsets) */
             cs_angle_stats a, b;
             assert_int_equal(cs_layout_opening_angles(&L, NULL, 8, &a, &err), CS_OK);
-            cs_edit ed = {0};
+            cs_layout_edit ed = {0};
             ed.kind = CS_EDIT_MOBIUS, ed.mobius = md;
             assert_int_equal(cs_layout_apply_edits(&L, 1, &ed, &err), CS_OK);
             assert_int_equal(cs_layout_opening_angles(&L, NULL, 8, &b, &err), CS_OK);
@@ -296,7 +296,7 @@ static void design_family_harmonic(void **state)
         for (int i = 0; i < 4; ++i)
             sim[2 * i] = sc * (cos(th) * sq[2 * i] - sin(th) * sq[2 * i + 1]),
             sim[2 * i + 1] = sc * (sin(th) * sq[2 * i] + cos(th) * sq[2 * i + 1]); /* poly[0] = (0, 0): the corner node starts */
-        cs_edit es = {0};
+        cs_layout_edit es = {0};
         es.kind = CS_EDIT_HARMONIC, es.npoly = 4, es.poly = sim, es.weights = CS_HARMONIC_COTAN;
         assert_int_equal(cs_layout_apply_edits(&S, 1, &es, &err), CS_OK);
         double oe = 0, om = 0;
@@ -306,7 +306,7 @@ static void design_family_harmonic(void **state)
         cs_free(old);
         cs_layout_free(&S);
     }
-    cs_edit ed = {0};
+    cs_layout_edit ed = {0};
     ed.kind = CS_EDIT_HARMONIC, ed.npoly = 6, ed.poly = hex, ed.weights = CS_HARMONIC_MEAN_VALUE;
     assert_int_equal(cs_layout_apply_edits(&L, 1, &ed, &err), CS_OK);
     check_linkage(&L, "harmonic hexagon");
@@ -429,7 +429,7 @@ static void design_family_bff(void **state)
             double *bad = cs_calloc((size_t)n, sizeof(double)); /* curvature summing to 0, not 2π */
             assert_int_equal(cs_bff_map(n, L.xy, L.ntris, L.tris, CS_BFF_CURVATURE, bad, out, &err), CS_ERR_INVALID);
             cs_free(bad);
-            cs_edit ed = {0};
+            cs_layout_edit ed = {0};
             ed.kind = CS_EDIT_BFF, ed.bff_target = CS_BFF_SCALE, ed.bff_value = u;
             assert_int_equal(cs_layout_apply_edits(&L, 1, &ed, &err), CS_OK);
             check_linkage(&L, "BFF Möbius 25x25");
@@ -469,7 +469,7 @@ static void design_family_rbf(void **state)
     cs_rbf_point q[2] = {{{1.5, 1.5}, 0.2, 0.8}, {{0.4, 2.6}, -0.15, 0.6}};
     double *before = cs_malloc(sizeof(double) * 2 * (size_t)L.nnodes);
     memcpy(before, L.xy, sizeof(double) * 2 * (size_t)L.nnodes);
-    cs_edit ed = {0};
+    cs_layout_edit ed = {0};
     ed.kind = CS_EDIT_RBF, ed.nrbf = 2, ed.rbf = q;
     assert_int_equal(cs_layout_apply_edits(&L, 1, &ed, &err), CS_OK);
     int64_t v = 2 * 7 + 3; /* (1.5, 1.0): pushed away from (1.5, 1.5) along -y */
@@ -508,7 +508,7 @@ static void design_family_topology(void **state)
     /* a far column: its row segments are long, dropped; the column is then pruned */
     assert_int_equal(cs_layout_lattice(&ld, &L, &err), CS_OK);
     for (int64_t j = 0; j < 5; ++j) L.xy[2 * (j * 5 + 4)] = 10;
-    cs_edit ed = {0};
+    cs_layout_edit ed = {0};
     ed.kind = CS_EDIT_DROP_LONG, ed.max_length = 2.0;
     assert_int_equal(cs_layout_apply_edits(&L, 1, &ed, &err), CS_OK);
     printf("    drop long + prune: nodes %lld curves %lld segments %lld (expect 20, 9, 31)\n", (long long)L.nnodes,
@@ -561,7 +561,7 @@ static void design_family_opening_angles(void **state)
     ld.nx = ld.ny = 7, ld.dx = 0.3, ld.dy = 0.25, ld.rhombic = true;
     cs_layout L;
     assert_int_equal(cs_layout_lattice(&ld, &L, &err), CS_OK);
-    cs_edit ed[2] = {{0}, {0}};
+    cs_layout_edit ed[2] = {{0}, {0}};
     ed[0].kind = CS_EDIT_MOBIUS, ed[0].mobius = cs_mobius_def_default(), ed[0].mobius.rot_x = 0.5, ed[0].mobius.height = 0.5;
     cs_rbf_point rp = {{0.9, 0.7}, 0.1, 0.5};
     ed[1].kind = CS_EDIT_RBF, ed[1].nrbf = 1, ed[1].rbf = &rp;

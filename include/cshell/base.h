@@ -50,6 +50,17 @@ const char *cs_status_name(cs_status status);
 /* True when every entry of v[0..n) is finite. */
 bool cs_all_finite(const double *v, size_t n);
 
+/* ---- Strict text to numbers (options, edit specs): the whole text must be the number ---- */
+
+/* s[0..n) as a finite double (strtod syntax); false for anything else (trailing characters,
+ * an empty text, overflow or underflow, Inf, NaN). */
+bool cs_parse_double(const char *s, size_t n, double *out);
+/* s[0..n) as a decimal integer (strtoll syntax) in [lo, hi]; false otherwise. */
+bool cs_parse_int64(const char *s, size_t n, int64_t lo, int64_t hi, int64_t *out);
+/* The comma-separated numbers of the NUL-terminated s, each by cs_parse_double, into v (at most
+ * max); *n gets the count. False when one is not a number or there are more than max. */
+bool cs_parse_double_list(const char *s, double *v, int64_t max, int64_t *n);
+
 /* Library version string, e.g. "0.1.0". */
 const char *cs_version(void);
 

@@ -157,7 +157,10 @@ int64_t cs_mesh_boundary_loop(int64_t nv, int64_t ntri, const int64_t *tri, int6
 typedef enum cs_edit_kind {
     CS_EDIT_MOBIUS, CS_EDIT_HARMONIC, CS_EDIT_BFF, CS_EDIT_RBF, CS_EDIT_DROP_LONG, CS_EDIT_REMOVE_NODES
 } cs_edit_kind;
-typedef struct cs_edit {
+/* One edit with its parameters resolved against the layout (radians, sphere placed, per-node
+ * BFF targets): what the maps take. The edit language (include/cshell/design_edit.h: cs_edit,
+ * parsed from and formatted to "KIND:key=value,...") resolves to it in cs_edit_apply. */
+typedef struct cs_layout_edit {
     cs_edit_kind kind;
     cs_mobius_def mobius;
     int64_t npoly; const double *poly; cs_harmonic_weights weights; /* harmonic */
@@ -165,12 +168,12 @@ typedef struct cs_edit {
     int64_t nrbf; const cs_rbf_point *rbf;                          /* RBF */
     double max_length;                                              /* drop long (chord, m) */
     int64_t nremove; const int64_t *remove;                         /* remove nodes */
-} cs_edit;
+} cs_layout_edit;
 /* Apply the edits in order (in/out layout). Node indices change with topology edits (nodes
  * renumbered in order, the triangulation dropped). A point map (Möbius, RBF, harmonic, BFF) that
  * turns over or collapses a cell of the triangulation fails with CS_ERR_INVALID, naming the
  * cell (the layout is then left as that map made it). */
-cs_status cs_layout_apply_edits(cs_layout *L, int64_t nedits, const cs_edit *edits, cs_error *err);
+cs_status cs_layout_apply_edits(cs_layout *L, int64_t nedits, const cs_layout_edit *edits, cs_error *err);
 /* Topology edits by themselves (see the note at the top). */
 cs_status cs_layout_drop_long(cs_layout *L, double max_length, cs_error *err);
 cs_status cs_layout_remove_nodes(cs_layout *L, int64_t n, const int64_t *nodes, cs_error *err);

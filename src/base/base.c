@@ -2,6 +2,7 @@
  * The allocator: alloc.c. */
 #include "cshell/base.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdint.h>
@@ -77,4 +78,54 @@ void cs_assert_fail(const char *cond, const char *file, int line)
     fprintf(stderr, "cshell: %s:%d: assertion failed: %s\n", file, line, cond);
     fflush(stderr);
     abort();
+}
+
+/* s[0..n) copied into buf (size bytes) or, when longer, into a new block; NULL when out of
+ * memory. strtod and strtoll need a terminated text, and s is often a piece of a longer one. */
+static char *terminated(const char *s, size_t n, char *buf, size_t size)
+{
+    char *t = n < size ? buf : cs_malloc(n + 1);
+    if (t) memcpy(t, s, n), t[n] = '\0';
+    return t;
+}
+
+bool cs_parse_double(const char *s, size_t n, double *out)
+{
+    char buf[64];
+    char *t = n > 0 ? terminated(s, n, buf, sizeof buf) : NULL;
+    if (!t) return false;
+    char *end = NULL;
+    errno = 0;
+    double v = strtod(t, &end);
+    bool ok = end != t && *end == '\0' && errno != ERANGE && isfinite(v);
+    if (t != buf) cs_free(t);
+    if (ok) *out = v;
+    return ok;
+}
+
+bool cs_parse_int64(const char *s, size_t n, int64_t lo, int64_t hi, int64_t *out)
+{
+    char buf[32];
+    char *t = n > 0 ? terminated(s, n, buf, sizeof buf) : NULL;
+    if (!t) return false;
+    char *end = NULL;
+    errno = 0;
+    long long v = strtoll(t, &end, 10);
+    bool ok = end != t && *end == '\0' && errno != ERANGE && v >= lo && v <= hi;
+    if (t != buf) cs_free(t);
+    if (ok) *out = (int64_t)v;
+    return ok;
+}
+
+bool cs_parse_double_list(const char *s, double *v, int64_t max, int64_t *n)
+{
+    *n = 0;
+    for (const char *p = s;;) {
+        const char *c = strchr(p, ',');
+        size_t len = c ? (size_t)(c - p) : strlen(p);
+        if (*n >= max || !cs_parse_double(p, len, &v[*n])) return false;
+        ++*n;
+        if (!c) return true;
+        p = c + 1;
+    }
 }

@@ -579,11 +579,11 @@ static cs_status check_unfolded(const cs_layout *L, const double *before, int64_
     return CS_OK;
 }
 
-cs_status cs_layout_apply_edits(cs_layout *L, int64_t nedits, const cs_edit *edits, cs_error *err)
+cs_status cs_layout_apply_edits(cs_layout *L, int64_t nedits, const cs_layout_edit *edits, cs_error *err)
 {
     if (!L || (nedits > 0 && !edits)) return cs_error_set(err, CS_ERR_INVALID, "edits: NULL argument");
     for (int64_t e = 0; e < nedits; ++e) {
-        const cs_edit *E = edits + e;
+        const cs_layout_edit *E = edits + e;
         cs_status st = CS_OK;
         double *before = NULL; /* node positions before a point map, for check_unfolded */
         bool map = E->kind == CS_EDIT_MOBIUS || E->kind == CS_EDIT_RBF || E->kind == CS_EDIT_HARMONIC || E->kind == CS_EDIT_BFF;
