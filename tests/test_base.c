@@ -135,10 +135,42 @@ static void allocator_failure_injection(void **state)
     test_alloc_uninstall();
 }
 
+/* Strict numbers: the whole text, finite, in range; pieces of a longer text; long texts. */
+static void parse_numbers_are_strict(void **state)
+{
+    (void)state;
+    double v = -1;
+    assert_true(cs_parse_double("2.5e-3", 6, &v) && v == 2.5e-3);
+    assert_true(cs_parse_double("0.25,9", 4, &v) && v == 0.25); /* a piece: the first 4 characters */
+    const char *bad[] = {"", "1x", "x", "inf", "nan", "1e999", "1e-400", "1,2", "0.5 "};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+        v = -1;
+        if (cs_parse_double(bad[i], strlen(bad[i]), &v) || v != -1) fail_msg("'%s' read as a number", bad[i]);
+    }
+    char longer[200];
+    memset(longer, '0', sizeof longer);
+    longer[0] = '1', longer[1] = '.', longer[sizeof longer - 1] = '\0'; /* longer than the stack buffer */
+    assert_true(cs_parse_double(longer, strlen(longer), &v) && v == 1);
+    int64_t k = 0;
+    assert_true(cs_parse_int64("-12", 3, -100, 100, &k) && k == -12);
+    assert_true(cs_parse_int64("100", 3, -100, 100, &k) && k == 100);
+    assert_false(cs_parse_int64("101", 3, -100, 100, &k));
+    assert_false(cs_parse_int64("1.0", 3, -100, 100, &k));
+    assert_false(cs_parse_int64("99999999999999999999", 20, INT64_MIN, INT64_MAX, &k));
+    assert_int_equal(k, 100);
+    double list[3];
+    int64_t n = 0;
+    assert_true(cs_parse_double_list("1,-2,3e1", list, 3, &n) && n == 3 && list[1] == -2 && list[2] == 30);
+    assert_false(cs_parse_double_list("1,2,3,4", list, 3, &n));
+    assert_false(cs_parse_double_list("1,,3", list, 3, &n));
+    assert_false(cs_parse_double_list("1,2,", list, 3, &n));
+}
+
 int test_base_run(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(error_set_formats_message),
+        cmocka_unit_test(parse_numbers_are_strict),
         cmocka_unit_test(status_names_are_distinct),
         cmocka_unit_test(finite_check_detects_nan_and_inf),
         cmocka_unit_test(allocator_counts_blocks),
