@@ -204,13 +204,12 @@ static cs_status check_option(const cs_family_def *def, const opt_def *o, cs_err
     char text[64];
     const void *field = (const char *)def + o->off;
     const double *d = field;
+    bool radius = o->off == offsetof(cs_family_def, r_inner) || o->off == offsetof(cs_family_def, r_outer);
+    if (radius && isnan(*d)) return CS_OK; /* the family's default radius */
     if (o->type == O_INT) snprintf(text, sizeof text, "%" PRId64, *(const int64_t *)field);
     else if (o->type == O_POSITIVE || o->type == O_RANGE) snprintf(text, sizeof text, "%.17g", *d);
     else if (o->type == O_POINT && def->has_origin) snprintf(text, sizeof text, "%.17g,%.17g", d[0], d[1]);
     else return CS_OK;
-    if ((o->type == O_POSITIVE || o->type == O_RANGE) && isnan(*d) && (o->off == offsetof(cs_family_def, r_inner) ||
-                                                                       o->off == offsetof(cs_family_def, r_outer)))
-        return CS_OK; /* the family's default radius */
     cs_family_def scratch = *def;
     return set_value(&scratch, o, text, err);
 }
