@@ -299,7 +299,7 @@ static cs_status df_read(csi_json_reader *r, const json_t *root, cs_design_file 
     static const char *const keys[] = {"format",   "name",           "description", "materials", "sections",
                                        "material", "section",        "control_points", "edges_per_segment",
                                        "nodes",    "curves",         "offsets",     "actuation", "pin_node",
-                                       "deployment", NULL};
+                                       "deployment", "stacking", NULL};
     const char *format = NULL, *name = NULL, *desc = NULL;
     cs_status st = csi_json_check_object(r, root, NULL);
     if (st == CS_OK) st = csi_json_string(r, root, "format", true, &format);
@@ -326,8 +326,11 @@ static cs_status df_read(csi_json_reader *r, const json_t *root, cs_design_file 
         static const char *const copied[] = {"materials", "sections", "material", "section", NULL};
         for (int k = 0; copied[k]; ++k)
             json_object_set_new(f->extra, copied[k], json_deep_copy(json_object_get(root, copied[k])));
-        const json_t *dep = json_object_get(root, "deployment");
-        if (dep) json_object_set_new(f->extra, "deployment", json_deep_copy(dep));
+        static const char *const optional[] = {"deployment", "stacking", NULL};
+        for (int k = 0; optional[k]; ++k) {
+            const json_t *v = json_object_get(root, optional[k]);
+            if (v) json_object_set_new(f->extra, optional[k], json_deep_copy(v));
+        }
         const cs_section *sec = f->sections[f->section].section;
         f->props = csi_scn_edge_props(&f->materials[f->material], sec);
         const double *uv = NULL;

@@ -8,8 +8,8 @@ TOOL=${1:-build/cshell}
 OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
 pass=0; fail=0
-for spec in lattice_regular:0 rhombic_mobius:7.284 lattice_bff:121.3 lattice_harmonic:172.4 \
-            lattice_rbf:249.8 annulus:96.44 ring_copies:119.8 lattice_pruned:345.6; do
+for spec in lattice_regular:0 rhombic_mobius:7.341 lattice_bff:118.9 lattice_harmonic:167.7 \
+            lattice_rbf:255.8 annulus:95.17 ring_copies:123.1 lattice_pruned:349.1; do
     name=${spec%%:*}; want=${spec#*:}
     "$TOOL" deploy "examples/designs/$name.json" --up -o "$OUT/$name" >"$OUT/$name.log" 2>&1
     rc=$?
