@@ -26,6 +26,42 @@ print("    deployed extent x %.3f y %.3f z %.3f" % tuple(ext))
 sys.exit(0 if ext[2] > 0.2 * max(ext[0], ext[1]) else 1)
 PY
 then pass=$((pass+1)); echo "  ok   deployed state is 3D"; else fail=$((fail+1)); echo "  FAIL deployed state is flat"; fi
+# Pinned values of this deployment (straight strips relaxed by the rest-length solve, stacked
+# joints; established with this version): energy to 1e-6 relative, three joints to 1e-5 m.
+check_state() { # deployed.json energy "j x y z;j x y z;..." label [mirror]
+    python3 - "$@" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1])); q = d['state']['q']; e = d['state']['energy']
+want_e, tol_e = float(sys.argv[2]), float(sys.argv[5])
+ok = abs(e - want_e) <= tol_e * want_e
+worst = 0.0
+for item in sys.argv[3].split(';'):
+    j, x, y, z = item.split(); j = int(j)
+    p = q[9 * j:9 * j + 3]
+    if len(sys.argv) > 7: p = [p[0], p[1], -p[2]]  # the mirror branch of a mirror-symmetric model
+    worst = max(worst, max(abs(a - float(b)) for a, b in zip(p, (x, y, z))))
+ok = ok and worst <= float(sys.argv[6])
+print("    %s: energy %.10g J (want %.10g), joints off by %.2e m" % (sys.argv[4], e, want_e, worst))
+sys.exit(0 if ok else 1)
+PY
+}
+if check_state "$OUT/deployed.json" 12.313653391 \
+    "0 0.250443105058 0.536985271061 2.281482589169;30 0.922315888911 0.178059150871 1.554418979670;96 -0.883391804537 -1.070741140670 2.171104331034" \
+    "straight rest, stacked" 1e-6 1e-5; then
+    pass=$((pass+1)); echo "  ok   nonuniform_linkage.obj pinned energy and joints"; else
+    fail=$((fail+1)); echo "  FAIL nonuniform_linkage.obj pinned energy and joints"; fi
+# The reference X-shell implementation's model (rods through the joint points): against the
+# ElasticRods C++ tool (straight rest rods, its rest-length solve, 40 steps to 1.6231562 rad, built
+# with the Bergou 2010 bending form that cshell uses), energy 12.311915 J and joints 0, 30, 96 as
+# below (its mirror branch): measured 4.2e-5 relative and 2.0e-5 of the 8.76 m diagonal.
+"$TOOL" deploy tests/data/elasticrods/nonuniform_linkage.obj \
+    --section tests/data/elasticrods/cross_sections/Rectangle.json --angle 93.00244 --stacking none \
+    -o "$OUT/ref" >"$OUT/ref.log" 2>&1
+if check_state "$OUT/ref/deployed.json" 12.311915076 \
+    "0 0.261193289535 0.496110314596 2.281437038307;30 0.925357090385 0.193068444440 1.552320577167;96 -0.907140727703 -1.013340730803 2.167627656728" \
+    "unstacked, against the reference tool" 2e-4 5e-4 mirror; then
+    pass=$((pass+1)); echo "  ok   nonuniform_linkage.obj matches the reference implementation"; else
+    fail=$((fail+1)); echo "  FAIL nonuniform_linkage.obj against the reference implementation"; tail -3 "$OUT/ref.log"; fi
 # A 12 x 12 C-shell lattice pushed apart by an RBF point (264 curved segments, 10 edges each):
 # at 85.1 deg its branch ends in a fold and it snaps through, which shifted Newton steps alone
 # crawled through (1000 iterations, exit 5) before the line search could lengthen them.
