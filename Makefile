@@ -1,5 +1,5 @@
 # cshell build. `make` builds the library, the tool and the tests;
-# `make test`, `make demo`, `make bench`, `make test-asan` are the entry points.
+# `make test`, `make demo`, `make bench`, `make test-asan`, `make fuzz` are the entry points.
 CC      ?= cc
 BUILD   ?= build
 OPT     ?= -O2
@@ -15,12 +15,18 @@ TEST_SRC  := $(sort $(wildcard tests/*.c))
 BENCH_SRC := $(sort $(wildcard bench/*.c))
 # Linked into every program (not the library): LeakSanitizer settings.
 PROG_SRC  := tools/lsan_suppress.c
+# One fuzz harness per reader (fuzz/fuzz_<reader>.c), linked into the tests (which replay
+# fuzz/regressions/) and, with fuzz/entry.c and libFuzzer, into one fuzzer per reader.
+FUZZ_READERS := scenario linkage design obj section_json mesh2d
+FUZZ_SRC  := fuzz/fuzz_common.c $(FUZZ_READERS:%=fuzz/fuzz_%.c)
 
 LIB_OBJ   := $(LIB_SRC:%.c=$(BUILD)/%.o)
 CLI_OBJ   := $(CLI_SRC:%.c=$(BUILD)/%.o)
 TEST_OBJ  := $(TEST_SRC:%.c=$(BUILD)/%.o)
 BENCH_OBJ := $(BENCH_SRC:%.c=$(BUILD)/%.o)
 PROG_OBJ  := $(PROG_SRC:%.c=$(BUILD)/%.o)
+FUZZ_OBJ  := $(FUZZ_SRC:%.c=$(BUILD)/%.o)
+FUZZERS   := $(FUZZ_READERS:%=$(BUILD)/fuzz_%)
 
 LIB   := $(BUILD)/libcshell.a
 TOOL  := $(BUILD)/cshell
@@ -28,7 +34,7 @@ TESTS := $(BUILD)/cshell_tests
 BENCH := $(BUILD)/cshell_bench
 DEPS_OK := $(BUILD)/.deps-ok
 
-.PHONY: all deps test test-unit test-cli demo bench test-asan clean
+.PHONY: all deps test test-unit test-cli demo bench test-asan fuzz fuzzers clean
 all: $(TOOL) $(TESTS) $(BENCH)
 
 $(DEPS_OK): scripts/deps.sh
@@ -48,8 +54,8 @@ $(LIB): $(LIB_OBJ)
 $(TOOL): $(CLI_OBJ) $(PROG_OBJ) $(LIB)
 	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $(CLI_OBJ) $(PROG_OBJ) $(LIB) $(LDLIBS)
 
-$(TESTS): $(TEST_OBJ) $(PROG_OBJ) $(LIB)
-	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $(TEST_OBJ) $(PROG_OBJ) $(LIB) $(LDLIBS) -lcmocka
+$(TESTS): $(TEST_OBJ) $(FUZZ_OBJ) $(PROG_OBJ) $(LIB)
+	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $(TEST_OBJ) $(FUZZ_OBJ) $(PROG_OBJ) $(LIB) $(LDLIBS) -lcmocka
 
 $(BENCH): $(BENCH_OBJ) $(PROG_OBJ) $(LIB)
 	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $(BENCH_OBJ) $(PROG_OBJ) $(LIB) $(LDLIBS)
@@ -75,7 +81,27 @@ test-asan:
 	$(MAKE) BUILD=build-asan CFLAGS="-O1 -g" \
 	  SAN="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all" test
 
-clean:
-	rm -rf build build-asan
+# Coverage-guided fuzzing (libFuzzer, clang, ASan + UBSan, in build-fuzz/): every reader's
+# fuzzer for its share of FUZZ_SECONDS (default 72 s in all), seeded from examples/ and
+# tests/data/ and from fuzz/regressions/ (scripts/fuzz.sh). A finding stops it with the input
+# to keep in fuzz/regressions/<reader>/.
+FUZZ_SECONDS ?= 72
+# (no comparison tracing: it triples the time of the numerical code that every reader runs)
+FUZZ_SAN := -fsanitize=address,undefined -fsanitize=fuzzer-no-link -fno-sanitize-coverage=trace-cmp \
+  -fno-omit-frame-pointer -fno-sanitize-recover=all
+fuzz:
+	@sh scripts/deps.sh fuzz
+	$(MAKE) BUILD=build-fuzz CC=clang CFLAGS="-O1 -g" SAN="$(FUZZ_SAN)" fuzzers
+	sh scripts/fuzz.sh build-fuzz $(FUZZ_SECONDS) $(FUZZ_READERS)
+fuzzers: $(FUZZERS)
+.SECONDARY: $(FUZZ_READERS:%=$(BUILD)/fuzz/entry_%.o)
+$(BUILD)/fuzz/entry_%.o: fuzz/entry.c fuzz/fuzz.h | $(DEPS_OK)
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(ALL_CFLAGS) -DCS_FUZZ_MAIN=$* -c $< -o $@
+$(BUILD)/fuzz_%: $(BUILD)/fuzz/entry_%.o $(FUZZ_OBJ) $(PROG_OBJ) $(LIB)
+	$(CC) $(ALL_CFLAGS) -fsanitize=fuzzer $(LDFLAGS) -o $@ $< $(FUZZ_OBJ) $(PROG_OBJ) $(LIB) $(LDLIBS)
 
--include $(LIB_OBJ:.o=.d) $(CLI_OBJ:.o=.d) $(TEST_OBJ:.o=.d) $(BENCH_OBJ:.o=.d) $(PROG_OBJ:.o=.d)
+clean:
+	rm -rf build build-asan build-fuzz
+
+-include $(LIB_OBJ:.o=.d) $(CLI_OBJ:.o=.d) $(TEST_OBJ:.o=.d) $(BENCH_OBJ:.o=.d) $(PROG_OBJ:.o=.d) $(FUZZ_OBJ:.o=.d)

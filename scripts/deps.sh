@@ -2,8 +2,10 @@
 # Make sure the Debian packages the build needs are installed.
 # As root: install the missing ones with apt-get. Otherwise: print the exact
 # command and fail, so the build stops with a clear message.
+# `deps.sh fuzz`: the packages of `make fuzz` as well (clang and its libFuzzer runtime).
 set -eu
 PKGS="build-essential libsuitesparse-dev libopenblas0-pthread liblapack-dev libjansson-dev libcairo2-dev libcmocka-dev python3-ezdxf"
+if [ "${1:-}" = fuzz ]; then PKGS="$PKGS clang libclang-rt-14-dev"; fi
 missing=""
 for p in $PKGS; do
     if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

@@ -23,6 +23,16 @@ static void error_set_formats_message(void **state)
     assert_int_equal(cs_error_set(NULL, CS_ERR_IO, "ignored"), CS_ERR_IO);
 }
 
+/* Reports stay one line whatever they quote: a JSON key with a line break once split the
+ * message of the cross-section reader over two lines (found by fuzzing). */
+static void error_set_keeps_one_line(void **state)
+{
+    (void)state;
+    cs_error err;
+    cs_error_set(&err, CS_ERR_PARSE, "f.json: %s: unknown key", "young0 ]opi\n\tx\x01\x7f");
+    assert_string_equal(err.message, "f.json: young0 ]opi  x??: unknown key");
+}
+
 static void status_names_are_distinct(void **state)
 {
     (void)state;
@@ -171,6 +181,7 @@ int test_base_run(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(error_set_formats_message),
         cmocka_unit_test(parse_numbers_are_strict),
+        cmocka_unit_test(error_set_keeps_one_line),
         cmocka_unit_test(status_names_are_distinct),
         cmocka_unit_test(finite_check_detects_nan_and_inf),
         cmocka_unit_test(allocator_counts_blocks),

@@ -3,6 +3,7 @@
  * malformed OBJ errors with line numbers, the ElasticRods cross-section JSON, and swept-solid
  * OBJ / PLY export (counts, closed consistently oriented manifold, volume, header, stress). */
 #include "test_util.h"
+#include "test_alloc.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -507,6 +508,40 @@ static void linkage_io_linkage_mesh_export(void **state)
     cs_linkage_obj_free(&obj);
 }
 
+/* A polyline record of 10^5 indices (a rod of 10^5 vertices crossed by a short one) reads in
+ * a few dozen allocations: the arrays grow geometrically, not by one record at a time (which
+ * reallocated per index and was quadratic under ASan). */
+static void linkage_io_obj_long_polyline_grows_geometrically(void **state)
+{
+    (void)state;
+    enum { N = 100000 };
+    size_t cap = (size_t)N * 24 + 4096, used = 0;
+    char *text = malloc(cap);
+    assert_non_null(text);
+    for (int i = 0; i < N; ++i) used += (size_t)snprintf(text + used, cap - used, "v %d 0 0\n", i);
+    used += (size_t)snprintf(text + used, cap - used, "v 500 -1 0\nv 500 1 0\nl");
+    for (int i = 1; i <= N; ++i) used += (size_t)snprintf(text + used, cap - used, " %d", i);
+    snprintf(text + used, cap - used, "\nl %d 501 %d\n", N + 1, N + 2);
+    cs_linkage_obj_def o = test_opts();
+    o.continue_angle_deg = 179; /* the straight rod continues through its valence-2 vertices */
+    cs_linkage_obj obj;
+    cs_error err = {0};
+    test_alloc_install();
+    test_alloc_fail_at(0);
+    double t0 = cs_clock_seconds();
+    cs_status st = cs_linkage_def_from_obj_text(text, "long", &o, &obj, &err);
+    double t = cs_clock_seconds() - t0;
+    long calls = test_alloc_calls();
+    test_alloc_uninstall();
+    printf("    10^5-index l record: %s, %ld allocation calls, %.3f s\n", cs_status_name(st), calls, t);
+    if (st != CS_OK) fail_msg("%s", err.message);
+    assert_int_equal(obj.nlines, N + 1);
+    assert_int_equal(obj.def.njoints, 1);
+    assert_true(calls < 200); /* per-record growth made over 10^5 */
+    cs_linkage_obj_free(&obj);
+    free(text);
+}
+
 static int cleanup(void **state)
 {
     (void)state;
@@ -525,6 +560,7 @@ int test_linkage_io_run(void)
         cmocka_unit_test(linkage_io_obj_grid_topology),
         cmocka_unit_test(linkage_io_obj_corners_and_bent_rods),
         cmocka_unit_test(linkage_io_obj_malformed_inputs),
+        cmocka_unit_test(linkage_io_obj_long_polyline_grows_geometrically),
         cmocka_unit_test(linkage_io_section_json_files),
         cmocka_unit_test(linkage_io_mesh_obj_is_closed_manifold),
         cmocka_unit_test(linkage_io_mesh_ply_has_stress),

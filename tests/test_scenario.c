@@ -2,6 +2,7 @@
  * the atomic writer and the PNG pictures. Scenario texts are written with ' for " to keep
  * them readable; cs_test_json() swaps the quotes. */
 #include "test_util.h"
+#include "test_alloc.h"
 
 #include <dirent.h>
 #include <jansson.h>
@@ -589,6 +590,57 @@ static void scenario_picture_is_a_png(void **state)
     assert_int_equal(cs_count_entries(".tmp-"), 0);
 }
 
+/* n rods named r0, r1, ... except that rods[dup] is named like rods[0]. */
+static char *rods_text(int n, int dup)
+{
+    size_t cap = (size_t)n * 200 + 1024, used = 0;
+    char *t = malloc(cap);
+    assert_non_null(t);
+    used += (size_t)snprintf(t, cap,
+                             "{\"format\": \"cshell.scenario/1\", \"materials\": {\"m\": {\"E\": 2e11, \"nu\": 0.3}},"
+                             " \"sections\": {\"s\": {\"type\": \"rectangle\", \"width\": 0.01, \"height\": 0.002}},"
+                             " \"rods\": [");
+    for (int i = 0; i < n; ++i)
+        used += (size_t)snprintf(t + used, cap - used,
+                                 "%s{\"name\": \"r%d\", \"line\": {\"from\": [0, 0, 0], \"to\": [1, 0, 0], \"edges\": 8},"
+                                 " \"material\": \"m\", \"section\": \"s\"}",
+                                 i ? ", " : "", i == dup ? 0 : i);
+    snprintf(t + used, cap - used, "]}");
+    return t;
+}
+
+/* Allocation calls of a parse that must fail with a message containing want. */
+static long failing_parse_calls(const char *text, const char *want)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    test_alloc_install();
+    test_alloc_fail_at(0);
+    cs_scenario *s = cs_scenario_parse(text, "rods.json", &err);
+    long calls = test_alloc_calls();
+    test_alloc_uninstall();
+    if (s || !strstr(err.message, want)) fail_msg("expected '%s', got '%s'", want, err.message);
+    return calls;
+}
+
+/* Names are checked before any rod is built: a duplicate at the end of 2000 rods costs no more
+ * allocations than one at rods[1] (building the rods first made 2000 rods' worth), and is
+ * found in O(n log n), not by comparing each name with all before it. */
+static void scenario_duplicate_names_are_found_before_building(void **state)
+{
+    (void)state;
+    enum { N = 2000 };
+    char *early = rods_text(N, 1), *late = rods_text(N, N - 1);
+    long c_early = failing_parse_calls(early, "rods[1].name: 'r0' is already the name of rods[0]");
+    double t0 = cs_clock_seconds();
+    long c_late = failing_parse_calls(late, "rods[1999].name: 'r0' is already the name of rods[0]");
+    double t = cs_clock_seconds() - t0;
+    printf("    duplicate at rods[1]: %ld allocation calls; at rods[%d]: %ld (%.3f s)\n", c_early, N - 1, c_late, t);
+    assert_true(labs(c_late - c_early) < 10); /* building one rod takes dozens */
+    free(early);
+    free(late);
+}
+
 int test_scenario_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -601,6 +653,7 @@ int test_scenario_run(void)
         cmocka_unit_test(scenario_atomic_commit_and_abort),
         cmocka_unit_test(scenario_atomic_failures_leave_nothing),
         cmocka_unit_test(scenario_picture_is_a_png),
+        cmocka_unit_test(scenario_duplicate_names_are_found_before_building),
     };
     return cmocka_run_group_tests_name("scenario", tests, cs_setup_tmpdir, cs_teardown_tmpdir);
 }

@@ -676,6 +676,114 @@ static void section_default_sections_build_quickly(void **state)
     }
 }
 
+/* Sections of any magnitude are computed at unit size (scaled by a power of 2, which changes
+ * no rounding): the properties of a section 2^k times larger are exactly 2^(2k) (area) and
+ * 2^(4k) (moments, J) times the unit section's, the mesh is the same, and sizes whose area or
+ * moments the doubles cannot hold are refused with a message naming the property. */
+static void section_magnitudes_scale_exactly_or_are_refused(void **state)
+{
+    (void)state;
+    double st[20];
+    star(st);
+    const int ks[4] = {-300, -70, 60, 300};
+    for (int kind = 0; kind < 4; ++kind) {
+        cs_section_def d = kind == 0 ? rectangle(0.02, 0.002) : kind == 1 ? ellipse(0.03, 0.01) : polygon(10, st);
+        if (kind == 3) d = (cs_section_def){.kind = CS_SECTION_L, .width = 0.04, .height = 0.03, .thickness = 0.005,
+                                            .ellipse_segments = 96, .mesh_size = 0.1};
+        cs_section *s0 = make(&d);
+        const cs_section_props *p0 = cs_section_properties(s0);
+        int nodes0, tris0;
+        cs_section_mesh_size(s0, &nodes0, &tris0);
+        for (int j = 0; j < 4; ++j) {
+            int k = ks[j];
+            /* 2^300 m: moments of 2^1200 overflow; 2^-300 m: moments of 2^-1200 underflow */
+            bool representable = k > -200 && k < 200;
+            cs_section_def dk = d;
+            double pk[20];
+            dk.width = ldexp(d.width, k), dk.height = ldexp(d.height, k), dk.thickness = ldexp(d.thickness, k);
+            for (int c = 0; c < 20; ++c) pk[c] = ldexp(st[c], k);
+            if (kind == 2) dk.polygon = pk;
+            cs_error err;
+            cs_error_clear(&err);
+            cs_section *s = cs_section_create(&dk, &err);
+            if (!representable) {
+                if (s || err.status != CS_ERR_INVALID || !strstr(err.message, k > 0 ? "too large" : "too small"))
+                    fail_msg("scale 2^%d: expected a refusal, got '%s'", k, err.message);
+                printf("    2^%d: %s\n", k, err.message);
+                continue;
+            }
+            if (!s) fail_msg("scale 2^%d: %s", k, err.message);
+            const cs_section_props *p = cs_section_properties(s);
+            int nodes, tris;
+            cs_section_mesh_size(s, &nodes, &tris);
+            assert_int_equal(nodes, nodes0);
+            assert_int_equal(tris, tris0);
+            assert_true(p->area == ldexp(p0->area, 2 * k));
+            assert_true(p->I_uu == ldexp(p0->I_uu, 4 * k) && p->I_vv == ldexp(p0->I_vv, 4 * k));
+            assert_true(p->I_uv == ldexp(p0->I_uv, 4 * k));
+            assert_true(p->J == ldexp(p0->J, 4 * k) && p->polar == ldexp(p0->polar, 4 * k));
+            assert_true(p->max_radius == ldexp(p0->max_radius, k));
+            double uv[2] = {0.3 * p0->max_radius, 0.1 * p0->max_radius}, uvk[2] = {ldexp(uv[0], k), ldexp(uv[1], k)};
+            assert_true(cs_section_warping(s, uvk) == ldexp(cs_section_warping(s0, uv), 2 * k));
+            cs_section_destroy(&s);
+        }
+        cs_section_destroy(&s0);
+    }
+    printf("    4 kinds at 2^-70 and 2^60: properties, mesh and warping exactly scaled\n");
+}
+
+/* The magnitudes that once crashed the mesher (a heap overflow behind a missing-segment
+ * split) or broke its predicates ("segment midpoint is a vertex"), and subnormal sizes: each
+ * is refused as invalid input naming what cannot be represented. */
+static void section_extreme_rectangles_are_refused(void **state)
+{
+    (void)state;
+    cs_section_def d = rectangle(2e148, 2e147);
+    expect_invalid(&d, "I_uu would be about 10^591");
+    d = rectangle(1e150, 1e150);
+    expect_invalid(&d, "too large");
+    d = rectangle(1e-300, 1e-300);
+    expect_invalid(&d, "the area would be about 10^-600");
+    d = rectangle(5e-324, 5e-324);
+    expect_invalid(&d, "too small");
+    const double sub[6] = {5e-324, 0, 1e-323, 0, 1e-323, 5e-324};
+    d = polygon(3, sub);
+    expect_invalid(&d, "too small");
+    d = rectangle(1e-5, 1e10);
+    expect_invalid(&d, "too slender to mesh");
+    /* the largest meshes that are still accepted: below 2e5 points */
+    d = rectangle(1.0, 0.004);
+    cs_section *s = make(&d);
+    cs_section_destroy(&s);
+}
+
+/* The mesher meshes at unit size: the 2e148 x 2e147 rectangle (whose meshing once read past
+ * the key array of its missing-segment splitting, after the predicates broke down) and tiny
+ * ones get exactly the mesh of the same rectangle scaled to unit size. */
+static void mesh2d_meshes_any_magnitude_at_unit_size(void **state)
+{
+    (void)state;
+    const double unit[8] = {-0.5, -0.05, 0.5, -0.05, 0.5, 0.05, -0.5, 0.05};
+    csi_mesh2d m0;
+    cs_error err;
+    assert_int_equal(csi_mesh2d_build(4, unit, 0.01, &m0, &err), CS_OK);
+    const int ks[3] = {493, -1000, 1020}; /* 2^493: about 2e148; at 2^-1000 (1e-302) squares underflow */
+    for (int j = 0; j < 3; ++j) {
+        double p[8];
+        for (int c = 0; c < 8; ++c) p[c] = ldexp(unit[c], ks[j]);
+        csi_mesh2d m;
+        cs_error_clear(&err);
+        if (csi_mesh2d_build(4, p, ldexp(0.01, ks[j]), &m, &err) != CS_OK) fail_msg("2^%d: %s", ks[j], err.message);
+        assert_int_equal(m.nv, m0.nv);
+        assert_int_equal(m.nt, m0.nt);
+        for (int c = 0; c < 2 * m.nv; ++c) assert_true(m.xy[c] == ldexp(m0.xy[c], ks[j]));
+        assert_memory_equal(m.tri, m0.tri, (size_t)(3 * m.nt) * sizeof *m.tri);
+        printf("    scale 2^%d: the unit mesh (%d vertices, %d triangles), scaled\n", ks[j], m.nv, m.nt);
+        csi_mesh2d_free(&m);
+    }
+    csi_mesh2d_free(&m0);
+}
+
 int test_section_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -694,6 +802,9 @@ int test_section_run(void)
         cmocka_unit_test(section_rectangle_bending_and_axial_stress),
         cmocka_unit_test(section_bad_definitions_are_rejected),
         cmocka_unit_test(section_default_sections_build_quickly),
+        cmocka_unit_test(section_magnitudes_scale_exactly_or_are_refused),
+        cmocka_unit_test(section_extreme_rectangles_are_refused),
+        cmocka_unit_test(mesh2d_meshes_any_magnitude_at_unit_size),
     };
     return cmocka_run_group_tests_name("section", tests, NULL, NULL);
 }

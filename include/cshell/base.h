@@ -42,7 +42,8 @@ typedef struct cs_error {
 
 /* Reset an error report to CS_OK with an empty message. */
 void cs_error_clear(cs_error *err);
-/* Record status and a printf-style message (no-op when err is NULL); returns status. */
+/* Record status and a printf-style message, one line (control characters in it become spaces or
+ * '?'); no-op when err is NULL; returns status. */
 cs_status cs_error_set(cs_error *err, cs_status status, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 /* Short lowercase name of a status ("ok", "not_converged", "invalid", ...). */

@@ -75,6 +75,9 @@ cs_linkage_file *cs_linkage_file_parse(const char *text, const char *source, cs_
  * for every rod ("young" read in MPa, the ElasticRods convention; coordinates in metres).
  * Defaults: 10 edges per segment, every joint actuated, pin at the joint nearest the centroid. */
 cs_linkage_file *cs_linkage_file_from_obj(const char *obj_path, const char *section_json_path, cs_error *err);
+/* Same from texts in memory (obj_source and section_source name them in messages). */
+cs_linkage_file *cs_linkage_file_from_obj_text(const char *obj_text, const char *obj_source,
+                                               const char *section_text, const char *section_source, cs_error *err);
 /* Free and null. */
 void cs_linkage_file_destroy(cs_linkage_file **f);
 

@@ -29,6 +29,12 @@
 extern "C" {
 #endif
 
+/* Accepted range of the edge stiffnesses EA, B_uu, B_vv and GJ (N, N m²): gradients are
+ * stiffnesses times strains and the Newton solver squares them, so stiffnesses stay far inside
+ * the range of double (a steel beam of 1 m² has E I of about 2e10 N m²). */
+#define CS_ROD_STIFFNESS_MIN 1e-100
+#define CS_ROD_STIFFNESS_MAX 1e100
+
 /* Stiffness and mass of one edge (for section scale s = 1). */
 typedef struct cs_rod_edge_props {
     double EA;   /* stretching stiffness E·A (N) */

@@ -2,6 +2,7 @@
  * The allocator: alloc.c. */
 #include "cshell/base.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -26,6 +27,10 @@ cs_status cs_error_set(cs_error *err, cs_status status, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(err->message, sizeof err->message, fmt, ap);
     va_end(ap);
+    /* Reports are one line: names and excerpts quoted from input files may hold line breaks
+     * or other control characters, which would split the line or garble a terminal. */
+    for (char *c = err->message; *c; ++c)
+        if ((unsigned char)*c < 0x20 || *c == 0x7f) *c = isspace((unsigned char)*c) ? ' ' : '?';
     return status;
 }
 

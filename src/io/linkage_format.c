@@ -818,19 +818,50 @@ static cs_status lf_rods_from_obj(csi_json_reader *r, const cs_linkage_obj *obj,
     return CS_OK;
 }
 
-cs_linkage_file *cs_linkage_file_from_obj(const char *obj_path, const char *section_json_path, cs_error *err)
+/* The edge stiffnesses of the cross-section file, checked here so that a problem names the
+ * file's field: "young" when the modulus itself cannot be computed with, else "params" (the
+ * section's own magnitudes are checked by cs_section_create, but their products with E too). */
+static cs_status lf_check_obj_props(csi_json_reader *r, const cs_section_json *sj, double E,
+                                    const cs_rod_edge_props *p)
+{
+    if (!(E >= CS_ROD_STIFFNESS_MIN && E <= CS_ROD_STIFFNESS_MAX))
+        return csi_json_fail_key(r, "young", CS_ERR_INVALID, "%g MPa is outside [%g, %g] MPa", sj->young,
+                                 CS_ROD_STIFFNESS_MIN * 1e-6, CS_ROD_STIFFNESS_MAX * 1e-6);
+    const double v[4] = {p->EA, p->B[0], p->B[2], p->GJ};
+    const char *what[4] = {"axial stiffness E A", "bending stiffness E I_uu", "bending stiffness E I_vv",
+                           "torsional stiffness G J"};
+    for (int k = 0; k < 4; ++k)
+        if (!(v[k] >= CS_ROD_STIFFNESS_MIN && v[k] <= CS_ROD_STIFFNESS_MAX))
+            return csi_json_fail_key(r, "params", CS_ERR_INVALID,
+                                     "with young %g MPa, the %s of a %g x %g rectangle is %g, outside [%g, %g]",
+                                     sj->young, what[k], sj->section.width, sj->section.height, v[k],
+                                     CS_ROD_STIFFNESS_MIN, CS_ROD_STIFFNESS_MAX);
+    return CS_OK;
+}
+
+cs_linkage_file *cs_linkage_file_from_obj_text(const char *obj_text, const char *obj_source,
+                                               const char *section_text, const char *section_source, cs_error *err)
 {
     csi_json_use_allocator();
-    if (!obj_path || !section_json_path) {
-        cs_error_set(err, CS_ERR_INVALID, "linkage OBJ import needs an OBJ file and a cross-section JSON file");
+    if (!obj_text || !section_text) {
+        cs_error_set(err, CS_ERR_INVALID, "linkage OBJ import needs an OBJ text and a cross-section JSON text");
         return NULL;
     }
+    const char *obj_src = obj_source ? obj_source : "<obj>", *sec_src = section_source ? section_source : "<cross-section>";
     cs_section_json sj;
-    if (cs_section_json_load(section_json_path, &sj, err) != CS_OK) return NULL;
+    if (cs_section_json_parse(section_text, sec_src, &sj, err) != CS_OK) return NULL;
     cs_linkage_obj_def od = cs_linkage_obj_def_default();
     const double E = sj.young * 1e6; /* MPa */
-    cs_section *probe = cs_section_create(&sj.section, err);
-    if (!probe) return NULL;
+    csi_json_reader r;
+    csi_json_init(&r, sec_src, err);
+    cs_error e;
+    cs_error_clear(&e);
+    cs_section *probe = cs_section_create(&sj.section, &e);
+    if (!probe) {
+        /* width and height are the file's params: report there, with the file's name */
+        csi_json_fail_key(&r, "params", e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
+        return NULL;
+    }
     od.props = (cs_rod_edge_props){0};
     {
         const cs_section_props *sp = cs_section_properties(probe);
@@ -839,19 +870,18 @@ cs_linkage_file *cs_linkage_file_from_obj(const char *obj_path, const char *sect
         od.props.GJ = E / (2 * (1 + sj.poisson)) * sp->J;
     }
     cs_section_destroy(&probe);
+    if (lf_check_obj_props(&r, &sj, E, &od.props) != CS_OK) return NULL;
     cs_linkage_obj obj;
-    if (cs_linkage_def_from_obj(obj_path, &od, &obj, err) != CS_OK) return NULL;
+    if (cs_linkage_def_from_obj_text(obj_text, obj_src, &od, &obj, err) != CS_OK) return NULL;
     /* The material and section as a cshell.linkage/1 library, read by the shared readers. */
     json_t *root = json_pack("{s:{s:{s:f,s:f}},s:{s:{s:s,s:f,s:f}}}", "materials", "elasticrods", "E", E, "nu",
                              sj.poisson, "sections", "elasticrods", "type", "rectangle", "width", sj.section.width,
                              "height", sj.section.height);
     cs_linkage_file *f = lf_new();
-    csi_json_reader r;
-    csi_json_init(&r, section_json_path, err);
     cs_status st = root && f ? CS_OK : csi_scn_nomem(&r);
     if (st == CS_OK) st = lf_read_library(&r, root, f);
     if (st == CS_OK) {
-        csi_json_init(&r, obj_path, err);
+        csi_json_init(&r, obj_src, err);
         st = lf_rods_from_obj(&r, &obj, f);
     }
     if (st == CS_OK) st = lf_check_topology(&r, f);
@@ -863,5 +893,20 @@ cs_linkage_file *cs_linkage_file_from_obj(const char *obj_path, const char *sect
     if (root) json_decref(root);
     cs_linkage_obj_free(&obj);
     if (st != CS_OK) cs_linkage_file_destroy(&f);
+    return f;
+}
+
+cs_linkage_file *cs_linkage_file_from_obj(const char *obj_path, const char *section_json_path, cs_error *err)
+{
+    if (!obj_path || !section_json_path) {
+        cs_error_set(err, CS_ERR_INVALID, "linkage OBJ import needs an OBJ file and a cross-section JSON file");
+        return NULL;
+    }
+    /* the cross-section first: its problems are reported before the (larger) OBJ is read */
+    char *sec = cs_read_file(section_json_path, NULL, err);
+    char *obj = sec ? cs_read_file(obj_path, NULL, err) : NULL;
+    cs_linkage_file *f = obj ? cs_linkage_file_from_obj_text(obj, obj_path, sec, section_json_path, err) : NULL;
+    cs_free(obj);
+    cs_free(sec);
     return f;
 }

@@ -42,14 +42,20 @@ typedef struct graph {
 
 static void graph_free(graph *g) { cs_free(g->v), cs_free(g->vline), cs_free(g->e), cs_free(g->eline); }
 
-static bool grow(void **p, int64_t *cap, int64_t need, size_t elem)
+/* Room for need records in the parallel arrays *p (elem bytes each) and *line (their source
+ * lines), both of capacity *cap, grown geometrically: a 10^5-index `l` record must not
+ * reallocate per index. */
+static bool grow(void **p, int64_t **line, int64_t *cap, int64_t need, size_t elem)
 {
     if (need <= *cap) return true;
     int64_t c = *cap ? 2 * *cap : 256;
     while (c < need) c *= 2;
     void *q = cs_realloc(*p, (size_t)c * elem);
     if (!q) return false;
-    *p = q, *cap = c;
+    *p = q;
+    int64_t *l = cs_realloc(*line, (size_t)c * sizeof *l);
+    if (!l) return false;
+    *line = l, *cap = c;
     return true;
 }
 
@@ -120,8 +126,7 @@ static cs_status parse_text(const char *text, const char *src, graph *g, cs_erro
                                   src, (long long)lineno);
                 break;
             }
-            if (!grow((void **)&g->v, &g->cap_v, g->nv + 1, 3 * sizeof(double)) ||
-                !(g->vline = cs_realloc(g->vline, (size_t)g->cap_v * sizeof(int64_t)))) {
+            if (!grow((void **)&g->v, &g->vline, &g->cap_v, g->nv + 1, 3 * sizeof(double))) {
                 st = cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", src);
                 break;
             }
@@ -138,8 +143,7 @@ static cs_status parse_text(const char *text, const char *src, graph *g, cs_erro
                     break;
                 }
                 if (count++ > 0) {
-                    if (!grow((void **)&g->e, &g->cap_e, g->ne + 1, 2 * sizeof(int64_t)) ||
-                        !(g->eline = cs_realloc(g->eline, (size_t)g->cap_e * sizeof(int64_t)))) {
+                    if (!grow((void **)&g->e, &g->eline, &g->cap_e, g->ne + 1, 2 * sizeof(int64_t))) {
                         st = cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", src);
                         break;
                     }

@@ -464,17 +464,12 @@ static cs_status scn_build_rod(csi_json_reader *r, const cs_scenario *s, scn_rod
     return csi_json_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
 }
 
-/* Name, uniqueness, material (with a density when gravity is on). */
-static cs_status scn_read_rod_head(csi_json_reader *r, const cs_scenario *s, const json_t *v,
-                                      int64_t index, scn_rod *rod)
+/* Name (unique: checked by scn_check_names), material (with a density when gravity is on). */
+static cs_status scn_read_rod_head(csi_json_reader *r, const cs_scenario *s, const json_t *v, scn_rod *rod)
 {
     const char *name = NULL;
-    cs_status st = csi_json_string(r, v, "name", true, &name);
+    cs_status st = csi_json_string(r, v, "name", true, &name); /* unique: scn_check_names */
     if (st != CS_OK) return st;
-    int64_t other = csi_scn_find_name(s->rods, sizeof *s->rods, index, name);
-    if (other >= 0)
-        return csi_json_fail_key(r, "name", CS_ERR_INVALID,
-                              "'%s' is already the name of rods[%" PRId64 "]", name, other);
     rod->name = cs_strdup(name);
     if (!rod->name) return csi_scn_nomem(r);
     const json_t *mat = json_object_get(v, "material");
@@ -490,8 +485,7 @@ static cs_status scn_read_rod_head(csi_json_reader *r, const cs_scenario *s, con
     return st;
 }
 
-static cs_status scn_read_rod_body(csi_json_reader *r, const cs_scenario *s, const json_t *v,
-                                      int64_t index, scn_rod *rod)
+static cs_status scn_read_rod_body(csi_json_reader *r, const cs_scenario *s, const json_t *v, scn_rod *rod)
 {
     static const char *const keys[] = {
         "name", "points",     "line",    "arc",      "material", "section", "edge_sections",
@@ -500,7 +494,7 @@ static cs_status scn_read_rod_body(csi_json_reader *r, const cs_scenario *s, con
     bool has_d2 = false;
     int64_t nv = 0;
     cs_status st = csi_json_check_object(r, v, keys);
-    if (st == CS_OK) st = scn_read_rod_head(r, s, v, index, rod);
+    if (st == CS_OK) st = scn_read_rod_head(r, s, v, rod);
     if (st == CS_OK) st = scn_read_shape(r, v, rod->name, &rod->rest, &nv);
     rod->view.nv = nv;
     if (st == CS_OK) st = scn_read_rod_sections(r, s, v, rod, nv - 1);
@@ -559,6 +553,53 @@ static cs_status scn_fill_def(csi_json_reader *r, cs_scenario *s)
     return CS_OK;
 }
 
+/* A rod's name and its position in the rods array, for the duplicate check. */
+typedef struct scn_name {
+    const char *name;
+    size_t index;
+} scn_name;
+
+static int scn_cmp_name(const void *a, const void *b)
+{
+    const scn_name *x = a, *y = b;
+    int c = strcmp(x->name, y->name);
+    return c ? c : (x->index > y->index) - (x->index < y->index);
+}
+
+/* Before any rod is built (which meshes nothing but allocates and checks a lot per rod): every
+ * rod is an object with a string name, and no name repeats; sorting keeps this O(n log n), and a
+ * duplicate is reported at its first repetition in file order, as a rod-by-rod check would. */
+static cs_status scn_check_names(csi_json_reader *r, const json_t *arr, size_t n)
+{
+    scn_name *names = cs_malloc(n * sizeof *names);
+    if (!names) return csi_scn_nomem(r);
+    cs_status st = CS_OK;
+    for (size_t i = 0; i < n && st == CS_OK; ++i) {
+        size_t mark = csi_json_push_index(r, i);
+        const json_t *v = json_array_get(arr, i);
+        st = csi_json_check_object(r, v, NULL);
+        if (st == CS_OK) st = csi_json_string(r, v, "name", true, &names[i].name);
+        names[i].index = i;
+        csi_json_pop(r, mark);
+    }
+    if (st == CS_OK) {
+        qsort(names, n, sizeof *names, scn_cmp_name);
+        size_t first = n, other = 0;
+        for (size_t k = 1; k < n; ++k)
+            if (strcmp(names[k].name, names[k - 1].name) == 0 && (k < 2 || strcmp(names[k].name, names[k - 2].name)) &&
+                names[k].index < first)
+                first = names[k].index, other = names[k - 1].index;
+        if (first < n) {
+            size_t mark = csi_json_push_index(r, first);
+            st = csi_json_fail_key(r, "name", CS_ERR_INVALID, "'%s' is already the name of rods[%zu]",
+                                   json_string_value(json_object_get(json_array_get(arr, first), "name")), other);
+            csi_json_pop(r, mark);
+        }
+    }
+    cs_free(names);
+    return st;
+}
+
 static cs_status scn_read_rods(csi_json_reader *r, const json_t *root, cs_scenario *s)
 {
     const json_t *arr = NULL;
@@ -566,13 +607,17 @@ static cs_status scn_read_rods(csi_json_reader *r, const json_t *root, cs_scenar
     if (st != CS_OK) return st;
     size_t n = json_array_size(arr);
     if (n == 0) return csi_json_fail_key(r, "rods", CS_ERR_INVALID, "must contain at least one rod");
+    size_t top = csi_json_push_key(r, "rods");
+    st = scn_check_names(r, arr, n);
+    csi_json_pop(r, top);
+    if (st != CS_OK) return st;
     s->rods = cs_calloc(n, sizeof *s->rods);
     if (!s->rods) return csi_scn_nomem(r);
     size_t mark = csi_json_push_key(r, "rods");
     for (size_t i = 0; i < n && st == CS_OK; ++i) {
         size_t inner = csi_json_push_index(r, i);
         s->nrods = (int64_t)i + 1;
-        st = scn_read_rod_body(r, s, json_array_get(arr, i), (int64_t)i, &s->rods[i]);
+        st = scn_read_rod_body(r, s, json_array_get(arr, i), &s->rods[i]);
         if (st == CS_OK) scn_fill_view(s, &s->rods[i]);
         csi_json_pop(r, inner);
     }

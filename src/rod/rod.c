@@ -246,6 +246,11 @@ static cs_status validate_def(const cs_rod_def *def, cs_error *err)
             !(e->rhoA >= 0) || !isfinite(e->EA + e->B[0] + e->B[1] + e->B[2] + e->GJ + e->rhoA))
             return cs_error_set(err, CS_ERR_INVALID,
                                 "rod edge %lld: stiffness must be positive and finite", (long long)j);
+        const double k[4] = {e->EA, e->B[0], e->B[2], e->GJ};
+        for (int c = 0; c < 4; ++c)
+            if (!(k[c] >= CS_ROD_STIFFNESS_MIN && k[c] <= CS_ROD_STIFFNESS_MAX))
+                return cs_error_set(err, CS_ERR_INVALID, "rod edge %lld: stiffness %g is outside [%g, %g]",
+                                    (long long)j, k[c], CS_ROD_STIFFNESS_MIN, CS_ROD_STIFFNESS_MAX);
         double d[3];
         v3_sub(def->rest_points + 3 * (j + 1), def->rest_points + 3 * j, d);
         if (!(v3_normalize(d) > 0))

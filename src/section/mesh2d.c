@@ -439,7 +439,9 @@ static cs_status split_missing(builder *b, bool *done)
 {
     int64_t *keys = csi_mesh2d_edge_keys(b->d.nv, b->d.nt, b->d.v);
     if (!keys) return cs_error_set(b->err, CS_ERR_NOMEM, "section mesh: out of memory");
-    int nv = b->d.nv, n = b->nloop;
+    /* the keys describe the triangulation as it was: inserting midpoints below adds
+     * triangles (and vertices) that the key array does not have */
+    int nv = b->d.nv, n = b->nloop, nkeys = 3 * b->d.nt;
     int *old = b->loop;
     b->loop = NULL;
     b->nloop = b->cap_loop = 0;
@@ -448,7 +450,7 @@ static cs_status split_missing(builder *b, bool *done)
     for (int k = 0; k < n && st == CS_OK; ++k) {
         int a = old[k], c = old[(k + 1) % n];
         st = loop_push(b, a);
-        if (st != CS_OK || edge_count(keys, 3 * b->d.nt, nv, a, c) > 0) continue;
+        if (st != CS_OK || edge_count(keys, nkeys, nv, a, c) > 0) continue;
         *done = false;
         double m[2] = {0.5 * (P(&b->d, a)[0] + P(&b->d, c)[0]), 0.5 * (P(&b->d, a)[1] + P(&b->d, c)[1])};
         int id;
@@ -542,11 +544,36 @@ static cs_status extract(builder *b, const bool *outside, csi_mesh2d *m)
     return st;
 }
 
-cs_status csi_mesh2d_build(int n, const double *poly, double h, csi_mesh2d *m, cs_error *err)
+double csi_mesh2d_point_estimate(int n, const double *poly, double h)
 {
-    memset(m, 0, sizeof *m);
-    if (n < 3 || !poly || !(h > 0) || csi_mesh2d_polygon_area(n, poly) <= 0)
+    double perimeter = 0.0;
+    for (int i = 0; i < n; ++i)
+        perimeter += hypot(poly[2 * ((i + 1) % n)] - poly[2 * i], poly[2 * ((i + 1) % n) + 1] - poly[2 * i + 1]);
+    return fabs(csi_mesh2d_polygon_area(n, poly)) / (h * h * 0.8660254037844386) + perimeter / h;
+}
+
+int csi_mesh2d_scale_exponent(int n, const double *xy)
+{
+    double big = 0.0;
+    for (int i = 0; i < 2 * n; ++i) big = fmax(big, fabs(xy[i]));
+    return big > 0 && isfinite(big) ? ilogb(big) : 0;
+}
+
+void csi_mesh2d_scale(int n, double *xy, int e)
+{
+    if (e == 0) return;
+    for (int i = 0; i < 2 * n; ++i) xy[i] = ldexp(xy[i], e);
+}
+
+/* Mesh a polygon of unit size (see csi_mesh2d_build). */
+static cs_status build_unit(int n, const double *poly, double h, csi_mesh2d *m, cs_error *err)
+{
+    if (csi_mesh2d_polygon_area(n, poly) <= 0)
         return cs_error_set(err, CS_ERR_INVALID, "section mesh: need a counter-clockwise polygon and h > 0");
+    double points = csi_mesh2d_point_estimate(n, poly, h);
+    if (!(points <= CSI_MESH2D_POINTS_MAX))
+        return cs_error_set(err, CS_ERR_INVALID, "section mesh: about %.3g points (max %g)", points,
+                            CSI_MESH2D_POINTS_MAX);
     double lo[2], hi[2];
     csi_mesh2d_polygon_box(n, poly, lo, hi);
     builder b = {.err = err};
@@ -564,6 +591,24 @@ cs_status csi_mesh2d_build(int n, const double *poly, double h, csi_mesh2d *m, c
     cs_free(b.loop);
     dt_free(&b.d);
     if (st != CS_OK) csi_mesh2d_free(m);
+    return st;
+}
+
+cs_status csi_mesh2d_build(int n, const double *poly, double h, csi_mesh2d *m, cs_error *err)
+{
+    memset(m, 0, sizeof *m);
+    if (n < 3 || !poly || !(h > 0) || !isfinite(h) || !cs_all_finite(poly, 2 * (size_t)n))
+        return cs_error_set(err, CS_ERR_INVALID, "section mesh: need a counter-clockwise polygon and h > 0");
+    /* the predicates square and multiply coordinates: at unit size nothing overflows or
+     * underflows, and scaling by a power of 2 changes no rounding */
+    int e = csi_mesh2d_scale_exponent(n, poly);
+    double *unit = cs_malloc((size_t)(2 * n) * sizeof *unit);
+    if (!unit) return cs_error_set(err, CS_ERR_NOMEM, "section mesh: out of memory");
+    memcpy(unit, poly, (size_t)(2 * n) * sizeof *unit);
+    csi_mesh2d_scale(n, unit, -e);
+    cs_status st = build_unit(n, unit, ldexp(h, -e), m, err);
+    if (st == CS_OK) csi_mesh2d_scale(m->nv, m->xy, e);
+    cs_free(unit);
     return st;
 }
 

@@ -47,8 +47,24 @@ int csi_mesh2d_cmp_key(const void *pa, const void *pb);
 /* Sorted keys of the 3 nt edges of triangles tri (interior edges appear twice), malloc'd. */
 int64_t *csi_mesh2d_edge_keys(int nv, int nt, const int *tri);
 
+/* Largest mesh csi_mesh2d_build makes, in points (estimated by csi_mesh2d_point_estimate):
+ * about 2 s to mesh and solve (a 1e6-point section took 15 s). */
+#define CSI_MESH2D_POINTS_MAX 2e5
+/* About how many points a mesh of element size h of the polygon has: one per h²√3/2 of
+ * area (the lattice) plus one per h of perimeter (the boundary). */
+double csi_mesh2d_point_estimate(int n, const double *poly, double h);
+/* Binary exponent e of the largest |coordinate| of n points (max |x| in [2^e, 2^(e+1)); 0 when
+ * all are 0): multiplying by 2^-e brings them to unit size. */
+int csi_mesh2d_scale_exponent(int n, const double *xy);
+/* Multiply the 2 n coordinates by 2^e: exact unless a result overflows or underflows, so a
+ * computation on the scaled points gives exactly the scaled results. */
+void csi_mesh2d_scale(int n, double *xy, int e);
+
 /* Mesh a simple counter-clockwise polygon (n vertices, no repeated vertex) with
- * elements of size about h. On failure m is left empty. */
+ * elements of size about h. The polygon is meshed at unit size (scaled by a power of 2, see
+ * csi_mesh2d_scale), so the result does not depend on its magnitude; a polygon with
+ * non-finite coordinates or a mesh of more than CSI_MESH2D_POINTS_MAX points is refused
+ * (CS_ERR_INVALID). On failure m is left empty. */
 cs_status csi_mesh2d_build(int n, const double *poly, double h, csi_mesh2d *m, cs_error *err);
 /* Check that every polygon edge is covered by mesh boundary edges, that all triangles
  * are counter-clockwise and that their areas sum to the polygon area (CS_ERR_NUMERIC). */

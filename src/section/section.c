@@ -3,6 +3,7 @@
 #include "cshell/section.h"
 
 #include <assert.h>
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -10,10 +11,9 @@
 #include "section/mesh2d.h"
 #include "section/warping.h"
 
-/* Accepted range of def->mesh_size and the largest mesh it may ask for. */
+/* Accepted range of def->mesh_size (the largest mesh is CSI_MESH2D_POINTS_MAX points). */
 #define MESH_SIZE_MIN 1e-3
 #define MESH_SIZE_MAX 1.0
-#define MESH_POINTS_MAX 1e6
 /* Polygon vertex limits (the self-intersection check is quadratic). */
 #define POLYGON_MAX 10000
 #define ELLIPSE_SEGMENTS_MIN 8
@@ -79,6 +79,13 @@ static cs_status check_polygon(const cs_section_def *def, cs_error *err)
     for (int i = 0; i < n; ++i)
         if (!cs_all_finite(p + 2 * i, 2))
             return cs_error_set(err, CS_ERR_INVALID, "section: polygon vertex %d is not finite", i);
+    return CS_OK;
+}
+
+/* The shape of the polygon p (the outline at unit size, either orientation): no repeated
+ * consecutive vertex, a non-zero area, no self-intersection. */
+static cs_status check_polygon_shape(int n, const double *p, cs_error *err)
+{
     for (int i = 0; i < n; ++i) {
         int j = (i + 1) % n;
         if (p[2 * i] == p[2 * j] && p[2 * i + 1] == p[2 * j + 1])
@@ -150,8 +157,8 @@ static double *outline(const cs_section_def *def, int *n)
         double s = sqrt(2 * CS_PI / (*n * sin(2 * CS_PI / *n)));
         for (int k = 0; k < *n; ++k) {
             double a = 2 * CS_PI * k / *n;
-            p[2 * k] = s * w / 2 * cos(a);
-            p[2 * k + 1] = s * h / 2 * sin(a);
+            p[2 * k] = s * (w / 2) * cos(a); /* w / 2 first: no overflow near DBL_MAX */
+            p[2 * k + 1] = s * (h / 2) * sin(a);
         }
     } else {
         memcpy(p, def->polygon, (size_t)(2 * *n) * sizeof *p);
@@ -257,14 +264,14 @@ static cs_status build_fem(cs_section *s, const cs_section_def *def, int n, doub
 {
     for (int i = 0; i < n; ++i)
         for (int c = 0; c < 2; ++c) p[2 * i + c] -= s->props.centroid[c];
-    double h = element_size(def, n, p), perimeter = 0.0;
-    for (int i = 0; i < n; ++i)
-        perimeter += hypot(p[2 * ((i + 1) % n)] - p[2 * i], p[2 * ((i + 1) % n) + 1] - p[2 * i + 1]);
-    /* lattice points (one per h²√3/2) plus boundary points (one per h) */
-    double points = fabs(csi_mesh2d_polygon_area(n, p)) / (h * h * 0.8660254037844386) + perimeter / h;
-    if (!(points <= MESH_POINTS_MAX))
-        return cs_error_set(err, CS_ERR_INVALID, "section: mesh_size %g asks for about %.3g mesh points (max %g)",
-                            def->mesh_size, points, MESH_POINTS_MAX);
+    double h = element_size(def, n, p);
+    double points = csi_mesh2d_point_estimate(n, p, h);
+    if (!(points <= CSI_MESH2D_POINTS_MAX))
+        return cs_error_set(err, CS_ERR_INVALID,
+                            "section: too slender to mesh: about %.3g points (max %g) for elements of "
+                            "mesh_size %g times its %s",
+                            points, CSI_MESH2D_POINTS_MAX, def->mesh_size,
+                            def->kind == CS_SECTION_L ? "thickness" : "smaller side");
     cs_status st = csi_mesh2d_build(n, p, h, &s->mesh, err);
     if (st == CS_OK) st = csi_warping_solve(&s->mesh, &s->warp, err);
     if (st == CS_OK) st = collect_samples(s, err);
@@ -275,19 +282,76 @@ static cs_status build_fem(cs_section *s, const cs_section_def *def, int n, doub
     return st;
 }
 
+/* A property of the unit-size section (value v, of length dimension k) scaled back by 2^(k e)
+ * must be a positive normal double: a section 10^-160 m across has an area that underflows
+ * and one 10^80 m across moments that overflow, and neither can be computed with. */
+static cs_status check_magnitude(const char *name, double v, int k, int e, double size, cs_error *err)
+{
+    double scaled = ldexp(v, k * e);
+    if (isnormal(scaled) && scaled > 0) return CS_OK;
+    double log10v = log10(v) + k * e * 0.30102999566398120; /* log10(2) */
+    bool big = log10v > 0;
+    return cs_error_set(err, CS_ERR_INVALID,
+                        "section: %s would be about 10^%.0f, %s the range of double precision (10^%d .. 10^%d): "
+                        "the section, %.3g across, is too %s",
+                        name, log10v, big ? "above" : "below", DBL_MIN_10_EXP, DBL_MAX_10_EXP, size,
+                        big ? "large" : "small");
+}
+
+/* Bring the unit-size section built with exponent e back to the input's size (lengths times
+ * 2^e): properties, outline, mesh and warping function; first check that every property is
+ * representable there. */
+static cs_status scale_back(cs_section *s, int n, double *p, int e, double size, cs_error *err)
+{
+    cs_section_props *pr = &s->props;
+    const char *names[6] = {"the area", "the area moment I_uu", "the area moment I_vv", "the polar moment",
+                            "the torsion constant J", "the largest radius"};
+    const double v[6] = {pr->area, pr->I_uu, pr->I_vv, pr->polar, pr->J, pr->max_radius};
+    const int dim[6] = {2, 4, 4, 4, 4, 1};
+    for (int k = 0; k < 6; ++k) {
+        cs_status st = check_magnitude(names[k], v[k], dim[k], e, size, err);
+        if (st != CS_OK) return st;
+    }
+    pr->area = ldexp(pr->area, 2 * e);
+    pr->centroid[0] = ldexp(pr->centroid[0], e), pr->centroid[1] = ldexp(pr->centroid[1], e);
+    pr->I_uu = ldexp(pr->I_uu, 4 * e), pr->I_uv = ldexp(pr->I_uv, 4 * e), pr->I_vv = ldexp(pr->I_vv, 4 * e);
+    pr->polar = ldexp(pr->polar, 4 * e), pr->J = ldexp(pr->J, 4 * e);
+    pr->max_radius = ldexp(pr->max_radius, e);
+    csi_mesh2d_scale(n, p, e);
+    csi_mesh2d_scale(s->mesh.nv, s->mesh.xy, e);
+    csi_warping_scale(&s->warp, e);
+    return CS_OK;
+}
+
 cs_section *cs_section_create(const cs_section_def *def, cs_error *err)
 {
     if (check_def(def, err) != CS_OK) return NULL;
+    /* Everything is computed on the section scaled by a power of 2 to unit size, which
+     * changes no rounding: there the moments (length^4) and the mesh predicates neither
+     * overflow nor underflow, and scale_back refuses what the input's size cannot represent. */
+    bool poly = def->kind == CS_SECTION_POLYGON;
+    int e = poly ? csi_mesh2d_scale_exponent(def->polygon_count, def->polygon) : ilogb(fmax(def->width, def->height));
+    cs_section_def unit = *def;
+    unit.width = ldexp(def->width, -e), unit.height = ldexp(def->height, -e);
+    unit.thickness = ldexp(def->thickness, -e);
     int n = 0;
-    double *p = outline(def, &n);
+    double *p = outline(&unit, &n);
     cs_section *s = p ? cs_calloc(1, sizeof *s) : NULL;
     if (!s) {
         cs_free(p);
         cs_error_set(err, CS_ERR_NOMEM, "section: out of memory");
         return NULL;
     }
-    exact_props(def, n, p, &s->props);
-    cs_status st = build_fem(s, def, n, p, err);
+    if (poly) csi_mesh2d_scale(n, p, -e);
+    double lo[2], hi[2];
+    csi_mesh2d_polygon_box(n, p, lo, hi);
+    double size = ldexp(fmax(hi[0] - lo[0], hi[1] - lo[1]), e);
+    cs_status st = poly ? check_polygon_shape(n, p, err) : CS_OK;
+    if (st == CS_OK) {
+        exact_props(&unit, n, p, &s->props);
+        st = build_fem(s, &unit, n, p, err);
+    }
+    if (st == CS_OK) st = scale_back(s, n, p, e, size, err);
     s->outline = p, s->noutline = n; /* centroidal after build_fem; kept for cs_section_outline */
     if (st != CS_OK) cs_section_destroy(&s);
     return s;

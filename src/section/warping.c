@@ -379,6 +379,19 @@ cs_status csi_warping_solve(const csi_mesh2d *m, csi_warping *w, cs_error *err)
     return st;
 }
 
+void csi_warping_scale(csi_warping *w, int e)
+{
+    if (e == 0) return;
+    for (int i = 0; i < 2 * w->nnode; ++i) {
+        w->xy[i] = ldexp(w->xy[i], e);
+        w->grad[i] = ldexp(w->grad[i], e);
+    }
+    for (int i = 0; i < w->nnode; ++i) w->psi[i] = ldexp(w->psi[i], 2 * e);
+    w->J = ldexp(w->J, 4 * e), w->J_energy = ldexp(w->J_energy, 4 * e), w->polar = ldexp(w->polar, 4 * e);
+    w->area = ldexp(w->area, 2 * e);
+    w->lo[0] = ldexp(w->lo[0], e), w->lo[1] = ldexp(w->lo[1], e), w->cell = ldexp(w->cell, e);
+}
+
 void csi_warping_free(csi_warping *w)
 {
     cs_free(w->xy);

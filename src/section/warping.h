@@ -42,6 +42,9 @@ cs_status csi_warping_solve(const csi_mesh2d *m, csi_warping *w, cs_error *err);
 int csi_warping_midpoint(const csi_warping *w, int a, int b);
 /* ψ at point p by P2 interpolation in the containing triangle; 0 outside the mesh. */
 double csi_warping_value(const csi_warping *w, const double p[2]);
+/* Scale a solution to the mesh scaled by 2^e (csi_mesh2d_scale): coordinates and ∇ψ by 2^e,
+ * ψ and the area by 2^(2e), J and the polar moment by 2^(4e); the point-location grid follows. */
+void csi_warping_scale(csi_warping *w, int e);
 /* Release a solution and empty it. */
 void csi_warping_free(csi_warping *w);
 

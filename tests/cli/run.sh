@@ -201,6 +201,22 @@ echo "not a directory" >"$TMP/afile"
 check_error "deploy: output is a file" 4 "afile: not a directory" "$TOOL" deploy examples/linkages/fan_grid.json -o "$TMP/afile"
 check_error "deploy: output parent missing" 4 "cannot create the output directory" "$TOOL" deploy examples/linkages/fan_grid.json -o "$TMP/no/such/dir"
 no_temp_files "$TMP" "the deploy output directories"
+echo "cli: cross-section files of absurd magnitudes (exit 3 at the file's field)"
+OBJ=tests/data/elasticrods/nonuniform_linkage.obj
+sec() { printf '{"type": "Rectangle", "young": %s, "poisson": 0.3, "params": [%s]}\n' "$1" "$2" >"$TMP/$3"; }
+sec 20000 "2e+148, 2e+147" sec_huge.json      # once a SIGSEGV (heap overflow in the mesher)
+check_error "deploy: 2e148 section" 3 "sec_huge.json: params: section: the area moment I_uu would be about 10^591" "$TOOL" deploy "$OBJ" --section "$TMP/sec_huge.json" --delta 0.5 --steps 1 -o "$TMP/d2"
+sec 20000 "1e+150, 1e+150" sec_1e150.json     # once exit 6 "segment midpoint is a vertex"
+check_error "deploy: 1e150 section" 3 "sec_1e150.json: params: section:" "$TOOL" deploy "$OBJ" --section "$TMP/sec_1e150.json" --delta 0.5 --steps 1 -o "$TMP/d2"
+sec 20000 "1e-300, 1e-300" sec_tiny.json
+check_error "deploy: 1e-300 section" 3 "sec_tiny.json: params: section: the area would be about 10^-600" "$TOOL" deploy "$OBJ" --section "$TMP/sec_tiny.json" --delta 0.5 --steps 1 -o "$TMP/d2"
+sec 20000 "1e-05, 1e+10" sec_slender.json     # once blamed on a mesh_size the file has not, without its name
+check_error "deploy: slender section" 3 "sec_slender.json: params: section: too slender to mesh" "$TOOL" deploy "$OBJ" --section "$TMP/sec_slender.json" --delta 0.5 --steps 1 -o "$TMP/d2"
+sec 20000 "1e+50, 1e+50" sec_stiff.json       # once failed in the Newton options
+check_error "deploy: stiffness out of range" 3 "sec_stiff.json: params: with young 20000 MPa, the axial stiffness E A" "$TOOL" deploy "$OBJ" --section "$TMP/sec_stiff.json" --delta 0.5 --steps 1 -o "$TMP/d2"
+sec 5e-324 "0.02, 0.002" sec_young.json       # once blamed on the OBJ file
+check_error "deploy: subnormal young" 3 "sec_young.json: young: 4.94066e-324 MPa is outside" "$TOOL" deploy "$OBJ" --section "$TMP/sec_young.json" --delta 0.5 --steps 1 -o "$TMP/d2"
+check_error "solve: subnormal polygon section" 3 "sections.strip: section: the area would be about 10^-647" "$TOOL" solve fuzz/regressions/scenario/polygon_subnormal_triangle.json -o "$TMP/sub.json"
 
 . "$(dirname "$0")/layout.sh"
 . "$(dirname "$0")/generate.sh"

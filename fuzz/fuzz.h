@@ -1,0 +1,39 @@
+/* cshell fuzz harnesses: one per reader (fuzz/fuzz_<reader>.c), each a function
+ * csi_fuzz_<reader>(data, size) that feeds the bytes to the reader and checks what a
+ * reader promises on any input: it returns (never crashes, leaks or trips a sanitizer)
+ * and a failure comes with an error status and a one-line message.
+ *
+ * Design note: the same functions serve two programs. Linked with fuzz/entry.c
+ * built with -DCS_FUZZ_MAIN=<reader> and libFuzzer (`make fuzz`, clang with ASan + UBSan),
+ * a harness becomes the fuzzer of that reader (LLVMFuzzerTestOneInput). Built without it, the harness files are
+ * linked into the unit tests, which replay every input kept in fuzz/regressions/<reader>/
+ * through them (`make test`), so each defect found stays checked without a fuzzer. */
+#ifndef CS_FUZZ_H
+#define CS_FUZZ_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "cshell/base.h"
+
+/* cshell.scenario/1 text. */
+int csi_fuzz_scenario(const uint8_t *data, size_t size);
+/* cshell.linkage/1 text. */
+int csi_fuzz_linkage(const uint8_t *data, size_t size);
+/* cshell.design/1 text. */
+int csi_fuzz_design(const uint8_t *data, size_t size);
+/* OBJ line graph text (with a fixed ElasticRods cross-section). */
+int csi_fuzz_obj(const uint8_t *data, size_t size);
+/* ElasticRods cross-section JSON text (with a fixed OBJ line graph). */
+int csi_fuzz_section_json(const uint8_t *data, size_t size);
+/* The section mesher and cs_section_create on polygons decoded from the bytes. */
+int csi_fuzz_mesh2d(const uint8_t *data, size_t size);
+
+/* The bytes as a NUL-terminated text (cs_malloc'd; an embedded NUL ends it early, as it
+ * would for a file read by the tool). Aborts when out of memory. */
+char *csi_fuzz_text(const uint8_t *data, size_t size);
+/* What every reader promises: st is CS_OK, or an error status with a non-empty message
+ * in err; otherwise print what was seen and abort (a finding). */
+void csi_fuzz_check(const char *reader, cs_status st, const cs_error *err);
+
+#endif
