@@ -86,12 +86,13 @@ test-asan:
 # tests/data/ and from fuzz/regressions/ (scripts/fuzz.sh). A finding stops it with the input
 # to keep in fuzz/regressions/<reader>/.
 FUZZ_SECONDS ?= 72
-# (no comparison tracing: it triples the time of the numerical code that every reader runs)
+# (no comparison tracing: it triples the time of the numerical code that every reader runs;
+# clang, unlike gcc, warns on partly designated initializers, which the house style uses)
 FUZZ_SAN := -fsanitize=address,undefined -fsanitize=fuzzer-no-link -fno-sanitize-coverage=trace-cmp \
   -fno-omit-frame-pointer -fno-sanitize-recover=all
 fuzz:
 	@sh scripts/deps.sh fuzz
-	$(MAKE) BUILD=build-fuzz CC=clang CFLAGS="-O1 -g" SAN="$(FUZZ_SAN)" fuzzers
+	$(MAKE) BUILD=build-fuzz CC=clang CFLAGS="-O1 -g -Wno-missing-field-initializers" SAN="$(FUZZ_SAN)" fuzzers
 	sh scripts/fuzz.sh build-fuzz $(FUZZ_SECONDS) $(FUZZ_READERS)
 fuzzers: $(FUZZERS)
 .SECONDARY: $(FUZZ_READERS:%=$(BUILD)/fuzz/entry_%.o)
