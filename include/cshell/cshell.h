@@ -6,6 +6,7 @@
 #include "cshell/base.h"
 #include "cshell/deploy.h"
 #include "cshell/design.h"
+#include "cshell/design_opt.h"
 #include "cshell/design_edit.h"
 #include "cshell/design_family.h"
 #include "cshell/design_family_def.h"

@@ -161,8 +161,33 @@ int64_t cs_linkage_average_angle_index(const cs_linkage *lk);
  * in-plane opening included, so it suits states near the targets (e.g. a target shape); for a
  * deployment from flat, pinning a joint is the unbiased choice. weight 0 = off. */
 cs_status cs_linkage_set_attraction(cs_linkage *lk, double weight, const double *targets, cs_error *err);
+/* An external potential of the joint positions (e.g. the attraction to a target surface that removes
+ * the rigid motion of a deployed state, thesis §3.4): eval gets the 3 njoints joint positions and
+ * returns the energy (J), and when grad / hess are not NULL adds its gradient (3 njoints) and sets
+ * the 3 x 3 Hessian block of every joint (9 njoints, row-major; couplings between joints are not
+ * supported). It is part of the linkage's energy, gradient and Hessian (hence of every solve and
+ * deployment) while set. */
+typedef struct cs_joint_potential {
+    void *ctx;
+    cs_status (*eval)(void *ctx, const double *joints, double *energy, double *grad, double *hess, cs_error *err);
+} cs_joint_potential;
+/* Set (or, with NULL, remove) the joint potential; borrowed, it must outlive its use. */
+cs_status cs_linkage_set_joint_potential(cs_linkage *lk, const cs_joint_potential *pot, cs_error *err);
+
+/* Saved accepted state of a linkage with everything its derivatives depend on (joint frames,
+ * reference frames and twists): restoring it undoes every accepted step since, exactly. */
+typedef struct cs_linkage_snapshot cs_linkage_snapshot;
+/* A snapshot of lk's current accepted state. */
+cs_linkage_snapshot *cs_linkage_snapshot_create(const cs_linkage *lk, cs_error *err);
+/* Save lk's current accepted state into snap (made for this linkage). */
+void cs_linkage_snapshot_save(cs_linkage_snapshot *snap, const cs_linkage *lk);
+/* Restore it (the state, cs_linkage_state, is the saved one again). */
+void cs_linkage_snapshot_restore(const cs_linkage_snapshot *snap, cs_linkage *lk);
+/* Free and null. */
+void cs_linkage_snapshot_destroy(cs_linkage_snapshot **snap);
+
 /* Energy at q: the segment rod energies (stored frames; +inf when degenerate) plus the joint
- * attraction when set (cs_linkage_set_attraction). */
+ * attraction when set (cs_linkage_set_attraction) and the joint potential when set. */
 double cs_linkage_energy(cs_linkage *lk, const double *q, cs_rod_energy_terms *terms);
 /* Gradient ∂E/∂q at an accepted q (ω = 0, else CS_ERR_INVALID). */
 cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_error *err);

@@ -98,7 +98,7 @@ void cs_linkage_destroy(cs_linkage **lk)
         for (int64_t s = 0; s < l->ns; ++s) segment_free(&l->segs[s]);
     cs_free(l->segs), cs_free(l->joints), cs_free(l->family), cs_free(l->q), cs_free(l->qp), cs_free(l->gp), cs_free(l->finite_q);
     cs_free(l->fixed), cs_free(l->act), cs_free(l->act_of_joint), cs_free(l->attract_target);
-    cs_free(l->seg_len), cs_free(l->rest_ctrl), cs_free(l->offsets);
+    cs_free(l->seg_len), cs_free(l->rest_ctrl), cs_free(l->offsets), cs_free(l->pot_x);
     cs_sparse_destroy(&l->pattern);
     csi_lk_retract_destroy(&l->retract);
     cs_free(l);
@@ -972,6 +972,44 @@ void csi_lk_snapshot_restore(cs_linkage *lk, const double *buf, double *q)
     snapshot(lk, (double *)buf, false);
     lk->finite_known = false;
     memcpy(q, lk->q, sizeof(double) * (size_t)lk->nvars);
+}
+
+struct cs_linkage_snapshot {
+    int64_t size, nvars;
+    double *buf;
+};
+
+cs_linkage_snapshot *cs_linkage_snapshot_create(const cs_linkage *lk, cs_error *err)
+{
+    cs_linkage_snapshot *s = cs_calloc(1, sizeof *s);
+    if (s) s->size = csi_lk_snapshot_size(lk), s->nvars = lk->nvars, s->buf = cs_malloc(sizeof(double) * (size_t)s->size);
+    if (!s || !s->buf) {
+        cs_linkage_snapshot_destroy(&s);
+        cs_error_set(err, CS_ERR_NOMEM, "out of memory for a linkage snapshot");
+        return NULL;
+    }
+    csi_lk_snapshot_save(lk, s->buf);
+    return s;
+}
+
+void cs_linkage_snapshot_save(cs_linkage_snapshot *snap, const cs_linkage *lk)
+{
+    CS_ASSERT(snap && lk && snap->size == csi_lk_snapshot_size(lk));
+    csi_lk_snapshot_save(lk, snap->buf);
+}
+
+void cs_linkage_snapshot_restore(const cs_linkage_snapshot *snap, cs_linkage *lk)
+{
+    CS_ASSERT(snap && lk && snap->size == csi_lk_snapshot_size(lk));
+    csi_lk_snapshot_restore(lk, snap->buf, lk->q);
+}
+
+void cs_linkage_snapshot_destroy(cs_linkage_snapshot **snap)
+{
+    if (!snap || !*snap) return;
+    cs_free((*snap)->buf);
+    cs_free(*snap);
+    *snap = NULL;
 }
 
 void cs_linkage_joint_offsets(const cs_linkage *lk, int64_t joint, double offsets[2])

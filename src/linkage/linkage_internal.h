@@ -61,6 +61,8 @@ struct cs_linkage {
     /* attraction of the joint positions to targets (removes rigid motion, thesis §3.4) */
     double attract_k;       /* stiffness (N/m); 0 = off */
     double *attract_target; /* 3 nj, or NULL when off */
+    cs_joint_potential potential; /* external joint potential (eval NULL = none) */
+    double *pot_x;          /* 3 nj + 3 nj + 9 nj scratch: joint positions, gradient, Hessian blocks */
     csi_lk_retract *retract; /* length-preserving trial points (retract.c), created with the pattern */
     /* rest state (rest_length.c) */
     cs_linkage_rest rest;    /* flat or straight */

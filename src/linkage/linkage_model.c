@@ -116,11 +116,45 @@ double cs_linkage_energy(cs_linkage *lk, const double *q, cs_rod_energy_terms *t
     return e;
 }
 
-/* E_attr = ½ k Σ_j |p_j − p̂_j|²: joint positions are plain variables in both modes. */
+/* The external joint potential at q (joint positions are plain variables in both modes); +inf
+ * when it fails. */
+static double joint_potential(const cs_linkage *lk, const double *q, double *g, cs_sparse *h)
+{
+    if (!lk->potential.eval) return 0.0;
+    int64_t nj = lk->nj;
+    double *x = lk->pot_x, *gx = x + 3 * nj, *hx = gx + 3 * nj, e = 0;
+    for (int64_t j = 0; j < nj; ++j)
+        for (int c = 0; c < 3; ++c) x[3 * j + c] = q[CS_JV_N * j + CS_JV_P + c];
+    if (g) memset(gx, 0, sizeof(double) * 3 * (size_t)nj);
+    if (h) memset(hx, 0, sizeof(double) * 9 * (size_t)nj);
+    if (lk->potential.eval(lk->potential.ctx, x, &e, g ? gx : NULL, h ? hx : NULL, NULL) != CS_OK || !isfinite(e))
+        return INFINITY;
+    for (int64_t j = 0; j < nj; ++j) {
+        int64_t i0 = CS_JV_N * j + CS_JV_P;
+        for (int a = 0; a < 3; ++a) {
+            if (g) g[i0 + a] += gx[3 * j + a];
+            for (int b = a; b < 3 && h; ++b) cs_sparse_add(h, i0 + a, i0 + b, hx[9 * j + 3 * a + b]);
+        }
+    }
+    return e;
+}
+
+cs_status cs_linkage_set_joint_potential(cs_linkage *lk, const cs_joint_potential *pot, cs_error *err)
+{
+    if (!lk) return cs_error_set(err, CS_ERR_INVALID, "joint potential: NULL linkage");
+    if (pot && !pot->eval) return cs_error_set(err, CS_ERR_INVALID, "joint potential: no eval callback");
+    if (pot && !lk->pot_x && !(lk->pot_x = cs_malloc(sizeof(double) * 15 * (size_t)lk->nj)))
+        return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    lk->potential = pot ? *pot : (cs_joint_potential){NULL, NULL};
+    lk->finite_known = false;
+    return CS_OK;
+}
+
+/* E_attr = ½ k Σ_j |p_j − p̂_j|² plus the external joint potential. */
 double csi_lk_attraction(const cs_linkage *lk, const double *q, double *g, cs_sparse *h)
 {
-    if (!(lk->attract_k > 0)) return 0.0;
-    double e = 0.0;
+    double e = joint_potential(lk, q, g, h);
+    if (!(lk->attract_k > 0)) return e;
     for (int64_t j = 0; j < lk->nj; ++j)
         for (int c = 0; c < 3; ++c) {
             int64_t i = CS_JV_N * j + CS_JV_P + c;

@@ -1,0 +1,363 @@
+/* The design optimization problem: equilibrium of a design's deployed linkage, objective and adjoint
+ * gradient (see include/cshell/design_opt.h; thesis §3.5, Appendix A.6). */
+#include <math.h>
+#include <string.h>
+
+#include "cshell/design_opt.h"
+
+cs_design_opt_def cs_design_opt_def_default(void)
+{
+    cs_design_opt_def d;
+    memset(&d, 0, sizeof d);
+    d.w_target = 1e3;
+    d.attraction = 1e-5;
+    d.deploy = cs_deploy_def_default();
+    d.deploy.steps = 20;
+    d.newton = cs_newton_def_default();
+    d.newton.max_iter = 200;
+    return d;
+}
+
+struct cs_design_opt {
+    cs_design *d;
+    cs_linkage *lk;
+    cs_joint_potential target, attract; /* F, and A = ka F (ctx: this problem) */
+    cs_design_opt_def def;
+    int64_t nq, np, nr, n, nj, abar;
+    double ka, yv0, l0, E0;
+    cs_newton *newton;
+    cs_linkage_snapshot *snap;  /* the last good equilibrium */
+    double *q_last, *p_last, *p_new, alpha_last;
+    bool factor_valid;          /* the solver's last factorization is at the snapshot's state */
+    /* scratch */
+    double *r, *dp, *c, *y, *x, *gx, *lam, *hl, *gp, *gpt, *gqt, *unit, *joints, *gj;
+};
+
+/* A = ka F: the equilibrium's attraction to the target. */
+static cs_status attraction_eval(void *ctx, const double *joints, double *e, double *g, double *h, cs_error *err)
+{
+    cs_design_opt *o = ctx;
+    double f = 0;
+    double *gt = g ? o->gj : NULL;
+    if (gt) memset(gt, 0, sizeof(double) * 3 * (size_t)o->nj);
+    cs_status st = o->target.eval(o->target.ctx, joints, &f, gt, h, err);
+    if (st != CS_OK) return st;
+    *e = o->ka * f;
+    for (int64_t i = 0; g && i < 3 * o->nj; ++i) g[i] += o->ka * gt[i];
+    for (int64_t i = 0; h && i < 9 * o->nj; ++i) h[i] *= o->ka;
+    return CS_OK;
+}
+
+/* F and (optionally) its gradient at the joint positions of state q. */
+static cs_status fitting(cs_design_opt *o, const double *q, double *f, double *grad, cs_error *err)
+{
+    for (int64_t j = 0; j < o->nj; ++j)
+        for (int c = 0; c < 3; ++c) o->joints[3 * j + c] = q[cs_linkage_joint_var(o->lk, j) + CS_LINKAGE_P + c];
+    if (grad) memset(grad, 0, sizeof(double) * 3 * (size_t)o->nj);
+    *f = 0;
+    return o->target.eval(o->target.ctx, o->joints, f, grad, NULL, err);
+}
+
+static double bbox_diagonal(const cs_linkage *lk, const double *q)
+{
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, s = 0;
+    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j)
+        for (int c = 0; c < 3; ++c) {
+            double v = q[cs_linkage_joint_var(lk, j) + CS_LINKAGE_P + c];
+            lo[c] = fmin(lo[c], v), hi[c] = fmax(hi[c], v);
+        }
+    for (int c = 0; c < 3; ++c) s += (hi[c] - lo[c]) * (hi[c] - lo[c]);
+    return sqrt(s);
+}
+
+/* Y V0 = Σ EA l̄ over the rod edges (the thesis' energy scale). */
+static double stiffness_volume(const cs_linkage *lk)
+{
+    double s = 0;
+    for (int64_t k = 0; k < cs_linkage_nsegments(lk); ++k) {
+        const cs_rod *rod = cs_linkage_segment_rod(lk, k);
+        const double *lb = cs_rod_rest_lengths(rod);
+        for (int64_t e = 0; e < cs_rod_nedges(rod); ++e) s += cs_rod_edge(rod, e)->EA * lb[e];
+    }
+    return s;
+}
+
+/* Equilibrium from the linkage's state moved to q0 (in/out); stable and converged, else a status. */
+static cs_status solve(cs_design_opt *o, double *q, int *iterations, cs_error *err)
+{
+    cs_newton_report rep;
+    cs_status st = cs_newton_solve(o->newton, q, &rep, err);
+    if (iterations) *iterations = rep.iterations;
+    if (st != CS_OK) return st;
+    if (rep.status != CS_OK || !rep.stable)
+        return cs_error_set(err, CS_NOT_CONVERGED, "design optimization: equilibrium %s after %d iterations",
+                            rep.status != CS_OK ? cs_status_name(rep.status) : "unstable", rep.iterations);
+    return CS_OK;
+}
+
+/* Elastic energy at the linkage's state: the total less the attraction. */
+static double elastic_energy(cs_design_opt *o, cs_error *err, cs_status *st)
+{
+    const double *q = cs_linkage_state(o->lk);
+    double f = 0;
+    *st = fitting(o, q, &f, NULL, err);
+    return cs_linkage_energy(o->lk, q, NULL) - o->ka * f;
+}
+
+static cs_status alloc_work(cs_design_opt *o, cs_error *err)
+{
+    size_t n = (size_t)o->n, np = (size_t)o->np, nq = (size_t)o->nq, nr = (size_t)o->nr, nj = (size_t)o->nj;
+    o->q_last = cs_malloc(sizeof(double) * (nq + 5 * np + nr + 7 * n + nq + 6 * nj + 1));
+    if (!o->q_last) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    o->p_last = o->q_last + nq, o->p_new = o->p_last + np, o->dp = o->p_new + np, o->gp = o->dp + np;
+    o->gpt = o->gp + np, o->r = o->gpt + np, o->c = o->r + nr, o->y = o->c + n, o->x = o->y + n, o->gx = o->x + n, o->lam = o->gx + n;
+    o->hl = o->lam + n, o->unit = o->hl + n, o->gqt = o->unit + n, o->joints = o->gqt + nq, o->gj = o->joints + 3 * nj;
+    return CS_OK;
+}
+
+/* Release the pinned joint (the attraction removes the rigid motion instead). */
+static cs_status release_pin(cs_linkage *lk, cs_error *err)
+{
+    const bool *fixed = cs_linkage_fixed(lk);
+    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j)
+        for (int c = 0; c < 6; ++c) {
+            int64_t v = cs_linkage_joint_var(lk, j) + c;
+            if (fixed[v]) {
+                cs_status st = cs_linkage_set_fixed(lk, v, false, err);
+                if (st != CS_OK) return st;
+            }
+        }
+    return CS_OK;
+}
+
+/* Deploy to alpha with the attraction scaled for the flat joints, then rescale for the deployed ones. */
+static cs_status start(cs_design_opt *o, double alpha, cs_error *err)
+{
+    double *q = o->x;
+    memcpy(q, cs_linkage_state(o->lk), sizeof(double) * (size_t)o->n);
+    double l0 = bbox_diagonal(o->lk, q);
+    if (!(l0 > 0)) return cs_error_set(err, CS_ERR_INVALID, "design optimization: the joints span no length");
+    o->ka = o->def.attraction * o->yv0 / (l0 * l0);
+    cs_status st = cs_linkage_set_joint_potential(o->lk, &o->attract, err);
+    if (st != CS_OK) return st;
+    if (fabs(q[o->abar] - alpha) > 1e-12) {
+        cs_deploy_def dd = o->def.deploy;
+        dd.target_angle = alpha;
+        st = cs_linkage_deploy(o->lk, q, &dd, NULL, err);
+        if (st != CS_OK)
+            return cs_error_set(err, st < 0 ? st : CS_NOT_CONVERGED, "design optimization: start deployment: %s",
+                                err ? err->message : cs_status_name(st));
+    }
+    o->l0 = bbox_diagonal(o->lk, q);
+    o->ka = o->def.attraction * o->yv0 / (o->l0 * o->l0);
+    cs_model model = cs_linkage_model(o->lk);
+    if (!(o->newton = cs_newton_create(&model, cs_linkage_fixed(o->lk), &o->def.newton, err)))
+        return err ? err->status : CS_ERR_NOMEM;
+    if ((st = solve(o, q, NULL, err)) != CS_OK) return st;
+    o->E0 = elastic_energy(o, err, &st);
+    if (st == CS_OK && !(o->E0 > 0))
+        st = cs_error_set(err, CS_ERR_INVALID, "design optimization: the start state has no elastic energy (%g J): "
+                          "nothing to scale the objective by", o->E0);
+    if (st == CS_OK && !(o->snap = cs_linkage_snapshot_create(o->lk, err))) st = err ? err->status : CS_ERR_NOMEM;
+    o->alpha_last = alpha, o->factor_valid = true;
+    cs_linkage_params_get(o->lk, o->p_last);
+    return st;
+}
+
+cs_design_opt *cs_design_opt_create(cs_design *d, const double *q0, cs_linkage *lk, double alpha,
+                                    const cs_joint_potential *target, const cs_design_opt_def *def, cs_error *err)
+{
+    if (!d || !q0 || !lk || !target || !target->eval) {
+        cs_error_set(err, CS_ERR_INVALID, "design optimization: NULL design, q0, linkage or target");
+        return NULL;
+    }
+    cs_design_opt_def df = def ? *def : cs_design_opt_def_default();
+    if (!(df.w_target >= 0 && isfinite(df.w_target)) || !(df.attraction > 0 && isfinite(df.attraction)) ||
+        df.nterms < 0 || (df.nterms > 0 && !df.terms) || !(alpha > 0 && alpha < CS_PI)) {
+        cs_error_set(err, CS_ERR_INVALID, "design optimization: invalid options (weights, terms or angle)");
+        return NULL;
+    }
+    if (cs_linkage_average_angle_index(lk) < 0) {
+        cs_error_set(err, CS_ERR_INVALID, "design optimization: the linkage must use average-angle variables");
+        return NULL;
+    }
+    cs_design_opt *o = cs_calloc(1, sizeof *o);
+    if (!o) {
+        cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        return NULL;
+    }
+    o->d = d, o->lk = lk, o->target = *target, o->def = df;
+    o->attract = (cs_joint_potential){o, attraction_eval};
+    o->nq = cs_design_nvars(d), o->np = cs_linkage_nparams(lk), o->n = cs_linkage_nvars(lk);
+    o->nj = cs_linkage_njoints(lk), o->abar = cs_linkage_average_angle_index(lk);
+    o->nr = cs_design_rest_nparams(d, cs_rod_nedges(cs_linkage_segment_rod(lk, 0)));
+    cs_status st = alloc_work(o, err);
+    if (st == CS_OK && o->nr != o->np + 3 * o->nj)
+        st = cs_error_set(err, CS_ERR_INVALID, "design optimization: the linkage (%lld rest parameters) is not the "
+                          "design's (%lld)", (long long)o->np, (long long)(o->nr - 3 * o->nj));
+    if (st == CS_OK) memcpy(o->q_last, q0, sizeof(double) * (size_t)o->nq);
+    if (st == CS_OK) o->yv0 = stiffness_volume(lk);
+    if (st == CS_OK) st = release_pin(lk, err);
+    if (st == CS_OK) st = start(o, alpha, err);
+    if (st != CS_OK) cs_design_opt_destroy(&o);
+    return o;
+}
+
+void cs_design_opt_destroy(cs_design_opt **op)
+{
+    if (!op || !*op) return;
+    cs_design_opt *o = *op;
+    if (o->lk) cs_linkage_set_joint_potential(o->lk, NULL, NULL);
+    cs_newton_destroy(&o->newton);
+    cs_linkage_snapshot_destroy(&o->snap);
+    cs_free(o->q_last);
+    cs_free(o);
+    *op = NULL;
+}
+
+int64_t cs_design_opt_nvars(const cs_design_opt *o) { return o->nq; }
+double cs_design_opt_energy0(const cs_design_opt *o) { return o->E0; }
+double cs_design_opt_length(const cs_design_opt *o) { return o->l0; }
+cs_linkage *cs_design_opt_linkage(const cs_design_opt *o) { return o->lk; }
+const double *cs_design_opt_last_q(const cs_design_opt *o) { return o->q_last; }
+double cs_design_opt_last_alpha(const cs_design_opt *o) { return o->alpha_last; }
+
+/* ---------------------------------------------------------------------------------- */
+/* Evaluation */
+
+/* y = H_ff⁻¹ b_f (the solver's last factorization; fixed entries of b ignored). */
+static cs_status back_solve(cs_design_opt *o, double *b, double *y, cs_error *err)
+{
+    const bool *fixed = cs_linkage_fixed(o->lk);
+    for (int64_t i = 0; i < o->n; ++i)
+        if (fixed[i]) b[i] = 0;
+    return cs_newton_solve_last(o->newton, b, y, err);
+}
+
+/* hl = H e_ᾱ (the full Hessian's column of ᾱ at the last point). */
+static void alpha_column(cs_design_opt *o)
+{
+    memset(o->unit, 0, sizeof(double) * (size_t)o->n);
+    o->unit[o->abar] = 1;
+    cs_sparse_matvec(cs_newton_hessian(o->newton), o->unit, o->hl);
+}
+
+/* Start point x of the solve for (p, alpha): the last equilibrium moved by its first-order sensitivity,
+ * δx_f = −H⁻¹ (∂²E/∂x_f∂p δp + H_fᾱ δᾱ) (at the old rest parameters, before they change). */
+static cs_status predict(cs_design_opt *o, const double *p, double alpha, bool *predicted, cs_error *err)
+{
+    const double *q = cs_linkage_state(o->lk);
+    memcpy(o->x, q, sizeof(double) * (size_t)o->n);
+    *predicted = false;
+    if (o->factor_valid) {
+        double da = alpha - o->alpha_last;
+        for (int64_t i = 0; i < o->np; ++i) o->dp[i] = p[i] - o->p_last[i];
+        cs_status st = cs_linkage_mixed_jvp(o->lk, q, o->dp, o->c, err);
+        if (st != CS_OK) return st;
+        alpha_column(o);
+        for (int64_t i = 0; i < o->n; ++i) o->c[i] = -(o->c[i] + o->hl[i] * da);
+        if (back_solve(o, o->c, o->y, err) == CS_OK && cs_all_finite(o->y, (size_t)o->n)) {
+            for (int64_t i = 0; i < o->n; ++i) o->x[i] += o->y[i];
+            *predicted = true;
+        }
+    }
+    o->x[o->abar] = alpha;
+    return CS_OK;
+}
+
+/* Back to the last good equilibrium (and a fresh factorization there). */
+static void restore(cs_design_opt *o)
+{
+    cs_linkage_snapshot_restore(o->snap, o->lk);
+    cs_linkage_params_set(o->lk, o->p_last, NULL);
+    memcpy(o->x, cs_linkage_state(o->lk), sizeof(double) * (size_t)o->n);
+    o->factor_valid = solve(o, o->x, NULL, NULL) == CS_OK;
+}
+
+/* The design terms: value, and gradients accumulated into gq, gp (weighted). */
+static cs_status terms_eval(cs_design_opt *o, const double *q, const double *p, double *value, double *gq,
+                            double *gp, cs_error *err)
+{
+    *value = 0;
+    for (int k = 0; k < o->def.nterms; ++k) {
+        const cs_design_term *t = &o->def.terms[k];
+        double v = 0, w = t->weight;
+        if (gq) memset(o->gqt, 0, sizeof(double) * (size_t)o->nq), memset(o->gpt, 0, sizeof(double) * (size_t)o->np);
+        cs_status st = t->eval(t->ctx, q, p, &v, gq ? o->gqt : NULL, gq ? o->gpt : NULL, err);
+        if (st != CS_OK) return st;
+        *value += w * v;
+        for (int64_t i = 0; gq && i < o->nq; ++i) gq[i] += w * o->gqt[i];
+        for (int64_t i = 0; gq && i < o->np; ++i) gp[i] += w * o->gpt[i];
+    }
+    return CS_OK;
+}
+
+/* dJ/dq and dJ/dᾱ at the solved state (design note). gq receives the q-gradient of the design terms
+ * first; gp their p-gradient. */
+static cs_status adjoint_gradient(cs_design_opt *o, const double *q, double *gq, double *g_alpha, cs_error *err)
+{
+    const double *x = cs_linkage_state(o->lk);
+    double f;
+    cs_status st = cs_linkage_gradient(o->lk, x, o->gx, err);
+    if (st == CS_OK) st = fitting(o, x, &f, o->gj, err);
+    if (st != CS_OK) return st;
+    /* ∂J/∂x = g_E/E0 + w_T/l0² ∇F, with g_E the total gradient less the attraction's. */
+    double wT = o->def.w_target / (o->l0 * o->l0);
+    for (int64_t i = 0; i < o->n; ++i) o->gx[i] /= o->E0;
+    for (int64_t j = 0; j < o->nj; ++j)
+        for (int c = 0; c < 3; ++c)
+            o->gx[cs_linkage_joint_var(o->lk, j) + CS_LINKAGE_P + c] += (wT - o->ka / o->E0) * o->gj[3 * j + c];
+    double dJda = o->gx[o->abar];
+    memcpy(o->c, o->gx, sizeof(double) * (size_t)o->n);
+    if ((st = back_solve(o, o->c, o->lam, err)) != CS_OK) return st;
+    /* dJ/dp = (1/E0) ∂E/∂p + ∂R/∂p − λᵀ ∂²E/∂x∂p; the rest map's joint positions carry no gradient. */
+    if ((st = cs_linkage_param_gradient(o->lk, x, o->r, err)) != CS_OK) return st;
+    for (int64_t i = 0; i < o->np; ++i) o->gp[i] += o->r[i] / o->E0;
+    if ((st = cs_linkage_mixed_vjp(o->lk, x, o->lam, o->r, err)) != CS_OK) return st;
+    for (int64_t i = 0; i < o->np; ++i) o->gp[i] -= o->r[i];
+    /* dJ/dᾱ = τ/E0 − λᵀ H_fᾱ */
+    cs_sparse_matvec(cs_newton_hessian(o->newton), o->lam, o->hl);
+    *g_alpha = dJda - o->hl[o->abar];
+    memcpy(o->r, o->gp, sizeof(double) * (size_t)o->np);
+    memset(o->r + o->np, 0, sizeof(double) * 3 * (size_t)o->nj);
+    if ((st = cs_design_rest_vjp(o->d, q, o->r, o->nr, o->gqt, err)) != CS_OK) return st;
+    for (int64_t i = 0; i < o->nq; ++i) gq[i] += o->gqt[i];
+    return CS_OK;
+}
+
+cs_status cs_design_opt_evaluate(cs_design_opt *o, const double *q, double alpha, cs_design_opt_eval *ev,
+                                 double *gq, double *g_alpha, cs_error *err)
+{
+    cs_design_opt_eval e;
+    memset(&e, 0, sizeof e);
+    if (!o || !q || (gq && !g_alpha)) return cs_error_set(err, CS_ERR_INVALID, "design optimization: NULL argument");
+    if (!cs_all_finite(q, (size_t)o->nq) || !(alpha > 0 && alpha < CS_PI))
+        return cs_error_set(err, CS_ERR_INVALID, "design optimization: design variables or angle out of range");
+    cs_status st = cs_design_rest_params(o->d, q, o->nr, o->r, err);
+    if (st != CS_OK) return st;
+    memcpy(o->p_new, o->r, sizeof(double) * (size_t)o->np);
+    if ((st = predict(o, o->p_new, alpha, &e.predicted, err)) != CS_OK) return st;
+    if ((st = cs_linkage_params_set(o->lk, o->p_new, err)) != CS_OK) return st;
+    st = solve(o, o->x, &e.newton_iterations, err);
+    if (st != CS_OK) {
+        restore(o);
+        return st < 0 ? st : CS_NOT_CONVERGED;
+    }
+    memcpy(o->p_last, o->p_new, sizeof(double) * (size_t)o->np);
+    memcpy(o->q_last, q, sizeof(double) * (size_t)o->nq);
+    o->alpha_last = alpha, o->factor_valid = true;
+    cs_linkage_snapshot_save(o->snap, o->lk);
+    const double *x = cs_linkage_state(o->lk);
+    double f;
+    e.energy = elastic_energy(o, err, &st);
+    if (st == CS_OK) st = fitting(o, x, &f, NULL, err);
+    if (gq) memset(gq, 0, sizeof(double) * (size_t)o->nq), memset(o->gp, 0, sizeof(double) * (size_t)o->np);
+    if (st == CS_OK) st = terms_eval(o, q, o->p_last, &e.regularization, gq, o->gp, err);
+    if (st != CS_OK) return st;
+    e.energy_term = e.energy / o->E0;
+    e.target_term = o->def.w_target * f / (o->l0 * o->l0);
+    e.objective = e.energy_term + e.target_term + e.regularization;
+    if (gq && (st = adjoint_gradient(o, q, gq, g_alpha, err)) != CS_OK) return st;
+    if (ev) *ev = e;
+    return CS_OK;
+}

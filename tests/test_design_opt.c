@@ -1,0 +1,188 @@
+/* The design optimization problem (cshell/design_opt.h): the objective's adjoint gradient with
+ * respect to the design variables and the deployed angle against central differences of full
+ * equilibrium solves (each from the same warm start), the first-order warm start, and failed
+ * trials (reported, the last good state kept). Design: a 4 x 4 grid of curved beams. */
+#include "test_util.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/design.h"
+#include "cshell/design_opt.h"
+#include "cshell/linkage.h"
+
+enum { NA = 4 };
+
+typedef struct fixture {
+    cs_design *d;
+    double *q;
+    cs_linkage *lk;
+    int64_t nodes[2 * NA * NA];
+    cs_design_curve curves[2 * NA];
+    double *target; /* 3 nj target joint positions */
+    int64_t nj;
+} fixture;
+
+/* F = ½ Σ_j w ‖x_j − x̂_j‖², w = 1/nj (weights summing to one): a joint-position target. */
+static cs_status position_target(void *ctx, const double *x, double *e, double *g, double *h, cs_error *err)
+{
+    (void)err;
+    const fixture *f = ctx;
+    double w = 1.0 / (double)f->nj;
+    *e = 0;
+    for (int64_t i = 0; i < 3 * f->nj; ++i) {
+        double d = x[i] - f->target[i];
+        *e += 0.5 * w * d * d;
+        if (g) g[i] += w * d;
+    }
+    for (int64_t j = 0; h && j < f->nj; ++j)
+        for (int a = 0; a < 9; ++a) h[9 * j + a] = a % 4 == 0 ? w : 0.0;
+    return CS_OK;
+}
+
+static void build(fixture *f, uint64_t seed)
+{
+    memset(f, 0, sizeof *f);
+    cs_test_rng rng = {seed};
+    for (int fam = 0; fam < 2; ++fam)
+        for (int r = 0; r < NA; ++r) {
+            int64_t *nd = f->nodes + NA * (NA * fam + r);
+            for (int t = 0; t < NA; ++t) nd[t] = fam == 0 ? (int64_t)r * NA + t : (int64_t)t * NA + r;
+            f->curves[NA * fam + r] = (cs_design_curve){NA, nd};
+        }
+    cs_design_def def = cs_design_def_default();
+    def.nnodes = NA * NA, def.ncurves = 2 * NA, def.curves = f->curves, def.control_points = 1;
+    def.edges_per_segment = 6;
+    f->d = cs_design_create(&def, NULL);
+    assert_non_null(f->d);
+    int64_t nq = cs_design_nvars(f->d);
+    f->q = cs_calloc((size_t)nq, sizeof(double));
+    for (int i = 0; i < NA; ++i)
+        for (int j = 0; j < NA; ++j) {
+            f->q[2 * (NA * i + j)] = 0.1 * j + cs_test_uniform(&rng, -0.01, 0.01);
+            f->q[2 * (NA * i + j) + 1] = 0.1 * i + cs_test_uniform(&rng, -0.01, 0.01);
+        }
+    for (int64_t k = 2 * NA * NA; k < nq; ++k) f->q[k] = cs_test_uniform(&rng, -0.008, 0.008);
+    cs_rod_edge_props props = {2e9 * 2e-5, {2e9 * 6.7e-12, 0, 2e9 * 1.7e-10}, 8e8 * 2.5e-11, 0};
+    cs_design_linkage dl;
+    assert_int_equal(cs_design_to_linkage_def(f->d, f->q, &props, &dl, NULL), CS_OK);
+    dl.def.average_angle = true;
+    cs_error err;
+    f->lk = cs_linkage_create(&dl.def, &err);
+    if (!f->lk) fail_msg("%s", err.message);
+    cs_design_linkage_free(&dl);
+    f->nj = cs_linkage_njoints(f->lk);
+    f->target = cs_malloc(sizeof(double) * 3 * (size_t)f->nj);
+    /* A target near the deployed shape: the flat joints lifted into a shallow dome. */
+    const double *q = cs_linkage_state(f->lk);
+    for (int64_t j = 0; j < f->nj; ++j) {
+        const double *p = q + cs_linkage_joint_var(f->lk, j);
+        double dx = p[0] - 0.15, dy = p[1] - 0.15;
+        f->target[3 * j] = p[0], f->target[3 * j + 1] = p[1], f->target[3 * j + 2] = 0.02 - 0.8 * (dx * dx + dy * dy);
+    }
+}
+
+static void teardown(fixture *f)
+{
+    cs_linkage_destroy(&f->lk);
+    cs_design_destroy(&f->d);
+    cs_free(f->q), cs_free(f->target);
+}
+
+static cs_design_opt *make_problem(fixture *f)
+{
+    cs_joint_potential target = {f, position_target};
+    cs_design_opt_def def = cs_design_opt_def_default();
+    def.deploy.steps = 6;
+    def.deploy.perturbation = 1e-3;
+    cs_error err;
+    cs_design_opt *o = cs_design_opt_create(f->d, f->q, f->lk, 75 * CS_DEG, &target, &def, &err);
+    if (!o) fail_msg("cs_design_opt_create: %s", err.message);
+    return o;
+}
+
+static double objective(cs_design_opt *o, const double *q, double alpha)
+{
+    cs_design_opt_eval ev;
+    cs_error err;
+    cs_status st = cs_design_opt_evaluate(o, q, alpha, &ev, NULL, NULL, &err);
+    if (st != CS_OK) fail_msg("evaluate: %s", err.message);
+    return ev.objective;
+}
+
+static void design_opt_gradient_matches_finite_differences(void **state)
+{
+    (void)state;
+    fixture f;
+    build(&f, 7);
+    cs_design_opt *o = make_problem(&f);
+    int64_t nq = cs_design_opt_nvars(o);
+    double *g = cs_malloc(sizeof(double) * (size_t)nq), *v = cs_malloc(sizeof(double) * (size_t)nq);
+    double *qt = cs_malloc(sizeof(double) * (size_t)nq), ga, alpha = 75 * CS_DEG;
+    cs_design_opt_eval ev;
+    cs_error err;
+    assert_int_equal(cs_design_opt_evaluate(o, f.q, alpha, &ev, g, &ga, &err), CS_OK);
+    printf("    start: J %.6f (E/E0 %.4f, target %.4f), E0 %.4e J, l0 %.3f m\n", ev.objective, ev.energy_term,
+           ev.target_term, cs_design_opt_energy0(o), cs_design_opt_length(o));
+    assert_true(fabs(ev.energy_term - 1) < 1e-8);
+    cs_test_rng rng = {99};
+    double worst = 0;
+    for (int trial = 0; trial < 4; ++trial) {
+        /* Directions scaled like the variables: positions and offsets in millimetres. */
+        for (int64_t k = 0; k < nq; ++k) v[k] = 1e-3 * cs_test_uniform(&rng, -1, 1);
+        double h = 1e-4, gv = 0, jp, jm;
+        for (int64_t k = 0; k < nq; ++k) qt[k] = f.q[k] + h * v[k], gv += g[k] * v[k];
+        jp = objective(o, qt, alpha);
+        for (int64_t k = 0; k < nq; ++k) qt[k] = f.q[k] - h * v[k];
+        jm = objective(o, qt, alpha);
+        double fd = (jp - jm) / (2 * h), e = fabs(fd - gv) / fabs(gv);
+        printf("    direction %d: dJ.v %.9e, central difference %.9e\n", trial, gv, fd);
+        worst = fmax(worst, e);
+    }
+    CS_CHECK_REL("dJ/dq (adjoint) vs central differences", worst, 1e-7);
+    double h = 1e-5, fd = (objective(o, f.q, alpha + h) - objective(o, f.q, alpha - h)) / (2 * h);
+    CS_CHECK_REL("dJ/dalpha (adjoint) vs central differences", fabs(fd - ga) / fabs(ga), 1e-9);
+    cs_free(g), cs_free(v), cs_free(qt);
+    cs_design_opt_destroy(&o);
+    teardown(&f);
+}
+
+/* The first-order prediction makes a nearby design's solve cheap; a design whose rest map fails is
+ * an error and leaves the last state; the same design again gives the same objective. */
+static void design_opt_warm_start_and_failures(void **state)
+{
+    (void)state;
+    fixture f;
+    build(&f, 11);
+    cs_design_opt *o = make_problem(&f);
+    int64_t nq = cs_design_opt_nvars(o);
+    double *qt = cs_malloc(sizeof(double) * (size_t)nq), alpha = 75 * CS_DEG;
+    cs_design_opt_eval ev;
+    cs_error err;
+    assert_int_equal(cs_design_opt_evaluate(o, f.q, alpha, &ev, NULL, NULL, &err), CS_OK);
+    double j0 = ev.objective;
+    memcpy(qt, f.q, sizeof(double) * (size_t)nq);
+    for (int64_t k = 2 * NA * NA; k < nq; ++k) qt[k] *= 1.05;
+    assert_int_equal(cs_design_opt_evaluate(o, qt, alpha + 0.01, &ev, NULL, NULL, &err), CS_OK);
+    printf("    nearby design: %d Newton iterations (predicted %d)\n", ev.newton_iterations, ev.predicted);
+    assert_true(ev.predicted && ev.newton_iterations <= 4);
+    /* Two nodes of a curve on top of each other: the rest map refuses the design. */
+    memcpy(qt, f.q, sizeof(double) * (size_t)nq);
+    qt[2] = qt[0], qt[3] = qt[1];
+    assert_int_equal(cs_design_opt_evaluate(o, qt, alpha, &ev, NULL, NULL, &err), CS_ERR_INVALID);
+    printf("    degenerate design: %s\n", err.message);
+    assert_int_equal(cs_design_opt_evaluate(o, f.q, alpha, &ev, NULL, NULL, &err), CS_OK);
+    CS_CHECK_REL("objective of the start design again", fabs(ev.objective - j0) / j0, 1e-9);
+    cs_free(qt);
+    cs_design_opt_destroy(&o);
+    teardown(&f);
+}
+
+int test_design_opt_run(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(design_opt_gradient_matches_finite_differences),
+        cmocka_unit_test(design_opt_warm_start_and_failures),
+    };
+    return cmocka_run_group_tests_name("design_opt", tests, NULL, NULL);
+}
