@@ -87,6 +87,41 @@ static void rod_param_gradient_matches_finite_differences(void **state)
     cs_rod_destroy(&rod);
 }
 
+/* The Hessian in the rest parameters against central differences of dE/dp along random directions. */
+static void rod_param_hessian_matches_finite_differences(void **state)
+{
+    (void)state;
+    cs_test_rng rng = {77};
+    double *x;
+    cs_rod *rod = random_rod(&rng, 9, &x);
+    int64_t np = cs_rod_nparams(rod);
+    double *p = cs_malloc(sizeof(double) * (size_t)np), *pt = cs_malloc(sizeof(double) * (size_t)np);
+    double *dp = cs_malloc(sizeof(double) * (size_t)np), *hv = cs_malloc(sizeof(double) * (size_t)np);
+    double *g0 = cs_malloc(sizeof(double) * (size_t)np), *g1 = cs_malloc(sizeof(double) * (size_t)np);
+    cs_rod_params_get(rod, p);
+    for (size_t t = 0; t < sizeof TERMS / sizeof TERMS[0]; ++t) {
+        cs_rod_set_terms(rod, TERMS[t].mask);
+        for (int64_t k = 0; k < np; ++k) dp[k] = cs_test_uniform(&rng, -1, 1) * (fabs(p[k]) + 0.05);
+        memset(hv, 0, sizeof(double) * (size_t)np);
+        assert_true(cs_rod_param_hvp(rod, x, dp, hv));
+        const double h = 1e-6;
+        for (int side = 0; side < 2; ++side) {
+            for (int64_t k = 0; k < np; ++k) pt[k] = p[k] + (side ? -h : h) * dp[k];
+            assert_int_equal(cs_rod_params_set(rod, pt, NULL), CS_OK);
+            double *g = side ? g1 : g0;
+            memset(g, 0, sizeof(double) * (size_t)np);
+            assert_true(cs_rod_param_gradient_add(rod, x, g));
+        }
+        assert_int_equal(cs_rod_params_set(rod, p, NULL), CS_OK);
+        for (int64_t k = 0; k < np; ++k) g0[k] = (g0[k] - g1[k]) / (2 * h);
+        char label[64];
+        snprintf(label, sizeof label, "rod d2E/dp2 . dp %s", TERMS[t].name);
+        CS_CHECK_REL(label, cs_test_rel_err(hv, g0, (size_t)np, 1e-12), 1e-8);
+    }
+    cs_free(p), cs_free(pt), cs_free(dp), cs_free(hv), cs_free(g0), cs_free(g1), cs_free(x);
+    cs_rod_destroy(&rod);
+}
+
 /* ---------------------------------------------------------------------------------- */
 /* Linkage: a 3 x 3 grid of curved segments with free ends, deformed and accepted. */
 
@@ -214,6 +249,18 @@ static void linkage_param_derivatives_match_finite_differences(void **state)
         for (int64_t k = 0; k < n; ++k) a += w[k] * jv[k];
         for (int64_t k = 0; k < np; ++k) b += vj[k] * dp[k];
         CS_CHECK_REL("linkage VJP adjoint of JVP", fabs(a - b) / fabs(b), 1e-11);
+        /* d2E/dp2 dp against central differences of dE/dp. */
+        double *hv = cs_malloc(sizeof(double) * (size_t)np), *gm = cs_malloc(sizeof(double) * (size_t)np);
+        assert_int_equal(cs_linkage_param_hvp(lk, q, dp, hv, &err), CS_OK);
+        for (int side = 0; side < 2; ++side) {
+            for (int64_t k = 0; k < np; ++k) pt[k] = p[k] + (side ? -t : t) * dp[k];
+            assert_int_equal(cs_linkage_params_set(lk, pt, NULL), CS_OK);
+            assert_int_equal(cs_linkage_param_gradient(lk, q, side ? gm : fd, &err), CS_OK);
+        }
+        assert_int_equal(cs_linkage_params_set(lk, p, NULL), CS_OK);
+        for (int64_t k = 0; k < np; ++k) fd[k] = (fd[k] - gm[k]) / (2 * t);
+        CS_CHECK_REL("linkage d2E/dp2 . dp", cs_test_rel_err(hv, fd, (size_t)np, 1e-12), 1e-8);
+        cs_free(hv), cs_free(gm);
         cs_free(p), cs_free(pt), cs_free(gp), cs_free(fd), cs_free(dp), cs_free(vj), cs_free(w), cs_free(jv);
         cs_free(g0), cs_free(g1);
         cs_linkage_destroy(&lk);
@@ -224,6 +271,7 @@ int test_params_run(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(rod_param_gradient_matches_finite_differences),
+        cmocka_unit_test(rod_param_hessian_matches_finite_differences),
         cmocka_unit_test(linkage_params_round_trip),
         cmocka_unit_test(linkage_param_derivatives_match_finite_differences),
     };

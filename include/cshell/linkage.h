@@ -223,6 +223,8 @@ void cs_linkage_params_get(const cs_linkage *lk, double *p);
 cs_status cs_linkage_params_set(cs_linkage *lk, const double *p, cs_error *err);
 /* gp = ∂E/∂p at q with the stored frames (nparams entries; any mode). */
 cs_status cs_linkage_param_gradient(cs_linkage *lk, const double *q, double *gp, cs_error *err);
+/* out = (∂²E/∂p²) dp at q with the stored frames (nparams entries, overwritten; any mode). */
+cs_status cs_linkage_param_hvp(cs_linkage *lk, const double *q, const double *dp, double *out, cs_error *err);
 /* out_q = (∂²E/∂q∂p) dp at an accepted q: the change of the gradient cs_linkage_gradient for a
  * change dp of the rest parameters (nvars entries, overwritten). */
 cs_status cs_linkage_mixed_jvp(cs_linkage *lk, const double *q, const double *dp, double *out_q, cs_error *err);

@@ -117,6 +117,9 @@ cs_status cs_rod_params_set(cs_rod *rod, const double *p, cs_error *err);
 /* gp += ∂E/∂p at x with the stored frames (the energy's dependence on the rest parameters);
  * false on degenerate geometry (gp then partly updated). */
 bool cs_rod_param_gradient_add(const cs_rod *rod, const double *x, double *gp);
+/* out += (∂²E/∂p²) dp: the Hessian in all rest parameters at x with the stored frames (nparams
+ * entries each); false on degenerate geometry. */
+bool cs_rod_param_hvp(const cs_rod *rod, const double *x, const double *dp, double *out);
 /* out += (∂²E/∂l̄²) dl: the Hessian in the rest lengths alone (ne entries each) at x; false on
  * degenerate geometry. */
 bool cs_rod_rest_length_hvp(const cs_rod *rod, const double *x, const double *dl, double *out);

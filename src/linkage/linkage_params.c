@@ -120,3 +120,18 @@ cs_status cs_linkage_mixed_vjp(cs_linkage *lk, const double *q, const double *w,
     }
     return CS_OK;
 }
+
+cs_status cs_linkage_param_hvp(cs_linkage *lk, const double *q, const double *dp, double *out, cs_error *err)
+{
+    if (!lk || !q || !dp || !out) return cs_error_set(err, CS_ERR_INVALID, "linkage param HVP: NULL argument");
+    csi_lk_to_plain(lk, q, lk->qp);
+    memset(out, 0, sizeof(double) * (size_t)cs_linkage_nparams(lk));
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        csi_lk_segment *sg = &lk->segs[s];
+        if (!csi_lk_place(lk, lk->qp, s, sg->x) || !cs_rod_param_hvp(sg->rod, sg->x, dp, out))
+            return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate geometry", (long long)s);
+        dp += cs_rod_nparams(sg->rod), out += cs_rod_nparams(sg->rod);
+    }
+    return CS_OK;
+}
+

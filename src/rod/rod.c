@@ -1055,3 +1055,71 @@ bool cs_rod_rest_length_hvp(const cs_rod *rod, const double *x, const double *dl
     return true;
 }
 
+/* ---------------------------------------------------------------------------------- */
+/* Hessian-vector product in the rest parameters, (∂²E/∂p²) dp at fixed x and frames */
+
+/* Stretching, E = ½ k s² (l − l̄)²/l̄ (k = EA): ∂²/∂l̄² = k s² l²/l̄³, ∂²/∂l̄∂s = k s (1 − l²/l̄²),
+ * ∂²/∂s² = k (l/l̄ − 1)² l̄. */
+static void stretch_param_hvp(const cs_rod *r, const double *x, int64_t j, const double *dp, double *out)
+{
+    double e[3];
+    v3_sub(x + 3 * (j + 1), x + 3 * j, e);
+    double l2 = v3_dot(e, e), lb = rest_len(r)[j], s = section_scale(r)[j], k = stretch_stiffness(r, j);
+    double strain = sqrt(l2) / lb - 1.0, hll = k * s * s * l2 / (lb * lb * lb), hls = k * s * (1.0 - l2 / (lb * lb));
+    double hss = k * strain * strain * lb;
+    int64_t ps = param_scale(r, j);
+    out[j] += hll * dp[j] + hls * dp[ps];
+    out[ps] += hls * dp[j] + hss * dp[ps];
+}
+
+/* Vertex i, E_v = (½ Δκᵀ B Δκ + ½ GJ Δm²)/ℓ̄ with Δκ = κ − κ̄, Δm = m − m̄, B = ½ Σ_j s_j⁴ B_j,
+ * GJ = ½ Σ_j s_j⁴ GJ_j, ℓ̄ = (l̄^{i−1} + l̄^i)/2. Writing c_j = ½ s_j⁴ (½ Δκᵀ B_j Δκ + ½ GJ_j Δm²)
+ * (so E_v = Σ c_j / ℓ̄) and g_κ = B Δκ, g_m = GJ Δm, the second derivatives are:
+ * κ̄κ̄: B/ℓ̄; m̄m̄: GJ/ℓ̄; κ̄l̄: g_κ/(2ℓ̄²); m̄l̄: g_m/(2ℓ̄²); l̄l̄: E_v/(2ℓ̄²) (all four pairs);
+ * κ̄s_j: −2 s_j³ B_j Δκ/ℓ̄; m̄s_j: −2 s_j³ GJ_j Δm/ℓ̄; s_js_j: 12 c_j/(s_j² ℓ̄); l̄s_j: −2 c_j/(s_j ℓ̄²). */
+static void vertex_param_hvp(const cs_rod *r, const csi_rod_stencil *st, int64_t i, const double *dp, double *out)
+{
+    double B[3], GJ, lb;
+    csi_rod_vertex_stiffness(r, i, B, &GJ, &lb);
+    const double *kbar = rest_kappa(r) + 2 * (i - 1), *sc = section_scale(r);
+    double dk[2] = {st->kappa[0] - kbar[0], st->kappa[1] - kbar[1]}, dm = st->m - rest_twist(r)[i - 1];
+    double gk[2] = {B[0] * dk[0] + B[1] * dk[1], B[1] * dk[0] + B[2] * dk[1]}, gm = GJ * dm;
+    double ev = 0.5 * (gk[0] * dk[0] + gk[1] * dk[1]) + 0.5 * gm * dm, l2 = lb * lb; /* E_v ℓ̄ */
+    int64_t pk = param_kappa(r, i), pm = param_twist(r, i), pl[2] = {i - 1, i};
+    double dK[2] = {dp[pk], dp[pk + 1]}, dM = dp[pm], dL = dp[i - 1] + dp[i];
+    double wb = (r->terms & CS_ROD_BEND) ? 1.0 : 0.0, wt = (r->terms & CS_ROD_TWIST) ? 1.0 : 0.0;
+    /* κ̄, m̄ and l̄ rows */
+    out[pk] += (B[0] * dK[0] + B[1] * dK[1]) / lb + gk[0] / (2 * l2) * dL;
+    out[pk + 1] += (B[1] * dK[0] + B[2] * dK[1]) / lb + gk[1] / (2 * l2) * dL;
+    out[pm] += GJ * dM / lb + gm / (2 * l2) * dL;
+    double lrow = (gk[0] * dK[0] + gk[1] * dK[1] + gm * dM) / (2 * l2) + ev / (2 * l2 * lb) * dL;
+    for (int j = 0; j < 2; ++j) {
+        const cs_rod_edge_props *p = &r->props[i - 1 + j];
+        double sj = sc[i - 1 + j], s3 = sj * sj * sj;
+        double bk[2] = {wb * (p->B[0] * dk[0] + p->B[1] * dk[1]), wb * (p->B[1] * dk[0] + p->B[2] * dk[1])};
+        double tm = wt * p->GJ * dm;
+        double cj = 0.5 * sj * s3 * (0.5 * (bk[0] * dk[0] + bk[1] * dk[1]) + 0.5 * tm * dm);
+        int64_t ps = param_scale(r, i - 1 + j);
+        double dS = dp[ps];
+        out[pk] -= 2 * s3 * bk[0] / lb * dS, out[pk + 1] -= 2 * s3 * bk[1] / lb * dS;
+        out[pm] -= 2 * s3 * tm / lb * dS;
+        lrow -= 2 * cj / (sj * l2) * dS;
+        out[ps] += -2 * s3 * (bk[0] * dK[0] + bk[1] * dK[1] + tm * dM) / lb + 12 * cj / (sj * sj * lb) * dS -
+                   2 * cj / (sj * l2) * dL;
+    }
+    out[pl[0]] += lrow, out[pl[1]] += lrow;
+}
+
+bool cs_rod_param_hvp(const cs_rod *rod, const double *x, const double *dp, double *out)
+{
+    for (int64_t j = 0; j < rod->ne; ++j) stretch_param_hvp(rod, x, j, dp, out);
+    stencil_walk w;
+    walk_start(rod, x, &w);
+    for (int64_t i = 1; i <= rod->ni; ++i) {
+        csi_rod_stencil s;
+        if (!walk_next(rod, x, i, &w, &s)) return false;
+        vertex_param_hvp(rod, &s, i, dp, out);
+    }
+    return true;
+}
+
