@@ -178,11 +178,56 @@ static void design_opt_warm_start_and_failures(void **state)
     teardown(&f);
 }
 
+/* With the target on the deployed joints (zero residual) the Hessian-vector product is exact: it must
+ * match central differences of the adjoint gradient (each gradient a full equilibrium solve). */
+static void design_opt_hvp_matches_finite_differences(void **state)
+{
+    (void)state;
+    fixture f;
+    build(&f, 5);
+    cs_design_opt *o = make_problem(&f);
+    int64_t nq = cs_design_opt_nvars(o);
+    double *g = cs_malloc(sizeof(double) * (size_t)nq), *gm = cs_malloc(sizeof(double) * (size_t)nq);
+    double *v = cs_malloc(sizeof(double) * (size_t)nq), *hv = cs_malloc(sizeof(double) * (size_t)nq);
+    double *qt = cs_malloc(sizeof(double) * (size_t)nq), ga, gam, ha, alpha = 75 * CS_DEG;
+    cs_error err;
+    for (int it = 0; it < 3; ++it) { /* move the target onto the deployed joints */
+        assert_int_equal(cs_design_opt_evaluate(o, f.q, alpha, NULL, g, &ga, &err), CS_OK);
+        cs_linkage *lk = cs_design_opt_linkage(o);
+        for (int64_t j = 0; j < f.nj; ++j)
+            memcpy(f.target + 3 * j, cs_linkage_state(lk) + cs_linkage_joint_var(lk, j), sizeof(double) * 3);
+    }
+    cs_test_rng rng = {3};
+    double worst = 0;
+    for (int trial = 0; trial < 3; ++trial) {
+        for (int64_t k = 0; k < nq; ++k) v[k] = 1e-3 * cs_test_uniform(&rng, -1, 1);
+        double va = trial == 2 ? 0.01 : 0.0, h = 1e-3;
+        assert_int_equal(cs_design_opt_evaluate(o, f.q, alpha, NULL, g, &ga, &err), CS_OK);
+        assert_int_equal(cs_design_opt_hvp(o, v, va, hv, &ha, &err), CS_OK);
+        for (int side = 0; side < 2; ++side) {
+            for (int64_t k = 0; k < nq; ++k) qt[k] = f.q[k] + (side ? -h : h) * v[k];
+            assert_int_equal(cs_design_opt_evaluate(o, qt, alpha + (side ? -h : h) * va, NULL, side ? gm : g,
+                                                    side ? &gam : &ga, &err), CS_OK);
+        }
+        for (int64_t k = 0; k < nq; ++k) g[k] = (g[k] - gm[k]) / (2 * h);
+        double num = (ga - gam) / (2 * h) - ha, den = 0, d = 0;
+        for (int64_t k = 0; k < nq; ++k) d += (g[k] - hv[k]) * (g[k] - hv[k]), den += g[k] * g[k];
+        double e = sqrt(d + num * num) / sqrt(den + ((ga - gam) / (2 * h)) * ((ga - gam) / (2 * h)));
+        printf("    direction %d (v_alpha %g): |HVP - FD| / |FD| = %.3e\n", trial, va, e);
+        worst = fmax(worst, e);
+    }
+    CS_CHECK_REL("Hessian-vector product vs central differences of the gradient", worst, 2e-6);
+    cs_free(g), cs_free(gm), cs_free(v), cs_free(hv), cs_free(qt);
+    cs_design_opt_destroy(&o);
+    teardown(&f);
+}
+
 int test_design_opt_run(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(design_opt_gradient_matches_finite_differences),
         cmocka_unit_test(design_opt_warm_start_and_failures),
+        cmocka_unit_test(design_opt_hvp_matches_finite_differences),
     };
     return cmocka_run_group_tests_name("design_opt", tests, NULL, NULL);
 }

@@ -44,6 +44,10 @@ typedef struct cs_design_term {
     cs_status (*eval)(void *ctx, const double *q, const double *p, double *value, double *gq, double *gp,
                       cs_error *err);
     double weight; /* the term enters J as weight · value */
+    /* Optional: hq += ∂²/∂q² · dq and hp += ∂²/∂p² · dp (the term's own curvature; mixed q–p terms
+     * are not supported); NULL = none (the Hessian-vector product then leaves the term out). */
+    cs_status (*hvp)(void *ctx, const double *q, const double *p, const double *dq, const double *dp, double *hq,
+                     double *hp, cs_error *err);
 } cs_design_term;
 
 /* Options of the problem. */
@@ -94,6 +98,16 @@ double cs_design_opt_length(const cs_design_opt *o);
  * an error status for invalid input (e.g. a degenerate design). */
 cs_status cs_design_opt_evaluate(cs_design_opt *o, const double *q, double alpha, cs_design_opt_eval *ev,
                                  double *gq, double *g_alpha, cs_error *err);
+
+/* Hessian-vector product of J at the last evaluation, which must have computed the gradient:
+ * (hq, h_alpha) = ∇²J (vq, v_alpha). Exact for the elastic energy term (the reduced Hessian
+ * ∂²E/∂u² − ∂²E/∂u∂x H⁻¹ ∂²E/∂x∂u over u = (p, ᾱ), with the attraction's share) and for the rest
+ * map's own curvature (by central differences of its VJP with the adjoint's dJ/dp), Gauss–Newton for
+ * the fitting term (the residual's second-order sensitivity left out: exact where the deployed
+ * joints lie on the target), and the design terms' own hvp. Costs two back-solves and no
+ * equilibrium solve. */
+cs_status cs_design_opt_hvp(cs_design_opt *o, const double *vq, double v_alpha, double *hq, double *h_alpha,
+                            cs_error *err);
 
 /* The linkage at the last successful evaluation (its equilibrium), and that evaluation's design. */
 cs_linkage *cs_design_opt_linkage(const cs_design_opt *o);

@@ -29,8 +29,10 @@ struct cs_design_opt {
     cs_linkage_snapshot *snap;  /* the last good equilibrium */
     double *q_last, *p_last, *p_new, alpha_last;
     bool factor_valid;          /* the solver's last factorization is at the snapshot's state */
+    bool have_gradient;         /* the last evaluation computed the adjoint (dJ/dp in gp_total) */
+    double *gp_total;           /* dJ/dp of the last gradient */
     /* scratch */
-    double *r, *dp, *c, *y, *x, *gx, *lam, *hl, *gp, *gpt, *gqt, *unit, *joints, *gj;
+    double *r, *dp, *c, *y, *x, *gx, *lam, *hl, *gp, *gpt, *gqt, *unit, *joints, *gj, *qt, *gq2, *hb;
 };
 
 /* A = ka F: the equilibrium's attraction to the target. */
@@ -107,11 +109,12 @@ static double elastic_energy(cs_design_opt *o, cs_error *err, cs_status *st)
 static cs_status alloc_work(cs_design_opt *o, cs_error *err)
 {
     size_t n = (size_t)o->n, np = (size_t)o->np, nq = (size_t)o->nq, nr = (size_t)o->nr, nj = (size_t)o->nj;
-    o->q_last = cs_malloc(sizeof(double) * (nq + 5 * np + nr + 7 * n + nq + 6 * nj + 1));
+    o->q_last = cs_malloc(sizeof(double) * (4 * nq + 6 * np + nr + 7 * n + 15 * nj + 1));
     if (!o->q_last) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     o->p_last = o->q_last + nq, o->p_new = o->p_last + np, o->dp = o->p_new + np, o->gp = o->dp + np;
-    o->gpt = o->gp + np, o->r = o->gpt + np, o->c = o->r + nr, o->y = o->c + n, o->x = o->y + n, o->gx = o->x + n, o->lam = o->gx + n;
+    o->gpt = o->gp + np, o->gp_total = o->gpt + np, o->r = o->gp_total + np, o->c = o->r + nr, o->y = o->c + n, o->x = o->y + n, o->gx = o->x + n, o->lam = o->gx + n;
     o->hl = o->lam + n, o->unit = o->hl + n, o->gqt = o->unit + n, o->joints = o->gqt + nq, o->gj = o->joints + 3 * nj;
+    o->qt = o->gj + 3 * nj, o->gq2 = o->qt + nq, o->hb = o->gq2 + nq;
     return CS_OK;
 }
 
@@ -318,6 +321,8 @@ static cs_status adjoint_gradient(cs_design_opt *o, const double *q, double *gq,
     /* dJ/dᾱ = τ/E0 − λᵀ H_fᾱ */
     cs_sparse_matvec(cs_newton_hessian(o->newton), o->lam, o->hl);
     *g_alpha = dJda - o->hl[o->abar];
+    memcpy(o->gp_total, o->gp, sizeof(double) * (size_t)o->np);
+    o->have_gradient = true;
     memcpy(o->r, o->gp, sizeof(double) * (size_t)o->np);
     memset(o->r + o->np, 0, sizeof(double) * 3 * (size_t)o->nj);
     if ((st = cs_design_rest_vjp(o->d, q, o->r, o->nr, o->gqt, err)) != CS_OK) return st;
@@ -340,10 +345,12 @@ cs_status cs_design_opt_evaluate(cs_design_opt *o, const double *q, double alpha
     if ((st = cs_linkage_params_set(o->lk, o->p_new, err)) != CS_OK) return st;
     st = solve(o, o->x, &e.newton_iterations, err);
     if (st != CS_OK) {
+        o->have_gradient = false;
         restore(o);
         return st < 0 ? st : CS_NOT_CONVERGED;
     }
     memcpy(o->p_last, o->p_new, sizeof(double) * (size_t)o->np);
+    o->have_gradient = false;
     memcpy(o->q_last, q, sizeof(double) * (size_t)o->nq);
     o->alpha_last = alpha, o->factor_valid = true;
     cs_linkage_snapshot_save(o->snap, o->lk);
@@ -361,3 +368,91 @@ cs_status cs_design_opt_evaluate(cs_design_opt *o, const double *q, double alpha
     if (ev) *ev = e;
     return CS_OK;
 }
+
+/* ---------------------------------------------------------------------------------- */
+/* Hessian-vector products (header note) */
+
+/* gq = (∂p/∂q)ᵀ gp, the rest map's joint-position block carrying nothing. */
+static cs_status rest_vjp_params(cs_design_opt *o, const double *q, const double *gp, double *gq, cs_error *err)
+{
+    memcpy(o->r, gp, sizeof(double) * (size_t)o->np);
+    memset(o->r + o->np, 0, sizeof(double) * 3 * (size_t)o->nj);
+    return cs_design_rest_vjp(o->d, q, o->r, o->nr, gq, err);
+}
+
+/* The rest map's curvature along v contracted with dJ/dp: d/dε [(∂p/∂q)(q + ε v)ᵀ dJ/dp], by central
+ * differences of the VJP (step relative to the design's size), added into hq. */
+static cs_status map_curvature(cs_design_opt *o, const double *vq, double *hq, cs_error *err)
+{
+    double vn = 0, qn = 0;
+    for (int64_t i = 0; i < o->nq; ++i) vn = fmax(vn, fabs(vq[i])), qn = fmax(qn, fabs(o->q_last[i]));
+    if (!(vn > 0)) return CS_OK;
+    double eps = 1e-6 * fmax(qn, o->l0) / vn;
+    for (int side = 0; side < 2; ++side) {
+        for (int64_t i = 0; i < o->nq; ++i) o->qt[i] = o->q_last[i] + (side ? -eps : eps) * vq[i];
+        cs_status st = rest_vjp_params(o, o->qt, o->gp_total, side ? o->gqt : o->gq2, err);
+        if (st != CS_OK) return st;
+    }
+    for (int64_t i = 0; i < o->nq; ++i) hq[i] += (o->gq2[i] - o->gqt[i]) / (2 * eps);
+    return CS_OK;
+}
+
+cs_status cs_design_opt_hvp(cs_design_opt *o, const double *vq, double v_alpha, double *hq, double *h_alpha,
+                            cs_error *err)
+{
+    if (!o || !vq || !hq || !h_alpha) return cs_error_set(err, CS_ERR_INVALID, "design optimization HVP: NULL argument");
+    if (!o->have_gradient || !o->factor_valid)
+        return cs_error_set(err, CS_ERR_INVALID, "design optimization HVP: evaluate the gradient first");
+    cs_linkage *lk = o->lk;
+    const double *x = cs_linkage_state(lk);
+    const cs_sparse *H = cs_newton_hessian(o->newton);
+    /* δp = (∂p/∂q) vq; δx = −H⁻¹ (∂²E/∂x∂p δp + H_·ᾱ δᾱ) on the free variables, δx_ᾱ = δᾱ. */
+    cs_status st = cs_design_rest_jvp(o->d, o->q_last, vq, o->nr, o->r, err);
+    if (st != CS_OK) return st;
+    memcpy(o->dp, o->r, sizeof(double) * (size_t)o->np);
+    if ((st = cs_linkage_mixed_jvp(lk, x, o->dp, o->gx, err)) != CS_OK) return st;
+    double mixed_alpha = o->gx[o->abar];
+    alpha_column(o);
+    for (int64_t i = 0; i < o->n; ++i) o->c[i] = -(o->gx[i] + o->hl[i] * v_alpha);
+    if ((st = back_solve(o, o->c, o->x, err)) != CS_OK) return st;
+    o->x[o->abar] = v_alpha;
+    /* Energy: (1/E0) [∂²E/∂p² δp + ∂²E/∂p∂x δx ; ∂²E/∂ᾱ∂p δp + (H δx)_ᾱ]. */
+    if ((st = cs_linkage_param_hvp(lk, x, o->dp, o->gp, err)) != CS_OK) return st;
+    if ((st = cs_linkage_mixed_vjp(lk, x, o->x, o->gpt, err)) != CS_OK) return st;
+    for (int64_t i = 0; i < o->np; ++i) o->gp[i] = (o->gp[i] + o->gpt[i]) / o->E0;
+    cs_sparse_matvec(H, o->x, o->hl);
+    *h_alpha = (mixed_alpha + o->hl[o->abar]) / o->E0;
+    /* Fitting (Gauss–Newton) and the attraction's share: a = (w_T/l0² − ka/E0) ∇²F δx on the joints,
+     * pulled back through the equilibrium: −[∂²E/∂p∂x ; H_ᾱ·] H⁻¹ a. */
+    double wT = o->def.w_target / (o->l0 * o->l0), c = wT - o->ka / o->E0, f;
+    for (int64_t j = 0; j < o->nj; ++j)
+        for (int k = 0; k < 3; ++k) o->joints[3 * j + k] = x[cs_linkage_joint_var(lk, j) + CS_LINKAGE_P + k];
+    double *hb = o->hb;
+    memset(hb, 0, sizeof(double) * 9 * (size_t)o->nj);
+    if ((st = o->target.eval(o->target.ctx, o->joints, &f, NULL, hb, err)) != CS_OK) return st;
+    memset(o->c, 0, sizeof(double) * (size_t)o->n);
+    for (int64_t j = 0; j < o->nj; ++j) {
+        int64_t v0 = cs_linkage_joint_var(lk, j) + CS_LINKAGE_P;
+        for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b) o->c[v0 + a] += c * hb[9 * j + 3 * a + b] * o->x[v0 + b];
+    }
+    if ((st = back_solve(o, o->c, o->lam, err)) != CS_OK) return st;
+    if ((st = cs_linkage_mixed_vjp(lk, x, o->lam, o->gpt, err)) != CS_OK) return st;
+    for (int64_t i = 0; i < o->np; ++i) o->gp[i] -= o->gpt[i];
+    cs_sparse_matvec(H, o->lam, o->hl);
+    *h_alpha -= o->hl[o->abar];
+    /* Design terms' own curvature, then back to q: (∂p/∂q)ᵀ h_p + the map's curvature. */
+    memset(hq, 0, sizeof(double) * (size_t)o->nq);
+    for (int k = 0; k < o->def.nterms; ++k) {
+        const cs_design_term *t = &o->def.terms[k];
+        if (!t->hvp) continue;
+        memset(o->gqt, 0, sizeof(double) * (size_t)o->nq), memset(o->gpt, 0, sizeof(double) * (size_t)o->np);
+        if ((st = t->hvp(t->ctx, o->q_last, o->p_last, vq, o->dp, o->gqt, o->gpt, err)) != CS_OK) return st;
+        for (int64_t i = 0; i < o->nq; ++i) hq[i] += t->weight * o->gqt[i];
+        for (int64_t i = 0; i < o->np; ++i) o->gp[i] += t->weight * o->gpt[i];
+    }
+    if ((st = rest_vjp_params(o, o->q_last, o->gp, o->gqt, err)) != CS_OK) return st;
+    for (int64_t i = 0; i < o->nq; ++i) hq[i] += o->gqt[i];
+    return map_curvature(o, vq, hq, err);
+}
+
