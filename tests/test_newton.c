@@ -587,6 +587,33 @@ static void newton_nan_energy_in_line_search(void **state)
     assert_true(rep.stable); /* the barrier's Hessian is positive definite at x0 */
 }
 
+/* Huge but finite gradients: their sum of squares overflows, which once made the norm infinite
+ * and passed the relative stopping test at once ("converged after 0 iterations"). */
+static void newton_huge_gradient_never_converges(void **state)
+{
+    (void)state;
+    chain c = make_chain(4);
+    double sum = 0;
+    for (int i = 0; i < 4; ++i) c.b[i] = 1e200 * (1.0 + 0.25 * i), sum += (1.0 + 0.25 * i) * (1.0 + 0.25 * i);
+    cs_model m = make_model(&c, QUAD);
+    double x[NMAX] = {0};
+    cs_newton_report rep;
+    cs_error err;
+    cs_status st = run(&m, NULL, NULL, x, &rep, &err);
+    /* the minimum, -b^T A^-1 b / 2 ~ -1e400, is not representable: never CS_OK */
+    assert_int_not_equal(st, CS_OK);
+    assert_int_equal(rep.status, st);
+    CS_CHECK_REL("|g(0)| of entries ~1e200 (scaled norm)", fabs(rep.grad_norm0 - 1e200 * sqrt(sum)) / (1e200 * sqrt(sum)),
+                 1e-15);
+    /* a gradient whose norm exceeds the double range is an error at the start */
+    for (int i = 0; i < 4; ++i) c.b[i] = 1.5e308;
+    memset(x, 0, sizeof x);
+    cs_error_clear(&err);
+    assert_int_equal(run(&m, NULL, NULL, x, &rep, &err), CS_ERR_NUMERIC);
+    assert_int_equal(rep.status, CS_ERR_NUMERIC);
+    assert_non_null(strstr(err.message, "gradient norm overflows"));
+}
+
 /* Solve the quadratic model of c from x = 0 and check the status in result and report. */
 static void expect_quad_status(chain *c, cs_status want, cs_error *err)
 {
@@ -706,6 +733,7 @@ int test_newton_run(void)
         cmocka_unit_test(newton_expansion_leaves_soft_saddle),
         cmocka_unit_test(newton_shift_floor_adapts_to_overdamping),
         cmocka_unit_test(newton_nan_energy_in_line_search),
+        cmocka_unit_test(newton_huge_gradient_never_converges),
         cmocka_unit_test(newton_wrong_gradient_stalls),
         cmocka_unit_test(newton_callback_error_propagates),
         cmocka_unit_test(newton_rejects_invalid_input),

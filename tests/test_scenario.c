@@ -187,6 +187,40 @@ static const cs_bad_case cs_bad_cases[] = {
      CS_ERR_INVALID, "rods[0].material: material 'm' has no density, which gravity needs"},
     {"solver iterations", HEAD " 'solver': {'max_iterations': 0}, 'rods': []}", CS_ERR_INVALID,
      "solver.max_iterations: 0 is outside [1, 1000000]"},
+    /* loads beyond 1000 E·A (8.4e6 N for the steel strip): their energy or gradient would
+     * overflow long before any meaningful equilibrium */
+    {"force far beyond the strain bound", ROD(", 'loads': [{'type': 'force', 'vertex': 40, 'value': [0, 0, -1e200]}]"),
+     CS_ERR_INVALID, "rods[0].loads[0].value: |F| = 1e+200 N is too large for rod 'beam': more than 1000 times "
+                     "its smallest axial stiffness E·A = 8.4e+06 N (an axial strain of 1.19e+193)"},
+    {"force -1e308", ROD(", 'loads': [{'type': 'force', 'vertex': 40, 'value': [0, 0, -1e308]}]"), CS_ERR_INVALID,
+     "rods[0].loads[0].value: |F| = 1e+308 N is too large"},
+    {"second force just over the bound",
+     ROD(", 'loads': [{'type': 'force', 'vertex': 40, 'value': [0, 0, -3]}, "
+         "{'type': 'force', 'vertex': 20, 'value': [8.5e9, 0, 0]}]"),
+     CS_ERR_INVALID, "rods[0].loads[1].value: |F| = 8.5e+09 N is too large for rod 'beam': more than 1000 times"},
+    {"weight beyond the strain bound",
+     "{'format': 'cshell.scenario/1', 'gravity': [0, 0, -1e300], "
+     "'materials': {'m': {'E': 1e9, 'nu': 0.3, 'density': 1000}}, "
+     "'sections': {'s': {'type': 'rectangle', 'width': 0.01, 'height': 0.01}}, "
+     "'rods': [{'name': 'r', " LINE ", 'material': 'm', 'section': 's'}]}",
+     CS_ERR_INVALID, "test.json: gravity: the weight = 1e+299 N is too large for rod 'r'"},
+    {"force whose work over the rod's reach overflows",
+     "{'format': 'cshell.scenario/1', 'materials': {'hard': {'E': 1e296, 'nu': 0.3}}, "
+     "'sections': {'s': {'type': 'rectangle', 'width': 0.02, 'height': 0.002}}, "
+     "'rods': [{'name': 'far', 'line': {'from': [1e10, 0, 0], 'to': [1.0000000001e10, 0, 0], 'edges': 4}, "
+     "'material': 'hard', 'section': 's', 'loads': [{'type': 'force', 'vertex': 4, 'value': [0, 0, 1e291]}]}]}",
+     CS_ERR_INVALID, "rods[0].loads[0].value: |F| = 1e+291 N is too large for rod 'far': its work over the rod's "
+                     "reach (1e+10 m) exceeds 1e+300 J"},
+    {"rod end at 1e300", HEAD " 'rods': [{'name': 'beam', 'line': {'from': [0, 0, 0], 'to': [1e300, 0, 0], "
+                              "'edges': 40}, 'material': 'steel', 'section': 'strip'}]}",
+     CS_ERR_INVALID, "rods[0].line: vertex 1 of rod 'beam' has x = 2.5e+298 m, beyond the ±1e+100 m allowed"},
+    {"point beyond the coordinate bound",
+     HEAD " 'rods': [{'name': 'beam', 'points': [[0, 0, 0], [1, 0, 0], [1, -2e100, 0]], 'material': 'steel', "
+          "'section': 'strip'}]}",
+     CS_ERR_INVALID, "rods[0].points: vertex 2 of rod 'beam' has y = -2e+100 m"},
+    {"displacement beyond the coordinate bound",
+     ROD(", 'supports': [{'type': 'displacement', 'vertex': 40, 'value': [0, 0, 1e150]}]"), CS_ERR_INVALID,
+     "rods[0].supports[0].value: vertex 40 of rod 'beam' has z = 1e+150 m"},
     {"arc span",
      HEAD " 'rods': [{'name': 'a', 'arc': {'center': [0, 0, 0], 'radius': 1, "
           "'start_deg': 10, 'end_deg': 10, 'edges': 8}, 'material': 'steel', "
@@ -216,6 +250,29 @@ static void scenario_validation_errors_name_the_field(void **state)
         const cs_bad_case *c = &cs_bad_cases[k];
         cs_check_bad(c->label, c->text, c->status, c->message);
     }
+}
+
+/* The load bound is 1000 E·A (8.4e9 N for the strip): just below it the scenario loads (and
+ * solves: stretched by a strain of about 990, its energy and gradient stay finite). */
+static void scenario_load_just_below_the_bound_solves(void **state)
+{
+    (void)state;
+    cs_error err;
+    cs_error_clear(&err);
+    cs_scenario *s = cs_test_parse(ROD(", 'supports': [{'type': 'clamp', 'end': 'start'}], "
+                                       "'loads': [{'type': 'force', 'vertex': 40, 'value': [8.3e9, 0, 0]}]"),
+                                   &err);
+    if (!s) fail_msg("%s", err.message);
+    cs_scenario_result *r = cs_scenario_solve(cs_scenario_definition(s), NULL, &err);
+    if (!r) fail_msg("%s", err.message);
+    const cs_scenario_rod_result *rod = cs_scenario_result_rod(r, 0);
+    assert_int_equal(rod->report.status, CS_OK);
+    assert_true(isfinite(rod->total_energy) && isfinite(rod->report.grad_norm));
+    /* the clamp holds vertices 0 and 1; the other 39 edges of 25 mm stretch by 1 + F/(E A) */
+    double strain = 8.3e9 / (2.1e11 * 0.02 * 0.002), tip = 0.025 + 39 * 0.025 * (1 + strain);
+    CS_CHECK_REL("tip of the strip pulled at 8.3e9 N vs 1 + F/(EA)", fabs(rod->points[3 * 40] - tip) / tip, 1e-12);
+    cs_scenario_result_destroy(&r);
+    cs_scenario_destroy(&s);
 }
 
 static void scenario_missing_file_is_an_io_error(void **state)
@@ -645,6 +702,7 @@ int test_scenario_run(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(scenario_validation_errors_name_the_field),
+        cmocka_unit_test(scenario_load_just_below_the_bound_solves),
         cmocka_unit_test(scenario_missing_file_is_an_io_error),
         cmocka_unit_test(scenario_valid_scenario_loads),
         cmocka_unit_test(scenario_cantilever_matches_beam_theory),

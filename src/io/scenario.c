@@ -143,6 +143,33 @@ static int64_t scn_zero_edge(const double *p, int64_t nv)
     return -1;
 }
 
+/* Coordinates beyond this (m) are refused: the rod's frames and curvatures multiply two edge
+ * vectors, whose squared lengths must stay far inside the double range (about 1e308). */
+#define CS_MAX_COORD 1e100
+
+/* The polyline of rod at the current path: coordinates within ±CS_MAX_COORD. */
+static cs_status scn_check_coords(csi_json_reader *r, const double *p, int64_t nv, const char *rod)
+{
+    for (int64_t v = 0; v < nv; ++v)
+        for (int c = 0; c < 3; ++c)
+            if (!(fabs(p[3 * v + c]) <= CS_MAX_COORD))
+                return csi_json_fail(r, CS_ERR_INVALID,
+                                     "vertex %" PRId64 " of rod '%s' has %c = %g m, beyond the ±%g m allowed "
+                                     "for coordinates",
+                                     v, rod, "xyz"[c], p[3 * v + c], CS_MAX_COORD);
+    return CS_OK;
+}
+
+/* The polyline of rod at the current path: coordinates within bounds, no zero-length edge. */
+static cs_status scn_check_points(csi_json_reader *r, const double *p, int64_t nv, const char *rod)
+{
+    cs_status st = scn_check_coords(r, p, nv, rod);
+    if (st != CS_OK) return st;
+    int64_t j = scn_zero_edge(p, nv);
+    if (j >= 0) return csi_json_fail(r, CS_ERR_INVALID, "edge %" PRId64 " of rod '%s' has zero length", j, rod);
+    return CS_OK;
+}
+
 static cs_status scn_read_shape(csi_json_reader *r, const json_t *v, const char *rod, double **pts,
                                    int64_t *nv)
 {
@@ -159,9 +186,7 @@ static cs_status scn_read_shape(csi_json_reader *r, const json_t *v, const char 
     cs_status st = given == 0   ? csi_json_as_points(r, g, 3, 2, pts, nv)
                    : given == 1 ? scn_read_line(r, g, pts, nv)
                                 : scn_read_arc(r, g, pts, nv);
-    int64_t j = st == CS_OK ? scn_zero_edge(*pts, *nv) : -1;
-    if (j >= 0)
-        st = csi_json_fail(r, CS_ERR_INVALID, "edge %" PRId64 " of rod '%s' has zero length", j, rod);
+    if (st == CS_OK) st = scn_check_points(r, *pts, *nv, rod);
     csi_json_pop(r, mark);
     return st;
 }
@@ -241,10 +266,7 @@ static cs_status scn_read_initial(csi_json_reader *r, const json_t *v, const cha
                             "expected %" PRId64 " points (one per vertex of rod "
                             "'%s'), got %" PRId64,
                             nv, rod, n);
-        int64_t j = st == CS_OK ? scn_zero_edge(pts, nv) : -1;
-        if (j >= 0)
-            st = csi_json_fail(r, CS_ERR_INVALID, "edge %" PRId64 " of rod '%s' has zero length", j,
-                            rod);
+        if (st == CS_OK) st = scn_check_points(r, pts, nv, rod);
         if (st == CS_OK) memcpy(x, pts, sizeof(double) * 3 * (size_t)nv);
         csi_json_pop(r, inner);
     }
@@ -393,6 +415,88 @@ static cs_status scn_read_list(csi_json_reader *r, const json_t *v, const char *
 }
 
 /* ---------------------------------------------------------------------------------- */
+/* Load magnitudes (docs/formats.md, Loads) */
+
+/* A load may not exceed this many times the rod's smallest axial stiffness E·A: the axial
+ * strain it would cause if carried in tension. Beyond strains of order 1 the linear elastic rod
+ * means nothing; the margin of 1000 keeps every accepted load far from the double range while
+ * rejecting magnitudes that overflow the energy (-f·x) or its gradient. */
+#define CS_LOAD_MAX_STRAIN 1e3
+/* A load's work over the rod's reach (the largest |x| of its vertices plus its length) stays
+ * below this (J), for materials so stiff that the strain bound alone would not. */
+#define CS_LOAD_MAX_WORK 1e300
+
+/* Smallest axial stiffness E·A (N), reach (max |x| of the rest vertices plus the rest length, m)
+ * and mass (kg) of a rod. */
+static void scn_rod_scales(const cs_scenario *s, const scn_rod *rod, double *ea_min, double *reach, double *mass)
+{
+    int64_t nv = rod->view.nv;
+    const double *x = rod->rest;
+    double ea = INFINITY, len = 0, far = 0, m = 0;
+    for (int64_t j = 0; j + 1 < nv; ++j) {
+        cs_rod_edge_props p = csi_scn_edge_props(&s->materials[rod->material], s->sections[rod->edge_section[j]].section);
+        double l = hypot(hypot(x[3 * j + 3] - x[3 * j], x[3 * j + 4] - x[3 * j + 1]), x[3 * j + 5] - x[3 * j + 2]);
+        ea = fmin(ea, p.EA), len += l, m += p.rhoA * l;
+    }
+    for (int64_t v = 0; v < nv; ++v) far = fmax(far, hypot(hypot(x[3 * v], x[3 * v + 1]), x[3 * v + 2]));
+    *ea_min = ea, *reach = far + len, *mass = m;
+}
+
+/* Fail at the current path when a load of magnitude f (N) is too large for the rod; what names
+ * the load in the message ("|F|", "the weight"). */
+static cs_status scn_check_magnitude(csi_json_reader *r, const cs_scenario *s, const scn_rod *rod, double f,
+                                     const char *what)
+{
+    double ea = 0, reach = 0, mass = 0;
+    scn_rod_scales(s, rod, &ea, &reach, &mass);
+    if (!(f <= CS_LOAD_MAX_STRAIN * ea))
+        return csi_json_fail(r, CS_ERR_INVALID,
+                             "%s = %.4g N is too large for rod '%s': more than %g times its smallest axial "
+                             "stiffness E·A = %.4g N (an axial strain of %.3g)",
+                             what, f, rod->name, CS_LOAD_MAX_STRAIN, ea, f / ea);
+    if (!(f * reach <= CS_LOAD_MAX_WORK))
+        return csi_json_fail(r, CS_ERR_INVALID,
+                             "%s = %.4g N is too large for rod '%s': its work over the rod's reach (%.4g m) exceeds "
+                             "%g J",
+                             what, f, rod->name, reach, CS_LOAD_MAX_WORK);
+    return CS_OK;
+}
+
+/* Every point force of the rod within the bounds (loads[k].value). */
+static cs_status scn_check_forces(csi_json_reader *r, const cs_scenario *s, const scn_rod *rod)
+{
+    cs_status st = CS_OK;
+    size_t mark = csi_json_push_key(r, "loads");
+    for (int64_t k = 0; k < rod->view.nforces && st == CS_OK; ++k) {
+        const double *f = rod->forces[k].value;
+        size_t inner = csi_json_push_index(r, (size_t)k);
+        size_t key = csi_json_push_key(r, "value");
+        st = scn_check_magnitude(r, s, rod, hypot(hypot(f[0], f[1]), f[2]), "|F|");
+        csi_json_pop(r, key);
+        csi_json_pop(r, inner);
+    }
+    csi_json_pop(r, mark);
+    return st;
+}
+
+/* The weight of every rod within the bounds (top-level gravity). */
+static cs_status scn_check_weights(csi_json_reader *r, const cs_scenario *s)
+{
+    double g = hypot(hypot(s->gravity[0], s->gravity[1]), s->gravity[2]);
+    if (g == 0) return CS_OK;
+    cs_status st = CS_OK;
+    size_t mark = csi_json_push_key(r, "gravity");
+    for (int64_t i = 0; i < s->nrods && st == CS_OK; ++i) {
+        const scn_rod *rod = &s->rods[i];
+        double ea = 0, reach = 0, w = 0;
+        scn_rod_scales(s, rod, &ea, &reach, &w);
+        st = scn_check_magnitude(r, s, rod, w * g, "the weight");
+    }
+    csi_json_pop(r, mark);
+    return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
 /* Building a rod, its initial state and its problem */
 
 
@@ -409,7 +513,10 @@ static cs_status scn_apply_prescribed(csi_json_reader *r, scn_rod *rod)
         if (sup->kind == CS_SUPPORT_TWIST) x[3 * nv + (sup->end ? ne - 1 : 0)] += sup->angle;
         if (sup->kind == CS_SUPPORT_DISPLACEMENT) {
             for (int c = 0; c < 3; ++c) x[3 * sup->vertex + c] += sup->value[c];
-            int64_t j = scn_zero_edge(x, nv);
+            size_t key = csi_json_push_key(r, "value");
+            st = scn_check_coords(r, x, nv, rod->name);
+            csi_json_pop(r, key);
+            int64_t j = st == CS_OK ? scn_zero_edge(x, nv) : -1;
             if (j >= 0)
                 st = csi_json_fail(r, CS_ERR_INVALID,
                                 "the displacement makes edge %" PRId64 " of rod '%s' zero-length",
@@ -514,6 +621,7 @@ static cs_status scn_read_rod_body(csi_json_reader *r, const cs_scenario *s, con
     if (st == CS_OK)
         st = scn_read_list(r, v, "loads", sizeof *rod->forces, rod, scn_read_force,
                               (void **)&rod->forces, &rod->view.nforces);
+    if (st == CS_OK) st = scn_check_forces(r, s, rod);
     if (st == CS_OK) st = scn_apply_prescribed(r, rod);
     if (st == CS_OK) st = scn_build_rod(r, s, rod, has_d2 ? d2 : NULL, twist);
     cs_free(twist);
@@ -622,7 +730,7 @@ static cs_status scn_read_rods(csi_json_reader *r, const json_t *root, cs_scenar
         csi_json_pop(r, inner);
     }
     csi_json_pop(r, mark);
-    return st;
+    return st == CS_OK ? scn_check_weights(r, s) : st;
 }
 
 /* ---------------------------------------------------------------------------------- */

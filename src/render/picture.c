@@ -393,7 +393,7 @@ static bool scene_has_scalars(const cs_render_scene *sc)
     return false;
 }
 
-static cs_status scene_check(const cs_render_scene *sc, const cs_render_def *def, cs_error *err)
+static cs_status scene_check(const char *path, const cs_render_scene *sc, const cs_render_def *def, cs_error *err)
 {
     if (def->width < 64 || def->height < 64 || def->width > 16384 || def->height > 16384)
         return cs_error_set(err, CS_ERR_INVALID, "picture size %dx%d is outside 64..16384",
@@ -406,12 +406,14 @@ static cs_status scene_check(const cs_render_scene *sc, const cs_render_def *def
             return cs_error_set(err, CS_ERR_INVALID, "polyline %" PRId64 " has no points", i);
         if (!cs_all_finite(pl->points, 3 * (size_t)pl->count) ||
             (pl->values && !cs_all_finite(pl->values, (size_t)pl->count)))
-            return cs_error_set(err, CS_ERR_INVALID, "polyline %" PRId64 " is not finite", i);
+            return cs_error_set(err, CS_ERR_INVALID, "%s: polyline %" PRId64 " of the picture (%s) is not finite",
+                                path, i, pl->values && !cs_all_finite(pl->values, (size_t)pl->count) ? "its values"
+                                                                                                  : "its points");
     }
     for (int64_t i = 0; i < sc->nmarkers; ++i)
         if (!cs_all_finite(sc->markers[i].position, 3) ||
             !cs_all_finite(sc->markers[i].direction, 3))
-            return cs_error_set(err, CS_ERR_INVALID, "marker %" PRId64 " is not finite", i);
+            return cs_error_set(err, CS_ERR_INVALID, "%s: marker %" PRId64 " of the picture is not finite", path, i);
     return CS_OK;
 }
 
@@ -478,7 +480,7 @@ cs_status cs_render_polylines_png(const char *path, const cs_render_scene *scene
 {
     if (!path || !scene) return cs_error_set(err, CS_ERR_INVALID, "picture: no path or scene");
     cs_render_def d = def ? *def : cs_render_def_default();
-    cs_status st = scene_check(scene, &d, err);
+    cs_status st = scene_check(path, scene, &d, err);
     if (st != CS_OK) return st;
     cairo_surface_t *surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, d.width, d.height);
     cairo_t *cr = cairo_create(surface);

@@ -133,6 +133,14 @@ static cs_status scn_collect(const cs_scenario_rod *rod, const double *x,
     v->frames = rr->frames;
     v->von_mises = rr->von_mises;
     v->reactions = rr->reactions;
+    /* checked here, before any output is written: a result that is not finite cannot be written
+     * (JSON has no Inf) nor drawn */
+    if (!isfinite(v->total_energy) || !cs_all_finite(rr->points, 3 * (size_t)v->nv) ||
+        !cs_all_finite(rr->von_mises, (size_t)v->nv) || !isfinite(v->max_von_mises))
+        return cs_error_set(err, CS_ERR_NUMERIC,
+                            "the solution is not finite (energy %g J, max von Mises %g Pa): the loads or stiffnesses "
+                            "exceed what double precision represents",
+                            v->total_energy, v->max_von_mises);
     return CS_OK;
 }
 

@@ -246,11 +246,25 @@ static cs_status eval_energy(cs_newton *s, const double *x, double *e, cs_newton
     return callback_status(st, "energy", err);
 }
 
+static double max_abs_free(const cs_newton *s, const double *v)
+{
+    double big = 0.0;
+    for (int64_t k = 0; k < s->nfree; ++k) big = fmax(big, fabs(v[s->free_idx[k]]));
+    return big;
+}
+
+/* Euclidean norm of the free entries, scaled by the largest one so that finite entries
+ * above 1e154 do not overflow the sum of squares (an infinite norm would pass the relative
+ * stopping test). Infinite only when the norm itself exceeds the double range. */
 static double free_norm(const cs_newton *s, const double *v)
 {
-    double sum = 0.0;
-    for (int64_t k = 0; k < s->nfree; ++k) sum += v[s->free_idx[k]] * v[s->free_idx[k]];
-    return sqrt(sum);
+    double big = max_abs_free(s, v), sum = 0.0;
+    if (!(big > 0.0) || !isfinite(big)) return big;
+    for (int64_t k = 0; k < s->nfree; ++k) {
+        double r = v[s->free_idx[k]] / big;
+        sum += r * r;
+    }
+    return big * sqrt(sum);
 }
 
 static cs_status check_hessian(cs_newton *s, cs_error *err);
@@ -273,6 +287,9 @@ static cs_status eval_gradient(cs_newton *s, const double *x, cs_newton_report *
     if (!cs_all_finite(s->g, (size_t)s->n))
         return cs_error_set(err, CS_ERR_NUMERIC, "newton: gradient has NaN or Inf entries");
     rep->grad_norm = free_norm(s, s->g);
+    if (!isfinite(rep->grad_norm))
+        return cs_error_set(err, CS_ERR_NUMERIC, "newton: the gradient norm overflows (entries up to %g)",
+                            max_abs_free(s, s->g));
     return CS_OK;
 }
 
@@ -552,6 +569,10 @@ static cs_status iterate(cs_newton *s, double *x, cs_newton_report *rep, cs_erro
 {
     double tol = fmax(s->def.gtol_abs, s->def.gtol_rel * rep->grad_norm0);
     for (;;) {
+        /* a non-finite energy or gradient norm is never converged (it would pass a relative test) */
+        if (!isfinite(rep->energy) || !isfinite(rep->grad_norm) || !isfinite(tol))
+            return cs_error_set(err, CS_ERR_NUMERIC, "newton: energy %g or gradient norm %g is not finite",
+                                rep->energy, rep->grad_norm);
         if (rep->grad_norm <= tol) return CS_OK;
         if (rep->iterations >= s->def.max_iter)
             return cs_error_set(err, CS_NOT_CONVERGED, "newton: %d iterations, |g| = %g > tol %g",
