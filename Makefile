@@ -68,6 +68,7 @@ test-cli: $(TOOL)
 	sh tests/cli/run.sh $(TOOL)
 	sh tests/cli/deploy_real.sh $(TOOL)
 	sh tests/cli/deploy_examples.sh $(TOOL)
+	sh tests/cli/deploy_interrupt.sh $(TOOL)
 
 # Build everything and run the main job on the bundled example.
 demo: $(TOOL)

@@ -7,7 +7,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-#include <sys/stat.h>
 
 #include "cshell/deploy.h"
 #include "cshell/design_format.h"
@@ -182,13 +181,10 @@ static bool cs_deploy_progress_line(void *ctx, int step, int nsteps, const cs_de
 /* ---------------------------------------------------------------------------------- */
 /* Outputs */
 
-static char *cs_deploy_path(const char *dir, const char *name)
-{
-    size_t n = strlen(dir) + strlen(name) + 2;
-    char *p = cs_malloc(n);
-    if (p) snprintf(p, n, "%s/%s", dir, name);
-    return p;
-}
+/* The outputs, in the order they are listed in docs/cli.md; OUTDIR holds them as one set. */
+enum { CS_OUT_JSON, CS_OUT_CSV, CS_OUT_OBJ, CS_OUT_PLY, CS_OUT_FLAT, CS_OUT_DEPLOYED, CS_OUT_COUNT };
+static const char *const cs_deploy_outputs[CS_OUT_COUNT + 1] = {
+    "deployed.json", "deployment.csv", "deployed.obj", "deployed.ply", "flat.png", "deployed.png", NULL};
 
 static cs_status cs_deploy_csv(const char *path, const cs_deploy_step *rows, int nrows, cs_error *err)
 {
@@ -255,6 +251,7 @@ typedef struct cs_deploy_run {
     const cs_deploy_args *a;
     cs_linkage_file *file;
     cs_linkage *lk;
+    cs_atomic_dir *out; /* OUTDIR, replaced as a whole at the end */
     double *vm_flat, *vm;
     cs_deploy_step *rows; /* K + 1 */
     int nrows;
@@ -262,39 +259,22 @@ typedef struct cs_deploy_run {
 
 static cs_status cs_deploy_write(cs_deploy_run *r, const cs_linkage_deployment *dep, cs_error *err)
 {
-    const char *names[] = {"deployed.json", "deployment.csv", "deployed.obj", "deployed.ply", "deployed.png"};
-    char *p[5];
-    for (int k = 0; k < 5; ++k) p[k] = cs_deploy_path(r->a->outdir, names[k]);
-    cs_status st = CS_OK;
-    for (int k = 0; k < 5; ++k)
-        if (!p[k]) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     cs_linkage *lk = r->lk;
     const double *q = cs_linkage_state(lk);
-    if (st == CS_OK) st = cs_linkage_von_mises(lk, q, cs_linkage_file_stress(r->file), r->vm, NULL, err);
-    if (st == CS_OK) st = cs_linkage_file_write(r->file, lk, dep, p[0], err);
-    if (st == CS_OK) st = cs_deploy_csv(p[1], r->rows, r->nrows, err);
+    cs_status st = cs_linkage_von_mises(lk, q, cs_linkage_file_stress(r->file), r->vm, NULL, err);
+    if (st == CS_OK) st = cs_linkage_file_write(r->file, lk, dep, cs_atomic_dir_file(r->out, CS_OUT_JSON), err);
+    if (st == CS_OK) st = cs_deploy_csv(cs_atomic_dir_file(r->out, CS_OUT_CSV), r->rows, r->nrows, err);
     const cs_section *sec = cs_linkage_file_section(r->file);
-    if (st == CS_OK) st = cs_export_linkage_mesh(p[2], lk, NULL, sec, r->vm, err);
-    if (st == CS_OK) st = cs_export_linkage_mesh(p[3], lk, NULL, sec, r->vm, err);
+    if (st == CS_OK) st = cs_export_linkage_mesh(cs_atomic_dir_file(r->out, CS_OUT_OBJ), lk, NULL, sec, r->vm, err);
+    if (st == CS_OK) st = cs_export_linkage_mesh(cs_atomic_dir_file(r->out, CS_OUT_PLY), lk, NULL, sec, r->vm, err);
     char sub[160];
     const cs_deploy_step *last = &r->rows[r->nrows - 1];
     snprintf(sub, sizeof sub, "average opening angle %.2f deg, max von Mises %.4g MPa", last->alpha_bar * 180 / CS_PI,
              last->max_von_mises * 1e-6);
-    if (st == CS_OK) st = cs_deploy_png(p[4], lk, r->vm, false, "deployed", sub, err);
-    for (int k = 0; k < 5; ++k) cs_free(p[k]);
+    if (st == CS_OK)
+        st = cs_deploy_png(cs_atomic_dir_file(r->out, CS_OUT_DEPLOYED), lk, r->vm, false, "deployed", sub, err);
+    if (st == CS_OK) st = cs_atomic_dir_commit(&r->out, err);
     return st;
-}
-
-static int cs_deploy_mkdir(const char *dir)
-{
-    if (mkdir(dir, 0777) == 0 || errno == EEXIST) {
-        struct stat sb;
-        if (stat(dir, &sb) == 0 && S_ISDIR(sb.st_mode)) return CS_EXIT_OK;
-        cs_cli_error("%s: not a directory", dir);
-        return CS_EXIT_IO;
-    }
-    cs_cli_error("%s: cannot create the output directory: %s", dir, strerror(errno));
-    return CS_EXIT_IO;
 }
 
 /* Perturbation: the file's, or 1/1000 of the joints' extent, signed by --up / --down. */
@@ -352,12 +332,11 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
         cs_cli_error("%s: %s", a->input, err->message);
         return cs_cli_exit_code(st);
     }
-    char *flat = cs_deploy_path(a->outdir, "flat.png"), sub[160];
+    char sub[160];
     snprintf(sub, sizeof sub, "average opening angle %.2f deg, max von Mises %.4g MPa",
              r->rows[0].alpha_bar * 180 / CS_PI, r->rows[0].max_von_mises * 1e-6);
-    st = flat ? cs_deploy_png(flat, r->lk, r->vm_flat, true, "start state (from above)", sub, err)
-              : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    cs_free(flat);
+    st = cs_deploy_png(cs_atomic_dir_file(r->out, CS_OUT_FLAT), r->lk, r->vm_flat, true, "start state (from above)",
+                       sub, err);
     if (st != CS_OK) {
         cs_cli_error("%s", err->message);
         return cs_cli_exit_code(st);
@@ -453,8 +432,12 @@ static int cs_deploy_main(const cs_deploy_args *a)
         cs_cli_error("%s: %s", a->input, err.message);
         code = cs_cli_exit_code(err.status);
     }
-    if (code == CS_EXIT_OK) code = cs_deploy_mkdir(a->outdir);
+    if (code == CS_EXIT_OK && !(r.out = cs_atomic_dir_open(a->outdir, cs_deploy_outputs, &err))) {
+        cs_cli_error("%s", err.message);
+        code = cs_cli_exit_code(err.status);
+    }
     if (code == CS_EXIT_OK) code = cs_deploy_go(&r, &err);
+    cs_atomic_dir_abort(&r.out); /* after a failure: OUTDIR stays as it was */
     cs_linkage_destroy(&r.lk);
     cs_linkage_file_destroy(&r.file);
     cs_free(r.rows), cs_free(r.vm), cs_free(r.vm_flat);

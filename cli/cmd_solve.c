@@ -101,13 +101,9 @@ static int cs_solve_probe(const char *path)
 {
     cs_error err;
     cs_error_clear(&err);
-    cs_atomic_file *f = cs_atomic_open(path, &err);
-    if (!f) {
-        cs_cli_error("%s", err.message);
-        return cs_cli_exit_code(err.status);
-    }
-    cs_atomic_abort(&f);
-    return CS_EXIT_OK;
+    if (cs_atomic_check(path, &err) == CS_OK) return CS_EXIT_OK;
+    cs_cli_error("%s", err.message);
+    return cs_cli_exit_code(err.status);
 }
 
 static cs_status cs_solve_write(const cs_scenario *s, const cs_scenario_result *r,

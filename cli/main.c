@@ -50,6 +50,8 @@ static void cs_print_help(FILE *out)
 
 int main(int argc, char **argv)
 {
+    /* an interrupted run leaves no temporary file or staging directory (docs/cli.md) */
+    if (cs_atomic_handle_signals(NULL) != CS_OK) cs_cli_error("warning: cannot install the signal handlers");
     if (argc < 2) {
         cs_cli_error("missing command: usage: cshell <command> [options] (see 'cshell --help')");
         return CS_EXIT_USAGE;
