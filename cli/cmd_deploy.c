@@ -1,7 +1,6 @@
 /* `cshell deploy`: load a linkage (cshell.linkage/1 or an OBJ line graph with an ElasticRods
  * cross-section), deploy it by continuation in the average opening angle and write the
  * deployed linkage with its state, the per-step table, swept solids and pictures (docs/cli.md). */
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -73,20 +72,6 @@ static const cs_cli_option cs_deploy_options[] = {
     {NULL, 0, false},
 };
 
-/* Whole-argument finite number. */
-static bool cs_deploy_number(const char *option, const char *arg, double *out)
-{
-    char *end = NULL;
-    errno = 0;
-    double v = strtod(arg, &end);
-    if (end == arg || *end != '\0' || errno == ERANGE || !isfinite(v)) {
-        cs_cli_usage_error("deploy", "option '--%s': '%s' is not a number", option, arg);
-        return false;
-    }
-    *out = v;
-    return true;
-}
-
 /* One of two words: 0 for the first, 1 for the second. */
 static bool cs_deploy_choice(const char *option, const char *arg, const char *w0, const char *w1, int *out)
 {
@@ -102,12 +87,12 @@ static bool cs_deploy_option(int k, const char *value, cs_deploy_args *a)
 {
     switch (k) {
     case CS_OPT_OUTPUT: a->outdir = value; return true;
-    case CS_OPT_ANGLE: return cs_deploy_number("angle", value, &a->angle);
-    case CS_OPT_DELTA: return cs_deploy_number("delta", value, &a->delta);
+    case CS_OPT_ANGLE: return cs_cli_number("deploy", "angle", value, -INFINITY, INFINITY, false, &a->angle);
+    case CS_OPT_DELTA: return cs_cli_number("deploy", "delta", value, -INFINITY, INFINITY, false, &a->delta);
     case CS_OPT_STEPS: return cs_cli_int("deploy", "steps", value, 1, 100000, &a->steps);
     case CS_OPT_UP:
     case CS_OPT_DOWN:
-        if (a->direction != 0) {
+        if (a->direction != 0) { /* --up --down (each once: cs_cli_next refuses repeats) */
             cs_cli_usage_error("deploy", "give at most one of '--up' and '--down'");
             return false;
         }

@@ -110,8 +110,8 @@ static const cs_cli_option cs_gen_options[] = {
     [O_THICKNESS] = {"thickness", 0, true}, [O_NAME] = {"name", 0, true},
     [O_DESCRIPTION] = {"description", 0, true}, [O_DANGLE] = {"deploy-angle", 0, true},
     [O_DDELTA] = {"deploy-delta", 0, true}, [O_DSTEPS] = {"deploy-steps", 0, true},
-    [O_BINS] = {"bins", 0, true},           [O_EDIT] = {"edit", 0, true},
-    [O_POLAR] = {"polar-edit", 0, true},    [O_COMPOSE] = {"compose-with", 0, true},
+    [O_BINS] = {"bins", 0, true},           [O_EDIT] = {"edit", 0, true, true},
+    [O_POLAR] = {"polar-edit", 0, true, true},    [O_COMPOSE] = {"compose-with", 0, true},
     [O_CUT] = {"cut", 0, true},             [O_CUTTOL] = {"cut-tol", 0, true},
     [O_HELP] = {"help", 'h', false},        {NULL, 0, false},
 };
@@ -146,17 +146,7 @@ static int cs_gen_failure(cs_status st, const cs_error *err)
 /* A number in the open interval (lo, hi) for option opt. */
 static bool cs_gen_open(const char *opt, const char *arg, double lo, double hi, double *out)
 {
-    double v = 0;
-    if (!cs_parse_double(arg, strlen(arg), &v)) {
-        cs_cli_usage_error("generate", "option '--%s': '%s' is not a number", opt, arg);
-        return false;
-    }
-    if (!(v > lo && v < hi)) {
-        cs_cli_usage_error("generate", "option '--%s': %s is outside (%g, %g)", opt, arg, lo, hi);
-        return false;
-    }
-    *out = v;
-    return true;
+    return cs_cli_number("generate", opt, arg, lo, hi, true, out);
 }
 
 static bool cs_gen_edit(cs_gen_args *a, const char *spec)
@@ -266,9 +256,7 @@ static int cs_gen_parse(int argc, char **argv, cs_gen_args *a)
             return -1;
         }
         if (k == CS_CLI_POSITIONAL) code = cs_gen_family(a, value);
-        else if (a->used[k]++ && k != O_EDIT && k != O_POLAR)
-            code = cs_cli_usage_error("generate", "option '--%s' given twice", cs_gen_options[k].name);
-        else if (!cs_gen_option(a, k, value)) code = CS_EXIT_USAGE;
+        else if (a->used[k]++, !cs_gen_option(a, k, value)) code = CS_EXIT_USAGE; /* repeats: cs_cli_next */
     }
     return code == CS_EXIT_OK ? cs_gen_check(a) : code;
 }

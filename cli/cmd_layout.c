@@ -1,6 +1,5 @@
 /* `cshell layout`: the flat beams of a cshell.design/1 file as laser-cutting files (SVG or DXF
  * R12 in millimetres) and an optional beam list (docs/cli.md). */
-#include <errno.h>
 #include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
@@ -46,20 +45,6 @@ static const cs_cli_option cs_layout_options[] = {
     {NULL, 0, false},
 };
 
-/* Whole-argument finite number >= 0. */
-static bool cs_layout_nonneg(const char *option, const char *arg, double *out)
-{
-    char *end = NULL;
-    errno = 0;
-    double v = strtod(arg, &end);
-    if (end == arg || *end != '\0' || errno == ERANGE || !isfinite(v) || !(v >= 0)) {
-        cs_cli_usage_error("layout", "option '--%s': '%s' is not a number >= 0", option, arg);
-        return false;
-    }
-    *out = v;
-    return true;
-}
-
 static bool cs_layout_ends_with(const char *path, const char *ext)
 {
     size_t n = strlen(path), m = strlen(ext);
@@ -84,11 +69,11 @@ int cs_cmd_layout(int argc, char **argv)
             break;
         case CS_LOPT_OUTPUT: output = value; break;
         case CS_LOPT_CSV: csv = value; break;
-        case CS_LOPT_HOLE: ok = cs_layout_nonneg("hole-diameter", value, &def.hole_diameter); break;
-        case CS_LOPT_WIDEN: ok = cs_layout_nonneg("widen", value, &def.widen); break;
+        case CS_LOPT_HOLE: ok = cs_cli_number("layout", "hole-diameter", value, 0, INFINITY, false, &def.hole_diameter); break;
+        case CS_LOPT_WIDEN: ok = cs_cli_number("layout", "widen", value, 0, INFINITY, false, &def.widen); break;
         case CS_LOPT_SQUARE: def.square_ends = true; break;
         case CS_LOPT_SHEET: ok = cs_cli_positive("layout", "sheet-width", value, &def.sheet_width); break;
-        case CS_LOPT_GAP: ok = cs_layout_nonneg("gap", value, &def.gap); break;
+        case CS_LOPT_GAP: ok = cs_cli_number("layout", "gap", value, 0, INFINITY, false, &def.gap); break;
         }
         if (!ok) return CS_EXIT_USAGE;
     }
@@ -97,8 +82,8 @@ int cs_cmd_layout(int argc, char **argv)
     bool svg = cs_layout_ends_with(output, ".svg"), dxf = cs_layout_ends_with(output, ".dxf");
     if (!svg && !dxf)
         return cs_cli_usage_error("layout", "cannot tell the cut file format of '%s': use a .svg or .dxf name", output);
-    if (strcmp(output, input) == 0 || (csv && (strcmp(csv, input) == 0 || strcmp(csv, output) == 0)))
-        return cs_cli_usage_error("layout", "an output would overwrite another file of the command");
+    const cs_cli_file files[] = {{input, "design", false}, {output, "-o", true}, {csv, "--csv", true}};
+    if (!cs_cli_distinct("layout", 3, files)) return CS_EXIT_USAGE;
 
     cs_error err;
     cs_error_clear(&err);

@@ -78,10 +78,8 @@ static int cs_solve_parse(int argc, char **argv, cs_solve_args *a)
     }
     if (!a->scenario) return cs_cli_usage_error("solve", "missing the scenario file");
     if (!a->output) return cs_cli_usage_error("solve", "missing the result file (-o FILE)");
-    if (strcmp(a->output, a->scenario) == 0 || (a->png && strcmp(a->png, a->scenario) == 0))
-        return cs_cli_usage_error("solve", "an output would overwrite the scenario '%s'",
-                                  a->scenario);
-    return CS_EXIT_OK;
+    const cs_cli_file files[] = {{a->scenario, "scenario", false}, {a->output, "-o", true}, {a->png, "--png", true}};
+    return cs_cli_distinct("solve", 3, files) ? CS_EXIT_OK : CS_EXIT_USAGE;
 }
 
 static void cs_solve_progress(void *ctx, const cs_scenario_rod_result *rod)

@@ -29,12 +29,18 @@ int cs_cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((for
 bool cs_cli_int(const char *cmd, const char *option, const char *arg, long lo, long hi, int *out);
 /* Whole-argument finite number > 0; false (message printed) otherwise. */
 bool cs_cli_positive(const char *cmd, const char *option, const char *arg, double *out);
+/* Whole-argument finite number in [lo, hi] (open: in (lo, hi)); false (message printed) otherwise. */
+bool cs_cli_number(const char *cmd, const char *option, const char *arg, double lo, double hi, bool open,
+                   double *out);
 /* One option of a subcommand: "--name", optional "-c", with or without a value. */
 typedef struct cs_cli_option {
     const char *name; /* long name without the dashes */
     char short_name;  /* single letter, or 0 */
     bool has_value;   /* takes "--name VALUE", "--name=VALUE" or "-c VALUE" */
+    bool repeat;      /* may be given more than once (else a second one is a usage error) */
 } cs_cli_option;
+
+enum { CS_CLI_MAX_OPTIONS = 64 };
 
 /* Walk over a subcommand's arguments (argv[0] is the subcommand's name). */
 typedef struct cs_cli_args {
@@ -43,7 +49,19 @@ typedef struct cs_cli_args {
     char **argv;
     int next;             /* index of the next argument */
     bool only_positional; /* after "--" */
+    bool seen[CS_CLI_MAX_OPTIONS]; /* options given so far */
 } cs_cli_args;
+
+/* A file named on the command line, for cs_cli_distinct. */
+typedef struct cs_cli_file {
+    const char *path;  /* NULL: not given (skipped) */
+    const char *label; /* the option ("-o", "--png") or, for an input, what it is ("scenario") */
+    bool output;
+} cs_cli_file;
+
+/* Usage error (false) when two of the n files are the same file (same name, same inode, or the
+ * same name in the same directory) and at least one is an output; "-" (stdout) is skipped. */
+bool cs_cli_distinct(const char *cmd, int n, const cs_cli_file *files);
 
 enum { CS_CLI_END = -1, CS_CLI_POSITIONAL = -2, CS_CLI_BAD = -3 };
 
@@ -52,7 +70,7 @@ void cs_cli_args_init(cs_cli_args *a, const char *cmd, int argc, char **argv);
 /* Next item (opts ends with a NULL name): the index of the option found (its value in *value
  * when it has one), CS_CLI_POSITIONAL (*value = the argument; "-" and everything after "--"
  * are positional), CS_CLI_END, or CS_CLI_BAD after printing a usage error (unknown option,
- * missing or unexpected value). */
+ * missing, empty or unexpected value, an option given twice that does not repeat). */
 int cs_cli_next(cs_cli_args *a, const cs_cli_option *opts, const char **value);
 
 /* `cshell solve`: solve a rod scenario. */

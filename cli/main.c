@@ -1,9 +1,13 @@
 /* cshell command-line tool: subcommand dispatch and the helpers every subcommand shares
  * (exit codes, error lines, strict option parsing). */
+#define _XOPEN_SOURCE 700 /* realpath */
+#include <limits.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "commands.h"
 
@@ -143,6 +147,64 @@ bool cs_cli_positive(const char *cmd, const char *option, const char *arg, doubl
     return true;
 }
 
+bool cs_cli_number(const char *cmd, const char *option, const char *arg, double lo, double hi, bool open,
+                   double *out)
+{
+    double v = 0;
+    if (!cs_parse_double(arg, strlen(arg), &v)) {
+        cs_cli_usage_error(cmd, "option '--%s': '%s' is not a number", option, arg);
+        return false;
+    }
+    if (open ? !(v > lo && v < hi) : !(v >= lo && v <= hi)) {
+        if (isinf(hi))
+            cs_cli_usage_error(cmd, "option '--%s': %s must be %s %g", option, arg, open ? ">" : ">=", lo);
+        else
+            cs_cli_usage_error(cmd, "option '--%s': %s is outside %s%g, %g%s", option, arg, open ? "(" : "[", lo, hi,
+                               open ? ")" : "]");
+        return false;
+    }
+    *out = v;
+    return true;
+}
+
+/* path made comparable: its directory resolved (when it exists), then its name. */
+static void cs_cli_normal_path(const char *path, char *out, size_t size)
+{
+    const char *slash = strrchr(path, '/');
+    char dir[PATH_MAX], real[PATH_MAX];
+    snprintf(dir, sizeof dir, "%.*s", slash ? (int)(slash - path) + (slash == path) : 1, slash ? path : ".");
+    snprintf(out, size, "%s/%s", realpath(dir, real) ? real : dir, slash ? slash + 1 : path);
+}
+
+static bool cs_cli_same_file(const char *a, const char *b)
+{
+    struct stat sa, sb;
+    if (strcmp(a, b) == 0) return true;
+    if (stat(a, &sa) == 0 && stat(b, &sb) == 0) return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+    char na[2 * PATH_MAX], nb[2 * PATH_MAX];
+    cs_cli_normal_path(a, na, sizeof na);
+    cs_cli_normal_path(b, nb, sizeof nb);
+    return strcmp(na, nb) == 0;
+}
+
+bool cs_cli_distinct(const char *cmd, int n, const cs_cli_file *files)
+{
+    for (int i = 0; i < n; ++i)
+        for (int j = i + 1; j < n; ++j) {
+            const cs_cli_file *a = &files[i], *b = &files[j];
+            if (!a->path || !b->path || (!a->output && !b->output) || !strcmp(a->path, "-") || !strcmp(b->path, "-"))
+                continue;
+            if (!cs_cli_same_file(a->path, b->path)) continue;
+            if (a->output && b->output)
+                cs_cli_usage_error(cmd, "options '%s' and '%s' name the same file '%s'", a->label, b->label, b->path);
+            else
+                cs_cli_usage_error(cmd, "option '%s' would overwrite the %s '%s'", a->output ? a->label : b->label,
+                                   a->output ? b->label : a->label, a->output ? b->path : a->path);
+            return false;
+        }
+    return true;
+}
+
 void cs_cli_args_init(cs_cli_args *a, const char *cmd, int argc, char **argv)
 {
     a->cmd = cmd;
@@ -150,6 +212,7 @@ void cs_cli_args_init(cs_cli_args *a, const char *cmd, int argc, char **argv)
     a->argv = argv;
     a->next = 1;
     a->only_positional = false;
+    memset(a->seen, 0, sizeof a->seen);
 }
 
 /* Option of opts named by arg ("--name[=value]" or "-c"), or -1; *eq points after '='. */
@@ -200,6 +263,16 @@ int cs_cli_next(cs_cli_args *a, const cs_cli_option *opts, const char **value)
             return CS_CLI_BAD;
         }
         eq = a->argv[a->next++];
+    }
+    CS_ASSERT(k < CS_CLI_MAX_OPTIONS);
+    if (a->seen[k] && !opts[k].repeat) {
+        cs_cli_usage_error(a->cmd, "option '--%s' given twice", opts[k].name);
+        return CS_CLI_BAD;
+    }
+    a->seen[k] = true;
+    if (opts[k].has_value && !*eq) {
+        cs_cli_usage_error(a->cmd, "option '--%s': the value is empty", opts[k].name);
+        return CS_CLI_BAD;
     }
     *value = eq;
     return k;

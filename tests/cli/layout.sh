@@ -94,7 +94,7 @@ check_error "layout: missing design file" 4 "nope.json: cannot open" "$TOOL" lay
 check_error "layout: bad extension" 2 "use a .svg or .dxf name" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.pdf"
 check_error "layout: missing -o" 2 "missing the cut file" "$TOOL" layout examples/designs/ring.json
 check_error "layout: missing design" 2 "missing the design file" "$TOOL" layout -o "$TMP/x.svg"
-check_error "layout: bad number" 2 "'--widen': '-1' is not a number >= 0" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.svg" --widen -1
+check_error "layout: bad number" 2 "option '--widen': -1 must be >= 0" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.svg" --widen -1
 check_error "layout: hole wider than the beam" 3 "does not fit in the beam" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.svg" --hole-diameter 9
 sed 's/"control_points"/"control_point"/' examples/designs/ring.json >"$TMP/dz_key.json"
 check_error "layout: invalid design (unknown key)" 3 "dz_key.json: control_point: unknown key (did you mean 'control_points'?)" "$TOOL" layout "$TMP/dz_key.json" -o "$TMP/x.svg"
