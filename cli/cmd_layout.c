@@ -94,6 +94,15 @@ int cs_cmd_layout(int argc, char **argv)
     }
     cs_cut_source src = {cs_design_file_def(f), cs_design_file_q(f), cs_design_file_families(f),
                          cs_design_file_beam_width(f)};
+    const char *field = NULL;
+    if (cs_cut_def_check(&def, src.beam_width, &field, &err) != CS_OK) { /* bounds relative to the beam */
+        char option[32];
+        snprintf(option, sizeof option, "%s", field ? field : "?");
+        for (char *c = option; *c; ++c)
+            if (*c == '_') *c = '-';
+        cs_design_file_destroy(&f);
+        return cs_cli_usage_error("layout", "option '--%s': %s", option, err.message);
+    }
     cs_cut_layout l;
     cs_status st = cs_cut_build(&src, &def, &l, &err);
     if (st != CS_OK) {

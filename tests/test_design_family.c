@@ -156,6 +156,63 @@ static void design_family_ring(void **state)
     cs_layout_free(&L);
 }
 
+/* The total-size bound (CS_LAYOUT_MAX_NODES, CS_LAYOUT_MAX_SEGMENTS): families just inside it
+ * build, with exactly the counts the bound is checked on; one step beyond is refused up front. */
+static void design_family_size_bound(void **state)
+{
+    (void)state;
+    cs_error err;
+    cs_layout L;
+    cs_lattice_def ld = cs_lattice_def_default();
+    ld.nx = 100, ld.ny = 100; /* 10000 nodes, 19800 segments */
+    assert_int_equal(cs_layout_lattice(&ld, &L, &err), CS_OK);
+    assert_int_equal(L.nnodes, 10000);
+    assert_int_equal(cs_layout_nsegments(&L), 19800);
+    cs_layout_free(&L);
+    ld.nx = 10000, ld.ny = 10000;
+    assert_int_equal(cs_layout_lattice(&ld, &L, &err), CS_ERR_INVALID);
+    assert_string_equal(err.message, "lattice: 10000 x 10000 grid points give 100000000 nodes and 199980000 segments; "
+                                     "a layout has at most 10000 nodes and 20000 segments");
+    assert_null(L.xy);
+    ld.rhombic = true, ld.nx = ld.ny = 141; /* 9941 nodes, 19600 segments */
+    assert_int_equal(cs_layout_lattice(&ld, &L, &err), CS_OK);
+    assert_int_equal(L.nnodes, 9941);
+    assert_int_equal(cs_layout_nsegments(&L), 140 * 140);
+    cs_layout_free(&L);
+    ld.nx = ld.ny = 142;
+    assert_int_equal(cs_layout_lattice(&ld, &L, &err), CS_ERR_INVALID);
+    cs_annulus_def ad = cs_annulus_def_default();
+    ad.nangular = 100, ad.nrings = 98; /* 9800 + 196 stub nodes */
+    assert_int_equal(cs_layout_annulus(&ad, &L, &err), CS_OK);
+    assert_int_equal(L.nnodes, 100 * 98 + 2 * 98);
+    assert_int_equal(cs_layout_nsegments(&L), 98 * 101 + 100 * 97);
+    cs_layout_free(&L);
+    ad.seam_stub = 0; /* no stubs: 9800 nodes, rings of 99 segments */
+    assert_int_equal(cs_layout_annulus(&ad, &L, &err), CS_OK);
+    assert_int_equal(L.nnodes, 100 * 98);
+    assert_int_equal(cs_layout_nsegments(&L), 98 * 99 + 100 * 97);
+    cs_layout_free(&L);
+    ad.seam_stub = 0.25, ad.nrings = 100;
+    assert_int_equal(cs_layout_annulus(&ad, &L, &err), CS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "annulus: 100 joints on each of 100 rings give 10200 nodes"));
+    ad.rhombic = true, ad.nangular = 200; /* spirals: 100 joints per ring, 200 curves of 99 segments */
+    assert_int_equal(cs_layout_annulus(&ad, &L, &err), CS_OK);
+    assert_int_equal(L.nnodes, 10000);
+    assert_int_equal(cs_layout_nsegments(&L), 19800);
+    cs_layout_free(&L);
+    ad.nangular = 202;
+    assert_int_equal(cs_layout_annulus(&ad, &L, &err), CS_ERR_INVALID);
+    cs_ring_def rd = cs_ring_def_default(); /* twist π/2: n/2 + 1 joints per copy */
+    rd.ncopies = 140;
+    assert_int_equal(cs_layout_ring(&rd, &L, &err), CS_OK);
+    assert_int_equal(L.nnodes, 71 * 140);
+    assert_int_equal(cs_layout_nsegments(&L), 2 * 140 * 70);
+    cs_layout_free(&L);
+    rd.ncopies = 142;
+    assert_int_equal(cs_layout_ring(&rd, &L, &err), CS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "ring: 142 copies crossing 72 times give 10224 nodes"));
+}
+
 /* ---------------------------------------------------------------------------------- */
 
 static void design_family_mobius_conformal(void **state)
@@ -615,7 +672,7 @@ int test_design_family_run(void)
         cmocka_unit_test(design_family_ring),            cmocka_unit_test(design_family_mobius_conformal),
         cmocka_unit_test(design_family_harmonic),        cmocka_unit_test(design_family_bff),
         cmocka_unit_test(design_family_rbf),             cmocka_unit_test(design_family_topology),
-        cmocka_unit_test(design_family_opening_angles),
+        cmocka_unit_test(design_family_opening_angles),  cmocka_unit_test(design_family_size_bound),
     };
     return cmocka_run_group_tests_name("design_family", tests, NULL, NULL);
 }

@@ -217,6 +217,30 @@ static void design_format_errors(void **state)
     def.widen = 1;
     assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_OK);
     cs_cut_free(&l);
+    /* options relative to the 8 mm beam: each failure names its member */
+    const char *field = NULL;
+    assert_int_equal(cs_cut_def_check(&def, 0.008, &field, &err), CS_OK);
+    assert_null(field);
+    cs_cut_def bad = def;
+    bad.widen = 80.0001;
+    assert_int_equal(cs_cut_def_check(&bad, 0.008, &field, &err), CS_ERR_INVALID);
+    assert_string_equal(field, "widen");
+    assert_non_null(strstr(err.message, "the widening 80.0001 mm is more than 10 times the beam width (8 mm)"));
+    bad.widen = 80; /* at the bound: fine */
+    assert_int_equal(cs_cut_def_check(&bad, 0.008, &field, &err), CS_OK);
+    bad = def, bad.gap = 601;
+    assert_int_equal(cs_cut_def_check(&bad, 0.008, &field, &err), CS_ERR_INVALID);
+    assert_string_equal(field, "gap");
+    bad = def, bad.hole_diameter = 9;
+    assert_int_equal(cs_cut_def_check(&bad, 0.008, &field, &err), CS_ERR_INVALID);
+    assert_string_equal(field, "hole_diameter");
+    /* the size bound: steps of 0.1 µm would need 4 million points for a 205 mm beam */
+    bad = def, bad.max_step = 1e-4;
+    assert_int_equal(cs_cut_build(&src, &bad, &l, &err), CS_ERR_INVALID);
+    print_message("    %s\n", err.message);
+    assert_non_null(strstr(err.message, "layout: beam A0 is 205 mm long: its outline would need 4.38e+06"));
+    assert_non_null(strstr(err.message, "points at 0.0001 mm steps (at most 500000)"));
+    assert_null(l.beams);
     cs_design_file_destroy(&f);
     cs_free(s);
     /* a small design with a bulge tighter than the half width: the layout flags it */
@@ -261,6 +285,40 @@ static void design_format_errors(void **state)
                  "deployment.angle_deg: 200 is outside (0, 180)");
     expect_error(", \"section\": \"t\"", NULL, NULL, CS_ERR_PARSE, "section");
     expect_error(NULL, "[[0,0],[0.1]]", NULL, CS_ERR_INVALID, "nodes[1]: expected 2 numbers");
+    /* geometry relative to the median node spacing (0.05 m here): at most 1000 of them per
+     * segment and offset, 1e9 from the origin; a far pair of nodes (the spacing then 0.075 m) */
+    expect_error(NULL,
+                 "[[0,0],[0.1,0],[0,0.1],[0.1,0.1],[-0.05,0],[0.15,0],[-0.05,0.1],[0.15,0.1],[0,-0.05],[0,0.15],"
+                 "[0.1,-0.05],[0.1,1e6]]",
+                 NULL, CS_ERR_INVALID,
+                 "d.json: nodes[11]: [0.1, 1e+06] is 1e+06 m from its nearest neighbour on a curve (node 3), more than "
+                 "1000 times the design's median node spacing (0.05 m)");
+    expect_error(NULL, "[[0,0],[0.1,0],[60,0],[60.1,0],[0.1,-0.05],[0.1,0.05],[60,-0.05],[60,0.05]]",
+                 "[[0,1,2,3],[4,1,5],[6,2,7]]", CS_ERR_INVALID,
+                 "d.json: curves[0][2]: the segment from node 1 to node 2 is 59.9 m long, more than 1000 times the "
+                 "design's median node spacing (0.05 m)");
+    expect_error(", \"offsets\": [[0.01],[0],[0],[0],[0],[0],[0],[0],[0],[0],[0],[-60]]", NULL, NULL, CS_ERR_INVALID,
+                 "d.json: offsets[11][0]: -60 m is more than 1000 times the design's median node spacing (0.05 m)");
+    expect_error(NULL,
+                 "[[1e6,0],[1e6,0.1],[0,0.1],[0.1,0.1],[-0.05,0],[0.15,0],[-0.05,0.1],[0.15,0.1],[0,-0.05],[0,0.15],"
+                 "[0.1,-0.05],[0.1,0.15]]",
+                 NULL, CS_ERR_INVALID, "d.json: nodes[4]: [-0.05, 0] is 1e+06 m from its nearest neighbour on a "
+                                       "curve (node 0), more than 1000 times the design's median node spacing (0.075 m)");
+    {
+        /* shift the default nodes by 1e8 in x: still resolved (1e-12 relative), but 2e9 spacings out */
+        const char *pts[] = {"0,0", "0.1,0", "0,0.1", "0.1,0.1", "-0.05,0", "0.15,0", "-0.05,0.1", "0.15,0.1",
+                             "0,-0.05", "0,0.15", "0.1,-0.05", "0.1,0.15"};
+        char nodes[1024] = "[";
+        for (int i = 0; i < 12; ++i) {
+            double x = 0, y = 0;
+            sscanf(pts[i], "%lf,%lf", &x, &y);
+            snprintf(nodes + strlen(nodes), sizeof nodes - strlen(nodes), "%s[%.17g,%.17g]", i ? "," : "", 1e8 + x, y);
+        }
+        strcat(nodes, "]");
+        expect_error(NULL, nodes, NULL, CS_ERR_INVALID,
+                     "d.json: nodes[0]: [1e+08, 0] is more than 1e+09 times the design's median node spacing (0.05 m) "
+                     "from the origin");
+    }
     cs_error_clear(&err);
     assert_null(cs_design_file_parse("{\"format\": \"cshell.linkage/1\"}", "x.json", &err));
     assert_non_null(strstr(err.message, "x.json: format: unsupported format 'cshell.linkage/1'"));

@@ -59,6 +59,13 @@ cs_status cs_layout_copy(const cs_layout *src, cs_layout *dst, cs_error *err);
 
 /* ---- Topology families (thesis §4.6) ---- */
 
+/* Largest family layout: far beyond a built C-shell (the thesis' have about 150 joints), and
+ * what a design file can go through (read back, its flat linkage checked) in about 30 s and
+ * 1.5 GB. A family whose parameters give more nodes or segments is refused (CS_ERR_INVALID)
+ * before anything is allocated. */
+#define CS_LAYOUT_MAX_NODES 10000
+#define CS_LAYOUT_MAX_SEGMENTS 20000
+
 /* Rectangular lattice: nx × ny grid points (i dx, j dy), rotated by `rotation` (rad) about the
  * origin and shifted by origin. Rectangular cells: rows (family 0) and columns (family 1).
  * Rhombic cells: joints at the grid points with i + j even, curves along the two diagonals

@@ -15,6 +15,15 @@
  * properties, and checks the flat linkage once (cs_design_to_linkage_def, then the linkage
  * reader on the equivalent cshell.linkage/1 text: `cshell deploy design.json` goes through
  * exactly that linkage).
+ *
+ * Geometry is bounded relative to the design itself, with ℓ its median node spacing (over the
+ * nodes, the chord of each one's shortest segment; robust to a few far nodes, or a far cluster
+ * of them): every segment chord and every offset at most
+ * CS_DESIGN_MAX_RATIO ℓ (a node pulled a million spacings away would make the cut layout
+ * sample kilometres of beam at half-millimetre steps), and every coordinate within
+ * CS_DESIGN_MAX_REACH ℓ of the origin (beyond it double precision no longer resolves a
+ * segment to a millionth of its length). Errors name the node (nodes[i], when all its
+ * segments are too long), the segment (curves[c][k]) or the offset (offsets[s][i]).
  */
 #ifndef CSHELL_DESIGN_FORMAT_H
 #define CSHELL_DESIGN_FORMAT_H
@@ -28,6 +37,10 @@ extern "C" {
 #endif
 
 #define CS_DESIGN_FORMAT "cshell.design/1"
+/* Largest segment chord and offset, in median node spacings (see the design note). */
+#define CS_DESIGN_MAX_RATIO 1e3
+/* Largest coordinate, in median node spacings. */
+#define CS_DESIGN_MAX_REACH 1e9
 
 typedef struct cs_design_file cs_design_file;
 

@@ -72,8 +72,20 @@ typedef struct cs_cut_source {
     double beam_width;           /* in-plane beam width (m) */
 } cs_cut_source;
 
+/* Largest widening, in beam widths. */
+#define CS_CUT_MAX_WIDEN 10
+/* Most outline points of one beam (the exact self-intersection test compares its edges pairwise,
+ * by chunks) and of a whole layout: about 125 m of beam, and 2.5 km, at 0.5 mm steps. */
+#define CS_CUT_MAX_BEAM_POINTS 500000
+#define CS_CUT_MAX_POINTS 10000000
+
+/* Check def for beams of width beam_width (m): hole_diameter >= 0 and below the widened width,
+ * 0 <= widen <= CS_CUT_MAX_WIDEN beam widths, max_step > 0, sheet_width > 0, 0 <= gap <=
+ * sheet_width. CS_ERR_INVALID with *field (may be NULL) the name of the member out of range. */
+cs_status cs_cut_def_check(const cs_cut_def *def, double beam_width, const char **field, cs_error *err);
 /* Lay out the flat beams of src (out: free with cs_cut_free). CS_ERR_INVALID for options out of
- * range (the hole must be narrower than the widened beam). */
+ * range (cs_cut_def_check) and for beams that need more than CS_CUT_MAX_BEAM_POINTS outline points
+ * (CS_CUT_MAX_POINTS in all). */
 cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def, cs_cut_layout *out, cs_error *err);
 void cs_cut_free(cs_cut_layout *l);
 /* True when the closed polygon (n points) has two non-adjacent edges that intersect. */

@@ -1,6 +1,7 @@
 /* cshell — layouts and their topology families (thesis §4.6): rectangular and rhombic lattices,
  * annuli in polar coordinates, rings of copied curves. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -97,6 +98,16 @@ void csi_layout_fit_offsets(int64_t npts, const double *p, int64_t k, double *of
     }
 }
 
+/* The total-size bound of cshell/design_family.h, for a family whose parameters (described by
+ * what, e.g. "6 x 6 grid points") give nodes nodes and segments segments. */
+static cs_status check_size(const char *family, const char *what, int64_t nodes, int64_t segments, cs_error *err)
+{
+    if (nodes <= CS_LAYOUT_MAX_NODES && segments <= CS_LAYOUT_MAX_SEGMENTS) return CS_OK;
+    return cs_error_set(err, CS_ERR_INVALID, "%s: %s give %lld nodes and %lld segments; a layout has at most %d nodes "
+                        "and %d segments", family, what, (long long)nodes, (long long)segments, CS_LAYOUT_MAX_NODES,
+                        CS_LAYOUT_MAX_SEGMENTS);
+}
+
 /* ---------------------------------------------------------------------------------- */
 
 cs_lattice_def cs_lattice_def_default(void)
@@ -115,6 +126,13 @@ cs_status cs_layout_lattice(const cs_lattice_def *def, cs_layout *out, cs_error 
     double vals[5] = {def->dx, def->dy, def->rotation, def->origin[0], def->origin[1]};
     if (!cs_all_finite(vals, 5) || !(def->dx > 0) || !(def->dy > 0))
         return cs_error_set(err, CS_ERR_INVALID, "lattice: spacings must be finite and > 0");
+    char what[64];
+    snprintf(what, sizeof what, "%lld x %lld grid points", (long long)nx, (long long)ny);
+    /* rectangular: every point, rows and columns; rhombic: the points with i + j even, one
+     * diagonal per cell */
+    cs_status size = def->rhombic ? check_size("lattice", what, (nx * ny + 1) / 2, (nx - 1) * (ny - 1), err)
+                                  : check_size("lattice", what, nx * ny, ny * (nx - 1) + nx * (ny - 1), err);
+    if (size != CS_OK) return size;
     int64_t *id = cs_malloc(sizeof(int64_t) * (size_t)(nx * ny));
     if (!id) return cs_error_set(err, CS_ERR_NOMEM, "lattice: out of memory");
     int64_t nn = 0;
@@ -248,6 +266,14 @@ cs_status cs_layout_annulus(const cs_annulus_def *def, cs_layout *out, cs_error 
         return cs_error_set(err, CS_ERR_INVALID, "annulus: needs 0 < r_inner < r_outer");
     if (!def->rhombic && !(def->seam_stub >= 0 && def->seam_stub < 0.5))
         return cs_error_set(err, CS_ERR_INVALID, "annulus: seam_stub must lie in [0, 0.5)");
+    char what[64];
+    snprintf(what, sizeof what, "%lld joints on each of %lld rings", (long long)M, (long long)R);
+    /* rings cut at the seam (M - 1 segments, M + 1 with the two stubs) and radial curves;
+     * spirals: M / 2 joints per ring, M curves of R - 1 segments */
+    const int64_t stubs = def->seam_stub > 0 ? 2 : 0;
+    cs_status size = def->rhombic ? check_size("annulus", what, M / 2 * R, M * (R - 1), err)
+                                  : check_size("annulus", what, M * R + stubs * R, R * (M - 1 + stubs) + M * (R - 1), err);
+    if (size != CS_OK) return size;
     const double dth = 2 * CS_PI / (double)M, dr = (def->r_outer - def->r_inner) / (double)(R - 1);
     const int64_t k = def->control_points;
     if (!def->rhombic) {
@@ -366,6 +392,10 @@ cs_status cs_layout_ring(const cs_ring_def *def, cs_layout *out, cs_error *err)
     if (Mx < 1 || Mx > 100000)
         return cs_error_set(err, CS_ERR_INVALID, "ring: the curve turns by %g rad; needs at least π/ncopies", th1 - th0);
     int64_t J = Mx + 1; /* joints per curve */
+    char what[64];
+    snprintf(what, sizeof what, "%lld copies crossing %lld times", (long long)n, (long long)J);
+    cs_status size = check_size("ring", what, J * n, 2 * n * (J - 1), err);
+    if (size != CS_OK) return size;
     double *s = cs_malloc(sizeof(double) * (size_t)J);
     if (!s) return cs_error_set(err, CS_ERR_NOMEM, "ring: out of memory");
     for (int64_t m = 0; m < J; ++m) { /* θ(s_m) - θ0 = π m / n by bisection */

@@ -257,18 +257,66 @@ static void ly_move(cs_cut_beam *b, double ang, double dx, double dy)
 /* ---------------------------------------------------------------------------------- */
 /* The whole layout */
 
-static cs_status ly_check_def(const cs_cut_def *d, double width_mm, cs_error *err)
+cs_status cs_cut_def_check(const cs_cut_def *d, double beam_width, const char **field, cs_error *err)
 {
-    if (!(d->hole_diameter >= 0) || !isfinite(d->hole_diameter))
-        return cs_error_set(err, CS_ERR_INVALID, "layout: the hole diameter must be >= 0, got %g mm", d->hole_diameter);
-    if (!(d->widen >= 0) || !isfinite(d->widen))
-        return cs_error_set(err, CS_ERR_INVALID, "layout: the widening must be >= 0, got %g mm", d->widen);
-    if (!(d->max_step > 0) || !isfinite(d->max_step) || !(d->gap >= 0) || !isfinite(d->gap) ||
-        !(d->sheet_width > 0) || !isfinite(d->sheet_width))
-        return cs_error_set(err, CS_ERR_INVALID, "layout: max_step and sheet_width must be > 0, gap >= 0");
-    if (!(d->hole_diameter < width_mm + d->widen))
-        return cs_error_set(err, CS_ERR_INVALID, "layout: the %g mm hole does not fit in the beam (%g mm wide, %g mm "
-                            "at the joints with the widening)", d->hole_diameter, width_mm, width_mm + d->widen);
+    const char *bad = NULL;
+    double W = 1e3 * beam_width;
+    cs_status st = CS_OK;
+    if (!d) {
+        st = cs_error_set(err, CS_ERR_INVALID, "layout: NULL options");
+    } else if (!(d->hole_diameter >= 0) || !isfinite(d->hole_diameter)) {
+        bad = "hole_diameter";
+        st = cs_error_set(err, CS_ERR_INVALID, "the hole diameter must be >= 0, got %g mm", d->hole_diameter);
+    } else if (!(d->widen >= 0) || !isfinite(d->widen)) {
+        bad = "widen";
+        st = cs_error_set(err, CS_ERR_INVALID, "the widening must be >= 0, got %g mm", d->widen);
+    } else if (!(d->widen <= CS_CUT_MAX_WIDEN * W)) {
+        bad = "widen";
+        st = cs_error_set(err, CS_ERR_INVALID, "the widening %g mm is more than %d times the beam width (%g mm)",
+                          d->widen, CS_CUT_MAX_WIDEN, W);
+    } else if (!(d->hole_diameter < W + d->widen)) {
+        bad = "hole_diameter";
+        st = cs_error_set(err, CS_ERR_INVALID, "the %g mm hole does not fit in the beam (%g mm wide, %g mm at the "
+                          "joints with the widening)", d->hole_diameter, W, W + d->widen);
+    } else if (!(d->max_step > 0) || !isfinite(d->max_step)) {
+        bad = "max_step";
+        st = cs_error_set(err, CS_ERR_INVALID, "the step must be > 0, got %g mm", d->max_step);
+    } else if (!(d->sheet_width > 0) || !isfinite(d->sheet_width)) {
+        bad = "sheet_width";
+        st = cs_error_set(err, CS_ERR_INVALID, "the sheet width must be > 0, got %g mm", d->sheet_width);
+    } else if (!(d->gap >= 0) || !(d->gap <= d->sheet_width)) {
+        bad = "gap";
+        st = cs_error_set(err, CS_ERR_INVALID, "the gap %g mm must be >= 0 and at most the sheet width (%g mm)", d->gap,
+                          d->sheet_width);
+    }
+    if (field) *field = bad;
+    return st;
+}
+
+/* Outline points of every beam before building it: the centreline at max_step, both sides, the
+ * caps. CS_ERR_INVALID when a beam or the layout is beyond the bounds of cshell/fab.h. */
+static cs_status ly_check_size(const cs_cut_source *src, const cs_cut_def *def, const double *P, int64_t np,
+                               cs_error *err)
+{
+    double total = 0, cap = 2 * fmax(8, CS_PI * 0.5 * (1e3 * src->beam_width + def->widen) / def->max_step);
+    for (int64_t c = 0, s = 0; c < src->design->ncurves; ++c) {
+        double len = 0;
+        int64_t nseg = src->design->curves[c].nnodes - 1;
+        for (int64_t k = 0; k < nseg; ++k, ++s)
+            for (int64_t i = 1; i < np; ++i) {
+                const double *p = P + 2 * (np * s + i);
+                len += 1e3 * hypot(p[0] - p[-2], p[1] - p[-1]);
+            }
+        double n = 2 * (len / def->max_step + (double)(np * nseg)) + cap;
+        if (!(n <= CS_CUT_MAX_BEAM_POINTS))
+            return cs_error_set(err, CS_ERR_INVALID, "layout: beam %c%" PRId64 " is %.4g mm long: its outline would need "
+                                "%.3g points at %g mm steps (at most %d)", src->family[c] ? 'B' : 'A', c, len, n,
+                                def->max_step, CS_CUT_MAX_BEAM_POINTS);
+        total += n;
+    }
+    if (!(total <= CS_CUT_MAX_POINTS))
+        return cs_error_set(err, CS_ERR_INVALID, "layout: the beams' outlines would need %.3g points at %g mm steps "
+                            "(at most %d)", total, def->max_step, CS_CUT_MAX_POINTS);
     return CS_OK;
 }
 
@@ -279,7 +327,7 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
     if (!src || !src->design || !src->q || !src->family) return cs_error_set(err, CS_ERR_INVALID, "layout: NULL design");
     cs_cut_def def = def_in ? *def_in : cs_cut_def_default();
     double W = src->beam_width * 1e3;
-    cs_status st = ly_check_def(&def, W, err);
+    cs_status st = cs_cut_def_check(&def, src->beam_width, NULL, err);
     if (st != CS_OK) return st;
     cs_design_def dd = *src->design;
     dd.oversample = CS_LY_OVERSAMPLE;
@@ -293,6 +341,7 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
     if (!P || !js || !out->beams) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     else out->nbeams = nc;
     if (st == CS_OK) st = cs_design_sample(d, src->q, P, NULL, err);
+    if (st == CS_OK) st = ly_check_size(src, &def, P, np, err);
     ly_ctx cx = {&def, 0.5 * W};
     for (int64_t c = 0, s = 0; c < nc && st == CS_OK; ++c) {
         cs_cut_beam *bm = &out->beams[c];

@@ -31,6 +31,7 @@ struct cs_design_file {
     int64_t **curve_nodes;
     int *family; /* ncurves: 0 or 1 */
     int64_t k;
+    double spacing;    /* median node spacing (m): the scale of the geometry bounds */
     cs_design_def def; /* curves point into curves */
     cs_design *design;
     double *q;
@@ -129,9 +130,13 @@ static cs_status df_read_curves(csi_json_reader *r, const json_t *root, cs_desig
                     st = csi_json_fail(r, CS_ERR_INVALID, "the curve passes node %" PRId64 " twice", f->curve_nodes[c][k]);
             if (st == CS_OK && k > 0) {
                 const double *a = f->nodes + 2 * f->curve_nodes[c][k - 1], *b = f->nodes + 2 * f->curve_nodes[c][k];
-                if (!(hypot(b[0] - a[0], b[1] - a[1]) > 1e-12 * (1 + fabs(a[0]) + fabs(a[1]))))
-                    st = csi_json_fail(r, CS_ERR_INVALID, "zero-length segment: nodes %" PRId64 " and %" PRId64
-                                    " are at the same place", f->curve_nodes[c][k - 1], f->curve_nodes[c][k]);
+                double l = hypot(b[0] - a[0], b[1] - a[1]), at = fabs(a[0]) + fabs(a[1]);
+                if (!(l > 1e-12 * (1 + at)))
+                    st = l > 0 ? csi_json_fail(r, CS_ERR_INVALID, "zero-length segment: nodes %" PRId64 " and %" PRId64
+                                               " are %g m apart at coordinates of %g m, too close for double precision",
+                                               f->curve_nodes[c][k - 1], f->curve_nodes[c][k], l, at)
+                               : csi_json_fail(r, CS_ERR_INVALID, "zero-length segment: nodes %" PRId64 " and %" PRId64
+                                               " are at the same place", f->curve_nodes[c][k - 1], f->curve_nodes[c][k]);
             }
             csi_json_pop(r, e);
         }
@@ -149,6 +154,16 @@ static cs_status df_fail_at(csi_json_reader *r, int64_t c, int64_t k, const char
     if (k >= 0) snprintf(path, sizeof path, "curves[%" PRId64 "][%" PRId64 "]", c, k);
     else snprintf(path, sizeof path, "curves[%" PRId64 "]", c);
     size_t mark = csi_json_push_key(r, path);
+    cs_status st = csi_json_fail(r, CS_ERR_INVALID, "%s", msg);
+    csi_json_pop(r, mark);
+    return st;
+}
+
+/* Fail at nodes[i]. */
+static cs_status df_fail_node(csi_json_reader *r, int64_t i, const char *msg)
+{
+    size_t mark = csi_json_push_key(r, "nodes");
+    csi_json_push_index(r, (size_t)i);
     cs_status st = csi_json_fail(r, CS_ERR_INVALID, "%s", msg);
     csi_json_pop(r, mark);
     return st;
@@ -181,10 +196,7 @@ static cs_status df_check_topology(csi_json_reader *r, cs_design_file *f)
         }
     for (int64_t j = 0; j < nn && st == CS_OK; ++j) {
         if (on[2 * j] < 0) {
-            size_t mark = csi_json_push_key(r, "nodes");
-            csi_json_push_index(r, (size_t)j);
-            st = csi_json_fail(r, CS_ERR_INVALID, "the node is on no curve");
-            csi_json_pop(r, mark);
+            st = df_fail_node(r, j, "the node is on no curve");
         } else if (on[2 * j + 1] < 0) {
             int64_t c = on[2 * j], m = f->curves[c].nnodes;
             for (int64_t k = 1; k + 1 < m && st == CS_OK; ++k)
@@ -207,6 +219,72 @@ static cs_status df_check_topology(csi_json_reader *r, cs_design_file *f)
         st = df_fail_at(r, cf.v, -1, msg);
     }
     cs_free(on), cs_free(len), cs_free(seq);
+    return st;
+}
+
+static int df_cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double df_chord(const cs_design_file *f, int64_t a, int64_t b)
+{
+    return hypot(f->nodes[2 * b] - f->nodes[2 * a], f->nodes[2 * b + 1] - f->nodes[2 * a + 1]);
+}
+
+/* The geometry bounds of the design note (cshell/design_format.h): f->spacing is the median node
+ * spacing; a node all of whose segments are too long is named, else the first such segment. */
+static cs_status df_check_geometry(csi_json_reader *r, cs_design_file *f)
+{
+    int64_t ns = 0, nn = f->nnodes;
+    for (int64_t c = 0; c < f->ncurves; ++c) ns += f->curves[c].nnodes - 1;
+    double *len = cs_malloc(sizeof(double) * (size_t)(ns > nn ? ns : nn)), *shortest = cs_malloc(sizeof(double) * (size_t)nn);
+    int64_t *near = cs_malloc(sizeof(int64_t) * (size_t)nn);
+    if (!len || !shortest || !near) {
+        cs_free(len), cs_free(shortest), cs_free(near);
+        return csi_scn_nomem(r);
+    }
+    for (int64_t i = 0; i < nn; ++i) shortest[i] = INFINITY, near[i] = -1;
+    int64_t s = 0;
+    for (int64_t c = 0; c < f->ncurves; ++c)
+        for (int64_t k = 0; k + 1 < f->curves[c].nnodes; ++k, ++s) {
+            int64_t a = f->curve_nodes[c][k], b = f->curve_nodes[c][k + 1];
+            len[s] = df_chord(f, a, b);
+            if (len[s] < shortest[a]) shortest[a] = len[s], near[a] = b;
+            if (len[s] < shortest[b]) shortest[b] = len[s], near[b] = a;
+        }
+    /* the median of the nodes' shortest segments: robust to a few far nodes, and to a far
+     * cluster of several (whose segments to the rest would make half of all chords long) */
+    memcpy(len, shortest, sizeof(double) * (size_t)nn);
+    qsort(len, (size_t)nn, sizeof *len, df_cmp_double);
+    double ell = nn % 2 ? len[nn / 2] : 0.5 * (len[nn / 2 - 1] + len[nn / 2]), lim = CS_DESIGN_MAX_RATIO * ell;
+    f->spacing = ell;
+    cs_status st = CS_OK;
+    char msg[320];
+    for (int64_t i = 0; i < nn && st == CS_OK; ++i) {
+        const double *p = f->nodes + 2 * i;
+        if (fmax(fabs(p[0]), fabs(p[1])) > CS_DESIGN_MAX_REACH * ell) {
+            snprintf(msg, sizeof msg, "[%g, %g] is more than %g times the design's median node spacing (%g m) from the "
+                     "origin, where double precision no longer resolves a segment", p[0], p[1], CS_DESIGN_MAX_REACH, ell);
+            st = df_fail_node(r, i, msg);
+        } else if (shortest[i] > lim) {
+            snprintf(msg, sizeof msg, "[%g, %g] is %g m from its nearest neighbour on a curve (node %" PRId64 "), more "
+                     "than %g times the design's median node spacing (%g m)", p[0], p[1], shortest[i], near[i],
+                     CS_DESIGN_MAX_RATIO, ell);
+            st = df_fail_node(r, i, msg);
+        }
+    }
+    for (int64_t c = 0; c < f->ncurves && st == CS_OK; ++c)
+        for (int64_t k = 0; k + 1 < f->curves[c].nnodes && st == CS_OK; ++k) {
+            int64_t a = f->curve_nodes[c][k], b = f->curve_nodes[c][k + 1];
+            double l = df_chord(f, a, b);
+            if (l <= lim) continue;
+            snprintf(msg, sizeof msg, "the segment from node %" PRId64 " to node %" PRId64 " is %g m long, more than %g "
+                     "times the design's median node spacing (%g m)", a, b, l, CS_DESIGN_MAX_RATIO, ell);
+            st = df_fail_at(r, c, k + 1, msg);
+        }
+    cs_free(len), cs_free(shortest), cs_free(near);
     return st;
 }
 
@@ -233,6 +311,9 @@ static cs_status df_read_offsets(csi_json_reader *r, const json_t *root, cs_desi
         for (int64_t i = 0; i < k && st == CS_OK; ++i) {
             size_t e = csi_json_push_index(r, (size_t)i);
             st = csi_json_as_number(r, json_array_get(v, (size_t)i), o + i);
+            if (st == CS_OK && fabs(o[i]) > CS_DESIGN_MAX_RATIO * f->spacing)
+                st = csi_json_fail(r, CS_ERR_INVALID, "%g m is more than %g times the design's median node spacing "
+                                   "(%g m)", o[i], CS_DESIGN_MAX_RATIO, f->spacing);
             csi_json_pop(r, e);
         }
         csi_json_pop(r, inner);
@@ -353,6 +434,7 @@ static cs_status df_read(csi_json_reader *r, const json_t *root, cs_design_file 
     }
     if (st == CS_OK) st = df_read_curves(r, root, f);
     if (st == CS_OK) st = df_check_topology(r, f);
+    if (st == CS_OK) st = df_check_geometry(r, f);
     if (st == CS_OK) {
         f->k = k;
         def.nnodes = f->nnodes, def.ncurves = f->ncurves, def.curves = f->curves;

@@ -95,7 +95,7 @@ check_error "layout: bad extension" 2 "use a .svg or .dxf name" "$TOOL" layout e
 check_error "layout: missing -o" 2 "missing the cut file" "$TOOL" layout examples/designs/ring.json
 check_error "layout: missing design" 2 "missing the design file" "$TOOL" layout -o "$TMP/x.svg"
 check_error "layout: bad number" 2 "option '--widen': -1 must be >= 0" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.svg" --widen -1
-check_error "layout: hole wider than the beam" 3 "does not fit in the beam" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.svg" --hole-diameter 9
+check_error "layout: hole wider than the beam" 2 "does not fit in the beam" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.svg" --hole-diameter 9
 sed 's/"control_points"/"control_point"/' examples/designs/ring.json >"$TMP/dz_key.json"
 check_error "layout: invalid design (unknown key)" 3 "dz_key.json: control_point: unknown key (did you mean 'control_points'?)" "$TOOL" layout "$TMP/dz_key.json" -o "$TMP/x.svg"
 python3 -c 'import json,sys; d = json.load(open(sys.argv[1])); d["curves"][2][1] = 999; json.dump(d, open(sys.argv[2], "w"))' examples/designs/ring.json "$TMP/dz_node.json"

@@ -66,3 +66,21 @@ check "output through a symbolic link" 0 "$TOOL" solve $S -o "$TMP/link.json"
 if [ -L "$TMP/link.json" ] && json_ok "$TMP/real.json"; then ok "the link stays, the file it names is replaced"
 else bad "output through a symbolic link"; fi
 rm -f "$TMP/link.json" "$TMP/real.json"
+
+echo "cli: absurd geometry and sizes"
+far() { python3 -c 'import json,sys; d = json.load(open(sys.argv[1])); exec(sys.argv[3]); json.dump(d, open(sys.argv[2], "w"))' "$D" "$@"; }
+far "$TMP/far6.json" 'd["nodes"][5][1] = 1e6'
+check_error "layout: a node 1e6 m away" 3 "far6.json: nodes[5]: [-0.106066, 1e+06] is 1e+06 m from its nearest neighbour on a curve (node 12), more than 1000 times the design's median node spacing" "$TOOL" layout "$TMP/far6.json" -o "$TMP/far.svg"
+far "$TMP/far15.json" 'd["nodes"][5][1] = 1e15'
+check_error "layout: a node 1e15 m away" 3 "far15.json: nodes[5]: [-0.106066, 1e+15] is more than 1e+09 times the design's median node spacing" "$TOOL" layout "$TMP/far15.json" -o "$TMP/far.svg"
+check_error "deploy: a node 1e6 m away" 3 "far6.json: nodes[5]" "$TOOL" deploy "$TMP/far6.json" -o "$TMP/far_out"
+far "$TMP/off.json" 'd["offsets"][3][0] = 9.2e18'
+check_error "layout: an offset of 9.2e18 m" 3 "off.json: offsets[3][0]: 9.2e+18 m is more than 1000 times the design's median node spacing" "$TOOL" layout "$TMP/off.json" -o "$TMP/far.svg"
+check_error "layout: --widen 1e6" 2 "layout: option '--widen': the widening 1e+06 mm is more than 10 times the beam width (8 mm)" "$TOOL" layout $D -o "$TMP/far.svg" --widen 1e6
+check "layout: --widen at 10 beam widths" 0 "$TOOL" layout $D -o "$TMP/wide.svg" --widen 80 --hole-diameter 3
+check_error "layout: hole wider than the beam (exit 2)" 2 "layout: option '--hole-diameter': the 9 mm hole does not fit in the beam" "$TOOL" layout $D -o "$TMP/far.svg" --hole-diameter 9
+check_error "layout: a gap wider than the sheet" 2 "option '--gap': the gap 700 mm must be >= 0 and at most the sheet width (600 mm)" "$TOOL" layout $D -o "$TMP/far.svg" --gap 700
+[ ! -e "$TMP/far.svg" ] && ok "layout: nothing written for absurd geometry" || bad "layout: nothing written for absurd geometry"
+check_error "generate: 10000 x 10000 lattice" 2 "generate: lattice: lattice: 10000 x 10000 grid points give 100000000 nodes and 199980000 segments; a layout has at most 10000 nodes and 20000 segments" "$TOOL" generate lattice --nx 10000 --ny 10000 -o "$TMP/huge.json"
+check_error "generate: annulus beyond the bound" 2 "annulus: 1000 joints on each of 100 rings give 100200 nodes" "$TOOL" generate annulus --nangular 1000 --nrings 100 -o "$TMP/huge.json"
+check_error "generate: ring beyond the bound" 2 "ring: 1000 copies" "$TOOL" generate ring --copies 1000 -o "$TMP/huge.json"
