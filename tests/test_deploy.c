@@ -494,6 +494,8 @@ static void deploy_invalid_input(void **state)
         printf("    target %.4f rejected: %s\n", bad_targets[k], err.message);
         assert_true(q[ib] == a0);
     }
+    assert_non_null(strstr(err.message, "(0, 180) deg")); /* degrees, like every message of the tool */
+    assert_non_null(strstr(err.message, "target 180 deg"));
     def.target_angle = NAN, def.delta_angle = -a0;
     assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_ERR_INVALID);
     printf("    delta %.4f (to 0) rejected: %s\n", -a0, err.message);
@@ -529,6 +531,7 @@ static void deploy_invalid_input(void **state)
         while (done < 4 && st[done].status == CS_OK) ++done;
         printf("    max_iter 2: %s after %d converged steps: %s\n", cs_status_name(s), done, err.message);
         assert_int_equal(s, CS_NOT_CONVERGED);
+        assert_non_null(strstr(err.message, " deg) failed: "));
         assert_int_equal(st[done].status, CS_NOT_CONVERGED);
         double expect = done == 0 ? cs_linkage_state(lp)[ibp] : st[done - 1].alpha_bar;
         assert_true(done < 4 && qq[ibp] == expect);

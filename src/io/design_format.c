@@ -570,11 +570,22 @@ cs_linkage_file *cs_design_or_linkage_load(const char *path, cs_error *err)
     }
     char *text = cs_read_file(path, NULL, err);
     if (!text) return NULL;
+    csi_json_use_allocator();
     json_t *root = json_loads(text, 0, NULL);
     const json_t *fmt = json_is_object(root) ? json_object_get(root, "format") : NULL;
-    bool design = json_is_string(fmt) && strcmp(json_string_value(fmt), CS_DESIGN_FORMAT) == 0;
-    if (root) json_decref(root);
+    const char *name = json_is_string(fmt) ? json_string_value(fmt) : NULL;
+    bool design = name && strcmp(name, CS_DESIGN_FORMAT) == 0;
     cs_linkage_file *lf = NULL;
+    if (name && !design && strcmp(name, CS_LINKAGE_FORMAT) != 0) { /* both are accepted: say so */
+        csi_json_reader r;
+        csi_json_init(&r, path, err);
+        csi_json_fail_key(&r, "format", CS_ERR_PARSE, "unsupported format '%s' (expected '%s' or '%s')", name,
+                          CS_LINKAGE_FORMAT, CS_DESIGN_FORMAT);
+        json_decref(root);
+        cs_free(text);
+        return NULL;
+    }
+    if (root) json_decref(root);
     if (design) {
         cs_design_file *f = cs_design_file_parse(text, path, err);
         if (f) {

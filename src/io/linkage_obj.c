@@ -3,6 +3,7 @@
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -37,10 +38,22 @@ typedef struct graph {
     double *v;      /* 3 nv */
     int64_t *vline; /* source line of each vertex */
     int64_t *e;     /* 2 ne vertex indices (0-based) */
+    int64_t *eraw;  /* 2 ne: the same as written in the file (1-based, or negative relative), for messages */
     int64_t *eline; /* source line of each line */
 } graph;
 
-static void graph_free(graph *g) { cs_free(g->v), cs_free(g->vline), cs_free(g->e), cs_free(g->eline); }
+static void graph_free(graph *g)
+{
+    cs_free(g->v), cs_free(g->vline), cs_free(g->e), cs_free(g->eraw), cs_free(g->eline);
+}
+
+/* An index as the file wrote it, for messages: "3", or "-2 (vertex 5)" for a relative one. */
+static const char *raw_index(int64_t raw, int64_t resolved, char *buf, size_t size)
+{
+    if (raw > 0) snprintf(buf, size, "%lld", (long long)raw);
+    else snprintf(buf, size, "%lld (vertex %lld)", (long long)raw, (long long)(resolved + 1));
+    return buf;
+}
 
 /* Room for need records in the parallel arrays *p (elem bytes each) and *line (their source
  * lines), both of capacity *cap, grown geometrically: a 10^5-index `l` record must not
@@ -83,7 +96,7 @@ static bool parse_double(const char *t, double *x)
 /* An OBJ vertex reference: 1-based, or negative relative to the vertices read so far; an
  * optional "/texture/normal" tail is ignored. Stores the 0-based index (may be out of range,
  * checked once every vertex is known). */
-static bool parse_index(char *t, int64_t nv_so_far, int64_t *out)
+static bool parse_index(char *t, int64_t nv_so_far, int64_t *out, int64_t *raw)
 {
     char *slash = strchr(t, '/');
     if (slash) *slash = '\0';
@@ -92,6 +105,7 @@ static bool parse_index(char *t, int64_t nv_so_far, int64_t *out)
     long long i = strtoll(t, &end, 10);
     if (end == t || *end != '\0' || errno == ERANGE || i == 0) return false;
     *out = i > 0 ? (int64_t)i - 1 : nv_so_far + (int64_t)i;
+    *raw = (int64_t)i;
     return true;
 }
 
@@ -134,23 +148,36 @@ static cs_status parse_text(const char *text, const char *src, graph *g, cs_erro
             g->vline[g->nv++] = lineno;
         } else if (kw && strcmp(kw, "l") == 0) {
             /* `l a b c ...` is a polyline: consecutive pairs are lines */
-            int64_t prev = -1, count = 0, idx;
+            int64_t prev = -1, prev_raw = 0, count = 0, idx, raw;
             char *t;
             while ((t = token(&s))) {
-                if (!parse_index(t, g->nv, &idx)) {
+                if (!parse_index(t, g->nv, &idx, &raw)) {
                     st = cs_error_set(err, CS_ERR_PARSE, "%s:%lld: malformed line: '%s' is not a vertex index",
                                       src, (long long)lineno, t);
                     break;
                 }
+                if (raw < 0 && idx < 0) { /* relative: only the vertices read so far count */
+                    st = cs_error_set(err, CS_ERR_PARSE, "%s:%lld: vertex index %lld is out of range (%lld vertices "
+                                      "before this line)", src, (long long)lineno, (long long)raw, (long long)g->nv);
+                    break;
+                }
                 if (count++ > 0) {
-                    if (!grow((void **)&g->e, &g->eline, &g->cap_e, g->ne + 1, 2 * sizeof(int64_t))) {
+                    int64_t cap = g->cap_e;
+                    bool ok = grow((void **)&g->e, &g->eline, &g->cap_e, g->ne + 1, 2 * sizeof(int64_t));
+                    if (ok && g->cap_e != cap) { /* the indices as written, beside them */
+                        int64_t *raws = cs_realloc(g->eraw, (size_t)g->cap_e * 2 * sizeof *raws);
+                        if (raws) g->eraw = raws;
+                        else ok = false;
+                    }
+                    if (!ok) {
                         st = cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", src);
                         break;
                     }
                     g->e[2 * g->ne] = prev, g->e[2 * g->ne + 1] = idx;
+                    g->eraw[2 * g->ne] = prev_raw, g->eraw[2 * g->ne + 1] = raw;
                     g->eline[g->ne++] = lineno;
                 }
-                prev = idx;
+                prev = idx, prev_raw = raw;
             }
             if (st == CS_OK && count < 2)
                 st = cs_error_set(err, CS_ERR_PARSE, "%s:%lld: malformed line: expected 'l i j' with two vertex indices",
@@ -179,19 +206,21 @@ static int cmp_key(const void *x, const void *y)
 static cs_status check_lines(const graph *g, const char *src, cs_error *err)
 {
     if (g->ne == 0) return cs_error_set(err, CS_ERR_PARSE, "%s: no 'l' records (not a line graph)", src);
+    char ra[64], rb[64];
     for (int64_t e = 0; e < g->ne; ++e) {
         int64_t a = g->e[2 * e], b = g->e[2 * e + 1];
         for (int k = 0; k < 2; ++k) {
             int64_t i = k ? b : a;
             if (i < 0 || i >= g->nv)
                 return cs_error_set(err, CS_ERR_PARSE, "%s:%lld: vertex index %lld is out of range (%lld vertices)",
-                                    src, (long long)g->eline[e], (long long)(i + 1), (long long)g->nv);
+                                    src, (long long)g->eline[e], (long long)g->eraw[2 * e + k], (long long)g->nv);
         }
         double d[3];
         v3_sub(g->v + 3 * b, g->v + 3 * a, d);
         if (a == b || !(v3_norm(d) > 0))
-            return cs_error_set(err, CS_ERR_PARSE, "%s:%lld: zero-length line between vertices %lld and %lld", src,
-                                (long long)g->eline[e], (long long)(a + 1), (long long)(b + 1));
+            return cs_error_set(err, CS_ERR_PARSE, "%s:%lld: zero-length line between vertices %s and %s", src,
+                                (long long)g->eline[e], raw_index(g->eraw[2 * e], a, ra, sizeof ra),
+                                raw_index(g->eraw[2 * e + 1], b, rb, sizeof rb));
     }
     edge_key *k = cs_malloc((size_t)g->ne * sizeof *k);
     if (!k) return cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", src);
@@ -203,8 +232,10 @@ static cs_status check_lines(const graph *g, const char *src, cs_error *err)
     cs_status st = CS_OK;
     for (int64_t i = 1; i < g->ne && st == CS_OK; ++i)
         if (k[i].a == k[i - 1].a && k[i].b == k[i - 1].b)
-            st = cs_error_set(err, CS_ERR_PARSE, "%s:%lld: duplicate line between vertices %lld and %lld (first at line %lld)",
-                              src, (long long)g->eline[k[i].e], (long long)(k[i].a + 1), (long long)(k[i].b + 1),
+            st = cs_error_set(err, CS_ERR_PARSE, "%s:%lld: duplicate line between vertices %s and %s (first at line %lld)",
+                              src, (long long)g->eline[k[i].e],
+                              raw_index(g->eraw[2 * k[i].e], g->e[2 * k[i].e], ra, sizeof ra),
+                              raw_index(g->eraw[2 * k[i].e + 1], g->e[2 * k[i].e + 1], rb, sizeof rb),
                               (long long)g->eline[k[i - 1].e]);
     cs_free(k);
     return st;

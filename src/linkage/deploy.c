@@ -327,8 +327,8 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
     const double target = isnan(def->target_angle) ? alpha0 + def->delta_angle : def->target_angle;
     /* both ends in (0, π), hence every step between them */
     if (!(target > 0 && target < CS_PI) || !(alpha0 > 0 && alpha0 < CS_PI))
-        return cs_error_set(err, CS_ERR_INVALID, "deploy: average angle must stay in (0, pi): start %g, target %g",
-                            alpha0, target);
+        return cs_error_set(err, CS_ERR_INVALID, "deploy: average angle must stay in (0, 180) deg: start %g deg, "
+                            "target %g deg", alpha0 / CS_DEG, target / CS_DEG);
     const bool *fixed = cs_linkage_fixed(lk);
     if (!fixed[ib]) return cs_error_set(err, CS_ERR_INVALID, "deploy: the average angle must be fixed in the mask");
     const int K = def->steps;
@@ -366,7 +366,7 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         if (st != CS_OK) {
             char msg[CS_ERROR_MSG_LEN];
             snprintf(msg, sizeof msg, "%s", err ? err->message : "");
-            cs_error_set(err, st, "deploy: equilibrium at the start angle %g: %s", alpha0, msg);
+            cs_error_set(err, st, "deploy: equilibrium at the start angle %.6g deg: %s", alpha0 / CS_DEG, msg);
             goto done;
         }
         r.have_solve = true, r.stable = r.rep.stable;
@@ -393,7 +393,7 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
             /* q and the linkage are at the last converged state (step_to restores them) */
             char msg[CS_ERROR_MSG_LEN];
             snprintf(msg, sizeof msg, "%s", err ? err->message : "");
-            cs_error_set(err, st, "deploy: step %d/%d (average angle %.6g) failed: %s", k + 1, K, abar, msg);
+            cs_error_set(err, st, "deploy: step %d/%d (average angle %.6g deg) failed: %s", k + 1, K, abar / CS_DEG, msg);
             goto done;
         }
         if (def->progress && !def->progress(def->progress_ctx, k, K, &rec)) {
@@ -402,7 +402,8 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         }
     }
     if (!r.stable)
-        st = cs_error_set(err, CS_NOT_POSDEF, "deploy: the final state (average angle %.6g) is not stable", target);
+        st = cs_error_set(err, CS_NOT_POSDEF, "deploy: the final state (average angle %.6g deg) is not stable",
+                          target / CS_DEG);
 done:
     cs_newton_destroy(&r.solver);
     cs_free(work);
