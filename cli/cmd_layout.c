@@ -22,7 +22,7 @@ static const char cs_layout_help[] =
     "options:\n"
     "  -o, --output FILE       cut file, .svg or .dxf (R12, $INSUNITS 4)\n"
     "      --hole-diameter MM  joint hole diameter, default 3 (0: no holes)\n"
-    "      --widen MM          extra beam width around each joint, default 0\n"
+    "      --widen MM          extra beam width around each joint, default 0 (at most 10 widths)\n"
     "      --square-ends       square beam ends (default round)\n"
     "      --sheet-width MM    row length of the packing, default 600\n"
     "      --gap MM            spacing between beams, default 5\n"
@@ -30,9 +30,9 @@ static const char cs_layout_help[] =
     "  -h, --help              show this help\n\n"
     "Output files are written atomically. A beam whose outline crosses itself (a curvature\n"
     "radius below its half width) gets a warning line; the files are still written.\n\n"
-    "exit codes: 0 success, 2 usage error (also an output that is neither .svg nor .dxf),\n"
-    "3 invalid design (or a hole wider than the beam), 4 file not readable or writable,\n"
-    "6 internal error.\n";
+    "exit codes: 0 success, 2 usage error (also an output that is neither .svg nor .dxf, a\n"
+    "hole wider than the widened beam, a widening over 10 beam widths, a gap wider than the\n"
+    "sheet), 3 invalid design, 4 file not readable or writable, 6 internal error.\n";
 
 enum { CS_LOPT_OUTPUT, CS_LOPT_HOLE, CS_LOPT_WIDEN, CS_LOPT_SQUARE, CS_LOPT_SHEET, CS_LOPT_GAP, CS_LOPT_CSV,
        CS_LOPT_HELP };
