@@ -33,6 +33,10 @@ check "solve -o /dev/null" 0 "$TOOL" solve $S -o /dev/null
 check_error "solve -o /dev/full" 4 "/dev/full: write failed: No space left on device" "$TOOL" solve $S -o /dev/full
 check_error "solve --png /dev/full" 4 "/dev/full: write failed: No space left on device" "$TOOL" solve $S -o /dev/null --png /dev/full
 check_error "layout --csv /dev/full" 4 "/dev/full: write failed: No space left on device" "$TOOL" layout $D -o "$TMP/full.svg" --csv /dev/full
+ln -s /dev/full "$TMP/disk_full.svg"
+check_error "layout: a full disk under the SVG writer" 4 "disk_full.svg: write failed: No space left on device" "$TOOL" layout $D -o "$TMP/disk_full.svg"
+[ -c /dev/full ] && [ -L "$TMP/disk_full.svg" ] && ok "/dev/full and the link to it are untouched" || bad "/dev/full or its link replaced"
+rm -f "$TMP/disk_full.svg"
 run "$TOOL" solve $S -o /dev/stdout
 if [ "$rc" = 0 ] && python3 -c 'import json,sys; json.load(sys.stdin)' <"$OUT"; then ok "-o /dev/stdout (a file) writes the result there"
 else bad "-o /dev/stdout"; fi
