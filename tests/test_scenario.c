@@ -204,13 +204,6 @@ static const cs_bad_case cs_bad_cases[] = {
      "'sections': {'s': {'type': 'rectangle', 'width': 0.01, 'height': 0.01}}, "
      "'rods': [{'name': 'r', " LINE ", 'material': 'm', 'section': 's'}]}",
      CS_ERR_INVALID, "test.json: gravity: the weight = 1e+299 N is too large for rod 'r'"},
-    {"force whose work over the rod's reach overflows",
-     "{'format': 'cshell.scenario/1', 'materials': {'hard': {'E': 1e296, 'nu': 0.3}}, "
-     "'sections': {'s': {'type': 'rectangle', 'width': 0.02, 'height': 0.002}}, "
-     "'rods': [{'name': 'far', 'line': {'from': [1e10, 0, 0], 'to': [1.0000000001e10, 0, 0], 'edges': 4}, "
-     "'material': 'hard', 'section': 's', 'loads': [{'type': 'force', 'vertex': 4, 'value': [0, 0, 1e291]}]}]}",
-     CS_ERR_INVALID, "rods[0].loads[0].value: |F| = 1e+291 N is too large for rod 'far': its work over the rod's "
-                     "reach (1e+10 m) exceeds 1e+300 J"},
     {"rod end at 1e300", HEAD " 'rods': [{'name': 'beam', 'line': {'from': [0, 0, 0], 'to': [1e300, 0, 0], "
                               "'edges': 40}, 'material': 'steel', 'section': 'strip'}]}",
      CS_ERR_INVALID, "rods[0].line: vertex 1 of rod 'beam' has x = 2.5e+298 m, beyond the ±1e+100 m allowed"},

@@ -420,26 +420,22 @@ static cs_status scn_read_list(csi_json_reader *r, const json_t *v, const char *
 /* A load may not exceed this many times the rod's smallest axial stiffness E·A: the axial
  * strain it would cause if carried in tension. Beyond strains of order 1 the linear elastic rod
  * means nothing; the margin of 1000 keeps every accepted load far from the double range while
- * rejecting magnitudes that overflow the energy (-f·x) or its gradient. */
+ * rejecting magnitudes that overflow the energy (-f·x) or its gradient. With the stiffnesses in
+ * [CS_ROD_STIFFNESS_MIN, CS_ROD_STIFFNESS_MAX] and coordinates within CS_MAX_COORD, an accepted
+ * load's work stays below 1e103 N times 1e100 m. */
 #define CS_LOAD_MAX_STRAIN 1e3
-/* A load's work over the rod's reach (the largest |x| of its vertices plus its length) stays
- * below this (J), for materials so stiff that the strain bound alone would not. */
-#define CS_LOAD_MAX_WORK 1e300
 
-/* Smallest axial stiffness E·A (N), reach (max |x| of the rest vertices plus the rest length, m)
- * and mass (kg) of a rod. */
-static void scn_rod_scales(const cs_scenario *s, const scn_rod *rod, double *ea_min, double *reach, double *mass)
+/* Smallest axial stiffness E·A (N) and mass (kg) of a rod. */
+static void scn_rod_scales(const cs_scenario *s, const scn_rod *rod, double *ea_min, double *mass)
 {
-    int64_t nv = rod->view.nv;
     const double *x = rod->rest;
-    double ea = INFINITY, len = 0, far = 0, m = 0;
-    for (int64_t j = 0; j + 1 < nv; ++j) {
+    double ea = INFINITY, m = 0;
+    for (int64_t j = 0; j + 1 < rod->view.nv; ++j) {
         cs_rod_edge_props p = csi_scn_edge_props(&s->materials[rod->material], s->sections[rod->edge_section[j]].section);
         double l = hypot(hypot(x[3 * j + 3] - x[3 * j], x[3 * j + 4] - x[3 * j + 1]), x[3 * j + 5] - x[3 * j + 2]);
-        ea = fmin(ea, p.EA), len += l, m += p.rhoA * l;
+        ea = fmin(ea, p.EA), m += p.rhoA * l;
     }
-    for (int64_t v = 0; v < nv; ++v) far = fmax(far, hypot(hypot(x[3 * v], x[3 * v + 1]), x[3 * v + 2]));
-    *ea_min = ea, *reach = far + len, *mass = m;
+    *ea_min = ea, *mass = m;
 }
 
 /* Fail at the current path when a load of magnitude f (N) is too large for the rod; what names
@@ -447,18 +443,13 @@ static void scn_rod_scales(const cs_scenario *s, const scn_rod *rod, double *ea_
 static cs_status scn_check_magnitude(csi_json_reader *r, const cs_scenario *s, const scn_rod *rod, double f,
                                      const char *what)
 {
-    double ea = 0, reach = 0, mass = 0;
-    scn_rod_scales(s, rod, &ea, &reach, &mass);
+    double ea = 0, mass = 0;
+    scn_rod_scales(s, rod, &ea, &mass);
     if (!(f <= CS_LOAD_MAX_STRAIN * ea))
         return csi_json_fail(r, CS_ERR_INVALID,
                              "%s = %.4g N is too large for rod '%s': more than %g times its smallest axial "
                              "stiffness E·A = %.4g N (an axial strain of %.3g)",
                              what, f, rod->name, CS_LOAD_MAX_STRAIN, ea, f / ea);
-    if (!(f * reach <= CS_LOAD_MAX_WORK))
-        return csi_json_fail(r, CS_ERR_INVALID,
-                             "%s = %.4g N is too large for rod '%s': its work over the rod's reach (%.4g m) exceeds "
-                             "%g J",
-                             what, f, rod->name, reach, CS_LOAD_MAX_WORK);
     return CS_OK;
 }
 
@@ -488,8 +479,8 @@ static cs_status scn_check_weights(csi_json_reader *r, const cs_scenario *s)
     size_t mark = csi_json_push_key(r, "gravity");
     for (int64_t i = 0; i < s->nrods && st == CS_OK; ++i) {
         const scn_rod *rod = &s->rods[i];
-        double ea = 0, reach = 0, w = 0;
-        scn_rod_scales(s, rod, &ea, &reach, &w);
+        double ea = 0, w = 0;
+        scn_rod_scales(s, rod, &ea, &w);
         st = scn_check_magnitude(r, s, rod, w * g, "the weight");
     }
     csi_json_pop(r, mark);
