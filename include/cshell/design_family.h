@@ -156,7 +156,7 @@ typedef enum cs_bff_target { CS_BFF_SCALE = 0, CS_BFF_CURVATURE = 1 } cs_bff_tar
 cs_status cs_bff_map(int64_t nv, const double *xy, int64_t ntri, const int64_t *tri, cs_bff_target target,
                      const double *value, double *out, cs_error *err);
 /* Boundary loop of a triangulated disk (CCW), written to loop (nv entries); returns its length,
- * or -1 when the boundary is not one loop. */
+ * -1 when the boundary is not one loop, -2 when out of memory. */
 int64_t cs_mesh_boundary_loop(int64_t nv, int64_t ntri, const int64_t *tri, int64_t *loop);
 
 /* ---- Edits ---- */

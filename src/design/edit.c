@@ -64,7 +64,7 @@ static cs_status bff_corner_values(const cs_layout *L, const cs_edit_bff *b, dou
     int64_t *loop = cs_malloc(sizeof(int64_t) * (size_t)L->nnodes);
     if (!loop) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     int64_t nb = cs_mesh_boundary_loop(L->nnodes, L->ntris, L->tris, loop);
-    cs_status st = CS_OK;
+    cs_status st = nb == -2 ? cs_error_set(err, CS_ERR_NOMEM, "out of memory") : CS_OK;
     for (int64_t i = 0; i < b->ncorners && st == CS_OK; ++i) {
         int64_t c = b->corners[i];
         bool on = false;

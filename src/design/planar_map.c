@@ -80,7 +80,7 @@ int64_t cs_mesh_boundary_loop(int64_t nv, int64_t ntri, const int64_t *tri, int6
     int64_t *next = cs_malloc(sizeof(int64_t) * (size_t)(nv > 0 ? nv : 1));
     half_edge *he = cs_malloc(sizeof(half_edge) * 3 * (size_t)(ntri > 0 ? ntri : 1));
     int64_t nb = 0, start = -1;
-    if (!next || !he) { nb = -1; goto done; }
+    if (!next || !he) { nb = -2; goto done; }
     for (int64_t v = 0; v < nv; ++v) next[v] = -1;
     for (int64_t t = 0; t < ntri; ++t)
         for (int e = 0; e < 3; ++e) he[3 * t + e].a = tri[3 * t + e], he[3 * t + e].b = tri[3 * t + (e + 1) % 3];
@@ -142,6 +142,7 @@ static cs_status mesh_build(int64_t nv, const double *xy, int64_t ntri, const in
             return mesh_free(m), cs_error_set(err, CS_ERR_INVALID, "map: triangle %lld is not positively oriented", (long long)t);
     }
     m->nb = cs_mesh_boundary_loop(nv, ntri, tri, m->loop);
+    if (m->nb == -2) return mesh_free(m), cs_error_set(err, CS_ERR_NOMEM, "map: out of memory");
     if (m->nb < 0) return mesh_free(m), cs_error_set(err, CS_ERR_INVALID, "map: the mesh is not a disk (one boundary loop)");
     for (int64_t v = 0; v < nv; ++v) m->var[v] = -1;
     for (int64_t j = 0; j < m->nb; ++j) m->var[m->loop[j]] = -2;

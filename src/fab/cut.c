@@ -72,13 +72,15 @@ static bool ly_segments_meet(const double *a, const double *b, const double *c, 
     return false;
 }
 
-bool cs_cut_polygon_self_intersects(const double *xy, int64_t n)
+/* 1 when the closed polygon (n points) has two non-adjacent edges that meet, 0 when not, -1 when
+ * out of memory. */
+static int ly_self_intersects(const double *xy, int64_t n)
 {
-    if (n < 4) return false;
+    if (n < 4) return 0;
     enum { CHUNK = 32 };
     int64_t nchunks = (n + CHUNK - 1) / CHUNK;
     double *box = cs_malloc(sizeof(double) * 4 * (size_t)nchunks);
-    if (!box) return true; /* cannot tell: report the worst */
+    if (!box) return -1;
     for (int64_t c = 0; c < nchunks; ++c) {
         double *bx = box + 4 * c;
         bx[0] = bx[1] = INFINITY, bx[2] = bx[3] = -INFINITY;
@@ -103,6 +105,11 @@ bool cs_cut_polygon_self_intersects(const double *xy, int64_t n)
         }
     cs_free(box);
     return hit;
+}
+
+bool cs_cut_polygon_self_intersects(const double *xy, int64_t n)
+{
+    return ly_self_intersects(xy, n) != 0; /* out of memory: cannot tell, report the worst */
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -380,7 +387,9 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
         if (st != CS_OK) break;
         bm->nholes = def.hole_diameter > 0 ? njs : 0;
         st = ly_beam(&cx, line.xy, line.n, js, njs, bm, err);
-        if (st == CS_OK) bm->self_intersecting = cs_cut_polygon_self_intersects(bm->outline, bm->npoints);
+        int crossing = st == CS_OK ? ly_self_intersects(bm->outline, bm->npoints) : 0;
+        if (crossing < 0) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        bm->self_intersecting = crossing > 0;
         if (st == CS_OK) {
             const double *a = line.xy, *b = line.xy + 2 * (line.n - 1);
             ly_move(bm, -atan2(b[1] - a[1], b[0] - a[0]), 0, 0);

@@ -22,6 +22,8 @@ struct cs_atomic_file {
     char *path;       /* target as given (for messages) */
     char *target;     /* what is renamed over: path, or the file a symbolic link names */
     char *tmp;        /* temporary file, same directory as target; NULL when direct */
+    char *dir;        /* their directory, for the fsync after the rename (made here, so that
+                         nothing is allocated once the file is in place); NULL when direct */
     int fd;           /* open descriptor (of tmp, or of the stream when direct), -1 once closed */
     int slot;         /* cleanup slot of tmp, -1 if none */
     bool direct;      /* a character device or FIFO, written in place */
@@ -131,19 +133,23 @@ static char *atomic_temp_name(const char *path)
     return tmp;
 }
 
-/* Directory part of path ("." when it has none), for the fsync after rename. */
-static void sync_parent_dir(const char *path)
+/* Directory part of path ("." when it has none), for the fsync after rename; NULL when out of
+ * memory. */
+static char *parent_dir(const char *path)
 {
     const char *slash = strrchr(path, '/');
     char *dir = slash ? cs_strdup(path) : cs_strdup(".");
-    if (!dir) return;
-    if (slash) dir[slash == path ? 1 : (size_t)(slash - path)] = '\0';
+    if (dir && slash) dir[slash == path ? 1 : (size_t)(slash - path)] = '\0';
+    return dir;
+}
+
+static void sync_parent_dir(const char *dir)
+{
     int fd = open(dir, O_RDONLY | O_DIRECTORY);
     if (fd >= 0) {
         (void)fsync(fd); /* best effort: the rename itself has already succeeded */
         close(fd);
     }
-    cs_free(dir);
 }
 
 /* mkstemp creates mode 0600; give the file the mode a plain fopen() would (or keep the
@@ -168,6 +174,7 @@ static void atomic_free(cs_atomic_file **f)
     cs_free((*f)->path);
     cs_free((*f)->target);
     cs_free((*f)->tmp);
+    cs_free((*f)->dir);
     cs_free(*f);
     *f = NULL;
 }
@@ -231,11 +238,11 @@ cs_atomic_file *cs_atomic_open(const char *path, cs_error *err)
         f->path = cs_strdup(path);
         f->fd = -1, f->slot = -1;
         f->direct = kind == TARGET_STREAM;
-        if (!f->direct) f->tmp = atomic_temp_name(target);
+        if (!f->direct) f->tmp = atomic_temp_name(target), f->dir = parent_dir(target);
     } else {
         cs_free(target);
     }
-    if (!f || !f->path || (!f->direct && !f->tmp)) {
+    if (!f || !f->path || (!f->direct && (!f->tmp || !f->dir))) {
         atomic_free(&f);
         cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", path);
         return NULL;
@@ -362,7 +369,7 @@ cs_status cs_atomic_commit(cs_atomic_file **fp, cs_error *err)
         cs_atomic_abort(fp);
         return st;
     }
-    if (!f->direct) sync_parent_dir(f->target);
+    if (!f->direct) sync_parent_dir(f->dir);
     atomic_free(fp);
     return CS_OK;
 }

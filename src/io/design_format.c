@@ -322,6 +322,13 @@ static cs_status df_read_offsets(csi_json_reader *r, const json_t *root, cs_desi
     return st;
 }
 
+/* Keep value under key in f->extra (what the flat linkage file inherits); jansson drops a value it
+ * cannot store (or a NULL one), which is out of memory. */
+static cs_status df_keep(csi_json_reader *r, cs_design_file *f, const char *key, json_t *value)
+{
+    return json_object_set_new(f->extra, key, value) == 0 ? CS_OK : csi_scn_nomem(r);
+}
+
 /* actuation.nodes and pin_node as joint indices into the linkage ("joints" of the equivalent
  * linkage file), stored in extra as "actuation" and "pin_joint". */
 static cs_status df_joint_of(csi_json_reader *r, const json_t *e, cs_design_file *f, int64_t *joint)
@@ -356,12 +363,12 @@ static cs_status df_read_actuation(csi_json_reader *r, const json_t *root, cs_de
                 if (json_integer_value(json_array_get(joints, m)) == j)
                     st = csi_json_fail(r, CS_ERR_INVALID, "node %" JSON_INTEGER_FORMAT " is listed twice",
                                     json_integer_value(json_array_get(arr, k)));
-            if (st == CS_OK) json_array_append_new(joints, json_integer(j));
+            if (st == CS_OK && json_array_append_new(joints, json_integer(j)) != 0) st = csi_scn_nomem(r);
             csi_json_pop(r, inner);
         }
         csi_json_pop(r, m2);
         csi_json_pop(r, mark);
-        if (st == CS_OK) json_object_set_new(f->extra, "actuation", json_pack("{s:o}", "joints", joints));
+        if (st == CS_OK) st = df_keep(r, f, "actuation", json_pack("{s:o}", "joints", joints));
         else if (joints) json_decref(joints);
     }
     const json_t *pin = json_object_get(root, "pin_node");
@@ -369,7 +376,7 @@ static cs_status df_read_actuation(csi_json_reader *r, const json_t *root, cs_de
         size_t mark = csi_json_push_key(r, "pin_node");
         int64_t j = 0;
         st = df_joint_of(r, pin, f, &j);
-        if (st == CS_OK) json_object_set_new(f->extra, "pin_joint", json_integer(j));
+        if (st == CS_OK) st = df_keep(r, f, "pin_joint", json_integer(j));
         csi_json_pop(r, mark);
     }
     return st;
@@ -393,8 +400,8 @@ static cs_status df_read(csi_json_reader *r, const json_t *root, cs_design_file 
     if (st == CS_OK && name && !(f->name = cs_strdup(name))) st = csi_scn_nomem(r);
     f->extra = json_object();
     if (st == CS_OK && !f->extra) st = csi_scn_nomem(r);
-    if (st == CS_OK && name) json_object_set_new(f->extra, "name", json_string(name));
-    if (st == CS_OK && desc) json_object_set_new(f->extra, "description", json_string(desc));
+    if (st == CS_OK && name) st = df_keep(r, f, "name", json_string(name));
+    if (st == CS_OK && desc) st = df_keep(r, f, "description", json_string(desc));
     if (st == CS_OK)
         st = csi_scn_read_named(r, root, "materials", sizeof *f->materials, csi_scn_read_material,
                                (void **)&f->materials, &f->nmaterials);
@@ -405,13 +412,15 @@ static cs_status df_read(csi_json_reader *r, const json_t *root, cs_design_file 
     if (st == CS_OK) st = df_read_ref(r, root, "section", f, true, &f->section);
     if (st == CS_OK) {
         static const char *const copied[] = {"materials", "sections", "material", "section", NULL};
-        for (int k = 0; copied[k]; ++k)
-            json_object_set_new(f->extra, copied[k], json_deep_copy(json_object_get(root, copied[k])));
+        for (int k = 0; copied[k] && st == CS_OK; ++k)
+            st = df_keep(r, f, copied[k], json_deep_copy(json_object_get(root, copied[k])));
         static const char *const optional[] = {"deployment", "stacking", NULL};
-        for (int k = 0; optional[k]; ++k) {
+        for (int k = 0; optional[k] && st == CS_OK; ++k) {
             const json_t *v = json_object_get(root, optional[k]);
-            if (v) json_object_set_new(f->extra, optional[k], json_deep_copy(v));
+            if (v) st = df_keep(r, f, optional[k], json_deep_copy(v));
         }
+    }
+    if (st == CS_OK) {
         const cs_section *sec = f->sections[f->section].section;
         f->props = csi_scn_edge_props(&f->materials[f->material], sec);
         const double *uv = NULL;
@@ -514,6 +523,7 @@ cs_linkage_file *cs_design_file_linkage(const cs_design_file *f, cs_error *err)
     cs_design_linkage dl;
     cs_status st = cs_design_to_linkage_def(f->design, f->q, &f->props, &dl, err);
     if (st != CS_OK) return NULL;
+    uint64_t failures = cs_alloc_stats_get().failures;
     json_t *root = json_deep_copy(f->extra);
     json_t *joints = json_array(), *rods = json_array();
     if (!root || !joints || !rods) {
@@ -551,12 +561,8 @@ cs_linkage_file *cs_design_file_linkage(const cs_design_file *f, cs_error *err)
     json_object_set_new(root, "joints", joints);
     json_object_set_new(root, "rods", rods);
     cs_design_linkage_free(&dl);
-    char *text = json_dumps(root, JSON_COMPACT | JSON_REAL_PRECISION(17));
-    json_decref(root);
-    if (!text) {
-        cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-        return NULL;
-    }
+    char *text = csi_json_dump(root, JSON_COMPACT | JSON_REAL_PRECISION(17), failures, "design linkage", err);
+    if (!text) return NULL;
     cs_linkage_file *lf = cs_linkage_file_parse(text, f->source ? f->source : "<design>", err);
     cs_free(text);
     return lf;
@@ -570,15 +576,18 @@ cs_linkage_file *cs_design_or_linkage_load(const char *path, cs_error *err)
     }
     char *text = cs_read_file(path, NULL, err);
     if (!text) return NULL;
-    csi_json_use_allocator();
-    json_t *root = json_loads(text, 0, NULL);
+    csi_json_reader r;
+    csi_json_init(&r, path, err);
+    json_t *root = csi_json_parse(&r, text);
+    if (!root) {
+        cs_free(text);
+        return NULL;
+    }
     const json_t *fmt = json_is_object(root) ? json_object_get(root, "format") : NULL;
     const char *name = json_is_string(fmt) ? json_string_value(fmt) : NULL;
     bool design = name && strcmp(name, CS_DESIGN_FORMAT) == 0;
     cs_linkage_file *lf = NULL;
     if (name && !design && strcmp(name, CS_LINKAGE_FORMAT) != 0) { /* both are accepted: say so */
-        csi_json_reader r;
-        csi_json_init(&r, path, err);
         csi_json_fail_key(&r, "format", CS_ERR_PARSE, "unsupported format '%s' (expected '%s' or '%s')", name,
                           CS_LINKAGE_FORMAT, CS_DESIGN_FORMAT);
         json_decref(root);

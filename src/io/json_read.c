@@ -11,9 +11,32 @@
 
 static pthread_once_t json_alloc_once = PTHREAD_ONCE_INIT;
 
-static void json_alloc_set(void) { json_set_alloc_funcs(cs_malloc, cs_free); }
+/* While this thread parses (csi_json_parse): every allocation after a failed one fails too. */
+static _Thread_local bool parsing, parse_failed;
+
+static void *json_alloc(size_t size)
+{
+    if (parsing && parse_failed) return NULL;
+    void *p = cs_malloc(size);
+    if (!p && parsing) parse_failed = true;
+    return p;
+}
+
+static void json_alloc_set(void) { json_set_alloc_funcs(json_alloc, cs_free); }
 
 void csi_json_use_allocator(void) { pthread_once(&json_alloc_once, json_alloc_set); }
+
+char *csi_json_dump(json_t *root, size_t flags, uint64_t failures, const char *what, cs_error *err)
+{
+    char *text = root ? json_dumps(root, flags) : NULL;
+    json_decref(root);
+    if (text && cs_alloc_stats_get().failures != failures) {
+        cs_free(text);
+        text = NULL;
+    }
+    if (!text) cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", what);
+    return text;
+}
 
 void csi_json_init(csi_json_reader *r, const char *source, cs_error *err)
 {
@@ -23,13 +46,94 @@ void csi_json_init(csi_json_reader *r, const char *source, cs_error *err)
     r->err = err;
 }
 
+/* Raw length of the longest token of a JSON text (strings with their quotes and escapes; numbers
+ * and words as runs between structural characters and blanks). */
+static size_t longest_token(const char *s)
+{
+    size_t best = 0;
+    while (*s) {
+        const char *t = s;
+        if (*s == '"') {
+            for (++s; *s && *s != '"'; ++s)
+                if (*s == '\\' && s[1]) ++s;
+            if (*s) ++s;
+        } else if (strchr("{}[],: \t\r\n", *s)) {
+            ++s;
+            continue;
+        } else {
+            while (*s && !strchr("{}[],:\" \t\r\n", *s)) ++s;
+        }
+        if ((size_t)(s - t) > best) best = (size_t)(s - t);
+    }
+    return best;
+}
+
+/* The text as the second element of an array whose first element is a string of pad 'x's:
+ * ["xx…x",<text>] for json_load_callback. */
+typedef struct padded_text {
+    const char *text;
+    size_t pad, pos, len; /* pos runs over the whole padded text, of length len */
+} padded_text;
+
+static size_t padded_read(void *buffer, size_t buflen, void *data)
+{
+    padded_text *p = data;
+    char *out = buffer;
+    size_t n = 0;
+    for (; n < buflen && p->pos < p->len; ++n, ++p->pos) {
+        size_t i = p->pos;
+        if (i == 0) out[n] = '[';
+        else if (i == 1 || i == p->pad + 2) out[n] = '"';
+        else if (i < p->pad + 2) out[n] = 'x';
+        else if (i == p->pad + 3) out[n] = ',';
+        else if (i + 1 < p->len) out[n] = p->text[i - (p->pad + 4)];
+        else out[n] = ']';
+    }
+    return n;
+}
+
+/* Parse the padded text p, else text, with every allocation after a failed one failing too;
+ * *oom: an allocation failed (nothing is returned then). */
+static json_t *guarded_parse(const char *text, padded_text *p, json_error_t *je, bool *oom)
+{
+    parsing = true, parse_failed = false;
+    json_t *root = p ? json_load_callback(padded_read, p, JSON_REJECT_DUPLICATES, je)
+                     : json_loads(text, JSON_REJECT_DUPLICATES, je);
+    parsing = false;
+    *oom = parse_failed;
+    if (*oom) {
+        json_decref(root);
+        root = NULL;
+    }
+    return root;
+}
+
 json_t *csi_json_parse(csi_json_reader *r, const char *text)
 {
     csi_json_use_allocator();
+    /* jansson's lexer keeps the current token's text in one buffer, grown when a longer token
+     * comes, and ignores a failed growth (lex_save): a character is lost, and the lexer then fails
+     * an assertion (an unsaved character popped back, an escape cut short) or reads past the
+     * token. So the text is first parsed behind a string longer than any of its tokens: the
+     * buffer reaches its final size on that string, where a lost character is harmless because
+     * every allocation after a failed one fails too (guarded_parse), and a parse that saw a
+     * failure is out of memory. Duplicate keys would silently drop one of two values: rejected. */
     json_error_t je;
-    /* duplicate keys would silently drop one of two values: reject them */
-    json_t *root = json_loads(text, JSON_REJECT_DUPLICATES, &je);
-    if (!root)
+    bool oom = false;
+    size_t pad = longest_token(text) + 1;
+    padded_text p = {text, pad, 0, pad + 5 + strlen(text)};
+    json_t *all = guarded_parse(NULL, &p, &je, &oom), *root = json_array_get(all, 1);
+    if (root && json_array_size(all) == 2 && (json_is_object(root) || json_is_array(root))) {
+        json_incref(root);
+        json_decref(all);
+        return root;
+    }
+    json_decref(all);
+    /* not one object or array (or out of memory): the text alone gives jansson's own message */
+    root = oom ? NULL : guarded_parse(text, NULL, &je, &oom);
+    if (oom)
+        cs_error_set(r->err, CS_ERR_NOMEM, "%s: out of memory while parsing", r->source);
+    else if (!root)
         cs_error_set(r->err, CS_ERR_PARSE, "%s: line %d, column %d: %s", r->source, je.line,
                      je.column, je.text);
     return root;

@@ -29,6 +29,12 @@ typedef struct csi_json_reader {
  * that makes jansson values calls it first, so that all of them come from the library's
  * allocator and text from json_dumps is released with cs_free). */
 void csi_json_use_allocator(void);
+/* The text of root (json_dumps with flags; root released), or NULL with CS_ERR_NOMEM "<what>: out
+ * of memory" when dumping fails or when any allocation failed since the count failures
+ * (cs_alloc_stats_get().failures taken before building root): jansson's setters and appenders
+ * drop a value they cannot store (json_object_set_new(o, k, NULL)), so a tree built by nested
+ * calls is checked as a whole. */
+char *csi_json_dump(json_t *root, size_t flags, uint64_t failures, const char *what, cs_error *err);
 /* Start reading source at the top level. */
 void csi_json_init(csi_json_reader *r, const char *source, cs_error *err);
 /* Parse text; a syntax error is reported with its line and column (CS_ERR_PARSE). */

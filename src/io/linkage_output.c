@@ -284,6 +284,7 @@ char *cs_linkage_file_json(const cs_linkage_file *f, cs_linkage *lk, const cs_li
         return NULL;
     }
     const cs_linkage_deployment *d = dep ? dep : &f->deployment;
+    uint64_t failures = cs_alloc_stats_get().failures;
     json_t *root = json_object();
     json_object_set_new(root, "format", json_string(CS_LINKAGE_FORMAT));
     if (f->name) json_object_set_new(root, "name", json_string(f->name));
@@ -318,10 +319,8 @@ char *cs_linkage_file_json(const cs_linkage_file *f, cs_linkage *lk, const cs_li
     json_object_set_new(root, "deployment", dj);
     lo_model_json(f, lk, root);
     json_object_set_new(root, "state", lo_state_json(f, lk));
-    char *text = json_dumps(root, JSON_INDENT(1) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(17));
-    json_decref(root);
-    if (!text) cs_error_set(err, CS_ERR_NOMEM, "linkage output: out of memory");
-    return text;
+    return csi_json_dump(root, JSON_INDENT(1) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(17), failures,
+                         "linkage output", err);
 }
 
 cs_status cs_linkage_file_write(const cs_linkage_file *f, cs_linkage *lk, const cs_linkage_deployment *dep,

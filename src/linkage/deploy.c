@@ -189,14 +189,19 @@ static double norm2(const double *v, int64_t n)
  * twice gives ½ h² ∂²x_f* / ∂ᾱ² = −½ H_ff⁻¹ D³E[u, u]_f (cs_linkage_gradient_curvature; the same
  * factorization). u += w c (w = def->curvature_weight), unless c is not small against u (far
  * from the path's Taylor regime, e.g. near a bifurcation). */
-static void add_curvature(deploy_run *r, const double *q)
+static cs_status add_curvature(deploy_run *r, const double *q, cs_error *err)
 {
     const double *g = cs_newton_gradient(r->solver);
-    if (cs_linkage_gradient_curvature(r->lk, q, g, r->u, r->t, NULL) != CS_OK) return;
+    cs_error e;
+    cs_status st = cs_linkage_gradient_curvature(r->lk, q, g, r->u, r->t, &e);
+    /* the term is skipped where it cannot be evaluated, but running out of memory is an error */
+    if (st == CS_ERR_NOMEM) return cs_error_set(err, st, "%s", e.message);
+    if (st != CS_OK) return CS_OK;
     for (int64_t i = 0; i < r->n; ++i) r->t[i] *= -0.5;
-    if (cs_newton_solve_last(r->solver, r->t, r->y, NULL) != CS_OK) return;
-    if (!(norm2(r->y, r->n) <= 0.5 * norm2(r->u, r->n))) return;
+    if (cs_newton_solve_last(r->solver, r->t, r->y, NULL) != CS_OK) return CS_OK;
+    if (!(norm2(r->y, r->n) <= 0.5 * norm2(r->u, r->n))) return CS_OK;
     for (int64_t i = 0; i < r->n; ++i) r->u[i] += r->def->curvature_weight * r->y[i];
+    return CS_OK;
 }
 
 /* q ← the converged state advanced to ᾱ = abar along the tangent ∂x* / ∂ᾱ = −H_ff⁻¹ ∂²E/∂x_f∂ᾱ
@@ -205,8 +210,9 @@ static void add_curvature(deploy_run *r, const double *q)
  * after a step whose corrector needed at most one iteration: the tangent is enough there and the
  * term costs about one); r->u1 keeps the first-order step. Sets r->scale = |h| |∂²E/∂x_f∂ᾱ|, the
  * gradient the step would cause if x stayed. Returns whether a prediction was made (not after
- * an unstable state: no such factorization). */
-static bool predict(deploy_run *r, double *q, double abar)
+ * an unstable state: no such factorization); *st gets an error of the curvature term (q then
+ * unchanged). */
+static bool predict(deploy_run *r, double *q, double abar, cs_status *st, cs_error *err)
 {
     bool ok = false;
     double h = abar - q[r->ib];
@@ -220,7 +226,9 @@ static bool predict(deploy_run *r, double *q, double abar)
         for (int64_t i = 0; i < r->n; ++i) r->u[i] = -h * r->y[i];
         r->u[r->ib] = h;
         memcpy(r->u1, r->u, sizeof(double) * (size_t)r->n);
-        if (r->def->curvature_weight > 0 && r->bumped && r->last_iterations > 1) add_curvature(r, q);
+        if (r->def->curvature_weight > 0 && r->bumped && r->last_iterations > 1 &&
+            (*st = add_curvature(r, q, err)) != CS_OK)
+            return false;
         for (int64_t i = 0; i < r->n; ++i) q[i] += r->u[i];
     }
     q[r->ib] = abar;
@@ -254,9 +262,11 @@ static void restart(deploy_run *r, double *q, const double *step, double abar)
 static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *rec, cs_error *err)
 {
     csi_lk_snapshot_save(r->lk, r->snap);
-    bool predicted = predict(r, q, abar);
+    cs_status st = CS_OK;
+    bool predicted = predict(r, q, abar, &st, err);
+    if (st != CS_OK) return st;
     if (!r->bumped) add_bump(r, q);
-    cs_status st = set_tolerance(r, true, err);
+    st = set_tolerance(r, true, err);
     if (st != CS_OK) return st;
     st = correct(r->solver, q, &r->rep, rec, err);
     if (st != CS_OK && predicted) {
