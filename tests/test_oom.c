@@ -33,6 +33,8 @@ typedef struct oom_case {
     const char *dir; /* when set: a directory the run writes into, empty after a failed run */
     long ends;       /* > 0: fail only the first and the last ends allocations (the ones between are
                         the allocations of a call that another case loops over) */
+    bool bare;       /* run returns the status of the calls: looped once more with err NULL, where
+                        that status alone must say CS_ERR_NOMEM */
 } oom_case;
 
 /* Entries of dir other than . and .. */
@@ -66,8 +68,8 @@ static void dir_clear(const char *dir)
 }
 
 /* One run with the n-th allocation failing (n = 0: none), checked; true when the failure happened
- * (*calls: the allocations of the run). */
-static bool oom_run(const oom_case *c, void *ctx, long n, long *calls)
+ * (*calls: the allocations of the run). bare: err NULL. */
+static bool oom_run(const oom_case *c, void *ctx, long n, bool bare, long *calls)
 {
     if (c->dir) dir_clear(c->dir);
     cs_alloc_stats s0 = cs_alloc_stats_get();
@@ -75,33 +77,35 @@ static bool oom_run(const oom_case *c, void *ctx, long n, long *calls)
     cs_error err;
     cs_error_clear(&err);
     test_alloc_fail_at(n);
-    cs_status st = c->run(ctx, &err);
+    cs_status st = c->run(ctx, bare ? NULL : &err);
     bool failed = test_alloc_failed(), shrink = test_alloc_failed_shrink();
     *calls = test_alloc_calls();
     test_alloc_fail_at(0);
     if (c->teardown) c->teardown(ctx);
+    const char *mode = bare ? " (err NULL)" : "";
     cs_alloc_stats s1 = cs_alloc_stats_get();
     if (s1.bytes != s0.bytes || s1.blocks != s0.blocks)
-        fail_msg("%s: allocation %ld failed (%s: %s): %zd bytes in %lld blocks leaked", c->name, n, cs_status_name(st),
-                 err.message, (ssize_t)(s1.bytes - s0.bytes), (long long)(s1.blocks - s0.blocks));
+        fail_msg("%s%s: allocation %ld failed (%s: %s): %zd bytes in %lld blocks leaked", c->name, mode, n,
+                 cs_status_name(st), err.message, (ssize_t)(s1.bytes - s0.bytes), (long long)(s1.blocks - s0.blocks));
     if (!failed) {
-        if (st != CS_OK) fail_msg("%s: no allocation failed, got %s: %s", c->name, cs_status_name(st), err.message);
+        if (st != CS_OK)
+            fail_msg("%s%s: no allocation failed, got %s: %s", c->name, mode, cs_status_name(st), err.message);
         return false;
     }
     if (st == CS_OK && shrink) return true; /* the larger block was kept */
-    if (st != CS_ERR_NOMEM || err.status != CS_ERR_NOMEM)
-        fail_msg("%s: allocation %ld failed, got %s (error %s: '%s')", c->name, n, cs_status_name(st),
+    if (st != CS_ERR_NOMEM || (!bare && err.status != CS_ERR_NOMEM))
+        fail_msg("%s%s: allocation %ld failed, got %s (error %s: '%s')", c->name, mode, n, cs_status_name(st),
                  cs_status_name(err.status), err.message);
-    if (!err.message[0]) fail_msg("%s: allocation %ld failed without a message", c->name, n);
+    if (!bare && !err.message[0]) fail_msg("%s: allocation %ld failed without a message", c->name, n);
     char left[256];
     if (c->dir && dir_entries(c->dir, left, sizeof left))
-        fail_msg("%s: allocation %ld failed, but '%s' was left in the output directory", c->name, n, left);
+        fail_msg("%s%s: allocation %ld failed, but '%s' was left in the output directory", c->name, mode, n, left);
     return true;
 }
 
 /* Fail the n-th allocation for n = 1, 2, … until a run completes without the injected failure
- * (with c->ends > 0: only the first and the last c->ends allocations of a counted run); returns
- * the number of allocations of a complete run. */
+ * (with c->ends > 0: only the first and the last c->ends allocations of a counted run), with an
+ * error report and, for c->bare, without; returns the number of allocations of a complete run. */
 static long oom_loop(const oom_case *c, void *ctx)
 {
     enum { MAX_RUNS = 100000 };
@@ -110,18 +114,20 @@ static long oom_loop(const oom_case *c, void *ctx)
     test_alloc_install();
     double t0 = cs_clock_seconds();
     long calls = 0;
-    if (c->ends > 0) {
-        oom_run(c, ctx, 0, &calls); /* counted, nothing fails */
-        long m;
-        for (long n = 1; n <= calls; n = n == c->ends && calls - c->ends > n ? calls - c->ends + 1 : n + 1)
-            if (!oom_run(c, ctx, n, &m)) fail_msg("%s: allocation %ld did not happen", c->name, n);
-    } else {
-        for (long n = 1; oom_run(c, ctx, n, &calls); ++n)
-            if (n == MAX_RUNS) fail_msg("%s: more than %d allocations", c->name, (int)MAX_RUNS);
+    for (int bare = 0; bare <= (int)c->bare; ++bare) {
+        if (c->ends > 0) {
+            oom_run(c, ctx, 0, bare, &calls); /* counted, nothing fails */
+            long m;
+            for (long n = 1; n <= calls; n = n == c->ends && calls - c->ends > n ? calls - c->ends + 1 : n + 1)
+                if (!oom_run(c, ctx, n, bare, &m)) fail_msg("%s: allocation %ld did not happen", c->name, n);
+        } else {
+            for (long n = 1; oom_run(c, ctx, n, bare, &calls); ++n)
+                if (n == MAX_RUNS) fail_msg("%s: more than %d allocations", c->name, (int)MAX_RUNS);
+        }
     }
     test_alloc_uninstall();
-    printf("    %-44s %6ld allocations%s (%.2f s)\n", c->name, calls, c->ends > 0 ? ", first and last failed" : "",
-           cs_clock_seconds() - t0);
+    printf("    %-44s %6ld allocations%s%s (%.2f s)\n", c->name, calls, c->ends > 0 ? ", first and last failed" : "",
+           c->bare ? ", also with err NULL" : "", cs_clock_seconds() - t0);
     return calls;
 }
 
@@ -276,12 +282,12 @@ static void oom_rod(void **state)
     rod_ctx c;
     rod_ctx_init(&c);
     const oom_case cases[] = {
-        {"cs_rod_create", NULL, run_rod_create, NULL, NULL, 0},
-        {"cs_rod_clone", rod_setup, run_rod_clone, rod_teardown, NULL, 0},
-        {"cs_rod_hessian_pattern", rod_setup, run_rod_hessian_pattern, rod_teardown, NULL, 0},
-        {"cs_rod_problem_create", rod_setup, run_rod_problem_create, rod_teardown, NULL, 0},
-        {"cs_rod_problem setters", rod_problem_setup, run_rod_problem_setters, rod_teardown, NULL, 0},
-        {"cs_newton_create + solve (rod problem)", filled_problem_setup, run_newton, rod_teardown, NULL, 0},
+        {"cs_rod_create", NULL, run_rod_create, NULL, NULL, 0, false},
+        {"cs_rod_clone", rod_setup, run_rod_clone, rod_teardown, NULL, 0, false},
+        {"cs_rod_hessian_pattern", rod_setup, run_rod_hessian_pattern, rod_teardown, NULL, 0, false},
+        {"cs_rod_problem_create", rod_setup, run_rod_problem_create, rod_teardown, NULL, 0, false},
+        {"cs_rod_problem setters", rod_problem_setup, run_rod_problem_setters, rod_teardown, NULL, 0, true},
+        {"cs_newton_create + solve (rod problem)", filled_problem_setup, run_newton, rod_teardown, NULL, 0, false},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) oom_loop(&cases[i], &c);
 }
@@ -372,10 +378,10 @@ static void oom_sparse(void **state)
     sparse_ctx c;
     sparse_ctx_init(&c);
     const oom_case cases[] = {
-        {"cs_sparse_create", NULL, run_sparse_create, NULL, NULL, 0},
-        {"cs_sparse_clone", sparse_setup, run_sparse_clone, sparse_teardown, NULL, 0},
-        {"cs_sparse_submatrix", sparse_setup, run_sparse_submatrix, sparse_teardown, NULL, 0},
-        {"cs_cholesky_* (simplicial, supernodal)", sparse_setup, run_cholesky, sparse_teardown, NULL, 0},
+        {"cs_sparse_create", NULL, run_sparse_create, NULL, NULL, 0, false},
+        {"cs_sparse_clone", sparse_setup, run_sparse_clone, sparse_teardown, NULL, 0, false},
+        {"cs_sparse_submatrix", sparse_setup, run_sparse_submatrix, sparse_teardown, NULL, 0, false},
+        {"cs_cholesky_* (simplicial, supernodal)", sparse_setup, run_cholesky, sparse_teardown, NULL, 0, false},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) oom_loop(&cases[i], &c);
 }
@@ -404,7 +410,7 @@ static void oom_section(void **state)
     const char *names[4] = {"cs_section_create (rectangle)", "cs_section_create (ellipse)",
                             "cs_section_create (L)", "cs_section_create (polygon)"};
     for (int k = 0; k < 4; ++k) {
-        oom_case c = {names[k], NULL, run_section, NULL, NULL, 0};
+        oom_case c = {names[k], NULL, run_section, NULL, NULL, 0, false};
         oom_loop(&c, &defs[k]);
     }
 }
@@ -454,6 +460,7 @@ typedef struct linkage_ctx {
     double *vm0;
     cs_linkage *lk;         /* made by setup, with q and scratch (nvars each; vm per rod vertex) */
     double *q, *g, *d, *dd, *vm;
+    cs_sparse *h;
     cs_deploy_def deploy;
 } linkage_ctx;
 
@@ -526,6 +533,8 @@ static void linkage_setup(void *ctx)
     c->dd = cs_calloc((size_t)n, sizeof *c->dd), c->vm = cs_calloc((size_t)nv, sizeof *c->vm);
     memcpy(c->q, cs_linkage_state(c->lk), (size_t)n * sizeof *c->q);
     for (int64_t i = 0; i < n; ++i) c->d[i] = 1e-3 * (double)(i % 5);
+    c->h = cs_linkage_hessian_pattern(c->lk, &err);
+    if (!c->h) fail_msg("pattern: %s", err.message);
 }
 
 static void linkage_teardown(void *ctx)
@@ -533,6 +542,7 @@ static void linkage_teardown(void *ctx)
     linkage_ctx *c = ctx;
     cs_free(c->q), cs_free(c->g), cs_free(c->d), cs_free(c->dd), cs_free(c->vm);
     c->q = c->g = c->d = c->dd = c->vm = NULL;
+    cs_sparse_destroy(&c->h);
     cs_linkage_destroy(&c->lk);
 }
 
@@ -577,12 +587,17 @@ static cs_status run_linkage_deploy(void *ctx, cs_error *err)
     return st == CS_NOT_POSDEF ? CS_OK : st;
 }
 
-/* The evaluations that allocate: pattern, Hessian, curvature of the path, torque, stress. */
+static cs_status run_linkage_pattern(void *ctx, cs_error *err)
+{
+    OOM_RETURN_OBJECT(cs_linkage_hessian_pattern(((linkage_ctx *)ctx)->lk, err), sparse_destroy_any);
+}
+
+/* The evaluations that allocate: Hessian, curvature of the path, torque, stress (the pattern made
+ * by setup). */
 static cs_status run_linkage_evaluations(void *ctx, cs_error *err)
 {
     linkage_ctx *c = ctx;
-    cs_sparse *h = cs_linkage_hessian_pattern(c->lk, err);
-    if (!h) return err->status;
+    cs_sparse *h = c->h;
     double tau, vmax;
     cs_status st = cs_linkage_set_state(c->lk, c->q, err);
     if (st == CS_OK) st = cs_linkage_gradient(c->lk, c->q, c->g, err);
@@ -592,7 +607,6 @@ static cs_status run_linkage_evaluations(void *ctx, cs_error *err)
     if (st == CS_OK) st = cs_linkage_set_attraction(c->lk, 1e-5, NULL, err);
     if (st == CS_OK)
         st = cs_linkage_von_mises(c->lk, c->q, cs_linkage_file_stress(c->file), c->vm, &vmax, err);
-    cs_sparse_destroy(&h);
     return st;
 }
 
@@ -681,22 +695,23 @@ static void oom_linkage(void **state)
     linkage_ctx c;
     linkage_ctx_init(&c);
     const oom_case cases[] = {
-        {"cs_linkage_create (2 x 2 joints)", NULL, run_linkage_create, NULL, NULL, 0},
-        {"cs_linkage_deploy (2 steps)", linkage_setup, run_linkage_deploy, linkage_teardown, NULL, 0},
-        {"linkage evaluations", linkage_setup, run_linkage_evaluations, linkage_teardown, NULL, 0},
-        {"cs_linkage_file_parse", NULL, run_linkage_parse, NULL, NULL, 0},
-        {"cs_linkage_file_parse (saved state)", NULL, run_linkage_parse_state, NULL, NULL, 0},
-        {"cs_linkage_file_load (X)", NULL, run_linkage_load, NULL, NULL, 0},
-        {"cs_linkage_file_create", NULL, run_linkage_file_create, NULL, NULL, 0},
-        {"cs_linkage_file_create (state restore)", NULL, run_linkage_restore, NULL, NULL, 0},
-        {"cs_linkage_file_json", NULL, run_linkage_json, NULL, NULL, 0},
-        {"cs_linkage_file_write", NULL, run_linkage_write, NULL, c.out, 0},
-        {"cs_export_linkage_mesh (OBJ)", NULL, run_linkage_obj, NULL, c.out, 0},
-        {"cs_export_linkage_mesh (PLY, stress)", NULL, run_linkage_ply, NULL, c.out, 0},
-        {"cs_linkage_def_from_obj_text (X)", NULL, run_obj_text, NULL, NULL, 0},
-        {"cs_linkage_def_from_obj (X)", NULL, run_obj_file, NULL, NULL, 0},
-        {"cs_linkage_file_from_obj (corner)", NULL, run_linkage_from_obj, NULL, NULL, 0},
-        {"cs_section_json_parse + load", NULL, run_section_json, NULL, NULL, 0},
+        {"cs_linkage_create (2 x 2 joints)", NULL, run_linkage_create, NULL, NULL, 0, false},
+        {"cs_linkage_deploy (2 steps)", linkage_setup, run_linkage_deploy, linkage_teardown, NULL, 0, true},
+        {"cs_linkage_hessian_pattern", linkage_setup, run_linkage_pattern, linkage_teardown, NULL, 0, false},
+        {"linkage evaluations", linkage_setup, run_linkage_evaluations, linkage_teardown, NULL, 0, true},
+        {"cs_linkage_file_parse", NULL, run_linkage_parse, NULL, NULL, 0, false},
+        {"cs_linkage_file_parse (saved state)", NULL, run_linkage_parse_state, NULL, NULL, 0, false},
+        {"cs_linkage_file_load (X)", NULL, run_linkage_load, NULL, NULL, 0, false},
+        {"cs_linkage_file_create", NULL, run_linkage_file_create, NULL, NULL, 0, false},
+        {"cs_linkage_file_create (state restore)", NULL, run_linkage_restore, NULL, NULL, 0, false},
+        {"cs_linkage_file_json", NULL, run_linkage_json, NULL, NULL, 0, false},
+        {"cs_linkage_file_write", NULL, run_linkage_write, NULL, c.out, 0, true},
+        {"cs_export_linkage_mesh (OBJ)", NULL, run_linkage_obj, NULL, c.out, 0, true},
+        {"cs_export_linkage_mesh (PLY, stress)", NULL, run_linkage_ply, NULL, c.out, 0, true},
+        {"cs_linkage_def_from_obj_text (X)", NULL, run_obj_text, NULL, NULL, 0, true},
+        {"cs_linkage_def_from_obj (X)", NULL, run_obj_file, NULL, NULL, 0, true},
+        {"cs_linkage_file_from_obj (corner)", NULL, run_linkage_from_obj, NULL, NULL, 0, false},
+        {"cs_section_json_parse + load", NULL, run_section_json, NULL, NULL, 0, true},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) oom_loop(&cases[i], &c);
     linkage_ctx_free(&c);
@@ -725,6 +740,13 @@ static const char scenario_text[] =
     "   \"supports\": [{\"type\": \"twist\", \"end\": \"start\", \"angle_deg\": 5},"
     "     {\"type\": \"pin\", \"vertex\": 4, \"components\": \"xz\"},"
     "     {\"type\": \"displacement\", \"vertex\": 3, \"value\": [0, 0, 0.001]}]}]}";
+
+/* One rod, no name (the file name is used). */
+static const char small_scenario_text[] =
+    "{\"format\": \"cshell.scenario/1\", \"materials\": {\"m\": {\"E\": 1e9, \"nu\": 0.3}},"
+    " \"sections\": {\"s\": {\"type\": \"ellipse\", \"width\": 0.01, \"height\": 0.004, \"mesh_size\": 1}},"
+    " \"rods\": [{\"name\": \"r\", \"points\": [[0, 0, 0], [0.1, 0, 0], [0.2, 0.01, 0]], \"material\": \"m\","
+    "   \"section\": \"s\", \"initial\": {\"points\": [[0, 0, 0], [0.1, 0, 0.001], [0.2, 0.01, 0]]}}]}";
 
 typedef struct scenario_ctx {
     char dir[64], out[64], path[128];
@@ -811,8 +833,8 @@ static void oom_scenario(void **state)
     memset(&c, 0, sizeof c);
     oom_dir_make(c.dir, sizeof c.dir);
     oom_dir_make(c.out, sizeof c.out);
-    snprintf(c.path, sizeof c.path, "%s/two.json", c.dir);
-    write_input(c.path, scenario_text);
+    snprintf(c.path, sizeof c.path, "%s/small.json", c.dir);
+    write_input(c.path, small_scenario_text);
     cs_error err;
     c.scenario = cs_scenario_parse(scenario_text, "two.json", &err);
     if (!c.scenario) fail_msg("scenario: %s", err.message);
@@ -823,13 +845,13 @@ static void oom_scenario(void **state)
     c.result_text = cs_scenario_result_json(c.result, &err);
     if (!c.result_text) fail_msg("result: %s", err.message);
     const oom_case cases[] = {
-        {"cs_scenario_parse", NULL, run_scenario_parse, NULL, NULL, 0},
-        {"cs_scenario_load", NULL, run_scenario_load, NULL, NULL, 0},
-        {"cs_scenario_solve", NULL, run_scenario_solve, NULL, NULL, 0},
-        {"cs_scenario_result_json", NULL, run_result_json, NULL, NULL, 0},
-        {"cs_scenario_result_write", NULL, run_result_write, NULL, c.out, 0},
-        {"cs_scenario_picture_png", NULL, run_scenario_picture, NULL, c.out, 0},
-        {"cs_render_polylines_png", NULL, run_render_png, NULL, c.out, 0},
+        {"cs_scenario_parse", NULL, run_scenario_parse, NULL, NULL, 0, false},
+        {"cs_scenario_load (one rod)", NULL, run_scenario_load, NULL, NULL, 0, false},
+        {"cs_scenario_solve", NULL, run_scenario_solve, NULL, NULL, 0, false},
+        {"cs_scenario_result_json", NULL, run_result_json, NULL, NULL, 0, false},
+        {"cs_scenario_result_write", NULL, run_result_write, NULL, c.out, 0, true},
+        {"cs_scenario_picture_png", NULL, run_scenario_picture, NULL, c.out, 0, true},
+        {"cs_render_polylines_png", NULL, run_render_png, NULL, c.out, 0, true},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) oom_loop(&cases[i], &c);
     cs_free(c.result_text);
@@ -860,13 +882,14 @@ static const char corner_design_text[] =
     " \"nodes\": [[0, 0], [0.1, 0], [0, 0.1]], \"curves\": [[1, 0], [2, 0]]}";
 
 typedef struct design_ctx {
-    char dir[64], out[64], path[128], corner_path[128], x_path[128];
+    char dir[64], out[64], corner_path[128], x_path[128];
     cs_design_file *file;
     double *P, *dP, *gq, *r, *dr, *w; /* scratch: samples, rest parameters and their products */
     cs_cut_layout cut;
     cs_design_write_def wdef;
     cs_lattice_def lattice;
     cs_layout layout, edited; /* a lattice; a copy made by setup for the edits */
+    cs_design *design;        /* the lattice's design, made by setup */
     cs_layout_edit edit;
     double poly[12], bff[64];
     cs_rbf_point rbf[2];
@@ -891,7 +914,7 @@ static cs_status run_design_parse(void *ctx, cs_error *err)
 
 static cs_status run_design_load(void *ctx, cs_error *err)
 {
-    OOM_RETURN_OBJECT(cs_design_file_load(((design_ctx *)ctx)->path, err), design_file_destroy_any);
+    OOM_RETURN_OBJECT(cs_design_file_load(((design_ctx *)ctx)->corner_path, err), design_file_destroy_any);
 }
 
 static cs_status run_design_create(void *ctx, cs_error *err)
@@ -931,13 +954,14 @@ static cs_status run_design_file_linkage(void *ctx, cs_error *err)
     OOM_RETURN_OBJECT(cs_design_file_linkage(((design_ctx *)ctx)->file, err), linkage_file_destroy_any);
 }
 
-static cs_status run_design_or_linkage(void *ctx, cs_error *err)
+static cs_status run_design_or_linkage_design(void *ctx, cs_error *err)
 {
-    design_ctx *c = ctx;
-    cs_linkage_file *f = cs_design_or_linkage_load(c->corner_path, err);
-    if (!f) return err->status;
-    cs_linkage_file_destroy(&f);
-    OOM_RETURN_OBJECT(cs_design_or_linkage_load(c->x_path, err), linkage_file_destroy_any);
+    OOM_RETURN_OBJECT(cs_design_or_linkage_load(((design_ctx *)ctx)->corner_path, err), linkage_file_destroy_any);
+}
+
+static cs_status run_design_or_linkage_linkage(void *ctx, cs_error *err)
+{
+    OOM_RETURN_OBJECT(cs_design_or_linkage_load(((design_ctx *)ctx)->x_path, err), linkage_file_destroy_any);
 }
 
 static cs_status run_design_symmetry(void *ctx, cs_error *err)
@@ -1015,10 +1039,8 @@ static void oom_design(void **state)
     memset(&c, 0, sizeof c);
     oom_dir_make(c.dir, sizeof c.dir);
     oom_dir_make(c.out, sizeof c.out);
-    snprintf(c.path, sizeof c.path, "%s/cross.json", c.dir);
     snprintf(c.x_path, sizeof c.x_path, "%s/x.json", c.dir);
     snprintf(c.corner_path, sizeof c.corner_path, "%s/corner.json", c.dir);
-    write_input(c.path, design_text);
     write_input(c.corner_path, corner_design_text);
     write_input(c.x_path, x_text);
     cs_error err;
@@ -1044,21 +1066,22 @@ static void oom_design(void **state)
     c.wdef.nactuated = 1, c.wdef.actuated = actuated, c.wdef.pin_node = 0;
     c.wdef.deploy_angle_deg = 80, c.wdef.deploy_steps = 2, c.wdef.deploy_perturbation = 1e-3;
     const oom_case cases[] = {
-        {"cs_design_file_parse", NULL, run_design_parse, NULL, NULL, 0},
-        {"cs_design_file_load", NULL, run_design_load, NULL, NULL, 0},
-        {"cs_design_create", NULL, run_design_create, NULL, NULL, 0},
-        {"design sampling and rest map", NULL, run_design_maps, NULL, NULL, 0},
-        {"cs_design_to_linkage_def", NULL, run_design_to_linkage, NULL, NULL, 0},
-        {"cs_design_file_linkage", NULL, run_design_file_linkage, NULL, NULL, 0},
-        {"cs_design_or_linkage_load (design, linkage)", NULL, run_design_or_linkage, NULL, NULL, 0},
+        {"cs_design_file_parse", NULL, run_design_parse, NULL, NULL, 0, false},
+        {"cs_design_file_load (corner)", NULL, run_design_load, NULL, NULL, 0, false},
+        {"cs_design_create", NULL, run_design_create, NULL, NULL, 0, false},
+        {"design sampling and rest map", NULL, run_design_maps, NULL, NULL, 0, true},
+        {"cs_design_to_linkage_def", NULL, run_design_to_linkage, NULL, NULL, 0, true},
+        {"cs_design_file_linkage", NULL, run_design_file_linkage, NULL, NULL, 0, false},
+        {"cs_design_or_linkage_load (corner design)", NULL, run_design_or_linkage_design, NULL, NULL, 0, false},
+        {"cs_design_or_linkage_load (X linkage)", NULL, run_design_or_linkage_linkage, NULL, NULL, 0, false},
         /* its sections have the default mesh (8 ms each): the parse between is looped over above */
-        {"cs_design_file_write", NULL, run_design_write, NULL, c.out, 4},
-        {"cs_design_symmetry_create", NULL, run_design_symmetry, NULL, NULL, 0},
-        {"cs_design_file_format_text", NULL, run_design_text, NULL, NULL, 0},
-        {"cs_cut_build (round, square ends)", NULL, run_cut_build, NULL, NULL, 0},
-        {"cs_cut_write_svg", NULL, run_cut_svg, NULL, c.out, 0},
-        {"cs_cut_write_dxf", NULL, run_cut_dxf, NULL, c.out, 0},
-        {"cs_cut_write_csv", NULL, run_cut_csv, NULL, c.out, 0},
+        {"cs_design_file_write", NULL, run_design_write, NULL, c.out, 4, true},
+        {"cs_design_symmetry_create", NULL, run_design_symmetry, NULL, NULL, 0, false},
+        {"cs_design_file_format_text", NULL, run_design_text, NULL, NULL, 0, false},
+        {"cs_cut_build (round, square ends)", NULL, run_cut_build, NULL, NULL, 0, true},
+        {"cs_cut_write_svg", NULL, run_cut_svg, NULL, c.out, 0, true},
+        {"cs_cut_write_dxf", NULL, run_cut_dxf, NULL, c.out, 0, true},
+        {"cs_cut_write_csv", NULL, run_cut_csv, NULL, c.out, 0, true},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) oom_loop(&cases[i], &c);
     cs_cut_free(&c.cut);
@@ -1163,18 +1186,25 @@ static cs_status run_opening_angles(void *ctx, cs_error *err)
     return st;
 }
 
-/* The layout of a design (from the lattice), and two lattices composed along a cut. */
-static cs_status run_compose(void *ctx, cs_error *err)
+static void compose_setup(void *ctx)
 {
     design_ctx *c = ctx;
     cs_design_def dd = cs_layout_design_def(&c->layout, NULL);
-    cs_design *d = cs_design_create(&dd, err);
-    if (!d) return err->status;
+    cs_error err;
+    c->design = cs_design_create(&dd, &err);
+    if (!c->design) fail_msg("design: %s", err.message);
+}
+
+static void compose_teardown(void *ctx) { cs_design_destroy(&((design_ctx *)ctx)->design); }
+
+/* The layout of a design (of the lattice), and two lattices composed along a cut. */
+static cs_status run_compose(void *ctx, cs_error *err)
+{
+    design_ctx *c = ctx;
     double q[256];
     cs_layout_q(&c->layout, q);
     cs_layout A, B, C;
-    cs_status st = cs_layout_from_design(d, q, c->layout.family, &A, err);
-    cs_design_destroy(&d);
+    cs_status st = cs_layout_from_design(c->design, q, c->layout.family, &A, err);
     cs_layout_free(&A);
     if (st != CS_OK) return st;
     cs_lattice_def la = cs_lattice_def_default(), lb = la;
@@ -1202,13 +1232,13 @@ static void oom_design_family(void **state)
     for (int64_t s = 0; s < cs_layout_nsegments(&c.layout); ++s) c.layout.offsets[s] = 0.02 * (double)(s % 3 - 1);
     c.layout.xy[2 * 5] += 0.25; /* one segment longer than 1.2, for the drop-long edit */
     const oom_case families[] = {
-        {"cs_layout_lattice (rectangular, rhombic)", NULL, run_family_lattices, NULL, NULL, 0},
-        {"cs_layout_annulus (stubs, no stubs, rhombic)", NULL, run_family_annuli, NULL, NULL, 0},
-        {"cs_layout_ring", NULL, run_family_ring, NULL, NULL, 0},
-        {"cs_layout_annulus_polar", NULL, run_family_polar, NULL, NULL, 0},
-        {"cs_layout_copy", NULL, run_layout_copy, NULL, NULL, 0},
-        {"cs_layout_opening_angles", NULL, run_opening_angles, NULL, NULL, 0},
-        {"cs_layout_from_design + cs_layout_compose", NULL, run_compose, NULL, NULL, 0},
+        {"cs_layout_lattice (rectangular, rhombic)", NULL, run_family_lattices, NULL, NULL, 0, true},
+        {"cs_layout_annulus (stubs, no stubs, rhombic)", NULL, run_family_annuli, NULL, NULL, 0, true},
+        {"cs_layout_ring", NULL, run_family_ring, NULL, NULL, 0, true},
+        {"cs_layout_annulus_polar", NULL, run_family_polar, NULL, NULL, 0, true},
+        {"cs_layout_copy", NULL, run_layout_copy, NULL, NULL, 0, true},
+        {"cs_layout_opening_angles", NULL, run_opening_angles, NULL, NULL, 0, true},
+        {"cs_layout_from_design + cs_layout_compose", compose_setup, run_compose, compose_teardown, NULL, 0, true},
     };
     for (size_t i = 0; i < sizeof families / sizeof families[0]; ++i) oom_loop(&families[i], &c);
     /* every edit, on a fresh copy of the lattice */
@@ -1237,7 +1267,7 @@ static void oom_design_family(void **state)
                             "edit: remove nodes"};
     for (int k = 0; k < 8; ++k) {
         c.edit = edits[k];
-        oom_case e = {names[k], edit_setup, run_edit, edit_teardown, NULL, 0};
+        oom_case e = {names[k], edit_setup, run_edit, edit_teardown, NULL, 0, true};
         oom_loop(&e, &c);
     }
     cs_layout_free(&c.layout);
@@ -1330,11 +1360,11 @@ static void oom_files(void **state)
     write_input(c.big, big);
     cs_free(big);
     const oom_case cases[] = {
-        {"cs_export_rods_mesh (PLY)", NULL, run_rods_mesh, NULL, c.out, 0},
-        {"cs_export_rods_mesh (OBJ)", NULL, run_rods_obj, NULL, c.out, 0},
-        {"cs_atomic_open + write + printf + commit", NULL, run_atomic, NULL, c.out, 0},
-        {"cs_write_file_atomic", NULL, run_write_file, NULL, c.out, 0},
-        {"cs_read_file", NULL, run_read_file, NULL, NULL, 0},
+        {"cs_export_rods_mesh (PLY)", NULL, run_rods_mesh, NULL, c.out, 0, true},
+        {"cs_export_rods_mesh (OBJ)", NULL, run_rods_obj, NULL, c.out, 0, true},
+        {"cs_atomic_open + write + printf + commit", NULL, run_atomic, NULL, c.out, 0, false},
+        {"cs_write_file_atomic", NULL, run_write_file, NULL, c.out, 0, true},
+        {"cs_read_file", NULL, run_read_file, NULL, NULL, 0, false},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) oom_loop(&cases[i], &c);
     oom_dir_remove(c.dir);

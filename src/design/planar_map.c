@@ -582,6 +582,8 @@ static cs_status check_unfolded(const cs_layout *L, const double *before, int64_
 
 cs_status cs_layout_apply_edits(cs_layout *L, int64_t nedits, const cs_layout_edit *edits, cs_error *err)
 {
+    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
+    if (!err) err = &scratch;
     if (!L || (nedits > 0 && !edits)) return cs_error_set(err, CS_ERR_INVALID, "edits: NULL argument");
     for (int64_t e = 0; e < nedits; ++e) {
         const cs_layout_edit *E = edits + e;

@@ -148,6 +148,8 @@ void cs_angle_stats_free(cs_angle_stats *s)
 cs_status cs_layout_opening_angles(const cs_layout *L, const cs_design_def *opt, int64_t nbins, cs_angle_stats *out,
                                    cs_error *err)
 {
+    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
+    if (!err) err = &scratch;
     if (!L || !out || nbins < 1) return cs_error_set(err, CS_ERR_INVALID, "angles: needs a layout, an output and nbins >= 1");
     memset(out, 0, sizeof *out);
     cs_design_def dd = cs_layout_design_def(L, opt);

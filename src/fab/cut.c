@@ -329,6 +329,8 @@ static cs_status ly_check_size(const cs_cut_source *src, const cs_cut_def *def, 
 
 cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cut_layout *out, cs_error *err)
 {
+    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
+    if (!err) err = &scratch;
     if (!out) return cs_error_set(err, CS_ERR_INVALID, "layout: NULL output");
     memset(out, 0, sizeof *out);
     if (!src || !src->design || !src->q || !src->family) return cs_error_set(err, CS_ERR_INVALID, "layout: NULL design");
@@ -453,6 +455,8 @@ static double ly_upright(double deg)
 
 cs_status cs_cut_write_svg(const cs_cut_layout *l, const char *path, cs_error *err)
 {
+    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
+    if (!err) err = &scratch;
     cs_atomic_file *af = cs_atomic_open(path, err);
     if (!af) return err ? err->status : CS_ERR_IO;
     double H = l->height;
@@ -506,6 +510,8 @@ static void ly_dxf_layer(cs_atomic_file *af, cs_error *err, const char *name, in
 
 cs_status cs_cut_write_dxf(const cs_cut_layout *l, const char *path, cs_error *err)
 {
+    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
+    if (!err) err = &scratch;
     cs_atomic_file *af = cs_atomic_open(path, err);
     if (!af) return err ? err->status : CS_ERR_IO;
     cs_atomic_printf(af, err,
@@ -545,6 +551,8 @@ cs_status cs_cut_write_dxf(const cs_cut_layout *l, const char *path, cs_error *e
 
 cs_status cs_cut_write_csv(const cs_cut_layout *l, const char *path, cs_error *err)
 {
+    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
+    if (!err) err = &scratch;
     cs_atomic_file *af = cs_atomic_open(path, err);
     if (!af) return err ? err->status : CS_ERR_IO;
     cs_atomic_printf(af, err, "beam,label,family,length_mm,holes,xmin_mm,ymin_mm,xmax_mm,ymax_mm\n");

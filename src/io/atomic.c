@@ -378,6 +378,8 @@ const char *cs_atomic_path(const cs_atomic_file *f) { return f ? f->path : NULL;
 
 cs_status cs_write_file_atomic(const char *path, const void *data, size_t n, cs_error *err)
 {
+    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
+    if (!err) err = &scratch;
     cs_atomic_file *f = cs_atomic_open(path, err);
     if (!f) return err ? err->status : CS_ERR_IO;
     cs_status st = cs_atomic_write(f, data, n, err);

@@ -165,6 +165,8 @@ char *cs_design_file_format_text(const cs_design_write_def *d, cs_error *err)
 
 cs_status cs_design_file_write(const cs_design_write_def *d, const char *path, cs_error *err)
 {
+    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
+    if (!err) err = &scratch;
     if (!path) return cs_error_set(err, CS_ERR_INVALID, "design writer: no path");
     char *text = cs_design_file_format_text(d, err);
     if (!text) return err ? err->status : CS_ERR_INVALID;

@@ -501,6 +501,8 @@ cs_status cs_linkage_def_from_obj_text(const char *text, const char *source, con
 cs_status cs_linkage_def_from_obj(const char *path, const cs_linkage_obj_def *opts, cs_linkage_obj *out,
                                   cs_error *err)
 {
+    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
+    if (!err) err = &scratch;
     if (out) memset(out, 0, sizeof *out);
     if (!path) return cs_error_set(err, CS_ERR_INVALID, "OBJ import: path is NULL");
     char *text = cs_read_file(path, NULL, err);

@@ -9,6 +9,8 @@
 
 cs_status cs_section_json_parse(const char *text, const char *source, cs_section_json *out, cs_error *err)
 {
+    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
+    if (!err) err = &scratch;
     if (!out) return cs_error_set(err, CS_ERR_INVALID, "cross-section JSON: output is NULL");
     const char *src = source ? source : "<cross-section>";
     if (!text) return cs_error_set(err, CS_ERR_INVALID, "%s: text is NULL", src);
@@ -43,6 +45,8 @@ cs_status cs_section_json_parse(const char *text, const char *source, cs_section
 
 cs_status cs_section_json_load(const char *path, cs_section_json *out, cs_error *err)
 {
+    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
+    if (!err) err = &scratch;
     if (!path) return cs_error_set(err, CS_ERR_INVALID, "cross-section JSON: path is NULL");
     char *text = cs_read_file(path, NULL, err);
     if (!text) return err ? err->status : CS_ERR_IO;

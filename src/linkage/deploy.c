@@ -326,6 +326,8 @@ static cs_status polish(deploy_run *r, double *q, cs_deploy_step *rec, cs_error 
 cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def, cs_deploy_step *steps,
                             cs_error *err)
 {
+    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
+    if (!err) err = &scratch;
     cs_error_clear(err);
     if (!lk || !q || !def) return cs_error_set(err, CS_ERR_INVALID, "deploy: NULL linkage, q or def");
     int64_t ib = cs_linkage_average_angle_index(lk), n = cs_linkage_nvars(lk);

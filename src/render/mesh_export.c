@@ -159,6 +159,8 @@ static cs_status write_mesh(cs_atomic_file *f, const cs_export_rods *sc, bool pl
 
 cs_status cs_export_rods_mesh(const char *path, const cs_export_rods *scene, cs_error *err)
 {
+    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
+    if (!err) err = &scratch;
     if (!path) return cs_error_set(err, CS_ERR_INVALID, "mesh export: path is NULL");
     size_t len = strlen(path);
     bool ply = len >= 4 && strcasecmp(path + len - 4, ".ply") == 0;

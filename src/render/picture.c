@@ -460,6 +460,13 @@ static cairo_status_t png_write(void *closure, const unsigned char *data, unsign
                                                                     : CAIRO_STATUS_WRITE_ERROR;
 }
 
+/* A cairo failure: its own allocation failures are out of memory too. */
+static cs_status cairo_failed(cairo_status_t cst, const char *path, cs_error *err)
+{
+    return cs_error_set(err, cst == CAIRO_STATUS_NO_MEMORY ? CS_ERR_NOMEM : CS_ERR_BACKEND, "%s: cairo: %s", path,
+                        cairo_status_to_string(cst));
+}
+
 static cs_status png_save(cairo_surface_t *surface, const char *path, cs_error *err)
 {
     cs_atomic_file *f = cs_atomic_open(path, err);
@@ -469,8 +476,7 @@ static cs_status png_save(cairo_surface_t *surface, const char *path, cs_error *
     if (cst != CAIRO_STATUS_SUCCESS) {
         cs_atomic_abort(&f);
         if (cst == CAIRO_STATUS_WRITE_ERROR && err && err->status != CS_OK) return err->status;
-        return cs_error_set(err, CS_ERR_BACKEND, "%s: cairo: %s", path,
-                            cairo_status_to_string(cst));
+        return cairo_failed(cst, path, err);
     }
     return cs_atomic_commit(&f, err);
 }
@@ -478,6 +484,8 @@ static cs_status png_save(cairo_surface_t *surface, const char *path, cs_error *
 cs_status cs_render_polylines_png(const char *path, const cs_render_scene *scene,
                                   const cs_render_def *def, cs_error *err)
 {
+    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
+    if (!err) err = &scratch;
     if (!path || !scene) return cs_error_set(err, CS_ERR_INVALID, "picture: no path or scene");
     cs_render_def d = def ? *def : cs_render_def_default();
     cs_status st = scene_check(path, scene, &d, err);
@@ -493,7 +501,7 @@ cs_status cs_render_polylines_png(const char *path, const cs_render_scene *scene
         cairo_surface_flush(surface);
         st = png_save(surface, path, err);
     } else {
-        st = cs_error_set(err, CS_ERR_BACKEND, "%s: cairo: %s", path, cairo_status_to_string(cst));
+        st = cairo_failed(cst, path, err);
     }
     cairo_destroy(cr);
     cairo_surface_destroy(surface);
