@@ -2,9 +2,10 @@
  * fail in turn (n = 1, 2, … until a run needs no more than n - 1), and each time the call must
  * fail cleanly: status CS_ERR_NOMEM (returned and in the error report), no crash, no byte or
  * block left allocated once whatever it returned is destroyed, and no output file (target or
- * temporary) left behind by a writer. Inputs are small so that every loop stays fast. CHOLMOD's
- * and cairo's own allocations are not ours and are not injected. A failed shrinking cs_realloc
- * may be absorbed (the caller keeps the larger block); no other failure may.
+ * temporary) left behind by a writer. Calls that return a status are looped once more with err
+ * NULL, where the status alone must say so. Inputs are small so that every loop stays fast.
+ * CHOLMOD's and cairo's own allocations are not ours and are not injected. A failed shrinking
+ * cs_realloc may be absorbed (the caller keeps the larger block); no other failure may.
  *
  * To find a failing allocation: CS_OOM_CASE=<part of a case name> runs only matching cases,
  * and CS_TEST_ALLOC_BACKTRACE=<n> prints the stack of the n-th allocation when it fails. */
@@ -884,14 +885,13 @@ static const char corner_design_text[] =
 typedef struct design_ctx {
     char dir[64], out[64], corner_path[128], x_path[128];
     cs_design_file *file;
-    double *P, *dP, *gq, *r, *dr, *w; /* scratch: samples, rest parameters and their products */
+    double *P, *dP, *gq, *r, *dr; /* scratch: samples, rest parameters and their products */
     cs_cut_layout cut;
     cs_design_write_def wdef;
     cs_lattice_def lattice;
     cs_layout layout, edited; /* a lattice; a copy made by setup for the edits */
     cs_design *design;        /* the lattice's design, made by setup */
     cs_layout_edit edit;
-    double poly[12], bff[64];
     cs_rbf_point rbf[2];
     int64_t remove[2];
 } design_ctx;

@@ -88,7 +88,8 @@ cs_status cs_cut_def_check(const cs_cut_def *def, double beam_width, const char 
  * (CS_CUT_MAX_POINTS in all). */
 cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def, cs_cut_layout *out, cs_error *err);
 void cs_cut_free(cs_cut_layout *l);
-/* True when the closed polygon (n points) has two non-adjacent edges that intersect. */
+/* True when the closed polygon (n points) has two non-adjacent edges that intersect (also when out
+ * of memory: it cannot tell). */
 bool cs_cut_polygon_self_intersects(const double *xy, int64_t n);
 
 /* Cut files, written atomically. SVG: mm document units, one group per family
