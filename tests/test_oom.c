@@ -172,6 +172,8 @@ typedef struct rod_ctx {
     cs_rod_def def;
     cs_rod *rod;
     cs_rod_problem *problem;
+    cs_stress_material mats[8]; /* every edge: one section */
+    double x[9 * 3 + 8], vm[9];
 } rod_ctx;
 
 static void rod_ctx_init(rod_ctx *c)
@@ -277,11 +279,34 @@ static cs_status run_newton(void *ctx, cs_error *err)
     return st;
 }
 
+/* Von Mises stress of a bent state. */
+static cs_status run_rod_stress(void *ctx, cs_error *err)
+{
+    rod_ctx *c = ctx;
+    double vmax;
+    return cs_rod_von_mises(c->rod, c->x, c->mats, c->vm, &vmax, err);
+}
+
 static void oom_rod(void **state)
 {
     (void)state;
     rod_ctx c;
     rod_ctx_init(&c);
+    cs_section_def sd = cs_section_def_default();
+    sd.mesh_size = 1;
+    cs_error err;
+    cs_section *sec = cs_section_create(&sd, &err);
+    if (!sec) fail_msg("section: %s", err.message);
+    for (int j = 0; j < 8; ++j) c.mats[j] = (cs_stress_material){sec, 2e9, 8e8};
+    c.rod = cs_rod_create(&c.def, &err);
+    if (!c.rod) fail_msg("rod: %s", err.message);
+    cs_rod_rest_state(c.rod, c.x);
+    for (int i = 0; i < 9; ++i) c.x[3 * i + 2] = 0.02 * i * i;
+    if (cs_rod_set_state(c.rod, c.x, &err) != CS_OK) fail_msg("rod state: %s", err.message);
+    oom_case stress = {"cs_rod_von_mises", NULL, run_rod_stress, NULL, NULL, 0, true};
+    oom_loop(&stress, &c);
+    cs_rod_destroy(&c.rod);
+    cs_section_destroy(&sec);
     const oom_case cases[] = {
         {"cs_rod_create", NULL, run_rod_create, NULL, NULL, 0, false},
         {"cs_rod_clone", rod_setup, run_rod_clone, rod_teardown, NULL, 0, false},
@@ -434,6 +459,17 @@ static const char linkage_text[] =
     " \"actuation\": {\"joints\": [0, 1, 2, 3]}, \"pin_joint\": 0, \"attraction\": 1e-4,"
     " \"deployment\": {\"delta_deg\": 4, \"steps\": 2}}";
 
+/* Two bent rods and three crossing ones, straight at rest, rest lengths solved, stacked by the
+ * sections. */
+static const char straight_text[] =
+    "{\"format\": \"cshell.linkage/1\", \"materials\": {\"m\": {\"E\": 1e9, \"nu\": 0.3}},"
+    " \"sections\": {\"s\": {\"type\": \"rectangle\", \"width\": 0.01, \"height\": 0.002, \"mesh_size\": 1}},"
+    " \"material\": \"m\", \"section\": \"s\", \"edges_per_segment\": 5,"
+    " \"joints\": [[0, 0, 0], [0.1, 0.01, 0], [0.2, 0, 0], [0, 0.1, 0], [0.1, 0.11, 0], [0.2, 0.1, 0]],"
+    " \"rods\": [{\"joints\": [0, 1, 2], \"start\": [-0.05, 0, 0]}, {\"joints\": [3, 4, 5]}, {\"joints\": [0, 3]},"
+    "   {\"joints\": [1, 4]}, {\"joints\": [2, 5]}],"
+    " \"rest\": \"straight\", \"rest_length_solve\": true, \"stacking\": \"sections\"}";
+
 /* Two rods crossing at one joint (an X), free ends, one curved segment. */
 static const char x_text[] =
     "{\"format\": \"cshell.linkage/1\","
@@ -457,11 +493,16 @@ typedef struct linkage_ctx {
     cs_linkage_file *file;  /* the grid, loaded */
     char *state_text;       /* the grid after a deployment, with its state */
     cs_linkage_file *state_file; /* that text, loaded */
+    cs_linkage_file *straight; /* straight_text, loaded, with its linkage (rest lengths solved) */
+    cs_linkage *straight_lk;
+    char *straight_saved;   /* that linkage written: its rest lengths and stacking offsets given */
     cs_linkage *deployed;   /* the grid after the deployment, with stresses vm0 (read-only cases) */
     double *vm0;
     cs_linkage *lk;         /* made by setup, with q and scratch (nvars each; vm per rod vertex) */
     double *q, *g, *d, *dd, *vm;
     cs_sparse *h;
+    cs_linkage_file *lk_file; /* made by setup */
+    double *p, *gp, *gq, *L, *gL; /* scratch of the straight linkage's parameters */
     cs_deploy_def deploy;
 } linkage_ctx;
 
@@ -510,12 +551,27 @@ static void linkage_ctx_init(linkage_ctx *c)
     if (!c->state_file) fail_msg("linkage state: %s", err.message);
     cs_free(q);
     c->deployed = lk;
+    c->straight = cs_linkage_file_parse(straight_text, "straight.json", &err);
+    if (!c->straight) fail_msg("straight: %s", err.message);
+    c->straight_lk = cs_linkage_file_create(c->straight, &err);
+    if (!c->straight_lk) fail_msg("straight: %s", err.message);
+    c->straight_saved = cs_linkage_file_json(c->straight, c->straight_lk, NULL, &err);
+    if (!c->straight_saved) fail_msg("straight json: %s", err.message);
+    size_t np = (size_t)cs_linkage_nparams(c->straight_lk), nq = (size_t)cs_linkage_nvars(c->straight_lk);
+    size_t ns = (size_t)cs_linkage_nsegments(c->straight_lk);
+    c->p = cs_malloc(np * sizeof(double)), c->gp = cs_malloc(np * sizeof(double));
+    c->gq = cs_malloc(nq * sizeof(double)), c->L = cs_malloc(ns * sizeof(double)), c->gL = cs_malloc(ns * sizeof(double));
+    cs_linkage_params_get(c->straight_lk, c->p);
 }
 
 static void linkage_ctx_free(linkage_ctx *c)
 {
     cs_linkage_file_destroy(&c->file);
     cs_linkage_file_destroy(&c->state_file);
+    cs_linkage_destroy(&c->straight_lk);
+    cs_linkage_file_destroy(&c->straight);
+    cs_free(c->straight_saved);
+    cs_free(c->p), cs_free(c->gp), cs_free(c->gq), cs_free(c->L), cs_free(c->gL);
     cs_linkage_destroy(&c->deployed);
     cs_free(c->state_text), cs_free(c->vm0);
     oom_dir_remove(c->dir);
@@ -578,6 +634,71 @@ static cs_status run_linkage_file_create(void *ctx, cs_error *err)
 static cs_status run_linkage_restore(void *ctx, cs_error *err)
 {
     OOM_RETURN_OBJECT(cs_linkage_file_create(((linkage_ctx *)ctx)->state_file, err), linkage_destroy_any);
+}
+
+static cs_status run_straight_parse(void *ctx, cs_error *err)
+{
+    (void)ctx;
+    OOM_RETURN_OBJECT(cs_linkage_file_parse(straight_text, "straight.json", err), linkage_file_destroy_any);
+}
+
+/* A saved straight linkage: rest lengths and stacking offsets read back. */
+static cs_status run_straight_parse_saved(void *ctx, cs_error *err)
+{
+    OOM_RETURN_OBJECT(cs_linkage_file_parse(((linkage_ctx *)ctx)->straight_saved, "saved.json", err),
+                      linkage_file_destroy_any);
+}
+
+/* Built with the rest-length solve. */
+static cs_status run_straight_create(void *ctx, cs_error *err)
+{
+    cs_rest_length_report rep;
+    OOM_RETURN_OBJECT(cs_linkage_file_create_report(((linkage_ctx *)ctx)->straight, &rep, err), linkage_destroy_any);
+}
+
+static cs_status run_straight_json(void *ctx, cs_error *err)
+{
+    linkage_ctx *c = ctx;
+    char *text = cs_linkage_file_json(c->straight, c->straight_lk, NULL, err);
+    if (!text) return err->status;
+    if (strcmp(text, c->straight_saved) != 0) fail_msg("cs_linkage_file_json: the text differs");
+    cs_free(text);
+    return CS_OK;
+}
+
+/* The model of a loaded file changed (validated by building the linkage). */
+static void straight_file_setup(void *ctx)
+{
+    linkage_ctx *c = ctx;
+    cs_error err;
+    c->lk_file = cs_linkage_file_parse(straight_text, "straight.json", &err);
+    if (!c->lk_file) fail_msg("straight: %s", err.message);
+}
+
+static void straight_file_teardown(void *ctx) { cs_linkage_file_destroy(&((linkage_ctx *)ctx)->lk_file); }
+
+static cs_status run_set_model(void *ctx, cs_error *err)
+{
+    linkage_ctx *c = ctx;
+    cs_linkage_model_def m = cs_linkage_file_model(c->lk_file);
+    m.rest = CS_LINKAGE_REST_FLAT, m.stacking = CS_LINKAGE_STACK_NONE;
+    return cs_linkage_file_set_model(c->lk_file, &m, err);
+}
+
+/* Rest parameters and rest lengths of the straight linkage: gradients and products. */
+static cs_status run_linkage_params(void *ctx, cs_error *err)
+{
+    linkage_ctx *c = ctx;
+    cs_linkage *lk = c->straight_lk;
+    const double *q = cs_linkage_state(lk);
+    cs_status st = cs_linkage_params_set(lk, c->p, err);
+    if (st == CS_OK) st = cs_linkage_param_gradient(lk, q, c->gp, err);
+    if (st == CS_OK) st = cs_linkage_mixed_jvp(lk, q, c->p, c->gq, err);
+    if (st == CS_OK) st = cs_linkage_mixed_vjp(lk, q, c->gq, c->gp, err);
+    if (st == CS_OK) st = cs_linkage_segment_rest_lengths(lk, c->L, err);
+    if (st == CS_OK) st = cs_linkage_set_segment_rest_lengths(lk, c->L, err);
+    if (st == CS_OK) st = cs_linkage_segment_length_gradient(lk, q, c->gL, err);
+    return st;
 }
 
 static cs_status run_linkage_deploy(void *ctx, cs_error *err)
@@ -713,6 +834,12 @@ static void oom_linkage(void **state)
         {"cs_linkage_def_from_obj (X)", NULL, run_obj_file, NULL, NULL, 0, true},
         {"cs_linkage_file_from_obj (corner)", NULL, run_linkage_from_obj, NULL, NULL, 0, false},
         {"cs_section_json_parse + load", NULL, run_section_json, NULL, NULL, 0, true},
+        {"cs_linkage_file_parse (straight, stacked)", NULL, run_straight_parse, NULL, NULL, 0, false},
+        {"cs_linkage_file_parse (rest lengths, offsets)", NULL, run_straight_parse_saved, NULL, NULL, 0, false},
+        {"cs_linkage_file_create_report (rest lengths)", NULL, run_straight_create, NULL, NULL, 0, false},
+        {"cs_linkage_file_json (straight)", NULL, run_straight_json, NULL, NULL, 0, false},
+        {"cs_linkage_file_set_model", straight_file_setup, run_set_model, straight_file_teardown, NULL, 0, true},
+        {"linkage rest parameters and lengths", NULL, run_linkage_params, NULL, NULL, 0, true},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) oom_loop(&cases[i], &c);
     linkage_ctx_free(&c);
@@ -892,6 +1019,7 @@ typedef struct design_ctx {
     cs_layout layout, edited; /* a lattice; a copy made by setup for the edits */
     cs_design *design;        /* the lattice's design, made by setup */
     cs_layout_edit edit;
+    const char *spec; /* an edit of the edit language */
     cs_rbf_point rbf[2];
     int64_t remove[2];
 } design_ctx;
@@ -1220,6 +1348,49 @@ static cs_status run_compose(void *ctx, cs_error *err)
     return st;
 }
 
+/* The edit language: every kind parsed, formatted back and applied to the lattice. */
+static const char *const edit_specs[] = {
+    "mobius:rx=20,height=0.5", "harmonic:polygon=0,0;3.5,0;3.5,3.5;0,3.5,weights=meanvalue",
+    "bff:corners=0,3,15,12,angles=90,90,90,90", "bff:scale=0.1,gradient=0.01,0", "bff",
+    "rbf:strength=0.2,extent=1,x=1.5,y=1.5", "drop-long:length=1.2", "remove:nodes=5,6"};
+
+static cs_status run_edit_language(void *ctx, cs_error *err)
+{
+    design_ctx *c = ctx;
+    cs_edit e;
+    cs_status st = cs_edit_parse(c->spec, &e, err);
+    if (st != CS_OK) return st;
+    char *text = cs_edit_format(&e, err);
+    if (!text) st = err->status;
+    cs_free(text);
+    if (st == CS_OK) st = cs_edit_apply(&c->edited, &e, err);
+    cs_edit_free(&e);
+    return st;
+}
+
+/* Every family from its options as text, with polar edits. */
+static cs_status run_family_options(void *ctx, cs_error *err)
+{
+    (void)ctx;
+    static const char *const opts[][2][2] = {
+        {{"nx", "4"}, {"rotation", "10"}}, {{"ny", "3"}, {"origin", "1,2"}},
+        {{"polar-edit", "twist:angle=20"}, {"polar-edit", "rbf:strength=0.05,extent=0.5,theta=30,rho=0.5"}},
+        {{"copies", "4"}, {"power", "1.5"}}};
+    cs_status st = CS_OK;
+    for (int kind = 0; kind < 4 && st == CS_OK; ++kind) {
+        cs_family_def def = cs_family_def_default((cs_family_kind)kind);
+        def.nangular = 6, def.nrings = 3;
+        for (int o = 0; o < 2 && st == CS_OK; ++o) st = cs_family_def_set(&def, opts[kind][o][0], opts[kind][o][1], err);
+        cs_layout L;
+        if (st == CS_OK) {
+            st = cs_family_layout(&def, &L, err);
+            cs_layout_free(&L);
+        }
+        cs_family_def_free(&def);
+    }
+    return st;
+}
+
 static void oom_design_family(void **state)
 {
     (void)state;
@@ -1239,6 +1410,7 @@ static void oom_design_family(void **state)
         {"cs_layout_copy", NULL, run_layout_copy, NULL, NULL, 0, true},
         {"cs_layout_opening_angles", NULL, run_opening_angles, NULL, NULL, 0, true},
         {"cs_layout_from_design + cs_layout_compose", compose_setup, run_compose, compose_teardown, NULL, 0, true},
+        {"cs_family_def_set + cs_family_layout", NULL, run_family_options, NULL, NULL, 0, true},
     };
     for (size_t i = 0; i < sizeof families / sizeof families[0]; ++i) oom_loop(&families[i], &c);
     /* every edit, on a fresh copy of the lattice */
@@ -1268,6 +1440,13 @@ static void oom_design_family(void **state)
     for (int k = 0; k < 8; ++k) {
         c.edit = edits[k];
         oom_case e = {names[k], edit_setup, run_edit, edit_teardown, NULL, 0, true};
+        oom_loop(&e, &c);
+    }
+    for (size_t k = 0; k < sizeof edit_specs / sizeof edit_specs[0]; ++k) {
+        char name[64];
+        snprintf(name, sizeof name, "cs_edit_parse/format/apply '%.20s'", edit_specs[k]);
+        c.spec = edit_specs[k];
+        oom_case e = {name, edit_setup, run_edit_language, edit_teardown, NULL, 0, false};
         oom_loop(&e, &c);
     }
     cs_layout_free(&c.layout);

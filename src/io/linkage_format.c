@@ -669,6 +669,8 @@ cs_linkage_model_def cs_linkage_file_model(const cs_linkage_file *f)
 
 cs_status cs_linkage_file_set_model(cs_linkage_file *f, const cs_linkage_model_def *m, cs_error *err)
 {
+    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
+    if (!err) err = &scratch;
     if (!f || !m) return cs_error_set(err, CS_ERR_INVALID, "linkage model: NULL argument");
     if ((m->rest != CS_LINKAGE_REST_FLAT && m->rest != CS_LINKAGE_REST_STRAIGHT) ||
         (m->stacking != CS_LINKAGE_STACK_SECTIONS && m->stacking != CS_LINKAGE_STACK_NONE))

@@ -305,9 +305,11 @@ static cs_status line_search(rl_work *w, double *f, cs_error *err)
         for (int64_t s = 0; s < w->ns; ++s) w->Lt[s] = w->L[s] + alpha * w->dL[s];
         cs_error e2;
         double ft = INFINITY;
-        if (csi_lk_set_straight_rest(w->lk, w->Lt, &e2) == CS_OK) {
+        /* a trial point that is not valid is a failed trial, but out of memory is an error */
+        cs_status ts = csi_lk_set_straight_rest(w->lk, w->Lt, &e2);
+        if (ts == CS_OK) {
             for (int64_t i = 0; i < w->n; ++i) w->q[i] -= alpha * y0[i];
-            if (equilibrium(w, &ft, &e2) != CS_OK) ft = INFINITY;
+            if ((ts = equilibrium(w, &ft, &e2)) != CS_OK) ft = INFINITY;
         }
         if (ft <= *f + 1e-4 * alpha * slope) {
             memcpy(w->L, w->Lt, sizeof(double) * (size_t)w->ns);
@@ -315,7 +317,11 @@ static cs_status line_search(rl_work *w, double *f, cs_error *err)
             return CS_OK;
         }
         csi_lk_snapshot_restore(w->lk, w->snap, w->q);
-        csi_lk_set_straight_rest(w->lk, w->L, NULL);
+        if (ts == CS_ERR_NOMEM) {
+            csi_lk_set_straight_rest(w->lk, w->L, NULL);
+            return cs_error_set(err, ts, "%s", e2.message);
+        }
+        if ((st = csi_lk_set_straight_rest(w->lk, w->L, err)) != CS_OK) return st;
     }
     /* Keep the factorization consistent with the restored state for the caller's next use. */
     double e0;
@@ -361,7 +367,7 @@ cs_status cs_linkage_rest_length_solve(cs_linkage *lk, const cs_rest_length_def 
     if (st == CS_OK) st = equilibrium(&w, &f, err);
     r.energy0 = f;
     if (st == CS_OK) st = reduced_gradient(&w, err);
-    r.grad_norm0 = norm(w.gL, w.ns);
+    if (st == CS_OK) r.grad_norm0 = norm(w.gL, w.ns);
     while (st == CS_OK) {
         r.grad_norm = norm(w.gL, w.ns);
         if (d.verbose)
