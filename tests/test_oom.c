@@ -501,7 +501,7 @@ typedef struct linkage_ctx {
     cs_linkage *lk;         /* made by setup, with q and scratch (nvars each; vm per rod vertex) */
     double *q, *g, *d, *dd, *vm;
     cs_sparse *h;
-    cs_linkage_file *lk_file; /* made by setup */
+    cs_linkage_file *x_file; /* x_text, loaded */
     double *p, *gp, *gq, *L, *gL; /* scratch of the straight linkage's parameters */
     cs_deploy_def deploy;
 } linkage_ctx;
@@ -551,6 +551,8 @@ static void linkage_ctx_init(linkage_ctx *c)
     if (!c->state_file) fail_msg("linkage state: %s", err.message);
     cs_free(q);
     c->deployed = lk;
+    c->x_file = cs_linkage_file_parse(x_text, "x.json", &err);
+    if (!c->x_file) fail_msg("x: %s", err.message);
     c->straight = cs_linkage_file_parse(straight_text, "straight.json", &err);
     if (!c->straight) fail_msg("straight: %s", err.message);
     c->straight_lk = cs_linkage_file_create(c->straight, &err);
@@ -568,6 +570,7 @@ static void linkage_ctx_free(linkage_ctx *c)
 {
     cs_linkage_file_destroy(&c->file);
     cs_linkage_file_destroy(&c->state_file);
+    cs_linkage_file_destroy(&c->x_file);
     cs_linkage_destroy(&c->straight_lk);
     cs_linkage_file_destroy(&c->straight);
     cs_free(c->straight_saved);
@@ -666,23 +669,17 @@ static cs_status run_straight_json(void *ctx, cs_error *err)
     return CS_OK;
 }
 
-/* The model of a loaded file changed (validated by building the linkage). */
-static void straight_file_setup(void *ctx)
-{
-    linkage_ctx *c = ctx;
-    cs_error err;
-    c->lk_file = cs_linkage_file_parse(straight_text, "straight.json", &err);
-    if (!c->lk_file) fail_msg("straight: %s", err.message);
-}
-
-static void straight_file_teardown(void *ctx) { cs_linkage_file_destroy(&((linkage_ctx *)ctx)->lk_file); }
-
+/* The model of the loaded X changed to straight and back (each validated by building the
+ * linkage; a failed change leaves the file's next one the same work). */
 static cs_status run_set_model(void *ctx, cs_error *err)
 {
     linkage_ctx *c = ctx;
-    cs_linkage_model_def m = cs_linkage_file_model(c->lk_file);
-    m.rest = CS_LINKAGE_REST_FLAT, m.stacking = CS_LINKAGE_STACK_NONE;
-    return cs_linkage_file_set_model(c->lk_file, &m, err);
+    cs_linkage_model_def m = cs_linkage_file_model(c->x_file);
+    m.rest = CS_LINKAGE_REST_STRAIGHT, m.stacking = CS_LINKAGE_STACK_NONE;
+    cs_status st = cs_linkage_file_set_model(c->x_file, &m, err);
+    m.rest = CS_LINKAGE_REST_FLAT, m.stacking = CS_LINKAGE_STACK_SECTIONS;
+    if (st == CS_OK) st = cs_linkage_file_set_model(c->x_file, &m, err);
+    return st;
 }
 
 /* Rest parameters and rest lengths of the straight linkage: gradients and products. */
@@ -838,7 +835,7 @@ static void oom_linkage(void **state)
         {"cs_linkage_file_parse (rest lengths, offsets)", NULL, run_straight_parse_saved, NULL, NULL, 0, false},
         {"cs_linkage_file_create_report (rest lengths)", NULL, run_straight_create, NULL, NULL, 0, false},
         {"cs_linkage_file_json (straight)", NULL, run_straight_json, NULL, NULL, 0, false},
-        {"cs_linkage_file_set_model", straight_file_setup, run_set_model, straight_file_teardown, NULL, 0, true},
+        {"cs_linkage_file_set_model (X)", NULL, run_set_model, NULL, NULL, 0, true},
         {"linkage rest parameters and lengths", NULL, run_linkage_params, NULL, NULL, 0, true},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) oom_loop(&cases[i], &c);
