@@ -1450,6 +1450,117 @@ static void oom_design_family(void **state)
 }
 
 /* ---------------------------------------------------------------------------------- */
+/* Design optimization */
+
+typedef struct opt_ctx {
+    cs_layout layout; /* a 2 x 2 lattice (one cell), its design and variables */
+    cs_design *design;
+    double *q, *gq, *hq, *target; /* target: 3 per joint, the flat joints lifted */
+    int64_t nj;
+    cs_linkage *lk; /* made by setup */
+} opt_ctx;
+
+/* F = ½ Σ_j ‖x_j − x̂_j‖² / nj. */
+static cs_status opt_target(void *ctx, const double *x, double *e, double *g, double *h, cs_error *err)
+{
+    (void)err;
+    const opt_ctx *c = ctx;
+    double w = 1.0 / (double)c->nj;
+    *e = 0;
+    for (int64_t i = 0; i < 3 * c->nj; ++i) {
+        double d = x[i] - c->target[i];
+        *e += 0.5 * w * d * d;
+        if (g) g[i] += w * d;
+    }
+    for (int64_t j = 0; h && j < c->nj; ++j)
+        for (int a = 0; a < 9; ++a) h[9 * j + a] = a % 4 == 0 ? w : 0.0;
+    return CS_OK;
+}
+
+static void opt_setup(void *ctx)
+{
+    opt_ctx *c = ctx;
+    cs_rod_edge_props props = {4e4, {1.3e-2, 0, 0.34}, 2e-2, 0};
+    cs_design_linkage dl;
+    cs_error err;
+    if (cs_design_to_linkage_def(c->design, c->q, &props, &dl, &err) != CS_OK) fail_msg("design: %s", err.message);
+    dl.def.average_angle = true;
+    c->lk = cs_linkage_create(&dl.def, &err);
+    cs_design_linkage_free(&dl);
+    if (!c->lk) fail_msg("linkage: %s", err.message);
+}
+
+static void opt_teardown(void *ctx) { cs_linkage_destroy(&((opt_ctx *)ctx)->lk); }
+
+/* The problem made (a deployment to 80°), evaluated with its gradient, and a Hessian product. */
+static cs_status run_design_opt(void *ctx, cs_error *err)
+{
+    opt_ctx *c = ctx;
+    cs_joint_potential target = {c, opt_target};
+    cs_design_opt_def def = cs_design_opt_def_default();
+    def.deploy.steps = 2;
+    def.deploy.perturbation = 1e-3;
+    cs_design_opt *o = cs_design_opt_create(c->design, c->q, c->lk, 80 * CS_DEG, &target, &def, err);
+    if (!o) return err->status;
+    cs_design_opt_eval ev;
+    double ga, ha;
+    cs_status st = cs_design_opt_evaluate(o, c->q, 80 * CS_DEG, &ev, c->gq, &ga, err);
+    if (st == CS_OK) st = cs_design_opt_hvp(o, c->q, 0.1, c->hq, &ha, err);
+    cs_design_opt_destroy(&o);
+    return st;
+}
+
+/* A snapshot of the linkage and a joint potential set and removed. */
+static cs_status run_snapshot(void *ctx, cs_error *err)
+{
+    opt_ctx *c = ctx;
+    cs_joint_potential target = {c, opt_target};
+    cs_linkage_snapshot *snap = cs_linkage_snapshot_create(c->lk, err);
+    if (!snap) return err->status;
+    cs_linkage_snapshot_restore(snap, c->lk);
+    cs_linkage_snapshot_destroy(&snap);
+    cs_status st = cs_linkage_set_joint_potential(c->lk, &target, err);
+    if (st == CS_OK) st = cs_linkage_set_joint_potential(c->lk, NULL, err);
+    return st;
+}
+
+static void oom_design_opt(void **state)
+{
+    (void)state;
+    opt_ctx c;
+    memset(&c, 0, sizeof c);
+    cs_lattice_def ld = cs_lattice_def_default();
+    ld.nx = ld.ny = 2, ld.dx = ld.dy = 0.1;
+    cs_error err;
+    if (cs_layout_lattice(&ld, &c.layout, &err) != CS_OK) fail_msg("lattice: %s", err.message);
+    for (int64_t s = 0; s < cs_layout_nsegments(&c.layout); ++s) c.layout.offsets[s] = 0.004 * (double)(s % 3 - 1);
+    cs_design_def base = cs_design_def_default();
+    base.edges_per_segment = 5;
+    cs_design_def dd = cs_layout_design_def(&c.layout, &base);
+    c.design = cs_design_create(&dd, &err);
+    if (!c.design) fail_msg("design: %s", err.message);
+    size_t nq = (size_t)cs_design_nvars(c.design);
+    c.q = cs_malloc(nq * sizeof(double)), c.gq = cs_malloc(nq * sizeof(double)), c.hq = cs_malloc(nq * sizeof(double));
+    cs_layout_q(&c.layout, c.q);
+    c.nj = cs_design_njoints(c.design);
+    c.target = cs_malloc(3 * (size_t)c.nj * sizeof(double));
+    for (int64_t j = 0, k = 0; j < c.layout.nnodes; ++j) {
+        if (cs_design_node_joint(c.design, j) < 0) continue;
+        double x = c.layout.xy[2 * j] - 0.05, y = c.layout.xy[2 * j + 1] - 0.05;
+        c.target[3 * k] = c.layout.xy[2 * j], c.target[3 * k + 1] = c.layout.xy[2 * j + 1];
+        c.target[3 * k + 2] = 0.01 - 0.5 * (x * x + y * y), ++k;
+    }
+    const oom_case cases[] = {
+        {"cs_design_opt_create + evaluate + hvp", opt_setup, run_design_opt, opt_teardown, NULL, 0, false},
+        {"cs_linkage_snapshot_create, joint potential", opt_setup, run_snapshot, opt_teardown, NULL, 0, false},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) oom_loop(&cases[i], &c);
+    cs_free(c.q), cs_free(c.gq), cs_free(c.hq), cs_free(c.target);
+    cs_design_destroy(&c.design);
+    cs_layout_free(&c.layout);
+}
+
+/* ---------------------------------------------------------------------------------- */
 /* Swept meshes, the atomic writer, whole-file reading */
 
 typedef struct files_ctx {
@@ -1557,6 +1668,7 @@ int test_oom_run(void)
         cmocka_unit_test_teardown(oom_scenario, oom_teardown),
         cmocka_unit_test_teardown(oom_design, oom_teardown),
         cmocka_unit_test_teardown(oom_design_family, oom_teardown),
+        cmocka_unit_test_teardown(oom_design_opt, oom_teardown),
         cmocka_unit_test_teardown(oom_files, oom_teardown),
     };
     return cmocka_run_group_tests_name("oom", tests, NULL, NULL);
