@@ -667,6 +667,26 @@ cs_linkage_model_def cs_linkage_file_model(const cs_linkage_file *f)
     return (cs_linkage_model_def){f->rest, f->rest_solve, f->stacking};
 }
 
+/* Model fields and the definition's rest state and section extents, as one consistent set. */
+static void lf_apply_model(cs_linkage_file *f, cs_linkage_rest rest, bool solve, cs_linkage_stacking stacking,
+                           double *rest_lengths)
+{
+    f->rest = rest, f->rest_solve = solve, f->stacking = stacking, f->rest_lengths = rest_lengths;
+    int64_t s = 0;
+    for (int64_t i = 0; i < f->nrods; ++i) {
+        const csi_lf_rod *rod = &f->rods[i];
+        int64_t c = rod->section >= 0 ? rod->section : f->default_section;
+        for (int64_t k = 0; k < rod->nseg; ++k, ++s) {
+            cs_linkage_segment_def *d = &f->segdefs[s];
+            d->extent_below = d->extent_above = 0;
+            if (stacking == CS_LINKAGE_STACK_SECTIONS) lf_section_extents(f->sections[c].section, d);
+        }
+    }
+    f->def.rest = rest;
+    f->def.segment_rest_lengths = rest == CS_LINKAGE_REST_STRAIGHT ? rest_lengths : NULL;
+    f->def.joint_offsets = stacking == CS_LINKAGE_STACK_OFFSETS ? f->offsets : NULL;
+}
+
 cs_status cs_linkage_file_set_model(cs_linkage_file *f, const cs_linkage_model_def *m, cs_error *err)
 {
     cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
@@ -675,24 +695,17 @@ cs_status cs_linkage_file_set_model(cs_linkage_file *f, const cs_linkage_model_d
     if ((m->rest != CS_LINKAGE_REST_FLAT && m->rest != CS_LINKAGE_REST_STRAIGHT) ||
         (m->stacking != CS_LINKAGE_STACK_SECTIONS && m->stacking != CS_LINKAGE_STACK_NONE))
         return cs_error_set(err, CS_ERR_INVALID, "linkage model: unknown rest state or stacking");
-    if (m->rest != f->rest) cs_free(f->rest_lengths), f->rest_lengths = NULL;
-    f->rest = m->rest, f->rest_solve = m->rest_length_solve, f->stacking = m->stacking;
-    int64_t s = 0;
-    for (int64_t i = 0; i < f->nrods; ++i) {
-        const csi_lf_rod *rod = &f->rods[i];
-        int64_t c = rod->section >= 0 ? rod->section : f->default_section;
-        for (int64_t k = 0; k < rod->nseg; ++k, ++s) {
-            cs_linkage_segment_def *d = &f->segdefs[s];
-            d->extent_below = d->extent_above = 0;
-            if (f->stacking == CS_LINKAGE_STACK_SECTIONS) lf_section_extents(f->sections[c].section, d);
-        }
-    }
-    f->def.rest = f->rest;
-    f->def.segment_rest_lengths = f->rest_lengths;
-    f->def.joint_offsets = NULL;
+    cs_linkage_rest rest0 = f->rest;
+    bool solve0 = f->rest_solve;
+    cs_linkage_stacking stack0 = f->stacking;
+    double *lengths0 = f->rest_lengths;
+    /* A file's own rest lengths belong to its rest state. */
+    lf_apply_model(f, m->rest, m->rest_length_solve, m->stacking, m->rest == rest0 ? lengths0 : NULL);
     cs_linkage *lk = cs_linkage_create(&f->def, err);
-    cs_status st = lk ? CS_OK : (err ? err->status : CS_ERR_INVALID);
+    cs_status st = lk ? CS_OK : (err->status ? err->status : CS_ERR_INVALID);
     cs_linkage_destroy(&lk);
+    if (st != CS_OK) lf_apply_model(f, rest0, solve0, stack0, lengths0); /* refused: nothing changes */
+    else if (f->rest_lengths != lengths0) cs_free(lengths0);
     return st;
 }
 
