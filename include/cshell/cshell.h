@@ -11,6 +11,7 @@
 #include "cshell/design_family.h"
 #include "cshell/design_family_def.h"
 #include "cshell/design_format.h"
+#include "cshell/design_terms.h"
 #include "cshell/fab.h"
 #include "cshell/io.h"
 #include "cshell/linkage.h"

@@ -79,6 +79,9 @@ int64_t cs_design_nsegments(const cs_design *d);
 int64_t cs_design_njoints(const cs_design *d);
 int64_t cs_design_segment_npoints(const cs_design *d);
 int64_t cs_design_nsamples(const cs_design *d);
+/* Options the design was built with: N linkage edges per segment, k control points per segment. */
+int64_t cs_design_edges_per_segment(const cs_design *d);
+int64_t cs_design_control_points(const cs_design *d);
 /* Linkage joint of a node (joints numbered in node order), or -1 for a free end. */
 int64_t cs_design_node_joint(const cs_design *d, int64_t node);
 /* Index in q of the first offset of segment seg. */

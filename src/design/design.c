@@ -188,6 +188,8 @@ int64_t cs_design_nsegments(const cs_design *d) { return d->nseg; }
 int64_t cs_design_njoints(const cs_design *d) { return d->njoints; }
 int64_t cs_design_segment_npoints(const cs_design *d) { return d->np; }
 int64_t cs_design_nsamples(const cs_design *d) { return 2 * d->np * d->nseg; }
+int64_t cs_design_edges_per_segment(const cs_design *d) { return d->N; }
+int64_t cs_design_control_points(const cs_design *d) { return d->k; }
 int64_t cs_design_node_joint(const cs_design *d, int64_t node)
 {
     assert(node >= 0 && node < d->nnodes);
