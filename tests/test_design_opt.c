@@ -1,7 +1,8 @@
 /* The design optimization problem (cshell/design_opt.h): the objective's adjoint gradient with
  * respect to the design variables and the deployed angle against central differences of full
- * equilibrium solves (each from the same warm start), the first-order warm start, and failed
- * trials (reported, the last good state kept). Design: a 4 x 4 grid of curved beams. */
+ * equilibrium solves (each from the same warm start), the first-order warm start, failed trials
+ * (reported, the last good state kept), and the regularizers of cshell/design_terms.h as design
+ * terms. Design: a 4 x 4 grid of curved beams. */
 #include "test_util.h"
 
 #include <stdlib.h>
@@ -9,6 +10,7 @@
 
 #include "cshell/design.h"
 #include "cshell/design_opt.h"
+#include "cshell/design_terms.h"
 #include "cshell/linkage.h"
 
 enum { NA = 4 };
@@ -89,16 +91,33 @@ static void teardown(fixture *f)
     cs_free(f->q), cs_free(f->target);
 }
 
-static cs_design_opt *make_problem(fixture *f)
+static cs_design_opt *make_problem_terms(fixture *f, int nterms, const cs_design_term *terms)
 {
     cs_joint_potential target = {f, position_target};
     cs_design_opt_def def = cs_design_opt_def_default();
     def.deploy.steps = 6;
     def.deploy.perturbation = 1e-3;
+    def.nterms = nterms, def.terms = terms;
     cs_error err;
     cs_design_opt *o = cs_design_opt_create(f->d, f->q, f->lk, 75 * CS_DEG, &target, &def, &err);
     if (!o) fail_msg("cs_design_opt_create: %s", err.message);
     return o;
+}
+
+static cs_design_opt *make_problem(fixture *f) { return make_problem_terms(f, 0, NULL); }
+
+/* Move the target onto the deployed joints (a few evaluations at q): the fitting residual vanishes
+ * and the Hessian-vector product becomes exact. */
+static void target_on_deployed(cs_design_opt *o, fixture *f, const double *q, double alpha, double *g)
+{
+    double ga;
+    cs_error err;
+    for (int it = 0; it < 3; ++it) {
+        assert_int_equal(cs_design_opt_evaluate(o, q, alpha, NULL, g, &ga, &err), CS_OK);
+        cs_linkage *lk = cs_design_opt_linkage(o);
+        for (int64_t j = 0; j < f->nj; ++j)
+            memcpy(f->target + 3 * j, cs_linkage_state(lk) + cs_linkage_joint_var(lk, j), sizeof(double) * 3);
+    }
 }
 
 static double objective(cs_design_opt *o, const double *q, double alpha)
@@ -191,12 +210,7 @@ static void design_opt_hvp_matches_finite_differences(void **state)
     double *v = cs_malloc(sizeof(double) * (size_t)nq), *hv = cs_malloc(sizeof(double) * (size_t)nq);
     double *qt = cs_malloc(sizeof(double) * (size_t)nq), ga, gam, ha, alpha = 75 * CS_DEG;
     cs_error err;
-    for (int it = 0; it < 3; ++it) { /* move the target onto the deployed joints */
-        assert_int_equal(cs_design_opt_evaluate(o, f.q, alpha, NULL, g, &ga, &err), CS_OK);
-        cs_linkage *lk = cs_design_opt_linkage(o);
-        for (int64_t j = 0; j < f.nj; ++j)
-            memcpy(f.target + 3 * j, cs_linkage_state(lk) + cs_linkage_joint_var(lk, j), sizeof(double) * 3);
-    }
+    target_on_deployed(o, &f, f.q, alpha, g);
     cs_test_rng rng = {3};
     double worst = 0;
     for (int trial = 0; trial < 3; ++trial) {
@@ -222,12 +236,77 @@ static void design_opt_hvp_matches_finite_differences(void **state)
     teardown(&f);
 }
 
+/* The fairness and rest-curvature regularizers (cshell/design_terms.h) as design terms: the
+ * regularization the problem reports, and the gradient and Hessian-vector product of J with them
+ * against central differences (target on the deployed joints, so the product is exact). */
+static void design_opt_with_regularizers(void **state)
+{
+    (void)state;
+    fixture f;
+    build(&f, 13);
+    int64_t nq = cs_design_nvars(f.d), n = cs_design_rest_nparams(f.d, cs_design_edges_per_segment(f.d));
+    double *p = cs_malloc(sizeof(double) * (size_t)n), kappa0, rip, rk;
+    assert_int_equal(cs_design_rest_params(f.d, f.q, n, p, NULL), CS_OK);
+    assert_int_equal(cs_curvature_reg_scale(f.d, p, n, &kappa0, NULL), CS_OK);
+    /* the reference is the regular grid, so the jittered start has a fairness residual */
+    double *qref = cs_malloc(sizeof(double) * (size_t)nq);
+    memcpy(qref, f.q, sizeof(double) * (size_t)nq);
+    for (int i = 0; i < NA; ++i)
+        for (int j = 0; j < NA; ++j) qref[2 * (NA * i + j)] = 0.1 * j, qref[2 * (NA * i + j) + 1] = 0.1 * i;
+    cs_fairness_def fd = cs_fairness_def_default();
+    fd.l0 = 0.3 * sqrt(2.0), fd.q_ref = qref;
+    cs_fairness *fair = cs_fairness_create(f.d, &fd, NULL);
+    assert_non_null(fair);
+    cs_curvature_reg_term ct = {f.d, kappa0};
+    assert_int_equal(cs_fairness_eval(fair, f.q, &rip, NULL, NULL), CS_OK);
+    assert_int_equal(cs_curvature_reg_eval_q(f.d, f.q, kappa0, &rk, NULL, NULL), CS_OK);
+    const double wip = 0.3 / rip, wk = 0.3 / rk; /* each term 0.3 at the start, E/E0 = 1 */
+    cs_design_term terms[2] = {cs_fairness_design_term(fair, wip), cs_curvature_reg_design_term(&ct, wk)};
+    cs_design_opt *o = make_problem_terms(&f, 2, terms);
+    double *g = cs_malloc(sizeof(double) * (size_t)nq), *gm = cs_malloc(sizeof(double) * (size_t)nq);
+    double *v = cs_malloc(sizeof(double) * (size_t)nq), *hv = cs_malloc(sizeof(double) * (size_t)nq);
+    double *qt = cs_malloc(sizeof(double) * (size_t)nq), ga, gam, ha, alpha = 75 * CS_DEG;
+    cs_design_opt_eval ev;
+    cs_error err;
+    target_on_deployed(o, &f, f.q, alpha, g);
+    assert_int_equal(cs_design_opt_evaluate(o, f.q, alpha, &ev, g, &ga, &err), CS_OK);
+    printf("    R_ip %.4e (w %.3g), R_kappa %.4e (w %.3g, kappa0 %.4f m): regularization %.6f of J %.6f\n", rip, wip,
+           rk, wk, kappa0, ev.regularization, ev.objective);
+    CS_CHECK_REL("regularization vs w_ip R_ip + w_k R_kappa", fabs(ev.regularization - 0.6) / 0.6, 1e-14);
+    cs_test_rng rng = {8};
+    double gworst = 0, hworst = 0;
+    for (int trial = 0; trial < 2; ++trial) {
+        for (int64_t k = 0; k < nq; ++k) v[k] = 1e-3 * cs_test_uniform(&rng, -1, 1);
+        assert_int_equal(cs_design_opt_evaluate(o, f.q, alpha, NULL, g, &ga, &err), CS_OK);
+        assert_int_equal(cs_design_opt_hvp(o, v, 0.0, hv, &ha, &err), CS_OK);
+        double gv = 0, h = 1e-3, jpm[2];
+        for (int64_t k = 0; k < nq; ++k) gv += g[k] * v[k];
+        for (int side = 0; side < 2; ++side) {
+            for (int64_t k = 0; k < nq; ++k) qt[k] = f.q[k] + (side ? -h : h) * v[k];
+            assert_int_equal(cs_design_opt_evaluate(o, qt, alpha, &ev, side ? gm : g, side ? &gam : &ga, &err), CS_OK);
+            jpm[side] = ev.objective;
+        }
+        gworst = fmax(gworst, fabs((jpm[0] - jpm[1]) / (2 * h) - gv) / fabs(gv));
+        for (int64_t k = 0; k < nq; ++k) g[k] = (g[k] - gm[k]) / (2 * h);
+        double e = cs_test_rel_err(hv, g, (size_t)nq, 1e-300);
+        printf("    direction %d: |HVP - FD| / |FD| = %.3e\n", trial, e);
+        hworst = fmax(hworst, e);
+    }
+    CS_CHECK_REL("dJ/dq with the regularizers vs central differences", gworst, 3e-8);
+    CS_CHECK_REL("HVP with the regularizers vs central differences", hworst, 5e-7);
+    cs_free(g), cs_free(gm), cs_free(v), cs_free(hv), cs_free(qt), cs_free(p), cs_free(qref);
+    cs_design_opt_destroy(&o);
+    cs_fairness_destroy(&fair);
+    teardown(&f);
+}
+
 int test_design_opt_run(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(design_opt_gradient_matches_finite_differences),
         cmocka_unit_test(design_opt_warm_start_and_failures),
         cmocka_unit_test(design_opt_hvp_matches_finite_differences),
+        cmocka_unit_test(design_opt_with_regularizers),
     };
     return cmocka_run_group_tests_name("design_opt", tests, NULL, NULL);
 }

@@ -566,6 +566,61 @@ static void stress_pnorm_bounds(void **state)
 }
 
 /* ---------------------------------------------------------------------------------- */
+/* As design terms of the optimization problem (cshell/design_opt.h) */
+
+/* eval and hvp add into their outputs what the plain functions return (p: the linkage's rest
+ * parameters, the rest vector without its joint positions). */
+static void design_terms_as_opt_terms(void **state)
+{
+    (void)state;
+    tdesign t;
+    trial_build(1, 70, &t);
+    cs_design *d = t.d;
+    int64_t nq = t.nq, n = cs_design_rest_nparams(d, cs_design_edges_per_segment(d));
+    int64_t np = n - 3 * cs_design_njoints(d);
+    double *p = cs_malloc(sizeof(double) * (size_t)n), *gq = cs_malloc(sizeof(double) * (size_t)nq);
+    double *ref = cs_malloc(sizeof(double) * (size_t)n), *gp = cs_malloc(sizeof(double) * (size_t)n);
+    double *dq = cs_malloc(sizeof(double) * (size_t)nq), *dp = cs_malloc(sizeof(double) * (size_t)n);
+    cs_test_rng rng = {71};
+    random_vec(&rng, dq, nq, 1), random_vec(&rng, dp, n, 1);
+    assert_int_equal(cs_design_rest_params(d, t.q, n, p, NULL), CS_OK);
+    cs_fairness_def fd = cs_fairness_def_default();
+    fd.q_ref = t.q, fd.l0 = 3;
+    cs_fairness *f = cs_fairness_create(d, &fd, NULL);
+    double kappa0, v, v2, worst = 0;
+    assert_int_equal(cs_curvature_reg_scale(d, p, np, &kappa0, NULL), CS_OK);
+    cs_curvature_reg_term ct = {d, kappa0};
+    cs_design_term terms[2] = {cs_fairness_design_term(f, 2.0), cs_curvature_reg_design_term(&ct, 3.0)};
+    assert_true(terms[0].weight == 2.0 && terms[1].weight == 3.0);
+    for (int k = 0; k < 2; ++k) {
+        for (int hv = 0; hv < 2; ++hv) {
+            for (int64_t i = 0; i < nq; ++i) gq[i] = 1;
+            for (int64_t i = 0; i < np; ++i) gp[i] = 1;
+            if (hv) assert_int_equal(terms[k].hvp(terms[k].ctx, t.q, p, dq, dp, gq, gp, NULL), CS_OK);
+            else assert_int_equal(terms[k].eval(terms[k].ctx, t.q, p, &v, gq, gp, NULL), CS_OK);
+            /* the plain function's output, in the slot the term fills; the other keeps its ones */
+            double *out = k == 0 ? gq : gp, *other = k == 0 ? gp : gq;
+            int64_t m = k == 0 ? nq : np, mo = k == 0 ? np : nq;
+            if (k == 0 && hv) assert_int_equal(cs_fairness_hvp(f, t.q, dq, ref, NULL), CS_OK);
+            if (k == 0 && !hv) assert_int_equal(cs_fairness_eval(f, t.q, &v2, ref, NULL), CS_OK);
+            if (k == 1 && hv) assert_int_equal(cs_curvature_reg_hvp(d, dp, np, kappa0, ref, NULL), CS_OK);
+            if (k == 1 && !hv) assert_int_equal(cs_curvature_reg_eval(d, p, np, kappa0, &v2, ref, NULL), CS_OK);
+            if (!hv) assert_true(v == v2);
+            for (int64_t i = 0; i < m; ++i) worst = fmax(worst, fabs(out[i] - 1 - ref[i]) / fmax(fabs(ref[i]), 1));
+            for (int64_t i = 0; i < mo; ++i) assert_true(other[i] == 1);
+        }
+    }
+    /* the R_κ term on the linkage's parameters equals the q-level value */
+    assert_int_equal(cs_curvature_reg_eval_q(d, t.q, kappa0, &v2, NULL, NULL), CS_OK);
+    assert_int_equal(terms[1].eval(terms[1].ctx, t.q, p, &v, NULL, NULL, NULL), CS_OK);
+    assert_true(v == v2);
+    CS_CHECK_REL("term outputs vs plain functions (added)", worst, 1e-15);
+    cs_fairness_destroy(&f);
+    cs_free(p), cs_free(gq), cs_free(ref), cs_free(gp), cs_free(dq), cs_free(dp);
+    tdesign_free(&t);
+}
+
+/* ---------------------------------------------------------------------------------- */
 /* Invalid input */
 
 static void design_terms_invalid_input(void **state)
@@ -665,6 +720,7 @@ int test_design_terms_run(void)
         cmocka_unit_test(soft_min_bounds),
         cmocka_unit_test(min_angle_constraint_values),
         cmocka_unit_test(stress_pnorm_bounds),
+        cmocka_unit_test(design_terms_as_opt_terms),
         cmocka_unit_test(design_terms_invalid_input),
     };
     return cmocka_run_group_tests_name("design_terms", tests, NULL, NULL);

@@ -6,12 +6,15 @@
  * Design note. Conventions shared by every term:
  *  - values are unweighted (the caller applies w_ip, w_κ, and sums the terms);
  *  - every output array (gradient, Hessian-vector product, angles) is overwritten, never
- *    accumulated, as cs_design_vjp does; a NULL output is skipped;
+ *    accumulated, as cs_design_vjp does; a NULL output is skipped. The exception is the adapters
+ *    to cs_design_term (cshell/design_opt.h), whose callbacks add into their outputs as that
+ *    interface asks;
  *  - scales (l0, κ̄0) are constants chosen by the caller, typically at the initial design, so
  *    that they are not differentiated, like E0 of the objective;
  *  - Hessian-vector products are exact where the term is an explicit function of q (R_ip) or of
  *    the rest quantities p (R_κ in p); for R_κ in q only the Gauss-Newton product through the
- *    rest map is offered, because the rest map has no second derivatives.
+ *    rest map is offered, because the rest map has no second derivatives (cs_design_opt_hvp adds
+ *    the map's curvature itself, so R_κ enters the optimization problem as a term of p).
  * Interpolation points q_ip: the nodes and the k control points of every segment (design.h),
  * numbered as q: node j is point j, control point i of segment s is point nnodes + k s + i. */
 #ifndef CSHELL_DESIGN_TERMS_H
@@ -19,6 +22,7 @@
 
 #include "cshell/base.h"
 #include "cshell/design.h"
+#include "cshell/design_opt.h"
 #include "cshell/linkage.h"
 #include "cshell/stress.h"
 
@@ -75,10 +79,12 @@ cs_status cs_fairness_hvp(const cs_fairness *f, const double *q, const double *v
  * goes on through a joint, vertex N−1 of the arriving segment and vertex 1 of the leaving one
  * (the two ends of their shared joint edge, consecutive vertices of the rod). Its gradient is
  * (1/κ̄0) L p_κ, row i of which is deg_i (κ̄_i − mean of its neighbours): the deviation from the
- * neighbours' average that §3.5 describes. */
+ * neighbours' average that §3.5 describes. The p-level functions take either layout of p: the
+ * design's rest vector (n = cs_design_rest_nparams, joint positions at the end) or the linkage's
+ * rest parameters (n = nsegments (5N − 3) = cs_linkage_nparams of the design's flat linkage). */
 
 /* κ̄0 of the thesis: the mean rest length of the segment rods, (1/nsegments) Σ_s Σ_j l̄_s^j, from
- * p (n = cs_design_rest_nparams entries). CS_ERR_INVALID for a length mismatch. */
+ * p (n entries, either layout). CS_ERR_INVALID for a length mismatch. */
 cs_status cs_curvature_reg_scale(const cs_design *d, const double *p, int64_t n, double *kappa0, cs_error *err);
 /* R_κ(p) into *value and ∂R_κ/∂p into grad (n entries, zero outside p_κ; may be NULL).
  * CS_ERR_INVALID for a length mismatch, kappa0 <= 0 or non-finite p. */
@@ -94,6 +100,20 @@ cs_status cs_curvature_reg_eval_q(cs_design *d, const double *q, double kappa0, 
  * semi-definite; omits (∂R/∂p)·(∂²p/∂q²) v, which the rest map does not provide. */
 cs_status cs_curvature_reg_gn_hvp_q(cs_design *d, const double *q, double kappa0, const double *v, double *hv,
                                     cs_error *err);
+
+/* ---------------------------------------------------------------------------------- */
+/* The regularizers as design terms of the optimization problem (cshell/design_opt.h): their eval
+ * adds the gradient into gq (R_ip) or gp (R_κ, with respect to the linkage's rest parameters), and
+ * their hvp adds the exact ∂²/∂q² dq (R_ip) or ∂²/∂p² dp (R_κ); the problem carries the p parts
+ * to q, with the rest map's own curvature. The contexts are borrowed and must outlive the term. */
+cs_design_term cs_fairness_design_term(cs_fairness *f, double weight);
+
+/* Context of the R_κ term: the design (for its rod topology) and κ̄0. */
+typedef struct cs_curvature_reg_term {
+    const cs_design *design;
+    double kappa0; /* > 0 (cs_curvature_reg_scale at the initial design) */
+} cs_curvature_reg_term;
+cs_design_term cs_curvature_reg_design_term(cs_curvature_reg_term *ctx, double weight);
 
 /* ---------------------------------------------------------------------------------- */
 /* Flat opening angles and the minimum angle constraint (§3.5).

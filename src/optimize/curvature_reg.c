@@ -12,15 +12,18 @@
 
 #include "cshell/design_terms.h"
 
-/* n must be the design's rest vector length. */
+/* n must be the length of the design's rest vector or of the linkage's rest parameters (the same
+ * segment blocks without the joint positions). */
 static cs_status check_len(const cs_design *d, int64_t n, cs_error *err)
 {
     if (!d) return cs_error_set(err, CS_ERR_INVALID, "curvature regularizer: NULL design");
     int64_t N = cs_design_edges_per_segment(d), want = cs_design_rest_nparams(d, N);
-    if (n != want)
+    int64_t segs = (5 * N - 3) * cs_design_nsegments(d);
+    if (n != want && n != segs)
         return cs_error_set(err, CS_ERR_INVALID,
-                            "curvature regularizer: rest vector has %lld entries, expected %lld (edges_per_segment %lld)",
-                            (long long)n, (long long)want, (long long)N);
+                            "curvature regularizer: rest vector has %lld entries, expected %lld (rest map) or %lld "
+                            "(linkage rest parameters; edges_per_segment %lld)",
+                            (long long)n, (long long)want, (long long)segs, (long long)N);
     return CS_OK;
 }
 
@@ -137,4 +140,43 @@ cs_status cs_curvature_reg_gn_hvp_q(cs_design *d, const double *q, double kappa0
     if (st == CS_OK) st = cs_design_rest_vjp(d, q, dp + n, n, hv, err);
     cs_free(dp);
     return st;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* As a design term (cshell/design_opt.h): p is the linkage's rest parameters. */
+
+static cs_status term_eval(void *ctx, const double *q, const double *p, double *value, double *gq, double *gp,
+                           cs_error *err)
+{
+    (void)q, (void)gq;
+    const cs_curvature_reg_term *t = ctx;
+    int64_t n = (5 * cs_design_edges_per_segment(t->design) - 3) * cs_design_nsegments(t->design);
+    if (!gp) return cs_curvature_reg_eval(t->design, p, n, t->kappa0, value, NULL, err);
+    double *g = cs_malloc(sizeof(double) * (size_t)n);
+    if (!g) return cs_error_set(err, CS_ERR_NOMEM, "curvature regularizer: out of memory");
+    cs_status st = cs_curvature_reg_eval(t->design, p, n, t->kappa0, value, g, err);
+    for (int64_t i = 0; st == CS_OK && i < n; ++i) gp[i] += g[i];
+    cs_free(g);
+    return st;
+}
+
+static cs_status term_hvp(void *ctx, const double *q, const double *p, const double *dq, const double *dp, double *hq,
+                          double *hp, cs_error *err)
+{
+    (void)q, (void)p, (void)dq, (void)hq;
+    const cs_curvature_reg_term *t = ctx;
+    int64_t n = (5 * cs_design_edges_per_segment(t->design) - 3) * cs_design_nsegments(t->design);
+    double *h = cs_malloc(sizeof(double) * (size_t)n);
+    if (!h) return cs_error_set(err, CS_ERR_NOMEM, "curvature regularizer: out of memory");
+    cs_status st = cs_curvature_reg_hvp(t->design, dp, n, t->kappa0, h, err);
+    for (int64_t i = 0; st == CS_OK && i < n; ++i) hp[i] += h[i];
+    cs_free(h);
+    return st;
+}
+
+cs_design_term cs_curvature_reg_design_term(cs_curvature_reg_term *ctx, double weight)
+{
+    CS_ASSERT(ctx && ctx->design);
+    cs_design_term t = {ctx, term_eval, weight, term_hvp};
+    return t;
 }

@@ -305,3 +305,40 @@ cs_status cs_fairness_hvp(const cs_fairness *f, const double *q, const double *v
     cs_free(x);
     return CS_OK;
 }
+
+/* ---------------------------------------------------------------------------------- */
+/* As a design term (cshell/design_opt.h): a function of q only. */
+
+static cs_status term_eval(void *ctx, const double *q, const double *p, double *value, double *gq, double *gp,
+                           cs_error *err)
+{
+    (void)p, (void)gp;
+    const cs_fairness *f = ctx;
+    if (!gq) return cs_fairness_eval(f, q, value, NULL, err);
+    double *g = cs_malloc(sizeof(double) * (size_t)f->nq);
+    if (!g) return cs_error_set(err, CS_ERR_NOMEM, "fairness: out of memory");
+    cs_status st = cs_fairness_eval(f, q, value, g, err);
+    for (int64_t i = 0; st == CS_OK && i < f->nq; ++i) gq[i] += g[i];
+    cs_free(g);
+    return st;
+}
+
+static cs_status term_hvp(void *ctx, const double *q, const double *p, const double *dq, const double *dp, double *hq,
+                          double *hp, cs_error *err)
+{
+    (void)p, (void)dp, (void)hp;
+    const cs_fairness *f = ctx;
+    double *h = cs_malloc(sizeof(double) * (size_t)f->nq);
+    if (!h) return cs_error_set(err, CS_ERR_NOMEM, "fairness: out of memory");
+    cs_status st = cs_fairness_hvp(f, q, dq, h, err);
+    for (int64_t i = 0; st == CS_OK && i < f->nq; ++i) hq[i] += h[i];
+    cs_free(h);
+    return st;
+}
+
+cs_design_term cs_fairness_design_term(cs_fairness *f, double weight)
+{
+    CS_ASSERT(f);
+    cs_design_term t = {f, term_eval, weight, term_hvp};
+    return t;
+}
