@@ -7,7 +7,9 @@ SAN     ?=
 CFLAGS  ?= $(OPT) -g
 ALL_CFLAGS := -std=c17 -Wall -Wextra -Werror -D_POSIX_C_SOURCE=200809L -MMD -MP $(CFLAGS) $(SAN)
 CPPFLAGS += -Iinclude -Isrc -I/usr/include/suitesparse
-LDLIBS  += -lcholmod -ljansson -lcairo -llapack -lblas -lm
+# Ipopt's link line comes from pkg-config, read when linking (after scripts/deps.sh installed it).
+IPOPT_LIBS = $(shell pkg-config --libs ipopt 2>/dev/null || echo -lipopt)
+LDLIBS  += -lcholmod -ljansson -lcairo $(IPOPT_LIBS) -lnlopt -llapack -lblas -lm
 
 LIB_SRC   := $(sort $(wildcard src/*/*.c))
 CLI_SRC   := $(sort $(wildcard cli/*.c))

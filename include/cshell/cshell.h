@@ -19,6 +19,7 @@
 #include "cshell/linkage_obj.h"
 #include "cshell/mesh_export.h"
 #include "cshell/newton.h"
+#include "cshell/optimizer.h"
 #include "cshell/render.h"
 #include "cshell/rod.h"
 #include "cshell/scenario.h"
