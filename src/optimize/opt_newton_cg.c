@@ -154,7 +154,10 @@ int64_t cs_opt_state_iterations(const cs_opt_state *s)
     return s->iter;
 }
 
-/* ---- L-BFGS: B v = σ v + Σ_j (b_jᵀv) b_j − (a_jᵀv) a_j (N&W eq. 7.24 unrolled) -------------------- */
+/* ---- L-BFGS: B v = σ v + Σ_j (b_jᵀv) b_j − (a_jᵀv) a_j (N&W eq. 7.24 unrolled) --------------------
+ * The trust-region CG needs products with the Hessian approximation B itself, not with its inverse
+ * that the two-loop recursion applies; the unrolled form gives B v from the same m pairs in O(m n)
+ * (the vectors a_j, b_j are rebuilt in O(m² n) when a pair is added, and after a load). */
 
 /* HVP mode: the constraint curvature C ≈ −Σ w_i ∇²c_i as limited-memory SR1 (N&W eq. 6.24) from
  * the pairs (s_j, r_j = −Σ w_i Δ∇c_i), oldest first: C = Σ_k γ_k u_k u_kᵀ, u = r_j − C s_j,
