@@ -1561,6 +1561,92 @@ static void oom_design_opt(void **state)
 }
 
 /* ---------------------------------------------------------------------------------- */
+/* The optimizer: every backend on a small constrained problem, the Newton–CG state */
+
+typedef struct optim_ctx {
+    cs_opt_method method;
+    unsigned char *saved; /* a state saved after a few iterations */
+    size_t saved_size;
+} optim_ctx;
+
+/* min (x − 2)² + (y − 1)² inside the unit circle; allocates nothing. */
+static cs_status optim_eval(void *ctx, const double *z, double *f, double *g, double *c, double *jac, cs_error *err)
+{
+    (void)ctx, (void)err;
+    *f = (z[0] - 2) * (z[0] - 2) + (z[1] - 1) * (z[1] - 1);
+    if (g) g[0] = 2 * (z[0] - 2), g[1] = 2 * (z[1] - 1);
+    if (c) c[0] = 1 - z[0] * z[0] - z[1] * z[1];
+    if (jac) jac[0] = -2 * z[0], jac[1] = -2 * z[1];
+    return CS_OK;
+}
+
+static const double optim_lower[2] = {-3, -3}, optim_upper[2] = {3, 3};
+
+static cs_opt_problem optim_problem(void)
+{
+    cs_opt_problem p = {.n = 2, .m = 1, .lower = optim_lower, .upper = optim_upper, .eval = optim_eval};
+    return p;
+}
+
+static cs_status run_opt_minimize(void *ctx, cs_error *err)
+{
+    optim_ctx *c = ctx;
+    cs_opt_problem p = optim_problem();
+    cs_opt_def def = cs_opt_def_default();
+    def.method = c->method;
+    double z[2] = {0.1, -0.2};
+    cs_opt_report r;
+    return cs_opt_minimize(&p, &def, z, &r, err);
+}
+
+static cs_status run_opt_state(void *ctx, cs_error *err)
+{
+    optim_ctx *c = ctx;
+    cs_opt_problem p = optim_problem();
+    cs_opt_def def = cs_opt_def_default();
+    double z[2] = {0.1, -0.2};
+    cs_opt_state *s = NULL;
+    unsigned char *buf = NULL;
+    size_t size = 0;
+    cs_status st = cs_opt_state_create(&p, &def, z, &s, err);
+    if (st == CS_OK) st = cs_opt_state_save(s, &buf, &size, err);
+    cs_opt_state_destroy(&s);
+    cs_free(buf);
+    if (st == CS_OK) st = cs_opt_state_load(c->saved, c->saved_size, &s, err);
+    cs_opt_report r;
+    if (st == CS_OK) st = cs_opt_state_run(s, &p, &def, z, &r, err);
+    cs_opt_state_destroy(&s);
+    return st;
+}
+
+static void oom_optimizer(void **state)
+{
+    (void)state;
+    optim_ctx c = {.method = CS_OPT_NEWTON_CG};
+    cs_opt_problem p = optim_problem();
+    cs_opt_def def = cs_opt_def_default();
+    def.max_iterations = 4;
+    double z[2] = {0.1, -0.2};
+    cs_opt_state *s = NULL;
+    cs_opt_report r;
+    cs_error err;
+    if (cs_opt_state_create(&p, &def, z, &s, &err) != CS_OK) fail_msg("state: %s", err.message);
+    cs_opt_state_run(s, &p, &def, z, &r, &err);
+    if (cs_opt_state_save(s, &c.saved, &c.saved_size, &err) != CS_OK) fail_msg("save: %s", err.message);
+    cs_opt_state_destroy(&s);
+    const oom_case cases[] = {
+        {"cs_opt_state_create + save, load + run", NULL, run_opt_state, NULL, NULL, 0, true},
+        {"cs_opt_minimize", NULL, run_opt_minimize, NULL, NULL, 0, true},
+    };
+    oom_loop(&cases[0], &c);
+    for (int m = CS_OPT_NEWTON_CG; m <= CS_OPT_SLSQP; ++m) { /* each backend's own allocations */
+        c.method = (cs_opt_method)m;
+        oom_loop(&cases[1], &c);
+    }
+    cs_free(c.saved);
+}
+
+/* ---------------------------------------------------------------------------------- */
 /* Swept meshes, the atomic writer, whole-file reading */
 
 typedef struct files_ctx {
@@ -1669,6 +1755,7 @@ int test_oom_run(void)
         cmocka_unit_test_teardown(oom_design, oom_teardown),
         cmocka_unit_test_teardown(oom_design_family, oom_teardown),
         cmocka_unit_test_teardown(oom_design_opt, oom_teardown),
+        cmocka_unit_test_teardown(oom_optimizer, oom_teardown),
         cmocka_unit_test_teardown(oom_files, oom_teardown),
     };
     return cmocka_run_group_tests_name("oom", tests, NULL, NULL);

@@ -18,6 +18,7 @@ typedef struct csi_opt_track {
     int fwin;                /* ftol window K: fhist holds the last K + 1 accepted iterates' f */
     int64_t nhist;           /* accepted iterates recorded so far */
     double *fhist;           /* ring of K + 1 entries; NaN for an infeasible iterate */
+    double *work;            /* scratch of csi_opt_kkt_estimate (allocated here: nothing allocates late) */
 } csi_opt_track;
 
 /* One run of a backend: the problem, options, clock and how it ended. */

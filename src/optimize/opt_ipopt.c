@@ -238,10 +238,7 @@ cs_status csi_opt_ipopt(const cs_opt_problem *p, const cs_opt_def *def, double *
                          t.evals ? "the start point cannot be evaluated" : "Ipopt failed before evaluating (return code %d)", (int)rc);
             if (!t.evals) run.error = CS_ERR_BACKEND;
         } else {
-            double *work = cs_malloc((nn + mm * (mm + 3)) * sizeof(double));
-            double kkt = work ? csi_opt_kkt_estimate(p, t.best_z, t.best_g, t.best_c, t.best_jac, def->ctol, work) : NAN;
-            cs_free(work);
-            classify(&run, rc, kkt);
+            classify(&run, rc, csi_opt_kkt_estimate(p, t.best_z, t.best_g, t.best_c, t.best_jac, def->ctol, t.work));
         }
     }
     st = csi_opt_finish(&run, q.iterations, NAN, z, rep, err);

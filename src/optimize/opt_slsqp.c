@@ -32,7 +32,6 @@ typedef struct sqctx {
     double *zi, fi, *gi, *ci, *jaci;         /* the last iterate and its values */
     bool restart;
     int64_t iterations;
-    double *work;                            /* of the KKT estimate */
 } sqctx;
 
 static bool ensure(sqctx *q, const double *x)
@@ -61,7 +60,7 @@ static void at_iterate(sqctx *q, const double *x)
         if (!csi_opt_iteration_end(q->run, q->iterations, x, q->e.f, q->e.c, sqrt(step), true)) return;
     }
     const cs_opt_def *def = q->run->def;
-    double kkt = csi_opt_kkt_estimate(q->p, x, q->e.g, q->e.c, q->e.jac, def->ctol, q->work);
+    double kkt = csi_opt_kkt_estimate(q->p, x, q->e.g, q->e.c, q->e.jac, def->ctol, q->run->t->work);
     if (kkt <= def->gtol && csi_opt_max_violation(q->m, q->e.c) <= def->ctol)
         csi_opt_stop(q->run, CS_OPT_CONVERGED, "KKT residual %.3g <= gtol %g (least-squares multipliers)", kkt, def->gtol);
 }
@@ -117,11 +116,10 @@ cs_status csi_opt_slsqp(const cs_opt_problem *p, const cs_opt_def *def, double *
     q.gi = cs_calloc(n, sizeof(double));
     q.ci = cs_calloc(m1, sizeof(double));
     q.jaci = cs_calloc(m1 * n, sizeof(double));
-    q.work = cs_calloc(n + m * (m + 3), sizeof(double));
     double *tol = cs_malloc(m1 * sizeof(double)), *x = cs_malloc(n * sizeof(double));
     double *lb = cs_malloc(n * sizeof(double)), *ub = cs_malloc(n * sizeof(double));
     if (st != CS_OK) goto done;
-    if (!q.zi || !q.gi || !q.ci || !q.jaci || !q.work || !tol || !x || !lb || !ub) {
+    if (!q.zi || !q.gi || !q.ci || !q.jaci || !tol || !x || !lb || !ub) {
         st = cs_error_set(err, CS_ERR_NOMEM, "optimizer: out of memory for SLSQP (n = %zu)", n);
         goto done;
     }
@@ -173,7 +171,7 @@ cs_status csi_opt_slsqp(const cs_opt_problem *p, const cs_opt_def *def, double *
             run.error = CS_ERR_BACKEND;
             csi_opt_stop(&run, CS_OPT_ERROR, "NLopt SLSQP failed (result %d)", (int)res);
         } else {
-            double kkt = csi_opt_kkt_estimate(p, t.best_z, t.best_g, t.best_c, t.best_jac, def->ctol, q.work);
+            double kkt = csi_opt_kkt_estimate(p, t.best_z, t.best_g, t.best_c, t.best_jac, def->ctol, t.work);
             if (kkt <= def->gtol && t.best_viol <= def->ctol)
                 csi_opt_stop(&run, CS_OPT_CONVERGED, "SLSQP ended (result %d) at KKT residual %.3g <= gtol %g", (int)res, kkt, def->gtol);
             else if (t.consecutive > 0)
@@ -190,7 +188,6 @@ done:
     cs_free(q.gi);
     cs_free(q.ci);
     cs_free(q.jaci);
-    cs_free(q.work);
     cs_free(tol);
     cs_free(x);
     cs_free(lb);

@@ -92,7 +92,8 @@ cs_status csi_opt_track_init(csi_opt_track *t, int64_t n, int m, int fwin, cs_er
     t->best_c = cs_calloc(mm ? mm : 1, sizeof(double));
     t->best_jac = cs_calloc(mm ? mm * nn : 1, sizeof(double));
     t->fhist = cs_calloc((size_t)fwin + 1, sizeof(double));
-    if (!t->best_z || !t->best_g || !t->best_c || !t->best_jac || !t->fhist) {
+    t->work = cs_calloc(nn + mm * (mm + 3), sizeof(double));
+    if (!t->best_z || !t->best_g || !t->best_c || !t->best_jac || !t->fhist || !t->work) {
         csi_opt_track_free(t);
         return cs_error_set(err, CS_ERR_NOMEM, "optimizer: out of memory for %lld variables", (long long)n);
     }
@@ -107,6 +108,7 @@ void csi_opt_track_free(csi_opt_track *t)
     cs_free(t->best_c);
     cs_free(t->best_jac);
     cs_free(t->fhist);
+    cs_free(t->work);
     memset(t, 0, sizeof *t);
 }
 
@@ -389,12 +391,8 @@ cs_status csi_opt_finish(csi_opt_run *r, int64_t iterations, double kkt, double 
     rep->kkt = INFINITY;
     if (t->have_best) {
         memcpy(z, t->best_z, (size_t)p->n * sizeof(double));
-        if (isnan(kkt)) {
-            double *work = cs_malloc(((size_t)p->n + (size_t)p->m * ((size_t)p->m + 3)) * sizeof(double));
-            if (work) kkt = csi_opt_kkt_estimate(p, t->best_z, t->best_g, t->best_c, t->best_jac, r->def->ctol, work);
-            cs_free(work);
-        }
-        if (!isnan(kkt)) rep->kkt = kkt;
+        if (isnan(kkt)) kkt = csi_opt_kkt_estimate(p, t->best_z, t->best_g, t->best_c, t->best_jac, r->def->ctol, t->work);
+        rep->kkt = kkt;
     }
     rep->seconds = cs_clock_seconds() - r->t0;
     if (r->def->verbosity >= 1)
