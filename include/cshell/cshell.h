@@ -27,5 +27,7 @@
 #include "cshell/section_json.h"
 #include "cshell/sparse.h"
 #include "cshell/stress.h"
+#include "cshell/target.h"
+#include "cshell/trimesh.h"
 
 #endif
