@@ -28,6 +28,10 @@ int csi_fuzz_obj(const uint8_t *data, size_t size);
 int csi_fuzz_section_json(const uint8_t *data, size_t size);
 /* The section mesher and cs_section_create on polygons decoded from the bytes. */
 int csi_fuzz_mesh2d(const uint8_t *data, size_t size);
+/* OBJ surface text into a triangle mesh, then closest-point queries on it. */
+int csi_fuzz_trimesh_obj(const uint8_t *data, size_t size);
+/* PLY data (any format) into a triangle mesh, then closest-point queries on it. */
+int csi_fuzz_trimesh_ply(const uint8_t *data, size_t size);
 
 /* The bytes as a NUL-terminated text (cs_malloc'd; an embedded NUL ends it early, as it
  * would for a file read by the tool). Aborts when out of memory. */
@@ -35,5 +39,10 @@ char *csi_fuzz_text(const uint8_t *data, size_t size);
 /* What every reader promises: st is CS_OK, or an error status with a non-empty message
  * in err; otherwise print what was seen and abort (a finding). */
 void csi_fuzz_check(const char *reader, cs_status st, const cs_error *err);
+/* What a mesh read promises (a cs_trimesh; may be NULL: nothing to check): queries at its
+ * triangles' corners find them at distance 0, queries around and far from it return finite
+ * points on a triangle with barycentric coordinates summing to one; otherwise abort. */
+struct cs_trimesh;
+void csi_fuzz_check_mesh(const char *reader, const struct cs_trimesh *mesh);
 
 #endif

@@ -22,11 +22,11 @@ seeds() {
         design) ls examples/designs/*.json bench/data/*.json ;;
         obj) ls tests/data/elasticrods/*.obj ;;
         section_json) ls tests/data/elasticrods/cross_sections/*.json ;;
-        mesh2d) ;;
+        mesh2d | trimesh_obj | trimesh_ply) ;;
     esac
 }
 # Largest input each fuzzer makes: the shipped seeds' sizes (the largest OBJ is 13 kB).
-max_len() { case $1 in obj) echo 16384 ;; mesh2d | section_json) echo 512 ;; *) echo 8192 ;; esac; }
+max_len() { case $1 in obj | trimesh_obj) echo 16384 ;; mesh2d | section_json) echo 512 ;; *) echo 8192 ;; esac; }
 
 status=0
 for r in "$@"; do

@@ -281,6 +281,22 @@ static void trimesh_points_on_the_mesh(void **state)
     CS_CHECK_REL("edge midpoints and centroids: distance / diagonal", worst / cs_trimesh_diagonal(m), 1e-15);
     cs_trimesh_destroy(&m);
     test_mesh_free(&g);
+
+    /* Found by fuzzing: a corner was reported at 5e-17 from a face of another triangle, whose
+     * rounded distance to its plane had skipped the triangle the corner belongs to. */
+    double v[] = {1, 4, 1, -0.0, 0, -1, -0.0, 1, -0.0, -4, -1, 6};
+    int64_t t[] = {0, 1, 2, 0, 3, 1, 0, 1, 2, 0, 2, 3, 0, 3, 1, 0, 1, 3, 0, 3, 1, 0, 1, 3};
+    cs_trimesh_def d = cs_trimesh_def_default();
+    d.nvertices = 4, d.vertices = v, d.ntriangles = 8, d.triangles = t;
+    cs_error err;
+    m = cs_trimesh_create(&d, &err);
+    assert_non_null(m);
+    for (int i = 0; i < 4; ++i) {
+        cs_trimesh_hit h;
+        assert_int_equal(cs_trimesh_closest(m, v + 3 * i, &h, NULL), CS_OK);
+        assert_true(h.sqdist == 0 && h.feature == CS_TRIMESH_VERTEX && h.vertex == i);
+    }
+    cs_trimesh_destroy(&m);
 }
 
 /* ---- derivatives ------------------------------------------------------------------------ */

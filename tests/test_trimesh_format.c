@@ -134,54 +134,72 @@ static void trimesh_obj_flavours(void **state)
 static void trimesh_obj_errors(void **state)
 {
     (void)state;
+    /* each text after the three vertices of a triangle (or alone) */
+    static const struct {
+        bool after_triangle;
+        const char *text;
+        cs_status status;
+        const char *message;
+    } cases[] = {
+        {true, "f 1 2 57\n", CS_ERR_PARSE,
+         "surface.obj: line 4: face index 57 is out of range (3 vertices)"},
+        {true, "f 1 2 0\n", CS_ERR_PARSE,
+         "surface.obj: line 4: face index 0 is invalid (OBJ indices start at 1)"},
+        {true, "f 1 2 -4\n", CS_ERR_PARSE,
+         "surface.obj: line 4: face index -4 refers to no vertex (3 vertices so far)"},
+        {true, "f 1 2\n", CS_ERR_PARSE,
+         "surface.obj: line 4: a face needs at least 3 corners (it has 2)"},
+        {true, "f 1 2 x\n", CS_ERR_PARSE,
+         "surface.obj: line 4: malformed face corner 'x': expected v, v/vt, v//vn or v/vt/vn with integer indices"},
+        {true, "f 1 2 3/\n", CS_ERR_PARSE,
+         "surface.obj: line 4: malformed face corner '3/': expected v, v/vt, v//vn or v/vt/vn with integer indices"},
+        {true, "f 1 2 3/1/\n", CS_ERR_PARSE,
+         "surface.obj: line 4: malformed face corner '3/1/': expected v, v/vt, v//vn or v/vt/vn with integer indices"},
+        {true, "f 1 2 3.5\n", CS_ERR_PARSE,
+         "surface.obj: line 4: malformed face corner '3.5': expected v, v/vt, v//vn or v/vt/vn with integer indices"},
+        {true, "vt 0 0\nf 1/1 2/1 3\n", CS_ERR_PARSE,
+         "surface.obj: line 5: face mixes corners with and without texture coordinates"},
+        {true, "vt 0 0\nf 1/1 2/1 3/2\n", CS_ERR_PARSE,
+         "surface.obj: line 5: texture coordinate index 2 is out of range (1 texture coordinates)"},
+        {true, "vt 0 0\nf 1/1 2/1 3/0\n", CS_ERR_PARSE,
+         "surface.obj: line 5: texture coordinate index 0 is invalid (OBJ indices start at 1)"},
+        {true, "vt 0 0\nf 1/1 2/1 3/-2\n", CS_ERR_PARSE,
+         "surface.obj: line 5: texture coordinate index -2 refers to none (1 texture coordinates so far)"},
+        {true, "vt 0 0\nf 1 2 3\nf 1/1 2/1 3/1\n", CS_ERR_PARSE,
+         "surface.obj: line 5: face without texture coordinates, while the face at line 6 has them"},
+        {true, "vt\n", CS_ERR_PARSE,
+         "surface.obj: line 4: malformed texture coordinate: expected 'vt u [v [w]]' with finite numbers"},
+        {false, "v 0 0\n", CS_ERR_PARSE,
+         "surface.obj: line 1: malformed vertex: expected 'v x y z' with finite numbers (then an optional w or r g b)"},
+        {false, "v 0 0 nan\n", CS_ERR_PARSE,
+         "surface.obj: line 1: malformed vertex: expected 'v x y z' with finite numbers (then an optional w or r g b)"},
+        {false, "v 0 0 1 2 3\n", CS_ERR_PARSE,
+         "surface.obj: line 1: malformed vertex: expected 'v x y z' with finite numbers (then an optional w or r g b)"},
+        {false, "\n\nv 0 0 1e200\n", CS_ERR_PARSE,
+         "surface.obj: line 3: vertex coordinate 1e+200 is not finite or beyond 1e150"},
+        {true, "p 1\n", CS_ERR_PARSE,
+         "surface.obj: line 4: 'p' records (points) are not supported: this reader reads surfaces (faces 'f')"},
+        {true, "curv 0 1 1 2\n", CS_ERR_PARSE,
+         "surface.obj: line 4: free-form geometry ('curv') is not supported: only polygonal faces"},
+        {true, "vertex 1 2 3\n", CS_ERR_PARSE,
+         "surface.obj: line 4: unknown record 'vertex'"},
+        {true, "", CS_ERR_PARSE,
+         "surface.obj: no faces"},
+        {false, "# nothing\n", CS_ERR_PARSE,
+         "surface.obj: no vertices"},
+        {false, "", CS_ERR_PARSE, /* once undefined behaviour (found by fuzzing) */
+         "surface.obj: no vertices"},
+        {true, "v 2 0 0\nf 1 2 4\n", CS_ERR_INVALID,
+         "surface.obj: line 5: triangle (vertices 1, 2, 4) has zero area"},
+        {true, "f 1 2 3 1 2\n", CS_ERR_INVALID,
+         "surface.obj: line 4: triangle (vertices 1, 3, 1) has zero area"},
+    };
     const char *tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
-    char t[512];
-#define WITH(tail) (snprintf(t, sizeof t, "%s%s", tri, tail), t)
-    expect_obj_error(WITH("f 1 2 57\n"), CS_ERR_PARSE, "surface.obj: line 4: face index 57 is out of range (3 vertices)");
-    expect_obj_error(WITH("f 1 2 0\n"), CS_ERR_PARSE, "surface.obj: line 4: face index 0 is invalid (OBJ indices start at 1)");
-    expect_obj_error(WITH("f 1 2 -4\n"), CS_ERR_PARSE,
-                     "surface.obj: line 4: face index -4 refers to no vertex (3 vertices so far)");
-    expect_obj_error(WITH("f 1 2\n"), CS_ERR_PARSE, "surface.obj: line 4: a face needs at least 3 corners (it has 2)");
-    expect_obj_error(WITH("f 1 2 x\n"), CS_ERR_PARSE,
-                     "surface.obj: line 4: malformed face corner 'x': expected v, v/vt, v//vn or v/vt/vn with integer indices");
-    expect_obj_error(WITH("f 1 2 3/\n"), CS_ERR_PARSE,
-                     "surface.obj: line 4: malformed face corner '3/': expected v, v/vt, v//vn or v/vt/vn with integer indices");
-    expect_obj_error(WITH("f 1 2 3/1/\n"), CS_ERR_PARSE,
-                     "surface.obj: line 4: malformed face corner '3/1/': expected v, v/vt, v//vn or v/vt/vn with integer indices");
-    expect_obj_error(WITH("f 1 2 3.5\n"), CS_ERR_PARSE,
-                     "surface.obj: line 4: malformed face corner '3.5': expected v, v/vt, v//vn or v/vt/vn with integer indices");
-    expect_obj_error(WITH("vt 0 0\nf 1/1 2/1 3\n"), CS_ERR_PARSE,
-                     "surface.obj: line 5: face mixes corners with and without texture coordinates");
-    expect_obj_error(WITH("vt 0 0\nf 1/1 2/1 3/2\n"), CS_ERR_PARSE,
-                     "surface.obj: line 5: texture coordinate index 2 is out of range (1 texture coordinates)");
-    expect_obj_error(WITH("vt 0 0\nf 1/1 2/1 3/0\n"), CS_ERR_PARSE,
-                     "surface.obj: line 5: texture coordinate index 0 is invalid (OBJ indices start at 1)");
-    expect_obj_error(WITH("vt 0 0\nf 1/1 2/1 3/-2\n"), CS_ERR_PARSE,
-                     "surface.obj: line 5: texture coordinate index -2 refers to none (1 texture coordinates so far)");
-    expect_obj_error(WITH("vt 0 0\nf 1 2 3\nf 1/1 2/1 3/1\n"), CS_ERR_PARSE,
-                     "surface.obj: line 5: face without texture coordinates, while the face at line 6 has them");
-    expect_obj_error(WITH("vt\n"), CS_ERR_PARSE,
-                     "surface.obj: line 4: malformed texture coordinate: expected 'vt u [v [w]]' with finite numbers");
-    expect_obj_error("v 0 0\n", CS_ERR_PARSE,
-                     "surface.obj: line 1: malformed vertex: expected 'v x y z' with finite numbers (then an optional w or r g b)");
-    expect_obj_error("v 0 0 nan\n", CS_ERR_PARSE,
-                     "surface.obj: line 1: malformed vertex: expected 'v x y z' with finite numbers (then an optional w or r g b)");
-    expect_obj_error("v 0 0 1 2 3\n", CS_ERR_PARSE,
-                     "surface.obj: line 1: malformed vertex: expected 'v x y z' with finite numbers (then an optional w or r g b)");
-    expect_obj_error("\n\nv 0 0 1e200\n", CS_ERR_PARSE,
-                     "surface.obj: line 3: vertex coordinate 1e+200 is not finite or beyond 1e150");
-    expect_obj_error(WITH("p 1\n"), CS_ERR_PARSE,
-                     "surface.obj: line 4: 'p' records (points) are not supported: this reader reads surfaces (faces 'f')");
-    expect_obj_error(WITH("curv 0 1 1 2\n"), CS_ERR_PARSE,
-                     "surface.obj: line 4: free-form geometry ('curv') is not supported: only polygonal faces");
-    expect_obj_error(WITH("vertex 1 2 3\n"), CS_ERR_PARSE, "surface.obj: line 4: unknown record 'vertex'");
-    expect_obj_error(tri, CS_ERR_PARSE, "surface.obj: no faces");
-    expect_obj_error("# nothing\n", CS_ERR_PARSE, "surface.obj: no vertices");
-    expect_obj_error(WITH("v 2 0 0\nf 1 2 4\n"), CS_ERR_INVALID,
-                     "surface.obj: line 5: triangle (vertices 1, 2, 4) has zero area");
-    expect_obj_error(WITH("f 1 2 3 1 2\n"), CS_ERR_INVALID,
-                     "surface.obj: line 4: triangle (vertices 1, 3, 1) has zero area");
-#undef WITH
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; ++k) {
+        char t[512];
+        snprintf(t, sizeof t, "%s%s", cases[k].after_triangle ? tri : "", cases[k].text);
+        expect_obj_error(t, cases[k].status, cases[k].message);
+    }
     /* dropped instead */
     cs_trimesh_read_def o = cs_trimesh_read_def_default();
     o.drop_degenerate = true;
@@ -519,6 +537,17 @@ static void trimesh_load_dispatch(void **state)
     printf("    refused: %s\n", err.message);
     assert_non_null(strstr(err.message, ": byte 17 is a NUL character (not an OBJ text file)"));
     unlink(path);
+    /* the fuzzers' seeds are valid meshes (run from the repository root) */
+    const char *seeds[] = {"fuzz/corpus/trimesh_obj/square_pentagon.obj", "fuzz/corpus/trimesh_obj/tetrahedron.obj",
+                           "fuzz/corpus/trimesh_ply/pyramid_ascii.ply", "fuzz/corpus/trimesh_ply/pyramid_le.ply",
+                           "fuzz/corpus/trimesh_ply/pyramid_be.ply"};
+    const int64_t triangles[] = {6, 4, 5, 5, 5};
+    for (int k = 0; k < 5; ++k) {
+        cs_trimesh *m = cs_trimesh_load(seeds[k], NULL, &err);
+        if (!m) fail_msg("%s", err.message);
+        assert_int_equal(cs_trimesh_ntriangles(m), triangles[k]);
+        cs_trimesh_destroy(&m);
+    }
 }
 
 /* An allocator that records the largest request. */

@@ -11,8 +11,9 @@
  * surface target no positions. Each joint's term depends on that joint only, so the Hessian is
  * block diagonal: per joint w_T / l0² (Ws_j H_j + Wt_j I), H_j the exact Hessian of
  * ½‖x − P(x)‖² on the feature of the mesh that P(x_j) lies on (cshell/trimesh.h): n nᵀ on a face,
- * I − e eᵀ on an edge, I at a vertex. It jumps where the closest feature changes; T and its
- * gradient are continuous. A target holds its normalized weights and targets; evaluating it
+ * I − e eᵀ on an edge, I at a vertex: projectors, so every block is positive semidefinite (a
+ * Newton solver can add them as they are). It jumps where the closest feature changes; T and
+ * its gradient are continuous. A target holds its normalized weights and targets; evaluating it
  * allocates nothing and only reads it (one target may serve several threads). The mesh is
  * borrowed and must outlive the target. */
 #ifndef CSHELL_TARGET_H

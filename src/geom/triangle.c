@@ -3,13 +3,16 @@
  * The projection of x onto the triangle's plane is inside the triangle exactly when its three
  * barycentric coordinates are positive; then it is the closest point (a face point). Else
  * the closest point lies on the boundary (a zero coordinate: the projection is on an edge's
- * line, and the edge's closest point is that projection), and it is the nearest of the three edges' closest
- * points (each the clamped projection onto its segment; clamped to an end, it is a vertex).
+ * line, and the edge's closest point is that projection): the nearest of the closest points
+ * (each the clamped projection onto the segment; clamped to an end, a vertex) of the edges
+ * whose lines the projection is beyond or on.
  * The barycentric coordinates come from the signed areas n · ((v_j − x) × (v_k − x)), which do
  * not change when x moves along n, divided by twice the area: cross products of edge vectors
  * keep their relative accuracy for thin triangles (unlike the Gram determinant
  * |ab|²|ac|² − (ab·ac)², which loses it quadratically in the smallest angle). */
 #include "geom/triangle.h"
+
+#include <math.h>
 
 #include "geom/vec3.h"
 
@@ -86,10 +89,14 @@ void csi_triangle_closest(const double *const v[3], const double n[3], const dou
         out->feature = CS_TRIMESH_FACE, out->local = -1;
         return;
     }
-    edge_closest(v, 0, x, out);
-    for (int k = 1; k < 3; ++k) {
+    /* the closest point is on an edge whose line the projection is beyond or on (weight of the
+     * opposite corner ≤ 0): inside an edge, the projection is beyond its line; at a corner, the
+     * projection is beyond one of the corner's two edges, and that edge ends there */
+    out->sqdist = INFINITY;
+    for (int i = 0; i < 3; ++i) {
+        if (w[i] > 0) continue;
         csi_triangle_point e;
-        edge_closest(v, k, x, &e);
+        edge_closest(v, (i + 1) % 3, x, &e);
         if (e.sqdist < out->sqdist) *out = e;
     }
 }

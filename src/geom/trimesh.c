@@ -231,6 +231,8 @@ static double visit(void *ctx, int64_t t, double best)
     const cs_trimesh *m = q->m;
     const int64_t *tri = m->t + 3 * t;
     const double *const v[3] = {m->v + 3 * tri[0], m->v + 3 * tri[1], m->v + 3 * tri[2]};
+    /* (no early exit on the distance to the plane: rounded, it may exceed the distance to an
+     * edge or a corner of the triangle, and a corner of the mesh would be missed by 1e-17) */
     csi_triangle_point p;
     csi_triangle_closest(v, m->normal + 3 * t, q->x, &p);
     if (p.sqdist < best) q->best = p, q->triangle = t;

@@ -109,6 +109,16 @@ bool csi_mesh_read_scale(csi_mesh_read *r, const double x[3], double out[3], con
     return true;
 }
 
+char *csi_mesh_read_token(char **s, const char *blanks)
+{
+    char *q = *s + strspn(*s, blanks);
+    if (!*q) return NULL;
+    size_t n = strcspn(q, blanks);
+    *s = q + n + (q[n] != '\0');
+    q[n] = '\0';
+    return q;
+}
+
 void csi_mesh_read_free(csi_mesh_read *r)
 {
     cs_free(r->v), cs_free(r->uv), cs_free(r->origin), cs_free(r->t), cs_free(r->where);

@@ -58,16 +58,8 @@ static void obj_free(obj *o)
     cs_free(o->written_t.p), cs_free(o->face_start.p), cs_free(o->face_line.p);
 }
 
-/* Next token of *s, separated by blanks (the line has no other white space left). */
-static char *next_token(char **s)
-{
-    char *p = *s + strspn(*s, " ");
-    if (!*p) return NULL;
-    size_t n = strcspn(p, " ");
-    *s = p + n + (p[n] != '\0');
-    p[n] = '\0';
-    return p;
-}
+/* Next token of *s (the line has no white space left but blanks). */
+static char *next_token(char **s) { return csi_mesh_read_token(s, " "); }
 
 /* Up to max numbers of the rest of the line into x; the count, or -1 when a token is not a number
  * or there are more. */
@@ -277,20 +269,21 @@ static cs_status split_seams(const obj *o, csi_mesh_read *r, int64_t *corner_ver
 static cs_status build(const obj *o, csi_mesh_read *r)
 {
     int64_t nc = o->cv.n, nf = o->face_start.n;
-    int64_t *corner = cs_malloc((size_t)(nc ? nc : 1) * sizeof *corner);
-    if (!corner) return cs_error_set(r->err, CS_ERR_NOMEM, "%s: out of memory", r->source);
+    int64_t *seam = NULL; /* the mesh's vertex of each corner, when the corners have uvs */
     cs_status st = CS_OK;
-    if (o->faces_uv > 0) st = split_seams(o, r, corner);
-    else {
-        memcpy(corner, o->cv.p, (size_t)nc * sizeof *corner);
+    if (o->faces_uv > 0) {
+        seam = cs_malloc((size_t)nc * sizeof *seam);
+        st = seam ? split_seams(o, r, seam) : cs_error_set(r->err, CS_ERR_NOMEM, "%s: out of memory", r->source);
+    } else {
         if (!csi_mesh_read_reserve(r, o->v.n / 3, 0, false)) st = r->err ? r->err->status : CS_ERR_NOMEM;
         for (int64_t i = 0; i < o->v.n / 3 && st == CS_OK; ++i) csi_mesh_read_vertex(r, o->v.p + 3 * i, NULL);
     }
+    const int64_t *corner = seam ? seam : o->cv.p;
     for (int64_t f = 0; f < nf && st == CS_OK; ++f) {
         int64_t a = o->face_start.p[f], b = f + 1 < nf ? o->face_start.p[f + 1] : nc;
         if (!csi_mesh_read_polygon(r, corner + a, b - a, o->face_line.p[f])) st = r->err ? r->err->status : CS_ERR_NOMEM;
     }
-    cs_free(corner);
+    cs_free(seam);
     return st;
 }
 

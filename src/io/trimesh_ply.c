@@ -65,15 +65,7 @@ static cs_status nomem(ply *p) { return cs_error_set(ERR, CS_ERR_NOMEM, "%s: out
 
 /* ---- header ----------------------------------------------------------------------------- */
 
-static char *next_token(char **s)
-{
-    char *q = *s + strspn(*s, " \t\r");
-    if (!*q) return NULL;
-    size_t n = strcspn(q, " \t\r");
-    *s = q + n + (q[n] != '\0');
-    q[n] = '\0';
-    return q;
-}
+static char *next_token(char **s) { return csi_mesh_read_token(s, " \t\r"); }
 
 static bool parse_type(const char *t, ptype *out)
 {

@@ -33,6 +33,9 @@ bool csi_mesh_read_polygon(csi_mesh_read *r, const int64_t *c, int64_t n, int64_
 /* x (the file's numbers) times the scale into out; false (with a report naming place) when
  * a coordinate is not finite or beyond 1e150 once scaled. */
 bool csi_mesh_read_scale(csi_mesh_read *r, const double x[3], double out[3], const char *place);
+/* Next token of *s separated by any of the characters of blanks, NUL-terminated in place (*s
+ * advanced past it); NULL at the end of the text. */
+char *csi_mesh_read_token(char **s, const char *blanks);
 /* Build the mesh (NULL and a report naming the place on a problem); frees the arrays. */
 cs_trimesh *csi_mesh_read_finish(csi_mesh_read *r);
 /* Free the arrays (after a failure). */
