@@ -3,6 +3,7 @@
  * mesh, refused definitions and joints, no allocation while evaluating. */
 #include <string.h>
 
+#include "cshell/linkage_format.h"
 #include "cshell/target.h"
 #include "mesh_gen.h"
 #include "test_alloc.h"
@@ -287,6 +288,72 @@ static void target_allocation_and_cost(void **state)
     fixture_free(&f);
 }
 
+/* As a linkage's joint potential: the callback adds its gradient and sets its blocks, and a
+ * linkage with it set has T added to its energy and T's gradient added at the joint positions. */
+static void target_as_joint_potential(void **state)
+{
+    (void)state;
+    cs_error err;
+    cs_linkage_file *file = cs_linkage_file_load("examples/linkages/fan_grid.json", &err);
+    if (!file) fail_msg("%s", err.message);
+    cs_linkage *lk = cs_linkage_file_create(file, &err);
+    if (!lk) fail_msg("%s", err.message);
+    int64_t nj = cs_linkage_njoints(lk), nq = cs_linkage_nvars(lk);
+    const double *q = cs_linkage_state(lk);
+    double *x = cs_malloc(sizeof(double) * 3 * (size_t)nj), *xt = cs_malloc(sizeof(double) * 3 * (size_t)nj);
+    for (int64_t j = 0; j < nj; ++j)
+        for (int k = 0; k < 3; ++k) x[3 * j + k] = q[cs_linkage_joint_var(lk, j) + k], xt[3 * j + k] = x[3 * j + k] + 0.01 * (k + 1);
+    /* a plane 5 cm above the flat linkage, and the joints moved */
+    double lo[3] = {INFINITY, INFINITY, 0}, hi[3] = {-INFINITY, -INFINITY, 0};
+    for (int64_t j = 0; j < nj; ++j)
+        for (int k = 0; k < 2; ++k) lo[k] = fmin(lo[k], x[3 * j + k]), hi[k] = fmax(hi[k], x[3 * j + k]);
+    double pv[] = {lo[0] - 1, lo[1] - 1, 0.05, hi[0] + 1, lo[1] - 1, 0.05, hi[0] + 1, hi[1] + 1, 0.05, lo[0] - 1, hi[1] + 1, 0.05};
+    int64_t pt[] = {0, 1, 2, 0, 2, 3};
+    cs_trimesh_def md = cs_trimesh_def_default();
+    md.nvertices = 4, md.vertices = pv, md.ntriangles = 2, md.triangles = pt;
+    cs_trimesh *plane = cs_trimesh_create(&md, &err);
+    assert_non_null(plane);
+    cs_target_def d = cs_target_def_default();
+    d.length_scale = 1, d.njoints = nj, d.mesh = plane, d.positions = xt;
+    cs_target *t = make_target(&d);
+    /* the callback: gradient added, blocks set */
+    double *g = cs_malloc(sizeof(double) * 3 * (size_t)nj), *g0 = cs_malloc(sizeof(double) * 3 * (size_t)nj);
+    double *h = cs_malloc(sizeof(double) * 9 * (size_t)nj), e, v;
+    for (int64_t i = 0; i < 3 * nj; ++i) g[i] = 1;
+    for (int64_t i = 0; i < 9 * nj; ++i) h[i] = 7;
+    cs_joint_potential pot = cs_target_joint_potential(t);
+    assert_int_equal(pot.eval(pot.ctx, x, &e, g, h, NULL), CS_OK);
+    assert_int_equal(cs_target_eval(t, x, &v, g0, NULL, NULL), CS_OK);
+    assert_true(e == v);
+    for (int64_t j = 0; j < nj; ++j) {
+        for (int k = 0; k < 3; ++k) assert_true(g[3 * j + k] == 1 + g0[3 * j + k]);
+        /* n nᵀ of the plane (z) plus the position term's I, each with weight 1/nj */
+        assert_true(fabs(h[9 * j + 8] - 2.0 / (double)nj) < 1e-15 && fabs(h[9 * j] - 1.0 / (double)nj) < 1e-15);
+    }
+    /* through the linkage */
+    double *ga = cs_malloc(sizeof(double) * (size_t)nq), *gb = cs_malloc(sizeof(double) * (size_t)nq);
+    double ea = cs_linkage_energy(lk, q, NULL);
+    assert_int_equal(cs_linkage_gradient(lk, q, ga, &err), CS_OK);
+    assert_int_equal(cs_linkage_set_joint_potential(lk, &pot, &err), CS_OK);
+    double eb = cs_linkage_energy(lk, q, NULL);
+    assert_int_equal(cs_linkage_gradient(lk, q, gb, &err), CS_OK);
+    printf("    fan_grid (%lld joints): E %.6g J, with the target %.6g J (T = %.6g)\n", (long long)nj, ea, eb, v);
+    CS_CHECK_REL("linkage energy gains T", fabs((eb - ea) - v) / v, 1e-12);
+    double worst = 0;
+    for (int64_t j = 0; j < nj; ++j)
+        for (int k = 0; k < 3; ++k) {
+            int64_t i = cs_linkage_joint_var(lk, j) + k;
+            worst = fmax(worst, fabs((gb[i] - ga[i]) - g0[3 * j + k]));
+        }
+    CS_CHECK_REL("linkage gradient gains T's gradient (absolute)", worst, 1e-15);
+    assert_int_equal(cs_linkage_set_joint_potential(lk, NULL, &err), CS_OK);
+    cs_free(x), cs_free(xt), cs_free(g), cs_free(g0), cs_free(h), cs_free(ga), cs_free(gb);
+    cs_target_destroy(&t);
+    cs_trimesh_destroy(&plane);
+    cs_linkage_destroy(&lk);
+    cs_linkage_file_destroy(&file);
+}
+
 int test_target_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -295,6 +362,7 @@ int test_target_run(void)
         cmocka_unit_test(target_without_mesh_fits_positions),
         cmocka_unit_test(target_definitions_are_checked),
         cmocka_unit_test(target_allocation_and_cost),
+        cmocka_unit_test(target_as_joint_potential),
     };
     return cmocka_run_group_tests_name("target", tests, NULL, NULL);
 }

@@ -29,5 +29,6 @@
 #include "cshell/stress.h"
 #include "cshell/target.h"
 #include "cshell/trimesh.h"
+#include "cshell/trimesh_format.h"
 
 #endif

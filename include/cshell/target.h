@@ -20,6 +20,7 @@
 #define CSHELL_TARGET_H
 
 #include "cshell/base.h"
+#include "cshell/linkage.h"
 #include "cshell/trimesh.h"
 
 #ifdef __cplusplus
@@ -67,6 +68,12 @@ cs_status cs_target_eval(const cs_target *t, const double *joints, double *value
  * position ‖x_j − x̂_j‖ (m), into dev (n): for reports (thesis Fig. 3.8 plots them relative
  * to the surface's bounding-box diagonal). */
 cs_status cs_target_deviations(const cs_target *t, const double *joints, double *dev, cs_error *err);
+
+/* t as a linkage's joint potential (cshell/linkage.h: energy T, gradient added, Hessian blocks
+ * set; ctx is t, borrowed; t must have the linkage's number of joints). With weight 1 and
+ * length_scale 1, T is the fitting function F that cs_design_opt_create takes as its target
+ * (cshell/design_opt.h scales it itself). */
+cs_joint_potential cs_target_joint_potential(const cs_target *t);
 
 /* Length of the bounding-box diagonal of n points (3 n), the usual l0; 0 for n < 1. */
 double cs_target_length_scale(const double *points, int64_t n);

@@ -115,8 +115,9 @@ static cs_status check_joints(const cs_target *t, const double *x, cs_error *err
     return CS_OK;
 }
 
-cs_status cs_target_eval(const cs_target *t, const double *joints, double *value, double *grad, double *hess_blocks,
-                         cs_error *err)
+/* T, its gradient (overwritten, or added when add) and Hessian blocks (overwritten). */
+static cs_status eval(const cs_target *t, const double *joints, double *value, double *grad, bool add,
+                     double *hess_blocks, cs_error *err)
 {
     CS_ASSERT(t && joints);
     cs_status st = check_joints(t, joints, err);
@@ -143,12 +144,31 @@ cs_status cs_target_eval(const cs_target *t, const double *joints, double *value
             H[0] += w, H[4] += w, H[8] += w;
         }
         if (grad)
-            for (int k = 0; k < 3; ++k) grad[3 * j + k] = c * g[k];
+            for (int k = 0; k < 3; ++k) grad[3 * j + k] = (add ? grad[3 * j + k] : 0) + c * g[k];
         if (hess_blocks)
             for (int k = 0; k < 9; ++k) hess_blocks[9 * j + k] = c * H[k];
     }
     if (value) *value = 0.5 * c * sum;
     return CS_OK;
+}
+
+cs_status cs_target_eval(const cs_target *t, const double *joints, double *value, double *grad, double *hess_blocks,
+                         cs_error *err)
+{
+    return eval(t, joints, value, grad, false, hess_blocks, err);
+}
+
+static cs_status potential_eval(void *ctx, const double *joints, double *energy, double *grad, double *hess,
+                                cs_error *err)
+{
+    return eval(ctx, joints, energy, grad, true, hess, err);
+}
+
+cs_joint_potential cs_target_joint_potential(const cs_target *t)
+{
+    CS_ASSERT(t);
+    /* the linkage only reads through ctx; the potential's context is not const */
+    return (cs_joint_potential){.ctx = (void *)t, .eval = potential_eval};
 }
 
 cs_status cs_target_deviations(const cs_target *t, const double *joints, double *dev, cs_error *err)
