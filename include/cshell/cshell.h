@@ -29,5 +29,8 @@
 #include "cshell/section_json.h"
 #include "cshell/sparse.h"
 #include "cshell/stress.h"
+#include "cshell/target.h"
+#include "cshell/trimesh.h"
+#include "cshell/trimesh_format.h"
 
 #endif
