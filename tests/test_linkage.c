@@ -3,6 +3,7 @@
  * and pantograph motion of a compatible rhombic grid under Newton; sparsity of the
  * average-angle Hessian; invalid topologies. */
 #include "test_util.h"
+#include "fd_check.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -171,66 +172,37 @@ static double *perturb_and_accept(cs_linkage *lk, cs_test_rng *rng)
     return q;
 }
 
-static double energy_at(cs_linkage *lk, const double *q, double *y, int64_t a, double ha, int64_t b, double hb)
+/* The chart of a linkage (joint frames, segment frames, accepted state): a snapshot. */
+typedef struct linkage_chart {
+    cs_linkage *lk;
+    double *snap, *q;
+} linkage_chart;
+
+static void linkage_chart_save(void *ctx)
 {
-    int64_t n = cs_linkage_nvars(lk);
-    memcpy(y, q, sizeof(double) * (size_t)n);
-    y[a] += ha;
-    if (b >= 0) y[b] += hb;
-    return cs_linkage_energy(lk, y, NULL);
+    linkage_chart *c = ctx;
+    csi_lk_snapshot_save(c->lk, c->snap);
 }
 
-/* Gradient against central differences of the energy, frames fixed at q. */
-static double gradient_fd_error(cs_linkage *lk, const double *q)
+static void linkage_chart_restore(void *ctx)
 {
-    int64_t n = cs_linkage_nvars(lk);
-    double *g = cs_malloc(sizeof(double) * (size_t)n), *fd = cs_malloc(sizeof(double) * (size_t)n);
-    double *y = cs_malloc(sizeof(double) * (size_t)n);
-    cs_error err;
-    if (cs_linkage_gradient(lk, q, g, &err) != CS_OK) fail_msg("gradient: %s", err.message);
-    const double h = 1e-6;
-    for (int64_t k = 0; k < n; ++k)
-        fd[k] = (energy_at(lk, q, y, k, h, -1, 0) - energy_at(lk, q, y, k, -h, -1, 0)) / (2 * h);
-    double e = cs_test_rel_err(g, fd, (size_t)n, 1e-8);
-    cs_free(g), cs_free(fd), cs_free(y);
-    return e;
+    linkage_chart *c = ctx;
+    csi_lk_snapshot_restore(c->lk, c->snap, c->q);
 }
 
-/* Hessian against second central differences of the energy (frames fixed at q):
- * H_ab ≈ [E(+a+b) - E(+a-b) - E(-a+b) + E(-a-b)] / 4h² (upper triangle, mirrored). Also checks
- * that the matrix holds no value outside the pattern's structural zeros by comparing the dense
- * matrices entry by entry. */
-static double hessian_fd_error(cs_linkage *lk, const double *q)
+/* Gradient and Hessian of the linkage model at the accepted q against central differences: the
+ * energy with the frames of q, the gradients at accepted perturbed points (rotations folded,
+ * frames transported there). */
+static cs_test_fd_report linkage_fd_check(cs_linkage *lk, double *q, const cs_test_fd_def *base)
 {
-    int64_t n = cs_linkage_nvars(lk);
-    cs_error err;
-    cs_sparse *h = cs_linkage_hessian_pattern(lk, &err);
-    assert_non_null(h);
-    if (cs_linkage_hessian(lk, q, h, &err) != CS_OK) fail_msg("hessian: %s", err.message);
-    double *H = cs_malloc(sizeof(double) * (size_t)(n * n)), *fd = cs_malloc(sizeof(double) * (size_t)(n * n));
-    double *y = cs_malloc(sizeof(double) * (size_t)n);
-    for (int64_t a = 0; a < n; ++a)
-        for (int64_t b = 0; b < n; ++b) H[a * n + b] = cs_sparse_get(h, a, b);
-    const double hh = 1e-4;
-    for (int64_t a = 0; a < n; ++a)
-        for (int64_t b = a; b < n; ++b) {
-            double e0 = energy_at(lk, q, y, a, hh, b, hh), e1 = energy_at(lk, q, y, a, hh, b, -hh);
-            double e2 = energy_at(lk, q, y, a, -hh, b, hh), e3 = energy_at(lk, q, y, a, -hh, b, -hh);
-            fd[a * n + b] = fd[b * n + a] = (e0 - e1 - e2 + e3) / (4 * hh * hh);
-        }
-    /* entries the pattern omits must be zero in the finite differences */
-    double outside = 0, scale = 0;
-    for (int64_t a = 0; a < n; ++a)
-        for (int64_t b = 0; b < n; ++b) {
-            scale = fmax(scale, fabs(fd[a * n + b]));
-            if (cs_sparse_find(h, a, b) < 0) outside = fmax(outside, fabs(fd[a * n + b]));
-        }
-    printf("    max |FD Hessian| outside the pattern %.2e (max entry %.2e)\n", outside, scale);
-    assert_true(outside <= 1e-6 * scale);
-    double e = cs_test_rel_err(H, fd, (size_t)(n * n), 1e-8);
-    cs_free(H), cs_free(fd), cs_free(y);
-    cs_sparse_destroy(&h);
-    return e;
+    linkage_chart c = {lk, cs_malloc(sizeof(double) * (size_t)csi_lk_snapshot_size(lk)),
+                       cs_malloc(sizeof(double) * (size_t)cs_linkage_nvars(lk))};
+    cs_test_fd_def d = *base;
+    d.chart_ctx = &c, d.save = linkage_chart_save, d.restore = linkage_chart_restore;
+    cs_model m = cs_linkage_model(lk);
+    cs_test_fd_report r = cs_test_fd_check(&m, q, &d);
+    cs_free(c.snap), cs_free(c.q);
+    return r;
 }
 
 static void derivatives_check(grid g, int npoints, double attraction)
@@ -241,6 +213,8 @@ static void derivatives_check(grid g, int npoints, double attraction)
     cs_test_rng rng = {average ? 17u : 5u};
     printf("    %lld variables, %lld joints, %lld segments\n", (long long)cs_linkage_nvars(lk),
            (long long)cs_linkage_njoints(lk), (long long)cs_linkage_nsegments(lk));
+    cs_test_fd_def d = cs_test_fd_def_default();
+    d.tol_energy2 = 1e-5;
     for (int pass = 0; pass < npoints; ++pass) {
         /* pass 0: first perturbed point; pass 1: a new point after re-basing the rotations */
         double *q = perturb_and_accept(lk, &rng);
@@ -249,11 +223,13 @@ static void derivatives_check(grid g, int npoints, double attraction)
         printf("    point %d: energy %.6e (stretch %.3e bend %.3e twist %.3e)\n", pass, e, t.stretch, t.bend, t.twist);
         assert_true(t.stretch > 0 && t.bend > 0 && t.twist > 0);
         char label[96];
-        snprintf(label, sizeof label, "%s gradient vs central diff. (point %d)", average ? "avg-angle" : "plain", pass);
-        CS_CHECK_REL(label, gradient_fd_error(lk, q), 1e-6);
-        snprintf(label, sizeof label, "%s Hessian vs energy 2nd diff. (point %d)", average ? "avg-angle" : "plain",
-                 pass);
-        CS_CHECK_REL(label, hessian_fd_error(lk, q), 1e-5);
+        snprintf(label, sizeof label, "%s (point %d)", average ? "avg-angle" : "plain", pass);
+        d.ndirections = 0;
+        cs_test_fd_report r = linkage_fd_check(lk, q, &d);
+        cs_test_fd_expect(label, &r, &d);
+        d.ndirections = 8, d.seed = 11 + (uint64_t)pass;
+        r = linkage_fd_check(lk, q, &d);
+        cs_test_fd_expect(label, &r, &d);
         cs_free(q);
     }
     cs_linkage_destroy(&lk);
@@ -529,9 +505,9 @@ static void linkage_flat_grid_pantograph(void **state)
     cs_linkage_destroy(&lk);
 }
 
-/* Newton on the curved linkage at ᾱ + 0.2, rigid motion removed by a pinned joint and/or the
+/* Newton on the curved linkage at ᾱ + dabar, rigid motion removed by a pinned joint and/or the
  * joint attraction; returns the report, the elastic energy and the torque at the solution. */
-static cs_newton_report curved_equilibrium(bool pin, double attraction, double *elastic, double *tau)
+static cs_newton_report curved_equilibrium(bool pin, double attraction, double dabar, double *elastic, double *tau)
 {
     grid g = curved_grid(true);
     g.pin = pin;
@@ -541,7 +517,7 @@ static cs_newton_report curved_equilibrium(bool pin, double attraction, double *
     int64_t n = cs_linkage_nvars(lk);
     double *q = cs_malloc(sizeof(double) * (size_t)n);
     memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
-    q[cs_linkage_average_angle_index(lk)] += 0.2;
+    q[cs_linkage_average_angle_index(lk)] += dabar;
     cs_model m = cs_linkage_model(lk);
     cs_newton_def nd = cs_newton_def_default();
     cs_error err;
@@ -563,14 +539,23 @@ static cs_newton_report curved_equilibrium(bool pin, double attraction, double *
 }
 
 /* An incompatible (curved, non-planar) linkage deploys under Newton with one joint pinned and
- * ᾱ fixed: converges to a stable equilibrium with zero free gradient. */
+ * ᾱ fixed: converges to a stable equilibrium with zero free gradient, and its torque ∂E/∂ᾱ is
+ * the derivative of the equilibrium energy E*(ᾱ) (every other variable is at equilibrium, so only
+ * the explicit ᾱ-dependence is left), measured by central differences of two nearby solves. */
 static void linkage_curved_newton_converges(void **state)
 {
     (void)state;
-    double e, tau;
-    cs_newton_report rep = curved_equilibrium(true, 0.0, &e, &tau);
+    const double h = 1e-3;
+    double e, tau, ep, em, unused;
+    cs_newton_report rep = curved_equilibrium(true, 0.0, 0.2, &e, &tau);
     assert_true(rep.grad_norm <= 1e-8 * rep.grad_norm0);
-    printf("    torque at the equilibrium %.6e N m\n", tau);
+    assert_true(rep.stable);
+    curved_equilibrium(true, 0.0, 0.2 + h, &ep, &unused);
+    curved_equilibrium(true, 0.0, 0.2 - h, &em, &unused);
+    double fd = (ep - em) / (2 * h);
+    printf("    torque at the equilibrium %.9e N m, dE*/dabar by central differences (h %.0e) %.9e\n", tau, h, fd);
+    assert_true(fabs(fd) > 1e-3 * e); /* a real torque, not a vanishing one */
+    CS_CHECK_REL("torque vs dE*/dabar of nearby equilibria", fabs(tau - fd) / fabs(fd), 2e-6);
 }
 
 /* The joint attraction (rigid-motion removal without a pin) is part of the derivatives. */
@@ -586,8 +571,8 @@ static void linkage_attraction_replaces_pin(void **state)
 {
     (void)state;
     double e_pin, e_attr, tau;
-    bool stable_pin = curved_equilibrium(true, 0.0, &e_pin, &tau).stable;
-    bool stable_attr = curved_equilibrium(false, 1e-5, &e_attr, &tau).stable;
+    bool stable_pin = curved_equilibrium(true, 0.0, 0.2, &e_pin, &tau).stable;
+    bool stable_attr = curved_equilibrium(false, 1e-5, 0.2, &e_attr, &tau).stable;
     printf("    elastic energy pinned %.9e, with attraction %.9e, stable %d/%d\n", e_pin, e_attr, stable_pin,
            stable_attr);
     assert_true(stable_pin && stable_attr);

@@ -2,6 +2,7 @@
  * derivative of each energy term on random curved, twisted rods; zero energy in the
  * rest state; invariance under rigid motions; reference-twist continuity. */
 #include "test_util.h"
+#include "fd_check.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -58,93 +59,49 @@ static double *random_state(cs_test_rng *rng, cs_rod *rod)
     return x;
 }
 
-static double energy_at(const cs_rod *rod, const double *x, int64_t k, double h)
+/* The frames of a rod (its chart): saved before accepting a perturbed point, restored after. */
+typedef struct rod_chart {
+    cs_rod *rod;
+    double *src_t, *src_a, *ref_twist;
+} rod_chart;
+
+static void rod_chart_copy(cs_rod *r, double *t, double *a, double *tw, bool to_rod)
 {
-    double *y = cs_malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
-    memcpy(y, x, sizeof(double) * (size_t)cs_rod_nvars(rod));
-    y[k] += h;
-    double e = cs_rod_energy(rod, y, NULL);
-    cs_free(y);
-    return e;
+    size_t n3 = sizeof(double) * 3 * (size_t)r->ne, ni = sizeof(double) * (size_t)r->ni;
+    memcpy(to_rod ? r->src_t : t, to_rod ? t : r->src_t, n3);
+    memcpy(to_rod ? r->src_a : a, to_rod ? a : r->src_a, n3);
+    memcpy(to_rod ? r->ref_twist : tw, to_rod ? tw : r->ref_twist, ni);
 }
 
-/* Gradient against central differences of the energy (frames fixed at x). */
-static double gradient_fd_error(const cs_rod *rod, const double *x)
+static void rod_chart_save(void *ctx)
 {
-    int64_t n = cs_rod_nvars(rod);
-    double *g = cs_calloc((size_t)n, sizeof(double)), *fd = cs_calloc((size_t)n, sizeof(double));
-    cs_rod_gradient_add(rod, x, g);
-    const double h = 1e-6;
-    for (int64_t k = 0; k < n; ++k) fd[k] = (energy_at(rod, x, k, h) - energy_at(rod, x, k, -h)) / (2 * h);
-    double e = cs_test_rel_err(g, fd, (size_t)n, 1e-8);
-    cs_free(g), cs_free(fd);
-    return e;
+    rod_chart *c = ctx;
+    rod_chart_copy(c->rod, c->src_t, c->src_a, c->ref_twist, false);
 }
 
-static double *dense_hessian(const cs_rod *rod, const double *x)
+static void rod_chart_restore(void *ctx)
 {
-    int64_t n = cs_rod_nvars(rod);
-    cs_sparse *h = cs_rod_hessian_pattern(rod, NULL);
-    assert_non_null(h);
-    cs_rod_hessian_add(rod, x, NULL, h);
-    double *H = cs_malloc(sizeof(double) * (size_t)(n * n));
-    for (int64_t a = 0; a < n; ++a)
-        for (int64_t b = 0; b < n; ++b) H[a * n + b] = cs_sparse_get(h, a, b);
-    cs_sparse_destroy(&h);
-    return H;
+    rod_chart *c = ctx;
+    rod_chart_copy(c->rod, c->src_t, c->src_a, c->ref_twist, true);
 }
 
-/* Hessian against second central differences of the energy with the frames fixed at x:
- * H_ab ≈ [E(+a+b) - E(+a-b) - E(-a+b) + E(-a-b)] / 4h². */
-static double hessian_fd_error(const cs_rod *rod, const double *x)
+/* Gradient and Hessian of the rod (through its rod problem's model, no supports or loads)
+ * against central differences: the energy with the frames of x, and the gradients at
+ * perturbed points with the frames re-based (time-parallel update) there as Newton does. */
+static cs_test_fd_report rod_fd_check(cs_rod *rod, double *x, const cs_test_fd_def *base)
 {
-    int64_t n = cs_rod_nvars(rod);
-    double *H = dense_hessian(rod, x), *fd = cs_malloc(sizeof(double) * (size_t)(n * n));
-    double *y = cs_malloc(sizeof(double) * (size_t)n);
-    const double h = 1e-4;
-    for (int64_t a = 0; a < n; ++a)
-        for (int64_t b = 0; b < n; ++b) {
-            double e[4];
-            for (int q = 0; q < 4; ++q) {
-                memcpy(y, x, sizeof(double) * (size_t)n);
-                y[a] += (q < 2 ? h : -h);
-                y[b] += (q % 2 == 0 ? h : -h);
-                e[q] = cs_rod_energy(rod, y, NULL);
-            }
-            fd[a * n + b] = (e[0] - e[1] - e[2] + e[3]) / (4 * h * h);
-        }
-    double err = cs_test_rel_err(H, fd, (size_t)(n * n), 1e-8);
-    cs_free(H), cs_free(fd), cs_free(y);
-    return err;
-}
-
-/* Hessian against the symmetrized Jacobian of the gradient, with the frames re-based
- * (time-parallel update) at every perturbed point as the Newton solver does. */
-static double hessian_jacobian_error(const cs_rod *rod, const double *x)
-{
-    int64_t n = cs_rod_nvars(rod);
-    double *H = dense_hessian(rod, x), *J = cs_calloc((size_t)(n * n), sizeof(double));
-    double *y = cs_malloc(sizeof(double) * (size_t)n), *gp = cs_malloc(sizeof(double) * (size_t)n),
-           *gm = cs_malloc(sizeof(double) * (size_t)n);
-    const double h = 1e-6;
-    for (int64_t b = 0; b < n; ++b) {
-        for (int side = 0; side < 2; ++side) {
-            cs_rod *c = cs_rod_clone(rod, NULL);
-            memcpy(y, x, sizeof(double) * (size_t)n);
-            y[b] += side ? -h : h;
-            assert_int_equal(cs_rod_update_frames(c, y, NULL), CS_OK);
-            double *g = side ? gm : gp;
-            memset(g, 0, sizeof(double) * (size_t)n);
-            cs_rod_gradient_add(c, y, g);
-            cs_rod_destroy(&c);
-        }
-        for (int64_t a = 0; a < n; ++a) J[a * n + b] = (gp[a] - gm[a]) / (2 * h);
-    }
-    for (int64_t a = 0; a < n; ++a)
-        for (int64_t b = 0; b < a; ++b) J[a * n + b] = J[b * n + a] = 0.5 * (J[a * n + b] + J[b * n + a]);
-    double err = cs_test_rel_err(H, J, (size_t)(n * n), 1e-8);
-    cs_free(H), cs_free(J), cs_free(y), cs_free(gp), cs_free(gm);
-    return err;
+    cs_rod_problem *p = cs_rod_problem_create(rod, NULL);
+    assert_non_null(p);
+    size_t ne = (size_t)cs_rod_nedges(rod);
+    rod_chart c = {rod, cs_malloc(sizeof(double) * 3 * ne), cs_malloc(sizeof(double) * 3 * ne),
+                   cs_malloc(sizeof(double) * (ne + 1))};
+    cs_test_fd_def d = *base;
+    d.chart_ctx = &c, d.save = rod_chart_save, d.restore = rod_chart_restore;
+    cs_model m = cs_rod_problem_model(p);
+    cs_test_fd_report r = cs_test_fd_check(&m, x, &d);
+    cs_free(c.src_t), cs_free(c.src_a), cs_free(c.ref_twist);
+    cs_rod_problem_destroy(&p);
+    return r;
 }
 
 static const struct {
@@ -152,36 +109,30 @@ static const struct {
     const char *name;
 } TERMS[] = {{CS_ROD_STRETCH, "stretch"}, {CS_ROD_BEND, "bend"}, {CS_ROD_TWIST, "twist"}, {CS_ROD_ALL, "total"}};
 
-static void derivatives_per_term(void **state, int which)
+/* Every term alone and all together on three random rods: columns, then random directions. */
+static void derivatives_match_finite_differences(void **state)
 {
     (void)state;
     cs_test_rng rng = {0x9E3779B97F4A7C15ULL};
+    cs_test_fd_def d = cs_test_fd_def_default();
     for (int trial = 0; trial < 3; ++trial) {
         cs_rod *rod = random_rod(&rng, NV);
         double *x = random_state(&rng, rod);
         for (size_t t = 0; t < sizeof TERMS / sizeof TERMS[0]; ++t) {
             cs_rod_set_terms(rod, TERMS[t].mask);
             char label[96];
-            if (which == 0) {
-                snprintf(label, sizeof label, "gradient %s (trial %d)", TERMS[t].name, trial);
-                CS_CHECK_REL(label, gradient_fd_error(rod, x), 1e-6);
-            } else if (which == 1) {
-                snprintf(label, sizeof label, "Hessian vs energy 2nd diff. %s (trial %d)", TERMS[t].name, trial);
-                CS_CHECK_REL(label, hessian_fd_error(rod, x), 1e-5);
-            } else {
-                snprintf(label, sizeof label, "Hessian vs sym. gradient Jacobian %s (trial %d)", TERMS[t].name,
-                         trial);
-                CS_CHECK_REL(label, hessian_jacobian_error(rod, x), 1e-6);
-            }
+            snprintf(label, sizeof label, "%s (trial %d)", TERMS[t].name, trial);
+            d.ndirections = 0;
+            cs_test_fd_report r = rod_fd_check(rod, x, &d);
+            cs_test_fd_expect(label, &r, &d);
+            d.ndirections = 6, d.seed = 7 + (uint64_t)trial;
+            r = rod_fd_check(rod, x, &d);
+            cs_test_fd_expect(label, &r, &d);
         }
         cs_free(x);
         cs_rod_destroy(&rod);
     }
 }
-
-static void gradient_matches_finite_differences(void **state) { derivatives_per_term(state, 0); }
-static void hessian_matches_energy_second_differences(void **state) { derivatives_per_term(state, 1); }
-static void hessian_matches_gradient_jacobian(void **state) { derivatives_per_term(state, 2); }
 
 /* Mixed derivative: JVP against central differences of the gradient in p, VJP against JVP. */
 static void mixed_derivative_matches_finite_differences(void **state)
@@ -347,9 +298,7 @@ static void invalid_rods_are_rejected(void **state)
 int test_rod_run(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(gradient_matches_finite_differences),
-        cmocka_unit_test(hessian_matches_energy_second_differences),
-        cmocka_unit_test(hessian_matches_gradient_jacobian),
+        cmocka_unit_test(derivatives_match_finite_differences),
         cmocka_unit_test(mixed_derivative_matches_finite_differences),
         cmocka_unit_test(rest_state_has_zero_energy_and_gradient),
         cmocka_unit_test(energy_is_invariant_under_rigid_motion),
