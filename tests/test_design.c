@@ -3,6 +3,7 @@
  * and gradient of the flat linkage of random grid designs, JVP/VJP of q ↦ sampled polylines
  * against central differences and each other, symmetric reduced designs, invalid input. */
 #include "test_util.h"
+#include "design_grid.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -94,58 +95,18 @@ static void design_spline_derivatives_in_t(void **state)
 }
 
 /* ---------------------------------------------------------------------------------- */
-/* Grid designs: na curves of family A along u, nb of family B along w (angle beta), joint
- * (i, j) = i s w + j s u (jittered), a free stub node at both ends of every curve, random
- * offsets. Nodes: joints first (i nb + j), then the stub nodes. */
+/* Grid designs (tests/design_grid.h): na x nb curves with free stubs at every end. */
 
-typedef struct grid_design {
-    cs_design *d;
-    double *q;
-    int64_t *nodes;
-    cs_design_curve *curves;
-} grid_design;
+typedef cs_test_design_grid grid_design;
 
 static void grid_design_build_opt(int na, int nb, double jitter, double offset, int64_t k, uint64_t seed,
                                   const cs_design_def *opt, grid_design *g)
 {
-    cs_test_rng rng = {seed};
-    const double s = 1.0, beta = 1.2, stub = 0.45;
-    int64_t nj = (int64_t)na * nb, nn = nj + 2 * (na + nb);
-    g->nodes = cs_malloc(sizeof(int64_t) * (size_t)(na * (nb + 2) + nb * (na + 2)));
-    g->curves = cs_malloc(sizeof *g->curves * (size_t)(na + nb));
-    double u[2] = {1, 0}, w[2] = {cos(beta), sin(beta)};
-    int64_t *p = g->nodes, fr = nj;
-    for (int fam = 0; fam < 2; ++fam)
-        for (int r = 0; r < (fam == 0 ? na : nb); ++r) {
-            int64_t len = (fam == 0 ? nb : na) + 2;
-            cs_design_curve cv = {len, p};
-            *p++ = fr++;
-            for (int t = 0; t < len - 2; ++t) *p++ = fam == 0 ? (int64_t)r * nb + t : (int64_t)t * nb + r;
-            *p++ = fr++;
-            g->curves[fam == 0 ? r : na + r] = cv;
-        }
-    cs_design_def def = opt ? *opt : cs_design_def_default();
-    def.nnodes = nn, def.ncurves = na + nb, def.curves = g->curves, def.control_points = k;
-    cs_error err;
-    g->d = cs_design_create(&def, &err);
-    if (!g->d) fail_msg("cs_design_create: %s", err.message);
-    int64_t nq = cs_design_nvars(g->d);
-    g->q = cs_calloc((size_t)nq, sizeof(double));
-    for (int i = 0; i < na; ++i)
-        for (int j = 0; j < nb; ++j)
-            for (int c = 0; c < 2; ++c)
-                g->q[2 * (i * nb + j) + c] = i * s * w[c] + j * s * u[c] + jitter * cs_test_uniform(&rng, -1, 1);
-    /* stubs: beyond the first/last joint, along the chord to the neighbour joint */
-    for (int64_t c = 0; c < na + nb; ++c) {
-        const int64_t *nd = g->curves[c].nodes;
-        int64_t L = g->curves[c].nnodes;
-        for (int e = 0; e < 2; ++e) {
-            int64_t f = e ? nd[L - 1] : nd[0], j0 = e ? nd[L - 2] : nd[1], j1 = e ? nd[L - 3] : nd[2];
-            double dx = g->q[2 * j0] - g->q[2 * j1], dy = g->q[2 * j0 + 1] - g->q[2 * j1 + 1], l = hypot(dx, dy);
-            g->q[2 * f] = g->q[2 * j0] + stub * dx / l, g->q[2 * f + 1] = g->q[2 * j0 + 1] + stub * dy / l;
-        }
-    }
-    for (int64_t i = 2 * nn; i < nq; ++i) g->q[i] = offset * cs_test_uniform(&rng, -1, 1);
+    cs_test_design_grid_def gd = cs_test_design_grid_def_default();
+    gd.na = na, gd.nb = nb, gd.jitter = jitter, gd.offset = offset, gd.seed = seed;
+    if (opt) gd.options = *opt;
+    gd.options.control_points = k;
+    cs_test_design_grid_build(&gd, g);
 }
 
 static void grid_design_build(int na, int nb, double jitter, double offset, int64_t k, uint64_t seed,
@@ -154,11 +115,7 @@ static void grid_design_build(int na, int nb, double jitter, double offset, int6
     grid_design_build_opt(na, nb, jitter, offset, k, seed, NULL, g);
 }
 
-static void grid_design_free(grid_design *g)
-{
-    cs_design_destroy(&g->d);
-    cs_free(g->q), cs_free(g->nodes), cs_free(g->curves);
-}
+static void grid_design_free(grid_design *g) { cs_test_design_grid_free(g); }
 
 static void design_constant_speed(void **state)
 {

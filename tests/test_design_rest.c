@@ -2,76 +2,27 @@
  * (src/design/rest_map.c): equality with the rods cs_linkage_create builds from the same design,
  * the planar curvature formula κ̄ = (2 tan(φ/2), 0), JVP / VJP against central differences and
  * the adjoint identity, and the length check. Designs: random 3×3 grids with free stubs and
- * random offsets, as in tests/test_design.c. */
+ * random offsets (tests/design_grid.h). */
 #include <stdlib.h>
 #include <string.h>
 
 #include "test_util.h"
+#include "design_grid.h"
 
 #include "cshell/design.h"
 #include "cshell/linkage.h"
 #include "cshell/rod.h"
 
-/* Grid designs (after tests/test_design.c): na curves along u, nb along w (angle beta), joint
- * (i, j) jittered, a free stub node at both ends of every curve (of family A only with
- * stub_b false: family-B rods then end at joints, whose joint edges are mirrored), random offsets. */
-typedef struct grid_design {
-    cs_design *d;
-    double *q;
-    int64_t *nodes;
-    cs_design_curve *curves;
-    int64_t N;
-} grid_design;
+/* Grid designs (tests/design_grid.h), 3 x 3, with stubs on family B or not. */
+typedef cs_test_design_grid grid_design;
 
-static void grid_build(int na, int nb, double jitter, double offset, int64_t k, int64_t N, int64_t oversample,
-                       bool stub_b, uint64_t seed, grid_design *g)
+static void grid_build(double offset, int64_t k, int64_t N, int64_t oversample, bool stubs_b, uint64_t seed,
+                       grid_design *g)
 {
-    cs_test_rng rng = {seed};
-    const double s = 1.0, beta = 1.2, stub = 0.45;
-    int64_t nj = (int64_t)na * nb, nn = nj + 2 * na + (stub_b ? 2 * nb : 0);
-    g->nodes = cs_malloc(sizeof(int64_t) * (size_t)(na * (nb + 2) + nb * (na + 2)));
-    g->curves = cs_malloc(sizeof *g->curves * (size_t)(na + nb));
-    double u[2] = {1, 0}, w[2] = {cos(beta), sin(beta)};
-    int64_t *p = g->nodes, fr = nj;
-    for (int fam = 0; fam < 2; ++fam)
-        for (int r = 0; r < (fam == 0 ? na : nb); ++r) {
-            bool stubs = fam == 0 || stub_b;
-            int64_t len = (fam == 0 ? nb : na) + (stubs ? 2 : 0);
-            cs_design_curve cv = {len, p};
-            if (stubs) *p++ = fr++;
-            for (int t = 0; t < (fam == 0 ? nb : na); ++t) *p++ = fam == 0 ? (int64_t)r * nb + t : (int64_t)t * nb + r;
-            if (stubs) *p++ = fr++;
-            g->curves[fam == 0 ? r : na + r] = cv;
-        }
-    cs_design_def def = cs_design_def_default();
-    def.nnodes = nn, def.ncurves = na + nb, def.curves = g->curves, def.control_points = k;
-    def.edges_per_segment = N, def.oversample = oversample;
-    g->N = N;
-    cs_error err;
-    g->d = cs_design_create(&def, &err);
-    if (!g->d) fail_msg("cs_design_create: %s", err.message);
-    int64_t nq = cs_design_nvars(g->d);
-    g->q = cs_calloc((size_t)nq, sizeof(double));
-    for (int i = 0; i < na; ++i)
-        for (int j = 0; j < nb; ++j)
-            for (int c = 0; c < 2; ++c)
-                g->q[2 * (i * nb + j) + c] = i * s * w[c] + j * s * u[c] + jitter * cs_test_uniform(&rng, -1, 1);
-    for (int64_t c = 0; c < (stub_b ? na + nb : na); ++c) {
-        const int64_t *nd = g->curves[c].nodes;
-        int64_t L = g->curves[c].nnodes;
-        for (int e = 0; e < 2; ++e) {
-            int64_t f = e ? nd[L - 1] : nd[0], j0 = e ? nd[L - 2] : nd[1], j1 = e ? nd[L - 3] : nd[2];
-            double dx = g->q[2 * j0] - g->q[2 * j1], dy = g->q[2 * j0 + 1] - g->q[2 * j1 + 1], l = hypot(dx, dy);
-            g->q[2 * f] = g->q[2 * j0] + stub * dx / l, g->q[2 * f + 1] = g->q[2 * j0 + 1] + stub * dy / l;
-        }
-    }
-    for (int64_t i = 2 * nn; i < nq; ++i) g->q[i] = offset * cs_test_uniform(&rng, -1, 1);
-}
-
-static void grid_free(grid_design *g)
-{
-    cs_design_destroy(&g->d);
-    cs_free(g->q), cs_free(g->nodes), cs_free(g->curves);
+    cs_test_design_grid_def gd = cs_test_design_grid_def_default();
+    gd.offset = offset, gd.stubs_b = stubs_b, gd.seed = seed;
+    gd.options.control_points = k, gd.options.edges_per_segment = N, gd.options.oversample = oversample;
+    cs_test_design_grid_build(&gd, g);
 }
 
 static double dot(const double *a, const double *b, int64_t n)
@@ -101,7 +52,7 @@ static void design_rest_matches_linkage(void **state)
     for (int tr = 0; tr < NTRIALS; ++tr) {
         const trial_opt *o = &trials[tr];
         grid_design g;
-        grid_build(3, 3, 0.12, o->offset, o->k, o->N, o->oversample, o->stub_b, 500 + (uint64_t)tr, &g);
+        grid_build(o->offset, o->k, o->N, o->oversample, o->stub_b, 500 + (uint64_t)tr, &g);
         int64_t n = cs_design_rest_nparams(g.d, g.N), N = g.N, np = 5 * N - 3;
         double *r = cs_malloc(sizeof(double) * (size_t)n);
         cs_error err;
@@ -142,7 +93,7 @@ static void design_rest_matches_linkage(void **state)
         cs_free(p), cs_free(x), cs_free(r);
         cs_linkage_destroy(&lk);
         cs_design_linkage_free(&dl);
-        grid_free(&g);
+        cs_test_design_grid_free(&g);
     }
     CS_CHECK_REL("rest lengths vs linkage rods", worst_l, 1e-12);
     CS_CHECK_REL("rest curvatures vs linkage rods", worst_k, 1e-12);
@@ -161,7 +112,7 @@ static void design_rest_jvp_vjp_fd(void **state)
     for (int tr = 0; tr < NTRIALS; ++tr) {
         const trial_opt *o = &trials[tr];
         grid_design g;
-        grid_build(3, 3, 0.12, o->offset, o->k, o->N, o->oversample, o->stub_b, 600 + (uint64_t)tr, &g);
+        grid_build(o->offset, o->k, o->N, o->oversample, o->stub_b, 600 + (uint64_t)tr, &g);
         int64_t n = cs_design_rest_nparams(g.d, g.N), nq = cs_design_nvars(g.d);
         double *q = cs_malloc(sizeof(double) * (size_t)nq), *dq = cs_malloc(sizeof(double) * (size_t)nq);
         double *gq = cs_malloc(sizeof(double) * (size_t)nq);
@@ -207,7 +158,7 @@ static void design_rest_jvp_vjp_fd(void **state)
         snprintf(label, sizeof label, "trial %d: adjoint identity w.(J dq) = (J^T w).dq", tr);
         CS_CHECK_REL(label, adj_err, 1e-13);
         cs_free(q), cs_free(dq), cs_free(gq), cs_free(rp), cs_free(rm), cs_free(dr), cs_free(fd), cs_free(w);
-        grid_free(&g);
+        cs_test_design_grid_free(&g);
     }
 }
 
@@ -216,7 +167,7 @@ static void design_rest_invalid_input(void **state)
 {
     (void)state;
     grid_design g;
-    grid_build(3, 3, 0.12, 0.15, 1, 10, 1, true, 42, &g);
+    grid_build(0.15, 1, 10, 1, true, 42, &g);
     int64_t n = cs_design_rest_nparams(g.d, 10);
     assert_int_equal(n, cs_design_nsegments(g.d) * 47 + 3 * 9);
     double *r = cs_malloc(sizeof(double) * (size_t)n);
@@ -226,7 +177,7 @@ static void design_rest_invalid_input(void **state)
     assert_int_equal(cs_design_rest_params(g.d, g.q, n, NULL, &err), CS_ERR_INVALID);
     assert_int_equal(cs_design_rest_params(g.d, g.q, n, r, &err), CS_OK);
     cs_free(r);
-    grid_free(&g);
+    cs_test_design_grid_free(&g);
 }
 
 int test_design_rest_run(void)
