@@ -11,6 +11,7 @@ void dposv_(const char *uplo, const int *n, const int *nrhs, double *a, const in
             const int *ldb, int *info);
 
 #define NMAX 16
+#define MAXREC 64
 
 /* Context of every test model: E(x) = sum of chain terms on n variables. */
 typedef struct chain {
@@ -24,6 +25,11 @@ typedef struct chain {
     int fused;            /* gradient_hessian() calls */
     cs_status hessian_fails; /* returned by the Hessian when != CS_OK */
     double stiff;         /* K of the SOFT model (0: 1e8) */
+    double offset;        /* constant added to the HYPER model's energy */
+    int energy_calls;     /* energy() calls of the HYPER model */
+    int naccepted;        /* accept() calls recorded by record_accept (at most MAXREC) */
+    double xacc[MAXREC][NMAX]; /* the accepted points */
+    int calls_at_accept[MAXREC]; /* energy_calls when each point was accepted */
 } chain;
 
 static cs_sparse *tridiagonal_pattern(void *ctx, cs_error *err)
@@ -198,7 +204,55 @@ static cs_status barrier_hessian(void *ctx, const double *x, cs_sparse *h, cs_er
     return CS_OK;
 }
 
-typedef enum model_kind { QUAD, ROSEN, WELL, BARRIER, SOFT } model_kind;
+/* Convex, with an overshooting Newton step: E = offset + Σ w_i sqrt(1 + x_i²), w_i = 1 + i/4.
+ * From x the full step goes to -x³, so every |x_i| > 1 overshoots to a higher energy and the
+ * line search must backtrack. Counts its energy calls. */
+static double hyper_value(const chain *c, const double *x)
+{
+    double s = c->offset;
+    for (int64_t i = 0; i < c->n; ++i) s += (1.0 + 0.25 * (double)i) * sqrt(1.0 + x[i] * x[i]);
+    return s;
+}
+
+static cs_status hyper_energy(void *ctx, const double *x, double *e, cs_error *err)
+{
+    (void)err;
+    chain *c = ctx;
+    c->energy_calls++;
+    *e = hyper_value(c, x);
+    return CS_OK;
+}
+
+static cs_status hyper_gradient(void *ctx, const double *x, double *g, cs_error *err)
+{
+    (void)err;
+    const chain *c = ctx;
+    for (int64_t i = 0; i < c->n; ++i) g[i] = (1.0 + 0.25 * (double)i) * x[i] / sqrt(1.0 + x[i] * x[i]);
+    return CS_OK;
+}
+
+static cs_status hyper_hessian(void *ctx, const double *x, cs_sparse *h, cs_error *err)
+{
+    (void)err;
+    const chain *c = ctx;
+    for (int64_t i = 0; i < c->n; ++i) cs_sparse_add(h, i, i, (1.0 + 0.25 * (double)i) * pow(1.0 + x[i] * x[i], -1.5));
+    return CS_OK;
+}
+
+/* Records every accepted point and the energy calls made until then. */
+static cs_status record_accept(void *ctx, double *x, cs_error *err)
+{
+    (void)err;
+    chain *c = ctx;
+    c->accepts += 1;
+    if (c->naccepted < MAXREC) {
+        memcpy(c->xacc[c->naccepted], x, (size_t)c->n * sizeof *x);
+        c->calls_at_accept[c->naccepted++] = c->energy_calls;
+    }
+    return CS_OK;
+}
+
+typedef enum model_kind { QUAD, ROSEN, WELL, BARRIER, SOFT, HYPER } model_kind;
 
 static cs_model make_model(chain *c, model_kind kind)
 {
@@ -209,6 +263,9 @@ static cs_model make_model(chain *c, model_kind kind)
     case ROSEN: m.energy = rosen_energy, m.gradient = rosen_gradient, m.hessian = rosen_hessian; break;
     case WELL: m.energy = well_energy, m.gradient = well_gradient, m.hessian = well_hessian; break;
     case SOFT: m.energy = soft_energy, m.gradient = soft_gradient, m.hessian = soft_hessian; break;
+    case HYPER:
+        m.energy = hyper_energy, m.gradient = hyper_gradient, m.hessian = hyper_hessian, m.accept = record_accept;
+        break;
     case BARRIER:
         m.energy = barrier_energy, m.gradient = barrier_gradient, m.hessian = barrier_hessian;
         break;
@@ -614,6 +671,76 @@ static void newton_huge_gradient_never_converges(void **state)
     assert_non_null(strstr(err.message, "gradient norm overflows"));
 }
 
+/* Line-search invariants along a whole solve of the overshooting model: the accepted energies
+ * never rise, and every accepted step x_k → x_{k+1} is an Armijo decrease with the def's c1,
+ * E_{k+1} <= E_k + c1 g_k·(x_{k+1} − x_k) (the step is α d: no retraction), up to the solver's
+ * round-off slack of 1e-14 max(1, |E_k|) (N&W eq. 3.4). Energies near 0 and far from it (an
+ * offset, as a load potential gives: a slack relative to |E| must stay at round-off), c1 as
+ * default and large (0.3: a sign error in the test would accept rises up to c1 |g·d|), from a
+ * far start and from one whose full step overshoots only slightly (E rises by 0.77). */
+static void newton_accepted_steps_decrease_energy(void **state)
+{
+    (void)state;
+    const double offsets[2] = {0.0, 1000.0}, c1s[2] = {1e-4, 0.3};
+    const double starts[2][3] = {{2.0, -1.6, 1.3}, {1.2, -1.1, 1.05}};
+    int steps = 0;
+    double tightest = INFINITY;
+    for (int o = 0; o < 2; ++o)
+        for (int k = 0; k < 4; ++k) {
+            chain c = make_chain(3);
+            c.offset = offsets[o];
+            cs_model m = make_model(&c, HYPER);
+            cs_newton_def def = cs_newton_def_default();
+            def.armijo_c1 = c1s[k % 2];
+            double x[NMAX] = {starts[k / 2][0], starts[k / 2][1], starts[k / 2][2]};
+            cs_newton_report rep;
+            cs_error err;
+            assert_int_equal(run(&m, NULL, &def, x, &rep, &err), CS_OK);
+            assert_int_equal(c.naccepted, rep.iterations + 1);
+            assert_true(rep.iterations >= 3);
+            for (int a = 0; a + 1 < c.naccepted; ++a) {
+                const double *x0 = c.xacc[a], *x1 = c.xacc[a + 1];
+                double g[NMAX], slope = 0;
+                hyper_gradient(&c, x0, g, NULL);
+                for (int64_t i = 0; i < c.n; ++i) slope += g[i] * (x1[i] - x0[i]);
+                double e0 = hyper_value(&c, x0), e1 = hyper_value(&c, x1), slack = 1e-14 * fmax(1.0, fabs(e0));
+                if (!(e1 <= e0 + slack))
+                    fail_msg("offset %g, c1 %g, step %d: energy rose from %.17g to %.17g", c.offset, def.armijo_c1, a,
+                             e0, e1);
+                if (!(slope < 0 && e1 <= e0 + def.armijo_c1 * slope + slack))
+                    fail_msg("offset %g, c1 %g, step %d: not an Armijo decrease (E %.17g -> %.17g, c1 g.dx %.3e)",
+                             c.offset, def.armijo_c1, a, e0, e1, def.armijo_c1 * slope);
+                if (slope < -1e-8) tightest = fmin(tightest, (e0 - e1) / (-def.armijo_c1 * slope));
+                ++steps;
+            }
+            assert_true(rep.energy == hyper_value(&c, x));
+        }
+    printf("    %d accepted steps: energy never rose, Armijo held at each; smallest decrease / (c1 |g.dx|) %.3f\n", steps,
+           tightest);
+}
+
+/* From x = 2 the full Newton step of the overshooting model lands at -8 (E from √5 to √65), half
+ * of it at -3 (√10, still above), a quarter at -0.5: the first iteration evaluates exactly three
+ * trial energies (two backtracks) and accepts x = 2 − ¼ (2 + 2³) = −0.5. */
+static void newton_overshoot_backtracks(void **state)
+{
+    (void)state;
+    chain c = make_chain(1);
+    cs_model m = make_model(&c, HYPER);
+    double x[NMAX] = {2.0};
+    cs_newton_report rep;
+    cs_error err;
+    assert_int_equal(run(&m, NULL, NULL, x, &rep, &err), CS_OK);
+    assert_true(c.naccepted >= 2);
+    int trials = c.calls_at_accept[1] - c.calls_at_accept[0] - 1; /* minus the initial energy */
+    printf("    first iteration: %d trial energies, accepted x = %.17g; %d iterations to |x| = %.1e\n", trials,
+           c.xacc[1][0], rep.iterations, fabs(x[0]));
+    assert_int_equal(c.calls_at_accept[0], 0);
+    assert_int_equal(trials, 3);
+    assert_true(c.xacc[1][0] == -0.5);
+    assert_true(fabs(x[0]) < 1e-9);
+}
+
 /* Solve the quadratic model of c from x = 0 and check the status in result and report. */
 static void expect_quad_status(chain *c, cs_status want, cs_error *err)
 {
@@ -734,6 +861,8 @@ int test_newton_run(void)
         cmocka_unit_test(newton_shift_floor_adapts_to_overdamping),
         cmocka_unit_test(newton_nan_energy_in_line_search),
         cmocka_unit_test(newton_huge_gradient_never_converges),
+        cmocka_unit_test(newton_accepted_steps_decrease_energy),
+        cmocka_unit_test(newton_overshoot_backtracks),
         cmocka_unit_test(newton_wrong_gradient_stalls),
         cmocka_unit_test(newton_callback_error_propagates),
         cmocka_unit_test(newton_rejects_invalid_input),
