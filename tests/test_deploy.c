@@ -157,17 +157,17 @@ static void deploy_rhombic_grid_zero_energy(void **state)
         assert_true(st[k].stable);
         worst = fmax(worst, st[k].energy), worst_z = fmax(worst_z, st[k].max_abs_z);
     }
-    printf("    %lld variables; abar %.4f -> %.4f: worst energy %.3e J (tol 1e-16), worst |z| %.2e (tol 1e-10)\n",
+    printf("    %lld variables; abar %.4f -> %.4f: worst energy %.3e J (tol 1e-18), worst |z| %.2e (tol 1e-12)\n",
            (long long)n, a0, q[ib], worst, worst_z);
     CS_CHECK_REL("final average angle = start + 0.6", fabs(q[ib] - (a0 + 0.6)) / (a0 + 0.6), 1e-15);
-    assert_true(worst < 1e-16);
-    assert_true(worst_z < 1e-10);
+    assert_true(worst < 1e-18);
+    assert_true(worst_z < 1e-12);
     /* back 0.3 the other way, no predictor */
     def.delta_angle = -0.3, def.predictor = false, def.progress = NULL;
     s = cs_linkage_deploy(lk, q, &def, st, &err);
     assert_int_equal(s, CS_OK);
-    printf("    back to abar %.4f without predictor: energy %.3e\n", st[K - 1].alpha_bar, st[K - 1].energy);
-    assert_true(st[K - 1].energy < 1e-16);
+    printf("    back to abar %.4f without predictor: energy %.3e (tol 1e-18)\n", st[K - 1].alpha_bar, st[K - 1].energy);
+    assert_true(st[K - 1].energy < 1e-18);
     cs_free(q);
     cs_linkage_destroy(&lk);
 }
@@ -210,8 +210,8 @@ static void deploy_polar_net_buckles_mirror(void **state)
            up->energy, up->max_abs_z, dn->energy, dn->max_abs_z, flat->energy, flat->max_abs_z, flat->stable);
     assert_true(up->stable && dn->stable);
     assert_true(up->max_abs_z > 0.05);
-    CS_CHECK_REL("energy of the up and down states", fabs(up->energy - dn->energy) / up->energy, 1e-8);
-    CS_CHECK_REL("torque of the up and down states", fabs(up->torque - dn->torque) / fabs(up->torque), 1e-6);
+    CS_CHECK_REL("energy of the up and down states", fabs(up->energy - dn->energy) / up->energy, 1e-12);
+    CS_CHECK_REL("torque of the up and down states", fabs(up->torque - dn->torque) / fabs(up->torque), 3e-10);
     /* mirror: same x, y and opposite z at every joint (z of the pinned joint 0 is 0) */
     double zdev = 0, xydev = 0, zmax = 0;
     for (int64_t j = 0; j < cs_linkage_njoints(lks[0]); ++j) {
@@ -282,7 +282,7 @@ static void deploy_torque_matches_energy_derivative(void **state)
     printf("    abar %.6f: energy %.12e, torque %.12e, central difference (h %.0e) %.12e\n", t, st[K - 1].energy, tau,
            h, fd);
     assert_true(fabs(tau) > 1e-6);
-    CS_CHECK_REL("torque vs dE/dabar (central difference)", fabs(tau - fd) / fabs(fd), 1e-4);
+    CS_CHECK_REL("torque vs dE/dabar (central difference)", fabs(tau - fd) / fabs(fd), 2e-7);
     cs_free(q), cs_free(qq);
     cs_linkage_destroy(&lk);
 }
@@ -354,7 +354,7 @@ static void deploy_predictor_saves_iterations(void **state)
         assert_true(its[which][1] <= its[which][0]);
     }
     CS_CHECK_REL("same final state with and without predictor (polar)",
-                 fabs(e_end[1][0] - e_end[1][1]) / e_end[1][1], 1e-8);
+                 fabs(e_end[1][0] - e_end[1][1]) / e_end[1][1], 1e-11);
 }
 
 /* ---------------------------------------------------------------------------------- */

@@ -90,8 +90,8 @@ static void design_spline_derivatives_in_t(void **state)
         worst1 = fmax(worst1, cs_test_rel_err(S1, fd1, 2, 1e-3));
         worst2 = fmax(worst2, cs_test_rel_err(S2, fd2, 2, 1e-3));
     }
-    CS_CHECK_REL("S' vs central diff. of S", worst1, 1e-7);
-    CS_CHECK_REL("S'' vs central diff. of S'", worst2, 1e-7);
+    CS_CHECK_REL("S' vs central diff. of S", worst1, 2e-9);
+    CS_CHECK_REL("S'' vs central diff. of S'", worst2, 2e-9);
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -282,11 +282,11 @@ static void check_derivatives(cs_design *d, const cs_design_symmetry *sym, const
     }
     char label[96];
     snprintf(label, sizeof label, "%s: JVP vs central diff. (random dirs)", name);
-    CS_CHECK_REL(label, jvp_err, 1e-6);
+    CS_CHECK_REL(label, jvp_err, 5e-9);
     snprintf(label, sizeof label, "%s: JVP columns vs central diff. (%lld vars)", name, (long long)nx);
-    CS_CHECK_REL(label, col_err, 1e-6);
+    CS_CHECK_REL(label, col_err, 1e-8);
     snprintf(label, sizeof label, "%s: VJP vs central diff. of w.P", name);
-    CS_CHECK_REL(label, vjp_err, 1e-6);
+    CS_CHECK_REL(label, vjp_err, 3e-10);
     snprintf(label, sizeof label, "%s: adjoint identity w.(J dq) = (J^T w).dq", name);
     CS_CHECK_REL(label, adj_err, 1e-13);
     cs_free(x), cs_free(dx), cs_free(q), cs_free(dq), cs_free(gq), cs_free(gx), cs_free(Pp), cs_free(Pm), cs_free(dP), cs_free(fd), cs_free(w);

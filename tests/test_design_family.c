@@ -243,8 +243,8 @@ static void design_family_mobius_conformal(void **state)
         worst = fmax(worst, (fabs(J[0] - J[3]) + fabs(J[1] + J[2])) / sc);
         smin = fmin(smin, sc), smax = fmax(smax, sc);
     }
-    printf("    Jacobian vs scaled rotation: defect %.2e (tol 1e-8), scale %.4f .. %.4f\n", worst, smin, smax);
-    assert_true(worst < 1e-8);
+    printf("    Jacobian vs scaled rotation: defect %.2e (tol 5e-10), scale %.4f .. %.4f\n", worst, smin, smax);
+    assert_true(worst < 5e-10);
     assert_true(smax / smin > 1.2); /* not a similarity: distances change non-uniformly */
     /* joint angles: chord-limit tangents (central differences of the neighbours) at the
      * interior joints of a square lattice, change under the map → 0 as O(h²) */
@@ -479,9 +479,9 @@ static void design_family_bff(void **state)
             }
             for (int64_t t = 0; t < L.ntris; ++t) amin = fmin(amin, tri_signed_area(out, L.tris + 3 * t));
             angle_distortion(&L, L.xy, out, &amx, &amean);
-            printf("    BFF onto a disk: radius spread %.3e (rel., tol 1e-2), min area %.2e, angle distortion mean %.3f\n",
+            printf("    BFF onto a disk: radius spread %.3e (rel., tol 2e-4), min area %.2e, angle distortion mean %.3f\n",
                    (rmax - rmin) / rmax, amin, amean);
-            assert_true((rmax - rmin) / rmax < 1e-2);
+            assert_true((rmax - rmin) / rmax < 2e-4);
             assert_true(amin > 0);
             double *bad = cs_calloc((size_t)n, sizeof(double)); /* curvature summing to 0, not 2π */
             assert_int_equal(cs_bff_map(n, L.xy, L.ntris, L.tris, CS_BFF_CURVATURE, bad, out, &err), CS_ERR_INVALID);

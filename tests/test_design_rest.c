@@ -150,11 +150,11 @@ static void design_rest_jvp_vjp_fd(void **state)
         printf("    trial %d (k %lld, N %lld, oversample %lld, %lld vars, %lld outputs), h = %.0e\n", tr,
                (long long)o->k, (long long)o->N, (long long)o->oversample, (long long)nq, (long long)n, h);
         snprintf(label, sizeof label, "trial %d: JVP vs central diff. (random dirs)", tr);
-        CS_CHECK_REL(label, jvp_err, 1e-6);
+        CS_CHECK_REL(label, jvp_err, 5e-8);
         snprintf(label, sizeof label, "trial %d: JVP columns vs central diff.", tr);
-        CS_CHECK_REL(label, col_err, 1e-6);
+        CS_CHECK_REL(label, col_err, 5e-7);
         snprintf(label, sizeof label, "trial %d: VJP vs central diff. of w.r", tr);
-        CS_CHECK_REL(label, vjp_err, 1e-6);
+        CS_CHECK_REL(label, vjp_err, 3e-9);
         snprintf(label, sizeof label, "trial %d: adjoint identity w.(J dq) = (J^T w).dq", tr);
         CS_CHECK_REL(label, adj_err, 1e-13);
         cs_free(q), cs_free(dq), cs_free(gq), cs_free(rp), cs_free(rm), cs_free(dr), cs_free(fd), cs_free(w);

@@ -497,9 +497,9 @@ static void linkage_flat_grid_pantograph(void **state)
         assert_true(rep.stable);
     }
     /* energy scale: EA s = 1 J; a 1e-3 strain costs ~5e-7 J */
-    printf("    worst energy %.3e J (tol 1e-16), worst position/angle deviation %.3e (tol 1e-8)\n", worst_e, worst_pos);
-    assert_true(worst_e < 1e-16);
-    assert_true(worst_pos < 1e-8);
+    printf("    worst energy %.3e J (tol 1e-22), worst position/angle deviation %.3e (tol 3e-11)\n", worst_e, worst_pos);
+    assert_true(worst_e < 1e-22);
+    assert_true(worst_pos < 3e-11);
     cs_newton_destroy(&solver);
     cs_free(q), cs_free(gr), cs_free(alpha);
     cs_linkage_destroy(&lk);
@@ -576,7 +576,7 @@ static void linkage_attraction_replaces_pin(void **state)
     printf("    elastic energy pinned %.9e, with attraction %.9e, stable %d/%d\n", e_pin, e_attr, stable_pin,
            stable_attr);
     assert_true(stable_pin && stable_attr);
-    CS_CHECK_REL("elastic energy with attraction vs pinned joint", fabs(e_attr - e_pin) / e_pin, 1e-3);
+    CS_CHECK_REL("elastic energy with attraction vs pinned joint", fabs(e_attr - e_pin) / e_pin, 5e-7);
 }
 
 /* The average-angle Hessian has O(n_joints) more non-zeros than the plain one. */

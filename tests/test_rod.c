@@ -166,7 +166,7 @@ static void mixed_derivative_matches_finite_differences(void **state)
         assert_int_equal(cs_rod_params_set(rod, p, NULL), CS_OK);
         char label[96];
         snprintf(label, sizeof label, "mixed d2E/dxdp JVP %s", TERMS[t].name);
-        CS_CHECK_REL(label, cs_test_rel_err(jv, fd, (size_t)n, 1e-8), 1e-6);
+        CS_CHECK_REL(label, cs_test_rel_err(jv, fd, (size_t)n, 1e-8), 1e-8);
         double a = 0, b = 0;
         for (int64_t k = 0; k < n; ++k) a += w[k] * jv[k];
         for (int64_t k = 0; k < np; ++k) b += vj[k] * dp[k];
@@ -263,7 +263,7 @@ static void reference_twist_tracks_geometric_phase(void **state)
     cs_rod_vertex_strain(rod, x, 1, k, &m1);
     double expected = turns * 2 * CS_PI * (1 - cos(alpha));
     printf("    accumulated reference twist %.9f rad, geometric phase %.9f rad\n", fabs(m1 - m0), expected);
-    CS_CHECK_REL("geometric phase after 3 turns", fabs(fabs(m1 - m0) - expected) / expected, 1e-5);
+    CS_CHECK_REL("geometric phase after 3 turns", fabs(fabs(m1 - m0) - expected) / expected, 3e-7);
     cs_rod_destroy(&rod);
 }
 

@@ -115,8 +115,8 @@ static void euler_buckling_loads(void **state)
     double Lb = L - 0.5 * L / 40, cf = CS_PI * CS_PI * EI / (4 * Lb * Lb);
     double Ppp = critical_load(40, L, EI, pp, false);
     double Pcf = critical_load(40, L, EI, cf, true);
-    CS_CHECK_REL("Euler load, pinned-pinned, 40 edges", fabs(Ppp - pp) / pp, 2e-3);
-    CS_CHECK_REL("Euler load, clamped-free, 40 edges", fabs(Pcf - cf) / cf, 2e-3);
+    CS_CHECK_REL("Euler load, pinned-pinned, 40 edges", fabs(Ppp - pp) / pp, 1e-3);
+    CS_CHECK_REL("Euler load, clamped-free, 40 edges", fabs(Pcf - cf) / cf, 5e-4);
 }
 
 /* Complete elliptic integral of the first kind K(k) by the arithmetic-geometric mean. */
@@ -194,9 +194,9 @@ static void cantilever_large_deflection(void **state)
         printf("    alpha %-4g: v/L %.5f (table %.5f), u/L %.5f (table %.5f), %d iterations\n", table[k].alpha,
                v, table[k].v, u, table[k].u, rep.iterations);
         snprintf(label, sizeof label, "cantilever tip deflection, alpha = %g", table[k].alpha);
-        CS_CHECK_REL(label, fabs(v - table[k].v) / table[k].v, 3e-3);
+        CS_CHECK_REL(label, fabs(v - table[k].v) / table[k].v, 1e-3);
         snprintf(label, sizeof label, "cantilever tip shortening, alpha = %g", table[k].alpha);
-        CS_CHECK_REL(label, fabs(u - table[k].u) / table[k].u, 5e-3);
+        CS_CHECK_REL(label, fabs(u - table[k].u) / table[k].u, 1.5e-3);
         cs_free(x);
         cs_rod_problem_destroy(&p);
         cs_rod_destroy(&rod);
@@ -228,8 +228,8 @@ static void torque_of_rod_twisted_between_clamps(void **state)
         double Tend = r[cs_rod_theta_index(rod, ne - 1)], Tstart = r[cs_rod_theta_index(rod, 0)];
         printf("    twist %.4f rad: torque %.12f (closed form %.12f), opposite end %.12f\n", angles[k], Tend, T,
                Tstart);
-        CS_CHECK_REL("torque of the twisted rod", fabs(Tend - T) / T, 1e-9);
-        CS_CHECK_REL("torque balance between the clamps", fabs(Tend + Tstart) / T, 1e-9);
+        CS_CHECK_REL("torque of the twisted rod", fabs(Tend - T) / T, 1e-12);
+        CS_CHECK_REL("torque balance between the clamps", fabs(Tend + Tstart) / T, 1e-12);
         cs_free(x), cs_free(r);
         cs_rod_problem_destroy(&p);
         cs_rod_destroy(&rod);
@@ -237,7 +237,9 @@ static void torque_of_rod_twisted_between_clamps(void **state)
 }
 
 /* Gravity on a clamped cantilever, small deflection: tip deflection q L⁴/(8 EI) with
- * q = ρ A g (Euler-Bernoulli; Timoshenko & Gere, Mechanics of Materials, Table G-1). */
+ * q = ρ A g (Euler-Bernoulli; Timoshenko & Gere, Mechanics of Materials, Table G-1). The lumped
+ * masses (half of each adjacent edge's) leave an O(h²) error, 8e-5 on 80 edges; a mass lumped on
+ * one end of each edge instead moves the load by h/2 and the deflection by 1.7e-2. */
 static void cantilever_under_self_weight(void **state)
 {
     (void)state;
@@ -256,13 +258,108 @@ static void cantilever_under_self_weight(void **state)
     double q = rhoA * g, Lb = L - 0.5 * L / (double)ne;
     double expected = q * Lb * Lb * Lb * Lb / (8 * EI), tip = -x[3 * ne + 2];
     printf("    tip deflection %.6e (beam theory %.6e)\n", tip, expected);
-    CS_CHECK_REL("self-weight cantilever tip deflection", fabs(tip - expected) / expected, 2e-2);
+    CS_CHECK_REL("self-weight cantilever tip deflection", fabs(tip - expected) / expected, 4e-4);
     /* The clamp carries the whole weight. */
     cs_rod_problem_reactions(p, x, r);
     double Rz = r[2] + r[5], W = q * L;
     CS_CHECK_REL("vertical reaction equals the weight", fabs(Rz - W) / W, 1e-9);
     cs_free(x), cs_free(r);
     cs_rod_problem_destroy(&p);
+    cs_rod_destroy(&rod);
+}
+
+/* Naturally curved rod under an end couple (Kirchhoff rod theory: Landau & Lifshitz, Theory of
+ * Elasticity, §18-19; Love, Treatise on the Mathematical Theory of Elasticity, §255-258): with no
+ * force in the rod, the internal moment is the applied couple C everywhere, and each vertex's
+ * strain change is C in its own material frame over the stiffnesses,
+ *   (Δκ1, Δκ2) = ℓ̄ B⁻¹ (C·d2, −C·d1),   Δm = ℓ̄ (C·t) / GJ   (integrated over the dual length ℓ̄),
+ * however the rod is curved. The rod: a quarter circle of radius 1 on 40 uneven edges (central
+ * angles in a 1 : 3 range, so the Voronoi lengths ℓ̄ differ from both edges by up to 50%),
+ * anisotropic coupled bending B = (2, 0.3, 0.7) (principal axes off the frame), GJ = 0.9, section
+ * scale 1.15 on every edge (B, GJ × s⁴). Clamped at its start; the couple is a force pair ±f on
+ * the last edge's vertices, C = e × f at the solution: about the plane normal (in-plane bending,
+ * and out-of-plane through the coupling), about the last edge's in-plane normal (out-of-plane
+ * bending turning into torsion along the arc), and both. Small couples (end rotations ~1e-3 rad):
+ * the linear relation holds to that order and to the discrete curvature's (φ/2)² ≈ 4e-4. */
+static void curved_rod_under_end_couple(void **state)
+{
+    (void)state;
+    enum { NE = 40 };
+    const double R = 1.0, arc = CS_PI / 2, s = 1.15, GJ = 0.9, B[3] = {2.0, 0.3, 0.7};
+    double psi[NE], sum = 0, pts[3 * (NE + 1)];
+    cs_test_rng rng = {2718};
+    for (int j = 0; j < NE; ++j) sum += psi[j] = cs_test_uniform(&rng, 0.5, 1.5);
+    double a = 0;
+    v3_set(pts, R, 0, 0);
+    for (int j = 0; j < NE; ++j) {
+        a += psi[j] * arc / sum;
+        v3_set(pts + 3 * (j + 1), R * cos(a), R * sin(a), 0);
+    }
+    cs_rod_edge_props props[NE];
+    for (int j = 0; j < NE; ++j) props[j] = (cs_rod_edge_props){1e6, {B[0], B[1], B[2]}, GJ, 0};
+    cs_rod_def def = cs_rod_def_default();
+    def.nv = NE + 1, def.rest_points = pts, def.props = props;
+    cs_rod *rod = cs_rod_create(&def, NULL);
+    assert_non_null(rod);
+    int64_t n = cs_rod_nvars(rod), np = cs_rod_nparams(rod);
+    double *p = cs_malloc(sizeof(double) * (size_t)np), *x = cs_malloc(sizeof(double) * (size_t)n);
+    cs_rod_params_get(rod, p);
+    for (int j = 0; j < NE; ++j) p[NE + 3 * (NE - 1) + j] = s;
+    assert_int_equal(cs_rod_params_set(rod, p, NULL), CS_OK);
+    const double *lb = cs_rod_rest_lengths(rod), s4 = s * s * s * s;
+    double lo = INFINITY, hi = 0;
+    for (int i = 1; i < NE; ++i) {
+        double v = 0.5 * (lb[i - 1] + lb[i]);
+        lo = fmin(lo, fmin(v / lb[i - 1], v / lb[i])), hi = fmax(hi, fmax(v / lb[i - 1], v / lb[i]));
+    }
+    printf("    Voronoi length / edge length in [%.3f, %.3f]\n", lo, hi);
+    /* rest frame of the last edge: t along it, d2 = +z (plane normal), d1 = d2 x t in the plane */
+    double t_end[3], d1_end[3], d2_end[3];
+    cs_rod_rest_state(rod, x);
+    cs_rod_material_frame(rod, x, NE - 1, t_end, d1_end, d2_end);
+    const double F = 2e-3 / lb[NE - 1]; /* couple 2e-3 N m */
+    const char *names[3] = {"couple about the plane normal", "couple about the in-plane normal", "both"};
+    double worst = 0;
+    for (int c = 0; c < 3; ++c) {
+        double f[3] = {0, 0, 0}, mf[3];
+        if (c != 1) v3_axpy(f, F, d1_end, f); /* e x (F d1) = F l d2 */
+        if (c != 0) v3_axpy(f, F, d2_end, f); /* e x (F d2) = -F l d1 */
+        v3_scale(f, -1, mf);
+        cs_rod_problem *pr = cs_rod_problem_create(rod, NULL);
+        cs_rod_problem_clamp(pr, 0, NULL);
+        cs_rod_problem_add_force(pr, NE, f, NULL);
+        cs_rod_problem_add_force(pr, NE - 1, mf, NULL);
+        cs_rod_rest_state(rod, x);
+        assert_int_equal(cs_rod_set_state(rod, x, NULL), CS_OK);
+        cs_newton_report rep = solve(pr, x);
+        assert_int_equal(rep.status, CS_OK);
+        double e[3], C[3], Bi[3], det = B[0] * B[2] - B[1] * B[1];
+        v3_sub(x + 3 * NE, x + 3 * (NE - 1), e);
+        v3_cross(e, f, C);
+        Bi[0] = B[2] / det, Bi[1] = -B[1] / det, Bi[2] = B[0] / det;
+        double num = 0, den = 0;
+        for (int64_t i = 1; i < NE; ++i) {
+            double kappa[2], m, ta[3], tb[3], d1a[3], d1b[3], d2a[3], d2b[3], T[3], D1[3], D2[3];
+            cs_rod_vertex_strain(rod, x, i, kappa, &m);
+            cs_rod_material_frame(rod, x, i - 1, ta, d1a, d2a);
+            cs_rod_material_frame(rod, x, i, tb, d1b, d2b);
+            v3_add(ta, tb, T), v3_add(d1a, d1b, D1), v3_add(d2a, d2b, D2);
+            v3_scale(T, 0.5, T), v3_scale(D1, 0.5, D1), v3_scale(D2, 0.5, D2);
+            double l = 0.5 * (lb[i - 1] + lb[i]), u = v3_dot(C, D2), w = -v3_dot(C, D1);
+            double pred[3] = {l * (Bi[0] * u + Bi[1] * w) / s4, l * (Bi[1] * u + Bi[2] * w) / s4,
+                              l * v3_dot(C, T) / (GJ * s4)};
+            double meas[3] = {kappa[0] - p[NE + 2 * (i - 1)], kappa[1] - p[NE + 2 * (i - 1) + 1], m};
+            for (int k = 0; k < 3; ++k) num += (meas[k] - pred[k]) * (meas[k] - pred[k]), den += pred[k] * pred[k];
+        }
+        double err = sqrt(num / den);
+        printf("    %s: |C| %.3e N m, %d iterations\n", names[c], v3_norm(C), rep.iterations);
+        char label[96];
+        snprintf(label, sizeof label, "strains vs l B^-1 C (%s)", names[c]);
+        CS_CHECK_REL(label, err, 2e-3);
+        worst = fmax(worst, err);
+        cs_rod_problem_destroy(&pr);
+    }
+    cs_free(p), cs_free(x);
     cs_rod_destroy(&rod);
 }
 
@@ -274,6 +371,7 @@ int test_rod_validation_run(void)
         cmocka_unit_test(cantilever_large_deflection),
         cmocka_unit_test(torque_of_rod_twisted_between_clamps),
         cmocka_unit_test(cantilever_under_self_weight),
+        cmocka_unit_test(curved_rod_under_end_couple),
     };
     return cmocka_run_group_tests_name("rod_validation", tests, NULL, NULL);
 }

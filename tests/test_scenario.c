@@ -330,7 +330,7 @@ static void scenario_valid_scenario_loads(void **state)
     /* EA = E A, B = E I, GJ = G J with G = E / (2 (1 + nu)) */
     const cs_rod_edge_props *e = cs_rod_edge(beam->rod, 0);
     CS_CHECK_REL("EA of the strip", fabs(e->EA - 2e11 * 0.02 * 0.002) / e->EA, 1e-12);
-    CS_CHECK_REL("E I_vv of the strip", fabs(e->B[2] - 2e11 * 0.02 * 8e-9 / 12) / e->B[2], 1e-9);
+    CS_CHECK_REL("E I_vv of the strip", fabs(e->B[2] - 2e11 * 0.02 * 8e-9 / 12) / e->B[2], 1e-14);
     assert_true(e->GJ > 0 && e->GJ < 2e11 / 2.5 * 0.02 * 8e-9 / 3);
     CS_CHECK_REL("rhoA of the strip", fabs(e->rhoA - 7850 * 4e-5) / e->rhoA, 1e-12);
 
@@ -420,18 +420,20 @@ static void scenario_cantilever_matches_beam_theory(void **state)
     const cs_scenario_rod_result *v = cs_scenario_result_rod(r, 0);
     double EI = 2.1e11 * 0.02 * 8e-9 / 12, L = 1 - 0.0125, P = 0.01;
     double tip = -v->points[3 * 40 + 2], expected = P * L * L * L / (3 * EI);
-    CS_CHECK_REL("tip deflection vs P L^3 / (3 E I)", fabs(tip - expected) / expected, 5e-3);
-    /* root stress M c / I with M = P L at vertex 1 */
-    double sigma = P * L * 0.001 / (0.02 * 8e-9 / 12);
-    CS_CHECK_REL("max von Mises vs M c / I", fabs(v->max_von_mises - sigma) / sigma, 3e-2);
+    CS_CHECK_REL("tip deflection vs P L^3 / (3 E I)", fabs(tip - expected) / expected, 1e-3);
+    /* root stress M c / I at vertex 1, the first free vertex (x = h = 0.025), whose lever arm to
+     * the load at x = 1 is 0.975; c = h/2 of the 2 mm strip */
+    double arm = v->points[3 * 40] - v->points[3 * 1], sigma = P * arm * 0.001 / (0.02 * 8e-9 / 12);
+    CS_CHECK_REL("lever arm of vertex 1 to the load", fabs(arm - 0.975) / 0.975, 1e-5);
+    CS_CHECK_REL("max von Mises vs M c / I", fabs(v->max_von_mises - sigma) / sigma, 1e-7);
     /* the supports balance the load */
     double fz = 0;
     for (int64_t k = 0; k < v->nreactions; ++k)
         if (!v->reactions[k].is_torque) fz += v->reactions[k].value[2];
-    CS_CHECK_REL("sum of reactions vs load", fabs(fz - P) / P, 1e-6);
+    CS_CHECK_REL("sum of reactions vs load", fabs(fz - P) / P, 1e-10);
     /* energy balance of a linear spring: elastic = -external / 2 */
     CS_CHECK_REL("elastic energy vs half the load work",
-                 fabs(v->total_energy - 0.5 * v->external_energy) / fabs(v->external_energy), 1e-3);
+                 fabs(v->total_energy - 0.5 * v->external_energy) / fabs(v->external_energy), 3e-6);
     cs_scenario_result_destroy(&r);
     cs_scenario_destroy(&s);
 }
@@ -455,9 +457,9 @@ static void scenario_twist_gives_uniform_torque(void **state)
     double torque = GJ * 2 * CS_PI / Leff, G = 4e10 / 2.6;
     const cs_scenario_reaction *last = &v->reactions[v->nreactions - 1];
     assert_true(last->is_torque && last->index == 39);
-    CS_CHECK_REL("end torque vs GJ phi / L", fabs(last->value[0] - torque) / torque, 1e-8);
+    CS_CHECK_REL("end torque vs GJ phi / L", fabs(last->value[0] - torque) / torque, 1e-12);
     double shear = sqrt(3) * G * (2 * CS_PI / Leff) * 0.003;
-    CS_CHECK_REL("von Mises vs sqrt(3) G tau r", fabs(v->von_mises[20] - shear) / shear, 2e-2);
+    CS_CHECK_REL("von Mises vs sqrt(3) G tau r", fabs(v->von_mises[20] - shear) / shear, 1e-3);
     cs_scenario_result_destroy(&r);
     cs_scenario_destroy(&s);
 }

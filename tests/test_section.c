@@ -385,7 +385,9 @@ static void section_meshes_are_valid(void **state)
 static void section_rectangle_J_matches_series(void **state)
 {
     (void)state;
-    const double aspects[4] = {1, 2, 5, 10};
+    /* P2 at the default mesh_size 0.1 measures 1.2e-4 (square), 3.8e-5 (2:1), 1.3e-5 (5:1) and
+     * 5.5e-6 (10:1): about 3 times that per aspect */
+    const double aspects[4] = {1, 2, 5, 10}, tol[4] = {3e-4, 1e-4, 4e-5, 2e-5};
     for (int k = 0; k < 4; ++k) {
         for (int swap = 0; swap < 2; ++swap) {
             double w = swap ? 0.002 : 0.002 * aspects[k], h = swap ? 0.002 * aspects[k] : 0.002;
@@ -393,8 +395,7 @@ static void section_rectangle_J_matches_series(void **state)
             cs_section *s = make(&d);
             char label[96];
             snprintf(label, sizeof label, "rectangle %gx%g J vs T&G §109 series", w / 0.002, h / 0.002);
-            /* P2 at the default mesh_size 0.1 measures 1.2e-4 (square) to 5.5e-6 (10:1) */
-            CS_CHECK_REL(label, rel(cs_section_properties(s)->J, rectangle_J(w, h)), 3e-4);
+            CS_CHECK_REL(label, rel(cs_section_properties(s)->J, rectangle_J(w, h)), tol[k]);
             cs_section_destroy(&s);
         }
     }
@@ -437,7 +438,7 @@ static void section_ellipse_J_matches_closed_form(void **state)
          * exact polar moment. While the sides stay single P2 edges ψ_h = k u v exactly and J
          * matches to 1e-15; the 5:1 ellipse's sides are split and the FEM sees the polygon's
          * corners (measured 1.4e-6). */
-        CS_CHECK_REL(label, rel(cs_section_properties(s)->J, ellipse_J(a, b)), 1e-5);
+        CS_CHECK_REL(label, rel(cs_section_properties(s)->J, ellipse_J(a, b)), k == 1 ? 5e-6 : 1e-13);
         cs_section_destroy(&s);
     }
 }
@@ -464,7 +465,7 @@ static void section_circle_has_no_warping(void **state)
     cs_section_def d = ellipse(2 * r, 2 * r);
     cs_section *s = make(&d);
     const cs_section_props *p = cs_section_properties(s);
-    CS_CHECK_REL("circle (default mesh) J vs polar pi r^4/2", rel(p->J, CS_PI * r * r * r * r / 2), 1e-6);
+    CS_CHECK_REL("circle (default mesh) J vs polar pi r^4/2", rel(p->J, CS_PI * r * r * r * r / 2), 1e-13);
     warping_extent(s, &psi_max, &grad_max);
     CS_CHECK_REL("circle (default mesh) max |psi| / r^2", psi_max / (r * r), 1e-12);
     CS_CHECK_REL("circle (default mesh) max |grad psi| / r", grad_max / r, 1e-12);

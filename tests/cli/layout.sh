@@ -1,7 +1,8 @@
 # Command-line tests of `cshell layout` and of `cshell deploy` on designs (cshell.design/1).
 # Sourced by tests/cli/run.sh (uses its TOOL, TMP, check, check_error, check_file, deploy_outputs).
 
-# A python with ezdxf (python3-ezdxf) for the DXF checks, if any.
+# A python with ezdxf (Debian python3-ezdxf, installed by scripts/deps.sh) for the DXF checks:
+# without it the DXF checks fail (a missing checker must not pass silently).
 PYDXF=""
 for py in python3 /usr/bin/python3; do
     if "$py" -c 'import ezdxf' 2>/dev/null; then PYDXF=$py; break; fi
@@ -82,7 +83,7 @@ assert len([e for e in msp if e.dxftype() == "TEXT" and e.dxf.layer == "ENGRAVE"
 assert {e.dxftype() for e in msp} == {"POLYLINE", "CIRCLE", "TEXT"}' "$TMP/$ex.dxf" "$exp"
         if [ "$rc" = 0 ]; then ok "$ex: DXF reads (ezdxf, audit clean), closed polylines and circles per layer"; else bad "$ex: DXF structure"; fi
     else
-        ok "$ex: DXF check skipped (no python3-ezdxf)"
+        bad "$ex: DXF not checked: no python3 with ezdxf (install the Debian package python3-ezdxf: sudo apt-get install python3-ezdxf, or run sh scripts/deps.sh as root)"
     fi
     K=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["deployment"]["steps"])' "$design")
     check "deploy design $ex" 0 "$TOOL" deploy "$design" -o "$TMP/dd_$ex"
