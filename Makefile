@@ -34,7 +34,7 @@ TESTS := $(BUILD)/cshell_tests
 BENCH := $(BUILD)/cshell_bench
 DEPS_OK := $(BUILD)/.deps-ok
 
-.PHONY: all deps test test-unit test-cli demo bench test-asan fuzz fuzzers clean
+.PHONY: all deps test test-unit test-cli demo bench test-asan fuzz fuzzers mutate clean
 all: $(TOOL) $(TESTS) $(BENCH)
 
 $(DEPS_OK): scripts/deps.sh
@@ -76,6 +76,12 @@ demo: $(TOOL)
 
 bench: $(BENCH)
 	OPENBLAS_NUM_THREADS=1 $(BENCH)
+
+# Mutation check of the tests (not part of `make test`): each plausible bug of
+# scripts/mutations.txt in turn, in a scratch copy of the tree, must make the unit tests fail.
+# MUTATE_FLAGS: e.g. --cli (command-line tests too), --only TEXT, --check.
+mutate: $(TESTS)
+	python3 scripts/mutate.py $(MUTATE_FLAGS)
 
 # The whole test suite once more under AddressSanitizer + UndefinedBehaviorSanitizer.
 test-asan:

@@ -1,5 +1,6 @@
 /* Tests of the sparse Newton minimizer on small chain models with tridiagonal Hessians. */
 #include "test_util.h"
+#include "fd_check.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -741,6 +742,29 @@ static void newton_overshoot_backtracks(void **state)
     assert_true(fabs(x[0]) < 1e-9);
 }
 
+/* The test models' own derivatives against central differences (tests/fd_check.h), at a point
+ * away from their minima: columns and random directions, all variables and a mask of four. */
+static void newton_test_models_derivatives(void **state)
+{
+    (void)state;
+    const model_kind kinds[5] = {QUAD, ROSEN, WELL, BARRIER, HYPER};
+    const char *names[5] = {"quadratic", "rosenbrock", "double well", "barrier", "overshooting"};
+    for (int k = 0; k < 5; ++k) {
+        chain c = make_chain(6);
+        cs_model m = make_model(&c, kinds[k]);
+        m.accept = NULL; /* the counters keep no chart */
+        double x[NMAX] = {0.7, 1.3, 0.4, 2.1, 0.9, 1.6};
+        const bool mask[NMAX] = {true, false, true, true, false, true};
+        cs_test_fd_def d = cs_test_fd_def_default();
+        for (int v = 0; v < 4; ++v) {
+            d.ndirections = v % 2 ? 4 : 0, d.mask = v < 2 ? NULL : mask;
+            cs_test_fd_report r = cs_test_fd_check(&m, x, &d);
+            assert_int_equal(r.ndirections, v % 2 ? 4 : (v < 2 ? 6 : 4));
+            cs_test_fd_expect(names[k], &r, &d);
+        }
+    }
+}
+
 /* Solve the quadratic model of c from x = 0 and check the status in result and report. */
 static void expect_quad_status(chain *c, cs_status want, cs_error *err)
 {
@@ -863,6 +887,7 @@ int test_newton_run(void)
         cmocka_unit_test(newton_huge_gradient_never_converges),
         cmocka_unit_test(newton_accepted_steps_decrease_energy),
         cmocka_unit_test(newton_overshoot_backtracks),
+        cmocka_unit_test(newton_test_models_derivatives),
         cmocka_unit_test(newton_wrong_gradient_stalls),
         cmocka_unit_test(newton_callback_error_propagates),
         cmocka_unit_test(newton_rejects_invalid_input),
