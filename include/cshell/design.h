@@ -1,5 +1,5 @@
 /* cshell — the C-shell design representation: planar joints, spline rods and their flat
- * linkage (thesis §3.3, Appendix A.4; docs/equations.md §8).
+ * linkage (thesis §3.3, Appendix A.4; docs/equations.md "C-shell representation").
  *
  * Design note. A design has nnodes planar nodes c_j ∈ R² and ncurves curves, each a sequence
  * of nodes. A node on two curves is a joint of the linkage; a node on one curve must be one of

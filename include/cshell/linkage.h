@@ -1,5 +1,6 @@
 /* cshell — a linkage: discrete elastic rods joined at single-axis rotational joints
- * (thesis §2.2; Panetta et al. 2019, "X-Shells"; docs/equations.md §2, §3).
+ * (thesis §2.2; Panetta et al. 2019, "X-Shells"; docs/equations.md "Rotational
+ * joints", "Average opening angle").
  *
  * Design note. Rods are cut at the joints into segments; each segment is its own cs_rod with
  * N edges whose first and last edges are joint edges centred on the joints (half an edge sticks

@@ -13,7 +13,7 @@
  * rest lengths, rest material curvatures (integrated, per interior vertex),
  * rest twists, and per-edge uniform section scales s (EA ∝ s², B, GJ ∝ s⁴, mass ∝ s²).
  *
- * Energies (thesis §2.1; docs/equations.md §1.4):
+ * Energies (thesis §2.1; docs/equations.md "Energies"):
  *   E_s = ½ Σ_j EA_j (l^j/l̄^j - 1)² l̄^j
  *   E_b = ½ Σ_i (κ_i - κ̄_i)ᵀ B_i (κ_i - κ̄_i) / ℓ̄_i,  κ_i = ½ (κb_i·(d2^{i-1}+d2^i), -κb_i·(d1^{i-1}+d1^i))
  *   E_t = ½ Σ_i GJ_i (m_i - m̄_i)² / ℓ̄_i,           m_i = θ^i - θ^{i-1} + m_ref,i

@@ -1,6 +1,6 @@
 /* cshell — C-shell designs: spline rods through planar joints, their constant-speed
  * reparameterization, sampled rest polylines, flat linkages and hand-written derivatives
- * (thesis §3.3, Appendix A.4; docs/equations.md §8; include/cshell/design.h). */
+ * (thesis §3.3, Appendix A.4; docs/equations.md "C-shell representation"; include/cshell/design.h). */
 #include "cshell/design.h"
 
 #include <assert.h>

@@ -1,5 +1,6 @@
 /* cshell — natural cubic splines in the plane, with hand-written forward (JVP) and reverse
- * (VJP) derivatives of every stage (thesis §3.3, Appendix A.4; docs/equations.md §8.2, §8.3).
+ * (VJP) derivatives of every stage (thesis §3.3, Appendix A.4; docs/equations.md "Splines",
+ * "Constant-speed reparameterization").
  *
  * Design note. A spline is n >= 2 points y_i ∈ R² (2n doubles, xy interleaved) at strictly
  * increasing knots u_i, with second derivatives M_i (2n) from the natural end conditions

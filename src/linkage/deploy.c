@@ -1,5 +1,5 @@
 /* Deployment by continuation in the average opening angle ᾱ (thesis §2.2, §3.4, Appendix A.1;
- * docs/equations.md §5; see include/cshell/deploy.h for the algorithm). */
+ * docs/equations.md "Deployment"; see include/cshell/deploy.h for the algorithm). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>

@@ -453,7 +453,7 @@ static cs_status check_offsets(const cs_linkage *lk, const cs_linkage_def *def, 
     return CS_OK;
 }
 
-/* Joint edges (thesis §3.3; docs/equations.md §2.4): the two segments of a
+/* Joint edges (thesis §3.3; docs/equations.md "Rest shapes"): the two segments of a
  * rod passing through a joint share one joint edge, whose length is the smaller of their
  * natural edge lengths (arc length shared evenly, a joint edge counting half on each side:
  * L/(N-1), or L/(N-1/2) with a free end); its vertices are the points at arc length ℓ/2 on
@@ -550,7 +550,7 @@ static bool project_normal(const double n[3], const double t[3], double out[3])
 }
 
 /* Create segment i's rod from its rest vertices v: halve the joint edges shared by two
- * segments of one rod (docs/equations.md §2.1), put d2 on the joint normals (with a
+ * segments of one rod (docs/equations.md "Segments"), put d2 on the joint normals (with a
  * uniform rest twist taking the first joint's normal to the second's when both ends are joints). */
 static cs_status build_segment_rod(cs_linkage *lk, const cs_linkage_def *def, int64_t i,
                                    const joint_incidence *inc, const double *v, cs_error *err)

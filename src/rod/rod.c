@@ -94,7 +94,7 @@ static double reference_twist(const csi_rod_frame *f0, const csi_rod_frame *f1, 
 }
 
 /* Geometry of interior vertex i from its two edge frames: curvature binormal
- * κb = 2 t0×t1 / (1 + t0·t1), material curvature κ and twist m (docs/equations.md §1.2). */
+ * κb = 2 t0×t1 / (1 + t0·t1), material curvature κ and twist m (docs/equations.md "Strains"). */
 static bool stencil_from_frames(const cs_rod *r, const double *x, int64_t i, csi_rod_stencil *s)
 {
     double chi = 1.0 + v3_dot(s->f[0].t, s->f[1].t);
