@@ -5,6 +5,8 @@
 #include <string.h>
 
 #include "cshell/sparse.h"
+#include "linkage/linkage_internal.h"
+#include "rod/rod_internal.h"
 #include "test_util.h"
 
 cs_test_fd_def cs_test_fd_def_default(void)
@@ -229,4 +231,85 @@ void cs_test_fd_expect(const char *label, const cs_test_fd_report *r, const cs_t
         snprintf(text, sizeof text, "%s: energy 2nd diff. outside the pattern", label);
         CS_CHECK_REL(text, r->outside, def->tol_outside);
     }
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* The library's models */
+
+/* The frames of a rod (its chart): saved before accepting a perturbed point, restored after. */
+typedef struct rod_chart {
+    cs_rod *rod;
+    double *src_t, *src_a, *ref_twist;
+} rod_chart;
+
+static void rod_chart_copy(cs_rod *r, double *t, double *a, double *tw, bool to_rod)
+{
+    size_t n3 = sizeof(double) * 3 * (size_t)r->ne, ni = sizeof(double) * (size_t)r->ni;
+    memcpy(to_rod ? r->src_t : t, to_rod ? t : r->src_t, n3);
+    memcpy(to_rod ? r->src_a : a, to_rod ? a : r->src_a, n3);
+    memcpy(to_rod ? r->ref_twist : tw, to_rod ? tw : r->ref_twist, ni);
+}
+
+static void rod_chart_save(void *ctx)
+{
+    rod_chart *c = ctx;
+    rod_chart_copy(c->rod, c->src_t, c->src_a, c->ref_twist, false);
+}
+
+static void rod_chart_restore(void *ctx)
+{
+    rod_chart *c = ctx;
+    rod_chart_copy(c->rod, c->src_t, c->src_a, c->ref_twist, true);
+}
+
+/* Gradient and Hessian of the rod (through its rod problem's model, no supports or loads)
+ * against central differences: the energy with the frames of x, and the gradients at
+ * perturbed points with the frames re-based (time-parallel update) there as Newton does. */
+cs_test_fd_report cs_test_fd_check_rod(cs_rod *rod, double *x, const cs_test_fd_def *base)
+{
+    cs_rod_problem *p = cs_rod_problem_create(rod, NULL);
+    assert_non_null(p);
+    size_t ne = (size_t)cs_rod_nedges(rod);
+    rod_chart c = {rod, cs_malloc(sizeof(double) * 3 * ne), cs_malloc(sizeof(double) * 3 * ne),
+                   cs_malloc(sizeof(double) * (ne + 1))};
+    cs_test_fd_def d = *base;
+    d.chart_ctx = &c, d.save = rod_chart_save, d.restore = rod_chart_restore;
+    cs_model m = cs_rod_problem_model(p);
+    cs_test_fd_report r = cs_test_fd_check(&m, x, &d);
+    cs_free(c.src_t), cs_free(c.src_a), cs_free(c.ref_twist);
+    cs_rod_problem_destroy(&p);
+    return r;
+}
+
+/* The chart of a linkage (joint frames, segment frames, accepted state): a snapshot. */
+typedef struct linkage_chart {
+    cs_linkage *lk;
+    double *snap, *q;
+} linkage_chart;
+
+static void linkage_chart_save(void *ctx)
+{
+    linkage_chart *c = ctx;
+    csi_lk_snapshot_save(c->lk, c->snap);
+}
+
+static void linkage_chart_restore(void *ctx)
+{
+    linkage_chart *c = ctx;
+    csi_lk_snapshot_restore(c->lk, c->snap, c->q);
+}
+
+/* Gradient and Hessian of the linkage model at the accepted q against central differences: the
+ * energy with the frames of q, the gradients at accepted perturbed points (rotations folded,
+ * frames transported there). */
+cs_test_fd_report cs_test_fd_check_linkage(cs_linkage *lk, double *q, const cs_test_fd_def *base)
+{
+    linkage_chart c = {lk, cs_malloc(sizeof(double) * (size_t)csi_lk_snapshot_size(lk)),
+                       cs_malloc(sizeof(double) * (size_t)cs_linkage_nvars(lk))};
+    cs_test_fd_def d = *base;
+    d.chart_ctx = &c, d.save = linkage_chart_save, d.restore = linkage_chart_restore;
+    cs_model m = cs_linkage_model(lk);
+    cs_test_fd_report r = cs_test_fd_check(&m, q, &d);
+    cs_free(c.snap), cs_free(c.q);
+    return r;
 }

@@ -24,7 +24,9 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "cshell/linkage.h"
 #include "cshell/newton.h"
+#include "cshell/rod.h"
 
 /* What to check and how. */
 typedef struct cs_test_fd_def {
@@ -64,5 +66,11 @@ cs_test_fd_def cs_test_fd_def_default(void);
 cs_test_fd_report cs_test_fd_check(const cs_model *m, double *x, const cs_test_fd_def *def);
 /* Print each measured error with its tolerance (label prefixed) and fail the test if above. */
 void cs_test_fd_expect(const char *label, const cs_test_fd_report *r, const cs_test_fd_def *def);
+
+/* The check of def on a rod alone (its rod problem's model without supports or loads; the chart:
+ * its reference frames and twists), at x. */
+cs_test_fd_report cs_test_fd_check_rod(cs_rod *rod, double *x, const cs_test_fd_def *def);
+/* The check of def on a linkage's model (the chart: its snapshot of frames and state), at q. */
+cs_test_fd_report cs_test_fd_check_linkage(cs_linkage *lk, double *q, const cs_test_fd_def *def);
 
 #endif

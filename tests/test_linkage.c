@@ -172,39 +172,6 @@ static double *perturb_and_accept(cs_linkage *lk, cs_test_rng *rng)
     return q;
 }
 
-/* The chart of a linkage (joint frames, segment frames, accepted state): a snapshot. */
-typedef struct linkage_chart {
-    cs_linkage *lk;
-    double *snap, *q;
-} linkage_chart;
-
-static void linkage_chart_save(void *ctx)
-{
-    linkage_chart *c = ctx;
-    csi_lk_snapshot_save(c->lk, c->snap);
-}
-
-static void linkage_chart_restore(void *ctx)
-{
-    linkage_chart *c = ctx;
-    csi_lk_snapshot_restore(c->lk, c->snap, c->q);
-}
-
-/* Gradient and Hessian of the linkage model at the accepted q against central differences: the
- * energy with the frames of q, the gradients at accepted perturbed points (rotations folded,
- * frames transported there). */
-static cs_test_fd_report linkage_fd_check(cs_linkage *lk, double *q, const cs_test_fd_def *base)
-{
-    linkage_chart c = {lk, cs_malloc(sizeof(double) * (size_t)csi_lk_snapshot_size(lk)),
-                       cs_malloc(sizeof(double) * (size_t)cs_linkage_nvars(lk))};
-    cs_test_fd_def d = *base;
-    d.chart_ctx = &c, d.save = linkage_chart_save, d.restore = linkage_chart_restore;
-    cs_model m = cs_linkage_model(lk);
-    cs_test_fd_report r = cs_test_fd_check(&m, q, &d);
-    cs_free(c.snap), cs_free(c.q);
-    return r;
-}
-
 static void derivatives_check(grid g, int npoints, double attraction)
 {
     bool average = g.average;
@@ -225,10 +192,10 @@ static void derivatives_check(grid g, int npoints, double attraction)
         char label[96];
         snprintf(label, sizeof label, "%s (point %d)", average ? "avg-angle" : "plain", pass);
         d.ndirections = 0;
-        cs_test_fd_report r = linkage_fd_check(lk, q, &d);
+        cs_test_fd_report r = cs_test_fd_check_linkage(lk, q, &d);
         cs_test_fd_expect(label, &r, &d);
         d.ndirections = 8, d.seed = 11 + (uint64_t)pass;
-        r = linkage_fd_check(lk, q, &d);
+        r = cs_test_fd_check_linkage(lk, q, &d);
         cs_test_fd_expect(label, &r, &d);
         cs_free(q);
     }

@@ -4,6 +4,7 @@
  * Hessian), and the rest-length solve (reduced gradient and Hessian against central differences of
  * held equilibria, vanishing gradient and lower energy at the solution). */
 #include "test_util.h"
+#include "fd_check.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -72,8 +73,10 @@ static void perturb(cs_linkage *lk, uint64_t seed, double amp)
     cs_free(q);
 }
 
-/* Gradient and Hessian of a stacked linkage against central differences of the energy along random
- * directions (rotations included: the energy is exact at any ω). */
+/* Gradient and Hessian of a stacked linkage against central differences along random directions
+ * (tests/fd_check.h: the energy with the accepted frames, gradients at accepted perturbed points;
+ * rotations included). Steps: 1e-6 for the slope, 1e-5 for the energy's second differences (the
+ * stiff stretching's third derivative sets the truncation error). */
 static void stacking_derivatives_match_finite_differences(void **state)
 {
     (void)state;
@@ -83,34 +86,13 @@ static void stacking_derivatives_match_finite_differences(void **state)
         cs_linkage *lk = make(&def);
         perturb(lk, 5 + (uint64_t)mode, 3e-3);
         int64_t n = cs_linkage_nvars(lk);
-        const double *q = cs_linkage_state(lk);
-        double *gr = cs_malloc(sizeof(double) * (size_t)n), *d = cs_malloc(sizeof(double) * (size_t)n);
-        double *qt = cs_malloc(sizeof(double) * (size_t)n), *hd = cs_calloc((size_t)n, sizeof(double));
-        cs_sparse *h = cs_linkage_hessian_pattern(lk, NULL);
-        assert_int_equal(cs_linkage_gradient(lk, q, gr, NULL), CS_OK);
-        assert_int_equal(cs_linkage_hessian(lk, q, h, NULL), CS_OK);
-        cs_test_rng rng = {123};
-        double worst_g = 0, worst_h = 0, e0 = cs_linkage_energy(lk, q, NULL);
-        for (int trial = 0; trial < 6; ++trial) {
-            for (int64_t i = 0; i < n; ++i) d[i] = cs_test_uniform(&rng, -1, 1);
-            /* Central differences: step 1e-7 for the slope, 1e-6 for the curvature (the stiff
-             * stretching's third derivative sets the truncation error). */
-            double tg = 1e-7, th = 1e-6, e[4], gd = 0, dhd = 0;
-            for (int k = 0; k < 4; ++k) {
-                double t = (k < 2 ? tg : th) * (k % 2 ? -1 : 1);
-                for (int64_t i = 0; i < n; ++i) qt[i] = q[i] + t * d[i];
-                e[k] = cs_linkage_energy(lk, qt, NULL);
-            }
-            for (int64_t i = 0; i < n; ++i) gd += gr[i] * d[i];
-            cs_sparse_matvec(h, d, hd);
-            for (int64_t i = 0; i < n; ++i) dhd += d[i] * hd[i];
-            worst_g = fmax(worst_g, fabs((e[0] - e[1]) / (2 * tg) - gd) / fabs(gd));
-            worst_h = fmax(worst_h, fabs((e[2] - 2 * e0 + e[3]) / (th * th) - dhd) / fabs(dhd));
-        }
-        CS_CHECK_REL(mode ? "stacked gradient (average angle)" : "stacked gradient", worst_g, 1e-8);
-        CS_CHECK_REL(mode ? "stacked Hessian (average angle)" : "stacked Hessian", worst_h, 5e-8);
-        cs_sparse_destroy(&h);
-        cs_free(gr), cs_free(d), cs_free(qt), cs_free(hd);
+        double *q = cs_malloc(sizeof(double) * (size_t)n);
+        memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
+        cs_test_fd_def d = cs_test_fd_def_default();
+        d.ndirections = 6, d.seed = 123, d.h_energy2 = 1e-5, d.tol_energy2 = 5e-8;
+        cs_test_fd_report r = cs_test_fd_check_linkage(lk, q, &d);
+        cs_test_fd_expect(mode ? "stacked (average angle)" : "stacked", &r, &d);
+        cs_free(q);
         cs_linkage_destroy(&lk);
     }
 }

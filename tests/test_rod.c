@@ -59,51 +59,6 @@ static double *random_state(cs_test_rng *rng, cs_rod *rod)
     return x;
 }
 
-/* The frames of a rod (its chart): saved before accepting a perturbed point, restored after. */
-typedef struct rod_chart {
-    cs_rod *rod;
-    double *src_t, *src_a, *ref_twist;
-} rod_chart;
-
-static void rod_chart_copy(cs_rod *r, double *t, double *a, double *tw, bool to_rod)
-{
-    size_t n3 = sizeof(double) * 3 * (size_t)r->ne, ni = sizeof(double) * (size_t)r->ni;
-    memcpy(to_rod ? r->src_t : t, to_rod ? t : r->src_t, n3);
-    memcpy(to_rod ? r->src_a : a, to_rod ? a : r->src_a, n3);
-    memcpy(to_rod ? r->ref_twist : tw, to_rod ? tw : r->ref_twist, ni);
-}
-
-static void rod_chart_save(void *ctx)
-{
-    rod_chart *c = ctx;
-    rod_chart_copy(c->rod, c->src_t, c->src_a, c->ref_twist, false);
-}
-
-static void rod_chart_restore(void *ctx)
-{
-    rod_chart *c = ctx;
-    rod_chart_copy(c->rod, c->src_t, c->src_a, c->ref_twist, true);
-}
-
-/* Gradient and Hessian of the rod (through its rod problem's model, no supports or loads)
- * against central differences: the energy with the frames of x, and the gradients at
- * perturbed points with the frames re-based (time-parallel update) there as Newton does. */
-static cs_test_fd_report rod_fd_check(cs_rod *rod, double *x, const cs_test_fd_def *base)
-{
-    cs_rod_problem *p = cs_rod_problem_create(rod, NULL);
-    assert_non_null(p);
-    size_t ne = (size_t)cs_rod_nedges(rod);
-    rod_chart c = {rod, cs_malloc(sizeof(double) * 3 * ne), cs_malloc(sizeof(double) * 3 * ne),
-                   cs_malloc(sizeof(double) * (ne + 1))};
-    cs_test_fd_def d = *base;
-    d.chart_ctx = &c, d.save = rod_chart_save, d.restore = rod_chart_restore;
-    cs_model m = cs_rod_problem_model(p);
-    cs_test_fd_report r = cs_test_fd_check(&m, x, &d);
-    cs_free(c.src_t), cs_free(c.src_a), cs_free(c.ref_twist);
-    cs_rod_problem_destroy(&p);
-    return r;
-}
-
 static const struct {
     unsigned mask;
     const char *name;
@@ -123,10 +78,10 @@ static void derivatives_match_finite_differences(void **state)
             char label[96];
             snprintf(label, sizeof label, "%s (trial %d)", TERMS[t].name, trial);
             d.ndirections = 0;
-            cs_test_fd_report r = rod_fd_check(rod, x, &d);
+            cs_test_fd_report r = cs_test_fd_check_rod(rod, x, &d);
             cs_test_fd_expect(label, &r, &d);
             d.ndirections = 6, d.seed = 7 + (uint64_t)trial;
-            r = rod_fd_check(rod, x, &d);
+            r = cs_test_fd_check_rod(rod, x, &d);
             cs_test_fd_expect(label, &r, &d);
         }
         cs_free(x);
