@@ -77,12 +77,11 @@ static void derivatives_match_finite_differences(void **state)
             cs_rod_set_terms(rod, TERMS[t].mask);
             char label[96];
             snprintf(label, sizeof label, "%s (trial %d)", TERMS[t].name, trial);
-            d.ndirections = 0;
-            cs_test_fd_report r = cs_test_fd_check_rod(rod, x, &d);
-            cs_test_fd_expect(label, &r, &d);
-            d.ndirections = 6, d.seed = 7 + (uint64_t)trial;
-            r = cs_test_fd_check_rod(rod, x, &d);
-            cs_test_fd_expect(label, &r, &d);
+            for (int dirs = 0; dirs <= 6; dirs += 6) { /* columns, then random directions */
+                d.ndirections = dirs, d.seed = 7 + (uint64_t)trial;
+                cs_test_fd_report r = cs_test_fd_check_rod(rod, x, &d);
+                cs_test_fd_expect(label, &r, &d);
+            }
         }
         cs_free(x);
         cs_rod_destroy(&rod);
