@@ -2,6 +2,7 @@
  * derivative of each energy term on random curved, twisted rods; zero energy in the
  * rest state; invariance under rigid motions; reference-twist continuity. */
 #include "test_util.h"
+#include "fd_check.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -58,130 +59,34 @@ static double *random_state(cs_test_rng *rng, cs_rod *rod)
     return x;
 }
 
-static double energy_at(const cs_rod *rod, const double *x, int64_t k, double h)
-{
-    double *y = cs_malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
-    memcpy(y, x, sizeof(double) * (size_t)cs_rod_nvars(rod));
-    y[k] += h;
-    double e = cs_rod_energy(rod, y, NULL);
-    cs_free(y);
-    return e;
-}
-
-/* Gradient against central differences of the energy (frames fixed at x). */
-static double gradient_fd_error(const cs_rod *rod, const double *x)
-{
-    int64_t n = cs_rod_nvars(rod);
-    double *g = cs_calloc((size_t)n, sizeof(double)), *fd = cs_calloc((size_t)n, sizeof(double));
-    cs_rod_gradient_add(rod, x, g);
-    const double h = 1e-6;
-    for (int64_t k = 0; k < n; ++k) fd[k] = (energy_at(rod, x, k, h) - energy_at(rod, x, k, -h)) / (2 * h);
-    double e = cs_test_rel_err(g, fd, (size_t)n, 1e-8);
-    cs_free(g), cs_free(fd);
-    return e;
-}
-
-static double *dense_hessian(const cs_rod *rod, const double *x)
-{
-    int64_t n = cs_rod_nvars(rod);
-    cs_sparse *h = cs_rod_hessian_pattern(rod, NULL);
-    assert_non_null(h);
-    cs_rod_hessian_add(rod, x, NULL, h);
-    double *H = cs_malloc(sizeof(double) * (size_t)(n * n));
-    for (int64_t a = 0; a < n; ++a)
-        for (int64_t b = 0; b < n; ++b) H[a * n + b] = cs_sparse_get(h, a, b);
-    cs_sparse_destroy(&h);
-    return H;
-}
-
-/* Hessian against second central differences of the energy with the frames fixed at x:
- * H_ab ≈ [E(+a+b) - E(+a-b) - E(-a+b) + E(-a-b)] / 4h². */
-static double hessian_fd_error(const cs_rod *rod, const double *x)
-{
-    int64_t n = cs_rod_nvars(rod);
-    double *H = dense_hessian(rod, x), *fd = cs_malloc(sizeof(double) * (size_t)(n * n));
-    double *y = cs_malloc(sizeof(double) * (size_t)n);
-    const double h = 1e-4;
-    for (int64_t a = 0; a < n; ++a)
-        for (int64_t b = 0; b < n; ++b) {
-            double e[4];
-            for (int q = 0; q < 4; ++q) {
-                memcpy(y, x, sizeof(double) * (size_t)n);
-                y[a] += (q < 2 ? h : -h);
-                y[b] += (q % 2 == 0 ? h : -h);
-                e[q] = cs_rod_energy(rod, y, NULL);
-            }
-            fd[a * n + b] = (e[0] - e[1] - e[2] + e[3]) / (4 * h * h);
-        }
-    double err = cs_test_rel_err(H, fd, (size_t)(n * n), 1e-8);
-    cs_free(H), cs_free(fd), cs_free(y);
-    return err;
-}
-
-/* Hessian against the symmetrized Jacobian of the gradient, with the frames re-based
- * (time-parallel update) at every perturbed point as the Newton solver does. */
-static double hessian_jacobian_error(const cs_rod *rod, const double *x)
-{
-    int64_t n = cs_rod_nvars(rod);
-    double *H = dense_hessian(rod, x), *J = cs_calloc((size_t)(n * n), sizeof(double));
-    double *y = cs_malloc(sizeof(double) * (size_t)n), *gp = cs_malloc(sizeof(double) * (size_t)n),
-           *gm = cs_malloc(sizeof(double) * (size_t)n);
-    const double h = 1e-6;
-    for (int64_t b = 0; b < n; ++b) {
-        for (int side = 0; side < 2; ++side) {
-            cs_rod *c = cs_rod_clone(rod, NULL);
-            memcpy(y, x, sizeof(double) * (size_t)n);
-            y[b] += side ? -h : h;
-            assert_int_equal(cs_rod_update_frames(c, y, NULL), CS_OK);
-            double *g = side ? gm : gp;
-            memset(g, 0, sizeof(double) * (size_t)n);
-            cs_rod_gradient_add(c, y, g);
-            cs_rod_destroy(&c);
-        }
-        for (int64_t a = 0; a < n; ++a) J[a * n + b] = (gp[a] - gm[a]) / (2 * h);
-    }
-    for (int64_t a = 0; a < n; ++a)
-        for (int64_t b = 0; b < a; ++b) J[a * n + b] = J[b * n + a] = 0.5 * (J[a * n + b] + J[b * n + a]);
-    double err = cs_test_rel_err(H, J, (size_t)(n * n), 1e-8);
-    cs_free(H), cs_free(J), cs_free(y), cs_free(gp), cs_free(gm);
-    return err;
-}
-
 static const struct {
     unsigned mask;
     const char *name;
 } TERMS[] = {{CS_ROD_STRETCH, "stretch"}, {CS_ROD_BEND, "bend"}, {CS_ROD_TWIST, "twist"}, {CS_ROD_ALL, "total"}};
 
-static void derivatives_per_term(void **state, int which)
+/* Every term alone and all together on three random rods: columns, then random directions. */
+static void derivatives_match_finite_differences(void **state)
 {
     (void)state;
     cs_test_rng rng = {0x9E3779B97F4A7C15ULL};
+    cs_test_fd_def d = cs_test_fd_def_default();
     for (int trial = 0; trial < 3; ++trial) {
         cs_rod *rod = random_rod(&rng, NV);
         double *x = random_state(&rng, rod);
         for (size_t t = 0; t < sizeof TERMS / sizeof TERMS[0]; ++t) {
             cs_rod_set_terms(rod, TERMS[t].mask);
             char label[96];
-            if (which == 0) {
-                snprintf(label, sizeof label, "gradient %s (trial %d)", TERMS[t].name, trial);
-                CS_CHECK_REL(label, gradient_fd_error(rod, x), 1e-6);
-            } else if (which == 1) {
-                snprintf(label, sizeof label, "Hessian vs energy 2nd diff. %s (trial %d)", TERMS[t].name, trial);
-                CS_CHECK_REL(label, hessian_fd_error(rod, x), 1e-5);
-            } else {
-                snprintf(label, sizeof label, "Hessian vs sym. gradient Jacobian %s (trial %d)", TERMS[t].name,
-                         trial);
-                CS_CHECK_REL(label, hessian_jacobian_error(rod, x), 1e-6);
+            snprintf(label, sizeof label, "%s (trial %d)", TERMS[t].name, trial);
+            for (int dirs = 0; dirs <= 6; dirs += 6) { /* columns, then random directions */
+                d.ndirections = dirs, d.seed = 7 + (uint64_t)trial;
+                cs_test_fd_report r = cs_test_fd_check_rod(rod, x, &d);
+                cs_test_fd_expect(label, &r, &d);
             }
         }
         cs_free(x);
         cs_rod_destroy(&rod);
     }
 }
-
-static void gradient_matches_finite_differences(void **state) { derivatives_per_term(state, 0); }
-static void hessian_matches_energy_second_differences(void **state) { derivatives_per_term(state, 1); }
-static void hessian_matches_gradient_jacobian(void **state) { derivatives_per_term(state, 2); }
 
 /* Mixed derivative: JVP against central differences of the gradient in p, VJP against JVP. */
 static void mixed_derivative_matches_finite_differences(void **state)
@@ -215,7 +120,7 @@ static void mixed_derivative_matches_finite_differences(void **state)
         assert_int_equal(cs_rod_params_set(rod, p, NULL), CS_OK);
         char label[96];
         snprintf(label, sizeof label, "mixed d2E/dxdp JVP %s", TERMS[t].name);
-        CS_CHECK_REL(label, cs_test_rel_err(jv, fd, (size_t)n, 1e-8), 1e-6);
+        CS_CHECK_REL(label, cs_test_rel_err(jv, fd, (size_t)n, 1e-8), 1e-8);
         double a = 0, b = 0;
         for (int64_t k = 0; k < n; ++k) a += w[k] * jv[k];
         for (int64_t k = 0; k < np; ++k) b += vj[k] * dp[k];
@@ -312,7 +217,7 @@ static void reference_twist_tracks_geometric_phase(void **state)
     cs_rod_vertex_strain(rod, x, 1, k, &m1);
     double expected = turns * 2 * CS_PI * (1 - cos(alpha));
     printf("    accumulated reference twist %.9f rad, geometric phase %.9f rad\n", fabs(m1 - m0), expected);
-    CS_CHECK_REL("geometric phase after 3 turns", fabs(fabs(m1 - m0) - expected) / expected, 1e-5);
+    CS_CHECK_REL("geometric phase after 3 turns", fabs(fabs(m1 - m0) - expected) / expected, 3e-7);
     cs_rod_destroy(&rod);
 }
 
@@ -347,9 +252,7 @@ static void invalid_rods_are_rejected(void **state)
 int test_rod_run(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(gradient_matches_finite_differences),
-        cmocka_unit_test(hessian_matches_energy_second_differences),
-        cmocka_unit_test(hessian_matches_gradient_jacobian),
+        cmocka_unit_test(derivatives_match_finite_differences),
         cmocka_unit_test(mixed_derivative_matches_finite_differences),
         cmocka_unit_test(rest_state_has_zero_energy_and_gradient),
         cmocka_unit_test(energy_is_invariant_under_rigid_motion),
