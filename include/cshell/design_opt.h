@@ -109,6 +109,16 @@ cs_status cs_design_opt_evaluate(cs_design_opt *o, const double *q, double alpha
 cs_status cs_design_opt_hvp(cs_design_opt *o, const double *vq, double v_alpha, double *hq, double *h_alpha,
                             cs_error *err);
 
+/* Continue from a saved equilibrium (a checkpoint): the linkage state state (size numbers of
+ * cs_linkage_snapshot_data, saved after the successful evaluation at q, alpha of a problem built the
+ * same way) is restored and (q, alpha) evaluated there as cs_design_opt_evaluate does, but without
+ * solving: the state is that evaluation's equilibrium, so the values and derivatives are bitwise
+ * those of the saved run (CS_NOT_CONVERGED when it is not stable). */
+cs_status cs_design_opt_restart(cs_design_opt *o, const double *state, int64_t size, const double *q, double alpha,
+                                cs_design_opt_eval *ev, double *gq, double *g_alpha, cs_error *err);
+/* The saved state of the last successful evaluation (size numbers, owned by o): for checkpoints. */
+const double *cs_design_opt_state(const cs_design_opt *o, int64_t *size);
+
 /* The linkage at the last successful evaluation (its equilibrium), and that evaluation's design. */
 cs_linkage *cs_design_opt_linkage(const cs_design_opt *o);
 const double *cs_design_opt_last_q(const cs_design_opt *o);

@@ -186,6 +186,11 @@ void cs_linkage_snapshot_save(cs_linkage_snapshot *snap, const cs_linkage *lk);
 void cs_linkage_snapshot_restore(const cs_linkage_snapshot *snap, cs_linkage *lk);
 /* Free and null. */
 void cs_linkage_snapshot_destroy(cs_linkage_snapshot **snap);
+/* The saved state as numbers (*size doubles, owned by snap): to store it in a checkpoint file. */
+const double *cs_linkage_snapshot_data(const cs_linkage_snapshot *snap, int64_t *size);
+/* Replace the saved state by data (size doubles from cs_linkage_snapshot_data of a snapshot of a
+ * linkage built the same way); CS_ERR_INVALID for another size or non-finite data. */
+cs_status cs_linkage_snapshot_set_data(cs_linkage_snapshot *snap, const double *data, int64_t size, cs_error *err);
 
 /* Energy at q: the segment rod energies (stored frames; +inf when degenerate) plus the joint
  * attraction when set (cs_linkage_set_attraction) and the joint potential when set. */

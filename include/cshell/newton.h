@@ -112,6 +112,10 @@ void cs_newton_destroy(cs_newton **s);
 cs_status cs_newton_set_stopping(cs_newton *s, int max_iter, double gtol_rel, double gtol_abs, cs_error *err);
 /* Minimize from x (in/out, nvars entries); fixed entries keep their values. */
 cs_status cs_newton_solve(cs_newton *s, double *x, cs_newton_report *report, cs_error *err);
+/* cs_newton_solve without iterations: accept x, evaluate energy and gradient, assemble and factor the
+ * Hessian there (report->stable; the factorization is the one cs_newton_solve_last uses). For a
+ * point that is already an equilibrium (a restored state): its derivatives, bitwise as they were. */
+cs_status cs_newton_factor_at(cs_newton *s, double *x, cs_newton_report *report, cs_error *err);
 /* Solve H_ff y_f = b_f with the last unshifted factorization of the reduced Hessian at the
  * final point (fixed entries of y are set to 0); for sensitivities and adjoints. */
 cs_status cs_newton_solve_last(cs_newton *s, const double *b, double *y, cs_error *err);

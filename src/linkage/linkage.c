@@ -1004,6 +1004,25 @@ void cs_linkage_snapshot_restore(const cs_linkage_snapshot *snap, cs_linkage *lk
     csi_lk_snapshot_restore(lk, snap->buf, lk->q);
 }
 
+const double *cs_linkage_snapshot_data(const cs_linkage_snapshot *snap, int64_t *size)
+{
+    CS_ASSERT(snap && size);
+    *size = snap->size;
+    return snap->buf;
+}
+
+cs_status cs_linkage_snapshot_set_data(cs_linkage_snapshot *snap, const double *data, int64_t size, cs_error *err)
+{
+    CS_ASSERT(snap);
+    if (!data || size != snap->size)
+        return cs_error_set(err, CS_ERR_INVALID, "linkage snapshot: %lld numbers given, this linkage saves %lld",
+                            (long long)size, (long long)snap->size);
+    if (!cs_all_finite(data, (size_t)size))
+        return cs_error_set(err, CS_ERR_INVALID, "linkage snapshot: non-finite saved state");
+    memcpy(snap->buf, data, sizeof(double) * (size_t)size);
+    return CS_OK;
+}
+
 void cs_linkage_snapshot_destroy(cs_linkage_snapshot **snap)
 {
     if (!snap || !*snap) return;

@@ -84,17 +84,23 @@ static double stiffness_volume(const cs_linkage *lk)
     return s;
 }
 
-/* Equilibrium from the linkage's state moved to q0 (in/out); stable and converged, else a status. */
-static cs_status solve(cs_design_opt *o, double *q, int *iterations, cs_error *err)
+/* Equilibrium from the linkage's state moved to q0 (in/out); stable and converged, else a status.
+ * at_state: q is an equilibrium already (a restored one): factor there without iterating. */
+static cs_status solve_at(cs_design_opt *o, double *q, bool at_state, int *iterations, cs_error *err)
 {
     cs_newton_report rep;
-    cs_status st = cs_newton_solve(o->newton, q, &rep, err);
+    cs_status st = at_state ? cs_newton_factor_at(o->newton, q, &rep, err) : cs_newton_solve(o->newton, q, &rep, err);
     if (iterations) *iterations = rep.iterations;
     if (st != CS_OK) return st;
     if (rep.status != CS_OK || !rep.stable)
         return cs_error_set(err, CS_NOT_CONVERGED, "design optimization: equilibrium %s after %d iterations",
                             rep.status != CS_OK ? cs_status_name(rep.status) : "unstable", rep.iterations);
     return CS_OK;
+}
+
+static cs_status solve(cs_design_opt *o, double *q, int *iterations, cs_error *err)
+{
+    return solve_at(o, q, false, iterations, err);
 }
 
 /* Elastic energy at the linkage's state: the total less the attraction. */
@@ -274,7 +280,7 @@ static void restore(cs_design_opt *o)
     cs_linkage_snapshot_restore(o->snap, o->lk);
     cs_linkage_params_set(o->lk, o->p_last, NULL);
     memcpy(o->x, cs_linkage_state(o->lk), sizeof(double) * (size_t)o->n);
-    o->factor_valid = solve(o, o->x, NULL, NULL) == CS_OK;
+    o->factor_valid = solve_at(o, o->x, true, NULL, NULL) == CS_OK; /* an equilibrium: factor it, exactly */
 }
 
 /* The design terms: value, and gradients accumulated into gq, gp (weighted). */
@@ -330,8 +336,8 @@ static cs_status adjoint_gradient(cs_design_opt *o, const double *q, double *gq,
     return CS_OK;
 }
 
-cs_status cs_design_opt_evaluate(cs_design_opt *o, const double *q, double alpha, cs_design_opt_eval *ev,
-                                 double *gq, double *g_alpha, cs_error *err)
+static cs_status evaluate(cs_design_opt *o, const double *q, double alpha, bool at_state, cs_design_opt_eval *ev,
+                          double *gq, double *g_alpha, cs_error *err)
 {
     cs_design_opt_eval e;
     memset(&e, 0, sizeof e);
@@ -343,7 +349,7 @@ cs_status cs_design_opt_evaluate(cs_design_opt *o, const double *q, double alpha
     memcpy(o->p_new, o->r, sizeof(double) * (size_t)o->np);
     if ((st = predict(o, o->p_new, alpha, &e.predicted, err)) != CS_OK) return st;
     if ((st = cs_linkage_params_set(o->lk, o->p_new, err)) != CS_OK) return st;
-    st = solve(o, o->x, &e.newton_iterations, err);
+    st = solve_at(o, o->x, at_state, &e.newton_iterations, err);
     if (st != CS_OK) {
         o->have_gradient = false;
         restore(o);
@@ -367,6 +373,12 @@ cs_status cs_design_opt_evaluate(cs_design_opt *o, const double *q, double alpha
     if (gq && (st = adjoint_gradient(o, q, gq, g_alpha, err)) != CS_OK) return st;
     if (ev) *ev = e;
     return CS_OK;
+}
+
+cs_status cs_design_opt_evaluate(cs_design_opt *o, const double *q, double alpha, cs_design_opt_eval *ev,
+                                 double *gq, double *g_alpha, cs_error *err)
+{
+    return evaluate(o, q, alpha, false, ev, gq, g_alpha, err);
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -456,3 +468,22 @@ cs_status cs_design_opt_hvp(cs_design_opt *o, const double *vq, double v_alpha, 
     return map_curvature(o, vq, hq, err);
 }
 
+
+/* ---------------------------------------------------------------------------------- */
+/* Checkpoints */
+
+const double *cs_design_opt_state(const cs_design_opt *o, int64_t *size) { return cs_linkage_snapshot_data(o->snap, size); }
+
+cs_status cs_design_opt_restart(cs_design_opt *o, const double *state, int64_t size, const double *q, double alpha,
+                                cs_design_opt_eval *ev, double *gq, double *g_alpha, cs_error *err)
+{
+    if (!o || !state || !q) return cs_error_set(err, CS_ERR_INVALID, "design optimization restart: NULL argument");
+    cs_status st = cs_design_rest_params(o->d, q, o->nr, o->r, err);
+    if (st != CS_OK) return st;
+    if ((st = cs_linkage_snapshot_set_data(o->snap, state, size, err)) != CS_OK) return st;
+    /* the saved state is the equilibrium for p(q): make it the last good one, then solve there */
+    memcpy(o->p_last, o->r, sizeof(double) * (size_t)o->np);
+    cs_linkage_snapshot_restore(o->snap, o->lk);
+    o->factor_valid = false, o->have_gradient = false;
+    return evaluate(o, q, alpha, true, ev, gq, g_alpha, err);
+}

@@ -617,7 +617,7 @@ static cs_status finish(cs_newton *s, const double *x, cs_newton_report *rep, cs
     return CS_OK;
 }
 
-cs_status cs_newton_solve(cs_newton *s, double *x, cs_newton_report *report, cs_error *err)
+static cs_status run(cs_newton *s, double *x, bool iterations, cs_newton_report *report, cs_error *err)
 {
     cs_error_clear(err);
     cs_newton_report rep;
@@ -633,7 +633,7 @@ cs_status cs_newton_solve(cs_newton *s, double *x, cs_newton_report *report, cs_
     s->unshifted = -1;
     s->solved = false;
     cs_status st = start(s, x, &rep, err);
-    if (st >= 0) st = iterate(s, x, &rep, err);
+    if (st >= 0 && iterations) st = iterate(s, x, &rep, err);
     if (st >= 0) {
         cs_status fin = finish(s, x, &rep, err);
         if (fin < 0) st = fin;
@@ -644,6 +644,16 @@ cs_status cs_newton_solve(cs_newton *s, double *x, cs_newton_report *report, cs_
     rep.factorizations = cs_cholesky_factor_count(s->chol) - c0;
     if (report) *report = rep;
     return st;
+}
+
+cs_status cs_newton_solve(cs_newton *s, double *x, cs_newton_report *report, cs_error *err)
+{
+    return run(s, x, true, report, err);
+}
+
+cs_status cs_newton_factor_at(cs_newton *s, double *x, cs_newton_report *report, cs_error *err)
+{
+    return run(s, x, false, report, err);
 }
 
 cs_status cs_newton_solve_last(cs_newton *s, const double *b, double *y, cs_error *err)

@@ -1,0 +1,250 @@
+/* Design optimization runs (cshell/design_optimize.h): an optimization that must recover a design
+ * whose deployed joints are the target (the target is reachable, so the deviation must fall by a
+ * large measured factor), a run saved and resumed against the same run uninterrupted, checkpoints
+ * of another problem or damaged ones refused, and a deployed angle outside its bounds. Design: a
+ * 3 x 3 grid of curved beams with free stubs (tests/design_grid.h). */
+#include "test_util.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/design_optimize.h"
+#include "cshell/target.h"
+#include "design_grid.h"
+
+#define ALPHA (70 * CS_DEG)
+
+typedef struct fixture {
+    cs_test_design_grid g;
+    cs_linkage *lk;
+    cs_target *target;
+    double *goal; /* the target joints (3 nj) */
+    int64_t nj;
+} fixture;
+
+static const cs_rod_edge_props PROPS = {2e9 * 2e-5, {2e9 * 6.7e-12, 0, 2e9 * 1.7e-10}, 8e8 * 2.5e-11, 0};
+
+/* The flat linkage of the grid at q, in average-angle mode. */
+static cs_linkage *flat_linkage(fixture *f, const double *q)
+{
+    cs_design_linkage dl;
+    assert_int_equal(cs_design_to_linkage_def(f->g.d, q, &PROPS, &dl, NULL), CS_OK);
+    dl.def.average_angle = true;
+    cs_error err;
+    cs_linkage *lk = cs_linkage_create(&dl.def, &err);
+    if (!lk) fail_msg("%s", err.message);
+    cs_design_linkage_free(&dl);
+    return lk;
+}
+
+static cs_design_optimize_def run_def(void)
+{
+    cs_design_optimize_def d = cs_design_optimize_def_default();
+    d.problem.deploy.steps = 6;
+    d.problem.deploy.perturbation = 1e-3;
+    d.w_fairness = 0.01;
+    return d;
+}
+
+/* Deployed joints of design q (attracted weakly to its flat joints): the target. */
+static void deployed_joints(fixture *f, const double *q, double *out)
+{
+    cs_linkage *lk = flat_linkage(f, q);
+    const double *x = cs_linkage_state(lk);
+    cs_target_def td = cs_target_def_default();
+    double *flat = cs_malloc(sizeof(double) * 3 * (size_t)f->nj);
+    for (int64_t j = 0; j < f->nj; ++j) memcpy(flat + 3 * j, x + cs_linkage_joint_var(lk, j), 3 * sizeof(double));
+    td.length_scale = 1, td.njoints = f->nj, td.positions = flat;
+    cs_error err;
+    cs_target *t = cs_target_create(&td, &err);
+    assert_non_null(t);
+    cs_joint_potential pot = cs_target_joint_potential(t);
+    cs_design_opt_def od = run_def().problem;
+    cs_design_opt *o = cs_design_opt_create(f->g.d, q, lk, ALPHA, &pot, &od, &err);
+    if (!o) fail_msg("%s", err.message);
+    x = cs_linkage_state(lk);
+    for (int64_t j = 0; j < f->nj; ++j) memcpy(out + 3 * j, x + cs_linkage_joint_var(lk, j), 3 * sizeof(double));
+    cs_design_opt_destroy(&o);
+    cs_target_destroy(&t);
+    cs_linkage_destroy(&lk);
+    cs_free(flat);
+}
+
+/* The grid, and as target the deployed joints of the grid with its nodes moved smoothly. */
+static void build(fixture *f)
+{
+    memset(f, 0, sizeof *f);
+    cs_test_design_grid_def gd = cs_test_design_grid_def_default();
+    gd.jitter = 0.05, gd.offset = 0.1;
+    gd.options.edges_per_segment = 6;
+    cs_test_design_grid_build(&gd, &f->g);
+    f->lk = flat_linkage(f, f->g.q);
+    f->nj = cs_linkage_njoints(f->lk);
+    int64_t nq = cs_design_nvars(f->g.d), nn = cs_design_nnodes(f->g.d);
+    double *qs = cs_malloc(sizeof(double) * (size_t)nq);
+    memcpy(qs, f->g.q, sizeof(double) * (size_t)nq);
+    for (int64_t i = 0; i < nn; ++i) { /* a smooth in-plane swirl of up to 0.06 m */
+        double x = qs[2 * i], y = qs[2 * i + 1];
+        qs[2 * i] += 0.06 * sin(0.7 * y), qs[2 * i + 1] += 0.04 * cos(0.5 * x);
+    }
+    f->goal = cs_malloc(sizeof(double) * 3 * (size_t)f->nj);
+    deployed_joints(f, qs, f->goal);
+    cs_free(qs);
+    cs_target_def td = cs_target_def_default();
+    td.length_scale = 1, td.njoints = f->nj, td.positions = f->goal;
+    f->target = cs_target_create(&td, NULL);
+    assert_non_null(f->target);
+}
+
+static void teardown(fixture *f)
+{
+    cs_target_destroy(&f->target);
+    cs_linkage_destroy(&f->lk);
+    cs_test_design_grid_free(&f->g);
+    cs_free(f->goal);
+}
+
+static cs_design_optimizer *make(fixture *f, const cs_design_optimize_def *def)
+{
+    cs_joint_potential pot = cs_target_joint_potential(f->target);
+    cs_error err;
+    cs_design_optimizer *o = cs_design_optimizer_create(f->g.d, f->g.q, f->lk, ALPHA, &pot, def, &err);
+    if (!o) fail_msg("cs_design_optimizer_create: %s", err.message);
+    return o;
+}
+
+/* Largest joint distance to the target at the problem's current equilibrium. */
+static double max_deviation(fixture *f, cs_design_optimizer *o)
+{
+    cs_linkage *lk = cs_design_opt_linkage(cs_design_optimizer_problem(o));
+    const double *x = cs_linkage_state(lk);
+    double m = 0;
+    for (int64_t j = 0; j < f->nj; ++j) {
+        const double *p = x + cs_linkage_joint_var(lk, j);
+        m = fmax(m, sqrt(pow(p[0] - f->goal[3 * j], 2) + pow(p[1] - f->goal[3 * j + 1], 2) +
+                         pow(p[2] - f->goal[3 * j + 2], 2)));
+    }
+    return m;
+}
+
+static void optimize_recovers_reachable_target(void **state)
+{
+    (void)state;
+    fixture f;
+    build(&f);
+    cs_design_optimize_def def = run_def();
+    def.optimizer.max_iterations = 40;
+    cs_design_optimizer *o = make(&f, &def);
+    double dev0 = max_deviation(&f, o);
+    int64_t n;
+    double J0 = cs_design_optimizer_history(o, &n)[0].objective;
+    cs_opt_report rep;
+    cs_error err;
+    cs_status st = cs_design_optimizer_run(o, &rep, &err);
+    if (st != CS_OK && st != CS_NOT_CONVERGED) fail_msg("run: %s (%s)", err.message, rep.message);
+    cs_design_opt_eval ev;
+    assert_int_equal(cs_design_optimizer_settle(o, &ev, &err), CS_OK);
+    double dev1 = max_deviation(&f, o);
+    const cs_design_optimize_row *rows = cs_design_optimizer_history(o, &n);
+    printf("    %s after %lld iterations, %lld solves: J %.4g -> %.4g, max deviation %.4g -> %.4g m (factor %.1f)\n",
+           cs_opt_status_name(rep.status), (long long)rep.iterations, (long long)rows[n - 1].evaluations, J0,
+           ev.objective, dev0, dev1, dev0 / dev1);
+    assert_true(rep.feasible);
+    assert_true(ev.objective < 0.2 * J0);
+    assert_true(dev1 < dev0 / 8); /* measured factor about 20 */
+    for (int64_t k = 1; k < n; ++k) assert_true(rows[k].iteration == rows[k - 1].iteration + 1);
+    cs_design_optimizer_destroy(&o);
+    teardown(&f);
+}
+
+static void optimize_resume_matches_uninterrupted(void **state)
+{
+    (void)state;
+    fixture f;
+    build(&f);
+    cs_design_optimize_def def = run_def();
+    def.optimizer.max_iterations = 10;
+    cs_design_optimizer *a = make(&f, &def);
+    cs_opt_report rep;
+    cs_error err;
+    cs_design_optimizer_run(a, &rep, &err);
+    int64_t nq = cs_design_nvars(f.g.d), na, nb;
+    double *qa = cs_malloc(sizeof(double) * (size_t)nq);
+    memcpy(qa, cs_design_optimizer_best_q(a), sizeof(double) * (size_t)nq);
+    const cs_design_optimize_row *ra0 = cs_design_optimizer_history(a, &na);
+    cs_design_optimize_row *ra = cs_malloc(sizeof *ra * (size_t)na);
+    memcpy(ra, ra0, sizeof *ra * (size_t)na);
+    double Ja = ra[na - 1].objective;
+    cs_design_optimizer_destroy(&a);
+    /* two iterations, saved; a new run (new linkage, same inputs) loads it and goes on to ten */
+    def.optimizer.max_iterations = 2;
+    cs_linkage_destroy(&f.lk);
+    f.lk = flat_linkage(&f, f.g.q);
+    cs_design_optimizer *b = make(&f, &def);
+    cs_design_optimizer_run(b, &rep, &err);
+    unsigned char *buf = NULL;
+    size_t size = 0;
+    assert_int_equal(cs_design_optimizer_save(b, &buf, &size, &err), CS_OK);
+    cs_design_optimizer_destroy(&b);
+    cs_linkage_destroy(&f.lk);
+    f.lk = flat_linkage(&f, f.g.q);
+    def.optimizer.max_iterations = 10;
+    b = make(&f, &def);
+    if (cs_design_optimizer_load(b, buf, size, &err) != CS_OK) fail_msg("load: %s", err.message);
+    cs_design_optimizer_run(b, &rep, &err);
+    const double *qb = cs_design_optimizer_best_q(b);
+    double dq = 0, qn = 0;
+    for (int64_t i = 0; i < nq; ++i) dq = fmax(dq, fabs(qb[i] - qa[i])), qn = fmax(qn, fabs(qa[i]));
+    const cs_design_optimize_row *rb = cs_design_optimizer_history(b, &nb);
+    printf("    resumed run: %s (%s), %lld iterations\n", cs_opt_status_name(rep.status), rep.message, (long long)rep.iterations);
+    printf("    resumed: %lld rows (uninterrupted %lld), J %.12g vs %.12g, max |dq| / |q| = %.3e\n", (long long)nb,
+           (long long)na, rb[nb - 1].objective, Ja, dq / qn);
+    /* The restored equilibrium is bitwise the saved one and so is its objective; its adjoint gradient
+     * differs in the last digits (measured 2e-9 relative), which the next iterations amplify: measured
+     * |ΔJ| / J0 = 2e-8 and 8e-7 in q after eight more iterations (J falling from 0.08 to 1e-4). */
+    assert_int_equal(nb, na);
+    assert_true(rb[2].objective == ra[2].objective);
+    CS_CHECK_REL("resumed objective vs uninterrupted (relative to J0)", fabs(rb[nb - 1].objective - Ja) / ra[0].objective,
+                 2e-7);
+    CS_CHECK_REL("resumed design vs uninterrupted", dq / qn, 1e-5);
+    for (int64_t k = 0; k < na; ++k) assert_int_equal(rb[k].evaluations, ra[k].evaluations);
+    /* damaged and foreign checkpoints */
+    assert_int_equal(cs_design_optimizer_load(b, buf, size - 1, &err), CS_ERR_PARSE);
+    buf[0] = 'X';
+    assert_int_equal(cs_design_optimizer_load(b, buf, size, &err), CS_ERR_PARSE);
+    cs_free(buf);
+    cs_free(qa);
+    cs_free(ra);
+    cs_design_optimizer_destroy(&b);
+    teardown(&f);
+}
+
+static void optimize_refuses_bad_options(void **state)
+{
+    (void)state;
+    fixture f;
+    build(&f);
+    cs_design_optimize_def def = run_def();
+    def.alpha_upper = 60 * CS_DEG; /* below the start angle */
+    cs_joint_potential pot = cs_target_joint_potential(f.target);
+    cs_error err;
+    assert_null(cs_design_optimizer_create(f.g.d, f.g.q, f.lk, ALPHA, &pot, &def, &err));
+    assert_int_equal(err.status, CS_ERR_INVALID);
+    printf("    %s\n", err.message);
+    def = run_def();
+    def.w_fairness = -1;
+    assert_null(cs_design_optimizer_create(f.g.d, f.g.q, f.lk, ALPHA, &pot, &def, &err));
+    assert_int_equal(err.status, CS_ERR_INVALID);
+    teardown(&f);
+}
+
+int test_design_optimize_run(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(optimize_recovers_reachable_target),
+        cmocka_unit_test(optimize_resume_matches_uninterrupted),
+        cmocka_unit_test(optimize_refuses_bad_options),
+    };
+    return cmocka_run_group_tests_name("design_optimize", tests, NULL, NULL);
+}
