@@ -10,6 +10,7 @@
 #include "cshell/deploy.h"
 #include "cshell/design_format.h"
 #include "cshell/linkage_format.h"
+#include "cshell/linkage_picture.h"
 #include "cshell/mesh_export.h"
 #include "commands.h"
 
@@ -186,38 +187,13 @@ static cs_status cs_deploy_csv(const char *path, const cs_deploy_step *rows, int
     return cs_atomic_commit(&f, err);
 }
 
-/* Every segment's centreline at the accepted state, with its vertex stresses. */
+/* The linkage's accepted state coloured by its vertex stresses. */
 static cs_status cs_deploy_png(const char *path, cs_linkage *lk, const double *vm, bool top, const char *title,
                                const char *subtitle, cs_error *err)
 {
-    int64_t ns = cs_linkage_nsegments(lk), total = 0;
-    for (int64_t s = 0; s < ns; ++s) total += cs_rod_nvars(cs_linkage_segment_rod(lk, s));
-    if (ns < 1) return cs_error_set(err, CS_ERR_INVALID, "%s: the linkage has no segments", path);
-    cs_render_polyline *pl = cs_calloc((size_t)ns, sizeof *pl);
-    double *x = cs_malloc(sizeof(double) * (size_t)total);
-    if (!pl || !x) {
-        cs_free(pl), cs_free(x);
-        return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    }
-    int64_t ox = 0, ov = 0;
-    for (int64_t s = 0; s < ns; ++s) {
-        const cs_rod *rod = cs_linkage_segment_rod(lk, s);
-        int64_t nv = cs_rod_nvertices(rod);
-        memcpy(x + ox, cs_linkage_segment_state(lk, s), sizeof(double) * (size_t)cs_rod_nvars(rod));
-        pl[s] = (cs_render_polyline){.count = nv, .points = x + ox, .values = vm + ov, .width = 3};
-        ox += cs_rod_nvars(rod), ov += nv;
-    }
-    double vmax = 0;
-    for (int64_t k = 0; k < ov; ++k) vmax = fmax(vmax, vm[k]);
-    /* a stress-free state (round-off only) gets a fixed 0 .. 1 kPa range instead of a noisy one */
-    cs_render_scene sc = {.title = title, .subtitle = subtitle, .npolylines = ns, .polylines = pl,
-                          .scalar_label = "von Mises stress (MPa)", .scalar_unit = 1e6,
-                          .scalar_min = 0, .scalar_max = fmax(vmax, 1e3)};
-    cs_render_def def = cs_render_def_default();
-    if (top) def.azimuth_deg = -90, def.elevation_deg = 90;
-    cs_status st = cs_render_polylines_png(path, &sc, &def, err);
-    cs_free(pl), cs_free(x);
-    return st;
+    cs_linkage_picture_def d = cs_linkage_picture_def_default();
+    d.title = title, d.subtitle = subtitle, d.top = top;
+    return cs_linkage_picture_png(path, lk, vm, &d, err);
 }
 
 /* Start-state record (step 0 of the table). */
