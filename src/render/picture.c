@@ -1,13 +1,12 @@
 /* PNG pictures of polylines with cairo (see include/cshell/render.h). */
 #include "cshell/render.h"
 
-#include <cairo/cairo.h> /* the build adds no -I for cairo */
 #include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
-#include "cshell/io.h"
+#include "render/render_internal.h"
 
 enum {
     CS_TITLE_PX = 20,    /* title font size */
@@ -18,8 +17,6 @@ enum {
     CS_FORCE_ARROW = 56, /* force arrow length in the plot (px) */
     CS_LEGEND_ARROW = 30 /* and in the legend */
 };
-
-static const double ink[3] = {0.12, 0.12, 0.12};
 
 cs_render_def cs_render_def_default(void)
 {
@@ -110,11 +107,6 @@ static void view_fit(const cs_render_scene *sc, const double rect[4], view *v)
     v->oy = 0.5 * (rect[1] + rect[3]) + v->scale * 0.5 * (box[1] + box[3]);
 }
 
-static void set_rgb(cairo_t *cr, const double c[3])
-{
-    cairo_set_source_rgb(cr, c[0], c[1], c[2]);
-}
-
 /* Scalar range [lo, hi] of the colour map (never empty). */
 static void scalar_range(const cs_render_scene *sc, double range[2])
 {
@@ -182,7 +174,7 @@ static void draw_polyline(cairo_t *cr, const view *v, const cs_render_polyline *
         else
             cairo_line_to(cr, a[0], a[1]);
     }
-    set_rgb(cr, pl->color);
+    csi_render_rgb(cr, pl->color);
     cairo_stroke(cr);
 }
 
@@ -214,7 +206,7 @@ static void draw_symbol(cairo_t *cr, cs_render_marker_kind kind, double x, doubl
 {
     const double m = CS_MARK;
     cairo_set_line_width(cr, 2);
-    set_rgb(cr, ink);
+    csi_render_rgb(cr, csi_render_ink);
     switch (kind) {
     case CS_RENDER_MARKER_CLAMP:
         cairo_rectangle(cr, x - m, y - m, 2 * m, 2 * m);
@@ -263,34 +255,6 @@ static void draw_marker(cairo_t *cr, const view *v, const cs_render_marker *mk)
     draw_symbol(cr, mk->kind, p[0], p[1], s, CS_FORCE_ARROW);
 }
 
-static void set_font(cairo_t *cr, double size, bool bold)
-{
-    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL,
-                           bold ? CAIRO_FONT_WEIGHT_BOLD : CAIRO_FONT_WEIGHT_NORMAL);
-    cairo_set_font_size(cr, size);
-}
-
-static void draw_text(cairo_t *cr, double x, double y, double size, bool bold, const char *s)
-{
-    set_font(cr, size, bold);
-    cairo_move_to(cr, x, y);
-    cairo_show_text(cr, s);
-}
-
-static double text_width(cairo_t *cr, const char *s)
-{
-    cairo_text_extents_t ext;
-    cairo_text_extents(cr, s, &ext);
-    return ext.x_advance;
-}
-
-/* Tick spacing 1, 2 or 5 times a power of ten giving about n ticks over span. */
-static double nice_step(double span, int n)
-{
-    double raw = span / n, p = pow(10, floor(log10(raw))), f = raw / p;
-    return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * p;
-}
-
 static void draw_colorbar(cairo_t *cr, const cs_render_scene *sc, const double range[2],
                              const double rect[4])
 {
@@ -306,14 +270,14 @@ static void draw_colorbar(cairo_t *cr, const cs_render_scene *sc, const double r
     cairo_set_source(cr, g);
     cairo_fill_preserve(cr);
     cairo_pattern_destroy(g);
-    set_rgb(cr, ink);
+    csi_render_rgb(cr, csi_render_ink);
     cairo_set_line_width(cr, 1);
     cairo_stroke(cr);
-    set_font(cr, CS_SUBTITLE_PX, false);
-    double caption = text_width(cr, sc->scalar_label);
-    draw_text(cr, fmin(rect[2] + 10, rect[2] + CS_BAR_BAND - caption), rect[1] + 12, CS_SUBTITLE_PX,
+    csi_render_font(cr, CS_SUBTITLE_PX, false);
+    double caption = csi_render_text_width(cr, sc->scalar_label);
+    csi_render_text(cr, fmin(rect[2] + 10, rect[2] + CS_BAR_BAND - caption), rect[1] + 12, CS_SUBTITLE_PX,
             false, sc->scalar_label);
-    double lo = range[0] / unit, hi = range[1] / unit, step = nice_step(hi - lo, 5);
+    double lo = range[0] / unit, hi = range[1] / unit, step = csi_render_nice_step(hi - lo, 5);
     for (double t = ceil(lo / step - 1e-9) * step; t <= hi + 1e-9 * step; t += step) {
         double y = y1 - (t - lo) / (hi - lo) * (y1 - y0);
         char label[32];
@@ -321,7 +285,7 @@ static void draw_colorbar(cairo_t *cr, const cs_render_scene *sc, const double r
         cairo_move_to(cr, x + w, y);
         cairo_line_to(cr, x + w + 5, y);
         cairo_stroke(cr);
-        draw_text(cr, x + w + 8, y + 5, CS_SUBTITLE_PX, false, label);
+        csi_render_text(cr, x + w + 8, y + 5, CS_SUBTITLE_PX, false, label);
     }
 }
 
@@ -337,7 +301,7 @@ static void draw_axes(cairo_t *cr, const view *v, const double rect[4])
         double d[2] = {s[0], -s[1]};
         cairo_set_source_rgb(cr, 0.35, 0.35, 0.35);
         draw_arrow(cr, ox + 36 * d[0], oy + 36 * d[1], d, 36);
-        draw_text(cr, ox + 48 * d[0] - 4, oy + 48 * d[1] + 5, CS_SUBTITLE_PX, false, names[a]);
+        csi_render_text(cr, ox + 48 * d[0] - 4, oy + 48 * d[1] + 5, CS_SUBTITLE_PX, false, names[a]);
     }
 }
 
@@ -348,7 +312,7 @@ static const char *marker_names[CS_RENDER_MARKER_KINDS] = {
 static void draw_legend(cairo_t *cr, const cs_render_scene *sc, double x, double y,
                            const double range[2])
 {
-    set_font(cr, CS_SUBTITLE_PX, false);
+    csi_render_font(cr, CS_SUBTITLE_PX, false);
     for (int64_t i = 0; i < sc->npolylines; ++i) {
         const cs_render_polyline *pl = &sc->polylines[i];
         bool seen = false;
@@ -361,14 +325,14 @@ static void draw_legend(cairo_t *cr, const cs_render_scene *sc, double x, double
             value_rgb(0.5 * (range[0] + range[1]), range, c);
         else
             memcpy(c, pl->color, sizeof c);
-        set_rgb(cr, c);
+        csi_render_rgb(cr, c);
         cairo_set_line_width(cr, line_width(pl));
         cairo_move_to(cr, x, y - 5);
         cairo_line_to(cr, x + 28, y - 5);
         cairo_stroke(cr);
-        set_rgb(cr, ink);
-        draw_text(cr, x + 36, y, CS_SUBTITLE_PX, false, pl->label);
-        x += 36 + text_width(cr, pl->label) + 24;
+        csi_render_rgb(cr, csi_render_ink);
+        csi_render_text(cr, x + 36, y, CS_SUBTITLE_PX, false, pl->label);
+        x += 36 + csi_render_text_width(cr, pl->label) + 24;
     }
     for (int k = 0; k < CS_RENDER_MARKER_KINDS; ++k) {
         bool present = false;
@@ -379,10 +343,10 @@ static void draw_legend(cairo_t *cr, const cs_render_scene *sc, double x, double
         bool arrow = k == CS_RENDER_MARKER_FORCE;
         draw_symbol(cr, (cs_render_marker_kind)k, arrow ? x + CS_LEGEND_ARROW : x + 8, y - 5,
                        right, CS_LEGEND_ARROW);
-        set_rgb(cr, ink);
+        csi_render_rgb(cr, csi_render_ink);
         double at = x + (arrow ? CS_LEGEND_ARROW + 8 : 26);
-        draw_text(cr, at, y, CS_SUBTITLE_PX, false, marker_names[k]);
-        x = at + text_width(cr, marker_names[k]) + 24;
+        csi_render_text(cr, at, y, CS_SUBTITLE_PX, false, marker_names[k]);
+        x = at + csi_render_text_width(cr, marker_names[k]) + 24;
     }
 }
 
@@ -438,72 +402,34 @@ static void draw_scene(cairo_t *cr, const cs_render_scene *sc, const cs_render_d
     for (int64_t i = 0; i < sc->nmarkers; ++i) draw_marker(cr, &v, &sc->markers[i]);
     draw_axes(cr, &v, rect);
     if (bar) draw_colorbar(cr, sc, range, rect);
-    set_rgb(cr, ink);
+    csi_render_rgb(cr, csi_render_ink);
     double y = def->margin + CS_TITLE_PX;
-    if (sc->title) draw_text(cr, def->margin, y, CS_TITLE_PX, true, sc->title);
+    if (sc->title) csi_render_text(cr, def->margin, y, CS_TITLE_PX, true, sc->title);
     if (sc->subtitle)
-        draw_text(cr, def->margin, y + (sc->title ? CS_SUBTITLE_PX + 10 : 0), CS_SUBTITLE_PX, false,
+        csi_render_text(cr, def->margin, y + (sc->title ? CS_SUBTITLE_PX + 10 : 0), CS_SUBTITLE_PX, false,
                 sc->subtitle);
     draw_legend(cr, sc, def->margin, def->height - def->margin, range);
 }
 
-/* cairo's PNG encoder writes through this into the atomic file. */
-typedef struct png_sink {
-    cs_atomic_file *file;
-    cs_error *err;
-} png_sink;
+/* What draw_scene needs, passed through csi_render_png. */
+typedef struct scene_job {
+    const cs_render_scene *scene;
+    const cs_render_def *def;
+} scene_job;
 
-static cairo_status_t png_write(void *closure, const unsigned char *data, unsigned int n)
+static void draw_job(cairo_t *cr, const void *ctx)
 {
-    png_sink *sink = closure;
-    return cs_atomic_write(sink->file, data, n, sink->err) == CS_OK ? CAIRO_STATUS_SUCCESS
-                                                                    : CAIRO_STATUS_WRITE_ERROR;
-}
-
-/* A cairo failure: its own allocation failures are out of memory too. */
-static cs_status cairo_failed(cairo_status_t cst, const char *path, cs_error *err)
-{
-    return cs_error_set(err, cst == CAIRO_STATUS_NO_MEMORY ? CS_ERR_NOMEM : CS_ERR_BACKEND, "%s: cairo: %s", path,
-                        cairo_status_to_string(cst));
-}
-
-static cs_status png_save(cairo_surface_t *surface, const char *path, cs_error *err)
-{
-    cs_atomic_file *f = cs_atomic_open(path, err);
-    if (!f) return err ? err->status : CS_ERR_IO;
-    png_sink sink = {f, err};
-    cairo_status_t cst = cairo_surface_write_to_png_stream(surface, png_write, &sink);
-    if (cst != CAIRO_STATUS_SUCCESS) {
-        cs_atomic_abort(&f);
-        if (cst == CAIRO_STATUS_WRITE_ERROR && err && err->status != CS_OK) return err->status;
-        return cairo_failed(cst, path, err);
-    }
-    return cs_atomic_commit(&f, err);
+    const scene_job *job = ctx;
+    draw_scene(cr, job->scene, job->def);
 }
 
 cs_status cs_render_polylines_png(const char *path, const cs_render_scene *scene,
                                   const cs_render_def *def, cs_error *err)
 {
-    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
-    if (!err) err = &scratch;
     if (!path || !scene) return cs_error_set(err, CS_ERR_INVALID, "picture: no path or scene");
     cs_render_def d = def ? *def : cs_render_def_default();
     cs_status st = scene_check(path, scene, &d, err);
     if (st != CS_OK) return st;
-    cairo_surface_t *surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, d.width, d.height);
-    cairo_t *cr = cairo_create(surface);
-    cairo_status_t cst = cairo_status(cr);
-    if (cst == CAIRO_STATUS_SUCCESS) {
-        draw_scene(cr, scene, &d);
-        cst = cairo_status(cr);
-    }
-    if (cst == CAIRO_STATUS_SUCCESS) {
-        cairo_surface_flush(surface);
-        st = png_save(surface, path, err);
-    } else {
-        st = cairo_failed(cst, path, err);
-    }
-    cairo_destroy(cr);
-    cairo_surface_destroy(surface);
-    return st;
+    scene_job job = {scene, &d};
+    return csi_render_png(path, d.width, d.height, draw_job, &job, err);
 }
