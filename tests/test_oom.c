@@ -951,6 +951,19 @@ static cs_status run_render_png(void *ctx, cs_error *err)
     return cs_render_polylines_png(path, &scene, &def, err);
 }
 
+/* A chart with a log axis, a gap, a labelled and an automatically coloured series. */
+static cs_status run_plot_png(void *ctx, cs_error *err)
+{
+    scenario_ctx *c = ctx;
+    char path[128];
+    snprintf(path, sizeof path, "%s/plot.png", c->out);
+    static const double x[4] = {0, 1, 2, 3}, y[4] = {1, 0.1, NAN, 0.002};
+    cs_plot_series s[2] = {{"J", 4, x, y, {0, 0, 1}}, {NULL, 4, x, x, {-1, -1, -1}}};
+    cs_plot_def def = cs_plot_def_default();
+    def.width = 160, def.height = 120, def.title = "title", def.xlabel = "x", def.ylabel = "y", def.log_y = true;
+    return cs_plot_png(path, s, 2, &def, err);
+}
+
 static void oom_scenario(void **state)
 {
     (void)state;
@@ -977,6 +990,7 @@ static void oom_scenario(void **state)
         {"cs_scenario_result_write", NULL, run_result_write, NULL, c.out, 0, true},
         {"cs_scenario_picture_png", NULL, run_scenario_picture, NULL, c.out, 0, true},
         {"cs_render_polylines_png", NULL, run_render_png, NULL, c.out, 0, true},
+        {"cs_plot_png", NULL, run_plot_png, NULL, c.out, 0, true},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) oom_loop(&cases[i], &c);
     cs_free(c.result_text);

@@ -3,8 +3,8 @@
  * them readable; cs_test_json() swaps the quotes. */
 #include "test_util.h"
 #include "test_alloc.h"
+#include "test_tmpdir.h"
 
-#include <dirent.h>
 #include <jansson.h>
 #include <stdlib.h>
 #include <string.h>
@@ -348,50 +348,6 @@ static void scenario_valid_scenario_loads(void **state)
 /* ---------------------------------------------------------------------------------- */
 /* Solving and the result file */
 
-static char cs_tmpdir[64];
-
-static int cs_setup_tmpdir(void **state)
-{
-    (void)state;
-    strcpy(cs_tmpdir, "/tmp/cs_scenario_test_XXXXXX");
-    return mkdtemp(cs_tmpdir) ? 0 : -1;
-}
-
-/* Remove the temporary directory and what is in it. */
-static int cs_teardown_tmpdir(void **state)
-{
-    (void)state;
-    DIR *d = opendir(cs_tmpdir);
-    if (!d) return 0;
-    struct dirent *e;
-    char path[512];
-    while ((e = readdir(d)))
-        if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) {
-            snprintf(path, sizeof path, "%s/%s", cs_tmpdir, e->d_name);
-            if (remove(path) != 0) rmdir(path);
-        }
-    closedir(d);
-    rmdir(cs_tmpdir);
-    return 0;
-}
-
-/* Number of entries of the temporary directory whose name contains part. */
-static int cs_count_entries(const char *part)
-{
-    DIR *d = opendir(cs_tmpdir);
-    int n = 0;
-    struct dirent *e;
-    while (d && (e = readdir(d)))
-        if (strstr(e->d_name, part)) ++n;
-    if (d) closedir(d);
-    return n;
-}
-
-static void cs_tmp_path(const char *name, char *out, size_t size)
-{
-    snprintf(out, size, "%s/%s", cs_tmpdir, name);
-}
-
 /* Parse and solve text, failing the test on any error; *s gets the scenario. */
 static cs_scenario_result *cs_test_solve(const char *text, const cs_scenario_solve_def *def,
                                          cs_scenario **s)
@@ -493,9 +449,9 @@ static void scenario_result_file_round_trip(void **state)
     cs_error err;
     cs_error_clear(&err);
     char path[128];
-    cs_tmp_path("result.json", path, sizeof path);
+    test_tmpdir_path("result.json", path, sizeof path);
     assert_int_equal(cs_scenario_result_write(r, path, &err), CS_OK);
-    assert_int_equal(cs_count_entries(".tmp-"), 0);
+    assert_int_equal(test_tmpdir_count(".tmp-"), 0);
 
     json_error_t je;
     json_t *root = json_load_file(path, 0, &je);
@@ -541,17 +497,17 @@ static void scenario_atomic_commit_and_abort(void **state)
 {
     (void)state;
     char path[128];
-    cs_tmp_path("atomic.txt", path, sizeof path);
+    test_tmpdir_path("atomic.txt", path, sizeof path);
     cs_error err;
     cs_error_clear(&err);
     assert_int_equal(cs_write_file_atomic(path, "old\n", 4, &err), CS_OK);
     cs_atomic_file *f = cs_atomic_open(path, &err);
     assert_non_null(f);
     assert_int_equal(cs_atomic_printf(f, &err, "%s %d\n", "new", 2), CS_OK);
-    assert_int_equal(cs_count_entries(".atomic.txt.tmp-"), 1);
+    assert_int_equal(test_tmpdir_count(".atomic.txt.tmp-"), 1);
     cs_atomic_abort(&f);
     assert_null(f);
-    assert_int_equal(cs_count_entries(".tmp-"), 0);
+    assert_int_equal(test_tmpdir_count(".tmp-"), 0);
     char *text = cs_read_file(path, NULL, &err);
     assert_string_equal(text, "old\n"); /* an aborted write leaves the old file */
     cs_free(text);
@@ -570,7 +526,7 @@ static void scenario_atomic_commit_and_abort(void **state)
     assert_int_equal(st.st_mode & 0777, 0640);
     /* a new file gets 0666 less the umask, not the 0600 of mkstemp */
     char fresh[128];
-    cs_tmp_path("fresh.txt", fresh, sizeof fresh);
+    test_tmpdir_path("fresh.txt", fresh, sizeof fresh);
     mode_t old_mask = umask(022);
     assert_int_equal(cs_write_file_atomic(fresh, "x", 1, &err), CS_OK);
     umask(old_mask);
@@ -588,14 +544,14 @@ static void scenario_atomic_failures_leave_nothing(void **state)
     assert_non_null(strstr(err.message, "/nonexistent/dir/out.json"));
     /* a directory as target is refused before anything is written */
     char dir[192], inner[128];
-    cs_tmp_path("a_directory", dir, sizeof dir);
+    test_tmpdir_path("a_directory", dir, sizeof dir);
     assert_int_equal(mkdir(dir, 0755), 0);
     cs_error_clear(&err);
     assert_int_equal(cs_write_file_atomic(dir, "x", 1, &err), CS_ERR_IO);
     assert_non_null(strstr(err.message, "a_directory: is a directory"));
     /* a rename that fails at commit (the target became a non-empty directory meanwhile)
      * must remove the temporary file */
-    cs_tmp_path("late", inner, sizeof inner);
+    test_tmpdir_path("late", inner, sizeof inner);
     cs_atomic_file *f = cs_atomic_open(inner, &err);
     assert_non_null(f);
     assert_int_equal(cs_atomic_write(f, "abc", 3, &err), CS_OK);
@@ -605,10 +561,10 @@ static void scenario_atomic_failures_leave_nothing(void **state)
     assert_int_equal(cs_atomic_commit(&f, &err), CS_ERR_IO);
     assert_null(f);
     assert_non_null(strstr(err.message, "late: cannot replace the file"));
-    assert_int_equal(cs_count_entries(".tmp-"), 0);
+    assert_int_equal(test_tmpdir_count(".tmp-"), 0);
     rmdir(dir);
     rmdir(inner);
-    cs_tmp_path("a_directory", dir, sizeof dir);
+    test_tmpdir_path("a_directory", dir, sizeof dir);
     rmdir(dir);
 }
 
@@ -623,7 +579,7 @@ static void scenario_picture_is_a_png(void **state)
     cs_render_marker mk = {CS_RENDER_MARKER_FORCE, {1, 1, 0.5}, {0, 0, -1}};
     cs_render_scene sc = {"title", NULL, 1, &line, 1, &mk, "value (MPa)", 1e6, 0, 0};
     char path[128];
-    cs_tmp_path("picture.png", path, sizeof path);
+    test_tmpdir_path("picture.png", path, sizeof path);
     cs_error err;
     cs_error_clear(&err);
     assert_int_equal(cs_render_polylines_png(path, &sc, NULL, &err), CS_OK);
@@ -639,7 +595,7 @@ static void scenario_picture_is_a_png(void **state)
     def.width = 10;
     line.points = pts;
     assert_int_equal(cs_render_polylines_png(path, &sc, &def, &err), CS_ERR_INVALID);
-    assert_int_equal(cs_count_entries(".tmp-"), 0);
+    assert_int_equal(test_tmpdir_count(".tmp-"), 0);
 }
 
 /* n rods named r0, r1, ... except that rods[dup] is named like rods[0]. */
@@ -708,5 +664,5 @@ int test_scenario_run(void)
         cmocka_unit_test(scenario_picture_is_a_png),
         cmocka_unit_test(scenario_duplicate_names_are_found_before_building),
     };
-    return cmocka_run_group_tests_name("scenario", tests, cs_setup_tmpdir, cs_teardown_tmpdir);
+    return cmocka_run_group_tests_name("scenario", tests, test_tmpdir_setup, test_tmpdir_teardown);
 }

@@ -20,6 +20,7 @@
 #include "cshell/mesh_export.h"
 #include "cshell/newton.h"
 #include "cshell/optimizer.h"
+#include "cshell/plot.h"
 #include "cshell/render.h"
 #include "cshell/rod.h"
 #include "cshell/scenario.h"
