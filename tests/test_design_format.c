@@ -1,15 +1,20 @@
 /* Design files and cut layouts: the shipped example designs load (families, beam width, flat
  * linkage at rest with zero energy), every beam outline is one closed, counter-clockwise,
- * simple polygon holding its joint holes, the self-intersection test itself, and strict
- * errors with JSON paths. */
+ * simple polygon holding its joint holes, the self-intersection test itself, strict
+ * errors with JSON paths, the optimization inputs (target weights, boundary joints, yield
+ * stress) and writing a loaded design back with new variables. */
 #include "test_util.h"
 
+#include <inttypes.h>
+#include <jansson.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "cshell/design_format.h"
 #include "cshell/fab.h"
+#include "cshell/io.h"
 #include "cshell/linkage.h"
 
 #define EXD "examples/designs/"
@@ -326,6 +331,274 @@ static void design_format_errors(void **state)
     assert_int_equal(err.status, CS_ERR_IO);
 }
 
+
+/* ---------------------------------------------------------------------------------- */
+/* Optimization inputs: target weights, boundary joints, yield stress */
+
+static cs_design_file *parse_ok(const char *text)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    cs_design_file *f = cs_design_file_parse(text, "d.json", &err);
+    if (!f) fail_msg("%s", err.message);
+    return f;
+}
+
+static void design_format_target_weights(void **state)
+{
+    (void)state;
+    /* absent: all 1 */
+    char *s = design_text(NULL, NULL, NULL);
+    cs_design_file *f = parse_ok(s);
+    const double *w = cs_design_file_target_weights(f);
+    assert_non_null(w);
+    for (int i = 0; i < 12; ++i) assert_true(w[i] == 1);
+    cs_design_file_destroy(&f);
+    cs_free(s);
+    /* given: read as they are; a free end (node 4) and joints (0, 1) may have weight 0 */
+    s = design_text(", \"target_weights\": [0, 0, 2.5, 1, 0, 1, 1, 1, 1, 1, 1, 3]", NULL, NULL);
+    f = parse_ok(s);
+    w = cs_design_file_target_weights(f);
+    static const double want[12] = {0, 0, 2.5, 1, 0, 1, 1, 1, 1, 1, 1, 3};
+    for (int i = 0; i < 12; ++i) assert_true(w[i] == want[i]);
+    cs_design_file_destroy(&f);
+    cs_free(s);
+
+    expect_error(", \"target_weights\": [1, 1, 1, -1, 1, 1, 1, 1, 1, 1, 1, 1]", NULL, NULL, CS_ERR_INVALID,
+                 "d.json: target_weights[3]: must be >= 0, got -1");
+    expect_error(", \"target_weights\": [1, 1, 1]", NULL, NULL, CS_ERR_INVALID,
+                 "d.json: target_weights: has 3 entries, but the design has 12 nodes (one weight per node)");
+    expect_error(", \"target_weights\": [1, 1, \"x\", 1, 1, 1, 1, 1, 1, 1, 1, 1]", NULL, NULL, CS_ERR_PARSE,
+                 "d.json: target_weights[2]: ");
+    expect_error(", \"target_weights\": 1", NULL, NULL, CS_ERR_PARSE, "d.json: target_weights: ");
+    /* only the free ends (4..11) weighted: nothing to fit */
+    expect_error(", \"target_weights\": [0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1]", NULL, NULL, CS_ERR_INVALID,
+                 "d.json: target_weights: every joint has weight 0 (at least one joint needs a positive weight)");
+    /* checked also where the optimization ignores them */
+    expect_error(", \"target_weights\": [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, -0.5]", NULL, NULL, CS_ERR_INVALID,
+                 "d.json: target_weights[11]: must be >= 0, got -0.5");
+}
+
+static void design_format_boundary_nodes(void **state)
+{
+    (void)state;
+    /* 2 + 2 curves with free ends at all four ends: no joint ends a curve */
+    char *s = design_text(NULL, NULL, NULL);
+    cs_design_file *f = parse_ok(s);
+    for (int64_t n = -1; n <= 12; ++n) assert_false(cs_design_file_boundary_node(f, n));
+    cs_design_file_destroy(&f);
+    cs_free(s);
+    /* the same 2 x 2 grid without free ends: every joint is a corner; a third row adds two
+     * boundary joints (ends of the columns' curves) */
+    s = design_text(NULL, "[[0,0],[0.1,0],[0,0.1],[0.1,0.1],[0,0.2],[0.1,0.2],[0.2,0.1]]",
+                    "[[0,1],[2,3,6],[4,5],[0,2,4],[1,3,5]]");
+    f = parse_ok(s);
+    for (int64_t n = 0; n < 7; ++n)
+        if (cs_design_file_boundary_node(f, n) != (n != 3 && n != 6)) fail_msg("node %" PRId64, n);
+    assert_false(cs_design_file_boundary_node(f, 7));
+    cs_design_file_destroy(&f);
+    cs_free(s);
+    /* rhombic.json: a 5 x 5 grid of joints, the 16 of its rim are boundary joints */
+    cs_error err;
+    f = cs_design_file_load(EXD "rhombic.json", &err);
+    if (!f) fail_msg("%s", err.message);
+    int count = 0;
+    for (int64_t n = 0; n < 25; ++n) count += cs_design_file_boundary_node(f, n);
+    assert_int_equal(count, 16);
+    cs_design_file_destroy(&f);
+}
+
+static void design_format_yield_stress(void **state)
+{
+    (void)state;
+    char *s = design_text(NULL, NULL, NULL);
+    cs_design_file *f = parse_ok(s);
+    assert_true(isnan(cs_design_file_yield_stress(f)));
+    cs_design_file_destroy(&f);
+    cs_free(s);
+    /* the beams' material's, not another one's; the flat linkage (a linkage file) accepts it */
+    static const char text[] =
+        "{\"format\": \"cshell.design/1\", \"materials\": {\"a\": {\"E\": 2e9, \"nu\": 0.3, \"yield_stress\": 1e6},"
+        " \"m\": {\"E\": 3e9, \"nu\": 0.35, \"yield_stress\": 5.5e7}},"
+        " \"sections\": {\"s\": {\"type\": \"rectangle\", \"width\": 0.008, \"height\": 0.002}},"
+        " \"material\": \"m\", \"section\": \"s\", \"nodes\": [[0, 0], [0.1, 0], [0, 0.1]], \"curves\": [[1, 0], [2, 0]]}";
+    f = parse_ok(text);
+    assert_true(cs_design_file_yield_stress(f) == 5.5e7);
+    cs_error err;
+    cs_linkage_file *lf = cs_design_file_linkage(f, &err);
+    if (!lf) fail_msg("%s", err.message);
+    cs_linkage_file_destroy(&lf);
+    cs_design_file_destroy(&f);
+    /* a material of the linkage and scenario formats too (the shared reader) */
+    s = design_text(NULL, NULL, NULL);
+    char *m = strstr(s, "\"nu\": 0.35}");
+    assert_non_null(m);
+    char *t = cs_malloc(strlen(s) + 64);
+    snprintf(t, strlen(s) + 64, "%.*s\"nu\": 0.35, \"yield_stress\": -1}%s", (int)(m - s), s, m + strlen("\"nu\": 0.35}"));
+    cs_error_clear(&err);
+    assert_null(cs_design_file_parse(t, "d.json", &err));
+    assert_int_equal(err.status, CS_ERR_INVALID);
+    assert_string_equal(err.message, "d.json: materials.m.yield_stress: must be > 0, got -1");
+    cs_free(t);
+    cs_free(s);
+}
+
+/* The shipped fuzz seed with the optimization inputs loads (a rejected seed would fuzz only
+ * the first checks of the reader). */
+static void design_format_fuzz_seed(void **state)
+{
+    (void)state;
+    cs_error err;
+    cs_design_file *f = cs_design_file_load("fuzz/corpus/design/lattice_3x2_weights.json", &err);
+    if (!f) fail_msg("%s", err.message);
+    static const double want[6] = {2, 1, 2, 2, 0.5, 2};
+    for (int i = 0; i < 6; ++i) assert_true(cs_design_file_target_weights(f)[i] == want[i]);
+    assert_true(cs_design_file_yield_stress(f) == 8e7);
+    for (int64_t n = 0; n < 6; ++n) assert_true(cs_design_file_boundary_node(f, n));
+    cs_design_file_destroy(&f);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Writing back with new variables */
+
+static char wq_dir[64];
+
+static const char *wq_path(const char *name)
+{
+    static char buf[128];
+    if (!wq_dir[0]) {
+        strcpy(wq_dir, "/tmp/cs_design_q_XXXXXX");
+        assert_non_null(mkdtemp(wq_dir));
+    }
+    snprintf(buf, sizeof buf, "%s/%s", wq_dir, name);
+    return buf;
+}
+
+/* Every key of a other than nodes and offsets is in b with an equal value, and b has no other. */
+static void expect_same_keys(const char *path_a, const char *path_b)
+{
+    json_error_t je;
+    json_t *a = json_load_file(path_a, 0, &je), *b = json_load_file(path_b, 0, &je);
+    assert_non_null(a), assert_non_null(b);
+    assert_int_equal(json_object_size(a) + !json_object_get(a, "offsets"), json_object_size(b));
+    const char *key;
+    json_t *v;
+    json_object_foreach (a, key, v) {
+        if (strcmp(key, "nodes") == 0 || strcmp(key, "offsets") == 0) continue;
+        if (!json_equal(v, json_object_get(b, key))) fail_msg("%s: key '%s' changed", path_b, key);
+    }
+    json_decref(a), json_decref(b);
+}
+
+static void design_format_write_q(void **state)
+{
+    (void)state;
+    static const char *const files[] = {EXD "curved_lattice.json", EXD "ring.json", EXD "rhombic.json",
+                                        "fuzz/corpus/design/lattice_3x2_weights.json"};
+    for (int e = 0; e < 4; ++e) {
+        cs_error err;
+        cs_design_file *f = cs_design_file_load(files[e], &err);
+        if (!f) fail_msg("%s: %s", files[e], err.message);
+        cs_design *d = cs_design_file_design(f);
+        int64_t n = cs_design_nvars(d), nn = cs_design_nnodes(d);
+        /* perturbed by a fraction of a millimetre, to values with no short decimal form */
+        double *q = cs_malloc(sizeof(double) * (size_t)n);
+        for (int64_t i = 0; i < n; ++i) q[i] = cs_design_file_q(f)[i] + 3e-4 * sin(1.7 * (double)i + 0.3) / 3;
+        assert_true(n > 2 * nn);
+        q[2 * nn] = -0.0; /* an offset: its sign bit is kept too */
+        const char *path = wq_path("q.json");
+        assert_int_equal(cs_design_file_write_q(f, q, path, &err), CS_OK);
+        cs_design_file *g = cs_design_file_load(path, &err);
+        if (!g) fail_msg("%s: %s", path, err.message);
+        assert_int_equal(cs_design_nvars(cs_design_file_design(g)), n);
+        assert_memory_equal(cs_design_file_q(g), q, sizeof(double) * (size_t)n);
+        /* materials, sections, deployment, ... kept as the file had them */
+        expect_same_keys(files[e], path);
+        assert_string_equal(cs_design_file_name(g), cs_design_file_name(f));
+        cs_rod_edge_props pf = cs_design_file_props(f), pg = cs_design_file_props(g);
+        assert_memory_equal(&pf, &pg, sizeof pf);
+        assert_memory_equal(cs_design_file_target_weights(g), cs_design_file_target_weights(f),
+                            sizeof(double) * (size_t)nn);
+        assert_memory_equal(cs_design_file_families(g), cs_design_file_families(f),
+                            sizeof(int) * (size_t)cs_design_ncurves(d));
+        /* the reloaded flat linkage is the one of the perturbed variables */
+        cs_linkage_file *lf = cs_design_file_linkage(g, &err), *l0 = cs_design_file_linkage(f, &err);
+        assert_non_null(lf), assert_non_null(l0);
+        cs_linkage_deployment dg = cs_linkage_file_deployment(lf), df = cs_linkage_file_deployment(l0);
+        assert_memory_equal(&dg, &df, sizeof dg);
+        const cs_linkage_def *ld = cs_linkage_file_def(lf);
+        cs_design_linkage dl;
+        assert_int_equal(cs_design_to_linkage_def(d, q, &pf, &dl, &err), CS_OK);
+        assert_int_equal(ld->njoints, dl.def.njoints);
+        assert_int_equal(ld->nsegments, dl.def.nsegments);
+        assert_memory_equal(ld->joint_positions, dl.joint_positions, sizeof(double) * 3 * (size_t)ld->njoints);
+        for (int64_t s = 0; s < ld->nsegments; ++s) {
+            assert_int_equal(ld->segments[s].npoints, dl.segments[s].npoints);
+            assert_memory_equal(ld->segments[s].points, dl.segments[s].points,
+                                sizeof(double) * 3 * (size_t)ld->segments[s].npoints);
+        }
+        cs_design_linkage_free(&dl);
+        cs_linkage_file_destroy(&lf), cs_linkage_file_destroy(&l0);
+        /* the text itself: the same as written, deterministic */
+        char *t1 = cs_design_file_format_q(f, q, &err), *t2 = cs_design_file_format_q(g, cs_design_file_q(g), &err);
+        assert_non_null(t1), assert_non_null(t2);
+        assert_string_equal(t1, t2);
+        char *disk = cs_read_file(path, NULL, &err);
+        assert_string_equal(disk, t1);
+        cs_free(disk), cs_free(t1), cs_free(t2);
+        cs_design_file_destroy(&g);
+        unlink(path);
+
+        /* a degenerate q: node 1 of the first segment onto node 0: nothing is written */
+        const cs_design_curve *c0 = &cs_design_file_def(f)->curves[0];
+        int64_t a = c0->nodes[0], b = c0->nodes[1];
+        q[2 * b] = q[2 * a], q[2 * b + 1] = q[2 * a + 1];
+        cs_error_clear(&err);
+        assert_int_equal(cs_design_file_write_q(f, q, path, &err), CS_ERR_INVALID);
+        char want[160];
+        snprintf(want, sizeof want, "%s: curves[0][1]: zero-length segment: nodes %" PRId64 " and %" PRId64, files[e],
+                 a, b);
+        if (!strstr(err.message, want)) fail_msg("'%s' (want '%s')", err.message, want);
+        assert_int_equal(access(path, F_OK), -1);
+        assert_null(cs_design_file_format_q(f, q, &err));
+        /* not finite */
+        q[2 * b] = NAN;
+        assert_int_equal(cs_design_file_write_q(f, q, path, &err), CS_ERR_INVALID);
+        snprintf(want, sizeof want, "%s: design variable q[%" PRId64 "] is not finite (nan)", files[e], 2 * b);
+        assert_string_equal(err.message, want);
+        assert_int_equal(access(path, F_OK), -1);
+        assert_int_equal(cs_design_file_write_q(f, cs_design_file_q(f), NULL, &err), CS_ERR_INVALID);
+        assert_null(cs_design_file_format_q(NULL, q, &err));
+        assert_int_equal(err.status, CS_ERR_INVALID);
+        cs_free(q);
+        cs_design_file_destroy(&f);
+    }
+    rmdir(wq_dir);
+}
+
+/* A file with k = 0 and no offsets keeps having none; one with k = 0 and empty offset lists
+ * keeps them. */
+static void design_format_write_q_no_offsets(void **state)
+{
+    (void)state;
+    for (int with = 0; with < 2; ++with) {
+        char *s = design_text(with ? ", \"control_points\": 0, \"offsets\": [[],[],[],[],[],[],[],[],[],[],[],[]]"
+                                   : ", \"control_points\": 0",
+                              NULL, NULL);
+        cs_design_file *f = parse_ok(s);
+        cs_error err;
+        char *t = cs_design_file_format_q(f, cs_design_file_q(f), &err);
+        if (!t) fail_msg("%s", err.message);
+        assert_true((strstr(t, "\"offsets\"") != NULL) == with);
+        cs_design_file *g = parse_ok(t);
+        assert_memory_equal(cs_design_file_q(g), cs_design_file_q(f), sizeof(double) * 24);
+        cs_design_file_destroy(&g);
+        cs_design_file_destroy(&f);
+        cs_free(t);
+        cs_free(s);
+    }
+}
+
 int test_design_format_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -333,6 +606,12 @@ int test_design_format_run(void)
         cmocka_unit_test(design_format_outlines_closed_simple),
         cmocka_unit_test(design_format_self_intersection),
         cmocka_unit_test(design_format_errors),
+        cmocka_unit_test(design_format_target_weights),
+        cmocka_unit_test(design_format_boundary_nodes),
+        cmocka_unit_test(design_format_yield_stress),
+        cmocka_unit_test(design_format_fuzz_seed),
+        cmocka_unit_test(design_format_write_q),
+        cmocka_unit_test(design_format_write_q_no_offsets),
     };
     return cmocka_run_group_tests_name("design_format", tests, NULL, NULL);
 }

@@ -1117,6 +1117,24 @@ static cs_status run_design_write(void *ctx, cs_error *err)
     return cs_design_file_write(&c->wdef, path, err);
 }
 
+/* The loaded design written back with its own variables (the text parsed back inside). */
+static cs_status run_design_format_q(void *ctx, cs_error *err)
+{
+    design_ctx *c = ctx;
+    char *text = cs_design_file_format_q(c->file, cs_design_file_q(c->file), err);
+    if (!text) return err->status;
+    cs_free(text);
+    return CS_OK;
+}
+
+static cs_status run_design_write_q(void *ctx, cs_error *err)
+{
+    design_ctx *c = ctx;
+    char path[128];
+    snprintf(path, sizeof path, "%s/design_q.json", c->out);
+    return cs_design_file_write_q(c->file, cs_design_file_q(c->file), path, err);
+}
+
 static cs_status run_cut_build(void *ctx, cs_error *err)
 {
     design_ctx *c = ctx;
@@ -1203,6 +1221,8 @@ static void oom_design(void **state)
         {"cs_design_file_write", NULL, run_design_write, NULL, c.out, 4, true},
         {"cs_design_symmetry_create", NULL, run_design_symmetry, NULL, NULL, 0, false},
         {"cs_design_file_format_text", NULL, run_design_text, NULL, NULL, 0, false},
+        {"cs_design_file_format_q", NULL, run_design_format_q, NULL, NULL, 0, false},
+        {"cs_design_file_write_q", NULL, run_design_write_q, NULL, c.out, 4, true},
         {"cs_cut_build (round, square ends)", NULL, run_cut_build, NULL, NULL, 0, true},
         {"cs_cut_write_svg", NULL, run_cut_svg, NULL, c.out, 0, true},
         {"cs_cut_write_dxf", NULL, run_cut_dxf, NULL, c.out, 0, true},

@@ -16,6 +16,12 @@
  * reader on the equivalent cshell.linkage/1 text: `cshell deploy design.json` goes through
  * exactly that linkage).
  *
+ * For design optimization (thesis §3.5) a file also holds per-node target weights (optional
+ * "target_weights", default all 1; the thesis' Fig. 3.7 weights the boundary joints up) and the
+ * beams' material may give a yield stress for the stress constraint. The parsed JSON is kept,
+ * so that an optimized design is written back with only its nodes and offsets changed
+ * (cs_design_file_format_q).
+ *
  * Geometry is bounded relative to the design itself, with ℓ its median node spacing (over the
  * nodes, the chord of each one's shortest segment; robust to a few far nodes, or a far cluster
  * of them): every segment chord and every offset at most
@@ -67,6 +73,14 @@ const cs_design_def *cs_design_file_def(const cs_design_file *f);
 /* In-plane beam width (m): the section outline's extent along u (d1); and its thickness along v. */
 double cs_design_file_beam_width(const cs_design_file *f);
 double cs_design_file_beam_thickness(const cs_design_file *f);
+/* Per-node target weights of design optimization (nnodes entries, all 1 when the file gives
+ * none; never NULL for a loaded file; the entries of free ends are not used). */
+const double *cs_design_file_target_weights(const cs_design_file *f);
+/* Whether node is a boundary joint of the grid: a joint (on two curves) that is the first or
+ * last node of at least one of its two curves (false for free ends and out-of-range nodes). */
+bool cs_design_file_boundary_node(const cs_design_file *f, int64_t node);
+/* The beams' material's yield stress (Pa, its "yield_stress"), NAN when the file gives none. */
+double cs_design_file_yield_stress(const cs_design_file *f);
 
 /* The flat linkage of the design as a loaded linkage file (owned by the caller): the
  * equivalent cshell.linkage/1 file (joints in node order of the joint nodes, one rod per
@@ -110,6 +124,15 @@ char *cs_design_file_format_text(const cs_design_write_def *d, cs_error *err);
 /* Format d, check the text with the reader (its error when it does not load: the file is not
  * written) and write it atomically to path. */
 cs_status cs_design_file_write(const cs_design_write_def *d, const char *path, cs_error *err);
+
+/* The cshell.design/1 text (cs_free() it) of the loaded file f with new variables q
+ * (cs_design_nvars entries, the layout of cs_design_file_q): "nodes" from the first 2 nnodes
+ * entries, "offsets" from the rest, every other key of the file kept; numbers %.17g, so q
+ * reads back bitwise. The text is parsed back: NULL with the reader's error when it does not
+ * load (a degenerate q), CS_ERR_INVALID for a non-finite entry. */
+char *cs_design_file_format_q(const cs_design_file *f, const double *q, cs_error *err);
+/* cs_design_file_format_q, written atomically to path (nothing is written on an error). */
+cs_status cs_design_file_write_q(const cs_design_file *f, const double *q, const char *path, cs_error *err);
 
 #ifdef __cplusplus
 }

@@ -10,12 +10,14 @@
 #include "cshell/design_format.h"
 #include "cshell/io.h"
 #include "geom/graph.h"
+#include "io/design_format_internal.h"
 #include "io/material_section.h"
 
 /* A loaded design file. */
 struct cs_design_file {
     char *name;
     char *source;  /* file name for messages */
+    json_t *root;  /* the parsed file, for writing it back with new variables (cs_design_file_format_q) */
     json_t *extra; /* the linkage-format keys: name, description, materials, sections, material,
                       section, deployment, actuation (as joints), pin_joint */
     int64_t nmaterials, nsections;
@@ -35,6 +37,8 @@ struct cs_design_file {
     cs_design_def def; /* curves point into curves */
     cs_design *design;
     double *q;
+    double *weights; /* nnodes target weights (all 1 when the file has none) */
+    bool *boundary;  /* nnodes: a joint at the first or last node of one of its curves */
 };
 
 /* ---------------------------------------------------------------------------------- */
@@ -51,8 +55,10 @@ void cs_design_file_destroy(cs_design_file **fp)
     }
     cs_free(f->materials), cs_free(f->sections);
     if (f->extra) json_decref(f->extra);
+    if (f->root) json_decref(f->root);
     for (int64_t c = 0; c < f->ncurves; ++c) cs_free(f->curve_nodes ? f->curve_nodes[c] : NULL);
     cs_free(f->curve_nodes), cs_free(f->curves), cs_free(f->nodes), cs_free(f->q), cs_free(f->family);
+    cs_free(f->weights), cs_free(f->boundary);
     cs_free(f->name), cs_free(f->source);
     cs_design_destroy(&f->design);
     cs_free(f);
@@ -71,6 +77,18 @@ const int *cs_design_file_families(const cs_design_file *f) { return f->family; 
 const cs_design_def *cs_design_file_def(const cs_design_file *f) { return &f->def; }
 double cs_design_file_beam_width(const cs_design_file *f) { return f->width; }
 double cs_design_file_beam_thickness(const cs_design_file *f) { return f->thickness; }
+const json_t *csi_design_file_json(const cs_design_file *f) { return f->root; }
+const char *csi_design_file_source(const cs_design_file *f) { return f->source ? f->source : "<design>"; }
+const double *cs_design_file_target_weights(const cs_design_file *f) { return f->weights; }
+bool cs_design_file_boundary_node(const cs_design_file *f, int64_t node)
+{
+    return node >= 0 && node < f->nnodes && f->boundary[node];
+}
+double cs_design_file_yield_stress(const cs_design_file *f)
+{
+    double y = f->materials[f->material].yield_stress;
+    return y > 0 ? y : NAN;
+}
 
 /* ---------------------------------------------------------------------------------- */
 /* Reading */
@@ -322,6 +340,45 @@ static cs_status df_read_offsets(csi_json_reader *r, const json_t *root, cs_desi
     return st;
 }
 
+/* The boundary joints (a joint that is the first or last node of one of its two curves) and
+ * the per-node target weights: "target_weights" (nnodes numbers >= 0, default all 1), with at
+ * least one positive weight on a joint, since free ends are not fitted to the target (the
+ * weighted fitting term of design optimization, thesis §3.5, Fig. 3.7). */
+static cs_status df_read_weights(csi_json_reader *r, const json_t *root, cs_design_file *f)
+{
+    int64_t nn = f->nnodes;
+    f->weights = cs_malloc(sizeof(double) * (size_t)nn);
+    f->boundary = cs_calloc((size_t)nn, sizeof(bool));
+    if (!f->weights || !f->boundary) return csi_scn_nomem(r);
+    for (int64_t c = 0; c < f->ncurves; ++c)
+        f->boundary[f->curves[c].nodes[0]] = f->boundary[f->curves[c].nodes[f->curves[c].nnodes - 1]] = true;
+    for (int64_t i = 0; i < nn; ++i) {
+        f->boundary[i] = f->boundary[i] && cs_design_node_joint(f->design, i) >= 0;
+        f->weights[i] = 1;
+    }
+    const json_t *arr = NULL;
+    cs_status st = csi_json_array(r, root, "target_weights", false, &arr);
+    if (st != CS_OK || !arr) return st;
+    if ((int64_t)json_array_size(arr) != nn)
+        return csi_json_fail_key(r, "target_weights", CS_ERR_INVALID,
+                                 "has %zu entries, but the design has %" PRId64 " nodes (one weight per node)",
+                                 json_array_size(arr), nn);
+    size_t mark = csi_json_push_key(r, "target_weights");
+    bool positive = false;
+    for (int64_t i = 0; i < nn && st == CS_OK; ++i) {
+        size_t e = csi_json_push_index(r, (size_t)i);
+        st = csi_json_as_number(r, json_array_get(arr, (size_t)i), &f->weights[i]);
+        if (st == CS_OK && !(f->weights[i] >= 0))
+            st = csi_json_fail(r, CS_ERR_INVALID, "must be >= 0, got %g", f->weights[i]);
+        positive = positive || (f->weights[i] > 0 && cs_design_node_joint(f->design, i) >= 0);
+        csi_json_pop(r, e);
+    }
+    if (st == CS_OK && !positive)
+        st = csi_json_fail(r, CS_ERR_INVALID, "every joint has weight 0 (at least one joint needs a positive weight)");
+    csi_json_pop(r, mark);
+    return st;
+}
+
 /* Keep value under key in f->extra (what the flat linkage file inherits); jansson drops a value it
  * cannot store (or a NULL one), which is out of memory. */
 static cs_status df_keep(csi_json_reader *r, cs_design_file *f, const char *key, json_t *value)
@@ -387,7 +444,7 @@ static cs_status df_read(csi_json_reader *r, const json_t *root, cs_design_file 
     static const char *const keys[] = {"format",   "name",           "description", "materials", "sections",
                                        "material", "section",        "control_points", "edges_per_segment",
                                        "nodes",    "curves",         "offsets",     "actuation", "pin_node",
-                                       "deployment", "stacking", NULL};
+                                       "deployment", "stacking", "target_weights", NULL};
     const char *format = NULL, *name = NULL, *desc = NULL;
     cs_status st = csi_json_check_object(r, root, NULL);
     if (st == CS_OK) st = csi_json_string(r, root, "format", true, &format);
@@ -465,6 +522,7 @@ static cs_status df_read(csi_json_reader *r, const json_t *root, cs_design_file 
     }
     if (st == CS_OK) st = df_read_offsets(r, root, f);
     if (st == CS_OK) st = df_read_actuation(r, root, f);
+    if (st == CS_OK) st = df_read_weights(r, root, f);
     if (st == CS_OK) {
         /* the flat linkage once: spline degeneracies and what the linkage reader checks */
         cs_error e;
@@ -494,6 +552,7 @@ cs_design_file *cs_design_file_parse(const char *text, const char *source, cs_er
     if (!root) return NULL;
     cs_design_file *f = cs_calloc(1, sizeof *f);
     cs_status st = f && (f->source = cs_strdup(r.source)) ? df_read(&r, root, f) : csi_scn_nomem(&r);
+    if (st == CS_OK) f->root = json_incref(root);
     json_decref(root);
     if (st != CS_OK) cs_design_file_destroy(&f);
     return f;

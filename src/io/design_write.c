@@ -3,7 +3,12 @@
  * numbers with %.10g (sub-nanometre for metre-sized layouts; magnitudes below 1e-13 written
  * as 0, so that a -0 or a rounding residue never shows), keys in a fixed order: the same
  * definition always gives the same bytes. The text is parsed back by the reader before it is
- * written (a file that cshell cannot read is never written), then written atomically. */
+ * written (a file that cshell cannot read is never written), then written atomically.
+ *
+ * A loaded file written back with new variables (cs_design_file_format_q, for design
+ * optimization) keeps its keys in their order and their values as read (jansson, %.17g);
+ * the new nodes and offsets are written exactly (the shortest of %.15g, %.16g, %.17g that
+ * reads back to the same double). */
 #include <inttypes.h>
 #include <math.h>
 #include <stdarg.h>
@@ -13,6 +18,8 @@
 
 #include "cshell/design_format.h"
 #include "cshell/io.h"
+#include "io/design_format_internal.h"
+#include "io/json_read.h"
 
 cs_design_write_def cs_design_write_def_default(void)
 {
@@ -79,6 +86,22 @@ static void dw_num(dw_buf *b, double v)
 {
     if (fabs(v) < 1e-13) v = 0;
     dw_put(b, "%.10g", v);
+}
+
+/* A number that reads back to the same double: the shortest of %.15g, %.16g and %.17g that does
+ * (%.17g always does), so that 0.1 stays 0.1; -0 as "-0.0" (JSON "-0" is the integer 0). */
+static void dw_exact(dw_buf *b, double v)
+{
+    if (v == 0 && signbit(v)) {
+        dw_put(b, "-0.0");
+        return;
+    }
+    char s[32];
+    for (int p = 15; p <= 17; ++p) {
+        snprintf(s, sizeof s, "%.*g", p, v);
+        if (p == 17 || strtod(s, NULL) == v) break;
+    }
+    dw_put(b, "%s", s);
 }
 
 static cs_status dw_check(const cs_design_write_def *d, cs_error *err)
@@ -163,20 +186,128 @@ char *cs_design_file_format_text(const cs_design_write_def *d, cs_error *err)
     return b.s;
 }
 
+/* text when the reader accepts it (source names it in messages), else NULL with the reader's
+ * error (text freed). */
+static char *dw_loads(char *text, const char *source, cs_error *err)
+{
+    cs_design_file *f = text ? cs_design_file_parse(text, source, err) : NULL;
+    if (!f) {
+        cs_free(text);
+        return NULL;
+    }
+    cs_design_file_destroy(&f);
+    return text;
+}
+
+/* Write text atomically to path and free it; NULL text: the status already in err. */
+static cs_status dw_write(char *text, const char *path, cs_error *err)
+{
+    if (!text) return err->status != CS_OK ? err->status : CS_ERR_INVALID;
+    cs_status st = cs_write_file_atomic(path, text, strlen(text), err);
+    cs_free(text);
+    return st;
+}
+
 cs_status cs_design_file_write(const cs_design_write_def *d, const char *path, cs_error *err)
 {
     cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
     if (!err) err = &scratch;
     if (!path) return cs_error_set(err, CS_ERR_INVALID, "design writer: no path");
-    char *text = cs_design_file_format_text(d, err);
-    if (!text) return err ? err->status : CS_ERR_INVALID;
-    cs_design_file *f = cs_design_file_parse(text, path, err);
-    if (!f) {
-        cs_free(text);
-        return err ? err->status : CS_ERR_INVALID;
+    return dw_write(dw_loads(cs_design_file_format_text(d, err), path, err), path, err);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* A loaded file with new variables */
+
+/* value of a kept key on one line (jansson: ", " and ": " separators without JSON_INDENT or
+ * JSON_COMPACT; %.17g); arrays of arrays or objects (curves) one element per line. */
+static void dw_json(dw_buf *b, const json_t *value)
+{
+    const size_t flags = JSON_ENCODE_ANY | JSON_REAL_PRECISION(17);
+    size_t n = json_is_array(value) ? json_array_size(value) : 0;
+    bool rows = n > 0;
+    for (size_t i = 0; i < n; ++i) rows = rows && (json_is_array(json_array_get(value, i)) || json_is_object(json_array_get(value, i)));
+    for (size_t i = 0; i < (rows ? n : 1); ++i) {
+        char *s = json_dumps(rows ? json_array_get(value, i) : value, flags);
+        if (!s) {
+            b->failed = true;
+            return;
+        }
+        if (rows) dw_put(b, "%s    %s%s", i ? ",\n" : "[\n", s, i + 1 < n ? "" : "\n  ]");
+        else dw_put(b, "%s", s);
+        cs_free(s);
     }
-    cs_design_file_destroy(&f);
-    cs_status st = cs_write_file_atomic(path, text, strlen(text), err);
-    cs_free(text);
-    return st;
+}
+
+/* "offsets" from q: k per segment, segments numbered curve by curve along each curve
+ * (cs_design_offset_index, as the reader fills them). */
+static void dw_offsets(dw_buf *b, const cs_design *d, const double *q)
+{
+    int64_t ns = cs_design_nsegments(d), k = cs_design_control_points(d);
+    dw_put(b, "[\n");
+    for (int64_t s = 0; s < ns; ++s) {
+        const double *o = q + cs_design_offset_index(d, s);
+        dw_put(b, "    [");
+        for (int64_t i = 0; i < k; ++i) dw_put(b, "%s", i ? ", " : ""), dw_exact(b, o[i]);
+        dw_put(b, "]%s\n", s + 1 < ns ? "," : "");
+    }
+    dw_put(b, "  ]");
+}
+
+char *cs_design_file_format_q(const cs_design_file *f, const double *q, cs_error *err)
+{
+    if (!f || !q) {
+        cs_error_set(err, CS_ERR_INVALID, "design writer: NULL design file or variables");
+        return NULL;
+    }
+    const char *src = csi_design_file_source(f);
+    const cs_design *d = cs_design_file_design(f);
+    int64_t n = cs_design_nvars(d), nn = cs_design_nnodes(d);
+    for (int64_t i = 0; i < n; ++i)
+        if (!isfinite(q[i])) {
+            cs_error_set(err, CS_ERR_INVALID, "%s: design variable q[%" PRId64 "] is not finite (%g)", src, i, q[i]);
+            return NULL;
+        }
+    csi_json_use_allocator(); /* json_dumps text is released with cs_free */
+    /* json_dumps may drop a key whose text it failed to append and still return the rest
+     * (csi_json_dump): any failed allocation from here on is out of memory */
+    uint64_t failures = cs_alloc_stats_get().failures;
+    const json_t *root = csi_design_file_json(f);
+    /* offsets where the file had them, else after the curves (left out only when k = 0) */
+    bool offsets = json_object_get(root, "offsets") || cs_design_control_points(d) > 0;
+    dw_buf b = {NULL, 0, 0, false};
+    const char *key, *sep = "{\n";
+    const json_t *v;
+    json_object_foreach ((json_t *)root, key, v) {
+        dw_put(&b, "%s  ", sep), dw_string(&b, key), dw_put(&b, ": "), sep = ",\n";
+        if (strcmp(key, "nodes") == 0) {
+            dw_put(&b, "[\n");
+            for (int64_t i = 0; i < nn; ++i) {
+                dw_put(&b, "    ["), dw_exact(&b, q[2 * i]), dw_put(&b, ", "), dw_exact(&b, q[2 * i + 1]);
+                dw_put(&b, "]%s\n", i + 1 < nn ? "," : "");
+            }
+            dw_put(&b, "  ]");
+        } else if (strcmp(key, "offsets") == 0) {
+            dw_offsets(&b, d, q);
+        } else {
+            dw_json(&b, v);
+        }
+        if (strcmp(key, "curves") == 0 && offsets && !json_object_get(root, "offsets"))
+            dw_put(&b, ",\n  \"offsets\": "), dw_offsets(&b, d, q);
+    }
+    dw_put(&b, "\n}\n");
+    if (b.failed || cs_alloc_stats_get().failures != failures) {
+        cs_free(b.s);
+        cs_error_set(err, CS_ERR_NOMEM, "design writer: out of memory");
+        return NULL;
+    }
+    return dw_loads(b.s, src, err);
+}
+
+cs_status cs_design_file_write_q(const cs_design_file *f, const double *q, const char *path, cs_error *err)
+{
+    cs_error scratch; /* err may be NULL: the status is read from it */
+    if (!err) err = &scratch;
+    if (!path) return cs_error_set(err, CS_ERR_INVALID, "design writer: no path");
+    return dw_write(cs_design_file_format_q(f, q, err), path, err);
 }

@@ -95,13 +95,15 @@ static cs_status scn_read_shear(csi_json_reader *r, const json_t *v, csi_scn_mat
 cs_status csi_scn_read_material(csi_json_reader *r, const char *name, const json_t *v, void *rec)
 {
     csi_scn_material *m = rec;
-    static const char *const keys[] = {"E", "nu", "G", "density", NULL};
+    static const char *const keys[] = {"E", "nu", "G", "density", "yield_stress", NULL};
     m->name = cs_strdup(name);
     if (!m->name) return csi_scn_nomem(r);
     cs_status st = csi_json_check_object(r, v, keys);
     if (st == CS_OK) st = csi_json_positive(r, v, "E", true, &m->E);
     if (st == CS_OK) st = scn_read_shear(r, v, m);
     if (st == CS_OK) st = csi_json_positive(r, v, "density", false, &m->density);
+    /* for the stress constraint of design optimization (thesis §3.5); records are zeroed */
+    if (st == CS_OK) st = csi_json_positive(r, v, "yield_stress", false, &m->yield_stress);
     return st;
 }
 

@@ -2,7 +2,7 @@
  * (cshell.scenario/1, scenario.c) and the linkage format (cshell.linkage/1, linkage_format.c).
  *
  * Design note: both formats have the same "materials" object ({"name": {"E", "nu" | "G",
- * "density"}}) and "sections" object ({"name": {"type": "rectangle" | "ellipse" | "L" |
+ * "density", "yield_stress"}}) and "sections" object ({"name": {"type": "rectangle" | "ellipse" | "L" |
  * "polygon", ...}}), read by the same functions so that the syntax and the messages stay
  * identical. Records of a named list have `char *name` as their first member (lookup by name
  * relies on it). Internal to the io layer. */
@@ -13,12 +13,13 @@
 #include "cshell/section.h"
 #include "io/json_read.h"
 
-/* A named material: Young's modulus, shear modulus, density. */
+/* A named material: Young's modulus, shear modulus, density, yield stress. */
 typedef struct csi_scn_material {
     char *name;
     double E;       /* Pa */
     double G;       /* Pa (given, or E / (2 (1 + nu))) */
     double density; /* kg/m³, 0 when not given */
+    double yield_stress; /* Pa, 0 when not given (the stress constraint of design optimization) */
 } csi_scn_material;
 
 /* A named cross-section, built once and shared by every edge that uses it. */
