@@ -461,19 +461,6 @@ static void design_format_fuzz_seed(void **state)
 /* ---------------------------------------------------------------------------------- */
 /* Writing back with new variables */
 
-static char wq_dir[64];
-
-static const char *wq_path(const char *name)
-{
-    static char buf[128];
-    if (!wq_dir[0]) {
-        strcpy(wq_dir, "/tmp/cs_design_q_XXXXXX");
-        assert_non_null(mkdtemp(wq_dir));
-    }
-    snprintf(buf, sizeof buf, "%s/%s", wq_dir, name);
-    return buf;
-}
-
 /* Every key of a other than nodes and offsets is in b with an equal value, and b has no other. */
 static void expect_same_keys(const char *path_a, const char *path_b)
 {
@@ -495,6 +482,9 @@ static void design_format_write_q(void **state)
     (void)state;
     static const char *const files[] = {EXD "curved_lattice.json", EXD "ring.json", EXD "rhombic.json",
                                         "fuzz/corpus/design/lattice_3x2_weights.json"};
+    char dir[64] = "/tmp/cs_design_q_XXXXXX", path[128];
+    assert_non_null(mkdtemp(dir));
+    snprintf(path, sizeof path, "%s/q.json", dir);
     for (int e = 0; e < 4; ++e) {
         cs_error err;
         cs_design_file *f = cs_design_file_load(files[e], &err);
@@ -506,7 +496,6 @@ static void design_format_write_q(void **state)
         for (int64_t i = 0; i < n; ++i) q[i] = cs_design_file_q(f)[i] + 3e-4 * sin(1.7 * (double)i + 0.3) / 3;
         assert_true(n > 2 * nn);
         q[2 * nn] = -0.0; /* an offset: its sign bit is kept too */
-        const char *path = wq_path("q.json");
         assert_int_equal(cs_design_file_write_q(f, q, path, &err), CS_OK);
         cs_design_file *g = cs_design_file_load(path, &err);
         if (!g) fail_msg("%s: %s", path, err.message);
@@ -573,7 +562,7 @@ static void design_format_write_q(void **state)
         cs_free(q);
         cs_design_file_destroy(&f);
     }
-    rmdir(wq_dir);
+    rmdir(dir);
 }
 
 /* A file with k = 0 and no offsets keeps having none; one with k = 0 and empty offset lists

@@ -1101,12 +1101,17 @@ static cs_status run_design_symmetry(void *ctx, cs_error *err)
     OOM_RETURN_OBJECT(cs_design_symmetry_create(d, &sd, err), symmetry_destroy_any);
 }
 
-static cs_status run_design_text(void *ctx, cs_error *err)
+/* The status of a formatter's text (freed). */
+static cs_status text_status(char *text, cs_error *err)
 {
-    char *text = cs_design_file_format_text(&((design_ctx *)ctx)->wdef, err);
     if (!text) return err->status;
     cs_free(text);
     return CS_OK;
+}
+
+static cs_status run_design_text(void *ctx, cs_error *err)
+{
+    return text_status(cs_design_file_format_text(&((design_ctx *)ctx)->wdef, err), err);
 }
 
 static cs_status run_design_write(void *ctx, cs_error *err)
@@ -1121,10 +1126,7 @@ static cs_status run_design_write(void *ctx, cs_error *err)
 static cs_status run_design_format_q(void *ctx, cs_error *err)
 {
     design_ctx *c = ctx;
-    char *text = cs_design_file_format_q(c->file, cs_design_file_q(c->file), err);
-    if (!text) return err->status;
-    cs_free(text);
-    return CS_OK;
+    return text_status(cs_design_file_format_q(c->file, cs_design_file_q(c->file), err), err);
 }
 
 static cs_status run_design_write_q(void *ctx, cs_error *err)
