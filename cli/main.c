@@ -25,6 +25,8 @@ static const cs_cli_command cs_commands[] = {
      cs_cmd_deploy},
     {"layout", "laser-cutting files of a design's flat beams (cshell.design/1 -> SVG or DXF, CSV)",
      cs_cmd_layout},
+    {"optimize", "optimize a design to deploy onto a target surface (cshell.design/1 + OBJ/PLY -> outputs)",
+     cs_cmd_optimize},
     {"generate", "a design from a topology family and edits (-> cshell.design/1, opening angles)",
      cs_cmd_generate},
 };

@@ -59,6 +59,8 @@ typedef struct cs_design_optimize_def {
     bool min_angle;            /* the minimum-angle constraint; default true */
     cs_min_angle_def angle;    /* its s and ε; default cs_min_angle_def_default() (0.01, π/128) */
     bool fix_alpha;            /* hold the deployed angle (not a variable); default false */
+    bool hessian_products;     /* give Newton–CG the Hessian-vector products of J (else it builds an L-BFGS
+                                  model from gradients); default true */
     double alpha_lower, alpha_upper; /* bounds of ᾱ (rad); default 1° and 179° */
     /* Called after every iteration (row: the new iterate); returning false stops the run cleanly. */
     bool (*on_iteration)(void *ctx, const cs_design_optimize_row *row);

@@ -21,6 +21,7 @@ cs_design_optimize_def cs_design_optimize_def_default(void)
     d.w_fairness = 1;
     d.w_curvature = 0;
     d.min_angle = true;
+    d.hessian_products = true;
     d.angle = cs_min_angle_def_default();
     d.alpha_lower = 1 * CS_DEG;
     d.alpha_upper = 179 * CS_DEG;
@@ -251,7 +252,8 @@ static bool problem_iteration(void *ctx, const cs_opt_iteration *it)
 static cs_opt_problem make_problem(cs_design_optimizer *o)
 {
     cs_opt_problem p = {.n = o->nz, .m = o->def.min_angle ? 1 : 0, .lower = o->lower, .upper = o->upper, .ctx = o,
-                        .eval = problem_eval, .hvp = problem_hvp, .on_iteration = problem_iteration};
+                        .eval = problem_eval, .hvp = o->def.hessian_products ? problem_hvp : NULL,
+                        .on_iteration = problem_iteration};
     return p;
 }
 
