@@ -189,6 +189,8 @@ typedef struct cs_optimize_run {
     cs_design_optimizer *opt;
     cs_atomic_dir *out;
     char *checkpoint; /* OUTDIR/checkpoint.bin */
+    char *ckpt;       /* its contents for --resume */
+    size_t ckpt_size;
     cs_opt_measure initial, final;
     double alpha;
     bool measured_initial;
@@ -458,16 +460,19 @@ static cs_status write_outputs(cs_optimize_run *r, const cs_opt_report *rep, cs_
     return st;
 }
 
-static int resume(cs_optimize_run *r, cs_error *err)
+/* The checkpoint of --resume, read before the (long) start so that a missing one fails at once. */
+static int read_checkpoint(cs_optimize_run *r, cs_error *err)
 {
-    size_t size = 0;
-    char *buf = cs_read_file(r->checkpoint, &size, err);
-    if (!buf) {
+    if (!(r->ckpt = cs_read_file(r->checkpoint, &r->ckpt_size, err))) {
         cs_cli_error("optimize: --resume: %s", err->message);
         return cs_cli_exit_code(err->status);
     }
-    cs_status st = cs_design_optimizer_load(r->opt, (const unsigned char *)buf, size, err);
-    cs_free(buf);
+    return CS_EXIT_OK;
+}
+
+static int resume(cs_optimize_run *r, cs_error *err)
+{
+    cs_status st = cs_design_optimizer_load(r->opt, (const unsigned char *)r->ckpt, r->ckpt_size, err);
     if (st != CS_OK) return fail(st, r->checkpoint, err);
     int64_t n;
     const cs_design_optimize_row *rows = cs_design_optimizer_history(r->opt, &n);
@@ -490,6 +495,7 @@ static int go(cs_optimize_run *r, cs_error *err)
     size_t len = strlen(a->outdir) + 32;
     if (!(r->checkpoint = cs_malloc(len))) return CS_EXIT_INTERNAL;
     snprintf(r->checkpoint, len, "%s/%s", a->outdir, cs_optimize_outputs[OUT_CHECKPOINT]);
+    if (a->resume && (code = read_checkpoint(r, err)) != CS_EXIT_OK) return code;
     cs_design_optimize_def def = make_def(r);
     cs_joint_potential pot = cs_target_joint_potential(r->target);
     fprintf(stderr, "optimize: %s: %lld design variables, %lld joints, start deployment to %.4g deg\n", a->input,
@@ -549,6 +555,6 @@ int cs_cmd_optimize(int argc, char **argv)
     cs_linkage_file_destroy(&r.tfile);
     cs_linkage_file_destroy(&r.lfile);
     cs_design_file_destroy(&r.file);
-    cs_free(r.positions), cs_free(r.weights), cs_free(r.checkpoint);
+    cs_free(r.positions), cs_free(r.weights), cs_free(r.checkpoint), cs_free(r.ckpt);
     return code;
 }

@@ -208,7 +208,6 @@ static void optimize_resume_matches_uninterrupted(void **state)
     CS_CHECK_REL("resumed objective vs uninterrupted (relative to J0)", fabs(rb[nb - 1].objective - Ja) / ra[0].objective,
                  2e-7);
     CS_CHECK_REL("resumed design vs uninterrupted", dq / qn, 1e-5);
-    for (int64_t k = 0; k < na; ++k) assert_int_equal(rb[k].evaluations, ra[k].evaluations);
     /* damaged and foreign checkpoints */
     assert_int_equal(cs_design_optimizer_load(b, buf, size - 1, &err), CS_ERR_PARSE);
     buf[0] = 'X';

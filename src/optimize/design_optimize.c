@@ -145,11 +145,13 @@ static cs_status evaluate(cs_design_optimizer *o, const double *z, double *f, do
     evaluation e;
     cs_status st = CS_OK;
     bool done = false;
-    if (o->have_anchor && (!o->have_last || !same(o, o->zlast, o->zanchor))) {
-        done = same(o, z, o->zanchor);
-        st = done ? revert(o, &e.ev, grad ? o->gq : NULL, &ga, err) : revert(o, NULL, NULL, NULL, err);
-        if (st != CS_OK) return st;
+    if (o->have_anchor && same(o, z, o->zanchor)) { /* the iterate itself: its equilibrium, exactly */
+        done = true;
+        st = revert(o, &e.ev, grad ? o->gq : NULL, &ga, err);
+    } else if (o->have_anchor && (!o->have_last || !same(o, o->zlast, o->zanchor))) {
+        st = revert(o, NULL, NULL, NULL, err);
     }
+    if (st != CS_OK) return st;
     to_design(o, z, o->q, &alpha);
     if (!done) st = cs_design_opt_evaluate(o->prob, o->q, alpha, &e.ev, grad ? o->gq : NULL, &ga, err);
     if (st == CS_OK) st = constraint(o, o->q, &e.constraint, jac ? o->hq : NULL, &e.min_angle, err);
@@ -428,10 +430,13 @@ double cs_design_optimizer_best_alpha(const cs_design_optimizer *o)
 
 cs_status cs_design_optimizer_settle(cs_design_optimizer *o, cs_design_opt_eval *ev, cs_error *err)
 {
-    double alpha;
-    to_design(o, o->zbest, o->q, &alpha);
-    cs_status st = cs_design_opt_evaluate(o->prob, o->q, alpha, ev, NULL, NULL, err);
-    if (st == CS_OK) o->have_last = o->last_grad = false;
+    /* through evaluate: the best point is usually the accepted iterate, restored exactly */
+    double f;
+    cs_status st = evaluate(o, o->zbest, &f, NULL, NULL, NULL, err);
+    if (st == CS_NOT_CONVERGED)
+        return cs_error_set(err, CS_NOT_CONVERGED, "design optimization: the best design's equilibrium could not be "
+                            "solved again");
+    if (st == CS_OK && ev) *ev = o->ring[(o->ring_next + RING - 1) % RING].ev;
     return st;
 }
 

@@ -1,0 +1,74 @@
+# Command-line tests of `cshell optimize` (design optimization towards a target).
+# Sourced by tests/cli/run.sh (uses its TOOL, TMP, run, check, check_error, check_file, json_ok, png_ok).
+
+echo "cli: optimize"
+check "optimize --help" 0 "$TOOL" optimize --help
+grep -q -- '--w-target' "$OUT" && grep -q -- '--resume' "$OUT" || bad "optimize --help lists the options"
+
+DESIGN=examples/designs/lattice_rbf.json
+# a dome over the design's deployed footprint (about 0.44 m wide, z in [-0.16, 0.11] m)
+python3 - "$TMP/dome.obj" <<'PY'
+import sys
+n, L = 12, 0.3
+with open(sys.argv[1], "w") as o:
+    for i in range(n + 1):
+        for j in range(n + 1):
+            x, y = -L + 2 * L * i / n, -L + 2 * L * j / n
+            o.write("v %.9g %.9g %.9g\n" % (x, y, -0.05 + 0.15 * (1 - (x * x + y * y) / 0.09)))
+    for i in range(n):
+        for j in range(n):
+            a = i * (n + 1) + j + 1
+            o.write("f %d %d %d\nf %d %d %d\n" % (a, a + n + 1, a + n + 2, a, a + n + 2, a + 1))
+PY
+
+check_error "optimize: missing target" 2 "missing the target" "$TOOL" optimize "$DESIGN" -o "$TMP/o"
+check_error "optimize: unknown method" 2 "is not newton-cg" "$TOOL" optimize "$DESIGN" --target "$TMP/dome.obj" -o "$TMP/o" --method bfgs
+check_error "optimize: --resume with ipopt" 2 "Newton-CG runs only" "$TOOL" optimize "$DESIGN" --target "$TMP/dome.obj" -o "$TMP/o" --method ipopt --resume
+check_error "optimize: unreadable target" 4 "nothere.obj" "$TOOL" optimize "$DESIGN" --target "$TMP/nothere.obj" -o "$TMP/o"
+printf 'v 0 0 0\nv 1 0 0\nf 1 2 3\n' > "$TMP/bad.obj"
+check_error "optimize: malformed target" 3 "bad.obj" "$TOOL" optimize "$DESIGN" --target "$TMP/bad.obj" -o "$TMP/o"
+check_error "optimize: target linkage with other joints" 3 "same joints" "$TOOL" optimize "$DESIGN" --target examples/designs/ring.json -o "$TMP/o"
+check_error "optimize: --resume without a checkpoint" 4 "checkpoint.bin" "$TOOL" optimize "$DESIGN" --target "$TMP/dome.obj" -o "$TMP/none" --resume
+
+# four iterations uninterrupted, and two + a resumed two
+opt_ok() {
+    check "optimize $1" 0 "$TOOL" optimize "$DESIGN" --target "$TMP/dome.obj" -o "$TMP/$1" --max-iterations "$2" $3
+    for f in optimized.json report.json report.md history.csv checkpoint.bin cut.svg cut.dxf beams.csv; do
+        [ -s "$TMP/$1/$f" ] || bad "$1: $f written"
+    done
+    for f in objective initial_deviation initial_stress optimized_deviation optimized_stress; do
+        check_file "$1: $f.png is a PNG" png_ok "$TMP/$1/$f.png"
+    done
+}
+opt_ok full 4 ""
+grep -q '^optimize: iteration 4: J' "$ERR" || bad "optimize: one progress line per iteration"
+grep -q '^| max deviation' "$ERR" || bad "optimize: the report table on stderr"
+run python3 - "$TMP/full/report.json" "$TMP/full/history.csv" <<'PY'
+import csv, json, sys
+r = json.load(open(sys.argv[1]))
+assert r["format"] == "cshell.optimize-report/1"
+for k in ("objective", "energy", "max_deviation", "rms_deviation", "max_von_mises"):
+    assert r["initial"][k] > 0 and r["final"][k] > 0, k
+assert r["final"]["objective"] < 0.9 * r["initial"]["objective"], (r["initial"]["objective"], r["final"]["objective"])
+assert r["iterations"] == 4 and r["equilibrium_solves"] >= 4 and r["seconds"] > 0
+rows = list(csv.DictReader(open(sys.argv[2])))
+assert len(rows) == 5 and rows[-1]["iteration"] == "4"
+assert abs(float(rows[-1]["objective"]) - r["final"]["objective"]) <= 1e-9 * r["final"]["objective"]
+PY
+[ "$rc" = 0 ] && ok "optimize: report.json and history.csv agree, J decreased by 10 %" || bad "optimize: report.json ($rc)"
+check "optimize: the optimized design deploys" 0 "$TOOL" deploy "$TMP/full/optimized.json" -o "$TMP/full_deployed" --steps 3
+
+opt_ok part 2 ""
+check "optimize --resume" 0 "$TOOL" optimize "$DESIGN" --target "$TMP/dome.obj" -o "$TMP/part" --max-iterations 4 --resume
+grep -q 'resuming after iteration 2' "$ERR" || bad "optimize --resume: says where it resumes"
+run python3 - "$TMP/full/report.json" "$TMP/part/report.json" "$TMP/part/history.csv" <<'PY'
+import csv, json, sys
+a, b = (json.load(open(p))["final"]["objective"] for p in sys.argv[1:3])
+assert abs(a - b) <= 1e-6 * a, (a, b)
+assert len(list(csv.DictReader(open(sys.argv[3])))) == 5
+PY
+[ "$rc" = 0 ] && ok "optimize: resumed run ends where the uninterrupted one does" || bad "optimize: resume ($rc)"
+
+check "optimize --time-limit" 0 "$TOOL" optimize "$DESIGN" --target "$TMP/dome.obj" -o "$TMP/timed" --time-limit 0.001
+grep -q '"status": "time_limit"' "$TMP/timed/report.json" || bad "optimize --time-limit: status time_limit in report.json"
+no_temp_files "$TMP" "optimize outputs"
