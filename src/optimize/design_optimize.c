@@ -52,6 +52,8 @@ struct cs_design_optimizer {
     int64_t nanchor;
     bool have_anchor;
     double *zbest;  /* the best point the optimizer returned (nz) */
+    double *zbest_seen, *best_state, best_f; /* the best feasible evaluation so far and its equilibrium */
+    bool have_best_state;
     bool have_best;
     double *ringz;  /* RING × nz */
     evaluation ring[RING];
@@ -170,6 +172,14 @@ static cs_status evaluate(cs_design_optimizer *o, const double *z, double *f, do
     if (jac && o->def.min_angle && !o->def.fix_alpha) jac[o->nq] = 0;
     memcpy(o->zlast, z, sizeof(double) * (size_t)o->nz);
     o->have_last = true, o->last_grad = grad != NULL;
+    if (o->best_state && (!o->def.min_angle || e.constraint >= -o->def.optimizer.ctol) &&
+        (!o->have_best_state || e.ev.objective < o->best_f)) { /* keep its equilibrium for the outputs */
+        int64_t n;
+        const double *x = cs_design_opt_state(o->prob, &n);
+        memcpy(o->best_state, x, sizeof(double) * (size_t)n);
+        memcpy(o->zbest_seen, z, sizeof(double) * (size_t)o->nz);
+        o->best_f = e.ev.objective, o->have_best_state = true;
+    }
     memcpy(o->ringz + o->ring_next * o->nz, z, sizeof(double) * (size_t)o->nz);
     o->ring[o->ring_next] = e;
     o->ring_next = (o->ring_next + 1) % RING;
@@ -265,12 +275,12 @@ static cs_opt_problem make_problem(cs_design_optimizer *o)
 static cs_status alloc_all(cs_design_optimizer *o, cs_error *err)
 {
     size_t nq = (size_t)o->nq, nz = (size_t)o->nz, nj = (size_t)o->nj;
-    o->q0 = cs_malloc(sizeof(double) * (5 * nq + nj + (9 + RING) * nz));
+    o->q0 = cs_malloc(sizeof(double) * (5 * nq + nj + (10 + RING) * nz));
     if (!o->q0) return cs_error_set(err, CS_ERR_NOMEM, "design optimization: out of memory");
     o->q = o->q0 + nq, o->gq = o->q + nq, o->hq = o->gq + nq, o->vq = o->hq + nq, o->angles = o->vq + nq;
     o->scale = o->angles + nj, o->lower = o->scale + nz, o->upper = o->lower + nz, o->zw = o->upper + nz;
     o->gw = o->zw + nz, o->zlast = o->gw + nz, o->zbest = o->zlast + nz, o->ringz = o->zbest + nz;
-    o->zanchor = o->ringz + RING * nz;
+    o->zanchor = o->ringz + RING * nz, o->zbest_seen = o->zanchor + nz;
     return CS_OK;
 }
 
@@ -349,7 +359,8 @@ cs_design_optimizer *cs_design_optimizer_create(cs_design *d, const double *q0, 
         if (st == CS_OK && !add_row(o, 0, &o->ring[(o->ring_next + RING - 1) % RING], 0))
             st = cs_error_set(err, CS_ERR_NOMEM, "design optimization: out of memory");
         cs_design_opt_state(o->prob, &o->nanchor);
-        if (st == CS_OK && !(o->anchor = cs_malloc(sizeof(double) * (size_t)o->nanchor)))
+        if (st == CS_OK && (!(o->anchor = cs_malloc(sizeof(double) * (size_t)o->nanchor)) ||
+                            !(o->best_state = cs_malloc(sizeof(double) * (size_t)o->nanchor))))
             st = cs_error_set(err, CS_ERR_NOMEM, "design optimization: out of memory");
         if (st == CS_OK) set_anchor(o);
         memcpy(o->zbest, o->zw, sizeof(double) * (size_t)o->nz);
@@ -367,6 +378,7 @@ void cs_design_optimizer_destroy(cs_design_optimizer **op)
     cs_fairness_destroy(&o->fair);
     cs_free(o->rows);
     cs_free(o->anchor);
+    cs_free(o->best_state);
     cs_free(o->q0);
     cs_free(o);
     *op = NULL;
@@ -430,9 +442,15 @@ double cs_design_optimizer_best_alpha(const cs_design_optimizer *o)
 
 cs_status cs_design_optimizer_settle(cs_design_optimizer *o, cs_design_opt_eval *ev, cs_error *err)
 {
-    /* through evaluate: the best point is usually the accepted iterate, restored exactly */
     double f;
-    cs_status st = evaluate(o, o->zbest, &f, NULL, NULL, NULL, err);
+    cs_status st;
+    if (o->have_best_state && same(o, o->zbest, o->zbest_seen)) {
+        /* the best point's own equilibrium, restored exactly (solving again from elsewhere may fail) */
+        memcpy(o->anchor, o->best_state, sizeof(double) * (size_t)o->nanchor);
+        memcpy(o->zanchor, o->zbest, sizeof(double) * (size_t)o->nz);
+        o->have_anchor = true, o->have_last = false;
+    }
+    st = evaluate(o, o->zbest, &f, NULL, NULL, NULL, err);
     if (st == CS_NOT_CONVERGED)
         return cs_error_set(err, CS_NOT_CONVERGED, "design optimization: the best design's equilibrium could not be "
                             "solved again");
