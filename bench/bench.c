@@ -133,5 +133,6 @@ int main(int argc, char **argv)
         bench_report("rod: cantilever", sizes[k], runs, r);
     }
     bench_linkages(reps, quick);
+    bench_optimize(quick);
     return 0;
 }

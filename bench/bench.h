@@ -26,5 +26,7 @@ int bench_reps_left(const bench_result *runs, int done, int reps);
 bool bench_selected(const char *name);
 /* Deployment benchmarks (bench_linkage.c). */
 void bench_linkages(int reps, bool quick);
+/* Design-optimization benchmark (bench_optimize.c): one run. */
+void bench_optimize(bool quick);
 
 #endif

@@ -38,7 +38,8 @@ static const char cs_optimize_help[] =
     "      --gtol X            converged at a KKT residual of X in the scaled variables (default 1e-6)\n"
     "      --resume            continue the run saved in OUTDIR/checkpoint.bin (Newton-CG)\n"
     "      --method M          newton-cg (default), ipopt or slsqp\n"
-    "      --lbfgs             Newton-CG on an L-BFGS model instead of Hessian-vector products\n"
+    "      --hvp               Newton-CG on the exact Hessian-vector products of J (Gauss-Newton in\n"
+    "                          the target term) instead of its default L-BFGS model\n"
     "      --w-target W        weight w_T of the target term (default 1000)\n"
     "      --w-fairness W      weight w_ip of the fairness regularizer (default 1)\n"
     "      --w-curvature W     weight w_k of the rest-curvature regularizer (default 0)\n"
@@ -59,7 +60,7 @@ static const char cs_optimize_help[] =
 typedef struct cs_optimize_args {
     const char *input, *target, *outdir;
     double angle; /* degrees, NAN = default */
-    bool fix_angle, resume, no_min_angle, lbfgs;
+    bool fix_angle, resume, no_min_angle, hvp;
     int max_iterations;
     double time_limit, ftol, gtol;
     cs_opt_method method;
@@ -68,7 +69,7 @@ typedef struct cs_optimize_args {
 } cs_optimize_args;
 
 enum { O_OUTPUT, O_TARGET, O_ANGLE, O_FIX, O_MAXIT, O_TIME, O_FTOL, O_GTOL, O_RESUME, O_METHOD, O_WT, O_WF, O_WK,
-       O_WB, O_MINANG, O_NOMIN, O_UP, O_DOWN, O_LBFGS, O_HELP };
+       O_WB, O_MINANG, O_NOMIN, O_UP, O_DOWN, O_HVP, O_HELP };
 
 static const cs_cli_option cs_optimize_options[] = {
     [O_OUTPUT] = {"output", 'o', true},       [O_TARGET] = {"target", 0, true},
@@ -80,7 +81,7 @@ static const cs_cli_option cs_optimize_options[] = {
     [O_WK] = {"w-curvature", 0, true},        [O_WB] = {"boundary-weight", 0, true},
     [O_MINANG] = {"min-angle", 0, true},      [O_NOMIN] = {"no-min-angle", 0, false},
     [O_UP] = {"up", 0, false},                [O_DOWN] = {"down", 0, false},
-    [O_LBFGS] = {"lbfgs", 0, false},          [O_HELP] = {"help", 'h', false},
+    [O_HVP] = {"hvp", 0, false},            [O_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -107,7 +108,7 @@ static bool cs_optimize_option(int k, const char *v, cs_optimize_args *a)
     case O_WB: return cs_cli_number(c, "boundary-weight", v, 0, 1e6, false, &a->boundary_weight);
     case O_MINANG: return cs_cli_number(c, "min-angle", v, 0, 90, true, &a->min_angle);
     case O_NOMIN: a->no_min_angle = true; return true;
-    case O_LBFGS: a->lbfgs = true; return true;
+    case O_HVP: a->hvp = true; return true;
     case O_UP:
     case O_DOWN:
         if (a->direction) {
@@ -364,7 +365,7 @@ static cs_design_optimize_def make_def(cs_optimize_run *r)
     d.min_angle = !a->no_min_angle;
     if (!isnan(a->min_angle)) d.angle.epsilon = a->min_angle * CS_DEG;
     d.fix_alpha = a->fix_angle;
-    d.hessian_products = !a->lbfgs;
+    d.hessian_products = a->hvp; /* L-BFGS by default: measured faster on the examples (docs/optimize.md) */
     d.on_iteration = on_iteration, d.ctx = r;
     return d;
 }

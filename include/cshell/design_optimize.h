@@ -93,6 +93,16 @@ double cs_design_optimizer_best_alpha(const cs_design_optimizer *o);
 cs_status cs_design_optimizer_settle(cs_design_optimizer *o, cs_design_opt_eval *ev, cs_error *err);
 /* The history (rows 0 .. count−1), owned by o. */
 const cs_design_optimize_row *cs_design_optimizer_history(const cs_design_optimizer *o, int64_t *count);
+/* Where the time of a run went (all runs of a resumed one count from its load). */
+typedef struct cs_design_optimize_stats {
+    int64_t evaluations, gradients, hvps; /* equilibrium solves (successful), adjoint gradients, products */
+    int64_t failed;                       /* trial points that could not be evaluated */
+    double seconds_eval;                  /* in evaluations: equilibrium solves, adjoint, constraint */
+    double seconds_hvp;                   /* in Hessian-vector products */
+    double seconds_restore;               /* restoring the accepted iterate's equilibrium */
+} cs_design_optimize_stats;
+cs_design_optimize_stats cs_design_optimizer_stats(const cs_design_optimizer *o);
+
 /* The underlying problem (E0, l0, the linkage). */
 cs_design_opt *cs_design_optimizer_problem(const cs_design_optimizer *o);
 

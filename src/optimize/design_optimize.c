@@ -18,6 +18,7 @@ cs_design_optimize_def cs_design_optimize_def_default(void)
     d.optimizer.ftol_rel = 1e-5;
     d.optimizer.ftol_window = 5;
     d.optimizer.gtol = 1e-6;
+    d.optimizer.radius0 = 0.05; /* in z: 5 % of the layout size; larger first steps leave the solvable region */
     d.w_fairness = 1;
     d.w_curvature = 0;
     d.min_angle = true;
@@ -64,6 +65,7 @@ struct cs_design_optimizer {
     int64_t evaluations, newton_iterations;
     double seconds_before, t0;
     bool stop_requested;
+    cs_design_optimize_stats stats;
 };
 
 /* ---------------------------------------------------------------------------------- */
@@ -129,9 +131,10 @@ static bool same(const cs_design_optimizer *o, const double *a, const double *b)
  * this is the evaluation at the iterate (gradient into gq when not NULL). */
 static cs_status revert(cs_design_optimizer *o, cs_design_opt_eval *ev, double *gq, double *ga, cs_error *err)
 {
-    double alpha, g = 0;
+    double alpha, g = 0, t = cs_clock_seconds();
     to_design(o, o->zanchor, o->q, &alpha);
     cs_status st = cs_design_opt_restart(o->prob, o->anchor, o->nanchor, o->q, alpha, ev, gq, ga ? ga : &g, err);
+    o->stats.seconds_restore += cs_clock_seconds() - t;
     if (st != CS_OK)
         return st == CS_NOT_CONVERGED ? cs_error_set(err, CS_ERR_NUMERIC, "design optimization: the equilibrium "
                                                      "of the accepted iterate could not be solved again") : st;
@@ -189,7 +192,13 @@ static cs_status evaluate(cs_design_optimizer *o, const double *z, double *f, do
 static cs_status problem_eval(void *ctx, const double *z, double *f, double *grad, double *c, double *jac,
                               cs_error *err)
 {
-    return evaluate(ctx, z, f, grad, c, jac, err);
+    cs_design_optimizer *o = ctx;
+    double t = cs_clock_seconds();
+    cs_status st = evaluate(o, z, f, grad, c, jac, err);
+    o->stats.seconds_eval += cs_clock_seconds() - t;
+    if (st == CS_OK) o->stats.gradients += grad != NULL;
+    if (st == CS_NOT_CONVERGED) o->stats.failed++;
+    return st;
 }
 
 /* ∇²J v in z: the problem's product needs its gradient at z, so evaluate there again when the last
@@ -197,6 +206,8 @@ static cs_status problem_eval(void *ctx, const double *z, double *f, double *gra
 static cs_status problem_hvp(void *ctx, const double *z, const double *v, double *out, cs_error *err)
 {
     cs_design_optimizer *o = ctx;
+    double t = cs_clock_seconds();
+    o->stats.hvps++;
     if (!o->have_last || !o->last_grad || memcmp(z, o->zlast, sizeof(double) * (size_t)o->nz) != 0) {
         double f;
         cs_status st = evaluate(o, z, &f, o->gw, NULL, NULL, err);
@@ -211,6 +222,7 @@ static cs_status problem_hvp(void *ctx, const double *z, const double *v, double
     if (st != CS_OK) return st;
     for (int64_t i = 0; i < o->nq; ++i) out[i] = o->hq[i] * o->scale[i];
     if (!o->def.fix_alpha) out[o->nq] = ha;
+    o->stats.seconds_hvp += cs_clock_seconds() - t;
     return CS_OK;
 }
 
@@ -465,6 +477,13 @@ const cs_design_optimize_row *cs_design_optimizer_history(const cs_design_optimi
 }
 
 cs_design_opt *cs_design_optimizer_problem(const cs_design_optimizer *o) { return o->prob; }
+
+cs_design_optimize_stats cs_design_optimizer_stats(const cs_design_optimizer *o)
+{
+    cs_design_optimize_stats s = o->stats;
+    s.evaluations = o->evaluations;
+    return s;
+}
 
 /* ---------------------------------------------------------------------------------- */
 /* Checkpoints: "CSDOPT01", then little-endian int64 and IEEE doubles (a byte copy on the

@@ -50,7 +50,7 @@ assert r["format"] == "cshell.optimize-report/1"
 for k in ("objective", "energy", "max_deviation", "rms_deviation", "max_von_mises"):
     assert r["initial"][k] > 0 and r["final"][k] > 0, k
 assert r["final"]["objective"] < 0.9 * r["initial"]["objective"], (r["initial"]["objective"], r["final"]["objective"])
-assert r["iterations"] == 4 and r["equilibrium_solves"] >= 4 and r["seconds"] > 0
+assert r["iterations"] == 4 and r["equilibrium_solves"] >= 2 and r["seconds"] > 0
 rows = list(csv.DictReader(open(sys.argv[2])))
 assert len(rows) == 5 and rows[-1]["iteration"] == "4"
 assert abs(float(rows[-1]["objective"]) - r["final"]["objective"]) <= 1e-9 * r["final"]["objective"]
