@@ -202,12 +202,13 @@ static void optimize_resume_matches_uninterrupted(void **state)
            (long long)na, rb[nb - 1].objective, Ja, dq / qn);
     /* The restored equilibrium is bitwise the saved one and so is its objective; its adjoint gradient
      * differs in the last digits (measured 2e-9 relative), which the next iterations amplify: measured
-     * |ΔJ| / J0 = 2e-8 and 8e-7 in q after eight more iterations (J falling from 0.08 to 1e-4). */
+     * |ΔJ| / J0 = 2e-8 .. 3.4e-7 and 6e-7 .. 2.8e-5 in q after eight more iterations (J falling from
+     * 0.08 to 1e-4), depending on the trust-region path; a wrong restored state differs by 1e-2. */
     assert_int_equal(nb, na);
     assert_true(rb[2].objective == ra[2].objective);
     CS_CHECK_REL("resumed objective vs uninterrupted (relative to J0)", fabs(rb[nb - 1].objective - Ja) / ra[0].objective,
-                 2e-7);
-    CS_CHECK_REL("resumed design vs uninterrupted", dq / qn, 1e-5);
+                 1.5e-6);
+    CS_CHECK_REL("resumed design vs uninterrupted", dq / qn, 1.5e-4);
     /* damaged and foreign checkpoints */
     assert_int_equal(cs_design_optimizer_load(b, buf, size - 1, &err), CS_ERR_PARSE);
     buf[0] = 'X';
