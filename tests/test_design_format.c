@@ -3,6 +3,7 @@
  * simple polygon holding its joint holes, the self-intersection test itself, strict
  * errors with JSON paths, the optimization inputs (target weights, boundary joints, yield
  * stress) and writing a loaded design back with new variables. */
+#include "test_tmpdir.h"
 #include "test_util.h"
 
 #include <inttypes.h>
@@ -482,9 +483,8 @@ static void design_format_write_q(void **state)
     (void)state;
     static const char *const files[] = {EXD "curved_lattice.json", EXD "ring.json", EXD "rhombic.json",
                                         "fuzz/corpus/design/lattice_3x2_weights.json"};
-    char dir[64] = "/tmp/cs_design_q_XXXXXX", path[128];
-    assert_non_null(mkdtemp(dir));
-    snprintf(path, sizeof path, "%s/q.json", dir);
+    char path[256];
+    test_tmpdir_path("q.json", path, sizeof path);
     for (int e = 0; e < 4; ++e) {
         cs_error err;
         cs_design_file *f = cs_design_file_load(files[e], &err);
@@ -556,13 +556,13 @@ static void design_format_write_q(void **state)
         snprintf(want, sizeof want, "%s: design variable q[%" PRId64 "] is not finite (nan)", files[e], 2 * b);
         assert_string_equal(err.message, want);
         assert_int_equal(access(path, F_OK), -1);
+        assert_int_equal(test_tmpdir_count("q"), 0); /* nor a staging file */
         assert_int_equal(cs_design_file_write_q(f, cs_design_file_q(f), NULL, &err), CS_ERR_INVALID);
         assert_null(cs_design_file_format_q(NULL, q, &err));
         assert_int_equal(err.status, CS_ERR_INVALID);
         cs_free(q);
         cs_design_file_destroy(&f);
     }
-    rmdir(dir);
 }
 
 /* A file with k = 0 and no offsets keeps having none; one with k = 0 and empty offset lists
@@ -602,5 +602,5 @@ int test_design_format_run(void)
         cmocka_unit_test(design_format_write_q),
         cmocka_unit_test(design_format_write_q_no_offsets),
     };
-    return cmocka_run_group_tests_name("design_format", tests, NULL, NULL);
+    return cmocka_run_group_tests_name("design_format", tests, test_tmpdir_setup, test_tmpdir_teardown);
 }
