@@ -109,12 +109,6 @@ static bool cs_deploy_option(int k, const char *value, cs_deploy_args *a)
     return false;
 }
 
-static bool cs_deploy_is_obj(const char *path)
-{
-    size_t n = strlen(path);
-    return n > 4 && strcasecmp(path + n - 4, ".obj") == 0;
-}
-
 /* Parse the command line: CS_EXIT_OK to go on, -1 after --help, else a usage exit code. */
 static int cs_deploy_parse(int argc, char **argv, cs_deploy_args *a)
 {
@@ -138,7 +132,7 @@ static int cs_deploy_parse(int argc, char **argv, cs_deploy_args *a)
     if (!a->input) return cs_cli_usage_error("deploy", "missing the linkage file");
     if (!a->outdir) return cs_cli_usage_error("deploy", "missing the output directory (-o DIR)");
     if (!isnan(a->angle) && !isnan(a->delta)) return cs_cli_usage_error("deploy", "give at most one of '--angle' and '--delta'");
-    bool obj = cs_deploy_is_obj(a->input);
+    bool obj = cs_cli_ends_with(a->input, ".obj");
     if (obj && !a->section)
         return cs_cli_usage_error("deploy", "an OBJ linkage needs its cross-section (--section FILE.json)");
     if (!obj && a->section)
@@ -239,22 +233,6 @@ static cs_status cs_deploy_write(cs_deploy_run *r, const cs_linkage_deployment *
     return st;
 }
 
-/* Perturbation: the file's, or 1/1000 of the joints' extent, signed by --up / --down. */
-static double cs_deploy_perturbation(const cs_linkage_file *f, int direction)
-{
-    double p = cs_linkage_file_deployment(f).perturbation;
-    if (direction == 0) return p;
-    if (p == 0) {
-        const cs_linkage_def *d = cs_linkage_file_def(f);
-        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-        for (int64_t j = 0; j < d->njoints; ++j)
-            for (int c = 0; c < 2; ++c)
-                lo[c] = fmin(lo[c], d->joint_positions[3 * j + c]), hi[c] = fmax(hi[c], d->joint_positions[3 * j + c]);
-        p = 1e-3 * hypot(hi[0] - lo[0], hi[1] - lo[1]);
-    }
-    return direction * fabs(p);
-}
-
 static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
 {
     const cs_deploy_args *a = r->a;
@@ -262,7 +240,7 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     if (!isnan(a->angle)) dep.angle = a->angle * CS_PI / 180, dep.delta = NAN;
     if (!isnan(a->delta)) dep.delta = a->delta * CS_PI / 180, dep.angle = NAN;
     if (a->steps > 0) dep.steps = a->steps;
-    dep.perturbation = cs_deploy_perturbation(r->file, a->direction);
+    dep.perturbation = cs_cli_deploy_perturbation(r->file, a->direction);
     if (isnan(dep.angle) && isnan(dep.delta))
         return cs_cli_usage_error("deploy", "missing the target: '--angle DEG' or '--delta DEG' (the file has no "
                                             "deployment angle)");
@@ -382,7 +360,7 @@ static int cs_deploy_main(const cs_deploy_args *a)
     cs_deploy_run r;
     memset(&r, 0, sizeof r);
     r.a = a;
-    r.file = cs_deploy_is_obj(a->input) ? cs_linkage_file_from_obj(a->input, a->section, &err)
+    r.file = cs_cli_ends_with(a->input, ".obj") ? cs_linkage_file_from_obj(a->input, a->section, &err)
                                         : cs_design_or_linkage_load(a->input, &err);
     int code = CS_EXIT_OK;
     if (!r.file) {

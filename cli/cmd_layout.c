@@ -45,12 +45,6 @@ static const cs_cli_option cs_layout_options[] = {
     {NULL, 0, false},
 };
 
-static bool cs_layout_ends_with(const char *path, const char *ext)
-{
-    size_t n = strlen(path), m = strlen(ext);
-    return n > m && strcasecmp(path + n - m, ext) == 0;
-}
-
 int cs_cmd_layout(int argc, char **argv)
 {
     const char *input = NULL, *output = NULL, *csv = NULL, *value = NULL;
@@ -79,7 +73,7 @@ int cs_cmd_layout(int argc, char **argv)
     }
     if (!input) return cs_cli_usage_error("layout", "missing the design file");
     if (!output) return cs_cli_usage_error("layout", "missing the cut file (-o CUT.svg or -o CUT.dxf)");
-    bool svg = cs_layout_ends_with(output, ".svg"), dxf = cs_layout_ends_with(output, ".dxf");
+    bool svg = cs_cli_ends_with(output, ".svg"), dxf = cs_cli_ends_with(output, ".dxf");
     if (!svg && !dxf)
         return cs_cli_usage_error("layout", "cannot tell the cut file format of '%s': use a .svg or .dxf name", output);
     const cs_cli_file files[] = {{input, "design", false}, {output, "-o", true}, {csv, "--csv", true}};

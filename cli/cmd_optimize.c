@@ -121,12 +121,6 @@ static bool cs_optimize_option(int k, const char *v, cs_optimize_args *a)
     return false;
 }
 
-static bool ends_with(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), m = strlen(suffix);
-    return n > m && strcasecmp(s + n - m, suffix) == 0;
-}
-
 static int cs_optimize_parse(int argc, char **argv, cs_optimize_args *a)
 {
     cs_cli_args it;
@@ -193,6 +187,7 @@ typedef struct cs_optimize_run {
     char *ckpt;       /* its contents for --resume */
     size_t ckpt_size;
     cs_opt_measure initial, final;
+    cs_design_optimize_def def; /* the run's options (make_def) */
     double alpha;
     bool measured_initial;
 } cs_optimize_run;
@@ -282,7 +277,7 @@ static int load_inputs(cs_optimize_run *r, cs_error *err)
     if (code != CS_EXIT_OK) return code;
     cs_target_def td = cs_target_def_default();
     td.length_scale = 1, td.njoints = nj;
-    if (ends_with(a->target, ".obj") || ends_with(a->target, ".ply")) {
+    if (cs_cli_ends_with(a->target, ".obj") || cs_cli_ends_with(a->target, ".ply")) {
         if (!(r->mesh = cs_trimesh_load(a->target, NULL, err))) return fail(err->status, NULL, err);
         td.mesh = r->mesh, td.surface_weights = r->weights;
     } else {
@@ -298,30 +293,24 @@ static int load_inputs(cs_optimize_run *r, cs_error *err)
     return CS_EXIT_OK;
 }
 
-/* The side the start deployment buckles to: the file's, --up/--down, else towards the target. */
+/* The side the start deployment buckles to: --up/--down or the design's perturbation as `deploy`
+ * takes them, else towards the target (the side of the flat plane holding the middle of its
+ * box, or the mean height of its joints). */
 static double start_perturbation(const cs_optimize_run *r)
 {
+    double p = cs_cli_deploy_perturbation(r->lfile, r->a->direction);
+    if (p != 0) return p;
     const cs_linkage_def *ld = cs_linkage_file_def(r->lfile);
-    double p = cs_linkage_file_deployment(r->lfile).perturbation, lo[2] = {INFINITY, INFINITY},
-           hi[2] = {-INFINITY, -INFINITY}, zc = 0;
-    for (int64_t j = 0; j < ld->njoints; ++j) {
-        for (int c = 0; c < 2; ++c)
-            lo[c] = fmin(lo[c], ld->joint_positions[3 * j + c]), hi[c] = fmax(hi[c], ld->joint_positions[3 * j + c]);
-        zc += ld->joint_positions[3 * j + 2] / (double)ld->njoints;
-    }
-    if (p != 0 && !r->a->direction) return p;
-    double size = 1e-3 * hypot(hi[0] - lo[0], hi[1] - lo[1]);
-    if (r->a->direction) return r->a->direction * (p != 0 ? fabs(p) : size);
-    double tz = 0;
+    double zc = 0, tz = 0;
+    for (int64_t j = 0; j < ld->njoints; ++j) zc += ld->joint_positions[3 * j + 2] / (double)ld->njoints;
     if (r->mesh) {
         double mlo[3], mhi[3];
         cs_trimesh_bbox(r->mesh, mlo, mhi);
-        /* the side of the flat plane holding more of the target: its box's middle height */
         tz = 0.5 * (mlo[2] + mhi[2]);
     } else {
         for (int64_t j = 0; j < ld->njoints; ++j) tz += r->positions[3 * j + 2] / (double)ld->njoints;
     }
-    return tz >= zc ? size : -size;
+    return cs_cli_deploy_perturbation(r->lfile, tz >= zc ? 1 : -1);
 }
 
 static void progress(const cs_design_optimize_row *row)
@@ -374,7 +363,7 @@ static cs_status measure(cs_optimize_run *r, cs_opt_measure *m, const cs_design_
                          cs_error *err)
 {
     cs_design_opt *p = cs_design_optimizer_problem(r->opt);
-    cs_status st = cs_opt_measure_state(cs_design_opt_linkage(p), r->target, r->mesh, r->positions,
+    cs_status st = cs_opt_measure_state(cs_design_opt_linkage(p), r->target, r->mesh,
                                         cs_design_opt_length(p), cs_linkage_file_stress(r->lfile), m, err);
     if (st != CS_OK) return st;
     m->ev = *ev;
@@ -431,12 +420,12 @@ static cs_status write_outputs(cs_optimize_run *r, const cs_opt_report *rep, cs_
     int64_t n;
     const cs_design_optimize_row *rows = cs_design_optimizer_history(r->opt, &n);
     st = cs_design_file_write_q(r->file, q, cs_atomic_dir_file(r->out, OUT_DESIGN), err);
-    cs_design_optimize_def d = make_def(r);
+    const cs_design_optimize_def *d = &r->def;
     cs_opt_summary s = {a->input, a->target, cs_opt_method_name(a->method), cs_opt_status_name(rep->status),
                         rep->message, rep->iterations, n ? rows[n - 1].evaluations : 0, rep->failed_evaluations,
                         n ? rows[n - 1].newton_iterations : 0, rep->seconds, cs_design_opt_length(p),
-                        cs_design_opt_energy0(p), a->w_target, a->w_fairness, a->w_curvature, d.problem.attraction,
-                        d.min_angle ? d.angle.epsilon : NAN, cs_design_file_yield_stress(r->file), &r->initial,
+                        cs_design_opt_energy0(p), a->w_target, a->w_fairness, a->w_curvature, d->problem.attraction,
+                        d->min_angle ? d->angle.epsilon : NAN, cs_design_file_yield_stress(r->file), &r->initial,
                         &r->final};
     char *table = NULL;
     if (st == CS_OK) st = cs_opt_write_report_json(cs_atomic_dir_file(r->out, OUT_REPORT), &s, err);
@@ -497,13 +486,13 @@ static int go(cs_optimize_run *r, cs_error *err)
     if (!(r->checkpoint = cs_malloc(len))) return CS_EXIT_INTERNAL;
     snprintf(r->checkpoint, len, "%s/%s", a->outdir, cs_optimize_outputs[OUT_CHECKPOINT]);
     if (a->resume && (code = read_checkpoint(r, err)) != CS_EXIT_OK) return code;
-    cs_design_optimize_def def = make_def(r);
+    r->def = make_def(r);
     cs_joint_potential pot = cs_target_joint_potential(r->target);
     fprintf(stderr, "optimize: %s: %lld design variables, %lld joints, start deployment to %.4g deg\n", a->input,
             (long long)cs_design_nvars(cs_design_file_design(r->file)), (long long)cs_linkage_njoints(r->lk),
             r->alpha / CS_DEG);
     r->opt = cs_design_optimizer_create(cs_design_file_design(r->file), cs_design_file_q(r->file), r->lk, r->alpha,
-                                        &pot, &def, err);
+                                        &pot, &r->def, err);
     if (!r->opt) {
         cs_cli_error("%s: %s", a->input, err->message);
         return err->status == CS_NOT_CONVERGED ? CS_EXIT_NOT_CONVERGED : cs_cli_exit_code(err->status);

@@ -59,6 +59,12 @@ typedef struct cs_cli_file {
     bool output;
 } cs_cli_file;
 
+/* Does path end with suffix (".obj"), in any case, after at least one character? */
+bool cs_cli_ends_with(const char *path, const char *suffix);
+/* Symmetry-breaking bump of a deployment: the file's, or 1/1000 of the flat joints' extent when it
+ * has none, signed by direction (+1 up, -1 down; 0: the file's as it is, 0 when it has none). */
+double cs_cli_deploy_perturbation(const cs_linkage_file *f, int direction);
+
 /* Usage error (false) when two of the n files are the same file (same name, same inode, or the
  * same name in the same directory) and at least one is an output; "-" (stdout) is skipped. */
 bool cs_cli_distinct(const char *cmd, int n, const cs_cli_file *files);

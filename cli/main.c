@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 
 #include "commands.h"
@@ -187,6 +188,27 @@ static bool cs_cli_same_file(const char *a, const char *b)
     cs_cli_normal_path(a, na, sizeof na);
     cs_cli_normal_path(b, nb, sizeof nb);
     return strcmp(na, nb) == 0;
+}
+
+bool cs_cli_ends_with(const char *path, const char *suffix)
+{
+    size_t n = strlen(path), m = strlen(suffix);
+    return n > m && strcasecmp(path + n - m, suffix) == 0;
+}
+
+double cs_cli_deploy_perturbation(const cs_linkage_file *f, int direction)
+{
+    double p = cs_linkage_file_deployment(f).perturbation;
+    if (direction == 0) return p;
+    if (p == 0) {
+        const cs_linkage_def *d = cs_linkage_file_def(f);
+        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+        for (int64_t j = 0; j < d->njoints; ++j)
+            for (int c = 0; c < 2; ++c)
+                lo[c] = fmin(lo[c], d->joint_positions[3 * j + c]), hi[c] = fmax(hi[c], d->joint_positions[3 * j + c]);
+        p = 1e-3 * hypot(hi[0] - lo[0], hi[1] - lo[1]);
+    }
+    return direction * fabs(p);
 }
 
 bool cs_cli_distinct(const char *cmd, int n, const cs_cli_file *files)

@@ -49,10 +49,9 @@ static cs_status vertex_deviations(cs_linkage *lk, const cs_trimesh *mesh, const
     return CS_OK;
 }
 
-cs_status cs_opt_measure_state(cs_linkage *lk, const cs_target *t, const cs_trimesh *mesh, const double *positions,
-                               double l0, const cs_stress_material *materials, cs_opt_measure *m, cs_error *err)
+cs_status cs_opt_measure_state(cs_linkage *lk, const cs_target *t, const cs_trimesh *mesh, double l0,
+                                const cs_stress_material *materials, cs_opt_measure *m, cs_error *err)
 {
-    (void)positions;
     int64_t nj = cs_linkage_njoints(lk), nv = cs_linkage_von_mises_count(lk);
     const double *q = cs_linkage_state(lk);
     double *joints = cs_malloc(sizeof(double) * (size_t)(3 * nj)), *dev = cs_malloc(sizeof(double) * (size_t)nj);

@@ -20,8 +20,8 @@ typedef struct cs_opt_measure {
 } cs_opt_measure;
 
 /* Measure lk's accepted state against target t (length scale l0); materials: the linkage's. */
-cs_status cs_opt_measure_state(cs_linkage *lk, const cs_target *t, const cs_trimesh *mesh, const double *positions,
-                               double l0, const cs_stress_material *materials, cs_opt_measure *m, cs_error *err);
+cs_status cs_opt_measure_state(cs_linkage *lk, const cs_target *t, const cs_trimesh *mesh, double l0,
+                                const cs_stress_material *materials, cs_opt_measure *m, cs_error *err);
 /* Free the per-vertex arrays. */
 void cs_opt_measure_free(cs_opt_measure *m);
 

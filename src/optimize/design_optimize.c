@@ -55,7 +55,6 @@ struct cs_design_optimizer {
     double *zbest;  /* the best point the optimizer returned (nz) */
     double *zbest_seen, *best_state, best_f; /* the best feasible evaluation so far and its equilibrium */
     bool have_best_state;
-    bool have_best;
     double *ringz;  /* RING × nz */
     evaluation ring[RING];
     int ring_next;
@@ -412,7 +411,7 @@ static cs_status run_newton_cg(cs_design_optimizer *o, const cs_opt_problem *p, 
         one.max_iterations = done + 1 < o->def.optimizer.max_iterations ? done + 1 : o->def.optimizer.max_iterations;
         st = cs_opt_state_run(o->state, p, &one, o->zw, rep, err);
         if (rep->status == CS_OPT_ERROR || st < 0) return st;
-        memcpy(o->zbest, o->zw, sizeof(double) * (size_t)o->nz), o->have_best = true;
+        memcpy(o->zbest, o->zw, sizeof(double) * (size_t)o->nz);
         if (rep->status != CS_OPT_MAX_ITERATIONS || rep->iterations >= o->def.optimizer.max_iterations) return st;
         double limit = o->def.optimizer.time_limit;
         if (limit > 0 && cs_clock_seconds() - t_start >= limit) {
@@ -434,7 +433,7 @@ cs_status cs_design_optimizer_run(cs_design_optimizer *o, cs_opt_report *rep, cs
     } else {
         memcpy(o->zw, o->zbest, sizeof(double) * (size_t)o->nz);
         st = cs_opt_minimize(&p, &o->def.optimizer, o->zw, rep, err);
-        if (rep->status != CS_OPT_ERROR) memcpy(o->zbest, o->zw, sizeof(double) * (size_t)o->nz), o->have_best = true;
+        if (rep->status != CS_OPT_ERROR) memcpy(o->zbest, o->zw, sizeof(double) * (size_t)o->nz);
     }
     rep->seconds = elapsed(o);
     return st;
@@ -550,7 +549,6 @@ cs_status cs_design_optimizer_save(const cs_design_optimizer *o, unsigned char *
     put(&b, o->zanchor, sizeof(double) * (size_t)o->nz);
     put(&b, o->anchor, sizeof(double) * (size_t)o->nanchor);
     put(&b, o->zbest, sizeof(double) * (size_t)o->nz);
-    put_i64(&b, o->have_best);
     put_i64(&b, o->evaluations), put_i64(&b, o->newton_iterations);
     put_f64(&b, elapsed(o));
     for (int64_t i = 0; i < o->nrows; ++i) {
@@ -597,7 +595,7 @@ static cs_status load_header(cs_design_optimizer *o, rbuf *b, int64_t *nsnap, in
         return cs_error_set(err, CS_ERR_INVALID, "checkpoint: saved for %lld design variables (%s angle), this run has "
                             "%lld (%s)", (long long)nq, nz > nq ? "free" : "fixed", (long long)o->nq,
                             o->nz > o->nq ? "free" : "fixed");
-    size_t rest = b->n - b->at, need = sizeof(double) * (size_t)(nq + 2 + 2 * nz) + 3 * sizeof(int64_t);
+    size_t rest = b->n - b->at, need = sizeof(double) * (size_t)(nq + 2 + 2 * nz) + 2 * sizeof(int64_t);
     if (*nsnap < 0 || *nrows < 0 || *ssize < 0 || (uint64_t)*nsnap > rest / sizeof(double) ||
         (uint64_t)*nrows > rest / (ROW_FIELDS * sizeof(double)) || (uint64_t)*ssize > rest ||
         need + sizeof(double) * (size_t)(*nsnap + ROW_FIELDS * *nrows) + (size_t)*ssize != rest)
@@ -614,7 +612,7 @@ cs_status cs_design_optimizer_load(cs_design_optimizer *o, const unsigned char *
 {
     if (!o || !buf) return cs_error_set(err, CS_ERR_INVALID, "design optimization: NULL argument");
     rbuf b = {buf, size, 0};
-    int64_t nsnap = 0, nrows = 0, ssize = 0, best = 0, counts[2] = {0};
+    int64_t nsnap = 0, nrows = 0, ssize = 0, counts[2] = {0};
     cs_status st = load_header(o, &b, &nsnap, &nrows, &ssize, err);
     if (st != CS_OK) return st;
     if (nsnap != o->nanchor)
@@ -625,7 +623,7 @@ cs_status cs_design_optimizer_load(cs_design_optimizer *o, const unsigned char *
     if (!rows) return cs_error_set(err, CS_ERR_NOMEM, "design optimization: out of memory reading a checkpoint");
     bool ok = get(&b, o->zanchor, sizeof(double) * (size_t)o->nz) &&
               get(&b, o->anchor, sizeof(double) * (size_t)nsnap) && get(&b, o->zbest, sizeof(double) * (size_t)o->nz) &&
-              get_i64(&b, &best) && get_i64(&b, &counts[0]) && get_i64(&b, &counts[1]) && get(&b, &secs, sizeof secs);
+              get_i64(&b, &counts[0]) && get_i64(&b, &counts[1]) && get(&b, &secs, sizeof secs);
     for (int64_t i = 0; ok && i < nrows; ++i) {
         double v[ROW_FIELDS];
         ok = get(&b, v, sizeof v);
@@ -647,7 +645,6 @@ cs_status cs_design_optimizer_load(cs_design_optimizer *o, const unsigned char *
         o->state = state, state = NULL;
         cs_free(o->rows);
         o->rows = rows, rows = NULL, o->nrows = o->caprows = nrows;
-        o->have_best = best != 0;
         o->evaluations = counts[0], o->newton_iterations = counts[1];
         o->seconds_before = secs, o->t0 = cs_clock_seconds();
         memset(o->ringz, 0, sizeof(double) * RING * (size_t)o->nz);
