@@ -222,6 +222,7 @@ check_error "solve: subnormal polygon section" 3 "sections.strip: section: the a
 . "$(dirname "$0")/generate.sh"
 . "$(dirname "$0")/strict.sh"
 . "$(dirname "$0")/optimize.sh"
+. "$(dirname "$0")/optimize_examples.sh"
 
 echo "cli: $pass passed, $fail failed"
 [ "$fail" = 0 ]
