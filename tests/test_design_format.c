@@ -383,19 +383,28 @@ static void design_format_target_weights(void **state)
 static void design_format_boundary_nodes(void **state)
 {
     (void)state;
-    /* 2 + 2 curves with free ends at all four ends: no joint ends a curve */
+    /* 2 + 2 curves with free ends at all four ends: the free ends are skipped, so each of the
+     * four joints is the first or last joint of its curves */
     char *s = design_text(NULL, NULL, NULL);
     cs_design_file *f = parse_ok(s);
-    for (int64_t n = -1; n <= 12; ++n) assert_false(cs_design_file_boundary_node(f, n));
+    int joints = 0;
+    for (int64_t n = -1; n <= 12; ++n) {
+        bool joint = n >= 0 && n < cs_design_nnodes(cs_design_file_design(f)) &&
+                     cs_design_node_joint(cs_design_file_design(f), n) >= 0;
+        joints += joint;
+        if (cs_design_file_boundary_node(f, n) != joint) fail_msg("node %" PRId64, n);
+    }
+    assert_int_equal(joints, 4);
     cs_design_file_destroy(&f);
     cs_free(s);
     /* the same 2 x 2 grid without free ends: every joint is a corner; a third row adds two
-     * boundary joints (ends of the columns' curves) */
+     * boundary joints (ends of the columns' curves), and node 3 stays one: the last joint of
+     * curve [2, 3, 6] (6 is a free end) */
     s = design_text(NULL, "[[0,0],[0.1,0],[0,0.1],[0.1,0.1],[0,0.2],[0.1,0.2],[0.2,0.1]]",
                     "[[0,1],[2,3,6],[4,5],[0,2,4],[1,3,5]]");
     f = parse_ok(s);
     for (int64_t n = 0; n < 7; ++n)
-        if (cs_design_file_boundary_node(f, n) != (n != 3 && n != 6)) fail_msg("node %" PRId64, n);
+        if (cs_design_file_boundary_node(f, n) != (n != 6)) fail_msg("node %" PRId64, n);
     assert_false(cs_design_file_boundary_node(f, 7));
     cs_design_file_destroy(&f);
     cs_free(s);

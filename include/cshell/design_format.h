@@ -76,8 +76,8 @@ double cs_design_file_beam_thickness(const cs_design_file *f);
 /* Per-node target weights of design optimization (nnodes entries, all 1 when the file gives
  * none; never NULL for a loaded file; the entries of free ends are not used). */
 const double *cs_design_file_target_weights(const cs_design_file *f);
-/* Whether node is a boundary joint of the grid: a joint (on two curves) that is the first or
- * last node of at least one of its two curves (false for free ends and out-of-range nodes). */
+/* Whether node is a boundary joint of the grid: the first or last joint along at least one of
+ * its two curves, free ends skipped (false for free ends and out-of-range nodes). */
 bool cs_design_file_boundary_node(const cs_design_file *f, int64_t node);
 /* The beams' material's yield stress (Pa, its "yield_stress"), NAN when the file gives none. */
 double cs_design_file_yield_stress(const cs_design_file *f);

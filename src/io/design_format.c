@@ -38,7 +38,7 @@ struct cs_design_file {
     cs_design *design;
     double *q;
     double *weights; /* nnodes target weights (all 1 when the file has none) */
-    bool *boundary;  /* nnodes: a joint at the first or last node of one of its curves */
+    bool *boundary;  /* nnodes: the first or last joint along one of its curves */
 };
 
 /* ---------------------------------------------------------------------------------- */
@@ -340,7 +340,7 @@ static cs_status df_read_offsets(csi_json_reader *r, const json_t *root, cs_desi
     return st;
 }
 
-/* The boundary joints (a joint that is the first or last node of one of its two curves) and
+/* The boundary joints (the first or last joint along one of its two curves, free ends skipped) and
  * the per-node target weights: "target_weights" (nnodes numbers >= 0, default all 1), with at
  * least one positive weight on a joint, since free ends are not fitted to the target (the
  * weighted fitting term of design optimization, thesis §3.5, Fig. 3.7). */
@@ -350,12 +350,14 @@ static cs_status df_read_weights(csi_json_reader *r, const json_t *root, cs_desi
     f->weights = cs_malloc(sizeof(double) * (size_t)nn);
     f->boundary = cs_calloc((size_t)nn, sizeof(bool));
     if (!f->weights || !f->boundary) return csi_scn_nomem(r);
-    for (int64_t c = 0; c < f->ncurves; ++c)
-        f->boundary[f->curves[c].nodes[0]] = f->boundary[f->curves[c].nodes[f->curves[c].nnodes - 1]] = true;
-    for (int64_t i = 0; i < nn; ++i) {
-        f->boundary[i] = f->boundary[i] && cs_design_node_joint(f->design, i) >= 0;
-        f->weights[i] = 1;
+    for (int64_t c = 0; c < f->ncurves; ++c) { /* the first and the last joint along every curve */
+        const cs_design_curve *cv = &f->curves[c];
+        int64_t first = -1, last = -1;
+        for (int64_t k = 0; k < cv->nnodes; ++k)
+            if (cs_design_node_joint(f->design, cv->nodes[k]) >= 0) last = cv->nodes[k], first = first < 0 ? last : first;
+        if (first >= 0) f->boundary[first] = f->boundary[last] = true;
     }
+    for (int64_t i = 0; i < nn; ++i) f->weights[i] = 1;
     const json_t *arr = NULL;
     cs_status st = csi_json_array(r, root, "target_weights", false, &arr);
     if (st != CS_OK || !arr) return st;
