@@ -42,7 +42,8 @@ static cs_status position_target(void *ctx, const double *x, double *e, double *
     return CS_OK;
 }
 
-static void build(fixture *f, uint64_t seed)
+/* The fixture with every joint's stacking offsets ±offset (m). */
+static void build_stacked(fixture *f, uint64_t seed, double offset)
 {
     memset(f, 0, sizeof *f);
     cs_test_rng rng = {seed};
@@ -69,8 +70,12 @@ static void build(fixture *f, uint64_t seed)
     cs_design_linkage dl;
     assert_int_equal(cs_design_to_linkage_def(f->d, f->q, &props, &dl, NULL), CS_OK);
     dl.def.average_angle = true;
+    double *offsets = cs_malloc(sizeof(double) * 2 * (size_t)dl.def.njoints);
+    for (int64_t j = 0; j < dl.def.njoints; ++j) offsets[2 * j] = offset, offsets[2 * j + 1] = -offset;
+    if (offset > 0) dl.def.joint_offsets = offsets;
     cs_error err;
     f->lk = cs_linkage_create(&dl.def, &err);
+    cs_free(offsets);
     if (!f->lk) fail_msg("%s", err.message);
     cs_design_linkage_free(&dl);
     f->nj = cs_linkage_njoints(f->lk);
@@ -83,6 +88,8 @@ static void build(fixture *f, uint64_t seed)
         f->target[3 * j] = p[0], f->target[3 * j + 1] = p[1], f->target[3 * j + 2] = 0.02 - 0.8 * (dx * dx + dy * dy);
     }
 }
+
+static void build(fixture *f, uint64_t seed) { build_stacked(f, seed, 0); }
 
 static void teardown(fixture *f)
 {
@@ -197,6 +204,37 @@ static void design_opt_warm_start_and_failures(void **state)
     teardown(&f);
 }
 
+/* Stacked beams (offsets 12 mm at every joint, segments about 100 mm): a design that brings two joints
+ * of a segment closer than twice the offset has no linkage (cs_linkage_create refuses it), so it
+ * cannot be evaluated; the problem stays at its last good state. */
+static void design_opt_refuses_segments_shorter_than_stacking(void **state)
+{
+    (void)state;
+    fixture f;
+    build_stacked(&f, 11, 0.012);
+    cs_design_opt *o = make_problem(&f);
+    int64_t nq = cs_design_opt_nvars(o);
+    double *qt = cs_malloc(sizeof(double) * (size_t)nq), alpha = 75 * CS_DEG;
+    cs_design_opt_eval ev;
+    cs_error err;
+    assert_int_equal(cs_design_opt_evaluate(o, f.q, alpha, &ev, NULL, NULL, &err), CS_OK);
+    double j0 = ev.objective;
+    /* node 1 towards node 0 (the first segment of curve 0): chord 25 mm, then 23 mm (limit 24 mm) */
+    for (int k = 0; k < 2; ++k) {
+        memcpy(qt, f.q, sizeof(double) * (size_t)nq);
+        double dx = f.q[2] - f.q[0], dy = f.q[3] - f.q[1], c = hypot(dx, dy), want = k == 0 ? 0.025 : 0.023;
+        qt[2] = f.q[0] + dx * want / c, qt[3] = f.q[1] + dy * want / c;
+        cs_status st = cs_design_opt_evaluate(o, qt, alpha, &ev, NULL, NULL, &err);
+        printf("    chord %.0f mm: status %d\n", 1e3 * want, (int)st);
+        assert_int_equal(st, k == 0 ? CS_OK : CS_NOT_CONVERGED);
+    }
+    assert_int_equal(cs_design_opt_evaluate(o, f.q, alpha, &ev, NULL, NULL, &err), CS_OK);
+    CS_CHECK_REL("objective of the start design again", fabs(ev.objective - j0) / j0, 1e-6);
+    cs_free(qt);
+    cs_design_opt_destroy(&o);
+    teardown(&f);
+}
+
 /* With the target on the deployed joints (zero residual) the Hessian-vector product is exact: it must
  * match central differences of the adjoint gradient (each gradient a full equilibrium solve). */
 static void design_opt_hvp_matches_finite_differences(void **state)
@@ -305,6 +343,7 @@ int test_design_opt_run(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(design_opt_gradient_matches_finite_differences),
         cmocka_unit_test(design_opt_warm_start_and_failures),
+        cmocka_unit_test(design_opt_refuses_segments_shorter_than_stacking),
         cmocka_unit_test(design_opt_hvp_matches_finite_differences),
         cmocka_unit_test(design_opt_with_regularizers),
     };

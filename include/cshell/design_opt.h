@@ -94,7 +94,8 @@ double cs_design_opt_energy0(const cs_design_opt *o);
 double cs_design_opt_length(const cs_design_opt *o);
 
 /* Evaluate J at (q, alpha), and when gq is not NULL its gradient (gq: nvars entries, g_alpha: one).
- * CS_OK; CS_NOT_CONVERGED when the equilibrium solve fails or is unstable (nothing else changed);
+ * CS_OK; CS_NOT_CONVERGED when the equilibrium solve fails or is unstable, or a segment's chord is
+ * shorter than twice a stacking offset at its joints (no linkage has it; nothing else changed);
  * an error status for invalid input (e.g. a degenerate design). */
 cs_status cs_design_opt_evaluate(cs_design_opt *o, const double *q, double alpha, cs_design_opt_eval *ev,
                                  double *gq, double *g_alpha, cs_error *err);

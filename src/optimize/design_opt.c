@@ -31,6 +31,7 @@ struct cs_design_opt {
     bool factor_valid;          /* the solver's last factorization is at the snapshot's state */
     bool have_gradient;         /* the last evaluation computed the adjoint (dJ/dp in gp_total) */
     double *gp_total;           /* dJ/dp of the last gradient */
+    double *min_chord;          /* nsegments: twice the largest stacking offset at the segment's joints */
     /* scratch */
     double *r, *dp, *c, *y, *x, *gx, *lam, *hl, *gp, *gpt, *gqt, *unit, *joints, *gj, *qt, *gq2, *hb;
 };
@@ -110,6 +111,39 @@ static double elastic_energy(cs_design_opt *o, cs_error *err, cs_status *st)
     double f = 0;
     *st = fitting(o, q, &f, NULL, err);
     return cs_linkage_energy(o->lk, q, NULL) - o->ka * f;
+}
+
+/* The chord limits of chords_hold_offsets, from the linkage's stacking offsets. */
+static cs_status make_min_chords(cs_design_opt *o, cs_error *err)
+{
+    int64_t ns = cs_design_nsegments(o->d);
+    if (!(o->min_chord = cs_malloc(sizeof(double) * (size_t)(ns > 0 ? ns : 1))))
+        return cs_error_set(err, CS_ERR_NOMEM, "design optimization: out of memory");
+    for (int64_t s = 0; s < ns; ++s) {
+        int64_t curve, n[2];
+        cs_design_segment(o->d, s, &curve, &n[0], &n[1]);
+        o->min_chord[s] = 0;
+        for (int e = 0; e < 2; ++e) {
+            int64_t j = cs_design_node_joint(o->d, n[e]);
+            double off[2] = {0, 0};
+            if (j >= 0) cs_linkage_joint_offsets(o->lk, j, off);
+            o->min_chord[s] = fmax(o->min_chord[s], 2 * fmax(fabs(off[0]), fabs(off[1])));
+        }
+    }
+    return CS_OK;
+}
+
+/* Whether every segment's chord at q still holds the stacking offsets at its joints: a linkage
+ * refuses a segment shorter than twice an offset (the two beams' sections would overlap), so a
+ * design there has no linkage to write and cannot be evaluated. */
+static bool chords_hold_offsets(const cs_design_opt *o, const double *q)
+{
+    for (int64_t s = 0; s < cs_design_nsegments(o->d); ++s) {
+        int64_t curve, a, b;
+        cs_design_segment(o->d, s, &curve, &a, &b);
+        if (!(hypot(q[2 * b] - q[2 * a], q[2 * b + 1] - q[2 * a + 1]) >= o->min_chord[s])) return false;
+    }
+    return true;
 }
 
 static cs_status alloc_work(cs_design_opt *o, cs_error *err)
@@ -206,6 +240,7 @@ cs_design_opt *cs_design_opt_create(cs_design *d, const double *q0, cs_linkage *
                           "design's (%lld)", (long long)o->np, (long long)(o->nr - 3 * o->nj));
     if (st == CS_OK) memcpy(o->q_last, q0, sizeof(double) * (size_t)o->nq);
     if (st == CS_OK) o->yv0 = stiffness_volume(lk);
+    if (st == CS_OK) st = make_min_chords(o, err);
     if (st == CS_OK) st = release_pin(lk, err);
     if (st == CS_OK) st = start(o, alpha, err);
     if (st != CS_OK) cs_design_opt_destroy(&o);
@@ -220,6 +255,7 @@ void cs_design_opt_destroy(cs_design_opt **op)
     cs_newton_destroy(&o->newton);
     cs_linkage_snapshot_destroy(&o->snap);
     cs_free(o->q_last);
+    cs_free(o->min_chord);
     cs_free(o);
     *op = NULL;
 }
@@ -344,6 +380,7 @@ static cs_status evaluate(cs_design_opt *o, const double *q, double alpha, bool 
     if (!o || !q || (gq && !g_alpha)) return cs_error_set(err, CS_ERR_INVALID, "design optimization: NULL argument");
     if (!cs_all_finite(q, (size_t)o->nq) || !(alpha > 0 && alpha < CS_PI))
         return cs_error_set(err, CS_ERR_INVALID, "design optimization: design variables or angle out of range");
+    if (!chords_hold_offsets(o, q)) return CS_NOT_CONVERGED;
     cs_status st = cs_design_rest_params(o->d, q, o->nr, o->r, err);
     if (st != CS_OK) return st;
     memcpy(o->p_new, o->r, sizeof(double) * (size_t)o->np);

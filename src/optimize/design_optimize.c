@@ -366,7 +366,8 @@ cs_design_optimizer *cs_design_optimizer_create(cs_design *d, const double *q0, 
         st = evaluate(o, o->zw, &f, NULL, o->def.min_angle ? &c : NULL, NULL, err);
         if (st == CS_NOT_CONVERGED)
             st = cs_error_set(err, CS_NOT_CONVERGED, "design optimization: the start design cannot be evaluated "
-                              "(its flat opening angles or its equilibrium)");
+                              "(its flat opening angles, its equilibrium, or a segment shorter than "
+                              "twice a stacking offset)");
         if (st == CS_OK && !add_row(o, 0, &o->ring[(o->ring_next + RING - 1) % RING], 0))
             st = cs_error_set(err, CS_ERR_NOMEM, "design optimization: out of memory");
         cs_design_opt_state(o->prob, &o->nanchor);
