@@ -353,6 +353,30 @@ static char *cs_gen_command_line(int argc, char **argv)
     return s;
 }
 
+/* The rotation order a ring keeps through its edits (its copies about the origin; design optimization
+ * then varies one copy), or 0 (other families, or edits that broke it). */
+static int64_t cs_gen_rotations(const cs_gen_args *a, const cs_layout *L)
+{
+    if (a->family.kind != CS_FAMILY_RING) return 0;
+    cs_design_def def = cs_design_def_default();
+    def.nnodes = L->nnodes, def.ncurves = L->ncurves, def.curves = L->curves, def.control_points = L->control_points;
+    cs_design *d = cs_design_create(&def, NULL);
+    double *q = d ? cs_calloc((size_t)cs_design_nvars(d), sizeof(double)) : NULL, centre[2] = {0, 0}, span = 0;
+    int64_t n = 0;
+    if (q) {
+        memcpy(q, L->xy, sizeof(double) * 2 * (size_t)L->nnodes);
+        if (L->control_points > 0)
+            memcpy(q + 2 * L->nnodes, L->offsets, sizeof(double) * (size_t)(cs_design_nvars(d) - 2 * L->nnodes));
+        for (int64_t i = 0; i < 2 * L->nnodes; ++i) span = fmax(span, fabs(q[i]));
+        cs_design_symmetry *s = cs_design_symmetry_detect(d, q, a->family.ncopies, centre, 1e-9 * span, NULL);
+        n = s ? a->family.ncopies : 0;
+        cs_design_symmetry_destroy(&s);
+    }
+    cs_free(q);
+    cs_design_destroy(&d);
+    return n;
+}
+
 /* The design file's text in *text, read back by the design reader before anything is printed
  * or written. Returns an exit code. */
 static int cs_gen_text(const cs_gen_args *a, const cs_layout *L, const char *desc, char **text)
@@ -368,6 +392,7 @@ static int cs_gen_text(const cs_gen_args *a, const cs_layout *L, const char *des
     w.nnodes = L->nnodes, w.xy = L->xy, w.ncurves = L->ncurves, w.curves = L->curves;
     w.offsets = L->control_points > 0 ? L->offsets : NULL;
     w.deploy_angle_deg = a->dangle, w.deploy_delta_deg = a->ddelta, w.deploy_steps = a->dsteps;
+    w.symmetry_rotations = cs_gen_rotations(a, L);
     *text = cs_design_file_format_text(&w, &err);
     cs_design_file *f = *text ? cs_design_file_parse(*text, a->output, &err) : NULL;
     int code = CS_EXIT_OK;

@@ -365,6 +365,32 @@ static void design_symmetry_rotational(void **state)
     printf("    expanded X nodes off the rotated base: %.2e\n", sym_err);
     assert_true(sym_err < 1e-14);
     check_derivatives(d, sym, z, &rng, "6-fold symmetry");
+    /* detection from the expanded layout finds the same reduction, and Q(reduce(q)) = q */
+    cs_design_symmetry *det = cs_design_symmetry_detect(d, q, ncop, sd.centre, 1e-9, &err);
+    if (!det) fail_msg("detect: %s", err.message);
+    assert_int_equal(cs_design_symmetry_nvars(det), 6 + 3 * k);
+    assert_int_equal(cs_design_symmetry_ncopies(det), ncop);
+    double zr[6 + 3 * k], *qr = cs_malloc(sizeof(double) * (size_t)nq), round = 0;
+    cs_design_symmetry_reduce(det, q, zr);
+    cs_design_symmetry_expand(det, zr, qr);
+    for (int64_t i = 0; i < nq; ++i) round = fmax(round, fabs(qr[i] - q[i]));
+    printf("    detected 6-fold symmetry: Q(reduce(q)) - q = %.2e\n", round);
+    assert_true(round < 1e-14);
+    cs_design_symmetry_destroy(&det);
+    /* what breaks it: the wrong order, the wrong centre, one node moved, one offset changed */
+    const double origin[2] = {0, 0};
+    assert_null(cs_design_symmetry_detect(d, q, 4, sd.centre, 1e-9, &err));
+    printf("    order 4: %s\n", err.message);
+    assert_null(cs_design_symmetry_detect(d, q, ncop, origin, 1e-9, &err));
+    printf("    centre 0: %s\n", err.message);
+    memcpy(qr, q, sizeof(double) * (size_t)nq), qr[7] += 1e-6;
+    assert_null(cs_design_symmetry_detect(d, qr, ncop, sd.centre, 1e-9, &err));
+    if (!strstr(err.message, "node")) fail_msg("%s", err.message);
+    memcpy(qr, q, sizeof(double) * (size_t)nq), qr[nq - 1] += 1e-6;
+    assert_null(cs_design_symmetry_detect(d, qr, ncop, sd.centre, 1e-9, &err));
+    printf("    offset changed: %s\n", err.message);
+    if (!strstr(err.message, "offset")) fail_msg("%s", err.message);
+    cs_free(qr);
     /* and its flat linkage rests stress-free */
     cs_rod_edge_props pr = {1.0, {0.02, 0.0, 0.05}, 0.03, 1.0};
     cs_design_linkage dl;

@@ -168,6 +168,17 @@ void cs_design_symmetry_expand(const cs_design_symmetry *s, const double *z, dou
 void cs_design_symmetry_jvp(const cs_design_symmetry *s, const double *dz, double *dq);
 /* gz = (∂Q/∂z)ᵀ gq (overwritten). */
 void cs_design_symmetry_vjp(const cs_design_symmetry *s, const double *gq, double *gz);
+/* z with Q(z) = q for a symmetric q (each base read off its first copy, turned back); for any q,
+ * Q(reduce(q)) is its symmetric version. */
+void cs_design_symmetry_reduce(const cs_design_symmetry *s, const double *q, double *z);
+/* Rotation order n. */
+int64_t cs_design_symmetry_ncopies(const cs_design_symmetry *s);
+/* The symmetry of design d at q under turns by 2π/ncopies about centre: node orbits (each node's
+ * images within tol, m, of nodes), segment orbits (the image of segment a → b must run from the
+ * image of a to that of b) and equal offsets (within tol). CS_ERR_INVALID naming the node or segment
+ * that breaks it; a node on the centre, or a segment mapped onto its own reverse, is not supported. */
+cs_design_symmetry *cs_design_symmetry_detect(const cs_design *d, const double *q, int64_t ncopies,
+                                              const double centre[2], double tol, cs_error *err);
 
 #ifdef __cplusplus
 }

@@ -79,6 +79,9 @@ const double *cs_design_file_target_weights(const cs_design_file *f);
 /* Whether node is a boundary joint of the grid: the first or last joint along at least one of
  * its two curves, free ends skipped (false for free ends and out-of-range nodes). */
 bool cs_design_file_boundary_node(const cs_design_file *f, int64_t node);
+/* The file's rotational symmetry ("symmetry", checked against the layout; owned by f), NULL when
+ * it gives none: design optimization then varies only the base nodes and offsets. */
+const cs_design_symmetry *cs_design_file_symmetry(const cs_design_file *f);
 /* The beams' material's yield stress (Pa, its "yield_stress"), NAN when the file gives none. */
 double cs_design_file_yield_stress(const cs_design_file *f);
 
@@ -116,6 +119,8 @@ typedef struct cs_design_write_def {
     double deploy_angle_deg, deploy_delta_deg; /* NAN = left out */
     int deploy_steps;                 /* 0 = left out */
     double deploy_perturbation;       /* 0 = left out */
+    int64_t symmetry_rotations;       /* "symmetry": rotation order n >= 2 (0 = left out) */
+    double symmetry_centre[2];        /* its centre (m); default 0, 0 */
 } cs_design_write_def;
 
 cs_design_write_def cs_design_write_def_default(void);

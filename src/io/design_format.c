@@ -39,6 +39,7 @@ struct cs_design_file {
     double *q;
     double *weights; /* nnodes target weights (all 1 when the file has none) */
     bool *boundary;  /* nnodes: the first or last joint along one of its curves */
+    cs_design_symmetry *symmetry; /* "symmetry", NULL when the file has none */
 };
 
 /* ---------------------------------------------------------------------------------- */
@@ -60,6 +61,7 @@ void cs_design_file_destroy(cs_design_file **fp)
     cs_free(f->curve_nodes), cs_free(f->curves), cs_free(f->nodes), cs_free(f->q), cs_free(f->family);
     cs_free(f->weights), cs_free(f->boundary);
     cs_free(f->name), cs_free(f->source);
+    cs_design_symmetry_destroy(&f->symmetry);
     cs_design_destroy(&f->design);
     cs_free(f);
     *fp = NULL;
@@ -84,6 +86,7 @@ bool cs_design_file_boundary_node(const cs_design_file *f, int64_t node)
 {
     return node >= 0 && node < f->nnodes && f->boundary[node];
 }
+const cs_design_symmetry *cs_design_file_symmetry(const cs_design_file *f) { return f->symmetry; }
 double cs_design_file_yield_stress(const cs_design_file *f)
 {
     double y = f->materials[f->material].yield_stress;
@@ -441,12 +444,37 @@ static cs_status df_read_actuation(csi_json_reader *r, const json_t *root, cs_de
     return st;
 }
 
+/* "symmetry": {"rotations": n, "centre": [x, y]}: the layout must be its own copy turned by 2π/n
+ * (nodes and offsets within 1e-6 median node spacings), so that design optimization can keep it
+ * (thesis §3.5, reduced variables; cs_design_symmetry_detect). */
+static cs_status df_read_symmetry(csi_json_reader *r, const json_t *root, cs_design_file *f)
+{
+    static const char *const keys[] = {"rotations", "centre", NULL};
+    const json_t *obj = NULL;
+    cs_status st = csi_json_object(r, root, "symmetry", false, &obj);
+    if (st != CS_OK || !obj) return st;
+    size_t mark = csi_json_push_key(r, "symmetry");
+    int64_t n = 0;
+    double centre[2] = {0, 0};
+    st = csi_json_check_object(r, obj, keys);
+    if (st == CS_OK) st = csi_json_integer(r, obj, "rotations", true, 2, 1000, &n);
+    if (st == CS_OK) st = csi_json_vector(r, obj, "centre", false, 2, centre);
+    if (st == CS_OK) {
+        cs_error e;
+        cs_error_clear(&e);
+        f->symmetry = cs_design_symmetry_detect(f->design, f->q, n, centre, 1e-6 * f->spacing, &e);
+        if (!f->symmetry) st = csi_json_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
+    }
+    csi_json_pop(r, mark);
+    return st;
+}
+
 static cs_status df_read(csi_json_reader *r, const json_t *root, cs_design_file *f)
 {
     static const char *const keys[] = {"format",   "name",           "description", "materials", "sections",
                                        "material", "section",        "control_points", "edges_per_segment",
                                        "nodes",    "curves",         "offsets",     "actuation", "pin_node",
-                                       "deployment", "stacking", "target_weights", NULL};
+                                       "deployment", "stacking", "target_weights", "symmetry", NULL};
     const char *format = NULL, *name = NULL, *desc = NULL;
     cs_status st = csi_json_check_object(r, root, NULL);
     if (st == CS_OK) st = csi_json_string(r, root, "format", true, &format);
@@ -525,6 +553,7 @@ static cs_status df_read(csi_json_reader *r, const json_t *root, cs_design_file 
     if (st == CS_OK) st = df_read_offsets(r, root, f);
     if (st == CS_OK) st = df_read_actuation(r, root, f);
     if (st == CS_OK) st = df_read_weights(r, root, f);
+    if (st == CS_OK) st = df_read_symmetry(r, root, f);
     if (st == CS_OK) {
         /* the flat linkage once: spline degeneracies and what the linkage reader checks */
         cs_error e;

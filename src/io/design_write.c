@@ -177,6 +177,10 @@ char *cs_design_file_format_text(const cs_design_write_def *d, cs_error *err)
         if (d->deploy_perturbation != 0) dw_put(&b, "%s\"perturbation\": ", sep), dw_num(&b, d->deploy_perturbation);
         dw_put(&b, "}");
     }
+    if (d->symmetry_rotations > 0) {
+        dw_put(&b, ",\n  \"symmetry\": {\"rotations\": %" PRId64 ", \"centre\": [", d->symmetry_rotations);
+        dw_num(&b, d->symmetry_centre[0]), dw_put(&b, ", "), dw_num(&b, d->symmetry_centre[1]), dw_put(&b, "]}");
+    }
     dw_put(&b, "\n}\n");
     if (b.failed) {
         cs_free(b.s);
