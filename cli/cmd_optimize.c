@@ -47,6 +47,8 @@ static const char cs_optimize_help[] =
     "                          the design's target_weights (default 1)\n"
     "      --min-angle DEG     smallest flat opening angle epsilon (default 180/128 = 1.40625)\n"
     "      --no-min-angle      no minimum-angle constraint\n"
+    "      --no-symmetry       vary every node and offset of a design with a \"symmetry\" (default:\n"
+    "                          one copy, the others follow)\n"
     "      --up, --down        buckle the start deployment up or down (default: the design's\n"
     "                          perturbation, else towards the target)\n"
     "  -h, --help              show this help\n\n"
@@ -60,7 +62,7 @@ static const char cs_optimize_help[] =
 typedef struct cs_optimize_args {
     const char *input, *target, *outdir;
     double angle; /* degrees, NAN = default */
-    bool fix_angle, resume, no_min_angle, hvp;
+    bool fix_angle, resume, no_min_angle, hvp, no_symmetry;
     int max_iterations;
     double time_limit, ftol, gtol;
     cs_opt_method method;
@@ -69,7 +71,7 @@ typedef struct cs_optimize_args {
 } cs_optimize_args;
 
 enum { O_OUTPUT, O_TARGET, O_ANGLE, O_FIX, O_MAXIT, O_TIME, O_FTOL, O_GTOL, O_RESUME, O_METHOD, O_WT, O_WF, O_WK,
-       O_WB, O_MINANG, O_NOMIN, O_UP, O_DOWN, O_HVP, O_HELP };
+       O_WB, O_MINANG, O_NOMIN, O_UP, O_DOWN, O_HVP, O_NOSYM, O_HELP };
 
 static const cs_cli_option cs_optimize_options[] = {
     [O_OUTPUT] = {"output", 'o', true},       [O_TARGET] = {"target", 0, true},
@@ -81,7 +83,8 @@ static const cs_cli_option cs_optimize_options[] = {
     [O_WK] = {"w-curvature", 0, true},        [O_WB] = {"boundary-weight", 0, true},
     [O_MINANG] = {"min-angle", 0, true},      [O_NOMIN] = {"no-min-angle", 0, false},
     [O_UP] = {"up", 0, false},                [O_DOWN] = {"down", 0, false},
-    [O_HVP] = {"hvp", 0, false},            [O_HELP] = {"help", 'h', false},
+    [O_HVP] = {"hvp", 0, false},              [O_NOSYM] = {"no-symmetry", 0, false},
+    [O_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -109,6 +112,7 @@ static bool cs_optimize_option(int k, const char *v, cs_optimize_args *a)
     case O_MINANG: return cs_cli_number(c, "min-angle", v, 0, 90, true, &a->min_angle);
     case O_NOMIN: a->no_min_angle = true; return true;
     case O_HVP: a->hvp = true; return true;
+    case O_NOSYM: a->no_symmetry = true; return true;
     case O_UP:
     case O_DOWN:
         if (a->direction) {
@@ -355,6 +359,7 @@ static cs_design_optimize_def make_def(cs_optimize_run *r)
     if (!isnan(a->min_angle)) d.angle.epsilon = a->min_angle * CS_DEG;
     d.fix_alpha = a->fix_angle;
     d.hessian_products = a->hvp; /* L-BFGS by default: measured faster on the examples (docs/optimize.md) */
+    d.symmetry = a->no_symmetry ? NULL : cs_design_file_symmetry(r->file);
     d.on_iteration = on_iteration, d.ctx = r;
     return d;
 }
@@ -491,6 +496,10 @@ static int go(cs_optimize_run *r, cs_error *err)
     fprintf(stderr, "optimize: %s: %lld design variables, %lld joints, start deployment to %.4g deg\n", a->input,
             (long long)cs_design_nvars(cs_design_file_design(r->file)), (long long)cs_linkage_njoints(r->lk),
             r->alpha / CS_DEG);
+    if (r->def.symmetry)
+        fprintf(stderr, "optimize: %lld-fold symmetry: %lld variables vary one copy\n",
+                (long long)cs_design_symmetry_ncopies(r->def.symmetry),
+                (long long)cs_design_symmetry_nvars(r->def.symmetry));
     r->opt = cs_design_optimizer_create(cs_design_file_design(r->file), cs_design_file_q(r->file), r->lk, r->alpha,
                                         &pot, &r->def, err);
     if (!r->opt) {

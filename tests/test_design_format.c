@@ -455,6 +455,48 @@ static void design_format_yield_stress(void **state)
 
 /* The shipped fuzz seed with the optimization inputs loads (a rejected seed would fuzz only
  * the first checks of the reader). */
+/* "symmetry": the 2 x 2 grid with stubs is its own half turn about (0.05, 0.05) once the second curve
+ * of each family runs the other way; checked on reading; kept on writing only while q keeps it. */
+static void design_format_symmetry(void **state)
+{
+    (void)state;
+    const char *sym = ", \"symmetry\": {\"rotations\": 2, \"centre\": [0.05, 0.05]}";
+    const char *turned = "[[4,0,1,5],[7,3,2,6],[8,0,2,9],[11,3,1,10]]";
+    char *text = design_text(sym, NULL, turned);
+    cs_design_file *f = parse_ok(text);
+    const cs_design_symmetry *s = cs_design_file_symmetry(f);
+    assert_non_null(s);
+    assert_int_equal(cs_design_symmetry_nvars(s), 2 * 6 + 6);
+    int64_t nq = cs_design_nvars(cs_design_file_design(f));
+    double *q = cs_malloc(sizeof(double) * (size_t)nq);
+    memcpy(q, cs_design_file_q(f), sizeof(double) * (size_t)nq);
+    q[0] -= 0.01, q[2 * 3] += 0.01; /* node 0 and its copy, node 3, move together */
+    char *out = cs_design_file_format_q(f, q, NULL);
+    assert_non_null(out);
+    assert_non_null(strstr(out, "\"symmetry\""));
+    cs_free(out);
+    q[2 * 3] -= 0.02; /* only node 0 moved: no longer symmetric */
+    out = cs_design_file_format_q(f, q, NULL);
+    assert_non_null(out);
+    assert_null(strstr(out, "\"symmetry\""));
+    cs_free(out), cs_free(q), cs_free(text);
+    cs_design_file_destroy(&f);
+    assert_null(cs_design_file_symmetry(f = parse_ok(text = design_text(NULL, NULL, turned))));
+    cs_design_file_destroy(&f);
+    cs_free(text);
+    /* the default curves run along their copies backwards; other breaks name the node or the key */
+    expect_error(sym, NULL, NULL, CS_ERR_INVALID, "d.json: symmetry: segment 0 (nodes 4 → 0) turned by 180 deg runs "
+                 "backwards");
+    expect_error(", \"symmetry\": {\"rotations\": 2, \"centre\": [0.05, 0.06]}", NULL, turned, CS_ERR_INVALID,
+                 "symmetry: node 0 turned by 180 deg about (0.05, 0.06) lands on no node");
+    expect_error(", \"symmetry\": {\"rotations\": 1}", NULL, turned, CS_ERR_INVALID, "symmetry.rotations");
+    expect_error(", \"symmetry\": {\"rotations\": 2, \"axis\": 1}", NULL, turned, CS_ERR_PARSE, "axis");
+    expect_error(", \"symmetry\": {\"centre\": [0, 0]}", NULL, turned, CS_ERR_PARSE, "rotations");
+    expect_error(", \"offsets\": [[0.01],[0],[0],[0],[0],[0],[0],[0],[0],[0],[0],[0]], "
+                 "\"symmetry\": {\"rotations\": 2, \"centre\": [0.05, 0.05]}", NULL, turned, CS_ERR_INVALID,
+                 "differs from that of its copy");
+}
+
 static void design_format_fuzz_seed(void **state)
 {
     (void)state;
@@ -607,6 +649,7 @@ int test_design_format_run(void)
         cmocka_unit_test(design_format_target_weights),
         cmocka_unit_test(design_format_boundary_nodes),
         cmocka_unit_test(design_format_yield_stress),
+        cmocka_unit_test(design_format_symmetry),
         cmocka_unit_test(design_format_fuzz_seed),
         cmocka_unit_test(design_format_write_q),
         cmocka_unit_test(design_format_write_q_no_offsets),

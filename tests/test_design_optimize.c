@@ -9,9 +9,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cshell/design_format.h"
 #include "cshell/design_optimize.h"
 #include "cshell/target.h"
 #include "design_grid.h"
+#include "mesh_gen.h"
 
 #define ALPHA (70 * CS_DEG)
 
@@ -220,6 +222,61 @@ static void optimize_resume_matches_uninterrupted(void **state)
     teardown(&f);
 }
 
+/* A 6-fold symmetric design (examples/designs/ring_copies.json) fitted to a sphere whose mesh has
+ * the same symmetry (48 sectors): optimized through its reduced variables, it stays exactly symmetric
+ * and still improves. */
+static void optimize_keeps_symmetry(void **state)
+{
+    (void)state;
+    cs_error err;
+    cs_design_file *f = cs_design_file_load("examples/designs/ring_copies.json", &err);
+    if (!f) fail_msg("%s", err.message);
+    const cs_design_symmetry *sym = cs_design_file_symmetry(f);
+    assert_non_null(sym);
+    cs_linkage_file *lf = cs_design_file_linkage(f, &err);
+    cs_linkage *lk = lf ? cs_linkage_file_create(lf, &err) : NULL;
+    if (!lk) fail_msg("%s", err.message);
+    cs_test_rng rng = {3};
+    test_mesh m = test_mesh_sphere(24, 48, 0, &rng);
+    for (int64_t i = 0; i < m.nv; ++i) m.v[3 * i] *= 0.45, m.v[3 * i + 1] *= 0.45, m.v[3 * i + 2] = 0.45 * m.v[3 * i + 2] - 0.3;
+    cs_trimesh *mesh = test_mesh_create(&m);
+    cs_target_def td = cs_target_def_default();
+    td.mesh = mesh, td.length_scale = 0.6, td.njoints = cs_linkage_njoints(lk);
+    cs_target *t = cs_target_create(&td, &err);
+    if (!t) fail_msg("%s", err.message);
+    cs_joint_potential pot = cs_target_joint_potential(t);
+    cs_design_optimize_def def = cs_design_optimize_def_default();
+    def.symmetry = sym, def.optimizer.max_iterations = 8;
+    double alpha = cs_linkage_state(lk)[cs_linkage_average_angle_index(lk)] - 15 * CS_DEG;
+    cs_design *d = cs_design_file_design(f);
+    cs_design_optimizer *o = cs_design_optimizer_create(d, cs_design_file_q(f), lk, alpha, &pot, &def, &err);
+    if (!o) fail_msg("%s", err.message);
+    cs_opt_report rep;
+    cs_status st = cs_design_optimizer_run(o, &rep, &err);
+    if (st != CS_OK && st != CS_NOT_CONVERGED) fail_msg("run: %s (%s)", err.message, rep.message);
+    int64_t n, nq = cs_design_nvars(d);
+    const cs_design_optimize_row *rows = cs_design_optimizer_history(o, &n);
+    const double *q = cs_design_optimizer_best_q(o);
+    double *z = cs_malloc(sizeof(double) * (size_t)(nq + cs_design_symmetry_nvars(sym))), *qs = z + cs_design_symmetry_nvars(sym);
+    double off = 0, moved = 0;
+    cs_design_symmetry_reduce(sym, q, z);
+    cs_design_symmetry_expand(sym, z, qs);
+    for (int64_t i = 0; i < nq; ++i) off = fmax(off, fabs(qs[i] - q[i])), moved = fmax(moved, fabs(q[i] - cs_design_file_q(f)[i]));
+    printf("    %lld of %lld variables, %lld iterations: J %.4g -> %.4g; design moved up to %.3g m, off its "
+           "symmetric copy by %.2e m\n", (long long)cs_design_symmetry_nvars(sym), (long long)nq,
+           (long long)rep.iterations, rows[0].objective, rows[n - 1].objective, moved, off);
+    assert_true(rows[n - 1].objective < 0.9 * rows[0].objective);
+    assert_true(moved > 1e-3 && off < 1e-15);
+    cs_free(z);
+    cs_design_optimizer_destroy(&o);
+    cs_target_destroy(&t);
+    cs_trimesh_destroy(&mesh);
+    test_mesh_free(&m);
+    cs_linkage_destroy(&lk);
+    cs_linkage_file_destroy(&lf);
+    cs_design_file_destroy(&f);
+}
+
 static void optimize_refuses_bad_options(void **state)
 {
     (void)state;
@@ -244,6 +301,7 @@ int test_design_optimize_run(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(optimize_recovers_reachable_target),
         cmocka_unit_test(optimize_resume_matches_uninterrupted),
+        cmocka_unit_test(optimize_keeps_symmetry),
         cmocka_unit_test(optimize_refuses_bad_options),
     };
     return cmocka_run_group_tests_name("design_optimize", tests, NULL, NULL);

@@ -171,8 +171,9 @@ void cs_design_symmetry_vjp(const cs_design_symmetry *s, const double *gq, doubl
 /* z with Q(z) = q for a symmetric q (each base read off its first copy, turned back); for any q,
  * Q(reduce(q)) is its symmetric version. */
 void cs_design_symmetry_reduce(const cs_design_symmetry *s, const double *q, double *z);
-/* Rotation order n. */
+/* Rotation order n, and the number of base nodes (z starts with their 2 coordinates each). */
 int64_t cs_design_symmetry_ncopies(const cs_design_symmetry *s);
+int64_t cs_design_symmetry_nbase_nodes(const cs_design_symmetry *s);
 /* The symmetry of design d at q under turns by 2π/ncopies about centre: node orbits (each node's
  * images within tol, m, of nodes), segment orbits (the image of segment a → b must run from the
  * image of a to that of b) and equal offsets (within tol). CS_ERR_INVALID naming the node or segment

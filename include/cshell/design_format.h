@@ -132,7 +132,8 @@ cs_status cs_design_file_write(const cs_design_write_def *d, const char *path, c
 
 /* The cshell.design/1 text (cs_free() it) of the loaded file f with new variables q
  * (cs_design_nvars entries, the layout of cs_design_file_q): "nodes" from the first 2 nnodes
- * entries, "offsets" from the rest, every other key of the file kept; numbers %.17g, so q
+ * entries, "offsets" from the rest, every other key of the file kept ("symmetry" only while q keeps
+ * it, to 1e-9 of the layout's extent); numbers %.17g, so q
  * reads back bitwise. The text is parsed back: NULL with the reader's error when it does not
  * load (a degenerate q), CS_ERR_INVALID for a non-finite entry. */
 char *cs_design_file_format_q(const cs_design_file *f, const double *q, cs_error *err);

@@ -5,7 +5,9 @@
  * Design note. The optimizer sees the scaled variables z (docs/optimize.md "Variables"):
  *   z = (x_i / L, y_i / L for every node,  o_s,k / ℓ_s for every control-point offset,  ᾱ),
  * L the bounding-box diagonal of the initial nodes, ℓ_s the chord of segment s in the initial design,
- * ᾱ in radians (left out when the angle is held). The objective is J of cs_design_opt plus
+ * ᾱ in radians (left out when the angle is held). A symmetric design (cs_design_symmetry) is
+ * optimized through its reduced variables: the same scaling of its base nodes and offsets, q = Q(z),
+ * gradients and products pulled back by (∂Q/∂z)ᵀ. The objective is J of cs_design_opt plus
  * w_ip R_ip + w_κ R_κ (cshell/design_terms.h); the one constraint is the smooth minimum flat opening
  * angle c(q) = −LSE(α(q), s) − ε ≥ 0 (§3.5). Gradients are the adjoint ones (Appendix A.6); Newton–CG
  * also gets exact Hessian-vector products of J (cs_design_opt_hvp), re-evaluating the equilibrium
@@ -62,6 +64,8 @@ typedef struct cs_design_optimize_def {
     bool hessian_products;     /* give Newton–CG the Hessian-vector products of J (else it builds an L-BFGS
                                   model from gradients); default true */
     double alpha_lower, alpha_upper; /* bounds of ᾱ (rad); default 1° and 179° */
+    const cs_design_symmetry *symmetry; /* optional (borrowed, of the design): vary the base nodes and offsets
+                                  only (z from its reduced variables, q = Q(z)); default NULL (all of q) */
     /* Called after every iteration (row: the new iterate); returning false stops the run cleanly. */
     bool (*on_iteration)(void *ctx, const cs_design_optimize_row *row);
     void *ctx;

@@ -98,6 +98,7 @@ cs_design_symmetry *cs_design_symmetry_create(const cs_design *d, const cs_desig
 
 int64_t cs_design_symmetry_nvars(const cs_design_symmetry *s) { return 2 * s->nbase_nodes + s->nbase_offsets; }
 int64_t cs_design_symmetry_ncopies(const cs_design_symmetry *s) { return s->ncopies; }
+int64_t cs_design_symmetry_nbase_nodes(const cs_design_symmetry *s) { return s->nbase_nodes; }
 
 /* c_j = R_j (z_{base j} - centre) + centre; c⊥_o = z_{base o}. */
 void cs_design_symmetry_jvp(const cs_design_symmetry *s, const double *dz, double *dq)

@@ -463,7 +463,8 @@ static cs_status df_read_symmetry(csi_json_reader *r, const json_t *root, cs_des
         cs_error e;
         cs_error_clear(&e);
         f->symmetry = cs_design_symmetry_detect(f->design, f->q, n, centre, 1e-6 * f->spacing, &e);
-        if (!f->symmetry) st = csi_json_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", e.message);
+        const char *msg = strncmp(e.message, "symmetry: ", 10) == 0 ? e.message + 10 : e.message;
+        if (!f->symmetry) st = csi_json_fail(r, e.status ? e.status : CS_ERR_INVALID, "%s", msg);
     }
     csi_json_pop(r, mark);
     return st;

@@ -258,6 +258,23 @@ static void dw_offsets(dw_buf *b, const cs_design *d, const double *q)
     dw_put(b, "  ]");
 }
 
+/* Whether q still has the file's symmetry (Q(reduce(q)) = q to 1e-9 of the layout's extent): a design
+ * optimized without it keeps its "symmetry" key only if it stayed symmetric. */
+static bool keeps_symmetry(const cs_design_file *f, const double *q)
+{
+    const cs_design_symmetry *s = cs_design_file_symmetry(f);
+    if (!s) return false;
+    int64_t n = cs_design_nvars(cs_design_file_design(f));
+    double *z = cs_malloc(sizeof(double) * (size_t)(cs_design_symmetry_nvars(s) + n)), off = 0, size = 0;
+    if (!z) return true; /* out of memory: the reader's check on the text decides */
+    double *qs = z + cs_design_symmetry_nvars(s);
+    cs_design_symmetry_reduce(s, q, z);
+    cs_design_symmetry_expand(s, z, qs);
+    for (int64_t i = 0; i < n; ++i) off = fmax(off, fabs(qs[i] - q[i])), size = fmax(size, fabs(q[i]));
+    cs_free(z);
+    return off <= 1e-9 * size;
+}
+
 char *cs_design_file_format_q(const cs_design_file *f, const double *q, cs_error *err)
 {
     if (!f || !q) {
@@ -282,7 +299,9 @@ char *cs_design_file_format_q(const cs_design_file *f, const double *q, cs_error
     dw_buf b = {NULL, 0, 0, false};
     const char *key, *sep = "{\n";
     const json_t *v;
+    bool keep_symmetry = keeps_symmetry(f, q);
     json_object_foreach ((json_t *)root, key, v) {
+        if (strcmp(key, "symmetry") == 0 && !keep_symmetry) continue;
         dw_put(&b, "%s  ", sep), dw_string(&b, key), dw_put(&b, ": "), sep = ",\n";
         if (strcmp(key, "nodes") == 0) {
             dw_put(&b, "[\n");

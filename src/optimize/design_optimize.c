@@ -42,10 +42,12 @@ struct cs_design_optimizer {
     cs_fairness *fair;
     cs_curvature_reg_term creg;
     cs_design_term terms[2];
-    int64_t nq, nz, nj;
+    int64_t nq, nb, nz, nj; /* design variables q; optimized ones (nq, or the symmetry's base); nb + ᾱ */
+    const cs_design_symmetry *sym;
     double alpha0;
     double *q0, *scale, *lower, *upper; /* nq; nz; nz; nz */
     double *q, *gq, *hq, *vq, *angles, *zw, *gw; /* scratch: nq ×4, nj, nz ×2 */
+    double *zb, *gb; /* scratch: nz each (the unscaled optimized variables, their gradient) */
     double *zlast;  /* the last successful evaluation (nz) */
     bool have_last, last_grad;
     double *zanchor;      /* the accepted iterate (nz): every trial starts from its equilibrium */
@@ -70,16 +72,42 @@ struct cs_design_optimizer {
 /* ---------------------------------------------------------------------------------- */
 /* Variables */
 
+/* vq = (∂q/∂z) v: unscaled, then through the symmetry (affine: its JVP is the map's linear part). */
+static void push(const cs_design_optimizer *o, const double *v, double *vq)
+{
+    if (!o->sym) {
+        for (int64_t i = 0; i < o->nq; ++i) vq[i] = v[i] * o->scale[i];
+        return;
+    }
+    for (int64_t i = 0; i < o->nb; ++i) o->zb[i] = v[i] * o->scale[i];
+    cs_design_symmetry_jvp(o->sym, o->zb, vq);
+}
+
+/* g = (∂q/∂z)ᵀ gq (first nb entries of g). */
+static void pull(const cs_design_optimizer *o, const double *gq, double *g)
+{
+    const double *gb = gq;
+    if (o->sym) cs_design_symmetry_vjp(o->sym, gq, o->gb), gb = o->gb;
+    for (int64_t i = 0; i < o->nb; ++i) g[i] = gb[i] * o->scale[i];
+}
+
 static void to_design(const cs_design_optimizer *o, const double *z, double *q, double *alpha)
 {
-    for (int64_t i = 0; i < o->nq; ++i) q[i] = z[i] * o->scale[i];
-    *alpha = o->def.fix_alpha ? o->alpha0 : z[o->nq];
+    if (o->sym) {
+        for (int64_t i = 0; i < o->nb; ++i) o->zb[i] = z[i] * o->scale[i];
+        cs_design_symmetry_expand(o->sym, o->zb, q);
+    } else {
+        push(o, z, q);
+    }
+    *alpha = o->def.fix_alpha ? o->alpha0 : z[o->nb];
 }
 
 static void to_scaled(const cs_design_optimizer *o, const double *q, double alpha, double *z)
 {
-    for (int64_t i = 0; i < o->nq; ++i) z[i] = q[i] / o->scale[i];
-    if (!o->def.fix_alpha) z[o->nq] = alpha;
+    const double *b = q;
+    if (o->sym) cs_design_symmetry_reduce(o->sym, q, o->zb), b = o->zb;
+    for (int64_t i = 0; i < o->nb; ++i) z[i] = b[i] / o->scale[i];
+    if (!o->def.fix_alpha) z[o->nb] = alpha;
 }
 
 /* Scales of z (design note): L for node coordinates, the initial chord for a segment's offsets. */
@@ -91,15 +119,22 @@ static cs_status make_scales(cs_design_optimizer *o, cs_error *err)
         for (int c = 0; c < 2; ++c) lo[c] = fmin(lo[c], o->q0[2 * i + c]), hi[c] = fmax(hi[c], o->q0[2 * i + c]);
     double L = hypot(hi[0] - lo[0], hi[1] - lo[1]);
     if (!(L > 0 && isfinite(L))) return cs_error_set(err, CS_ERR_INVALID, "design optimization: the nodes span no length");
-    for (int64_t i = 0; i < 2 * nn; ++i) o->scale[i] = L;
+    double *sq = o->hq; /* the scales of q, then those of the optimized variables */
+    for (int64_t i = 0; i < 2 * nn; ++i) sq[i] = L;
     for (int64_t s = 0; s < cs_design_nsegments(o->d); ++s) {
         int64_t curve, a, b, first = cs_design_offset_index(o->d, s);
         cs_design_segment(o->d, s, &curve, &a, &b);
         double chord = hypot(o->q0[2 * b] - o->q0[2 * a], o->q0[2 * b + 1] - o->q0[2 * a + 1]);
-        for (int64_t i = 0; i < k; ++i) o->scale[first + i] = chord > 1e-9 * L ? chord : L;
+        for (int64_t i = 0; i < k; ++i) sq[first + i] = chord > 1e-9 * L ? chord : L;
+    }
+    if (o->sym) { /* base offsets take their first copy's chord; base nodes L (reduce turns vectors) */
+        cs_design_symmetry_reduce(o->sym, sq, o->scale);
+        for (int64_t i = 0; i < 2 * cs_design_symmetry_nbase_nodes(o->sym); ++i) o->scale[i] = L;
+    } else {
+        memcpy(o->scale, sq, sizeof(double) * (size_t)o->nq);
     }
     for (int64_t i = 0; i < o->nz; ++i) o->lower[i] = -INFINITY, o->upper[i] = INFINITY;
-    if (!o->def.fix_alpha) o->lower[o->nq] = o->def.alpha_lower, o->upper[o->nq] = o->def.alpha_upper;
+    if (!o->def.fix_alpha) o->lower[o->nb] = o->def.alpha_lower, o->upper[o->nb] = o->def.alpha_upper;
     return CS_OK;
 }
 
@@ -167,11 +202,11 @@ static cs_status evaluate(cs_design_optimizer *o, const double *z, double *f, do
     e.alpha = alpha;
     o->evaluations++, o->newton_iterations += e.ev.newton_iterations;
     *f = e.ev.objective;
-    for (int64_t i = 0; grad && i < o->nq; ++i) grad[i] = o->gq[i] * o->scale[i];
-    if (grad && !o->def.fix_alpha) grad[o->nq] = ga;
+    if (grad) pull(o, o->gq, grad);
+    if (grad && !o->def.fix_alpha) grad[o->nb] = ga;
     if (c && o->def.min_angle) c[0] = e.constraint;
-    for (int64_t i = 0; jac && o->def.min_angle && i < o->nq; ++i) jac[i] = o->hq[i] * o->scale[i];
-    if (jac && o->def.min_angle && !o->def.fix_alpha) jac[o->nq] = 0;
+    if (jac && o->def.min_angle) pull(o, o->hq, jac);
+    if (jac && o->def.min_angle && !o->def.fix_alpha) jac[o->nb] = 0;
     memcpy(o->zlast, z, sizeof(double) * (size_t)o->nz);
     o->have_last = true, o->last_grad = grad != NULL;
     if (o->best_state && (!o->def.min_angle || e.constraint >= -o->def.optimizer.ctol) &&
@@ -215,12 +250,12 @@ static cs_status problem_hvp(void *ctx, const double *z, const double *v, double
                                                          "at an accepted iterate could not be solved again")
                                           : st;
     }
-    for (int64_t i = 0; i < o->nq; ++i) o->vq[i] = v[i] * o->scale[i];
+    push(o, v, o->vq);
     double ha = 0;
-    cs_status st = cs_design_opt_hvp(o->prob, o->vq, o->def.fix_alpha ? 0 : v[o->nq], o->hq, &ha, err);
+    cs_status st = cs_design_opt_hvp(o->prob, o->vq, o->def.fix_alpha ? 0 : v[o->nb], o->hq, &ha, err);
     if (st != CS_OK) return st;
-    for (int64_t i = 0; i < o->nq; ++i) out[i] = o->hq[i] * o->scale[i];
-    if (!o->def.fix_alpha) out[o->nq] = ha;
+    pull(o, o->hq, out);
+    if (!o->def.fix_alpha) out[o->nb] = ha;
     o->stats.seconds_hvp += cs_clock_seconds() - t;
     return CS_OK;
 }
@@ -286,12 +321,28 @@ static cs_opt_problem make_problem(cs_design_optimizer *o)
 static cs_status alloc_all(cs_design_optimizer *o, cs_error *err)
 {
     size_t nq = (size_t)o->nq, nz = (size_t)o->nz, nj = (size_t)o->nj;
-    o->q0 = cs_malloc(sizeof(double) * (5 * nq + nj + (10 + RING) * nz));
+    o->q0 = cs_malloc(sizeof(double) * (5 * nq + nj + (12 + RING) * nz));
     if (!o->q0) return cs_error_set(err, CS_ERR_NOMEM, "design optimization: out of memory");
     o->q = o->q0 + nq, o->gq = o->q + nq, o->hq = o->gq + nq, o->vq = o->hq + nq, o->angles = o->vq + nq;
     o->scale = o->angles + nj, o->lower = o->scale + nz, o->upper = o->lower + nz, o->zw = o->upper + nz;
     o->gw = o->zw + nz, o->zlast = o->gw + nz, o->zbest = o->zlast + nz, o->ringz = o->zbest + nz;
-    o->zanchor = o->ringz + RING * nz, o->zbest_seen = o->zanchor + nz;
+    o->zanchor = o->ringz + RING * nz, o->zbest_seen = o->zanchor + nz, o->zb = o->zbest_seen + nz, o->gb = o->zb + nz;
+    return CS_OK;
+}
+
+/* q0, made exactly symmetric (Q(reduce(q0))) when the run keeps a symmetry: a file's coordinates
+ * carry it to its printed digits only. */
+static cs_status start_design(cs_design_optimizer *o, const double *q0, cs_error *err)
+{
+    memcpy(o->q0, q0, sizeof(double) * (size_t)o->nq);
+    if (!o->sym) return CS_OK;
+    cs_design_symmetry_reduce(o->sym, q0, o->zb);
+    cs_design_symmetry_expand(o->sym, o->zb, o->q0);
+    double off = 0, size = 0;
+    for (int64_t i = 0; i < o->nq; ++i) off = fmax(off, fabs(o->q0[i] - q0[i])), size = fmax(size, fabs(q0[i]));
+    if (!(off <= 1e-6 * size))
+        return cs_error_set(err, CS_ERR_INVALID, "design optimization: the start design is not symmetric (a variable "
+                            "is %.3g m off its symmetric copy)", off);
     return CS_OK;
 }
 
@@ -350,14 +401,14 @@ cs_design_optimizer *cs_design_optimizer_create(cs_design *d, const double *q0, 
         return NULL;
     }
     o->d = d, o->def = df, o->alpha0 = alpha, o->t0 = cs_clock_seconds();
-    o->nq = cs_design_nvars(d), o->nz = o->nq + (df.fix_alpha ? 0 : 1), o->nj = cs_design_njoints(d);
+    o->sym = df.symmetry;
+    o->nq = cs_design_nvars(d), o->nb = o->sym ? cs_design_symmetry_nvars(o->sym) : o->nq;
+    o->nz = o->nb + (df.fix_alpha ? 0 : 1), o->nj = cs_design_njoints(d);
     cs_status st = alloc_all(o, err);
-    if (st == CS_OK) {
-        memcpy(o->q0, q0, sizeof(double) * (size_t)o->nq);
-        st = make_scales(o, err);
-    }
+    if (st == CS_OK) st = start_design(o, q0, err);
+    if (st == CS_OK) st = make_scales(o, err);
     if (st == CS_OK) st = make_terms(o, lk, err);
-    if (st == CS_OK && !(o->prob = cs_design_opt_create(d, q0, lk, alpha, target, &o->def.problem, err)))
+    if (st == CS_OK && !(o->prob = cs_design_opt_create(d, o->q0, lk, alpha, target, &o->def.problem, err)))
         st = err ? err->status : CS_ERR_NOMEM;
     if (st == CS_OK) {
         /* row 0: the start, with its constraint (an infeasible start is the optimizer's to repair) */
@@ -449,7 +500,7 @@ const double *cs_design_optimizer_best_q(const cs_design_optimizer *o)
 
 double cs_design_optimizer_best_alpha(const cs_design_optimizer *o)
 {
-    return o->def.fix_alpha ? o->alpha0 : o->zbest[o->nq];
+    return o->def.fix_alpha ? o->alpha0 : o->zbest[o->nb];
 }
 
 cs_status cs_design_optimizer_settle(cs_design_optimizer *o, cs_design_opt_eval *ev, cs_error *err)

@@ -69,6 +69,17 @@ assert len(list(csv.DictReader(open(sys.argv[3])))) == 5
 PY
 [ "$rc" = 0 ] && ok "optimize: resumed run ends where the uninterrupted one does" || bad "optimize: resume ($rc)"
 
+# a 6-fold symmetric design towards a 6-fold symmetric target (another ring): one copy varies, the
+# optimized design keeps its "symmetry" (checked again when it is read); without it, the key goes
+"$TOOL" generate ring --copies 6 --r-inner 0.08 --r-outer 0.3 --twist 135 --power 1.3 --control-points 2 \
+    --deploy-delta -15 --deploy-steps 6 -o "$TMP/ring135.json" 2>/dev/null || bad "optimize: generate the ring target"
+check "optimize: symmetric design" 0 "$TOOL" optimize examples/designs/ring_copies.json --target "$TMP/ring135.json" -o "$TMP/sym" --max-iterations 6
+grep -q '6-fold symmetry: 26 variables' "$ERR" && grep -q '"symmetry"' "$TMP/sym/optimized.json" ||
+    bad "optimize: the symmetric run varies 26 variables and keeps the symmetry"
+check "optimize --no-symmetry" 0 "$TOOL" optimize examples/designs/ring_copies.json --target "$TMP/ring135.json" -o "$TMP/nosym" --max-iterations 6 --no-symmetry
+grep -q '"symmetry"' "$TMP/nosym/optimized.json" && bad "optimize --no-symmetry: the symmetry key is dropped"
+check "optimize: the symmetric optimized design deploys" 0 "$TOOL" deploy "$TMP/sym/optimized.json" -o "$TMP/sym_deployed" --steps 3
+
 check "optimize --time-limit" 0 "$TOOL" optimize "$DESIGN" --target "$TMP/dome.obj" -o "$TMP/timed" --time-limit 0.001
 grep -q '"status": "time_limit"' "$TMP/timed/report.json" || bad "optimize --time-limit: status time_limit in report.json"
 no_temp_files "$TMP" "optimize outputs"
