@@ -1,5 +1,5 @@
 /* Design-optimization benchmark: a 132-joint lattice design (10 edges per segment, k = 2) optimized
- * towards a dome (bench/data), Newton–CG on the L-BFGS model as `cshell optimize` runs it by default;
+ * towards a surface (bench/data/target_132.obj: the quadric of its free deployment plus a bump), Newton–CG on the L-BFGS model as `cshell optimize` runs it by default;
  * total time, equilibrium solves, gradients, share of time per part (thesis Table 3.1 reports 3–16
  * minutes for 127-joint designs on 12 threads). */
 #include <stdio.h>
@@ -22,11 +22,11 @@ static void report_line(const char *name, const cs_opt_report *rep, const cs_des
 
 void bench_optimize(bool quick)
 {
-    const char *name = "optimize: lattice dome";
+    const char *name = "optimize: lattice fit";
     if (!bench_selected(name)) return;
     cs_error err;
     cs_design_file *f = cs_design_file_load("bench/data/lattice_132.json", &err);
-    cs_trimesh *mesh = f ? cs_trimesh_load("bench/data/dome_132.obj", NULL, &err) : NULL;
+    cs_trimesh *mesh = f ? cs_trimesh_load("bench/data/target_132.obj", NULL, &err) : NULL;
     cs_linkage_file *lf = mesh ? cs_design_file_linkage(f, &err) : NULL;
     cs_linkage *lk = lf ? cs_linkage_file_create(lf, &err) : NULL;
     cs_target *t = NULL;

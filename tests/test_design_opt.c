@@ -42,8 +42,8 @@ static cs_status position_target(void *ctx, const double *x, double *e, double *
     return CS_OK;
 }
 
-/* The fixture with every joint's stacking offsets ±offset (m). */
-static void build_stacked(fixture *f, uint64_t seed, double offset)
+/* The fixture with every joint's stacking offsets ±offset (m), joint pin pinned when pin >= 0. */
+static void build_stacked(fixture *f, uint64_t seed, double offset, int64_t pin)
 {
     memset(f, 0, sizeof *f);
     cs_test_rng rng = {seed};
@@ -73,6 +73,7 @@ static void build_stacked(fixture *f, uint64_t seed, double offset)
     double *offsets = cs_malloc(sizeof(double) * 2 * (size_t)dl.def.njoints);
     for (int64_t j = 0; j < dl.def.njoints; ++j) offsets[2 * j] = offset, offsets[2 * j + 1] = -offset;
     if (offset > 0) dl.def.joint_offsets = offsets;
+    dl.def.pin_joint = pin;
     cs_error err;
     f->lk = cs_linkage_create(&dl.def, &err);
     cs_free(offsets);
@@ -89,7 +90,7 @@ static void build_stacked(fixture *f, uint64_t seed, double offset)
     }
 }
 
-static void build(fixture *f, uint64_t seed) { build_stacked(f, seed, 0); }
+static void build(fixture *f, uint64_t seed) { build_stacked(f, seed, 0, -1); }
 
 static void teardown(fixture *f)
 {
@@ -211,7 +212,7 @@ static void design_opt_refuses_segments_shorter_than_stacking(void **state)
 {
     (void)state;
     fixture f;
-    build_stacked(&f, 11, 0.012);
+    build_stacked(&f, 11, 0.012, -1);
     cs_design_opt *o = make_problem(&f);
     int64_t nq = cs_design_opt_nvars(o);
     double *qt = cs_malloc(sizeof(double) * (size_t)nq), alpha = 75 * CS_DEG;
@@ -233,6 +234,45 @@ static void design_opt_refuses_segments_shorter_than_stacking(void **state)
     cs_free(qt);
     cs_design_opt_destroy(&o);
     teardown(&f);
+}
+
+/* A pinned linkage deploys held by its pin, then is moved rigidly onto the target before the pin
+ * gives way to the attraction. The target here is the free deployment turned by 20° about x and
+ * shifted by 12 cm: the equilibrium must be exactly that (energy of the free deployment, no residual). */
+static void design_opt_pinned_start_aligns_with_target(void **state)
+{
+    (void)state;
+    fixture f, g;
+    build_stacked(&f, 11, 0, 4);
+    build_stacked(&g, 11, 0, 4);
+    cs_deploy_def dd = cs_deploy_def_default();
+    dd.steps = 6, dd.perturbation = 1e-3, dd.target_angle = 75 * CS_DEG;
+    double *x = cs_malloc(sizeof(double) * (size_t)cs_linkage_nvars(g.lk));
+    memcpy(x, cs_linkage_state(g.lk), sizeof(double) * (size_t)cs_linkage_nvars(g.lk));
+    cs_error err;
+    if (cs_linkage_deploy(g.lk, x, &dd, NULL, &err) != CS_OK) fail_msg("deploy: %s", err.message);
+    double e_free = cs_linkage_energy(g.lk, cs_linkage_state(g.lk), NULL), c[3] = {0, 0, 0};
+    for (int64_t j = 0; j < f.nj; ++j)
+        for (int k = 0; k < 3; ++k) c[k] += cs_linkage_state(g.lk)[cs_linkage_joint_var(g.lk, j) + k] / (double)f.nj;
+    const double a = 20 * CS_DEG, shift[3] = {0.05, -0.03, 0.1};
+    for (int64_t j = 0; j < f.nj; ++j) {
+        const double *p = cs_linkage_state(g.lk) + cs_linkage_joint_var(g.lk, j);
+        double d[3] = {p[0] - c[0], p[1] - c[1], p[2] - c[2]}, *t = f.target + 3 * j;
+        t[0] = c[0] + d[0] + shift[0];
+        t[1] = c[1] + cos(a) * d[1] - sin(a) * d[2] + shift[1];
+        t[2] = c[2] + sin(a) * d[1] + cos(a) * d[2] + shift[2];
+    }
+    cs_design_opt *o = make_problem(&f);
+    cs_design_opt_eval ev;
+    assert_int_equal(cs_design_opt_evaluate(o, f.q, 75 * CS_DEG, &ev, NULL, NULL, &err), CS_OK);
+    printf("    free deployment %.9g J, attracted start %.9g J, target term %.3g, %d Newton iterations\n", e_free,
+           cs_design_opt_energy0(o), ev.target_term, ev.newton_iterations);
+    CS_CHECK_REL("start energy vs the free deployment", fabs(cs_design_opt_energy0(o) - e_free) / e_free, 1e-8);
+    assert_true(ev.target_term < 1e-12);
+    cs_free(x);
+    cs_design_opt_destroy(&o);
+    teardown(&f);
+    teardown(&g);
 }
 
 /* With the target on the deployed joints (zero residual) the Hessian-vector product is exact: it must
@@ -344,6 +384,7 @@ int test_design_opt_run(void)
         cmocka_unit_test(design_opt_gradient_matches_finite_differences),
         cmocka_unit_test(design_opt_warm_start_and_failures),
         cmocka_unit_test(design_opt_refuses_segments_shorter_than_stacking),
+        cmocka_unit_test(design_opt_pinned_start_aligns_with_target),
         cmocka_unit_test(design_opt_hvp_matches_finite_differences),
         cmocka_unit_test(design_opt_with_regularizers),
     };

@@ -202,15 +202,13 @@ static void optimize_resume_matches_uninterrupted(void **state)
     printf("    resumed run: %s (%s), %lld iterations\n", cs_opt_status_name(rep.status), rep.message, (long long)rep.iterations);
     printf("    resumed: %lld rows (uninterrupted %lld), J %.12g vs %.12g, max |dq| / |q| = %.3e\n", (long long)nb,
            (long long)na, rb[nb - 1].objective, Ja, dq / qn);
-    /* The restored equilibrium is bitwise the saved one and so is its objective; its adjoint gradient
-     * differs in the last digits (measured 2e-9 relative), which the next iterations amplify: measured
-     * |ΔJ| / J0 = 2e-8 .. 3.4e-7 and 6e-7 .. 2.8e-5 in q after eight more iterations (J falling from
-     * 0.08 to 1e-4), depending on the trust-region path; a wrong restored state differs by 1e-2. */
+    /* The restored equilibrium, its factorization and its adjoint gradient are bitwise the saved ones,
+     * and an uninterrupted run restores every accepted iterate the same way before going on: the
+     * resumed run must be the same run, to the last bit (a wrong restored state differs by 1e-2). */
     assert_int_equal(nb, na);
-    assert_true(rb[2].objective == ra[2].objective);
-    CS_CHECK_REL("resumed objective vs uninterrupted (relative to J0)", fabs(rb[nb - 1].objective - Ja) / ra[0].objective,
-                 1.5e-6);
-    CS_CHECK_REL("resumed design vs uninterrupted", dq / qn, 1.5e-4);
+    for (int64_t k = 0; k < nb; ++k)
+        if (rb[k].objective != ra[k].objective) fail_msg("row %lld: J %.17g vs %.17g", (long long)k, rb[k].objective, ra[k].objective);
+    assert_true(dq == 0);
     /* damaged and foreign checkpoints */
     assert_int_equal(cs_design_optimizer_load(b, buf, size - 1, &err), CS_ERR_PARSE);
     buf[0] = 'X';

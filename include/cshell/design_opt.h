@@ -79,8 +79,9 @@ typedef struct cs_design_opt_eval {
 typedef struct cs_design_opt cs_design_opt;
 
 /* The problem for design d at q0 (copied) with the design's flat linkage lk (borrowed; made from
- * cs_design_to_linkage_def at q0 or its file equivalent, average-angle mode; its pinned joint is
- * released, the attraction replaces it) deployed here to the average angle alpha (rad); target: the
+ * cs_design_to_linkage_def at q0 or its file equivalent, average-angle mode; a pinned joint holds
+ * the rigid motion during the start deployment, then is released and the attraction replaces it;
+ * without one the attraction holds it throughout) deployed here to the average angle alpha (rad); target: the
  * fitting function F of the joint positions (cshell/linkage.h's joint potential, value, gradient
  * and Hessian blocks; borrowed). The start equilibrium sets E0 and l0. */
 cs_design_opt *cs_design_opt_create(cs_design *d, const double *q0, cs_linkage *lk, double alpha,

@@ -1,9 +1,14 @@
 /* The design optimization problem: equilibrium of a design's deployed linkage, objective and adjoint
  * gradient (see include/cshell/design_opt.h; thesis §3.5, Appendix A.6). */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "cshell/design_opt.h"
+
+/* LAPACK: Cholesky solve of a symmetric positive definite system. */
+extern void dposv_(const char *uplo, const int *n, const int *nrhs, double *a, const int *lda, double *b,
+                   const int *ldb, int *info);
 
 cs_design_opt_def cs_design_opt_def_default(void)
 {
@@ -87,11 +92,44 @@ static double stiffness_volume(const cs_linkage *lk)
 
 /* Equilibrium from the linkage's state moved to q0 (in/out); stable and converged, else a status.
  * at_state: q is an equilibrium already (a restored one): factor there without iterating. */
+static cs_status align_to_target(cs_design_opt *o, double *q, cs_error *err);
+
+/* Newton iterations after which a solve stops to place its state rigidly on the target and goes on. */
+#define ALIGN_AFTER 12
+
+/* The equilibrium from q (or, at_state, only the factorization at q). A solve that has not converged
+ * after ALIGN_AFTER iterations is usually creeping along the attraction's soft rigid modes (each full
+ * step turns the rods only to first order and stretches them, so the line search cuts it to an
+ * eighth, for a hundred iterations): it stops there, moves the state rigidly to where the attraction
+ * balances (align_to_target) and goes on with the rest of its budget. */
 static cs_status solve_at(cs_design_opt *o, double *q, bool at_state, int *iterations, cs_error *err)
 {
     cs_newton_report rep;
-    cs_status st = at_state ? cs_newton_factor_at(o->newton, q, &rep, err) : cs_newton_solve(o->newton, q, &rep, err);
-    if (iterations) *iterations = rep.iterations;
+    const cs_newton_def *nd = &o->def.newton;
+    cs_status st;
+    int used = 0;
+    if (at_state) {
+        st = cs_newton_factor_at(o->newton, q, &rep, err);
+    } else {
+        bool split = nd->max_iter > ALIGN_AFTER;
+        st = split ? cs_newton_set_stopping(o->newton, ALIGN_AFTER, nd->gtol_rel, nd->gtol_abs, err) : CS_OK;
+        if (st == CS_OK) st = cs_newton_solve(o->newton, q, &rep, err);
+        /* the same absolute tolerance as one solve from the start: gtol_rel of its first gradient */
+        double gtol = fmax(nd->gtol_abs, nd->gtol_rel * rep.grad_norm0);
+        while (split && st == CS_NOT_CONVERGED && rep.status == CS_NOT_CONVERGED && rep.iterations >= ALIGN_AFTER &&
+               used + rep.iterations < nd->max_iter) {
+            used += rep.iterations;
+            int next = nd->max_iter - used < ALIGN_AFTER ? nd->max_iter - used : ALIGN_AFTER;
+            st = align_to_target(o, q, err);
+            if (st == CS_OK) st = cs_newton_set_stopping(o->newton, next, 0, gtol, err);
+            if (st == CS_OK) st = cs_newton_solve(o->newton, q, &rep, err);
+        }
+        if (split) {
+            cs_status s2 = cs_newton_set_stopping(o->newton, nd->max_iter, nd->gtol_rel, nd->gtol_abs, err);
+            if (st == CS_OK) st = s2;
+        }
+    }
+    if (iterations) *iterations = used + rep.iterations;
     if (st != CS_OK) return st;
     if (rep.status != CS_OK || !rep.stable)
         return cs_error_set(err, CS_NOT_CONVERGED, "design optimization: equilibrium %s after %d iterations",
@@ -173,7 +211,174 @@ static cs_status release_pin(cs_linkage *lk, cs_error *err)
     return CS_OK;
 }
 
-/* Deploy to alpha with the attraction scaled for the flat joints, then rescale for the deployed ones. */
+/* R = exp([r]×) (Rodrigues), row-major. */
+static void rotation_matrix(const double r[3], double R[9])
+{
+    double phi = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]), K[9] = {0, -r[2], r[1], r[2], 0, -r[0], -r[1], r[0], 0};
+    double a = phi > 0 ? sin(phi) / phi : 1, b = phi > 0 ? (1 - cos(phi)) / (phi * phi) : 0.5;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+            double k2 = 0;
+            for (int m = 0; m < 3; ++m) k2 += K[3 * i + m] * K[3 * m + j];
+            R[3 * i + j] = (i == j) + a * K[3 * i + j] + b * k2;
+        }
+}
+
+static void apply_rotation(const double R[9], const double v[3], double out[3])
+{
+    for (int i = 0; i < 3; ++i) out[i] = R[3 * i] * v[0] + R[3 * i + 1] * v[1] + R[3 * i + 2] * v[2];
+}
+
+/* The segment's own vertices (nv: N + 1 less the two vertices of each joint edge, the first 3 nv of its
+ * variables) and own edges (the first and last edges are joint edges where a joint is). */
+static int64_t own_vertices(const cs_linkage *lk, int64_t s, cs_linkage_segment_info *si, int64_t *e0, int64_t *e1)
+{
+    cs_linkage_segment(lk, s, si);
+    int64_t ne = cs_rod_nedges(cs_linkage_segment_rod(lk, s));
+    *e0 = si->joint_start >= 0, *e1 = si->joint_end >= 0 ? ne - 1 : ne;
+    return ne + 1 - 2 * ((si->joint_start >= 0) + (si->joint_end >= 0));
+}
+
+/* The rigid motion x ← R (x − c) + c + t of linkage state q (R = exp([r]×)): the joints' p and the
+ * segments' own vertices move, the joints turn by ω = r, and every own edge's material angle turns
+ * with it: the stored reference frames follow a new tangent by parallel transport, which differs from
+ * the rotation by a twist about the tangent (for an edge along the axis, by the whole angle), so θ
+ * takes the angle from the transported d1 to R d1 (Bergou et al. 2010, §4). The frames are then
+ * transported to the new state (cs_linkage_set_state); a turn should be small (a degree). */
+static cs_status move_state(cs_design_opt *o, double *q, const double c[3], const double r[3], const double t[3],
+                            cs_error *err)
+{
+    cs_linkage *lk = o->lk;
+    double R[9];
+    rotation_matrix(r, R);
+    int64_t ns = cs_linkage_nsegments(lk), nx = 0;
+    for (int64_t s = 0; s < ns; ++s) nx = nx > cs_rod_nvars(cs_linkage_segment_rod(lk, s)) ? nx : cs_rod_nvars(cs_linkage_segment_rod(lk, s));
+    double *x = cs_malloc(sizeof(double) * (size_t)(2 * nx + o->n)), *xn = x + nx, *qo = xn + nx;
+    if (!x) return cs_error_set(err, CS_ERR_NOMEM, "design optimization: out of memory");
+    memcpy(qo, q, sizeof(double) * (size_t)o->n);
+    for (int64_t j = 0; j < o->nj; ++j) {
+        double *p = q + cs_linkage_joint_var(lk, j) + CS_LINKAGE_P, d[3] = {p[0] - c[0], p[1] - c[1], p[2] - c[2]};
+        apply_rotation(R, d, p);
+        for (int i = 0; i < 3; ++i) p[i] += c[i] + t[i], p[CS_LINKAGE_OMEGA + i] = r[i];
+    }
+    for (int64_t s = 0; s < ns; ++s) {
+        cs_linkage_segment_info si;
+        int64_t e0, e1, nv = own_vertices(lk, s, &si, &e0, &e1);
+        for (int64_t v = 0; v < nv; ++v) {
+            double *p = q + si.var_offset + 3 * v, d[3] = {p[0] - c[0], p[1] - c[1], p[2] - c[2]};
+            apply_rotation(R, d, p);
+            for (int i = 0; i < 3; ++i) p[i] += c[i] + t[i];
+        }
+    }
+    cs_status st = CS_OK;
+    for (int64_t s = 0; s < ns && st == CS_OK; ++s) {
+        cs_linkage_segment_info si;
+        int64_t e0, e1, nv = own_vertices(lk, s, &si, &e0, &e1);
+        const cs_rod *rod = cs_linkage_segment_rod(lk, s);
+        if (!cs_linkage_rod_state(lk, qo, s, x) || !cs_linkage_rod_state(lk, q, s, xn)) {
+            st = cs_error_set(err, CS_ERR_NUMERIC, "design optimization: degenerate segment %lld while aligning the "
+                              "deployed state with the target", (long long)s);
+            break;
+        }
+        for (int64_t e = e0; e < e1; ++e) {
+            double to[3], d1o[3], d2[3], tn[3], d1n[3], want[3], cr[3];
+            cs_rod_material_frame(rod, x, e, to, d1o, d2);
+            cs_rod_material_frame(rod, xn, e, tn, d1n, d2);
+            apply_rotation(R, d1o, want);
+            cr[0] = d1n[1] * want[2] - d1n[2] * want[1], cr[1] = d1n[2] * want[0] - d1n[0] * want[2];
+            cr[2] = d1n[0] * want[1] - d1n[1] * want[0];
+            double dth = atan2(tn[0] * cr[0] + tn[1] * cr[1] + tn[2] * cr[2],
+                               d1n[0] * want[0] + d1n[1] * want[1] + d1n[2] * want[2]);
+            q[si.var_offset + 3 * nv + (e - e0)] += dth;
+        }
+    }
+    cs_free(x);
+    return st == CS_OK ? cs_linkage_set_state(lk, q, err) : st;
+}
+
+/* One Gauss–Newton step of the rigid motion (r, t) about the joints' centroid c that brings the
+ * joints onto the target: the 6 × 6 system Σ Jᵀ h J (r, t) = −Σ Jᵀ g with J_j = [−[x_j − c]× | I]
+ * from the target's gradient g_j and Hessian blocks h_j. False when the target fixes no motion. */
+static bool rigid_step(cs_design_opt *o, const double *q, double *h, double c[3], double r[3], double t[3],
+                       cs_status *st, cs_error *err)
+{
+    double f = 0, A[36] = {0}, rhs[6] = {0};
+    memset(c, 0, 3 * sizeof(double));
+    for (int64_t j = 0; j < o->nj; ++j)
+        for (int k = 0; k < 3; ++k) {
+            o->joints[3 * j + k] = q[cs_linkage_joint_var(o->lk, j) + CS_LINKAGE_P + k];
+            c[k] += o->joints[3 * j + k] / (double)o->nj;
+        }
+    memset(o->gj, 0, sizeof(double) * 3 * (size_t)o->nj);
+    memset(h, 0, sizeof(double) * 9 * (size_t)o->nj);
+    if ((*st = o->target.eval(o->target.ctx, o->joints, &f, o->gj, h, err)) != CS_OK) return false;
+    for (int64_t j = 0; j < o->nj; ++j) {
+        const double *x = o->joints + 3 * j, *g = o->gj + 3 * j, *hj = h + 9 * j;
+        double d[3] = {x[0] - c[0], x[1] - c[1], x[2] - c[2]}, J[18]; /* 3 × 6, row-major */
+        double D[9] = {0, d[2], -d[1], -d[2], 0, d[0], d[1], -d[0], 0}; /* −[d]× */
+        for (int i = 0; i < 3; ++i)
+            for (int k = 0; k < 3; ++k) J[6 * i + k] = D[3 * i + k], J[6 * i + 3 + k] = i == k;
+        for (int a = 0; a < 6; ++a) {
+            for (int i = 0; i < 3; ++i) rhs[a] -= J[6 * i + a] * g[i];
+            for (int b = 0; b < 6; ++b)
+                for (int i = 0; i < 3; ++i)
+                    for (int k = 0; k < 3; ++k) A[6 * a + b] += J[6 * i + a] * hj[3 * i + k] * J[6 * k + b];
+        }
+    }
+    double tr = 0;
+    for (int a = 0; a < 6; ++a) tr += A[7 * a];
+    for (int a = 0; a < 6; ++a) A[7 * a] += 1e-9 * tr; /* a motion the target does not fix stays put */
+    int n = 6, nrhs = 1, info = 1;
+    if (tr > 0 && isfinite(tr)) dposv_("L", &n, &nrhs, A, &n, rhs, &n, &info);
+    if (info != 0) return false;
+    memcpy(r, rhs, 3 * sizeof(double)), memcpy(t, rhs + 3, 3 * sizeof(double));
+    return true;
+}
+
+/* Move the deployed state rigidly onto the target before the attraction takes over. Only the start
+ * of the equilibrium solve changes, not the equilibrium: from a state turned or shifted off the
+ * target, Newton would have to find the rigid motion along the attraction's soft modes, where every
+ * full step stretches the rods (the linear step turns them only to first order) and the line search
+ * cuts it to a few percent (200 iterations without converging on a 132-joint lattice). Turns go in
+ * steps of at most 1°: the segments' transported frames then follow the rotation, their twist
+ * defect falling as the square of a step. */
+static cs_status align_to_target(cs_design_opt *o, double *q, cs_error *err)
+{
+    double *h = cs_malloc(sizeof(double) * 9 * (size_t)o->nj);
+    if (!h) return cs_error_set(err, CS_ERR_NOMEM, "design optimization: out of memory");
+    cs_status st = CS_OK;
+    double l0 = bbox_diagonal(o->lk, q), c[3], r[3], t[3];
+    for (int it = 0; it < 30 && rigid_step(o, q, h, c, r, t, &st, err); ++it) {
+        double phi = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]), tn = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+        double cap = fmin(1.0, 10 * CS_DEG / fmax(phi, 1e-300)); /* at most 10° per step */
+        int turns = (int)ceil(cap * phi / CS_DEG);
+        if (turns < 1) turns = 1;
+        for (int k = 0; k < 3; ++k) r[k] *= cap / turns, t[k] *= cap / turns;
+        for (int k = 0; k < turns && st == CS_OK; ++k) {
+            st = move_state(o, q, c, r, t, err);
+            for (int i = 0; i < 3; ++i) c[i] += t[i];
+        }
+        if (st != CS_OK || (phi < 1e-8 && tn < 1e-9 * l0)) break;
+    }
+    cs_free(h);
+    return st;
+}
+
+/* Whether a joint's position or rotation is fixed (a pinned joint; ᾱ is fixed in any case). */
+static bool has_pin(const cs_linkage *lk)
+{
+    const bool *fixed = cs_linkage_fixed(lk);
+    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j)
+        for (int c = 0; c < 6; ++c)
+            if (fixed[cs_linkage_joint_var(lk, j) + c]) return true;
+    return false;
+}
+
+/* Deploy to alpha. A pinned linkage deploys as `cshell deploy` does (the pin holds the rigid motion),
+ * then the pin gives way to the attraction: attracting the flat sheet during the deployment makes
+ * every step pull it across to the target with a stiffness of 1e-5, which the first steps' Newton
+ * solves crawl through (or fail: a 132-joint lattice below a dome, 1000 iterations at the flat
+ * angle). Without a pin the attraction, scaled for the flat joints, holds it from the start. */
 static cs_status start(cs_design_opt *o, double alpha, cs_error *err)
 {
     double *q = o->x;
@@ -181,16 +386,23 @@ static cs_status start(cs_design_opt *o, double alpha, cs_error *err)
     double l0 = bbox_diagonal(o->lk, q);
     if (!(l0 > 0)) return cs_error_set(err, CS_ERR_INVALID, "design optimization: the joints span no length");
     o->ka = o->def.attraction * o->yv0 / (l0 * l0);
-    cs_status st = cs_linkage_set_joint_potential(o->lk, &o->attract, err);
+    bool pinned = has_pin(o->lk);
+    cs_status st = pinned ? CS_OK : cs_linkage_set_joint_potential(o->lk, &o->attract, err);
     if (st != CS_OK) return st;
     if (fabs(q[o->abar] - alpha) > 1e-12) {
         cs_deploy_def dd = o->def.deploy;
         dd.target_angle = alpha;
         st = cs_linkage_deploy(o->lk, q, &dd, NULL, err);
-        if (st != CS_OK)
-            return cs_error_set(err, st < 0 ? st : CS_NOT_CONVERGED, "design optimization: start deployment: %s",
-                                err ? err->message : cs_status_name(st));
+        if (st != CS_OK) {
+            char msg[CS_ERROR_MSG_LEN];
+            snprintf(msg, sizeof msg, "%s", err ? err->message : cs_status_name(st));
+            return cs_error_set(err, st < 0 ? st : CS_NOT_CONVERGED, "design optimization: start deployment: %s", msg);
+        }
     }
+    if (pinned && ((st = release_pin(o->lk, err)) != CS_OK ||
+                   (st = cs_linkage_set_joint_potential(o->lk, &o->attract, err)) != CS_OK))
+        return st;
+    if ((st = align_to_target(o, q, err)) != CS_OK) return st;
     o->l0 = bbox_diagonal(o->lk, q);
     o->ka = o->def.attraction * o->yv0 / (o->l0 * o->l0);
     cs_model model = cs_linkage_model(o->lk);
@@ -241,7 +453,6 @@ cs_design_opt *cs_design_opt_create(cs_design *d, const double *q0, cs_linkage *
     if (st == CS_OK) memcpy(o->q_last, q0, sizeof(double) * (size_t)o->nq);
     if (st == CS_OK) o->yv0 = stiffness_volume(lk);
     if (st == CS_OK) st = make_min_chords(o, err);
-    if (st == CS_OK) st = release_pin(lk, err);
     if (st == CS_OK) st = start(o, alpha, err);
     if (st != CS_OK) cs_design_opt_destroy(&o);
     return o;

@@ -295,7 +295,13 @@ static void set_anchor(cs_design_optimizer *o)
 static bool problem_iteration(void *ctx, const cs_opt_iteration *it)
 {
     cs_design_optimizer *o = ctx;
-    if (o->have_last && same(o, o->zlast, it->z)) set_anchor(o); /* a step accepted at the last point */
+    if (o->have_last && same(o, o->zlast, it->z)) { /* a step accepted at the last point */
+        set_anchor(o);
+        /* the next evaluation restores it and factors its Hessian there (revert), exactly as a run
+         * resumed from this iterate's checkpoint does, so that both go on bitwise alike (the solve's
+         * own last factorization was one Newton step before its final state) */
+        o->have_last = false;
+    }
     const evaluation *e = NULL;
     for (int k = 0; k < RING && !e; ++k)
         if (memcmp(o->ringz + k * o->nz, it->z, sizeof(double) * (size_t)o->nz) == 0) e = &o->ring[k];

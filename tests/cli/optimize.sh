@@ -64,10 +64,10 @@ grep -q 'resuming after iteration 2' "$ERR" || bad "optimize --resume: says wher
 run python3 - "$TMP/full/report.json" "$TMP/part/report.json" "$TMP/part/history.csv" <<'PY'
 import csv, json, sys
 a, b = (json.load(open(p))["final"]["objective"] for p in sys.argv[1:3])
-assert abs(a - b) <= 1e-6 * a, (a, b)
+assert a == b, (a, b)  # the same run, bitwise
 assert len(list(csv.DictReader(open(sys.argv[3])))) == 5
 PY
-[ "$rc" = 0 ] && ok "optimize: resumed run ends where the uninterrupted one does" || bad "optimize: resume ($rc)"
+[ "$rc" = 0 ] && ok "optimize: the resumed run ends exactly where the uninterrupted one does" || bad "optimize: resume ($rc)"
 
 # a 6-fold symmetric design towards a 6-fold symmetric target (another ring): one copy varies, the
 # optimized design keeps its "symmetry" (checked again when it is read); without it, the key goes
