@@ -5,7 +5,8 @@ BUILD   ?= build
 OPT     ?= -O2
 SAN     ?=
 CFLAGS  ?= $(OPT) -g
-ALL_CFLAGS := -std=c17 -Wall -Wextra -Werror -D_POSIX_C_SOURCE=200809L -MMD -MP $(CFLAGS) $(SAN)
+# -fPIC: the same objects make the static library (linked into the tools) and libcshell.so.
+ALL_CFLAGS := -std=c17 -Wall -Wextra -Werror -D_POSIX_C_SOURCE=200809L -MMD -MP -fPIC $(CFLAGS) $(SAN)
 CPPFLAGS += -Iinclude -Isrc -I/usr/include/suitesparse
 # Ipopt's link line comes from pkg-config, read when linking (after scripts/deps.sh installed it).
 IPOPT_LIBS = $(shell pkg-config --libs ipopt 2>/dev/null || echo -lipopt)
@@ -31,13 +32,19 @@ FUZZ_OBJ  := $(FUZZ_SRC:%.c=$(BUILD)/%.o)
 FUZZERS   := $(FUZZ_READERS:%=$(BUILD)/fuzz_%)
 
 LIB   := $(BUILD)/libcshell.a
+# The shared library: soname libcshell.so.$(ABI); the version is cs_version()'s.
+VERSION := 0.1.0
+ABI     := 0
+SHLIB   := $(BUILD)/libcshell.so.$(VERSION)
+PREFIX  ?= /usr/local
+DESTDIR ?=
 TOOL  := $(BUILD)/cshell
 TESTS := $(BUILD)/cshell_tests
 BENCH := $(BUILD)/cshell_bench
 DEPS_OK := $(BUILD)/.deps-ok
 
-.PHONY: all deps test test-unit test-cli demo bench test-asan fuzz fuzzers mutate clean
-all: $(TOOL) $(TESTS) $(BENCH)
+.PHONY: all deps test test-unit test-cli demo bench test-asan fuzz fuzzers mutate clean install shared
+all: $(TOOL) $(TESTS) $(BENCH) shared
 
 $(DEPS_OK): scripts/deps.sh
 	@mkdir -p $(BUILD)
@@ -45,13 +52,38 @@ $(DEPS_OK): scripts/deps.sh
 	@touch $@
 deps: $(DEPS_OK)
 
-$(BUILD)/%.o: %.c | $(DEPS_OK)
+# Objects are rebuilt when the compile line changes (a stamp holding it).
+FLAGS_STAMP := $(BUILD)/.cflags
+$(FLAGS_STAMP): FORCE
+	@mkdir -p $(BUILD)
+	@echo '$(CC) $(CPPFLAGS) $(ALL_CFLAGS)' | cmp -s - $@ || echo '$(CC) $(CPPFLAGS) $(ALL_CFLAGS)' > $@
+FORCE:
+
+$(BUILD)/%.o: %.c $(FLAGS_STAMP) | $(DEPS_OK)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(ALL_CFLAGS) -c $< -o $@
 
 $(LIB): $(LIB_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
+
+$(SHLIB): $(LIB_OBJ)
+	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -shared -Wl,-soname,libcshell.so.$(ABI) -o $@ $^ $(LDLIBS)
+	ln -sf libcshell.so.$(VERSION) $(BUILD)/libcshell.so.$(ABI)
+	ln -sf libcshell.so.$(ABI) $(BUILD)/libcshell.so
+shared: $(SHLIB)
+
+# make install [PREFIX=/usr/local] [DESTDIR=]: the tool, both libraries, the headers and cshell.pc.
+install: $(TOOL) $(LIB) $(SHLIB)
+	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/include/cshell
+	install -m 755 $(TOOL) $(DESTDIR)$(PREFIX)/bin/cshell
+	install -m 644 $(LIB) $(DESTDIR)$(PREFIX)/lib/libcshell.a
+	install -m 755 $(SHLIB) $(DESTDIR)$(PREFIX)/lib/libcshell.so.$(VERSION)
+	ln -sf libcshell.so.$(VERSION) $(DESTDIR)$(PREFIX)/lib/libcshell.so.$(ABI)
+	ln -sf libcshell.so.$(ABI) $(DESTDIR)$(PREFIX)/lib/libcshell.so
+	install -m 644 include/cshell/*.h $(DESTDIR)$(PREFIX)/include/cshell/
+	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' -e 's|@LIBS@|$(LDLIBS)|g' scripts/cshell.pc.in \
+	  > $(DESTDIR)$(PREFIX)/lib/pkgconfig/cshell.pc
 
 $(TOOL): $(CLI_OBJ) $(PROG_OBJ) $(LIB)
 	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $(CLI_OBJ) $(PROG_OBJ) $(LIB) $(LDLIBS)
@@ -66,8 +98,9 @@ $(BENCH): $(BENCH_OBJ) $(PROG_OBJ) $(LIB)
 test: test-unit test-cli
 test-unit: $(TESTS)
 	$(TESTS)
-test-cli: $(TOOL)
+test-cli: $(TOOL) $(SHLIB)
 	sh tests/cli/run.sh $(TOOL)
+	sh tests/cli/install.sh "$(MAKE)" $(BUILD)
 	sh tests/cli/deploy_real.sh $(TOOL)
 	sh tests/cli/deploy_examples.sh $(TOOL)
 	sh tests/cli/deploy_interrupt.sh $(TOOL)
@@ -105,7 +138,7 @@ fuzz:
 	sh scripts/fuzz.sh build-fuzz $(FUZZ_SECONDS) $(FUZZ_READERS)
 fuzzers: $(FUZZERS)
 .SECONDARY: $(FUZZ_READERS:%=$(BUILD)/fuzz/entry_%.o)
-$(BUILD)/fuzz/entry_%.o: fuzz/entry.c fuzz/fuzz.h | $(DEPS_OK)
+$(BUILD)/fuzz/entry_%.o: fuzz/entry.c fuzz/fuzz.h $(FLAGS_STAMP) | $(DEPS_OK)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(ALL_CFLAGS) -DCS_FUZZ_MAIN=$* -c $< -o $@
 $(BUILD)/fuzz_%: $(BUILD)/fuzz/entry_%.o $(FUZZ_OBJ) $(PROG_OBJ) $(LIB)

@@ -122,6 +122,7 @@ typedef struct stencil_walk {
 
 static void walk_start(const cs_rod *r, const double *x, stencil_walk *w)
 {
+    memset(&w->prev, 0, sizeof w->prev); /* copied by the first walk_next even without an edge */
     w->prev_ok = r->ne > 0 && csi_rod_edge_frame(r, x, 0, &w->prev);
 }
 
