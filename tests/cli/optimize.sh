@@ -80,6 +80,30 @@ check "optimize --no-symmetry" 0 "$TOOL" optimize examples/designs/ring_copies.j
 grep -q '"symmetry"' "$TMP/nosym/optimized.json" && bad "optimize --no-symmetry: the symmetry key is dropped"
 check "optimize: the symmetric optimized design deploys" 0 "$TOOL" deploy "$TMP/sym/optimized.json" -o "$TMP/sym_deployed" --steps 3
 
+# Ctrl-C: the run stops after the iteration in progress and writes the best design so far (exit 0)
+run python3 - "$TOOL" "$DESIGN" "$TMP/dome.obj" "$TMP/intr" <<'PY'
+import json, os, signal, subprocess, sys, time
+tool, design, target, out = sys.argv[1:5]
+p = subprocess.Popen([tool, "optimize", design, "--target", target, "-o", out, "--max-iterations", "1000"],
+                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                     preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+# wait for the second progress line, then interrupt
+lines = []
+for line in p.stderr:
+    lines.append(line)
+    if line.startswith("optimize: iteration 2:"):
+        p.send_signal(signal.SIGINT)
+        break
+rest = p.stderr.read()
+rc = p.wait()
+assert rc == 0, (rc, rest[-500:])
+assert "interrupted" in rest, rest[-500:]
+r = json.load(open(os.path.join(out, "report.json")))
+assert r["status"] == "stopped" and 2 <= r["iterations"] < 1000, (r["status"], r["iterations"])
+assert os.path.getsize(os.path.join(out, "optimized.json")) > 0
+PY
+[ "$rc" = 0 ] && ok "optimize: Ctrl-C stops after the iteration and writes the outputs" || bad "optimize: Ctrl-C ($rc)"
+
 check "optimize --time-limit" 0 "$TOOL" optimize "$DESIGN" --target "$TMP/dome.obj" -o "$TMP/timed" --time-limit 0.001
 grep -q '"status": "time_limit"' "$TMP/timed/report.json" || bad "optimize --time-limit: status time_limit in report.json"
 no_temp_files "$TMP" "optimize outputs"
