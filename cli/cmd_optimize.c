@@ -36,6 +36,8 @@ static const char cs_optimize_help[] =
     "      --ftol X            converged when J changed by at most X relatively over 5 iterations\n"
     "                          (default 1e-5)\n"
     "      --gtol X            converged at a KKT residual of X in the scaled variables (default 1e-6)\n"
+    "      --xtol X            converged when rejected steps shrink the trust radius below X in the\n"
+    "                          scaled variables (default 1e-6: a micrometre on a metre; 0 = off)\n"
     "      --resume            continue the run saved in OUTDIR/checkpoint.bin (Newton-CG)\n"
     "      --method M          newton-cg (default), ipopt or slsqp\n"
     "      --hvp               Newton-CG on the exact Hessian-vector products of J (Gauss-Newton in\n"
@@ -64,13 +66,13 @@ typedef struct cs_optimize_args {
     double angle; /* degrees, NAN = default */
     bool fix_angle, resume, no_min_angle, hvp, no_symmetry;
     int max_iterations;
-    double time_limit, ftol, gtol;
+    double time_limit, ftol, gtol, xtol;
     cs_opt_method method;
     double w_target, w_fairness, w_curvature, boundary_weight, min_angle;
     int direction;
 } cs_optimize_args;
 
-enum { O_OUTPUT, O_TARGET, O_ANGLE, O_FIX, O_MAXIT, O_TIME, O_FTOL, O_GTOL, O_RESUME, O_METHOD, O_WT, O_WF, O_WK,
+enum { O_OUTPUT, O_TARGET, O_ANGLE, O_FIX, O_MAXIT, O_TIME, O_FTOL, O_GTOL, O_XTOL, O_RESUME, O_METHOD, O_WT, O_WF, O_WK,
        O_WB, O_MINANG, O_NOMIN, O_UP, O_DOWN, O_HVP, O_NOSYM, O_HELP };
 
 static const cs_cli_option cs_optimize_options[] = {
@@ -78,6 +80,7 @@ static const cs_cli_option cs_optimize_options[] = {
     [O_ANGLE] = {"angle", 0, true},           [O_FIX] = {"fix-angle", 0, false},
     [O_MAXIT] = {"max-iterations", 0, true},  [O_TIME] = {"time-limit", 0, true},
     [O_FTOL] = {"ftol", 0, true},             [O_GTOL] = {"gtol", 0, true},
+    [O_XTOL] = {"xtol", 0, true},
     [O_RESUME] = {"resume", 0, false},        [O_METHOD] = {"method", 0, true},
     [O_WT] = {"w-target", 0, true},           [O_WF] = {"w-fairness", 0, true},
     [O_WK] = {"w-curvature", 0, true},        [O_WB] = {"boundary-weight", 0, true},
@@ -100,6 +103,7 @@ static bool cs_optimize_option(int k, const char *v, cs_optimize_args *a)
     case O_TIME: return cs_cli_positive(c, "time-limit", v, &a->time_limit);
     case O_FTOL: return cs_cli_number(c, "ftol", v, 0, 1, false, &a->ftol);
     case O_GTOL: return cs_cli_number(c, "gtol", v, 0, 1e10, true, &a->gtol);
+    case O_XTOL: return cs_cli_number(c, "xtol", v, 0, 1, false, &a->xtol);
     case O_RESUME: a->resume = true; return true;
     case O_METHOD:
         if (cs_opt_method_from_name(v, &a->method)) return true;
@@ -354,6 +358,7 @@ static cs_design_optimize_def make_def(cs_optimize_run *r)
     d.optimizer.time_limit = a->time_limit;
     d.optimizer.ftol_rel = a->ftol;
     d.optimizer.gtol = a->gtol;
+    d.optimizer.xtol = a->xtol;
     d.w_fairness = a->w_fairness, d.w_curvature = a->w_curvature;
     d.min_angle = !a->no_min_angle;
     if (!isnan(a->min_angle)) d.angle.epsilon = a->min_angle * CS_DEG;
@@ -531,9 +536,11 @@ static int go(cs_optimize_run *r, cs_error *err)
 
 int cs_cmd_optimize(int argc, char **argv)
 {
-    cs_optimize_args a = {.angle = NAN, .max_iterations = 100, .ftol = 1e-5, .gtol = 1e-6,
-                          .method = CS_OPT_NEWTON_CG, .w_target = 1e3, .w_fairness = 1, .w_curvature = 0,
-                          .boundary_weight = 1, .min_angle = NAN};
+    const cs_design_optimize_def dd = cs_design_optimize_def_default(); /* the library's defaults */
+    cs_optimize_args a = {.angle = NAN, .max_iterations = (int)dd.optimizer.max_iterations,
+                          .ftol = dd.optimizer.ftol_rel, .gtol = dd.optimizer.gtol, .xtol = dd.optimizer.xtol,
+                          .method = dd.optimizer.method, .w_target = dd.problem.w_target, .w_fairness = dd.w_fairness,
+                          .w_curvature = dd.w_curvature, .boundary_weight = 1, .min_angle = NAN};
     int code = cs_optimize_parse(argc, argv, &a);
     if (code == -1) return CS_EXIT_OK;
     if (code != CS_EXIT_OK) return code;

@@ -454,6 +454,45 @@ static void optimizer_stop_rules(void **state)
     }
 }
 
+/* Rosenbrock's function plus 1e-9 sin(1e6 z0), with Rosenbrock's gradient only: noise at the 1e-9
+ * level that the gradient does not see (an objective computed to a tolerance, an exact adjoint
+ * gradient). Near the minimum (1, 1) the noise decides every step's ratio. */
+static cs_status noisy_eval(void *ctx, const double *z, double *f, double *g, double *c, double *jac, cs_error *err)
+{
+    (void)ctx, (void)c, (void)jac, (void)err;
+    double u = z[1] - z[0] * z[0];
+    *f = 100 * u * u + (1 - z[0]) * (1 - z[0]) + 1e-9 * sin(1e6 * z[0]);
+    if (g) g[0] = -400 * z[0] * u - 2 * (1 - z[0]), g[1] = 200 * u;
+    return CS_OK;
+}
+
+/* xtol: Newton–CG stops (converged) once rejected steps have shrunk the trust radius below xtol;
+ * without it the same run ends only when the radius collapses (stalled) or at the budget. */
+static void optimizer_xtol(void **state)
+{
+    (void)state;
+    cs_opt_problem p = {.n = 2, .m = 0, .eval = noisy_eval};
+    cs_opt_def def = cs_opt_def_default();
+    cs_opt_report r;
+    cs_error e;
+    double z[2] = {-1.2, 1};
+    def.xtol = 1e-6, def.gtol = 1e-12;
+    cs_status st = cs_opt_minimize(&p, &def, z, &r, &e);
+    printf("    xtol 1e-6: %s after %lld iterations, |z - z*| = %.2e\n", r.message, (long long)r.iterations,
+           hypot(z[0] - 1, z[1] - 1));
+    assert_int_equal(st, CS_OK);
+    assert_int_equal(r.status, CS_OPT_CONVERGED);
+    assert_non_null(strstr(r.message, "xtol"));
+    assert_true(hypot(z[0] - 1, z[1] - 1) < 1e-3);
+    int64_t with = r.iterations;
+    z[0] = -1.2, z[1] = 1, def.xtol = 0;
+    st = cs_opt_minimize(&p, &def, z, &r, &e);
+    printf("    xtol off: %s after %lld iterations\n", r.message, (long long)r.iterations);
+    assert_true(r.status != CS_OPT_CONVERGED && r.iterations > with);
+    def.xtol = -1;
+    assert_int_equal(cs_opt_minimize(&p, &def, z, &r, &e), CS_ERR_INVALID);
+}
+
 /* Ipopt reads no ipopt.opt from the working directory (one there would stop it after an iteration). */
 static void optimizer_ipopt_ignores_option_file(void **state)
 {
@@ -610,6 +649,7 @@ int test_optimizer_run(void)
         cmocka_unit_test(optimizer_failed_evaluations_recover),
         cmocka_unit_test(optimizer_failed_start),
         cmocka_unit_test(optimizer_stop_rules),
+        cmocka_unit_test(optimizer_xtol),
         cmocka_unit_test(optimizer_ipopt_ignores_option_file),
         cmocka_unit_test(optimizer_rejects_invalid_input),
         cmocka_unit_test(optimizer_newton_cg_resume_is_exact),

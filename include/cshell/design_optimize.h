@@ -55,7 +55,7 @@ typedef struct cs_design_optimize_def {
     cs_design_opt_def problem; /* the equilibrium and objective (w_target, attraction, deployment, Newton);
                                   default cs_design_opt_def_default(); its terms are set here */
     cs_opt_def optimizer;      /* method and stop rules; default cs_opt_def_default() with 100 iterations,
-                                  ftol_rel 1e-5 over 5 iterations and gtol 1e-6 */
+                                  ftol_rel 1e-5 over 5 iterations, gtol 1e-6 and xtol 1e-6 */
     double w_fairness;         /* w_ip of R_ip (l0 = the layout's size L); default 1 */
     double w_curvature;        /* w_κ of R_κ; default 0 */
     bool min_angle;            /* the minimum-angle constraint; default true */

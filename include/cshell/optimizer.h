@@ -92,6 +92,10 @@ typedef struct cs_opt_def {
                                iterations (|f_{k−K} − f_k|: an interior-point or SQP iterate may raise
                                f); 0 = off (default) */
     int ftol_window;        /* K of ftol_rel, ≥ 1; default 10 */
+    double xtol;            /* Newton–CG: stop (converged) when a step is rejected at a feasible iterate and
+                               the trust radius falls below xtol · max(1, ‖z‖∞): steps that small no longer
+                               change the design, and the objective's own noise (an equilibrium solved to a
+                               tolerance) decides their ratio; 0 = off (default) */
     double gtol;            /* KKT tolerance: ∞-norm of the projected gradient of the Lagrangian
                                (Ipopt: its tol and dual_inf_tol); default 1e-6 */
     double ctol;            /* constraint tolerance: a point is feasible when max_i max(0, −c_i) ≤ ctol,

@@ -17,6 +17,7 @@ cs_design_optimize_def cs_design_optimize_def_default(void)
     d.optimizer.max_iterations = 100;
     d.optimizer.ftol_rel = 1e-5;
     d.optimizer.ftol_window = 5;
+    d.optimizer.xtol = 1e-6; /* in z: a micrometre on a metre-sized layout */
     d.optimizer.gtol = 1e-6;
     d.optimizer.radius0 = 0.05; /* in z: 5 % of the layout size; larger first steps leave the solvable region */
     d.w_fairness = 1;

@@ -526,6 +526,10 @@ static bool iterate(cs_opt_state *s, csi_opt_run *r, cs_error *err)
             return csi_opt_stop(r, CS_OPT_FAILED_EVALUATIONS, "trust radius %.3g collapsed on trial points that cannot be evaluated", s->delta);
         return csi_opt_stop(r, CS_OPT_STALLED, "trust radius %.3g collapsed (no decrease of the model is realized)", s->delta);
     }
+    if (!accepted && r->def->xtol > 0 && s->delta < r->def->xtol * fmax(1, zn) &&
+        csi_opt_max_violation(s->m, s->c) <= r->def->ctol)
+        return csi_opt_stop(r, CS_OPT_CONVERGED, "trust radius %.3g below xtol %g (relative to the iterate)", s->delta,
+                            r->def->xtol);
     return csi_opt_iteration_end(r, s->iter, s->z, s->f, s->c, s->last_step, accepted);
 }
 

@@ -16,6 +16,7 @@ cs_opt_def cs_opt_def_default(void)
     d.time_limit = 0;
     d.ftol_rel = 0;
     d.ftol_window = 10;
+    d.xtol = 0;
     d.gtol = 1e-6;
     d.ctol = 1e-6;
     d.verbosity = 0;
@@ -67,6 +68,7 @@ cs_status csi_opt_check(const cs_opt_problem *p, const cs_opt_def *def, cs_error
     if (!isfinite(def->time_limit) || def->time_limit < 0) return cs_error_set(err, CS_ERR_INVALID, "optimizer: time_limit %g (need a finite value >= 0)", def->time_limit);
     if (!isfinite(def->ftol_rel) || def->ftol_rel < 0) return cs_error_set(err, CS_ERR_INVALID, "optimizer: ftol_rel %g (need >= 0)", def->ftol_rel);
     if (def->ftol_window < 1 || def->ftol_window > 100000) return cs_error_set(err, CS_ERR_INVALID, "optimizer: ftol_window %d (need 1..100000)", def->ftol_window);
+    if (!isfinite(def->xtol) || def->xtol < 0) return cs_error_set(err, CS_ERR_INVALID, "optimizer: xtol %g (need >= 0)", def->xtol);
     if (!isfinite(def->gtol) || def->gtol <= 0) return cs_error_set(err, CS_ERR_INVALID, "optimizer: gtol %g (need > 0)", def->gtol);
     if (!isfinite(def->ctol) || def->ctol <= 0) return cs_error_set(err, CS_ERR_INVALID, "optimizer: ctol %g (need > 0)", def->ctol);
     if (!isfinite(def->radius0) || def->radius0 <= 0 || !isfinite(def->radius_max) || def->radius_max < def->radius0)
