@@ -94,8 +94,10 @@ static double stiffness_volume(const cs_linkage *lk)
  * at_state: q is an equilibrium already (a restored one): factor there without iterating. */
 static cs_status align_to_target(cs_design_opt *o, double *q, cs_error *err);
 
-/* Newton iterations after which a solve stops to place its state rigidly on the target and goes on. */
-#define ALIGN_AFTER 12
+/* Newton iterations after which a solve stops to place its state rigidly on the target and goes on
+ * (of 4, 5, 8 and 12, 8 took the fewest Newton iterations over 20 optimizer iterations of lattice_rbf
+ * towards a dome: 390, 356, 349 and 415). */
+#define ALIGN_AFTER 8
 
 /* The equilibrium from q (or, at_state, only the factorization at q). A solve that has not converged
  * after ALIGN_AFTER iterations is usually creeping along the attraction's soft rigid modes (each full
