@@ -169,10 +169,20 @@ static cs_status revert(cs_design_optimizer *o, cs_design_opt_eval *ev, double *
     double alpha, g = 0, t = cs_clock_seconds();
     to_design(o, o->zanchor, o->q, &alpha);
     cs_status st = cs_design_opt_restart(o->prob, o->anchor, o->nanchor, o->q, alpha, ev, gq, ga ? ga : &g, err);
+    if (st == CS_NOT_CONVERGED) {
+        /* the restored equilibrium does not factor as stable (a Hessian whose lowest eigenvalues are
+         * round-off small can fall either side): solve from it, and keep what that finds */
+        st = cs_design_opt_evaluate(o->prob, o->q, alpha, ev, gq, ga ? ga : &g, err);
+        if (st == CS_OK) memcpy(o->anchor, cs_design_opt_state(o->prob, &o->nanchor), sizeof(double) * (size_t)o->nanchor);
+    }
     o->stats.seconds_restore += cs_clock_seconds() - t;
-    if (st != CS_OK)
-        return st == CS_NOT_CONVERGED ? cs_error_set(err, CS_ERR_NUMERIC, "design optimization: the equilibrium "
-                                                     "of the accepted iterate could not be solved again") : st;
+    if (st == CS_NOT_CONVERGED) {
+        char msg[CS_ERROR_MSG_LEN];
+        snprintf(msg, sizeof msg, "%s", err ? err->message : "");
+        return cs_error_set(err, CS_ERR_NUMERIC, "design optimization: the equilibrium of the accepted iterate could "
+                            "not be solved again (%s)", msg);
+    }
+    if (st != CS_OK) return st;
     memcpy(o->zlast, o->zanchor, sizeof(double) * (size_t)o->nz);
     o->have_last = true, o->last_grad = gq != NULL;
     return CS_OK;
