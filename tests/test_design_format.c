@@ -244,7 +244,7 @@ static void design_format_errors(void **state)
     bad = def, bad.max_step = 1e-4;
     assert_int_equal(cs_cut_build(&src, &bad, &l, &err), CS_ERR_INVALID);
     print_message("    %s\n", err.message);
-    assert_non_null(strstr(err.message, "layout: beam A0 is 205 mm long: its outline would need 4.38e+06"));
+    assert_non_null(strstr(err.message, "layout: beam A1 is 205 mm long: its outline would need 4.38e+06"));
     assert_non_null(strstr(err.message, "points at 0.0001 mm steps (at most 500000)"));
     assert_null(l.beams);
     cs_design_file_destroy(&f);

@@ -14,9 +14,28 @@
  * is enclosed either way. The outline is one closed polygon (counter-clockwise, the closing
  * edge implicit); it has no self-intersections when the centreline's curvature radius stays
  * above h everywhere (min_radius > max h, reported per beam, and checked exactly by a segment
- * intersection test: self_intersecting). Beams are then laid out for cutting: each rotated so
- * that its end-to-end chord is horizontal, and packed in rows (family A first, then B) of at
- * most sheet_width, spaced by gap. Joint holes (circles) sit at every joint on every beam.
+ * intersection test: self_intersecting); when it does, near_distance tells whether the cause is
+ * not the curvature but two stretches of the beam (often its two ends) closer than a beam width.
+ *
+ * Names. Beams are numbered per family from 1 in curve order (A1, A2, …, B1, …). Every joint
+ * hole carries the joint's ID: the linkage joint index (the joint numbering of `cshell deploy`
+ * and of cs_design_node_joint), the same on the two beams that meet there; it is engraved next to
+ * the hole. Labels are outlines, never live text: SVG labels are cairo's glyph outlines (filled
+ * paths), DXF labels a built-in single-stroke font (open polylines; docs/formats.md).
+ *
+ * Packing. Each beam is first turned end to end horizontal, then to the angle (1 degree steps)
+ * whose bounding rectangle is smallest among those that fit the usable bed (the sheet less a
+ * margin of gap on every side); the rectangles, grown by gap, are packed by MaxRects (Jylänki
+ * 2010, "A thousand ways to pack the bin", bottom-left rule, 90 degree turns allowed), largest
+ * first, each into the first sheet where it fits, a new sheet when none. A sheet_height of 0 is a
+ * single sheet of unbounded height (a strip of sheet_width). A beam that fits in no orientation
+ * is an error naming it.
+ *
+ * Coordinates. One convention in every file: millimetres, x to the right, y up, origin at the
+ * sheet's lower left corner (DXF natively, the beam CSV, and the SVG through one y-flipping
+ * group, so that the numbers in the three files are the same). The assembly sheet and list use
+ * the design's flat coordinates in millimetres (x right, y up).
+ *
  * Units of a layout: millimetres. */
 #ifndef CSHELL_FAB_H
 #define CSHELL_FAB_H
@@ -33,34 +52,62 @@ typedef struct cs_cut_def {
     double widen;         /* extra beam width at the joints (mm), default 0 */
     bool square_ends;     /* square caps instead of round ones; default false */
     double max_step;      /* longest centreline step (mm), default 0.5 */
-    double sheet_width;   /* row length of the packing (mm), default 600 */
-    double gap;           /* spacing between packed beams (mm), default 5 */
+    double sheet_width;   /* sheet (bed) width (mm), default 600 */
+    double sheet_height;  /* sheet (bed) height (mm); default 0 = one sheet of unbounded height */
+    double gap;           /* spacing between packed beams and margin along the sheet edges (mm), default 5 */
+    bool joint_labels;    /* engrave every hole's joint ID next to it; default true */
 } cs_cut_def;
 
 cs_cut_def cs_cut_def_default(void);
 
+/* A label to engrave (sheet coordinates, mm). */
+typedef struct cs_cut_label {
+    char text[24];    /* capitals, digits and '-' */
+    double at[2];     /* centre of the text */
+    double angle_deg; /* reading direction, folded into (-90, 90] so that it reads left to right */
+    double height;    /* cap height */
+} cs_cut_label;
+
 /* One beam (one curve), in sheet coordinates (mm). */
 typedef struct cs_cut_beam {
-    int64_t curve;     /* curve index = beam id */
+    int64_t curve;     /* curve index */
     int family;        /* 0 = A, 1 = B */
-    char label[24];    /* "A3": family letter and curve index */
+    int64_t number;    /* 1, 2, … within its family, in curve order */
+    char label[24];    /* "A3": family letter and number */
+    int64_t sheet;     /* sheet it is packed on (0-based) */
     int64_t npoints;   /* outline vertices (closed polygon, closing edge implicit, CCW) */
     double *outline;   /* 2 npoints */
-    int64_t nholes;    /* joints on the curve */
+    int64_t nholes;    /* holes: njoints, or 0 without holes */
     double *holes;     /* 2 nholes: hole centres */
+    int64_t njoints;   /* joints on the curve, in order along it */
+    int64_t *joint_id; /* njoints linkage joint indices */
+    double *joint_s;   /* njoints arc lengths from the beam's start (mm) */
+    double *joint_flat; /* 2 njoints: joint positions in the flat design (mm) */
+    int64_t ncenter;   /* centreline points */
+    double *center;    /* 2 ncenter: centreline in the flat design (mm) */
+    double to_sheet[6]; /* flat design -> sheet: x' = a x + b y + c, y' = d x + e y + f */
+    int64_t nlabels;   /* engraved labels: the beam's name first, then one per hole (joint ID) */
+    cs_cut_label *labels;
+    double area;       /* area inside the outline (mm^2) */
     double length;     /* centreline arc length (mm) */
     double bbox[4];    /* outline bounding box: x min, y min, x max, y max (mm) */
     double label_at[2], label_angle_deg, label_height; /* label position, direction, text height */
     double min_radius; /* smallest curvature radius of the centreline (mm; INFINITY if straight) */
     double max_half_width; /* largest h (mm) */
     bool self_intersecting; /* the outline crosses itself (checked exactly) */
+    /* The closest approach of the centreline to itself between points more than 2 pi max_half_width
+     * apart along it (mm; INFINITY if none): below twice the half width, two stretches of the beam
+     * overlap (the outline crosses itself whatever the curvature), at arc lengths near_s. */
+    double near_distance, near_s[2];
 } cs_cut_beam;
 
 typedef struct cs_cut_layout {
     int64_t nbeams;
     cs_cut_beam *beams;
     double hole_diameter; /* mm */
-    double width, height; /* extent of the sheet (mm), from 0 */
+    double width, height; /* extent of every sheet (mm), from 0: the bed, or the used strip when unbounded */
+    int64_t nsheets;
+    double *sheet_area;   /* nsheets: area of the beams' outlines on each sheet (mm^2) */
 } cs_cut_layout;
 
 /* The flat beams to cut: one per curve of a design (arrays borrowed). From a design file:
@@ -80,26 +127,65 @@ typedef struct cs_cut_source {
 #define CS_CUT_MAX_POINTS 10000000
 
 /* Check def for beams of width beam_width (m): hole_diameter >= 0 and below the widened width,
- * 0 <= widen <= CS_CUT_MAX_WIDEN beam widths, max_step > 0, sheet_width > 0, 0 <= gap <=
- * sheet_width. CS_ERR_INVALID with *field (may be NULL) the name of the member out of range. */
+ * 0 <= widen <= CS_CUT_MAX_WIDEN beam widths, max_step > 0, sheet_width > 0, sheet_height >= 0,
+ * 0 <= gap <= sheet_width. CS_ERR_INVALID with *field (may be NULL) the name of the member out of range. */
 cs_status cs_cut_def_check(const cs_cut_def *def, double beam_width, const char **field, cs_error *err);
 /* Lay out the flat beams of src (out: free with cs_cut_free). CS_ERR_INVALID for options out of
- * range (cs_cut_def_check) and for beams that need more than CS_CUT_MAX_BEAM_POINTS outline points
- * (CS_CUT_MAX_POINTS in all). */
+ * range (cs_cut_def_check), for beams that need more than CS_CUT_MAX_BEAM_POINTS outline points
+ * (CS_CUT_MAX_POINTS in all), and for a beam that fits the sheet in no orientation (named). */
 cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def, cs_cut_layout *out, cs_error *err);
 void cs_cut_free(cs_cut_layout *l);
 /* True when the closed polygon (n points) has two non-adjacent edges that intersect (also when out
  * of memory: it cannot tell). */
 bool cs_cut_polygon_self_intersects(const double *xy, int64_t n);
 
-/* Cut files, written atomically. SVG: mm document units, one group per family
- * (id/inkscape:label "family_A", "family_B": outlines as closed <path>, holes as <circle>) and
- * an "engrave" group of <text> labels; hairline strokes, no fill. DXF R12 (ASCII, $INSUNITS 4 =
- * mm): layers FAMILY_A, FAMILY_B (closed POLYLINEs and CIRCLEs) and ENGRAVE (TEXT). */
+/* How the cut files look: colours ("#rrggbb") of the cut lines (outlines, holes), the engraved
+ * labels and the score lines (centrelines, when score_centerlines), the cut hairline and a
+ * preview stroke width that browsers use (an SVG `@media screen` rule; 0: none). */
+typedef struct cs_cut_style {
+    char cut[8], engrave[8], score[8];
+    double hairline;       /* mm, default 0.025 */
+    double preview_width;  /* mm, default 0.3 */
+    bool score_centerlines; /* default false */
+} cs_cut_style;
+
+cs_cut_style cs_cut_style_default(void);
+/* Set colours from "cut=#ff0000,engrave=#0000ff,score=#00a000" (any subset). CS_ERR_INVALID with
+ * a message naming the bad item. */
+cs_status cs_cut_style_parse_colors(cs_cut_style *s, const char *text, cs_error *err);
+/* AutoCAD colour index (1-7) nearest to a "#rrggbb" colour (DXF R12 layers have no true colour). */
+int cs_cut_dxf_colour(const char *hex);
+
+/* Cut files of one sheet (0-based), written atomically, in the style s (NULL: the default). SVG:
+ * mm document units, the sheet's size, one y-flipping group (the layout's coordinates, y up)
+ * holding the layers (inkscape groupmode layer) "cut" (one <g id="beam_A1"> per beam: closed
+ * <path> outline, <circle id="joint_12_A1"> holes), "engrave" (filled glyph outline paths, no
+ * <text>) and "score" (centreline paths). DXF R12 (ASCII, $INSUNITS 4 = mm): layers CUT (closed
+ * POLYLINEs, CIRCLEs), ENGRAVE (single-stroke open POLYLINEs), SCORE. */
+cs_status cs_cut_write_svg_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cut_style *s, const char *path,
+                                 cs_error *err);
+cs_status cs_cut_write_dxf_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cut_style *s, const char *path,
+                                 cs_error *err);
+/* The first sheet in the default style (layouts of one sheet, as cshell optimize writes). */
 cs_status cs_cut_write_svg(const cs_cut_layout *l, const char *path, cs_error *err);
 cs_status cs_cut_write_dxf(const cs_cut_layout *l, const char *path, cs_error *err);
-/* Beam list: beam,label,family,length_mm,holes,xmin_mm,ymin_mm,xmax_mm,ymax_mm (one row per beam). */
+/* Beam list: beam,label,family,sheet,length_mm,holes,xmin_mm,ymin_mm,xmax_mm,ymax_mm (one row per
+ * beam; sheet from 1; bounding box in sheet coordinates). */
 cs_status cs_cut_write_csv(const cs_cut_layout *l, const char *path, cs_error *err);
+/* Assembly list: beam,label,family,hole,joint,s_mm,x_mm,y_mm (one row per joint of every beam, in
+ * order along it; s from the beam's start, x y in the flat design). */
+cs_status cs_cut_write_assembly_list(const cs_cut_layout *l, const char *path, cs_error *err);
+
+/* Mean opening angle of the flat layout (rad): at every joint, the angle from the A beam's tangent
+ * to the B beam's, in (0, pi), as the linkage measures it (cshell/linkage.h). NAN without joints. */
+double cs_cut_mean_opening_angle(const cs_cut_layout *l);
+
+/* Assembly sheet of the flat layout (SVG or PDF through cairo, by the .svg / .pdf name, written
+ * atomically): every beam's centreline and name, every joint's ID, and at every joint an arc
+ * between its two beams with arrows that open it (target_angle, rad, above the mean flat opening
+ * angle) or close it (below); no arrows when target_angle is NAN.
+ * Glyphs are outlines in both formats. CS_ERR_INVALID for another file name. */
+cs_status cs_cut_write_assembly(const cs_cut_layout *l, double target_angle, const char *path, cs_error *err);
 
 #ifdef __cplusplus
 }

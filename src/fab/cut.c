@@ -6,22 +6,26 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cshell/fab.h"
 #include "cshell/io.h"
+#include "fab_internal.h"
 
 #define CS_LY_OVERSAMPLE 8
 
 cs_cut_def cs_cut_def_default(void)
 {
     return (cs_cut_def){.hole_diameter = 3, .widen = 0, .square_ends = false, .max_step = 0.5,
-                           .sheet_width = 600, .gap = 5};
+                        .sheet_width = 600, .sheet_height = 0, .gap = 5, .joint_labels = true};
 }
 
 void cs_cut_free(cs_cut_layout *l)
 {
     if (!l) return;
-    for (int64_t b = 0; b < l->nbeams; ++b) cs_free(l->beams[b].outline), cs_free(l->beams[b].holes);
-    cs_free(l->beams);
+    for (int64_t b = 0; b < l->nbeams; ++b) {
+        cs_cut_beam *bm = &l->beams[b];
+        cs_free(bm->outline), cs_free(bm->holes), cs_free(bm->joint_id), cs_free(bm->joint_s);
+        cs_free(bm->joint_flat), cs_free(bm->center), cs_free(bm->labels);
+    }
+    cs_free(l->beams), cs_free(l->sheet_area);
     memset(l, 0, sizeof *l);
 }
 
@@ -129,6 +133,32 @@ typedef struct ly_ctx {
     double half; /* plain half width (mm) */
 } ly_ctx;
 
+/* Point and tangent angle (degrees) at arc length at along the polyline (arc lengths S). */
+static void ly_point_at(const double *line, const double *S, int64_t m, double at, double *xy, double *deg)
+{
+    int64_t i = 0;
+    while (i + 2 < m && S[i + 1] < at) ++i;
+    double u = S[i + 1] > S[i] ? (at - S[i]) / (S[i + 1] - S[i]) : 0;
+    u = fmax(0, fmin(1, u));
+    xy[0] = line[2 * i] + u * (line[2 * i + 2] - line[2 * i]);
+    xy[1] = line[2 * i + 1] + u * (line[2 * i + 3] - line[2 * i + 1]);
+    *deg = atan2(line[2 * i + 3] - line[2 * i + 1], line[2 * i + 2] - line[2 * i]) * 180 / CS_PI;
+}
+
+/* Closest approach of the centreline to itself between points more than 2 pi hmax apart along it
+ * (farther than any bend of radius >= hmax can bring them), on at most about 3000 of its points. */
+static void ly_near(const double *line, const double *S, int64_t m, double hmax, cs_cut_beam *bm)
+{
+    bm->near_distance = INFINITY, bm->near_s[0] = bm->near_s[1] = 0;
+    int64_t stride = m / 3000 + 1;
+    for (int64_t i = 0; i < m; i += stride)
+        for (int64_t j = i + stride; j < m; j += stride) {
+            if (S[j] - S[i] <= 2 * CS_PI * hmax) continue;
+            double d = hypot(line[2 * j] - line[2 * i], line[2 * j + 1] - line[2 * i + 1]);
+            if (d < bm->near_distance) bm->near_distance = d, bm->near_s[0] = S[i], bm->near_s[1] = S[j];
+        }
+}
+
 /* Outline, holes, label of curve c from its centreline (mm), in design coordinates. */
 static cs_status ly_beam(const ly_ctx *cx, const double *line, int64_t m, const double *joint_s,
                             int64_t njs, cs_cut_beam *bm, cs_error *err)
@@ -223,26 +253,46 @@ static cs_status ly_beam(const ly_ctx *cx, const double *line, int64_t m, const 
         }
     bm->outline = out.xy, bm->npoints = out.n;
     out.xy = NULL;
+    bm->area = 0;
+    for (int64_t a = 0; a < bm->npoints; ++a) {
+        const double *p = bm->outline + 2 * a, *q = bm->outline + 2 * ((a + 1) % bm->npoints);
+        bm->area += 0.5 * (p[0] * q[1] - q[0] * p[1]);
+    }
+    ly_near(line, S, m, bm->max_half_width, bm);
     /* label: the middle of the longest free stretch between joints and ends */
     double best = -1, at = 0.5 * S[m - 1];
     for (int64_t j = 0; j <= njs; ++j) {
         double a = j == 0 ? 0 : joint_s[j - 1], b = j == njs ? S[m - 1] : joint_s[j];
         if (b - a > best) best = b - a, at = 0.5 * (a + b);
     }
-    int64_t i = 0;
-    while (i + 2 < m && S[i + 1] < at) ++i;
-    double u = S[i + 1] > S[i] ? (at - S[i]) / (S[i + 1] - S[i]) : 0;
-    bm->label_at[0] = line[2 * i] + u * (line[2 * i + 2] - line[2 * i]);
-    bm->label_at[1] = line[2 * i + 1] + u * (line[2 * i + 3] - line[2 * i + 1]);
-    bm->label_angle_deg = atan2(line[2 * i + 3] - line[2 * i + 1], line[2 * i + 2] - line[2 * i]) * 180 / CS_PI;
+    ly_point_at(line, S, m, at, bm->label_at, &bm->label_angle_deg);
     bm->label_height = fmin(cx->half, 6.0);
+    /* engraved: the name, then each joint's ID beside its hole, on the side with more room */
+    bm->labels = cs_calloc((size_t)njs + 1, sizeof *bm->labels);
+    if (!bm->labels) {
+        st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        goto done;
+    }
+    cs_cut_label *lb = &bm->labels[0];
+    snprintf(lb->text, sizeof lb->text, "%s", bm->label);
+    lb->at[0] = bm->label_at[0], lb->at[1] = bm->label_at[1];
+    lb->angle_deg = bm->label_angle_deg, lb->height = bm->label_height;
+    bm->nlabels = 1;
+    for (int64_t j = 0; j < njs && def->joint_labels && def->hole_diameter > 0; ++j) {
+        lb = &bm->labels[bm->nlabels++];
+        snprintf(lb->text, sizeof lb->text, "%" PRId64, bm->joint_id[j]);
+        lb->height = 0.75 * bm->label_height;
+        double before = j == 0 ? joint_s[j] : joint_s[j] - joint_s[j - 1];
+        double after = j + 1 == njs ? S[m - 1] - joint_s[j] : joint_s[j + 1] - joint_s[j];
+        double off = rh + 0.5 * lb->height + 0.5 * csi_fab_stroke_width(lb->text, lb->height);
+        ly_point_at(line, S, m, joint_s[j] + (after >= before ? off : -off), lb->at, &lb->angle_deg);
+    }
 done:
     cs_free(S), cs_free(h), cs_free(nrm), cs_free(out.xy);
     return st;
 }
 
-/* Rotate beam b by angle (rad) about the origin and translate by (dx, dy). */
-static void ly_move(cs_cut_beam *b, double ang, double dx, double dy)
+void csi_fab_move(cs_cut_beam *b, double ang, double dx, double dy)
 {
     double c = cos(ang), s = sin(ang);
     double *sets[3] = {b->outline, b->holes, b->label_at};
@@ -252,6 +302,14 @@ static void ly_move(cs_cut_beam *b, double ang, double dx, double dy)
             double *p = sets[k] + 2 * i, x = p[0], y = p[1];
             p[0] = c * x - s * y + dx, p[1] = s * x + c * y + dy;
         }
+    for (int64_t i = 0; i < b->nlabels; ++i) {
+        double *p = b->labels[i].at, x = p[0], y = p[1];
+        p[0] = c * x - s * y + dx, p[1] = s * x + c * y + dy;
+        b->labels[i].angle_deg += ang * 180 / CS_PI;
+    }
+    double *t = b->to_sheet, r[6] = {c * t[0] - s * t[3], c * t[1] - s * t[4], c * t[2] - s * t[5] + dx,
+                                     s * t[0] + c * t[3], s * t[1] + c * t[4], s * t[2] + c * t[5] + dy};
+    memcpy(t, r, sizeof r);
     b->label_angle_deg += ang * 180 / CS_PI;
     b->bbox[0] = b->bbox[1] = INFINITY, b->bbox[2] = b->bbox[3] = -INFINITY;
     for (int64_t i = 0; i < b->npoints; ++i) {
@@ -259,6 +317,50 @@ static void ly_move(cs_cut_beam *b, double ang, double dx, double dy)
         b->bbox[0] = fmin(b->bbox[0], p[0]), b->bbox[1] = fmin(b->bbox[1], p[1]);
         b->bbox[2] = fmax(b->bbox[2], p[0]), b->bbox[3] = fmax(b->bbox[3], p[1]);
     }
+}
+
+double *csi_fab_joint_tangents(const cs_cut_layout *l, int64_t *njoints)
+{
+    int64_t nj = 0;
+    for (int64_t b = 0; b < l->nbeams; ++b)
+        for (int64_t k = 0; k < l->beams[b].njoints; ++k)
+            if (l->beams[b].joint_id[k] + 1 > nj) nj = l->beams[b].joint_id[k] + 1;
+    *njoints = nj;
+    double *t = cs_calloc((size_t)(nj ? nj : 1), 8 * sizeof *t);
+    if (!t) return NULL;
+    for (int64_t b = 0; b < l->nbeams; ++b) {
+        const cs_cut_beam *bm = &l->beams[b];
+        for (int64_t k = 0; k < bm->njoints; ++k) {
+            int64_t i = 0; /* the centreline point nearest to the joint */
+            double best = INFINITY;
+            const double *p = bm->joint_flat + 2 * k;
+            for (int64_t c = 0; c < bm->ncenter; ++c) {
+                double d = hypot(bm->center[2 * c] - p[0], bm->center[2 * c + 1] - p[1]);
+                if (d < best) best = d, i = c;
+            }
+            int64_t a = i > 0 ? i - 1 : i, c = i + 1 < bm->ncenter ? i + 1 : i;
+            double *u = t + 8 * bm->joint_id[k], dx = bm->center[2 * c] - bm->center[2 * a],
+                   dy = bm->center[2 * c + 1] - bm->center[2 * a + 1], n = hypot(dx, dy);
+            if (n > 0) u[2 * bm->family] = dx / n, u[2 * bm->family + 1] = dy / n;
+            u[4] = p[0], u[5] = p[1];
+            u[6 + bm->family] = i == 0 ? -1 : i + 1 == bm->ncenter ? 1 : 0;
+        }
+    }
+    return t;
+}
+
+double cs_cut_mean_opening_angle(const cs_cut_layout *l)
+{
+    int64_t nj = 0, n = 0;
+    double *t = csi_fab_joint_tangents(l, &nj), sum = 0;
+    for (int64_t j = 0; t && j < nj; ++j) {
+        const double *u = t + 8 * j;
+        double cr = u[0] * u[3] - u[1] * u[2], dt = u[0] * u[2] + u[1] * u[3];
+        if (cr == 0 && dt == 0) continue; /* not a joint of two beams */
+        sum += fabs(atan2(cr, dt)), ++n;
+    }
+    cs_free(t);
+    return n ? sum / (double)n : NAN;
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -291,6 +393,10 @@ cs_status cs_cut_def_check(const cs_cut_def *d, double beam_width, const char **
     } else if (!(d->sheet_width > 0) || !isfinite(d->sheet_width)) {
         bad = "sheet_width";
         st = cs_error_set(err, CS_ERR_INVALID, "the sheet width must be > 0, got %g mm", d->sheet_width);
+    } else if (!(d->sheet_height >= 0) || !isfinite(d->sheet_height)) {
+        bad = "sheet_height";
+        st = cs_error_set(err, CS_ERR_INVALID, "the sheet height must be >= 0 (0: unbounded), got %g mm",
+                          d->sheet_height);
     } else if (!(d->gap >= 0) || !(d->gap <= d->sheet_width)) {
         bad = "gap";
         st = cs_error_set(err, CS_ERR_INVALID, "the gap %g mm must be >= 0 and at most the sheet width (%g mm)", d->gap,
@@ -306,7 +412,9 @@ static cs_status ly_check_size(const cs_cut_source *src, const cs_cut_def *def, 
                                cs_error *err)
 {
     double total = 0, cap = 2 * fmax(8, CS_PI * 0.5 * (1e3 * src->beam_width + def->widen) / def->max_step);
+    int64_t number[2] = {0, 0};
     for (int64_t c = 0, s = 0; c < src->design->ncurves; ++c) {
+        ++number[src->family[c] ? 1 : 0];
         double len = 0;
         int64_t nseg = src->design->curves[c].nnodes - 1;
         for (int64_t k = 0; k < nseg; ++k, ++s)
@@ -317,7 +425,8 @@ static cs_status ly_check_size(const cs_cut_source *src, const cs_cut_def *def, 
         double n = 2 * (len / def->max_step + (double)(np * nseg)) + cap;
         if (!(n <= CS_CUT_MAX_BEAM_POINTS))
             return cs_error_set(err, CS_ERR_INVALID, "layout: beam %c%" PRId64 " is %.4g mm long: its outline would need "
-                                "%.3g points at %g mm steps (at most %d)", src->family[c] ? 'B' : 'A', c, len, n,
+                                "%.3g points at %g mm steps (at most %d)", src->family[c] ? 'B' : 'A',
+                                number[src->family[c] ? 1 : 0], len, n,
                                 def->max_step, CS_CUT_MAX_BEAM_POINTS);
         total += n;
     }
@@ -352,14 +461,21 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
     if (st == CS_OK) st = cs_design_sample(d, src->q, P, NULL, err);
     if (st == CS_OK) st = ly_check_size(src, &def, P, np, err);
     ly_ctx cx = {&def, 0.5 * W};
+    int64_t number[2] = {0, 0};
     for (int64_t c = 0, s = 0; c < nc && st == CS_OK; ++c) {
         cs_cut_beam *bm = &out->beams[c];
-        bm->curve = c, bm->family = src->family[c];
-        snprintf(bm->label, sizeof bm->label, "%c%" PRId64, bm->family ? 'B' : 'A', c);
+        bm->curve = c, bm->family = src->family[c] ? 1 : 0, bm->number = ++number[bm->family];
+        snprintf(bm->label, sizeof bm->label, "%c%" PRId64, bm->family ? 'B' : 'A', bm->number);
+        bm->to_sheet[0] = bm->to_sheet[4] = 1;
         line.n = 0;
         int64_t njs = 0, nseg = src->design->curves[c].nnodes - 1;
-        bm->holes = cs_malloc(sizeof(double) * 2 * (size_t)(nseg + 1));
-        if (!bm->holes) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        size_t nj1 = (size_t)(nseg + 1);
+        bm->holes = cs_malloc(sizeof(double) * 2 * nj1);
+        bm->joint_flat = cs_malloc(sizeof(double) * 2 * nj1);
+        bm->joint_s = cs_malloc(sizeof(double) * nj1);
+        bm->joint_id = cs_malloc(sizeof(int64_t) * nj1);
+        if (!bm->holes || !bm->joint_flat || !bm->joint_s || !bm->joint_id)
+            st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         bool ok = st == CS_OK;
         double len = 0;
         for (int64_t k = 0; k < nseg && ok; ++k, ++s) {
@@ -378,189 +494,34 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
             }
             for (int e = 0; e < 2; ++e) { /* joints at the segment's ends (each once) */
                 if (e == 0 && k > 0) continue;
-                int64_t node = src->design->curves[c].nodes[k + e];
-                if (cs_design_node_joint(d, node) < 0) continue;
+                int64_t node = src->design->curves[c].nodes[k + e], joint = cs_design_node_joint(d, node);
+                if (joint < 0) continue;
                 js[njs] = e == 0 ? 0 : len;
                 bm->holes[2 * njs] = 1e3 * src->q[2 * node], bm->holes[2 * njs + 1] = 1e3 * src->q[2 * node + 1];
+                bm->joint_flat[2 * njs] = bm->holes[2 * njs], bm->joint_flat[2 * njs + 1] = bm->holes[2 * njs + 1];
+                bm->joint_id[njs] = joint, bm->joint_s[njs] = js[njs];
                 ++njs;
             }
         }
         if (!ok && st == CS_OK) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         if (st != CS_OK) break;
-        bm->nholes = def.hole_diameter > 0 ? njs : 0;
-        st = ly_beam(&cx, line.xy, line.n, js, njs, bm, err);
+        bm->nholes = def.hole_diameter > 0 ? njs : 0, bm->njoints = njs;
+        bm->center = cs_malloc(sizeof(double) * 2 * (size_t)line.n);
+        if (!bm->center) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        else memcpy(bm->center, line.xy, sizeof(double) * 2 * (size_t)line.n), bm->ncenter = line.n;
+        if (st == CS_OK) st = ly_beam(&cx, line.xy, line.n, js, njs, bm, err);
         int crossing = st == CS_OK ? ly_self_intersects(bm->outline, bm->npoints) : 0;
         if (crossing < 0) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         bm->self_intersecting = crossing > 0;
         if (st == CS_OK) {
             const double *a = line.xy, *b = line.xy + 2 * (line.n - 1);
-            ly_move(bm, -atan2(b[1] - a[1], b[0] - a[0]), 0, 0);
+            csi_fab_move(bm, -atan2(b[1] - a[1], b[0] - a[0]), 0, 0);
         }
     }
-    /* packing: rows of at most sheet_width, family A first, a new row for family B */
-    double x = def.gap, y = def.gap, row = 0, wmax = 0;
-    for (int fam = 0; fam < 2 && st == CS_OK; ++fam) {
-        bool any = false;
-        for (int64_t c = 0; c < nc; ++c) {
-            cs_cut_beam *bm = &out->beams[c];
-            if (bm->family != fam) continue;
-            double w = bm->bbox[2] - bm->bbox[0], hgt = bm->bbox[3] - bm->bbox[1];
-            if (x > def.gap && x + w > def.sheet_width) x = def.gap, y += row + def.gap, row = 0;
-            ly_move(bm, 0, x - bm->bbox[0], y - bm->bbox[1]);
-            x += w + def.gap, row = fmax(row, hgt), wmax = fmax(wmax, x);
-            any = true;
-        }
-        if (any) x = def.gap, y += row + def.gap, row = 0;
-    }
-    out->width = wmax, out->height = y;
     out->hole_diameter = def.hole_diameter;
+    if (st == CS_OK) st = csi_fab_pack(out, &def, err);
     cs_free(P), cs_free(js), cs_free(line.xy);
     cs_design_destroy(&d);
     if (st != CS_OK) cs_cut_free(out);
     return st;
-}
-
-/* ---------------------------------------------------------------------------------- */
-/* Writers */
-
-static const char *const ly_family_name[2] = {"A", "B"};
-static const char *const ly_svg_colour[2] = {"#ff0000", "#0000ff"};
-static const int ly_dxf_colour[2] = {1, 5}; /* ACI red, blue */
-#define CS_LY_ENGRAVE_SVG "#00a000"
-#define CS_LY_ENGRAVE_DXF 3
-
-static void ly_xml_text(cs_atomic_file *af, cs_error *err, const char *s)
-{
-    for (; *s; ++s) {
-        switch (*s) {
-        case '<': cs_atomic_printf(af, err, "&lt;"); break;
-        case '>': cs_atomic_printf(af, err, "&gt;"); break;
-        case '&': cs_atomic_printf(af, err, "&amp;"); break;
-        case '"': cs_atomic_printf(af, err, "&quot;"); break;
-        default: cs_atomic_printf(af, err, "%c", *s);
-        }
-    }
-}
-
-/* Text angle folded into (-90, 90] so that labels read left to right. */
-static double ly_upright(double deg)
-{
-    deg = fmod(deg, 360);
-    if (deg > 180) deg -= 360;
-    if (deg <= -180) deg += 360;
-    if (deg > 90) deg -= 180;
-    if (deg <= -90) deg += 180;
-    return deg;
-}
-
-cs_status cs_cut_write_svg(const cs_cut_layout *l, const char *path, cs_error *err)
-{
-    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
-    if (!err) err = &scratch;
-    cs_atomic_file *af = cs_atomic_open(path, err);
-    if (!af) return err ? err->status : CS_ERR_IO;
-    double H = l->height;
-    cs_atomic_printf(af, err,
-                     "<?xml version=\"1.0\" encoding=\"UTF-8\" standalone=\"no\"?>\n"
-                     "<!-- cshell layout: flat beams in millimetres (1 user unit = 1 mm); cut layers family_A, "
-                     "family_B; engrave layer engrave -->\n"
-                     "<svg xmlns=\"http://www.w3.org/2000/svg\" "
-                     "xmlns:inkscape=\"http://www.inkscape.org/namespaces/inkscape\" version=\"1.1\" "
-                     "width=\"%.4fmm\" height=\"%.4fmm\" viewBox=\"0 0 %.4f %.4f\">\n",
-                     l->width, H, l->width, H);
-    for (int fam = 0; fam < 2; ++fam) {
-        cs_atomic_printf(af, err,
-                         "<g id=\"family_%s\" inkscape:label=\"family_%s\" inkscape:groupmode=\"layer\" "
-                         "fill=\"none\" stroke=\"%s\" stroke-width=\"0.025\">\n",
-                         ly_family_name[fam], ly_family_name[fam], ly_svg_colour[fam]);
-        for (int64_t b = 0; b < l->nbeams; ++b) {
-            const cs_cut_beam *bm = &l->beams[b];
-            if (bm->family != fam) continue;
-            cs_atomic_printf(af, err, "<path id=\"beam_%s\" d=\"M", bm->label);
-            for (int64_t i = 0; i < bm->npoints; ++i)
-                cs_atomic_printf(af, err, "%s%.4f,%.4f", i == 0 ? " " : " L", bm->outline[2 * i],
-                                 H - bm->outline[2 * i + 1]);
-            cs_atomic_printf(af, err, " Z\"/>\n");
-            for (int64_t k = 0; k < bm->nholes; ++k)
-                cs_atomic_printf(af, err, "<circle id=\"hole_%s_%" PRId64 "\" cx=\"%.4f\" cy=\"%.4f\" r=\"%.4f\"/>\n",
-                                 bm->label, k, bm->holes[2 * k], H - bm->holes[2 * k + 1], 0.5 * l->hole_diameter);
-        }
-        cs_atomic_printf(af, err, "</g>\n");
-    }
-    cs_atomic_printf(af, err,
-                     "<g id=\"engrave\" inkscape:label=\"engrave\" inkscape:groupmode=\"layer\" fill=\"%s\" "
-                     "stroke=\"none\" font-family=\"sans-serif\" text-anchor=\"middle\" "
-                     "dominant-baseline=\"central\">\n", CS_LY_ENGRAVE_SVG);
-    for (int64_t b = 0; b < l->nbeams; ++b) {
-        const cs_cut_beam *bm = &l->beams[b];
-        double x = bm->label_at[0], y = H - bm->label_at[1], a = ly_upright(bm->label_angle_deg);
-        cs_atomic_printf(af, err, "<text x=\"%.4f\" y=\"%.4f\" font-size=\"%.4f\" transform=\"rotate(%.4f %.4f %.4f)\">",
-                         x, y, bm->label_height, -a, x, y);
-        ly_xml_text(af, err, bm->label);
-        cs_atomic_printf(af, err, "</text>\n");
-    }
-    cs_atomic_printf(af, err, "</g>\n</svg>\n");
-    return cs_atomic_commit(&af, err);
-}
-
-static void ly_dxf_layer(cs_atomic_file *af, cs_error *err, const char *name, int colour)
-{
-    cs_atomic_printf(af, err, "0\nLAYER\n2\n%s\n70\n0\n62\n%d\n6\nCONTINUOUS\n", name, colour);
-}
-
-cs_status cs_cut_write_dxf(const cs_cut_layout *l, const char *path, cs_error *err)
-{
-    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
-    if (!err) err = &scratch;
-    cs_atomic_file *af = cs_atomic_open(path, err);
-    if (!af) return err ? err->status : CS_ERR_IO;
-    cs_atomic_printf(af, err,
-                     "999\ncshell layout: flat beams in millimetres\n"
-                     "0\nSECTION\n2\nHEADER\n9\n$ACADVER\n1\nAC1009\n9\n$INSUNITS\n70\n4\n"
-                     "9\n$EXTMIN\n10\n0.0\n20\n0.0\n30\n0.0\n9\n$EXTMAX\n10\n%.4f\n20\n%.4f\n30\n0.0\n0\nENDSEC\n"
-                     "0\nSECTION\n2\nTABLES\n"
-                     "0\nTABLE\n2\nLTYPE\n70\n1\n0\nLTYPE\n2\nCONTINUOUS\n70\n0\n3\nSolid line\n72\n65\n73\n0\n40\n0.0\n"
-                     "0\nENDTAB\n0\nTABLE\n2\nLAYER\n70\n4\n",
-                     l->width, l->height);
-    ly_dxf_layer(af, err, "0", 7);
-    ly_dxf_layer(af, err, "FAMILY_A", ly_dxf_colour[0]);
-    ly_dxf_layer(af, err, "FAMILY_B", ly_dxf_colour[1]);
-    ly_dxf_layer(af, err, "ENGRAVE", CS_LY_ENGRAVE_DXF);
-    cs_atomic_printf(af, err, "0\nENDTAB\n0\nTABLE\n2\nSTYLE\n70\n1\n0\nSTYLE\n2\nSTANDARD\n70\n0\n40\n0.0\n41\n1.0\n"
-                              "50\n0.0\n71\n0\n42\n2.5\n3\ntxt\n4\n\n0\nENDTAB\n0\nENDSEC\n0\nSECTION\n2\nENTITIES\n");
-    for (int64_t b = 0; b < l->nbeams; ++b) {
-        const cs_cut_beam *bm = &l->beams[b];
-        const char *layer = bm->family ? "FAMILY_B" : "FAMILY_A";
-        cs_atomic_printf(af, err, "0\nPOLYLINE\n8\n%s\n66\n1\n10\n0.0\n20\n0.0\n30\n0.0\n70\n1\n", layer);
-        for (int64_t i = 0; i < bm->npoints; ++i)
-            cs_atomic_printf(af, err, "0\nVERTEX\n8\n%s\n10\n%.4f\n20\n%.4f\n30\n0.0\n", layer, bm->outline[2 * i],
-                             bm->outline[2 * i + 1]);
-        cs_atomic_printf(af, err, "0\nSEQEND\n8\n%s\n", layer);
-        for (int64_t k = 0; k < bm->nholes; ++k)
-            cs_atomic_printf(af, err, "0\nCIRCLE\n8\n%s\n10\n%.4f\n20\n%.4f\n30\n0.0\n40\n%.4f\n", layer,
-                             bm->holes[2 * k], bm->holes[2 * k + 1], 0.5 * l->hole_diameter);
-        double x = bm->label_at[0], y = bm->label_at[1];
-        cs_atomic_printf(af, err,
-                         "0\nTEXT\n8\nENGRAVE\n10\n%.4f\n20\n%.4f\n30\n0.0\n40\n%.4f\n1\n%s\n50\n%.4f\n7\nSTANDARD\n"
-                         "72\n1\n11\n%.4f\n21\n%.4f\n31\n0.0\n73\n2\n",
-                         x, y, bm->label_height, bm->label, ly_upright(bm->label_angle_deg), x, y);
-    }
-    cs_atomic_printf(af, err, "0\nENDSEC\n0\nEOF\n");
-    return cs_atomic_commit(&af, err);
-}
-
-cs_status cs_cut_write_csv(const cs_cut_layout *l, const char *path, cs_error *err)
-{
-    cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
-    if (!err) err = &scratch;
-    cs_atomic_file *af = cs_atomic_open(path, err);
-    if (!af) return err ? err->status : CS_ERR_IO;
-    cs_atomic_printf(af, err, "beam,label,family,length_mm,holes,xmin_mm,ymin_mm,xmax_mm,ymax_mm\n");
-    for (int64_t b = 0; b < l->nbeams; ++b) {
-        const cs_cut_beam *bm = &l->beams[b];
-        cs_atomic_printf(af, err, "%" PRId64 ",%s,%s,%.3f,%" PRId64 ",%.3f,%.3f,%.3f,%.3f\n", bm->curve, bm->label,
-                         ly_family_name[bm->family], bm->length, bm->nholes, bm->bbox[0], bm->bbox[1], bm->bbox[2],
-                         bm->bbox[3]);
-    }
-    return cs_atomic_commit(&af, err);
 }

@@ -14,74 +14,38 @@ grep -q -- '--hole-diameter' "$OUT" || bad "layout --help lists the options"
 run "$TOOL" --help
 grep -q '^  layout' "$OUT" && ok "--help lists layout" || bad "--help lists layout"
 
-# expected DESIGN: "beams_A beams_B holes_A holes_B" from the design file itself
-expected() {
-    python3 -c 'import json,sys
-d = json.load(open(sys.argv[1])); cv = d["curves"]
-on = {}
-for c in cv:
-    for n in c: on[n] = on.get(n, 0) + 1
-fam = [-1] * len(cv); fam[0] = 0; todo = [0]
-while todo:
-    c = todo.pop()
-    for o in range(len(cv)):
-        if fam[o] < 0 and set(cv[c]) & set(cv[o]): fam[o] = 1 - fam[c]; todo.append(o)
-b = [fam.count(0), fam.count(1)]
-h = [sum(1 for i, c in enumerate(cv) if fam[i] == f for n in c if on[n] == 2) for f in (0, 1)]
-print(b[0], b[1], h[0], h[1])' "$1"
-}
-
+CUTCHECK="python3 tests/cli/cut_check.py"
 for ex in curved_lattice ring rhombic; do
     design=examples/designs/$ex.json
-    exp=$(expected "$design")
-    check "layout $ex (SVG, CSV)" 0 "$TOOL" layout "$design" -o "$TMP/$ex.svg" --csv "$TMP/$ex.csv" --widen 2 --hole-diameter 3.5
+    # a 600 x 400 mm bed; the ring needs two sheets (NAME-1.svg, NAME-2.svg)
+    check "layout $ex (SVG on 600x400 sheets, CSV, assembly)" 0 "$TOOL" layout "$design" -o "$TMP/$ex.svg" --csv "$TMP/$ex.csv" \
+        --widen 2 --hole-diameter 3.5 --sheet 600x400 --colors cut=#00ff00,engrave=#FF00FF \
+        --assembly "$TMP/${ex}_assembly.svg" --assembly-list "$TMP/${ex}_assembly.csv"
     grep -q '^layout: .* beams' "$ERR" || bad "$ex: summary line on stderr"
-    run python3 -c 'import sys, xml.etree.ElementTree as E
-ns = {"s": "http://www.w3.org/2000/svg"}
-root = E.parse(sys.argv[1]).getroot()
-ba, bb, ha, hb = map(int, sys.argv[2].split())
-assert root.tag == "{http://www.w3.org/2000/svg}svg"
-assert root.get("width").endswith("mm") and root.get("height").endswith("mm")
-vb = [float(v) for v in root.get("viewBox").split()]
-assert abs(vb[2] - float(root.get("width")[:-2])) < 1e-6, "1 user unit = 1 mm"
-groups = {g.get("id"): g for g in root.findall("s:g", ns)}
-label = "{http://www.inkscape.org/namespaces/inkscape}label"
-for fam, nb, nh in (("A", ba, ha), ("B", bb, hb)):
-    g = groups["family_" + fam]
-    assert g.get(label) == "family_" + fam and g.get("fill") == "none"
-    paths, circles = g.findall("s:path", ns), g.findall("s:circle", ns)
-    assert len(paths) == nb, (fam, len(paths), nb)
-    assert len(circles) == nh, (fam, len(circles), nh)
-    for p in paths:
-        d = p.get("d").split()
-        assert d[0] == "M" and d[-1] == "Z", "closed outline"
-assert len(groups["engrave"].findall("s:text", ns)) == ba + bb' "$TMP/$ex.svg" "$exp"
-    if [ "$rc" = 0 ]; then ok "$ex: SVG parses, outlines and holes per family layer"; else bad "$ex: SVG structure"; fi
-    run python3 -c 'import csv, sys
-rows = list(csv.DictReader(open(sys.argv[1])))
-ba, bb, ha, hb = map(int, sys.argv[2].split())
-assert list(rows[0].keys()) == "beam,label,family,length_mm,holes,xmin_mm,ymin_mm,xmax_mm,ymax_mm".split(",")
-assert len(rows) == ba + bb
-assert sum(int(r["holes"]) for r in rows) == ha + hb
-for r in rows:
-    assert float(r["length_mm"]) > 0 and float(r["xmax_mm"]) > float(r["xmin_mm"]) and float(r["ymax_mm"]) > float(r["ymin_mm"])' "$TMP/$ex.csv" "$exp"
-    if [ "$rc" = 0 ]; then ok "$ex: CSV has one row per beam"; else bad "$ex: CSV rows"; fi
-    check "layout $ex (DXF, square ends)" 0 "$TOOL" layout "$design" -o "$TMP/$ex.dxf" --square-ends --widen 1
+    nsheets=$(grep -c '^layout: sheet [0-9]*: .* beams, material use .* %' "$ERR")
+    if [ "$nsheets" = 1 ]; then sheets=$TMP/$ex.svg; else sheets=$(seq -f "$TMP/$ex-%g.svg" 1 "$nsheets"); fi
+    [ "$ex" != ring ] || [ "$nsheets" = 2 ] || bad "ring: 2 sheets of 600 x 400 mm ($nsheets)"
+    # shellcheck disable=SC2086
+    run $CUTCHECK svg "$design" "$TMP/$ex.csv" 600 400 '#00ff00' '#ff00ff' $sheets
+    if [ "$rc" = 0 ]; then ok "$ex: SVG sheets: joint IDs on two beams each, names, no text, within the bed, colours, CSV boxes"; else bad "$ex: SVG sheets"; fi
+    run $CUTCHECK list "$design" "$TMP/${ex}_assembly.csv"
+    if [ "$rc" = 0 ]; then ok "$ex: assembly list: every joint twice, holes in order"; else bad "$ex: assembly list"; fi
+    run $CUTCHECK notext "$TMP/${ex}_assembly.svg"
+    if [ "$rc" = 0 ]; then ok "$ex: assembly sheet is SVG without live text"; else bad "$ex: assembly sheet"; fi
+    check "layout $ex (DXF, square ends, unbounded strip)" 0 "$TOOL" layout "$design" -o "$TMP/$ex.dxf" --square-ends --widen 1 \
+        --csv "$TMP/${ex}_dxf.csv"
+    run $CUTCHECK dxf "$design" "$TMP/${ex}_dxf.csv" 0 0 '#ff0000' '#0000ff' "$TMP/$ex.dxf"
+    if [ "$rc" = 0 ]; then ok "$ex: DXF (group codes): CUT/ENGRAVE layers and colours, no TEXT, an ID by every hole, CSV boxes"; else bad "$ex: DXF sheets"; fi
     if [ -n "$PYDXF" ]; then
         run "$PYDXF" -c 'import sys, ezdxf
 doc = ezdxf.readfile(sys.argv[1])
 aud = doc.audit()
 assert not aud.has_errors and len(aud.fixes) == 0, (aud.errors, aud.fixes)
 assert doc.header.get("$INSUNITS") == 4 and doc.dxfversion == "AC1009"
-ba, bb, ha, hb = map(int, sys.argv[2].split())
 msp = doc.modelspace()
-for layer, nb, nh in (("FAMILY_A", ba, ha), ("FAMILY_B", bb, hb)):
-    pl = [e for e in msp if e.dxftype() == "POLYLINE" and e.dxf.layer == layer]
-    assert len(pl) == nb and all(p.is_closed for p in pl), (layer, len(pl))
-    assert len([e for e in msp if e.dxftype() == "CIRCLE" and e.dxf.layer == layer]) == nh
-assert len([e for e in msp if e.dxftype() == "TEXT" and e.dxf.layer == "ENGRAVE"]) == ba + bb
-assert {e.dxftype() for e in msp} == {"POLYLINE", "CIRCLE", "TEXT"}' "$TMP/$ex.dxf" "$exp"
-        if [ "$rc" = 0 ]; then ok "$ex: DXF reads (ezdxf, audit clean), closed polylines and circles per layer"; else bad "$ex: DXF structure"; fi
+assert {e.dxf.layer for e in msp} == {"CUT", "ENGRAVE"}
+assert {e.dxftype() for e in msp} == {"POLYLINE", "CIRCLE"}' "$TMP/$ex.dxf"
+        if [ "$rc" = 0 ]; then ok "$ex: DXF reads (ezdxf, audit clean)"; else bad "$ex: DXF (ezdxf)"; fi
     else
         bad "$ex: DXF not checked: no python3 with ezdxf (install the Debian package python3-ezdxf: sudo apt-get install python3-ezdxf, or run sh scripts/deps.sh as root)"
     fi
@@ -91,6 +55,34 @@ assert {e.dxftype() for e in msp} == {"POLYLINE", "CIRCLE", "TEXT"}' "$TMP/$ex.d
     deploy_outputs "design $ex" "$TMP/dd_$ex" "$K"
 done
 
+# layers, colours and the preview width as configured; centrelines on the score layer
+check "layout: --score, --preview-width, --hairline" 0 "$TOOL" layout examples/designs/ring.json -o "$TMP/score.svg" --score \
+    --preview-width 0.5 --hairline 0.01 --colors score=#123456
+run python3 -c 'import sys, xml.etree.ElementTree as E
+ns = "{http://www.w3.org/2000/svg}"
+text = open(sys.argv[1]).read()
+assert "@media screen { .cs-line { stroke-width: 0.5000; } }" in text
+root = E.fromstring(text)
+layers = {g.get("id"): g for g in root.find(ns + "g").findall(ns + "g")}
+assert layers["score"].get("stroke") == "#123456" and layers["cut"].get("stroke") == "#ff0000"
+assert layers["cut"].get("stroke-width") == "0.0100" and layers["engrave"].get("fill") == "#0000ff"
+assert len(layers["score"].findall(ns + "path")) == 16' "$TMP/score.svg"
+if [ "$rc" = 0 ]; then ok "layout: score layer, hairline and preview width"; else bad "layout: score layer, hairline and preview width"; fi
+check "layout: assembly sheet as PDF" 0 "$TOOL" layout examples/designs/ring.json -o "$TMP/pdf.svg" --assembly "$TMP/assembly.pdf"
+[ "$(head -c 5 "$TMP/assembly.pdf")" = "%PDF-" ] && ok "layout: assembly PDF" || bad "layout: assembly PDF"
+check "layout: assembly sheet as PNG" 0 "$TOOL" layout examples/designs/ring.json -o "$TMP/png.svg" --assembly "$TMP/assembly.png"
+check_file "layout: assembly PNG" png_ok "$TMP/assembly.png"
+# a ring cut at its seam with stubs that overlap: the warning names the cause
+"$TOOL" generate annulus -o "$TMP/seam.json" --nangular 6 --seam-stub 0.49 >/dev/null 2>&1
+check "layout: overlapping seam ends" 0 "$TOOL" layout "$TMP/seam.json" -o "$TMP/seam.svg"
+grep -q "warning: .*seam.json: beam A2: the outline crosses itself: the beam's two ends overlap (4.19 mm apart" "$ERR" \
+    && ok "layout: the warning names the overlapping ends" || bad "layout: the warning names the overlapping ends"
+check_error "layout: beam fits no sheet" 3 "layout: beam A1 (" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.svg" --sheet 200x200
+grep -q "fits the 200 x 200 mm sheet in no orientation" "$ERR" || bad "layout: the sheet error names the sheet"
+check_error "layout: bad sheet" 2 "option '--sheet': '600' is not WIDTHxHEIGHT" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.svg" --sheet 600
+check_error "layout: bad colour" 2 "option '--colors': 'cut=red': the colour must be #rrggbb" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.svg" --colors cut=red
+check_error "layout: bad colour kind" 2 "'fill': unknown kind" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.svg" --colors fill=#000000
+check_error "layout: bad assembly name" 2 "option '--assembly': use a .svg, .pdf or .png name" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.svg" --assembly "$TMP/a.txt"
 check_error "layout: missing design file" 4 "nope.json: cannot open" "$TOOL" layout "$TMP/nope.json" -o "$TMP/x.svg"
 check_error "layout: bad extension" 2 "use a .svg or .dxf name" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.pdf"
 check_error "layout: missing -o" 2 "missing the cut file" "$TOOL" layout examples/designs/ring.json

@@ -1,0 +1,28 @@
+/* Shared between the fabrication files (src/fab): packing, engraving text, growing point lists. */
+#ifndef CSHELL_FAB_INTERNAL_H
+#define CSHELL_FAB_INTERNAL_H
+
+#include "cshell/fab.h"
+
+/* Pack the beams of l (already built, each turned end to end horizontal) on sheets of def's size:
+ * sets every beam's sheet and placement, l->nsheets, l->sheet_area, l->width, l->height. */
+cs_status csi_fab_pack(cs_cut_layout *l, const cs_cut_def *def, cs_error *err);
+/* Rotate beam b by angle (rad) about the origin, then translate by (dx, dy); updates its bbox. */
+void csi_fab_move(cs_cut_beam *b, double angle, double dx, double dy);
+
+/* Per joint ID (*njoints of them, from 0 to the largest ID): the unit tangents of its A and B beams,
+ * its position in the flat design and where it is on each beam (-1 at its start, 1 at its end, 0
+ * between): 8 numbers (tA, tB, p, eA, eB; zeros for IDs no beam has). NULL when out of memory;
+ * the caller frees. */
+double *csi_fab_joint_tangents(const cs_cut_layout *l, int64_t *njoints);
+
+/* Single-stroke text (docs/formats.md "Engraving font"): calls emit once per stroke with its points
+ * in sheet coordinates (label centred on lb->at, turned by lb->angle_deg). Characters outside the
+ * font ('0'-'9', 'A'-'Z', '-', space) are skipped. Returns false when emit does. */
+bool csi_fab_stroke_text(const cs_cut_label *lb, bool (*emit)(void *ctx, const double *xy, int n), void *ctx);
+/* A text angle (degrees) folded into (-90, 90], so that the text reads left to right. */
+double csi_fab_upright(double deg);
+/* Width of a stroke-font text of cap height h (mm). */
+double csi_fab_stroke_width(const char *text, double h);
+
+#endif

@@ -1,0 +1,296 @@
+/* Fabrication sheets: joint IDs on the holes (the same on both beams of a joint), beam names per
+ * family, the flat-to-sheet placement of every beam, packing on a bed (every beam inside its
+ * sheet, no two overlapping, an error naming a beam that fits nowhere), the stroke font, the
+ * colour options, the cause of a crossing outline, and the flat opening angle. */
+#include "test_tmpdir.h"
+#include "test_util.h"
+
+#include <inttypes.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "cshell/design_format.h"
+#include "cshell/fab.h"
+#include "fab/fab_internal.h"
+
+#define EXD "examples/designs/"
+
+static const char *const fab_examples[] = {EXD "curved_lattice.json", EXD "ring.json", EXD "rhombic.json"};
+
+static cs_cut_source fab_source(const cs_design_file *f)
+{
+    return (cs_cut_source){cs_design_file_def(f), cs_design_file_q(f), cs_design_file_families(f),
+                           cs_design_file_beam_width(f)};
+}
+
+/* Layout of example e with def; the design file is returned in *f. */
+static void fab_build(const char *path, const cs_cut_def *def, cs_design_file **f, cs_cut_layout *l)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    *f = cs_design_file_load(path, &err);
+    if (!*f) fail_msg("%s: %s", path, err.message);
+    cs_cut_source src = fab_source(*f);
+    if (cs_cut_build(&src, def, l, &err) != CS_OK) fail_msg("%s: %s", path, err.message);
+}
+
+static void fab_joint_ids(void **state)
+{
+    (void)state;
+    for (int e = 0; e < 3; ++e) {
+        cs_design_file *f;
+        cs_cut_layout l;
+        fab_build(fab_examples[e], NULL, &f, &l);
+        const cs_design *d = cs_design_file_design(f);
+        int64_t nj = cs_design_njoints(d), count[2] = {0, 0};
+        int64_t *on = cs_calloc((size_t)nj, 2 * sizeof *on); /* per joint: beams of A, of B */
+        assert_non_null(on);
+        for (int64_t b = 0; b < l.nbeams; ++b) {
+            const cs_cut_beam *bm = &l.beams[b];
+            char want[24];
+            snprintf(want, sizeof want, "%c%" PRId64, bm->family ? 'B' : 'A', ++count[bm->family]);
+            assert_string_equal(bm->label, want); /* per family from 1, in curve order */
+            assert_int_equal(bm->nholes, bm->njoints);
+            assert_int_equal(bm->nlabels, 1 + bm->njoints);
+            assert_string_equal(bm->labels[0].text, bm->label);
+            for (int64_t k = 0; k < bm->njoints; ++k) {
+                int64_t j = bm->joint_id[k];
+                assert_true(j >= 0 && j < nj);
+                ++on[2 * j + bm->family];
+                char id[24];
+                snprintf(id, sizeof id, "%" PRId64, j);
+                assert_string_equal(bm->labels[1 + k].text, id);
+                if (k > 0) assert_true(bm->joint_s[k] > bm->joint_s[k - 1]);
+                /* the placement maps the joint in the design onto its hole */
+                const double *t = bm->to_sheet, *p = bm->joint_flat + 2 * k, *h = bm->holes + 2 * k;
+                double x = t[0] * p[0] + t[1] * p[1] + t[2], y = t[3] * p[0] + t[4] * p[1] + t[5];
+                assert_true(hypot(x - h[0], y - h[1]) < 1e-9);
+                /* a rotation: orthonormal, not mirrored */
+                assert_true(fabs(t[0] * t[4] - t[1] * t[3] - 1) < 1e-12);
+                /* the joint's ID is engraved near its hole, inside the beam's bounding box */
+                const cs_cut_label *lb = &bm->labels[1 + k];
+                double dist = hypot(lb->at[0] - h[0], lb->at[1] - h[1]);
+                assert_true(dist > 0.5 * l.hole_diameter && dist < 0.5 * l.hole_diameter + 3 * lb->height);
+            }
+        }
+        for (int64_t j = 0; j < nj; ++j) assert_true(on[2 * j] == 1 && on[2 * j + 1] == 1);
+        /* the joints' IDs are the design's: joint of the curve's node */
+        for (int64_t b = 0; b < l.nbeams; ++b) {
+            const cs_design_curve *c = &cs_design_file_def(f)->curves[b];
+            int64_t k = 0;
+            for (int64_t n = 0; n < c->nnodes; ++n) {
+                int64_t j = cs_design_node_joint(d, c->nodes[n]);
+                if (j >= 0) assert_int_equal(l.beams[b].joint_id[k++], j);
+            }
+            assert_int_equal(k, l.beams[b].njoints);
+        }
+        cs_free(on);
+        cs_cut_free(&l);
+        cs_design_file_destroy(&f);
+    }
+}
+
+static void fab_packing(void **state)
+{
+    (void)state;
+    cs_cut_def def = cs_cut_def_default();
+    def.sheet_width = 600, def.sheet_height = 400;
+    for (int e = 0; e < 3; ++e) {
+        cs_design_file *f;
+        cs_cut_layout l;
+        fab_build(fab_examples[e], &def, &f, &l);
+        assert_true(l.width == 600 && l.height == 400);
+        double area = 0, rects = 0;
+        for (int64_t b = 0; b < l.nbeams; ++b) {
+            const cs_cut_beam *bm = &l.beams[b];
+            assert_true(bm->sheet >= 0 && bm->sheet < l.nsheets);
+            assert_true(bm->bbox[0] >= def.gap - 1e-9 && bm->bbox[1] >= def.gap - 1e-9);
+            assert_true(bm->bbox[2] <= 600 - def.gap + 1e-9 && bm->bbox[3] <= 400 - def.gap + 1e-9);
+            area += bm->area, rects += (bm->bbox[2] - bm->bbox[0]) * (bm->bbox[3] - bm->bbox[1]);
+            for (int64_t c = b + 1; c < l.nbeams; ++c) { /* apart by the gap on the same sheet */
+                const double *p = bm->bbox, *q = l.beams[c].bbox;
+                if (l.beams[c].sheet != bm->sheet) continue;
+                assert_true(p[2] + def.gap <= q[0] + 1e-9 || q[2] + def.gap <= p[0] + 1e-9 ||
+                            p[3] + def.gap <= q[1] + 1e-9 || q[3] + def.gap <= p[1] + 1e-9);
+            }
+        }
+        double sum = 0;
+        for (int64_t s = 0; s < l.nsheets; ++s) sum += l.sheet_area[s];
+        assert_true(fabs(sum - area) < 1e-6 * area);
+        /* no more sheets than the rectangles need, one more at most (packing of the usable area) */
+        double usable = 590.0 * 390;
+        print_message("    %s: %" PRId64 " sheet(s), rectangles %.1f %% and outlines %.1f %% of the sheets\n",
+                      fab_examples[e], l.nsheets, 100 * rects / (usable * (double)l.nsheets),
+                      100 * area / (600.0 * 400 * (double)l.nsheets));
+        assert_true((double)l.nsheets <= ceil(rects / usable) + 1);
+        if (e == 1) assert_int_equal(l.nsheets, 2); /* 16 ring beams of 287 x 57 mm: 12 on one sheet */
+        cs_cut_free(&l);
+        cs_design_file_destroy(&f);
+    }
+    /* a bed too small for the ring's beams in any orientation: an error naming the first */
+    cs_error err;
+    cs_error_clear(&err);
+    cs_design_file *f = cs_design_file_load(fab_examples[1], &err);
+    assert_non_null(f);
+    cs_cut_source src = fab_source(f);
+    cs_cut_layout l;
+    def.sheet_width = 200, def.sheet_height = 200;
+    assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_ERR_INVALID);
+    print_message("    %s\n", err.message);
+    assert_non_null(strstr(err.message, "layout: beam A1 ("));
+    assert_non_null(strstr(err.message, "fits the 200 x 200 mm sheet in no orientation"));
+    assert_null(l.beams);
+    /* diagonal: the 287 x 57 mm beams fit a 260 x 260 mm bed only turned (about 45 degrees) */
+    def.sheet_width = 260, def.sheet_height = 260;
+    assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_OK);
+    for (int64_t b = 0; b < l.nbeams; ++b) {
+        const double *p = l.beams[b].bbox;
+        assert_true(p[0] >= 5 - 1e-9 && p[1] >= 5 - 1e-9 && p[2] <= 255 + 1e-9 && p[3] <= 255 + 1e-9);
+        if (b == 0) print_message("    ring beams on a 260 x 260 mm bed: %.1f x %.1f mm\n", p[2] - p[0], p[3] - p[1]);
+        assert_true(p[2] - p[0] < 280 && p[3] - p[1] < 280); /* turned: 287 mm end to end */
+    }
+    assert_int_equal(l.nsheets, 16); /* one a sheet */
+    cs_cut_free(&l);
+    /* no bed height: one sheet; a beam wider than the strip widens it */
+    def = cs_cut_def_default();
+    def.sheet_width = 50; /* the beams are 57.1 mm wide at their narrowest */
+    assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_OK);
+    assert_int_equal(l.nsheets, 1);
+    print_message("    a 50 mm strip widens to %.3f mm\n", l.width);
+    assert_true(fabs(l.width - (57.1 + 10)) < 0.1);
+    cs_cut_free(&l);
+    def.sheet_height = -1;
+    const char *field = NULL;
+    assert_int_equal(cs_cut_def_check(&def, 0.008, &field, &err), CS_ERR_INVALID);
+    assert_string_equal(field, "sheet_height");
+    cs_design_file_destroy(&f);
+}
+
+typedef struct fab_strokes {
+    int n;
+    double box[4];
+} fab_strokes;
+
+static bool fab_count(void *ctx, const double *xy, int n)
+{
+    fab_strokes *s = ctx;
+    ++s->n;
+    for (int i = 0; i < n; ++i) {
+        s->box[0] = fmin(s->box[0], xy[2 * i]), s->box[1] = fmin(s->box[1], xy[2 * i + 1]);
+        s->box[2] = fmax(s->box[2], xy[2 * i]), s->box[3] = fmax(s->box[3], xy[2 * i + 1]);
+    }
+    return true;
+}
+
+static void fab_stroke_font(void **state)
+{
+    (void)state;
+    const char *chars = "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ-";
+    for (const char *c = chars; *c; ++c) {
+        cs_cut_label lb = {.at = {10, 20}, .angle_deg = 0, .height = 6};
+        lb.text[0] = *c;
+        fab_strokes s = {0, {INFINITY, INFINITY, -INFINITY, -INFINITY}};
+        assert_true(csi_fab_stroke_text(&lb, fab_count, &s));
+        if (s.n < 1) fail_msg("'%c' has no strokes", *c);
+        /* inside the 4 x 6 cell centred on at (cap height 6) */
+        assert_true(s.box[0] >= 8 - 1e-12 && s.box[2] <= 12 + 1e-12 && s.box[1] >= 17 - 1e-12 && s.box[3] <= 23 + 1e-12);
+        if (*c != '-') assert_true(s.box[3] - s.box[1] > 5.99); /* full height */
+    }
+    /* turned by 90 degrees, "A12" is 14 units tall and 6 wide */
+    cs_cut_label lb = {.text = "A12", .at = {0, 0}, .angle_deg = 90, .height = 6};
+    fab_strokes s = {0, {INFINITY, INFINITY, -INFINITY, -INFINITY}};
+    assert_true(csi_fab_stroke_text(&lb, fab_count, &s));
+    assert_int_equal(s.n, 2 + 2 + 1);
+    assert_true(fabs(s.box[3] - s.box[1] - 14) < 1e-9 && fabs(s.box[2] - s.box[0] - 6) < 1e-9);
+    assert_true(fabs(csi_fab_stroke_width("A12", 6) - 14) < 1e-12);
+}
+
+static void fab_colours(void **state)
+{
+    (void)state;
+    cs_cut_style s = cs_cut_style_default();
+    assert_string_equal(s.cut, "#ff0000");
+    assert_string_equal(s.engrave, "#0000ff");
+    cs_error err;
+    cs_error_clear(&err);
+    assert_int_equal(cs_cut_style_parse_colors(&s, "engrave=#00FF00,score=#123456", &err), CS_OK);
+    assert_string_equal(s.engrave, "#00ff00");
+    assert_string_equal(s.score, "#123456");
+    assert_string_equal(s.cut, "#ff0000");
+    assert_int_equal(cs_cut_style_parse_colors(&s, "cut=#ff00", &err), CS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "'cut=#ff00': the colour must be #rrggbb"));
+    assert_int_equal(cs_cut_style_parse_colors(&s, "cutt=#ff0000", &err), CS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "'cutt': unknown kind"));
+    assert_int_equal(cs_cut_style_parse_colors(&s, "cut", &err), CS_ERR_INVALID);
+    assert_string_equal(s.cut, "#ff0000");
+    assert_int_equal(cs_cut_dxf_colour("#ff0000"), 1);
+    assert_int_equal(cs_cut_dxf_colour("#0000ff"), 5);
+    assert_int_equal(cs_cut_dxf_colour("#00a000"), 3);
+    assert_int_equal(cs_cut_dxf_colour("#f0f0f0"), 7);
+}
+
+static void fab_flat_angle(void **state)
+{
+    (void)state;
+    /* curved_lattice: a square grid of wavy curves; the ring: its own angles */
+    cs_design_file *f;
+    cs_cut_layout l;
+    fab_build(fab_examples[0], NULL, &f, &l);
+    double a = cs_cut_mean_opening_angle(&l) * 180 / CS_PI;
+    print_message("    curved_lattice: mean flat opening angle %.6f deg\n", a);
+    assert_true(fabs(a - 90) < 10); /* a square grid whose curves wave by about 10 degrees */
+    cs_cut_free(&l);
+    cs_design_file_destroy(&f);
+}
+
+/* Two ends of a closed ring beam that overlap: the closest approach names them. */
+static void fab_near_ends(void **state)
+{
+    (void)state;
+    char path[512];
+    test_tmpdir_path("seam.json", path, sizeof path);
+    /* a ring beam (family A, radius 50 mm, 353 degrees: ends 6.1 mm apart) crossed at each of its 12
+     * nodes by a short radial beam (family B) */
+    FILE *fp = fopen(path, "w");
+    assert_non_null(fp);
+    fprintf(fp, "{\"format\": \"cshell.design/1\", \"materials\": {\"p\": {\"E\": 1e9, \"nu\": 0.3}},"
+                "\"sections\": {\"s\": {\"type\": \"rectangle\", \"width\": 0.008, \"height\": 0.002}},"
+                "\"material\": \"p\", \"section\": \"s\", \"nodes\": [");
+    for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 12; ++k) {
+            double t = (353.0 / 11 * k) * CS_PI / 180, rad = 0.05 + 0.012 * (r == 0 ? 0 : r == 1 ? -1 : 1);
+            fprintf(fp, "%s[%.17g, %.17g]", r + k ? ", " : "", rad * cos(t), rad * sin(t));
+        }
+    fprintf(fp, "], \"curves\": [[0,1,2,3,4,5,6,7,8,9,10,11]");
+    for (int k = 0; k < 12; ++k) fprintf(fp, ", [%d, %d, %d]", 12 + k, k, 24 + k);
+    fprintf(fp, "]}\n");
+    fclose(fp);
+    cs_error err;
+    cs_error_clear(&err);
+    cs_design_file *f = cs_design_file_load(path, &err);
+    if (!f) fail_msg("%s", err.message);
+    cs_cut_source src = fab_source(f);
+    cs_cut_layout l;
+    assert_int_equal(cs_cut_build(&src, NULL, &l, &err), CS_OK);
+    const cs_cut_beam *bm = &l.beams[0];
+    print_message("    ring beam: ends %.6f mm apart (at %.3f and %.3f of %.3f mm), self-intersecting %d\n",
+                  bm->near_distance, bm->near_s[0], bm->near_s[1], bm->length, bm->self_intersecting);
+    /* chord of the 7 degree seam on a 50 mm circle: 6.105 mm; the ends are the closest points (the
+     * centreline is sampled at 0.5 mm steps, but the spline between the nodes bends off the circle) */
+    assert_true(fabs(bm->near_distance - 100 * sin(3.5 * CS_PI / 180)) < 0.3);
+    assert_true(bm->near_s[0] < 0.5 && bm->near_s[1] > bm->length - 0.5);
+    assert_true(bm->self_intersecting); /* 6 mm apart: the 8 mm wide ends overlap */
+    assert_true(bm->min_radius > 4);     /* not the curvature */
+    for (int64_t b = 1; b < l.nbeams; ++b) assert_false(l.beams[b].near_distance < 8);
+    cs_cut_free(&l);
+    cs_design_file_destroy(&f);
+}
+
+int test_fab_run(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(fab_joint_ids),  cmocka_unit_test(fab_packing),    cmocka_unit_test(fab_stroke_font),
+        cmocka_unit_test(fab_colours),    cmocka_unit_test(fab_flat_angle), cmocka_unit_test(fab_near_ends),
+    };
+    return cmocka_run_group_tests_name("fab", tests, test_tmpdir_setup, test_tmpdir_teardown);
+}
