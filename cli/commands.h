@@ -85,6 +85,8 @@ int cs_cmd_solve(int argc, char **argv);
 int cs_cmd_deploy(int argc, char **argv);
 /* `cshell layout`: laser-cutting files of a design's flat beams (cli/cmd_layout.c). */
 int cs_cmd_layout(int argc, char **argv);
+/* `cshell import`: a design from a drawn curve network (cli/cmd_import.c). */
+int cs_cmd_import(int argc, char **argv);
 /* `cshell optimize`: design optimization towards a target (cli/cmd_optimize.c). */
 int cs_cmd_optimize(int argc, char **argv);
 /* `cshell generate`: a design from a topology family and edits (cli/cmd_generate.c). */

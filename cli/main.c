@@ -26,6 +26,7 @@ static const cs_cli_command cs_commands[] = {
      cs_cmd_deploy},
     {"layout", "laser-cutting files of a design's flat beams (cshell.design/1 -> SVG or DXF, CSV)",
      cs_cmd_layout},
+    {"import", "a design from a curve network drawn in CAD (DXF or SVG -> cshell.design/1)", cs_cmd_import},
     {"optimize", "optimize a design to deploy onto a target surface (cshell.design/1 + OBJ/PLY -> outputs)",
      cs_cmd_optimize},
     {"generate", "a design from a topology family and edits (-> cshell.design/1, opening angles)",

@@ -32,6 +32,9 @@ int csi_fuzz_mesh2d(const uint8_t *data, size_t size);
 int csi_fuzz_trimesh_obj(const uint8_t *data, size_t size);
 /* PLY data (any format) into a triangle mesh, then closest-point queries on it. */
 int csi_fuzz_trimesh_ply(const uint8_t *data, size_t size);
+/* DXF / SVG drawing text into curves, then the curve network of a design (fuzz/fuzz_drawing.c). */
+int csi_fuzz_drawing_dxf(const uint8_t *data, size_t size);
+int csi_fuzz_drawing_svg(const uint8_t *data, size_t size);
 
 /* The bytes as a NUL-terminated text (cs_malloc'd; an embedded NUL ends it early, as it
  * would for a file read by the tool). Aborts when out of memory. */

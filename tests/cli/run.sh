@@ -219,6 +219,7 @@ check_error "deploy: subnormal young" 3 "sec_young.json: young: 4.94066e-324 MPa
 check_error "solve: subnormal polygon section" 3 "sections.strip: section: the area would be about 10^-647" "$TOOL" solve fuzz/regressions/scenario/polygon_subnormal_triangle.json -o "$TMP/sub.json"
 
 . "$(dirname "$0")/layout.sh"
+. "$(dirname "$0")/import.sh"
 . "$(dirname "$0")/generate.sh"
 . "$(dirname "$0")/strict.sh"
 . "$(dirname "$0")/optimize.sh"
