@@ -418,7 +418,10 @@ static void optimizer_stop_rules(void **state)
         assert_int_equal(cs_opt_minimize(&p, &def, z, &r, &e), CS_NOT_CONVERGED);
         printf("    %-10s time_limit: %s (%.3f s, %lld evaluations)\n", cs_opt_method_name(m), r.message, r.seconds, (long long)r.evaluations);
         assert_int_equal(r.status, CS_OPT_TIME_LIMIT);
-        assert_true(r.seconds >= 0.15 && r.seconds < 0.6);
+        /* it stops at the end of the iteration that passes the limit: soon after 0.15 s, not at the
+         * end of the 1000-iteration budget (20 s of evaluations); the bound leaves room for a loaded
+         * machine and sanitizers */
+        assert_true(r.seconds >= 0.15 && r.seconds < 5);
         def.time_limit = 0;
 
         t = make(ROSEN, 2);

@@ -655,7 +655,7 @@ static void section_bad_definitions_are_rejected(void **state)
 
 /* ---- cost ---------------------------------------------------------------------------------- */
 
-static void section_default_sections_build_quickly(void **state)
+static void section_default_sections_have_bounded_meshes(void **state)
 {
     (void)state;
     double st[20];
@@ -671,8 +671,9 @@ static void section_default_sections_build_quickly(void **state)
         int nodes, tris;
         cs_section_mesh_size(s, &nodes, &tris);
         printf("    %-22s %6d P2 nodes %6d triangles  built in %.1f ms\n", names[k], nodes, tris, 1e3 * dt);
-        /* 0.1 s is the budget of an optimized build; sanitizers may be several times slower */
-        assert_true(dt < 1.0);
+        /* the cost is the mesh's size (the time is printed, not tested: make bench measures time);
+         * measured 217 .. 10,657 nodes, a mesh refined without bound would have millions */
+        assert_true(nodes > 0 && nodes <= 16000);
         cs_section_destroy(&s);
     }
 }
@@ -802,7 +803,7 @@ int test_section_run(void)
         cmocka_unit_test(section_ellipse_torsion_shear),
         cmocka_unit_test(section_rectangle_bending_and_axial_stress),
         cmocka_unit_test(section_bad_definitions_are_rejected),
-        cmocka_unit_test(section_default_sections_build_quickly),
+        cmocka_unit_test(section_default_sections_have_bounded_meshes),
         cmocka_unit_test(section_magnitudes_scale_exactly_or_are_refused),
         cmocka_unit_test(section_extreme_rectangles_are_refused),
         cmocka_unit_test(mesh2d_meshes_any_magnitude_at_unit_size),
