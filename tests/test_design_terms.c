@@ -545,7 +545,7 @@ static void stress_pnorm_bounds(void **state)
     assert_int_equal(cs_linkage_von_mises(lk, q, mat, sv, &vmax, NULL), CS_OK);
     const double ps[3] = {2, 8, 64};
     for (int k = 0; k < 3; ++k) {
-        assert_int_equal(cs_linkage_von_mises_pnorm(lk, q, mat, ps[k], &val, &m2, NULL), CS_OK);
+        assert_int_equal(cs_linkage_von_mises_pnorm(lk, q, mat, ps[k], &val, &m2, NULL, NULL, NULL), CS_OK);
         double direct = 0; /* in MPa: σ^64 in Pa would overflow */
         for (int64_t i = 0; i < n; ++i) direct += pow(sv[i] * 1e-6, ps[k]);
         direct = 1e6 * pow(direct, 1 / ps[k]);
@@ -556,7 +556,7 @@ static void stress_pnorm_bounds(void **state)
         CS_CHECK_REL("p-norm vs direct sum", fabs(val - direct) / direct, 1e-13);
     }
     cs_error err;
-    assert_int_equal(cs_linkage_von_mises_pnorm(lk, q, mat, 0.5, &val, NULL, &err), CS_ERR_INVALID);
+    assert_int_equal(cs_linkage_von_mises_pnorm(lk, q, mat, 0.5, &val, NULL, NULL, NULL, &err), CS_ERR_INVALID);
     assert_non_null(strstr(err.message, "exponent"));
     cs_free(sv), cs_free(mat), cs_free(q);
     cs_section_destroy(&sec);

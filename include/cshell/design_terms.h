@@ -156,12 +156,15 @@ cs_status cs_min_angle_constraint(cs_design *d, const double *q, const cs_min_an
                                   double *grad, double *alpha, cs_error *err);
 
 /* ---------------------------------------------------------------------------------- */
-/* Smoothed maximum of the von Mises stress of a linkage state (value only): the p-norm
- * ‖σ‖_p = (Σ_v σ_v^p)^(1/p) over the per-vertex values of cs_linkage_von_mises, computed as
+/* Smoothed maximum of the von Mises stress of a linkage state: the p-norm
+ * S = ‖σ‖_p = (Σ_v σ_v^p)^(1/p) over the per-vertex values of cs_linkage_von_mises, computed as
  * σ_max (Σ (σ_v/σ_max)^p)^(1/p), within [σ_max, n^(1/p) σ_max]. exponent >= 1; max (may be NULL)
- * receives σ_max. */
+ * receives σ_max. When gq / gp are not NULL they receive dS/dq (cs_linkage_nvars entries; q must be
+ * an accepted state) and ∂S/∂p (cs_linkage_nparams entries) through cs_linkage_von_mises_vjp with
+ * the weights ∂S/∂σ_v = (σ_v/S)^(p−1) (0 for a zero stress). */
 cs_status cs_linkage_von_mises_pnorm(cs_linkage *lk, const double *q, const cs_stress_material *materials,
-                                     double exponent, double *value, double *max, cs_error *err);
+                                     double exponent, double *value, double *max, double *gq, double *gp,
+                                     cs_error *err);
 
 #ifdef __cplusplus
 }

@@ -89,6 +89,12 @@ typedef struct cs_section_strain {
  * σ_zz = E (ε - u κ1 - v κ2), shear G τ (∂ψ/∂u - v, ∂ψ/∂v + u), σ_v² = σ_zz² + 3|shear|². */
 double cs_section_max_von_mises(const cs_section *s, double youngs, double shear,
                                 const cs_section_strain *strain);
+/* The same maximum and (grad not NULL) its gradient with respect to the strain's four numbers at
+ * the maximizing boundary sample. The maximum is only piecewise smooth: samples that tie exactly
+ * (a side of a rectangle under bending about one axis) get the mean of their gradients, and a zero
+ * stress, where σ_v = |linear in the strain| has its kink, gets the gradient 0. */
+double cs_section_max_von_mises_grad(const cs_section *s, double youngs, double shear,
+                                     const cs_section_strain *strain, cs_section_strain *grad);
 
 #ifdef __cplusplus
 }

@@ -14,7 +14,15 @@
  * with ℓ̄_i = (l̄^{i−1} + l̄^i)/2 and s^j the edge's section scale (section coordinates scale with
  * s, so curvature and twist act multiplied by s). The two end vertices carry no curvature or twist
  * (their only edge's axial strain). The maximum over the section is taken on its boundary samples
- * (cs_section_max_von_mises; σ_v² is subharmonic, so the maximum lies on the boundary). */
+ * (cs_section_max_von_mises; σ_v² is subharmonic, so the maximum lies on the boundary).
+ *
+ * Derivatives: vector-Jacobian products Σ_v w_v ∂σ_v/∂x and Σ_v w_v ∂σ_v/∂p with per-vertex weights
+ * w (all that a smoothed maximum such as the p-norm of cshell/design_terms.h needs), exact where the
+ * frames were last updated (like the energy's gradient). The stress is only piecewise smooth: the
+ * section's maximum switches between boundary samples (the derivative is that of the maximizing
+ * sample), and an edge with zero strain sits on the kink of |·| (its stress gets the gradient 0, a
+ * one-sided choice; for a p-norm with p > 1 a zero vertex stress carries weight 0 anyway, where the
+ * p-norm is differentiable). */
 #ifndef CSHELL_STRESS_H
 #define CSHELL_STRESS_H
 
@@ -41,6 +49,13 @@ typedef struct cs_stress_material {
 cs_status cs_rod_von_mises(const cs_rod *rod, const double *x, const cs_stress_material *edge_materials,
                            double *per_vertex, double *max, cs_error *err);
 
+/* gx += Σ_v w_v ∂σ_v/∂x (cs_rod_nvars entries) and gp += Σ_v w_v ∂σ_v/∂p (cs_rod_nparams entries, the
+ * layout of cs_rod_params_get) of cs_rod_von_mises at x, w one weight per vertex (vertices with w_v = 0
+ * are skipped); gx or gp may be NULL. Same statuses as cs_rod_von_mises, and CS_ERR_INVALID for a NULL
+ * or non-finite w. */
+cs_status cs_rod_von_mises_vjp(const cs_rod *rod, const double *x, const cs_stress_material *edge_materials,
+                               const double *w, double *gx, double *gp, cs_error *err);
+
 /* Von Mises stress of the linkage state q (accepted frames; any mode), through cs_rod_von_mises on
  * every segment. materials: nsegments entries (each for all of that segment's edges).
  * per_vertex (optional): the vertex stresses (Pa) segment by segment, each segment's rod
@@ -50,6 +65,13 @@ cs_status cs_linkage_von_mises(cs_linkage *lk, const double *q, const cs_stress_
                                double *per_vertex, double *max, cs_error *err);
 /* Number of entries of per_vertex: Σ over segments of the rod's vertex count. */
 int64_t cs_linkage_von_mises_count(const cs_linkage *lk);
+/* The derivatives of cs_linkage_von_mises at an accepted q (ω = 0, else CS_ERR_INVALID) with weights w
+ * (cs_linkage_von_mises_count entries, in its order): gq = Σ_v w_v dσ_v/dq (cs_linkage_nvars entries, in
+ * q's mode: the joint variables through the joint maps, ᾱ through the average-angle variables) and
+ * gp = Σ_v w_v ∂σ_v/∂p (cs_linkage_nparams entries, layout of cs_linkage_params_get); both overwritten,
+ * either may be NULL. */
+cs_status cs_linkage_von_mises_vjp(cs_linkage *lk, const double *q, const cs_stress_material *materials,
+                                   const double *w, double *gq, double *gp, cs_error *err);
 
 #ifdef __cplusplus
 }

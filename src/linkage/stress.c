@@ -1,6 +1,12 @@
-/* Von Mises stresses of a linkage state: cs_rod_von_mises on every segment (the one definition,
- * include/cshell/stress.h), each segment's edges with the segment's material. */
+/* Von Mises stresses of a linkage state and their derivatives: cs_rod_von_mises (and its VJP) on every
+ * segment (the one definition, include/cshell/stress.h), each segment's edges with the segment's
+ * material. The state-space VJP of a segment is a rod-space vector, pulled back to q through the
+ * joint maps and the average-angle variables exactly as the energy's gradient is (csi_lk_pull_back,
+ * csi_lk_gradient_from_plain), so the joint variables' chain rules live in one place. */
+#include <string.h>
+
 #include "cshell/stress.h"
+#include "linkage/linkage_internal.h"
 
 int64_t cs_linkage_von_mises_count(const cs_linkage *lk)
 {
@@ -9,39 +15,62 @@ int64_t cs_linkage_von_mises_count(const cs_linkage *lk)
     return n;
 }
 
-cs_status cs_linkage_von_mises(cs_linkage *lk, const double *q, const cs_stress_material *materials,
-                               double *per_vertex, double *max, cs_error *err)
+/* Every segment at q (stored frames): the values (w NULL) or the VJP with weights w (gq, gp, either
+ * NULL; gq needs an accepted q). */
+static cs_status each_segment(cs_linkage *lk, const double *q, const cs_stress_material *materials, const double *w,
+                              double *per_vertex, double *max, double *gq, double *gp, cs_error *err)
 {
     cs_error_clear(err);
     if (!lk || !q || !materials) return cs_error_set(err, CS_ERR_INVALID, "von_mises: NULL linkage, q or materials");
-    if (!cs_all_finite(q, (size_t)cs_linkage_nvars(lk)))
-        return cs_error_set(err, CS_ERR_INVALID, "von_mises: q contains NaN or Inf");
-    int64_t ns = cs_linkage_nsegments(lk), cap_x = 0, cap_e = 0;
-    for (int64_t s = 0; s < ns; ++s) {
-        const cs_rod *rod = cs_linkage_segment_rod(lk, s);
-        if (cs_rod_nvars(rod) > cap_x) cap_x = cs_rod_nvars(rod);
-        if (cs_rod_nedges(rod) > cap_e) cap_e = cs_rod_nedges(rod);
-    }
-    double *x = cs_malloc(sizeof(double) * (size_t)cap_x);
+    if (!cs_all_finite(q, (size_t)lk->nvars)) return cs_error_set(err, CS_ERR_INVALID, "von_mises: q contains NaN or Inf");
+    cs_status st = gq ? csi_lk_check_accepted(lk, q, err) : CS_OK;
+    if (st != CS_OK) return st;
+    int64_t cap_e = 0;
+    for (int64_t s = 0; s < lk->ns; ++s) cap_e = cs_rod_nedges(lk->segs[s].rod) > cap_e ? cs_rod_nedges(lk->segs[s].rod) : cap_e;
     cs_stress_material *em = cs_malloc(sizeof *em * (size_t)cap_e);
-    cs_status st = (x && em) ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "von_mises: out of memory");
+    if (!em) return cs_error_set(err, CS_ERR_NOMEM, "von_mises: out of memory");
+    csi_lk_to_plain(lk, q, lk->qp);
+    if (gq) memset(lk->gp, 0, sizeof(double) * (size_t)lk->nvars);
+    if (gp) memset(gp, 0, sizeof(double) * (size_t)cs_linkage_nparams(lk));
     double worst = 0;
     int64_t out = 0;
-    for (int64_t s = 0; s < ns && st == CS_OK; ++s) {
-        const cs_rod *rod = cs_linkage_segment_rod(lk, s);
-        if (!cs_linkage_rod_state(lk, q, s, x)) {
+    for (int64_t s = 0; s < lk->ns && st == CS_OK; ++s) {
+        csi_lk_segment *sg = &lk->segs[s];
+        const cs_rod *rod = sg->rod;
+        if (!csi_lk_place(lk, lk->qp, s, sg->x)) {
             st = cs_error_set(err, CS_ERR_NUMERIC, "von_mises: degenerate geometry in segment %lld", (long long)s);
             break;
         }
         for (int64_t e = 0; e < cs_rod_nedges(rod); ++e) em[e] = materials[s];
         double m = 0;
         cs_error e2;
-        st = cs_rod_von_mises(rod, x, em, per_vertex ? per_vertex + out : NULL, &m, &e2);
+        if (w) {
+            if (gq) memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
+            st = cs_rod_von_mises_vjp(rod, sg->x, em, w + out, gq ? sg->g : NULL, gp, &e2);
+            if (st == CS_OK && gq) csi_lk_pull_back(lk, sg, NULL, sg->g, lk->gp);
+        } else {
+            st = cs_rod_von_mises(rod, sg->x, em, per_vertex ? per_vertex + out : NULL, &m, &e2);
+        }
         if (st != CS_OK) cs_error_set(err, st, "segment %lld: %s", (long long)s, e2.message);
         out += cs_rod_nvertices(rod);
+        if (gp) gp += cs_rod_nparams(rod);
         worst = m > worst ? m : worst;
     }
-    cs_free(x), cs_free(em);
+    cs_free(em);
     if (st == CS_OK && max) *max = worst;
+    if (st == CS_OK && gq) csi_lk_gradient_from_plain(lk, lk->gp, gq);
     return st;
+}
+
+cs_status cs_linkage_von_mises(cs_linkage *lk, const double *q, const cs_stress_material *materials,
+                               double *per_vertex, double *max, cs_error *err)
+{
+    return each_segment(lk, q, materials, NULL, per_vertex, max, NULL, NULL, err);
+}
+
+cs_status cs_linkage_von_mises_vjp(cs_linkage *lk, const double *q, const cs_stress_material *materials,
+                                   const double *w, double *gq, double *gp, cs_error *err)
+{
+    if (!w) return cs_error_set(err, CS_ERR_INVALID, "von_mises: NULL vertex weights");
+    return each_segment(lk, q, materials, w, NULL, NULL, gq, gp, err);
 }

@@ -1,13 +1,15 @@
 /* A smoothed maximum of the von Mises stress of a linkage state (include/cshell/design_terms.h):
  * the p-norm of the per-vertex values of cs_linkage_von_mises (include/cshell/stress.h), scaled
- * by their maximum so that no power overflows. Value only: its gradient with respect to the
- * deployed state would need the stress's derivatives, which stress.h does not provide. */
+ * by their maximum so that no power overflows, and its gradient
+ *   ∂S/∂σ_v = (σ_v / S)^(p−1)   (each in [0, 1]: σ_v ≤ σ_max ≤ S),
+ * handed to the stress's vector-Jacobian product as the vertex weights. */
 #include <math.h>
 
 #include "cshell/design_terms.h"
 
 cs_status cs_linkage_von_mises_pnorm(cs_linkage *lk, const double *q, const cs_stress_material *materials,
-                                     double exponent, double *value, double *max, cs_error *err)
+                                     double exponent, double *value, double *max, double *gq, double *gp,
+                                     cs_error *err)
 {
     if (!lk || !value) return cs_error_set(err, CS_ERR_INVALID, "von Mises p-norm: NULL argument");
     if (!(exponent >= 1) || !isfinite(exponent))
@@ -21,6 +23,11 @@ cs_status cs_linkage_von_mises_pnorm(cs_linkage *lk, const double *q, const cs_s
         for (int64_t i = 0; i < n && m > 0; ++i) sum += pow(sv[i] / m, exponent);
         *value = m > 0 ? m * pow(sum, 1.0 / exponent) : 0;
         if (max) *max = m;
+    }
+    if (st == CS_OK && (gq || gp)) {
+        /* a zero stress has weight 0 for p > 1 (the p-norm is differentiable there; stress.h) */
+        for (int64_t i = 0; i < n; ++i) sv[i] = *value > 0 && sv[i] > 0 ? pow(sv[i] / *value, exponent - 1) : 0;
+        st = cs_linkage_von_mises_vjp(lk, q, materials, sv, gq, gp, err);
     }
     cs_free(sv);
     return st;

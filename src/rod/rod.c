@@ -527,24 +527,48 @@ static void kb_hessian_add(const csi_rod_stencil *s, const double w[3], double c
         }
 }
 
-/* Gradients of κ1, κ2 and m in y (8 entries each). κ = ½ κb·W with W = Σ d2 (κ1) or
- * -Σ d1 (κ2); director variations vanish against κb (κb ⟂ t) so only ∂κb enters the e-part.
- * ∂m/∂e_j = κb / (2 l_j) (Bergou 2010 §5), ∂m/∂θ0 = -1, ∂m/∂θ1 = 1. */
-static void stencil_gradients(const csi_rod_stencil *s, mat3 dk[2], double gk[2][8], double gm[8])
+/* Gradients in y (8 entries each) of the curvature κb·Σ_j c_j (d2^j, −d1^j) for edge weights c:
+ * (½, ½) is the averaged κ_i of the energy, (1, 0) and (0, 1) are the edges' own κ^j of the stress
+ * (include/cshell/stress.h). Director variations vanish against κb (κb ⟂ t), so only ∂κb enters the
+ * e-part; ∂d1/∂θ = d2, ∂d2/∂θ = −d1. With c = ½ this is bitwise ½ (the sum of the edges' terms). */
+static void curvature_gradients(const csi_rod_stencil *s, mat3 dk[2], const double c[2], double gk[2][8])
 {
     double W1[3], W2[3];
-    v3_add(s->f[0].d2, s->f[1].d2, W1);
-    v3_add(s->f[0].d1, s->f[1].d1, W2);
-    v3_scale(W2, -1, W2);
+    for (int k = 0; k < 3; ++k) {
+        W1[k] = c[0] * s->f[0].d2[k] + c[1] * s->f[1].d2[k];
+        W2[k] = -(c[0] * s->f[0].d1[k] + c[1] * s->f[1].d1[k]);
+    }
     memset(gk, 0, sizeof(double) * 16);
     for (int j = 0; j < 2; ++j) {
-        mtv_add(dk[j], W1, 0.5, gk[0] + 3 * j);
-        mtv_add(dk[j], W2, 0.5, gk[1] + 3 * j);
-        gk[0][6 + j] = -0.5 * v3_dot(s->kb, s->f[j].d1);
-        gk[1][6 + j] = -0.5 * v3_dot(s->kb, s->f[j].d2);
-        v3_scale(s->kb, 0.5 / s->f[j].l, gm + 3 * j);
+        mtv_add(dk[j], W1, 1.0, gk[0] + 3 * j);
+        mtv_add(dk[j], W2, 1.0, gk[1] + 3 * j);
+        gk[0][6 + j] = -c[j] * v3_dot(s->kb, s->f[j].d1);
+        gk[1][6 + j] = -c[j] * v3_dot(s->kb, s->f[j].d2);
     }
+}
+
+/* Gradient of the twist m in y: ∂m/∂e_j = κb / (2 l_j) (Bergou 2010 §5), ∂m/∂θ0 = -1, ∂m/∂θ1 = 1. */
+static void twist_gradient(const csi_rod_stencil *s, double gm[8])
+{
+    for (int j = 0; j < 2; ++j) v3_scale(s->kb, 0.5 / s->f[j].l, gm + 3 * j);
     gm[6] = -1, gm[7] = 1;
+}
+
+/* Gradients of κ1, κ2 (the averaged material curvature) and m in y (8 entries each). */
+static void stencil_gradients(const csi_rod_stencil *s, mat3 dk[2], double gk[2][8], double gm[8])
+{
+    static const double half[2] = {0.5, 0.5};
+    curvature_gradients(s, dk, half, gk);
+    twist_gradient(s, gm);
+}
+
+void csi_rod_stencil_strain_gradients(const csi_rod_stencil *s, double gk[2][2][8], double gm[8])
+{
+    static const double unit[2][2] = {{1, 0}, {0, 1}};
+    mat3 dk[2];
+    kb_jacobian(s, dk);
+    for (int j = 0; j < 2; ++j) curvature_gradients(s, dk, unit[j], gk[j]);
+    twist_gradient(s, gm);
 }
 
 /* H += Σ_k μ_k ∇²κ_k: second derivatives of the material curvature, combined with the
@@ -656,6 +680,15 @@ static void expand_gradient(const double g[8], double out[11])
     out[9] = g[6], out[10] = g[7];
 }
 
+void csi_rod_stencil_gradient_add(const cs_rod *r, int64_t i, const double g8[8], double *g)
+{
+    double g11[11];
+    int64_t idx[11];
+    expand_gradient(g8, g11);
+    vertex_indices(r, i, idx);
+    for (int k = 0; k < 11; ++k) g[idx[k]] += g11[k];
+}
+
 /* y8 = S w11 (the edge-variable view of a vertex-variable vector). */
 static void restrict_vector(const double w[11], double y[8])
 {
@@ -729,12 +762,9 @@ void cs_rod_gradient_add(const cs_rod *rod, const double *x, double *g)
     for (int64_t i = 1; i <= rod->ni; ++i) {
         csi_rod_stencil s;
         if (!walk_next(rod, x, i, &w, &s)) continue;
-        double gl[8], g11[11];
-        int64_t idx[11];
+        double gl[8];
         vertex_local(rod, &s, i, gl, NULL);
-        expand_gradient(gl, g11);
-        vertex_indices(rod, i, idx);
-        for (int k = 0; k < 11; ++k) g[idx[k]] += g11[k];
+        csi_rod_stencil_gradient_add(rod, i, gl, g);
     }
 }
 
@@ -867,13 +897,7 @@ void csi_rod_hessian_gradient_add_at(const cs_rod *rod, const double *x, const i
         const double *hb = &H11[0][0];
         for (int k = 0; k < 121; ++k)
             if (pos[n + k] >= 0) hv[pos[n + k]] += hb[k];
-        if (g) {
-            double g11[11];
-            int64_t idx[11];
-            expand_gradient(gl, g11);
-            vertex_indices(rod, i, idx);
-            for (int k = 0; k < 11; ++k) g[idx[k]] += g11[k];
-        }
+        if (g) csi_rod_stencil_gradient_add(rod, i, gl, g);
     }
 }
 

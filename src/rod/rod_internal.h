@@ -35,6 +35,13 @@ typedef struct csi_rod_stencil {
 bool csi_rod_edge_frame(const cs_rod *r, const double *x, int64_t j, csi_rod_frame *f);
 /* Stencil of interior vertex i (1..nv-2) at x; false on degenerate geometry. */
 bool csi_rod_stencil_at(const cs_rod *r, const double *x, int64_t i, csi_rod_stencil *s);
+/* Gradients in the stencil variables y = (e0, e1, θ0, θ1) (8 entries each) of edge j's own material
+ * curvature κ^j = (κb·d2^j, −κb·d1^j) (gk[j][0], gk[j][1]) and of the twist m (gm), exact at the
+ * stencil's state with the frames at their sources (the stress's strains, include/cshell/stress.h). */
+void csi_rod_stencil_strain_gradients(const csi_rod_stencil *s, double gk[2][2][8], double gm[8]);
+/* g += a stencil gradient g8 (in y) of interior vertex i, mapped to the rod variables
+ * (e0 = x_i − x_{i−1}, e1 = x_{i+1} − x_i, θ^{i−1}, θ^i). */
+void csi_rod_stencil_gradient_add(const cs_rod *r, int64_t i, const double g8[8], double *g);
 /* Averaged stiffness B_i, GJ_i and Voronoi rest length of interior vertex i. */
 void csi_rod_vertex_stiffness(const cs_rod *r, int64_t i, double B[3], double *GJ, double *lbar);
 

@@ -409,18 +409,39 @@ double cs_section_warping(const cs_section *s, const double uv[2])
 }
 
 /* Appendix A.3: σ_zz = E (ε - u κ1 - v κ2), torsional shear G τ (∂ψ/∂u - v, ∂ψ/∂v + u),
- * σ_v = sqrt(σ_zz² + 3 |shear|²); σ_v² is subharmonic, so its maximum is on ∂Ω. */
-double cs_section_max_von_mises(const cs_section *s, double youngs, double shear,
-                                const cs_section_strain *strain)
+ * σ_v = sqrt(σ_zz² + 3 |shear|²); σ_v² is subharmonic, so its maximum is on ∂Ω. At a maximizing
+ * sample, ∂σ_v/∂(ε, κ1, κ2) = E σ_zz (1, −u, −v)/σ_v and ∂σ_v/∂τ = 3 G² τ |(∂ψ/∂u − v, ∂ψ/∂v + u)|²/σ_v;
+ * samples that tie exactly (a whole side of a rectangle under bending about one axis) share the
+ * maximum, and their gradients are averaged (the central difference of the maximum across the kink). */
+double cs_section_max_von_mises_grad(const cs_section *s, double youngs, double shear,
+                                     const cs_section_strain *strain, cs_section_strain *grad)
 {
+    if (grad) *grad = (cs_section_strain){0, {0, 0}, 0};
     if (!s || !strain) return NAN;
-    double best = 0.0;
+    double best = 0.0, acc[4] = {0, 0, 0, 0};
+    int ties = 0;
     for (int k = 0; k < s->nsample; ++k) {
         double uv[2], g[2];
         cs_section_boundary_sample(s, k, uv, g);
         double szz = youngs * (strain->axial - uv[0] * strain->kappa[0] - uv[1] * strain->kappa[1]);
-        double tu = shear * strain->twist * (g[0] - uv[1]), tv = shear * strain->twist * (g[1] + uv[0]);
-        best = fmax(best, sqrt(szz * szz + 3 * (tu * tu + tv * tv)));
+        double wu = g[0] - uv[1], wv = g[1] + uv[0];
+        double tu = shear * strain->twist * wu, tv = shear * strain->twist * wv;
+        double v = sqrt(szz * szz + 3 * (tu * tu + tv * tv));
+        if (!(v >= best)) continue;
+        if (v > best) best = v, ties = 0, acc[0] = acc[1] = acc[2] = acc[3] = 0;
+        if (!grad || !(v > 0)) continue;
+        acc[0] += szz, acc[1] -= szz * uv[0], acc[2] -= szz * uv[1], acc[3] += strain->twist * (wu * wu + wv * wv);
+        ++ties;
+    }
+    if (grad && ties > 0) { /* zero stress: the kink of |·|, gradient 0 (docs/equations.md "Stress") */
+        double a = youngs / (best * ties);
+        *grad = (cs_section_strain){a * acc[0], {a * acc[1], a * acc[2]}, 3 * shear * shear * acc[3] / (best * ties)};
     }
     return best;
+}
+
+double cs_section_max_von_mises(const cs_section *s, double youngs, double shear,
+                                const cs_section_strain *strain)
+{
+    return cs_section_max_von_mises_grad(s, youngs, shear, strain, NULL);
 }
