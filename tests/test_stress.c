@@ -164,12 +164,10 @@ static void stress_torsion_closed_form(void **state)
     cs_section_destroy(&sec);
 }
 
-/* A helix rest shape with a non-zero rest twist: its rest state carries no stress, which needs the
- * per-edge rest curvatures (the edge frames differ by the twist). */
-static void stress_twisted_rest_is_free(void **state)
+/* A helix rest shape (radius R, rise c per radian) with the rest twist 0.3 at every interior vertex. */
+static cs_rod *helix_rod(double R, double c)
 {
-    (void)state;
-    double pts[3 * (NE + 1)], twist[NE - 1], R = 0.05, c = 0.02;
+    double pts[3 * (NE + 1)], twist[NE - 1];
     cs_rod_edge_props props[NE];
     for (int k = 0; k <= NE; ++k) {
         double t = 0.15 * k;
@@ -181,6 +179,16 @@ static void stress_twisted_rest_is_free(void **state)
     def.nv = NE + 1, def.rest_points = pts, def.props = props, def.rest_twist = twist;
     cs_rod *rod = cs_rod_create(&def, NULL);
     assert_non_null(rod);
+    return rod;
+}
+
+/* A helix rest shape with a non-zero rest twist: its rest state carries no stress, which needs the
+ * per-edge rest curvatures (the edge frames differ by the twist). */
+static void stress_twisted_rest_is_free(void **state)
+{
+    (void)state;
+    double R = 0.05, c = 0.02;
+    cs_rod *rod = helix_rod(R, c);
     cs_section *sec = make_section(CS_SECTION_RECTANGLE, 0.004, 0.001);
     cs_stress_material mat[NE];
     for (int k = 0; k < NE; ++k) mat[k] = (cs_stress_material){sec, 1e9, 4e8};
@@ -321,18 +329,7 @@ static double rod_weighted(const cs_rod *rod, const double *x, const cs_stress_m
 static void stress_rod_vjp_matches_finite_differences(void **state)
 {
     (void)state;
-    double pts[3 * (NE + 1)], twist[NE - 1], R = 0.05, c = 0.02;
-    cs_rod_edge_props props[NE];
-    for (int k = 0; k <= NE; ++k) {
-        double t = 0.15 * k;
-        v3_set(pts + 3 * k, R * cos(t), R * sin(t), c * t);
-    }
-    for (int k = 0; k < NE; ++k) props[k] = (cs_rod_edge_props){1, {1, 0, 3}, 1, 0};
-    for (int k = 0; k < NE - 1; ++k) twist[k] = 0.3;
-    cs_rod_def def = cs_rod_def_default();
-    def.nv = NE + 1, def.rest_points = pts, def.props = props, def.rest_twist = twist;
-    cs_rod *rod = cs_rod_create(&def, NULL);
-    assert_non_null(rod);
+    cs_rod *rod = helix_rod(0.05, 0.02);
     int64_t nx = cs_rod_nvars(rod), np = cs_rod_nparams(rod);
     double *p = cs_malloc(sizeof(double) * (size_t)np), *pt = cs_malloc(sizeof(double) * (size_t)np);
     cs_rod_params_get(rod, p);
