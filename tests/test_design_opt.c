@@ -2,7 +2,8 @@
  * respect to the design variables and the deployed angle against central differences of full
  * equilibrium solves (each from the same warm start), the first-order warm start, failed trials
  * (reported, the last good state kept), and the regularizers of cshell/design_terms.h as design
- * terms. Design: a 4 x 4 grid of curved beams. */
+ * terms, and the smoothed maximum stress's adjoint gradient against central differences of full
+ * equilibrium solves. Design: a 4 x 4 grid of curved beams. */
 #include "test_util.h"
 
 #include <stdlib.h>
@@ -12,6 +13,7 @@
 #include "cshell/design_opt.h"
 #include "cshell/design_terms.h"
 #include "cshell/linkage.h"
+#include "cshell/section.h"
 
 enum { NA = 4 };
 
@@ -378,6 +380,71 @@ static void design_opt_with_regularizers(void **state)
     teardown(&f);
 }
 
+/* S = the p-norm of the deployed stress at (q, alpha), each a full equilibrium solve from the last one. */
+static double stress_at(cs_design_opt *o, const cs_stress_material *mat, const double *q, double alpha)
+{
+    double S;
+    cs_error err;
+    objective(o, q, alpha);
+    if (cs_design_opt_stress(o, mat, 8, &S, NULL, NULL, NULL, &err) != CS_OK) fail_msg("stress: %s", err.message);
+    return S;
+}
+
+/* dS/dq and dS/dᾱ of the smoothed maximum stress (one back-solve) against central differences. The
+ * section is the one of the fixture's stiffnesses: 2 mm (u) x 10 mm (v), E = 2 GPa, G = 0.8 GPa. */
+static void design_opt_stress_gradient_matches_finite_differences(void **state)
+{
+    (void)state;
+    fixture f;
+    build(&f, 7);
+    cs_design_opt *o = make_problem(&f);
+    cs_section_def sd = cs_section_def_default();
+    sd.width = 0.002, sd.height = 0.01;
+    cs_section *sec = cs_section_create(&sd, NULL);
+    assert_non_null(sec);
+    cs_linkage *lk = cs_design_opt_linkage(o);
+    int64_t ns = cs_linkage_nsegments(lk), nq = cs_design_opt_nvars(o);
+    cs_stress_material *mat = cs_malloc(sizeof *mat * (size_t)ns);
+    for (int64_t s = 0; s < ns; ++s) mat[s] = (cs_stress_material){sec, 2e9, 8e8};
+    double *g = cs_malloc(sizeof(double) * (size_t)nq), *v = cs_malloc(sizeof(double) * (size_t)nq);
+    double *qt = cs_malloc(sizeof(double) * (size_t)nq), ga, S, smax, alpha = 75 * CS_DEG;
+    cs_error err;
+    assert_int_equal(cs_design_opt_evaluate(o, f.q, alpha, NULL, g, &ga, &err), CS_OK);
+    assert_int_equal(cs_design_opt_stress(o, mat, 8, &S, &smax, g, &ga, &err), CS_OK);
+    printf("    deployed: p-norm (p = 8) %.6e Pa, max %.6e Pa, dS/dalpha %.6e Pa/rad\n", S, smax, ga);
+    assert_true(S >= smax && smax > 1e5);
+    cs_test_rng rng = {31};
+    double fds[3], gvs[3];
+    for (int trial = 0; trial < 3; ++trial) {
+        for (int64_t k = 0; k < nq; ++k) v[k] = 1e-3 * cs_test_uniform(&rng, -1, 1);
+        double h = 1e-4, gv = 0, sp, sm;
+        for (int64_t k = 0; k < nq; ++k) qt[k] = f.q[k] + h * v[k], gv += g[k] * v[k];
+        sp = stress_at(o, mat, qt, alpha);
+        for (int64_t k = 0; k < nq; ++k) qt[k] = f.q[k] - h * v[k];
+        sm = stress_at(o, mat, qt, alpha);
+        fds[trial] = (sp - sm) / (2 * h), gvs[trial] = gv;
+        printf("    direction %d: dS.v %.9e, central difference %.9e\n", trial, gv, fds[trial]);
+    }
+    /* over the three directions together: one of them has a small dS.v, where the equilibria's own
+     * tolerance (an absolute error of about 5e-3 in dS.v here) dominates */
+    CS_CHECK_REL("dS/dq (adjoint) vs central differences", cs_test_rel_err(gvs, fds, 3, 0), 1e-7);
+    double h = 1e-5, fd = (stress_at(o, mat, f.q, alpha + h) - stress_at(o, mat, f.q, alpha - h)) / (2 * h);
+    CS_CHECK_REL("dS/dalpha (adjoint) vs central differences", fabs(fd - ga) / fabs(ga), 5e-8);
+    /* the stress's adjoint leaves the objective's Hessian-vector product as it was */
+    double *h1 = cs_malloc(sizeof(double) * (size_t)nq), *h2 = cs_malloc(sizeof(double) * (size_t)nq), ha1, ha2;
+    for (int64_t k = 0; k < nq; ++k) v[k] = 1e-3 * cs_test_uniform(&rng, -1, 1);
+    assert_int_equal(cs_design_opt_evaluate(o, f.q, alpha, NULL, g, &ga, &err), CS_OK);
+    assert_int_equal(cs_design_opt_hvp(o, v, 0.01, h1, &ha1, &err), CS_OK);
+    assert_int_equal(cs_design_opt_stress(o, mat, 8, &S, NULL, qt, &ga, &err), CS_OK);
+    assert_int_equal(cs_design_opt_hvp(o, v, 0.01, h2, &ha2, &err), CS_OK);
+    assert_true(ha1 == ha2 && memcmp(h1, h2, sizeof(double) * (size_t)nq) == 0);
+    cs_free(h1), cs_free(h2);
+    cs_free(g), cs_free(v), cs_free(qt), cs_free(mat);
+    cs_section_destroy(&sec);
+    cs_design_opt_destroy(&o);
+    teardown(&f);
+}
+
 int test_design_opt_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -387,6 +454,7 @@ int test_design_opt_run(void)
         cmocka_unit_test(design_opt_pinned_start_aligns_with_target),
         cmocka_unit_test(design_opt_hvp_matches_finite_differences),
         cmocka_unit_test(design_opt_with_regularizers),
+        cmocka_unit_test(design_opt_stress_gradient_matches_finite_differences),
     };
     return cmocka_run_group_tests_name("design_opt", tests, NULL, NULL);
 }

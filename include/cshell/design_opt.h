@@ -31,6 +31,7 @@
 #include "cshell/design.h"
 #include "cshell/linkage.h"
 #include "cshell/newton.h"
+#include "cshell/stress.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -100,6 +101,17 @@ double cs_design_opt_length(const cs_design_opt *o);
  * an error status for invalid input (e.g. a degenerate design). */
 cs_status cs_design_opt_evaluate(cs_design_opt *o, const double *q, double alpha, cs_design_opt_eval *ev,
                                  double *gq, double *g_alpha, cs_error *err);
+
+/* A smoothed maximum of the stress at the last successful evaluation (else the start equilibrium):
+ * S = the von Mises p-norm of its equilibrium x* (cs_linkage_von_mises_pnorm of cshell/design_terms.h:
+ * materials one per segment, exponent p >= 1), max (may be NULL) the largest vertex stress (Pa), and
+ * when gq is not NULL (then g_alpha too) the total derivatives of S(x*(q, ᾱ), p(q)) through the
+ * equilibrium, by one back-solve with its factorization (the objective's adjoint, design note):
+ *   H_ff λ = ∂S/∂x_f,  dS/dp = ∂S/∂p − λᵀ ∂²E/∂x_f∂p,  dS/dᾱ = ∂S/∂ᾱ − λᵀ H_fᾱ,  dS/dq = (dS/dp) ∂p/∂q
+ * (gq: nvars entries, Pa per unit of q; g_alpha: Pa/rad). Changes no state: the objective's gradient
+ * and Hessian-vector product stay valid. */
+cs_status cs_design_opt_stress(cs_design_opt *o, const cs_stress_material *materials, double exponent, double *value,
+                               double *max, double *gq, double *g_alpha, cs_error *err);
 
 /* Hessian-vector product of J at the last evaluation, which must have computed the gradient:
  * (hq, h_alpha) = ∇²J (vq, v_alpha). Exact for the elastic energy term (the reduced Hessian

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "cshell/design_opt.h"
+#include "cshell/design_terms.h"
 
 /* LAPACK: Cholesky solve of a symmetric positive definite system. */
 extern void dposv_(const char *uplo, const int *n, const int *nrhs, double *a, const int *lda, double *b,
@@ -550,6 +551,30 @@ static cs_status terms_eval(cs_design_opt *o, const double *q, const double *p, 
     return CS_OK;
 }
 
+/* gq = (∂p/∂q)ᵀ gp, the rest map's joint-position block carrying nothing. */
+static cs_status rest_vjp_params(cs_design_opt *o, const double *q, const double *gp, double *gq, cs_error *err)
+{
+    memcpy(o->r, gp, sizeof(double) * (size_t)o->np);
+    memset(o->r + o->np, 0, sizeof(double) * 3 * (size_t)o->nj);
+    return cs_design_rest_vjp(o->d, q, o->r, o->nr, gq, err);
+}
+
+/* The adjoint of a function f(x*, p) of the solved equilibrium (design note, Appendix A.6): with
+ * gx = ∂f/∂x (n entries; consumed, its fixed entries are zeroed) and gp = ∂f/∂p (np entries, in/out),
+ * one back-solve H_ff λ = ∂f/∂x_f gives gp ← gp − λᵀ ∂²E/∂x_f∂p and *g_alpha = ∂f/∂ᾱ − λᵀ H_fᾱ. */
+static cs_status adjoint(cs_design_opt *o, double *gx, double *gp, double *g_alpha, cs_error *err)
+{
+    const double *x = cs_linkage_state(o->lk);
+    double direct = gx[o->abar];
+    cs_status st = back_solve(o, gx, o->lam, err);
+    if (st == CS_OK) st = cs_linkage_mixed_vjp(o->lk, x, o->lam, o->r, err);
+    if (st != CS_OK) return st;
+    for (int64_t i = 0; i < o->np; ++i) gp[i] -= o->r[i];
+    cs_sparse_matvec(cs_newton_hessian(o->newton), o->lam, o->hl);
+    *g_alpha = direct - o->hl[o->abar];
+    return CS_OK;
+}
+
 /* dJ/dq and dJ/dᾱ at the solved state (design note). gq receives the q-gradient of the design terms
  * first; gp their p-gradient. */
 static cs_status adjoint_gradient(cs_design_opt *o, const double *q, double *gq, double *g_alpha, cs_error *err)
@@ -565,22 +590,14 @@ static cs_status adjoint_gradient(cs_design_opt *o, const double *q, double *gq,
     for (int64_t j = 0; j < o->nj; ++j)
         for (int c = 0; c < 3; ++c)
             o->gx[cs_linkage_joint_var(o->lk, j) + CS_LINKAGE_P + c] += (wT - o->ka / o->E0) * o->gj[3 * j + c];
-    double dJda = o->gx[o->abar];
-    memcpy(o->c, o->gx, sizeof(double) * (size_t)o->n);
-    if ((st = back_solve(o, o->c, o->lam, err)) != CS_OK) return st;
-    /* dJ/dp = (1/E0) ∂E/∂p + ∂R/∂p − λᵀ ∂²E/∂x∂p; the rest map's joint positions carry no gradient. */
+    /* dJ/dp = (1/E0) ∂E/∂p + ∂R/∂p − λᵀ ∂²E/∂x∂p, dJ/dᾱ = τ/E0 − λᵀ H_fᾱ; the rest map's joint positions
+     * carry no gradient. */
     if ((st = cs_linkage_param_gradient(o->lk, x, o->r, err)) != CS_OK) return st;
     for (int64_t i = 0; i < o->np; ++i) o->gp[i] += o->r[i] / o->E0;
-    if ((st = cs_linkage_mixed_vjp(o->lk, x, o->lam, o->r, err)) != CS_OK) return st;
-    for (int64_t i = 0; i < o->np; ++i) o->gp[i] -= o->r[i];
-    /* dJ/dᾱ = τ/E0 − λᵀ H_fᾱ */
-    cs_sparse_matvec(cs_newton_hessian(o->newton), o->lam, o->hl);
-    *g_alpha = dJda - o->hl[o->abar];
+    if ((st = adjoint(o, o->gx, o->gp, g_alpha, err)) != CS_OK) return st;
     memcpy(o->gp_total, o->gp, sizeof(double) * (size_t)o->np);
     o->have_gradient = true;
-    memcpy(o->r, o->gp, sizeof(double) * (size_t)o->np);
-    memset(o->r + o->np, 0, sizeof(double) * 3 * (size_t)o->nj);
-    if ((st = cs_design_rest_vjp(o->d, q, o->r, o->nr, o->gqt, err)) != CS_OK) return st;
+    if ((st = rest_vjp_params(o, q, o->gp, o->gqt, err)) != CS_OK) return st;
     for (int64_t i = 0; i < o->nq; ++i) gq[i] += o->gqt[i];
     return CS_OK;
 }
@@ -631,16 +648,24 @@ cs_status cs_design_opt_evaluate(cs_design_opt *o, const double *q, double alpha
     return evaluate(o, q, alpha, false, ev, gq, g_alpha, err);
 }
 
+cs_status cs_design_opt_stress(cs_design_opt *o, const cs_stress_material *materials, double exponent, double *value,
+                               double *max, double *gq, double *g_alpha, cs_error *err)
+{
+    if (!o || !materials || !value || (gq && !g_alpha))
+        return cs_error_set(err, CS_ERR_INVALID, "design optimization stress: NULL argument");
+    if (gq && !o->factor_valid)
+        return cs_error_set(err, CS_ERR_INVALID, "design optimization stress: no factorization of the last equilibrium");
+    const double *x = cs_linkage_state(o->lk);
+    /* ∂S/∂x into gx and ∂S/∂p into gp, then the adjoint and the rest map (header note) */
+    cs_status st = cs_linkage_von_mises_pnorm(o->lk, x, materials, exponent, value, max, gq ? o->gx : NULL,
+                                              gq ? o->gp : NULL, err);
+    if (st != CS_OK || !gq) return st;
+    if ((st = adjoint(o, o->gx, o->gp, g_alpha, err)) != CS_OK) return st;
+    return rest_vjp_params(o, o->q_last, o->gp, gq, err);
+}
+
 /* ---------------------------------------------------------------------------------- */
 /* Hessian-vector products (header note) */
-
-/* gq = (∂p/∂q)ᵀ gp, the rest map's joint-position block carrying nothing. */
-static cs_status rest_vjp_params(cs_design_opt *o, const double *q, const double *gp, double *gq, cs_error *err)
-{
-    memcpy(o->r, gp, sizeof(double) * (size_t)o->np);
-    memset(o->r + o->np, 0, sizeof(double) * 3 * (size_t)o->nj);
-    return cs_design_rest_vjp(o->d, q, o->r, o->nr, gq, err);
-}
 
 /* The rest map's curvature along v contracted with dJ/dp: d/dε [(∂p/∂q)(q + ε v)ᵀ dJ/dp], by central
  * differences of the VJP (step relative to the design's size), added into hq. */
@@ -698,11 +723,9 @@ cs_status cs_design_opt_hvp(cs_design_opt *o, const double *vq, double v_alpha, 
         for (int a = 0; a < 3; ++a)
             for (int b = 0; b < 3; ++b) o->c[v0 + a] += c * hb[9 * j + 3 * a + b] * o->x[v0 + b];
     }
-    if ((st = back_solve(o, o->c, o->lam, err)) != CS_OK) return st;
-    if ((st = cs_linkage_mixed_vjp(lk, x, o->lam, o->gpt, err)) != CS_OK) return st;
-    for (int64_t i = 0; i < o->np; ++i) o->gp[i] -= o->gpt[i];
-    cs_sparse_matvec(H, o->lam, o->hl);
-    *h_alpha -= o->hl[o->abar];
+    double ha; /* the joint-position vector a has no ᾱ entry: ha = −λᵀ H_fᾱ */
+    if ((st = adjoint(o, o->c, o->gp, &ha, err)) != CS_OK) return st;
+    *h_alpha += ha;
     /* Design terms' own curvature, then back to q: (∂p/∂q)ᵀ h_p + the map's curvature. */
     memset(hq, 0, sizeof(double) * (size_t)o->nq);
     for (int k = 0; k < o->def.nterms; ++k) {
