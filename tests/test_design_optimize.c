@@ -1,7 +1,8 @@
 /* Design optimization runs (cshell/design_optimize.h): an optimization that must recover a design
  * whose deployed joints are the target (the target is reachable, so the deviation must fall by a
  * large measured factor), a run saved and resumed against the same run uninterrupted, checkpoints
- * of another problem or damaged ones refused, and a deployed angle outside its bounds. Design: a
+ * of another problem or damaged ones refused, a deployed angle outside its bounds, and a stress limit
+ * that must end below the stress of the same run without it. Design: a
  * 3 x 3 grid of curved beams with free stubs (tests/design_grid.h). */
 #include "test_util.h"
 
@@ -11,6 +12,7 @@
 
 #include "cshell/design_format.h"
 #include "cshell/design_optimize.h"
+#include "cshell/section.h"
 #include "cshell/target.h"
 #include "design_grid.h"
 #include "mesh_gen.h"
@@ -23,6 +25,7 @@ typedef struct fixture {
     cs_target *target;
     double *goal; /* the target joints (3 nj) */
     int64_t nj;
+    double alpha; /* the deployed angle of the target and of the start (ALPHA) */
 } fixture;
 
 static const cs_rod_edge_props PROPS = {2e9 * 2e-5, {2e9 * 6.7e-12, 0, 2e9 * 1.7e-10}, 8e8 * 2.5e-11, 0};
@@ -63,7 +66,7 @@ static void deployed_joints(fixture *f, const double *q, double *out)
     assert_non_null(t);
     cs_joint_potential pot = cs_target_joint_potential(t);
     cs_design_opt_def od = run_def().problem;
-    cs_design_opt *o = cs_design_opt_create(f->g.d, q, lk, ALPHA, &pot, &od, &err);
+    cs_design_opt *o = cs_design_opt_create(f->g.d, q, lk, f->alpha, &pot, &od, &err);
     if (!o) fail_msg("%s", err.message);
     x = cs_linkage_state(lk);
     for (int64_t j = 0; j < f->nj; ++j) memcpy(out + 3 * j, x + cs_linkage_joint_var(lk, j), 3 * sizeof(double));
@@ -73,10 +76,11 @@ static void deployed_joints(fixture *f, const double *q, double *out)
     cs_free(flat);
 }
 
-/* The grid, and as target the deployed joints of the grid with its nodes moved smoothly. */
-static void build(fixture *f)
+/* The grid, and as target the deployed joints (at alpha) of the grid with its nodes moved smoothly. */
+static void build_at(fixture *f, double alpha)
 {
     memset(f, 0, sizeof *f);
+    f->alpha = alpha;
     cs_test_design_grid_def gd = cs_test_design_grid_def_default();
     gd.jitter = 0.05, gd.offset = 0.1;
     gd.options.edges_per_segment = 6;
@@ -99,6 +103,8 @@ static void build(fixture *f)
     assert_non_null(f->target);
 }
 
+static void build(fixture *f) { build_at(f, ALPHA); }
+
 static void teardown(fixture *f)
 {
     cs_target_destroy(&f->target);
@@ -111,7 +117,7 @@ static cs_design_optimizer *make(fixture *f, const cs_design_optimize_def *def)
 {
     cs_joint_potential pot = cs_target_joint_potential(f->target);
     cs_error err;
-    cs_design_optimizer *o = cs_design_optimizer_create(f->g.d, f->g.q, f->lk, ALPHA, &pot, def, &err);
+    cs_design_optimizer *o = cs_design_optimizer_create(f->g.d, f->g.q, f->lk, f->alpha, &pot, def, &err);
     if (!o) fail_msg("cs_design_optimizer_create: %s", err.message);
     return o;
 }
@@ -275,6 +281,77 @@ static void optimize_keeps_symmetry(void **state)
     cs_design_file_destroy(&f);
 }
 
+/* The section of PROPS (2 mm along u, 10 mm along v) with E = 2 GPa, G = 0.8 GPa, for every segment. */
+static cs_stress_material *stress_materials(const cs_linkage *lk, cs_section **sec)
+{
+    cs_section_def sd = cs_section_def_default();
+    sd.width = 0.002, sd.height = 0.01;
+    *sec = cs_section_create(&sd, NULL);
+    assert_non_null(*sec);
+    int64_t ns = cs_linkage_nsegments(lk);
+    cs_stress_material *m = cs_malloc(sizeof *m * (size_t)ns);
+    for (int64_t s = 0; s < ns; ++s) m[s] = (cs_stress_material){*sec, 2e9, 8e8};
+    return m;
+}
+
+/* A run (max_iterations) with or without a stress limit: the best design's p-norm S and largest stress. */
+static void stress_run(fixture *f, const cs_stress_material *mat, double yield, double fraction, int iterations,
+                       double *S, double *smax, double *S0, bool *feasible)
+{
+    cs_linkage_destroy(&f->lk);
+    f->lk = flat_linkage(f, f->g.q);
+    cs_design_optimize_def def = run_def();
+    def.optimizer.max_iterations = iterations;
+    def.max_stress_fraction = fraction, def.yield_stress = yield, def.stress_materials = mat;
+    cs_design_optimizer *o = make(f, &def);
+    cs_error err;
+    if (S0) assert_int_equal(cs_design_opt_stress(cs_design_optimizer_problem(o), mat, 8, S0, NULL, NULL, NULL, &err), CS_OK);
+    cs_opt_report rep;
+    cs_status st = cs_design_optimizer_run(o, &rep, &err);
+    if (st != CS_OK && st != CS_NOT_CONVERGED) fail_msg("run: %s (%s)", err.message, rep.message);
+    assert_int_equal(cs_design_optimizer_settle(o, NULL, &err), CS_OK);
+    assert_int_equal(cs_design_opt_stress(cs_design_optimizer_problem(o), mat, 8, S, smax, NULL, NULL, &err), CS_OK);
+    *feasible = rep.feasible;
+    printf("    limit %s: %s after %lld iterations: S %.6e Pa, max %.6e Pa, max deviation %.4g m\n",
+           fraction > 0 ? "on" : "off", cs_opt_status_name(rep.status), (long long)rep.iterations, *S, *smax,
+           max_deviation(f, o));
+    cs_design_optimizer_destroy(&o);
+}
+
+/* The stress limit 1 − S/(f σ_yield) ≥ 0 as the optimizer's second constraint, on the grid deployed to
+ * 85 degrees (in its plane: in-plane bending): a run without the limit ends at S_free; the same run
+ * with σ_yield = S_free and f = 0.8 must end feasible, with S ≤ 0.8 S_free and a largest stress well
+ * below the free run's. */
+static void optimize_with_stress_limit(void **state)
+{
+    (void)state;
+    fixture f;
+    build_at(&f, 85 * CS_DEG);
+    cs_section *sec;
+    cs_stress_material *mat = stress_materials(f.lk, &sec);
+    double S_free, max_free, S_lim, max_lim, S0;
+    bool feas;
+    stress_run(&f, mat, 0, 0, 15, &S_free, &max_free, &S0, &feas);
+    stress_run(&f, mat, S_free, 0.8, 15, &S_lim, &max_lim, NULL, &feas);
+    printf("    start S0 %.6e Pa; with the limit 0.8 S_free: S / S_free %.4f, max / max_free %.4f\n", S0,
+           S_lim / S_free, max_lim / max_free);
+    /* measured: S / S_free 0.44, max / max_free 0.44 (the start, S0 = 9 S_free, is far above the limit) */
+    assert_true(feas);
+    assert_true(S_lim <= 0.8 * S_free * (1 + 1e-6));
+    assert_true(max_lim < 0.6 * max_free);
+    /* no yield stress: refused */
+    cs_design_optimize_def def = run_def();
+    def.max_stress_fraction = 0.8, def.stress_materials = mat;
+    cs_joint_potential pot = cs_target_joint_potential(f.target);
+    cs_error err;
+    assert_null(cs_design_optimizer_create(f.g.d, f.g.q, f.lk, ALPHA, &pot, &def, &err));
+    assert_int_equal(err.status, CS_ERR_INVALID);
+    printf("    %s\n", err.message);
+    cs_free(mat);
+    cs_section_destroy(&sec);
+    teardown(&f);
+}
+
 static void optimize_refuses_bad_options(void **state)
 {
     (void)state;
@@ -300,6 +377,7 @@ int test_design_optimize_run(void)
         cmocka_unit_test(optimize_recovers_reachable_target),
         cmocka_unit_test(optimize_resume_matches_uninterrupted),
         cmocka_unit_test(optimize_keeps_symmetry),
+        cmocka_unit_test(optimize_with_stress_limit),
         cmocka_unit_test(optimize_refuses_bad_options),
     };
     return cmocka_run_group_tests_name("design_optimize", tests, NULL, NULL);

@@ -8,8 +8,11 @@
  * ᾱ in radians (left out when the angle is held). A symmetric design (cs_design_symmetry) is
  * optimized through its reduced variables: the same scaling of its base nodes and offsets, q = Q(z),
  * gradients and products pulled back by (∂Q/∂z)ᵀ. The objective is J of cs_design_opt plus
- * w_ip R_ip + w_κ R_κ (cshell/design_terms.h); the one constraint is the smooth minimum flat opening
- * angle c(q) = −LSE(α(q), s) − ε ≥ 0 (§3.5). Gradients are the adjoint ones (Appendix A.6); Newton–CG
+ * w_ip R_ip + w_κ R_κ (cshell/design_terms.h); the constraints are the smooth minimum flat opening
+ * angle c(q) = −LSE(α(q), s) − ε ≥ 0 (§3.5) and, optionally, the stress limit
+ * c_σ(q, ᾱ) = 1 − S(x*, p(q)) / (f σ_yield) ≥ 0, S the von Mises p-norm of the deployed equilibrium
+ * (cs_design_opt_stress; the thesis crops its stress plots at the yield stress, Fig. 3.15, and names
+ * the maximum stress as an objective for future work, §5.9), in this order (m = 0, 1 or 2 rows). Gradients are the adjoint ones (Appendix A.6); Newton–CG
  * also gets exact Hessian-vector products of J (cs_design_opt_hvp), re-evaluating the equilibrium
  * when the product is asked at a point other than the last one evaluated.
  *
@@ -64,6 +67,12 @@ typedef struct cs_design_optimize_def {
     bool hessian_products;     /* give Newton–CG the Hessian-vector products of J (else it builds an L-BFGS
                                   model from gradients); default true */
     double alpha_lower, alpha_upper; /* bounds of ᾱ (rad); default 1° and 179° */
+    double max_stress_fraction; /* f of the stress constraint c_σ = 1 − S/(f σ_yield) ≥ 0 (design note); 0 = off
+                                  (default) */
+    double stress_exponent;    /* p of the p-norm S, >= 1; default 8 (S lies in [σ_max, n^(1/p) σ_max] over the n
+                                  stress vertices: larger p is closer to σ_max and less smooth) */
+    double yield_stress;       /* σ_yield (Pa), > 0 when the stress constraint is on */
+    const cs_stress_material *stress_materials; /* one per segment of the linkage (borrowed), when it is on */
     const cs_design_symmetry *symmetry; /* optional (borrowed, of the design): vary the base nodes and offsets
                                   only (z from its reduced variables, q = Q(z)); default NULL (all of q) */
     /* Called after every iteration (row: the new iterate); returning false stops the run cleanly. */

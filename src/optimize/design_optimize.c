@@ -25,6 +25,7 @@ cs_design_optimize_def cs_design_optimize_def_default(void)
     d.min_angle = true;
     d.hessian_products = true;
     d.angle = cs_min_angle_def_default();
+    d.stress_exponent = 8;
     d.alpha_lower = 1 * CS_DEG;
     d.alpha_upper = 179 * CS_DEG;
     return d;
@@ -34,6 +35,7 @@ cs_design_optimize_def cs_design_optimize_def_default(void)
 typedef struct evaluation {
     cs_design_opt_eval ev;
     double constraint, min_angle, alpha;
+    double stress_constraint; /* 1 − S/(f σ_yield), NAN when off */
 } evaluation;
 
 struct cs_design_optimizer {
@@ -154,6 +156,33 @@ static cs_status constraint(cs_design_optimizer *o, const double *q, double *c, 
     return st;
 }
 
+static bool stress_limited(const cs_design_optimizer *o) { return o->def.max_stress_fraction > 0; }
+
+/* The stress constraint at the problem's last equilibrium, c_σ = 1 − S/(f σ_yield) (design note), and
+ * when jac is not NULL its row in z (n_z entries, through the stress's adjoint). */
+static cs_status stress_constraint(cs_design_optimizer *o, double *c, double *jac, cs_error *err)
+{
+    *c = NAN;
+    if (!stress_limited(o)) return CS_OK;
+    double S, ga, scale = -1 / (o->def.max_stress_fraction * o->def.yield_stress);
+    cs_status st = cs_design_opt_stress(o->prob, o->def.stress_materials, o->def.stress_exponent, &S, NULL,
+                                        jac ? o->vq : NULL, &ga, err);
+    if (st != CS_OK) return st;
+    *c = 1 + scale * S;
+    if (!jac) return CS_OK;
+    for (int64_t i = 0; i < o->nq; ++i) o->vq[i] *= scale;
+    pull(o, o->vq, jac);
+    if (!o->def.fix_alpha) jac[o->nb] = scale * ga;
+    return CS_OK;
+}
+
+/* Within every constraint's tolerance. */
+static bool feasible(const cs_design_optimizer *o, const evaluation *e)
+{
+    double tol = -o->def.optimizer.ctol;
+    return (!o->def.min_angle || e->constraint >= tol) && (!stress_limited(o) || e->stress_constraint >= tol);
+}
+
 /* Everything at z; a design the equilibrium or the spline maps cannot take is a point that cannot be
  * evaluated (CS_NOT_CONVERGED), not an error. */
 static bool same(const cs_design_optimizer *o, const double *a, const double *b)
@@ -205,6 +234,8 @@ static cs_status evaluate(cs_design_optimizer *o, const double *z, double *f, do
     to_design(o, z, o->q, &alpha);
     if (!done) st = cs_design_opt_evaluate(o->prob, o->q, alpha, &e.ev, grad ? o->gq : NULL, &ga, err);
     if (st == CS_OK) st = constraint(o, o->q, &e.constraint, jac ? o->hq : NULL, &e.min_angle, err);
+    int ks = o->def.min_angle ? 1 : 0; /* the stress constraint's row */
+    if (st == CS_OK) st = stress_constraint(o, &e.stress_constraint, jac ? jac + ks * o->nz : NULL, err);
     if (st == CS_ERR_INVALID || st == CS_ERR_NUMERIC) st = CS_NOT_CONVERGED;
     if (st != CS_OK) {
         o->last_grad = false; /* the problem went back to its last good state, without its gradient */
@@ -218,9 +249,10 @@ static cs_status evaluate(cs_design_optimizer *o, const double *z, double *f, do
     if (c && o->def.min_angle) c[0] = e.constraint;
     if (jac && o->def.min_angle) pull(o, o->hq, jac);
     if (jac && o->def.min_angle && !o->def.fix_alpha) jac[o->nb] = 0;
+    if (c && stress_limited(o)) c[ks] = e.stress_constraint;
     memcpy(o->zlast, z, sizeof(double) * (size_t)o->nz);
     o->have_last = true, o->last_grad = grad != NULL;
-    if (o->best_state && (!o->def.min_angle || e.constraint >= -o->def.optimizer.ctol) &&
+    if (o->best_state && feasible(o, &e) &&
         (!o->have_best_state || e.ev.objective < o->best_f)) { /* keep its equilibrium for the outputs */
         int64_t n;
         const double *x = cs_design_opt_state(o->prob, &n);
@@ -318,7 +350,7 @@ static bool problem_iteration(void *ctx, const cs_opt_iteration *it)
         if (memcmp(o->ringz + k * o->nz, it->z, sizeof(double) * (size_t)o->nz) == 0) e = &o->ring[k];
     evaluation none = {.ev = {.objective = it->f, .energy_term = NAN, .target_term = NAN, .regularization = NAN,
                               .energy = NAN},
-                       .constraint = it->c ? it->c[0] : NAN, .min_angle = NAN, .alpha = NAN};
+                       .constraint = it->c && o->def.min_angle ? it->c[0] : NAN, .min_angle = NAN, .alpha = NAN};
     if (!add_row(o, it->iteration, e ? e : &none, it->step_norm)) return false; /* out of memory: stop cleanly */
     if (o->def.on_iteration && !o->def.on_iteration(o->def.ctx, &o->rows[o->nrows - 1])) o->stop_requested = true;
     return !o->stop_requested;
@@ -326,7 +358,7 @@ static bool problem_iteration(void *ctx, const cs_opt_iteration *it)
 
 static cs_opt_problem make_problem(cs_design_optimizer *o)
 {
-    cs_opt_problem p = {.n = o->nz, .m = o->def.min_angle ? 1 : 0, .lower = o->lower, .upper = o->upper, .ctx = o,
+    cs_opt_problem p = {.n = o->nz, .m = (o->def.min_angle ? 1 : 0) + (stress_limited(o) ? 1 : 0), .lower = o->lower, .upper = o->upper, .ctx = o,
                         .eval = problem_eval, .hvp = o->def.hessian_products ? problem_hvp : NULL,
                         .on_iteration = problem_iteration};
     return p;
@@ -377,6 +409,25 @@ static cs_status check_def(const cs_design_optimize_def *d, double alpha, cs_err
     return CS_OK;
 }
 
+/* The stress constraint's options, when it is on: its materials for every segment of lk. */
+static cs_status check_stress_def(const cs_design_optimize_def *d, const cs_linkage *lk, cs_error *err)
+{
+    if (!(d->max_stress_fraction >= 0 && isfinite(d->max_stress_fraction)))
+        return cs_error_set(err, CS_ERR_INVALID, "design optimization: the stress fraction must be finite and >= 0");
+    if (d->max_stress_fraction == 0) return CS_OK;
+    if (!(d->yield_stress > 0 && isfinite(d->yield_stress)))
+        return cs_error_set(err, CS_ERR_INVALID, "design optimization: the stress constraint needs a yield stress > 0");
+    if (!(d->stress_exponent >= 1 && isfinite(d->stress_exponent)))
+        return cs_error_set(err, CS_ERR_INVALID, "design optimization: the stress exponent must be finite and >= 1");
+    for (int64_t s = 0; s < cs_linkage_nsegments(lk); ++s) {
+        const cs_stress_material *m = d->stress_materials ? &d->stress_materials[s] : NULL;
+        if (!m || !m->section || !(m->youngs > 0 && isfinite(m->youngs)) || !(m->shear > 0 && isfinite(m->shear)))
+            return cs_error_set(err, CS_ERR_INVALID, "design optimization: the stress constraint needs a section and "
+                                "finite E, G > 0 for every segment (segment %lld)", (long long)s);
+    }
+    return CS_OK;
+}
+
 /* The regularizers as design terms (R_ip with l0 = L, R_κ with κ̄0 at q0). */
 static cs_status make_terms(cs_design_optimizer *o, cs_linkage *lk, cs_error *err)
 {
@@ -411,7 +462,7 @@ cs_design_optimizer *cs_design_optimizer_create(cs_design *d, const double *q0, 
         cs_error_set(err, CS_ERR_INVALID, "design optimization: NULL design, q0, linkage or target");
         return NULL;
     }
-    if (check_def(&df, alpha, err) != CS_OK) return NULL;
+    if (check_def(&df, alpha, err) != CS_OK || check_stress_def(&df, lk, err) != CS_OK) return NULL;
     cs_design_optimizer *o = cs_calloc(1, sizeof *o);
     if (!o) {
         cs_error_set(err, CS_ERR_NOMEM, "design optimization: out of memory");
@@ -429,9 +480,9 @@ cs_design_optimizer *cs_design_optimizer_create(cs_design *d, const double *q0, 
         st = err ? err->status : CS_ERR_NOMEM;
     if (st == CS_OK) {
         /* row 0: the start, with its constraint (an infeasible start is the optimizer's to repair) */
-        double f, c;
+        double f, c[2];
         to_scaled(o, o->q0, alpha, o->zw);
-        st = evaluate(o, o->zw, &f, NULL, o->def.min_angle ? &c : NULL, NULL, err);
+        st = evaluate(o, o->zw, &f, NULL, c, NULL, err);
         if (st == CS_NOT_CONVERGED)
             st = cs_error_set(err, CS_NOT_CONVERGED, "design optimization: the start design cannot be evaluated "
                               "(its flat opening angles, its equilibrium, or a segment shorter than "
