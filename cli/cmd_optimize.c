@@ -49,6 +49,8 @@ static const char cs_optimize_help[] =
     "                          the design's target_weights (default 1)\n"
     "      --min-angle DEG     smallest flat opening angle epsilon (default 180/128 = 1.40625)\n"
     "      --no-min-angle      no minimum-angle constraint\n"
+    "      --max-stress F      keep the deployed von Mises stress (its p-norm, p = 8) below F times the\n"
+    "                          material's yield_stress (default: no stress limit)\n"
     "      --no-symmetry       vary every node and offset of a design with a \"symmetry\" (default:\n"
     "                          one copy, the others follow)\n"
     "      --up, --down        buckle the start deployment up or down (default: the design's\n"
@@ -69,11 +71,12 @@ typedef struct cs_optimize_args {
     double time_limit, ftol, gtol, xtol;
     cs_opt_method method;
     double w_target, w_fairness, w_curvature, boundary_weight, min_angle;
+    double max_stress; /* fraction of the yield stress, 0 = no limit */
     int direction;
 } cs_optimize_args;
 
 enum { O_OUTPUT, O_TARGET, O_ANGLE, O_FIX, O_MAXIT, O_TIME, O_FTOL, O_GTOL, O_XTOL, O_RESUME, O_METHOD, O_WT, O_WF, O_WK,
-       O_WB, O_MINANG, O_NOMIN, O_UP, O_DOWN, O_HVP, O_NOSYM, O_HELP };
+       O_WB, O_MINANG, O_NOMIN, O_UP, O_DOWN, O_HVP, O_NOSYM, O_MAXSTRESS, O_HELP };
 
 static const cs_cli_option cs_optimize_options[] = {
     [O_OUTPUT] = {"output", 'o', true},       [O_TARGET] = {"target", 0, true},
@@ -87,7 +90,7 @@ static const cs_cli_option cs_optimize_options[] = {
     [O_MINANG] = {"min-angle", 0, true},      [O_NOMIN] = {"no-min-angle", 0, false},
     [O_UP] = {"up", 0, false},                [O_DOWN] = {"down", 0, false},
     [O_HVP] = {"hvp", 0, false},              [O_NOSYM] = {"no-symmetry", 0, false},
-    [O_HELP] = {"help", 'h', false},
+    [O_MAXSTRESS] = {"max-stress", 0, true}, [O_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -117,6 +120,7 @@ static bool cs_optimize_option(int k, const char *v, cs_optimize_args *a)
     case O_NOMIN: a->no_min_angle = true; return true;
     case O_HVP: a->hvp = true; return true;
     case O_NOSYM: a->no_symmetry = true; return true;
+    case O_MAXSTRESS: return cs_cli_number(c, "max-stress", v, 0, 100, true, &a->max_stress);
     case O_UP:
     case O_DOWN:
         if (a->direction) {
@@ -273,6 +277,9 @@ static int load_inputs(cs_optimize_run *r, cs_error *err)
 {
     const cs_optimize_args *a = r->a;
     if (!(r->file = cs_design_file_load(a->input, err))) return fail(err->status, NULL, err);
+    if (a->max_stress > 0 && !isfinite(cs_design_file_yield_stress(r->file)))
+        return cs_cli_usage_error("optimize", "'--max-stress' needs the yield stress of the design's material "
+                                  "(\"yield_stress\" in its entry of %s's \"materials\")", a->input);
     if (!(r->lfile = cs_design_file_linkage(r->file, err))) return fail(err->status, a->input, err);
     if (!(r->lk = cs_linkage_file_create(r->lfile, err))) return fail(err->status, a->input, err);
     int64_t nj = cs_linkage_njoints(r->lk);
@@ -365,6 +372,8 @@ static cs_design_optimize_def make_def(cs_optimize_run *r)
     d.fix_alpha = a->fix_angle;
     d.hessian_products = a->hvp; /* L-BFGS by default: measured faster on the examples (docs/optimize.md) */
     d.symmetry = a->no_symmetry ? NULL : cs_design_file_symmetry(r->file);
+    d.max_stress_fraction = a->max_stress;
+    d.yield_stress = cs_design_file_yield_stress(r->file), d.stress_materials = cs_linkage_file_stress(r->lfile);
     d.on_iteration = on_iteration, d.ctx = r;
     return d;
 }
@@ -436,7 +445,7 @@ static cs_status write_outputs(cs_optimize_run *r, const cs_opt_report *rep, cs_
                         n ? rows[n - 1].newton_iterations : 0, rep->seconds, cs_design_opt_length(p),
                         cs_design_opt_energy0(p), a->w_target, a->w_fairness, a->w_curvature, d->problem.attraction,
                         d->min_angle ? d->angle.epsilon : NAN, cs_design_file_yield_stress(r->file), &r->initial,
-                        &r->final};
+                        &r->final, d->max_stress_fraction > 0 ? d->max_stress_fraction : NAN, d->stress_exponent};
     char *table = NULL;
     if (st == CS_OK) st = cs_opt_write_report_json(cs_atomic_dir_file(r->out, OUT_REPORT), &s, err);
     if (st == CS_OK) st = cs_opt_write_report_md(cs_atomic_dir_file(r->out, OUT_MD), &s, &table, err);

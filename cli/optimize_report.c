@@ -125,7 +125,8 @@ static void json_str(cs_atomic_file *f, cs_error *err, const char *key, const ch
     cs_atomic_printf(f, err, "\",\n");
 }
 
-static void json_state(cs_atomic_file *f, cs_error *err, const char *key, const cs_opt_measure *m, bool comma)
+static void json_state(cs_atomic_file *f, cs_error *err, const char *key, const cs_opt_measure *m, double yield,
+                       bool comma)
 {
     cs_atomic_printf(f, err, "  \"%s\": {\n", key);
     json_num(f, err, "objective", m->ev.objective, true);
@@ -139,6 +140,7 @@ static void json_state(cs_atomic_file *f, cs_error *err, const char *key, const 
                                          "deviation_p95"};
     for (int k = 0; k < 5; ++k) json_num(f, err, names[k], m->percentiles[k], true);
     json_num(f, err, "max_von_mises", m->max_von_mises, true);
+    json_num(f, err, "max_stress_ratio", m->max_von_mises / yield, true); /* null without a yield stress */
     json_num(f, err, "min_flat_angle_deg", m->min_flat_angle / CS_DEG, true);
     json_num(f, err, "alpha_deg", m->alpha / CS_DEG, false);
     cs_atomic_printf(f, err, "  }%s\n", comma ? "," : "");
@@ -166,8 +168,13 @@ cs_status cs_opt_write_report_json(const char *path, const cs_opt_summary *s, cs
     json_num(f, err, "min_angle_deg", s->min_angle / CS_DEG, false);
     cs_atomic_printf(f, err, "  },\n");
     if (isfinite(s->yield_stress)) cs_atomic_printf(f, err, "  \"yield_stress\": %.17g,\n", s->yield_stress);
-    json_state(f, err, "initial", s->initial, true);
-    json_state(f, err, "final", s->final, false);
+    if (isfinite(s->max_stress_fraction))
+        cs_atomic_printf(f, err, "  \"max_stress_fraction\": %.17g,\n  \"stress_exponent\": %.17g,\n",
+                         s->max_stress_fraction, s->stress_exponent);
+    else
+        cs_atomic_printf(f, err, "  \"max_stress_fraction\": null,\n");
+    json_state(f, err, "initial", s->initial, s->yield_stress, true);
+    json_state(f, err, "final", s->final, s->yield_stress, false);
     cs_atomic_printf(f, err, "}\n");
     return cs_atomic_commit(&f, err);
 }
@@ -180,6 +187,10 @@ static double pct(double a, double b) { return b != 0 ? 100 * a / b : NAN; }
 cs_status cs_opt_write_report_md(const char *path, const cs_opt_summary *s, char **text, cs_error *err)
 {
     const cs_opt_measure *i = s->initial, *f = s->final;
+    char yield[160] = "";
+    if (isfinite(s->yield_stress))
+        snprintf(yield, sizeof yield, "| max von Mises / yield stress | %.4g | %.4g | |\n",
+                 i->max_von_mises / s->yield_stress, f->max_von_mises / s->yield_stress);
     size_t cap = 4096;
     char *t = cs_malloc(cap);
     if (!t) return cs_error_set(err, CS_ERR_NOMEM, "optimize: out of memory");
@@ -189,7 +200,7 @@ cs_status cs_opt_write_report_md(const char *path, const cs_opt_summary *s, char
         "| rms deviation (%% of diagonal) | %.4g | %.4g | %.2f %% |\n"
         "| elastic energy (J) | %.6g | %.6g | %.2f %% |\n"
         "| objective | %.6g | %.6g | %.2f %% |\n"
-        "| max von Mises (MPa) | %.4g | %.4g | %.2f %% |\n"
+        "| max von Mises (MPa) | %.4g | %.4g | %.2f %% |\n%s"
         "| deployed angle (deg) | %.3f | %.3f | |\n"
         "| smallest flat angle (deg) | %.3f | %.3f | |\n\n"
         "| deviation percentile (%% of diagonal) | 5 | 25 | 50 | 75 | 95 |\n|---|---|---|---|---|---|\n"
@@ -198,7 +209,7 @@ cs_status cs_opt_write_report_md(const char *path, const cs_opt_summary *s, char
         100 * i->rms_deviation, 100 * f->rms_deviation, pct(f->rms_deviation, i->rms_deviation), i->ev.energy,
         f->ev.energy, pct(f->ev.energy, i->ev.energy), i->ev.objective, f->ev.objective,
         pct(f->ev.objective, i->ev.objective), i->max_von_mises * 1e-6, f->max_von_mises * 1e-6,
-        pct(f->max_von_mises, i->max_von_mises), i->alpha / CS_DEG, f->alpha / CS_DEG, i->min_flat_angle / CS_DEG,
+        pct(f->max_von_mises, i->max_von_mises), yield, i->alpha / CS_DEG, f->alpha / CS_DEG, i->min_flat_angle / CS_DEG,
         f->min_flat_angle / CS_DEG, 100 * i->percentiles[0], 100 * i->percentiles[1], 100 * i->percentiles[2],
         100 * i->percentiles[3], 100 * i->percentiles[4], 100 * f->percentiles[0], 100 * f->percentiles[1],
         100 * f->percentiles[2], 100 * f->percentiles[3], 100 * f->percentiles[4]);
@@ -217,6 +228,10 @@ cs_status cs_opt_write_report_md(const char *path, const cs_opt_summary *s, char
                      "(%.4g m); the last column is the thesis' Table 3.2 (tgt. fit., final energy, final "
                      "objective).\n", s->design, s->target, s->method, s->status, (long long)s->iterations,
                      (long long)s->evaluations, s->seconds, s->message, t, s->l0);
+    if (isfinite(s->max_stress_fraction))
+        cs_atomic_printf(out, err, "\nStress limit: the p-norm (p = %g) of the deployed von Mises stress, an upper "
+                         "bound of its maximum, at most %g of the yield stress (%.4g MPa).\n", s->stress_exponent,
+                         s->max_stress_fraction, s->yield_stress * 1e-6);
     cs_status st = cs_atomic_commit(&out, err);
     if (st == CS_OK && text) *text = t;
     else cs_free(t);

@@ -37,6 +37,7 @@ typedef struct cs_opt_summary {
     double w_target, w_fairness, w_curvature, attraction, min_angle; /* min_angle: ε (rad), NAN when off */
     double yield_stress;                                             /* Pa, NAN when not given */
     const cs_opt_measure *initial, *final;
+    double max_stress_fraction, stress_exponent; /* the stress limit f (NAN when off) and its p-norm's p */
 } cs_opt_summary;
 
 /* report.json (cshell.optimize-report/1, docs/formats.md). */
