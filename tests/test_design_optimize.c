@@ -305,12 +305,13 @@ static void stress_run(fixture *f, const cs_stress_material *mat, double yield, 
     def.max_stress_fraction = fraction, def.yield_stress = yield, def.stress_materials = mat;
     cs_design_optimizer *o = make(f, &def);
     cs_error err;
-    if (S0) assert_int_equal(cs_design_opt_stress(cs_design_optimizer_problem(o), mat, 8, S0, NULL, NULL, NULL, &err), CS_OK);
+    cs_design_opt *p = cs_design_optimizer_problem(o);
+    if (S0) assert_int_equal(cs_design_opt_stress(p, mat, 8, S0, NULL, NULL, NULL, &err), CS_OK);
     cs_opt_report rep;
     cs_status st = cs_design_optimizer_run(o, &rep, &err);
     if (st != CS_OK && st != CS_NOT_CONVERGED) fail_msg("run: %s (%s)", err.message, rep.message);
     assert_int_equal(cs_design_optimizer_settle(o, NULL, &err), CS_OK);
-    assert_int_equal(cs_design_opt_stress(cs_design_optimizer_problem(o), mat, 8, S, smax, NULL, NULL, &err), CS_OK);
+    assert_int_equal(cs_design_opt_stress(p, mat, 8, S, smax, NULL, NULL, &err), CS_OK);
     *feasible = rep.feasible;
     printf("    limit %s: %s after %lld iterations: S %.6e Pa, max %.6e Pa, max deviation %.4g m\n",
            fraction > 0 ? "on" : "off", cs_opt_status_name(rep.status), (long long)rep.iterations, *S, *smax,

@@ -352,7 +352,8 @@ static void stress_rod_vjp_matches_finite_differences(void **state)
     assert_int_equal(cs_rod_von_mises_vjp(rod, x, mat, w, gx, gp, &err), CS_OK);
     double ex = 0, ep = 0;
     for (int trial = 0; trial < 3; ++trial) {
-        for (int64_t a = 0; a < nx; ++a) dx[a] = a < 3 * (NE + 1) ? cs_test_uniform(&rng, -1e-3, 1e-3) : cs_test_uniform(&rng, -0.1, 0.1);
+        for (int64_t a = 0; a < nx; ++a)
+            dx[a] = a < 3 * (NE + 1) ? cs_test_uniform(&rng, -1e-3, 1e-3) : cs_test_uniform(&rng, -0.1, 0.1);
         double h = 1e-6, gd = 0, f[2]; /* small: the section's maximum switches samples (stress.h) */
         for (int64_t a = 0; a < nx; ++a) gd += gx[a] * dx[a];
         for (int side = 0; side < 2; ++side) {
@@ -414,8 +415,8 @@ static cs_linkage *deployed_grid(void)
     dd.target_angle = 90 * CS_DEG, dd.steps = 6, dd.perturbation = 1e-3;
     if (cs_linkage_deploy(lk, q, &dd, NULL, &err) != CS_OK) fail_msg("deploy: %s", err.message);
     /* The free grid opens in its plane, where the sections' maxima tie along whole sides (bending
-     * about one axis only): moved off it (positions by 1 mm, angles by 1e-3 rad, joint edges by 1e-4 of their length) and accepted, the
-     * state is generic. */
+     * about one axis only): moved off it (positions by 1 mm, angles by 1e-3 rad, joint edges by 1e-4
+     * of their length) and accepted, the state is generic. */
     cs_test_rng rng = {5};
     for (int64_t i = 0; i < n; ++i) {
         bool len = i < 9 * cs_linkage_njoints(lk) && i % 9 >= 7;

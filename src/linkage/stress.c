@@ -22,11 +22,13 @@ static cs_status each_segment(cs_linkage *lk, const double *q, const cs_stress_m
 {
     cs_error_clear(err);
     if (!lk || !q || !materials) return cs_error_set(err, CS_ERR_INVALID, "von_mises: NULL linkage, q or materials");
-    if (!cs_all_finite(q, (size_t)lk->nvars)) return cs_error_set(err, CS_ERR_INVALID, "von_mises: q contains NaN or Inf");
+    if (!cs_all_finite(q, (size_t)lk->nvars))
+        return cs_error_set(err, CS_ERR_INVALID, "von_mises: q contains NaN or Inf");
     cs_status st = gq ? csi_lk_check_accepted(lk, q, err) : CS_OK;
     if (st != CS_OK) return st;
     int64_t cap_e = 0;
-    for (int64_t s = 0; s < lk->ns; ++s) cap_e = cs_rod_nedges(lk->segs[s].rod) > cap_e ? cs_rod_nedges(lk->segs[s].rod) : cap_e;
+    for (int64_t s = 0; s < lk->ns; ++s)
+        if (cs_rod_nedges(lk->segs[s].rod) > cap_e) cap_e = cs_rod_nedges(lk->segs[s].rod);
     cs_stress_material *em = cs_malloc(sizeof *em * (size_t)cap_e);
     if (!em) return cs_error_set(err, CS_ERR_NOMEM, "von_mises: out of memory");
     csi_lk_to_plain(lk, q, lk->qp);

@@ -358,9 +358,9 @@ static bool problem_iteration(void *ctx, const cs_opt_iteration *it)
 
 static cs_opt_problem make_problem(cs_design_optimizer *o)
 {
-    cs_opt_problem p = {.n = o->nz, .m = (o->def.min_angle ? 1 : 0) + (stress_limited(o) ? 1 : 0), .lower = o->lower, .upper = o->upper, .ctx = o,
-                        .eval = problem_eval, .hvp = o->def.hessian_products ? problem_hvp : NULL,
-                        .on_iteration = problem_iteration};
+    cs_opt_problem p = {.n = o->nz, .m = (o->def.min_angle ? 1 : 0) + (stress_limited(o) ? 1 : 0),
+                        .lower = o->lower, .upper = o->upper, .ctx = o, .eval = problem_eval,
+                        .hvp = o->def.hessian_products ? problem_hvp : NULL, .on_iteration = problem_iteration};
     return p;
 }
 
