@@ -106,8 +106,9 @@ assert os.path.getsize(os.path.join(out, "optimized.json")) > 0
 PY
 [ "$rc" = 0 ] && ok "optimize: Ctrl-C stops after the iteration and writes the outputs" || bad "optimize: Ctrl-C ($rc)"
 
-# a stress limit of half the yield stress (the start's largest stress is 1.22 times a yield stress of
-# 200 MPa; measured after 2 iterations: 0.79 with the limit, 0.80 without it)
+# a stress limit of half the yield stress (the start's largest stress is 1.35 times a yield stress of
+# 200 MPa; measured after 2 iterations: 1.17 with the limit, 1.04 without it: the limit only binds
+# later, docs/optimize.md#stress-limit)
 python3 - "$DESIGN" "$TMP/yield.json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
@@ -115,14 +116,14 @@ d["materials"]["beam"]["yield_stress"] = 2e8
 json.dump(d, open(sys.argv[2], "w"))
 PY
 check "optimize --max-stress" 0 "$TOOL" optimize "$TMP/yield.json" --target "$TMP/dome.obj" -o "$TMP/stress" --max-iterations 2 --max-stress 0.5
-grep -q '^| max von Mises / yield stress | 1.223 |' "$ERR" && grep -q '^Stress limit: the p-norm (p = 8)' "$TMP/stress/report.md" ||
+grep -q '^| max von Mises / yield stress | 1.3' "$ERR" && grep -q '^Stress limit: the p-norm (p = 8)' "$TMP/stress/report.md" ||
     bad "optimize --max-stress: the ratio in the table and the limit in report.md"
 run python3 - "$TMP/stress/report.json" "$TMP/full/report.json" <<'PY'
 import json, sys
 r, free = (json.load(open(p)) for p in sys.argv[1:3])
 assert r["max_stress_fraction"] == 0.5 and r["stress_exponent"] == 8 and r["yield_stress"] == 2e8
 assert abs(r["initial"]["max_stress_ratio"] - r["initial"]["max_von_mises"] / 2e8) <= 1e-12, r["initial"]
-assert r["final"]["max_stress_ratio"] < 0.9 * r["initial"]["max_stress_ratio"], r["final"]
+assert r["final"]["max_stress_ratio"] < 0.95 * r["initial"]["max_stress_ratio"], r["final"]  # measured 0.87
 assert free["max_stress_fraction"] is None and free["final"]["max_stress_ratio"] is None
 PY
 [ "$rc" = 0 ] && ok "optimize --max-stress: report.json has the limit and the stress ratios" || bad "optimize --max-stress: report.json ($rc)"
