@@ -549,7 +549,8 @@ int cs_cmd_optimize(int argc, char **argv)
     cs_optimize_args a = {.angle = NAN, .max_iterations = (int)dd.optimizer.max_iterations,
                           .ftol = dd.optimizer.ftol_rel, .gtol = dd.optimizer.gtol, .xtol = dd.optimizer.xtol,
                           .method = dd.optimizer.method, .w_target = dd.problem.w_target, .w_fairness = dd.w_fairness,
-                          .w_curvature = dd.w_curvature, .boundary_weight = 1, .min_angle = NAN};
+                          .w_curvature = dd.w_curvature, .boundary_weight = 1, .min_angle = NAN,
+                          .max_stress = dd.max_stress_fraction};
     int code = cs_optimize_parse(argc, argv, &a);
     if (code == -1) return CS_EXIT_OK;
     if (code != CS_EXIT_OK) return code;
