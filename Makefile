@@ -100,7 +100,7 @@ test-unit: $(TESTS)
 	$(TESTS)
 test-cli: $(TOOL) $(SHLIB)
 	sh tests/cli/run.sh $(TOOL)
-	sh tests/cli/install.sh "$(MAKE)" $(BUILD)
+	sh tests/cli/install.sh "$(MAKE)" $(BUILD) "$(SAN)"
 	sh tests/cli/deploy_real.sh $(TOOL)
 	sh tests/cli/deploy_examples.sh $(TOOL)
 	sh tests/cli/deploy_interrupt.sh $(TOOL)
