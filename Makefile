@@ -43,7 +43,7 @@ TESTS := $(BUILD)/cshell_tests
 BENCH := $(BUILD)/cshell_bench
 DEPS_OK := $(BUILD)/.deps-ok
 
-.PHONY: all deps test test-unit test-cli demo bench test-asan fuzz fuzzers mutate clean install shared
+.PHONY: all deps test test-unit test-cli test-python demo bench test-asan fuzz fuzzers mutate clean install shared
 all: $(TOOL) $(TESTS) $(BENCH) shared
 
 $(DEPS_OK): scripts/deps.sh
@@ -94,8 +94,9 @@ $(TESTS): $(TEST_OBJ) $(FUZZ_OBJ) $(PROG_OBJ) $(LIB)
 $(BENCH): $(BENCH_OBJ) $(PROG_OBJ) $(LIB)
 	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $(BENCH_OBJ) $(PROG_OBJ) $(LIB) $(LDLIBS)
 
-# Unit and validation tests (cmocka), then the command-line tests on shipped examples.
-test: test-unit test-cli
+# Unit and validation tests (cmocka), the command-line tests on shipped examples, then the
+# Python package (python/).
+test: test-unit test-cli test-python
 test-unit: $(TESTS)
 	$(TESTS)
 test-cli: $(TOOL) $(SHLIB)
@@ -104,6 +105,16 @@ test-cli: $(TOOL) $(SHLIB)
 	sh tests/cli/deploy_real.sh $(TOOL)
 	sh tests/cli/deploy_examples.sh $(TOOL)
 	sh tests/cli/deploy_interrupt.sh $(TOOL)
+
+# The Python package over this build's libcshell.so, with Debian's interpreter (python3-numpy and
+# python3-pytest from scripts/deps.sh; a python3 earlier on PATH may lack them). Under the
+# sanitizers the library needs their runtime loaded first (LD_PRELOAD), and the interpreter's own
+# allocations are not leak-checked.
+PYTHON ?= /usr/bin/python3
+PY_SAN_ENV = $(if $(SAN),LD_PRELOAD="$$($(CC) -print-file-name=libasan.so)" ASAN_OPTIONS=detect_leaks=0)
+test-python: $(TOOL) $(SHLIB)
+	$(PY_SAN_ENV) CSHELL_LIBRARY=$(abspath $(BUILD))/libcshell.so.$(ABI) CSHELL_TOOL=$(abspath $(TOOL)) \
+	  PYTHONPATH=python PYTHONDONTWRITEBYTECODE=1 $(PYTHON) -m pytest -q -p no:cacheprovider python/tests
 
 # Build everything and run the main job on the bundled example.
 demo: $(TOOL)

@@ -1,0 +1,23 @@
+"""cshell: C-shell simulation, design and fabrication from Python.
+
+A thin ctypes layer over libcshell (include/cshell/*.h): every computation is the library's;
+arrays come in and out as numpy arrays; library objects are freed by close(), a `with` block or
+garbage collection; a failing call raises cshell.Error (.code = the cs_status, .message = the
+library's one-line report) or its subclass for that status. docs/python.md has the reference.
+"""
+from ._lib import (LIBRARY_PATH, BackendError, Error, FileError, InvalidError, NoMemoryError,
+                   NotConvergedError, NotPosdefError, NumericError, ParseError, StalledError,
+                   alloc_stats, status_name, version)
+from .design import Design, edit_normalize, generate
+from .linkage import STEP_DTYPE, Deployment, Linkage
+from .optimize import HISTORY_DTYPE, Optimization, optimize
+from .plot import plot
+from .scenario import Result, RodResult, Scenario, solve
+
+__version__ = version()
+
+__all__ = ["Design", "Deployment", "Linkage", "Scenario", "Result", "RodResult", "generate",
+           "edit_normalize", "solve", "optimize", "Optimization", "HISTORY_DTYPE", "plot", "alloc_stats",
+           "status_name", "version", "Error",
+           "InvalidError", "NoMemoryError", "NumericError", "FileError", "ParseError", "BackendError",
+           "NotConvergedError", "StalledError", "NotPosdefError", "STEP_DTYPE", "LIBRARY_PATH"]

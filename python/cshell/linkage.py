@@ -1,0 +1,316 @@
+"""Linkages (cshell/linkage.h, linkage_format.h): loading, state access, deployment, outputs."""
+import ctypes
+import math
+from ctypes import byref, c_double
+
+import numpy as np
+
+from . import _lib
+from ._lib import lib
+
+_libm = ctypes.CDLL(None)
+_libm.hypot.restype, _libm.hypot.argtypes = c_double, [c_double, c_double]
+
+REST = {"flat": 0, "straight": 1}
+STACKING = {"sections": 0, "none": 1}
+
+# One row of a deployment table: the start state, then every converged step (deploy.h's
+# cs_deploy_step; the columns of `cshell deploy`'s deployment.csv).
+STEP_DTYPE = np.dtype([("angle_deg", "f8"), ("energy", "f8"), ("stretch", "f8"), ("bend", "f8"),
+                       ("twist", "f8"), ("torque", "f8"), ("max_von_mises", "f8"), ("max_abs_z", "f8"),
+                       ("iterations", "i4"), ("factorizations", "i8"), ("stable", "?"), ("escaped", "?"),
+                       ("status", "i4"), ("seconds", "f8")])
+
+
+def _step_dict(rec):
+    return {"angle_deg": rec.alpha_bar * 180 / math.pi, "energy": rec.energy, "stretch": rec.terms.stretch,
+            "bend": rec.terms.bend, "twist": rec.terms.twist, "torque": rec.torque,
+            "max_von_mises": rec.max_von_mises, "max_abs_z": rec.max_abs_z, "iterations": rec.iterations,
+            "factorizations": rec.factorizations, "stable": rec.stable, "escaped": rec.escaped,
+            "status": rec.status, "seconds": rec.seconds}
+
+
+class _LinkageFile(_lib.Handle):
+    """A loaded cs_linkage_file (definition, materials, deployment defaults)."""
+
+    def __init__(self, ptr):
+        super().__init__(ptr, lib.cs_linkage_file_destroy)
+
+
+class Deployment:
+    """What Linkage.deploy did: .steps (STEP_DTYPE rows: the start state, then each converged
+    step), .status ("ok", "not_posdef" for an unstable final state, "not_converged" for a failed
+    or stopped step, ...), .code (the cs_status), .message, .stopped (a callback returned False)."""
+
+    def __init__(self, steps, code, message, stopped):
+        self.steps = steps
+        self.code = code
+        self.status = _lib.status_name(code)
+        self.message = message
+        self.stopped = stopped
+
+    @property
+    def ok(self):
+        return self.code == _lib.OK
+
+    def __repr__(self):
+        return "<cshell.Deployment %s, %d steps, final angle %.4g deg, energy %.6g J>" % (
+            self.status, len(self.steps) - 1, self.steps["angle_deg"][-1], self.steps["energy"][-1])
+
+
+class Linkage(_lib.Handle):
+    """A linkage built from a cshell.linkage/1 file, a design (its flat linkage) or an OBJ line
+    graph, at its accepted state (the file's saved state, else the rest state)."""
+
+    def __init__(self, file_handle, rest=None, stacking=None, rest_length_solve=None):
+        self._file = file_handle
+        fptr = file_handle.ptr
+        if rest is not None or stacking is not None or rest_length_solve is not None:
+            m = lib.cs_linkage_file_model(fptr)
+            if rest is not None:
+                m.rest = REST[rest]
+            if stacking is not None:
+                m.stacking = STACKING[stacking]
+            if rest_length_solve is not None:
+                m.rest_length_solve = bool(rest_length_solve)
+            _lib.call(lib.cs_linkage_file_set_model, fptr, byref(m))
+        self.rest_length_report = _lib.cs_rest_length_report()
+        ptr = _lib.make(lib.cs_linkage_file_create_report, fptr, byref(self.rest_length_report))
+        super().__init__(ptr, lib.cs_linkage_destroy)
+        self._saved = None  # deployment settings written by save() after a deploy
+        self._joint_vars = np.array([lib.cs_linkage_joint_var(ptr, j) for j in range(self.njoints)], dtype=np.int64)
+
+    # ---- construction ----
+    @classmethod
+    def load(cls, path, **model):
+        """A cshell.linkage/1 or cshell.design/1 file (`cshell deploy`'s reader); model: rest
+        ("flat"/"straight"), stacking ("sections"/"none"), rest_length_solve (bool)."""
+        return cls(_LinkageFile(_lib.make(lib.cs_design_or_linkage_load, _lib.cstr(path))), **model)
+
+    @classmethod
+    def parse(cls, text, source="<string>", **model):
+        """A cshell.linkage/1 text."""
+        return cls(_LinkageFile(_lib.make(lib.cs_linkage_file_parse, text.encode(), _lib.cstr(source))), **model)
+
+    @classmethod
+    def from_obj(cls, obj_path, section_path, **model):
+        """An OBJ line graph with an ElasticRods cross-section JSON file (straight rest rods and a
+        rest-length solve by default, as `cshell deploy X.obj --section S.json`)."""
+        return cls(_LinkageFile(_lib.make(lib.cs_linkage_file_from_obj, _lib.cstr(obj_path),
+                                          _lib.cstr(section_path))), **model)
+
+    # ---- sizes and topology ----
+    @property
+    def njoints(self):
+        return lib.cs_linkage_njoints(self.ptr)
+
+    @property
+    def nsegments(self):
+        return lib.cs_linkage_nsegments(self.ptr)
+
+    @property
+    def nrods(self):
+        return lib.cs_linkage_nrods(self.ptr)
+
+    @property
+    def nvars(self):
+        return lib.cs_linkage_nvars(self.ptr)
+
+    def segment(self, seg):
+        """Topology of segment seg: joint_start, joint_end (-1 = free end), rod, family, var_offset, nvars."""
+        if not 0 <= seg < self.nsegments:
+            raise _lib.InvalidError(_lib.ERR_INVALID, "segment %d: out of range [0, %d)" % (seg, self.nsegments))
+        info = _lib.cs_linkage_segment_info()
+        lib.cs_linkage_segment(self.ptr, seg, byref(info))
+        return _lib.fields(info)
+
+    @property
+    def deployment_defaults(self):
+        """The file's deployment settings: angle_deg, delta_deg (NaN when absent), steps, perturbation (m)."""
+        d = lib.cs_linkage_file_deployment(self._file.ptr)
+        return {"angle_deg": d.angle * 180 / math.pi, "delta_deg": d.delta * 180 / math.pi, "steps": d.steps,
+                "perturbation": d.perturbation}
+
+    # ---- state ----
+    @property
+    def state(self):
+        """The accepted reduced variables q (copy; layout in cshell/linkage.h)."""
+        return _lib.array(lib.cs_linkage_state(self.ptr), self.nvars)
+
+    @property
+    def joint_positions(self):
+        """(njoints, 3) joint positions (m) at the accepted state."""
+        q = self.state
+        return np.stack([q[self._joint_vars + c] for c in range(3)], axis=1)
+
+    @property
+    def opening_angles(self):
+        """Opening angle of every joint (rad)."""
+        out = np.zeros(self.njoints)
+        lib.cs_linkage_opening_angles(self.ptr, lib.cs_linkage_state(self.ptr), _lib.dptr(out))
+        return out
+
+    @property
+    def average_angle(self):
+        """The average opening angle ᾱ (rad) of the actuated joints."""
+        return float(self.state[lib.cs_linkage_average_angle_index(self.ptr)])
+
+    def _nvertices(self):
+        return [lib.cs_rod_nvertices(lib.cs_linkage_segment_rod(self.ptr, s)) for s in range(self.nsegments)]
+
+    def centerlines(self):
+        """Every segment's rod centreline at the accepted state: a list of (nv, 3) arrays (m),
+        joint edges' vertices included."""
+        out = []
+        for s, nv in enumerate(self._nvertices()):
+            out.append(_lib.array(lib.cs_linkage_segment_state(self.ptr, s), 3 * nv).reshape(nv, 3))
+        return out
+
+    def energy(self):
+        """Elastic energy at the accepted state: dict total, stretch, bend, twist (J)."""
+        t = _lib.cs_rod_energy_terms()
+        e = lib.cs_linkage_energy(self.ptr, lib.cs_linkage_state(self.ptr), byref(t))
+        return {"total": e, "stretch": t.stretch, "bend": t.bend, "twist": t.twist}
+
+    def torque(self):
+        """τ = ∂E/∂ᾱ (N m) at the accepted state."""
+        tau = c_double()
+        _lib.call(lib.cs_linkage_torque, self.ptr, lib.cs_linkage_state(self.ptr), byref(tau))
+        return tau.value
+
+    def _von_mises_flat(self):
+        out = np.zeros(lib.cs_linkage_von_mises_count(self.ptr))
+        mx = c_double()
+        _lib.call(lib.cs_linkage_von_mises, self.ptr, lib.cs_linkage_state(self.ptr),
+                  lib.cs_linkage_file_stress(self._file.ptr), _lib.dptr(out), byref(mx))
+        return out, mx.value
+
+    def von_mises(self):
+        """Von Mises stress (Pa) per rod vertex at the accepted state: a list of arrays, one per
+        segment (the vertices of centerlines())."""
+        flat, _ = self._von_mises_flat()
+        return np.split(flat, np.cumsum(self._nvertices())[:-1])
+
+    def max_von_mises(self):
+        return self._von_mises_flat()[1]
+
+    # ---- deployment ----
+    def _default_bump(self):
+        """`cshell deploy --up`'s bump for a file without one: 1/1000 of the diagonal of the xy
+        bounding box of the file's joints (m); C's hypot, so that the bump is the tool's bitwise."""
+        d = lib.cs_linkage_file_def(self._file.ptr).contents
+        p = _lib.array(d.joint_positions, 3 * d.njoints).reshape(-1, 3)
+        span = p[:, :2].max(axis=0) - p[:, :2].min(axis=0)
+        return 1e-3 * _libm.hypot(float(span[0]), float(span[1]))
+
+    def deploy(self, angle=None, delta=None, steps=None, direction=0, callback=None, verbose=False):
+        """Deploy from the accepted state to the average opening angle `angle` (degrees) or by
+        `delta` degrees (default: the file's deployment settings) in `steps` continuation steps
+        (cs_linkage_deploy). direction +1/-1 buckles the interior up/down (the file's perturbation
+        with that sign, or 1/1000 of the joints' xy extent when it has none); 0 keeps the file's.
+        callback(step, nsteps, record) runs after every step (record: a dict of the step's
+        cs_deploy_step); returning False stops the deployment (status "not_converged",
+        .stopped True). Raises cshell.Error for invalid input (a target outside (0, 180) degrees,
+        no target); warnings (an unstable final state, a failed step) are in the result."""
+        if angle is not None and delta is not None:
+            raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: give at most one of angle and delta")
+        fptr, ptr = self._file.ptr, self.ptr
+        dep = lib.cs_linkage_file_deployment(fptr)
+        if angle is not None:
+            dep.angle, dep.delta = angle * math.pi / 180, math.nan
+        if delta is not None:
+            dep.delta, dep.angle = delta * math.pi / 180, math.nan
+        if steps is not None:
+            dep.steps = int(steps)
+        if direction:
+            dep.perturbation = math.copysign(abs(dep.perturbation) or self._default_bump(), direction)
+        if math.isnan(dep.angle) and math.isnan(dep.delta):
+            raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: missing the target angle or delta (the file has "
+                                                      "no deployment angle)")
+        start = self.average_angle
+        target = start + dep.delta if math.isnan(dep.angle) else dep.angle
+        K = dep.steps
+        rows = (_lib.cs_deploy_step * (K + 1))()
+        mat = lib.cs_linkage_file_stress(fptr)
+        q0 = lib.cs_linkage_state(ptr)
+        rows[0].alpha_bar = start
+        rows[0].energy = lib.cs_linkage_energy(ptr, q0, byref(rows[0].terms))
+        tau, vm = c_double(), c_double()
+        _lib.call(lib.cs_linkage_torque, ptr, q0, byref(tau))
+        _lib.call(lib.cs_linkage_von_mises, ptr, q0, mat, None, byref(vm))
+        rows[0].torque, rows[0].max_von_mises = tau.value, vm.value
+
+        d = lib.cs_deploy_def_default()
+        d.target_angle, d.steps, d.perturbation = target, K, dep.perturbation
+        d.materials = mat
+        d.newton.verbose = bool(verbose)
+        state = {"stopped": False, "exc": None}
+
+        def progress(ctx, step, nsteps, rec):
+            if callback is None:
+                return True
+            try:
+                go = callback(step, nsteps, _step_dict(rec.contents))
+            except BaseException as e:  # re-raised after the C call returns
+                state["exc"] = e
+                go = False
+            if go is False or state["exc"] is not None:
+                state["stopped"] = True
+                return False
+            return True
+
+        tramp = _lib.cs_deploy_progress(progress)
+        d.progress = tramp
+        q = _lib.array(q0, self.nvars)
+        err = _lib.cs_error()
+        steps_out = ctypes.cast(ctypes.addressof(rows) + ctypes.sizeof(_lib.cs_deploy_step),
+                                ctypes.POINTER(_lib.cs_deploy_step))
+        code = lib.cs_linkage_deploy(ptr, _lib.dptr(q), byref(d), steps_out, byref(err))
+        if state["exc"] is not None:
+            raise state["exc"]
+        _lib.check(code, err)
+        n = 1
+        while n <= K and rows[n].status == _lib.OK:
+            n += 1
+        table = _lib.table([_step_dict(rows[k]) for k in range(n)], STEP_DTYPE)
+        self._saved = _lib.cs_linkage_deployment(math.nan, math.nan, K, d.perturbation)
+        return Deployment(table, code, err.message.decode("utf-8", "replace"), state["stopped"])
+
+    # ---- outputs ----
+    def _deployment(self):
+        return byref(self._saved) if self._saved is not None else None
+
+    def to_json(self):
+        """The cshell.linkage/1 text of the file with this state (after deploy: with the
+        deployment's steps and perturbation, as `cshell deploy` writes deployed.json)."""
+        return _lib.take_text(_lib.make(lib.cs_linkage_file_json, self._file.ptr, self.ptr, self._deployment()))
+
+    def save(self, path):
+        """Write to_json() to path atomically (reloadable with Linkage.load)."""
+        _lib.call(lib.cs_linkage_file_write, self._file.ptr, self.ptr, self._deployment(), _lib.cstr(path))
+
+    def export_mesh(self, path):
+        """The swept cross-section solids (OBJ or PLY by the name's ending), coloured by stress."""
+        flat, _ = self._von_mises_flat()
+        _lib.call(lib.cs_export_linkage_mesh, _lib.cstr(path), self.ptr, None,
+                  lib.cs_linkage_file_section(self._file.ptr), _lib.dptr(flat))
+
+    def picture(self, path, top=False, title=None, subtitle=None):
+        """PNG of the accepted state coloured by von Mises stress (cs_linkage_picture_png)."""
+        flat, _ = self._von_mises_flat()
+        d = lib.cs_linkage_picture_def_default()
+        d.top = bool(top)
+        d.title = None if title is None else title.encode()
+        d.subtitle = None if subtitle is None else subtitle.encode()
+        _lib.call(lib.cs_linkage_picture_png, _lib.cstr(path), self.ptr, _lib.dptr(flat), byref(d))
+
+    def _repr_png_(self):
+        return _lib.png_bytes(lambda p: self.picture(p, subtitle="average opening angle %.2f deg" %
+                                                     (self.average_angle * 180 / math.pi)))
+
+    def __repr__(self):
+        if self.closed:
+            return "<cshell.Linkage (closed)>"
+        return "<cshell.Linkage %d joints, %d segments, %d rods, average angle %.4g deg>" % (
+            self.njoints, self.nsegments, self.nrods, self.average_angle * 180 / math.pi)
+

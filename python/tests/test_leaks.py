@@ -1,0 +1,40 @@
+"""Every library object the package creates is destroyed: the library's own allocation counters
+(cs_alloc_stats_get) return to their start after many create/destroy cycles."""
+import gc
+
+import cshell
+from conftest import example
+
+
+def cycle(closing):
+    d = cshell.Design.load(example("designs", "curved_lattice.json"))
+    lk = d.linkage()
+    lk.von_mises(), lk.centerlines(), lk.to_json()
+    s = cshell.Scenario.load(example("cantilever.json"))
+    r = s.solve()
+    if closing:
+        for h in (r, s, lk, d):
+            h.close()
+    return d, lk, s, r
+
+
+def test_no_leak_over_many_cycles_with_close():
+    cycle(True)  # the library's one-time allocations (if any) before the baseline
+    gc.collect()
+    before = cshell.alloc_stats()
+    for _ in range(30):
+        cycle(True)
+    after = cshell.alloc_stats()
+    assert after["blocks"] == before["blocks"] and after["bytes"] == before["bytes"]
+    assert after["calls"] > before["calls"] + 30 * 50  # the cycles did allocate
+
+
+def test_garbage_collection_frees_what_was_not_closed():
+    gc.collect()
+    before = cshell.alloc_stats()
+    objs = [cycle(False) for _ in range(10)]
+    assert cshell.alloc_stats()["blocks"] > before["blocks"]
+    del objs
+    gc.collect()
+    after = cshell.alloc_stats()
+    assert after["blocks"] == before["blocks"] and after["bytes"] == before["bytes"]
