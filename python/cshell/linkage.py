@@ -80,6 +80,11 @@ class Linkage(_lib.Handle):
         self._saved = None  # deployment settings written by save() after a deploy
         self._joint_vars = np.array([lib.cs_linkage_joint_var(ptr, j) for j in range(self.njoints)], dtype=np.int64)
 
+    def close(self):
+        """Free the linkage and its file's definition now."""
+        super().close()
+        self._file.close()
+
     # ---- construction ----
     @classmethod
     def load(cls, path, **model):

@@ -38,3 +38,15 @@ def test_garbage_collection_frees_what_was_not_closed():
     gc.collect()
     after = cshell.alloc_stats()
     assert after["blocks"] == before["blocks"] and after["bytes"] == before["bytes"]
+
+
+def test_close_frees_everything_at_once():
+    gc.disable()  # what close() frees, not the collector
+    try:
+        before = cshell.alloc_stats()
+        lk = cshell.Linkage.load(example("designs", "curved_lattice.json"))
+        assert cshell.alloc_stats()["blocks"] > before["blocks"]
+        lk.close()  # the linkage and its file, while the Python object still exists
+        assert cshell.alloc_stats()["blocks"] == before["blocks"]
+    finally:
+        gc.enable()
