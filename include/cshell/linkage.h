@@ -162,6 +162,8 @@ int64_t cs_linkage_average_angle_index(const cs_linkage *lk);
  * in-plane opening included, so it suits states near the targets (e.g. a target shape); for a
  * deployment from flat, pinning a joint is the unbiased choice. weight 0 = off. */
 cs_status cs_linkage_set_attraction(cs_linkage *lk, double weight, const double *targets, cs_error *err);
+/* Y V0 = Σ EA l̄ over the rod edges (J): the energy scale of a unit strain of the whole linkage. */
+double cs_linkage_stiffness_volume(const cs_linkage *lk);
 /* An external potential of the joint positions (e.g. the attraction to a target surface that removes
  * the rigid motion of a deployed state, thesis §3.4): eval gets the 3 njoints joint positions and
  * returns the energy (J), and when grad / hess are not NULL adds its gradient (3 njoints) and sets

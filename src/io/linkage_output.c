@@ -136,8 +136,10 @@ static cs_status lo_restore(const cs_linkage_file *f, cs_linkage *lk, cs_error *
     if (st == CS_OK) st = cs_linkage_set_state(lk, q, err);
     if (st == CS_OK) {
         double E = cs_linkage_energy(lk, cs_linkage_state(lk), NULL);
-        double scale = fmax(fabs(f->state_energy), 1e-300);
-        if (!(fabs(E - f->state_energy) <= 1e-8 * scale + 1e-300))
+        /* relative, down to round-off: a state that rests stress-free has an energy of 1e-25 J or so,
+         * whose digits are noise; 1e-16 Y V0 is the energy of strains of about 1e-8 */
+        double tol = 1e-8 * fabs(f->state_energy) + 1e-16 * cs_linkage_stiffness_volume(lk);
+        if (!(fabs(E - f->state_energy) <= tol))
             st = cs_error_set(err, CS_ERR_INVALID, "state: the restored state has energy %.17g J, but the file "
                               "says %.17g J (the state does not belong to this linkage)", E, f->state_energy);
     }

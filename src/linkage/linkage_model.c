@@ -166,6 +166,17 @@ double csi_lk_attraction(const cs_linkage *lk, const double *q, double *g, cs_sp
     return e;
 }
 
+double cs_linkage_stiffness_volume(const cs_linkage *lk)
+{
+    double yv = 0;
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        const cs_rod *rod = lk->segs[s].rod;
+        const double *lb = cs_rod_rest_lengths(rod);
+        for (int64_t e = 0; e < cs_rod_nedges(rod); ++e) yv += cs_rod_edge(rod, e)->EA * lb[e];
+    }
+    return yv;
+}
+
 cs_status cs_linkage_set_attraction(cs_linkage *lk, double weight, const double *targets, cs_error *err)
 {
     if (!lk || !isfinite(weight) || weight < 0)
@@ -180,12 +191,7 @@ cs_status cs_linkage_set_attraction(cs_linkage *lk, double weight, const double 
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     /* Scale of the thesis' non-dimensionalized objective E/(Y V0) + w T, T = |x − x̂|²/(2 l0²)
      * (Appendix A.2): k = w Y V0 / l0², with Y V0 = Σ EA l̄ over the rod edges. */
-    double yv = 0, lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (int64_t s = 0; s < lk->ns; ++s) {
-        const cs_rod *rod = lk->segs[s].rod;
-        const double *lb = cs_rod_rest_lengths(rod);
-        for (int64_t e = 0; e < cs_rod_nedges(rod); ++e) yv += cs_rod_edge(rod, e)->EA * lb[e];
-    }
+    double yv = cs_linkage_stiffness_volume(lk), lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (int64_t j = 0; j < lk->nj; ++j)
         for (int c = 0; c < 3; ++c) {
             double v = targets ? targets[3 * j + c] : lk->q[CS_JV_N * j + CS_JV_P + c];

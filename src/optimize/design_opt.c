@@ -80,16 +80,6 @@ static double bbox_diagonal(const cs_linkage *lk, const double *q)
 }
 
 /* Y V0 = Σ EA l̄ over the rod edges (the thesis' energy scale). */
-static double stiffness_volume(const cs_linkage *lk)
-{
-    double s = 0;
-    for (int64_t k = 0; k < cs_linkage_nsegments(lk); ++k) {
-        const cs_rod *rod = cs_linkage_segment_rod(lk, k);
-        const double *lb = cs_rod_rest_lengths(rod);
-        for (int64_t e = 0; e < cs_rod_nedges(rod); ++e) s += cs_rod_edge(rod, e)->EA * lb[e];
-    }
-    return s;
-}
 
 /* Equilibrium from the linkage's state moved to q0 (in/out); stable and converged, else a status.
  * at_state: q is an equilibrium already (a restored one): factor there without iterating. */
@@ -454,7 +444,7 @@ cs_design_opt *cs_design_opt_create(cs_design *d, const double *q0, cs_linkage *
         st = cs_error_set(err, CS_ERR_INVALID, "design optimization: the linkage (%lld rest parameters) is not the "
                           "design's (%lld)", (long long)o->np, (long long)(o->nr - 3 * o->nj));
     if (st == CS_OK) memcpy(o->q_last, q0, sizeof(double) * (size_t)o->nq);
-    if (st == CS_OK) o->yv0 = stiffness_volume(lk);
+    if (st == CS_OK) o->yv0 = cs_linkage_stiffness_volume(lk);
     if (st == CS_OK) st = make_min_chords(o, err);
     if (st == CS_OK) st = start(o, alpha, err);
     if (st != CS_OK) cs_design_opt_destroy(&o);

@@ -218,6 +218,11 @@ sec 5e-324 "0.02, 0.002" sec_young.json       # once blamed on the OBJ file
 check_error "deploy: subnormal young" 3 "sec_young.json: young: 4.94066e-324 MPa is outside" "$TOOL" deploy "$OBJ" --section "$TMP/sec_young.json" --delta 0.5 --steps 1 -o "$TMP/d2"
 check_error "solve: subnormal polygon section" 3 "sections.strip: section: the area would be about 10^-647" "$TOOL" solve fuzz/regressions/scenario/polygon_subnormal_triangle.json -o "$TMP/sub.json"
 
+# a saved state that rests stress-free (energy at round-off, 1e-25 J) continues: the energy check of a
+# restored state has a floor at round-off instead of being relative only
+check "deploy: a stress-free deployment" 0 "$TOOL" deploy examples/designs/curved_lattice.json -o "$TMP/free"
+check "deploy: continues from its stress-free saved state" 0 "$TOOL" deploy "$TMP/free/deployed.json" --delta -5 --steps 2 -o "$TMP/free2"
+
 . "$(dirname "$0")/layout.sh"
 . "$(dirname "$0")/import.sh"
 . "$(dirname "$0")/generate.sh"
