@@ -91,5 +91,7 @@ int cs_cmd_import(int argc, char **argv);
 int cs_cmd_optimize(int argc, char **argv);
 /* `cshell generate`: a design from a topology family and edits (cli/cmd_generate.c). */
 int cs_cmd_generate(int argc, char **argv);
+/* `cshell surface`: a target surface from a named shape, or a surface file exported (cli/cmd_surface.c). */
+int cs_cmd_surface(int argc, char **argv);
 
 #endif

@@ -31,6 +31,7 @@ static const cs_cli_command cs_commands[] = {
      cs_cmd_optimize},
     {"generate", "a design from a topology family and edits (-> cshell.design/1, opening angles)",
      cs_cmd_generate},
+    {"surface", "a target surface from a named shape (-> cshell.surface/1, OBJ mesh)", cs_cmd_surface},
 };
 
 #define CS_NCOMMANDS (sizeof cs_commands / sizeof cs_commands[0])

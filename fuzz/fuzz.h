@@ -35,6 +35,8 @@ int csi_fuzz_trimesh_ply(const uint8_t *data, size_t size);
 /* DXF / SVG drawing text into curves, then the curve network of a design (fuzz/fuzz_drawing.c). */
 int csi_fuzz_drawing_dxf(const uint8_t *data, size_t size);
 int csi_fuzz_drawing_svg(const uint8_t *data, size_t size);
+/* cshell.surface/1 text, then evaluation, sampling and writing back of the patch. */
+int csi_fuzz_surface(const uint8_t *data, size_t size);
 
 /* The bytes as a NUL-terminated text (cs_malloc'd; an embedded NUL ends it early, as it
  * would for a file read by the tool). Aborts when out of memory. */

@@ -22,6 +22,7 @@ seeds() {
         design) ls examples/designs/*.json bench/data/*.json ;;
         obj) ls tests/data/elasticrods/*.obj ;;
         section_json) ls tests/data/elasticrods/cross_sections/*.json ;;
+        surface) ls examples/surfaces/*.json ;;
         mesh2d | trimesh_obj | trimesh_ply) ;;
     esac
 }

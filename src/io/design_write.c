@@ -11,7 +11,6 @@
  * reads back to the same double). */
 #include <inttypes.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,6 +19,7 @@
 #include "cshell/io.h"
 #include "io/design_format_internal.h"
 #include "io/json_read.h"
+#include "io/text_buf.h"
 
 cs_design_write_def cs_design_write_def_default(void)
 {
@@ -34,74 +34,11 @@ cs_design_write_def cs_design_write_def_default(void)
     return d;
 }
 
-/* A growing text buffer; after a failure (out of memory) every append is a no-op. */
-typedef struct dw_buf {
-    char *s;
-    size_t n, cap;
-    bool failed;
-} dw_buf;
-
-static void dw_put(dw_buf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void dw_put(dw_buf *b, const char *fmt, ...)
-{
-    if (b->failed) return;
-    for (;;) {
-        va_list ap;
-        va_start(ap, fmt);
-        int m = vsnprintf(b->s ? b->s + b->n : NULL, b->s ? b->cap - b->n : 0, fmt, ap);
-        va_end(ap);
-        if (m < 0) {
-            b->failed = true;
-            return;
-        }
-        if (b->s && b->n + (size_t)m < b->cap) {
-            b->n += (size_t)m;
-            return;
-        }
-        size_t cap = b->cap ? b->cap : 4096;
-        while (cap <= b->n + (size_t)m) cap *= 2;
-        char *s = cs_realloc(b->s, cap);
-        if (!s) {
-            b->failed = true;
-            return;
-        }
-        b->s = s, b->cap = cap;
-    }
-}
-
-/* A JSON string literal (control characters escaped as \u00XX). */
-static void dw_string(dw_buf *b, const char *s)
-{
-    dw_put(b, "\"");
-    for (const unsigned char *p = (const unsigned char *)s; *p; ++p) {
-        if (*p == '"' || *p == '\\') dw_put(b, "\\%c", *p);
-        else if (*p < 0x20) dw_put(b, "\\u%04x", *p);
-        else dw_put(b, "%c", *p);
-    }
-    dw_put(b, "\"");
-}
-
 /* A number: %.10g, tiny magnitudes (and -0) as 0. */
-static void dw_num(dw_buf *b, double v)
+static void dw_num(csi_text_buf *b, double v)
 {
     if (fabs(v) < 1e-13) v = 0;
-    dw_put(b, "%.10g", v);
-}
-
-/* A number that reads back to the same double: the shortest of %.15g, %.16g and %.17g that does
- * (%.17g always does), so that 0.1 stays 0.1; -0 as "-0.0" (JSON "-0" is the integer 0). */
-static void dw_exact(dw_buf *b, double v)
-{
-    if (v == 0 && signbit(v)) {
-        dw_put(b, "-0.0");
-        return;
-    }
-    char s[32];
-    for (int p = 15; p <= 17; ++p) {
-        snprintf(s, sizeof s, "%.*g", p, v);
-        if (p == 17 || strtod(s, NULL) == v) break;
-    }
-    dw_put(b, "%s", s);
+    csi_text_put(b, "%.10g", v);
 }
 
 static cs_status dw_check(const cs_design_write_def *d, cs_error *err)
@@ -122,66 +59,66 @@ static cs_status dw_check(const cs_design_write_def *d, cs_error *err)
 char *cs_design_file_format_text(const cs_design_write_def *d, cs_error *err)
 {
     if (dw_check(d, err) != CS_OK) return NULL;
-    dw_buf b = {NULL, 0, 0, false};
-    dw_put(&b, "{\n  \"format\": \"%s\",\n", CS_DESIGN_FORMAT);
-    if (d->name) dw_put(&b, "  \"name\": "), dw_string(&b, d->name), dw_put(&b, ",\n");
-    if (d->description) dw_put(&b, "  \"description\": "), dw_string(&b, d->description), dw_put(&b, ",\n");
-    dw_put(&b, "  \"materials\": {"), dw_string(&b, d->material_name), dw_put(&b, ": {\"E\": ");
-    dw_num(&b, d->E), dw_put(&b, ", \"nu\": "), dw_num(&b, d->nu);
-    if (d->density > 0) dw_put(&b, ", \"density\": "), dw_num(&b, d->density);
-    dw_put(&b, "}},\n  \"sections\": {"), dw_string(&b, d->section_name);
-    dw_put(&b, ": {\"type\": \"rectangle\", \"width\": "), dw_num(&b, d->width);
-    dw_put(&b, ", \"height\": "), dw_num(&b, d->height), dw_put(&b, "}},\n");
-    dw_put(&b, "  \"material\": "), dw_string(&b, d->material_name), dw_put(&b, ",\n");
-    dw_put(&b, "  \"section\": "), dw_string(&b, d->section_name), dw_put(&b, ",\n");
-    dw_put(&b, "  \"control_points\": %" PRId64 ",\n  \"edges_per_segment\": %" PRId64 ",\n", d->control_points,
+    csi_text_buf b = {NULL, 0, 0, false};
+    csi_text_put(&b, "{\n  \"format\": \"%s\",\n", CS_DESIGN_FORMAT);
+    if (d->name) csi_text_put(&b, "  \"name\": "), csi_text_string(&b, d->name), csi_text_put(&b, ",\n");
+    if (d->description) csi_text_put(&b, "  \"description\": "), csi_text_string(&b, d->description), csi_text_put(&b, ",\n");
+    csi_text_put(&b, "  \"materials\": {"), csi_text_string(&b, d->material_name), csi_text_put(&b, ": {\"E\": ");
+    dw_num(&b, d->E), csi_text_put(&b, ", \"nu\": "), dw_num(&b, d->nu);
+    if (d->density > 0) csi_text_put(&b, ", \"density\": "), dw_num(&b, d->density);
+    csi_text_put(&b, "}},\n  \"sections\": {"), csi_text_string(&b, d->section_name);
+    csi_text_put(&b, ": {\"type\": \"rectangle\", \"width\": "), dw_num(&b, d->width);
+    csi_text_put(&b, ", \"height\": "), dw_num(&b, d->height), csi_text_put(&b, "}},\n");
+    csi_text_put(&b, "  \"material\": "), csi_text_string(&b, d->material_name), csi_text_put(&b, ",\n");
+    csi_text_put(&b, "  \"section\": "), csi_text_string(&b, d->section_name), csi_text_put(&b, ",\n");
+    csi_text_put(&b, "  \"control_points\": %" PRId64 ",\n  \"edges_per_segment\": %" PRId64 ",\n", d->control_points,
               d->edges_per_segment);
-    dw_put(&b, "  \"nodes\": [\n");
+    csi_text_put(&b, "  \"nodes\": [\n");
     for (int64_t i = 0; i < d->nnodes; ++i) {
-        dw_put(&b, "    ["), dw_num(&b, d->xy[2 * i]), dw_put(&b, ", "), dw_num(&b, d->xy[2 * i + 1]);
-        dw_put(&b, "]%s\n", i + 1 < d->nnodes ? "," : "");
+        csi_text_put(&b, "    ["), dw_num(&b, d->xy[2 * i]), csi_text_put(&b, ", "), dw_num(&b, d->xy[2 * i + 1]);
+        csi_text_put(&b, "]%s\n", i + 1 < d->nnodes ? "," : "");
     }
-    dw_put(&b, "  ],\n  \"curves\": [\n");
+    csi_text_put(&b, "  ],\n  \"curves\": [\n");
     int64_t nseg = 0;
     for (int64_t c = 0; c < d->ncurves; ++c) {
-        dw_put(&b, "    [");
+        csi_text_put(&b, "    [");
         for (int64_t k = 0; k < d->curves[c].nnodes; ++k)
-            dw_put(&b, "%s%" PRId64, k ? ", " : "", d->curves[c].nodes[k]);
-        dw_put(&b, "]%s\n", c + 1 < d->ncurves ? "," : "");
+            csi_text_put(&b, "%s%" PRId64, k ? ", " : "", d->curves[c].nodes[k]);
+        csi_text_put(&b, "]%s\n", c + 1 < d->ncurves ? "," : "");
         nseg += d->curves[c].nnodes > 1 ? d->curves[c].nnodes - 1 : 0;
     }
-    dw_put(&b, "  ]");
+    csi_text_put(&b, "  ]");
     if (d->offsets && d->control_points > 0 && nseg > 0) {
-        dw_put(&b, ",\n  \"offsets\": [\n");
+        csi_text_put(&b, ",\n  \"offsets\": [\n");
         for (int64_t s = 0; s < nseg; ++s) {
-            dw_put(&b, "    [");
+            csi_text_put(&b, "    [");
             for (int64_t i = 0; i < d->control_points; ++i)
-                dw_put(&b, "%s", i ? ", " : ""), dw_num(&b, d->offsets[s * d->control_points + i]);
-            dw_put(&b, "]%s\n", s + 1 < nseg ? "," : "");
+                csi_text_put(&b, "%s", i ? ", " : ""), dw_num(&b, d->offsets[s * d->control_points + i]);
+            csi_text_put(&b, "]%s\n", s + 1 < nseg ? "," : "");
         }
-        dw_put(&b, "  ]");
+        csi_text_put(&b, "  ]");
     }
     if (d->nactuated > 0 && d->actuated) {
-        dw_put(&b, ",\n  \"actuation\": {\"nodes\": [");
-        for (int64_t i = 0; i < d->nactuated; ++i) dw_put(&b, "%s%" PRId64, i ? ", " : "", d->actuated[i]);
-        dw_put(&b, "]}");
+        csi_text_put(&b, ",\n  \"actuation\": {\"nodes\": [");
+        for (int64_t i = 0; i < d->nactuated; ++i) csi_text_put(&b, "%s%" PRId64, i ? ", " : "", d->actuated[i]);
+        csi_text_put(&b, "]}");
     }
-    if (d->pin_node >= 0) dw_put(&b, ",\n  \"pin_node\": %" PRId64, d->pin_node);
+    if (d->pin_node >= 0) csi_text_put(&b, ",\n  \"pin_node\": %" PRId64, d->pin_node);
     bool angle = isfinite(d->deploy_angle_deg), delta = isfinite(d->deploy_delta_deg);
     if (angle || delta || d->deploy_steps > 0 || d->deploy_perturbation != 0) {
         const char *sep = "";
-        dw_put(&b, ",\n  \"deployment\": {");
-        if (angle) dw_put(&b, "\"angle_deg\": "), dw_num(&b, d->deploy_angle_deg), sep = ", ";
-        if (delta) dw_put(&b, "%s\"delta_deg\": ", sep), dw_num(&b, d->deploy_delta_deg), sep = ", ";
-        if (d->deploy_steps > 0) dw_put(&b, "%s\"steps\": %d", sep, d->deploy_steps), sep = ", ";
-        if (d->deploy_perturbation != 0) dw_put(&b, "%s\"perturbation\": ", sep), dw_num(&b, d->deploy_perturbation);
-        dw_put(&b, "}");
+        csi_text_put(&b, ",\n  \"deployment\": {");
+        if (angle) csi_text_put(&b, "\"angle_deg\": "), dw_num(&b, d->deploy_angle_deg), sep = ", ";
+        if (delta) csi_text_put(&b, "%s\"delta_deg\": ", sep), dw_num(&b, d->deploy_delta_deg), sep = ", ";
+        if (d->deploy_steps > 0) csi_text_put(&b, "%s\"steps\": %d", sep, d->deploy_steps), sep = ", ";
+        if (d->deploy_perturbation != 0) csi_text_put(&b, "%s\"perturbation\": ", sep), dw_num(&b, d->deploy_perturbation);
+        csi_text_put(&b, "}");
     }
     if (d->symmetry_rotations > 0) {
-        dw_put(&b, ",\n  \"symmetry\": {\"rotations\": %" PRId64 ", \"centre\": [", d->symmetry_rotations);
-        dw_num(&b, d->symmetry_centre[0]), dw_put(&b, ", "), dw_num(&b, d->symmetry_centre[1]), dw_put(&b, "]}");
+        csi_text_put(&b, ",\n  \"symmetry\": {\"rotations\": %" PRId64 ", \"centre\": [", d->symmetry_rotations);
+        dw_num(&b, d->symmetry_centre[0]), csi_text_put(&b, ", "), dw_num(&b, d->symmetry_centre[1]), csi_text_put(&b, "]}");
     }
-    dw_put(&b, "\n}\n");
+    csi_text_put(&b, "\n}\n");
     if (b.failed) {
         cs_free(b.s);
         cs_error_set(err, CS_ERR_NOMEM, "design writer: out of memory");
@@ -225,7 +162,7 @@ cs_status cs_design_file_write(const cs_design_write_def *d, const char *path, c
 
 /* value of a kept key on one line (jansson: ", " and ": " separators without JSON_INDENT or
  * JSON_COMPACT; %.17g); arrays of arrays or objects (curves) one element per line. */
-static void dw_json(dw_buf *b, const json_t *value)
+static void dw_json(csi_text_buf *b, const json_t *value)
 {
     const size_t flags = JSON_ENCODE_ANY | JSON_REAL_PRECISION(17);
     size_t n = json_is_array(value) ? json_array_size(value) : 0;
@@ -237,25 +174,25 @@ static void dw_json(dw_buf *b, const json_t *value)
             b->failed = true;
             return;
         }
-        if (rows) dw_put(b, "%s    %s%s", i ? ",\n" : "[\n", s, i + 1 < n ? "" : "\n  ]");
-        else dw_put(b, "%s", s);
+        if (rows) csi_text_put(b, "%s    %s%s", i ? ",\n" : "[\n", s, i + 1 < n ? "" : "\n  ]");
+        else csi_text_put(b, "%s", s);
         cs_free(s);
     }
 }
 
 /* "offsets" from q: k per segment, segments numbered curve by curve along each curve
  * (cs_design_offset_index, as the reader fills them). */
-static void dw_offsets(dw_buf *b, const cs_design *d, const double *q)
+static void dw_offsets(csi_text_buf *b, const cs_design *d, const double *q)
 {
     int64_t ns = cs_design_nsegments(d), k = cs_design_control_points(d);
-    dw_put(b, "[\n");
+    csi_text_put(b, "[\n");
     for (int64_t s = 0; s < ns; ++s) {
         const double *o = q + cs_design_offset_index(d, s);
-        dw_put(b, "    [");
-        for (int64_t i = 0; i < k; ++i) dw_put(b, "%s", i ? ", " : ""), dw_exact(b, o[i]);
-        dw_put(b, "]%s\n", s + 1 < ns ? "," : "");
+        csi_text_put(b, "    [");
+        for (int64_t i = 0; i < k; ++i) csi_text_put(b, "%s", i ? ", " : ""), csi_text_exact(b, o[i]);
+        csi_text_put(b, "]%s\n", s + 1 < ns ? "," : "");
     }
-    dw_put(b, "  ]");
+    csi_text_put(b, "  ]");
 }
 
 /* Whether q still has the file's symmetry (Q(reduce(q)) = q to 1e-9 of the layout's extent): a design
@@ -296,29 +233,29 @@ char *cs_design_file_format_q(const cs_design_file *f, const double *q, cs_error
     const json_t *root = csi_design_file_json(f);
     /* offsets where the file had them, else after the curves (left out only when k = 0) */
     bool offsets = json_object_get(root, "offsets") || cs_design_control_points(d) > 0;
-    dw_buf b = {NULL, 0, 0, false};
+    csi_text_buf b = {NULL, 0, 0, false};
     const char *key, *sep = "{\n";
     const json_t *v;
     bool keep_symmetry = keeps_symmetry(f, q);
     json_object_foreach ((json_t *)root, key, v) {
         if (strcmp(key, "symmetry") == 0 && !keep_symmetry) continue;
-        dw_put(&b, "%s  ", sep), dw_string(&b, key), dw_put(&b, ": "), sep = ",\n";
+        csi_text_put(&b, "%s  ", sep), csi_text_string(&b, key), csi_text_put(&b, ": "), sep = ",\n";
         if (strcmp(key, "nodes") == 0) {
-            dw_put(&b, "[\n");
+            csi_text_put(&b, "[\n");
             for (int64_t i = 0; i < nn; ++i) {
-                dw_put(&b, "    ["), dw_exact(&b, q[2 * i]), dw_put(&b, ", "), dw_exact(&b, q[2 * i + 1]);
-                dw_put(&b, "]%s\n", i + 1 < nn ? "," : "");
+                csi_text_put(&b, "    ["), csi_text_exact(&b, q[2 * i]), csi_text_put(&b, ", "), csi_text_exact(&b, q[2 * i + 1]);
+                csi_text_put(&b, "]%s\n", i + 1 < nn ? "," : "");
             }
-            dw_put(&b, "  ]");
+            csi_text_put(&b, "  ]");
         } else if (strcmp(key, "offsets") == 0) {
             dw_offsets(&b, d, q);
         } else {
             dw_json(&b, v);
         }
         if (strcmp(key, "curves") == 0 && offsets && !json_object_get(root, "offsets"))
-            dw_put(&b, ",\n  \"offsets\": "), dw_offsets(&b, d, q);
+            csi_text_put(&b, ",\n  \"offsets\": "), dw_offsets(&b, d, q);
     }
-    dw_put(&b, "\n}\n");
+    csi_text_put(&b, "\n}\n");
     if (b.failed || cs_alloc_stats_get().failures != failures) {
         cs_free(b.s);
         cs_error_set(err, CS_ERR_NOMEM, "design writer: out of memory");
