@@ -26,6 +26,8 @@ int bench_reps_left(const bench_result *runs, int done, int reps);
 bool bench_selected(const char *name);
 /* Deployment benchmarks (bench_linkage.c). */
 void bench_linkages(int reps, bool quick);
+/* Planarization benchmark (bench_planarize.c): a 10 × 10 dome, median of reps runs. */
+void bench_planarize(int reps);
 /* Design-optimization benchmark (bench_optimize.c): one run. */
 void bench_optimize(bool quick);
 

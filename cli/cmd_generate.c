@@ -333,26 +333,6 @@ static int cs_gen_build(const cs_gen_args *a, cs_layout *L)
 /* ---------------------------------------------------------------------------------- */
 /* Outputs */
 
-/* The default description: "cshell generate" and the arguments, without the output. */
-static char *cs_gen_command_line(int argc, char **argv)
-{
-    size_t n = 32;
-    for (int i = 0; i < argc; ++i) n += strlen(argv[i]) + 3;
-    char *s = cs_malloc(n);
-    if (!s) return NULL;
-    strcpy(s, "cshell generate");
-    for (int i = 1; i < argc; ++i) {
-        const char *x = argv[i];
-        if (!strcmp(x, "-o") || !strcmp(x, "--output")) {
-            ++i;
-            continue;
-        }
-        if (!strncmp(x, "--output=", 9)) continue;
-        strcat(s, " "), strcat(s, x);
-    }
-    return s;
-}
-
 /* The rotation order a ring keeps through its edits (its copies about the origin; design optimization
  * then varies one copy), or 0 (other families, or edits that broke it). */
 static int64_t cs_gen_rotations(const cs_gen_args *a, const cs_layout *L)
@@ -477,7 +457,8 @@ static int cs_gen_run(const cs_gen_args *a, int argc, char **argv)
 {
     cs_layout L;
     memset(&L, 0, sizeof L);
-    char *desc = a->description ? NULL : cs_gen_command_line(argc, argv), *text = NULL;
+    static const char *const outputs[] = {"-o", "--output", NULL};
+    char *desc = a->description ? NULL : cs_cli_command_line("generate", argc, argv, outputs), *text = NULL;
     int code = cs_gen_build(a, &L);
     if (code == CS_EXIT_OK) code = cs_gen_text(a, &L, desc, &text);
     if (code == CS_EXIT_OK) code = cs_gen_angles(a, &L);

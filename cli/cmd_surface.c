@@ -137,22 +137,6 @@ static int parse(int argc, char **argv, surface_args *a)
     return cs_cli_distinct("surface", 3, files) ? CS_EXIT_OK : CS_EXIT_USAGE;
 }
 
-/* The default description: the command line without the outputs. */
-static void command_line(int argc, char **argv, char *out, size_t n)
-{
-    snprintf(out, n, "cshell surface");
-    for (int i = 1; i < argc; ++i) {
-        const char *x = argv[i];
-        if (!strcmp(x, "-o") || !strcmp(x, "--output") || !strcmp(x, "--obj") || !strcmp(x, "--obj-cells")) {
-            ++i;
-            continue;
-        }
-        if (!strncmp(x, "--output=", 9) || !strncmp(x, "--obj=", 6) || !strncmp(x, "--obj-cells=", 12)) continue;
-        size_t len = strlen(out);
-        snprintf(out + len, n - len, " %s", x);
-    }
-}
-
 static int run(const surface_args *a, int argc, char **argv)
 {
     cs_error err;
@@ -164,8 +148,8 @@ static int run(const surface_args *a, int argc, char **argv)
         cs_cli_error("%s", err.message);
         return cs_cli_exit_code(err.status);
     }
-    char desc[1024];
-    command_line(argc, argv, desc, sizeof desc);
+    static const char *const outputs[] = {"-o", "--output", "--obj", "--obj-cells", NULL};
+    char *desc = cs_cli_command_line("surface", argc, argv, outputs);
     cs_status st = CS_OK;
     if (a->output)
         st = cs_surface_write(s, a->name ? a->name : (a->from_file ? NULL : a->input),
@@ -196,6 +180,7 @@ static int run(const surface_args *a, int argc, char **argv)
     }
     cs_trimesh_destroy(&m);
     cs_surface_destroy(&s);
+    cs_free(desc);
     return code;
 }
 

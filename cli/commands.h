@@ -59,6 +59,17 @@ typedef struct cs_cli_file {
     bool output;
 } cs_cli_file;
 
+/* One member of a JSON report (the writers of report.json files): `    "key": v,` (comma: the ",";
+ * %.17g, null when v is not finite). */
+void cs_cli_json_number(cs_atomic_file *f, cs_error *err, const char *key, double v, bool comma);
+/* One top-level string member `  "key": "v",` (quotes, backslashes and control characters escaped). */
+void cs_cli_json_string(cs_atomic_file *f, cs_error *err, const char *key, const char *v);
+
+/* "cshell <cmd> ARGS..." of argv[1..argc) without the options named in skip (NULL-terminated:
+ * "-o", "--output", ...; given as "-o X", "--output X" or "--output=X"): the default description
+ * of a written file (cs_free it; NULL when out of memory). */
+char *cs_cli_command_line(const char *cmd, int argc, char **argv, const char *const *skip);
+
 /* Does path end with suffix (".obj"), in any case, after at least one character? */
 bool cs_cli_ends_with(const char *path, const char *suffix);
 /* Symmetry-breaking bump of a deployment: the file's, or 1/1000 of the flat joints' extent when it
@@ -91,6 +102,8 @@ int cs_cmd_import(int argc, char **argv);
 int cs_cmd_optimize(int argc, char **argv);
 /* `cshell generate`: a design from a topology family and edits (cli/cmd_generate.c). */
 int cs_cmd_generate(int argc, char **argv);
+/* `cshell flatten`: planarization of a target surface into a design (cli/cmd_flatten.c). */
+int cs_cmd_flatten(int argc, char **argv);
 /* `cshell surface`: a target surface from a named shape, or a surface file exported (cli/cmd_surface.c). */
 int cs_cmd_surface(int argc, char **argv);
 

@@ -32,6 +32,8 @@ static const cs_cli_command cs_commands[] = {
     {"generate", "a design from a topology family and edits (-> cshell.design/1, opening angles)",
      cs_cmd_generate},
     {"surface", "a target surface from a named shape (-> cshell.surface/1, OBJ mesh)", cs_cmd_surface},
+    {"flatten", "planarization: a flat layout that deploys onto a target surface (cshell.surface/1 -> cshell.design/1)",
+     cs_cmd_flatten},
 };
 
 #define CS_NCOMMANDS (sizeof cs_commands / sizeof cs_commands[0])
@@ -211,6 +213,47 @@ double cs_cli_deploy_perturbation(const cs_linkage_file *f, int direction)
         p = 1e-3 * hypot(hi[0] - lo[0], hi[1] - lo[1]);
     }
     return direction * fabs(p);
+}
+
+char *cs_cli_command_line(const char *cmd, int argc, char **argv, const char *const *skip)
+{
+    size_t n = strlen(cmd) + 16;
+    for (int i = 1; i < argc; ++i) n += strlen(argv[i]) + 1;
+    char *s = cs_malloc(n);
+    if (!s) return NULL;
+    snprintf(s, n, "cshell %s", cmd);
+    for (int i = 1; i < argc; ++i) {
+        const char *x = argv[i];
+        bool drop = false, with_value = false;
+        for (int k = 0; skip[k] && !drop; ++k) {
+            size_t len = strlen(skip[k]);
+            with_value = strcmp(x, skip[k]) == 0;
+            drop = with_value || (strncmp(x, skip[k], len) == 0 && x[len] == '=');
+        }
+        if (drop) {
+            i += with_value;
+            continue;
+        }
+        strcat(s, " "), strcat(s, x);
+    }
+    return s;
+}
+
+void cs_cli_json_number(cs_atomic_file *f, cs_error *err, const char *key, double v, bool comma)
+{
+    if (isfinite(v)) cs_atomic_printf(f, err, "    \"%s\": %.17g%s\n", key, v, comma ? "," : "");
+    else cs_atomic_printf(f, err, "    \"%s\": null%s\n", key, comma ? "," : "");
+}
+
+void cs_cli_json_string(cs_atomic_file *f, cs_error *err, const char *key, const char *v)
+{
+    cs_atomic_printf(f, err, "  \"%s\": \"", key);
+    for (const char *c = v ? v : ""; *c; ++c) {
+        if (*c == '"' || *c == '\\') cs_atomic_printf(f, err, "\\%c", *c);
+        else if ((unsigned char)*c < 0x20) cs_atomic_printf(f, err, "\\u%04x", (unsigned char)*c);
+        else cs_atomic_printf(f, err, "%c", *c);
+    }
+    cs_atomic_printf(f, err, "\",\n");
 }
 
 bool cs_cli_distinct(const char *cmd, int n, const cs_cli_file *files)

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "cshell/plot.h"
+#include "commands.h"
 #include "optimize_report.h"
 
 static int cmp_double(const void *a, const void *b)
@@ -108,41 +109,24 @@ cs_status cs_opt_pictures(cs_linkage *lk, const cs_opt_measure *m, const char *w
 /* ---------------------------------------------------------------------------------- */
 /* report.json */
 
-static void json_num(cs_atomic_file *f, cs_error *err, const char *key, double v, bool comma)
-{
-    if (isfinite(v)) cs_atomic_printf(f, err, "    \"%s\": %.17g%s\n", key, v, comma ? "," : "");
-    else cs_atomic_printf(f, err, "    \"%s\": null%s\n", key, comma ? "," : "");
-}
-
-static void json_str(cs_atomic_file *f, cs_error *err, const char *key, const char *v)
-{
-    cs_atomic_printf(f, err, "  \"%s\": \"", key);
-    for (const char *c = v ? v : ""; *c; ++c) {
-        if (*c == '"' || *c == '\\') cs_atomic_printf(f, err, "\\%c", *c);
-        else if ((unsigned char)*c < 0x20) cs_atomic_printf(f, err, "\\u%04x", (unsigned char)*c);
-        else cs_atomic_printf(f, err, "%c", *c);
-    }
-    cs_atomic_printf(f, err, "\",\n");
-}
-
 static void json_state(cs_atomic_file *f, cs_error *err, const char *key, const cs_opt_measure *m, double yield,
                        bool comma)
 {
     cs_atomic_printf(f, err, "  \"%s\": {\n", key);
-    json_num(f, err, "objective", m->ev.objective, true);
-    json_num(f, err, "energy", m->ev.energy, true);
-    json_num(f, err, "energy_term", m->ev.energy_term, true);
-    json_num(f, err, "target_term", m->ev.target_term, true);
-    json_num(f, err, "regularization", m->ev.regularization, true);
-    json_num(f, err, "max_deviation", m->max_deviation, true);
-    json_num(f, err, "rms_deviation", m->rms_deviation, true);
+    cs_cli_json_number(f, err, "objective", m->ev.objective, true);
+    cs_cli_json_number(f, err, "energy", m->ev.energy, true);
+    cs_cli_json_number(f, err, "energy_term", m->ev.energy_term, true);
+    cs_cli_json_number(f, err, "target_term", m->ev.target_term, true);
+    cs_cli_json_number(f, err, "regularization", m->ev.regularization, true);
+    cs_cli_json_number(f, err, "max_deviation", m->max_deviation, true);
+    cs_cli_json_number(f, err, "rms_deviation", m->rms_deviation, true);
     static const char *const names[5] = {"deviation_p5", "deviation_p25", "deviation_p50", "deviation_p75",
                                          "deviation_p95"};
-    for (int k = 0; k < 5; ++k) json_num(f, err, names[k], m->percentiles[k], true);
-    json_num(f, err, "max_von_mises", m->max_von_mises, true);
-    json_num(f, err, "max_stress_ratio", m->max_von_mises / yield, true); /* null without a yield stress */
-    json_num(f, err, "min_flat_angle_deg", m->min_flat_angle / CS_DEG, true);
-    json_num(f, err, "alpha_deg", m->alpha / CS_DEG, false);
+    for (int k = 0; k < 5; ++k) cs_cli_json_number(f, err, names[k], m->percentiles[k], true);
+    cs_cli_json_number(f, err, "max_von_mises", m->max_von_mises, true);
+    cs_cli_json_number(f, err, "max_stress_ratio", m->max_von_mises / yield, true); /* null without a yield stress */
+    cs_cli_json_number(f, err, "min_flat_angle_deg", m->min_flat_angle / CS_DEG, true);
+    cs_cli_json_number(f, err, "alpha_deg", m->alpha / CS_DEG, false);
     cs_atomic_printf(f, err, "  }%s\n", comma ? "," : "");
 }
 
@@ -151,21 +135,21 @@ cs_status cs_opt_write_report_json(const char *path, const cs_opt_summary *s, cs
     cs_atomic_file *f = cs_atomic_open(path, err);
     if (!f) return err->status;
     cs_atomic_printf(f, err, "{\n  \"format\": \"cshell.optimize-report/1\",\n");
-    json_str(f, err, "design", s->design);
-    json_str(f, err, "target", s->target);
-    json_str(f, err, "method", s->method);
-    json_str(f, err, "status", s->status);
-    json_str(f, err, "message", s->message);
+    cs_cli_json_string(f, err, "design", s->design);
+    cs_cli_json_string(f, err, "target", s->target);
+    cs_cli_json_string(f, err, "method", s->method);
+    cs_cli_json_string(f, err, "status", s->status);
+    cs_cli_json_string(f, err, "message", s->message);
     cs_atomic_printf(f, err, "  \"iterations\": %lld,\n  \"equilibrium_solves\": %lld,\n  \"failed_evaluations\": %lld,\n"
                      "  \"newton_iterations\": %lld,\n  \"seconds\": %.6g,\n", (long long)s->iterations,
                      (long long)s->evaluations, (long long)s->failed_evaluations, (long long)s->newton_iterations,
                      s->seconds);
     cs_atomic_printf(f, err, "  \"length_scale\": %.17g,\n  \"energy0\": %.17g,\n  \"weights\": {\n", s->l0, s->E0);
-    json_num(f, err, "target", s->w_target, true);
-    json_num(f, err, "fairness", s->w_fairness, true);
-    json_num(f, err, "curvature", s->w_curvature, true);
-    json_num(f, err, "attraction", s->attraction, true);
-    json_num(f, err, "min_angle_deg", s->min_angle / CS_DEG, false);
+    cs_cli_json_number(f, err, "target", s->w_target, true);
+    cs_cli_json_number(f, err, "fairness", s->w_fairness, true);
+    cs_cli_json_number(f, err, "curvature", s->w_curvature, true);
+    cs_cli_json_number(f, err, "attraction", s->attraction, true);
+    cs_cli_json_number(f, err, "min_angle_deg", s->min_angle / CS_DEG, false);
     cs_atomic_printf(f, err, "  },\n");
     if (isfinite(s->yield_stress)) cs_atomic_printf(f, err, "  \"yield_stress\": %.17g,\n", s->yield_stress);
     if (isfinite(s->max_stress_fraction))

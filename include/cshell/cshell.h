@@ -22,6 +22,7 @@
 #include "cshell/mesh_export.h"
 #include "cshell/newton.h"
 #include "cshell/optimizer.h"
+#include "cshell/planarize.h"
 #include "cshell/plot.h"
 #include "cshell/render.h"
 #include "cshell/rod.h"

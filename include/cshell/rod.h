@@ -23,6 +23,7 @@
 
 #include "cshell/base.h"
 #include "cshell/newton.h"
+#include "cshell/section.h"
 #include "cshell/sparse.h"
 
 #ifdef __cplusplus
@@ -42,6 +43,11 @@ typedef struct cs_rod_edge_props {
     double GJ;   /* twisting stiffness G·J (N m²) */
     double rhoA; /* mass per unit length ρ·A (kg/m), for gravity */
 } cs_rod_edge_props;
+
+/* The properties of an edge of a section (its properties sp) in a material of Young's modulus E
+ * (Pa), shear modulus G (Pa) and density (kg/m³): EA = E A, B = E (I_uu, I_uv, I_vv), GJ = G J,
+ * ρA (thesis §2.1; u along d1, v along d2). */
+cs_rod_edge_props cs_rod_edge_props_from_section(const cs_section_props *sp, double E, double G, double density);
 
 /* How to build a rod. */
 typedef struct cs_rod_def {

@@ -204,17 +204,8 @@ cs_status csi_scn_read_named(csi_json_reader *r, const json_t *root, const char 
     return st;
 }
 
-/* Edge properties from the material and the edge's section: EA = E A, B = E (I_uu, I_uv, I_vv),
- * GJ = G J, ρA (thesis §2.1; u along d1, v along d2). */
+/* Edge properties from the material and the edge's section (cs_rod_edge_props_from_section). */
 cs_rod_edge_props csi_scn_edge_props(const csi_scn_material *m, const cs_section *sec)
 {
-    const cs_section_props *sp = cs_section_properties(sec);
-    cs_rod_edge_props e;
-    e.EA = m->E * sp->area;
-    e.B[0] = m->E * sp->I_uu;
-    e.B[1] = m->E * sp->I_uv;
-    e.B[2] = m->E * sp->I_vv;
-    e.GJ = m->G * sp->J;
-    e.rhoA = m->density * sp->area;
-    return e;
+    return cs_rod_edge_props_from_section(cs_section_properties(sec), m->E, m->G, m->density);
 }

@@ -27,6 +27,19 @@ static int64_t param_kappa(const cs_rod *r, int64_t i) { return r->ne + 2 * (i -
 static int64_t param_twist(const cs_rod *r, int64_t i) { return r->ne + 2 * r->ni + (i - 1); }
 static int64_t param_scale(const cs_rod *r, int64_t j) { return r->ne + 3 * r->ni + j; }
 
+cs_rod_edge_props cs_rod_edge_props_from_section(const cs_section_props *sp, double E, double G, double density)
+{
+    CS_ASSERT(sp);
+    cs_rod_edge_props e;
+    e.EA = E * sp->area;
+    e.B[0] = E * sp->I_uu;
+    e.B[1] = E * sp->I_uv;
+    e.B[2] = E * sp->I_vv;
+    e.GJ = G * sp->J;
+    e.rhoA = density * sp->area;
+    return e;
+}
+
 cs_rod_def cs_rod_def_default(void)
 {
     cs_rod_def d;

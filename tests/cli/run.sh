@@ -225,6 +225,7 @@ check_error "solve: subnormal polygon section" 3 "sections.strip: section: the a
 . "$(dirname "$0")/optimize.sh"
 . "$(dirname "$0")/optimize_examples.sh"
 . "$(dirname "$0")/surface.sh"
+. "$(dirname "$0")/flatten.sh"
 
 echo "cli: $pass passed, $fail failed"
 [ "$fail" = 0 ]
