@@ -366,8 +366,7 @@ int cs_cmd_flatten(int argc, char **argv)
     flatten_args a;
     memset(&a, 0, sizeof a);
     a.plan = cs_planarize_def_default();
-    a.opt = cs_opt_def_default();
-    a.opt.max_iterations = 1000, a.opt.ftol_rel = 1e-9;
+    a.opt = cs_planarize_opt_def_default();
     a.young_gpa = 26, a.poisson = 0.28, a.density = 1900, a.width_mm = 10, a.thickness_mm = 1.5;
     a.k = 1, a.edges = 10, a.dsteps = 20;
     int code = parse(argc, argv, &a);

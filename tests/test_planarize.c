@@ -215,6 +215,14 @@ static void planarize_constraint_jacobian(void **state)
         snprintf(l, sizeof l, "quadrilateral constraints (%s), min c = %.3f", cs_plan_topology_name((cs_plan_topology)t), cmin);
         CS_CHECK_REL(l, cs_test_rel_err(J, fd, (size_t)(m * n), 1e-300), 1e-9);
         assert_true(cmin > 0.3);
+        /* a dart (concave at corner 3, pulled inside the triangle 1, 2, 4): valid, through the
+         * triangulation along the diagonal 1-3 only */
+        memcpy(x, cs_planarize_initial(p), sizeof(double) * (size_t)n);
+        const int64_t *o0 = cs_planarize_quads(p);
+        for (int i = 0; i < 2; ++i) x[2 * o0[2] + i] = x[2 * o0[0] + i] + 0.3 * (x[2 * o0[2] + i] - x[2 * o0[0] + i]);
+        cs_planarize_constraints(p, x, c, NULL);
+        printf("    dart: c = %.3f\n", c[0]);
+        assert_true(c[0] > 0.05);
         /* a folded quadrilateral: corner 3 pulled across the diagonal 2-4 and beyond corner 1 */
         memcpy(x, cs_planarize_initial(p), sizeof(double) * (size_t)n);
         const int64_t *o = cs_planarize_quads(p);

@@ -135,10 +135,13 @@ typedef struct cs_planarize_metrics {
 /* The metrics at x; CS_NOT_CONVERGED as cs_planarize_eval. */
 cs_status cs_planarize_measure(cs_planarize *p, const double *x, cs_planarize_metrics *m, cs_error *err);
 
+/* The optimizer options of a planarization: cs_opt_def_default (Newton–CG on its L-BFGS model, at
+ * most 1000 iterations) with ftol_rel 1e-9 (once the segment lengths match, the objective falls
+ * slowly along a flat valley of layouts: the iteration budget usually ends a run). */
+cs_opt_def cs_planarize_opt_def_default(void);
 /* Minimize E subject to the constraints from x (in: start, e.g. cs_planarize_initial; out: the
- * best feasible point) with cs_opt_minimize and options opt (NULL: the defaults of
- * cs_opt_def_default, Newton–CG on its L-BFGS model and at most 1000 iterations, with ftol_rel
- * 1e-9). Returns like cs_opt_minimize. */
+ * best feasible point) with cs_opt_minimize and options opt (NULL: cs_planarize_opt_def_default).
+ * Returns like cs_opt_minimize. */
 cs_status cs_planarize_solve(cs_planarize *p, const cs_opt_def *opt, double *x, cs_opt_report *report, cs_error *err);
 
 /* The flat layout at x as a design layout (cshell/design_family.h; free with cs_layout_free): the

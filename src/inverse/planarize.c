@@ -104,13 +104,18 @@ static cs_status solve_eval(void *ctx, const double *z, double *f, double *grad,
     return CS_OK;
 }
 
+cs_opt_def cs_planarize_opt_def_default(void)
+{
+    cs_opt_def d = cs_opt_def_default();
+    d.ftol_rel = 1e-9;
+    return d;
+}
+
 cs_status cs_planarize_solve(cs_planarize *p, const cs_opt_def *opt, double *x, cs_opt_report *report, cs_error *err)
 {
     CS_ASSERT(p && x && report);
     int64_t nj = p->nj, n = 4 * nj;
-    cs_opt_def def = cs_opt_def_default();
-    def.ftol_rel = 1e-9;
-    if (opt) def = *opt;
+    cs_opt_def def = opt ? *opt : cs_planarize_opt_def_default();
     double *z = cs_malloc(sizeof(double) * (size_t)n), *lo = cs_malloc(sizeof(double) * (size_t)n);
     double *hi = cs_malloc(sizeof(double) * (size_t)n), *xb = cs_malloc(sizeof(double) * (size_t)n);
     cs_status st = CS_OK;
