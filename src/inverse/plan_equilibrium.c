@@ -318,7 +318,9 @@ cs_status csi_plan_equilibrium(cs_planarize *p, const double *x, double *energy,
     memset(r, 0, sizeof(double) * 3 * (size_t)nj);
     for (int64_t c = 0; c < p->nc; ++c) {
         const int64_t *nd = p->cnodes + p->cstart[c], nv = p->cstart[c + 1] - p->cstart[c];
-        if (!rod_setup(p, c, x, NULL)) return cs_error_set(err, CS_NOT_CONVERGED, "planarize: curve %lld: the flat or deployed polyline is degenerate", (long long)c);
+        if (!rod_setup(p, c, x, NULL))
+            return cs_error_set(err, CS_NOT_CONVERGED, "planarize: curve %lld: the flat or deployed polyline is degenerate",
+                                (long long)c);
         if (!rod_theta_star(p, c, p->rod_F))
             return cs_error_set(err, CS_NOT_CONVERGED, "planarize: curve %lld: no material angles minimize its energy", (long long)c);
         memcpy(p->rod_theta + p->theta_start[c], p->rod_x + 3 * nv, sizeof(double) * (size_t)(nv - 1));

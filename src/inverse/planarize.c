@@ -20,7 +20,8 @@ cs_status cs_planarize_eval(cs_planarize *p, const double *x, cs_planarize_terms
     cs_planarize_terms t;
     csi_plan_geometry_terms(p, x, &t, gflat, grad ? p->gbar : NULL, guv);
     double lambda;
-    cs_status st = csi_plan_equilibrium(p, x, &t.eq, &lambda, gflat, grad ? p->gbar : NULL, err);
+    t.eq = 0; /* without its weight, E_eq is not needed (the metrics compute it for the residual) */
+    cs_status st = p->def.w_eq > 0 ? csi_plan_equilibrium(p, x, &t.eq, &lambda, gflat, grad ? p->gbar : NULL, err) : CS_OK;
     if (st != CS_OK) return st;
     t.total = t.len + t.alpha + t.eq + t.bnd;
     if (!isfinite(t.total)) return cs_error_set(err, CS_NOT_CONVERGED, "planarize: the objective is not finite");
