@@ -229,6 +229,8 @@ check "deploy: continues from its stress-free saved state" 0 "$TOOL" deploy "$TM
 . "$(dirname "$0")/strict.sh"
 . "$(dirname "$0")/optimize.sh"
 . "$(dirname "$0")/optimize_examples.sh"
+. "$(dirname "$0")/surface.sh"
+. "$(dirname "$0")/flatten.sh"
 
 echo "cli: $pass passed, $fail failed"
 [ "$fail" = 0 ]
