@@ -240,7 +240,7 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     if (!isnan(a->angle)) dep.angle = a->angle * CS_PI / 180, dep.delta = NAN;
     if (!isnan(a->delta)) dep.delta = a->delta * CS_PI / 180, dep.angle = NAN;
     if (a->steps > 0) dep.steps = a->steps;
-    dep.perturbation = cs_cli_deploy_perturbation(r->file, a->direction);
+    dep.perturbation = cs_linkage_file_perturbation(r->file, a->direction);
     if (isnan(dep.angle) && isnan(dep.delta))
         return cs_cli_usage_error("deploy", "missing the target: '--angle DEG' or '--delta DEG' (the file has no "
                                             "deployment angle)");

@@ -313,7 +313,7 @@ static int load_inputs(cs_optimize_run *r, cs_error *err)
  * box, or the mean height of its joints). */
 static double start_perturbation(const cs_optimize_run *r)
 {
-    double p = cs_cli_deploy_perturbation(r->lfile, r->a->direction);
+    double p = cs_linkage_file_perturbation(r->lfile, r->a->direction);
     if (p != 0) return p;
     const cs_linkage_def *ld = cs_linkage_file_def(r->lfile);
     double zc = 0, tz = 0;
@@ -325,7 +325,7 @@ static double start_perturbation(const cs_optimize_run *r)
     } else {
         for (int64_t j = 0; j < ld->njoints; ++j) tz += r->positions[3 * j + 2] / (double)ld->njoints;
     }
-    return cs_cli_deploy_perturbation(r->lfile, tz >= zc ? 1 : -1);
+    return cs_linkage_file_perturbation(r->lfile, tz >= zc ? 1 : -1);
 }
 
 static void progress(const cs_design_optimize_row *row)

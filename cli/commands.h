@@ -72,9 +72,6 @@ char *cs_cli_command_line(const char *cmd, int argc, char **argv, const char *co
 
 /* Does path end with suffix (".obj"), in any case, after at least one character? */
 bool cs_cli_ends_with(const char *path, const char *suffix);
-/* Symmetry-breaking bump of a deployment: the file's, or 1/1000 of the flat joints' extent when it
- * has none, signed by direction (+1 up, -1 down; 0: the file's as it is, 0 when it has none). */
-double cs_cli_deploy_perturbation(const cs_linkage_file *f, int direction);
 
 /* Usage error (false) when two of the n files are the same file (same name, same inode, or the
  * same name in the same directory) and at least one is an output; "-" (stdout) is skipped. */

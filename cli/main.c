@@ -200,20 +200,6 @@ bool cs_cli_ends_with(const char *path, const char *suffix)
     return n > m && strcasecmp(path + n - m, suffix) == 0;
 }
 
-double cs_cli_deploy_perturbation(const cs_linkage_file *f, int direction)
-{
-    double p = cs_linkage_file_deployment(f).perturbation;
-    if (direction == 0) return p;
-    if (p == 0) {
-        const cs_linkage_def *d = cs_linkage_file_def(f);
-        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-        for (int64_t j = 0; j < d->njoints; ++j)
-            for (int c = 0; c < 2; ++c)
-                lo[c] = fmin(lo[c], d->joint_positions[3 * j + c]), hi[c] = fmax(hi[c], d->joint_positions[3 * j + c]);
-        p = 1e-3 * hypot(hi[0] - lo[0], hi[1] - lo[1]);
-    }
-    return direction * fabs(p);
-}
 
 char *cs_cli_command_line(const char *cmd, int argc, char **argv, const char *const *skip)
 {

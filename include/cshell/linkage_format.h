@@ -89,6 +89,9 @@ const cs_stress_material *cs_linkage_file_stress(const cs_linkage_file *f);
 const cs_section *cs_linkage_file_section(const cs_linkage_file *f);
 /* Deployment defaults. */
 cs_linkage_deployment cs_linkage_file_deployment(const cs_linkage_file *f);
+/* The bump that buckles the file's linkage to a side (direction +1 up, −1 down; 0: the file's own,
+ * possibly 0): the file's perturbation with that sign, or 1/1000 of its joints' xy diagonal (m). */
+double cs_linkage_file_perturbation(const cs_linkage_file *f, int direction);
 /* True when the file has a saved state. */
 bool cs_linkage_file_has_state(const cs_linkage_file *f);
 

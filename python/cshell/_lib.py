@@ -439,6 +439,7 @@ for _name, _res, _args in [
     ("cs_linkage_file_stress", P, [P]),
     ("cs_linkage_file_section", P, [P]),
     ("cs_linkage_file_deployment", cs_linkage_deployment, [P]),
+    ("cs_linkage_file_perturbation", c_double, [P, c_int]),
     ("cs_linkage_file_has_state", c_bool, [P]),
     ("cs_linkage_file_model", cs_linkage_model_def, [P]),
     ("cs_linkage_file_set_model", c_int, [P, POINTER(cs_linkage_model_def), E]),

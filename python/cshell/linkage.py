@@ -8,8 +8,6 @@ import numpy as np
 from . import _lib
 from ._lib import lib
 
-_libm = ctypes.CDLL(None)
-_libm.hypot.restype, _libm.hypot.argtypes = c_double, [c_double, c_double]
 
 REST = {"flat": 0, "straight": 1}
 STACKING = {"sections": 0, "none": 1}
@@ -200,13 +198,10 @@ class Linkage(_lib.Handle):
         return self._von_mises_flat()[1]
 
     # ---- deployment ----
-    def _default_bump(self):
-        """`cshell deploy --up`'s bump for a file without one: 1/1000 of the diagonal of the xy
-        bounding box of the file's joints (m); C's hypot, so that the bump is the tool's bitwise."""
-        d = lib.cs_linkage_file_def(self._file.ptr).contents
-        p = _lib.array(d.joint_positions, 3 * d.njoints).reshape(-1, 3)
-        span = p[:, :2].max(axis=0) - p[:, :2].min(axis=0)
-        return 1e-3 * _libm.hypot(float(span[0]), float(span[1]))
+    def _bump(self, direction):
+        """The bump of `cshell deploy --up`/`--down` (direction +1/-1): the library's
+        cs_linkage_file_perturbation (the file's, else 1/1000 of its joints' xy diagonal)."""
+        return lib.cs_linkage_file_perturbation(self._file.ptr, int(direction))
 
     def deploy(self, angle=None, delta=None, steps=None, direction=0, callback=None, verbose=False):
         """Deploy from the accepted state to the average opening angle `angle` (degrees) or by
@@ -228,7 +223,7 @@ class Linkage(_lib.Handle):
         if steps is not None:
             dep.steps = int(steps)
         if direction:
-            dep.perturbation = math.copysign(abs(dep.perturbation) or self._default_bump(), direction)
+            dep.perturbation = self._bump(direction)
         if math.isnan(dep.angle) and math.isnan(dep.delta):
             raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: missing the target angle or delta (the file has "
                                                       "no deployment angle)")

@@ -83,7 +83,7 @@ def optimize(design, target, angle=None, max_iterations=None, time_limit=None, f
         bump = dep.perturbation
         if direction or bump == 0:
             side = direction or (1 if target_z >= float(lk.joint_positions[:, 2].mean()) else -1)
-            bump = math.copysign(abs(bump) or lk._default_bump(), side)
+            bump = lk._bump(side)
         d.problem.deploy.perturbation = bump
         for obj, name, value in ((d.problem, "w_target", w_target), (d.optimizer, "max_iterations", max_iterations),
                                  (d.optimizer, "time_limit", time_limit), (d.optimizer, "ftol_rel", ftol),
