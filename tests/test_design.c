@@ -370,10 +370,8 @@ static void design_symmetry_rotational(void **state)
     if (!det) fail_msg("detect: %s", err.message);
     assert_int_equal(cs_design_symmetry_nvars(det), 6 + 3 * k);
     assert_int_equal(cs_design_symmetry_ncopies(det), ncop);
-    double zr[6 + 3 * k], *qr = cs_malloc(sizeof(double) * (size_t)nq), round = 0;
-    cs_design_symmetry_reduce(det, q, zr);
-    cs_design_symmetry_expand(det, zr, qr);
-    for (int64_t i = 0; i < nq; ++i) round = fmax(round, fabs(qr[i] - q[i]));
+    double zr[6 + 3 * k], *qr = cs_malloc(sizeof(double) * (size_t)nq);
+    double round = cs_design_symmetry_project(det, q, zr, qr);
     printf("    detected 6-fold symmetry: Q(reduce(q)) - q = %.2e\n", round);
     assert_true(round < 1e-14);
     cs_design_symmetry_destroy(&det);

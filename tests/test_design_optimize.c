@@ -262,10 +262,8 @@ static void optimize_keeps_symmetry(void **state)
     const cs_design_optimize_row *rows = cs_design_optimizer_history(o, &n);
     const double *q = cs_design_optimizer_best_q(o);
     double *z = cs_malloc(sizeof(double) * (size_t)(nq + cs_design_symmetry_nvars(sym))), *qs = z + cs_design_symmetry_nvars(sym);
-    double off = 0, moved = 0;
-    cs_design_symmetry_reduce(sym, q, z);
-    cs_design_symmetry_expand(sym, z, qs);
-    for (int64_t i = 0; i < nq; ++i) off = fmax(off, fabs(qs[i] - q[i])), moved = fmax(moved, fabs(q[i] - cs_design_file_q(f)[i]));
+    double off = cs_design_symmetry_project(sym, q, z, qs), moved = 0;
+    for (int64_t i = 0; i < nq; ++i) moved = fmax(moved, fabs(q[i] - cs_design_file_q(f)[i]));
     printf("    %lld of %lld variables, %lld iterations: J %.4g -> %.4g; design moved up to %.3g m, off its "
            "symmetric copy by %.2e m\n", (long long)cs_design_symmetry_nvars(sym), (long long)nq,
            (long long)rep.iterations, rows[0].objective, rows[n - 1].objective, moved, off);

@@ -171,6 +171,9 @@ void cs_design_symmetry_vjp(const cs_design_symmetry *s, const double *gq, doubl
 /* z with Q(z) = q for a symmetric q (each base read off its first copy, turned back); for any q,
  * Q(reduce(q)) is its symmetric version. */
 void cs_design_symmetry_reduce(const cs_design_symmetry *s, const double *q, double *z);
+/* The symmetric version of q: z = reduce(q) (nvars entries) and qs = Q(z) (as many as q); returns
+ * max_i |qs_i − q_i|, how far q is from having the symmetry (0 for a symmetric q). */
+double cs_design_symmetry_project(const cs_design_symmetry *s, const double *q, double *z, double *qs);
 /* Rotation order n, and the number of base nodes (z starts with their 2 coordinates each). */
 int64_t cs_design_symmetry_ncopies(const cs_design_symmetry *s);
 int64_t cs_design_symmetry_nbase_nodes(const cs_design_symmetry *s);

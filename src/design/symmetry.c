@@ -143,6 +143,15 @@ void cs_design_symmetry_reduce(const cs_design_symmetry *s, const double *q, dou
     for (int64_t b = 0; b < s->nbase_offsets; ++b) z[2 * s->nbase_nodes + b] = q[2 * s->nnodes + s->base_offset[b]];
 }
 
+double cs_design_symmetry_project(const cs_design_symmetry *s, const double *q, double *z, double *qs)
+{
+    cs_design_symmetry_reduce(s, q, z);
+    cs_design_symmetry_expand(s, z, qs);
+    double off = 0;
+    for (int64_t i = 0; i < 2 * s->nnodes + s->noffsets; ++i) off = fmax(off, fabs(qs[i] - q[i]));
+    return off;
+}
+
 /* ---------------------------------------------------------------------------------- */
 /* Detection */
 

@@ -202,12 +202,10 @@ static bool keeps_symmetry(const cs_design_file *f, const double *q)
     const cs_design_symmetry *s = cs_design_file_symmetry(f);
     if (!s) return false;
     int64_t n = cs_design_nvars(cs_design_file_design(f));
-    double *z = cs_malloc(sizeof(double) * (size_t)(cs_design_symmetry_nvars(s) + n)), off = 0, size = 0;
+    double *z = cs_malloc(sizeof(double) * (size_t)(cs_design_symmetry_nvars(s) + n)), size = 0;
     if (!z) return true; /* out of memory: the reader's check on the text decides */
-    double *qs = z + cs_design_symmetry_nvars(s);
-    cs_design_symmetry_reduce(s, q, z);
-    cs_design_symmetry_expand(s, z, qs);
-    for (int64_t i = 0; i < n; ++i) off = fmax(off, fabs(qs[i] - q[i])), size = fmax(size, fabs(q[i]));
+    double off = cs_design_symmetry_project(s, q, z, z + cs_design_symmetry_nvars(s));
+    for (int64_t i = 0; i < n; ++i) size = fmax(size, fabs(q[i]));
     cs_free(z);
     return off <= 1e-9 * size;
 }

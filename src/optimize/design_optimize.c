@@ -385,10 +385,8 @@ static cs_status start_design(cs_design_optimizer *o, const double *q0, cs_error
 {
     memcpy(o->q0, q0, sizeof(double) * (size_t)o->nq);
     if (!o->sym) return CS_OK;
-    cs_design_symmetry_reduce(o->sym, q0, o->zb);
-    cs_design_symmetry_expand(o->sym, o->zb, o->q0);
-    double off = 0, size = 0;
-    for (int64_t i = 0; i < o->nq; ++i) off = fmax(off, fabs(o->q0[i] - q0[i])), size = fmax(size, fabs(q0[i]));
+    double off = cs_design_symmetry_project(o->sym, q0, o->zb, o->q0), size = 0;
+    for (int64_t i = 0; i < o->nq; ++i) size = fmax(size, fabs(q0[i]));
     if (!(off <= 1e-6 * size))
         return cs_error_set(err, CS_ERR_INVALID, "design optimization: the start design is not symmetric (a variable "
                             "is %.3g m off its symmetric copy)", off);
