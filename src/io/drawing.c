@@ -216,12 +216,17 @@ cs_status cs_drawing_parse_dxf(const char *text, const char *source, cs_drawing 
             continue;
         }
         if (strcmp(section, "ENTITIES")) continue;
-        int slot = dxf_slot((int)code);
+        int slot = code >= 0 && code < 1100 ? dxf_slot((int)code) : -1; /* DXF codes are 0..1071 */
         if (slot < 0) continue;
         double x = strtod(v, &end);
         if (end == v || *end) {
             st = cs_error_set(err, CS_ERR_PARSE, "%s: line %" PRId64 ": group code %ld: '%.20s' is not a number", source,
                               line, code, v);
+            break;
+        }
+        if (slot == 7 && !(x >= 0 && x <= 65535 && x == floor(x))) { /* flags: a 16-bit integer */
+            st = cs_error_set(err, CS_ERR_PARSE, "%s: line %" PRId64 ": group code 70: flags '%.20s' are not an integer in [0, 65535]",
+                              source, line, v);
             break;
         }
         if (!strcmp(e.type, "LWPOLYLINE") && (slot == 0 || slot == 1)) { /* repeated pairs */
