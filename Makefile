@@ -10,7 +10,7 @@ ALL_CFLAGS := -std=c17 -Wall -Wextra -Werror -D_POSIX_C_SOURCE=200809L -MMD -MP 
 CPPFLAGS += -Iinclude -Isrc -I/usr/include/suitesparse
 # Ipopt's link line comes from pkg-config, read when linking (after scripts/deps.sh installed it).
 IPOPT_LIBS = $(shell pkg-config --libs ipopt 2>/dev/null || echo -lipopt)
-LDLIBS  += -lcholmod -ljansson -lcairo $(IPOPT_LIBS) -lnlopt -llapack -lblas -lm
+LDLIBS  += -lcholmod -larpack -ljansson -lcairo $(IPOPT_LIBS) -lnlopt -llapack -lblas -lm
 
 LIB_SRC   := $(sort $(wildcard src/*/*.c))
 CLI_SRC   := $(sort $(wildcard cli/*.c))
@@ -104,6 +104,7 @@ test-cli: $(TOOL) $(SHLIB)
 	sh tests/cli/install.sh "$(MAKE)" $(BUILD) "$(SAN)"
 	sh tests/cli/deploy_real.sh $(TOOL)
 	sh tests/cli/deploy_examples.sh $(TOOL)
+	sh tests/cli/deploy_branch.sh $(TOOL)
 	sh tests/cli/deploy_interrupt.sh $(TOOL)
 
 # The Python package over this build's libcshell.so, with Debian's interpreter (python3-numpy and

@@ -60,6 +60,8 @@ static bench_result deploy_linkage(cs_linkage *lk, double target, double bump, b
     if (getenv("CS_BUMP")) dd.perturbation = atof(getenv("CS_BUMP"));
     if (getenv("CS_EXPANSIONS")) dd.newton.max_expansions = atoi(getenv("CS_EXPANSIONS"));
     if (getenv("CS_BUMP_REL")) dd.perturbation_relative = atoi(getenv("CS_BUMP_REL")) != 0;
+    /* CS_BRANCH=bump: the hand-set bump instead of eigen branching (the bump's sign forces the side there) */
+    if (getenv("CS_BRANCH") && strcmp(getenv("CS_BRANCH"), "bump") == 0) dd.branching = CS_DEPLOY_BRANCH_BUMP;
     r.status = cs_linkage_deploy(lk, q, &dd, steps, &err);
     if (r.status != CS_OK) fprintf(stderr, "bench: deployment: %s\n", err.message);
     if (getenv("CS_BENCH_VERBOSE"))

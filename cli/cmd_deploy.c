@@ -30,6 +30,12 @@ static const char cs_deploy_help[] =
     "      --steps K       continuation steps (default: the file's, else 40)\n"
     "      --up, --down    buckle the interior up (+z) or down: the perturbation of the file,\n"
     "                      or 1/1000 of the joints' extent when it has none, with this sign\n"
+    "                      (default: the file's perturbation; none = the side of lower energy)\n"
+    "      --branching eigen|bump\n"
+    "                      how a critical point (a flat state that must buckle, a bifurcation)\n"
+    "                      is passed: along the critical eigenvector of the reduced Hessian,\n"
+    "                      both sides tried unless --up or --down (default), or along the\n"
+    "                      perturbation's bump (stays symmetric without one)\n"
     "      --section FILE  ElasticRods cross-section JSON (young in MPa) for an OBJ input\n"
     "      --rest flat|straight\n"
     "                      rest state of the rods: 'flat' (the layout is stress-free, the\n"
@@ -59,10 +65,11 @@ typedef struct cs_deploy_args {
     int rest;            /* -1 the file's, else a cs_linkage_rest */
     int stacking;        /* -1 the file's, else a cs_linkage_stacking */
     bool no_rest_solve;
+    int branching;       /* a cs_deploy_branching */
 } cs_deploy_args;
 
 enum { CS_OPT_OUTPUT, CS_OPT_ANGLE, CS_OPT_DELTA, CS_OPT_STEPS, CS_OPT_UP, CS_OPT_DOWN, CS_OPT_SECTION,
-       CS_OPT_VERBOSE, CS_OPT_REST, CS_OPT_NO_REST_SOLVE, CS_OPT_STACKING, CS_OPT_HELP };
+       CS_OPT_VERBOSE, CS_OPT_REST, CS_OPT_NO_REST_SOLVE, CS_OPT_STACKING, CS_OPT_BRANCHING, CS_OPT_HELP };
 
 static const cs_cli_option cs_deploy_options[] = {
     [CS_OPT_OUTPUT] = {"output", 'o', true},   [CS_OPT_ANGLE] = {"angle", 0, true},
@@ -70,7 +77,8 @@ static const cs_cli_option cs_deploy_options[] = {
     [CS_OPT_UP] = {"up", 0, false},            [CS_OPT_DOWN] = {"down", 0, false},
     [CS_OPT_SECTION] = {"section", 0, true},   [CS_OPT_VERBOSE] = {"verbose", 0, false},
     [CS_OPT_REST] = {"rest", 0, true},         [CS_OPT_NO_REST_SOLVE] = {"no-rest-length-solve", 0, false},
-    [CS_OPT_STACKING] = {"stacking", 0, true}, [CS_OPT_HELP] = {"help", 'h', false},
+    [CS_OPT_STACKING] = {"stacking", 0, true}, [CS_OPT_BRANCHING] = {"branching", 0, true},
+    [CS_OPT_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -105,6 +113,7 @@ static bool cs_deploy_option(int k, const char *value, cs_deploy_args *a)
     case CS_OPT_REST: return cs_deploy_choice("rest", value, "flat", "straight", &a->rest);
     case CS_OPT_NO_REST_SOLVE: a->no_rest_solve = true; return true;
     case CS_OPT_STACKING: return cs_deploy_choice("stacking", value, "sections", "none", &a->stacking);
+    case CS_OPT_BRANCHING: return cs_deploy_choice("branching", value, "eigen", "bump", &a->branching);
     }
     return false;
 }
@@ -150,12 +159,18 @@ static int cs_deploy_parse(int argc, char **argv, cs_deploy_args *a)
 static bool cs_deploy_progress_line(void *ctx, int step, int nsteps, const cs_deploy_step *rec)
 {
     (void)ctx;
+    char branch[160] = "";
+    if (rec->branch)
+        snprintf(branch, sizeof branch, " (branch switch %s, lowest eigenvalue %.4g)", rec->branch > 0 ? "up" : "down",
+                 rec->critical_eigenvalue);
+    else if (!isnan(rec->other_energy))
+        snprintf(branch, sizeof branch, " (the other side: %.10g J)", rec->other_energy);
     fprintf(stderr,
             "deploy: step %d/%d: angle %.4f deg, energy %.10g J, torque %.6g N m, max von Mises %.4g MPa, "
-            "%d iterations, %s%s\n",
+            "%d iterations, %s%s%s\n",
             step + 1, nsteps, rec->alpha_bar * 180 / CS_PI, rec->energy, rec->torque, rec->max_von_mises * 1e-6,
             rec->iterations, rec->status != CS_OK ? cs_status_name(rec->status) : rec->stable ? "stable" : "not stable",
-            rec->escaped ? " (escaped a saddle)" : "");
+            rec->escaped ? " (escaped a saddle)" : "", branch);
     return true;
 }
 
@@ -285,6 +300,7 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     def.target_angle = target;
     def.steps = K;
     def.perturbation = dep.perturbation;
+    def.branching = a->branching == 1 ? CS_DEPLOY_BRANCH_BUMP : CS_DEPLOY_BRANCH_EIGEN;
     def.materials = mat;
     def.progress = cs_deploy_progress_line;
     def.newton.verbose = a->verbose;

@@ -232,6 +232,7 @@ static int target_joints(cs_optimize_run *r, int64_t nj, cs_error *err)
         }
         cs_deploy_def dd = cs_deploy_def_default();
         dd.target_angle = goal, dd.steps = dep.steps, dd.perturbation = dep.perturbation;
+        dd.branching = CS_DEPLOY_BRANCH_BUMP; /* as the design optimization's start deployment */
         double *q = cs_malloc(sizeof(double) * (size_t)cs_linkage_nvars(r->tlk));
         if (!q) return CS_EXIT_INTERNAL;
         memcpy(q, cs_linkage_state(r->tlk), sizeof(double) * (size_t)cs_linkage_nvars(r->tlk));
@@ -359,7 +360,7 @@ static cs_design_optimize_def make_def(cs_optimize_run *r)
     const cs_optimize_args *a = r->a;
     cs_design_optimize_def d = cs_design_optimize_def_default();
     d.problem.w_target = a->w_target;
-    d.problem.deploy.perturbation = start_perturbation(r);
+    d.problem.deploy.perturbation = start_perturbation(r); /* the bump of the library's default branching */
     d.optimizer.method = a->method;
     d.optimizer.max_iterations = a->max_iterations;
     d.optimizer.time_limit = a->time_limit;

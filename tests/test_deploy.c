@@ -11,99 +11,24 @@
 #include "cshell/linkage.h"
 #include "cshell/section.h"
 #include "geom/vec3.h"
-
-/* ---------------------------------------------------------------------------------- */
-/* Test nets: na x nb joints, family A rod i through joints (i, 0..nb-1), family B rod j
- * through joints (0..na-1, j), straight segments between joints, rods ending at joints. */
-
-typedef struct net {
-    int na, nb;
-    bool polar;    /* joint (i, j) at r_i (cos θ_j, sin θ_j) (incompatible); else a rhombic lattice */
-    double s;      /* lattice spacing, or radial spacing (m) */
-    double beta;   /* rhombic: angle of the B direction; polar: angular spacing dθ (rad) */
-    double r0;     /* polar: inner radius (m) */
-    cs_rod_edge_props props;
-    bool average;  /* average-angle mode */
-} net;
-
-static int64_t jid(const net *g, int i, int j) { return (int64_t)i * g->nb + j; }
-
-static cs_linkage *net_linkage(const net *g)
-{
-    int nj = g->na * g->nb, maxseg = g->na * g->nb * 2;
-    double *pos = cs_malloc(sizeof(double) * 3 * (size_t)nj);
-    cs_linkage_segment_def *segs = cs_malloc(sizeof *segs * (size_t)maxseg);
-    for (int i = 0; i < g->na; ++i)
-        for (int j = 0; j < g->nb; ++j) {
-            double *p = pos + 3 * jid(g, i, j);
-            if (g->polar) {
-                double r = g->r0 + i * g->s, th = j * g->beta;
-                p[0] = r * cos(th), p[1] = r * sin(th);
-            } else {
-                p[0] = j * g->s + i * g->s * cos(g->beta), p[1] = i * g->s * sin(g->beta);
-            }
-            p[2] = 0;
-        }
-    int ns = 0, rod = 0;
-    for (int fam = 0; fam < 2; ++fam) {
-        int nr = fam == 0 ? g->na : g->nb, nalong = fam == 0 ? g->nb : g->na;
-        for (int r = 0; r < nr; ++r, ++rod)
-            for (int k = 0; k + 1 < nalong; ++k) {
-                cs_linkage_segment_def sd = cs_linkage_segment_def_default();
-                sd.joint_start = fam == 0 ? jid(g, r, k) : jid(g, k, r);
-                sd.joint_end = fam == 0 ? jid(g, r, k + 1) : jid(g, k + 1, r);
-                sd.props = g->props;
-                sd.rod = rod;
-                segs[ns++] = sd;
-            }
-    }
-    cs_linkage_def def = cs_linkage_def_default();
-    def.njoints = nj, def.joint_positions = pos;
-    def.nsegments = ns, def.segments = segs;
-    def.edges_per_segment = 6;
-    def.average_angle = g->average;
-    def.pin_joint = 0;
-    cs_error err;
-    cs_linkage *lk = cs_linkage_create(&def, &err);
-    if (!lk) fail_msg("cs_linkage_create: %s", err.message);
-    cs_free(pos), cs_free(segs);
-    return lk;
-}
-
-/* A 3 x 3 rhombic grid: a pantograph (compatible). */
-static net rhombic_net(void)
-{
-    net g = {3, 3, false, 1.0, CS_PI / 3, 0, {1.0, {0.02, 0.0, 0.05}, 0.03, 1.0}, true};
-    return g;
-}
-
-/* A 3 x 3 polar net: family A polygonal arcs r = const (kinked at the middle joints), family B
- * radial. Rigid in the plane (not a pantograph), so deploying strains it; in-plane bending is
- * stiff (B_uu) and out-of-plane bending soft (B_vv), so it buckles out of plane. */
-static net polar_net(void)
-{
-    net g = {3, 3, true, 1.0, 0.3, 3.0, {100.0, {1.0, 0.0, 0.002}, 0.002, 1.0}, true};
-    return g;
-}
-
-static double *state_copy(const cs_linkage *lk)
-{
-    int64_t n = cs_linkage_nvars(lk);
-    double *q = cs_malloc(sizeof(double) * (size_t)n);
-    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
-    return q;
-}
+#include "linkage_net.h"
 
 static void print_steps(const cs_deploy_step *st, int K, int every)
 {
     for (int k = 0; k < K; ++k)
         if (k % every == every - 1 || k == 0)
+        {
             printf("    step %2d: abar %.5f  E %.6e (s %.2e b %.2e t %.2e)  tau %+.6e  max|z| %.4f  "
-                   "vM %.3e  it %2d  fact %2lld  stable %d%s  %.1f ms\n",
+                   "vM %.3e  it %2d  fact %2lld  stable %d%s  %.1f ms",
                    k + 1, st[k].alpha_bar, st[k].energy, st[k].terms.stretch, st[k].terms.bend, st[k].terms.twist,
                    st[k].torque, st[k].max_abs_z, st[k].max_von_mises, st[k].iterations,
                    (long long)st[k].factorizations, st[k].stable, st[k].escaped ? " (escaped)" : "",
                    1e3 * st[k].seconds);
+            if (st[k].branch)
+                printf("  branch %s (lambda %.3e, other side %.12e)", st[k].branch > 0 ? "up" : "down",
+                       st[k].critical_eigenvalue, st[k].other_energy);
+            printf("\n");
+        }
 }
 
 static int total_iterations(const cs_deploy_step *st, int K)
@@ -135,9 +60,9 @@ static bool stop_after_one(void *ctx, int step, int nsteps, const cs_deploy_step
 static void deploy_rhombic_grid_zero_energy(void **state)
 {
     (void)state;
-    net g = rhombic_net();
-    cs_linkage *lk = net_linkage(&g);
-    double *q = state_copy(lk);
+    cs_test_net g = cs_test_rhombic_net();
+    cs_linkage *lk = cs_test_net_linkage(&g);
+    double *q = cs_test_state_copy(lk);
     int64_t ib = cs_linkage_average_angle_index(lk), n = cs_linkage_nvars(lk);
     const double a0 = q[ib];
     enum { K = 12 };
@@ -173,12 +98,13 @@ static void deploy_rhombic_grid_zero_energy(void **state)
 }
 
 /* ---------------------------------------------------------------------------------- */
-/* (b) incompatible net buckles; ± perturbations give mirror states */
+/* (b) incompatible net buckles; ± perturbations give mirror states (the hand-set bump here; the
+ * eigen branching below is compared with it) */
 
 static void deploy_polar_net_buckles_mirror(void **state)
 {
     (void)state;
-    net g = polar_net();
+    cs_test_net g = cs_test_polar_net();
     enum { K = 10 };
     cs_deploy_step st[3][K];
     double *qs[3];
@@ -190,13 +116,14 @@ static void deploy_polar_net_buckles_mirror(void **state)
     assert_non_null(sec);
     cs_linkage *lks[3];
     for (int r = 0; r < 3; ++r) {
-        lks[r] = net_linkage(&g);
+        lks[r] = cs_test_net_linkage(&g);
         int64_t ns = cs_linkage_nsegments(lks[r]);
         cs_stress_material *mat = cs_malloc(sizeof *mat * (size_t)ns);
         for (int64_t s = 0; s < ns; ++s) mat[s] = (cs_stress_material){sec, 1e9, 4e8};
-        qs[r] = state_copy(lks[r]);
+        qs[r] = cs_test_state_copy(lks[r]);
         cs_deploy_def def = cs_deploy_def_default();
         def.steps = K, def.delta_angle = -0.4, def.perturbation = amp[r], def.materials = mat;
+        def.branching = CS_DEPLOY_BRANCH_BUMP;
         res[r] = cs_linkage_deploy(lks[r], qs[r], &def, st[r], &err);
         printf("    perturbation %+.0e: %s%s%s\n", amp[r], cs_status_name(res[r]), res[r] ? ": " : "",
                res[r] ? err.message : "");
@@ -228,8 +155,8 @@ static void deploy_polar_net_buckles_mirror(void **state)
         const double *qq = qs[r];
         double corners = 0;
         const int ci[4][2] = {{0, 0}, {0, 2}, {2, 0}, {2, 2}};
-        for (int k = 0; k < 4; ++k) corners += 0.25 * qq[cs_linkage_joint_var(lks[r], jid(&g, ci[k][0], ci[k][1])) + 2];
-        dome[r] = qq[cs_linkage_joint_var(lks[r], jid(&g, 1, 1)) + 2] - corners;
+        for (int k = 0; k < 4; ++k) corners += 0.25 * qq[cs_linkage_joint_var(lks[r], cs_test_net_joint(&g, ci[k][0], ci[k][1])) + 2];
+        dome[r] = qq[cs_linkage_joint_var(lks[r], cs_test_net_joint(&g, 1, 1)) + 2] - corners;
     }
     printf("    centre height above the corners' mean: up %+.6f, down %+.6f\n", dome[0], dome[1]);
     assert_true(dome[0] > 0.02 && dome[1] < -0.02);
@@ -252,15 +179,87 @@ static void deploy_polar_net_buckles_mirror(void **state)
     cs_section_destroy(&sec);
 }
 
+/* Largest distance of the joint positions of qa and qb (mirror: qb's z negated), relative to the
+ * largest |z| of qa. */
+static double joint_deviation(const cs_linkage *lk, const double *qa, const double *qb, bool mirror)
+{
+    double dev = 0, zmax = 0;
+    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j) {
+        const double *pa = qa + cs_linkage_joint_var(lk, j), *pb = qb + cs_linkage_joint_var(lk, j);
+        for (int c = 0; c < 3; ++c) dev = fmax(dev, fabs(pa[c] - (mirror && c == 2 ? -pb[c] : pb[c])));
+        zmax = fmax(zmax, fabs(pa[2]));
+    }
+    return dev / zmax;
+}
+
+/* (b') eigen branching on the polar net: the flat branch loses stability during the deployment;
+ * at the critical point the step switches along the critical mode. Forced up (perturbation > 0) it
+ * lands on the state of the hand-set bump up, forced down on the bump's down (mirror) state, and
+ * unforced, both sides being mirror images of equal energy, on the up one; energies to 1e-13 and
+ * joint positions to 1e-12 of the buckled height (measured: up to 8e-15 and 2e-14: every run ends
+ * with the final polish). */
+static void deploy_eigen_branch_matches_bump(void **state)
+{
+    (void)state;
+    cs_test_net g = cs_test_polar_net();
+    enum { K = 10, RUNS = 5 };
+    const struct { cs_deploy_branching how; double p; const char *what; } runs[RUNS] = {
+        {CS_DEPLOY_BRANCH_BUMP, 1e-3, "bump up"},     {CS_DEPLOY_BRANCH_BUMP, -1e-3, "bump down"},
+        {CS_DEPLOY_BRANCH_EIGEN, 1.0, "eigen up"},    {CS_DEPLOY_BRANCH_EIGEN, -1.0, "eigen down"},
+        {CS_DEPLOY_BRANCH_EIGEN, 0.0, "eigen, free side"},
+    };
+    cs_deploy_step st[RUNS][K];
+    double *qs[RUNS];
+    cs_linkage *lks[RUNS];
+    int its[RUNS];
+    for (int r = 0; r < RUNS; ++r) {
+        lks[r] = cs_test_net_linkage(&g);
+        qs[r] = cs_test_state_copy(lks[r]);
+        cs_deploy_def def = cs_deploy_def_default();
+        def.steps = K, def.delta_angle = -0.4, def.branching = runs[r].how, def.perturbation = runs[r].p;
+        cs_error err;
+        cs_status s = cs_linkage_deploy(lks[r], qs[r], &def, st[r], &err);
+        if (s != CS_OK) fail_msg("%s: %s", runs[r].what, err.message);
+        its[r] = total_iterations(st[r], K);
+        printf("    %s: E %.15e, %d iterations\n", runs[r].what, st[r][K - 1].energy, its[r]);
+        int branched = 0;
+        for (int k = 0; k < K; ++k)
+            if (st[r][k].branch) {
+                printf("      step %d: branch %s, lambda %.6e; step %d: other side %.6e J\n", k + 1,
+                       st[r][k].branch > 0 ? "up" : "down", st[r][k].critical_eigenvalue, k + 3,
+                       k + 2 < K ? st[r][k + 2].other_energy : NAN);
+                assert_true(st[r][k].critical_eigenvalue < 0);
+                assert_true(st[r][k].branch == (runs[r].p < 0 ? -1 : 1));
+                /* the other side's energy, on the step where the sides were compared (3 steps on) */
+                assert_true(k + 2 < K && isnan(st[r][k + 2].other_energy) == (runs[r].p != 0));
+                ++branched;
+            }
+        assert_int_equal(branched, runs[r].how == CS_DEPLOY_BRANCH_EIGEN ? 1 : 0);
+        assert_true(st[r][K - 1].stable);
+    }
+    const int pairs[3][3] = {{2, 0, 0}, {3, 1, 0}, {4, 0, 0}}; /* eigen run, bump run, mirror */
+    for (int k = 0; k < 3; ++k) {
+        int a = pairs[k][0], b = pairs[k][1];
+        double de = fabs(st[a][K - 1].energy - st[b][K - 1].energy) / st[b][K - 1].energy;
+        double dq = joint_deviation(lks[a], qs[a], qs[b], pairs[k][2]);
+        printf("    %s vs %s:\n", runs[a].what, runs[b].what);
+        CS_CHECK_REL("  final energy", de, 1e-13);
+        CS_CHECK_REL("  joint positions (/ max |z|)", dq, 1e-12);
+    }
+    /* up and down are mirror images */
+    CS_CHECK_REL("eigen up vs eigen down mirrored: joints", joint_deviation(lks[2], qs[2], qs[3], true), 1e-12);
+    for (int r = 0; r < RUNS; ++r) cs_free(qs[r]), cs_linkage_destroy(&lks[r]);
+}
+
 /* ---------------------------------------------------------------------------------- */
 /* (c) torque = dE/dᾱ along the equilibrium path */
 
 static void deploy_torque_matches_energy_derivative(void **state)
 {
     (void)state;
-    net g = polar_net();
-    cs_linkage *lk = net_linkage(&g);
-    double *q = state_copy(lk);
+    cs_test_net g = cs_test_polar_net();
+    cs_linkage *lk = cs_test_net_linkage(&g);
+    double *q = cs_test_state_copy(lk);
     int64_t n = cs_linkage_nvars(lk), ib = cs_linkage_average_angle_index(lk);
     enum { K = 8 };
     cs_deploy_step st[K], one;
@@ -292,12 +291,12 @@ static void deploy_torque_matches_energy_derivative(void **state)
 static void deploy_relative_perturbation(void **state)
 {
     (void)state;
-    net g = polar_net();
+    cs_test_net g = cs_test_polar_net();
     double r[2] = {0, 0};
     int it[2] = {0, 0};
     for (int rel = 0; rel < 2; ++rel) {
-        cs_linkage *lk = net_linkage(&g);
-        double *q = state_copy(lk);
+        cs_linkage *lk = cs_test_net_linkage(&g);
+        double *q = cs_test_state_copy(lk);
         double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
         for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j)
             for (int c = 0; c < 2; ++c) {
@@ -332,10 +331,10 @@ static void deploy_predictor_saves_iterations(void **state)
     int its[2][2];
     double e_end[2][2];
     for (int which = 0; which < 2; ++which) {
-        net g = which == 0 ? rhombic_net() : polar_net();
+        cs_test_net g = which == 0 ? cs_test_rhombic_net() : cs_test_polar_net();
         for (int pred = 0; pred < 2; ++pred) {
-            cs_linkage *lk = net_linkage(&g);
-            double *q = state_copy(lk);
+            cs_linkage *lk = cs_test_net_linkage(&g);
+            double *q = cs_test_state_copy(lk);
             cs_deploy_step st[K];
             cs_deploy_def def = cs_deploy_def_default();
             def.steps = K, def.delta_angle = which == 0 ? 0.5 : -0.3, def.predictor = pred;
@@ -391,9 +390,9 @@ static double position_distance2(const cs_linkage *lk, const double *a, const do
 static void deploy_path_curvature(void **state)
 {
     (void)state;
-    net g = polar_net();
-    cs_linkage *lk = net_linkage(&g);
-    double *q = state_copy(lk);
+    cs_test_net g = cs_test_polar_net();
+    cs_linkage *lk = cs_test_net_linkage(&g);
+    double *q = cs_test_state_copy(lk);
     int64_t n = cs_linkage_nvars(lk), ib = cs_linkage_average_angle_index(lk);
     enum { K = 4 };
     cs_deploy_step st[K];
@@ -414,7 +413,7 @@ static void deploy_path_curvature(void **state)
     double *y = cs_malloc(sizeof(double) * (size_t)n), *u = cs_malloc(sizeof(double) * (size_t)n);
     double *t = cs_malloc(sizeof(double) * (size_t)n), *c = cs_malloc(sizeof(double) * (size_t)n);
     double *w = cs_malloc(sizeof(double) * (size_t)n), *qt = cs_malloc(sizeof(double) * (size_t)n);
-    double *q0 = state_copy(lk);
+    double *q0 = cs_test_state_copy(lk);
     e[ib] = 1;
     cs_sparse_matvec(cs_newton_hessian(s), e, col);
     assert_int_equal(cs_newton_solve_last(s, col, y, &err), CS_OK);
@@ -478,9 +477,9 @@ static void deploy_path_curvature(void **state)
 static void deploy_invalid_input(void **state)
 {
     (void)state;
-    net g = rhombic_net();
-    cs_linkage *lk = net_linkage(&g);
-    double *q = state_copy(lk);
+    cs_test_net g = cs_test_rhombic_net();
+    cs_linkage *lk = cs_test_net_linkage(&g);
+    double *q = cs_test_state_copy(lk);
     int64_t ib = cs_linkage_average_angle_index(lk);
     const double a0 = q[ib];
     cs_deploy_step st[4];
@@ -514,15 +513,15 @@ static void deploy_invalid_input(void **state)
     assert_int_equal(cs_linkage_deploy(NULL, q, &def, st, &err), CS_ERR_INVALID);
     /* plain opening angles: no ᾱ to deploy */
     g.average = false;
-    cs_linkage *plain = net_linkage(&g);
-    double *qp = state_copy(plain);
+    cs_linkage *plain = cs_test_net_linkage(&g);
+    double *qp = cs_test_state_copy(plain);
     assert_int_equal(cs_linkage_deploy(plain, qp, &def, st, &err), CS_ERR_INVALID);
     printf("    rejected: %s\n", err.message);
     /* a failing corrector stops with its status, the steps so far and the last converged state */
     {
-        net gp = polar_net();
-        cs_linkage *lp = net_linkage(&gp);
-        double *qq = state_copy(lp);
+        cs_test_net gp = cs_test_polar_net();
+        cs_linkage *lp = cs_test_net_linkage(&gp);
+        double *qq = cs_test_state_copy(lp);
         int64_t ibp = cs_linkage_average_angle_index(lp);
         cs_deploy_def d = cs_deploy_def_default();
         d.steps = 4, d.delta_angle = -0.4, d.perturbation = 1e-3, d.newton.max_iter = 2;
@@ -556,9 +555,9 @@ static void deploy_invalid_input(void **state)
 static void deploy_von_mises_rest_and_pantograph(void **state)
 {
     (void)state;
-    net g = rhombic_net();
-    cs_linkage *lk = net_linkage(&g);
-    double *q = state_copy(lk);
+    cs_test_net g = cs_test_rhombic_net();
+    cs_linkage *lk = cs_test_net_linkage(&g);
+    double *q = cs_test_state_copy(lk);
     cs_section_def sdef = cs_section_def_default();
     cs_section *sec = cs_section_create(&sdef, NULL);
     assert_non_null(sec);
@@ -589,6 +588,7 @@ int test_deploy_run(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(deploy_rhombic_grid_zero_energy),
         cmocka_unit_test(deploy_polar_net_buckles_mirror),
+        cmocka_unit_test(deploy_eigen_branch_matches_bump),
         cmocka_unit_test(deploy_torque_matches_energy_derivative),
         cmocka_unit_test(deploy_relative_perturbation),
         cmocka_unit_test(deploy_predictor_saves_iterations),

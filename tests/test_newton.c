@@ -552,6 +552,47 @@ static void newton_set_stopping_tightens_later_solves(void **state)
     cs_newton_destroy(&s);
 }
 
+/* stop_on_indefinite: the Rosenbrock chain from its indefinite start stops at once (x untouched,
+ * the Hessian there available), and after cs_newton_set_def turns it off the same solver
+ * converges; a start where the Hessian is definite is not affected. */
+static void newton_stop_on_indefinite(void **state)
+{
+    (void)state;
+    chain c = make_chain(8);
+    cs_model m = make_model(&c, ROSEN);
+    cs_newton_def def = cs_newton_def_default();
+    def.stop_on_indefinite = true;
+    double x[NMAX], x0[NMAX];
+    rosen_start(x, c.n);
+    memcpy(x0, x, sizeof x);
+    cs_error err;
+    cs_newton *s = cs_newton_create(&m, NULL, &def, &err);
+    assert_non_null(s);
+    cs_newton_report rep;
+    assert_int_equal(cs_newton_solve(s, x, &rep, &err), CS_NOT_POSDEF);
+    printf("    stopped: %s (iterations %d, indefinite_stop %d, stable %d)\n", err.message, rep.iterations,
+           rep.indefinite_stop, rep.stable);
+    assert_true(rep.indefinite_stop && !rep.stable && rep.iterations == 0);
+    assert_memory_equal(x, x0, sizeof(double) * (size_t)c.n);
+    double h01 = cs_sparse_get(cs_newton_hessian(s), 0, 0);
+    assert_true(h01 != 0.0); /* the Hessian at the stop is there */
+    assert_true(cs_newton_get_def(s).stop_on_indefinite);
+    def.stop_on_indefinite = false;
+    def.armijo_c1 = 2.0;
+    assert_int_equal(cs_newton_set_def(s, &def, &err), CS_ERR_INVALID);
+    def.armijo_c1 = 1e-4;
+    assert_int_equal(cs_newton_set_def(s, &def, &err), CS_OK);
+    assert_int_equal(cs_newton_solve(s, x, &rep, &err), CS_OK);
+    assert_true(!rep.indefinite_stop && rep.stable && rep.shifted_iterations > 0);
+    /* from near the minimum (definite all the way) the stop never triggers */
+    def.stop_on_indefinite = true;
+    assert_int_equal(cs_newton_set_def(s, &def, &err), CS_OK);
+    for (int64_t i = 0; i < c.n; ++i) x[i] = 1.0 + 0.01 * (double)(i % 3);
+    assert_int_equal(cs_newton_solve(s, x, &rep, &err), CS_OK);
+    assert_true(!rep.indefinite_stop && rep.stable && rep.shifted_iterations == 0);
+    cs_newton_destroy(&s);
+}
+
 static void newton_saddle_start_converged_but_unstable(void **state)
 {
     (void)state;
@@ -880,6 +921,7 @@ int test_newton_run(void)
         cmocka_unit_test(newton_set_stopping_tightens_later_solves),
         cmocka_unit_test(newton_retraction_hook),
         cmocka_unit_test(newton_gradient_hessian_hook),
+        cmocka_unit_test(newton_stop_on_indefinite),
         cmocka_unit_test(newton_saddle_start_converged_but_unstable),
         cmocka_unit_test(newton_expansion_leaves_soft_saddle),
         cmocka_unit_test(newton_shift_floor_adapts_to_overdamping),

@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "cshell/cshell.h"
+#include "linkage_net.h"
 #include "test_alloc.h"
 
 /* ---------------------------------------------------------------------------------- */
@@ -398,6 +399,20 @@ static cs_status run_cholesky(void *ctx, cs_error *err)
     return st;
 }
 
+/* The eigen-solver on the 8 x 8 matrix: standard and with a diagonal mass, values and vectors. */
+static cs_status run_eigen(void *ctx, cs_error *err)
+{
+    sparse_ctx *c = ctx;
+    cs_eigen *e = cs_eigen_create(NULL, err);
+    if (!e) return err->status;
+    double vals[2], vecs[16], mass[8];
+    for (int i = 0; i < 8; ++i) mass[i] = 1.0 + 0.1 * i;
+    cs_status st = cs_eigen_lowest(e, c->a, NULL, 2, vals, vecs, NULL, err);
+    if (st == CS_OK) st = cs_eigen_lowest(e, c->a, mass, 2, vals, NULL, NULL, err);
+    cs_eigen_destroy(&e);
+    return st;
+}
+
 static void oom_sparse(void **state)
 {
     (void)state;
@@ -408,6 +423,7 @@ static void oom_sparse(void **state)
         {"cs_sparse_clone", sparse_setup, run_sparse_clone, sparse_teardown, NULL, 0, false},
         {"cs_sparse_submatrix", sparse_setup, run_sparse_submatrix, sparse_teardown, NULL, 0, false},
         {"cs_cholesky_* (simplicial, supernodal)", sparse_setup, run_cholesky, sparse_teardown, NULL, 0, false},
+        {"cs_eigen_create, cs_eigen_lowest", sparse_setup, run_eigen, sparse_teardown, NULL, 0, false},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) oom_loop(&cases[i], &c);
 }
@@ -706,6 +722,51 @@ static cs_status run_linkage_deploy(void *ctx, cs_error *err)
     return st == CS_NOT_POSDEF ? CS_OK : st;
 }
 
+/* Modes of the grid: the lumped mass and the lowest eigenpairs in the unit-mass metric. */
+static cs_status run_linkage_modes(void *ctx, cs_error *err)
+{
+    linkage_ctx *c = ctx;
+    double vals[2];
+    cs_status st = cs_linkage_lumped_mass(c->lk, false, c->g, err);
+    if (st == CS_OK) st = cs_linkage_lowest_modes(c->lk, NULL, 2, vals, NULL, NULL, err);
+    return st;
+}
+
+/* A deployment through a branch switch: the polar net of the deployment tests buckles at its fifth
+ * step (eigen branching, both sides followed). */
+typedef struct branch_ctx {
+    cs_linkage *lk;
+    double *q;
+} branch_ctx;
+
+static void branch_setup(void *ctx)
+{
+    branch_ctx *c = ctx;
+    cs_test_net g = cs_test_polar_net();
+    c->lk = cs_test_net_linkage(&g);
+    c->q = cs_test_state_copy(c->lk);
+}
+
+static void branch_teardown(void *ctx)
+{
+    branch_ctx *c = ctx;
+    cs_free(c->q);
+    cs_linkage_destroy(&c->lk);
+}
+
+static cs_status run_branch_deploy(void *ctx, cs_error *err)
+{
+    branch_ctx *c = ctx;
+    cs_deploy_def def = cs_deploy_def_default();
+    def.steps = 10, def.delta_angle = -0.4;
+    cs_deploy_step steps[10];
+    cs_status st = cs_linkage_deploy(c->lk, c->q, &def, steps, err);
+    int branched = 0;
+    for (int k = 0; k < 10 && st == CS_OK; ++k) branched += steps[k].branch != 0;
+    if (st == CS_OK && branched != 1) fail_msg("the polar net deployed without its branch switch");
+    return st;
+}
+
 static cs_status run_linkage_pattern(void *ctx, cs_error *err)
 {
     OOM_RETURN_OBJECT(cs_linkage_hessian_pattern(((linkage_ctx *)ctx)->lk, err), sparse_destroy_any);
@@ -817,6 +878,8 @@ static void oom_linkage(void **state)
         {"cs_linkage_create (2 x 2 joints)", NULL, run_linkage_create, NULL, NULL, 0, false},
         {"cs_linkage_deploy (2 steps)", linkage_setup, run_linkage_deploy, linkage_teardown, NULL, 0, true},
         {"cs_linkage_hessian_pattern", linkage_setup, run_linkage_pattern, linkage_teardown, NULL, 0, false},
+        {"cs_linkage_lumped_mass, cs_linkage_lowest_modes", linkage_setup, run_linkage_modes, linkage_teardown, NULL, 0,
+         true},
         {"linkage evaluations", linkage_setup, run_linkage_evaluations, linkage_teardown, NULL, 0, true},
         {"cs_linkage_file_parse", NULL, run_linkage_parse, NULL, NULL, 0, false},
         {"cs_linkage_file_parse (saved state)", NULL, run_linkage_parse_state, NULL, NULL, 0, false},
@@ -840,6 +903,10 @@ static void oom_linkage(void **state)
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) oom_loop(&cases[i], &c);
     linkage_ctx_free(&c);
+    branch_ctx b = {NULL, NULL};
+    const oom_case branch = {"cs_linkage_deploy (branch switch)", branch_setup, run_branch_deploy, branch_teardown,
+                             NULL, 0, true};
+    oom_loop(&branch, &b);
 }
 
 /* ---------------------------------------------------------------------------------- */

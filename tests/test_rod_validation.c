@@ -9,21 +9,12 @@
 #include "cshell/newton.h"
 #include "cshell/rod.h"
 #include "geom/vec3.h"
+#include "straight_rod.h"
 
 /* A straight rod of n edges along +x, length L, isotropic bending stiffness EI. */
 static cs_rod *straight_rod(int64_t ne, double L, double EA, double EI, double GJ, double rhoA)
 {
-    double *pts = cs_malloc(sizeof(double) * 3 * (size_t)(ne + 1));
-    cs_rod_edge_props *props = cs_malloc(sizeof *props * (size_t)ne);
-    for (int64_t k = 0; k <= ne; ++k) v3_set(pts + 3 * k, L * (double)k / (double)ne, 0, 0);
-    for (int64_t k = 0; k < ne; ++k) props[k] = (cs_rod_edge_props){EA, {EI, 0, EI}, GJ, rhoA};
-    cs_rod_def def = cs_rod_def_default();
-    double d2[3] = {0, 0, 1};
-    def.nv = ne + 1, def.rest_points = pts, def.props = props, def.rest_d2 = d2;
-    cs_rod *rod = cs_rod_create(&def, NULL);
-    assert_non_null(rod);
-    cs_free(pts), cs_free(props);
-    return rod;
+    return cs_test_straight_rod(ne, L, (cs_rod_edge_props){EA, {EI, 0, EI}, GJ, rhoA});
 }
 
 /* Newton solve; escape = false keeps the solver on a symmetric branch (no negative-curvature

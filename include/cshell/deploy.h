@@ -28,21 +28,37 @@
  *   A prediction that leads the corrector nowhere is retried from the converged state, and a
  *   failed step leaves q and the linkage exactly at the last converged state (frames
  *   included: the state is restored from a snapshot, not re-accepted).
- * A flat linkage is a symmetric equilibrium even where it is unstable (it buckles), so the
- * caller picks the branch with a signed bump (perturbation below). A step that ends on a
- * saddle (report.stable false) is first redone from the first-order prediction with the
- * tolerance relative to its first gradient (the second-order prediction and the step's scale
- * can stop Newton on a branch that has just lost stability, before its negative-curvature
- * steps leave it). If it still ends on a saddle and the perturbation is non-zero, the bump is
- * added once more and the step re-corrected (escape from the symmetric saddle), and the step
- * records escaped = true. If the final state is unstable the deployment returns
- * CS_NOT_POSDEF (a warning: q is the last, unstable, equilibrium).
+ * A flat linkage is a symmetric equilibrium even where it is unstable (it buckles), and a
+ * deployment path can lose stability at a bifurcation or fold; which branch it takes there is a
+ * choice (branching below):
+ *   - eigen (default; docs/equations.md "Modes and branch switching"): every corrector stops at the
+ *     first iterate whose reduced Hessian does not factor, or ends there when it converges onto a
+ *     saddle — a critical point, where the lowest eigenvalue has changed sign. There the lowest
+ *     eigenpair (λ, v) of H_ff v = λ M v (cshell/linkage_modes.h, unit-mass metric) is computed;
+ *     with λ < 0 the step pushes along ±v, by the amplitude that minimizes the energy along the
+ *     (retracted) line (the pitchfork's E0 + ½ λ a² + E4 a⁴/24), and corrects with negative-curvature
+ *     steps towards that side; the next branch_steps − 1 steps correct without stops (the new branch
+ *     starts next to the one that lost stability). v is oriented "up": the joints' displacements
+ *     along their normals, weighted by the bump's shape, sum to > 0. A non-zero perturbation forces
+ *     its side (> 0 up); without one both sides are followed for branch_steps steps and the lower
+ *     energy at the last of them is kept (up on a tie within branch_tie), its records reported with
+ *     the other side's work counted in the first one (branch = ±1, critical_eigenvalue, other_energy).
+ *   - bump: the caller picks the branch with a signed bump (perturbation below). A step that ends
+ *     on a saddle (report.stable false) is first redone from the first-order prediction with the
+ *     tolerance relative to its first gradient (the second-order prediction and the step's scale
+ *     can stop Newton on a branch that has just lost stability, before its negative-curvature
+ *     steps leave it). If it still ends on a saddle and the perturbation is non-zero, the bump is
+ *     added once more and the step re-corrected (escape from the symmetric saddle), and the step
+ *     records escaped = true; with perturbation 0 the deployment stays on the symmetric branch.
+ * If the final state is unstable the deployment returns CS_NOT_POSDEF (a warning: q is the last,
+ * unstable, equilibrium).
  *
  * Stress: the per-step maximum comes from cs_linkage_von_mises (cshell/stress.h). */
 #ifndef CSHELL_DEPLOY_H
 #define CSHELL_DEPLOY_H
 
 #include "cshell/base.h"
+#include "cshell/eigen.h"
 #include "cshell/linkage.h"
 #include "cshell/newton.h"
 #include "cshell/rod.h"
@@ -57,6 +73,12 @@ struct cs_deploy_step;
 /* Progress callback: called after every step with its 0-based index, K and its record;
  * return false to stop the deployment (status CS_NOT_CONVERGED, "stopped by callback"). */
 typedef bool (*cs_deploy_progress)(void *ctx, int step, int nsteps, const struct cs_deploy_step *rec);
+
+/* How a deployment leaves a symmetric or unstable state (header note). */
+typedef enum cs_deploy_branching {
+    CS_DEPLOY_BRANCH_EIGEN = 0, /* along the critical eigenvector of the reduced Hessian, both sides tried */
+    CS_DEPLOY_BRANCH_BUMP = 1   /* along the hand-set bump of cs_deploy_def.perturbation */
+} cs_deploy_branching;
 
 /* How to deploy. */
 typedef struct cs_deploy_def {
@@ -74,15 +96,23 @@ typedef struct cs_deploy_def {
                                   iterations; a stall or a spent budget of this tight solve (tolerance
                                   below round-off) is accepted; default 1e-12 */
     double final_gtol_abs;     /* absolute floor of the final tolerance; default 1e-13 */
-    double perturbation;       /* symmetry breaking (m, signed): before the first step's corrector every
+    double perturbation;       /* the side to buckle to (signed): > 0 up (+z), < 0 down, 0 = none (default).
+                                  Eigen branching: only its sign counts, 0 = the side of lower energy.
+                                  Bump branching: the bump (m): before the first step's corrector every
                                   free out-of-plane coordinate (z of joint positions and of free rod vertices)
                                   gets z += perturbation · sin(π ξ) sin(π η), (ξ, η) ∈ [0, 1]² the position in
-                                  the xy bounding box of the joints (zero on its border); > 0 pushes the
-                                  interior up (+z), < 0 down, 0 = none (default). Also used once per step to
-                                  escape a saddle (header note). */
-    bool perturbation_relative; /* when true, perturbation is in units of the diagonal of the joints' xy
-                                   bounding box instead of metres (the same relative bump for a 10 cm
-                                   model and a 30 m pavilion); default false */
+                                  the xy bounding box of the joints (zero on its border); also used once per
+                                  step to escape a saddle (header note). */
+    cs_deploy_branching branching; /* how critical points are passed (header note); default CS_DEPLOY_BRANCH_EIGEN */
+    int branch_steps;          /* eigen branching: steps after a critical point corrected without stops and,
+                                  without a forced side, each side followed before their energies are
+                                  compared (>= 1); default 3 */
+    double branch_tie;         /* ... relative energy difference below which the sides tie and up is kept;
+                                  default 1e-8 */
+    cs_eigen_def eigen;        /* the eigen-solver at critical points; default cs_eigen_def_default() */
+    bool perturbation_relative; /* bump branching: when true, perturbation is in units of the diagonal of the
+                                   joints' xy bounding box instead of metres (the same relative bump for a
+                                   10 cm model and a 30 m pavilion); default false */
     const cs_stress_material *materials; /* optional nsegments entries: record the max von Mises per step;
                                             default NULL (max_von_mises = NAN) */
     cs_deploy_progress progress; /* optional per-step callback; default NULL */
@@ -104,6 +134,11 @@ typedef struct cs_deploy_step {
     int64_t factorizations;      /* numeric factorizations of the step (including the predictor's solve) */
     bool stable;                 /* unshifted reduced Hessian positive definite at the end of the step */
     bool escaped;                /* the step ended on a saddle and was re-corrected from the bump */
+    int branch;                  /* eigen branching: +1 / −1 the step switched branches at a critical point,
+                                    up / down along the critical mode; 0 none */
+    double critical_eigenvalue;  /* ... the lowest eigenvalue there (unit-mass metric, 1/s²); NAN when none */
+    double other_energy;         /* eigen branching, on the step where the two sides of a branch switch were
+                                    compared: the energy of the side not kept (J); NAN otherwise */
     cs_status status;            /* corrector status (CS_OK when converged) */
     double seconds;              /* wall time of the step (s) */
     double seconds_factor;       /* of which numeric factorizations (s) */
@@ -112,7 +147,9 @@ typedef struct cs_deploy_step {
 
 /* Deploy lk from its current ᾱ (in q) to the target in def->steps equal steps (header note).
  * q (in/out, nvars): start state (it is accepted first); on return the last accepted state.
- * steps: optional def->steps records (those not reached are zeroed, status CS_NOT_CONVERGED).
+ * steps: optional def->steps records (those not reached are zeroed, status CS_NOT_CONVERGED). The
+ * progress callback sees each step once it is kept: after a branch switch, every step of the kept
+ * side in turn (a stop leaves q at the step it stopped after, the later records not reached).
  * Returns CS_OK; CS_NOT_POSDEF when the final state is unstable; the corrector's status
  * (CS_NOT_CONVERGED, CS_STALLED, ...) when a step fails (q = last converged state, the
  * failed step recorded); CS_ERR_INVALID for a plain-mode linkage, a target outside (0, π),

@@ -57,7 +57,8 @@ typedef struct cs_design_opt_def {
     double attraction;     /* a: weight of the equilibrium's attraction to the target (relative to Y V0 / l0²);
                               default 1e-5 (thesis §3.4) */
     cs_deploy_def deploy;  /* the start deployment from the linkage's state to alpha (steps, perturbation);
-                              default cs_deploy_def_default() with 20 steps */
+                              default cs_deploy_def_default() with 20 steps and bump branching (the
+                              perturbation's bump pushes the interior to the target's side) */
     cs_newton_def newton;  /* the equilibrium solves; default cs_newton_def_default() with 200 iterations */
     int nterms;            /* design terms of R (default 0) */
     const cs_design_term *terms;

@@ -66,6 +66,11 @@ typedef struct cs_newton_def {
     const double *escape_hint; /* optional nvars vector (borrowed): at a symmetric saddle (g ⟂ the
                                   negative-curvature direction) the step goes along +hint's side;
                                   default NULL (sign from the gradient alone) */
+    bool stop_on_indefinite; /* return CS_NOT_POSDEF (report.indefinite_stop) at the first iterate whose
+                                reduced Hessian does not factor, before any shifted step: x is that
+                                iterate, accepted, with its Hessian in cs_newton_hessian, so that the
+                                caller can analyse the instability (e.g. branch switching along the
+                                critical eigenvector) instead of the solver picking a side; default false */
     double armijo_c1;     /* sufficient decrease constant; default 1e-4 */
     int max_backtracks;   /* line search halvings before declaring a stall; default 40 */
     int max_expansions;   /* doublings of the step beyond alpha = 1 after a shifted (indefinite)
@@ -92,6 +97,7 @@ typedef struct cs_newton_report {
     double grad_norm0;       /* initial norm of the free gradient */
     bool stable;             /* unmodified reduced Hessian positive definite at the final point */
     int shifted_iterations;  /* iterations that needed a Hessian shift */
+    bool indefinite_stop;    /* stopped at an indefinite Hessian (cs_newton_def.stop_on_indefinite) */
     double seconds_total;    /* wall time of the solve */
     double seconds_factor;   /* time in numeric factorizations */
     double seconds_assembly; /* time in gradient + Hessian callbacks */
@@ -110,6 +116,11 @@ void cs_newton_destroy(cs_newton **s);
 /* Change the stopping rules of later solves (max_iter, gtol_rel, gtol_abs as in cs_newton_def)
  * without repeating the symbolic analysis. */
 cs_status cs_newton_set_stopping(cs_newton *s, int max_iter, double gtol_rel, double gtol_abs, cs_error *err);
+/* Replace every option of later solves (validated as at creation; the pattern, the symbolic
+ * analysis and the last factorization stay). */
+cs_status cs_newton_set_def(cs_newton *s, const cs_newton_def *def, cs_error *err);
+/* The options of later solves. */
+cs_newton_def cs_newton_get_def(const cs_newton *s);
 /* Minimize from x (in/out, nvars entries); fixed entries keep their values. */
 cs_status cs_newton_solve(cs_newton *s, double *x, cs_newton_report *report, cs_error *err);
 /* cs_newton_solve without iterations: accept x, evaluate energy and gradient, assemble and factor the

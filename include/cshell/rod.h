@@ -134,6 +134,13 @@ void cs_rod_mixed_jvp(const cs_rod *rod, const double *x, const double *dp, doub
 /* out_p += wᵀ (∂²E/∂x∂p): the adjoint product. */
 void cs_rod_mixed_vjp(const cs_rod *rod, const double *x, const double *w, double *out_p);
 
+/* Lumped mass of every rod variable into m (cs_rod_nvars entries; kg for vertex coordinates, kg m²
+ * for θ): each vertex carries half of each adjacent edge's mass ρA s² l̄ on each coordinate, each
+ * θ its edge's inertia about the centreline ρ (I_uu + I_vv) s⁴ l̄ = ρA s² (B_uu + B_vv) s² / EA · l̄
+ * (ρ I = ρA I / A, one modulus over the section). unit_density: ρA = 1 kg/m on every edge instead
+ * (a metric of the geometry alone, independent of the material's density, for static analyses). */
+void cs_rod_lumped_mass(const cs_rod *rod, bool unit_density, double *m);
+
 /* Per-edge properties (section scale 1) of edge j (owned by the rod). Here and in the next two
  * accessors an index out of range is a caller bug (CS_ASSERT). */
 const cs_rod_edge_props *cs_rod_edge(const cs_rod *rod, int64_t edge);

@@ -173,7 +173,8 @@ class cs_rod_energy_terms(Structure):  # rod.h
 class cs_newton_def(Structure):  # newton.h
     _fields_ = [("max_iter", c_int), ("gtol_rel", c_double), ("gtol_abs", c_double),
                 ("energy_tol", c_double), ("step_tol", c_double), ("negative_curvature", c_bool),
-                ("escape_hint", POINTER(c_double)), ("armijo_c1", c_double), ("max_backtracks", c_int),
+                ("escape_hint", POINTER(c_double)), ("stop_on_indefinite", c_bool), ("armijo_c1", c_double),
+                ("max_backtracks", c_int),
                 ("max_expansions", c_int), ("shift_initial", c_double), ("shift_growth", c_double),
                 ("shift_floor_min", c_double), ("max_shifts", c_int), ("verbose", c_bool)]
 
@@ -181,7 +182,7 @@ class cs_newton_def(Structure):  # newton.h
 class cs_newton_report(Structure):  # newton.h
     _fields_ = [("status", c_int), ("iterations", c_int), ("energy", c_double), ("grad_norm", c_double),
                 ("grad_norm0", c_double), ("stable", c_bool), ("shifted_iterations", c_int),
-                ("seconds_total", c_double), ("seconds_factor", c_double), ("seconds_assembly", c_double),
+                ("indefinite_stop", c_bool), ("seconds_total", c_double), ("seconds_factor", c_double), ("seconds_assembly", c_double),
                 ("seconds_energy", c_double), ("factorizations", c_int64)]
 
 
@@ -216,6 +217,7 @@ class cs_deploy_step(Structure):  # deploy.h
     _fields_ = [("alpha_bar", c_double), ("energy", c_double), ("terms", cs_rod_energy_terms),
                 ("torque", c_double), ("max_von_mises", c_double), ("max_abs_z", c_double),
                 ("iterations", c_int), ("factorizations", c_int64), ("stable", c_bool), ("escaped", c_bool),
+                ("branch", c_int), ("critical_eigenvalue", c_double), ("other_energy", c_double),
                 ("status", c_int), ("seconds", c_double), ("seconds_factor", c_double),
                 ("seconds_assembly", c_double)]
 
@@ -223,10 +225,16 @@ class cs_deploy_step(Structure):  # deploy.h
 cs_deploy_progress = CFUNCTYPE(c_bool, c_void_p, c_int, c_int, POINTER(cs_deploy_step))
 
 
+class cs_eigen_def(Structure):  # eigen.h
+    _fields_ = [("ncv", c_int), ("tol", c_double), ("max_restarts", c_int), ("shift_initial", c_double),
+                ("shift_growth", c_double), ("max_shifts", c_int)]
+
+
 class cs_deploy_def(Structure):  # deploy.h
     _fields_ = [("target_angle", c_double), ("delta_angle", c_double), ("steps", c_int),
                 ("predictor", c_bool), ("curvature_weight", c_double), ("newton", cs_newton_def),
                 ("final_gtol_rel", c_double), ("final_gtol_abs", c_double), ("perturbation", c_double),
+                ("branching", c_int), ("branch_steps", c_int), ("branch_tie", c_double), ("eigen", cs_eigen_def),
                 ("perturbation_relative", c_bool), ("materials", c_void_p), ("progress", cs_deploy_progress),
                 ("progress_ctx", c_void_p)]
 
@@ -343,7 +351,7 @@ class cs_plot_def(Structure):  # plot.h
 MIRRORED = {c.__name__: c for c in (
     cs_error, cs_alloc_stats, cs_rod_edge_props, cs_rod_energy_terms, cs_newton_def, cs_newton_report,
     cs_linkage_def, cs_linkage_segment_info, cs_linkage_deployment, cs_linkage_model_def,
-    cs_rest_length_report, cs_deploy_step, cs_deploy_def, cs_linkage_picture_def, cs_design_curve,
+    cs_rest_length_report, cs_deploy_step, cs_eigen_def, cs_deploy_def, cs_linkage_picture_def, cs_design_curve,
     cs_design_def, cs_design_write_def, cs_family_def, cs_layout, cs_cut_def, cs_cut_label, cs_cut_beam, cs_cut_layout,
     cs_cut_source, cs_scenario_reaction, cs_scenario_rod_result, cs_scenario_solve_def, cs_plot_series,
     cs_plot_def)}

@@ -11,13 +11,15 @@ from ._lib import lib
 
 REST = {"flat": 0, "straight": 1}
 STACKING = {"sections": 0, "none": 1}
+BRANCHING = {"eigen": 0, "bump": 1}
 
 # One row of a deployment table: the start state, then every converged step (deploy.h's
 # cs_deploy_step; the columns of `cshell deploy`'s deployment.csv).
 STEP_DTYPE = np.dtype([("angle_deg", "f8"), ("energy", "f8"), ("stretch", "f8"), ("bend", "f8"),
                        ("twist", "f8"), ("torque", "f8"), ("max_von_mises", "f8"), ("max_abs_z", "f8"),
                        ("iterations", "i4"), ("factorizations", "i8"), ("stable", "?"), ("escaped", "?"),
-                       ("status", "i4"), ("seconds", "f8")])
+                       ("status", "i4"), ("seconds", "f8"), ("branch", "i4"), ("critical_eigenvalue", "f8"),
+                       ("other_energy", "f8")])
 
 
 def _step_dict(rec):
@@ -25,7 +27,8 @@ def _step_dict(rec):
             "bend": rec.terms.bend, "twist": rec.terms.twist, "torque": rec.torque,
             "max_von_mises": rec.max_von_mises, "max_abs_z": rec.max_abs_z, "iterations": rec.iterations,
             "factorizations": rec.factorizations, "stable": rec.stable, "escaped": rec.escaped,
-            "status": rec.status, "seconds": rec.seconds}
+            "status": rec.status, "seconds": rec.seconds, "branch": rec.branch,
+            "critical_eigenvalue": rec.critical_eigenvalue, "other_energy": rec.other_energy}
 
 
 class _LinkageFile(_lib.Handle):
@@ -203,17 +206,23 @@ class Linkage(_lib.Handle):
         cs_linkage_file_perturbation (the file's, else 1/1000 of its joints' xy diagonal)."""
         return lib.cs_linkage_file_perturbation(self._file.ptr, int(direction))
 
-    def deploy(self, angle=None, delta=None, steps=None, direction=0, callback=None, verbose=False):
+    def deploy(self, angle=None, delta=None, steps=None, direction=0, callback=None, verbose=False,
+               branching="eigen"):
         """Deploy from the accepted state to the average opening angle `angle` (degrees) or by
         `delta` degrees (default: the file's deployment settings) in `steps` continuation steps
         (cs_linkage_deploy). direction +1/-1 buckles the interior up/down (the file's perturbation
         with that sign, or 1/1000 of the joints' xy extent when it has none); 0 keeps the file's.
+        branching: "eigen" (critical points passed along the critical eigenvector; without a
+        perturbation, the side of lower energy) or "bump" (`cshell deploy --branching`); the records'
+        branch, critical_eigenvalue and other_energy report the branch switches.
         callback(step, nsteps, record) runs after every step (record: a dict of the step's
         cs_deploy_step); returning False stops the deployment (status "not_converged",
         .stopped True). Raises cshell.Error for invalid input (a target outside (0, 180) degrees,
         no target); warnings (an unstable final state, a failed step) are in the result."""
         if angle is not None and delta is not None:
             raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: give at most one of angle and delta")
+        if branching not in BRANCHING:
+            raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: branching '%s' is not 'eigen' or 'bump'" % branching)
         fptr, ptr = self._file.ptr, self.ptr
         dep = lib.cs_linkage_file_deployment(fptr)
         if angle is not None:
@@ -242,6 +251,7 @@ class Linkage(_lib.Handle):
 
         d = lib.cs_deploy_def_default()
         d.target_angle, d.steps, d.perturbation = target, K, dep.perturbation
+        d.branching = BRANCHING[branching]
         d.materials = mat
         d.newton.verbose = bool(verbose)
         state = {"stopped": False, "exc": None}

@@ -96,6 +96,22 @@ def test_callback_exception_propagates():
             lk.deploy(callback=boom)
 
 
+def test_branch_switch_records():
+    """Eigen branching (the default) reports its branch switch: lattice_rbf buckles at its second
+    step, up on a tie of the two sides, whose energies are compared three steps on; the bump method
+    reports none, and lands on a state of the same energy (docs/cli.md, tests/cli/deploy_branch.sh)."""
+    with cshell.Linkage.load(RBF) as lk, cshell.Linkage.load(RBF) as lb:
+        dep, bump = lk.deploy(), lb.deploy(direction=+1, branching="bump")
+        assert dep.ok and bump.ok
+        s, b = dep.steps, bump.steps
+        assert list(s["branch"]) == [0, 0, 1, 0, 0, 0, 0] and not b["branch"].any()
+        assert s["critical_eigenvalue"][2] < 0 and np.isnan(s["critical_eigenvalue"][3:]).all()
+        assert abs(s["other_energy"][4] - s["energy"][4]) <= 1e-9 * s["energy"][4]
+        assert abs(s["energy"][-1] - b["energy"][-1]) <= 1e-12 * b["energy"][-1]
+        with pytest.raises(cshell.InvalidError):
+            lk.deploy(delta=-1, branching="sideways")
+
+
 def test_bad_targets_raise():
     with cshell.Linkage.load(example("designs", "curved_lattice.json")) as lk:
         with pytest.raises(cshell.InvalidError) as e:

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "cshell/deploy.h"
+#include "cshell/linkage_modes.h"
 #include "geom/vec3.h"
 #include "linkage/linkage_internal.h"
 
@@ -34,6 +35,13 @@ cs_deploy_def cs_deploy_def_default(void)
     d.final_gtol_rel = 1e-12;
     d.final_gtol_abs = 1e-13;
     d.perturbation = 0.0;
+    d.branching = CS_DEPLOY_BRANCH_EIGEN;
+    /* Three steps: on lattice_rbf.json the two sides of its symmetric bifurcation differ by round-
+     * off (mirror images), on nonuniform_linkage.obj's (stacked rods: not mirror symmetric) by
+     * 1e-10 of the energy after three steps; genuinely different branches differ by percents. */
+    d.branch_steps = 3;
+    d.branch_tie = 1e-8;
+    d.eigen = cs_eigen_def_default();
     return d;
 }
 
@@ -116,6 +124,12 @@ static cs_status check_def(const cs_deploy_def *def, cs_error *err)
         return cs_error_set(err, CS_ERR_INVALID, "deploy: curvature_weight must be in [0, 1] (got %g)",
                             def->curvature_weight);
     if (!isfinite(def->perturbation)) return cs_error_set(err, CS_ERR_INVALID, "deploy: perturbation must be finite");
+    if (def->branching != CS_DEPLOY_BRANCH_EIGEN && def->branching != CS_DEPLOY_BRANCH_BUMP)
+        return cs_error_set(err, CS_ERR_INVALID, "deploy: unknown branching %d", (int)def->branching);
+    if (def->branch_steps < 1) return cs_error_set(err, CS_ERR_INVALID, "deploy: branch_steps must be >= 1 (got %d)",
+                                                   def->branch_steps);
+    if (!(isfinite(def->branch_tie) && def->branch_tie >= 0))
+        return cs_error_set(err, CS_ERR_INVALID, "deploy: branch_tie must be finite and >= 0");
     if (!(isfinite(def->final_gtol_rel) && def->final_gtol_rel >= 0) ||
         !(isfinite(def->final_gtol_abs) && def->final_gtol_abs >= 0))
         return cs_error_set(err, CS_ERR_INVALID, "deploy: final tolerances must be finite and >= 0");
@@ -146,22 +160,46 @@ static cs_status record_state(cs_linkage *lk, const double *q, const cs_deploy_d
     return st;
 }
 
+/* The path state of a deployment: what the next step's prediction and tolerances depend on (copied
+ * when a branch switch tries both sides). */
+typedef struct path_state {
+    bool have_solve;     /* the solver's last factorization is at the converged state */
+    bool stable;         /* ... and that state is stable */
+    bool bumped;         /* a step with the initial bump has converged (always true with eigen branching) */
+    double g0;           /* first gradient norm of the last corrector */
+    double scale;        /* h |∂g_f/∂ᾱ| of the step (0 = unknown): its corrector's tolerance scale */
+    int last_iterations; /* Newton iterations of the last step's corrector */
+} path_state;
+
 /* State of one deployment, shared by its steps. */
 typedef struct deploy_run {
     cs_linkage *lk;
     const cs_deploy_def *def;
     cs_newton *solver;
     int64_t n, ib;
+    int K;
+    double alpha0, delta, target;
     double *col, *y, *bump; /* n each: mixed column, tangent solve, unit bump */
     double *u, *t, *u1;     /* n each: predicted step, its curvature, the first-order step */
+    double *hint;           /* n: the side a saddle is left on (Newton's escape hint) */
     double *snap;           /* the last converged state (csi_lk_snapshot_save) */
-    double amp;             /* bump amplitude (m) */
-    bool have_solve;        /* the solver's last factorization is at the converged state */
-    bool stable;            /* ... and that state is stable */
-    bool bumped;            /* a step with the initial bump has converged */
-    double g0;              /* first gradient norm of the last corrector */
-    double scale;           /* h |∂g_f/∂ᾱ| of the step (0 = unknown): its corrector's tolerance scale */
-    int last_iterations;    /* Newton iterations of the last step's corrector */
+    double amp;             /* bump amplitude (m; bump branching only) */
+    double diag;            /* the joints' xy bounding-box diagonal (m) */
+    path_state ps;
+    bool watch;             /* eigen branching: correctors stop at an indefinite Hessian (critical point) */
+    bool critical;          /* the last step_to stopped at a critical point (q there) */
+    cs_linkage_modes *modes; /* eigen branching: lowest eigenpair of the reduced Hessian */
+    double *v, *qc, *qt;    /* n each: critical mode, critical point, trial point */
+    double push;            /* the amplitude of the push along ±v (branch_amplitude) */
+    double *jd;             /* njoints: scratch of up_score */
+    double *qk;             /* n: the first side's state after the critical step */
+    double *csnap, *psnap;  /* snapshots of the critical point and of the state before the current step
+                               (eigen branching only) */
+    double *side_snap[2], *side_q[2]; /* each side's final state */
+    cs_deploy_step *side_rec[2];       /* each side's records (branch_steps each) */
+    cs_deploy_step *out;               /* the kept side's records */
+    double *step_snap[2];              /* each side's state after each of its steps (snapshot, then q) */
+    int kept;                          /* the side kept by the last branch switch */
     cs_newton_report rep;
 } deploy_run;
 
@@ -183,6 +221,22 @@ static double norm2(const double *v, int64_t n)
     double s = 0.0;
     for (int64_t i = 0; i < n; ++i) s += v[i] * v[i];
     return sqrt(s);
+}
+
+/* ᾱ of step k (the last one exactly the target). */
+static double step_angle(const deploy_run *r, int k)
+{
+    return k == r->K - 1 ? r->target : r->alpha0 + (k + 1) * r->delta;
+}
+
+/* Whether the correctors that follow stop at critical points (watch; eigen branching only); the
+ * solver's other options, its stopping rules of the moment included, stay. */
+static cs_status set_watch(deploy_run *r, bool watch, cs_error *err)
+{
+    r->watch = watch && r->def->branching == CS_DEPLOY_BRANCH_EIGEN;
+    cs_newton_def d = cs_newton_get_def(r->solver);
+    d.stop_on_indefinite = r->watch;
+    return cs_newton_set_def(r->solver, &d, err);
 }
 
 /* The second-order term of the path: with u = (∂x* / ∂ᾱ, 1) h, differentiating ∇_f E(x*(ᾱ), ᾱ) = 0
@@ -208,7 +262,7 @@ static cs_status add_curvature(deploy_run *r, const double *q, cs_error *err)
  * (implicit function theorem; the solve reuses the converged state's unshifted factorization),
  * plus the path's curvature term (def->curvature_weight > 0, after the bumped first step, and not
  * after a step whose corrector needed at most one iteration: the tangent is enough there and the
- * term costs about one); r->u1 keeps the first-order step. Sets r->scale = |h| |∂²E/∂x_f∂ᾱ|, the
+ * term costs about one); r->u1 keeps the first-order step. Sets r->ps.scale = |h| |∂²E/∂x_f∂ᾱ|, the
  * gradient the step would cause if x stayed. Returns whether a prediction was made (not after
  * an unstable state: no such factorization); *st gets an error of the curvature term (q then
  * unchanged). */
@@ -216,17 +270,17 @@ static bool predict(deploy_run *r, double *q, double abar, cs_status *st, cs_err
 {
     bool ok = false;
     double h = abar - q[r->ib];
-    r->scale = 0.0;
-    if (r->def->predictor && r->have_solve && r->stable) {
+    r->ps.scale = 0.0;
+    if (r->def->predictor && r->ps.have_solve && r->ps.stable) {
         mixed_column(cs_newton_hessian(r->solver), r->ib, r->col);
-        r->scale = fabs(h) * free_norm(r, r->col);
+        r->ps.scale = fabs(h) * free_norm(r, r->col);
         ok = cs_newton_solve_last(r->solver, r->col, r->y, NULL) == CS_OK;
     }
     if (ok) {
         for (int64_t i = 0; i < r->n; ++i) r->u[i] = -h * r->y[i];
         r->u[r->ib] = h;
         memcpy(r->u1, r->u, sizeof(double) * (size_t)r->n);
-        if (r->def->curvature_weight > 0 && r->bumped && r->last_iterations > 1 &&
+        if (r->def->curvature_weight > 0 && r->ps.bumped && r->ps.last_iterations > 1 &&
             (*st = add_curvature(r, q, err)) != CS_OK)
             return false;
         for (int64_t i = 0; i < r->n; ++i) q[i] += r->u[i];
@@ -240,8 +294,8 @@ static bool predict(deploy_run *r, double *q, double abar, cs_status *st, cs_err
 static cs_status set_tolerance(deploy_run *r, bool use_scale, cs_error *err)
 {
     const cs_newton_def *nd = &r->def->newton;
-    if (use_scale && r->scale > 0)
-        return cs_newton_set_stopping(r->solver, nd->max_iter, 0.0, fmax(nd->gtol_abs, nd->gtol_rel * r->scale), err);
+    if (use_scale && r->ps.scale > 0)
+        return cs_newton_set_stopping(r->solver, nd->max_iter, 0.0, fmax(nd->gtol_abs, nd->gtol_rel * r->ps.scale), err);
     return cs_newton_set_stopping(r->solver, nd->max_iter, nd->gtol_rel, nd->gtol_abs, err);
 }
 
@@ -256,26 +310,34 @@ static void restart(deploy_run *r, double *q, const double *step, double abar)
 }
 
 /* One step from the converged state q to ᾱ = abar: predict, correct (from the unpredicted state
- * when the prediction leads nowhere; from the first-order prediction with the first-gradient
- * tolerance when it ends on a saddle), leave a remaining saddle along the bump. On failure q and
+ * when the prediction leads nowhere; with bump branching, from the first-order prediction with the
+ * first-gradient tolerance when it ends on a saddle), leave a remaining saddle along the bump. With
+ * eigen branching a corrector that meets an indefinite Hessian, or ends on a saddle, stops there:
+ * r->critical is set and q is that critical point (the caller switches branches). On failure q and
  * the linkage's frames are back at the converged state, exactly. */
 static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *rec, cs_error *err)
 {
     csi_lk_snapshot_save(r->lk, r->snap);
+    r->critical = false;
     cs_status st = CS_OK;
     bool predicted = predict(r, q, abar, &st, err);
     if (st != CS_OK) return st;
-    if (!r->bumped) add_bump(r, q);
+    if (!r->ps.bumped) add_bump(r, q);
     st = set_tolerance(r, true, err);
     if (st != CS_OK) return st;
     st = correct(r->solver, q, &r->rep, rec, err);
-    if (st != CS_OK && predicted) {
+    if (st != CS_OK && predicted && !r->rep.indefinite_stop) {
         /* the prediction left the basin (or the domain): correct from the converged state instead */
         restart(r, q, NULL, abar);
-        if (!r->bumped) add_bump(r, q);
+        if (!r->ps.bumped) add_bump(r, q);
         st = correct(r->solver, q, &r->rep, rec, err);
     }
-    if (st == CS_OK && !r->rep.stable && predicted && r->bumped) {
+    if (r->watch && (r->rep.indefinite_stop || (st == CS_OK && !r->rep.stable))) {
+        /* a critical point: the caller analyses it (q is there, the solver holds its Hessian) */
+        r->critical = true;
+        return CS_OK;
+    }
+    if (st == CS_OK && !r->rep.stable && predicted && r->ps.bumped && r->def->branching == CS_DEPLOY_BRANCH_BUMP) {
         /* A saddle where a branch has just lost stability: the curvature term follows that branch
          * faithfully, and the step's tolerance scale can stop Newton on it before its negative-
          * curvature steps leave it. Redo the step from the first-order prediction with the
@@ -285,8 +347,8 @@ static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *
         st = set_tolerance(r, false, err);
         if (st == CS_OK) st = correct(r->solver, q, &r->rep, rec, err);
     }
-    r->g0 = r->rep.grad_norm0;
-    r->last_iterations = rec->iterations;
+    r->ps.g0 = r->rep.grad_norm0;
+    r->ps.last_iterations = rec->iterations;
     if (st == CS_OK && !r->rep.stable && r->amp != 0) {
         /* a saddle (typically the flat, symmetric state past buckling): push along the bump once */
         add_bump(r, q);
@@ -297,7 +359,7 @@ static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *
         csi_lk_snapshot_restore(r->lk, r->snap, q);
         return st;
     }
-    r->have_solve = true, r->stable = r->rep.stable, r->bumped = true;
+    r->ps.have_solve = true, r->ps.stable = r->rep.stable, r->ps.bumped = true;
     return CS_OK;
 }
 
@@ -308,11 +370,13 @@ static cs_status polish(deploy_run *r, double *q, cs_deploy_step *rec, cs_error 
 {
     const cs_deploy_def *def = r->def;
     int budget = def->newton.max_iter < 50 ? def->newton.max_iter : 50;
-    double tol = fmax(def->final_gtol_abs, def->final_gtol_rel * (r->scale > 0 ? r->scale : r->g0));
+    double tol = fmax(def->final_gtol_abs, def->final_gtol_rel * (r->ps.scale > 0 ? r->ps.scale : r->ps.g0));
     cs_status st = cs_newton_set_stopping(r->solver, budget, 0.0, tol, err);
+    bool watch = r->watch;
+    if (st == CS_OK) st = set_watch(r, false, err); /* a converged stable state: nothing critical ahead */
     if (st != CS_OK) return st;
     st = correct(r->solver, q, &r->rep, rec, err);
-    r->stable = r->rep.stable;
+    r->ps.stable = r->rep.stable;
     /* A line search that can no longer decrease the energy, or a spent polishing budget, means the
      * tight tolerance is below what round-off allows, not a failure (these iterations only ever
      * lowered the energy). */
@@ -320,7 +384,376 @@ static cs_status polish(deploy_run *r, double *q, cs_deploy_step *rec, cs_error 
         st = CS_OK;
         cs_error_clear(err);
     }
+    cs_status ws = set_watch(r, watch, err);
+    return st != CS_OK ? st : ws;
+}
+
+/* The end of step k from its converged state q: the polish of the last step, the record. */
+static cs_status finish_step(deploy_run *r, double *q, int k, cs_status st, cs_deploy_step *rec, cs_error *err)
+{
+    if (st == CS_OK && k == r->K - 1) st = polish(r, q, rec, err);
+    rec->stable = r->ps.stable;
+    rec->status = st;
+    if (st == CS_OK) {
+        cs_status rs = record_state(r->lk, q, r->def, rec, err);
+        if (rs != CS_OK) st = rec->status = rs;
+    } else {
+        rec->alpha_bar = step_angle(r, k);
+    }
     return st;
+}
+
+/* Halvings of a step that meets a critical point (eigen branching): it is located to 1/16 of the
+ * step. On lattice_rbf.json (6 steps of 2.5 deg) the critical point met at the end of the second
+ * step is far past the path's loss of stability (lowest eigenvalue -1107, unit-mass metric), and its
+ * mode leads to a branch 1.3% above the bump's; located to 0.16 deg (lowest eigenvalue -5.8), the
+ * branch is the bump's. */
+enum { CRITICAL_HALVINGS = 4 };
+
+/* The solver's factorization back at the converged state q (after a stop elsewhere). */
+static cs_status refactor(deploy_run *r, double *q, cs_deploy_step *rec, cs_error *err)
+{
+    cs_newton_report rp;
+    cs_status st = cs_newton_factor_at(r->solver, q, &rp, err);
+    rec->factorizations += rp.factorizations;
+    rec->seconds_factor += rp.seconds_factor;
+    rec->seconds_assembly += rp.seconds_assembly;
+    return st;
+}
+
+/* From the converged state q to ᾱ = abar in sub-steps: a sub-step that stops at a critical point
+ * from a stable state is retried at half the length, from that state, down to 1/2^CRITICAL_HALVINGS
+ * of the step, then reported (r->critical, q at the critical point, r->snap the state it started
+ * from); a sub-step that converges moves the start on, and the next one aims at abar again. A
+ * critical stop that comes from an unstable state, or without stops, is not halved. */
+static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *rec, cs_error *err)
+{
+    const double hmin = fabs(r->delta) / (double)(1 << CRITICAL_HALVINGS);
+    double lo = q[r->ib], h = abar - lo;
+    for (;;) {
+        double a = fabs(abar - (lo + h)) <= 1e-12 * fabs(r->delta) ? abar : lo + h;
+        cs_status st = step_to(r, q, a, rec, err);
+        if (st != CS_OK) {
+            if (r->psnap) csi_lk_snapshot_restore(r->lk, r->psnap, q); /* the state before the step */
+            return st;
+        }
+        if (!r->critical) {
+            if (a == abar) return CS_OK;
+            lo = a, h = abar - lo;
+            continue;
+        }
+        if (!(r->ps.have_solve && r->ps.stable) || fabs(h) <= hmin * (1 + 1e-12)) return CS_OK;
+        csi_lk_snapshot_restore(r->lk, r->snap, q);
+        if ((st = refactor(r, q, rec, err)) != CS_OK) return st;
+        h *= 0.5;
+    }
+}
+
+/* Step k from the converged state q into rec (zeroed first); r->critical when it stopped at a
+ * critical point (rec then holds the work so far). */
+static cs_status run_step(deploy_run *r, double *q, int k, cs_deploy_step *rec, cs_error *err)
+{
+    memset(rec, 0, sizeof *rec);
+    rec->critical_eigenvalue = rec->other_energy = NAN;
+    double t0 = cs_clock_seconds();
+    if (r->psnap) csi_lk_snapshot_save(r->lk, r->psnap);
+    cs_status st = advance(r, q, step_angle(r, k), rec, err);
+    if (!r->critical) st = finish_step(r, q, k, st, rec, err);
+    rec->seconds = cs_clock_seconds() - t0;
+    return st;
+}
+
+/* ---- branch switching at a critical point (eigen branching) ------------------------------- */
+
+/* How much a displacement d (nvars) at the state q moves the layout's interior "up": along the joint
+ * normals, relative to its border, as the bump pushes it. The joints' normal displacements
+ * d_j = n_j · d_p minus their least-squares plane c0 + c1 x + c2 y (a tilt, e.g. about a pinned
+ * joint whose frame is held, is no buckling sense), weighted by the bump's shape (largest inside,
+ * zero on the border), summed; when that sum vanishes (an antisymmetric mode), the plain sum of d_j. */
+static double up_score(deploy_run *r, const double *q, const double *d)
+{
+    int64_t nj = cs_linkage_njoints(r->lk);
+    double A[3][3] = {{0}}, rhs[3] = {0}, c[3] = {0};
+    for (int64_t j = 0; j < nj; ++j) {
+        double ta[3], tb[3], nrm[3];
+        cs_linkage_joint_frame(r->lk, q, j, ta, tb, nrm);
+        int64_t p = cs_linkage_joint_var(r->lk, j) + CS_LINKAGE_P;
+        double dn = v3_dot(nrm, d + p), basis[3] = {1.0, q[p], q[p + 1]};
+        r->jd[j] = dn;
+        for (int a = 0; a < 3; ++a) {
+            rhs[a] += basis[a] * dn;
+            for (int b = 0; b < 3; ++b) A[a][b] += basis[a] * basis[b];
+        }
+    }
+    /* the 3 x 3 normal equations by Cramer's rule (no plane when the joints are collinear) */
+    double det = A[0][0] * (A[1][1] * A[2][2] - A[1][2] * A[2][1]) - A[0][1] * (A[1][0] * A[2][2] - A[1][2] * A[2][0]) +
+                 A[0][2] * (A[1][0] * A[2][1] - A[1][1] * A[2][0]);
+    if (fabs(det) > 1e-12 * fabs(A[0][0] * A[1][1] * A[2][2]))
+        for (int k = 0; k < 3; ++k) {
+            double M[3][3];
+            memcpy(M, A, sizeof M);
+            for (int a = 0; a < 3; ++a) M[a][k] = rhs[a];
+            c[k] = (M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1]) - M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0]) +
+                    M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0])) / det;
+        }
+    double w = 0.0, plain = 0.0, mag = 0.0;
+    for (int64_t j = 0; j < nj; ++j) {
+        int64_t p = cs_linkage_joint_var(r->lk, j) + CS_LINKAGE_P;
+        double res = r->jd[j] - (c[0] + c[1] * q[p] + c[2] * q[p + 1]);
+        w += r->bump[p + 2] * res, plain += r->jd[j], mag += fabs(r->jd[j]);
+    }
+    return fabs(w) > 1e-9 * mag ? w : plain;
+}
+
+/* Energy at the retracted point qc + a dir (the model's retraction keeps the edge lengths that a
+ * straight move would stretch, so that the line follows the inextensible mode); the point in r->qt. */
+static double line_energy(deploy_run *r, const double *dir, double a)
+{
+    cs_model m = cs_linkage_model(r->lk);
+    for (int64_t i = 0; i < r->n; ++i) r->qt[i] = r->qc[i] + a * dir[i];
+    if (m.retract) m.retract(m.ctx, r->qc, r->qt, NULL);
+    double e = cs_linkage_energy(r->lk, r->qt, NULL);
+    return isfinite(e) ? e : INFINITY;
+}
+
+/* The even part ½ (E(a) + E(−a)) of the energy along the retracted line through qc along dir. */
+static double even_energy(deploy_run *r, const double *dir, double a)
+{
+    return 0.5 * (line_energy(r, dir, a) + line_energy(r, dir, -a));
+}
+
+/* Amplitude of the push along ±v from the critical point qc (docs/equations.md "Modes and branch
+ * switching"): the pitchfork's normal form E(a) ≈ E0 + ½ λ a² + E4 a⁴ / 24 along the mode is
+ * minimal at a* = sqrt(−6 λ / E4). Rather than estimating E4 by fourth differences (they lose most
+ * digits at small amplitudes, and a straight line's E4 holds the stretching the buckled branch
+ * avoids), a* minimizes the even part of the energy along the retracted line (its odd part, the
+ * gradient of a point that is not an equilibrium or an imperfection such as stacked rods, would
+ * favour one side): doublings from a displacement of 1e-4 of the layout's size until it rises again
+ * (at most a quarter of the size), then golden sections. Without a decrease: the smallest push. */
+static double branch_amplitude(deploy_run *r, const double *dir)
+{
+    double dmax = 0.0;
+    for (int64_t j = 0; j < cs_linkage_njoints(r->lk); ++j)
+        for (int c = 0; c < 3; ++c) dmax = fmax(dmax, fabs(dir[cs_linkage_joint_var(r->lk, j) + CS_LINKAGE_P + c]));
+    double size = r->diag > 0 ? r->diag : 1.0;
+    if (!(dmax > 0)) dmax = 1.0;
+    double a0 = 1e-7 * size / dmax, amax = 0.25 * size / dmax, e0 = line_energy(r, dir, 0.0);
+    double a_best = 0.0, e_best = e0, a_next = 0.0;
+    for (double a = a0; a <= amax; a *= 2.0) {
+        double e = even_energy(r, dir, a);
+        if (e < e_best) a_best = a, e_best = e, a_next = 2.0 * a;
+        else if (a_best > 0) {
+            a_next = a;
+            break;
+        }
+    }
+    if (!(a_best > 0)) return a0;
+    /* golden sections on [a_best / 2, a_next] (the minimum is bracketed by its neighbours) */
+    const double g = 0.5 * (sqrt(5.0) - 1.0);
+    double lo = 0.5 * a_best, hi = a_next, x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+    double f1 = even_energy(r, dir, x1), f2 = even_energy(r, dir, x2);
+    for (int it = 0; it < 12; ++it) {
+        if (f1 < f2) hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = even_energy(r, dir, x1);
+        else lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = even_energy(r, dir, x2);
+    }
+    double a = f1 < f2 ? x1 : x2;
+    return fmin(f1, f2) < e_best ? a : a_best;
+}
+
+/* From q near the critical point (at its ᾱ), the rest of step k without stops: correct there, then
+ * on to the step's ᾱ, finish it into rec. On failure q and the frames are back at the converged
+ * state before step k (r->psnap). */
+static cs_status complete_step(deploy_run *r, double *q, int k, cs_deploy_step *rec, cs_error *err)
+{
+    double t0 = cs_clock_seconds();
+    cs_status st = set_watch(r, false, err);
+    if (st == CS_OK) st = set_tolerance(r, true, err);
+    if (st == CS_OK) st = correct(r->solver, q, &r->rep, rec, err);
+    if (st == CS_OK) {
+        r->ps.g0 = r->rep.grad_norm0, r->ps.last_iterations = rec->iterations;
+        r->ps.have_solve = true, r->ps.stable = r->rep.stable, r->ps.bumped = true;
+        if (q[r->ib] != step_angle(r, k)) st = step_to(r, q, step_angle(r, k), rec, err);
+    }
+    if (st > 0) csi_lk_snapshot_restore(r->lk, r->psnap, q);
+    st = finish_step(r, q, k, st, rec, err);
+    rec->seconds += cs_clock_seconds() - t0;
+    return st;
+}
+
+/* One side s (±1) of a branch switch from the critical point (restored, frames included): push
+ * along s v by the amplitude of branch_amplitude, correct (negative curvature towards s v), finish
+ * step k (its state into after_k when not NULL), then follow m − 1 more steps without stops; records
+ * into rec[0 .. m). same (not NULL): the other side's state after step k; when this side reaches it
+ * too (joints within 1e-6 of the layout's size, about the correctors' tolerance: an imperfect
+ * bifurcation or a fold, whose two sides lead to one branch) it stops there, *merged set. */
+/* Keep the state after the j-th step of side i (a stop by the progress callback goes back to it). */
+static void keep_step(deploy_run *r, int i, int j, const double *q)
+{
+    int64_t ns = csi_lk_snapshot_size(r->lk);
+    double *slot = r->step_snap[i] + (size_t)j * (size_t)(ns + r->n);
+    csi_lk_snapshot_save(r->lk, slot);
+    memcpy(slot + ns, q, sizeof(double) * (size_t)r->n);
+}
+
+static cs_status follow_side(deploy_run *r, double *q, int k, int m, int i, double s, const cs_deploy_step *pre,
+                             const double *same, double *after_k, bool *merged, cs_deploy_step *rec, cs_error *err)
+{
+    csi_lk_snapshot_restore(r->lk, r->csnap, q);
+    for (int64_t i = 0; i < r->n; ++i) r->hint[i] = s * r->v[i];
+    line_energy(r, r->hint, r->push);
+    memcpy(q, r->qt, sizeof(double) * (size_t)r->n);
+    rec[0] = *pre;
+    rec[0].branch = s > 0 ? 1 : -1;
+    cs_status st = complete_step(r, q, k, &rec[0], err);
+    *merged = false;
+    if (st == CS_OK) keep_step(r, i, 0, q);
+    if (st == CS_OK && after_k) memcpy(after_k, q, sizeof(double) * (size_t)r->n);
+    if (st == CS_OK && same) {
+        double dev = 0.0;
+        for (int64_t j = 0; j < cs_linkage_njoints(r->lk); ++j)
+            for (int c = 0; c < 3; ++c) {
+                int64_t i = cs_linkage_joint_var(r->lk, j) + CS_LINKAGE_P + c;
+                dev = fmax(dev, fabs(q[i] - same[i]));
+            }
+        if ((*merged = dev <= 1e-6 * r->diag)) return st;
+    }
+    for (int j = 1; j < m && st == CS_OK; ++j)
+        if ((st = run_step(r, q, k + j, &rec[j], err)) == CS_OK) keep_step(r, i, j, q);
+    return st;
+}
+
+/* At the critical point q of step k (rec: the work so far): the lowest eigenpair (λ, v) of the
+ * reduced Hessian there (unit-mass metric); with λ < 0, the step goes on along ±v: the forced side
+ * (def->perturbation's sign, v oriented up), or both sides for branch_steps steps, keeping the lower
+ * energy at the last of them (a relative difference below branch_tie keeps up). Records steps k ..
+ * k + *done − 1 into out; q and the solver end at the kept state. Without a negative eigenvalue (a
+ * failed factorization of a numerically singular Hessian) the step is corrected on as usual. */
+static cs_status branch_switch(deploy_run *r, double *q, int k, cs_deploy_step *rec, cs_deploy_step *out, int *done,
+                               cs_error *err)
+{
+    cs_status st = CS_OK;
+    *done = 1;
+    double lam = NAN;
+    if (!r->modes) {
+        cs_linkage_modes_def md = cs_linkage_modes_def_default();
+        md.eigen = r->def->eigen;
+        if (!(r->modes = cs_linkage_modes_create(r->lk, &md, err))) return err->status;
+    }
+    cs_error e;
+    cs_eigen_report er;
+    cs_status es = cs_linkage_modes_lowest(r->modes, r->lk, cs_newton_hessian(r->solver), 1, &lam, r->v, &er, &e);
+    if (es == CS_ERR_NOMEM) return cs_error_set(err, es, "deploy: %s", e.message);
+    double t0 = cs_clock_seconds();
+    if (es != CS_OK || !(lam < 0)) {
+        /* nothing to switch to: finish the step without stopping (Newton's own shifted steps) */
+        st = complete_step(r, q, k, rec, err);
+        rec->seconds += cs_clock_seconds() - t0;
+        out[0] = *rec;
+        cs_status ws = set_watch(r, true, err);
+        return st != CS_OK ? st : ws;
+    }
+    if (up_score(r, q, r->v) < 0) /* orient the mode up */
+        for (int64_t i = 0; i < r->n; ++i) r->v[i] = -r->v[i];
+    rec->critical_eigenvalue = lam;
+    memcpy(r->qc, q, sizeof(double) * (size_t)r->n);
+    csi_lk_snapshot_save(r->lk, r->csnap);
+    r->push = branch_amplitude(r, r->v);
+    const path_state ps0 = r->ps;
+    const int forced = r->def->perturbation > 0 ? 1 : r->def->perturbation < 0 ? -1 : 0;
+    /* the new branch starts next to the one that lost stability, where predictions can still meet
+     * indefinite Hessians: its first branch_steps steps go without stops, one side or both */
+    const int nsides = forced ? 1 : 2, m = r->def->branch_steps < r->K - k ? r->def->branch_steps : r->K - k;
+    cs_status sst[2] = {CS_OK, CS_OK};
+    path_state sps[2];
+    bool merged = false;
+    for (int i = 0; i < nsides; ++i) {
+        r->ps = ps0;
+        double s = forced ? forced : i == 0 ? 1.0 : -1.0;
+        sst[i] = follow_side(r, q, k, m, i, s, rec, i == 1 && sst[0] == CS_OK ? r->qk : NULL, i == 0 ? r->qk : NULL,
+                             &merged, r->side_rec[i], err);
+        if (sst[i] < 0) return sst[i];
+        sps[i] = r->ps;
+        memcpy(r->side_q[i], q, sizeof(double) * (size_t)r->n);
+        csi_lk_snapshot_save(r->lk, r->side_snap[i]);
+    }
+    int best = 0;
+    if (nsides == 2 && merged) {
+        /* both sides reached one state: the first side's records, with the second's work in step k */
+        cs_deploy_step *b = &r->side_rec[0][0];
+        const cs_deploy_step *o = &r->side_rec[1][0];
+        b->iterations += o->iterations - rec->iterations, b->factorizations += o->factorizations - rec->factorizations;
+        b->seconds_factor += o->seconds_factor - rec->seconds_factor;
+        b->seconds_assembly += o->seconds_assembly - rec->seconds_assembly, b->seconds += o->seconds;
+    } else if (nsides == 2) {
+        double e0 = r->side_rec[0][m - 1].energy, e1 = r->side_rec[1][m - 1].energy;
+        if (sst[1] == CS_OK && (sst[0] != CS_OK || e1 < e0 - r->def->branch_tie * fabs(e0))) best = 1;
+        r->side_rec[best][m - 1].other_energy = best ? e0 : e1;
+        /* the other side's work belongs to this step's cost */
+        for (int j = 0; j < m; ++j) {
+            const cs_deploy_step *o = &r->side_rec[1 - best][j];
+            cs_deploy_step *b = &r->side_rec[best][0];
+            b->iterations += o->iterations - (j == 0 ? rec->iterations : 0);
+            b->factorizations += o->factorizations - (j == 0 ? rec->factorizations : 0);
+            b->seconds_factor += o->seconds_factor - (j == 0 ? rec->seconds_factor : 0);
+            b->seconds_assembly += o->seconds_assembly - (j == 0 ? rec->seconds_assembly : 0);
+            b->seconds += o->seconds;
+        }
+    }
+    r->ps = sps[best], r->kept = best;
+    csi_lk_snapshot_restore(r->lk, r->side_snap[best], q);
+    memcpy(q, r->side_q[best], sizeof(double) * (size_t)r->n);
+    double s_best = forced ? forced : best == 0 ? 1.0 : -1.0;
+    for (int64_t i = 0; i < r->n; ++i) r->hint[i] = s_best * r->v[i];
+    st = sst[best];
+    int ok = 0;
+    while (ok < m && r->side_rec[best][ok].status == CS_OK) ++ok;
+    *done = st == CS_OK ? m : ok + 1;
+    memcpy(out, r->side_rec[best], sizeof *out * (size_t)*done);
+    if (st == CS_OK && nsides == 2 && best == 0 && r->ps.have_solve) {
+        /* the solver's factorization is the other side's: refactor at the kept state (bitwise) */
+        cs_newton_report rp;
+        st = cs_newton_factor_at(r->solver, q, &rp, err);
+        out[*done - 1].factorizations += rp.factorizations;
+    }
+    cs_status ws = set_watch(r, true, err);
+    return st != CS_OK ? st : ws;
+}
+
+/* ---- the deployment ------------------------------------------------------------------------ */
+
+/* Buffers of a run (one block): vectors, snapshots and the branch-switch records. */
+static cs_status alloc_run(deploy_run *r, cs_error *err)
+{
+    int64_t n = r->n, ns = csi_lk_snapshot_size(r->lk), bs = r->def->branch_steps;
+    bool eigen = r->def->branching == CS_DEPLOY_BRANCH_EIGEN;
+    int64_t nj = cs_linkage_njoints(r->lk);
+    size_t nd = (size_t)(7 * n + ns) + (eigen ? (size_t)(6 * n + 4 * ns + nj + 2 * bs * (ns + n)) : 0);
+    double *w = cs_malloc(sizeof(double) * nd);
+    cs_deploy_step *recs = eigen ? cs_malloc(sizeof *recs * 3 * (size_t)bs) : NULL;
+    if (!w || (eigen && !recs)) {
+        cs_free(w), cs_free(recs);
+        return cs_error_set(err, CS_ERR_NOMEM, "deploy: out of memory");
+    }
+    r->hint = w, r->col = w + n, r->y = w + 2 * n, r->bump = w + 3 * n, r->u = w + 4 * n, r->t = w + 5 * n;
+    r->u1 = w + 6 * n, r->snap = w + 7 * n;
+    memset(r->hint, 0, sizeof(double) * (size_t)n);
+    if (eigen) {
+        double *e = w + 7 * n + ns;
+        r->v = e, r->qc = e + n, r->qt = e + 2 * n, r->side_q[0] = e + 3 * n, r->side_q[1] = e + 4 * n;
+        r->csnap = e + 5 * n, r->side_snap[0] = e + 5 * n + ns, r->side_snap[1] = e + 5 * n + 2 * ns;
+        r->psnap = e + 5 * n + 3 * ns, r->jd = e + 5 * n + 4 * ns, r->qk = e + 5 * n + 4 * ns + nj;
+        r->step_snap[0] = r->qk + n, r->step_snap[1] = r->qk + n + bs * (ns + n);
+        r->side_rec[0] = recs, r->side_rec[1] = recs + bs, r->out = recs + 2 * bs;
+    }
+    return CS_OK;
+}
+
+static void free_run(deploy_run *r)
+{
+    cs_newton_destroy(&r->solver);
+    cs_linkage_modes_destroy(&r->modes);
+    cs_free(r->hint);
+    cs_free(r->side_rec[0]);
 }
 
 cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def, cs_deploy_step *steps,
@@ -346,78 +779,83 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
     const int K = def->steps;
     if (steps) {
         memset(steps, 0, sizeof *steps * (size_t)K);
-        for (int k = 0; k < K; ++k) steps[k].status = CS_NOT_CONVERGED, steps[k].max_von_mises = NAN;
+        for (int k = 0; k < K; ++k)
+            steps[k].status = CS_NOT_CONVERGED, steps[k].max_von_mises = steps[k].critical_eigenvalue =
+                                                    steps[k].other_energy = NAN;
     }
     deploy_run r;
     memset(&r, 0, sizeof r);
-    r.lk = lk, r.def = def, r.n = n, r.ib = ib;
-    double *work = cs_malloc(sizeof(double) * (size_t)(7 * n + csi_lk_snapshot_size(lk)));
-    if (!work) return cs_error_set(err, CS_ERR_NOMEM, "deploy: out of memory");
-    double *hint = work;
-    r.col = work + n, r.y = work + 2 * n, r.bump = work + 3 * n, r.u = work + 4 * n, r.t = work + 5 * n;
-    r.u1 = work + 6 * n, r.snap = work + 7 * n;
+    r.lk = lk, r.def = def, r.n = n, r.ib = ib, r.K = K;
+    r.alpha0 = alpha0, r.target = target, r.delta = (target - alpha0) / K;
+    if ((st = alloc_run(&r, err)) != CS_OK) return st;
     cs_model model = cs_linkage_model(lk);
     build_bump(lk, q, fixed, r.bump);
-    r.amp = def->perturbation * (def->perturbation_relative ? joint_box_diagonal(lk, q) : 1.0);
-    r.bumped = r.amp == 0;
-    /* Saddles are left along the bump's side (up or down); without a bump the solver stays on
-     * the symmetric branch and reports its instability instead of picking a side at random. */
-    for (int64_t i = 0; i < n; ++i) hint[i] = r.amp * r.bump[i];
-    cs_newton_def nd0 = def->newton;
-    nd0.negative_curvature = def->newton.negative_curvature && r.amp != 0;
-    nd0.escape_hint = r.amp != 0 ? hint : NULL;
+    r.diag = joint_box_diagonal(lk, q);
+    const bool bump = def->branching == CS_DEPLOY_BRANCH_BUMP;
+    r.amp = bump ? def->perturbation * (def->perturbation_relative ? r.diag : 1.0) : 0.0;
+    r.ps.bumped = r.amp == 0;
+    /* Bump branching leaves saddles along the bump's side (up or down); without a bump the solver
+     * stays on the symmetric branch and reports its instability instead of picking a side at random.
+     * Eigen branching stops its correctors at critical points and takes the side there itself. */
+    for (int64_t i = 0; i < n; ++i) r.hint[i] = r.amp * r.bump[i];
+    cs_newton_def nd = def->newton;
+    nd.negative_curvature = def->newton.negative_curvature && (r.amp != 0 || !bump);
+    nd.escape_hint = r.hint;
+    nd.stop_on_indefinite = false;
+    /* the start solve stays where it is on a symmetric saddle (no negative-curvature steps) */
+    cs_newton_def nd0 = nd;
+    nd0.negative_curvature = bump && nd.negative_curvature;
     r.solver = cs_newton_create(&model, fixed, &nd0, err);
     if (!r.solver) {
-        cs_free(work);
-        return err ? err->status : CS_ERR_INVALID;
+        st = err->status;
+        goto done;
     }
-    r.stable = true;
+    r.ps.stable = true;
     /* The first step's tangent needs a factorization at the start point. */
     if (def->predictor) {
         st = cs_newton_solve(r.solver, q, &r.rep, err);
         if (st != CS_OK) {
             char msg[CS_ERROR_MSG_LEN];
-            snprintf(msg, sizeof msg, "%s", err ? err->message : "");
+            snprintf(msg, sizeof msg, "%s", err->message);
             cs_error_set(err, st, "deploy: equilibrium at the start angle %.6g deg: %s", alpha0 / CS_DEG, msg);
             goto done;
         }
-        r.have_solve = true, r.stable = r.rep.stable;
+        r.ps.have_solve = true, r.ps.stable = r.rep.stable;
     }
-    const double delta = (target - alpha0) / K;
-    for (int k = 0; k < K; ++k) {
-        cs_deploy_step rec;
-        memset(&rec, 0, sizeof rec);
-        double t0 = cs_clock_seconds();
-        const double abar = k == K - 1 ? target : alpha0 + (k + 1) * delta;
-        st = step_to(&r, q, abar, &rec, err);
-        if (st == CS_OK && k == K - 1) st = polish(&r, q, &rec, err);
-        rec.stable = r.stable;
-        rec.status = st;
-        if (st == CS_OK) {
-            cs_status rs = record_state(lk, q, def, &rec, err);
-            if (rs != CS_OK) st = rec.status = rs;
-        } else {
-            rec.alpha_bar = abar;
+    if ((st = cs_newton_set_def(r.solver, &nd, err)) != CS_OK || (st = set_watch(&r, true, err)) != CS_OK) goto done;
+    cs_deploy_step one;
+    for (int k = 0; k < K;) {
+        /* one step, or the steps of a branch switch at a critical point met in it */
+        int count = 1;
+        const cs_deploy_step *recs = &one;
+        st = run_step(&r, q, k, &one, err);
+        if (st == CS_OK && r.critical) st = branch_switch(&r, q, k, &one, r.out, &count, err), recs = r.out;
+        for (int j = 0; j < count; ++j) {
+            if (steps) steps[k + j] = recs[j];
+            if (recs[j].status == CS_OK && def->progress && !def->progress(def->progress_ctx, k + j, K, &recs[j])) {
+                if (recs != &one && j < count - 1) {
+                    /* within a branch switch's steps: back to the state of the step it stopped after */
+                    const double *slot = r.step_snap[r.kept] + (size_t)j * (size_t)(csi_lk_snapshot_size(lk) + n);
+                    csi_lk_snapshot_restore(lk, slot, q);
+                }
+                st = cs_error_set(err, CS_NOT_CONVERGED, "deploy: stopped by callback after step %d/%d", k + j + 1, K);
+                goto done;
+            }
         }
-        rec.seconds = cs_clock_seconds() - t0;
-        if (steps) steps[k] = rec;
         if (st != CS_OK) {
             /* q and the linkage are at the last converged state (step_to restores them) */
             char msg[CS_ERROR_MSG_LEN];
-            snprintf(msg, sizeof msg, "%s", err ? err->message : "");
-            cs_error_set(err, st, "deploy: step %d/%d (average angle %.6g deg) failed: %s", k + 1, K, abar / CS_DEG, msg);
+            snprintf(msg, sizeof msg, "%s", err->message);
+            cs_error_set(err, st, "deploy: step %d/%d (average angle %.6g deg) failed: %s", k + count, K,
+                         step_angle(&r, k + count - 1) / CS_DEG, msg);
             goto done;
         }
-        if (def->progress && !def->progress(def->progress_ctx, k, K, &rec)) {
-            st = cs_error_set(err, CS_NOT_CONVERGED, "deploy: stopped by callback after step %d/%d", k + 1, K);
-            goto done;
-        }
+        k += count;
     }
-    if (!r.stable)
+    if (!r.ps.stable)
         st = cs_error_set(err, CS_NOT_POSDEF, "deploy: the final state (average angle %.6g deg) is not stable",
                           target / CS_DEG);
 done:
-    cs_newton_destroy(&r.solver);
-    cs_free(work);
+    free_run(&r);
     return st;
 }

@@ -106,6 +106,10 @@ cs_status csi_lk_check_accepted(const cs_linkage *lk, const double *q, cs_error 
  * Jacobians J (NULL: computed at lk->qp, which must hold the plain state). */
 void csi_lk_pull_back(const cs_linkage *lk, const csi_lk_segment *sg, double (*J)[CS_JOINT_END_NX][CS_JV_N],
                       const double *v, double *gp);
+/* The joint map of segment sg's end k at lk->qp (the plain state, ω = 0): the rod-variable indices
+ * of its 7 controlled variables and their Jacobian J[r][u] = ∂x_r/∂v_u; false for a free end. */
+bool csi_lk_end_map(const cs_linkage *lk, const csi_lk_segment *sg, int k, int64_t idx[CS_JOINT_END_NX],
+                    double J[CS_JOINT_END_NX][CS_JV_N]);
 /* dx = (∂x/∂q) dqp: the rod-space change of segment sg for a plain-variable change dqp (joint maps
  * linearized at lk->qp, ω = 0). */
 void csi_lk_push_forward(const cs_linkage *lk, const csi_lk_segment *sg, const double *dqp, double *dx);

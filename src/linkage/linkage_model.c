@@ -236,16 +236,23 @@ void csi_lk_pull_back(const cs_linkage *lk, const csi_lk_segment *sg, double (*J
     }
 }
 
+bool csi_lk_end_map(const cs_linkage *lk, const csi_lk_segment *sg, int k, int64_t idx[CS_JOINT_END_NX],
+                    double J[CS_JOINT_END_NX][CS_JV_N])
+{
+    int64_t j = sg->joint[k];
+    if (j < 0) return false;
+    csi_joint_end_indices(&sg->end[k], sg->rod, idx);
+    csi_joint_end_derivatives(&lk->joints[j], lk->qp + CS_JV_N * j, &sg->end[k], J, NULL, NULL);
+    return true;
+}
+
 void csi_lk_push_forward(const cs_linkage *lk, const csi_lk_segment *sg, const double *dqp, double *dx)
 {
     for (int64_t a = 0; a < sg->nx; ++a) dx[a] = sg->map[a] >= 0 ? dqp[sg->map[a]] : 0.0;
     for (int k = 0; k < 2; ++k) {
-        int64_t j = sg->joint[k];
-        if (j < 0) continue;
         double Jk[CS_JOINT_END_NX][CS_JV_N];
-        int64_t idx[CS_JOINT_END_NX];
-        csi_joint_end_indices(&sg->end[k], sg->rod, idx);
-        csi_joint_end_derivatives(&lk->joints[j], lk->qp + CS_JV_N * j, &sg->end[k], Jk, NULL, NULL);
+        int64_t idx[CS_JOINT_END_NX], j = sg->joint[k];
+        if (!csi_lk_end_map(lk, sg, k, idx, Jk)) continue;
         for (int r = 0; r < CS_JOINT_END_NX; ++r) {
             double acc = 0;
             for (int u = 0; u < CS_JV_N; ++u) acc += Jk[r][u] * dqp[CS_JV_N * j + u];

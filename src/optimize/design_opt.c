@@ -19,6 +19,11 @@ cs_design_opt_def cs_design_opt_def_default(void)
     d.attraction = 1e-5;
     d.deploy = cs_deploy_def_default();
     d.deploy.steps = 20;
+    /* The start deployment pushes the layout's interior to the target's side with the bump (the
+     * perturbation's sign chosen by the caller); eigen branching would take a side of the first
+     * critical mode instead, which on lattice_rbf (an antisymmetric mode) gives mirror copies of one
+     * upward shape for either sign. */
+    d.deploy.branching = CS_DEPLOY_BRANCH_BUMP;
     d.newton = cs_newton_def_default();
     d.newton.max_iter = 200;
     return d;

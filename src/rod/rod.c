@@ -63,6 +63,28 @@ const double *cs_rod_rest_curvatures(const cs_rod *rod) { return rest_kappa(rod)
 const double *cs_rod_rest_twists(const cs_rod *rod) { return rest_twist(rod); }
 const double *cs_rod_section_scales(const cs_rod *rod) { return section_scale(rod); }
 
+/* Lumped masses (the same per-vertex lumping as the gravity load of rod problems): half of every edge's
+ * mass on each of its vertices; θ gets the edge's polar inertia (header note). */
+double csi_rod_vertex_mass(const cs_rod *r, int64_t v, bool unit_density)
+{
+    const double *lb = rest_len(r), *s = section_scale(r);
+    double m = 0;
+    if (v > 0) m += 0.5 * (unit_density ? 1.0 : r->props[v - 1].rhoA) * s[v - 1] * s[v - 1] * lb[v - 1];
+    if (v < r->ne) m += 0.5 * (unit_density ? 1.0 : r->props[v].rhoA) * s[v] * s[v] * lb[v];
+    return m;
+}
+
+void cs_rod_lumped_mass(const cs_rod *rod, bool unit_density, double *m)
+{
+    for (int64_t v = 0; v < rod->nv; ++v) m[3 * v] = m[3 * v + 1] = m[3 * v + 2] = csi_rod_vertex_mass(rod, v, unit_density);
+    const double *lb = rest_len(rod), *s = section_scale(rod);
+    for (int64_t j = 0; j < rod->ne; ++j) {
+        const cs_rod_edge_props *p = &rod->props[j];
+        double s2 = s[j] * s[j], rhoA = unit_density ? 1.0 : p->rhoA;
+        m[3 * rod->nv + j] = rhoA * s2 * (p->B[0] + p->B[2]) * s2 / p->EA * lb[j];
+    }
+}
+
 void cs_rod_rest_state(const cs_rod *rod, double *x)
 {
     memcpy(x, rod->rest_points, sizeof(double) * 3 * (size_t)rod->nv);

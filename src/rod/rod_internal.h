@@ -45,6 +45,9 @@ void csi_rod_stencil_gradient_add(const cs_rod *r, int64_t i, const double g8[8]
 /* Averaged stiffness B_i, GJ_i and Voronoi rest length of interior vertex i. */
 void csi_rod_vertex_stiffness(const cs_rod *r, int64_t i, double B[3], double *GJ, double *lbar);
 
+/* Lumped mass of vertex v: half of each adjacent edge's ρA s² l̄ (ρA = 1 kg/m when unit_density). */
+double csi_rod_vertex_mass(const cs_rod *r, int64_t v, bool unit_density);
+
 /* Hessian assembly through precomputed positions (no search in the hot loop). */
 /* Number of block entries of cs_rod_hessian_add: 36 ne + 121 ni. */
 int64_t csi_rod_hessian_npos(const cs_rod *rod);

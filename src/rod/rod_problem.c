@@ -106,16 +106,6 @@ cs_status cs_rod_problem_set_gravity(cs_rod_problem *p, const double g[3], cs_er
 
 const bool *cs_rod_problem_fixed(const cs_rod_problem *p) { return p->fixed; }
 
-/* Lumped mass of vertex v: half of each adjacent edge's ρA s² l̄. */
-static double vertex_mass(const cs_rod *r, int64_t v)
-{
-    double m = 0;
-    const double *lb = cs_rod_rest_lengths(r), *s = r->p + r->ne + 3 * r->ni;
-    if (v > 0) m += 0.5 * r->props[v - 1].rhoA * s[v - 1] * s[v - 1] * lb[v - 1];
-    if (v < r->ne) m += 0.5 * r->props[v].rhoA * s[v] * s[v] * lb[v];
-    return m;
-}
-
 /* Adds the load gradient -f (constant) into g, or returns the load potential when g is NULL. */
 static double loads(const cs_rod_problem *p, const double *x, double *g)
 {
@@ -128,7 +118,7 @@ static double loads(const cs_rod_problem *p, const double *x, double *g)
     }
     if (p->gravity[0] != 0 || p->gravity[1] != 0 || p->gravity[2] != 0)
         for (int64_t v = 0; v < p->rod->nv; ++v) {
-            double m = vertex_mass(p->rod, v);
+            double m = csi_rod_vertex_mass(p->rod, v, false);
             if (g) v3_axpy(g + 3 * v, -m, p->gravity, g + 3 * v);
             else e -= m * v3_dot(p->gravity, x + 3 * v);
         }

@@ -47,6 +47,7 @@ cs_newton_def cs_newton_def_default(void)
                            .step_tol = 1e-13,
                            .negative_curvature = true,
                            .escape_hint = NULL,
+                           .stop_on_indefinite = false,
                            .armijo_c1 = 1e-4,
                            .max_backtracks = 40,
                            .max_expansions = 10,
@@ -213,14 +214,26 @@ cs_newton *cs_newton_create(const cs_model *model, const bool *fixed, const cs_n
     return s;
 }
 
+cs_status cs_newton_set_def(cs_newton *s, const cs_newton_def *def, cs_error *err)
+{
+    if (!s || !def) return cs_error_set(err, CS_ERR_INVALID, "newton: NULL solver or def");
+    cs_status st = check_def(def, err);
+    if (st == CS_OK) s->def = *def;
+    return st;
+}
+
+cs_newton_def cs_newton_get_def(const cs_newton *s)
+{
+    CS_ASSERT(s);
+    return s->def;
+}
+
 cs_status cs_newton_set_stopping(cs_newton *s, int max_iter, double gtol_rel, double gtol_abs, cs_error *err)
 {
     if (!s) return cs_error_set(err, CS_ERR_INVALID, "newton: NULL solver");
     cs_newton_def d = s->def;
     d.max_iter = max_iter, d.gtol_rel = gtol_rel, d.gtol_abs = gtol_abs;
-    cs_status st = check_def(&d, err);
-    if (st == CS_OK) s->def = d;
-    return st;
+    return cs_newton_set_def(s, &d, err);
 }
 
 /* ---- model evaluations ------------------------------------------------------------- */
@@ -340,7 +353,7 @@ static cs_status factor_shifted(cs_newton *s, double *tau_used, cs_error *err)
     *tau_used = 0.0;
     cs_status st = cs_cholesky_factor(s->chol, s->hf, 0.0, err);
     s->unshifted = st == CS_OK;
-    if (st != CS_NOT_POSDEF) return st;
+    if (st != CS_NOT_POSDEF || s->def.stop_on_indefinite) return st; /* step() reports the stop */
     double tau = fmax(s->def.shift_initial * s->shift_floor * mean_abs_diag(s) / s->scale_mean,
                       s->tau_last / s->def.shift_growth);
     if (!(tau > 0)) tau = s->def.shift_initial; /* zero diagonal: no scale to go by */
@@ -539,6 +552,11 @@ static cs_status step(cs_newton *s, double *x, cs_newton_report *rep, bool *done
     bool moved = false;
     cs_status st = s->h_at_x ? CS_OK : assemble(s, x, rep, err);
     if (st == CS_OK) st = factor_shifted(s, &tau, err);
+    if (st == CS_NOT_POSDEF && s->def.stop_on_indefinite && s->unshifted == 0) {
+        rep->indefinite_stop = true;
+        return cs_error_set(err, CS_NOT_POSDEF, "newton: indefinite Hessian at iteration %d (|g| = %g)",
+                            rep->iterations, rep->grad_norm);
+    }
     if (st == CS_OK) st = direction(s, &slope, err);
     if (st == CS_OK && tau > 0.0 && s->def.negative_curvature) add_negative_curvature(s, x, &slope);
     *done = st == CS_OK && (-slope <= s->def.energy_tol * fabs(rep->energy) || (tau == 0.0 && tiny_step(s, x)));

@@ -1,15 +1,16 @@
 #!/bin/sh
 # Deploys a real X-shell (tests/data/elasticrods/nonuniform_linkage.obj, MIT licence) from its
-# flat state to the reference average angle 1.6232 rad (93.0024 deg) and checks that it
-# reaches a stable 3D equilibrium: exit 0, 40 steps in the CSV, a clear out-of-plane extent;
-# and a larger generated C-shell through a snap-through.
+# flat state to the reference average angle 1.6232 rad (93.0024 deg) with its own defaults (no
+# --up / --down: eigen branching picks the side) and checks that it reaches a stable 3D
+# equilibrium: exit 0, 40 steps in the CSV, a clear out-of-plane extent, the state of the bump
+# method up to its mirror image; and a larger generated C-shell through a snap-through.
 set -u
 TOOL=${1:-build/cshell}
 OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
 pass=0; fail=0
 "$TOOL" deploy tests/data/elasticrods/nonuniform_linkage.obj \
-    --section tests/data/elasticrods/cross_sections/Rectangle.json --angle 93.00244 --up -o "$OUT" \
+    --section tests/data/elasticrods/cross_sections/Rectangle.json --angle 93.00244 -o "$OUT" \
     >"$OUT/log" 2>&1
 rc=$?
 if [ "$rc" = 0 ]; then pass=$((pass+1)); echo "  ok   nonuniform_linkage.obj deploys to 93 deg"; else
@@ -26,7 +27,9 @@ print("    deployed extent x %.3f y %.3f z %.3f" % tuple(ext))
 sys.exit(0 if ext[2] > 0.2 * max(ext[0], ext[1]) else 1)
 PY
 then pass=$((pass+1)); echo "  ok   deployed state is 3D"; else fail=$((fail+1)); echo "  FAIL deployed state is flat"; fi
-# Pinned values of this deployment (straight strips relaxed by the rest-length solve, stacked
+if grep -q 'branch switch' "$OUT/log"; then pass=$((pass+1)); echo "  ok   the snap-through is passed by a branch switch"; else
+    fail=$((fail+1)); echo "  FAIL no branch switch reported"; fi
+# Pinned values of these deployments (straight strips relaxed by the rest-length solve, stacked
 # joints; established with this version): energy to 1e-6 relative, three joints to 1e-5 m.
 check_state() { # deployed.json energy "j x y z;j x y z;..." label [mirror]
     python3 - "$@" <<'PY'
@@ -45,15 +48,32 @@ print("    %s: energy %.10g J (want %.10g), joints off by %.2e m" % (sys.argv[4]
 sys.exit(0 if ok else 1)
 PY
 }
-if check_state "$OUT/deployed.json" 12.313653391 \
-    "0 0.250443105058 0.536985271061 2.281482589169;30 0.922315888911 0.178059150871 1.554418979670;96 -0.883391804537 -1.070741140670 2.171104331034" \
+if check_state "$OUT/deployed.json" 12.313653390 \
+    "0 0.270588929379 0.455055948342 -2.281470535451;30 0.929041435771 0.208013364957 -1.549966780967;96 -0.929109316600 -0.955374944734 -2.164251245638" \
     "straight rest, stacked" 1e-6 1e-5; then
     pass=$((pass+1)); echo "  ok   nonuniform_linkage.obj pinned energy and joints"; else
     fail=$((fail+1)); echo "  FAIL nonuniform_linkage.obj pinned energy and joints"; fi
+# The hand-set bump (--up, which with these stacked rods lands on the same state as --down): the
+# mirror image of the default's state. Its stacking (rod A above rod B at every joint) is not mirror
+# symmetric, so the two differ slightly: measured 5.6e-11 in energy (the default's lower) and 2.1e-8 m
+# in the sorted distances between joints (a shape measure blind to rigid motions and mirroring).
+"$TOOL" deploy tests/data/elasticrods/nonuniform_linkage.obj \
+    --section tests/data/elasticrods/cross_sections/Rectangle.json --angle 93.00244 --up --branching bump \
+    -o "$OUT/bump" >"$OUT/bump.log" 2>&1
+if check_state "$OUT/bump/deployed.json" 12.313653391 \
+    "0 0.250443105058 0.536985271061 2.281482589169;30 0.922315888911 0.178059150871 1.554418979670;96 -0.883391804537 -1.070741140670 2.171104331034" \
+    "bump branching" 1e-6 1e-5; then
+    pass=$((pass+1)); echo "  ok   nonuniform_linkage.obj pinned energy and joints of the bump method"; else
+    fail=$((fail+1)); echo "  FAIL nonuniform_linkage.obj bump method"; tail -3 "$OUT/bump.log"; fi
+if python3 tests/cli/same_shape.py "$OUT/deployed.json" "$OUT/bump/deployed.json" 1e-9 1e-8; then
+    pass=$((pass+1)); echo "  ok   default and bump states: same energy and shape (mirror images)"; else
+    fail=$((fail+1)); echo "  FAIL default and bump states differ"; fi
 # The reference X-shell implementation's model (rods through the joint points): against the
 # ElasticRods C++ tool (straight rest rods, its rest-length solve, 40 steps to 1.6231562 rad, built
 # with the Bergou 2010 bending form that cshell uses), energy 12.311915 J and joints 0, 30, 96 as
-# below (its mirror branch): measured 4.2e-5 relative and 2.0e-5 of the 8.76 m diagonal.
+# below (its mirror branch): measured 4.2e-5 relative and 2.0e-5 of the 8.76 m diagonal. The
+# model is mirror symmetric, but the assembled strips leave the plane before the snap-through, so
+# both sides of its critical mode lead to one branch (the second side stops after one step).
 "$TOOL" deploy tests/data/elasticrods/nonuniform_linkage.obj \
     --section tests/data/elasticrods/cross_sections/Rectangle.json --angle 93.00244 --stacking none \
     -o "$OUT/ref" >"$OUT/ref.log" 2>&1

@@ -1,0 +1,71 @@
+/* Test nets of straight segments (see linkage_net.h). */
+#include "linkage_net.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "test_util.h"
+
+int64_t cs_test_net_joint(const cs_test_net *g, int i, int j) { return (int64_t)i * g->nb + j; }
+
+cs_linkage *cs_test_net_linkage(const cs_test_net *g)
+{
+    int nj = g->na * g->nb, maxseg = g->na * g->nb * 2;
+    double *pos = cs_malloc(sizeof(double) * 3 * (size_t)nj);
+    cs_linkage_segment_def *segs = cs_malloc(sizeof *segs * (size_t)maxseg);
+    for (int i = 0; i < g->na; ++i)
+        for (int j = 0; j < g->nb; ++j) {
+            double *p = pos + 3 * cs_test_net_joint(g, i, j);
+            if (g->polar) {
+                double r = g->r0 + i * g->s, th = j * g->beta;
+                p[0] = r * cos(th), p[1] = r * sin(th);
+            } else {
+                p[0] = j * g->s + i * g->s * cos(g->beta), p[1] = i * g->s * sin(g->beta);
+            }
+            p[2] = 0;
+        }
+    int ns = 0, rod = 0;
+    for (int fam = 0; fam < 2; ++fam) {
+        int nr = fam == 0 ? g->na : g->nb, nalong = fam == 0 ? g->nb : g->na;
+        for (int r = 0; r < nr; ++r, ++rod)
+            for (int k = 0; k + 1 < nalong; ++k) {
+                cs_linkage_segment_def sd = cs_linkage_segment_def_default();
+                sd.joint_start = fam == 0 ? cs_test_net_joint(g, r, k) : cs_test_net_joint(g, k, r);
+                sd.joint_end = fam == 0 ? cs_test_net_joint(g, r, k + 1) : cs_test_net_joint(g, k + 1, r);
+                sd.props = g->props;
+                sd.rod = rod;
+                segs[ns++] = sd;
+            }
+    }
+    cs_linkage_def def = cs_linkage_def_default();
+    def.njoints = nj, def.joint_positions = pos;
+    def.nsegments = ns, def.segments = segs;
+    def.edges_per_segment = 6;
+    def.average_angle = g->average;
+    def.pin_joint = g->pin;
+    cs_error err;
+    cs_linkage *lk = cs_linkage_create(&def, &err);
+    if (!lk) fail_msg("cs_linkage_create: %s", err.message);
+    cs_free(pos), cs_free(segs);
+    return lk;
+}
+
+cs_test_net cs_test_rhombic_net(void)
+{
+    cs_test_net g = {3, 3, false, 1.0, CS_PI / 3, 0, {1.0, {0.02, 0.0, 0.05}, 0.03, 1.0}, true, 0};
+    return g;
+}
+
+cs_test_net cs_test_polar_net(void)
+{
+    cs_test_net g = {3, 3, true, 1.0, 0.3, 3.0, {100.0, {1.0, 0.0, 0.002}, 0.002, 1.0}, true, 0};
+    return g;
+}
+
+double *cs_test_state_copy(const cs_linkage *lk)
+{
+    int64_t n = cs_linkage_nvars(lk);
+    double *q = cs_malloc(sizeof(double) * (size_t)n);
+    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
+    return q;
+}
