@@ -202,6 +202,8 @@ static void drawing_readers(void **state)
     /* a polyline flag far outside any integer type (found by the DXF fuzzer) */
     drawing_expect("0\nSECTION\n2\nENTITIES\n0\nLWPOLYLINE\n70\n6.7e53\n", false, 1e-5, CS_ERR_PARSE,
                    "d: line 8: group code 70: flags '6.7e53' are not an integer in [0, 65535]");
+    /* a section whose name comes after an entity: the entity is outside every section (a fuzzer finding) */
+    drawing_expect("0\nSECTION\n0\nLWPOLYLINE\n2\nENTITIES\n10\n0\n20\n0\n0\nENDSEC\n", false, 1e-5, CS_ERR_INVALID, "the drawing has no curves");
     drawing_expect("0\nSECTION\n2\nENTITIES\n0\nLINE\n10\n0\n20\n0\n0\nENDSEC\n", false, 1e-5, CS_ERR_PARSE, "LINE without both points");
     drawing_expect("<svg><path d=\"M0 0 A 1 1 0 0 0 5 5\"/></svg>", true, 1e-5, CS_ERR_PARSE, "path command 'A' is not supported");
     drawing_expect("<svg><path d=\"M0 0 L 1\"/></svg>", true, 1e-5, CS_ERR_PARSE, "path command 'L': missing or bad numbers");

@@ -46,6 +46,7 @@ static cs_status dr_begin(dr_build *b, const char *what, int64_t line, cs_error 
 static cs_status dr_point(dr_build *b, double x, double y, const char *source, cs_error *err)
 {
     cs_drawing_curve *c = b->cur;
+    if (!c) return cs_error_set(err, CS_ERR_PARSE, "%s: a point before any curve", source);
     if (!isfinite(x) || !isfinite(y))
         return cs_error_set(err, CS_ERR_PARSE, "%s: %s: a point is not finite", source, c->what);
     if (++b->total > CS_DRAWING_MAX_POINTS)
@@ -189,8 +190,8 @@ cs_status cs_drawing_parse_dxf(const char *text, const char *source, cs_drawing 
             memset(&e, 0, sizeof e);
             snprintf(e.type, sizeof e.type, "%.15s", v);
             e.line = line;
-            if (!strcmp(v, "SECTION")) expect_name = true;
-            else if (!strcmp(v, "ENDSEC")) section[0] = 0;
+            expect_name = !strcmp(v, "SECTION"); /* the name must follow SECTION at once */
+            if (!strcmp(v, "ENDSEC")) section[0] = 0;
             if (!strcmp(section, "ENTITIES")) {
                 if (!strcmp(v, "SEQEND") && in_poly) {
                     if (poly_closed && b.cur->npoints > 0) st = dr_point(&b, b.cur->xy[0], b.cur->xy[1], source, err);
