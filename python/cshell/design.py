@@ -315,3 +315,64 @@ def edit_normalize(spec):
         return _lib.take_text(_lib.make(lib.cs_edit_format, byref(e)))
     finally:
         lib.cs_edit_free(byref(e))
+
+
+class cs_drawing_curve(ctypes.Structure):  # drawing.h
+    _fields_ = [("npoints", ctypes.c_int64), ("xy", ctypes.POINTER(ctypes.c_double)), ("what", ctypes.c_char * 64)]
+
+
+class cs_drawing(ctypes.Structure):  # drawing.h
+    _fields_ = [("ncurves", ctypes.c_int64), ("curves", ctypes.POINTER(cs_drawing_curve))]
+
+
+class cs_drawing_design(ctypes.Structure):  # drawing.h
+    _fields_ = [("nnodes", ctypes.c_int64), ("ncurves", ctypes.c_int64), ("control_points", ctypes.c_int64),
+                ("njoints", ctypes.c_int64), ("xy", ctypes.POINTER(ctypes.c_double)),
+                ("curves", ctypes.POINTER(_lib.cs_design_curve)), ("offsets", ctypes.POINTER(ctypes.c_double)),
+                ("family", ctypes.POINTER(c_int))]
+
+
+_lib.MIRRORED.update({c.__name__: c for c in (cs_drawing_curve, cs_drawing, cs_drawing_design)})
+for _name, _res, _args in [
+    ("cs_drawing_load", c_int, [c_char_p, ctypes.POINTER(cs_drawing), _lib.E]),
+    ("cs_drawing_parse_dxf", c_int, [c_char_p, c_char_p, ctypes.POINTER(cs_drawing), _lib.E]),
+    ("cs_drawing_parse_svg", c_int, [c_char_p, c_char_p, ctypes.POINTER(cs_drawing), _lib.E]),
+    ("cs_drawing_free", None, [ctypes.POINTER(cs_drawing)]),
+    ("cs_drawing_to_design", c_int, [ctypes.POINTER(cs_drawing), ctypes.c_double, ctypes.c_int64,
+                                     ctypes.POINTER(cs_drawing_design), _lib.E]),
+    ("cs_drawing_design_free", None, [ctypes.POINTER(cs_drawing_design)]),
+]:
+    _lib._proto(_name, _res, *_args)
+
+
+def import_drawing(path=None, text=None, format=None, tolerance=1e-5, control_points=2, width=0.008,
+                   thickness=0.002, name="imported", E=26e9, nu=0.28, density=1900.0):
+    """A design from a planar curve network drawn in CAD (as `cshell import`): a .dxf or .svg
+    file at path, or DXF/SVG text with format "dxf" or "svg". Crossings within tolerance (m)
+    become joints, the curves two families; control_points per segment (1..8); beams width and
+    thickness in m, material in SI units. Returns the Design read back from its cshell.design/1
+    text."""
+    if (path is None) == (text is None):
+        raise _lib.InvalidError(_lib.ERR_INVALID, "import: give a path or a text, not both")
+    if not (1 <= int(control_points) <= 8) or int(control_points) != control_points:
+        raise _lib.InvalidError(_lib.ERR_INVALID, "import: control_points must be an integer in 1..8")
+    d, g = cs_drawing(), cs_drawing_design()
+    if path is not None:
+        _lib.call(lib.cs_drawing_load, _lib.cstr(path), byref(d))
+    elif format in ("dxf", "svg"):
+        parse = lib.cs_drawing_parse_dxf if format == "dxf" else lib.cs_drawing_parse_svg
+        _lib.call(parse, text.encode(), b"<string>", byref(d))
+    else:
+        raise _lib.InvalidError(_lib.ERR_INVALID, "import: a text needs format='dxf' or 'svg'")
+    try:
+        _lib.call(lib.cs_drawing_to_design, byref(d), float(tolerance), int(control_points), byref(g))
+        w = lib.cs_design_write_def_default()
+        w.name = name.encode()
+        w.E, w.nu, w.density, w.width, w.height = E, nu, density, width, thickness
+        w.control_points = int(control_points)
+        w.nnodes, w.xy, w.ncurves, w.curves, w.offsets = g.nnodes, g.xy, g.ncurves, g.curves, g.offsets
+        text = _lib.take_text(_lib.make(lib.cs_design_file_format_text, byref(w)))
+    finally:
+        lib.cs_drawing_design_free(byref(g))
+        lib.cs_drawing_free(byref(d))
+    return Design.parse(text, name)
