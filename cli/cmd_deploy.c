@@ -15,7 +15,7 @@
 #include "commands.h"
 
 static const char cs_deploy_help[] =
-    "usage: cshell deploy LINKAGE.json|DESIGN.json|LINKAGE.obj (--angle DEG | --delta DEG) -o OUTDIR [options]\n\n"
+    "usage: cshell deploy LINKAGE.json|DESIGN.json|LINKAGE.obj [--angle DEG | --delta DEG] -o OUTDIR [options]\n\n"
     "Deploy a linkage by opening its joints: continuation in the average opening angle of the\n"
     "actuated joints, one Newton solve per step (thesis 3.4). The linkage is a cshell.linkage/1\n"
     "file (a saved state, e.g. a previous deployed.json, is continued from) or an OBJ line graph\n"
@@ -138,14 +138,14 @@ static int cs_deploy_parse(int argc, char **argv, cs_deploy_args *a)
             return CS_EXIT_USAGE;
         }
     }
-    if (!a->input) return cs_cli_usage_error("deploy", "missing the linkage file");
+    if (!a->input) return cs_cli_usage_error("deploy", "missing the linkage or design file");
     if (!a->outdir) return cs_cli_usage_error("deploy", "missing the output directory (-o DIR)");
     if (!isnan(a->angle) && !isnan(a->delta)) return cs_cli_usage_error("deploy", "give at most one of '--angle' and '--delta'");
     bool obj = cs_cli_ends_with(a->input, ".obj");
     if (obj && !a->section)
         return cs_cli_usage_error("deploy", "an OBJ linkage needs its cross-section (--section FILE.json)");
     if (!obj && a->section)
-        return cs_cli_usage_error("deploy", "'--section' is for OBJ inputs; a cshell.linkage/1 file names its sections");
+        return cs_cli_usage_error("deploy", "'--section' is for OBJ inputs; a linkage or design file names its own sections");
     if (!isnan(a->angle) && !(a->angle > 0 && a->angle < 180)) {
         cs_cli_error("deploy: option '--angle': %g is outside (0, 180) degrees", a->angle);
         return CS_EXIT_INPUT;

@@ -87,7 +87,8 @@ static const char cs_generate_help[] =
     "  -o, --output FILE         the design file (required)\n"
     "  -h, --help                show this help\n\n"
     "exit codes: 0 success, 2 usage error (unknown family, option or edit key, bad value,\n"
-    "or parameters that give no valid design), 4 file not writable, 6 internal error.\n";
+    "parameters that give no valid design, or an invalid --compose-with design), 4 a file could\n"
+    "not be read (--compose-with) or written, 6 internal error.\n";
 
 enum { O_OUTPUT, O_NX, O_NY, O_DX, O_DY, O_ROTATION, O_ORIGIN, O_NANGULAR, O_NRINGS, O_RIN, O_ROUT, O_RHOMBIC,
        O_SEAM, O_COPIES, O_TWIST, O_POWER, O_K, O_EDGES, O_YOUNG, O_POISSON, O_DENSITY, O_WIDTH, O_THICKNESS,

@@ -22,7 +22,7 @@ typedef struct cs_cli_command {
 static const cs_cli_command cs_commands[] = {
     {"solve", "solve a rod scenario for its equilibrium (cshell.scenario/1 -> cshell.result/1)",
      cs_cmd_solve},
-    {"deploy", "deploy a linkage by opening its joints (cshell.linkage/1 or OBJ -> outputs in a directory)",
+    {"deploy", "deploy a linkage by opening its joints (cshell.linkage/1, cshell.design/1 or OBJ -> outputs)",
      cs_cmd_deploy},
     {"layout", "laser-cutting files of a design's flat beams (cshell.design/1 -> SVG or DXF, CSV)",
      cs_cmd_layout},
