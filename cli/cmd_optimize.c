@@ -331,9 +331,9 @@ static double start_perturbation(const cs_optimize_run *r)
 
 static void progress(const cs_design_optimize_row *row)
 {
-    fprintf(stderr, "optimize: iteration %lld: J %.6g (E/E0 %.4g, target %.4g, reg %.3g), angle constraint %+.3g rad, "
+    fprintf(stderr, "optimize: iteration %lld: J %.6g (E/E0 %.4g, target %.4g, reg %.3g), angle constraint %+.3g deg, "
             "alpha %.3f deg, step %.3g, %lld solves (%lld Newton), %.1f s\n", (long long)row->iteration,
-            row->objective, row->energy_term, row->target_term, row->regularization, row->constraint,
+            row->objective, row->energy_term, row->target_term, row->regularization, row->constraint / CS_DEG,
             row->alpha / CS_DEG, row->step, (long long)row->evaluations, (long long)row->newton_iterations,
             row->seconds);
 }
