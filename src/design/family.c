@@ -390,7 +390,8 @@ cs_status cs_layout_ring(const cs_ring_def *def, cs_layout *out, cs_error *err)
     }
     int64_t Mx = (int64_t)floor((double)n * (th1 - th0) / CS_PI + 1e-12);
     if (Mx < 1 || Mx > 100000)
-        return cs_error_set(err, CS_ERR_INVALID, "ring: the curve turns by %g rad; needs at least π/ncopies", th1 - th0);
+        return cs_error_set(err, CS_ERR_INVALID, "ring: the curve turns by %g deg; needs at least 180/ncopies deg",
+                            (th1 - th0) / CS_DEG);
     int64_t J = Mx + 1; /* joints per curve */
     char what[64];
     snprintf(what, sizeof what, "%lld copies crossing %lld times", (long long)n, (long long)J);
