@@ -158,7 +158,8 @@ static int cs_deploy_parse(int argc, char **argv, cs_deploy_args *a)
 
 static bool cs_deploy_progress_line(void *ctx, int step, int nsteps, const cs_deploy_step *rec)
 {
-    (void)ctx;
+    cs_cli_progress *prog = ctx;
+    cs_cli_progress_clear(prog);
     char branch[160] = "";
     if (rec->branch)
         snprintf(branch, sizeof branch, " (branch switch %s, lowest eigenvalue %.4g)", rec->branch > 0 ? "up" : "down",
@@ -171,6 +172,7 @@ static bool cs_deploy_progress_line(void *ctx, int step, int nsteps, const cs_de
             step + 1, nsteps, rec->alpha_bar * 180 / CS_PI, rec->energy, rec->torque, rec->max_von_mises * 1e-6,
             rec->iterations, rec->status != CS_OK ? cs_status_name(rec->status) : rec->stable ? "stable" : "not stable",
             rec->escaped ? " (escaped a saddle)" : "", branch);
+    if (step + 1 < nsteps) cs_cli_progress_prefix(prog, "deploy: step %d/%d", step + 2, nsteps);
     return true;
 }
 
@@ -302,8 +304,12 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     def.perturbation = dep.perturbation;
     def.branching = a->branching == 1 ? CS_DEPLOY_BRANCH_BUMP : CS_DEPLOY_BRANCH_EIGEN;
     def.materials = mat;
-    def.progress = cs_deploy_progress_line;
+    cs_cli_progress prog;
+    cs_cli_progress_init(&prog);
+    cs_cli_progress_prefix(&prog, "deploy: step 1/%d", K);
+    def.progress = cs_deploy_progress_line, def.progress_ctx = &prog;
     def.newton.verbose = a->verbose;
+    def.newton.iteration = cs_cli_progress_newton, def.newton.iteration_ctx = &prog;
     int64_t n = cs_linkage_nvars(r->lk);
     double *q = cs_malloc(sizeof(double) * (size_t)n);
     if (!q) {
@@ -312,6 +318,7 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     }
     memcpy(q, cs_linkage_state(r->lk), sizeof(double) * (size_t)n);
     cs_status dst = cs_linkage_deploy(r->lk, q, &def, r->rows + 1, err);
+    cs_cli_progress_clear(&prog);
     cs_free(q);
     if (dst < 0) {
         cs_cli_error("%s: deploy: %s", a->input, err->message);

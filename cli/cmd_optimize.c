@@ -202,6 +202,7 @@ typedef struct cs_optimize_run {
     cs_design_optimize_def def; /* the run's options (make_def) */
     double alpha;
     bool measured_initial;
+    cs_cli_progress prog; /* the Newton iterations of long solves, on a terminal */
 } cs_optimize_run;
 
 static int fail(cs_status st, const char *prefix, const cs_error *err)
@@ -329,8 +330,10 @@ static double start_perturbation(const cs_optimize_run *r)
     return cs_linkage_file_perturbation(r->lfile, tz >= zc ? 1 : -1);
 }
 
-static void progress(const cs_design_optimize_row *row)
+static void progress(cs_optimize_run *r, const cs_design_optimize_row *row)
 {
+    cs_cli_progress_clear(&r->prog);
+    cs_cli_progress_prefix(&r->prog, "optimize: iteration %lld", (long long)row->iteration + 1);
     fprintf(stderr, "optimize: iteration %lld: J %.6g (E/E0 %.4g, target %.4g, reg %.3g), angle constraint %+.3g deg, "
             "alpha %.3f deg, step %.3g, %lld solves (%lld Newton), %.1f s\n", (long long)row->iteration,
             row->objective, row->energy_term, row->target_term, row->regularization, row->constraint / CS_DEG,
@@ -341,7 +344,7 @@ static void progress(const cs_design_optimize_row *row)
 static bool on_iteration(void *ctx, const cs_design_optimize_row *row)
 {
     cs_optimize_run *r = ctx;
-    progress(row);
+    progress(r, row);
     if (r->a->method == CS_OPT_NEWTON_CG) {
         unsigned char *buf = NULL;
         size_t size = 0;
@@ -376,6 +379,8 @@ static cs_design_optimize_def make_def(cs_optimize_run *r)
     d.max_stress_fraction = a->max_stress;
     d.yield_stress = cs_design_file_yield_stress(r->file), d.stress_materials = cs_linkage_file_stress(r->lfile);
     d.on_iteration = on_iteration, d.ctx = r;
+    d.problem.newton.iteration = d.problem.deploy.newton.iteration = cs_cli_progress_newton;
+    d.problem.newton.iteration_ctx = d.problem.deploy.newton.iteration_ctx = &r->prog;
     return d;
 }
 
@@ -525,7 +530,7 @@ static int go(cs_optimize_run *r, cs_error *err)
     if (st != CS_OK) return fail(st, a->input, err);
     int64_t n;
     if (a->resume && (code = resume(r, err)) != CS_EXIT_OK) return code;
-    if (!a->resume) progress(cs_design_optimizer_history(r->opt, &n));
+    if (!a->resume) progress(r, cs_design_optimizer_history(r->opt, &n));
     signal(SIGINT, cs_optimize_on_signal);
     signal(SIGTERM, cs_optimize_on_signal);
     cs_opt_report rep;
@@ -560,7 +565,10 @@ int cs_cmd_optimize(int argc, char **argv)
     cs_optimize_run r;
     memset(&r, 0, sizeof r);
     r.a = &a;
+    cs_cli_progress_init(&r.prog);
+    cs_cli_progress_prefix(&r.prog, "optimize: start deployment");
     code = go(&r, &err);
+    cs_cli_progress_clear(&r.prog);
     cs_atomic_dir_abort(&r.out);
     if (r.measured_initial) cs_opt_measure_free(&r.initial);
     cs_opt_measure_free(&r.final);

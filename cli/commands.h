@@ -87,6 +87,25 @@ void cs_cli_args_init(cs_cli_args *a, const char *cmd, int argc, char **argv);
  * missing, empty or unexpected value, an option given twice that does not repeat). */
 int cs_cli_next(cs_cli_args *a, const cs_cli_option *opts, const char **value);
 
+/* A progress line that updates in place on a terminal (stderr a TTY, TERM not "dumb") while a
+ * long step runs; nothing when stderr is a file or a pipe (cli/progress.c). */
+typedef struct cs_cli_progress {
+    bool tty;         /* stderr is a terminal */
+    bool shown;       /* a progress line is on screen */
+    double last;      /* when it was last drawn (cs_clock_seconds) */
+    char prefix[96];  /* what runs, e.g. "deploy: step 3/40" */
+} cs_cli_progress;
+
+/* A progress line for stderr, quiet unless it is a terminal. */
+void cs_cli_progress_init(cs_cli_progress *p);
+/* What the next updates are about (printf format). */
+void cs_cli_progress_prefix(cs_cli_progress *p, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* A cs_newton_def iteration callback (ctx: a cs_cli_progress): "<prefix>: Newton iteration N,
+ * |g| G", redrawn at most ten times a second. */
+void cs_cli_progress_newton(void *ctx, int iteration, double energy, double grad_norm);
+/* Erase the progress line (before a regular line is printed). */
+void cs_cli_progress_clear(cs_cli_progress *p);
+
 /* `cshell solve`: solve a rod scenario. */
 int cs_cmd_solve(int argc, char **argv);
 /* `cshell deploy`: deploy a linkage (cli/cmd_deploy.c). */

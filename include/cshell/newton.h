@@ -83,6 +83,10 @@ typedef struct cs_newton_def {
                                default 1e-2, 1 = always start at shift_initial */
     int max_shifts;       /* shift increases before giving up (CS_NOT_POSDEF); default 60 */
     bool verbose;         /* print one line per iteration to stderr; default false */
+    /* Optional: called after every accepted iteration with its number, the energy and the free
+     * gradient's norm (e.g. a progress line on a terminal); default NULL. */
+    void (*iteration)(void *ctx, int iteration, double energy, double grad_norm);
+    void *iteration_ctx;  /* passed to iteration; default NULL */
 } cs_newton_def;
 
 /* Default options (documented per field above). */

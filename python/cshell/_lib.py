@@ -176,7 +176,8 @@ class cs_newton_def(Structure):  # newton.h
                 ("escape_hint", POINTER(c_double)), ("stop_on_indefinite", c_bool), ("armijo_c1", c_double),
                 ("max_backtracks", c_int),
                 ("max_expansions", c_int), ("shift_initial", c_double), ("shift_growth", c_double),
-                ("shift_floor_min", c_double), ("max_shifts", c_int), ("verbose", c_bool)]
+                ("shift_floor_min", c_double), ("max_shifts", c_int), ("verbose", c_bool),
+                ("iteration", c_void_p), ("iteration_ctx", c_void_p)]
 
 
 class cs_newton_report(Structure):  # newton.h

@@ -55,7 +55,9 @@ cs_newton_def cs_newton_def_default(void)
                            .shift_growth = 4.0,
                            .shift_floor_min = 1e-2,
                            .max_shifts = 60,
-                           .verbose = false};
+                           .verbose = false,
+                           .iteration = NULL,
+                           .iteration_ctx = NULL};
 }
 
 /* ---- validation ------------------------------------------------------------------- */
@@ -575,6 +577,7 @@ static cs_status step(cs_newton *s, double *x, cs_newton_report *rep, bool *done
     if (s->def.verbose)
         fprintf(stderr, "newton %4d  E %.12g  |g| %.3e  alpha %.3e  tau %.3e\n", rep->iterations,
                 rep->energy, rep->grad_norm, alpha, tau);
+    if (s->def.iteration) s->def.iteration(s->def.iteration_ctx, rep->iterations, rep->energy, rep->grad_norm);
     /* A step too small to change x in floating point would repeat forever. */
     if (!moved && !*done)
         return cs_error_set(err, CS_STALLED, "newton: step below round-off with |g| = %g", rep->grad_norm);

@@ -168,6 +168,23 @@ for ex in fan_grid rhombic_grid curved_grid; do
     [ "$(grep -c '^deploy: step ' "$ERR")" = "$K" ] || bad "$ex: $K progress lines"
     deploy_outputs "$ex" "$TMP/dep_$ex" "$K"
 done
+# on a terminal a solve's Newton iterations show on one line redrawn in place (\r, erase to the
+# end of the line) and erased before each step's line; the runs above (stderr a file) show none
+if command -v script >/dev/null 2>&1; then
+    TERM=xterm script -qec "'$TOOL' deploy examples/linkages/fan_grid.json --steps 2 -o '$TMP/dep_tty'" /dev/null >"$OUT" 2>"$ERR"
+    if python3 -c 'import sys
+s = open(sys.argv[1], encoding="utf-8", errors="replace", newline="").read()
+el = "\r\x1b[K"
+assert el + "deploy: step 1/2: Newton iteration 1, |g| " in s, "no progress line"
+assert el + "deploy: step 1/2: angle " in s and el + "deploy: step 2/2: angle " in s, "progress not erased"
+assert s.count("deploy: step 2/2: angle") == 1' "$OUT"; then ok "deploy on a terminal: an updating progress line"
+    else bad "deploy on a terminal: an updating progress line"; fi
+    run "$TOOL" deploy examples/linkages/fan_grid.json --steps 2 -o "$TMP/dep_notty"
+    if [ "$rc" = 0 ] && ! grep -q "$(printf '\033')" "$ERR"; then ok "deploy into a file: no progress line"
+    else bad "deploy into a file: no progress line"; fi
+else
+    echo "  skip deploy on a terminal (no script(1))"
+fi
 check "continue a deployed state (--delta 5)" 0 "$TOOL" deploy "$TMP/dep_fan_grid/deployed.json" --delta 5 --steps 3 -o "$TMP/dep_fan_2"
 deploy_outputs "continued" "$TMP/dep_fan_2" 3
 run python3 -c 'import csv,sys
