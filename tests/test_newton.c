@@ -423,6 +423,41 @@ static void newton_rosenbrock_shifts_and_converges(void **state)
     assert_true(rep.grad_norm <= 1e-10 * rep.grad_norm0);
 }
 
+/* The iteration callback: one call per accepted iteration, numbered 1, 2, ..., with the energy and
+ * gradient norm the report ends with. */
+typedef struct seen_iterations {
+    int calls, last;
+    double energy, grad_norm;
+    bool in_order;
+} seen_iterations;
+
+static void on_iteration(void *ctx, int iteration, double energy, double grad_norm)
+{
+    seen_iterations *s = ctx;
+    s->in_order = s->in_order && iteration == s->last + 1;
+    ++s->calls, s->last = iteration, s->energy = energy, s->grad_norm = grad_norm;
+}
+
+static void newton_iteration_callback(void **state)
+{
+    (void)state;
+    chain c = make_chain(12);
+    cs_model m = make_model(&c, ROSEN);
+    double x[NMAX];
+    rosen_start(x, c.n);
+    seen_iterations seen = {.in_order = true};
+    cs_newton_def def = cs_newton_def_default();
+    def.iteration = on_iteration, def.iteration_ctx = &seen;
+    cs_newton_report rep;
+    cs_error err;
+    assert_int_equal(run(&m, NULL, &def, x, &rep, &err), CS_OK);
+    printf("    %d calls for %d iterations\n", seen.calls, rep.iterations);
+    assert_true(rep.iterations > 5);
+    assert_int_equal(seen.calls, rep.iterations);
+    assert_true(seen.in_order);
+    assert_true(seen.energy == rep.energy && seen.grad_norm == rep.grad_norm);
+}
+
 static void newton_iteration_limit_not_converged(void **state)
 {
     (void)state;
@@ -917,6 +952,7 @@ int test_newton_run(void)
         cmocka_unit_test(newton_fixed_variables_keep_values),
         cmocka_unit_test(newton_all_fixed_is_trivially_converged),
         cmocka_unit_test(newton_rosenbrock_shifts_and_converges),
+        cmocka_unit_test(newton_iteration_callback),
         cmocka_unit_test(newton_iteration_limit_not_converged),
         cmocka_unit_test(newton_set_stopping_tightens_later_solves),
         cmocka_unit_test(newton_retraction_hook),
