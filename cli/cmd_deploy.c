@@ -342,7 +342,8 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     }
     if (dst != CS_OK) {
         cs_cli_error("warning: %s: step %d did not converge (%s: %s); outputs written to %s for the last converged "
-                     "state", a->input, r->nrows, cs_status_name(dst), msg, a->outdir);
+                     "state (try more --steps, the other side with --up or --down, or --branching bump)", a->input,
+                     r->nrows, cs_status_name(dst), msg, a->outdir);
         return CS_EXIT_NOT_CONVERGED;
     }
     return CS_EXIT_OK;

@@ -61,6 +61,9 @@ static const char cs_generate_help[] =
     "      --name TEXT           default the family; --description TEXT default the command\n"
     "      --deploy-angle DEG    deployment defaults of the file (--deploy-delta DEG,\n"
     "      --deploy-steps K       --deploy-steps K): what `cshell deploy` uses without options\n"
+    "      --deploy-up, --deploy-down   the side the design buckles to when deployed (the file's\n"
+    "                            perturbation, as deploy --up/--down); default none: the side of\n"
+    "                            lower energy\n"
     "      --bins N              histogram bins over [0, 180), default 18\n\n"
     "edits (--edit KIND:key=value,..., repeated, applied in order; lists are comma separated):\n"
     "  mobius:height=H,rx=DEG,ry=DEG[,radius=R,cx=X,cy=Y]\n"
@@ -92,7 +95,7 @@ static const char cs_generate_help[] =
 
 enum { O_OUTPUT, O_NX, O_NY, O_DX, O_DY, O_ROTATION, O_ORIGIN, O_NANGULAR, O_NRINGS, O_RIN, O_ROUT, O_RHOMBIC,
        O_SEAM, O_COPIES, O_TWIST, O_POWER, O_K, O_EDGES, O_YOUNG, O_POISSON, O_DENSITY, O_WIDTH, O_THICKNESS,
-       O_NAME, O_DESCRIPTION, O_DANGLE, O_DDELTA, O_DSTEPS, O_BINS, O_EDIT, O_POLAR, O_COMPOSE, O_CUT, O_CUTTOL,
+       O_NAME, O_DESCRIPTION, O_DANGLE, O_DDELTA, O_DSTEPS, O_DUP, O_DDOWN, O_BINS, O_EDIT, O_POLAR, O_COMPOSE, O_CUT, O_CUTTOL,
        O_HELP, O_COUNT };
 
 /* The family options (O_NX ... O_K, O_POLAR) are read by cs_family_def_set under these names. */
@@ -111,6 +114,7 @@ static const cs_cli_option cs_gen_options[] = {
     [O_THICKNESS] = {"thickness", 0, true}, [O_NAME] = {"name", 0, true},
     [O_DESCRIPTION] = {"description", 0, true}, [O_DANGLE] = {"deploy-angle", 0, true},
     [O_DDELTA] = {"deploy-delta", 0, true}, [O_DSTEPS] = {"deploy-steps", 0, true},
+    [O_DUP] = {"deploy-up", 0, false},      [O_DDOWN] = {"deploy-down", 0, false},
     [O_BINS] = {"bins", 0, true},           [O_EDIT] = {"edit", 0, true, true},
     [O_POLAR] = {"polar-edit", 0, true, true},    [O_COMPOSE] = {"compose-with", 0, true},
     [O_CUT] = {"cut", 0, true},             [O_CUTTOL] = {"cut-tol", 0, true},
@@ -194,6 +198,7 @@ static bool cs_gen_design_option(cs_gen_args *a, int k, const char *value)
     case O_DANGLE: return cs_gen_open("deploy-angle", value, 0, 180, &a->dangle);
     case O_DDELTA: return cs_gen_open("deploy-delta", value, -180, 180, &a->ddelta);
     case O_DSTEPS: return cs_cli_int("generate", "deploy-steps", value, 1, 100000, &a->dsteps);
+    case O_DUP: case O_DDOWN: return true; /* the side: cs_gen_side */
     case O_BINS: return cs_cli_int("generate", "bins", value, 1, 360, &a->bins);
     case O_EDIT: return cs_gen_edit(a, value);
     case O_COMPOSE: a->compose_with = value; return true;
@@ -236,6 +241,8 @@ static int cs_gen_check(const cs_gen_args *a)
     if (!a->output) return cs_cli_usage_error("generate", "missing the design file (-o DESIGN.json)");
     if (a->used[O_DANGLE] && a->used[O_DDELTA])
         return cs_cli_usage_error("generate", "give at most one of '--deploy-angle' and '--deploy-delta'");
+    if (a->used[O_DUP] && a->used[O_DDOWN])
+        return cs_cli_usage_error("generate", "give at most one of '--deploy-up' and '--deploy-down'");
     if (a->compose_with && !a->used[O_CUT])
         return cs_cli_usage_error("generate", "option '--compose-with' needs '--cut X,Y,DX,DY'");
     if (!a->compose_with && (a->used[O_CUT] || a->used[O_CUTTOL]))
@@ -358,6 +365,19 @@ static int64_t cs_gen_rotations(const cs_gen_args *a, const cs_layout *L)
     return n;
 }
 
+/* The side the file makes `cshell deploy` buckle to (its deployment "perturbation"): 1/1000 of
+ * the layout's diagonal, as `deploy --up/--down` on a file without one, with the sign given;
+ * 0 (left out: the side of lower energy) without --deploy-up/--deploy-down. */
+static double cs_gen_side(const cs_gen_args *a, const cs_layout *L)
+{
+    if (!a->used[O_DUP] && !a->used[O_DDOWN]) return 0;
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    for (int64_t i = 0; i < L->nnodes; ++i)
+        for (int c = 0; c < 2; ++c) lo[c] = fmin(lo[c], L->xy[2 * i + c]), hi[c] = fmax(hi[c], L->xy[2 * i + c]);
+    double p = 1e-3 * hypot(hi[0] - lo[0], hi[1] - lo[1]);
+    return a->used[O_DUP] ? p : -p;
+}
+
 /* The design file's text in *text, read back by the design reader before anything is printed
  * or written. Returns an exit code. */
 static int cs_gen_text(const cs_gen_args *a, const cs_layout *L, const char *desc, char **text)
@@ -373,6 +393,7 @@ static int cs_gen_text(const cs_gen_args *a, const cs_layout *L, const char *des
     w.nnodes = L->nnodes, w.xy = L->xy, w.ncurves = L->ncurves, w.curves = L->curves;
     w.offsets = L->control_points > 0 ? L->offsets : NULL;
     w.deploy_angle_deg = a->dangle, w.deploy_delta_deg = a->ddelta, w.deploy_steps = a->dsteps;
+    w.deploy_perturbation = cs_gen_side(a, L);
     w.symmetry_rotations = cs_gen_rotations(a, L);
     *text = cs_design_file_format_text(&w, &err);
     cs_design_file *f = *text ? cs_design_file_parse(*text, a->output, &err) : NULL;

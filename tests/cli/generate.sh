@@ -136,6 +136,7 @@ check_error "generate: odd rhombic annulus" 2 "option '--nangular': 11 must be e
 check_error "generate: ring twist" 2 "option '--twist'" $G ring --copies 2 --twist 45 $o
 check_error "generate: option twice" 2 "option '--nx' given twice" $G lattice --nx 3 --nx 4 $o
 check_error "generate: deploy angle and delta" 2 "at most one of '--deploy-angle' and '--deploy-delta'" $G lattice --deploy-angle 60 --deploy-delta 5 $o
+check_error "generate: deploy up and down" 2 "at most one of '--deploy-up' and '--deploy-down'" $G lattice --deploy-up --deploy-down $o
 check_error "generate: unknown edit" 2 "option '--edit' 'twist:a=1': unknown edit 'twist'" $G lattice --edit twist:a=1 $o
 check_error "generate: unknown edit key" 2 "unknown key 'hieght' for mobius" $G lattice --edit mobius:hieght=1 $o
 check_error "generate: edit key twice" 2 "key 'rx' given twice" $G lattice --edit mobius:rx=1,rx=2 $o
@@ -168,6 +169,25 @@ check_error "generate: compose, spacings" 2 "the spacings along the cut do not m
 check_error "generate: compose, k" 2 "different control points per segment" $G lattice --nx 4 --ny 5 --origin 0,0 --control-points 2 --compose-with "$TMP/gen_right.json" --cut 0.3,0,0,1 $o
 [ ! -e "$TMP/gen_err.json" ] && ok "generate: no file after an error" || bad "generate: no file after an error"
 
+echo "cli: generate: the side the design buckles to"
+# a small buckling lattice (the rbf edit of examples/designs/lattice_rbf.json): --deploy-down is
+# stored as the file's perturbation (-1/1000 of the layout's diagonal) and deploy follows it
+for side in up down; do
+    check "generate --deploy-$side" 0 $G lattice --nx 5 --ny 5 --dx 0.07 --dy 0.07 --control-points 2 \
+        --edit rbf:strength=0.05,extent=0.12 --deploy-angle 80 --deploy-steps 3 --deploy-$side -o "$TMP/side_$side.json"
+    check "deploy the --deploy-$side design with its defaults" 0 "$TOOL" deploy "$TMP/side_$side.json" -o "$TMP/side_$side"
+done
+run python3 -c 'import json, math, sys
+up, down = (json.load(open(sys.argv[1] + "/side_%s.json" % s)) for s in ("up", "down"))
+p = up["deployment"]["perturbation"]
+xy = up["nodes"]
+d = math.hypot(*(max(q[c] for q in xy) - min(q[c] for q in xy) for c in (0, 1)))
+assert abs(p - 1e-3 * d) < 1e-12 and down["deployment"]["perturbation"] == -p, (p, d, down["deployment"])
+# joint 0 (a corner; its position the first entries of the state q) sits below the pinned centre
+# when the interior buckles up, above it when down, by the same height (mirror images)
+zu, zd = (json.load(open(sys.argv[1] + "/side_%s/deployed.json" % s))["state"]["q"][2] for s in ("up", "down"))
+assert zu < -0.01 and abs(zu + zd) < 1e-6 * abs(zu), (zu, zd)' "$TMP"
+if [ "$rc" = 0 ]; then ok "generate --deploy-up/--deploy-down: mirror deployments"; else bad "generate --deploy-up/--deploy-down: mirror deployments"; fi
 echo "cli: generate: files (exit 4)"
 run "$TOOL" generate lattice -o "$TMP/no/such/dir/d.json"
 if [ "$rc" = 4 ] && [ "$(grep -c '^cshell: ' "$ERR")" = 1 ] && grep -q '^cshell: .*no/such/dir/d.json' "$ERR"; then ok "generate: output directory missing: exit 4, one error line"
