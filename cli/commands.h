@@ -120,6 +120,8 @@ int cs_cmd_optimize(int argc, char **argv);
 int cs_cmd_generate(int argc, char **argv);
 /* `cshell flatten`: planarization of a target surface into a design (cli/cmd_flatten.c). */
 int cs_cmd_flatten(int argc, char **argv);
+/* `cshell kit`: a kit of parts for a set of designs (cli/cmd_kit.c). */
+int cs_cmd_kit(int argc, char **argv);
 /* `cshell surface`: a target surface from a named shape, or a surface file exported (cli/cmd_surface.c). */
 int cs_cmd_surface(int argc, char **argv);
 

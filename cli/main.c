@@ -34,6 +34,8 @@ static const cs_cli_command cs_commands[] = {
     {"surface", "a target surface from a named shape (-> cshell.surface/1, OBJ mesh)", cs_cmd_surface},
     {"flatten", "planarization: a flat layout that deploys onto a target surface (cshell.surface/1 -> cshell.design/1)",
      cs_cmd_flatten},
+    {"kit", "a kit of parts: designs rationalized into shared straight beams and corners (cshell.design/1 -> outputs)",
+     cs_cmd_kit},
 };
 
 #define CS_NCOMMANDS (sizeof cs_commands / sizeof cs_commands[0])

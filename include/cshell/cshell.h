@@ -16,6 +16,7 @@
 #include "cshell/eigen.h"
 #include "cshell/fab.h"
 #include "cshell/io.h"
+#include "cshell/kit.h"
 #include "cshell/linkage.h"
 #include "cshell/linkage_format.h"
 #include "cshell/linkage_modes.h"

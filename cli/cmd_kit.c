@@ -1,0 +1,375 @@
+/* `cshell kit`: a first kit of parts for a set of designs (thesis chapter 5; docs/kit.md,
+ * docs/cli.md): every design rationalized into straight elements at rigid corners, the elements of
+ * all designs projected together onto linear, end and angular parts (eq. 5.5–5.9), each design
+ * rebuilt from its parts, its assembly equilibrium solved and deployed next to the curved original;
+ * kit.json and one picture per design coloured by linear part. The relaxed optimization of q̃ and
+ * the fine-tuning of the parts (§5.7) are not done here. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "commands.h"
+
+static const char cs_kit_help[] =
+    "usage: cshell kit DESIGN.json... [options] -o OUTDIR\n\n"
+    "Rationalize designs into a shared kit of parts: every curved beam becomes straight beams\n"
+    "joined at rigid corners (one corner between neighbouring joints, on the curve's tangent lines\n"
+    "at both joints), and the elements of all designs are grouped into a few parts by the\n"
+    "projection of thesis eq. 5.5-5.9 (k-means with mirrored parts). Each design is then rebuilt\n"
+    "from its parts, assembled (its rest equilibrium, pre-stressed where parts differ from the\n"
+    "elements) and deployed as its file says, beside the curved design.\n\n"
+    "options:\n"
+    "      --linear-parts M      parts of two lengths (corner-joint, joint-corner), default 8\n"
+    "      --end-parts E         parts of one length (rods ending at a joint), default 2\n"
+    "      --angular-parts K     corner angles, default 5\n"
+    "      --seed S              of the k-means++ initialization, default 1\n"
+    "      --corner-stiffness F  bending and twisting stiffness factor of the corner edges, >= 1,\n"
+    "                            default 1000\n"
+    "  -o, --output DIR          output directory (created; replaced as a whole)\n"
+    "  -h, --help                show this help\n\n"
+    "outputs in DIR: kit.json (parts in m and degrees with their use counts, and per design its\n"
+    "elements' parts, the assembly and deployed energies and the deployed joints' distance to the\n"
+    "curved design), designK.png (design K deployed from its parts, beams coloured by linear part).\n"
+    "One summary line per design and one for the kit go to stderr.\n\n"
+    "exit codes: 0 success, 1 a deployed state is not stable, 2 usage error, 3 invalid design,\n"
+    "4 file not readable or writable, 5 an equilibrium did not converge, 6 internal error.\n";
+
+enum { K_OUTPUT, K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STIFF, K_HELP, K_COUNT };
+
+static const cs_cli_option cs_kit_options[] = {
+    [K_OUTPUT] = {"output", 'o', true},        [K_LINEAR] = {"linear-parts", 0, true},
+    [K_END] = {"end-parts", 0, true},          [K_ANGULAR] = {"angular-parts", 0, true},
+    [K_SEED] = {"seed", 0, true},              [K_STIFF] = {"corner-stiffness", 0, true},
+    [K_HELP] = {"help", 'h', false},           {NULL, 0, false},
+};
+
+enum { KIT_MAX_DESIGNS = 32 };
+
+typedef struct kit_args {
+    const char *inputs[KIT_MAX_DESIGNS];
+    int ninputs;
+    const char *output;
+    int parts[CS_KIT_NKINDS];
+    int seed;
+    double stiffness;
+} kit_args;
+
+static int parse(int argc, char **argv, kit_args *a)
+{
+    cs_cli_args it;
+    cs_cli_args_init(&it, "kit", argc, argv);
+    const char *v = NULL;
+    int k;
+    bool ok = true;
+    while (ok && (k = cs_cli_next(&it, cs_kit_options, &v)) != CS_CLI_END) {
+        switch (k) {
+        case CS_CLI_BAD: return CS_EXIT_USAGE;
+        case K_HELP: fputs(cs_kit_help, stdout); return -1;
+        case CS_CLI_POSITIONAL:
+            if (a->ninputs == KIT_MAX_DESIGNS) return cs_cli_usage_error("kit", "at most %d designs", KIT_MAX_DESIGNS);
+            a->inputs[a->ninputs++] = v;
+            break;
+        case K_OUTPUT: a->output = v; break;
+        case K_LINEAR: ok = cs_cli_int("kit", "linear-parts", v, 1, 100000, &a->parts[CS_KIT_LINEAR]); break;
+        case K_END: ok = cs_cli_int("kit", "end-parts", v, 1, 100000, &a->parts[CS_KIT_END]); break;
+        case K_ANGULAR: ok = cs_cli_int("kit", "angular-parts", v, 1, 100000, &a->parts[CS_KIT_ANGULAR]); break;
+        case K_SEED: ok = cs_cli_int("kit", "seed", v, 0, 2147483647, &a->seed); break;
+        case K_STIFF: ok = cs_cli_number("kit", "corner-stiffness", v, 1, 1e12, false, &a->stiffness); break;
+        }
+    }
+    if (!ok) return CS_EXIT_USAGE;
+    if (a->ninputs == 0) return cs_cli_usage_error("kit", "missing the designs (DESIGN.json...)");
+    if (!a->output) return cs_cli_usage_error("kit", "missing the output directory (-o OUTDIR)");
+    cs_cli_file files[KIT_MAX_DESIGNS + 1];
+    for (int i = 0; i < a->ninputs; ++i) files[i] = (cs_cli_file){a->inputs[i], "design", false};
+    files[a->ninputs] = (cs_cli_file){a->output, "-o", true};
+    return cs_cli_distinct("kit", a->ninputs + 1, files) ? CS_EXIT_OK : CS_EXIT_USAGE;
+}
+
+/* One design of the kit. */
+typedef struct kit_design {
+    cs_design_file *df;
+    cs_linkage_file *lf;
+    cs_kit_rational *r;
+    cs_linkage *curved;
+    int64_t var0, el0;            /* its first entry of the joint q̃ and of the joint elements */
+    double rest_energy, energy;   /* assembly and deployed energies (J) */
+    double deviation;             /* rms deployed joint distance to the curved design / its diagonal */
+    cs_status deploy_status;
+} kit_design;
+
+typedef struct kit_run {
+    const kit_args *a;
+    kit_design d[KIT_MAX_DESIGNS];
+    int64_t nv, nel;
+    double *qt, *qk;
+    cs_kit_element *el;
+    cs_kit_projection *pr;
+    double P;
+} kit_run;
+
+static cs_status load_designs(kit_run *k, cs_error *err)
+{
+    cs_kit_rational_def rd = cs_kit_rational_def_default();
+    rd.corner_stiffness = k->a->stiffness;
+    for (int i = 0; i < k->a->ninputs; ++i) {
+        kit_design *d = &k->d[i];
+        d->df = cs_design_file_load(k->a->inputs[i], err);
+        if (!d->df) return err->status;
+        d->lf = cs_design_file_linkage(d->df, err);
+        if (!d->lf) return err->status;
+        d->r = cs_kit_rational_create(cs_linkage_file_def(d->lf), &rd, err);
+        if (!d->r) {
+            char msg[sizeof err->message];
+            snprintf(msg, sizeof msg, "%s", err->message);
+            return cs_error_set(err, err->status, "%s: %s", k->a->inputs[i], msg);
+        }
+        d->var0 = k->nv, d->el0 = k->nel;
+        k->nv += cs_kit_rational_nvars(d->r), k->nel += cs_kit_rational_nelements(d->r);
+    }
+    k->qt = cs_malloc(sizeof(double) * (size_t)(k->nv + 1));
+    k->qk = cs_malloc(sizeof(double) * (size_t)(k->nv + 1));
+    k->el = cs_malloc(sizeof *k->el * (size_t)(k->nel + 1));
+    if (!k->qt || !k->qk || !k->el) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    for (int i = 0; i < k->a->ninputs; ++i) {
+        kit_design *d = &k->d[i];
+        memcpy(k->qt + d->var0, cs_kit_rational_q0(d->r), sizeof(double) * (size_t)cs_kit_rational_nvars(d->r));
+        const cs_kit_element *e = cs_kit_rational_elements(d->r);
+        for (int64_t j = 0; j < cs_kit_rational_nelements(d->r); ++j) {
+            k->el[d->el0 + j] = e[j];
+            k->el[d->el0 + j].var += d->var0;
+        }
+    }
+    return CS_OK;
+}
+
+/* Deploy lk as the design file says (its angle or delta, steps and side). */
+static cs_status deploy_like_file(const kit_design *d, cs_linkage *lk, cs_error *err)
+{
+    cs_linkage_deployment dep = cs_linkage_file_deployment(d->lf);
+    cs_deploy_def dd = cs_deploy_def_default();
+    double start = cs_linkage_state(lk)[cs_linkage_average_angle_index(lk)];
+    dd.target_angle = isnan(dep.angle) ? start + (isnan(dep.delta) ? 0 : dep.delta) : dep.angle;
+    dd.steps = dep.steps, dd.perturbation = cs_linkage_file_perturbation(d->lf, 0);
+    int64_t n = cs_linkage_nvars(lk);
+    double *q = cs_malloc(sizeof(double) * (size_t)n);
+    if (!q) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
+    cs_status st = cs_linkage_deploy(lk, q, &dd, NULL, err);
+    cs_free(q);
+    return st;
+}
+
+static double joint_deviation(cs_linkage *a, cs_linkage *b)
+{
+    int64_t nj = cs_linkage_njoints(a);
+    double s = 0, lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, dg = 0;
+    for (int64_t j = 0; j < nj; ++j) {
+        const double *x = cs_linkage_state(a) + cs_linkage_joint_var(a, j), *y = cs_linkage_state(b) + cs_linkage_joint_var(b, j);
+        for (int c = 0; c < 3; ++c) s += (x[c] - y[c]) * (x[c] - y[c]), lo[c] = fmin(lo[c], x[c]), hi[c] = fmax(hi[c], x[c]);
+    }
+    for (int c = 0; c < 3; ++c) dg += (hi[c] - lo[c]) * (hi[c] - lo[c]);
+    return nj > 0 && dg > 0 ? sqrt(s / (double)nj / dg) : 0;
+}
+
+/* Rebuild design i from its parts, assemble and deploy it beside its curved original. */
+static cs_status realize(kit_run *k, int i, cs_error *err)
+{
+    kit_design *d = &k->d[i];
+    cs_linkage *lk = cs_kit_rational_linkage(d->r);
+    cs_status st = cs_kit_rational_set(d->r, k->qk + d->var0, err);
+    cs_newton_report rep;
+    if (st == CS_OK) st = cs_kit_rational_rest_solve(d->r, &rep, err);
+    if (st < CS_OK) return st;
+    d->rest_energy = rep.energy;
+    cs_status rest = st;
+    d->curved = cs_linkage_file_create(d->lf, err);
+    if (!d->curved) return err->status;
+    st = deploy_like_file(d, d->curved, err);
+    if (st < CS_OK) return st;
+    d->deploy_status = deploy_like_file(d, lk, err);
+    if (d->deploy_status < CS_OK) return d->deploy_status;
+    d->energy = cs_linkage_energy(lk, cs_linkage_state(lk), NULL);
+    d->deviation = joint_deviation(d->curved, lk);
+    if (d->deploy_status == CS_OK && rest != CS_OK) d->deploy_status = rest;
+    return CS_OK;
+}
+
+static const char *const kind_names[] = {"linear", "end", "angular"};
+
+static void write_json(const kit_run *k, cs_atomic_file *f, cs_error *err)
+{
+    const cs_kit_projection *pr = k->pr;
+    const int64_t *c = cs_kit_projection_assignment(pr);
+    const bool *m = cs_kit_projection_mirrored(pr);
+    cs_atomic_printf(f, err, "{\n  \"format\": \"cshell.kit/1\",\n");
+    cs_atomic_printf(f, err, "  \"length_scale\": %.17g,\n  \"projection_energy\": %.17g,\n",
+                     cs_kit_projection_length_scale(pr), k->P);
+    for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) {
+        int d = cs_kit_kind_size((cs_kit_kind)kind);
+        double unit = kind == CS_KIT_ANGULAR ? 180 / CS_PI : 1;
+        const double *p = cs_kit_projection_parts(pr, (cs_kit_kind)kind);
+        cs_atomic_printf(f, err, "  \"%s_parts%s\": [", kind_names[kind], kind == CS_KIT_ANGULAR ? "_deg" : "");
+        for (int i = 0; i < k->a->parts[kind]; ++i) {
+            int64_t count = 0;
+            for (int64_t j = 0; j < k->nel; ++j) count += k->el[j].kind == (cs_kit_kind)kind && c[j] == i;
+            cs_atomic_printf(f, err, "%s{\"count\": %lld, \"values\": [", i ? ", " : "", (long long)count);
+            for (int a = 0; a < d; ++a) cs_atomic_printf(f, err, "%s%.17g", a ? ", " : "", unit * p[d * i + a]);
+            cs_atomic_printf(f, err, "]}");
+        }
+        cs_atomic_printf(f, err, "],\n");
+    }
+    cs_atomic_printf(f, err, "  \"designs\": [\n");
+    for (int i = 0; i < k->a->ninputs; ++i) {
+        const kit_design *d = &k->d[i];
+        cs_atomic_printf(f, err, "    {\n      \"file\": \"");
+        for (const char *s = k->a->inputs[i]; *s; ++s)
+            cs_atomic_printf(f, err, *s == '"' || *s == '\\' ? "\\%c" : (unsigned char)*s < 32 ? "?" : "%c", *s);
+        cs_atomic_printf(f, err, "\",\n");
+        cs_atomic_printf(f, err, "      \"rest_energy\": %.17g,\n      \"deployed_energy\": %.17g,\n"
+                                 "      \"deviation\": %.17g,\n", d->rest_energy, d->energy, d->deviation);
+        cs_atomic_printf(f, err, "      \"elements\": [\n");
+        int64_t n = cs_kit_rational_nelements(d->r);
+        for (int64_t j = 0; j < n; ++j) {
+            const cs_kit_element *e = &k->el[d->el0 + j];
+            cs_atomic_printf(f, err, "        {\"kind\": \"%s\", \"rod\": %lld, \"%s\": %lld, \"part\": %lld, "
+                                     "\"mirrored\": %s}%s\n", kind_names[e->kind], (long long)e->rod,
+                             e->kind == CS_KIT_ANGULAR ? "segment" : "joint",
+                             (long long)(e->kind == CS_KIT_ANGULAR ? e->segment : e->joint), (long long)c[d->el0 + j],
+                             m[d->el0 + j] ? "true" : "false", j + 1 < n ? "," : "");
+        }
+        cs_atomic_printf(f, err, "      ]\n    }%s\n", i + 1 < k->a->ninputs ? "," : "");
+    }
+    cs_atomic_printf(f, err, "  ]\n}\n");
+}
+
+/* Linear part index + 1 (end parts after them) on every rod vertex of design i's linkage: a
+ * segment's vertices up to its corner belong to the element of its start joint, the rest to its
+ * end joint's. */
+static cs_status part_colours(const kit_run *k, int i, double *vals, cs_error *err)
+{
+    const kit_design *d = &k->d[i];
+    cs_linkage *lk = cs_kit_rational_linkage(d->r);
+    int64_t ns = cs_linkage_nsegments(lk), off = 0, n = cs_kit_rational_nelements(d->r);
+    const int64_t *c = cs_kit_projection_assignment(k->pr);
+    for (int64_t s = 0; s < ns; ++s) {
+        cs_linkage_segment_info info;
+        cs_linkage_segment(lk, s, &info);
+        int64_t nvx = cs_rod_nvertices(cs_linkage_segment_rod(lk, s));
+        double xy[2];
+        bool corner = cs_kit_rational_corner(d->r, s, xy);
+        double part[2] = {0, 0};
+        for (int64_t j = 0; j < n; ++j) {
+            const cs_kit_element *e = &k->el[d->el0 + j];
+            if (e->kind == CS_KIT_ANGULAR || e->rod != info.rod) continue;
+            double v = (double)c[d->el0 + j] + 1 + (e->kind == CS_KIT_END ? k->a->parts[CS_KIT_LINEAR] : 0);
+            if (e->joint == info.joint_start) part[0] = v;
+            if (e->joint == info.joint_end) part[1] = v;
+        }
+        if (info.joint_start < 0) part[0] = part[1];
+        if (info.joint_end < 0) part[1] = part[0];
+        for (int64_t v = 0; v < nvx; ++v) vals[off + v] = part[corner ? (2 * v >= nvx ? 1 : 0) : 0];
+        off += nvx;
+    }
+    (void)err;
+    return CS_OK;
+}
+
+static cs_status write_outputs(kit_run *k, cs_error *err)
+{
+    int nd = k->a->ninputs;
+    char names_buf[KIT_MAX_DESIGNS][32];
+    const char *names[KIT_MAX_DESIGNS + 2];
+    names[0] = "kit.json";
+    for (int i = 0; i < nd; ++i) snprintf(names_buf[i], sizeof names_buf[i], "design%d.png", i + 1), names[i + 1] = names_buf[i];
+    names[nd + 1] = NULL;
+    cs_atomic_dir *out = cs_atomic_dir_open(k->a->output, names, err);
+    if (!out) return err->status;
+    cs_atomic_file *f = cs_atomic_open(cs_atomic_dir_file(out, 0), err);
+    cs_status st = f ? CS_OK : err->status;
+    if (f) {
+        write_json(k, f, err);
+        st = cs_atomic_commit(&f, err);
+    }
+    for (int i = 0; i < nd && st == CS_OK; ++i) {
+        cs_linkage *lk = cs_kit_rational_linkage(k->d[i].r);
+        double *vals = cs_malloc(sizeof(double) * (size_t)cs_linkage_von_mises_count(lk));
+        if (!vals) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        if (st == CS_OK) st = part_colours(k, i, vals, err);
+        char sub[160];
+        snprintf(sub, sizeof sub, "%s from its parts: %.3g %% from the curved design", k->a->inputs[i],
+                 100 * k->d[i].deviation);
+        cs_linkage_picture_def pd = cs_linkage_picture_def_default();
+        pd.title = "kit of parts", pd.subtitle = sub, pd.scalar_label = "part (linear 1.., end after)";
+        pd.scalar_unit = 1, pd.scalar_min = 0, pd.scalar_floor = 1;
+        if (st == CS_OK) st = cs_linkage_picture_png(cs_atomic_dir_file(out, i + 1), lk, vals, &pd, err);
+        cs_free(vals);
+    }
+    if (st == CS_OK) st = cs_atomic_dir_commit(&out, err);
+    else cs_atomic_dir_abort(&out);
+    return st;
+}
+
+static int run(kit_run *k)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    cs_status st = load_designs(k, &err);
+    cs_kit_projection_def pd = cs_kit_projection_def_default();
+    for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) pd.nparts[kind] = k->a->parts[kind];
+    pd.seed = (uint64_t)k->a->seed;
+    if (st == CS_OK) {
+        k->pr = cs_kit_projection_create(k->nv, k->nel, k->el, &pd, &err);
+        st = k->pr ? CS_OK : err.status;
+    }
+    if (st == CS_OK) st = cs_kit_projection_solve(k->pr, k->qt, &k->P, &err);
+    if (st == CS_NOT_CONVERGED) fprintf(stderr, "cshell: kit: warning: %s\n", err.message), st = CS_OK;
+    if (st == CS_OK) cs_kit_projection_apply(k->pr, k->qt, k->qk);
+    int code = CS_EXIT_OK;
+    for (int i = 0; i < k->a->ninputs && st == CS_OK; ++i) {
+        st = realize(k, i, &err);
+        if (st != CS_OK) break;
+        const kit_design *d = &k->d[i];
+        double yv = cs_linkage_stiffness_volume(cs_kit_rational_linkage(d->r));
+        fprintf(stderr, "kit: %s: %lld elements, %lld corners by the compromise; assembly energy %.3g J "
+                "(%.3g Y V0), deployed energy %.4g J, deployed joints %.3g %% of the diagonal from the curved design%s\n",
+                k->a->inputs[i], (long long)cs_kit_rational_nelements(d->r), (long long)cs_kit_rational_fallbacks(d->r),
+                d->rest_energy, d->rest_energy / yv, d->energy, 100 * d->deviation,
+                d->deploy_status == CS_OK ? "" : d->deploy_status == CS_NOT_POSDEF ? " (unstable)" : " (not converged)");
+        if (d->deploy_status == CS_NOT_POSDEF && code == CS_EXIT_OK) code = CS_EXIT_UNSTABLE;
+        else if (d->deploy_status > CS_OK && d->deploy_status != CS_NOT_POSDEF) code = CS_EXIT_NOT_CONVERGED;
+    }
+    if (st == CS_OK) st = write_outputs(k, &err);
+    if (st != CS_OK) {
+        cs_cli_error("%s", err.message);
+        return cs_cli_exit_code(st);
+    }
+    fprintf(stderr, "kit: %lld elements of %d design%s onto %d linear, %d end and %d angular parts: projection energy "
+            "%.4g (length scale %.4g m) -> %s\n", (long long)k->nel, k->a->ninputs, k->a->ninputs > 1 ? "s" : "",
+            k->a->parts[CS_KIT_LINEAR], k->a->parts[CS_KIT_END], k->a->parts[CS_KIT_ANGULAR], k->P,
+            cs_kit_projection_length_scale(k->pr), k->a->output);
+    return code;
+}
+
+int cs_cmd_kit(int argc, char **argv)
+{
+    kit_args a;
+    memset(&a, 0, sizeof a);
+    a.parts[CS_KIT_LINEAR] = 8, a.parts[CS_KIT_END] = 2, a.parts[CS_KIT_ANGULAR] = 5;
+    a.seed = 1, a.stiffness = 1e3;
+    int code = parse(argc, argv, &a);
+    if (code != CS_EXIT_OK) return code < 0 ? CS_EXIT_OK : code;
+    kit_run k;
+    memset(&k, 0, sizeof k);
+    k.a = &a;
+    code = run(&k);
+    for (int i = 0; i < a.ninputs; ++i) {
+        cs_kit_rational_destroy(&k.d[i].r);
+        cs_linkage_destroy(&k.d[i].curved);
+        cs_linkage_file_destroy(&k.d[i].lf);
+        cs_design_file_destroy(&k.d[i].df);
+    }
+    cs_kit_projection_destroy(&k.pr);
+    cs_free(k.qt), cs_free(k.qk), cs_free(k.el);
+    return code;
+}

@@ -1,0 +1,199 @@
+/* cshell — the kit of parts (thesis chapter 5, Appendix B; docs/kit.md): rationalized C-shells
+ * made of straight beams joined at rigid corners, and the projection of their element parameters
+ * onto a small set of parts.
+ *
+ * Design note (rationalized C-shells, thesis §5.6 "C-shells"). Every curved beam of a design
+ * becomes a chain of straight linear elements joined at rigid corners, with exactly one corner
+ * between two neighbouring joints of a rod; each linear element passes straight through one
+ * rotational joint. The element parameters q̃ are
+ *   - linear elements, one per (rod, joint): the lengths corner→joint and joint→corner along the
+ *     rod's direction (a rod that ends at the joint gives an end element with one length; a free
+ *     rod end counts as the element's far end, so the piece joint→free end is one of its lengths);
+ *   - angular elements, one per segment between two joints: the signed turning angle θ ∈ (−π, π)
+ *     of the rod at the corner (about the joint normal +z of the flat layout).
+ * q̃ = [every linear element's lengths, in element order | every corner angle].
+ *
+ * Initial q̃ (cs_kit_rational_create): the corner between joints a and b sits where the tangent
+ * lines of the curve at a and b meet (the rod's tangent at a joint: second-order one-sided
+ * differences of its rest polylines, averaged over the two segments there), so that each element
+ * keeps the curve's direction through its joint and the chain of lengths and angles reproduces
+ * the joints exactly: a design whose every corner is found this way is rationalized stress-free.
+ * Where the lines do not meet ahead of both joints (nearly parallel tangents, an inflection), the
+ * corner is the point nearest, in the least-squares sense, to both tangent lines and to the
+ * segment's mid-arc point (the mid-arc point itself on a straight segment), and the elements
+ * cannot follow the curve's direction at both joints: such corners are counted
+ * (cs_kit_rational_fallbacks) and the assembly is pre-stressed there unless they are straight.
+ *
+ * Simulation (thesis eq. 5.1, 5.10–5.11). Each segment stays one discrete elastic rod of the
+ * linkage (cshell/linkage.h) with N edges, its rest quantities r(q̃): the joint edges keep the
+ * rest lengths the linkage gave them on the initial layout (constants, so r is affine in the
+ * lengths); a vertex sits exactly on the corner, n1 inner edges share the piece joint→corner and
+ * N − 2 − n1 the piece corner→joint (n1 fixed at creation in proportion to the initial pieces);
+ * the rest curvature is zero except at the corner vertex, κ̄ = (2 tan(θ/2), 0) (the turning angle
+ * θ about d2 = +z); rest twist 0 and section scale 1. The thesis fixes the corner's turning angle
+ * as a Dirichlet condition; the rod's vertices are its variables, not its turning angles, so the
+ * corner is made rigid instead by multiplying the bending and twisting stiffness of the two edges
+ * at the corner vertex by corner_stiffness (a stiff corner bracket spanning the two edges; the
+ * default 1e3 keeps every corner of the deployed annulus example within 2.6e-5 rad of |θ|, and
+ * the Newton solves converge as without it). The rest equilibrium x_r of the assembly (no longer
+ * stress-free once q̃ is not the initial one) is solved with the average opening angle held at the
+ * layout's; the deployed x_d then follows by cs_linkage_deploy on the same linkage.
+ *
+ * Design note (projection, thesis §5.5, eq. 5.5–5.9, Appendix B.3). Parts are per kind: linear
+ * parts (two lengths, usable mirrored), end parts (one length) and angular parts (one unsigned
+ * angle θ_p ∈ [0, π], usable mirrored). The projection energies are
+ *   linear:  ρ = min(‖l_p − l_q‖², ‖flip(l_p) − l_q‖²) / (2 l_ρ²),   end: ρ = (l_p − l_q)² / (2 l_ρ²),
+ *   angular: ρ = ½ (θ_p − |θ_q|)²,
+ * l_ρ the median of the element lengths. (The thesis prints 1/(2 l_ρ); dividing by l_ρ² makes ρ
+ * non-dimensional, as §5.5 asks of it.) With every linear part kept sorted (a ≤ b), the better of
+ * the two orientations of an element is its sorted form, so each element is mapped once to a
+ * canonical point y_j (its sorted lengths / l_ρ, its length / l_ρ, or |θ|), the mirroring recorded
+ * per element, and ρ = ½ ‖P_c(j) − y_j‖² in those units: the alternating updates of eq. 5.7–5.8
+ * are k-means on the y_j, the part update the mean of its elements (sorted, since a mean of sorted
+ * pairs is sorted). P = Σ_kinds (w_c / n_kind) Σ_j ρ_j. Initialization k-means++ style (thesis
+ * §5.5): the first part at an element drawn uniformly, each next one at an element drawn with
+ * probability proportional to its squared distance to the nearest part so far (2ρ), from a
+ * seeded generator. At a fixed assignment and orientation the parts are the means, so
+ * ∂P/∂y_j = (w_c / n_kind)(y_j − P_c(j)) (the parts' own variation vanishes at their optimum).
+ * A part keeps its value when it loses all its elements. */
+#ifndef CSHELL_KIT_H
+#define CSHELL_KIT_H
+
+#include "cshell/base.h"
+#include "cshell/linkage.h"
+#include "cshell/newton.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Kinds of elements and parts. */
+typedef enum cs_kit_kind {
+    CS_KIT_LINEAR = 0,  /* two lengths (m), mirrorable */
+    CS_KIT_END = 1,     /* one length (m): a rod ending at its joint */
+    CS_KIT_ANGULAR = 2, /* one signed corner angle (rad); parts unsigned */
+    CS_KIT_NKINDS = 3
+} cs_kit_kind;
+
+/* One element of q̃. */
+typedef struct cs_kit_element {
+    cs_kit_kind kind;
+    int64_t var;     /* index of its first parameter in q̃ (two consecutive for CS_KIT_LINEAR) */
+    int64_t rod;     /* rod of the element */
+    int64_t joint;   /* linear and end elements: their rotational joint; angular: -1 */
+    int64_t segment; /* angular elements: the segment of the corner; linear and end: -1 */
+} cs_kit_element;
+
+/* Number of parameters of an element of this kind (2 for linear, else 1). */
+int cs_kit_kind_size(cs_kit_kind kind);
+
+/* ---------------------------------------------------------------------------------- */
+/* Rationalized C-shells. */
+
+/* How to rationalize. */
+typedef struct cs_kit_rational_def {
+    double corner_stiffness; /* factor on the bending and twisting stiffness of the two edges at each
+                                corner vertex (>= 1); default 1e3 (design note) */
+    cs_newton_def newton;    /* the rest equilibrium solve; default cs_newton_def_default() with 200
+                                iterations (its gtol_abs raised to 1e-11 Y V0 / Σ l̄, the linkage's force
+                                scale, so that an assembly already at rest stops at once) */
+} cs_kit_rational_def;
+
+/* Defaults (documented per field above). */
+cs_kit_rational_def cs_kit_rational_def_default(void);
+
+typedef struct cs_kit_rational cs_kit_rational;
+
+/* Rationalize the flat linkage definition of a design (cs_design_to_linkage_def, or a design
+ * file's cs_linkage_file_def: segments in rod order with their rest polylines in the plane z = 0,
+ * average-angle mode) and build its linkage at the initial q̃ (design note), its state the
+ * rationalized layout (not yet an equilibrium where corners fell back). CS_ERR_INVALID for a layout
+ * off the plane, a piece shorter than half its joint edge or a bad def. */
+cs_kit_rational *cs_kit_rational_create(const cs_linkage_def *flat, const cs_kit_rational_def *def, cs_error *err);
+/* Free and null. */
+void cs_kit_rational_destroy(cs_kit_rational **r);
+
+/* Size of q̃; the initial q̃ (owned by r); the elements (owned by r, in q̃ order). */
+int64_t cs_kit_rational_nvars(const cs_kit_rational *r);
+const double *cs_kit_rational_q0(const cs_kit_rational *r);
+int64_t cs_kit_rational_nelements(const cs_kit_rational *r);
+const cs_kit_element *cs_kit_rational_elements(const cs_kit_rational *r);
+/* Corners placed by the least-squares compromise because the tangent lines did not meet ahead of
+ * both joints (design note). */
+int64_t cs_kit_rational_fallbacks(const cs_kit_rational *r);
+/* The linkage (owned by r): rest parameters r(q̃) after cs_kit_rational_set. */
+cs_linkage *cs_kit_rational_linkage(cs_kit_rational *r);
+/* Corner position of segment seg in the initial layout (xy, m), or false when seg has no corner. */
+bool cs_kit_rational_corner(const cs_kit_rational *r, int64_t seg, double xy[2]);
+
+/* The linkage's rest parameters at q̃ (cs_linkage_nparams entries). CS_ERR_INVALID naming the
+ * element for a non-finite entry, a piece not longer than half its joint edge, or |θ| >= π. */
+cs_status cs_kit_rational_rest_params(const cs_kit_rational *r, const double *qt, double *p, cs_error *err);
+/* gq = (∂p/∂q̃)ᵀ w at q̃ (w: cs_linkage_nparams entries; gq overwritten, nvars entries). */
+void cs_kit_rational_rest_vjp(const cs_kit_rational *r, const double *qt, const double *w, double *gq);
+/* Set the linkage's rest parameters to r(q̃) (its state unchanged). */
+cs_status cs_kit_rational_set(cs_kit_rational *r, const double *qt, cs_error *err);
+/* The rest (assembly) equilibrium x_r of the linkage's current rest parameters from its current
+ * state (thesis eq. 5.10), the average opening angle held where the state has it (the layout's, for
+ * the assembly: a lattice whose opening is a mechanism has no unique rest state with it free);
+ * the linkage is left at x_r. Newton's status (rep may be NULL). */
+cs_status cs_kit_rational_rest_solve(cs_kit_rational *r, cs_newton_report *rep, cs_error *err);
+/* Unsigned turning angle (rad) of the rod at the corner vertex of segment seg in the linkage's
+ * current state, to compare with |θ|: how far the corner has bent. NAN when seg has no corner. */
+double cs_kit_rational_corner_angle(cs_kit_rational *r, int64_t seg);
+
+/* ---------------------------------------------------------------------------------- */
+/* Projection onto parts. */
+
+/* How to project. */
+typedef struct cs_kit_projection_def {
+    int64_t nparts[CS_KIT_NKINDS]; /* parts per kind (>= 1 where the kind has elements); default 4, 2, 3 */
+    double weight;                 /* w_c; default 1 */
+    double length_scale;           /* l_ρ (m); default 0 = the median of the linear and end lengths */
+    uint64_t seed;                 /* of the k-means++ draws; default 1 */
+    int max_iterations;            /* alternating rounds (assignment + update); default 100 */
+} cs_kit_projection_def;
+
+/* Defaults (documented per field above). */
+cs_kit_projection_def cs_kit_projection_def_default(void);
+
+typedef struct cs_kit_projection cs_kit_projection;
+
+/* A projection of the elements (copied; vars index q̃ of nvars entries, e.g. several designs'
+ * q̃ one after another with their elements' vars offset). CS_ERR_INVALID for an element outside
+ * q̃, a kind with elements but no parts, or a bad def. */
+cs_kit_projection *cs_kit_projection_create(int64_t nvars, int64_t nelements, const cs_kit_element *elements,
+                                            const cs_kit_projection_def *def, cs_error *err);
+/* Free and null. */
+void cs_kit_projection_destroy(cs_kit_projection **pr);
+/* P(q̃) (eq. 5.6): the length scale (when the def's is 0) from q̃, k-means++ initialization, then the
+ * alternating updates until no assignment changes or max_iterations; parts, assignment and
+ * orientation are kept. CS_ERR_INVALID for a non-finite q̃ or non-positive lengths; CS_NOT_CONVERGED
+ * (P still valid) when the rounds run out. */
+cs_status cs_kit_projection_solve(cs_kit_projection *pr, const double *qt, double *P, cs_error *err);
+/* P̃ at the kept assignment and orientation with the parts updated to their means at q̃ (eq. 5.8),
+ * and when grad is not NULL ∂P/∂q̃ there (nvars entries, overwritten). */
+cs_status cs_kit_projection_fixed(cs_kit_projection *pr, const double *qt, double *P, double *grad, cs_error *err);
+/* Replace the assignment (nelements part indices within each element's kind); orientations are
+ * taken from q̃ (the sorted form of each element). */
+cs_status cs_kit_projection_set_assignment(cs_kit_projection *pr, const double *qt, const int64_t *assign,
+                                           cs_error *err);
+/* The parts of a kind (nparts × size values: lengths in m, angles in rad; owned by pr). */
+const double *cs_kit_projection_parts(const cs_kit_projection *pr, cs_kit_kind kind);
+/* Part of every element (nelements, index within its kind) and whether it uses the part mirrored
+ * (linear: lengths reversed; angular: negative angle). Owned by pr. */
+const int64_t *cs_kit_projection_assignment(const cs_kit_projection *pr);
+const bool *cs_kit_projection_mirrored(const cs_kit_projection *pr);
+/* The length scale l_ρ in use (m). */
+double cs_kit_projection_length_scale(const cs_kit_projection *pr);
+/* P̃ after each half-step (initialization, then every assignment and every update) of the last
+ * solve (owned by pr; *n entries). */
+const double *cs_kit_projection_history(const cs_kit_projection *pr, int64_t *n);
+/* q̃ with every element replaced by its assigned part (mirrored as used): the design realised by
+ * the kit (out: nvars entries; entries outside the elements copied from qt). */
+void cs_kit_projection_apply(const cs_kit_projection *pr, const double *qt, double *out);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

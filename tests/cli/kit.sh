@@ -1,0 +1,40 @@
+# Command-line tests of `cshell kit` (rationalized designs sharing a kit of parts): help, outputs
+# and their fields for two shipped designs, usage and input errors. Sourced by tests/cli/run.sh
+# (uses its TOOL, TMP, run, check, check_error, check_file, json_ok, ok, bad).
+
+echo "cli: kit"
+check "kit --help" 0 "$TOOL" kit --help
+grep -q -- '--linear-parts' "$OUT" && grep -q -- '--angular-parts' "$OUT" || bad "kit --help lists the options"
+run "$TOOL" --help
+grep -q '^  kit' "$OUT" && ok "--help lists kit" || bad "--help lists kit"
+
+EXD=examples/designs
+for h in 0.1 0.15; do
+    check "kit: a small lattice (mobius height $h)" 0 "$TOOL" generate lattice --nx 4 --ny 4 --dx 0.08 --dy 0.08 \
+        --deploy-angle 60 --deploy-steps 4 --edit "mobius:height=$h" -o "$TMP/kit_lattice_$h.json"
+done
+check "kit of two designs" 0 "$TOOL" kit "$TMP/kit_lattice_0.1.json" "$TMP/kit_lattice_0.15.json" --linear-parts 6 \
+    --angular-parts 4 --end-parts 2 -o "$TMP/kit"
+grep -q "^kit: $TMP/kit_lattice_0.1.json: 56 elements, .* deployed joints .* % of the diagonal from the curved design\$" "$ERR" &&
+    grep -q "^kit: .* elements of 2 designs onto 6 linear, 2 end and 4 angular parts: projection energy .* -> $TMP/kit\$" "$ERR" &&
+    ok "kit: summary lines" || bad "kit: summary lines"
+check_file "kit: kit.json is JSON" json_ok "$TMP/kit/kit.json"
+for i in 1 2; do
+    check_file "kit: design$i.png is a PNG" png_ok "$TMP/kit/design$i.png"
+done
+run python3 -c 'import json,sys
+d = json.load(open(sys.argv[1]))
+assert d["format"] == "cshell.kit/1" and len(d["linear_parts"]) == 6 and len(d["angular_parts_deg"]) == 4
+assert len(d["designs"]) == 2
+n = {k: sum(1 for x in d["designs"] for e in x["elements"] if e["kind"] == k) for k in ("linear", "end", "angular")}
+assert sum(p["count"] for p in d["linear_parts"]) == n["linear"] and sum(p["count"] for p in d["angular_parts_deg"]) == n["angular"]
+assert all(p["values"][0] <= p["values"][1] for p in d["linear_parts"] if p["count"] > 0)
+assert all(0 <= p["values"][0] <= 180 for p in d["angular_parts_deg"])
+assert all(0 <= x["deviation"] < 0.2 and x["rest_energy"] >= 0 for x in d["designs"])' "$TMP/kit/kit.json"
+if [ "$rc" = 0 ]; then ok "kit: fields of kit.json"; else bad "kit: fields of kit.json"; fi
+
+check_error "kit: no designs" 2 "missing the designs" "$TOOL" kit -o "$TMP/kit2"
+check_error "kit: no output" 2 "missing the output directory" "$TOOL" kit "$EXD/annulus.json"
+check_error "kit: zero parts" 2 "linear-parts" "$TOOL" kit "$EXD/annulus.json" --linear-parts 0 -o "$TMP/kit2"
+check_error "kit: soft corners" 2 "corner-stiffness" "$TOOL" kit "$EXD/annulus.json" --corner-stiffness 0.5 -o "$TMP/kit2"
+check_error "kit: missing design" 4 "nope.json" "$TOOL" kit "$TMP/nope.json" -o "$TMP/kit2"

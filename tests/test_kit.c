@@ -1,0 +1,447 @@
+/* The kit of parts (cshell/kit.h): rationalized C-shells (straight elements at rigid corners) on the
+ * example designs — straight curves give the straight-rod linkage, a curved lattice rationalizes
+ * stress-free and deploys close to its curved original, a 6-fold symmetric layout keeps its
+ * symmetry in a pre-stressed rest equilibrium, the rest map's VJP against central differences —
+ * and the projection onto parts: monotone alternating updates, exact mirrored projection, the
+ * bounds guarantee of Appendix B.3 and ∂P/∂q̃ against central differences. */
+#include "test_util.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/deploy.h"
+#include "cshell/design.h"
+#include "cshell/design_format.h"
+#include "cshell/kit.h"
+#include "cshell/linkage.h"
+#include "cshell/linkage_format.h"
+
+#define EXD "examples/designs/"
+
+typedef struct design_fixture {
+    cs_design_file *df;
+    cs_linkage_file *lf;
+} design_fixture;
+
+static void load_design(design_fixture *f, const char *path)
+{
+    cs_error err;
+    f->df = cs_design_file_load(path, &err);
+    if (!f->df) fail_msg("%s", err.message);
+    f->lf = cs_design_file_linkage(f->df, &err);
+    if (!f->lf) fail_msg("%s", err.message);
+}
+
+static void free_design(design_fixture *f)
+{
+    cs_linkage_file_destroy(&f->lf);
+    cs_design_file_destroy(&f->df);
+}
+
+static cs_kit_rational *rationalize_def(const cs_linkage_def *flat, double stiffness)
+{
+    cs_kit_rational_def def = cs_kit_rational_def_default();
+    def.corner_stiffness = stiffness;
+    cs_error err;
+    cs_kit_rational *r = cs_kit_rational_create(flat, &def, &err);
+    if (!r) fail_msg("cs_kit_rational_create: %s", err.message);
+    return r;
+}
+
+static cs_kit_rational *rationalize(const design_fixture *f, double stiffness)
+{
+    return rationalize_def(cs_linkage_file_def(f->lf), stiffness);
+}
+
+static double energy_of(cs_linkage *lk) { return cs_linkage_energy(lk, cs_linkage_state(lk), NULL); }
+
+/* Straight curves (rhombic.json: uniform spacing, rods ending at joints, N = 6; its nodes written
+ * to 6 digits, so straight to ~1e-10 rad): every corner falls back to the chord's midpoint with
+ * angle 0, and the rationalized linkage with unstiffened corners
+ * has the straight-rod linkage's rest parameters and energy. */
+static void kit_rational_straight_curves_give_the_straight_linkage(void **state)
+{
+    (void)state;
+    design_fixture f;
+    load_design(&f, EXD "rhombic.json");
+    cs_error err;
+    cs_linkage *ref = cs_linkage_file_create(f.lf, &err);
+    if (!ref) fail_msg("%s", err.message);
+    cs_kit_rational *r = rationalize(&f, 1.0);
+    cs_linkage *lk = cs_kit_rational_linkage(r);
+    int64_t ns = cs_linkage_nsegments(lk), nangles = 0;
+    const cs_kit_element *el = cs_kit_rational_elements(r);
+    const double *q0 = cs_kit_rational_q0(r);
+    for (int64_t i = 0; i < cs_kit_rational_nelements(r); ++i)
+        if (el[i].kind == CS_KIT_ANGULAR) assert_true(fabs(q0[el[i].var]) < 1e-8), nangles++;
+    assert_int_equal(cs_kit_rational_fallbacks(r), nangles);
+    assert_true(nangles > 0 && nangles <= ns);
+    int64_t np = cs_linkage_nparams(lk);
+    assert_int_equal(np, cs_linkage_nparams(ref));
+    double *p = cs_malloc(sizeof(double) * (size_t)np), *pr = cs_malloc(sizeof(double) * (size_t)np);
+    cs_linkage_params_get(lk, p), cs_linkage_params_get(ref, pr);
+    CS_CHECK_REL("rest parameters vs straight linkage", cs_test_rel_err(p, pr, (size_t)np, 1e-300), 5e-9);
+    /* The same energy at a common out-of-plane perturbed state. */
+    int64_t n = cs_linkage_nvars(lk);
+    assert_int_equal(n, cs_linkage_nvars(ref));
+    double *q = cs_malloc(sizeof(double) * (size_t)n), *qr = cs_malloc(sizeof(double) * (size_t)n);
+    memcpy(q, cs_linkage_state(ref), sizeof(double) * (size_t)n);
+    CS_CHECK_REL("state vs straight linkage", cs_test_rel_err(cs_linkage_state(lk), q, (size_t)n, 1e-300), 2e-9);
+    cs_test_rng rng = {7};
+    for (int64_t j = 0; j < cs_linkage_njoints(ref); ++j) q[cs_linkage_joint_var(ref, j) + 2] += cs_test_uniform(&rng, -2e-3, 2e-3);
+    memcpy(qr, q, sizeof(double) * (size_t)n);
+    assert_int_equal(cs_linkage_set_state(lk, q, &err), CS_OK);
+    assert_int_equal(cs_linkage_set_state(ref, qr, &err), CS_OK);
+    double e = energy_of(lk), er = energy_of(ref);
+    assert_true(er > 0);
+    CS_CHECK_REL("perturbed energy vs straight linkage", fabs(e - er) / er, 1e-8);
+    cs_free(p), cs_free(pr), cs_free(q), cs_free(qr);
+    cs_kit_rational_destroy(&r);
+    cs_linkage_destroy(&ref);
+    free_design(&f);
+}
+
+/* Deploy lk to the file's deployment (eigen branching to the file's side). */
+static void deploy_as_file(const design_fixture *f, cs_linkage *lk)
+{
+    cs_linkage_deployment dep = cs_linkage_file_deployment(f->lf);
+    cs_deploy_def dd = cs_deploy_def_default();
+    dd.target_angle = dep.angle, dd.steps = dep.steps, dd.perturbation = dep.perturbation;
+    int64_t n = cs_linkage_nvars(lk);
+    double *q = cs_malloc(sizeof(double) * (size_t)n);
+    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
+    cs_error err;
+    cs_status st = cs_linkage_deploy(lk, q, &dd, NULL, &err);
+    if (st != CS_OK) fail_msg("deploy: %s", err.message);
+    cs_free(q);
+}
+
+/* Root-mean-square distance between the joints of a and b over the diagonal of a's joints' box. */
+static double joint_rms(cs_linkage *a, cs_linkage *b)
+{
+    int64_t nj = cs_linkage_njoints(a);
+    double s = 0, lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (int64_t j = 0; j < nj; ++j) {
+        const double *x = cs_linkage_state(a) + cs_linkage_joint_var(a, j), *y = cs_linkage_state(b) + cs_linkage_joint_var(b, j);
+        for (int c = 0; c < 3; ++c) s += (x[c] - y[c]) * (x[c] - y[c]), lo[c] = fmin(lo[c], x[c]), hi[c] = fmax(hi[c], x[c]);
+    }
+    double diag = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    return sqrt(s / (double)nj) / diag;
+}
+
+/* The annulus (annulus.json: curved rings, straight spokes, deployed to 75 degrees into a dome):
+ * corners on the tangent lines (the spokes' straight segments fall back to their midpoints), a
+ * stress-free assembly, rigid corners, and a deployed shape close to the curved design's. */
+static void kit_rational_annulus_deploys_close_to_the_design(void **state)
+{
+    (void)state;
+    design_fixture f;
+    load_design(&f, EXD "annulus.json");
+    cs_error err;
+    cs_linkage *ref = cs_linkage_file_create(f.lf, &err);
+    if (!ref) fail_msg("%s", err.message);
+    cs_kit_rational *r = rationalize(&f, 1e3);
+    cs_linkage *lk = cs_kit_rational_linkage(r);
+    printf("    %lld of %lld corners by the compromise\n", (long long)cs_kit_rational_fallbacks(r),
+           (long long)cs_linkage_nsegments(lk));
+    double yv = cs_linkage_stiffness_volume(lk), e0 = energy_of(lk);
+    printf("    assembly energy of the rationalized layout %.3e Y V0\n", e0 / yv);
+    assert_true(e0 <= 1e-18 * yv);
+    cs_newton_report rep;
+    assert_int_equal(cs_kit_rational_rest_solve(r, &rep, &err), CS_OK);
+    assert_true(rep.energy <= 1e-18 * yv);
+    deploy_as_file(&f, ref);
+    deploy_as_file(&f, lk);
+    double rms = joint_rms(ref, lk), bend = 0;
+    const cs_kit_element *el = cs_kit_rational_elements(r);
+    const double *q0 = cs_kit_rational_q0(r);
+    for (int64_t i = 0; i < cs_kit_rational_nelements(r); ++i)
+        if (el[i].kind == CS_KIT_ANGULAR)
+            bend = fmax(bend, fabs(cs_kit_rational_corner_angle(r, el[i].segment) - fabs(q0[el[i].var])));
+    printf("    deployed joints: rms distance to the curved design %.3e of the diagonal; corners bent by <= %.3e rad\n",
+           rms, bend);
+    assert_true(rms < 2.5e-3);
+    assert_true(bend < 1e-3);
+    cs_kit_rational_destroy(&r);
+    cs_linkage_destroy(&ref);
+    free_design(&f);
+}
+
+/* ring_copies.json (6-fold), made exactly symmetric (cs_design_symmetry_project): with every angle
+ * scaled by 0.995 and every length by 1.002 the assembly is pre-stressed; its rest equilibrium keeps
+ * the symmetry (joint distances invariant under the turn; pinned at joint 0 against rigid motion). */
+static void kit_rational_symmetric_rest_equilibrium_is_symmetric(void **state)
+{
+    (void)state;
+    cs_error err;
+    cs_design_file *df = cs_design_file_load(EXD "ring_copies.json", &err);
+    if (!df) fail_msg("%s", err.message);
+    cs_design *d = cs_design_file_design(df);
+    const cs_design_symmetry *sy = cs_design_file_symmetry(df);
+    assert_non_null(sy);
+    double *z = cs_malloc(sizeof(double) * (size_t)cs_design_symmetry_nvars(sy));
+    double *qs = cs_malloc(sizeof(double) * (size_t)cs_design_nvars(d));
+    cs_design_symmetry_project(sy, cs_design_file_q(df), z, qs);
+    cs_rod_edge_props props = cs_design_file_props(df);
+    cs_design_linkage dl;
+    assert_int_equal(cs_design_to_linkage_def(d, qs, &props, &dl, &err), CS_OK);
+    dl.def.average_angle = true, dl.def.pin_joint = 0;
+    cs_kit_rational *r = rationalize_def(&dl.def, 1e3);
+    cs_design_linkage_free(&dl);
+    cs_linkage *lk = cs_kit_rational_linkage(r);
+    int64_t nv = cs_kit_rational_nvars(r), nj = cs_linkage_njoints(lk);
+    double *qt = cs_malloc(sizeof(double) * (size_t)nv);
+    const cs_kit_element *el = cs_kit_rational_elements(r);
+    memcpy(qt, cs_kit_rational_q0(r), sizeof(double) * (size_t)nv);
+    for (int64_t i = 0; i < cs_kit_rational_nelements(r); ++i)
+        for (int k = 0; k < cs_kit_kind_size(el[i].kind); ++k) qt[el[i].var + k] *= el[i].kind == CS_KIT_ANGULAR ? 0.995 : 1.002;
+    /* The turn by 2π/6 about the origin maps joints onto joints. */
+    int64_t *img = cs_malloc(sizeof(int64_t) * (size_t)nj);
+    const double *s0 = cs_linkage_state(lk);
+    for (int64_t j = 0; j < nj; ++j) {
+        const double *p = s0 + cs_linkage_joint_var(lk, j);
+        double c = cos(CS_PI / 3), s = sin(CS_PI / 3), x = c * p[0] - s * p[1], y = s * p[0] + c * p[1], best = INFINITY;
+        for (int64_t k = 0; k < nj; ++k) {
+            const double *o = s0 + cs_linkage_joint_var(lk, k);
+            double dd = hypot(o[0] - x, o[1] - y);
+            if (dd < best) best = dd, img[j] = k;
+        }
+        assert_true(best < 1e-12);
+    }
+    assert_int_equal(cs_kit_rational_set(r, qt, &err), CS_OK);
+    cs_newton_report rep;
+    cs_status st = cs_kit_rational_rest_solve(r, &rep, &err);
+    double yv = cs_linkage_stiffness_volume(lk);
+    printf("    rest solve: status %d, |g| %.3e N, stable %d\n", st, rep.grad_norm, rep.stable);
+    assert_int_equal(st, CS_OK);
+    printf("    pre-stressed rest energy %.3e Y V0 (%d Newton iterations)\n", rep.energy / yv, rep.iterations);
+    assert_true(rep.energy > 1e-9 * yv);
+    const double *x = cs_linkage_state(lk);
+    double worst = 0, scale = 0;
+    for (int64_t a = 0; a < nj; ++a)
+        for (int64_t b = 0; b < nj; ++b) {
+            const double *pa = x + cs_linkage_joint_var(lk, a), *pb = x + cs_linkage_joint_var(lk, b);
+            const double *qa = x + cs_linkage_joint_var(lk, img[a]), *qb = x + cs_linkage_joint_var(lk, img[b]);
+            double d1 = sqrt((pa[0] - pb[0]) * (pa[0] - pb[0]) + (pa[1] - pb[1]) * (pa[1] - pb[1]) + (pa[2] - pb[2]) * (pa[2] - pb[2]));
+            double d2 = sqrt((qa[0] - qb[0]) * (qa[0] - qb[0]) + (qa[1] - qb[1]) * (qa[1] - qb[1]) + (qa[2] - qb[2]) * (qa[2] - qb[2]));
+            worst = fmax(worst, fabs(d1 - d2)), scale = fmax(scale, d1);
+        }
+    CS_CHECK_REL("joint distances under the 6-fold turn", worst / scale, 1e-12);
+    cs_free(qt), cs_free(img), cs_free(z), cs_free(qs);
+    cs_kit_rational_destroy(&r);
+    cs_design_file_destroy(&df);
+}
+
+/* (∂p/∂q̃)ᵀ w against central differences of the rest map, and refused q̃. */
+static void kit_rational_rest_vjp_matches_finite_differences(void **state)
+{
+    (void)state;
+    design_fixture f;
+    load_design(&f, EXD "curved_lattice.json");
+    cs_kit_rational *r = rationalize(&f, 1e3);
+    cs_linkage *lk = cs_kit_rational_linkage(r);
+    int64_t nv = cs_kit_rational_nvars(r), np = cs_linkage_nparams(lk);
+    double *w = cs_malloc(sizeof(double) * (size_t)np), *g = cs_malloc(sizeof(double) * (size_t)nv);
+    double *dq = cs_malloc(sizeof(double) * (size_t)nv), *qp = cs_malloc(sizeof(double) * (size_t)nv),
+           *qm = cs_malloc(sizeof(double) * (size_t)nv);
+    double *pp = cs_malloc(sizeof(double) * (size_t)np), *pm = cs_malloc(sizeof(double) * (size_t)np);
+    cs_test_rng rng = {3};
+    for (int64_t i = 0; i < np; ++i) w[i] = cs_test_uniform(&rng, -1, 1);
+    for (int64_t i = 0; i < nv; ++i) dq[i] = cs_test_uniform(&rng, -1, 1);
+    const double *q0 = cs_kit_rational_q0(r);
+    cs_kit_rational_rest_vjp(r, q0, w, g);
+    double h = 1e-6, an = 0, fd = 0;
+    for (int64_t i = 0; i < nv; ++i) qp[i] = q0[i] + h * dq[i], qm[i] = q0[i] - h * dq[i], an += g[i] * dq[i];
+    cs_error err;
+    assert_int_equal(cs_kit_rational_rest_params(r, qp, pp, &err), CS_OK);
+    assert_int_equal(cs_kit_rational_rest_params(r, qm, pm, &err), CS_OK);
+    for (int64_t i = 0; i < np; ++i) fd += w[i] * (pp[i] - pm[i]) / (2 * h);
+    CS_CHECK_REL("rest map VJP vs central differences", fabs(an - fd) / fabs(fd), 1e-9);
+    /* A piece shorter than half its joint edge, an angle of pi, a NaN. */
+    memcpy(qp, q0, sizeof(double) * (size_t)nv);
+    qp[0] = 1e-6;
+    assert_int_equal(cs_kit_rational_rest_params(r, qp, pp, &err), CS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "joint edge"));
+    memcpy(qp, q0, sizeof(double) * (size_t)nv);
+    qp[nv - 1] = CS_PI;
+    assert_int_equal(cs_kit_rational_set(r, qp, &err), CS_ERR_INVALID);
+    qp[nv - 1] = NAN;
+    assert_int_equal(cs_kit_rational_set(r, qp, &err), CS_ERR_INVALID);
+    cs_kit_rational_def def = cs_kit_rational_def_default();
+    def.corner_stiffness = 0.5;
+    assert_null(cs_kit_rational_create(cs_linkage_file_def(f.lf), &def, &err));
+    assert_int_equal(err.status, CS_ERR_INVALID);
+    cs_free(w), cs_free(g), cs_free(dq), cs_free(qp), cs_free(qm), cs_free(pp), cs_free(pm);
+    cs_kit_rational_destroy(&r);
+    free_design(&f);
+}
+
+/* ---------------------------------------------------------------------------------- */
+
+/* Random elements: nl linear (lengths in [lo, hi]), ne end, na angular (in [-amax, amax]). */
+typedef struct elem_set {
+    int64_t n, nv;
+    cs_kit_element el[200];
+    double q[400];
+} elem_set;
+
+static void random_elements(elem_set *s, cs_test_rng *rng, int nl, int ne, int na, double lo, double hi, double amax)
+{
+    s->n = 0, s->nv = 0;
+    for (int i = 0; i < nl + ne + na; ++i) {
+        cs_kit_kind k = i < nl ? CS_KIT_LINEAR : i < nl + ne ? CS_KIT_END : CS_KIT_ANGULAR;
+        s->el[s->n++] = (cs_kit_element){k, s->nv, 0, k == CS_KIT_ANGULAR ? -1 : 0, k == CS_KIT_ANGULAR ? 0 : -1};
+        for (int a = 0; a < cs_kit_kind_size(k); ++a)
+            s->q[s->nv++] = k == CS_KIT_ANGULAR ? cs_test_uniform(rng, -amax, amax) : cs_test_uniform(rng, lo, hi);
+    }
+}
+
+static cs_kit_projection *make_projection(const elem_set *s, int64_t ml, int64_t me, int64_t ma, uint64_t seed)
+{
+    cs_kit_projection_def def = cs_kit_projection_def_default();
+    def.nparts[CS_KIT_LINEAR] = ml, def.nparts[CS_KIT_END] = me, def.nparts[CS_KIT_ANGULAR] = ma, def.seed = seed;
+    cs_error err;
+    cs_kit_projection *pr = cs_kit_projection_create(s->nv, s->n, s->el, &def, &err);
+    if (!pr) fail_msg("%s", err.message);
+    return pr;
+}
+
+/* Every half-step of the alternating minimization (eq. 5.7, 5.8) keeps or lowers P̃. */
+static void kit_projection_updates_never_increase(void **state)
+{
+    (void)state;
+    cs_test_rng rng = {11};
+    int64_t rounds = 0;
+    for (uint64_t seed = 1; seed <= 20; ++seed) {
+        elem_set s;
+        random_elements(&s, &rng, 60, 12, 40, 0.05, 0.4, 2.5);
+        cs_kit_projection *pr = make_projection(&s, 6, 3, 5, seed);
+        double P;
+        cs_error err;
+        assert_int_equal(cs_kit_projection_solve(pr, s.q, &P, &err), CS_OK);
+        int64_t n;
+        const double *h = cs_kit_projection_history(pr, &n);
+        assert_true(n >= 3);
+        for (int64_t k = 1; k < n; ++k)
+            if (!(h[k] <= h[k - 1] * (1 + 1e-14))) fail_msg("seed %llu: P rose from %.17g to %.17g at half-step %lld",
+                                                         (unsigned long long)seed, h[k - 1], h[k], (long long)k);
+        assert_true(h[n - 1] < h[0]);
+        assert_true(fabs(h[n - 1] - P) <= 1e-15 * P);
+        rounds += n;
+        cs_kit_projection_destroy(&pr);
+    }
+    printf("    20 random sets: %lld half-steps, none increased P\n", (long long)rounds);
+}
+
+/* Mirrored inputs ((a, b) with (b, a), θ with −θ) project exactly onto as many parts as there are
+ * distinct pairs, each pair on one part, used once plain and once mirrored. */
+static void kit_projection_mirrored_inputs_are_exact(void **state)
+{
+    (void)state;
+    elem_set s = {0};
+    const double len[3][2] = {{0.1, 0.25}, {0.2, 0.3}, {0.15, 0.15}}, ang[2] = {0.3, 1.1};
+    for (int r = 0; r < 2; ++r)
+        for (int i = 0; i < 3; ++i) {
+            s.el[s.n++] = (cs_kit_element){CS_KIT_LINEAR, s.nv, 0, 0, -1};
+            s.q[s.nv++] = len[i][r], s.q[s.nv++] = len[i][1 - r];
+        }
+    for (int r = 0; r < 2; ++r)
+        for (int i = 0; i < 2; ++i) {
+            s.el[s.n++] = (cs_kit_element){CS_KIT_ANGULAR, s.nv, 0, -1, 0};
+            s.q[s.nv++] = r ? -ang[i] : ang[i];
+        }
+    cs_kit_projection *pr = make_projection(&s, 3, 0, 2, 5);
+    double P;
+    cs_error err;
+    assert_int_equal(cs_kit_projection_solve(pr, s.q, &P, &err), CS_OK);
+    assert_true(P == 0);
+    const int64_t *c = cs_kit_projection_assignment(pr);
+    const bool *m = cs_kit_projection_mirrored(pr);
+    for (int i = 0; i < 3; ++i) {
+        assert_int_equal(c[i], c[3 + i]);
+        if (len[i][0] != len[i][1]) assert_true(m[i] != m[3 + i]);
+    }
+    for (int i = 0; i < 2; ++i) assert_int_equal(c[6 + i], c[8 + i]), assert_true(!m[6 + i] && m[8 + i]);
+    double out[20];
+    cs_kit_projection_apply(pr, s.q, out);
+    for (int64_t i = 0; i < s.nv; ++i) assert_true(out[i] == s.q[i]);
+    cs_kit_projection_destroy(&pr);
+}
+
+/* Appendix B.3: elements within the bounds give parts within them, for any assignment. */
+static void kit_projection_parts_respect_element_bounds(void **state)
+{
+    (void)state;
+    cs_test_rng rng = {21};
+    const double lo = 0.07, hi = 0.31, amax = 1.3;
+    for (int trial = 0; trial < 20; ++trial) {
+        elem_set s;
+        random_elements(&s, &rng, 40, 10, 30, lo, hi, amax);
+        cs_kit_projection *pr = make_projection(&s, 5, 2, 4, (uint64_t)trial + 1);
+        int64_t assign[200];
+        for (int64_t i = 0; i < s.n; ++i) {
+            int64_t m = s.el[i].kind == CS_KIT_LINEAR ? 5 : s.el[i].kind == CS_KIT_END ? 2 : 4;
+            assign[i] = (int64_t)(cs_test_uniform(&rng, 0, 1) * (double)m) % m;
+        }
+        cs_error err;
+        double P;
+        if (trial % 2) assert_int_equal(cs_kit_projection_solve(pr, s.q, &P, &err), CS_OK);
+        else {
+            assert_int_equal(cs_kit_projection_set_assignment(pr, s.q, assign, &err), CS_OK);
+            assert_int_equal(cs_kit_projection_fixed(pr, s.q, &P, NULL, &err), CS_OK);
+        }
+        const double *pl = cs_kit_projection_parts(pr, CS_KIT_LINEAR), *pe = cs_kit_projection_parts(pr, CS_KIT_END),
+                     *pa = cs_kit_projection_parts(pr, CS_KIT_ANGULAR);
+        for (int i = 0; i < 5; ++i) assert_true(pl[2 * i] >= lo && pl[2 * i + 1] <= hi && pl[2 * i] <= pl[2 * i + 1]);
+        for (int i = 0; i < 2; ++i) assert_true(pe[i] >= lo && pe[i] <= hi);
+        for (int i = 0; i < 4; ++i) assert_true(pa[i] >= 0 && pa[i] <= amax);
+        cs_kit_projection_destroy(&pr);
+    }
+}
+
+/* ∂P/∂q̃ at a fixed assignment and orientation against central differences. */
+static void kit_projection_gradient_matches_finite_differences(void **state)
+{
+    (void)state;
+    cs_test_rng rng = {31};
+    elem_set s;
+    random_elements(&s, &rng, 30, 8, 20, 0.05, 0.4, 2.5);
+    cs_kit_projection *pr = make_projection(&s, 4, 2, 3, 9);
+    double P, g[400], dq[400], qp[400], qm[400], Pp, Pm;
+    cs_error err;
+    assert_int_equal(cs_kit_projection_solve(pr, s.q, &P, &err), CS_OK);
+    assert_int_equal(cs_kit_projection_fixed(pr, s.q, &P, g, &err), CS_OK);
+    double h = 1e-6, an = 0;
+    for (int64_t i = 0; i < s.nv; ++i) {
+        dq[i] = cs_test_uniform(&rng, -1, 1);
+        qp[i] = s.q[i] + h * dq[i], qm[i] = s.q[i] - h * dq[i], an += g[i] * dq[i];
+    }
+    assert_int_equal(cs_kit_projection_fixed(pr, qp, &Pp, NULL, &err), CS_OK);
+    assert_int_equal(cs_kit_projection_fixed(pr, qm, &Pm, NULL, &err), CS_OK);
+    double fd = (Pp - Pm) / (2 * h);
+    CS_CHECK_REL("dP/dq~ vs central differences", fabs(an - fd) / fabs(fd), 1e-8);
+    /* Refused input: a non-positive length; a kind with elements but no parts. */
+    s.q[0] = -0.1;
+    assert_int_equal(cs_kit_projection_solve(pr, s.q, &P, &err), CS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "element 0"));
+    cs_kit_projection_destroy(&pr);
+    cs_kit_projection_def def = cs_kit_projection_def_default();
+    def.nparts[CS_KIT_END] = 0;
+    assert_null(cs_kit_projection_create(s.nv, s.n, s.el, &def, &err));
+    assert_non_null(strstr(err.message, "end part"));
+}
+
+int test_kit_run(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(kit_rational_straight_curves_give_the_straight_linkage),
+        cmocka_unit_test(kit_rational_annulus_deploys_close_to_the_design),
+        cmocka_unit_test(kit_rational_symmetric_rest_equilibrium_is_symmetric),
+        cmocka_unit_test(kit_rational_rest_vjp_matches_finite_differences),
+        cmocka_unit_test(kit_projection_updates_never_increase),
+        cmocka_unit_test(kit_projection_mirrored_inputs_are_exact),
+        cmocka_unit_test(kit_projection_parts_respect_element_bounds),
+        cmocka_unit_test(kit_projection_gradient_matches_finite_differences),
+    };
+    return cmocka_run_group_tests_name("kit", tests, NULL, NULL);
+}
