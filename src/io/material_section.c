@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cshell/material_library.h"
 #include "io/material_section.h"
 
 cs_status csi_scn_nomem(csi_json_reader *r) { return csi_json_fail(r, CS_ERR_NOMEM, "out of memory"); }
@@ -92,17 +93,45 @@ static cs_status scn_read_shear(csi_json_reader *r, const json_t *v, csi_scn_mat
     return CS_OK;
 }
 
+/* {"name": "PETG", ...}: the library material's values, each of which the other keys may override. */
+static cs_status scn_read_library_material(csi_json_reader *r, const json_t *v, csi_scn_material *m)
+{
+    const char *lib = NULL;
+    cs_status st = csi_json_string(r, v, "name", true, &lib);
+    if (st != CS_OK) return st;
+    const cs_library_material *L = cs_material_library_find(lib);
+    if (!L) {
+        char list[200] = "";
+        size_t used = 0;
+        for (int64_t i = 0; i < cs_material_library_count() && used < sizeof list; ++i) {
+            int k = snprintf(list + used, sizeof list - used, "%s%s", i ? ", " : "", cs_material_library_get(i)->name);
+            if (k > 0) used += (size_t)k;
+        }
+        return csi_json_fail_key(r, "name", CS_ERR_INVALID, "unknown library material '%s' (known: %s)", lib, list);
+    }
+    m->E = L->E, m->G = L->E / (2 * (1 + L->nu)), m->density = L->density, m->yield_stress = L->yield_stress;
+    st = csi_json_positive(r, v, "E", false, &m->E);
+    bool shear = json_object_get(v, "nu") || json_object_get(v, "G");
+    if (st == CS_OK && shear) st = scn_read_shear(r, v, m);
+    else if (st == CS_OK) m->G = m->E / (2 * (1 + L->nu));
+    return st;
+}
+
 cs_status csi_scn_read_material(csi_json_reader *r, const char *name, const json_t *v, void *rec)
 {
     csi_scn_material *m = rec;
-    static const char *const keys[] = {"E", "nu", "G", "density", "yield_stress", NULL};
+    static const char *const keys[] = {"name", "E", "nu", "G", "density", "yield_stress", NULL};
     m->name = cs_strdup(name);
     if (!m->name) return csi_scn_nomem(r);
     cs_status st = csi_json_check_object(r, v, keys);
-    if (st == CS_OK) st = csi_json_positive(r, v, "E", true, &m->E);
-    if (st == CS_OK) st = scn_read_shear(r, v, m);
+    if (st == CS_OK && json_object_get(v, "name")) st = scn_read_library_material(r, v, m);
+    else {
+        if (st == CS_OK) st = csi_json_positive(r, v, "E", true, &m->E);
+        if (st == CS_OK) st = scn_read_shear(r, v, m);
+    }
     if (st == CS_OK) st = csi_json_positive(r, v, "density", false, &m->density);
-    /* for the stress constraint of design optimization (thesis §3.5); records are zeroed */
+    /* for the stress constraint of design optimization (thesis §3.5) and the utilization of
+     * cshell analyze; records are zeroed */
     if (st == CS_OK) st = csi_json_positive(r, v, "yield_stress", false, &m->yield_stress);
     return st;
 }

@@ -101,6 +101,7 @@ void cs_linkage_destroy(cs_linkage **lk)
     cs_free(l->seg_len), cs_free(l->rest_ctrl), cs_free(l->offsets), cs_free(l->pot_x);
     cs_sparse_destroy(&l->pattern);
     csi_lk_retract_destroy(&l->retract);
+    csi_lk_loads_destroy(&l->loads);
     cs_free(l);
     *lk = NULL;
 }

@@ -41,6 +41,7 @@ typedef struct csi_lk_segment {
 } csi_lk_segment;
 
 typedef struct csi_lk_retract csi_lk_retract;
+typedef struct csi_lk_loads csi_lk_loads;
 
 struct cs_linkage {
     int64_t nj, ns, nrods, nvars, N;
@@ -64,6 +65,7 @@ struct cs_linkage {
     cs_joint_potential potential; /* external joint potential (eval NULL = none) */
     double *pot_x;          /* 3 nj + 3 nj + 9 nj scratch: joint positions, gradient, Hessian blocks */
     csi_lk_retract *retract; /* length-preserving trial points (retract.c), created with the pattern */
+    csi_lk_loads *loads;     /* external loads and sliding supports (loads.c), NULL = none */
     /* rest state (rest_length.c) */
     cs_linkage_rest rest;    /* flat or straight */
     double *seg_len;        /* ns: rest length L_s of every segment (straight), else its layout length */
@@ -79,6 +81,14 @@ void csi_lk_retract_destroy(csi_lk_retract **rt);
  * first-order length, by vertex positions only (fixed variables untouched). */
 cs_status csi_lk_retract_apply(cs_linkage *lk, const double *q0, double *q1, cs_error *err);
 
+/* Free the loads and null the pointer (loads.c). */
+void csi_lk_loads_destroy(csi_lk_loads **l);
+/* The loads' potential −λ f_s · x of segment s at its rod state x, or, when g is not NULL, g −= λ f_s
+ * (its rod-space gradient, 3 nv entries) and 0 returned. */
+double csi_lk_loads_segment(const cs_linkage *lk, int64_t s, const double *x, double *g);
+/* The loads' terms in q (joint forces and couples, hold torque, sliding penalties): energy at q;
+ * adds the gradient into g and the Hessian into h when non-NULL. */
+double csi_lk_loads_q(const cs_linkage *lk, const double *q, double *g, cs_sparse *h);
 /* Attraction energy at q; adds its gradient into g and its Hessian into h when non-NULL. */
 double csi_lk_attraction(const cs_linkage *lk, const double *q, double *g, cs_sparse *h);
 

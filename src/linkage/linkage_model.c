@@ -106,7 +106,7 @@ double cs_linkage_energy(cs_linkage *lk, const double *q, cs_rod_energy_terms *t
             break;
         }
         cs_rod_energy_terms t;
-        e += cs_rod_energy(sg->rod, sg->x, &t);
+        e += cs_rod_energy(sg->rod, sg->x, &t) + csi_lk_loads_segment(lk, s, sg->x, NULL);
         sum.stretch += t.stretch, sum.bend += t.bend, sum.twist += t.twist;
     }
     if (terms) *terms = sum;
@@ -150,10 +150,10 @@ cs_status cs_linkage_set_joint_potential(cs_linkage *lk, const cs_joint_potentia
     return CS_OK;
 }
 
-/* E_attr = ½ k Σ_j |p_j − p̂_j|² plus the external joint potential. */
+/* E_attr = ½ k Σ_j |p_j − p̂_j|² plus the external joint potential and the loads' terms in q. */
 double csi_lk_attraction(const cs_linkage *lk, const double *q, double *g, cs_sparse *h)
 {
-    double e = joint_potential(lk, q, g, h);
+    double e = joint_potential(lk, q, g, h) + csi_lk_loads_q(lk, q, g, h);
     if (!(lk->attract_k > 0)) return e;
     for (int64_t j = 0; j < lk->nj; ++j)
         for (int c = 0; c < 3; ++c) {
@@ -285,6 +285,7 @@ cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_err
             return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate joint edge", (long long)s);
         memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
         cs_rod_gradient_add(sg->rod, sg->x, sg->g);
+        csi_lk_loads_segment(lk, s, sg->x, sg->g);
         csi_lk_pull_back(lk, sg, NULL, sg->g, gp);
     }
     return finish_gradient(lk, q, gp, g, err);
@@ -680,6 +681,7 @@ static cs_status hessian_add(cs_linkage *lk, const double *q, cs_sparse *h, doub
         cs_sparse_zero(hl);
         memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
         csi_rod_hessian_gradient_add_at(sg->rod, sg->x, sg->rpos, hl->values, sg->g);
+        csi_lk_loads_segment(lk, s, sg->x, sg->g); /* its joint-map curvature term comes with W below */
         int64_t nz = sg->nz;
         double *D = sg->dense; /* zero, and only its pairs are written */
         double J[2][CS_JOINT_END_NX][CS_JV_N];

@@ -1,0 +1,151 @@
+/* cshell — external loads and sliding supports on a linkage (thesis §3.8 "structural analysis";
+ * docs/equations.md "Loads").
+ *
+ * Design note. Loads are linear potentials, like the rod scenario's (cshell/rod.h), set on the
+ * linkage as one more energy term, scaled by a load factor λ (for load ramps):
+ *   forces on rod vertices (point forces, self-weight m_v g with the lumped vertex masses of
+ *   cs_rod_lumped_mass, distributed loads w per unit length lumped as w l̄/2 onto each end of
+ *   every edge, with the overlapping joint edges of a rod counted once): V = −λ Σ_s f_s · x_s(q),
+ *   x_s the segment's rod vertices; the joint maps carry the forces of the joint edges' vertices
+ *   to the joints, and their second derivatives contracted with f_s are part of the Hessian (the
+ *   load stiffness of forces on the rotating joint edges);
+ *   forces F and couples M at joints: V = −λ (F · p + M · ω), ω the joint's rotation vector
+ *   from its accepted frame. ω is re-based to 0 after every accepted step, so −M · ω is a
+ *   potential in each chart of the rotations: its gradient (the couple's virtual work M · δω) is
+ *   exact, so the equilibrium is that of a dead couple M; the Hessian of a dead couple, which
+ *   is not symmetric in finite rotations, is left out (zero in this chart);
+ *   a constant torque τ on the average opening angle ᾱ (average-angle mode): V = −τ ᾱ, not
+ *   scaled by λ: it holds the deployment at its actuation torque while the loads change.
+ * A sliding support keeps a joint on a plane through its position p̂ with normal n by a stiff
+ * penalty ½ k (n · (p − p̂))² (k = CS_LINKAGE_SLIDING_STIFFNESS Y V0 / l0², with Y V0 of
+ * cs_linkage_stiffness_volume and l0 the joints' bounding-box diagonal): a penalty rather than a
+ * linear constraint so that the Newton solver, which eliminates fixed variables only, stays
+ * as it is; the joint moves freely along the plane, and its normal reaction is k n · (p − p̂). */
+#ifndef CSHELL_LINKAGE_LOADS_H
+#define CSHELL_LINKAGE_LOADS_H
+
+#include "cshell/base.h"
+#include "cshell/linkage.h"
+#include "cshell/newton.h"
+#include "cshell/stress.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Relative stiffness of a sliding support (design note): 1e6 times the energy scale of a unit
+ * strain per l0², so that the support's normal motion is about 1e-6 of the shell's deflection. */
+#define CS_LINKAGE_SLIDING_STIFFNESS 1e6
+
+/* A force and a couple at a joint. */
+typedef struct cs_linkage_joint_load {
+    int64_t joint;
+    double force[3];  /* N, on the joint position p */
+    double couple[3]; /* N m, about the joint (through its rotation ω) */
+} cs_linkage_joint_load;
+
+/* A point force at a vertex of a segment's rod (vertex in rod order, joint-edge vertices included). */
+typedef struct cs_linkage_vertex_load {
+    int64_t segment, vertex;
+    double force[3]; /* N */
+} cs_linkage_vertex_load;
+
+/* A load per unit rest length on every segment of a rod. */
+typedef struct cs_linkage_rod_load {
+    int64_t rod;     /* rod index (cs_linkage_segment_info.rod) */
+    double load[3];  /* N/m */
+} cs_linkage_rod_load;
+
+/* A sliding support: joint p on the plane through its position at set time with this normal. */
+typedef struct cs_linkage_sliding {
+    int64_t joint;
+    double normal[3]; /* normalized here */
+} cs_linkage_sliding;
+
+/* The loads of a linkage (every array borrowed and copied by cs_linkage_set_loads). */
+typedef struct cs_linkage_loads {
+    double gravity[3];   /* m/s², acting on the edges' ρA (cs_rod_edge_props.rhoA); default 0 */
+    int64_t njoint;
+    const cs_linkage_joint_load *joint;
+    int64_t nvertex;
+    const cs_linkage_vertex_load *vertex;
+    int64_t nrod;
+    const cs_linkage_rod_load *rod;
+    int64_t nsliding;
+    const cs_linkage_sliding *sliding;
+    double hold_torque;  /* τ on ᾱ (N m, average-angle mode only, not scaled by λ); default 0 */
+} cs_linkage_loads;
+
+/* No loads. */
+cs_linkage_loads cs_linkage_loads_default(void);
+
+/* Set (or, with NULL, remove) the loads, with load factor 1; the sliding planes pass through
+ * the joints' accepted positions now. CS_ERR_INVALID (naming the entry) for an index out of range,
+ * non-finite values, a zero normal, or a hold torque without average-angle mode. */
+cs_status cs_linkage_set_loads(cs_linkage *lk, const cs_linkage_loads *loads, cs_error *err);
+/* The load factor λ that scales every load (not the hold torque nor the sliding supports). */
+cs_status cs_linkage_set_load_factor(cs_linkage *lk, double lambda, cs_error *err);
+/* The load factor. */
+double cs_linkage_load_factor(const cs_linkage *lk);
+/* Potential of the loads and sliding supports at q (J; part of cs_linkage_energy). */
+double cs_linkage_load_energy(cs_linkage *lk, const double *q);
+/* The total applied force at λ = 1 (N): every force, the self-weight and the distributed loads. */
+void cs_linkage_load_resultant(const cs_linkage *lk, double force[3]);
+/* Normal reaction force (N, along the normal) of every sliding support at q (nsliding entries). */
+void cs_linkage_sliding_reactions(const cs_linkage *lk, const double *q, double *reaction);
+
+/* Load ramp (thesis §3.8): the load factor λ grows from the linkage's current one in steps, each
+ * step an equilibrium solve from the last stable one, until the lowest eigenvalue of the reduced
+ * Hessian (unit-mass metric, cshell/linkage_modes.h) is no longer positive (a bifurcation or a
+ * limit point: the critical load), the largest von Mises stress exceeds a limit, or λ reaches
+ * lambda_max. A step that fails (the Newton solve meets an indefinite Hessian, does not
+ * converge, the eigenvalue crosses or the stress exceeds) is bisected against the last good λ
+ * until the bracket is below rel_tol of λ. */
+typedef struct cs_load_ramp_def {
+    double step;          /* first increment of λ; default 0.25 */
+    double growth;        /* the increment grows by this after a good step; default 1.5 */
+    double lambda_max;    /* default 100 */
+    int max_steps;        /* good steps and bisections together; default 200 */
+    double rel_tol;       /* bracket width relative to λ at which the bisection stops; default 1e-4 */
+    double stress_limit;  /* Pa; 0 = none (materials needed otherwise) */
+    const cs_stress_material *materials; /* nsegments, for stress_limit (borrowed) */
+    const bool *fixed;    /* nvars: the supports' eliminated variables; NULL = cs_linkage_fixed */
+    cs_newton_def newton; /* default cs_newton_def_default() (stop_on_indefinite is set by the ramp) */
+    bool verbose;         /* one line per step on stderr; default false */
+} cs_load_ramp_def;
+
+/* Defaults (documented per field). */
+cs_load_ramp_def cs_load_ramp_def_default(void);
+
+/* How a ramp ended. */
+typedef enum cs_load_ramp_end {
+    CS_RAMP_CRITICAL = 0,   /* the lowest eigenvalue crossed zero (buckling or snap-through) */
+    CS_RAMP_STRESS = 1,     /* the stress limit was reached */
+    CS_RAMP_LAMBDA_MAX = 2, /* λ reached lambda_max, stable throughout */
+    CS_RAMP_STEPS = 3       /* max_steps ran out first */
+} cs_load_ramp_end;
+
+/* What a ramp found. */
+typedef struct cs_load_ramp_report {
+    cs_load_ramp_end end;
+    double lambda_critical;   /* the end of the bracket that failed (the critical factor within rel_tol);
+                                 lambda_max or the last λ for CS_RAMP_LAMBDA_MAX / CS_RAMP_STEPS */
+    double lambda_stable;     /* the largest λ solved stable (where the linkage is left) */
+    double lowest_eigenvalue; /* at lambda_stable (unit-mass metric) */
+    double max_stress;        /* at lambda_stable (Pa; 0 without materials) */
+    int steps;                /* good steps and bisections */
+    int newton_iterations;
+    double seconds;
+} cs_load_ramp_report;
+
+/* Ramp the loads of lk (cs_linkage_set_loads) from its current load factor (def NULL = defaults);
+ * mode (optional, nvars) receives the lowest eigenvector at lambda_stable (zero on fixed
+ * variables): the buckling mode at a critical end. CS_ERR_INVALID without loads or for bad
+ * options; a solve's numerical failure at the start is an error, later ones end the bracket. */
+cs_status cs_linkage_load_ramp(cs_linkage *lk, const cs_load_ramp_def *def, double *mode, cs_load_ramp_report *rep,
+                               cs_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

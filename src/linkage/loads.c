@@ -1,0 +1,278 @@
+/* External loads and sliding supports of a linkage (include/cshell/linkage_loads.h): the forces
+ * are gathered once, at set time, into generalized forces on every segment's rod vertices and on
+ * the joint variables of q; linkage_model.c adds them to the energy, gradient and Hessian. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/linkage_loads.h"
+#include "geom/vec3.h"
+#include "linkage/linkage_internal.h"
+#include "rod/rod_internal.h"
+
+struct csi_lk_loads {
+    double lambda;       /* load factor */
+    double *fx;          /* Σ_s 3 nv_s: forces on the rod vertices, segment by segment */
+    int64_t *fx_off;     /* ns: offset of each segment's block */
+    double *fq;          /* nvars: forces on p, couples on ω (current-mode indices) */
+    int64_t abar;        /* index of ᾱ, -1 without hold torque */
+    double hold_torque;
+    int64_t nsl;         /* sliding supports */
+    int64_t *sl_joint;
+    double *sl_n, *sl_p0; /* 3 nsl each */
+    double sl_k;         /* penalty stiffness (N/m) */
+    double resultant[3];
+};
+
+cs_linkage_loads cs_linkage_loads_default(void)
+{
+    cs_linkage_loads l;
+    memset(&l, 0, sizeof l);
+    return l;
+}
+
+void csi_lk_loads_destroy(csi_lk_loads **l)
+{
+    if (!l || !*l) return;
+    cs_free((*l)->fx), cs_free((*l)->fx_off), cs_free((*l)->fq);
+    cs_free((*l)->sl_joint), cs_free((*l)->sl_n), cs_free((*l)->sl_p0);
+    cs_free(*l);
+    *l = NULL;
+}
+
+/* True when segment s's joint edge at end k is shared with the rod's next segment (its
+ * stiffness and mass halved in both, src/linkage/linkage.c). */
+static bool shared_joint_edge(const cs_linkage *lk, int64_t s, int k)
+{
+    const csi_lk_segment *sg = &lk->segs[s];
+    int64_t j = sg->joint[k];
+    if (j < 0) return false;
+    for (int64_t t = 0; t < lk->ns; ++t)
+        if (t != s && lk->segs[t].rod_index == sg->rod_index && (lk->segs[t].joint[0] == j || lk->segs[t].joint[1] == j))
+            return true;
+    return false;
+}
+
+static cs_status check_loads(const cs_linkage *lk, const cs_linkage_loads *L, cs_error *err)
+{
+    if (!cs_all_finite(L->gravity, 3) || !isfinite(L->hold_torque))
+        return cs_error_set(err, CS_ERR_INVALID, "linkage loads: gravity or hold torque is not finite");
+    if (L->hold_torque != 0 && cs_linkage_average_angle_index(lk) < 0)
+        return cs_error_set(err, CS_ERR_INVALID, "linkage loads: a hold torque needs average-angle variables");
+    if ((L->njoint < 0 || (L->njoint && !L->joint)) || (L->nvertex < 0 || (L->nvertex && !L->vertex)) ||
+        (L->nrod < 0 || (L->nrod && !L->rod)) || (L->nsliding < 0 || (L->nsliding && !L->sliding)))
+        return cs_error_set(err, CS_ERR_INVALID, "linkage loads: negative count or NULL array");
+    for (int64_t k = 0; k < L->njoint; ++k) {
+        const cs_linkage_joint_load *a = &L->joint[k];
+        if (a->joint < 0 || a->joint >= lk->nj)
+            return cs_error_set(err, CS_ERR_INVALID, "joint load %lld: joint %lld out of range (%lld joints)",
+                                (long long)k, (long long)a->joint, (long long)lk->nj);
+        if (!cs_all_finite(a->force, 3) || !cs_all_finite(a->couple, 3))
+            return cs_error_set(err, CS_ERR_INVALID, "joint load %lld: not finite", (long long)k);
+    }
+    for (int64_t k = 0; k < L->nvertex; ++k) {
+        const cs_linkage_vertex_load *a = &L->vertex[k];
+        if (a->segment < 0 || a->segment >= lk->ns)
+            return cs_error_set(err, CS_ERR_INVALID, "vertex load %lld: segment %lld out of range (%lld segments)",
+                                (long long)k, (long long)a->segment, (long long)lk->ns);
+        int64_t nv = cs_rod_nvertices(lk->segs[a->segment].rod);
+        if (a->vertex < 0 || a->vertex >= nv)
+            return cs_error_set(err, CS_ERR_INVALID, "vertex load %lld: vertex %lld out of range (%lld vertices)",
+                                (long long)k, (long long)a->vertex, (long long)nv);
+        if (!cs_all_finite(a->force, 3))
+            return cs_error_set(err, CS_ERR_INVALID, "vertex load %lld: not finite", (long long)k);
+    }
+    for (int64_t k = 0; k < L->nrod; ++k) {
+        if (L->rod[k].rod < 0 || L->rod[k].rod >= lk->nrods)
+            return cs_error_set(err, CS_ERR_INVALID, "rod load %lld: rod %lld out of range (%lld rods)", (long long)k,
+                                (long long)L->rod[k].rod, (long long)lk->nrods);
+        if (!cs_all_finite(L->rod[k].load, 3))
+            return cs_error_set(err, CS_ERR_INVALID, "rod load %lld: not finite", (long long)k);
+    }
+    for (int64_t k = 0; k < L->nsliding; ++k) {
+        const cs_linkage_sliding *a = &L->sliding[k];
+        if (a->joint < 0 || a->joint >= lk->nj)
+            return cs_error_set(err, CS_ERR_INVALID, "sliding support %lld: joint %lld out of range (%lld joints)",
+                                (long long)k, (long long)a->joint, (long long)lk->nj);
+        if (!cs_all_finite(a->normal, 3) || !(v3_norm(a->normal) > 0))
+            return cs_error_set(err, CS_ERR_INVALID, "sliding support %lld: normal must be finite and non-zero",
+                                (long long)k);
+    }
+    return CS_OK;
+}
+
+/* Vertex forces of segment s: self-weight m_v g and the distributed loads w l̄/2 per edge end. */
+static void segment_forces(const cs_linkage *lk, const cs_linkage_loads *L, int64_t s, double *f, double *sum)
+{
+    const csi_lk_segment *sg = &lk->segs[s];
+    const cs_rod *rod = sg->rod;
+    int64_t nv = cs_rod_nvertices(rod), ne = nv - 1;
+    for (int64_t v = 0; v < nv; ++v) {
+        double m = csi_rod_vertex_mass(rod, v, false);
+        v3_axpy(f + 3 * v, m, L->gravity, f + 3 * v);
+    }
+    const double *lb = cs_rod_rest_lengths(rod);
+    double share0 = shared_joint_edge(lk, s, 0) ? 0.5 : 1.0, share1 = shared_joint_edge(lk, s, 1) ? 0.5 : 1.0;
+    for (int64_t k = 0; k < L->nrod; ++k) {
+        if (L->rod[k].rod != sg->rod_index) continue;
+        for (int64_t e = 0; e < ne; ++e) {
+            double w = 0.5 * lb[e] * (e == 0 ? share0 : e == ne - 1 ? share1 : 1.0);
+            v3_axpy(f + 3 * e, w, L->rod[k].load, f + 3 * e);
+            v3_axpy(f + 3 * (e + 1), w, L->rod[k].load, f + 3 * (e + 1));
+        }
+    }
+    for (int64_t k = 0; k < L->nvertex; ++k)
+        if (L->vertex[k].segment == s) v3_axpy(f + 3 * L->vertex[k].vertex, 1, L->vertex[k].force, f + 3 * L->vertex[k].vertex);
+    for (int64_t v = 0; v < nv; ++v) v3_axpy(sum, 1, f + 3 * v, sum);
+}
+
+static cs_status build_loads(cs_linkage *lk, const cs_linkage_loads *L, csi_lk_loads *l, cs_error *err)
+{
+    int64_t total = 0;
+    l->fx_off = cs_malloc(sizeof(int64_t) * (size_t)lk->ns);
+    for (int64_t s = 0; s < lk->ns && l->fx_off; ++s) l->fx_off[s] = total, total += 3 * cs_rod_nvertices(lk->segs[s].rod);
+    l->fx = cs_calloc((size_t)total, sizeof(double));
+    l->fq = cs_calloc((size_t)lk->nvars, sizeof(double));
+    if (L->nsliding > 0) {
+        l->sl_joint = cs_malloc(sizeof(int64_t) * (size_t)L->nsliding);
+        l->sl_n = cs_malloc(sizeof(double) * 3 * (size_t)L->nsliding);
+        l->sl_p0 = cs_malloc(sizeof(double) * 3 * (size_t)L->nsliding);
+    }
+    if (!l->fx_off || !l->fx || !l->fq || (L->nsliding > 0 && (!l->sl_joint || !l->sl_n || !l->sl_p0)))
+        return cs_error_set(err, CS_ERR_NOMEM, "out of memory setting linkage loads");
+    l->lambda = 1;
+    for (int64_t s = 0; s < lk->ns; ++s) segment_forces(lk, L, s, l->fx + l->fx_off[s], l->resultant);
+    for (int64_t k = 0; k < L->njoint; ++k) {
+        int64_t i = CS_JV_N * L->joint[k].joint;
+        v3_axpy(l->fq + i + CS_JV_P, 1, L->joint[k].force, l->fq + i + CS_JV_P);
+        v3_axpy(l->fq + i + CS_JV_OMEGA, 1, L->joint[k].couple, l->fq + i + CS_JV_OMEGA);
+        v3_axpy(l->resultant, 1, L->joint[k].force, l->resultant);
+    }
+    l->abar = L->hold_torque != 0 ? cs_linkage_average_angle_index(lk) : -1;
+    l->hold_torque = L->hold_torque;
+    l->nsl = L->nsliding;
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, l0sq = 0;
+    for (int64_t j = 0; j < lk->nj; ++j)
+        for (int c = 0; c < 3; ++c) {
+            double v = lk->q[CS_JV_N * j + CS_JV_P + c];
+            lo[c] = fmin(lo[c], v), hi[c] = fmax(hi[c], v);
+        }
+    for (int c = 0; c < 3; ++c) l0sq += lk->nj ? (hi[c] - lo[c]) * (hi[c] - lo[c]) : 0;
+    l->sl_k = CS_LINKAGE_SLIDING_STIFFNESS * cs_linkage_stiffness_volume(lk) / (l0sq > 0 ? l0sq : 1.0);
+    for (int64_t k = 0; k < l->nsl; ++k) {
+        l->sl_joint[k] = L->sliding[k].joint;
+        v3_copy(L->sliding[k].normal, l->sl_n + 3 * k);
+        v3_normalize(l->sl_n + 3 * k);
+        v3_copy(lk->q + CS_JV_N * l->sl_joint[k] + CS_JV_P, l->sl_p0 + 3 * k);
+    }
+    return CS_OK;
+}
+
+cs_status cs_linkage_set_loads(cs_linkage *lk, const cs_linkage_loads *loads, cs_error *err)
+{
+    if (!lk) return cs_error_set(err, CS_ERR_INVALID, "linkage loads: NULL linkage");
+    if (loads) {
+        cs_status st = check_loads(lk, loads, err);
+        if (st != CS_OK) return st;
+    }
+    csi_lk_loads *l = NULL;
+    if (loads) {
+        l = cs_calloc(1, sizeof *l);
+        if (!l) return cs_error_set(err, CS_ERR_NOMEM, "out of memory setting linkage loads");
+        cs_status st = build_loads(lk, loads, l, err);
+        if (st != CS_OK) {
+            csi_lk_loads_destroy(&l);
+            return st;
+        }
+    }
+    csi_lk_loads_destroy(&lk->loads);
+    lk->loads = l;
+    lk->finite_known = false;
+    return CS_OK;
+}
+
+cs_status cs_linkage_set_load_factor(cs_linkage *lk, double lambda, cs_error *err)
+{
+    if (!lk || !isfinite(lambda)) return cs_error_set(err, CS_ERR_INVALID, "load factor must be finite");
+    if (!lk->loads) return cs_error_set(err, CS_ERR_INVALID, "load factor: the linkage has no loads");
+    lk->loads->lambda = lambda;
+    lk->finite_known = false;
+    return CS_OK;
+}
+
+double cs_linkage_load_factor(const cs_linkage *lk) { return lk->loads ? lk->loads->lambda : 0.0; }
+
+void cs_linkage_load_resultant(const cs_linkage *lk, double force[3])
+{
+    if (lk->loads) v3_copy(lk->loads->resultant, force);
+    else force[0] = force[1] = force[2] = 0;
+}
+
+double csi_lk_loads_segment(const cs_linkage *lk, int64_t s, const double *x, double *g)
+{
+    const csi_lk_loads *l = lk->loads;
+    if (!l || l->lambda == 0) return 0.0;
+    const double *f = l->fx + l->fx_off[s];
+    int64_t n = 3 * cs_rod_nvertices(lk->segs[s].rod);
+    double e = 0;
+    for (int64_t i = 0; i < n; ++i) {
+        if (g) g[i] -= l->lambda * f[i];
+        else e -= l->lambda * f[i] * x[i];
+    }
+    return e;
+}
+
+double csi_lk_loads_q(const cs_linkage *lk, const double *q, double *g, cs_sparse *h)
+{
+    const csi_lk_loads *l = lk->loads;
+    if (!l) return 0.0;
+    double e = 0;
+    if (l->lambda != 0)
+        for (int64_t j = 0; j < lk->nj; ++j)
+            for (int64_t u = CS_JV_P; u < CS_JV_OMEGA + 3; ++u) {
+                int64_t i = CS_JV_N * j + u;
+                e -= l->lambda * l->fq[i] * q[i];
+                if (g) g[i] -= l->lambda * l->fq[i];
+            }
+    if (l->abar >= 0) {
+        e -= l->hold_torque * q[l->abar];
+        if (g) g[l->abar] -= l->hold_torque;
+    }
+    for (int64_t k = 0; k < l->nsl; ++k) {
+        const double *n = l->sl_n + 3 * k;
+        int64_t i0 = CS_JV_N * l->sl_joint[k] + CS_JV_P;
+        double d[3];
+        v3_sub(q + i0, l->sl_p0 + 3 * k, d);
+        double s = v3_dot(n, d);
+        e += 0.5 * l->sl_k * s * s;
+        for (int a = 0; a < 3; ++a) {
+            if (g) g[i0 + a] += l->sl_k * s * n[a];
+            for (int b = a; b < 3 && h; ++b) cs_sparse_add(h, i0 + a, i0 + b, l->sl_k * n[a] * n[b]);
+        }
+    }
+    return e;
+}
+
+double cs_linkage_load_energy(cs_linkage *lk, const double *q)
+{
+    if (!lk->loads) return 0.0;
+    csi_lk_to_plain(lk, q, lk->qp);
+    double e = csi_lk_loads_q(lk, q, NULL, NULL);
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        csi_lk_segment *sg = &lk->segs[s];
+        if (!csi_lk_place(lk, lk->qp, s, sg->x)) return INFINITY;
+        e += csi_lk_loads_segment(lk, s, sg->x, NULL);
+    }
+    return e;
+}
+
+void cs_linkage_sliding_reactions(const cs_linkage *lk, const double *q, double *reaction)
+{
+    const csi_lk_loads *l = lk->loads;
+    for (int64_t k = 0; l && k < l->nsl; ++k) {
+        double d[3];
+        v3_sub(q + CS_JV_N * l->sl_joint[k] + CS_JV_P, l->sl_p0 + 3 * k, d);
+        /* the support pushes back against the penalty's gradient */
+        reaction[k] = -l->sl_k * v3_dot(l->sl_n + 3 * k, d);
+    }
+}

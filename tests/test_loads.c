@@ -1,0 +1,274 @@
+/* Loads and sliding supports on a linkage (cshell/linkage_loads.h): derivatives against central
+ * differences, balance of the reactions, and validation of a cantilever against Euler–Bernoulli
+ * closed forms (tip deflection, Euler load, natural frequencies). */
+#include <stdlib.h>
+#include <string.h>
+
+#include "cshell/linkage_loads.h"
+#include "cshell/linkage_modes.h"
+#include "cshell/newton.h"
+#include "fd_check.h"
+#include "linkage_net.h"
+#include "test_util.h"
+
+/* The rhombic net perturbed off its rest state and accepted there (so that joint-edge tangents,
+ * hence the joint maps' second derivatives, are generic). */
+static double *perturbed_net(cs_linkage *lk, uint64_t seed)
+{
+    cs_test_rng rng = {seed};
+    double *q = cs_test_state_copy(lk);
+    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j) {
+        double *v = q + cs_linkage_joint_var(lk, j);
+        for (int c = 0; c < 3; ++c) v[CS_LINKAGE_P + c] += cs_test_uniform(&rng, -0.02, 0.02);
+        for (int c = 0; c < 3; ++c) v[CS_LINKAGE_OMEGA + c] += cs_test_uniform(&rng, -0.1, 0.1);
+    }
+    for (int64_t s = 0; s < cs_linkage_nsegments(lk); ++s) {
+        cs_linkage_segment_info info;
+        cs_linkage_segment(lk, s, &info);
+        for (int64_t k = 0; k < info.nvars; ++k) q[info.var_offset + k] += cs_test_uniform(&rng, -0.01, 0.01);
+    }
+    cs_error err;
+    if (cs_linkage_set_state(lk, q, &err) != CS_OK) fail_msg("cs_linkage_set_state: %s", err.message);
+    return q;
+}
+
+/* Every kind of load at once, large against the elastic forces so that their terms dominate. */
+static void set_all_loads(cs_linkage *lk, double hold_torque)
+{
+    cs_linkage_joint_load jl[2] = {{4, {0.3, -0.2, 0.5}, {0.1, 0.2, -0.3}}, {7, {0, 0, -0.4}, {0.05, 0, 0}}};
+    cs_linkage_vertex_load vl[2] = {{0, 0, {0.2, 0.1, -0.3}}, {3, 2, {0, -0.5, 0.2}}};
+    cs_linkage_rod_load rl[1] = {{1, {0.1, 0.3, -0.6}}};
+    cs_linkage_sliding sl[1] = {{8, {0.2, 0.1, 1.0}}};
+    cs_linkage_loads L = cs_linkage_loads_default();
+    L.gravity[2] = -9.81;
+    L.njoint = 2, L.joint = jl, L.nvertex = 2, L.vertex = vl, L.nrod = 1, L.rod = rl;
+    L.nsliding = 1, L.sliding = sl, L.hold_torque = hold_torque;
+    cs_error err;
+    if (cs_linkage_set_loads(lk, &L, &err) != CS_OK) fail_msg("cs_linkage_set_loads: %s", err.message);
+}
+
+/* Gradient and Hessian of the linkage with every load against central differences: the forces on
+ * joint-edge vertices act through the joint maps, whose second derivatives enter the Hessian. */
+static void loads_derivatives(void **state)
+{
+    (void)state;
+    cs_test_net g = cs_test_rhombic_net();
+    cs_linkage *lk = cs_test_net_linkage(&g);
+    double *q = perturbed_net(lk, 23u);
+    set_all_loads(lk, 0.02);
+    assert_int_equal(cs_linkage_set_load_factor(lk, 3.0, NULL), CS_OK);
+    double e = cs_linkage_energy(lk, q, NULL), el = cs_linkage_load_energy(lk, q);
+    printf("    energy %.6e, of which loads %.6e\n", e, el);
+    assert_true(fabs(el) > 0.5 * fabs(e - el));
+    cs_test_fd_def d = cs_test_fd_def_default();
+    d.tol_energy2 = 1e-5;
+    for (int dirs = 0; dirs <= 8; dirs += 8) {
+        d.ndirections = dirs, d.seed = 5;
+        cs_test_fd_report r = cs_test_fd_check_linkage(lk, q, &d);
+        cs_test_fd_expect(dirs ? "loaded net (random directions)" : "loaded net (coordinates)", &r, &d);
+    }
+    cs_free(q);
+    cs_linkage_destroy(&lk);
+}
+
+/* The load terms alone: the loaded minus the unloaded gradient is −λ f (no elastic part), in every
+ * direction including the joint-edge vertices' pull-back; checked against differences of the load
+ * energy only, whose relative error would show a wrong lumping or pull-back. */
+static void loads_gradient_alone(void **state)
+{
+    (void)state;
+    cs_test_net g = cs_test_rhombic_net();
+    cs_linkage *lk = cs_test_net_linkage(&g);
+    double *q = perturbed_net(lk, 31u);
+    int64_t n = cs_linkage_nvars(lk);
+    double *g0 = cs_malloc(sizeof(double) * (size_t)n), *g1 = cs_malloc(sizeof(double) * (size_t)n);
+    double *fd = cs_malloc(sizeof(double) * (size_t)n), *qq = cs_malloc(sizeof(double) * (size_t)n);
+    assert_int_equal(cs_linkage_gradient(lk, q, g0, NULL), CS_OK);
+    set_all_loads(lk, 0.0);
+    assert_int_equal(cs_linkage_gradient(lk, q, g1, NULL), CS_OK);
+    double h = 1e-6;
+    for (int64_t i = 0; i < n; ++i) {
+        g1[i] -= g0[i];
+        memcpy(qq, q, sizeof(double) * (size_t)n);
+        qq[i] = q[i] + h;
+        double ep = cs_linkage_load_energy(lk, qq);
+        qq[i] = q[i] - h;
+        fd[i] = (ep - cs_linkage_load_energy(lk, qq)) / (2 * h);
+    }
+    CS_CHECK_REL("load gradient vs central differences", cs_test_rel_err(g1, fd, (size_t)n, 1e-12), 1e-8);
+    cs_free(g0), cs_free(g1), cs_free(fd), cs_free(qq), cs_free(q);
+    cs_linkage_destroy(&lk);
+}
+
+/* Out-of-range indices and non-finite values are refused with a message naming the entry. */
+static void loads_invalid(void **state)
+{
+    (void)state;
+    cs_test_net g = cs_test_rhombic_net();
+    cs_linkage *lk = cs_test_net_linkage(&g);
+    cs_error err;
+    cs_linkage_loads L = cs_linkage_loads_default();
+    cs_linkage_joint_load jl = {9, {0, 0, 1}, {0, 0, 0}};
+    L.njoint = 1, L.joint = &jl;
+    assert_int_equal(cs_linkage_set_loads(lk, &L, &err), CS_ERR_INVALID);
+    printf("    %s\n", err.message);
+    assert_non_null(strstr(err.message, "joint load 0"));
+    jl.joint = 0, jl.force[1] = NAN;
+    assert_int_equal(cs_linkage_set_loads(lk, &L, &err), CS_ERR_INVALID);
+    cs_linkage_sliding sl = {0, {0, 0, 0}};
+    L = cs_linkage_loads_default(), L.nsliding = 1, L.sliding = &sl;
+    assert_int_equal(cs_linkage_set_loads(lk, &L, &err), CS_ERR_INVALID);
+    printf("    %s\n", err.message);
+    cs_linkage_vertex_load vl = {0, 99, {0, 0, 1}};
+    L = cs_linkage_loads_default(), L.nvertex = 1, L.vertex = &vl;
+    assert_int_equal(cs_linkage_set_loads(lk, &L, &err), CS_ERR_INVALID);
+    printf("    %s\n", err.message);
+    assert_int_equal(cs_linkage_set_load_factor(lk, 2.0, &err), CS_ERR_INVALID); /* no loads set */
+    cs_linkage_destroy(&lk);
+}
+
+/* A cross of two straight rods through one joint at the origin: rod A along x, rod B along y,
+ * each arm of length L. With the joint clamped (p, ω, α fixed) the arm of rod A toward +x is a
+ * cantilever of length L clamped at the joint. Isotropic bending stiffness EI. */
+static cs_linkage *cross(double L, double EI, double EA, double rhoA, int64_t N)
+{
+    double p0[3] = {0, 0, 0};
+    cs_rod_edge_props props = {EA, {EI, 0, EI}, EI / 1.3, rhoA};
+    cs_linkage_segment_def s[4];
+    const double ends[4][3] = {{-L, 0, 0}, {L, 0, 0}, {0, -L, 0}, {0, L, 0}};
+    for (int k = 0; k < 4; ++k) {
+        s[k] = cs_linkage_segment_def_default();
+        s[k].props = props, s[k].rod = k / 2;
+        s[k].joint_start = k % 2 ? 0 : -1, s[k].joint_end = k % 2 ? -1 : 0;
+        memcpy(k % 2 ? s[k].free_end : s[k].free_start, ends[k], sizeof ends[k]);
+    }
+    cs_linkage_def def = cs_linkage_def_default();
+    def.njoints = 1, def.joint_positions = p0, def.nsegments = 4, def.segments = s;
+    def.edges_per_segment = N;
+    cs_error err;
+    cs_linkage *lk = cs_linkage_create(&def, &err);
+    if (!lk) fail_msg("cs_linkage_create: %s", err.message);
+    return lk;
+}
+
+/* Clamp the cross's joint (position, rotation, opening angle). */
+static bool *clamp_joint(const cs_linkage *lk)
+{
+    bool *fixed = cs_calloc((size_t)cs_linkage_nvars(lk), sizeof(bool));
+    for (int k = 0; k < CS_LINKAGE_LEN_A; ++k) fixed[cs_linkage_joint_var(lk, 0) + k] = true;
+    return fixed;
+}
+
+/* Tip load P (−z) on the cantilever arm: the tip deflection matches Euler–Bernoulli δ = P L³ / (3 E I)
+ * (e.g. Gere & Timoshenko, Mechanics of Materials, Table G-1, case 4); the support reaction balances
+ * the load. The discrete clamp is the joint edge centred on the joint, which is exact for a clamp
+ * at the joint point; the error left is the discretization's. */
+static void loads_cantilever_tip_deflection(void **state)
+{
+    (void)state;
+    double L = 1.0, EI = 2.0, P = 1e-4; /* δ/L ≈ 1.7e-5: linear */
+    cs_linkage *lk = cross(L, EI, 1e6, 0, 40);
+    cs_linkage_vertex_load vl = {1, cs_rod_nvertices(cs_linkage_segment_rod(lk, 1)) - 1, {0, 0, -P}};
+    cs_linkage_loads Ld = cs_linkage_loads_default();
+    Ld.nvertex = 1, Ld.vertex = &vl;
+    cs_error err;
+    assert_int_equal(cs_linkage_set_loads(lk, &Ld, &err), CS_OK);
+    bool *fixed = clamp_joint(lk);
+    cs_model m = cs_linkage_model(lk);
+    cs_newton *s = cs_newton_create(&m, fixed, NULL, &err);
+    assert_non_null(s);
+    double *q = cs_test_state_copy(lk);
+    cs_newton_report rep;
+    assert_int_equal(cs_newton_solve(s, q, &rep, &err), CS_OK);
+    assert_true(rep.stable);
+    const cs_rod *rod = cs_linkage_segment_rod(lk, 1);
+    const double *x = cs_linkage_segment_state(lk, 1);
+    int64_t nv = cs_rod_nvertices(rod);
+    double delta = -x[3 * (nv - 1) + 2], tip_x = x[3 * (nv - 1)];
+    double exact = P * tip_x * tip_x * tip_x / (3 * EI);
+    printf("    tip deflection %.9e, Euler–Bernoulli %.9e (arm %.6f m)\n", delta, exact, tip_x);
+    CS_CHECK_REL("cantilever tip deflection vs P L^3 / 3EI", fabs(delta - exact) / exact, 5e-4);
+    /* the clamp's reaction = the gradient on the fixed variables: balances P */
+    const double *gr = cs_newton_gradient(s);
+    double rz = gr[cs_linkage_joint_var(lk, 0) + CS_LINKAGE_P + 2];
+    CS_CHECK_REL("clamp reaction balances the tip load", fabs(rz - P) / P, 1e-8);
+    cs_newton_destroy(&s);
+    cs_free(q), cs_free(fixed);
+    cs_linkage_destroy(&lk);
+}
+
+/* Compressive tip load on the cantilever arm: the load ramp's critical factor is the Euler load
+ * P_cr = π² EI / (4 L²) of a clamped-free column (Timoshenko & Gere, Theory of Elastic Stability,
+ * §2.1), here the reference load, so λ_cr ≈ 1; the bisection brackets it to 1e-5. */
+static void loads_column_euler_load(void **state)
+{
+    (void)state;
+    double L = 1.0, EI = 2.0, Pcr = CS_PI * CS_PI * EI / (4 * L * L);
+    cs_linkage *lk = cross(L, EI, 1e7, 0, 40);
+    cs_linkage_vertex_load vl = {1, cs_rod_nvertices(cs_linkage_segment_rod(lk, 1)) - 1, {-Pcr, 0, 0}};
+    cs_linkage_loads Ld = cs_linkage_loads_default();
+    Ld.nvertex = 1, Ld.vertex = &vl;
+    cs_error err;
+    assert_int_equal(cs_linkage_set_loads(lk, &Ld, &err), CS_OK);
+    assert_int_equal(cs_linkage_set_load_factor(lk, 0.0, &err), CS_OK);
+    bool *fixed = clamp_joint(lk);
+    cs_load_ramp_def d = cs_load_ramp_def_default();
+    d.fixed = fixed, d.rel_tol = 1e-5;
+    int64_t n = cs_linkage_nvars(lk);
+    double *mode = cs_malloc(sizeof(double) * (size_t)n);
+    cs_load_ramp_report rep;
+    assert_int_equal(cs_linkage_load_ramp(lk, &d, mode, &rep, &err), CS_OK);
+    printf("    critical load factor %.8f (stable %.8f, lowest eigenvalue there %.3e), %d steps, %d Newton iterations\n",
+           rep.lambda_critical, rep.lambda_stable, rep.lowest_eigenvalue, rep.steps, rep.newton_iterations);
+    assert_int_equal(rep.end, CS_RAMP_CRITICAL);
+    CS_CHECK_REL("column critical load vs Euler pi^2 EI / 4L^2", fabs(rep.lambda_critical - 1.0), 5e-4);
+    /* the mode bends the loaded arm: its largest motion is at the column's tip, across the axis */
+    cs_linkage_segment_info info;
+    cs_linkage_segment(lk, 1, &info);
+    double tip = 0, other = 0;
+    for (int64_t k = 0; k < info.nvars; ++k) tip = fmax(tip, fabs(mode[info.var_offset + k]));
+    cs_linkage_segment(lk, 3, &info);
+    for (int64_t k = 0; k < info.nvars; ++k) other = fmax(other, fabs(mode[info.var_offset + k]));
+    printf("    mode: largest entry on the column %.3e, on an unloaded arm %.3e\n", tip, other);
+    assert_true(tip > 100 * other);
+    cs_free(mode), cs_free(fixed);
+    cs_linkage_destroy(&lk);
+}
+
+/* Vibrations of the clamped cross: every arm is a cantilever, so the lowest angular frequency with
+ * the lumped mass is Euler–Bernoulli's ω_1 = (β_1 L)² sqrt(EI / (ρA L⁴)), β_1 L = 1.87510 (Blevins,
+ * Formulas for Natural Frequency and Mode Shape, Table 8-1), as for the single rod in test_eigen.c. */
+static void loads_cross_modes(void **state)
+{
+    (void)state;
+    double L = 1.0, EI = 2.0, rhoA = 0.5;
+    cs_linkage *lk = cross(L, EI, 1e7, rhoA, 40);
+    bool *fixed = clamp_joint(lk);
+    cs_linkage_modes_def d = cs_linkage_modes_def_default();
+    d.metric = CS_MODES_MASS, d.fixed = fixed;
+    double vals[8];
+    cs_error err;
+    assert_int_equal(cs_linkage_lowest_modes(lk, &d, 8, vals, NULL, NULL, &err), CS_OK);
+    double bl = 1.8751040687, w1 = bl * bl * sqrt(EI / (rhoA * L * L * L * L)), worst = 0;
+    for (int k = 0; k < 8; ++k) {
+        double w = sqrt(vals[k]);
+        worst = fmax(worst, fabs(w - w1) / w1);
+        printf("    mode %d: omega %.8f rad/s (Euler-Bernoulli %.8f)\n", k + 1, w, w1);
+    }
+    CS_CHECK_REL("cross arms' first bending frequency (8 modes)", worst, 3e-4);
+    cs_free(fixed);
+    cs_linkage_destroy(&lk);
+}
+
+int test_loads_run(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(loads_derivatives),
+        cmocka_unit_test(loads_gradient_alone),
+        cmocka_unit_test(loads_invalid),
+        cmocka_unit_test(loads_cantilever_tip_deflection),
+        cmocka_unit_test(loads_column_euler_load),
+        cmocka_unit_test(loads_cross_modes),
+    };
+    return cmocka_run_group_tests_name("loads", tests, NULL, NULL);
+}
