@@ -12,6 +12,7 @@
 #include "cshell/linkage_format.h"
 #include "cshell/linkage_picture.h"
 #include "cshell/mesh_export.h"
+#include "analyze_report.h"
 #include "commands.h"
 
 static const char cs_deploy_help[] =
@@ -247,6 +248,7 @@ static cs_status cs_deploy_write(cs_deploy_run *r, const cs_linkage_deployment *
     if (st == CS_OK)
         st = cs_deploy_png(cs_atomic_dir_file(r->out, CS_OUT_DEPLOYED), lk, r->vm, false, "deployed", sub, err);
     if (st == CS_OK) st = cs_atomic_dir_commit(&r->out, err);
+    if (st == CS_OK) cs_cli_utilization_warnings("deploy", r->a->input, lk, r->file, r->vm);
     return st;
 }
 

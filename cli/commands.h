@@ -122,6 +122,8 @@ int cs_cmd_generate(int argc, char **argv);
 int cs_cmd_flatten(int argc, char **argv);
 /* `cshell kit`: a kit of parts for a set of designs (cli/cmd_kit.c). */
 int cs_cmd_kit(int argc, char **argv);
+/* `cshell analyze`: structural analysis of a deployed linkage under loads (cli/cmd_analyze.c). */
+int cs_cmd_analyze(int argc, char **argv);
 /* `cshell surface`: a target surface from a named shape, or a surface file exported (cli/cmd_surface.c). */
 int cs_cmd_surface(int argc, char **argv);
 

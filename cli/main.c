@@ -24,6 +24,8 @@ static const cs_cli_command cs_commands[] = {
      cs_cmd_solve},
     {"deploy", "deploy a linkage by opening its joints (cshell.linkage/1, cshell.design/1 or OBJ -> outputs)",
      cs_cmd_deploy},
+    {"analyze", "structural analysis of a deployed linkage under loads (cshell.linkage/1 + cshell.loads/1 -> outputs)",
+     cs_cmd_analyze},
     {"layout", "laser-cutting files of a design's flat beams (cshell.design/1 -> SVG or DXF, CSV)",
      cs_cmd_layout},
     {"import", "a design from a curve network drawn in CAD (DXF or SVG -> cshell.design/1)", cs_cmd_import},

@@ -35,6 +35,8 @@ int csi_fuzz_trimesh_ply(const uint8_t *data, size_t size);
 /* DXF / SVG drawing text into curves, then the curve network of a design (fuzz/fuzz_drawing.c). */
 int csi_fuzz_drawing_dxf(const uint8_t *data, size_t size);
 int csi_fuzz_drawing_svg(const uint8_t *data, size_t size);
+/* cshell.loads/1 text, then checked against and set on a small linkage. */
+int csi_fuzz_loads(const uint8_t *data, size_t size);
 /* cshell.surface/1 text, then evaluation, sampling and writing back of the patch. */
 int csi_fuzz_surface(const uint8_t *data, size_t size);
 

@@ -23,6 +23,7 @@ seeds() {
         obj) ls tests/data/elasticrods/*.obj ;;
         section_json) ls tests/data/elasticrods/cross_sections/*.json ;;
         surface) ls examples/surfaces/*.json ;;
+        loads) ls examples/analysis/loads_*.json ;;
         mesh2d | trimesh_obj | trimesh_ply) ;;
     esac
 }

@@ -5,9 +5,12 @@
 #include <string.h>
 
 #include "cshell/linkage_loads.h"
+#include "cshell/loads_format.h"
+#include "cshell/material_library.h"
 #include "cshell/linkage_modes.h"
 #include "cshell/newton.h"
 #include "fd_check.h"
+#include "../fuzz/fuzz.h"
 #include "linkage_net.h"
 #include "test_util.h"
 
@@ -260,6 +263,83 @@ static void loads_cross_modes(void **state)
     cs_linkage_destroy(&lk);
 }
 
+static const char loads_text[] =
+    "{\"format\": \"cshell.loads/1\", \"self_weight\": {\"g\": 10, \"direction\": [0, 0, -2]},\n"
+    " \"joint_loads\": [{\"joint\": 0, \"couple\": [0, 0, 1]}],\n"
+    " \"vertex_loads\": [{\"segment\": 1, \"vertex\": 2, \"force\": [0, 1, 0]}],\n"
+    " \"distributed_loads\": [{\"load\": [0, 0, -3]}, {\"rod\": 1, \"load\": [1, 0, 0]}],\n"
+    " \"supports\": [{\"joint\": 0, \"type\": \"sliding\", \"normal\": [0, 0, 1]}], \"deployment\": \"torque\"}\n";
+
+/* The reader fills the loads, supports and hold; every refused input names the file and the field. */
+static void loads_file_reader(void **state)
+{
+    (void)state;
+    cs_error err;
+    cs_loads_file *f = cs_loads_file_parse(loads_text, "l.json", &err);
+    if (!f) fail_msg("%s", err.message);
+    const cs_linkage_loads *L = cs_loads_file_loads(f);
+    assert_true(L->gravity[2] == -10 && L->gravity[0] == 0);
+    assert_int_equal(L->njoint, 1), assert_int_equal(L->nvertex, 1), assert_int_equal(L->nrod, 2);
+    assert_int_equal(L->rod[0].rod, -1), assert_int_equal(L->nsliding, 1);
+    assert_int_equal(cs_loads_file_hold(f), CS_HOLD_TORQUE);
+    int64_t ns = 0;
+    assert_int_equal(cs_loads_file_supports(f, &ns)[0].kind, CS_SUPPORT_SLIDING);
+    assert_int_equal(ns, 1);
+    /* a plain-angle linkage has no ᾱ for the torque hold; then an index out of range */
+    cs_linkage *lk = cross(1.0, 1.0, 1e3, 1.0, 6);
+    assert_int_equal(cs_loads_file_check(f, lk, &err), CS_ERR_INVALID);
+    printf("    %s\n", err.message);
+    assert_non_null(strstr(err.message, "l.json: deployment"));
+    cs_loads_file_destroy(&f);
+    assert_null(f);
+    f = cs_loads_file_parse("{\"format\": \"cshell.loads/1\", \"vertex_loads\": [{\"segment\": 1, \"vertex\": 7, "
+                            "\"force\": [0, 0, 1]}]}", "v.json", &err);
+    assert_non_null(f);
+    assert_int_equal(cs_loads_file_check(f, lk, &err), CS_ERR_INVALID);
+    printf("    %s\n", err.message);
+    assert_non_null(strstr(err.message, "v.json: vertex_loads[0].vertex: 7 is out of range"));
+    cs_loads_file_destroy(&f);
+    static const struct {
+        const char *text, *expect;
+    } bad[] = {
+        {"{\"format\": \"cshell.loads/2\"}", "format"},
+        {"{\"format\": \"cshell.loads/1\", \"wind\": 1}", "wind"},
+        {"{\"format\": \"cshell.loads/1\", \"supports\": [{\"joint\": 0, \"type\": \"sliding\"}]}", "supports[0]"},
+        {"{\"format\": \"cshell.loads/1\", \"supports\": [{\"joint\": 0, \"type\": \"glued\"}]}", "supports[0].type"},
+        {"{\"format\": \"cshell.loads/1\", \"supports\": [{\"joint\": 2, \"type\": \"fixed\"}, "
+         "{\"joint\": 2, \"type\": \"pinned\"}]}", "supports[1].joint"},
+        {"{\"format\": \"cshell.loads/1\", \"joint_loads\": [{\"joint\": -1, \"force\": [0, 0, 1]}]}", "joint_loads[0].joint"},
+        {"{\"format\": \"cshell.loads/1\", \"joint_loads\": [{\"joint\": 1}]}", "joint_loads[0]"},
+        {"{\"format\": \"cshell.loads/1\", \"self_weight\": {\"direction\": [0, 0, 0]}}", "self_weight.direction"},
+        {"{\"format\": \"cshell.loads/1\", \"deployment\": \"free\"}", "deployment"},
+        {"{\"format\": \"cshell.loads/1\", \"distributed_loads\": [{\"load\": [0, 1]}]}", "distributed_loads[0].load"},
+    };
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; ++k) {
+        f = cs_loads_file_parse(bad[k].text, "bad.json", &err);
+        assert_null(f);
+        printf("    %s\n", err.message);
+        if (!strstr(err.message, bad[k].expect)) fail_msg("message '%s' does not name '%s'", err.message, bad[k].expect);
+    }
+    /* the fuzz harness on the reader's own example */
+    csi_fuzz_loads((const uint8_t *)loads_text, sizeof loads_text - 1);
+    cs_linkage_destroy(&lk);
+}
+
+/* Library materials by name, with overrides, in a linkage file's materials. */
+static void loads_material_library(void **state)
+{
+    (void)state;
+    assert_int_equal(cs_material_library_count(), 6);
+    const cs_library_material *m = cs_material_library_find("PETG");
+    assert_non_null(m);
+    assert_true(m->E == 2.0e9 && m->yield_stress == 50e6);
+    assert_null(cs_material_library_find("unobtainium"));
+    for (int64_t i = 0; i < cs_material_library_count(); ++i) {
+        const cs_library_material *x = cs_material_library_get(i);
+        assert_true(x->E > 0 && x->nu > -1 && x->nu < 0.5 && x->density > 0 && x->yield_stress > 0 && x->source[0]);
+    }
+}
+
 int test_loads_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -269,6 +349,8 @@ int test_loads_run(void)
         cmocka_unit_test(loads_cantilever_tip_deflection),
         cmocka_unit_test(loads_column_euler_load),
         cmocka_unit_test(loads_cross_modes),
+        cmocka_unit_test(loads_file_reader),
+        cmocka_unit_test(loads_material_library),
     };
     return cmocka_run_group_tests_name("loads", tests, NULL, NULL);
 }

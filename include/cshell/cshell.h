@@ -22,6 +22,7 @@
 #include "cshell/linkage_loads.h"
 #include "cshell/linkage_modes.h"
 #include "cshell/linkage_obj.h"
+#include "cshell/loads_format.h"
 #include "cshell/linkage_picture.h"
 #include "cshell/material_library.h"
 #include "cshell/mesh_export.h"

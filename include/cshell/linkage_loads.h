@@ -33,9 +33,11 @@
 extern "C" {
 #endif
 
-/* Relative stiffness of a sliding support (design note): 1e6 times the energy scale of a unit
- * strain per l0², so that the support's normal motion is about 1e-6 of the shell's deflection. */
-#define CS_LINKAGE_SLIDING_STIFFNESS 1e6
+/* Relative stiffness of a sliding support (design note): 1e3 times the energy scale of a unit
+ * strain per l0² (far stiffer than the shell's bending, whose energy scale is smaller by the
+ * squared slenderness), and soft enough that the reaction k n · (p − p̂) keeps about 1e-8 of its
+ * value above round-off (1e6 left the free forces at a floor of 1e-5 N on a 7 x 7 lattice). */
+#define CS_LINKAGE_SLIDING_STIFFNESS 1e3
 
 /* A force and a couple at a joint. */
 typedef struct cs_linkage_joint_load {
@@ -52,7 +54,7 @@ typedef struct cs_linkage_vertex_load {
 
 /* A load per unit rest length on every segment of a rod. */
 typedef struct cs_linkage_rod_load {
-    int64_t rod;     /* rod index (cs_linkage_segment_info.rod) */
+    int64_t rod;     /* rod index (cs_linkage_segment_info.rod), -1 = every rod */
     double load[3];  /* N/m */
 } cs_linkage_rod_load;
 
@@ -93,6 +95,34 @@ double cs_linkage_load_energy(cs_linkage *lk, const double *q);
 void cs_linkage_load_resultant(const cs_linkage *lk, double force[3]);
 /* Normal reaction force (N, along the normal) of every sliding support at q (nsliding entries). */
 void cs_linkage_sliding_reactions(const cs_linkage *lk, const double *q, double *reaction);
+
+/* How a joint is supported. */
+typedef enum cs_support_kind {
+    CS_SUPPORT_FIXED = 0,   /* position and orientation held (p and ω fixed) */
+    CS_SUPPORT_PINNED = 1,  /* position held (p fixed), free to rotate */
+    CS_SUPPORT_SLIDING = 2  /* on a plane (cs_linkage_sliding: a penalty in the loads) */
+} cs_support_kind;
+
+/* A support at a joint. */
+typedef struct cs_linkage_support {
+    int64_t joint;
+    cs_support_kind kind;
+    double normal[3]; /* CS_SUPPORT_SLIDING: the plane's normal */
+} cs_linkage_support;
+
+/* How the deployment is held while loaded. */
+typedef enum cs_deployment_hold {
+    CS_HOLD_LOCKED = 0, /* every joint's opening angle fixed, as built */
+    CS_HOLD_TORQUE = 1  /* ᾱ free under the deployed state's actuation torque (cs_linkage_loads.hold_torque) */
+} cs_deployment_hold;
+
+/* The fixed-variable mask of supports and hold (nvars entries into fixed, overwritten): p (and ω
+ * for CS_SUPPORT_FIXED) of each fixed or pinned joint; with CS_HOLD_LOCKED every opening-angle
+ * slot (a_k, ᾱ and the α of joints that are not actuated: every joint's α is then fixed), with
+ * CS_HOLD_TORQUE none (the angles move as in the deployment, ᾱ under the hold torque). Sliding supports fix nothing (their penalty is a load term).
+ * CS_ERR_INVALID for a joint out of range, or CS_HOLD_TORQUE without average-angle variables. */
+cs_status cs_linkage_support_mask(const cs_linkage *lk, int64_t nsupports, const cs_linkage_support *supports,
+                                  cs_deployment_hold hold, bool *fixed, cs_error *err);
 
 /* Load ramp (thesis §3.8): the load factor λ grows from the linkage's current one in steps, each
  * step an equilibrium solve from the last stable one, until the lowest eigenvalue of the reduced

@@ -21,6 +21,9 @@ typedef struct cs_linkage_picture_def {
     double scalar_floor;          /* ... to max(data maximum, scalar_floor): a state with (nearly) no
                                      data keeps a fixed range instead of a noisy one; default 1e3 */
     bool top;                     /* seen from above instead of the isometric view; default false */
+    const double *ghost;          /* optional rod states of every segment (cs_rod_nvars of each, segment
+                                     by segment, e.g. cs_linkage_segment_state of an earlier state:
+                                     the undeformed shell), drawn thin and grey underneath; default NULL */
 } cs_linkage_picture_def;
 
 /* Defaults (documented per field). */

@@ -73,6 +73,14 @@ int64_t cs_linkage_von_mises_count(const cs_linkage *lk);
 cs_status cs_linkage_von_mises_vjp(cs_linkage *lk, const double *q, const cs_stress_material *materials,
                                    const double *w, double *gq, double *gp, cs_error *err);
 
+/* Utilization σ / σ_yield of a linkage state from its vertex stresses per_vertex (cs_linkage_von_mises
+ * order) and the yield stress of every segment (nsegments, Pa; NAN or <= 0 = none): rod_util (nrods,
+ * optional) the largest over each rod's vertices (NAN for a rod without yield stress), vertex_util
+ * (optional, cs_linkage_von_mises_count) per vertex (0 where there is none). Returns the largest
+ * utilization (NAN when no segment has a yield stress). */
+double cs_linkage_utilization(const cs_linkage *lk, const double *per_vertex, const double *yield, double *rod_util,
+                              double *vertex_util);
+
 #ifdef __cplusplus
 }
 #endif

@@ -36,7 +36,7 @@ void cs_linkage_file_destroy(cs_linkage_file **fp)
     if (f->sections_json) json_decref(f->sections_json);
     cs_free(f->materials), cs_free(f->sections), cs_free(f->rods);
     cs_free(f->positions), cs_free(f->normals), cs_free(f->has_normal), cs_free(f->actuated);
-    cs_free(f->segdefs), cs_free(f->stress), cs_free(f->seg_rod);
+    cs_free(f->segdefs), cs_free(f->stress), cs_free(f->seg_rod), cs_free(f->yield);
     cs_free(f->state_q), cs_free(f->state_frames), cs_free(f->state_d1);
     cs_free(f->rest_lengths), cs_free(f->offsets);
     cs_free(f->name), cs_free(f->description);
@@ -46,6 +46,7 @@ void cs_linkage_file_destroy(cs_linkage_file **fp)
 
 const cs_linkage_def *cs_linkage_file_def(const cs_linkage_file *f) { return &f->def; }
 const cs_stress_material *cs_linkage_file_stress(const cs_linkage_file *f) { return f->stress; }
+const double *cs_linkage_file_yield_stress(const cs_linkage_file *f) { return f->yield; }
 const cs_section *cs_linkage_file_section(const cs_linkage_file *f)
 {
     return f->sections[f->default_section].section;
@@ -607,7 +608,8 @@ static cs_status lf_build_def(csi_json_reader *r, cs_linkage_file *f)
     f->segdefs = cs_calloc((size_t)ns, sizeof *f->segdefs);
     f->stress = cs_calloc((size_t)ns, sizeof *f->stress);
     f->seg_rod = cs_calloc((size_t)ns, sizeof *f->seg_rod);
-    if (!f->segdefs || !f->stress || !f->seg_rod) return csi_scn_nomem(r);
+    f->yield = cs_calloc((size_t)ns, sizeof *f->yield);
+    if (!f->segdefs || !f->stress || !f->seg_rod || !f->yield) return csi_scn_nomem(r);
     int64_t s = 0;
     for (int64_t i = 0; i < f->nrods; ++i) {
         const csi_lf_rod *rod = &f->rods[i];
@@ -628,6 +630,7 @@ static cs_status lf_build_def(csi_json_reader *r, cs_linkage_file *f)
             if (f->stacking == CS_LINKAGE_STACK_SECTIONS) lf_section_extents(f->sections[c].section, d);
             f->stress[s] = (cs_stress_material){f->sections[c].section, f->materials[m].E, f->materials[m].G};
             f->seg_rod[s] = i;
+            f->yield[s] = f->materials[m].yield_stress > 0 ? f->materials[m].yield_stress : NAN;
         }
     }
     f->nsegments = ns;

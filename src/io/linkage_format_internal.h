@@ -49,6 +49,7 @@ struct cs_linkage_file {
     cs_linkage_segment_def *segdefs;
     cs_stress_material *stress;
     int64_t *seg_rod;
+    double *yield;            /* nsegments: the material's yield stress (Pa), NAN when not given */
     cs_linkage_def def;
     /* saved state */
     const json_t *state_json; /* only while reading */

@@ -83,7 +83,7 @@ static cs_status check_loads(const cs_linkage *lk, const cs_linkage_loads *L, cs
             return cs_error_set(err, CS_ERR_INVALID, "vertex load %lld: not finite", (long long)k);
     }
     for (int64_t k = 0; k < L->nrod; ++k) {
-        if (L->rod[k].rod < 0 || L->rod[k].rod >= lk->nrods)
+        if (L->rod[k].rod < -1 || L->rod[k].rod >= lk->nrods)
             return cs_error_set(err, CS_ERR_INVALID, "rod load %lld: rod %lld out of range (%lld rods)", (long long)k,
                                 (long long)L->rod[k].rod, (long long)lk->nrods);
         if (!cs_all_finite(L->rod[k].load, 3))
@@ -114,7 +114,7 @@ static void segment_forces(const cs_linkage *lk, const cs_linkage_loads *L, int6
     const double *lb = cs_rod_rest_lengths(rod);
     double share0 = shared_joint_edge(lk, s, 0) ? 0.5 : 1.0, share1 = shared_joint_edge(lk, s, 1) ? 0.5 : 1.0;
     for (int64_t k = 0; k < L->nrod; ++k) {
-        if (L->rod[k].rod != sg->rod_index) continue;
+        if (L->rod[k].rod >= 0 && L->rod[k].rod != sg->rod_index) continue;
         for (int64_t e = 0; e < ne; ++e) {
             double w = 0.5 * lb[e] * (e == 0 ? share0 : e == ne - 1 ? share1 : 1.0);
             v3_axpy(f + 3 * e, w, L->rod[k].load, f + 3 * e);
@@ -275,4 +275,26 @@ void cs_linkage_sliding_reactions(const cs_linkage *lk, const double *q, double 
         /* the support pushes back against the penalty's gradient */
         reaction[k] = -l->sl_k * v3_dot(l->sl_n + 3 * k, d);
     }
+}
+
+cs_status cs_linkage_support_mask(const cs_linkage *lk, int64_t nsupports, const cs_linkage_support *supports,
+                                  cs_deployment_hold hold, bool *fixed, cs_error *err)
+{
+    if (!lk || !fixed || (nsupports > 0 && !supports))
+        return cs_error_set(err, CS_ERR_INVALID, "support mask: NULL argument");
+    if (hold == CS_HOLD_TORQUE && lk->nact == 0)
+        return cs_error_set(err, CS_ERR_INVALID, "support mask: a torque hold needs average-angle variables");
+    memset(fixed, 0, sizeof(bool) * (size_t)lk->nvars);
+    for (int64_t j = 0; j < lk->nj && hold == CS_HOLD_LOCKED; ++j) fixed[CS_JV_N * j + CS_JV_ALPHA] = true;
+    for (int64_t k = 0; k < nsupports; ++k) {
+        int64_t j = supports[k].joint;
+        if (j < 0 || j >= lk->nj)
+            return cs_error_set(err, CS_ERR_INVALID, "support %lld: joint %lld out of range (%lld joints)", (long long)k,
+                                (long long)j, (long long)lk->nj);
+        if (supports[k].kind == CS_SUPPORT_SLIDING) continue;
+        for (int c = 0; c < 3; ++c) fixed[CS_JV_N * j + CS_JV_P + c] = true;
+        if (supports[k].kind == CS_SUPPORT_FIXED)
+            for (int c = 0; c < 3; ++c) fixed[CS_JV_N * j + CS_JV_OMEGA + c] = true;
+    }
+    return CS_OK;
 }

@@ -3,6 +3,7 @@
  * material. The state-space VJP of a segment is a rod-space vector, pulled back to q through the
  * joint maps and the average-angle variables exactly as the energy's gradient is (csi_lk_pull_back,
  * csi_lk_gradient_from_plain), so the joint variables' chain rules live in one place. */
+#include <math.h>
 #include <string.h>
 
 #include "cshell/stress.h"
@@ -75,4 +76,25 @@ cs_status cs_linkage_von_mises_vjp(cs_linkage *lk, const double *q, const cs_str
 {
     if (!w) return cs_error_set(err, CS_ERR_INVALID, "von_mises: NULL vertex weights");
     return each_segment(lk, q, materials, w, NULL, NULL, gq, gp, err);
+}
+
+double cs_linkage_utilization(const cs_linkage *lk, const double *per_vertex, const double *yield, double *rod_util,
+                              double *vertex_util)
+{
+    double worst = NAN;
+    for (int64_t r = 0; rod_util && r < lk->nrods; ++r) rod_util[r] = NAN;
+    int64_t o = 0;
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        int64_t nv = cs_rod_nvertices(lk->segs[s].rod);
+        bool has = yield[s] > 0 && isfinite(yield[s]);
+        for (int64_t v = 0; v < nv; ++v, ++o) {
+            double u = has ? per_vertex[o] / yield[s] : 0.0;
+            if (vertex_util) vertex_util[o] = u;
+            if (!has) continue;
+            double *ru = rod_util ? &rod_util[lk->segs[s].rod_index] : NULL;
+            if (ru && !(*ru >= u)) *ru = u;
+            if (!(worst >= u)) worst = u;
+        }
+    }
+    return worst;
 }

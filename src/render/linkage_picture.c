@@ -22,7 +22,8 @@ cs_status cs_linkage_picture_png(const char *path, const cs_linkage *lk, const d
     int64_t ns = cs_linkage_nsegments(lk), total = 0;
     if (ns < 1) return cs_error_set(err, CS_ERR_INVALID, "%s: the linkage has no segments", path);
     for (int64_t s = 0; s < ns; ++s) total += cs_rod_nvars(cs_linkage_segment_rod(lk, s));
-    cs_render_polyline *pl = cs_calloc((size_t)ns, sizeof *pl);
+    int64_t ng = d.ghost ? ns : 0;
+    cs_render_polyline *pl = cs_calloc((size_t)(ns + ng), sizeof *pl);
     double *x = cs_malloc(sizeof(double) * (size_t)total);
     if (!pl || !x) {
         cs_free(pl), cs_free(x);
@@ -33,12 +34,14 @@ cs_status cs_linkage_picture_png(const char *path, const cs_linkage *lk, const d
         const cs_rod *rod = cs_linkage_segment_rod(lk, s);
         int64_t nv = cs_rod_nvertices(rod);
         memcpy(x + ox, cs_linkage_segment_state(lk, s), sizeof(double) * (size_t)cs_rod_nvars(rod));
-        pl[s] = (cs_render_polyline){.count = nv, .points = x + ox, .values = values + ov, .width = 3};
+        if (ng) /* the ghost first, so that the state is drawn over it */
+            pl[s] = (cs_render_polyline){.count = nv, .points = d.ghost + ox, .color = {0.75, 0.75, 0.75}, .width = 1.5};
+        pl[ng + s] = (cs_render_polyline){.count = nv, .points = x + ox, .values = values + ov, .width = 3};
         ox += cs_rod_nvars(rod), ov += nv;
     }
     double vmax = d.scalar_min;
     for (int64_t k = 0; k < ov; ++k) vmax = fmax(vmax, values[k]);
-    cs_render_scene sc = {.title = d.title, .subtitle = d.subtitle, .npolylines = ns, .polylines = pl,
+    cs_render_scene sc = {.title = d.title, .subtitle = d.subtitle, .npolylines = ns + ng, .polylines = pl,
                           .scalar_label = d.scalar_label, .scalar_unit = d.scalar_unit,
                           .scalar_min = d.scalar_min, .scalar_max = fmax(vmax, d.scalar_floor)};
     cs_render_def rd = cs_render_def_default();
