@@ -133,6 +133,7 @@ int main(int argc, char **argv)
         bench_report("rod: cantilever", sizes[k], runs, r);
     }
     bench_linkages(reps, quick);
+    if (!quick) bench_analysis(reps);
     bench_planarize(reps);
     bench_optimize(quick);
     return 0;

@@ -26,6 +26,8 @@ int bench_reps_left(const bench_result *runs, int done, int reps);
 bool bench_selected(const char *name);
 /* Deployment benchmarks (bench_linkage.c). */
 void bench_linkages(int reps, bool quick);
+/* Structural analysis of the 12 x 12 C-shell (bench_analysis.c): self-weight equilibrium and 6 modes. */
+void bench_analysis(int reps);
 /* Planarization benchmark (bench_planarize.c): a 10 × 10 dome, median of reps runs. */
 void bench_planarize(int reps);
 /* Design-optimization benchmark (bench_optimize.c): one run. */
