@@ -1,5 +1,6 @@
-/* `cshell analyze`: structural analysis of a deployed C-shell (thesis §3.8): the equilibrium under
- * the loads and supports of a cshell.loads/1 file, displacements, support reactions, von Mises
+/* `cshell analyze`: structural analysis of a deployed C-shell (the prototypes of thesis §3.8 are
+ * held by fastened joints; §5.9 names external loads in the equilibrium): the equilibrium under the
+ * loads and supports of a cshell.loads/1 file, displacements, support reactions, von Mises
  * stress and utilization, optionally the critical load factor of a load ramp and the most
  * compliant vibration modes (docs/cli.md, docs/analysis.md). */
 #include <math.h>

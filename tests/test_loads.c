@@ -103,6 +103,54 @@ static void loads_gradient_alone(void **state)
     cs_linkage_destroy(&lk);
 }
 
+/* The gradient of the loads alone at q (loaded minus unloaded; loads removed after). */
+static void load_gradient(cs_linkage *lk, const double *q, const cs_linkage_loads *L, double *g)
+{
+    int64_t n = cs_linkage_nvars(lk);
+    double *g0 = cs_malloc(sizeof(double) * (size_t)n);
+    assert_int_equal(cs_linkage_gradient(lk, q, g0, NULL), CS_OK);
+    assert_int_equal(cs_linkage_set_loads(lk, L, NULL), CS_OK);
+    assert_int_equal(cs_linkage_gradient(lk, q, g, NULL), CS_OK);
+    for (int64_t i = 0; i < n; ++i) g[i] -= g0[i];
+    assert_int_equal(cs_linkage_set_loads(lk, NULL, NULL), CS_OK);
+    cs_free(g0);
+}
+
+/* A distributed load w = ρA g on every rod is the self-weight of rods of ρA = 1 kg/m: the same force
+ * on every vertex (both lump w l̄/2 onto each end of every edge, the joint edges that two segments
+ * of a rod share counted once), so the same generalized forces; and their resultant is the weight. */
+static void loads_distributed_is_self_weight(void **state)
+{
+    (void)state;
+    cs_test_net g = cs_test_rhombic_net();
+    g.props.rhoA = 1.0;
+    cs_linkage *lk = cs_test_net_linkage(&g);
+    double *q = perturbed_net(lk, 41u);
+    int64_t n = cs_linkage_nvars(lk);
+    double *ga = cs_malloc(sizeof(double) * (size_t)n), *gb = cs_malloc(sizeof(double) * (size_t)n);
+    cs_linkage_loads A = cs_linkage_loads_default(), B = cs_linkage_loads_default();
+    A.gravity[0] = 1.5, A.gravity[2] = -9.81;
+    cs_linkage_rod_load all = {-1, {1.5, 0, -9.81}};
+    B.nrod = 1, B.rod = &all;
+    load_gradient(lk, q, &A, ga);
+    load_gradient(lk, q, &B, gb);
+    CS_CHECK_REL("distributed load = self-weight of 1 kg/m rods", cs_test_rel_err(gb, ga, (size_t)n, 1e-300), 1e-13);
+    double ra[3], rb[3], mass = 0;
+    assert_int_equal(cs_linkage_set_loads(lk, &A, NULL), CS_OK);
+    cs_linkage_load_resultant(lk, ra);
+    assert_int_equal(cs_linkage_set_loads(lk, &B, NULL), CS_OK);
+    cs_linkage_load_resultant(lk, rb);
+    for (int64_t s = 0; s < cs_linkage_nsegments(lk); ++s) {
+        const cs_rod *rod = cs_linkage_segment_rod(lk, s);
+        for (int64_t e = 0; e < cs_rod_nedges(rod); ++e) mass += cs_rod_edge(rod, e)->rhoA * cs_rod_rest_lengths(rod)[e];
+    }
+    printf("    weight %.12g N of %.12g kg\n", -ra[2], mass);
+    CS_CHECK_REL("resultant = mass g", fabs(ra[2] + 9.81 * mass) / (9.81 * mass), 1e-14);
+    CS_CHECK_REL("distributed resultant = mass g", cs_test_rel_err(rb, ra, 3, 1e-300), 1e-14);
+    cs_free(ga), cs_free(gb), cs_free(q);
+    cs_linkage_destroy(&lk);
+}
+
 /* Out-of-range indices and non-finite values are refused with a message naming the entry. */
 static void loads_invalid(void **state)
 {
@@ -345,6 +393,7 @@ int test_loads_run(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(loads_derivatives),
         cmocka_unit_test(loads_gradient_alone),
+        cmocka_unit_test(loads_distributed_is_self_weight),
         cmocka_unit_test(loads_invalid),
         cmocka_unit_test(loads_cantilever_tip_deflection),
         cmocka_unit_test(loads_column_euler_load),

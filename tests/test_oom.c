@@ -1821,6 +1821,53 @@ static cs_status run_read_file(void *ctx, cs_error *err)
     return CS_OK;
 }
 
+/* ---------------------------------------------------------------------------------- */
+/* Loads: the cshell.loads/1 reader and the loads set on a linkage */
+
+static const char loads_text[] =
+    "{\"format\": \"cshell.loads/1\", \"self_weight\": {\"g\": 9.81},\n"
+    " \"joint_loads\": [{\"joint\": 4, \"force\": [0, 0, -1], \"couple\": [0, 0, 0.1]}],\n"
+    " \"vertex_loads\": [{\"segment\": 1, \"vertex\": 2, \"force\": [0, 1, 0]}],\n"
+    " \"distributed_loads\": [{\"load\": [0, 0, -3]}],\n"
+    " \"supports\": [{\"joint\": 0, \"type\": \"pinned\"}, {\"joint\": 8, \"type\": \"sliding\", \"normal\": [0, 0, 1]}],\n"
+    " \"deployment\": \"torque\"}\n";
+
+static cs_status run_loads_parse(void *ctx, cs_error *err)
+{
+    (void)ctx;
+    cs_loads_file *f = cs_loads_file_parse(loads_text, "loads.json", err);
+    cs_status st = f ? CS_OK : err ? err->status : CS_ERR_NOMEM;
+    cs_loads_file_destroy(&f);
+    return st;
+}
+
+typedef struct loads_ctx {
+    cs_linkage *lk;
+    cs_loads_file *f;
+} loads_ctx;
+
+static cs_status run_set_loads(void *ctx, cs_error *err)
+{
+    loads_ctx *c = ctx;
+    cs_status st = cs_linkage_set_loads(c->lk, cs_loads_file_loads(c->f), err);
+    cs_linkage_set_loads(c->lk, NULL, NULL);
+    return st;
+}
+
+static void oom_loads(void **state)
+{
+    (void)state;
+    oom_case c = {"cs_loads_file_parse", NULL, run_loads_parse, NULL, NULL, 0, true};
+    oom_loop(&c, NULL);
+    cs_test_net g = cs_test_rhombic_net();
+    loads_ctx lc = {cs_test_net_linkage(&g), cs_loads_file_parse(loads_text, "loads.json", NULL)};
+    assert_non_null(lc.f);
+    oom_case s = {"cs_linkage_set_loads", NULL, run_set_loads, NULL, NULL, 0, false};
+    oom_loop(&s, &lc);
+    cs_loads_file_destroy(&lc.f);
+    cs_linkage_destroy(&lc.lk);
+}
+
 static void oom_files(void **state)
 {
     (void)state;
@@ -1859,6 +1906,7 @@ int test_oom_run(void)
         cmocka_unit_test_teardown(oom_design_family, oom_teardown),
         cmocka_unit_test_teardown(oom_design_opt, oom_teardown),
         cmocka_unit_test_teardown(oom_optimizer, oom_teardown),
+        cmocka_unit_test_teardown(oom_loads, oom_teardown),
         cmocka_unit_test_teardown(oom_files, oom_teardown),
     };
     return cmocka_run_group_tests_name("oom", tests, NULL, NULL);

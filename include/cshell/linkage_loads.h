@@ -1,5 +1,5 @@
-/* cshell — external loads and sliding supports on a linkage (thesis §3.8 "structural analysis";
- * docs/equations.md "Loads").
+/* cshell — external loads and sliding supports on a linkage (thesis §5.9 names external loads in
+ * the equilibrium as future work; docs/equations.md "Loads on a linkage").
  *
  * Design note. Loads are linear potentials, like the rod scenario's (cshell/rod.h), set on the
  * linkage as one more energy term, scaled by a load factor λ (for load ramps):
@@ -124,7 +124,7 @@ typedef enum cs_deployment_hold {
 cs_status cs_linkage_support_mask(const cs_linkage *lk, int64_t nsupports, const cs_linkage_support *supports,
                                   cs_deployment_hold hold, bool *fixed, cs_error *err);
 
-/* Load ramp (thesis §3.8): the load factor λ grows from the linkage's current one in steps, each
+/* Load ramp: the load factor λ grows from the linkage's current one in steps, each
  * step an equilibrium solve from the last stable one, until the lowest eigenvalue of the reduced
  * Hessian (unit-mass metric, cshell/linkage_modes.h) is no longer positive (a bifurcation or a
  * limit point: the critical load), the largest von Mises stress exceeds a limit, or λ reaches
