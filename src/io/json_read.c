@@ -1,6 +1,8 @@
 /* Strict JSON reading with path-named errors (see json_read.h). */
 #include "io/json_read.h"
 
+#include "cshell/io.h"
+
 #include <inttypes.h>
 #include <math.h>
 #include <pthread.h>
@@ -445,4 +447,35 @@ cs_status csi_json_vector(csi_json_reader *r, const json_t *obj, const char *key
                        double *out)
 {
     return jr_key(r, obj, key, required, jr_check_vector_value, out, &n);
+}
+
+void *csi_json_read_text(const char *text, const char *source, const char *fallback, csi_json_doc_fn read,
+                         cs_error *err)
+{
+    const char *src = source ? source : fallback;
+    if (!text) {
+        cs_error_set(err, CS_ERR_INVALID, "%s: text is NULL", src);
+        return NULL;
+    }
+    csi_json_use_allocator();
+    csi_json_reader r;
+    csi_json_init(&r, src, err);
+    json_t *root = csi_json_parse(&r, text);
+    if (!root) return NULL;
+    void *out = read(&r, root);
+    json_decref(root);
+    return out;
+}
+
+void *csi_json_read_path(const char *path, const char *what, csi_json_doc_fn read, cs_error *err)
+{
+    if (!path) {
+        cs_error_set(err, CS_ERR_INVALID, "%s: path is NULL", what);
+        return NULL;
+    }
+    char *text = cs_read_file(path, NULL, err);
+    if (!text) return NULL;
+    void *out = csi_json_read_text(text, path, path, read, err);
+    cs_free(text);
+    return out;
 }

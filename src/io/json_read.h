@@ -39,6 +39,14 @@ char *csi_json_dump(json_t *root, size_t flags, uint64_t failures, const char *w
 void csi_json_init(csi_json_reader *r, const char *source, cs_error *err);
 /* Parse text; a syntax error is reported with its line and column (CS_ERR_PARSE). */
 json_t *csi_json_parse(csi_json_reader *r, const char *text);
+/* A reader of a whole document: the object it makes from root (NULL with r's error set). */
+typedef void *(*csi_json_doc_fn)(csi_json_reader *r, const json_t *root);
+/* read's object from text (source names it in messages, fallback when NULL): CS_ERR_INVALID for a
+ * NULL text, the parse error, or read's; the parsed tree is released after. */
+void *csi_json_read_text(const char *text, const char *source, const char *fallback, csi_json_doc_fn read,
+                         cs_error *err);
+/* The same from the file path (its name the source; what names the reader when path is NULL). */
+void *csi_json_read_path(const char *path, const char *what, csi_json_doc_fn read, cs_error *err);
 /* Append ".key" (or "key" at the top level) to the path; returns the mark for csi_json_pop. */
 size_t csi_json_push_key(csi_json_reader *r, const char *key);
 /* Append "[i]" to the path; returns the mark for csi_json_pop. */

@@ -17,7 +17,6 @@ struct cs_loads_file {
     cs_linkage_sliding *sliding;
     cs_linkage_support *supports;
     int64_t nsupports;
-    int64_t *sliding_support; /* nsliding: the support entry of each sliding plane */
     cs_deployment_hold hold;
 };
 
@@ -26,21 +25,9 @@ void cs_loads_file_destroy(cs_loads_file **f)
     if (!f || !*f) return;
     cs_loads_file *l = *f;
     cs_free(l->source), cs_free(l->joint), cs_free(l->vertex), cs_free(l->rod), cs_free(l->sliding);
-    cs_free(l->supports), cs_free(l->sliding_support);
+    cs_free(l->supports);
     cs_free(l);
     *f = NULL;
-}
-
-/* root[key]: an optional array; *n its length and *out a zeroed array of that many records. */
-static cs_status read_list(csi_json_reader *r, const json_t *root, const char *key, size_t size, const json_t **arr,
-                           int64_t *n, void **out)
-{
-    *arr = NULL, *n = 0;
-    cs_status st = csi_json_array(r, root, key, false, arr);
-    if (st != CS_OK || !*arr || json_array_size(*arr) == 0) return st;
-    *n = (int64_t)json_array_size(*arr);
-    if (!(*out = cs_calloc((size_t)*n, size))) return csi_scn_nomem(r);
-    return CS_OK;
 }
 
 /* An index >= 0 (its upper bound comes from the linkage, cs_loads_file_check). */
@@ -48,6 +35,32 @@ static cs_status read_index(csi_json_reader *r, const json_t *v, const char *key
 {
     cs_status st = csi_json_integer(r, v, key, true, -INT64_MAX / 16, INT64_MAX / 16, out);
     if (st == CS_OK && *out < 0) st = csi_json_fail_key(r, key, CS_ERR_INVALID, "%lld is not an index (>= 0)", (long long)*out);
+    return st;
+}
+
+/* Reader of entry k (an object with the list's keys) into f. */
+typedef cs_status (*item_fn)(csi_json_reader *r, const json_t *v, cs_loads_file *f, int64_t k);
+
+/* The optional array root[key] of objects with the given keys: *n entries in a zeroed array *out of
+ * records of that size, each read by item. */
+static cs_status read_items(csi_json_reader *r, const json_t *root, const char *key, const char *const *keys,
+                            size_t size, int64_t *n, void **out, cs_loads_file *f, item_fn item)
+{
+    const json_t *arr = NULL;
+    *n = 0;
+    cs_status st = csi_json_array(r, root, key, false, &arr);
+    if (st != CS_OK || !arr || json_array_size(arr) == 0) return st;
+    if (!(*out = cs_calloc(json_array_size(arr), size))) return csi_scn_nomem(r);
+    *n = (int64_t)json_array_size(arr);
+    size_t mark = csi_json_push_key(r, key);
+    for (int64_t k = 0; k < *n && st == CS_OK; ++k) {
+        const json_t *v = json_array_get(arr, (size_t)k);
+        size_t m = csi_json_push_index(r, (size_t)k);
+        st = csi_json_check_object(r, v, keys);
+        if (st == CS_OK) st = item(r, v, f, k);
+        csi_json_pop(r, m);
+    }
+    csi_json_pop(r, mark);
     return st;
 }
 
@@ -72,109 +85,74 @@ static cs_status read_self_weight(csi_json_reader *r, const json_t *root, cs_loa
     return st;
 }
 
-static cs_status read_joint_loads(csi_json_reader *r, const json_t *root, cs_loads_file *f)
+static cs_status joint_load(csi_json_reader *r, const json_t *v, cs_loads_file *f, int64_t k)
 {
-    const json_t *a;
-    cs_status st = read_list(r, root, "joint_loads", sizeof *f->joint, &a, &f->loads.njoint, (void **)&f->joint);
-    static const char *const keys[] = {"joint", "force", "couple", NULL};
-    size_t mark = csi_json_push_key(r, "joint_loads");
-    for (int64_t k = 0; k < f->loads.njoint && st == CS_OK; ++k) {
-        const json_t *v = json_array_get(a, (size_t)k);
-        size_t m = csi_json_push_index(r, (size_t)k);
-        st = csi_json_check_object(r, v, keys);
-        if (st == CS_OK) st = read_index(r, v, "joint", &f->joint[k].joint);
-        if (st == CS_OK) st = csi_json_vector(r, v, "force", false, 3, f->joint[k].force);
-        if (st == CS_OK) st = csi_json_vector(r, v, "couple", false, 3, f->joint[k].couple);
-        if (st == CS_OK && !json_object_get(v, "force") && !json_object_get(v, "couple"))
-            st = csi_json_fail(r, CS_ERR_PARSE, "give a 'force', a 'couple' or both");
-        csi_json_pop(r, m);
-    }
-    csi_json_pop(r, mark);
-    f->loads.joint = f->joint;
+    cs_status st = read_index(r, v, "joint", &f->joint[k].joint);
+    if (st == CS_OK) st = csi_json_vector(r, v, "force", false, 3, f->joint[k].force);
+    if (st == CS_OK) st = csi_json_vector(r, v, "couple", false, 3, f->joint[k].couple);
+    if (st == CS_OK && !json_object_get(v, "force") && !json_object_get(v, "couple"))
+        st = csi_json_fail(r, CS_ERR_PARSE, "give a 'force', a 'couple' or both");
     return st;
 }
 
-static cs_status read_vertex_loads(csi_json_reader *r, const json_t *root, cs_loads_file *f)
+static cs_status vertex_load(csi_json_reader *r, const json_t *v, cs_loads_file *f, int64_t k)
 {
-    const json_t *a;
-    cs_status st = read_list(r, root, "vertex_loads", sizeof *f->vertex, &a, &f->loads.nvertex, (void **)&f->vertex);
-    static const char *const keys[] = {"segment", "vertex", "force", NULL};
-    size_t mark = csi_json_push_key(r, "vertex_loads");
-    for (int64_t k = 0; k < f->loads.nvertex && st == CS_OK; ++k) {
-        const json_t *v = json_array_get(a, (size_t)k);
-        size_t m = csi_json_push_index(r, (size_t)k);
-        st = csi_json_check_object(r, v, keys);
-        if (st == CS_OK) st = read_index(r, v, "segment", &f->vertex[k].segment);
-        if (st == CS_OK) st = read_index(r, v, "vertex", &f->vertex[k].vertex);
-        if (st == CS_OK) st = csi_json_vector(r, v, "force", true, 3, f->vertex[k].force);
-        csi_json_pop(r, m);
-    }
-    csi_json_pop(r, mark);
-    f->loads.vertex = f->vertex;
-    return st;
+    cs_status st = read_index(r, v, "segment", &f->vertex[k].segment);
+    if (st == CS_OK) st = read_index(r, v, "vertex", &f->vertex[k].vertex);
+    return st == CS_OK ? csi_json_vector(r, v, "force", true, 3, f->vertex[k].force) : st;
 }
 
-static cs_status read_distributed(csi_json_reader *r, const json_t *root, cs_loads_file *f)
+static cs_status rod_load(csi_json_reader *r, const json_t *v, cs_loads_file *f, int64_t k)
 {
-    const json_t *a;
-    cs_status st = read_list(r, root, "distributed_loads", sizeof *f->rod, &a, &f->loads.nrod, (void **)&f->rod);
-    static const char *const keys[] = {"rod", "load", NULL};
-    size_t mark = csi_json_push_key(r, "distributed_loads");
-    for (int64_t k = 0; k < f->loads.nrod && st == CS_OK; ++k) {
-        const json_t *v = json_array_get(a, (size_t)k);
-        size_t m = csi_json_push_index(r, (size_t)k);
-        f->rod[k].rod = -1; /* every rod */
-        st = csi_json_check_object(r, v, keys);
-        if (st == CS_OK && json_object_get(v, "rod")) st = read_index(r, v, "rod", &f->rod[k].rod);
-        if (st == CS_OK) st = csi_json_vector(r, v, "load", true, 3, f->rod[k].load);
-        csi_json_pop(r, m);
-    }
-    csi_json_pop(r, mark);
-    f->loads.rod = f->rod;
-    return st;
+    f->rod[k].rod = -1; /* every rod */
+    cs_status st = json_object_get(v, "rod") ? read_index(r, v, "rod", &f->rod[k].rod) : CS_OK;
+    return st == CS_OK ? csi_json_vector(r, v, "load", true, 3, f->rod[k].load) : st;
 }
 
-static cs_status read_supports(csi_json_reader *r, const json_t *root, cs_loads_file *f)
+static cs_status support(csi_json_reader *r, const json_t *v, cs_loads_file *f, int64_t k)
 {
-    const json_t *a;
-    cs_status st = read_list(r, root, "supports", sizeof *f->supports, &a, &f->nsupports, (void **)&f->supports);
-    if (st == CS_OK && f->nsupports > 0) {
-        f->sliding = cs_calloc((size_t)f->nsupports, sizeof *f->sliding);
-        f->sliding_support = cs_calloc((size_t)f->nsupports, sizeof *f->sliding_support);
-        if (!f->sliding || !f->sliding_support) st = csi_scn_nomem(r);
-    }
-    static const char *const keys[] = {"joint", "type", "normal", NULL};
     static const char *const kinds[] = {"fixed", "pinned", "sliding", NULL};
-    size_t mark = csi_json_push_key(r, "supports");
-    for (int64_t k = 0; k < f->nsupports && st == CS_OK; ++k) {
-        const json_t *v = json_array_get(a, (size_t)k);
-        cs_linkage_support *s = &f->supports[k];
-        size_t m = csi_json_push_index(r, (size_t)k);
-        int kind = 0;
-        st = csi_json_check_object(r, v, keys);
-        if (st == CS_OK) st = read_index(r, v, "joint", &s->joint);
-        if (st == CS_OK) st = csi_scn_read_word(r, v, "type", kinds, &kind);
-        s->kind = (cs_support_kind)kind;
-        bool has_normal = json_object_get(v, "normal") != NULL;
-        if (st == CS_OK && has_normal != (s->kind == CS_SUPPORT_SLIDING))
-            st = csi_json_fail(r, CS_ERR_PARSE, "a 'normal' is required for type 'sliding' and only there");
-        if (st == CS_OK && has_normal) st = csi_json_vector(r, v, "normal", true, 3, s->normal);
-        if (st == CS_OK && has_normal && !(fabs(s->normal[0]) + fabs(s->normal[1]) + fabs(s->normal[2]) > 0))
-            st = csi_json_fail_key(r, "normal", CS_ERR_INVALID, "must be a non-zero vector");
-        if (st == CS_OK && has_normal) {
-            int64_t i = f->loads.nsliding++;
-            f->sliding[i].joint = s->joint;
-            memcpy(f->sliding[i].normal, s->normal, sizeof s->normal);
-            f->sliding_support[i] = k;
-        }
-        for (int64_t j = 0; j < k && st == CS_OK; ++j)
-            if (f->supports[j].joint == s->joint)
-                st = csi_json_fail_key(r, "joint", CS_ERR_INVALID, "joint %lld is already supported (supports[%lld])",
-                                       (long long)s->joint, (long long)j);
-        csi_json_pop(r, m);
+    cs_linkage_support *s = &f->supports[k];
+    int kind = 0;
+    cs_status st = read_index(r, v, "joint", &s->joint);
+    if (st == CS_OK) st = csi_scn_read_word(r, v, "type", kinds, &kind);
+    s->kind = (cs_support_kind)kind;
+    bool has_normal = json_object_get(v, "normal") != NULL;
+    if (st == CS_OK && has_normal != (s->kind == CS_SUPPORT_SLIDING))
+        st = csi_json_fail(r, CS_ERR_PARSE, "a 'normal' is required for type 'sliding' and only there");
+    if (st == CS_OK && has_normal) st = csi_json_vector(r, v, "normal", true, 3, s->normal);
+    if (st == CS_OK && has_normal && !(fabs(s->normal[0]) + fabs(s->normal[1]) + fabs(s->normal[2]) > 0))
+        st = csi_json_fail_key(r, "normal", CS_ERR_INVALID, "must be a non-zero vector");
+    if (st == CS_OK && has_normal) {
+        int64_t i = f->loads.nsliding++;
+        f->sliding[i].joint = s->joint;
+        memcpy(f->sliding[i].normal, s->normal, sizeof s->normal);
     }
-    csi_json_pop(r, mark);
-    f->loads.sliding = f->sliding;
+    for (int64_t j = 0; j < k && st == CS_OK; ++j)
+        if (f->supports[j].joint == s->joint)
+            st = csi_json_fail_key(r, "joint", CS_ERR_INVALID, "joint %lld is already supported (supports[%lld])",
+                                   (long long)s->joint, (long long)j);
+    return st;
+}
+
+static cs_status read_lists(csi_json_reader *r, const json_t *root, cs_loads_file *f)
+{
+    static const char *const jk[] = {"joint", "force", "couple", NULL}, *const vk[] = {"segment", "vertex", "force", NULL},
+                             *const rk[] = {"rod", "load", NULL}, *const sk[] = {"joint", "type", "normal", NULL};
+    cs_status st = read_items(r, root, "joint_loads", jk, sizeof *f->joint, &f->loads.njoint, (void **)&f->joint, f,
+                              joint_load);
+    if (st == CS_OK)
+        st = read_items(r, root, "vertex_loads", vk, sizeof *f->vertex, &f->loads.nvertex, (void **)&f->vertex, f,
+                        vertex_load);
+    if (st == CS_OK)
+        st = read_items(r, root, "distributed_loads", rk, sizeof *f->rod, &f->loads.nrod, (void **)&f->rod, f, rod_load);
+    /* every support may be sliding: room for each before they are read */
+    const json_t *sup = json_object_get(root, "supports");
+    size_t ns = json_is_array(sup) ? json_array_size(sup) : 0;
+    if (st == CS_OK && ns > 0 && !(f->sliding = cs_calloc(ns, sizeof *f->sliding))) st = csi_scn_nomem(r);
+    if (st == CS_OK)
+        st = read_items(r, root, "supports", sk, sizeof *f->supports, &f->nsupports, (void **)&f->supports, f, support);
+    f->loads.joint = f->joint, f->loads.vertex = f->vertex, f->loads.rod = f->rod, f->loads.sliding = f->sliding;
     return st;
 }
 
@@ -199,10 +177,7 @@ static cs_loads_file *read_loads(csi_json_reader *r, const json_t *root)
     if (st == CS_OK) st = csi_json_string(r, root, "name", false, &text);
     if (st == CS_OK) st = csi_json_string(r, root, "description", false, &text);
     if (st == CS_OK) st = read_self_weight(r, root, f);
-    if (st == CS_OK) st = read_joint_loads(r, root, f);
-    if (st == CS_OK) st = read_vertex_loads(r, root, f);
-    if (st == CS_OK) st = read_distributed(r, root, f);
-    if (st == CS_OK) st = read_supports(r, root, f);
+    if (st == CS_OK) st = read_lists(r, root, f);
     int hold = CS_HOLD_LOCKED;
     if (st == CS_OK && json_object_get(root, "deployment")) st = csi_scn_read_word(r, root, "deployment", holds, &hold);
     f->hold = (cs_deployment_hold)hold;
@@ -210,34 +185,16 @@ static cs_loads_file *read_loads(csi_json_reader *r, const json_t *root)
     return f;
 }
 
+static void *read_loads_doc(csi_json_reader *r, const json_t *root) { return read_loads(r, root); }
+
 cs_loads_file *cs_loads_file_parse(const char *text, const char *source, cs_error *err)
 {
-    const char *src = source ? source : "<loads>";
-    if (!text) {
-        cs_error_set(err, CS_ERR_INVALID, "%s: text is NULL", src);
-        return NULL;
-    }
-    csi_json_use_allocator();
-    csi_json_reader r;
-    csi_json_init(&r, src, err);
-    json_t *root = csi_json_parse(&r, text);
-    if (!root) return NULL;
-    cs_loads_file *f = read_loads(&r, root);
-    json_decref(root);
-    return f;
+    return csi_json_read_text(text, source, "<loads>", read_loads_doc, err);
 }
 
 cs_loads_file *cs_loads_file_load(const char *path, cs_error *err)
 {
-    if (!path) {
-        cs_error_set(err, CS_ERR_INVALID, "loads: path is NULL");
-        return NULL;
-    }
-    char *text = cs_read_file(path, NULL, err);
-    if (!text) return NULL;
-    cs_loads_file *f = cs_loads_file_parse(text, path, err);
-    cs_free(text);
-    return f;
+    return csi_json_read_path(path, "loads", read_loads_doc, err);
 }
 
 const cs_linkage_loads *cs_loads_file_loads(const cs_loads_file *f) { return &f->loads; }

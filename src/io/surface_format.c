@@ -147,34 +147,16 @@ static cs_surface *read_surface(csi_json_reader *r, const json_t *root)
     return s;
 }
 
+static void *read_surface_doc(csi_json_reader *r, const json_t *root) { return read_surface(r, root); }
+
 cs_surface *cs_surface_parse(const char *text, const char *source, cs_error *err)
 {
-    const char *src = source ? source : "<surface>";
-    if (!text) {
-        cs_error_set(err, CS_ERR_INVALID, "%s: text is NULL", src);
-        return NULL;
-    }
-    csi_json_use_allocator();
-    csi_json_reader r;
-    csi_json_init(&r, src, err);
-    json_t *root = csi_json_parse(&r, text);
-    if (!root) return NULL;
-    cs_surface *s = read_surface(&r, root);
-    json_decref(root);
-    return s;
+    return csi_json_read_text(text, source, "<surface>", read_surface_doc, err);
 }
 
 cs_surface *cs_surface_load(const char *path, cs_error *err)
 {
-    if (!path) {
-        cs_error_set(err, CS_ERR_INVALID, "surface: path is NULL");
-        return NULL;
-    }
-    char *text = cs_read_file(path, NULL, err);
-    if (!text) return NULL;
-    cs_surface *s = cs_surface_parse(text, path, err);
-    cs_free(text);
-    return s;
+    return csi_json_read_path(path, "surface", read_surface_doc, err);
 }
 
 /* ---------------------------------------------------------------------------------- */
