@@ -8,10 +8,12 @@
 #include <strings.h>
 
 #include "cshell/deploy.h"
+#include "cshell/deployed_export.h"
 #include "cshell/design_format.h"
 #include "cshell/linkage_format.h"
 #include "cshell/linkage_picture.h"
 #include "cshell/mesh_export.h"
+#include "cshell/plot.h"
 #include "commands.h"
 
 static const char cs_deploy_help[] =
@@ -23,7 +25,9 @@ static const char cs_deploy_help[] =
     "goes to stderr.\n\n"
     "options:\n"
     "  -o, --output DIR    output directory (created): deployed.json, deployment.csv,\n"
-    "                      deployed.obj, deployed.ply, flat.png, deployed.png\n"
+    "                      deployed.obj (named beam groups, centrelines, joints),\n"
+    "                      deployed.ply, deployed.dxf, deployed.glb, joints.csv,\n"
+    "                      flat.png, deployed.png, deployment.png\n"
     "      --angle DEG     target average opening angle, in (0, 180)\n"
     "      --delta DEG     change of the average opening angle (either one; default: the\n"
     "                      file's deployment settings)\n"
@@ -180,9 +184,11 @@ static bool cs_deploy_progress_line(void *ctx, int step, int nsteps, const cs_de
 /* Outputs */
 
 /* The outputs, in the order they are listed in docs/cli.md; OUTDIR holds them as one set. */
-enum { CS_OUT_JSON, CS_OUT_CSV, CS_OUT_OBJ, CS_OUT_PLY, CS_OUT_FLAT, CS_OUT_DEPLOYED, CS_OUT_COUNT };
+enum { CS_OUT_JSON, CS_OUT_CSV, CS_OUT_OBJ, CS_OUT_PLY, CS_OUT_DXF, CS_OUT_GLB, CS_OUT_JOINTS, CS_OUT_FLAT,
+       CS_OUT_DEPLOYED, CS_OUT_CURVES, CS_OUT_COUNT };
 static const char *const cs_deploy_outputs[CS_OUT_COUNT + 1] = {
-    "deployed.json", "deployment.csv", "deployed.obj", "deployed.ply", "flat.png", "deployed.png", NULL};
+    "deployed.json", "deployment.csv", "deployed.obj", "deployed.ply", "deployed.dxf", "deployed.glb", "joints.csv",
+    "flat.png", "deployed.png", "deployment.png", NULL};
 
 static cs_status cs_deploy_csv(const char *path, const cs_deploy_step *rows, int nrows, cs_error *err)
 {
@@ -196,6 +202,49 @@ static cs_status cs_deploy_csv(const char *path, const cs_deploy_step *rows, int
                          r->iterations, k == 0 ? "" : r->stable ? "true" : "false");
     }
     return cs_atomic_commit(&f, err);
+}
+
+/* deployment.png: energy, torque and max von Mises stress against the opening angle (the rows of
+ * deployment.csv), one panel each; steps that end unstable and steps that switched branches at a
+ * critical point are ringed (two points-only series per panel). */
+static cs_status cs_deploy_curves(const char *path, const char *name, const cs_deploy_step *rows, int nrows,
+                                  cs_error *err)
+{
+    double *v = cs_malloc(sizeof(double) * 6 * (size_t)nrows);
+    if (!v) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    double *x = v, *y[3] = {v + nrows, v + 2 * nrows, v + 3 * nrows}, *unstable = v + 4 * nrows, *branch = v + 5 * nrows;
+    for (int k = 0; k < nrows; ++k) {
+        const cs_deploy_step *r = &rows[k];
+        x[k] = r->alpha_bar / CS_DEG, y[0][k] = r->energy, y[1][k] = r->torque, y[2][k] = r->max_von_mises * 1e-6;
+        unstable[k] = k > 0 && !r->stable ? 1 : NAN; /* step 0 is the start: no stability verdict */
+        branch[k] = r->branch != 0 ? 1 : NAN;
+    }
+    static const char *const ylabels[3] = {"energy (J)", "torque (N m)", "max von Mises (MPa)"};
+    static const double line[3] = {0.1, 0.35, 0.7}, red[3] = {0.85, 0.1, 0.1}, violet[3] = {0.55, 0.2, 0.75};
+    cs_plot_series s[3][3];
+    double *fy = cs_malloc(sizeof(double) * 6 * (size_t)nrows);
+    if (!fy) {
+        cs_free(v);
+        return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    }
+    cs_plot_panel panels[3];
+    char title[160];
+    snprintf(title, sizeof title, "deployment of %s", name);
+    for (int p = 0; p < 3; ++p) {
+        double *fu = fy + 2 * p * nrows, *fb = fu + nrows;
+        for (int k = 0; k < nrows; ++k) fu[k] = unstable[k] * y[p][k], fb[k] = branch[k] * y[p][k];
+        s[p][0] = (cs_plot_series){NULL, nrows, x, y[p], {line[0], line[1], line[2]}, false};
+        s[p][1] = (cs_plot_series){p == 0 ? "not stable" : NULL, nrows, x, fu, {red[0], red[1], red[2]}, true};
+        s[p][2] = (cs_plot_series){p == 0 ? "branch switch" : NULL, nrows, x, fb, {violet[0], violet[1], violet[2]},
+                                   true};
+        panels[p] = (cs_plot_panel){s[p], 3, cs_plot_def_default()};
+        panels[p].def.title = p == 0 ? title : NULL;
+        panels[p].def.ylabel = ylabels[p];
+        panels[p].def.xlabel = p == 2 ? "average opening angle (deg)" : NULL;
+    }
+    cs_status st = cs_plot_panels_png(path, panels, 3, 900, 960, err);
+    cs_free(fy), cs_free(v);
+    return st;
 }
 
 /* The linkage's accepted state coloured by its vertex stresses. */
@@ -230,6 +279,20 @@ typedef struct cs_deploy_run {
     int nrows;
 } cs_deploy_run;
 
+/* The design's name for titles: the file's "name", else the input's file name without its extension. */
+static void cs_deploy_name(const cs_deploy_run *r, char *buf, size_t size)
+{
+    const char *name = cs_linkage_file_name(r->file);
+    if (name && *name) {
+        snprintf(buf, size, "%s", name);
+        return;
+    }
+    const char *base = strrchr(r->a->input, '/');
+    snprintf(buf, size, "%s", base ? base + 1 : r->a->input);
+    char *dot = strrchr(buf, '.');
+    if (dot && dot != buf) *dot = 0;
+}
+
 static cs_status cs_deploy_write(cs_deploy_run *r, const cs_linkage_deployment *dep, cs_error *err)
 {
     cs_linkage *lk = r->lk;
@@ -238,8 +301,14 @@ static cs_status cs_deploy_write(cs_deploy_run *r, const cs_linkage_deployment *
     if (st == CS_OK) st = cs_linkage_file_write(r->file, lk, dep, cs_atomic_dir_file(r->out, CS_OUT_JSON), err);
     if (st == CS_OK) st = cs_deploy_csv(cs_atomic_dir_file(r->out, CS_OUT_CSV), r->rows, r->nrows, err);
     const cs_section *sec = cs_linkage_file_section(r->file);
-    if (st == CS_OK) st = cs_export_linkage_mesh(cs_atomic_dir_file(r->out, CS_OUT_OBJ), lk, NULL, sec, r->vm, err);
+    if (st == CS_OK)
+        st = cs_deployed_export(lk, sec, r->vm, cs_atomic_dir_file(r->out, CS_OUT_OBJ),
+                                cs_atomic_dir_file(r->out, CS_OUT_DXF), cs_atomic_dir_file(r->out, CS_OUT_GLB),
+                                cs_atomic_dir_file(r->out, CS_OUT_JOINTS), err);
     if (st == CS_OK) st = cs_export_linkage_mesh(cs_atomic_dir_file(r->out, CS_OUT_PLY), lk, NULL, sec, r->vm, err);
+    char name[128];
+    cs_deploy_name(r, name, sizeof name);
+    if (st == CS_OK) st = cs_deploy_curves(cs_atomic_dir_file(r->out, CS_OUT_CURVES), name, r->rows, r->nrows, err);
     char sub[160];
     const cs_deploy_step *last = &r->rows[r->nrows - 1];
     snprintf(sub, sizeof sub, "average opening angle %.2f deg, max von Mises %.4g MPa", last->alpha_bar * 180 / CS_PI,

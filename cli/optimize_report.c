@@ -250,10 +250,10 @@ cs_status cs_opt_write_plot(const char *path, const cs_design_optimize_row *rows
         x[k] = (double)rows[k].iteration, J[k] = rows[k].objective, E[k] = rows[k].energy_term,
         T[k] = rows[k].target_term, R[k] = rows[k].regularization;
     cs_plot_series s[4] = {
-        {"objective J", n, x, J, {0.1, 0.1, 0.1}},
-        {"E / E0", n, x, E, {0.85, 0.33, 0.1}},
-        {"target term", n, x, T, {0.0, 0.45, 0.7}},
-        {"regularization", n, x, R, {0.0, 0.6, 0.5}},
+        {"objective J", n, x, J, {0.1, 0.1, 0.1}, false},
+        {"E / E0", n, x, E, {0.85, 0.33, 0.1}, false},
+        {"target term", n, x, T, {0.0, 0.45, 0.7}, false},
+        {"regularization", n, x, R, {0.0, 0.6, 0.5}, false},
     };
     cs_plot_def d = cs_plot_def_default();
     d.title = "design optimization", d.xlabel = "iteration", d.ylabel = "value", d.log_y = true;

@@ -1025,7 +1025,7 @@ static cs_status run_plot_png(void *ctx, cs_error *err)
     char path[128];
     snprintf(path, sizeof path, "%s/plot.png", c->out);
     static const double x[4] = {0, 1, 2, 3}, y[4] = {1, 0.1, NAN, 0.002};
-    cs_plot_series s[2] = {{"J", 4, x, y, {0, 0, 1}}, {NULL, 4, x, x, {-1, -1, -1}}};
+    cs_plot_series s[2] = {{"J", 4, x, y, {0, 0, 1}, false}, {NULL, 4, x, x, {-1, -1, -1}, false}};
     cs_plot_def def = cs_plot_def_default();
     def.width = 160, def.height = 120, def.title = "title", def.xlabel = "x", def.ylabel = "y", def.log_y = true;
     return cs_plot_png(path, s, 2, &def, err);

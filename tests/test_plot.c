@@ -190,8 +190,8 @@ static void plot_series_are_drawn_in_their_colours(void **state)
     double x[101], up[101], down[101];
     for (int k = 0; k <= 100; ++k) x[k] = 0.1 * k, down[k] = 10 - x[k];
     for (int k = 0; k <= 10; ++k) up[k] = k;
-    cs_plot_series s[2] = {{NULL, 11, up, up, {rising_rgb[0], rising_rgb[1], rising_rgb[2]}},
-                           {NULL, 101, x, down, {falling_rgb[0], falling_rgb[1], falling_rgb[2]}}};
+    cs_plot_series s[2] = {{NULL, 11, up, up, {rising_rgb[0], rising_rgb[1], rising_rgb[2]}, false},
+                           {NULL, 101, x, down, {falling_rgb[0], falling_rgb[1], falling_rgb[2]}, false}};
     cs_plot_def def = cs_plot_def_default();
     def.title = "two lines";
     def.xlabel = "iteration";
@@ -233,7 +233,7 @@ static void plot_series_are_drawn_in_their_colours(void **state)
     /* markers on the 11-point series: the same line with 51 points (no markers) has fewer pixels */
     double fine[51];
     for (int k = 0; k <= 50; ++k) fine[k] = 0.2 * k;
-    cs_plot_series plain = {NULL, 51, fine, fine, {rising_rgb[0], rising_rgb[1], rising_rgb[2]}};
+    cs_plot_series plain = {NULL, 51, fine, fine, {rising_rgb[0], rising_rgb[1], rising_rgb[2]}, false};
     color_hits with = plot_and_find("marked.png", s, 1, &def, rising_rgb);
     color_hits without = plot_and_find("plain.png", &plain, 1, &def, rising_rgb);
     printf("    11 points with markers: %ld pixels; 51 points without: %ld\n", with.count, without.count);
@@ -245,7 +245,7 @@ static void plot_automatic_colours_come_from_the_colour_map(void **state)
 {
     (void)state;
     const double x[3] = {1, 2, 3}, y[3] = {1, 4, 2};
-    cs_plot_series s[2] = {{"a", 3, x, y, {-1, -1, -1}}, {"b", 3, x, x, {-1, -1, -1}}};
+    cs_plot_series s[2] = {{"a", 3, x, y, {-1, -1, -1}, false}, {"b", 3, x, x, {-1, -1, -1}, false}};
     double lo[3], hi[3];
     cs_render_colormap(0, lo);
     cs_render_colormap(1, hi);
@@ -265,13 +265,13 @@ static void plot_degenerate_data_writes_a_png(void **state)
     const double xs[6] = {0, 1, 2, 3, 4, 5}, flat[6] = {7, 7, 7, 7, 7, 7}, negative[6] = {0, -1, -2, -3, -4, -5};
     const double holes[6] = {NAN, 1, INFINITY, 3, -INFINITY, NAN}, bad_x[6] = {NAN, 1, 2, INFINITY, 4, 5};
     const double huge[6] = {-DBL_MAX, DBL_MAX, 0, DBL_MAX, -DBL_MAX, 1e-300};
-    cs_plot_series one = {NULL, 1, &one_x, &one_y, {c[0], c[1], c[2]}};
-    cs_plot_series same = {NULL, 6, xs, flat, {c[0], c[1], c[2]}};
-    cs_plot_series empty = {NULL, 0, NULL, NULL, {-1, -1, -1}};
-    cs_plot_series nonpos = {NULL, 6, xs, negative, {c[0], c[1], c[2]}};
-    cs_plot_series gaps = {NULL, 6, xs, holes, {c[0], c[1], c[2]}};
-    cs_plot_series gaps_x = {NULL, 6, bad_x, xs, {c[0], c[1], c[2]}};
-    cs_plot_series extreme = {NULL, 6, xs, huge, {c[0], c[1], c[2]}};
+    cs_plot_series one = {NULL, 1, &one_x, &one_y, {c[0], c[1], c[2]}, false};
+    cs_plot_series same = {NULL, 6, xs, flat, {c[0], c[1], c[2]}, false};
+    cs_plot_series empty = {NULL, 0, NULL, NULL, {-1, -1, -1}, false};
+    cs_plot_series nonpos = {NULL, 6, xs, negative, {c[0], c[1], c[2]}, false};
+    cs_plot_series gaps = {NULL, 6, xs, holes, {c[0], c[1], c[2]}, false};
+    cs_plot_series gaps_x = {NULL, 6, bad_x, xs, {c[0], c[1], c[2]}, false};
+    cs_plot_series extreme = {NULL, 6, xs, huge, {c[0], c[1], c[2]}, false};
     cs_plot_def lin = cs_plot_def_default(), logy = lin;
     logy.log_y = true;
     /* a point alone (and the isolated points between the gaps) shows as a marker or dot */
@@ -314,7 +314,7 @@ static void plot_bad_arguments_are_invalid(void **state)
 {
     (void)state;
     const double x[2] = {0, 1};
-    cs_plot_series ok = {"s", 2, x, x, {0, 0, 1}};
+    cs_plot_series ok = {"s", 2, x, x, {0, 0, 1}, false};
     cs_plot_def def = cs_plot_def_default();
     int before = test_tmpdir_count(".png");
     const char *path = tmp_path("bad.png");

@@ -5,6 +5,7 @@
 
 #include "cshell/base.h"
 #include "cshell/deploy.h"
+#include "cshell/deployed_export.h"
 #include "cshell/design.h"
 #include "cshell/design_opt.h"
 #include "cshell/design_optimize.h"

@@ -85,6 +85,10 @@ void cs_linkage_file_destroy(cs_linkage_file **f);
 const cs_linkage_def *cs_linkage_file_def(const cs_linkage_file *f);
 /* Stress material of every segment (cs_linkage_file_def(f)->nsegments entries). */
 const cs_stress_material *cs_linkage_file_stress(const cs_linkage_file *f);
+/* The file's "name", or NULL when it has none. */
+const char *cs_linkage_file_name(const cs_linkage_file *f);
+/* The default material's yield stress (Pa, its "yield_stress"), NAN when the file gives none. */
+double cs_linkage_file_yield_stress(const cs_linkage_file *f);
 /* The default section (for swept-solid export). */
 const cs_section *cs_linkage_file_section(const cs_linkage_file *f);
 /* Deployment defaults. */

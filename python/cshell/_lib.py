@@ -340,7 +340,7 @@ class cs_scenario_solve_def(Structure):  # scenario.h
 
 class cs_plot_series(Structure):  # plot.h
     _fields_ = [("label", c_char_p), ("count", c_int64), ("x", POINTER(c_double)), ("y", POINTER(c_double)),
-                ("color", c_double * 3)]
+                ("color", c_double * 3), ("points_only", c_bool)]
 
 
 class cs_plot_def(Structure):  # plot.h

@@ -11,6 +11,7 @@
 
 #include "cshell/io.h"
 #include "fab_internal.h"
+#include "io/dxf_write.h"
 
 static const char *const wr_family_name[2] = {"A", "B"};
 
@@ -285,20 +286,6 @@ cs_status cs_cut_write_svg(const cs_cut_layout *l, const char *path, cs_error *e
 /* ---------------------------------------------------------------------------------- */
 /* DXF */
 
-static void wr_dxf_layer(cs_atomic_file *af, cs_error *err, const char *name, int colour)
-{
-    cs_atomic_printf(af, err, "0\nLAYER\n2\n%s\n70\n0\n62\n%d\n6\nCONTINUOUS\n", name, colour);
-}
-
-static void wr_dxf_polyline(cs_atomic_file *af, cs_error *err, const char *layer, const double *xy, int64_t n,
-                            bool closed)
-{
-    cs_atomic_printf(af, err, "0\nPOLYLINE\n8\n%s\n66\n1\n10\n0.0\n20\n0.0\n30\n0.0\n70\n%d\n", layer, closed ? 1 : 0);
-    for (int64_t i = 0; i < n; ++i)
-        cs_atomic_printf(af, err, "0\nVERTEX\n8\n%s\n10\n%.4f\n20\n%.4f\n30\n0.0\n", layer, xy[2 * i], xy[2 * i + 1]);
-    cs_atomic_printf(af, err, "0\nSEQEND\n8\n%s\n", layer);
-}
-
 typedef struct wr_dxf_ctx {
     cs_atomic_file *af;
     cs_error *err;
@@ -307,7 +294,7 @@ typedef struct wr_dxf_ctx {
 static bool wr_dxf_stroke(void *ctx, const double *xy, int n)
 {
     wr_dxf_ctx *c = ctx;
-    wr_dxf_polyline(c->af, c->err, "ENGRAVE", xy, n, false);
+    csi_dxf_polyline(c->af, c->err, "ENGRAVE", xy, n, 2, false);
     return true;
 }
 
@@ -316,25 +303,21 @@ static cs_status wr_dxf_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cu
 {
     cs_atomic_file *af = cs_atomic_open(path, err);
     if (!af) return err->status;
-    cs_atomic_printf(af, err,
-                     "999\ncshell layout: sheet %" PRId64 " of %" PRId64 ", millimetres, x right, y up from the "
-                     "sheet's lower left corner\n"
-                     "0\nSECTION\n2\nHEADER\n9\n$ACADVER\n1\nAC1009\n9\n$INSUNITS\n70\n4\n"
-                     "9\n$EXTMIN\n10\n0.0\n20\n0.0\n30\n0.0\n9\n$EXTMAX\n10\n%.4f\n20\n%.4f\n30\n0.0\n0\nENDSEC\n"
-                     "0\nSECTION\n2\nTABLES\n"
-                     "0\nTABLE\n2\nLTYPE\n70\n1\n0\nLTYPE\n2\nCONTINUOUS\n70\n0\n3\nSolid line\n72\n65\n73\n0\n40\n0.0\n"
-                     "0\nENDTAB\n0\nTABLE\n2\nLAYER\n70\n4\n",
-                     sheet + 1, l->nsheets ? l->nsheets : 1, l->width, l->height);
-    wr_dxf_layer(af, err, "0", 7);
-    wr_dxf_layer(af, err, "CUT", cs_cut_dxf_colour(sty->cut));
-    wr_dxf_layer(af, err, "ENGRAVE", cs_cut_dxf_colour(sty->engrave));
-    wr_dxf_layer(af, err, "SCORE", cs_cut_dxf_colour(sty->score));
-    cs_atomic_printf(af, err, "0\nENDTAB\n0\nENDSEC\n0\nSECTION\n2\nENTITIES\n");
+    char comment[160];
+    snprintf(comment, sizeof comment, "cshell layout: sheet %" PRId64 " of %" PRId64 ", millimetres, x right, y up "
+             "from the sheet's lower left corner", sheet + 1, l->nsheets ? l->nsheets : 1);
+    const double lo[3] = {0, 0, 0}, hi[3] = {l->width, l->height, 0};
+    csi_dxf_begin(af, err, comment, 4, lo, hi, 4);
+    csi_dxf_layer(af, err, "0", 7);
+    csi_dxf_layer(af, err, "CUT", cs_cut_dxf_colour(sty->cut));
+    csi_dxf_layer(af, err, "ENGRAVE", cs_cut_dxf_colour(sty->engrave));
+    csi_dxf_layer(af, err, "SCORE", cs_cut_dxf_colour(sty->score));
+    csi_dxf_entities(af, err);
     wr_dxf_ctx ctx = {af, err};
     for (int64_t b = 0; b < l->nbeams; ++b) {
         const cs_cut_beam *bm = &l->beams[b];
         if (bm->sheet != sheet) continue;
-        wr_dxf_polyline(af, err, "CUT", bm->outline, bm->npoints, true);
+        csi_dxf_polyline(af, err, "CUT", bm->outline, bm->npoints, 2, true);
         for (int64_t k = 0; k < bm->nholes; ++k)
             cs_atomic_printf(af, err, "0\nCIRCLE\n8\nCUT\n10\n%.4f\n20\n%.4f\n30\n0.0\n40\n%.4f\n", bm->holes[2 * k],
                              bm->holes[2 * k + 1], 0.5 * l->hole_diameter);
@@ -348,11 +331,11 @@ static cs_status wr_dxf_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cu
                 cs_atomic_abort(&af);
                 return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
             }
-            wr_dxf_polyline(af, err, "SCORE", xy, bm->ncenter, false);
+            csi_dxf_polyline(af, err, "SCORE", xy, bm->ncenter, 2, false);
             cs_free(xy);
         }
     }
-    cs_atomic_printf(af, err, "0\nENDSEC\n0\nEOF\n");
+    csi_dxf_end(af, err);
     return cs_atomic_commit(&af, err);
 }
 

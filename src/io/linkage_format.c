@@ -46,6 +46,14 @@ void cs_linkage_file_destroy(cs_linkage_file **fp)
 
 const cs_linkage_def *cs_linkage_file_def(const cs_linkage_file *f) { return &f->def; }
 const cs_stress_material *cs_linkage_file_stress(const cs_linkage_file *f) { return f->stress; }
+const char *cs_linkage_file_name(const cs_linkage_file *f) { return f->name; }
+
+double cs_linkage_file_yield_stress(const cs_linkage_file *f)
+{
+    double y = f->materials[f->default_material].yield_stress;
+    return y > 0 ? y : NAN;
+}
+
 const cs_section *cs_linkage_file_section(const cs_linkage_file *f)
 {
     return f->sections[f->default_section].section;

@@ -10,6 +10,7 @@
 #include "cshell/mesh_export.h"
 #include "cshell/render.h"
 #include "geom/vec3.h"
+#include "render/mesh_internal.h"
 
 void cs_export_rods_counts(const cs_export_rods *scene, int64_t *nvertices, int64_t *nfaces)
 {
@@ -62,18 +63,73 @@ static void vertex_frame(const cs_export_polyline *p, int64_t i, double d1[3], d
     if (v3_normalize(d2) == 0) v3_copy(p->d2 + 3 * b, d2);
 }
 
-/* Outline winding for a polyline: +1 keeps the outline order, -1 reverses it, so that the
- * ring runs counter-clockwise about the polyline direction (outward quads, see below). */
-static int winding(const cs_export_rods *sc, const cs_export_polyline *p)
+/* Twice the signed area of the outline (u, v): positive when counter-clockwise. */
+static double outline_area2(const double *outline, int m)
 {
-    double area = 0, t[3], n[3];
-    for (int k = 0; k < sc->outline_count; ++k) {
-        const double *u = sc->outline + 2 * k, *w = sc->outline + 2 * ((k + 1) % sc->outline_count);
+    double area = 0;
+    for (int k = 0; k < m; ++k) {
+        const double *u = outline + 2 * k, *w = outline + 2 * ((k + 1) % m);
         area += u[0] * w[1] - w[0] * u[1];
     }
+    return area;
+}
+
+/* Outline winding for a polyline: +1 keeps the outline order, -1 reverses it, so that the
+ * ring runs counter-clockwise about the polyline direction (outward quads, see below). */
+static int winding(const double *outline, int m, const cs_export_polyline *p)
+{
+    double t[3], n[3];
     v3_sub(p->points + 3, p->points, t);
     v3_cross(p->d1, p->d2, n);
-    return ((area > 0) == (v3_dot(n, t) > 0)) ? 1 : -1;
+    return ((outline_area2(outline, m) > 0) == (v3_dot(n, t) > 0)) ? 1 : -1;
+}
+
+int csi_mesh_ring(const cs_export_polyline *p, int64_t j, const double *outline, int m, double scale, double *xyz,
+                  double *side_normals)
+{
+    double d1[3], d2[3];
+    vertex_frame(p, j, d1, d2);
+    int w = winding(outline, m, p);
+    /* the outward normal of ring edge a -> b is s (dv, -du) in (u, v), s = +1 when the ring runs
+     * counter-clockwise in (u, v) (the outline's orientation, reversed when w < 0) */
+    double sgn = (outline_area2(outline, m) > 0 ? 1 : -1) * w;
+    for (int k = 0; k < m; ++k) {
+        const double *uv = outline + 2 * (w > 0 ? k : m - 1 - k);
+        double *x = xyz + 3 * k;
+        v3_copy(p->points + 3 * j, x);
+        v3_axpy(x, scale * uv[0], d1, x);
+        v3_axpy(x, scale * uv[1], d2, x);
+        if (side_normals) {
+            const double *nx = outline + 2 * (w > 0 ? (k + 1) % m : (2 * m - 2 - k) % m);
+            double du = nx[0] - uv[0], dv = nx[1] - uv[1], *n = side_normals + 3 * k;
+            v3_set(n, 0, 0, 0);
+            v3_axpy(n, sgn * dv, d1, n);
+            v3_axpy(n, -sgn * du, d2, n);
+            v3_normalize(n);
+        }
+    }
+    return w;
+}
+
+cs_status csi_mesh_tube_faces(cs_atomic_file *f, int64_t base, int64_t n, int m, bool ply, cs_error *err)
+{
+    int64_t o = ply ? 0 : 1;
+    const char *fq = ply ? "4 %lld %lld %lld %lld\n" : "f %lld %lld %lld %lld\n";
+    cs_status st = CS_OK;
+    for (int64_t j = 0; j + 1 < n && st == CS_OK; ++j)
+        for (int k = 0; k < m && st == CS_OK; ++k) {
+            int64_t a = base + j * m + k, b = base + j * m + (k + 1) % m;
+            st = cs_atomic_printf(f, err, fq, (long long)(a + o), (long long)(b + o), (long long)(b + m + o),
+                                  (long long)(a + m + o));
+        }
+    for (int cap = 0; cap < 2 && st == CS_OK; ++cap) {
+        int64_t r = base + (cap ? (n - 1) * m : 0);
+        st = ply ? cs_atomic_printf(f, err, "%d", m) : cs_atomic_printf(f, err, "f");
+        for (int k = 0; k < m && st == CS_OK; ++k)
+            st = cs_atomic_printf(f, err, " %lld", (long long)(r + (cap ? k : m - 1 - k) + o));
+        if (st == CS_OK) st = cs_atomic_printf(f, err, "\n");
+    }
+    return st;
 }
 
 static cs_status write_mesh(cs_atomic_file *f, const cs_export_rods *sc, bool ply, bool with_values,
@@ -106,12 +162,12 @@ static cs_status write_mesh(cs_atomic_file *f, const cs_export_rods *sc, bool pl
                               cs_version(), (long long)sc->npolylines, (long long)nv, (long long)nf);
     }
     /* vertices: ring k of vertex i at p_i + u_k d1 + v_k d2 */
+    double *ring = cs_malloc(sizeof(double) * 3 * (size_t)m);
+    if (!ring) return cs_error_set(err, CS_ERR_NOMEM, "mesh export: out of memory");
     for (int64_t i = 0; i < sc->npolylines && st == CS_OK; ++i) {
         const cs_export_polyline *p = &sc->polylines[i];
-        int w = winding(sc, p);
         for (int64_t j = 0; j < p->count; ++j) {
-            double d1[3], d2[3];
-            vertex_frame(p, j, d1, d2);
+            csi_mesh_ring(p, j, sc->outline, m, scale, ring, NULL);
             unsigned char rgb[3] = {0, 0, 0};
             if (with_values) {
                 double c[3], tt = hi > lo ? (p->values[j] - lo) / (hi - lo) : 0.5;
@@ -119,11 +175,7 @@ static cs_status write_mesh(cs_atomic_file *f, const cs_export_rods *sc, bool pl
                 for (int k = 0; k < 3; ++k) rgb[k] = (unsigned char)lround(255.0 * fmin(1.0, fmax(0.0, c[k])));
             }
             for (int k = 0; k < m; ++k) {
-                const double *uv = sc->outline + 2 * (w > 0 ? k : m - 1 - k);
-                double x[3];
-                v3_copy(p->points + 3 * j, x);
-                v3_axpy(x, scale * uv[0], d1, x);
-                v3_axpy(x, scale * uv[1], d2, x);
+                const double *x = ring + 3 * k;
                 if (!ply) st = cs_atomic_printf(f, err, "v %.9g %.9g %.9g\n", x[0], x[1], x[2]);
                 else if (!with_values) st = cs_atomic_printf(f, err, "%.9g %.9g %.9g\n", x[0], x[1], x[2]);
                 else
@@ -132,26 +184,14 @@ static cs_status write_mesh(cs_atomic_file *f, const cs_export_rods *sc, bool pl
             }
         }
     }
+    cs_free(ring);
     /* faces: with the ring counter-clockwise about t, (ring_i[k], ring_i[k+1], ring_i+1[k+1],
      * ring_i+1[k]) has normal e_θ × t = e_r (outward); the start cap runs clockwise (normal
      * -t), the end cap counter-clockwise (+t). OBJ indices are 1-based. */
-    int64_t base = 0, o = ply ? 0 : 1;
-    const char *fq = ply ? "4 %lld %lld %lld %lld\n" : "f %lld %lld %lld %lld\n";
+    int64_t base = 0;
     for (int64_t i = 0; i < sc->npolylines && st == CS_OK; ++i) {
         int64_t n = sc->polylines[i].count;
-        for (int64_t j = 0; j + 1 < n && st == CS_OK; ++j)
-            for (int k = 0; k < m && st == CS_OK; ++k) {
-                int64_t a = base + j * m + k, b = base + j * m + (k + 1) % m;
-                st = cs_atomic_printf(f, err, fq, (long long)(a + o), (long long)(b + o), (long long)(b + m + o),
-                                      (long long)(a + m + o));
-            }
-        for (int cap = 0; cap < 2 && st == CS_OK; ++cap) {
-            int64_t r = base + (cap ? (n - 1) * m : 0);
-            st = ply ? cs_atomic_printf(f, err, "%d", m) : cs_atomic_printf(f, err, "f");
-            for (int k = 0; k < m && st == CS_OK; ++k)
-                st = cs_atomic_printf(f, err, " %lld", (long long)(r + (cap ? k : m - 1 - k) + o));
-            if (st == CS_OK) st = cs_atomic_printf(f, err, "\n");
-        }
+        st = csi_mesh_tube_faces(f, base, n, m, ply, err);
         base += n * m;
     }
     return st;

@@ -185,11 +185,18 @@ static void series_color(const chart *ch, int i, double rgb[3])
     cs_render_colormap(total > 1 ? (double)before / (total - 1) : 0, rgb);
 }
 
-static bool has_markers(const cs_plot_series *s) { return s->count <= MARKER_POINTS; }
+static bool has_markers(const cs_plot_series *s) { return s->points_only || s->count <= MARKER_POINTS; }
 
-static void draw_marker(cairo_t *cr, const double p[2])
+/* A filled dot, or for a points-only series a ring twice as large (visible around a line's dot). */
+static void draw_marker(cairo_t *cr, const cs_plot_series *s, const double p[2])
 {
     cairo_new_sub_path(cr);
+    if (s->points_only) {
+        cairo_set_line_width(cr, LINE_WIDTH);
+        cairo_arc(cr, p[0], p[1], 2 * MARKER_RADIUS, 0, 2 * CS_PI);
+        cairo_stroke(cr);
+        return;
+    }
     cairo_arc(cr, p[0], p[1], MARKER_RADIUS, 0, 2 * CS_PI);
     cairo_fill(cr);
 }
@@ -205,7 +212,7 @@ static void draw_series(cairo_t *cr, const chart *ch, int i)
     cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
     cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
     bool open = false;
-    for (int64_t k = 0; k < s->count; ++k) {
+    for (int64_t k = 0; k < s->count && !s->points_only; ++k) {
         if (!point_drawable(ch->def, s->x[k], s->y[k])) {
             open = false;
             continue;
@@ -228,7 +235,7 @@ static void draw_series(cairo_t *cr, const chart *ch, int i)
         if (!point_drawable(ch->def, s->x[k], s->y[k])) continue;
         double p[2];
         point_pixel(ch, s->x[k], s->y[k], p);
-        draw_marker(cr, p);
+        draw_marker(cr, s, p);
     }
 }
 
@@ -265,10 +272,12 @@ static int legend_rows(cairo_t *cr, const chart *ch, double x0, double x1, doubl
             series_color(ch, i, rgb);
             csi_render_rgb(cr, rgb);
             cairo_set_line_width(cr, LINE_WIDTH);
-            cairo_move_to(cr, x, yy - 4);
-            cairo_line_to(cr, x + LEGEND_SAMPLE, yy - 4);
-            cairo_stroke(cr);
-            if (has_markers(&ch->series[i])) draw_marker(cr, mid);
+            if (!ch->series[i].points_only) {
+                cairo_move_to(cr, x, yy - 4);
+                cairo_line_to(cr, x + LEGEND_SAMPLE, yy - 4);
+                cairo_stroke(cr);
+            }
+            if (has_markers(&ch->series[i])) draw_marker(cr, &ch->series[i], mid);
             csi_render_rgb(cr, csi_render_ink);
             csi_render_text(cr, x + LEGEND_SAMPLE + 6, yy, TEXT_PX, false, label);
         }
@@ -375,12 +384,14 @@ static void draw_chart(cairo_t *cr, const void *ctx)
     chart_axes(&ch);
     chart_layout(cr, &ch, &legend_lines);
     cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_paint(cr);
+    cairo_rectangle(cr, 0, 0, ch.def->width, ch.def->height); /* this chart's area (one panel of several) */
+    cairo_fill(cr);
     draw_ticks(cr, &ch);
     /* markers on the limits stay whole; nothing else reaches past them */
     const double *r = ch.rect, pad = MARKER_RADIUS + 1;
     cairo_save(cr);
-    cairo_rectangle(cr, r[0] - pad, r[1] - pad, r[2] - r[0] + 2 * pad, r[3] - r[1] + 2 * pad);
+    const double ring = 2 * MARKER_RADIUS + LINE_WIDTH;
+    cairo_rectangle(cr, r[0] - pad - ring, r[1] - pad - ring, r[2] - r[0] + 2 * (pad + ring), r[3] - r[1] + 2 * (pad + ring));
     cairo_clip(cr);
     for (int i = 0; i < ch.nseries; ++i) draw_series(cr, &ch, i);
     cairo_restore(cr);
@@ -431,4 +442,51 @@ cs_status cs_plot_png(const char *path, const cs_plot_series *series, int nserie
     ch.nseries = nseries;
     ch.def = &d;
     return csi_render_png(path, d.width, d.height, draw_chart, &ch, err);
+}
+
+/* The panels of cs_plot_panels_png, each a chart in its own band. */
+typedef struct panels_job {
+    const cs_plot_panel *panels;
+    cs_plot_def *defs;
+    int npanels;
+    int band; /* pixels per panel */
+} panels_job;
+
+static void draw_panels(cairo_t *cr, const void *ctx)
+{
+    const panels_job *job = ctx;
+    for (int k = 0; k < job->npanels; ++k) {
+        chart ch;
+        memset(&ch, 0, sizeof ch);
+        ch.series = job->panels[k].series;
+        ch.nseries = job->panels[k].nseries;
+        ch.def = &job->defs[k];
+        cairo_save(cr);
+        cairo_translate(cr, 0, (double)k * job->band);
+        draw_chart(cr, &ch);
+        cairo_restore(cr);
+    }
+}
+
+cs_status cs_plot_panels_png(const char *path, const cs_plot_panel *panels, int npanels, int width, int height,
+                             cs_error *err)
+{
+    if (npanels < 1 || !panels) return cs_error_set(err, CS_ERR_INVALID, "%s: plot: no panels", path ? path : "?");
+    if (height / npanels < 100)
+        return cs_error_set(err, CS_ERR_INVALID, "%s: plot: %d panels need at least %d px of height, not %d",
+                            path ? path : "?", npanels, 100 * npanels, height);
+    cs_plot_def *defs = cs_malloc(sizeof *defs * (size_t)npanels);
+    if (!defs) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    cs_status st = CS_OK;
+    for (int k = 0; k < npanels && st == CS_OK; ++k) {
+        defs[k] = panels[k].def;
+        defs[k].width = width, defs[k].height = height / npanels;
+        st = plot_check(path, panels[k].series, panels[k].nseries, &defs[k], err);
+    }
+    if (st == CS_OK) {
+        panels_job job = {panels, defs, npanels, height / npanels};
+        st = csi_render_png(path, width, height, draw_panels, &job, err);
+    }
+    cs_free(defs);
+    return st;
 }

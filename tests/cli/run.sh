@@ -139,7 +139,8 @@ grep -q '^  deploy' "$OUT" && ok "--help lists deploy" || bad "--help lists depl
 # deploy_outputs NAME DIR K: every output of a deployment with K steps
 deploy_outputs() {
     name=$1; dir=$2; k=$3
-    for f in deployed.json deployment.csv deployed.obj deployed.ply flat.png deployed.png; do
+    for f in deployed.json deployment.csv deployed.obj deployed.ply deployed.dxf deployed.glb joints.csv flat.png \
+             deployed.png deployment.png; do
         [ -s "$dir/$f" ] || bad "$name: $f written"
     done
     check_file "$name: deployed.json is JSON" json_ok "$dir/deployed.json"
@@ -153,6 +154,10 @@ deploy_outputs() {
     else bad "$name: OBJ records"; fi
     if [ "$(head -1 "$dir/deployed.ply")" = "ply" ] && grep -q '^property float stress' "$dir/deployed.ply"; then ok "$name: PLY header with stress"
     else bad "$name: PLY header"; fi
+    check_file "$name: deployment.png is a PNG" png_ok "$dir/deployment.png"
+    # the CAD exports re-read (OBJ groups, joints.csv, GLB chunks and accessors, DXF through ezdxf)
+    run "${PYTHON:-/usr/bin/python3}" tests/cli/deployed_check.py "$dir"
+    if [ "$rc" = 0 ]; then ok "$name: OBJ, DXF, glTF and joints.csv agree"; else bad "$name: deployed exports"; fi
     run python3 -c 'import json,sys
 d = json.load(open(sys.argv[1]))
 assert d["format"] == "cshell.linkage/1"
