@@ -25,7 +25,9 @@ static const char cs_optimize_help[] =
     "  -o, --output DIR        output directory (created): optimized.json, report.json, report.md,\n"
     "                          history.csv, objective.png, initial_deviation.png,\n"
     "                          initial_stress.png, optimized_deviation.png, optimized_stress.png,\n"
-    "                          cut.svg, cut.dxf, beams.csv, checkpoint.bin\n"
+    "                          cut.svg, cut.dxf, beams.csv, deployed.obj, deployed.dxf,\n"
+    "                          deployed.glb, joints.csv (the optimized deployed state),\n"
+    "                          checkpoint.bin\n"
     "      --target FILE       the target (required)\n"
     "      --angle DEG         deployed average opening angle to start from (default: the design's\n"
     "                          deployment settings, else the target file's)\n"
@@ -179,11 +181,11 @@ static void cs_optimize_on_signal(int sig)
 /* The run */
 
 enum { OUT_DESIGN, OUT_REPORT, OUT_MD, OUT_HISTORY, OUT_PLOT, OUT_IDEV, OUT_ISTRESS, OUT_ODEV, OUT_OSTRESS,
-       OUT_SVG, OUT_DXF, OUT_CSV, OUT_CHECKPOINT, OUT_COUNT };
+       OUT_SVG, OUT_DXF, OUT_CSV, OUT_DEP_OBJ, OUT_DEP_DXF, OUT_DEP_GLB, OUT_JOINTS, OUT_CHECKPOINT, OUT_COUNT };
 static const char *const cs_optimize_outputs[OUT_COUNT + 1] = {
     "optimized.json", "report.json", "report.md", "history.csv", "objective.png", "initial_deviation.png",
     "initial_stress.png", "optimized_deviation.png", "optimized_stress.png", "cut.svg", "cut.dxf", "beams.csv",
-    "checkpoint.bin", NULL};
+    "deployed.obj", "deployed.dxf", "deployed.glb", "joints.csv", "checkpoint.bin", NULL};
 
 typedef struct cs_optimize_run {
     const cs_optimize_args *a;
@@ -461,6 +463,10 @@ static cs_status write_outputs(cs_optimize_run *r, const cs_opt_report *rep, cs_
         st = cs_opt_pictures(cs_design_opt_linkage(p), &r->final, "optimized", cs_atomic_dir_file(r->out, OUT_ODEV),
                              cs_atomic_dir_file(r->out, OUT_OSTRESS), err);
     if (st == CS_OK) st = write_cut(r, q, err);
+    if (st == CS_OK) /* the optimized design's deployed state, as cshell deploy exports it */
+        st = cs_deployed_export(cs_design_opt_linkage(p), cs_linkage_file_section(r->lfile), r->final.vertex_stress,
+                                cs_atomic_dir_file(r->out, OUT_DEP_OBJ), cs_atomic_dir_file(r->out, OUT_DEP_DXF),
+                                cs_atomic_dir_file(r->out, OUT_DEP_GLB), cs_atomic_dir_file(r->out, OUT_JOINTS), err);
     if (st == CS_OK) {
         unsigned char *buf = NULL;
         size_t size = 0;

@@ -9,12 +9,14 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "cshell/deployed_export.h"
 #include "cshell/io.h"
 #include "cshell/linkage.h"
 #include "cshell/linkage_obj.h"
 #include "cshell/mesh_export.h"
 #include "cshell/section_json.h"
 #include "cshell/section.h"
+#include "cshell/stress.h"
 
 #define DATA "tests/data/elasticrods/"
 
@@ -513,6 +515,107 @@ static void linkage_io_linkage_mesh_export(void **state)
     cs_linkage_obj_free(&obj);
 }
 
+/* The beams of a deployed-state export: one per rod, named A1.. and B1.. per family in rod order
+ * (family A first), each the chain of its segments with the shared joint edge kept once and split
+ * at its midpoint (one point fewer per inner joint than the segments' vertices), consecutive points
+ * no farther apart than a rod edge, the larger stress at the shared ends; then all four files. */
+static void linkage_io_deployed_beams_join_segments(void **state)
+{
+    (void)state;
+    cs_linkage_obj_def o = test_opts();
+    o.edges_per_segment = 6;
+    cs_linkage_obj obj;
+    cs_error err = {0};
+    assert_int_equal(cs_linkage_def_from_obj(DATA "uniform_linkage.obj", &o, &obj, &err), CS_OK);
+    cs_linkage *lk = cs_linkage_create(&obj.def, &err);
+    if (!lk) fail_msg("%s", err.message);
+    cs_section_def sd = cs_section_def_default();
+    sd.width = 0.02, sd.height = 0.004;
+    cs_section *sec = cs_section_create(&sd, &err);
+    assert_non_null(sec);
+    int64_t ns = cs_linkage_nsegments(lk), nr = cs_linkage_nrods(lk), total = cs_linkage_von_mises_count(lk);
+    double *vals = cs_malloc((size_t)total * sizeof(double));
+    for (int64_t i = 0; i < total; ++i) vals[i] = 1 + (double)(i % 7);
+    cs_deployed d;
+    assert_int_equal(cs_deployed_from_linkage(lk, sec, vals, &d, &err), CS_OK);
+    assert_int_equal(d.nbeams, nr);
+    assert_int_equal(d.njoints, cs_linkage_njoints(lk));
+    assert_true(d.value_min == 0 && d.value_max == 7);
+    int64_t want[64] = {0}, segs[64] = {0}, number[2] = {0, 0};
+    assert_true(nr <= 64);
+    for (int64_t s = 0; s < ns; ++s) {
+        cs_linkage_segment_info info;
+        cs_linkage_segment(lk, s, &info);
+        want[info.rod] += cs_rod_nvertices(cs_linkage_segment_rod(lk, s)), ++segs[info.rod];
+    }
+    double hmax = 0;
+    for (int64_t s = 0; s < ns; ++s) {
+        const cs_rod *rod = cs_linkage_segment_rod(lk, s);
+        const double *x = cs_linkage_segment_state(lk, s);
+        for (int64_t e = 0; e < cs_rod_nedges(rod); ++e) {
+            double dx = x[3 * e + 3] - x[3 * e], dy = x[3 * e + 4] - x[3 * e + 1], dz = x[3 * e + 5] - x[3 * e + 2];
+            hmax = fmax(hmax, sqrt(dx * dx + dy * dy + dz * dz));
+        }
+    }
+    int last_family = 0;
+    for (int64_t b = 0; b < d.nbeams; ++b) {
+        const cs_deployed_beam *bm = &d.beams[b];
+        char name[24];
+        snprintf(name, sizeof name, "%c%lld", bm->family ? 'B' : 'A', (long long)++number[bm->family]);
+        assert_string_equal(bm->name, name);
+        assert_true(bm->family >= last_family); /* A before B */
+        last_family = bm->family;
+        assert_int_equal(bm->count, want[bm->rod] - (segs[bm->rod] - 1)); /* -2 + 1 per shared joint edge */
+        for (int64_t j = 0; j + 1 < bm->count; ++j) {
+            const double *p = bm->points + 3 * j, *q = p + 3;
+            double h = sqrt((q[0] - p[0]) * (q[0] - p[0]) + (q[1] - p[1]) * (q[1] - p[1]) + (q[2] - p[2]) * (q[2] - p[2]));
+            assert_true(h > 0 && h <= hmax * (1 + 1e-12));
+            double n1 = bm->d1[3 * j] * bm->d1[3 * j] + bm->d1[3 * j + 1] * bm->d1[3 * j + 1] + bm->d1[3 * j + 2] * bm->d1[3 * j + 2];
+            assert_true(fabs(n1 - 1) < 1e-12);
+        }
+        for (int64_t j = 0; j < bm->count; ++j) assert_true(bm->values[j] >= 1 && bm->values[j] <= 7);
+    }
+    assert_true(number[0] > 0 && number[1] > 0);
+    const char *names[4] = {"deployed.obj", "deployed.dxf", "deployed.glb", "joints.csv"};
+    char paths[4][512];
+    for (int k = 0; k < 4; ++k) snprintf(paths[k], sizeof paths[k], "%s", tmp_path(names[k]));
+    assert_int_equal(cs_deployed_export(lk, sec, vals, paths[0], paths[1], paths[2], paths[3], &err), CS_OK);
+    /* OBJ: the groups in beam order, then the centrelines, then the joints */
+    char *text = cs_read_file(paths[0], NULL, NULL);
+    assert_non_null(text);
+    int64_t groups = 0, lines = 0, points = 0;
+    for (char *line = strtok(text, "\n"); line; line = strtok(NULL, "\n")) {
+        if (line[0] == 'g' && groups < d.nbeams) assert_string_equal(line + 2, d.beams[groups].name);
+        groups += line[0] == 'g', lines += line[0] == 'l';
+        if (line[0] == 'p')
+            for (char *t = line + 1; *t; ++t) points += t[0] == ' ' && t[1] != 0;
+    }
+    cs_free(text);
+    assert_int_equal(groups, 2 * d.nbeams + 1);
+    assert_int_equal(lines, d.nbeams);
+    assert_int_equal(points, d.njoints);
+    /* joints.csv: a header and one row per joint */
+    text = cs_read_file(paths[3], NULL, NULL);
+    int64_t rows = 0;
+    for (char *t = text; *t; ++t) rows += *t == '\n';
+    cs_free(text);
+    assert_int_equal(rows, d.njoints + 1);
+    /* GLB: the header's magic, version and length */
+    size_t size = 0;
+    unsigned char *glb = (unsigned char *)cs_read_file(paths[2], &size, NULL);
+    assert_non_null(glb);
+    assert_true(size > 28 && memcmp(glb, "glTF", 4) == 0 && glb[4] == 2);
+    assert_int_equal((size_t)glb[8] | (size_t)glb[9] << 8 | (size_t)glb[10] << 16 | (size_t)glb[11] << 24, size);
+    cs_free(glb);
+    for (int k = 0; k < 4; ++k) unlink(paths[k]);
+    cs_deployed_free(&d);
+    cs_deployed_free(&d); /* safe on a zeroed one */
+    cs_free(vals);
+    cs_section_destroy(&sec);
+    cs_linkage_destroy(&lk);
+    cs_linkage_obj_free(&obj);
+}
+
 /* A polyline record of 10^5 indices (a rod of 10^5 vertices crossed by a short one) reads in
  * a few dozen allocations: the arrays grow geometrically, not by one record at a time (which
  * reallocated per index and was quadratic under ASan). */
@@ -570,6 +673,7 @@ int test_linkage_io_run(void)
         cmocka_unit_test(linkage_io_mesh_obj_is_closed_manifold),
         cmocka_unit_test(linkage_io_mesh_ply_has_stress),
         cmocka_unit_test(linkage_io_linkage_mesh_export),
+        cmocka_unit_test(linkage_io_deployed_beams_join_segments),
     };
     return cmocka_run_group_tests_name("linkage_io", tests, NULL, cleanup);
 }

@@ -353,6 +353,50 @@ static void plot_bad_arguments_are_invalid(void **state)
     assert_int_equal(test_tmpdir_count(".png"), before + 1);
 }
 
+/* Stacked panels: each panel's series is drawn in its own band of the picture (top to bottom); a
+ * points-only series is rings at its points and no line between them. */
+static void plot_panels_stack_and_points_only_have_no_line(void **state)
+{
+    (void)state;
+    const double x[3] = {0, 1, 2}, y[3] = {0, 1, 0}, flagged[3] = {NAN, 1, NAN};
+    static const double rgb[3][3] = {{0.8, 0, 0.8}, {0, 0.6, 0.5}, {0.9, 0.5, 0}}, ring_rgb[3] = {0.1, 0.2, 0.9};
+    cs_plot_series s[3][2];
+    cs_plot_panel panels[3];
+    for (int p = 0; p < 3; ++p) {
+        s[p][0] = (cs_plot_series){NULL, 3, x, y, {rgb[p][0], rgb[p][1], rgb[p][2]}, false};
+        s[p][1] = (cs_plot_series){NULL, 3, x, flagged, {ring_rgb[0], ring_rgb[1], ring_rgb[2]}, p == 0};
+        panels[p] = (cs_plot_panel){s[p], p == 0 ? 2 : 1, cs_plot_def_default()};
+    }
+    cs_error err;
+    cs_error_clear(&err);
+    const int W = 600, H = 900;
+    if (cs_plot_panels_png(tmp_path("panels.png"), panels, 3, W, H, &err) != CS_OK) fail_msg("%s", err.message);
+    cairo_surface_t *png = read_png(tmp_path("panels.png"), W, H);
+    for (int p = 0; p < 3; ++p) {
+        color_hits h = find_color(png, rgb[p]);
+        printf("    panel %d: %ld pixels in rows [%d, %d]\n", p, h.count, h.box[1], h.box[3]);
+        assert_true(h.count > 300);
+        assert_true(h.box[1] >= p * H / 3 && h.box[3] < (p + 1) * H / 3);
+    }
+    /* the ring series: pixels only near its one drawable point (x = 1, the peak), none along a line */
+    color_hits r = find_color(png, ring_rgb);
+    printf("    ring: %ld pixels in [%d, %d] x [%d, %d]\n", r.count, r.box[0], r.box[2], r.box[1], r.box[3]);
+    assert_true(r.count > 20);
+    assert_true(r.box[2] - r.box[0] <= 20 && r.box[3] - r.box[1] <= 20);
+    cairo_surface_destroy(png);
+    /* the same series as a line (points_only false) runs between its drawable points: with one
+     * drawable point it is a dot, smaller than the ring */
+    s[0][1].points_only = false;
+    assert_int_equal(cs_plot_panels_png(tmp_path("panels.png"), panels, 3, W, H, &err), CS_OK);
+    png = read_png(tmp_path("panels.png"), W, H);
+    color_hits dot = find_color(png, ring_rgb);
+    cairo_surface_destroy(png);
+    assert_true(dot.count > 0 && dot.box[2] - dot.box[0] < r.box[2] - r.box[0]);
+    /* too little height per panel, or none */
+    assert_int_equal(cs_plot_panels_png(tmp_path("panels.png"), panels, 3, W, 250, &err), CS_ERR_INVALID);
+    assert_int_equal(cs_plot_panels_png(tmp_path("panels.png"), panels, 0, W, H, &err), CS_ERR_INVALID);
+}
+
 int test_plot_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -363,6 +407,7 @@ int test_plot_run(void)
         cmocka_unit_test(plot_automatic_colours_come_from_the_colour_map),
         cmocka_unit_test(plot_degenerate_data_writes_a_png),
         cmocka_unit_test(plot_bad_arguments_are_invalid),
+        cmocka_unit_test(plot_panels_stack_and_points_only_have_no_line),
     };
     return cmocka_run_group_tests_name("plot", tests, test_tmpdir_setup, test_tmpdir_teardown);
 }

@@ -3,7 +3,8 @@ against each other and against deployed.json (docs/formats.md "Deployed-state ex
 
 - deployed.obj: one tube group per beam (A1.., B1..), a "<name>_centerline" group with one `l`
   polyline per beam, a "joints" group with one `p` element per joint; face indices in range;
-- joints.csv: one row per joint, positions equal to deployed.json's joint variables, unit normals,
+- joints.csv: one row per joint, positions equal to deployed.json's joint variables (when the
+  directory has one), unit normals,
   opening angles in (0, 180);
 - deployed.glb: the GLB header, a JSON and a BIN chunk (4-byte aligned), one node per beam named
   like the OBJ groups, every accessor inside its buffer view with the count its mesh needs,
@@ -15,6 +16,7 @@ against each other and against deployed.json (docs/formats.md "Deployed-state ex
 Usage: deployed_check.py OUTDIR  (exit 0 when every check holds; prints what failed)."""
 import json
 import math
+import os
 import struct
 import sys
 
@@ -62,12 +64,13 @@ centerlines = [[verts[i - 1] for i in groups[b + "_centerline"]["l"][0]] for b i
 joint_pts = [verts[i - 1] for i in groups.get("joints", {"p": []})["p"]]
 
 # ---- joints.csv against deployed.json
-dep = json.load(open(out + "/deployed.json"))
-q = dep["state"]["q"]
 rows = [l.strip().split(",") for l in open(out + "/joints.csv")]
 check(rows[0] == ["joint", "x", "y", "z", "nx", "ny", "nz", "opening_angle_deg"], "joints.csv header")
 rows = rows[1:]
-nj = len(dep["joints"])
+# deploy writes deployed.json beside them (its state's q); optimize writes none (then the OBJ's joints)
+dep = json.load(open(out + "/deployed.json")) if os.path.exists(out + "/deployed.json") else None
+q = dep["state"]["q"] if dep else [x for r in rows for x in list(map(float, r[1:4])) + [0.0] * 6]
+nj = len(dep["joints"]) if dep else len(rows)
 check(len(rows) == nj and len(joint_pts) == nj, "one joint row and one OBJ point per joint (%d, %d, %d)" % (len(rows), len(joint_pts), nj))
 worst = 0.0
 for j, r in enumerate(rows):
@@ -156,6 +159,21 @@ if ezdxf:
         for a, b in zip(pts, c):
             dmax = max(dmax, max(abs(a[k] - 1000 * b[k]) for k in range(3)))
     check(dmax <= 1e-3, "DXF vertices = OBJ centrelines in mm (off by %g mm)" % dmax)
+
+# ---- the cut files' beam list (optimize writes both): the same names for the same beams. The
+# deployed centreline is the cut length plus the joint half-edges past the end joints (about 10 mm
+# here), the same for every beam: a beam under another's name would stand out by its length.
+if os.path.exists(out + "/beams.csv"):
+    import csv
+    cut = {r["label"]: float(r["length_mm"]) for r in csv.DictReader(open(out + "/beams.csv"))}
+    check(sorted(cut) == sorted(beams), "beams.csv names the same beams")
+    diff = []
+    for b, c in zip(beams, centerlines):
+        if b in cut:
+            diff.append(1000 * sum(math.dist(c[i], c[i + 1]) for i in range(len(c) - 1)) - cut[b])
+    mid = sorted(diff)[len(diff) // 2] if diff else 0
+    check(all(abs(x - mid) < 3 for x in diff), "deployed lengths = cut lengths + %.3g mm (spread %.3g mm)" %
+          (mid, max(diff) - min(diff) if diff else 0))
 
 for f in failures:
     print("    deployed exports: " + f)

@@ -35,9 +35,12 @@ check_error "optimize: --max-stress out of range" 2 "max-stress" "$TOOL" optimiz
 # four iterations uninterrupted, and two + a resumed two
 opt_ok() {
     check "optimize $1" 0 "$TOOL" optimize "$DESIGN" --target "$TMP/dome.obj" -o "$TMP/$1" --max-iterations "$2" $3
-    for f in optimized.json report.json report.md history.csv checkpoint.bin cut.svg cut.dxf beams.csv; do
+    for f in optimized.json report.json report.md history.csv checkpoint.bin cut.svg cut.dxf beams.csv \
+             deployed.obj deployed.dxf deployed.glb joints.csv; do
         [ -s "$TMP/$1/$f" ] || bad "$1: $f written"
     done
+    run "${PYTHON:-/usr/bin/python3}" tests/cli/deployed_check.py "$TMP/$1"
+    if [ "$rc" = 0 ]; then ok "$1: deployed-state exports agree"; else bad "$1: deployed-state exports"; fi
     for f in objective initial_deviation initial_stress optimized_deviation optimized_stress; do
         check_file "$1: $f.png is a PNG" png_ok "$TMP/$1/$f.png"
     done
