@@ -39,8 +39,10 @@ opt_ok() {
              deployed.obj deployed.dxf deployed.glb joints.csv; do
         [ -s "$TMP/$1/$f" ] || bad "$1: $f written"
     done
-    run "${PYTHON:-/usr/bin/python3}" tests/cli/deployed_check.py "$TMP/$1"
-    if [ "$rc" = 0 ]; then ok "$1: deployed-state exports agree"; else bad "$1: deployed-state exports"; fi
+    # (not through run: the checks below read the optimize run's stderr)
+    if "${PYTHON:-/usr/bin/python3}" tests/cli/deployed_check.py "$TMP/$1" >"$TMP/exports.log" 2>&1; then
+        ok "$1: deployed-state exports agree"
+    else bad "$1: deployed-state exports"; cat "$TMP/exports.log"; fi
     for f in objective initial_deviation initial_stress optimized_deviation optimized_stress; do
         check_file "$1: $f.png is a PNG" png_ok "$TMP/$1/$f.png"
     done
