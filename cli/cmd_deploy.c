@@ -51,6 +51,8 @@ static const char cs_deploy_help[] =
     "      --stacking sections|none\n"
     "                      rods of a joint on top of each other, sections touching (default),\n"
     "                      or both through the joint point\n"
+    "      --views 1|3     deployed.png: one isometric view (default) or a sheet of the top,\n"
+    "                      front and isometric views at one scale\n"
     "      --verbose       print one line per Newton iteration to stderr\n"
     "  -h, --help          show this help\n\n"
     "OUTDIR is replaced as a whole (built beside it, swapped in at the end): it holds the\n"
@@ -70,10 +72,11 @@ typedef struct cs_deploy_args {
     int stacking;        /* -1 the file's, else a cs_linkage_stacking */
     bool no_rest_solve;
     int branching;       /* a cs_deploy_branching */
+    int views;           /* deployed.png: 1 view or the 3-view sheet */
 } cs_deploy_args;
 
 enum { CS_OPT_OUTPUT, CS_OPT_ANGLE, CS_OPT_DELTA, CS_OPT_STEPS, CS_OPT_UP, CS_OPT_DOWN, CS_OPT_SECTION,
-       CS_OPT_VERBOSE, CS_OPT_REST, CS_OPT_NO_REST_SOLVE, CS_OPT_STACKING, CS_OPT_BRANCHING, CS_OPT_HELP };
+       CS_OPT_VERBOSE, CS_OPT_REST, CS_OPT_NO_REST_SOLVE, CS_OPT_STACKING, CS_OPT_BRANCHING, CS_OPT_VIEWS, CS_OPT_HELP };
 
 static const cs_cli_option cs_deploy_options[] = {
     [CS_OPT_OUTPUT] = {"output", 'o', true},   [CS_OPT_ANGLE] = {"angle", 0, true},
@@ -82,7 +85,7 @@ static const cs_cli_option cs_deploy_options[] = {
     [CS_OPT_SECTION] = {"section", 0, true},   [CS_OPT_VERBOSE] = {"verbose", 0, false},
     [CS_OPT_REST] = {"rest", 0, true},         [CS_OPT_NO_REST_SOLVE] = {"no-rest-length-solve", 0, false},
     [CS_OPT_STACKING] = {"stacking", 0, true}, [CS_OPT_BRANCHING] = {"branching", 0, true},
-    [CS_OPT_HELP] = {"help", 'h', false},
+    [CS_OPT_VIEWS] = {"views", 0, true},       [CS_OPT_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -118,6 +121,10 @@ static bool cs_deploy_option(int k, const char *value, cs_deploy_args *a)
     case CS_OPT_NO_REST_SOLVE: a->no_rest_solve = true; return true;
     case CS_OPT_STACKING: return cs_deploy_choice("stacking", value, "sections", "none", &a->stacking);
     case CS_OPT_BRANCHING: return cs_deploy_choice("branching", value, "eigen", "bump", &a->branching);
+    case CS_OPT_VIEWS:
+        if (!cs_deploy_choice("views", value, "1", "3", &a->views)) return false;
+        a->views = a->views ? 3 : 1;
+        return true;
     }
     return false;
 }
@@ -247,12 +254,16 @@ static cs_status cs_deploy_curves(const char *path, const char *name, const cs_d
     return st;
 }
 
-/* The linkage's accepted state coloured by its vertex stresses. */
-static cs_status cs_deploy_png(const char *path, cs_linkage *lk, const double *vm, bool top, const char *title,
-                               const char *subtitle, cs_error *err)
+/* The linkage's accepted state coloured by its vertex stresses: beams as tubes of the file's
+ * section, the colour range up to the material's yield stress when it gives one. */
+static cs_status cs_deploy_png(const char *path, cs_linkage *lk, const cs_linkage_file *file, const double *vm,
+                               bool top, int views, const char *title, const char *subtitle, cs_error *err)
 {
     cs_linkage_picture_def d = cs_linkage_picture_def_default();
-    d.title = title, d.subtitle = subtitle, d.top = top;
+    d.title = title, d.subtitle = subtitle, d.top = top, d.views = views;
+    d.section = cs_linkage_file_section(file);
+    double yield = cs_linkage_file_yield_stress(file);
+    if (isfinite(yield)) d.scalar_max = yield;
     return cs_linkage_picture_png(path, lk, vm, &d, err);
 }
 
@@ -313,8 +324,11 @@ static cs_status cs_deploy_write(cs_deploy_run *r, const cs_linkage_deployment *
     const cs_deploy_step *last = &r->rows[r->nrows - 1];
     snprintf(sub, sizeof sub, "average opening angle %.2f deg, max von Mises %.4g MPa", last->alpha_bar * 180 / CS_PI,
              last->max_von_mises * 1e-6);
+    char title[192];
+    snprintf(title, sizeof title, "%s, deployed", name);
     if (st == CS_OK)
-        st = cs_deploy_png(cs_atomic_dir_file(r->out, CS_OUT_DEPLOYED), lk, r->vm, false, "deployed", sub, err);
+        st = cs_deploy_png(cs_atomic_dir_file(r->out, CS_OUT_DEPLOYED), lk, r->file, r->vm, false, r->a->views, title,
+                           sub, err);
     if (st == CS_OK) st = cs_atomic_dir_commit(&r->out, err);
     return st;
 }
@@ -361,8 +375,10 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     char sub[160];
     snprintf(sub, sizeof sub, "average opening angle %.2f deg, max von Mises %.4g MPa",
              r->rows[0].alpha_bar * 180 / CS_PI, r->rows[0].max_von_mises * 1e-6);
-    st = cs_deploy_png(cs_atomic_dir_file(r->out, CS_OUT_FLAT), r->lk, r->vm_flat, true, "start state (from above)",
-                       sub, err);
+    char name[128], title[192];
+    cs_deploy_name(r, name, sizeof name);
+    snprintf(title, sizeof title, "%s, start state (from above)", name);
+    st = cs_deploy_png(cs_atomic_dir_file(r->out, CS_OUT_FLAT), r->lk, r->file, r->vm_flat, true, 1, title, sub, err);
     if (st != CS_OK) {
         cs_cli_error("%s", err->message);
         return cs_cli_exit_code(st);
@@ -483,6 +499,7 @@ int cs_cmd_deploy(int argc, char **argv)
     memset(&a, 0, sizeof a);
     a.angle = a.delta = NAN;
     a.rest = a.stacking = -1;
+    a.views = 1;
     int code = cs_deploy_parse(argc, argv, &a);
     if (code == -1) return CS_EXIT_OK;
     if (code != CS_EXIT_OK) return code;

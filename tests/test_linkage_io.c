@@ -1,7 +1,8 @@
 /* Linkage I/O: OBJ line-graph import of the shipped ElasticRods linkages (counts, bipartite
  * families, cs_linkage_create), small hand-made graphs (free ends, corners, bent rods),
- * malformed OBJ errors with line numbers, the ElasticRods cross-section JSON, and swept-solid
- * OBJ / PLY export (counts, closed consistently oriented manifold, volume, header, stress). */
+ * malformed OBJ errors with line numbers, the ElasticRods cross-section JSON, swept-solid
+ * OBJ / PLY export (counts, closed consistently oriented manifold, volume, header, stress), the
+ * beams of the deployed-state CAD exports, and the linkage picture's colour bar and tubes. */
 #include "test_util.h"
 #include "test_alloc.h"
 
@@ -9,7 +10,10 @@
 #include <string.h>
 #include <unistd.h>
 
+#include <cairo/cairo.h>
+
 #include "cshell/deployed_export.h"
+#include "cshell/linkage_picture.h"
 #include "cshell/io.h"
 #include "cshell/linkage.h"
 #include "cshell/linkage_obj.h"
@@ -478,16 +482,25 @@ static void linkage_io_mesh_ply_has_stress(void **state)
     assert_int_equal(cs_export_rods_mesh(path, &t.sc, &err), CS_ERR_INVALID);
 }
 
+/* The shipped uniform_linkage.obj as a linkage with the given edges per segment (obj: its import,
+ * freed by the caller). */
+static cs_linkage *uniform_linkage(int64_t edges, cs_linkage_obj *obj)
+{
+    cs_linkage_obj_def o = test_opts();
+    o.edges_per_segment = edges;
+    cs_error err = {0};
+    assert_int_equal(cs_linkage_def_from_obj(DATA "uniform_linkage.obj", &o, obj, &err), CS_OK);
+    cs_linkage *lk = cs_linkage_create(&obj->def, &err);
+    if (!lk) fail_msg("%s", err.message);
+    return lk;
+}
+
 static void linkage_io_linkage_mesh_export(void **state)
 {
     (void)state;
-    cs_linkage_obj_def o = test_opts();
-    o.edges_per_segment = 5;
     cs_linkage_obj obj;
+    cs_linkage *lk = uniform_linkage(5, &obj);
     cs_error err = {0};
-    assert_int_equal(cs_linkage_def_from_obj(DATA "uniform_linkage.obj", &o, &obj, &err), CS_OK);
-    cs_linkage *lk = cs_linkage_create(&obj.def, &err);
-    if (!lk) fail_msg("%s", err.message);
     cs_section_def sd = cs_section_def_default();
     sd.width = 0.02, sd.height = 0.004;
     cs_section *sec = cs_section_create(&sd, &err);
@@ -522,13 +535,9 @@ static void linkage_io_linkage_mesh_export(void **state)
 static void linkage_io_deployed_beams_join_segments(void **state)
 {
     (void)state;
-    cs_linkage_obj_def o = test_opts();
-    o.edges_per_segment = 6;
     cs_linkage_obj obj;
+    cs_linkage *lk = uniform_linkage(6, &obj);
     cs_error err = {0};
-    assert_int_equal(cs_linkage_def_from_obj(DATA "uniform_linkage.obj", &o, &obj, &err), CS_OK);
-    cs_linkage *lk = cs_linkage_create(&obj.def, &err);
-    if (!lk) fail_msg("%s", err.message);
     cs_section_def sd = cs_section_def_default();
     sd.width = 0.02, sd.height = 0.004;
     cs_section *sec = cs_section_create(&sd, &err);
@@ -616,6 +625,105 @@ static void linkage_io_deployed_beams_join_segments(void **state)
     cs_linkage_obj_free(&obj);
 }
 
+/* A pixel of a colour, not grey or white: its channels spread by more than 60. */
+static bool saturated(uint32_t p)
+{
+    int r = (p >> 16) & 255, g = (p >> 8) & 255, b = p & 255;
+    int hi = r > g ? (r > b ? r : b) : (g > b ? g : b), lo = r < g ? (r < b ? r : b) : (g < b ? g : b);
+    return hi - lo > 60;
+}
+
+/* Saturated pixels (a colour, not grey or white) of a PNG in columns [x0, x1), and among them the
+ * red ones (the colour map's top). */
+static void count_colours(const char *path, int x0, int x1, long *coloured, long *red)
+{
+    cairo_surface_t *png = cairo_image_surface_create_from_png(path);
+    assert_int_equal(cairo_surface_status(png), CAIRO_STATUS_SUCCESS);
+    int w = cairo_image_surface_get_width(png), h = cairo_image_surface_get_height(png);
+    *coloured = *red = 0;
+    for (int y = 0; y < h; ++y) {
+        const uint32_t *row = (const uint32_t *)(cairo_image_surface_get_data(png) + (size_t)y * cairo_image_surface_get_stride(png));
+        for (int x = x0; x < x1 && x < w; ++x) {
+            int r = (row[x] >> 16) & 255, g = (row[x] >> 8) & 255, b = row[x] & 255;
+            *coloured += saturated(row[x]);
+            *red += r > 150 && g < 90 && b < 90;
+        }
+    }
+    cairo_surface_destroy(png);
+}
+
+/* The longest vertical run of saturated pixels in columns [x0, x1): a colour bar is one of some
+ * 500 px; beams cross a column in short runs. */
+static int longest_run(const char *path, int x0, int x1)
+{
+    cairo_surface_t *png = cairo_image_surface_create_from_png(path);
+    assert_int_equal(cairo_surface_status(png), CAIRO_STATUS_SUCCESS);
+    int h = cairo_image_surface_get_height(png), best = 0;
+    for (int x = x0; x < x1; ++x)
+        for (int y = 0, run = 0; y < h; ++y) {
+            uint32_t p = ((const uint32_t *)(cairo_image_surface_get_data(png) + (size_t)y * cairo_image_surface_get_stride(png)))[x];
+            run = saturated(p) ? run + 1 : 0;
+            best = run > best ? run : best;
+        }
+    cairo_surface_destroy(png);
+    return best;
+}
+
+/* The linkage picture's colour bar: none for a state without stress (all zero: no 0 .. 0.001 MPa
+ * bar of round-off), one for a stressed state; a fixed top (the yield stress) keeps values at a
+ * quarter of it out of the red end of the map that the data range would give them; with a section
+ * the beams are tubes and the picture shows its extents, in one view or three. */
+static void linkage_io_picture_colour_bar_is_meaningful(void **state)
+{
+    (void)state;
+    cs_linkage_obj obj;
+    cs_linkage *lk = uniform_linkage(5, &obj);
+    cs_error err = {0};
+    int64_t n = cs_linkage_von_mises_count(lk);
+    double *vals = cs_calloc((size_t)n, sizeof(double));
+    const char *path = tmp_path("picture.png");
+    cs_linkage_picture_def d = cs_linkage_picture_def_default();
+    d.title = "picture";
+    long bar, red, plot_red;
+    /* the bar: 22 px wide at 1060 px (right of the plot area, 1200 - 40 - 130 = 1030 px) */
+    assert_int_equal(cs_linkage_picture_png(path, lk, vals, &d, &err), CS_OK);
+    int run = longest_run(path, 1055, 1090);
+    printf("    all zero: longest coloured run where the bar would be: %d px\n", run);
+    assert_true(run < 100);
+    for (int64_t k = 0; k < n; ++k) vals[k] = 1e6 * (double)k / (double)n;
+    assert_int_equal(cs_linkage_picture_png(path, lk, vals, &d, &err), CS_OK);
+    run = longest_run(path, 1055, 1090);
+    count_colours(path, 0, 1030, &bar, &plot_red);
+    printf("    0 .. 1 MPa: a colour bar of %d px, %ld red pixels in the plot\n", run, plot_red);
+    assert_true(run > 400 && plot_red > 100);
+    d.scalar_max = 4e6; /* e.g. the yield stress */
+    assert_int_equal(cs_linkage_picture_png(path, lk, vals, &d, &err), CS_OK);
+    long fixed_red;
+    count_colours(path, 0, 1030, &bar, &fixed_red);
+    printf("    top fixed at 4 MPa: %ld red pixels in the plot\n", fixed_red);
+    assert_int_equal(fixed_red, 0);
+    /* tubes of the section's width, one view and three */
+    cs_section_def sd = cs_section_def_default();
+    sd.width = 0.1, sd.height = 0.004;
+    cs_section *sec = cs_section_create(&sd, &err);
+    assert_non_null(sec);
+    d.section = sec, d.scalar_max = 0;
+    long line_px, tube_px, sheet_px;
+    count_colours(path, 0, 1030, &line_px, &red);
+    assert_int_equal(cs_linkage_picture_png(path, lk, vals, &d, &err), CS_OK);
+    count_colours(path, 0, 1030, &tube_px, &red);
+    d.views = 3;
+    assert_int_equal(cs_linkage_picture_png(path, lk, vals, &d, &err), CS_OK);
+    count_colours(path, 0, 1030, &sheet_px, &red);
+    printf("    coloured plot pixels: lines %ld, tubes %ld, three views %ld\n", line_px, tube_px, sheet_px);
+    assert_true(tube_px > 2 * line_px && sheet_px > line_px / 4);
+    unlink(path);
+    cs_section_destroy(&sec);
+    cs_free(vals);
+    cs_linkage_destroy(&lk);
+    cs_linkage_obj_free(&obj);
+}
+
 /* A polyline record of 10^5 indices (a rod of 10^5 vertices crossed by a short one) reads in
  * a few dozen allocations: the arrays grow geometrically, not by one record at a time (which
  * reallocated per index and was quadratic under ASan). */
@@ -674,6 +782,7 @@ int test_linkage_io_run(void)
         cmocka_unit_test(linkage_io_mesh_ply_has_stress),
         cmocka_unit_test(linkage_io_linkage_mesh_export),
         cmocka_unit_test(linkage_io_deployed_beams_join_segments),
+        cmocka_unit_test(linkage_io_picture_colour_bar_is_meaningful),
     };
     return cmocka_run_group_tests_name("linkage_io", tests, NULL, cleanup);
 }

@@ -827,6 +827,27 @@ static cs_status run_linkage_ply(void *ctx, cs_error *err)
                                   c->vm0, err);
 }
 
+/* All four deployed-state exports (beams, OBJ, DXF, glTF, joints.csv). */
+static cs_status run_deployed_export(void *ctx, cs_error *err)
+{
+    linkage_ctx *c = ctx;
+    char p[4][128];
+    const char *names[4] = {"dep.obj", "dep.dxf", "dep.glb", "joints.csv"};
+    for (int k = 0; k < 4; ++k) snprintf(p[k], sizeof p[k], "%s/%s", c->out, names[k]);
+    return cs_deployed_export(c->deployed, cs_linkage_file_section(c->file), c->vm0, p[0], p[1], p[2], p[3], err);
+}
+
+/* The linkage picture with tubes and the three-view sheet. */
+static cs_status run_linkage_picture(void *ctx, cs_error *err)
+{
+    linkage_ctx *c = ctx;
+    char path[128];
+    snprintf(path, sizeof path, "%s/picture.png", c->out);
+    cs_linkage_picture_def d = cs_linkage_picture_def_default();
+    d.section = cs_linkage_file_section(c->file), d.views = 3;
+    return cs_linkage_picture_png(path, c->deployed, c->vm0, &d, err);
+}
+
 static cs_linkage_obj_def obj_def(void)
 {
     cs_linkage_obj_def def = cs_linkage_obj_def_default();
@@ -890,6 +911,8 @@ static void oom_linkage(void **state)
         {"cs_linkage_file_write", NULL, run_linkage_write, NULL, c.out, 0, true},
         {"cs_export_linkage_mesh (OBJ)", NULL, run_linkage_obj, NULL, c.out, 0, true},
         {"cs_export_linkage_mesh (PLY, stress)", NULL, run_linkage_ply, NULL, c.out, 0, true},
+        {"cs_deployed_export", NULL, run_deployed_export, NULL, c.out, 0, true},
+        {"cs_linkage_picture_png (tubes, 3 views)", NULL, run_linkage_picture, NULL, c.out, 0, true},
         {"cs_linkage_def_from_obj_text (X)", NULL, run_obj_text, NULL, NULL, 0, true},
         {"cs_linkage_def_from_obj (X)", NULL, run_obj_file, NULL, NULL, 0, true},
         {"cs_linkage_file_from_obj (corner)", NULL, run_linkage_from_obj, NULL, NULL, 0, false},
@@ -1005,14 +1028,15 @@ static cs_status run_render_png(void *ctx, cs_error *err)
     static const double pts[] = {0, 0, 0, 1, 0, 0, 1, 1, 0.5, 0, 1, 1};
     static const double vals[] = {0, 1e6, 2e6, 3e6};
     cs_render_polyline lines[3] = {
-        {4, pts, vals, {0, 0, 0}, 2, "stress"},
-        {3, pts, NULL, {0.5, 0.5, 0.5}, 0, "rest"},
-        {2, pts + 6, NULL, {1, 0, 0}, 1, NULL},
+        {4, pts, vals, {0, 0, 0}, 2, "stress", 0.05},
+        {3, pts, NULL, {0.5, 0.5, 0.5}, 0, "rest", 0},
+        {2, pts + 6, NULL, {1, 0, 0}, 1, NULL, 0},
     };
     cs_render_marker marks[CS_RENDER_MARKER_KINDS];
     for (int k = 0; k < CS_RENDER_MARKER_KINDS; ++k)
         marks[k] = (cs_render_marker){(cs_render_marker_kind)k, {pts[3 * (k % 4)], pts[3 * (k % 4) + 1], 0}, {0, 0, -1}};
-    cs_render_scene scene = {"title", "subtitle", 3, lines, CS_RENDER_MARKER_KINDS, marks, "stress (MPa)", 1e6, 0, 0};
+    cs_render_scene scene = {"title", "subtitle", 3, lines, CS_RENDER_MARKER_KINDS, marks, "stress (MPa)", 1e6, 0, 0,
+                             true};
     cs_render_def def = cs_render_def_default();
     def.width = 160, def.height = 120;
     return cs_render_polylines_png(path, &scene, &def, err);

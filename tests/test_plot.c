@@ -5,6 +5,7 @@
 
 #include <cairo/cairo.h>
 #include <float.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -397,6 +398,120 @@ static void plot_panels_stack_and_points_only_have_no_line(void **state)
     assert_int_equal(cs_plot_panels_png(tmp_path("panels.png"), panels, 0, W, H, &err), CS_ERR_INVALID);
 }
 
+/* ---------------------------------------------------------------------------------- */
+/* Pictures with depth cues (cshell/render.h) */
+
+static double brightness(uint32_t p) { return ((p >> 16) & 255) + ((p >> 8) & 255) + (p & 255); }
+
+static void render_to(const char *name, const cs_render_scene *sc, const cs_render_def *def)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    if (cs_render_polylines_png(tmp_path(name), sc, def, &err) != CS_OK) fail_msg("%s: %s", name, err.message);
+}
+
+/* A straight tube seen from above (horizontal in the picture): across it, the middle is brighter
+ * than both edges (the diffuse light on a cylinder lit mostly from the viewer). */
+static void render_tube_is_darker_at_its_edges(void **state)
+{
+    (void)state;
+    const double pts[6] = {-1, 0, 0, 1, 0, 0};
+    cs_render_polyline pl = {2, pts, NULL, {0.2, 0.8, 0.4}, 0, NULL, 0.2};
+    cs_render_scene sc = {"tube", NULL, 1, &pl, 0, NULL, NULL, 1, 0, 0, false};
+    cs_render_def def = cs_render_def_default();
+    def.azimuth_deg = -90, def.elevation_deg = 90;
+    render_to("tube.png", &sc, &def);
+    cairo_surface_t *png = read_png(tmp_path("tube.png"), def.width, def.height);
+    int x = def.width / 2, y0 = -1, y1 = -1;
+    for (int y = 0; y < def.height; ++y)
+        if (pixel(png, x, y) != 0xffffff) y1 = y, y0 = y0 < 0 ? y : y0;
+    assert_true(y0 > 0 && y1 > y0);
+    /* 0.2 m over a 2 m span fitted to ~1100 px: about 110 px across */
+    printf("    tube rows [%d, %d]: edges %.0f and %.0f, middle %.0f (sum of RGB)\n", y0, y1,
+           brightness(pixel(png, x, y0 + 2)), brightness(pixel(png, x, y1 - 2)),
+           brightness(pixel(png, x, (y0 + y1) / 2)));
+    assert_true(y1 - y0 > 80 && y1 - y0 < 140);
+    double mid = 0;
+    for (int y = y0; y <= y1; ++y) mid = fmax(mid, brightness(pixel(png, x, y)));
+    assert_true(brightness(pixel(png, x, (y0 + y1) / 2)) > 1.5 * brightness(pixel(png, x, y1 - 2)));
+    assert_true(brightness(pixel(png, x, (y0 + y1) / 2)) > 1.3 * brightness(pixel(png, x, y0 + 2)));
+    assert_true(mid > 1.3 * brightness(pixel(png, x, y0 + 2)) && mid > 1.5 * brightness(pixel(png, x, y1 - 2)));
+    cairo_surface_destroy(png);
+    /* the same polyline without a tube width is a thin line */
+    pl.tube_width = 0;
+    render_to("tube.png", &sc, &def);
+    png = read_png(tmp_path("tube.png"), def.width, def.height);
+    int n = 0;
+    for (int y = 0; y < def.height; ++y) n += pixel(png, x, y) != 0xffffff;
+    cairo_surface_destroy(png);
+    assert_true(n <= 5);
+}
+
+/* Two crossing tubes seen from above, the upper one (z = 1, nearer) given first: it is drawn last
+ * (back to front by depth, not in the given order), so the crossing shows its colour; the lower
+ * (farther) one is darker than where the nearer one's colour would put it. */
+static void render_tubes_are_drawn_back_to_front(void **state)
+{
+    (void)state;
+    const double upper[6] = {0, -1, 1, 0, 1, 1}, lower[6] = {-1, 0, 0, 1, 0, 0};
+    cs_render_polyline pl[2] = {{2, upper, NULL, {0.1, 0.2, 0.9}, 0, NULL, 0.2},
+                                {2, lower, NULL, {0.9, 0.2, 0.1}, 0, NULL, 0.2}};
+    cs_render_scene sc = {NULL, NULL, 2, pl, 0, NULL, NULL, 1, 0, 0, false};
+    cs_render_def def = cs_render_def_default();
+    def.azimuth_deg = -90, def.elevation_deg = 90;
+    render_to("cross.png", &sc, &def);
+    cairo_surface_t *png = read_png(tmp_path("cross.png"), def.width, def.height);
+    /* the lower tube's row, from a column on it away from the crossing, and the upper tube's
+     * column, from a row on it: the crossing is where they meet */
+    int px = 0, py = 0, found = 0;
+    for (int y = 0; y < def.height; ++y)
+        if (pixel(png, def.width / 2 + 150, y) != 0xffffff) py += y, ++found;
+    assert_true(found > 0);
+    py /= found, found = 0;
+    for (int x = 0; x < def.width; ++x)
+        if (pixel(png, x, py - 150) != 0xffffff) px += x, ++found;
+    assert_true(found > 0);
+    px /= found;
+    uint32_t c = pixel(png, px, py);
+    printf("    crossing at (%d, %d): RGB %06x\n", px, py, c);
+    assert_true((c & 255) > 2 * ((c >> 16) & 255)); /* blue, the upper tube */
+    /* the far tube darker: the two tubes' middles, away from the crossing (edge pixels blend with
+     * the white background) */
+    double far = (pixel(png, def.width / 2 + 150, py) >> 16) & 255, near = pixel(png, px, py - 150) & 255;
+    printf("    red of the far tube %.0f, blue of the near one %.0f (middles)\n", far, near);
+    /* 0.9 of full colour times the lit middle (0.92 at most): 211 near, 55 % of that far */
+    assert_true(near > 180 && far < 0.65 * near && far > 0.45 * near);
+    cairo_surface_destroy(png);
+}
+
+/* The three-view sheet: the scene drawn in the upper left (top), upper right (isometric) and lower
+ * left (front) quarters of the plot area, nothing in the lower right but the scale bar. */
+static void render_three_views_fill_three_panes(void **state)
+{
+    (void)state;
+    const double pts[9] = {-1, -1, 0, 0, 0, 0.5, 1, 1, 0};
+    cs_render_polyline pl = {3, pts, NULL, {0.1, 0.7, 0.3}, 0, NULL, 0.1};
+    cs_render_scene sc = {"sheet", NULL, 1, &pl, 0, NULL, NULL, 1, 0, 0, true};
+    cs_render_def def = cs_render_def_default();
+    def.views = 3;
+    render_to("sheet.png", &sc, &def);
+    cairo_surface_t *png = read_png(tmp_path("sheet.png"), def.width, def.height);
+    long quarter[4] = {0, 0, 0, 0};
+    for (int y = 0; y < def.height; ++y)
+        for (int x = 0; x < def.width; ++x) {
+            uint32_t p = pixel(png, x, y);
+            int r = (p >> 16) & 255, g = (p >> 8) & 255, b = p & 255;
+            if (g > r + 30 && g > b + 30) ++quarter[(y > def.height / 2) * 2 + (x > def.width / 2)];
+        }
+    cairo_surface_destroy(png);
+    printf("    green pixels per quarter: %ld %ld / %ld %ld\n", quarter[0], quarter[1], quarter[2], quarter[3]);
+    assert_true(quarter[0] > 1000 && quarter[1] > 1000 && quarter[2] > 1000 && quarter[3] == 0);
+    def.views = 2;
+    cs_error err;
+    assert_int_equal(cs_render_polylines_png(tmp_path("sheet.png"), &sc, &def, &err), CS_ERR_INVALID);
+}
+
+
 int test_plot_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -408,6 +523,9 @@ int test_plot_run(void)
         cmocka_unit_test(plot_degenerate_data_writes_a_png),
         cmocka_unit_test(plot_bad_arguments_are_invalid),
         cmocka_unit_test(plot_panels_stack_and_points_only_have_no_line),
+        cmocka_unit_test(render_tube_is_darker_at_its_edges),
+        cmocka_unit_test(render_tubes_are_drawn_back_to_front),
+        cmocka_unit_test(render_three_views_fill_three_panes),
     };
     return cmocka_run_group_tests_name("plot", tests, test_tmpdir_setup, test_tmpdir_teardown);
 }

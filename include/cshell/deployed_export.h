@@ -73,7 +73,8 @@ cs_status cs_deployed_write_glb(const cs_deployed *d, const char *path, cs_error
 cs_status cs_deployed_write_joints_csv(const cs_deployed *d, const char *path, cs_error *err);
 
 /* All four files of lk's accepted state at once (cs_deployed_from_linkage, then each writer; a
- * NULL path is skipped): what `cshell deploy` and `cshell optimize` write. */
+ * NULL path is skipped): what `cshell deploy` and `cshell optimize` write. After a failure none of
+ * them is left (those written before it are removed). */
 cs_status cs_deployed_export(cs_linkage *lk, const cs_section *section, const double *values, const char *obj_path,
                              const char *dxf_path, const char *glb_path, const char *joints_csv_path, cs_error *err);
 

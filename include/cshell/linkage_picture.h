@@ -1,12 +1,16 @@
 /* cshell — the picture of a linkage state (PNG): every segment's centreline at the accepted state,
  * coloured by a per-vertex scalar (von Mises stress for `cshell deploy`, the deviation from a target
- * for `cshell optimize`), drawn by cs_render_polylines_png. */
+ * for `cshell optimize`), drawn by cs_render_polylines_png: with a section, as shaded tubes of its
+ * width drawn back to front, with a scale bar and the extents (cshell/render.h "Depth cues"). A
+ * state whose values stay below scalar_floor (a flat, stress-free layout) gets no colour bar, whose
+ * labels would only show round-off. */
 #ifndef CSHELL_LINKAGE_PICTURE_H
 #define CSHELL_LINKAGE_PICTURE_H
 
 #include "cshell/base.h"
 #include "cshell/linkage.h"
 #include "cshell/render.h"
+#include "cshell/section.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -21,6 +25,11 @@ typedef struct cs_linkage_picture_def {
     double scalar_floor;          /* ... to max(data maximum, scalar_floor): a state with (nearly) no
                                      data keeps a fixed range instead of a noisy one; default 1e3 */
     bool top;                     /* seen from above instead of the isometric view; default false */
+    double scalar_max;            /* > 0: the top of the colour range, fixed (e.g. the yield stress;
+                                     larger values in the top colour); default 0 = the data's */
+    int views;                    /* 1 (default) or 3: the sheet of top, front and isometric views */
+    const cs_section *section;    /* borrowed: beams drawn as tubes of its width (the outline's extent
+                                     along d1); NULL (default) = lines of 3 px */
 } cs_linkage_picture_def;
 
 /* Defaults (documented per field). */

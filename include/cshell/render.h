@@ -6,7 +6,16 @@
  * isometric by default, so out-of-plane deflections show up; the projection is
  * fitted to the picture with equal scale on both axes. A scalar-coloured scene
  * gets a labelled colour bar; each marker kind present gets a legend entry. The
- * PNG is written through the atomic writer of cshell/io.h. */
+ * PNG is written through the atomic writer of cshell/io.h.
+ *
+ * Depth cues. A polyline with a tube width is drawn as a shaded tube of that width: each edge
+ * a stroke whose colour varies across it as the diffuse light on a cylinder (a fixed light from
+ * the upper left, mostly from the viewer: the middle of a tube is brighter than its edges), and
+ * darker the farther the edge is from the viewer (by up to 45 % over the scene's depth). The
+ * edges of all tubes are drawn back to front (painter's algorithm over edges, by the depth of
+ * their midpoints), after the plain lines. A scene may also show a scale bar (true for lengths
+ * parallel to the picture plane) and its overall extents (span in x and y, rise in z); a picture
+ * may be a sheet of three views (top, front from -y, isometric) at one common scale. */
 #ifndef CSHELL_RENDER_H
 #define CSHELL_RENDER_H
 
@@ -42,6 +51,7 @@ typedef struct cs_render_polyline {
     double color[3];      /* RGB in [0, 1] when values is NULL */
     double width;         /* line width (px); <= 0 means 3 */
     const char *label;    /* legend entry (each distinct label shown once); NULL = none */
+    double tube_width;    /* > 0: a shaded tube this wide (m, at least 2 px; header note); default 0 */
 } cs_render_polyline;
 
 /* Everything in one picture (all arrays borrowed). */
@@ -55,6 +65,7 @@ typedef struct cs_render_scene {
     const char *scalar_label;      /* colour bar caption, e.g. "von Mises stress (MPa)" */
     double scalar_unit;            /* labels show value / unit (1e6 for MPa); <= 0 means 1 */
     double scalar_min, scalar_max; /* colour range; scalar_min >= scalar_max: data range */
+    bool dimensions;               /* a scale bar and the extents (span, rise); default false */
 } cs_render_scene;
 
 /* Picture options. */
@@ -64,6 +75,8 @@ typedef struct cs_render_def {
     double azimuth_deg;   /* direction towards the viewer in the xy-plane, from +x towards +y;
                              default -45 (x runs right-down, y right-up) */
     double elevation_deg; /* height of the viewer above the xy-plane; default 35.264 (isometric) */
+    int views;            /* 1: the view above (default); 3: a sheet of the top, front and isometric
+                             views at one scale (the view angles unused) */
 } cs_render_def;
 
 /* Default options (an isometric view, 1200 x 800). */

@@ -243,7 +243,7 @@ class cs_deploy_def(Structure):  # deploy.h
 class cs_linkage_picture_def(Structure):  # linkage_picture.h
     _fields_ = [("title", c_char_p), ("subtitle", c_char_p), ("scalar_label", c_char_p),
                 ("scalar_unit", c_double), ("scalar_min", c_double), ("scalar_floor", c_double),
-                ("top", c_bool)]
+                ("top", c_bool), ("scalar_max", c_double), ("views", c_int), ("section", c_void_p)]
 
 
 class cs_design_curve(Structure):  # design.h

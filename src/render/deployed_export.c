@@ -230,7 +230,7 @@ static cs_status finish(cs_atomic_file *f, cs_status st, cs_error *err)
 cs_status cs_deployed_write_obj(const cs_deployed *d, const char *path, cs_error *err)
 {
     cs_error scratch; /* err may be NULL */
-    if (!err) err = &scratch;
+    if (!err) cs_error_clear(&scratch), err = &scratch;
     cs_atomic_file *f = open_checked(d, path, err);
     if (!f) return err->status;
     int m = d->outline_count;
@@ -285,7 +285,7 @@ cs_status cs_deployed_write_obj(const cs_deployed *d, const char *path, cs_error
 cs_status cs_deployed_write_dxf(const cs_deployed *d, const char *path, cs_error *err)
 {
     cs_error scratch; /* err may be NULL */
-    if (!err) err = &scratch;
+    if (!err) cs_error_clear(&scratch), err = &scratch;
     cs_atomic_file *f = open_checked(d, path, err);
     if (!f) return err->status;
     const double mm = 1000;
@@ -325,7 +325,7 @@ cs_status cs_deployed_write_dxf(const cs_deployed *d, const char *path, cs_error
     }
     csi_dxf_end(f, err);
     cs_free(pts);
-    return finish(f, err->status, err);
+    return cs_atomic_commit(&f, err); /* a failed write above sticks in f and fails the commit */
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -334,7 +334,7 @@ cs_status cs_deployed_write_dxf(const cs_deployed *d, const char *path, cs_error
 cs_status cs_deployed_write_joints_csv(const cs_deployed *d, const char *path, cs_error *err)
 {
     cs_error scratch; /* err may be NULL */
-    if (!err) err = &scratch;
+    if (!err) cs_error_clear(&scratch), err = &scratch;
     cs_atomic_file *f = open_checked(d, path, err);
     if (!f) return err->status;
     cs_status st = cs_atomic_printf(f, err, "joint,x,y,z,nx,ny,nz,opening_angle_deg\n");
@@ -552,6 +552,8 @@ static cs_status glb_file(const char *path, const char *json, size_t jn, const b
 
 cs_status cs_deployed_write_glb(const cs_deployed *d, const char *path, cs_error *err)
 {
+    cs_error scratch; /* err may be NULL */
+    if (!err) cs_error_clear(&scratch), err = &scratch;
     cs_status st = check_deployed(d, path, err);
     if (st != CS_OK) return st;
     int m = d->outline_count;
@@ -637,13 +639,18 @@ cs_status cs_deployed_export(cs_linkage *lk, const cs_section *section, const do
                              const char *dxf_path, const char *glb_path, const char *joints_csv_path, cs_error *err)
 {
     cs_error scratch; /* err may be NULL: the writers report their status in it */
-    if (!err) err = &scratch;
+    if (!err) cs_error_clear(&scratch), err = &scratch;
     cs_deployed d;
     cs_status st = cs_deployed_from_linkage(lk, section, values, &d, err);
-    if (st == CS_OK && obj_path) st = cs_deployed_write_obj(&d, obj_path, err);
-    if (st == CS_OK && dxf_path) st = cs_deployed_write_dxf(&d, dxf_path, err);
-    if (st == CS_OK && glb_path) st = cs_deployed_write_glb(&d, glb_path, err);
-    if (st == CS_OK && joints_csv_path) st = cs_deployed_write_joints_csv(&d, joints_csv_path, err);
+    cs_status (*const write[4])(const cs_deployed *, const char *, cs_error *) = {
+        cs_deployed_write_obj, cs_deployed_write_dxf, cs_deployed_write_glb, cs_deployed_write_joints_csv};
+    const char *paths[4] = {obj_path, dxf_path, glb_path, joints_csv_path};
+    int done = 0;
+    for (; done < 4 && st == CS_OK; ++done)
+        if (paths[done]) st = write[done](&d, paths[done], err);
+    /* a failure leaves none of the set: the files written before it are removed */
+    for (int k = 0; st != CS_OK && k + 1 < done; ++k)
+        if (paths[k]) remove(paths[k]);
     cs_deployed_free(&d);
     return st;
 }

@@ -16,7 +16,8 @@ import filecmp, os, random, signal, subprocess, sys, time
 
 tool, tmp, kills = sys.argv[1], sys.argv[2], int(sys.argv[3])
 linkage = "examples/linkages/fan_grid.json"
-names = ["deployed.json", "deployment.csv", "deployed.obj", "deployed.ply", "flat.png", "deployed.png"]
+names = ["deployed.json", "deployment.csv", "deployed.obj", "deployed.ply", "deployed.dxf", "deployed.glb", "joints.csv",
+         "flat.png", "deployed.png", "deployment.png"]
 fails = 0
 
 def bad(msg):
