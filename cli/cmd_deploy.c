@@ -8,10 +8,12 @@
 #include <strings.h>
 
 #include "cshell/deploy.h"
+#include "cshell/deployed_export.h"
 #include "cshell/design_format.h"
 #include "cshell/linkage_format.h"
 #include "cshell/linkage_picture.h"
 #include "cshell/mesh_export.h"
+#include "cshell/plot.h"
 #include "analyze_report.h"
 #include "commands.h"
 
@@ -24,7 +26,9 @@ static const char cs_deploy_help[] =
     "goes to stderr.\n\n"
     "options:\n"
     "  -o, --output DIR    output directory (created): deployed.json, deployment.csv,\n"
-    "                      deployed.obj, deployed.ply, flat.png, deployed.png\n"
+    "                      deployed.obj (named beam groups, centrelines, joints),\n"
+    "                      deployed.ply, deployed.dxf, deployed.glb, joints.csv,\n"
+    "                      flat.png, deployed.png, deployment.png\n"
     "      --angle DEG     target average opening angle, in (0, 180)\n"
     "      --delta DEG     change of the average opening angle (either one; default: the\n"
     "                      file's deployment settings)\n"
@@ -48,6 +52,8 @@ static const char cs_deploy_help[] =
     "      --stacking sections|none\n"
     "                      rods of a joint on top of each other, sections touching (default),\n"
     "                      or both through the joint point\n"
+    "      --views 1|3     deployed.png: one isometric view (default) or a sheet of the top,\n"
+    "                      front and isometric views at one scale\n"
     "      --verbose       print one line per Newton iteration to stderr\n"
     "  -h, --help          show this help\n\n"
     "OUTDIR is replaced as a whole (built beside it, swapped in at the end): it holds the\n"
@@ -67,10 +73,11 @@ typedef struct cs_deploy_args {
     int stacking;        /* -1 the file's, else a cs_linkage_stacking */
     bool no_rest_solve;
     int branching;       /* a cs_deploy_branching */
+    int views;           /* deployed.png: 1 view or the 3-view sheet */
 } cs_deploy_args;
 
 enum { CS_OPT_OUTPUT, CS_OPT_ANGLE, CS_OPT_DELTA, CS_OPT_STEPS, CS_OPT_UP, CS_OPT_DOWN, CS_OPT_SECTION,
-       CS_OPT_VERBOSE, CS_OPT_REST, CS_OPT_NO_REST_SOLVE, CS_OPT_STACKING, CS_OPT_BRANCHING, CS_OPT_HELP };
+       CS_OPT_VERBOSE, CS_OPT_REST, CS_OPT_NO_REST_SOLVE, CS_OPT_STACKING, CS_OPT_BRANCHING, CS_OPT_VIEWS, CS_OPT_HELP };
 
 static const cs_cli_option cs_deploy_options[] = {
     [CS_OPT_OUTPUT] = {"output", 'o', true},   [CS_OPT_ANGLE] = {"angle", 0, true},
@@ -79,7 +86,7 @@ static const cs_cli_option cs_deploy_options[] = {
     [CS_OPT_SECTION] = {"section", 0, true},   [CS_OPT_VERBOSE] = {"verbose", 0, false},
     [CS_OPT_REST] = {"rest", 0, true},         [CS_OPT_NO_REST_SOLVE] = {"no-rest-length-solve", 0, false},
     [CS_OPT_STACKING] = {"stacking", 0, true}, [CS_OPT_BRANCHING] = {"branching", 0, true},
-    [CS_OPT_HELP] = {"help", 'h', false},
+    [CS_OPT_VIEWS] = {"views", 0, true},       [CS_OPT_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -115,6 +122,10 @@ static bool cs_deploy_option(int k, const char *value, cs_deploy_args *a)
     case CS_OPT_NO_REST_SOLVE: a->no_rest_solve = true; return true;
     case CS_OPT_STACKING: return cs_deploy_choice("stacking", value, "sections", "none", &a->stacking);
     case CS_OPT_BRANCHING: return cs_deploy_choice("branching", value, "eigen", "bump", &a->branching);
+    case CS_OPT_VIEWS:
+        if (!cs_deploy_choice("views", value, "1", "3", &a->views)) return false;
+        a->views = a->views ? 3 : 1;
+        return true;
     }
     return false;
 }
@@ -181,9 +192,11 @@ static bool cs_deploy_progress_line(void *ctx, int step, int nsteps, const cs_de
 /* Outputs */
 
 /* The outputs, in the order they are listed in docs/cli.md; OUTDIR holds them as one set. */
-enum { CS_OUT_JSON, CS_OUT_CSV, CS_OUT_OBJ, CS_OUT_PLY, CS_OUT_FLAT, CS_OUT_DEPLOYED, CS_OUT_COUNT };
+enum { CS_OUT_JSON, CS_OUT_CSV, CS_OUT_OBJ, CS_OUT_PLY, CS_OUT_DXF, CS_OUT_GLB, CS_OUT_JOINTS, CS_OUT_FLAT,
+       CS_OUT_DEPLOYED, CS_OUT_CURVES, CS_OUT_COUNT };
 static const char *const cs_deploy_outputs[CS_OUT_COUNT + 1] = {
-    "deployed.json", "deployment.csv", "deployed.obj", "deployed.ply", "flat.png", "deployed.png", NULL};
+    "deployed.json", "deployment.csv", "deployed.obj", "deployed.ply", "deployed.dxf", "deployed.glb", "joints.csv",
+    "flat.png", "deployed.png", "deployment.png", NULL};
 
 static cs_status cs_deploy_csv(const char *path, const cs_deploy_step *rows, int nrows, cs_error *err)
 {
@@ -199,12 +212,59 @@ static cs_status cs_deploy_csv(const char *path, const cs_deploy_step *rows, int
     return cs_atomic_commit(&f, err);
 }
 
-/* The linkage's accepted state coloured by its vertex stresses. */
-static cs_status cs_deploy_png(const char *path, cs_linkage *lk, const double *vm, bool top, const char *title,
-                               const char *subtitle, cs_error *err)
+/* deployment.png: energy, torque and max von Mises stress against the opening angle (the rows of
+ * deployment.csv), one panel each; steps that end unstable and steps that switched branches at a
+ * critical point are ringed (two points-only series per panel). */
+static cs_status cs_deploy_curves(const char *path, const char *name, const cs_deploy_step *rows, int nrows,
+                                  cs_error *err)
+{
+    double *v = cs_malloc(sizeof(double) * 6 * (size_t)nrows);
+    if (!v) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    double *x = v, *y[3] = {v + nrows, v + 2 * nrows, v + 3 * nrows}, *unstable = v + 4 * nrows, *branch = v + 5 * nrows;
+    for (int k = 0; k < nrows; ++k) {
+        const cs_deploy_step *r = &rows[k];
+        x[k] = r->alpha_bar / CS_DEG, y[0][k] = r->energy, y[1][k] = r->torque, y[2][k] = r->max_von_mises * 1e-6;
+        unstable[k] = k > 0 && !r->stable ? 1 : NAN; /* step 0 is the start: no stability verdict */
+        branch[k] = r->branch != 0 ? 1 : NAN;
+    }
+    static const char *const ylabels[3] = {"energy (J)", "torque (N m)", "max von Mises (MPa)"};
+    static const double line[3] = {0.1, 0.35, 0.7}, red[3] = {0.85, 0.1, 0.1}, violet[3] = {0.55, 0.2, 0.75};
+    cs_plot_series s[3][3];
+    double *fy = cs_malloc(sizeof(double) * 6 * (size_t)nrows);
+    if (!fy) {
+        cs_free(v);
+        return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    }
+    cs_plot_panel panels[3];
+    char title[160];
+    snprintf(title, sizeof title, "deployment of %s", name);
+    for (int p = 0; p < 3; ++p) {
+        double *fu = fy + 2 * p * nrows, *fb = fu + nrows;
+        for (int k = 0; k < nrows; ++k) fu[k] = unstable[k] * y[p][k], fb[k] = branch[k] * y[p][k];
+        s[p][0] = (cs_plot_series){NULL, nrows, x, y[p], {line[0], line[1], line[2]}, false};
+        s[p][1] = (cs_plot_series){p == 0 ? "not stable" : NULL, nrows, x, fu, {red[0], red[1], red[2]}, true};
+        s[p][2] = (cs_plot_series){p == 0 ? "branch switch" : NULL, nrows, x, fb, {violet[0], violet[1], violet[2]},
+                                   true};
+        panels[p] = (cs_plot_panel){s[p], 3, cs_plot_def_default()};
+        panels[p].def.title = p == 0 ? title : NULL;
+        panels[p].def.ylabel = ylabels[p];
+        panels[p].def.xlabel = p == 2 ? "average opening angle (deg)" : NULL;
+    }
+    cs_status st = cs_plot_panels_png(path, panels, 3, 900, 960, err);
+    cs_free(fy), cs_free(v);
+    return st;
+}
+
+/* The linkage's accepted state coloured by its vertex stresses: beams as tubes of the file's
+ * section, the colour range up to the material's yield stress when it gives one. */
+static cs_status cs_deploy_png(const char *path, cs_linkage *lk, const cs_linkage_file *file, const double *vm,
+                               bool top, int views, const char *title, const char *subtitle, cs_error *err)
 {
     cs_linkage_picture_def d = cs_linkage_picture_def_default();
-    d.title = title, d.subtitle = subtitle, d.top = top;
+    d.title = title, d.subtitle = subtitle, d.top = top, d.views = views;
+    d.section = cs_linkage_file_section(file);
+    double yield = cs_linkage_file_default_yield_stress(file);
+    if (isfinite(yield)) d.scalar_max = yield;
     return cs_linkage_picture_png(path, lk, vm, &d, err);
 }
 
@@ -231,6 +291,20 @@ typedef struct cs_deploy_run {
     int nrows;
 } cs_deploy_run;
 
+/* The design's name for titles: the file's "name", else the input's file name without its extension. */
+static void cs_deploy_name(const cs_deploy_run *r, char *buf, size_t size)
+{
+    const char *name = cs_linkage_file_name(r->file);
+    if (name && *name) {
+        snprintf(buf, size, "%s", name);
+        return;
+    }
+    const char *base = strrchr(r->a->input, '/');
+    snprintf(buf, size, "%s", base ? base + 1 : r->a->input);
+    char *dot = strrchr(buf, '.');
+    if (dot && dot != buf) *dot = 0;
+}
+
 static cs_status cs_deploy_write(cs_deploy_run *r, const cs_linkage_deployment *dep, cs_error *err)
 {
     cs_linkage *lk = r->lk;
@@ -239,14 +313,23 @@ static cs_status cs_deploy_write(cs_deploy_run *r, const cs_linkage_deployment *
     if (st == CS_OK) st = cs_linkage_file_write(r->file, lk, dep, cs_atomic_dir_file(r->out, CS_OUT_JSON), err);
     if (st == CS_OK) st = cs_deploy_csv(cs_atomic_dir_file(r->out, CS_OUT_CSV), r->rows, r->nrows, err);
     const cs_section *sec = cs_linkage_file_section(r->file);
-    if (st == CS_OK) st = cs_export_linkage_mesh(cs_atomic_dir_file(r->out, CS_OUT_OBJ), lk, NULL, sec, r->vm, err);
+    if (st == CS_OK)
+        st = cs_deployed_export(lk, sec, r->vm, cs_atomic_dir_file(r->out, CS_OUT_OBJ),
+                                cs_atomic_dir_file(r->out, CS_OUT_DXF), cs_atomic_dir_file(r->out, CS_OUT_GLB),
+                                cs_atomic_dir_file(r->out, CS_OUT_JOINTS), err);
     if (st == CS_OK) st = cs_export_linkage_mesh(cs_atomic_dir_file(r->out, CS_OUT_PLY), lk, NULL, sec, r->vm, err);
+    char name[128];
+    cs_deploy_name(r, name, sizeof name);
+    if (st == CS_OK) st = cs_deploy_curves(cs_atomic_dir_file(r->out, CS_OUT_CURVES), name, r->rows, r->nrows, err);
     char sub[160];
     const cs_deploy_step *last = &r->rows[r->nrows - 1];
     snprintf(sub, sizeof sub, "average opening angle %.2f deg, max von Mises %.4g MPa", last->alpha_bar * 180 / CS_PI,
              last->max_von_mises * 1e-6);
+    char title[192];
+    snprintf(title, sizeof title, "%s, deployed", name);
     if (st == CS_OK)
-        st = cs_deploy_png(cs_atomic_dir_file(r->out, CS_OUT_DEPLOYED), lk, r->vm, false, "deployed", sub, err);
+        st = cs_deploy_png(cs_atomic_dir_file(r->out, CS_OUT_DEPLOYED), lk, r->file, r->vm, false, r->a->views, title,
+                           sub, err);
     if (st == CS_OK) st = cs_atomic_dir_commit(&r->out, err);
     if (st == CS_OK) cs_cli_utilization_warnings("deploy", r->a->input, lk, r->file, r->vm);
     return st;
@@ -294,8 +377,10 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     char sub[160];
     snprintf(sub, sizeof sub, "average opening angle %.2f deg, max von Mises %.4g MPa",
              r->rows[0].alpha_bar * 180 / CS_PI, r->rows[0].max_von_mises * 1e-6);
-    st = cs_deploy_png(cs_atomic_dir_file(r->out, CS_OUT_FLAT), r->lk, r->vm_flat, true, "start state (from above)",
-                       sub, err);
+    char name[128], title[192];
+    cs_deploy_name(r, name, sizeof name);
+    snprintf(title, sizeof title, "%s, start state (from above)", name);
+    st = cs_deploy_png(cs_atomic_dir_file(r->out, CS_OUT_FLAT), r->lk, r->file, r->vm_flat, true, 1, title, sub, err);
     if (st != CS_OK) {
         cs_cli_error("%s", err->message);
         return cs_cli_exit_code(st);
@@ -416,6 +501,7 @@ int cs_cmd_deploy(int argc, char **argv)
     memset(&a, 0, sizeof a);
     a.angle = a.delta = NAN;
     a.rest = a.stacking = -1;
+    a.views = 1;
     int code = cs_deploy_parse(argc, argv, &a);
     if (code == -1) return CS_EXIT_OK;
     if (code != CS_EXIT_OK) return code;

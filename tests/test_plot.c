@@ -5,6 +5,7 @@
 
 #include <cairo/cairo.h>
 #include <float.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -190,8 +191,8 @@ static void plot_series_are_drawn_in_their_colours(void **state)
     double x[101], up[101], down[101];
     for (int k = 0; k <= 100; ++k) x[k] = 0.1 * k, down[k] = 10 - x[k];
     for (int k = 0; k <= 10; ++k) up[k] = k;
-    cs_plot_series s[2] = {{NULL, 11, up, up, {rising_rgb[0], rising_rgb[1], rising_rgb[2]}},
-                           {NULL, 101, x, down, {falling_rgb[0], falling_rgb[1], falling_rgb[2]}}};
+    cs_plot_series s[2] = {{NULL, 11, up, up, {rising_rgb[0], rising_rgb[1], rising_rgb[2]}, false},
+                           {NULL, 101, x, down, {falling_rgb[0], falling_rgb[1], falling_rgb[2]}, false}};
     cs_plot_def def = cs_plot_def_default();
     def.title = "two lines";
     def.xlabel = "iteration";
@@ -233,7 +234,7 @@ static void plot_series_are_drawn_in_their_colours(void **state)
     /* markers on the 11-point series: the same line with 51 points (no markers) has fewer pixels */
     double fine[51];
     for (int k = 0; k <= 50; ++k) fine[k] = 0.2 * k;
-    cs_plot_series plain = {NULL, 51, fine, fine, {rising_rgb[0], rising_rgb[1], rising_rgb[2]}};
+    cs_plot_series plain = {NULL, 51, fine, fine, {rising_rgb[0], rising_rgb[1], rising_rgb[2]}, false};
     color_hits with = plot_and_find("marked.png", s, 1, &def, rising_rgb);
     color_hits without = plot_and_find("plain.png", &plain, 1, &def, rising_rgb);
     printf("    11 points with markers: %ld pixels; 51 points without: %ld\n", with.count, without.count);
@@ -245,7 +246,7 @@ static void plot_automatic_colours_come_from_the_colour_map(void **state)
 {
     (void)state;
     const double x[3] = {1, 2, 3}, y[3] = {1, 4, 2};
-    cs_plot_series s[2] = {{"a", 3, x, y, {-1, -1, -1}}, {"b", 3, x, x, {-1, -1, -1}}};
+    cs_plot_series s[2] = {{"a", 3, x, y, {-1, -1, -1}, false}, {"b", 3, x, x, {-1, -1, -1}, false}};
     double lo[3], hi[3];
     cs_render_colormap(0, lo);
     cs_render_colormap(1, hi);
@@ -265,13 +266,13 @@ static void plot_degenerate_data_writes_a_png(void **state)
     const double xs[6] = {0, 1, 2, 3, 4, 5}, flat[6] = {7, 7, 7, 7, 7, 7}, negative[6] = {0, -1, -2, -3, -4, -5};
     const double holes[6] = {NAN, 1, INFINITY, 3, -INFINITY, NAN}, bad_x[6] = {NAN, 1, 2, INFINITY, 4, 5};
     const double huge[6] = {-DBL_MAX, DBL_MAX, 0, DBL_MAX, -DBL_MAX, 1e-300};
-    cs_plot_series one = {NULL, 1, &one_x, &one_y, {c[0], c[1], c[2]}};
-    cs_plot_series same = {NULL, 6, xs, flat, {c[0], c[1], c[2]}};
-    cs_plot_series empty = {NULL, 0, NULL, NULL, {-1, -1, -1}};
-    cs_plot_series nonpos = {NULL, 6, xs, negative, {c[0], c[1], c[2]}};
-    cs_plot_series gaps = {NULL, 6, xs, holes, {c[0], c[1], c[2]}};
-    cs_plot_series gaps_x = {NULL, 6, bad_x, xs, {c[0], c[1], c[2]}};
-    cs_plot_series extreme = {NULL, 6, xs, huge, {c[0], c[1], c[2]}};
+    cs_plot_series one = {NULL, 1, &one_x, &one_y, {c[0], c[1], c[2]}, false};
+    cs_plot_series same = {NULL, 6, xs, flat, {c[0], c[1], c[2]}, false};
+    cs_plot_series empty = {NULL, 0, NULL, NULL, {-1, -1, -1}, false};
+    cs_plot_series nonpos = {NULL, 6, xs, negative, {c[0], c[1], c[2]}, false};
+    cs_plot_series gaps = {NULL, 6, xs, holes, {c[0], c[1], c[2]}, false};
+    cs_plot_series gaps_x = {NULL, 6, bad_x, xs, {c[0], c[1], c[2]}, false};
+    cs_plot_series extreme = {NULL, 6, xs, huge, {c[0], c[1], c[2]}, false};
     cs_plot_def lin = cs_plot_def_default(), logy = lin;
     logy.log_y = true;
     /* a point alone (and the isolated points between the gaps) shows as a marker or dot */
@@ -314,7 +315,7 @@ static void plot_bad_arguments_are_invalid(void **state)
 {
     (void)state;
     const double x[2] = {0, 1};
-    cs_plot_series ok = {"s", 2, x, x, {0, 0, 1}};
+    cs_plot_series ok = {"s", 2, x, x, {0, 0, 1}, false};
     cs_plot_def def = cs_plot_def_default();
     int before = test_tmpdir_count(".png");
     const char *path = tmp_path("bad.png");
@@ -353,6 +354,164 @@ static void plot_bad_arguments_are_invalid(void **state)
     assert_int_equal(test_tmpdir_count(".png"), before + 1);
 }
 
+/* Stacked panels: each panel's series is drawn in its own band of the picture (top to bottom); a
+ * points-only series is rings at its points and no line between them. */
+static void plot_panels_stack_and_points_only_have_no_line(void **state)
+{
+    (void)state;
+    const double x[3] = {0, 1, 2}, y[3] = {0, 1, 0}, flagged[3] = {NAN, 1, NAN};
+    static const double rgb[3][3] = {{0.8, 0, 0.8}, {0, 0.6, 0.5}, {0.9, 0.5, 0}}, ring_rgb[3] = {0.1, 0.2, 0.9};
+    cs_plot_series s[3][2];
+    cs_plot_panel panels[3];
+    for (int p = 0; p < 3; ++p) {
+        s[p][0] = (cs_plot_series){NULL, 3, x, y, {rgb[p][0], rgb[p][1], rgb[p][2]}, false};
+        s[p][1] = (cs_plot_series){NULL, 3, x, flagged, {ring_rgb[0], ring_rgb[1], ring_rgb[2]}, p == 0};
+        panels[p] = (cs_plot_panel){s[p], p == 0 ? 2 : 1, cs_plot_def_default()};
+    }
+    cs_error err;
+    cs_error_clear(&err);
+    const int W = 600, H = 900;
+    if (cs_plot_panels_png(tmp_path("panels.png"), panels, 3, W, H, &err) != CS_OK) fail_msg("%s", err.message);
+    cairo_surface_t *png = read_png(tmp_path("panels.png"), W, H);
+    for (int p = 0; p < 3; ++p) {
+        color_hits h = find_color(png, rgb[p]);
+        printf("    panel %d: %ld pixels in rows [%d, %d]\n", p, h.count, h.box[1], h.box[3]);
+        assert_true(h.count > 300);
+        assert_true(h.box[1] >= p * H / 3 && h.box[3] < (p + 1) * H / 3);
+    }
+    /* the ring series: pixels only near its one drawable point (x = 1, the peak), none along a line */
+    color_hits r = find_color(png, ring_rgb);
+    printf("    ring: %ld pixels in [%d, %d] x [%d, %d]\n", r.count, r.box[0], r.box[2], r.box[1], r.box[3]);
+    assert_true(r.count > 20);
+    assert_true(r.box[2] - r.box[0] <= 20 && r.box[3] - r.box[1] <= 20);
+    cairo_surface_destroy(png);
+    /* the same series as a line (points_only false) runs between its drawable points: with one
+     * drawable point it is a dot, smaller than the ring */
+    s[0][1].points_only = false;
+    assert_int_equal(cs_plot_panels_png(tmp_path("panels.png"), panels, 3, W, H, &err), CS_OK);
+    png = read_png(tmp_path("panels.png"), W, H);
+    color_hits dot = find_color(png, ring_rgb);
+    cairo_surface_destroy(png);
+    assert_true(dot.count > 0 && dot.box[2] - dot.box[0] < r.box[2] - r.box[0]);
+    /* too little height per panel, or none */
+    assert_int_equal(cs_plot_panels_png(tmp_path("panels.png"), panels, 3, W, 250, &err), CS_ERR_INVALID);
+    assert_int_equal(cs_plot_panels_png(tmp_path("panels.png"), panels, 0, W, H, &err), CS_ERR_INVALID);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Pictures with depth cues (cshell/render.h) */
+
+static double brightness(uint32_t p) { return ((p >> 16) & 255) + ((p >> 8) & 255) + (p & 255); }
+
+static void render_to(const char *name, const cs_render_scene *sc, const cs_render_def *def)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    if (cs_render_polylines_png(tmp_path(name), sc, def, &err) != CS_OK) fail_msg("%s: %s", name, err.message);
+}
+
+/* A straight tube seen from above (horizontal in the picture): across it, the middle is brighter
+ * than both edges (the diffuse light on a cylinder lit mostly from the viewer). */
+static void render_tube_is_darker_at_its_edges(void **state)
+{
+    (void)state;
+    const double pts[6] = {-1, 0, 0, 1, 0, 0};
+    cs_render_polyline pl = {2, pts, NULL, {0.2, 0.8, 0.4}, 0, NULL, 0.2};
+    cs_render_scene sc = {"tube", NULL, 1, &pl, 0, NULL, NULL, 1, 0, 0, false};
+    cs_render_def def = cs_render_def_default();
+    def.azimuth_deg = -90, def.elevation_deg = 90;
+    render_to("tube.png", &sc, &def);
+    cairo_surface_t *png = read_png(tmp_path("tube.png"), def.width, def.height);
+    int x = def.width / 2, y0 = -1, y1 = -1;
+    for (int y = 0; y < def.height; ++y)
+        if (pixel(png, x, y) != 0xffffff) y1 = y, y0 = y0 < 0 ? y : y0;
+    assert_true(y0 > 0 && y1 > y0);
+    /* 0.2 m over a 2 m span fitted to ~1100 px: about 110 px across */
+    printf("    tube rows [%d, %d]: edges %.0f and %.0f, middle %.0f (sum of RGB)\n", y0, y1,
+           brightness(pixel(png, x, y0 + 2)), brightness(pixel(png, x, y1 - 2)),
+           brightness(pixel(png, x, (y0 + y1) / 2)));
+    assert_true(y1 - y0 > 80 && y1 - y0 < 140);
+    double mid = 0;
+    for (int y = y0; y <= y1; ++y) mid = fmax(mid, brightness(pixel(png, x, y)));
+    assert_true(brightness(pixel(png, x, (y0 + y1) / 2)) > 1.5 * brightness(pixel(png, x, y1 - 2)));
+    assert_true(brightness(pixel(png, x, (y0 + y1) / 2)) > 1.3 * brightness(pixel(png, x, y0 + 2)));
+    assert_true(mid > 1.3 * brightness(pixel(png, x, y0 + 2)) && mid > 1.5 * brightness(pixel(png, x, y1 - 2)));
+    cairo_surface_destroy(png);
+    /* the same polyline without a tube width is a thin line */
+    pl.tube_width = 0;
+    render_to("tube.png", &sc, &def);
+    png = read_png(tmp_path("tube.png"), def.width, def.height);
+    int n = 0;
+    for (int y = 0; y < def.height; ++y) n += pixel(png, x, y) != 0xffffff;
+    cairo_surface_destroy(png);
+    assert_true(n <= 5);
+}
+
+/* Two crossing tubes seen from above, the upper one (z = 1, nearer) given first: it is drawn last
+ * (back to front by depth, not in the given order), so the crossing shows its colour; the lower
+ * (farther) one is darker than where the nearer one's colour would put it. */
+static void render_tubes_are_drawn_back_to_front(void **state)
+{
+    (void)state;
+    const double upper[6] = {0, -1, 1, 0, 1, 1}, lower[6] = {-1, 0, 0, 1, 0, 0};
+    cs_render_polyline pl[2] = {{2, upper, NULL, {0.1, 0.2, 0.9}, 0, NULL, 0.2},
+                                {2, lower, NULL, {0.9, 0.2, 0.1}, 0, NULL, 0.2}};
+    cs_render_scene sc = {NULL, NULL, 2, pl, 0, NULL, NULL, 1, 0, 0, false};
+    cs_render_def def = cs_render_def_default();
+    def.azimuth_deg = -90, def.elevation_deg = 90;
+    render_to("cross.png", &sc, &def);
+    cairo_surface_t *png = read_png(tmp_path("cross.png"), def.width, def.height);
+    /* the lower tube's row, from a column on it away from the crossing, and the upper tube's
+     * column, from a row on it: the crossing is where they meet */
+    int px = 0, py = 0, found = 0;
+    for (int y = 0; y < def.height; ++y)
+        if (pixel(png, def.width / 2 + 150, y) != 0xffffff) py += y, ++found;
+    assert_true(found > 0);
+    py /= found, found = 0;
+    for (int x = 0; x < def.width; ++x)
+        if (pixel(png, x, py - 150) != 0xffffff) px += x, ++found;
+    assert_true(found > 0);
+    px /= found;
+    uint32_t c = pixel(png, px, py);
+    printf("    crossing at (%d, %d): RGB %06x\n", px, py, c);
+    assert_true((c & 255) > 2 * ((c >> 16) & 255)); /* blue, the upper tube */
+    /* the far tube darker: the two tubes' middles, away from the crossing (edge pixels blend with
+     * the white background) */
+    double far = (pixel(png, def.width / 2 + 150, py) >> 16) & 255, near = pixel(png, px, py - 150) & 255;
+    printf("    red of the far tube %.0f, blue of the near one %.0f (middles)\n", far, near);
+    /* 0.9 of full colour times the lit middle (0.92 at most): 211 near, 55 % of that far */
+    assert_true(near > 180 && far < 0.65 * near && far > 0.45 * near);
+    cairo_surface_destroy(png);
+}
+
+/* The three-view sheet: the scene drawn in the upper left (top), upper right (isometric) and lower
+ * left (front) quarters of the plot area, nothing in the lower right but the scale bar. */
+static void render_three_views_fill_three_panes(void **state)
+{
+    (void)state;
+    const double pts[9] = {-1, -1, 0, 0, 0, 0.5, 1, 1, 0};
+    cs_render_polyline pl = {3, pts, NULL, {0.1, 0.7, 0.3}, 0, NULL, 0.1};
+    cs_render_scene sc = {"sheet", NULL, 1, &pl, 0, NULL, NULL, 1, 0, 0, true};
+    cs_render_def def = cs_render_def_default();
+    def.views = 3;
+    render_to("sheet.png", &sc, &def);
+    cairo_surface_t *png = read_png(tmp_path("sheet.png"), def.width, def.height);
+    long quarter[4] = {0, 0, 0, 0};
+    for (int y = 0; y < def.height; ++y)
+        for (int x = 0; x < def.width; ++x) {
+            uint32_t p = pixel(png, x, y);
+            int r = (p >> 16) & 255, g = (p >> 8) & 255, b = p & 255;
+            if (g > r + 30 && g > b + 30) ++quarter[(y > def.height / 2) * 2 + (x > def.width / 2)];
+        }
+    cairo_surface_destroy(png);
+    printf("    green pixels per quarter: %ld %ld / %ld %ld\n", quarter[0], quarter[1], quarter[2], quarter[3]);
+    assert_true(quarter[0] > 1000 && quarter[1] > 1000 && quarter[2] > 1000 && quarter[3] == 0);
+    def.views = 2;
+    cs_error err;
+    assert_int_equal(cs_render_polylines_png(tmp_path("sheet.png"), &sc, &def, &err), CS_ERR_INVALID);
+}
+
+
 int test_plot_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -363,6 +522,10 @@ int test_plot_run(void)
         cmocka_unit_test(plot_automatic_colours_come_from_the_colour_map),
         cmocka_unit_test(plot_degenerate_data_writes_a_png),
         cmocka_unit_test(plot_bad_arguments_are_invalid),
+        cmocka_unit_test(plot_panels_stack_and_points_only_have_no_line),
+        cmocka_unit_test(render_tube_is_darker_at_its_edges),
+        cmocka_unit_test(render_tubes_are_drawn_back_to_front),
+        cmocka_unit_test(render_three_views_fill_three_panes),
     };
     return cmocka_run_group_tests_name("plot", tests, test_tmpdir_setup, test_tmpdir_teardown);
 }

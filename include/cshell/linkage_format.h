@@ -88,6 +88,10 @@ const cs_stress_material *cs_linkage_file_stress(const cs_linkage_file *f);
 /* Yield stress of every segment's material (Pa, nsegments entries; NAN where the material gives
  * no "yield_stress"). */
 const double *cs_linkage_file_yield_stress(const cs_linkage_file *f);
+/* The file's "name", or NULL when it has none. */
+const char *cs_linkage_file_name(const cs_linkage_file *f);
+/* The default material's yield stress (Pa, its "yield_stress"), NAN when the file gives none. */
+double cs_linkage_file_default_yield_stress(const cs_linkage_file *f);
 /* The default section (for swept-solid export). */
 const cs_section *cs_linkage_file_section(const cs_linkage_file *f);
 /* Deployment defaults. */

@@ -243,7 +243,8 @@ class cs_deploy_def(Structure):  # deploy.h
 class cs_linkage_picture_def(Structure):  # linkage_picture.h
     _fields_ = [("title", c_char_p), ("subtitle", c_char_p), ("scalar_label", c_char_p),
                 ("scalar_unit", c_double), ("scalar_min", c_double), ("scalar_floor", c_double),
-                ("top", c_bool), ("ghost", POINTER(c_double))]
+                ("top", c_bool), ("ghost", POINTER(c_double)), ("scalar_max", c_double), ("views", c_int),
+                ("section", c_void_p)]
 
 
 class cs_design_curve(Structure):  # design.h
@@ -340,7 +341,7 @@ class cs_scenario_solve_def(Structure):  # scenario.h
 
 class cs_plot_series(Structure):  # plot.h
     _fields_ = [("label", c_char_p), ("count", c_int64), ("x", POINTER(c_double)), ("y", POINTER(c_double)),
-                ("color", c_double * 3)]
+                ("color", c_double * 3), ("points_only", c_bool)]
 
 
 class cs_plot_def(Structure):  # plot.h
