@@ -7,10 +7,10 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "commands.h"
+#include "pipeline.h"
 
 static const char cs_flatten_help[] =
-    "usage: cshell flatten SURFACE.json [--topology a|b] [--rows R] [--cols C] -o DESIGN.json [options]\n\n"
+    "usage: cshell flatten SURFACE.json|MESH.obj [--topology a|b] [--rows R] [--cols C] -o DESIGN.json [options]\n\n"
     "Planarization (thesis 3.6): lay a regular grid of joints on the target surface (a B-spline\n"
     "patch, cshell.surface/1), along its uv-isolines (topology a) or along the isolines turned by\n"
     "45 degrees (b: the points of the R x C uv-grid with i + j even), and find the flat joints and\n"
@@ -54,11 +54,7 @@ static const char cs_flatten_help[] =
     "error, 3 invalid surface file (or a surface singular at a grid point), 4 file not readable or\n"
     "writable, 5 the optimizer failed (the best layout is written), 6 internal error.\n";
 
-enum { F_OUTPUT, F_REPORT, F_TOPOLOGY, F_ROWS, F_COLS, F_SHEAR, F_WLEN, F_WALPHA, F_WEQ, F_WBND, F_EPS, F_METHOD,
-       F_MAXIT, F_TIME, F_FTOL, F_VERBOSE, F_YOUNG, F_POISSON, F_DENSITY, F_WIDTH, F_THICKNESS, F_K, F_EDGES,
-       F_DSTEPS, F_NAME, F_DESC, F_HELP, F_COUNT };
-
-static const cs_cli_option cs_flatten_options[] = {
+const cs_cli_option cs_flatten_options[] = {
     [F_OUTPUT] = {"output", 'o', true},         [F_REPORT] = {"report", 0, true},
     [F_TOPOLOGY] = {"topology", 0, true},       [F_ROWS] = {"rows", 0, true},
     [F_COLS] = {"cols", 0, true},               [F_SHEAR] = {"shear", 0, true},
@@ -75,17 +71,8 @@ static const cs_cli_option cs_flatten_options[] = {
     [F_HELP] = {"help", 'h', false},            {NULL, 0, false},
 };
 
-typedef struct flatten_args {
-    const char *input, *output, *report, *name, *description;
-    cs_planarize_def plan;
-    cs_opt_def opt;
-    double young_gpa, poisson, density, width_mm, thickness_mm;
-    int k, edges, dsteps;
-} flatten_args;
-
-static bool read_option(flatten_args *a, int k, const char *v)
+bool cs_flatten_option(const char *c, cs_flatten_args *a, int k, const char *v)
 {
-    const char *c = "flatten";
     int n = 0;
     bool ok = true;
     switch (k) {
@@ -129,7 +116,7 @@ static bool read_option(flatten_args *a, int k, const char *v)
 }
 
 /* Parse the command line: CS_EXIT_OK to go on, -1 after --help, else a usage exit code. */
-static int parse(int argc, char **argv, flatten_args *a)
+static int parse(int argc, char **argv, cs_flatten_args *a)
 {
     cs_cli_args it;
     cs_cli_args_init(&it, "flatten", argc, argv);
@@ -144,7 +131,7 @@ static int parse(int argc, char **argv, flatten_args *a)
         if (k == CS_CLI_POSITIONAL) {
             if (a->input) return cs_cli_usage_error("flatten", "unexpected argument '%s'", value);
             a->input = value;
-        } else if (!read_option(a, k, value)) {
+        } else if (!cs_flatten_option("flatten", a, k, value)) {
             return CS_EXIT_USAGE;
         }
     }
@@ -164,7 +151,7 @@ static int parse(int argc, char **argv, flatten_args *a)
 }
 
 /* The beams' edge properties from the material and the rectangular section. */
-static cs_status beam_props(const flatten_args *a, cs_rod_edge_props *out, cs_error *err)
+static cs_status beam_props(const cs_flatten_args *a, cs_rod_edge_props *out, cs_error *err)
 {
     cs_section_def sd = cs_section_def_default();
     sd.kind = CS_SECTION_RECTANGLE, sd.width = a->width_mm * 1e-3, sd.height = a->thickness_mm * 1e-3;
@@ -205,22 +192,14 @@ static void report_state(cs_atomic_file *f, cs_error *err, const char *key, cons
     cs_atomic_printf(f, err, "  }%s\n", comma ? "," : "");
 }
 
-typedef struct flatten_run {
-    const flatten_args *a;
-    cs_planarize *p;
-    cs_planarize_terms t0, t1;
-    cs_planarize_metrics m0, m1;
-    cs_opt_report rep;
-} flatten_run;
-
-static cs_status write_report(const flatten_run *r, const char *path, cs_error *err)
+cs_status cs_flatten_write_report(const cs_flatten_run *r, const char *path, const char *design, cs_error *err)
 {
     cs_atomic_file *f = cs_atomic_open(path, err);
     if (!f) return err->status;
-    const flatten_args *a = r->a;
+    const cs_flatten_args *a = r->a;
     cs_atomic_printf(f, err, "{\n  \"format\": \"cshell.flatten-report/1\",\n");
     cs_cli_json_string(f, err, "surface", a->input);
-    cs_cli_json_string(f, err, "design", a->output);
+    cs_cli_json_string(f, err, "design", design);
     cs_cli_json_string(f, err, "topology", cs_plan_topology_name(a->plan.topology));
     cs_cli_json_string(f, err, "method", cs_opt_method_name(a->opt.method));
     cs_cli_json_string(f, err, "status", cs_opt_status_name(r->rep.status));
@@ -240,135 +219,216 @@ static cs_status write_report(const flatten_run *r, const char *path, cs_error *
     cs_cli_json_number(f, err, "area_eps", a->plan.area_eps, false);
     cs_atomic_printf(f, err, "  },\n");
     report_state(f, err, "initial", &r->t0, &r->m0, true);
-    report_state(f, err, "final", &r->t1, &r->m1, false);
-    cs_atomic_printf(f, err, "}\n");
+    report_state(f, err, "final", &r->t1, &r->m1, true);
+    /* the design's opening angles (Fig. 3.14 bottom): their range and histogram over [0, 180) */
+    const cs_angle_stats *s = &r->angles;
+    cs_atomic_printf(f, err, "  \"flat_angles\": {\n");
+    cs_cli_json_number(f, err, "min_deg", s->min / CS_DEG, true);
+    cs_cli_json_number(f, err, "max_deg", s->max / CS_DEG, true);
+    cs_cli_json_number(f, err, "mean_deg", s->mean / CS_DEG, true);
+    cs_cli_json_number(f, err, "bin_width_deg", 180.0 / (double)s->nbins, true);
+    cs_atomic_printf(f, err, "    \"histogram\": [");
+    for (int64_t b = 0; b < s->nbins; ++b) cs_atomic_printf(f, err, "%s%lld", b ? ", " : "", (long long)s->hist[b]);
+    cs_atomic_printf(f, err, "]\n  },\n");
+    cs_atomic_printf(f, err, "  \"admissible\": {\n");
+    cs_cli_json_number(f, err, "max_length_deviation", CS_FLATTEN_MAX_LENGTH_DEV, true);
+    cs_cli_json_number(f, err, "min_angle_deg", CS_FLATTEN_MIN_ANGLE_DEG, true);
+    cs_atomic_printf(f, err, "    \"lengths_kept\": %s,\n    \"angles_inside\": %s,\n    \"reachable\": %s\n  },\n",
+                     r->lengths_kept ? "true" : "false", r->angles_inside ? "true" : "false",
+                     r->lengths_kept && r->angles_inside ? "true" : "false");
+    cs_cli_json_string(f, err, "verdict", r->verdict);
+    cs_atomic_printf(f, err, "  \"reachable\": %s\n}\n", r->lengths_kept && r->angles_inside ? "true" : "false");
     return cs_atomic_commit(&f, err);
 }
 
-/* The design of the flat layout x: written (read back first) and summarized. Returns an exit code. */
-static int write_design(const flatten_run *r, const double *x, int argc, char **argv, cs_error *err)
+int cs_flatten_write_design(const cs_flatten_run *r, const char *path, const char *shown, const char *cmd, int argc,
+                            char **argv)
 {
-    const flatten_args *a = r->a;
-    cs_layout L;
-    cs_status st = cs_planarize_layout(r->p, x, a->k, &L, err);
-    if (st != CS_OK) {
-        cs_cli_error("flatten: %s", err->message);
-        return cs_cli_exit_code(st);
-    }
+    const cs_flatten_args *a = r->a;
+    cs_error err;
+    cs_error_clear(&err);
     static const char *const outputs[] = {"-o", "--output", "--report", NULL};
-    char *desc = cs_cli_command_line("flatten", argc, argv, outputs), name[256];
+    char *desc = cs_cli_command_line(cmd, argc, argv, outputs), name[256], fallback[64];
     const char *base = strrchr(a->input, '/');
     snprintf(name, sizeof name, "%s", base ? base + 1 : a->input);
     char *dot = strrchr(name, '.');
     if (dot && dot != name) *dot = '\0';
+    snprintf(fallback, sizeof fallback, "cshell %s", cmd);
+    const cs_layout *L = &r->layout;
     cs_design_write_def w = cs_design_write_def_default();
     w.name = a->name ? a->name : name;
-    w.description = a->description ? a->description : (desc ? desc : "cshell flatten");
+    w.description = a->description ? a->description : (desc ? desc : fallback);
     w.E = a->young_gpa * 1e9, w.nu = a->poisson, w.density = a->density;
     w.width = a->width_mm * 1e-3, w.height = a->thickness_mm * 1e-3;
     w.control_points = a->k, w.edges_per_segment = a->edges;
-    w.nnodes = L.nnodes, w.xy = L.xy, w.ncurves = L.ncurves, w.curves = L.curves;
+    w.nnodes = L->nnodes, w.xy = L->xy, w.ncurves = L->ncurves, w.curves = L->curves;
     w.deploy_angle_deg = r->m1.deployed_angle_mean / CS_DEG, w.deploy_steps = a->dsteps;
-    st = cs_design_file_write(&w, a->output, err);
-    int code = CS_EXIT_OK;
-    if (st != CS_OK) {
-        cs_cli_error("%s", err->message);
-        code = cs_cli_exit_code(st);
-    } else {
-        cs_design_def opt = cs_design_def_default();
-        opt.edges_per_segment = a->edges, opt.oversample = 8;
-        cs_angle_stats s;
-        if (cs_layout_opening_angles(&L, &opt, 18, &s, err) == CS_OK) {
-            fprintf(stderr, "flatten: design: %lld nodes, %lld curves, %lld segments, k = %d; opening angles of its splines "
-                    "%.2f .. %.2f deg (range %.2f); deploys to %.2f deg -> %s\n", (long long)L.nnodes, (long long)L.ncurves,
-                    (long long)cs_layout_nsegments(&L), a->k, s.min / CS_DEG, s.max / CS_DEG, s.range / CS_DEG,
-                    w.deploy_angle_deg, a->output);
-            cs_angle_stats_free(&s);
-        }
-    }
-    cs_layout_free(&L);
+    cs_status st = cs_design_file_write(&w, path, &err);
     cs_free(desc);
-    return code;
+    if (st != CS_OK) {
+        cs_cli_error("%s", err.message);
+        return cs_cli_exit_code(st);
+    }
+    const cs_angle_stats *s = &r->angles;
+    fprintf(stderr, "flatten: design: %lld nodes, %lld curves, %lld segments, k = %d; opening angles of its splines "
+            "%.2f .. %.2f deg (range %.2f); deploys to %.2f deg -> %s\n", (long long)L->nnodes, (long long)L->ncurves,
+            (long long)cs_layout_nsegments(L), a->k, s->min / CS_DEG, s->max / CS_DEG, s->range / CS_DEG,
+            w.deploy_angle_deg, shown ? shown : path);
+    return CS_EXIT_OK;
 }
 
-static int run(const flatten_args *a, int argc, char **argv)
+/* The admissibility check (docs/inverse.md "Unreachable surfaces", thesis Fig. 3.19): the flat
+ * layout deploys onto the surface only when the planarization kept the segment lengths and left
+ * every flat opening angle away from 0 and 180 degrees (where the quadrilaterals collapse and the
+ * design optimization's minimum-angle bound binds). */
+static void assess(cs_flatten_run *r)
+{
+    const cs_angle_stats *s = &r->angles;
+    double lo = fmin(s->min, r->m1.flat_angle_min) / CS_DEG, hi = fmax(s->max, r->m1.flat_angle_max) / CS_DEG;
+    r->lengths_kept = r->m1.length_dev_max <= CS_FLATTEN_MAX_LENGTH_DEV;
+    r->angles_inside = lo >= CS_FLATTEN_MIN_ANGLE_DEG && hi <= 180 - CS_FLATTEN_MIN_ANGLE_DEG &&
+                       r->m1.min_constraint > 0;
+    r->verdict[0] = '\0';
+    if (r->lengths_kept && r->angles_inside) return;
+    size_t n = 0, cap = sizeof r->verdict;
+    if (!r->lengths_kept)
+        n += (size_t)snprintf(r->verdict + n, cap - n, "segment lengths not kept: deviation up to %.2f %% (bound %.0f %%); ",
+                              100 * r->m1.length_dev_max, 100 * CS_FLATTEN_MAX_LENGTH_DEV);
+    if (!r->angles_inside && n < cap)
+        n += (size_t)snprintf(r->verdict + n, cap - n, "flat opening angles %.2f .. %.2f deg reach the admissible range "
+                              "[%.0f, %.0f] deg%s; ", lo, hi, CS_FLATTEN_MIN_ANGLE_DEG, 180 - CS_FLATTEN_MIN_ANGLE_DEG,
+                              r->m1.min_constraint > 0 ? "" : " (a quadrilateral collapsed)");
+    if (n < cap)
+        snprintf(r->verdict + n, cap - n, "likely cause: too much Gaussian curvature for the %lld x %lld grid; try fewer "
+                 "rows and columns%s", (long long)r->a->plan.rows, (long long)r->a->plan.cols,
+                 r->a->plan.topology == CS_PLAN_ISOLINES ? " or topology b" : " or topology a");
+}
+
+int cs_flatten_solve(cs_flatten_run *r, const cs_flatten_args *a, const cs_surface *s)
 {
     cs_error err;
     cs_error_clear(&err);
-    flatten_run r;
-    memset(&r, 0, sizeof r);
-    r.a = a;
-    cs_surface *s = cs_surface_load(a->input, &err);
+    memset(r, 0, sizeof *r);
+    r->a = a;
+    cs_planarize_def def = a->plan;
+    cs_status st = beam_props(a, &def.props, &err);
+    if (st == CS_OK) r->p = cs_planarize_create(s, &def, &err);
+    int64_t n = r->p ? cs_planarize_nvars(r->p) : 0;
+    r->x = r->p ? cs_malloc(sizeof(double) * (size_t)n) : NULL;
+    if (!r->p || !r->x) {
+        cs_cli_error("%s: %s", a->input, r->p ? "out of memory" : err.message);
+        return r->p ? CS_EXIT_INTERNAL : (err.status == CS_ERR_INVALID ? CS_EXIT_INPUT : cs_cli_exit_code(err.status));
+    }
+    double *x = r->x;
+    memcpy(x, cs_planarize_initial(r->p), sizeof(double) * (size_t)n);
+    fprintf(stderr, "flatten: %s: topology %s, %lld x %lld grid: %lld joints, %lld curves, %lld segments, %lld "
+            "quadrilaterals; mean curve length on the surface %.4g m\n", a->input, cs_plan_topology_name(a->plan.topology),
+            (long long)a->plan.rows, (long long)a->plan.cols, (long long)cs_planarize_njoints(r->p),
+            (long long)cs_planarize_ncurves(r->p), (long long)cs_planarize_nedges(r->p), (long long)cs_planarize_nquads(r->p),
+            cs_planarize_length_scale(r->p));
+    st = cs_planarize_eval(r->p, x, &r->t0, NULL, &err);
+    if (st == CS_OK) st = cs_planarize_measure(r->p, x, &r->m0, &err);
+    if (st != CS_OK) {
+        cs_cli_error("%s: the initial layout cannot be evaluated: %s", a->input, err.message);
+        return st == CS_NOT_CONVERGED ? CS_EXIT_INPUT : cs_cli_exit_code(st);
+    }
+    print_measures("before", &r->m0);
+    st = cs_planarize_solve(r->p, &a->opt, x, &r->rep, &err);
+    if (st < 0 && r->rep.status != CS_OPT_ERROR) {
+        cs_cli_error("flatten: %s", err.message);
+        return cs_cli_exit_code(st);
+    }
+    if (cs_planarize_eval(r->p, x, &r->t1, NULL, &err) != CS_OK || cs_planarize_measure(r->p, x, &r->m1, &err) != CS_OK) {
+        cs_cli_error("flatten: the optimized layout cannot be evaluated: %s", err.message);
+        return CS_EXIT_INTERNAL;
+    }
+    fprintf(stderr, "flatten: %s: %s after %lld iterations (%lld evaluations, %.2f s): E %.6g -> %.6g (len %.4g, alpha %.4g, "
+            "eq %.4g, bnd %.4g); %s\n", cs_opt_method_name(a->opt.method), cs_opt_status_name(r->rep.status),
+            (long long)r->rep.iterations, (long long)r->rep.evaluations, r->rep.seconds, r->t0.total, r->t1.total, r->t1.len,
+            r->t1.alpha, r->t1.eq, r->t1.bnd, r->rep.message);
+    print_measures("after", &r->m1);
+    if ((st = cs_planarize_layout(r->p, x, a->k, &r->layout, &err)) != CS_OK) {
+        cs_cli_error("flatten: %s", err.message);
+        return cs_cli_exit_code(st);
+    }
+    r->has_layout = true;
+    cs_design_def opt = cs_design_def_default();
+    opt.edges_per_segment = a->edges, opt.oversample = 8;
+    if ((st = cs_layout_opening_angles(&r->layout, &opt, CS_FLATTEN_BINS, &r->angles, &err)) != CS_OK) {
+        cs_cli_error("flatten: %s", err.message);
+        return cs_cli_exit_code(st);
+    }
+    assess(r);
+    if (r->verdict[0]) cs_cli_error("warning: %s: the surface is not reachable with this grid: %s", a->input, r->verdict);
+    return CS_EXIT_OK;
+}
+
+int cs_flatten_outcome(const cs_flatten_run *r)
+{
+    if (r->rep.status == CS_OPT_ERROR) return CS_EXIT_INTERNAL;
+    if (r->rep.status == CS_OPT_FAILED_EVALUATIONS || r->rep.status == CS_OPT_STALLED) {
+        cs_cli_error("warning: %s: the optimizer did not converge (%s); the best layout was written", r->a->input,
+                     r->rep.message);
+        return CS_EXIT_NOT_CONVERGED;
+    }
+    return CS_EXIT_OK;
+}
+
+void cs_flatten_run_free(cs_flatten_run *r)
+{
+    if (r->has_layout) cs_layout_free(&r->layout);
+    cs_angle_stats_free(&r->angles);
+    cs_free(r->x);
+    cs_planarize_destroy(&r->p);
+    memset(r, 0, sizeof *r);
+}
+
+cs_surface *cs_flatten_load_surface(const char *path, cs_error *err)
+{
+    if (!cs_cli_ends_with(path, ".obj")) return cs_surface_load(path, err);
+    cs_trimesh *m = cs_trimesh_load(path, NULL, err);
+    cs_surface *s = m ? cs_surface_from_mesh(m, path, err) : NULL;
+    cs_trimesh_destroy(&m);
+    return s;
+}
+
+static int run(const cs_flatten_args *a, int argc, char **argv)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    cs_surface *s = cs_flatten_load_surface(a->input, &err);
     if (!s) {
         cs_cli_error("%s", err.message);
         return cs_cli_exit_code(err.status);
     }
-    cs_planarize_def def = a->plan;
-    cs_status st = beam_props(a, &def.props, &err);
-    if (st == CS_OK) r.p = cs_planarize_create(s, &def, &err);
-    int64_t n = r.p ? cs_planarize_nvars(r.p) : 0;
-    double *x = r.p ? cs_malloc(sizeof(double) * (size_t)n) : NULL;
-    int code = CS_EXIT_OK;
-    if (!r.p || !x) {
-        cs_cli_error("%s: %s", a->input, r.p ? "out of memory" : err.message);
-        code = r.p ? CS_EXIT_INTERNAL : (err.status == CS_ERR_INVALID ? CS_EXIT_INPUT : cs_cli_exit_code(err.status));
-        goto done;
-    }
-    memcpy(x, cs_planarize_initial(r.p), sizeof(double) * (size_t)n);
-    fprintf(stderr, "flatten: %s: topology %s, %lld x %lld grid: %lld joints, %lld curves, %lld segments, %lld "
-            "quadrilaterals; mean curve length on the surface %.4g m\n", a->input, cs_plan_topology_name(a->plan.topology),
-            (long long)a->plan.rows, (long long)a->plan.cols, (long long)cs_planarize_njoints(r.p),
-            (long long)cs_planarize_ncurves(r.p), (long long)cs_planarize_nedges(r.p), (long long)cs_planarize_nquads(r.p),
-            cs_planarize_length_scale(r.p));
-    st = cs_planarize_eval(r.p, x, &r.t0, NULL, &err);
-    if (st == CS_OK) st = cs_planarize_measure(r.p, x, &r.m0, &err);
-    if (st != CS_OK) {
-        cs_cli_error("%s: the initial layout cannot be evaluated: %s", a->input, err.message);
-        code = st == CS_NOT_CONVERGED ? CS_EXIT_INPUT : cs_cli_exit_code(st);
-        goto done;
-    }
-    print_measures("before", &r.m0);
-    st = cs_planarize_solve(r.p, &a->opt, x, &r.rep, &err);
-    if (st < 0 && r.rep.status != CS_OPT_ERROR) {
-        cs_cli_error("flatten: %s", err.message);
-        code = cs_cli_exit_code(st);
-        goto done;
-    }
-    if (cs_planarize_eval(r.p, x, &r.t1, NULL, &err) != CS_OK || cs_planarize_measure(r.p, x, &r.m1, &err) != CS_OK) {
-        cs_cli_error("flatten: the optimized layout cannot be evaluated: %s", err.message);
-        code = CS_EXIT_INTERNAL;
-        goto done;
-    }
-    fprintf(stderr, "flatten: %s: %s after %lld iterations (%lld evaluations, %.2f s): E %.6g -> %.6g (len %.4g, alpha %.4g, "
-            "eq %.4g, bnd %.4g); %s\n", cs_opt_method_name(a->opt.method), cs_opt_status_name(r.rep.status),
-            (long long)r.rep.iterations, (long long)r.rep.evaluations, r.rep.seconds, r.t0.total, r.t1.total, r.t1.len,
-            r.t1.alpha, r.t1.eq, r.t1.bnd, r.rep.message);
-    print_measures("after", &r.m1);
-    code = write_design(&r, x, argc, argv, &err);
-    if (code == CS_EXIT_OK && a->report && (st = write_report(&r, a->report, &err)) != CS_OK) {
+    cs_flatten_run r;
+    int code = cs_flatten_solve(&r, a, s);
+    if (code == CS_EXIT_OK) code = cs_flatten_write_design(&r, a->output, NULL, "flatten", argc, argv);
+    cs_status st;
+    if (code == CS_EXIT_OK && a->report && (st = cs_flatten_write_report(&r, a->report, a->output, &err)) != CS_OK) {
         cs_cli_error("%s", err.message);
         code = cs_cli_exit_code(st);
     }
-    if (code == CS_EXIT_OK && r.rep.status == CS_OPT_ERROR) code = CS_EXIT_INTERNAL;
-    if (code == CS_EXIT_OK && (r.rep.status == CS_OPT_FAILED_EVALUATIONS || r.rep.status == CS_OPT_STALLED)) {
-        cs_cli_error("warning: %s: the optimizer did not converge (%s); the best layout was written", a->input, r.rep.message);
-        code = CS_EXIT_NOT_CONVERGED;
-    }
-done:
-    cs_free(x);
-    cs_planarize_destroy(&r.p);
+    if (code == CS_EXIT_OK) code = cs_flatten_outcome(&r);
+    cs_flatten_run_free(&r);
     cs_surface_destroy(&s);
     return code;
 }
 
-int cs_cmd_flatten(int argc, char **argv)
+cs_flatten_args cs_flatten_args_default(void)
 {
-    flatten_args a;
+    cs_flatten_args a;
     memset(&a, 0, sizeof a);
     a.plan = cs_planarize_def_default();
     a.opt = cs_planarize_opt_def_default();
     a.young_gpa = 26, a.poisson = 0.28, a.density = 1900, a.width_mm = 10, a.thickness_mm = 1.5;
     a.k = 1, a.edges = 10, a.dsteps = 20;
+    return a;
+}
+
+int cs_cmd_flatten(int argc, char **argv)
+{
+    cs_flatten_args a = cs_flatten_args_default();
     int code = parse(argc, argv, &a);
     if (code == CS_EXIT_OK) code = run(&a, argc, argv);
     return code < 0 ? CS_EXIT_OK : code;

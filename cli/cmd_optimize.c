@@ -9,8 +9,8 @@
 #include <errno.h>
 #include <sys/stat.h>
 
-#include "commands.h"
 #include "optimize_report.h"
+#include "pipeline.h"
 
 static const char cs_optimize_help[] =
     "usage: cshell optimize DESIGN.json --target SURFACE.obj|SURFACE.ply|OTHER.json -o OUTDIR [options]\n\n"
@@ -25,7 +25,8 @@ static const char cs_optimize_help[] =
     "  -o, --output DIR        output directory (created): optimized.json, report.json, report.md,\n"
     "                          history.csv, objective.png, initial_deviation.png,\n"
     "                          initial_stress.png, optimized_deviation.png, optimized_stress.png,\n"
-    "                          cut.svg, cut.dxf, beams.csv, checkpoint.bin\n"
+    "                          cut.svg, cut.dxf, beams.csv, checkpoint.bin, deployed.json (the\n"
+    "                          optimized design deployed)\n"
     "      --target FILE       the target (required)\n"
     "      --angle DEG         deployed average opening angle to start from (default: the design's\n"
     "                          deployment settings, else the target file's)\n"
@@ -63,22 +64,7 @@ static const char cs_optimize_help[] =
     "5 the start could not be deployed or the optimizer failed (outputs written for the best\n"
     "design when there is one), 6 internal error.\n";
 
-typedef struct cs_optimize_args {
-    const char *input, *target, *outdir;
-    double angle; /* degrees, NAN = default */
-    bool fix_angle, resume, no_min_angle, hvp, no_symmetry;
-    int max_iterations;
-    double time_limit, ftol, gtol, xtol;
-    cs_opt_method method;
-    double w_target, w_fairness, w_curvature, boundary_weight, min_angle;
-    double max_stress; /* fraction of the yield stress, 0 = no limit */
-    int direction;
-} cs_optimize_args;
-
-enum { O_OUTPUT, O_TARGET, O_ANGLE, O_FIX, O_MAXIT, O_TIME, O_FTOL, O_GTOL, O_XTOL, O_RESUME, O_METHOD, O_WT, O_WF, O_WK,
-       O_WB, O_MINANG, O_NOMIN, O_UP, O_DOWN, O_HVP, O_NOSYM, O_MAXSTRESS, O_HELP };
-
-static const cs_cli_option cs_optimize_options[] = {
+const cs_cli_option cs_optimize_options[] = {
     [O_OUTPUT] = {"output", 'o', true},       [O_TARGET] = {"target", 0, true},
     [O_ANGLE] = {"angle", 0, true},           [O_FIX] = {"fix-angle", 0, false},
     [O_MAXIT] = {"max-iterations", 0, true},  [O_TIME] = {"time-limit", 0, true},
@@ -94,9 +80,8 @@ static const cs_cli_option cs_optimize_options[] = {
     {NULL, 0, false},
 };
 
-static bool cs_optimize_option(int k, const char *v, cs_optimize_args *a)
+bool cs_optimize_option(const char *c, int k, const char *v, cs_optimize_args *a)
 {
-    const char *c = "optimize";
     switch (k) {
     case O_OUTPUT: a->outdir = v; return true;
     case O_TARGET: a->target = v; return true;
@@ -148,7 +133,7 @@ static int cs_optimize_parse(int argc, char **argv, cs_optimize_args *a)
         if (k == CS_CLI_POSITIONAL) {
             if (a->input) return cs_cli_usage_error("optimize", "unexpected argument '%s'", value);
             a->input = value;
-        } else if (!cs_optimize_option(k, value, a)) {
+        } else if (!cs_optimize_option("optimize", k, value, a)) {
             return CS_EXIT_USAGE;
         }
     }
@@ -179,11 +164,12 @@ static void cs_optimize_on_signal(int sig)
 /* The run */
 
 enum { OUT_DESIGN, OUT_REPORT, OUT_MD, OUT_HISTORY, OUT_PLOT, OUT_IDEV, OUT_ISTRESS, OUT_ODEV, OUT_OSTRESS,
-       OUT_SVG, OUT_DXF, OUT_CSV, OUT_CHECKPOINT, OUT_COUNT };
-static const char *const cs_optimize_outputs[OUT_COUNT + 1] = {
+       OUT_SVG, OUT_DXF, OUT_CSV, OUT_CHECKPOINT, OUT_DEPLOYED, OUT_COUNT };
+_Static_assert((int)OUT_COUNT == (int)CS_OPTIMIZE_NOUTPUTS, "the outputs' count in pipeline.h");
+const char *const cs_optimize_outputs[OUT_COUNT + 1] = {
     "optimized.json", "report.json", "report.md", "history.csv", "objective.png", "initial_deviation.png",
     "initial_stress.png", "optimized_deviation.png", "optimized_stress.png", "cut.svg", "cut.dxf", "beams.csv",
-    "checkpoint.bin", NULL};
+    "checkpoint.bin", "deployed.json", NULL};
 
 typedef struct cs_optimize_run {
     const cs_optimize_args *a;
@@ -212,6 +198,21 @@ static int fail(cs_status st, const char *prefix, const cs_error *err)
     return cs_cli_exit_code(st < 0 ? st : CS_ERR_INVALID);
 }
 
+/* Deploy lk from its accepted state to the average angle goal as the design optimization's start
+ * deployment does (the bump branching with perturbation p). */
+static cs_status deploy_linkage(cs_linkage *lk, double goal, int64_t steps, double p, cs_error *err)
+{
+    cs_deploy_def dd = cs_deploy_def_default();
+    dd.target_angle = goal, dd.steps = steps, dd.perturbation = p;
+    dd.branching = CS_DEPLOY_BRANCH_BUMP;
+    double *q = cs_malloc(sizeof(double) * (size_t)cs_linkage_nvars(lk));
+    if (!q) return cs_error_set(err, CS_ERR_NOMEM, "optimize: out of memory");
+    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)cs_linkage_nvars(lk));
+    cs_status st = cs_linkage_deploy(lk, q, &dd, NULL, err);
+    cs_free(q);
+    return st;
+}
+
 /* The joints of a linkage file's deployed state: its saved state, else deployed with its settings. */
 static int target_joints(cs_optimize_run *r, int64_t nj, cs_error *err)
 {
@@ -231,14 +232,7 @@ static int target_joints(cs_optimize_run *r, int64_t nj, cs_error *err)
             cs_cli_error("%s: the target file has neither a saved state nor a deployment angle", path);
             return CS_EXIT_INPUT;
         }
-        cs_deploy_def dd = cs_deploy_def_default();
-        dd.target_angle = goal, dd.steps = dep.steps, dd.perturbation = dep.perturbation;
-        dd.branching = CS_DEPLOY_BRANCH_BUMP; /* as the design optimization's start deployment */
-        double *q = cs_malloc(sizeof(double) * (size_t)cs_linkage_nvars(r->tlk));
-        if (!q) return CS_EXIT_INTERNAL;
-        memcpy(q, cs_linkage_state(r->tlk), sizeof(double) * (size_t)cs_linkage_nvars(r->tlk));
-        cs_status st = cs_linkage_deploy(r->tlk, q, &dd, NULL, err);
-        cs_free(q);
+        cs_status st = deploy_linkage(r->tlk, goal, dep.steps, dep.perturbation, err);
         if (st != CS_OK) {
             cs_cli_error("%s: deploying the target: %s", path, err->message);
             return st < 0 ? cs_cli_exit_code(st) : CS_EXIT_NOT_CONVERGED;
@@ -294,8 +288,8 @@ static int load_inputs(cs_optimize_run *r, cs_error *err)
     if (code != CS_EXIT_OK) return code;
     cs_target_def td = cs_target_def_default();
     td.length_scale = 1, td.njoints = nj;
-    if (cs_cli_ends_with(a->target, ".obj") || cs_cli_ends_with(a->target, ".ply")) {
-        if (!(r->mesh = cs_trimesh_load(a->target, NULL, err))) return fail(err->status, NULL, err);
+    if (r->mesh || cs_cli_ends_with(a->target, ".obj") || cs_cli_ends_with(a->target, ".ply")) {
+        if (!r->mesh && !(r->mesh = cs_trimesh_load(a->target, NULL, err))) return fail(err->status, NULL, err);
         td.mesh = r->mesh, td.surface_weights = r->weights;
     } else {
         if ((code = target_joints(r, nj, err)) != CS_EXIT_OK) return code;
@@ -432,6 +426,25 @@ static cs_status write_cut(cs_optimize_run *r, const double *q, cs_error *err)
     return st;
 }
 
+/* deployed.json: the optimized design (read back from its output) deployed to the final angle, as
+ * `cshell deploy optimized.json --angle A` would; a failure is a warning (the file is left out). */
+static void write_deployed(cs_optimize_run *r)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    const char *path = cs_atomic_dir_file(r->out, OUT_DESIGN);
+    cs_design_file *f = cs_design_file_load(path, &err);
+    cs_linkage_file *lf = f ? cs_design_file_linkage(f, &err) : NULL;
+    cs_linkage *lk = lf ? cs_linkage_file_create(lf, &err) : NULL;
+    cs_status st = lk ? deploy_linkage(lk, r->final.alpha, cs_linkage_file_deployment(lf).steps,
+                                       r->def.problem.deploy.perturbation, &err) : err.status;
+    if (st == CS_OK) st = cs_linkage_file_write(lf, lk, NULL, cs_atomic_dir_file(r->out, OUT_DEPLOYED), &err);
+    if (st != CS_OK) cs_cli_error("warning: %s not written: %s", cs_optimize_outputs[OUT_DEPLOYED], err.message);
+    cs_linkage_destroy(&lk);
+    cs_linkage_file_destroy(&lf);
+    cs_design_file_destroy(&f);
+}
+
 /* Every output of a finished run (the best design), then OUTDIR swapped in. */
 static cs_status write_outputs(cs_optimize_run *r, const cs_opt_report *rep, cs_error *err)
 {
@@ -446,7 +459,7 @@ static cs_status write_outputs(cs_optimize_run *r, const cs_opt_report *rep, cs_
     const cs_design_optimize_row *rows = cs_design_optimizer_history(r->opt, &n);
     st = cs_design_file_write_q(r->file, q, cs_atomic_dir_file(r->out, OUT_DESIGN), err);
     const cs_design_optimize_def *d = &r->def;
-    cs_opt_summary s = {a->input, a->target, cs_opt_method_name(a->method), cs_opt_status_name(rep->status),
+    cs_opt_summary s = {a->label ? a->label : a->input, a->target, cs_opt_method_name(a->method), cs_opt_status_name(rep->status),
                         rep->message, rep->iterations, n ? rows[n - 1].evaluations : 0, rep->failed_evaluations,
                         n ? rows[n - 1].newton_iterations : 0, rep->seconds, cs_design_opt_length(p),
                         cs_design_opt_energy0(p), a->w_target, a->w_fairness, a->w_curvature, d->problem.attraction,
@@ -461,6 +474,7 @@ static cs_status write_outputs(cs_optimize_run *r, const cs_opt_report *rep, cs_
         st = cs_opt_pictures(cs_design_opt_linkage(p), &r->final, "optimized", cs_atomic_dir_file(r->out, OUT_ODEV),
                              cs_atomic_dir_file(r->out, OUT_OSTRESS), err);
     if (st == CS_OK) st = write_cut(r, q, err);
+    if (st == CS_OK) write_deployed(r);
     if (st == CS_OK) {
         unsigned char *buf = NULL;
         size_t size = 0;
@@ -501,7 +515,7 @@ static int go(cs_optimize_run *r, cs_error *err)
     const cs_optimize_args *a = r->a;
     int code = load_inputs(r, err);
     if (code != CS_EXIT_OK) return code;
-    if (!(r->out = cs_atomic_dir_open(a->outdir, cs_optimize_outputs, err))) return fail(err->status, NULL, err);
+    if (!r->out && !(r->out = cs_atomic_dir_open(a->outdir, cs_optimize_outputs, err))) return fail(err->status, NULL, err);
     /* the checkpoint lives in OUTDIR itself during the run (the outputs are staged beside it) */
     if (mkdir(a->outdir, 0777) != 0 && errno != EEXIST) {
         cs_cli_error("%s: cannot create the output directory: %s", a->outdir, strerror(errno));
@@ -513,7 +527,8 @@ static int go(cs_optimize_run *r, cs_error *err)
     if (a->resume && (code = read_checkpoint(r, err)) != CS_EXIT_OK) return code;
     r->def = make_def(r);
     cs_joint_potential pot = cs_target_joint_potential(r->target);
-    fprintf(stderr, "optimize: %s: %lld design variables, %lld joints, start deployment to %.4g deg\n", a->input,
+    fprintf(stderr, "optimize: %s: %lld design variables, %lld joints, start deployment to %.4g deg\n",
+            a->label ? a->label : a->input,
             (long long)cs_design_nvars(cs_design_file_design(r->file)), (long long)cs_linkage_njoints(r->lk),
             r->alpha / CS_DEG);
     if (r->def.symmetry)
@@ -549,7 +564,7 @@ static int go(cs_optimize_run *r, cs_error *err)
     return ok ? CS_EXIT_OK : CS_EXIT_NOT_CONVERGED;
 }
 
-int cs_cmd_optimize(int argc, char **argv)
+cs_optimize_args cs_optimize_args_default(void)
 {
     const cs_design_optimize_def dd = cs_design_optimize_def_default(); /* the library's defaults */
     cs_optimize_args a = {.angle = NAN, .max_iterations = (int)dd.optimizer.max_iterations,
@@ -557,19 +572,21 @@ int cs_cmd_optimize(int argc, char **argv)
                           .method = dd.optimizer.method, .w_target = dd.problem.w_target, .w_fairness = dd.w_fairness,
                           .w_curvature = dd.w_curvature, .boundary_weight = 1, .min_angle = NAN,
                           .max_stress = dd.max_stress_fraction};
-    int code = cs_optimize_parse(argc, argv, &a);
-    if (code == -1) return CS_EXIT_OK;
-    if (code != CS_EXIT_OK) return code;
+    return a;
+}
+
+int cs_optimize_execute(const cs_optimize_args *a, cs_trimesh *mesh, cs_atomic_dir **out)
+{
     cs_error err;
     cs_error_clear(&err);
     cs_optimize_run r;
     memset(&r, 0, sizeof r);
-    r.a = &a;
+    r.a = a, r.mesh = mesh, r.out = *out;
     cs_cli_progress_init(&r.prog);
     cs_cli_progress_prefix(&r.prog, "optimize: start deployment");
-    code = go(&r, &err);
+    int code = go(&r, &err);
     cs_cli_progress_clear(&r.prog);
-    cs_atomic_dir_abort(&r.out);
+    *out = r.out;
     if (r.measured_initial) cs_opt_measure_free(&r.initial);
     cs_opt_measure_free(&r.final);
     cs_design_optimizer_destroy(&r.opt);
@@ -581,5 +598,17 @@ int cs_cmd_optimize(int argc, char **argv)
     cs_linkage_file_destroy(&r.lfile);
     cs_design_file_destroy(&r.file);
     cs_free(r.positions), cs_free(r.weights), cs_free(r.checkpoint), cs_free(r.ckpt);
+    return code;
+}
+
+int cs_cmd_optimize(int argc, char **argv)
+{
+    cs_optimize_args a = cs_optimize_args_default();
+    int code = cs_optimize_parse(argc, argv, &a);
+    if (code == -1) return CS_EXIT_OK;
+    if (code != CS_EXIT_OK) return code;
+    cs_atomic_dir *out = NULL;
+    code = cs_optimize_execute(&a, NULL, &out);
+    cs_atomic_dir_abort(&out);
     return code;
 }

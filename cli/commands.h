@@ -15,7 +15,8 @@ enum {
     CS_EXIT_INPUT = 3,         /* invalid input file (syntax, structure, values) */
     CS_EXIT_IO = 4,            /* a file could not be read or written */
     CS_EXIT_NOT_CONVERGED = 5, /* the solver did not converge (outputs written, with status) */
-    CS_EXIT_INTERNAL = 6       /* out of memory, numerical breakdown, backend failure */
+    CS_EXIT_INTERNAL = 6,      /* out of memory, numerical breakdown, backend failure */
+    CS_EXIT_UNREACHABLE = 7    /* inverse design: the target surface is not reachable with the grid */
 };
 
 /* Exit code for a fatal library status (negative cs_status). */
@@ -122,6 +123,9 @@ int cs_cmd_generate(int argc, char **argv);
 int cs_cmd_flatten(int argc, char **argv);
 /* `cshell kit`: a kit of parts for a set of designs (cli/cmd_kit.c). */
 int cs_cmd_kit(int argc, char **argv);
+/* `cshell inverse`: planarization, spline design and design optimization towards a surface
+ * (cli/cmd_inverse.c). */
+int cs_cmd_inverse(int argc, char **argv);
 /* `cshell surface`: a target surface from a named shape, or a surface file exported (cli/cmd_surface.c). */
 int cs_cmd_surface(int argc, char **argv);
 

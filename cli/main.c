@@ -36,6 +36,8 @@ static const cs_cli_command cs_commands[] = {
      cs_cmd_flatten},
     {"kit", "a kit of parts: designs rationalized into shared straight beams and corners (cshell.design/1 -> outputs)",
      cs_cmd_kit},
+    {"inverse", "inverse design: flatten, design and optimize towards a surface (cshell.surface/1 or OBJ -> outputs)",
+     cs_cmd_inverse},
 };
 
 #define CS_NCOMMANDS (sizeof cs_commands / sizeof cs_commands[0])
@@ -57,7 +59,8 @@ static void cs_print_help(FILE *out)
             "  3  invalid input file (syntax, structure or values)\n"
             "  4  a file could not be read or written\n"
             "  5  the solver did not converge (outputs written, with the status)\n"
-            "  6  internal error (out of memory, numerical breakdown, library failure)\n\n"
+            "  6  internal error (out of memory, numerical breakdown, library failure)\n"
+            "  7  inverse: the target surface is not reachable with the grid (planarization outputs written)\n\n"
             "Errors are one line on stderr: cshell: <file>: <field>: <problem>\n");
 }
 

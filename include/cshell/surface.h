@@ -51,6 +51,22 @@ typedef struct cs_surface cs_surface;
 /* Check and copy def. Errors (CS_ERR_INVALID) name the first problem ("surface: knots_v[4]: 0.3
  * is below the knot before it (0.5)"). NULL on error. */
 cs_surface *cs_surface_create(const cs_surface_def *def, cs_error *err);
+/* ---- Mesh charts ------------------------------------------------------------------------
+ * A surface can also be a triangle mesh with texture coordinates (an OBJ with vt): its uv
+ * coordinates, scaled to [0, 1]² by their bounding box, are the chart. S(u, v) is the point of the
+ * triangle holding (u, v) in uv space, interpolated linearly (barycentric coordinates); a (u, v)
+ * outside every uv triangle takes the nearest point of the chart. S is continuous and piecewise
+ * linear: its first derivatives are the triangle's (constant per triangle, jumping across
+ * edges), its second derivatives zero, so E_eq of the planarization sees a surface without
+ * curvature inside each triangle (docs/inverse.md "Mesh surfaces"). Area and bounding box are the
+ * mesh's. A chart has no control points: degree and ncontrol are 0, knots, points and weights
+ * NULL, and it cannot be written as cshell.surface/1. */
+/* The chart of mesh (copied); name in messages. CS_ERR_INVALID for a mesh without texture
+ * coordinates or whose uv triangles are all flat. NULL on error. */
+cs_surface *cs_surface_from_mesh(const cs_trimesh *mesh, const char *name, cs_error *err);
+/* Whether s is a mesh chart. */
+bool cs_surface_is_chart(const cs_surface *s);
+
 /* Free a patch and null the pointer (accepts a pointer to NULL). */
 void cs_surface_destroy(cs_surface **s);
 

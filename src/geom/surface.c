@@ -22,6 +22,7 @@ struct cs_surface {
     double *t[2]; /* knots */
     double *P;    /* 3 n_u n_v */
     double *w;    /* n_u n_v, or NULL */
+    csi_surface_chart *chart; /* a mesh chart (then no control points), or NULL */
 };
 
 cs_surface_def cs_surface_def_default(void)
@@ -154,9 +155,31 @@ cs_surface *cs_surface_create(const cs_surface_def *def, cs_error *err)
     return s;
 }
 
+cs_surface *cs_surface_from_mesh(const cs_trimesh *mesh, const char *name, cs_error *err)
+{
+    CS_ASSERT(mesh);
+    cs_surface *s = cs_calloc(1, sizeof *s);
+    if (!s) {
+        cs_error_set(err, CS_ERR_NOMEM, "%s: out of memory", name ? name : "surface");
+        return NULL;
+    }
+    if (!(s->chart = csi_surface_chart_create(mesh, name ? name : "surface", err))) {
+        cs_free(s);
+        return NULL;
+    }
+    return s;
+}
+
+bool cs_surface_is_chart(const cs_surface *s)
+{
+    CS_ASSERT(s);
+    return s->chart != NULL;
+}
+
 void cs_surface_destroy(cs_surface **s)
 {
     if (!s || !*s) return;
+    csi_surface_chart_destroy(&(*s)->chart);
     cs_free((*s)->t[0]);
     cs_free((*s)->t[1]);
     cs_free((*s)->P);
@@ -206,6 +229,10 @@ static void evaluate(const cs_surface *s, double u, double v, int order, cs_surf
     CS_ASSERT(isfinite(u) && isfinite(v));
     u = u < 0 ? 0 : (u > 1 ? 1 : u);
     v = v < 0 ? 0 : (v > 1 ? 1 : v);
+    if (s->chart) {
+        csi_surface_chart_eval(s->chart, u, v, out);
+        return;
+    }
     double Nu[3][CS_SURFACE_MAX_DEGREE + 1], Nv[3][CS_SURFACE_MAX_DEGREE + 1];
     int64_t ku = csi_bspline_span(s->t[0], s->p[0], s->n[0], u);
     int64_t kv = csi_bspline_span(s->t[1], s->p[1], s->n[1], v);
@@ -275,6 +302,7 @@ bool cs_surface_normal(const cs_surface *s, double u, double v, double n[3])
 double cs_surface_area(const cs_surface *s)
 {
     CS_ASSERT(s);
+    if (s->chart) return csi_surface_chart_area(s->chart);
     /* 6-point Gauss–Legendre on [-1, 1] */
     static const double x[6] = {-0.9324695142031521, -0.6612093864662645, -0.2386191860831909,
                                 0.2386191860831909,  0.6612093864662645,  0.9324695142031521};
@@ -306,6 +334,10 @@ double cs_surface_area(const cs_surface *s)
 void cs_surface_bbox(const cs_surface *s, double lo[3], double hi[3])
 {
     CS_ASSERT(s && lo && hi);
+    if (s->chart) {
+        csi_surface_chart_bbox(s->chart, lo, hi);
+        return;
+    }
     int64_t np = s->n[0] * s->n[1];
     for (int c = 0; c < 3; ++c) lo[c] = INFINITY, hi[c] = -INFINITY;
     for (int64_t k = 0; k < np; ++k)

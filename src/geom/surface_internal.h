@@ -28,4 +28,18 @@ typedef struct csi_surface_issue {
 /* Check def as cs_surface_create does; true when it is fine, else out names the first problem. */
 bool csi_surface_check(const cs_surface_def *def, csi_surface_issue *out);
 
+/* A mesh chart (src/geom/surface_chart.c): a triangle mesh evaluated through its uv coordinates. */
+typedef struct csi_surface_chart csi_surface_chart;
+/* Copy mesh (its uvs scaled to [0, 1]² by their bounding box) and build the uv buckets; name in
+ * messages. CS_ERR_INVALID without uvs or with a uv chart of no area. */
+csi_surface_chart *csi_surface_chart_create(const cs_trimesh *mesh, const char *name, cs_error *err);
+/* Free and null the pointer (accepts a pointer to NULL). */
+void csi_surface_chart_destroy(csi_surface_chart **c);
+/* S, its first derivatives (of the triangle holding (u, v)) and zero second derivatives. */
+void csi_surface_chart_eval(const csi_surface_chart *c, double u, double v, cs_surface_point *out);
+/* The mesh's area. */
+double csi_surface_chart_area(const csi_surface_chart *c);
+/* The mesh's bounding box. */
+void csi_surface_chart_bbox(const csi_surface_chart *c, double lo[3], double hi[3]);
+
 #endif

@@ -186,6 +186,10 @@ char *cs_surface_format_text(const cs_surface *s, const char *name, const char *
         cs_error_set(err, CS_ERR_INVALID, "surface writer: NULL surface");
         return NULL;
     }
+    if (cs_surface_is_chart(s)) {
+        cs_error_set(err, CS_ERR_INVALID, "surface writer: a mesh chart has no B-spline form");
+        return NULL;
+    }
     csi_text_buf b = {NULL, 0, 0, false};
     csi_text_put(&b, "{\n  \"format\": \"%s\",\n", CS_SURFACE_FORMAT);
     if (name) csi_text_put(&b, "  \"name\": "), csi_text_string(&b, name), csi_text_put(&b, ",\n");
