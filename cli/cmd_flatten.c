@@ -359,7 +359,6 @@ int cs_flatten_solve(cs_flatten_run *r, const cs_flatten_args *a, const cs_surfa
         return cs_cli_exit_code(st);
     }
     assess(r);
-    if (r->verdict[0]) cs_cli_error("warning: %s: the surface is not reachable with this grid: %s", a->input, r->verdict);
     return CS_EXIT_OK;
 }
 
@@ -403,6 +402,8 @@ static int run(const cs_flatten_args *a, int argc, char **argv)
     }
     cs_flatten_run r;
     int code = cs_flatten_solve(&r, a, s);
+    if (code == CS_EXIT_OK && r.verdict[0])
+        cs_cli_error("warning: %s: the surface is not reachable with this grid: %s", a->input, r.verdict);
     if (code == CS_EXIT_OK) code = cs_flatten_write_design(&r, a->output, NULL, "flatten", argc, argv);
     cs_status st;
     if (code == CS_EXIT_OK && a->report && (st = cs_flatten_write_report(&r, a->report, a->output, &err)) != CS_OK) {
