@@ -32,6 +32,7 @@ assert f["objective"] < 0.1 * i["objective"], (i["objective"], f["objective"])
 assert f["length_deviation_max"] < 0.2 * i["length_deviation_max"]
 assert f["force_max"] < i["force_max"] and f["min_constraint"] > 0
 assert abs(i["flat_angle_min_deg"] - 60) < 1e-9 and abs(i["flat_angle_max_deg"] - 60) < 1e-9
+assert r["reachable"] is True and r["verdict"] == "" and sum(r["flat_angles"]["histogram"]) == 30
 assert d["format"] == "cshell.design/1" and d["name"] == "dome" and len(d["nodes"]) == 30 and len(d["curves"]) == 11
 assert d["deployment"]["steps"] == 20 and abs(d["deployment"]["angle_deg"] - f["deployed_angle_mean_deg"]) < 1e-6
 assert d["description"].startswith("cshell flatten examples/surfaces/dome.json") and "-o" not in d["description"].split()' \
@@ -43,6 +44,13 @@ check "flatten: the design deploys" 0 "$TOOL" deploy "$TMP/flat_dome_a.json" --s
 check "surface mesh of the target" 0 "$TOOL" surface examples/surfaces/dome.json --obj "$TMP/flat_dome.obj" --obj-cells 12
 check "flatten: the design optimizes towards the surface" 0 "$TOOL" optimize "$TMP/flat_dome_a.json" --target "$TMP/flat_dome.obj" \
     --max-iterations 2 -o "$TMP/flat_dome_a_opt"
+
+# no iterations: the initial grid keeps its length deviation (9 %): a warning, the design written
+check "flatten: unreachable is a warning" 0 "$TOOL" flatten examples/surfaces/dome.json --rows 5 --cols 5 --max-iterations 0 \
+    -o "$TMP/flat_unreach.json" --report "$TMP/flat_unreach.report.json"
+grep -q '^cshell: warning: examples/surfaces/dome.json: the surface is not reachable with this grid: segment lengths not kept' "$ERR" &&
+    grep -q '"reachable": false' "$TMP/flat_unreach.report.json" && [ -s "$TMP/flat_unreach.json" ] &&
+    ok "flatten: unreachable: warning, report and design" || bad "flatten: unreachable: warning, report and design"
 
 check_error "flatten: missing surface" 2 "missing the surface file" "$TOOL" flatten -o "$TMP/x.json"
 check_error "flatten: missing output" 2 "missing the design file" "$TOOL" flatten examples/surfaces/dome.json
