@@ -121,8 +121,9 @@ test-python: $(TOOL) $(SHLIB)
 demo: $(TOOL)
 	sh scripts/demo.sh $(TOOL)
 
-bench: $(BENCH)
+bench: $(BENCH) $(TOOL)
 	OPENBLAS_NUM_THREADS=1 $(BENCH)
+	sh bench/inverse.sh $(TOOL)
 
 # Mutation check of the tests (not part of `make test`): each plausible bug of
 # scripts/mutations.txt in turn, in a scratch copy of the tree, must make the unit tests fail.

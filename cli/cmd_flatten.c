@@ -382,12 +382,20 @@ void cs_flatten_run_free(cs_flatten_run *r)
     memset(r, 0, sizeof *r);
 }
 
-cs_surface *cs_flatten_load_surface(const char *path, cs_error *err)
+cs_surface *cs_flatten_load_surface(const char *path, int *code)
 {
-    if (!cs_cli_ends_with(path, ".obj")) return cs_surface_load(path, err);
-    cs_trimesh *m = cs_trimesh_load(path, NULL, err);
-    cs_surface *s = m ? cs_surface_from_mesh(m, path, err) : NULL;
-    cs_trimesh_destroy(&m);
+    cs_error err;
+    cs_error_clear(&err);
+    cs_surface *s = NULL;
+    if (!cs_cli_ends_with(path, ".obj")) {
+        s = cs_surface_load(path, &err);
+    } else {
+        cs_trimesh *m = cs_trimesh_load(path, NULL, &err);
+        s = m ? cs_surface_from_mesh(m, path, &err) : NULL;
+        cs_trimesh_destroy(&m);
+    }
+    if (!s) cs_cli_error("%s", err.message);
+    *code = s ? CS_EXIT_OK : cs_cli_exit_code(err.status);
     return s;
 }
 
@@ -395,13 +403,11 @@ static int run(const cs_flatten_args *a, int argc, char **argv)
 {
     cs_error err;
     cs_error_clear(&err);
-    cs_surface *s = cs_flatten_load_surface(a->input, &err);
-    if (!s) {
-        cs_cli_error("%s", err.message);
-        return cs_cli_exit_code(err.status);
-    }
+    int code;
+    cs_surface *s = cs_flatten_load_surface(a->input, &code);
+    if (!s) return code;
     cs_flatten_run r;
-    int code = cs_flatten_solve(&r, a, s);
+    code = cs_flatten_solve(&r, a, s);
     if (code == CS_EXIT_OK && r.verdict[0])
         cs_cli_error("warning: %s: the surface is not reachable with this grid: %s", a->input, r.verdict);
     if (code == CS_EXIT_OK) code = cs_flatten_write_design(&r, a->output, NULL, "flatten", argc, argv);

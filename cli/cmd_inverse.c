@@ -204,13 +204,11 @@ static cs_trimesh *target_mesh(const cs_surface *s, const char *path, int cells,
 
 static int run(inverse_args *a, int argc, char **argv)
 {
+    int code;
+    cs_surface *s = cs_flatten_load_surface(a->input, &code);
+    if (!s) return code;
     cs_error err;
     cs_error_clear(&err);
-    cs_surface *s = cs_flatten_load_surface(a->input, &err);
-    if (!s) {
-        cs_cli_error("%s", err.message);
-        return cs_cli_exit_code(err.status);
-    }
     const char *names[OUT_ALL + 1];
     for (int k = 0; k < CS_OPTIMIZE_NOUTPUTS; ++k) names[k] = cs_optimize_outputs[k];
     names[OUT_FLAT] = "design.json", names[OUT_PLAN] = "planarization.json", names[OUT_PLAN_MD] = "planarization.md";
@@ -224,7 +222,7 @@ static int run(inverse_args *a, int argc, char **argv)
     double t0 = cs_clock_seconds();
     cs_flatten_run fr;
     a->flat.input = a->input;
-    int code = cs_flatten_solve(&fr, &a->flat, s);
+    code = cs_flatten_solve(&fr, &a->flat, s);
     if (code == CS_EXIT_OK) code = write_planarization(a, &fr, out, argc, argv);
     if (code == CS_EXIT_OK && fr.rep.status == CS_OPT_ERROR) code = CS_EXIT_INTERNAL;
     if (code == CS_EXIT_OK && (fr.rep.status == CS_OPT_FAILED_EVALUATIONS || fr.rep.status == CS_OPT_STALLED))

@@ -67,8 +67,9 @@ int cs_flatten_write_design(const cs_flatten_run *r, const char *path, const cha
  * the layout was written to. */
 cs_status cs_flatten_write_report(const cs_flatten_run *r, const char *path, const char *design, cs_error *err);
 /* The target surface of path: a cshell.surface/1 file, or an OBJ triangle mesh with texture
- * coordinates (vt) read as a surface chart (cs_surface_from_mesh). NULL on error. */
-cs_surface *cs_flatten_load_surface(const char *path, cs_error *err);
+ * coordinates (vt) read as a surface chart (cs_surface_from_mesh). NULL on error (printed; *code
+ * its exit code). */
+cs_surface *cs_flatten_load_surface(const char *path, int *code);
 /* Free what a run holds (accepts a zeroed run). */
 void cs_flatten_run_free(cs_flatten_run *r);
 

@@ -78,3 +78,10 @@ check_error "inverse: invalid surface file" 3 "bad_surface.json: knots_v[3]" "$T
 echo x >"$TMP/inv_file.json"
 check_error "inverse: output is a file" 4 "inv_file" "$TOOL" inverse examples/inverse/dome.json -o "$TMP/inv_file.json" --rows 3 --cols 3
 [ ! -e "$TMP/inv_x" ] && ok "inverse: no output after the errors" || bad "inverse: no output after the errors"
+
+# the shipped surfaces are what make_examples.sh makes
+run sh examples/inverse/make_examples.sh "$TOOL" "$TMP/inv_examples"
+same=0
+for f in dome saddle bumps steep_dome; do cmp -s "examples/inverse/$f.json" "$TMP/inv_examples/$f.json" && same=$((same+1)); done
+[ "$rc" = 0 ] && [ "$same" = 4 ] && ok "inverse: examples/inverse is make_examples.sh's output" ||
+    bad "inverse: examples/inverse is make_examples.sh's output ($same of 4 equal)"
