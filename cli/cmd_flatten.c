@@ -74,8 +74,9 @@ const cs_cli_option cs_flatten_options[] = {
     [F_HELP] = {"help", 'h', false},            {NULL, 0, false},
 };
 
-bool cs_flatten_option(const char *c, cs_flatten_args *a, int k, const char *v)
+bool cs_flatten_option(const char *c, const char *name, cs_flatten_args *a, int k, const char *v)
 {
+    const char *nm = name ? name : cs_flatten_options[k].name;
     int n = 0;
     bool ok = true;
     switch (k) {
@@ -90,7 +91,7 @@ bool cs_flatten_option(const char *c, cs_flatten_args *a, int k, const char *v)
         break;
     case F_METHOD:
         if (!(ok = cs_opt_method_from_name(v, &a->opt.method)))
-            cs_cli_usage_error(c, "option '--method': '%s' is not newton-cg, ipopt or slsqp", v);
+            cs_cli_usage_error(c, "option '--%s': '%s' is not newton-cg, ipopt or slsqp", nm, v);
         break;
     case F_ROWS: ok = cs_cli_int(c, "rows", v, 2, 200, &n), a->plan.rows = n; break;
     case F_COLS: ok = cs_cli_int(c, "cols", v, 2, 200, &n), a->plan.cols = n; break;
@@ -103,9 +104,9 @@ bool cs_flatten_option(const char *c, cs_flatten_args *a, int k, const char *v)
         ok = cs_cli_number(c, "area-eps", v, 0, 0.01, false, &a->plan.area_eps);
         if (ok && !(a->plan.area_eps < 0.01)) ok = false, cs_cli_usage_error(c, "option '--area-eps': must be below 0.01");
         break;
-    case F_MAXIT: ok = cs_cli_int(c, "max-iterations", v, 0, 100000000, &n), a->opt.max_iterations = n; break;
-    case F_TIME: ok = cs_cli_positive(c, "time-limit", v, &a->opt.time_limit); break;
-    case F_FTOL: ok = cs_cli_number(c, "ftol", v, 0, 1, false, &a->opt.ftol_rel); break;
+    case F_MAXIT: ok = cs_cli_int(c, nm, v, 0, 100000000, &n), a->opt.max_iterations = n; break;
+    case F_TIME: ok = cs_cli_positive(c, nm, v, &a->opt.time_limit); break;
+    case F_FTOL: ok = cs_cli_number(c, nm, v, 0, 1, false, &a->opt.ftol_rel); break;
     case F_YOUNG: ok = cs_cli_positive(c, "young", v, &a->young_gpa); break;
     case F_POISSON: ok = cs_cli_number(c, "poisson", v, -1, 0.5, true, &a->poisson); break;
     case F_DENSITY: ok = cs_cli_positive(c, "density", v, &a->density); break;
@@ -134,7 +135,7 @@ static int parse(int argc, char **argv, cs_flatten_args *a)
         if (k == CS_CLI_POSITIONAL) {
             if (a->input) return cs_cli_usage_error("flatten", "unexpected argument '%s'", value);
             a->input = value;
-        } else if (!cs_flatten_option("flatten", a, k, value)) {
+        } else if (!cs_flatten_option("flatten", NULL, a, k, value)) {
             return CS_EXIT_USAGE;
         }
     }

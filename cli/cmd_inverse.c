@@ -93,7 +93,7 @@ static int parse(int argc, char **argv, inverse_args *a)
             continue;
         }
         bool ok = true;
-        if (a->stage[k] == STAGE_FLATTEN) ok = cs_flatten_option(c, &a->flat, a->index[k], value);
+        if (a->stage[k] == STAGE_FLATTEN) ok = cs_flatten_option(c, a->table[k].name, &a->flat, a->index[k], value);
         else if (a->stage[k] == STAGE_OPTIMIZE) ok = cs_optimize_option(c, a->index[k], value, &a->opt);
         else if (a->index[k] == I_OUTPUT) a->outdir = value;
         else if (a->index[k] == I_CELLS) ok = cs_cli_int(c, "target-cells", value, 2, 1024, &a->cells);

@@ -25,9 +25,9 @@ typedef struct cs_flatten_args {
 
 /* The defaults of `cshell flatten` (the library's planarization and optimizer defaults, GFRP beams). */
 cs_flatten_args cs_flatten_args_default(void);
-/* Read option k (an F_* index) with value v; cmd names the command in usage errors. False (message
- * printed) for a bad value. */
-bool cs_flatten_option(const char *cmd, cs_flatten_args *a, int k, const char *v);
+/* Read option k (an F_* index) with value v; cmd names the command and name the option (NULL: its
+ * name in cs_flatten_options) in usage errors. False (message printed) for a bad value. */
+bool cs_flatten_option(const char *cmd, const char *name, cs_flatten_args *a, int k, const char *v);
 
 /* Bounds of the admissibility check of a planarization (docs/inverse.md "Unreachable surfaces"). */
 #define CS_FLATTEN_MAX_LENGTH_DEV 0.05 /* largest segment length deviation after planarization */
