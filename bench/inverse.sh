@@ -1,17 +1,16 @@
 #!/bin/sh
 # Benchmark of the whole inverse-design pipeline (docs/inverse.md): `cshell inverse` on the 10 x 10
 # dome of examples/inverse/dome.json with its defaults (planarization, spline design, 100
-# iterations of design optimization towards the surface, outputs), on one core; the goal: under
-# 2 minutes. Prints the wall and CPU time and the stages' times from the command's own lines.
+# iterations of design optimization towards the surface, outputs), single-threaded (one BLAS and
+# OpenMP thread); the goal: under 2 minutes. Prints the wall and CPU time (the CPU time is the
+# figure that does not depend on what else runs on the machine) and the stages' times.
 # Usage: sh bench/inverse.sh [path/to/cshell]
 set -u
 TOOL=${1:-build/cshell}
 TMP=$(mktemp -d "${TMPDIR:-/tmp}/cshell_bench.XXXXXX") || exit 1
 trap 'rm -rf "$TMP"' EXIT INT TERM
-PIN=
-command -v taskset >/dev/null 2>&1 && PIN="taskset -c 0"
 start=$(date +%s.%N)
-OPENBLAS_NUM_THREADS=1 $PIN /usr/bin/env time -f '%U %S' -o "$TMP/cpu" "$TOOL" inverse examples/inverse/dome.json \
+OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 /usr/bin/env time -f '%U %S' -o "$TMP/cpu" "$TOOL" inverse examples/inverse/dome.json \
     -o "$TMP/out" 2>"$TMP/err"
 rc=$?
 end=$(date +%s.%N)
