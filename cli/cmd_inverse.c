@@ -264,7 +264,7 @@ static int run(inverse_args *a, int argc, char **argv)
 
 int cs_cmd_inverse(int argc, char **argv)
 {
-    static inverse_args a; /* the option table lives here for the whole command */
+    inverse_args a; /* holds the option table (with the renamed options) for the whole command */
     memset(&a, 0, sizeof a);
     a.flat = cs_flatten_args_default();
     a.opt = cs_optimize_args_default();
