@@ -105,6 +105,7 @@ test-cli: $(TOOL) $(SHLIB)
 	sh tests/cli/deploy_real.sh $(TOOL)
 	sh tests/cli/deploy_examples.sh $(TOOL)
 	sh tests/cli/deploy_branch.sh $(TOOL)
+	sh tests/cli/states.sh $(TOOL)
 	sh tests/cli/deploy_interrupt.sh $(TOOL)
 
 # The Python package over this build's libcshell.so, with Debian's interpreter (python3-numpy and

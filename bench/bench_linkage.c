@@ -62,13 +62,16 @@ static bench_result deploy_linkage(cs_linkage *lk, double target, double bump, b
     if (getenv("CS_BUMP_REL")) dd.perturbation_relative = atoi(getenv("CS_BUMP_REL")) != 0;
     /* CS_BRANCH=bump: the hand-set bump instead of eigen branching (the bump's sign forces the side there) */
     if (getenv("CS_BRANCH") && strcmp(getenv("CS_BRANCH"), "bump") == 0) dd.branching = CS_DEPLOY_BRANCH_BUMP;
+    /* CS_STEPPING=fixed: one solver step per output state (the stepping of earlier versions) */
+    if (getenv("CS_STEPPING") && strcmp(getenv("CS_STEPPING"), "fixed") == 0) dd.stepping = CS_DEPLOY_STEP_FIXED;
     r.status = cs_linkage_deploy(lk, q, &dd, steps, &err);
     if (r.status != CS_OK) fprintf(stderr, "bench: deployment: %s\n", err.message);
     if (getenv("CS_BENCH_VERBOSE"))
         for (int k = 0; k < dd.steps; ++k)
-            fprintf(stderr, "step %2d  alpha %.4f  E %.10g  torque %.10g  it %d  stable %d  %s\n", k,
-                    steps[k].alpha_bar, steps[k].energy, steps[k].torque, steps[k].iterations, steps[k].stable,
-                    cs_status_name(steps[k].status));
+            fprintf(stderr, "step %2d  alpha %.4f  E %.10g  torque %.10g  it %d  substeps %d  retries %d  stable %d  "
+                    "limit %d (%.6g J)  %s\n", k, steps[k].alpha_bar, steps[k].energy, steps[k].torque,
+                    steps[k].iterations, steps[k].substeps, steps[k].retries, steps[k].stable, steps[k].limit_point,
+                    steps[k].energy_released, cs_status_name(steps[k].status));
     for (int k = 0; k < dd.steps; ++k) {
         r.total += steps[k].seconds;
         r.factor += steps[k].seconds_factor;

@@ -28,7 +28,12 @@ static const char cs_deploy_help[] =
     "      --angle DEG     target average opening angle, in (0, 180)\n"
     "      --delta DEG     change of the average opening angle (either one; default: the\n"
     "                      file's deployment settings)\n"
-    "      --steps K       continuation steps (default: the file's, else 40)\n"
+    "      --steps K       output states: the equilibria at K evenly spaced angles, one\n"
+    "                      progress line and CSV row each (default: the file's, else 40)\n"
+    "      --stepping adaptive|fixed\n"
+    "                      solver steps that grow where the path is smooth and shrink at\n"
+    "                      buckling and snap-through, landing on each output angle (default),\n"
+    "                      or one solver step per output state (earlier versions)\n"
     "      --up, --down    buckle the interior up (+z) or down: the perturbation of the file,\n"
     "                      or 1/1000 of the joints' extent when it has none, with this sign\n"
     "                      (default: the file's perturbation; none = the side of lower energy)\n"
@@ -67,10 +72,12 @@ typedef struct cs_deploy_args {
     int stacking;        /* -1 the file's, else a cs_linkage_stacking */
     bool no_rest_solve;
     int branching;       /* a cs_deploy_branching */
+    int stepping;        /* a cs_deploy_stepping */
 } cs_deploy_args;
 
 enum { CS_OPT_OUTPUT, CS_OPT_ANGLE, CS_OPT_DELTA, CS_OPT_STEPS, CS_OPT_UP, CS_OPT_DOWN, CS_OPT_SECTION,
-       CS_OPT_VERBOSE, CS_OPT_REST, CS_OPT_NO_REST_SOLVE, CS_OPT_STACKING, CS_OPT_BRANCHING, CS_OPT_HELP };
+       CS_OPT_VERBOSE, CS_OPT_REST, CS_OPT_NO_REST_SOLVE, CS_OPT_STACKING, CS_OPT_BRANCHING, CS_OPT_STEPPING,
+       CS_OPT_HELP };
 
 static const cs_cli_option cs_deploy_options[] = {
     [CS_OPT_OUTPUT] = {"output", 'o', true},   [CS_OPT_ANGLE] = {"angle", 0, true},
@@ -79,7 +86,7 @@ static const cs_cli_option cs_deploy_options[] = {
     [CS_OPT_SECTION] = {"section", 0, true},   [CS_OPT_VERBOSE] = {"verbose", 0, false},
     [CS_OPT_REST] = {"rest", 0, true},         [CS_OPT_NO_REST_SOLVE] = {"no-rest-length-solve", 0, false},
     [CS_OPT_STACKING] = {"stacking", 0, true}, [CS_OPT_BRANCHING] = {"branching", 0, true},
-    [CS_OPT_HELP] = {"help", 'h', false},
+    [CS_OPT_STEPPING] = {"stepping", 0, true}, [CS_OPT_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -115,6 +122,7 @@ static bool cs_deploy_option(int k, const char *value, cs_deploy_args *a)
     case CS_OPT_NO_REST_SOLVE: a->no_rest_solve = true; return true;
     case CS_OPT_STACKING: return cs_deploy_choice("stacking", value, "sections", "none", &a->stacking);
     case CS_OPT_BRANCHING: return cs_deploy_choice("branching", value, "eigen", "bump", &a->branching);
+    case CS_OPT_STEPPING: return cs_deploy_choice("stepping", value, "adaptive", "fixed", &a->stepping);
     }
     return false;
 }
@@ -167,12 +175,16 @@ static bool cs_deploy_progress_line(void *ctx, int step, int nsteps, const cs_de
                  rec->critical_eigenvalue);
     else if (!isnan(rec->other_energy))
         snprintf(branch, sizeof branch, " (the other side: %.10g J)", rec->other_energy);
+    char limit[120] = "";
+    if (rec->limit_point)
+        snprintf(limit, sizeof limit, " (limit point: snapped through, %.6g J released)", rec->energy_released);
     fprintf(stderr,
             "deploy: step %d/%d: angle %.4f deg, energy %.10g J, torque %.6g N m, max von Mises %.4g MPa, "
-            "%d iterations, %s%s%s\n",
+            "%d iterations in %d solver steps, %s%s%s%s\n",
             step + 1, nsteps, rec->alpha_bar * 180 / CS_PI, rec->energy, rec->torque, rec->max_von_mises * 1e-6,
-            rec->iterations, rec->status != CS_OK ? cs_status_name(rec->status) : rec->stable ? "stable" : "not stable",
-            rec->escaped ? " (escaped a saddle)" : "", branch);
+            rec->iterations, rec->substeps,
+            rec->status != CS_OK ? cs_status_name(rec->status) : rec->stable ? "stable" : "not stable",
+            rec->escaped ? " (escaped a saddle)" : "", branch, limit);
     if (step + 1 < nsteps) cs_cli_progress_prefix(prog, "deploy: step %d/%d", step + 2, nsteps);
     return true;
 }
@@ -189,12 +201,15 @@ static cs_status cs_deploy_csv(const char *path, const cs_deploy_step *rows, int
 {
     cs_atomic_file *f = cs_atomic_open(path, err);
     if (!f) return err->status;
-    cs_atomic_printf(f, err, "step,angle_deg,energy,stretch,bend,twist,torque,max_von_mises,iterations,stable\n");
+    cs_atomic_printf(f, err, "step,angle_deg,energy,stretch,bend,twist,torque,max_von_mises,iterations,stable,"
+                     "solver_steps,limit_point,energy_released\n");
     for (int k = 0; k < nrows; ++k) {
         const cs_deploy_step *r = &rows[k];
-        cs_atomic_printf(f, err, "%d,%.10g,%.12g,%.12g,%.12g,%.12g,%.12g,%.10g,%d,%s\n", k, r->alpha_bar * 180 / CS_PI,
-                         r->energy, r->terms.stretch, r->terms.bend, r->terms.twist, r->torque, r->max_von_mises,
-                         r->iterations, k == 0 ? "" : r->stable ? "true" : "false");
+        const char *yes_no = k == 0 ? "" : r->limit_point ? "true" : "false";
+        cs_atomic_printf(f, err, "%d,%.10g,%.12g,%.12g,%.12g,%.12g,%.12g,%.10g,%d,%s,%d,%s,%.12g\n", k,
+                         r->alpha_bar * 180 / CS_PI, r->energy, r->terms.stretch, r->terms.bend, r->terms.twist,
+                         r->torque, r->max_von_mises, r->iterations, k == 0 ? "" : r->stable ? "true" : "false",
+                         r->substeps, yes_no, r->energy_released);
     }
     return cs_atomic_commit(&f, err);
 }
@@ -305,6 +320,7 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     def.steps = K;
     def.perturbation = dep.perturbation;
     def.branching = a->branching == 1 ? CS_DEPLOY_BRANCH_BUMP : CS_DEPLOY_BRANCH_EIGEN;
+    def.stepping = a->stepping == 1 ? CS_DEPLOY_STEP_FIXED : CS_DEPLOY_STEP_ADAPTIVE;
     def.materials = mat;
     cs_cli_progress prog;
     cs_cli_progress_init(&prog);

@@ -110,6 +110,8 @@ void cs_cli_progress_clear(cs_cli_progress *p);
 int cs_cmd_solve(int argc, char **argv);
 /* `cshell deploy`: deploy a linkage (cli/cmd_deploy.c). */
 int cs_cmd_deploy(int argc, char **argv);
+/* `cshell states`: the distinct stable equilibria of a linkage at one angle (cli/cmd_states.c). */
+int cs_cmd_states(int argc, char **argv);
 /* `cshell layout`: laser-cutting files of a design's flat beams (cli/cmd_layout.c). */
 int cs_cmd_layout(int argc, char **argv);
 /* `cshell import`: a design from a drawn curve network (cli/cmd_import.c). */

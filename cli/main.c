@@ -38,6 +38,8 @@ static const cs_cli_command cs_commands[] = {
      cs_cmd_flatten},
     {"kit", "a kit of parts: designs rationalized into shared straight beams and corners (cshell.design/1 -> outputs)",
      cs_cmd_kit},
+    {"states", "the distinct stable equilibria of a linkage at one opening angle (-> linkages, summary)",
+     cs_cmd_states},
 };
 
 #define CS_NCOMMANDS (sizeof cs_commands / sizeof cs_commands[0])

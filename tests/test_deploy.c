@@ -252,6 +252,67 @@ static void deploy_eigen_branch_matches_bump(void **state)
 }
 
 /* ---------------------------------------------------------------------------------- */
+/* (b'') adaptive stepping */
+
+/* Adaptive stepping on the polar net (forced up through its critical point) lands exactly on each
+ * of its K output angles, and its states there are those of fixed stepping with 8 times finer
+ * steps, to the intermediate correctors' tolerance (gtol_rel 1e-7 of each step's scale): energies
+ * (measured 7e-12 of the final energy), torques (3e-5 of the final torque) and the largest height
+ * (6e-6 of the final), and the final, polished state's joints to round-off (3e-14 of its height).
+ * It takes fewer Newton iterations than the fine fixed run (51 and 81; the coarse fixed run of K
+ * steps, printed for reference, 42). */
+static void deploy_adaptive_matches_fine_fixed(void **state)
+{
+    (void)state;
+    cs_test_net g = cs_test_polar_net();
+    enum { K = 4, FINE = 8 };
+    cs_deploy_step ad[K], fine[K * FINE], coarse[K];
+    cs_linkage *lk[3];
+    double *q[3];
+    int its[3];
+    double a0 = NAN;
+    for (int r = 0; r < 3; ++r) {
+        lk[r] = cs_test_net_linkage(&g);
+        q[r] = cs_test_state_copy(lk[r]);
+        a0 = q[r][cs_linkage_average_angle_index(lk[r])];
+        cs_deploy_def def = cs_deploy_def_default();
+        def.delta_angle = -0.4, def.perturbation = 1.0;
+        def.steps = r == 1 ? K * FINE : K;
+        def.stepping = r == 0 ? CS_DEPLOY_STEP_ADAPTIVE : CS_DEPLOY_STEP_FIXED;
+        cs_deploy_step *st = r == 0 ? ad : r == 1 ? fine : coarse;
+        cs_error err;
+        cs_status s = cs_linkage_deploy(lk[r], q[r], &def, st, &err);
+        if (s != CS_OK) fail_msg("run %d: %s", r, err.message);
+        its[r] = total_iterations(st, def.steps);
+    }
+    double de = 0, dt = 0, dz = 0;
+    int substeps = 0;
+    for (int k = 0; k < K; ++k) {
+        const cs_deploy_step *a = &ad[k], *f = &fine[FINE * (k + 1) - 1];
+        /* exactly the fixed steps' angles (the same expression as cs_linkage_deploy's) */
+        double target = a0 + -0.4, want = k == K - 1 ? target : a0 + (k + 1) * ((target - a0) / K);
+        assert_true(a->alpha_bar == want && fabs(a->alpha_bar - f->alpha_bar) <= 1e-15);
+        de = fmax(de, fabs(a->energy - f->energy) / fine[K * FINE - 1].energy);
+        dt = fmax(dt, fabs(a->torque - f->torque) / fabs(fine[K * FINE - 1].torque));
+        dz = fmax(dz, fabs(a->max_abs_z - f->max_abs_z) / fine[K * FINE - 1].max_abs_z);
+        substeps += a->substeps;
+        printf("    output %d: abar %.6f  E %.12e (fine %.12e)  %d iterations in %d steps, %d retried%s\n", k + 1,
+               a->alpha_bar, a->energy, f->energy, a->iterations, a->substeps, a->retries,
+               a->branch ? " (branch switch)" : "");
+        assert_true(a->stable && !a->limit_point && a->energy_released == 0);
+    }
+    printf("    Newton iterations: adaptive %d (%d solver steps), fixed %d steps %d, fixed %d steps %d\n", its[0],
+           substeps, K * FINE, its[1], K, its[2]);
+    assert_true(substeps > K); /* it did subdivide */
+    CS_CHECK_REL("output energies vs fine fixed steps", de, 5e-11);
+    CS_CHECK_REL("output torques vs fine fixed steps", dt, 1e-4);
+    CS_CHECK_REL("output max |z| vs fine fixed steps", dz, 2e-5);
+    CS_CHECK_REL("final joints vs fine fixed steps (/ max |z|)", joint_deviation(lk[0], q[0], q[1], false), 1e-10);
+    assert_true(its[0] < its[1]);
+    for (int r = 0; r < 3; ++r) cs_free(q[r]), cs_linkage_destroy(&lk[r]);
+}
+
+/* ---------------------------------------------------------------------------------- */
 /* (c) torque = dE/dᾱ along the equilibrium path */
 
 static void deploy_torque_matches_energy_derivative(void **state)
@@ -589,6 +650,7 @@ int test_deploy_run(void)
         cmocka_unit_test(deploy_rhombic_grid_zero_energy),
         cmocka_unit_test(deploy_polar_net_buckles_mirror),
         cmocka_unit_test(deploy_eigen_branch_matches_bump),
+        cmocka_unit_test(deploy_adaptive_matches_fine_fixed),
         cmocka_unit_test(deploy_torque_matches_energy_derivative),
         cmocka_unit_test(deploy_relative_perturbation),
         cmocka_unit_test(deploy_predictor_saves_iterations),

@@ -50,6 +50,31 @@
  *     steps leave it). If it still ends on a saddle and the perturbation is non-zero, the bump is
  *     added once more and the step re-corrected (escape from the symmetric saddle), and the step
  *     records escaped = true; with perturbation 0 the deployment stays on the symmetric branch.
+ * Stepping. With fixed stepping each of the K output angles is one step from the previous (halved
+ * only to locate a critical point, above). Adaptive stepping (the default) walks between output
+ * angles in solver steps of its own length h, clamped so that it lands exactly on each output angle
+ * (the K states reported are the same equilibria, to the correctors' tolerance): h starts at the
+ * output spacing, at most (target − ᾱ0) / 6, doubles after a
+ * step whose corrector converged in at most 3 Newton iterations, halves after one that needed more
+ * than 10, and a step whose corrector fails within 30 iterations, that stops at a critical point or
+ * that jumps (below) is rejected and retried at half the length, down to 1/64 of the first h (there
+ * the corrector gets its full budget, to walk through a snap-through). Between output angles far
+ * apart the path is then followed in a few long steps where it is smooth and in short ones at
+ * buckling and snap-through. Bump branching always steps as fixed stepping does (its bump and its
+ * escapes act once per step, on the states that those steps reach; shorter steps relax the bump away).
+ * Limit points. Where the branch being followed folds back in ᾱ (its lowest eigenvalue reaches 0,
+ * thesis §3.4, Fig. 3.20) there is no nearby equilibrium past the fold: the corrector (its line
+ * search lengthening shifted steps, or the branch switch at the critical point) lands on another
+ * stable branch — the quasi-static snap-through. Along a smooth path the energy change of a step
+ * equals the actuation's work ∫τ dᾱ, by the trapezoid rule ½ (τ0 + τ1) h up to −τ'' h³ / 12; a
+ * jump releases energy: W − ΔE > limit_tol |W| and > 1e-3 |E| (a branch switch at a pitchfork
+ * located within a small step releases far less) marks the step (limit_point, energy_released =
+ * W − ΔE). Adaptive stepping first retries shorter a step that looks like a jump, or whose state
+ * lies farther from its prediction than a quarter of the predicted move, down to its smallest
+ * length: a long smooth step is not mistaken for a jump, a long step over a fold (whose corrector
+ * may land on the other branch without meeting an indefinite Hessian) is not missed, and the fold
+ * is located to that length. Fixed stepping reports what its steps show (a small release over a
+ * long step can go unnoticed).
  * If the final state is unstable the deployment returns CS_NOT_POSDEF (a warning: q is the last,
  * unstable, equilibrium).
  *
@@ -80,11 +105,24 @@ typedef enum cs_deploy_branching {
     CS_DEPLOY_BRANCH_BUMP = 1   /* along the hand-set bump of cs_deploy_def.perturbation */
 } cs_deploy_branching;
 
+/* How the continuation chooses its steps (header note "Stepping"). */
+typedef enum cs_deploy_stepping {
+    CS_DEPLOY_STEP_ADAPTIVE = 0, /* solver steps grow and shrink, landing on each of the K output angles */
+    CS_DEPLOY_STEP_FIXED = 1     /* one solver step per output angle (the K equal steps of earlier versions) */
+} cs_deploy_stepping;
+
 /* How to deploy. */
 typedef struct cs_deploy_def {
     double target_angle;       /* target average opening angle ᾱ (rad), in (0, π); default NAN = use delta_angle */
     double delta_angle;        /* used when target_angle is NAN: target = current ᾱ + delta (rad); default 0 */
-    int steps;                 /* continuation steps K (>= 1); default 40 */
+    int steps;                 /* output states K (>= 1): the equilibria at the K evenly spaced angles
+                                  ᾱ0 + k (target − ᾱ0) / K, k = 1 .. K; with fixed stepping also the solver's
+                                  steps; default 40 */
+    cs_deploy_stepping stepping; /* header note "Stepping" (bump branching: always fixed); default
+                                    CS_DEPLOY_STEP_ADAPTIVE */
+    double limit_tol;          /* a solver step is a jump (limit point, snap-through) when the energy it
+                                  released exceeds limit_tol times the actuation's work over it (header note
+                                  "Limit points"); > 0; default 0.05 */
     bool predictor;            /* first-order predictor along ∂x* / ∂ᾱ; default true */
     double curvature_weight;   /* weight in [0, 1] of the path's second-order term in the prediction
                                   (header note); 0 = first order only; default 0.9 */
@@ -131,6 +169,13 @@ typedef struct cs_deploy_step {
     double max_von_mises;        /* max over all rod vertices (Pa); NAN without materials */
     double max_abs_z;            /* max |z| of the joint positions minus that of the first joint (m) */
     int iterations;              /* Newton iterations of the step (corrector, escape and final solve) */
+    int substeps;                /* solver steps accepted on the way to this output angle (fixed stepping: 1,
+                                    or more where a critical point was located by halving) */
+    int retries;                 /* adaptive stepping: solver steps rejected and halved (corrector failure
+                                    within its budget, a critical point or a jump to locate) */
+    bool limit_point;            /* the path jumped in this step: its branch folded in ᾱ and the state snapped
+                                    through to another stable branch (header note "Limit points") */
+    double energy_released;      /* ... the elastic energy released by the jump (J, > 0); 0 without one */
     int64_t factorizations;      /* numeric factorizations of the step (including the predictor's solve) */
     bool stable;                 /* unshifted reduced Hessian positive definite at the end of the step */
     bool escaped;                /* the step ended on a saddle and was re-corrected from the bump */

@@ -217,7 +217,8 @@ class cs_rest_length_report(Structure):  # linkage.h
 class cs_deploy_step(Structure):  # deploy.h
     _fields_ = [("alpha_bar", c_double), ("energy", c_double), ("terms", cs_rod_energy_terms),
                 ("torque", c_double), ("max_von_mises", c_double), ("max_abs_z", c_double),
-                ("iterations", c_int), ("factorizations", c_int64), ("stable", c_bool), ("escaped", c_bool),
+                ("iterations", c_int), ("substeps", c_int), ("retries", c_int), ("limit_point", c_bool),
+                ("energy_released", c_double), ("factorizations", c_int64), ("stable", c_bool), ("escaped", c_bool),
                 ("branch", c_int), ("critical_eigenvalue", c_double), ("other_energy", c_double),
                 ("status", c_int), ("seconds", c_double), ("seconds_factor", c_double),
                 ("seconds_assembly", c_double)]
@@ -233,7 +234,7 @@ class cs_eigen_def(Structure):  # eigen.h
 
 class cs_deploy_def(Structure):  # deploy.h
     _fields_ = [("target_angle", c_double), ("delta_angle", c_double), ("steps", c_int),
-                ("predictor", c_bool), ("curvature_weight", c_double), ("newton", cs_newton_def),
+                ("stepping", c_int), ("limit_tol", c_double), ("predictor", c_bool), ("curvature_weight", c_double), ("newton", cs_newton_def),
                 ("final_gtol_rel", c_double), ("final_gtol_abs", c_double), ("perturbation", c_double),
                 ("branching", c_int), ("branch_steps", c_int), ("branch_tie", c_double), ("eigen", cs_eigen_def),
                 ("perturbation_relative", c_bool), ("materials", c_void_p), ("progress", cs_deploy_progress),

@@ -12,6 +12,7 @@ from ._lib import lib
 REST = {"flat": 0, "straight": 1}
 STACKING = {"sections": 0, "none": 1}
 BRANCHING = {"eigen": 0, "bump": 1}
+STEPPING = {"adaptive": 0, "fixed": 1}
 
 # One row of a deployment table: the start state, then every converged step (deploy.h's
 # cs_deploy_step; the columns of `cshell deploy`'s deployment.csv).
@@ -19,7 +20,8 @@ STEP_DTYPE = np.dtype([("angle_deg", "f8"), ("energy", "f8"), ("stretch", "f8"),
                        ("twist", "f8"), ("torque", "f8"), ("max_von_mises", "f8"), ("max_abs_z", "f8"),
                        ("iterations", "i4"), ("factorizations", "i8"), ("stable", "?"), ("escaped", "?"),
                        ("status", "i4"), ("seconds", "f8"), ("branch", "i4"), ("critical_eigenvalue", "f8"),
-                       ("other_energy", "f8")])
+                       ("other_energy", "f8"), ("substeps", "i4"), ("retries", "i4"), ("limit_point", "?"),
+                       ("energy_released", "f8")])
 
 
 def _step_dict(rec):
@@ -28,7 +30,9 @@ def _step_dict(rec):
             "max_von_mises": rec.max_von_mises, "max_abs_z": rec.max_abs_z, "iterations": rec.iterations,
             "factorizations": rec.factorizations, "stable": rec.stable, "escaped": rec.escaped,
             "status": rec.status, "seconds": rec.seconds, "branch": rec.branch,
-            "critical_eigenvalue": rec.critical_eigenvalue, "other_energy": rec.other_energy}
+            "critical_eigenvalue": rec.critical_eigenvalue, "other_energy": rec.other_energy,
+            "substeps": rec.substeps, "retries": rec.retries, "limit_point": rec.limit_point,
+            "energy_released": rec.energy_released}
 
 
 class _LinkageFile(_lib.Handle):
@@ -207,14 +211,17 @@ class Linkage(_lib.Handle):
         return lib.cs_linkage_file_perturbation(self._file.ptr, int(direction))
 
     def deploy(self, angle=None, delta=None, steps=None, direction=0, callback=None, verbose=False,
-               branching="eigen"):
+               branching="eigen", stepping="adaptive"):
         """Deploy from the accepted state to the average opening angle `angle` (degrees) or by
         `delta` degrees (default: the file's deployment settings) in `steps` continuation steps
         (cs_linkage_deploy). direction +1/-1 buckles the interior up/down (the file's perturbation
         with that sign, or 1/1000 of the joints' xy extent when it has none); 0 keeps the file's.
         branching: "eigen" (critical points passed along the critical eigenvector; without a
         perturbation, the side of lower energy) or "bump" (`cshell deploy --branching`); the records'
-        branch, critical_eigenvalue and other_energy report the branch switches.
+        branch, critical_eigenvalue and other_energy report the branch switches. stepping: "adaptive"
+        (solver steps of their own length, landing on each of the `steps` output angles) or "fixed"
+        (one solver step per output angle; `cshell deploy --stepping`); substeps, retries,
+        limit_point and energy_released report them and the snap-throughs.
         callback(step, nsteps, record) runs after every step (record: a dict of the step's
         cs_deploy_step); returning False stops the deployment (status "not_converged",
         .stopped True). Raises cshell.Error for invalid input (a target outside (0, 180) degrees,
@@ -223,6 +230,8 @@ class Linkage(_lib.Handle):
             raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: give at most one of angle and delta")
         if branching not in BRANCHING:
             raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: branching '%s' is not 'eigen' or 'bump'" % branching)
+        if stepping not in STEPPING:
+            raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: stepping '%s' is not 'adaptive' or 'fixed'" % stepping)
         fptr, ptr = self._file.ptr, self.ptr
         dep = lib.cs_linkage_file_deployment(fptr)
         if angle is not None:
@@ -252,6 +261,7 @@ class Linkage(_lib.Handle):
         d = lib.cs_deploy_def_default()
         d.target_angle, d.steps, d.perturbation = target, K, dep.perturbation
         d.branching = BRANCHING[branching]
+        d.stepping = STEPPING[stepping]
         d.materials = mat
         d.newton.verbose = bool(verbose)
         state = {"stopped": False, "exc": None}

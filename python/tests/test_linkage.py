@@ -110,6 +110,8 @@ def test_branch_switch_records():
         assert abs(s["energy"][-1] - b["energy"][-1]) <= 1e-12 * b["energy"][-1]
         with pytest.raises(cshell.InvalidError):
             lk.deploy(delta=-1, branching="sideways")
+        with pytest.raises(cshell.InvalidError):
+            lk.deploy(delta=-1, stepping="sometimes")
 
 
 def test_bad_targets_raise():

@@ -17,6 +17,8 @@ cs_deploy_def cs_deploy_def_default(void)
     d.target_angle = NAN;
     d.delta_angle = 0.0;
     d.steps = 40;
+    d.stepping = CS_DEPLOY_STEP_ADAPTIVE;
+    d.limit_tol = 0.05;
     d.predictor = true;
     /* Measured (make bench, CS_CURVATURE): Newton iterations / factorizations for weights 0, 0.9
      * and 1: nonuniform_linkage.obj 345/447, 240/351, 269/537; AsymmOverhanging 294/366, 259/367,
@@ -117,6 +119,10 @@ static double max_joint_z(const cs_linkage *lk, const double *q)
 static cs_status check_def(const cs_deploy_def *def, cs_error *err)
 {
     if (def->steps < 1) return cs_error_set(err, CS_ERR_INVALID, "deploy: steps must be >= 1 (got %d)", def->steps);
+    if (def->stepping != CS_DEPLOY_STEP_ADAPTIVE && def->stepping != CS_DEPLOY_STEP_FIXED)
+        return cs_error_set(err, CS_ERR_INVALID, "deploy: unknown stepping %d", (int)def->stepping);
+    if (!(isfinite(def->limit_tol) && def->limit_tol > 0))
+        return cs_error_set(err, CS_ERR_INVALID, "deploy: limit_tol must be finite and > 0 (got %g)", def->limit_tol);
     if (!isnan(def->target_angle) && !isfinite(def->target_angle))
         return cs_error_set(err, CS_ERR_INVALID, "deploy: target_angle must be finite or NAN");
     if (!isfinite(def->delta_angle)) return cs_error_set(err, CS_ERR_INVALID, "deploy: delta_angle must be finite");
@@ -169,6 +175,7 @@ typedef struct path_state {
     double g0;           /* first gradient norm of the last corrector */
     double scale;        /* h |∂g_f/∂ᾱ| of the step (0 = unknown): its corrector's tolerance scale */
     int last_iterations; /* Newton iterations of the last step's corrector */
+    double a0, e0, tau0; /* ᾱ, energy and torque of the last state checked for a jump (limit point) */
 } path_state;
 
 /* State of one deployment, shared by its steps. */
@@ -200,6 +207,14 @@ typedef struct deploy_run {
     cs_deploy_step *out;               /* the kept side's records */
     double *step_snap[2];              /* each side's state after each of its steps (snapshot, then q) */
     int kept;                          /* the side kept by the last branch switch */
+    bool adaptive;                     /* adaptive stepping (header note "Stepping") */
+    double h;                          /* ... the current solver step length (signed like delta) */
+    double h_min;                      /* ... its smallest length */
+    double h_crit;                     /* ... the length to which a critical point is located */
+    int iter_cap;                      /* > 0: the corrector's iteration budget of a step that can still halve */
+    double stiffness_volume;           /* Y V0 of the linkage (J): the energy scale of round-off */
+    double *qp;                        /* n: adaptive stepping: the last step's predicted state */
+    bool predicted;                    /* ... whether that step made a prediction */
     cs_newton_report rep;
 } deploy_run;
 
@@ -294,9 +309,10 @@ static bool predict(deploy_run *r, double *q, double abar, cs_status *st, cs_err
 static cs_status set_tolerance(deploy_run *r, bool use_scale, cs_error *err)
 {
     const cs_newton_def *nd = &r->def->newton;
+    int max_iter = r->iter_cap > 0 && r->iter_cap < nd->max_iter ? r->iter_cap : nd->max_iter;
     if (use_scale && r->ps.scale > 0)
-        return cs_newton_set_stopping(r->solver, nd->max_iter, 0.0, fmax(nd->gtol_abs, nd->gtol_rel * r->ps.scale), err);
-    return cs_newton_set_stopping(r->solver, nd->max_iter, nd->gtol_rel, nd->gtol_abs, err);
+        return cs_newton_set_stopping(r->solver, max_iter, 0.0, fmax(nd->gtol_abs, nd->gtol_rel * r->ps.scale), err);
+    return cs_newton_set_stopping(r->solver, max_iter, nd->gtol_rel, nd->gtol_abs, err);
 }
 
 /* q ← the converged state (restored exactly, frames included), moved by step when not NULL, at
@@ -322,6 +338,8 @@ static cs_status step_to(deploy_run *r, double *q, double abar, cs_deploy_step *
     cs_status st = CS_OK;
     bool predicted = predict(r, q, abar, &st, err);
     if (st != CS_OK) return st;
+    r->predicted = predicted;
+    if (predicted && r->adaptive) memcpy(r->qp, q, sizeof(double) * (size_t)r->n);
     if (!r->ps.bumped) add_bump(r, q);
     st = set_tolerance(r, true, err);
     if (st != CS_OK) return st;
@@ -388,7 +406,36 @@ static cs_status polish(deploy_run *r, double *q, cs_deploy_step *rec, cs_error 
     return st != CS_OK ? st : ws;
 }
 
-/* The end of step k from its converged state q: the polish of the last step, the record. */
+/* The smallest energy release counted as a jump, relative to the energy: the trapezoid rule's
+ * error on smooth steps stays below it (make bench's scenes and the examples: at most 7e-5 of the
+ * energy with 40 fixed steps), and a branch switch at a pitchfork located within a small step,
+ * which also lowers the energy below the rule's (by the square of the distance past the
+ * bifurcation), releases far less. A second floor, 1e-12 Y V0 (the linkage's stiffness times its
+ * volume), is round-off where the energy vanishes (a pantograph). */
+#define LIMIT_ENERGY_FLOOR 1e-3
+
+/* The energy released by the move from the last checked state (r->ps.a0, e0, tau0) to a converged
+ * state at ᾱ = a with energy e and torque tau (header note "Limit points"): W − ΔE, W = ½ (τ0 + τ)
+ * (ᾱ − ᾱ0) the actuation's work by the trapezoid rule, when it exceeds def->limit_tol |W| plus a
+ * round-off floor of 1e-9 |E|; else 0. */
+static double jump_release(const deploy_run *r, double a, double e, double tau)
+{
+    double w = 0.5 * (r->ps.tau0 + tau) * (a - r->ps.a0), rel = w - (e - r->ps.e0);
+    double floor = fmax(LIMIT_ENERGY_FLOOR * fmax(fabs(e), fabs(r->ps.e0)), 1e-12 * r->stiffness_volume);
+    return rel > r->def->limit_tol * fabs(w) && rel > floor ? rel : 0.0;
+}
+
+/* The state at ᾱ = a (energy e, torque tau) becomes the one later moves are checked from; a jump
+ * to it is recorded in rec. */
+static void check_jump(deploy_run *r, double a, double e, double tau, cs_deploy_step *rec)
+{
+    double rel = jump_release(r, a, e, tau);
+    if (rel > 0) rec->limit_point = true, rec->energy_released += rel;
+    r->ps.a0 = a, r->ps.e0 = e, r->ps.tau0 = tau;
+}
+
+/* The end of step k from its converged state q: the polish of the last step, the record, the jump
+ * check of what the adaptive steps have not checked yet (fixed stepping: the whole step). */
 static cs_status finish_step(deploy_run *r, double *q, int k, cs_status st, cs_deploy_step *rec, cs_error *err)
 {
     if (st == CS_OK && k == r->K - 1) st = polish(r, q, rec, err);
@@ -397,6 +444,7 @@ static cs_status finish_step(deploy_run *r, double *q, int k, cs_status st, cs_d
     if (st == CS_OK) {
         cs_status rs = record_state(r->lk, q, r->def, rec, err);
         if (rs != CS_OK) st = rec->status = rs;
+        else if (rec->alpha_bar != r->ps.a0) check_jump(r, rec->alpha_bar, rec->energy, rec->torque, rec);
     } else {
         rec->alpha_bar = step_angle(r, k);
     }
@@ -421,31 +469,93 @@ static cs_status refactor(deploy_run *r, double *q, cs_deploy_step *rec, cs_erro
     return st;
 }
 
-/* From the converged state q to ᾱ = abar in sub-steps: a sub-step that stops at a critical point
+/* Adaptive stepping (header note "Stepping"): growth after a corrector of at most GROW_ITERATIONS
+ * iterations, a halving after one of more than SHRINK_ITERATIONS, the corrector's budget while the
+ * step can still halve, and the smallest step as a fraction of the first. */
+#define MISS_RATIO 0.25/* a step whose state lies farther than this from its prediction (relative to the
+                          predicted move) is retried shorter: a long step over a fold (prediction_miss) */
+enum { GROW_ITERATIONS = 3, SHRINK_ITERATIONS = 10, CAPPED_ITERATIONS = 30, ADAPTIVE_HALVINGS = 6,
+       ADAPTIVE_FIRST_FRACTION = 6 /* the first step: at most 1/6 of the deployment */ };
+
+/* How far the converged state q of the last step lies from its prediction, relative to the
+ * predicted move (joint positions, max norm); 0 without a prediction. Along a smooth path the
+ * second-order prediction errs by a small fraction of the move; after a jump to another branch, by
+ * more than the move. */
+static double prediction_miss(const deploy_run *r, const double *q)
+{
+    if (!r->predicted) return 0.0;
+    double miss = 0.0, move = 0.0;
+    for (int64_t j = 0; j < cs_linkage_njoints(r->lk); ++j)
+        for (int c = 0; c < 3; ++c) {
+            int64_t i = cs_linkage_joint_var(r->lk, j) + CS_LINKAGE_P + c;
+            miss = fmax(miss, fabs(q[i] - r->qp[i])), move = fmax(move, fabs(r->u[i]));
+        }
+    return move > 0 ? miss / move : 0.0;
+}
+
+/* The next adaptive step's angle from lo towards abar: h clamped to the rest (a rest below a
+ * quarter of h more is taken with it, no sliver step). */
+static double next_angle(const deploy_run *r, double lo, double abar)
+{
+    double rest = abar - lo;
+    if (fabs(rest) <= 1.25 * fabs(r->h)) return abar;
+    double a = lo + copysign(fabs(r->h), rest);
+    return fabs(abar - a) <= 1e-12 * fabs(r->delta) ? abar : a;
+}
+
+/* From the converged state q to ᾱ = abar in solver steps. A step that stops at a critical point
  * from a stable state is retried at half the length, from that state, down to 1/2^CRITICAL_HALVINGS
- * of the step, then reported (r->critical, q at the critical point, r->snap the state it started
- * from); a sub-step that converges moves the start on, and the next one aims at abar again. A
- * critical stop that comes from an unstable state, or without stops, is not halved. */
+ * of the output step (adaptive: down to r->h_crit), then reported (r->critical, q at the critical
+ * point, r->snap the state it started from); a step that converges moves the start on, and the next
+ * one aims at abar again. A critical stop that comes from an unstable state, or without stops, is
+ * not halved. Adaptive stepping also retries at half the length a step whose corrector failed within
+ * its capped budget or that jumped, while it is longer than r->h_min, and sets the next length from
+ * the corrector's iterations. */
 static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *rec, cs_error *err)
 {
-    const double hmin = fabs(r->delta) / (double)(1 << CRITICAL_HALVINGS);
-    double lo = q[r->ib], h = abar - lo;
+    const bool adaptive = r->adaptive;
+    const double hmin = adaptive ? r->h_crit : fabs(r->delta) / (double)(1 << CRITICAL_HALVINGS);
+    double lo = q[r->ib], hf = abar - lo; /* hf: fixed stepping's step */
+    bool grow = true;                     /* no growth right after a rejected step */
     for (;;) {
-        double a = fabs(abar - (lo + h)) <= 1e-12 * fabs(r->delta) ? abar : lo + h;
+        double a = adaptive ? next_angle(r, lo, abar) : fabs(abar - (lo + hf)) <= 1e-12 * fabs(r->delta) ? abar : lo + hf;
+        double h = adaptive ? a - lo : hf;
+        bool can_halve = adaptive && fabs(h) > r->h_min * (1 + 1e-12);
+        int it0 = rec->iterations;
+        r->iter_cap = can_halve ? CAPPED_ITERATIONS : 0;
         cs_status st = step_to(r, q, a, rec, err);
-        if (st != CS_OK) {
+        r->iter_cap = 0;
+        bool reject = false;
+        if (st > 0 && can_halve) reject = true; /* step_to restored the converged state */
+        else if (st != CS_OK) {
             if (r->psnap) csi_lk_snapshot_restore(r->lk, r->psnap, q); /* the state before the step */
             return st;
+        } else if (r->critical) {
+            if (!(r->ps.have_solve && r->ps.stable) || fabs(h) <= hmin * (1 + 1e-12)) return CS_OK;
+            csi_lk_snapshot_restore(r->lk, r->snap, q);
+            reject = true;
+        } else if (adaptive) {
+            double tau = cs_newton_gradient(r->solver)[r->ib];
+            if (can_halve && (jump_release(r, a, r->rep.energy, tau) > 0 || prediction_miss(r, q) > MISS_RATIO)) {
+                csi_lk_snapshot_restore(r->lk, r->snap, q);
+                reject = true;
+            } else {
+                check_jump(r, a, r->rep.energy, tau, rec);
+                int its = rec->iterations - it0;
+                if (its <= GROW_ITERATIONS && grow) r->h *= 2.0;
+                else if (its > SHRINK_ITERATIONS) r->h = copysign(fmax(0.5 * fabs(r->h), r->h_min), r->h);
+                grow = true;
+            }
         }
-        if (!r->critical) {
-            if (a == abar) return CS_OK;
-            lo = a, h = abar - lo;
+        if (reject) {
+            if (r->ps.have_solve && r->ps.stable && (st = refactor(r, q, rec, err)) != CS_OK) return st;
+            if (adaptive) r->h = copysign(fmax(0.5 * fabs(h), r->h_min), h), ++rec->retries, grow = false;
+            else hf *= 0.5;
             continue;
         }
-        if (!(r->ps.have_solve && r->ps.stable) || fabs(h) <= hmin * (1 + 1e-12)) return CS_OK;
-        csi_lk_snapshot_restore(r->lk, r->snap, q);
-        if ((st = refactor(r, q, rec, err)) != CS_OK) return st;
-        h *= 0.5;
+        ++rec->substeps;
+        if (a == abar) return CS_OK;
+        lo = a, hf = abar - lo;
     }
 }
 
@@ -572,7 +682,8 @@ static cs_status complete_step(deploy_run *r, double *q, int k, cs_deploy_step *
     if (st == CS_OK) {
         r->ps.g0 = r->rep.grad_norm0, r->ps.last_iterations = rec->iterations;
         r->ps.have_solve = true, r->ps.stable = r->rep.stable, r->ps.bumped = true;
-        if (q[r->ib] != step_angle(r, k)) st = step_to(r, q, step_angle(r, k), rec, err);
+        if (q[r->ib] != step_angle(r, k))
+            st = r->adaptive ? advance(r, q, step_angle(r, k), rec, err) : step_to(r, q, step_angle(r, k), rec, err);
     }
     if (st > 0) csi_lk_snapshot_restore(r->lk, r->psnap, q);
     st = finish_step(r, q, k, st, rec, err);
@@ -727,7 +838,7 @@ static cs_status alloc_run(deploy_run *r, cs_error *err)
     int64_t n = r->n, ns = csi_lk_snapshot_size(r->lk), bs = r->def->branch_steps;
     bool eigen = r->def->branching == CS_DEPLOY_BRANCH_EIGEN;
     int64_t nj = cs_linkage_njoints(r->lk);
-    size_t nd = (size_t)(7 * n + ns) + (eigen ? (size_t)(6 * n + 4 * ns + nj + 2 * bs * (ns + n)) : 0);
+    size_t nd = (size_t)(8 * n + ns) + (eigen ? (size_t)(6 * n + 4 * ns + nj + 2 * bs * (ns + n)) : 0);
     double *w = cs_malloc(sizeof(double) * nd);
     cs_deploy_step *recs = eigen ? cs_malloc(sizeof *recs * 3 * (size_t)bs) : NULL;
     if (!w || (eigen && !recs)) {
@@ -735,10 +846,10 @@ static cs_status alloc_run(deploy_run *r, cs_error *err)
         return cs_error_set(err, CS_ERR_NOMEM, "deploy: out of memory");
     }
     r->hint = w, r->col = w + n, r->y = w + 2 * n, r->bump = w + 3 * n, r->u = w + 4 * n, r->t = w + 5 * n;
-    r->u1 = w + 6 * n, r->snap = w + 7 * n;
+    r->u1 = w + 6 * n, r->snap = w + 7 * n, r->qp = w + 7 * n + ns;
     memset(r->hint, 0, sizeof(double) * (size_t)n);
     if (eigen) {
-        double *e = w + 7 * n + ns;
+        double *e = w + 8 * n + ns;
         r->v = e, r->qc = e + n, r->qt = e + 2 * n, r->side_q[0] = e + 3 * n, r->side_q[1] = e + 4 * n;
         r->csnap = e + 5 * n, r->side_snap[0] = e + 5 * n + ns, r->side_snap[1] = e + 5 * n + 2 * ns;
         r->psnap = e + 5 * n + 3 * ns, r->jd = e + 5 * n + 4 * ns, r->qk = e + 5 * n + 4 * ns + nj;
@@ -823,6 +934,17 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         r.ps.have_solve = true, r.ps.stable = r.rep.stable;
     }
     if ((st = cs_newton_set_def(r.solver, &nd, err)) != CS_OK || (st = set_watch(&r, true, err)) != CS_OK) goto done;
+    /* the start of the jump checks (header note "Limit points") */
+    r.ps.a0 = q[ib], r.ps.e0 = cs_linkage_energy(lk, q, NULL);
+    r.stiffness_volume = cs_linkage_stiffness_volume(lk);
+    if ((st = cs_linkage_torque(lk, q, &r.ps.tau0, err)) != CS_OK) goto done;
+    /* adaptive stepping starts at the output spacing, at most 1/6 of the deployment (the examples' six steps) */
+    /* bump branching steps as fixed stepping does: its bump and its escapes from saddles act once
+     * per step, on the states its fixed steps reach (shorter steps relax the bump away) */
+    r.adaptive = def->stepping == CS_DEPLOY_STEP_ADAPTIVE && def->branching == CS_DEPLOY_BRANCH_EIGEN;
+    r.h = copysign(fmin(fabs(r.delta), fabs(target - alpha0) / ADAPTIVE_FIRST_FRACTION), r.delta);
+    r.h_min = fabs(r.h) / (double)(1 << ADAPTIVE_HALVINGS);
+    r.h_crit = fabs(r.h) / (double)(1 << CRITICAL_HALVINGS);
     cs_deploy_step one;
     for (int k = 0; k < K;) {
         /* one step, or the steps of a branch switch at a critical point met in it */

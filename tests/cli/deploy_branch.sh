@@ -2,9 +2,10 @@
 # Branch switching at a critical point (eigen branching, the default) on the lattice_rbf example,
 # whose flat state must buckle: with its own defaults (no --up / --down) it deploys through a
 # reported branch switch onto the state of the hand-set bump method up to the layout's mirror
-# symmetry (same energy and shape: measured 8e-16 and 5e-16), forced down it lands on exactly the
+# symmetry (same energy and shape: measured 8e-16 and 5e-16), forced down with fixed steps it lands on exactly the
 # bump's state (joints within 1e-12 m, measured 1e-15), and the default (up) and down states are
-# mirror copies of each other, not the same state. Option errors of --branching.
+# mirror copies of each other, not the same state. A snap-through back from the upper of two stable
+# branches is reported as a limit point. Option errors of --branching.
 set -u
 TOOL=${1:-build/cshell}
 OUT=$(mktemp -d)
@@ -32,14 +33,41 @@ qa, qb = a['state']['q'], b['state']['q']
 print(max(abs(qa[9 * j + c] - qb[9 * j + c]) for j in range(len(a['joints'])) for c in range(3)))
 PY
 }
-g=$(joint_gap "$OUT/down/deployed.json" "$OUT/bump/deployed.json")
-python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) <= 1e-12 else 1)" "$g"; res $? "forced down = the bump's state (joints within $g m)"
+# With fixed stepping the two methods take the same steps: the same state, joint by joint. Adaptive
+# stepping (the default) reaches it by other steps: the same shape (measured 3e-16 in energy and
+# distances), moved rigidly (the pinned joint leaves a rotation about it that only rounds off).
+"$TOOL" deploy "$D" --down --stepping fixed -o "$OUT/downf" >"$OUT/downf.log" 2>&1
+g=$(joint_gap "$OUT/downf/deployed.json" "$OUT/bump/deployed.json")
+python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) <= 1e-12 else 1)" "$g"; res $? "forced down, fixed steps = the bump's state (joints within $g m)"
+python3 tests/cli/same_shape.py "$OUT/down/deployed.json" "$OUT/bump/deployed.json" 1e-12 1e-12
+res $? "forced down, adaptive steps = the bump's state up to a rigid motion"
 g=$(joint_gap "$OUT/down/deployed.json" "$OUT/eigen/deployed.json")
 python3 tests/cli/same_shape.py "$OUT/down/deployed.json" "$OUT/eigen/deployed.json" 1e-12 1e-12 >/dev/null &&
     python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) > 1e-2 else 1)" "$g"
 res $? "up and down: mirror copies (same shape, joints $g m apart)"
+# A limit point. lattice_rbf has two stable states at 75 deg: its 6-step deployment ends on 2.7158 J,
+# the 12-step fixed one on 2.7519 J. Deployed back to 87 deg, the upper branch folds at 85.9 deg and
+# the state snaps through onto the lower one, releasing 1.83e-3 J (measured 0.00183108 J; the
+# adaptive steps locate the fold): reported on that step's line and in its CSV row only.
+"$TOOL" deploy "$D" --stepping fixed --steps 12 -o "$OUT/upper" >"$OUT/upper.log" 2>&1
+"$TOOL" deploy "$OUT/upper/deployed.json" --angle 87 --steps 4 -o "$OUT/back" >"$OUT/back.log" 2>&1
+res $? "the upper branch deploys back to 87 deg"
+grep -q '^deploy: step 4/4: .*(limit point: snapped through, 0.0018[0-9]* J released)' "$OUT/back.log"
+res $? "the snap-through is reported on its step"
+python3 - "$OUT/back/deployment.csv" <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+flags = [r['limit_point'] for r in rows[1:]]
+rel = float(rows[4]['energy_released'])
+print("    limit_point per step %s, energy released %.6g J" % (flags, rel))
+sys.exit(0 if flags == ['false', 'false', 'false', 'true'] and 1.7e-3 < rel < 2.0e-3 else 1)
+PY
+res $? "deployment.csv: the limit point and the energy released"
 "$TOOL" deploy "$D" --branching sideways -o "$OUT/x" >"$OUT/x.log" 2>&1
 rc=$?; [ "$rc" = 2 ] && grep -q "option '--branching': 'sideways' is not 'eigen' or 'bump'" "$OUT/x.log"
 res $? "--branching sideways: usage error (exit $rc)"
+"$TOOL" deploy "$D" --stepping sometimes -o "$OUT/x" >"$OUT/x.log" 2>&1
+rc=$?; [ "$rc" = 2 ] && grep -q "option '--stepping': 'sometimes' is not 'adaptive' or 'fixed'" "$OUT/x.log"
+res $? "--stepping sometimes: usage error (exit $rc)"
 echo "cli: $pass passed, $fail failed"
 [ "$fail" = 0 ]

@@ -146,7 +146,7 @@ deploy_outputs() {
     check_file "$name: flat.png is a PNG" png_ok "$dir/flat.png"
     check_file "$name: deployed.png is a PNG" png_ok "$dir/deployed.png"
     rows=$(wc -l <"$dir/deployment.csv")
-    if [ "$(head -1 "$dir/deployment.csv")" = "step,angle_deg,energy,stretch,bend,twist,torque,max_von_mises,iterations,stable" ] &&
+    if [ "$(head -1 "$dir/deployment.csv")" = "step,angle_deg,energy,stretch,bend,twist,torque,max_von_mises,iterations,stable,solver_steps,limit_point,energy_released" ] &&
        [ "$rows" = $((k + 2)) ]; then ok "$name: CSV header and $((k + 1)) rows (start + $k steps)"
     else bad "$name: CSV header and rows ($rows lines)"; fi
     if grep -q '^v ' "$dir/deployed.obj" && grep -q '^f ' "$dir/deployed.obj"; then ok "$name: OBJ has v and f records"
@@ -163,7 +163,7 @@ assert len(s["joint_frames"]) == len(d["joints"]) and len(s["material_d1"]) > 0 
 for ex in fan_grid rhombic_grid curved_grid; do
     check "deploy $ex" 0 "$TOOL" deploy "examples/linkages/$ex.json" -o "$TMP/dep_$ex"
     K=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["deployment"]["steps"])' "examples/linkages/$ex.json")
-    grep -q '^deploy: step 1/.*angle .* deg, energy .* J, torque .* N m, max von Mises .* MPa, .* iterations, stable' "$ERR" ||
+    grep -q '^deploy: step 1/.*angle .* deg, energy .* J, torque .* N m, max von Mises .* MPa, .* iterations in .* solver steps, stable' "$ERR" ||
         bad "$ex: progress line per step"
     [ "$(grep -c '^deploy: step ' "$ERR")" = "$K" ] || bad "$ex: $K progress lines"
     deploy_outputs "$ex" "$TMP/dep_$ex" "$K"
