@@ -315,7 +315,8 @@ static cs_status write_summary(states_run *r, const char *json, const char *md, 
     cs_status st = cs_atomic_commit(&f, err);
     if (st != CS_OK || !(f = cs_atomic_open(md, err))) return st != CS_OK ? st : err->status;
     cs_atomic_printf(f, err, "# Stable states of %s at %.6g deg\n\n", r->a->input, r->a->angle);
-    cs_atomic_printf(f, err, "| state | energy (J) | max von Mises (MPa) | lowest eigenvalue (1/s²) | found by | found |\n");
+    cs_atomic_printf(f, err, "| state | energy (J) | max von Mises (MPa) | lowest eigenvalue (1/s²) | found by | "
+                             "found |\n");
     cs_atomic_printf(f, err, "|---|---|---|---|---|---|\n");
     for (int i = 0; i < r->nfound; ++i) {
         const found_state *s = &r->found[order[i]];
@@ -355,7 +356,8 @@ static cs_status write_outputs(states_run *r, cs_error *err)
         cs_linkage_snapshot_restore(s->snap, r->lk);
         st = cs_linkage_file_write(r->file, r->lk, &dep, cs_atomic_dir_file(out, 2 * i), err);
         if (st == CS_OK)
-            st = cs_linkage_von_mises(r->lk, cs_linkage_state(r->lk), cs_linkage_file_stress(r->file), r->vm, NULL, err);
+            st = cs_linkage_von_mises(r->lk, cs_linkage_state(r->lk), cs_linkage_file_stress(r->file), r->vm, NULL,
+                                      err);
         char title[32], sub[160];
         snprintf(title, sizeof title, "state %d", i + 1);
         snprintf(sub, sizeof sub, "average opening angle %.2f deg, energy %.6g J, max von Mises %.4g MPa", r->a->angle,
@@ -365,7 +367,8 @@ static cs_status write_outputs(states_run *r, cs_error *err)
         if (st == CS_OK) st = cs_linkage_picture_png(cs_atomic_dir_file(out, 2 * i + 1), r->lk, r->vm, &pd, err);
     }
     if (st == CS_OK)
-        st = write_summary(r, cs_atomic_dir_file(out, first_fixed), cs_atomic_dir_file(out, first_fixed + 1), order, err);
+        st = write_summary(r, cs_atomic_dir_file(out, first_fixed), cs_atomic_dir_file(out, first_fixed + 1), order,
+                           err);
     for (int i = 0; i < NRUNS && st == CS_OK; ++i)
         st = write_branch(cs_atomic_dir_file(out, first_fixed + 2 + i), r->recs[i], r->nrecs[i], err);
     if (st == CS_OK) st = cs_atomic_dir_commit(&out, err);
@@ -394,8 +397,10 @@ static int states_go(states_run *r, cs_error *err)
     const double *q0 = cs_linkage_state(r->lk);
     double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
     for (int64_t j = 0; j < nj; ++j)
-        for (int c = 0; c < 2; ++c)
-            lo[c] = fmin(lo[c], q0[cs_linkage_joint_var(r->lk, j) + c]), hi[c] = fmax(hi[c], q0[cs_linkage_joint_var(r->lk, j) + c]);
+        for (int c = 0; c < 2; ++c) {
+            double v = q0[cs_linkage_joint_var(r->lk, j) + c];
+            lo[c] = fmin(lo[c], v), hi[c] = fmax(hi[c], v);
+        }
     r->diag = hypot(hi[0] - lo[0], hi[1] - lo[1]);
     if (!(r->diag > 0)) r->diag = 1.0;
     if ((st = deploy_runs(r, err)) == CS_OK && (st = mode_pushes(r, err)) == CS_OK) st = write_outputs(r, err);

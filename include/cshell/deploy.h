@@ -4,7 +4,8 @@
  * Design note. The linkage must be in average-angle mode: ᾱ (cs_linkage_average_angle_index)
  * is a variable pinned in the fixed mask, so each equilibrium x*(ᾱ) = argmin_x E(x) with ᾱ
  * held is a plain Newton solve. cs_linkage_deploy walks ᾱ from its current value to the
- * target in K equal steps Δ. Each step
+ * target through K evenly spaced output angles, Δ apart (fixed stepping: one step each; adaptive
+ * stepping: steps of their own length between them, note "Stepping" below). Each step
  *   1. predicts x_pred = x + (∂x* / ∂ᾱ) Δ, the tangent of the equilibrium path from the implicit
  *      function theorem on ∇_f E(x*(ᾱ), ᾱ) = 0:  ∂x_f* / ∂ᾱ = −H_ff⁻¹ ∂²E/∂x_f∂ᾱ, where the mixed
  *      column is the ᾱ column of the full Hessian of the previous converged solve
@@ -55,9 +56,9 @@
  * angles in solver steps of its own length h, clamped so that it lands exactly on each output angle
  * (the K states reported are the same equilibria, to the correctors' tolerance): h starts at the
  * output spacing, at most (target − ᾱ0) / 6, doubles after a
- * step whose corrector converged in at most 3 Newton iterations, halves after one that needed more
- * than 10, and a step whose corrector fails within 30 iterations, that stops at a critical point or
- * that jumps (below) is rejected and retried at half the length, down to 1/64 of the first h (there
+ * step whose corrector converged in at most 3 Newton iterations, and a step whose corrector fails
+ * within 60 iterations, that stops at a critical point or that jumps (below) is rejected and
+ * retried at half the length, down to 1/64 of the first h (there
  * the corrector gets its full budget, to walk through a snap-through). Between output angles far
  * apart the path is then followed in a few long steps where it is smooth and in short ones at
  * buckling and snap-through. Bump branching always steps as fixed stepping does (its bump and its
@@ -190,7 +191,7 @@ typedef struct cs_deploy_step {
     double seconds_assembly;     /* of which gradient and Hessian assembly (s) */
 } cs_deploy_step;
 
-/* Deploy lk from its current ᾱ (in q) to the target in def->steps equal steps (header note).
+/* Deploy lk from its current ᾱ (in q) to the target through def->steps output angles (header note).
  * q (in/out, nvars): start state (it is accepted first); on return the last accepted state.
  * steps: optional def->steps records (those not reached are zeroed, status CS_NOT_CONVERGED). The
  * progress callback sees each step once it is kept: after a branch switch, every step of the kept

@@ -45,7 +45,7 @@ extern "C" {
 typedef struct cs_linkage_deployment {
     double angle;        /* target average opening angle (rad), NAN when not given */
     double delta;        /* change of the average opening angle (rad), NAN when not given */
-    int steps;           /* continuation steps; default 40 (as cs_deploy_def_default) */
+    int steps;           /* output states of the deployment; default 40 (as cs_deploy_def_default) */
     double perturbation; /* signed symmetry-breaking bump (m, cs_deploy_def); default 0 */
 } cs_linkage_deployment;
 

@@ -418,10 +418,11 @@ static cs_status polish(deploy_run *r, double *q, cs_deploy_step *rec, cs_error 
  * state at ᾱ = a with energy e and torque tau (header note "Limit points"): W − ΔE, W = ½ (τ0 + τ)
  * (ᾱ − ᾱ0) the actuation's work by the trapezoid rule, when it exceeds def->limit_tol |W| plus a
  * round-off floor of 1e-9 |E|; else 0. */
-static double jump_release(const deploy_run *r, double a, double e, double tau)
+static double jump_release(const deploy_run *r, double a, double e, double tau, bool *above_floor)
 {
     double w = 0.5 * (r->ps.tau0 + tau) * (a - r->ps.a0), rel = w - (e - r->ps.e0);
     double floor = fmax(LIMIT_ENERGY_FLOOR * fmax(fabs(e), fabs(r->ps.e0)), 1e-12 * r->stiffness_volume);
+    if (above_floor) *above_floor = rel > floor;
     return rel > r->def->limit_tol * fabs(w) && rel > floor ? rel : 0.0;
 }
 
@@ -429,7 +430,7 @@ static double jump_release(const deploy_run *r, double a, double e, double tau)
  * to it is recorded in rec. */
 static void check_jump(deploy_run *r, double a, double e, double tau, cs_deploy_step *rec)
 {
-    double rel = jump_release(r, a, e, tau);
+    double rel = jump_release(r, a, e, tau, NULL);
     if (rel > 0) rec->limit_point = true, rec->energy_released += rel;
     r->ps.a0 = a, r->ps.e0 = e, r->ps.tau0 = tau;
 }
@@ -470,11 +471,16 @@ static cs_status refactor(deploy_run *r, double *q, cs_deploy_step *rec, cs_erro
 }
 
 /* Adaptive stepping (header note "Stepping"): growth after a corrector of at most GROW_ITERATIONS
- * iterations, a halving after one of more than SHRINK_ITERATIONS, the corrector's budget while the
- * step can still halve, and the smallest step as a fraction of the first. */
-#define MISS_RATIO 0.25/* a step whose state lies farther than this from its prediction (relative to the
-                          predicted move) is retried shorter: a long step over a fold (prediction_miss) */
-enum { GROW_ITERATIONS = 3, SHRINK_ITERATIONS = 10, CAPPED_ITERATIONS = 30, ADAPTIVE_HALVINGS = 6,
+ * iterations, the corrector's budget while the step can still halve, and the smallest step as a
+ * fraction of the first. Measured on nonuniform_linkage.obj (make bench, 40 output states): also
+ * halving after a corrector of more than 10 iterations, with a budget of 30, took 372 iterations (the
+ * flat state's buckling and its branch switch cost many whatever the step); without that rule and
+ * with 60, 236 (fixed stepping: 329). */
+/* A step that released more energy than the floor below and whose state lies farther than this from
+ * its prediction (relative to the predicted move; prediction_miss) is retried shorter: a long step
+ * over a fold, whose release is small against the work of the whole step. */
+#define MISS_RATIO 0.25
+enum { GROW_ITERATIONS = 3, CAPPED_ITERATIONS = 60, ADAPTIVE_HALVINGS = 6,
        ADAPTIVE_FIRST_FRACTION = 6 /* the first step: at most 1/6 of the deployment */ };
 
 /* How far the converged state q of the last step lies from its prediction, relative to the
@@ -518,7 +524,9 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
     double lo = q[r->ib], hf = abar - lo; /* hf: fixed stepping's step */
     bool grow = true;                     /* no growth right after a rejected step */
     for (;;) {
-        double a = adaptive ? next_angle(r, lo, abar) : fabs(abar - (lo + hf)) <= 1e-12 * fabs(r->delta) ? abar : lo + hf;
+        double a = adaptive                                          ? next_angle(r, lo, abar)
+                   : fabs(abar - (lo + hf)) <= 1e-12 * fabs(r->delta) ? abar
+                                                                      : lo + hf;
         double h = adaptive ? a - lo : hf;
         bool can_halve = adaptive && fabs(h) > r->h_min * (1 + 1e-12);
         int it0 = rec->iterations;
@@ -536,14 +544,14 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
             reject = true;
         } else if (adaptive) {
             double tau = cs_newton_gradient(r->solver)[r->ib];
-            if (can_halve && (jump_release(r, a, r->rep.energy, tau) > 0 || prediction_miss(r, q) > MISS_RATIO)) {
+            bool released;
+            double rel = jump_release(r, a, r->rep.energy, tau, &released);
+            if (can_halve && (rel > 0 || (released && prediction_miss(r, q) > MISS_RATIO))) {
                 csi_lk_snapshot_restore(r->lk, r->snap, q);
                 reject = true;
             } else {
                 check_jump(r, a, r->rep.energy, tau, rec);
-                int its = rec->iterations - it0;
-                if (its <= GROW_ITERATIONS && grow) r->h *= 2.0;
-                else if (its > SHRINK_ITERATIONS) r->h = copysign(fmax(0.5 * fabs(r->h), r->h_min), r->h);
+                if (rec->iterations - it0 <= GROW_ITERATIONS && grow) r->h *= 2.0;
                 grow = true;
             }
         }
