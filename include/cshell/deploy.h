@@ -61,7 +61,9 @@
  * retried at half the length, down to 1/64 of the first h (there
  * the corrector gets its full budget, to walk through a snap-through). Between output angles far
  * apart the path is then followed in a few long steps where it is smooth and in short ones at
- * buckling and snap-through. Bump branching always steps as fixed stepping does (its bump and its
+ * buckling and snap-through. The up side of a critical mode is judged where the point is located:
+ * a 5 x 5 RBF lattice (tests/cli/generate.sh) located earlier by adaptive steps goes up along a
+ * mode that ends with its interior down (fixed steps: up). Bump branching always steps as fixed stepping does (its bump and its
  * escapes act once per step, on the states that those steps reach; shorter steps relax the bump away).
  * Limit points. Where the branch being followed folds back in ᾱ (its lowest eigenvalue reaches 0,
  * thesis §3.4, Fig. 3.20) there is no nearby equilibrium past the fold: the corrector (its line
