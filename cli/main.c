@@ -40,6 +40,8 @@ static const cs_cli_command cs_commands[] = {
      cs_cmd_kit},
     {"inverse", "inverse design: flatten, design and optimize towards a surface (cshell.surface/1 or OBJ -> outputs)",
      cs_cmd_inverse},
+    {"states", "the distinct stable equilibria of a linkage at one opening angle (-> linkages, summary)",
+     cs_cmd_states},
 };
 
 #define CS_NCOMMANDS (sizeof cs_commands / sizeof cs_commands[0])

@@ -171,7 +171,9 @@ check_error "generate: compose, k" 2 "different control points per segment" $G l
 
 echo "cli: generate: the side the design buckles to"
 # a small buckling lattice (the rbf edit of examples/designs/lattice_rbf.json): --deploy-down is
-# stored as the file's perturbation (-1/1000 of the layout's diagonal) and deploy follows it
+# stored as the file's perturbation (-1/1000 of the layout's diagonal) and deploy follows it (with
+# its default fixed steps: adaptive steps locate its critical point earlier, where the mode
+# oriented up leads to the mirror image, a known limitation noted in include/cshell/deploy.h).
 for side in up down; do
     check "generate --deploy-$side" 0 $G lattice --nx 5 --ny 5 --dx 0.07 --dy 0.07 --control-points 2 \
         --edit rbf:strength=0.05,extent=0.12 --deploy-angle 80 --deploy-steps 3 --deploy-$side -o "$TMP/side_$side.json"
