@@ -14,6 +14,8 @@ LDLIBS  += -lcholmod -larpack -ljansson -lcairo $(IPOPT_LIBS) -lnlopt -llapack -
 
 LIB_SRC   := $(sort $(wildcard src/*/*.c))
 CLI_SRC   := $(sort $(wildcard cli/*.c))
+# The studio's server (HTTP, session), linked into the tool only: the library knows no HTTP.
+STUDIO_SRC := $(sort $(wildcard studio/*.c))
 TEST_SRC  := $(sort $(wildcard tests/*.c))
 BENCH_SRC := $(sort $(wildcard bench/*.c))
 # Linked into every program (not the library): LeakSanitizer settings.
@@ -24,7 +26,7 @@ FUZZ_READERS := scenario linkage design obj section_json mesh2d trimesh_obj trim
 FUZZ_SRC  := fuzz/fuzz_common.c $(sort $(patsubst fuzz/fuzz_drawing_%.c,fuzz/fuzz_drawing.c,$(FUZZ_READERS:%=fuzz/fuzz_%.c)))
 
 LIB_OBJ   := $(LIB_SRC:%.c=$(BUILD)/%.o)
-CLI_OBJ   := $(CLI_SRC:%.c=$(BUILD)/%.o)
+CLI_OBJ   := $(CLI_SRC:%.c=$(BUILD)/%.o) $(STUDIO_SRC:%.c=$(BUILD)/%.o)
 TEST_OBJ  := $(TEST_SRC:%.c=$(BUILD)/%.o)
 BENCH_OBJ := $(BENCH_SRC:%.c=$(BUILD)/%.o)
 PROG_OBJ  := $(PROG_SRC:%.c=$(BUILD)/%.o)
@@ -43,7 +45,7 @@ TESTS := $(BUILD)/cshell_tests
 BENCH := $(BUILD)/cshell_bench
 DEPS_OK := $(BUILD)/.deps-ok
 
-.PHONY: all deps test test-unit test-cli test-python demo bench test-asan fuzz fuzzers mutate clean install shared
+.PHONY: studio test-studio all deps test test-unit test-cli test-python demo bench test-asan fuzz fuzzers mutate clean install shared
 all: $(TOOL) $(TESTS) $(BENCH) shared
 
 $(DEPS_OK): scripts/deps.sh
@@ -86,7 +88,7 @@ install: $(TOOL) $(LIB) $(SHLIB)
 	  > $(DESTDIR)$(PREFIX)/lib/pkgconfig/cshell.pc
 
 $(TOOL): $(CLI_OBJ) $(PROG_OBJ) $(LIB)
-	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $(CLI_OBJ) $(PROG_OBJ) $(LIB) $(LDLIBS)
+	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $(CLI_OBJ) $(PROG_OBJ) $(LIB) $(LDLIBS) -lmicrohttpd -lpthread
 
 $(TESTS): $(TEST_OBJ) $(FUZZ_OBJ) $(PROG_OBJ) $(LIB)
 	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $(TEST_OBJ) $(FUZZ_OBJ) $(PROG_OBJ) $(LIB) $(LDLIBS) -lcmocka
@@ -116,6 +118,20 @@ PY_SAN_ENV = $(if $(SAN),LD_PRELOAD="$$($(CC) -print-file-name=libasan.so)" ASAN
 test-python: $(TOOL) $(SHLIB)
 	$(PY_SAN_ENV) CSHELL_LIBRARY=$(abspath $(BUILD))/libcshell.so.$(ABI) CSHELL_TOOL=$(abspath $(TOOL)) \
 	  PYTHONPATH=python PYTHONDONTWRITEBYTECODE=1 $(PYTHON) -m pytest -q -p no:cacheprovider python/tests
+
+# The studio's page (web/: three.js, lil-gui, uPlot from npm, bundled by esbuild) into
+# $(BUILD)/studio-web/, which `cshell studio` serves. Needs the npm registry once (npm ci into
+# web/node_modules); the built page works offline.
+STUDIO_WEB := $(BUILD)/studio-web
+studio: $(TOOL)
+	cd web && { [ -d node_modules ] && npm ls --depth=0 >/dev/null 2>&1 || npm ci --no-audit --no-fund; }
+	cd web && node build.mjs $(abspath $(STUDIO_WEB))
+
+# The studio end to end: its API through HTTP (also in test-cli) and the page in headless Debian
+# chromium driven by playwright-core (skipped with a message when chromium cannot start).
+test-studio: studio
+	sh tests/studio/api.sh $(TOOL)
+	sh tests/studio/page.sh $(TOOL) $(STUDIO_WEB)
 
 # Build everything and run the main job on the bundled example.
 demo: $(TOOL)

@@ -124,5 +124,7 @@ int cs_cmd_flatten(int argc, char **argv);
 int cs_cmd_kit(int argc, char **argv);
 /* `cshell surface`: a target surface from a named shape, or a surface file exported (cli/cmd_surface.c). */
 int cs_cmd_surface(int argc, char **argv);
+/* `cshell studio`: the interactive web studio (cli/cmd_studio.c, studio/). */
+int cs_cmd_studio(int argc, char **argv);
 
 #endif

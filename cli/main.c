@@ -36,6 +36,8 @@ static const cs_cli_command cs_commands[] = {
      cs_cmd_flatten},
     {"kit", "a kit of parts: designs rationalized into shared straight beams and corners (cshell.design/1 -> outputs)",
      cs_cmd_kit},
+    {"studio", "the interactive web studio on this machine (edit, deploy, plot, export in a browser)",
+     cs_cmd_studio},
 };
 
 #define CS_NCOMMANDS (sizeof cs_commands / sizeof cs_commands[0])

@@ -4,7 +4,7 @@
 # command and fail, so the build stops with a clear message.
 # `deps.sh fuzz`: the packages of `make fuzz` as well (clang and its libFuzzer runtime).
 set -eu
-PKGS="build-essential libsuitesparse-dev libopenblas0-pthread liblapack-dev libjansson-dev libcairo2-dev libcmocka-dev python3-ezdxf python3-numpy python3-pytest coinor-libipopt-dev libnlopt-dev libarpack2-dev pkg-config"
+PKGS="build-essential libsuitesparse-dev libopenblas0-pthread liblapack-dev libjansson-dev libcairo2-dev libcmocka-dev python3-ezdxf python3-numpy python3-pytest coinor-libipopt-dev libnlopt-dev libarpack2-dev libmicrohttpd-dev pkg-config"
 if [ "${1:-}" = fuzz ]; then PKGS="$PKGS clang libclang-rt-14-dev"; fi
 missing=""
 for p in $PKGS; do

@@ -1,0 +1,41 @@
+#!/bin/sh
+# The studio's page end to end (make test-studio): headless chromium moves the Möbius slider and
+# deploys; the energy the page shows must equal `cshell deploy` of the exported design at the same
+# angle. Skipped (exit 0, with a message) only when chromium cannot start.
+# Usage: sh tests/studio/page.sh build/cshell build/studio-web
+set -eu
+TOOL=$1
+WEB=$2
+HERE=$(cd "$(dirname "$0")" && pwd)
+OUT=$(mktemp -d)
+trap 'kill "$PID" 2>/dev/null || true; rm -rf "$OUT"' EXIT
+"$TOOL" studio --port 0 --web "$WEB" > "$OUT/url" 2> "$OUT/log" &
+PID=$!
+i=0
+while ! grep -q http "$OUT/url" 2>/dev/null; do
+    i=$((i + 1)); [ $i -lt 100 ] || { cat "$OUT/log"; echo "page: the studio did not start"; exit 1; }
+    sleep 0.1
+done
+URL=$(sed 's/^cshell studio: //' "$OUT/url")
+RES=$(node "$HERE/../../web/test/page.mjs" "$URL" "$OUT")
+echo "page: $RES"
+case $RES in *'"skipped"'*) echo "page: SKIPPED: chromium cannot start"; exit 0 ;; esac
+mkdir -p "${STUDIO_SHOTS:-$OUT}"
+cp "$OUT"/studio_*.png "${STUDIO_SHOTS:-$OUT}/" 2>/dev/null || true
+ANGLE=$(echo "$RES" | python3 -c 'import json,sys; print(repr(json.load(sys.stdin)["angle"]))')
+"$TOOL" deploy "$OUT/design.json" --angle "$ANGLE" -o "$OUT/cli" 2> "$OUT/deploy.log" || true
+echo "$RES" | python3 -c '
+import csv, json, sys
+page = json.load(sys.stdin)
+rows = list(csv.DictReader(open(sys.argv[1])))
+cli = float(rows[-1]["energy"])
+assert not page["errors"], "page errors: %s" % page["errors"]
+assert page["edits"] and page["edits"][0].startswith("mobius:"), page["edits"]
+assert page["energy"] != page["first"], "the edit did not change the deployed energy"
+rel = abs(page["energy"] - cli) / abs(cli)
+print("page: energy shown %.12g J, cshell deploy %.12g J, relative difference %.2e" % (page["energy"], cli, rel))
+assert rel < 1e-7, "the page and the tool disagree"
+' "$OUT/cli/deployment.csv"
+kill -TERM "$PID"
+wait "$PID" && echo "page: the studio stopped cleanly on SIGTERM" || { echo "page: exit $? after SIGTERM"; exit 1; }
+echo "page: ok"

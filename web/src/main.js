@@ -1,0 +1,292 @@
+// cshell studio page (docs/studio.md): the deployed C-shell in 3D (tubes swept with the beams'
+// section along the rods' material frames, coloured by von Mises stress), the deployment slider,
+// family and edit controls, the flat layout, energy and torque against the angle, the
+// opening-angle histogram and the exports. Every reply carries the request id it answers; a reply
+// older than the latest request of its kind is dropped.
+import * as THREE from 'three';
+import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import GUI from 'lil-gui';
+import uPlot from 'uplot';
+
+const $ = (id) => document.getElementById(id);
+let nextId = 1;
+const latest = { deploy: 0, design: 0 };
+
+async function call(path, body) {
+  const init = body === undefined ? {} : { method: 'POST', body: JSON.stringify(body) };
+  const resp = await fetch(path, init);
+  const data = await resp.json();
+  if (!resp.ok) throw Object.assign(new Error(data.error || resp.statusText), { status: data.status, http: resp.status });
+  return data;
+}
+
+function message(text) { $('msg').textContent = text || ''; }
+
+// ------------------------------------------------------------------------------------------
+// 3D view
+
+const view = $('view3d');
+const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+renderer.setPixelRatio(window.devicePixelRatio);
+view.appendChild(renderer.domElement);
+const scene = new THREE.Scene();
+scene.background = new THREE.Color(0xf4f4f2);
+const camera = new THREE.PerspectiveCamera(40, 1, 0.001, 1000);
+camera.up.set(0, 0, 1);
+const controls = new OrbitControls(camera, renderer.domElement);
+scene.add(new THREE.HemisphereLight(0xffffff, 0x666666, 1.6));
+const sun = new THREE.DirectionalLight(0xffffff, 1.6);
+sun.position.set(1, -2, 3);
+scene.add(sun);
+let rodsMesh = null;
+let framed = false;
+
+function resize() {
+  const w = view.clientWidth, h = view.clientHeight;
+  renderer.setSize(w, h);
+  camera.aspect = w / Math.max(h, 1);
+  camera.updateProjectionMatrix();
+}
+window.addEventListener('resize', resize);
+resize();
+renderer.setAnimationLoop(() => { controls.update(); renderer.render(scene, camera); });
+
+// Perceptual blue-to-yellow map (viridis-like control points), t in [0, 1].
+const STOPS = [[0.267, 0.005, 0.329], [0.229, 0.322, 0.546], [0.128, 0.567, 0.551], [0.369, 0.789, 0.383],
+  [0.993, 0.906, 0.144]];
+function colormap(t) {
+  t = Math.min(Math.max(t, 0), 1) * (STOPS.length - 1);
+  const i = Math.min(Math.floor(t), STOPS.length - 2), f = t - i;
+  return STOPS[i].map((a, k) => a + f * (STOPS[i + 1][k] - a));
+}
+$('cbgrad').style.background = `linear-gradient(to right, ${[0, 0.25, 0.5, 0.75, 1]
+  .map((t) => `rgb(${colormap(t).map((c) => Math.round(255 * c)).join(',')})`).join(',')})`;
+
+// One mesh of every rod: the section outline (u along d1, v along d2) placed at each vertex in the
+// normalized average of its edges' frames, rings joined by quads.
+function buildRods(state, outline, scaleMax) {
+  const pos = [], col = [], idx = [];
+  const m = outline.length;
+  for (const rod of state.rods) {
+    const p = rod.points, nv = p.length / 3, base = pos.length / 3;
+    for (let i = 0; i < nv; i++) {
+      const a = Math.max(i - 1, 0), b = Math.min(i, nv - 2);
+      const d1 = [0, 1, 2].map((k) => rod.d1[3 * a + k] + rod.d1[3 * b + k]);
+      const d2 = [0, 1, 2].map((k) => rod.d2[3 * a + k] + rod.d2[3 * b + k]);
+      const n1 = Math.hypot(...d1) || 1, n2 = Math.hypot(...d2) || 1;
+      const c = colormap(rod.stress ? rod.stress[i] / scaleMax : 0);
+      for (const [u, v] of outline) {
+        for (let k = 0; k < 3; k++) pos.push(p[3 * i + k] + u * d1[k] / n1 + v * d2[k] / n2);
+        col.push(...c);
+      }
+    }
+    for (let i = 0; i + 1 < nv; i++)
+      for (let k = 0; k < m; k++) {
+        const a = base + i * m + k, b = base + i * m + (k + 1) % m, c = a + m, d = b + m;
+        idx.push(a, b, d, a, d, c);
+      }
+  }
+  const g = new THREE.BufferGeometry();
+  g.setAttribute('position', new THREE.Float32BufferAttribute(pos, 3));
+  g.setAttribute('color', new THREE.Float32BufferAttribute(col, 3));
+  g.setIndex(idx);
+  g.computeVertexNormals();
+  return new THREE.Mesh(g, new THREE.MeshStandardMaterial({ vertexColors: true, roughness: 0.6, side: THREE.DoubleSide }));
+}
+
+function frame(state) {
+  const box = new THREE.Box3();
+  const p = state.joints;
+  for (let i = 0; i < p.length; i += 3) box.expandByPoint(new THREE.Vector3(p[i], p[i + 1], p[i + 2]));
+  const c = box.getCenter(new THREE.Vector3()), r = box.getSize(new THREE.Vector3()).length() || 1;
+  controls.target.copy(c);
+  camera.position.set(c.x + 0.6 * r, c.y - 1.2 * r, c.z + 0.8 * r);
+  camera.near = r / 1000, camera.far = r * 100;
+  camera.updateProjectionMatrix();
+}
+
+// ------------------------------------------------------------------------------------------
+// Flat layout, plots
+
+function drawFlat(flat) {
+  const cv = $('flat'), ctx = cv.getContext('2d');
+  ctx.clearRect(0, 0, cv.width, cv.height);
+  let lo = [Infinity, Infinity], hi = [-Infinity, -Infinity];
+  for (const r of flat.rods)
+    for (let i = 0; i < r.points.length; i += 3)
+      for (let k = 0; k < 2; k++) lo[k] = Math.min(lo[k], r.points[i + k]), hi[k] = Math.max(hi[k], r.points[i + k]);
+  const s = 0.92 * Math.min(cv.width / (hi[0] - lo[0] || 1), cv.height / (hi[1] - lo[1] || 1));
+  const X = (x) => cv.width / 2 + s * (x - (lo[0] + hi[0]) / 2), Y = (y) => cv.height / 2 - s * (y - (lo[1] + hi[1]) / 2);
+  ctx.strokeStyle = '#345';
+  ctx.lineWidth = 1.5;
+  for (const r of flat.rods) {
+    ctx.beginPath();
+    for (let i = 0; i < r.points.length; i += 3) ctx[i ? 'lineTo' : 'moveTo'](X(r.points[i]), Y(r.points[i + 1]));
+    ctx.stroke();
+  }
+  ctx.fillStyle = '#c33';
+  for (let i = 0; i < flat.joints.length; i += 3) ctx.fillRect(X(flat.joints[i]) - 1.5, Y(flat.joints[i + 1]) - 1.5, 3, 3);
+}
+
+const plot = new uPlot({
+  width: 360, height: 200,
+  scales: { x: { time: false }, E: {}, T: {} },
+  series: [{ label: 'angle (deg)' }, { label: 'energy (J)', stroke: '#1f77b4', scale: 'E', points: { show: true } },
+    { label: 'torque (N m)', stroke: '#d62728', scale: 'T', points: { show: true } }],
+  axes: [{}, { scale: 'E' }, { scale: 'T', side: 1, grid: { show: false } }],
+}, [[], [], []], $('plot'));
+
+const hist = new uPlot({
+  width: 360, height: 160,
+  scales: { x: { time: false } },
+  series: [{ label: 'angle (deg)' }, { label: 'joints', stroke: '#2a7', fill: 'rgba(34,170,119,.4)',
+    paths: uPlot.paths.bars({ size: [0.9, 100] }), points: { show: false } }],
+}, [[], []], $('hist'));
+
+// ------------------------------------------------------------------------------------------
+// State
+
+const studio = { session: null, state: null, flat: null, deploys: 0, errors: 0 };
+window.studio = studio;
+
+function showState(st) {
+  studio.state = st;
+  const yieldStress = studio.session && studio.session.yield_stress;
+  const scaleMax = yieldStress || st.max_von_mises || 1;
+  if (rodsMesh) scene.remove(rodsMesh), rodsMesh.geometry.dispose();
+  rodsMesh = buildRods(st, studio.session.section, scaleMax);
+  scene.add(rodsMesh);
+  if (!framed) frame(st), framed = true;
+  $('angle').textContent = st.angle_deg.toFixed(2);
+  $('energy').textContent = st.energy.toPrecision(8);
+  $('energy').dataset.energy = String(st.energy);
+  $('energy').dataset.id = String(st.id);
+  $('torque').textContent = st.torque.toPrecision(6);
+  $('vm').textContent = (st.max_von_mises / 1e6).toPrecision(4);
+  $('state').textContent = `${st.stable ? 'stable' : 'NOT stable'}, ${st.steps} steps from ${st.from_deg.toFixed(1)}°, ` +
+    `${(1000 * st.seconds).toFixed(0)} ms`;
+  $('cbmax').textContent = `${(scaleMax / 1e6).toPrecision(3)} MPa${yieldStress ? ' (yield)' : ''}`;
+  const h = st.history;
+  plot.setData([h.map((r) => r[0]), h.map((r) => r[1]), h.map((r) => r[2])]);
+  const oa = st.opening_angles;
+  hist.setData([oa.counts.map((_, b) => (b + 0.5) * oa.bin_deg), oa.counts]);
+  message('');
+}
+
+async function deploy(angle) {
+  const id = nextId++;
+  latest.deploy = id;
+  try {
+    const st = await call('/api/deploy', { angle, id });
+    if (st.id !== latest.deploy) return; // an older answer
+    studio.deploys++;
+    showState(st);
+  } catch (e) {
+    if (id !== latest.deploy || e.status === 'superseded') return;
+    studio.errors++;
+    message(e.message);
+  }
+}
+
+async function newDesign(summary) {
+  studio.session = summary;
+  studio.flat = await call('/api/flat');
+  drawFlat(studio.flat);
+  framed = false;
+}
+
+async function designCall(path, body) {
+  const id = nextId++;
+  latest.design = id;
+  latest.deploy = id; // answers of deployments of the old design are stale
+  try {
+    const summary = await call(path, { ...body, id });
+    if (id !== latest.design) return;
+    await newDesign(summary);
+    await deploy(params.angle);
+  } catch (e) {
+    if (id !== latest.design) return;
+    studio.errors++;
+    message(e.message);
+  }
+}
+
+// ------------------------------------------------------------------------------------------
+// Controls
+
+const params = {
+  angle: 70,
+  family: 'lattice', nx: 7, ny: 7, dx: 0.08, dy: 0.08, controlPoints: 1,
+  nangular: 12, nrings: 4, rInner: 0.15, rOuter: 0.3, rhombic: false,
+  width: 10, thickness: 1.5, young: 26,
+  mobiusTilt: 0, mobiusHeight: 0.1, mobiusRy: 0, rbfStrength: 0, rbfExtent: 0.12, dropLong: 0,
+  generate: () => generate(),
+  designJson: () => window.open('/api/export/design.json'),
+  deployedObj: () => window.open('/api/export/deployed.obj'),
+  cutSvg: () => window.open('/api/export/cut.svg'),
+};
+
+function edits() {
+  const e = [];
+  if (params.mobiusTilt !== 0 || params.mobiusRy !== 0)
+    e.push(`mobius:height=${params.mobiusHeight},rx=${params.mobiusTilt},ry=${params.mobiusRy}`);
+  if (params.rbfStrength !== 0) e.push(`rbf:strength=${params.rbfStrength},extent=${params.rbfExtent}`);
+  if (params.dropLong > 0) e.push(`drop-long:length=${params.dropLong}`);
+  return e;
+}
+
+function generate() {
+  const lattice = params.family === 'lattice' || params.family === 'rhombic';
+  const options = lattice ? { nx: params.nx, ny: params.ny, dx: params.dx, dy: params.dy }
+    : params.family === 'annulus' ? { nangular: params.nangular, nrings: params.nrings, 'r-inner': params.rInner,
+      'r-outer': params.rOuter, rhombic: params.rhombic } : { 'r-inner': params.rInner, 'r-outer': params.rOuter };
+  options['control-points'] = params.controlPoints;
+  return designCall('/api/generate', { family: params.family, options, edits: edits(),
+    design: { width: params.width, thickness: params.thickness, young: params.young, deploy_angle: params.angle } });
+}
+
+let editTimer = null;
+function scheduleEdit() {
+  clearTimeout(editTimer);
+  editTimer = setTimeout(() => designCall('/api/edit', { edits: edits() }), 60);
+}
+
+const gui = new GUI({ title: 'cshell studio', container: $('controls'), width: 368 });
+gui.add(params, 'angle', 5, 175, 0.5).name('deployment angle (deg)').onChange((v) => deploy(v));
+const fam = gui.addFolder('family');
+fam.add(params, 'family', ['lattice', 'rhombic', 'annulus', 'ring']);
+fam.add(params, 'nx', 2, 30, 1); fam.add(params, 'ny', 2, 30, 1);
+fam.add(params, 'dx', 0.01, 0.3, 0.005); fam.add(params, 'dy', 0.01, 0.3, 0.005);
+fam.add(params, 'nangular', 4, 64, 2); fam.add(params, 'nrings', 2, 16, 1);
+fam.add(params, 'rInner', 0.02, 1, 0.01).name('r inner'); fam.add(params, 'rOuter', 0.05, 2, 0.01).name('r outer');
+fam.add(params, 'rhombic').name('annulus rhombic');
+fam.add(params, 'controlPoints', 0, 4, 1).name('control points');
+fam.add(params, 'width', 1, 50, 0.5).name('width (mm)'); fam.add(params, 'thickness', 0.2, 10, 0.1).name('thickness (mm)');
+fam.add(params, 'young', 0.1, 300, 0.1).name('Young (GPa)');
+fam.add(params, 'generate').name('generate');
+fam.close();
+const ed = gui.addFolder('edit');
+ed.add(params, 'mobiusTilt', -60, 60, 1).name('Möbius tilt rx (deg)').onChange(scheduleEdit);
+ed.add(params, 'mobiusRy', -60, 60, 1).name('Möbius tilt ry (deg)').onChange(scheduleEdit);
+ed.add(params, 'mobiusHeight', 0.01, 1, 0.01).name('Möbius height').onChange(scheduleEdit);
+ed.add(params, 'rbfStrength', -0.1, 0.1, 0.005).name('RBF strength').onChange(scheduleEdit);
+ed.add(params, 'rbfExtent', 0.01, 0.5, 0.01).name('RBF extent').onChange(scheduleEdit);
+ed.add(params, 'dropLong', 0, 0.5, 0.01).name('prune: drop longer than').onChange(scheduleEdit);
+const ex = gui.addFolder('export');
+ex.add(params, 'designJson').name('design.json');
+ex.add(params, 'deployedObj').name('deployed.obj');
+ex.add(params, 'cutSvg').name('cut.svg');
+
+async function start() {
+  try {
+    const summary = await call('/api/session');
+    await newDesign(summary);
+    if (Number.isFinite(summary.deploy_angle_deg)) params.angle = summary.deploy_angle_deg;
+    gui.controllersRecursive().forEach((c) => c.updateDisplay());
+    await deploy(params.angle);
+  } catch (e) {
+    message(e.message);
+  }
+  studio.ready = true;
+}
+start();

@@ -1,0 +1,41 @@
+// End-to-end check of the studio's page in headless Debian chromium (playwright-core): load it,
+// wait for the first deployed state, move the Möbius slider (its text box, as a user typing a
+// value), wait for the re-deployed state, read the energy the page shows, save screenshots and
+// the edited design. Usage: node page.mjs URL OUTDIR [CHROMIUM]; prints one JSON line.
+import { chromium } from 'playwright-core';
+import { writeFileSync } from 'node:fs';
+
+const [url, out, exe = '/usr/bin/chromium'] = process.argv.slice(2);
+let browser;
+try {
+  browser = await chromium.launch({ executablePath: exe, headless: true,
+    args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'] });
+} catch (e) {
+  console.log(JSON.stringify({ skipped: `chromium cannot start: ${String(e.message).split('\n')[0]}` }));
+  process.exit(0);
+}
+const page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
+const errors = [];
+page.on('pageerror', (e) => errors.push(String(e)));
+await page.goto(url);
+await page.waitForFunction(() => window.studio && window.studio.ready && window.studio.deploys >= 1, null, { timeout: 60000 });
+const first = await page.evaluate(() => document.getElementById('energy').dataset.energy);
+await page.screenshot({ path: `${out}/studio_start.png` });
+const before = await page.evaluate(() => window.studio.deploys);
+const box = page.locator('.lil-gui .controller', { hasText: 'Möbius tilt rx' }).locator('input');
+await box.fill('25');
+await box.press('Enter');
+await page.waitForFunction((n) => window.studio.deploys > n && window.studio.session.edits.length === 1, before,
+  { timeout: 60000 });
+const shown = await page.evaluate(() => ({
+  energy: Number(document.getElementById('energy').dataset.energy),
+  text: document.getElementById('energy').textContent,
+  angle: window.studio.state.angle_deg,
+  edits: window.studio.session.edits,
+  message: document.getElementById('msg').textContent,
+}));
+await page.screenshot({ path: `${out}/studio_mobius.png` });
+const design = await page.evaluate(async () => (await fetch('/api/export/design.json')).text());
+writeFileSync(`${out}/design.json`, design);
+await browser.close();
+console.log(JSON.stringify({ first: Number(first), ...shown, errors }));
