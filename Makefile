@@ -45,7 +45,7 @@ TESTS := $(BUILD)/cshell_tests
 BENCH := $(BUILD)/cshell_bench
 DEPS_OK := $(BUILD)/.deps-ok
 
-.PHONY: studio test-studio all deps test test-unit test-cli test-python demo bench test-asan fuzz fuzzers mutate clean install shared
+.PHONY: studio test-studio bench-studio all deps test test-unit test-cli test-python demo bench test-asan fuzz fuzzers mutate clean install shared
 all: $(TOOL) $(TESTS) $(BENCH) shared
 
 $(DEPS_OK): scripts/deps.sh
@@ -108,6 +108,7 @@ test-cli: $(TOOL) $(SHLIB)
 	sh tests/cli/deploy_examples.sh $(TOOL)
 	sh tests/cli/deploy_branch.sh $(TOOL)
 	sh tests/cli/deploy_interrupt.sh $(TOOL)
+	sh tests/studio/api.sh $(TOOL)
 
 # The Python package over this build's libcshell.so, with Debian's interpreter (python3-numpy and
 # python3-pytest from scripts/deps.sh; a python3 earlier on PATH may lack them). Under the
@@ -127,10 +128,9 @@ studio: $(TOOL)
 	cd web && { [ -d node_modules ] && npm ls --depth=0 >/dev/null 2>&1 || npm ci --no-audit --no-fund; }
 	cd web && node build.mjs $(abspath $(STUDIO_WEB))
 
-# The studio end to end: its API through HTTP (also in test-cli) and the page in headless Debian
+# The studio end to end (its API is tested in test-cli): the page in headless Debian
 # chromium driven by playwright-core (skipped with a message when chromium cannot start).
 test-studio: studio
-	sh tests/studio/api.sh $(TOOL)
 	sh tests/studio/page.sh $(TOOL) $(STUDIO_WEB)
 
 # Build everything and run the main job on the bundled example.
@@ -139,6 +139,11 @@ demo: $(TOOL)
 
 bench: $(BENCH)
 	OPENBLAS_NUM_THREADS=1 $(BENCH)
+
+# The studio's interactive loop: an edit of a 144-joint design to its new deployed state through
+# the HTTP API, warm-started (bench/studio_bench.py; median of 15).
+bench-studio: $(TOOL)
+	OPENBLAS_NUM_THREADS=1 python3 bench/studio_bench.py $(TOOL) 15
 
 # Mutation check of the tests (not part of `make test`): each plausible bug of
 # scripts/mutations.txt in turn, in a scratch copy of the tree, must make the unit tests fail.

@@ -42,6 +42,11 @@ struct cs_studio_session {
     double step;              /* nominal continuation step (rad) */
     solved cache[STUDIO_MAX_SOLVED]; /* cache[0]: the start state */
     int ncache;
+    int last;                 /* the cache entry of the last deployment, or -1 */
+    cs_linkage_snapshot *warm; /* after an edit that kept the variables: the previous design's last deployed
+                                  state, to start the next deployment from (NULL: none) */
+    double warm_alpha;
+    double *warm_params;      /* ... and its linkage's rest parameters (cshell/linkage.h) */
     bool deployed;            /* the linkage holds a deployed state (for deployed.obj) */
     char *flat;               /* the JSON of GET /api/flat */
     int64_t revision;         /* counts the designs loaded */
@@ -157,7 +162,9 @@ cs_studio_session *cs_studio_session_create(const char *tmpdir)
 static void clear_cache(cs_studio_session *s)
 {
     for (int k = 0; k < s->ncache; ++k) cs_linkage_snapshot_destroy(&s->cache[k].snap);
-    s->ncache = 0;
+    cs_linkage_snapshot_destroy(&s->warm);
+    cs_free(s->warm_params), s->warm_params = NULL;
+    s->ncache = 0, s->last = -1;
 }
 
 /* Drop the current design (not the base). */
@@ -277,6 +284,7 @@ static cs_status remember(cs_studio_session *s, const cs_deploy_step *rec, cs_er
     cs_linkage_snapshot_save(s->cache[k].snap, s->lk);
     s->cache[k].alpha = rec->alpha_bar, s->cache[k].energy = rec->energy, s->cache[k].torque = rec->torque;
     s->cache[k].max_vm = rec->max_von_mises, s->cache[k].stable = rec->stable;
+    if (k > 0) s->last = k;
     return CS_OK;
 }
 
@@ -317,7 +325,27 @@ static cs_status set_current(cs_studio_session *s, char *text, const char *sourc
         cs_free(text);
         return err->status;
     }
+    /* the previous design's last deployed state, when the new linkage has the same variables
+     * (a planar edit: the same joints and segments) */
+    cs_linkage_snapshot *warm = NULL;
+    double warm_alpha = NAN, *warm_params = NULL;
+    if (!as_base && s->lk && s->last > 0 && cs_linkage_nvars(s->lk) == cs_linkage_nvars(lk) &&
+        cs_linkage_nsegments(s->lk) == cs_linkage_nsegments(lk) && cs_linkage_nparams(s->lk) == cs_linkage_nparams(lk)) {
+        int64_t n = 0;
+        const double *data = cs_linkage_snapshot_data(s->cache[s->last].snap, &n);
+        cs_error werr;
+        warm = cs_linkage_snapshot_create(lk, &werr);
+        warm_params = cs_malloc(sizeof(double) * (size_t)(cs_linkage_nparams(lk) + 1));
+        if (warm && warm_params && cs_linkage_snapshot_set_data(warm, data, n, &werr) == CS_OK) {
+            cs_linkage_params_get(s->lk, warm_params);
+        } else {
+            cs_linkage_snapshot_destroy(&warm);
+            cs_free(warm_params), warm_params = NULL;
+        }
+        warm_alpha = s->cache[s->last].alpha;
+    }
     clear_current(s);
+    s->warm = warm, s->warm_alpha = warm_alpha, s->warm_params = warm_params;
     if (as_base) {
         cs_design_file_destroy(&s->base);
         cs_free(s->base_text), s->base_text = NULL;
@@ -696,8 +724,9 @@ static json_t *angles_json(cs_linkage *lk, cs_error *err)
 }
 
 /* The reply of a deployment that reached rec (the linkage's accepted state). */
-static void deploy_reply(cs_studio_session *s, const cs_deploy_step *rec, double from, int steps, double seconds,
-                         int64_t id, cs_studio_reply *r)
+/* work: the Newton iterations and numeric factorizations it took. */
+static void deploy_reply(cs_studio_session *s, const cs_deploy_step *rec, double from, int steps, const int64_t work[2],
+                         double seconds, int64_t id, cs_studio_reply *r)
 {
     cs_error err;
     cs_error_clear(&err);
@@ -719,6 +748,8 @@ static void deploy_reply(cs_studio_session *s, const cs_deploy_step *rec, double
     json_object_set_new(o, "angle_deg", num(rec->alpha_bar / CS_DEG));
     json_object_set_new(o, "from_deg", num(from / CS_DEG));
     json_object_set_new(o, "steps", json_integer(steps));
+    json_object_set_new(o, "iterations", json_integer(work[0]));
+    json_object_set_new(o, "factorizations", json_integer(work[1]));
     json_object_set_new(o, "seconds", num(seconds));
     json_object_set_new(o, "energy", num(rec->energy));
     json_object_set_new(o, "terms", json_pack("{sosoao}", "stretch", num(rec->terms.stretch), "bend",
@@ -730,6 +761,76 @@ static void deploy_reply(cs_studio_session *s, const cs_deploy_step *rec, double
     json_object_set_new(o, "opening_angles", angles);
     json_object_set_new(o, "history", history_json(s));
     reply_json(r, o);
+}
+
+/* The solved state nearest ᾱ = angle. */
+static int nearest(const cs_studio_session *s, double angle)
+{
+    int from = 0;
+    for (int k = 1; k < s->ncache; ++k)
+        if (fabs(s->cache[k].alpha - angle) < fabs(s->cache[from].alpha - angle)) from = k;
+    return from;
+}
+
+/* The first-order change of the equilibrium q for a change dp of the rest parameters, at an
+ * equilibrium whose Hessian is factored in nt: H dq = −(∂²E/∂q∂p) dp (implicit function theorem on
+ * ∇E(q, p) = 0; docs/equations.md "Design optimization" uses the same sensitivity), q += dq. */
+static cs_status follow_params(cs_linkage *lk, cs_newton *nt, double *q, const double *dp, cs_error *err)
+{
+    int64_t n = cs_linkage_nvars(lk);
+    double *b = cs_malloc(sizeof(double) * (size_t)n), *y = cs_malloc(sizeof(double) * (size_t)n);
+    cs_status st = b && y ? cs_linkage_mixed_jvp(lk, q, dp, b, err) : cs_error_set(err, CS_ERR_NOMEM, "studio: out of memory");
+    if (st == CS_OK) st = cs_newton_solve_last(nt, b, y, err);
+    for (int64_t i = 0; st == CS_OK && i < n; ++i) q[i] -= y[i];
+    cs_free(b), cs_free(y);
+    return st;
+}
+
+/* The equilibrium of the current (edited) design at the previous design's deployed angle, from that
+ * deployed state: the old equilibrium with the old rest parameters, moved to first order to the new
+ * ones (follow_params), then Newton with ᾱ held to the tolerance of a deployment's last step
+ * (cs_deploy_def final_gtol_*; a stall there is round-off and accepted); recorded as a solved state.
+ * work (in/out) counts the iterations and factorizations. */
+static cs_status settle(cs_studio_session *s, int64_t work[2], cs_error *err)
+{
+    cs_linkage *lk = s->lk;
+    int64_t n = cs_linkage_nvars(lk), np = cs_linkage_nparams(lk);
+    double *q = cs_malloc(sizeof(double) * (size_t)n), *pnew = cs_malloc(sizeof(double) * (size_t)(np + 1));
+    cs_deploy_def dd = cs_deploy_def_default();
+    cs_newton_def nd = dd.newton;
+    nd.gtol_rel = dd.final_gtol_rel, nd.gtol_abs = dd.final_gtol_abs;
+    nd.negative_curvature = true;
+    cs_model model = cs_linkage_model(lk);
+    cs_newton *nt = q && pnew ? cs_newton_create(&model, cs_linkage_fixed(lk), &nd, err) : NULL;
+    cs_status st = nt ? CS_OK : q && pnew ? err->status : cs_error_set(err, CS_ERR_NOMEM, "studio: out of memory");
+    cs_newton_report rep;
+    memset(&rep, 0, sizeof rep);
+    if (st == CS_OK) {
+        cs_linkage_params_get(lk, pnew);
+        cs_linkage_snapshot_restore(s->warm, lk);
+        st = cs_linkage_params_set(lk, s->warm_params, err);
+        memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
+    }
+    if (st == CS_OK) st = cs_newton_factor_at(nt, q, &rep, err);
+    work[1] += rep.factorizations;
+    bool predict = st == CS_OK && rep.stable;
+    for (int64_t i = 0; i < np && st == CS_OK; ++i) s->warm_params[i] = pnew[i] - s->warm_params[i]; /* dp */
+    if (predict) st = follow_params(lk, nt, q, s->warm_params, err);
+    if (st == CS_OK) st = cs_linkage_params_set(lk, pnew, err);
+    if (st == CS_OK) {
+        st = cs_newton_solve(nt, q, &rep, err);
+        work[0] += rep.iterations, work[1] += rep.factorizations;
+        if (st == CS_STALLED || st == CS_NOT_POSDEF) cs_error_clear(err), st = CS_OK;
+    }
+    cs_linkage_snapshot_destroy(&s->warm);
+    cs_free(s->warm_params), s->warm_params = NULL;
+    cs_free(q), cs_free(pnew);
+    cs_newton_destroy(&nt);
+    cs_deploy_step rec;
+    if (st == CS_OK) st = start_record(s, &rec, err);
+    rec.stable = rep.stable;
+    if (st == CS_OK) st = remember(s, &rec, err);
+    return st;
 }
 
 void cs_studio_deploy(cs_studio_session *s, const char *body, int64_t id, int64_t seq, cs_studio_stop stop,
@@ -749,22 +850,32 @@ void cs_studio_deploy(cs_studio_session *s, const char *body, int64_t id, int64_
         cs_studio_reply_error(r, 404, "invalid", id, "no design loaded");
         return;
     }
-    /* warm start: the solved state nearest the target */
-    int from = 0;
-    for (int k = 1; k < s->ncache; ++k)
-        if (fabs(s->cache[k].alpha - angle) < fabs(s->cache[from].alpha - angle)) from = k;
-    cs_linkage_snapshot_restore(s->cache[from].snap, s->lk);
-    double t0 = cs_clock_seconds(), delta = angle - s->cache[from].alpha;
-    int steps = (int)ceil(fabs(delta) / s->step - 1e-9);
     cs_error err;
     cs_error_clear(&err);
+    int64_t work[2] = {0, 0};
+    double t0 = cs_clock_seconds();
+    /* after a planar edit: the new design's equilibrium at the previous design's deployed angle first,
+     * from that deployed state, when it is nearer the target than every solved state */
+    int from = nearest(s, angle);
+    if (s->warm && fabs(s->warm_alpha - angle) < fabs(s->cache[from].alpha - angle)) {
+        if (settle(s, work, &err) != CS_OK) {
+            cs_studio_reply_error(r, err.status == CS_ERR_NOMEM ? 500 : 422, cs_status_name(err.status), id,
+                                  "the edited design's equilibrium at %.6g deg: %s", s->warm_alpha / CS_DEG,
+                                  err.message);
+            return;
+        }
+        from = nearest(s, angle);
+    }
+    cs_linkage_snapshot_restore(s->cache[from].snap, s->lk);
+    double from_alpha = s->cache[from].alpha, delta = angle - from_alpha;
+    int steps = (int)ceil(fabs(delta) / s->step - 1e-9);
     cs_deploy_step rec;
     if (steps < 1) { /* already solved */
         memset(&rec, 0, sizeof rec);
         rec.alpha_bar = s->cache[from].alpha, rec.energy = cs_linkage_energy(s->lk, cs_linkage_state(s->lk), &rec.terms);
         rec.torque = s->cache[from].torque, rec.stable = s->cache[from].stable;
-        s->deployed = from > 0;
-        deploy_reply(s, &rec, s->cache[from].alpha, 0, cs_clock_seconds() - t0, id, r);
+        s->deployed = from > 0, s->last = from;
+        deploy_reply(s, &rec, s->cache[from].alpha, 0, work, cs_clock_seconds() - t0, id, r);
         return;
     }
     int64_t n = cs_linkage_nvars(s->lk);
@@ -799,13 +910,13 @@ void cs_studio_deploy(cs_studio_session *s, const char *body, int64_t id, int64_
         return;
     }
     rec = recs[steps - 1];
+    for (int k = 0; k < steps; ++k) work[0] += recs[k].iterations, work[1] += recs[k].factorizations;
     cs_free(recs);
-    double from_alpha = s->cache[from].alpha;
     if (remember(s, &rec, &err) != CS_OK) {
         reply_status(r, &err, id);
         return;
     }
-    deploy_reply(s, &rec, from_alpha, steps, cs_clock_seconds() - t0, id, r);
+    deploy_reply(s, &rec, from_alpha, steps, work, cs_clock_seconds() - t0, id, r);
 }
 
 void cs_studio_flat(cs_studio_session *s, cs_studio_reply *r)

@@ -1,0 +1,36 @@
+#!/bin/sh
+# The studio's API (tests/studio/api_test.py) against `cshell studio` on a free port, with a small
+# web folder beside a file it must not serve; then SIGTERM must stop it with exit 0.
+# Usage: sh tests/studio/api.sh build/cshell
+set -eu
+TOOL=$1
+HERE=$(cd "$(dirname "$0")" && pwd)
+OUT=$(mktemp -d)
+PID=
+trap '[ -n "$PID" ] && kill "$PID" 2>/dev/null; rm -rf "$OUT"' EXIT
+mkdir -p "$OUT/web" "$OUT/outside"
+echo '<html>studio-test</html>' > "$OUT/web/index.html"
+echo 'inside' > "$OUT/web/inside.txt"
+echo 'do not serve' > "$OUT/secret.txt"
+cp "$OUT/secret.txt" "$OUT/outside/secret.txt"
+ln -s ../secret.txt "$OUT/web/link_out.txt"
+ln -s inside.txt "$OUT/web/link_in.txt"
+ln -s ../outside "$OUT/web/dir_out"
+"$TOOL" studio --port 0 --web "$OUT/web" --max-body 1 > "$OUT/url" 2> "$OUT/log" &
+PID=$!
+i=0
+while ! grep -q http "$OUT/url" 2>/dev/null; do
+    i=$((i + 1)); [ $i -lt 100 ] || { cat "$OUT/log"; echo "api: the studio did not start"; exit 1; }
+    sleep 0.1
+done
+URL=$(sed 's/^cshell studio: //' "$OUT/url")
+python3 "$HERE/api_test.py" "$URL" "$TOOL" "$OUT"
+kill -TERM "$PID"
+if wait "$PID"; then echo "api: the studio stopped cleanly on SIGTERM"; else echo "api: exit $? after SIGTERM"; exit 1; fi
+PID=
+# usage errors and a missing web folder
+"$TOOL" studio --port 70000 2> "$OUT/err" && exit 1 || [ $? -eq 2 ]
+grep -q "port" "$OUT/err"
+"$TOOL" studio --port 0 --web "$OUT/none" 2> "$OUT/err" && exit 1 || [ $? -eq 4 ]
+grep -q "make studio" "$OUT/err"
+echo "api: ok"

@@ -1,0 +1,168 @@
+"""The studio's JSON API over HTTP (docs/studio.md), against a running `cshell studio`.
+
+Usage: python3 api_test.py URL TOOL WORKDIR. Refused requests (bad JSON, oversize bodies, unknown
+routes, paths out of the web folder by dots, encoded dots and symbolic links) get JSON errors and
+leave the server serving; a deployment's energy equals `cshell deploy` of the exported design at the
+same angle, from the flat state and warm-started from another solved angle; a newer deployment
+stops a running one."""
+import csv
+import http.client
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+import urllib.parse
+
+URL, TOOL, WORK = sys.argv[1], sys.argv[2], sys.argv[3]
+HOST = urllib.parse.urlparse(URL)
+failures = []
+
+
+def request(method, path, body=None, raw=False):
+    c = http.client.HTTPConnection(HOST.hostname, HOST.port, timeout=300)
+    data = body if isinstance(body, (bytes, type(None))) else json.dumps(body).encode()
+    c.putrequest(method, path, skip_accept_encoding=True)
+    if data is not None:
+        c.putheader("Content-Length", str(len(data)))
+    c.endheaders()
+    if data is not None:
+        try:
+            c.send(data)
+        except (BrokenPipeError, ConnectionResetError):
+            pass
+    r = c.getresponse()
+    text = r.read()
+    c.close()
+    if raw:
+        return r.status, text
+    try:
+        return r.status, json.loads(text)
+    except ValueError:
+        return r.status, text
+
+
+def check(name, cond, detail=""):
+    print("api: %s: %s%s" % ("ok" if cond else "FAIL", name, (" (%r)" % (detail,)) if detail and not cond else ""))
+    if not cond:
+        failures.append(name)
+
+
+def cli_energy(design_text, angle, tag):
+    path = os.path.join(WORK, tag + ".json")
+    with open(path, "w") as f:
+        f.write(design_text)
+    out = os.path.join(WORK, tag)
+    subprocess.run([TOOL, "deploy", path, "--angle", repr(angle), "-o", out], check=False,
+                   stderr=subprocess.DEVNULL)
+    rows = list(csv.DictReader(open(os.path.join(out, "deployment.csv"))))
+    return float(rows[-1]["energy"])
+
+
+# --- refused requests
+st, body = request("POST", "/api/deploy", b"{not json")
+check("bad JSON is 400 with a parse error", st == 400 and body.get("status") == "parse", (st, body))
+st, body = request("POST", "/api/deploy", b"[1, 2]")
+check("a body that is not an object is 400", st == 400 and body.get("status") == "invalid", (st, body))
+st, body = request("POST", "/api/deploy", {"angle": 200, "id": 7})
+check("an angle outside (0, 180) is 400 with its id", st == 400 and body.get("id") == 7, (st, body))
+st, body = request("POST", "/api/design", b"x" * (2 << 20))
+check("a body over --max-body is 413", st == 413 and "error" in body, (st, body))
+st, body = request("GET", "/api/nope")
+check("an unknown API route is 404", st == 404 and "error" in body, (st, body))
+st, body = request("DELETE", "/api/design")
+check("an unknown method is 404", st == 404 and "error" in body, (st, body))
+st, body = request("POST", "/index.html", b"{}")
+check("POST to a static file is 405", st == 405, (st, body))
+st, body = request("GET", "/api/export/secret.txt")
+check("an unknown export is 404", st == 404, (st, body))
+st, body = request("GET", "/", raw=True)
+check("the index is served", st == 200 and b"studio-test" in body, (st, body[:80]))
+for path in ["/../secret.txt", "/%2e%2e/secret.txt", "/%2E%2E%2Fsecret.txt", "/..%2fsecret.txt",
+             "/./%2e%2e/web/../secret.txt", "/link_out.txt", "/dir_out/secret.txt"]:
+    st, body = request("GET", path, raw=True)
+    check("path %s is refused" % path, st in (403, 404) and b"do not serve" not in body, (st, body[:80]))
+st, body = request("GET", "/link_in.txt", raw=True)
+check("a link inside the web folder is served", st == 200 and b"inside" in body, (st, body[:80]))
+st, body = request("POST", "/api/generate", {"family": "hexagon", "id": 1})
+check("an unknown family is 400", st == 400 and "hexagon" in body.get("error", ""), (st, body))
+st, body = request("POST", "/api/generate", {"family": "lattice", "options": {"nx": 1}})
+check("a bad family option is 400", st == 400 and "nx" in body.get("error", ""), (st, body))
+st, body = request("POST", "/api/edit", {"edits": ["mobius:height=abc"]})
+check("a bad edit is 400 naming it", st == 400 and "edits[0]" in body.get("error", ""), (st, body))
+st, body = request("POST", "/api/design", b'{"format": "cshell.design/1", "nodes": 3}')
+check("an invalid uploaded design is 400", st == 400 and "error" in body, (st, body))
+st, body = request("GET", "/api/session")
+check("the server still serves its design", st == 200 and body.get("joints", 0) > 0, (st, body))
+
+# --- generate, edit, deploy against the tool
+st, body = request("POST", "/api/generate", {"family": "rhombic", "options": {"nx": 7, "ny": 7, "dx": 0.07, "dy": 0.07,
+                   "control-points": 2}, "design": {"deploy_angle": 60, "deploy_steps": 10}, "id": 11})
+check("generate answers with its id", st == 200 and body.get("id") == 11, (st, body))
+st, body = request("POST", "/api/edit", {"edits": ["mobius:height=0.1,rx=30,ry=15"], "id": 12})
+check("a Möbius edit keeps the joints", st == 200 and body.get("edits") == ["mobius:height=0.1,rx=30,ry=15"], (st, body))
+st, design = request("GET", "/api/export/design.json", raw=True)
+design = design.decode()
+st, d60 = request("POST", "/api/deploy", {"angle": 60, "id": 13})
+check("deploy to 60 deg", st == 200 and d60.get("id") == 13 and d60.get("steps", 0) > 0, (st, str(d60)[:200]))
+e60 = cli_energy(design, 60, "d60")
+rel = abs(d60["energy"] - e60) / abs(e60)
+print("api: deploy 60 deg: studio %.15g J, cshell deploy %.15g J, relative %.2e" % (d60["energy"], e60, rel))
+check("the energy at 60 deg equals cshell deploy's", rel < 1e-10, rel)  # deployment.csv has 12 digits
+nv = sum(len(r["points"]) // 3 for r in d60["rods"])
+check("one stress per rod vertex", all(len(r["stress"]) * 3 == len(r["points"]) for r in d60["rods"]) and nv > 0)
+check("joints and histogram", len(d60["joints"]) == 3 * body["joints"] and sum(d60["opening_angles"]["counts"]) == body["joints"])
+st, d50 = request("POST", "/api/deploy", {"angle": 50, "id": 14})
+check("deploy to 50 deg warm-starts from 60", st == 200 and abs(d50["from_deg"] - 60) < 1e-9, (st, str(d50)[:200]))
+e50 = cli_energy(design, 50, "d50")
+rel = abs(d50["energy"] - e50) / abs(e50)
+print("api: deploy 50 deg from 60: studio %.15g J, cshell deploy %.15g J, relative %.2e" % (d50["energy"], e50, rel))
+check("the warm-started energy at 50 deg equals cshell deploy's", rel < 1e-10, rel)  # deployment.csv has 12 digits
+hist = d50["history"]
+check("the history holds the solved angles in order", [round(h[0]) for h in hist] == sorted(round(h[0]) for h in hist)
+      and len(hist) >= 3, hist)
+st, body = request("POST", "/api/edit", {"edits": ["mobius:height=0.1,rx=35,ry=15"], "id": 19})
+st, design2 = request("GET", "/api/export/design.json", raw=True)
+st, w50 = request("POST", "/api/deploy", {"angle": 50, "id": 20})
+check("after a planar edit the deployment starts from the previous design's state",
+      st == 200 and abs(w50["from_deg"] - 50) < 1e-9 and w50["steps"] == 0 and w50["iterations"] > 0, (st, str(w50)[:200]))
+e = cli_energy(design2.decode(), 50, "w50")
+rel = abs(w50["energy"] - e) / abs(e)
+print("api: deploy 50 deg after an edit: studio %.15g J, cshell deploy %.15g J, relative %.2e" % (w50["energy"], e, rel))
+check("the energy after the edit equals cshell deploy's", rel < 1e-10 and abs(w50["energy"] - d50["energy"]) > 1e-6 * e, rel)
+st, obj = request("GET", "/api/export/deployed.obj", raw=True)
+check("deployed.obj", st == 200 and obj.count(b"\nv ") > 100 and b"\nf " in obj, (st, obj[:80]))
+st, svg = request("GET", "/api/export/cut.svg", raw=True)
+check("cut.svg", st == 200 and b"<svg" in svg[:400], (st, svg[:80]))
+st, flat = request("GET", "/api/flat")
+# flat: the rods lie on the joint plane, stacked by half the thickness (1.5 mm)
+check("flat layout", st == 200 and len(flat["rods"]) == len(d60["rods"]) and
+      max(abs(z) for r in flat["rods"] for z in r["points"][2::3]) <= 0.75e-3 + 1e-12, st)
+st, body = request("POST", "/api/edit", {"edits": ["mobius:height=0.1,rx=30,ry=15", "drop-long:length=0.13"], "id": 15})
+check("a prune edit changes the topology", st == 200 and 0 < body.get("segments", 0) < len(d60["rods"]), (st, body))
+
+# --- a newer deployment stops the running one
+# small continuation steps (0.1 deg: 300 over 30 deg) make the first deployment take seconds
+request("POST", "/api/generate", {"family": "rhombic", "options": {"nx": 9, "ny": 9}, "design": {"deploy_angle": 60,
+        "deploy_steps": 300}, "id": 16})
+first = {}
+
+
+def slow():
+    first["st"], first["body"] = request("POST", "/api/deploy", {"angle": 20, "id": 17})
+
+
+t = threading.Thread(target=slow)
+t.start()
+time.sleep(0.3)
+st, body = request("POST", "/api/deploy", {"angle": 85, "id": 18})
+t0 = time.time()
+t.join()
+print("api: the stale deployment answered %.2f s after the newer one" % (time.time() - t0))
+check("the stale deployment was stopped (409)", first.get("st") == 409 and first["body"].get("id") == 17,
+      (first.get("st"), str(first.get("body"))[:200]))
+check("the newer deployment answers", st == 200 and body.get("id") == 18, (st, str(body)[:200]))
+
+print("api: %d failures" % len(failures))
+sys.exit(1 if failures else 0)
