@@ -163,7 +163,7 @@ function showState(st) {
   $('energy').dataset.id = String(st.id);
   $('torque').textContent = st.torque.toPrecision(6);
   $('vm').textContent = (st.max_von_mises / 1e6).toPrecision(4);
-  $('state').textContent = `${st.stable ? 'stable' : 'NOT stable'}, ${st.steps} steps from ${st.from_deg.toFixed(1)}°, ` +
+  $("state").textContent = `${st.stable ? "stable" : "NOT stable"}, ${st.steps} steps from ${st.from_deg.toFixed(1)}° (${st.iterations} Newton iterations), ` +
     `${(1000 * st.seconds).toFixed(0)} ms`;
   $('cbmax').textContent = `${(scaleMax / 1e6).toPrecision(3)} MPa${yieldStress ? ' (yield)' : ''}`;
   const h = st.history;

@@ -14,7 +14,7 @@ try {
   console.log(JSON.stringify({ skipped: `chromium cannot start: ${String(e.message).split('\n')[0]}` }));
   process.exit(0);
 }
-const page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
+const page = await browser.newPage({ viewport: { width: 1100, height: 620 } });
 const errors = [];
 page.on('pageerror', (e) => errors.push(String(e)));
 await page.goto(url);
