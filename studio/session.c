@@ -432,6 +432,18 @@ void cs_studio_get_design(cs_studio_session *s, cs_studio_reply *r)
 /* ---------------------------------------------------------------------------------- */
 /* Generate and edit */
 
+/* The reply of a call that made a new current design: its summary, or the error of err. */
+static void reply_design(cs_studio_session *s, cs_status st, const cs_error *err, int64_t id, cs_studio_reply *r)
+{
+    if (st != CS_OK) {
+        reply_status(r, err, id);
+        return;
+    }
+    json_t *o = design_summary(s);
+    json_object_set_new(o, "id", json_integer(id));
+    reply_json(r, o);
+}
+
 /* An option's value as text: a string as is, a number shortest, true as a flag (NULL); false
  * when it is none of these (or false: a flag left off). */
 static bool option_text(json_t *v, char *buf, size_t n, const char **out)
@@ -549,13 +561,7 @@ void cs_studio_generate(cs_studio_session *s, const char *body, int64_t id, cs_s
     cs_layout_free(&L);
     cs_family_def_free(&def);
     json_decref(root);
-    if (st != CS_OK) {
-        reply_status(r, &err, id);
-        return;
-    }
-    json_t *o = design_summary(s);
-    json_object_set_new(o, "id", json_integer(id));
-    reply_json(r, o);
+    reply_design(s, st, &err, id, r);
 }
 
 /* Does the edited layout keep the base design's nodes, curves and k (the variables q of the base
@@ -642,18 +648,11 @@ void cs_studio_edit(cs_studio_session *s, const char *body, int64_t id, cs_studi
     if (st == CS_OK) st = set_current(s, text, "edited design", false, &err);
     if (st == CS_OK) {
         cs_free(s->edits);
-        s->edits = json_dumps(edits ? edits : json_array(), JSON_COMPACT);
-        if (!edits) cs_free(s->edits), s->edits = cs_strdup("[]");
+        s->edits = edits ? json_dumps(edits, JSON_COMPACT) : cs_strdup("[]");
     }
     cs_layout_free(&L);
     json_decref(root);
-    if (st != CS_OK) {
-        reply_status(r, &err, id);
-        return;
-    }
-    json_t *o = design_summary(s);
-    json_object_set_new(o, "id", json_integer(id));
-    reply_json(r, o);
+    reply_design(s, st, &err, id, r);
 }
 
 /* ---------------------------------------------------------------------------------- */

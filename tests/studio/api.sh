@@ -16,14 +16,8 @@ cp "$OUT/secret.txt" "$OUT/outside/secret.txt"
 ln -s ../secret.txt "$OUT/web/link_out.txt"
 ln -s inside.txt "$OUT/web/link_in.txt"
 ln -s ../outside "$OUT/web/dir_out"
-"$TOOL" studio --port 0 --web "$OUT/web" --max-body 1 > "$OUT/url" 2> "$OUT/log" &
-PID=$!
-i=0
-while ! grep -q http "$OUT/url" 2>/dev/null; do
-    i=$((i + 1)); [ $i -lt 100 ] || { cat "$OUT/log"; echo "api: the studio did not start"; exit 1; }
-    sleep 0.1
-done
-URL=$(sed 's/^cshell studio: //' "$OUT/url")
+. "$HERE/start.sh"
+studio_start "$TOOL" "$OUT" --web "$OUT/web" --max-body 1
 python3 "$HERE/api_test.py" "$URL" "$TOOL" "$OUT"
 kill -TERM "$PID"
 if wait "$PID"; then echo "api: the studio stopped cleanly on SIGTERM"; else echo "api: exit $? after SIGTERM"; exit 1; fi

@@ -8,15 +8,10 @@ TOOL=$1
 WEB=$2
 HERE=$(cd "$(dirname "$0")" && pwd)
 OUT=$(mktemp -d)
-trap 'kill "$PID" 2>/dev/null || true; rm -rf "$OUT"' EXIT
-"$TOOL" studio --port 0 --web "$WEB" > "$OUT/url" 2> "$OUT/log" &
-PID=$!
-i=0
-while ! grep -q http "$OUT/url" 2>/dev/null; do
-    i=$((i + 1)); [ $i -lt 100 ] || { cat "$OUT/log"; echo "page: the studio did not start"; exit 1; }
-    sleep 0.1
-done
-URL=$(sed 's/^cshell studio: //' "$OUT/url")
+PID=
+trap '[ -n "$PID" ] && kill "$PID" 2>/dev/null; rm -rf "$OUT"' EXIT
+. "$HERE/start.sh"
+studio_start "$TOOL" "$OUT" --web "$WEB"
 RES=$(node "$HERE/../../web/test/page.mjs" "$URL" "$OUT")
 echo "page: $RES"
 case $RES in *'"skipped"'*) echo "page: SKIPPED: chromium cannot start"; exit 0 ;; esac
@@ -37,5 +32,6 @@ print("page: energy shown %.12g J, cshell deploy %.12g J, relative difference %.
 assert rel < 1e-7, "the page and the tool disagree"
 ' "$OUT/cli/deployment.csv"
 kill -TERM "$PID"
-wait "$PID" && echo "page: the studio stopped cleanly on SIGTERM" || { echo "page: exit $? after SIGTERM"; exit 1; }
+if wait "$PID"; then echo "page: the studio stopped cleanly on SIGTERM"; else echo "page: exit $? after SIGTERM"; exit 1; fi
+PID=
 echo "page: ok"
