@@ -751,7 +751,7 @@ static void deploy_reply(cs_studio_session *s, const cs_deploy_step *rec, double
     json_object_set_new(o, "factorizations", json_integer(work[1]));
     json_object_set_new(o, "seconds", num(seconds));
     json_object_set_new(o, "energy", num(rec->energy));
-    json_object_set_new(o, "terms", json_pack("{sosoao}", "stretch", num(rec->terms.stretch), "bend",
+    json_object_set_new(o, "terms", json_pack("{sososo}", "stretch", num(rec->terms.stretch), "bend",
                                               num(rec->terms.bend), "twist", num(rec->terms.twist)));
     json_object_set_new(o, "torque", num(rec->torque));
     json_object_set_new(o, "max_von_mises", num(vmax));

@@ -111,6 +111,9 @@ rel = abs(d60["energy"] - e60) / abs(e60)
 print("api: deploy 60 deg: studio %.15g J, cshell deploy %.15g J, relative %.2e" % (d60["energy"], e60, rel))
 check("the energy at 60 deg equals cshell deploy's", rel < 1e-10, rel)  # deployment.csv has 12 digits
 nv = sum(len(r["points"]) // 3 for r in d60["rods"])
+t = d60.get("terms") or {}
+check("the energy terms add up to the energy", all(isinstance(t.get(k), float) for k in ("stretch", "bend", "twist"))
+      and abs(t["stretch"] + t["bend"] + t["twist"] - d60["energy"]) <= 1e-12 * d60["energy"], t)
 check("one stress per rod vertex", all(len(r["stress"]) * 3 == len(r["points"]) for r in d60["rods"]) and nv > 0)
 check("joints and histogram", len(d60["joints"]) == 3 * body["joints"] and sum(d60["opening_angles"]["counts"]) == body["joints"])
 st, d50 = request("POST", "/api/deploy", {"angle": 50, "id": 14})
