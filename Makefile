@@ -131,6 +131,7 @@ studio: $(TOOL)
 # The studio end to end (its API is tested in test-cli): the page in headless Debian
 # chromium driven by playwright-core (skipped with a message when chromium cannot start).
 test-studio: studio
+	@sh scripts/deps.sh studio
 	sh tests/studio/page.sh $(TOOL) $(STUDIO_WEB)
 
 # Build everything and run the main job on the bundled example.
