@@ -42,6 +42,8 @@ static const cs_cli_command cs_commands[] = {
      cs_cmd_inverse},
     {"states", "the distinct stable equilibria of a linkage at one opening angle (-> linkages, summary)",
      cs_cmd_states},
+    {"studio", "the interactive web studio on this machine (edit, deploy, plot, export in a browser)",
+     cs_cmd_studio},
 };
 
 #define CS_NCOMMANDS (sizeof cs_commands / sizeof cs_commands[0])
