@@ -118,6 +118,64 @@ static void inverse_chart_outside_and_refused(void **state)
     cs_trimesh_destroy(&m);
 }
 
+/* The largest |uv - the mesh's own uv| of the square chart of a patch's uv-grid mesh, and whether
+ * every triangle keeps its orientation in uv. */
+static double square_chart_gap(const cs_surface *s, int64_t cells, bool *oriented)
+{
+    cs_error err;
+    cs_trimesh *m = cs_surface_mesh(s, cells, cells, &err);
+    assert_non_null(m);
+    int64_t nv = cs_trimesh_nvertices(m), nt = cs_trimesh_ntriangles(m);
+    const int64_t *tri = cs_trimesh_triangles(m);
+    const double *ref = cs_trimesh_uvs(m);
+    double *uv = cs_malloc(sizeof(double) * 2 * (size_t)nv), gap = 0;
+    assert_int_equal(cs_mesh_square_chart(nv, cs_trimesh_vertices(m), nt, tri, uv, &err), CS_OK);
+    for (int64_t k = 0; k < 2 * nv; ++k) gap = fmax(gap, fabs(uv[k] - ref[k]));
+    *oriented = true;
+    for (int64_t t = 0; t < nt; ++t) {
+        const double *a = uv + 2 * tri[3 * t], *b = uv + 2 * tri[3 * t + 1], *c = uv + 2 * tri[3 * t + 2];
+        const double *ra = ref + 2 * tri[3 * t], *rb = ref + 2 * tri[3 * t + 1], *rc = ref + 2 * tri[3 * t + 2];
+        double det = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+        double rdet = (rb[0] - ra[0]) * (rc[1] - ra[1]) - (rb[1] - ra[1]) * (rc[0] - ra[0]);
+        if (!(det * rdet > 0)) *oriented = false;
+    }
+    cs_free(uv);
+    cs_trimesh_destroy(&m);
+    return gap;
+}
+
+/* The harmonic chart of a mesh without texture coordinates (cs_mesh_square_chart): on a flat
+ * square grid it is the grid's own uv to round-off (cotangent weights reproduce linear functions,
+ * Pinkall & Polthier 1993); on the dome (a curved disk) it keeps every triangle's orientation
+ * (one-to-one) and stays near the patch's parameters; a mesh that is not a disk is refused. */
+static void inverse_square_chart(void **state)
+{
+    (void)state;
+    cs_error err;
+    const double knots[4] = {0, 0, 1, 1}, corners[12] = {0, 0, 0, 2, 0, 0, 0, 2, 0, 2, 2, 0};
+    cs_surface_def sd = cs_surface_def_default(); /* a flat square: the bilinear patch of its corners */
+    sd.degree[0] = sd.degree[1] = 1, sd.ncontrol[0] = sd.ncontrol[1] = 2;
+    sd.knots[0] = sd.knots[1] = knots, sd.points = corners;
+    cs_surface *flat = cs_surface_create(&sd, &err);
+    if (!flat) fail_msg("flat: %s", err.message);
+    bool oriented;
+    double g = square_chart_gap(flat, 8, &oriented);
+    printf("    flat 8 x 8 grid: |uv - grid uv| <= %.2e, oriented %d\n", g, oriented);
+    assert_true(oriented && g < 1e-13);
+    cs_surface_destroy(&flat);
+    cs_surface *d = dome(0.3);
+    g = square_chart_gap(d, 16, &oriented);
+    printf("    dome 16 x 16 grid: |uv - patch uv| <= %.3f, oriented %d\n", g, oriented);
+    assert_true(oriented && g < 0.025);
+    cs_surface_destroy(&d);
+    const double x[18] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 5, 5, 0, 6, 5, 0, 5, 6, 0};
+    const int64_t two[6] = {0, 1, 2, 3, 4, 5}; /* two separate triangles: two boundary loops */
+    double uv[12];
+    assert_int_equal(cs_mesh_square_chart(6, x, 2, two, uv, &err), CS_ERR_INVALID);
+    printf("    %s\n", err.message);
+    assert_non_null(strstr(err.message, "not a disk"));
+}
+
 static cs_rod_edge_props gfrp(void)
 {
     cs_section_def sd = cs_section_def_default();
@@ -263,6 +321,7 @@ int test_inverse_run(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(inverse_chart_interpolates_the_mesh),
         cmocka_unit_test(inverse_chart_outside_and_refused),
+        cmocka_unit_test(inverse_square_chart),
         cmocka_unit_test(inverse_round_trip),
     };
     return cmocka_run_group_tests_name("inverse", tests, NULL, NULL);

@@ -155,6 +155,13 @@ typedef enum cs_bff_target { CS_BFF_SCALE = 0, CS_BFF_CURVATURE = 1 } cs_bff_tar
  * input (rigid placement). */
 cs_status cs_bff_map(int64_t nv, const double *xy, int64_t ntri, const int64_t *tri, cs_bff_target target,
                      const double *value, double *out, cs_error *err);
+/* A uv chart of a triangulated disk in space (nv vertices x, 3 coordinates each) onto the unit
+ * square: the boundary split at its four corners (the boundary vertices extreme along −x−y, x−y,
+ * x+y, −x+y, in the loop's order; quarters of the arc length when they are not distinct), each
+ * piece by arc length onto a side, the interior by the harmonic extension with cotangent weights
+ * clamped positive (a convex-combination map: one-to-one, Floater 2003); the triangles keep
+ * their orientation (the boundary loop runs counter-clockwise in uv). uv: 2 nv entries. */
+cs_status cs_mesh_square_chart(int64_t nv, const double *x, int64_t ntri, const int64_t *tri, double *uv, cs_error *err);
 /* Boundary loop of a triangulated disk (CCW), written to loop (nv entries); returns its length,
  * -1 when the boundary is not one loop, -2 when out of memory. */
 int64_t cs_mesh_boundary_loop(int64_t nv, int64_t ntri, const int64_t *tri, int64_t *loop);

@@ -109,7 +109,8 @@ done:
 
 typedef struct mesh {
     int64_t nv, ntri;
-    const double *xy;
+    int dim;             /* 2: a planar mesh (positively oriented triangles); 3: a surface in space */
+    const double *xy;    /* dim coordinates per vertex */
     const int64_t *tri;
     int64_t nb, *loop;   /* boundary loop */
     int64_t *var;        /* interior vertex → unknown index, else -1 */
@@ -122,12 +123,13 @@ static void mesh_free(mesh *m)
     cs_free(m->loop), cs_free(m->var), cs_free(m->used);
 }
 
-static cs_status mesh_build(int64_t nv, const double *xy, int64_t ntri, const int64_t *tri, mesh *m, cs_error *err)
+static cs_status mesh_build_dim(int64_t nv, const double *xy, int dim, int64_t ntri, const int64_t *tri, mesh *m,
+                                cs_error *err)
 {
     memset(m, 0, sizeof *m);
     if (nv < 3 || ntri < 1 || !xy || !tri) return cs_error_set(err, CS_ERR_INVALID, "map: needs a triangulated mesh");
-    if (!cs_all_finite(xy, 2 * (size_t)nv)) return cs_error_set(err, CS_ERR_INVALID, "map: positions not finite");
-    m->nv = nv, m->ntri = ntri, m->xy = xy, m->tri = tri;
+    if (!cs_all_finite(xy, (size_t)dim * (size_t)nv)) return cs_error_set(err, CS_ERR_INVALID, "map: positions not finite");
+    m->nv = nv, m->ntri = ntri, m->dim = dim, m->xy = xy, m->tri = tri;
     m->loop = cs_malloc(sizeof(int64_t) * (size_t)nv), m->var = cs_malloc(sizeof(int64_t) * (size_t)nv);
     m->used = cs_calloc((size_t)nv, sizeof(bool));
     if (!m->loop || !m->var || !m->used) return mesh_free(m), cs_error_set(err, CS_ERR_NOMEM, "map: out of memory");
@@ -137,6 +139,7 @@ static cs_status mesh_build(int64_t nv, const double *xy, int64_t ntri, const in
                 return mesh_free(m), cs_error_set(err, CS_ERR_INVALID, "map: triangle %lld: vertex out of range", (long long)t);
             m->used[tri[3 * t + e]] = true;
         }
+        if (dim != 2) continue; /* a surface in space has no orientation to check against */
         const double *a = xy + 2 * tri[3 * t], *b = xy + 2 * tri[3 * t + 1], *c = xy + 2 * tri[3 * t + 2];
         if ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) <= 0)
             return mesh_free(m), cs_error_set(err, CS_ERR_INVALID, "map: triangle %lld is not positively oriented", (long long)t);
@@ -152,13 +155,23 @@ static cs_status mesh_build(int64_t nv, const double *xy, int64_t ntri, const in
     return CS_OK;
 }
 
-/* Angle at corner e of triangle t. */
+static cs_status mesh_build(int64_t nv, const double *xy, int64_t ntri, const int64_t *tri, mesh *m, cs_error *err)
+{
+    return mesh_build_dim(nv, xy, 2, ntri, tri, m, err);
+}
+
+/* Angle at corner e of triangle t (signed in the plane, in (0, π) in space). */
 static double corner_angle(const mesh *m, int64_t t, int e)
 {
-    const double *o = m->xy + 2 * m->tri[3 * t + e], *a = m->xy + 2 * m->tri[3 * t + (e + 1) % 3],
-                 *b = m->xy + 2 * m->tri[3 * t + (e + 2) % 3];
-    double u[2] = {a[0] - o[0], a[1] - o[1]}, w[2] = {b[0] - o[0], b[1] - o[1]};
-    return atan2(u[0] * w[1] - u[1] * w[0], u[0] * w[0] + u[1] * w[1]);
+    int d = m->dim;
+    const double *o = m->xy + d * m->tri[3 * t + e], *a = m->xy + d * m->tri[3 * t + (e + 1) % 3],
+                 *b = m->xy + d * m->tri[3 * t + (e + 2) % 3];
+    double u[3] = {a[0] - o[0], a[1] - o[1], d == 3 ? a[2] - o[2] : 0};
+    double w[3] = {b[0] - o[0], b[1] - o[1], d == 3 ? b[2] - o[2] : 0};
+    double cz = u[0] * w[1] - u[1] * w[0], dot = u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
+    if (d == 2) return atan2(cz, dot);
+    double cx = u[1] * w[2] - u[2] * w[1], cy = u[2] * w[0] - u[0] * w[2];
+    return atan2(sqrt(cx * cx + cy * cy + cz * cz), dot);
 }
 
 /* Cotangent Laplacian on the interior unknowns (Eck et al. 1995; w_ij = (cot α + cot β)/2),
@@ -168,7 +181,12 @@ static cs_status cotan_factor(const mesh *m, double *wb, cs_sparse **A, cs_chole
 {
     *A = NULL, *F = NULL;
     for (int64_t t = 0; t < m->ntri; ++t)
-        for (int e = 0; e < 3; ++e) wb[3 * t + e] = 0.5 / tan(corner_angle(m, t, (e + 2) % 3));
+        for (int e = 0; e < 3; ++e) {
+            wb[3 * t + e] = 0.5 / tan(corner_angle(m, t, (e + 2) % 3));
+            /* in space: clamped positive, a convex-combination map, one-to-one onto a convex
+             * boundary (Floater 2003) where an obtuse triangle's cotangent would break it */
+            if (m->dim == 3 && !(wb[3 * t + e] > 1e-6)) wb[3 * t + e] = 1e-6;
+        }
     if (m->nint == 0) return CS_OK;
     int64_t *r = cs_malloc(sizeof(int64_t) * 3 * (size_t)m->ntri), *c = cs_malloc(sizeof(int64_t) * 3 * (size_t)m->ntri), k = 0;
     if (!r || !c) return cs_free(r), cs_free(c), cs_error_set(err, CS_ERR_NOMEM, "map: out of memory");
@@ -307,6 +325,64 @@ cs_status cs_harmonic_map(int64_t nv, const double *xy, int64_t ntri, const int6
             if (m.var[v] >= 0) out[2 * v] = B[m.var[v]], out[2 * v + 1] = B[n + m.var[v]];
         cs_free(A), cs_free(B), cs_free(piv);
     }
+    mesh_free(&m);
+    return st;
+}
+
+/* The boundary split at its four corners (the boundary vertices extreme along −x−y, x−y, x+y,
+ * −x+y, in the loop's order from the first), each piece by arc length onto a side of the unit
+ * square; when the four are not distinct, quarters of the arc length. */
+static void square_boundary(const mesh *m, double *uv)
+{
+    const double *x = m->xy;
+    int64_t nb = m->nb, corner[4] = {0, 0, 0, 0};
+    static const double dir[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+    for (int k = 0; k < 4; ++k)
+        for (int64_t j = 1; j < nb; ++j) {
+            const double *p = x + 3 * m->loop[j], *q = x + 3 * m->loop[corner[k]];
+            if (dir[k][0] * p[0] + dir[k][1] * p[1] > dir[k][0] * q[0] + dir[k][1] * q[1]) corner[k] = j;
+        }
+    double *s = cs_malloc(sizeof(double) * (size_t)(nb + 1));
+    if (!s) return;
+    int64_t j0 = corner[0];
+    s[0] = 0; /* arc length along the loop from corner 0 */
+    for (int64_t jj = 0; jj < nb; ++jj) {
+        const double *a = x + 3 * m->loop[(j0 + jj) % nb], *b = x + 3 * m->loop[(j0 + jj + 1) % nb];
+        s[jj + 1] = s[jj] + sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) + (b[2] - a[2]) * (b[2] - a[2]));
+    }
+    int64_t at[5] = {0, 0, 0, 0, nb}; /* the corners' places along the loop from corner 0 */
+    for (int k = 1; k < 4; ++k) at[k] = (corner[k] - j0 + nb) % nb;
+    bool ok = at[1] > 0 && at[1] < at[2] && at[2] < at[3];
+    if (!ok) /* quarters */
+        for (int k = 1; k < 4; ++k) {
+            at[k] = at[k - 1];
+            while (at[k] < nb && s[at[k]] < 0.25 * k * s[nb]) ++at[k];
+        }
+    static const double sq[5][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}, {0, 0}};
+    for (int k = 0; k < 4; ++k)
+        for (int64_t jj = at[k]; jj < at[k + 1]; ++jj) {
+            double len = s[at[k + 1]] - s[at[k]], f = len > 0 ? (s[jj] - s[at[k]]) / len : 0;
+            int64_t v = m->loop[(j0 + jj) % nb];
+            uv[2 * v] = sq[k][0] + f * (sq[k + 1][0] - sq[k][0]), uv[2 * v + 1] = sq[k][1] + f * (sq[k + 1][1] - sq[k][1]);
+        }
+    cs_free(s);
+}
+
+cs_status cs_mesh_square_chart(int64_t nv, const double *x, int64_t ntri, const int64_t *tri, double *uv, cs_error *err)
+{
+    if (!uv) return cs_error_set(err, CS_ERR_INVALID, "chart: NULL output");
+    mesh m;
+    cs_status st = mesh_build_dim(nv, x, 3, ntri, tri, &m, err);
+    if (st != CS_OK) return st;
+    if (m.nb < 4) return mesh_free(&m), cs_error_set(err, CS_ERR_INVALID, "chart: the boundary has fewer than 4 vertices");
+    memset(uv, 0, sizeof(double) * 2 * (size_t)nv);
+    square_boundary(&m, uv);
+    double *wb = cs_malloc(sizeof(double) * 3 * (size_t)ntri);
+    cs_sparse *A = NULL;
+    cs_cholesky *F = NULL;
+    st = wb ? cotan_factor(&m, wb, &A, &F, err) : cs_error_set(err, CS_ERR_NOMEM, "chart: out of memory");
+    if (st == CS_OK) st = cotan_extend(&m, wb, F, 2, uv, err);
+    cs_free(wb), cs_cholesky_destroy(&F), cs_sparse_destroy(&A);
     mesh_free(&m);
     return st;
 }

@@ -60,9 +60,16 @@ check "inverse: OBJ surface" 0 "$TOOL" inverse "$TMP/inv_dome.obj" --rows 4 --co
 grep -q '^inverse: design optimization towards .*inv_dome.obj (288 triangles)' "$ERR" && ok "inverse: OBJ surface is its own target" ||
     bad "inverse: OBJ surface is its own target"
 grep -v '^vt' "$TMP/inv_dome.obj" | sed 's|/[0-9]*||g' >"$TMP/inv_plain.obj"
-check_error "inverse: OBJ without vt" 3 "inv_plain.obj: the mesh has no texture coordinates (vt): a mesh surface needs its uv chart" \
-    "$TOOL" inverse "$TMP/inv_plain.obj" -o "$TMP/inv_x"
-check_error "flatten: OBJ without vt" 3 "needs its uv chart" "$TOOL" flatten "$TMP/inv_plain.obj" -o "$TMP/inv_x.json"
+# without vt: the harmonic chart onto the unit square (cs_mesh_square_chart) is the surface's uv
+check "flatten: OBJ without vt" 0 "$TOOL" flatten "$TMP/inv_plain.obj" --rows 4 --cols 4 --max-iterations 60 -o "$TMP/inv_plain.json"
+grep -q '^flatten: .*inv_plain.obj: no texture coordinates (vt): its harmonic chart onto the unit square is the surface.s uv' "$ERR" &&
+    ok "flatten: the harmonic chart is announced" || bad "flatten: the harmonic chart is announced"
+check "inverse: OBJ without vt" 0 "$TOOL" inverse "$TMP/inv_plain.obj" --rows 4 --cols 4 --flatten-max-iterations 60 \
+    --max-iterations 1 -o "$TMP/inv_plain"
+[ -f "$TMP/inv_plain/optimized.json" ] && ok "inverse: OBJ without vt: optimized.json" || bad "inverse: OBJ without vt: optimized.json"
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 5 5 0\nv 6 5 0\nv 5 6 0\nf 1 2 3\nf 4 5 6\n' >"$TMP/inv_two.obj"
+check_error "flatten: OBJ without vt that is no disk" 3 "inv_two.obj: no texture coordinates (vt), and no chart onto the unit square: map: the mesh is not a disk" \
+    "$TOOL" flatten "$TMP/inv_two.obj" -o "$TMP/inv_x.json"
 
 check_error "inverse: missing surface" 2 "missing the surface file" "$TOOL" inverse -o "$TMP/inv_x"
 check_error "inverse: missing output" 2 "missing the output directory" "$TOOL" inverse examples/inverse/dome.json
