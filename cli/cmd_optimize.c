@@ -428,23 +428,47 @@ static cs_status write_cut(cs_optimize_run *r, const double *q, cs_error *err)
     return st;
 }
 
-/* deployed.json: the optimized design (read back from its output) deployed to the final angle, as
- * `cshell deploy optimized.json --angle A` would; a failure is a warning (the file is left out). */
-static void write_deployed(cs_optimize_run *r)
+/* The CAD exports of a deployed state (deployed.obj, .dxf, .glb, joints.csv), as cshell deploy
+ * writes them. */
+static cs_status export_state(cs_optimize_run *r, cs_linkage *lk, const cs_section *sec, const double *vm,
+                              cs_error *err)
 {
-    cs_error err;
-    cs_error_clear(&err);
+    return cs_deployed_export(lk, sec, vm, cs_atomic_dir_file(r->out, OUT_DEP_OBJ),
+                              cs_atomic_dir_file(r->out, OUT_DEP_DXF), cs_atomic_dir_file(r->out, OUT_DEP_GLB),
+                              cs_atomic_dir_file(r->out, OUT_JOINTS), err);
+}
+
+/* deployed.json and the CAD exports: the optimized design (read back from its output) deployed
+ * to the final angle, as `cshell deploy optimized.json --angle A` would, so that every deployed.*
+ * file describes that one state. When that deployment fails, deployed.json is left out (a
+ * warning) and the exports are of the optimizer's equilibrium (the state the report measures). */
+static cs_status write_deployed(cs_optimize_run *r, cs_error *err)
+{
+    cs_error e;
+    cs_error_clear(&e);
     const char *path = cs_atomic_dir_file(r->out, OUT_DESIGN);
-    cs_design_file *f = cs_design_file_load(path, &err);
-    cs_linkage_file *lf = f ? cs_design_file_linkage(f, &err) : NULL;
-    cs_linkage *lk = lf ? cs_linkage_file_create(lf, &err) : NULL;
+    cs_design_file *f = cs_design_file_load(path, &e);
+    cs_linkage_file *lf = f ? cs_design_file_linkage(f, &e) : NULL;
+    cs_linkage *lk = lf ? cs_linkage_file_create(lf, &e) : NULL;
     cs_status st = lk ? deploy_linkage(lk, r->final.alpha, cs_linkage_file_deployment(lf).steps,
-                                       r->def.problem.deploy.perturbation, &err) : err.status;
-    if (st == CS_OK) st = cs_linkage_file_write(lf, lk, NULL, cs_atomic_dir_file(r->out, OUT_DEPLOYED), &err);
-    if (st != CS_OK) cs_cli_error("warning: %s not written: %s", cs_optimize_outputs[OUT_DEPLOYED], err.message);
+                                       r->def.problem.deploy.perturbation, &e) : e.status;
+    if (st == CS_OK) st = cs_linkage_file_write(lf, lk, NULL, cs_atomic_dir_file(r->out, OUT_DEPLOYED), &e);
+    double *vm = st == CS_OK ? cs_malloc(sizeof(double) * (size_t)cs_linkage_von_mises_count(lk)) : NULL;
+    if (st == CS_OK && !vm) st = cs_error_set(&e, CS_ERR_NOMEM, "out of memory");
+    if (st == CS_OK) st = cs_linkage_von_mises(lk, cs_linkage_state(lk), cs_linkage_file_stress(lf), vm, NULL, &e);
+    cs_status out;
+    if (st == CS_OK) {
+        out = export_state(r, lk, cs_linkage_file_section(lf), vm, err);
+    } else {
+        cs_cli_error("warning: %s not written: %s", cs_optimize_outputs[OUT_DEPLOYED], e.message);
+        out = export_state(r, cs_design_opt_linkage(cs_design_optimizer_problem(r->opt)),
+                           cs_linkage_file_section(r->lfile), r->final.vertex_stress, err);
+    }
+    cs_free(vm);
     cs_linkage_destroy(&lk);
     cs_linkage_file_destroy(&lf);
     cs_design_file_destroy(&f);
+    return out;
 }
 
 /* Every output of a finished run (the best design), then OUTDIR swapped in. */
@@ -476,11 +500,7 @@ static cs_status write_outputs(cs_optimize_run *r, const cs_opt_report *rep, cs_
         st = cs_opt_pictures(cs_design_opt_linkage(p), &r->final, "optimized", cs_atomic_dir_file(r->out, OUT_ODEV),
                              cs_atomic_dir_file(r->out, OUT_OSTRESS), err);
     if (st == CS_OK) st = write_cut(r, q, err);
-    if (st == CS_OK) /* the optimized design's deployed state, as cshell deploy exports it */
-        st = cs_deployed_export(cs_design_opt_linkage(p), cs_linkage_file_section(r->lfile), r->final.vertex_stress,
-                                cs_atomic_dir_file(r->out, OUT_DEP_OBJ), cs_atomic_dir_file(r->out, OUT_DEP_DXF),
-                                cs_atomic_dir_file(r->out, OUT_DEP_GLB), cs_atomic_dir_file(r->out, OUT_JOINTS), err);
-    if (st == CS_OK) write_deployed(r);
+    if (st == CS_OK) st = write_deployed(r, err);
     if (st == CS_OK) {
         unsigned char *buf = NULL;
         size_t size = 0;
