@@ -1515,6 +1515,23 @@ static cs_status run_family_options(void *ctx, cs_error *err)
     return st;
 }
 
+/* The square chart of a 3 x 3 grid of vertices bent into space (8 triangles, one interior vertex). */
+static cs_status run_square_chart(void *ctx, cs_error *err)
+{
+    (void)ctx;
+    double x[27], uv[18];
+    for (int j = 0; j < 3; ++j)
+        for (int i = 0; i < 3; ++i) x[3 * (3 * j + i)] = i, x[3 * (3 * j + i) + 1] = j, x[3 * (3 * j + i) + 2] = 0.1 * i * j;
+    int64_t tri[24], t = 0;
+    for (int j = 0; j < 2; ++j)
+        for (int i = 0; i < 2; ++i) {
+            int64_t a = 3 * j + i;
+            int64_t q[6] = {a, a + 1, a + 4, a, a + 4, a + 3};
+            memcpy(tri + 6 * t++, q, sizeof q);
+        }
+    return cs_mesh_square_chart(9, x, 8, tri, uv, err);
+}
+
 static void oom_design_family(void **state)
 {
     (void)state;
@@ -1535,6 +1552,7 @@ static void oom_design_family(void **state)
         {"cs_layout_opening_angles", NULL, run_opening_angles, NULL, NULL, 0, true},
         {"cs_layout_from_design + cs_layout_compose", compose_setup, run_compose, compose_teardown, NULL, 0, true},
         {"cs_family_def_set + cs_family_layout", NULL, run_family_options, NULL, NULL, 0, true},
+        {"cs_mesh_square_chart", NULL, run_square_chart, NULL, NULL, 0, true},
     };
     for (size_t i = 0; i < sizeof families / sizeof families[0]; ++i) oom_loop(&families[i], &c);
     /* every edit, on a fresh copy of the lattice */

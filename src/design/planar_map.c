@@ -331,8 +331,8 @@ cs_status cs_harmonic_map(int64_t nv, const double *xy, int64_t ntri, const int6
 
 /* The boundary split at its four corners (the boundary vertices extreme along −x−y, x−y, x+y,
  * −x+y, in the loop's order from the first), each piece by arc length onto a side of the unit
- * square; when the four are not distinct, quarters of the arc length. */
-static void square_boundary(const mesh *m, double *uv)
+ * square; when the four are not distinct, quarters of the arc length. False when out of memory. */
+static bool square_boundary(const mesh *m, double *uv)
 {
     const double *x = m->xy;
     int64_t nb = m->nb, corner[4] = {0, 0, 0, 0};
@@ -343,7 +343,7 @@ static void square_boundary(const mesh *m, double *uv)
             if (dir[k][0] * p[0] + dir[k][1] * p[1] > dir[k][0] * q[0] + dir[k][1] * q[1]) corner[k] = j;
         }
     double *s = cs_malloc(sizeof(double) * (size_t)(nb + 1));
-    if (!s) return;
+    if (!s) return false;
     int64_t j0 = corner[0];
     s[0] = 0; /* arc length along the loop from corner 0 */
     for (int64_t jj = 0; jj < nb; ++jj) {
@@ -366,6 +366,7 @@ static void square_boundary(const mesh *m, double *uv)
             uv[2 * v] = sq[k][0] + f * (sq[k + 1][0] - sq[k][0]), uv[2 * v + 1] = sq[k][1] + f * (sq[k + 1][1] - sq[k][1]);
         }
     cs_free(s);
+    return true;
 }
 
 cs_status cs_mesh_square_chart(int64_t nv, const double *x, int64_t ntri, const int64_t *tri, double *uv, cs_error *err)
@@ -376,7 +377,7 @@ cs_status cs_mesh_square_chart(int64_t nv, const double *x, int64_t ntri, const 
     if (st != CS_OK) return st;
     if (m.nb < 4) return mesh_free(&m), cs_error_set(err, CS_ERR_INVALID, "chart: the boundary has fewer than 4 vertices");
     memset(uv, 0, sizeof(double) * 2 * (size_t)nv);
-    square_boundary(&m, uv);
+    if (!square_boundary(&m, uv)) return mesh_free(&m), cs_error_set(err, CS_ERR_NOMEM, "chart: out of memory");
     double *wb = cs_malloc(sizeof(double) * 3 * (size_t)ntri);
     cs_sparse *A = NULL;
     cs_cholesky *F = NULL;
