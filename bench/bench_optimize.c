@@ -13,10 +13,10 @@ static void report_line(const char *name, const cs_opt_report *rep, const cs_des
 {
     printf("%-22s %9lld joints: %s after %lld iterations, J %.4g -> %.4g (%.1f %%), %.1f s, %lld equilibrium solves "
            "(%lld Newton iterations, %lld failed trials), %lld gradients, %lld Hessian-vector products; time in "
-           "evaluations %.0f %% (restoring the iterate %.0f %%), products %.0f %%, optimizer %.0f %%\n",
+           "evaluations %.0f %% (restoring the iterate %.0f %%, failed trials %.0f %%), products %.0f %%, optimizer %.0f %%\n",
            name, (long long)njoints, cs_opt_status_name(rep->status), (long long)rep->iterations, J0, J, 100 * J / J0,
            seconds, (long long)s->evaluations, (long long)newton, (long long)s->failed, (long long)s->gradients,
-           (long long)s->hvps, 100 * s->seconds_eval / seconds, 100 * s->seconds_restore / seconds,
+           (long long)s->hvps, 100 * s->seconds_eval / seconds, 100 * s->seconds_restore / seconds, 100 * s->seconds_failed / seconds,
            100 * s->seconds_hvp / seconds, 100 * (1 - (s->seconds_eval + s->seconds_hvp) / seconds));
 }
 

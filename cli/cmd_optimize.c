@@ -40,6 +40,9 @@ static const char cs_optimize_help[] =
     "      --gtol X            converged at a KKT residual of X in the scaled variables (default 1e-6)\n"
     "      --xtol X            converged when rejected steps shrink the trust radius below X in the\n"
     "                          scaled variables (default 1e-6: a micrometre on a metre; 0 = off)\n"
+    "      --equilibrium-iterations N\n"
+    "                          Newton iterations a trial design's equilibrium may take before the\n"
+    "                          trial counts as failed and its step is shortened (default 30)\n"
     "      --resume            continue the run saved in OUTDIR/checkpoint.bin (Newton-CG)\n"
     "      --method M          newton-cg (default), ipopt or slsqp\n"
     "      --hvp               Newton-CG on the exact Hessian-vector products of J (Gauss-Newton in\n"
@@ -70,7 +73,7 @@ const cs_cli_option cs_optimize_options[] = {
     [O_ANGLE] = {"angle", 0, true},           [O_FIX] = {"fix-angle", 0, false},
     [O_MAXIT] = {"max-iterations", 0, true},  [O_TIME] = {"time-limit", 0, true},
     [O_FTOL] = {"ftol", 0, true},             [O_GTOL] = {"gtol", 0, true},
-    [O_XTOL] = {"xtol", 0, true},
+    [O_XTOL] = {"xtol", 0, true},             [O_EQIT] = {"equilibrium-iterations", 0, true},
     [O_RESUME] = {"resume", 0, false},        [O_METHOD] = {"method", 0, true},
     [O_WT] = {"w-target", 0, true},           [O_WF] = {"w-fairness", 0, true},
     [O_WK] = {"w-curvature", 0, true},        [O_WB] = {"boundary-weight", 0, true},
@@ -93,6 +96,7 @@ bool cs_optimize_option(const char *c, int k, const char *v, cs_optimize_args *a
     case O_FTOL: return cs_cli_number(c, "ftol", v, 0, 1, false, &a->ftol);
     case O_GTOL: return cs_cli_number(c, "gtol", v, 0, 1e10, true, &a->gtol);
     case O_XTOL: return cs_cli_number(c, "xtol", v, 0, 1, false, &a->xtol);
+    case O_EQIT: return cs_cli_int(c, "equilibrium-iterations", v, 1, 100000, &a->equilibrium_iterations);
     case O_RESUME: a->resume = true; return true;
     case O_METHOD:
         if (cs_opt_method_from_name(v, &a->method)) return true;
@@ -366,6 +370,7 @@ static cs_design_optimize_def make_def(cs_optimize_run *r)
     d.optimizer.ftol_rel = a->ftol;
     d.optimizer.gtol = a->gtol;
     d.optimizer.xtol = a->xtol;
+    d.problem.newton.max_iter = a->equilibrium_iterations;
     d.w_fairness = a->w_fairness, d.w_curvature = a->w_curvature;
     d.min_angle = !a->no_min_angle;
     if (!isnan(a->min_angle)) d.angle.epsilon = a->min_angle * CS_DEG;
@@ -595,6 +600,7 @@ cs_optimize_args cs_optimize_args_default(void)
     const cs_design_optimize_def dd = cs_design_optimize_def_default(); /* the library's defaults */
     cs_optimize_args a = {.angle = NAN, .max_iterations = (int)dd.optimizer.max_iterations,
                           .ftol = dd.optimizer.ftol_rel, .gtol = dd.optimizer.gtol, .xtol = dd.optimizer.xtol,
+                          .equilibrium_iterations = dd.problem.newton.max_iter,
                           .method = dd.optimizer.method, .w_target = dd.problem.w_target, .w_fairness = dd.w_fairness,
                           .w_curvature = dd.w_curvature, .boundary_weight = 1, .min_angle = NAN,
                           .max_stress = dd.max_stress_fraction};

@@ -76,7 +76,7 @@ void cs_flatten_run_free(cs_flatten_run *r);
 /* ---- optimize (cli/cmd_optimize.c) -------------------------------------------------------- */
 
 /* Options of `cshell optimize`, in the order of cs_optimize_options. */
-enum { O_OUTPUT, O_TARGET, O_ANGLE, O_FIX, O_MAXIT, O_TIME, O_FTOL, O_GTOL, O_XTOL, O_RESUME, O_METHOD, O_WT, O_WF, O_WK,
+enum { O_OUTPUT, O_TARGET, O_ANGLE, O_FIX, O_MAXIT, O_TIME, O_FTOL, O_GTOL, O_XTOL, O_EQIT, O_RESUME, O_METHOD, O_WT, O_WF, O_WK,
        O_WB, O_MINANG, O_NOMIN, O_UP, O_DOWN, O_HVP, O_NOSYM, O_MAXSTRESS, O_HELP, O_COUNT };
 /* The option table of `cshell optimize` (O_COUNT entries, then the NULL end). */
 extern const cs_cli_option cs_optimize_options[];
@@ -87,6 +87,7 @@ typedef struct cs_optimize_args {
     double angle; /* degrees, NAN = default */
     bool fix_angle, resume, no_min_angle, hvp, no_symmetry;
     int max_iterations;
+    int equilibrium_iterations; /* Newton budget of one trial equilibrium */
     double time_limit, ftol, gtol, xtol;
     cs_opt_method method;
     double w_target, w_fairness, w_curvature, boundary_weight, min_angle;

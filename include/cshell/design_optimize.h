@@ -113,6 +113,7 @@ typedef struct cs_design_optimize_stats {
     double seconds_eval;                  /* in evaluations: equilibrium solves, adjoint, constraint */
     double seconds_hvp;                   /* in Hessian-vector products */
     double seconds_restore;               /* restoring the accepted iterate's equilibrium */
+    double seconds_failed;                /* in evaluations of trial points that could not be evaluated */
 } cs_design_optimize_stats;
 cs_design_optimize_stats cs_design_optimizer_stats(const cs_design_optimizer *o);
 

@@ -25,7 +25,11 @@ cs_design_opt_def cs_design_opt_def_default(void)
      * upward shape for either sign. */
     d.deploy.branching = CS_DEPLOY_BRANCH_BUMP;
     d.newton = cs_newton_def_default();
-    d.newton.max_iter = 200;
+    /* A trial design whose equilibrium has not converged in 30 iterations counts as failed (the
+     * optimizer shortens its step): accepted trials take 10–15 warm-started iterations, and on the
+     * 132-joint benchmark a budget of 200 spent half the run's time in trials that failed anyway
+     * (docs/optimize.md "Equilibrium budget"). */
+    d.newton.max_iter = 30;
     return d;
 }
 

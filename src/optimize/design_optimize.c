@@ -272,9 +272,10 @@ static cs_status problem_eval(void *ctx, const double *z, double *f, double *gra
     cs_design_optimizer *o = ctx;
     double t = cs_clock_seconds();
     cs_status st = evaluate(o, z, f, grad, c, jac, err);
-    o->stats.seconds_eval += cs_clock_seconds() - t;
+    t = cs_clock_seconds() - t;
+    o->stats.seconds_eval += t;
     if (st == CS_OK) o->stats.gradients += grad != NULL;
-    if (st == CS_NOT_CONVERGED) o->stats.failed++;
+    if (st == CS_NOT_CONVERGED) o->stats.failed++, o->stats.seconds_failed += t;
     return st;
 }
 
