@@ -190,6 +190,9 @@ static bool cs_deploy_progress_line(void *ctx, int step, int nsteps, const cs_de
     char limit[120] = "";
     if (rec->limit_point)
         snprintf(limit, sizeof limit, " (limit point: snapped through, %.6g J released)", rec->energy_released);
+    else if (isfinite(rec->fold_angle))
+        snprintf(limit, sizeof limit, " (fold ahead at %.4f deg: lowest eigenvalue %.4g)", rec->fold_angle / CS_DEG,
+                 rec->lowest_eigenvalue);
     fprintf(stderr,
             "deploy: step %d/%d: angle %.4f deg, energy %.10g J, torque %.6g N m, max von Mises %.4g MPa, "
             "%d iterations in %d solver steps, %s%s%s%s\n",
@@ -216,14 +219,17 @@ static cs_status cs_deploy_csv(const char *path, const cs_deploy_step *rows, int
     cs_atomic_file *f = cs_atomic_open(path, err);
     if (!f) return err->status;
     cs_atomic_printf(f, err, "step,angle_deg,energy,stretch,bend,twist,torque,max_von_mises,iterations,stable,"
-                     "solver_steps,limit_point,energy_released\n");
+                     "solver_steps,limit_point,energy_released,lowest_eigenvalue,fold_angle_deg\n");
     for (int k = 0; k < nrows; ++k) {
         const cs_deploy_step *r = &rows[k];
         const char *yes_no = k == 0 ? "" : r->limit_point ? "true" : "false";
-        cs_atomic_printf(f, err, "%d,%.10g,%.12g,%.12g,%.12g,%.12g,%.12g,%.10g,%d,%s,%d,%s,%.12g\n", k,
+        char lam[32] = "", fold[32] = ""; /* empty where there is no estimate or no fold ahead */
+        if (isfinite(r->lowest_eigenvalue)) snprintf(lam, sizeof lam, "%.10g", r->lowest_eigenvalue);
+        if (isfinite(r->fold_angle)) snprintf(fold, sizeof fold, "%.10g", r->fold_angle * 180 / CS_PI);
+        cs_atomic_printf(f, err, "%d,%.10g,%.12g,%.12g,%.12g,%.12g,%.12g,%.10g,%d,%s,%d,%s,%.12g,%s,%s\n", k,
                          r->alpha_bar * 180 / CS_PI, r->energy, r->terms.stretch, r->terms.bend, r->terms.twist,
                          r->torque, r->max_von_mises, r->iterations, k == 0 ? "" : r->stable ? "true" : "false",
-                         r->substeps, yes_no, r->energy_released);
+                         r->substeps, yes_no, r->energy_released, lam, fold);
     }
     return cs_atomic_commit(&f, err);
 }
@@ -290,6 +296,7 @@ static cs_status cs_deploy_start_record(cs_linkage *lk, const cs_stress_material
 {
     const double *q = cs_linkage_state(lk);
     memset(r, 0, sizeof *r);
+    r->critical_eigenvalue = r->other_energy = r->lowest_eigenvalue = r->fold_angle = NAN;
     r->alpha_bar = q[cs_linkage_average_angle_index(lk)];
     r->energy = cs_linkage_energy(lk, q, &r->terms);
     cs_status st = cs_linkage_torque(lk, q, &r->torque, err);

@@ -9,6 +9,7 @@
 
 #include "cshell/deploy.h"
 #include "cshell/linkage.h"
+#include "cshell/linkage_modes.h"
 #include "cshell/section.h"
 #include "geom/vec3.h"
 #include "linkage_net.h"
@@ -177,6 +178,41 @@ static void deploy_polar_net_buckles_mirror(void **state)
     cs_free(vm), cs_free(mat);
     for (int r = 0; r < 3; ++r) cs_free(qs[r]), cs_linkage_destroy(&lks[r]);
     cs_section_destroy(&sec);
+}
+
+/* The fold test's estimate of the lowest eigenvalue (deploy.h "Fold test": inverse iteration with
+ * the corrector's factorization, warm-started along the path) against ARPACK's lowest eigenvalue of
+ * the same problem (cshell/linkage_modes.h, unit-mass metric) at the polar net's buckled, stable
+ * end state, and the estimates along the path: positive at every stable step, none at unstable ones. */
+static void deploy_lowest_eigenvalue_estimate(void **state)
+{
+    (void)state;
+    cs_test_net g = cs_test_polar_net();
+    enum { K = 10 };
+    cs_deploy_step st[K];
+    cs_error err;
+    cs_linkage *lk = cs_test_net_linkage(&g);
+    double *q = cs_test_state_copy(lk);
+    cs_deploy_def def = cs_deploy_def_default();
+    def.steps = K, def.delta_angle = -0.4, def.perturbation = 1e-3;
+    assert_int_equal(cs_linkage_deploy(lk, q, &def, st, &err), CS_OK);
+    int estimates = 0;
+    for (int k = 0; k < K; ++k) {
+        printf("    step %d: %s, lowest eigenvalue estimate %.10g\n", k + 1, st[k].stable ? "stable" : "not stable",
+               st[k].lowest_eigenvalue);
+        if (st[k].stable && st[k].branch == 0) assert_true(st[k].lowest_eigenvalue > 0), ++estimates;
+        if (!st[k].stable) assert_true(isnan(st[k].lowest_eigenvalue));
+    }
+    assert_true(estimates >= K / 2);
+    cs_linkage_modes_def md = cs_linkage_modes_def_default();
+    md.metric = CS_MODES_UNIT_MASS;
+    double lam;
+    assert_int_equal(cs_linkage_lowest_modes(lk, &md, 1, &lam, NULL, NULL, &err), CS_OK);
+    double est = st[K - 1].lowest_eigenvalue;
+    printf("    final state: estimate %.12g, ARPACK %.12g\n", est, lam);
+    CS_CHECK_REL("lowest eigenvalue estimate vs ARPACK", fabs(est - lam) / fabs(lam), 1e-5); /* measured 2.7e-6 */
+    cs_free(q);
+    cs_linkage_destroy(&lk);
 }
 
 /* Largest distance of the joint positions of qa and qb (mirror: qb's z negated), relative to the
@@ -649,6 +685,7 @@ int test_deploy_run(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(deploy_rhombic_grid_zero_energy),
         cmocka_unit_test(deploy_polar_net_buckles_mirror),
+        cmocka_unit_test(deploy_lowest_eigenvalue_estimate),
         cmocka_unit_test(deploy_eigen_branch_matches_bump),
         cmocka_unit_test(deploy_adaptive_matches_fine_fixed),
         cmocka_unit_test(deploy_torque_matches_energy_derivative),

@@ -78,6 +78,18 @@
  * may land on the other branch without meeting an indefinite Hessian) is not missed, and the fold
  * is located to that length. Fixed stepping reports what its steps show (a small release over a
  * long step can go unnoticed).
+ * Fold test. At every stable state the lowest eigenvalue λ of H_ff v = λ M v (M the unit-density
+ * lumped mass of cshell/linkage_modes.h) is estimated by inverse iteration with the corrector's
+ * factorization (y = H_ff⁻¹ M v, λ ≈ yᵀMv / yᵀMy, the Rayleigh quotient at y; warm-started from the
+ * last step's vector, at most FOLD_ITERATIONS back-solves until λ changes by less than 1e-4): no
+ * extra factorization. Near a fold of the path in ᾱ (a saddle-node: the branch ends where λ reaches
+ * 0) λ² falls linearly in ᾱ, λ² ≈ c (ᾱ_f − ᾱ) (the normal form x ≈ ±√(ᾱ_f − ᾱ), λ ∝ x), so two
+ * successive estimates with a falling λ predict the fold at ᾱ_f = ᾱ + λ² (ᾱ − ᾱ_p) / (λ_p² − λ²);
+ * a fold predicted ahead within three output steps is recorded (fold_angle). The steps do not
+ * depend on it: shortening adaptive steps to half the distance to a predicted fold saved 11 % of
+ * the iterations deploying lattice_rbf back over its fold (244 against 273) but cost 49 % more on
+ * nonuniform_linkage.obj (352 against 236), whose buckling it approached in many short steps; the
+ * critical point is located by the halvings above either way.
  * If the final state is unstable the deployment returns CS_NOT_POSDEF (a warning: q is the last,
  * unstable, equilibrium).
  *
@@ -187,6 +199,11 @@ typedef struct cs_deploy_step {
     double critical_eigenvalue;  /* ... the lowest eigenvalue there (unit-mass metric, 1/s²); NAN when none */
     double other_energy;         /* eigen branching, on the step where the two sides of a branch switch were
                                     compared: the energy of the side not kept (J); NAN otherwise */
+    double lowest_eigenvalue;    /* estimate of the lowest eigenvalue of H_ff v = λ M v at the step's state
+                                    (unit-mass metric, 1/s²; header note "Fold test"); NAN where the state
+                                    is not stable */
+    double fold_angle;           /* ᾱ (rad) of the fold that the estimates of this and the last step
+                                    predict ahead, within three output steps; NAN when none */
     cs_status status;            /* corrector status (CS_OK when converged) */
     double seconds;              /* wall time of the step (s) */
     double seconds_factor;       /* of which numeric factorizations (s) */

@@ -220,7 +220,7 @@ class cs_deploy_step(Structure):  # deploy.h
                 ("iterations", c_int), ("substeps", c_int), ("retries", c_int), ("limit_point", c_bool),
                 ("energy_released", c_double), ("factorizations", c_int64), ("stable", c_bool), ("escaped", c_bool),
                 ("branch", c_int), ("critical_eigenvalue", c_double), ("other_energy", c_double),
-                ("status", c_int), ("seconds", c_double), ("seconds_factor", c_double),
+                ("lowest_eigenvalue", c_double), ("fold_angle", c_double), ("status", c_int), ("seconds", c_double), ("seconds_factor", c_double),
                 ("seconds_assembly", c_double)]
 
 

@@ -21,7 +21,7 @@ STEP_DTYPE = np.dtype([("angle_deg", "f8"), ("energy", "f8"), ("stretch", "f8"),
                        ("iterations", "i4"), ("factorizations", "i8"), ("stable", "?"), ("escaped", "?"),
                        ("status", "i4"), ("seconds", "f8"), ("branch", "i4"), ("critical_eigenvalue", "f8"),
                        ("other_energy", "f8"), ("substeps", "i4"), ("retries", "i4"), ("limit_point", "?"),
-                       ("energy_released", "f8")])
+                       ("energy_released", "f8"), ("lowest_eigenvalue", "f8"), ("fold_angle_deg", "f8")])
 
 
 def _step_dict(rec):
@@ -32,7 +32,8 @@ def _step_dict(rec):
             "status": rec.status, "seconds": rec.seconds, "branch": rec.branch,
             "critical_eigenvalue": rec.critical_eigenvalue, "other_energy": rec.other_energy,
             "substeps": rec.substeps, "retries": rec.retries, "limit_point": rec.limit_point,
-            "energy_released": rec.energy_released}
+            "energy_released": rec.energy_released, "lowest_eigenvalue": rec.lowest_eigenvalue,
+            "fold_angle_deg": rec.fold_angle * 180 / math.pi}
 
 
 class _LinkageFile(_lib.Handle):

@@ -176,6 +176,8 @@ typedef struct path_state {
     double scale;        /* h |∂g_f/∂ᾱ| of the step (0 = unknown): its corrector's tolerance scale */
     int last_iterations; /* Newton iterations of the last step's corrector */
     double a0, e0, tau0; /* ᾱ, energy and torque of the last state checked for a jump (limit point) */
+    double lam_a, lam;   /* ᾱ and lowest-eigenvalue estimate of the last stable state (NAN: none) */
+    double fold;         /* the fold angle those estimates predict ahead (NAN: none; header note "Fold test") */
 } path_state;
 
 /* State of one deployment, shared by its steps. */
@@ -214,6 +216,8 @@ typedef struct deploy_run {
     int iter_cap;                      /* > 0: the corrector's iteration budget of a step that can still halve */
     double stiffness_volume;           /* Y V0 of the linkage (J): the energy scale of round-off */
     double *qp;                        /* n: adaptive stepping: the last step's predicted state */
+    double *mass, *ev, *ey;            /* n each: unit-density lumped mass, lowest-mode estimate, scratch */
+    bool have_ev;                      /* ev holds an estimate (else it is seeded) */
     bool predicted;                    /* ... whether that step made a prediction */
     cs_newton_report rep;
 } deploy_run;
@@ -444,6 +448,7 @@ static cs_status finish_step(deploy_run *r, double *q, int k, cs_status st, cs_d
     rec->status = st;
     if (st == CS_OK) {
         cs_status rs = record_state(r->lk, q, r->def, rec, err);
+        if (r->ps.lam_a == rec->alpha_bar) rec->lowest_eigenvalue = r->ps.lam, rec->fold_angle = r->ps.fold;
         if (rs != CS_OK) st = rec->status = rs;
         else if (rec->alpha_bar != r->ps.a0) check_jump(r, rec->alpha_bar, rec->energy, rec->torque, rec);
     } else {
@@ -509,6 +514,65 @@ static double next_angle(const deploy_run *r, double lo, double abar)
     return fabs(abar - a) <= 1e-12 * fabs(r->delta) ? abar : a;
 }
 
+/* Fold test (header note): inverse-iteration back-solves per estimate, and the relative change of
+ * the estimate that ends them. Warm-started from the last step's vector, 2–3 back-solves reach the
+ * tolerance where one mode is well below the others (near a fold); elsewhere the estimate is an
+ * upper bound of the lowest eigenvalue (a Rayleigh quotient), and an imprecise one does no harm:
+ * only falling estimates close to zero predict a fold. */
+enum { FOLD_ITERATIONS = 8, FOLD_LOOKAHEAD = 3 /* output steps */ };
+#define FOLD_RTOL 1e-4
+
+/* The lowest eigenvalue of H_ff v = λ M v at the converged, stable state q by inverse iteration with
+ * the solver's factorization there (r->ev: the vector, M-normalised). */
+static cs_status lowest_estimate(deploy_run *r, double *lambda, cs_error *err)
+{
+    const bool *fixed = cs_linkage_fixed(r->lk);
+    cs_status st = cs_linkage_lumped_mass(r->lk, true, r->mass, err);
+    if (st != CS_OK) return st;
+    if (!r->have_ev) { /* a fixed, deterministic start with components along every mode */
+        uint64_t s = 0x9E3779B97F4A7C15ull;
+        for (int64_t i = 0; i < r->n; ++i) {
+            s ^= s << 13, s ^= s >> 7, s ^= s << 17;
+            r->ev[i] = fixed[i] ? 0.0 : (double)(s >> 11) / 9007199254740992.0 - 0.5;
+        }
+        r->have_ev = true;
+    }
+    double lam = NAN;
+    for (int it = 0; it < FOLD_ITERATIONS; ++it) {
+        for (int64_t i = 0; i < r->n; ++i) r->ey[i] = fixed[i] ? 0.0 : r->mass[i] * r->ev[i];
+        if ((st = cs_newton_solve_last(r->solver, r->ey, r->y, err)) != CS_OK) return st;
+        double ymv = 0.0, ymy = 0.0;
+        for (int64_t i = 0; i < r->n; ++i)
+            if (!fixed[i]) ymv += r->y[i] * r->ey[i], ymy += r->y[i] * r->mass[i] * r->y[i];
+        if (!(ymy > 0) || !isfinite(ymy)) break;
+        double next = ymv / ymy, scale = 1.0 / sqrt(ymy);
+        for (int64_t i = 0; i < r->n; ++i) r->ev[i] = r->y[i] * scale;
+        bool done = fabs(next - lam) <= FOLD_RTOL * fabs(next);
+        lam = next;
+        if (done) break;
+    }
+    *lambda = lam;
+    return CS_OK;
+}
+
+/* After an accepted solver step to ᾱ = a: the lowest-eigenvalue estimate there (stable states) and
+ * the fold it predicts (header note "Fold test"). */
+static cs_status fold_monitor(deploy_run *r, double a, cs_error *err)
+{
+    double lam = NAN;
+    r->ps.fold = NAN;
+    if (r->ps.have_solve && r->ps.stable) {
+        cs_status st = lowest_estimate(r, &lam, err);
+        if (st != CS_OK) return st;
+    }
+    if (isfinite(lam) && lam > 0 && isfinite(r->ps.lam) && lam < r->ps.lam && a != r->ps.lam_a) {
+        double af = a + lam * lam * (a - r->ps.lam_a) / (r->ps.lam * r->ps.lam - lam * lam);
+        if ((af - a) * r->delta > 0 && fabs(af - a) <= FOLD_LOOKAHEAD * fabs(r->delta)) r->ps.fold = af;
+    }
+    r->ps.lam = lam, r->ps.lam_a = a;
+    return CS_OK;
+}
+
 /* From the converged state q to ᾱ = abar in solver steps. A step that stops at a critical point
  * from a stable state is retried at half the length, from that state, down to 1/2^CRITICAL_HALVINGS
  * of the output step (adaptive: down to r->h_crit), then reported (r->critical, q at the critical
@@ -562,6 +626,7 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
             continue;
         }
         ++rec->substeps;
+        if ((st = fold_monitor(r, a, err)) != CS_OK) return st;
         if (a == abar) return CS_OK;
         lo = a, hf = abar - lo;
     }
@@ -572,7 +637,7 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
 static cs_status run_step(deploy_run *r, double *q, int k, cs_deploy_step *rec, cs_error *err)
 {
     memset(rec, 0, sizeof *rec);
-    rec->critical_eigenvalue = rec->other_energy = NAN;
+    rec->critical_eigenvalue = rec->other_energy = rec->lowest_eigenvalue = rec->fold_angle = NAN;
     double t0 = cs_clock_seconds();
     if (r->psnap) csi_lk_snapshot_save(r->lk, r->psnap);
     cs_status st = advance(r, q, step_angle(r, k), rec, err);
@@ -846,7 +911,7 @@ static cs_status alloc_run(deploy_run *r, cs_error *err)
     int64_t n = r->n, ns = csi_lk_snapshot_size(r->lk), bs = r->def->branch_steps;
     bool eigen = r->def->branching == CS_DEPLOY_BRANCH_EIGEN;
     int64_t nj = cs_linkage_njoints(r->lk);
-    size_t nd = (size_t)(8 * n + ns) + (eigen ? (size_t)(6 * n + 4 * ns + nj + 2 * bs * (ns + n)) : 0);
+    size_t nd = (size_t)(11 * n + ns) + (eigen ? (size_t)(6 * n + 4 * ns + nj + 2 * bs * (ns + n)) : 0);
     double *w = cs_malloc(sizeof(double) * nd);
     cs_deploy_step *recs = eigen ? cs_malloc(sizeof *recs * 3 * (size_t)bs) : NULL;
     if (!w || (eigen && !recs)) {
@@ -855,9 +920,10 @@ static cs_status alloc_run(deploy_run *r, cs_error *err)
     }
     r->hint = w, r->col = w + n, r->y = w + 2 * n, r->bump = w + 3 * n, r->u = w + 4 * n, r->t = w + 5 * n;
     r->u1 = w + 6 * n, r->snap = w + 7 * n, r->qp = w + 7 * n + ns;
+    r->mass = w + 8 * n + ns, r->ev = w + 9 * n + ns, r->ey = w + 10 * n + ns;
     memset(r->hint, 0, sizeof(double) * (size_t)n);
     if (eigen) {
-        double *e = w + 8 * n + ns;
+        double *e = w + 11 * n + ns;
         r->v = e, r->qc = e + n, r->qt = e + 2 * n, r->side_q[0] = e + 3 * n, r->side_q[1] = e + 4 * n;
         r->csnap = e + 5 * n, r->side_snap[0] = e + 5 * n + ns, r->side_snap[1] = e + 5 * n + 2 * ns;
         r->psnap = e + 5 * n + 3 * ns, r->jd = e + 5 * n + 4 * ns, r->qk = e + 5 * n + 4 * ns + nj;
@@ -900,7 +966,7 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         memset(steps, 0, sizeof *steps * (size_t)K);
         for (int k = 0; k < K; ++k)
             steps[k].status = CS_NOT_CONVERGED, steps[k].max_von_mises = steps[k].critical_eigenvalue =
-                                                    steps[k].other_energy = NAN;
+                steps[k].other_energy = steps[k].lowest_eigenvalue = steps[k].fold_angle = NAN;
     }
     deploy_run r;
     memset(&r, 0, sizeof r);
@@ -913,6 +979,7 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
     const bool bump = def->branching == CS_DEPLOY_BRANCH_BUMP;
     r.amp = bump ? def->perturbation * (def->perturbation_relative ? r.diag : 1.0) : 0.0;
     r.ps.bumped = r.amp == 0;
+    r.ps.lam = r.ps.lam_a = r.ps.fold = NAN;
     /* Bump branching leaves saddles along the bump's side (up or down); without a bump the solver
      * stays on the symmetric branch and reports its instability instead of picking a side at random.
      * Eigen branching stops its correctors at critical points and takes the side there itself. */

@@ -46,9 +46,10 @@ python3 tests/cli/same_shape.py "$OUT/down/deployed.json" "$OUT/eigen/deployed.j
     python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) > 1e-2 else 1)" "$g"
 res $? "up and down: mirror copies (same shape, joints $g m apart)"
 # A limit point. lattice_rbf has two stable states at 75 deg: its 6-step deployment ends on 2.7158 J,
-# the 12-step fixed one on 2.7519 J. Deployed back to 87 deg, the upper branch folds at 85.9 deg and
+# the 12-step fixed one on 2.7519 J. Deployed back to 87 deg, the upper branch folds at 85.8 deg and
 # the state snaps through onto the lower one, releasing 1.83e-3 J (measured 0.00183108 J; the
-# adaptive steps locate the fold): reported on that step's line and in its CSV row only.
+# adaptive steps locate the fold; 0.025-degree fixed steps measure 0.00191839 J): reported on that
+# step's line and in its CSV row only.
 "$TOOL" deploy "$D" --stepping fixed --steps 12 -o "$OUT/upper" >"$OUT/upper.log" 2>&1
 "$TOOL" deploy "$OUT/upper/deployed.json" --angle 87 --steps 4 --stepping adaptive -o "$OUT/back" >"$OUT/back.log" 2>&1
 res $? "the upper branch deploys back to 87 deg"
@@ -63,6 +64,24 @@ print("    limit_point per step %s, energy released %.6g J" % (flags, rel))
 sys.exit(0 if flags == ['false', 'false', 'false', 'true'] and 1.7e-3 < rel < 2.0e-3 else 1)
 PY
 res $? "deployment.csv: the limit point and the energy released"
+# The fold test (deploy.h "Fold test"): deployed back from the upper branch in 1-degree fixed steps,
+# the lowest-eigenvalue estimates fall (23.2 at 76 deg to 10.5 at 85 deg) and the step at 85 deg
+# predicts the fold at 85.73 deg; 0.025-degree steps from 85 deg meet the critical point at
+# 85.80 deg (lowest eigenvalue -0.017, their predictions 85.750 ... 85.782 deg on the way).
+"$TOOL" deploy "$OUT/upper/deployed.json" --angle 87 --steps 12 --stepping fixed -o "$OUT/fold" >"$OUT/fold.log" 2>&1
+res $? "the upper branch deploys back to 87 deg in fixed steps"
+grep -q '^deploy: step 10/12: angle 85.0000 deg.*(fold ahead at 85\.[67][0-9]* deg' "$OUT/fold.log"
+res $? "the fold ahead is reported on the step before it"
+python3 - "$OUT/fold/deployment.csv" <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+lam = [float(r['lowest_eigenvalue']) for r in rows[1:11]]
+folds = [r['fold_angle_deg'] for r in rows[1:11]]
+print("    lowest eigenvalues %s, fold predicted at %s deg" % (" ".join("%.3g" % x for x in lam), folds[-1]))
+ok = all(b < a for a, b in zip(lam, lam[1:])) and all(f == '' for f in folds[:-1]) and 85.6 < float(folds[-1]) < 85.85
+sys.exit(0 if ok else 1)
+PY
+res $? "deployment.csv: falling lowest eigenvalues and the predicted fold angle"
 "$TOOL" deploy "$D" --branching sideways -o "$OUT/x" >"$OUT/x.log" 2>&1
 rc=$?; [ "$rc" = 2 ] && grep -q "option '--branching': 'sideways' is not 'eigen' or 'bump'" "$OUT/x.log"
 res $? "--branching sideways: usage error (exit $rc)"
