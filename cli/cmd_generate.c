@@ -371,10 +371,7 @@ static int64_t cs_gen_rotations(const cs_gen_args *a, const cs_layout *L)
 static double cs_gen_side(const cs_gen_args *a, const cs_layout *L)
 {
     if (!a->used[O_DUP] && !a->used[O_DDOWN]) return 0;
-    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-    for (int64_t i = 0; i < L->nnodes; ++i)
-        for (int c = 0; c < 2; ++c) lo[c] = fmin(lo[c], L->xy[2 * i + c]), hi[c] = fmax(hi[c], L->xy[2 * i + c]);
-    double p = 1e-3 * hypot(hi[0] - lo[0], hi[1] - lo[1]);
+    double p = CS_SIDE_BUMP * cs_xy_bounds(L->nnodes, L->xy, 2, NULL, NULL);
     return a->used[O_DUP] ? p : -p;
 }
 

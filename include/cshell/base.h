@@ -50,6 +50,9 @@ cs_status cs_error_set(cs_error *err, cs_status status, const char *fmt, ...)
 const char *cs_status_name(cs_status status);
 /* True when every entry of v[0..n) is finite. */
 bool cs_all_finite(const double *v, size_t n);
+/* The xy bounding box of n points (x, y) = (p[k stride], p[k stride + 1]) into lo and hi (either may
+ * be NULL); returns its diagonal (0 without points). */
+double cs_xy_bounds(int64_t n, const double *p, int64_t stride, double lo[2], double hi[2]);
 
 /* ---- Strict text to numbers (options, edit specs): the whole text must be the number ---- */
 

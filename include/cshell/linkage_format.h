@@ -97,8 +97,10 @@ const cs_section *cs_linkage_file_section(const cs_linkage_file *f);
 /* Deployment defaults. */
 cs_linkage_deployment cs_linkage_file_deployment(const cs_linkage_file *f);
 /* The bump that buckles the file's linkage to a side (direction +1 up, −1 down; 0: the file's own,
- * possibly 0): the file's perturbation with that sign, or 1/1000 of its joints' xy diagonal (m). */
+ * possibly 0): the file's perturbation with that sign, or CS_SIDE_BUMP of its joints' xy diagonal (m). */
 double cs_linkage_file_perturbation(const cs_linkage_file *f, int direction);
+/* The bump that picks a buckling side where none is stored: this fraction of the layout's xy diagonal. */
+#define CS_SIDE_BUMP 1e-3
 /* True when the file has a saved state. */
 bool cs_linkage_file_has_state(const cs_linkage_file *f);
 

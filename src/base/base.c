@@ -69,6 +69,16 @@ bool cs_all_finite(const double *v, size_t n)
     return true;
 }
 
+double cs_xy_bounds(int64_t n, const double *p, int64_t stride, double lo[2], double hi[2])
+{
+    double l[2] = {INFINITY, INFINITY}, h[2] = {-INFINITY, -INFINITY};
+    for (int64_t k = 0; k < n; ++k)
+        for (int c = 0; c < 2; ++c) l[c] = fmin(l[c], p[k * stride + c]), h[c] = fmax(h[c], p[k * stride + c]);
+    if (lo) lo[0] = l[0], lo[1] = l[1];
+    if (hi) hi[0] = h[0], hi[1] = h[1];
+    return n > 0 ? hypot(h[0] - l[0], h[1] - l[1]) : 0.0;
+}
+
 const char *cs_version(void) { return "0.1.0"; }
 
 double cs_clock_seconds(void)

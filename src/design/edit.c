@@ -46,9 +46,8 @@ void cs_edit_free(cs_edit *e)
  * sphere over the layout, so that rotating it bends the whole layout alike). */
 static cs_mobius_def mobius_resolve(const cs_layout *L, const cs_edit_mobius *m)
 {
-    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-    for (int64_t i = 0; i < L->nnodes; ++i)
-        for (int c = 0; c < 2; ++c) lo[c] = fmin(lo[c], L->xy[2 * i + c]), hi[c] = fmax(hi[c], L->xy[2 * i + c]);
+    double lo[2], hi[2];
+    cs_xy_bounds(L->nnodes, L->xy, 2, lo, hi);
     cs_mobius_def d = cs_mobius_def_default();
     d.centre[0] = isnan(m->cx) ? 0.5 * (lo[0] + hi[0]) : m->cx;
     d.centre[1] = isnan(m->cy) ? 0.5 * (lo[1] + hi[1]) : m->cy;

@@ -67,11 +67,7 @@ double cs_linkage_file_perturbation(const cs_linkage_file *f, int direction)
     if (direction == 0) return p;
     if (p == 0) {
         const cs_linkage_def *d = cs_linkage_file_def(f);
-        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-        for (int64_t j = 0; j < d->njoints; ++j)
-            for (int c = 0; c < 2; ++c)
-                lo[c] = fmin(lo[c], d->joint_positions[3 * j + c]), hi[c] = fmax(hi[c], d->joint_positions[3 * j + c]);
-        p = 1e-3 * hypot(hi[0] - lo[0], hi[1] - lo[1]);
+        p = CS_SIDE_BUMP * cs_xy_bounds(d->njoints, d->joint_positions, 3, NULL, NULL);
     }
     return direction > 0 ? fabs(p) : -fabs(p);
 }

@@ -117,10 +117,7 @@ static void to_scaled(const cs_design_optimizer *o, const double *q, double alph
 static cs_status make_scales(cs_design_optimizer *o, cs_error *err)
 {
     int64_t nn = cs_design_nnodes(o->d), k = cs_design_control_points(o->d);
-    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-    for (int64_t i = 0; i < nn; ++i)
-        for (int c = 0; c < 2; ++c) lo[c] = fmin(lo[c], o->q0[2 * i + c]), hi[c] = fmax(hi[c], o->q0[2 * i + c]);
-    double L = hypot(hi[0] - lo[0], hi[1] - lo[1]);
+    double L = cs_xy_bounds(nn, o->q0, 2, NULL, NULL);
     if (!(L > 0 && isfinite(L))) return cs_error_set(err, CS_ERR_INVALID, "design optimization: the nodes span no length");
     double *sq = o->hq; /* the scales of q, then those of the optimized variables */
     for (int64_t i = 0; i < 2 * nn; ++i) sq[i] = L;
