@@ -381,6 +381,8 @@ static bool has_pin(const cs_linkage *lk)
  * every step pull it across to the target with a stiffness of 1e-5, which the first steps' Newton
  * solves crawl through (or fail: a 132-joint lattice below a dome, 1000 iterations at the flat
  * angle). Without a pin the attraction, scaled for the flat joints, holds it from the start. */
+enum { START_ITERATIONS = 200 };
+
 static cs_status start(cs_design_opt *o, double alpha, cs_error *err)
 {
     double *q = o->x;
@@ -410,7 +412,13 @@ static cs_status start(cs_design_opt *o, double alpha, cs_error *err)
     cs_model model = cs_linkage_model(o->lk);
     if (!(o->newton = cs_newton_create(&model, cs_linkage_fixed(o->lk), &o->def.newton, err)))
         return err ? err->status : CS_ERR_NOMEM;
-    if ((st = solve(o, q, NULL, err)) != CS_OK) return st;
+    /* the start equilibrium is no trial: it has the budget of a deployment step's corrector, not the
+     * trials' (a 4 x 4 inverse-design grid needed more than 30 iterations here) */
+    int budget = o->def.newton.max_iter;
+    o->def.newton.max_iter = budget > START_ITERATIONS ? budget : START_ITERATIONS;
+    st = solve(o, q, NULL, err);
+    o->def.newton.max_iter = budget;
+    if (st != CS_OK) return st;
     o->E0 = elastic_energy(o, err, &st);
     if (st == CS_OK && !(o->E0 > 0))
         st = cs_error_set(err, CS_ERR_INVALID, "design optimization: the start state has no elastic energy (%g J): "
