@@ -42,7 +42,7 @@ static const char cs_optimize_help[] =
     "                          scaled variables (default 1e-6: a micrometre on a metre; 0 = off)\n"
     "      --equilibrium-iterations N\n"
     "                          Newton iterations a trial design's equilibrium may take before the\n"
-    "                          trial counts as failed and its step is shortened (default 30)\n"
+    "                          trial counts as failed and its step is shortened (default 200)\n"
     "      --resume            continue the run saved in OUTDIR/checkpoint.bin (Newton-CG)\n"
     "      --method M          newton-cg (default), ipopt or slsqp\n"
     "      --hvp               Newton-CG on the exact Hessian-vector products of J (Gauss-Newton in\n"

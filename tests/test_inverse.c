@@ -306,8 +306,8 @@ static void inverse_round_trip(void **state)
     printf("    round trip: fit error %.2f %%, known deployment max %.2f %%; flattened and deployed: max %.2f %%, rms %.2f %% "
            "of the diagonal %.3f m\n", 100 * fit_err / diag, 100 * kmax / diag, 100 * dmax / diag, 100 * rms / diag, diag);
     /* measured: the known design lies within 0.25 % of the fit; the flattened one deploys to 7.4 %
-     * max, 2.8 % rms before optimization, 4.5 % and 1.6 % after 20 iterations, 3.02 % and 1.22 %
-     * after 60 (2.98 % and 1.12 % with a budget of 200 Newton iterations per trial) */
+     * max, 2.8 % rms before optimization, 4.5 % and 1.6 % after 20 iterations, 2.98 % and 1.12 %
+     * after 60 */
     assert_true(dmax < 0.035 * diag);
     assert_true(rms < 0.013 * diag);
     assert_true(kmax < 0.004 * diag);

@@ -25,11 +25,11 @@ cs_design_opt_def cs_design_opt_def_default(void)
      * upward shape for either sign. */
     d.deploy.branching = CS_DEPLOY_BRANCH_BUMP;
     d.newton = cs_newton_def_default();
-    /* A trial design whose equilibrium has not converged in 30 iterations counts as failed (the
-     * optimizer shortens its step): accepted trials take 10–15 warm-started iterations, and on the
-     * 132-joint benchmark a budget of 200 spent half the run's time in trials that failed anyway
-     * (docs/optimize.md "Equilibrium budget"). */
-    d.newton.max_iter = 30;
+    /* A trial design whose equilibrium has not converged in 200 iterations counts as failed (the
+     * optimizer shortens its step). Accepted trials take 10–15 warm-started iterations; a budget of
+     * 30 halves the 132-joint benchmark's time but stalls the inverse design of examples/inverse/
+     * bumps.json (docs/optimize.md "Equilibrium budget"). */
+    d.newton.max_iter = 200;
     return d;
 }
 
@@ -412,8 +412,8 @@ static cs_status start(cs_design_opt *o, double alpha, cs_error *err)
     cs_model model = cs_linkage_model(o->lk);
     if (!(o->newton = cs_newton_create(&model, cs_linkage_fixed(o->lk), &o->def.newton, err)))
         return err ? err->status : CS_ERR_NOMEM;
-    /* the start equilibrium is no trial: it has the budget of a deployment step's corrector, not the
-     * trials' (a 4 x 4 inverse-design grid needed more than 30 iterations here) */
+    /* the start equilibrium is no trial: it keeps at least the default budget when the trials get a
+     * smaller one (a 4 x 4 inverse-design grid needed more than 30 iterations here) */
     int budget = o->def.newton.max_iter;
     o->def.newton.max_iter = budget > START_ITERATIONS ? budget : START_ITERATIONS;
     st = solve(o, q, NULL, err);
