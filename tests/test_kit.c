@@ -431,6 +431,128 @@ static void kit_projection_gradient_matches_finite_differences(void **state)
     assert_non_null(strstr(err.message, "end part"));
 }
 
+/* ---------------------------------------------------------------------------------- */
+/* Kit optimization */
+
+#define KIT_DATA "tests/data/kit/"
+
+/* A design with its rationalization and its preservation energy against its curved deployed joints. */
+typedef struct kit_design_fixture {
+    design_fixture f;
+    cs_kit_rational *r;
+    cs_kit_preserve *pv;
+} kit_design_fixture;
+
+static void kit_design_load(kit_design_fixture *k, const char *path)
+{
+    load_design(&k->f, path);
+    k->r = rationalize(&k->f, 1e3);
+    cs_error err;
+    cs_linkage *curved = cs_linkage_file_create(k->f.lf, &err);
+    if (!curved) fail_msg("%s", err.message);
+    deploy_as_file(&k->f, curved);
+    int64_t nj = cs_linkage_njoints(curved);
+    double *target = cs_malloc(sizeof(double) * 3 * (size_t)nj);
+    for (int64_t j = 0; j < nj; ++j)
+        memcpy(target + 3 * j, cs_linkage_state(curved) + cs_linkage_joint_var(curved, j) + CS_LINKAGE_P,
+               sizeof(double) * 3);
+    cs_kit_preserve_def def = cs_kit_preserve_def_default();
+    cs_linkage_deployment dep = cs_linkage_file_deployment(k->f.lf);
+    def.deploy.target_angle = dep.angle, def.deploy.steps = dep.steps, def.deploy.perturbation = dep.perturbation;
+    k->pv = cs_kit_preserve_create(k->r, target, &def, &err);
+    if (!k->pv) fail_msg("cs_kit_preserve_create: %s", err.message);
+    cs_free(target);
+    cs_linkage_destroy(&curved);
+}
+
+static void kit_design_free(kit_design_fixture *k)
+{
+    cs_kit_preserve_destroy(&k->pv);
+    cs_kit_rational_destroy(&k->r);
+    free_design(&k->f);
+}
+
+/* Central differences of f along d at x (n entries; h the step), every value a full solve. */
+typedef cs_status (*kit_fn)(void *ctx, const double *x, double *f);
+
+static double central(kit_fn fn, void *ctx, const double *x, const double *d, int64_t n, double h)
+{
+    double *y = cs_malloc(sizeof(double) * (size_t)n), fp = 0, fm = 0;
+    for (int64_t i = 0; i < n; ++i) y[i] = x[i] + h * d[i];
+    assert_int_equal(fn(ctx, y, &fp), CS_OK);
+    for (int64_t i = 0; i < n; ++i) y[i] = x[i] - h * d[i];
+    assert_int_equal(fn(ctx, y, &fm), CS_OK);
+    cs_free(y);
+    return (fp - fm) / (2 * h);
+}
+
+static cs_status preserve_fn(void *ctx, const double *x, double *f)
+{
+    cs_kit_preserve_eval ev;
+    cs_error err;
+    cs_status st = cs_kit_preserve_evaluate(ctx, x, &ev, NULL, &err);
+    *f = ev.F;
+    return st;
+}
+
+/* q̃ of a rationalization moved off its start: lengths × (1 ± 2 %), angles × (1 ± 3 %), so that the
+ * rest state is pre-stressed and the deployed joints leave the target. */
+static void perturbed_q(cs_kit_rational *r, cs_test_rng *rng, double *q)
+{
+    const cs_kit_element *el = cs_kit_rational_elements(r);
+    memcpy(q, cs_kit_rational_q0(r), sizeof(double) * (size_t)cs_kit_rational_nvars(r));
+    for (int64_t i = 0; i < cs_kit_rational_nelements(r); ++i)
+        for (int a = 0; a < cs_kit_kind_size(el[i].kind); ++a)
+            q[el[i].var + a] *= 1 + cs_test_uniform(rng, -1, 1) * (el[i].kind == CS_KIT_ANGULAR ? 0.03 : 0.02);
+}
+
+/* dF/dq̃ of one design (adjoint through x_r and x_d, the corner angles through κ̄) against central
+ * differences of full solves from the same warm start, along a random direction and along one
+ * length and one corner angle alone. */
+static void kit_preserve_gradient_matches_finite_differences(void **state)
+{
+    (void)state;
+    kit_design_fixture k;
+    kit_design_load(&k, KIT_DATA "lattice_mobius35.json");
+    int64_t nv = cs_kit_rational_nvars(k.r);
+    double *q = cs_malloc(sizeof(double) * (size_t)nv), *g = cs_malloc(sizeof(double) * (size_t)nv),
+           *d = cs_malloc(sizeof(double) * (size_t)nv);
+    cs_test_rng rng = {11};
+    perturbed_q(k.r, &rng, q);
+    cs_kit_preserve_follow(k.pv, false);
+    cs_kit_preserve_eval ev0, ev;
+    cs_error err;
+    assert_int_equal(cs_kit_preserve_evaluate(k.pv, cs_kit_rational_q0(k.r), &ev0, NULL, &err), CS_OK);
+    assert_int_equal(cs_kit_preserve_evaluate(k.pv, q, &ev, g, &err), CS_OK);
+    printf("    start: F %.6g (energy %.6g, target %.6g, deviation %.3g %%); perturbed: F %.6g (rest %.3g J, "
+           "deviation %.3g %%)\n", ev0.F, ev0.energy_term, ev0.target_term, 100 * ev0.deviation, ev.F, ev.rest_energy,
+           100 * ev.deviation);
+    assert_true(ev.rest_energy > 1e-6 * ev.energy && ev.deviation > ev0.deviation);
+    double lrho = 0.04, an = 0;
+    for (int64_t i = 0; i < nv; ++i) d[i] = cs_test_uniform(&rng, -1, 1), an += g[i] * d[i];
+    const cs_kit_element *el = cs_kit_rational_elements(k.r);
+    for (int64_t i = 0; i < cs_kit_rational_nelements(k.r); ++i)
+        if (el[i].kind != CS_KIT_ANGULAR) d[el[i].var] *= lrho, d[el[i].var + cs_kit_kind_size(el[i].kind) - 1] *= lrho;
+    an = 0;
+    for (int64_t i = 0; i < nv; ++i) an += g[i] * d[i];
+    /* the error falls as h² down to h = 1e-7 (1.4e-2, 1.4e-4, 1.4e-6, 3.2e-8, 3.5e-9 for h = 1e-3 .. 1e-7):
+     * truncation, not the gradient */
+    double fd = central(preserve_fn, k.pv, q, d, nv, 1e-7);
+    CS_CHECK_REL("dF/dq~ (random direction) vs central differences", fabs(an - fd) / fabs(fd), 2e-8);
+    int64_t il = el[0].var, ia = el[cs_kit_rational_nelements(k.r) - 1].var;
+    int64_t idx[2] = {il, ia};
+    static const char *const labels[2] = {"dF/d(one length) vs central differences", "dF/d(one corner angle) vs central differences"};
+    for (int t = 0; t < 2; ++t) {
+        memset(d, 0, sizeof(double) * (size_t)nv);
+        d[idx[t]] = t == 0 ? lrho : 1;
+        /* one length: 3.7e-7, 6.4e-8, 1.9e-7 for h = 1e-5, 1e-6, 1e-7 (truncation, then round-off) */
+        fd = central(preserve_fn, k.pv, q, d, nv, 1e-6);
+        CS_CHECK_REL(labels[t], fabs(g[idx[t]] * d[idx[t]] - fd) / fabs(fd), 2e-7);
+    }
+    cs_free(q), cs_free(g), cs_free(d);
+    kit_design_free(&k);
+}
+
 int test_kit_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -442,6 +564,7 @@ int test_kit_run(void)
         cmocka_unit_test(kit_projection_mirrored_inputs_are_exact),
         cmocka_unit_test(kit_projection_parts_respect_element_bounds),
         cmocka_unit_test(kit_projection_gradient_matches_finite_differences),
+        cmocka_unit_test(kit_preserve_gradient_matches_finite_differences),
     };
     return cmocka_run_group_tests_name("kit", tests, NULL, NULL);
 }

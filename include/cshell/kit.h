@@ -60,8 +60,10 @@
 #define CSHELL_KIT_H
 
 #include "cshell/base.h"
+#include "cshell/deploy.h"
 #include "cshell/linkage.h"
 #include "cshell/newton.h"
+#include "cshell/optimizer.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -186,12 +188,170 @@ const int64_t *cs_kit_projection_assignment(const cs_kit_projection *pr);
 const bool *cs_kit_projection_mirrored(const cs_kit_projection *pr);
 /* The length scale l_ρ in use (m). */
 double cs_kit_projection_length_scale(const cs_kit_projection *pr);
+/* Parts of a kind (the def's nparts). */
+int64_t cs_kit_projection_nparts(const cs_kit_projection *pr, cs_kit_kind kind);
 /* P̃ after each half-step (initialization, then every assignment and every update) of the last
  * solve (owned by pr; *n entries). */
 const double *cs_kit_projection_history(const cs_kit_projection *pr, int64_t *n);
 /* q̃ with every element replaced by its assigned part (mirrored as used): the design realised by
  * the kit (out: nvars entries; entries outside the elements copied from qt). */
 void cs_kit_projection_apply(const cs_kit_projection *pr, const double *qt, double *out);
+/* Re-run the alternating updates at q̃ from the kept assignment (no new initialization; orientations
+ * re-taken from q̃), for the assignment between optimization iterations (cs_kit_opt); *changed (may
+ * be NULL) counts the assignments and orientations that changed. Returns like
+ * cs_kit_projection_solve. */
+cs_status cs_kit_projection_refine(cs_kit_projection *pr, const double *qt, double *P, int64_t *changed,
+                                   cs_error *err);
+/* Number of part values: every kind's parts × their size, linear parts first, then end, then angular
+ * (the layout of the part vector v below). */
+int64_t cs_kit_projection_nvalues(const cs_kit_projection *pr);
+/* The parts as one vector v (m and rad). */
+void cs_kit_projection_values(const cs_kit_projection *pr, double *v);
+/* Replace the parts by v (the assignment and orientations kept); CS_ERR_INVALID for a non-finite
+ * value or a non-positive length, or before the first solve. */
+cs_status cs_kit_projection_set_values(cs_kit_projection *pr, const double *v, cs_error *err);
+/* cs_kit_projection_apply with the parts v instead of the kept ones (thesis eq. 5.13: the elements'
+ * parameters as functions of the parts at a fixed assignment). */
+void cs_kit_projection_realize(const cs_kit_projection *pr, const double *v, const double *qt, double *out);
+/* gv = (∂out/∂v)ᵀ g of cs_kit_projection_realize (g: nvars entries; gv overwritten, nvalues entries):
+ * every element's gradient summed into its part, mirrored back where it uses the part mirrored. */
+void cs_kit_projection_realize_vjp(const cs_kit_projection *pr, const double *g, double *gv);
+
+/* ---------------------------------------------------------------------------------- */
+/* Kit optimization (thesis §5.7, eq. 5.10–5.13, Appendix B.1–B.2; docs/kit.md).
+ *
+ * Design note (design preservation energy, eq. 5.10). For one rationalized design at q̃, x_r is its
+ * rest (assembly) equilibrium and x_d its deployed equilibrium at the same rest quantities r(q̃),
+ * ᾱ held at the deployed angle:
+ *   F(q̃) = (E(x_r) + E(x_d)) / E0 + w_T T(x_d),   T = (1 / (2 n_j l0²)) Σ_j ‖x_j − x̂_j‖²,
+ * x̂_j the original (curved) design's deployed joints, l0 their bounding-box diagonal, E0 the
+ * deployed energy of the rationalized design at its initial q̃. Both terms are scale-free as
+ * Appendix B.2 asks (E ∝ Y V0, so E/E0 = (E/Y V0)/(E0/Y V0); T by the squared diagonal), and E0
+ * puts the energy term at 1 at the start, as `cshell optimize` does (docs/optimize.md).
+ * Adjoint (Appendix B.1). Both equilibria solve ∇_f E(x, r(q̃)) = 0 over the same free variables,
+ * their fixed ones (the pin, ᾱ) constants, so each is a function of r alone (x_d does not depend on
+ * x_r, which only chose its branch through the warm start) and
+ *   dF/dr = Σ_{s = r, d} [ ∂F/∂r|_{x_s} − λ_sᵀ ∂²E/∂x_f∂r (x_s) ],   H_s λ_s = ∂F/∂x_f (x_s),
+ * with H_s the reduced Hessian each solve factored; at x_r, ∂F/∂x_f = ∇_f E/E0 is the solve's
+ * residual, so λ_r is of the order of the tolerance (computed all the same). Then
+ * dF/dq̃ = (∂r/∂q̃)ᵀ dF/dr (cs_kit_rational_rest_vjp): the lengths through the edges' rest lengths,
+ * the rigid corners' angles through the corner's rest curvature κ̄ = 2 tan(θ/2) (a corner's angle is
+ * a rest quantity here, design note above, where the thesis fixes it as a Dirichlet value).
+ * Warm starts: each evaluation starts from the last successful evaluation's x_r and x_d (or from the
+ * start's when cs_kit_preserve_follow is off: every evaluation then a full solve from the same
+ * states, for finite differences); a failed or unstable solve changes no warm start. */
+
+/* How to measure design preservation. */
+typedef struct cs_kit_preserve_def {
+    double w_target;      /* w_T; default 1e4 (a 1 % rms deviation of the diagonal costs 0.5, half the
+                             start's energy term) */
+    cs_deploy_def deploy; /* the start deployment from x_r (target_angle required, in (0, π)); default
+                             cs_deploy_def_default() */
+} cs_kit_preserve_def;
+
+/* Defaults (documented per field above). */
+cs_kit_preserve_def cs_kit_preserve_def_default(void);
+
+/* What one evaluation measured. */
+typedef struct cs_kit_preserve_eval {
+    double F;              /* energy_term + target_term */
+    double energy_term;    /* (E(x_r) + E(x_d)) / E0 */
+    double target_term;    /* w_T T */
+    double rest_energy;    /* E(x_r) (J) */
+    double energy;         /* E(x_d) (J) */
+    double deviation;      /* rms joint distance to the target over l0, √(2T) */
+    int newton_iterations; /* of both solves */
+} cs_kit_preserve_eval;
+
+typedef struct cs_kit_preserve cs_kit_preserve;
+
+/* F of rationalized design r (borrowed; its linkage at the layout, as created) against target (3 n_j
+ * deployed joint positions, copied): solves x_r at r's initial q̃, deploys it as def says to x_d,
+ * sets E0 and l0. CS_ERR_INVALID for a start without energy or a target of no extent; the solves'
+ * statuses. */
+cs_kit_preserve *cs_kit_preserve_create(cs_kit_rational *r, const double *target, const cs_kit_preserve_def *def,
+                                        cs_error *err);
+/* Free and null. */
+void cs_kit_preserve_destroy(cs_kit_preserve **pv);
+/* F at q̃ (r's nvars entries), ev (may be NULL) its terms, and when grad is not NULL dF/dq̃ (nvars
+ * entries, overwritten) by the adjoint (design note). CS_NOT_CONVERGED (nothing kept) when a solve
+ * fails or ends unstable; CS_ERR_INVALID for a q̃ the rationalization refuses. */
+cs_status cs_kit_preserve_evaluate(cs_kit_preserve *pv, const double *qt, cs_kit_preserve_eval *ev, double *grad,
+                                   cs_error *err);
+/* Whether evaluations start from the last successful one's equilibria (default) or the start's. */
+void cs_kit_preserve_follow(cs_kit_preserve *pv, bool follow);
+/* E0 (J), l0 (m) and the rationalized design. */
+double cs_kit_preserve_energy0(const cs_kit_preserve *pv);
+double cs_kit_preserve_length(const cs_kit_preserve *pv);
+cs_kit_rational *cs_kit_preserve_rational(const cs_kit_preserve *pv);
+/* Put the linkage at the last successful evaluation's rest parameters and x_r (deployed false) or
+ * x_d (true). */
+cs_status cs_kit_preserve_restore(cs_kit_preserve *pv, bool deployed, cs_error *err);
+
+/* Design note (the two stages, eq. 5.12–5.13). Stage 1 minimizes
+ *   J(q̃) = Σ_designs F(q̃) + P̃(q̃)   (P̃ with the projection's weight w_c as w_P)
+ * over every design's q̃ (concatenated in design order, the projection built on the same
+ * concatenation) within bounds shared by each kind (Appendix B.3): lengths in [l_lo, l_hi], angles
+ * in [−θ_hi, θ_hi]; defaults l_lo = min(l_min, max(l_min / 2, 1.05 × the largest half joint edge)),
+ * l_hi = 2 l_max, θ_hi = min(0.95 π, 2 max|θ| + 0.1) over the start's elements. The optimizer
+ * (cs_opt_minimize, Newton–CG on its L-BFGS model, bounds by projection) sees q̃ in units of l_ρ
+ * (lengths) and radians, and P̃ at a fixed assignment, a smooth function with the gradient of
+ * cs_kit_projection_fixed. The assignment is re-computed between iterations (at every accepted
+ * iterate, cs_kit_projection_refine from the kept one); when it changes, the run restarts from that
+ * iterate: the optimizer's stored objective and its L-BFGS pairs belong to the old assignment, and
+ * re-assigning within an evaluation would make J jump between trial points of one step. Stage 2
+ * fixes the assignment and orientations and minimizes Σ_designs F over the part values v
+ * (cs_kit_projection_realize: every element its part's, mirrored where assigned mirrored), in the
+ * same bounds (angles in [0, θ_hi]); dJ/dv = (∂q̃/∂v)ᵀ dJ/dq̃ (cs_kit_projection_realize_vjp). */
+
+/* One row of a stage's progress: an accepted iterate (iteration 0: the start). */
+typedef struct cs_kit_opt_row {
+    int stage;           /* 1 or 2 */
+    int64_t iteration;   /* in the stage, over its restarts */
+    double J, F, P;      /* objective, Σ F, P̃ (0 in stage 2); F, P NAN after a rejected step */
+    double step;         /* norm of the step in the optimizer's units (0: rejected) */
+    int64_t evaluations; /* of J in the stage */
+    int64_t reassigned;  /* stage 1: assignments and orientations changed after this iteration */
+    double seconds;      /* since the stage started */
+} cs_kit_opt_row;
+
+/* Options of the stages. */
+typedef struct cs_kit_opt_def {
+    cs_opt_def optimizer; /* default cs_opt_def_default() with Newton–CG, gtol 1e-7, ftol_rel 1e-7 over 5
+                             iterations and radius0 0.05; max_iterations is each stage's argument */
+    double length_min, length_max, angle_max; /* bounds (m, m, rad); 0 = the defaults (design note) */
+    bool (*on_iteration)(void *ctx, const cs_kit_opt_row *row); /* after each iteration; false stops */
+    void *ctx;
+} cs_kit_opt_def;
+
+/* Defaults (documented per field above). */
+cs_kit_opt_def cs_kit_opt_def_default(void);
+
+typedef struct cs_kit_opt cs_kit_opt;
+
+/* The stages for ndesigns designs (borrowed) and the projection pr (borrowed, solved on their
+ * concatenated q̃; its assignment is the start's) at q̃ (copied: the bounds' reference). */
+cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_kit_projection *pr,
+                              const double *qt, const cs_kit_opt_def *def, cs_error *err);
+/* Free and null. */
+void cs_kit_opt_destroy(cs_kit_opt **o);
+/* Size of the concatenated q̃; its bounds and the part values' (lo, hi may be NULL). */
+int64_t cs_kit_opt_nvars(const cs_kit_opt *o);
+void cs_kit_opt_bounds(const cs_kit_opt *o, double *lo, double *hi);
+void cs_kit_opt_value_bounds(const cs_kit_opt *o, double *lo, double *hi);
+/* cs_kit_preserve_follow on every design. */
+void cs_kit_opt_follow(cs_kit_opt *o, bool follow);
+/* Stage 1's J at q̃ with its terms (F, P may be NULL) and gradient (grad may be NULL; nvars entries). */
+cs_status cs_kit_opt_stage1_eval(cs_kit_opt *o, const double *qt, double *J, double *F, double *P, double *grad,
+                                 cs_error *err);
+/* Stage 2's J = Σ F at the part values v, gradient (may be NULL; nvalues entries). */
+cs_status cs_kit_opt_stage2_eval(cs_kit_opt *o, const double *v, double *J, double *grad, cs_error *err);
+/* Stage 1 from q̃ (in/out: the best iterate) for at most max_iterations iterations; the projection
+ * is left refined at the result. Returns like cs_opt_minimize (report may be NULL). */
+cs_status cs_kit_opt_stage1(cs_kit_opt *o, double *qt, int64_t max_iterations, cs_opt_report *rep, cs_error *err);
+/* Stage 2 from the part values v (in/out); the projection's parts are set to the result. */
+cs_status cs_kit_opt_stage2(cs_kit_opt *o, double *values, int64_t max_iterations, cs_opt_report *rep,
+                            cs_error *err);
 
 #ifdef __cplusplus
 }

@@ -363,6 +363,7 @@ const double *cs_kit_projection_parts(const cs_kit_projection *pr, cs_kit_kind k
 const int64_t *cs_kit_projection_assignment(const cs_kit_projection *pr) { return pr->assign; }
 const bool *cs_kit_projection_mirrored(const cs_kit_projection *pr) { return pr->mirror; }
 double cs_kit_projection_length_scale(const cs_kit_projection *pr) { return pr->lrho; }
+int64_t cs_kit_projection_nparts(const cs_kit_projection *pr, cs_kit_kind kind) { return pr->def.nparts[kind]; }
 
 const double *cs_kit_projection_history(const cs_kit_projection *pr, int64_t *n)
 {
@@ -370,15 +371,120 @@ const double *cs_kit_projection_history(const cs_kit_projection *pr, int64_t *n)
     return pr->hist;
 }
 
-void cs_kit_projection_apply(const cs_kit_projection *pr, const double *qt, double *out)
+/* out = q̃ with every element replaced by its part from parts (per kind, in m and rad), mirrored as
+ * used. */
+static void realize_with(const cs_kit_projection *pr, const double *const parts[CS_KIT_NKINDS], const double *qt,
+                         double *out)
 {
     if (out != qt) memcpy(out, qt, sizeof(double) * (size_t)pr->nvars);
     for (int64_t i = 0; i < pr->nel; ++i) {
         const cs_kit_element *e = &pr->el[i];
         int d = cs_kit_kind_size(e->kind);
-        const double *part = pr->parts[e->kind] + d * pr->assign[i];
+        const double *part = parts[e->kind] + d * pr->assign[i];
         if (e->kind == CS_KIT_ANGULAR) out[e->var] = pr->mirror[i] ? -part[0] : part[0];
         else
             for (int a = 0; a < d; ++a) out[e->var + (pr->mirror[i] ? 1 - a : a)] = part[a];
     }
+}
+
+void cs_kit_projection_apply(const cs_kit_projection *pr, const double *qt, double *out)
+{
+    const double *parts[CS_KIT_NKINDS] = {pr->parts[0], pr->parts[1], pr->parts[2]};
+    realize_with(pr, parts, qt, out);
+}
+
+int64_t cs_kit_projection_nvalues(const cs_kit_projection *pr)
+{
+    int64_t n = 0;
+    for (int k = 0; k < CS_KIT_NKINDS; ++k) n += pr->def.nparts[k] * cs_kit_kind_size((cs_kit_kind)k);
+    return n;
+}
+
+/* The parts of every kind inside one vector of cs_kit_projection_nvalues entries. */
+static void split_values(const cs_kit_projection *pr, const double *v, const double *parts[CS_KIT_NKINDS])
+{
+    for (int k = 0; k < CS_KIT_NKINDS; ++k) {
+        parts[k] = v;
+        v += pr->def.nparts[k] * cs_kit_kind_size((cs_kit_kind)k);
+    }
+}
+
+void cs_kit_projection_values(const cs_kit_projection *pr, double *v)
+{
+    for (int k = 0; k < CS_KIT_NKINDS; ++k) {
+        int64_t n = pr->def.nparts[k] * cs_kit_kind_size((cs_kit_kind)k);
+        memcpy(v, pr->parts[k], sizeof(double) * (size_t)n);
+        v += n;
+    }
+}
+
+cs_status cs_kit_projection_set_values(cs_kit_projection *pr, const double *v, cs_error *err)
+{
+    CS_ASSERT(pr && v);
+    const double *parts[CS_KIT_NKINDS];
+    split_values(pr, v, parts);
+    for (int k = 0; k < CS_KIT_NKINDS; ++k)
+        for (int64_t a = 0; a < pr->def.nparts[k] * cs_kit_kind_size((cs_kit_kind)k); ++a)
+            if (!isfinite(parts[k][a]) || (k != CS_KIT_ANGULAR && !(parts[k][a] > 0)))
+                return cs_error_set(err, CS_ERR_INVALID, "kit projection: part value %lld of kind %d = %.17g is %s",
+                                    (long long)a, k, parts[k][a], isfinite(parts[k][a]) ? "not a positive length" : "not finite");
+    if (!(pr->lrho > 0)) return cs_error_set(err, CS_ERR_INVALID, "kit projection: no length scale before a solve");
+    for (int k = 0; k < CS_KIT_NKINDS; ++k) {
+        double s = k == CS_KIT_ANGULAR ? 1.0 : pr->lrho;
+        for (int64_t a = 0; a < pr->def.nparts[k] * cs_kit_kind_size((cs_kit_kind)k); ++a)
+            pr->parts[k][a] = parts[k][a], pr->P[k][a] = parts[k][a] / s;
+    }
+    return CS_OK;
+}
+
+void cs_kit_projection_realize(const cs_kit_projection *pr, const double *v, const double *qt, double *out)
+{
+    const double *parts[CS_KIT_NKINDS];
+    split_values(pr, v, parts);
+    realize_with(pr, parts, qt, out);
+}
+
+void cs_kit_projection_realize_vjp(const cs_kit_projection *pr, const double *g, double *gv)
+{
+    memset(gv, 0, sizeof(double) * (size_t)cs_kit_projection_nvalues(pr));
+    int64_t off[CS_KIT_NKINDS], o = 0;
+    for (int k = 0; k < CS_KIT_NKINDS; ++k) off[k] = o, o += pr->def.nparts[k] * cs_kit_kind_size((cs_kit_kind)k);
+    for (int64_t i = 0; i < pr->nel; ++i) {
+        const cs_kit_element *e = &pr->el[i];
+        int d = cs_kit_kind_size(e->kind);
+        double *gp = gv + off[e->kind] + d * pr->assign[i];
+        if (e->kind == CS_KIT_ANGULAR) gp[0] += pr->mirror[i] ? -g[e->var] : g[e->var];
+        else
+            for (int a = 0; a < d; ++a) gp[a] += g[e->var + (pr->mirror[i] ? 1 - a : a)];
+    }
+}
+
+cs_status cs_kit_projection_refine(cs_kit_projection *pr, const double *qt, double *P, int64_t *changed,
+                                   cs_error *err)
+{
+    CS_ASSERT(pr && qt && P);
+    cs_status st = check_and_scale(pr, qt, err);
+    if (st != CS_OK) return st;
+    int64_t n = 0;
+    for (int64_t i = 0; i < pr->nel; ++i) {
+        bool m = pr->mirror[i];
+        canonical(pr, qt, i, true);
+        n += pr->mirror[i] != m;
+    }
+    st = CS_NOT_CONVERGED;
+    for (int it = 0; it < pr->def.max_iterations; ++it) {
+        update_parts(pr);
+        int64_t c = assign_parts(pr, false);
+        n += c;
+        if (c == 0) {
+            st = CS_OK;
+            break;
+        }
+    }
+    export_parts(pr);
+    *P = energy(pr);
+    if (changed) *changed = n;
+    if (st != CS_OK)
+        cs_error_set(err, st, "kit projection: assignments still changing after %d rounds", pr->def.max_iterations);
+    return st;
 }

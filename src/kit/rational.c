@@ -1,6 +1,7 @@
 /* Rationalized C-shells (thesis §5.6 "C-shells"; cshell/kit.h design note, docs/kit.md): curved
  * beams as straight elements joined at rigid corners, one corner between neighbouring joints. */
 #include "cshell/kit.h"
+#include "kit_internal.h"
 
 #include <math.h>
 #include <string.h>
@@ -501,9 +502,8 @@ cs_status cs_kit_rational_set(cs_kit_rational *r, const double *qt, cs_error *er
     return st;
 }
 
-cs_status cs_kit_rational_rest_solve(cs_kit_rational *r, cs_newton_report *rep, cs_error *err)
+cs_newton_def csi_kit_rational_newton_def(const cs_kit_rational *r)
 {
-    int64_t n = cs_linkage_nvars(r->lk);
     /* An assembly that is already at rest has a gradient of round-off: an absolute tolerance on the
      * force scale Y V0 / Σ l̄ (N) stops there instead of chasing a relative decrease. */
     double total = 0;
@@ -511,6 +511,20 @@ cs_status cs_kit_rational_rest_solve(cs_kit_rational *r, cs_newton_report *rep, 
         for (int64_t e = 0; e < r->N; ++e) total += r->p_base[cs_linkage_param_offset(r->lk, sg) + e];
     cs_newton_def nd = r->def.newton;
     nd.gtol_abs = fmax(nd.gtol_abs, 1e-11 * cs_linkage_stiffness_volume(r->lk) / total);
+    return nd;
+}
+
+double csi_kit_rational_min_length(const cs_kit_rational *r)
+{
+    double m = 0;
+    for (int64_t s = 0; s < r->ns; ++s) m = fmax(m, 0.5 * fmax(r->seg[s].len_a, r->seg[s].len_b));
+    return m;
+}
+
+cs_status cs_kit_rational_rest_solve(cs_kit_rational *r, cs_newton_report *rep, cs_error *err)
+{
+    int64_t n = cs_linkage_nvars(r->lk);
+    cs_newton_def nd = csi_kit_rational_newton_def(r);
     cs_model m = cs_linkage_model(r->lk);
     cs_newton *nw = cs_newton_create(&m, cs_linkage_fixed(r->lk), &nd, err);
     double *q = cs_malloc(sizeof(double) * (size_t)n);

@@ -1,0 +1,514 @@
+/* Kit optimization (thesis §5.7, eq. 5.10–5.13, Appendix B.1–B.2; cshell/kit.h design note,
+ * docs/kit.md): the design preservation energy of a rationalized design through its rest and
+ * deployed equilibria with its adjoint gradient, and the two stages over the element parameters q̃
+ * and over the parts. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "cshell/kit.h"
+#include "kit_internal.h"
+
+cs_kit_preserve_def cs_kit_preserve_def_default(void)
+{
+    cs_kit_preserve_def d;
+    d.w_target = 1e4;
+    d.deploy = cs_deploy_def_default();
+    return d;
+}
+
+struct cs_kit_preserve {
+    cs_kit_rational *r;
+    cs_linkage *lk;
+    cs_kit_preserve_def def;
+    cs_newton *newton;
+    /* warm starts: the last successful evaluation's equilibria (or the start's, when not following),
+     * the start's, and the rest equilibrium of an evaluation in progress */
+    cs_linkage_snapshot *warm_r, *warm_d, *start_r, *start_d, *trial_r;
+    bool follow;
+    int64_t n, np, nv, nj;
+    double E0, l0;
+    double *target, *q_last, *x, *gx, *lam, *gp, *tmp;
+};
+
+/* Diagonal of the bounding box of nj points. */
+static double box_diagonal(const double *x, int64_t nj)
+{
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, s = 0;
+    for (int64_t j = 0; j < nj; ++j)
+        for (int c = 0; c < 3; ++c) lo[c] = fmin(lo[c], x[3 * j + c]), hi[c] = fmax(hi[c], x[3 * j + c]);
+    for (int c = 0; c < 3; ++c) s += (hi[c] - lo[c]) * (hi[c] - lo[c]);
+    return sqrt(s);
+}
+
+/* Newton from the linkage's state (fixed entries kept); the linkage is left at the solution. A
+ * solve that does not converge or ends on an unstable state cannot be evaluated. */
+static cs_status equilibrium(cs_kit_preserve *pv, const char *which, int *iterations, cs_error *err)
+{
+    memcpy(pv->x, cs_linkage_state(pv->lk), sizeof(double) * (size_t)pv->n);
+    cs_newton_report rep;
+    memset(&rep, 0, sizeof rep);
+    cs_status st = cs_newton_solve(pv->newton, pv->x, &rep, err);
+    if (iterations) *iterations += rep.iterations;
+    if (st < CS_OK) return st;
+    if (st == CS_OK) st = cs_linkage_set_state(pv->lk, pv->x, err);
+    if (st < CS_OK) return st;
+    if (st != CS_OK || rep.status != CS_OK || !rep.stable)
+        return cs_error_set(err, CS_NOT_CONVERGED, "kit: %s equilibrium %s after %d iterations", which,
+                            rep.status != CS_OK ? cs_status_name(rep.status) : "unstable", rep.iterations);
+    return CS_OK;
+}
+
+cs_kit_preserve *cs_kit_preserve_create(cs_kit_rational *r, const double *target, const cs_kit_preserve_def *def,
+                                        cs_error *err)
+{
+    CS_ASSERT(r && target && def);
+    if (!(def->w_target >= 0) || !isfinite(def->w_target) || !(def->deploy.target_angle > 0) ||
+        !(def->deploy.target_angle < CS_PI)) {
+        cs_error_set(err, CS_ERR_INVALID, "kit: preservation energy: w_target must be >= 0 and the deployed angle "
+                                          "in (0, pi)");
+        return NULL;
+    }
+    cs_kit_preserve *pv = cs_calloc(1, sizeof *pv);
+    if (!pv) {
+        cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        return NULL;
+    }
+    pv->r = r, pv->lk = cs_kit_rational_linkage(r), pv->def = *def, pv->follow = true;
+    pv->n = cs_linkage_nvars(pv->lk), pv->np = cs_linkage_nparams(pv->lk), pv->nv = cs_kit_rational_nvars(r);
+    pv->nj = cs_linkage_njoints(pv->lk);
+    size_t n = (size_t)pv->n, np = (size_t)pv->np;
+    pv->target = cs_malloc(sizeof(double) * (3 * (size_t)pv->nj + (size_t)pv->nv + 4 * n + 2 * np + 1));
+    cs_status st = pv->target ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    if (st == CS_OK) {
+        pv->q_last = pv->target + 3 * pv->nj, pv->x = pv->q_last + pv->nv, pv->gx = pv->x + n, pv->lam = pv->gx + n;
+        pv->tmp = pv->lam + n, pv->gp = pv->tmp + n + np;
+        memcpy(pv->target, target, sizeof(double) * 3 * (size_t)pv->nj);
+        memcpy(pv->q_last, cs_kit_rational_q0(r), sizeof(double) * (size_t)pv->nv);
+        pv->l0 = box_diagonal(target, pv->nj);
+        if (!(pv->l0 > 0) || !cs_all_finite(target, 3 * (size_t)pv->nj))
+            st = cs_error_set(err, CS_ERR_INVALID, "kit: the target joints span no length");
+    }
+    cs_newton_def nd = csi_kit_rational_newton_def(r);
+    cs_model m = cs_linkage_model(pv->lk);
+    if (st == CS_OK && !(pv->newton = cs_newton_create(&m, cs_linkage_fixed(pv->lk), &nd, err)))
+        st = err ? err->status : CS_ERR_NOMEM;
+    if (st == CS_OK) st = cs_kit_rational_set(r, pv->q_last, err);
+    if (st == CS_OK) st = equilibrium(pv, "rest", NULL, err);
+    if (st == CS_OK && (!(pv->start_r = cs_linkage_snapshot_create(pv->lk, err)) ||
+                        !(pv->warm_r = cs_linkage_snapshot_create(pv->lk, err)) ||
+                        !(pv->trial_r = cs_linkage_snapshot_create(pv->lk, err))))
+        st = err ? err->status : CS_ERR_NOMEM;
+    if (st == CS_OK) {
+        memcpy(pv->x, cs_linkage_state(pv->lk), sizeof(double) * n);
+        cs_deploy_def dd = def->deploy;
+        st = cs_linkage_deploy(pv->lk, pv->x, &dd, NULL, err);
+        if (st > CS_OK) {
+            char msg[CS_ERROR_MSG_LEN];
+            snprintf(msg, sizeof msg, "%s", err ? err->message : cs_status_name(st));
+            st = cs_error_set(err, st, "kit: the start deployment: %s", msg);
+        }
+    }
+    if (st == CS_OK && (!(pv->start_d = cs_linkage_snapshot_create(pv->lk, err)) ||
+                        !(pv->warm_d = cs_linkage_snapshot_create(pv->lk, err))))
+        st = err ? err->status : CS_ERR_NOMEM;
+    if (st == CS_OK) {
+        pv->E0 = cs_linkage_energy(pv->lk, cs_linkage_state(pv->lk), NULL);
+        if (!(pv->E0 > 0) || !isfinite(pv->E0))
+            st = cs_error_set(err, CS_ERR_INVALID, "kit: the deployed start has no elastic energy (%g J) to scale by",
+                              pv->E0);
+    }
+    if (st != CS_OK) cs_kit_preserve_destroy(&pv);
+    return pv;
+}
+
+void cs_kit_preserve_destroy(cs_kit_preserve **pv)
+{
+    if (!pv || !*pv) return;
+    cs_kit_preserve *p = *pv;
+    cs_newton_destroy(&p->newton);
+    cs_linkage_snapshot_destroy(&p->warm_r), cs_linkage_snapshot_destroy(&p->warm_d);
+    cs_linkage_snapshot_destroy(&p->start_r), cs_linkage_snapshot_destroy(&p->start_d);
+    cs_linkage_snapshot_destroy(&p->trial_r);
+    cs_free(p->target);
+    cs_free(p);
+    *pv = NULL;
+}
+
+void cs_kit_preserve_follow(cs_kit_preserve *pv, bool follow) { pv->follow = follow; }
+double cs_kit_preserve_energy0(const cs_kit_preserve *pv) { return pv->E0; }
+double cs_kit_preserve_length(const cs_kit_preserve *pv) { return pv->l0; }
+cs_kit_rational *cs_kit_preserve_rational(const cs_kit_preserve *pv) { return pv->r; }
+
+cs_status cs_kit_preserve_restore(cs_kit_preserve *pv, bool deployed, cs_error *err)
+{
+    cs_status st = cs_kit_rational_set(pv->r, pv->q_last, err);
+    if (st == CS_OK) cs_linkage_snapshot_restore(deployed ? pv->warm_d : pv->warm_r, pv->lk);
+    return st;
+}
+
+/* The adjoint of F through the equilibrium the linkage is at (design note, Appendix B.1): with
+ * gx = ∂F/∂x (n entries, consumed: its fixed entries are zeroed), one back-solve H_ff λ = ∂F/∂x_f
+ * with the solve's factorization, then gp += ∂E/∂p / E0 − λᵀ ∂²E/∂x_f∂p. */
+static cs_status adjoint(cs_kit_preserve *pv, double *gx, cs_error *err)
+{
+    const double *x = cs_linkage_state(pv->lk);
+    const bool *fixed = cs_linkage_fixed(pv->lk);
+    cs_status st = cs_linkage_param_gradient(pv->lk, x, pv->tmp, err);
+    if (st != CS_OK) return st;
+    for (int64_t i = 0; i < pv->np; ++i) pv->gp[i] += pv->tmp[i] / pv->E0;
+    for (int64_t i = 0; i < pv->n; ++i)
+        if (fixed[i]) gx[i] = 0;
+    if ((st = cs_newton_solve_last(pv->newton, gx, pv->lam, err)) != CS_OK) return st;
+    if ((st = cs_linkage_mixed_vjp(pv->lk, x, pv->lam, pv->tmp, err)) != CS_OK) return st;
+    for (int64_t i = 0; i < pv->np; ++i) pv->gp[i] -= pv->tmp[i];
+    return CS_OK;
+}
+
+/* T = (1/(2 n_j l0²)) Σ_j ‖x_j − x̂_j‖² at the linkage's state, its gradient added into gx (may be
+ * NULL) with weight w. */
+static double target_term(cs_kit_preserve *pv, double *gx, double w)
+{
+    const double *x = cs_linkage_state(pv->lk);
+    double s = 0, c = 1 / ((double)pv->nj * pv->l0 * pv->l0);
+    for (int64_t j = 0; j < pv->nj; ++j) {
+        int64_t v = cs_linkage_joint_var(pv->lk, j) + CS_LINKAGE_P;
+        for (int k = 0; k < 3; ++k) {
+            double d = x[v + k] - pv->target[3 * j + k];
+            s += d * d;
+            if (gx) gx[v + k] += w * c * d;
+        }
+    }
+    return 0.5 * c * s;
+}
+
+cs_status cs_kit_preserve_evaluate(cs_kit_preserve *pv, const double *qt, cs_kit_preserve_eval *ev, double *grad,
+                                   cs_error *err)
+{
+    CS_ASSERT(pv && qt);
+    cs_kit_preserve_eval e;
+    memset(&e, 0, sizeof e);
+    cs_status st = cs_kit_rational_set(pv->r, qt, err);
+    if (st != CS_OK) return st;
+    if (grad) memset(pv->gp, 0, sizeof(double) * (size_t)pv->np);
+    /* the rest (assembly) equilibrium x_r (eq. 5.10): ∂F/∂x_f there is ∇_f E/E0, the solve's residual */
+    cs_linkage_snapshot_restore(pv->follow ? pv->warm_r : pv->start_r, pv->lk);
+    if ((st = equilibrium(pv, "rest", &e.newton_iterations, err)) != CS_OK) return st;
+    const double *x = cs_linkage_state(pv->lk);
+    e.rest_energy = cs_linkage_energy(pv->lk, x, NULL);
+    if (grad) {
+        if ((st = cs_linkage_gradient(pv->lk, x, pv->gx, err)) != CS_OK) return st;
+        for (int64_t i = 0; i < pv->n; ++i) pv->gx[i] /= pv->E0;
+        if ((st = adjoint(pv, pv->gx, err)) != CS_OK) return st;
+    }
+    cs_linkage_snapshot_save(pv->trial_r, pv->lk);
+    /* the deployed equilibrium x_d at the same rest quantities, ᾱ held at the deployed angle */
+    cs_linkage_snapshot_restore(pv->follow ? pv->warm_d : pv->start_d, pv->lk);
+    if ((st = equilibrium(pv, "deployed", &e.newton_iterations, err)) != CS_OK) return st;
+    x = cs_linkage_state(pv->lk);
+    e.energy = cs_linkage_energy(pv->lk, x, NULL);
+    if (grad) {
+        if ((st = cs_linkage_gradient(pv->lk, x, pv->gx, err)) != CS_OK) return st;
+        for (int64_t i = 0; i < pv->n; ++i) pv->gx[i] /= pv->E0;
+    }
+    double T = target_term(pv, grad ? pv->gx : NULL, pv->def.w_target);
+    if (grad) {
+        if ((st = adjoint(pv, pv->gx, err)) != CS_OK) return st;
+        cs_kit_rational_rest_vjp(pv->r, qt, pv->gp, grad);
+    }
+    e.energy_term = (e.rest_energy + e.energy) / pv->E0;
+    e.target_term = pv->def.w_target * T;
+    e.F = e.energy_term + e.target_term;
+    e.deviation = sqrt(2 * T);
+    if (!isfinite(e.F)) return cs_error_set(err, CS_NOT_CONVERGED, "kit: the preservation energy is not finite");
+    memcpy(pv->q_last, qt, sizeof(double) * (size_t)pv->nv);
+    if (pv->follow) {
+        cs_linkage_snapshot *t = pv->warm_r;
+        pv->warm_r = pv->trial_r, pv->trial_r = t;
+        cs_linkage_snapshot_save(pv->warm_d, pv->lk);
+    }
+    if (ev) *ev = e;
+    return CS_OK;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* The two stages */
+
+cs_kit_opt_def cs_kit_opt_def_default(void)
+{
+    cs_kit_opt_def d;
+    memset(&d, 0, sizeof d);
+    d.optimizer = cs_opt_def_default();
+    d.optimizer.method = CS_OPT_NEWTON_CG;
+    d.optimizer.gtol = 1e-7;
+    d.optimizer.ftol_rel = 1e-7;
+    d.optimizer.ftol_window = 5;
+    d.optimizer.radius0 = 0.05;
+    return d;
+}
+
+struct cs_kit_opt {
+    int nd;
+    cs_kit_preserve **pv;
+    int64_t *var0;
+    cs_kit_projection *pr;
+    cs_kit_opt_def def;
+    int64_t nv, nval;
+    bool *angle;                /* per entry of q̃: a corner angle */
+    double *lo, *hi, *scale;    /* q̃ bounds and the optimizer's units (l_ρ for lengths, 1 for angles) */
+    double *vlo, *vhi, *vscale; /* the same for the part values */
+    double *qt, *g, *gv, *v, *z;
+    int stage;
+    int64_t base_iterations, base_evaluations;
+    double t0;
+    bool reassigned; /* stage 1: the last iteration changed the assignment (the run restarts) */
+    bool user_stop;
+    cs_kit_opt_row last; /* the components of the last successful evaluation, at last_z */
+    double *last_z;
+};
+
+void cs_kit_opt_destroy(cs_kit_opt **o)
+{
+    if (!o || !*o) return;
+    cs_free((*o)->var0), cs_free((*o)->lo), cs_free((*o)->pv), cs_free((*o)->angle);
+    cs_free(*o);
+    *o = NULL;
+}
+
+int64_t cs_kit_opt_nvars(const cs_kit_opt *o) { return o->nv; }
+
+void cs_kit_opt_bounds(const cs_kit_opt *o, double *lo, double *hi)
+{
+    if (lo) memcpy(lo, o->lo, sizeof(double) * (size_t)o->nv);
+    if (hi) memcpy(hi, o->hi, sizeof(double) * (size_t)o->nv);
+}
+
+void cs_kit_opt_follow(cs_kit_opt *o, bool follow)
+{
+    for (int k = 0; k < o->nd; ++k) cs_kit_preserve_follow(o->pv[k], follow);
+}
+
+/* Bounds shared by every element of a kind (Appendix B.3: then every part lies within them too). */
+static void make_bounds(cs_kit_opt *o, const double *qt)
+{
+    double lmin = INFINITY, lmax = 0, amax = 0, piece = 0, lrho = cs_kit_projection_length_scale(o->pr);
+    for (int k = 0; k < o->nd; ++k) {
+        cs_kit_rational *r = cs_kit_preserve_rational(o->pv[k]);
+        const cs_kit_element *el = cs_kit_rational_elements(r);
+        piece = fmax(piece, csi_kit_rational_min_length(r));
+        for (int64_t i = 0; i < cs_kit_rational_nelements(r); ++i)
+            for (int a = 0; a < cs_kit_kind_size(el[i].kind); ++a) {
+                int64_t v = o->var0[k] + el[i].var + a;
+                double x = qt[v];
+                o->angle[v] = el[i].kind == CS_KIT_ANGULAR;
+                if (o->angle[v]) amax = fmax(amax, fabs(x)), o->scale[v] = 1;
+                else lmin = fmin(lmin, x), lmax = fmax(lmax, x), o->scale[v] = lrho;
+            }
+    }
+    double llo = o->def.length_min > 0 ? o->def.length_min : fmin(lmin, fmax(0.5 * lmin, 1.05 * piece));
+    double lhi = o->def.length_max > 0 ? o->def.length_max : 2 * lmax;
+    double ahi = o->def.angle_max > 0 ? o->def.angle_max : fmin(0.95 * CS_PI, 2 * amax + 0.1);
+    for (int64_t v = 0; v < o->nv; ++v) o->lo[v] = o->angle[v] ? -ahi : llo, o->hi[v] = o->angle[v] ? ahi : lhi;
+    /* the parts: linear and end lengths in [llo, lhi], angles in [0, ahi] (unsigned) */
+    int64_t off = 0;
+    for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) {
+        int64_t m = cs_kit_projection_nparts(o->pr, (cs_kit_kind)kind) * cs_kit_kind_size((cs_kit_kind)kind);
+        for (int64_t a = 0; a < m; ++a, ++off) {
+            bool angle = kind == CS_KIT_ANGULAR;
+            o->vlo[off] = angle ? 0 : llo, o->vhi[off] = angle ? ahi : lhi, o->vscale[off] = angle ? 1 : lrho;
+        }
+    }
+}
+
+cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_kit_projection *pr,
+                              const double *qt, const cs_kit_opt_def *def, cs_error *err)
+{
+    CS_ASSERT(designs && pr && qt && def && ndesigns >= 1);
+    if (!(cs_kit_projection_length_scale(pr) > 0)) {
+        cs_error_set(err, CS_ERR_INVALID, "kit optimization: the projection has not been solved");
+        return NULL;
+    }
+    cs_kit_opt *o = cs_calloc(1, sizeof *o);
+    bool ok = o != NULL;
+    if (ok) {
+        o->nd = ndesigns, o->pr = pr, o->def = *def;
+        o->pv = cs_malloc(sizeof *o->pv * (size_t)ndesigns);
+        o->var0 = cs_malloc(sizeof(int64_t) * (size_t)ndesigns);
+        ok = o->pv && o->var0;
+    }
+    for (int k = 0; ok && k < ndesigns; ++k) {
+        o->pv[k] = designs[k], o->var0[k] = o->nv;
+        o->nv += cs_kit_rational_nvars(cs_kit_preserve_rational(designs[k]));
+    }
+    if (ok) {
+        o->nval = cs_kit_projection_nvalues(pr);
+        size_t n = (size_t)o->nv, m = (size_t)o->nval;
+        o->lo = cs_malloc(sizeof(double) * (6 * n + 5 * m + 2));
+        o->angle = cs_calloc(n + 1, sizeof(bool));
+        ok = o->lo && o->angle;
+    }
+    if (!ok) {
+        cs_kit_opt_destroy(&o);
+        cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        return NULL;
+    }
+    o->hi = o->lo + o->nv, o->scale = o->hi + o->nv, o->qt = o->scale + o->nv, o->g = o->qt + o->nv;
+    o->z = o->g + o->nv, o->last_z = o->z + o->nv;
+    o->vlo = o->last_z + o->nv, o->vhi = o->vlo + o->nval, o->vscale = o->vhi + o->nval, o->gv = o->vscale + o->nval;
+    o->v = o->gv + o->nval;
+    memcpy(o->qt, qt, sizeof(double) * (size_t)o->nv);
+    make_bounds(o, qt);
+    return o;
+}
+
+/* Σ_k F_k at q̃ (o->qt), its gradient into o->g when grad. */
+static cs_status designs_eval(cs_kit_opt *o, bool grad, double *F, cs_error *err)
+{
+    *F = 0;
+    for (int k = 0; k < o->nd; ++k) {
+        cs_kit_preserve_eval ev;
+        cs_status st = cs_kit_preserve_evaluate(o->pv[k], o->qt + o->var0[k], &ev, grad ? o->g + o->var0[k] : NULL,
+                                                err);
+        if (st != CS_OK) return st;
+        *F += ev.F;
+    }
+    return CS_OK;
+}
+
+cs_status cs_kit_opt_stage1_eval(cs_kit_opt *o, const double *qt, double *J, double *F, double *P, double *grad,
+                                 cs_error *err)
+{
+    memcpy(o->qt, qt, sizeof(double) * (size_t)o->nv);
+    double f = 0, p = 0;
+    cs_status st = designs_eval(o, grad != NULL, &f, err);
+    if (st == CS_OK) st = cs_kit_projection_fixed(o->pr, o->qt, &p, grad, err);
+    if (st != CS_OK) return st;
+    for (int64_t i = 0; grad && i < o->nv; ++i) grad[i] += o->g[i];
+    *J = f + p;
+    if (F) *F = f;
+    if (P) *P = p;
+    return CS_OK;
+}
+
+cs_status cs_kit_opt_stage2_eval(cs_kit_opt *o, const double *v, double *J, double *grad, cs_error *err)
+{
+    cs_kit_projection_realize(o->pr, v, o->qt, o->qt);
+    cs_status st = designs_eval(o, grad != NULL, J, err);
+    if (st == CS_OK && grad) cs_kit_projection_realize_vjp(o->pr, o->g, grad);
+    return st;
+}
+
+/* The optimizer's problem: z = (q̃ or the part values) / scale. */
+static cs_status problem_eval(void *ctx, const double *z, double *f, double *grad, double *c, double *jac,
+                              cs_error *err)
+{
+    (void)c, (void)jac;
+    cs_kit_opt *o = ctx;
+    int64_t n = o->stage == 1 ? o->nv : o->nval;
+    const double *s = o->stage == 1 ? o->scale : o->vscale;
+    double *u = o->stage == 1 ? o->z : o->v;
+    for (int64_t i = 0; i < n; ++i) u[i] = z[i] * s[i];
+    double F = 0, P = 0;
+    cs_status st = o->stage == 1 ? cs_kit_opt_stage1_eval(o, u, f, &F, &P, grad, err)
+                                 : cs_kit_opt_stage2_eval(o, u, f, grad, err);
+    if (st != CS_OK) return st < 0 && st != CS_ERR_INVALID ? st : CS_NOT_CONVERGED;
+    if (o->stage == 2) F = *f;
+    for (int64_t i = 0; grad && i < n; ++i) grad[i] *= s[i];
+    memcpy(o->last_z, z, sizeof(double) * (size_t)n);
+    o->last.J = *f, o->last.F = F, o->last.P = P;
+    return CS_OK;
+}
+
+static bool problem_iteration(void *ctx, const cs_opt_iteration *it)
+{
+    cs_kit_opt *o = ctx;
+    int64_t n = o->stage == 1 ? o->nv : o->nval;
+    cs_kit_opt_row row = o->last;
+    if (memcmp(it->z, o->last_z, sizeof(double) * (size_t)n) != 0) row.F = row.P = NAN; /* a rejected step */
+    row.stage = o->stage, row.iteration = o->base_iterations + it->iteration, row.J = it->f, row.step = it->step_norm;
+    row.evaluations = o->base_evaluations + it->evaluations, row.seconds = cs_clock_seconds() - o->t0;
+    row.reassigned = 0;
+    if (o->stage == 1) {
+        /* the assignment between iterations, at the accepted iterate (docs/kit.md "Stage 1") */
+        for (int64_t i = 0; i < n; ++i) o->z[i] = it->z[i] * o->scale[i];
+        double P;
+        cs_error e;
+        cs_kit_projection_refine(o->pr, o->z, &P, &row.reassigned, &e);
+        o->reassigned = row.reassigned > 0;
+    }
+    if (o->def.on_iteration && !o->def.on_iteration(o->def.ctx, &row)) o->user_stop = true;
+    return !o->user_stop && !o->reassigned;
+}
+
+/* One stage from u (n entries, in/out, in the stage's units). */
+static cs_status run_stage(cs_kit_opt *o, int stage, double *u, int64_t max_iterations, cs_opt_report *rep,
+                           cs_error *err)
+{
+    int64_t n = stage == 1 ? o->nv : o->nval;
+    const double *s = stage == 1 ? o->scale : o->vscale, *lo = stage == 1 ? o->lo : o->vlo,
+                 *hi = stage == 1 ? o->hi : o->vhi;
+    double *buf = cs_malloc(sizeof(double) * (3 * (size_t)n + 1));
+    if (!buf) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    double *z = buf, *zl = buf + n, *zh = zl + n;
+    for (int64_t i = 0; i < n; ++i) z[i] = u[i] / s[i], zl[i] = lo[i] / s[i], zh[i] = hi[i] / s[i];
+    o->stage = stage, o->base_iterations = 0, o->base_evaluations = 0, o->t0 = cs_clock_seconds();
+    o->user_stop = false;
+    cs_opt_problem p = {n, 0, zl, zh, o, problem_eval, NULL, problem_iteration};
+    cs_opt_report local;
+    if (!rep) rep = &local;
+    memset(rep, 0, sizeof *rep);
+    cs_status st = CS_OK;
+    /* the start (iteration 0) */
+    double f;
+    if ((st = problem_eval(o, z, &f, NULL, NULL, NULL, err)) != CS_OK) {
+        cs_free(buf);
+        return st < 0 ? st : cs_error_set(err, st, "kit optimization: the start of stage %d cannot be evaluated: %s",
+                                          stage, err ? err->message : "");
+    }
+    cs_kit_opt_row row0 = o->last;
+    row0.stage = stage, row0.iteration = 0, row0.step = 0, row0.evaluations = 1, row0.reassigned = 0, row0.seconds = 0;
+    if (o->def.on_iteration && !o->def.on_iteration(o->def.ctx, &row0)) o->user_stop = true;
+    double seconds = 0;
+    int64_t failed = 0;
+    while (!o->user_stop && o->base_iterations < max_iterations) {
+        o->reassigned = false;
+        cs_opt_def od = o->def.optimizer;
+        od.max_iterations = max_iterations - o->base_iterations;
+        st = cs_opt_minimize(&p, &od, z, rep, err);
+        o->base_iterations += rep->iterations, o->base_evaluations += rep->evaluations;
+        failed += rep->failed_evaluations, seconds += rep->seconds;
+        if (st < 0 || !o->reassigned) break;
+    }
+    rep->iterations = o->base_iterations, rep->evaluations = o->base_evaluations + 1;
+    rep->failed_evaluations = failed, rep->seconds = seconds;
+    for (int64_t i = 0; i < n; ++i) u[i] = z[i] * s[i];
+    cs_free(buf);
+    return st;
+}
+
+cs_status cs_kit_opt_stage1(cs_kit_opt *o, double *qt, int64_t max_iterations, cs_opt_report *rep, cs_error *err)
+{
+    cs_status st = run_stage(o, 1, qt, max_iterations, rep, err);
+    if (st >= CS_OK) {
+        double P;
+        cs_status s2 = cs_kit_projection_refine(o->pr, qt, &P, NULL, err);
+        if (s2 < CS_OK) st = s2;
+    }
+    return st;
+}
+
+cs_status cs_kit_opt_stage2(cs_kit_opt *o, double *values, int64_t max_iterations, cs_opt_report *rep, cs_error *err)
+{
+    cs_status st = run_stage(o, 2, values, max_iterations, rep, err);
+    if (st >= CS_OK) {
+        cs_status s2 = cs_kit_projection_set_values(o->pr, values, err);
+        if (s2 != CS_OK) st = s2;
+    }
+    return st;
+}
+
+void cs_kit_opt_value_bounds(const cs_kit_opt *o, double *lo, double *hi)
+{
+    if (lo) memcpy(lo, o->vlo, sizeof(double) * (size_t)o->nval);
+    if (hi) memcpy(hi, o->vhi, sizeof(double) * (size_t)o->nval);
+}
