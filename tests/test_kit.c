@@ -553,6 +553,121 @@ static void kit_preserve_gradient_matches_finite_differences(void **state)
     kit_design_free(&k);
 }
 
+/* Two designs sharing a kit: their q̃ concatenated, projected onto 6 linear, 2 end and 4 angular parts. */
+typedef struct kit_pair {
+    kit_design_fixture d[2];
+    cs_kit_preserve *pv[2];
+    cs_kit_element *el;
+    double *q;
+    int64_t nv, nel;
+    cs_kit_projection *pr;
+    cs_kit_opt *o;
+} kit_pair;
+
+static void kit_pair_load(kit_pair *k, const cs_kit_opt_def *def)
+{
+    kit_design_load(&k->d[0], KIT_DATA "lattice_mobius20.json");
+    kit_design_load(&k->d[1], KIT_DATA "lattice_mobius35.json");
+    k->nv = k->nel = 0;
+    for (int i = 0; i < 2; ++i)
+        k->nv += cs_kit_rational_nvars(k->d[i].r), k->nel += cs_kit_rational_nelements(k->d[i].r), k->pv[i] = k->d[i].pv;
+    k->q = cs_malloc(sizeof(double) * (size_t)k->nv), k->el = cs_malloc(sizeof *k->el * (size_t)k->nel);
+    int64_t v0 = 0, e0 = 0;
+    for (int i = 0; i < 2; ++i) {
+        cs_kit_rational *r = k->d[i].r;
+        memcpy(k->q + v0, cs_kit_rational_q0(r), sizeof(double) * (size_t)cs_kit_rational_nvars(r));
+        for (int64_t j = 0; j < cs_kit_rational_nelements(r); ++j)
+            k->el[e0 + j] = cs_kit_rational_elements(r)[j], k->el[e0 + j].var += v0;
+        v0 += cs_kit_rational_nvars(r), e0 += cs_kit_rational_nelements(r);
+    }
+    cs_kit_projection_def pd = cs_kit_projection_def_default();
+    pd.nparts[CS_KIT_LINEAR] = 6, pd.nparts[CS_KIT_END] = 2, pd.nparts[CS_KIT_ANGULAR] = 4;
+    cs_error err;
+    k->pr = cs_kit_projection_create(k->nv, k->nel, k->el, &pd, &err);
+    assert_non_null(k->pr);
+    double P;
+    assert_int_equal(cs_kit_projection_solve(k->pr, k->q, &P, &err), CS_OK);
+    k->o = cs_kit_opt_create(2, k->pv, k->pr, k->q, def, &err);
+    if (!k->o) fail_msg("cs_kit_opt_create: %s", err.message);
+}
+
+static void kit_pair_free(kit_pair *k)
+{
+    cs_kit_opt_destroy(&k->o);
+    cs_kit_projection_destroy(&k->pr);
+    for (int i = 0; i < 2; ++i) kit_design_free(&k->d[i]);
+    cs_free(k->q), cs_free(k->el);
+}
+
+static cs_status stage1_fn(void *ctx, const double *x, double *f)
+{
+    cs_error err;
+    return cs_kit_opt_stage1_eval(ctx, x, f, NULL, NULL, NULL, &err);
+}
+
+static cs_status stage2_fn(void *ctx, const double *x, double *f)
+{
+    cs_error err;
+    return cs_kit_opt_stage2_eval(ctx, x, f, NULL, &err);
+}
+
+/* dJ/dq̃ of stage 1 (Σ F + P̃ at the fixed assignment) and dJ/dv of stage 2 (Σ F at the parts, mirrored
+ * where assigned) against central differences of full solves from the same warm start, along random
+ * directions in the optimizer's units (lengths in l_ρ, angles in rad). */
+static void kit_stage_gradients_match_finite_differences(void **state)
+{
+    (void)state;
+    kit_pair k;
+    cs_kit_opt_def def = cs_kit_opt_def_default();
+    kit_pair_load(&k, &def);
+    cs_kit_opt_follow(k.o, false);
+    double lrho = cs_kit_projection_length_scale(k.pr);
+    int64_t nv = k.nv, nval = cs_kit_projection_nvalues(k.pr);
+    double *q = cs_malloc(sizeof(double) * (size_t)nv), *g = cs_malloc(sizeof(double) * (size_t)nv),
+           *d = cs_malloc(sizeof(double) * (size_t)nv), *lo = cs_malloc(sizeof(double) * (size_t)nv),
+           *hi = cs_malloc(sizeof(double) * (size_t)nv);
+    cs_test_rng rng = {5};
+    cs_kit_opt_bounds(k.o, lo, hi);
+    for (int64_t i = 0; i < nv; ++i) {
+        q[i] = k.q[i] * (1 + cs_test_uniform(&rng, -0.01, 0.01));
+        assert_true(lo[i] <= k.q[i] && k.q[i] <= hi[i]);
+    }
+    double J, F, P, an = 0;
+    cs_error err;
+    assert_int_equal(cs_kit_opt_stage1_eval(k.o, q, &J, &F, &P, g, &err), CS_OK);
+    printf("    stage 1 at a perturbed q~: J %.6g = F %.6g + P %.6g\n", J, F, P);
+    assert_true(P > 5e-4 * J);
+    for (int64_t i = 0; i < nv; ++i) d[i] = cs_test_uniform(&rng, -1, 1) * (lo[i] < 0 ? 1 : lrho), an += g[i] * d[i];
+    double fd = central(stage1_fn, k.o, q, d, nv, 1e-7);
+    CS_CHECK_REL("stage 1 dJ/dq~ vs central differences", fabs(an - fd) / fabs(fd), 2e-8);
+    double *v = cs_malloc(sizeof(double) * (size_t)nval), *gv = cs_malloc(sizeof(double) * (size_t)nval),
+           *dv = cs_malloc(sizeof(double) * (size_t)nval);
+    cs_kit_projection_values(k.pr, v);
+    for (int64_t i = 0; i < nval; ++i) v[i] *= 1 + cs_test_uniform(&rng, -0.005, 0.005);
+    /* the parts realized directly do not reach their rest equilibrium from the start in 200 Newton
+     * iterations (docs/kit.md "Known limitation"): walk the warm starts there first */
+    cs_kit_opt_follow(k.o, true);
+    cs_kit_projection_realize(k.pr, v, q, q);
+    int64_t v0 = 0;
+    for (int i = 0; i < 2; ++i) {
+        int steps = 0;
+        assert_int_equal(cs_kit_preserve_reach(k.pv[i], q + v0, &steps, &err), CS_OK);
+        printf("    design %d: the parts reached in %d evaluations\n", i + 1, steps);
+        v0 += cs_kit_rational_nvars(k.d[i].r);
+    }
+    cs_kit_opt_follow(k.o, false);
+    cs_status st2 = cs_kit_opt_stage2_eval(k.o, v, &J, gv, &err);
+    if (st2 != CS_OK) fail_msg("stage 2: %s", err.message);
+    printf("    stage 2 at perturbed parts: J %.6g\n", J);
+    int64_t nang = cs_kit_projection_nparts(k.pr, CS_KIT_ANGULAR);
+    an = 0;
+    for (int64_t i = 0; i < nval; ++i) dv[i] = cs_test_uniform(&rng, -1, 1) * (i >= nval - nang ? 1 : lrho), an += gv[i] * dv[i];
+    fd = central(stage2_fn, k.o, v, dv, nval, 1e-7);
+    CS_CHECK_REL("stage 2 dJ/dv vs central differences", fabs(an - fd) / fabs(fd), 2e-8);
+    cs_free(q), cs_free(g), cs_free(d), cs_free(lo), cs_free(hi), cs_free(v), cs_free(gv), cs_free(dv);
+    kit_pair_free(&k);
+}
+
 int test_kit_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -565,6 +680,7 @@ int test_kit_run(void)
         cmocka_unit_test(kit_projection_parts_respect_element_bounds),
         cmocka_unit_test(kit_projection_gradient_matches_finite_differences),
         cmocka_unit_test(kit_preserve_gradient_matches_finite_differences),
+        cmocka_unit_test(kit_stage_gradients_match_finite_differences),
     };
     return cmocka_run_group_tests_name("kit", tests, NULL, NULL);
 }

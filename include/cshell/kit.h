@@ -237,9 +237,9 @@ void cs_kit_projection_realize_vjp(const cs_kit_projection *pr, const double *g,
  * dF/dq̃ = (∂r/∂q̃)ᵀ dF/dr (cs_kit_rational_rest_vjp): the lengths through the edges' rest lengths,
  * the rigid corners' angles through the corner's rest curvature κ̄ = 2 tan(θ/2) (a corner's angle is
  * a rest quantity here, design note above, where the thesis fixes it as a Dirichlet value).
- * Warm starts: each evaluation starts from the last successful evaluation's x_r and x_d (or from the
- * start's when cs_kit_preserve_follow is off: every evaluation then a full solve from the same
- * states, for finite differences); a failed or unstable solve changes no warm start. */
+ * Warm starts: each evaluation starts from the last successful evaluation's x_r and x_d (frozen
+ * while cs_kit_preserve_follow is off: every evaluation then a full solve from the same states, for
+ * finite differences); a failed or unstable solve changes no warm start. */
 
 /* How to measure design preservation. */
 typedef struct cs_kit_preserve_def {
@@ -278,14 +278,19 @@ void cs_kit_preserve_destroy(cs_kit_preserve **pv);
  * fails or ends unstable; CS_ERR_INVALID for a q̃ the rationalization refuses. */
 cs_status cs_kit_preserve_evaluate(cs_kit_preserve *pv, const double *qt, cs_kit_preserve_eval *ev, double *grad,
                                    cs_error *err);
-/* Whether evaluations start from the last successful one's equilibria (default) or the start's. */
+/* Evaluate at q̃ from the warm start's q̃ in steps along the straight line between them, halved after a
+ * failed solve (down to 1/64 of it) and doubled after a success, so that the warm starts follow the
+ * equilibria to q̃ (needs follow on); *steps (may be NULL) counts the evaluations. The last
+ * evaluation's status. */
+cs_status cs_kit_preserve_reach(cs_kit_preserve *pv, const double *qt, int *steps, cs_error *err);
+/* Whether each successful evaluation becomes the warm start of the next (default); while off, every
+ * evaluation starts from the same (the last one before), changing nothing. */
 void cs_kit_preserve_follow(cs_kit_preserve *pv, bool follow);
 /* E0 (J), l0 (m) and the rationalized design. */
 double cs_kit_preserve_energy0(const cs_kit_preserve *pv);
 double cs_kit_preserve_length(const cs_kit_preserve *pv);
 cs_kit_rational *cs_kit_preserve_rational(const cs_kit_preserve *pv);
-/* Put the linkage at the last successful evaluation's rest parameters and x_r (deployed false) or
- * x_d (true). */
+/* Put the linkage at the warm start's rest parameters and x_r (deployed false) or x_d (true). */
 cs_status cs_kit_preserve_restore(cs_kit_preserve *pv, bool deployed, cs_error *err);
 
 /* Design note (the two stages, eq. 5.12–5.13). Stage 1 minimizes

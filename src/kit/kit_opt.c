@@ -22,9 +22,9 @@ struct cs_kit_preserve {
     cs_linkage *lk;
     cs_kit_preserve_def def;
     cs_newton *newton;
-    /* warm starts: the last successful evaluation's equilibria (or the start's, when not following),
-     * the start's, and the rest equilibrium of an evaluation in progress */
-    cs_linkage_snapshot *warm_r, *warm_d, *start_r, *start_d, *trial_r;
+    /* warm starts: the last successful evaluation's equilibria (frozen while not following), and the
+     * rest equilibrium of an evaluation in progress */
+    cs_linkage_snapshot *warm_r, *warm_d, *trial_r;
     bool follow;
     int64_t n, np, nv, nj;
     double E0, l0;
@@ -95,8 +95,7 @@ cs_kit_preserve *cs_kit_preserve_create(cs_kit_rational *r, const double *target
         st = err ? err->status : CS_ERR_NOMEM;
     if (st == CS_OK) st = cs_kit_rational_set(r, pv->q_last, err);
     if (st == CS_OK) st = equilibrium(pv, "rest", NULL, err);
-    if (st == CS_OK && (!(pv->start_r = cs_linkage_snapshot_create(pv->lk, err)) ||
-                        !(pv->warm_r = cs_linkage_snapshot_create(pv->lk, err)) ||
+    if (st == CS_OK && (!(pv->warm_r = cs_linkage_snapshot_create(pv->lk, err)) ||
                         !(pv->trial_r = cs_linkage_snapshot_create(pv->lk, err))))
         st = err ? err->status : CS_ERR_NOMEM;
     if (st == CS_OK) {
@@ -109,8 +108,7 @@ cs_kit_preserve *cs_kit_preserve_create(cs_kit_rational *r, const double *target
             st = cs_error_set(err, st, "kit: the start deployment: %s", msg);
         }
     }
-    if (st == CS_OK && (!(pv->start_d = cs_linkage_snapshot_create(pv->lk, err)) ||
-                        !(pv->warm_d = cs_linkage_snapshot_create(pv->lk, err))))
+    if (st == CS_OK && !(pv->warm_d = cs_linkage_snapshot_create(pv->lk, err)))
         st = err ? err->status : CS_ERR_NOMEM;
     if (st == CS_OK) {
         pv->E0 = cs_linkage_energy(pv->lk, cs_linkage_state(pv->lk), NULL);
@@ -128,7 +126,6 @@ void cs_kit_preserve_destroy(cs_kit_preserve **pv)
     cs_kit_preserve *p = *pv;
     cs_newton_destroy(&p->newton);
     cs_linkage_snapshot_destroy(&p->warm_r), cs_linkage_snapshot_destroy(&p->warm_d);
-    cs_linkage_snapshot_destroy(&p->start_r), cs_linkage_snapshot_destroy(&p->start_d);
     cs_linkage_snapshot_destroy(&p->trial_r);
     cs_free(p->target);
     cs_free(p);
@@ -192,7 +189,7 @@ cs_status cs_kit_preserve_evaluate(cs_kit_preserve *pv, const double *qt, cs_kit
     if (st != CS_OK) return st;
     if (grad) memset(pv->gp, 0, sizeof(double) * (size_t)pv->np);
     /* the rest (assembly) equilibrium x_r (eq. 5.10): ∂F/∂x_f there is ∇_f E/E0, the solve's residual */
-    cs_linkage_snapshot_restore(pv->follow ? pv->warm_r : pv->start_r, pv->lk);
+    cs_linkage_snapshot_restore(pv->warm_r, pv->lk);
     if ((st = equilibrium(pv, "rest", &e.newton_iterations, err)) != CS_OK) return st;
     const double *x = cs_linkage_state(pv->lk);
     e.rest_energy = cs_linkage_energy(pv->lk, x, NULL);
@@ -203,7 +200,7 @@ cs_status cs_kit_preserve_evaluate(cs_kit_preserve *pv, const double *qt, cs_kit
     }
     cs_linkage_snapshot_save(pv->trial_r, pv->lk);
     /* the deployed equilibrium x_d at the same rest quantities, ᾱ held at the deployed angle */
-    cs_linkage_snapshot_restore(pv->follow ? pv->warm_d : pv->start_d, pv->lk);
+    cs_linkage_snapshot_restore(pv->warm_d, pv->lk);
     if ((st = equilibrium(pv, "deployed", &e.newton_iterations, err)) != CS_OK) return st;
     x = cs_linkage_state(pv->lk);
     e.energy = cs_linkage_energy(pv->lk, x, NULL);
@@ -221,14 +218,38 @@ cs_status cs_kit_preserve_evaluate(cs_kit_preserve *pv, const double *qt, cs_kit
     e.F = e.energy_term + e.target_term;
     e.deviation = sqrt(2 * T);
     if (!isfinite(e.F)) return cs_error_set(err, CS_NOT_CONVERGED, "kit: the preservation energy is not finite");
-    memcpy(pv->q_last, qt, sizeof(double) * (size_t)pv->nv);
     if (pv->follow) {
+        memcpy(pv->q_last, qt, sizeof(double) * (size_t)pv->nv);
         cs_linkage_snapshot *t = pv->warm_r;
         pv->warm_r = pv->trial_r, pv->trial_r = t;
         cs_linkage_snapshot_save(pv->warm_d, pv->lk);
     }
     if (ev) *ev = e;
     return CS_OK;
+}
+
+cs_status cs_kit_preserve_reach(cs_kit_preserve *pv, const double *qt, int *steps, cs_error *err)
+{
+    CS_ASSERT(pv && qt);
+    if (!pv->follow) return cs_error_set(err, CS_ERR_INVALID, "kit: reaching a q~ needs the warm starts to follow");
+    double *from = cs_malloc(sizeof(double) * 2 * (size_t)pv->nv);
+    if (!from) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    double *q = from + pv->nv, t = 0, dt = 1;
+    memcpy(from, pv->q_last, sizeof(double) * (size_t)pv->nv);
+    int n = 0;
+    cs_status st = CS_OK;
+    while (t < 1) {
+        double u = fmin(1, t + dt);
+        for (int64_t i = 0; i < pv->nv; ++i) q[i] = u == 1 ? qt[i] : from[i] + u * (qt[i] - from[i]);
+        st = cs_kit_preserve_evaluate(pv, q, NULL, NULL, err);
+        n++;
+        if (st < CS_OK) break;
+        if (st == CS_OK) t = u, dt *= 2;
+        else if ((dt *= 0.5) < 1.0 / 64) break;
+    }
+    if (steps) *steps = n;
+    cs_free(from);
+    return st;
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -343,7 +364,7 @@ cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_
     if (ok) {
         o->nval = cs_kit_projection_nvalues(pr);
         size_t n = (size_t)o->nv, m = (size_t)o->nval;
-        o->lo = cs_malloc(sizeof(double) * (6 * n + 5 * m + 2));
+        o->lo = cs_malloc(sizeof(double) * (7 * n + 6 * m + 2)); /* last_z: n + m, either stage */
         o->angle = cs_calloc(n + 1, sizeof(bool));
         ok = o->lo && o->angle;
     }
@@ -354,7 +375,7 @@ cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_
     }
     o->hi = o->lo + o->nv, o->scale = o->hi + o->nv, o->qt = o->scale + o->nv, o->g = o->qt + o->nv;
     o->z = o->g + o->nv, o->last_z = o->z + o->nv;
-    o->vlo = o->last_z + o->nv, o->vhi = o->vlo + o->nval, o->vscale = o->vhi + o->nval, o->gv = o->vscale + o->nval;
+    o->vlo = o->last_z + o->nv + o->nval, o->vhi = o->vlo + o->nval, o->vscale = o->vhi + o->nval, o->gv = o->vscale + o->nval;
     o->v = o->gv + o->nval;
     memcpy(o->qt, qt, sizeof(double) * (size_t)o->nv);
     make_bounds(o, qt);
@@ -458,8 +479,21 @@ static cs_status run_stage(cs_kit_opt *o, int stage, double *u, int64_t max_iter
     if (!rep) rep = &local;
     memset(rep, 0, sizeof *rep);
     cs_status st = CS_OK;
-    /* the start (iteration 0) */
+    /* the start (iteration 0), reached from the warm starts in shorter steps where one is too long
+     * (stage 2 starts with every element on its part: a jump from stage 1's q̃) */
     double f;
+    for (int64_t i = 0; i < n; ++i) z[i] = fmin(zh[i], fmax(zl[i], z[i]));
+    if (stage == 2) {
+        for (int64_t i = 0; i < n; ++i) o->v[i] = z[i] * s[i];
+        cs_kit_projection_realize(o->pr, o->v, o->qt, o->qt);
+    } else {
+        for (int64_t i = 0; i < n; ++i) o->qt[i] = z[i] * s[i];
+    }
+    for (int k = 0; k < o->nd && st == CS_OK; ++k) st = cs_kit_preserve_reach(o->pv[k], o->qt + o->var0[k], NULL, err);
+    if (st != CS_OK) {
+        cs_free(buf);
+        return st;
+    }
     if ((st = problem_eval(o, z, &f, NULL, NULL, NULL, err)) != CS_OK) {
         cs_free(buf);
         return st < 0 ? st : cs_error_set(err, st, "kit optimization: the start of stage %d cannot be evaluated: %s",
