@@ -1,9 +1,10 @@
-/* `cshell kit`: a first kit of parts for a set of designs (thesis chapter 5; docs/kit.md,
- * docs/cli.md): every design rationalized into straight elements at rigid corners, the elements of
- * all designs projected together onto linear, end and angular parts (eq. 5.5–5.9), each design
- * rebuilt from its parts, its assembly equilibrium solved and deployed next to the curved original;
- * kit.json and one picture per design coloured by linear part. The relaxed optimization of q̃ and
- * the fine-tuning of the parts (§5.7) are not done here. */
+/* `cshell kit`: a kit of parts for a set of designs (thesis chapter 5; docs/kit.md, docs/cli.md):
+ * every design rationalized into straight elements at rigid corners, the elements of all designs
+ * projected together onto linear, end and angular parts (eq. 5.5–5.9), optionally the two stages of
+ * §5.7 (stage 1 over the elements with the projection energy, stage 2 over the parts at a fixed
+ * assignment), each design rebuilt from its parts, its assembly equilibrium solved and deployed next
+ * to the curved original; kit.json, one picture per design coloured by linear part, and with the
+ * stages report.json and history.csv. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -15,9 +16,13 @@ static const char cs_kit_help[] =
     "Rationalize designs into a shared kit of parts: every curved beam becomes straight beams\n"
     "joined at rigid corners (one corner between neighbouring joints, on the curve's tangent lines\n"
     "at both joints), and the elements of all designs are grouped into a few parts by the\n"
-    "projection of thesis eq. 5.5-5.9 (k-means with mirrored parts). Each design is then rebuilt\n"
-    "from its parts, assembled (its rest equilibrium, pre-stressed where parts differ from the\n"
-    "elements) and deployed as its file says, beside the curved design.\n\n"
+    "projection of thesis eq. 5.5-5.9 (k-means with mirrored parts). With --stage1-iterations the\n"
+    "elements are first optimized (thesis eq. 5.12) for the design preservation energy F (rest and\n"
+    "deployed energies over the start's deployed energy, plus the fit of the deployed joints to the\n"
+    "curved design's) plus the projection energy, the assignment re-computed between iterations;\n"
+    "with --stage2-iterations the parts are then optimized for F at that assignment (eq. 5.13).\n"
+    "Each design is then rebuilt from its parts, assembled (its rest equilibrium, pre-stressed where\n"
+    "parts differ from the elements) and deployed as its file says, beside the curved design.\n\n"
     "options:\n"
     "      --linear-parts M      parts of two lengths (corner-joint, joint-corner), default 8\n"
     "      --end-parts E         parts of one length (rods ending at a joint), default 2\n"
@@ -25,21 +30,30 @@ static const char cs_kit_help[] =
     "      --seed S              of the k-means++ initialization, default 1\n"
     "      --corner-stiffness F  bending and twisting stiffness factor of the corner edges, >= 1,\n"
     "                            default 1000\n"
+    "      --stage1-iterations N optimizer iterations over the elements, default 0 (none: the\n"
+    "                            direct projection)\n"
+    "      --stage2-iterations N optimizer iterations over the parts, default 0\n"
+    "      --target-weight W     w_T of the fit in F, >= 0, default 10000\n"
+    "      --projection-weight W w_c of the projection energy (stage 1), > 0, default 100\n"
     "  -o, --output DIR          output directory (created; replaced as a whole)\n"
     "  -h, --help                show this help\n\n"
     "outputs in DIR: kit.json (parts in m and degrees with their use counts, and per design its\n"
     "elements' parts, the assembly and deployed energies and the deployed joints' distance to the\n"
-    "curved design), designK.png (design K deployed from its parts, beams coloured by linear part).\n"
-    "One summary line per design and one for the kit go to stderr.\n\n"
+    "curved design), designK.png (design K deployed from its parts, beams coloured by linear part);\n"
+    "with a stage also report.json (per design F, its terms, energies and deviation at the start,\n"
+    "after stage 1 and from the kit) and history.csv (one row per iteration). One progress line per\n"
+    "iteration, one summary line per design and one for the kit go to stderr.\n\n"
     "exit codes: 0 success, 1 a deployed state is not stable, 2 usage error, 3 invalid design,\n"
     "4 file not readable or writable, 5 an equilibrium did not converge, 6 internal error.\n";
 
-enum { K_OUTPUT, K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STIFF, K_HELP, K_COUNT };
+enum { K_OUTPUT, K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STIFF, K_STAGE1, K_STAGE2, K_WTARGET, K_WPROJ, K_HELP, K_COUNT };
 
 static const cs_cli_option cs_kit_options[] = {
     [K_OUTPUT] = {"output", 'o', true},        [K_LINEAR] = {"linear-parts", 0, true},
     [K_END] = {"end-parts", 0, true},          [K_ANGULAR] = {"angular-parts", 0, true},
     [K_SEED] = {"seed", 0, true},              [K_STIFF] = {"corner-stiffness", 0, true},
+    [K_STAGE1] = {"stage1-iterations", 0, true}, [K_STAGE2] = {"stage2-iterations", 0, true},
+    [K_WTARGET] = {"target-weight", 0, true},  [K_WPROJ] = {"projection-weight", 0, true},
     [K_HELP] = {"help", 'h', false},           {NULL, 0, false},
 };
 
@@ -52,6 +66,8 @@ typedef struct kit_args {
     int parts[CS_KIT_NKINDS];
     int seed;
     double stiffness;
+    int iterations[2]; /* of stage 1 and 2 */
+    double w_target, w_projection;
 } kit_args;
 
 static int parse(int argc, char **argv, kit_args *a)
@@ -75,6 +91,10 @@ static int parse(int argc, char **argv, kit_args *a)
         case K_ANGULAR: ok = cs_cli_int("kit", "angular-parts", v, 1, 100000, &a->parts[CS_KIT_ANGULAR]); break;
         case K_SEED: ok = cs_cli_int("kit", "seed", v, 0, 2147483647, &a->seed); break;
         case K_STIFF: ok = cs_cli_number("kit", "corner-stiffness", v, 1, 1e12, false, &a->stiffness); break;
+        case K_STAGE1: ok = cs_cli_int("kit", "stage1-iterations", v, 0, 1000000, &a->iterations[0]); break;
+        case K_STAGE2: ok = cs_cli_int("kit", "stage2-iterations", v, 0, 1000000, &a->iterations[1]); break;
+        case K_WTARGET: ok = cs_cli_number("kit", "target-weight", v, 0, 1e300, false, &a->w_target); break;
+        case K_WPROJ: ok = cs_cli_positive("kit", "projection-weight", v, &a->w_projection); break;
         }
     }
     if (!ok) return CS_EXIT_USAGE;
@@ -96,7 +116,12 @@ typedef struct kit_design {
     double rest_energy, energy;   /* assembly and deployed energies (J) */
     double deviation;             /* rms deployed joint distance to the curved design / its diagonal */
     cs_status deploy_status;
+    cs_kit_preserve *pv;          /* with a stage: its preservation energy */
+    cs_kit_preserve_eval ev[3];   /* at the start, after stage 1, from the kit (the stages' equilibria) */
+    bool have[3];
 } kit_design;
+
+enum { AT_START, AT_STAGE1, AT_KIT };
 
 typedef struct kit_run {
     const kit_args *a;
@@ -106,6 +131,14 @@ typedef struct kit_run {
     cs_kit_element *el;
     cs_kit_projection *pr;
     double P;
+    /* the stages */
+    bool optimize;
+    cs_kit_opt *o;
+    cs_opt_report rep[2];
+    cs_status stage_status[2];
+    double P0, P1;        /* projection energy at the start and after stage 1 */
+    cs_kit_opt_row *rows; /* history */
+    int64_t nrows, cap;
 } kit_run;
 
 static cs_status load_designs(kit_run *k, cs_error *err)
@@ -143,14 +176,21 @@ static cs_status load_designs(kit_run *k, cs_error *err)
     return CS_OK;
 }
 
-/* Deploy lk as the design file says (its angle or delta, steps and side). */
-static cs_status deploy_like_file(const kit_design *d, cs_linkage *lk, cs_error *err)
+/* The deployment the design file asks of lk from its state (its angle or delta, steps and side). */
+static cs_deploy_def file_deployment(const kit_design *d, cs_linkage *lk)
 {
     cs_linkage_deployment dep = cs_linkage_file_deployment(d->lf);
     cs_deploy_def dd = cs_deploy_def_default();
     double start = cs_linkage_state(lk)[cs_linkage_average_angle_index(lk)];
     dd.target_angle = isnan(dep.angle) ? start + (isnan(dep.delta) ? 0 : dep.delta) : dep.angle;
     dd.steps = dep.steps, dd.perturbation = cs_linkage_file_perturbation(d->lf, 0);
+    return dd;
+}
+
+/* Deploy lk as the design file says. */
+static cs_status deploy_like_file(const kit_design *d, cs_linkage *lk, cs_error *err)
+{
+    cs_deploy_def dd = file_deployment(d, lk);
     int64_t n = cs_linkage_nvars(lk);
     double *q = cs_malloc(sizeof(double) * (size_t)n);
     if (!q) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
@@ -172,6 +212,15 @@ static double joint_deviation(cs_linkage *a, cs_linkage *b)
     return nj > 0 && dg > 0 ? sqrt(s / (double)nj / dg) : 0;
 }
 
+/* The curved original deployed as its file says. */
+static cs_status deploy_curved(kit_design *d, cs_error *err)
+{
+    d->curved = cs_linkage_file_create(d->lf, err);
+    if (!d->curved) return err->status;
+    cs_status st = deploy_like_file(d, d->curved, err);
+    return st < CS_OK ? st : CS_OK;
+}
+
 /* Rebuild design i from its parts, assemble and deploy it beside its curved original. */
 static cs_status realize(kit_run *k, int i, cs_error *err)
 {
@@ -183,10 +232,7 @@ static cs_status realize(kit_run *k, int i, cs_error *err)
     if (st < CS_OK) return st;
     d->rest_energy = rep.energy;
     cs_status rest = st;
-    d->curved = cs_linkage_file_create(d->lf, err);
-    if (!d->curved) return err->status;
-    st = deploy_like_file(d, d->curved, err);
-    if (st < CS_OK) return st;
+    if (!d->curved && (st = deploy_curved(d, err)) < CS_OK) return st;
     d->deploy_status = deploy_like_file(d, lk, err);
     if (d->deploy_status < CS_OK) return d->deploy_status;
     d->energy = cs_linkage_energy(lk, cs_linkage_state(lk), NULL);
@@ -195,7 +241,118 @@ static cs_status realize(kit_run *k, int i, cs_error *err)
     return CS_OK;
 }
 
+/* ---------------------------------------------------------------------------------- */
+/* The two stages (thesis §5.7; docs/kit.md "Kit optimization") */
+
+static bool on_row(void *ctx, const cs_kit_opt_row *row)
+{
+    kit_run *k = ctx;
+    fprintf(stderr, "kit: stage %d iteration %lld: J %.6g (F %.6g, P %.4g), step %.3g, %lld evaluations, %lld reassigned, "
+            "%.1f s\n", row->stage, (long long)row->iteration, row->J, row->F, row->P, row->step,
+            (long long)row->evaluations, (long long)row->reassigned, row->seconds);
+    if (k->nrows == k->cap) {
+        int64_t cap = k->cap ? 2 * k->cap : 64;
+        cs_kit_opt_row *r = cs_realloc(k->rows, sizeof *r * (size_t)cap);
+        if (!r) return true; /* the history stops growing; the run goes on */
+        k->rows = r, k->cap = cap;
+    }
+    k->rows[k->nrows++] = *row;
+    return true;
+}
+
+/* Every design's preservation energy (its curved original deployed for the target). */
+static cs_status make_preserve(kit_run *k, int i, cs_error *err)
+{
+    kit_design *d = &k->d[i];
+    cs_status st = deploy_curved(d, err);
+    if (st != CS_OK) return st;
+    int64_t nj = cs_linkage_njoints(d->curved);
+    double *target = cs_malloc(sizeof(double) * 3 * (size_t)(nj > 0 ? nj : 1));
+    if (!target) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    for (int64_t j = 0; j < nj; ++j)
+        memcpy(target + 3 * j, cs_linkage_state(d->curved) + cs_linkage_joint_var(d->curved, j) + CS_LINKAGE_P,
+               sizeof(double) * 3);
+    cs_kit_preserve_def pd = cs_kit_preserve_def_default();
+    pd.w_target = k->a->w_target;
+    pd.deploy = file_deployment(d, cs_kit_rational_linkage(d->r));
+    d->pv = cs_kit_preserve_create(d->r, target, &pd, err);
+    cs_free(target);
+    if (!d->pv) {
+        char msg[sizeof err->message];
+        snprintf(msg, sizeof msg, "%s", err->message);
+        return cs_error_set(err, err->status, "%s: %s", k->a->inputs[i], msg);
+    }
+    st = cs_kit_preserve_evaluate(d->pv, cs_kit_rational_q0(d->r), &d->ev[AT_START], NULL, err);
+    d->have[AT_START] = st == CS_OK;
+    return st < CS_OK ? st : CS_OK;
+}
+
+/* Measure every design at q̃ (the stages' tracked equilibria) into ev[at]. */
+static void measure(kit_run *k, const double *q, int at)
+{
+    for (int i = 0; i < k->a->ninputs; ++i) {
+        cs_error e;
+        kit_design *d = &k->d[i];
+        d->have[at] = cs_kit_preserve_reach(d->pv, q + d->var0, NULL, &e) == CS_OK &&
+                      cs_kit_preserve_evaluate(d->pv, q + d->var0, &d->ev[at], NULL, &e) == CS_OK;
+    }
+}
+
+static void stage_line(const kit_run *k, int stage)
+{
+    const cs_opt_report *r = &k->rep[stage - 1];
+    fprintf(stderr, "kit: stage %d: %s after %lld iterations (%lld evaluations, %lld failed), J %.6g, %.1f s\n", stage,
+            cs_opt_status_name(r->status), (long long)r->iterations, (long long)r->evaluations,
+            (long long)r->failed_evaluations, r->f, r->seconds);
+}
+
+/* Stage 1 over q̃ (k->qt), stage 2 over the parts; leaves the projection at the kit and every linkage
+ * at its rest equilibrium from the kit. */
+static cs_status optimize(kit_run *k, cs_error *err)
+{
+    cs_kit_preserve *pv[KIT_MAX_DESIGNS];
+    cs_status st = CS_OK;
+    for (int i = 0; i < k->a->ninputs && st == CS_OK; ++i) st = make_preserve(k, i, err), pv[i] = k->d[i].pv;
+    if (st != CS_OK) return st;
+    cs_kit_opt_def od = cs_kit_opt_def_default();
+    od.on_iteration = on_row, od.ctx = k;
+    k->o = cs_kit_opt_create(k->a->ninputs, pv, k->pr, k->qt, &od, err);
+    if (!k->o) return err->status;
+    k->P0 = k->P1 = k->P;
+    if (k->a->iterations[0] > 0) {
+        k->stage_status[0] = cs_kit_opt_stage1(k->o, k->qt, k->a->iterations[0], &k->rep[0], err);
+        if (k->stage_status[0] < CS_OK) return k->stage_status[0];
+        stage_line(k, 1);
+        if ((st = cs_kit_projection_fixed(k->pr, k->qt, &k->P1, NULL, err)) != CS_OK) return st;
+        measure(k, k->qt, AT_STAGE1);
+    }
+    int64_t nval = cs_kit_projection_nvalues(k->pr);
+    double *v = cs_malloc(sizeof(double) * (size_t)(nval + 1));
+    if (!v) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    cs_kit_projection_values(k->pr, v);
+    if (k->a->iterations[1] > 0) {
+        k->stage_status[1] = cs_kit_opt_stage2(k->o, v, k->a->iterations[1], &k->rep[1], err);
+        if (k->stage_status[1] >= CS_OK) stage_line(k, 2);
+    }
+    cs_free(v);
+    if (k->stage_status[1] < CS_OK) return k->stage_status[1];
+    k->P = k->P1;
+    cs_kit_projection_apply(k->pr, k->qt, k->qk);
+    measure(k, k->qk, AT_KIT);
+    for (int i = 0; i < k->a->ninputs && st == CS_OK; ++i) st = cs_kit_preserve_restore(k->d[i].pv, false, err);
+    return st;
+}
+
 static const char *const kind_names[] = {"linear", "end", "angular"};
+
+/* `      "file": "PATH",` with quotes and backslashes escaped. */
+static void json_file(cs_atomic_file *f, cs_error *err, const char *path)
+{
+    cs_atomic_printf(f, err, "      \"file\": \"");
+    for (const char *s = path; *s; ++s)
+        cs_atomic_printf(f, err, *s == '"' || *s == '\\' ? "\\%c" : (unsigned char)*s < 32 ? "?" : "%c", *s);
+    cs_atomic_printf(f, err, "\",\n");
+}
 
 static void write_json(const kit_run *k, cs_atomic_file *f, cs_error *err)
 {
@@ -222,10 +379,8 @@ static void write_json(const kit_run *k, cs_atomic_file *f, cs_error *err)
     cs_atomic_printf(f, err, "  \"designs\": [\n");
     for (int i = 0; i < k->a->ninputs; ++i) {
         const kit_design *d = &k->d[i];
-        cs_atomic_printf(f, err, "    {\n      \"file\": \"");
-        for (const char *s = k->a->inputs[i]; *s; ++s)
-            cs_atomic_printf(f, err, *s == '"' || *s == '\\' ? "\\%c" : (unsigned char)*s < 32 ? "?" : "%c", *s);
-        cs_atomic_printf(f, err, "\",\n");
+        cs_atomic_printf(f, err, "    {\n");
+        json_file(f, err, k->a->inputs[i]);
         cs_atomic_printf(f, err, "      \"rest_energy\": %.17g,\n      \"deployed_energy\": %.17g,\n"
                                  "      \"deviation\": %.17g,\n", d->rest_energy, d->energy, d->deviation);
         cs_atomic_printf(f, err, "      \"elements\": [\n");
@@ -275,14 +430,82 @@ static cs_status part_colours(const kit_run *k, int i, double *vals, cs_error *e
     return CS_OK;
 }
 
+/* One measured state of a design in report.json. */
+static void json_eval(cs_atomic_file *f, cs_error *err, const char *key, const cs_kit_preserve_eval *e, bool have,
+                      bool comma)
+{
+    if (!have) {
+        cs_atomic_printf(f, err, "      \"%s\": null%s\n", key, comma ? "," : "");
+        return;
+    }
+    cs_atomic_printf(f, err, "      \"%s\": {\"F\": %.17g, \"energy_term\": %.17g, \"target_term\": %.17g, "
+                             "\"rest_energy\": %.17g, \"energy\": %.17g, \"rms_deviation\": %.17g}%s\n", key, e->F,
+                     e->energy_term, e->target_term, e->rest_energy, e->energy, e->deviation, comma ? "," : "");
+}
+
+static void json_stage(cs_atomic_file *f, cs_error *err, const kit_run *k, int stage)
+{
+    const cs_opt_report *r = &k->rep[stage - 1];
+    if (k->a->iterations[stage - 1] == 0) {
+        cs_atomic_printf(f, err, "  \"stage%d\": null,\n", stage);
+        return;
+    }
+    cs_atomic_printf(f, err, "  \"stage%d\": {\"status\": \"%s\", \"iterations\": %lld, \"evaluations\": %lld, "
+                             "\"failed_evaluations\": %lld, \"objective\": %.17g, \"seconds\": %.6g},\n", stage,
+                     cs_opt_status_name(r->status), (long long)r->iterations, (long long)r->evaluations,
+                     (long long)r->failed_evaluations, r->f, r->seconds);
+}
+
+/* report.json: the stages, and per design F and its terms at the start, after stage 1 and from the kit. */
+static cs_status write_report(const kit_run *k, const char *path, cs_error *err)
+{
+    cs_atomic_file *f = cs_atomic_open(path, err);
+    if (!f) return err->status;
+    cs_atomic_printf(f, err, "{\n  \"format\": \"cshell.kit-report/1\",\n");
+    cs_atomic_printf(f, err, "  \"weights\": {\"target\": %.17g, \"projection\": %.17g},\n", k->a->w_target,
+                     k->a->w_projection);
+    cs_atomic_printf(f, err, "  \"projection_energy\": {\"start\": %.17g, \"stage1\": %.17g},\n", k->P0, k->P1);
+    json_stage(f, err, k, 1);
+    json_stage(f, err, k, 2);
+    cs_atomic_printf(f, err, "  \"designs\": [\n");
+    for (int i = 0; i < k->a->ninputs; ++i) {
+        const kit_design *d = &k->d[i];
+        cs_atomic_printf(f, err, "    {\n");
+        json_file(f, err, k->a->inputs[i]);
+        cs_atomic_printf(f, err, "      \"energy0\": %.17g,\n      \"length_scale\": %.17g,\n",
+                         cs_kit_preserve_energy0(d->pv), cs_kit_preserve_length(d->pv));
+        json_eval(f, err, "initial", &d->ev[AT_START], d->have[AT_START], true);
+        json_eval(f, err, "stage1", &d->ev[AT_STAGE1], d->have[AT_STAGE1], true);
+        json_eval(f, err, "final", &d->ev[AT_KIT], d->have[AT_KIT], false);
+        cs_atomic_printf(f, err, "    }%s\n", i + 1 < k->a->ninputs ? "," : "");
+    }
+    cs_atomic_printf(f, err, "  ]\n}\n");
+    return cs_atomic_commit(&f, err);
+}
+
+/* history.csv: one row per accepted iterate of each stage. */
+static cs_status write_history(const kit_run *k, const char *path, cs_error *err)
+{
+    cs_atomic_file *f = cs_atomic_open(path, err);
+    if (!f) return err->status;
+    cs_atomic_printf(f, err, "stage,iteration,J,F,P,step,evaluations,reassigned,seconds\n");
+    for (int64_t i = 0; i < k->nrows; ++i) {
+        const cs_kit_opt_row *r = &k->rows[i];
+        cs_atomic_printf(f, err, "%d,%lld,%.17g,%.17g,%.17g,%.17g,%lld,%lld,%.6g\n", r->stage, (long long)r->iteration,
+                         r->J, r->F, r->P, r->step, (long long)r->evaluations, (long long)r->reassigned, r->seconds);
+    }
+    return cs_atomic_commit(&f, err);
+}
+
 static cs_status write_outputs(kit_run *k, cs_error *err)
 {
     int nd = k->a->ninputs;
     char names_buf[KIT_MAX_DESIGNS][32];
-    const char *names[KIT_MAX_DESIGNS + 2];
+    const char *names[KIT_MAX_DESIGNS + 4];
     names[0] = "kit.json";
     for (int i = 0; i < nd; ++i) snprintf(names_buf[i], sizeof names_buf[i], "design%d.png", i + 1), names[i + 1] = names_buf[i];
-    names[nd + 1] = NULL;
+    names[nd + 1] = k->optimize ? "report.json" : NULL, names[nd + 2] = k->optimize ? "history.csv" : NULL;
+    names[nd + 3] = NULL;
     cs_atomic_dir *out = cs_atomic_dir_open(k->a->output, names, err);
     if (!out) return err->status;
     cs_atomic_file *f = cs_atomic_open(cs_atomic_dir_file(out, 0), err);
@@ -305,6 +528,8 @@ static cs_status write_outputs(kit_run *k, cs_error *err)
         if (st == CS_OK) st = cs_linkage_picture_png(cs_atomic_dir_file(out, i + 1), lk, vals, &pd, err);
         cs_free(vals);
     }
+    if (st == CS_OK && k->optimize) st = write_report(k, cs_atomic_dir_file(out, nd + 1), err);
+    if (st == CS_OK && k->optimize) st = write_history(k, cs_atomic_dir_file(out, nd + 2), err);
     if (st == CS_OK) st = cs_atomic_dir_commit(&out, err);
     else cs_atomic_dir_abort(&out);
     return st;
@@ -317,14 +542,16 @@ static int run(kit_run *k)
     cs_status st = load_designs(k, &err);
     cs_kit_projection_def pd = cs_kit_projection_def_default();
     for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) pd.nparts[kind] = k->a->parts[kind];
-    pd.seed = (uint64_t)k->a->seed;
+    pd.seed = (uint64_t)k->a->seed, pd.weight = k->a->w_projection;
     if (st == CS_OK) {
         k->pr = cs_kit_projection_create(k->nv, k->nel, k->el, &pd, &err);
         st = k->pr ? CS_OK : err.status;
     }
     if (st == CS_OK) st = cs_kit_projection_solve(k->pr, k->qt, &k->P, &err);
     if (st == CS_NOT_CONVERGED) fprintf(stderr, "cshell: kit: warning: %s\n", err.message), st = CS_OK;
-    if (st == CS_OK) cs_kit_projection_apply(k->pr, k->qt, k->qk);
+    k->optimize = k->a->iterations[0] > 0 || k->a->iterations[1] > 0;
+    if (st == CS_OK && k->optimize) st = optimize(k, &err);
+    if (st == CS_OK && !k->optimize) cs_kit_projection_apply(k->pr, k->qt, k->qk);
     int code = CS_EXIT_OK;
     for (int i = 0; i < k->a->ninputs && st == CS_OK; ++i) {
         st = realize(k, i, &err);
@@ -356,14 +583,17 @@ int cs_cmd_kit(int argc, char **argv)
     kit_args a;
     memset(&a, 0, sizeof a);
     a.parts[CS_KIT_LINEAR] = 8, a.parts[CS_KIT_END] = 2, a.parts[CS_KIT_ANGULAR] = 5;
-    a.seed = 1, a.stiffness = 1e3;
+    a.seed = 1, a.stiffness = 1e3, a.w_target = 1e4, a.w_projection = 100;
     int code = parse(argc, argv, &a);
     if (code != CS_EXIT_OK) return code < 0 ? CS_EXIT_OK : code;
     kit_run k;
     memset(&k, 0, sizeof k);
     k.a = &a;
     code = run(&k);
+    cs_kit_opt_destroy(&k.o);
+    cs_free(k.rows);
     for (int i = 0; i < a.ninputs; ++i) {
+        cs_kit_preserve_destroy(&k.d[i].pv);
         cs_kit_rational_destroy(&k.d[i].r);
         cs_linkage_destroy(&k.d[i].curved);
         cs_linkage_file_destroy(&k.d[i].lf);

@@ -237,9 +237,11 @@ void cs_kit_projection_realize_vjp(const cs_kit_projection *pr, const double *g,
  * dF/dq̃ = (∂r/∂q̃)ᵀ dF/dr (cs_kit_rational_rest_vjp): the lengths through the edges' rest lengths,
  * the rigid corners' angles through the corner's rest curvature κ̄ = 2 tan(θ/2) (a corner's angle is
  * a rest quantity here, design note above, where the thesis fixes it as a Dirichlet value).
- * Warm starts: each evaluation starts from the last successful evaluation's x_r and x_d (frozen
- * while cs_kit_preserve_follow is off: every evaluation then a full solve from the same states, for
- * finite differences); a failed or unstable solve changes no warm start. */
+ * Warm starts: each evaluation starts from the last successful evaluation's x_r and x_d, or while
+ * cs_kit_preserve_follow is off from the last accepted ones (cs_kit_preserve_accept: the stages
+ * accept their iterates only, since a rejected trial point's equilibrium may lie on another branch;
+ * never accepting, every evaluation is a full solve from the same states, for finite differences);
+ * a failed or unstable solve changes no warm start. */
 
 /* How to measure design preservation. */
 typedef struct cs_kit_preserve_def {
@@ -284,12 +286,14 @@ cs_status cs_kit_preserve_evaluate(cs_kit_preserve *pv, const double *qt, cs_kit
  * evaluation's status. */
 cs_status cs_kit_preserve_reach(cs_kit_preserve *pv, const double *qt, int *steps, cs_error *err);
 /* Whether each successful evaluation becomes the warm start of the next (default); while off, every
- * evaluation starts from the same (the last one before), changing nothing. */
+ * evaluation starts from the same (the last accepted one), changing nothing. */
 void cs_kit_preserve_follow(cs_kit_preserve *pv, bool follow);
 /* E0 (J), l0 (m) and the rationalized design. */
 double cs_kit_preserve_energy0(const cs_kit_preserve *pv);
 double cs_kit_preserve_length(const cs_kit_preserve *pv);
 cs_kit_rational *cs_kit_preserve_rational(const cs_kit_preserve *pv);
+/* Make the last successful evaluation's equilibria the warm start (what following does after each). */
+void cs_kit_preserve_accept(cs_kit_preserve *pv);
 /* Put the linkage at the warm start's rest parameters and x_r (deployed false) or x_d (true). */
 cs_status cs_kit_preserve_restore(cs_kit_preserve *pv, bool deployed, cs_error *err);
 
@@ -309,11 +313,14 @@ cs_status cs_kit_preserve_restore(cs_kit_preserve *pv, bool deployed, cs_error *
  * (cs_kit_projection_realize: every element its part's, mirrored where assigned mirrored), in the
  * same bounds (angles in [0, θ_hi]); dJ/dv = (∂q̃/∂v)ᵀ dJ/dq̃ (cs_kit_projection_realize_vjp). */
 
+/* The most designs of one kit optimization. */
+enum { CS_KIT_OPT_MAX_DESIGNS = 64 };
+
 /* One row of a stage's progress: an accepted iterate (iteration 0: the start). */
 typedef struct cs_kit_opt_row {
     int stage;           /* 1 or 2 */
     int64_t iteration;   /* in the stage, over its restarts */
-    double J, F, P;      /* objective, Σ F, P̃ (0 in stage 2); F, P NAN after a rejected step */
+    double J, F, P;      /* objective, Σ F, P̃ (0 in stage 2) at the iterate */
     double step;         /* norm of the step in the optimizer's units (0: rejected) */
     int64_t evaluations; /* of J in the stage */
     int64_t reassigned;  /* stage 1: assignments and orientations changed after this iteration */

@@ -22,13 +22,14 @@ struct cs_kit_preserve {
     cs_linkage *lk;
     cs_kit_preserve_def def;
     cs_newton *newton;
-    /* warm starts: the last successful evaluation's equilibria (frozen while not following), and the
-     * rest equilibrium of an evaluation in progress */
-    cs_linkage_snapshot *warm_r, *warm_d, *trial_r;
+    /* warm starts: the equilibria every evaluation starts from (the last successful evaluation's
+     * while following, else those last accepted), the last successful evaluation's, and the rest
+     * equilibrium of an evaluation in progress */
+    cs_linkage_snapshot *warm_r, *warm_d, *last_r, *last_d, *trial_r;
     bool follow;
     int64_t n, np, nv, nj;
     double E0, l0;
-    double *target, *q_last, *x, *gx, *lam, *gp, *tmp;
+    double *target, *q_warm, *q_last, *x, *gx, *lam, *gp, *tmp;
 };
 
 /* Diagonal of the bounding box of nj points. */
@@ -78,13 +79,14 @@ cs_kit_preserve *cs_kit_preserve_create(cs_kit_rational *r, const double *target
     pv->n = cs_linkage_nvars(pv->lk), pv->np = cs_linkage_nparams(pv->lk), pv->nv = cs_kit_rational_nvars(r);
     pv->nj = cs_linkage_njoints(pv->lk);
     size_t n = (size_t)pv->n, np = (size_t)pv->np;
-    pv->target = cs_malloc(sizeof(double) * (3 * (size_t)pv->nj + (size_t)pv->nv + 4 * n + 2 * np + 1));
+    pv->target = cs_malloc(sizeof(double) * (3 * (size_t)pv->nj + 2 * (size_t)pv->nv + 4 * n + 2 * np + 1));
     cs_status st = pv->target ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     if (st == CS_OK) {
-        pv->q_last = pv->target + 3 * pv->nj, pv->x = pv->q_last + pv->nv, pv->gx = pv->x + n, pv->lam = pv->gx + n;
+        pv->q_warm = pv->target + 3 * pv->nj, pv->q_last = pv->q_warm + pv->nv, pv->x = pv->q_last + pv->nv, pv->gx = pv->x + n, pv->lam = pv->gx + n;
         pv->tmp = pv->lam + n, pv->gp = pv->tmp + n + np;
         memcpy(pv->target, target, sizeof(double) * 3 * (size_t)pv->nj);
         memcpy(pv->q_last, cs_kit_rational_q0(r), sizeof(double) * (size_t)pv->nv);
+        memcpy(pv->q_warm, pv->q_last, sizeof(double) * (size_t)pv->nv);
         pv->l0 = box_diagonal(target, pv->nj);
         if (!(pv->l0 > 0) || !cs_all_finite(target, 3 * (size_t)pv->nj))
             st = cs_error_set(err, CS_ERR_INVALID, "kit: the target joints span no length");
@@ -96,6 +98,7 @@ cs_kit_preserve *cs_kit_preserve_create(cs_kit_rational *r, const double *target
     if (st == CS_OK) st = cs_kit_rational_set(r, pv->q_last, err);
     if (st == CS_OK) st = equilibrium(pv, "rest", NULL, err);
     if (st == CS_OK && (!(pv->warm_r = cs_linkage_snapshot_create(pv->lk, err)) ||
+                        !(pv->last_r = cs_linkage_snapshot_create(pv->lk, err)) ||
                         !(pv->trial_r = cs_linkage_snapshot_create(pv->lk, err))))
         st = err ? err->status : CS_ERR_NOMEM;
     if (st == CS_OK) {
@@ -108,7 +111,8 @@ cs_kit_preserve *cs_kit_preserve_create(cs_kit_rational *r, const double *target
             st = cs_error_set(err, st, "kit: the start deployment: %s", msg);
         }
     }
-    if (st == CS_OK && !(pv->warm_d = cs_linkage_snapshot_create(pv->lk, err)))
+    if (st == CS_OK && (!(pv->warm_d = cs_linkage_snapshot_create(pv->lk, err)) ||
+                        !(pv->last_d = cs_linkage_snapshot_create(pv->lk, err))))
         st = err ? err->status : CS_ERR_NOMEM;
     if (st == CS_OK) {
         pv->E0 = cs_linkage_energy(pv->lk, cs_linkage_state(pv->lk), NULL);
@@ -126,7 +130,8 @@ void cs_kit_preserve_destroy(cs_kit_preserve **pv)
     cs_kit_preserve *p = *pv;
     cs_newton_destroy(&p->newton);
     cs_linkage_snapshot_destroy(&p->warm_r), cs_linkage_snapshot_destroy(&p->warm_d);
-    cs_linkage_snapshot_destroy(&p->trial_r);
+    cs_linkage_snapshot_destroy(&p->trial_r), cs_linkage_snapshot_destroy(&p->last_r);
+    cs_linkage_snapshot_destroy(&p->last_d);
     cs_free(p->target);
     cs_free(p);
     *pv = NULL;
@@ -137,9 +142,22 @@ double cs_kit_preserve_energy0(const cs_kit_preserve *pv) { return pv->E0; }
 double cs_kit_preserve_length(const cs_kit_preserve *pv) { return pv->l0; }
 cs_kit_rational *cs_kit_preserve_rational(const cs_kit_preserve *pv) { return pv->r; }
 
+void cs_kit_preserve_accept(cs_kit_preserve *pv)
+{
+    cs_linkage_snapshot *t = pv->warm_r;
+    pv->warm_r = pv->last_r, pv->last_r = t;
+    t = pv->warm_d, pv->warm_d = pv->last_d, pv->last_d = t;
+    memcpy(pv->q_warm, pv->q_last, sizeof(double) * (size_t)pv->nv);
+    /* both pairs hold the accepted equilibria again */
+    cs_linkage_snapshot_restore(pv->warm_r, pv->lk);
+    cs_linkage_snapshot_save(pv->last_r, pv->lk);
+    cs_linkage_snapshot_restore(pv->warm_d, pv->lk);
+    cs_linkage_snapshot_save(pv->last_d, pv->lk);
+}
+
 cs_status cs_kit_preserve_restore(cs_kit_preserve *pv, bool deployed, cs_error *err)
 {
-    cs_status st = cs_kit_rational_set(pv->r, pv->q_last, err);
+    cs_status st = cs_kit_rational_set(pv->r, pv->q_warm, err);
     if (st == CS_OK) cs_linkage_snapshot_restore(deployed ? pv->warm_d : pv->warm_r, pv->lk);
     return st;
 }
@@ -218,12 +236,11 @@ cs_status cs_kit_preserve_evaluate(cs_kit_preserve *pv, const double *qt, cs_kit
     e.F = e.energy_term + e.target_term;
     e.deviation = sqrt(2 * T);
     if (!isfinite(e.F)) return cs_error_set(err, CS_NOT_CONVERGED, "kit: the preservation energy is not finite");
-    if (pv->follow) {
-        memcpy(pv->q_last, qt, sizeof(double) * (size_t)pv->nv);
-        cs_linkage_snapshot *t = pv->warm_r;
-        pv->warm_r = pv->trial_r, pv->trial_r = t;
-        cs_linkage_snapshot_save(pv->warm_d, pv->lk);
-    }
+    memcpy(pv->q_last, qt, sizeof(double) * (size_t)pv->nv);
+    cs_linkage_snapshot *t = pv->last_r;
+    pv->last_r = pv->trial_r, pv->trial_r = t;
+    cs_linkage_snapshot_save(pv->last_d, pv->lk);
+    if (pv->follow) cs_kit_preserve_accept(pv);
     if (ev) *ev = e;
     return CS_OK;
 }
@@ -235,7 +252,7 @@ cs_status cs_kit_preserve_reach(cs_kit_preserve *pv, const double *qt, int *step
     double *from = cs_malloc(sizeof(double) * 2 * (size_t)pv->nv);
     if (!from) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     double *q = from + pv->nv, t = 0, dt = 1;
-    memcpy(from, pv->q_last, sizeof(double) * (size_t)pv->nv);
+    memcpy(from, pv->q_warm, sizeof(double) * (size_t)pv->nv);
     int n = 0;
     cs_status st = CS_OK;
     while (t < 1) {
@@ -285,6 +302,7 @@ struct cs_kit_opt {
     bool reassigned; /* stage 1: the last iteration changed the assignment (the run restarts) */
     bool user_stop;
     cs_kit_opt_row last; /* the components of the last successful evaluation, at last_z */
+    cs_kit_opt_row iter; /* those of the last accepted iterate */
     double *last_z;
 };
 
@@ -345,6 +363,10 @@ cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_
                               const double *qt, const cs_kit_opt_def *def, cs_error *err)
 {
     CS_ASSERT(designs && pr && qt && def && ndesigns >= 1);
+    if (ndesigns > CS_KIT_OPT_MAX_DESIGNS) {
+        cs_error_set(err, CS_ERR_INVALID, "kit optimization: at most %d designs", CS_KIT_OPT_MAX_DESIGNS);
+        return NULL;
+    }
     if (!(cs_kit_projection_length_scale(pr) > 0)) {
         cs_error_set(err, CS_ERR_INVALID, "kit optimization: the projection has not been solved");
         return NULL;
@@ -445,7 +467,9 @@ static bool problem_iteration(void *ctx, const cs_opt_iteration *it)
     cs_kit_opt *o = ctx;
     int64_t n = o->stage == 1 ? o->nv : o->nval;
     cs_kit_opt_row row = o->last;
-    if (memcmp(it->z, o->last_z, sizeof(double) * (size_t)n) != 0) row.F = row.P = NAN; /* a rejected step */
+    if (memcmp(it->z, o->last_z, sizeof(double) * (size_t)n) != 0) row = o->iter; /* a rejected step */
+    else
+        for (int k = 0; k < o->nd; ++k) cs_kit_preserve_accept(o->pv[k]); /* the next trials start here */
     row.stage = o->stage, row.iteration = o->base_iterations + it->iteration, row.J = it->f, row.step = it->step_norm;
     row.evaluations = o->base_evaluations + it->evaluations, row.seconds = cs_clock_seconds() - o->t0;
     row.reassigned = 0;
@@ -457,6 +481,7 @@ static bool problem_iteration(void *ctx, const cs_opt_iteration *it)
         cs_kit_projection_refine(o->pr, o->z, &P, &row.reassigned, &e);
         o->reassigned = row.reassigned > 0;
     }
+    o->iter = row;
     if (o->def.on_iteration && !o->def.on_iteration(o->def.ctx, &row)) o->user_stop = true;
     return !o->user_stop && !o->reassigned;
 }
@@ -494,12 +519,18 @@ static cs_status run_stage(cs_kit_opt *o, int stage, double *u, int64_t max_iter
         cs_free(buf);
         return st;
     }
-    if ((st = problem_eval(o, z, &f, NULL, NULL, NULL, err)) != CS_OK) {
+    /* during the run every evaluation starts from the accepted iterate's equilibria: a rejected trial
+     * point's may lie on another branch */
+    bool follow[CS_KIT_OPT_MAX_DESIGNS];
+    for (int k = 0; k < o->nd; ++k) follow[k] = o->pv[k]->follow, o->pv[k]->follow = false;
+    if ((st = problem_eval(o, z, &f, NULL, NULL, NULL, err)) != CS_OK) { /* (reached: cannot fail but by error) */
         cs_free(buf);
         return st < 0 ? st : cs_error_set(err, st, "kit optimization: the start of stage %d cannot be evaluated: %s",
                                           stage, err ? err->message : "");
     }
+    for (int k = 0; k < o->nd; ++k) cs_kit_preserve_accept(o->pv[k]);
     cs_kit_opt_row row0 = o->last;
+    o->iter = row0;
     row0.stage = stage, row0.iteration = 0, row0.step = 0, row0.evaluations = 1, row0.reassigned = 0, row0.seconds = 0;
     if (o->def.on_iteration && !o->def.on_iteration(o->def.ctx, &row0)) o->user_stop = true;
     double seconds = 0;
@@ -513,6 +544,7 @@ static cs_status run_stage(cs_kit_opt *o, int stage, double *u, int64_t max_iter
         failed += rep->failed_evaluations, seconds += rep->seconds;
         if (st < 0 || !o->reassigned) break;
     }
+    for (int k = 0; k < o->nd; ++k) o->pv[k]->follow = follow[k];
     rep->iterations = o->base_iterations, rep->evaluations = o->base_evaluations + 1;
     rep->failed_evaluations = failed, rep->seconds = seconds;
     for (int64_t i = 0; i < n; ++i) u[i] = z[i] * s[i];
