@@ -33,8 +33,37 @@ assert all(0 <= p["values"][0] <= 180 for p in d["angular_parts_deg"])
 assert all(0 <= x["deviation"] < 0.2 and x["rest_energy"] >= 0 for x in d["designs"])' "$TMP/kit/kit.json"
 if [ "$rc" = 0 ]; then ok "kit: fields of kit.json"; else bad "kit: fields of kit.json"; fi
 
+# The two stages on two related designs (tests/data/kit: `cshell generate lattice` 4 x 4 with Moebius edits).
+KD=tests/data/kit
+check "kit: two stages" 0 "$TOOL" kit "$KD/lattice_mobius20.json" "$KD/lattice_mobius35.json" --linear-parts 12 \
+    --angular-parts 6 --end-parts 2 --stage1-iterations 6 --stage2-iterations 3 -o "$TMP/kitopt"
+[ "$(grep -c '^kit: stage 1 iteration [0-9]*: J .* (F .*, P .*), step .*, [0-9]* evaluations, [0-9]* reassigned, .* s$' "$ERR")" = 7 ] &&
+    [ "$(grep -c '^kit: stage 2 iteration [0-9]*: J ' "$ERR")" = 4 ] &&
+    grep -q '^kit: stage 1: max_iterations after 6 iterations' "$ERR" && grep -q '^kit: stage 2: .* after 3 iterations' "$ERR" &&
+    ok "kit: one progress line per iteration of each stage" || bad "kit: one progress line per iteration of each stage"
+check_file "kit: report.json is JSON" json_ok "$TMP/kitopt/report.json"
+run python3 -c 'import json,sys,csv
+r = json.load(open(sys.argv[1]))
+assert r["format"] == "cshell.kit-report/1" and r["weights"] == {"target": 10000, "projection": 100}
+assert r["stage1"]["iterations"] == 6 and r["stage2"]["iterations"] == 3
+s1 = [x for x in csv.DictReader(open(sys.argv[2])) if x["stage"] == "1"]
+J = [float(x["J"]) for x in s1]
+assert len(s1) == 7 and J[-1] < J[0], J
+assert r["projection_energy"]["stage1"] < r["projection_energy"]["start"]
+for d in r["designs"]:
+    i, s, f = d["initial"], d["stage1"], d["final"]
+    assert abs(i["energy_term"] - 1) < 1e-9 and i["rms_deviation"] < 2e-3, i
+    assert s["F"] < i["F"] * 1.5 and f["rms_deviation"] > 0 and abs(f["F"] - f["energy_term"] - f["target_term"]) < 1e-9 * f["F"]
+    assert abs(f["target_term"] - 1e4 * 0.5 * f["rms_deviation"] ** 2) < 1e-9 * f["target_term"]
+k = json.load(open(sys.argv[3]))
+assert len(k["linear_parts"]) == 12 and len(k["designs"]) == 2' "$TMP/kitopt/report.json" "$TMP/kitopt/history.csv" "$TMP/kitopt/kit.json"
+if [ "$rc" = 0 ]; then ok "kit: report.json and history.csv of the stages"; else bad "kit: report.json and history.csv of the stages"; cat "$OUT"; fi
+[ ! -e "$TMP/kit/report.json" ] && ok "kit: no report.json without a stage" || bad "kit: no report.json without a stage"
+
 check_error "kit: no designs" 2 "missing the designs" "$TOOL" kit -o "$TMP/kit2"
 check_error "kit: no output" 2 "missing the output directory" "$TOOL" kit "$EXD/annulus.json"
 check_error "kit: zero parts" 2 "linear-parts" "$TOOL" kit "$EXD/annulus.json" --linear-parts 0 -o "$TMP/kit2"
 check_error "kit: soft corners" 2 "corner-stiffness" "$TOOL" kit "$EXD/annulus.json" --corner-stiffness 0.5 -o "$TMP/kit2"
+check_error "kit: negative iterations" 2 "stage1-iterations" "$TOOL" kit "$EXD/annulus.json" --stage1-iterations -1 -o "$TMP/kit2"
+check_error "kit: zero projection weight" 2 "projection-weight" "$TOOL" kit "$EXD/annulus.json" --projection-weight 0 -o "$TMP/kit2"
 check_error "kit: missing design" 4 "nope.json" "$TOOL" kit "$TMP/nope.json" -o "$TMP/kit2"
