@@ -117,11 +117,12 @@ typedef struct kit_design {
     double deviation;             /* rms deployed joint distance to the curved design / its diagonal */
     cs_status deploy_status;
     cs_kit_preserve *pv;          /* with a stage: its preservation energy */
-    cs_kit_preserve_eval ev[3];   /* at the start, after stage 1, from the kit (the stages' equilibria) */
-    bool have[3];
+    cs_kit_preserve_eval ev[4];   /* at the start, after stage 1, projected onto the kit before stage 2,
+                                     from the final kit (the stages' tracked equilibria) */
+    bool have[4];
 } kit_design;
 
-enum { AT_START, AT_STAGE1, AT_KIT };
+enum { AT_START, AT_STAGE1, AT_PROJECTED, AT_KIT };
 
 typedef struct kit_run {
     const kit_args *a;
@@ -330,6 +331,8 @@ static cs_status optimize(kit_run *k, cs_error *err)
     double *v = cs_malloc(sizeof(double) * (size_t)(nval + 1));
     if (!v) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     cs_kit_projection_values(k->pr, v);
+    cs_kit_projection_apply(k->pr, k->qt, k->qk);
+    measure(k, k->qk, AT_PROJECTED);
     if (k->a->iterations[1] > 0) {
         k->stage_status[1] = cs_kit_opt_stage2(k->o, v, k->a->iterations[1], &k->rep[1], err);
         if (k->stage_status[1] >= CS_OK) stage_line(k, 2);
@@ -476,6 +479,7 @@ static cs_status write_report(const kit_run *k, const char *path, cs_error *err)
                          cs_kit_preserve_energy0(d->pv), cs_kit_preserve_length(d->pv));
         json_eval(f, err, "initial", &d->ev[AT_START], d->have[AT_START], true);
         json_eval(f, err, "stage1", &d->ev[AT_STAGE1], d->have[AT_STAGE1], true);
+        json_eval(f, err, "projected", &d->ev[AT_PROJECTED], d->have[AT_PROJECTED], true);
         json_eval(f, err, "final", &d->ev[AT_KIT], d->have[AT_KIT], false);
         cs_atomic_printf(f, err, "    }%s\n", i + 1 < k->a->ninputs ? "," : "");
     }

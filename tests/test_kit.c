@@ -645,7 +645,8 @@ static void kit_stage_gradients_match_finite_differences(void **state)
     cs_kit_projection_values(k.pr, v);
     for (int64_t i = 0; i < nval; ++i) v[i] *= 1 + cs_test_uniform(&rng, -0.005, 0.005);
     /* the parts realized directly do not reach their rest equilibrium from the start in 200 Newton
-     * iterations (docs/kit.md "Known limitation"): walk the warm starts there first */
+     * iterations (docs/kit.md "Known limitation"; each evaluation then walks there by continuation):
+     * move the warm starts there first, so that the differences below are single solves */
     cs_kit_opt_follow(k.o, true);
     cs_kit_projection_realize(k.pr, v, q, q);
     int64_t v0 = 0;

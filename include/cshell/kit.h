@@ -241,7 +241,10 @@ void cs_kit_projection_realize_vjp(const cs_kit_projection *pr, const double *g,
  * cs_kit_preserve_follow is off from the last accepted ones (cs_kit_preserve_accept: the stages
  * accept their iterates only, since a rejected trial point's equilibrium may lie on another branch;
  * never accepting, every evaluation is a full solve from the same states, for finite differences);
- * a failed or unstable solve changes no warm start. */
+ * a failed or unstable solve changes no warm start. A q̃ whose equilibria a solve from the warm
+ * start does not reach (the stiff corners' slow Newton, docs/kit.md "Known limitation") is reached
+ * by continuation: solves along the straight line from the warm start's q̃, the step halved after a
+ * failure down to 1/16 of the way and doubled after a success, each from the last one's states. */
 
 /* How to measure design preservation. */
 typedef struct cs_kit_preserve_def {

@@ -25,11 +25,11 @@ struct cs_kit_preserve {
     /* warm starts: the equilibria every evaluation starts from (the last successful evaluation's
      * while following, else those last accepted), the last successful evaluation's, and the rest
      * equilibrium of an evaluation in progress */
-    cs_linkage_snapshot *warm_r, *warm_d, *last_r, *last_d, *trial_r;
+    cs_linkage_snapshot *warm_r, *warm_d, *last_r, *last_d, *trial_r, *cont_r, *cont_d;
     bool follow;
     int64_t n, np, nv, nj;
     double E0, l0;
-    double *target, *q_warm, *q_last, *x, *gx, *lam, *gp, *tmp;
+    double *target, *q_warm, *q_last, *q_step, *x, *gx, *lam, *gp, *tmp;
 };
 
 /* Diagonal of the bounding box of nj points. */
@@ -79,10 +79,11 @@ cs_kit_preserve *cs_kit_preserve_create(cs_kit_rational *r, const double *target
     pv->n = cs_linkage_nvars(pv->lk), pv->np = cs_linkage_nparams(pv->lk), pv->nv = cs_kit_rational_nvars(r);
     pv->nj = cs_linkage_njoints(pv->lk);
     size_t n = (size_t)pv->n, np = (size_t)pv->np;
-    pv->target = cs_malloc(sizeof(double) * (3 * (size_t)pv->nj + 2 * (size_t)pv->nv + 4 * n + 2 * np + 1));
+    pv->target = cs_malloc(sizeof(double) * (3 * (size_t)pv->nj + 3 * (size_t)pv->nv + 4 * n + 2 * np + 1));
     cs_status st = pv->target ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     if (st == CS_OK) {
-        pv->q_warm = pv->target + 3 * pv->nj, pv->q_last = pv->q_warm + pv->nv, pv->x = pv->q_last + pv->nv, pv->gx = pv->x + n, pv->lam = pv->gx + n;
+        pv->q_warm = pv->target + 3 * pv->nj, pv->q_last = pv->q_warm + pv->nv, pv->q_step = pv->q_last + pv->nv,
+        pv->x = pv->q_step + pv->nv, pv->gx = pv->x + n, pv->lam = pv->gx + n;
         pv->tmp = pv->lam + n, pv->gp = pv->tmp + n + np;
         memcpy(pv->target, target, sizeof(double) * 3 * (size_t)pv->nj);
         memcpy(pv->q_last, cs_kit_rational_q0(r), sizeof(double) * (size_t)pv->nv);
@@ -99,6 +100,7 @@ cs_kit_preserve *cs_kit_preserve_create(cs_kit_rational *r, const double *target
     if (st == CS_OK) st = equilibrium(pv, "rest", NULL, err);
     if (st == CS_OK && (!(pv->warm_r = cs_linkage_snapshot_create(pv->lk, err)) ||
                         !(pv->last_r = cs_linkage_snapshot_create(pv->lk, err)) ||
+                        !(pv->cont_r = cs_linkage_snapshot_create(pv->lk, err)) ||
                         !(pv->trial_r = cs_linkage_snapshot_create(pv->lk, err))))
         st = err ? err->status : CS_ERR_NOMEM;
     if (st == CS_OK) {
@@ -112,7 +114,8 @@ cs_kit_preserve *cs_kit_preserve_create(cs_kit_rational *r, const double *target
         }
     }
     if (st == CS_OK && (!(pv->warm_d = cs_linkage_snapshot_create(pv->lk, err)) ||
-                        !(pv->last_d = cs_linkage_snapshot_create(pv->lk, err))))
+                        !(pv->last_d = cs_linkage_snapshot_create(pv->lk, err)) ||
+                        !(pv->cont_d = cs_linkage_snapshot_create(pv->lk, err))))
         st = err ? err->status : CS_ERR_NOMEM;
     if (st == CS_OK) {
         pv->E0 = cs_linkage_energy(pv->lk, cs_linkage_state(pv->lk), NULL);
@@ -131,7 +134,8 @@ void cs_kit_preserve_destroy(cs_kit_preserve **pv)
     cs_newton_destroy(&p->newton);
     cs_linkage_snapshot_destroy(&p->warm_r), cs_linkage_snapshot_destroy(&p->warm_d);
     cs_linkage_snapshot_destroy(&p->trial_r), cs_linkage_snapshot_destroy(&p->last_r);
-    cs_linkage_snapshot_destroy(&p->last_d);
+    cs_linkage_snapshot_destroy(&p->last_d), cs_linkage_snapshot_destroy(&p->cont_r);
+    cs_linkage_snapshot_destroy(&p->cont_d);
     cs_free(p->target);
     cs_free(p);
     *pv = NULL;
@@ -197,17 +201,18 @@ static double target_term(cs_kit_preserve *pv, double *gx, double w)
     return 0.5 * c * s;
 }
 
-cs_status cs_kit_preserve_evaluate(cs_kit_preserve *pv, const double *qt, cs_kit_preserve_eval *ev, double *grad,
-                                   cs_error *err)
+/* Both equilibria at q̃ from the states from_r and from_d; on success the last successful evaluation
+ * (last_r, last_d, q_last) is this one. */
+static cs_status solve_pair(cs_kit_preserve *pv, const double *qt, const cs_linkage_snapshot *from_r,
+                            const cs_linkage_snapshot *from_d, cs_kit_preserve_eval *ev, double *grad, cs_error *err)
 {
-    CS_ASSERT(pv && qt);
     cs_kit_preserve_eval e;
     memset(&e, 0, sizeof e);
     cs_status st = cs_kit_rational_set(pv->r, qt, err);
     if (st != CS_OK) return st;
     if (grad) memset(pv->gp, 0, sizeof(double) * (size_t)pv->np);
     /* the rest (assembly) equilibrium x_r (eq. 5.10): ∂F/∂x_f there is ∇_f E/E0, the solve's residual */
-    cs_linkage_snapshot_restore(pv->warm_r, pv->lk);
+    cs_linkage_snapshot_restore(from_r, pv->lk);
     if ((st = equilibrium(pv, "rest", &e.newton_iterations, err)) != CS_OK) return st;
     const double *x = cs_linkage_state(pv->lk);
     e.rest_energy = cs_linkage_energy(pv->lk, x, NULL);
@@ -218,7 +223,7 @@ cs_status cs_kit_preserve_evaluate(cs_kit_preserve *pv, const double *qt, cs_kit
     }
     cs_linkage_snapshot_save(pv->trial_r, pv->lk);
     /* the deployed equilibrium x_d at the same rest quantities, ᾱ held at the deployed angle */
-    cs_linkage_snapshot_restore(pv->warm_d, pv->lk);
+    cs_linkage_snapshot_restore(from_d, pv->lk);
     if ((st = equilibrium(pv, "deployed", &e.newton_iterations, err)) != CS_OK) return st;
     x = cs_linkage_state(pv->lk);
     e.energy = cs_linkage_energy(pv->lk, x, NULL);
@@ -240,6 +245,56 @@ cs_status cs_kit_preserve_evaluate(cs_kit_preserve *pv, const double *qt, cs_kit
     cs_linkage_snapshot *t = pv->last_r;
     pv->last_r = pv->trial_r, pv->trial_r = t;
     cs_linkage_snapshot_save(pv->last_d, pv->lk);
+    if (ev) *ev = e;
+    return CS_OK;
+}
+
+/* Copy the last successful evaluation's equilibria into to_r, to_d. */
+static void save_last(cs_kit_preserve *pv, cs_linkage_snapshot *to_r, cs_linkage_snapshot *to_d)
+{
+    cs_linkage_snapshot_restore(pv->last_r, pv->lk);
+    cs_linkage_snapshot_save(to_r, pv->lk);
+    cs_linkage_snapshot_restore(pv->last_d, pv->lk);
+    cs_linkage_snapshot_save(to_d, pv->lk);
+}
+
+/* Smallest fraction of the way from the warm start's q̃ that an evaluation's continuation tries. */
+#define MIN_SUBSTEP (1.0 / 16)
+
+cs_status cs_kit_preserve_evaluate(cs_kit_preserve *pv, const double *qt, cs_kit_preserve_eval *ev, double *grad,
+                                   cs_error *err)
+{
+    CS_ASSERT(pv && qt);
+    int iterations = 0;
+    cs_kit_preserve_eval e;
+    cs_status st = solve_pair(pv, qt, pv->warm_r, pv->warm_d, &e, grad, err);
+    iterations += e.newton_iterations;
+    if (st == CS_NOT_CONVERGED) {
+        /* continuation from the warm start along the straight line in q̃, halving the step after a
+         * failed solve (design note "Warm starts"); the warm start itself stays */
+        cs_linkage_snapshot_restore(pv->warm_r, pv->lk);
+        cs_linkage_snapshot_save(pv->cont_r, pv->lk);
+        cs_linkage_snapshot_restore(pv->warm_d, pv->lk);
+        cs_linkage_snapshot_save(pv->cont_d, pv->lk);
+        double t = 0, dt = 0.5;
+        while (t < 1 && dt >= MIN_SUBSTEP) {
+            double u = fmin(1, t + dt);
+            for (int64_t i = 0; i < pv->nv; ++i) pv->q_step[i] = u == 1 ? qt[i] : pv->q_warm[i] + u * (qt[i] - pv->q_warm[i]);
+            memset(&e, 0, sizeof e);
+            st = solve_pair(pv, pv->q_step, pv->cont_r, pv->cont_d, &e, u == 1 ? grad : NULL, err);
+            iterations += e.newton_iterations;
+            if (st < CS_OK) break;
+            if (st == CS_OK) {
+                t = u, dt *= 2;
+                if (t < 1) save_last(pv, pv->cont_r, pv->cont_d);
+            } else {
+                dt *= 0.5;
+            }
+        }
+        if (st == CS_OK && t < 1) st = cs_error_set(err, CS_NOT_CONVERGED, "kit: no continuation step reached q~");
+    }
+    if (st != CS_OK) return st;
+    e.newton_iterations = iterations;
     if (pv->follow) cs_kit_preserve_accept(pv);
     if (ev) *ev = e;
     return CS_OK;
