@@ -34,7 +34,7 @@ static const char cs_kit_help[] =
     "                            direct projection)\n"
     "      --stage2-iterations N optimizer iterations over the parts, default 0\n"
     "      --target-weight W     w_T of the fit in F, >= 0, default 10000\n"
-    "      --projection-weight W w_c of the projection energy (stage 1), > 0, default 100\n"
+    "      --projection-weight W w_c of the projection energy (stage 1), > 0, default 1000\n"
     "  -o, --output DIR          output directory (created; replaced as a whole)\n"
     "  -h, --help                show this help\n\n"
     "outputs in DIR: kit.json (parts in m and degrees with their use counts, and per design its\n"
@@ -587,7 +587,7 @@ int cs_cmd_kit(int argc, char **argv)
     kit_args a;
     memset(&a, 0, sizeof a);
     a.parts[CS_KIT_LINEAR] = 8, a.parts[CS_KIT_END] = 2, a.parts[CS_KIT_ANGULAR] = 5;
-    a.seed = 1, a.stiffness = 1e3, a.w_target = 1e4, a.w_projection = 100;
+    a.seed = 1, a.stiffness = 1e3, a.w_target = 1e4, a.w_projection = 1000;
     int code = parse(argc, argv, &a);
     if (code != CS_EXIT_OK) return code < 0 ? CS_EXIT_OK : code;
     kit_run k;

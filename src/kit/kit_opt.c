@@ -600,6 +600,11 @@ static cs_status run_stage(cs_kit_opt *o, int stage, double *u, int64_t max_iter
         if (st < 0 || !o->reassigned) break;
     }
     for (int k = 0; k < o->nd; ++k) o->pv[k]->follow = follow[k];
+    if (st >= CS_OK && o->reassigned && !o->user_stop) {
+        /* the last iteration re-assigned and left no iteration for a restart */
+        rep->status = CS_OPT_MAX_ITERATIONS, st = CS_NOT_CONVERGED;
+        snprintf(rep->message, sizeof rep->message, "max_iterations (%lld) reached", (long long)max_iterations);
+    }
     rep->iterations = o->base_iterations, rep->evaluations = o->base_evaluations + 1;
     rep->failed_evaluations = failed, rep->seconds = seconds;
     for (int64_t i = 0; i < n; ++i) u[i] = z[i] * s[i];

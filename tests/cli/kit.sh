@@ -44,7 +44,7 @@ check "kit: two stages" 0 "$TOOL" kit "$KD/lattice_mobius20.json" "$KD/lattice_m
 check_file "kit: report.json is JSON" json_ok "$TMP/kitopt/report.json"
 run python3 -c 'import json,sys,csv
 r = json.load(open(sys.argv[1]))
-assert r["format"] == "cshell.kit-report/1" and r["weights"] == {"target": 10000, "projection": 100}
+assert r["format"] == "cshell.kit-report/1" and r["weights"] == {"target": 10000, "projection": 1000}
 assert r["stage1"]["iterations"] == 6 and r["stage2"]["iterations"] == 3
 s1 = [x for x in csv.DictReader(open(sys.argv[2])) if x["stage"] == "1"]
 J = [float(x["J"]) for x in s1]
