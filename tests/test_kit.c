@@ -431,6 +431,244 @@ static void kit_projection_gradient_matches_finite_differences(void **state)
     assert_non_null(strstr(err.message, "end part"));
 }
 
+/* ---------------------------------------------------------------------------------- */
+/* Kit optimization */
+
+#define KIT_DATA "tests/data/kit/"
+
+/* A design with its rationalization and its preservation energy against its curved deployed joints. */
+typedef struct kit_design_fixture {
+    design_fixture f;
+    cs_kit_rational *r;
+    cs_kit_preserve *pv;
+} kit_design_fixture;
+
+static void kit_design_load(kit_design_fixture *k, const char *path)
+{
+    load_design(&k->f, path);
+    k->r = rationalize(&k->f, 1e3);
+    cs_error err;
+    cs_linkage *curved = cs_linkage_file_create(k->f.lf, &err);
+    if (!curved) fail_msg("%s", err.message);
+    deploy_as_file(&k->f, curved);
+    int64_t nj = cs_linkage_njoints(curved);
+    double *target = cs_malloc(sizeof(double) * 3 * (size_t)nj);
+    for (int64_t j = 0; j < nj; ++j)
+        memcpy(target + 3 * j, cs_linkage_state(curved) + cs_linkage_joint_var(curved, j) + CS_LINKAGE_P,
+               sizeof(double) * 3);
+    cs_kit_preserve_def def = cs_kit_preserve_def_default();
+    cs_linkage_deployment dep = cs_linkage_file_deployment(k->f.lf);
+    def.deploy.target_angle = dep.angle, def.deploy.steps = dep.steps, def.deploy.perturbation = dep.perturbation;
+    k->pv = cs_kit_preserve_create(k->r, target, &def, &err);
+    if (!k->pv) fail_msg("cs_kit_preserve_create: %s", err.message);
+    cs_free(target);
+    cs_linkage_destroy(&curved);
+}
+
+static void kit_design_free(kit_design_fixture *k)
+{
+    cs_kit_preserve_destroy(&k->pv);
+    cs_kit_rational_destroy(&k->r);
+    free_design(&k->f);
+}
+
+/* Central differences of f along d at x (n entries; h the step), every value a full solve. */
+typedef cs_status (*kit_fn)(void *ctx, const double *x, double *f);
+
+static double central(kit_fn fn, void *ctx, const double *x, const double *d, int64_t n, double h)
+{
+    double *y = cs_malloc(sizeof(double) * (size_t)n), fp = 0, fm = 0;
+    for (int64_t i = 0; i < n; ++i) y[i] = x[i] + h * d[i];
+    assert_int_equal(fn(ctx, y, &fp), CS_OK);
+    for (int64_t i = 0; i < n; ++i) y[i] = x[i] - h * d[i];
+    assert_int_equal(fn(ctx, y, &fm), CS_OK);
+    cs_free(y);
+    return (fp - fm) / (2 * h);
+}
+
+static cs_status preserve_fn(void *ctx, const double *x, double *f)
+{
+    cs_kit_preserve_eval ev;
+    cs_error err;
+    cs_status st = cs_kit_preserve_evaluate(ctx, x, &ev, NULL, &err);
+    *f = ev.F;
+    return st;
+}
+
+/* q̃ of a rationalization moved off its start: lengths × (1 ± 2 %), angles × (1 ± 3 %), so that the
+ * rest state is pre-stressed and the deployed joints leave the target. */
+static void perturbed_q(cs_kit_rational *r, cs_test_rng *rng, double *q)
+{
+    const cs_kit_element *el = cs_kit_rational_elements(r);
+    memcpy(q, cs_kit_rational_q0(r), sizeof(double) * (size_t)cs_kit_rational_nvars(r));
+    for (int64_t i = 0; i < cs_kit_rational_nelements(r); ++i)
+        for (int a = 0; a < cs_kit_kind_size(el[i].kind); ++a)
+            q[el[i].var + a] *= 1 + cs_test_uniform(rng, -1, 1) * (el[i].kind == CS_KIT_ANGULAR ? 0.03 : 0.02);
+}
+
+/* dF/dq̃ of one design (adjoint through x_r and x_d, the corner angles through κ̄) against central
+ * differences of full solves from the same warm start, along a random direction and along one
+ * length and one corner angle alone. */
+static void kit_preserve_gradient_matches_finite_differences(void **state)
+{
+    (void)state;
+    kit_design_fixture k;
+    kit_design_load(&k, KIT_DATA "lattice_mobius35.json");
+    int64_t nv = cs_kit_rational_nvars(k.r);
+    double *q = cs_malloc(sizeof(double) * (size_t)nv), *g = cs_malloc(sizeof(double) * (size_t)nv),
+           *d = cs_malloc(sizeof(double) * (size_t)nv);
+    cs_test_rng rng = {11};
+    perturbed_q(k.r, &rng, q);
+    cs_kit_preserve_follow(k.pv, false);
+    cs_kit_preserve_eval ev0, ev;
+    cs_error err;
+    assert_int_equal(cs_kit_preserve_evaluate(k.pv, cs_kit_rational_q0(k.r), &ev0, NULL, &err), CS_OK);
+    assert_int_equal(cs_kit_preserve_evaluate(k.pv, q, &ev, g, &err), CS_OK);
+    printf("    start: F %.6g (energy %.6g, target %.6g, deviation %.3g %%); perturbed: F %.6g (rest %.3g J, "
+           "deviation %.3g %%)\n", ev0.F, ev0.energy_term, ev0.target_term, 100 * ev0.deviation, ev.F, ev.rest_energy,
+           100 * ev.deviation);
+    assert_true(ev.rest_energy > 1e-6 * ev.energy && ev.deviation > ev0.deviation);
+    double lrho = 0.04, an = 0;
+    for (int64_t i = 0; i < nv; ++i) d[i] = cs_test_uniform(&rng, -1, 1), an += g[i] * d[i];
+    const cs_kit_element *el = cs_kit_rational_elements(k.r);
+    for (int64_t i = 0; i < cs_kit_rational_nelements(k.r); ++i)
+        if (el[i].kind != CS_KIT_ANGULAR) d[el[i].var] *= lrho, d[el[i].var + cs_kit_kind_size(el[i].kind) - 1] *= lrho;
+    an = 0;
+    for (int64_t i = 0; i < nv; ++i) an += g[i] * d[i];
+    /* the error falls as h² down to h = 1e-7 (1.4e-2, 1.4e-4, 1.4e-6, 3.2e-8, 3.5e-9 for h = 1e-3 .. 1e-7):
+     * truncation, not the gradient */
+    double fd = central(preserve_fn, k.pv, q, d, nv, 1e-7);
+    CS_CHECK_REL("dF/dq~ (random direction) vs central differences", fabs(an - fd) / fabs(fd), 2e-8);
+    int64_t il = el[0].var, ia = el[cs_kit_rational_nelements(k.r) - 1].var;
+    int64_t idx[2] = {il, ia};
+    static const char *const labels[2] = {"dF/d(one length) vs central differences", "dF/d(one corner angle) vs central differences"};
+    for (int t = 0; t < 2; ++t) {
+        memset(d, 0, sizeof(double) * (size_t)nv);
+        d[idx[t]] = t == 0 ? lrho : 1;
+        /* one length: 3.7e-7, 6.4e-8, 1.9e-7 for h = 1e-5, 1e-6, 1e-7 (truncation, then round-off) */
+        fd = central(preserve_fn, k.pv, q, d, nv, 1e-6);
+        CS_CHECK_REL(labels[t], fabs(g[idx[t]] * d[idx[t]] - fd) / fabs(fd), 2e-7);
+    }
+    cs_free(q), cs_free(g), cs_free(d);
+    kit_design_free(&k);
+}
+
+/* Two designs sharing a kit: their q̃ concatenated, projected onto 6 linear, 2 end and 4 angular parts. */
+typedef struct kit_pair {
+    kit_design_fixture d[2];
+    cs_kit_preserve *pv[2];
+    cs_kit_element *el;
+    double *q;
+    int64_t nv, nel;
+    cs_kit_projection *pr;
+    cs_kit_opt *o;
+} kit_pair;
+
+static void kit_pair_load(kit_pair *k, const cs_kit_opt_def *def)
+{
+    kit_design_load(&k->d[0], KIT_DATA "lattice_mobius20.json");
+    kit_design_load(&k->d[1], KIT_DATA "lattice_mobius35.json");
+    k->nv = k->nel = 0;
+    for (int i = 0; i < 2; ++i)
+        k->nv += cs_kit_rational_nvars(k->d[i].r), k->nel += cs_kit_rational_nelements(k->d[i].r), k->pv[i] = k->d[i].pv;
+    k->q = cs_malloc(sizeof(double) * (size_t)k->nv), k->el = cs_malloc(sizeof *k->el * (size_t)k->nel);
+    int64_t v0 = 0, e0 = 0;
+    for (int i = 0; i < 2; ++i) {
+        cs_kit_rational *r = k->d[i].r;
+        memcpy(k->q + v0, cs_kit_rational_q0(r), sizeof(double) * (size_t)cs_kit_rational_nvars(r));
+        for (int64_t j = 0; j < cs_kit_rational_nelements(r); ++j)
+            k->el[e0 + j] = cs_kit_rational_elements(r)[j], k->el[e0 + j].var += v0;
+        v0 += cs_kit_rational_nvars(r), e0 += cs_kit_rational_nelements(r);
+    }
+    cs_kit_projection_def pd = cs_kit_projection_def_default();
+    pd.nparts[CS_KIT_LINEAR] = 6, pd.nparts[CS_KIT_END] = 2, pd.nparts[CS_KIT_ANGULAR] = 4;
+    cs_error err;
+    k->pr = cs_kit_projection_create(k->nv, k->nel, k->el, &pd, &err);
+    assert_non_null(k->pr);
+    double P;
+    assert_int_equal(cs_kit_projection_solve(k->pr, k->q, &P, &err), CS_OK);
+    k->o = cs_kit_opt_create(2, k->pv, k->pr, k->q, def, &err);
+    if (!k->o) fail_msg("cs_kit_opt_create: %s", err.message);
+}
+
+static void kit_pair_free(kit_pair *k)
+{
+    cs_kit_opt_destroy(&k->o);
+    cs_kit_projection_destroy(&k->pr);
+    for (int i = 0; i < 2; ++i) kit_design_free(&k->d[i]);
+    cs_free(k->q), cs_free(k->el);
+}
+
+static cs_status stage1_fn(void *ctx, const double *x, double *f)
+{
+    cs_error err;
+    return cs_kit_opt_stage1_eval(ctx, x, f, NULL, NULL, NULL, &err);
+}
+
+static cs_status stage2_fn(void *ctx, const double *x, double *f)
+{
+    cs_error err;
+    return cs_kit_opt_stage2_eval(ctx, x, f, NULL, &err);
+}
+
+/* dJ/dq̃ of stage 1 (Σ F + P̃ at the fixed assignment) and dJ/dv of stage 2 (Σ F at the parts, mirrored
+ * where assigned) against central differences of full solves from the same warm start, along random
+ * directions in the optimizer's units (lengths in l_ρ, angles in rad). */
+static void kit_stage_gradients_match_finite_differences(void **state)
+{
+    (void)state;
+    kit_pair k;
+    cs_kit_opt_def def = cs_kit_opt_def_default();
+    kit_pair_load(&k, &def);
+    cs_kit_opt_follow(k.o, false);
+    double lrho = cs_kit_projection_length_scale(k.pr);
+    int64_t nv = k.nv, nval = cs_kit_projection_nvalues(k.pr);
+    double *q = cs_malloc(sizeof(double) * (size_t)nv), *g = cs_malloc(sizeof(double) * (size_t)nv),
+           *d = cs_malloc(sizeof(double) * (size_t)nv), *lo = cs_malloc(sizeof(double) * (size_t)nv),
+           *hi = cs_malloc(sizeof(double) * (size_t)nv);
+    cs_test_rng rng = {5};
+    cs_kit_opt_bounds(k.o, lo, hi);
+    for (int64_t i = 0; i < nv; ++i) {
+        q[i] = k.q[i] * (1 + cs_test_uniform(&rng, -0.01, 0.01));
+        assert_true(lo[i] <= k.q[i] && k.q[i] <= hi[i]);
+    }
+    double J, F, P, an = 0;
+    cs_error err;
+    assert_int_equal(cs_kit_opt_stage1_eval(k.o, q, &J, &F, &P, g, &err), CS_OK);
+    printf("    stage 1 at a perturbed q~: J %.6g = F %.6g + P %.6g\n", J, F, P);
+    assert_true(P > 5e-4 * J);
+    for (int64_t i = 0; i < nv; ++i) d[i] = cs_test_uniform(&rng, -1, 1) * (lo[i] < 0 ? 1 : lrho), an += g[i] * d[i];
+    double fd = central(stage1_fn, k.o, q, d, nv, 1e-7);
+    CS_CHECK_REL("stage 1 dJ/dq~ vs central differences", fabs(an - fd) / fabs(fd), 2e-8);
+    double *v = cs_malloc(sizeof(double) * (size_t)nval), *gv = cs_malloc(sizeof(double) * (size_t)nval),
+           *dv = cs_malloc(sizeof(double) * (size_t)nval);
+    cs_kit_projection_values(k.pr, v);
+    for (int64_t i = 0; i < nval; ++i) v[i] *= 1 + cs_test_uniform(&rng, -0.005, 0.005);
+    /* the parts realized directly do not reach their rest equilibrium from the start in 200 Newton
+     * iterations (docs/kit.md "Known limitation"; each evaluation then walks there by continuation):
+     * move the warm starts there first, so that the differences below are single solves */
+    cs_kit_opt_follow(k.o, true);
+    cs_kit_projection_realize(k.pr, v, q, q);
+    int64_t v0 = 0;
+    for (int i = 0; i < 2; ++i) {
+        int steps = 0;
+        assert_int_equal(cs_kit_preserve_reach(k.pv[i], q + v0, &steps, &err), CS_OK);
+        printf("    design %d: the parts reached in %d evaluations\n", i + 1, steps);
+        v0 += cs_kit_rational_nvars(k.d[i].r);
+    }
+    cs_kit_opt_follow(k.o, false);
+    cs_status st2 = cs_kit_opt_stage2_eval(k.o, v, &J, gv, &err);
+    if (st2 != CS_OK) fail_msg("stage 2: %s", err.message);
+    printf("    stage 2 at perturbed parts: J %.6g\n", J);
+    int64_t nang = cs_kit_projection_nparts(k.pr, CS_KIT_ANGULAR);
+    an = 0;
+    for (int64_t i = 0; i < nval; ++i) dv[i] = cs_test_uniform(&rng, -1, 1) * (i >= nval - nang ? 1 : lrho), an += gv[i] * dv[i];
+    fd = central(stage2_fn, k.o, v, dv, nval, 1e-7);
+    CS_CHECK_REL("stage 2 dJ/dv vs central differences", fabs(an - fd) / fabs(fd), 2e-8);
+    cs_free(q), cs_free(g), cs_free(d), cs_free(lo), cs_free(hi), cs_free(v), cs_free(gv), cs_free(dv);
+    kit_pair_free(&k);
+}
+
 int test_kit_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -442,6 +680,8 @@ int test_kit_run(void)
         cmocka_unit_test(kit_projection_mirrored_inputs_are_exact),
         cmocka_unit_test(kit_projection_parts_respect_element_bounds),
         cmocka_unit_test(kit_projection_gradient_matches_finite_differences),
+        cmocka_unit_test(kit_preserve_gradient_matches_finite_differences),
+        cmocka_unit_test(kit_stage_gradients_match_finite_differences),
     };
     return cmocka_run_group_tests_name("kit", tests, NULL, NULL);
 }
