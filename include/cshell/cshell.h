@@ -3,6 +3,7 @@
 #ifndef CSHELL_H
 #define CSHELL_H
 
+#include "cshell/align.h"
 #include "cshell/base.h"
 #include "cshell/deploy.h"
 #include "cshell/deployed_export.h"
@@ -39,6 +40,7 @@
 #include "cshell/section.h"
 #include "cshell/section_json.h"
 #include "cshell/sparse.h"
+#include "cshell/states.h"
 #include "cshell/stress.h"
 #include "cshell/surface.h"
 #include "cshell/surface_format.h"

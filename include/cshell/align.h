@@ -1,0 +1,26 @@
+/* cshell — rigid alignment of point sets: how far apart two configurations of the same points are
+ * once a rigid motion is factored out (e.g. two equilibria of a linkage, cshell/states.h).
+ *
+ * Design note. The best rotation R (proper: no mirroring) and translation t of b onto a minimize
+ * Σ |a_i − (R b_i + t)|²; t matches the centroids and the optimal R is the unit quaternion of the
+ * largest eigenvalue λ of Horn's symmetric 4 x 4 matrix N of the centred cross-covariance
+ * (B. K. P. Horn, "Closed-form solution of absolute orientation using unit quaternions", J. Opt.
+ * Soc. Am. A 4, 1987, eq. 29–31), so that the residual is Σ|a_i|² + Σ|b_i|² − 2 λ (centred). Only λ
+ * is needed, found by cyclic Jacobi rotations of N. */
+#ifndef CSHELL_ALIGN_H
+#define CSHELL_ALIGN_H
+
+#include "cshell/base.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* The rms distance of the n points a and b (3 n coordinates each) after the rigid motion that best
+ * aligns b onto a (design note); 0 for n = 0. */
+double cs_aligned_rms(const double *a, const double *b, int64_t n);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,103 @@
+/* Stable states (cshell/states.h) and the rigid alignment they are told apart by (cshell/align.h):
+ * the aligned rms is zero to round-off after a rotation and translation, a mirror image is not
+ * aligned, and two known configurations are their closed-form distance apart; the polar net (which
+ * buckles out of plane) has its up and down states as two distinct mirror states of one energy,
+ * stable, by energy, with their joint positions, and the linkage is left at its start state; a bad
+ * def is an error naming its field. */
+#include "test_util.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "cshell/align.h"
+#include "cshell/states.h"
+#include "linkage_net.h"
+
+static void states_alignment(void **state)
+{
+    (void)state;
+    enum { N = 20 };
+    double a[3 * N], b[3 * N], m[3 * N];
+    cs_test_rng rng = {5u};
+    for (int i = 0; i < 3 * N; ++i) a[i] = cs_test_uniform(&rng, -1, 1);
+    /* b = R a + t, R a rotation of 0.7 rad about the unit axis (1, 2, 2) / 3 (Rodrigues). */
+    double k[3] = {1.0 / 3, 2.0 / 3, 2.0 / 3}, th = 0.7, c = cos(th), s = sin(th), t[3] = {0.3, -1.2, 2.0};
+    for (int i = 0; i < N; ++i) {
+        const double *x = a + 3 * i;
+        double kx = k[0] * x[0] + k[1] * x[1] + k[2] * x[2];
+        double cr[3] = {k[1] * x[2] - k[2] * x[1], k[2] * x[0] - k[0] * x[2], k[0] * x[1] - k[1] * x[0]};
+        for (int d = 0; d < 3; ++d) b[3 * i + d] = x[d] * c + cr[d] * s + k[d] * kx * (1 - c) + t[d];
+        m[3 * i] = -x[0], m[3 * i + 1] = x[1], m[3 * i + 2] = x[2];
+    }
+    double rigid = cs_aligned_rms(a, b, N), mirror = cs_aligned_rms(a, m, N);
+    printf("    rotated and translated: rms %.3e; mirrored: rms %.3e\n", rigid, mirror);
+    assert_true(rigid < 1e-14);
+    assert_true(mirror > 0.1);
+    /* (±1, 0, 0) against (±2, 0, 0): no rigid motion shortens the pair, each point is 1 off. */
+    double p[6] = {-1, 0, 0, 1, 0, 0}, q[6] = {-2, 0, 0, 2, 0, 0};
+    CS_CHECK_REL("pair of different lengths: rms 1", fabs(cs_aligned_rms(p, q, 2) - 1), 1e-15);
+    assert_true(cs_aligned_rms(a, b, 0) == 0);
+}
+
+static void states_polar_net(void **state)
+{
+    (void)state;
+    cs_test_net g = cs_test_polar_net();
+    cs_linkage *lk = cs_test_net_linkage(&g);
+    int64_t n = cs_linkage_nvars(lk);
+    double *q0 = cs_test_state_copy(lk);
+    double start = q0[cs_linkage_average_angle_index(lk)];
+    cs_states_def d = cs_states_def_default();
+    d.angle = start - 0.3, d.steps = 4, d.modes = 1;
+    cs_states_result res;
+    cs_error err;
+    assert_int_equal(cs_linkage_states(lk, &d, &res, &err), CS_OK);
+    printf("    %d states:", res.nstates);
+    for (int i = 0; i < res.nstates; ++i)
+        printf(" [%s: %.10g J, lowest %.4g, found %d]", res.states[i].signature, res.states[i].energy,
+               res.states[i].lowest_eigenvalue, res.states[i].found);
+    printf("\n");
+    assert_true(res.nstates >= 2);
+    const cs_stable_state *up = NULL, *down = NULL;
+    for (int i = 0; i < res.nstates; ++i) {
+        const cs_stable_state *s = &res.states[i];
+        assert_true(s->lowest_eigenvalue > 0);
+        if (i > 0) assert_true(s->energy >= res.states[i - 1].energy);
+        if (s->index == 1) up = s;
+        if (s->index == 2) down = s;
+        for (int64_t j = 0; j < res.njoints; ++j)
+            for (int c = 0; c < 3; ++c) assert_true(s->joints[3 * j + c] == s->q[cs_linkage_joint_var(lk, j) + c]);
+        assert_true(s->q[cs_linkage_average_angle_index(lk)] == d.angle);
+    }
+    assert_non_null(up);
+    assert_non_null(down);
+    assert_string_equal(up->origin, "deployed, up at every critical point");
+    CS_CHECK_REL("energy of the up and down states", fabs(up->energy - down->energy) / up->energy, 1e-12);
+    double zsum = 0;
+    for (int64_t j = 0; j < res.njoints; ++j) zsum += fabs(up->joints[3 * j + 2] + down->joints[3 * j + 2]);
+    assert_true(zsum < 1e-6 * res.diagonal); /* mirror images in z */
+    for (int i = 0; i < CS_STATES_NRUNS; ++i) assert_int_equal(res.nrecords[i], d.steps + 1);
+    assert_true(res.runs[0][0].alpha_bar == start);
+    assert_memory_equal(cs_linkage_state(lk), q0, sizeof(double) * (size_t)n); /* left at the start */
+    cs_states_result_free(&res);
+    assert_int_equal(res.nstates, 0);
+    d.modes = CS_STATES_MAX_MODES + 1;
+    assert_int_equal(cs_linkage_states(lk, &d, &res, &err), CS_ERR_INVALID);
+    printf("    %s\n", err.message);
+    assert_non_null(strstr(err.message, "modes"));
+    d = cs_states_def_default();
+    assert_int_equal(cs_linkage_states(lk, &d, &res, &err), CS_ERR_INVALID);
+    printf("    %s\n", err.message);
+    assert_non_null(strstr(err.message, "angle"));
+    cs_free(q0);
+    cs_linkage_destroy(&lk);
+}
+
+int test_states_run(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(states_alignment),
+        cmocka_unit_test(states_polar_net),
+    };
+    return cmocka_run_group_tests_name("states", tests, NULL, NULL);
+}
