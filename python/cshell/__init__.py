@@ -9,7 +9,7 @@ from ._lib import (LIBRARY_PATH, BackendError, Error, FileError, InvalidError, N
                    NotConvergedError, NotPosdefError, NumericError, ParseError, StalledError,
                    alloc_stats, status_name, version)
 from .design import Design, edit_normalize, generate, import_drawing
-from .linkage import STEP_DTYPE, Deployment, Linkage
+from .linkage import STEP_DTYPE, Deployment, Linkage, States
 from .optimize import HISTORY_DTYPE, Optimization, optimize
 from .plot import plot
 from .scenario import Result, RodResult, Scenario, solve
@@ -17,7 +17,7 @@ from .surface import SHAPES, Surface
 
 __version__ = version()
 
-__all__ = ["Design", "Deployment", "Surface", "SHAPES", "import_drawing", "Linkage", "Scenario", "Result", "RodResult", "generate",
+__all__ = ["Design", "Deployment", "Surface", "SHAPES", "import_drawing", "Linkage", "States", "Scenario", "Result", "RodResult", "generate",
            "edit_normalize", "solve", "optimize", "Optimization", "HISTORY_DTYPE", "plot", "alloc_stats",
            "status_name", "version", "Error",
            "InvalidError", "NoMemoryError", "NumericError", "FileError", "ParseError", "BackendError",

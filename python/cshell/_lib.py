@@ -674,3 +674,39 @@ for _name, _res, _args in [
     ("cs_opt_status_name", c_char_p, [c_int]),
 ]:
     _proto(_name, _res, *_args)
+
+# ---- Stable states (states.h, align.h) -----------------------------------------------------
+
+cs_states_log = CFUNCTYPE(None, c_void_p, c_char_p)
+
+
+class cs_states_def(Structure):  # states.h
+    _fields_ = [("angle", c_double), ("steps", c_int), ("modes", c_int), ("amplitude", c_double),
+                ("tolerance", c_double), ("materials", c_void_p), ("log", cs_states_log), ("log_ctx", c_void_p)]
+
+
+class cs_stable_state(Structure):  # states.h
+    _fields_ = [("snapshot", c_void_p), ("q", POINTER(c_double)), ("joints", POINTER(c_double)),
+                ("energy", c_double), ("max_von_mises", c_double), ("lowest_eigenvalue", c_double),
+                ("origin", c_char * 96), ("signature", c_char * 64), ("index", c_int), ("found", c_int)]
+
+
+STATES_MAX, STATES_NRUNS = 32, 3
+
+
+class cs_states_result(Structure):  # states.h
+    _fields_ = [("nstates", c_int), ("states", cs_stable_state * STATES_MAX), ("nvars", c_int64),
+                ("njoints", c_int64), ("steps", c_int), ("runs", POINTER(cs_deploy_step) * STATES_NRUNS),
+                ("nrecords", c_int * STATES_NRUNS), ("run_status", c_int * STATES_NRUNS), ("diagonal", c_double)]
+
+
+MIRRORED.update({c.__name__: c for c in (cs_states_def, cs_stable_state, cs_states_result)})
+
+for _name, _res, _args in [
+    ("cs_states_def_default", cs_states_def, []),
+    ("cs_linkage_states", c_int, [P, POINTER(cs_states_def), POINTER(cs_states_result), E]),
+    ("cs_states_result_free", None, [POINTER(cs_states_result)]),
+    ("cs_linkage_snapshot_restore", None, [P, P]),
+    ("cs_aligned_rms", c_double, [D, D, c_int64]),
+]:
+    _proto(_name, _res, *_args)

@@ -64,6 +64,13 @@ class Deployment:
             self.status, len(self.steps) - 1, self.steps["angle_deg"][-1], self.steps["energy"][-1])
 
 
+class States(list):
+    """The stable states of Linkage.states (dicts, by energy), with .runs (the deployments' step
+    tables) and .diagonal (the joints' xy diagonal, m: the length unit of amplitude and tolerance)."""
+    runs = None
+    diagonal = None
+
+
 class Linkage(_lib.Handle):
     """A linkage built from a cshell.linkage/1 file, a design (its flat linkage) or an OBJ line
     graph, at its accepted state (the file's saved state, else the rest state)."""
@@ -296,6 +303,55 @@ class Linkage(_lib.Handle):
         table = _lib.table([_step_dict(rows[k]) for k in range(n)], STEP_DTYPE)
         self._saved = _lib.cs_linkage_deployment(math.nan, math.nan, K, d.perturbation)
         return Deployment(table, code, err.message.decode("utf-8", "replace"), state["stopped"])
+
+    # ---- stable states ----
+    def states(self, angle, steps=None, modes=4, amplitude=0.3, tolerance=1e-6, log=None):
+        """The distinct stable equilibria at the average opening angle `angle` (degrees), searched
+        from the accepted state as `cshell states` does (cs_linkage_states, cshell/states.h):
+        deployments up, down and to the lower side at every critical point in `steps` output
+        states (default: the file's), then pushes along each state's `modes` softest modes by
+        `amplitude` times the joints' xy diagonal; states closer than `tolerance` (aligned joints,
+        rms over the diagonal) are one. log(line) receives the progress lines. Returns a States
+        list (by energy) of dicts: energy (J), max_von_mises (Pa), lowest_eigenvalue (1/s²),
+        origin, signature (the sides '+'/'-' taken at the branch switches, then "/<mode><sign>" per
+        push), index (order of discovery, the numbers in origins), found, q, joint_positions
+        (njoints, 3); .runs: the three deployments' STEP_DTYPE tables ("up", "down", "free"),
+        .diagonal (m). The linkage is left at its accepted state."""
+        d = lib.cs_states_def_default()
+        d.angle = float(angle) * math.pi / 180
+        d.steps = int(steps) if steps is not None else lib.cs_linkage_file_deployment(self._file.ptr).steps
+        d.modes, d.amplitude, d.tolerance = int(modes), float(amplitude), float(tolerance)
+        d.materials = lib.cs_linkage_file_stress(self._file.ptr)
+        exc = []
+
+        def on_line(ctx, line):
+            if log is not None and not exc:
+                try:
+                    log(line.decode("utf-8", "replace"))
+                except BaseException as e:  # re-raised after the search (it cannot be stopped)
+                    exc.append(e)
+
+        tramp = _lib.cs_states_log(on_line)
+        d.log = tramp
+        res = _lib.cs_states_result()
+        _lib.call(lib.cs_linkage_states, self.ptr, byref(d), byref(res))
+        try:
+            out = States()
+            for i in range(res.nstates):
+                s = res.states[i]
+                out.append({"energy": s.energy, "max_von_mises": s.max_von_mises,
+                            "lowest_eigenvalue": s.lowest_eigenvalue, "origin": s.origin.decode(),
+                            "signature": s.signature.decode(), "index": s.index, "found": s.found,
+                            "q": _lib.array(s.q, res.nvars),
+                            "joint_positions": _lib.array(s.joints, 3 * res.njoints).reshape(-1, 3)})
+            out.runs = {name: _lib.table([_step_dict(res.runs[i][k]) for k in range(res.nrecords[i])], STEP_DTYPE)
+                        for i, name in enumerate(("up", "down", "free"))}
+            out.diagonal = res.diagonal
+        finally:
+            lib.cs_states_result_free(byref(res))
+        if exc:
+            raise exc[0]
+        return out
 
     # ---- outputs ----
     def _deployment(self):

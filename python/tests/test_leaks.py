@@ -50,3 +50,21 @@ def test_close_frees_everything_at_once():
         assert cshell.alloc_stats()["blocks"] == before["blocks"]
     finally:
         gc.enable()
+
+
+def new_objects_cycle():
+    """One use of each later binding: states (result freed inside the call)."""
+    with cshell.Linkage.load(example("designs", "curved_lattice.json")) as lk:
+        lk.states(70, steps=2, modes=1)
+
+
+def test_no_leak_over_cycles_of_the_analyses():
+    new_objects_cycle()
+    gc.collect()
+    before = cshell.alloc_stats()
+    for _ in range(5):
+        new_objects_cycle()
+    gc.collect()
+    after = cshell.alloc_stats()
+    assert after["blocks"] == before["blocks"] and after["bytes"] == before["bytes"]
+    assert after["calls"] > before["calls"] + 5 * 100
