@@ -6,28 +6,6 @@
 
 #include "analyze_report.h"
 
-void cs_analysis_result_free(cs_analysis_result *r)
-{
-    cs_free(r->vertex_displacement), cs_free(r->joint_displacement), cs_free(r->reactions);
-    cs_free(r->vertex_stress), cs_free(r->vertex_utilization), cs_free(r->rod_utilization), cs_free(r->mode_hz);
-    memset(r, 0, sizeof *r);
-}
-
-void cs_analysis_vertex_motion(const cs_linkage *lk, const double *base, double *motion)
-{
-    int64_t o = 0, ov = 0;
-    for (int64_t s = 0; s < cs_linkage_nsegments(lk); ++s) {
-        const cs_rod *rod = cs_linkage_segment_rod(lk, s);
-        const double *x = cs_linkage_segment_state(lk, s);
-        for (int64_t v = 0; v < cs_rod_nvertices(rod); ++v, ++ov) {
-            double d2 = 0;
-            for (int c = 0; c < 3; ++c) d2 += (x[3 * v + c] - base[o + 3 * v + c]) * (x[3 * v + c] - base[o + 3 * v + c]);
-            motion[ov] = sqrt(d2);
-        }
-        o += cs_rod_nvars(rod);
-    }
-}
-
 double cs_analysis_mode_amplitude(const cs_linkage *lk, const double *v)
 {
     const double *q = cs_linkage_state(lk);
@@ -40,101 +18,6 @@ double cs_analysis_mode_amplitude(const cs_linkage *lk, const double *v)
         }
     for (int c = 0; c < 3; ++c) d2 += (hi[c] - lo[c]) * (hi[c] - lo[c]);
     return vmax > 0 ? 0.1 * sqrt(d2) / vmax : 0.0;
-}
-
-static cs_status alloc_result(const cs_linkage *lk, int64_t nsupports, cs_analysis_result *r, cs_error *err)
-{
-    size_t nvm = (size_t)cs_linkage_von_mises_count(lk);
-    r->vertex_displacement = cs_calloc(nvm, sizeof(double));
-    r->vertex_stress = cs_calloc(nvm, sizeof(double));
-    r->vertex_utilization = cs_calloc(nvm, sizeof(double));
-    r->joint_displacement = cs_calloc((size_t)cs_linkage_njoints(lk), sizeof(double));
-    r->rod_utilization = cs_calloc((size_t)cs_linkage_nrods(lk), sizeof(double));
-    r->reactions = cs_calloc(6 * (size_t)(nsupports > 0 ? nsupports : 1), sizeof(double));
-    if (!r->vertex_displacement || !r->vertex_stress || !r->vertex_utilization || !r->joint_displacement ||
-        !r->rod_utilization || !r->reactions)
-        return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    return CS_OK;
-}
-
-/* Segment and vertex of the largest of values (cs_linkage_von_mises order). */
-static double argmax(const cs_linkage *lk, const double *values, int64_t *seg, int64_t *vertex)
-{
-    double best = -INFINITY;
-    for (int64_t s = 0, o = 0; s < cs_linkage_nsegments(lk); ++s)
-        for (int64_t v = 0; v < cs_rod_nvertices(cs_linkage_segment_rod(lk, s)); ++v, ++o)
-            if (values[o] > best) best = values[o], *seg = s, *vertex = v;
-    return best;
-}
-
-static void collect_reactions(cs_linkage *lk, const bool *fixed, const cs_linkage_support *sup, int64_t nsup,
-                              const double *g, cs_analysis_result *res)
-{
-    const double *q = cs_linkage_state(lk);
-    double sliding[nsup > 0 ? nsup : 1];
-    cs_linkage_sliding_reactions(lk, q, sliding);
-    int64_t ks = 0;
-    for (int64_t k = 0; k < nsup; ++k) {
-        double *r = res->reactions + 6 * k;
-        int64_t i = cs_linkage_joint_var(lk, sup[k].joint);
-        if (sup[k].kind == CS_SUPPORT_SLIDING) {
-            double n = sqrt(sup[k].normal[0] * sup[k].normal[0] + sup[k].normal[1] * sup[k].normal[1] +
-                            sup[k].normal[2] * sup[k].normal[2]);
-            for (int c = 0; c < 3; ++c) r[c] = sliding[ks] * sup[k].normal[c] / n;
-            ++ks;
-        }
-        /* at equilibrium a support supplies what the body does not balance: R = ∂Π/∂x on its variables */
-        for (int c = 0; c < 3; ++c) {
-            if (fixed[i + CS_LINKAGE_P + c]) r[c] = g[i + CS_LINKAGE_P + c];
-            if (fixed[i + CS_LINKAGE_OMEGA + c]) r[3 + c] = g[i + CS_LINKAGE_OMEGA + c];
-            res->reaction_sum[c] += r[c];
-        }
-    }
-    cs_linkage_load_resultant(lk, res->load_total);
-}
-
-cs_status cs_analysis_collect(cs_linkage *lk, const cs_linkage_file *file, const bool *fixed,
-                              const cs_linkage_support *supports, int64_t nsupports, const double *q0,
-                              const double *ghost, const double *g, cs_analysis_result *res, cs_error *err)
-{
-    cs_status st = alloc_result(lk, nsupports, res, err);
-    if (st != CS_OK) return st;
-    const double *q = cs_linkage_state(lk);
-    res->energy = cs_linkage_energy(lk, q, NULL);
-    res->load_energy = cs_linkage_load_energy(lk, q);
-    cs_analysis_vertex_motion(lk, ghost, res->vertex_displacement);
-    res->max_displacement = argmax(lk, res->vertex_displacement, &res->max_displacement_segment,
-                                   &res->max_displacement_vertex);
-    res->max_joint_displacement = -1;
-    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j) {
-        int64_t i = cs_linkage_joint_var(lk, j) + CS_LINKAGE_P;
-        double d2 = 0;
-        for (int c = 0; c < 3; ++c) d2 += (q[i + c] - q0[i + c]) * (q[i + c] - q0[i + c]);
-        res->joint_displacement[j] = sqrt(d2);
-        if (res->joint_displacement[j] > res->max_joint_displacement)
-            res->max_joint_displacement = res->joint_displacement[j], res->max_joint = j;
-    }
-    collect_reactions(lk, fixed, supports, nsupports, g, res);
-    st = cs_linkage_von_mises(lk, q, cs_linkage_file_stress(file), res->vertex_stress, NULL, err);
-    if (st != CS_OK) return st;
-    res->max_stress = argmax(lk, res->vertex_stress, &res->max_stress_segment, &res->max_stress_vertex);
-    cs_linkage_segment_info info;
-    cs_linkage_segment(lk, res->max_stress_segment, &info);
-    res->max_stress_rod = info.rod;
-    const double *yield = cs_linkage_file_yield_stress(file);
-    res->every_yield = true;
-    res->min_yield = 0;
-    for (int64_t s = 0; s < cs_linkage_nsegments(lk); ++s) {
-        bool has = yield[s] > 0;
-        res->every_yield &= has;
-        if (has && (res->min_yield == 0 || yield[s] < res->min_yield)) res->min_yield = yield[s];
-    }
-    res->max_utilization = cs_linkage_utilization(lk, res->vertex_stress, yield, res->rod_utilization,
-                                                  res->vertex_utilization);
-    res->max_utilization_rod = -1, res->nrods = cs_linkage_nrods(lk);
-    for (int64_t r = 0; r < cs_linkage_nrods(lk); ++r)
-        if (isfinite(res->rod_utilization[r]) && res->rod_utilization[r] == res->max_utilization) res->max_utilization_rod = r;
-    return CS_OK;
 }
 
 static void utilization_lines(const char *cmd, const char *input, int64_t nrods, const double *rod_util, double max)

@@ -96,21 +96,15 @@ typedef struct cs_analyze_run {
     cs_atomic_dir *out;
     char **names;            /* the output names (NULL-terminated) */
     int out_buckling, out_mode0;
-    bool *fixed;
-    cs_linkage_support *supports;
-    int64_t nsupports;
-    double *ghost;           /* the deployed rod states, segment by segment */
-    double *q0;              /* the deployed q */
-    cs_linkage_snapshot *deployed, *loaded;
-    cs_analysis_result res;
+    cs_linkage_snapshot *loaded;
+    cs_analysis_result res;  /* the supports, mask and deployed state (ghost, q0) included */
 } cs_analyze_run;
 
 static void cs_analyze_free(cs_analyze_run *r)
 {
     cs_atomic_dir_abort(&r->out);
     for (int k = 0; r->names && r->names[k]; ++k) cs_free(r->names[k]);
-    cs_free(r->names), cs_free(r->fixed), cs_free(r->supports), cs_free(r->ghost), cs_free(r->q0);
-    cs_linkage_snapshot_destroy(&r->deployed);
+    cs_free(r->names);
     cs_linkage_snapshot_destroy(&r->loaded);
     cs_analysis_result_free(&r->res);
     cs_linkage_destroy(&r->lk);
@@ -142,82 +136,27 @@ static bool cs_analyze_names(cs_analyze_run *r)
     return true;
 }
 
-/* The supports of the load file, or the linkage's pinned joint clamped when it gives none. */
-static cs_status cs_analyze_supports(cs_analyze_run *r, cs_error *err)
+/* The loaded equilibrium (λ = 1) under the load file's loads and supports, from the deployed state. */
+static cs_status cs_analyze_solve(cs_analyze_run *r, cs_error *err)
 {
-    int64_t n = 0, nj = cs_linkage_njoints(r->lk);
-    const cs_linkage_support *s = cs_loads_file_supports(r->loads, &n);
-    if (!(r->supports = cs_calloc((size_t)(n > 0 ? n : nj), sizeof *r->supports)))
-        return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    if (n > 0) {
-        memcpy(r->supports, s, sizeof *s * (size_t)n);
-        r->nsupports = n;
-        return CS_OK;
+    cs_status st = cs_loads_file_check(r->loads, r->lk, err);
+    if (st != CS_OK) return st;
+    cs_analysis_def d = cs_analysis_def_default();
+    d.loads = cs_loads_file_loads(r->loads);
+    d.supports = cs_loads_file_supports(r->loads, &d.nsupports);
+    d.hold = cs_loads_file_hold(r->loads);
+    d.materials = cs_linkage_file_stress(r->file);
+    d.yield_stress = cs_linkage_file_yield_stress(r->file);
+    d.newton.verbose = r->a->verbose;
+    st = cs_linkage_analyze(r->lk, &d, &r->res, err);
+    if (st < 0 && !r->res.solved) { /* the setup: the loads or supports of the file */
+        char msg[CS_ERROR_MSG_LEN];
+        snprintf(msg, sizeof msg, "%s", err->message);
+        cs_error_set(err, st, "%s: %s", r->a->loads, msg);
     }
-    const bool *lf = cs_linkage_fixed(r->lk);
-    for (int64_t j = 0; j < nj; ++j)
-        if (lf[cs_linkage_joint_var(r->lk, j) + CS_LINKAGE_P]) r->supports[r->nsupports++] = (cs_linkage_support){j, CS_SUPPORT_FIXED, {0, 0, 0}};
-    if (r->nsupports == 0)
-        return cs_error_set(err, CS_ERR_INVALID, "%s: supports: none given and the linkage pins no joint",
-                            r->a->loads);
-    fprintf(stderr, "analyze: no supports in %s: joint %lld (the linkage's pin) clamped\n", r->a->loads,
-            (long long)r->supports[0].joint);
-    return CS_OK;
-}
-
-/* The deployed state (the ghost in pictures, the reference of the displacements), the mask and the loads. */
-static cs_status cs_analyze_setup(cs_analyze_run *r, cs_error *err)
-{
-    cs_linkage *lk = r->lk;
-    int64_t n = cs_linkage_nvars(lk), ns = cs_linkage_nsegments(lk), total = 0;
-    for (int64_t s = 0; s < ns; ++s) total += cs_rod_nvars(cs_linkage_segment_rod(lk, s));
-    r->ghost = cs_malloc(sizeof(double) * (size_t)total);
-    r->q0 = cs_malloc(sizeof(double) * (size_t)n);
-    r->fixed = cs_malloc(sizeof(bool) * (size_t)n);
-    if (!r->ghost || !r->q0 || !r->fixed) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    for (int64_t s = 0, o = 0; s < ns; o += cs_rod_nvars(cs_linkage_segment_rod(lk, s)), ++s)
-        memcpy(r->ghost + o, cs_linkage_segment_state(lk, s), sizeof(double) * (size_t)cs_rod_nvars(cs_linkage_segment_rod(lk, s)));
-    memcpy(r->q0, cs_linkage_state(lk), sizeof(double) * (size_t)n);
-    cs_status st = cs_loads_file_check(r->loads, lk, err);
-    if (st == CS_OK) st = cs_linkage_von_mises(lk, r->q0, cs_linkage_file_stress(r->file), NULL, &r->res.deployed_max_stress, err);
-    if (st == CS_OK) st = cs_analyze_supports(r, err);
-    cs_deployment_hold hold = cs_loads_file_hold(r->loads);
-    if (st == CS_OK) st = cs_linkage_support_mask(lk, r->nsupports, r->supports, hold, r->fixed, err);
-    cs_linkage_loads L = *cs_loads_file_loads(r->loads);
-    r->res.hold_torque = NAN;
-    if (st == CS_OK && hold == CS_HOLD_TORQUE) {
-        st = cs_linkage_torque(lk, r->q0, &L.hold_torque, err);
-        r->res.hold_torque = L.hold_torque;
-    }
-    if (st == CS_OK) st = cs_linkage_set_loads(lk, &L, err);
-    if (st == CS_OK && !(r->deployed = cs_linkage_snapshot_create(lk, err))) st = err->status;
-    return st;
-}
-
-/* The loaded equilibrium (λ = 1). */
-static cs_status cs_analyze_solve(cs_analyze_run *r, cs_newton_report *rep, cs_error *err)
-{
-    cs_model m = cs_linkage_model(r->lk);
-    cs_newton_def d = cs_newton_def_default();
-    d.max_iter = 200, d.verbose = r->a->verbose;
-    d.energy_tol = 0; /* converge on the forces: the reactions are read from the gradient */
-    cs_newton *s = cs_newton_create(&m, r->fixed, &d, err);
-    if (!s) return err->status;
-    int64_t n = cs_linkage_nvars(r->lk);
-    double *q = cs_malloc(sizeof(double) * (size_t)n);
-    cs_status st = q ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    if (st == CS_OK) {
-        memcpy(q, cs_linkage_state(r->lk), sizeof(double) * (size_t)n);
-        st = cs_newton_solve(s, q, rep, err);
-    }
-    if (st >= 0) {
-        cs_error e2;
-        cs_status rs = cs_analysis_collect(r->lk, r->file, r->fixed, r->supports, r->nsupports, r->q0, r->ghost,
-                                           cs_newton_gradient(s), &r->res, &e2);
-        if (rs != CS_OK) *err = e2, st = rs;
-    }
-    cs_free(q);
-    cs_newton_destroy(&s);
+    if (r->res.default_supports)
+        fprintf(stderr, "analyze: no supports in %s: joint %lld (the linkage's pin) clamped\n", r->a->loads,
+                (long long)r->res.supports[0].joint);
     return st;
 }
 
@@ -249,7 +188,7 @@ static cs_status cs_analyze_mode_outputs(cs_analyze_run *r, const double *v, con
     double amp = st == CS_OK ? cs_analysis_mode_amplitude(lk, v) : 0;
     if (st == CS_OK) st = cs_analyze_displace(lk, v, amp, err);
     if (st == CS_OK) {
-        cs_analysis_vertex_motion(lk, base, motion);
+        cs_linkage_vertex_motion(lk, base, motion);
         cs_linkage_picture_def d = cs_linkage_picture_def_default();
         d.title = title, d.subtitle = subtitle, d.ghost = base;
         d.scalar_label = "motion in the mode picture (mm)", d.scalar_unit = 1e-3, d.scalar_floor = 1e-9;
@@ -272,7 +211,7 @@ static cs_status cs_analyze_modes(cs_analyze_run *r, cs_error *err)
     double *vals = cs_calloc((size_t)K, sizeof(double)), *vecs = cs_malloc(sizeof(double) * (size_t)n * (size_t)K);
     cs_status st = res->mode_hz && vals && vecs ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     cs_linkage_modes_def md = cs_linkage_modes_def_default();
-    md.metric = CS_MODES_MASS, md.fixed = r->fixed;
+    md.metric = CS_MODES_MASS, md.fixed = r->res.fixed;
     cs_eigen_report er;
     if (st == CS_OK) st = cs_linkage_lowest_modes(r->lk, &md, K, vals, vecs, &er, err);
     for (int k = 0; k < K && st == CS_OK; ++k) {
@@ -291,10 +230,10 @@ static cs_status cs_analyze_modes(cs_analyze_run *r, cs_error *err)
 static cs_status cs_analyze_ramp(cs_analyze_run *r, cs_error *err)
 {
     cs_linkage *lk = r->lk;
-    cs_linkage_snapshot_restore(r->deployed, lk);
+    cs_linkage_snapshot_restore(r->res.deployed, lk);
     cs_status st = cs_linkage_set_load_factor(lk, 0.0, err);
     cs_load_ramp_def d = cs_load_ramp_def_default();
-    d.fixed = r->fixed, d.verbose = true;
+    d.fixed = r->res.fixed, d.verbose = true;
     if (r->a->ramp_max > 0) d.lambda_max = r->a->ramp_max;
     d.materials = cs_linkage_file_stress(r->file);
     d.stress_limit = r->res.min_yield > 0 ? r->res.min_yield : 0;
@@ -323,12 +262,12 @@ static cs_status cs_analyze_write(cs_analyze_run *r, cs_error *err)
     cs_analysis_result *res = &r->res;
     char sub[200];
     cs_linkage_picture_def d = cs_linkage_picture_def_default();
-    d.ghost = r->ghost, d.title = "displacement under the loads (deployed state in grey)";
+    d.ghost = r->res.ghost, d.title = "displacement under the loads (deployed state in grey)";
     snprintf(sub, sizeof sub, "max displacement %.4g mm", res->max_displacement * 1e3);
     d.subtitle = sub, d.scalar_label = "displacement (mm)", d.scalar_unit = 1e-3, d.scalar_floor = 1e-9;
     cs_status st = cs_linkage_picture_png(cs_atomic_dir_file(r->out, CS_OUT_DISP), lk, res->vertex_displacement, &d, err);
     d = cs_linkage_picture_def_default();
-    d.ghost = r->ghost;
+    d.ghost = r->res.ghost;
     if (isfinite(res->max_utilization)) {
         d.title = "utilization: von Mises stress / yield stress";
         snprintf(sub, sizeof sub, "max %.4g (rod %lld)%s", res->max_utilization, (long long)res->max_utilization_rod,
@@ -349,11 +288,6 @@ static cs_status cs_analyze_write(cs_analyze_run *r, cs_error *err)
 static int cs_analyze_go(cs_analyze_run *r, cs_error *err)
 {
     const cs_analyze_args *a = r->a;
-    cs_status st = cs_analyze_setup(r, err);
-    if (st != CS_OK) {
-        cs_cli_error("%s", err->message);
-        return cs_cli_exit_code(st);
-    }
     if (!cs_analyze_names(r)) {
         cs_cli_error("out of memory");
         return CS_EXIT_INTERNAL;
@@ -362,14 +296,13 @@ static int cs_analyze_go(cs_analyze_run *r, cs_error *err)
         cs_cli_error("%s", err->message);
         return cs_cli_exit_code(err->status);
     }
-    cs_newton_report nr;
-    memset(&nr, 0, sizeof nr);
-    st = cs_analyze_solve(r, &nr, err);
+    cs_status st = cs_analyze_solve(r, err);
     if (st < 0) {
-        cs_cli_error("%s: equilibrium: %s", a->input, err->message);
+        if (r->res.solved) cs_cli_error("%s: equilibrium: %s", a->input, err->message);
+        else cs_cli_error("%s", err->message);
         return cs_cli_exit_code(st);
     }
-    r->res.newton = nr;
+    const cs_newton_report nr = r->res.newton;
     fprintf(stderr, "analyze: equilibrium: %s, %d iterations, max displacement %.6g mm, max von Mises %.6g MPa\n",
             st == CS_OK ? (nr.stable ? "stable" : "not stable") : cs_status_name(st), nr.iterations,
             r->res.max_displacement * 1e3, r->res.max_stress * 1e-6);
@@ -385,7 +318,7 @@ static int cs_analyze_go(cs_analyze_run *r, cs_error *err)
     }
     if (ws == CS_OK)
         ws = cs_analysis_report_write(cs_atomic_dir_file(r->out, CS_OUT_JSON), cs_atomic_dir_file(r->out, CS_OUT_MD),
-                                      a->input, a->loads, r->lk, r->supports, r->nsupports, &r->res, err);
+                                      a->input, a->loads, r->lk, r->res.supports, r->res.nsupports, &r->res, err);
     if (ws == CS_OK) ws = cs_atomic_dir_commit(&r->out, err);
     if (ws != CS_OK) {
         cs_cli_error("%s", err->message);

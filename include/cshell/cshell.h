@@ -4,6 +4,7 @@
 #define CSHELL_H
 
 #include "cshell/align.h"
+#include "cshell/analysis.h"
 #include "cshell/base.h"
 #include "cshell/deploy.h"
 #include "cshell/deployed_export.h"
