@@ -8,6 +8,7 @@ library's one-line report) or its subclass for that status. docs/python.md has t
 from ._lib import (LIBRARY_PATH, BackendError, Error, FileError, InvalidError, NoMemoryError,
                    NotConvergedError, NotPosdefError, NumericError, ParseError, StalledError,
                    alloc_stats, status_name, version)
+from .analysis import Analysis, Loads, Modes
 from .design import Design, edit_normalize, generate, import_drawing
 from .linkage import STEP_DTYPE, Deployment, Linkage, States
 from .optimize import HISTORY_DTYPE, Optimization, optimize
@@ -17,7 +18,7 @@ from .surface import SHAPES, Surface
 
 __version__ = version()
 
-__all__ = ["Design", "Deployment", "Surface", "SHAPES", "import_drawing", "Linkage", "States", "Scenario", "Result", "RodResult", "generate",
+__all__ = ["Analysis", "Loads", "Modes", "Design", "Deployment", "Surface", "SHAPES", "import_drawing", "Linkage", "States", "Scenario", "Result", "RodResult", "generate",
            "edit_normalize", "solve", "optimize", "Optimization", "HISTORY_DTYPE", "plot", "alloc_stats",
            "status_name", "version", "Error",
            "InvalidError", "NoMemoryError", "NumericError", "FileError", "ParseError", "BackendError",

@@ -710,3 +710,83 @@ for _name, _res, _args in [
     ("cs_aligned_rms", c_double, [D, D, c_int64]),
 ]:
     _proto(_name, _res, *_args)
+
+# ---- Loads, analysis, modes (linkage_loads.h, loads_format.h, analysis.h, linkage_modes.h) --
+
+class cs_linkage_support(Structure):  # linkage_loads.h
+    _fields_ = [("joint", c_int64), ("kind", c_int), ("normal", c_double * 3)]
+
+
+class cs_linkage_loads(Structure):  # linkage_loads.h (read only: a load file's)
+    _fields_ = [("gravity", c_double * 3), ("njoint", c_int64), ("joint", c_void_p), ("nvertex", c_int64),
+                ("vertex", c_void_p), ("nrod", c_int64), ("rod", c_void_p), ("nsliding", c_int64),
+                ("sliding", c_void_p), ("hold_torque", c_double)]
+
+
+class cs_load_ramp_def(Structure):  # linkage_loads.h
+    _fields_ = [("step", c_double), ("growth", c_double), ("lambda_max", c_double), ("max_steps", c_int),
+                ("rel_tol", c_double), ("stress_limit", c_double), ("materials", c_void_p),
+                ("fixed", POINTER(c_bool)), ("newton", cs_newton_def), ("verbose", c_bool)]
+
+
+class cs_load_ramp_report(Structure):  # linkage_loads.h
+    _fields_ = [("end", c_int), ("lambda_critical", c_double), ("lambda_stable", c_double),
+                ("lowest_eigenvalue", c_double), ("max_stress", c_double), ("steps", c_int),
+                ("newton_iterations", c_int), ("seconds", c_double)]
+
+
+class cs_analysis_def(Structure):  # analysis.h
+    _fields_ = [("loads", POINTER(cs_linkage_loads)), ("nsupports", c_int64),
+                ("supports", POINTER(cs_linkage_support)), ("hold", c_int), ("materials", c_void_p),
+                ("yield_stress", POINTER(c_double)), ("newton", cs_newton_def)]
+
+
+class cs_analysis_result(Structure):  # analysis.h
+    _fields_ = [("newton", cs_newton_report), ("solved", c_bool), ("default_supports", c_bool),
+                ("supports", POINTER(cs_linkage_support)), ("nsupports", c_int64), ("fixed", POINTER(c_bool)),
+                ("q0", POINTER(c_double)), ("ghost", POINTER(c_double)), ("deployed", c_void_p),
+                ("energy", c_double), ("load_energy", c_double), ("vertex_displacement", POINTER(c_double)),
+                ("joint_displacement", POINTER(c_double)), ("max_displacement", c_double),
+                ("max_displacement_segment", c_int64), ("max_displacement_vertex", c_int64),
+                ("max_joint_displacement", c_double), ("max_joint", c_int64), ("reactions", POINTER(c_double)),
+                ("reaction_sum", c_double * 3), ("load_total", c_double * 3), ("vertex_stress", POINTER(c_double)),
+                ("max_stress", c_double), ("deployed_max_stress", c_double), ("max_stress_segment", c_int64),
+                ("max_stress_vertex", c_int64), ("max_stress_rod", c_int64),
+                ("vertex_utilization", POINTER(c_double)), ("rod_utilization", POINTER(c_double)),
+                ("nrods", c_int64), ("max_utilization", c_double), ("max_utilization_rod", c_int64),
+                ("min_yield", c_double), ("every_yield", c_bool), ("hold_torque", c_double), ("nmodes", c_int),
+                ("mode_hz", POINTER(c_double)), ("has_ramp", c_bool), ("ramp", cs_load_ramp_report)]
+
+
+class cs_linkage_modes_def(Structure):  # linkage_modes.h
+    _fields_ = [("metric", c_int), ("fixed", POINTER(c_bool)), ("eigen", cs_eigen_def)]
+
+
+MIRRORED.update({c.__name__: c for c in (
+    cs_linkage_support, cs_linkage_loads, cs_load_ramp_def, cs_load_ramp_report, cs_analysis_def, cs_analysis_result,
+    cs_linkage_modes_def)})
+
+B = POINTER(c_bool)
+for _name, _res, _args in [
+    ("cs_loads_file_load", P, [c_char_p, E]),
+    ("cs_loads_file_parse", P, [c_char_p, c_char_p, E]),
+    ("cs_loads_file_destroy", None, [POINTER(P)]),
+    ("cs_loads_file_loads", POINTER(cs_linkage_loads), [P]),
+    ("cs_loads_file_supports", POINTER(cs_linkage_support), [P, I64]),
+    ("cs_loads_file_hold", c_int, [P]),
+    ("cs_loads_file_check", c_int, [P, P, E]),
+    ("cs_linkage_file_yield_stress", D, [P]),
+    ("cs_analysis_def_default", cs_analysis_def, []),
+    ("cs_linkage_analyze", c_int, [P, POINTER(cs_analysis_def), POINTER(cs_analysis_result), E]),
+    ("cs_analysis_result_free", None, [POINTER(cs_analysis_result)]),
+    ("cs_linkage_set_loads", c_int, [P, POINTER(cs_linkage_loads), E]),
+    ("cs_linkage_set_load_factor", c_int, [P, c_double, E]),
+    ("cs_load_ramp_def_default", cs_load_ramp_def, []),
+    ("cs_linkage_load_ramp", c_int, [P, POINTER(cs_load_ramp_def), D, POINTER(cs_load_ramp_report), E]),
+    ("cs_linkage_modes_def_default", cs_linkage_modes_def, []),
+    ("cs_linkage_lowest_modes", c_int, [P, POINTER(cs_linkage_modes_def), c_int, D, D, c_void_p, E]),
+    ("cs_linkage_fixed", B, [P]),
+    ("cs_linkage_snapshot_create", P, [P, E]),
+    ("cs_linkage_snapshot_destroy", None, [POINTER(P)]),
+]:
+    _proto(_name, _res, *_args)

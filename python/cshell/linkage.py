@@ -6,6 +6,7 @@ from ctypes import byref, c_double
 import numpy as np
 
 from . import _lib
+from . import analysis as _analysis
 from ._lib import lib
 
 
@@ -158,8 +159,7 @@ class Linkage(_lib.Handle):
     @property
     def joint_positions(self):
         """(njoints, 3) joint positions (m) at the accepted state."""
-        q = self.state
-        return np.stack([q[self._joint_vars + c] for c in range(3)], axis=1)
+        return self.joint_components(self.state)
 
     @property
     def opening_angles(self):
@@ -303,6 +303,32 @@ class Linkage(_lib.Handle):
         table = _lib.table([_step_dict(rows[k]) for k in range(n)], STEP_DTYPE)
         self._saved = _lib.cs_linkage_deployment(math.nan, math.nan, K, d.perturbation)
         return Deployment(table, code, err.message.decode("utf-8", "replace"), state["stopped"])
+
+    # ---- analysis ----
+    def analyze(self, loads, modes=0, ramp=False, ramp_max=None, verbose=False):
+        """The structural analysis of `cshell analyze` at the accepted (deployed) state under
+        `loads` (a cshell.Loads): the loaded equilibrium (cs_linkage_analyze: the supports, or the
+        pinned joint clamped; the hold), then with modes=K its K most compliant vibration modes
+        (mass metric, the supports' mask, the loads' stiffness included) and with ramp=True the
+        load ramp from the deployed state (load factor from 0 up to ramp_max, default 100, the
+        stress limit the smallest yield stress): critical factor and buckling mode. Returns an
+        Analysis; the linkage is left at the loaded equilibrium without the loads (as loaded.json).
+        Raises for bad loads (an index out of range: "<file>: <field>: ...") or a failed solve; a
+        solve that did not converge or an unstable equilibrium is the result's status/stable."""
+        return _analysis.analyze(self, loads, modes=modes, ramp=ramp, ramp_max=ramp_max, verbose=verbose)
+
+    def modes(self, k, metric="mass", fixed=None):
+        """The k lowest eigenpairs of the reduced Hessian at the accepted state
+        (cs_linkage_lowest_modes): metric "mass" (H v = ω² M v with the lumped mass: frequencies in
+        Hz; needs a density), "unit_mass" (ρA = 1 kg/m: geometry only, the stability metric) or
+        "identity"; fixed: an nvars bool mask (default: the linkage's, as the Newton solver's).
+        Returns a Modes (.eigenvalues, .frequencies, .shapes (k, nvars))."""
+        return _analysis.lowest_modes(self.ptr, self.nvars, k, metric, fixed)
+
+    def joint_components(self, v):
+        """The joint positions' part of a variable vector v (nvars): (njoints, 3), e.g. of a mode shape."""
+        v = _lib.as_doubles(v, self.nvars, "v")
+        return np.stack([v[self._joint_vars + c] for c in range(3)], axis=1)
 
     # ---- stable states ----
     def states(self, angle, steps=None, modes=4, amplitude=0.3, tolerance=1e-6, log=None):

@@ -1,10 +1,13 @@
-"""python/examples: sweep.py runs; sweep.ipynb is valid nbformat 4 holding sweep.py's cells."""
+"""python/examples: sweep.py runs; sweep.ipynb is valid nbformat 4 holding sweep.py's cells; analysis.py
+runs (its reactions balance the self-weight, its modes ascend)."""
 import json
+import re
 import os
 import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from conftest import ROOT
 
@@ -37,3 +40,18 @@ def test_notebook_is_the_script():
     assert nb == make_notebook.notebook(open(os.path.join(EX, "sweep.py")).read()), \
         "sweep.ipynb is out of date: run python3 python/examples/make_notebook.py"
     assert sum(c["cell_type"] == "code" for c in nb["cells"]) == 4
+
+
+def test_analysis_script_runs(tmp_path):
+    env = dict(os.environ, CSHELL_ANALYSIS_OUT=str(tmp_path), CSHELL_ANALYSIS_MODES="3",
+               PYTHONPATH=os.path.join(ROOT, "python"), PYTHONDONTWRITEBYTECODE="1")
+    p = subprocess.run([sys.executable, os.path.join(EX, "analysis.py")], env=env, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.splitlines()
+    assert lines[0] == "supports at joints [0, 6, 42, 48]" and "stable" in lines[1]
+    weight, reactions = (float(w) for w in re.findall(r"([0-9.e+-]+) N", lines[2]))
+    assert weight == pytest.approx(1.69829, rel=1e-5) and reactions == pytest.approx(weight, rel=1e-6)
+    hz = [float(line.split()[2]) for line in lines if line.startswith("mode ")]
+    assert len(hz) == 3 and 0 < hz[0] <= hz[1] <= hz[2]
+    for name in ("loaded.png", "loaded.json", "modes.png"):
+        assert (tmp_path / name).stat().st_size > 0

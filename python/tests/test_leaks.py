@@ -53,9 +53,18 @@ def test_close_frees_everything_at_once():
 
 
 def new_objects_cycle():
-    """One use of each later binding: states (result freed inside the call)."""
+    """One use of each later binding: states, loads, analysis with modes and ramp, modes."""
     with cshell.Linkage.load(example("designs", "curved_lattice.json")) as lk:
         lk.states(70, steps=2, modes=1)
+    with cshell.Linkage.load(example("analysis", "lattice_rbf_deployed.json")) as lk:
+        with cshell.Loads.load(example("analysis", "loads_self_weight_point.json")) as loads:
+            lk.analyze(loads, modes=1, ramp=True, ramp_max=2)
+        lk.modes(2)
+        far = cshell.Loads.build(joint_forces={999: (0, 0, 1)})
+        try:
+            lk.analyze(far)
+        except cshell.InvalidError:
+            pass
 
 
 def test_no_leak_over_cycles_of_the_analyses():
