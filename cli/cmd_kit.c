@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "cshell/align.h"
 #include "commands.h"
 
 static const char cs_kit_help[] =
@@ -160,16 +161,23 @@ static cs_status deploy_like_file(const kit_design *d, cs_linkage *lk, cs_error 
     return st;
 }
 
-static double joint_deviation(cs_linkage *a, cs_linkage *b)
+/* Joint positions of lk's accepted state (3 per joint) into p. */
+static void joint_positions(const cs_linkage *lk, double *p)
+{
+    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j)
+        memcpy(p + 3 * j, cs_linkage_state(lk) + cs_linkage_joint_var(lk, j), 3 * sizeof(double));
+}
+
+static cs_status joint_deviation(const cs_linkage *a, const cs_linkage *b, double *dev, cs_error *err)
 {
     int64_t nj = cs_linkage_njoints(a);
-    double s = 0, lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, dg = 0;
-    for (int64_t j = 0; j < nj; ++j) {
-        const double *x = cs_linkage_state(a) + cs_linkage_joint_var(a, j), *y = cs_linkage_state(b) + cs_linkage_joint_var(b, j);
-        for (int c = 0; c < 3; ++c) s += (x[c] - y[c]) * (x[c] - y[c]), lo[c] = fmin(lo[c], x[c]), hi[c] = fmax(hi[c], x[c]);
-    }
-    for (int c = 0; c < 3; ++c) dg += (hi[c] - lo[c]) * (hi[c] - lo[c]);
-    return nj > 0 && dg > 0 ? sqrt(s / (double)nj / dg) : 0;
+    double *p = cs_malloc(sizeof(double) * 6 * (size_t)(nj > 0 ? nj : 1));
+    if (!p) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    joint_positions(a, p);
+    joint_positions(b, p + 3 * nj);
+    *dev = cs_relative_rms(p, p + 3 * nj, nj);
+    cs_free(p);
+    return CS_OK;
 }
 
 /* Rebuild design i from its parts, assemble and deploy it beside its curved original. */
@@ -190,9 +198,8 @@ static cs_status realize(kit_run *k, int i, cs_error *err)
     d->deploy_status = deploy_like_file(d, lk, err);
     if (d->deploy_status < CS_OK) return d->deploy_status;
     d->energy = cs_linkage_energy(lk, cs_linkage_state(lk), NULL);
-    d->deviation = joint_deviation(d->curved, lk);
     if (d->deploy_status == CS_OK && rest != CS_OK) d->deploy_status = rest;
-    return CS_OK;
+    return joint_deviation(d->curved, lk, &d->deviation, err);
 }
 
 static const char *const kind_names[] = {"linear", "end", "angular"};

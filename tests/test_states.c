@@ -1,6 +1,7 @@
 /* Stable states (cshell/states.h) and the rigid alignment they are told apart by (cshell/align.h):
  * the aligned rms is zero to round-off after a rotation and translation, a mirror image is not
- * aligned, and two known configurations are their closed-form distance apart; the polar net (which
+ * aligned, and two known configurations are their closed-form distance apart (aligned and as
+ * they are); the polar net (which
  * buckles out of plane) has its up and down states as two distinct mirror states of one energy,
  * stable, by energy, with their joint positions, and the linkage is left at its start state; a bad
  * def is an error naming its field. */
@@ -37,6 +38,10 @@ static void states_alignment(void **state)
     double p[6] = {-1, 0, 0, 1, 0, 0}, q[6] = {-2, 0, 0, 2, 0, 0};
     CS_CHECK_REL("pair of different lengths: rms 1", fabs(cs_aligned_rms(p, q, 2) - 1), 1e-15);
     assert_true(cs_aligned_rms(a, b, 0) == 0);
+    /* as they are: the pair shifted by 0.3 along z is 0.3 off, over the diagonal 2 of (±1, 0, 0) */
+    double r[6] = {-1, 0, 0.3, 1, 0, 0.3};
+    CS_CHECK_REL("shifted pair: relative rms 0.15", fabs(cs_relative_rms(p, r, 2) - 0.15) / 0.15, 1e-15);
+    assert_true(cs_aligned_rms(p, r, 2) < 1e-15); /* a translation aligns it */
 }
 
 static void states_polar_net(void **state)

@@ -1,5 +1,6 @@
-/* cshell — rigid alignment of point sets: how far apart two configurations of the same points are
- * once a rigid motion is factored out (e.g. two equilibria of a linkage, cshell/states.h).
+/* cshell — comparing two configurations of the same points: how far apart they are, once a rigid
+ * motion is factored out (e.g. two equilibria of a linkage, cshell/states.h) or as they are (e.g.
+ * a design and its kit of parts deployed, cshell/kit.h).
  *
  * Design note. The best rotation R (proper: no mirroring) and translation t of b onto a minimize
  * Σ |a_i − (R b_i + t)|²; t matches the centroids and the optimal R is the unit quaternion of the
@@ -19,6 +20,9 @@ extern "C" {
 /* The rms distance of the n points a and b (3 n coordinates each) after the rigid motion that best
  * aligns b onto a (design note); 0 for n = 0. */
 double cs_aligned_rms(const double *a, const double *b, int64_t n);
+/* The rms distance of the n points a and b as they are (no alignment) over the diagonal of a's
+ * bounding box: sqrt(Σ|a_i − b_i|² / n) / diag; 0 for n = 0 or a zero diagonal. */
+double cs_relative_rms(const double *a, const double *b, int64_t n);
 
 #ifdef __cplusplus
 }

@@ -1,4 +1,4 @@
-/* Rigid alignment of point sets (see include/cshell/align.h). */
+/* Comparing configurations of the same points (see include/cshell/align.h). */
 #include <math.h>
 
 #include "cshell/align.h"
@@ -53,4 +53,16 @@ double cs_aligned_rms(const double *a, const double *b, int64_t n)
     };
     double d2 = (ss - 2 * largest_eigenvalue4(N)) / (double)n;
     return sqrt(fmax(d2, 0.0));
+}
+
+double cs_relative_rms(const double *a, const double *b, int64_t n)
+{
+    CS_ASSERT(n >= 0 && (n == 0 || (a && b)));
+    double s = 0, lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, dg = 0;
+    for (int64_t j = 0; j < n; ++j) {
+        const double *x = a + 3 * j, *y = b + 3 * j;
+        for (int c = 0; c < 3; ++c) s += (x[c] - y[c]) * (x[c] - y[c]), lo[c] = fmin(lo[c], x[c]), hi[c] = fmax(hi[c], x[c]);
+    }
+    for (int c = 0; c < 3; ++c) dg += (hi[c] - lo[c]) * (hi[c] - lo[c]);
+    return n > 0 && dg > 0 ? sqrt(s / (double)n / dg) : 0;
 }
