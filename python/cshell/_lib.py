@@ -790,3 +790,48 @@ for _name, _res, _args in [
     ("cs_linkage_snapshot_destroy", None, [POINTER(P)]),
 ]:
     _proto(_name, _res, *_args)
+
+# ---- Kit of parts (kit.h) ------------------------------------------------------------------
+
+class cs_kit_element(Structure):  # kit.h
+    _fields_ = [("kind", c_int), ("var", c_int64), ("rod", c_int64), ("joint", c_int64), ("segment", c_int64)]
+
+
+class cs_kit_rational_def(Structure):  # kit.h
+    _fields_ = [("corner_stiffness", c_double), ("newton", cs_newton_def)]
+
+
+class cs_kit_projection_def(Structure):  # kit.h
+    _fields_ = [("nparts", c_int64 * 3), ("weight", c_double), ("length_scale", c_double), ("seed", c_uint64),
+                ("max_iterations", c_int)]
+
+
+MIRRORED.update({c.__name__: c for c in (cs_kit_element, cs_kit_rational_def, cs_kit_projection_def)})
+
+for _name, _res, _args in [
+    ("cs_kit_kind_size", c_int, [c_int]),
+    ("cs_kit_rational_def_default", cs_kit_rational_def, []),
+    ("cs_kit_rational_create", P, [POINTER(cs_linkage_def), POINTER(cs_kit_rational_def), E]),
+    ("cs_kit_rational_destroy", None, [POINTER(P)]),
+    ("cs_kit_rational_nvars", c_int64, [P]),
+    ("cs_kit_rational_q0", D, [P]),
+    ("cs_kit_rational_nelements", c_int64, [P]),
+    ("cs_kit_rational_elements", POINTER(cs_kit_element), [P]),
+    ("cs_kit_rational_fallbacks", c_int64, [P]),
+    ("cs_kit_rational_linkage", P, [P]),
+    ("cs_kit_rational_set", c_int, [P, D, E]),
+    ("cs_kit_rational_rest_solve", c_int, [P, POINTER(cs_newton_report), E]),
+    ("cs_kit_projection_def_default", cs_kit_projection_def, []),
+    ("cs_kit_projection_create", P, [c_int64, c_int64, POINTER(cs_kit_element), POINTER(cs_kit_projection_def), E]),
+    ("cs_kit_projection_destroy", None, [POINTER(P)]),
+    ("cs_kit_projection_solve", c_int, [P, D, D, E]),
+    ("cs_kit_projection_apply", None, [P, D, D]),
+    ("cs_kit_projection_parts", D, [P, c_int]),
+    ("cs_kit_projection_assignment", I64, [P]),
+    ("cs_kit_projection_mirrored", POINTER(c_bool), [P]),
+    ("cs_kit_projection_length_scale", c_double, [P]),
+    ("cs_kit_projection_history", D, [P, I64]),
+    ("cs_linkage_stiffness_volume", c_double, [P]),
+    ("cs_relative_rms", c_double, [D, D, c_int64]),
+]:
+    _proto(_name, _res, *_args)

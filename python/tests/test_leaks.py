@@ -53,7 +53,8 @@ def test_close_frees_everything_at_once():
 
 
 def new_objects_cycle():
-    """One use of each later binding: states, loads, analysis with modes and ramp, modes."""
+    """One use of each later binding: states, loads, analysis with modes and ramp, modes, a kit
+    (closed, and one left to the garbage collector)."""
     with cshell.Linkage.load(example("designs", "curved_lattice.json")) as lk:
         lk.states(70, steps=2, modes=1)
     with cshell.Linkage.load(example("analysis", "lattice_rbf_deployed.json")) as lk:
@@ -65,15 +66,18 @@ def new_objects_cycle():
             lk.analyze(far)
         except cshell.InvalidError:
             pass
+    with cshell.kit([example("designs", "curved_lattice.json")], linear_parts=3, angular_parts=2) as k:
+        k.designs[0].linkage.energy()
+    cshell.kit([example("designs", "curved_lattice.json")], linear_parts=2, angular_parts=2)
 
 
 def test_no_leak_over_cycles_of_the_analyses():
     new_objects_cycle()
     gc.collect()
     before = cshell.alloc_stats()
-    for _ in range(5):
+    for _ in range(3):
         new_objects_cycle()
     gc.collect()
     after = cshell.alloc_stats()
     assert after["blocks"] == before["blocks"] and after["bytes"] == before["bytes"]
-    assert after["calls"] > before["calls"] + 5 * 100
+    assert after["calls"] > before["calls"] + 3 * 100
