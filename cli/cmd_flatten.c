@@ -154,27 +154,6 @@ static int parse(int argc, char **argv, cs_flatten_args *a)
     return CS_EXIT_OK;
 }
 
-/* The beams' edge properties from the material and the rectangular section. */
-static cs_status beam_props(const cs_flatten_args *a, cs_rod_edge_props *out, cs_error *err)
-{
-    cs_section_def sd = cs_section_def_default();
-    sd.kind = CS_SECTION_RECTANGLE, sd.width = a->width_mm * 1e-3, sd.height = a->thickness_mm * 1e-3;
-    cs_section *sec = cs_section_create(&sd, err);
-    if (!sec) return err->status;
-    double E = a->young_gpa * 1e9;
-    *out = cs_rod_edge_props_from_section(cs_section_properties(sec), E, E / (2 * (1 + a->poisson)), a->density);
-    cs_section_destroy(&sec);
-    return CS_OK;
-}
-
-static void print_measures(const char *when, const cs_planarize_metrics *m)
-{
-    fprintf(stderr, "flatten: %s: segment length deviation max %.3f %%, mean %.3f %%; residual force per joint max %.4g N, "
-            "mean %.4g N (torque %.4g N m); flat opening angles %.2f .. %.2f deg; mean opening on the surface %.2f deg\n",
-            when, 100 * m->length_dev_max, 100 * m->length_dev_mean, m->force_max, m->force_mean, m->torque,
-            m->flat_angle_min / CS_DEG, m->flat_angle_max / CS_DEG, m->deployed_angle_mean / CS_DEG);
-}
-
 static void report_state(cs_atomic_file *f, cs_error *err, const char *key, const cs_planarize_terms *t,
                          const cs_planarize_metrics *m, bool comma)
 {
@@ -206,15 +185,15 @@ cs_status cs_flatten_write_report(const cs_flatten_run *r, const char *path, con
     cs_cli_json_string(f, err, "design", design);
     cs_cli_json_string(f, err, "topology", cs_plan_topology_name(a->plan.topology));
     cs_cli_json_string(f, err, "method", cs_opt_method_name(a->opt.method));
-    cs_cli_json_string(f, err, "status", cs_opt_status_name(r->rep.status));
-    cs_cli_json_string(f, err, "message", r->rep.message);
+    cs_cli_json_string(f, err, "status", cs_opt_status_name(r->res.rep.status));
+    cs_cli_json_string(f, err, "message", r->res.rep.message);
     cs_atomic_printf(f, err, "  \"rows\": %lld,\n  \"cols\": %lld,\n  \"joints\": %lld,\n  \"curves\": %lld,\n"
                      "  \"segments\": %lld,\n  \"quadrilaterals\": %lld,\n  \"iterations\": %lld,\n  \"evaluations\": %lld,\n"
                      "  \"seconds\": %.6g,\n  \"length_scale\": %.17g,\n", (long long)a->plan.rows, (long long)a->plan.cols,
-                     (long long)cs_planarize_njoints(r->p), (long long)cs_planarize_ncurves(r->p),
-                     (long long)cs_planarize_nedges(r->p), (long long)cs_planarize_nquads(r->p),
-                     (long long)r->rep.iterations, (long long)r->rep.evaluations, r->rep.seconds,
-                     cs_planarize_length_scale(r->p));
+                     (long long)cs_planarize_njoints(r->res.p), (long long)cs_planarize_ncurves(r->res.p),
+                     (long long)cs_planarize_nedges(r->res.p), (long long)cs_planarize_nquads(r->res.p),
+                     (long long)r->res.rep.iterations, (long long)r->res.rep.evaluations, r->res.rep.seconds,
+                     cs_planarize_length_scale(r->res.p));
     cs_atomic_printf(f, err, "  \"weights\": {\n");
     cs_cli_json_number(f, err, "len", a->plan.w_len, true);
     cs_cli_json_number(f, err, "alpha", a->plan.w_alpha, true);
@@ -222,10 +201,10 @@ cs_status cs_flatten_write_report(const cs_flatten_run *r, const char *path, con
     cs_cli_json_number(f, err, "bnd", a->plan.w_bnd, true);
     cs_cli_json_number(f, err, "area_eps", a->plan.area_eps, false);
     cs_atomic_printf(f, err, "  },\n");
-    report_state(f, err, "initial", &r->t0, &r->m0, true);
-    report_state(f, err, "final", &r->t1, &r->m1, true);
+    report_state(f, err, "initial", &r->res.t0, &r->res.m0, true);
+    report_state(f, err, "final", &r->res.t1, &r->res.m1, true);
     /* the design's opening angles (Fig. 3.14 bottom): their range and histogram over [0, 180) */
-    const cs_angle_stats *s = &r->angles;
+    const cs_angle_stats *s = &r->res.angles;
     cs_atomic_printf(f, err, "  \"flat_angles\": {\n");
     cs_cli_json_number(f, err, "min_deg", s->min / CS_DEG, true);
     cs_cli_json_number(f, err, "max_deg", s->max / CS_DEG, true);
@@ -238,10 +217,10 @@ cs_status cs_flatten_write_report(const cs_flatten_run *r, const char *path, con
     cs_cli_json_number(f, err, "max_length_deviation", CS_FLATTEN_MAX_LENGTH_DEV, true);
     cs_cli_json_number(f, err, "min_angle_deg", CS_FLATTEN_MIN_ANGLE_DEG, true);
     cs_atomic_printf(f, err, "    \"lengths_kept\": %s,\n    \"angles_inside\": %s,\n    \"reachable\": %s\n  },\n",
-                     r->lengths_kept ? "true" : "false", r->angles_inside ? "true" : "false",
-                     r->lengths_kept && r->angles_inside ? "true" : "false");
-    cs_cli_json_string(f, err, "verdict", r->verdict);
-    cs_atomic_printf(f, err, "  \"reachable\": %s\n}\n", r->lengths_kept && r->angles_inside ? "true" : "false");
+                     r->res.lengths_kept ? "true" : "false", r->res.angles_inside ? "true" : "false",
+                     r->res.lengths_kept && r->res.angles_inside ? "true" : "false");
+    cs_cli_json_string(f, err, "verdict", r->res.verdict);
+    cs_atomic_printf(f, err, "  \"reachable\": %s\n}\n", r->res.lengths_kept && r->res.angles_inside ? "true" : "false");
     return cs_atomic_commit(&f, err);
 }
 
@@ -258,7 +237,7 @@ int cs_flatten_write_design(const cs_flatten_run *r, const char *path, const cha
     char *dot = strrchr(name, '.');
     if (dot && dot != name) *dot = '\0';
     snprintf(fallback, sizeof fallback, "cshell %s", cmd);
-    const cs_layout *L = &r->layout;
+    const cs_layout *L = &r->res.layout;
     cs_design_write_def w = cs_design_write_def_default();
     w.name = a->name ? a->name : name;
     w.description = a->description ? a->description : (desc ? desc : fallback);
@@ -266,14 +245,14 @@ int cs_flatten_write_design(const cs_flatten_run *r, const char *path, const cha
     w.width = a->width_mm * 1e-3, w.height = a->thickness_mm * 1e-3;
     w.control_points = a->k, w.edges_per_segment = a->edges;
     w.nnodes = L->nnodes, w.xy = L->xy, w.ncurves = L->ncurves, w.curves = L->curves;
-    w.deploy_angle_deg = r->m1.deployed_angle_mean / CS_DEG, w.deploy_steps = a->dsteps;
+    w.deploy_angle_deg = r->res.m1.deployed_angle_mean / CS_DEG, w.deploy_steps = a->dsteps;
     cs_status st = cs_design_file_write(&w, path, &err);
     cs_free(desc);
     if (st != CS_OK) {
         cs_cli_error("%s", err.message);
         return cs_cli_exit_code(st);
     }
-    const cs_angle_stats *s = &r->angles;
+    const cs_angle_stats *s = &r->res.angles;
     fprintf(stderr, "flatten: design: %lld nodes, %lld curves, %lld segments, k = %d; opening angles of its splines "
             "%.2f .. %.2f deg (range %.2f); deploys to %.2f deg -> %s\n", (long long)L->nnodes, (long long)L->ncurves,
             (long long)cs_layout_nsegments(L), a->k, s->min / CS_DEG, s->max / CS_DEG, s->range / CS_DEG,
@@ -281,31 +260,11 @@ int cs_flatten_write_design(const cs_flatten_run *r, const char *path, const cha
     return CS_EXIT_OK;
 }
 
-/* The admissibility check (docs/inverse.md "Unreachable surfaces", thesis Fig. 3.19): the flat
- * layout deploys onto the surface only when the planarization kept the segment lengths and left
- * every flat opening angle away from 0 and 180 degrees (where the quadrilaterals collapse and the
- * design optimization's minimum-angle bound binds). */
-static void assess(cs_flatten_run *r)
+/* The library's progress lines on stderr. */
+static void flatten_log(void *ctx, const char *line)
 {
-    const cs_angle_stats *s = &r->angles;
-    double lo = fmin(s->min, r->m1.flat_angle_min) / CS_DEG, hi = fmax(s->max, r->m1.flat_angle_max) / CS_DEG;
-    r->lengths_kept = r->m1.length_dev_max <= CS_FLATTEN_MAX_LENGTH_DEV;
-    r->angles_inside = lo >= CS_FLATTEN_MIN_ANGLE_DEG && hi <= 180 - CS_FLATTEN_MIN_ANGLE_DEG &&
-                       r->m1.min_constraint > 0;
-    r->verdict[0] = '\0';
-    if (r->lengths_kept && r->angles_inside) return;
-    size_t n = 0, cap = sizeof r->verdict;
-    if (!r->lengths_kept)
-        n += (size_t)snprintf(r->verdict + n, cap - n, "segment lengths not kept: deviation up to %.2f %% (bound %.0f %%); ",
-                              100 * r->m1.length_dev_max, 100 * CS_FLATTEN_MAX_LENGTH_DEV);
-    if (!r->angles_inside && n < cap)
-        n += (size_t)snprintf(r->verdict + n, cap - n, "flat opening angles %.2f .. %.2f deg reach the admissible range "
-                              "[%.0f, %.0f] deg%s; ", lo, hi, CS_FLATTEN_MIN_ANGLE_DEG, 180 - CS_FLATTEN_MIN_ANGLE_DEG,
-                              r->m1.min_constraint > 0 ? "" : " (a quadrilateral collapsed)");
-    if (n < cap)
-        snprintf(r->verdict + n, cap - n, "likely cause: too much Gaussian curvature for the %lld x %lld grid; try fewer "
-                 "rows and columns%s", (long long)r->a->plan.rows, (long long)r->a->plan.cols,
-                 r->a->plan.topology == CS_PLAN_ISOLINES ? " or topology b" : " or topology a");
+    (void)ctx;
+    fprintf(stderr, "flatten: %s\n", line);
 }
 
 int cs_flatten_solve(cs_flatten_run *r, const cs_flatten_args *a, const cs_surface *s)
@@ -314,64 +273,30 @@ int cs_flatten_solve(cs_flatten_run *r, const cs_flatten_args *a, const cs_surfa
     cs_error_clear(&err);
     memset(r, 0, sizeof *r);
     r->a = a;
-    cs_planarize_def def = a->plan;
-    cs_status st = beam_props(a, &def.props, &err);
-    if (st == CS_OK) r->p = cs_planarize_create(s, &def, &err);
-    int64_t n = r->p ? cs_planarize_nvars(r->p) : 0;
-    r->x = r->p ? cs_malloc(sizeof(double) * (size_t)n) : NULL;
-    if (!r->p || !r->x) {
-        cs_cli_error("%s: %s", a->input, r->p ? "out of memory" : err.message);
-        return r->p ? CS_EXIT_INTERNAL : (err.status == CS_ERR_INVALID ? CS_EXIT_INPUT : cs_cli_exit_code(err.status));
-    }
-    double *x = r->x;
-    memcpy(x, cs_planarize_initial(r->p), sizeof(double) * (size_t)n);
-    fprintf(stderr, "flatten: %s: topology %s, %lld x %lld grid: %lld joints, %lld curves, %lld segments, %lld "
-            "quadrilaterals; mean curve length on the surface %.4g m\n", a->input, cs_plan_topology_name(a->plan.topology),
-            (long long)a->plan.rows, (long long)a->plan.cols, (long long)cs_planarize_njoints(r->p),
-            (long long)cs_planarize_ncurves(r->p), (long long)cs_planarize_nedges(r->p), (long long)cs_planarize_nquads(r->p),
-            cs_planarize_length_scale(r->p));
-    st = cs_planarize_eval(r->p, x, &r->t0, NULL, &err);
-    if (st == CS_OK) st = cs_planarize_measure(r->p, x, &r->m0, &err);
-    if (st != CS_OK) {
-        cs_cli_error("%s: the initial layout cannot be evaluated: %s", a->input, err.message);
+    cs_flatten_def d = cs_flatten_def_default();
+    d.plan = a->plan, d.opt = a->opt;
+    d.young = a->young_gpa * 1e9, d.poisson = a->poisson, d.density = a->density;
+    d.width = a->width_mm * 1e-3, d.thickness = a->thickness_mm * 1e-3;
+    d.control_points = a->k, d.edges_per_segment = a->edges;
+    d.name = a->input, d.log = flatten_log;
+    cs_status st = cs_flatten(s, &d, &r->res, &err);
+    if (st == CS_OK) return CS_EXIT_OK;
+    switch (r->res.stage) {
+    case CS_FLATTEN_SETUP: cs_cli_error("%s", err.message); return cs_cli_exit_code(st);
+    case CS_FLATTEN_INITIAL:
+        cs_cli_error("%s", err.message);
         return st == CS_NOT_CONVERGED ? CS_EXIT_INPUT : cs_cli_exit_code(st);
+    case CS_FLATTEN_FINAL: cs_cli_error("flatten: %s", err.message); return CS_EXIT_INTERNAL;
+    default: cs_cli_error("flatten: %s", err.message); return cs_cli_exit_code(st);
     }
-    print_measures("before", &r->m0);
-    st = cs_planarize_solve(r->p, &a->opt, x, &r->rep, &err);
-    if (st < 0 && r->rep.status != CS_OPT_ERROR) {
-        cs_cli_error("flatten: %s", err.message);
-        return cs_cli_exit_code(st);
-    }
-    if (cs_planarize_eval(r->p, x, &r->t1, NULL, &err) != CS_OK || cs_planarize_measure(r->p, x, &r->m1, &err) != CS_OK) {
-        cs_cli_error("flatten: the optimized layout cannot be evaluated: %s", err.message);
-        return CS_EXIT_INTERNAL;
-    }
-    fprintf(stderr, "flatten: %s: %s after %lld iterations (%lld evaluations, %.2f s): E %.6g -> %.6g (len %.4g, alpha %.4g, "
-            "eq %.4g, bnd %.4g); %s\n", cs_opt_method_name(a->opt.method), cs_opt_status_name(r->rep.status),
-            (long long)r->rep.iterations, (long long)r->rep.evaluations, r->rep.seconds, r->t0.total, r->t1.total, r->t1.len,
-            r->t1.alpha, r->t1.eq, r->t1.bnd, r->rep.message);
-    print_measures("after", &r->m1);
-    if ((st = cs_planarize_layout(r->p, x, a->k, &r->layout, &err)) != CS_OK) {
-        cs_cli_error("flatten: %s", err.message);
-        return cs_cli_exit_code(st);
-    }
-    r->has_layout = true;
-    cs_design_def opt = cs_design_def_default();
-    opt.edges_per_segment = a->edges, opt.oversample = 8;
-    if ((st = cs_layout_opening_angles(&r->layout, &opt, CS_FLATTEN_BINS, &r->angles, &err)) != CS_OK) {
-        cs_cli_error("flatten: %s", err.message);
-        return cs_cli_exit_code(st);
-    }
-    assess(r);
-    return CS_EXIT_OK;
 }
 
 int cs_flatten_outcome(const cs_flatten_run *r)
 {
-    if (r->rep.status == CS_OPT_ERROR) return CS_EXIT_INTERNAL;
-    if (r->rep.status == CS_OPT_FAILED_EVALUATIONS || r->rep.status == CS_OPT_STALLED) {
+    if (r->res.rep.status == CS_OPT_ERROR) return CS_EXIT_INTERNAL;
+    if (r->res.rep.status == CS_OPT_FAILED_EVALUATIONS || r->res.rep.status == CS_OPT_STALLED) {
         cs_cli_error("warning: %s: the optimizer did not converge (%s); the best layout was written", r->a->input,
-                     r->rep.message);
+                     r->res.rep.message);
         return CS_EXIT_NOT_CONVERGED;
     }
     return CS_EXIT_OK;
@@ -379,10 +304,7 @@ int cs_flatten_outcome(const cs_flatten_run *r)
 
 void cs_flatten_run_free(cs_flatten_run *r)
 {
-    if (r->has_layout) cs_layout_free(&r->layout);
-    cs_angle_stats_free(&r->angles);
-    cs_free(r->x);
-    cs_planarize_destroy(&r->p);
+    cs_flatten_result_free(&r->res);
     memset(r, 0, sizeof *r);
 }
 
@@ -444,8 +366,8 @@ static int run(const cs_flatten_args *a, int argc, char **argv)
     if (!s) return code;
     cs_flatten_run r;
     code = cs_flatten_solve(&r, a, s);
-    if (code == CS_EXIT_OK && r.verdict[0])
-        cs_cli_error("warning: %s: the surface is not reachable with this grid: %s", a->input, r.verdict);
+    if (code == CS_EXIT_OK && r.res.verdict[0])
+        cs_cli_error("warning: %s: the surface is not reachable with this grid: %s", a->input, r.res.verdict);
     if (code == CS_EXIT_OK) code = cs_flatten_write_design(&r, a->output, NULL, "flatten", argc, argv);
     cs_status st;
     if (code == CS_EXIT_OK && a->report && (st = cs_flatten_write_report(&r, a->report, a->output, &err)) != CS_OK) {

@@ -135,11 +135,11 @@ static cs_status write_plan_md(const cs_flatten_run *r, const char *path, cs_err
                      "%lld iterations (%.2f s).\n\n| | length deviation max (%%) | mean (%%) | residual force per "
                      "joint max (N) | mean (N) | flat angle min (deg) | max (deg) |\n|---|---|---|---|---|---|---|\n",
                      a->input, cs_plan_topology_name(a->plan.topology), (long long)a->plan.rows, (long long)a->plan.cols,
-                     (long long)cs_planarize_njoints(r->p), (long long)cs_planarize_ncurves(r->p),
-                     cs_opt_status_name(r->rep.status), (long long)r->rep.iterations, r->rep.seconds);
-    measures_md(f, err, "before", &r->m0);
-    measures_md(f, err, "after", &r->m1);
-    const cs_angle_stats *s = &r->angles;
+                     (long long)cs_planarize_njoints(r->res.p), (long long)cs_planarize_ncurves(r->res.p),
+                     cs_opt_status_name(r->res.rep.status), (long long)r->res.rep.iterations, r->res.rep.seconds);
+    measures_md(f, err, "before", &r->res.m0);
+    measures_md(f, err, "after", &r->res.m1);
+    const cs_angle_stats *s = &r->res.angles;
     double w = 180.0 / (double)s->nbins;
     cs_atomic_printf(f, err, "\nOpening angles of the flat design: %.2f .. %.2f deg, mean %.2f deg "
                      "(flat_angles.png).\n\n| angle (deg) | joints |\n|---|---|\n", s->min / CS_DEG, s->max / CS_DEG,
@@ -147,7 +147,7 @@ static cs_status write_plan_md(const cs_flatten_run *r, const char *path, cs_err
     for (int64_t b = 0; b < s->nbins; ++b)
         if (s->hist[b]) cs_atomic_printf(f, err, "| %g .. %g | %lld |\n", w * (double)b, w * (double)(b + 1),
                                          (long long)s->hist[b]);
-    if (r->verdict[0]) cs_atomic_printf(f, err, "\n**Not reachable**: %s.\n", r->verdict);
+    if (r->res.verdict[0]) cs_atomic_printf(f, err, "\n**Not reachable**: %s.\n", r->res.verdict);
     else cs_atomic_printf(f, err, "\nReachable: segment lengths within %g %%, flat opening angles within [%g, %g] deg.\n",
                           100 * CS_FLATTEN_MAX_LENGTH_DEV, CS_FLATTEN_MIN_ANGLE_DEG, 180 - CS_FLATTEN_MIN_ANGLE_DEG);
     return cs_atomic_commit(&f, err);
@@ -156,7 +156,7 @@ static cs_status write_plan_md(const cs_flatten_run *r, const char *path, cs_err
 /* flat_angles.png: the histogram of the flat design's opening angles as a step line. */
 static cs_status write_angle_plot(const cs_flatten_run *r, const char *path, cs_error *err)
 {
-    const cs_angle_stats *s = &r->angles;
+    const cs_angle_stats *s = &r->res.angles;
     int64_t n = 2 * s->nbins + 2;
     double *xy = cs_malloc(sizeof(double) * (size_t)(2 * n));
     if (!xy) return cs_error_set(err, CS_ERR_NOMEM, "inverse: out of memory");
@@ -170,7 +170,7 @@ static cs_status write_angle_plot(const cs_flatten_run *r, const char *path, cs_
     cs_plot_series ser = {"joints per bin", n, x, y, {0.2, 0.35, 0.7}, false};
     cs_plot_def d = cs_plot_def_default();
     d.width = 800, d.height = 480;
-    d.title = r->verdict[0] ? "flat opening angles (not reachable)" : "flat opening angles";
+    d.title = r->res.verdict[0] ? "flat opening angles (not reachable)" : "flat opening angles";
     d.xlabel = "opening angle (deg)", d.ylabel = "joints";
     cs_status st = cs_plot_png(path, &ser, 1, &d, err);
     cs_free(xy);
@@ -224,18 +224,18 @@ static int run(inverse_args *a, int argc, char **argv)
     a->flat.input = a->input;
     code = cs_flatten_solve(&fr, &a->flat, s);
     if (code == CS_EXIT_OK) code = write_planarization(a, &fr, out, argc, argv);
-    if (code == CS_EXIT_OK && fr.rep.status == CS_OPT_ERROR) code = CS_EXIT_INTERNAL;
-    if (code == CS_EXIT_OK && (fr.rep.status == CS_OPT_FAILED_EVALUATIONS || fr.rep.status == CS_OPT_STALLED))
+    if (code == CS_EXIT_OK && fr.res.rep.status == CS_OPT_ERROR) code = CS_EXIT_INTERNAL;
+    if (code == CS_EXIT_OK && (fr.res.rep.status == CS_OPT_FAILED_EVALUATIONS || fr.res.rep.status == CS_OPT_STALLED))
         fprintf(stderr, "inverse: the planarization stopped early (%s: %s); going on with its best layout\n",
-                cs_opt_status_name(fr.rep.status), fr.rep.message);
-    if (code == CS_EXIT_OK && fr.verdict[0]) {
+                cs_opt_status_name(fr.res.rep.status), fr.res.rep.message);
+    if (code == CS_EXIT_OK && fr.res.verdict[0]) {
         if (cs_atomic_dir_commit(&out, &err) != CS_OK) {
             cs_cli_error("%s", err.message);
             code = cs_cli_exit_code(err.status);
         } else {
             cs_cli_error("%s: not reachable with the %lld x %lld grid of topology %s: %s; design optimization not run "
                          "(planarization outputs in %s)", a->input, (long long)a->flat.plan.rows,
-                         (long long)a->flat.plan.cols, cs_plan_topology_name(a->flat.plan.topology), fr.verdict,
+                         (long long)a->flat.plan.cols, cs_plan_topology_name(a->flat.plan.topology), fr.res.verdict,
                          a->outdir);
             code = CS_EXIT_UNREACHABLE;
         }

@@ -4,6 +4,7 @@
 #ifndef CS_CLI_PIPELINE_H
 #define CS_CLI_PIPELINE_H
 
+#include "cshell/flatten.h"
 #include "commands.h"
 
 /* ---- flatten (cli/cmd_flatten.c) ---------------------------------------------------------- */
@@ -29,31 +30,16 @@ cs_flatten_args cs_flatten_args_default(void);
  * name in cs_flatten_options) in usage errors. False (message printed) for a bad value. */
 bool cs_flatten_option(const char *cmd, const char *name, cs_flatten_args *a, int k, const char *v);
 
-/* Bounds of the admissibility check of a planarization (docs/inverse.md "Unreachable surfaces"). */
-#define CS_FLATTEN_MAX_LENGTH_DEV 0.05 /* largest segment length deviation after planarization */
-#define CS_FLATTEN_MIN_ANGLE_DEG 10.0  /* flat opening angles must stay in [this, 180 - this] */
-#define CS_FLATTEN_BINS 18             /* opening-angle histogram bins over [0, 180) */
-
-/* A planarization and what it achieved. */
+/* A planarization and what it achieved (cshell/flatten.h), with the options it ran with. */
 typedef struct cs_flatten_run {
     const cs_flatten_args *a;
-    cs_planarize *p;
-    double *x; /* the best layout (cs_planarize_nvars) */
-    cs_planarize_terms t0, t1;
-    cs_planarize_metrics m0, m1;
-    cs_opt_report rep;
-    cs_layout layout;     /* the flat layout as a design layout (k control points) */
-    cs_angle_stats angles;/* its opening angles, CS_FLATTEN_BINS bins */
-    bool has_layout;
-    /* The admissibility check: the design deploys onto the surface only when both hold. */
-    bool lengths_kept, angles_inside;
-    char verdict[400]; /* "" when admissible, else the measures that failed and the likely cause */
+    cs_flatten_result res;
 } cs_flatten_run;
 
-/* Planarize surface s (borrowed) with a's options: the grid, the measures before, the solve, the
- * measures after, the layout, its opening angles and the admissibility check, each printed to
- * stderr prefixed "flatten: " (input names the surface in messages). Returns an exit code (error
- * printed); on CS_EXIT_OK r holds the layout. */
+/* Planarize surface s (borrowed) with a's options (cs_flatten: the grid, the measures before, the
+ * solve, the measures after, the layout, its opening angles and the admissibility check), its
+ * progress lines printed to stderr prefixed "flatten: " (input names the surface in messages).
+ * Returns an exit code (error printed); on CS_EXIT_OK r holds the layout. */
 int cs_flatten_solve(cs_flatten_run *r, const cs_flatten_args *a, const cs_surface *s);
 /* The exit code of a solved run: CS_EXIT_NOT_CONVERGED (warning printed) when the optimizer stalled
  * or failed evaluations, CS_EXIT_INTERNAL on an optimizer error, else CS_EXIT_OK. */

@@ -3,6 +3,7 @@
  * θ* and its adjoint), the solve on a dome and a saddle, the layout, refused options. */
 #include <string.h>
 
+#include "cshell/flatten.h"
 #include "cshell/planarize.h"
 #include "cshell/surface_shape.h"
 #include "test_alloc.h"
@@ -303,6 +304,47 @@ static void planarize_layout_is_a_design(void **state)
     cs_surface_destroy(&s);
 }
 
+static void count_line(void *ctx, const char *line)
+{
+    ++*(int *)ctx;
+    printf("      | %s\n", line);
+}
+
+/* cs_flatten (cshell/flatten.h): the stages of the planarization in one call: its final terms are
+ * those of the layout it returns, the layout has the planarization's joints, the verdict is empty
+ * exactly when both checks hold; bad beams stop it at the setup, naming the surface. */
+static void planarize_flatten_stage(void **state)
+{
+    (void)state;
+    cs_surface *s = shape(CS_SURFACE_DOME, 0.3);
+    cs_flatten_def d = cs_flatten_def_default();
+    d.plan.rows = d.plan.cols = 5, d.opt.max_iterations = 40, d.name = "dome";
+    int lines = 0;
+    d.log = count_line, d.log_ctx = &lines;
+    cs_flatten_result r;
+    cs_error err;
+    assert_int_equal(cs_flatten(s, &d, &r, &err), CS_OK);
+    assert_int_equal(r.stage, CS_FLATTEN_DONE);
+    assert_int_equal(lines, 4);
+    cs_planarize_terms t;
+    assert_int_equal(cs_planarize_eval(r.p, r.x, &t, NULL, &err), CS_OK);
+    assert_true(t.total == r.t1.total && r.t1.total < r.t0.total);
+    assert_true(r.has_layout && r.layout.nnodes == cs_planarize_njoints(r.p));
+    assert_int_equal(r.angles.nbins, CS_FLATTEN_BINS);
+    assert_true((r.verdict[0] == '\0') == (r.lengths_kept && r.angles_inside));
+    printf("    length deviation %.3f %% -> %.3f %%, verdict '%s'\n", 100 * r.m0.length_dev_max,
+           100 * r.m1.length_dev_max, r.verdict);
+    cs_flatten_result_free(&r);
+    assert_null(r.x);
+    d.young = -1;
+    assert_int_equal(cs_flatten(s, &d, &r, &err), CS_ERR_INVALID);
+    assert_int_equal(r.stage, CS_FLATTEN_SETUP);
+    printf("    %s\n", err.message);
+    assert_true(strncmp(err.message, "dome: ", 6) == 0);
+    cs_flatten_result_free(&r);
+    cs_surface_destroy(&s);
+}
+
 /* Refused options, each with its message; the evaluation allocates nothing. */
 static void planarize_options_are_checked(void **state)
 {
@@ -378,6 +420,7 @@ int test_planarize_run(void)
         cmocka_unit_test(planarize_constraint_jacobian),
         cmocka_unit_test(planarize_solve_improves_the_layout),
         cmocka_unit_test(planarize_layout_is_a_design),
+        cmocka_unit_test(planarize_flatten_stage),
         cmocka_unit_test(planarize_options_are_checked),
     };
     return cmocka_run_group_tests_name("planarize", tests, NULL, NULL);

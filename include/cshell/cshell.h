@@ -18,6 +18,7 @@
 #include "cshell/design_terms.h"
 #include "cshell/eigen.h"
 #include "cshell/fab.h"
+#include "cshell/flatten.h"
 #include "cshell/io.h"
 #include "cshell/kit.h"
 #include "cshell/linkage.h"
