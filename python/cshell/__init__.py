@@ -10,6 +10,7 @@ from ._lib import (LIBRARY_PATH, BackendError, Error, FileError, InvalidError, N
                    alloc_stats, status_name, version)
 from .analysis import Analysis, Loads, Modes
 from .design import Design, edit_normalize, generate, import_drawing
+from .flatten import Flattening, InverseDesign, flatten, inverse
 from .kit import ELEMENT_DTYPE, Kit, KitDesign, kit
 from .linkage import STEP_DTYPE, Deployment, Linkage, States
 from .optimize import HISTORY_DTYPE, Optimization, optimize
@@ -19,7 +20,7 @@ from .surface import SHAPES, Surface
 
 __version__ = version()
 
-__all__ = ["Kit", "KitDesign", "kit", "ELEMENT_DTYPE", "Analysis", "Loads", "Modes", "Design", "Deployment", "Surface", "SHAPES", "import_drawing", "Linkage", "States", "Scenario", "Result", "RodResult", "generate",
+__all__ = ["Flattening", "InverseDesign", "flatten", "inverse", "Kit", "KitDesign", "kit", "ELEMENT_DTYPE", "Analysis", "Loads", "Modes", "Design", "Deployment", "Surface", "SHAPES", "import_drawing", "Linkage", "States", "Scenario", "Result", "RodResult", "generate",
            "edit_normalize", "solve", "optimize", "Optimization", "HISTORY_DTYPE", "plot", "alloc_stats",
            "status_name", "version", "Error",
            "InvalidError", "NoMemoryError", "NumericError", "FileError", "ParseError", "BackendError",

@@ -835,3 +835,62 @@ for _name, _res, _args in [
     ("cs_relative_rms", c_double, [D, D, c_int64]),
 ]:
     _proto(_name, _res, *_args)
+
+# ---- Planarization and inverse design (planarize.h, flatten.h) ----------------------------
+
+class cs_planarize_def(Structure):  # planarize.h
+    _fields_ = [("topology", c_int), ("rows", c_int64), ("cols", c_int64), ("shear_deg", c_double),
+                ("w_len", c_double), ("w_alpha", c_double), ("w_eq", c_double), ("w_bnd", c_double),
+                ("area_eps", c_double), ("props", cs_rod_edge_props)]
+
+
+class cs_planarize_terms(Structure):  # planarize.h
+    _fields_ = [("len", c_double), ("alpha", c_double), ("eq", c_double), ("bnd", c_double), ("total", c_double)]
+
+
+class cs_planarize_metrics(Structure):  # planarize.h
+    _fields_ = [("length_dev_max", c_double), ("length_dev_mean", c_double), ("force_max", c_double),
+                ("force_mean", c_double), ("torque", c_double), ("flat_angle_min", c_double),
+                ("flat_angle_max", c_double), ("deployed_angle_mean", c_double), ("min_constraint", c_double)]
+
+
+class cs_angle_stats(Structure):  # design_family.h
+    _fields_ = [("njoints", c_int64), ("min", c_double), ("max", c_double), ("range", c_double), ("mean", c_double),
+                ("nbins", c_int64), ("hist", POINTER(c_int64)), ("angles", POINTER(c_double))]
+
+
+cs_flatten_log = CFUNCTYPE(None, c_void_p, c_char_p)
+
+
+class cs_flatten_def(Structure):  # flatten.h
+    _fields_ = [("plan", cs_planarize_def), ("opt", cs_opt_def), ("young", c_double), ("poisson", c_double),
+                ("density", c_double), ("width", c_double), ("thickness", c_double), ("control_points", c_int64),
+                ("edges_per_segment", c_int64), ("name", c_char_p), ("log", cs_flatten_log), ("log_ctx", c_void_p)]
+
+
+class cs_flatten_result(Structure):  # flatten.h
+    _fields_ = [("stage", c_int), ("p", c_void_p), ("x", POINTER(c_double)), ("t0", cs_planarize_terms),
+                ("t1", cs_planarize_terms), ("m0", cs_planarize_metrics), ("m1", cs_planarize_metrics),
+                ("rep", cs_opt_report), ("layout", cs_layout), ("has_layout", c_bool), ("angles", cs_angle_stats),
+                ("lengths_kept", c_bool), ("angles_inside", c_bool), ("verdict", c_char * 400)]
+
+
+MIRRORED.update({c.__name__: c for c in (cs_planarize_def, cs_planarize_terms, cs_planarize_metrics, cs_angle_stats,
+                                          cs_flatten_def, cs_flatten_result)})
+
+for _name, _res, _args in [
+    ("cs_flatten_def_default", cs_flatten_def, []),
+    ("cs_flatten", c_int, [P, POINTER(cs_flatten_def), POINTER(cs_flatten_result), E]),
+    ("cs_flatten_result_free", None, [POINTER(cs_flatten_result)]),
+    ("cs_plan_topology_from_name", c_bool, [c_char_p, POINTER(c_int)]),
+    ("cs_plan_topology_name", c_char_p, [c_int]),
+    ("cs_opt_method_name", c_char_p, [c_int]),
+    ("cs_planarize_njoints", c_int64, [P]),
+    ("cs_planarize_ncurves", c_int64, [P]),
+    ("cs_planarize_nedges", c_int64, [P]),
+    ("cs_planarize_nquads", c_int64, [P]),
+    ("cs_planarize_nvars", c_int64, [P]),
+    ("cs_planarize_length_scale", c_double, [P]),
+    ("cs_planarize_deployed", None, [P, D, D]),
+]:
+    _proto(_name, _res, *_args)

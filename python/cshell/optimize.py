@@ -7,6 +7,7 @@ import numpy as np
 
 from . import _lib
 from ._lib import lib
+from .surface import Surface
 
 METHODS = {"newton-cg": 0, "ipopt": 1, "slsqp": 2}
 
@@ -33,8 +34,10 @@ class Optimization:
 def optimize(design, target, angle=None, max_iterations=None, time_limit=None, ftol=None, gtol=None, xtol=None,
              method="newton-cg", w_target=None,
              w_fairness=None, w_curvature=None, boundary_weight=1.0, min_angle=True, min_angle_deg=None,
-             fix_angle=False, hessian_products=False, symmetry=True, max_stress=None, direction=0, callback=None):
-    """Optimize `design` (a Design) towards `target`: a surface file (.obj, .ply) or an
+             fix_angle=False, hessian_products=False, symmetry=True, max_stress=None, direction=0, callback=None,
+             target_cells=64):
+    """Optimize `design` (a Design) towards `target`: a surface file (.obj, .ply), a Surface
+    (sampled on a target_cells x target_cells uv grid, as `cshell inverse --target-cells`) or an
     (njoints, 3) array of target joint positions (e.g. another linkage's joint_positions). The
     design deploys to `angle` degrees (default: its deployment angle, or its start plus its delta).
     Options as `cshell optimize` (docs/cli.md; None keeps the library's default): max_iterations,
@@ -67,8 +70,11 @@ def optimize(design, target, angle=None, max_iterations=None, time_limit=None, f
         td = lib.cs_target_def_default()
         td.length_scale, td.njoints = 1.0, nj
         lo, hi = np.zeros(3), np.zeros(3)
-        if isinstance(target, (str, bytes)) or hasattr(target, "__fspath__"):
-            mesh = _lib.make(lib.cs_trimesh_load, _lib.cstr(target), None)
+        if isinstance(target, Surface) or isinstance(target, (str, bytes)) or hasattr(target, "__fspath__"):
+            if isinstance(target, Surface):  # sampled on a cells x cells uv grid, as `cshell inverse`
+                mesh = _lib.make(lib.cs_surface_mesh, target.ptr, int(target_cells), int(target_cells))
+            else:
+                mesh = _lib.make(lib.cs_trimesh_load, _lib.cstr(target), None)
             td.mesh, td.surface_weights = mesh, _lib.dptr(weights)
             lib.cs_trimesh_bbox(mesh, _lib.dptr(lo), _lib.dptr(hi))
             target_z = 0.5 * (lo[2] + hi[2])

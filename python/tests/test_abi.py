@@ -11,7 +11,8 @@ HEADERS = ["base.h", "rod.h", "newton.h", "target.h", "design_opt.h", "design_op
            "linkage.h", "linkage_format.h", "deploy.h", "linkage_picture.h", "design.h", "design_format.h",
            "design_family.h", "design_family_def.h", "design_edit.h", "fab.h", "scenario.h", "plot.h", "surface.h",
            "surface_shape.h", "drawing.h", "states.h", "linkage_loads.h",
-           "analysis.h", "linkage_modes.h", "kit.h"]
+           "analysis.h", "linkage_modes.h", "kit.h",
+           "planarize.h", "flatten.h"]
 
 
 def c_layout(tmp_path):

@@ -54,7 +54,7 @@ def test_close_frees_everything_at_once():
 
 def new_objects_cycle():
     """One use of each later binding: states, loads, analysis with modes and ramp, modes, a kit
-    (closed, and one left to the garbage collector)."""
+    (closed, and one left to the garbage collector), a flattening and a refused one."""
     with cshell.Linkage.load(example("designs", "curved_lattice.json")) as lk:
         lk.states(70, steps=2, modes=1)
     with cshell.Linkage.load(example("analysis", "lattice_rbf_deployed.json")) as lk:
@@ -69,6 +69,11 @@ def new_objects_cycle():
     with cshell.kit([example("designs", "curved_lattice.json")], linear_parts=3, angular_parts=2) as k:
         k.designs[0].linkage.energy()
     cshell.kit([example("designs", "curved_lattice.json")], linear_parts=2, angular_parts=2)
+    cshell.flatten(example("surfaces", "dome.json"), rows=4, cols=4, max_iterations=5).design.close()
+    try:
+        cshell.flatten(example("surfaces", "dome.json"), E=-1)
+    except cshell.InvalidError:
+        pass
 
 
 def test_no_leak_over_cycles_of_the_analyses():
