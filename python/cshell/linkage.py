@@ -14,6 +14,7 @@ REST = {"flat": 0, "straight": 1}
 STACKING = {"sections": 0, "none": 1}
 BRANCHING = {"eigen": 0, "bump": 1}
 STEPPING = {"adaptive": 0, "fixed": 1}
+SIDES = {"up": 1, "down": -1}
 
 # One row of a deployment table: the start state, then every converged step (deploy.h's
 # cs_deploy_step; the columns of `cshell deploy`'s deployment.csv).
@@ -219,16 +220,18 @@ class Linkage(_lib.Handle):
         return lib.cs_linkage_file_perturbation(self._file.ptr, int(direction))
 
     def deploy(self, angle=None, delta=None, steps=None, direction=0, callback=None, verbose=False,
-               branching="eigen", stepping="fixed"):
+               branching="eigen", stepping=None, side=None):
         """Deploy from the accepted state to the average opening angle `angle` (degrees) or by
         `delta` degrees (default: the file's deployment settings) in `steps` continuation steps
         (cs_linkage_deploy). direction +1/-1 buckles the interior up/down (the file's perturbation
-        with that sign, or 1/1000 of the joints' xy extent when it has none); 0 keeps the file's.
+        with that sign, or 1/1000 of the joints' xy extent when it has none); 0 keeps the file's;
+        side="up"/"down" is the same as direction +1/-1 (`cshell deploy --up`/`--down`).
         branching: "eigen" (critical points passed along the critical eigenvector; without a
         perturbation, the side of lower energy) or "bump" (`cshell deploy --branching`); the records'
         branch, critical_eigenvalue and other_energy report the branch switches. stepping: "adaptive"
         (solver steps of their own length, landing on each of the `steps` output angles) or "fixed"
-        (one solver step per output angle; `cshell deploy --stepping`); substeps, retries,
+        (one solver step per output angle; `cshell deploy --stepping`; None: the library's default,
+        fixed, as the tool's); substeps, retries,
         limit_point and energy_released report them and the snap-throughs.
         callback(step, nsteps, record) runs after every step (record: a dict of the step's
         cs_deploy_step); returning False stops the deployment (status "not_converged",
@@ -238,7 +241,13 @@ class Linkage(_lib.Handle):
             raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: give at most one of angle and delta")
         if branching not in BRANCHING:
             raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: branching '%s' is not 'eigen' or 'bump'" % branching)
-        if stepping not in STEPPING:
+        if side is not None:
+            if side not in SIDES:
+                raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: side '%s' is not 'up' or 'down'" % side)
+            if direction and direction != SIDES[side]:
+                raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: give at most one of side and direction")
+            direction = SIDES[side]
+        if stepping is not None and stepping not in STEPPING:
             raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: stepping '%s' is not 'adaptive' or 'fixed'" % stepping)
         fptr, ptr = self._file.ptr, self.ptr
         dep = lib.cs_linkage_file_deployment(fptr)
@@ -269,7 +278,8 @@ class Linkage(_lib.Handle):
         d = lib.cs_deploy_def_default()
         d.target_angle, d.steps, d.perturbation = target, K, dep.perturbation
         d.branching = BRANCHING[branching]
-        d.stepping = STEPPING[stepping]
+        if stepping is not None:
+            d.stepping = STEPPING[stepping]
         d.materials = mat
         d.newton.verbose = bool(verbose)
         state = {"stopped": False, "exc": None}

@@ -145,3 +145,26 @@ def test_obj_import():
         assert lk.njoints > 10 and lk.rest_length_report.iterations > 0
     with pytest.raises(cshell.Error):
         cshell.Linkage.from_obj(RBF, os.path.join(data, "cross_sections", "Rectangle.json"))
+
+
+def test_deploy_options_equal_the_tool(tool, tmp_path):
+    """side="down" with adaptive stepping is `cshell deploy --down --stepping adaptive`
+    (deployment.csv to 1e-9 of each column's largest entry), and the same deployment as
+    direction=-1; a bad side raises."""
+    p = tool("deploy", RBF, "--down", "--stepping", "adaptive", "--steps", 3, "-o", tmp_path / "o")
+    assert p.returncode == 0, p.stderr
+    csv = np.genfromtxt(tmp_path / "o" / "deployment.csv", delimiter=",", names=True, dtype=None, encoding=None)
+    with cshell.Linkage.load(RBF) as a, cshell.Linkage.load(RBF) as b:
+        da = a.deploy(side="down", stepping="adaptive", steps=3)
+        db = b.deploy(direction=-1, stepping="adaptive", steps=3)
+        assert da.ok and len(csv) == len(da.steps) == 4
+        worst = max(float(np.abs(csv[c] - da.steps[c]).max() / np.abs(csv[c]).max())
+                    for c in ("angle_deg", "energy", "torque", "max_von_mises"))
+        print("deploy --down --stepping adaptive: worst column difference %.3e" % worst)
+        assert worst < 1e-9 and da.steps["max_abs_z"][-1] > 0.01 and a.joint_positions[:, 2].mean() < 0
+        assert da.steps["substeps"].sum() > 3  # adaptive: solver steps between the output states
+        np.testing.assert_array_equal(da.steps["energy"], db.steps["energy"])
+        with pytest.raises(cshell.InvalidError, match="side"):
+            a.deploy(side="left")
+        with pytest.raises(cshell.InvalidError, match="side and direction"):
+            a.deploy(side="up", direction=-1)
