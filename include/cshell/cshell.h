@@ -3,6 +3,8 @@
 #ifndef CSHELL_H
 #define CSHELL_H
 
+#include "cshell/align.h"
+#include "cshell/analysis.h"
 #include "cshell/base.h"
 #include "cshell/deploy.h"
 #include "cshell/deployed_export.h"
@@ -16,6 +18,7 @@
 #include "cshell/design_terms.h"
 #include "cshell/eigen.h"
 #include "cshell/fab.h"
+#include "cshell/flatten.h"
 #include "cshell/io.h"
 #include "cshell/kit.h"
 #include "cshell/linkage.h"
@@ -39,6 +42,7 @@
 #include "cshell/section.h"
 #include "cshell/section_json.h"
 #include "cshell/sparse.h"
+#include "cshell/states.h"
 #include "cshell/stress.h"
 #include "cshell/surface.h"
 #include "cshell/surface_format.h"

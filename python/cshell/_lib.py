@@ -674,3 +674,223 @@ for _name, _res, _args in [
     ("cs_opt_status_name", c_char_p, [c_int]),
 ]:
     _proto(_name, _res, *_args)
+
+# ---- Stable states (states.h, align.h) -----------------------------------------------------
+
+cs_states_log = CFUNCTYPE(None, c_void_p, c_char_p)
+
+
+class cs_states_def(Structure):  # states.h
+    _fields_ = [("angle", c_double), ("steps", c_int), ("modes", c_int), ("amplitude", c_double),
+                ("tolerance", c_double), ("materials", c_void_p), ("log", cs_states_log), ("log_ctx", c_void_p)]
+
+
+class cs_stable_state(Structure):  # states.h
+    _fields_ = [("snapshot", c_void_p), ("q", POINTER(c_double)), ("joints", POINTER(c_double)),
+                ("energy", c_double), ("max_von_mises", c_double), ("lowest_eigenvalue", c_double),
+                ("origin", c_char * 96), ("signature", c_char * 64), ("index", c_int), ("found", c_int)]
+
+
+STATES_MAX, STATES_NRUNS = 32, 3
+
+
+class cs_states_result(Structure):  # states.h
+    _fields_ = [("nstates", c_int), ("states", cs_stable_state * STATES_MAX), ("nvars", c_int64),
+                ("njoints", c_int64), ("steps", c_int), ("runs", POINTER(cs_deploy_step) * STATES_NRUNS),
+                ("nrecords", c_int * STATES_NRUNS), ("run_status", c_int * STATES_NRUNS), ("diagonal", c_double)]
+
+
+MIRRORED.update({c.__name__: c for c in (cs_states_def, cs_stable_state, cs_states_result)})
+
+for _name, _res, _args in [
+    ("cs_states_def_default", cs_states_def, []),
+    ("cs_linkage_states", c_int, [P, POINTER(cs_states_def), POINTER(cs_states_result), E]),
+    ("cs_states_result_free", None, [POINTER(cs_states_result)]),
+    ("cs_linkage_snapshot_restore", None, [P, P]),
+    ("cs_aligned_rms", c_double, [D, D, c_int64]),
+]:
+    _proto(_name, _res, *_args)
+
+# ---- Loads, analysis, modes (linkage_loads.h, loads_format.h, analysis.h, linkage_modes.h) --
+
+class cs_linkage_support(Structure):  # linkage_loads.h
+    _fields_ = [("joint", c_int64), ("kind", c_int), ("normal", c_double * 3)]
+
+
+class cs_linkage_loads(Structure):  # linkage_loads.h (read only: a load file's)
+    _fields_ = [("gravity", c_double * 3), ("njoint", c_int64), ("joint", c_void_p), ("nvertex", c_int64),
+                ("vertex", c_void_p), ("nrod", c_int64), ("rod", c_void_p), ("nsliding", c_int64),
+                ("sliding", c_void_p), ("hold_torque", c_double)]
+
+
+class cs_load_ramp_def(Structure):  # linkage_loads.h
+    _fields_ = [("step", c_double), ("growth", c_double), ("lambda_max", c_double), ("max_steps", c_int),
+                ("rel_tol", c_double), ("stress_limit", c_double), ("materials", c_void_p),
+                ("fixed", POINTER(c_bool)), ("newton", cs_newton_def), ("verbose", c_bool)]
+
+
+class cs_load_ramp_report(Structure):  # linkage_loads.h
+    _fields_ = [("end", c_int), ("lambda_critical", c_double), ("lambda_stable", c_double),
+                ("lowest_eigenvalue", c_double), ("max_stress", c_double), ("steps", c_int),
+                ("newton_iterations", c_int), ("seconds", c_double)]
+
+
+class cs_analysis_def(Structure):  # analysis.h
+    _fields_ = [("loads", POINTER(cs_linkage_loads)), ("nsupports", c_int64),
+                ("supports", POINTER(cs_linkage_support)), ("hold", c_int), ("materials", c_void_p),
+                ("yield_stress", POINTER(c_double)), ("newton", cs_newton_def)]
+
+
+class cs_analysis_result(Structure):  # analysis.h
+    _fields_ = [("newton", cs_newton_report), ("solved", c_bool), ("default_supports", c_bool),
+                ("supports", POINTER(cs_linkage_support)), ("nsupports", c_int64), ("fixed", POINTER(c_bool)),
+                ("q0", POINTER(c_double)), ("ghost", POINTER(c_double)), ("deployed", c_void_p),
+                ("energy", c_double), ("load_energy", c_double), ("vertex_displacement", POINTER(c_double)),
+                ("joint_displacement", POINTER(c_double)), ("max_displacement", c_double),
+                ("max_displacement_segment", c_int64), ("max_displacement_vertex", c_int64),
+                ("max_joint_displacement", c_double), ("max_joint", c_int64), ("reactions", POINTER(c_double)),
+                ("reaction_sum", c_double * 3), ("load_total", c_double * 3), ("vertex_stress", POINTER(c_double)),
+                ("max_stress", c_double), ("deployed_max_stress", c_double), ("max_stress_segment", c_int64),
+                ("max_stress_vertex", c_int64), ("max_stress_rod", c_int64),
+                ("vertex_utilization", POINTER(c_double)), ("rod_utilization", POINTER(c_double)),
+                ("nrods", c_int64), ("max_utilization", c_double), ("max_utilization_rod", c_int64),
+                ("min_yield", c_double), ("every_yield", c_bool), ("hold_torque", c_double), ("nmodes", c_int),
+                ("mode_hz", POINTER(c_double)), ("has_ramp", c_bool), ("ramp", cs_load_ramp_report)]
+
+
+class cs_linkage_modes_def(Structure):  # linkage_modes.h
+    _fields_ = [("metric", c_int), ("fixed", POINTER(c_bool)), ("eigen", cs_eigen_def)]
+
+
+MIRRORED.update({c.__name__: c for c in (
+    cs_linkage_support, cs_linkage_loads, cs_load_ramp_def, cs_load_ramp_report, cs_analysis_def, cs_analysis_result,
+    cs_linkage_modes_def)})
+
+B = POINTER(c_bool)
+for _name, _res, _args in [
+    ("cs_loads_file_load", P, [c_char_p, E]),
+    ("cs_loads_file_parse", P, [c_char_p, c_char_p, E]),
+    ("cs_loads_file_destroy", None, [POINTER(P)]),
+    ("cs_loads_file_loads", POINTER(cs_linkage_loads), [P]),
+    ("cs_loads_file_supports", POINTER(cs_linkage_support), [P, I64]),
+    ("cs_loads_file_hold", c_int, [P]),
+    ("cs_loads_file_check", c_int, [P, P, E]),
+    ("cs_linkage_file_yield_stress", D, [P]),
+    ("cs_analysis_def_default", cs_analysis_def, []),
+    ("cs_linkage_analyze", c_int, [P, POINTER(cs_analysis_def), POINTER(cs_analysis_result), E]),
+    ("cs_analysis_result_free", None, [POINTER(cs_analysis_result)]),
+    ("cs_linkage_set_loads", c_int, [P, POINTER(cs_linkage_loads), E]),
+    ("cs_linkage_set_load_factor", c_int, [P, c_double, E]),
+    ("cs_load_ramp_def_default", cs_load_ramp_def, []),
+    ("cs_linkage_load_ramp", c_int, [P, POINTER(cs_load_ramp_def), D, POINTER(cs_load_ramp_report), E]),
+    ("cs_linkage_modes_def_default", cs_linkage_modes_def, []),
+    ("cs_linkage_lowest_modes", c_int, [P, POINTER(cs_linkage_modes_def), c_int, D, D, c_void_p, E]),
+    ("cs_linkage_fixed", B, [P]),
+    ("cs_linkage_snapshot_create", P, [P, E]),
+    ("cs_linkage_snapshot_destroy", None, [POINTER(P)]),
+]:
+    _proto(_name, _res, *_args)
+
+# ---- Kit of parts (kit.h) ------------------------------------------------------------------
+
+class cs_kit_element(Structure):  # kit.h
+    _fields_ = [("kind", c_int), ("var", c_int64), ("rod", c_int64), ("joint", c_int64), ("segment", c_int64)]
+
+
+class cs_kit_rational_def(Structure):  # kit.h
+    _fields_ = [("corner_stiffness", c_double), ("newton", cs_newton_def)]
+
+
+class cs_kit_projection_def(Structure):  # kit.h
+    _fields_ = [("nparts", c_int64 * 3), ("weight", c_double), ("length_scale", c_double), ("seed", c_uint64),
+                ("max_iterations", c_int)]
+
+
+MIRRORED.update({c.__name__: c for c in (cs_kit_element, cs_kit_rational_def, cs_kit_projection_def)})
+
+for _name, _res, _args in [
+    ("cs_kit_kind_size", c_int, [c_int]),
+    ("cs_kit_rational_def_default", cs_kit_rational_def, []),
+    ("cs_kit_rational_create", P, [POINTER(cs_linkage_def), POINTER(cs_kit_rational_def), E]),
+    ("cs_kit_rational_destroy", None, [POINTER(P)]),
+    ("cs_kit_rational_nvars", c_int64, [P]),
+    ("cs_kit_rational_q0", D, [P]),
+    ("cs_kit_rational_nelements", c_int64, [P]),
+    ("cs_kit_rational_elements", POINTER(cs_kit_element), [P]),
+    ("cs_kit_rational_fallbacks", c_int64, [P]),
+    ("cs_kit_rational_linkage", P, [P]),
+    ("cs_kit_rational_set", c_int, [P, D, E]),
+    ("cs_kit_rational_rest_solve", c_int, [P, POINTER(cs_newton_report), E]),
+    ("cs_kit_projection_def_default", cs_kit_projection_def, []),
+    ("cs_kit_projection_create", P, [c_int64, c_int64, POINTER(cs_kit_element), POINTER(cs_kit_projection_def), E]),
+    ("cs_kit_projection_destroy", None, [POINTER(P)]),
+    ("cs_kit_projection_solve", c_int, [P, D, D, E]),
+    ("cs_kit_projection_apply", None, [P, D, D]),
+    ("cs_kit_projection_parts", D, [P, c_int]),
+    ("cs_kit_projection_assignment", I64, [P]),
+    ("cs_kit_projection_mirrored", POINTER(c_bool), [P]),
+    ("cs_kit_projection_length_scale", c_double, [P]),
+    ("cs_kit_projection_history", D, [P, I64]),
+    ("cs_linkage_stiffness_volume", c_double, [P]),
+    ("cs_relative_rms", c_double, [D, D, c_int64]),
+]:
+    _proto(_name, _res, *_args)
+
+# ---- Planarization and inverse design (planarize.h, flatten.h) ----------------------------
+
+class cs_planarize_def(Structure):  # planarize.h
+    _fields_ = [("topology", c_int), ("rows", c_int64), ("cols", c_int64), ("shear_deg", c_double),
+                ("w_len", c_double), ("w_alpha", c_double), ("w_eq", c_double), ("w_bnd", c_double),
+                ("area_eps", c_double), ("props", cs_rod_edge_props)]
+
+
+class cs_planarize_terms(Structure):  # planarize.h
+    _fields_ = [("len", c_double), ("alpha", c_double), ("eq", c_double), ("bnd", c_double), ("total", c_double)]
+
+
+class cs_planarize_metrics(Structure):  # planarize.h
+    _fields_ = [("length_dev_max", c_double), ("length_dev_mean", c_double), ("force_max", c_double),
+                ("force_mean", c_double), ("torque", c_double), ("flat_angle_min", c_double),
+                ("flat_angle_max", c_double), ("deployed_angle_mean", c_double), ("min_constraint", c_double)]
+
+
+class cs_angle_stats(Structure):  # design_family.h
+    _fields_ = [("njoints", c_int64), ("min", c_double), ("max", c_double), ("range", c_double), ("mean", c_double),
+                ("nbins", c_int64), ("hist", POINTER(c_int64)), ("angles", POINTER(c_double))]
+
+
+cs_flatten_log = CFUNCTYPE(None, c_void_p, c_char_p)
+
+
+class cs_flatten_def(Structure):  # flatten.h
+    _fields_ = [("plan", cs_planarize_def), ("opt", cs_opt_def), ("young", c_double), ("poisson", c_double),
+                ("density", c_double), ("width", c_double), ("thickness", c_double), ("control_points", c_int64),
+                ("edges_per_segment", c_int64), ("name", c_char_p), ("log", cs_flatten_log), ("log_ctx", c_void_p)]
+
+
+class cs_flatten_result(Structure):  # flatten.h
+    _fields_ = [("stage", c_int), ("p", c_void_p), ("x", POINTER(c_double)), ("t0", cs_planarize_terms),
+                ("t1", cs_planarize_terms), ("m0", cs_planarize_metrics), ("m1", cs_planarize_metrics),
+                ("rep", cs_opt_report), ("layout", cs_layout), ("has_layout", c_bool), ("angles", cs_angle_stats),
+                ("lengths_kept", c_bool), ("angles_inside", c_bool), ("verdict", c_char * 400)]
+
+
+MIRRORED.update({c.__name__: c for c in (cs_planarize_def, cs_planarize_terms, cs_planarize_metrics, cs_angle_stats,
+                                          cs_flatten_def, cs_flatten_result)})
+
+for _name, _res, _args in [
+    ("cs_flatten_def_default", cs_flatten_def, []),
+    ("cs_flatten", c_int, [P, POINTER(cs_flatten_def), POINTER(cs_flatten_result), E]),
+    ("cs_flatten_result_free", None, [POINTER(cs_flatten_result)]),
+    ("cs_plan_topology_from_name", c_bool, [c_char_p, POINTER(c_int)]),
+    ("cs_plan_topology_name", c_char_p, [c_int]),
+    ("cs_opt_method_name", c_char_p, [c_int]),
+    ("cs_planarize_njoints", c_int64, [P]),
+    ("cs_planarize_ncurves", c_int64, [P]),
+    ("cs_planarize_nedges", c_int64, [P]),
+    ("cs_planarize_nquads", c_int64, [P]),
+    ("cs_planarize_nvars", c_int64, [P]),
+    ("cs_planarize_length_scale", c_double, [P]),
+    ("cs_planarize_deployed", None, [P, D, D]),
+]:
+    _proto(_name, _res, *_args)

@@ -6,6 +6,7 @@ from ctypes import byref, c_double
 import numpy as np
 
 from . import _lib
+from . import analysis as _analysis
 from ._lib import lib
 
 
@@ -13,6 +14,7 @@ REST = {"flat": 0, "straight": 1}
 STACKING = {"sections": 0, "none": 1}
 BRANCHING = {"eigen": 0, "bump": 1}
 STEPPING = {"adaptive": 0, "fixed": 1}
+SIDES = {"up": 1, "down": -1}
 
 # One row of a deployment table: the start state, then every converged step (deploy.h's
 # cs_deploy_step; the columns of `cshell deploy`'s deployment.csv).
@@ -62,6 +64,13 @@ class Deployment:
     def __repr__(self):
         return "<cshell.Deployment %s, %d steps, final angle %.4g deg, energy %.6g J>" % (
             self.status, len(self.steps) - 1, self.steps["angle_deg"][-1], self.steps["energy"][-1])
+
+
+class States(list):
+    """The stable states of Linkage.states (dicts, by energy), with .runs (the deployments' step
+    tables) and .diagonal (the joints' xy diagonal, m: the length unit of amplitude and tolerance)."""
+    runs = None
+    diagonal = None
 
 
 class Linkage(_lib.Handle):
@@ -151,8 +160,7 @@ class Linkage(_lib.Handle):
     @property
     def joint_positions(self):
         """(njoints, 3) joint positions (m) at the accepted state."""
-        q = self.state
-        return np.stack([q[self._joint_vars + c] for c in range(3)], axis=1)
+        return self.joint_components(self.state)
 
     @property
     def opening_angles(self):
@@ -212,16 +220,18 @@ class Linkage(_lib.Handle):
         return lib.cs_linkage_file_perturbation(self._file.ptr, int(direction))
 
     def deploy(self, angle=None, delta=None, steps=None, direction=0, callback=None, verbose=False,
-               branching="eigen", stepping="fixed"):
+               branching="eigen", stepping=None, side=None):
         """Deploy from the accepted state to the average opening angle `angle` (degrees) or by
         `delta` degrees (default: the file's deployment settings) in `steps` continuation steps
         (cs_linkage_deploy). direction +1/-1 buckles the interior up/down (the file's perturbation
-        with that sign, or 1/1000 of the joints' xy extent when it has none); 0 keeps the file's.
+        with that sign, or 1/1000 of the joints' xy extent when it has none); 0 keeps the file's;
+        side="up"/"down" is the same as direction +1/-1 (`cshell deploy --up`/`--down`).
         branching: "eigen" (critical points passed along the critical eigenvector; without a
         perturbation, the side of lower energy) or "bump" (`cshell deploy --branching`); the records'
         branch, critical_eigenvalue and other_energy report the branch switches. stepping: "adaptive"
         (solver steps of their own length, landing on each of the `steps` output angles) or "fixed"
-        (one solver step per output angle; `cshell deploy --stepping`); substeps, retries,
+        (one solver step per output angle; `cshell deploy --stepping`; None: the library's default,
+        fixed, as the tool's); substeps, retries,
         limit_point and energy_released report them and the snap-throughs.
         callback(step, nsteps, record) runs after every step (record: a dict of the step's
         cs_deploy_step); returning False stops the deployment (status "not_converged",
@@ -231,7 +241,13 @@ class Linkage(_lib.Handle):
             raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: give at most one of angle and delta")
         if branching not in BRANCHING:
             raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: branching '%s' is not 'eigen' or 'bump'" % branching)
-        if stepping not in STEPPING:
+        if side is not None:
+            if side not in SIDES:
+                raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: side '%s' is not 'up' or 'down'" % side)
+            if direction and direction != SIDES[side]:
+                raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: give at most one of side and direction")
+            direction = SIDES[side]
+        if stepping is not None and stepping not in STEPPING:
             raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: stepping '%s' is not 'adaptive' or 'fixed'" % stepping)
         fptr, ptr = self._file.ptr, self.ptr
         dep = lib.cs_linkage_file_deployment(fptr)
@@ -262,7 +278,8 @@ class Linkage(_lib.Handle):
         d = lib.cs_deploy_def_default()
         d.target_angle, d.steps, d.perturbation = target, K, dep.perturbation
         d.branching = BRANCHING[branching]
-        d.stepping = STEPPING[stepping]
+        if stepping is not None:
+            d.stepping = STEPPING[stepping]
         d.materials = mat
         d.newton.verbose = bool(verbose)
         state = {"stopped": False, "exc": None}
@@ -296,6 +313,81 @@ class Linkage(_lib.Handle):
         table = _lib.table([_step_dict(rows[k]) for k in range(n)], STEP_DTYPE)
         self._saved = _lib.cs_linkage_deployment(math.nan, math.nan, K, d.perturbation)
         return Deployment(table, code, err.message.decode("utf-8", "replace"), state["stopped"])
+
+    # ---- analysis ----
+    def analyze(self, loads, modes=0, ramp=False, ramp_max=None, verbose=False):
+        """The structural analysis of `cshell analyze` at the accepted (deployed) state under
+        `loads` (a cshell.Loads): the loaded equilibrium (cs_linkage_analyze: the supports, or the
+        pinned joint clamped; the hold), then with modes=K its K most compliant vibration modes
+        (mass metric, the supports' mask, the loads' stiffness included) and with ramp=True the
+        load ramp from the deployed state (load factor from 0 up to ramp_max, default 100, the
+        stress limit the smallest yield stress): critical factor and buckling mode. Returns an
+        Analysis; the linkage is left at the loaded equilibrium without the loads (as loaded.json).
+        Raises for bad loads (an index out of range: "<file>: <field>: ...") or a failed solve; a
+        solve that did not converge or an unstable equilibrium is the result's status/stable."""
+        return _analysis.analyze(self, loads, modes=modes, ramp=ramp, ramp_max=ramp_max, verbose=verbose)
+
+    def modes(self, k, metric="mass", fixed=None):
+        """The k lowest eigenpairs of the reduced Hessian at the accepted state
+        (cs_linkage_lowest_modes): metric "mass" (H v = ω² M v with the lumped mass: frequencies in
+        Hz; needs a density), "unit_mass" (ρA = 1 kg/m: geometry only, the stability metric) or
+        "identity"; fixed: an nvars bool mask (default: the linkage's, as the Newton solver's).
+        Returns a Modes (.eigenvalues, .frequencies, .shapes (k, nvars))."""
+        return _analysis.lowest_modes(self.ptr, self.nvars, k, metric, fixed)
+
+    def joint_components(self, v):
+        """The joint positions' part of a variable vector v (nvars): (njoints, 3), e.g. of a mode shape."""
+        v = _lib.as_doubles(v, self.nvars, "v")
+        return np.stack([v[self._joint_vars + c] for c in range(3)], axis=1)
+
+    # ---- stable states ----
+    def states(self, angle, steps=None, modes=4, amplitude=0.3, tolerance=1e-6, log=None):
+        """The distinct stable equilibria at the average opening angle `angle` (degrees), searched
+        from the accepted state as `cshell states` does (cs_linkage_states, cshell/states.h):
+        deployments up, down and to the lower side at every critical point in `steps` output
+        states (default: the file's), then pushes along each state's `modes` softest modes by
+        `amplitude` times the joints' xy diagonal; states closer than `tolerance` (aligned joints,
+        rms over the diagonal) are one. log(line) receives the progress lines. Returns a States
+        list (by energy) of dicts: energy (J), max_von_mises (Pa), lowest_eigenvalue (1/s²),
+        origin, signature (the sides '+'/'-' taken at the branch switches, then "/<mode><sign>" per
+        push), index (order of discovery, the numbers in origins), found, q, joint_positions
+        (njoints, 3); .runs: the three deployments' STEP_DTYPE tables ("up", "down", "free"),
+        .diagonal (m). The linkage is left at its accepted state."""
+        d = lib.cs_states_def_default()
+        d.angle = float(angle) * math.pi / 180
+        d.steps = int(steps) if steps is not None else lib.cs_linkage_file_deployment(self._file.ptr).steps
+        d.modes, d.amplitude, d.tolerance = int(modes), float(amplitude), float(tolerance)
+        d.materials = lib.cs_linkage_file_stress(self._file.ptr)
+        exc = []
+
+        def on_line(ctx, line):
+            if log is not None and not exc:
+                try:
+                    log(line.decode("utf-8", "replace"))
+                except BaseException as e:  # re-raised after the search (it cannot be stopped)
+                    exc.append(e)
+
+        tramp = _lib.cs_states_log(on_line)
+        d.log = tramp
+        res = _lib.cs_states_result()
+        _lib.call(lib.cs_linkage_states, self.ptr, byref(d), byref(res))
+        try:
+            out = States()
+            for i in range(res.nstates):
+                s = res.states[i]
+                out.append({"energy": s.energy, "max_von_mises": s.max_von_mises,
+                            "lowest_eigenvalue": s.lowest_eigenvalue, "origin": s.origin.decode(),
+                            "signature": s.signature.decode(), "index": s.index, "found": s.found,
+                            "q": _lib.array(s.q, res.nvars),
+                            "joint_positions": _lib.array(s.joints, 3 * res.njoints).reshape(-1, 3)})
+            out.runs = {name: _lib.table([_step_dict(res.runs[i][k]) for k in range(res.nrecords[i])], STEP_DTYPE)
+                        for i, name in enumerate(("up", "down", "free"))}
+            out.diagonal = res.diagonal
+        finally:
+            lib.cs_states_result_free(byref(res))
+        if exc:
+            raise exc[0]
+        return out
 
     # ---- outputs ----
     def _deployment(self):

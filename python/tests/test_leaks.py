@@ -50,3 +50,39 @@ def test_close_frees_everything_at_once():
         assert cshell.alloc_stats()["blocks"] == before["blocks"]
     finally:
         gc.enable()
+
+
+def new_objects_cycle():
+    """One use of each later binding: states, loads, analysis with modes and ramp, modes, a kit
+    (closed, and one left to the garbage collector), a flattening and a refused one."""
+    with cshell.Linkage.load(example("designs", "curved_lattice.json")) as lk:
+        lk.states(70, steps=2, modes=1)
+    with cshell.Linkage.load(example("analysis", "lattice_rbf_deployed.json")) as lk:
+        with cshell.Loads.load(example("analysis", "loads_self_weight_point.json")) as loads:
+            lk.analyze(loads, modes=1, ramp=True, ramp_max=2)
+        lk.modes(2)
+        far = cshell.Loads.build(joint_forces={999: (0, 0, 1)})
+        try:
+            lk.analyze(far)
+        except cshell.InvalidError:
+            pass
+    with cshell.kit([example("designs", "curved_lattice.json")], linear_parts=3, angular_parts=2) as k:
+        k.designs[0].linkage.energy()
+    cshell.kit([example("designs", "curved_lattice.json")], linear_parts=2, angular_parts=2)
+    cshell.flatten(example("surfaces", "dome.json"), rows=4, cols=4, max_iterations=5).design.close()
+    try:
+        cshell.flatten(example("surfaces", "dome.json"), E=-1)
+    except cshell.InvalidError:
+        pass
+
+
+def test_no_leak_over_cycles_of_the_analyses():
+    new_objects_cycle()
+    gc.collect()
+    before = cshell.alloc_stats()
+    for _ in range(3):
+        new_objects_cycle()
+    gc.collect()
+    after = cshell.alloc_stats()
+    assert after["blocks"] == before["blocks"] and after["bytes"] == before["bytes"]
+    assert after["calls"] > before["calls"] + 3 * 100
