@@ -269,6 +269,15 @@ cs_test_fd_report cs_test_fd_check_rod(cs_rod *rod, double *x, const cs_test_fd_
 {
     cs_rod_problem *p = cs_rod_problem_create(rod, NULL);
     assert_non_null(p);
+    cs_test_fd_report r = cs_test_fd_check_rod_problem(p, x, base);
+    cs_rod_problem_destroy(&p);
+    return r;
+}
+
+/* The same with the problem's loads (its supports are ignored: every direction of def is checked). */
+cs_test_fd_report cs_test_fd_check_rod_problem(cs_rod_problem *p, double *x, const cs_test_fd_def *base)
+{
+    cs_rod *rod = cs_rod_problem_rod(p);
     size_t ne = (size_t)cs_rod_nedges(rod);
     rod_chart c = {rod, cs_malloc(sizeof(double) * 3 * ne), cs_malloc(sizeof(double) * 3 * ne),
                    cs_malloc(sizeof(double) * (ne + 1))};
@@ -277,7 +286,6 @@ cs_test_fd_report cs_test_fd_check_rod(cs_rod *rod, double *x, const cs_test_fd_
     cs_model m = cs_rod_problem_model(p);
     cs_test_fd_report r = cs_test_fd_check(&m, x, &d);
     cs_free(c.src_t), cs_free(c.src_a), cs_free(c.ref_twist);
-    cs_rod_problem_destroy(&p);
     return r;
 }
 

@@ -70,6 +70,9 @@ void cs_test_fd_expect(const char *label, const cs_test_fd_report *r, const cs_t
 /* The check of def on a rod alone (its rod problem's model without supports or loads; the chart:
  * its reference frames and twists), at x. */
 cs_test_fd_report cs_test_fd_check_rod(cs_rod *rod, double *x, const cs_test_fd_def *def);
+/* The check of def on a rod problem's model (energy with its loads; its supports are ignored, the
+ * directions are def's), the chart as for cs_test_fd_check_rod. */
+cs_test_fd_report cs_test_fd_check_rod_problem(cs_rod_problem *p, double *x, const cs_test_fd_def *def);
 /* The check of def on a linkage's model (the chart: its snapshot of frames and state), at q. */
 cs_test_fd_report cs_test_fd_check_linkage(cs_linkage *lk, double *q, const cs_test_fd_def *def);
 

@@ -1,6 +1,6 @@
 /* cshell — one discrete elastic rod (Bergou et al. 2008, 2010; thesis §2.1).
  *
- * Design note. Variables x = [x_0 .. x_{nv-1} (3 each), θ^0 .. θ^{ne-1}] (ne = nv-1):
+ * Design note. Variables x = [x_0 .. x_{nv-1} (3 each), θ^0 .. θ^{ne-1}] (ne = nv-1, closed rods nv):
  * vertex positions, then one material-frame angle per edge. Each edge carries a
  * reference frame (t^j, a^j, b^j = t^j × a^j) that is updated by time-parallel
  * transport (Bergou 2010) in cs_rod_update_frames(); the material frame is
@@ -9,8 +9,8 @@
  * point where the frames were last updated (which is where Newton needs them).
  *
  * Rest quantities ("parameters" p, the design variables of later stages), layout:
- *   p = [ l̄^0..l̄^{ne-1} | κ̄_1..κ̄_{nv-2} (2 each) | m̄_1..m̄_{nv-2} | s^0..s^{ne-1} ]
- * rest lengths, rest material curvatures (integrated, per interior vertex),
+ *   p = [ l̄^0..l̄^{ne-1} | κ̄_1..κ̄_{ni} (2 each) | m̄_1..m̄_{ni} | s^0..s^{ne-1} ]
+ * (ni = nv-2 stencils, closed rods nv) rest lengths, rest material curvatures (integrated, per stencil),
  * rest twists, and per-edge uniform section scales s (EA ∝ s², B, GJ ∝ s⁴, mass ∝ s²).
  *
  * Energies (thesis §2.1; docs/equations.md "Energies"):
@@ -49,15 +49,22 @@ typedef struct cs_rod_edge_props {
  * ρA (thesis §2.1; u along d1, v along d2). */
 cs_rod_edge_props cs_rod_edge_props_from_section(const cs_section_props *sp, double E, double G, double density);
 
-/* How to build a rod. */
+/* How to build a rod. A closed rod (a ring without a seam, docs/equations.md "Closed rods") has
+ * ne = nv edges, edge nv−1 joining vertex nv−1 to vertex 0, and bending and twisting at all nv
+ * vertices; its stencils are numbered 1..nv, stencil nv being the one at vertex 0 (the seam of
+ * the numbering, not of the rod): every per-interior-vertex array below and in the parameters
+ * then has nv entries, vertex v at v − 1 for v >= 1 and vertex 0 last. */
 typedef struct cs_rod_def {
-    int64_t nv;                     /* number of vertices (>= 2) */
+    int64_t nv;                     /* number of vertices (>= 2; closed: >= 3) */
+    bool closed;                    /* a ring: an edge from the last vertex back to the first */
     const double *rest_points;      /* 3*nv rest polyline (zero-energy shape); copied */
     const double *rest_d2;          /* optional 3-vector: direction of d2 on the first rest edge
                                        (projected normal to it); NULL = plane normal of a planar
                                        polyline, else any normal */
-    const double *rest_twist;       /* optional nv-2 rest twists m̄ (rad); NULL = 0 */
-    const cs_rod_edge_props *props; /* nv-1 per-edge properties; copied */
+    const double *rest_twist;       /* optional rest twists m̄ (rad), one per stencil (nv − 2; closed:
+                                       nv); NULL = 0 (closed: the holonomy of the rest polygon's
+                                       parallel transport spread evenly, a stress-free ring) */
+    const cs_rod_edge_props *props; /* per-edge properties (nv − 1; closed: nv); copied */
 } cs_rod_def;
 
 /* Default definition (empty: nv = 0, all pointers NULL). */
@@ -86,8 +93,12 @@ void cs_rod_set_terms(cs_rod *rod, unsigned terms);
 
 /* Number of vertices. */
 int64_t cs_rod_nvertices(const cs_rod *rod);
-/* Number of edges (nv - 1). */
+/* Number of edges (nv − 1; closed: nv). */
 int64_t cs_rod_nedges(const cs_rod *rod);
+/* True for a closed rod (a ring). */
+bool cs_rod_closed(const cs_rod *rod);
+/* Number of bending and twisting stencils (nv − 2; closed: nv). */
+int64_t cs_rod_nstencils(const cs_rod *rod);
 /* Number of variables 3 nv + ne. */
 int64_t cs_rod_nvars(const cs_rod *rod);
 /* Index of θ^j in x. */
@@ -147,12 +158,14 @@ const cs_rod_edge_props *cs_rod_edge(const cs_rod *rod, int64_t edge);
 /* Material frame (d1, d2) and tangent t of edge j at x with the stored frames. */
 void cs_rod_material_frame(const cs_rod *rod, const double *x, int64_t edge, double t[3],
                            double d1[3], double d2[3]);
-/* Strains at interior vertex i (1..nv-2): material curvature κ_i (integrated), twist m_i. */
+/* Strains at interior vertex i (1..nv-2; closed: any vertex): material curvature κ_i (integrated),
+ * twist m_i. */
 void cs_rod_vertex_strain(const cs_rod *rod, const double *x, int64_t vertex, double kappa[2],
                           double *twist);
 /* Views of the rest parameters (owned by the rod; layout in the header note): rest lengths
- * l̄ (ne entries), rest curvatures κ̄ (2 per interior vertex, vertex i at 2 (i − 1)), rest twists
- * m̄ (one per interior vertex, vertex i at i − 1), section scales s (ne entries). */
+ * l̄ (ne entries), rest curvatures κ̄ (2 per stencil, stencil i at 2 (i − 1)), rest twists
+ * m̄ (one per stencil, stencil i at i − 1), section scales s (ne entries); stencil i is at vertex i
+ * (closed rods: stencil nv at vertex 0, cs_rod_def). */
 const double *cs_rod_rest_lengths(const cs_rod *rod);
 const double *cs_rod_rest_curvatures(const cs_rod *rod);
 const double *cs_rod_rest_twists(const cs_rod *rod);
@@ -161,8 +174,8 @@ const double *cs_rod_section_scales(const cs_rod *rod);
 /* ------------------------------------------------------------------------------------
  * A rod problem: one rod plus supports and loads, exposed as a cs_model for Newton.
  * Supports fix variables at their values in the state passed to the solver; loads add
- * the linear potential -f·x (point forces) and -Σ m_v g·x_v (gravity, lumped masses
- * m_v = ½ Σ_adjacent ρA s² l̄). */
+ * the linear potential -f·x (point forces), -Σ m_v g·x_v (gravity, lumped masses
+ * m_v = ½ Σ_adjacent ρA s² l̄) and the potential of point couples (cs_rod_problem_add_couple). */
 typedef struct cs_rod_problem cs_rod_problem;
 
 /* Wrap rod (borrowed, must outlive the problem) with no supports and no loads. */
@@ -171,7 +184,8 @@ cs_rod_problem *cs_rod_problem_create(cs_rod *rod, cs_error *err);
 void cs_rod_problem_destroy(cs_rod_problem **p);
 /* The rod of the problem (borrowed at creation). */
 cs_rod *cs_rod_problem_rod(const cs_rod_problem *p);
-/* Clamp an end (end = 0: vertices 0, 1 and θ^0; end = 1: the last two vertices and last θ). */
+/* Clamp an end (end = 0: vertices 0, 1 and θ^0; end = 1: the last two vertices and last θ);
+ * CS_ERR_INVALID for a closed rod, which has no ends. */
 cs_status cs_rod_problem_clamp(cs_rod_problem *p, int end, cs_error *err);
 /* Fix the position of one vertex (pin); components with mask[c] false stay free (mask NULL = all). */
 cs_status cs_rod_problem_pin(cs_rod_problem *p, int64_t vertex, const bool mask[3], cs_error *err);
@@ -180,6 +194,11 @@ cs_status cs_rod_problem_fix_theta(cs_rod_problem *p, int64_t edge, cs_error *er
 /* Add a point force f (N) at a vertex. */
 cs_status cs_rod_problem_add_force(cs_rod_problem *p, int64_t vertex, const double f[3],
                                    cs_error *err);
+/* Add a point couple (moment) m (N m) at a vertex: it acts on the vertex's edges (half on each of
+ * two), its part along an edge's rest tangent through the edge's material angle, the rest through
+ * the turn of the edge about the couple's fixed axis (the potential in src/rod/rod_problem.c and
+ * docs/equations.md "Point couples": exact for rotations about a fixed axis). */
+cs_status cs_rod_problem_add_couple(cs_rod_problem *p, int64_t vertex, const double m[3], cs_error *err);
 /* Set the gravity acceleration g (m/s²), e.g. (0, 0, -9.81); zero by default. */
 cs_status cs_rod_problem_set_gravity(cs_rod_problem *p, const double g[3], cs_error *err);
 /* The model for cs_newton (callbacks use the problem; valid while it lives). */

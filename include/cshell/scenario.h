@@ -44,18 +44,28 @@ typedef struct cs_scenario_force {
     double value[3];
 } cs_scenario_force;
 
+/* A point couple (N m) at a vertex (cs_rod_problem_add_couple). */
+typedef struct cs_scenario_couple {
+    int64_t vertex;
+    double value[3];
+} cs_scenario_couple;
+
 /* One rod of a scenario (read-only view; everything borrowed from its owner). */
 typedef struct cs_scenario_rod {
     const char *name;
     const char *material;        /* material name */
     const char *const *sections; /* section name per edge (ne entries) */
     int64_t nv;                  /* vertices */
+    int64_t ne;                  /* edges: nv − 1, or nv for a closed rod */
+    bool closed;                 /* a ring (cs_rod_def.closed) */
     const double *rest_points;   /* 3 nv rest polyline (m) */
     const double *initial;       /* initial state x (3 nv + ne): displacements and twists applied */
     int64_t nsupports;
     const cs_scenario_support *supports;
     int64_t nforces;
     const cs_scenario_force *forces;
+    int64_t ncouples;
+    const cs_scenario_couple *couples;
     const cs_rod *rod; /* the rod built from it (state = initial) */
     /* what solving needs */
     cs_rod_problem *problem;                /* the rod with its supports and loads (solving moves
@@ -86,6 +96,7 @@ typedef struct cs_scenario_reaction {
 /* Equilibrium of one rod (read-only view, owned by the result). */
 typedef struct cs_scenario_rod_result {
     const char *name;
+    bool closed;                /* a ring: edge ne − 1 joins the last vertex to the first */
     cs_newton_report report;    /* status, iterations, stability, gradient norm */
     cs_rod_energy_terms energy; /* elastic energy terms (J) */
     double external_energy;     /* potential of the loads (J) */

@@ -26,6 +26,7 @@ typedef struct scn_rod {
     double *initial;           /* nvars */
     cs_scenario_support *supports;
     cs_scenario_force *forces;
+    cs_scenario_couple *couples;
     cs_rod *rod;
     cs_rod_problem *problem;
 } scn_rod;
@@ -100,8 +101,9 @@ static cs_status scn_read_line(csi_json_reader *r, const json_t *v, double **pts
 }
 
 /* {"arc": {"center", "radius", "start_deg", "end_deg", "edges"}}: a circular arc in the plane
- * z = center[2], angles from +x towards +y. */
-static cs_status scn_read_arc(csi_json_reader *r, const json_t *v, double **pts, int64_t *nv)
+ * z = center[2], angles from +x towards +y; closed: the last vertex is left out (the closing edge
+ * is the last of the edges). */
+static cs_status scn_read_arc(csi_json_reader *r, const json_t *v, bool closed, double **pts, int64_t *nv)
 {
     static const char *const keys[] = {"center", "radius", "start_deg", "end_deg", "edges", NULL};
     double c[3], radius = 0, a0 = 0, a1 = 0;
@@ -114,7 +116,7 @@ static cs_status scn_read_arc(csi_json_reader *r, const json_t *v, double **pts,
     if (st == CS_OK && !(fabs(a1 - a0) > 0 && fabs(a1 - a0) <= 360))
         st = csi_json_fail_key(r, "end_deg", CS_ERR_INVALID,
                             "the arc must span more than 0 and at most 360 degrees");
-    if (st == CS_OK) st = csi_json_integer(r, v, "edges", true, 1, CS_MAX_EDGES, &ne);
+    if (st == CS_OK) st = csi_json_integer(r, v, "edges", true, closed ? 3 : 1, CS_MAX_EDGES, &ne);
     if (st == CS_OK) st = scn_alloc_points(r, ne + 1, pts);
     if (st != CS_OK) return st;
     for (int64_t k = 0; k <= ne; ++k) {
@@ -124,22 +126,24 @@ static cs_status scn_read_arc(csi_json_reader *r, const json_t *v, double **pts,
         p[1] = c[1] + radius * sin(a);
         p[2] = c[2];
     }
-    *nv = ne + 1;
+    *nv = closed ? ne : ne + 1;
     return CS_OK;
 }
 
-/* First zero-length edge of a polyline (relative to its total length), or -1. */
-static int64_t scn_zero_edge(const double *p, int64_t nv)
+/* Length of edge j of a polyline of nv points (closed: edge nv − 1 back to point 0). */
+static double scn_edge_length(const double *p, int64_t nv, int64_t j)
+{
+    const double *a = p + 3 * j, *b = p + 3 * (j + 1 < nv ? j + 1 : 0);
+    return hypot(hypot(b[0] - a[0], b[1] - a[1]), b[2] - a[2]);
+}
+
+/* First zero-length edge of a polyline of ne edges (relative to its total length), or -1. */
+static int64_t scn_zero_edge(const double *p, int64_t nv, int64_t ne)
 {
     double total = 0;
-    for (int64_t j = 0; j + 1 < nv; ++j)
-        total += hypot(hypot(p[3 * j + 3] - p[3 * j], p[3 * j + 4] - p[3 * j + 1]),
-                       p[3 * j + 5] - p[3 * j + 2]);
-    for (int64_t j = 0; j + 1 < nv; ++j) {
-        double l = hypot(hypot(p[3 * j + 3] - p[3 * j], p[3 * j + 4] - p[3 * j + 1]),
-                         p[3 * j + 5] - p[3 * j + 2]);
-        if (!(l > 1e-12 * total)) return j;
-    }
+    for (int64_t j = 0; j < ne; ++j) total += scn_edge_length(p, nv, j);
+    for (int64_t j = 0; j < ne; ++j)
+        if (!(scn_edge_length(p, nv, j) > 1e-12 * total)) return j;
     return -1;
 }
 
@@ -160,17 +164,22 @@ static cs_status scn_check_coords(csi_json_reader *r, const double *p, int64_t n
     return CS_OK;
 }
 
-/* The polyline of rod at the current path: coordinates within bounds, no zero-length edge. */
-static cs_status scn_check_points(csi_json_reader *r, const double *p, int64_t nv, const char *rod)
+/* The polyline of rod at the current path: coordinates within bounds, no zero-length edge (ne
+ * edges: nv − 1, closed nv). */
+static cs_status scn_check_points(csi_json_reader *r, const double *p, int64_t nv, int64_t ne, const char *rod)
 {
     cs_status st = scn_check_coords(r, p, nv, rod);
     if (st != CS_OK) return st;
-    int64_t j = scn_zero_edge(p, nv);
+    if (ne == nv && nv >= 2 && scn_edge_length(p, nv, nv - 1) == 0)
+        return csi_json_fail(r, CS_ERR_INVALID,
+                             "the last point of closed rod '%s' repeats the first: the closing edge joins them, "
+                             "give each point once", rod);
+    int64_t j = scn_zero_edge(p, nv, ne);
     if (j >= 0) return csi_json_fail(r, CS_ERR_INVALID, "edge %" PRId64 " of rod '%s' has zero length", j, rod);
     return CS_OK;
 }
 
-static cs_status scn_read_shape(csi_json_reader *r, const json_t *v, const char *rod, double **pts,
+static cs_status scn_read_shape(csi_json_reader *r, const json_t *v, const char *rod, bool closed, double **pts,
                                    int64_t *nv)
 {
     static const char *const shapes[] = {"points", "line", "arc", NULL};
@@ -181,12 +190,15 @@ static cs_status scn_read_shape(csi_json_reader *r, const json_t *v, const char 
         return csi_json_fail(r, CS_ERR_PARSE,
                           "give exactly one of 'points', 'line' or 'arc' for "
                           "the rest shape");
+    if (closed && given == 1)
+        return csi_json_fail_key(r, "line", CS_ERR_INVALID, "a straight line cannot be closed (rod '%s' is "
+                                 "\"closed\"): give 'points' or an 'arc'", rod);
     const json_t *g = json_object_get(v, shapes[given]);
     size_t mark = csi_json_push_key(r, shapes[given]);
-    cs_status st = given == 0   ? csi_json_as_points(r, g, 3, 2, pts, nv)
+    cs_status st = given == 0   ? csi_json_as_points(r, g, 3, closed ? 3 : 2, pts, nv)
                    : given == 1 ? scn_read_line(r, g, pts, nv)
-                                : scn_read_arc(r, g, pts, nv);
-    if (st == CS_OK) st = scn_check_points(r, *pts, *nv, rod);
+                                : scn_read_arc(r, g, closed, pts, nv);
+    if (st == CS_OK) st = scn_check_points(r, *pts, *nv, closed ? *nv : *nv - 1, rod);
     csi_json_pop(r, mark);
     return st;
 }
@@ -223,12 +235,13 @@ static cs_status scn_read_rod_sections(csi_json_reader *r, const cs_scenario *s,
     return st;
 }
 
-/* "rest_twist": one number for every interior vertex, or an array of nv - 2 (rad). */
-static cs_status scn_read_rest_twist(csi_json_reader *r, const json_t *v, int64_t nv, double **out)
+/* "rest_twist": one number for every interior vertex, or an array of nv - 2 (closed: nv, vertex 0
+ * last) (rad). */
+static cs_status scn_read_rest_twist(csi_json_reader *r, const json_t *v, int64_t nv, bool closed, double **out)
 {
     const json_t *t = json_object_get(v, "rest_twist");
     if (!t) return CS_OK;
-    size_t n = nv > 2 ? (size_t)(nv - 2) : 0;
+    size_t n = closed ? (size_t)nv : nv > 2 ? (size_t)(nv - 2) : 0;
     *out = cs_calloc(n ? n : 1, sizeof(double));
     if (!*out) return csi_scn_nomem(r);
     size_t mark = csi_json_push_key(r, "rest_twist");
@@ -247,7 +260,7 @@ static cs_status scn_read_rest_twist(csi_json_reader *r, const json_t *v, int64_
 /* "initial": {"points": nv points, "theta": ne angles}, either optional; x holds the rest
  * state on entry. */
 static cs_status scn_read_initial(csi_json_reader *r, const json_t *v, const char *rod, int64_t nv,
-                                     double *x)
+                                     int64_t ne, double *x)
 {
     static const char *const keys[] = {"points", "theta", NULL};
     const json_t *init = NULL;
@@ -266,13 +279,13 @@ static cs_status scn_read_initial(csi_json_reader *r, const json_t *v, const cha
                             "expected %" PRId64 " points (one per vertex of rod "
                             "'%s'), got %" PRId64,
                             nv, rod, n);
-        if (st == CS_OK) st = scn_check_points(r, pts, nv, rod);
+        if (st == CS_OK) st = scn_check_points(r, pts, nv, ne, rod);
         if (st == CS_OK) memcpy(x, pts, sizeof(double) * 3 * (size_t)nv);
         csi_json_pop(r, inner);
     }
     if (st == CS_OK && json_object_get(init, "theta")) {
         size_t inner = csi_json_push_key(r, "theta");
-        st = csi_json_as_vector(r, json_object_get(init, "theta"), (int)(nv - 1), x + 3 * nv);
+        st = csi_json_as_vector(r, json_object_get(init, "theta"), (int)ne, x + 3 * nv);
         csi_json_pop(r, inner);
     }
     cs_free(pts);
@@ -311,8 +324,9 @@ static const char *const displacement_keys[] = {"type", "vertex", "value", NULL}
 static const char *const twist_keys[] = {"type", "end", "angle_deg", NULL};
 static const char *const *const support_keys[] = {clamp_keys, pin_keys,
                                                      displacement_keys, twist_keys};
-static const char *const load_names[] = {"force", NULL};
+static const char *const load_names[] = {"force", "couple", NULL};
 static const char *const force_keys[] = {"type", "vertex", "value", NULL};
+static const char *const couple_keys[] = {"type", "vertex", "value", NULL};
 static const char *const end_names[] = {"start", "end", NULL};
 
 /* Check the object, read its "type" among names, then check its keys for that type. */
@@ -362,6 +376,10 @@ static cs_status scn_read_support(csi_json_reader *r, const json_t *v, const scn
     if (st != CS_OK) return st;
     sup->kind = (cs_scenario_support_kind)type;
     sup->mask[0] = sup->mask[1] = sup->mask[2] = true;
+    if (rod->view.closed && (sup->kind == CS_SUPPORT_CLAMP || sup->kind == CS_SUPPORT_TWIST))
+        return csi_json_fail_key(r, "type", CS_ERR_INVALID,
+                                 "'%s' holds an end, and closed rod '%s' has none: hold it by 'pin' or "
+                                 "'displacement' supports", support_names[type], rod->name);
     switch (sup->kind) {
     case CS_SUPPORT_CLAMP: return csi_scn_read_word(r, v, "end", end_names, &sup->end);
     case CS_SUPPORT_PIN:
@@ -379,14 +397,20 @@ static cs_status scn_read_support(csi_json_reader *r, const json_t *v, const scn
     return CS_OK;
 }
 
-static cs_status scn_read_force(csi_json_reader *r, const json_t *v, const scn_rod *rod, void *item)
+/* One entry of "loads" as read: a force (type 0) or a couple (type 1), split by scn_split_loads. */
+typedef struct scn_load {
+    int type;
+    int64_t vertex;
+    double value[3];
+} scn_load;
+
+static cs_status scn_read_load(csi_json_reader *r, const json_t *v, const scn_rod *rod, void *item)
 {
-    cs_scenario_force *f = item;
-    static const char *const *const keys[] = {force_keys};
-    int type = 0;
-    cs_status st = scn_read_typed(r, v, load_names, keys, &type);
-    if (st == CS_OK) st = scn_read_vertex(r, v, rod, &f->vertex);
-    if (st == CS_OK) st = csi_json_vector(r, v, "value", true, 3, f->value);
+    scn_load *l = item;
+    static const char *const *const keys[] = {force_keys, couple_keys};
+    cs_status st = scn_read_typed(r, v, load_names, keys, &l->type);
+    if (st == CS_OK) st = scn_read_vertex(r, v, rod, &l->vertex);
+    if (st == CS_OK) st = csi_json_vector(r, v, "value", true, 3, l->value);
     return st;
 }
 
@@ -425,17 +449,17 @@ static cs_status scn_read_list(csi_json_reader *r, const json_t *v, const char *
  * load's work stays below 1e103 N times 1e100 m. */
 #define CS_LOAD_MAX_STRAIN 1e3
 
-/* Smallest axial stiffness E·A (N) and mass (kg) of a rod. */
-static void scn_rod_scales(const cs_scenario *s, const scn_rod *rod, double *ea_min, double *mass)
+/* Smallest axial stiffness E·A (N), mass (kg) and rest length (m) of a rod. */
+static void scn_rod_scales(const cs_scenario *s, const scn_rod *rod, double *ea_min, double *mass, double *length)
 {
-    const double *x = rod->rest;
-    double ea = INFINITY, m = 0;
-    for (int64_t j = 0; j + 1 < rod->view.nv; ++j) {
+    double ea = INFINITY, m = 0, len = 0;
+    for (int64_t j = 0; j < rod->view.ne; ++j) {
         cs_rod_edge_props p = csi_scn_edge_props(&s->materials[rod->material], s->sections[rod->edge_section[j]].section);
-        double l = hypot(hypot(x[3 * j + 3] - x[3 * j], x[3 * j + 4] - x[3 * j + 1]), x[3 * j + 5] - x[3 * j + 2]);
-        ea = fmin(ea, p.EA), m += p.rhoA * l;
+        double l = scn_edge_length(rod->rest, rod->view.nv, j);
+        ea = fmin(ea, p.EA), m += p.rhoA * l, len += l;
     }
     *ea_min = ea, *mass = m;
+    if (length) *length = len;
 }
 
 /* Fail at the current path when a load of magnitude f (N) is too large for the rod; what names
@@ -444,7 +468,7 @@ static cs_status scn_check_magnitude(csi_json_reader *r, const cs_scenario *s, c
                                      const char *what)
 {
     double ea = 0, mass = 0;
-    scn_rod_scales(s, rod, &ea, &mass);
+    scn_rod_scales(s, rod, &ea, &mass, NULL);
     if (!(f <= CS_LOAD_MAX_STRAIN * ea))
         return csi_json_fail(r, CS_ERR_INVALID,
                              "%s = %.4g N is too large for rod '%s': more than %g times its smallest axial "
@@ -453,21 +477,51 @@ static cs_status scn_check_magnitude(csi_json_reader *r, const cs_scenario *s, c
     return CS_OK;
 }
 
-/* Every point force of the rod within the bounds (loads[k].value). */
-static cs_status scn_check_forces(csi_json_reader *r, const cs_scenario *s, const scn_rod *rod)
+/* Every load of the rod within the bounds (loads[k].value): a force as above, a couple |M| as the
+ * force |M| / L over the rod's rest length L (the couple of such a force pair across the rod). */
+static cs_status scn_check_loads(csi_json_reader *r, const cs_scenario *s, const scn_rod *rod, const scn_load *loads,
+                                 int64_t n)
 {
     cs_status st = CS_OK;
+    double ea = 0, mass = 0, len = 0;
+    scn_rod_scales(s, rod, &ea, &mass, &len);
     size_t mark = csi_json_push_key(r, "loads");
-    for (int64_t k = 0; k < rod->view.nforces && st == CS_OK; ++k) {
-        const double *f = rod->forces[k].value;
+    for (int64_t k = 0; k < n && st == CS_OK; ++k) {
+        const double *f = loads[k].value;
+        double a = hypot(hypot(f[0], f[1]), f[2]);
         size_t inner = csi_json_push_index(r, (size_t)k);
         size_t key = csi_json_push_key(r, "value");
-        st = scn_check_magnitude(r, s, rod, hypot(hypot(f[0], f[1]), f[2]), "|F|");
+        if (loads[k].type == 0) st = scn_check_magnitude(r, s, rod, a, "|F|");
+        else if (!(a <= CS_LOAD_MAX_STRAIN * ea * len))
+            st = csi_json_fail(r, CS_ERR_INVALID,
+                               "|M| = %.4g N m is too large for rod '%s': more than %g times its smallest axial "
+                               "stiffness E·A = %.4g N times its length %.4g m",
+                               a, rod->name, CS_LOAD_MAX_STRAIN, ea, len);
         csi_json_pop(r, key);
         csi_json_pop(r, inner);
     }
     csi_json_pop(r, mark);
     return st;
+}
+
+/* The loads as read, split into the rod's forces and couples (in file order each). */
+static cs_status scn_split_loads(csi_json_reader *r, scn_rod *rod, const scn_load *loads, int64_t n)
+{
+    rod->forces = cs_calloc((size_t)(n ? n : 1), sizeof *rod->forces);
+    rod->couples = cs_calloc((size_t)(n ? n : 1), sizeof *rod->couples);
+    if (!rod->forces || !rod->couples) return csi_scn_nomem(r);
+    for (int64_t k = 0; k < n; ++k) {
+        if (loads[k].type == 0) {
+            cs_scenario_force *f = &rod->forces[rod->view.nforces++];
+            f->vertex = loads[k].vertex;
+            memcpy(f->value, loads[k].value, sizeof f->value);
+        } else {
+            cs_scenario_couple *c = &rod->couples[rod->view.ncouples++];
+            c->vertex = loads[k].vertex;
+            memcpy(c->value, loads[k].value, sizeof c->value);
+        }
+    }
+    return CS_OK;
 }
 
 /* The weight of every rod within the bounds (top-level gravity). */
@@ -480,7 +534,7 @@ static cs_status scn_check_weights(csi_json_reader *r, const cs_scenario *s)
     for (int64_t i = 0; i < s->nrods && st == CS_OK; ++i) {
         const scn_rod *rod = &s->rods[i];
         double ea = 0, w = 0;
-        scn_rod_scales(s, rod, &ea, &w);
+        scn_rod_scales(s, rod, &ea, &w, NULL);
         st = scn_check_magnitude(r, s, rod, w * g, "the weight");
     }
     csi_json_pop(r, mark);
@@ -494,7 +548,7 @@ static cs_status scn_check_weights(csi_json_reader *r, const cs_scenario *s)
 /* Move the initial state by the prescribed displacements and end twists (in file order). */
 static cs_status scn_apply_prescribed(csi_json_reader *r, scn_rod *rod)
 {
-    int64_t nv = rod->view.nv, ne = nv - 1;
+    int64_t nv = rod->view.nv, ne = rod->view.ne;
     double *x = rod->initial;
     cs_status st = CS_OK;
     size_t mark = csi_json_push_key(r, "supports");
@@ -507,7 +561,7 @@ static cs_status scn_apply_prescribed(csi_json_reader *r, scn_rod *rod)
             size_t key = csi_json_push_key(r, "value");
             st = scn_check_coords(r, x, nv, rod->name);
             csi_json_pop(r, key);
-            int64_t j = st == CS_OK ? scn_zero_edge(x, nv) : -1;
+            int64_t j = st == CS_OK ? scn_zero_edge(x, nv, ne) : -1;
             if (j >= 0)
                 st = csi_json_fail(r, CS_ERR_INVALID,
                                 "the displacement makes edge %" PRId64 " of rod '%s' zero-length",
@@ -533,13 +587,15 @@ static cs_status scn_setup_problem(scn_rod *rod, const double gravity[3], cs_err
     }
     for (int64_t k = 0; k < rod->view.nforces && st == CS_OK; ++k)
         st = cs_rod_problem_add_force(p, rod->forces[k].vertex, rod->forces[k].value, e);
+    for (int64_t k = 0; k < rod->view.ncouples && st == CS_OK; ++k)
+        st = cs_rod_problem_add_couple(p, rod->couples[k].vertex, rod->couples[k].value, e);
     return st;
 }
 
 static cs_status scn_build_rod(csi_json_reader *r, const cs_scenario *s, scn_rod *rod, const double *d2,
                                   const double *rest_twist)
 {
-    int64_t nv = rod->view.nv, ne = nv - 1;
+    int64_t nv = rod->view.nv, ne = rod->view.ne;
     cs_rod_edge_props *props = cs_malloc(sizeof *props * (size_t)ne);
     if (!props) return csi_scn_nomem(r);
     for (int64_t j = 0; j < ne; ++j)
@@ -547,6 +603,7 @@ static cs_status scn_build_rod(csi_json_reader *r, const cs_scenario *s, scn_rod
                                      s->sections[rod->edge_section[j]].section);
     cs_rod_def def = cs_rod_def_default();
     def.nv = nv;
+    def.closed = rod->view.closed;
     def.rest_points = rod->rest;
     def.rest_d2 = d2;
     def.rest_twist = rest_twist;
@@ -587,35 +644,40 @@ static cs_status scn_read_rod_body(csi_json_reader *r, const cs_scenario *s, con
 {
     static const char *const keys[] = {
         "name", "points",     "line",    "arc",      "material", "section", "edge_sections",
-        "d2",   "rest_twist", "initial", "supports", "loads",    NULL};
+        "d2",   "rest_twist", "initial", "supports", "loads",    "closed",  NULL};
     double d2[3], *twist = NULL;
-    bool has_d2 = false;
-    int64_t nv = 0;
+    bool has_d2 = false, closed = false;
+    int64_t nv = 0, nloads = 0;
+    scn_load *loads = NULL;
     cs_status st = csi_json_check_object(r, v, keys);
     if (st == CS_OK) st = scn_read_rod_head(r, s, v, rod);
-    if (st == CS_OK) st = scn_read_shape(r, v, rod->name, &rod->rest, &nv);
+    if (st == CS_OK) st = csi_json_bool(r, v, "closed", false, &closed);
+    rod->view.closed = closed;
+    if (st == CS_OK) st = scn_read_shape(r, v, rod->name, closed, &rod->rest, &nv);
     rod->view.nv = nv;
-    if (st == CS_OK) st = scn_read_rod_sections(r, s, v, rod, nv - 1);
+    rod->view.ne = closed ? nv : nv - 1;
+    if (st == CS_OK) st = scn_read_rod_sections(r, s, v, rod, rod->view.ne);
     if (st == CS_OK) st = scn_read_d2(r, v, rod->rest, d2, &has_d2);
-    if (st == CS_OK) st = scn_read_rest_twist(r, v, nv, &twist);
+    if (st == CS_OK) st = scn_read_rest_twist(r, v, nv, closed, &twist);
     if (st == CS_OK) {
-        rod->initial = cs_calloc((size_t)(4 * nv - 1), sizeof(double));
+        rod->initial = cs_calloc((size_t)(3 * nv + rod->view.ne), sizeof(double));
         if (!rod->initial)
             st = csi_scn_nomem(r);
         else
             memcpy(rod->initial, rod->rest, sizeof(double) * 3 * (size_t)nv);
     }
-    if (st == CS_OK) st = scn_read_initial(r, v, rod->name, nv, rod->initial);
+    if (st == CS_OK) st = scn_read_initial(r, v, rod->name, nv, rod->view.ne, rod->initial);
     if (st == CS_OK)
         st = scn_read_list(r, v, "supports", sizeof *rod->supports, rod, scn_read_support,
                               (void **)&rod->supports, &rod->view.nsupports);
     if (st == CS_OK)
-        st = scn_read_list(r, v, "loads", sizeof *rod->forces, rod, scn_read_force,
-                              (void **)&rod->forces, &rod->view.nforces);
-    if (st == CS_OK) st = scn_check_forces(r, s, rod);
+        st = scn_read_list(r, v, "loads", sizeof *loads, rod, scn_read_load, (void **)&loads, &nloads);
+    if (st == CS_OK) st = scn_check_loads(r, s, rod, loads, nloads);
+    if (st == CS_OK) st = scn_split_loads(r, rod, loads, nloads);
     if (st == CS_OK) st = scn_apply_prescribed(r, rod);
     if (st == CS_OK) st = scn_build_rod(r, s, rod, has_d2 ? d2 : NULL, twist);
     cs_free(twist);
+    cs_free(loads);
     return st;
 }
 
@@ -630,6 +692,7 @@ static void scn_fill_view(const cs_scenario *s, scn_rod *rod)
     w->initial = rod->initial;
     w->supports = rod->supports;
     w->forces = rod->forces;
+    w->couples = rod->couples;
     w->rod = rod->rod;
     w->problem = rod->problem;
     w->youngs = s->materials[rod->material].E;
@@ -815,6 +878,7 @@ static void scn_rod_free(scn_rod *rod)
     cs_free(rod->initial);
     cs_free(rod->supports);
     cs_free(rod->forces);
+    cs_free(rod->couples);
 }
 
 void cs_scenario_destroy(cs_scenario **sp)

@@ -41,6 +41,7 @@ typedef struct scn_scene {
     cs_render_polyline *lines;
     cs_render_marker *marks;
     double *ticks; /* 6 per tick: both ends */
+    double *rings; /* closed rods: rest and deformed polylines with the first vertex repeated, stress */
     char subtitle[200];
 } scn_scene;
 
@@ -63,10 +64,11 @@ static int64_t scn_rod_ticks(const cs_scenario_rod_result *v, double len, double
 {
     int64_t stride = scn_tick_stride(v->ne), n = 0;
     for (int64_t j = 0; j < v->ne; j += stride, ++n) {
-        const double *a = v->points + 3 * j, *d1 = v->frames + 9 * j + 3;
+        const double *a = v->points + 3 * j, *b = v->points + 3 * (j + 1 < v->nv ? j + 1 : 0);
+        const double *d1 = v->frames + 9 * j + 3;
         double *q = pts + 6 * n;
         for (int c = 0; c < 3; ++c) {
-            double mid = 0.5 * (a[c] + a[c + 3]);
+            double mid = 0.5 * (a[c] + b[c]);
             q[c] = mid - 0.5 * len * d1[c];
             q[c + 3] = mid + 0.5 * len * d1[c];
         }
@@ -84,13 +86,24 @@ static int64_t scn_rod_ticks(const cs_scenario_rod_result *v, double len, double
 static int64_t scn_scene_lines(const cs_scenario_def *s, const cs_scenario_result *r,
                                   scn_scene *out)
 {
-    double len = 0.04 * scn_extent(s);
+    double len = 0.04 * scn_extent(s), *ring = out->rings;
     int64_t n = 0, nt = 0;
     for (int64_t i = 0; i < cs_scenario_result_count(r); ++i) {
         const cs_scenario_rod_result *v = cs_scenario_result_rod(r, i);
+        const double *rest_pts = s->rods[i].rest_points, *def_pts = v->points, *vm = v->von_mises;
+        int64_t count = v->nv;
+        if (v->closed) { /* drawn closed: the first vertex again at the end */
+            size_t m = 3 * (size_t)v->nv;
+            double *a = ring, *b = ring + m + 3, *c = ring + 2 * m + 6;
+            memcpy(a, rest_pts, sizeof(double) * m), memcpy(a + m, rest_pts, sizeof(double) * 3);
+            memcpy(b, def_pts, sizeof(double) * m), memcpy(b + m, def_pts, sizeof(double) * 3);
+            memcpy(c, vm, sizeof(double) * (size_t)v->nv), c[v->nv] = vm[0];
+            rest_pts = a, def_pts = b, vm = c, count = v->nv + 1;
+            ring += 7 * (size_t)v->nv + 7;
+        }
         cs_render_polyline *rest = &out->lines[n++];
-        rest->count = v->nv;
-        rest->points = s->rods[i].rest_points;
+        rest->count = count;
+        rest->points = rest_pts;
         rest->color[0] = rest->color[1] = rest->color[2] = 0.75;
         rest->width = 2;
         rest->label = "rest shape";
@@ -98,9 +111,9 @@ static int64_t scn_scene_lines(const cs_scenario_def *s, const cs_scenario_resul
         n += k;
         nt += k;
         cs_render_polyline *def = &out->lines[n++];
-        def->count = v->nv;
-        def->points = v->points;
-        def->values = v->von_mises;
+        def->count = count;
+        def->points = def_pts;
+        def->values = vm;
         def->width = 4;
         def->label = "deformed shape";
         out->scene.scalar_max = fmax(out->scene.scalar_max, v->max_von_mises);
@@ -154,6 +167,7 @@ static void scn_scene_free(scn_scene *sc)
     cs_free(sc->lines);
     cs_free(sc->marks);
     cs_free(sc->ticks);
+    cs_free(sc->rings);
 }
 
 cs_status cs_scenario_picture_png(const cs_scenario_def *s, const cs_scenario_result *r,
@@ -161,17 +175,19 @@ cs_status cs_scenario_picture_png(const cs_scenario_def *s, const cs_scenario_re
 {
     if (!s || !r || cs_scenario_result_count(r) != s->nrods)
         return cs_error_set(err, CS_ERR_INVALID, "picture needs a scenario and its result");
-    int64_t nmarks = 0, nticks = 0;
+    int64_t nmarks = 0, nticks = 0, nring = 1;
     for (int64_t i = 0; i < s->nrods; ++i) {
         nmarks += s->rods[i].nsupports + s->rods[i].nforces;
-        nticks += scn_tick_count(s->rods[i].nv - 1);
+        nticks += scn_tick_count(s->rods[i].ne);
+        if (s->rods[i].closed) nring += 7 * s->rods[i].nv + 7;
     }
     scn_scene sc;
     memset(&sc, 0, sizeof sc);
     sc.lines = cs_calloc((size_t)(2 * cs_scenario_result_count(r) + nticks), sizeof *sc.lines);
     sc.marks = cs_calloc((size_t)(nmarks ? nmarks : 1), sizeof *sc.marks);
     sc.ticks = cs_malloc(sizeof(double) * 6 * (size_t)nticks);
-    if (!sc.lines || !sc.marks || !sc.ticks) {
+    sc.rings = cs_malloc(sizeof(double) * (size_t)nring);
+    if (!sc.lines || !sc.marks || !sc.ticks || !sc.rings) {
         scn_scene_free(&sc);
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory drawing the picture");
     }

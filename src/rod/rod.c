@@ -27,6 +27,25 @@ static int64_t param_kappa(const cs_rod *r, int64_t i) { return r->ne + 2 * (i -
 static int64_t param_twist(const cs_rod *r, int64_t i) { return r->ne + 2 * r->ni + (i - 1); }
 static int64_t param_scale(const cs_rod *r, int64_t j) { return r->ne + 3 * r->ni + j; }
 
+/* The two edges of stencil i (i − 1 and i, the closing stencil of a ring: nv − 1 and 0). */
+static void stencil_edges(const cs_rod *r, int64_t i, int64_t e[2])
+{
+    e[0] = i - 1, e[1] = csi_rod_stencil_edge(r, i);
+}
+
+/* Rod variable indices of the positions of edge j's two vertices (tail, then head). */
+static void edge_indices(const cs_rod *r, int64_t j, int64_t idx[6])
+{
+    int64_t h = csi_rod_edge_head(r, j);
+    for (int a = 0; a < 3; ++a) idx[a] = 3 * j + a, idx[3 + a] = 3 * h + a;
+}
+
+/* Edge vector of edge j at x. */
+static void edge_vector(const cs_rod *r, const double *x, int64_t j, double e[3])
+{
+    v3_sub(x + 3 * csi_rod_edge_head(r, j), x + 3 * j, e);
+}
+
 cs_rod_edge_props cs_rod_edge_props_from_section(const cs_section_props *sp, double E, double G, double density)
 {
     CS_ASSERT(sp);
@@ -51,6 +70,8 @@ void cs_rod_set_terms(cs_rod *rod, unsigned terms) { rod->terms = terms & CS_ROD
 
 int64_t cs_rod_nvertices(const cs_rod *rod) { return rod->nv; }
 int64_t cs_rod_nedges(const cs_rod *rod) { return rod->ne; }
+bool cs_rod_closed(const cs_rod *rod) { return rod->closed; }
+int64_t cs_rod_nstencils(const cs_rod *rod) { return rod->ni; }
 int64_t cs_rod_nvars(const cs_rod *rod) { return 3 * rod->nv + rod->ne; }
 int64_t cs_rod_theta_index(const cs_rod *rod, int64_t edge) { return 3 * rod->nv + edge; }
 const cs_rod_edge_props *cs_rod_edge(const cs_rod *rod, int64_t edge)
@@ -69,7 +90,8 @@ double csi_rod_vertex_mass(const cs_rod *r, int64_t v, bool unit_density)
 {
     const double *lb = rest_len(r), *s = section_scale(r);
     double m = 0;
-    if (v > 0) m += 0.5 * (unit_density ? 1.0 : r->props[v - 1].rhoA) * s[v - 1] * s[v - 1] * lb[v - 1];
+    int64_t prev = v > 0 ? v - 1 : (r->closed ? r->ne - 1 : -1); /* a ring's vertex 0 ends edge nv − 1 */
+    if (prev >= 0) m += 0.5 * (unit_density ? 1.0 : r->props[prev].rhoA) * s[prev] * s[prev] * lb[prev];
     if (v < r->ne) m += 0.5 * (unit_density ? 1.0 : r->props[v].rhoA) * s[v] * s[v] * lb[v];
     return m;
 }
@@ -99,7 +121,7 @@ void cs_rod_rest_state(const cs_rod *rod, double *x)
  * Returns false for a zero-length edge or a tangent that flipped against its source. */
 bool csi_rod_edge_frame(const cs_rod *r, const double *x, int64_t j, csi_rod_frame *f)
 {
-    v3_sub(x + 3 * (j + 1), x + 3 * j, f->e);
+    edge_vector(r, x, j, f->e);
     f->l = v3_norm(f->e);
     if (!(f->l > 0) || !isfinite(f->l)) return false;
     v3_scale(f->e, 1.0 / f->l, f->t);
@@ -139,13 +161,14 @@ static bool stencil_from_frames(const cs_rod *r, const double *x, int64_t i, csi
     s->kappa[0] = 0.5 * (v3_dot(s->kb, s->f[0].d2) + v3_dot(s->kb, s->f[1].d2));
     s->kappa[1] = -0.5 * (v3_dot(s->kb, s->f[0].d1) + v3_dot(s->kb, s->f[1].d1));
     s->mref = reference_twist(&s->f[0], &s->f[1], r->ref_twist[i - 1]);
-    s->m = x[3 * r->nv + i] - x[3 * r->nv + i - 1] + s->mref;
+    s->m = x[3 * r->nv + csi_rod_stencil_edge(r, i)] - x[3 * r->nv + i - 1] + s->mref;
     return true;
 }
 
 bool csi_rod_stencil_at(const cs_rod *r, const double *x, int64_t i, csi_rod_stencil *s)
 {
-    if (!csi_rod_edge_frame(r, x, i - 1, &s->f[0]) || !csi_rod_edge_frame(r, x, i, &s->f[1])) return false;
+    if (!csi_rod_edge_frame(r, x, i - 1, &s->f[0]) || !csi_rod_edge_frame(r, x, csi_rod_stencil_edge(r, i), &s->f[1]))
+        return false;
     return stencil_from_frames(r, x, i, s);
 }
 
@@ -166,7 +189,7 @@ static bool walk_next(const cs_rod *r, const double *x, int64_t i, stencil_walk 
 {
     s->f[0] = w->prev;
     bool ok0 = w->prev_ok;
-    w->prev_ok = csi_rod_edge_frame(r, x, i, &s->f[1]);
+    w->prev_ok = csi_rod_edge_frame(r, x, csi_rod_stencil_edge(r, i), &s->f[1]);
     w->prev = s->f[1];
     return ok0 && w->prev_ok && stencil_from_frames(r, x, i, s);
 }
@@ -186,9 +209,11 @@ void cs_rod_material_frame(const cs_rod *rod, const double *x, int64_t edge, dou
 void cs_rod_vertex_strain(const cs_rod *rod, const double *x, int64_t vertex, double kappa[2],
                           double *twist)
 {
-    CS_ASSERT(rod && x && vertex >= 1 && vertex <= rod->nv - 2);
+    CS_ASSERT(rod && x && vertex >= 0 && vertex < rod->nv);
+    int64_t i = csi_rod_vertex_stencil(rod, vertex);
+    CS_ASSERT(i > 0);
     csi_rod_stencil s;
-    if (!csi_rod_stencil_at(rod, x, vertex, &s)) {
+    if (!csi_rod_stencil_at(rod, x, i, &s)) {
         kappa[0] = kappa[1] = *twist = NAN;
         return;
     }
@@ -218,7 +243,8 @@ static cs_status move_frames(cs_rod *r, const double *x, bool from_rest, cs_erro
     for (int64_t i = 1; i <= r->ni; ++i) {
         csi_rod_stencil s;
         if (!csi_rod_stencil_at(r, x, i, &s))
-            return cs_error_set(err, CS_ERR_INVALID, "rod folds back at vertex %lld", (long long)i);
+            return cs_error_set(err, CS_ERR_INVALID, "rod folds back at vertex %lld",
+                                (long long)csi_rod_stencil_vertex(r, i));
         r->ref_twist[i - 1] = s.mref;
     }
     return CS_OK;
@@ -272,10 +298,13 @@ static cs_status validate_def(const cs_rod_def *def, cs_error *err)
 {
     if (!def || def->nv < 2 || !def->rest_points || !def->props)
         return cs_error_set(err, CS_ERR_INVALID, "rod needs at least 2 rest points and edge properties");
+    if (def->closed && def->nv < 3)
+        return cs_error_set(err, CS_ERR_INVALID, "a closed rod needs at least 3 vertices, got %lld", (long long)def->nv);
     if (!cs_all_finite(def->rest_points, 3 * (size_t)def->nv))
         return cs_error_set(err, CS_ERR_INVALID, "rod rest points contain NaN or Inf");
-    double prev[3] = {0, 0, 0}; /* unit direction of the previous rest edge */
-    for (int64_t j = 0; j + 1 < def->nv; ++j) {
+    int64_t ne = def->closed ? def->nv : def->nv - 1, ni = def->closed ? def->nv : def->nv - 2;
+    double prev[3] = {0, 0, 0}, first[3] = {0, 0, 0}; /* unit directions of the previous and first rest edges */
+    for (int64_t j = 0; j < ne; ++j) {
         const cs_rod_edge_props *e = &def->props[j];
         double det = e->B[0] * e->B[2] - e->B[1] * e->B[1];
         if (!(e->EA > 0) || !(e->B[0] > 0) || !(e->B[2] > 0) || !(det > 0) || !(e->GJ > 0) ||
@@ -288,27 +317,54 @@ static cs_status validate_def(const cs_rod_def *def, cs_error *err)
                 return cs_error_set(err, CS_ERR_INVALID, "rod edge %lld: stiffness %g is outside [%g, %g]",
                                     (long long)j, k[c], CS_ROD_STIFFNESS_MIN, CS_ROD_STIFFNESS_MAX);
         double d[3];
-        v3_sub(def->rest_points + 3 * (j + 1), def->rest_points + 3 * j, d);
+        v3_sub(def->rest_points + 3 * (j + 1 < def->nv ? j + 1 : 0), def->rest_points + 3 * j, d);
         if (!(v3_normalize(d) > 0))
             return cs_error_set(err, CS_ERR_INVALID, "rod edge %lld has zero rest length", (long long)j);
         /* A cusp: no frame can be transported through it. Checked before the rest twist, which a
          * caller that transports frames along the polyline (the linkage) computes as NaN there. */
         if (j > 0 && v3_dot(prev, d) <= -1.0 + 1e-12)
             return cs_error_set(err, CS_ERR_INVALID, "rod rest polyline folds back at vertex %lld", (long long)j);
+        if (j == 0) v3_copy(d, first);
         v3_copy(d, prev);
     }
-    if (def->rest_twist && !cs_all_finite(def->rest_twist, (size_t)(def->nv - 2)))
+    if (def->closed && v3_dot(prev, first) <= -1.0 + 1e-12)
+        return cs_error_set(err, CS_ERR_INVALID, "rod rest polyline folds back at vertex 0");
+    if (def->rest_twist && !cs_all_finite(def->rest_twist, (size_t)ni))
         return cs_error_set(err, CS_ERR_INVALID, "rod rest twist contains NaN or Inf");
     return CS_OK;
 }
 
 /* Rest material frames: d1 on the first edge from rest_d2 (or the plane normal), then
  * d̄^i = R(t̄^i, m̄_i) P(t̄^{i-1} → t̄^i) d̄^{i-1} (thesis §2.1, "Bending Energy"). */
+static void transport_rest_directors(cs_rod *r)
+{
+    double *t = r->rest_t, *d1 = r->rest_d1;
+    for (int64_t j = 1; j < r->ne; ++j) { /* no cusp: validate_def */
+        v3_transport(t + 3 * (j - 1), t + 3 * j, d1 + 3 * (j - 1), d1 + 3 * j);
+        v3_rotate(t + 3 * j, rest_twist(r)[j - 1], d1 + 3 * j, d1 + 3 * j);
+    }
+}
+
+/* Default rest twist of a ring: parallel transport of d1 once around the rest polygon comes back
+ * turned about t^0 by the holonomy angle α (the twist the closing stencil measures with zero twist
+ * elsewhere; Bergou et al. 2008 §4.2, "holonomy"); the same twist α/nv at every stencil closes the
+ * material frame up without stress (parallel transport commutes with turns about the tangent, so
+ * each stencil then measures α/nv). */
+static void spread_holonomy(cs_rod *r)
+{
+    transport_rest_directors(r);
+    const double *t = r->rest_t, *d1 = r->rest_d1;
+    double u[3];
+    v3_transport(t + 3 * (r->ne - 1), t, d1 + 3 * (r->ne - 1), u);
+    double alpha = v3_signed_angle(u, d1, t);
+    for (int64_t i = 0; i < r->ni; ++i) rest_twist(r)[i] = alpha / (double)r->ni;
+}
+
 static cs_status build_rest_frames(cs_rod *r, const cs_rod_def *def, cs_error *err)
 {
     double *t = r->rest_t, *d1 = r->rest_d1;
     for (int64_t j = 0; j < r->ne; ++j) {
-        v3_sub(r->rest_points + 3 * (j + 1), r->rest_points + 3 * j, t + 3 * j);
+        edge_vector(r, r->rest_points, j, t + 3 * j);
         v3_normalize(t + 3 * j);
     }
     double d2[3];
@@ -320,18 +376,16 @@ static cs_status build_rest_frames(cs_rod *r, const cs_rod_def *def, cs_error *e
         v3_any_orthogonal(t, d2);
     }
     v3_cross(d2, t, d1); /* (t, d1, d2) right-handed: d1 = d2 × t */
-    for (int64_t j = 1; j < r->ne; ++j) { /* no cusp: validate_def */
-        v3_transport(t + 3 * (j - 1), t + 3 * j, d1 + 3 * (j - 1), d1 + 3 * j);
-        v3_rotate(t + 3 * j, rest_twist(r)[j - 1], d1 + 3 * j, d1 + 3 * j);
-    }
+    if (r->closed && !def->rest_twist) spread_holonomy(r);
+    transport_rest_directors(r);
     return CS_OK;
 }
 
-static cs_rod *rod_alloc(int64_t nv)
+static cs_rod *rod_alloc(int64_t nv, bool closed)
 {
     cs_rod *r = cs_calloc(1, sizeof *r);
     if (!r) return NULL;
-    r->nv = nv, r->ne = nv - 1, r->ni = nv - 2;
+    r->nv = nv, r->ne = closed ? nv : nv - 1, r->ni = closed ? nv : nv - 2, r->closed = closed;
     r->terms = CS_ROD_ALL;
     size_t ne = (size_t)r->ne;
     r->rest_points = cs_malloc(sizeof(double) * 3 * (size_t)nv);
@@ -351,7 +405,7 @@ static cs_rod *rod_alloc(int64_t nv)
 cs_rod *cs_rod_create(const cs_rod_def *def, cs_error *err)
 {
     if (validate_def(def, err) != CS_OK) return NULL;
-    cs_rod *r = rod_alloc(def->nv);
+    cs_rod *r = rod_alloc(def->nv, def->closed);
     if (!r) {
         cs_error_set(err, CS_ERR_NOMEM, "out of memory creating a rod of %lld vertices", (long long)def->nv);
         return NULL;
@@ -361,7 +415,7 @@ cs_rod *cs_rod_create(const cs_rod_def *def, cs_error *err)
     if (def->rest_twist) memcpy(rest_twist(r), def->rest_twist, sizeof(double) * (size_t)r->ni);
     for (int64_t j = 0; j < r->ne; ++j) {
         double d[3];
-        v3_sub(r->rest_points + 3 * (j + 1), r->rest_points + 3 * j, d);
+        edge_vector(r, r->rest_points, j, d);
         rest_len(r)[j] = v3_norm(d);
         section_scale(r)[j] = 1.0;
     }
@@ -403,7 +457,7 @@ void cs_rod_destroy(cs_rod **rod)
 
 cs_rod *cs_rod_clone(const cs_rod *rod, cs_error *err)
 {
-    cs_rod *r = rod_alloc(rod->nv);
+    cs_rod *r = rod_alloc(rod->nv, rod->closed);
     if (!r) {
         cs_error_set(err, CS_ERR_NOMEM, "out of memory cloning a rod");
         return NULL;
@@ -445,13 +499,15 @@ cs_status cs_rod_params_set(cs_rod *rod, const double *p, cs_error *err)
 void csi_rod_vertex_stiffness(const cs_rod *r, int64_t i, double B[3], double *GJ, double *lbar)
 {
     const double *s = section_scale(r);
-    double s0 = s[i - 1] * s[i - 1], s1 = s[i] * s[i]; /* pow(s, 4) costs a libm call per stencil */
+    int64_t e[2];
+    stencil_edges(r, i, e);
+    double s0 = s[e[0]] * s[e[0]], s1 = s[e[1]] * s[e[1]]; /* pow(s, 4) costs a libm call per stencil */
     double w0 = 0.5 * s0 * s0, w1 = 0.5 * s1 * s1;
-    const cs_rod_edge_props *p0 = &r->props[i - 1], *p1 = &r->props[i];
+    const cs_rod_edge_props *p0 = &r->props[e[0]], *p1 = &r->props[e[1]];
     double wb = (r->terms & CS_ROD_BEND) ? 1.0 : 0.0, wt = (r->terms & CS_ROD_TWIST) ? 1.0 : 0.0;
     for (int k = 0; k < 3; ++k) B[k] = wb * (w0 * p0->B[k] + w1 * p1->B[k]);
     *GJ = wt * (w0 * p0->GJ + w1 * p1->GJ);
-    *lbar = 0.5 * (rest_len(r)[i - 1] + rest_len(r)[i]);
+    *lbar = 0.5 * (rest_len(r)[e[0]] + rest_len(r)[e[1]]);
 }
 
 /* EA of edge j, or 0 when stretching is switched off. */
@@ -463,7 +519,7 @@ static double stretch_stiffness(const cs_rod *r, int64_t j)
 static double stretch_energy_edge(const cs_rod *r, const double *x, int64_t j)
 {
     double e[3];
-    v3_sub(x + 3 * (j + 1), x + 3 * j, e);
+    edge_vector(r, x, j, e);
     double lb = rest_len(r)[j], s = section_scale(r)[j];
     double strain = v3_norm(e) / lb - 1.0;
     return 0.5 * stretch_stiffness(r, j) * s * s * strain * strain * lb;
@@ -700,8 +756,10 @@ static double vertex_local(const cs_rod *r, const csi_rod_stencil *s, int64_t i,
 /* Rod variable indices of the 11 stencil variables (x_{i-1}, x_i, x_{i+1}, θ^{i-1}, θ^i). */
 static void vertex_indices(const cs_rod *r, int64_t i, int64_t idx[11])
 {
-    for (int k = 0; k < 9; ++k) idx[k] = 3 * (i - 1) + k;
-    idx[9] = 3 * r->nv + i - 1, idx[10] = 3 * r->nv + i;
+    int64_t e1 = csi_rod_stencil_edge(r, i);
+    int64_t v[3] = {i - 1, csi_rod_stencil_vertex(r, i), csi_rod_edge_head(r, e1)};
+    for (int k = 0; k < 9; ++k) idx[k] = 3 * v[k / 3] + k % 3;
+    idx[9] = 3 * r->nv + i - 1, idx[10] = 3 * r->nv + e1;
 }
 
 /* g11 = Sᵀ g8 where e0 = x_i - x_{i-1}, e1 = x_{i+1} - x_i. */
@@ -769,7 +827,7 @@ static void expand_hessian(double H[8][8], double out[11][11])
 static void stretch_local(const cs_rod *r, const double *x, int64_t j, double g[3], mat3 H)
 {
     double e[3];
-    v3_sub(x + 3 * (j + 1), x + 3 * j, e);
+    edge_vector(r, x, j, e);
     double l = v3_norm(e), lb = rest_len(r)[j], s = section_scale(r)[j];
     double k = stretch_stiffness(r, j) * s * s, t[3];
     v3_scale(e, 1.0 / l, t);
@@ -787,9 +845,10 @@ void cs_rod_gradient_add(const cs_rod *rod, const double *x, double *g)
     for (int64_t j = 0; j < rod->ne; ++j) {
         double ge[3];
         stretch_local(rod, x, j, ge, NULL);
+        int64_t h = csi_rod_edge_head(rod, j);
         for (int c = 0; c < 3; ++c) {
             g[3 * j + c] -= ge[c];
-            g[3 * (j + 1) + c] += ge[c];
+            g[3 * h + c] += ge[c];
         }
     }
     stencil_walk w;
@@ -809,9 +868,10 @@ int64_t cs_rod_hessian_pattern_pairs(const cs_rod *rod, int64_t *rows, int64_t *
     int64_t idx[11];
     /* Edge blocks (also covers a rod of one edge) and θ diagonals. */
     for (int64_t j = 0; j < rod->ne; ++j) {
+        edge_indices(rod, j, idx);
         for (int a = 0; a < 6; ++a)
             for (int b = a; b < 6; ++b) {
-                if (rows) rows[n] = 3 * j + a, cols[n] = 3 * j + b;
+                if (rows) rows[n] = idx[a], cols[n] = idx[b];
                 ++n;
             }
         if (rows) rows[n] = cols[n] = cs_rod_theta_index(rod, j);
@@ -858,7 +918,7 @@ void cs_rod_hessian_add(const cs_rod *rod, const double *x, const int64_t *map, 
         for (int a = 0; a < 6; ++a)
             for (int b = 0; b < 6; ++b) blk[6 * a + b] = ((a < 3) == (b < 3) ? 1 : -1) * He[a % 3][b % 3];
         int64_t idx[6];
-        for (int a = 0; a < 6; ++a) idx[a] = 3 * j + a;
+        edge_indices(rod, j, idx);
         map_indices(map, 6, idx);
         cs_sparse_add_block(h, 6, idx, blk);
     }
@@ -885,7 +945,7 @@ void csi_rod_hessian_positions(const cs_rod *rod, const int64_t *map, const cs_s
 {
     int64_t n = 0, idx[11];
     for (int64_t j = 0; j < rod->ne; ++j) {
-        for (int a = 0; a < 6; ++a) idx[a] = 3 * j + a;
+        edge_indices(rod, j, idx);
         map_indices(map, 6, idx);
         for (int r = 0; r < 6; ++r)
             for (int c = 0; c < 6; ++c)
@@ -915,10 +975,11 @@ void csi_rod_hessian_gradient_add_at(const cs_rod *rod, const double *x, const i
                 int64_t p = pos[n + 6 * a + b];
                 if (p >= 0) hv[p] += ((a < 3) == (b < 3) ? 1 : -1) * He[a % 3][b % 3];
             }
+        int64_t h = csi_rod_edge_head(rod, j);
         if (g)
             for (int c = 0; c < 3; ++c) {
                 g[3 * j + c] -= ge[c];
-                g[3 * (j + 1) + c] += ge[c];
+                g[3 * h + c] += ge[c];
             }
     }
     stencil_walk w;
@@ -955,14 +1016,16 @@ static bool vertex_mixed(const cs_rod *r, const double *x, int64_t i, double M[7
     kb_jacobian(&s, dkb);
     stencil_gradients(&s, dkb, gk, gm);
     vertex_local(r, &s, i, g, NULL);
+    int64_t e[2];
+    stencil_edges(r, i, e);
     for (int a = 0; a < 8; ++a) {
         M[0][a] = -(B[0] * gk[0][a] + B[1] * gk[1][a]) / lb;
         M[1][a] = -(B[1] * gk[0][a] + B[2] * gk[1][a]) / lb;
         M[2][a] = -GJ * gm[a] / lb;
         M[3][a] = M[4][a] = -0.5 * g[a] / lb; /* E ∝ 1/ℓ̄, ℓ̄ = (l̄^{i-1} + l̄^i)/2 */
         for (int j = 0; j < 2; ++j) {
-            const cs_rod_edge_props *p = &r->props[i - 1 + j];
-            double w = 2.0 * pow(sc[i - 1 + j], 3); /* ∂(½ s⁴)/∂s */
+            const cs_rod_edge_props *p = &r->props[e[j]];
+            double w = 2.0 * pow(sc[e[j]], 3); /* ∂(½ s⁴)/∂s */
             double wb = (r->terms & CS_ROD_BEND) ? w : 0.0, wt = (r->terms & CS_ROD_TWIST) ? w : 0.0;
             double m0 = wb * (p->B[0] * dk[0] + p->B[1] * dk[1]) / lb;
             double m1 = wb * (p->B[1] * dk[0] + p->B[2] * dk[1]) / lb;
@@ -970,7 +1033,7 @@ static bool vertex_mixed(const cs_rod *r, const double *x, int64_t i, double M[7
         }
     }
     pidx[0] = param_kappa(r, i), pidx[1] = pidx[0] + 1, pidx[2] = param_twist(r, i);
-    pidx[3] = i - 1, pidx[4] = i, pidx[5] = param_scale(r, i - 1), pidx[6] = param_scale(r, i);
+    pidx[3] = e[0], pidx[4] = e[1], pidx[5] = param_scale(r, e[0]), pidx[6] = param_scale(r, e[1]);
     return true;
 }
 
@@ -978,7 +1041,7 @@ static bool vertex_mixed(const cs_rod *r, const double *x, int64_t i, double M[7
 static void stretch_mixed(const cs_rod *r, const double *x, int64_t j, double M[2][3])
 {
     double e[3];
-    v3_sub(x + 3 * (j + 1), x + 3 * j, e);
+    edge_vector(r, x, j, e);
     double l = v3_norm(e), lb = rest_len(r)[j], s = section_scale(r)[j], EA = stretch_stiffness(r, j);
     for (int c = 0; c < 3; ++c) {
         double t = e[c] / l;
@@ -993,13 +1056,13 @@ static void mixed_apply(const cs_rod *rod, const double *x, const double *in, do
     for (int64_t j = 0; j < rod->ne; ++j) {
         double M[2][3];
         stretch_mixed(rod, x, j, M);
-        int64_t pj[2] = {j, param_scale(rod, j)};
+        int64_t pj[2] = {j, param_scale(rod, j)}, h = csi_rod_edge_head(rod, j);
         for (int k = 0; k < 2; ++k)
             for (int c = 0; c < 3; ++c) {
-                if (vjp) out[pj[k]] += M[k][c] * (in[3 * (j + 1) + c] - in[3 * j + c]);
+                if (vjp) out[pj[k]] += M[k][c] * (in[3 * h + c] - in[3 * j + c]);
                 else {
                     out[3 * j + c] -= M[k][c] * in[pj[k]];
-                    out[3 * (j + 1) + c] += M[k][c] * in[pj[k]];
+                    out[3 * h + c] += M[k][c] * in[pj[k]];
                 }
             }
     }
@@ -1045,7 +1108,7 @@ void cs_rod_mixed_vjp(const cs_rod *rod, const double *x, const double *w, doubl
 static void stretch_param_gradient(const cs_rod *r, const double *x, int64_t j, double *gp)
 {
     double e[3];
-    v3_sub(x + 3 * (j + 1), x + 3 * j, e);
+    edge_vector(r, x, j, e);
     double l = v3_norm(e), lb = rest_len(r)[j], s = section_scale(r)[j], k = stretch_stiffness(r, j);
     double strain = l / lb - 1.0;
     gp[j] += 0.5 * k * s * s * (1.0 - (l * l) / (lb * lb));
@@ -1066,14 +1129,16 @@ static void vertex_param_gradient(const cs_rod *r, const csi_rod_stencil *st, in
     gp[param_kappa(r, i)] -= mu0;
     gp[param_kappa(r, i) + 1] -= mu1;
     gp[param_twist(r, i)] -= tq;
-    gp[i - 1] -= 0.5 * e / lb;
-    gp[i] -= 0.5 * e / lb;
+    int64_t ed[2];
+    stencil_edges(r, i, ed);
+    gp[ed[0]] -= 0.5 * e / lb;
+    gp[ed[1]] -= 0.5 * e / lb;
     double wb = (r->terms & CS_ROD_BEND) ? 1.0 : 0.0, wt = (r->terms & CS_ROD_TWIST) ? 1.0 : 0.0;
     for (int j = 0; j < 2; ++j) {
-        const cs_rod_edge_props *p = &r->props[i - 1 + j];
-        double sj = sc[i - 1 + j];
+        const cs_rod_edge_props *p = &r->props[ed[j]];
+        double sj = sc[ed[j]];
         double eb = 0.5 * (p->B[0] * dk0 * dk0 + 2 * p->B[1] * dk0 * dk1 + p->B[2] * dk1 * dk1);
-        gp[param_scale(r, i - 1 + j)] += 2 * sj * sj * sj * (wb * eb + wt * 0.5 * p->GJ * dm * dm) / lb;
+        gp[param_scale(r, ed[j])] += 2 * sj * sj * sj * (wb * eb + wt * 0.5 * p->GJ * dm * dm) / lb;
     }
 }
 
@@ -1097,7 +1162,7 @@ bool cs_rod_rest_length_hvp(const cs_rod *rod, const double *x, const double *dl
 {
     for (int64_t j = 0; j < rod->ne; ++j) {
         double e[3];
-        v3_sub(x + 3 * (j + 1), x + 3 * j, e);
+        edge_vector(rod, x, j, e);
         double l2 = v3_dot(e, e), lb = rest_len(rod)[j], s = section_scale(rod)[j];
         out[j] += stretch_stiffness(rod, j) * s * s * l2 / (lb * lb * lb) * dl[j];
     }
@@ -1108,9 +1173,11 @@ bool cs_rod_rest_length_hvp(const cs_rod *rod, const double *x, const double *dl
         if (!walk_next(rod, x, i, &w, &st)) return false;
         double g[8], lb;
         double ev = vertex_local(rod, &st, i, g, NULL);
-        lb = 0.5 * (rest_len(rod)[i - 1] + rest_len(rod)[i]);
-        double c = ev / (2 * lb * lb) * (dl[i - 1] + dl[i]);
-        out[i - 1] += c, out[i] += c;
+        int64_t e[2];
+        stencil_edges(rod, i, e);
+        lb = 0.5 * (rest_len(rod)[e[0]] + rest_len(rod)[e[1]]);
+        double c = ev / (2 * lb * lb) * (dl[e[0]] + dl[e[1]]);
+        out[e[0]] += c, out[e[1]] += c;
     }
     return true;
 }
@@ -1123,7 +1190,7 @@ bool cs_rod_rest_length_hvp(const cs_rod *rod, const double *x, const double *dl
 static void stretch_param_hvp(const cs_rod *r, const double *x, int64_t j, const double *dp, double *out)
 {
     double e[3];
-    v3_sub(x + 3 * (j + 1), x + 3 * j, e);
+    edge_vector(r, x, j, e);
     double l2 = v3_dot(e, e), lb = rest_len(r)[j], s = section_scale(r)[j], k = stretch_stiffness(r, j);
     double strain = sqrt(l2) / lb - 1.0, hll = k * s * s * l2 / (lb * lb * lb), hls = k * s * (1.0 - l2 / (lb * lb));
     double hss = k * strain * strain * lb;
@@ -1145,8 +1212,9 @@ static void vertex_param_hvp(const cs_rod *r, const csi_rod_stencil *st, int64_t
     double dk[2] = {st->kappa[0] - kbar[0], st->kappa[1] - kbar[1]}, dm = st->m - rest_twist(r)[i - 1];
     double gk[2] = {B[0] * dk[0] + B[1] * dk[1], B[1] * dk[0] + B[2] * dk[1]}, gm = GJ * dm;
     double ev = 0.5 * (gk[0] * dk[0] + gk[1] * dk[1]) + 0.5 * gm * dm, l2 = lb * lb; /* E_v ℓ̄ */
-    int64_t pk = param_kappa(r, i), pm = param_twist(r, i), pl[2] = {i - 1, i};
-    double dK[2] = {dp[pk], dp[pk + 1]}, dM = dp[pm], dL = dp[i - 1] + dp[i];
+    int64_t pk = param_kappa(r, i), pm = param_twist(r, i), pl[2];
+    stencil_edges(r, i, pl);
+    double dK[2] = {dp[pk], dp[pk + 1]}, dM = dp[pm], dL = dp[pl[0]] + dp[pl[1]];
     double wb = (r->terms & CS_ROD_BEND) ? 1.0 : 0.0, wt = (r->terms & CS_ROD_TWIST) ? 1.0 : 0.0;
     /* κ̄, m̄ and l̄ rows */
     out[pk] += (B[0] * dK[0] + B[1] * dK[1]) / lb + gk[0] / (2 * l2) * dL;
@@ -1154,12 +1222,12 @@ static void vertex_param_hvp(const cs_rod *r, const csi_rod_stencil *st, int64_t
     out[pm] += GJ * dM / lb + gm / (2 * l2) * dL;
     double lrow = (gk[0] * dK[0] + gk[1] * dK[1] + gm * dM) / (2 * l2) + ev / (2 * l2 * lb) * dL;
     for (int j = 0; j < 2; ++j) {
-        const cs_rod_edge_props *p = &r->props[i - 1 + j];
-        double sj = sc[i - 1 + j], s3 = sj * sj * sj;
+        const cs_rod_edge_props *p = &r->props[pl[j]];
+        double sj = sc[pl[j]], s3 = sj * sj * sj;
         double bk[2] = {wb * (p->B[0] * dk[0] + p->B[1] * dk[1]), wb * (p->B[1] * dk[0] + p->B[2] * dk[1])};
         double tm = wt * p->GJ * dm;
         double cj = 0.5 * sj * s3 * (0.5 * (bk[0] * dk[0] + bk[1] * dk[1]) + 0.5 * tm * dm);
-        int64_t ps = param_scale(r, i - 1 + j);
+        int64_t ps = param_scale(r, pl[j]);
         double dS = dp[ps];
         out[pk] -= 2 * s3 * bk[0] / lb * dS, out[pk + 1] -= 2 * s3 * bk[1] / lb * dS;
         out[pm] -= 2 * s3 * tm / lb * dS;

@@ -1,6 +1,20 @@
 /* A single rod with supports and loads, exposed as a cs_model (see include/cshell/rod.h).
  * Supports are fixed variables (their values come from the state handed to the solver);
- * loads are linear potentials, so they add to the energy and gradient only. */
+ * forces and gravity are linear potentials (energy and gradient only), couples add their
+ * Hessian on the edge blocks of the rod's pattern.
+ *
+ * A couple M at a vertex acts on the vertex's edges (half on each of two, all on the end edge of an
+ * open rod). On edge j, with t̄ its rest tangent, M splits into M∥ = (M·t̄) t̄ and M⊥ = M − M∥; the
+ * potential of that share w M is
+ *   V = −w (|M⊥| φ + (M·t̄) θ^j),   φ = atan2(q·e, p·e),  p = t̄, q = M⊥/|M⊥| × t̄,
+ * φ the angle by which the edge vector e has turned about the fixed axis M⊥ from t̄ (measured in
+ * the plane normal to the axis) and θ^j the edge's material angle. For a rotation about a fixed axis
+ * (plane bending about M⊥, torsion about t̄) dV = −M·ω dt exactly: the work of the couple through the
+ * frame rotation ω. In general 3D motion this "axial" couple is conservative by construction (a
+ * dead couple is not: Argyris, "An excursion into large rotations", CMAME 32, 1982), and it is
+ * singular only when e lies along the axis. φ is unwrapped continuously (nearest 2π branch to its
+ * last accepted value), so an edge can turn by more than a half turn. */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -15,7 +29,17 @@ struct cs_rod_problem {
     int64_t nforces, cap;  /* point forces */
     int64_t *force_vertex; /* nforces */
     double *force;         /* 3 nforces */
+    int64_t nterms, tcap;  /* couple shares on edges (header note) */
+    struct couple_term *terms;
 };
+
+/* The share of a couple on one edge (header note). */
+typedef struct couple_term {
+    int64_t edge;
+    double mperp, mpar; /* w |M⊥| and w (M·t̄) */
+    double p[3], q[3];  /* the plane of φ */
+    double phi;         /* last accepted φ (branch of the unwrapping) */
+} couple_term;
 
 cs_rod_problem *cs_rod_problem_create(cs_rod *rod, cs_error *err)
 {
@@ -37,7 +61,7 @@ cs_rod_problem *cs_rod_problem_create(cs_rod *rod, cs_error *err)
 void cs_rod_problem_destroy(cs_rod_problem **p)
 {
     if (!p || !*p) return;
-    cs_free((*p)->fixed), cs_free((*p)->force_vertex), cs_free((*p)->force);
+    cs_free((*p)->fixed), cs_free((*p)->force_vertex), cs_free((*p)->force), cs_free((*p)->terms);
     cs_free(*p);
     *p = NULL;
 }
@@ -72,6 +96,7 @@ cs_status cs_rod_problem_fix_theta(cs_rod_problem *p, int64_t edge, cs_error *er
 cs_status cs_rod_problem_clamp(cs_rod_problem *p, int end, cs_error *err)
 {
     if (end != 0 && end != 1) return cs_error_set(err, CS_ERR_INVALID, "clamp end must be 0 or 1");
+    if (p->rod->closed) return cs_error_set(err, CS_ERR_INVALID, "a closed rod has no ends to clamp");
     int64_t v = end == 0 ? 0 : p->rod->nv - 2;
     cs_rod_problem_pin(p, v, NULL, err);
     cs_rod_problem_pin(p, v + 1, NULL, err);
@@ -97,6 +122,45 @@ cs_status cs_rod_problem_add_force(cs_rod_problem *p, int64_t vertex, const doub
     return CS_OK;
 }
 
+/* Append the share w m of a couple on edge j. */
+static cs_status add_couple_term(cs_rod_problem *p, int64_t j, double w, const double m[3], cs_error *err)
+{
+    if (p->nterms == p->tcap) {
+        int64_t cap = p->tcap ? 2 * p->tcap : 8;
+        couple_term *t = cs_realloc(p->terms, sizeof *t * (size_t)cap);
+        if (!t) return cs_error_set(err, CS_ERR_NOMEM, "out of memory adding a couple");
+        p->terms = t, p->tcap = cap;
+    }
+    couple_term *t = &p->terms[p->nterms++];
+    memset(t, 0, sizeof *t);
+    const double *tb = p->rod->rest_t + 3 * j;
+    double perp[3];
+    t->edge = j;
+    t->mpar = w * v3_dot(m, tb);
+    v3_axpy(m, -v3_dot(m, tb), tb, perp);
+    double n = v3_norm(perp);
+    t->mperp = w * n;
+    v3_copy(tb, t->p);
+    if (n > 0) {
+        v3_scale(perp, 1.0 / n, perp);
+        v3_cross(perp, tb, t->q);
+    }
+    return CS_OK;
+}
+
+cs_status cs_rod_problem_add_couple(cs_rod_problem *p, int64_t vertex, const double m[3], cs_error *err)
+{
+    if (check_vertex(p, vertex, err) != CS_OK) return err ? err->status : CS_ERR_INVALID;
+    if (!cs_all_finite(m, 3)) return cs_error_set(err, CS_ERR_INVALID, "couple contains NaN or Inf");
+    const cs_rod *r = p->rod;
+    int64_t before = vertex > 0 ? vertex - 1 : (r->closed ? r->ne - 1 : -1), after = vertex < r->ne ? vertex : -1;
+    double w = before >= 0 && after >= 0 ? 0.5 : 1.0;
+    cs_status st = CS_OK;
+    if (before >= 0) st = add_couple_term(p, before, w, m, err);
+    if (st == CS_OK && after >= 0) st = add_couple_term(p, after, w, m, err);
+    return st;
+}
+
 cs_status cs_rod_problem_set_gravity(cs_rod_problem *p, const double g[3], cs_error *err)
 {
     if (!cs_all_finite(g, 3)) return cs_error_set(err, CS_ERR_INVALID, "gravity contains NaN or Inf");
@@ -106,10 +170,71 @@ cs_status cs_rod_problem_set_gravity(cs_rod_problem *p, const double g[3], cs_er
 
 const bool *cs_rod_problem_fixed(const cs_rod_problem *p) { return p->fixed; }
 
-/* Adds the load gradient -f (constant) into g, or returns the load potential when g is NULL. */
+/* φ of a couple share at x, unwrapped near its last accepted value; its plane coordinates X, Y. */
+static double couple_angle(const cs_rod *r, const couple_term *t, const double *x, double *X, double *Y)
+{
+    double e[3];
+    v3_sub(x + 3 * csi_rod_edge_head(r, t->edge), x + 3 * t->edge, e);
+    *X = v3_dot(t->p, e), *Y = v3_dot(t->q, e);
+    double phi = atan2(*Y, *X);
+    return phi + 2 * CS_PI * round((t->phi - phi) / (2 * CS_PI));
+}
+
+/* Potential of the couples (g NULL), or their gradient added into g (header note:
+ * ∂φ/∂e = (X q − Y p)/(X² + Y²)). */
+static double couples(const cs_rod_problem *p, const double *x, double *g)
+{
+    const cs_rod *r = p->rod;
+    double e = 0;
+    for (int64_t k = 0; k < p->nterms; ++k) {
+        const couple_term *t = &p->terms[k];
+        int64_t th = cs_rod_theta_index(r, t->edge), h = csi_rod_edge_head(r, t->edge);
+        double X = 0, Y = 0, phi = t->mperp != 0 ? couple_angle(r, t, x, &X, &Y) : 0, r2 = X * X + Y * Y;
+        if (!g) {
+            if (t->mperp != 0 && !(r2 > 0)) return INFINITY; /* the edge along the couple's axis */
+            e -= t->mperp * phi + t->mpar * x[th];
+            continue;
+        }
+        g[th] -= t->mpar;
+        if (t->mperp == 0 || !(r2 > 0)) continue;
+        for (int c = 0; c < 3; ++c) {
+            double d = -t->mperp * (X * t->q[c] - Y * t->p[c]) / r2;
+            g[3 * t->edge + c] -= d, g[3 * h + c] += d;
+        }
+    }
+    return e;
+}
+
+/* H += the couples' Hessian: −w|M⊥| ∇²φ on each edge block, with r² = X² + Y²,
+ * ∇²φ = (2XY (p pᵀ − q qᵀ) + (Y² − X²)(p qᵀ + q pᵀ)) / r⁴ in the edge vector e. */
+static void couples_hessian(const cs_rod_problem *p, const double *x, cs_sparse *h)
+{
+    const cs_rod *r = p->rod;
+    for (int64_t k = 0; k < p->nterms; ++k) {
+        const couple_term *t = &p->terms[k];
+        double X = 0, Y = 0;
+        if (t->mperp == 0) continue;
+        couple_angle(r, t, x, &X, &Y);
+        double r2 = X * X + Y * Y;
+        if (!(r2 > 0)) continue;
+        double a = -t->mperp / (r2 * r2), blk[36];
+        int64_t idx[6], hd = csi_rod_edge_head(r, t->edge);
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) {
+                double v = a * (2 * X * Y * (t->p[i] * t->p[j] - t->q[i] * t->q[j]) +
+                                (Y * Y - X * X) * (t->p[i] * t->q[j] + t->q[i] * t->p[j]));
+                blk[6 * i + j] = blk[6 * (3 + i) + 3 + j] = v;
+                blk[6 * i + 3 + j] = blk[6 * (3 + i) + j] = -v;
+            }
+        for (int c = 0; c < 3; ++c) idx[c] = 3 * t->edge + c, idx[3 + c] = 3 * hd + c;
+        cs_sparse_add_block(h, 6, idx, blk);
+    }
+}
+
+/* Adds the load gradient into g, or returns the load potential when g is NULL. */
 static double loads(const cs_rod_problem *p, const double *x, double *g)
 {
-    double e = 0;
+    double e = couples(p, x, g);
     for (int64_t k = 0; k < p->nforces; ++k) {
         const double *f = p->force + 3 * k;
         int64_t v = p->force_vertex[k];
@@ -150,6 +275,7 @@ static cs_status model_hessian(void *ctx, const double *x, cs_sparse *h, cs_erro
     (void)err;
     cs_rod_problem *p = ctx;
     cs_rod_hessian_add(p->rod, x, NULL, h);
+    couples_hessian(p, x, h);
     return CS_OK;
 }
 
@@ -162,7 +288,12 @@ static cs_sparse *model_pattern(void *ctx, cs_error *err)
 static cs_status model_accept(void *ctx, double *x, cs_error *err)
 {
     cs_rod_problem *p = ctx;
-    return cs_rod_update_frames(p->rod, x, err);
+    cs_status st = cs_rod_update_frames(p->rod, x, err);
+    for (int64_t k = 0; k < p->nterms && st == CS_OK; ++k) {
+        double X, Y;
+        if (p->terms[k].mperp != 0) p->terms[k].phi = couple_angle(p->rod, &p->terms[k], x, &X, &Y);
+    }
+    return st;
 }
 
 cs_model cs_rod_problem_model(cs_rod_problem *p)

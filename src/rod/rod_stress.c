@@ -53,6 +53,7 @@ static double edge_stress(const cs_stress_material *m, double scale, cs_section_
  * the ends their end edge's axial strain only. */
 typedef struct vertex_strains {
     bool interior;
+    int64_t stencil;        /* interior: the vertex's stencil (rod_internal.h) */
     int n;                  /* incident edges, in rod order */
     int64_t edge[2];
     cs_section_strain e[2]; /* before the section scale */
@@ -65,20 +66,22 @@ static bool strains_at(const cs_rod *rod, const double *x, int64_t i, vertex_str
 {
     const double *lbar = cs_rod_rest_lengths(rod);
     double kappa[2][2] = {{0, 0}, {0, 0}}, kref[2][2] = {{0, 0}, {0, 0}}, twist = 0;
-    v->interior = i > 0 && i < rod->nv - 1;
+    int64_t k = csi_rod_vertex_stencil(rod, i);
+    v->interior = k > 0;
+    v->stencil = k;
     v->vor = 1;
     if (v->interior) {
-        if (!csi_rod_stencil_at(rod, x, i, &v->st)) return false;
+        if (!csi_rod_stencil_at(rod, x, k, &v->st)) return false;
+        v->edge[0] = k - 1, v->edge[1] = csi_rod_stencil_edge(rod, k);
         for (int j = 0; j < 2; ++j) {
             kappa[j][0] = v3_dot(v->st.kb, v->st.f[j].d2);
             kappa[j][1] = -v3_dot(v->st.kb, v->st.f[j].d1);
             v->len[j] = v->st.f[j].l;
-            v->edge[j] = i - 1 + j;
         }
-        double mbar = cs_rod_rest_twists(rod)[i - 1];
-        rest_edge_curvatures(cs_rod_rest_curvatures(rod) + 2 * (i - 1), mbar, kref);
+        double mbar = cs_rod_rest_twists(rod)[k - 1];
+        rest_edge_curvatures(cs_rod_rest_curvatures(rod) + 2 * (k - 1), mbar, kref);
         twist = v->st.m - mbar;
-        v->vor = 0.5 * (lbar[i - 1] + lbar[i]);
+        v->vor = 0.5 * (lbar[v->edge[0]] + lbar[v->edge[1]]);
         v->n = 2;
     } else {
         v->edge[0] = i == 0 ? 0 : rod->ne - 1;
@@ -108,10 +111,12 @@ static double vertex_value(const cs_rod *rod, const cs_stress_material *mat, con
     return sum / wsum;
 }
 
-/* gx += w ∂σ_i/∂x, gp += w ∂σ_i/∂p (either may be NULL) for vertex i with value sv (header note). */
-static void vertex_vjp(const cs_rod *rod, int64_t i, const vertex_strains *v, const double sig[2],
+/* gx += w ∂σ_i/∂x, gp += w ∂σ_i/∂p (either may be NULL) for the vertex i of strains v, with value sv
+ * (header note). */
+static void vertex_vjp(const cs_rod *rod, const vertex_strains *v, const double sig[2],
                        const cs_section_strain g[2], double sv, double w, double *gx, double *gp)
 {
+    int64_t i = v->stencil;
     const double *lbar = cs_rod_rest_lengths(rod), *scale = cs_rod_section_scales(rod);
     int64_t ne = rod->ne, ni = rod->ni;
     double W = 0, gy[8] = {0, 0, 0, 0, 0, 0, 0, 0}, dvor = 0, gk[2][2][8], gm[8], gkbar[2] = {0, 0}, gmbar = 0;
@@ -145,7 +150,7 @@ static void vertex_vjp(const cs_rod *rod, int64_t i, const vertex_strains *v, co
     }
     if (v->interior && gx) csi_rod_stencil_gradient_add(rod, i, gy, gx);
     if (v->interior && gp) { /* ℓ̄_i = (l̄^{i−1} + l̄^i)/2 */
-        gp[i - 1] += 0.5 * dvor, gp[i] += 0.5 * dvor;
+        gp[v->edge[0]] += 0.5 * dvor, gp[v->edge[1]] += 0.5 * dvor;
         gp[ne + 2 * (i - 1)] += gkbar[0], gp[ne + 2 * (i - 1) + 1] += gkbar[1];
         gp[ne + 2 * ni + (i - 1)] += gmbar;
     }
@@ -181,7 +186,7 @@ static cs_status walk(const cs_rod *rod, const double *x, const cs_stress_materi
                                 (long long)i);
         if (per_vertex) per_vertex[i] = val;
         worst = fmax(worst, val);
-        if (w) vertex_vjp(rod, i, &v, sig, g, val, w[i], gx, gp);
+        if (w) vertex_vjp(rod, &v, sig, g, val, w[i], gx, gp);
     }
     if (max) *max = worst;
     return CS_OK;

@@ -57,7 +57,7 @@ static void scn_result_rod_free(scn_rod_result *rr)
 static cs_status scn_collect_reactions(const cs_scenario_rod *rod, const double *x,
                                           scn_rod_result *rr, cs_error *err)
 {
-    int64_t nv = rod->nv, ne = nv - 1, nvars = 3 * nv + ne;
+    int64_t nv = rod->nv, ne = rod->ne, nvars = 3 * nv + ne;
     const bool *fixed = cs_rod_problem_fixed(rod->problem);
     double *r = cs_malloc(sizeof(double) * (size_t)nvars);
     rr->reactions = cs_calloc((size_t)(nv + ne), sizeof *rr->reactions);
@@ -88,7 +88,7 @@ static cs_status scn_collect_reactions(const cs_scenario_rod *rod, const double 
 static cs_status scn_collect_fields(const cs_scenario_rod *rod, const double *x,
                                        scn_rod_result *rr, cs_error *err)
 {
-    int64_t nv = rod->nv, ne = nv - 1;
+    int64_t nv = rod->nv, ne = rod->ne;
     cs_stress_material *mat = cs_malloc(sizeof *mat * (size_t)ne);
     rr->points = cs_malloc(sizeof(double) * 3 * (size_t)nv);
     rr->theta = cs_malloc(sizeof(double) * (size_t)ne);
@@ -124,7 +124,8 @@ static cs_status scn_collect(const cs_scenario_rod *rod, const double *x,
     v->name = rr->name;
     v->report = *report;
     v->nv = rod->nv;
-    v->ne = rod->nv - 1;
+    v->ne = rod->ne;
+    v->closed = rod->closed;
     double elastic = cs_rod_energy(rod->rod, x, &v->energy);
     v->external_energy = cs_rod_problem_load_energy(rod->problem, x);
     v->total_energy = elastic + v->external_energy;
