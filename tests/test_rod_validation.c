@@ -1,11 +1,13 @@
 /* Validation of the rod model and the Newton solver against closed-form results of
  * elasticity: Euler buckling loads, the large-deflection cantilever (Bisshopp &
- * Drucker 1945), and the torque of a rod twisted between clamps. */
+ * Drucker 1945), the torque of a rod twisted between clamps, Michell's instability of a
+ * twisted ring (closed rods) and a strip bent into a circle by an end couple (point couples). */
 #include "test_util.h"
 
 #include <stdlib.h>
 #include <string.h>
 
+#include "cshell/eigen.h"
 #include "cshell/newton.h"
 #include "cshell/rod.h"
 #include "geom/vec3.h"
@@ -354,6 +356,182 @@ static void curved_rod_under_end_couple(void **state)
     cs_rod_destroy(&rod);
 }
 
+/* ---------------------------------------------------------------------------------------------
+ * Michell's instability (J. H. Michell, "On the stability of a bent and twisted wire", Messenger
+ * of Mathematics 19, 1889; A. Goriely, "Twisted elastic rings and the rediscoveries of Michell's
+ * instability", J. Elasticity 84, 2006, §3): a naturally straight, isotropic ring (bending
+ * stiffness B, twisting stiffness C) closed into a circle with total twist Tw is stable for
+ * Tw < Tw_c = 2π√3 B/C and buckles out of its plane above. */
+
+/* The twisted ring of nv vertices on the unit circle: rest curvature 0 (naturally straight) and
+ * rest twist −Tw/nv at every stencil, so that the circle with θ = 0 (no twist of its own: a planar
+ * ring's reference frames close up) carries the twist strain Tw in total. Stretching is stiff
+ * (EA = 1e4 B): the inextensible rod of the closed form. */
+static cs_rod *michell_ring(int64_t nv, double B, double C, double Tw)
+{
+    double *pts = cs_malloc(sizeof(double) * 3 * (size_t)nv);
+    cs_rod_edge_props *props = cs_malloc(sizeof *props * (size_t)nv);
+    for (int64_t k = 0; k < nv; ++k) {
+        double a = 2 * CS_PI * (double)k / (double)nv;
+        v3_set(pts + 3 * k, cos(a), sin(a), 0);
+        props[k] = (cs_rod_edge_props){1e4 * B, {B, 0, B}, C, 0};
+    }
+    cs_rod_def def = cs_rod_def_default();
+    def.nv = nv, def.closed = true, def.rest_points = pts, def.props = props;
+    cs_rod *rod = cs_rod_create(&def, NULL);
+    assert_non_null(rod);
+    int64_t np = cs_rod_nparams(rod), ne = cs_rod_nedges(rod), ni = cs_rod_nstencils(rod);
+    double *p = cs_malloc(sizeof(double) * (size_t)np);
+    cs_rod_params_get(rod, p);
+    for (int64_t i = 0; i < ni; ++i) p[ne + 2 * i] = p[ne + 2 * i + 1] = 0, p[ne + 2 * ni + i] = -Tw / (double)nv;
+    assert_int_equal(cs_rod_params_set(rod, p, NULL), CS_OK);
+    cs_free(p), cs_free(pts), cs_free(props);
+    return rod;
+}
+
+/* Lowest eigenvalue of the Hessian reduced by 7 fixed variables that remove exactly the null space
+ * of the free ring (3 translations, 3 rotations and the uniform turn of the material frames, which
+ * costs nothing for an isotropic, naturally straight rod): vertex 0 at (1, 0, 0), the opposite
+ * vertex's y and z, z of the vertex at (0, 1, 0), θ^0. A complement of the null space leaves the
+ * sign of the lowest eigenvalue the stability of the ring. The circle is an equilibrium (its
+ * symmetry); the gradient is checked. */
+static double michell_lowest(int64_t nv, double B, double C, double Tw, double *gnorm)
+{
+    cs_rod *rod = michell_ring(nv, B, C, Tw);
+    int64_t n = cs_rod_nvars(rod);
+    double *x = cs_malloc(sizeof(double) * (size_t)n), *g = cs_calloc((size_t)n, sizeof(double));
+    bool *keep = cs_malloc(sizeof(bool) * (size_t)n);
+    cs_rod_rest_state(rod, x);
+    assert_int_equal(cs_rod_set_state(rod, x, NULL), CS_OK);
+    cs_rod_gradient_add(rod, x, g);
+    *gnorm = 0;
+    for (int64_t k = 0; k < n; ++k) *gnorm = fmax(*gnorm, fabs(g[k])), keep[k] = true;
+    const int64_t fixed[7] = {0, 1, 2, 3 * (nv / 2) + 1, 3 * (nv / 2) + 2, 3 * (nv / 4) + 2, cs_rod_theta_index(rod, 0)};
+    for (int k = 0; k < 7; ++k) keep[fixed[k]] = false;
+    cs_sparse *h = cs_rod_hessian_pattern(rod, NULL);
+    assert_non_null(h);
+    cs_rod_hessian_add(rod, x, NULL, h);
+    int64_t *map = NULL;
+    cs_sparse *hr = cs_sparse_submatrix(h, keep, &map, NULL);
+    assert_non_null(hr);
+    cs_eigen *e = cs_eigen_create(NULL, NULL);
+    double vals[2];
+    assert_int_equal(cs_eigen_lowest(e, hr, NULL, 2, vals, NULL, NULL, NULL), CS_OK);
+    cs_eigen_destroy(&e);
+    cs_sparse_destroy(&hr), cs_sparse_destroy(&h);
+    cs_free(map), cs_free(keep), cs_free(x), cs_free(g);
+    cs_rod_destroy(&rod);
+    return vals[0];
+}
+
+/* The critical twist of a ring of nv vertices with B/C = ratio by the sign change of the lowest
+ * eigenvalue: bracketed at ±20 % of the closed form, then regula falsi with the Illinois step on
+ * the eigenvalue, which is smooth in Tw. */
+static double michell_critical_twist(int64_t nv, double ratio)
+{
+    const double B = 1.0, C = B / ratio, theory = 2 * CS_PI * sqrt(3.0) * B / C;
+    double gn = 0, a = 0.8 * theory, b = 1.2 * theory, fa = michell_lowest(nv, B, C, a, &gn), fb;
+    double g0 = gn;
+    fb = michell_lowest(nv, B, C, b, &gn);
+    printf("    %lld vertices, B/C = %.1f: lowest eigenvalue %.6e at 0.8 Tw_c, %.6e at 1.2 Tw_c (max |gradient| "
+           "%.1e, %.1e)\n", (long long)nv, ratio, fa, fb, g0, gn);
+    assert_true(fa > 0 && fb < 0);
+    assert_true(g0 < 1e-10 && gn < 1e-10);
+    int side = 0;
+    double c = a;
+    for (int it = 0; it < 40 && fabs(b - a) > 1e-10 * theory; ++it) {
+        c = (a * fb - b * fa) / (fb - fa);
+        double fc = michell_lowest(nv, B, C, c, &gn);
+        if (fc == 0) break;
+        if (fc > 0) {
+            a = c, fa = fc;
+            if (side == 1) fb *= 0.5;
+            side = 1;
+        } else {
+            b = c, fb = fc;
+            if (side == -1) fa *= 0.5;
+            side = -1;
+        }
+    }
+    printf("    %lld vertices, B/C = %.1f: critical twist %.9f rad, Michell 2 pi sqrt(3) B/C = %.9f rad\n",
+           (long long)nv, ratio, c, theory);
+    return c;
+}
+
+/* Two stiffness ratios B/C (1 and 0.6: Tw_c = 10.883 and 6.530 rad) on 128 vertices, and the
+ * discretization's order from 64 to 128 vertices (measured errors 7.6e-3, 1.86e-3 for both ratios:
+ * second order, as the discrete curvature and twist). */
+static void michell_twisted_ring_instability(void **state)
+{
+    (void)state;
+    const double ratios[2] = {1.0, 0.6};
+    double err[2];
+    for (int k = 0; k < 2; ++k) {
+        double theory = 2 * CS_PI * sqrt(3.0) * ratios[k];
+        err[k] = fabs(michell_critical_twist(128, ratios[k]) - theory) / theory;
+        char label[96];
+        snprintf(label, sizeof label, "Michell critical twist, B/C = %.1f, 128 vertices", ratios[k]);
+        CS_CHECK_REL(label, err[k], 2e-3);
+    }
+    double theory = 2 * CS_PI * sqrt(3.0), e64 = fabs(michell_critical_twist(64, 1.0) - theory) / theory;
+    double order = log2(e64 / err[0]);
+    printf("    error 64 vertices %.3e, 128 vertices %.3e: order %.3f\n", e64, err[0], order);
+    CS_CHECK_REL("convergence order 2 of the critical twist", fabs(order - 2) / 2, 0.03);
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * A pure end couple M bends a straight cantilever into a circular arc of curvature M/EI (Euler's
+ * elastica under a terminal couple: Timoshenko & Gere, Theory of Elastic Stability, 1961, §1.11;
+ * any strength-of-materials text for pure bending, M = EI κ). The couple (cs_rod_problem_add_couple)
+ * turns the free end by three quarters of a turn, past the half turn where φ must be unwrapped,
+ * reached in 6 load steps (cs_rod_problem_set_load_factor). Discretely each of the ne − 1 stencils turns by ψ with
+ * B 2 tan(ψ/2)(1 + tan²(ψ/2)) / h = M (the derivative of ½ B (2 tan(ψ/2))²/h), so the integrated
+ * curvature κ = 2 tan(ψ/2) over h misses M/EI by about κ²/4 = 5.7e-4, and the free end turns by
+ * (ne − 1) ψ, ψ = 2 atan(κ/2), that is M (L − h)/EI (the clamp holds the first edge) less κ²/3 = 7.5e-4. */
+static void end_couple_bends_strip_into_circle(void **state)
+{
+    (void)state;
+    enum { NE = 100 };
+    const double L = 1.0, EI = 0.5, h = L / NE, turn = 1.5 * CS_PI, M = EI * turn / (L - h);
+    cs_rod *rod = straight_rod(NE, L, 1e6, EI, 0.4, 0);
+    cs_rod_problem *p = cs_rod_problem_create(rod, NULL);
+    cs_rod_problem_clamp(p, 0, NULL);
+    hold_in_plane(p, NE + 1);
+    int64_t n = cs_rod_nvars(rod);
+    double *x = cs_malloc(sizeof(double) * (size_t)n);
+    cs_rod_rest_state(rod, x);
+    assert_int_equal(cs_rod_set_state(rod, x, NULL), CS_OK);
+    const double m[3] = {0, 0, M};
+    assert_int_equal(cs_rod_problem_add_couple(p, NE, m, NULL), CS_OK);
+    const int steps = 6;
+    int iterations = 0;
+    for (int k = 1; k <= steps; ++k) {
+        assert_int_equal(cs_rod_problem_set_load_factor(p, (double)k / steps, NULL), CS_OK);
+        cs_newton_report rep = solve(p, x);
+        assert_int_equal(rep.status, CS_OK);
+        assert_true(rep.stable);
+        iterations += rep.iterations;
+    }
+    double worst = 0, t[3], d1[3], d2[3];
+    for (int64_t i = 1; i < NE; ++i) {
+        double kappa[2], tw;
+        cs_rod_vertex_strain(rod, x, i, kappa, &tw);
+        worst = fmax(worst, fabs(hypot(kappa[0], kappa[1]) / h - M / EI) / (M / EI));
+    }
+    cs_rod_material_frame(rod, x, NE - 1, t, d1, d2);
+    double phi = atan2(t[1], t[0]);
+    if (phi < 0) phi += 2 * CS_PI; /* three quarters of a turn: the tangent points to −y */
+    double work = -cs_rod_problem_load_energy(p, x);
+    printf("    %d Newton iterations; end tangent turned %.9f rad (M (L - h)/EI = %.9f), couple work %.9f J "
+           "(M phi = %.9f)\n", iterations, phi, turn, work, M * phi);
+    CS_CHECK_REL("curvature vs M/EI at every vertex", worst, 6e-4);
+    CS_CHECK_REL("end rotation vs M (L - h)/EI", fabs(phi - turn) / turn, 8e-4);
+    CS_CHECK_REL("couple's work vs M times its rotation", fabs(work - M * phi) / (M * phi), 1e-12);
+    cs_free(x);
+    cs_rod_problem_destroy(&p);
+    cs_rod_destroy(&rod);
+}
+
 int test_rod_validation_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -363,6 +541,8 @@ int test_rod_validation_run(void)
         cmocka_unit_test(torque_of_rod_twisted_between_clamps),
         cmocka_unit_test(cantilever_under_self_weight),
         cmocka_unit_test(curved_rod_under_end_couple),
+        cmocka_unit_test(michell_twisted_ring_instability),
+        cmocka_unit_test(end_couple_bends_strip_into_circle),
     };
     return cmocka_run_group_tests_name("rod_validation", tests, NULL, NULL);
 }

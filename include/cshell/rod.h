@@ -201,6 +201,9 @@ cs_status cs_rod_problem_add_force(cs_rod_problem *p, int64_t vertex, const doub
 cs_status cs_rod_problem_add_couple(cs_rod_problem *p, int64_t vertex, const double m[3], cs_error *err);
 /* Set the gravity acceleration g (m/s²), e.g. (0, 0, -9.81); zero by default. */
 cs_status cs_rod_problem_set_gravity(cs_rod_problem *p, const double g[3], cs_error *err);
+/* Multiply every load (forces, gravity, couples) by factor, 1 by default: load steps that keep the
+ * couples' angles continuous from one step to the next. */
+cs_status cs_rod_problem_set_load_factor(cs_rod_problem *p, double factor, cs_error *err);
 /* The model for cs_newton (callbacks use the problem; valid while it lives). */
 cs_model cs_rod_problem_model(cs_rod_problem *p);
 /* Fixed-variable mask (nvars entries, owned by the problem). */

@@ -26,6 +26,7 @@ struct cs_rod_problem {
     cs_rod *rod;
     bool *fixed;           /* nvars */
     double gravity[3];     /* m/s² */
+    double load_factor;    /* multiplies every load (cs_rod_problem_set_load_factor) */
     int64_t nforces, cap;  /* point forces */
     int64_t *force_vertex; /* nforces */
     double *force;         /* 3 nforces */
@@ -55,6 +56,7 @@ cs_rod_problem *cs_rod_problem_create(cs_rod *rod, cs_error *err)
         return NULL;
     }
     p->rod = rod;
+    p->load_factor = 1;
     return p;
 }
 
@@ -168,6 +170,13 @@ cs_status cs_rod_problem_set_gravity(cs_rod_problem *p, const double g[3], cs_er
     return CS_OK;
 }
 
+cs_status cs_rod_problem_set_load_factor(cs_rod_problem *p, double factor, cs_error *err)
+{
+    if (!isfinite(factor)) return cs_error_set(err, CS_ERR_INVALID, "load factor %g is not finite", factor);
+    p->load_factor = factor;
+    return CS_OK;
+}
+
 const bool *cs_rod_problem_fixed(const cs_rod_problem *p) { return p->fixed; }
 
 /* φ of a couple share at x, unwrapped near its last accepted value; its plane coordinates X, Y. */
@@ -192,13 +201,13 @@ static double couples(const cs_rod_problem *p, const double *x, double *g)
         double X = 0, Y = 0, phi = t->mperp != 0 ? couple_angle(r, t, x, &X, &Y) : 0, r2 = X * X + Y * Y;
         if (!g) {
             if (t->mperp != 0 && !(r2 > 0)) return INFINITY; /* the edge along the couple's axis */
-            e -= t->mperp * phi + t->mpar * x[th];
+            e -= p->load_factor * (t->mperp * phi + t->mpar * x[th]);
             continue;
         }
-        g[th] -= t->mpar;
+        g[th] -= p->load_factor * t->mpar;
         if (t->mperp == 0 || !(r2 > 0)) continue;
         for (int c = 0; c < 3; ++c) {
-            double d = -t->mperp * (X * t->q[c] - Y * t->p[c]) / r2;
+            double d = -p->load_factor * t->mperp * (X * t->q[c] - Y * t->p[c]) / r2;
             g[3 * t->edge + c] -= d, g[3 * h + c] += d;
         }
     }
@@ -217,7 +226,7 @@ static void couples_hessian(const cs_rod_problem *p, const double *x, cs_sparse 
         couple_angle(r, t, x, &X, &Y);
         double r2 = X * X + Y * Y;
         if (!(r2 > 0)) continue;
-        double a = -t->mperp / (r2 * r2), blk[36];
+        double a = -p->load_factor * t->mperp / (r2 * r2), blk[36];
         int64_t idx[6], hd = csi_rod_edge_head(r, t->edge);
         for (int i = 0; i < 3; ++i)
             for (int j = 0; j < 3; ++j) {
@@ -238,12 +247,12 @@ static double loads(const cs_rod_problem *p, const double *x, double *g)
     for (int64_t k = 0; k < p->nforces; ++k) {
         const double *f = p->force + 3 * k;
         int64_t v = p->force_vertex[k];
-        if (g) v3_axpy(g + 3 * v, -1, f, g + 3 * v);
-        else e -= v3_dot(f, x + 3 * v);
+        if (g) v3_axpy(g + 3 * v, -p->load_factor, f, g + 3 * v);
+        else e -= p->load_factor * v3_dot(f, x + 3 * v);
     }
     if (p->gravity[0] != 0 || p->gravity[1] != 0 || p->gravity[2] != 0)
         for (int64_t v = 0; v < p->rod->nv; ++v) {
-            double m = csi_rod_vertex_mass(p->rod, v, false);
+            double m = p->load_factor * csi_rod_vertex_mass(p->rod, v, false);
             if (g) v3_axpy(g + 3 * v, -m, p->gravity, g + 3 * v);
             else e -= m * v3_dot(p->gravity, x + 3 * v);
         }
