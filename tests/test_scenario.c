@@ -219,6 +219,39 @@ static const cs_bad_case cs_bad_cases[] = {
           "'start_deg': 10, 'end_deg': 10, 'edges': 8}, 'material': 'steel', "
           "'section': 'strip'}]}",
      CS_ERR_INVALID, "rods[0].arc.end_deg: the arc must span"},
+    /* closed rods (rings) and couples */
+#define RING(pts, extra)                                                                           \
+    HEAD " 'rods': [{'name': 'ring', 'closed': true, 'points': " pts ", 'material': 'steel', "     \
+         "'section': 'strip'" extra "}]}"
+#define SQUARE "[[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]"
+    {"closed rod of two points", RING("[[0, 0, 0], [1, 0, 0]]", ""), CS_ERR_INVALID,
+     "rods[0].points: needs at least 3 points, got 2"},
+    {"closed rod repeating its first point", RING("[[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 0, 0]]", ""),
+     CS_ERR_INVALID, "rods[0].points: the last point of closed rod 'ring' repeats the first"},
+    {"closed rod not a boolean", ROD(", 'closed': 1"), CS_ERR_PARSE, "rods[0].closed: expected a boolean"},
+    {"closed line", ROD(", 'closed': true"), CS_ERR_INVALID, "rods[0].line: a straight line cannot be closed"},
+    {"closed arc of two edges",
+     HEAD " 'rods': [{'name': 'a', 'closed': true, 'arc': {'center': [0, 0, 0], 'radius': 1, "
+          "'start_deg': 0, 'end_deg': 360, 'edges': 2}, 'material': 'steel', 'section': 'strip'}]}",
+     CS_ERR_INVALID, "rods[0].arc.edges: 2 is outside [3, 1000000]"},
+    {"clamp on a closed rod", RING(SQUARE, ", 'supports': [{'type': 'clamp', 'end': 'start'}]"), CS_ERR_INVALID,
+     "rods[0].supports[0].type: 'clamp' holds an end, and closed rod 'ring' has none"},
+    {"twist on a closed rod", RING(SQUARE, ", 'supports': [{'type': 'twist', 'end': 'end', 'angle_deg': 90}]"),
+     CS_ERR_INVALID, "rods[0].supports[0].type: 'twist' holds an end, and closed rod 'ring' has none"},
+    {"closed rod's edge sections",
+     HEAD " 'rods': [{'name': 'ring', 'closed': true, 'points': " SQUARE ", 'material': 'steel', "
+          "'edge_sections': ['strip', 'strip', 'strip']}]}",
+     CS_ERR_INVALID, "rods[0].edge_sections: expected 4 names (one per edge), got 3"},
+    {"closed rod's rest twists", RING(SQUARE, ", 'rest_twist': [0, 0]"), CS_ERR_INVALID,
+     "rods[0].rest_twist: expected 4 numbers, got 2"},
+    {"couple without value", ROD(", 'loads': [{'type': 'couple', 'vertex': 40}]"), CS_ERR_PARSE,
+     "rods[0].loads[0].value: required field is missing"},
+    {"couple vertex out of range", ROD(", 'loads': [{'type': 'couple', 'vertex': 41, 'value': [0, 0, 1]}]"),
+     CS_ERR_INVALID, "rods[0].loads[0].vertex: 41 is out of range"},
+    {"couple far beyond the bound", ROD(", 'loads': [{'type': 'couple', 'vertex': 40, 'value': [0, 1e300, 0]}]"),
+     CS_ERR_INVALID, "rods[0].loads[0].value: |M| = 1e+300 N m is too large for rod 'beam'"},
+    {"unknown load type", ROD(", 'loads': [{'type': 'moment', 'vertex': 40, 'value': [0, 0, 1]}]"),
+     CS_ERR_INVALID, "rods[0].loads[0].type: 'moment' is not one of 'force' or 'couple'"},
 };
 
 static void cs_check_bad(const char *label, const char *text, cs_status status, const char *message)
@@ -390,6 +423,51 @@ static void scenario_cantilever_matches_beam_theory(void **state)
     /* energy balance of a linear spring: elastic = -external / 2 */
     CS_CHECK_REL("elastic energy vs half the load work",
                  fabs(v->total_energy - 0.5 * v->external_energy) / fabs(v->external_energy), 3e-6);
+    cs_scenario_result_destroy(&r);
+    cs_scenario_destroy(&s);
+}
+
+/* A closed ring (no seam) pinched by two opposite forces P across a diameter: the diameter along
+ * the loads shortens by (π/4 − 2/π) P R³/EI, the one across them grows by (2/π − 1/2) P R³/EI
+ * (Roark's Formulas for Stress and Strain, 7th ed., Table 9.2 case 1; thin inextensible ring).
+ * Rollers on the two symmetry axes hold it without reacting. 64 edges, P small (δ/R = 4e-5, below
+ * the geometric nonlinearity); measured 1.8e-3 and 1.1e-3, 6.2e-4 and 3.5e-4 on 128 edges. */
+static void scenario_closed_ring_matches_roark(void **state)
+{
+    (void)state;
+    const char *text =
+        "{'format': 'cshell.scenario/1', 'materials': {'steel': {'E': 2.1e11, 'nu': 0.3}},"
+        " 'sections': {'sq': {'type': 'rectangle', 'width': 0.01, 'height': 0.01}},"
+        " 'rods': [{'name': 'ring', 'closed': true, 'material': 'steel', 'section': 'sq', 'd2': [0, 0, 1],"
+        "   'arc': {'center': [0, 0, 0], 'radius': 0.5, 'start_deg': 0, 'end_deg': 360, 'edges': 64},"
+        "   'supports': [{'type': 'pin', 'vertex': 0, 'components': 'yz'},"
+        "                {'type': 'pin', 'vertex': 32, 'components': 'yz'},"
+        "                {'type': 'pin', 'vertex': 16, 'components': 'xz'},"
+        "                {'type': 'pin', 'vertex': 48, 'components': 'x'}],"
+        "   'loads': [{'type': 'force', 'vertex': 0, 'value': [-0.2, 0, 0]},"
+        "             {'type': 'force', 'vertex': 32, 'value': [0.2, 0, 0]}]}]}";
+    cs_scenario *s = NULL;
+    cs_scenario_result *r = cs_test_solve(text, NULL, &s);
+    assert_int_equal(cs_scenario_result_status(r), CS_OK);
+    assert_true(cs_scenario_result_stable(r));
+    const cs_scenario_rod *rod = cs_scenario_rod_at(s, 0);
+    const cs_scenario_rod_result *v = cs_scenario_result_rod(r, 0);
+    assert_true(rod->closed && v->closed);
+    assert_int_equal(rod->nv, 64);
+    assert_int_equal(v->ne, 64);
+    double EI = 2.1e11 * 1e-8 / 12, P = 0.2, R3 = 0.125;
+    double along = v->points[0] - v->points[3 * 32] - 1.0, across = v->points[3 * 16 + 1] - v->points[3 * 48 + 1] - 1.0;
+    double e_along = -(CS_PI / 4 - 2 / CS_PI) * P * R3 / EI, e_across = (2 / CS_PI - 0.5) * P * R3 / EI;
+    printf("    diameter along the loads %.6e m (Roark %.6e), across %.6e m (Roark %.6e)\n", along, e_along, across,
+           e_across);
+    CS_CHECK_REL("ring: change of the diameter along the loads", fabs(along - e_along) / fabs(e_along), 2.5e-3);
+    CS_CHECK_REL("ring: change of the diameter across the loads", fabs(across - e_across) / e_across, 1.5e-3);
+    /* the pins on the symmetry axes carry nothing */
+    double worst = 0;
+    for (int64_t k = 0; k < v->nreactions; ++k)
+        for (int c = 0; c < 3; ++c) worst = fmax(worst, fabs(v->reactions[k].value[c]));
+    printf("    largest support reaction %.3e N\n", worst);
+    assert_true(worst < 1e-7 * P); /* measured 1.2e-8 P: the solver tolerance */
     cs_scenario_result_destroy(&r);
     cs_scenario_destroy(&s);
 }
@@ -657,6 +735,7 @@ int test_scenario_run(void)
         cmocka_unit_test(scenario_missing_file_is_an_io_error),
         cmocka_unit_test(scenario_valid_scenario_loads),
         cmocka_unit_test(scenario_cantilever_matches_beam_theory),
+        cmocka_unit_test(scenario_closed_ring_matches_roark),
         cmocka_unit_test(scenario_twist_gives_uniform_torque),
         cmocka_unit_test(scenario_result_file_round_trip),
         cmocka_unit_test(scenario_atomic_commit_and_abort),
