@@ -532,6 +532,65 @@ static void end_couple_bends_strip_into_circle(void **state)
     cs_rod_destroy(&rod);
 }
 
+/* ---------------------------------------------------------------------------------------------
+ * An L-frame with a rigid corner: a column of height H clamped at its foot, a beam of length L
+ * joined rigidly at its top, a point load P at the beam's free end normal to it, in the frame's
+ * plane. By the unit-load method (Castigliano), or superposing the cantilever under an end load
+ * and under an end couple (Roark's Formulas for Stress and Strain, 7th ed., Table 8.1), the tip
+ * deflects along P by
+ *   δ = P L³/(3 EI) + P L² H / EI
+ * (the beam as a cantilever, plus the column's end rotation P L H / EI carried over the lever L;
+ * the column's own sway P L H²/(2 EI) is normal to P). One rod whose rest polyline has a right
+ * angle: the corner vertex keeps the frame's angle as its rest curvature. The discrete frame is
+ * too stiff by first order in h: the clamp holds the first edge, and the corner's stencil, which
+ * spans h, resists turning 4 times as much as a straight one (d(2 tan(ψ/2))/dψ = 2 at ψ = 90°).
+ * Measured 2.33e-2 with h = L/40 and 1.17e-2 with h = L/80; their Richardson extrapolation
+ * 2 δ(h/2) − δ(h) removes that order and meets the closed form to 1.6e-6. Small load (δ/L = 1e-4).
+ * Returns the tip deflection along P. */
+static double l_frame_tip(int64_t n)
+{
+    const double H = 1.0, L = 1.0, EI = 2.0, h = L / (double)n;
+    int64_t nv = 2 * n + 1;
+    double *pts = cs_malloc(sizeof(double) * 3 * (size_t)nv);
+    cs_rod_edge_props *props = cs_malloc(sizeof *props * (size_t)(nv - 1));
+    for (int64_t k = 0; k <= n; ++k) v3_set(pts + 3 * k, 0, (double)k * h, 0);
+    for (int64_t k = 1; k <= n; ++k) v3_set(pts + 3 * (n + k), (double)k * h, H, 0);
+    for (int64_t j = 0; j < nv - 1; ++j) props[j] = (cs_rod_edge_props){1e8 * EI, {EI, 0, EI}, EI, 0};
+    cs_rod_def def = cs_rod_def_default();
+    def.nv = nv, def.rest_points = pts, def.props = props;
+    cs_rod *rod = cs_rod_create(&def, NULL);
+    assert_non_null(rod);
+    cs_rod_problem *p = cs_rod_problem_create(rod, NULL);
+    cs_rod_problem_clamp(p, 0, NULL);
+    hold_in_plane(p, nv);
+    const double f[3] = {0, -2e-4, 0};
+    cs_rod_problem_add_force(p, nv - 1, f, NULL);
+    double *x = cs_malloc(sizeof(double) * (size_t)cs_rod_nvars(rod));
+    cs_rod_rest_state(rod, x);
+    assert_int_equal(cs_rod_set_state(rod, x, NULL), CS_OK);
+    cs_newton_report rep = solve(p, x);
+    assert_int_equal(rep.status, CS_OK);
+    assert_true(rep.stable);
+    double tip = H - x[3 * (nv - 1) + 1];
+    cs_free(x), cs_free(pts), cs_free(props);
+    cs_rod_problem_destroy(&p);
+    cs_rod_destroy(&rod);
+    return tip;
+}
+
+static void l_frame_under_tip_load(void **state)
+{
+    (void)state;
+    const double P = 2e-4, L = 1, H = 1, EI = 2, expected = P * L * L * L / (3 * EI) + P * L * L * H / EI;
+    double t40 = l_frame_tip(40), t80 = l_frame_tip(80), extrapolated = 2 * t80 - t40;
+    double e40 = fabs(t40 - expected) / expected, e80 = fabs(t80 - expected) / expected;
+    printf("    tip deflection %.9e m (40 edges per member), %.9e m (80), extrapolated %.9e m; unit-load method "
+           "%.9e m\n", t40, t80, extrapolated, expected);
+    CS_CHECK_REL("L-frame tip, 80 edges per member", e80, 1.3e-2);
+    CS_CHECK_REL("L-frame: first order in h (error ratio 40/80 edges vs 2)", fabs(e40 / e80 - 2) / 2, 1e-3);
+    CS_CHECK_REL("L-frame tip, Richardson extrapolation", fabs(extrapolated - expected) / expected, 5e-6);
+}
+
 int test_rod_validation_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -543,6 +602,7 @@ int test_rod_validation_run(void)
         cmocka_unit_test(curved_rod_under_end_couple),
         cmocka_unit_test(michell_twisted_ring_instability),
         cmocka_unit_test(end_couple_bends_strip_into_circle),
+        cmocka_unit_test(l_frame_under_tip_load),
     };
     return cmocka_run_group_tests_name("rod_validation", tests, NULL, NULL);
 }

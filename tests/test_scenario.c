@@ -452,7 +452,7 @@ static void scenario_closed_ring_matches_roark(void **state)
     assert_true(cs_scenario_result_stable(r));
     const cs_scenario_rod *rod = cs_scenario_rod_at(s, 0);
     const cs_scenario_rod_result *v = cs_scenario_result_rod(r, 0);
-    assert_true(rod->closed && v->closed);
+    assert_true(rod->closed);
     assert_int_equal(rod->nv, 64);
     assert_int_equal(v->ne, 64);
     double EI = 2.1e11 * 1e-8 / 12, P = 0.2, R3 = 0.125;

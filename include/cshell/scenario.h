@@ -96,12 +96,12 @@ typedef struct cs_scenario_reaction {
 /* Equilibrium of one rod (read-only view, owned by the result). */
 typedef struct cs_scenario_rod_result {
     const char *name;
-    bool closed;                /* a ring: edge ne − 1 joins the last vertex to the first */
     cs_newton_report report;    /* status, iterations, stability, gradient norm */
     cs_rod_energy_terms energy; /* elastic energy terms (J) */
     double external_energy;     /* potential of the loads (J) */
     double total_energy;        /* elastic + external (J) */
-    int64_t nv, ne;
+    int64_t nv, ne;          /* vertices; edges: nv − 1, or nv for a closed rod (edge nv − 1 joins the
+                                last vertex to the first) */
     const double *points;    /* 3 nv deformed positions (m) */
     const double *theta;     /* ne material angles (rad) */
     const double *frames;    /* 9 ne: per edge t, d1, d2 */

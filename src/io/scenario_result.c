@@ -102,7 +102,7 @@ static json_t *json_rod(const cs_scenario_rod_result *v)
     ok = ok && jset(o, "status", json_string(cs_status_name(v->report.status)));
     ok = ok && jset(o, "iterations", json_integer(v->report.iterations));
     ok = ok && jset(o, "stable", json_boolean(v->report.stable));
-    if (v->closed) ok = ok && jset(o, "closed", json_true()); /* written for rings only */
+    if (v->ne == v->nv) ok = ok && jset(o, "closed", json_true()); /* written for rings only */
     ok = ok && jset(o, "gradient_norm", jnum(v->report.grad_norm));
     ok = ok && jset(o, "energy", json_energy(v));
     ok = ok && jset(o, "max_von_mises", jnum(v->max_von_mises));

@@ -92,7 +92,7 @@ static int64_t scn_scene_lines(const cs_scenario_def *s, const cs_scenario_resul
         const cs_scenario_rod_result *v = cs_scenario_result_rod(r, i);
         const double *rest_pts = s->rods[i].rest_points, *def_pts = v->points, *vm = v->von_mises;
         int64_t count = v->nv;
-        if (v->closed) { /* drawn closed: the first vertex again at the end */
+        if (v->ne == v->nv) { /* a closed rod, drawn closed: the first vertex again at the end */
             size_t m = 3 * (size_t)v->nv;
             double *a = ring, *b = ring + m + 3, *c = ring + 2 * m + 6;
             memcpy(a, rest_pts, sizeof(double) * m), memcpy(a + m, rest_pts, sizeof(double) * 3);

@@ -334,8 +334,8 @@ static cs_status validate_def(const cs_rod_def *def, cs_error *err)
     return CS_OK;
 }
 
-/* Rest material frames: d1 on the first edge from rest_d2 (or the plane normal), then
- * d̄^i = R(t̄^i, m̄_i) P(t̄^{i-1} → t̄^i) d̄^{i-1} (thesis §2.1, "Bending Energy"). */
+/* Rest directors edge by edge from the first one: d̄^i = R(t̄^i, m̄_i) P(t̄^{i-1} → t̄^i) d̄^{i-1}
+ * (thesis §2.1, "Bending Energy"); a ring's closing stencil takes no part. */
 static void transport_rest_directors(cs_rod *r)
 {
     double *t = r->rest_t, *d1 = r->rest_d1;
@@ -360,6 +360,8 @@ static void spread_holonomy(cs_rod *r)
     for (int64_t i = 0; i < r->ni; ++i) rest_twist(r)[i] = alpha / (double)r->ni;
 }
 
+/* Rest material frames: d1 on the first edge from rest_d2 (or the plane normal), then transported
+ * with the rest twists (transport_rest_directors). */
 static cs_status build_rest_frames(cs_rod *r, const cs_rod_def *def, cs_error *err)
 {
     double *t = r->rest_t, *d1 = r->rest_d1;

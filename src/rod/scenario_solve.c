@@ -125,7 +125,6 @@ static cs_status scn_collect(const cs_scenario_rod *rod, const double *x,
     v->report = *report;
     v->nv = rod->nv;
     v->ne = rod->ne;
-    v->closed = rod->closed;
     double elastic = cs_rod_energy(rod->rod, x, &v->energy);
     v->external_energy = cs_rod_problem_load_energy(rod->problem, x);
     v->total_energy = elastic + v->external_energy;
