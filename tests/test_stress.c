@@ -164,23 +164,27 @@ static void stress_torsion_closed_form(void **state)
     cs_section_destroy(&sec);
 }
 
-/* A helix rest shape (radius R, rise c per radian) with the rest twist 0.3 at every interior vertex. */
-static cs_rod *helix_rod(double R, double c)
+/* A helix rest shape (radius R, rise c per radian) with the rest twist 0.3 at every interior vertex;
+ * closed: a saddle-shaped ring of the same NE + 1 vertices (height c sin 2t), NE + 1 edges, the rest
+ * twist 0.3 at every vertex. */
+static cs_rod *helix_or_ring(double R, double c, bool closed)
 {
-    double pts[3 * (NE + 1)], twist[NE - 1];
-    cs_rod_edge_props props[NE];
+    double pts[3 * (NE + 1)], twist[NE + 1];
+    cs_rod_edge_props props[NE + 1];
     for (int k = 0; k <= NE; ++k) {
-        double t = 0.15 * k;
-        v3_set(pts + 3 * k, R * cos(t), R * sin(t), c * t);
+        double t = closed ? 2 * CS_PI * k / (NE + 1) : 0.15 * k;
+        v3_set(pts + 3 * k, R * cos(t), R * sin(t), closed ? c * sin(2 * t) : c * t);
     }
-    for (int k = 0; k < NE; ++k) props[k] = (cs_rod_edge_props){1, {1, 0, 3}, 1, 0};
-    for (int k = 0; k < NE - 1; ++k) twist[k] = 0.3;
+    for (int k = 0; k <= NE; ++k) props[k] = (cs_rod_edge_props){1, {1, 0, 3}, 1, 0};
+    for (int k = 0; k <= NE; ++k) twist[k] = 0.3;
     cs_rod_def def = cs_rod_def_default();
-    def.nv = NE + 1, def.rest_points = pts, def.props = props, def.rest_twist = twist;
+    def.nv = NE + 1, def.closed = closed, def.rest_points = pts, def.props = props, def.rest_twist = twist;
     cs_rod *rod = cs_rod_create(&def, NULL);
     assert_non_null(rod);
     return rod;
 }
+
+static cs_rod *helix_rod(double R, double c) { return helix_or_ring(R, c, false); }
 
 /* A helix rest shape with a non-zero rest twist: its rest state carries no stress, which needs the
  * per-edge rest curvatures (the edge frames differ by the twist). */
@@ -324,21 +328,24 @@ static double rod_weighted(const cs_rod *rod, const double *x, const cs_stress_m
     return f;
 }
 
-/* A twisted helix (rest twist 0.3, uneven section scales, two materials) stretched, bent and twisted
- * off its rest state: Σ w_v ∂σ_v/∂x and ∂/∂p against central differences along random directions. */
-static void stress_rod_vjp_matches_finite_differences(void **state)
+/* A twisted helix (rest twist 0.3, uneven section scales, two materials; closed: the ring, whose
+ * vertex 0 has both edges) stretched, bent and twisted off its rest state: Σ w_v ∂σ_v/∂x and ∂/∂p
+ * against central differences along random directions (the largest error over the directions
+ * relative to the largest central difference). The state has 4 (NE + 1) variables either
+ * way (NE + 1 vertices; NE edges, or NE + 1 for the ring). */
+static void rod_vjp_check(bool closed)
 {
-    (void)state;
-    cs_rod *rod = helix_rod(0.05, 0.02);
-    int64_t nx = cs_rod_nvars(rod), np = cs_rod_nparams(rod);
+    cs_rod *rod = helix_or_ring(0.05, 0.02, closed);
+    int64_t nx = cs_rod_nvars(rod), np = cs_rod_nparams(rod), ne = cs_rod_nedges(rod);
+    assert_true(nx <= 4 * (NE + 1));
     double *p = cs_malloc(sizeof(double) * (size_t)np), *pt = cs_malloc(sizeof(double) * (size_t)np);
     cs_rod_params_get(rod, p);
     cs_test_rng rng = {77};
-    for (int k = 0; k < NE; ++k) p[np - NE + k] = cs_test_uniform(&rng, 0.8, 1.25);
+    for (int k = 0; k < ne; ++k) p[np - ne + k] = cs_test_uniform(&rng, 0.8, 1.25);
     assert_int_equal(cs_rod_params_set(rod, p, NULL), CS_OK);
     cs_section *sec = make_section(CS_SECTION_RECTANGLE, 0.004, 0.001);
-    cs_stress_material mat[NE];
-    for (int k = 0; k < NE; ++k) mat[k] = (cs_stress_material){sec, k % 2 ? 1e9 : 1.6e9, 4e8};
+    cs_stress_material mat[NE + 1];
+    for (int k = 0; k < ne; ++k) mat[k] = (cs_stress_material){sec, k % 2 ? 1e9 : 1.6e9, 4e8};
     /* stretched by 0.2 %, positions moved by up to 0.3 mm (edges ~ 8 mm), angles by up to 0.1 rad */
     double x[4 * (NE + 1)], xt[4 * (NE + 1)], w[NE + 1], gx[4 * (NE + 1)], dx[4 * (NE + 1)];
     cs_rod_rest_state(rod, x);
@@ -350,7 +357,7 @@ static void stress_rod_vjp_matches_finite_differences(void **state)
     memset(gx, 0, sizeof gx);
     cs_error err;
     assert_int_equal(cs_rod_von_mises_vjp(rod, x, mat, w, gx, gp, &err), CS_OK);
-    double ex = 0, ep = 0;
+    double ex = 0, ep = 0, sx = 0, sp = 0; /* largest errors and |central differences| over the directions */
     for (int trial = 0; trial < 3; ++trial) {
         for (int64_t a = 0; a < nx; ++a)
             dx[a] = a < 3 * (NE + 1) ? cs_test_uniform(&rng, -1e-3, 1e-3) : cs_test_uniform(&rng, -0.1, 0.1);
@@ -362,10 +369,10 @@ static void stress_rod_vjp_matches_finite_differences(void **state)
         }
         double fd = (f[0] - f[1]) / (2 * h);
         printf("    x direction %d: VJP %.10e, central difference %.10e\n", trial, gd, fd);
-        ex = fmax(ex, fabs(fd - gd) / fabs(fd));
+        ex = fmax(ex, fabs(fd - gd)), sx = fmax(sx, fabs(fd));
         /* every rest quantity: lengths ±0.1 %, curvatures and twists ±0.01, scales ±1 % (relative steps) */
         for (int64_t k = 0; k < np; ++k) {
-            bool rel = k < NE || k >= np - NE;
+            bool rel = k < ne || k >= np - ne;
             dp[k] = rel ? p[k] * cs_test_uniform(&rng, -1e-3, 1e-3) : cs_test_uniform(&rng, -1e-2, 1e-2);
         }
         gd = 0;
@@ -379,16 +386,26 @@ static void stress_rod_vjp_matches_finite_differences(void **state)
         assert_int_equal(cs_rod_params_set(rod, p, NULL), CS_OK);
         fd = (f[0] - f[1]) / (2 * h);
         printf("    p direction %d: VJP %.10e, central difference %.10e\n", trial, gd, fd);
-        ep = fmax(ep, fabs(fd - gd) / fabs(fd));
+        ep = fmax(ep, fabs(fd - gd)), sp = fmax(sp, fabs(fd));
     }
-    CS_CHECK_REL("rod: sum w dsigma/dx vs central differences", ex, 1e-8);
-    CS_CHECK_REL("rod: sum w dsigma/dp vs central differences", ep, 1e-7);
+    ex /= sx, ep /= sp; /* relative to the largest: a direction of small derivative is not a worse one */
+    CS_CHECK_REL(closed ? "ring: sum w dsigma/dx vs central differences" : "rod: sum w dsigma/dx vs central differences",
+                 ex, 5e-9);
+    CS_CHECK_REL(closed ? "ring: sum w dsigma/dp vs central differences" : "rod: sum w dsigma/dp vs central differences",
+                 ep, 5e-8);
     w[3] = NAN;
     assert_int_equal(cs_rod_von_mises_vjp(rod, x, mat, w, gx, gp, &err), CS_ERR_INVALID);
     printf("    %s\n", err.message);
     cs_free(p), cs_free(pt), cs_free(gp), cs_free(dp);
     cs_rod_destroy(&rod);
     cs_section_destroy(&sec);
+}
+
+static void stress_rod_vjp_matches_finite_differences(void **state)
+{
+    (void)state;
+    rod_vjp_check(false);
+    rod_vjp_check(true);
 }
 
 /* A 3 x 3 grid of curved beams (tests/design_grid.h), deployed from 70 to 90 degrees. */

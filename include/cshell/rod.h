@@ -7,6 +7,10 @@
  * d1 = cos θ a + sin θ b, d2 = -sin θ a + cos θ b. For fixed stored frames the
  * energy is a genuine function of x; its gradient and Hessian are exact at the
  * point where the frames were last updated (which is where Newton needs them).
+ * A closed rod (a ring, cs_rod_def.closed) has one more edge, from the last vertex to vertex 0, and
+ * a bending and twisting stencil at every vertex; the stencil at vertex 0 keeps its reference twist
+ * continuous in time like the others (Bergou et al. 2008 §4–5), so the numbering's wrap is no seam
+ * (docs/equations.md "Closed rods": the total twist, the holonomy and the default rest twist).
  *
  * Rest quantities ("parameters" p, the design variables of later stages), layout:
  *   p = [ l̄^0..l̄^{ne-1} | κ̄_1..κ̄_{ni} (2 each) | m̄_1..m̄_{ni} | s^0..s^{ne-1} ]
