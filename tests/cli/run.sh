@@ -117,6 +117,15 @@ sed 's/"density"/"densty"/' examples/cantilever.json >"$TMP/typo.json"
 check_error "unknown key" 3 "materials.spring_steel.densty: unknown key (did you mean 'density'?)" "$TOOL" solve "$TMP/typo.json" -o "$TMP/x.json"
 sed 's/"nu": 0.3/"nu": 0.7/' examples/cantilever.json >"$TMP/nu.json"
 check_error "nu out of range" 3 "materials.spring_steel.nu: 0.7 is outside (-1, 0.5)" "$TOOL" solve "$TMP/nu.json" -o "$TMP/x.json"
+sed 's/"supports": \[/"supports": [{"type": "clamp", "end": "start"}, /' examples/pinched_ring.json >"$TMP/ringclamp.json"
+check_error "clamp on a closed rod" 3 "ringclamp.json: rods[0].supports[0].type: 'clamp' holds an end, and closed rod 'ring' has none" "$TOOL" solve "$TMP/ringclamp.json" -o "$TMP/x.json"
+sed 's/"type": "couple", "vertex": 40/"type": "couple", "vertex": 41/' examples/end_couple.json >"$TMP/couple.json"
+check_error "couple vertex out of range" 3 "couple.json: rods[0].loads[0].vertex: 41 is out of range (rod 'strip' has 41 vertices)" "$TOOL" solve "$TMP/couple.json" -o "$TMP/x.json"
+run python3 -c 'import json,sys
+r = json.load(open(sys.argv[1]))["rods"][0]
+assert r["closed"] is True and len(r["points"]) == len(r["theta"]) == len(r["frames"]) == len(r["von_mises"]) == 64
+assert r["status"] == "ok" and r["stable"] is True' "$TMP/pinched_ring.result.json"
+if [ "$rc" = 0 ]; then ok "closed ring result: one edge per vertex"; else bad "closed ring result: one edge per vertex"; fi
 echo "previous result" >"$TMP/keep.json"
 check_error "failure keeps the old output" 3 "rods[0]" "$TOOL" solve "$TMP/range.json" -o "$TMP/keep.json" --png "$TMP/keep.png"
 if [ "$(cat "$TMP/keep.json")" = "previous result" ] && [ ! -e "$TMP/keep.png" ]; then ok "old output untouched"
