@@ -19,7 +19,8 @@ static const char cs_layout_help[] =
     "per curve (its centreline offset by half the section width, the in-plane extent along u),\n"
     "widened around the joints, a hole at every joint on every beam with the joint's ID (its\n"
     "linkage joint index) engraved beside it, the beam's name (A1.., B1..) engraved; the beams are\n"
-    "turned to their smallest fitting rectangle and packed (MaxRects) on sheets of the bed size.\n"
+    "nested on sheets of the bed size: true shapes, curved beams into each other's bends (or their\n"
+    "smallest fitting rectangles packed by MaxRects with --packing boxes).\n"
     "Millimetres, x right, y up from each sheet's lower left corner in every file; layers cut\n"
     "(outlines, holes), engrave (labels as outlines: glyph paths in SVG, a single-stroke font in\n"
     "DXF) and score (centrelines with --score). One sheet: the -o file; more: NAME-1.svg,\n"
@@ -29,6 +30,7 @@ static const char cs_layout_help[] =
     "      --sheet WxH         bed size in mm (e.g. 600x400): as many sheets as needed\n"
     "      --sheet-width MM    bed width with an unbounded height (one sheet), default 600\n"
     "      --gap MM            spacing between beams and margin along the sheet edges, default 5\n"
+    "      --packing KIND      shapes (nest the outlines, default) or boxes (their rectangles)\n"
     "      --hole-diameter MM  joint hole diameter, default 3 (0: no holes)\n"
     "      --widen MM          extra beam width around each joint, default 0 (at most 10 widths)\n"
     "      --square-ends       square beam ends (default round)\n"
@@ -54,7 +56,7 @@ static const char cs_layout_help[] =
 
 enum { CS_LOPT_OUTPUT, CS_LOPT_HOLE, CS_LOPT_WIDEN, CS_LOPT_SQUARE, CS_LOPT_SHEET_W, CS_LOPT_SHEET, CS_LOPT_GAP,
        CS_LOPT_CSV, CS_LOPT_NOJL, CS_LOPT_COLORS, CS_LOPT_HAIR, CS_LOPT_PREVIEW, CS_LOPT_SCORE, CS_LOPT_ASM,
-       CS_LOPT_ASMLIST, CS_LOPT_HELP };
+       CS_LOPT_ASMLIST, CS_LOPT_PACKING, CS_LOPT_HELP };
 
 static const cs_cli_option cs_layout_options[] = {
     [CS_LOPT_OUTPUT] = {"output", 'o', true},       [CS_LOPT_HOLE] = {"hole-diameter", 0, true},
@@ -64,7 +66,8 @@ static const cs_cli_option cs_layout_options[] = {
     [CS_LOPT_NOJL] = {"no-joint-labels", 0, false}, [CS_LOPT_COLORS] = {"colors", 0, true},
     [CS_LOPT_HAIR] = {"hairline", 0, true},         [CS_LOPT_PREVIEW] = {"preview-width", 0, true},
     [CS_LOPT_SCORE] = {"score", 0, false},          [CS_LOPT_ASM] = {"assembly", 0, true},
-    [CS_LOPT_ASMLIST] = {"assembly-list", 0, true}, [CS_LOPT_HELP] = {"help", 'h', false},
+    [CS_LOPT_ASMLIST] = {"assembly-list", 0, true}, [CS_LOPT_PACKING] = {"packing", 0, true},
+    [CS_LOPT_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -163,6 +166,11 @@ int cs_cmd_layout(int argc, char **argv)
             def.sheet_height = 0;
             break;
         case CS_LOPT_SHEET: ok = layout_sheet(value, &def); break;
+        case CS_LOPT_PACKING:
+            if (!strcmp(value, "shapes")) def.packing = CS_CUT_PACK_SHAPES;
+            else if (!strcmp(value, "boxes")) def.packing = CS_CUT_PACK_BOXES;
+            else return cs_cli_usage_error("layout", "option '--packing': '%s' is neither shapes nor boxes", value);
+            break;
         case CS_LOPT_GAP: ok = cs_cli_number("layout", "gap", value, 0, INFINITY, false, &def.gap); break;
         case CS_LOPT_HAIR: ok = cs_cli_positive("layout", "hairline", value, &style.hairline); break;
         case CS_LOPT_PREVIEW:

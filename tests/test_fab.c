@@ -1,6 +1,7 @@
 /* Fabrication sheets: joint IDs on the holes (the same on both beams of a joint), beam names per
  * family, the flat-to-sheet placement of every beam, packing on a bed (every beam inside its
- * sheet, no two overlapping, an error naming a beam that fits nowhere), the stroke font, the
+ * sheet, no two overlapping, an error naming a beam that fits nowhere), true-shape nesting (no
+ * two outlines closer than the gap, exactly), the stroke font, the
  * colour options, the cause of a crossing outline, and the flat opening angle. */
 #include "test_tmpdir.h"
 #include "test_util.h"
@@ -94,7 +95,7 @@ static void fab_packing(void **state)
 {
     (void)state;
     cs_cut_def def = cs_cut_def_default();
-    def.sheet_width = 600, def.sheet_height = 400;
+    def.sheet_width = 600, def.sheet_height = 400, def.packing = CS_CUT_PACK_BOXES;
     for (int e = 0; e < 3; ++e) {
         cs_design_file *f;
         cs_cut_layout l;
@@ -153,6 +154,7 @@ static void fab_packing(void **state)
     cs_cut_free(&l);
     /* no bed height: one sheet; a beam wider than the strip widens it */
     def = cs_cut_def_default();
+    def.packing = CS_CUT_PACK_BOXES;
     def.sheet_width = 50; /* the beams are 57.1 mm wide at their narrowest */
     assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_OK);
     assert_int_equal(l.nsheets, 1);
@@ -163,6 +165,158 @@ static void fab_packing(void **state)
     const char *field = NULL;
     assert_int_equal(cs_cut_def_check(&def, 0.008, &field, &err), CS_ERR_INVALID);
     assert_string_equal(field, "sheet_height");
+    cs_design_file_destroy(&f);
+}
+
+/* Squared distance from p to segment ab. */
+static double fab_point_seg2(const double *p, const double *a, const double *b)
+{
+    double ex = b[0] - a[0], ey = b[1] - a[1], len2 = ex * ex + ey * ey;
+    double t = len2 > 0 ? ((p[0] - a[0]) * ex + (p[1] - a[1]) * ey) / len2 : 0;
+    t = t < 0 ? 0 : t > 1 ? 1 : t;
+    double dx = a[0] + t * ex - p[0], dy = a[1] + t * ey - p[1];
+    return dx * dx + dy * dy;
+}
+
+/* Distance between segments ab and cd: 0 when they cross, else the nearest endpoint-segment pair. */
+static double fab_seg_distance(const double *a, const double *b, const double *c, const double *d)
+{
+    double s1 = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+    double s2 = (b[0] - a[0]) * (d[1] - a[1]) - (b[1] - a[1]) * (d[0] - a[0]);
+    double s3 = (d[0] - c[0]) * (a[1] - c[1]) - (d[1] - c[1]) * (a[0] - c[0]);
+    double s4 = (d[0] - c[0]) * (b[1] - c[1]) - (d[1] - c[1]) * (b[0] - c[0]);
+    if (s1 * s2 < 0 && s3 * s4 < 0) return 0;
+    double m = fab_point_seg2(a, c, d);
+    m = fmin(m, fab_point_seg2(b, c, d)), m = fmin(m, fab_point_seg2(c, a, b)), m = fmin(m, fab_point_seg2(d, a, b));
+    return sqrt(m);
+}
+
+/* Even-odd test of point p against the closed polygon xy (n points). */
+static bool fab_inside(const double *xy, int64_t n, const double *p)
+{
+    int crossings = 0;
+    for (int64_t i = 0; i < n; ++i) {
+        const double *a = xy + 2 * i, *b = xy + 2 * ((i + 1) % n);
+        if ((a[1] <= p[1]) == (b[1] <= p[1])) continue;
+        crossings += a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]) > p[0];
+    }
+    return crossings % 2;
+}
+
+/* The smallest distance between two outlines (every edge pair whose boxes come within reach of
+ * each other, by brute force), -1 when one lies inside the other. */
+static double fab_outline_distance(const cs_cut_beam *p, const cs_cut_beam *q, double reach)
+{
+    const double *bp = p->bbox, *bq = q->bbox;
+    if (bp[0] > bq[2] + reach || bq[0] > bp[2] + reach || bp[1] > bq[3] + reach || bq[1] > bp[3] + reach)
+        return INFINITY;
+    if (fab_inside(q->outline, q->npoints, p->outline) || fab_inside(p->outline, p->npoints, q->outline)) return -1;
+    double best = INFINITY;
+    for (int64_t i = 0; i < p->npoints; ++i) {
+        const double *a = p->outline + 2 * i, *b = p->outline + 2 * ((i + 1) % p->npoints);
+        double lo[2] = {fmin(a[0], b[0]) - reach, fmin(a[1], b[1]) - reach};
+        double hi[2] = {fmax(a[0], b[0]) + reach, fmax(a[1], b[1]) + reach};
+        if (hi[0] < bq[0] || lo[0] > bq[2] || hi[1] < bq[1] || lo[1] > bq[3]) continue;
+        for (int64_t j = 0; j < q->npoints; ++j) {
+            const double *c = q->outline + 2 * j, *d = q->outline + 2 * ((j + 1) % q->npoints);
+            if (fmax(c[0], d[0]) < lo[0] || fmin(c[0], d[0]) > hi[0] || fmax(c[1], d[1]) < lo[1] ||
+                fmin(c[1], d[1]) > hi[1])
+                continue;
+            best = fmin(best, fab_seg_distance(a, b, c, d));
+        }
+    }
+    return best;
+}
+
+/* A nested layout: every outline inside its sheet less the margins, every two on a sheet at least
+ * the gap apart (exact, edge by edge) and neither inside the other; returns the smallest distance. */
+static double fab_check_nested(const cs_cut_layout *l, double gap, const char *name)
+{
+    double closest = INFINITY;
+    for (int64_t b = 0; b < l->nbeams; ++b) {
+        const cs_cut_beam *bm = &l->beams[b];
+        assert_true(bm->sheet >= 0 && bm->sheet < l->nsheets);
+        assert_true(bm->bbox[0] >= gap - 1e-9 && bm->bbox[1] >= gap - 1e-9);
+        assert_true(bm->bbox[2] <= l->width - gap + 1e-9 && bm->bbox[3] <= l->height - gap + 1e-9);
+        for (int64_t c = b + 1; c < l->nbeams; ++c) {
+            if (l->beams[c].sheet != bm->sheet) continue;
+            double d = fab_outline_distance(bm, &l->beams[c], 2 * gap);
+            if (!(d >= gap - 1e-9))
+                fail_msg("%s: beams %s and %s on sheet %" PRId64 " are %g mm apart (gap %g mm)", name, bm->label,
+                         l->beams[c].label, bm->sheet + 1, d, gap);
+            closest = fmin(closest, d);
+        }
+    }
+    return closest;
+}
+
+/* True-shape nesting: on the shipped examples no more sheets than the boxes need (the ring's 16
+ * beams on one 600 x 400 mm sheet instead of two), every outline inside its sheet, every two at
+ * least the gap apart and slid until some two touch at the gap; beams turned to fit a diagonal;
+ * the strip widens to a beam wider than it; a beam fitting no orientation is an error naming it. */
+static void fab_nesting(void **state)
+{
+    (void)state;
+    static const char *const examples[] = {EXD "curved_lattice.json", EXD "ring.json", EXD "rhombic.json",
+                                           EXD "ring_copies.json", EXD "lattice_harmonic.json"};
+    for (int e = 0; e < 5; ++e) {
+        cs_cut_def def = cs_cut_def_default();
+        def.sheet_width = 600, def.sheet_height = 400, def.gap = e == 2 ? 2 : 5;
+        cs_design_file *f;
+        cs_cut_layout shapes, boxes;
+        fab_build(examples[e], &def, &f, &shapes);
+        def.packing = CS_CUT_PACK_BOXES;
+        cs_cut_source src = fab_source(f);
+        cs_error err;
+        assert_int_equal(cs_cut_build(&src, &def, &boxes, &err), CS_OK);
+        double closest = fab_check_nested(&shapes, def.gap, examples[e]), area = 0, sum = 0;
+        for (int64_t b = 0; b < shapes.nbeams; ++b) area += shapes.beams[b].area;
+        for (int64_t s = 0; s < shapes.nsheets; ++s) sum += shapes.sheet_area[s];
+        assert_true(fabs(sum - area) < 1e-9 * area);
+        print_message("    %s: shapes %" PRId64 " sheet(s), boxes %" PRId64 "; closest outlines %.6f mm (gap %g)\n",
+                      examples[e], shapes.nsheets, boxes.nsheets, closest, def.gap);
+        assert_true(shapes.nsheets <= boxes.nsheets);
+        if (e == 1) assert_true(shapes.nsheets == 1 && boxes.nsheets == 2);
+        if (shapes.nbeams > shapes.nsheets) assert_true(closest < def.gap + 0.01); /* slid into contact */
+        cs_cut_free(&shapes), cs_cut_free(&boxes);
+        cs_design_file_destroy(&f);
+    }
+    cs_error err;
+    cs_error_clear(&err);
+    cs_design_file *f = cs_design_file_load(fab_examples[1], &err);
+    assert_non_null(f);
+    cs_cut_source src = fab_source(f);
+    cs_cut_layout l;
+    cs_cut_def def = cs_cut_def_default();
+    /* the 287 x 57 mm ring beams fit a 260 x 260 mm bed only turned, and then nest two or more a sheet */
+    def.sheet_width = 260, def.sheet_height = 260;
+    assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_OK);
+    fab_check_nested(&l, def.gap, "ring on 260 x 260");
+    print_message("    ring beams on 260 x 260 mm beds: %" PRId64 " sheets (boxes: 16)\n", l.nsheets);
+    assert_true(l.nsheets < 16);
+    cs_cut_free(&l);
+    /* the default strip: one sheet, as wide as asked, the beams nested */
+    def = cs_cut_def_default();
+    assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_OK);
+    assert_int_equal(l.nsheets, 1);
+    assert_true(l.width <= 600 + 1e-9);
+    fab_check_nested(&l, def.gap, "ring strip");
+    print_message("    ring on a 600 mm strip: %.1f x %.1f mm\n", l.width, l.height);
+    cs_cut_free(&l);
+    def.sheet_width = 50; /* the beams are 57.1 mm wide at their narrowest: the strip widens */
+    assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_OK);
+    assert_true(fabs(l.width - (57.1 + 10)) < 0.1);
+    fab_check_nested(&l, def.gap, "ring narrow strip");
+    cs_cut_free(&l);
+    def.sheet_width = 200, def.sheet_height = 200;
+    assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "layout: beam A1 ("));
+    assert_null(l.beams);
+    def = cs_cut_def_default();
+    def.packing = (cs_cut_packing)7;
+    const char *field = NULL;
+    assert_int_equal(cs_cut_def_check(&def, 0.008, &field, &err), CS_ERR_INVALID);
+    assert_string_equal(field, "packing");
     cs_design_file_destroy(&f);
 }
 
@@ -289,7 +443,7 @@ static void fab_near_ends(void **state)
 int test_fab_run(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(fab_joint_ids),  cmocka_unit_test(fab_packing),    cmocka_unit_test(fab_stroke_font),
+        cmocka_unit_test(fab_joint_ids),  cmocka_unit_test(fab_packing),    cmocka_unit_test(fab_nesting),    cmocka_unit_test(fab_stroke_font),
         cmocka_unit_test(fab_colours),    cmocka_unit_test(fab_flat_angle), cmocka_unit_test(fab_near_ends),
     };
     return cmocka_run_group_tests_name("fab", tests, test_tmpdir_setup, test_tmpdir_teardown);

@@ -23,13 +23,23 @@
  * the hole. Labels are outlines, never live text: SVG labels are cairo's glyph outlines (filled
  * paths), DXF labels a built-in single-stroke font (open polylines; docs/formats.md).
  *
- * Packing. Each beam is first turned end to end horizontal, then to the angle (1 degree steps)
- * whose bounding rectangle is smallest among those that fit the usable bed (the sheet less a
- * margin of gap on every side); the rectangles, grown by gap, are packed by MaxRects (Jylänki
- * 2010, "A thousand ways to pack the bin", bottom-left rule, 90 degree turns allowed), largest
- * first, each into the first sheet where it fits, a new sheet when none. A sheet_height of 0 is a
- * single sheet of unbounded height (a strip of sheet_width). A beam that fits in no orientation
- * is an error naming it.
+ * Packing. Each beam is first turned end to end horizontal, and its smallest bounding rectangle
+ * that fits the usable bed (the sheet less a margin of gap on every side) is found (1 degree
+ * steps); the beams are placed largest first (longest box, then largest box area), each on the
+ * first sheet where it fits, a new sheet when none. A sheet_height of 0 is a single sheet of
+ * unbounded height (a strip of sheet_width). A beam that fits in no orientation is an error
+ * naming it. Two packings:
+ *  - shapes (the default): true-shape nesting, bottom-left fill of the outlines themselves, each
+ *    tried at quarter turns of its end to end position and of its smallest box (up to 8 turns);
+ *    the turn and position kept is the one with the lowest top edge, then the leftmost. The
+ *    search runs on an occupancy raster of the sheet (1 mm cells, larger on beds over a square
+ *    metre): the placed outlines' cells, against the candidate's cells grown by the gap plus two
+ *    cells, so that a free position is at least the gap from every placed outline whatever the
+ *    sampling; then the beam slides down, left and down again as far as the exact clearance test
+ *    (every edge pair within the gap, and neither outline inside the other) allows. Curved beams
+ *    then nest into each other's bends, where their boxes would not.
+ *  - boxes: the rectangles, grown by gap, packed by MaxRects (Jylänki 2010, "A thousand ways to
+ *    pack the bin", bottom-left rule, 90 degree turns allowed).
  *
  * Coordinates. One convention in every file: millimetres, x to the right, y up, origin at the
  * sheet's lower left corner (DXF natively, the beam CSV, and the SVG through one y-flipping
@@ -47,6 +57,12 @@
 extern "C" {
 #endif
 
+/* How the beams are laid on the sheets (design note above). */
+typedef enum cs_cut_packing {
+    CS_CUT_PACK_SHAPES = 0, /* true-shape nesting of the outlines */
+    CS_CUT_PACK_BOXES = 1   /* MaxRects packing of their bounding rectangles */
+} cs_cut_packing;
+
 typedef struct cs_cut_def {
     double hole_diameter; /* joint hole diameter (mm), default 3; 0 = no holes; < beam width */
     double widen;         /* extra beam width at the joints (mm), default 0 */
@@ -56,6 +72,7 @@ typedef struct cs_cut_def {
     double sheet_height;  /* sheet (bed) height (mm); default 0 = one sheet of unbounded height */
     double gap;           /* spacing between packed beams and margin along the sheet edges (mm), default 5 */
     bool joint_labels;    /* engrave every hole's joint ID next to it; default true */
+    cs_cut_packing packing; /* default CS_CUT_PACK_SHAPES */
 } cs_cut_def;
 
 cs_cut_def cs_cut_def_default(void);
@@ -128,7 +145,7 @@ typedef struct cs_cut_source {
 
 /* Check def for beams of width beam_width (m): hole_diameter >= 0 and below the widened width,
  * 0 <= widen <= CS_CUT_MAX_WIDEN beam widths, max_step > 0, sheet_width > 0, sheet_height >= 0,
- * 0 <= gap <= sheet_width. CS_ERR_INVALID with *field (may be NULL) the name of the member out of range. */
+ * 0 <= gap <= sheet_width, a known packing. CS_ERR_INVALID with *field (may be NULL) the name of the member out of range. */
 cs_status cs_cut_def_check(const cs_cut_def *def, double beam_width, const char **field, cs_error *err);
 /* Lay out the flat beams of src (out: free with cs_cut_free). CS_ERR_INVALID for options out of
  * range (cs_cut_def_check), for beams that need more than CS_CUT_MAX_BEAM_POINTS outline points

@@ -14,7 +14,8 @@
 cs_cut_def cs_cut_def_default(void)
 {
     return (cs_cut_def){.hole_diameter = 3, .widen = 0, .square_ends = false, .max_step = 0.5,
-                        .sheet_width = 600, .sheet_height = 0, .gap = 5, .joint_labels = true};
+                        .sheet_width = 600, .sheet_height = 0, .gap = 5, .joint_labels = true,
+                        .packing = CS_CUT_PACK_SHAPES};
 }
 
 void cs_cut_free(cs_cut_layout *l)
@@ -401,6 +402,9 @@ cs_status cs_cut_def_check(const cs_cut_def *d, double beam_width, const char **
         bad = "gap";
         st = cs_error_set(err, CS_ERR_INVALID, "the gap %g mm must be >= 0 and at most the sheet width (%g mm)", d->gap,
                           d->sheet_width);
+    } else if (d->packing != CS_CUT_PACK_SHAPES && d->packing != CS_CUT_PACK_BOXES) {
+        bad = "packing";
+        st = cs_error_set(err, CS_ERR_INVALID, "unknown packing %d (shapes or boxes)", (int)d->packing);
     }
     if (field) *field = bad;
     return st;

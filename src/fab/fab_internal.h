@@ -7,6 +7,13 @@
 /* Pack the beams of l (already built, each turned end to end horizontal) on sheets of def's size:
  * sets every beam's sheet and placement, l->nsheets, l->sheet_area, l->width, l->height. */
 cs_status csi_fab_pack(cs_cut_layout *l, const cs_cut_def *def, cs_error *err);
+/* Nest the outlines of l (each end to end horizontal) on sheets of width x height mm (height 0: one
+ * strip of unbounded height) with gap between them and along the edges, in the given order (beam
+ * indices, largest first), each tried at quarter turns of its end to end position and of angle[b]
+ * (rad, its smallest fitting box, which fits the bed): sets every beam's sheet and placement and
+ * l->nsheets. */
+cs_status csi_fab_nest(cs_cut_layout *l, const int64_t *order, const double *angle, double width, double height,
+                       double gap, cs_error *err);
 /* Rotate beam b by angle (rad) about the origin, then translate by (dx, dy); updates its bbox. */
 void csi_fab_move(cs_cut_beam *b, double angle, double dx, double dy);
 

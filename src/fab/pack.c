@@ -1,6 +1,6 @@
-/* Packing the flat beams on sheets: each beam turned to its smallest fitting bounding rectangle,
+/* Packing the flat beams on sheets: each beam's smallest fitting bounding rectangle, then either
  * the rectangles placed by MaxRects (J. Jylänki, "A thousand ways to pack the bin", 2010) with
- * the bottom-left rule (design note in include/cshell/fab.h). */
+ * the bottom-left rule, or the outlines nested (nest.c; design note in include/cshell/fab.h). */
 #include <inttypes.h>
 #include <math.h>
 #include <stdlib.h>
@@ -103,50 +103,14 @@ static int pk_larger_first(const void *a, const void *b)
     return p->beam < q->beam ? -1 : p->beam > q->beam;
 }
 
-cs_status csi_fab_pack(cs_cut_layout *l, const cs_cut_def *def, cs_error *err)
+/* The boxes on sheets by MaxRects, largest first (items sorted), each beam already turned to its
+ * smallest fitting box: sets every beam's sheet and placement, and *nsheets. */
+static cs_status pk_boxes(cs_cut_layout *l, const pk_item *items, double W, double H, double g, int64_t *nsheets,
+                          cs_error *err)
 {
-    double g = def->gap, W = def->sheet_width, H = def->sheet_height;
-    bool strip = !(H > 0);
-    pk_item *items = cs_calloc((size_t)(l->nbeams ? l->nbeams : 1), sizeof *items);
-    if (!items) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    double uw = W - 2 * g, uh = strip ? INFINITY : H - 2 * g, total = 0;
-    cs_status st = CS_OK;
-    for (int64_t b = 0; b < l->nbeams && st == CS_OK; ++b) {
-        cs_cut_beam *bm = &l->beams[b];
-        double best = INFINITY, best_angle = 0, w0, h0, bw = INFINITY, bh = INFINITY, narrow = INFINITY, narrow_angle = 0;
-        pk_extent(bm, 0, &w0, &h0);
-        for (int k = 0; k < 180; ++k) { /* 1 degree steps; 90 degree turns are the packer's */
-            double a = k * CS_PI / 180, w, h;
-            pk_extent(bm, a, &w, &h);
-            if (w * h < bw * bh) bw = w, bh = h;
-            if (w < narrow) narrow = w, narrow_angle = a;
-            bool fits = (w <= uw && h <= uh) || (h <= uw && w <= uh);
-            /* keep the beam end to end horizontal unless another angle saves more than 0.5 % */
-            if (fits && w * h < (k == 0 ? best : 0.995 * best)) best = w * h, best_angle = a;
-        }
-        if (!isfinite(best) && strip) { /* no bed: the strip widens to the beam at its narrowest */
-            best_angle = narrow_angle, best = 0;
-            uw = narrow + 1e-9 * (1 + narrow), W = uw + 2 * g; /* slack for the rounding of the turn */
-        }
-        if (!isfinite(best)) {
-            st = cs_error_set(err, CS_ERR_INVALID,
-                              "layout: beam %s (%.1f x %.1f mm, %.1f x %.1f mm at its smallest) fits the %g x %g mm "
-                              "sheet in no orientation (less the %g mm margins)", bm->label, w0, h0, bw, bh, W, H, g);
-            break;
-        }
-        csi_fab_move(bm, best_angle, 0, 0);
-        items[b] = (pk_item){b, bm->bbox[2] - bm->bbox[0], bm->bbox[3] - bm->bbox[1]};
-        total += fmax(items[b].w, items[b].h) + g;
-    }
-    if (st != CS_OK) {
-        cs_free(items);
-        return st;
-    }
-    if (strip) H = total + 2 * g;
-    qsort(items, (size_t)l->nbeams, sizeof *items, pk_larger_first);
     pk_sheet *sheets = NULL;
     int64_t ns = 0;
-    double top = 0;
+    cs_status st = CS_OK;
     for (int64_t k = 0; k < l->nbeams && st == CS_OK; ++k) {
         cs_cut_beam *bm = &l->beams[items[k].beam];
         double w = items[k].w + g, h = items[k].h + g;
@@ -174,21 +138,72 @@ cs_status csi_fab_pack(cs_cut_layout *l, const cs_cut_def *def, cs_error *err)
         if (turn) csi_fab_move(bm, 0.5 * CS_PI, 0, 0);
         csi_fab_move(bm, 0, at.x - bm->bbox[0], at.y - bm->bbox[1]);
         bm->sheet = on;
-        top = fmax(top, at.y + at.h);
     }
     for (int64_t s = 0; s < ns; ++s) cs_free(sheets[s].free);
-    cs_free(sheets), cs_free(items);
+    cs_free(sheets);
+    *nsheets = ns ? ns : 1;
+    return st;
+}
+
+cs_status csi_fab_pack(cs_cut_layout *l, const cs_cut_def *def, cs_error *err)
+{
+    double g = def->gap, W = def->sheet_width, H = def->sheet_height;
+    bool strip = !(H > 0), boxes = def->packing == CS_CUT_PACK_BOXES;
+    size_t nb = (size_t)(l->nbeams ? l->nbeams : 1);
+    pk_item *items = cs_calloc(nb, sizeof *items);
+    double *angle = cs_calloc(nb, sizeof *angle);
+    int64_t *order = cs_calloc(nb, sizeof *order);
+    if (!items || !angle || !order) {
+        cs_free(items), cs_free(angle), cs_free(order);
+        return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    }
+    double uw = W - 2 * g, uh = strip ? INFINITY : H - 2 * g, total = 0;
+    cs_status st = CS_OK;
+    for (int64_t b = 0; b < l->nbeams && st == CS_OK; ++b) {
+        cs_cut_beam *bm = &l->beams[b];
+        double best = INFINITY, best_angle = 0, w0, h0, bw = INFINITY, bh = INFINITY, narrow = INFINITY, narrow_angle = 0;
+        pk_extent(bm, 0, &w0, &h0);
+        for (int k = 0; k < 180; ++k) { /* 1 degree steps; 90 degree turns are the packer's */
+            double a = k * CS_PI / 180, w, h;
+            pk_extent(bm, a, &w, &h);
+            if (w * h < bw * bh) bw = w, bh = h;
+            if (w < narrow) narrow = w, narrow_angle = a;
+            bool fits = (w <= uw && h <= uh) || (h <= uw && w <= uh);
+            /* keep the beam end to end horizontal unless another angle saves more than 0.5 % */
+            if (fits && w * h < (k == 0 ? best : 0.995 * best)) best = w * h, best_angle = a;
+        }
+        if (!isfinite(best) && strip) { /* no bed: the strip widens to the beam at its narrowest */
+            best_angle = narrow_angle, best = 0;
+            uw = narrow + 1e-9 * (1 + narrow), W = uw + 2 * g; /* slack for the rounding of the turn */
+        }
+        if (!isfinite(best)) {
+            st = cs_error_set(err, CS_ERR_INVALID,
+                              "layout: beam %s (%.1f x %.1f mm, %.1f x %.1f mm at its smallest) fits the %g x %g mm "
+                              "sheet in no orientation (less the %g mm margins)", bm->label, w0, h0, bw, bh, W, H, g);
+            break;
+        }
+        double w, h;
+        pk_extent(bm, best_angle, &w, &h);
+        if (boxes) csi_fab_move(bm, best_angle, 0, 0);
+        angle[b] = best_angle, items[b] = (pk_item){b, w, h};
+        total += fmax(w, h) + g;
+    }
+    if (st == CS_OK) {
+        qsort(items, (size_t)l->nbeams, sizeof *items, pk_larger_first);
+        for (int64_t k = 0; k < l->nbeams; ++k) order[k] = items[k].beam;
+        if (boxes) st = pk_boxes(l, items, W, strip ? total + 2 * g : H, g, &l->nsheets, err);
+        else st = csi_fab_nest(l, order, angle, W, strip ? 0 : H, g, err);
+    }
+    cs_free(items), cs_free(angle), cs_free(order);
     if (st != CS_OK) return st;
-    l->nsheets = ns ? ns : 1;
     l->sheet_area = cs_calloc((size_t)l->nsheets, sizeof *l->sheet_area);
     if (!l->sheet_area) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    for (int64_t b = 0; b < l->nbeams; ++b) l->sheet_area[l->beams[b].sheet] += l->beams[b].area;
-    if (strip) {
-        double right = 0;
-        for (int64_t b = 0; b < l->nbeams; ++b) right = fmax(right, l->beams[b].bbox[2]);
-        l->width = right + g, l->height = top; /* top includes the gap above */
-    } else {
-        l->width = W, l->height = H;
+    double right = 0, top = 0;
+    for (int64_t b = 0; b < l->nbeams; ++b) {
+        l->sheet_area[l->beams[b].sheet] += l->beams[b].area;
+        right = fmax(right, l->beams[b].bbox[2]), top = fmax(top, l->beams[b].bbox[3]);
     }
+    if (strip) l->width = right + g, l->height = top + g; /* the used strip with its margins */
+    else l->width = W, l->height = H;
     return CS_OK;
 }

@@ -8,6 +8,9 @@ usage: cut_check.py svg|dxf DESIGN.json CSV SHEETW SHEETH CUT_COLOUR ENGRAVE_COL
 usage: cut_check.py list DESIGN.json ASSEMBLY.csv
   The assembly list: every joint twice, holes in order along each beam.
 usage: cut_check.py notext FILE.svg
+usage: cut_check.py apart GAP FILE.svg...
+  Nesting: on every sheet, every outline at least GAP mm (less the files' 1e-4 mm rounding) from
+  the sheet's edges and from every other outline (exact, edge by edge), none inside another.
 """
 import csv, json, math, re, sys
 import xml.etree.ElementTree as E
@@ -284,4 +287,70 @@ def check_notext(args):
         fail(args[0] + ": nothing drawn")
 
 
-{"svg": check_svg, "dxf": check_dxf, "list": check_list, "notext": check_notext}[sys.argv[1]](sys.argv[2:])
+def seg_distance(a, b, c, d):
+    """Distance between segments ab and cd: 0 when they cross, else the nearest endpoint pair."""
+    def side(p, q, r):
+        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+    if side(a, b, c) * side(a, b, d) < 0 and side(c, d, a) * side(c, d, b) < 0:
+        return 0.0
+
+    def to_seg(p, q, r):
+        ex, ey = r[0] - q[0], r[1] - q[1]
+        ll = ex * ex + ey * ey
+        t = 0.0 if ll == 0 else max(0.0, min(1.0, ((p[0] - q[0]) * ex + (p[1] - q[1]) * ey) / ll))
+        return math.hypot(q[0] + t * ex - p[0], q[1] + t * ey - p[1])
+
+    return min(to_seg(a, c, d), to_seg(b, c, d), to_seg(c, a, b), to_seg(d, a, b))
+
+
+def inside(poly, p):
+    n, odd = len(poly), False
+    for i in range(n):
+        a, b = poly[i], poly[(i + 1) % n]
+        if (a[1] <= p[1]) != (b[1] <= p[1]) and a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]) > p[0]:
+            odd = not odd
+    return odd
+
+
+def check_apart(args):
+    gap, tol = float(args[0]), 2e-4
+    for path in args[1:]:
+        root = E.fromstring(open(path).read())
+        fw, fh = float(root.get("width")[:-2]), float(root.get("height")[:-2])
+        cut = [g for g in root.find(NS + "g").findall(NS + "g") if g.get("id") == "cut"][0]
+        polys = {}
+        for g in cut.findall(NS + "g"):
+            v = nums(g.find(NS + "path").get("d"))
+            polys[g.get("id")[5:]] = list(zip(v[0::2], v[1::2]))
+        cell, bins = max(gap, 1.0), {}
+        for name, pts in polys.items():
+            xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+            if min(xs) < gap - tol or min(ys) < gap - tol or max(xs) > fw - gap + tol or max(ys) > fh - gap + tol:
+                fail("%s: beam %s is within the %g mm margin of the %g x %g mm sheet" % (path, name, gap, fw, fh))
+            for i in range(len(pts)):  # each edge in the bins its box grown by half the gap covers
+                a, b = pts[i], pts[(i + 1) % len(pts)]
+                x0, x1 = int((min(a[0], b[0]) - gap / 2) // cell), int((max(a[0], b[0]) + gap / 2) // cell)
+                y0, y1 = int((min(a[1], b[1]) - gap / 2) // cell), int((max(a[1], b[1]) + gap / 2) // cell)
+                for x in range(x0, x1 + 1):
+                    for y in range(y0, y1 + 1):
+                        bins.setdefault((x, y), []).append((name, a, b))
+        closest, seen = math.inf, set()
+        for edges in bins.values():  # two edges closer than the gap share a bin
+            for i, (n1, a, b) in enumerate(edges):
+                for n2, c, d in edges[i + 1:]:
+                    if n1 == n2 or (a, b, c, d) in seen:
+                        continue
+                    seen.add((a, b, c, d))
+                    dist = seg_distance(a, b, c, d)
+                    closest = min(closest, dist)
+                    if dist < gap - tol:
+                        fail("%s: beams %s and %s are %.4f mm apart, closer than the %g mm gap" % (path, n1, n2, dist, gap))
+        for n1, p1 in polys.items():
+            for n2, p2 in polys.items():
+                if n1 != n2 and inside(p2, p1[0]):
+                    fail("%s: beam %s lies inside beam %s" % (path, n1, n2))
+        print("%s: %d outlines, the closest %.4f mm apart" % (path, len(polys), closest))
+
+
+{"svg": check_svg, "dxf": check_dxf, "list": check_list, "notext": check_notext, "apart": check_apart}[sys.argv[1]](sys.argv[2:])

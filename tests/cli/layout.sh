@@ -17,14 +17,17 @@ grep -q '^  layout' "$OUT" && ok "--help lists layout" || bad "--help lists layo
 CUTCHECK="python3 tests/cli/cut_check.py"
 for ex in curved_lattice ring rhombic; do
     design=examples/designs/$ex.json
-    # a 600 x 400 mm bed; the ring needs two sheets (NAME-1.svg, NAME-2.svg)
+    # a 600 x 400 mm bed: the ring's beams nest on one sheet (two as boxes, below)
     check "layout $ex (SVG on 600x400 sheets, CSV, assembly)" 0 "$TOOL" layout "$design" -o "$TMP/$ex.svg" --csv "$TMP/$ex.csv" \
         --widen 2 --hole-diameter 3.5 --sheet 600x400 --colors cut=#00ff00,engrave=#FF00FF \
         --assembly "$TMP/${ex}_assembly.svg" --assembly-list "$TMP/${ex}_assembly.csv"
     grep -q '^layout: .* beams' "$ERR" || bad "$ex: summary line on stderr"
     nsheets=$(grep -c '^layout: sheet [0-9]*: .* beams, material use .* %' "$ERR")
     if [ "$nsheets" = 1 ]; then sheets=$TMP/$ex.svg; else sheets=$(seq -f "$TMP/$ex-%g.svg" 1 "$nsheets"); fi
-    [ "$ex" != ring ] || [ "$nsheets" = 2 ] || bad "ring: 2 sheets of 600 x 400 mm ($nsheets)"
+    [ "$ex" != ring ] || [ "$nsheets" = 1 ] || bad "ring: 1 nested sheet of 600 x 400 mm ($nsheets)"
+    # shellcheck disable=SC2086
+    run python3 tests/cli/cut_check.py apart 5 $sheets
+    if [ "$rc" = 0 ]; then ok "$ex: nested outlines at least the 5 mm gap apart and from the edges (re-read SVG)"; else bad "$ex: nested outlines apart"; fi
     # shellcheck disable=SC2086
     run $CUTCHECK svg "$design" "$TMP/$ex.csv" 600 400 '#00ff00' '#ff00ff' $sheets
     if [ "$rc" = 0 ]; then ok "$ex: SVG sheets: joint IDs on two beams each, names, no text, within the bed, colours, CSV boxes"; else bad "$ex: SVG sheets"; fi
@@ -54,6 +57,17 @@ assert {e.dxftype() for e in msp} == {"POLYLINE", "CIRCLE"}' "$TMP/$ex.dxf"
     [ "$(grep -c '^deploy: step ' "$ERR")" = "$K" ] || bad "$ex: $K progress lines"
     deploy_outputs "design $ex" "$TMP/dd_$ex" "$K"
 done
+
+# the boxes packing: the ring needs two sheets (NAME-1.svg, NAME-2.svg), their boxes apart
+check "layout ring --packing boxes" 0 "$TOOL" layout examples/designs/ring.json -o "$TMP/boxes.svg" --sheet 600x400 --packing boxes \
+    --gap 3
+[ "$(grep -c '^layout: sheet [0-9]*: .* beams, material use .* %' "$ERR")" = 2 ] && [ -f "$TMP/boxes-2.svg" ] \
+    && ok "layout: ring boxes on 2 sheets" || bad "layout: ring boxes on 2 sheets"
+run python3 tests/cli/cut_check.py apart 3 "$TMP/boxes-1.svg" "$TMP/boxes-2.svg"
+if [ "$rc" = 0 ]; then ok "layout: boxes apart"; else bad "layout: boxes apart"; fi
+run python3 tests/cli/cut_check.py apart 5 "$TMP/boxes-1.svg"
+if [ "$rc" = 1 ] && grep -q "closer than the 5 mm gap\|within the 5 mm margin" "$OUT"; then ok "layout: the nesting check fails on a smaller gap"; else bad "layout: the nesting check fails on a smaller gap"; fi
+check_error "layout: bad packing" 2 "option '--packing': 'tight' is neither shapes nor boxes" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.svg" --packing tight
 
 # layers, colours and the preview width as configured; centrelines on the score layer
 check "layout: --score, --preview-width, --hairline" 0 "$TOOL" layout examples/designs/ring.json -o "$TMP/score.svg" --score \
