@@ -1,5 +1,6 @@
 /* `cshell solve`: load a rod scenario, solve every rod, write the result file and
  * optionally a picture (docs/cli.md). */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -11,7 +12,9 @@ static const char cs_solve_help[] =
     "Solve every rod of a cshell.scenario/1 file for its static equilibrium (Newton's\n"
     "method) and write a cshell.result/1 file: deformed shape, material frames, energies,\n"
     "reactions and von Mises stresses (docs/formats.md). One progress line per rod goes\n"
-    "to stderr.\n\n"
+    "to stderr, with its utilization (largest von Mises stress over the yield stress) when its\n"
+    "material has a yield stress (\"yield_stress\", or a named material of the library); a\n"
+    "warning for every rod above 1.\n\n"
     "options:\n"
     "  -o, --output FILE       result file (required; '-' writes it to stdout)\n"
     "      --png FILE          also draw a PNG picture: rest shape in grey, deformed shape\n"
@@ -82,16 +85,33 @@ static int cs_solve_parse(int argc, char **argv, cs_solve_args *a)
     return cs_cli_distinct("solve", 3, files) ? CS_EXIT_OK : CS_EXIT_USAGE;
 }
 
+/* The scenario being solved, for the progress lines (rods come in definition order). */
+typedef struct cs_solve_progress_ctx {
+    const cs_scenario_def *def;
+    int64_t next;
+} cs_solve_progress_ctx;
+
+/* Utilization of a rod: its largest von Mises stress over its material's yield stress (NAN
+ * without one). */
+static double cs_solve_utilization(const cs_scenario_rod *rod, const cs_scenario_rod_result *res)
+{
+    return rod->yield_stress > 0 ? res->max_von_mises / rod->yield_stress : NAN;
+}
+
 static void cs_solve_progress(void *ctx, const cs_scenario_rod_result *rod)
 {
-    (void)ctx;
+    cs_solve_progress_ctx *c = ctx;
     const cs_newton_report *rep = &rod->report;
+    const cs_scenario_rod *def = c && c->next < c->def->nrods ? &c->def->rods[c->next++] : NULL;
+    double u = def ? cs_solve_utilization(def, rod) : NAN;
     fprintf(stderr,
             "solve: rod '%s': %s after %d iterations (%s), |g| %.3g, energy %.10g J, "
-            "max von Mises %.4g MPa\n",
+            "max von Mises %.4g MPa",
             rod->name, cs_status_name(rep->status), rep->iterations,
             rep->stable ? "stable" : "not stable", rep->grad_norm, rod->total_energy,
             rod->max_von_mises * 1e-6);
+    if (isfinite(u)) fprintf(stderr, ", utilization %.4g (yield stress %.4g MPa)", u, def->yield_stress * 1e-6);
+    fputc('\n', stderr);
 }
 
 /* Fail early (before solving) when an output's directory does not take new files. */
@@ -121,11 +141,24 @@ static cs_status cs_solve_write(const cs_scenario *s, const cs_scenario_result *
     return st;
 }
 
-/* Warnings for rods that did not converge or are not stable; the exit code they imply. */
-static int cs_solve_verdict(const cs_scenario_result *r, const cs_solve_args *a)
+/* Warnings for rods stressed beyond their yield stress, that did not converge or are not stable;
+ * the exit code they imply (the stress does not change it, as in deploy). */
+static int cs_solve_verdict(const cs_scenario_def *def, const cs_scenario_result *r, const cs_solve_args *a)
 {
     const char *where = strcmp(a->output, "-") ? a->output : "<stdout>";
     int code = CS_EXIT_OK;
+    bool any_yield = false;
+    for (int64_t i = 0; i < cs_scenario_result_count(r) && i < def->nrods; ++i) {
+        const cs_scenario_rod_result *rod = cs_scenario_result_rod(r, i);
+        double u = cs_solve_utilization(&def->rods[i], rod);
+        any_yield |= isfinite(u);
+        if (u > 1)
+            cs_cli_error("warning: %s: rod '%s': von Mises stress %.4g times the yield stress (%.4g MPa, yield "
+                         "stress %.4g MPa of material '%s')", a->scenario, rod->name, u, rod->max_von_mises * 1e-6,
+                         def->rods[i].yield_stress * 1e-6, def->rods[i].material);
+    }
+    if (!any_yield)
+        fprintf(stderr, "solve: %s: no material gives a yield stress: utilization not evaluated\n", a->scenario);
     for (int64_t i = 0; i < cs_scenario_result_count(r); ++i) {
         const cs_scenario_rod_result *rod = cs_scenario_result_rod(r, i);
         if (rod->report.status != CS_OK) {
@@ -152,13 +185,16 @@ static int cs_solve_run(const cs_solve_args *a)
     if (code == CS_EXIT_OK && a->png) code = cs_solve_probe(a->png);
     if (code != CS_EXIT_OK) return code;
     cs_scenario *s = cs_scenario_load(a->scenario, &err);
-    cs_scenario_result *r = s ? cs_scenario_solve(cs_scenario_definition(s), &a->def, &err) : NULL;
+    cs_scenario_solve_def def = a->def;
+    cs_solve_progress_ctx progress = {s ? cs_scenario_definition(s) : NULL, 0};
+    def.progress_ctx = &progress;
+    cs_scenario_result *r = s ? cs_scenario_solve(cs_scenario_definition(s), &def, &err) : NULL;
     cs_status st = r ? cs_solve_write(s, r, a, &err) : err.status;
     if (st != CS_OK) {
         cs_cli_error("%s", err.message);
         code = cs_cli_exit_code(st);
     } else {
-        code = cs_solve_verdict(r, a);
+        code = cs_solve_verdict(cs_scenario_definition(s), r, a);
     }
     cs_scenario_result_destroy(&r);
     cs_scenario_destroy(&s);

@@ -286,7 +286,7 @@ static void scenario_valid_scenario_loads(void **state)
     (void)state;
     const char *text =
         "{'format': 'cshell.scenario/1', 'description': 'two rods',"
-        " 'materials': {'steel': {'E': 2e11, 'nu': 0.25, 'density': 7850},"
+        " 'materials': {'steel': {'E': 2e11, 'nu': 0.25, 'density': 7850, 'yield_stress': 3.5e8},"
         "               'wood': {'E': 1e10, 'G': 6e8}},"
         " 'sections': {'strip': {'type': 'rectangle', 'width': 0.02, 'height': 0.002}},"
         " 'solver': {'max_iterations': 7, 'tolerance': 1e-9, 'abs_tolerance': 1e-11},"
@@ -313,6 +313,7 @@ static void scenario_valid_scenario_loads(void **state)
     const cs_scenario_rod *beam = cs_scenario_rod_at(s, 0);
     assert_string_equal(beam->name, "beam");
     assert_string_equal(beam->material, "steel");
+    assert_true(beam->yield_stress == 3.5e8);
     assert_string_equal(beam->sections[39], "strip");
     assert_int_equal(beam->nv, 41);
     assert_int_equal(beam->nsupports, 3);
@@ -336,6 +337,7 @@ static void scenario_valid_scenario_loads(void **state)
 
     const cs_scenario_rod *arc = cs_scenario_rod_at(s, 1);
     assert_int_equal(arc->nv, 11);
+    assert_true(arc->yield_stress == 0); /* none given */
     const double *p = arc->rest_points;
     assert_true(fabs(p[0] - 3) < 1e-15 && fabs(p[1] - 2) < 1e-15 && fabs(p[2] - 3) < 1e-15);
     assert_true(fabs(p[30] - 1) < 1e-12 && fabs(p[31] - 4) < 1e-12);

@@ -61,6 +61,7 @@ typedef struct cs_scenario_rod {
     cs_rod_problem *problem;                /* the rod with its supports and loads (solving moves
                                                the rod's state) */
     double youngs, shear;                   /* the material's E and G (Pa), for the stress */
+    double yield_stress;                    /* the material's yield stress (Pa), 0 when it has none */
     const cs_section *const *edge_sections; /* section of every edge (ne entries), for the stress */
 } cs_scenario_rod;
 

@@ -634,6 +634,7 @@ static void scn_fill_view(const cs_scenario *s, scn_rod *rod)
     w->problem = rod->problem;
     w->youngs = s->materials[rod->material].E;
     w->shear = s->materials[rod->material].G;
+    w->yield_stress = s->materials[rod->material].yield_stress;
     w->edge_sections = rod->edge_sec;
 }
 

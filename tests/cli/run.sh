@@ -106,6 +106,21 @@ check_error "negative tolerance" 2 "'-1' is not a positive number" "$TOOL" solve
 check_error "value for a flag" 2 "takes no value" "$TOOL" solve examples/cantilever.json -o "$TMP/x.json" --verbose=yes
 check_error "output over the scenario" 2 "would overwrite the scenario" "$TOOL" solve examples/cantilever.json -o examples/cantilever.json
 
+echo "cli: solve utilization (von Mises over the yield stress)"
+check "solve: no yield stress" 0 "$TOOL" solve examples/cantilever.json -o "$TMP/u0.json"
+grep -q "^solve: examples/cantilever.json: no material gives a yield stress: utilization not evaluated" "$ERR" \
+    && ok "solve: no yield stress: said" || bad "solve: no yield stress: said"
+# the library's spring steel (1100 MPa) under the cantilever's 205.8 MPa: 0.1871
+python3 -c 'import json,sys; d = json.load(open(sys.argv[1])); d["materials"]["spring_steel"] = {"name": "spring_steel"}
+json.dump(d, open(sys.argv[2], "w"))' examples/cantilever.json "$TMP/u_named.json"
+check "solve: named material" 0 "$TOOL" solve "$TMP/u_named.json" -o "$TMP/u1.json"
+grep -q "max von Mises 205.8 MPa, utilization 0.1871 (yield stress 1100 MPa)$" "$ERR" && ! grep -q warning "$ERR" \
+    && ok "solve: utilization 0.1871 of the library's spring steel" || bad "solve: utilization of the library's spring steel"
+sed 's/"density": 7850/"density": 7850, "yield_stress": 1.5e8/' examples/cantilever.json >"$TMP/u_weak.json"
+check "solve: yield stress below the stress" 0 "$TOOL" solve "$TMP/u_weak.json" -o "$TMP/u2.json"
+grep -q "^cshell: warning: $TMP/u_weak.json: rod 'strip': von Mises stress 1.372 times the yield stress (205.8 MPa, yield stress 150 MPa of material 'spring_steel')" "$ERR" \
+    && ok "solve: utilization warning above 1" || bad "solve: utilization warning above 1"
+
 echo "cli: invalid input (exit 3)"
 printf '{"format": "cshell.scenario/1",\n "rods": [}\n' >"$TMP/malformed.json"
 check_error "malformed JSON" 3 "malformed.json: line 2, column" "$TOOL" solve "$TMP/malformed.json" -o "$TMP/x.json"
