@@ -8,9 +8,11 @@
 #include <string.h>
 #include <strings.h>
 
+#include "cshell/deploy.h"
 #include "cshell/design_format.h"
 #include "cshell/fab.h"
 #include "cshell/linkage_format.h"
+#include "analyze_report.h"
 #include "commands.h"
 
 static const char cs_layout_help[] =
@@ -44,11 +46,15 @@ static const char cs_layout_help[] =
     "      --assembly FILE     assembly sheet (.svg, .pdf or .png): the flat layout with beam names,\n"
     "                          joint IDs and arrows showing which way the joints turn when deploying\n"
     "      --assembly-list FILE  per beam, its holes in order: beam,label,family,hole,joint,s_mm,x_mm,y_mm\n"
+    "      --no-deploy         do not deploy the design for the utilization line\n"
     "  -h, --help              show this help\n\n"
     "Output files are written atomically. A beam whose outline crosses itself gets a warning line\n"
     "naming the cause (a curvature radius below its half width, or two stretches of the beam, such\n"
     "as its two ends, closer than its width); the files are still written. The summary gives each\n"
-    "sheet's material use (the beams' outline area over the sheet's area).\n\n"
+    "sheet's material use (the beams' outline area over the sheet's area). The flat beams are\n"
+    "stress-free; with a deployment in the design and a yield stress in its materials, the design\n"
+    "is deployed (as cshell deploy would) and its utilization (largest von Mises stress over the\n"
+    "yield stress) reported, with a warning for every rod above 1.\n\n"
     "exit codes: 0 success, 2 usage error (also an output that is neither .svg nor .dxf, a\n"
     "hole wider than the widened beam, a widening over 10 beam widths, a gap wider than the\n"
     "sheet), 3 invalid design (also a beam that fits the sheet in no orientation), 4 file not\n"
@@ -56,7 +62,7 @@ static const char cs_layout_help[] =
 
 enum { CS_LOPT_OUTPUT, CS_LOPT_HOLE, CS_LOPT_WIDEN, CS_LOPT_SQUARE, CS_LOPT_SHEET_W, CS_LOPT_SHEET, CS_LOPT_GAP,
        CS_LOPT_CSV, CS_LOPT_NOJL, CS_LOPT_COLORS, CS_LOPT_HAIR, CS_LOPT_PREVIEW, CS_LOPT_SCORE, CS_LOPT_ASM,
-       CS_LOPT_ASMLIST, CS_LOPT_PACKING, CS_LOPT_HELP };
+       CS_LOPT_ASMLIST, CS_LOPT_PACKING, CS_LOPT_NODEPLOY, CS_LOPT_HELP };
 
 static const cs_cli_option cs_layout_options[] = {
     [CS_LOPT_OUTPUT] = {"output", 'o', true},       [CS_LOPT_HOLE] = {"hole-diameter", 0, true},
@@ -67,7 +73,7 @@ static const cs_cli_option cs_layout_options[] = {
     [CS_LOPT_HAIR] = {"hairline", 0, true},         [CS_LOPT_PREVIEW] = {"preview-width", 0, true},
     [CS_LOPT_SCORE] = {"score", 0, false},          [CS_LOPT_ASM] = {"assembly", 0, true},
     [CS_LOPT_ASMLIST] = {"assembly-list", 0, true}, [CS_LOPT_PACKING] = {"packing", 0, true},
-    [CS_LOPT_HELP] = {"help", 'h', false},
+    [CS_LOPT_NODEPLOY] = {"no-deploy", 0, false},   [CS_LOPT_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -115,6 +121,56 @@ static double layout_target(const cs_design_file *f, const cs_cut_layout *l)
     return NAN;
 }
 
+/* The utilization (von Mises over the yield stress) the beams will see: the design deployed as its
+ * deployment says, with cshell deploy's defaults (eigen branching, the file's bump); one line, and a
+ * warning per rod above 1. The flat layout itself is stress-free (a design's rest state). */
+static void layout_utilization(const char *input, const cs_design_file *f)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    cs_linkage_file *lf = cs_design_file_linkage(f, &err);
+    cs_linkage *lk = lf ? cs_linkage_file_create(lf, &err) : NULL;
+    cs_linkage_deployment dep = lf ? cs_linkage_file_deployment(lf) : (cs_linkage_deployment){NAN, NAN, 0, 0};
+    double *vm = lk ? cs_malloc(sizeof(double) * (size_t)cs_linkage_von_mises_count(lk)) : NULL;
+    double *q = lk ? cs_malloc(sizeof(double) * (size_t)cs_linkage_nvars(lk)) : NULL;
+    const double *yield = lf ? cs_linkage_file_yield_stress(lf) : NULL;
+    bool any_yield = false;
+    for (int64_t s = 0; lk && s < cs_linkage_nsegments(lk); ++s) any_yield |= yield[s] > 0;
+    if (!vm || !q) {
+        cs_cli_error("warning: %s: utilization not evaluated: %s", input, lk ? "out of memory" : err.message);
+    } else if (isnan(dep.angle) && isnan(dep.delta)) {
+        fprintf(stderr, "layout: %s: the flat layout is stress-free; the design has no deployment: utilization of "
+                "the deployed state not evaluated\n", input);
+    } else if (!any_yield) {
+        fprintf(stderr, "layout: %s: the flat layout is stress-free; no material gives a yield stress: "
+                "utilization of the deployed state not evaluated\n", input);
+    } else {
+        double start = cs_linkage_state(lk)[cs_linkage_average_angle_index(lk)];
+        cs_deploy_def def = cs_deploy_def_default();
+        def.target_angle = isnan(dep.angle) ? start + dep.delta : dep.angle;
+        def.steps = dep.steps, def.perturbation = cs_linkage_file_perturbation(lf, 0);
+        def.materials = cs_linkage_file_stress(lf);
+        memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)cs_linkage_nvars(lk));
+        cs_status st = cs_linkage_deploy(lk, q, &def, NULL, &err);
+        if (st == CS_OK) st = cs_linkage_von_mises(lk, cs_linkage_state(lk), def.materials, vm, NULL, &err);
+        if (st != CS_OK) {
+            cs_cli_error("warning: %s: the deployment to %.4g deg failed (%s): utilization not evaluated", input,
+                         def.target_angle / CS_DEG, err.message);
+        } else {
+            double vmax = 0;
+            for (int64_t i = 0; i < cs_linkage_von_mises_count(lk); ++i) vmax = fmax(vmax, vm[i]);
+            double u = cs_linkage_utilization(lk, vm, yield, NULL, NULL);
+            fprintf(stderr, "layout: %s: the flat layout is stress-free; deployed to %.4g deg (as cshell deploy "
+                    "would): max von Mises %.4g MPa, utilization %.4g\n", input, def.target_angle / CS_DEG, vmax * 1e-6,
+                    u);
+            cs_cli_utilization_warnings("layout", input, lk, lf, vm);
+        }
+    }
+    cs_free(vm), cs_free(q);
+    cs_linkage_destroy(&lk);
+    cs_linkage_file_destroy(&lf);
+}
+
 static void layout_warn(const char *input, const cs_cut_beam *bm)
 {
     if (!bm->self_intersecting) return;
@@ -140,6 +196,7 @@ int cs_cmd_layout(int argc, char **argv)
     const char *input = NULL, *output = NULL, *csv = NULL, *value = NULL, *assembly = NULL, *asmlist = NULL;
     cs_cut_def def = cs_cut_def_default();
     cs_cut_style style = cs_cut_style_default();
+    bool deployed = true;
     cs_cli_args it;
     cs_cli_args_init(&it, "layout", argc, argv);
     int k;
@@ -159,6 +216,7 @@ int cs_cmd_layout(int argc, char **argv)
         case CS_LOPT_HOLE: ok = cs_cli_number("layout", "hole-diameter", value, 0, INFINITY, false, &def.hole_diameter); break;
         case CS_LOPT_WIDEN: ok = cs_cli_number("layout", "widen", value, 0, INFINITY, false, &def.widen); break;
         case CS_LOPT_SQUARE: def.square_ends = true; break;
+        case CS_LOPT_NODEPLOY: deployed = false; break;
         case CS_LOPT_NOJL: def.joint_labels = false; break;
         case CS_LOPT_SCORE: style.score_centerlines = true; break;
         case CS_LOPT_SHEET_W:
@@ -254,6 +312,7 @@ int cs_cmd_layout(int argc, char **argv)
             fprintf(stderr, "layout: sheet %" PRId64 ": %" PRId64 " beams, material use %.1f %% -> %s\n", s + 1, n,
                     100 * l.sheet_area[s] / (l.width * l.height), path);
         }
+        if (deployed) layout_utilization(input, f);
     }
     cs_free(path);
     cs_cut_free(&l);

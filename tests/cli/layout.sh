@@ -69,6 +69,23 @@ run python3 tests/cli/cut_check.py apart 5 "$TMP/boxes-1.svg"
 if [ "$rc" = 1 ] && grep -q "closer than the 5 mm gap\|within the 5 mm margin" "$OUT"; then ok "layout: the nesting check fails on a smaller gap"; else bad "layout: the nesting check fails on a smaller gap"; fi
 check_error "layout: bad packing" 2 "option '--packing': 'tight' is neither shapes nor boxes" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.svg" --packing tight
 
+# utilization of the deployed design (the flat beams are stress-free): PETG's 50 MPa yield stress,
+# then 3 MPa (1.637 times exceeded by the 4.912 MPa of cshell deploy's final state), none, skipped
+python3 -c 'import json,sys; d = json.load(open(sys.argv[1]))
+d["materials"]["acrylic"] = {"name": "PETG"}; json.dump(d, open(sys.argv[2], "w"))
+d["materials"]["acrylic"]["yield_stress"] = 3e6; json.dump(d, open(sys.argv[3], "w"))' examples/designs/ring.json "$TMP/ring_petg.json" "$TMP/ring_weak.json"
+check "layout: utilization of the deployed design" 0 "$TOOL" layout "$TMP/ring_petg.json" -o "$TMP/u.svg"
+grep -q "^layout: $TMP/ring_petg.json: the flat layout is stress-free; deployed to 70.65 deg (as cshell deploy would): max von Mises 4.912 MPa, utilization 0.09823$" "$ERR" \
+    && ! grep -q warning "$ERR" && ok "layout: utilization 0.09823 of PETG" || bad "layout: utilization 0.09823 of PETG"
+check "layout: utilization above 1" 0 "$TOOL" layout "$TMP/ring_weak.json" -o "$TMP/u.svg"
+grep -q "utilization 1.637$" "$ERR" && grep -q "^cshell: warning: $TMP/ring_weak.json: rod [0-9]*: von Mises stress 1.637 times the yield stress" "$ERR" \
+    && ok "layout: utilization warning above 1" || bad "layout: utilization warning above 1"
+check "layout: no yield stress" 0 "$TOOL" layout examples/designs/ring.json -o "$TMP/u.svg"
+grep -q "the flat layout is stress-free; no material gives a yield stress: utilization of the deployed state not evaluated" "$ERR" \
+    && ok "layout: no yield stress: said" || bad "layout: no yield stress: said"
+check "layout --no-deploy" 0 "$TOOL" layout "$TMP/ring_weak.json" -o "$TMP/u.svg" --no-deploy
+! grep -q "utilization\|warning" "$ERR" && ok "layout --no-deploy: no utilization" || bad "layout --no-deploy: no utilization"
+
 # layers, colours and the preview width as configured; centrelines on the score layer
 check "layout: --score, --preview-width, --hairline" 0 "$TOOL" layout examples/designs/ring.json -o "$TMP/score.svg" --score \
     --preview-width 0.5 --hairline 0.01 --colors score=#123456
