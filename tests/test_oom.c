@@ -1034,7 +1034,7 @@ static cs_status run_render_png(void *ctx, cs_error *err)
     };
     cs_render_marker marks[CS_RENDER_MARKER_KINDS];
     for (int k = 0; k < CS_RENDER_MARKER_KINDS; ++k)
-        marks[k] = (cs_render_marker){(cs_render_marker_kind)k, {pts[3 * (k % 4)], pts[3 * (k % 4) + 1], 0}, {0, 0, -1}};
+        marks[k] = (cs_render_marker){(cs_render_marker_kind)k, {pts[3 * (k % 4)], pts[3 * (k % 4) + 1], 0}, {0, 0, -1}, k == CS_RENDER_MARKER_POINT ? "point" : NULL};
     cs_render_scene scene = {"title", "subtitle", 3, lines, CS_RENDER_MARKER_KINDS, marks, "stress (MPa)", 1e6, 0, 0,
                              true};
     cs_render_def def = cs_render_def_default();

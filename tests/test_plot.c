@@ -511,6 +511,33 @@ static void render_three_views_fill_three_panes(void **state)
     assert_int_equal(cs_render_polylines_png(tmp_path("sheet.png"), &sc, &def, &err), CS_ERR_INVALID);
 }
 
+/* A point marker: a ring at the point and its text beside it (the text adds dark pixels, the ring
+ * some around the point), and no legend entry: the picture with a point marker without text
+ * differs from the plain one only by the ring. */
+static void render_point_marker_is_labelled(void **state)
+{
+    (void)state;
+    const double pts[6] = {0, 0, 0, 1, 0, 0};
+    cs_render_polyline pl = {2, pts, NULL, {0.1, 0.7, 0.3}, 0, NULL, 0};
+    cs_render_marker mk = {CS_RENDER_MARKER_POINT, {1, 0, 0}, {0, 0, 0}, "largest displacement 12.5 mm"};
+    cs_render_scene sc = {"point", NULL, 1, &pl, 1, &mk, NULL, 1, 0, 0, false};
+    cs_render_def def = cs_render_def_default();
+    long dark[3] = {0, 0, 0};
+    for (int k = 0; k < 3; ++k) {
+        sc.nmarkers = k < 2, mk.text = k == 0 ? "largest displacement 12.5 mm" : NULL;
+        render_to("point.png", &sc, &def);
+        cairo_surface_t *png = read_png(tmp_path("point.png"), def.width, def.height);
+        for (int y = 0; y < def.height; ++y)
+            for (int x = 0; x < def.width; ++x) {
+                uint32_t p = pixel(png, x, y);
+                dark[k] += ((p >> 16) & 255) < 128 && ((p >> 8) & 255) < 128 && (p & 255) < 128;
+            }
+        cairo_surface_destroy(png);
+    }
+    printf("    dark pixels: labelled point %ld, ring only %ld, none %ld\n", dark[0], dark[1], dark[2]);
+    assert_true(dark[0] > dark[1] + 300);             /* the text */
+    assert_true(dark[1] > dark[2] + 30 && dark[1] < dark[2] + 400); /* a ring, no legend entry */
+}
 
 int test_plot_run(void)
 {
@@ -526,6 +553,7 @@ int test_plot_run(void)
         cmocka_unit_test(render_tube_is_darker_at_its_edges),
         cmocka_unit_test(render_tubes_are_drawn_back_to_front),
         cmocka_unit_test(render_three_views_fill_three_panes),
+        cmocka_unit_test(render_point_marker_is_labelled),
     };
     return cmocka_run_group_tests_name("plot", tests, test_tmpdir_setup, test_tmpdir_teardown);
 }

@@ -578,7 +578,7 @@ static void scenario_picture_is_a_png(void **state)
     (void)state;
     const double pts[9] = {0, 0, 0, 1, 0, 0, 1, 1, 0.5}, vals[3] = {0, 1e6, 2e6};
     cs_render_polyline line = {3, pts, vals, {0, 0, 0}, 0, "line", 0};
-    cs_render_marker mk = {CS_RENDER_MARKER_FORCE, {1, 1, 0.5}, {0, 0, -1}};
+    cs_render_marker mk = {CS_RENDER_MARKER_FORCE, {1, 1, 0.5}, {0, 0, -1}, NULL};
     cs_render_scene sc = {"title", NULL, 1, &line, 1, &mk, "value (MPa)", 1e6, 0, 0, false};
     char path[128];
     test_tmpdir_path("picture.png", path, sizeof path);

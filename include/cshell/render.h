@@ -31,16 +31,18 @@ typedef enum cs_render_marker_kind {
     CS_RENDER_MARKER_PIN = 1,          /* filled triangle */
     CS_RENDER_MARKER_DISPLACEMENT = 2, /* hollow diamond */
     CS_RENDER_MARKER_TWIST = 3,        /* square with a ring */
-    CS_RENDER_MARKER_FORCE = 4         /* arrow along direction, ending at position */
+    CS_RENDER_MARKER_FORCE = 4,        /* arrow along direction, ending at position */
+    CS_RENDER_MARKER_POINT = 5         /* ring around a point named by its text (not in the legend) */
 } cs_render_marker_kind;
 
-#define CS_RENDER_MARKER_KINDS 5
+#define CS_RENDER_MARKER_KINDS 6
 
 /* A marker at a 3D point. */
 typedef struct cs_render_marker {
     cs_render_marker_kind kind;
     double position[3];  /* m */
     double direction[3]; /* force: arrow direction (any length); unused otherwise */
+    const char *text;    /* drawn beside the marker (e.g. "largest displacement 12 mm"); NULL = none */
 } cs_render_marker;
 
 /* A 3D polyline, drawn in one colour or coloured by a per-vertex scalar. */

@@ -1,6 +1,8 @@
 /* cshell — the picture of a solved rod scenario (PNG): rest shapes in grey, ticks along the
  * deformed rods' d1 showing how the sections turn, deformed shapes coloured by von Mises
- * stress, supports and loads marked (docs/formats.md). Drawn by cs_render_polylines_png. */
+ * stress, supports and loads marked, the vertex that moved farthest from its rest position
+ * ringed and labelled with that displacement (mm), a scale bar and the extents (docs/formats.md).
+ * Drawn by cs_render_polylines_png. */
 #ifndef CSHELL_SCENARIO_PICTURE_H
 #define CSHELL_SCENARIO_PICTURE_H
 

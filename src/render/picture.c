@@ -251,7 +251,26 @@ static void draw_symbol(cairo_t *cr, cs_render_marker_kind kind, double x, doubl
         cairo_set_source_rgb(cr, 0.75, 0.05, 0.45);
         draw_arrow(cr, x, y, d, arrow_len);
         break;
+    case CS_RENDER_MARKER_POINT:
+        cairo_new_sub_path(cr);
+        cairo_arc(cr, x, y, m + 3, 0, 2 * CS_PI);
+        cairo_stroke(cr);
+        break;
     }
+}
+
+/* A marker's text beside it, above and to the right (to the left where it would leave rect). */
+static void draw_marker_text(cairo_t *cr, const view *v, const cs_render_marker *mk, const double rect[4])
+{
+    if (!mk->text) return;
+    double p[2];
+    view_pixel(v, mk->position, p);
+    csi_render_font(cr, CS_SUBTITLE_PX, false);
+    double w = csi_render_text_width(cr, mk->text), x = p[0] + CS_MARK + 6, y = p[1] - CS_MARK - 6;
+    if (x + w > rect[2]) x = p[0] - CS_MARK - 6 - w;
+    if (y - CS_SUBTITLE_PX < rect[1]) y = p[1] + CS_MARK + 6 + CS_SUBTITLE_PX;
+    csi_render_rgb(cr, csi_render_ink);
+    csi_render_text(cr, x, y, CS_SUBTITLE_PX, false, mk->text);
 }
 
 static void draw_marker(cairo_t *cr, const view *v, const cs_render_marker *mk)
@@ -324,7 +343,7 @@ static void draw_axes(cairo_t *cr, const view *v, const double rect[4])
 }
 
 static const char *marker_names[CS_RENDER_MARKER_KINDS] = {
-    "clamp", "pin", "prescribed displacement", "twisted clamp", "force"};
+    "clamp", "pin", "prescribed displacement", "twisted clamp", "force", "point"};
 
 /* Legend along the bottom: labelled polylines (each label once), then marker kinds present. */
 static void draw_legend(cairo_t *cr, const cs_render_scene *sc, double x, double y,
@@ -352,7 +371,7 @@ static void draw_legend(cairo_t *cr, const cs_render_scene *sc, double x, double
         csi_render_text(cr, x + 36, y, CS_SUBTITLE_PX, false, pl->label);
         x += 36 + csi_render_text_width(cr, pl->label) + 24;
     }
-    for (int k = 0; k < CS_RENDER_MARKER_KINDS; ++k) {
+    for (int k = 0; k < CS_RENDER_MARKER_POINT; ++k) { /* points are named in place */
         bool present = false;
         for (int64_t i = 0; i < sc->nmarkers && !present; ++i)
             present = (int)sc->markers[i].kind == k;
@@ -550,6 +569,7 @@ static void draw_view(cairo_t *cr, const cs_render_scene *sc, const view *v, con
         if (!is_tube(&sc->polylines[i])) draw_polyline(cr, v, &sc->polylines[i], range);
     draw_tubes(cr, sc, v, range, scratch);
     for (int64_t i = 0; i < sc->nmarkers; ++i) draw_marker(cr, v, &sc->markers[i]);
+    for (int64_t i = 0; i < sc->nmarkers; ++i) draw_marker_text(cr, v, &sc->markers[i], rect);
     draw_axes(cr, v, rect);
     if (sc->dimensions) draw_scale_bar(cr, v, rect);
 }

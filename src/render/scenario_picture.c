@@ -42,6 +42,7 @@ typedef struct scn_scene {
     cs_render_marker *marks;
     double *ticks; /* 6 per tick: both ends */
     char subtitle[200];
+    char tip[64];  /* the largest displacement's label */
 } scn_scene;
 
 /* Largest extent of the rest shapes' bounding box: the tick length is a fraction of it. */
@@ -128,6 +129,30 @@ static int64_t scn_scene_marks(const cs_scenario_def *s, const cs_scenario_resul
     return n;
 }
 
+/* A ring at the vertex that moved farthest from its rest position (the tip of a cantilever),
+ * labelled with that displacement in mm; false when nothing moved. */
+static bool scn_tip_marker(const cs_scenario_def *s, const cs_scenario_result *r, cs_render_marker *m, char *text,
+                           size_t size)
+{
+    double best = 0;
+    const double *at = NULL;
+    for (int64_t i = 0; i < cs_scenario_result_count(r); ++i) {
+        const cs_scenario_rod_result *v = cs_scenario_result_rod(r, i);
+        for (int64_t k = 0; k < v->nv; ++k) {
+            const double *p = v->points + 3 * k, *q = s->rods[i].rest_points + 3 * k;
+            double d = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+            if (d > best) best = d, at = p;
+        }
+    }
+    if (!at) return false;
+    memset(m, 0, sizeof *m);
+    m->kind = CS_RENDER_MARKER_POINT;
+    memcpy(m->position, at, sizeof m->position);
+    snprintf(text, size, "largest displacement %.4g mm", best * 1e3);
+    m->text = text;
+    return true;
+}
+
 static void scn_subtitle(const cs_scenario_def *s, const cs_scenario_result *r, char *out,
                             size_t size)
 {
@@ -169,7 +194,7 @@ cs_status cs_scenario_picture_png(const cs_scenario_def *s, const cs_scenario_re
     scn_scene sc;
     memset(&sc, 0, sizeof sc);
     sc.lines = cs_calloc((size_t)(2 * cs_scenario_result_count(r) + nticks), sizeof *sc.lines);
-    sc.marks = cs_calloc((size_t)(nmarks ? nmarks : 1), sizeof *sc.marks);
+    sc.marks = cs_calloc((size_t)(nmarks + 1), sizeof *sc.marks);
     sc.ticks = cs_malloc(sizeof(double) * 6 * (size_t)nticks);
     if (!sc.lines || !sc.marks || !sc.ticks) {
         scn_scene_free(&sc);
@@ -178,6 +203,8 @@ cs_status cs_scenario_picture_png(const cs_scenario_def *s, const cs_scenario_re
     sc.scene.npolylines = scn_scene_lines(s, r, &sc);
     sc.scene.polylines = sc.lines;
     sc.scene.nmarkers = scn_scene_marks(s, r, sc.marks);
+    if (scn_tip_marker(s, r, &sc.marks[sc.scene.nmarkers], sc.tip, sizeof sc.tip)) ++sc.scene.nmarkers;
+    sc.scene.dimensions = true; /* scale bar and extents, as the deploy pictures */
     sc.scene.markers = sc.marks;
     scn_subtitle(s, r, sc.subtitle, sizeof sc.subtitle);
     sc.scene.title = s->name;
