@@ -76,6 +76,7 @@ cs_status cs_opt_measure_state(cs_linkage *lk, const cs_target *t, const cs_trim
     }
     if (st == CS_OK) st = cs_linkage_von_mises(lk, q, materials, m->vertex_stress, &m->max_von_mises, err);
     m->alpha = q[cs_linkage_average_angle_index(lk)];
+    m->section = materials && cs_linkage_nsegments(lk) > 0 ? materials[0].section : NULL;
     cs_free(joints), cs_free(dev);
     if (st != CS_OK) cs_opt_measure_free(m);
     return st;
@@ -95,14 +96,14 @@ cs_status cs_opt_pictures(cs_linkage *lk, const cs_opt_measure *m, const char *w
     snprintf(title, sizeof title, "%s design, deployed", which);
     snprintf(sub, sizeof sub, "max deviation %.3g %% of the diagonal, rms %.3g %%, average angle %.2f deg",
              100 * m->max_deviation, 100 * m->rms_deviation, m->alpha / CS_DEG);
-    d.title = title, d.subtitle = sub;
+    d.title = title, d.subtitle = sub, d.section = m->section;
     d.scalar_label = "distance to the target (% of the deployed diagonal)";
     d.scalar_unit = 0.01, d.scalar_floor = 1e-4;
     cs_status st = cs_linkage_picture_png(path_dev, lk, m->vertex_deviation, &d, err);
     if (st != CS_OK) return st;
     snprintf(sub, sizeof sub, "elastic energy %.4g J, max von Mises %.4g MPa", m->ev.energy, m->max_von_mises * 1e-6);
     d = cs_linkage_picture_def_default();
-    d.title = title, d.subtitle = sub;
+    d.title = title, d.subtitle = sub, d.section = m->section;
     return cs_linkage_picture_png(path_stress, lk, m->vertex_stress, &d, err);
 }
 

@@ -17,6 +17,8 @@ typedef struct cs_opt_measure {
     double alpha;            /* deployed average opening angle (rad) */
     double *vertex_deviation;/* per rod vertex (cs_linkage_von_mises_count), / l0 */
     double *vertex_stress;   /* per rod vertex (Pa) */
+    const cs_section *section; /* borrowed: the beams' section (the first segment's material), for
+                                  the pictures' tubes; NULL = lines */
 } cs_opt_measure;
 
 /* Measure lk's accepted state against target t (length scale l0); materials: the linkage's. */
@@ -25,7 +27,8 @@ cs_status cs_opt_measure_state(cs_linkage *lk, const cs_target *t, const cs_trim
 /* Free the per-vertex arrays. */
 void cs_opt_measure_free(cs_opt_measure *m);
 
-/* Pictures of a measured state: coloured by deviation (path_dev) and by stress (path_stress). */
+/* Pictures of a measured state: coloured by deviation (path_dev) and by stress (path_stress), the
+ * beams as shaded tubes of the section's width with a scale bar, as cshell deploy draws them. */
 cs_status cs_opt_pictures(cs_linkage *lk, const cs_opt_measure *m, const char *which, const char *path_dev,
                           const char *path_stress, cs_error *err);
 
