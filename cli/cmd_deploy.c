@@ -358,6 +358,29 @@ static cs_status cs_deploy_write(cs_deploy_run *r, const cs_linkage_deployment *
     return st;
 }
 
+/* flat.png: the flat layout from above. Without a saved state it is the start state; a file that
+ * continues from a saved state gets its layout built afresh from its definition (the joints'
+ * flat positions), not the saved 3D state. */
+static cs_status cs_deploy_flat_png(cs_deploy_run *r, const cs_stress_material *mat, cs_error *err)
+{
+    bool saved = cs_linkage_file_has_state(r->file);
+    cs_linkage *flat = saved ? cs_linkage_create(cs_linkage_file_def(r->file), err) : r->lk;
+    double *vm = saved && flat ? cs_malloc(sizeof(double) * (size_t)cs_linkage_von_mises_count(flat)) : r->vm_flat;
+    cs_status st = !flat ? err->status : !vm ? cs_error_set(err, CS_ERR_NOMEM, "out of memory") : CS_OK;
+    double vmax = 0;
+    if (st == CS_OK) st = cs_linkage_von_mises(flat, cs_linkage_state(flat), mat, vm, &vmax, err);
+    char sub[160], name[128], title[192];
+    if (st == CS_OK) {
+        snprintf(sub, sizeof sub, "average opening angle %.2f deg, max von Mises %.4g MPa",
+                 cs_linkage_state(flat)[cs_linkage_average_angle_index(flat)] * 180 / CS_PI, vmax * 1e-6);
+        cs_deploy_name(r, name, sizeof name);
+        snprintf(title, sizeof title, saved ? "%s, flat layout (from above)" : "%s, start state (from above)", name);
+        st = cs_deploy_png(cs_atomic_dir_file(r->out, CS_OUT_FLAT), flat, r->file, vm, true, 1, title, sub, err);
+    }
+    if (saved) cs_free(vm), cs_linkage_destroy(&flat);
+    return st;
+}
+
 static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
 {
     const cs_deploy_args *a = r->a;
@@ -397,13 +420,7 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
         cs_cli_error("%s: %s", a->input, err->message);
         return cs_cli_exit_code(st);
     }
-    char sub[160];
-    snprintf(sub, sizeof sub, "average opening angle %.2f deg, max von Mises %.4g MPa",
-             r->rows[0].alpha_bar * 180 / CS_PI, r->rows[0].max_von_mises * 1e-6);
-    char name[128], title[192];
-    cs_deploy_name(r, name, sizeof name);
-    snprintf(title, sizeof title, "%s, start state (from above)", name);
-    st = cs_deploy_png(cs_atomic_dir_file(r->out, CS_OUT_FLAT), r->lk, r->file, r->vm_flat, true, 1, title, sub, err);
+    st = cs_deploy_flat_png(r, mat, err);
     if (st != CS_OK) {
         cs_cli_error("%s", err->message);
         return cs_cli_exit_code(st);

@@ -58,6 +58,14 @@ assert {e.dxftype() for e in msp} == {"POLYLINE", "CIRCLE"}' "$TMP/$ex.dxf"
     deploy_outputs "design $ex" "$TMP/dd_$ex" "$K"
 done
 
+# deploy continuing from a saved state (the ring's deployed.json): flat.png is the flat layout, the
+# same picture below the title as the design's own flat.png, not the saved 3D state
+check "deploy: continue from a saved state" 0 "$TOOL" deploy "$TMP/dd_ring/deployed.json" --delta 5 --steps 2 -o "$TMP/dd_ring2"
+run python3 tests/cli/png_same.py "$TMP/dd_ring/flat.png" "$TMP/dd_ring2/flat.png" 100
+if [ "$rc" = 0 ]; then ok "deploy: flat.png of a continued deployment is the flat layout"; else bad "deploy: flat.png of a continued deployment"; fi
+run python3 tests/cli/png_same.py "$TMP/dd_ring/flat.png" "$TMP/dd_ring2/deployed.png" 100
+[ "$rc" = 1 ] && ok "deploy: the picture comparison tells states apart" || bad "deploy: the picture comparison tells states apart"
+
 # the boxes packing: the ring needs two sheets (NAME-1.svg, NAME-2.svg), their boxes apart
 check "layout ring --packing boxes" 0 "$TOOL" layout examples/designs/ring.json -o "$TMP/boxes.svg" --sheet 600x400 --packing boxes \
     --gap 3
