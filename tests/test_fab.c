@@ -24,14 +24,23 @@ static cs_cut_source fab_source(const cs_design_file *f)
                            cs_design_file_beam_width(f)};
 }
 
+/* The design file at path (it must load) and its beams as a cut source. */
+static cs_design_file *fab_load(const char *path, cs_cut_source *src)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    cs_design_file *f = cs_design_file_load(path, &err);
+    if (!f) fail_msg("%s: %s", path, err.message);
+    *src = fab_source(f);
+    return f;
+}
+
 /* Layout of example e with def; the design file is returned in *f. */
 static void fab_build(const char *path, const cs_cut_def *def, cs_design_file **f, cs_cut_layout *l)
 {
     cs_error err;
-    cs_error_clear(&err);
-    *f = cs_design_file_load(path, &err);
-    if (!*f) fail_msg("%s: %s", path, err.message);
-    cs_cut_source src = fab_source(*f);
+    cs_cut_source src;
+    *f = fab_load(path, &src);
     if (cs_cut_build(&src, def, l, &err) != CS_OK) fail_msg("%s: %s", path, err.message);
 }
 
@@ -130,10 +139,8 @@ static void fab_packing(void **state)
     }
     /* a bed too small for the ring's beams in any orientation: an error naming the first */
     cs_error err;
-    cs_error_clear(&err);
-    cs_design_file *f = cs_design_file_load(fab_examples[1], &err);
-    assert_non_null(f);
-    cs_cut_source src = fab_source(f);
+    cs_cut_source src;
+    cs_design_file *f = fab_load(fab_examples[1], &src);
     cs_cut_layout l;
     def.sheet_width = 200, def.sheet_height = 200;
     assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_ERR_INVALID);
@@ -282,10 +289,8 @@ static void fab_nesting(void **state)
         cs_design_file_destroy(&f);
     }
     cs_error err;
-    cs_error_clear(&err);
-    cs_design_file *f = cs_design_file_load(fab_examples[1], &err);
-    assert_non_null(f);
-    cs_cut_source src = fab_source(f);
+    cs_cut_source src;
+    cs_design_file *f = fab_load(fab_examples[1], &src);
     cs_cut_layout l;
     cs_cut_def def = cs_cut_def_default();
     /* the 287 x 57 mm ring beams fit a 260 x 260 mm bed only turned, and then nest two or more a sheet */
