@@ -116,6 +116,7 @@ static void design_format_outlines_closed_simple(void **state)
             assert_non_null(f);
             cs_cut_def def = cs_cut_def_default();
             def.widen = 2, def.hole_diameter = 3.5, def.square_ends = square;
+            def.packing = CS_CUT_PACK_BOXES; /* boxes apart, below (the nesting: test_fab.c) */
             cs_cut_layout l;
             cs_cut_source src = cut_source(f);
             assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_OK);
