@@ -319,7 +319,7 @@ static void scenario_valid_scenario_loads(void **state)
     (void)state;
     const char *text =
         "{'format': 'cshell.scenario/1', 'description': 'two rods',"
-        " 'materials': {'steel': {'E': 2e11, 'nu': 0.25, 'density': 7850},"
+        " 'materials': {'steel': {'E': 2e11, 'nu': 0.25, 'density': 7850, 'yield_stress': 3.5e8},"
         "               'wood': {'E': 1e10, 'G': 6e8}},"
         " 'sections': {'strip': {'type': 'rectangle', 'width': 0.02, 'height': 0.002}},"
         " 'solver': {'max_iterations': 7, 'tolerance': 1e-9, 'abs_tolerance': 1e-11},"
@@ -346,6 +346,7 @@ static void scenario_valid_scenario_loads(void **state)
     const cs_scenario_rod *beam = cs_scenario_rod_at(s, 0);
     assert_string_equal(beam->name, "beam");
     assert_string_equal(beam->material, "steel");
+    assert_true(beam->yield_stress == 3.5e8);
     assert_string_equal(beam->sections[39], "strip");
     assert_int_equal(beam->nv, 41);
     assert_int_equal(beam->nsupports, 3);
@@ -369,6 +370,7 @@ static void scenario_valid_scenario_loads(void **state)
 
     const cs_scenario_rod *arc = cs_scenario_rod_at(s, 1);
     assert_int_equal(arc->nv, 11);
+    assert_true(arc->yield_stress == 0); /* none given */
     const double *p = arc->rest_points;
     assert_true(fabs(p[0] - 3) < 1e-15 && fabs(p[1] - 2) < 1e-15 && fabs(p[2] - 3) < 1e-15);
     assert_true(fabs(p[30] - 1) < 1e-12 && fabs(p[31] - 4) < 1e-12);
@@ -654,7 +656,7 @@ static void scenario_picture_is_a_png(void **state)
     (void)state;
     const double pts[9] = {0, 0, 0, 1, 0, 0, 1, 1, 0.5}, vals[3] = {0, 1e6, 2e6};
     cs_render_polyline line = {3, pts, vals, {0, 0, 0}, 0, "line", 0};
-    cs_render_marker mk = {CS_RENDER_MARKER_FORCE, {1, 1, 0.5}, {0, 0, -1}};
+    cs_render_marker mk = {CS_RENDER_MARKER_FORCE, {1, 1, 0.5}, {0, 0, -1}, NULL};
     cs_render_scene sc = {"title", NULL, 1, &line, 1, &mk, "value (MPa)", 1e6, 0, 0, false};
     char path[128];
     test_tmpdir_path("picture.png", path, sizeof path);

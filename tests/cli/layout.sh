@@ -17,14 +17,17 @@ grep -q '^  layout' "$OUT" && ok "--help lists layout" || bad "--help lists layo
 CUTCHECK="python3 tests/cli/cut_check.py"
 for ex in curved_lattice ring rhombic; do
     design=examples/designs/$ex.json
-    # a 600 x 400 mm bed; the ring needs two sheets (NAME-1.svg, NAME-2.svg)
+    # a 600 x 400 mm bed: the ring's beams nest on one sheet (two as boxes, below)
     check "layout $ex (SVG on 600x400 sheets, CSV, assembly)" 0 "$TOOL" layout "$design" -o "$TMP/$ex.svg" --csv "$TMP/$ex.csv" \
         --widen 2 --hole-diameter 3.5 --sheet 600x400 --colors cut=#00ff00,engrave=#FF00FF \
         --assembly "$TMP/${ex}_assembly.svg" --assembly-list "$TMP/${ex}_assembly.csv"
     grep -q '^layout: .* beams' "$ERR" || bad "$ex: summary line on stderr"
     nsheets=$(grep -c '^layout: sheet [0-9]*: .* beams, material use .* %' "$ERR")
     if [ "$nsheets" = 1 ]; then sheets=$TMP/$ex.svg; else sheets=$(seq -f "$TMP/$ex-%g.svg" 1 "$nsheets"); fi
-    [ "$ex" != ring ] || [ "$nsheets" = 2 ] || bad "ring: 2 sheets of 600 x 400 mm ($nsheets)"
+    [ "$ex" != ring ] || [ "$nsheets" = 1 ] || bad "ring: 1 nested sheet of 600 x 400 mm ($nsheets)"
+    # shellcheck disable=SC2086
+    run python3 tests/cli/cut_check.py apart 5 $sheets
+    if [ "$rc" = 0 ]; then ok "$ex: nested outlines at least the 5 mm gap apart and from the edges (re-read SVG)"; else bad "$ex: nested outlines apart"; fi
     # shellcheck disable=SC2086
     run $CUTCHECK svg "$design" "$TMP/$ex.csv" 600 400 '#00ff00' '#ff00ff' $sheets
     if [ "$rc" = 0 ]; then ok "$ex: SVG sheets: joint IDs on two beams each, names, no text, within the bed, colours, CSV boxes"; else bad "$ex: SVG sheets"; fi
@@ -54,6 +57,42 @@ assert {e.dxftype() for e in msp} == {"POLYLINE", "CIRCLE"}' "$TMP/$ex.dxf"
     [ "$(grep -c '^deploy: step ' "$ERR")" = "$K" ] || bad "$ex: $K progress lines"
     deploy_outputs "design $ex" "$TMP/dd_$ex" "$K"
 done
+
+# deploy continuing from a saved state (the ring's deployed.json): flat.png is the flat layout, the
+# same picture below the title as the design's own flat.png, not the saved 3D state
+check "deploy: continue from a saved state" 0 "$TOOL" deploy "$TMP/dd_ring/deployed.json" --delta 5 --steps 2 -o "$TMP/dd_ring2"
+run python3 tests/cli/png_same.py "$TMP/dd_ring/flat.png" "$TMP/dd_ring2/flat.png" 100
+if [ "$rc" = 0 ]; then ok "deploy: flat.png of a continued deployment is the flat layout"; else bad "deploy: flat.png of a continued deployment"; fi
+run python3 tests/cli/png_same.py "$TMP/dd_ring/flat.png" "$TMP/dd_ring2/deployed.png" 100
+[ "$rc" = 1 ] && ok "deploy: the picture comparison tells states apart" || bad "deploy: the picture comparison tells states apart"
+
+# the boxes packing: the ring needs two sheets (NAME-1.svg, NAME-2.svg), their boxes apart
+check "layout ring --packing boxes" 0 "$TOOL" layout examples/designs/ring.json -o "$TMP/boxes.svg" --sheet 600x400 --packing boxes \
+    --gap 3
+[ "$(grep -c '^layout: sheet [0-9]*: .* beams, material use .* %' "$ERR")" = 2 ] && [ -f "$TMP/boxes-2.svg" ] \
+    && ok "layout: ring boxes on 2 sheets" || bad "layout: ring boxes on 2 sheets"
+run python3 tests/cli/cut_check.py apart 3 "$TMP/boxes-1.svg" "$TMP/boxes-2.svg"
+if [ "$rc" = 0 ]; then ok "layout: boxes apart"; else bad "layout: boxes apart"; fi
+run python3 tests/cli/cut_check.py apart 5 "$TMP/boxes-1.svg"
+if [ "$rc" = 1 ] && grep -q "closer than the 5 mm gap\|within the 5 mm margin" "$OUT"; then ok "layout: the nesting check fails on a smaller gap"; else bad "layout: the nesting check fails on a smaller gap"; fi
+check_error "layout: bad packing" 2 "option '--packing': 'tight' is neither shapes nor boxes" "$TOOL" layout examples/designs/ring.json -o "$TMP/x.svg" --packing tight
+
+# utilization of the deployed design (the flat beams are stress-free): PETG's 50 MPa yield stress,
+# then 3 MPa (1.637 times exceeded by the 4.912 MPa of cshell deploy's final state), none, skipped
+python3 -c 'import json,sys; d = json.load(open(sys.argv[1]))
+d["materials"]["acrylic"] = {"name": "PETG"}; json.dump(d, open(sys.argv[2], "w"))
+d["materials"]["acrylic"]["yield_stress"] = 3e6; json.dump(d, open(sys.argv[3], "w"))' examples/designs/ring.json "$TMP/ring_petg.json" "$TMP/ring_weak.json"
+check "layout: utilization of the deployed design" 0 "$TOOL" layout "$TMP/ring_petg.json" -o "$TMP/u.svg"
+grep -q "^layout: $TMP/ring_petg.json: the flat layout is stress-free; deployed to 70.65 deg (as cshell deploy would): max von Mises 4.912 MPa, utilization 0.09823$" "$ERR" \
+    && ! grep -q warning "$ERR" && ok "layout: utilization 0.09823 of PETG" || bad "layout: utilization 0.09823 of PETG"
+check "layout: utilization above 1" 0 "$TOOL" layout "$TMP/ring_weak.json" -o "$TMP/u.svg"
+grep -q "utilization 1.637$" "$ERR" && grep -q "^cshell: warning: $TMP/ring_weak.json: rod [0-9]*: von Mises stress 1.637 times the yield stress" "$ERR" \
+    && ok "layout: utilization warning above 1" || bad "layout: utilization warning above 1"
+check "layout: no yield stress" 0 "$TOOL" layout examples/designs/ring.json -o "$TMP/u.svg"
+grep -q "the flat layout is stress-free; no material gives a yield stress: utilization of the deployed state not evaluated" "$ERR" \
+    && ok "layout: no yield stress: said" || bad "layout: no yield stress: said"
+check "layout --no-deploy" 0 "$TOOL" layout "$TMP/ring_weak.json" -o "$TMP/u.svg" --no-deploy
+! grep -q "utilization\|warning" "$ERR" && ok "layout --no-deploy: no utilization" || bad "layout --no-deploy: no utilization"
 
 # layers, colours and the preview width as configured; centrelines on the score layer
 check "layout: --score, --preview-width, --hairline" 0 "$TOOL" layout examples/designs/ring.json -o "$TMP/score.svg" --score \
