@@ -1,12 +1,14 @@
 /* `cshell deploy`: load a linkage (cshell.linkage/1 or an OBJ line graph with an ElasticRods
- * cross-section), deploy it by continuation in the average opening angle and write the
- * deployed linkage with its state, the per-step table, swept solids and pictures (docs/cli.md). */
+ * cross-section), deploy it by continuation in the average opening angle or by shortening its
+ * cables, and write the deployed linkage with its state, the per-step table, swept solids and
+ * pictures (docs/cli.md). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 
+#include "cshell/cables_format.h"
 #include "cshell/deploy.h"
 #include "cshell/deployed_export.h"
 #include "cshell/design_format.h"
@@ -32,6 +34,10 @@ static const char cs_deploy_help[] =
     "      --angle DEG     target average opening angle, in (0, 180)\n"
     "      --delta DEG     change of the average opening angle (either one; default: the\n"
     "                      file's deployment settings)\n"
+    "      --shorten F     deploy by the cables instead: shorten every cable's rest length by\n"
+    "                      the fraction F in (0, 1), the average angle free (thesis 6.1; default:\n"
+    "                      the file's deployment shortening when no angle is given)\n"
+    "      --cables FILE   the cables (cshell.cables/1), replacing the linkage file's own\n"
     "      --steps K       output states: the equilibria at K evenly spaced angles, one\n"
     "                      progress line and CSV row each (default: the file's, else 40)\n"
     "      --stepping fixed|adaptive\n"
@@ -64,13 +70,15 @@ static const char cs_deploy_help[] =
     "OUTDIR is replaced as a whole (built beside it, swapped in at the end): it holds the\n"
     "complete previous outputs or the complete new ones, never a mix; other files in it are kept.\n\n"
     "exit codes: 0 success, 1 the final state is not stable (outputs written), 2 usage\n"
-    "error, 3 invalid input (also a target angle outside (0, 180)), 4 file not readable or\n"
+    "error, 3 invalid input (also a target angle outside (0, 180), --shorten without cables),\n"
+    "4 file not readable or\n"
     "writable, 5 a step did not converge (outputs written for the last converged step),\n"
     "6 internal error.\n";
 
 typedef struct cs_deploy_args {
-    const char *input, *outdir, *section;
+    const char *input, *outdir, *section, *cables;
     double angle, delta; /* degrees, NAN when not given */
+    double shorten;      /* cable actuation: the target shortening, NAN when not given */
     int steps;           /* 0 = the file's */
     int direction;       /* +1 up, -1 down, 0 the file's perturbation */
     bool verbose;
@@ -84,7 +92,7 @@ typedef struct cs_deploy_args {
 
 enum { CS_OPT_OUTPUT, CS_OPT_ANGLE, CS_OPT_DELTA, CS_OPT_STEPS, CS_OPT_UP, CS_OPT_DOWN, CS_OPT_SECTION,
        CS_OPT_VERBOSE, CS_OPT_REST, CS_OPT_NO_REST_SOLVE, CS_OPT_STACKING, CS_OPT_BRANCHING, CS_OPT_VIEWS,
-       CS_OPT_STEPPING, CS_OPT_HELP };
+       CS_OPT_STEPPING, CS_OPT_SHORTEN, CS_OPT_CABLES, CS_OPT_HELP };
 
 static const cs_cli_option cs_deploy_options[] = {
     [CS_OPT_OUTPUT] = {"output", 'o', true},   [CS_OPT_ANGLE] = {"angle", 0, true},
@@ -94,6 +102,7 @@ static const cs_cli_option cs_deploy_options[] = {
     [CS_OPT_REST] = {"rest", 0, true},         [CS_OPT_NO_REST_SOLVE] = {"no-rest-length-solve", 0, false},
     [CS_OPT_STACKING] = {"stacking", 0, true}, [CS_OPT_BRANCHING] = {"branching", 0, true},
     [CS_OPT_VIEWS] = {"views", 0, true},       [CS_OPT_STEPPING] = {"stepping", 0, true},
+    [CS_OPT_SHORTEN] = {"shorten", 0, true},   [CS_OPT_CABLES] = {"cables", 0, true},
     [CS_OPT_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
@@ -135,6 +144,8 @@ static bool cs_deploy_option(int k, const char *value, cs_deploy_args *a)
         a->views = a->views ? 3 : 1;
         return true;
     case CS_OPT_STEPPING: return cs_deploy_choice("stepping", value, "adaptive", "fixed", &a->stepping);
+    case CS_OPT_SHORTEN: return cs_cli_number("deploy", "shorten", value, 0, 1, true, &a->shorten);
+    case CS_OPT_CABLES: a->cables = value; return true;
     }
     return false;
 }
@@ -162,6 +173,8 @@ static int cs_deploy_parse(int argc, char **argv, cs_deploy_args *a)
     if (!a->input) return cs_cli_usage_error("deploy", "missing the linkage or design file");
     if (!a->outdir) return cs_cli_usage_error("deploy", "missing the output directory (-o DIR)");
     if (!isnan(a->angle) && !isnan(a->delta)) return cs_cli_usage_error("deploy", "give at most one of '--angle' and '--delta'");
+    if (!isnan(a->shorten) && (!isnan(a->angle) || !isnan(a->delta)))
+        return cs_cli_usage_error("deploy", "'--shorten' deploys by the cables: give no '--angle' or '--delta' with it");
     bool obj = cs_cli_ends_with(a->input, ".obj");
     if (obj && !a->section)
         return cs_cli_usage_error("deploy", "an OBJ linkage needs its cross-section (--section FILE.json)");
@@ -177,10 +190,50 @@ static int cs_deploy_parse(int argc, char **argv, cs_deploy_args *a)
 /* ---------------------------------------------------------------------------------- */
 /* Progress */
 
+/* The cables per row of deployment.csv (row 0 the start state), read from the linkage at each
+ * step's state. */
+typedef struct cs_deploy_cables {
+    int64_t n;                /* cables (0: none, the arrays unused) */
+    double *s, *force;        /* K + 1 each: shortening s and ∂E/∂s (J) */
+    double *tension;          /* (K + 1) x n (N) */
+} cs_deploy_cables;
+
+/* Row k of c from the linkage's accepted state. */
+static void cs_deploy_cables_row(const cs_linkage *lk, cs_deploy_cables *c, int k)
+{
+    if (c->n == 0) return;
+    const double *q = cs_linkage_state(lk);
+    c->s[k] = cs_linkage_cable_shortening(lk);
+    c->force[k] = cs_linkage_cable_shortening_force(lk, q);
+    cs_linkage_cable_tensions(lk, q, c->tension + (size_t)k * (size_t)c->n);
+}
+
+/* The largest tension of row k. */
+static double cs_deploy_cables_max(const cs_deploy_cables *c, int k)
+{
+    double m = 0;
+    for (int64_t i = 0; i < c->n; ++i) m = fmax(m, c->tension[(size_t)k * (size_t)c->n + (size_t)i]);
+    return m;
+}
+
+/* What the progress callback needs: the progress line, and the cables' rows. */
+typedef struct cs_deploy_watch {
+    cs_cli_progress prog;
+    cs_linkage *lk;
+    cs_deploy_cables *cables;
+} cs_deploy_watch;
+
 static bool cs_deploy_progress_line(void *ctx, int step, int nsteps, const cs_deploy_step *rec)
 {
-    cs_cli_progress *prog = ctx;
+    cs_deploy_watch *w = ctx;
+    cs_cli_progress *prog = &w->prog;
     cs_cli_progress_clear(prog);
+    /* the linkage is at the step's state (cshell/deploy.h) */
+    cs_deploy_cables_row(w->lk, w->cables, step + 1);
+    char cables[160] = "";
+    if (w->cables->n > 0)
+        snprintf(cables, sizeof cables, ", cables shortened %.4g%%, max tension %.6g N", 100 * w->cables->s[step + 1],
+                 cs_deploy_cables_max(w->cables, step + 1));
     char branch[160] = "";
     if (rec->branch)
         snprintf(branch, sizeof branch, " (branch switch %s, lowest eigenvalue %.4g)", rec->branch > 0 ? "up" : "down",
@@ -194,10 +247,10 @@ static bool cs_deploy_progress_line(void *ctx, int step, int nsteps, const cs_de
         snprintf(limit, sizeof limit, " (fold ahead at %.4f deg: lowest eigenvalue %.4g)", rec->fold_angle / CS_DEG,
                  rec->lowest_eigenvalue);
     fprintf(stderr,
-            "deploy: step %d/%d: angle %.4f deg, energy %.10g J, torque %.6g N m, max von Mises %.4g MPa, "
+            "deploy: step %d/%d: angle %.4f deg, energy %.10g J, torque %.6g N m%s, max von Mises %.4g MPa, "
             "%d iterations in %d solver steps, %s%s%s%s\n",
-            step + 1, nsteps, rec->alpha_bar * 180 / CS_PI, rec->energy, rec->torque, rec->max_von_mises * 1e-6,
-            rec->iterations, rec->substeps,
+            step + 1, nsteps, rec->alpha_bar * 180 / CS_PI, rec->energy, rec->torque, cables,
+            rec->max_von_mises * 1e-6, rec->iterations, rec->substeps,
             rec->status != CS_OK ? cs_status_name(rec->status) : rec->stable ? "stable" : "not stable",
             rec->escaped ? " (escaped a saddle)" : "", branch, limit);
     if (step + 1 < nsteps) cs_cli_progress_prefix(prog, "deploy: step %d/%d", step + 2, nsteps);
@@ -214,66 +267,93 @@ static const char *const cs_deploy_outputs[CS_OUT_COUNT + 1] = {
     "deployed.json", "deployment.csv", "deployed.obj", "deployed.ply", "deployed.dxf", "deployed.glb", "joints.csv",
     "flat.png", "deployed.png", "deployment.png", NULL};
 
-static cs_status cs_deploy_csv(const char *path, const cs_deploy_step *rows, int nrows, cs_error *err)
+/* deployment.csv; with cables, their shortening, its generalized force ∂E/∂s and every cable's
+ * tension (nc per row of tension) follow the columns of a deployment without. */
+static cs_status cs_deploy_csv(const char *path, const cs_deploy_step *rows, int nrows, const cs_deploy_cables *c,
+                               cs_error *err)
 {
+    const int64_t nc = c->n;
     cs_atomic_file *f = cs_atomic_open(path, err);
     if (!f) return err->status;
     cs_atomic_printf(f, err, "step,angle_deg,energy,stretch,bend,twist,torque,max_von_mises,iterations,stable,"
-                     "solver_steps,limit_point,energy_released,lowest_eigenvalue,fold_angle_deg\n");
+                     "solver_steps,limit_point,energy_released,lowest_eigenvalue,fold_angle_deg");
+    if (nc > 0) cs_atomic_printf(f, err, ",shortening,shortening_force");
+    for (int64_t i = 0; i < nc; ++i) cs_atomic_printf(f, err, ",tension_%lld", (long long)i);
+    cs_atomic_printf(f, err, "\n");
     for (int k = 0; k < nrows; ++k) {
         const cs_deploy_step *r = &rows[k];
         const char *yes_no = k == 0 ? "" : r->limit_point ? "true" : "false";
         char lam[32] = "", fold[32] = ""; /* empty where there is no estimate or no fold ahead */
         if (isfinite(r->lowest_eigenvalue)) snprintf(lam, sizeof lam, "%.10g", r->lowest_eigenvalue);
         if (isfinite(r->fold_angle)) snprintf(fold, sizeof fold, "%.10g", r->fold_angle * 180 / CS_PI);
-        cs_atomic_printf(f, err, "%d,%.10g,%.12g,%.12g,%.12g,%.12g,%.12g,%.10g,%d,%s,%d,%s,%.12g,%s,%s\n", k,
+        cs_atomic_printf(f, err, "%d,%.10g,%.12g,%.12g,%.12g,%.12g,%.12g,%.10g,%d,%s,%d,%s,%.12g,%s,%s", k,
                          r->alpha_bar * 180 / CS_PI, r->energy, r->terms.stretch, r->terms.bend, r->terms.twist,
                          r->torque, r->max_von_mises, r->iterations, k == 0 ? "" : r->stable ? "true" : "false",
                          r->substeps, yes_no, r->energy_released, lam, fold);
+        if (nc > 0) cs_atomic_printf(f, err, ",%.12g,%.12g", c->s[k], c->force[k]);
+        for (int64_t i = 0; i < nc; ++i) cs_atomic_printf(f, err, ",%.12g", c->tension[k * nc + i]);
+        cs_atomic_printf(f, err, "\n");
     }
     return cs_atomic_commit(&f, err);
 }
 
 /* deployment.png: energy, torque and max von Mises stress against the opening angle (the rows of
  * deployment.csv), one panel each; steps that end unstable and steps that switched branches at a
- * critical point are ringed (two points-only series per panel). */
+ * critical point are ringed (two points-only series per panel). Deployed by cables (nc tensions per
+ * row of tension): the average angle, the energy and every cable's tension against the shortening. */
 static cs_status cs_deploy_curves(const char *path, const char *name, const cs_deploy_step *rows, int nrows,
-                                  cs_error *err)
+                                  bool cables, const cs_deploy_cables *cab, cs_error *err)
 {
-    double *v = cs_malloc(sizeof(double) * 6 * (size_t)nrows);
+    const int64_t nc = cab->n, ncurves = cables ? nc : 0; /* the tension panel's series, one per cable */
+    double *v = cs_malloc(sizeof(double) * (size_t)(6 + ncurves) * (size_t)nrows);
     if (!v) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     double *x = v, *y[3] = {v + nrows, v + 2 * nrows, v + 3 * nrows}, *unstable = v + 4 * nrows, *branch = v + 5 * nrows;
+    double *ty = v + 6 * nrows;
     for (int k = 0; k < nrows; ++k) {
         const cs_deploy_step *r = &rows[k];
-        x[k] = r->alpha_bar / CS_DEG, y[0][k] = r->energy, y[1][k] = r->torque, y[2][k] = r->max_von_mises * 1e-6;
+        x[k] = cables ? 100 * cab->s[k] : r->alpha_bar / CS_DEG;
+        y[0][k] = cables ? r->alpha_bar / CS_DEG : r->energy;
+        y[1][k] = cables ? r->energy : r->torque;
+        y[2][k] = r->max_von_mises * 1e-6;
         unstable[k] = k > 0 && !r->stable ? 1 : NAN; /* step 0 is the start: no stability verdict */
         branch[k] = r->branch != 0 ? 1 : NAN;
+        for (int64_t c = 0; c < ncurves; ++c) ty[c * nrows + k] = cab->tension[k * nc + c];
     }
-    static const char *const ylabels[3] = {"energy (J)", "torque (N m)", "max von Mises (MPa)"};
+    static const char *const ylabels[2][3] = {{"energy (J)", "torque (N m)", "max von Mises (MPa)"},
+                                              {"average opening angle (deg)", "energy (J)", "cable tension (N)"}};
     static const double line[3] = {0.1, 0.35, 0.7}, red[3] = {0.85, 0.1, 0.1}, violet[3] = {0.55, 0.2, 0.75};
-    cs_plot_series s[3][3];
+    cs_plot_series s[2][3], *ts = cs_malloc(sizeof *ts * (size_t)(ncurves > 0 ? ncurves : 1));
+    char (*labels)[32] = cs_malloc(sizeof *labels * (size_t)(ncurves > 0 ? ncurves : 1));
     double *fy = cs_malloc(sizeof(double) * 6 * (size_t)nrows);
-    if (!fy) {
-        cs_free(v);
+    if (!fy || !ts || !labels) {
+        cs_free(v), cs_free(fy), cs_free(ts), cs_free(labels);
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     }
     cs_plot_panel panels[3];
     char title[160];
-    snprintf(title, sizeof title, "deployment of %s", name);
+    snprintf(title, sizeof title, "deployment of %s%s", name, cables ? " by its cables" : "");
     for (int p = 0; p < 3; ++p) {
-        double *fu = fy + 2 * p * nrows, *fb = fu + nrows;
-        for (int k = 0; k < nrows; ++k) fu[k] = unstable[k] * y[p][k], fb[k] = branch[k] * y[p][k];
-        s[p][0] = (cs_plot_series){NULL, nrows, x, y[p], {line[0], line[1], line[2]}, false};
-        s[p][1] = (cs_plot_series){p == 0 ? "not stable" : NULL, nrows, x, fu, {red[0], red[1], red[2]}, true};
-        s[p][2] = (cs_plot_series){p == 0 ? "branch switch" : NULL, nrows, x, fb, {violet[0], violet[1], violet[2]},
-                                   true};
-        panels[p] = (cs_plot_panel){s[p], 3, cs_plot_def_default()};
+        if (p == 2 && cables) { /* the cables' tensions (automatic palette) */
+            for (int64_t c = 0; c < ncurves; ++c) {
+                snprintf(labels[c], sizeof labels[c], "cable %lld", (long long)c);
+                ts[c] = (cs_plot_series){labels[c], nrows, x, ty + c * nrows, {-1, -1, -1}, false};
+            }
+            panels[p] = (cs_plot_panel){ts, (int)ncurves, cs_plot_def_default()};
+        } else {
+            double *fu = fy + 2 * p * nrows, *fb = fu + nrows;
+            for (int k = 0; k < nrows; ++k) fu[k] = unstable[k] * y[p][k], fb[k] = branch[k] * y[p][k];
+            s[p][0] = (cs_plot_series){NULL, nrows, x, y[p], {line[0], line[1], line[2]}, false};
+            s[p][1] = (cs_plot_series){p == 0 ? "not stable" : NULL, nrows, x, fu, {red[0], red[1], red[2]}, true};
+            s[p][2] = (cs_plot_series){p == 0 ? "branch switch" : NULL, nrows, x, fb, {violet[0], violet[1], violet[2]},
+                                       true};
+            panels[p] = (cs_plot_panel){s[p], 3, cs_plot_def_default()};
+        }
         panels[p].def.title = p == 0 ? title : NULL;
-        panels[p].def.ylabel = ylabels[p];
-        panels[p].def.xlabel = p == 2 ? "average opening angle (deg)" : NULL;
+        panels[p].def.ylabel = ylabels[cables][p];
+        panels[p].def.xlabel = p < 2 ? NULL : cables ? "cable shortening (% of the rest length)" : "average opening angle (deg)";
     }
     cs_status st = cs_plot_panels_png(path, panels, 3, 900, 960, err);
-    cs_free(fy), cs_free(v);
+    cs_free(fy), cs_free(v), cs_free(ts), cs_free(labels);
     return st;
 }
 
@@ -292,13 +372,14 @@ static cs_status cs_deploy_png(const char *path, cs_linkage *lk, const cs_linkag
 
 /* Start-state record (step 0 of the table). */
 static cs_status cs_deploy_start_record(cs_linkage *lk, const cs_stress_material *mat, cs_deploy_step *r,
-                                        cs_error *err)
+                                        cs_deploy_cables *cables, cs_error *err)
 {
     const double *q = cs_linkage_state(lk);
     memset(r, 0, sizeof *r);
     r->critical_eigenvalue = r->other_energy = r->lowest_eigenvalue = r->fold_angle = NAN;
     r->alpha_bar = q[cs_linkage_average_angle_index(lk)];
     r->energy = cs_linkage_energy(lk, q, &r->terms);
+    cs_deploy_cables_row(lk, cables, 0);
     cs_status st = cs_linkage_torque(lk, q, &r->torque, err);
     if (st == CS_OK) st = cs_linkage_von_mises(lk, q, mat, NULL, &r->max_von_mises, err);
     return st;
@@ -312,6 +393,8 @@ typedef struct cs_deploy_run {
     double *vm_flat, *vm;
     cs_deploy_step *rows; /* K + 1 */
     int nrows;
+    bool by_cables;       /* deployed by its cables */
+    cs_deploy_cables cables;
 } cs_deploy_run;
 
 /* The design's name for titles: the file's "name", else the input's file name without its extension. */
@@ -334,7 +417,8 @@ static cs_status cs_deploy_write(cs_deploy_run *r, const cs_linkage_deployment *
     const double *q = cs_linkage_state(lk);
     cs_status st = cs_linkage_von_mises(lk, q, cs_linkage_file_stress(r->file), r->vm, NULL, err);
     if (st == CS_OK) st = cs_linkage_file_write(r->file, lk, dep, cs_atomic_dir_file(r->out, CS_OUT_JSON), err);
-    if (st == CS_OK) st = cs_deploy_csv(cs_atomic_dir_file(r->out, CS_OUT_CSV), r->rows, r->nrows, err);
+    if (st == CS_OK)
+        st = cs_deploy_csv(cs_atomic_dir_file(r->out, CS_OUT_CSV), r->rows, r->nrows, &r->cables, err);
     const cs_section *sec = cs_linkage_file_section(r->file);
     if (st == CS_OK)
         st = cs_deployed_export(lk, sec, r->vm, cs_atomic_dir_file(r->out, CS_OUT_OBJ),
@@ -343,11 +427,15 @@ static cs_status cs_deploy_write(cs_deploy_run *r, const cs_linkage_deployment *
     if (st == CS_OK) st = cs_export_linkage_mesh(cs_atomic_dir_file(r->out, CS_OUT_PLY), lk, NULL, sec, r->vm, err);
     char name[128];
     cs_deploy_name(r, name, sizeof name);
-    if (st == CS_OK) st = cs_deploy_curves(cs_atomic_dir_file(r->out, CS_OUT_CURVES), name, r->rows, r->nrows, err);
+    if (st == CS_OK)
+        st = cs_deploy_curves(cs_atomic_dir_file(r->out, CS_OUT_CURVES), name, r->rows, r->nrows, r->by_cables,
+                              &r->cables, err);
     char sub[160];
     const cs_deploy_step *last = &r->rows[r->nrows - 1];
-    snprintf(sub, sizeof sub, "average opening angle %.2f deg, max von Mises %.4g MPa", last->alpha_bar * 180 / CS_PI,
-             last->max_von_mises * 1e-6);
+    int at = snprintf(sub, sizeof sub, "average opening angle %.2f deg, max von Mises %.4g MPa",
+                      last->alpha_bar * 180 / CS_PI, last->max_von_mises * 1e-6);
+    if (r->cables.n > 0 && at > 0 && (size_t)at < sizeof sub)
+        snprintf(sub + at, sizeof sub - (size_t)at, ", max cable tension %.4g N", cs_deploy_cables_max(&r->cables, r->nrows - 1));
     char title[192];
     snprintf(title, sizeof title, "%s, deployed", name);
     if (st == CS_OK)
@@ -366,12 +454,23 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     if (!isnan(a->delta)) dep.delta = a->delta * CS_PI / 180, dep.angle = NAN;
     if (a->steps > 0) dep.steps = a->steps;
     dep.perturbation = cs_linkage_file_perturbation(r->file, a->direction);
+    /* by the cables: --shorten, else the file's shortening when no angle is asked for */
+    double shorten = a->shorten;
+    if (isnan(shorten) && isnan(a->angle) && isnan(a->delta) && cs_linkage_file_shortening(r->file) > 0)
+        shorten = cs_linkage_file_shortening(r->file);
+    const bool cables = r->by_cables = !isnan(shorten);
+    r->cables.n = cs_linkage_ncables(r->lk);
+    if (cables && r->cables.n == 0) {
+        cs_cli_error("deploy: option '--shorten': %s has no cables (give them with --cables FILE.json)", a->input);
+        return CS_EXIT_INPUT;
+    }
+    if (cables) dep.angle = NAN, dep.delta = 0; /* not used; the average angle is free */
     if (isnan(dep.angle) && isnan(dep.delta))
         return cs_cli_usage_error("deploy", "missing the target: '--angle DEG' or '--delta DEG' (the file has no "
                                             "deployment angle)");
     double start = cs_linkage_state(r->lk)[cs_linkage_average_angle_index(r->lk)];
     double target = isnan(dep.angle) ? start + dep.delta : dep.angle;
-    if (!(target > 0 && target < CS_PI)) {
+    if (!cables && !(target > 0 && target < CS_PI)) {
         if (!isnan(a->delta))
             cs_cli_error("deploy: option '--delta': %g degrees from %.4g takes the average angle to %.4g, outside (0, "
                          "180) degrees", a->delta, start * 180 / CS_PI, target * 180 / CS_PI);
@@ -385,12 +484,16 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     r->rows = cs_calloc((size_t)K + 1, sizeof *r->rows);
     r->vm_flat = cs_malloc(sizeof(double) * (size_t)nvm);
     r->vm = cs_malloc(sizeof(double) * (size_t)nvm);
-    if (!r->rows || !r->vm_flat || !r->vm) {
+    size_t nc = (size_t)(r->cables.n > 0 ? r->cables.n : 1);
+    r->cables.s = cs_calloc((size_t)K + 1, sizeof(double));
+    r->cables.force = cs_calloc((size_t)K + 1, sizeof(double));
+    r->cables.tension = cs_calloc(((size_t)K + 1) * nc, sizeof(double));
+    if (!r->rows || !r->vm_flat || !r->vm || !r->cables.s || !r->cables.force || !r->cables.tension) {
         cs_cli_error("out of memory");
         return CS_EXIT_INTERNAL;
     }
     const cs_stress_material *mat = cs_linkage_file_stress(r->file);
-    cs_status st = cs_deploy_start_record(r->lk, mat, &r->rows[0], err);
+    cs_status st = cs_deploy_start_record(r->lk, mat, &r->rows[0], &r->cables, err);
     if (st == CS_OK)
         st = cs_linkage_von_mises(r->lk, cs_linkage_state(r->lk), mat, r->vm_flat, NULL, err);
     if (st != CS_OK) {
@@ -411,16 +514,25 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     cs_deploy_def def = cs_deploy_def_default();
     def.target_angle = target;
     def.steps = K;
+    if (cables) {
+        /* the cables' tension opens the linkage: its average angle is a result */
+        st = cs_linkage_set_fixed(r->lk, cs_linkage_average_angle_index(r->lk), false, err);
+        if (st != CS_OK) {
+            cs_cli_error("%s: %s", a->input, err->message);
+            return cs_cli_exit_code(st);
+        }
+    }
     def.perturbation = dep.perturbation;
     def.branching = a->branching == 1 ? CS_DEPLOY_BRANCH_BUMP : CS_DEPLOY_BRANCH_EIGEN;
     if (a->stepping >= 0) def.stepping = a->stepping == 1 ? CS_DEPLOY_STEP_FIXED : CS_DEPLOY_STEP_ADAPTIVE;
     def.materials = mat;
-    cs_cli_progress prog;
-    cs_cli_progress_init(&prog);
-    cs_cli_progress_prefix(&prog, "deploy: step 1/%d", K);
-    def.progress = cs_deploy_progress_line, def.progress_ctx = &prog;
+    cs_deploy_watch watch = {.lk = r->lk, .cables = &r->cables};
+    cs_cli_progress *prog = &watch.prog;
+    cs_cli_progress_init(prog);
+    cs_cli_progress_prefix(prog, "deploy: step 1/%d", K);
+    def.progress = cs_deploy_progress_line, def.progress_ctx = &watch;
     def.newton.verbose = a->verbose;
-    def.newton.iteration = cs_cli_progress_newton, def.newton.iteration_ctx = &prog;
+    def.newton.iteration = cs_cli_progress_newton, def.newton.iteration_ctx = prog;
     int64_t n = cs_linkage_nvars(r->lk);
     double *q = cs_malloc(sizeof(double) * (size_t)n);
     if (!q) {
@@ -428,8 +540,9 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
         return CS_EXIT_INTERNAL;
     }
     memcpy(q, cs_linkage_state(r->lk), sizeof(double) * (size_t)n);
-    cs_status dst = cs_linkage_deploy(r->lk, q, &def, r->rows + 1, err);
-    cs_cli_progress_clear(&prog);
+    cs_status dst = cables ? cs_linkage_deploy_cables(r->lk, q, shorten, &def, r->rows + 1, err)
+                           : cs_linkage_deploy(r->lk, q, &def, r->rows + 1, err);
+    cs_cli_progress_clear(prog);
     cs_free(q);
     if (dst < 0) {
         cs_cli_error("%s: deploy: %s", a->input, err->message);
@@ -488,6 +601,17 @@ static cs_linkage *cs_deploy_create(const cs_linkage_file *f, const cs_deploy_ar
     return lk;
 }
 
+/* The cables of a cshell.cables/1 file on lk, replacing the linkage file's. */
+static int cs_deploy_cables_file(cs_linkage *lk, const char *path)
+{
+    cs_error err;
+    cs_cables_file *cf = cs_cables_file_load(path, &err);
+    cs_status st = cf ? cs_cables_file_apply(cf, lk, &err) : err.status;
+    cs_cables_file_destroy(&cf);
+    if (st != CS_OK) cs_cli_error("%s", err.message);
+    return st == CS_OK ? CS_EXIT_OK : cs_cli_exit_code(st);
+}
+
 static int cs_deploy_main(const cs_deploy_args *a)
 {
     cs_error err;
@@ -507,6 +631,7 @@ static int cs_deploy_main(const cs_deploy_args *a)
         cs_cli_error("%s: %s", a->input, err.message);
         code = cs_cli_exit_code(err.status);
     }
+    if (code == CS_EXIT_OK && a->cables) code = cs_deploy_cables_file(r.lk, a->cables);
     if (code == CS_EXIT_OK && !(r.out = cs_atomic_dir_open(a->outdir, cs_deploy_outputs, &err))) {
         cs_cli_error("%s", err.message);
         code = cs_cli_exit_code(err.status);
@@ -516,6 +641,7 @@ static int cs_deploy_main(const cs_deploy_args *a)
     cs_linkage_destroy(&r.lk);
     cs_linkage_file_destroy(&r.file);
     cs_free(r.rows), cs_free(r.vm), cs_free(r.vm_flat);
+    cs_free(r.cables.s), cs_free(r.cables.force), cs_free(r.cables.tension);
     return code;
 }
 
@@ -523,7 +649,7 @@ int cs_cmd_deploy(int argc, char **argv)
 {
     cs_deploy_args a;
     memset(&a, 0, sizeof a);
-    a.angle = a.delta = NAN;
+    a.angle = a.delta = a.shorten = NAN;
     a.rest = a.stacking = a.stepping = -1;
     a.views = 1;
     int code = cs_deploy_parse(argc, argv, &a);

@@ -213,6 +213,15 @@ cs_test_fd_report cs_test_fd_check(const cs_model *m, double *x, const cs_test_f
     return rep;
 }
 
+void cs_test_fd_expect_linkage(cs_linkage *lk, double *q, cs_test_fd_def *def, uint64_t seed, const char *label)
+{
+    for (int dirs = 0; dirs <= 8; dirs += 8) { /* columns, then random directions */
+        def->ndirections = dirs, def->seed = seed;
+        cs_test_fd_report r = cs_test_fd_check_linkage(lk, q, def);
+        cs_test_fd_expect(label, &r, def);
+    }
+}
+
 void cs_test_fd_expect(const char *label, const cs_test_fd_report *r, const cs_test_fd_def *def)
 {
     char text[160];

@@ -72,5 +72,7 @@ void cs_test_fd_expect(const char *label, const cs_test_fd_report *r, const cs_t
 cs_test_fd_report cs_test_fd_check_rod(cs_rod *rod, double *x, const cs_test_fd_def *def);
 /* The check of def on a linkage's model (the chart: its snapshot of frames and state), at q. */
 cs_test_fd_report cs_test_fd_check_linkage(cs_linkage *lk, double *q, const cs_test_fd_def *def);
+/* That check in coordinate directions, then in 8 random ones (seeded), each expected (label first). */
+void cs_test_fd_expect_linkage(cs_linkage *lk, double *q, cs_test_fd_def *def, uint64_t seed, const char *label);
 
 #endif

@@ -69,3 +69,50 @@ double *cs_test_state_copy(const cs_linkage *lk)
     memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
     return q;
 }
+
+cs_linkage *cs_test_cross(double L, double EI, double EA, double rhoA, int64_t N)
+{
+    double p0[3] = {0, 0, 0};
+    cs_rod_edge_props props = {EA, {EI, 0, EI}, EI / 1.3, rhoA};
+    cs_linkage_segment_def s[4];
+    const double ends[4][3] = {{-L, 0, 0}, {L, 0, 0}, {0, -L, 0}, {0, L, 0}};
+    for (int k = 0; k < 4; ++k) {
+        s[k] = cs_linkage_segment_def_default();
+        s[k].props = props, s[k].rod = k / 2;
+        s[k].joint_start = k % 2 ? 0 : -1, s[k].joint_end = k % 2 ? -1 : 0;
+        memcpy(k % 2 ? s[k].free_end : s[k].free_start, ends[k], sizeof ends[k]);
+    }
+    cs_linkage_def def = cs_linkage_def_default();
+    def.njoints = 1, def.joint_positions = p0, def.nsegments = 4, def.segments = s;
+    def.edges_per_segment = N;
+    cs_error err;
+    cs_linkage *lk = cs_linkage_create(&def, &err);
+    if (!lk) fail_msg("cs_linkage_create: %s", err.message);
+    return lk;
+}
+
+bool *cs_test_clamp_joint(const cs_linkage *lk)
+{
+    bool *fixed = cs_calloc((size_t)cs_linkage_nvars(lk), sizeof(bool));
+    for (int k = 0; k < CS_LINKAGE_LEN_A; ++k) fixed[cs_linkage_joint_var(lk, 0) + k] = true;
+    return fixed;
+}
+
+double *cs_test_net_perturbed(cs_linkage *lk, uint64_t seed)
+{
+    cs_test_rng rng = {seed};
+    double *q = cs_test_state_copy(lk);
+    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j) {
+        double *v = q + cs_linkage_joint_var(lk, j);
+        for (int c = 0; c < 3; ++c) v[CS_LINKAGE_P + c] += cs_test_uniform(&rng, -0.02, 0.02);
+        for (int c = 0; c < 3; ++c) v[CS_LINKAGE_OMEGA + c] += cs_test_uniform(&rng, -0.1, 0.1);
+    }
+    for (int64_t s = 0; s < cs_linkage_nsegments(lk); ++s) {
+        cs_linkage_segment_info info;
+        cs_linkage_segment(lk, s, &info);
+        for (int64_t k = 0; k < info.nvars; ++k) q[info.var_offset + k] += cs_test_uniform(&rng, -0.01, 0.01);
+    }
+    cs_error err;
+    if (cs_linkage_set_state(lk, q, &err) != CS_OK) fail_msg("cs_linkage_set_state: %s", err.message);
+    return q;
+}

@@ -29,6 +29,17 @@ cs_test_net cs_test_rhombic_net(void);
  * stiff (B_uu) and out-of-plane bending soft (B_vv), so it buckles out of plane. Average-angle
  * mode, joint 0 pinned. */
 cs_test_net cs_test_polar_net(void);
+/* A cross of two straight rods through one joint at the origin: rod A along x, rod B along y,
+ * each arm of length L (segments 0, 1: rod A's arms toward −x, +x; 2, 3: rod B's), N edges per
+ * segment. With the joint clamped (p, ω, α fixed) the arm of rod A toward +x is a cantilever of
+ * length L clamped at the joint. Isotropic bending stiffness EI. */
+cs_linkage *cs_test_cross(double L, double EI, double EA, double rhoA, int64_t N);
+/* The fixed mask that clamps the cross's joint (position, rotation, opening angle; cs_free it). */
+bool *cs_test_clamp_joint(const cs_linkage *lk);
+/* The net's state moved off its rest state (joint positions and rotations, the segments' own
+ * variables; seeded) and accepted there, so that joint-edge tangents, hence the joint maps' second
+ * derivatives, are generic; a copy of it (cs_free it). */
+double *cs_test_net_perturbed(cs_linkage *lk, uint64_t seed);
 /* A copy of the linkage's accepted state (cs_free it). */
 double *cs_test_state_copy(const cs_linkage *lk);
 

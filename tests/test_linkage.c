@@ -191,11 +191,7 @@ static void derivatives_check(grid g, int npoints, double attraction)
         assert_true(t.stretch > 0 && t.bend > 0 && t.twist > 0);
         char label[96];
         snprintf(label, sizeof label, "%s (point %d)", average ? "avg-angle" : "plain", pass);
-        for (int dirs = 0; dirs <= 8; dirs += 8) { /* columns, then random directions */
-            d.ndirections = dirs, d.seed = 11 + (uint64_t)pass;
-            cs_test_fd_report r = cs_test_fd_check_linkage(lk, q, &d);
-            cs_test_fd_expect(label, &r, &d);
-        }
+        cs_test_fd_expect_linkage(lk, q, &d, 11 + (uint64_t)pass, label);
         cs_free(q);
     }
     cs_linkage_destroy(&lk);

@@ -9,7 +9,9 @@
 
 #include "cshell/deploy.h"
 #include "cshell/linkage.h"
+#include "cshell/io.h"
 #include "cshell/linkage_format.h"
+#include "../fuzz/fuzz.h"
 
 #define EX "examples/linkages/"
 #define DATA "tests/data/elasticrods/"
@@ -51,6 +53,20 @@ static void linkage_format_minimal_loads(void **state)
     cs_linkage_destroy(&lk);
     cs_linkage_file_destroy(&f);
     assert_null(f);
+}
+
+/* Case k: text is refused with status st and one line "t.json: ..." containing what. */
+static void expect_refused(size_t k, const char *text, const char *what, cs_status st)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    cs_linkage_file *f = cs_linkage_file_parse(text, "t.json", &err);
+    printf("    case %zu: %s\n", k, err.message);
+    assert_null(f);
+    assert_int_equal(err.status, st);
+    assert_non_null(strstr(err.message, what));
+    assert_non_null(strstr(err.message, "t.json: "));
+    assert_null(strchr(err.message, '\n'));
 }
 
 static void linkage_format_errors_name_the_field(void **state)
@@ -106,17 +122,7 @@ static void linkage_format_errors_name_the_field(void **state)
         {c8, "rods[0].section: unknown section 't'", CS_ERR_INVALID},
         {c9, "rods[0].segments[0].points", CS_ERR_INVALID},
     };
-    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; ++k) {
-        cs_error err;
-        cs_error_clear(&err);
-        cs_linkage_file *f = cs_linkage_file_parse(cases[k].text, "t.json", &err);
-        printf("    case %zu: %s\n", k, err.message);
-        assert_null(f);
-        assert_int_equal(err.status, cases[k].st);
-        assert_non_null(strstr(err.message, cases[k].what));
-        assert_non_null(strstr(err.message, "t.json: "));
-        assert_null(strchr(err.message, '\n'));
-    }
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; ++k) expect_refused(k, cases[k].text, cases[k].what, cases[k].st);
 }
 
 static void linkage_format_examples_load(void **state)
@@ -268,6 +274,118 @@ static void linkage_format_obj_input(void **state)
     assert_int_equal(err.status, CS_ERR_IO);
 }
 
+/* ---- cables ------------------------------------------------------------------------------ */
+
+/* The X with cables of every kind (docs/formats.md "Cables"): the free end of rod A's arm toward
+ * +x (segment 1, vertex 10) down to an anchor, and the joint to an anchor above; a deployment by
+ * them. */
+#define X_CABLES ", \"cables\": [{\"from\": {\"segment\": 1, \"vertex\": 10}, \"to\": {\"anchor\": [1, 1, -2]}, " \
+                 "\"stiffness\": 500}, {\"from\": 0, \"to\": {\"anchor\": [0, 0, 3]}, \"stiffness\": 20, " \
+                 "\"rest_length\": 2.5}], \"deployment\": {\"shortening\": 0.1}"
+
+/* Cables are read, set on the built linkage, written with their current rest lengths and read
+ * back to the same energy. */
+static void linkage_format_cables(void **state)
+{
+    (void)state;
+    cs_error err;
+    cs_linkage_file *f = cs_linkage_file_parse(doc(X_JOINTS, X_RODS, X_CABLES), "t.json", &err);
+    if (!f) fail_msg("%s", err.message);
+    int64_t n;
+    const cs_linkage_cable_def *c = cs_linkage_file_cables(f, &n);
+    assert_int_equal(n, 2);
+    assert_true(c[0].from.kind == CS_CABLE_VERTEX && c[0].from.segment == 1 && c[0].from.vertex == 10);
+    assert_true(c[0].to.kind == CS_CABLE_ANCHOR && c[0].to.point[2] == -2 && isnan(c[0].rest_length));
+    assert_true(c[1].from.kind == CS_CABLE_JOINT && c[1].stiffness == 20 && c[1].rest_length == 2.5);
+    assert_true(cs_linkage_file_shortening(f) == 0.1);
+    cs_linkage *lk = cs_linkage_file_create(f, &err);
+    if (!lk) fail_msg("%s", err.message);
+    assert_int_equal(cs_linkage_ncables(lk), 2);
+    double span[2], L[2];
+    cs_linkage_cable_spans(lk, cs_linkage_state(lk), span);
+    cs_linkage_cable_rest_lengths(lk, L);
+    assert_true(L[0] == span[0] && L[1] == 2.5); /* default: the flat span */
+    assert_int_equal(cs_linkage_set_cable_shortening(lk, 0.2, &err), CS_OK);
+    double e = cs_linkage_energy(lk, cs_linkage_state(lk), NULL);
+    assert_true(cs_linkage_cable_energy(lk, cs_linkage_state(lk)) > 0 && e > 0);
+    char *text = cs_linkage_file_json(f, lk, NULL, &err);
+    assert_non_null(text);
+    cs_linkage_file *g = cs_linkage_file_parse(text, "written.json", &err);
+    if (!g) fail_msg("%s", err.message);
+    cs_linkage *lg = cs_linkage_file_create(g, &err);
+    if (!lg) fail_msg("%s", err.message);
+    double Lg[2];
+    cs_linkage_cable_rest_lengths(lg, Lg);
+    double eg = cs_linkage_energy(lg, cs_linkage_state(lg), NULL);
+    printf("    rest lengths %.12g %.12g m after 20%% shortening, reread %.12g %.12g m; energy %.12e, reread %.12e J\n",
+           L[0] * 0.8, L[1] * 0.8, Lg[0], Lg[1], e, eg);
+    assert_true(fabs(Lg[0] - 0.8 * L[0]) <= 1e-15 * L[0] && fabs(Lg[1] - 0.8 * L[1]) <= 1e-15 * L[1]);
+    CS_CHECK_REL("reread cables: energy", fabs(eg - e) / e, 1e-14);
+    assert_true(cs_linkage_file_shortening(g) == 0.1);
+    cs_free(text);
+    cs_linkage_destroy(&lg), cs_linkage_destroy(&lk);
+    cs_linkage_file_destroy(&g), cs_linkage_file_destroy(&f);
+}
+
+/* Bad cables: one line naming the field, the right status. */
+static void linkage_format_cables_errors(void **state)
+{
+    (void)state;
+    const struct {
+        const char *extra, *what;
+        cs_status st;
+    } cases[] = {
+        {", \"cables\": [{\"to\": 0, \"stiffness\": 1}]", "cables[0].from: required field is missing", CS_ERR_PARSE},
+        {", \"cables\": [{\"from\": \"a\", \"to\": 0, \"stiffness\": 1}]", "cables[0].from: expected a joint index",
+         CS_ERR_PARSE},
+        {", \"cables\": [{\"from\": 0, \"to\": {\"anchor\": [0, 0, 1]}, \"stifness\": 1}]", "stifness", CS_ERR_PARSE},
+        {", \"cables\": [{\"from\": 0, \"to\": {\"anchor\": [0, 0, 1]}, \"stiffness\": 0}]", "cables[0].stiffness",
+         CS_ERR_INVALID},
+        {", \"cables\": [{\"from\": 0, \"to\": {\"anchor\": [0, 0, 1]}, \"stiffness\": 1, \"rest_length\": 0}]",
+         "cables[0].rest_length", CS_ERR_INVALID},
+        {", \"cables\": [{\"from\": {\"anchor\": [0, 0, 1]}, \"to\": {\"anchor\": [0, 1, 1]}, \"stiffness\": 1}]",
+         "cables[0]: both ends are anchors", CS_ERR_INVALID},
+        {", \"cables\": [{\"from\": {\"segment\": 1, \"vertex\": -1}, \"to\": 0, \"stiffness\": 1}]",
+         "cables[0].from.vertex: -1 is not an index", CS_ERR_INVALID},
+        {", \"cables\": [{\"from\": {\"segment\": 9, \"vertex\": 3}, \"to\": 0, \"stiffness\": 1}]",
+         "cables: cable 0: from: segment 9 out of range", CS_ERR_INVALID},
+        {", \"cables\": [{\"from\": {\"segment\": 1, \"vertex\": 0}, \"to\": 0, \"stiffness\": 1}]",
+         "cables: cable 0: from: vertex 0 of segment 1 is on a joint edge", CS_ERR_INVALID},
+        {", \"cables\": [{\"from\": 0, \"to\": 3, \"stiffness\": 1}]", "cables: cable 0: to: joint 3 out of range",
+         CS_ERR_INVALID},
+        {", \"cables\": [{\"from\": 0, \"to\": {\"anchor\": [0, 0, 0]}, \"stiffness\": 1}]",
+         "cables: cable 0: rest_length must be finite and > 0", CS_ERR_INVALID},
+        {", \"deployment\": {\"shortening\": 0.1}", "deployment.shortening: a deployment by cables needs 'cables'",
+         CS_ERR_INVALID},
+        {", \"cables\": [{\"from\": 0, \"to\": {\"anchor\": [0, 0, 1]}, \"stiffness\": 1}], "
+         "\"deployment\": {\"shortening\": 0.1, \"angle_deg\": 40}",
+         "deployment: give at most one of an angle and 'shortening'", CS_ERR_PARSE},
+    };
+    char text[4096];
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; ++k) {
+        snprintf(text, sizeof text, "%s", doc(X_JOINTS, X_RODS, cases[k].extra));
+        expect_refused(k, text, cases[k].what, cases[k].st);
+    }
+}
+
+/* The fuzz harness of the linkage reader accepts its cables seed (parse, build, write, reread). */
+static void linkage_format_cables_fuzz_seed(void **state)
+{
+    (void)state;
+    cs_error err;
+    size_t n = 0;
+    char *text = cs_read_file("fuzz/corpus/linkage/cables_x.json", &n, &err);
+    if (!text) fail_msg("%s", err.message);
+    assert_int_equal(csi_fuzz_linkage((const uint8_t *)text, n), 0);
+    cs_linkage_file *f = cs_linkage_file_parse(text, "cables_x.json", &err);
+    if (!f) fail_msg("%s", err.message);
+    int64_t nc;
+    cs_linkage_file_cables(f, &nc);
+    assert_int_equal(nc, 3);
+    cs_linkage_file_destroy(&f);
+    cs_free(text);
+}
+
 int test_linkage_format_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -277,6 +395,9 @@ int test_linkage_format_run(void)
         cmocka_unit_test(linkage_format_state_roundtrip),
         cmocka_unit_test(linkage_format_state_mismatch_is_an_error),
         cmocka_unit_test(linkage_format_obj_input),
+        cmocka_unit_test(linkage_format_cables),
+        cmocka_unit_test(linkage_format_cables_errors),
+        cmocka_unit_test(linkage_format_cables_fuzz_seed),
     };
     return cmocka_run_group_tests_name("linkage_format", tests, NULL, NULL);
 }

@@ -14,27 +14,6 @@
 #include "linkage_net.h"
 #include "test_util.h"
 
-/* The rhombic net perturbed off its rest state and accepted there (so that joint-edge tangents,
- * hence the joint maps' second derivatives, are generic). */
-static double *perturbed_net(cs_linkage *lk, uint64_t seed)
-{
-    cs_test_rng rng = {seed};
-    double *q = cs_test_state_copy(lk);
-    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j) {
-        double *v = q + cs_linkage_joint_var(lk, j);
-        for (int c = 0; c < 3; ++c) v[CS_LINKAGE_P + c] += cs_test_uniform(&rng, -0.02, 0.02);
-        for (int c = 0; c < 3; ++c) v[CS_LINKAGE_OMEGA + c] += cs_test_uniform(&rng, -0.1, 0.1);
-    }
-    for (int64_t s = 0; s < cs_linkage_nsegments(lk); ++s) {
-        cs_linkage_segment_info info;
-        cs_linkage_segment(lk, s, &info);
-        for (int64_t k = 0; k < info.nvars; ++k) q[info.var_offset + k] += cs_test_uniform(&rng, -0.01, 0.01);
-    }
-    cs_error err;
-    if (cs_linkage_set_state(lk, q, &err) != CS_OK) fail_msg("cs_linkage_set_state: %s", err.message);
-    return q;
-}
-
 /* Every kind of load at once, large against the elastic forces so that their terms dominate. */
 static void set_all_loads(cs_linkage *lk, double hold_torque)
 {
@@ -57,7 +36,7 @@ static void loads_derivatives(void **state)
     (void)state;
     cs_test_net g = cs_test_rhombic_net();
     cs_linkage *lk = cs_test_net_linkage(&g);
-    double *q = perturbed_net(lk, 23u);
+    double *q = cs_test_net_perturbed(lk, 23u);
     set_all_loads(lk, 0.02);
     assert_int_equal(cs_linkage_set_load_factor(lk, 3.0, NULL), CS_OK);
     double e = cs_linkage_energy(lk, q, NULL), el = cs_linkage_load_energy(lk, q);
@@ -65,11 +44,7 @@ static void loads_derivatives(void **state)
     assert_true(fabs(el) > 0.5 * fabs(e - el));
     cs_test_fd_def d = cs_test_fd_def_default();
     d.tol_energy2 = 1e-5;
-    for (int dirs = 0; dirs <= 8; dirs += 8) {
-        d.ndirections = dirs, d.seed = 5;
-        cs_test_fd_report r = cs_test_fd_check_linkage(lk, q, &d);
-        cs_test_fd_expect(dirs ? "loaded net (random directions)" : "loaded net (coordinates)", &r, &d);
-    }
+    cs_test_fd_expect_linkage(lk, q, &d, 5, "loaded net");
     cs_free(q);
     cs_linkage_destroy(&lk);
 }
@@ -82,7 +57,7 @@ static void loads_gradient_alone(void **state)
     (void)state;
     cs_test_net g = cs_test_rhombic_net();
     cs_linkage *lk = cs_test_net_linkage(&g);
-    double *q = perturbed_net(lk, 31u);
+    double *q = cs_test_net_perturbed(lk, 31u);
     int64_t n = cs_linkage_nvars(lk);
     double *g0 = cs_malloc(sizeof(double) * (size_t)n), *g1 = cs_malloc(sizeof(double) * (size_t)n);
     double *fd = cs_malloc(sizeof(double) * (size_t)n), *qq = cs_malloc(sizeof(double) * (size_t)n);
@@ -125,7 +100,7 @@ static void loads_distributed_is_self_weight(void **state)
     cs_test_net g = cs_test_rhombic_net();
     g.props.rhoA = 1.0;
     cs_linkage *lk = cs_test_net_linkage(&g);
-    double *q = perturbed_net(lk, 41u);
+    double *q = cs_test_net_perturbed(lk, 41u);
     int64_t n = cs_linkage_nvars(lk);
     double *ga = cs_malloc(sizeof(double) * (size_t)n), *gb = cs_malloc(sizeof(double) * (size_t)n);
     cs_linkage_loads A = cs_linkage_loads_default(), B = cs_linkage_loads_default();
@@ -178,38 +153,6 @@ static void loads_invalid(void **state)
     cs_linkage_destroy(&lk);
 }
 
-/* A cross of two straight rods through one joint at the origin: rod A along x, rod B along y,
- * each arm of length L. With the joint clamped (p, ω, α fixed) the arm of rod A toward +x is a
- * cantilever of length L clamped at the joint. Isotropic bending stiffness EI. */
-static cs_linkage *cross(double L, double EI, double EA, double rhoA, int64_t N)
-{
-    double p0[3] = {0, 0, 0};
-    cs_rod_edge_props props = {EA, {EI, 0, EI}, EI / 1.3, rhoA};
-    cs_linkage_segment_def s[4];
-    const double ends[4][3] = {{-L, 0, 0}, {L, 0, 0}, {0, -L, 0}, {0, L, 0}};
-    for (int k = 0; k < 4; ++k) {
-        s[k] = cs_linkage_segment_def_default();
-        s[k].props = props, s[k].rod = k / 2;
-        s[k].joint_start = k % 2 ? 0 : -1, s[k].joint_end = k % 2 ? -1 : 0;
-        memcpy(k % 2 ? s[k].free_end : s[k].free_start, ends[k], sizeof ends[k]);
-    }
-    cs_linkage_def def = cs_linkage_def_default();
-    def.njoints = 1, def.joint_positions = p0, def.nsegments = 4, def.segments = s;
-    def.edges_per_segment = N;
-    cs_error err;
-    cs_linkage *lk = cs_linkage_create(&def, &err);
-    if (!lk) fail_msg("cs_linkage_create: %s", err.message);
-    return lk;
-}
-
-/* Clamp the cross's joint (position, rotation, opening angle). */
-static bool *clamp_joint(const cs_linkage *lk)
-{
-    bool *fixed = cs_calloc((size_t)cs_linkage_nvars(lk), sizeof(bool));
-    for (int k = 0; k < CS_LINKAGE_LEN_A; ++k) fixed[cs_linkage_joint_var(lk, 0) + k] = true;
-    return fixed;
-}
-
 /* Tip load P (−z) on the cantilever arm: the tip deflection matches Euler–Bernoulli δ = P L³ / (3 E I)
  * (e.g. Gere & Timoshenko, Mechanics of Materials, Table G-1, case 4); the support reaction balances
  * the load. The discrete clamp is the joint edge centred on the joint, which is exact for a clamp
@@ -218,13 +161,13 @@ static void loads_cantilever_tip_deflection(void **state)
 {
     (void)state;
     double L = 1.0, EI = 2.0, P = 1e-4; /* δ/L ≈ 1.7e-5: linear */
-    cs_linkage *lk = cross(L, EI, 1e6, 0, 40);
+    cs_linkage *lk = cs_test_cross(L, EI, 1e6, 0, 40);
     cs_linkage_vertex_load vl = {1, cs_rod_nvertices(cs_linkage_segment_rod(lk, 1)) - 1, {0, 0, -P}};
     cs_linkage_loads Ld = cs_linkage_loads_default();
     Ld.nvertex = 1, Ld.vertex = &vl;
     cs_error err;
     assert_int_equal(cs_linkage_set_loads(lk, &Ld, &err), CS_OK);
-    bool *fixed = clamp_joint(lk);
+    bool *fixed = cs_test_clamp_joint(lk);
     cs_model m = cs_linkage_model(lk);
     cs_newton *s = cs_newton_create(&m, fixed, NULL, &err);
     assert_non_null(s);
@@ -255,14 +198,14 @@ static void loads_column_euler_load(void **state)
 {
     (void)state;
     double L = 1.0, EI = 2.0, Pcr = CS_PI * CS_PI * EI / (4 * L * L);
-    cs_linkage *lk = cross(L, EI, 1e7, 0, 40);
+    cs_linkage *lk = cs_test_cross(L, EI, 1e7, 0, 40);
     cs_linkage_vertex_load vl = {1, cs_rod_nvertices(cs_linkage_segment_rod(lk, 1)) - 1, {-Pcr, 0, 0}};
     cs_linkage_loads Ld = cs_linkage_loads_default();
     Ld.nvertex = 1, Ld.vertex = &vl;
     cs_error err;
     assert_int_equal(cs_linkage_set_loads(lk, &Ld, &err), CS_OK);
     assert_int_equal(cs_linkage_set_load_factor(lk, 0.0, &err), CS_OK);
-    bool *fixed = clamp_joint(lk);
+    bool *fixed = cs_test_clamp_joint(lk);
     cs_load_ramp_def d = cs_load_ramp_def_default();
     d.fixed = fixed, d.rel_tol = 1e-5;
     int64_t n = cs_linkage_nvars(lk);
@@ -293,8 +236,8 @@ static void loads_cross_modes(void **state)
 {
     (void)state;
     double L = 1.0, EI = 2.0, rhoA = 0.5;
-    cs_linkage *lk = cross(L, EI, 1e7, rhoA, 40);
-    bool *fixed = clamp_joint(lk);
+    cs_linkage *lk = cs_test_cross(L, EI, 1e7, rhoA, 40);
+    bool *fixed = cs_test_clamp_joint(lk);
     cs_linkage_modes_def d = cs_linkage_modes_def_default();
     d.metric = CS_MODES_MASS, d.fixed = fixed;
     double vals[8];
@@ -334,7 +277,7 @@ static void loads_file_reader(void **state)
     assert_int_equal(cs_loads_file_supports(f, &ns)[0].kind, CS_SUPPORT_SLIDING);
     assert_int_equal(ns, 1);
     /* a plain-angle linkage has no ᾱ for the torque hold; then an index out of range */
-    cs_linkage *lk = cross(1.0, 1.0, 1e3, 1.0, 6);
+    cs_linkage *lk = cs_test_cross(1.0, 1.0, 1e3, 1.0, 6);
     assert_int_equal(cs_loads_file_check(f, lk, &err), CS_ERR_INVALID);
     printf("    %s\n", err.message);
     assert_non_null(strstr(err.message, "l.json: deployment"));

@@ -93,7 +93,21 @@
  * If the final state is unstable the deployment returns CS_NOT_POSDEF (a warning: q is the last,
  * unstable, equilibrium).
  *
- * Stress: the per-step maximum comes from cs_linkage_von_mises (cshell/stress.h). */
+ * Stress: the per-step maximum comes from cs_linkage_von_mises (cshell/stress.h).
+ *
+ * Cable actuation (thesis §6.1; cshell/linkage_cables.h). cs_linkage_deploy_cables continues in the
+ * cables' shortening s instead of ᾱ: every cable's rest length is (1 − s) L̂, and s walks from the
+ * linkage's current shortening to the target through the K output values, with ᾱ free (it must not be fixed in the mask: the cables' tension opens the
+ * linkage, the average angle is a result). Everything above holds with t = s in place of ᾱ: the
+ * tangent −H_ff⁻¹ ∂²E/∂x_f∂s (the mixed column from cs_linkage_cable_mixed, since s is not a
+ * variable of q), the step's scale, the branch switching, the adaptive steps and the limit points
+ * (the actuation's work ∫ (∂E/∂s) ds); only the second-order term of the prediction is left out
+ * (cs_linkage_gradient_curvature differentiates along directions of q). The records are those of
+ * the angle (their ᾱ the reached average angle, their torque ∂E/∂ᾱ at a free ᾱ: zero to the
+ * corrector's tolerance; the fold test's lowest eigenvalue, but no fold_angle); the progress callback sees the linkage at the step's state, so it reads
+ * the cables there (cs_linkage_cable_shortening, cs_linkage_cable_shortening_force and
+ * cs_linkage_cable_tensions at cs_linkage_state). Rigid motion is removed as for ᾱ (a pinned joint
+ * or the attraction). The angle's definition and records keep their layout (bindings mirror it). */
 #ifndef CSHELL_DEPLOY_H
 #define CSHELL_DEPLOY_H
 
@@ -221,6 +235,12 @@ typedef struct cs_deploy_step {
  * a bad def or NaN input. */
 cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def, cs_deploy_step *steps,
                             cs_error *err);
+/* Deploy lk by its cables (header note "Cable actuation"): from its current shortening to
+ * target_shortening in [0, 1), ᾱ free, otherwise as cs_linkage_deploy (def's target_angle and
+ * delta_angle unused). CS_ERR_INVALID also without cables, for a target outside [0, 1) or with ᾱ
+ * fixed in the mask. */
+cs_status cs_linkage_deploy_cables(cs_linkage *lk, double *q, double target_shortening, const cs_deploy_def *def,
+                                   cs_deploy_step *steps, cs_error *err);
 
 
 #ifdef __cplusplus

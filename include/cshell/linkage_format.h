@@ -31,6 +31,7 @@
 #include "cshell/base.h"
 #include "cshell/deploy.h"
 #include "cshell/linkage.h"
+#include "cshell/linkage_cables.h"
 #include "cshell/section.h"
 
 #ifdef __cplusplus
@@ -101,6 +102,13 @@ cs_linkage_deployment cs_linkage_file_deployment(const cs_linkage_file *f);
 double cs_linkage_file_perturbation(const cs_linkage_file *f, int direction);
 /* The bump that picks a buckling side where none is stored: this fraction of the layout's xy diagonal. */
 #define CS_SIDE_BUMP 1e-3
+/* The file's cables (*n entries, owned by f; docs/formats.md "Cables"), set on every linkage that
+ * cs_linkage_file_create builds (before a saved state is restored: default rest lengths are the flat
+ * spans). A written file holds the cables' current rest lengths (1 − s) L̂. */
+const cs_linkage_cable_def *cs_linkage_file_cables(const cs_linkage_file *f, int64_t *n);
+/* The file's deployment by cables: the target shortening of its cables ("deployment": {"shortening"},
+ * in (0, 1)), 0 when it gives none. */
+double cs_linkage_file_shortening(const cs_linkage_file *f);
 /* True when the file has a saved state. */
 bool cs_linkage_file_has_state(const cs_linkage_file *f);
 

@@ -438,6 +438,13 @@ cs_status csi_json_integer(csi_json_reader *r, const json_t *obj, const char *ke
     return jr_key(r, obj, key, required, jr_check_integer_value, out, range);
 }
 
+cs_status csi_json_index(csi_json_reader *r, const json_t *obj, const char *key, int64_t *out)
+{
+    cs_status st = csi_json_integer(r, obj, key, true, -INT64_MAX / 16, INT64_MAX / 16, out);
+    if (st == CS_OK && *out < 0) st = csi_json_fail_key(r, key, CS_ERR_INVALID, "%lld is not an index (>= 0)", (long long)*out);
+    return st;
+}
+
 cs_status csi_json_bool(csi_json_reader *r, const json_t *obj, const char *key, bool required, bool *out)
 {
     return jr_key(r, obj, key, required, jr_check_bool_value, out, NULL);

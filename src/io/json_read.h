@@ -85,6 +85,8 @@ cs_status csi_json_number(csi_json_reader *r, const json_t *obj, const char *key
 /* An integer in [lo, hi]. */
 cs_status csi_json_integer(csi_json_reader *r, const json_t *obj, const char *key, bool required, int64_t lo,
                         int64_t hi, int64_t *out);
+/* A required index (an integer >= 0; its upper bound is the caller's to check). */
+cs_status csi_json_index(csi_json_reader *r, const json_t *obj, const char *key, int64_t *out);
 cs_status csi_json_bool(csi_json_reader *r, const json_t *obj, const char *key, bool required, bool *out);
 /* An array of exactly n finite numbers. */
 cs_status csi_json_vector(csi_json_reader *r, const json_t *obj, const char *key, bool required, int n,

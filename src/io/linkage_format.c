@@ -12,6 +12,7 @@
 #include "cshell/linkage_obj.h"
 #include "cshell/section_json.h"
 #include "geom/graph.h"
+#include "io/cables_format.h"
 #include "io/linkage_format_internal.h"
 #include "io/material_section.h"
 
@@ -38,7 +39,7 @@ void cs_linkage_file_destroy(cs_linkage_file **fp)
     cs_free(f->positions), cs_free(f->normals), cs_free(f->has_normal), cs_free(f->actuated);
     cs_free(f->segdefs), cs_free(f->stress), cs_free(f->seg_rod), cs_free(f->yield);
     cs_free(f->state_q), cs_free(f->state_frames), cs_free(f->state_d1);
-    cs_free(f->rest_lengths), cs_free(f->offsets);
+    cs_free(f->rest_lengths), cs_free(f->offsets), cs_free(f->cables);
     cs_free(f->name), cs_free(f->description);
     cs_free(f);
     *fp = NULL;
@@ -60,6 +61,14 @@ const cs_section *cs_linkage_file_section(const cs_linkage_file *f)
     return f->sections[f->default_section].section;
 }
 cs_linkage_deployment cs_linkage_file_deployment(const cs_linkage_file *f) { return f->deployment; }
+
+double cs_linkage_file_shortening(const cs_linkage_file *f) { return f->shortening; }
+
+const cs_linkage_cable_def *cs_linkage_file_cables(const cs_linkage_file *f, int64_t *n)
+{
+    *n = f->ncables;
+    return f->cables;
+}
 
 double cs_linkage_file_perturbation(const cs_linkage_file *f, int direction)
 {
@@ -440,7 +449,7 @@ static cs_status lf_read_deployment(csi_json_reader *r, const json_t *root, cs_l
     const json_t *v = NULL;
     cs_status st = csi_json_object(r, root, "deployment", false, &v);
     if (st != CS_OK || !v) return st;
-    static const char *const keys[] = {"angle_deg", "delta_deg", "steps", "perturbation", NULL};
+    static const char *const keys[] = {"angle_deg", "delta_deg", "steps", "perturbation", "shortening", NULL};
     size_t mark = csi_json_push_key(r, "deployment");
     int64_t steps = f->deployment.steps;
     st = csi_json_check_object(r, v, keys);
@@ -450,6 +459,13 @@ static cs_status lf_read_deployment(csi_json_reader *r, const json_t *root, cs_l
     if (st == CS_OK) st = lf_angle(r, v, "delta_deg", false, &f->deployment.delta);
     if (st == CS_OK) st = csi_json_integer(r, v, "steps", false, 1, 100000, &steps);
     if (st == CS_OK) st = csi_json_number(r, v, "perturbation", false, &f->deployment.perturbation);
+    if (st == CS_OK) st = csi_json_number(r, v, "shortening", false, &f->shortening);
+    if (st == CS_OK && json_object_get(v, "shortening") && !(f->shortening > 0 && f->shortening < 1))
+        st = csi_json_fail_key(r, "shortening", CS_ERR_INVALID, "%g is outside (0, 1)", f->shortening);
+    if (st == CS_OK && json_object_get(v, "shortening") && (json_object_get(v, "angle_deg") || json_object_get(v, "delta_deg")))
+        st = csi_json_fail(r, CS_ERR_PARSE, "give at most one of an angle and 'shortening' (the cables' deployment)");
+    if (st == CS_OK && json_object_get(v, "shortening") && !json_object_get(root, "cables"))
+        st = csi_json_fail_key(r, "shortening", CS_ERR_INVALID, "a deployment by cables needs 'cables'");
     f->deployment.steps = (int)steps;
     csi_json_pop(r, mark);
     return st;
@@ -679,7 +695,13 @@ static cs_status lf_try_build(csi_json_reader *r, cs_linkage_file *f)
         csi_json_pop(r, mark);
         return st;
     }
-    cs_status st = f->has_state ? lf_take_state(r, f, lk) : CS_OK;
+    cs_status st = CS_OK;
+    if (f->ncables > 0 && cs_linkage_set_cables(lk, f->ncables, f->cables, &e) != CS_OK) {
+        size_t mark = csi_json_push_key(r, "cables"); /* the indices against the built linkage */
+        st = csi_json_fail(r, e.status, "%s", e.message);
+        csi_json_pop(r, mark);
+    }
+    if (st == CS_OK && f->has_state) st = lf_take_state(r, f, lk);
     cs_linkage_destroy(&lk);
     return st;
 }
@@ -739,7 +761,7 @@ static cs_status lf_read(csi_json_reader *r, const json_t *root, cs_linkage_file
     static const char *const keys[] = {"format",    "name",     "description", "materials",  "sections",
                                        "material",  "section",  "edges_per_segment", "joints", "rods",
                                        "actuation", "pin_joint", "attraction", "deployment", "rest",
-                                       "rest_lengths", "rest_length_solve", "stacking", "state", NULL};
+                                       "rest_lengths", "rest_length_solve", "stacking", "cables", "state", NULL};
     const char *format = NULL, *name = NULL, *desc = NULL;
     cs_status st = csi_json_check_object(r, root, NULL);
     if (st == CS_OK) st = csi_json_string(r, root, "format", true, &format);
@@ -770,6 +792,7 @@ static cs_status lf_read(csi_json_reader *r, const json_t *root, cs_linkage_file
     if (st == CS_OK) st = lf_read_deployment(r, root, f);
     if (st == CS_OK) st = lf_read_rest(r, root, f);
     if (st == CS_OK) st = lf_read_stacking(r, root, f);
+    if (st == CS_OK) st = csi_cables_read(r, root, &f->cables, &f->ncables);
     if (st == CS_OK) st = lf_read_state(r, root, f);
     if (st == CS_OK) st = lf_build_def(r, f);
     if (st == CS_OK) st = lf_try_build(r, f);

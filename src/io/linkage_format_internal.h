@@ -44,6 +44,9 @@ struct cs_linkage_file {
     cs_linkage_stacking stacking;
     double *offsets;       /* 2 njoints explicit stacking offsets (CS_LINKAGE_STACK_OFFSETS) */
     cs_linkage_deployment deployment;
+    double shortening;            /* deployment.shortening, 0 = none */
+    int64_t ncables;
+    cs_linkage_cable_def *cables; /* ncables (docs/formats.md "Cables") */
     /* built */
     int64_t nsegments;
     cs_linkage_segment_def *segdefs;

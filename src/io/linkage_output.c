@@ -9,6 +9,7 @@
 #include "cshell/io.h"
 #include "cshell/linkage_format.h"
 #include "geom/vec3.h"
+#include "io/cables_format.h"
 #include "io/linkage_format_internal.h"
 
 /* ---------------------------------------------------------------------------------- */
@@ -168,6 +169,8 @@ cs_linkage *cs_linkage_file_create_report(const cs_linkage_file *f, cs_rest_leng
     cs_linkage *lk = cs_linkage_create(&f->def, err);
     /* attraction to the flat joints of the file, set before a saved state is restored */
     if (lk && cs_linkage_set_attraction(lk, f->attraction, NULL, err) != CS_OK) cs_linkage_destroy(&lk);
+    /* the cables too: their default rest lengths are the flat spans, and a saved energy holds theirs */
+    if (lk && f->ncables > 0 && cs_linkage_set_cables(lk, f->ncables, f->cables, err) != CS_OK) cs_linkage_destroy(&lk);
     if (lk && f->has_state && lo_restore(f, lk, err) != CS_OK) cs_linkage_destroy(&lk);
     if (lk && lo_rest_length_solve(f, lk, rep, err) != CS_OK) cs_linkage_destroy(&lk);
     return lk;
@@ -318,8 +321,12 @@ char *cs_linkage_file_json(const cs_linkage_file *f, cs_linkage *lk, const cs_li
     else if (!isnan(d->delta)) json_object_set_new(dj, "delta_deg", json_real(d->delta * 180 / CS_PI));
     json_object_set_new(dj, "steps", json_integer(d->steps));
     json_object_set_new(dj, "perturbation", json_real(d->perturbation));
+    /* the file's own cable deployment (a deployed state's cables are already shortened) */
+    if (!dep && f->shortening > 0) json_object_set_new(dj, "shortening", json_real(f->shortening));
     json_object_set_new(root, "deployment", dj);
     lo_model_json(f, lk, root);
+    json_t *cables = csi_cables_json(lk); /* their current rest lengths: the saved energy's */
+    if (cables) json_object_set_new(root, "cables", cables);
     json_object_set_new(root, "state", lo_state_json(f, lk));
     return csi_json_dump(root, JSON_INDENT(1) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(17), failures,
                          "linkage output", err);

@@ -30,14 +30,6 @@ void cs_loads_file_destroy(cs_loads_file **f)
     *f = NULL;
 }
 
-/* An index >= 0 (its upper bound comes from the linkage, cs_loads_file_check). */
-static cs_status read_index(csi_json_reader *r, const json_t *v, const char *key, int64_t *out)
-{
-    cs_status st = csi_json_integer(r, v, key, true, -INT64_MAX / 16, INT64_MAX / 16, out);
-    if (st == CS_OK && *out < 0) st = csi_json_fail_key(r, key, CS_ERR_INVALID, "%lld is not an index (>= 0)", (long long)*out);
-    return st;
-}
-
 /* Reader of entry k (an object with the list's keys) into f. */
 typedef cs_status (*item_fn)(csi_json_reader *r, const json_t *v, cs_loads_file *f, int64_t k);
 
@@ -87,7 +79,7 @@ static cs_status read_self_weight(csi_json_reader *r, const json_t *root, cs_loa
 
 static cs_status joint_load(csi_json_reader *r, const json_t *v, cs_loads_file *f, int64_t k)
 {
-    cs_status st = read_index(r, v, "joint", &f->joint[k].joint);
+    cs_status st = csi_json_index(r, v, "joint", &f->joint[k].joint);
     if (st == CS_OK) st = csi_json_vector(r, v, "force", false, 3, f->joint[k].force);
     if (st == CS_OK) st = csi_json_vector(r, v, "couple", false, 3, f->joint[k].couple);
     if (st == CS_OK && !json_object_get(v, "force") && !json_object_get(v, "couple"))
@@ -97,15 +89,15 @@ static cs_status joint_load(csi_json_reader *r, const json_t *v, cs_loads_file *
 
 static cs_status vertex_load(csi_json_reader *r, const json_t *v, cs_loads_file *f, int64_t k)
 {
-    cs_status st = read_index(r, v, "segment", &f->vertex[k].segment);
-    if (st == CS_OK) st = read_index(r, v, "vertex", &f->vertex[k].vertex);
+    cs_status st = csi_json_index(r, v, "segment", &f->vertex[k].segment);
+    if (st == CS_OK) st = csi_json_index(r, v, "vertex", &f->vertex[k].vertex);
     return st == CS_OK ? csi_json_vector(r, v, "force", true, 3, f->vertex[k].force) : st;
 }
 
 static cs_status rod_load(csi_json_reader *r, const json_t *v, cs_loads_file *f, int64_t k)
 {
     f->rod[k].rod = -1; /* every rod */
-    cs_status st = json_object_get(v, "rod") ? read_index(r, v, "rod", &f->rod[k].rod) : CS_OK;
+    cs_status st = json_object_get(v, "rod") ? csi_json_index(r, v, "rod", &f->rod[k].rod) : CS_OK;
     return st == CS_OK ? csi_json_vector(r, v, "load", true, 3, f->rod[k].load) : st;
 }
 
@@ -114,7 +106,7 @@ static cs_status support(csi_json_reader *r, const json_t *v, cs_loads_file *f, 
     static const char *const kinds[] = {"fixed", "pinned", "sliding", NULL};
     cs_linkage_support *s = &f->supports[k];
     int kind = 0;
-    cs_status st = read_index(r, v, "joint", &s->joint);
+    cs_status st = csi_json_index(r, v, "joint", &s->joint);
     if (st == CS_OK) st = csi_scn_read_word(r, v, "type", kinds, &kind);
     s->kind = (cs_support_kind)kind;
     bool has_normal = json_object_get(v, "normal") != NULL;

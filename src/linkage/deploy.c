@@ -1,11 +1,14 @@
 /* Deployment by continuation in the average opening angle ᾱ (thesis §2.2, §3.4, Appendix A.1;
- * docs/equations.md "Deployment"; see include/cshell/deploy.h for the algorithm). */
+ * docs/equations.md "Deployment"; see include/cshell/deploy.h for the algorithm), or in the
+ * cables' shortening s (thesis §6.1; cshell/linkage_cables.h): the same steps, with the parameter
+ * read, set and differentiated through param, set_param, param_force and the mixed column. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "cshell/deploy.h"
+#include "cshell/linkage_cables.h"
 #include "cshell/linkage_modes.h"
 #include "geom/vec3.h"
 #include "linkage/linkage_internal.h"
@@ -186,6 +189,7 @@ typedef struct deploy_run {
     const cs_deploy_def *def;
     cs_newton *solver;
     int64_t n, ib;
+    bool cables;            /* the parameter is the cables' shortening s (else ᾱ = q[ib]) */
     int K;
     double alpha0, delta, target;
     double *col, *y, *bump; /* n each: mixed column, tangent solve, unit bump */
@@ -242,7 +246,26 @@ static double norm2(const double *v, int64_t n)
     return sqrt(s);
 }
 
-/* ᾱ of step k (the last one exactly the target). */
+/* The continuation parameter at the state q: ᾱ, or the cables' shortening (held by the linkage). */
+static double param(const deploy_run *r, const double *q)
+{
+    return r->cables ? cs_linkage_cable_shortening(r->lk) : q[r->ib];
+}
+
+/* Set the parameter (q[ib], or the linkage's shortening: in [0, 1), checked at the start). */
+static void set_param(deploy_run *r, double *q, double v)
+{
+    if (r->cables) cs_linkage_set_cable_shortening(r->lk, v, NULL);
+    else q[r->ib] = v;
+}
+
+/* ∂E/∂t of the parameter t at the converged state q, g its gradient: the torque τ = g[ib], or ∂E/∂s. */
+static double param_force(const deploy_run *r, const double *q, const double *g)
+{
+    return r->cables ? cs_linkage_cable_shortening_force(r->lk, q) : g[r->ib];
+}
+
+/* The parameter of step k (the last one exactly the target). */
 static double step_angle(const deploy_run *r, int k)
 {
     return k == r->K - 1 ? r->target : r->alpha0 + (k + 1) * r->delta;
@@ -288,23 +311,35 @@ static cs_status add_curvature(deploy_run *r, const double *q, cs_error *err)
 static bool predict(deploy_run *r, double *q, double abar, cs_status *st, cs_error *err)
 {
     bool ok = false;
-    double h = abar - q[r->ib];
+    double h = abar - param(r, q);
     r->ps.scale = 0.0;
     if (r->def->predictor && r->ps.have_solve && r->ps.stable) {
-        mixed_column(cs_newton_hessian(r->solver), r->ib, r->col);
-        r->ps.scale = fabs(h) * free_norm(r, r->col);
+        if (r->cables) cs_linkage_cable_mixed(r->lk, q, r->col); /* ∂²E/∂x∂s: s is not in q */
+        else mixed_column(cs_newton_hessian(r->solver), r->ib, r->col);
+        r->ps.scale = r->cables ? 0.0 : fabs(h) * free_norm(r, r->col); /* cables: below */
         ok = cs_newton_solve_last(r->solver, r->col, r->y, NULL) == CS_OK;
     }
     if (ok) {
         for (int64_t i = 0; i < r->n; ++i) r->u[i] = -h * r->y[i];
-        r->u[r->ib] = h;
+        if (!r->cables) r->u[r->ib] = h;
         memcpy(r->u1, r->u, sizeof(double) * (size_t)r->n);
-        if (r->def->curvature_weight > 0 && r->ps.bumped && r->ps.last_iterations > 1 &&
+        /* the curvature term differentiates along (∂x* / ∂t, 1) in q: with the cables' shortening,
+         * which is not in q, it would miss the parameter's own terms (first order only) */
+        if (!r->cables && r->def->curvature_weight > 0 && r->ps.bumped && r->ps.last_iterations > 1 &&
             (*st = add_curvature(r, q, err)) != CS_OK)
             return false;
         for (int64_t i = 0; i < r->n; ++i) q[i] += r->u[i];
     }
-    q[r->ib] = abar;
+    set_param(r, q, abar);
+    if (ok && r->cables) {
+        /* A stiff cable on a soft structure: the force the step would cause if x stayed (EA Δs)
+         * exceeds the tensions the structure lets the cables take by orders of magnitude (the polar
+         * net of tests/test_cables.c: 3e3 times), and a tolerance relative to it stops the corrector
+         * on a slack cable. The cables' forces at the predicted state are the step's scale instead. */
+        memset(r->t, 0, sizeof(double) * (size_t)r->n);
+        csi_lk_cables_q(r->lk, q, r->t, NULL);
+        r->ps.scale = free_norm(r, r->t);
+    }
     return ok;
 }
 
@@ -326,7 +361,7 @@ static void restart(deploy_run *r, double *q, const double *step, double abar)
     csi_lk_snapshot_restore(r->lk, r->snap, q);
     if (step)
         for (int64_t i = 0; i < r->n; ++i) q[i] += step[i];
-    q[r->ib] = abar;
+    set_param(r, q, abar);
 }
 
 /* One step from the converged state q to ᾱ = abar: predict, correct (from the unpredicted state
@@ -448,9 +483,13 @@ static cs_status finish_step(deploy_run *r, double *q, int k, cs_status st, cs_d
     rec->status = st;
     if (st == CS_OK) {
         cs_status rs = record_state(r->lk, q, r->def, rec, err);
-        if (r->ps.lam_a == rec->alpha_bar) rec->lowest_eigenvalue = r->ps.lam, rec->fold_angle = r->ps.fold;
+        if (r->ps.lam_a == param(r, q)) /* with cables the fold would be a shortening: not an angle */
+            rec->lowest_eigenvalue = r->ps.lam, rec->fold_angle = r->cables ? NAN : r->ps.fold;
         if (rs != CS_OK) st = rec->status = rs;
-        else if (rec->alpha_bar != r->ps.a0) check_jump(r, rec->alpha_bar, rec->energy, rec->torque, rec);
+        else if (param(r, q) != r->ps.a0)
+            check_jump(r, param(r, q), rec->energy, r->cables ? param_force(r, q, NULL) : rec->torque, rec);
+    } else if (r->cables) {
+        rec->alpha_bar = q[r->ib]; /* the last converged state's */
     } else {
         rec->alpha_bar = step_angle(r, k);
     }
@@ -585,7 +624,7 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
 {
     const bool adaptive = r->adaptive;
     const double hmin = adaptive ? r->h_crit : fabs(r->delta) / (double)(1 << CRITICAL_HALVINGS);
-    double lo = q[r->ib], hf = abar - lo; /* hf: fixed stepping's step */
+    double lo = param(r, q), hf = abar - lo; /* hf: fixed stepping's step */
     bool grow = true;                     /* no growth right after a rejected step */
     for (;;) {
         double a = adaptive                                          ? next_angle(r, lo, abar)
@@ -607,7 +646,7 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
             csi_lk_snapshot_restore(r->lk, r->snap, q);
             reject = true;
         } else if (adaptive) {
-            double tau = cs_newton_gradient(r->solver)[r->ib];
+            double tau = param_force(r, q, cs_newton_gradient(r->solver));
             bool released;
             double rel = jump_release(r, a, r->rep.energy, tau, &released);
             if (can_halve && (rel > 0 || (released && prediction_miss(r, q) > MISS_RATIO))) {
@@ -755,7 +794,7 @@ static cs_status complete_step(deploy_run *r, double *q, int k, cs_deploy_step *
     if (st == CS_OK) {
         r->ps.g0 = r->rep.grad_norm0, r->ps.last_iterations = rec->iterations;
         r->ps.have_solve = true, r->ps.stable = r->rep.stable, r->ps.bumped = true;
-        if (q[r->ib] != step_angle(r, k))
+        if (param(r, q) != step_angle(r, k))
             st = r->adaptive ? advance(r, q, step_angle(r, k), rec, err) : step_to(r, q, step_angle(r, k), rec, err);
     }
     if (st > 0) csi_lk_snapshot_restore(r->lk, r->psnap, q);
@@ -941,8 +980,9 @@ static void free_run(deploy_run *r)
     cs_free(r->side_rec[0]);
 }
 
-cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def, cs_deploy_step *steps,
-                            cs_error *err)
+/* cs_linkage_deploy (cables false) and cs_linkage_deploy_cables (target_s their target shortening). */
+static cs_status deploy(cs_linkage *lk, double *q, const cs_deploy_def *def, bool cables, double target_s,
+                        cs_deploy_step *steps, cs_error *err)
 {
     cs_error scratch; /* err may be NULL: a failed creator below reports its status in it */
     if (!err) err = &scratch;
@@ -953,14 +993,24 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
     cs_status st = check_def(def, err);
     if (st != CS_OK) return st;
     if (!cs_all_finite(q, (size_t)n)) return cs_error_set(err, CS_ERR_INVALID, "deploy: q contains NaN or Inf");
-    const double alpha0 = q[ib];
-    const double target = isnan(def->target_angle) ? alpha0 + def->delta_angle : def->target_angle;
-    /* both ends in (0, π), hence every step between them */
-    if (!(target > 0 && target < CS_PI) || !(alpha0 > 0 && alpha0 < CS_PI))
-        return cs_error_set(err, CS_ERR_INVALID, "deploy: average angle must stay in (0, 180) deg: start %g deg, "
-                            "target %g deg", alpha0 / CS_DEG, target / CS_DEG);
     const bool *fixed = cs_linkage_fixed(lk);
-    if (!fixed[ib]) return cs_error_set(err, CS_ERR_INVALID, "deploy: the average angle must be fixed in the mask");
+    const double alpha0 = cables ? cs_linkage_cable_shortening(lk) : q[ib];
+    const double target = cables                       ? target_s
+                          : isnan(def->target_angle) ? alpha0 + def->delta_angle
+                                                     : def->target_angle;
+    if (cables) {
+        if (cs_linkage_ncables(lk) == 0) return cs_error_set(err, CS_ERR_INVALID, "deploy: cable actuation without cables");
+        if (!(target >= 0 && target < 1))
+            return cs_error_set(err, CS_ERR_INVALID, "deploy: target shortening must be in [0, 1) (got %g)", target);
+        if (fixed[ib])
+            return cs_error_set(err, CS_ERR_INVALID, "deploy: cable actuation needs the average angle free in the mask");
+    } else {
+        /* both ends in (0, π), hence every step between them */
+        if (!(target > 0 && target < CS_PI) || !(alpha0 > 0 && alpha0 < CS_PI))
+            return cs_error_set(err, CS_ERR_INVALID, "deploy: average angle must stay in (0, 180) deg: start %g deg, "
+                                "target %g deg", alpha0 / CS_DEG, target / CS_DEG);
+        if (!fixed[ib]) return cs_error_set(err, CS_ERR_INVALID, "deploy: the average angle must be fixed in the mask");
+    }
     const int K = def->steps;
     if (steps) {
         memset(steps, 0, sizeof *steps * (size_t)K);
@@ -970,7 +1020,7 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
     }
     deploy_run r;
     memset(&r, 0, sizeof r);
-    r.lk = lk, r.def = def, r.n = n, r.ib = ib, r.K = K;
+    r.lk = lk, r.def = def, r.n = n, r.ib = ib, r.K = K, r.cables = cables;
     r.alpha0 = alpha0, r.target = target, r.delta = (target - alpha0) / K;
     if ((st = alloc_run(&r, err)) != CS_OK) return st;
     cs_model model = cs_linkage_model(lk);
@@ -1003,16 +1053,18 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         if (st != CS_OK) {
             char msg[CS_ERROR_MSG_LEN];
             snprintf(msg, sizeof msg, "%s", err->message);
-            cs_error_set(err, st, "deploy: equilibrium at the start angle %.6g deg: %s", alpha0 / CS_DEG, msg);
+            if (cables) cs_error_set(err, st, "deploy: equilibrium at the start shortening %.6g: %s", alpha0, msg);
+            else cs_error_set(err, st, "deploy: equilibrium at the start angle %.6g deg: %s", alpha0 / CS_DEG, msg);
             goto done;
         }
         r.ps.have_solve = true, r.ps.stable = r.rep.stable;
     }
     if ((st = cs_newton_set_def(r.solver, &nd, err)) != CS_OK || (st = set_watch(&r, true, err)) != CS_OK) goto done;
     /* the start of the jump checks (header note "Limit points") */
-    r.ps.a0 = q[ib], r.ps.e0 = cs_linkage_energy(lk, q, NULL);
+    r.ps.a0 = param(&r, q), r.ps.e0 = cs_linkage_energy(lk, q, NULL);
     r.stiffness_volume = cs_linkage_stiffness_volume(lk);
     if ((st = cs_linkage_torque(lk, q, &r.ps.tau0, err)) != CS_OK) goto done;
+    if (cables) r.ps.tau0 = cs_linkage_cable_shortening_force(lk, q);
     /* adaptive stepping starts at the output spacing, at most 1/6 of the deployment (the examples' six steps) */
     /* bump branching steps as fixed stepping does: its bump and its escapes from saddles act once
      * per step, on the states its fixed steps reach (shorter steps relax the bump away) */
@@ -1027,32 +1079,66 @@ cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def,
         const cs_deploy_step *recs = &one;
         st = run_step(&r, q, k, &one, err);
         if (st == CS_OK && r.critical) st = branch_switch(&r, q, k, &one, r.out, &count, err), recs = r.out;
+        /* Within a branch switch's steps the callback sees the linkage at each step's state (its
+         * snapshot); the state reached (frames as the solver left them: a refactorization re-accepts
+         * it) is kept aside (scratch of the branch switch, free now) and put back after. */
+        bool moved = false;
+        if (recs != &one && def->progress && count > 1) {
+            csi_lk_snapshot_save(lk, r.psnap);
+            memcpy(r.qk, q, sizeof(double) * (size_t)n);
+        }
         for (int j = 0; j < count; ++j) {
             if (steps) steps[k + j] = recs[j];
-            if (recs[j].status == CS_OK && def->progress && !def->progress(def->progress_ctx, k + j, K, &recs[j])) {
-                if (recs != &one && j < count - 1) {
-                    /* within a branch switch's steps: back to the state of the step it stopped after */
-                    const double *slot = r.step_snap[r.kept] + (size_t)j * (size_t)(csi_lk_snapshot_size(lk) + n);
-                    csi_lk_snapshot_restore(lk, slot, q);
-                }
+            if (recs[j].status != CS_OK || !def->progress) continue;
+            if (recs != &one && j < count - 1) {
+                const double *slot = r.step_snap[r.kept] + (size_t)j * (size_t)(csi_lk_snapshot_size(lk) + n);
+                csi_lk_snapshot_restore(lk, slot, q);
+                moved = true;
+            } else if (moved) {
+                csi_lk_snapshot_restore(lk, r.psnap, q);
+                memcpy(q, r.qk, sizeof(double) * (size_t)n);
+                moved = false;
+            }
+            if (!def->progress(def->progress_ctx, k + j, K, &recs[j])) {
+                /* a stop leaves the linkage at the step it stopped after */
                 st = cs_error_set(err, CS_NOT_CONVERGED, "deploy: stopped by callback after step %d/%d", k + j + 1, K);
                 goto done;
             }
+        }
+        if (moved) {
+            csi_lk_snapshot_restore(lk, r.psnap, q);
+            memcpy(q, r.qk, sizeof(double) * (size_t)n);
         }
         if (st != CS_OK) {
             /* q and the linkage are at the last converged state (step_to restores them) */
             char msg[CS_ERROR_MSG_LEN];
             snprintf(msg, sizeof msg, "%s", err->message);
-            cs_error_set(err, st, "deploy: step %d/%d (average angle %.6g deg) failed: %s", k + count, K,
-                         step_angle(&r, k + count - 1) / CS_DEG, msg);
+            if (cables)
+                cs_error_set(err, st, "deploy: step %d/%d (shortening %.6g) failed: %s", k + count, K,
+                             step_angle(&r, k + count - 1), msg);
+            else
+                cs_error_set(err, st, "deploy: step %d/%d (average angle %.6g deg) failed: %s", k + count, K,
+                             step_angle(&r, k + count - 1) / CS_DEG, msg);
             goto done;
         }
         k += count;
     }
     if (!r.ps.stable)
         st = cs_error_set(err, CS_NOT_POSDEF, "deploy: the final state (average angle %.6g deg) is not stable",
-                          target / CS_DEG);
+                          q[ib] / CS_DEG);
 done:
     free_run(&r);
     return st;
+}
+
+cs_status cs_linkage_deploy(cs_linkage *lk, double *q, const cs_deploy_def *def, cs_deploy_step *steps,
+                            cs_error *err)
+{
+    return deploy(lk, q, def, false, NAN, steps, err);
+}
+
+cs_status cs_linkage_deploy_cables(cs_linkage *lk, double *q, double target_shortening, const cs_deploy_def *def,
+                                   cs_deploy_step *steps, cs_error *err)
+{
+    return deploy(lk, q, def, true, target_shortening, steps, err);
 }

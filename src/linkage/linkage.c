@@ -102,6 +102,7 @@ void cs_linkage_destroy(cs_linkage **lk)
     cs_sparse_destroy(&l->pattern);
     csi_lk_retract_destroy(&l->retract);
     csi_lk_loads_destroy(&l->loads);
+    csi_lk_cables_destroy(&l->cables);
     cs_free(l);
     *lk = NULL;
 }
@@ -930,7 +931,7 @@ cs_status cs_linkage_set_state(cs_linkage *lk, double *q, cs_error *err)
 /* Snapshot layout: q | per joint src_t, src_n | per segment xa, src_t, src_a, ref_twist, theta_ref[2]. */
 int64_t csi_lk_snapshot_size(const cs_linkage *lk)
 {
-    int64_t n = lk->nvars + 6 * lk->nj;
+    int64_t n = lk->nvars + 6 * lk->nj + csi_lk_cables_snapshot_size(lk);
     for (int64_t s = 0; s < lk->ns; ++s) {
         const cs_rod *r = lk->segs[s].rod;
         n += lk->segs[s].nx + 6 * r->ne + r->ni + 2;
@@ -964,6 +965,8 @@ static void snapshot(cs_linkage *lk, double *buf, bool save)
         snap_copy(&sg->end[0].theta_ref, buf, &at, 1, save);
         snap_copy(&sg->end[1].theta_ref, buf, &at, 1, save);
     }
+    double *cs = csi_lk_cables_shortening_slot(lk); /* the cables' actuation (cshell/linkage_cables.h) */
+    if (cs) snap_copy(cs, buf, &at, 1, save);
 }
 
 void csi_lk_snapshot_save(const cs_linkage *lk, double *buf) { snapshot((cs_linkage *)lk, buf, true); }

@@ -42,6 +42,7 @@ typedef struct csi_lk_segment {
 
 typedef struct csi_lk_retract csi_lk_retract;
 typedef struct csi_lk_loads csi_lk_loads;
+typedef struct csi_lk_cables csi_lk_cables;
 
 struct cs_linkage {
     int64_t nj, ns, nrods, nvars, N;
@@ -66,6 +67,7 @@ struct cs_linkage {
     double *pot_x;          /* 3 nj + 3 nj + 9 nj scratch: joint positions, gradient, Hessian blocks */
     csi_lk_retract *retract; /* length-preserving trial points (retract.c), created with the pattern */
     csi_lk_loads *loads;     /* external loads and sliding supports (loads.c), NULL = none */
+    csi_lk_cables *cables;   /* cables (cables.c), NULL = none */
     /* rest state (rest_length.c) */
     cs_linkage_rest rest;    /* flat or straight */
     double *seg_len;        /* ns: rest length L_s of every segment (straight), else its layout length */
@@ -89,6 +91,17 @@ double csi_lk_loads_segment(const cs_linkage *lk, int64_t s, const double *x, do
 /* The loads' terms in q (joint forces and couples, hold torque, sliding penalties): energy at q;
  * adds the gradient into g and the Hessian into h when non-NULL. */
 double csi_lk_loads_q(const cs_linkage *lk, const double *q, double *g, cs_sparse *h);
+/* Free the cables and null the pointer (cables.c). */
+void csi_lk_cables_destroy(csi_lk_cables **c);
+/* The cables' energy at q; adds the gradient into g and the Hessian into h when non-NULL. */
+double csi_lk_cables_q(const cs_linkage *lk, const double *q, double *g, cs_sparse *h);
+/* The Hessian pattern pairs between the two ends of every cable on the linkage (into rows, cols
+ * when not NULL); returns their number. */
+int64_t csi_lk_cables_pairs(const cs_linkage *lk, int64_t *rows, int64_t *cols);
+/* Doubles the cables add to a snapshot (the shortening: 1 with cables, else 0). */
+int64_t csi_lk_cables_snapshot_size(const cs_linkage *lk);
+/* The shortening's storage (NULL without cables), for the snapshots. */
+double *csi_lk_cables_shortening_slot(cs_linkage *lk);
 /* Attraction energy at q; adds its gradient into g and its Hessian into h when non-NULL. */
 double csi_lk_attraction(const cs_linkage *lk, const double *q, double *g, cs_sparse *h);
 
@@ -137,5 +150,7 @@ void csi_lk_straight_lengths_vjp(const cs_linkage *lk, const double *gl, double 
 cs_status csi_lk_set_straight_rest(cs_linkage *lk, const double *L, cs_error *err);
 /* Build the Hessian pattern and the per-segment assembly tables (after topology is set). */
 cs_status csi_lk_build_pattern(cs_linkage *lk, cs_error *err);
+/* Rebuild the pattern and the positions into it (after the cables changed; the tables stay). */
+cs_status csi_lk_rebuild_pattern(cs_linkage *lk, cs_error *err);
 
 #endif

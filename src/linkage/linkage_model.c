@@ -150,10 +150,10 @@ cs_status cs_linkage_set_joint_potential(cs_linkage *lk, const cs_joint_potentia
     return CS_OK;
 }
 
-/* E_attr = ½ k Σ_j |p_j − p̂_j|² plus the external joint potential and the loads' terms in q. */
+/* E_attr = ½ k Σ_j |p_j − p̂_j|² plus the external joint potential, the loads' and the cables' terms in q. */
 double csi_lk_attraction(const cs_linkage *lk, const double *q, double *g, cs_sparse *h)
 {
-    double e = joint_potential(lk, q, g, h) + csi_lk_loads_q(lk, q, g, h);
+    double e = joint_potential(lk, q, g, h) + csi_lk_loads_q(lk, q, g, h) + csi_lk_cables_q(lk, q, g, h);
     if (!(lk->attract_k > 0)) return e;
     for (int64_t j = 0; j < lk->nj; ++j)
         for (int c = 0; c < 3; ++c) {
@@ -501,6 +501,7 @@ static cs_status segment_tables(csi_lk_segment *sg, cs_error *err)
 static cs_status scatter_tables(const cs_linkage *lk, csi_lk_segment *sg, cs_error *err)
 {
     size_t cap = (size_t)(sg->npairs > 0 ? sg->npairs : 1);
+    cs_free(sg->scnt), cs_free(sg->spos), cs_free(sg->scoef); /* a rebuilt pattern */
     sg->scnt = cs_malloc(cap * sizeof *sg->scnt);
     sg->spos = cs_malloc(9 * cap * sizeof *sg->spos);
     sg->scoef = cs_malloc(9 * cap * sizeof *sg->scoef);
@@ -529,15 +530,15 @@ static cs_status scatter_tables(const cs_linkage *lk, csi_lk_segment *sg, cs_err
     return CS_OK;
 }
 
-cs_status csi_lk_build_pattern(cs_linkage *lk, cs_error *err)
+/* The pattern from the segments' tables and the cables' blocks, and every position into it. */
+static cs_status assemble_pattern(cs_linkage *lk, cs_error *err)
 {
     pair_list pl = {0, 0, NULL, NULL};
     cs_status st = CS_OK;
-    for (int64_t s = 0; s < lk->ns && st == CS_OK; ++s) {
+    bool ok = true;
+    for (int64_t s = 0; s < lk->ns && ok; ++s) {
         csi_lk_segment *sg = &lk->segs[s];
-        if ((st = segment_tables(sg, err)) != CS_OK) break;
         const cs_sparse *hl = sg->hl;
-        bool ok = true;
         for (int64_t jc = 0; jc < hl->n; ++jc)
             for (int64_t p = hl->colptr[jc]; p < hl->colptr[jc + 1]; ++p) {
                 int64_t i = hl->rowind[p];
@@ -553,14 +554,18 @@ cs_status csi_lk_build_pattern(cs_linkage *lk, cs_error *err)
             for (int r = 0; r < na; ++r) /* pairs within one expansion (a == b) */
                 for (int c = r + 1; c < na; ++c) ok = ok && pairs_push(&pl, ia[r], ia[c]);
         }
-        if (!ok) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory building the linkage Hessian pattern");
     }
-    if (st == CS_OK) {
-        lk->pattern = cs_sparse_create(lk->nvars, pl.n, pl.r, pl.c, err);
-        if (!lk->pattern) st = err ? err->status : CS_ERR_NOMEM;
-    }
+    int64_t nc = csi_lk_cables_pairs(lk, NULL, NULL);
+    for (int64_t k = 0; k < nc && ok; ++k) ok = pairs_push(&pl, 0, 0); /* room, filled below */
+    if (ok && nc > 0) csi_lk_cables_pairs(lk, pl.r + pl.n - nc, pl.c + pl.n - nc);
+    if (!ok) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory building the linkage Hessian pattern");
+    cs_sparse *pattern = NULL;
+    if (st == CS_OK && !(pattern = cs_sparse_create(lk->nvars, pl.n, pl.r, pl.c, err)))
+        st = err ? err->status : CS_ERR_NOMEM;
     cs_free(pl.r), cs_free(pl.c);
     if (st != CS_OK) return st;
+    cs_sparse_destroy(&lk->pattern);
+    lk->pattern = pattern;
     for (int64_t s = 0; s < lk->ns; ++s) {
         csi_lk_segment *sg = &lk->segs[s];
         const cs_sparse *hl = sg->hl;
@@ -575,6 +580,17 @@ cs_status csi_lk_build_pattern(cs_linkage *lk, cs_error *err)
     }
     return CS_OK;
 }
+
+cs_status csi_lk_build_pattern(cs_linkage *lk, cs_error *err)
+{
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        cs_status st = segment_tables(&lk->segs[s], err);
+        if (st != CS_OK) return st;
+    }
+    return assemble_pattern(lk, err);
+}
+
+cs_status csi_lk_rebuild_pattern(cs_linkage *lk, cs_error *err) { return assemble_pattern(lk, err); }
 
 cs_sparse *cs_linkage_hessian_pattern(const cs_linkage *lk, cs_error *err)
 {
