@@ -18,11 +18,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <jansson.h>
 #include <microhttpd.h>
 
 #include "studio.h"
 
-enum job_kind { JOB_SESSION, JOB_GET_DESIGN, JOB_UPLOAD, JOB_GENERATE, JOB_EDIT, JOB_DEPLOY, JOB_FLAT, JOB_HISTORY, JOB_EXPORT };
+enum job_kind { JOB_SESSION, JOB_GET_DESIGN, JOB_UPLOAD, JOB_GENERATE, JOB_EDIT, JOB_DEPLOY, JOB_FLAT, JOB_HISTORY, JOB_EXPORT,
+                JOB_LONG };
 
 typedef struct job {
     enum job_kind kind;
@@ -33,6 +35,22 @@ typedef struct job {
     bool done;
     struct job *next;
 } job;
+
+/* A long job (POST /api/job): checked, then accepted (the POST answered 202) and run to its result
+ * on the solver thread, its progress and result read by GET /api/job from the HTTP threads. */
+enum long_state { LONG_STARTING, LONG_RUNNING, LONG_DONE, LONG_FAILED, LONG_CANCELLED };
+
+typedef struct long_job {
+    int64_t number, id;
+    char kind[16];
+    char *body;               /* the request body (copied: the job outlives the request) */
+    enum long_state state;
+    bool cancel;              /* asked to stop (DELETE /api/job) */
+    char *progress;           /* the last progress report (JSON text), or NULL */
+    double t0, t1;            /* accepted, finished (cs_clock_seconds) */
+    cs_studio_reply result;   /* the job's answer once finished */
+    job *post;                /* the POST's call while it waits for the acceptance, else NULL */
+} long_job;
 
 typedef struct server {
     cs_studio_session *session;
@@ -45,7 +63,21 @@ typedef struct server {
     int64_t seq;                     /* calls numbered in arrival order */
     _Atomic int_fast64_t latest;     /* the call that the running deployment must not be older than */
     _Atomic bool stopping;
+    long_job *lj;                    /* the last job, or NULL */
+    int64_t njobs;                   /* jobs accepted so far */
 } server;
+
+static void long_job_free(long_job **pl)
+{
+    long_job *l = *pl;
+    if (!l) return;
+    cs_free(l->body), cs_free(l->progress);
+    cs_studio_reply_free(&l->result);
+    cs_free(l);
+    *pl = NULL;
+}
+
+static bool long_active(const server *sv) { return sv->lj && sv->lj->state <= LONG_RUNNING; }
 
 /* ---------------------------------------------------------------------------------- */
 /* The solver thread */
@@ -56,7 +88,63 @@ static bool deploy_stale(void *ctx, int64_t seq)
     return atomic_load(&sv->stopping) || atomic_load(&sv->latest) != seq;
 }
 
-static void run_job(server *sv, job *j)
+static void on_accepted(void *ctx, const char *kind)
+{
+    server *sv = ctx;
+    pthread_mutex_lock(&sv->mu);
+    long_job *l = sv->lj;
+    l->state = LONG_RUNNING, l->number = ++sv->njobs, l->t0 = cs_clock_seconds();
+    snprintf(l->kind, sizeof l->kind, "%s", kind);
+    char text[160];
+    snprintf(text, sizeof text, "{\"job\":%lld,\"kind\":\"%s\",\"state\":\"running\"", (long long)l->number, l->kind);
+    if (l->id >= 0) snprintf(text + strlen(text), sizeof text - strlen(text), ",\"id\":%lld", (long long)l->id);
+    strcat(text, "}");
+    job *j = l->post;
+    j->reply.body = cs_strdup(text);
+    j->reply.size = j->reply.body ? strlen(j->reply.body) : 0;
+    j->reply.http = j->reply.body ? 202 : 500, j->reply.type = "application/json";
+    j->done = true, l->post = NULL;
+    pthread_cond_broadcast(&sv->cv);
+    pthread_mutex_unlock(&sv->mu);
+}
+
+static bool on_report(void *ctx, const char *progress)
+{
+    server *sv = ctx;
+    pthread_mutex_lock(&sv->mu);
+    long_job *l = sv->lj;
+    cs_free(l->progress);
+    l->progress = cs_strdup(progress);
+    bool go = !l->cancel && !atomic_load(&sv->stopping);
+    pthread_mutex_unlock(&sv->mu);
+    return go;
+}
+
+/* A long job to its end (the job's call j is answered at the acceptance, or here with the error
+ * of a request that was not accepted, the job then dropped). */
+static void run_long(server *sv, job *j)
+{
+    cs_studio_job_hooks h = {on_accepted, on_report, sv};
+    cs_studio_reply r;
+    memset(&r, 0, sizeof r);
+    cs_studio_job(sv->session, sv->lj->body, j->id, &h, &r);
+    pthread_mutex_lock(&sv->mu);
+    long_job *l = sv->lj;
+    if (l->post) { /* refused */
+        l->post->reply = r;
+        l->post->done = true;
+        long_job_free(&sv->lj);
+    } else {
+        l->result = r;
+        l->state = r.http == 200 ? LONG_DONE : r.http == 409 && l->cancel ? LONG_CANCELLED : LONG_FAILED;
+        l->t1 = cs_clock_seconds();
+    }
+    pthread_cond_broadcast(&sv->cv);
+    pthread_mutex_unlock(&sv->mu);
+}
+
+/* Run the call j; false when it answered j itself (a long job). */
+static bool run_job(server *sv, job *j)
 {
     cs_studio_session *s = sv->session;
     switch (j->kind) {
@@ -69,7 +157,9 @@ static void run_job(server *sv, job *j)
     case JOB_FLAT: cs_studio_flat(s, &j->reply); break;
     case JOB_HISTORY: cs_studio_history(s, &j->reply); break;
     case JOB_EXPORT: cs_studio_export(s, j->name, &j->reply); break;
+    case JOB_LONG: run_long(sv, j); return false;
     }
+    return true;
 }
 
 static void *solver_main(void *arg)
@@ -83,14 +173,15 @@ static void *solver_main(void *arg)
         sv->head = j->next;
         if (!sv->head) sv->tail = NULL;
         pthread_mutex_unlock(&sv->mu);
-        run_job(sv, j);
+        bool answer = run_job(sv, j);
         pthread_mutex_lock(&sv->mu);
-        j->done = true;
+        if (answer) j->done = true;
         pthread_cond_broadcast(&sv->cv);
     }
     /* answer what is still queued */
     for (job *j = sv->head; j; j = j->next) {
         cs_studio_reply_error(&j->reply, 503, "shutdown", j->id, "the studio is shutting down");
+        if (j->kind == JOB_LONG) long_job_free(&sv->lj);
         j->done = true;
     }
     sv->head = sv->tail = NULL;
@@ -110,7 +201,25 @@ static void submit(server *sv, job *j)
         pthread_mutex_unlock(&sv->mu);
         return;
     }
-    if (j->kind == JOB_DEPLOY || j->kind == JOB_UPLOAD || j->kind == JOB_GENERATE || j->kind == JOB_EDIT) {
+    if (long_active(sv)) {
+        cs_studio_reply_error(&j->reply, 409, "busy", j->id, "busy with a job (%s): GET /api/job for its progress, DELETE /api/job stops it",
+                              sv->lj->state == LONG_STARTING ? "starting" : sv->lj->kind);
+        pthread_mutex_unlock(&sv->mu);
+        return;
+    }
+    if (j->kind == JOB_LONG) {
+        long_job_free(&sv->lj);
+        sv->lj = cs_calloc(1, sizeof *sv->lj);
+        if (!sv->lj || !(sv->lj->body = cs_strdup(j->body))) {
+            long_job_free(&sv->lj);
+            cs_studio_reply_error(&j->reply, 500, "nomem", j->id, "out of memory");
+            pthread_mutex_unlock(&sv->mu);
+            return;
+        }
+        sv->lj->id = j->id, sv->lj->post = j;
+    }
+    if (j->kind == JOB_DEPLOY || j->kind == JOB_UPLOAD || j->kind == JOB_GENERATE || j->kind == JOB_EDIT ||
+        j->kind == JOB_LONG) {
         atomic_store(&sv->latest, j->seq);
         job **p = &sv->head, *prev = NULL;
         while (*p) {
@@ -215,6 +324,7 @@ static bool route(const char *method, const char *url, job *j)
     else if (post && strcmp(url, "/api/generate") == 0) j->kind = JOB_GENERATE;
     else if (post && strcmp(url, "/api/edit") == 0) j->kind = JOB_EDIT;
     else if (post && strcmp(url, "/api/deploy") == 0) j->kind = JOB_DEPLOY;
+    else if (post && strcmp(url, "/api/job") == 0) j->kind = JOB_LONG;
     else if (get && strcmp(url, "/api/flat") == 0) j->kind = JOB_FLAT;
     else if (get && strcmp(url, "/api/session") == 0) j->kind = JOB_SESSION;
     else if (get && strcmp(url, "/api/history") == 0) j->kind = JOB_HISTORY;
@@ -225,11 +335,74 @@ static bool route(const char *method, const char *url, job *j)
     return true;
 }
 
+static const char *const long_states[] = {"starting", "running", "done", "failed", "cancelled"};
+
+/* GET /api/job (and the answer of a cancel): the last job's state and progress, under sv->mu. */
+static void long_status(const server *sv, cs_studio_reply *r)
+{
+    const long_job *l = sv->lj;
+    json_t *o = json_object();
+    json_object_set_new(o, "job", json_integer(l->number));
+    json_object_set_new(o, "kind", json_string(l->kind));
+    if (l->id >= 0) json_object_set_new(o, "id", json_integer(l->id));
+    bool running = l->state == LONG_RUNNING;
+    json_object_set_new(o, "state", json_string(running && l->cancel ? "cancelling" : long_states[l->state]));
+    json_object_set_new(o, "elapsed", json_real((running ? cs_clock_seconds() : l->t1) - l->t0));
+    json_t *p = l->progress ? json_loads(l->progress, 0, NULL) : NULL;
+    json_object_set_new(o, "progress", p ? p : json_null());
+    if (l->state == LONG_FAILED || l->state == LONG_CANCELLED) {
+        json_t *e = l->result.body ? json_loads(l->result.body, 0, NULL) : NULL;
+        json_object_set(o, "error", json_object_get(e, "error") ? json_object_get(e, "error") : json_string("failed"));
+        json_object_set(o, "status", json_object_get(e, "status") ? json_object_get(e, "status") : json_string("failed"));
+        json_decref(e);
+    }
+    json_object_set_new(o, "result", json_boolean(l->state == LONG_DONE));
+    char *text = json_dumps(o, JSON_COMPACT | JSON_REAL_PRECISION(17));
+    json_decref(o);
+    if (!text) {
+        cs_studio_reply_error(r, 500, "nomem", -1, "out of memory");
+        return;
+    }
+    *r = (cs_studio_reply){200, text, strlen(text), "application/json"};
+}
+
+/* GET /api/job, GET /api/job/result, DELETE /api/job, POST /api/job/cancel, answered here (the
+ * solver thread may be busy with the job); false when url is none of them. */
+static bool long_call(server *sv, const char *method, const char *url, cs_studio_reply *r)
+{
+    bool get = strcmp(method, "GET") == 0, post = strcmp(method, "POST") == 0, del = strcmp(method, "DELETE") == 0;
+    bool status = get && strcmp(url, "/api/job") == 0, result = get && strcmp(url, "/api/job/result") == 0;
+    bool cancel = (del && strcmp(url, "/api/job") == 0) || (post && strcmp(url, "/api/job/cancel") == 0);
+    if (!status && !result && !cancel) return false;
+    pthread_mutex_lock(&sv->mu);
+    long_job *l = sv->lj;
+    if (!l || l->state == LONG_STARTING) {
+        cs_studio_reply_error(r, 404, "invalid", -1, "no job (POST /api/job starts one)");
+    } else if (result && l->state == LONG_RUNNING) {
+        cs_studio_reply_error(r, 409, "running", l->id, "the %s job is still running", l->kind);
+    } else if (result) {
+        char *copy = l->result.body ? cs_malloc(l->result.size + 1) : NULL;
+        if (copy) memcpy(copy, l->result.body, l->result.size + 1);
+        if (copy) *r = (cs_studio_reply){l->result.http, copy, l->result.size, l->result.type};
+        else cs_studio_reply_error(r, 500, "nomem", -1, "out of memory");
+    } else {
+        if (cancel && l->state == LONG_RUNNING) l->cancel = true;
+        long_status(sv, r);
+    }
+    pthread_mutex_unlock(&sv->mu);
+    return true;
+}
+
 static enum MHD_Result api(server *sv, struct MHD_Connection *c, const char *method, const char *url, request *rq)
 {
     job j;
     memset(&j, 0, sizeof j);
     j.id = -1;
+    if (long_call(sv, method, url, &j.reply)) {
+        enum MHD_Result ret = send_reply(c, &j.reply);
+        cs_studio_reply_free(&j.reply);
+        return ret;
+    }
     if (!route(method, url, &j)) return send_error(c, 404, "invalid", "no such API call");
     if (strcmp(method, "POST") == 0) {
         j.body = rq->body ? rq->body : "";

@@ -11,46 +11,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#include <jansson.h>
-
-#include "studio.h"
-
-/* Deployment steps: the design's own continuation step (its deployment angle over its steps),
- * within these bounds; without deployment defaults, 1 degree. */
-#define STUDIO_STEP_MIN (0.1 * CS_DEG)
-#define STUDIO_STEP_MAX (5 * CS_DEG)
-#define STUDIO_MAX_SOLVED 128
-#define STUDIO_MAX_EDITS 64
-#define STUDIO_HIST_BIN_DEG 5
-
-typedef struct solved {
-    double alpha;               /* ᾱ (rad) */
-    cs_linkage_snapshot *snap;  /* the accepted state there */
-    double energy, torque, max_vm;
-    bool stable;
-} solved;
-
-struct cs_studio_session {
-    char *tmpdir;
-    char *base_text;          /* the base design or linkage as loaded */
-    cs_design_file *base;     /* its design, NULL for a linkage */
-    char *text;               /* the current design (base + edits) or linkage */
-    char *edits;              /* the current edits as a JSON array */
-    cs_design_file *design;   /* current design, NULL for a linkage */
-    cs_linkage_file *file;
-    cs_linkage *lk;
-    double step;              /* nominal continuation step (rad) */
-    solved cache[STUDIO_MAX_SOLVED]; /* cache[0]: the start state */
-    int ncache;
-    int last;                 /* the cache entry of the last deployment, or -1 */
-    cs_linkage_snapshot *warm; /* after an edit that kept the variables: the previous design's last deployed
-                                  state, to start the next deployment from (NULL: none) */
-    double warm_alpha;
-    double *warm_params;      /* ... and its linkage's rest parameters (cshell/linkage.h) */
-    bool deployed;            /* the linkage holds a deployed state (for deployed.obj) */
-    char *flat;               /* the JSON of GET /api/flat */
-    int64_t revision;         /* counts the designs loaded */
-};
+#include "session_impl.h"
 
 /* ---------------------------------------------------------------------------------- */
 /* Replies */
@@ -97,16 +58,16 @@ static int http_of(cs_status st)
     }
 }
 
-static void reply_status(cs_studio_reply *r, const cs_error *err, int64_t id)
+void csi_studio_reply_status(cs_studio_reply *r, const cs_error *err, int64_t id)
 {
     cs_studio_reply_error(r, http_of(err->status), cs_status_name(err->status), id, "%s", err->message);
 }
 
 /* JSON number, null when not finite (JSON has no NaN). */
-static json_t *num(double v) { return isfinite(v) ? json_real(v) : json_null(); }
+json_t *csi_studio_num(double v) { return isfinite(v) ? json_real(v) : json_null(); }
 
 /* root as the reply (consumed), numbers round-trip. */
-static void reply_json(cs_studio_reply *r, json_t *root)
+void csi_studio_reply_json(cs_studio_reply *r, json_t *root)
 {
     char *text = root ? json_dumps(root, JSON_COMPACT | JSON_REAL_PRECISION(17)) : NULL;
     json_decref(root);
@@ -128,7 +89,7 @@ int64_t cs_studio_request_id(const char *body)
 }
 
 /* The request body as a JSON object; NULL after an error reply. */
-static json_t *request_object(const char *body, int64_t id, cs_studio_reply *r)
+json_t *csi_studio_request_object(const char *body, int64_t id, cs_studio_reply *r)
 {
     json_error_t je;
     json_t *root = json_loads(body ? body : "", 0, &je);
@@ -201,7 +162,7 @@ static void text_format(const char *text, char *out, size_t n)
 
 /* Joint positions (3 per joint) and rods (points, material frames per edge, optional per-vertex
  * stress) of the linkage's accepted state. */
-static json_t *state_geometry(cs_linkage *lk, const double *vm)
+json_t *csi_studio_state_geometry(cs_linkage *lk, const double *vm)
 {
     json_t *o = json_object(), *rods = json_array(), *joints = json_array();
     const double *q = cs_linkage_state(lk);
@@ -209,32 +170,38 @@ static json_t *state_geometry(cs_linkage *lk, const double *vm)
         int64_t v = cs_linkage_joint_var(lk, j) + CS_LINKAGE_P;
         for (int c = 0; c < 3; ++c) json_array_append_new(joints, json_real(q[v + c]));
     }
-    int64_t ov = 0;
     for (int64_t seg = 0; seg < cs_linkage_nsegments(lk); ++seg) {
         const cs_rod *rod = cs_linkage_segment_rod(lk, seg);
         const double *x = cs_linkage_segment_state(lk, seg);
         int64_t nv = cs_rod_nvertices(rod);
         json_t *rj = json_object(), *pts = json_array(), *d1 = json_array(), *d2 = json_array();
-        for (int64_t i = 0; i < 3 * nv; ++i) json_array_append_new(pts, num(x[i]));
+        for (int64_t i = 0; i < 3 * nv; ++i) json_array_append_new(pts, csi_studio_num(x[i]));
         for (int64_t e = 0; e + 1 < nv; ++e) {
             double t[3], a[3], b[3];
             cs_rod_material_frame(rod, x, e, t, a, b);
-            for (int c = 0; c < 3; ++c) json_array_append_new(d1, num(a[c])), json_array_append_new(d2, num(b[c]));
+            for (int c = 0; c < 3; ++c) json_array_append_new(d1, csi_studio_num(a[c])), json_array_append_new(d2, csi_studio_num(b[c]));
         }
         json_object_set_new(rj, "points", pts);
         json_object_set_new(rj, "d1", d1);
         json_object_set_new(rj, "d2", d2);
-        if (vm) {
-            json_t *sv = json_array();
-            for (int64_t i = 0; i < nv; ++i) json_array_append_new(sv, num(vm[ov + i]));
-            json_object_set_new(rj, "stress", sv);
-        }
         json_array_append_new(rods, rj);
-        ov += nv;
     }
+    if (vm) csi_studio_rod_field(rods, lk, "stress", vm);
     json_object_set_new(o, "joints", joints);
     json_object_set_new(o, "rods", rods);
     return o;
+}
+
+void csi_studio_rod_field(json_t *rods, const cs_linkage *lk, const char *name, const double *values)
+{
+    int64_t ov = 0;
+    for (int64_t seg = 0; seg < cs_linkage_nsegments(lk); ++seg) {
+        int64_t nv = cs_rod_nvertices(cs_linkage_segment_rod(lk, seg));
+        json_t *a = json_array();
+        for (int64_t i = 0; i < nv; ++i) json_array_append_new(a, csi_studio_num(values[ov + i]));
+        json_object_set_new(json_array_get(rods, (size_t)seg), name, a);
+        ov += nv;
+    }
 }
 
 /* The section's outline (u along d1, v along d2), for the page's tubes. */
@@ -246,7 +213,7 @@ static json_t *section_json(const cs_linkage_file *f)
     int m = sec ? cs_section_outline(sec, &uv) : 0;
     for (int k = 0; k < m; ++k) {
         json_t *p = json_array();
-        json_array_append_new(p, num(uv[2 * k])), json_array_append_new(p, num(uv[2 * k + 1]));
+        json_array_append_new(p, csi_studio_num(uv[2 * k])), json_array_append_new(p, csi_studio_num(uv[2 * k + 1]));
         json_array_append_new(a, p);
     }
     return a;
@@ -255,9 +222,9 @@ static json_t *section_json(const cs_linkage_file *f)
 /* The flat (start) state of the new linkage as GET /api/flat's JSON. */
 static cs_status flat_text(cs_studio_session *s, cs_error *err)
 {
-    json_t *o = state_geometry(s->lk, NULL);
+    json_t *o = csi_studio_state_geometry(s->lk, NULL);
     json_object_set_new(o, "revision", json_integer(s->revision));
-    json_object_set_new(o, "angle_deg", num(s->cache[0].alpha / CS_DEG));
+    json_object_set_new(o, "angle_deg", csi_studio_num(s->cache[0].alpha / CS_DEG));
     s->flat = json_dumps(o, JSON_COMPACT | JSON_REAL_PRECISION(17));
     json_decref(o);
     return s->flat ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "studio: out of memory");
@@ -302,7 +269,7 @@ static cs_status start_record(cs_studio_session *s, cs_deploy_step *r, cs_error 
 }
 
 /* Make text (taken) the current design or linkage; the base too when as_base. */
-static cs_status set_current(cs_studio_session *s, char *text, const char *source, bool as_base, cs_error *err)
+cs_status csi_studio_set_current(cs_studio_session *s, char *text, const char *source, bool as_base, cs_error *err)
 {
     char format[64];
     text_format(text, format, sizeof format);
@@ -371,18 +338,18 @@ static cs_status set_current(cs_studio_session *s, char *text, const char *sourc
 }
 
 /* Summary of the current design for replies. */
-static json_t *design_summary(const cs_studio_session *s)
+json_t *csi_studio_design_summary(const cs_studio_session *s)
 {
     json_t *o = json_object();
     json_object_set_new(o, "revision", json_integer(s->revision));
     json_object_set_new(o, "kind", json_string(s->design ? "design" : "linkage"));
     json_object_set_new(o, "joints", json_integer(cs_linkage_njoints(s->lk)));
     json_object_set_new(o, "segments", json_integer(cs_linkage_nsegments(s->lk)));
-    json_object_set_new(o, "angle_deg", num(s->cache[0].alpha / CS_DEG));
-    json_object_set_new(o, "step_deg", num(s->step / CS_DEG));
-    json_object_set_new(o, "yield_stress", num(s->design ? cs_design_file_yield_stress(s->design) : NAN));
+    json_object_set_new(o, "angle_deg", csi_studio_num(s->cache[0].alpha / CS_DEG));
+    json_object_set_new(o, "step_deg", csi_studio_num(s->step / CS_DEG));
+    json_object_set_new(o, "yield_stress", csi_studio_num(s->design ? cs_design_file_yield_stress(s->design) : NAN));
     cs_linkage_deployment dep = cs_linkage_file_deployment(s->file);
-    json_object_set_new(o, "deploy_angle_deg", num(dep.angle / CS_DEG));
+    json_object_set_new(o, "deploy_angle_deg", csi_studio_num(dep.angle / CS_DEG));
     json_object_set_new(o, "section", section_json(s->file));
     json_t *edits = json_loads(s->edits ? s->edits : "[]", 0, NULL);
     json_object_set_new(o, "edits", edits ? edits : json_array());
@@ -398,11 +365,11 @@ void cs_studio_load(cs_studio_session *s, const char *text, const char *source, 
         cs_studio_reply_error(r, 500, "nomem", -1, "out of memory");
         return;
     }
-    if (set_current(s, copy, source, true, &err) != CS_OK) {
-        reply_status(r, &err, -1);
+    if (csi_studio_set_current(s, copy, source, true, &err) != CS_OK) {
+        csi_studio_reply_status(r, &err, -1);
         return;
     }
-    reply_json(r, design_summary(s));
+    csi_studio_reply_json(r, csi_studio_design_summary(s));
 }
 
 void cs_studio_summary(cs_studio_session *s, cs_studio_reply *r)
@@ -411,7 +378,7 @@ void cs_studio_summary(cs_studio_session *s, cs_studio_reply *r)
         cs_studio_reply_error(r, 404, "invalid", -1, "no design loaded");
         return;
     }
-    reply_json(r, design_summary(s));
+    csi_studio_reply_json(r, csi_studio_design_summary(s));
 }
 
 void cs_studio_get_design(cs_studio_session *s, cs_studio_reply *r)
@@ -436,12 +403,12 @@ void cs_studio_get_design(cs_studio_session *s, cs_studio_reply *r)
 static void reply_design(cs_studio_session *s, cs_status st, const cs_error *err, int64_t id, cs_studio_reply *r)
 {
     if (st != CS_OK) {
-        reply_status(r, err, id);
+        csi_studio_reply_status(r, err, id);
         return;
     }
-    json_t *o = design_summary(s);
+    json_t *o = csi_studio_design_summary(s);
     json_object_set_new(o, "id", json_integer(id));
-    reply_json(r, o);
+    csi_studio_reply_json(r, o);
 }
 
 /* An option's value as text: a string as is, a number shortest, true as a flag (NULL); false
@@ -516,7 +483,7 @@ static bool member_number(json_t *o, const char *key, double def, double *out)
 
 void cs_studio_generate(cs_studio_session *s, const char *body, int64_t id, cs_studio_reply *r)
 {
-    json_t *root = request_object(body, id, r);
+    json_t *root = csi_studio_request_object(body, id, r);
     if (!root) return;
     cs_error err;
     cs_error_clear(&err);
@@ -557,7 +524,7 @@ void cs_studio_generate(cs_studio_session *s, const char *body, int64_t id, cs_s
         text = cs_design_file_format_text(&w, &err);
         st = text ? CS_OK : err.status;
     }
-    if (st == CS_OK) st = set_current(s, text, "generated design", true, &err);
+    if (st == CS_OK) st = csi_studio_set_current(s, text, "generated design", true, &err);
     cs_layout_free(&L);
     cs_family_def_free(&def);
     json_decref(root);
@@ -613,7 +580,7 @@ static char *retopologized_text(const char *base_text, const cs_layout *L, cs_er
 
 void cs_studio_edit(cs_studio_session *s, const char *body, int64_t id, cs_studio_reply *r)
 {
-    json_t *root = request_object(body, id, r);
+    json_t *root = csi_studio_request_object(body, id, r);
     if (!root) return;
     if (!s->base) {
         json_decref(root);
@@ -645,7 +612,7 @@ void cs_studio_edit(cs_studio_session *s, const char *body, int64_t id, cs_studi
         text = retopologized_text(s->base_text, &L, &err);
         st = text ? CS_OK : err.status;
     }
-    if (st == CS_OK) st = set_current(s, text, "edited design", false, &err);
+    if (st == CS_OK) st = csi_studio_set_current(s, text, "edited design", false, &err);
     if (st == CS_OK) {
         cs_free(s->edits);
         s->edits = edits ? json_dumps(edits, JSON_COMPACT) : cs_strdup("[]");
@@ -686,8 +653,8 @@ static json_t *history_json(const cs_studio_session *s)
     json_t *a = json_array();
     for (int k = 0; k < s->ncache; ++k) {
         const solved *c = &s->cache[order[k]];
-        json_array_append_new(a, json_pack("[ooooo]", num(c->alpha / CS_DEG), num(c->energy), num(c->torque),
-                                           num(c->max_vm), json_boolean(c->stable)));
+        json_array_append_new(a, json_pack("[ooooo]", csi_studio_num(c->alpha / CS_DEG), csi_studio_num(c->energy), csi_studio_num(c->torque),
+                                           csi_studio_num(c->max_vm), json_boolean(c->stable)));
     }
     return a;
 }
@@ -716,9 +683,9 @@ static json_t *angles_json(cs_linkage *lk, cs_error *err)
     for (int b = 0; b < NBINS; ++b) json_array_append_new(c, json_integer(counts[b]));
     json_object_set_new(o, "bin_deg", json_integer(STUDIO_HIST_BIN_DEG));
     json_object_set_new(o, "counts", c);
-    json_object_set_new(o, "min_deg", num(lo));
-    json_object_set_new(o, "max_deg", num(hi));
-    json_object_set_new(o, "mean_deg", num(nj > 0 ? sum / (double)nj : NAN));
+    json_object_set_new(o, "min_deg", csi_studio_num(lo));
+    json_object_set_new(o, "max_deg", csi_studio_num(hi));
+    json_object_set_new(o, "mean_deg", csi_studio_num(nj > 0 ? sum / (double)nj : NAN));
     return o;
 }
 
@@ -737,29 +704,29 @@ static void deploy_reply(cs_studio_session *s, const cs_deploy_step *rec, double
     json_t *angles = st == CS_OK ? angles_json(s->lk, &err) : NULL;
     if (!angles) {
         cs_free(vm);
-        reply_status(r, &err, id);
+        csi_studio_reply_status(r, &err, id);
         return;
     }
-    json_t *o = state_geometry(s->lk, vm);
+    json_t *o = csi_studio_state_geometry(s->lk, vm);
     cs_free(vm);
     json_object_set_new(o, "id", json_integer(id));
     json_object_set_new(o, "revision", json_integer(s->revision));
-    json_object_set_new(o, "angle_deg", num(rec->alpha_bar / CS_DEG));
-    json_object_set_new(o, "from_deg", num(from / CS_DEG));
+    json_object_set_new(o, "angle_deg", csi_studio_num(rec->alpha_bar / CS_DEG));
+    json_object_set_new(o, "from_deg", csi_studio_num(from / CS_DEG));
     json_object_set_new(o, "steps", json_integer(steps));
     json_object_set_new(o, "iterations", json_integer(work[0]));
     json_object_set_new(o, "factorizations", json_integer(work[1]));
-    json_object_set_new(o, "seconds", num(seconds));
-    json_object_set_new(o, "energy", num(rec->energy));
-    json_object_set_new(o, "terms", json_pack("{sososo}", "stretch", num(rec->terms.stretch), "bend",
-                                              num(rec->terms.bend), "twist", num(rec->terms.twist)));
-    json_object_set_new(o, "torque", num(rec->torque));
-    json_object_set_new(o, "max_von_mises", num(vmax));
-    json_object_set_new(o, "yield_stress", num(s->design ? cs_design_file_yield_stress(s->design) : NAN));
+    json_object_set_new(o, "seconds", csi_studio_num(seconds));
+    json_object_set_new(o, "energy", csi_studio_num(rec->energy));
+    json_object_set_new(o, "terms", json_pack("{sososo}", "stretch", csi_studio_num(rec->terms.stretch), "bend",
+                                              csi_studio_num(rec->terms.bend), "twist", csi_studio_num(rec->terms.twist)));
+    json_object_set_new(o, "torque", csi_studio_num(rec->torque));
+    json_object_set_new(o, "max_von_mises", csi_studio_num(vmax));
+    json_object_set_new(o, "yield_stress", csi_studio_num(s->design ? cs_design_file_yield_stress(s->design) : NAN));
     json_object_set_new(o, "stable", json_boolean(rec->stable));
     json_object_set_new(o, "opening_angles", angles);
     json_object_set_new(o, "history", history_json(s));
-    reply_json(r, o);
+    csi_studio_reply_json(r, o);
 }
 
 /* The solved state nearest ᾱ = angle. */
@@ -790,7 +757,7 @@ static cs_status follow_params(cs_linkage *lk, cs_newton *nt, double *q, const d
  * ones (follow_params), then Newton with ᾱ held to the tolerance of a deployment's last step
  * (cs_deploy_def final_gtol_*; a stall there is round-off and accepted); recorded as a solved state.
  * work (in/out) counts the iterations and factorizations. */
-static cs_status settle(cs_studio_session *s, int64_t work[2], cs_error *err)
+cs_status csi_studio_settle(cs_studio_session *s, int64_t work[2], cs_error *err)
 {
     cs_linkage *lk = s->lk;
     int64_t n = cs_linkage_nvars(lk), np = cs_linkage_nparams(lk);
@@ -835,7 +802,7 @@ static cs_status settle(cs_studio_session *s, int64_t work[2], cs_error *err)
 void cs_studio_deploy(cs_studio_session *s, const char *body, int64_t id, int64_t seq, cs_studio_stop stop,
                       void *stop_ctx_, cs_studio_reply *r)
 {
-    json_t *root = request_object(body, id, r);
+    json_t *root = csi_studio_request_object(body, id, r);
     if (!root) return;
     double angle = NAN;
     json_t *a = json_object_get(root, "angle");
@@ -857,7 +824,7 @@ void cs_studio_deploy(cs_studio_session *s, const char *body, int64_t id, int64_
      * from that deployed state, when it is nearer the target than every solved state */
     int from = nearest(s, angle);
     if (s->warm && fabs(s->warm_alpha - angle) < fabs(s->cache[from].alpha - angle)) {
-        if (settle(s, work, &err) != CS_OK) {
+        if (csi_studio_settle(s, work, &err) != CS_OK) {
             cs_studio_reply_error(r, err.status == CS_ERR_NOMEM ? 500 : 422, cs_status_name(err.status), id,
                                   "the edited design's equilibrium at %.6g deg: %s", s->warm_alpha / CS_DEG,
                                   err.message);
@@ -912,7 +879,7 @@ void cs_studio_deploy(cs_studio_session *s, const char *body, int64_t id, int64_
     for (int k = 0; k < steps; ++k) work[0] += recs[k].iterations, work[1] += recs[k].factorizations;
     cs_free(recs);
     if (remember(s, &rec, &err) != CS_OK) {
-        reply_status(r, &err, id);
+        csi_studio_reply_status(r, &err, id);
         return;
     }
     deploy_reply(s, &rec, from_alpha, steps, work, cs_clock_seconds() - t0, id, r);
@@ -935,7 +902,7 @@ void cs_studio_history(cs_studio_session *s, cs_studio_reply *r)
     json_t *o = json_object();
     json_object_set_new(o, "revision", json_integer(s->revision));
     json_object_set_new(o, "history", s->lk ? history_json(s) : json_array());
-    reply_json(r, o);
+    csi_studio_reply_json(r, o);
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -950,7 +917,7 @@ static void reply_file(const char *path, const char *type, cs_studio_reply *r)
     char *data = cs_read_file(path, &n, &err);
     unlink(path);
     if (!data) {
-        reply_status(r, &err, -1);
+        csi_studio_reply_status(r, &err, -1);
         return;
     }
     cs_studio_reply_free(r);
@@ -1004,5 +971,5 @@ void cs_studio_export(cs_studio_session *s, const char *name, cs_studio_reply *r
         cs_studio_reply_error(r, 404, "invalid", -1, "unknown export '%s' (design.json, deployed.obj, cut.svg)", name);
         return;
     }
-    if (st != CS_OK) reply_status(r, &err, -1);
+    if (st != CS_OK) csi_studio_reply_status(r, &err, -1);
 }

@@ -55,6 +55,20 @@ void cs_studio_history(cs_studio_session *s, cs_studio_reply *r);
 /* name: "design.json", "deployed.obj" or "cut.svg". */
 void cs_studio_export(cs_studio_session *s, const char *name, cs_studio_reply *r);
 
+/* Hooks of a long job (docs/studio.md "Jobs"): accepted is called once the request is valid and
+ * the job starts (the server then answers the POST); report with each progress (a JSON object's
+ * text), returning false to stop the job at that point. */
+typedef struct cs_studio_job_hooks {
+    void (*accepted)(void *ctx, const char *kind);
+    bool (*report)(void *ctx, const char *progress);
+    void *ctx;
+} cs_studio_job_hooks;
+/* POST /api/job: validate body ({"kind": "optimize" | "analyze", ...}), then run the job to its
+ * result in r (200), or its error (r's status; 409 "cancelled" when report asked it to stop). An
+ * optimization's result becomes the new base design; an analysis leaves the design as it was. */
+void cs_studio_job(cs_studio_session *s, const char *body, int64_t id, const cs_studio_job_hooks *hooks,
+                   cs_studio_reply *r);
+
 /* The request id of a JSON body ("id": integer >= 0), or -1. */
 int64_t cs_studio_request_id(const char *body);
 
