@@ -4,7 +4,10 @@ Usage: python3 api_test.py URL TOOL WORKDIR. Refused requests (bad JSON, oversiz
 routes, paths out of the web folder by dots, encoded dots and symbolic links) get JSON errors and
 leave the server serving; a deployment's energy equals `cshell deploy` of the exported design at the
 same angle, from the flat state and warm-started from another solved angle; a newer deployment
-stops a running one."""
+stops a running one. Long jobs: an analysis equals `cshell analyze` of the same deployed state
+(self-weight: energy, largest displacement, mode frequencies); an optimization reports its
+iterations, lowers its objective and becomes the design; a job stops when cancelled; bad job
+requests are 400 and other calls wait as 409 while a job runs."""
 import csv
 import http.client
 import json
@@ -166,6 +169,121 @@ print("api: the stale deployment answered %.2f s after the newer one" % (time.ti
 check("the stale deployment was stopped (409)", first.get("st") == 409 and first["body"].get("id") == 17,
       (first.get("st"), str(first.get("body"))[:200]))
 check("the newer deployment answers", st == 200 and body.get("id") == 18, (st, str(body)[:200]))
+
+# --- long jobs (POST /api/job, GET /api/job, DELETE /api/job, GET /api/job/result)
+def wait_job(limit=240):
+    seen, t0 = [], time.time()
+    while time.time() - t0 < limit:
+        st, b = request("GET", "/api/job")
+        if st != 200:
+            return st, b, seen
+        if b.get("progress"):
+            seen.append(b["progress"])
+        if b["state"] not in ("running", "cancelling"):
+            return st, b, seen
+        time.sleep(0.1)
+    return 0, {}, seen
+
+
+def rel(a, b):
+    return abs(a - b) / max(abs(b), 1e-300)
+
+
+st, body = request("POST", "/api/generate", {"family": "lattice", "options": {"nx": 5, "ny": 5, "dx": 0.08, "dy": 0.08},
+                                             "edits": ["mobius:height=0.1,rx=20,ry=10"],
+                                             "design": {"deploy_angle": 60, "deploy_steps": 10}, "id": 20})
+check("a small design for the jobs", st == 200, (st, body))
+st, body = request("POST", "/api/job", {"kind": "analyze", "id": 21})
+check("an analysis before any deployment is 400", st == 400 and "deploy" in body.get("error", ""), (st, body))
+st, dep = request("POST", "/api/deploy", {"angle": 60, "id": 22})
+check("the jobs' design deploys", st == 200, (st, str(dep)[:200]))
+for bad, what in [({"kind": "sculpt"}, "kind"), ({"kind": "analyze", "modes": 99}, "modes"),
+                  ({"kind": "analyze", "loads": {"format": "cshell.loads/1", "joint_loads": [{"joint": 999,
+                                                 "force": [0, 0, -1]}]}}, "joint"),
+                  ({"kind": "optimize"}, "target"), ({"kind": "optimize", "target": {"obj": "v 0 0 0\nf 1 2 9\n"}}, "obj"),
+                  ({"kind": "optimize", "target": {"obj": "v 0 0 0"}, "max_iterations": 0}, "max_iterations")]:
+    st, body = request("POST", "/api/job", bad)
+    check("a bad job request (%s) is 400 naming it" % what, st == 400 and what in body.get("error", ""), (st, body))
+st, body = request("GET", "/api/job")
+check("no job yet: GET /api/job is 404", st == 404, (st, body))
+
+# analysis: self-weight and 2 modes, against `cshell analyze` of the design deployed by `cshell deploy`
+st, design_text = request("GET", "/api/export/design.json", raw=True)
+jpath = os.path.join(WORK, "jobs.json")
+open(jpath, "wb").write(design_text)
+subprocess.run([TOOL, "deploy", jpath, "--angle", "60", "-o", os.path.join(WORK, "jobs_dep")], check=False,
+               stderr=subprocess.DEVNULL)
+lpath = os.path.join(WORK, "self_weight.json")
+json.dump({"format": "cshell.loads/1", "self_weight": {}}, open(lpath, "w"))
+subprocess.run([TOOL, "analyze", os.path.join(WORK, "jobs_dep", "deployed.json"), "--load", lpath, "--modes", "2",
+                "-o", os.path.join(WORK, "jobs_ana")], check=False, stderr=subprocess.DEVNULL)
+cli = json.load(open(os.path.join(WORK, "jobs_ana", "report.json")))
+st, body = request("POST", "/api/job", {"kind": "analyze", "modes": 2, "id": 23})
+check("an analysis starts (202)", st == 202 and body.get("kind") == "analyze" and body.get("id") == 23, (st, body))
+st, job, seen = wait_job()
+check("the analysis ends done", st == 200 and job.get("state") == "done" and job.get("result") is True, (st, job))
+check("the analysis reported its stages", {"equilibrium", "modes"} <= {p.get("stage") for p in seen}, seen)
+st, ana = request("GET", "/api/job/result")
+e_rel = rel(ana["energy"], cli["equilibrium"]["energy"])
+d_rel = rel(ana["max_displacement"], cli["displacement"]["max"])
+hz_rel = max(rel(m["hz"], h) for m, h in zip(ana["modes"], cli["modes_hz"]))
+print("api: analysis vs cshell analyze: energy %.3g, max displacement %.3g, modes %.3g (relative)" % (e_rel, d_rel, hz_rel))
+check("the analysis equals cshell analyze (energy and displacement within 1e-10, frequencies 1e-8)",
+      st == 200 and len(ana["modes"]) == 2 and e_rel < 1e-10 and d_rel < 1e-10 and hz_rel < 1e-8,
+      (e_rel, d_rel, hz_rel, cli["modes_hz"]))
+nv = sum(len(r["points"]) // 3 for r in ana["rods"])
+check("per-vertex displacement and mode motions",
+      all(len(r["displacement"]) * 3 == len(r["points"]) for r in ana["rods"]) and
+      all(len(m["motion"]) == len(ana["rods"]) for m in ana["modes"]) and
+      abs(max(max(r["displacement"]) for r in ana["rods"]) - ana["max_displacement"]) < 1e-15, nv)
+st, body = request("POST", "/api/deploy", {"angle": 60, "id": 24})
+check("after the analysis the design deploys unloaded as before", st == 200 and rel(body["energy"], dep["energy"]) < 1e-12,
+      (st, body.get("energy"), dep.get("energy")))
+
+# optimization towards a surface: 3 iterations, progress per iteration, the result becomes the design
+obj = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples", "optimize", "dome.obj")).read()
+st, s0 = request("GET", "/api/session")
+st, body = request("POST", "/api/job", {"kind": "optimize", "target": {"obj": obj}, "max_iterations": 3, "id": 25})
+check("an optimization starts (202)", st == 202 and body.get("kind") == "optimize", (st, body))
+st2, busy = request("POST", "/api/deploy", {"angle": 50, "id": 26})
+st, job, seen = wait_job()
+check("a deployment during a job is 409 busy", st2 == 409 and busy.get("status") == "busy", (st2, busy))
+its = sorted({p["iteration"] for p in seen if p.get("stage") == "optimize"})
+check("the optimization ends done, reporting iterations with their terms", st == 200 and job.get("state") == "done" and
+      len(its) >= 1 and all("target" in p["terms"] for p in seen if p.get("stage") == "optimize"), (job, seen[-3:]))
+st, opt = request("GET", "/api/job/result")
+h = opt.get("history", [])
+check("the objective went down", st == 200 and len(h) >= 2 and h[-1][1] < h[0][1], (st, h))
+check("per-vertex deviation from the target", all(len(r["deviation"]) * 3 == len(r["points"]) for r in opt["rods"]) and
+      abs(max(opt["joint_deviation"]) - opt["max_deviation"]) < 1e-15, opt.get("max_deviation"))
+check("the optimized design is the new base design", opt["summary"]["revision"] == s0["revision"] + 1 and
+      opt["summary"]["edits"] == [], (opt.get("summary"), s0))
+st, body = request("POST", "/api/deploy", {"angle": opt["angle_deg"], "id": 27})
+check("its deployed state is the one shown", st == 200 and body["steps"] == 0 and
+      rel(body["energy"], opt["energy"]) < 1e-12, (st, body.get("energy"), opt.get("energy")))
+
+# cancel: a long optimization stopped at once leaves the design as it was
+st, s1 = request("GET", "/api/session")
+st, body = request("POST", "/api/job", {"kind": "optimize", "target": {"obj": obj}, "max_iterations": 500,
+                                        "w_target": 10, "id": 28})
+st, body = request("DELETE", "/api/job")
+check("DELETE /api/job asks the job to stop", st == 200 and body.get("state") in ("cancelling", "cancelled"), (st, body))
+st, job, seen = wait_job()
+check("the job is cancelled", st == 200 and job.get("state") == "cancelled" and job.get("status") == "cancelled", (st, job))
+st, body = request("GET", "/api/job/result")
+check("a cancelled job's result is 409", st == 409 and body.get("status") == "cancelled", (st, body))
+st, s2 = request("GET", "/api/session")
+check("a cancelled optimization leaves the design", s2.get("revision") == s1.get("revision"), (s1, s2))
+
+# towards the deployed state of another design with the same joints (the edited design of the same family)
+st, other = request("POST", "/api/job", {"kind": "optimize", "target": {"design": {"format": "x"}}})
+check("a target design that does not load is 400", st == 400 and "target.design" in other.get("error", ""), (st, other))
+target = json.loads(design_text)
+st, body = request("POST", "/api/job", {"kind": "optimize", "target": {"design": target}, "max_iterations": 1, "id": 29})
+st, job, seen = wait_job()
+st, body = request("GET", "/api/job/result")
+check("an optimization towards another design's deployed state", st == 200 and body.get("kind") == "optimize" and
+      len(body.get("joint_deviation", [])) == s2["joints"], (st, str(body)[:300]))
 
 print("api: %d failures" % len(failures))
 sys.exit(1 if failures else 0)
