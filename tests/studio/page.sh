@@ -30,6 +30,10 @@ assert page["energy"] != page["first"], "the edit did not change the deployed en
 rel = abs(page["energy"] - cli) / abs(cli)
 print("page: energy shown %.12g J, cshell deploy %.12g J, relative difference %.2e" % (page["energy"], cli, rel))
 assert rel < 1e-7, "the page and the tool disagree"
+a = page["analysis"]
+print("page: analysis job: %s; %d modes, max displacement %.4g mm" % (a["job"], a["modes"], 1e3 * a["max_displacement"]))
+assert a["kind"] == "analyze" and a["modes"] == 4 and a["max_displacement"] > 0 and "done" in a["job"], a
+assert a["colour"] == "displacement", a
 ' "$OUT/cli/deployment.csv"
 kill -TERM "$PID"
 if wait "$PID"; then echo "page: the studio stopped cleanly on SIGTERM"; else echo "page: exit $? after SIGTERM"; exit 1; fi

@@ -12,8 +12,8 @@ const $ = (id) => document.getElementById(id);
 let nextId = 1;
 const latest = { deploy: 0, design: 0 };
 
-async function call(path, body) {
-  const init = body === undefined ? {} : { method: 'POST', body: JSON.stringify(body) };
+async function call(path, body, method) {
+  const init = body === undefined ? { method: method || 'GET' } : { method: method || 'POST', body: JSON.stringify(body) };
   const resp = await fetch(path, init);
   const data = await resp.json();
   if (!resp.ok) throw Object.assign(new Error(data.error || resp.statusText), { status: data.status, http: resp.status });
@@ -64,17 +64,19 @@ $('cbgrad').style.background = `linear-gradient(to right, ${[0, 0.25, 0.5, 0.75,
 
 // One mesh of every rod: the section outline (u along d1, v along d2) placed at each vertex in the
 // normalized average of its edges' frames, rings joined by quads.
-function buildRods(state, outline, scaleMax) {
+function buildRods(state, outline, scaleMax, field = 'stress', motion = null, phase = 0) {
   const pos = [], col = [], idx = [];
   const m = outline.length;
-  for (const rod of state.rods) {
-    const p = rod.points, nv = p.length / 3, base = pos.length / 3;
+  state.rods.forEach((rod, r) => {
+    const mv = motion && motion[r];
+    const p = mv ? rod.points.map((x, k) => x + phase * mv[k]) : rod.points, nv = p.length / 3, base = pos.length / 3;
+    const values = rod[field];
     for (let i = 0; i < nv; i++) {
       const a = Math.max(i - 1, 0), b = Math.min(i, nv - 2);
       const d1 = [0, 1, 2].map((k) => rod.d1[3 * a + k] + rod.d1[3 * b + k]);
       const d2 = [0, 1, 2].map((k) => rod.d2[3 * a + k] + rod.d2[3 * b + k]);
       const n1 = Math.hypot(...d1) || 1, n2 = Math.hypot(...d2) || 1;
-      const c = colormap(rod.stress ? rod.stress[i] / scaleMax : 0);
+      const c = colormap(values && values[i] !== null ? values[i] / scaleMax : 0);
       for (const [u, v] of outline) {
         for (let k = 0; k < 3; k++) pos.push(p[3 * i + k] + u * d1[k] / n1 + v * d2[k] / n2);
         col.push(...c);
@@ -85,7 +87,7 @@ function buildRods(state, outline, scaleMax) {
         const a = base + i * m + k, b = base + i * m + (k + 1) % m, c = a + m, d = b + m;
         idx.push(a, b, d, a, d, c);
       }
-  }
+  });
   const g = new THREE.BufferGeometry();
   g.setAttribute('position', new THREE.Float32BufferAttribute(pos, 3));
   g.setAttribute('color', new THREE.Float32BufferAttribute(col, 3));
@@ -146,16 +148,44 @@ const hist = new uPlot({
 // ------------------------------------------------------------------------------------------
 // State
 
-const studio = { session: null, state: null, flat: null, deploys: 0, errors: 0 };
+const studio = { session: null, state: null, flat: null, deploys: 0, errors: 0, jobs: 0 };
 window.studio = studio;
+
+// What colours the rods (docs/studio.md "Jobs"): the von Mises stress of a deployed state, or a
+// job result's field (displacement, utilization, deviation), with its scale and unit.
+const FIELDS = {
+  stress: { label: 'von Mises', unit: 'MPa', scale: 1e-6, max: (st) => (studio.session && studio.session.yield_stress) || st.max_von_mises },
+  displacement: { label: 'displacement', unit: 'mm', scale: 1e3, max: (st) => st.max_displacement },
+  utilization: { label: 'utilization', unit: '', scale: 1, max: (st) => Math.max(st.max_utilization || 0, 1) },
+  deviation: { label: 'deviation', unit: 'mm', scale: 1e3, max: (st) => st.max_deviation },
+};
+const show = { field: 'stress', mode: -1, timer: null };
+
+// Draw st coloured by show.field (stress when st has no such values), animating show.mode's motion.
+function render(st) {
+  let field = show.field;
+  if (!st.rods.length || !st.rods[0][field]) field = 'stress';
+  const f = FIELDS[field], scaleMax = f.max(st) || 1;
+  const mode = st.modes && st.modes[show.mode];
+  clearInterval(show.timer);
+  const draw = (phase) => {
+    if (rodsMesh) scene.remove(rodsMesh), rodsMesh.geometry.dispose();
+    rodsMesh = buildRods(st, studio.session.section, scaleMax, field, mode ? mode.motion : null, phase);
+    scene.add(rodsMesh);
+  };
+  draw(0);
+  if (mode) {
+    const t0 = performance.now();
+    show.timer = setInterval(() => draw(Math.sin((performance.now() - t0) / 400)), 60);
+  }
+  $('cblabel').textContent = f.label;
+  $('cbmax').textContent = `${(scaleMax * f.scale).toPrecision(3)} ${f.unit}${field === 'stress' && studio.session.yield_stress ? ' (yield)' : ''}`;
+}
 
 function showState(st) {
   studio.state = st;
-  const yieldStress = studio.session && studio.session.yield_stress;
-  const scaleMax = yieldStress || st.max_von_mises || 1;
-  if (rodsMesh) scene.remove(rodsMesh), rodsMesh.geometry.dispose();
-  rodsMesh = buildRods(st, studio.session.section, scaleMax);
-  scene.add(rodsMesh);
+  studio.shown = st;
+  render(st);
   if (!framed) frame(st), framed = true;
   $('angle').textContent = st.angle_deg.toFixed(2);
   $('energy').textContent = st.energy.toPrecision(8);
@@ -165,7 +195,6 @@ function showState(st) {
   $('vm').textContent = (st.max_von_mises / 1e6).toPrecision(4);
   $("state").textContent = `${st.stable ? "stable" : "NOT stable"}, ${st.steps} steps from ${st.from_deg.toFixed(1)}° (${st.iterations} Newton iterations), ` +
     `${(1000 * st.seconds).toFixed(0)} ms`;
-  $('cbmax').textContent = `${(scaleMax / 1e6).toPrecision(3)} MPa${yieldStress ? ' (yield)' : ''}`;
   const h = st.history;
   plot.setData([h.map((r) => r[0]), h.map((r) => r[1]), h.map((r) => r[2])]);
   const oa = st.opening_angles;
@@ -276,6 +305,102 @@ const ex = gui.addFolder('export');
 ex.add(params, 'designJson').name('design.json');
 ex.add(params, 'deployedObj').name('deployed.obj');
 ex.add(params, 'cutSvg').name('cut.svg');
+
+// ------------------------------------------------------------------------------------------
+// Long jobs: optimization towards a target, analysis of the deployed state (docs/studio.md "Jobs")
+
+const jobs = {
+  target: null, targetName: 'none', loads: null, loadsName: 'self-weight', maxIterations: 20, modes: 4,
+  pickTarget: () => pickFile('.obj,.json', (name, text) => {
+    jobs.target = name.toLowerCase().endsWith('.obj') ? { obj: text } : { design: text };
+    jobs.targetName = name;
+    jobsGui.controllersRecursive().forEach((c) => c.updateDisplay());
+  }),
+  pickLoads: () => pickFile('.json', (name, text) => {
+    jobs.loads = text, jobs.loadsName = name;
+    jobsGui.controllersRecursive().forEach((c) => c.updateDisplay());
+  }),
+  selfWeight: () => { jobs.loads = null, jobs.loadsName = 'self-weight'; jobsGui.controllersRecursive().forEach((c) => c.updateDisplay()); },
+  optimize: () => {
+    if (!jobs.target) return message('choose a target (OBJ surface or design JSON) first');
+    startJob({ kind: 'optimize', target: jobs.target, max_iterations: jobs.maxIterations, angle: params.angle });
+  },
+  analyze: () => startJob({ kind: 'analyze', modes: jobs.modes, ...(jobs.loads ? { loads: jobs.loads } : {}) }),
+  cancel: () => call('/api/job', undefined, 'DELETE').then(showJob).catch((e) => message(e.message)),
+};
+
+function pickFile(accept, done) {
+  const input = document.createElement('input');
+  input.type = 'file', input.accept = accept;
+  input.onchange = async () => { if (input.files[0]) done(input.files[0].name, await input.files[0].text()); };
+  input.click();
+}
+
+function showJob(st) {
+  const p = st.progress || {};
+  let t = `${st.kind} job ${st.job}: ${st.state}`;
+  if (p.stage) t += `, ${p.stage}`;
+  if (p.iteration !== undefined)
+    t += ` ${p.iteration}/${p.max_iterations}: J ${p.objective.toPrecision(6)} (energy ${p.terms.energy.toPrecision(4)}, ` +
+      `target ${p.terms.target.toPrecision(4)}), angle ${p.angle_deg.toFixed(2)}°`;
+  t += `, ${st.elapsed.toFixed(1)} s`;
+  if (st.error) t += ` — ${st.error}`;
+  $('job').textContent = t;
+  return st;
+}
+
+async function startJob(body) {
+  const id = nextId++;
+  try {
+    await call('/api/job', { ...body, id });
+    studio.jobs++;
+    for (;;) {
+      const st = showJob(await call('/api/job'));
+      if (st.state !== 'running' && st.state !== 'cancelling') break;
+      await new Promise((done) => setTimeout(done, 300));
+    }
+    const res = await call('/api/job/result');
+    if (res.kind === 'optimize') {
+      await newDesign(res.summary);
+      params.angle = res.angle_deg;
+      gui.controllersRecursive().forEach((c) => c.updateDisplay());
+    }
+    showResult(res);
+  } catch (e) {
+    message(e.message);
+  }
+}
+
+// A job's result in the 3D view: its state coloured by its field; an analysis's modes to pick.
+function showResult(res) {
+  studio.result = res;
+  studio.shown = res;
+  show.field = res.field, show.mode = -1;
+  const names = { 'none (loaded state)': -1 };
+  (res.modes || []).forEach((m, k) => { names[`mode ${k + 1}: ${m.hz.toPrecision(4)} Hz`] = k; });
+  modeCtl = modeCtl.options(names).onChange((k) => { show.mode = k; render(studio.shown); });
+  modeCtl.setValue(-1);
+  fieldCtl.setValue(res.field);
+  render(res);
+  const parts = [`${res.kind}: ${res.field} max ${(FIELDS[res.field].max(res) * FIELDS[res.field].scale).toPrecision(4)} ${FIELDS[res.field].unit}`];
+  if (res.kind === 'optimize') parts.push(`${res.outcome} after ${res.iterations} iterations`);
+  if (res.kind === 'analyze') parts.push(`${res.stable ? 'stable' : 'NOT stable'}, ${res.iterations} Newton iterations`);
+  message(parts.join('; '));
+}
+
+const jobsGui = gui.addFolder('jobs');
+jobsGui.add(jobs, 'pickTarget').name('optimize: choose target…');
+jobsGui.add(jobs, 'targetName').name('target').disable();
+jobsGui.add(jobs, 'maxIterations', 1, 200, 1).name('max iterations');
+jobsGui.add(jobs, 'optimize').name('optimize');
+jobsGui.add(jobs, 'pickLoads').name('analyze: choose loads…');
+jobsGui.add(jobs, 'selfWeight').name('self-weight');
+jobsGui.add(jobs, 'loadsName').name('loads').disable();
+jobsGui.add(jobs, 'modes', 0, 20, 1).name('modes');
+jobsGui.add(jobs, 'analyze').name('analyze');
+jobsGui.add(jobs, 'cancel').name('cancel job');
+const fieldCtl = jobsGui.add(show, 'field', Object.keys(FIELDS)).name('colour by').onChange(() => studio.shown && render(studio.shown));
+let modeCtl = jobsGui.add(show, 'mode', { 'none (loaded state)': -1 }).name('mode');
 
 async function start() {
   try {

@@ -1,7 +1,8 @@
 // End-to-end check of the studio's page in headless Debian chromium (playwright-core): load it,
 // wait for the first deployed state, move the Möbius slider (its text box, as a user typing a
 // value), wait for the re-deployed state, read the energy the page shows, save screenshots and
-// the edited design. Usage: node page.mjs URL OUTDIR [CHROMIUM]; prints one JSON line.
+// the edited design; then run an analysis job (self-weight, 4 modes) from the jobs folder, wait for
+// its result in the view and pick its first mode. Usage: node page.mjs URL OUTDIR [CHROMIUM]; prints one JSON line.
 import { chromium } from 'playwright-core';
 import { writeFileSync } from 'node:fs';
 
@@ -37,5 +38,16 @@ const shown = await page.evaluate(() => ({
 await page.screenshot({ path: `${out}/studio_mobius.png` });
 const design = await page.evaluate(async () => (await fetch('/api/export/design.json')).text());
 writeFileSync(`${out}/design.json`, design);
+await page.locator('.lil-gui .controller', { hasText: 'analyze' }).filter({ hasNotText: 'choose' }).locator('button').click();
+await page.waitForFunction(() => window.studio.result && window.studio.result.kind === 'analyze', null, { timeout: 120000 });
+const mode = page.locator('.lil-gui .controller', { hasText: 'mode' }).filter({ hasNotText: 'modes' }).locator('select');
+await mode.selectOption({ index: 1 });
+await page.waitForTimeout(300);
+await page.screenshot({ path: `${out}/studio_analysis.png` });
+const analysis = await page.evaluate(() => ({
+  kind: window.studio.result.kind, modes: window.studio.result.modes.length,
+  max_displacement: window.studio.result.max_displacement, job: document.getElementById('job').textContent,
+  colour: document.getElementById('cblabel').textContent,
+}));
 await browser.close();
-console.log(JSON.stringify({ first: Number(first), ...shown, errors }));
+console.log(JSON.stringify({ first: Number(first), ...shown, analysis, errors }));
