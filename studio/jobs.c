@@ -70,6 +70,8 @@ typedef struct opt_job {
     cs_linkage *tlk;
     double *positions, *weights;
     cs_target *target;
+    const cs_design_file *design; /* the current design */
+    cs_linkage_file *lfile;    /* its linkage file */
     cs_linkage *lk;            /* the optimizer's linkage (the current design's flat one) */
     cs_design_optimizer *opt;
     double alpha;
@@ -79,6 +81,7 @@ static void opt_job_free(opt_job *o)
 {
     cs_design_optimizer_destroy(&o->opt);
     cs_linkage_destroy(&o->lk);
+    cs_linkage_file_destroy(&o->lfile);
     cs_target_destroy(&o->target);
     cs_linkage_destroy(&o->tlk);
     cs_linkage_file_destroy(&o->tfile);
@@ -135,7 +138,7 @@ static cs_status opt_target(opt_job *o, const cs_studio_session *s, json_t *t, c
     json_t *obj = json_object_get(t, "obj"), *des = json_object_get(t, "design");
     if (!json_is_object(t) || (!obj) == (!des))
         return cs_error_set(err, CS_ERR_INVALID, "target: expected {\"obj\": OBJ text} or {\"design\": a design}");
-    const cs_design_file *f = s->design;
+    const cs_design_file *f = o->design;
     const cs_design *d = cs_design_file_design(f);
     int64_t nj = cs_linkage_njoints(s->lk);
     if (!(o->weights = cs_calloc((size_t)nj, sizeof(double))))
@@ -235,7 +238,7 @@ static cs_status opt_deviations(const opt_job *o, cs_linkage *lk, double *vertex
  * (as after an edit: same variables). */
 static cs_status opt_adopt(opt_job *o, cs_studio_session *s, cs_error *err)
 {
-    char *text = cs_design_file_format_q(s->design, cs_design_optimizer_best_q(o->opt), err);
+    char *text = cs_design_file_format_q(o->design, cs_design_optimizer_best_q(o->opt), err);
     if (!text || csi_studio_set_current(s, text, "optimized design", true, err) != CS_OK) return err->status;
     cs_linkage *olk = cs_design_opt_linkage(cs_design_optimizer_problem(o->opt));
     if (cs_linkage_nvars(olk) != cs_linkage_nvars(s->lk) || cs_linkage_nparams(olk) != cs_linkage_nparams(s->lk))
@@ -326,7 +329,8 @@ static void job_optimize(cs_studio_session *s, json_t *root, int64_t id, job_ctx
     double angle = NAN, w_target = NAN, w_fair = NAN;
     json_t *a = json_object_get(root, "angle");
     cs_status st = CS_OK;
-    if (!s->design) st = cs_error_set(&err, CS_ERR_INVALID, "optimize: needs a design (cshell.design/1), not a linkage");
+    if (!(o.design = csi_studio_design(s, &err)))
+        st = err.status ? err.status : cs_error_set(&err, CS_ERR_INVALID, "optimize: needs a design (cshell.design/1), not a linkage");
     else if (!member_int(root, "max_iterations", 1, JOB_MAX_ITERATIONS, JOB_DEFAULT_ITERATIONS, &c->max_iterations))
         st = cs_error_set(&err, CS_ERR_INVALID, "max_iterations: expected an integer in [1, %d]", JOB_MAX_ITERATIONS);
     else if (a && !(json_is_number(a) && (angle = json_number_value(a)) > 0 && angle < 180))
@@ -353,14 +357,15 @@ static void job_optimize(cs_studio_session *s, json_t *root, int64_t id, job_ctx
     dd.problem.deploy.perturbation = opt_perturbation(&o, s);
     dd.optimizer.max_iterations = c->max_iterations;
     dd.hessian_products = false; /* L-BFGS, as `cshell optimize` by default (docs/optimize.md) */
-    dd.symmetry = cs_design_file_symmetry(s->design);
+    dd.symmetry = cs_design_file_symmetry(o.design);
     dd.on_iteration = on_iteration, dd.ctx = &o;
     cs_joint_potential pot = cs_target_joint_potential(o.target);
     cs_opt_report rep;
     memset(&rep, 0, sizeof rep);
     json_t *out = NULL;
-    if (stage(c, "start deployment") && (o.lk = cs_linkage_file_create(s->file, &err)) &&
-        (o.opt = cs_design_optimizer_create(cs_design_file_design(s->design), cs_design_file_q(s->design), o.lk, o.alpha,
+    if (stage(c, "start deployment") && (o.lfile = cs_design_file_linkage(o.design, &err)) &&
+        (o.lk = cs_linkage_file_create(o.lfile, &err)) &&
+        (o.opt = cs_design_optimizer_create(cs_design_file_design(o.design), cs_design_file_q(o.design), o.lk, o.alpha,
                                             &pot, &dd, &err))) {
         st = cs_design_optimizer_run(o.opt, &rep, &err);
         if (st >= 0 && rep.status != CS_OPT_ERROR && !c->stopped && stage(c, "result")) {

@@ -66,10 +66,48 @@ void csi_studio_reply_status(cs_studio_reply *r, const cs_error *err, int64_t id
 /* JSON number, null when not finite (JSON has no NaN). */
 json_t *csi_studio_num(double v) { return isfinite(v) ? json_real(v) : json_null(); }
 
-/* root as the reply (consumed), numbers round-trip. */
+/* Significant digits of the geometry members (joints, rods): drawn in single precision by
+ * the page (about 7 digits), 1e-10 m on a 1 m shell; the scalar results keep 17 (they round-trip and
+ * are compared with the tool's). About half the bytes of 17 digits and of the time to print them. */
+#define STUDIO_DISPLAY_DIGITS 9
+
+/* root's text (NULL when out of memory): the geometry members at STUDIO_DISPLAY_DIGITS, the rest
+ * round-trip; root keeps its members. */
+static char *dump(json_t *root)
+{
+    static const char *const display[] = {"joints", "rods"};
+    json_t *geo = json_object(), *rest = json_copy(root);
+    for (size_t k = 0; geo && rest && k < sizeof display / sizeof *display; ++k)
+        if (json_object_get(root, display[k])) {
+            json_object_set(geo, display[k], json_object_get(root, display[k]));
+            json_object_del(rest, display[k]);
+        }
+    char *text = NULL;
+    if (!geo || !rest || json_object_size(geo) == 0) {
+        text = json_dumps(root, JSON_COMPACT | JSON_REAL_PRECISION(17));
+    } else {
+        char *a = json_dumps(rest, JSON_COMPACT | JSON_REAL_PRECISION(17));
+        char *b = json_dumps(geo, JSON_COMPACT | JSON_REAL_PRECISION(STUDIO_DISPLAY_DIGITS));
+        size_t na = a ? strlen(a) : 0;
+        if (a && b && (text = cs_malloc(na + strlen(b) + 1))) {
+            if (json_object_size(rest) == 0) { /* {} + {b} */
+                strcpy(text, b);
+            } else { /* {a} + {b} = {a,b} */
+                memcpy(text, a, na - 1);
+                text[na - 1] = ',';
+                strcpy(text + na, b + 1);
+            }
+        }
+        cs_free(a), cs_free(b);
+    }
+    json_decref(geo), json_decref(rest);
+    return text;
+}
+
+/* root as the reply (consumed). */
 void csi_studio_reply_json(cs_studio_reply *r, json_t *root)
 {
-    char *text = root ? json_dumps(root, JSON_COMPACT | JSON_REAL_PRECISION(17)) : NULL;
+    char *text = root ? dump(root) : NULL;
     json_decref(root);
     if (!text) {
         cs_studio_reply_error(r, 500, "nomem", -1, "out of memory");
@@ -136,6 +174,7 @@ static void clear_current(cs_studio_session *s)
     cs_linkage_file_destroy(&s->file);
     cs_design_file_destroy(&s->design);
     cs_free(s->text), s->text = NULL;
+    cs_free(s->pending), s->pending = NULL;
     cs_free(s->flat), s->flat = NULL;
     s->deployed = false;
 }
@@ -225,7 +264,7 @@ static cs_status flat_text(cs_studio_session *s, cs_error *err)
     json_t *o = csi_studio_state_geometry(s->lk, NULL);
     json_object_set_new(o, "revision", json_integer(s->revision));
     json_object_set_new(o, "angle_deg", csi_studio_num(s->cache[0].alpha / CS_DEG));
-    s->flat = json_dumps(o, JSON_COMPACT | JSON_REAL_PRECISION(17));
+    s->flat = dump(o);
     json_decref(o);
     return s->flat ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "studio: out of memory");
 }
@@ -268,30 +307,12 @@ static cs_status start_record(cs_studio_session *s, cs_deploy_step *r, cs_error 
     return st;
 }
 
-/* Make text (taken) the current design or linkage; the base too when as_base. */
-cs_status csi_studio_set_current(cs_studio_session *s, char *text, const char *source, bool as_base, cs_error *err)
+/* Make lk (taken) the current linkage: of design d, linkage file f and text (each taken), or with f
+ * NULL of the variables q (taken) of a pending edit of the base, the current file kept; the base
+ * too when as_base (d, f and text given). */
+static cs_status adopt(cs_studio_session *s, char *text, cs_design_file *d, cs_linkage_file *f, cs_linkage *lk,
+                       double *q, const char *source, bool as_base, cs_error *err)
 {
-    char format[64];
-    text_format(text, format, sizeof format);
-    cs_design_file *d = NULL;
-    cs_linkage_file *f = NULL;
-    if (strcmp(format, CS_DESIGN_FORMAT) == 0) {
-        d = cs_design_file_parse(text, source, err);
-        f = d ? cs_design_file_linkage(d, err) : NULL;
-    } else {
-        f = cs_linkage_file_parse(text, source, err);
-    }
-    cs_linkage *lk = f ? cs_linkage_file_create(f, err) : NULL;
-    if (lk && cs_linkage_average_angle_index(lk) < 0) {
-        cs_error_set(err, CS_ERR_INVALID, "%s: the linkage has no average opening angle to deploy", source);
-        cs_linkage_destroy(&lk);
-    }
-    if (!lk) {
-        cs_linkage_file_destroy(&f);
-        cs_design_file_destroy(&d);
-        cs_free(text);
-        return err->status;
-    }
     /* the previous design's last deployed state, when the new linkage has the same variables
      * (a planar edit: the same joints and segments) */
     cs_linkage_snapshot *warm = NULL;
@@ -311,6 +332,8 @@ cs_status csi_studio_set_current(cs_studio_session *s, char *text, const char *s
         }
         warm_alpha = s->cache[s->last].alpha;
     }
+    cs_linkage_file *kept = f ? NULL : s->file;
+    if (kept) s->file = NULL;
     clear_current(s);
     s->warm = warm, s->warm_alpha = warm_alpha, s->warm_params = warm_params;
     if (as_base) {
@@ -323,18 +346,118 @@ cs_status csi_studio_set_current(cs_studio_session *s, char *text, const char *s
             cs_linkage_destroy(&lk), cs_linkage_file_destroy(&f), cs_design_file_destroy(&d), cs_free(text);
             return cs_error_set(err, CS_ERR_NOMEM, "studio: out of memory");
         }
+        /* edits keeping the base's topology build their linkage from this file's definition, unless
+         * an attraction of the file (not in the definition) would be lost */
+        json_t *root = d ? json_loads(text, 0, NULL) : NULL;
+        s->fast_edit = !root || json_object_get(root, "attraction") ? 0 : json_object_get(root, "pin_node") ? 2 : 1;
+        json_decref(root);
     }
-    s->text = text, s->design = d, s->file = f, s->lk = lk;
+    s->text = text, s->design = d, s->file = f ? f : kept, s->lk = lk, s->pending = q;
     ++s->revision;
     cs_deploy_step rec;
     cs_status st = start_record(s, &rec, err);
     if (st == CS_OK) st = remember(s, &rec, err);
     if (st == CS_OK) st = flat_text(s, err);
-    cs_linkage_deployment dep = cs_linkage_file_deployment(f);
+    cs_linkage_deployment dep = cs_linkage_file_deployment(s->file);
     double target = isnan(dep.angle) ? rec.alpha_bar + dep.delta : dep.angle;
     s->step = isfinite(target) && dep.steps > 0 ? fabs(target - rec.alpha_bar) / dep.steps : CS_DEG;
     s->step = fmin(fmax(s->step, STUDIO_STEP_MIN), STUDIO_STEP_MAX);
     return st;
+}
+
+/* The linkage of text's design or linkage, or NULL (err set). */
+static cs_linkage *linkage_of(const char *text, const char *source, cs_design_file **d, cs_linkage_file **f,
+                              cs_error *err)
+{
+    char format[64];
+    text_format(text, format, sizeof format);
+    if (strcmp(format, CS_DESIGN_FORMAT) == 0) {
+        *d = cs_design_file_parse(text, source, err);
+        *f = *d ? cs_design_file_linkage(*d, err) : NULL;
+    } else {
+        *f = cs_linkage_file_parse(text, source, err);
+    }
+    cs_linkage *lk = *f ? cs_linkage_file_create(*f, err) : NULL;
+    if (lk && cs_linkage_average_angle_index(lk) < 0) {
+        cs_error_set(err, CS_ERR_INVALID, "%s: the linkage has no average opening angle to deploy", source);
+        cs_linkage_destroy(&lk);
+    }
+    if (!lk) cs_linkage_file_destroy(f), cs_design_file_destroy(d);
+    return lk;
+}
+
+cs_status csi_studio_set_current(cs_studio_session *s, char *text, const char *source, bool as_base, cs_error *err)
+{
+    cs_design_file *d = NULL;
+    cs_linkage_file *f = NULL;
+    cs_linkage *lk = linkage_of(text, source, &d, &f, err);
+    if (!lk) {
+        cs_free(text);
+        return err->status;
+    }
+    s->file_is_base = true; /* a retopologizing edit says otherwise after */
+    return adopt(s, text, d, f, lk, NULL, source, as_base, err);
+}
+
+const cs_design_file *csi_studio_design(cs_studio_session *s, cs_error *err)
+{
+    if (s->design || !s->pending) return s->design;
+    char *text = cs_design_file_format_q(s->base, s->pending, err);
+    cs_design_file *d = text ? cs_design_file_parse(text, "edited design", err) : NULL;
+    if (!d) {
+        cs_free(text);
+        return NULL;
+    }
+    s->design = d, s->text = text;
+    cs_free(s->pending), s->pending = NULL;
+    return d;
+}
+
+/* The flat linkage of the base design at q (a same-topology edit), built directly: the current
+ * file's definition (materials, sections, stacking, actuation: those of every design of the base's
+ * topology) with the joints and rest polylines of q as cs_design_file_linkage samples them
+ * (cs_design_to_linkage_def), and the pin the linkage reader would choose (the joint nearest the
+ * joints' centroid, docs/formats.md "pin_joint", unless the base names it). The same linkage as
+ * reading the edited design's file, without formatting, reading and checking it twice (the bulk
+ * of an edit's time: docs/studio.md "Speed"). NULL (err set) when the definitions disagree. */
+static cs_linkage *linkage_at(const cs_studio_session *s, const double *q, cs_error *err)
+{
+    const cs_linkage_def *fd = cs_linkage_file_def(s->file);
+    cs_rod_edge_props props = cs_design_file_props(s->base);
+    cs_design_linkage dl;
+    if (cs_design_to_linkage_def(cs_design_file_design(s->base), q, &props, &dl, err) != CS_OK) return NULL;
+    int64_t ns = fd->nsegments, nj = fd->njoints;
+    cs_linkage_segment_def *segs = dl.def.nsegments == ns && dl.def.njoints == nj ? cs_malloc(sizeof *segs * (size_t)ns) : NULL;
+    bool same = segs != NULL;
+    for (int64_t k = 0; same && k < ns; ++k) {
+        const cs_linkage_segment_def *a = &fd->segments[k], *b = &dl.segments[k];
+        same = a->joint_start == b->joint_start && a->joint_end == b->joint_end;
+        segs[k] = *a;
+        segs[k].npoints = b->npoints, segs[k].points = b->points;
+        memcpy(segs[k].free_start, b->free_start, sizeof b->free_start);
+        memcpy(segs[k].free_end, b->free_end, sizeof b->free_end);
+    }
+    cs_linkage *lk = NULL;
+    if (same) {
+        cs_linkage_def def = *fd;
+        def.joint_positions = dl.joint_positions, def.segments = segs;
+        if (s->fast_edit == 1) {
+            double c[3] = {0, 0, 0}, best = INFINITY;
+            for (int64_t j = 0; j < nj; ++j)
+                for (int k = 0; k < 3; ++k) c[k] += dl.joint_positions[3 * j + k] / (double)nj;
+            for (int64_t j = 0; j < nj; ++j) {
+                const double *p = dl.joint_positions + 3 * j;
+                double d = sqrt((p[0] - c[0]) * (p[0] - c[0]) + (p[1] - c[1]) * (p[1] - c[1]) + (p[2] - c[2]) * (p[2] - c[2]));
+                if (d < best) best = d, def.pin_joint = j;
+            }
+        }
+        lk = cs_linkage_create(&def, err);
+    } else {
+        cs_error_set(err, CS_ERR_INVALID, "studio: the edited design's linkage does not match the base's");
+    }
+    cs_free(segs);
+    cs_design_linkage_free(&dl);
+    return lk;
 }
 
 /* Summary of the current design for replies. */
@@ -342,12 +465,12 @@ json_t *csi_studio_design_summary(const cs_studio_session *s)
 {
     json_t *o = json_object();
     json_object_set_new(o, "revision", json_integer(s->revision));
-    json_object_set_new(o, "kind", json_string(s->design ? "design" : "linkage"));
+    json_object_set_new(o, "kind", json_string(s->base ? "design" : "linkage"));
     json_object_set_new(o, "joints", json_integer(cs_linkage_njoints(s->lk)));
     json_object_set_new(o, "segments", json_integer(cs_linkage_nsegments(s->lk)));
     json_object_set_new(o, "angle_deg", csi_studio_num(s->cache[0].alpha / CS_DEG));
     json_object_set_new(o, "step_deg", csi_studio_num(s->step / CS_DEG));
-    json_object_set_new(o, "yield_stress", csi_studio_num(s->design ? cs_design_file_yield_stress(s->design) : NAN));
+    json_object_set_new(o, "yield_stress", csi_studio_num(s->base ? cs_design_file_yield_stress(s->base) : NAN));
     cs_linkage_deployment dep = cs_linkage_file_deployment(s->file);
     json_object_set_new(o, "deploy_angle_deg", csi_studio_num(dep.angle / CS_DEG));
     json_object_set_new(o, "section", section_json(s->file));
@@ -383,6 +506,12 @@ void cs_studio_summary(cs_studio_session *s, cs_studio_reply *r)
 
 void cs_studio_get_design(cs_studio_session *s, cs_studio_reply *r)
 {
+    cs_error err;
+    cs_error_clear(&err);
+    if (s->pending && !csi_studio_design(s, &err)) {
+        csi_studio_reply_status(r, &err, -1);
+        return;
+    }
     if (!s->text) {
         cs_studio_reply_error(r, 404, "invalid", -1, "no design loaded");
         return;
@@ -602,17 +731,24 @@ void cs_studio_edit(cs_studio_session *s, const char *body, int64_t id, cs_studi
         if (q) {
             memcpy(q, L.xy, sizeof(double) * 2 * (size_t)L.nnodes);
             if (nv > 2 * L.nnodes) memcpy(q + 2 * L.nnodes, L.offsets, sizeof(double) * (size_t)(nv - 2 * L.nnodes));
-            text = cs_design_file_format_q(s->base, q, &err);
         } else {
-            cs_error_set(&err, CS_ERR_NOMEM, "studio: out of memory");
+            st = cs_error_set(&err, CS_ERR_NOMEM, "studio: out of memory");
+        }
+        cs_linkage *lk = st == CS_OK && s->fast_edit && s->file_is_base && s->lk ? linkage_at(s, q, &err) : NULL;
+        if (lk) {
+            st = adopt(s, NULL, NULL, NULL, lk, q, "edited design", false, &err);
+            q = NULL;
+        } else if (st == CS_OK) {
+            cs_error_clear(&err);
+            text = cs_design_file_format_q(s->base, q, &err);
+            st = text ? csi_studio_set_current(s, text, "edited design", false, &err) : err.status;
         }
         cs_free(q);
-        st = text ? CS_OK : err.status;
     } else if (st == CS_OK) {
         text = retopologized_text(s->base_text, &L, &err);
-        st = text ? CS_OK : err.status;
+        st = text ? csi_studio_set_current(s, text, "edited design", false, &err) : err.status;
+        if (st == CS_OK) s->file_is_base = false;
     }
-    if (st == CS_OK) st = csi_studio_set_current(s, text, "edited design", false, &err);
     if (st == CS_OK) {
         cs_free(s->edits);
         s->edits = edits ? json_dumps(edits, JSON_COMPACT) : cs_strdup("[]");
@@ -722,7 +858,7 @@ static void deploy_reply(cs_studio_session *s, const cs_deploy_step *rec, double
                                               csi_studio_num(rec->terms.bend), "twist", csi_studio_num(rec->terms.twist)));
     json_object_set_new(o, "torque", csi_studio_num(rec->torque));
     json_object_set_new(o, "max_von_mises", csi_studio_num(vmax));
-    json_object_set_new(o, "yield_stress", csi_studio_num(s->design ? cs_design_file_yield_stress(s->design) : NAN));
+    json_object_set_new(o, "yield_stress", csi_studio_num(s->base ? cs_design_file_yield_stress(s->base) : NAN));
     json_object_set_new(o, "stable", json_boolean(rec->stable));
     json_object_set_new(o, "opening_angles", angles);
     json_object_set_new(o, "history", history_json(s));
@@ -924,9 +1060,8 @@ static void reply_file(const char *path, const char *type, cs_studio_reply *r)
     r->http = 200, r->body = data, r->size = n, r->type = type;
 }
 
-static cs_status write_cut_svg(const cs_studio_session *s, const char *path, cs_error *err)
+static cs_status write_cut_svg(const cs_design_file *f, const char *path, cs_error *err)
 {
-    const cs_design_file *f = s->design;
     cs_cut_source src = {cs_design_file_def(f), cs_design_file_q(f), cs_design_file_families(f),
                          cs_design_file_beam_width(f)};
     cs_cut_def def = cs_cut_def_default();
@@ -961,11 +1096,16 @@ void cs_studio_export(cs_studio_session *s, const char *name, cs_studio_reply *r
         st = cs_export_linkage_mesh(path, s->lk, NULL, cs_linkage_file_section(s->file), NULL, &err);
         if (st == CS_OK) reply_file(path, "model/obj", r);
     } else if (strcmp(name, "cut.svg") == 0) {
-        if (!s->design) {
+        const cs_design_file *d = csi_studio_design(s, &err);
+        if (!d && err.status) {
+            csi_studio_reply_status(r, &err, -1);
+            return;
+        }
+        if (!d) {
             cs_studio_reply_error(r, 404, "invalid", -1, "cut files need a design (cshell.design/1), not a linkage");
             return;
         }
-        st = write_cut_svg(s, path, &err);
+        st = write_cut_svg(d, path, &err);
         if (st == CS_OK) reply_file(path, "image/svg+xml", r);
     } else {
         cs_studio_reply_error(r, 404, "invalid", -1, "unknown export '%s' (design.json, deployed.obj, cut.svg)", name);

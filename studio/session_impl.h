@@ -26,10 +26,18 @@ struct cs_studio_session {
     char *tmpdir;
     char *base_text;          /* the base design or linkage as loaded */
     cs_design_file *base;     /* its design, NULL for a linkage */
-    char *text;               /* the current design (base + edits) or linkage */
+    char *text;               /* the current design (base + edits) or linkage; NULL while pending */
     char *edits;              /* the current edits as a JSON array */
-    cs_design_file *design;   /* current design, NULL for a linkage */
-    cs_linkage_file *file;
+    cs_design_file *design;   /* current design, NULL for a linkage or while pending */
+    double *pending;          /* the current design's variables q when it is an edit of the base with its
+                                 nodes and curves, not yet formatted as a file (design and text NULL until
+                                 csi_studio_design asks for them); else NULL */
+    cs_linkage_file *file;    /* the current linkage's file: with a pending design, that of an earlier design
+                                 of the base's topology (materials, section, deployment: all the same) */
+    bool file_is_base;        /* file describes the base's topology (not a pruned edit) */
+    int fast_edit;            /* edits of the base's topology build the linkage directly: 0 no (the base
+                                 has an attraction), 1 with the pin at the joint nearest the centroid, 2
+                                 with the file's pin (the base names its pin_node) */
     cs_linkage *lk;
     double step;              /* nominal continuation step (rad) */
     solved cache[STUDIO_MAX_SOLVED]; /* cache[0]: the start state */
@@ -63,6 +71,8 @@ cs_status csi_studio_set_current(cs_studio_session *s, char *text, const char *s
 /* The equilibrium of the current design at s->warm_alpha from s->warm (an edit's or an optimization's
  * previous deployed state), recorded as a solved state; work (in/out): iterations, factorizations. */
 cs_status csi_studio_settle(cs_studio_session *s, int64_t work[2], cs_error *err);
+/* The current design file (formatted and read when pending); NULL for a linkage or on error. */
+const cs_design_file *csi_studio_design(cs_studio_session *s, cs_error *err);
 /* The summary of the current design (GET /api/session). */
 json_t *csi_studio_design_summary(const cs_studio_session *s);
 

@@ -222,7 +222,8 @@ st, body = request("POST", "/api/job", {"kind": "analyze", "modes": 2, "id": 23}
 check("an analysis starts (202)", st == 202 and body.get("kind") == "analyze" and body.get("id") == 23, (st, body))
 st, job, seen = wait_job()
 check("the analysis ends done", st == 200 and job.get("state") == "done" and job.get("result") is True, (st, job))
-check("the analysis reported its stages", {"equilibrium", "modes"} <= {p.get("stage") for p in seen}, seen)
+check("the analysis reported its last stage", seen and seen[-1].get("stage") == "modes" and job["progress"]["stage"] == "modes",
+      seen)
 st, ana = request("GET", "/api/job/result")
 e_rel = rel(ana["energy"], cli["equilibrium"]["energy"])
 d_rel = rel(ana["max_displacement"], cli["displacement"]["max"])
@@ -235,7 +236,7 @@ nv = sum(len(r["points"]) // 3 for r in ana["rods"])
 check("per-vertex displacement and mode motions",
       all(len(r["displacement"]) * 3 == len(r["points"]) for r in ana["rods"]) and
       all(len(m["motion"]) == len(ana["rods"]) for m in ana["modes"]) and
-      abs(max(max(r["displacement"]) for r in ana["rods"]) - ana["max_displacement"]) < 1e-15, nv)
+      rel(max(max(r["displacement"]) for r in ana["rods"]), ana["max_displacement"]) < 1e-8, nv)
 st, body = request("POST", "/api/deploy", {"angle": 60, "id": 24})
 check("after the analysis the design deploys unloaded as before", st == 200 and rel(body["energy"], dep["energy"]) < 1e-12,
       (st, body.get("energy"), dep.get("energy")))
