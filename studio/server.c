@@ -283,6 +283,7 @@ static const char *mime_type(const char *path)
         {".css", "text/css; charset=utf-8"},   {".json", "application/json"},
         {".svg", "image/svg+xml"},             {".png", "image/png"},
         {".map", "application/json"},          {".ico", "image/x-icon"},
+        {".wasm", "application/wasm"},
     };
     const char *dot = strrchr(path, '.');
     for (size_t k = 0; dot && k < sizeof types / sizeof *types; ++k)

@@ -1073,6 +1073,86 @@ static cs_status write_cut_svg(const cs_design_file *f, const char *path, cs_err
     return st;
 }
 
+/* The names of the linkage's rods as the cut files name the beams (cs_cut_beam.label: family
+ * letter and number, "A1", "B3"), from the current design's cut layout (a design's rod r is its
+ * curve r, cs_design_to_linkage_def); for a linkage, or when the layout cannot be made, the
+ * same rule on the linkage's own families (segment info) and rod order. names: nrods × 24. */
+static void rod_names(cs_studio_session *s, char (*names)[24], int *family)
+{
+    cs_linkage *lk = s->lk;
+    int64_t nrods = cs_linkage_nrods(lk), count[2] = {0, 0};
+    for (int64_t seg = 0, r = -1; seg < cs_linkage_nsegments(lk); ++seg) {
+        cs_linkage_segment_info info;
+        cs_linkage_segment(lk, seg, &info);
+        if (info.rod == r) continue;
+        r = info.rod;
+        int f = info.family == 1;
+        family[r] = f;
+        snprintf(names[r], 24, "%c%lld", 'A' + f, (long long)++count[f]);
+    }
+    cs_error err;
+    const cs_design_file *d = csi_studio_design(s, &err);
+    if (!d) return;
+    cs_cut_source src = {cs_design_file_def(d), cs_design_file_q(d), cs_design_file_families(d), cs_design_file_beam_width(d)};
+    cs_cut_def def = cs_cut_def_default();
+    cs_cut_layout l;
+    memset(&l, 0, sizeof l);
+    if (cs_cut_build(&src, &def, &l, &err) == CS_OK && l.nbeams == nrods)
+        for (int64_t b = 0; b < l.nbeams; ++b)
+            if (l.beams[b].curve >= 0 && l.beams[b].curve < nrods) {
+                snprintf(names[l.beams[b].curve], 24, "%s", l.beams[b].label);
+                family[l.beams[b].curve] = l.beams[b].family;
+            }
+    cs_cut_free(&l);
+}
+
+/* GET /api/export/beams.json: every beam's centreline (its segments' rod vertices in order, the
+ * joint edge two segments share once) and every joint, of the last deployed state (the flat one
+ * before a deployment), for the .3dm export (web/src/rhino.js, web/tools/export_3dm.mjs). */
+static void beams_json(cs_studio_session *s, cs_studio_reply *r)
+{
+    cs_linkage *lk = s->lk;
+    int64_t nrods = cs_linkage_nrods(lk);
+    char (*names)[24] = cs_calloc((size_t)nrods + 1, sizeof *names);
+    int *family = cs_calloc((size_t)nrods + 1, sizeof *family);
+    if (!names || !family) {
+        cs_free(names), cs_free(family);
+        cs_studio_reply_error(r, 500, "nomem", -1, "out of memory");
+        return;
+    }
+    rod_names(s, names, family);
+    json_t *o = json_object(), *beams = json_array(), *pts = NULL;
+    for (int64_t seg = 0, rod = -1; seg < cs_linkage_nsegments(lk); ++seg) {
+        cs_linkage_segment_info info;
+        cs_linkage_segment(lk, seg, &info);
+        const double *x = cs_linkage_segment_state(lk, seg);
+        int64_t nv = cs_rod_nvertices(cs_linkage_segment_rod(lk, seg)), from = 0;
+        if (info.rod != rod) {
+            rod = info.rod, pts = json_array();
+            json_array_append_new(beams, json_pack("{sssisIso}", "name", names[rod], "family", family[rod], "rod",
+                                                   (json_int_t)rod, "points", pts));
+        } else {
+            from = 2; /* the joint edge the previous segment ends with */
+        }
+        for (int64_t i = 3 * from; i < 3 * nv; ++i) json_array_append_new(pts, csi_studio_num(x[i]));
+    }
+    json_t *joints = json_array();
+    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j) {
+        const double *p = cs_linkage_state(lk) + cs_linkage_joint_var(lk, j) + CS_LINKAGE_P;
+        json_array_append_new(joints, json_pack("{sIs[ooo]}", "id", (json_int_t)j, "position", csi_studio_num(p[0]),
+                                                csi_studio_num(p[1]), csi_studio_num(p[2])));
+    }
+    cs_free(names), cs_free(family);
+    json_object_set_new(o, "format", json_string("cshell.studio-beams/1"));
+    json_object_set_new(o, "revision", json_integer(s->revision));
+    json_object_set_new(o, "state", json_string(s->deployed ? "deployed" : "flat"));
+    json_object_set_new(o, "angle_deg", csi_studio_num(cs_linkage_state(lk)[cs_linkage_average_angle_index(lk)] / CS_DEG));
+    json_object_set_new(o, "units", json_string("m"));
+    json_object_set_new(o, "beams", beams);
+    json_object_set_new(o, "joint_points", joints);
+    csi_studio_reply_json(r, o);
+}
+
 void cs_studio_export(cs_studio_session *s, const char *name, cs_studio_reply *r)
 {
     if (!s->lk) {
@@ -1081,6 +1161,10 @@ void cs_studio_export(cs_studio_session *s, const char *name, cs_studio_reply *r
     }
     if (strcmp(name, "design.json") == 0) {
         cs_studio_get_design(s, r);
+        return;
+    }
+    if (strcmp(name, "beams.json") == 0) {
+        beams_json(s, r);
         return;
     }
     char path[4096];
@@ -1108,7 +1192,7 @@ void cs_studio_export(cs_studio_session *s, const char *name, cs_studio_reply *r
         st = write_cut_svg(d, path, &err);
         if (st == CS_OK) reply_file(path, "image/svg+xml", r);
     } else {
-        cs_studio_reply_error(r, 404, "invalid", -1, "unknown export '%s' (design.json, deployed.obj, cut.svg)", name);
+        cs_studio_reply_error(r, 404, "invalid", -1, "unknown export '%s' (design.json, deployed.obj, cut.svg, beams.json)", name);
         return;
     }
     if (st != CS_OK) csi_studio_reply_status(r, &err, -1);

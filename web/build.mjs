@@ -1,6 +1,7 @@
 // Bundle the studio's page into one folder (argument: the output folder, e.g. build/studio-web):
-// app.js (three.js, lil-gui, uPlot and src/ bundled by esbuild), app.css, index.html. Nothing is
-// fetched at run time, so the built page works offline.
+// app.js (three.js, lil-gui, uPlot, rhino3dm and src/ bundled by esbuild), app.css, index.html
+// and rhino3dm.wasm (OpenNURBS, loaded by the .3dm export). Nothing is fetched from the network at
+// run time, so the built page works offline.
 import { build } from 'esbuild';
 import { copyFileSync, mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { dirname, join } from 'node:path';
@@ -20,8 +21,10 @@ await build({
   format: 'esm',
   target: 'es2020',
   outfile: join(out, 'app.js'),
+  external: ['node:module'], // rhino3dm's Node branch, never taken in a browser
   logLevel: 'warning',
 });
+copyFileSync(join(here, 'node_modules/rhino3dm/rhino3dm.wasm'), join(out, 'rhino3dm.wasm'));
 const css = readFileSync(join(here, 'node_modules/uplot/dist/uPlot.min.css'), 'utf8') +
   readFileSync(join(here, 'src/studio.css'), 'utf8');
 writeFileSync(join(out, 'app.css'), css);

@@ -1,6 +1,7 @@
 #!/bin/sh
 # The studio's API (tests/studio/api_test.py) against `cshell studio` on a free port, with a small
-# web folder beside a file it must not serve; then SIGTERM must stop it with exit 0.
+# web folder beside a file it must not serve, and the .3dm export (web/test/export_3dm.mjs); then
+# SIGTERM must stop it with exit 0.
 # Usage: sh tests/studio/api.sh build/cshell
 set -eu
 TOOL=$1
@@ -19,6 +20,12 @@ ln -s ../outside "$OUT/web/dir_out"
 . "$HERE/start.sh"
 studio_start "$TOOL" "$OUT" --web "$OUT/web" --max-body 1
 python3 "$HERE/api_test.py" "$URL" "$TOOL" "$OUT"
+# the Rhino .3dm export read back with rhino3dm (web/node_modules: `make studio` installs it)
+if command -v node >/dev/null 2>&1 && [ -d "$HERE/../../web/node_modules/rhino3dm" ]; then
+    node "$HERE/../../web/test/export_3dm.mjs" "$URL" "$OUT"
+else
+    echo "3dm: SKIPPED: no node or no web/node_modules (make studio)"
+fi
 kill -TERM "$PID"
 if wait "$PID"; then echo "api: the studio stopped cleanly on SIGTERM"; else echo "api: exit $? after SIGTERM"; exit 1; fi
 PID=

@@ -34,6 +34,8 @@ a = page["analysis"]
 print("page: analysis job: %s; %d modes, max displacement %.4g mm" % (a["job"], a["modes"], 1e3 * a["max_displacement"]))
 assert a["kind"] == "analyze" and a["modes"] == 4 and a["max_displacement"] > 0 and "done" in a["job"], a
 assert a["colour"] == "displacement", a
+print("page: model.3dm made in the page: %d bytes" % page["exported3dm"])
+assert page["exported3dm"] > 1000, page["exported3dm"]
 ' "$OUT/cli/deployment.csv"
 kill -TERM "$PID"
 if wait "$PID"; then echo "page: the studio stopped cleanly on SIGTERM"; else echo "page: exit $? after SIGTERM"; exit 1; fi

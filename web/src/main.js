@@ -7,6 +7,8 @@ import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import GUI from 'lil-gui';
 import uPlot from 'uplot';
+import rhino3dm from 'rhino3dm/rhino3dm.module.js';
+import { beams3dm } from './rhino.js';
 
 const $ = (id) => document.getElementById(id);
 let nextId = 1;
@@ -253,7 +255,22 @@ const params = {
   designJson: () => window.open('/api/export/design.json'),
   deployedObj: () => window.open('/api/export/deployed.obj'),
   cutSvg: () => window.open('/api/export/cut.svg'),
+  model3dm: () => export3dm().catch((e) => message(`.3dm export: ${e.message}`)),
 };
+
+// The beams and joints of the shown state as a Rhino file (src/rhino.js), made in the page with
+// rhino3dm's WebAssembly served beside it.
+let rhino = null;
+async function export3dm() {
+  rhino = rhino || await rhino3dm({ locateFile: (file) => file });
+  const bytes = beams3dm(rhino, await call('/api/export/beams.json'));
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(new Blob([bytes], { type: 'application/octet-stream' }));
+  a.download = 'cshell.3dm';
+  a.click();
+  setTimeout(() => URL.revokeObjectURL(a.href), 1000);
+  studio.exported3dm = bytes.length;
+}
 
 function edits() {
   const e = [];
@@ -305,6 +322,7 @@ const ex = gui.addFolder('export');
 ex.add(params, 'designJson').name('design.json');
 ex.add(params, 'deployedObj').name('deployed.obj');
 ex.add(params, 'cutSvg').name('cut.svg');
+ex.add(params, 'model3dm').name('model.3dm (Rhino)');
 
 // ------------------------------------------------------------------------------------------
 // Long jobs: optimization towards a target, analysis of the deployed state (docs/studio.md "Jobs")

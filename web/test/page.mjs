@@ -2,7 +2,8 @@
 // wait for the first deployed state, move the Möbius slider (its text box, as a user typing a
 // value), wait for the re-deployed state, read the energy the page shows, save screenshots and
 // the edited design; then run an analysis job (self-weight, 4 modes) from the jobs folder, wait for
-// its result in the view and pick its first mode. Usage: node page.mjs URL OUTDIR [CHROMIUM]; prints one JSON line.
+// its result in the view and pick its first mode; export model.3dm (rhino3dm's WebAssembly from the
+// web folder). Usage: node page.mjs URL OUTDIR [CHROMIUM]; prints one JSON line.
 import { chromium } from 'playwright-core';
 import { writeFileSync } from 'node:fs';
 
@@ -49,5 +50,8 @@ const analysis = await page.evaluate(() => ({
   max_displacement: window.studio.result.max_displacement, job: document.getElementById('job').textContent,
   colour: document.getElementById('cblabel').textContent,
 }));
+await page.locator('.lil-gui .controller', { hasText: 'model.3dm' }).locator('button').click();
+await page.waitForFunction(() => window.studio.exported3dm > 0, null, { timeout: 60000 });
+const exported3dm = await page.evaluate(() => window.studio.exported3dm);
 await browser.close();
-console.log(JSON.stringify({ first: Number(first), ...shown, analysis, errors }));
+console.log(JSON.stringify({ first: Number(first), ...shown, analysis, exported3dm, errors }));
