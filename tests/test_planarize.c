@@ -278,6 +278,48 @@ static void planarize_solve_improves_the_layout(void **state)
     cs_surface_destroy(&s);
 }
 
+typedef struct watch {
+    int64_t calls, stop_after;
+    double last_f;
+} watch;
+
+static bool watch_iteration(void *ctx, const cs_opt_iteration *it)
+{
+    watch *w = ctx;
+    ++w->calls, w->last_f = it->f;
+    assert_int_equal(it->iteration, w->calls);
+    return w->calls < w->stop_after;
+}
+
+/* The watched solve reports every iteration and stops when told: CS_OPT_STOPPED after exactly
+ * that many iterations, the point returned feasible and below the start's objective. */
+static void planarize_solve_watched_stops(void **state)
+{
+    (void)state;
+    cs_surface *s = shape(CS_SURFACE_DOME, 0.3);
+    cs_planarize *p = make(s, CS_PLAN_ISOLINES, 6, 6);
+    int64_t n = cs_planarize_nvars(p);
+    double *x = cs_malloc(sizeof(double) * (size_t)n);
+    memcpy(x, cs_planarize_initial(p), sizeof(double) * (size_t)n);
+    cs_planarize_terms t0, t1;
+    cs_error err;
+    assert_int_equal(cs_planarize_eval(p, x, &t0, NULL, &err), CS_OK);
+    watch w = {0, 4, NAN};
+    cs_opt_report rep;
+    cs_status st = cs_planarize_solve_watched(p, NULL, watch_iteration, &w, x, &rep, &err);
+    assert_int_equal(st, CS_NOT_CONVERGED);
+    assert_int_equal(rep.status, CS_OPT_STOPPED);
+    assert_int_equal(w.calls, 4);
+    assert_int_equal(rep.iterations, 4);
+    assert_int_equal(cs_planarize_eval(p, x, &t1, NULL, &err), CS_OK);
+    printf("    stopped after %lld iterations: E %.6e -> %.6e (last reported %.6e)\n", (long long)rep.iterations, t0.total,
+           t1.total, w.last_f);
+    assert_true(t1.total < t0.total && rep.feasible);
+    cs_free(x);
+    cs_planarize_destroy(&p);
+    cs_surface_destroy(&s);
+}
+
 /* The layout: the curves and the flat joints centred; it builds a valid design. */
 static void planarize_layout_is_a_design(void **state)
 {
@@ -419,6 +461,7 @@ int test_planarize_run(void)
         cmocka_unit_test(planarize_gradients_match_finite_differences),
         cmocka_unit_test(planarize_constraint_jacobian),
         cmocka_unit_test(planarize_solve_improves_the_layout),
+        cmocka_unit_test(planarize_solve_watched_stops),
         cmocka_unit_test(planarize_layout_is_a_design),
         cmocka_unit_test(planarize_flatten_stage),
         cmocka_unit_test(planarize_options_are_checked),

@@ -143,6 +143,12 @@ cs_opt_def cs_planarize_opt_def_default(void);
  * best feasible point) with cs_opt_minimize and options opt (NULL: cs_planarize_opt_def_default).
  * Returns like cs_opt_minimize. */
 cs_status cs_planarize_solve(cs_planarize *p, const cs_opt_def *opt, double *x, cs_opt_report *report, cs_error *err);
+/* cs_planarize_solve calling on_iteration(ctx, it) after every iteration (it->z: the optimizer's
+ * scaled variables; it->f: E); returning false stops the run cleanly (CS_OPT_STOPPED, x the best
+ * feasible point so far), e.g. to report progress and cancel an interactive solve. */
+cs_status cs_planarize_solve_watched(cs_planarize *p, const cs_opt_def *opt,
+                                     bool (*on_iteration)(void *ctx, const cs_opt_iteration *it), void *ctx, double *x,
+                                     cs_opt_report *report, cs_error *err);
 
 /* The flat layout at x as a design layout (cshell/design_family.h; free with cs_layout_free): the
  * joints as nodes centred on their bounding box, the curves (family A first), k control points

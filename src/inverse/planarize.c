@@ -75,7 +75,15 @@ cs_status cs_planarize_measure(cs_planarize *p, const double *x, cs_planarize_me
 typedef struct solve_ctx {
     cs_planarize *p;
     double *x;
+    bool (*on_iteration)(void *ctx, const cs_opt_iteration *it); /* the caller's, or NULL */
+    void *ctx;
 } solve_ctx;
+
+static bool solve_iteration(void *ctx, const cs_opt_iteration *it)
+{
+    solve_ctx *s = ctx;
+    return s->on_iteration(s->ctx, it);
+}
 
 static void z_to_x(const cs_planarize *p, const double *z, double *x)
 {
@@ -114,6 +122,13 @@ cs_opt_def cs_planarize_opt_def_default(void)
 
 cs_status cs_planarize_solve(cs_planarize *p, const cs_opt_def *opt, double *x, cs_opt_report *report, cs_error *err)
 {
+    return cs_planarize_solve_watched(p, opt, NULL, NULL, x, report, err);
+}
+
+cs_status cs_planarize_solve_watched(cs_planarize *p, const cs_opt_def *opt,
+                                     bool (*on_iteration)(void *ctx, const cs_opt_iteration *it), void *ctx, double *x,
+                                     cs_opt_report *report, cs_error *err)
+{
     CS_ASSERT(p && x && report);
     int64_t nj = p->nj, n = 4 * nj;
     cs_opt_def def = opt ? *opt : cs_planarize_opt_def_default();
@@ -127,8 +142,9 @@ cs_status cs_planarize_solve(cs_planarize *p, const cs_opt_def *opt, double *x, 
             int64_t u = 2 * nj + k;
             z[u] = x[u] * p->zscale[k % 2], lo[u] = 0, hi[u] = p->zscale[k % 2];
         }
-        solve_ctx ctx = {p, xb};
-        cs_opt_problem prob = {.n = n, .m = (int)p->nq, .lower = lo, .upper = hi, .ctx = &ctx, .eval = solve_eval};
+        solve_ctx sc = {p, xb, on_iteration, ctx};
+        cs_opt_problem prob = {.n = n, .m = (int)p->nq, .lower = lo, .upper = hi, .ctx = &sc, .eval = solve_eval,
+                               .on_iteration = on_iteration ? solve_iteration : NULL};
         st = cs_opt_minimize(&prob, &def, z, report, err);
         z_to_x(p, z, x);
     }
