@@ -308,33 +308,6 @@ void cs_flatten_run_free(cs_flatten_run *r)
     memset(r, 0, sizeof *r);
 }
 
-/* A copy of mesh with the harmonic chart onto the unit square as its texture coordinates
- * (cs_mesh_square_chart), for an OBJ without vt. NULL on error. */
-static cs_trimesh *with_square_chart(const cs_trimesh *m, const char *path, cs_error *err)
-{
-    int64_t nv = cs_trimesh_nvertices(m);
-    double *uv = cs_malloc(sizeof(double) * 2 * (size_t)nv);
-    if (!uv) return cs_error_set(err, CS_ERR_NOMEM, "out of memory"), NULL;
-    cs_trimesh *out = NULL;
-    cs_status st = cs_mesh_square_chart(nv, cs_trimesh_vertices(m), cs_trimesh_ntriangles(m), cs_trimesh_triangles(m),
-                                        uv, err);
-    if (st == CS_OK) {
-        cs_trimesh_def d = cs_trimesh_def_default();
-        d.nvertices = nv, d.vertices = cs_trimesh_vertices(m);
-        d.ntriangles = cs_trimesh_ntriangles(m), d.triangles = cs_trimesh_triangles(m), d.uvs = uv;
-        out = cs_trimesh_create(&d, err);
-        if (out)
-            fprintf(stderr, "flatten: %s: no texture coordinates (vt): its harmonic chart onto the unit square is the "
-                    "surface's uv\n", path);
-    } else {
-        char msg[CS_ERROR_MSG_LEN];
-        snprintf(msg, sizeof msg, "%s", err->message);
-        cs_error_set(err, st, "%s: no texture coordinates (vt), and no chart onto the unit square: %s", path, msg);
-    }
-    cs_free(uv);
-    return out;
-}
-
 cs_surface *cs_flatten_load_surface(const char *path, int *code)
 {
     cs_error err;
@@ -344,12 +317,10 @@ cs_surface *cs_flatten_load_surface(const char *path, int *code)
         s = cs_surface_load(path, &err);
     } else {
         cs_trimesh *m = cs_trimesh_load(path, NULL, &err);
-        if (m && !cs_trimesh_uvs(m)) {
-            cs_trimesh *c = with_square_chart(m, path, &err);
-            cs_trimesh_destroy(&m);
-            m = c;
-        }
-        s = m ? cs_surface_from_mesh(m, path, &err) : NULL;
+        s = m ? cs_planarize_mesh_surface(m, path, &err) : NULL;
+        if (s && !cs_trimesh_uvs(m))
+            fprintf(stderr, "flatten: %s: no texture coordinates (vt): its harmonic chart onto the unit square is the "
+                    "surface's uv\n", path);
         cs_trimesh_destroy(&m);
     }
     if (!s) cs_cli_error("%s", err.message);

@@ -61,6 +61,11 @@ typedef enum cs_plan_topology {
     CS_PLAN_DIAGONAL = 1  /* "b": curves along the isolines turned by π/4 */
 } cs_plan_topology;
 
+/* The target surface of a triangle mesh (name: its source in messages): cs_surface_from_mesh on
+ * the mesh's texture coordinates, or, for a mesh without them, on its harmonic chart onto the
+ * unit square (cs_mesh_square_chart; CS_ERR_INVALID naming the source when the mesh is no disk). */
+cs_surface *cs_planarize_mesh_surface(const cs_trimesh *mesh, const char *name, cs_error *err);
+
 /* Options of a planarization. */
 typedef struct cs_planarize_def {
     cs_plan_topology topology; /* default CS_PLAN_ISOLINES */

@@ -1,6 +1,7 @@
 /* The planarization objective (thesis eq. 3.6) with its gradient, the metrics of a layout, and the
  * solve through cs_opt_minimize on scaled variables (cshell/planarize.h, design note). */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "geom/vec3.h"
@@ -111,6 +112,31 @@ static cs_status solve_eval(void *ctx, const double *z, double *f, double *grad,
         for (int64_t q = 0; q < p->nq; ++q)
             for (int64_t k = 0; k < 2 * nj; ++k) jac[q * n + k] *= p->h;
     return CS_OK;
+}
+
+cs_surface *cs_planarize_mesh_surface(const cs_trimesh *mesh, const char *name, cs_error *err)
+{
+    if (cs_trimesh_uvs(mesh)) return cs_surface_from_mesh(mesh, name, err);
+    int64_t nv = cs_trimesh_nvertices(mesh);
+    double *uv = cs_malloc(sizeof(double) * 2 * (size_t)nv);
+    if (!uv) return cs_error_set(err, CS_ERR_NOMEM, "out of memory"), NULL;
+    cs_surface *s = NULL;
+    cs_status st = cs_mesh_square_chart(nv, cs_trimesh_vertices(mesh), cs_trimesh_ntriangles(mesh),
+                                        cs_trimesh_triangles(mesh), uv, err);
+    if (st == CS_OK) {
+        cs_trimesh_def d = cs_trimesh_def_default();
+        d.nvertices = nv, d.vertices = cs_trimesh_vertices(mesh);
+        d.ntriangles = cs_trimesh_ntriangles(mesh), d.triangles = cs_trimesh_triangles(mesh), d.uvs = uv;
+        cs_trimesh *charted = cs_trimesh_create(&d, err);
+        s = charted ? cs_surface_from_mesh(charted, name, err) : NULL;
+        cs_trimesh_destroy(&charted);
+    } else {
+        char msg[CS_ERROR_MSG_LEN];
+        snprintf(msg, sizeof msg, "%s", err->message);
+        cs_error_set(err, st, "%s: no texture coordinates (vt), and no chart onto the unit square: %s", name, msg);
+    }
+    cs_free(uv);
+    return s;
 }
 
 cs_opt_def cs_planarize_opt_def_default(void)
