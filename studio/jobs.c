@@ -1,10 +1,12 @@
 /* The studio's long jobs (docs/studio.md "Jobs"): a design optimization towards a target (thesis
- * §3.5, §4.7: the interactive tool hands the design to the optimizer and shows the result) and a
- * structural analysis of the deployed state (self-weight or a cshell.loads/1 file, with its
- * vibration modes). Each runs on the solver thread through the library calls the CLI's `optimize`
- * and `analyze` use, reports its progress through the hooks, and stops when they say so: the
- * optimizer at its next iteration (cs_design_optimize_def.on_iteration), the analysis between its
- * stages. A job never leaves the session changed unless it succeeds. */
+ * §3.5, §4.7: the interactive tool hands the design to the optimizer and shows the result), the
+ * inverse design of a flat layout from a surface (its planarization, §3.6, as `cshell flatten`)
+ * and a structural analysis of the deployed state (self-weight or a cshell.loads/1 file, with its
+ * vibration modes). Each runs on the solver thread through the library calls the CLI's `optimize`,
+ * `flatten` and `analyze` use, reports its progress through the hooks, and stops when they say so:
+ * the optimizers at their next iteration (cs_design_optimize_def.on_iteration,
+ * cs_planarize_solve_watched), the analysis between its stages. A job never leaves the session
+ * changed unless it succeeds. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -381,6 +383,174 @@ static void job_optimize(cs_studio_session *s, json_t *root, int64_t id, job_ctx
 }
 
 /* ---------------------------------------------------------------------------------- */
+/* Inverse design: the flat layout whose deployment approximates a surface */
+
+typedef struct flat_job {
+    job_ctx *c;
+    cs_surface *surface;
+    cs_trimesh *mesh;
+    cs_planarize *p;
+    double *x;
+    cs_layout L;
+    bool has_layout;
+} flat_job;
+
+static void flat_job_free(flat_job *f)
+{
+    if (f->has_layout) cs_layout_free(&f->L);
+    cs_free(f->x);
+    cs_planarize_destroy(&f->p);
+    cs_surface_destroy(&f->surface);
+    cs_trimesh_destroy(&f->mesh);
+}
+
+static bool on_plan_iteration(void *ctx, const cs_opt_iteration *it)
+{
+    flat_job *f = ctx;
+    json_t *p = json_object();
+    json_object_set_new(p, "stage", json_string("planarize"));
+    json_object_set_new(p, "iteration", json_integer(it->iteration));
+    json_object_set_new(p, "max_iterations", json_integer(f->c->max_iterations));
+    json_object_set_new(p, "objective", csi_studio_num(it->f));
+    json_object_set_new(p, "max_violation", csi_studio_num(it->max_violation));
+    return report(f->c, p);
+}
+
+/* The target surface of body.surface: {"obj": OBJ text} or {"surface": a cshell.surface/1 file}. */
+static cs_status flat_surface(flat_job *f, json_t *t, cs_error *err)
+{
+    json_t *obj = json_object_get(t, "obj"), *sf = json_object_get(t, "surface");
+    if (!json_is_object(t) || (!obj) == (!sf))
+        return cs_error_set(err, CS_ERR_INVALID, "surface: expected {\"obj\": OBJ text} or {\"surface\": a cshell.surface/1 file}");
+    if (obj) {
+        if (!json_is_string(obj)) return cs_error_set(err, CS_ERR_INVALID, "surface.obj: expected the OBJ file's text");
+        f->mesh = cs_trimesh_parse_obj_text(json_string_value(obj), "surface.obj", NULL, err);
+        f->surface = f->mesh ? cs_planarize_mesh_surface(f->mesh, "surface.obj", err) : NULL;
+    } else {
+        char *text = file_text(sf);
+        f->surface = text ? cs_surface_parse(text, "surface.surface", err) : NULL;
+        if (!text) cs_error_set(err, CS_ERR_INVALID, "surface.surface: expected a cshell.surface/1 file");
+        cs_free(text);
+    }
+    return f->surface ? CS_OK : err->status;
+}
+
+/* The planarization's options of body (as `cshell flatten`'s): topology, rows, cols, control_points,
+ * max_iterations and the beams (design: young GPa, poisson, density, width and thickness mm). */
+static cs_status flat_options(json_t *root, cs_planarize_def *pd, cs_design_write_def *w, job_ctx *c, cs_error *err)
+{
+    const char *topo = json_string_value(json_object_get(root, "topology"));
+    int64_t rows = 0, cols = 0, k = 0, edges = 0, steps = 0;
+    json_t *mat = json_object_get(root, "design");
+    double young = NAN, nu = NAN, rho = NAN, width = NAN, thick = NAN;
+    if (json_object_get(root, "topology") && !(topo && cs_plan_topology_from_name(topo, &pd->topology)))
+        return cs_error_set(err, CS_ERR_INVALID, "topology: expected \"a\" or \"b\"");
+    if (!member_int(root, "rows", 2, 200, pd->rows, &rows) || !member_int(root, "cols", 2, 200, pd->cols, &cols))
+        return cs_error_set(err, CS_ERR_INVALID, "rows, cols: expected integers in [2, 200]");
+    if (!member_int(root, "control_points", 0, 8, 1, &k))
+        return cs_error_set(err, CS_ERR_INVALID, "control_points: expected an integer in [0, 8]");
+    if (!member_int(root, "max_iterations", 1, JOB_MAX_ITERATIONS, 200, &c->max_iterations))
+        return cs_error_set(err, CS_ERR_INVALID, "max_iterations: expected an integer in [1, %d]", JOB_MAX_ITERATIONS);
+    if (mat && !json_is_object(mat)) return cs_error_set(err, CS_ERR_INVALID, "design: expected an object");
+    json_t *v;
+    const char *key;
+    double *const slots[] = {&young, &nu, &rho, &width, &thick};
+    static const char *const names[] = {"young", "poisson", "density", "width", "thickness"};
+    json_object_foreach(mat, key, v) {
+        size_t i = 0;
+        while (i < 5 && strcmp(key, names[i]) != 0) ++i;
+        if (i == 5 && strcmp(key, "edges_per_segment") != 0 && strcmp(key, "deploy_steps") != 0)
+            return cs_error_set(err, CS_ERR_INVALID, "design.%s: not a member (young, poisson, density, width, thickness, "
+                                "edges_per_segment, deploy_steps)", key);
+        if (i < 5 && !(json_is_number(v) && json_number_value(v) > 0))
+            return cs_error_set(err, CS_ERR_INVALID, "design.%s: expected a positive number", key);
+        if (i < 5) *slots[i] = json_number_value(v);
+    }
+    if (!member_int(mat, "edges_per_segment", 5, 10000, 10, &edges) || !member_int(mat, "deploy_steps", 1, 100000, 20, &steps))
+        return cs_error_set(err, CS_ERR_INVALID, "design: edges_per_segment in [5, 10000], deploy_steps in [1, 100000]");
+    pd->rows = rows, pd->cols = cols;
+    /* the beams of `cshell flatten` by default: GFRP 26 GPa, 10 x 1.5 mm */
+    w->E = (isnan(young) ? 26 : young) * 1e9, w->nu = isnan(nu) ? 0.28 : nu, w->density = isnan(rho) ? 1900 : rho;
+    w->width = (isnan(width) ? 10 : width) * 1e-3, w->height = (isnan(thick) ? 1.5 : thick) * 1e-3;
+    w->control_points = k, w->edges_per_segment = edges, w->deploy_steps = (int)steps;
+    cs_section_def sd = cs_section_def_default();
+    sd.kind = CS_SECTION_RECTANGLE, sd.width = w->width, sd.height = w->height;
+    cs_section *sec = cs_section_create(&sd, err);
+    if (!sec) return err->status;
+    pd->props = cs_rod_edge_props_from_section(cs_section_properties(sec), w->E, w->E / (2 * (1 + w->nu)), w->density);
+    cs_section_destroy(&sec);
+    return CS_OK;
+}
+
+static void job_flatten(cs_studio_session *s, json_t *root, int64_t id, job_ctx *c, cs_studio_reply *r)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    flat_job f = {.c = c};
+    cs_planarize_def pd = cs_planarize_def_default();
+    cs_design_write_def w = cs_design_write_def_default();
+    cs_status st = flat_options(root, &pd, &w, c, &err);
+    if (st == CS_OK) st = flat_surface(&f, json_object_get(root, "surface"), &err);
+    if (st == CS_OK && !(f.p = cs_planarize_create(f.surface, &pd, &err))) st = err.status;
+    int64_t n = f.p ? cs_planarize_nvars(f.p) : 0;
+    if (st == CS_OK && !(f.x = cs_malloc(sizeof(double) * (size_t)n))) st = cs_error_set(&err, CS_ERR_NOMEM, "studio: out of memory");
+    if (st != CS_OK) {
+        csi_studio_reply_status(r, &err, id);
+        flat_job_free(&f);
+        return;
+    }
+    if (c->h && c->h->accepted) c->h->accepted(c->h->ctx, c->kind);
+    memcpy(f.x, cs_planarize_initial(f.p), sizeof(double) * (size_t)n);
+    cs_opt_def od = cs_planarize_opt_def_default();
+    od.max_iterations = c->max_iterations;
+    cs_opt_report rep;
+    memset(&rep, 0, sizeof rep);
+    cs_planarize_terms t0, t1;
+    cs_planarize_metrics m;
+    char *text = NULL;
+    st = cs_planarize_eval(f.p, f.x, &t0, NULL, &err);
+    if (st == CS_OK && stage(c, "planarize")) st = cs_planarize_solve_watched(f.p, &od, on_plan_iteration, &f, f.x, &rep, &err);
+    if (st >= 0 && rep.status != CS_OPT_ERROR && !c->stopped) {
+        cs_error_clear(&err);
+        st = cs_planarize_eval(f.p, f.x, &t1, NULL, &err);
+        if (st == CS_OK) st = cs_planarize_measure(f.p, f.x, &m, &err);
+        if (st == CS_OK) st = cs_planarize_layout(f.p, f.x, w.control_points, &f.L, &err);
+        f.has_layout = st == CS_OK;
+        if (st == CS_OK) {
+            w.name = "flattened", w.description = "cshell studio: the flat layout of a surface (inverse design)";
+            w.nnodes = f.L.nnodes, w.xy = f.L.xy, w.ncurves = f.L.ncurves, w.curves = f.L.curves;
+            w.deploy_angle_deg = m.deployed_angle_mean / CS_DEG;
+            text = cs_design_file_format_text(&w, &err);
+            st = text ? csi_studio_set_current(s, text, "flattened design", true, &err) : err.status;
+        }
+    }
+    if (c->stopped) {
+        cancelled(c, id, r);
+    } else if (st == CS_OK) {
+        json_t *o = json_object();
+        json_object_set_new(o, "kind", json_string("flatten"));
+        if (id >= 0) json_object_set_new(o, "id", json_integer(id));
+        json_object_set_new(o, "outcome", json_string(cs_opt_status_name(rep.status)));
+        json_object_set_new(o, "message", json_string(rep.message));
+        json_object_set_new(o, "iterations", json_integer(rep.iterations));
+        json_object_set_new(o, "objective", json_pack("{soso}", "start", csi_studio_num(t0.total), "end", csi_studio_num(t1.total)));
+        json_object_set_new(o, "terms", json_pack("{sosososo}", "len", csi_studio_num(t1.len), "alpha", csi_studio_num(t1.alpha),
+                                                  "eq", csi_studio_num(t1.eq), "bnd", csi_studio_num(t1.bnd)));
+        json_object_set_new(o, "length_deviation_max", csi_studio_num(m.length_dev_max));
+        json_object_set_new(o, "length_deviation_mean", csi_studio_num(m.length_dev_mean));
+        json_object_set_new(o, "flat_angle_min_deg", csi_studio_num(m.flat_angle_min / CS_DEG));
+        json_object_set_new(o, "flat_angle_max_deg", csi_studio_num(m.flat_angle_max / CS_DEG));
+        json_object_set_new(o, "angle_deg", csi_studio_num(m.deployed_angle_mean / CS_DEG));
+        json_object_set_new(o, "summary", csi_studio_design_summary(s));
+        csi_studio_reply_json(r, o);
+    } else {
+        cs_studio_reply_error(r, err.status == CS_ERR_NOMEM ? 500 : 422, cs_status_name(err.status ? err.status : CS_NOT_CONVERGED),
+                              id, "flatten: %s", err.message[0] ? err.message : rep.message);
+    }
+    flat_job_free(&f);
+}
+
+/* ---------------------------------------------------------------------------------- */
 /* Analysis */
 
 typedef struct ana_job {
@@ -595,9 +765,10 @@ void cs_studio_job(cs_studio_session *s, const char *body, int64_t id, const cs_
     if (!root) return;
     const char *kind = json_string_value(json_object_get(root, "kind"));
     job_ctx c = {.h = hooks, .kind = kind, .t0 = cs_clock_seconds()};
-    if (!s->lk) cs_studio_reply_error(r, 404, "invalid", id, "no design loaded");
+    if (!s->lk && !(kind && strcmp(kind, "flatten") == 0)) cs_studio_reply_error(r, 404, "invalid", id, "no design loaded");
     else if (kind && strcmp(kind, "optimize") == 0) job_optimize(s, root, id, &c, r);
     else if (kind && strcmp(kind, "analyze") == 0) job_analyze(s, root, id, &c, r);
-    else cs_studio_reply_error(r, 400, "invalid", id, "kind: expected \"optimize\" or \"analyze\"");
+    else if (kind && strcmp(kind, "flatten") == 0) job_flatten(s, root, id, &c, r);
+    else cs_studio_reply_error(r, 400, "invalid", id, "kind: expected \"optimize\", \"flatten\" or \"analyze\"");
     json_decref(root);
 }

@@ -1107,7 +1107,7 @@ static void rod_names(cs_studio_session *s, char (*names)[24], int *family)
 }
 
 /* GET /api/export/beams.json: every beam's centreline (its segments' rod vertices in order, the
- * joint edge two segments share once) and every joint, of the last deployed state (the flat one
+ * joint edge two segments share once) and every joint, of the last deployed state (the start one
  * before a deployment), for the .3dm export (web/src/rhino.js, web/tools/export_3dm.mjs). */
 static void beams_json(cs_studio_session *s, cs_studio_reply *r)
 {
@@ -1145,7 +1145,7 @@ static void beams_json(cs_studio_session *s, cs_studio_reply *r)
     cs_free(names), cs_free(family);
     json_object_set_new(o, "format", json_string("cshell.studio-beams/1"));
     json_object_set_new(o, "revision", json_integer(s->revision));
-    json_object_set_new(o, "state", json_string(s->deployed ? "deployed" : "flat"));
+    json_object_set_new(o, "state", json_string(s->deployed ? "deployed" : "start"));
     json_object_set_new(o, "angle_deg", csi_studio_num(cs_linkage_state(lk)[cs_linkage_average_angle_index(lk)] / CS_DEG));
     json_object_set_new(o, "units", json_string("m"));
     json_object_set_new(o, "beams", beams);

@@ -286,5 +286,45 @@ st, body = request("GET", "/api/job/result")
 check("an optimization towards another design's deployed state", st == 200 and body.get("kind") == "optimize" and
       len(body.get("joint_deviation", [])) == s2["joints"], (st, str(body)[:300]))
 
+# inverse design: the flat layout of a surface, as `cshell flatten` writes it
+root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples")
+surf = json.load(open(os.path.join(root, "surfaces", "dome.json")))
+for bad, what in [({"kind": "flatten"}, "surface"), ({"kind": "flatten", "surface": {"surface": surf}, "rows": 1}, "rows"),
+                  ({"kind": "flatten", "surface": {"surface": surf}, "topology": "c"}, "topology"),
+                  ({"kind": "flatten", "surface": {"surface": {"format": "cshell.surface/1"}}}, "surface.surface"),
+                  ({"kind": "flatten", "surface": {"obj": "v 0 0 0\n"}}, "surface.obj"),
+                  ({"kind": "flatten", "surface": {"surface": surf}, "design": {"width": -1}}, "design.width")]:
+    st, body = request("POST", "/api/job", bad)
+    check("a bad flatten request (%s) is 400 naming it" % what, st == 400 and what in body.get("error", ""), (st, body))
+st, s3 = request("GET", "/api/session")
+st, body = request("POST", "/api/job", {"kind": "flatten", "surface": {"surface": surf}, "rows": 6, "cols": 6,
+                                        "max_iterations": 40, "id": 30})
+check("a flattening starts (202)", st == 202 and body.get("kind") == "flatten", (st, body))
+st, job, seen = wait_job()
+st, flat = request("GET", "/api/job/result")
+check("the flattening ends done, reporting its iterations", st == 200 and job.get("state") == "done" and
+      flat.get("iterations") == 40 and flat["objective"]["end"] < 0.01 * flat["objective"]["start"] and
+      any(p.get("stage") == "planarize" and p.get("iteration", 0) > 0 for p in seen), (st, str(flat)[:300], seen[-2:]))
+check("the flat layout is the new base design", flat["summary"]["revision"] == s3["revision"] + 1 and
+      flat["summary"]["joints"] == 36, flat.get("summary"))
+st, mine = request("GET", "/api/export/design.json")
+fpath = os.path.join(WORK, "flat_cli.json")
+subprocess.run([TOOL, "flatten", os.path.join(root, "surfaces", "dome.json"), "--rows", "6", "--cols", "6",
+                "--max-iterations", "40", "-o", fpath], check=False, stderr=subprocess.DEVNULL)
+cli_design = json.load(open(fpath))
+dn = max(abs(a - b) for p, q in zip(mine["nodes"], cli_design["nodes"]) for a, b in zip(p, q))
+print("api: flattened nodes vs cshell flatten: largest difference %.3g m" % dn)
+check("the flattened layout equals cshell flatten's (nodes within 1e-12 m, same curves and deployment angle)",
+      len(mine["nodes"]) == len(cli_design["nodes"]) and dn < 1e-12 and mine["curves"] == cli_design["curves"] and
+      abs(mine["deployment"]["angle_deg"] - cli_design["deployment"]["angle_deg"]) < 1e-9,
+      (dn, mine.get("deployment"), cli_design.get("deployment")))
+st, body = request("POST", "/api/deploy", {"angle": flat["angle_deg"], "id": 31})
+check("the flattened design deploys to the surface's mean angle", st == 200 and abs(body["angle_deg"] - flat["angle_deg"]) < 1e-9,
+      (st, str(body)[:200]))
+st, body = request("POST", "/api/job", {"kind": "flatten", "surface": {"surface": surf}, "max_iterations": 1000, "id": 32})
+request("DELETE", "/api/job")
+st, job, seen = wait_job()
+check("a flattening stops when cancelled", job.get("state") == "cancelled", job)
+
 print("api: %d failures" % len(failures))
 sys.exit(1 if failures else 0)

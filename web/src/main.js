@@ -328,12 +328,22 @@ ex.add(params, 'model3dm').name('model.3dm (Rhino)');
 // Long jobs: optimization towards a target, analysis of the deployed state (docs/studio.md "Jobs")
 
 const jobs = {
-  target: null, targetName: 'none', loads: null, loadsName: 'self-weight', maxIterations: 20, modes: 4,
+  target: null, surface: null, targetName: 'none', loads: null, loadsName: 'self-weight', maxIterations: 20, modes: 4,
+  rows: 10, cols: 10, topology: 'a',
+  // an OBJ is a target of both; a JSON file a surface (cshell.surface/1) to flatten or a design to optimize towards
   pickTarget: () => pickFile('.obj,.json', (name, text) => {
-    jobs.target = name.toLowerCase().endsWith('.obj') ? { obj: text } : { design: text };
+    let format = '';
+    try { format = name.toLowerCase().endsWith('.obj') ? 'obj' : JSON.parse(text).format; } catch (e) { format = ''; }
+    jobs.target = format === 'obj' ? { obj: text } : format === 'cshell.surface/1' ? null : { design: text };
+    jobs.surface = format === 'obj' ? { obj: text } : format === 'cshell.surface/1' ? { surface: text } : null;
     jobs.targetName = name;
     jobsGui.controllersRecursive().forEach((c) => c.updateDisplay());
   }),
+  flatten: () => {
+    if (!jobs.surface) return message('choose a surface (OBJ or cshell.surface/1 JSON) first');
+    startJob({ kind: 'flatten', surface: jobs.surface, rows: jobs.rows, cols: jobs.cols, topology: jobs.topology,
+      max_iterations: 10 * jobs.maxIterations });
+  },
   pickLoads: () => pickFile('.json', (name, text) => {
     jobs.loads = text, jobs.loadsName = name;
     jobsGui.controllersRecursive().forEach((c) => c.updateDisplay());
@@ -378,7 +388,7 @@ async function startJob(body) {
       await new Promise((done) => setTimeout(done, 300));
     }
     const res = await call('/api/job/result');
-    if (res.kind === 'optimize') {
+    if (res.kind === 'optimize' || res.kind === 'flatten') {
       await newDesign(res.summary);
       params.angle = res.angle_deg;
       gui.controllersRecursive().forEach((c) => c.updateDisplay());
@@ -392,6 +402,12 @@ async function startJob(body) {
 // A job's result in the 3D view: its state coloured by its field; an analysis's modes to pick.
 function showResult(res) {
   studio.result = res;
+  if (res.kind === 'flatten') { // a new flat design: deploy it to the surface's mean opening angle
+    message(`flatten: ${res.outcome} after ${res.iterations} iterations; segment lengths kept to ` +
+      `${(100 * res.length_deviation_max).toFixed(2)} %, flat angles ${res.flat_angle_min_deg.toFixed(1)}..` +
+      `${res.flat_angle_max_deg.toFixed(1)}°`);
+    return deploy(params.angle);
+  }
   studio.shown = res;
   show.field = res.field, show.mode = -1;
   const names = { 'none (loaded state)': -1 };
@@ -407,10 +423,14 @@ function showResult(res) {
 }
 
 const jobsGui = gui.addFolder('jobs');
-jobsGui.add(jobs, 'pickTarget').name('optimize: choose target…');
+jobsGui.add(jobs, 'pickTarget').name('choose target / surface…');
 jobsGui.add(jobs, 'targetName').name('target').disable();
 jobsGui.add(jobs, 'maxIterations', 1, 200, 1).name('max iterations');
-jobsGui.add(jobs, 'optimize').name('optimize');
+jobsGui.add(jobs, 'optimize').name('optimize towards target');
+jobsGui.add(jobs, 'topology', ['a', 'b']).name('flatten topology');
+jobsGui.add(jobs, 'rows', 3, 40, 1).name('flatten rows');
+jobsGui.add(jobs, 'cols', 3, 40, 1).name('flatten cols');
+jobsGui.add(jobs, 'flatten').name('flatten surface (inverse design)');
 jobsGui.add(jobs, 'pickLoads').name('analyze: choose loads…');
 jobsGui.add(jobs, 'selfWeight').name('self-weight');
 jobsGui.add(jobs, 'loadsName').name('loads').disable();
