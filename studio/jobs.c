@@ -37,6 +37,13 @@ static bool report(job_ctx *c, json_t *progress)
     return !c->stopped;
 }
 
+/* A progress report of an optimizer's iteration (its stage, iteration and objective). */
+static json_t *iteration_progress(const job_ctx *c, const char *stage, int64_t iteration, double objective)
+{
+    return json_pack("{sssIsIso}", "stage", stage, "iteration", (json_int_t)iteration, "max_iterations",
+                     (json_int_t)c->max_iterations, "objective", csi_studio_num(objective));
+}
+
 static bool stage(job_ctx *c, const char *name)
 {
     return report(c, json_pack("{ss}", "stage", name));
@@ -183,11 +190,7 @@ static double opt_perturbation(const opt_job *o, const cs_studio_session *s)
 static bool on_iteration(void *ctx, const cs_design_optimize_row *row)
 {
     opt_job *o = ctx;
-    json_t *p = json_object();
-    json_object_set_new(p, "stage", json_string("optimize"));
-    json_object_set_new(p, "iteration", json_integer(row->iteration));
-    json_object_set_new(p, "max_iterations", json_integer(o->c->max_iterations));
-    json_object_set_new(p, "objective", csi_studio_num(row->objective));
+    json_t *p = iteration_progress(o->c, "optimize", row->iteration, row->objective);
     json_object_set_new(p, "terms", json_pack("{sososo}", "energy", csi_studio_num(row->energy_term), "target",
                                               csi_studio_num(row->target_term), "regularization",
                                               csi_studio_num(row->regularization)));
@@ -407,11 +410,7 @@ static void flat_job_free(flat_job *f)
 static bool on_plan_iteration(void *ctx, const cs_opt_iteration *it)
 {
     flat_job *f = ctx;
-    json_t *p = json_object();
-    json_object_set_new(p, "stage", json_string("planarize"));
-    json_object_set_new(p, "iteration", json_integer(it->iteration));
-    json_object_set_new(p, "max_iterations", json_integer(f->c->max_iterations));
-    json_object_set_new(p, "objective", csi_studio_num(it->f));
+    json_t *p = iteration_progress(f->c, "planarize", it->iteration, it->f);
     json_object_set_new(p, "max_violation", csi_studio_num(it->max_violation));
     return report(f->c, p);
 }
