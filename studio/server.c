@@ -567,6 +567,7 @@ int cs_studio_serve(const cs_studio_def *def)
         pthread_join(solver, NULL);
     }
     if (d) MHD_stop_daemon(d);
+    long_job_free(&sv->lj);
     cs_studio_session_destroy(&sv->session);
     pthread_cond_destroy(&sv->cv);
     pthread_mutex_destroy(&sv->mu);

@@ -27,7 +27,7 @@ else
     echo "3dm: SKIPPED: no node or no web/node_modules (make studio)"
 fi
 kill -TERM "$PID"
-if wait "$PID"; then echo "api: the studio stopped cleanly on SIGTERM"; else echo "api: exit $? after SIGTERM"; exit 1; fi
+if wait "$PID"; then echo "api: the studio stopped cleanly on SIGTERM"; else echo "api: exit $? after SIGTERM"; tail -40 "$OUT/log"; exit 1; fi
 PID=
 # usage errors and a missing web folder
 "$TOOL" studio --port 70000 2> "$OUT/err" && exit 1 || [ $? -eq 2 ]
