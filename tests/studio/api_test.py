@@ -241,10 +241,11 @@ st, body = request("POST", "/api/deploy", {"angle": 60, "id": 24})
 check("after the analysis the design deploys unloaded as before", st == 200 and rel(body["energy"], dep["energy"]) < 1e-12,
       (st, body.get("energy"), dep.get("energy")))
 
-# optimization towards a surface: 3 iterations, progress per iteration, the result becomes the design
+# optimization towards a surface: 6 iterations (the first trial steps are shortened until a trial equilibrium
+# converges in its Newton budget), progress per iteration, the result becomes the design
 obj = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples", "optimize", "dome.obj")).read()
 st, s0 = request("GET", "/api/session")
-st, body = request("POST", "/api/job", {"kind": "optimize", "target": {"obj": obj}, "max_iterations": 3, "id": 25})
+st, body = request("POST", "/api/job", {"kind": "optimize", "target": {"obj": obj}, "max_iterations": 6, "id": 25})
 check("an optimization starts (202)", st == 202 and body.get("kind") == "optimize", (st, body))
 st2, busy = request("POST", "/api/deploy", {"angle": 50, "id": 26})
 st, job, seen = wait_job()
