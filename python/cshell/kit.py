@@ -83,8 +83,11 @@ class Kit:
             len(self.designs), "/".join(str(len(self.parts[k])) for k in KINDS), self.projection_energy)
 
 
-def kit(designs, linear_parts=8, end_parts=2, angular_parts=5, seed=1, corner_stiffness=1e3):
-    """A kit of parts for designs (Design objects or cshell.design/1 paths), as `cshell kit`:
+def kit(designs, linear_parts=8, end_parts=2, angular_parts=5, seed=1, corner_stiffness=1e3,
+        projection_weight=1000):
+    """A kit of parts for designs (Design objects or cshell.design/1 paths), as `cshell kit`
+    without its optimization stages (projection_weight: w_c, as --projection-weight; it scales
+    the reported projection energy, not the parts):
     each design rationalized (cs_kit_rational_create, corner_stiffness as --corner-stiffness),
     the elements of all projected together onto linear_parts, end_parts and angular_parts parts
     (cs_kit_projection_solve, k-means++ from seed), each design rebuilt from its parts, its
@@ -101,7 +104,7 @@ def kit(designs, linear_parts=8, end_parts=2, angular_parts=5, seed=1, corner_st
     out = Kit()
     out.designs = []
     try:
-        return _build(out, designs, nparts, seed, rd)
+        return _build(out, designs, nparts, seed, rd, projection_weight)
     except BaseException:
         if hasattr(out, "_projection"):
             out.close()
@@ -112,7 +115,7 @@ def kit(designs, linear_parts=8, end_parts=2, angular_parts=5, seed=1, corner_st
         raise
 
 
-def _build(out, designs, nparts, seed, rd):
+def _build(out, designs, nparts, seed, rd, projection_weight):
     nv = nel = 0
     for i, src in enumerate(designs):
         own = not isinstance(src, Design)
@@ -147,6 +150,7 @@ def _build(out, designs, nparts, seed, rd):
     for k in range(3):
         pd.nparts[k] = nparts[k]
     pd.seed = int(seed)
+    pd.weight = float(projection_weight)
     out._projection = _Projection(_lib.make(lib.cs_kit_projection_create, nv, nel, els, byref(pd)))
     pr = out._projection.ptr
     P = c_double()
