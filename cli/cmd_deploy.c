@@ -322,7 +322,7 @@ static cs_status cs_deploy_curves(const char *path, const char *name, const cs_d
     static const char *const ylabels[2][3] = {{"energy (J)", "torque (N m)", "max von Mises (MPa)"},
                                               {"average opening angle (deg)", "energy (J)", "cable tension (N)"}};
     static const double line[3] = {0.1, 0.35, 0.7}, red[3] = {0.85, 0.1, 0.1}, violet[3] = {0.55, 0.2, 0.75};
-    cs_plot_series s[2][3], *ts = cs_malloc(sizeof *ts * (size_t)(ncurves > 0 ? ncurves : 1));
+    cs_plot_series s[3][3], *ts = cs_malloc(sizeof *ts * (size_t)(ncurves > 0 ? ncurves : 1));
     char (*labels)[32] = cs_malloc(sizeof *labels * (size_t)(ncurves > 0 ? ncurves : 1));
     double *fy = cs_malloc(sizeof(double) * 6 * (size_t)nrows);
     if (!fy || !ts || !labels) {
