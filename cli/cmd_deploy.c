@@ -375,8 +375,8 @@ static cs_status cs_deploy_start_record(cs_linkage *lk, const cs_stress_material
                                         cs_deploy_cables *cables, cs_error *err)
 {
     const double *q = cs_linkage_state(lk);
-    memset(r, 0, sizeof *r);
-    r->critical_eigenvalue = r->other_energy = r->lowest_eigenvalue = r->fold_angle = NAN;
+    *r = cs_deploy_step_none();
+    r->status = CS_OK;
     r->alpha_bar = q[cs_linkage_average_angle_index(lk)];
     r->energy = cs_linkage_energy(lk, q, &r->terms);
     cs_deploy_cables_row(lk, cables, 0);

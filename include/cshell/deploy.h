@@ -224,6 +224,9 @@ typedef struct cs_deploy_step {
     double seconds_assembly;     /* of which gradient and Hessian assembly (s) */
 } cs_deploy_step;
 
+/* A record before any work: zeros, status CS_NOT_CONVERGED, NAN in every field where NAN means "none". */
+cs_deploy_step cs_deploy_step_none(void);
+
 /* Deploy lk from its current ᾱ (in q) to the target through def->steps output angles (header note).
  * q (in/out, nvars): start state (it is accepted first); on return the last accepted state.
  * steps: optional def->steps records (those not reached are zeroed, status CS_NOT_CONVERGED). The

@@ -157,6 +157,15 @@ static cs_status correct(cs_newton *solver, double *q, cs_newton_report *rep, cs
 }
 
 /* Fill the record of a converged step from the accepted state q. */
+cs_deploy_step cs_deploy_step_none(void)
+{
+    cs_deploy_step s;
+    memset(&s, 0, sizeof s);
+    s.status = CS_NOT_CONVERGED;
+    s.max_von_mises = s.critical_eigenvalue = s.other_energy = s.lowest_eigenvalue = s.fold_angle = NAN;
+    return s;
+}
+
 static cs_status record_state(cs_linkage *lk, const double *q, const cs_deploy_def *def, cs_deploy_step *rec,
                               cs_error *err)
 {
@@ -675,8 +684,7 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
  * critical point (rec then holds the work so far). */
 static cs_status run_step(deploy_run *r, double *q, int k, cs_deploy_step *rec, cs_error *err)
 {
-    memset(rec, 0, sizeof *rec);
-    rec->critical_eigenvalue = rec->other_energy = rec->lowest_eigenvalue = rec->fold_angle = NAN;
+    *rec = cs_deploy_step_none();
     double t0 = cs_clock_seconds();
     if (r->psnap) csi_lk_snapshot_save(r->lk, r->psnap);
     cs_status st = advance(r, q, step_angle(r, k), rec, err);
@@ -1013,10 +1021,7 @@ static cs_status deploy(cs_linkage *lk, double *q, const cs_deploy_def *def, boo
     }
     const int K = def->steps;
     if (steps) {
-        memset(steps, 0, sizeof *steps * (size_t)K);
-        for (int k = 0; k < K; ++k)
-            steps[k].status = CS_NOT_CONVERGED, steps[k].max_von_mises = steps[k].critical_eigenvalue =
-                steps[k].other_energy = steps[k].lowest_eigenvalue = steps[k].fold_angle = NAN;
+        for (int k = 0; k < K; ++k) steps[k] = cs_deploy_step_none();
     }
     deploy_run r;
     memset(&r, 0, sizeof r);

@@ -6,12 +6,7 @@
 # bump's state (joints within 1e-12 m, measured 1e-15), and the default (up) and down states are
 # mirror copies of each other, not the same state. A snap-through back from the upper of two stable
 # branches is reported as a limit point. Option errors of --branching.
-set -u
-TOOL=${1:-build/cshell}
-OUT=$(mktemp -d)
-trap 'rm -rf "$OUT"' EXIT
-pass=0; fail=0
-res() { if [ "$1" = 0 ]; then pass=$((pass+1)); echo "  ok   $2"; else fail=$((fail+1)); echo "  FAIL $2"; fi; }
+. "$(dirname "$0")/harness.sh"
 D=examples/designs/lattice_rbf.json
 "$TOOL" deploy "$D" -o "$OUT/eigen" >"$OUT/eigen.log" 2>&1
 res $? "lattice_rbf deploys with its own defaults"
@@ -88,5 +83,4 @@ res $? "--branching sideways: usage error (exit $rc)"
 "$TOOL" deploy "$D" --stepping sometimes -o "$OUT/x" >"$OUT/x.log" 2>&1
 rc=$?; [ "$rc" = 2 ] && grep -q "option '--stepping': 'sometimes' is not 'adaptive' or 'fixed'" "$OUT/x.log"
 res $? "--stepping sometimes: usage error (exit $rc)"
-echo "cli: $pass passed, $fail failed"
-[ "$fail" = 0 ]
+finish

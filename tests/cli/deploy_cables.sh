@@ -7,12 +7,7 @@
 # balance the torque of the torque-driven deployment to the same angle, over the cables' lever arm
 # -dl/dabar (central differences of two torque-driven runs; measured agreement 2.4e-5 and the joints
 # 1.5e-5 m apart, the cables' pull beyond the mechanism); the saved state reloads with its shortened cables; errors and exit codes.
-set -u
-TOOL=${1:-build/cshell}
-OUT=$(mktemp -d)
-trap 'rm -rf "$OUT"' EXIT
-pass=0; fail=0
-res() { if [ "$1" = 0 ]; then pass=$((pass+1)); echo "  ok   $2"; else fail=$((fail+1)); echo "  FAIL $2"; fi; }
+. "$(dirname "$0")/harness.sh"
 L=examples/linkages/curved_grid.json
 C=examples/cables/curved_grid_cables.json
 "$TOOL" deploy "$L" --cables "$C" --shorten 0.45 --steps 9 -o "$OUT/c" >"$OUT/c.log" 2>&1
@@ -91,5 +86,4 @@ printf '{"format": "cshell.cables/1", "cables": [{"from": {"segment": 0, "vertex
 printf '{"format": "cshell.cables/1", "cables": [{"from": 9, "to": {"anchor": [0, 0]}, "stiffness": 1}]}' >"$OUT/bad4.json"
 "$TOOL" deploy "$L" --cables "$OUT/bad4.json" --shorten 0.1 -o "$OUT/e" >"$OUT/e.log" 2>&1
 [ $? = 3 ] && grep -q "bad4.json: cables\[0\]\.to\.anchor" "$OUT/e.log"; res $? "a short anchor: exit 3, named"
-echo "cli: $pass passed, $fail failed"
-[ "$fail" = 0 ]
+finish

@@ -3,12 +3,7 @@
 # mirror copies of one state (2.7158 J; mirror copies are distinct states after a rigid alignment),
 # the pushes along the third softest mode reach a second shape (2.7642 J, once from each copy);
 # every state is stable, reloadable, pictured and summarized, and a rerun finds the same states.
-set -u
-TOOL=${1:-build/cshell}
-OUT=$(mktemp -d)
-trap 'rm -rf "$OUT"' EXIT
-pass=0; fail=0
-res() { if [ "$1" = 0 ]; then pass=$((pass+1)); echo "  ok   $2"; else fail=$((fail+1)); echo "  FAIL $2"; fi; }
+. "$(dirname "$0")/harness.sh"
 D=examples/designs/lattice_rbf.json
 "$TOOL" states "$D" --angle 75 --modes 3 -o "$OUT/a" >"$OUT/a.log" 2>&1
 res $? "lattice_rbf: states at 75 deg"
@@ -37,5 +32,4 @@ res $? "a state file deploys on from its state"
 rc=$?; [ "$rc" = 2 ] && grep -q "missing the angle" "$OUT/x.log"; res $? "states without --angle: usage error (exit $rc)"
 "$TOOL" states "$D" --angle 75 --modes 17 -o "$OUT/x" >"$OUT/x.log" 2>&1
 [ $? = 2 ]; res $? "states --modes 17: usage error"
-echo "cli: $pass passed, $fail failed"
-[ "$fail" = 0 ]
+finish
