@@ -134,6 +134,7 @@ int main(int argc, char **argv)
     }
     bench_linkages(reps, quick);
     if (!quick) bench_analysis(reps);
+    if (!quick) bench_states(reps);
     bench_planarize(reps);
     bench_optimize(quick);
     return 0;

@@ -28,6 +28,8 @@ bool bench_selected(const char *name);
 void bench_linkages(int reps, bool quick);
 /* Structural analysis of the 12 x 12 C-shell (bench_analysis.c): self-weight equilibrium and 6 modes. */
 void bench_analysis(int reps);
+/* Multistability search on an example design (bench_states.c). */
+void bench_states(int reps);
 /* Planarization benchmark (bench_planarize.c): a 10 × 10 dome, median of reps runs. */
 void bench_planarize(int reps);
 /* Design-optimization benchmark (bench_optimize.c): one run. */

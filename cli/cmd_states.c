@@ -192,6 +192,11 @@ static int states_go(states_run *r, cs_error *err)
         return cs_cli_exit_code(st);
     }
     int n = r->res.nstates;
+    const cs_states_work *w = &r->res.work;
+    printf("states: %lld Newton iterations, %lld factorizations, %.3g s (%.0f%% factorization, %.0f%% assembly, "
+           "%.0f%% eigen-solves)\n",
+           (long long)w->iterations, (long long)w->factorizations, w->seconds, 100 * w->seconds_factor / w->seconds,
+           100 * w->seconds_assembly / w->seconds, 100 * w->seconds_eigen / w->seconds);
     printf("states: %d stable state%s at %.6g deg; outputs in %s\n", n, n == 1 ? "" : "s", r->a->angle, r->a->outdir);
     if (n == 0) {
         cs_cli_error("%s: no stable state found at %.6g deg", r->a->input, r->a->angle);

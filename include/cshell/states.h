@@ -67,6 +67,16 @@ typedef struct cs_stable_state {
     int found;                     /* how many searches ended on it */
 } cs_stable_state;
 
+/* The solver work of a search: its deployments, pushes' Newton solves and stability checks. */
+typedef struct cs_states_work {
+    int64_t iterations;      /* Newton iterations (deployments and pushes) */
+    int64_t factorizations;  /* numeric factorizations (the eigen-solves' included) */
+    double seconds;          /* wall time of the whole search */
+    double seconds_factor;   /* of which Newton factorizations */
+    double seconds_assembly; /* of which gradient and Hessian assembly */
+    double seconds_eigen;    /* of which eigen-solves (stability checks and the pushes' modes) */
+} cs_states_work;
+
 /* What a search found (caller-owned; cs_states_result_free). */
 typedef struct cs_states_result {
     int nstates;
@@ -77,6 +87,7 @@ typedef struct cs_states_result {
     int nrecords[CS_STATES_NRUNS];            /* the converged records of each run (start included) */
     cs_status run_status[CS_STATES_NRUNS];    /* each deployment's status */
     double diagonal;                          /* the joints' xy diagonal at the start (m), the length unit */
+    cs_states_work work;                      /* what it cost */
 } cs_states_result;
 
 /* Search the stable states of lk at def->angle (design note), from its accepted state, where lk is

@@ -694,13 +694,19 @@ class cs_stable_state(Structure):  # states.h
 STATES_MAX, STATES_NRUNS = 32, 3
 
 
+class cs_states_work(Structure):  # states.h
+    _fields_ = [("iterations", c_int64), ("factorizations", c_int64), ("seconds", c_double),
+                ("seconds_factor", c_double), ("seconds_assembly", c_double), ("seconds_eigen", c_double)]
+
+
 class cs_states_result(Structure):  # states.h
     _fields_ = [("nstates", c_int), ("states", cs_stable_state * STATES_MAX), ("nvars", c_int64),
                 ("njoints", c_int64), ("steps", c_int), ("runs", POINTER(cs_deploy_step) * STATES_NRUNS),
-                ("nrecords", c_int * STATES_NRUNS), ("run_status", c_int * STATES_NRUNS), ("diagonal", c_double)]
+                ("nrecords", c_int * STATES_NRUNS), ("run_status", c_int * STATES_NRUNS), ("diagonal", c_double),
+                ("work", cs_states_work)]
 
 
-MIRRORED.update({c.__name__: c for c in (cs_states_def, cs_stable_state, cs_states_result)})
+MIRRORED.update({c.__name__: c for c in (cs_states_def, cs_stable_state, cs_states_work, cs_states_result)})
 
 for _name, _res, _args in [
     ("cs_states_def_default", cs_states_def, []),

@@ -38,7 +38,8 @@ def test_states_equal_the_tool(tool, tmp_path):
     assert worst <= 1e-9
     assert [s["signature"] for s in states] == ["+", "-"]
     assert abs(states[0]["energy"] - 2.715804554) < 1e-8
-    assert lines == [line[len("states: "):] for line in p.stdout.splitlines()[:-1]]
+    # the search log is the tool's output before its two summary lines (work, states found)
+    assert lines == [line[len("states: "):] for line in p.stdout.splitlines()[:-2]]
     assert len(states.runs["up"]) == 5 and states.runs["free"]["angle_deg"][-1] == pytest.approx(75, abs=1e-12)
     assert states.runs["up"]["branch"].any()  # the up run switched branch (its signature's '+')
 

@@ -41,6 +41,25 @@ static void joints_of(const cs_linkage *lk, const double *q, double *p)
         for (int c = 0; c < 3; ++c) p[3 * j + c] = q[cs_linkage_joint_var(lk, j) + c];
 }
 
+static void count_eigen(cs_states_work *w, const cs_eigen_report *rep)
+{
+    w->factorizations += rep->factorizations, w->seconds_eigen += rep->seconds;
+}
+
+static void count_newton(cs_states_work *w, const cs_newton_report *rep)
+{
+    w->iterations += rep->iterations, w->factorizations += rep->factorizations;
+    w->seconds_factor += rep->seconds_factor, w->seconds_assembly += rep->seconds_assembly;
+}
+
+static void count_deployment(cs_states_work *w, const cs_deploy_step *rec, int n)
+{
+    for (int k = 0; k < n; ++k) {
+        w->iterations += rec[k].iterations, w->factorizations += rec[k].factorizations;
+        w->seconds_factor += rec[k].seconds_factor, w->seconds_assembly += rec[k].seconds_assembly;
+    }
+}
+
 /* The accepted state of s->lk, reached by `origin` with branch signature `sig`: kept when stable
  * and not yet found. */
 static cs_status consider(search *s, const char *origin, const char *sig, cs_error *err)
@@ -49,8 +68,11 @@ static cs_status consider(search *s, const char *origin, const char *sig, cs_err
     cs_states_result *res = s->res;
     double lam = NAN;
     cs_eigen_report rep;
+    memset(&rep, 0, sizeof rep);
     cs_error e;
-    if (cs_linkage_lowest_modes(lk, NULL, 1, &lam, NULL, &rep, &e) != CS_OK || !(lam > 0)) {
+    cs_status es = cs_linkage_lowest_modes(lk, NULL, 1, &lam, NULL, &rep, &e);
+    count_eigen(&res->work, &rep);
+    if (es != CS_OK || !(lam > 0)) {
         say(s, "%s: not stable (lowest eigenvalue %.4g)", origin, lam);
         return CS_OK;
     }
@@ -121,6 +143,7 @@ static cs_status deploy_runs(search *s, cs_error *err)
         rec[0].energy = cs_linkage_energy(s->lk, s->q, &rec[0].terms);
         cs_status st = cs_linkage_deploy(s->lk, s->q, &def, rec + 1, err);
         res->run_status[i] = st;
+        count_deployment(&res->work, rec + 1, res->steps);
         if (st < 0) return st;
         res->nrecords[i] = 1;
         while (res->nrecords[i] <= res->steps && rec[res->nrecords[i]].status == CS_OK) ++res->nrecords[i];
@@ -163,8 +186,11 @@ static cs_status mode_pushes(search *s, cs_error *err)
     for (int i = 0; i < deployed && st == CS_OK; ++i) {
         cs_linkage_snapshot_restore(res->states[i].snapshot, s->lk);
         cs_eigen_report er;
+        memset(&er, 0, sizeof er);
         cs_error e;
-        if (cs_linkage_lowest_modes(s->lk, NULL, k, vals, s->modes, &er, &e) != CS_OK) {
+        cs_status es = cs_linkage_lowest_modes(s->lk, NULL, k, vals, s->modes, &er, &e);
+        count_eigen(&res->work, &er);
+        if (es != CS_OK) {
             say(s, "state %d: no modes (%s)", i + 1, e.message);
             continue;
         }
@@ -178,7 +204,9 @@ static cs_status mode_pushes(search *s, cs_error *err)
                 double amp = sgn * s->def->amplitude * res->diagonal / vmax;
                 for (int64_t j = 0; j < res->nvars; ++j) s->q[j] = q0[j] + amp * v[j];
                 cs_newton_report rep;
+                memset(&rep, 0, sizeof rep);
                 cs_status ns = cs_newton_solve(solver, s->q, &rep, &e);
+                count_newton(&res->work, &rep);
                 char origin[96], sig[64];
                 snprintf(origin, sizeof origin, "state %d pushed along mode %d %s", i + 1, m + 1, sgn > 0 ? "+" : "-");
                 snprintf(sig, sizeof sig, "%s/%d%c", res->states[i].signature, m + 1, sgn > 0 ? '+' : '-');
@@ -221,6 +249,7 @@ cs_status cs_linkage_states(cs_linkage *lk, const cs_states_def *def, cs_states_
 {
     CS_ASSERT(lk && def && res);
     memset(res, 0, sizeof *res);
+    double t0 = cs_clock_seconds();
     cs_status st = check_def(lk, def, err);
     if (st != CS_OK) return st;
     res->nvars = cs_linkage_nvars(lk), res->njoints = cs_linkage_njoints(lk), res->steps = def->steps;
@@ -250,6 +279,7 @@ cs_status cs_linkage_states(cs_linkage *lk, const cs_states_def *def, cs_states_
     cs_free(s.q), cs_free(s.modes), cs_free(s.p);
     if (st != CS_OK) cs_states_result_free(res);
     else sort_by_energy(res);
+    res->work.seconds = cs_clock_seconds() - t0;
     return st;
 }
 
