@@ -12,7 +12,7 @@ from .analysis import Analysis, Loads, Modes
 from .design import Design, edit_normalize, generate, import_drawing
 from .flatten import Flattening, InverseDesign, flatten, inverse
 from .kit import ELEMENT_DTYPE, Kit, KitDesign, kit
-from .linkage import STEP_DTYPE, Deployment, Linkage, States
+from .linkage import STEP_DTYPE, Deployment, Linkage, States, step_dtype
 from .optimize import HISTORY_DTYPE, Optimization, optimize
 from .plot import plot
 from .scenario import Result, RodResult, Scenario, solve
@@ -24,4 +24,4 @@ __all__ = ["Flattening", "InverseDesign", "flatten", "inverse", "Kit", "KitDesig
            "edit_normalize", "solve", "optimize", "Optimization", "HISTORY_DTYPE", "plot", "alloc_stats",
            "status_name", "version", "Error",
            "InvalidError", "NoMemoryError", "NumericError", "FileError", "ParseError", "BackendError",
-           "NotConvergedError", "StalledError", "NotPosdefError", "STEP_DTYPE", "LIBRARY_PATH"]
+           "NotConvergedError", "StalledError", "NotPosdefError", "STEP_DTYPE", "step_dtype", "LIBRARY_PATH"]

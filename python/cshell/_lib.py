@@ -900,3 +900,37 @@ for _name, _res, _args in [
     ("cs_planarize_deployed", None, [P, D, D]),
 ]:
     _proto(_name, _res, *_args)
+
+# ---- Cables (linkage_cables.h, cables_format.h, deploy.h) ----------------------------------
+
+class cs_cable_end(Structure):  # linkage_cables.h
+    _fields_ = [("kind", c_int), ("joint", c_int64), ("segment", c_int64), ("vertex", c_int64),
+                ("point", c_double * 3)]
+
+
+class cs_linkage_cable_def(Structure):  # linkage_cables.h
+    _fields_ = [("from_", cs_cable_end), ("to", cs_cable_end), ("stiffness", c_double), ("rest_length", c_double)]
+
+
+MIRRORED.update({c.__name__: c for c in (cs_cable_end, cs_linkage_cable_def)})
+# ctypes field names that differ from the C ones (a Python keyword)
+C_FIELD_NAMES = {"from_": "from"}
+
+for _name, _res, _args in [
+    ("cs_linkage_set_cables", c_int, [P, c_int64, POINTER(cs_linkage_cable_def), E]),
+    ("cs_linkage_ncables", c_int64, [P]),
+    ("cs_linkage_cables_get", None, [P, c_int64, POINTER(cs_linkage_cable_def)]),
+    ("cs_linkage_cable_shortening", c_double, [P]),
+    ("cs_linkage_cable_rest_lengths", None, [P, D]),
+    ("cs_linkage_cable_spans", None, [P, D, D]),
+    ("cs_linkage_cable_tensions", None, [P, D, D]),
+    ("cs_linkage_cable_shortening_force", c_double, [P, D]),
+    ("cs_linkage_set_fixed", c_int, [P, c_int64, c_bool, E]),
+    ("cs_linkage_file_shortening", c_double, [P]),
+    ("cs_linkage_deploy_cables", c_int, [P, D, c_double, POINTER(cs_deploy_def), POINTER(cs_deploy_step), E]),
+    ("cs_cables_file_load", P, [c_char_p, E]),
+    ("cs_cables_file_parse", P, [c_char_p, c_char_p, E]),
+    ("cs_cables_file_destroy", None, [POINTER(P)]),
+    ("cs_cables_file_apply", c_int, [P, P, E]),
+]:
+    _proto(_name, _res, *_args)

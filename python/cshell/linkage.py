@@ -1,5 +1,6 @@
 """Linkages (cshell/linkage.h, linkage_format.h): loading, state access, deployment, outputs."""
 import ctypes
+import json
 import math
 from ctypes import byref, c_double
 
@@ -36,6 +37,63 @@ def _step_dict(rec):
             "substeps": rec.substeps, "retries": rec.retries, "limit_point": rec.limit_point,
             "energy_released": rec.energy_released, "lowest_eigenvalue": rec.lowest_eigenvalue,
             "fold_angle_deg": rec.fold_angle * 180 / math.pi}
+
+
+def step_dtype(ncables=0):
+    """The rows of a deployment's table: STEP_DTYPE, then with cables their shortening,
+    shortening_force (J) and tensions (N, ncables per row), as deployment.csv."""
+    if ncables == 0:
+        return STEP_DTYPE
+    return np.dtype(STEP_DTYPE.descr + [("shortening", "f8"), ("shortening_force", "f8"),
+                                        ("tensions", "f8", (int(ncables),))])
+
+
+def _cable_end(e):
+    """A cs_cable_end in the cshell.cables/1 form."""
+    if e.kind == 0:
+        return int(e.joint)
+    if e.kind == 1:
+        return {"segment": int(e.segment), "vertex": int(e.vertex)}
+    return {"anchor": list(e.point)}
+
+
+def _per_cable(value, n, name):
+    if value is None:
+        return [None] * n
+    a = np.asarray(value, dtype=np.float64).ravel()
+    if a.size == 1:
+        return [float(a[0])] * n
+    if a.size != n:
+        raise _lib.InvalidError(_lib.ERR_INVALID, "set_cables: %s: %d values for %d cables" % (name, a.size, n))
+    return [float(x) for x in a]
+
+
+def _json_value(o):
+    if hasattr(o, "tolist"):  # numpy scalars and arrays
+        return o.tolist()
+    raise TypeError("%s is not a number or a list" % type(o).__name__)
+
+
+def _cables_text(cables, stiffness, rest_length):
+    """The cshell.cables/1 text of set_cables' list (the library reads and checks it)."""
+    rows = list(cables)
+    stiff, rest = _per_cable(stiffness, len(rows), "stiffness"), _per_cable(rest_length, len(rows), "rest_length")
+    out = []
+    for k, c in enumerate(rows):
+        if isinstance(c, dict):
+            entry = dict(c)
+        else:
+            try:
+                a, b = c
+            except (TypeError, ValueError):
+                raise _lib.InvalidError(_lib.ERR_INVALID, "set_cables: cables[%d]: expected a dict or a (from, to) "
+                                                          "pair, got %r" % (k, c)) from None
+            entry = {"from": a, "to": b}
+        for key, value in (("stiffness", stiff[k]), ("rest_length", rest[k])):
+            if key not in entry and value is not None:
+                entry[key] = value
+        out.append(entry)
+    return json.dumps({"format": "cshell.cables/1", "cables": out}, default=_json_value)
 
 
 class _LinkageFile(_lib.Handle):
@@ -220,10 +278,14 @@ class Linkage(_lib.Handle):
         return lib.cs_linkage_file_perturbation(self._file.ptr, int(direction))
 
     def deploy(self, angle=None, delta=None, steps=None, direction=0, callback=None, verbose=False,
-               branching="eigen", stepping=None, side=None):
+               branching="eigen", stepping=None, side=None, shorten=None):
         """Deploy from the accepted state to the average opening angle `angle` (degrees) or by
         `delta` degrees (default: the file's deployment settings) in `steps` continuation steps
-        (cs_linkage_deploy). direction +1/-1 buckles the interior up/down (the file's perturbation
+        (cs_linkage_deploy), or, with shorten=F, by the cables (set_cables): every cable's rest
+        length shortened to (1 - F) times its own in `steps` steps, the average angle free
+        (cs_linkage_deploy_cables, thesis §6.1; `cshell deploy --shorten F`; the default when the
+        file's deployment gives a "shortening" and no angle or delta is asked for). direction +1/-1
+        buckles the interior up/down (the file's perturbation
         with that sign, or 1/1000 of the joints' xy extent when it has none); 0 keeps the file's;
         side="up"/"down" is the same as direction +1/-1 (`cshell deploy --up`/`--down`).
         branching: "eigen" (critical points passed along the critical eigenvector; without a
@@ -235,10 +297,15 @@ class Linkage(_lib.Handle):
         limit_point and energy_released report them and the snap-throughs.
         callback(step, nsteps, record) runs after every step (record: a dict of the step's
         cs_deploy_step); returning False stops the deployment (status "not_converged",
-        .stopped True). Raises cshell.Error for invalid input (a target outside (0, 180) degrees,
-        no target); warnings (an unstable final state, a failed step) are in the result."""
-        if angle is not None and delta is not None:
-            raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: give at most one of angle and delta")
+        .stopped True). On a linkage with cables the records (and the steps' table, step_dtype)
+        also hold the cables' shortening, shortening_force ∂E/∂s (J) and tensions (N, one per
+        cable), the columns of the tool's deployment.csv. Raises cshell.Error for invalid input
+        (a target outside (0, 180) degrees or a shortening outside [0, 1), no target, shorten
+        without cables); warnings (an unstable final state, a failed step) are in the result.
+        The average angle's entry of the mask is fixed again after a deployment by the cables
+        (as in a reloaded deployed file)."""
+        if sum(v is not None for v in (angle, delta, shorten)) > 1:
+            raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: give at most one of angle, delta and shorten")
         if branching not in BRANCHING:
             raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: branching '%s' is not 'eigen' or 'bump'" % branching)
         if side is not None:
@@ -259,36 +326,61 @@ class Linkage(_lib.Handle):
             dep.steps = int(steps)
         if direction:
             dep.perturbation = self._bump(direction)
-        if math.isnan(dep.angle) and math.isnan(dep.delta):
+        if shorten is None and angle is None and delta is None and lib.cs_linkage_file_shortening(fptr) > 0:
+            shorten = lib.cs_linkage_file_shortening(fptr)  # the file's deployment by its cables
+        if shorten is None and math.isnan(dep.angle) and math.isnan(dep.delta):
             raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: missing the target angle or delta (the file has "
                                                       "no deployment angle)")
-        start = self.average_angle
-        target = start + dep.delta if math.isnan(dep.angle) else dep.angle
-        K = dep.steps
-        rows = (_lib.cs_deploy_step * (K + 1))()
-        mat = lib.cs_linkage_file_stress(fptr)
-        q0 = lib.cs_linkage_state(ptr)
-        rows[0].alpha_bar = start
-        rows[0].energy = lib.cs_linkage_energy(ptr, q0, byref(rows[0].terms))
-        tau, vm = c_double(), c_double()
-        _lib.call(lib.cs_linkage_torque, ptr, q0, byref(tau))
-        _lib.call(lib.cs_linkage_von_mises, ptr, q0, mat, None, byref(vm))
-        rows[0].torque, rows[0].max_von_mises = tau.value, vm.value
-
         d = lib.cs_deploy_def_default()
-        d.target_angle, d.steps, d.perturbation = target, K, dep.perturbation
+        d.steps, d.perturbation = dep.steps, dep.perturbation
         d.branching = BRANCHING[branching]
         if stepping is not None:
             d.stepping = STEPPING[stepping]
-        d.materials = mat
         d.newton.verbose = bool(verbose)
+        if shorten is None:
+            d.target_angle = self.average_angle + dep.delta if math.isnan(dep.angle) else dep.angle
+            return self._drive(d, callback, lambda q, rows, err: lib.cs_linkage_deploy(ptr, q, byref(d), rows, err))
+        # the cables' tension opens the linkage: its average angle is a result, free in the mask
+        ib = lib.cs_linkage_average_angle_index(ptr)
+        was_fixed = bool(lib.cs_linkage_fixed(ptr)[ib])
+        _lib.call(lib.cs_linkage_set_fixed, ptr, ib, False)
+        try:
+            return self._drive(d, callback, lambda q, rows, err: lib.cs_linkage_deploy_cables(
+                ptr, q, float(shorten), byref(d), rows, err))
+        finally:
+            _lib.call(lib.cs_linkage_set_fixed, ptr, ib, was_fixed)
+
+    def _drive(self, d, callback, run):
+        """The deployment driver of deploy(): the start record, the progress trampoline (the
+        callback, the cables' values at each step's state), run(q, steps, err) (the library's
+        cs_linkage_deploy or cs_linkage_deploy_cables with d), the table of the converged steps."""
+        fptr, ptr = self._file.ptr, self.ptr
+        K = d.steps
+        nc = lib.cs_linkage_ncables(ptr)
+        rows = (_lib.cs_deploy_step * (K + 1))()
+        mat = lib.cs_linkage_file_stress(fptr)
+        q0 = lib.cs_linkage_state(ptr)
+        r0 = rows[0]
+        r0.critical_eigenvalue = r0.other_energy = r0.lowest_eigenvalue = r0.fold_angle = math.nan
+        r0.alpha_bar = self.average_angle
+        r0.energy = lib.cs_linkage_energy(ptr, q0, byref(r0.terms))
+        tau, vm = c_double(), c_double()
+        _lib.call(lib.cs_linkage_torque, ptr, q0, byref(tau))
+        _lib.call(lib.cs_linkage_von_mises, ptr, q0, mat, None, byref(vm))
+        r0.torque, r0.max_von_mises = tau.value, vm.value
+        cables = [self._cable_record() if nc else {}] + [{} for _ in range(K)]
+        d.materials = mat
         state = {"stopped": False, "exc": None}
 
         def progress(ctx, step, nsteps, rec):
+            if nc:  # the linkage is at the step's state (cshell/deploy.h)
+                cables[step + 1] = self._cable_record()
             if callback is None:
                 return True
             try:
-                go = callback(step, nsteps, _step_dict(rec.contents))
+                r = _step_dict(rec.contents)
+                r.update(cables[step + 1])
+                go = callback(step, nsteps, r)
             except BaseException as e:  # re-raised after the C call returns
                 state["exc"] = e
                 go = False
@@ -303,16 +395,93 @@ class Linkage(_lib.Handle):
         err = _lib.cs_error()
         steps_out = ctypes.cast(ctypes.addressof(rows) + ctypes.sizeof(_lib.cs_deploy_step),
                                 ctypes.POINTER(_lib.cs_deploy_step))
-        code = lib.cs_linkage_deploy(ptr, _lib.dptr(q), byref(d), steps_out, byref(err))
+        code = run(_lib.dptr(q), steps_out, byref(err))
         if state["exc"] is not None:
             raise state["exc"]
         _lib.check(code, err)
         n = 1
         while n <= K and rows[n].status == _lib.OK:
             n += 1
-        table = _lib.table([_step_dict(rows[k]) for k in range(n)], STEP_DTYPE)
+        table = _lib.table([dict(_step_dict(rows[k]), **cables[k]) for k in range(n)], step_dtype(nc))
         self._saved = _lib.cs_linkage_deployment(math.nan, math.nan, K, d.perturbation)
         return Deployment(table, code, err.message.decode("utf-8", "replace"), state["stopped"])
+
+    # ---- cables ----
+    def set_cables(self, cables, stiffness=None, rest_length=None):
+        """Replace the linkage's cables (cshell/linkage_cables.h, thesis §6.1), shortening 0:
+        `cables` is a cshell.cables/1 file (a path, as `cshell deploy --cables`), or a list of
+        cables in that file's form, each a dict {"from": END, "to": END, "stiffness": EA (N),
+        "rest_length": L (m, optional)} with END a joint index, {"segment": s, "vertex": v} (a free
+        rod vertex) or {"anchor": [x, y, z]} (a fixed point), or a (from, to) pair (an (n, 2)
+        array of joints); stiffness and rest_length (a number or one per cable) fill what the
+        entries leave out. A rest length defaults to the cable's span at the accepted state. None
+        or [] removes the cables. Raises cshell.Error naming the cable and its field (the
+        library's reader and cs_linkage_set_cables: a joint out of range, a vertex on a joint
+        edge, a stiffness <= 0, ...); nothing is changed then."""
+        if cables is None or (not isinstance(cables, (str, bytes)) and not hasattr(cables, "__fspath__")
+                              and len(cables) == 0):
+            _lib.call(lib.cs_linkage_set_cables, self.ptr, 0, None)
+            return
+        if isinstance(cables, (str, bytes)) or hasattr(cables, "__fspath__"):
+            if stiffness is not None or rest_length is not None:
+                raise _lib.InvalidError(_lib.ERR_INVALID, "set_cables: stiffness and rest_length go with a list "
+                                                          "of cables, not a file")
+            f = _lib.make(lib.cs_cables_file_load, _lib.cstr(cables))
+        else:
+            f = _lib.make(lib.cs_cables_file_parse, _cables_text(cables, stiffness, rest_length).encode(),
+                          b"set_cables")
+        try:
+            _lib.call(lib.cs_cables_file_apply, f, self.ptr)
+        finally:
+            _lib.destroy(lib.cs_cables_file_destroy, f)
+
+    @property
+    def ncables(self):
+        return lib.cs_linkage_ncables(self.ptr)
+
+    @property
+    def cables(self):
+        """The cables as set (set_cables' dict form; rest_length: the given or default L,
+        unshortened), a list that set_cables takes back."""
+        n = self.ncables
+        if n == 0:
+            return []
+        out = (_lib.cs_linkage_cable_def * n)()
+        lib.cs_linkage_cables_get(self.ptr, n, out)
+        return [{"from": _cable_end(c.from_), "to": _cable_end(c.to), "stiffness": c.stiffness,
+                 "rest_length": c.rest_length} for c in out]
+
+    @property
+    def cable_shortening(self):
+        """The cables' shortening s: their rest lengths are (1 - s) times cables' rest_length."""
+        return lib.cs_linkage_cable_shortening(self.ptr)
+
+    def _cable_values(self, fn):
+        out = np.zeros(self.ncables)
+        if out.size:
+            fn(self.ptr, lib.cs_linkage_state(self.ptr), _lib.dptr(out))
+        return out
+
+    def cable_tensions(self):
+        """Every cable's tension at the accepted state (N; 0 when slack)."""
+        return self._cable_values(lib.cs_linkage_cable_tensions)
+
+    def cable_spans(self):
+        """Every cable's span between its two points at the accepted state (m)."""
+        return self._cable_values(lib.cs_linkage_cable_spans)
+
+    def cable_rest_lengths(self):
+        """Every cable's current rest length (1 - s) L (m)."""
+        out = np.zeros(self.ncables)
+        if out.size:
+            lib.cs_linkage_cable_rest_lengths(self.ptr, _lib.dptr(out))
+        return out
+
+    def _cable_record(self):
+        """The cables' columns of a step record at the accepted state."""
+        return {"shortening": self.cable_shortening,
+                "shortening_force": lib.cs_linkage_cable_shortening_force(self.ptr, lib.cs_linkage_state(self.ptr)),
+                "tensions": self.cable_tensions()}
 
     # ---- analysis ----
     def analyze(self, loads, modes=0, ramp=False, ramp_max=None, verbose=False):

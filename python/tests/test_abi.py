@@ -12,7 +12,7 @@ HEADERS = ["base.h", "rod.h", "newton.h", "target.h", "design_opt.h", "design_op
            "design_family.h", "design_family_def.h", "design_edit.h", "fab.h", "scenario.h", "plot.h", "surface.h",
            "surface_shape.h", "drawing.h", "states.h", "linkage_loads.h",
            "analysis.h", "linkage_modes.h", "kit.h",
-           "planarize.h", "flatten.h"]
+           "planarize.h", "flatten.h", "linkage_cables.h"]
 
 
 def c_layout(tmp_path):
@@ -22,8 +22,9 @@ def c_layout(tmp_path):
     for name, cls in _lib.MIRRORED.items():
         lines.append('printf("%s %%zu\\n", sizeof(%s));' % (name, name))
         for field, _ in cls._fields_:
-            lines.append('printf("%s.%s %%zu\\n", offsetof(%s, %s));' % (name, field, name, field))
-            lines.append('printf("%s.%s:size %%zu\\n", sizeof(((%s *)0)->%s));' % (name, field, name, field))
+            cf = _lib.C_FIELD_NAMES.get(field, field)
+            lines.append('printf("%s.%s %%zu\\n", offsetof(%s, %s));' % (name, field, name, cf))
+            lines.append('printf("%s.%s:size %%zu\\n", sizeof(((%s *)0)->%s));' % (name, field, name, cf))
     for name in _lib.OPAQUE:
         lines.append('printf("%s %%zu\\n", sizeof(%s));' % (name, name))
     lines.append("return 0; }")

@@ -76,13 +76,40 @@ def new_objects_cycle():
         pass
 
 
-def test_no_leak_over_cycles_of_the_analyses():
-    new_objects_cycle()
+def cables_cycle():
+    """Cables set from a file and from pairs, a deployment by them, refused cables, a linkage
+    with cables left to the garbage collector."""
+    with cshell.Linkage.load(example("linkages", "curved_grid.json")) as lk:
+        lk.set_cables(example("cables", "curved_grid_cables.json"))
+        lk.deploy(shorten=0.1, steps=1, callback=lambda k, n, rec: True)
+        lk.to_json()
+        lk.set_cables([(9, 22)], stiffness=1e4)
+        for bad in ([(9, 99)], [(9, 9)]):
+            try:
+                lk.set_cables(bad, stiffness=1e4)
+            except cshell.InvalidError:
+                pass
+    lk = cshell.Linkage.load(example("cables", "curved_grid_cabled.json"))
+    lk.cable_tensions()
+
+
+def assert_no_leak(cycle, n):
+    """After one warm-up, n cycles leave the allocation counters where they were (and did
+    allocate: over 100 calls each)."""
+    cycle()
     gc.collect()
     before = cshell.alloc_stats()
-    for _ in range(3):
-        new_objects_cycle()
+    for _ in range(n):
+        cycle()
     gc.collect()
     after = cshell.alloc_stats()
     assert after["blocks"] == before["blocks"] and after["bytes"] == before["bytes"]
-    assert after["calls"] > before["calls"] + 3 * 100
+    assert after["calls"] > before["calls"] + n * 100
+
+
+def test_no_leak_over_cycles_of_the_cables():
+    assert_no_leak(cables_cycle, 20)
+
+
+def test_no_leak_over_cycles_of_the_analyses():
+    assert_no_leak(new_objects_cycle, 3)
