@@ -41,25 +41,36 @@ class Flattening:
 
 
 def _surface(surface):
+    """(the Surface, whether it was made here, its label: the path, else None) of flatten's and
+    inverse's `surface` argument: a Surface, a (vertices, triangles) pair, an OBJ path (its chart,
+    as `cshell flatten X.obj`) or a cshell.surface/1 path."""
     if isinstance(surface, Surface):
-        return surface, False
-    return Surface.load(str(surface)), True
+        return surface, False, None
+    if isinstance(surface, (tuple, list)) and len(surface) == 2:
+        return Surface.from_mesh(surface[0], surface[1]), True, None
+    path = os.fspath(surface)
+    path = path if isinstance(path, str) else os.fsdecode(path)
+    if path.lower().endswith(".obj") and len(path) > 4:
+        return Surface.from_mesh(path), True, path
+    return Surface.load(path), True, path
 
 
 def flatten(surface, topology="a", rows=10, cols=10, shear=None, w_len=None, w_alpha=None, w_eq=None, w_bnd=None,
             area_eps=None, method="newton-cg", max_iterations=None, time_limit=None, ftol=None, verbose=False,
             E=26e9, nu=0.28, density=1900, width=0.010, thickness=0.0015, control_points=1, edges_per_segment=10,
             deploy_steps=20, name=None, description=None, log=None):
-    """Planarize `surface` (a Surface or a cshell.surface/1 path) as `cshell flatten`
-    (cs_flatten): a rows x cols grid of topology "a" (uv-isolines) or "b" (diagonals), initial
+    """Planarize `surface` as `cshell flatten` does: a Surface, a cshell.surface/1 path, an OBJ
+    triangle mesh (a path, or a (vertices, triangles) pair of (n, 3) and (m, 3) arrays: its chart
+    of Surface.from_mesh, the texture coordinates or the harmonic chart onto the unit square)
+    (cs_flatten), on a rows x cols grid of topology "a" (uv-isolines) or "b" (diagonals), initial
     flat shear (degrees), the term weights and area_eps (None: the library's defaults), the
     optimizer (method, max_iterations, time_limit, ftol), beams of material E, nu, density and
     width x thickness (SI), the design's control_points, edges_per_segment and deploy_steps, its
-    name (default: the surface file's base name, else "surface") and description. log(line)
+    name (default: the surface file's base name, else "surface"; "mesh" for arrays) and description. log(line)
     receives the progress lines. Returns a Flattening; raises for invalid options or a surface
     that cannot be planarized (the library's message)."""
-    s, own = _surface(surface)
-    label = str(surface) if own else (name or "surface")
+    s, own, path = _surface(surface)
+    label = path if path is not None else (name or ("mesh" if own else "surface"))
     try:
         d = lib.cs_flatten_def_default()
         t = c_int()
@@ -112,6 +123,13 @@ def flatten(surface, topology="a", rows=10, cols=10, shear=None, w_len=None, w_a
             s.close()
 
 
+def _stem(path):
+    """A file's base name without its extension (the design's default name)."""
+    base = os.path.basename(path)
+    stem, dot, _ = base.rpartition(".")
+    return stem if dot and stem else base
+
+
 def _collect(r, d, label, name, description, deploy_steps):
     out = Flattening()
     p = r.p
@@ -148,9 +166,7 @@ def _collect(r, d, label, name, description, deploy_steps):
     }
     # the design file of `cshell flatten` (cs_design_file_format_text of the layout)
     if name is None:
-        base = os.path.basename(label)
-        stem, dot, _ = base.rpartition(".")
-        name = stem if dot and stem else base
+        name = _stem(label)
     w = lib.cs_design_write_def_default()
     w.name = name.encode()
     w.description = (description if description is not None else "cshell.flatten").encode()
@@ -175,15 +191,14 @@ class InverseDesign:
 
 def inverse(surface, target_cells=64, optimize_options=None, **flatten_options):
     """The inverse-design pipeline of `cshell inverse` (docs/inverse.md): flatten(surface,
-    **flatten_options), then, when the surface is reachable with the grid, optimize(the flat
-    design, the surface sampled on target_cells x target_cells, **optimize_options) (the design
-    optimization's options, e.g. max_iterations, w_target). Returns an InverseDesign."""
-    s, own = _surface(surface)
+    **flatten_options) (surface: any form flatten takes), then, when the surface is reachable
+    with the grid, optimize(the flat design, the surface sampled on target_cells x target_cells
+    or a mesh itself, **optimize_options) (the design optimization's options, e.g.
+    max_iterations, w_target). Returns an InverseDesign."""
+    s, own, path = _surface(surface)
     try:
-        if own and "name" not in flatten_options:
-            base = os.path.basename(str(surface))
-            stem, dot, _ = base.rpartition(".")
-            flatten_options["name"] = stem if dot and stem else base
+        if own and "name" not in flatten_options:  # flatten's default for the path or arrays
+            flatten_options["name"] = "mesh" if path is None else _stem(path)
         out = InverseDesign()
         out.flattening = f = flatten(s, **flatten_options)
         out.design = f.design

@@ -37,7 +37,8 @@ def optimize(design, target, angle=None, max_iterations=None, time_limit=None, f
              fix_angle=False, hessian_products=False, symmetry=True, max_stress=None, direction=0, callback=None,
              target_cells=64):
     """Optimize `design` (a Design) towards `target`: a surface file (.obj, .ply), a Surface
-    (sampled on a target_cells x target_cells uv grid, as `cshell inverse --target-cells`) or an
+    (sampled on a target_cells x target_cells uv grid, as `cshell inverse --target-cells`; a mesh's
+    chart, Surface.from_mesh: its mesh, as `cshell inverse X.obj`) or an
     (njoints, 3) array of target joint positions (e.g. another linkage's joint_positions). The
     design deploys to `angle` degrees (default: its deployment angle, or its start plus its delta).
     Options as `cshell optimize` (docs/cli.md; None keeps the library's default): max_iterations,
@@ -71,8 +72,8 @@ def optimize(design, target, angle=None, max_iterations=None, time_limit=None, f
         td.length_scale, td.njoints = 1.0, nj
         lo, hi = np.zeros(3), np.zeros(3)
         if isinstance(target, Surface) or isinstance(target, (str, bytes)) or hasattr(target, "__fspath__"):
-            if isinstance(target, Surface):  # sampled on a cells x cells uv grid, as `cshell inverse`
-                mesh = _lib.make(lib.cs_surface_mesh, target.ptr, int(target_cells), int(target_cells))
+            if isinstance(target, Surface):  # sampled on a cells x cells uv grid or its mesh, as `cshell inverse`
+                mesh = target._target_mesh(target_cells)
             else:
                 mesh = _lib.make(lib.cs_trimesh_load, _lib.cstr(target), None)
             td.mesh, td.surface_weights = mesh, _lib.dptr(weights)

@@ -25,13 +25,18 @@ class cs_surface_fit_def(Structure):  # surface.h
     _fields_ = [("nsamples", c_int64 * 2), ("samples", D), ("degree", c_int * 2), ("ncontrol", c_int64 * 2)]
 
 
+class cs_trimesh_def(Structure):  # trimesh.h
+    _fields_ = [("nvertices", c_int64), ("vertices", D), ("ntriangles", c_int64), ("triangles", POINTER(c_int64)),
+                ("uvs", D), ("drop_degenerate", c_bool)]
+
+
 class cs_surface_shape_def(Structure):  # surface_shape.h
     _fields_ = [("kind", c_int), ("size", c_double), ("length", c_double), ("height", c_double),
                 ("bumps", c_int64), ("bump_width", c_double), ("control_points", c_int64), ("samples", c_int64)]
 
 
 _lib.MIRRORED.update({c.__name__: c for c in (cs_surface_def, cs_surface_point, cs_surface_fit_def,
-                                              cs_surface_shape_def)})
+                                              cs_surface_shape_def, cs_trimesh_def)})
 
 for _name, _res, _args in [
     ("cs_surface_def_default", cs_surface_def, []),
@@ -60,6 +65,10 @@ for _name, _res, _args in [
     ("cs_trimesh_ntriangles", c_int64, [P]),
     ("cs_trimesh_vertices", D, [P]),
     ("cs_trimesh_triangles", POINTER(c_int64), [P]),
+    ("cs_trimesh_def_default", cs_trimesh_def, []),
+    ("cs_trimesh_create", P, [POINTER(cs_trimesh_def), E]),
+    ("cs_planarize_mesh_surface", P, [P, c_char_p, E]),
+    ("cs_surface_is_chart", c_bool, [P]),
 ]:
     _lib._proto(_name, _res, *_args)
 
@@ -76,6 +85,51 @@ class Surface(_lib.Handle):
         super().__init__(ptr, lib.cs_surface_destroy)
 
     fit_error = 0.0
+    _mesh = None  # a chart's mesh: its file's path, or (vertices, triangles, uvs) arrays
+
+    @classmethod
+    def from_mesh(cls, mesh, triangles=None, uvs=None, name=None):
+        """The surface of a triangle mesh (cs_planarize_mesh_surface, as `cshell flatten X.obj`):
+        `mesh` an OBJ or PLY file (a path), or an (n, 3) array of vertices (m) with `triangles`
+        ((m, 3) vertex indices) and optional `uvs` ((n, 2) texture coordinates). Its uv chart is
+        the texture coordinates, else the mesh's harmonic chart onto the unit square (the mesh
+        must be a disk). The result is a chart (.is_chart): no control points; as a target of
+        optimize() and inverse() it is its own mesh, as `cshell inverse` takes it. name labels
+        the messages (default: the path, else "mesh")."""
+        if isinstance(mesh, (str, bytes)) or hasattr(mesh, "__fspath__"):
+            if triangles is not None or uvs is not None:
+                raise _lib.InvalidError(_lib.ERR_INVALID, "surface: a mesh file comes with its own triangles and uvs")
+            source = ("path", mesh)
+        else:
+            v = _lib.as_doubles(mesh, None, "vertices")
+            if v.size == 0 or v.size % 3 or triangles is None:
+                raise _lib.InvalidError(_lib.ERR_INVALID, "surface: a mesh needs an (n, 3) array of vertices and "
+                                                          "its (m, 3) triangles")
+            t = np.ascontiguousarray(np.asarray(triangles).ravel(), dtype=np.int64).copy()
+            if t.size == 0 or t.size % 3:
+                raise _lib.InvalidError(_lib.ERR_INVALID, "surface: the triangles must be an (m, 3) array of indices")
+            w = None if uvs is None else _lib.as_doubles(uvs, 2 * (v.size // 3), "uvs")
+            source = ("arrays", v, t, w)
+        label = str(mesh) if source[0] == "path" else "mesh"
+        m = _mesh_create(source)
+        try:
+            s = cls(_lib.make(lib.cs_planarize_mesh_surface, m, _lib.cstr(name or label)))
+        finally:
+            _lib.destroy(lib.cs_trimesh_destroy, m)
+        s._mesh = source
+        return s
+
+    @property
+    def is_chart(self):
+        """Whether the surface is a mesh's chart (from_mesh) rather than a B-spline patch."""
+        return bool(lib.cs_surface_is_chart(self.ptr))
+
+    def _target_mesh(self, cells):
+        """The design optimization's target (a new cs_trimesh; cs_trimesh_destroy it): a chart's
+        own mesh, else the patch sampled on a cells x cells uv grid (as `cshell inverse`)."""
+        if self._mesh is not None:
+            return _mesh_create(self._mesh)
+        return _lib.make(lib.cs_surface_mesh, self.ptr, int(cells), int(cells))
 
     @classmethod
     def load(cls, path):
@@ -233,9 +287,23 @@ class Surface(_lib.Handle):
         _lib.call(lib.cs_surface_write, self.ptr, _text(name), _text(description), _lib.cstr(path))
 
     def __repr__(self):
+        if self.is_chart:
+            return "<cshell.Surface chart of a mesh>"
         p, n = self.degree, self.ncontrol
         return "<cshell.Surface degree %d x %d, %d x %d control points%s>" % (
             p[0], p[1], n[0], n[1], ", rational" if self.weights is not None else "")
+
+
+def _mesh_create(source):
+    """A new cs_trimesh from Surface._mesh's description (the file read as cs_trimesh_load does)."""
+    if source[0] == "path":
+        return _lib.make(lib.cs_trimesh_load, _lib.cstr(source[1]), None)
+    _, v, t, w = source
+    md = lib.cs_trimesh_def_default()
+    md.nvertices, md.vertices, md.ntriangles, md.triangles = v.size // 3, _lib.dptr(v), t.size // 3, \
+        t.ctypes.data_as(POINTER(c_int64))
+    md.uvs = None if w is None else _lib.dptr(w)
+    return _lib.make(lib.cs_trimesh_create, byref(md))
 
 
 def _clamped_uniform(n, p):

@@ -2,6 +2,8 @@
 (cs_alloc_stats_get) return to their start after many create/destroy cycles."""
 import gc
 
+import numpy as np
+
 import cshell
 from conftest import example
 
@@ -54,7 +56,8 @@ def test_close_frees_everything_at_once():
 
 def new_objects_cycle():
     """One use of each later binding: states, loads, analysis with modes and ramp, modes, a kit
-    (closed, and one left to the garbage collector), a flattening and a refused one."""
+    (closed, and one left to the garbage collector), flattenings of a surface and of a mesh and
+    refused ones."""
     with cshell.Linkage.load(example("designs", "curved_lattice.json")) as lk:
         lk.states(70, steps=2, modes=1)
     with cshell.Linkage.load(example("analysis", "lattice_rbf_deployed.json")) as lk:
@@ -72,6 +75,11 @@ def new_objects_cycle():
     cshell.flatten(example("surfaces", "dome.json"), rows=4, cols=4, max_iterations=5).design.close()
     try:
         cshell.flatten(example("surfaces", "dome.json"), E=-1)
+    except cshell.InvalidError:
+        pass
+    cshell.flatten(example("optimize", "dome.obj"), rows=4, cols=4, max_iterations=5).design.close()
+    try:  # a triangle's index out of range
+        cshell.flatten((np.eye(3), [[0, 1, 3]]))
     except cshell.InvalidError:
         pass
 
