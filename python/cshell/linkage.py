@@ -76,6 +76,8 @@ def _json_value(o):
 
 def _cables_text(cables, stiffness, rest_length):
     """The cshell.cables/1 text of set_cables' list (the library reads and checks it)."""
+    if isinstance(cables, dict):
+        raise _lib.InvalidError(_lib.ERR_INVALID, "set_cables: expected a list of cables, got one dict")
     rows = list(cables)
     stiff, rest = _per_cable(stiffness, len(rows), "stiffness"), _per_cable(rest_length, len(rows), "rest_length")
     out = []
@@ -373,11 +375,11 @@ class Linkage(_lib.Handle):
         state = {"stopped": False, "exc": None}
 
         def progress(ctx, step, nsteps, rec):
-            if nc:  # the linkage is at the step's state (cshell/deploy.h)
-                cables[step + 1] = self._cable_record()
-            if callback is None:
-                return True
             try:
+                if nc:  # the linkage is at the step's state (cshell/deploy.h)
+                    cables[step + 1] = self._cable_record()
+                if callback is None:
+                    return True
                 r = _step_dict(rec.contents)
                 r.update(cables[step + 1])
                 go = callback(step, nsteps, r)

@@ -86,6 +86,8 @@ def test_stop_and_bad_cables():
             lk.set_cables([(9, 22)])
         with pytest.raises(cshell.InvalidError, match=r"cables\[0\]: expected a dict or a \(from, to\) pair"):
             lk.set_cables([9])
+        with pytest.raises(cshell.InvalidError, match="a list of cables, got one dict"):
+            lk.set_cables({"from": 9, "to": 22, "stiffness": 1})
         with pytest.raises(cshell.InvalidError, match="2 values for 1 cables"):
             lk.set_cables([(9, 22)], stiffness=[1, 2])
         with pytest.raises(cshell.FileError):
