@@ -286,9 +286,9 @@ class Linkage(_lib.Handle):
         (cs_linkage_deploy), or, with shorten=F, by the cables (set_cables): every cable's rest
         length shortened to (1 - F) times its own in `steps` steps, the average angle free
         (cs_linkage_deploy_cables, thesis §6.1; `cshell deploy --shorten F`; the default when the
-        file's deployment gives a "shortening" and no angle or delta is asked for). direction +1/-1
-        buckles the interior up/down (the file's perturbation
-        with that sign, or 1/1000 of the joints' xy extent when it has none); 0 keeps the file's;
+        file's deployment gives a "shortening" and no angle or delta is asked for). direction
+        +1/-1 buckles the interior up/down (the file's perturbation with that sign, or 1/1000 of
+        the joints' xy extent when it has none); 0 keeps the file's;
         side="up"/"down" is the same as direction +1/-1 (`cshell deploy --up`/`--down`).
         branching: "eigen" (critical points passed along the critical eigenvector; without a
         perturbation, the side of lower energy) or "bump" (`cshell deploy --branching`); the records'
@@ -342,7 +342,7 @@ class Linkage(_lib.Handle):
         if shorten is None:
             d.target_angle = self.average_angle + dep.delta if math.isnan(dep.angle) else dep.angle
             return self._drive(d, callback, lambda q, rows, err: lib.cs_linkage_deploy(ptr, q, byref(d), rows, err))
-        # the cables' tension opens the linkage: its average angle is a result, free in the mask
+        # the cables' tension moves the linkage: its average angle is a result, free in the mask
         ib = lib.cs_linkage_average_angle_index(ptr)
         was_fixed = bool(lib.cs_linkage_fixed(ptr)[ib])
         _lib.call(lib.cs_linkage_set_fixed, ptr, ib, False)
