@@ -476,6 +476,7 @@ for _name, _res, _args in [
     ("cs_rod_nvertices", c_int64, [P]),
     ("cs_rod_nedges", c_int64, [P]),
     ("cs_deploy_def_default", cs_deploy_def, []),
+    ("cs_deploy_step_none", cs_deploy_step, []),
     ("cs_linkage_deploy", c_int, [P, D, POINTER(cs_deploy_def), POINTER(cs_deploy_step), E]),
     # linkage_picture.h, mesh_export.h, plot.h
     ("cs_linkage_picture_def_default", cs_linkage_picture_def, []),

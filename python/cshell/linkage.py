@@ -362,8 +362,9 @@ class Linkage(_lib.Handle):
         rows = (_lib.cs_deploy_step * (K + 1))()
         mat = lib.cs_linkage_file_stress(fptr)
         q0 = lib.cs_linkage_state(ptr)
+        rows[0] = lib.cs_deploy_step_none()  # the NaN of "none" where the start state has no value
         r0 = rows[0]
-        r0.critical_eigenvalue = r0.other_energy = r0.lowest_eigenvalue = r0.fold_angle = math.nan
+        r0.status = _lib.OK
         r0.alpha_bar = self.average_angle
         r0.energy = lib.cs_linkage_energy(ptr, q0, byref(r0.terms))
         tau, vm = c_double(), c_double()
