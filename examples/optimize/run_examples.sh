@@ -13,5 +13,8 @@ DESIGN=$(dirname "$HERE")/designs/lattice_rbf.json
 mkdir -p "$OUT"
 for name in dome saddle three_bumps; do
     echo "== $name"
-    "$TOOL" optimize "$DESIGN" --target "$HERE/$name.obj" -o "$OUT/$name" --max-iterations 100
+    # an optimization that stops early (exit 5, e.g. the saddle's collapsed trust radius) still
+    # writes its best design: go on with the next example
+    "$TOOL" optimize "$DESIGN" --target "$HERE/$name.obj" -o "$OUT/$name" --max-iterations 100 ||
+        echo "== $name: exit $?"
 done
