@@ -6,26 +6,6 @@
 #include <math.h>
 #include <string.h>
 
-/* One segment of the rationalized linkage. */
-typedef struct rat_seg {
-    int64_t ja, jb;           /* joints at its ends, -1 for a free end */
-    int64_t var_in, var_out;  /* q̃ index of the piece touching the start / end joint (-1: free end) */
-    int64_t var_angle;        /* q̃ index of the corner angle, -1 without corner */
-    int64_t n1;               /* inner edges of the first piece (joint-joint segments) */
-    double len_a, len_b;      /* rest lengths of the joint edges at the start / end joint */
-    double corner[2];         /* the initial corner (joint-joint segments) */
-} rat_seg;
-
-struct cs_kit_rational {
-    cs_kit_rational_def def;
-    cs_linkage *lk;
-    int64_t ns, N, nv, nel, fallbacks, np;
-    rat_seg *seg;
-    double *q0;
-    cs_kit_element *el;
-    double *p_base; /* the linkage's rest parameters on the initial layout (twists, scales kept) */
-};
-
 cs_kit_rational_def cs_kit_rational_def_default(void)
 {
     cs_kit_rational_def d;
@@ -159,13 +139,13 @@ static void build_elements(cs_kit_rational *r, const cs_linkage_def *def)
     int64_t nv = 0;
     for (int64_t s = 0; s < r->ns; ++s) {
         const cs_linkage_segment_def *sd = &def->segments[s];
-        rat_seg *g = &r->seg[s];
+        csi_kit_seg *g = &r->seg[s];
         g->var_in = g->var_out = g->var_angle = -1;
         g->ja = sd->joint_start, g->jb = sd->joint_end;
     }
     for (int64_t s = 0; s < r->ns; ++s) {
         const cs_linkage_segment_def *sd = &def->segments[s];
-        rat_seg *g = &r->seg[s];
+        csi_kit_seg *g = &r->seg[s];
         if (g->ja >= 0) {
             bool prev = s > 0 && def->segments[s - 1].rod == sd->rod && def->segments[s - 1].joint_end == g->ja;
             if (prev) {
@@ -225,9 +205,8 @@ static cs_status check_flat(const cs_linkage_def *def, cs_error *err)
 static void initial_layout(cs_kit_rational *r, const cs_linkage_def *def, cs_linkage_segment_def *segs,
                            double *pts)
 {
-    int64_t N = r->N;
     for (int64_t s = 0; s < r->ns; ++s) {
-        rat_seg *g = &r->seg[s];
+        csi_kit_seg *g = &r->seg[s];
         cs_linkage_segment_def *sd = &segs[s];
         double *P = pts + 9 * s;
         memset(P, 0, sizeof(double) * 9);
@@ -241,9 +220,8 @@ static void initial_layout(cs_kit_rational *r, const cs_linkage_def *def, cs_lin
             double u[2] = {(c[0] - a[0]) / L1, (c[1] - a[1]) / L1}, v[2] = {(b[0] - c[0]) / L2, (b[1] - c[1]) / L2};
             r->q0[g->var_in] = L1, r->q0[g->var_out] = L2;
             r->q0[g->var_angle] = atan2(cross2(u, v), u[0] * v[0] + u[1] * v[1]);
-            g->corner[0] = c[0], g->corner[1] = c[1];
-            int64_t n1 = (int64_t)lround((double)(N - 2) * L1 / (L1 + L2));
-            g->n1 = n1 < 1 ? 1 : n1 > N - 3 ? N - 3 : n1;
+            g->corner[0] = c[0], g->corner[1] = c[1], g->corner[2] = 0;
+            csi_kit_rational_split(r, s, L1, L2);
             P[0] = a[0], P[1] = a[1], P[3] = c[0], P[4] = c[1], P[6] = b[0], P[7] = b[1];
             sd->npoints = 3;
         } else {
@@ -278,19 +256,27 @@ static void corner_props(const cs_kit_rational *r, const cs_linkage_def *def, in
     }
 }
 
-/* Rest vertices' xy of segment s at q̃ along its straight pieces (the joint edges at the joints,
- * the corner on a vertex). */
+/* Unit direction from a to b (3D) and the distance (as hypot of the xy distance and dz, so that a
+ * flat layout's pieces are those of the plane bit for bit). */
+static double unit_dir(const double a[3], const double b[3], double t[3])
+{
+    double d = hypot(hypot(b[0] - a[0], b[1] - a[1]), b[2] - a[2]);
+    for (int c = 0; c < 3; ++c) t[c] = (b[c] - a[c]) / d;
+    return d;
+}
+
+/* Rest vertices of segment s at q̃ along its straight pieces (3 per vertex; the joint edges at the
+ * joints, the corner on a vertex). */
 static void segment_vertices(const cs_kit_rational *r, const double *qt, int64_t s, const cs_linkage_def *lay,
                              double *v)
 {
-    const rat_seg *g = &r->seg[s];
+    const csi_kit_seg *g = &r->seg[s];
     int64_t N = r->N;
     const double *P = lay->segments[s].points;
     if (g->var_angle >= 0) {
         const double *a = P, *c = P + 3, *b = P + 6;
-        double L1 = qt[g->var_in], L2 = qt[g->var_out], l1 = hypot(c[0] - a[0], c[1] - a[1]),
-               l2 = hypot(b[0] - c[0], b[1] - c[1]);
-        double u[2] = {(c[0] - a[0]) / l1, (c[1] - a[1]) / l1}, w[2] = {(b[0] - c[0]) / l2, (b[1] - c[1]) / l2};
+        double L1 = qt[g->var_in], L2 = qt[g->var_out], u[3], w[3];
+        unit_dir(a, c, u), unit_dir(c, b, w);
         int64_t n1 = g->n1, n2 = N - 2 - n1;
         double h1 = (L1 - 0.5 * g->len_a) / (double)n1, h2 = (L2 - 0.5 * g->len_b) / (double)n2;
         for (int64_t k = 0; k <= N; ++k) {
@@ -298,12 +284,13 @@ static void segment_vertices(const cs_kit_rational *r, const double *qt, int64_t
             const double *o, *t;
             if (k <= n1 + 1) o = a, t = u, d = k == 0 ? -0.5 * g->len_a : 0.5 * g->len_a + (double)(k - 1) * h1;
             else o = c, t = w, d = k == N ? L2 + 0.5 * g->len_b : (double)(k - n1 - 1) * h2;
-            v[2 * k] = o[0] + d * t[0], v[2 * k + 1] = o[1] + d * t[1];
+            for (int i = 0; i < 3; ++i) v[3 * k + i] = o[i] + d * t[i];
         }
         return;
     }
     const double *a = P, *b = P + 3;
-    double l = hypot(b[0] - a[0], b[1] - a[1]), t[2] = {(b[0] - a[0]) / l, (b[1] - a[1]) / l};
+    double t[3];
+    unit_dir(a, b, t);
     bool at_start = g->ja >= 0;
     double L = qt[at_start ? g->var_in : g->var_out], je = at_start ? g->len_a : g->len_b;
     double h = (L - 0.5 * je) / (double)(N - 1);
@@ -312,15 +299,16 @@ static void segment_vertices(const cs_kit_rational *r, const double *qt, int64_t
                             : (k == N ? L + 0.5 * je : (double)k * h);
         const double *o = at_start ? a : b;
         if (!at_start) d -= L;
-        v[2 * k] = o[0] + d * t[0], v[2 * k + 1] = o[1] + d * t[1];
+        for (int i = 0; i < 3; ++i) v[3 * k + i] = o[i] + d * t[i];
     }
 }
 
-/* Put the linkage's free vertices on the rationalized layout (xy; z as built). */
+/* Put the linkage's free vertices on the rationalized layout (the first ncoords coordinates; the
+ * others, e.g. the stacking offsets of a flat layout, as built). */
 static cs_status place_state(cs_kit_rational *r, const cs_linkage_def *lay, cs_error *err)
 {
     int64_t n = cs_linkage_nvars(r->lk), N = r->N;
-    double *q = cs_malloc(sizeof(double) * (size_t)n), *v = cs_malloc(sizeof(double) * 2 * (size_t)(N + 1));
+    double *q = cs_malloc(sizeof(double) * (size_t)n), *v = cs_malloc(sizeof(double) * 3 * (size_t)(N + 1));
     cs_status st = CS_OK;
     if (!q || !v) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory rationalizing a design");
     if (st == CS_OK) {
@@ -332,7 +320,7 @@ static cs_status place_state(cs_kit_rational *r, const cs_linkage_def *lay, cs_e
             int64_t k0 = r->seg[s].ja >= 0 ? 2 : 0, k1 = r->seg[s].jb >= 0 ? N - 2 : N;
             CS_ASSERT(3 * (k1 - k0 + 1) <= info.nvars);
             for (int64_t k = k0; k <= k1; ++k)
-                q[info.var_offset + 3 * (k - k0)] = v[2 * k], q[info.var_offset + 3 * (k - k0) + 1] = v[2 * k + 1];
+                for (int i = 0; i < r->ncoords; ++i) q[info.var_offset + 3 * (k - k0) + i] = v[3 * k + i];
         }
         st = cs_linkage_set_state(r->lk, q, err);
     }
@@ -340,42 +328,49 @@ static cs_status place_state(cs_kit_rational *r, const cs_linkage_def *lay, cs_e
     return st;
 }
 
-cs_kit_rational *cs_kit_rational_create(const cs_linkage_def *flat, const cs_kit_rational_def *def, cs_error *err)
+cs_kit_rational *csi_kit_rational_alloc(const cs_linkage_def *flat, const cs_kit_rational_def *def, int corner_axis,
+                                        int ncoords, cs_error *err)
 {
-    CS_ASSERT(flat && def);
+    CS_ASSERT(flat && def && (corner_axis == 0 || corner_axis == 1) && (ncoords == 2 || ncoords == 3));
     if (!(def->corner_stiffness >= 1) || !isfinite(def->corner_stiffness)) {
         cs_error_set(err, CS_ERR_INVALID, "rationalization: corner_stiffness must be a finite number >= 1");
         return NULL;
     }
-    if (!flat->average_angle) {
-        cs_error_set(err, CS_ERR_INVALID, "rationalization: the linkage must use average-angle variables");
-        return NULL;
-    }
-    if (check_flat(flat, err) != CS_OK) return NULL;
+    int64_t ns = flat->nsegments;
     cs_kit_rational *r = cs_calloc(1, sizeof *r);
-    int64_t ns = flat->nsegments, N = flat->edges_per_segment;
-    cs_linkage_segment_def *segs = cs_malloc(sizeof *segs * (size_t)(ns > 0 ? ns : 1));
-    double *pts = cs_malloc(sizeof(double) * 9 * (size_t)(ns > 0 ? ns : 1));
-    cs_rod_edge_props *props = cs_malloc(sizeof *props * (size_t)(N * (ns > 0 ? ns : 1)));
-    cs_status st = CS_OK;
     if (r) {
-        r->def = *def, r->ns = ns, r->N = N;
+        r->def = *def, r->ns = ns, r->N = flat->edges_per_segment;
+        r->corner_axis = corner_axis, r->ncoords = ncoords;
         r->seg = cs_calloc((size_t)(ns > 0 ? ns : 1), sizeof *r->seg);
         r->el = cs_calloc((size_t)(3 * ns + 1), sizeof *r->el);
         r->q0 = cs_calloc((size_t)(3 * ns + 1), sizeof(double));
     }
-    if (!r || !segs || !pts || !props || !r->seg || !r->el || !r->q0)
-        st = cs_error_set(err, CS_ERR_NOMEM, "out of memory rationalizing a design");
-    cs_linkage_def lay = *flat;
-    if (st == CS_OK) {
-        memcpy(segs, flat->segments, sizeof *segs * (size_t)ns);
-        build_elements(r, flat);
-        initial_layout(r, flat, segs, pts);
-        for (int64_t s = 0; s < ns; ++s) corner_props(r, flat, s, props + N * s), segs[s].edge_props = props + N * s;
-        lay.segments = segs;
-        r->lk = cs_linkage_create(&lay, err);
-        if (!r->lk) st = err ? err->status : CS_ERR_INVALID;
+    if (!r || !r->seg || !r->el || !r->q0) {
+        cs_error_set(err, CS_ERR_NOMEM, "out of memory rationalizing a design");
+        cs_kit_rational_destroy(&r);
+        return NULL;
     }
+    build_elements(r, flat);
+    return r;
+}
+
+void csi_kit_rational_split(cs_kit_rational *r, int64_t s, double L1, double L2)
+{
+    int64_t N = r->N, n1 = (int64_t)lround((double)(N - 2) * L1 / (L1 + L2));
+    r->seg[s].n1 = n1 < 1 ? 1 : n1 > N - 3 ? N - 3 : n1;
+}
+
+cs_status csi_kit_rational_finish(cs_kit_rational *r, const cs_linkage_def *flat, cs_linkage_def *lay,
+                                  cs_linkage_segment_def *segs, cs_error *err)
+{
+    int64_t ns = r->ns, N = r->N;
+    cs_rod_edge_props *props = cs_malloc(sizeof *props * (size_t)(N * (ns > 0 ? ns : 1)));
+    if (!props) return cs_error_set(err, CS_ERR_NOMEM, "out of memory rationalizing a design");
+    for (int64_t s = 0; s < ns; ++s) corner_props(r, flat, s, props + N * s), segs[s].edge_props = props + N * s;
+    lay->segments = segs;
+    cs_status st = CS_OK;
+    r->lk = cs_linkage_create(lay, err);
+    if (!r->lk) st = err ? err->status : CS_ERR_INVALID;
     if (st == CS_OK) {
         r->np = cs_linkage_nparams(r->lk);
         r->p_base = cs_malloc(sizeof(double) * (size_t)r->np);
@@ -390,8 +385,33 @@ cs_kit_rational *cs_kit_rational_create(const cs_linkage_def *flat, const cs_kit
         }
         st = cs_kit_rational_set(r, r->q0, err);
     }
-    if (st == CS_OK) st = place_state(r, &lay, err);
-    cs_free(segs), cs_free(pts), cs_free(props);
+    if (st == CS_OK) st = place_state(r, lay, err);
+    cs_free(props);
+    return st;
+}
+
+cs_kit_rational *cs_kit_rational_create(const cs_linkage_def *flat, const cs_kit_rational_def *def, cs_error *err)
+{
+    CS_ASSERT(flat && def);
+    if (!flat->average_angle) {
+        cs_error_set(err, CS_ERR_INVALID, "rationalization: the linkage must use average-angle variables");
+        return NULL;
+    }
+    if (check_flat(flat, err) != CS_OK) return NULL;
+    cs_kit_rational *r = csi_kit_rational_alloc(flat, def, 0, 2, err);
+    if (!r) return NULL;
+    int64_t ns = flat->nsegments;
+    cs_linkage_segment_def *segs = cs_malloc(sizeof *segs * (size_t)(ns > 0 ? ns : 1));
+    double *pts = cs_malloc(sizeof(double) * 9 * (size_t)(ns > 0 ? ns : 1));
+    cs_status st = CS_OK;
+    if (!segs || !pts) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory rationalizing a design");
+    cs_linkage_def lay = *flat;
+    if (st == CS_OK) {
+        memcpy(segs, flat->segments, sizeof *segs * (size_t)ns);
+        initial_layout(r, flat, segs, pts);
+        st = csi_kit_rational_finish(r, flat, &lay, segs, err);
+    }
+    cs_free(segs), cs_free(pts);
     if (st != CS_OK) cs_kit_rational_destroy(&r);
     return r;
 }
@@ -428,7 +448,7 @@ typedef struct piece {
 
 static int segment_pieces(const cs_kit_rational *r, int64_t s, piece pc[2])
 {
-    const rat_seg *g = &r->seg[s];
+    const csi_kit_seg *g = &r->seg[s];
     int64_t N = r->N;
     if (g->var_angle >= 0) {
         pc[0] = (piece){1, g->n1, g->var_in, g->len_a};
@@ -468,7 +488,7 @@ cs_status cs_kit_rational_rest_params(const cs_kit_rational *r, const double *qt
             for (int64_t e = pc[k].e0; e < pc[k].e0 + pc[k].n; ++e) l[e] = L / (double)pc[k].n;
         }
         for (int64_t i = 0; i < 2 * (N - 1); ++i) kap[i] = 0;
-        if (r->seg[s].var_angle >= 0) kap[2 * r->seg[s].n1] = 2 * tan(0.5 * qt[r->seg[s].var_angle]);
+        if (r->seg[s].var_angle >= 0) kap[2 * r->seg[s].n1 + r->corner_axis] = 2 * tan(0.5 * qt[r->seg[s].var_angle]);
     }
     return CS_OK;
 }
@@ -487,7 +507,7 @@ void cs_kit_rational_rest_vjp(const cs_kit_rational *r, const double *qt, const 
         int64_t va = r->seg[s].var_angle;
         if (va >= 0) {
             double t = tan(0.5 * qt[va]);
-            gq[va] += wl[N + 2 * r->seg[s].n1] * (1 + t * t);
+            gq[va] += wl[N + 2 * r->seg[s].n1 + r->corner_axis] * (1 + t * t);
         }
     }
 }
