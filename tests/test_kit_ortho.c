@@ -1,0 +1,261 @@
+/* Orthogonal gridshells (cshell/kit_ortho.h): a flat patch's grid of straight lamellas is
+ * stress-free and stays on its plane; on a barrel vault (an exact cylinder: circular arcs and
+ * straight lines, no geodesic curvature, no twist) the rationalized lamellas are planar, so the
+ * grid is stress-free too; on a dome the equilibrium stays close to the surface, closer on a finer
+ * grid; the rest map with the corner turning about d1 against central differences; bad input. */
+#include "test_util.h"
+
+#include <string.h>
+
+#include "cshell/kit.h"
+#include "cshell/kit_ortho.h"
+#include "cshell/linkage.h"
+#include "cshell/surface.h"
+#include "cshell/surface_shape.h"
+
+/* A lamella of height h along d2 (the surface normal) and thickness t along d1, E = 10 GPa, ν = 0.3. */
+static cs_rod_edge_props lamella(double h, double t)
+{
+    double E = 1e10, G = E / 2.6;
+    cs_rod_edge_props p;
+    memset(&p, 0, sizeof p);
+    p.EA = E * h * t;
+    p.B[0] = E * h * t * t * t / 12, p.B[1] = 0, p.B[2] = E * t * h * h * h / 12;
+    p.GJ = G * h * t * t * t / 3 * (1 - 0.63 * t / h);
+    p.rhoA = 600 * h * t;
+    return p;
+}
+
+static cs_kit_ortho_def grid_def(int64_t nu, int64_t nv)
+{
+    cs_kit_ortho_def d = cs_kit_ortho_def_default();
+    d.nu = nu, d.nv = nv;
+    d.props = lamella(0.02, 0.003);
+    return d;
+}
+
+static cs_kit_ortho *make_grid(const cs_surface *s, const cs_kit_ortho_def *d)
+{
+    cs_error err;
+    cs_kit_ortho *o = cs_kit_ortho_create(s, d, &err);
+    if (!o) fail_msg("cs_kit_ortho_create: %s", err.message);
+    return o;
+}
+
+/* A flat sheared patch: S = P00 + u (P10 − P00) + v (P01 − P00), tilted out of z = 0. */
+static cs_surface *flat_patch(void)
+{
+    static const double knots[4] = {0, 0, 1, 1};
+    const double pts[12] = {0, 0, 0, 1.2, 0.1, 0.2, 0.3, 0.9, 0.1, 1.5, 1.0, 0.3};
+    cs_surface_def sd = cs_surface_def_default();
+    sd.degree[0] = sd.degree[1] = 1;
+    sd.ncontrol[0] = sd.ncontrol[1] = 2;
+    sd.knots[0] = sd.knots[1] = knots;
+    sd.points = pts;
+    cs_error err;
+    cs_surface *s = cs_surface_create(&sd, &err);
+    if (!s) fail_msg("flat patch: %s", err.message);
+    return s;
+}
+
+static cs_surface *shape(cs_surface_kind kind, double height)
+{
+    cs_surface_shape_def sd = cs_surface_shape_def_default(kind);
+    sd.height = height;
+    cs_error err;
+    cs_surface *s = cs_surface_shape(&sd, NULL, &err);
+    if (!s) fail_msg("shape: %s", err.message);
+    return s;
+}
+
+static void print_eval(const char *label, const cs_kit_ortho_eval *ev)
+{
+    printf("    %s: E %.3e Y V0, |g| %.3e, joints to S rms %.3e max %.3e of l0, vertices max %.3e (%d its)\n", label,
+           ev->energy_rel, ev->residual, ev->rms_deviation, ev->max_deviation, ev->max_vertex_deviation,
+           ev->iterations);
+}
+
+static cs_kit_ortho_eval solved(cs_kit_ortho *o)
+{
+    cs_error err;
+    cs_kit_ortho_eval ev;
+    cs_newton_report rep;
+    cs_status st = cs_kit_ortho_solve(o, &rep, &ev, &err);
+    if (st != CS_OK) fail_msg("solve: status %d: %s", (int)st, err.message);
+    assert_true(rep.stable);
+    return ev;
+}
+
+static double energy_scale(cs_kit_ortho *o) { return cs_linkage_stiffness_volume(cs_kit_rational_linkage(cs_kit_ortho_rational(o))); }
+
+/* A flat sheared patch (straight isolines crossing at about 70 degrees): every corner angle 0, the
+ * layout stress-free; knocked off its plane (joints moved along the normal by up to 1e-3 l0) the
+ * grid returns to the plane, stress-free. */
+static void kit_ortho_flat_patch_is_stress_free(void **state)
+{
+    (void)state;
+    cs_surface *s = flat_patch();
+    cs_kit_ortho_def d = grid_def(5, 4);
+    cs_kit_ortho *o = make_grid(s, &d);
+    cs_kit_rational *r = cs_kit_ortho_rational(o);
+    const cs_kit_element *el = cs_kit_rational_elements(r);
+    const double *q0 = cs_kit_rational_q0(r);
+    for (int64_t i = 0; i < cs_kit_rational_nelements(r); ++i)
+        if (el[i].kind == CS_KIT_ANGULAR) assert_true(fabs(q0[el[i].var]) < 1e-12);
+    assert_int_equal(cs_kit_ortho_fallbacks(o), 0);
+    cs_error err;
+    cs_kit_ortho_eval ev0;
+    assert_int_equal(cs_kit_ortho_measure(o, &ev0, &err), CS_OK);
+    print_eval("layout", &ev0);
+    assert_true(ev0.energy_rel < 1e-26 && ev0.max_vertex_deviation < 1e-14);
+    cs_linkage *lk = cs_kit_rational_linkage(r);
+    const cs_linkage_def *lay = cs_kit_ortho_layout(o);
+    int64_t n = cs_linkage_nvars(lk);
+    double *q = cs_malloc(sizeof(double) * (size_t)n);
+    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
+    cs_test_rng rng = {11};
+    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j) {
+        double dz = cs_test_uniform(&rng, -1e-3, 1e-3) * ev0.length;
+        for (int c = 0; c < 3; ++c) q[cs_linkage_joint_var(lk, j) + c] += dz * lay->joint_normals[3 * j + c];
+    }
+    assert_int_equal(cs_linkage_set_state(lk, q, &err), CS_OK);
+    cs_kit_ortho_eval ev1;
+    assert_int_equal(cs_kit_ortho_measure(o, &ev1, &err), CS_OK);
+    print_eval("knocked off the plane", &ev1);
+    assert_true(ev1.energy_rel > 1e-12);
+    cs_kit_ortho_eval ev = solved(o);
+    print_eval("equilibrium", &ev);
+    CS_CHECK_REL("equilibrium energy (of Y V0)", ev.energy_rel, 1e-22);
+    CS_CHECK_REL("largest vertex distance to the plane (of l0)", ev.max_vertex_deviation, 1e-10);
+    cs_free(q);
+    cs_kit_ortho_destroy(&o);
+    cs_surface_destroy(&s);
+}
+
+/* The barrel vault (cs_surface_shape: exact rational arcs across, straight along its axis): its
+ * isolines are circles and lines without geodesic curvature or twist, the corners are where the
+ * arcs' tangents meet, so the lamellas are planar polygons with nonzero corner angles and the
+ * assembled grid is stress-free, joints on S. */
+static void kit_ortho_vault_is_stress_free(void **state)
+{
+    (void)state;
+    cs_surface *s = shape(CS_SURFACE_VAULT, 0.3);
+    cs_kit_ortho_def d = grid_def(6, 5);
+    cs_kit_ortho *o = make_grid(s, &d);
+    cs_kit_rational *r = cs_kit_ortho_rational(o);
+    const cs_kit_element *el = cs_kit_rational_elements(r);
+    const double *q0 = cs_kit_rational_q0(r);
+    double amax = 0;
+    for (int64_t i = 0; i < cs_kit_rational_nelements(r); ++i)
+        if (el[i].kind == CS_KIT_ANGULAR) amax = fmax(amax, fabs(q0[el[i].var]));
+    printf("    largest corner angle %.4f rad, %lld fallbacks\n", amax, (long long)cs_kit_ortho_fallbacks(o));
+    assert_true(amax > 0.2);
+    assert_int_equal(cs_kit_ortho_fallbacks(o), 0);
+    cs_kit_ortho_eval ev = solved(o);
+    print_eval("equilibrium", &ev);
+    CS_CHECK_REL("assembled energy (of Y V0)", ev.energy_rel, 1e-24);
+    CS_CHECK_REL("largest joint distance to S (of l0)", ev.max_deviation, 1e-12);
+    /* The corners stay at their rest angles. */
+    double bend = 0;
+    for (int64_t i = 0; i < cs_kit_rational_nelements(r); ++i)
+        if (el[i].kind == CS_KIT_ANGULAR)
+            bend = fmax(bend, fabs(cs_kit_rational_corner_angle(r, el[i].segment) - fabs(q0[el[i].var])));
+    CS_CHECK_REL("corner angles vs rest (rad)", bend, 1e-10);
+    cs_kit_ortho_destroy(&o);
+    cs_surface_destroy(&s);
+}
+
+/* A dome (spherical cap, geodesically curved isolines): the equilibrium is pre-stressed, its joints
+ * near S, nearer on finer grids (isolines 4, 6, 8 per direction). */
+static void kit_ortho_dome_deviation_decreases_with_refinement(void **state)
+{
+    (void)state;
+    cs_surface *s = shape(CS_SURFACE_DOME, 0.25);
+    int64_t n[3] = {4, 6, 8};
+    double rms[3], mx[3], vx[3];
+    for (int k = 0; k < 3; ++k) {
+        cs_kit_ortho_def d = grid_def(n[k], n[k]);
+        cs_kit_ortho *o = make_grid(s, &d);
+        printf("    %lld x %lld isolines:\n", (long long)n[k], (long long)n[k]);
+        cs_kit_ortho_eval ev = solved(o);
+        print_eval("equilibrium", &ev);
+        double fscale = energy_scale(o) / ev.length;
+        assert_true(ev.residual < 1e-9 * fscale);
+        assert_true(ev.energy_rel > 1e-9 && ev.energy_rel < 1e-7);
+        rms[k] = ev.rms_deviation, mx[k] = ev.max_deviation, vx[k] = ev.max_vertex_deviation;
+        cs_kit_ortho_destroy(&o);
+    }
+    assert_true(rms[1] < rms[0] && rms[2] < rms[1] && mx[2] < mx[0]);
+    CS_CHECK_REL("rms joint distance, 8 x 8 over 4 x 4", rms[2] / rms[0], 0.4);
+    CS_CHECK_REL("largest joint distance, 8 x 8 (of l0)", mx[2], 5e-4);
+    /* The corners off S by construction (in the joints' tangent planes): second order in the spacing. */
+    CS_CHECK_REL("largest vertex distance, 8 x 8 over 4 x 4", vx[2] / vx[0], 0.3);
+    cs_surface_destroy(&s);
+}
+
+/* The rest map with the corner turning about d1 (κ̄_2 = 2 tan(θ/2)): its VJP against central
+ * differences. */
+static void kit_ortho_rest_vjp_matches_finite_differences(void **state)
+{
+    (void)state;
+    cs_surface *s = shape(CS_SURFACE_SADDLE, 0.2);
+    cs_kit_ortho_def d = grid_def(4, 5);
+    cs_kit_ortho *o = make_grid(s, &d);
+    cs_kit_rational *r = cs_kit_ortho_rational(o);
+    int64_t nv = cs_kit_rational_nvars(r), np = cs_linkage_nparams(cs_kit_rational_linkage(r));
+    double *w = cs_malloc(sizeof(double) * (size_t)(np * 3 + nv * 4));
+    double *pp = w + np, *pm = pp + np, *g = pm + np, *dq = g + nv, *qp = dq + nv, *qm = qp + nv;
+    cs_test_rng rng = {5};
+    for (int64_t i = 0; i < np; ++i) w[i] = cs_test_uniform(&rng, -1, 1);
+    for (int64_t i = 0; i < nv; ++i) dq[i] = cs_test_uniform(&rng, -1, 1);
+    const double *q0 = cs_kit_rational_q0(r);
+    cs_kit_rational_rest_vjp(r, q0, w, g);
+    double h = 1e-6, an = 0, fd = 0;
+    for (int64_t i = 0; i < nv; ++i) qp[i] = q0[i] + h * dq[i], qm[i] = q0[i] - h * dq[i], an += g[i] * dq[i];
+    cs_error err;
+    assert_int_equal(cs_kit_rational_rest_params(r, qp, pp, &err), CS_OK);
+    assert_int_equal(cs_kit_rational_rest_params(r, qm, pm, &err), CS_OK);
+    for (int64_t i = 0; i < np; ++i) fd += w[i] * (pp[i] - pm[i]) / (2 * h);
+    CS_CHECK_REL("rest map VJP (corner about d1) vs central differences", fabs(an - fd) / fabs(fd), 1e-9);
+    cs_free(w);
+    cs_kit_ortho_destroy(&o);
+    cs_surface_destroy(&s);
+}
+
+/* A section with its strong axis along the surface (B_vv < B_uu), too few isolines, no attraction. */
+static void kit_ortho_rejects_bad_input(void **state)
+{
+    (void)state;
+    cs_surface *s = flat_patch();
+    cs_error err;
+    cs_kit_ortho_def d = grid_def(3, 3);
+    double b0 = d.props.B[0];
+    d.props.B[0] = d.props.B[2], d.props.B[2] = b0;
+    assert_null(cs_kit_ortho_create(s, &d, &err));
+    assert_int_equal(err.status, CS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "strong axis"));
+    d = grid_def(1, 3);
+    assert_null(cs_kit_ortho_create(s, &d, &err));
+    assert_non_null(strstr(err.message, "nu, nv"));
+    d = grid_def(3, 3);
+    d.surface_weight = d.position_weight = 0;
+    assert_null(cs_kit_ortho_create(s, &d, &err));
+    assert_non_null(strstr(err.message, "surface_weight"));
+    d = grid_def(3, 3);
+    d.props.GJ = NAN;
+    assert_null(cs_kit_ortho_create(s, &d, &err));
+    assert_non_null(strstr(err.message, "props"));
+    cs_surface_destroy(&s);
+}
+
+int test_kit_ortho_run(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(kit_ortho_flat_patch_is_stress_free),
+        cmocka_unit_test(kit_ortho_vault_is_stress_free),
+        cmocka_unit_test(kit_ortho_dome_deviation_decreases_with_refinement),
+        cmocka_unit_test(kit_ortho_rest_vjp_matches_finite_differences),
+        cmocka_unit_test(kit_ortho_rejects_bad_input),
+    };
+    return cmocka_run_group_tests_name("kit_ortho", tests, NULL, NULL);
+}
