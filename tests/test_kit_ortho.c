@@ -222,6 +222,94 @@ static void kit_ortho_rest_vjp_matches_finite_differences(void **state)
     cs_surface_destroy(&s);
 }
 
+static double preserve_at(cs_kit_ortho *o, const double *q)
+{
+    cs_kit_ortho_preserve_eval ev;
+    cs_error err;
+    cs_status st = cs_kit_ortho_preserve(o, q, &ev, NULL, &err);
+    if (st != CS_OK) fail_msg("preserve: %s", err.message);
+    return ev.F;
+}
+
+/* F (thesis eq. 5.10 without deployment) of a 5 x 5 grid on the saddle at a perturbed q̃ (lengths
+ * × (1 ± 2 %), angles ± 0.02 rad): its adjoint gradient against central differences along a random
+ * direction, every evaluation from the same warm start. */
+static void kit_ortho_preserve_gradient_matches_finite_differences(void **state)
+{
+    (void)state;
+    cs_surface *s = shape(CS_SURFACE_SADDLE, 0.2);
+    cs_kit_ortho_def d = grid_def(5, 5);
+    cs_kit_ortho *o = make_grid(s, &d);
+    cs_kit_rational *r = cs_kit_ortho_rational(o);
+    cs_error err;
+    cs_kit_ortho_preserve_def pd = cs_kit_ortho_preserve_def_default();
+    assert_int_equal(cs_kit_ortho_preserve_start(o, &pd, &err), CS_OK);
+    int64_t nv = cs_kit_rational_nvars(r), ne = cs_kit_rational_nelements(r);
+    const cs_kit_element *el = cs_kit_rational_elements(r);
+    double *q = cs_malloc(sizeof(double) * 4 * (size_t)nv), *g = q + nv, *dq = g + nv, *qs = dq + nv;
+    memcpy(q, cs_kit_rational_q0(r), sizeof(double) * (size_t)nv);
+    cs_test_rng rng = {9};
+    for (int64_t i = 0; i < ne; ++i)
+        for (int k = 0; k < cs_kit_kind_size(el[i].kind); ++k) {
+            int64_t v = el[i].var + k;
+            bool ang = el[i].kind == CS_KIT_ANGULAR;
+            q[v] = ang ? q[v] + cs_test_uniform(&rng, -0.02, 0.02) : q[v] * (1 + cs_test_uniform(&rng, -0.02, 0.02));
+            dq[v] = cs_test_uniform(&rng, -1, 1) * (ang ? 1 : 0.1);
+        }
+    cs_kit_ortho_preserve_eval ev;
+    assert_int_equal(cs_kit_ortho_preserve(o, q, &ev, g, &err), CS_OK);
+    printf("    perturbed q~: F %.6g (energy %.6g, fit %.6g; rms distance %.3e of l0), %d Newton its\n", ev.F,
+           ev.energy_term, ev.target_term, ev.deviation, ev.newton_iterations);
+    assert_true(ev.energy_term > 1.02);
+    double h = 1e-5, an = 0;
+    for (int64_t i = 0; i < nv; ++i) an += g[i] * dq[i];
+    for (int64_t i = 0; i < nv; ++i) qs[i] = q[i] + h * dq[i];
+    double fp = preserve_at(o, qs);
+    for (int64_t i = 0; i < nv; ++i) qs[i] = q[i] - h * dq[i];
+    double fm = preserve_at(o, qs), fd = (fp - fm) / (2 * h);
+    printf("    dF/dq~ . d: adjoint %.9g, central differences %.9g\n", an, fd);
+    CS_CHECK_REL("dF/dq~ vs central differences", fabs(an - fd) / fabs(fd), 2e-8);
+    cs_free(q);
+    cs_kit_ortho_destroy(&o);
+    cs_surface_destroy(&s);
+}
+
+/* The grid's elements projected onto a few parts (cshell/kit.h: linear, end and angular kinds as
+ * for C-shells), each element replaced by its part: F before and after. */
+static void kit_ortho_projection_onto_parts(void **state)
+{
+    (void)state;
+    cs_surface *s = shape(CS_SURFACE_DOME, 0.25);
+    cs_kit_ortho_def d = grid_def(6, 6);
+    cs_kit_ortho *o = make_grid(s, &d);
+    cs_kit_rational *r = cs_kit_ortho_rational(o);
+    cs_error err;
+    cs_kit_ortho_preserve_def pd = cs_kit_ortho_preserve_def_default();
+    assert_int_equal(cs_kit_ortho_preserve_start(o, &pd, &err), CS_OK);
+    int64_t nv = cs_kit_rational_nvars(r);
+    const double *q0 = cs_kit_rational_q0(r);
+    cs_kit_ortho_preserve_eval e0, e1;
+    assert_int_equal(cs_kit_ortho_preserve(o, q0, &e0, NULL, &err), CS_OK);
+    cs_kit_projection_def prd = cs_kit_projection_def_default();
+    prd.nparts[CS_KIT_LINEAR] = 4, prd.nparts[CS_KIT_END] = 2, prd.nparts[CS_KIT_ANGULAR] = 3;
+    cs_kit_projection *pr = cs_kit_projection_create(nv, cs_kit_rational_nelements(r), cs_kit_rational_elements(r),
+                                                     &prd, &err);
+    if (!pr) fail_msg("projection: %s", err.message);
+    double P;
+    assert_true(cs_kit_projection_solve(pr, q0, &P, &err) >= CS_OK);
+    double *q = cs_malloc(sizeof(double) * (size_t)nv);
+    cs_kit_projection_apply(pr, q0, q);
+    assert_int_equal(cs_kit_ortho_preserve(o, q, &e1, NULL, &err), CS_OK);
+    printf("    %lld elements, P %.4g; F %.6g -> %.6g with 4 linear, 2 end, 3 angular parts (rms distance %.3e -> "
+           "%.3e of l0)\n",
+           (long long)cs_kit_rational_nelements(r), P, e0.F, e1.F, e0.deviation, e1.deviation);
+    assert_true(e0.F > 0.99 && e0.F < 1.05 && e1.F > e0.F);
+    cs_free(q);
+    cs_kit_projection_destroy(&pr);
+    cs_kit_ortho_destroy(&o);
+    cs_surface_destroy(&s);
+}
+
 /* A section with its strong axis along the surface (B_vv < B_uu), too few isolines, no attraction. */
 static void kit_ortho_rejects_bad_input(void **state)
 {
@@ -255,6 +343,8 @@ int test_kit_ortho_run(void)
         cmocka_unit_test(kit_ortho_vault_is_stress_free),
         cmocka_unit_test(kit_ortho_dome_deviation_decreases_with_refinement),
         cmocka_unit_test(kit_ortho_rest_vjp_matches_finite_differences),
+        cmocka_unit_test(kit_ortho_preserve_gradient_matches_finite_differences),
+        cmocka_unit_test(kit_ortho_projection_onto_parts),
         cmocka_unit_test(kit_ortho_rejects_bad_input),
     };
     return cmocka_run_group_tests_name("kit_ortho", tests, NULL, NULL);

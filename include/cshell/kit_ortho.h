@@ -106,6 +106,51 @@ cs_status cs_kit_ortho_solve(cs_kit_ortho *o, cs_newton_report *rep, cs_kit_orth
 /* Measure the linkage's current state (ev->iterations 0). */
 cs_status cs_kit_ortho_measure(cs_kit_ortho *o, cs_kit_ortho_eval *ev, cs_error *err);
 
+/* Design note (preservation energy, thesis eq. 5.10–5.11 without deployment, Appendix B.1–B.2).
+ * For the grid at q̃ (cs_kit_rational of cs_kit_ortho_rational), x* is its equilibrium
+ * (cs_kit_ortho_solve) at the rest quantities r(q̃) and
+ *   F(q̃) = E(x*) / E0 + w_T T(x*),   T = (1 / (2 n_j l0²)) Σ_j d(x_j, S)²,
+ * E the linkage's energy with the attractions (they are 1e-5 of it at most), E0 = E at the initial
+ * q̃, d the distance to S (its mesh), l0 the layout joints' diagonal: both terms scale-free as
+ * Appendix B.2 asks, √(2T) the rms joint distance to S over l0. The adjoint (Appendix B.1):
+ * H λ = ∂F/∂x = ∇E / E0 + w_T ∇T with the solve's factorization (every variable free), then
+ * dF/dr = ∂E/∂r / E0 − λᵀ ∂²E/∂x∂r and dF/dq̃ = (∂r/∂q̃)ᵀ dF/dr (cs_kit_rational_rest_vjp).
+ * Every evaluation starts from the warm start (the equilibrium at the initial q̃, or the one that
+ * cs_kit_ortho_preserve_accept made it), so that repeated evaluations at one q̃ agree (finite
+ * differences) and an optimizer moves it only at its accepted iterates. */
+
+/* Options of the preservation energy. */
+typedef struct cs_kit_ortho_preserve_def {
+    double w_target; /* w_T; default 1e4 (as cs_kit_preserve_def: a 1 % rms distance costs 0.5) */
+} cs_kit_ortho_preserve_def;
+
+/* Defaults (documented per field above). */
+cs_kit_ortho_preserve_def cs_kit_ortho_preserve_def_default(void);
+
+/* What one evaluation of F measured. */
+typedef struct cs_kit_ortho_preserve_eval {
+    double F;              /* energy_term + target_term */
+    double energy_term;    /* E(x*) / E0 */
+    double target_term;    /* w_T T */
+    double deviation;      /* √(2T): rms joint distance to S over l0 */
+    int newton_iterations;
+} cs_kit_ortho_preserve_eval;
+
+/* Start the preservation energy: the equilibrium at the initial q̃ from the linkage's state becomes
+ * the warm start and sets E0. CS_ERR_INVALID for a bad def or a start without energy; the solve's
+ * status. May be called again (a new start). */
+cs_status cs_kit_ortho_preserve_start(cs_kit_ortho *o, const cs_kit_ortho_preserve_def *def, cs_error *err);
+/* F at q̃ (the rationalization's nvars entries) from the warm start, ev (may be NULL) its terms, and
+ * when grad is not NULL dF/dq̃ (nvars entries, overwritten) by the adjoint (design note). The linkage
+ * is left at x*. CS_NOT_CONVERGED when the solve fails or ends unstable; CS_ERR_INVALID for a q̃ the
+ * rationalization refuses or before the start. */
+cs_status cs_kit_ortho_preserve(cs_kit_ortho *o, const double *qt, cs_kit_ortho_preserve_eval *ev, double *grad,
+                                cs_error *err);
+/* Make the last successful evaluation's equilibrium the warm start. */
+void cs_kit_ortho_preserve_accept(cs_kit_ortho *o);
+/* E0 (J). */
+double cs_kit_ortho_preserve_energy0(const cs_kit_ortho *o);
+
 #ifdef __cplusplus
 }
 #endif

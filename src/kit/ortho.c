@@ -24,6 +24,13 @@ struct cs_kit_ortho {
     cs_target *target;
     cs_joint_potential pot;
     int iterations;
+    cs_newton *newton;
+    /* preservation energy: the fit T, E0, w_T, the warm start (its q̃ and equilibrium), the last
+     * evaluation's equilibrium, and scratch */
+    cs_target *fit;
+    double E0, w_target;
+    cs_linkage_snapshot *warm, *last;
+    double *q_warm, *q_last, *x, *gx, *lam, *gp, *tmp;
 };
 
 cs_kit_ortho_def cs_kit_ortho_def_default(void)
@@ -280,6 +287,12 @@ cs_kit_ortho *cs_kit_ortho_create(const cs_surface *s, const cs_kit_ortho_def *d
         st = csi_kit_rational_finish(o->r, &o->layout, &lay, work, err);
     }
     if (st == CS_OK) st = set_attraction(o, err);
+    if (st == CS_OK) {
+        cs_linkage *lk = cs_kit_rational_linkage(o->r);
+        cs_newton_def nd = csi_kit_rational_newton_def(o->r);
+        cs_model m = cs_linkage_model(lk);
+        if (!(o->newton = cs_newton_create(&m, cs_linkage_fixed(lk), &nd, err))) st = err ? err->status : CS_ERR_NOMEM;
+    }
     cs_free(tan), cs_free(work);
     if (st != CS_OK) cs_kit_ortho_destroy(&o);
     return o;
@@ -289,7 +302,10 @@ void cs_kit_ortho_destroy(cs_kit_ortho **o)
 {
     if (!o || !*o) return;
     cs_kit_rational_destroy(&(*o)->r);
-    cs_target_destroy(&(*o)->target);
+    cs_target_destroy(&(*o)->target), cs_target_destroy(&(*o)->fit);
+    cs_newton_destroy(&(*o)->newton);
+    cs_linkage_snapshot_destroy(&(*o)->warm), cs_linkage_snapshot_destroy(&(*o)->last);
+    cs_free((*o)->q_warm);
     cs_trimesh_destroy(&(*o)->mesh);
     cs_free((*o)->joints), cs_free((*o)->normals), cs_free((*o)->pts), cs_free((*o)->segs);
     cs_free(*o);
@@ -344,21 +360,148 @@ cs_status cs_kit_ortho_measure(cs_kit_ortho *o, cs_kit_ortho_eval *ev, cs_error 
     return st;
 }
 
+/* Newton from the linkage's state; the linkage is left at the solution. A solve that does not
+ * converge or ends unstable is CS_NOT_CONVERGED. */
+static cs_status equilibrium(cs_kit_ortho *o, cs_newton_report *rep, cs_error *err)
+{
+    cs_linkage *lk = cs_kit_rational_linkage(o->r);
+    int64_t n = cs_linkage_nvars(lk);
+    double *x = cs_malloc(sizeof(double) * (size_t)n);
+    if (!x) return cs_error_set(err, CS_ERR_NOMEM, "out of memory solving an orthogonal grid");
+    memcpy(x, cs_linkage_state(lk), sizeof(double) * (size_t)n);
+    memset(rep, 0, sizeof *rep);
+    cs_status st = cs_newton_solve(o->newton, x, rep, err);
+    o->iterations = rep->iterations;
+    if (st >= CS_OK) {
+        cs_status s2 = cs_linkage_set_state(lk, x, err);
+        if (s2 != CS_OK) st = s2;
+    }
+    cs_free(x);
+    if (st == CS_OK && !rep->stable)
+        st = cs_error_set(err, CS_NOT_CONVERGED, "orthogonal grid: the equilibrium is unstable");
+    else if (st > CS_OK)
+        st = cs_error_set(err, st, "orthogonal grid: the equilibrium %s after %d iterations", cs_status_name(st),
+                          rep->iterations);
+    return st;
+}
+
 cs_status cs_kit_ortho_solve(cs_kit_ortho *o, cs_newton_report *rep, cs_kit_ortho_eval *ev, cs_error *err)
 {
     CS_ASSERT(o);
     cs_newton_report local;
-    if (!rep) rep = &local;
-    cs_status st = cs_kit_rational_rest_solve(o->r, rep, err);
-    o->iterations = rep->iterations;
-    if (st >= CS_OK && ev) {
-        cs_error e2;
-        cs_status sm = cs_kit_ortho_measure(o, ev, &e2);
-        if (sm != CS_OK) {
-            if (err) *err = e2;
-            return sm;
-        }
+    cs_status st = equilibrium(o, rep ? rep : &local, err);
+    if (st == CS_OK && ev) {
+        st = cs_kit_ortho_measure(o, ev, err);
         ev->iterations = o->iterations;
     }
     return st;
 }
+
+cs_kit_ortho_preserve_def cs_kit_ortho_preserve_def_default(void)
+{
+    cs_kit_ortho_preserve_def d;
+    d.w_target = 1e4;
+    return d;
+}
+
+cs_status cs_kit_ortho_preserve_start(cs_kit_ortho *o, const cs_kit_ortho_preserve_def *def, cs_error *err)
+{
+    CS_ASSERT(o && def);
+    if (!(def->w_target >= 0) || !isfinite(def->w_target))
+        return cs_error_set(err, CS_ERR_INVALID, "orthogonal grid: preservation energy: w_target must be >= 0");
+    cs_linkage *lk = cs_kit_rational_linkage(o->r);
+    int64_t n = cs_linkage_nvars(lk), np = cs_linkage_nparams(lk), nv = cs_kit_rational_nvars(o->r);
+    int64_t nj = o->layout.njoints;
+    if (!o->q_warm) {
+        o->q_warm = cs_malloc(sizeof(double) * (size_t)(2 * nv + 3 * n + np + (n > np ? n : np)));
+        if (!o->q_warm) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        o->q_last = o->q_warm + nv, o->x = o->q_last + nv, o->gx = o->x + n, o->lam = o->gx + n;
+        o->gp = o->lam + n, o->tmp = o->gp + np;
+        cs_target_def td = cs_target_def_default();
+        td.length_scale = o->l0, td.mesh = o->mesh, td.njoints = nj;
+        if (!(o->fit = cs_target_create(&td, err))) return err ? err->status : CS_ERR_INVALID;
+        if (!(o->warm = cs_linkage_snapshot_create(lk, err)) || !(o->last = cs_linkage_snapshot_create(lk, err)))
+            return err ? err->status : CS_ERR_NOMEM;
+    }
+    o->w_target = def->w_target;
+    memcpy(o->q_warm, cs_kit_rational_q0(o->r), sizeof(double) * (size_t)nv);
+    cs_status st = cs_kit_rational_set(o->r, o->q_warm, err);
+    cs_newton_report rep;
+    if (st == CS_OK) st = equilibrium(o, &rep, err);
+    if (st != CS_OK) return st;
+    o->E0 = cs_linkage_energy(lk, cs_linkage_state(lk), NULL);
+    if (!(o->E0 > 0) || !isfinite(o->E0))
+        return cs_error_set(err, CS_ERR_INVALID, "orthogonal grid: the start equilibrium has no energy (%g J) to scale by",
+                            o->E0);
+    cs_linkage_snapshot_save(o->warm, lk);
+    cs_linkage_snapshot_save(o->last, lk);
+    memcpy(o->q_last, o->q_warm, sizeof(double) * (size_t)nv);
+    return CS_OK;
+}
+
+/* The fit T at the linkage's state (1/(2 n_j l0²)) Σ_j d(x_j, S)², its gradient into the joints'
+ * positions of gx (overwritten elsewhere: added) with weight w when gx is not NULL. */
+static cs_status fit_term(cs_kit_ortho *o, double *gx, double w, double *T, cs_error *err)
+{
+    cs_linkage *lk = cs_kit_rational_linkage(o->r);
+    int64_t nj = o->layout.njoints;
+    const double *q = cs_linkage_state(lk);
+    double *xj = o->tmp, *gj = o->lam;
+    for (int64_t j = 0; j < nj; ++j) memcpy(xj + 3 * j, q + cs_linkage_joint_var(lk, j), sizeof(double) * 3);
+    cs_status st = cs_target_eval(o->fit, xj, T, gx ? gj : NULL, NULL, err);
+    if (st == CS_OK && gx)
+        for (int64_t j = 0; j < nj; ++j)
+            for (int c = 0; c < 3; ++c) gx[cs_linkage_joint_var(lk, j) + CS_LINKAGE_P + c] += w * gj[3 * j + c];
+    return st;
+}
+
+cs_status cs_kit_ortho_preserve(cs_kit_ortho *o, const double *qt, cs_kit_ortho_preserve_eval *ev, double *grad,
+                                cs_error *err)
+{
+    CS_ASSERT(o && qt);
+    if (!o->warm) return cs_error_set(err, CS_ERR_INVALID, "orthogonal grid: preservation energy before its start");
+    cs_linkage *lk = cs_kit_rational_linkage(o->r);
+    int64_t n = cs_linkage_nvars(lk), np = cs_linkage_nparams(lk), nv = cs_kit_rational_nvars(o->r);
+    cs_kit_ortho_preserve_eval e;
+    memset(&e, 0, sizeof e);
+    cs_status st = cs_kit_rational_set(o->r, qt, err);
+    if (st != CS_OK) return st;
+    cs_linkage_snapshot_restore(o->warm, lk);
+    cs_newton_report rep;
+    st = equilibrium(o, &rep, err);
+    e.newton_iterations = rep.iterations;
+    if (st != CS_OK) return st;
+    const double *x = cs_linkage_state(lk);
+    double E = cs_linkage_energy(lk, x, NULL), T = 0;
+    if (grad) {
+        /* ∂F/∂x = ∇E / E0 (the solve's residual) + w_T ∇T; H λ = ∂F/∂x; dF/dp = ∂E/∂p / E0 − λᵀ ∂²E/∂x∂p */
+        if ((st = cs_linkage_gradient(lk, x, o->gx, err)) != CS_OK) return st;
+        for (int64_t i = 0; i < n; ++i) o->gx[i] /= o->E0;
+    }
+    if ((st = fit_term(o, grad ? o->gx : NULL, o->w_target, &T, err)) != CS_OK) return st;
+    if (grad) {
+        if ((st = cs_linkage_param_gradient(lk, x, o->gp, err)) != CS_OK) return st;
+        for (int64_t i = 0; i < np; ++i) o->gp[i] /= o->E0;
+        if ((st = cs_newton_solve_last(o->newton, o->gx, o->lam, err)) != CS_OK) return st;
+        if ((st = cs_linkage_mixed_vjp(lk, x, o->lam, o->tmp, err)) != CS_OK) return st;
+        for (int64_t i = 0; i < np; ++i) o->gp[i] -= o->tmp[i];
+        cs_kit_rational_rest_vjp(o->r, qt, o->gp, grad);
+    }
+    e.energy_term = E / o->E0, e.target_term = o->w_target * T, e.F = e.energy_term + e.target_term;
+    e.deviation = sqrt(2 * T);
+    cs_linkage_snapshot_save(o->last, lk);
+    memcpy(o->q_last, qt, sizeof(double) * (size_t)nv);
+    if (ev) *ev = e;
+    return CS_OK;
+}
+
+void cs_kit_ortho_preserve_accept(cs_kit_ortho *o)
+{
+    CS_ASSERT(o && o->warm);
+    cs_linkage *lk = cs_kit_rational_linkage(o->r);
+    cs_linkage_snapshot_restore(o->last, lk);
+    cs_linkage_snapshot_save(o->warm, lk);
+    memcpy(o->q_warm, o->q_last, sizeof(double) * (size_t)cs_kit_rational_nvars(o->r));
+}
+
+double cs_kit_ortho_preserve_energy0(const cs_kit_ortho *o) { return o->E0; }
