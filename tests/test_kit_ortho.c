@@ -125,7 +125,7 @@ static void kit_ortho_flat_patch_is_stress_free(void **state)
     assert_true(ev1.energy_rel > 1e-12);
     cs_kit_ortho_eval ev = solved(o);
     print_eval("equilibrium", &ev);
-    CS_CHECK_REL("equilibrium energy (of Y V0)", ev.energy_rel, 1e-22);
+    CS_CHECK_REL("equilibrium energy (of Y V0)", ev.energy_rel, 1e-24);
     CS_CHECK_REL("largest vertex distance to the plane (of l0)", ev.max_vertex_deviation, 1e-10);
     cs_free(q);
     cs_kit_ortho_destroy(&o);
@@ -153,14 +153,14 @@ static void kit_ortho_vault_is_stress_free(void **state)
     assert_int_equal(cs_kit_ortho_fallbacks(o), 0);
     cs_kit_ortho_eval ev = solved(o);
     print_eval("equilibrium", &ev);
-    CS_CHECK_REL("assembled energy (of Y V0)", ev.energy_rel, 1e-24);
+    CS_CHECK_REL("assembled energy (of Y V0)", ev.energy_rel, 1e-26);
     CS_CHECK_REL("largest joint distance to S (of l0)", ev.max_deviation, 1e-12);
     /* The corners stay at their rest angles. */
     double bend = 0;
     for (int64_t i = 0; i < cs_kit_rational_nelements(r); ++i)
         if (el[i].kind == CS_KIT_ANGULAR)
             bend = fmax(bend, fabs(cs_kit_rational_corner_angle(r, el[i].segment) - fabs(q0[el[i].var])));
-    CS_CHECK_REL("corner angles vs rest (rad)", bend, 1e-10);
+    CS_CHECK_REL("corner angles vs rest (rad)", bend, 1e-12);
     cs_kit_ortho_destroy(&o);
     cs_surface_destroy(&s);
 }
