@@ -9,6 +9,7 @@
 
 #include "cshell/kit.h"
 #include "cshell/kit_ortho.h"
+#include "cshell/kit_ortho_format.h"
 #include "cshell/linkage.h"
 #include "cshell/surface.h"
 #include "cshell/surface_shape.h"
@@ -336,6 +337,55 @@ static void kit_ortho_rejects_bad_input(void **state)
     cs_surface_destroy(&s);
 }
 
+/* cshell.ortho/1: the example file read with its surface (relative path), the lamella's section
+ * upright; a lying section, an unknown key, a missing surface and a bad count named in one line. */
+static void kit_ortho_file_reads_the_example(void **state)
+{
+    (void)state;
+    cs_error err;
+    cs_ortho_file *f = cs_ortho_file_load("examples/kit/ortho/dome_grid.json", &err);
+    if (!f) fail_msg("%s", err.message);
+    assert_true(cs_ortho_file_is("examples/kit/ortho/dome_grid.json"));
+    assert_false(cs_ortho_file_is("examples/surfaces/dome.json"));
+    cs_kit_ortho_def d = cs_ortho_file_def(f);
+    assert_int_equal(d.nu, 6), assert_int_equal(d.nv, 6), assert_int_equal(d.edges_per_segment, 10);
+    assert_string_equal(cs_ortho_file_name(f), "dome grid");
+    /* E t h³ / 12 about u with h = 20 mm along v */
+    CS_CHECK_REL("B_vv of the 3 x 20 mm lamella", fabs(d.props.B[2] - 1e10 * 0.003 * 8e-6 / 12) / (1e10 * 0.003 * 8e-6 / 12),
+                 1e-12);
+    cs_kit_ortho *o = make_grid(cs_ortho_file_surface(f), &d);
+    assert_int_equal(cs_linkage_njoints(cs_kit_rational_linkage(cs_kit_ortho_rational(o))), 36);
+    cs_kit_ortho_destroy(&o);
+    cs_ortho_file_destroy(&f);
+    static const char head[] = "{\"format\": \"cshell.ortho/1\", \"surface\": \"../../surfaces/dome.json\", "
+                               "\"materials\": {\"m\": {\"E\": 1e10, \"nu\": 0.3}}, \"material\": \"m\", \"section\": \"s\", ";
+    struct {
+        const char *rest, *expect;
+    } bad[] = {
+        {"\"nu\": 4, \"nv\": 4, \"sections\": {\"s\": {\"type\": \"rectangle\", \"width\": 0.02, \"height\": 0.003}}}",
+         "x.json: section: 's' is stiffer about v than about u"},
+        {"\"nu\": 4, \"nv\": 4, \"colour\": 1, \"sections\": {\"s\": {\"type\": \"rectangle\", \"width\": 0.003, "
+         "\"height\": 0.02}}}",
+         "colour"},
+        {"\"nu\": 1, \"nv\": 4, \"sections\": {\"s\": {\"type\": \"rectangle\", \"width\": 0.003, \"height\": 0.02}}}",
+         "x.json: nu:"},
+    };
+    char text[1024];
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+        snprintf(text, sizeof text, "%s%s", head, bad[i].rest);
+        assert_null(cs_ortho_file_parse(text, "examples/kit/ortho/x.json", &err));
+        printf("    %s\n", err.message);
+        assert_non_null(strstr(err.message, bad[i].expect));
+    }
+    snprintf(text, sizeof text, "%s", "{\"format\": \"cshell.ortho/1\", \"surface\": \"missing.json\", \"nu\": 3, \"nv\": 3, "
+             "\"materials\": {\"m\": {\"E\": 1e10, \"nu\": 0.3}}, \"material\": \"m\", \"section\": \"s\", "
+             "\"sections\": {\"s\": {\"type\": \"rectangle\", \"width\": 0.003, \"height\": 0.02}}}");
+    assert_null(cs_ortho_file_parse(text, "examples/kit/ortho/x.json", &err));
+    printf("    %s\n", err.message);
+    assert_int_equal(err.status, CS_ERR_IO);
+    assert_non_null(strstr(err.message, "examples/kit/ortho/missing.json"));
+}
+
 int test_kit_ortho_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -346,6 +396,7 @@ int test_kit_ortho_run(void)
         cmocka_unit_test(kit_ortho_preserve_gradient_matches_finite_differences),
         cmocka_unit_test(kit_ortho_projection_onto_parts),
         cmocka_unit_test(kit_ortho_rejects_bad_input),
+        cmocka_unit_test(kit_ortho_file_reads_the_example),
     };
     return cmocka_run_group_tests_name("kit_ortho", tests, NULL, NULL);
 }

@@ -56,7 +56,7 @@ extern "C" {
 typedef struct cs_kit_ortho_def {
     int64_t nu, nv;              /* isolines of constant u and of constant v (>= 2 each); default 5, 5 */
     int64_t edges_per_segment;   /* N edges per segment rod (>= 5); default 10 */
-    cs_rod_edge_props props;     /* the lamellas' edges (strong axis along d2: B_vv >= B_uu, B_uv = 0);
+    cs_rod_edge_props props;     /* the lamellas' edges (strong axis along d2: B_vv >= B_uu, |B_uv| <= 1e-9 B_vv);
                                     default zero: must be set */
     cs_kit_rational_def rational; /* corner stiffness and the equilibrium's Newton options; default
                                     cs_kit_rational_def_default() */

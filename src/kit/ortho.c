@@ -61,11 +61,11 @@ static cs_status check_def(const cs_kit_ortho_def *d, cs_error *err)
             return cs_error_set(err, CS_ERR_INVALID, "orthogonal grid: props: a stiffness is not finite");
     if (!(p->EA > 0 && p->B[0] > 0 && p->B[2] > 0 && p->GJ > 0))
         return cs_error_set(err, CS_ERR_INVALID, "orthogonal grid: props: EA, B_uu, B_vv and GJ must be positive");
-    if (p->B[1] != 0 || p->B[2] < p->B[0])
+    if (!(fabs(p->B[1]) <= 1e-9 * p->B[2]) || p->B[2] < p->B[0])
         return cs_error_set(err, CS_ERR_INVALID,
                             "orthogonal grid: props: the section's strong axis must be along d2, the surface normal "
-                            "(B_vv %.6g >= B_uu %.6g, B_uv 0)",
-                            p->B[2], p->B[0]);
+                            "(B_vv %.6g >= B_uu %.6g, B_uv %.3g = 0)",
+                            p->B[2], p->B[0], p->B[1]);
     if (!(d->surface_weight >= 0 && isfinite(d->surface_weight)) ||
         !(d->position_weight >= 0 && isfinite(d->position_weight)) ||
         !(d->surface_weight + d->position_weight > 0))
