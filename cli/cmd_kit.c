@@ -11,6 +11,8 @@
 
 #include "cshell/align.h"
 #include "commands.h"
+#include "kit_json.h"
+#include "kit_ortho.h"
 
 static const char cs_kit_help[] =
     "usage: cshell kit DESIGN.json... [options] -o OUTDIR\n\n"
@@ -23,7 +25,10 @@ static const char cs_kit_help[] =
     "curved design's) plus the projection energy, the assignment re-computed between iterations;\n"
     "with --stage2-iterations the parts are then optimized for F at that assignment (eq. 5.13).\n"
     "Each design is then rebuilt from its parts, assembled (its rest equilibrium, pre-stressed where\n"
-    "parts differ from the elements) and deployed as its file says, beside the curved design.\n\n"
+    "parts differ from the elements) and deployed as its file says, beside the curved design.\n"
+    "The inputs may instead be orthogonal gridshells (cshell.ortho/1: a surface, its isolines, the\n"
+    "lamellas): each grid is laid out and solved near its surface, rebuilt from the parts and solved\n"
+    "again (no stages).\n\n"
     "options:\n"
     "      --linear-parts M      parts of two lengths (corner-joint, joint-corner), default 8\n"
     "      --end-parts E         parts of one length (rods ending at a joint), default 2\n"
@@ -353,57 +358,18 @@ static cs_status optimize(kit_run *k, cs_error *err)
     return st;
 }
 
-static const char *const kind_names[] = {"linear", "end", "angular"};
-
-/* `      "file": "PATH",` with quotes and backslashes escaped. */
-static void json_file(cs_atomic_file *f, cs_error *err, const char *path)
-{
-    cs_atomic_printf(f, err, "      \"file\": \"");
-    for (const char *s = path; *s; ++s)
-        cs_atomic_printf(f, err, *s == '"' || *s == '\\' ? "\\%c" : (unsigned char)*s < 32 ? "?" : "%c", *s);
-    cs_atomic_printf(f, err, "\",\n");
-}
-
 static void write_json(const kit_run *k, cs_atomic_file *f, cs_error *err)
 {
-    const cs_kit_projection *pr = k->pr;
-    const int64_t *c = cs_kit_projection_assignment(pr);
-    const bool *m = cs_kit_projection_mirrored(pr);
-    cs_atomic_printf(f, err, "{\n  \"format\": \"cshell.kit/1\",\n");
-    cs_atomic_printf(f, err, "  \"length_scale\": %.17g,\n  \"projection_energy\": %.17g,\n",
-                     cs_kit_projection_length_scale(pr), k->P);
-    for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) {
-        int d = cs_kit_kind_size((cs_kit_kind)kind);
-        double unit = kind == CS_KIT_ANGULAR ? 180 / CS_PI : 1;
-        const double *p = cs_kit_projection_parts(pr, (cs_kit_kind)kind);
-        cs_atomic_printf(f, err, "  \"%s_parts%s\": [", kind_names[kind], kind == CS_KIT_ANGULAR ? "_deg" : "");
-        for (int i = 0; i < k->a->parts[kind]; ++i) {
-            int64_t count = 0;
-            for (int64_t j = 0; j < k->nel; ++j) count += k->el[j].kind == (cs_kit_kind)kind && c[j] == i;
-            cs_atomic_printf(f, err, "%s{\"count\": %lld, \"values\": [", i ? ", " : "", (long long)count);
-            for (int a = 0; a < d; ++a) cs_atomic_printf(f, err, "%s%.17g", a ? ", " : "", unit * p[d * i + a]);
-            cs_atomic_printf(f, err, "]}");
-        }
-        cs_atomic_printf(f, err, "],\n");
-    }
+    cs_cli_kit_json_parts(f, err, k->pr, k->P, k->el, k->nel, k->a->parts);
     cs_atomic_printf(f, err, "  \"designs\": [\n");
     for (int i = 0; i < k->a->ninputs; ++i) {
         const kit_design *d = &k->d[i];
         cs_atomic_printf(f, err, "    {\n");
-        json_file(f, err, k->a->inputs[i]);
+        cs_cli_kit_json_file(f, err, k->a->inputs[i]);
         cs_atomic_printf(f, err, "      \"rest_energy\": %.17g,\n      \"deployed_energy\": %.17g,\n"
                                  "      \"deviation\": %.17g,\n", d->rest_energy, d->energy, d->deviation);
-        cs_atomic_printf(f, err, "      \"elements\": [\n");
-        int64_t n = cs_kit_rational_nelements(d->r);
-        for (int64_t j = 0; j < n; ++j) {
-            const cs_kit_element *e = &k->el[d->el0 + j];
-            cs_atomic_printf(f, err, "        {\"kind\": \"%s\", \"rod\": %lld, \"%s\": %lld, \"part\": %lld, "
-                                     "\"mirrored\": %s}%s\n", kind_names[e->kind], (long long)e->rod,
-                             e->kind == CS_KIT_ANGULAR ? "segment" : "joint",
-                             (long long)(e->kind == CS_KIT_ANGULAR ? e->segment : e->joint), (long long)c[d->el0 + j],
-                             m[d->el0 + j] ? "true" : "false", j + 1 < n ? "," : "");
-        }
-        cs_atomic_printf(f, err, "      ]\n    }%s\n", i + 1 < k->a->ninputs ? "," : "");
+        cs_cli_kit_json_elements(f, err, k->pr, k->el, d->el0, cs_kit_rational_nelements(d->r));
+        cs_atomic_printf(f, err, "    }%s\n", i + 1 < k->a->ninputs ? "," : "");
     }
     cs_atomic_printf(f, err, "  ]\n}\n");
 }
@@ -481,7 +447,7 @@ static cs_status write_report(const kit_run *k, const char *path, cs_error *err)
     for (int i = 0; i < k->a->ninputs; ++i) {
         const kit_design *d = &k->d[i];
         cs_atomic_printf(f, err, "    {\n");
-        json_file(f, err, k->a->inputs[i]);
+        cs_cli_kit_json_file(f, err, k->a->inputs[i]);
         cs_atomic_printf(f, err, "      \"energy0\": %.17g,\n      \"length_scale\": %.17g,\n",
                          cs_kit_preserve_energy0(d->pv), cs_kit_preserve_length(d->pv));
         json_eval(f, err, "initial", &d->ev[AT_START], d->have[AT_START], true);
@@ -597,6 +563,14 @@ int cs_cmd_kit(int argc, char **argv)
     a.seed = 1, a.stiffness = 1e3, a.w_target = 1e4, a.w_projection = 1000;
     int code = parse(argc, argv, &a);
     if (code != CS_EXIT_OK) return code < 0 ? CS_EXIT_OK : code;
+    if (cs_ortho_file_is(a.inputs[0])) {
+        if (a.iterations[0] > 0 || a.iterations[1] > 0)
+            return cs_cli_usage_error("kit", "--stage1-iterations, --stage2-iterations: the stages take C-shell "
+                                             "designs, not orthogonal grids (cshell.ortho/1)");
+        cs_cli_kit_ortho_args oa = {a.ninputs, a.inputs, a.output, a.parts, a.seed, a.stiffness, a.w_target,
+                                    a.w_projection};
+        return cs_cli_kit_ortho(&oa);
+    }
     kit_run k;
     memset(&k, 0, sizeof k);
     k.a = &a;

@@ -33,8 +33,8 @@ cs_ortho_file *cs_ortho_file_parse(const char *text, const char *source, cs_erro
 void cs_ortho_file_destroy(cs_ortho_file **f);
 /* The surface (owned by f). */
 const cs_surface *cs_ortho_file_surface(const cs_ortho_file *f);
-/* The grid's definition: cs_kit_ortho_def_default() with the file's isolines, edges per segment,
- * edge properties and corner stiffness. */
+/* The grid's definition: cs_kit_ortho_def_default() with the file's isolines, edges per segment
+ * and edge properties. */
 cs_kit_ortho_def cs_ortho_file_def(const cs_ortho_file *f);
 /* The file's "name", or NULL. */
 const char *cs_ortho_file_name(const cs_ortho_file *f);

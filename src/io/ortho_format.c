@@ -82,7 +82,7 @@ static cs_status read_surface_file(csi_json_reader *r, const json_t *root, cs_su
 static cs_ortho_file *read_ortho(csi_json_reader *r, const json_t *root)
 {
     static const char *const keys[] = {"format", "name", "description", "surface", "nu", "nv", "edges_per_segment",
-                                       "corner_stiffness", "materials", "sections", "material", "section", NULL};
+                                       "materials", "sections", "material", "section", NULL};
     const char *format = NULL, *text = NULL;
     cs_status st = csi_json_check_object(r, root, NULL);
     if (st == CS_OK) st = csi_json_string(r, root, "format", true, &format);
@@ -101,12 +101,6 @@ static cs_ortho_file *read_ortho(csi_json_reader *r, const json_t *root)
     if (st == CS_OK) st = csi_json_integer(r, root, "nu", true, 2, 4096, &f->def.nu);
     if (st == CS_OK) st = csi_json_integer(r, root, "nv", true, 2, 4096, &f->def.nv);
     if (st == CS_OK) st = csi_json_integer(r, root, "edges_per_segment", false, 5, 1000, &f->def.edges_per_segment);
-    if (st == CS_OK && json_object_get(root, "corner_stiffness")) {
-        st = csi_json_number(r, root, "corner_stiffness", true, &f->def.rational.corner_stiffness);
-        if (st == CS_OK && !(f->def.rational.corner_stiffness >= 1))
-            st = csi_json_fail_key(r, "corner_stiffness", CS_ERR_INVALID, "must be >= 1, got %.17g",
-                                   f->def.rational.corner_stiffness);
-    }
     if (st == CS_OK) st = read_lamella(r, root, &f->def.props);
     if (st == CS_OK) st = read_surface_file(r, root, &f->surface);
     if (st != CS_OK) cs_ortho_file_destroy(&f);

@@ -1,0 +1,194 @@
+/* `cshell kit` on orthogonal gridshells (thesis §5.6 "Orthogonal Grids"; docs/kit.md): each
+ * cshell.ortho/1 input laid out on its surface and solved (F = 1 plus its fit), the elements of all
+ * of them projected together onto linear, end and angular parts, each grid rebuilt from its parts
+ * and solved again near its surface; kit.json and designK.png coloured by the distance to S. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "commands.h"
+#include "kit_json.h"
+#include "kit_ortho.h"
+
+/* One grid of the kit. */
+typedef struct ortho_design {
+    cs_ortho_file *file;
+    cs_kit_ortho *grid;
+    int64_t var0, el0;                 /* its first entry of the joint q̃ and of the joint elements */
+    cs_kit_ortho_preserve_eval ev[2]; /* F at its own q̃ and from the kit */
+    cs_kit_ortho_eval eq;             /* the equilibrium from the kit */
+} ortho_design;
+
+typedef struct ortho_run {
+    const cs_cli_kit_ortho_args *a;
+    ortho_design *d;
+    cs_kit_element *el;
+    double *qt, *qk, P;
+    int64_t nv, nel;
+    cs_kit_projection *pr;
+} ortho_run;
+
+/* Load, lay out and solve every grid; the concatenated q̃ and elements. */
+static cs_status load_grids(ortho_run *k, cs_error *err)
+{
+    const cs_cli_kit_ortho_args *a = k->a;
+    for (int i = 0; i < a->ninputs; ++i) {
+        ortho_design *d = &k->d[i];
+        if (!(d->file = cs_ortho_file_load(a->inputs[i], err))) return err->status;
+        cs_kit_ortho_def def = cs_ortho_file_def(d->file);
+        def.rational.corner_stiffness = a->stiffness;
+        if (!(d->grid = cs_kit_ortho_create(cs_ortho_file_surface(d->file), &def, err)))
+            return cs_error_set(err, err->status, "%s: %s", a->inputs[i], err->message);
+        cs_kit_ortho_preserve_def pd = cs_kit_ortho_preserve_def_default();
+        pd.w_target = a->w_target;
+        cs_status st = cs_kit_ortho_preserve_start(d->grid, &pd, err);
+        if (st == CS_OK) st = cs_kit_ortho_preserve(d->grid, cs_kit_rational_q0(cs_kit_ortho_rational(d->grid)), &d->ev[0],
+                                                    NULL, err);
+        if (st != CS_OK) return cs_error_set(err, st, "%s: %s", a->inputs[i], err->message);
+        cs_kit_rational *r = cs_kit_ortho_rational(d->grid);
+        d->var0 = k->nv, d->el0 = k->nel;
+        k->nv += cs_kit_rational_nvars(r), k->nel += cs_kit_rational_nelements(r);
+    }
+    k->qt = cs_malloc(sizeof(double) * 2 * (size_t)k->nv);
+    k->el = cs_malloc(sizeof *k->el * (size_t)k->nel);
+    if (!k->qt || !k->el) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    k->qk = k->qt + k->nv;
+    for (int i = 0; i < a->ninputs; ++i) {
+        const ortho_design *d = &k->d[i];
+        cs_kit_rational *r = cs_kit_ortho_rational(d->grid);
+        memcpy(k->qt + d->var0, cs_kit_rational_q0(r), sizeof(double) * (size_t)cs_kit_rational_nvars(r));
+        const cs_kit_element *el = cs_kit_rational_elements(r);
+        for (int64_t j = 0; j < cs_kit_rational_nelements(r); ++j)
+            k->el[d->el0 + j] = el[j], k->el[d->el0 + j].var += d->var0;
+    }
+    return CS_OK;
+}
+
+static void write_json(const ortho_run *k, cs_atomic_file *f, cs_error *err)
+{
+    cs_cli_kit_json_parts(f, err, k->pr, k->P, k->el, k->nel, k->a->parts);
+    cs_atomic_printf(f, err, "  \"designs\": [\n");
+    for (int i = 0; i < k->a->ninputs; ++i) {
+        const ortho_design *d = &k->d[i];
+        cs_atomic_printf(f, err, "    {\n");
+        cs_cli_kit_json_file(f, err, k->a->inputs[i]);
+        cs_atomic_printf(f, err, "      \"structure\": \"orthogonal\",\n      \"F_start\": %.17g,\n      \"F\": %.17g,\n"
+                                 "      \"energy_term\": %.17g,\n      \"target_term\": %.17g,\n"
+                                 "      \"energy\": %.17g,\n      \"deviation\": %.17g,\n",
+                         d->ev[0].F, d->ev[1].F, d->ev[1].energy_term, d->ev[1].target_term, d->eq.energy,
+                         d->ev[1].deviation);
+        cs_cli_kit_json_elements(f, err, k->pr, k->el, d->el0, cs_kit_rational_nelements(cs_kit_ortho_rational(d->grid)));
+        cs_atomic_printf(f, err, "    }%s\n", i + 1 < k->a->ninputs ? "," : "");
+    }
+    cs_atomic_printf(f, err, "  ]\n}\n");
+}
+
+/* Distance to S (mm) of every rod vertex of grid d at its equilibrium, the joint edges' ends past
+ * a boundary joint taking their neighbour's. */
+static cs_status distances(const ortho_design *d, double *vals, cs_error *err)
+{
+    cs_linkage *lk = cs_kit_rational_linkage(cs_kit_ortho_rational(d->grid));
+    cs_trimesh *m = cs_surface_mesh(cs_ortho_file_surface(d->file), 256, 256, err);
+    if (!m) return err->status;
+    int64_t N = cs_ortho_file_def(d->file).edges_per_segment, k = 0;
+    cs_status st = cs_linkage_von_mises_count(lk) == cs_linkage_nsegments(lk) * (N + 1)
+                       ? CS_OK
+                       : cs_error_set(err, CS_ERR_NUMERIC, "kit: the picture's values are not one per rod vertex");
+    for (int64_t s = 0; s < cs_linkage_nsegments(lk) && st == CS_OK; ++s) {
+        const double *x = cs_linkage_segment_state(lk, s);
+        for (int64_t v = 0; v <= N && st == CS_OK; ++v) {
+            cs_trimesh_hit hit;
+            st = cs_trimesh_closest(m, x + 3 * (v == 0 ? 1 : v == N ? N - 1 : v), &hit, err);
+            vals[k++] = 1e3 * sqrt(hit.sqdist);
+        }
+    }
+    cs_trimesh_destroy(&m);
+    return st;
+}
+
+static cs_status write_outputs(const ortho_run *k, cs_error *err)
+{
+    int nd = k->a->ninputs;
+    char names_buf[64][32];
+    const char *names[66];
+    names[0] = "kit.json";
+    for (int i = 0; i < nd; ++i) snprintf(names_buf[i], sizeof names_buf[i], "design%d.png", i + 1), names[i + 1] = names_buf[i];
+    names[nd + 1] = NULL;
+    cs_atomic_dir *out = cs_atomic_dir_open(k->a->output, names, err);
+    if (!out) return err->status;
+    cs_atomic_file *f = cs_atomic_open(cs_atomic_dir_file(out, 0), err);
+    cs_status st = f ? CS_OK : err->status;
+    if (f) {
+        write_json(k, f, err);
+        st = cs_atomic_commit(&f, err);
+    }
+    for (int i = 0; i < nd && st == CS_OK; ++i) {
+        cs_linkage *lk = cs_kit_rational_linkage(cs_kit_ortho_rational(k->d[i].grid));
+        double *vals = cs_malloc(sizeof(double) * (size_t)cs_linkage_von_mises_count(lk));
+        if (!vals) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        if (st == CS_OK) st = distances(&k->d[i], vals, err);
+        char sub[200];
+        snprintf(sub, sizeof sub, "%s from its parts: F %.4g, joints %.3g %% of the diagonal from the surface (rms)",
+                 k->a->inputs[i], k->d[i].ev[1].F, 100 * k->d[i].ev[1].deviation);
+        cs_linkage_picture_def pd = cs_linkage_picture_def_default();
+        pd.title = "kit of parts: orthogonal grid", pd.subtitle = sub, pd.scalar_label = "distance to the surface (mm)";
+        pd.scalar_unit = 1, pd.scalar_min = 0, pd.scalar_floor = 1;
+        if (st == CS_OK) st = cs_linkage_picture_png(cs_atomic_dir_file(out, i + 1), lk, vals, &pd, err);
+        cs_free(vals);
+    }
+    if (st == CS_OK) st = cs_atomic_dir_commit(&out, err);
+    else cs_atomic_dir_abort(&out);
+    return st;
+}
+
+static int run(ortho_run *k)
+{
+    const cs_cli_kit_ortho_args *a = k->a;
+    cs_error err;
+    cs_error_clear(&err);
+    cs_status st = load_grids(k, &err);
+    cs_kit_projection_def pd = cs_kit_projection_def_default();
+    for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) pd.nparts[kind] = a->parts[kind];
+    pd.seed = (uint64_t)a->seed, pd.weight = a->w_projection;
+    if (st == CS_OK) st = (k->pr = cs_kit_projection_create(k->nv, k->nel, k->el, &pd, &err)) ? CS_OK : err.status;
+    if (st == CS_OK) st = cs_kit_projection_solve(k->pr, k->qt, &k->P, &err);
+    if (st == CS_NOT_CONVERGED) fprintf(stderr, "cshell: kit: warning: %s\n", err.message), st = CS_OK;
+    if (st == CS_OK) cs_kit_projection_apply(k->pr, k->qt, k->qk);
+    for (int i = 0; i < a->ninputs && st == CS_OK; ++i) {
+        ortho_design *d = &k->d[i];
+        st = cs_kit_ortho_preserve(d->grid, k->qk + d->var0, &d->ev[1], NULL, &err);
+        if (st == CS_OK) st = cs_kit_ortho_measure(d->grid, &d->eq, &err);
+        if (st != CS_OK) {
+            st = cs_error_set(&err, st, "%s: from its parts: %s", a->inputs[i], err.message);
+            break;
+        }
+        fprintf(stderr, "kit: %s: orthogonal grid, %lld elements, %lld corners at the mid-parameter point; F %.4g "
+                "-> %.4g from the parts (energy term %.4g, fit %.4g), joints %.3g %% of the diagonal from the surface "
+                "(rms)\n", a->inputs[i], (long long)cs_kit_rational_nelements(cs_kit_ortho_rational(d->grid)),
+                (long long)cs_kit_ortho_fallbacks(d->grid), d->ev[0].F, d->ev[1].F, d->ev[1].energy_term,
+                d->ev[1].target_term, 100 * d->ev[1].deviation);
+    }
+    if (st == CS_OK) st = write_outputs(k, &err);
+    if (st != CS_OK) {
+        cs_cli_error("%s", err.message);
+        return st == CS_NOT_CONVERGED ? CS_EXIT_NOT_CONVERGED : cs_cli_exit_code(st);
+    }
+    fprintf(stderr, "kit: %lld elements of %d orthogonal grid%s onto %d linear, %d end and %d angular parts: "
+            "projection energy %.4g (length scale %.4g m) -> %s\n", (long long)k->nel, a->ninputs,
+            a->ninputs > 1 ? "s" : "", a->parts[CS_KIT_LINEAR], a->parts[CS_KIT_END], a->parts[CS_KIT_ANGULAR], k->P,
+            cs_kit_projection_length_scale(k->pr), a->output);
+    return CS_EXIT_OK;
+}
+
+int cs_cli_kit_ortho(const cs_cli_kit_ortho_args *a)
+{
+    ortho_run k;
+    memset(&k, 0, sizeof k);
+    k.a = a;
+    k.d = cs_calloc((size_t)a->ninputs, sizeof *k.d);
+    int code = k.d ? run(&k) : CS_EXIT_INTERNAL;
+    for (int i = 0; k.d && i < a->ninputs; ++i) cs_kit_ortho_destroy(&k.d[i].grid), cs_ortho_file_destroy(&k.d[i].file);
+    cs_kit_projection_destroy(&k.pr);
+    cs_free(k.d), cs_free(k.qt), cs_free(k.el);
+    return code;
+}
