@@ -11,7 +11,7 @@
 
 #include "cshell/align.h"
 #include "commands.h"
-#include "kit_json.h"
+#include "kit_common.h"
 #include "kit_ortho.h"
 
 static const char cs_kit_help[] =
@@ -63,7 +63,7 @@ static const cs_cli_option cs_kit_options[] = {
     [K_HELP] = {"help", 'h', false},           {NULL, 0, false},
 };
 
-enum { KIT_MAX_DESIGNS = 32 };
+enum { KIT_MAX_DESIGNS = CS_CLI_KIT_MAX_DESIGNS };
 
 typedef struct kit_args {
     const char *inputs[KIT_MAX_DESIGNS];
@@ -171,15 +171,10 @@ static cs_status load_designs(kit_run *k, cs_error *err)
     k->qk = cs_malloc(sizeof(double) * (size_t)(k->nv + 1));
     k->el = cs_malloc(sizeof *k->el * (size_t)(k->nel + 1));
     if (!k->qt || !k->qk || !k->el) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    for (int i = 0; i < k->a->ninputs; ++i) {
-        kit_design *d = &k->d[i];
-        memcpy(k->qt + d->var0, cs_kit_rational_q0(d->r), sizeof(double) * (size_t)cs_kit_rational_nvars(d->r));
-        const cs_kit_element *e = cs_kit_rational_elements(d->r);
-        for (int64_t j = 0; j < cs_kit_rational_nelements(d->r); ++j) {
-            k->el[d->el0 + j] = e[j];
-            k->el[d->el0 + j].var += d->var0;
-        }
-    }
+    cs_kit_rational *r[KIT_MAX_DESIGNS];
+    int64_t var0[KIT_MAX_DESIGNS], el0[KIT_MAX_DESIGNS];
+    for (int i = 0; i < k->a->ninputs; ++i) r[i] = k->d[i].r, var0[i] = k->d[i].var0, el0[i] = k->d[i].el0;
+    cs_cli_kit_concat(k->a->ninputs, r, var0, el0, k->qt, k->el);
     return CS_OK;
 }
 
@@ -358,20 +353,21 @@ static cs_status optimize(kit_run *k, cs_error *err)
     return st;
 }
 
-static void write_json(const kit_run *k, cs_atomic_file *f, cs_error *err)
+/* A design's energies and deviation in kit.json. */
+static void json_fields(void *ctx, int i, cs_atomic_file *f, cs_error *err)
 {
-    cs_cli_kit_json_parts(f, err, k->pr, k->P, k->el, k->nel, k->a->parts);
-    cs_atomic_printf(f, err, "  \"designs\": [\n");
-    for (int i = 0; i < k->a->ninputs; ++i) {
-        const kit_design *d = &k->d[i];
-        cs_atomic_printf(f, err, "    {\n");
-        cs_cli_kit_json_file(f, err, k->a->inputs[i]);
-        cs_atomic_printf(f, err, "      \"rest_energy\": %.17g,\n      \"deployed_energy\": %.17g,\n"
-                                 "      \"deviation\": %.17g,\n", d->rest_energy, d->energy, d->deviation);
-        cs_cli_kit_json_elements(f, err, k->pr, k->el, d->el0, cs_kit_rational_nelements(d->r));
-        cs_atomic_printf(f, err, "    }%s\n", i + 1 < k->a->ninputs ? "," : "");
-    }
-    cs_atomic_printf(f, err, "  ]\n}\n");
+    const kit_design *d = &((const kit_run *)ctx)->d[i];
+    cs_atomic_printf(f, err, "      \"rest_energy\": %.17g,\n      \"deployed_energy\": %.17g,\n"
+                             "      \"deviation\": %.17g,\n", d->rest_energy, d->energy, d->deviation);
+}
+
+static void write_json(const void *ctx, cs_atomic_file *f, cs_error *err)
+{
+    const kit_run *k = ctx;
+    int64_t el0[KIT_MAX_DESIGNS], n[KIT_MAX_DESIGNS];
+    for (int i = 0; i < k->a->ninputs; ++i) el0[i] = k->d[i].el0, n[i] = cs_kit_rational_nelements(k->d[i].r);
+    cs_cli_kit_json(f, err, k->pr, k->P, k->el, k->nel, k->a->parts, k->a->ninputs, k->a->inputs, el0, n, json_fields,
+                    (void *)k);
 }
 
 /* Linear part index + 1 (end parts after them) on every rod vertex of design i's linkage: a
@@ -477,20 +473,11 @@ static cs_status write_history(const kit_run *k, const char *path, cs_error *err
 static cs_status write_outputs(kit_run *k, cs_error *err)
 {
     int nd = k->a->ninputs;
-    char names_buf[KIT_MAX_DESIGNS][32];
-    const char *names[KIT_MAX_DESIGNS + 4];
-    names[0] = "kit.json";
-    for (int i = 0; i < nd; ++i) snprintf(names_buf[i], sizeof names_buf[i], "design%d.png", i + 1), names[i + 1] = names_buf[i];
-    names[nd + 1] = k->optimize ? "report.json" : NULL, names[nd + 2] = k->optimize ? "history.csv" : NULL;
-    names[nd + 3] = NULL;
-    cs_atomic_dir *out = cs_atomic_dir_open(k->a->output, names, err);
+    cs_cli_kit_names names;
+    cs_atomic_dir *out = cs_cli_kit_outputs(k->a->output, nd, k->optimize ? "report.json" : NULL,
+                                            k->optimize ? "history.csv" : NULL, &names, write_json, k, err);
     if (!out) return err->status;
-    cs_atomic_file *f = cs_atomic_open(cs_atomic_dir_file(out, 0), err);
-    cs_status st = f ? CS_OK : err->status;
-    if (f) {
-        write_json(k, f, err);
-        st = cs_atomic_commit(&f, err);
-    }
+    cs_status st = CS_OK;
     for (int i = 0; i < nd && st == CS_OK; ++i) {
         cs_linkage *lk = cs_kit_rational_linkage(k->d[i].r);
         double *vals = cs_malloc(sizeof(double) * (size_t)cs_linkage_von_mises_count(lk));

@@ -7,7 +7,7 @@
 #include <string.h>
 
 #include "commands.h"
-#include "kit_json.h"
+#include "kit_common.h"
 #include "kit_ortho.h"
 
 /* One grid of the kit. */
@@ -28,6 +28,14 @@ typedef struct ortho_run {
     cs_kit_projection *pr;
 } ortho_run;
 
+/* err's message as "<file>: <what><message>" with status st. */
+static cs_status prefixed(cs_error *err, cs_status st, const char *file, const char *what)
+{
+    char msg[sizeof err->message];
+    snprintf(msg, sizeof msg, "%s", err->message);
+    return cs_error_set(err, st, "%s: %s%s", file, what, msg);
+}
+
 /* Load, lay out and solve every grid; the concatenated q̃ and elements. */
 static cs_status load_grids(ortho_run *k, cs_error *err)
 {
@@ -38,13 +46,13 @@ static cs_status load_grids(ortho_run *k, cs_error *err)
         cs_kit_ortho_def def = cs_ortho_file_def(d->file);
         def.rational.corner_stiffness = a->stiffness;
         if (!(d->grid = cs_kit_ortho_create(cs_ortho_file_surface(d->file), &def, err)))
-            return cs_error_set(err, err->status, "%s: %s", a->inputs[i], err->message);
+            return prefixed(err, err->status, a->inputs[i], "");
         cs_kit_ortho_preserve_def pd = cs_kit_ortho_preserve_def_default();
         pd.w_target = a->w_target;
         cs_status st = cs_kit_ortho_preserve_start(d->grid, &pd, err);
         if (st == CS_OK) st = cs_kit_ortho_preserve(d->grid, cs_kit_rational_q0(cs_kit_ortho_rational(d->grid)), &d->ev[0],
                                                     NULL, err);
-        if (st != CS_OK) return cs_error_set(err, st, "%s: %s", a->inputs[i], err->message);
+        if (st != CS_OK) return prefixed(err, st, a->inputs[i], "");
         cs_kit_rational *r = cs_kit_ortho_rational(d->grid);
         d->var0 = k->nv, d->el0 = k->nel;
         k->nv += cs_kit_rational_nvars(r), k->nel += cs_kit_rational_nelements(r);
@@ -53,34 +61,32 @@ static cs_status load_grids(ortho_run *k, cs_error *err)
     k->el = cs_malloc(sizeof *k->el * (size_t)k->nel);
     if (!k->qt || !k->el) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     k->qk = k->qt + k->nv;
-    for (int i = 0; i < a->ninputs; ++i) {
-        const ortho_design *d = &k->d[i];
-        cs_kit_rational *r = cs_kit_ortho_rational(d->grid);
-        memcpy(k->qt + d->var0, cs_kit_rational_q0(r), sizeof(double) * (size_t)cs_kit_rational_nvars(r));
-        const cs_kit_element *el = cs_kit_rational_elements(r);
-        for (int64_t j = 0; j < cs_kit_rational_nelements(r); ++j)
-            k->el[d->el0 + j] = el[j], k->el[d->el0 + j].var += d->var0;
-    }
+    cs_kit_rational *r[CS_CLI_KIT_MAX_DESIGNS];
+    int64_t var0[CS_CLI_KIT_MAX_DESIGNS], el0[CS_CLI_KIT_MAX_DESIGNS];
+    for (int i = 0; i < a->ninputs; ++i)
+        r[i] = cs_kit_ortho_rational(k->d[i].grid), var0[i] = k->d[i].var0, el0[i] = k->d[i].el0;
+    cs_cli_kit_concat(a->ninputs, r, var0, el0, k->qt, k->el);
     return CS_OK;
 }
 
-static void write_json(const ortho_run *k, cs_atomic_file *f, cs_error *err)
+/* A grid's preservation energy, its terms and deviation in kit.json. */
+static void json_fields(void *ctx, int i, cs_atomic_file *f, cs_error *err)
 {
-    cs_cli_kit_json_parts(f, err, k->pr, k->P, k->el, k->nel, k->a->parts);
-    cs_atomic_printf(f, err, "  \"designs\": [\n");
-    for (int i = 0; i < k->a->ninputs; ++i) {
-        const ortho_design *d = &k->d[i];
-        cs_atomic_printf(f, err, "    {\n");
-        cs_cli_kit_json_file(f, err, k->a->inputs[i]);
-        cs_atomic_printf(f, err, "      \"structure\": \"orthogonal\",\n      \"F_start\": %.17g,\n      \"F\": %.17g,\n"
-                                 "      \"energy_term\": %.17g,\n      \"target_term\": %.17g,\n"
-                                 "      \"energy\": %.17g,\n      \"deviation\": %.17g,\n",
-                         d->ev[0].F, d->ev[1].F, d->ev[1].energy_term, d->ev[1].target_term, d->eq.energy,
-                         d->ev[1].deviation);
-        cs_cli_kit_json_elements(f, err, k->pr, k->el, d->el0, cs_kit_rational_nelements(cs_kit_ortho_rational(d->grid)));
-        cs_atomic_printf(f, err, "    }%s\n", i + 1 < k->a->ninputs ? "," : "");
-    }
-    cs_atomic_printf(f, err, "  ]\n}\n");
+    const ortho_design *d = &((const ortho_run *)ctx)->d[i];
+    cs_atomic_printf(f, err, "      \"structure\": \"orthogonal\",\n      \"F_start\": %.17g,\n      \"F\": %.17g,\n"
+                             "      \"energy_term\": %.17g,\n      \"target_term\": %.17g,\n"
+                             "      \"energy\": %.17g,\n      \"deviation\": %.17g,\n",
+                     d->ev[0].F, d->ev[1].F, d->ev[1].energy_term, d->ev[1].target_term, d->eq.energy, d->ev[1].deviation);
+}
+
+static void write_json(const void *ctx, cs_atomic_file *f, cs_error *err)
+{
+    const ortho_run *k = ctx;
+    int64_t el0[CS_CLI_KIT_MAX_DESIGNS], n[CS_CLI_KIT_MAX_DESIGNS];
+    for (int i = 0; i < k->a->ninputs; ++i)
+        el0[i] = k->d[i].el0, n[i] = cs_kit_rational_nelements(cs_kit_ortho_rational(k->d[i].grid));
+    cs_cli_kit_json(f, err, k->pr, k->P, k->el, k->nel, k->a->parts, k->a->ninputs, k->a->inputs, el0, n, json_fields,
+                    (void *)k);
 }
 
 /* Distance to S (mm) of every rod vertex of grid d at its equilibrium, the joint edges' ends past
@@ -109,19 +115,10 @@ static cs_status distances(const ortho_design *d, double *vals, cs_error *err)
 static cs_status write_outputs(const ortho_run *k, cs_error *err)
 {
     int nd = k->a->ninputs;
-    char names_buf[64][32];
-    const char *names[66];
-    names[0] = "kit.json";
-    for (int i = 0; i < nd; ++i) snprintf(names_buf[i], sizeof names_buf[i], "design%d.png", i + 1), names[i + 1] = names_buf[i];
-    names[nd + 1] = NULL;
-    cs_atomic_dir *out = cs_atomic_dir_open(k->a->output, names, err);
+    cs_cli_kit_names names;
+    cs_atomic_dir *out = cs_cli_kit_outputs(k->a->output, nd, NULL, NULL, &names, write_json, k, err);
     if (!out) return err->status;
-    cs_atomic_file *f = cs_atomic_open(cs_atomic_dir_file(out, 0), err);
-    cs_status st = f ? CS_OK : err->status;
-    if (f) {
-        write_json(k, f, err);
-        st = cs_atomic_commit(&f, err);
-    }
+    cs_status st = CS_OK;
     for (int i = 0; i < nd && st == CS_OK; ++i) {
         cs_linkage *lk = cs_kit_rational_linkage(cs_kit_ortho_rational(k->d[i].grid));
         double *vals = cs_malloc(sizeof(double) * (size_t)cs_linkage_von_mises_count(lk));
@@ -159,7 +156,7 @@ static int run(ortho_run *k)
         st = cs_kit_ortho_preserve(d->grid, k->qk + d->var0, &d->ev[1], NULL, &err);
         if (st == CS_OK) st = cs_kit_ortho_measure(d->grid, &d->eq, &err);
         if (st != CS_OK) {
-            st = cs_error_set(&err, st, "%s: from its parts: %s", a->inputs[i], err.message);
+            st = prefixed(&err, st, a->inputs[i], "from its parts: ");
             break;
         }
         fprintf(stderr, "kit: %s: orthogonal grid, %lld elements, %lld corners at the mid-parameter point; F %.4g "

@@ -15,6 +15,7 @@
 #include "cshell/kit.h"
 #include "cshell/linkage.h"
 #include "cshell/linkage_format.h"
+#include "kit_check.h"
 
 #define EXD "examples/designs/"
 
@@ -239,24 +240,11 @@ static void kit_rational_rest_vjp_matches_finite_differences(void **state)
     design_fixture f;
     load_design(&f, EXD "curved_lattice.json");
     cs_kit_rational *r = rationalize(&f, 1e3);
-    cs_linkage *lk = cs_kit_rational_linkage(r);
-    int64_t nv = cs_kit_rational_nvars(r), np = cs_linkage_nparams(lk);
-    double *w = cs_malloc(sizeof(double) * (size_t)np), *g = cs_malloc(sizeof(double) * (size_t)nv);
-    double *dq = cs_malloc(sizeof(double) * (size_t)nv), *qp = cs_malloc(sizeof(double) * (size_t)nv),
-           *qm = cs_malloc(sizeof(double) * (size_t)nv);
-    double *pp = cs_malloc(sizeof(double) * (size_t)np), *pm = cs_malloc(sizeof(double) * (size_t)np);
-    cs_test_rng rng = {3};
-    for (int64_t i = 0; i < np; ++i) w[i] = cs_test_uniform(&rng, -1, 1);
-    for (int64_t i = 0; i < nv; ++i) dq[i] = cs_test_uniform(&rng, -1, 1);
+    CS_CHECK_REL("rest map VJP vs central differences", cs_test_kit_rest_vjp_error(r, 3), 1e-9);
+    int64_t nv = cs_kit_rational_nvars(r), np = cs_linkage_nparams(cs_kit_rational_linkage(r));
+    double *qp = cs_malloc(sizeof(double) * (size_t)nv), *pp = cs_malloc(sizeof(double) * (size_t)np);
     const double *q0 = cs_kit_rational_q0(r);
-    cs_kit_rational_rest_vjp(r, q0, w, g);
-    double h = 1e-6, an = 0, fd = 0;
-    for (int64_t i = 0; i < nv; ++i) qp[i] = q0[i] + h * dq[i], qm[i] = q0[i] - h * dq[i], an += g[i] * dq[i];
     cs_error err;
-    assert_int_equal(cs_kit_rational_rest_params(r, qp, pp, &err), CS_OK);
-    assert_int_equal(cs_kit_rational_rest_params(r, qm, pm, &err), CS_OK);
-    for (int64_t i = 0; i < np; ++i) fd += w[i] * (pp[i] - pm[i]) / (2 * h);
-    CS_CHECK_REL("rest map VJP vs central differences", fabs(an - fd) / fabs(fd), 1e-9);
     /* A piece shorter than half its joint edge, an angle of pi, a NaN. */
     memcpy(qp, q0, sizeof(double) * (size_t)nv);
     qp[0] = 1e-6;
@@ -271,7 +259,7 @@ static void kit_rational_rest_vjp_matches_finite_differences(void **state)
     def.corner_stiffness = 0.5;
     assert_null(cs_kit_rational_create(cs_linkage_file_def(f.lf), &def, &err));
     assert_int_equal(err.status, CS_ERR_INVALID);
-    cs_free(w), cs_free(g), cs_free(dq), cs_free(qp), cs_free(qm), cs_free(pp), cs_free(pm);
+    cs_free(qp), cs_free(pp);
     cs_kit_rational_destroy(&r);
     free_design(&f);
 }

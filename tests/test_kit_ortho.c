@@ -13,6 +13,7 @@
 #include "cshell/linkage.h"
 #include "cshell/surface.h"
 #include "cshell/surface_shape.h"
+#include "kit_check.h"
 
 /* A lamella of height h along d2 (the surface normal) and thickness t along d1, E = 10 GPa, ν = 0.3. */
 static cs_rod_edge_props lamella(double h, double t)
@@ -202,23 +203,8 @@ static void kit_ortho_rest_vjp_matches_finite_differences(void **state)
     cs_surface *s = shape(CS_SURFACE_SADDLE, 0.2);
     cs_kit_ortho_def d = grid_def(4, 5);
     cs_kit_ortho *o = make_grid(s, &d);
-    cs_kit_rational *r = cs_kit_ortho_rational(o);
-    int64_t nv = cs_kit_rational_nvars(r), np = cs_linkage_nparams(cs_kit_rational_linkage(r));
-    double *w = cs_malloc(sizeof(double) * (size_t)(np * 3 + nv * 4));
-    double *pp = w + np, *pm = pp + np, *g = pm + np, *dq = g + nv, *qp = dq + nv, *qm = qp + nv;
-    cs_test_rng rng = {5};
-    for (int64_t i = 0; i < np; ++i) w[i] = cs_test_uniform(&rng, -1, 1);
-    for (int64_t i = 0; i < nv; ++i) dq[i] = cs_test_uniform(&rng, -1, 1);
-    const double *q0 = cs_kit_rational_q0(r);
-    cs_kit_rational_rest_vjp(r, q0, w, g);
-    double h = 1e-6, an = 0, fd = 0;
-    for (int64_t i = 0; i < nv; ++i) qp[i] = q0[i] + h * dq[i], qm[i] = q0[i] - h * dq[i], an += g[i] * dq[i];
-    cs_error err;
-    assert_int_equal(cs_kit_rational_rest_params(r, qp, pp, &err), CS_OK);
-    assert_int_equal(cs_kit_rational_rest_params(r, qm, pm, &err), CS_OK);
-    for (int64_t i = 0; i < np; ++i) fd += w[i] * (pp[i] - pm[i]) / (2 * h);
-    CS_CHECK_REL("rest map VJP (corner about d1) vs central differences", fabs(an - fd) / fabs(fd), 1e-9);
-    cs_free(w);
+    CS_CHECK_REL("rest map VJP (corner about d1) vs central differences",
+                 cs_test_kit_rest_vjp_error(cs_kit_ortho_rational(o), 5), 1e-9);
     cs_kit_ortho_destroy(&o);
     cs_surface_destroy(&s);
 }

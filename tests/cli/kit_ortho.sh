@@ -25,6 +25,8 @@ for x in d["designs"]:
     assert abs(x["target_term"] - 1e4 * 0.5 * x["deviation"] ** 2) < 1e-9 * x["target_term"]
     assert 0 < x["deviation"] < 0.01 and x["energy"] > 0' "$TMP/kito/kit.json"
 if [ "$rc" = 0 ]; then ok "kit (orthogonal): fields of kit.json"; else bad "kit (orthogonal): fields of kit.json"; fi
+check "kit (orthogonal): replaces its output directory" 0 "$TOOL" kit "$EXO/dome_grid.json" "$EXO/saddle_grid.json" \
+    --linear-parts 4 --end-parts 2 --angular-parts 3 -o "$TMP/kito"
 check_error "kit (orthogonal): no stages" 2 "the stages take C-shell designs" "$TOOL" kit "$EXO/dome_grid.json" \
     --stage1-iterations 3 -o "$TMP/kito2"
 sed -e 's/"height": 0.02/"height": 0.0005/' -e "s|../../surfaces/dome.json|$(pwd)/examples/surfaces/dome.json|" \

@@ -1,0 +1,42 @@
+/* What the kits of C-shell designs (cmd_kit.c) and of orthogonal grids (kit_ortho.c) share: the
+ * concatenated element parameters of several rationalizations and kit.json (cshell.kit/1,
+ * docs/formats.md). */
+#ifndef CS_CLI_KIT_COMMON_H
+#define CS_CLI_KIT_COMMON_H
+
+#include "cshell/cshell.h"
+
+/* `      "file": "PATH",` with quotes and backslashes escaped. */
+void cs_cli_kit_json_file(cs_atomic_file *f, cs_error *err, const char *path);
+/* Every design's fields of kit.json after its "file" (lines "      \"key\": value,"). */
+typedef void (*cs_cli_kit_fields_fn)(void *ctx, int design, cs_atomic_file *f, cs_error *err);
+
+/* kit.json: format, length scale, projection energy P, every kind's parts (nparts per kind) with
+ * their use counts among the nel elements el, then per design (files[i], its elements from el0[i]
+ * on, n[i] of them) its file, fields(ctx, i) and its elements with their parts and mirroring. */
+void cs_cli_kit_json(cs_atomic_file *f, cs_error *err, const cs_kit_projection *pr, double P, const cs_kit_element *el,
+                     int64_t nel, const int *nparts, int ndesigns, const char *const *files, const int64_t *el0,
+                     const int64_t *n, cs_cli_kit_fields_fn fields, void *ctx);
+/* The designs' q̃ and elements one after another (var0[i], el0[i]: design i's first entry of each;
+ * qt and el hold the sums of cs_kit_rational_nvars and _nelements). */
+void cs_cli_kit_concat(int ndesigns, cs_kit_rational *const *r, const int64_t *var0, const int64_t *el0, double *qt,
+                       cs_kit_element *el);
+
+/* The most designs of one kit. */
+enum { CS_CLI_KIT_MAX_DESIGNS = 32 };
+
+/* The file names of a kit's output directory, kept until it is committed or aborted. */
+typedef struct cs_cli_kit_names {
+    char pictures[CS_CLI_KIT_MAX_DESIGNS][32];
+    const char *names[CS_CLI_KIT_MAX_DESIGNS + 4];
+} cs_cli_kit_names;
+
+/* The kit's output directory dir (kit.json, design1.png .. designN.png for ndesigns, then extra0 and
+ * extra1 where not NULL; names filled here) opened, with kit.json written by json(ctx) and committed;
+ * the pictures and extras are the caller's (cs_atomic_dir_file 1.., then ndesigns + 1..). NULL (err
+ * set) on failure. */
+cs_atomic_dir *cs_cli_kit_outputs(const char *dir, int ndesigns, const char *extra0, const char *extra1,
+                                  cs_cli_kit_names *names, void (*json)(const void *ctx, cs_atomic_file *f, cs_error *err),
+                                  const void *ctx, cs_error *err);
+
+#endif
