@@ -101,7 +101,9 @@ const cs_linkage_def *cs_kit_ortho_layout(const cs_kit_ortho *o);
  * none ahead of both joints (design note). */
 int64_t cs_kit_ortho_fallbacks(const cs_kit_ortho *o);
 /* The equilibrium of the assembled grid from the linkage's current state (design note); the
- * linkage is left there and ev (may be NULL) measures it. Newton's status (rep may be NULL). */
+ * linkage is left there and ev (may be NULL) measures it; rep (may be NULL) gets Newton's report.
+ * CS_NOT_CONVERGED (the linkage at Newton's last state) when the solve does not converge or ends
+ * unstable; the solve's fatal statuses. */
 cs_status cs_kit_ortho_solve(cs_kit_ortho *o, cs_newton_report *rep, cs_kit_ortho_eval *ev, cs_error *err);
 /* Measure the linkage's current state (ev->iterations 0). */
 cs_status cs_kit_ortho_measure(cs_kit_ortho *o, cs_kit_ortho_eval *ev, cs_error *err);
