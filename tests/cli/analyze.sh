@@ -88,3 +88,24 @@ json.dump(d, open(sys.argv[1], "w"))
 PY
 check_error "deploy: unknown library material" 3 "unknown library material 'kryptonite' (known: GFRP, POM-C, PETG" \
     "$TOOL" deploy "$TMP/bad_mat.json" --delta 20 -o "$TMP/bad_mat"
+
+# the cross-section comparison (thesis Fig. 3.18; docs/analysis.md "Cross-sections compared"):
+# the table's figures as measured, and the observations it supports: the L the most stressed and
+# costly to deploy, the ellipse's (flatter) state the stiffest and least stressed
+run sh "$EX/compare_sections.sh" "$TOOL" "$TMP/sections"
+if [ "$rc" = 0 ] && [ "$(grep -c '^| \(rectangle\|ellipse\|L\) |' "$TMP/sections/sections.md")" = 3 ]; then
+    ok "compare_sections.sh: table of three sections"; else bad "compare_sections.sh: table of three sections"; fi
+run python3 - "$TMP/sections" <<'PY'
+import json, sys
+r = {n: (json.load(open(f"{sys.argv[1]}/{n}/self_weight/report.json")), json.load(open(f"{sys.argv[1]}/{n}/point/report.json")))
+     for n in ("rectangle", "ellipse", "L")}
+doc = {"rectangle": (0.9515e-3, 3.406e-3, 19.52), "ellipse": (0.2602e-3, 1.064e-3, 32.05), "L": (1.063e-3, 4.084e-3, 19.72)}
+for n, (sw, pt) in r.items():
+    assert sw["equilibrium"]["stable"] and pt["equilibrium"]["stable"], n
+    got = (sw["displacement"]["max"], pt["displacement"]["max"], sw["modes_hz"][0])
+    assert all(abs(g - d) < 1e-3 * d for g, d in zip(got, doc[n])), (n, got)
+stress = {n: pt["stress"]["max_von_mises"] for n, (sw, pt) in r.items()}
+assert stress["L"] > stress["rectangle"] > stress["ellipse"], stress
+assert r["ellipse"][1]["displacement"]["max"] < r["rectangle"][1]["displacement"]["max"] < r["L"][1]["displacement"]["max"]
+PY
+if [ "$rc" = 0 ]; then ok "compare_sections.sh: figures and ordering"; else bad "compare_sections.sh: figures and ordering"; fi
