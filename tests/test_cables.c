@@ -6,6 +6,7 @@
 
 #include "cshell/deploy.h"
 #include "cshell/linkage_cables.h"
+#include "cshell/linkage_format.h"
 #include "cshell/newton.h"
 #include "fd_check.h"
 #include "linkage_net.h"
@@ -36,19 +37,26 @@ static cs_linkage_cable_def cable(cs_cable_end a, cs_cable_end b, double ea, dou
     return c;
 }
 
-/* Three taut cables (joint to joint, free rod vertex to joint, free rod vertex to an anchor) and a
- * slack one, on the perturbed rhombic net; their rest lengths fractions of the spans. */
+/* Three taut cables (joint to joint, free rod vertex to joint, free rod vertex to an anchor), a
+ * slack one threaded over a joint, and a taut one threaded over a joint and a free rod vertex to
+ * an anchor, on the perturbed rhombic net; their rest lengths fractions of the spans. */
+enum { NET_CABLES = 5 };
 static void set_net_cables(cs_linkage *lk, const double *q, double ea, double taut, double slack)
 {
-    cs_linkage_cable_def c[4] = {cable(joint_end(0), joint_end(8), ea, NAN), cable(vertex_end(1, 3), joint_end(6), ea, NAN),
-                                 cable(anchor_end(0.5, -0.4, 0.6), vertex_end(4, 2), ea, NAN),
-                                 cable(joint_end(2), joint_end(6), ea, NAN)};
+    const cs_cable_end over_centre[1] = {joint_end(4)}, over_two[2] = {joint_end(4), vertex_end(5, 2)};
+    cs_linkage_cable_def c[NET_CABLES] = {cable(joint_end(0), joint_end(8), ea, NAN),
+                                          cable(vertex_end(1, 3), joint_end(6), ea, NAN),
+                                          cable(anchor_end(0.5, -0.4, 0.6), vertex_end(4, 2), ea, NAN),
+                                          cable(joint_end(2), joint_end(6), ea, NAN),
+                                          cable(joint_end(0), anchor_end(0.3, 0.9, 0.4), ea, NAN)};
+    c[3].nvia = 1, c[3].via = over_centre;
+    c[4].nvia = 2, c[4].via = over_two;
     cs_error err;
-    assert_int_equal(cs_linkage_set_cables(lk, 4, c, &err), CS_OK);
-    double span[4];
+    assert_int_equal(cs_linkage_set_cables(lk, NET_CABLES, c, &err), CS_OK);
+    double span[NET_CABLES];
     cs_linkage_cable_spans(lk, q, span);
-    for (int k = 0; k < 4; ++k) c[k].rest_length = span[k] * (k == 3 ? slack : taut);
-    if (cs_linkage_set_cables(lk, 4, c, &err) != CS_OK) fail_msg("cs_linkage_set_cables: %s", err.message);
+    for (int k = 0; k < NET_CABLES; ++k) c[k].rest_length = span[k] * (k == 3 ? slack : taut);
+    if (cs_linkage_set_cables(lk, NET_CABLES, c, &err) != CS_OK) fail_msg("cs_linkage_set_cables: %s", err.message);
 }
 
 /* Gradient and Hessian with taut and slack cables against central differences; the cables' energy
@@ -61,12 +69,13 @@ static void cables_derivatives(void **state)
     double *q = cs_test_net_perturbed(lk, 17u);
     double e0 = cs_linkage_energy(lk, q, NULL);
     set_net_cables(lk, q, 50.0, 0.9, 1.1);
-    double t[4], ec = cs_linkage_cable_energy(lk, q), e = cs_linkage_energy(lk, q, NULL);
+    double t[NET_CABLES], ec = cs_linkage_cable_energy(lk, q), e = cs_linkage_energy(lk, q, NULL);
     cs_linkage_cable_tensions(lk, q, t);
-    printf("    elastic energy %.6e, cables %.6e; tensions %.4g %.4g %.4g %.4g N\n", e0, ec, t[0], t[1], t[2], t[3]);
+    printf("    elastic energy %.6e, cables %.6e; tensions %.4g %.4g %.4g %.4g %.4g N\n", e0, ec, t[0], t[1], t[2], t[3],
+           t[4]);
     assert_true(ec > e0);
     assert_true(fabs(e - e0 - ec) <= 1e-12 * e);
-    assert_true(t[0] > 0 && t[1] > 0 && t[2] > 0);
+    assert_true(t[0] > 0 && t[1] > 0 && t[2] > 0 && t[4] > 0);
     assert_true(t[3] == 0.0);
     cs_test_fd_def d = cs_test_fd_def_default();
     cs_test_fd_expect_linkage(lk, q, &d, 3, "net with cables");
@@ -106,25 +115,30 @@ static void cables_mixed_derivatives(void **state)
     CS_CHECK_REL("d2E/dq ds vs differences of the gradient", cs_test_rel_err(col, fd, (size_t)n, 1e-12), 1e-9);
     /* ∂E/∂L_c one cable at a time, through its L̂ (L = (1 − s) L̂) */
     assert_int_equal(cs_linkage_set_cable_shortening(lk, s0, &err), CS_OK);
-    cs_linkage_cable_def c[4];
-    cs_linkage_cables_get(lk, 4, c);
-    double gL[4], fdL[4];
+    cs_linkage_cable_def c[NET_CABLES];
+    cs_linkage_cables_get(lk, NET_CABLES, c);
+    cs_cable_end via[NET_CABLES][2]; /* the linkage's via arrays change with the cables: copies */
+    for (int k = 0; k < NET_CABLES; ++k) {
+        if (c[k].nvia > 0) memcpy(via[k], c[k].via, sizeof(cs_cable_end) * (size_t)c[k].nvia);
+        c[k].via = via[k];
+    }
+    double gL[NET_CABLES], fdL[NET_CABLES];
     cs_linkage_cable_length_gradient(lk, q, gL);
-    for (int k = 0; k < 4; ++k) {
+    for (int k = 0; k < NET_CABLES; ++k) {
         double L = c[k].rest_length, dh = 1e-7 * L, e2[2];
         for (int side = 0; side < 2; ++side) {
-            cs_linkage_cable_def cc[4];
+            cs_linkage_cable_def cc[NET_CABLES];
             memcpy(cc, c, sizeof cc);
             cc[k].rest_length = L + (side ? -dh : dh);
-            assert_int_equal(cs_linkage_set_cables(lk, 4, cc, &err), CS_OK);
+            assert_int_equal(cs_linkage_set_cables(lk, NET_CABLES, cc, &err), CS_OK);
             assert_int_equal(cs_linkage_set_cable_shortening(lk, s0, &err), CS_OK);
             e2[side] = cs_linkage_cable_energy(lk, q);
         }
         fdL[k] = (e2[0] - e2[1]) / (2 * dh * (1 - s0));
     }
-    printf("    dE/dL %.6g %.6g %.6g %.6g N\n", gL[0], gL[1], gL[2], gL[3]);
-    assert_true(gL[3] == 0.0 && fdL[3] == 0.0);
-    CS_CHECK_REL("dE/dL_c vs central differences", cs_test_rel_err(gL, fdL, 4, 1e-12), 1e-8);
+    printf("    dE/dL %.6g %.6g %.6g %.6g %.6g N\n", gL[0], gL[1], gL[2], gL[3], gL[4]);
+    assert_true(gL[3] == 0.0 && fdL[3] == 0.0 && gL[4] != 0.0);
+    CS_CHECK_REL("dE/dL_c vs central differences", cs_test_rel_err(gL, fdL, NET_CABLES, 1e-12), 1e-8);
     cs_free(col), cs_free(fd), cs_free(gp), cs_free(q);
     cs_linkage_destroy(&lk);
 }
@@ -158,6 +172,21 @@ static void cables_invalid(void **state)
     for (size_t k = 0; k < sizeof bad / sizeof bad[0]; ++k) {
         assert_int_equal(cs_linkage_set_cables(lk, 1, &bad[k].c, &err), CS_ERR_INVALID);
         if (!strstr(err.message, bad[k].msg)) fail_msg("'%s' does not contain '%s'", err.message, bad[k].msg);
+        assert_int_equal(cs_linkage_ncables(lk), 1);
+    }
+    /* threaded cables: the via point named by its index */
+    const cs_cable_end via_bad[][2] = {{joint_end(4), joint_end(99)}, {joint_end(4), anchor_end(0, 0, 1)},
+                                       {joint_end(4), joint_end(8)}, {joint_end(4), joint_end(4)},
+                                       {joint_end(4), vertex_end(1, 0)}};
+    const char *via_msg[] = {"cable 0: via[1]: joint 99 out of range",
+                             "cable 0: via[1]: a via point must be a joint or a rod vertex",
+                             "cable 0: to is the same point as via[1]", "cable 0: via[1] is the same point as via[0]",
+                             "cable 0: via[1]: vertex 0 of segment 1 is on a joint edge"};
+    for (size_t k = 0; k < sizeof via_bad / sizeof via_bad[0]; ++k) {
+        cs_linkage_cable_def c = ok;
+        c.nvia = 2, c.via = via_bad[k];
+        assert_int_equal(cs_linkage_set_cables(lk, 1, &c, &err), CS_ERR_INVALID);
+        if (!strstr(err.message, via_msg[k])) fail_msg("'%s' does not contain '%s'", err.message, via_msg[k]);
         assert_int_equal(cs_linkage_ncables(lk), 1);
     }
     assert_int_equal(cs_linkage_set_cable_shortening(lk, 1.0, &err), CS_ERR_INVALID);
@@ -392,6 +421,125 @@ static void cables_cantilever_tip(void **state)
     cs_linkage_destroy(&lk);
 }
 
+/* Tension continuity: a cable from an anchor over the tips of the cross's two clamped arms (rod A's
+ * +x arm and rod B's +y arm: free rod vertices) to another anchor, sliding over them, at its
+ * equilibrium acts as three straight cables of the same EA whose rest lengths split its own in
+ * proportion to its pieces' lengths there (each then has the threaded cable's tension): the state
+ * is an equilibrium of the three-cable linkage too. With the split of the rest length at set time
+ * instead (pieces that cannot slide) the equilibrium differs: the cable slid over the tips. */
+static void cables_threaded_equal_tension(void **state)
+{
+    (void)state;
+    double L = 1.0, EI = 0.05, EA = 1.0;
+    cs_linkage *lk = cs_test_cross(L, EI, 1e6, 0, 40);
+    int64_t tip = cs_rod_nvertices(cs_linkage_segment_rod(lk, 1)) - 1;
+    const cs_cable_end tips[2] = {vertex_end(1, tip), vertex_end(3, tip)};
+    cs_linkage_cable_def c = cable(anchor_end(1.6, -0.5, -0.4), anchor_end(-0.3, 1.2, -0.9), EA, NAN);
+    c.nvia = 2, c.via = tips;
+    cs_error err;
+    if (cs_linkage_set_cables(lk, 1, &c, &err) != CS_OK) fail_msg("%s", err.message);
+    double *q = cs_test_state_copy(lk);
+    const double *anchors[2] = {c.from.point, c.to.point};
+    /* the three pieces' lengths at q: anchor – tip A – tip B – anchor */
+    double piece[2][3];
+    for (int pass = 0; pass < 2; ++pass) {
+        const double *xa = cs_linkage_segment_state(lk, 1), *xb = cs_linkage_segment_state(lk, 3);
+        const double *pts[4] = {anchors[0], xa + 3 * tip, xb + 3 * tip, anchors[1]};
+        for (int k = 0; k < 3; ++k) {
+            double d2 = 0;
+            for (int a = 0; a < 3; ++a) d2 += (pts[k + 1][a] - pts[k][a]) * (pts[k + 1][a] - pts[k][a]);
+            piece[pass][k] = sqrt(d2);
+        }
+        if (pass == 1) break;
+        assert_int_equal(cs_linkage_set_cable_shortening(lk, 0.02, &err), CS_OK);
+        bool *fixed = cs_test_clamp_joint(lk);
+        cs_model m = cs_linkage_model(lk);
+        cs_newton *s = cs_newton_create(&m, fixed, NULL, &err);
+        assert_non_null(s);
+        cs_newton_report rep;
+        cs_status st = cs_newton_solve(s, q, &rep, &err);
+        if (st != CS_OK) fail_msg("threaded cable's equilibrium: %s (%d iterations)", err.message, rep.iterations);
+        assert_true(rep.stable);
+        cs_newton_destroy(&s);
+        cs_free(fixed);
+    }
+    double T, ell, Lc;
+    cs_linkage_cable_tensions(lk, q, &T);
+    cs_linkage_cable_spans(lk, q, &ell);
+    cs_linkage_cable_rest_lengths(lk, &Lc);
+    double slide = piece[1][0] / ell - piece[0][0] / (piece[0][0] + piece[0][1] + piece[0][2]);
+    printf("    tension %.9e N, span %.9f m, first piece's share moved by %.3e\n", T, ell, slide);
+    assert_true(T > 1e-3 && fabs(slide) > 1e-3);
+    /* the three straight cables, free of each other; the threaded one's rest length split at q */
+    cs_linkage_cable_def three[3] = {cable(c.from, tips[0], EA, Lc * piece[1][0] / ell),
+                                     cable(tips[0], tips[1], EA, Lc * piece[1][1] / ell),
+                                     cable(tips[1], c.to, EA, Lc * piece[1][2] / ell)};
+    double worst = 0;
+    int64_t n = cs_linkage_nvars(lk);
+    double *ga = cs_malloc(sizeof(double) * (size_t)n), *gb = cs_malloc(sizeof(double) * (size_t)n);
+    assert_int_equal(cs_linkage_gradient(lk, q, ga, &err), CS_OK);
+    assert_int_equal(cs_linkage_set_cables(lk, 3, three, &err), CS_OK);
+    double t3[3];
+    cs_linkage_cable_tensions(lk, q, t3);
+    for (int k = 0; k < 3; ++k) worst = fmax(worst, fabs(t3[k] - T) / T);
+    assert_int_equal(cs_linkage_gradient(lk, q, gb, &err), CS_OK);
+    bool *fixed = cs_test_clamp_joint(lk);
+    double dg = 0, gn = 0;
+    for (int64_t i = 0; i < n; ++i)
+        if (!fixed[i]) dg = fmax(dg, fabs(ga[i] - gb[i])), gn = fmax(gn, fabs(gb[i]));
+    printf("    three straight cables: tensions within %.2e of T, gradients within %.2e N (free forces %.2e N)\n", worst,
+           dg, gn);
+    CS_CHECK_REL("three straight cables' tensions vs the threaded cable's", worst, 1e-12);
+    assert_true(dg <= 1e-12 * T && gn <= 1e-5 * T); /* gn: the solve's own residual */
+    /* rest lengths split as at set time (pieces that cannot slide): not in equilibrium at q */
+    double L0 = piece[0][0] + piece[0][1] + piece[0][2];
+    for (int k = 0; k < 3; ++k) three[k].rest_length = Lc * piece[0][k] / L0;
+    assert_int_equal(cs_linkage_set_cables(lk, 3, three, &err), CS_OK);
+    assert_int_equal(cs_linkage_gradient(lk, q, gb, &err), CS_OK);
+    gn = 0;
+    for (int64_t i = 0; i < n; ++i)
+        if (!fixed[i]) gn = fmax(gn, fabs(gb[i]));
+    printf("    with the rest lengths split at set time: free forces %.3e N\n", gn);
+    assert_true(gn > 1e-3 * T);
+    cs_free(ga), cs_free(gb), cs_free(fixed), cs_free(q);
+    cs_linkage_destroy(&lk);
+}
+
+/* Threaded cables in a linkage file (the fuzz seed fuzz/corpus/linkage/cables_threaded.json): the
+ * via lists read, written back with the state and reread to the same energy. */
+static void cables_threaded_file_roundtrip(void **state)
+{
+    (void)state;
+    cs_error err;
+    cs_linkage_file *f = cs_linkage_file_load("fuzz/corpus/linkage/cables_threaded.json", &err);
+    if (!f) fail_msg("%s", err.message);
+    int64_t n;
+    const cs_linkage_cable_def *c = cs_linkage_file_cables(f, &n);
+    assert_int_equal(n, 2);
+    assert_true(c[0].nvia == 3 && c[0].via[1].kind == CS_CABLE_JOINT && c[0].via[2].kind == CS_CABLE_VERTEX &&
+                c[0].via[2].segment == 3 && c[0].from.kind == CS_CABLE_ANCHOR && c[0].to.kind == CS_CABLE_ANCHOR);
+    assert_true(c[1].nvia == 1 && c[1].via[0].joint == 0);
+    cs_linkage *lk = cs_linkage_file_create(f, &err);
+    if (!lk) fail_msg("%s", err.message);
+    assert_int_equal(cs_linkage_set_cable_shortening(lk, 0.1, &err), CS_OK);
+    double e = cs_linkage_energy(lk, cs_linkage_state(lk), NULL);
+    char *text = cs_linkage_file_json(f, lk, NULL, &err);
+    assert_non_null(text);
+    cs_linkage_file *g = cs_linkage_file_parse(text, "written.json", &err);
+    if (!g) fail_msg("%s", err.message);
+    cs_linkage *lg = cs_linkage_file_create(g, &err);
+    if (!lg) fail_msg("%s", err.message);
+    cs_linkage_cable_def cg[2];
+    cs_linkage_cables_get(lg, 2, cg);
+    double eg = cs_linkage_energy(lg, cs_linkage_state(lg), NULL);
+    printf("    energy %.12e J with 10%% shortening, reread %.12e J\n", e, eg);
+    assert_true(e > 0 && cg[0].nvia == 3 && cg[1].nvia == 1 && cg[0].via[2].vertex == 6);
+    CS_CHECK_REL("reread threaded cables: energy", fabs(eg - e) / e, 1e-14);
+    cs_free(text);
+    cs_linkage_destroy(&lg), cs_linkage_destroy(&lk);
+    cs_linkage_file_destroy(&g), cs_linkage_file_destroy(&f);
+}
+
 /* The progress callback sees the linkage at the state of the step it reports, also for the steps of
  * a branch switch, which are computed before any of them is reported (the polar net buckles on the
  * way down, both sides followed): the energy at the linkage's state is the record's. */
@@ -443,6 +591,8 @@ int test_cables_run(void)
         cmocka_unit_test(cables_deploy_matches_torque),
         cmocka_unit_test(cables_slack_changes_nothing),
         cmocka_unit_test(cables_cantilever_tip),
+        cmocka_unit_test(cables_threaded_equal_tension),
+        cmocka_unit_test(cables_threaded_file_roundtrip),
         cmocka_unit_test(cables_callback_sees_step_state),
     };
     return cmocka_run_group_tests_name("cables", tests, NULL, NULL);

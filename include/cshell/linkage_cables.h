@@ -15,10 +15,21 @@
  * convex in ℓ around it and C¹, so the Armijo line search accepts a decrease and the next
  * iteration sees the other side's Hessian; near the solution the active set settles and the
  * convergence is quadratic again.
+ * Threaded cables (thesis §6.1: a cable running through eyelets). A cable may run from its first
+ * end through via points (joints or free rod vertices, each passed once) to its second end,
+ * sliding freely over them: one tension along it, its span the polyline's length
+ * ℓ = Σ_k |x_{k+1} − x_k| (x_0 = from, x_1 .. x_m the via points, x_{m+1} = to), and the same
+ * energy in ℓ. With u_k the unit vector of piece k and P_k = I − u_k u_kᵀ, ∂ℓ/∂x_k = u_{k−1} − u_k
+ * (u_{−1} = u_{m+1} = 0: a via point feels T (u_{k−1} − u_k), the two pieces' equal tensions
+ * meeting over it) and the Hessian is (EA / L) ∇ℓ ∇ℓᵀ + T ∇²ℓ, ∇²ℓ the pieces' blocks
+ * [P_k, −P_k; −P_k, P_k] / l_k: the first term couples every two points of the cable, and the
+ * pattern holds a block for each such pair. Frictionless sliding is the model: the cable's
+ * length between two via points is not conserved, only the total. A two-point cable is the
+ * straight one above.
  * Cables are one more energy term of the linkage, beside the loads (cshell/linkage_loads.h):
  * their endpoints are position variables of q in both variable modes (joint-edge vertices, which
  * the joint maps control, are refused: attach to the joint), so the term lives in q alone and adds
- * 3 x 3 blocks between its two points to the Hessian pattern (rebuilt when cables are set: set
+ * 3 x 3 blocks between its points to the Hessian pattern (rebuilt when cables are set: set
  * them before creating solvers or modes for the linkage).
  * Actuation: every cable's rest length is L_c = (1 − s) L̂_c, L̂_c its given rest length (by
  * default its span at set time, the flat state's for a fresh linkage) and s the shortening, one
@@ -49,9 +60,11 @@ typedef struct cs_cable_end {
     double point[3];        /* CS_CABLE_ANCHOR (m) */
 } cs_cable_end;
 
-/* A cable. */
+/* A cable: a polyline from, via[0], ..., via[nvia − 1], to. */
 typedef struct cs_linkage_cable_def {
-    cs_cable_end from, to;  /* at most one anchor */
+    cs_cable_end from, to;  /* at most one anchor without via points (both may be, with) */
+    int64_t nvia;           /* points it runs through, sliding freely (joints or free rod vertices); default 0 */
+    const cs_cable_end *via; /* nvia (borrowed; copied by cs_linkage_set_cables) */
     double stiffness;       /* axial stiffness EA (N), > 0; default 0 (must be set) */
     double rest_length;     /* L̂ (m), > 0; default NAN = the span at the accepted state when set */
 } cs_linkage_cable_def;
@@ -60,13 +73,14 @@ typedef struct cs_linkage_cable_def {
 cs_linkage_cable_def cs_linkage_cable_def_default(void);
 
 /* Set (or, with n = 0, remove) the cables, shortening 0; rebuilds the Hessian pattern. CS_ERR_INVALID
- * naming the cable and its field for an index out of range, a vertex on a joint edge, two anchors,
- * both ends on the same point, a non-positive or non-finite stiffness or rest length, non-finite
- * anchors; nothing is changed then. */
+ * naming the cable and its field ("from", "via[k]", "to") for an index out of range, a vertex on a
+ * joint edge, two anchors without via points, an anchor as a via point, a point passed twice, a non-positive or
+ * non-finite stiffness or rest length, non-finite anchors; nothing is changed then. */
 cs_status cs_linkage_set_cables(cs_linkage *lk, int64_t n, const cs_linkage_cable_def *cables, cs_error *err);
 /* Number of cables. */
 int64_t cs_linkage_ncables(const cs_linkage *lk);
-/* The cables as set, rest lengths resolved to L̂ (n entries into out; CS_ASSERT on a short count). */
+/* The cables as set, rest lengths resolved to L̂ (n entries into out; CS_ASSERT on a short count);
+ * their via arrays are the linkage's, valid until the cables are set again. */
 void cs_linkage_cables_get(const cs_linkage *lk, int64_t n, cs_linkage_cable_def *out);
 /* Set the shortening s, in [0, 1): every rest length becomes (1 − s) L̂ (CS_ERR_INVALID outside). */
 cs_status cs_linkage_set_cable_shortening(cs_linkage *lk, double s, cs_error *err);
@@ -74,7 +88,7 @@ cs_status cs_linkage_set_cable_shortening(cs_linkage *lk, double s, cs_error *er
 double cs_linkage_cable_shortening(const cs_linkage *lk);
 /* Current rest lengths L_c = (1 − s) L̂_c (ncables entries, m). */
 void cs_linkage_cable_rest_lengths(const cs_linkage *lk, double *L);
-/* Spans ℓ_c at q (ncables entries, m). */
+/* Spans ℓ_c at q: the lengths of the cables' polylines (ncables entries, m). */
 void cs_linkage_cable_spans(const cs_linkage *lk, const double *q, double *span);
 /* Tensions T_c = EA (ℓ − L) / L at q, 0 when slack (ncables entries, N). */
 void cs_linkage_cable_tensions(const cs_linkage *lk, const double *q, double *tension);

@@ -12,13 +12,10 @@ struct cs_cables_file {
     cs_linkage_cable_def *cables;
 };
 
-/* obj[key]: a joint index, {"segment", "vertex"} or {"anchor"}. */
-static cs_status read_end(csi_json_reader *r, const json_t *obj, const char *key, cs_cable_end *e)
+/* One END value v (at the reader's current key): a joint index, {"segment", "vertex"} or {"anchor"}. */
+static cs_status read_end_value(csi_json_reader *r, const json_t *v, cs_cable_end *e)
 {
-    const json_t *v = json_object_get(obj, key);
-    if (!v) return csi_json_fail_key(r, key, CS_ERR_PARSE, "required field is missing");
     memset(e, 0, sizeof *e);
-    size_t mark = csi_json_push_key(r, key);
     cs_status st = CS_OK;
     if (json_is_integer(v)) {
         e->kind = CS_CABLE_JOINT, e->joint = (int64_t)json_integer_value(v);
@@ -38,18 +35,48 @@ static cs_status read_end(csi_json_reader *r, const json_t *obj, const char *key
         st = csi_json_fail(r, CS_ERR_PARSE, "expected a joint index, {\"segment\": s, \"vertex\": v} or "
                            "{\"anchor\": [x, y, z]}, got %s", csi_json_type_name(v));
     }
+    return st;
+}
+
+/* obj[key], required. */
+static cs_status read_end(csi_json_reader *r, const json_t *obj, const char *key, cs_cable_end *e)
+{
+    const json_t *v = json_object_get(obj, key);
+    if (!v) return csi_json_fail_key(r, key, CS_ERR_PARSE, "required field is missing");
+    size_t mark = csi_json_push_key(r, key);
+    cs_status st = read_end_value(r, v, e);
     csi_json_pop(r, mark);
     return st;
 }
 
-static cs_status read_cable(csi_json_reader *r, const json_t *v, cs_linkage_cable_def *c)
+/* obj["via"] (optional): joints or rod vertices, into via (room counted by the caller). */
+static cs_status read_via(csi_json_reader *r, const json_t *obj, cs_cable_end *via, cs_linkage_cable_def *c)
 {
-    static const char *const keys[] = {"from", "to", "stiffness", "rest_length", NULL};
+    const json_t *arr = NULL;
+    cs_status st = csi_json_array(r, obj, "via", false, &arr);
+    if (st != CS_OK || !arr) return st;
+    size_t mark = csi_json_push_key(r, "via");
+    for (size_t k = 0; k < json_array_size(arr) && st == CS_OK; ++k) {
+        size_t inner = csi_json_push_index(r, k);
+        st = read_end_value(r, json_array_get(arr, k), &via[k]);
+        if (st == CS_OK && via[k].kind == CS_CABLE_ANCHOR)
+            st = csi_json_fail(r, CS_ERR_INVALID, "a via point must be a joint or a rod vertex, not an anchor");
+        csi_json_pop(r, inner);
+    }
+    csi_json_pop(r, mark);
+    if (st == CS_OK) c->nvia = (int64_t)json_array_size(arr), c->via = arr && c->nvia > 0 ? via : NULL;
+    return st;
+}
+
+static cs_status read_cable(csi_json_reader *r, const json_t *v, cs_cable_end *via, cs_linkage_cable_def *c)
+{
+    static const char *const keys[] = {"from", "via", "to", "stiffness", "rest_length", NULL};
     *c = cs_linkage_cable_def_default();
     cs_status st = csi_json_check_object(r, v, keys);
     if (st == CS_OK) st = read_end(r, v, "from", &c->from);
+    if (st == CS_OK) st = read_via(r, v, via, c);
     if (st == CS_OK) st = read_end(r, v, "to", &c->to);
-    if (st == CS_OK && c->from.kind == CS_CABLE_ANCHOR && c->to.kind == CS_CABLE_ANCHOR)
+    if (st == CS_OK && c->nvia == 0 && c->from.kind == CS_CABLE_ANCHOR && c->to.kind == CS_CABLE_ANCHOR)
         st = csi_json_fail(r, CS_ERR_INVALID, "both ends are anchors (one must be on the linkage)");
     if (st == CS_OK) st = csi_json_positive(r, v, "stiffness", true, &c->stiffness);
     if (st == CS_OK) st = csi_json_positive(r, v, "rest_length", false, &c->rest_length);
@@ -62,12 +89,19 @@ cs_status csi_cables_read(csi_json_reader *r, const json_t *root, cs_linkage_cab
     *out = NULL, *n = 0;
     cs_status st = csi_json_array(r, root, "cables", false, &arr);
     if (st != CS_OK || !arr || json_array_size(arr) == 0) return st;
-    size_t m = json_array_size(arr);
-    if (!(*out = cs_calloc(m, sizeof **out))) return csi_scn_nomem(r);
+    size_t m = json_array_size(arr), nvia = 0;
+    for (size_t k = 0; k < m; ++k) {
+        const json_t *via = json_object_get(json_array_get(arr, k), "via");
+        nvia += json_is_array(via) ? json_array_size(via) : 0;
+    }
+    /* the via points after the cables, in the same block: one cs_free releases both */
+    if (!(*out = cs_calloc(1, sizeof **out * m + sizeof(cs_cable_end) * nvia))) return csi_scn_nomem(r);
+    cs_cable_end *via = (cs_cable_end *)(void *)(*out + m);
     size_t mark = csi_json_push_key(r, "cables");
     for (size_t k = 0; k < m && st == CS_OK; ++k) {
         size_t inner = csi_json_push_index(r, k);
-        st = read_cable(r, json_array_get(arr, k), &(*out)[k]);
+        st = read_cable(r, json_array_get(arr, k), via, &(*out)[k]);
+        via += (*out)[k].nvia;
         csi_json_pop(r, inner);
     }
     csi_json_pop(r, mark);
@@ -100,9 +134,18 @@ json_t *csi_cables_json(const cs_linkage *lk)
     if (arr) {
         cs_linkage_cables_get(lk, n, c);
         cs_linkage_cable_rest_lengths(lk, L);
-        for (int64_t k = 0; k < n; ++k)
-            json_array_append_new(arr, json_pack("{s:o,s:o,s:f,s:f}", "from", end_json(&c[k].from), "to",
-                                                 end_json(&c[k].to), "stiffness", c[k].stiffness, "rest_length", L[k]));
+        for (int64_t k = 0; k < n; ++k) {
+            json_t *one = json_pack("{s:o}", "from", end_json(&c[k].from));
+            if (c[k].nvia > 0) {
+                json_t *via = json_array();
+                for (int64_t v = 0; v < c[k].nvia; ++v) json_array_append_new(via, end_json(&c[k].via[v]));
+                json_object_set_new(one, "via", via);
+            }
+            json_object_set_new(one, "to", end_json(&c[k].to));
+            json_object_set_new(one, "stiffness", json_real(c[k].stiffness));
+            json_object_set_new(one, "rest_length", json_real(L[k]));
+            json_array_append_new(arr, one);
+        }
     }
     cs_free(c), cs_free(L);
     return arr;

@@ -31,28 +31,37 @@ res $? "the angle closes at every step, both (symmetric) cables taut with equal 
 res $? "the inline-cables linkage deploys by its own shortening"
 python3 tests/cli/same_shape.py "$OUT/c/deployed.json" "$OUT/inline/deployed.json" 1e-12 1e-12
 res $? "inline cables and --cables: the same state"
-abar=$(python3 -c "import csv; print(list(csv.DictReader(open('$OUT/c/deployment.csv')))[-1]['angle_deg'])")
-for d in 0 1 -1; do
-    t=$(python3 -c "print($abar + $d * 0.01)")
-    "$TOOL" deploy "$L" --angle "$t" --steps 9 -o "$OUT/t$d" >"$OUT/t$d.log" 2>&1 || echo "torque run $d failed"
-done
-python3 - "$OUT" <<'PY'
+# virtual_work RUN POLYLINES: the torque-driven deployments to RUN's last angle and ±0.01° (into
+# RUN_t0, RUN_t1, RUN_t-1), then the torque against the cables' Σ T dℓ/dᾱ, each cable's ℓ the length
+# of its polyline through the joints listed ("9-22,3-28": two straight cables; "9-22-28-3": one
+# threaded over 22 and 28), by central differences; and the joints of RUN against the torque state
+virtual_work() {
+    abar=$(python3 -c "import csv; print(list(csv.DictReader(open('$OUT/$1/deployment.csv')))[-1]['angle_deg'])")
+    for d in 0 1 -1; do
+        t=$(python3 -c "print($abar + $d * 0.01)")
+        "$TOOL" deploy "$L" --angle "$t" --steps 9 -o "$OUT/$1_t$d" >"$OUT/$1_t$d.log" 2>&1 || echo "torque run $d failed"
+    done
+    python3 - "$OUT" "$1" "$2" <<'PY'
 import csv, json, math, sys
-o = sys.argv[1]
+o, run, lines = sys.argv[1], sys.argv[2], [[int(j) for j in p.split("-")] for p in sys.argv[3].split(",")]
 def joints(d):
     q = json.load(open(f"{o}/{d}/deployed.json"))["state"]["q"]
     return [q[9 * j:9 * j + 3] for j in range(32)]
-tau = float(list(csv.DictReader(open(f"{o}/t0/deployment.csv")))[-1]["torque"])
-last = list(csv.DictReader(open(f"{o}/c/deployment.csv")))[-1]
-T = [float(last["tension_0"]), float(last["tension_1"])]
+def length(p, line):
+    return sum(math.dist(p[a], p[b]) for a, b in zip(line, line[1:]))
+tau = float(list(csv.DictReader(open(f"{o}/{run}_t0/deployment.csv")))[-1]["torque"])
+last = list(csv.DictReader(open(f"{o}/{run}/deployment.csv")))[-1]
+T = [float(last[f"tension_{k}"]) for k in range(len(lines))]
 h = 0.01 * math.pi / 180
-pp, pm = joints("t1"), joints("t-1")
-work = sum(t * (math.dist(pp[i], pp[j]) - math.dist(pm[i], pm[j])) / (2 * h) for t, (i, j) in zip(T, ((9, 22), (3, 28))))
+pp, pm = joints(f"{run}_t1"), joints(f"{run}_t-1")
+work = sum(t * (length(pp, line) - length(pm, line)) / (2 * h) for t, line in zip(T, lines))
 err = abs(work + tau) / abs(tau)
-dev = max(math.dist(p, q) for p, q in zip(joints("c"), joints("t0")))
-print(f"  torque {tau:.9g} N m, cables' sum T dl/dabar {work:.9g} N m: rel. error {err:.2e}; joints {dev:.2e} m apart")
+dev = max(math.dist(p, q) for p, q in zip(joints(run), joints(f"{run}_t0")))
+print(f"  {run}: torque {tau:.9g} N m, cables' sum T dl/dabar {work:.9g} N m: rel. error {err:.2e}; joints {dev:.2e} m apart")
 sys.exit(0 if err <= 1e-4 and dev <= 5e-5 else 1)
 PY
+}
+virtual_work c "9-22,3-28"
 res $? "virtual work: the torque-driven state's torque is the cables' sum of T dl/dabar"
 python3 - "$OUT/c/deployed.json" <<'PY'
 import json, sys
@@ -64,6 +73,31 @@ res $? "deployed.json holds the cables at 55% of their flat spans"
 "$TOOL" deploy "$OUT/c/deployed.json" --shorten 0.02 --steps 2 -o "$OUT/again" >"$OUT/again.log" 2>&1
 res $? "the saved state deploys on by its cables"
 grep -q 'step 2/2: angle 3[0-7]\.' "$OUT/again.log"; res $? "... closing further"
+# one cable threaded over corners 22 and 28 (examples/cables/curved_grid_threaded.json): one
+# tension along it, by virtual work the torque-driven state's torque over the polyline's lever arm
+T3=examples/cables/curved_grid_threaded.json
+"$TOOL" deploy "$L" --cables "$T3" --shorten 0.3 --steps 6 -o "$OUT/thr" >"$OUT/thr.log" 2>&1
+res $? "curved_grid deploys by one threaded cable"
+grep -q 'step 6/6: angle 46\.21[0-9]* deg.*cables shortened 30%, max tension 0\.0206' "$OUT/thr.log"
+res $? "... the last progress line: angle, shortening and tension"
+virtual_work thr "9-22-28-3"
+res $? "virtual work: the torque is the threaded cable's T dl/dabar over its polyline"
+python3 - "$OUT/thr/deployed.json" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1]))["cables"]
+sys.exit(0 if len(c) == 1 and c[0]["via"] == [22, 28] and c[0]["from"] == 9 and c[0]["to"] == 3 else 1)
+PY
+res $? "deployed.json holds the threaded cable with its via points"
+"$TOOL" deploy "$OUT/thr/deployed.json" --shorten 0.02 --steps 1 -o "$OUT/thr2" >"$OUT/thr2.log" 2>&1
+res $? "the saved state deploys on by its threaded cable"
+printf '{"format": "cshell.cables/1", "cables": [{"from": 9, "via": [22, {"anchor": [0, 0, 1]}], "to": 3, "stiffness": 1}]}' >"$OUT/bad5.json"
+"$TOOL" deploy "$L" --cables "$OUT/bad5.json" --shorten 0.1 -o "$OUT/e" >"$OUT/e.log" 2>&1
+[ $? = 3 ] && grep -q 'bad5.json: cables\[0\]\.via\[1\]: a via point must be a joint or a rod vertex' "$OUT/e.log"
+res $? "an anchor as a via point: exit 3, named"
+printf '{"format": "cshell.cables/1", "cables": [{"from": 9, "via": [22, 9], "to": 3, "stiffness": 1}]}' >"$OUT/bad6.json"
+"$TOOL" deploy "$L" --cables "$OUT/bad6.json" --shorten 0.1 -o "$OUT/e" >"$OUT/e.log" 2>&1
+[ $? = 3 ] && grep -q 'bad6.json: cables: cable 0: via\[1\] is the same point as from' "$OUT/e.log"
+res $? "a point passed twice: exit 3, named"
 # errors
 "$TOOL" deploy "$L" --cables "$C" --shorten 1.5 -o "$OUT/e" >"$OUT/e.log" 2>&1
 [ $? = 2 ] && grep -q "shorten" "$OUT/e.log"; res $? "--shorten outside (0, 1): exit 2"
