@@ -331,6 +331,145 @@ static void loads_material_library(void **state)
     }
 }
 
+/* A propped cantilever: rod A straight along x from a clamped joint 0 to joint 1 at distance L on
+ * a sliding support (normal z: a roller, free along x and y, free to rotate), with a short
+ * unloaded crossing rod at each joint, N edges per segment; EI about both axes. */
+static cs_linkage *propped_beam(double L, double EI, double EA, int64_t N)
+{
+    const double a = 0.1, p[6] = {0, 0, 0, L, 0, 0};
+    cs_rod_edge_props props = {EA, {EI, 0, EI}, EI / 1.3, 0};
+    /* rod 0: free – J0 – J1 – free; rod 1 across J0; rod 2 across J1 */
+    const int64_t js[7] = {-1, 0, 1, -1, 0, -1, 1}, je[7] = {0, 1, -1, 0, -1, 1, -1}, rod[7] = {0, 0, 0, 1, 1, 2, 2};
+    const double fs[7][3] = {{-a, 0, 0}, {0}, {0}, {0, -a, 0}, {0}, {L, -a, 0}, {0}};
+    const double fe[7][3] = {{0}, {0}, {L + a, 0, 0}, {0}, {0, a, 0}, {0}, {L, a, 0}};
+    cs_linkage_segment_def s[7];
+    for (int k = 0; k < 7; ++k) {
+        s[k] = cs_linkage_segment_def_default();
+        s[k].props = props, s[k].rod = rod[k], s[k].joint_start = js[k], s[k].joint_end = je[k];
+        memcpy(s[k].free_start, fs[k], sizeof fs[k]), memcpy(s[k].free_end, fe[k], sizeof fe[k]);
+    }
+    cs_linkage_def def = cs_linkage_def_default();
+    def.njoints = 2, def.joint_positions = p, def.nsegments = 7, def.segments = s, def.edges_per_segment = N;
+    cs_error err;
+    cs_linkage *lk = cs_linkage_create(&def, &err);
+    if (!lk) fail_msg("cs_linkage_create: %s", err.message);
+    return lk;
+}
+
+/* The equilibrium of lk under its loads with the fixed mask; the state into q, the gradient into g. */
+static void solve_masked(cs_linkage *lk, const bool *fixed, double *q, double *g)
+{
+    cs_error err;
+    cs_model m = cs_linkage_model(lk);
+    cs_newton_def nd = cs_newton_def_default();
+    nd.energy_tol = 0; /* converge on the forces, as cs_linkage_analyze: the reactions are gradients */
+    cs_newton *s = cs_newton_create(&m, fixed, &nd, &err);
+    assert_non_null(s);
+    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)cs_linkage_nvars(lk));
+    cs_newton_report rep;
+    if (cs_newton_solve(s, q, &rep, &err) != CS_OK) fail_msg("propped beam: %s", err.message);
+    assert_true(rep.stable);
+    memcpy(g, cs_newton_gradient(s), sizeof(double) * (size_t)cs_linkage_nvars(lk));
+    cs_newton_destroy(&s);
+}
+
+/* A sliding support whose normal is an axis is exact: the propped cantilever's roller (joint 1,
+ * normal z) under P at midspan. The joint stays on its plane to the last bit; its reaction (the
+ * gradient on the fixed coordinate) is the closed form R = 5P/16 of a beam clamped at one end and
+ * simply supported at the other (Roark's Formulas for Stress and Strain, 7th ed., Table 8.1 case
+ * 1c), and the limit of the penalty form's reactions k n · (p − p̂) as k grows (Richardson
+ * extrapolation in 1/k from k and 10 k), which leave the plane by R / k. */
+static void loads_sliding_exact(void **state)
+{
+    (void)state;
+    double L = 1.0, EI = 2.0, P = 1e-3;
+    int64_t N = 40;
+    cs_linkage *lk = propped_beam(L, EI, 1e6, N);
+    int64_t n = cs_linkage_nvars(lk), zi = cs_linkage_joint_var(lk, 1) + CS_LINKAGE_P + 2;
+    cs_linkage_vertex_load vl = {1, N / 2, {0, 0, -P}};
+    cs_linkage_sliding sl = {1, {0, 0, 2}};
+    cs_linkage_support sup[2] = {{0, CS_SUPPORT_FIXED, {0, 0, 0}}, {1, CS_SUPPORT_SLIDING, {0, 0, 2}}};
+    cs_linkage_loads Ld = cs_linkage_loads_default();
+    Ld.nvertex = 1, Ld.vertex = &vl, Ld.nsliding = 1, Ld.sliding = &sl;
+    cs_error err;
+    assert_int_equal(cs_linkage_set_loads(lk, &Ld, &err), CS_OK);
+    assert_int_equal(cs_linkage_sliding_axis(sl.normal), 2);
+    double tilted[3] = {0, 1e-9, 1};
+    assert_int_equal(cs_linkage_sliding_axis(tilted), -1);
+    bool *fixed = cs_malloc(sizeof(bool) * (size_t)n);
+    assert_int_equal(cs_linkage_support_mask(lk, 2, sup, CS_HOLD_LOCKED, fixed, &err), CS_OK);
+    assert_true(fixed[zi] && !fixed[zi - 1] && !fixed[zi - 2]);
+    double *q = cs_malloc(sizeof(double) * (size_t)n), *g = cs_malloc(sizeof(double) * (size_t)n);
+    double z0 = cs_linkage_state(lk)[zi], x0 = cs_linkage_state(lk)[zi - 2];
+    cs_linkage_snapshot *start = cs_linkage_snapshot_create(lk, &err); /* the planes pass through it */
+    assert_non_null(start);
+    solve_masked(lk, fixed, q, g);
+    double R = g[zi], pen;
+    cs_linkage_sliding_reactions(lk, q, &pen);
+    double dx = q[zi - 2] - x0;
+    printf("    exact: reaction %.12e N (5P/16 %.12e), joint 1 off its plane by %.1e m, along x %.3e m\n", R,
+           5 * P / 16, q[zi] - z0, dx);
+    assert_true(q[zi] == z0 && pen == 0.0);
+    CS_CHECK_REL("propped cantilever: roller reaction vs 5P/16", fabs(R - 5 * P / 16) / (5 * P / 16), 2.5e-4);
+    /* the penalty form of the same support: the coordinate free, stiffness k and 10 k */
+    fixed[zi] = false;
+    double Rk[2], off[2], rel[2] = {0.1, 1}; /* soft enough that R / k is far above round-off */
+    for (int t = 0; t < 2; ++t) {
+        Ld.sliding_stiffness = rel[t];
+        cs_linkage_snapshot_restore(start, lk);
+        assert_int_equal(cs_linkage_set_loads(lk, &Ld, &err), CS_OK);
+        solve_masked(lk, fixed, q, g);
+        cs_linkage_sliding_reactions(lk, q, &Rk[t]);
+        off[t] = q[zi] - z0;
+    }
+    double lim = Rk[1] + (Rk[1] - Rk[0]) / 9; /* R(k) = R∞ + c / k */
+    printf("    penalty: reactions %.12e, %.12e N (off the plane by %.2e, %.2e m), limit %.12e N\n", Rk[0], Rk[1],
+           off[0], off[1], lim);
+    assert_true(off[0] < 0 && fabs(off[0]) > 1e-14 && fabs(off[0] / off[1] - 10) < 0.1);
+    CS_CHECK_REL("exact roller reaction vs the penalty's limit", fabs(R - lim) / R, 5e-10);
+    assert_true(fabs(Rk[0] - R) > 10 * fabs(lim - R)); /* the penalty alone is further off */
+    cs_linkage_snapshot_destroy(&start);
+    cs_free(q), cs_free(g), cs_free(fixed);
+    cs_linkage_destroy(&lk);
+}
+
+/* A column on sliding supports: the propped beam's joint 1 held in y and z by two axis-normal
+ * sliding supports (exact), free along the axis, under an axial load at joint 1: the load ramp's
+ * critical factor is the Euler load of a column clamped at one end and pinned at the other,
+ * P_cr = (4.4934)² EI / L² (4.4934 the root of tan x = x; Timoshenko & Gere, Theory of Elastic
+ * Stability, §2.5), here the reference load. */
+static void loads_sliding_column(void **state)
+{
+    (void)state;
+    const double beta = 4.493409457909064, L = 1.0, EI = 2.0, Pcr = beta * beta * EI / (L * L);
+    cs_linkage *lk = propped_beam(L, EI, 1e7, 40);
+    cs_linkage_joint_load jl = {1, {-Pcr, 0, 0}, {0, 0, 0}};
+    cs_linkage_sliding sl[2] = {{1, {0, 0, 1}}, {1, {0, 1, 0}}};
+    cs_linkage_support sup[3] = {{0, CS_SUPPORT_FIXED, {0, 0, 0}}, {1, CS_SUPPORT_SLIDING, {0, 0, 1}},
+                                 {1, CS_SUPPORT_SLIDING, {0, 1, 0}}};
+    cs_linkage_loads Ld = cs_linkage_loads_default();
+    Ld.njoint = 1, Ld.joint = &jl, Ld.nsliding = 2, Ld.sliding = sl;
+    cs_error err;
+    assert_int_equal(cs_linkage_set_loads(lk, &Ld, &err), CS_OK);
+    assert_int_equal(cs_linkage_set_load_factor(lk, 0.0, &err), CS_OK);
+    int64_t n = cs_linkage_nvars(lk), p1 = cs_linkage_joint_var(lk, 1) + CS_LINKAGE_P;
+    bool *fixed = cs_malloc(sizeof(bool) * (size_t)n);
+    assert_int_equal(cs_linkage_support_mask(lk, 3, sup, CS_HOLD_LOCKED, fixed, &err), CS_OK);
+    assert_true(!fixed[p1] && fixed[p1 + 1] && fixed[p1 + 2]);
+    cs_load_ramp_def d = cs_load_ramp_def_default();
+    d.fixed = fixed, d.rel_tol = 1e-5;
+    cs_load_ramp_report rep;
+    assert_int_equal(cs_linkage_load_ramp(lk, &d, NULL, &rep, &err), CS_OK);
+    printf("    critical load factor %.8f (stable %.8f), %d steps; joint 1 moved along the axis by %.3e m\n",
+           rep.lambda_critical, rep.lambda_stable, rep.steps, cs_linkage_state(lk)[p1] - L);
+    assert_int_equal(rep.end, CS_RAMP_CRITICAL);
+    assert_true(cs_linkage_state(lk)[p1] < L); /* the roller let the column shorten */
+    /* 1.37e-3 below with 40 edges, 3.2e-4 with 80: the discretization's second order */
+    CS_CHECK_REL("column on a roller: critical load vs 20.19 EI / L^2", fabs(rep.lambda_critical - 1.0), 1.5e-3);
+    cs_free(fixed);
+    cs_linkage_destroy(&lk);
+}
+
 int test_loads_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -343,6 +482,8 @@ int test_loads_run(void)
         cmocka_unit_test(loads_cross_modes),
         cmocka_unit_test(loads_file_reader),
         cmocka_unit_test(loads_material_library),
+        cmocka_unit_test(loads_sliding_exact),
+        cmocka_unit_test(loads_sliding_column),
     };
     return cmocka_run_group_tests_name("loads", tests, NULL, NULL);
 }

@@ -16,11 +16,17 @@
  *   is not symmetric in finite rotations, is left out (zero in this chart);
  *   a constant torque τ on the average opening angle ᾱ (average-angle mode): V = −τ ᾱ, not
  *   scaled by λ: it holds the deployment at its actuation torque while the loads change.
- * A sliding support keeps a joint on a plane through its position p̂ with normal n by a stiff
- * penalty ½ k (n · (p − p̂))² (k = CS_LINKAGE_SLIDING_STIFFNESS Y V0 / l0², with Y V0 of
- * cs_linkage_stiffness_volume and l0 the joints' bounding-box diagonal): a penalty rather than a
- * linear constraint so that the Newton solver, which eliminates fixed variables only, stays
- * as it is; the joint moves freely along the plane, and its normal reaction is k n · (p − p̂). */
+ * A sliding support keeps a joint on a plane through its position p̂ with normal n. When n is a
+ * coordinate axis (cs_linkage_sliding_axis) the constraint is exact: cs_linkage_support_mask fixes
+ * that coordinate of p, the Newton solver eliminates it like a pinned joint's, the joint stays on
+ * the plane to the last bit, and its reaction is the gradient on that variable (as for pinned and
+ * fixed supports). For any other normal it is a stiff penalty ½ k (n · (p − p̂))²
+ * (k = CS_LINKAGE_SLIDING_STIFFNESS Y V0 / l0², with Y V0 of cs_linkage_stiffness_volume and l0
+ * the joints' bounding-box diagonal; cs_linkage_loads.sliding_stiffness overrides the relative
+ * factor): the solver eliminates fixed variables only, and a tilted plane would need a change of
+ * the joint's position variables; the joint then leaves its plane by its reaction / k, and the
+ * normal reaction is k n · (p − p̂). The penalty is kept for axis normals too (0 there while the
+ * mask holds the coordinate), so loads used without the mask still hold the joint. */
 #ifndef CSHELL_LINKAGE_LOADS_H
 #define CSHELL_LINKAGE_LOADS_H
 
@@ -76,6 +82,8 @@ typedef struct cs_linkage_loads {
     int64_t nsliding;
     const cs_linkage_sliding *sliding;
     double hold_torque;  /* τ on ᾱ (N m, average-angle mode only, not scaled by λ); default 0 */
+    double sliding_stiffness; /* relative penalty stiffness of the sliding supports (design note);
+                                 default 0 = CS_LINKAGE_SLIDING_STIFFNESS */
 } cs_linkage_loads;
 
 /* No loads. */
@@ -93,14 +101,18 @@ double cs_linkage_load_factor(const cs_linkage *lk);
 double cs_linkage_load_energy(cs_linkage *lk, const double *q);
 /* The total applied force at λ = 1 (N): every force, the self-weight and the distributed loads. */
 void cs_linkage_load_resultant(const cs_linkage *lk, double force[3]);
-/* Normal reaction force (N, along the normal) of every sliding support at q (nsliding entries). */
+/* The axis (0, 1, 2) a sliding support's normal lies along (exactly one non-zero component), else
+ * -1: the supports whose constraint is exact (design note). */
+int cs_linkage_sliding_axis(const double normal[3]);
+/* Normal reaction force (N, along the normal) of every sliding support's penalty at q (nsliding
+ * entries; 0 for an axis normal held by the support mask: its reaction is the gradient there). */
 void cs_linkage_sliding_reactions(const cs_linkage *lk, const double *q, double *reaction);
 
 /* How a joint is supported. */
 typedef enum cs_support_kind {
     CS_SUPPORT_FIXED = 0,   /* position and orientation held (p and ω fixed) */
     CS_SUPPORT_PINNED = 1,  /* position held (p fixed), free to rotate */
-    CS_SUPPORT_SLIDING = 2  /* on a plane (cs_linkage_sliding: a penalty in the loads) */
+    CS_SUPPORT_SLIDING = 2  /* on a plane (cs_linkage_sliding: exact for an axis normal, else a penalty) */
 } cs_support_kind;
 
 /* A support at a joint. */
@@ -119,7 +131,9 @@ typedef enum cs_deployment_hold {
 /* The fixed-variable mask of supports and hold (nvars entries into fixed, overwritten): p (and ω
  * for CS_SUPPORT_FIXED) of each fixed or pinned joint; with CS_HOLD_LOCKED every opening-angle
  * slot (a_k, ᾱ and the α of joints that are not actuated: every joint's α is then fixed), with
- * CS_HOLD_TORQUE none (the angles move as in the deployment, ᾱ under the hold torque). Sliding supports fix nothing (their penalty is a load term).
+ * CS_HOLD_TORQUE none (the angles move as in the deployment, ᾱ under the hold torque). A sliding
+ * support fixes the coordinate of p along its normal when that is an axis, else nothing (its
+ * penalty is a load term).
  * CS_ERR_INVALID for a joint out of range, or CS_HOLD_TORQUE without average-angle variables. */
 cs_status cs_linkage_support_mask(const cs_linkage *lk, int64_t nsupports, const cs_linkage_support *supports,
                                   cs_deployment_hold hold, bool *fixed, cs_error *err);

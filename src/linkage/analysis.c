@@ -130,7 +130,7 @@ static void collect_reactions(cs_linkage *lk, const double *g, cs_analysis_resul
         if (sup[k].kind == CS_SUPPORT_SLIDING) {
             double n = sqrt(sup[k].normal[0] * sup[k].normal[0] + sup[k].normal[1] * sup[k].normal[1] +
                             sup[k].normal[2] * sup[k].normal[2]);
-            for (int c = 0; c < 3; ++c) r[c] = sliding[ks] * sup[k].normal[c] / n;
+            for (int c = 0; c < 3; ++c) r[c] = sliding[ks] * sup[k].normal[c] / n + 0.0; /* + 0: no −0 */
             ++ks;
         }
         /* at equilibrium a support supplies what the body does not balance: R = ∂Π/∂x on its variables */

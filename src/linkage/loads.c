@@ -57,6 +57,9 @@ static cs_status check_loads(const cs_linkage *lk, const cs_linkage_loads *L, cs
 {
     if (!cs_all_finite(L->gravity, 3) || !isfinite(L->hold_torque))
         return cs_error_set(err, CS_ERR_INVALID, "linkage loads: gravity or hold torque is not finite");
+    if (!(isfinite(L->sliding_stiffness) && L->sliding_stiffness >= 0))
+        return cs_error_set(err, CS_ERR_INVALID, "linkage loads: sliding stiffness must be finite and >= 0 (got %g)",
+                            L->sliding_stiffness);
     if (L->hold_torque != 0 && cs_linkage_average_angle_index(lk) < 0)
         return cs_error_set(err, CS_ERR_INVALID, "linkage loads: a hold torque needs average-angle variables");
     if ((L->njoint < 0 || (L->njoint && !L->joint)) || (L->nvertex < 0 || (L->nvertex && !L->vertex)) ||
@@ -158,7 +161,8 @@ static cs_status build_loads(cs_linkage *lk, const cs_linkage_loads *L, csi_lk_l
             lo[c] = fmin(lo[c], v), hi[c] = fmax(hi[c], v);
         }
     for (int c = 0; c < 3; ++c) l0sq += lk->nj ? (hi[c] - lo[c]) * (hi[c] - lo[c]) : 0;
-    l->sl_k = CS_LINKAGE_SLIDING_STIFFNESS * cs_linkage_stiffness_volume(lk) / (l0sq > 0 ? l0sq : 1.0);
+    double rel = L->sliding_stiffness > 0 ? L->sliding_stiffness : CS_LINKAGE_SLIDING_STIFFNESS;
+    l->sl_k = rel * cs_linkage_stiffness_volume(lk) / (l0sq > 0 ? l0sq : 1.0);
     for (int64_t k = 0; k < l->nsl; ++k) {
         l->sl_joint[k] = L->sliding[k].joint;
         v3_copy(L->sliding[k].normal, l->sl_n + 3 * k);
@@ -277,6 +281,14 @@ void cs_linkage_sliding_reactions(const cs_linkage *lk, const double *q, double 
     }
 }
 
+int cs_linkage_sliding_axis(const double normal[3])
+{
+    int ax = -1, nonzero = 0;
+    for (int c = 0; c < 3; ++c)
+        if (normal[c] != 0) ax = c, ++nonzero;
+    return nonzero == 1 && isfinite(normal[ax]) ? ax : -1;
+}
+
 cs_status cs_linkage_support_mask(const cs_linkage *lk, int64_t nsupports, const cs_linkage_support *supports,
                                   cs_deployment_hold hold, bool *fixed, cs_error *err)
 {
@@ -291,7 +303,13 @@ cs_status cs_linkage_support_mask(const cs_linkage *lk, int64_t nsupports, const
         if (j < 0 || j >= lk->nj)
             return cs_error_set(err, CS_ERR_INVALID, "support %lld: joint %lld out of range (%lld joints)", (long long)k,
                                 (long long)j, (long long)lk->nj);
-        if (supports[k].kind == CS_SUPPORT_SLIDING) continue;
+        if (supports[k].kind == CS_SUPPORT_SLIDING) {
+            /* a plane normal to a coordinate axis: that coordinate of p fixed, the exact constraint
+             * (its penalty in the loads then stays 0: n · (p − p̂) is that coordinate's change) */
+            int ax = cs_linkage_sliding_axis(supports[k].normal);
+            if (ax >= 0) fixed[CS_JV_N * j + CS_JV_P + ax] = true;
+            continue;
+        }
         for (int c = 0; c < 3; ++c) fixed[CS_JV_N * j + CS_JV_P + c] = true;
         if (supports[k].kind == CS_SUPPORT_FIXED)
             for (int c = 0; c < 3; ++c) fixed[CS_JV_N * j + CS_JV_OMEGA + c] = true;

@@ -32,6 +32,12 @@ assert len(d["modes_hz"]) == 2 and 20 < d["modes_hz"][0] < 22, d["modes_hz"]
 assert d["ramp"]["end"] == "stress" and 30 < d["ramp"]["critical_load_factor"] < 31.5, d["ramp"]' "$TMP/an/report.json"
 if [ "$rc" = 0 ]; then ok "analyze: report figures"; else bad "analyze: report figures"; fi
 grep -q '| max utilization | 0.6385 (rod 4) |' "$TMP/an/report.md" && ok "analyze: report.md" || bad "analyze: report.md"
+# the sliding support's normal is +z, an axis: exact, joint 48 keeps its deployed height bit for bit
+run python3 -c 'import json,sys
+a = json.load(open(sys.argv[1]))["state"]["q"]; b = json.load(open(sys.argv[2]))["state"]["q"]
+assert a[9 * 48 + 2] == b[9 * 48 + 2] and a[9 * 48] != b[9 * 48], (a[9 * 48:9 * 48 + 3], b[9 * 48:9 * 48 + 3])' \
+    "$TMP/an/loaded.json" "$EX/lattice_rbf_deployed.json"
+if [ "$rc" = 0 ]; then ok "analyze: the sliding joint stays on its plane"; else bad "analyze: the sliding joint stays on its plane"; fi
 # the loaded state reads back as a linkage file (its energy without the loads)
 check "analyze: loaded.json deploys on" 0 "$TOOL" analyze "$TMP/an/loaded.json" --load "$EX/loads_self_weight_point.json" -o "$TMP/an2"
 
