@@ -18,12 +18,15 @@
 static void set_all_loads(cs_linkage *lk, double hold_torque)
 {
     cs_linkage_joint_load jl[2] = {{4, {0.3, -0.2, 0.5}, {0.1, 0.2, -0.3}}, {7, {0, 0, -0.4}, {0.05, 0, 0}}};
-    cs_linkage_vertex_load vl[2] = {{0, 0, {0.2, 0.1, -0.3}}, {3, 2, {0, -0.5, 0.2}}};
+    /* couples at the middle vertices of segments 5 and 8, the only ones whose edges are free (6 edges
+     * per segment, both ends at joints) */
+    cs_linkage_vertex_load vl[4] = {{0, 0, {0.2, 0.1, -0.3}, {0, 0, 0}}, {3, 2, {0, -0.5, 0.2}, {0, 0, 0}},
+                                    {5, 3, {0.1, 0, 0}, {0.04, -0.06, 0.08}}, {8, 3, {0, 0, 0}, {-0.05, 0.02, 0.03}}};
     cs_linkage_rod_load rl[1] = {{1, {0.1, 0.3, -0.6}}};
     cs_linkage_sliding sl[1] = {{8, {0.2, 0.1, 1.0}}};
     cs_linkage_loads L = cs_linkage_loads_default();
     L.gravity[2] = -9.81;
-    L.njoint = 2, L.joint = jl, L.nvertex = 2, L.vertex = vl, L.nrod = 1, L.rod = rl;
+    L.njoint = 2, L.joint = jl, L.nvertex = 4, L.vertex = vl, L.nrod = 1, L.rod = rl;
     L.nsliding = 1, L.sliding = sl, L.hold_torque = hold_torque;
     cs_error err;
     if (cs_linkage_set_loads(lk, &L, &err) != CS_OK) fail_msg("cs_linkage_set_loads: %s", err.message);
@@ -145,10 +148,20 @@ static void loads_invalid(void **state)
     L = cs_linkage_loads_default(), L.nsliding = 1, L.sliding = &sl;
     assert_int_equal(cs_linkage_set_loads(lk, &L, &err), CS_ERR_INVALID);
     printf("    %s\n", err.message);
-    cs_linkage_vertex_load vl = {0, 99, {0, 0, 1}};
+    cs_linkage_vertex_load vl = {0, 99, {0, 0, 1}, {0, 0, 0}};
     L = cs_linkage_loads_default(), L.nvertex = 1, L.vertex = &vl;
     assert_int_equal(cs_linkage_set_loads(lk, &L, &err), CS_ERR_INVALID);
     printf("    %s\n", err.message);
+    /* a couple at vertex 2: its edge 1 touches the joint edge (a force there is fine) */
+    vl.vertex = 2, vl.couple[0] = 0.1;
+    assert_int_equal(cs_linkage_set_loads(lk, &L, &err), CS_ERR_INVALID);
+    printf("    %s\n", err.message);
+    assert_non_null(strstr(err.message, "vertex load 0: a couple at vertex 2 of segment 0: its edge 1 is on a joint edge"));
+    vl.couple[0] = NAN;
+    assert_int_equal(cs_linkage_set_loads(lk, &L, &err), CS_ERR_INVALID);
+    vl.couple[0] = 0;
+    assert_int_equal(cs_linkage_set_loads(lk, &L, &err), CS_OK);
+    assert_int_equal(cs_linkage_set_loads(lk, NULL, &err), CS_OK);
     assert_int_equal(cs_linkage_set_load_factor(lk, 2.0, &err), CS_ERR_INVALID); /* no loads set */
     cs_linkage_destroy(&lk);
 }
@@ -162,7 +175,7 @@ static void loads_cantilever_tip_deflection(void **state)
     (void)state;
     double L = 1.0, EI = 2.0, P = 1e-4; /* δ/L ≈ 1.7e-5: linear */
     cs_linkage *lk = cs_test_cross(L, EI, 1e6, 0, 40);
-    cs_linkage_vertex_load vl = {1, cs_rod_nvertices(cs_linkage_segment_rod(lk, 1)) - 1, {0, 0, -P}};
+    cs_linkage_vertex_load vl = {1, cs_rod_nvertices(cs_linkage_segment_rod(lk, 1)) - 1, {0, 0, -P}, {0, 0, 0}};
     cs_linkage_loads Ld = cs_linkage_loads_default();
     Ld.nvertex = 1, Ld.vertex = &vl;
     cs_error err;
@@ -199,7 +212,7 @@ static void loads_column_euler_load(void **state)
     (void)state;
     double L = 1.0, EI = 2.0, Pcr = CS_PI * CS_PI * EI / (4 * L * L);
     cs_linkage *lk = cs_test_cross(L, EI, 1e7, 0, 40);
-    cs_linkage_vertex_load vl = {1, cs_rod_nvertices(cs_linkage_segment_rod(lk, 1)) - 1, {-Pcr, 0, 0}};
+    cs_linkage_vertex_load vl = {1, cs_rod_nvertices(cs_linkage_segment_rod(lk, 1)) - 1, {-Pcr, 0, 0}, {0, 0, 0}};
     cs_linkage_loads Ld = cs_linkage_loads_default();
     Ld.nvertex = 1, Ld.vertex = &vl;
     cs_error err;
@@ -257,7 +270,8 @@ static void loads_cross_modes(void **state)
 static const char loads_text[] =
     "{\"format\": \"cshell.loads/1\", \"self_weight\": {\"g\": 10, \"direction\": [0, 0, -2]},\n"
     " \"joint_loads\": [{\"joint\": 0, \"couple\": [0, 0, 1]}],\n"
-    " \"vertex_loads\": [{\"segment\": 1, \"vertex\": 2, \"force\": [0, 1, 0]}],\n"
+    " \"vertex_loads\": [{\"segment\": 1, \"vertex\": 2, \"force\": [0, 1, 0]}, {\"segment\": 1, \"vertex\": 6, "
+    "\"couple\": [0, 2, 0]}],\n"
     " \"distributed_loads\": [{\"load\": [0, 0, -3]}, {\"rod\": 1, \"load\": [1, 0, 0]}],\n"
     " \"supports\": [{\"joint\": 0, \"type\": \"sliding\", \"normal\": [0, 0, 1]}], \"deployment\": \"torque\"}\n";
 
@@ -270,7 +284,8 @@ static void loads_file_reader(void **state)
     if (!f) fail_msg("%s", err.message);
     const cs_linkage_loads *L = cs_loads_file_loads(f);
     assert_true(L->gravity[2] == -10 && L->gravity[0] == 0);
-    assert_int_equal(L->njoint, 1), assert_int_equal(L->nvertex, 1), assert_int_equal(L->nrod, 2);
+    assert_int_equal(L->njoint, 1), assert_int_equal(L->nvertex, 2), assert_int_equal(L->nrod, 2);
+    assert_true(L->vertex[1].couple[1] == 2 && L->vertex[1].force[1] == 0 && L->vertex[0].couple[1] == 0);
     assert_int_equal(L->rod[0].rod, -1), assert_int_equal(L->nsliding, 1);
     assert_int_equal(cs_loads_file_hold(f), CS_HOLD_TORQUE);
     int64_t ns = 0;
@@ -290,6 +305,14 @@ static void loads_file_reader(void **state)
     printf("    %s\n", err.message);
     assert_non_null(strstr(err.message, "v.json: vertex_loads[0].vertex: 7 is out of range"));
     cs_loads_file_destroy(&f);
+    /* a couple next to the joint edge (vertex 2 of the arm from the joint; its free tip is fine) */
+    f = cs_loads_file_parse("{\"format\": \"cshell.loads/1\", \"vertex_loads\": [{\"segment\": 1, \"vertex\": 6, "
+                            "\"couple\": [0, 1, 0]}, {\"segment\": 1, \"vertex\": 2, \"couple\": [0, 1, 0]}]}", "c.json", &err);
+    assert_non_null(f);
+    assert_int_equal(cs_loads_file_check(f, lk, &err), CS_ERR_INVALID);
+    printf("    %s\n", err.message);
+    assert_non_null(strstr(err.message, "c.json: vertex_loads[1].couple: the edge 1 of vertex 2 of segment 1 is on a joint edge"));
+    cs_loads_file_destroy(&f);
     static const struct {
         const char *text, *expect;
     } bad[] = {
@@ -301,6 +324,7 @@ static void loads_file_reader(void **state)
          "{\"joint\": 2, \"type\": \"pinned\"}]}", "supports[1].joint"},
         {"{\"format\": \"cshell.loads/1\", \"joint_loads\": [{\"joint\": -1, \"force\": [0, 0, 1]}]}", "joint_loads[0].joint"},
         {"{\"format\": \"cshell.loads/1\", \"joint_loads\": [{\"joint\": 1}]}", "joint_loads[0]"},
+        {"{\"format\": \"cshell.loads/1\", \"vertex_loads\": [{\"segment\": 1, \"vertex\": 2}]}", "vertex_loads[0]: give"},
         {"{\"format\": \"cshell.loads/1\", \"self_weight\": {\"direction\": [0, 0, 0]}}", "self_weight.direction"},
         {"{\"format\": \"cshell.loads/1\", \"deployment\": \"free\"}", "deployment"},
         {"{\"format\": \"cshell.loads/1\", \"distributed_loads\": [{\"load\": [0, 1]}]}", "distributed_loads[0].load"},
@@ -386,7 +410,7 @@ static void loads_sliding_exact(void **state)
     int64_t N = 40;
     cs_linkage *lk = propped_beam(L, EI, 1e6, N);
     int64_t n = cs_linkage_nvars(lk), zi = cs_linkage_joint_var(lk, 1) + CS_LINKAGE_P + 2;
-    cs_linkage_vertex_load vl = {1, N / 2, {0, 0, -P}};
+    cs_linkage_vertex_load vl = {1, N / 2, {0, 0, -P}, {0, 0, 0}};
     cs_linkage_sliding sl = {1, {0, 0, 2}};
     cs_linkage_support sup[2] = {{0, CS_SUPPORT_FIXED, {0, 0, 0}}, {1, CS_SUPPORT_SLIDING, {0, 0, 2}}};
     cs_linkage_loads Ld = cs_linkage_loads_default();
@@ -470,6 +494,69 @@ static void loads_sliding_column(void **state)
     cs_linkage_destroy(&lk);
 }
 
+/* The clamped cross's +x arm (segment 1) with a couple M at its free tip vertex, solved: the end
+ * edge's turn in the xz plane (couple along y) or its material angle's change from the joint edge
+ * (couple along x) into *angle, the clamp's reaction moment about the couple's axis into *reaction,
+ * and the bent (or twisted) length Σ l̄_i of the vertices between the joint edge and the end edge
+ * (their Voronoi lengths, over which the moment turns the rod) into *bent. */
+static void cross_end_couple(int64_t N, const double M[3], double *angle, double *reaction, double *bent)
+{
+    double L = 1.0, EI = 2.0;
+    cs_linkage *lk = cs_test_cross(L, EI, 1e6, 0, N);
+    const cs_rod *rod = cs_linkage_segment_rod(lk, 1);
+    int64_t nv = cs_rod_nvertices(rod), ne = nv - 1;
+    cs_linkage_vertex_load vl = {1, nv - 1, {0, 0, 0}, {M[0], M[1], M[2]}};
+    cs_linkage_loads Ld = cs_linkage_loads_default();
+    Ld.nvertex = 1, Ld.vertex = &vl;
+    cs_error err;
+    assert_int_equal(cs_linkage_set_loads(lk, &Ld, &err), CS_OK);
+    bool *fixed = cs_test_clamp_joint(lk);
+    int64_t n = cs_linkage_nvars(lk);
+    double *q = cs_malloc(sizeof(double) * (size_t)n), *g = cs_malloc(sizeof(double) * (size_t)n);
+    solve_masked(lk, fixed, q, g);
+    const double *x = cs_linkage_segment_state(lk, 1), *lb = cs_rod_rest_lengths(rod);
+    double t[3];
+    for (int c = 0; c < 3; ++c) t[c] = x[3 * (nv - 1) + c] - x[3 * (nv - 2) + c];
+    int ax = M[0] != 0 ? 0 : 1;
+    *angle = ax == 1 ? atan2(-t[2], t[0])
+                     : x[cs_rod_theta_index(rod, ne - 1)] - x[cs_rod_theta_index(rod, 0)];
+    *reaction = g[cs_linkage_joint_var(lk, 0) + CS_LINKAGE_OMEGA + ax];
+    *bent = 0;
+    for (int64_t v = 1; v + 1 < nv; ++v) *bent += 0.5 * (lb[v - 1] + lb[v]);
+    cs_free(q), cs_free(g), cs_free(fixed);
+    cs_linkage_destroy(&lk);
+}
+
+/* A couple at a free rod vertex: the cantilever arm of the clamped cross (L = 1 m, EI = 2 N m²,
+ * GJ = EI / 1.3) under an end couple. Bending (M along y): a circular arc of curvature M / EI
+ * (pure bending, e.g. Gere & Timoshenko, Mechanics of Materials, §5.3), so the end turns by
+ * M L / EI; the discrete rod bends over the Voronoi lengths of the vertices between the clamp's
+ * joint edge and the end edge, on which the couple acts as a whole, so the end edge turns by
+ * M Σ l̄_i / EI (Σ l̄_i = 0.98734 m with 40 edges): the closed form to first order in h, its Richardson
+ * extrapolation from 40 and 80 edges to second. Torsion (M along x): the material angle turns by
+ * M Σ l̄_i / GJ (linear in θ: to round-off), M L / GJ to first order. The clamp's moment balances M. */
+static void loads_vertex_couple_cantilever(void **state)
+{
+    (void)state;
+    const double EI = 2.0, GJ = EI / 1.3, M = 1.0, T = 0.1, bend[3] = {0, M, 0}, twist[3] = {T, 0, 0};
+    double psi[2], r[2], lb[2];
+    for (int k = 0; k < 2; ++k) cross_end_couple(40 << k, bend, &psi[k], &r[k], &lb[k]);
+    double exact = M / EI, discrete = M * lb[0] / EI, rich = 2 * psi[1] - psi[0];
+    printf("    bending: end rotation %.9f rad (40 edges), %.9f (80), M L/EI %.9f, M sum(l)/EI %.9f, "
+           "Richardson %.9f; clamp moment %.12g N m\n", psi[0], psi[1], exact, discrete, rich, r[0]);
+    CS_CHECK_REL("end couple: rotation vs M sum(l) / EI (40 edges)", fabs(psi[0] - discrete) / discrete, 1e-4);
+    CS_CHECK_REL("end couple: rotation vs M L / EI (40 edges)", fabs(psi[0] - exact) / exact, 1.3e-2);
+    CS_CHECK_REL("end couple: Richardson from 40, 80 edges vs M L / EI", fabs(rich - exact) / exact, 1.5e-4);
+    CS_CHECK_REL("end couple: clamp moment balances M", fabs(r[0] + M) / M, 1e-8); /* R = ∂Π/∂ω = −M */
+    double th, rt, lt;
+    cross_end_couple(40, twist, &th, &rt, &lt);
+    printf("    torsion: end twist %.12f rad, T sum(l)/GJ %.12f, T L/GJ %.12f; clamp moment %.12g N m\n", th,
+           T * lt / GJ, T / GJ, rt);
+    CS_CHECK_REL("end couple: twist vs T sum(l) / GJ", fabs(th - T * lt / GJ) / (T * lt / GJ), 1e-13);
+    CS_CHECK_REL("end couple: twist vs T L / GJ (40 edges)", fabs(th - T / GJ) / (T / GJ), 1.3e-2);
+    CS_CHECK_REL("end couple: clamp moment balances T", fabs(rt + T) / T, 1e-8);
+}
+
 int test_loads_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -484,6 +571,7 @@ int test_loads_run(void)
         cmocka_unit_test(loads_material_library),
         cmocka_unit_test(loads_sliding_exact),
         cmocka_unit_test(loads_sliding_column),
+        cmocka_unit_test(loads_vertex_couple_cantilever),
     };
     return cmocka_run_group_tests_name("loads", tests, NULL, NULL);
 }

@@ -14,6 +14,17 @@
  *   potential in each chart of the rotations: its gradient (the couple's virtual work M · δω) is
  *   exact, so the equilibrium is that of a dead couple M; the Hessian of a dead couple, which
  *   is not symmetric in finite rotations, is left out (zero in this chart);
+ *   couples M at rod vertices act on the vertex's edges (half on each of two, all on the end edge
+ *   at a free rod end), as the rod problem's point couples (cshell/rod.h, docs/equations.md "Point
+ *   couples"): on an edge with tangent t̂ at set time, V = −λ w (|M⊥| φ + (M · t̂) θ), φ the turn
+ *   of the edge vector about the fixed axis M⊥ from t̂, θ the edge's material angle. Its gradient
+ *   and Hessian are exact (a 6 x 6 block on the edge's two vertices); the work is exact, −M · ω dt,
+ *   for rotations about a fixed axis (bending in the plane normal to M⊥, torsion about t̂), and in
+ *   general 3D motion this axial couple is conservative by construction where a dead couple is not
+ *   (its difference from a dead couple is second order in the edge's rotation); φ is taken in
+ *   (−π, π]: an edge may turn by less than a half turn about M⊥ from its direction at set time.
+ *   The edges must be free: their vertices and material angles variables of q (not on a joint
+ *   edge; a couple at a joint is a joint load);
  *   a constant torque τ on the average opening angle ᾱ (average-angle mode): V = −τ ᾱ, not
  *   scaled by λ: it holds the deployment at its actuation torque while the loads change.
  * A sliding support keeps a joint on a plane through its position p̂ with normal n. When n is a
@@ -52,10 +63,12 @@ typedef struct cs_linkage_joint_load {
     double couple[3]; /* N m, about the joint (through its rotation ω) */
 } cs_linkage_joint_load;
 
-/* A point force at a vertex of a segment's rod (vertex in rod order, joint-edge vertices included). */
+/* A point force and a couple at a vertex of a segment's rod (vertex in rod order, joint-edge vertices
+ * included for the force; the couple needs a vertex whose edges are free of the joints). */
 typedef struct cs_linkage_vertex_load {
     int64_t segment, vertex;
-    double force[3]; /* N */
+    double force[3];  /* N */
+    double couple[3]; /* N m, through the turn of the vertex's edges (design note) */
 } cs_linkage_vertex_load;
 
 /* A load per unit rest length on every segment of a rod. */
@@ -90,9 +103,13 @@ typedef struct cs_linkage_loads {
 cs_linkage_loads cs_linkage_loads_default(void);
 
 /* Set (or, with NULL, remove) the loads, with load factor 1; the sliding planes pass through
- * the joints' accepted positions now. CS_ERR_INVALID (naming the entry) for an index out of range,
- * non-finite values, a zero normal, or a hold torque without average-angle mode. */
+ * the joints' accepted positions now, the rod-vertex couples' reference tangents are the edges' now.
+ * CS_ERR_INVALID (naming the entry) for an index out of range, non-finite values, a zero normal, a
+ * couple at a vertex with an edge on a joint edge, or a hold torque without average-angle mode. */
 cs_status cs_linkage_set_loads(cs_linkage *lk, const cs_linkage_loads *loads, cs_error *err);
+/* The first edge of a couple at that rod vertex that is not free (on a joint edge or touching one:
+ * the couple is refused), or -1 when the couple can act there; CS_ASSERT on indices out of range. */
+int64_t cs_linkage_vertex_couple_edge(const cs_linkage *lk, int64_t segment, int64_t vertex);
 /* The load factor λ that scales every load (not the hold torque nor the sliding supports). */
 cs_status cs_linkage_set_load_factor(cs_linkage *lk, double lambda, cs_error *err);
 /* The load factor. */

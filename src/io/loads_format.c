@@ -77,21 +77,27 @@ static cs_status read_self_weight(csi_json_reader *r, const json_t *root, cs_loa
     return st;
 }
 
-static cs_status joint_load(csi_json_reader *r, const json_t *v, cs_loads_file *f, int64_t k)
+/* The optional "force" and "couple" of a point load, at least one of them. */
+static cs_status force_couple(csi_json_reader *r, const json_t *v, double force[3], double couple[3])
 {
-    cs_status st = csi_json_index(r, v, "joint", &f->joint[k].joint);
-    if (st == CS_OK) st = csi_json_vector(r, v, "force", false, 3, f->joint[k].force);
-    if (st == CS_OK) st = csi_json_vector(r, v, "couple", false, 3, f->joint[k].couple);
+    cs_status st = csi_json_vector(r, v, "force", false, 3, force);
+    if (st == CS_OK) st = csi_json_vector(r, v, "couple", false, 3, couple);
     if (st == CS_OK && !json_object_get(v, "force") && !json_object_get(v, "couple"))
         st = csi_json_fail(r, CS_ERR_PARSE, "give a 'force', a 'couple' or both");
     return st;
+}
+
+static cs_status joint_load(csi_json_reader *r, const json_t *v, cs_loads_file *f, int64_t k)
+{
+    cs_status st = csi_json_index(r, v, "joint", &f->joint[k].joint);
+    return st == CS_OK ? force_couple(r, v, f->joint[k].force, f->joint[k].couple) : st;
 }
 
 static cs_status vertex_load(csi_json_reader *r, const json_t *v, cs_loads_file *f, int64_t k)
 {
     cs_status st = csi_json_index(r, v, "segment", &f->vertex[k].segment);
     if (st == CS_OK) st = csi_json_index(r, v, "vertex", &f->vertex[k].vertex);
-    return st == CS_OK ? csi_json_vector(r, v, "force", true, 3, f->vertex[k].force) : st;
+    return st == CS_OK ? force_couple(r, v, f->vertex[k].force, f->vertex[k].couple) : st;
 }
 
 static cs_status rod_load(csi_json_reader *r, const json_t *v, cs_loads_file *f, int64_t k)
@@ -129,7 +135,7 @@ static cs_status support(csi_json_reader *r, const json_t *v, cs_loads_file *f, 
 
 static cs_status read_lists(csi_json_reader *r, const json_t *root, cs_loads_file *f)
 {
-    static const char *const jk[] = {"joint", "force", "couple", NULL}, *const vk[] = {"segment", "vertex", "force", NULL},
+    static const char *const jk[] = {"joint", "force", "couple", NULL}, *const vk[] = {"segment", "vertex", "force", "couple", NULL},
                              *const rk[] = {"rod", "load", NULL}, *const sk[] = {"joint", "type", "normal", NULL};
     cs_status st = read_items(r, root, "joint_loads", jk, sizeof *f->joint, &f->loads.njoint, (void **)&f->joint, f,
                               joint_load);
@@ -221,6 +227,16 @@ cs_status cs_loads_file_check(const cs_loads_file *f, const cs_linkage *lk, cs_e
             st = range(f, "vertex_loads", k, "vertex", f->vertex[k].vertex,
                        cs_rod_nvertices(cs_linkage_segment_rod(lk, f->vertex[k].segment)), "vertices in that segment",
                        err);
+        const double *m = f->vertex[k].couple;
+        int64_t e = st == CS_OK && (m[0] != 0 || m[1] != 0 || m[2] != 0)
+                        ? cs_linkage_vertex_couple_edge(lk, f->vertex[k].segment, f->vertex[k].vertex)
+                        : -1;
+        if (e >= 0)
+            st = cs_error_set(err, CS_ERR_INVALID,
+                              "%s: vertex_loads[%lld].couple: the edge %lld of vertex %lld of segment %lld is on a "
+                              "joint edge or touches one (a couple needs free edges; at a joint: joint_loads)",
+                              f->source, (long long)k, (long long)e, (long long)f->vertex[k].vertex,
+                              (long long)f->vertex[k].segment);
     }
     for (int64_t k = 0; k < f->loads.nrod && st == CS_OK; ++k)
         st = f->rod[k].rod < 0 ? CS_OK : range(f, "distributed_loads", k, "rod", f->rod[k].rod, nr, "rods", err);

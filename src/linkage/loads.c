@@ -8,6 +8,7 @@
 #include "cshell/linkage_loads.h"
 #include "geom/vec3.h"
 #include "linkage/linkage_internal.h"
+#include "rod/axial_couple.h"
 #include "rod/rod_internal.h"
 
 struct csi_lk_loads {
@@ -21,6 +22,9 @@ struct csi_lk_loads {
     int64_t *sl_joint;
     double *sl_n, *sl_p0; /* 3 nsl each */
     double sl_k;         /* penalty stiffness (N/m) */
+    int64_t nvc;         /* shares of the rod-vertex couples on free edges (header note) */
+    int64_t *vc_at;      /* 3 nvc: q index of each edge's tail and head position and of its θ */
+    csi_axial_couple *vc; /* nvc */
     double resultant[3];
 };
 
@@ -35,7 +39,7 @@ void csi_lk_loads_destroy(csi_lk_loads **l)
 {
     if (!l || !*l) return;
     cs_free((*l)->fx), cs_free((*l)->fx_off), cs_free((*l)->fq);
-    cs_free((*l)->sl_joint), cs_free((*l)->sl_n), cs_free((*l)->sl_p0);
+    cs_free((*l)->sl_joint), cs_free((*l)->sl_n), cs_free((*l)->sl_p0), cs_free((*l)->vc_at), cs_free((*l)->vc);
     cs_free(*l);
     *l = NULL;
 }
@@ -51,6 +55,31 @@ static bool shared_joint_edge(const cs_linkage *lk, int64_t s, int k)
         if (t != s && lk->segs[t].rod_index == sg->rod_index && (lk->segs[t].joint[0] == j || lk->segs[t].joint[1] == j))
             return true;
     return false;
+}
+
+/* The edges a vertex load's couple acts on (0 without a couple): the vertex's two, or the end edge
+ * at an open rod's end (header note); the count. */
+static int couple_edges(const cs_linkage *lk, const cs_linkage_vertex_load *a, int64_t edges[2])
+{
+    if (a->couple[0] == 0 && a->couple[1] == 0 && a->couple[2] == 0) return 0;
+    const cs_rod *r = lk->segs[a->segment].rod;
+    int n = 0;
+    if (a->vertex > 0 || r->closed) edges[n++] = a->vertex > 0 ? a->vertex - 1 : r->ne - 1;
+    if (a->vertex < r->ne) edges[n++] = a->vertex;
+    return n;
+}
+
+int64_t cs_linkage_vertex_couple_edge(const cs_linkage *lk, int64_t segment, int64_t vertex)
+{
+    CS_ASSERT(segment >= 0 && segment < lk->ns && vertex >= 0 && vertex < cs_rod_nvertices(lk->segs[segment].rod));
+    cs_linkage_vertex_load a = {segment, vertex, {0, 0, 0}, {1, 0, 0}};
+    int64_t edges[2];
+    const csi_lk_segment *sg = &lk->segs[segment];
+    for (int e = 0, ne = couple_edges(lk, &a, edges); e < ne; ++e) {
+        int64_t j = edges[e], h = csi_rod_edge_head(sg->rod, j);
+        if (sg->map[3 * j] < 0 || sg->map[3 * h] < 0 || sg->map[cs_rod_theta_index(sg->rod, j)] < 0) return j;
+    }
+    return -1;
 }
 
 static cs_status check_loads(const cs_linkage *lk, const cs_linkage_loads *L, cs_error *err)
@@ -82,8 +111,16 @@ static cs_status check_loads(const cs_linkage *lk, const cs_linkage_loads *L, cs
         if (a->vertex < 0 || a->vertex >= nv)
             return cs_error_set(err, CS_ERR_INVALID, "vertex load %lld: vertex %lld out of range (%lld vertices)",
                                 (long long)k, (long long)a->vertex, (long long)nv);
-        if (!cs_all_finite(a->force, 3))
+        if (!cs_all_finite(a->force, 3) || !cs_all_finite(a->couple, 3))
             return cs_error_set(err, CS_ERR_INVALID, "vertex load %lld: not finite", (long long)k);
+        int64_t j = a->couple[0] != 0 || a->couple[1] != 0 || a->couple[2] != 0
+                        ? cs_linkage_vertex_couple_edge(lk, a->segment, a->vertex)
+                        : -1;
+        if (j >= 0)
+            return cs_error_set(err, CS_ERR_INVALID,
+                                "vertex load %lld: a couple at vertex %lld of segment %lld: its edge %lld is on a "
+                                "joint edge or touches one (a couple at a joint is a joint load)",
+                                (long long)k, (long long)a->vertex, (long long)a->segment, (long long)j);
     }
     for (int64_t k = 0; k < L->nrod; ++k) {
         if (L->rod[k].rod < -1 || L->rod[k].rod >= lk->nrods)
@@ -141,8 +178,27 @@ static cs_status build_loads(cs_linkage *lk, const cs_linkage_loads *L, csi_lk_l
         l->sl_n = cs_malloc(sizeof(double) * 3 * (size_t)L->nsliding);
         l->sl_p0 = cs_malloc(sizeof(double) * 3 * (size_t)L->nsliding);
     }
-    if (!l->fx_off || !l->fx || !l->fq || (L->nsliding > 0 && (!l->sl_joint || !l->sl_n || !l->sl_p0)))
+    int64_t nvc = 0, edges[2];
+    for (int64_t k = 0; k < L->nvertex; ++k) nvc += couple_edges(lk, &L->vertex[k], edges);
+    if (nvc > 0) {
+        l->vc_at = cs_malloc(sizeof(int64_t) * 3 * (size_t)nvc);
+        l->vc = cs_malloc(sizeof *l->vc * (size_t)nvc);
+    }
+    if (!l->fx_off || !l->fx || !l->fq || (L->nsliding > 0 && (!l->sl_joint || !l->sl_n || !l->sl_p0)) ||
+        (nvc > 0 && (!l->vc_at || !l->vc)))
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory setting linkage loads");
+    for (int64_t k = 0; k < L->nvertex; ++k) {
+        const csi_lk_segment *sg = &lk->segs[L->vertex[k].segment];
+        int ne = couple_edges(lk, &L->vertex[k], edges);
+        for (int e = 0; e < ne; ++e, ++l->nvc) {
+            int64_t j = edges[e], h = csi_rod_edge_head(sg->rod, j), *at = l->vc_at + 3 * l->nvc;
+            at[0] = sg->map[3 * j], at[1] = sg->map[3 * h], at[2] = sg->map[cs_rod_theta_index(sg->rod, j)];
+            double t[3];
+            v3_sub(lk->q + at[1], lk->q + at[0], t);
+            v3_normalize(t);
+            csi_axial_couple_init(&l->vc[l->nvc], ne == 2 ? 0.5 : 1.0, L->vertex[k].couple, t);
+        }
+    }
     l->lambda = 1;
     for (int64_t s = 0; s < lk->ns; ++s) segment_forces(lk, L, s, l->fx + l->fx_off[s], l->resultant);
     for (int64_t k = 0; k < L->njoint; ++k) {
@@ -241,6 +297,30 @@ double csi_lk_loads_q(const cs_linkage *lk, const double *q, double *g, cs_spars
     if (l->abar >= 0) {
         e -= l->hold_torque * q[l->abar];
         if (g) g[l->abar] -= l->hold_torque;
+    }
+    for (int64_t k = 0; k < l->nvc && l->lambda != 0; ++k) {
+        const csi_axial_couple *c = &l->vc[k];
+        const int64_t *at = l->vc_at + 3 * k;
+        double d[3], X, Y, H[9], ge[3];
+        v3_sub(q + at[1], q + at[0], d);
+        double phi = csi_axial_couple_angle(c, d, &X, &Y);
+        if (c->mperp != 0 && !(X * X + Y * Y > 0)) return INFINITY; /* the edge along the couple's axis */
+        e -= l->lambda * (c->mperp * phi + c->mpar * q[at[2]]);
+        if (g) {
+            csi_axial_couple_gradient(c, X, Y, ge);
+            g[at[2]] -= l->lambda * c->mpar;
+            v3_axpy(g + at[0], l->lambda, ge, g + at[0]);
+            v3_axpy(g + at[1], -l->lambda, ge, g + at[1]);
+        }
+        if (!h || c->mperp == 0) continue;
+        /* −λ ∂²(w|M⊥| φ)/∂e² on the tail and head blocks, its opposite between them */
+        csi_axial_couple_hessian(c, X, Y, H);
+        for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b) {
+                double v = -l->lambda * H[3 * a + b];
+                if (b >= a) cs_sparse_add(h, at[0] + a, at[0] + b, v), cs_sparse_add(h, at[1] + a, at[1] + b, v);
+                cs_sparse_add(h, at[0] + a, at[1] + b, -v);
+            }
     }
     for (int64_t k = 0; k < l->nsl; ++k) {
         const double *n = l->sl_n + 3 * k;

@@ -20,6 +20,7 @@
 
 #include "cshell/rod.h"
 #include "geom/vec3.h"
+#include "rod/axial_couple.h"
 #include "rod/rod_internal.h"
 
 struct cs_rod_problem {
@@ -34,12 +35,10 @@ struct cs_rod_problem {
     struct couple_term *terms;
 };
 
-/* The share of a couple on one edge (header note). */
+/* The share of a couple on one edge (header note; c.phi: the last accepted φ). */
 typedef struct couple_term {
     int64_t edge;
-    double mperp, mpar; /* w |M⊥| and w (M·t̄) */
-    double p[3], q[3];  /* the plane of φ */
-    double phi;         /* last accepted φ (branch of the unwrapping) */
+    csi_axial_couple c;
 } couple_term;
 
 cs_rod_problem *cs_rod_problem_create(cs_rod *rod, cs_error *err)
@@ -134,19 +133,8 @@ static cs_status add_couple_term(cs_rod_problem *p, int64_t j, double w, const d
         p->terms = t, p->tcap = cap;
     }
     couple_term *t = &p->terms[p->nterms++];
-    memset(t, 0, sizeof *t);
-    const double *tb = p->rod->rest_t + 3 * j;
-    double perp[3];
     t->edge = j;
-    t->mpar = w * v3_dot(m, tb);
-    v3_axpy(m, -v3_dot(m, tb), tb, perp);
-    double n = v3_norm(perp);
-    t->mperp = w * n;
-    v3_copy(tb, t->p);
-    if (n > 0) {
-        v3_scale(perp, 1.0 / n, perp);
-        v3_cross(perp, tb, t->q);
-    }
+    csi_axial_couple_init(&t->c, w, m, p->rod->rest_t + 3 * j);
     return CS_OK;
 }
 
@@ -184,13 +172,10 @@ static double couple_angle(const cs_rod *r, const couple_term *t, const double *
 {
     double e[3];
     v3_sub(x + 3 * csi_rod_edge_head(r, t->edge), x + 3 * t->edge, e);
-    *X = v3_dot(t->p, e), *Y = v3_dot(t->q, e);
-    double phi = atan2(*Y, *X);
-    return phi + 2 * CS_PI * round((t->phi - phi) / (2 * CS_PI));
+    return csi_axial_couple_angle(&t->c, e, X, Y);
 }
 
-/* Potential of the couples (g NULL), or their gradient added into g (header note:
- * ∂φ/∂e = (X q − Y p)/(X² + Y²)). */
+/* Potential of the couples (g NULL), or their gradient added into g (header note). */
 static double couples(const cs_rod_problem *p, const double *x, double *g)
 {
     const cs_rod *r = p->rod;
@@ -198,40 +183,38 @@ static double couples(const cs_rod_problem *p, const double *x, double *g)
     for (int64_t k = 0; k < p->nterms; ++k) {
         const couple_term *t = &p->terms[k];
         int64_t th = cs_rod_theta_index(r, t->edge), h = csi_rod_edge_head(r, t->edge);
-        double X = 0, Y = 0, phi = t->mperp != 0 ? couple_angle(r, t, x, &X, &Y) : 0, r2 = X * X + Y * Y;
+        double X = 0, Y = 0, phi = t->c.mperp != 0 ? couple_angle(r, t, x, &X, &Y) : 0, r2 = X * X + Y * Y;
         if (!g) {
-            if (t->mperp != 0 && !(r2 > 0)) return INFINITY; /* the edge along the couple's axis */
-            e -= p->load_factor * (t->mperp * phi + t->mpar * x[th]);
+            if (t->c.mperp != 0 && !(r2 > 0)) return INFINITY; /* the edge along the couple's axis */
+            e -= p->load_factor * (t->c.mperp * phi + t->c.mpar * x[th]);
             continue;
         }
-        g[th] -= p->load_factor * t->mpar;
-        if (t->mperp == 0 || !(r2 > 0)) continue;
+        g[th] -= p->load_factor * t->c.mpar;
+        if (t->c.mperp == 0) continue;
+        double ge[3];
+        csi_axial_couple_gradient(&t->c, X, Y, ge);
         for (int c = 0; c < 3; ++c) {
-            double d = -p->load_factor * t->mperp * (X * t->q[c] - Y * t->p[c]) / r2;
+            double d = -p->load_factor * ge[c];
             g[3 * t->edge + c] -= d, g[3 * h + c] += d;
         }
     }
     return e;
 }
 
-/* H += the couples' Hessian: −w|M⊥| ∇²φ on each edge block, with r² = X² + Y²,
- * ∇²φ = (2XY (p pᵀ − q qᵀ) + (Y² − X²)(p qᵀ + q pᵀ)) / r⁴ in the edge vector e. */
+/* H += the couples' Hessian: −∂²(w|M⊥| φ)/∂e² on each edge block. */
 static void couples_hessian(const cs_rod_problem *p, const double *x, cs_sparse *h)
 {
     const cs_rod *r = p->rod;
     for (int64_t k = 0; k < p->nterms; ++k) {
         const couple_term *t = &p->terms[k];
-        double X = 0, Y = 0;
-        if (t->mperp == 0) continue;
+        double X = 0, Y = 0, H[9], blk[36];
+        if (t->c.mperp == 0) continue;
         couple_angle(r, t, x, &X, &Y);
-        double r2 = X * X + Y * Y;
-        if (!(r2 > 0)) continue;
-        double a = -p->load_factor * t->mperp / (r2 * r2), blk[36];
+        csi_axial_couple_hessian(&t->c, X, Y, H);
         int64_t idx[6], hd = csi_rod_edge_head(r, t->edge);
         for (int i = 0; i < 3; ++i)
             for (int j = 0; j < 3; ++j) {
-                double v = a * (2 * X * Y * (t->p[i] * t->p[j] - t->q[i] * t->q[j]) +
-                                (Y * Y - X * X) * (t->p[i] * t->q[j] + t->q[i] * t->p[j]));
+                double v = -p->load_factor * H[3 * i + j];
                 blk[6 * i + j] = blk[6 * (3 + i) + 3 + j] = v;
                 blk[6 * i + 3 + j] = blk[6 * (3 + i) + j] = -v;
             }
@@ -300,7 +283,7 @@ static cs_status model_accept(void *ctx, double *x, cs_error *err)
     cs_status st = cs_rod_update_frames(p->rod, x, err);
     for (int64_t k = 0; k < p->nterms && st == CS_OK; ++k) {
         double X, Y;
-        if (p->terms[k].mperp != 0) p->terms[k].phi = couple_angle(p->rod, &p->terms[k], x, &X, &Y);
+        if (p->terms[k].c.mperp != 0) p->terms[k].c.phi = couple_angle(p->rod, &p->terms[k], x, &X, &Y);
     }
     return st;
 }

@@ -38,6 +38,26 @@ a = json.load(open(sys.argv[1]))["state"]["q"]; b = json.load(open(sys.argv[2]))
 assert a[9 * 48 + 2] == b[9 * 48 + 2] and a[9 * 48] != b[9 * 48], (a[9 * 48:9 * 48 + 3], b[9 * 48:9 * 48 + 3])' \
     "$TMP/an/loaded.json" "$EX/lattice_rbf_deployed.json"
 if [ "$rc" = 0 ]; then ok "analyze: the sliding joint stays on its plane"; else bad "analyze: the sliding joint stays on its plane"; fi
+# a couple at a free rod vertex (segment 10, vertex 4: the middle of 8 edges between two joints)
+# changes the state but not the force balance; next to a joint edge it is refused, naming the entry
+python3 - "$EX/loads_self_weight_point.json" "$TMP/couple.json" "$TMP/couple_bad.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+d["vertex_loads"] = [{"segment": 10, "vertex": 4, "couple": [0.2, -0.1, 0.05]}]
+json.dump(d, open(sys.argv[2], "w"))
+d["vertex_loads"][0]["vertex"] = 1
+json.dump(d, open(sys.argv[3], "w"))
+PY
+check "analyze: a couple at a rod vertex" 0 "$TOOL" analyze "$EX/lattice_rbf_deployed.json" --load "$TMP/couple.json" -o "$TMP/anc"
+run python3 -c 'import json,sys
+a = json.load(open(sys.argv[1])); b = json.load(open(sys.argv[2]))
+L = a["balance"]["applied_load"][2]; R = a["balance"]["reaction_sum"][2]
+assert abs(L - b["balance"]["applied_load"][2]) < 1e-12 and abs(R + L) < 1e-8 * abs(L), (L, R)
+assert abs(a["displacement"]["max"] - b["displacement"]["max"]) > 1e-5, (a["displacement"]["max"], b["displacement"]["max"])' \
+    "$TMP/anc/report.json" "$TMP/an/report.json"
+if [ "$rc" = 0 ]; then ok "analyze: the couple moves the shell, the forces still balance"; else bad "analyze: the couple moves the shell, the forces still balance"; fi
+check_error "analyze: a couple next to a joint edge" 3 "couple_bad.json: vertex_loads[0].couple: the edge 0 of vertex 1 of segment 10 is on a joint edge" \
+    "$TOOL" analyze "$EX/lattice_rbf_deployed.json" --load "$TMP/couple_bad.json" -o "$TMP/anc2"
 # the loaded state reads back as a linkage file (its energy without the loads)
 check "analyze: loaded.json deploys on" 0 "$TOOL" analyze "$TMP/an/loaded.json" --load "$EX/loads_self_weight_point.json" -o "$TMP/an2"
 
