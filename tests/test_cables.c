@@ -506,14 +506,14 @@ static void cables_threaded_equal_tension(void **state)
 }
 
 /* Threaded cables in a linkage file (the fuzz seed fuzz/corpus/linkage/cables_threaded.json): the
- * via lists read, written back with the state and reread to the same energy. */
+ * via lists read, and written back with the state: the same points, the current rest lengths. */
 static void cables_threaded_file_roundtrip(void **state)
 {
     (void)state;
     cs_error err;
     cs_linkage_file *f = cs_linkage_file_load("fuzz/corpus/linkage/cables_threaded.json", &err);
     if (!f) fail_msg("%s", err.message);
-    int64_t n;
+    int64_t n, m;
     const cs_linkage_cable_def *c = cs_linkage_file_cables(f, &n);
     assert_int_equal(n, 2);
     assert_true(c[0].nvia == 3 && c[0].via[1].kind == CS_CABLE_JOINT && c[0].via[2].kind == CS_CABLE_VERTEX &&
@@ -522,21 +522,24 @@ static void cables_threaded_file_roundtrip(void **state)
     cs_linkage *lk = cs_linkage_file_create(f, &err);
     if (!lk) fail_msg("%s", err.message);
     assert_int_equal(cs_linkage_set_cable_shortening(lk, 0.1, &err), CS_OK);
-    double e = cs_linkage_energy(lk, cs_linkage_state(lk), NULL);
     char *text = cs_linkage_file_json(f, lk, NULL, &err);
     assert_non_null(text);
     cs_linkage_file *g = cs_linkage_file_parse(text, "written.json", &err);
     if (!g) fail_msg("%s", err.message);
-    cs_linkage *lg = cs_linkage_file_create(g, &err);
-    if (!lg) fail_msg("%s", err.message);
-    cs_linkage_cable_def cg[2];
-    cs_linkage_cables_get(lg, 2, cg);
-    double eg = cs_linkage_energy(lg, cs_linkage_state(lg), NULL);
-    printf("    energy %.12e J with 10%% shortening, reread %.12e J\n", e, eg);
-    assert_true(e > 0 && cg[0].nvia == 3 && cg[1].nvia == 1 && cg[0].via[2].vertex == 6);
-    CS_CHECK_REL("reread threaded cables: energy", fabs(eg - e) / e, 1e-14);
+    const cs_linkage_cable_def *w = cs_linkage_file_cables(g, &m);
+    double L[2];
+    cs_linkage_cable_rest_lengths(lk, L);
+    assert_int_equal(m, 2);
+    for (int k = 0; k < 2; ++k) {
+        printf("    cable %d: %lld via points written, rest length %.17g m (current %.17g m)\n", k,
+               (long long)w[k].nvia, w[k].rest_length, L[k]);
+        assert_true(w[k].nvia == c[k].nvia && w[k].rest_length == L[k] && w[k].from.kind == c[k].from.kind);
+        for (int64_t v = 0; v < c[k].nvia; ++v)
+            assert_true(w[k].via[v].kind == c[k].via[v].kind && w[k].via[v].joint == c[k].via[v].joint &&
+                        w[k].via[v].segment == c[k].via[v].segment && w[k].via[v].vertex == c[k].via[v].vertex);
+    }
     cs_free(text);
-    cs_linkage_destroy(&lg), cs_linkage_destroy(&lk);
+    cs_linkage_destroy(&lk);
     cs_linkage_file_destroy(&g), cs_linkage_file_destroy(&f);
 }
 

@@ -298,21 +298,25 @@ static void loads_file_reader(void **state)
     assert_non_null(strstr(err.message, "l.json: deployment"));
     cs_loads_file_destroy(&f);
     assert_null(f);
-    f = cs_loads_file_parse("{\"format\": \"cshell.loads/1\", \"vertex_loads\": [{\"segment\": 1, \"vertex\": 7, "
-                            "\"force\": [0, 0, 1]}]}", "v.json", &err);
-    assert_non_null(f);
-    assert_int_equal(cs_loads_file_check(f, lk, &err), CS_ERR_INVALID);
-    printf("    %s\n", err.message);
-    assert_non_null(strstr(err.message, "v.json: vertex_loads[0].vertex: 7 is out of range"));
-    cs_loads_file_destroy(&f);
-    /* a couple next to the joint edge (vertex 2 of the arm from the joint; its free tip is fine) */
-    f = cs_loads_file_parse("{\"format\": \"cshell.loads/1\", \"vertex_loads\": [{\"segment\": 1, \"vertex\": 6, "
-                            "\"couple\": [0, 1, 0]}, {\"segment\": 1, \"vertex\": 2, \"couple\": [0, 1, 0]}]}", "c.json", &err);
-    assert_non_null(f);
-    assert_int_equal(cs_loads_file_check(f, lk, &err), CS_ERR_INVALID);
-    printf("    %s\n", err.message);
-    assert_non_null(strstr(err.message, "c.json: vertex_loads[1].couple: the edge 1 of vertex 2 of segment 1 is on a joint edge"));
-    cs_loads_file_destroy(&f);
+    /* an index out of range; a couple next to the joint edge (vertex 2 of the arm from the joint;
+     * its free tip is fine) */
+    const struct {
+        const char *text, *expect;
+    } unfit[] = {
+        {"{\"format\": \"cshell.loads/1\", \"vertex_loads\": [{\"segment\": 1, \"vertex\": 7, \"force\": [0, 0, 1]}]}",
+         "l.json: vertex_loads[0].vertex: 7 is out of range"},
+        {"{\"format\": \"cshell.loads/1\", \"vertex_loads\": [{\"segment\": 1, \"vertex\": 6, \"couple\": [0, 1, 0]}, "
+         "{\"segment\": 1, \"vertex\": 2, \"couple\": [0, 1, 0]}]}",
+         "l.json: vertex_loads[1].couple: the edge 1 of vertex 2 of segment 1 is on a joint edge"},
+    };
+    for (size_t k = 0; k < sizeof unfit / sizeof unfit[0]; ++k) {
+        f = cs_loads_file_parse(unfit[k].text, "l.json", &err);
+        assert_non_null(f);
+        assert_int_equal(cs_loads_file_check(f, lk, &err), CS_ERR_INVALID);
+        printf("    %s\n", err.message);
+        if (!strstr(err.message, unfit[k].expect)) fail_msg("'%s' does not contain '%s'", err.message, unfit[k].expect);
+        cs_loads_file_destroy(&f);
+    }
     static const struct {
         const char *text, *expect;
     } bad[] = {

@@ -90,14 +90,6 @@ PY
 res $? "deployed.json holds the threaded cable with its via points"
 "$TOOL" deploy "$OUT/thr/deployed.json" --shorten 0.02 --steps 1 -o "$OUT/thr2" >"$OUT/thr2.log" 2>&1
 res $? "the saved state deploys on by its threaded cable"
-printf '{"format": "cshell.cables/1", "cables": [{"from": 9, "via": [22, {"anchor": [0, 0, 1]}], "to": 3, "stiffness": 1}]}' >"$OUT/bad5.json"
-"$TOOL" deploy "$L" --cables "$OUT/bad5.json" --shorten 0.1 -o "$OUT/e" >"$OUT/e.log" 2>&1
-[ $? = 3 ] && grep -q 'bad5.json: cables\[0\]\.via\[1\]: a via point must be a joint or a rod vertex' "$OUT/e.log"
-res $? "an anchor as a via point: exit 3, named"
-printf '{"format": "cshell.cables/1", "cables": [{"from": 9, "via": [22, 9], "to": 3, "stiffness": 1}]}' >"$OUT/bad6.json"
-"$TOOL" deploy "$L" --cables "$OUT/bad6.json" --shorten 0.1 -o "$OUT/e" >"$OUT/e.log" 2>&1
-[ $? = 3 ] && grep -q 'bad6.json: cables: cable 0: via\[1\] is the same point as from' "$OUT/e.log"
-res $? "a point passed twice: exit 3, named"
 # errors
 "$TOOL" deploy "$L" --cables "$C" --shorten 1.5 -o "$OUT/e" >"$OUT/e.log" 2>&1
 [ $? = 2 ] && grep -q "shorten" "$OUT/e.log"; res $? "--shorten outside (0, 1): exit 2"
@@ -107,17 +99,18 @@ res $? "a point passed twice: exit 3, named"
 [ $? = 3 ] && grep -q "has no cables" "$OUT/e.log"; res $? "--shorten without cables: exit 3"
 "$TOOL" deploy "$L" --cables "$OUT/none.json" --shorten 0.1 -o "$OUT/e" >"$OUT/e.log" 2>&1
 [ $? = 4 ]; res $? "unreadable cables file: exit 4"
-printf '{"format": "cshell.cables/1", "cables": [{"from": 9, "to": 99, "stiffness": 1}]}' >"$OUT/bad1.json"
-"$TOOL" deploy "$L" --cables "$OUT/bad1.json" --shorten 0.1 -o "$OUT/e" >"$OUT/e.log" 2>&1
-[ $? = 3 ] && grep -q "bad1.json: cables: cable 0: to: joint 99 out of range" "$OUT/e.log"
-res $? "a joint out of range: exit 3, named"
-printf '{"format": "cshell.cables/1", "cables": [{"from": 9, "to": 2, "stiffness": -1}]}' >"$OUT/bad2.json"
-"$TOOL" deploy "$L" --cables "$OUT/bad2.json" --shorten 0.1 -o "$OUT/e" >"$OUT/e.log" 2>&1
-[ $? = 3 ] && grep -q "bad2.json: cables\[0\]\.stiffness" "$OUT/e.log"; res $? "a negative stiffness: exit 3, named"
-printf '{"format": "cshell.cables/1", "cables": [{"from": {"segment": 0, "vertex": 0}, "to": 2, "stiffness": 1}]}' >"$OUT/bad3.json"
-"$TOOL" deploy "$L" --cables "$OUT/bad3.json" --shorten 0.1 -o "$OUT/e" >"$OUT/e.log" 2>&1
-[ $? = 3 ] && grep -q "on a joint edge" "$OUT/e.log"; res $? "a joint-edge vertex: exit 3, named"
-printf '{"format": "cshell.cables/1", "cables": [{"from": 9, "to": {"anchor": [0, 0]}, "stiffness": 1}]}' >"$OUT/bad4.json"
-"$TOOL" deploy "$L" --cables "$OUT/bad4.json" --shorten 0.1 -o "$OUT/e" >"$OUT/e.log" 2>&1
-[ $? = 3 ] && grep -q "bad4.json: cables\[0\]\.to\.anchor" "$OUT/e.log"; res $? "a short anchor: exit 3, named"
+# refused NAME CABLES PATTERN: a cables file with that list is refused with exit 3 and a line matching PATTERN
+refused() {
+    printf '{"format": "cshell.cables/1", "cables": [%s]}' "$2" >"$OUT/bad.json"
+    "$TOOL" deploy "$L" --cables "$OUT/bad.json" --shorten 0.1 -o "$OUT/e" >"$OUT/e.log" 2>&1
+    [ $? = 3 ] && grep -q "$3" "$OUT/e.log"; res $? "$1: exit 3, named"
+}
+refused "a joint out of range" '{"from": 9, "to": 99, "stiffness": 1}' "bad.json: cables: cable 0: to: joint 99 out of range"
+refused "a negative stiffness" '{"from": 9, "to": 2, "stiffness": -1}' "bad.json: cables\[0\]\.stiffness"
+refused "a joint-edge vertex" '{"from": {"segment": 0, "vertex": 0}, "to": 2, "stiffness": 1}' "on a joint edge"
+refused "a short anchor" '{"from": 9, "to": {"anchor": [0, 0]}, "stiffness": 1}' "bad.json: cables\[0\]\.to\.anchor"
+refused "an anchor as a via point" '{"from": 9, "via": [22, {"anchor": [0, 0, 1]}], "to": 3, "stiffness": 1}' \
+    "bad.json: cables\[0\]\.via\[1\]: a via point must be a joint or a rod vertex"
+refused "a point passed twice" '{"from": 9, "via": [22, 9], "to": 3, "stiffness": 1}' \
+    "bad.json: cables: cable 0: via\[1\] is the same point as from"
 finish
