@@ -910,7 +910,8 @@ class cs_cable_end(Structure):  # linkage_cables.h
 
 
 class cs_linkage_cable_def(Structure):  # linkage_cables.h
-    _fields_ = [("from_", cs_cable_end), ("to", cs_cable_end), ("stiffness", c_double), ("rest_length", c_double)]
+    _fields_ = [("from_", cs_cable_end), ("to", cs_cable_end), ("nvia", c_int64), ("via", POINTER(cs_cable_end)),
+                ("stiffness", c_double), ("rest_length", c_double)]
 
 
 MIRRORED.update({c.__name__: c for c in (cs_cable_end, cs_linkage_cable_def)})

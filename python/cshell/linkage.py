@@ -451,8 +451,14 @@ class Linkage(_lib.Handle):
             return []
         out = (_lib.cs_linkage_cable_def * n)()
         lib.cs_linkage_cables_get(self.ptr, n, out)
-        return [{"from": _cable_end(c.from_), "to": _cable_end(c.to), "stiffness": c.stiffness,
-                 "rest_length": c.rest_length} for c in out]
+        rows = []
+        for c in out:
+            row = {"from": _cable_end(c.from_)}
+            if c.nvia > 0:  # a threaded cable's via points (the linkage's copies, read now)
+                row["via"] = [_cable_end(c.via[k]) for k in range(c.nvia)]
+            row.update({"to": _cable_end(c.to), "stiffness": c.stiffness, "rest_length": c.rest_length})
+            rows.append(row)
+        return rows
 
     @property
     def cable_shortening(self):
@@ -470,7 +476,8 @@ class Linkage(_lib.Handle):
         return self._cable_values(lib.cs_linkage_cable_tensions)
 
     def cable_spans(self):
-        """Every cable's span between its two points at the accepted state (m)."""
+        """Every cable's span at the accepted state: between its two points, or its polyline's
+        length through its via points (m)."""
         return self._cable_values(lib.cs_linkage_cable_spans)
 
     def cable_rest_lengths(self):

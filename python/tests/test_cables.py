@@ -101,3 +101,18 @@ def test_stop_and_bad_cables():
         assert dep.stopped and dep.status == "not_converged" and "callback" in dep.message
         assert len(dep.steps) == 3 and abs(lk.cable_shortening - 0.18) < 1e-15
         assert abs(dep.steps["shortening"][-1] - 0.18) < 1e-15
+
+
+def test_threaded_cable():
+    # one cable threaded over corners 22 and 28 (examples/cables/curved_grid_threaded.json): .cables
+    # gives its via points back, set_cables takes them, its span is the polyline's length
+    with cshell.Linkage.load(GRID) as lk:
+        lk.set_cables(example("cables", "curved_grid_threaded.json"))
+        (c,) = lk.cables
+        assert c["from"] == 9 and c["via"] == [22, 28] and c["to"] == 3
+        span = lk.cable_spans()[0]
+        assert abs(span - c["rest_length"]) < 1e-15 * span and abs(span - 1.3040779159785) < 1e-9
+        lk.set_cables(lk.cables)
+        assert lk.cables[0]["via"] == [22, 28]
+        dep = lk.deploy(shorten=0.1, steps=2)
+        assert dep.ok and dep.steps["tensions"][-1, 0] > 0
