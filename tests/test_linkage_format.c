@@ -386,6 +386,61 @@ static void linkage_format_cables_fuzz_seed(void **state)
     cs_free(text);
 }
 
+/* Closed rods: "closed": true closes a rod from its last joint back to its first (one segment per
+ * joint); the seed of two closed rings with spokes reads (the fuzz harness too), builds with the
+ * closing segments chained, deploys, writes "closed" back and reloads to the same state; a closed
+ * rod with a free end, with one joint, or with the wrong number of rest shapes is refused. */
+static void linkage_format_closed_rods(void **state)
+{
+    (void)state;
+    cs_error err;
+    size_t n = 0;
+    char *text = cs_read_file("fuzz/corpus/linkage/closed_rings.json", &n, &err);
+    if (!text) fail_msg("%s", err.message);
+    assert_int_equal(csi_fuzz_linkage((const uint8_t *)text, n), 0);
+    cs_linkage_file *f = cs_linkage_file_parse(text, "closed_rings.json", &err);
+    cs_free(text);
+    if (!f) fail_msg("%s", err.message);
+    const cs_linkage_def *d = cs_linkage_file_def(f);
+    assert_int_equal(d->nsegments, 2 * 6 + 6 * 3);
+    assert_int_equal(d->segments[5].joint_end, d->segments[0].joint_start);
+    assert_int_equal(d->segments[11].joint_end, d->segments[6].joint_start);
+    cs_linkage *lk = cs_linkage_file_create(f, &err);
+    if (!lk) fail_msg("%s", err.message);
+    assert_int_equal(cs_linkage_nrods(lk), 8);
+    double e0 = cs_linkage_energy(lk, cs_linkage_state(lk), NULL);
+    printf("    closed rings at rest: energy %.3e J (tol 1e-12)\n", e0);
+    assert_true(e0 <= 1e-12);
+    char *written = cs_linkage_file_json(f, lk, NULL, &err);
+    assert_non_null(written);
+    assert_non_null(strstr(written, "\"closed\": true"));
+    cs_free(written);
+    cs_linkage_file *g = NULL;
+    cs_linkage *lk2 = NULL;
+    roundtrip(f, lk, -0.05, 2, &g, &lk2);
+    cs_linkage_destroy(&lk), cs_linkage_destroy(&lk2);
+    cs_linkage_file_destroy(&f), cs_linkage_file_destroy(&g);
+
+    const char *sq = "[[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]";
+    char c[4][4096];
+    snprintf(c[0], sizeof c[0], "%s",
+             doc(sq, "[{\"joints\": [0, 1, 2, 3], \"closed\": true, \"start\": [0, -1, 0]}]", ""));
+    snprintf(c[1], sizeof c[1], "%s", doc(sq, "[{\"joints\": [0], \"closed\": true}]", ""));
+    snprintf(c[2], sizeof c[2], "%s",
+             doc(sq, "[{\"joints\": [0, 1, 2, 3], \"closed\": true, \"segments\": [{\"points\": [[0, 0, 0], [1, 0, 0]]}]}]", ""));
+    snprintf(c[3], sizeof c[3], "%s", doc(sq, "[{\"joints\": [0, 1, 2, 3], \"closed\": 1}]", ""));
+    const struct {
+        const char *text, *what;
+        cs_status st;
+    } cases[] = {
+        {c[0], "rods[0].start: a closed rod has no free end", CS_ERR_INVALID},
+        {c[1], "rods[0].joints: a closed rod must pass through at least two joints", CS_ERR_INVALID},
+        {c[2], "the closing one from its last joint to its first", CS_ERR_INVALID},
+        {c[3], "rods[0].closed", CS_ERR_PARSE},
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; ++k) expect_refused(k, cases[k].text, cases[k].what, cases[k].st);
+}
+
 int test_linkage_format_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -398,6 +453,7 @@ int test_linkage_format_run(void)
         cmocka_unit_test(linkage_format_cables),
         cmocka_unit_test(linkage_format_cables_errors),
         cmocka_unit_test(linkage_format_cables_fuzz_seed),
+        cmocka_unit_test(linkage_format_closed_rods),
     };
     return cmocka_run_group_tests_name("linkage_format", tests, NULL, NULL);
 }

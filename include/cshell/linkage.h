@@ -10,6 +10,11 @@
  * one rest joint edge, as long as the smaller of their natural edge lengths (thesis §3.3); the
  * rest of each centreline is shared evenly by its inner edges (arc length); d2 lies on the
  * joint normals at rest (a uniform rest twist takes one end's normal to the other's).
+ * A rod is closed (a ring) when its last segment's joint_end is its first segment's joint_start:
+ * that joint is then like any other joint of the rod (shared rest joint edge, the rest curvature
+ * across it from the two segments' edges), so no special case exists past the chain check; a
+ * closed rod needs at least two segments, and a chain that returns to a joint in its middle is a
+ * rod passing a joint twice (refused).
  *
  * Reduced variables q (the state Newton sees), in this order:
  *   joint j (9 each, at 9 j): p (3, position), ω (3, rotation vector), α (opening angle from
@@ -57,7 +62,8 @@ typedef struct cs_linkage_segment_def {
     const cs_rod_edge_props *edge_props; /* optional per-edge properties (edges_per_segment entries),
                                            overrides props; copied */
     int64_t rod;                        /* rod id: segments of one rod are consecutive, chained
-                                           (joint_end of one = joint_start of the next) */
+                                           (joint_end of one = joint_start of the next; closed
+                                           when the last one's joint_end is the first's joint_start) */
     double extent_below, extent_above;  /* the section's extent below and above the centreline along
                                            d2 (m, >= 0), for stacking when joint_offsets is NULL:
                                            rod A of a joint lies on top of rod B, their faces touching

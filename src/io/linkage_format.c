@@ -180,12 +180,12 @@ static double lf_dist(const double *a, const double *b)
     return sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
 }
 
-/* Start point of segment k of rod r (a joint's position or the free start). */
-static const double *lf_seg_end(const cs_linkage_file *f, const csi_lf_rod *r, int64_t k, int which)
+/* Start (which = 0) or end point (1) of segment k of rod r: a joint's position or a free end. */
+const double *csi_lf_seg_end(const cs_linkage_file *f, const csi_lf_rod *r, int64_t k, int which)
 {
     int64_t idx = k - (r->has_start ? 1 : 0) + which; /* index into r->joints */
     if (idx < 0) return r->start;
-    if (idx >= r->njoints) return r->end;
+    if (idx >= r->njoints) return r->closed ? f->positions + 3 * r->joints[0] : r->end;
     return f->positions + 3 * r->joints[idx];
 }
 
@@ -225,9 +225,12 @@ static cs_status lf_read_rod_joints(csi_json_reader *r, const json_t *v, const c
 static cs_status lf_check_lengths(csi_json_reader *r, const cs_linkage_file *f, csi_lf_rod *rod)
 {
     for (int64_t k = 0; k < rod->nseg; ++k) {
-        const double *a = lf_seg_end(f, rod, k, 0), *b = lf_seg_end(f, rod, k, 1);
+        const double *a = csi_lf_seg_end(f, rod, k, 0), *b = csi_lf_seg_end(f, rod, k, 1);
         if (lf_dist(a, b) > 1e-12 * (1 + fmax(fabs(a[0]) + fabs(a[1]) + fabs(a[2]), 0))) continue;
         int64_t idx = k - (rod->has_start ? 1 : 0) + 1;
+        if (idx >= rod->njoints && rod->closed)
+            return csi_json_fail_key(r, "joints", CS_ERR_INVALID, "zero-length segment: the closed rod's last joint %" PRId64
+                                     " is at the place of its first joint %" PRId64, rod->joints[idx - 1], rod->joints[0]);
         if (idx >= rod->njoints) return csi_json_fail_key(r, "end", CS_ERR_INVALID, "zero-length segment: the end point is on the last joint");
         if (idx == 0) return csi_json_fail_key(r, "start", CS_ERR_INVALID, "zero-length segment: the start point is on the first joint");
         size_t mark = csi_json_push_key(r, "joints");
@@ -248,7 +251,8 @@ static cs_status lf_read_segments(csi_json_reader *r, const json_t *v, const cs_
     if ((int64_t)json_array_size(arr) != rod->nseg)
         return csi_json_fail_key(r, "segments", CS_ERR_INVALID,
                               "has %zu entries, but the rod has %" PRId64 " segments (between its joints, plus "
-                              "one per free end)", json_array_size(arr), rod->nseg);
+                              "%s)", json_array_size(arr), rod->nseg,
+                              rod->closed ? "the closing one from its last joint to its first" : "one per free end");
     size_t mark = csi_json_push_key(r, "segments");
     static const char *const keys[] = {"points", NULL};
     for (int64_t k = 0; k < rod->nseg && st == CS_OK; ++k) {
@@ -272,7 +276,7 @@ static cs_status lf_read_segments(csi_json_reader *r, const json_t *v, const cs_
                 }
                 len += l;
             }
-            const double *a = lf_seg_end(f, rod, k, 0), *b = lf_seg_end(f, rod, k, 1);
+            const double *a = csi_lf_seg_end(f, rod, k, 0), *b = csi_lf_seg_end(f, rod, k, 1);
             if (st == CS_OK && (lf_dist(p, a) > 1e-6 * len || lf_dist(p + 3 * (m - 1), b) > 1e-6 * len))
                 st = csi_json_fail(r, CS_ERR_INVALID, "the polyline must start and end at the segment's end points "
                                 "(joint positions or free points), to 1e-6 of its length");
@@ -286,10 +290,18 @@ static cs_status lf_read_segments(csi_json_reader *r, const json_t *v, const cs_
 
 static cs_status lf_read_rod(csi_json_reader *r, const json_t *v, cs_linkage_file *f, csi_lf_rod *rod)
 {
-    static const char *const keys[] = {"joints", "start", "end", "segments", "material", "section", NULL};
+    static const char *const keys[] = {"joints", "closed", "start", "end", "segments", "material", "section", NULL};
     rod->material = rod->section = -1;
     cs_status st = csi_json_check_object(r, v, keys);
+    if (st == CS_OK) st = csi_json_bool(r, v, "closed", false, &rod->closed);
     if (st == CS_OK) st = lf_read_rod_joints(r, v, f, rod);
+    if (st == CS_OK && rod->closed && (json_object_get(v, "start") || json_object_get(v, "end")))
+        return csi_json_fail_key(r, json_object_get(v, "start") ? "start" : "end", CS_ERR_INVALID,
+                                 "a closed rod has no free end");
+    if (st == CS_OK && rod->closed && rod->njoints < 2)
+        return csi_json_fail_key(r, "joints", CS_ERR_INVALID,
+                                 "a closed rod must pass through at least two joints (it closes from its last "
+                                 "joint back to its first)");
     if (st == CS_OK && json_object_get(v, "start")) {
         rod->has_start = true;
         st = csi_json_vector(r, v, "start", true, 3, rod->start);
@@ -299,7 +311,7 @@ static cs_status lf_read_rod(csi_json_reader *r, const json_t *v, cs_linkage_fil
         st = csi_json_vector(r, v, "end", true, 3, rod->end);
     }
     if (st != CS_OK) return st;
-    rod->nseg = rod->njoints - 1 + rod->has_start + rod->has_end;
+    rod->nseg = rod->closed ? rod->njoints : rod->njoints - 1 + rod->has_start + rod->has_end;
     if (rod->nseg < 1)
         return csi_json_fail_key(r, "joints", CS_ERR_INVALID,
                               "a rod with one joint needs a free 'start' or 'end' point (it has no segment)");
@@ -640,7 +652,7 @@ static cs_status lf_build_def(csi_json_reader *r, cs_linkage_file *f)
             *d = cs_linkage_segment_def_default();
             int64_t a = k - (rod->has_start ? 1 : 0);
             d->joint_start = a >= 0 ? rod->joints[a] : -1;
-            d->joint_end = a + 1 < rod->njoints ? rod->joints[a + 1] : -1;
+            d->joint_end = a + 1 < rod->njoints ? rod->joints[a + 1] : (rod->closed ? rod->joints[0] : -1);
             if (d->joint_start < 0) memcpy(d->free_start, rod->start, sizeof d->free_start);
             if (d->joint_end < 0) memcpy(d->free_end, rod->end, sizeof d->free_end);
             d->npoints = rod->seg_points[k] ? rod->seg_npoints[k] : 0;
@@ -870,7 +882,10 @@ static cs_status lf_rods_from_obj(csi_json_reader *r, const cs_linkage_obj *obj,
                 rod->seg_points[s - s0] = p, rod->seg_npoints[s - s0] = sd->npoints;
             }
         }
-        if (rod->njoints - 1 + rod->has_start + rod->has_end != rod->nseg)
+        /* a closed rod (its chain returns to its first joint) lists that joint once */
+        if (!rod->has_start && !rod->has_end && rod->nseg >= 2 && rod->joints[rod->njoints - 1] == rod->joints[0])
+            rod->closed = true, --rod->njoints;
+        if ((rod->closed ? rod->njoints : rod->njoints - 1 + rod->has_start + rod->has_end) != rod->nseg)
             return csi_json_fail(r, CS_ERR_INVALID, "rod %" PRId64 ": segments are not chained", f->nrods - 1);
         s0 = s1;
     }

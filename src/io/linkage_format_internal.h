@@ -13,8 +13,9 @@ typedef struct csi_lf_rod {
     int64_t njoints;
     int64_t *joints;
     bool has_start, has_end;
+    bool closed;           /* a closed rod: one more segment from the last joint back to the first */
     double start[3], end[3];
-    int64_t nseg;          /* njoints - 1 + has_start + has_end */
+    int64_t nseg;          /* njoints - 1 + has_start + has_end, or njoints when closed */
     double **seg_points;   /* nseg: rest polyline (3 seg_npoints[k]) or NULL = straight */
     int64_t *seg_npoints;
     int64_t material, section; /* overrides, -1 = the file's default */
@@ -62,5 +63,9 @@ struct cs_linkage_file {
     double *state_frames; /* 6 njoints: bisector tangent, normal */
     double *state_d1;     /* 3 per edge, segment after segment */
 };
+
+/* Start (which = 0) or end point (1) of segment k of rod r: a joint's position, a free end, or for
+ * the closing segment of a closed rod its first joint. */
+const double *csi_lf_seg_end(const cs_linkage_file *f, const csi_lf_rod *r, int64_t k, int which);
 
 #endif

@@ -196,6 +196,7 @@ static json_t *lo_rod_json(const cs_linkage_file *f, const csi_lf_rod *rod)
     json_t *o = json_object(), *js = json_array();
     for (int64_t k = 0; k < rod->njoints; ++k) json_array_append_new(js, json_integer(rod->joints[k]));
     json_object_set_new(o, "joints", js);
+    if (rod->closed) json_object_set_new(o, "closed", json_true());
     if (rod->has_start) json_object_set_new(o, "start", lo_vec(rod->start, 3));
     if (rod->has_end) json_object_set_new(o, "end", lo_vec(rod->end, 3));
     bool curved = false;
@@ -208,11 +209,8 @@ static json_t *lo_rod_json(const cs_linkage_file *f, const csi_lf_rod *rod)
                 for (int64_t i = 0; i < rod->seg_npoints[k]; ++i)
                     json_array_append_new(pts, lo_vec(rod->seg_points[k] + 3 * i, 3));
             } else { /* straight: its two end points */
-                int64_t a = k - (rod->has_start ? 1 : 0);
-                const double *p0 = a >= 0 ? f->positions + 3 * rod->joints[a] : rod->start;
-                const double *p1 = a + 1 < rod->njoints ? f->positions + 3 * rod->joints[a + 1] : rod->end;
-                json_array_append_new(pts, lo_vec(p0, 3));
-                json_array_append_new(pts, lo_vec(p1, 3));
+                json_array_append_new(pts, lo_vec(csi_lf_seg_end(f, rod, k, 0), 3));
+                json_array_append_new(pts, lo_vec(csi_lf_seg_end(f, rod, k, 1), 3));
             }
             json_array_append_new(segs, json_pack("{s:o}", "points", pts));
         }
