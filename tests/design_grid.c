@@ -25,7 +25,7 @@ void cs_test_design_grid_build(const cs_test_design_grid_def *gd, cs_test_design
         for (int r = 0; r < (fam == 0 ? na : nb); ++r) {
             bool stubs = fam == 0 || gd->stubs_b;
             int64_t len = (fam == 0 ? nb : na) + (stubs ? 2 : 0);
-            cs_design_curve cv = {len, p};
+            cs_design_curve cv = {len, p, false};
             if (stubs) *p++ = fr++;
             for (int t = 0; t < (fam == 0 ? nb : na); ++t) *p++ = fam == 0 ? (int64_t)r * nb + t : (int64_t)t * nb + r;
             if (stubs) *p++ = fr++;

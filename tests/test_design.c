@@ -28,7 +28,7 @@ static void random_spline(cs_test_rng *rng, int64_t n, double *y, double *u, dou
     for (int64_t i = 0; i < n; ++i)
         y[2 * i] = (double)i + cs_test_uniform(rng, -0.3, 0.3), y[2 * i + 1] = cs_test_uniform(rng, -1, 1);
     assert_true(csi_spline_chord_knots(n, y, u));
-    assert_true(csi_spline_fit(n, u, y, M, work));
+    assert_true(csi_spline_fit(n, false, u, y, M, work));
 }
 
 static void design_spline_interpolates_natural_c2(void **state)
@@ -36,7 +36,7 @@ static void design_spline_interpolates_natural_c2(void **state)
     (void)state;
     cs_test_rng rng = {17};
     enum { n = 9 };
-    double y[2 * n], u[n], M[2 * n], work[3 * n];
+    double y[2 * n], u[n], M[2 * n], work[4 * n];
     random_spline(&rng, n, y, u, M, work);
     double interp = 0, ends = 0, c1 = 0, c2 = 0, scale = max_abs(M, 2 * n);
     for (int64_t i = 0; i < n; ++i) {
@@ -64,7 +64,7 @@ static void design_spline_interpolates_natural_c2(void **state)
     /* points on a straight line: the spline is that line (M = 0) */
     for (int64_t i = 0; i < n; ++i) y[2 * i] = 0.5 + 2 * (double)i * (double)i, y[2 * i + 1] = -1 + (double)i * (double)i;
     assert_true(csi_spline_chord_knots(n, y, u));
-    assert_true(csi_spline_fit(n, u, y, M, work));
+    assert_true(csi_spline_fit(n, false, u, y, M, work));
     printf("    collinear points: max |M| %.2e\n", max_abs(M, 2 * n));
     assert_true(max_abs(M, 2 * n) < 1e-11);
 }
@@ -75,7 +75,7 @@ static void design_spline_derivatives_in_t(void **state)
     (void)state;
     cs_test_rng rng = {5};
     enum { n = 7 };
-    double y[2 * n], u[n], M[2 * n], work[3 * n], worst1 = 0, worst2 = 0;
+    double y[2 * n], u[n], M[2 * n], work[4 * n], worst1 = 0, worst2 = 0;
     random_spline(&rng, n, y, u, M, work);
     const double h = 1e-6;
     for (int k = 0; k < 40; ++k) {
@@ -430,7 +430,7 @@ static void design_invalid_input(void **state)
 {
     (void)state;
     int64_t c0[] = {0, 1, 2}, c1[] = {3, 1, 4}, one[] = {0};
-    cs_design_curve curves[2] = {{3, c0}, {3, c1}};
+    cs_design_curve curves[2] = {{3, c0, false}, {3, c1, false}};
     cs_design_def def = cs_design_def_default();
     def.nnodes = 5, def.ncurves = 2, def.curves = curves;
     cs_design *d = cs_design_create(&def, NULL);
@@ -459,19 +459,19 @@ static void design_invalid_input(void **state)
     cs_design_destroy(&d);
     assert_null(d);
 
-    cs_design_curve short_curve[2] = {{1, one}, {3, c1}};
+    cs_design_curve short_curve[2] = {{1, one, false}, {3, c1, false}};
     def.curves = short_curve;
     expect_create_error(&def, "needs at least 2");
     int64_t twice[] = {0, 1, 0};
-    cs_design_curve tw[2] = {{3, twice}, {3, c1}};
+    cs_design_curve tw[2] = {{3, twice, false}, {3, c1, false}};
     def.curves = tw;
     expect_create_error(&def, "twice");
     int64_t outside[] = {0, 1, 7};
-    cs_design_curve out_of_range[2] = {{3, outside}, {3, c1}};
+    cs_design_curve out_of_range[2] = {{3, outside, false}, {3, c1, false}};
     def.curves = out_of_range;
     expect_create_error(&def, "out of range");
     int64_t lonely[] = {3, 2, 4};
-    cs_design_curve no_joint[2] = {{3, c0}, {3, lonely}};
+    cs_design_curve no_joint[2] = {{3, c0, false}, {3, lonely, false}};
     def.curves = no_joint;
     expect_create_error(&def, "crosses no other curve");
     def.curves = curves, def.nnodes = 6;

@@ -53,7 +53,7 @@ static void build_stacked(fixture *f, uint64_t seed, double offset, int64_t pin)
         for (int r = 0; r < NA; ++r) {
             int64_t *nd = f->nodes + NA * (NA * fam + r);
             for (int t = 0; t < NA; ++t) nd[t] = fam == 0 ? (int64_t)r * NA + t : (int64_t)t * NA + r;
-            f->curves[NA * fam + r] = (cs_design_curve){NA, nd};
+            f->curves[NA * fam + r] = (cs_design_curve){NA, nd, false};
         }
     cs_design_def def = cs_design_def_default();
     def.nnodes = NA * NA, def.ncurves = 2 * NA, def.curves = f->curves, def.control_points = 1;

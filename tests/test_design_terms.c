@@ -102,7 +102,7 @@ static void fairness_hand_values(void **state)
 {
     (void)state;
     int64_t c0[3] = {0, 1, 2}, c1[3] = {3, 1, 4};
-    cs_design_curve cv[2] = {{3, c0}, {3, c1}};
+    cs_design_curve cv[2] = {{3, c0, false}, {3, c1, false}};
     cs_design_def dd = cs_design_def_default();
     dd.nnodes = 5, dd.ncurves = 2, dd.curves = cv, dd.control_points = 0;
     cs_design *d = cs_design_create(&dd, NULL);
@@ -683,7 +683,7 @@ static void design_terms_invalid_input(void **state)
     tdesign_free(&t);
     /* an odd cycle of three curves: no two-colouring of the curves, as the linkage refuses */
     int64_t c0[4] = {3, 0, 2, 4}, c1[4] = {5, 0, 1, 6}, c2[4] = {7, 1, 2, 8};
-    cs_design_curve cv[3] = {{4, c0}, {4, c1}, {4, c2}};
+    cs_design_curve cv[3] = {{4, c0, false}, {4, c1, false}, {4, c2, false}};
     cs_design_def dd = cs_design_def_default();
     dd.nnodes = 9, dd.ncurves = 3, dd.curves = cv;
     cs_design *tri = cs_design_create(&dd, NULL);
@@ -697,7 +697,7 @@ static void design_terms_invalid_input(void **state)
     cs_design_destroy(&tri);
     /* a design without joints has no angle to constrain */
     int64_t c3[2] = {0, 1};
-    cs_design_curve one = {2, c3};
+    cs_design_curve one = {2, c3, false};
     dd.nnodes = 2, dd.ncurves = 1, dd.curves = &one;
     cs_design *lone = cs_design_create(&dd, NULL);
     double ql[5] = {0, 0, 1, 0, 0.1};

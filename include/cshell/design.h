@@ -11,6 +11,9 @@
  *   q = [c_0 (x, y), …, c_{nnodes-1} | c⊥ of segment 0 (k), segment 1 (k), …]
  * segments numbered curve by curve along each curve (the order of the linkage segments).
  *
+ * A closed curve runs through c_{n_0} … c_{n_{m−1}} and back to c_{n_0}: m segments (the closing one
+ * last), its spline periodic (C² at n_0 as at every node), its segments' linkage rods a closed rod.
+ *
  * Each curve is one natural cubic spline through its nodes and control points (knots at
  * normalized chord length), reparameterized to constant speed (Appendix A.4): every
  * iteration samples `refine_samples` refinement points per original interval (uniform in the
@@ -43,8 +46,10 @@ extern "C" {
 
 /* One curve (one rod): its nodes in order. */
 typedef struct cs_design_curve {
-    int64_t nnodes;       /* >= 2 */
+    int64_t nnodes;       /* >= 2 (closed: >= 3) */
     const int64_t *nodes; /* node indices (each at most once per curve); copied */
+    bool closed;          /* a closed curve (a ring): one segment more, from the last node back to the
+                             first, every node a joint, a periodic spline (header note); default false */
 } cs_design_curve;
 
 /* How to build a design. */
@@ -59,13 +64,16 @@ typedef struct cs_design_def {
     int64_t refine_iterations;     /* constant-speed refits, default 2 (0 = chord-length spline) */
 } cs_design_def;
 
+/* Segments of a curve: nnodes − 1, or nnodes when closed (the closing segment last). */
+int64_t cs_design_curve_nsegments(const cs_design_curve *c);
+
 /* Defaults: empty design, k = 1, N = 10, oversample 1, 16 refinement samples, 2 iterations. */
 cs_design_def cs_design_def_default(void);
 
 typedef struct cs_design cs_design;
 
 /* Validate the topology (node indices, curve lengths, a node on at most two curves, a node on
- * one curve only at that curve's end, every node on a curve) and the options. */
+ * one curve only at that curve's end (none on a closed curve), every node on a curve) and the options. */
 cs_design *cs_design_create(const cs_design_def *def, cs_error *err);
 /* Free a design and null the pointer. */
 void cs_design_destroy(cs_design **d);
@@ -82,6 +90,8 @@ int64_t cs_design_nsamples(const cs_design *d);
 /* Options the design was built with: N linkage edges per segment, k control points per segment. */
 int64_t cs_design_edges_per_segment(const cs_design *d);
 int64_t cs_design_control_points(const cs_design *d);
+/* Whether curve c is closed (cs_design_curve.closed). */
+bool cs_design_curve_closed(const cs_design *d, int64_t curve);
 /* Linkage joint of a node (joints numbered in node order), or -1 for a free end. */
 int64_t cs_design_node_joint(const cs_design *d, int64_t node);
 /* Index in q of the first offset of segment seg. */

@@ -23,7 +23,9 @@ typedef struct level {
 
 typedef struct curve {
     int64_t m, *nodes, seg0; /* nodes, first segment */
-    int64_t n0;              /* interpolation points (m-1)(k+1)+1 */
+    bool closed;             /* periodic spline back to nodes[0] (one segment more) */
+    int64_t nseg;            /* segments: m - 1, or m when closed */
+    int64_t n0;              /* interpolation points nseg (k+1) + 1 (closed: the last is nodes[0] again) */
     level *lv;               /* refine_iterations + 1 levels */
 } curve;
 
@@ -85,9 +87,9 @@ static cs_status check_def(const cs_design_def *def, cs_error *err)
     cs_status st = CS_OK;
     for (int64_t c = 0; c < def->ncurves && st == CS_OK; ++c) {
         const cs_design_curve *cv = &def->curves[c];
-        if (cv->nnodes < 2 || !cv->nodes) {
-            st = cs_error_set(err, CS_ERR_INVALID, "design: curve %lld has %lld nodes (needs at least 2)",
-                              (long long)c, (long long)cv->nnodes);
+        if (cv->nnodes < (cv->closed ? 3 : 2) || !cv->nodes) {
+            st = cs_error_set(err, CS_ERR_INVALID, "design: %scurve %lld has %lld nodes (needs at least %d)",
+                              cv->closed ? "closed " : "", (long long)c, (long long)cv->nnodes, cv->closed ? 3 : 2);
             break;
         }
         for (int64_t i = 0; i < cv->nnodes && st == CS_OK; ++i) {
@@ -109,11 +111,12 @@ static cs_status check_def(const cs_design_def *def, cs_error *err)
         if (refs[j] == 0) st = cs_error_set(err, CS_ERR_INVALID, "design: node %lld lies on no curve", (long long)j);
     for (int64_t c = 0; c < def->ncurves && st == CS_OK; ++c) {
         const cs_design_curve *cv = &def->curves[c];
-        for (int64_t i = 1; i + 1 < cv->nnodes; ++i)
+        /* a closed curve has no ends: every node on it is a joint */
+        for (int64_t i = cv->closed ? 0 : 1; i + (cv->closed ? 0 : 1) < cv->nnodes; ++i)
             if (refs[cv->nodes[i]] == 1) {
                 st = cs_error_set(err, CS_ERR_INVALID,
-                                  "design: node %lld inside curve %lld crosses no other curve (not a joint)",
-                                  (long long)cv->nodes[i], (long long)c);
+                                  "design: node %lld %s curve %lld crosses no other curve (not a joint)",
+                                  (long long)cv->nodes[i], cv->closed ? "on closed" : "inside", (long long)c);
                 break;
             }
     }
@@ -139,7 +142,7 @@ cs_design *cs_design_create(const cs_design_def *def, cs_error *err)
     d->nnodes = def->nnodes, d->ncurves = def->ncurves, d->k = def->control_points;
     d->N = def->edges_per_segment, d->np = def->edges_per_segment * def->oversample + 1;
     d->r = def->refine_samples, d->iters = def->refine_iterations;
-    for (int64_t c = 0; c < d->ncurves; ++c) d->nseg += def->curves[c].nnodes - 1;
+    for (int64_t c = 0; c < d->ncurves; ++c) d->nseg += cs_design_curve_nsegments(&def->curves[c]);
     d->curves = cs_calloc((size_t)d->ncurves, sizeof *d->curves);
     d->node_joint = cs_malloc(sizeof(int64_t) * (size_t)d->nnodes);
     d->seg_curve = cs_malloc(sizeof(int64_t) * (size_t)d->nseg);
@@ -149,6 +152,7 @@ cs_design *cs_design_create(const cs_design_def *def, cs_error *err)
     for (int64_t c = 0; c < d->ncurves && ok; ++c) {
         curve *cv = &d->curves[c];
         cv->m = def->curves[c].nnodes, cv->seg0 = s;
+        cv->closed = def->curves[c].closed, cv->nseg = cs_design_curve_nsegments(&def->curves[c]);
         cv->nodes = cs_malloc(sizeof(int64_t) * (size_t)cv->m);
         cv->lv = cs_calloc((size_t)d->iters + 1, sizeof *cv->lv);
         if (!cv->nodes || !cv->lv) {
@@ -156,18 +160,18 @@ cs_design *cs_design_create(const cs_design_def *def, cs_error *err)
             break;
         }
         memcpy(cv->nodes, def->curves[c].nodes, sizeof(int64_t) * (size_t)cv->m);
-        for (int64_t i = 0; i + 1 < cv->m; ++i, ++s)
-            d->seg_curve[s] = c, d->seg_a[s] = cv->nodes[i], d->seg_b[s] = cv->nodes[i + 1];
-        cv->n0 = (cv->m - 1) * (d->k + 1) + 1;
+        for (int64_t i = 0; i < cv->nseg; ++i, ++s)
+            d->seg_curve[s] = c, d->seg_a[s] = cv->nodes[i], d->seg_b[s] = cv->nodes[(i + 1) % cv->m];
+        cv->n0 = cv->nseg * (d->k + 1) + 1;
         int64_t nref = (cv->n0 - 1) * d->r + 1;
         for (int64_t l = 0; l <= d->iters && ok; ++l) {
-            int64_t n = l == 0 ? cv->n0 : nref, nnext = l == d->iters ? (cv->m - 1) * d->np : nref;
+            int64_t n = l == 0 ? cv->n0 : nref, nnext = l == d->iters ? cv->nseg * d->np : nref;
             ok = alloc_level(&cv->lv[l], n, nnext);
             cv->lv[l].stride = l == 0 ? 1 : d->r;
             if (n > d->maxn) d->maxn = n;
         }
     }
-    if (ok) ok = (d->work = cs_malloc(sizeof(double) * 3 * (size_t)d->maxn)) != NULL;
+    if (ok) ok = (d->work = cs_malloc(sizeof(double) * 4 * (size_t)d->maxn)) != NULL;
     if (ok) ok = (d->scratch = cs_malloc(sizeof(double) * (size_t)cs_design_nsamples(d))) != NULL;
     if (!ok) {
         cs_design_destroy(&d);
@@ -190,6 +194,12 @@ int64_t cs_design_segment_npoints(const cs_design *d) { return d->np; }
 int64_t cs_design_nsamples(const cs_design *d) { return 2 * d->np * d->nseg; }
 int64_t cs_design_edges_per_segment(const cs_design *d) { return d->N; }
 int64_t cs_design_control_points(const cs_design *d) { return d->k; }
+int64_t cs_design_curve_nsegments(const cs_design_curve *c) { return c->closed ? c->nnodes : c->nnodes - 1; }
+bool cs_design_curve_closed(const cs_design *d, int64_t curve)
+{
+    assert(curve >= 0 && curve < d->ncurves);
+    return d->curves[curve].closed;
+}
 int64_t cs_design_node_joint(const cs_design *d, int64_t node)
 {
     assert(node >= 0 && node < d->nnodes);
@@ -224,8 +234,8 @@ static double chord_frame(const double *q, int64_t a, int64_t b, double e[2], do
 static void stage0(const cs_design *d, const curve *cv, const double *q, double *X)
 {
     int64_t k = d->k;
-    for (int64_t i = 0; i + 1 < cv->m; ++i) {
-        int64_t a = cv->nodes[i], b = cv->nodes[i + 1];
+    for (int64_t i = 0; i < cv->nseg; ++i) {
+        int64_t a = cv->nodes[i], b = cv->nodes[(i + 1) % cv->m];
         const double *off = q + cs_design_offset_index(d, cv->seg0 + i);
         double e[2], n[2], l = chord_frame(q, a, b, e, n);
         double *x = X + 2 * i * (k + 1);
@@ -235,7 +245,7 @@ static void stage0(const cs_design *d, const curve *cv, const double *q, double 
             for (int c = 0; c < 2; ++c) x[2 * j + c] = q[2 * a + c] + f * l * e[c] + off[j - 1] * n[c];
         }
     }
-    int64_t last = cv->nodes[cv->m - 1];
+    int64_t last = cv->nodes[cv->closed ? 0 : cv->m - 1];
     X[2 * (cv->n0 - 1)] = q[2 * last], X[2 * (cv->n0 - 1) + 1] = q[2 * last + 1];
 }
 
@@ -243,8 +253,8 @@ static void stage0(const cs_design *d, const curve *cv, const double *q, double 
 static void stage0_jvp(const cs_design *d, const curve *cv, const double *q, const double *dq, double *dX)
 {
     int64_t k = d->k;
-    for (int64_t i = 0; i + 1 < cv->m; ++i) {
-        int64_t a = cv->nodes[i], b = cv->nodes[i + 1], io = cs_design_offset_index(d, cv->seg0 + i);
+    for (int64_t i = 0; i < cv->nseg; ++i) {
+        int64_t a = cv->nodes[i], b = cv->nodes[(i + 1) % cv->m], io = cs_design_offset_index(d, cv->seg0 + i);
         double e[2], n[2], l = chord_frame(q, a, b, e, n);
         double dd[2] = {dq[2 * b] - dq[2 * a], dq[2 * b + 1] - dq[2 * a + 1]};
         double ed = e[0] * dd[0] + e[1] * dd[1];
@@ -257,15 +267,15 @@ static void stage0_jvp(const cs_design *d, const curve *cv, const double *q, con
                 x[2 * j + c] = dq[2 * a + c] + f * dd[c] + dq[io + j - 1] * n[c] + q[io + j - 1] * dn[c];
         }
     }
-    int64_t last = cv->nodes[cv->m - 1];
+    int64_t last = cv->nodes[cv->closed ? 0 : cv->m - 1];
     dX[2 * (cv->n0 - 1)] = dq[2 * last], dX[2 * (cv->n0 - 1) + 1] = dq[2 * last + 1];
 }
 
 static void stage0_vjp(const cs_design *d, const curve *cv, const double *q, const double *Xbar, double *gq)
 {
     int64_t k = d->k;
-    for (int64_t i = 0; i + 1 < cv->m; ++i) {
-        int64_t a = cv->nodes[i], b = cv->nodes[i + 1], io = cs_design_offset_index(d, cv->seg0 + i);
+    for (int64_t i = 0; i < cv->nseg; ++i) {
+        int64_t a = cv->nodes[i], b = cv->nodes[(i + 1) % cv->m], io = cs_design_offset_index(d, cv->seg0 + i);
         double e[2], n[2], l = chord_frame(q, a, b, e, n);
         const double *x = Xbar + 2 * i * (k + 1);
         double dbar[2] = {0, 0}, nbar[2] = {0, 0};
@@ -284,7 +294,7 @@ static void stage0_vjp(const cs_design *d, const curve *cv, const double *q, con
         gq[2 * b] += dbar[0], gq[2 * b + 1] += dbar[1];
         gq[2 * a] -= dbar[0], gq[2 * a + 1] -= dbar[1];
     }
-    int64_t last = cv->nodes[cv->m - 1];
+    int64_t last = cv->nodes[cv->closed ? 0 : cv->m - 1];
     gq[2 * last] += Xbar[2 * (cv->n0 - 1)], gq[2 * last + 1] += Xbar[2 * (cv->n0 - 1) + 1];
 }
 
@@ -307,7 +317,7 @@ static span_sampler refine_sampler(const cs_design *d, const curve *cv, const le
 
 static span_sampler final_sampler(const cs_design *d, const curve *cv, const level *L)
 {
-    span_sampler s = {cv->m - 1, d->np - 1, L->stride * (d->k + 1)};
+    span_sampler s = {cv->nseg, d->np - 1, L->stride * (d->k + 1)};
     return s;
 }
 
@@ -405,7 +415,7 @@ static cs_status curve_forward(cs_design *d, int64_t c, const double *q, double 
     stage0(d, cv, q, cv->lv[0].y);
     for (int64_t l = 0; l <= d->iters; ++l) {
         level *L = &cv->lv[l];
-        if (!csi_spline_chord_knots(L->n, L->y, L->u) || !csi_spline_fit(L->n, L->u, L->y, L->M, d->work))
+        if (!csi_spline_chord_knots(L->n, L->y, L->u) || !csi_spline_fit(L->n, cv->closed, L->u, L->y, L->M, d->work))
             return cs_error_set(err, CS_ERR_INVALID,
                                 "design: curve %lld: degenerate spline at refinement %lld (coincident "
                                 "interpolation points: offsets too large?)",
@@ -428,7 +438,7 @@ static void curve_jvp(cs_design *d, int64_t c, const double *q, const double *dq
     for (int64_t l = 0; l <= d->iters; ++l) {
         level *L = &cv->lv[l];
         csi_spline_chord_knots_jvp(L->n, L->y, L->dy, L->du);
-        csi_spline_fit_jvp(L->n, L->u, L->y, L->M, L->du, L->dy, L->dM, d->work);
+        csi_spline_fit_jvp(L->n, cv->closed, L->u, L->y, L->M, L->du, L->dy, L->dM, d->work);
         if (l < d->iters) {
             span_sampler s = refine_sampler(d, cv, L);
             sample_level_jvp(L, &s, true, cv->lv[l + 1].dy);
@@ -453,7 +463,7 @@ static void curve_vjp(cs_design *d, int64_t c, const double *q, const double *w,
     sample_level_vjp(L, &s, false, w + 2 * d->np * cv->seg0);
     for (int64_t l = d->iters; l >= 0; --l) {
         L = &cv->lv[l];
-        csi_spline_fit_vjp(L->n, L->u, L->y, L->M, L->dM, L->du, L->dy, d->work);
+        csi_spline_fit_vjp(L->n, cv->closed, L->u, L->y, L->M, L->dM, L->du, L->dy, d->work);
         csi_spline_chord_knots_vjp(L->n, L->y, L->du, L->dy);
         if (l > 0) {
             level *prev = &cv->lv[l - 1];

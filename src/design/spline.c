@@ -101,63 +101,123 @@ static void tridiag_solve(int64_t n, const double *u, double *X, double *work)
     }
 }
 
-bool csi_spline_fit(int64_t n, const double *u, const double *y, double *M, double *work)
+/* Periodic version: the rows 0 .. n-2 of the cyclic system (row 0 couples to row n-2 through the
+ * closing chord, M_{n-1} = M_0), by the Sherman–Morrison correction of the Thomas algorithm
+ * (Press et al., Numerical Recipes, "Cyclic tridiagonal systems"); X's row n-1 is set to its row 0. */
+static void cyclic_solve(int64_t n, const double *u, double *X, double *work)
+{
+    int64_t m = n - 1;
+    double *cp = work, *z = work + m;
+    double hlast = u[n - 1] - u[n - 2], gamma = -(hlast + u[1] - u[0]) / 3, alpha = hlast / 6;
+    for (int64_t r = 0; r < m; ++r) {
+        double hl = r > 0 ? u[r] - u[r - 1] : hlast, hr = u[r + 1] - u[r];
+        double diag = (hl + hr) / 3, lower = r > 0 ? hl / 6 : 0, upper = r + 1 < m ? hr / 6 : 0;
+        double zr = r == 0 ? gamma : (r + 1 == m ? alpha : 0);
+        if (r == 0) diag -= gamma;
+        if (r + 1 == m) diag -= alpha * alpha / gamma;
+        if (r > 0) {
+            diag -= lower * cp[r - 1];
+            X[2 * r] -= lower * X[2 * r - 2], X[2 * r + 1] -= lower * X[2 * r - 1];
+            zr -= lower * z[r - 1];
+        }
+        cp[r] = upper / diag;
+        X[2 * r] /= diag, X[2 * r + 1] /= diag, z[r] = zr / diag;
+    }
+    for (int64_t r = m - 2; r >= 0; --r) {
+        X[2 * r] -= cp[r] * X[2 * r + 2], X[2 * r + 1] -= cp[r] * X[2 * r + 3];
+        z[r] -= cp[r] * z[r + 1];
+    }
+    double vz = z[0] + alpha / gamma * z[m - 1];
+    for (int c = 0; c < 2; ++c) {
+        double f = (X[c] + alpha / gamma * X[2 * (m - 1) + c]) / (1 + vz);
+        for (int64_t r = 0; r < m; ++r) X[2 * r + c] -= f * z[r];
+        X[2 * (n - 1) + c] = X[c];
+    }
+}
+
+/* Rows of the system: natural rows 1 .. n-2, periodic rows 0 .. n-2. Row i balances the chord
+ * a → b before point i with the chord c → d after it (natural: a = i-1, b = c = i, d = i+1;
+ * periodic row 0: the closing chord n-2 → n-1 before it). */
+typedef struct spline_row {
+    int64_t a, b, c, d;
+    double hl, hr;
+} spline_row;
+
+static spline_row row_at(int64_t n, bool periodic, const double *u, int64_t i)
+{
+    spline_row w = {i - 1, i, i, i + 1, 0, 0};
+    if (periodic && i == 0) w.a = n - 2, w.b = n - 1;
+    w.hl = u[w.b] - u[w.a], w.hr = u[w.d] - u[w.c];
+    return w;
+}
+
+static int64_t first_row(bool periodic) { return periodic ? 0 : 1; }
+
+static void system_solve(int64_t n, bool periodic, const double *u, double *X, double *work)
+{
+    if (periodic) cyclic_solve(n, u, X, work);
+    else tridiag_solve(n, u, X, work);
+}
+
+bool csi_spline_fit(int64_t n, bool periodic, const double *u, const double *y, double *M, double *work)
 {
     for (int64_t i = 0; i + 1 < n; ++i)
         if (!(u[i + 1] > u[i])) return false;
     memset(M, 0, sizeof(double) * 2 * (size_t)n);
-    for (int64_t i = 1; i + 1 < n; ++i) {
-        double hl = u[i] - u[i - 1], hr = u[i + 1] - u[i];
+    for (int64_t i = first_row(periodic); i + 1 < n; ++i) {
+        spline_row w = row_at(n, periodic, u, i);
         for (int c = 0; c < 2; ++c)
-            M[2 * i + c] = (y[2 * i + 2 + c] - y[2 * i + c]) / hr - (y[2 * i + c] - y[2 * i - 2 + c]) / hl;
+            M[2 * i + c] = (y[2 * w.d + c] - y[2 * w.c + c]) / w.hr - (y[2 * w.b + c] - y[2 * w.a + c]) / w.hl;
     }
-    tridiag_solve(n, u, M, work);
+    system_solve(n, periodic, u, M, work);
     return cs_all_finite(M, 2 * (size_t)n);
 }
 
-void csi_spline_fit_jvp(int64_t n, const double *u, const double *y, const double *M, const double *du,
-                       const double *dy, double *dM, double *work)
+void csi_spline_fit_jvp(int64_t n, bool periodic, const double *u, const double *y, const double *M,
+                        const double *du, const double *dy, double *dM, double *work)
 {
     memset(dM, 0, sizeof(double) * 2 * (size_t)n);
     /* T dM = dr - dT M (differentiate T M = r). */
-    for (int64_t i = 1; i + 1 < n; ++i) {
-        double hl = u[i] - u[i - 1], hr = u[i + 1] - u[i];
-        double dhl = du[i] - du[i - 1], dhr = du[i + 1] - du[i];
+    for (int64_t i = first_row(periodic); i + 1 < n; ++i) {
+        spline_row w = row_at(n, periodic, u, i);
+        double dhl = du[w.b] - du[w.a], dhr = du[w.d] - du[w.c];
         for (int c = 0; c < 2; ++c) {
-            double yl = y[2 * i + c] - y[2 * i - 2 + c], yr = y[2 * i + 2 + c] - y[2 * i + c];
-            double dyl = dy[2 * i + c] - dy[2 * i - 2 + c], dyr = dy[2 * i + 2 + c] - dy[2 * i + c];
-            double dr = dyr / hr - yr * dhr / (hr * hr) - dyl / hl + yl * dhl / (hl * hl);
-            double dTM = dhl * (M[2 * i - 2 + c] / 6 + M[2 * i + c] / 3) + dhr * (M[2 * i + c] / 3 + M[2 * i + 2 + c] / 6);
+            double yl = y[2 * w.b + c] - y[2 * w.a + c], yr = y[2 * w.d + c] - y[2 * w.c + c];
+            double dyl = dy[2 * w.b + c] - dy[2 * w.a + c], dyr = dy[2 * w.d + c] - dy[2 * w.c + c];
+            double dr = dyr / w.hr - yr * dhr / (w.hr * w.hr) - dyl / w.hl + yl * dhl / (w.hl * w.hl);
+            double dTM = dhl * (M[2 * w.a + c] / 6 + M[2 * i + c] / 3) + dhr * (M[2 * i + c] / 3 + M[2 * w.d + c] / 6);
             dM[2 * i + c] = dr - dTM;
         }
     }
-    tridiag_solve(n, u, dM, work);
+    system_solve(n, periodic, u, dM, work);
 }
 
-void csi_spline_fit_vjp(int64_t n, const double *u, const double *y, const double *M, const double *Mbar,
-                       double *ubar, double *ybar, double *work)
+void csi_spline_fit_vjp(int64_t n, bool periodic, const double *u, const double *y, const double *M,
+                        const double *Mbar, double *ubar, double *ybar, double *work)
 {
     if (n <= 2) return;
-    /* λ = T⁻¹ Mbar (T symmetric); then r̄ = λ and h̄ = -λᵀ ∂(T M)/∂h + λᵀ ∂r/∂h. */
+    /* λ = T⁻¹ Mbar (T symmetric; periodic: M_{n-1} = M_0 adds its adjoint to row 0); then r̄ = λ
+     * and h̄ = -λᵀ ∂(T M)/∂h + λᵀ ∂r/∂h. */
     double *lam = work, *w2 = work + 2 * n;
     memset(lam, 0, sizeof(double) * 2 * (size_t)n);
-    for (int64_t i = 1; i + 1 < n; ++i) lam[2 * i] = Mbar[2 * i], lam[2 * i + 1] = Mbar[2 * i + 1];
-    tridiag_solve(n, u, lam, w2);
-    for (int64_t i = 1; i + 1 < n; ++i) {
-        double hl = u[i] - u[i - 1], hr = u[i + 1] - u[i], hlbar = 0, hrbar = 0;
+    for (int64_t i = first_row(periodic); i + 1 < n; ++i) lam[2 * i] = Mbar[2 * i], lam[2 * i + 1] = Mbar[2 * i + 1];
+    if (periodic) lam[0] += Mbar[2 * (n - 1)], lam[1] += Mbar[2 * (n - 1) + 1];
+    system_solve(n, periodic, u, lam, w2);
+    for (int64_t i = first_row(periodic); i + 1 < n; ++i) {
+        spline_row w = row_at(n, periodic, u, i);
+        double hl = w.hl, hr = w.hr, hlbar = 0, hrbar = 0;
         for (int c = 0; c < 2; ++c) {
             double l = lam[2 * i + c];
-            double yl = y[2 * i + c] - y[2 * i - 2 + c], yr = y[2 * i + 2 + c] - y[2 * i + c];
-            hlbar -= l * (M[2 * i - 2 + c] / 6 + M[2 * i + c] / 3);
-            hrbar -= l * (M[2 * i + c] / 3 + M[2 * i + 2 + c] / 6);
+            double yl = y[2 * w.b + c] - y[2 * w.a + c], yr = y[2 * w.d + c] - y[2 * w.c + c];
+            hlbar -= l * (M[2 * w.a + c] / 6 + M[2 * i + c] / 3);
+            hrbar -= l * (M[2 * i + c] / 3 + M[2 * w.d + c] / 6);
             hrbar -= l * yr / (hr * hr);
             hlbar += l * yl / (hl * hl);
-            ybar[2 * i + 2 + c] += l / hr;
-            ybar[2 * i + c] -= l * (1 / hr + 1 / hl);
-            ybar[2 * i - 2 + c] += l / hl;
+            ybar[2 * w.d + c] += l / hr, ybar[2 * w.c + c] -= l / hr;
+            ybar[2 * w.b + c] -= l / hl, ybar[2 * w.a + c] += l / hl;
         }
-        ubar[i] += hlbar, ubar[i - 1] -= hlbar;
-        ubar[i + 1] += hrbar, ubar[i] -= hrbar;
+        ubar[w.b] += hlbar, ubar[w.a] -= hlbar;
+        ubar[w.d] += hrbar, ubar[w.c] -= hrbar;
     }
 }
 

@@ -143,12 +143,18 @@ static cs_status df_read_curves(csi_json_reader *r, const json_t *root, cs_desig
             st = csi_json_fail(r, CS_ERR_INVALID, "a curve needs at least two nodes, got %zu", m);
         else if (!(f->curve_nodes[c] = cs_malloc(sizeof(int64_t) * m)))
             st = csi_scn_nomem(r);
+        bool closed = false; /* a closed curve repeats its first node at the end (and only there) */
         for (size_t k = 0; k < m && st == CS_OK; ++k) {
             size_t e = csi_json_push_index(r, k);
             st = df_node_index(r, json_array_get(v, k), f, &f->curve_nodes[c][k]);
-            for (size_t i = 0; i < k && st == CS_OK; ++i)
+            closed = st == CS_OK && k + 1 == m && k > 0 && f->curve_nodes[c][k] == f->curve_nodes[c][0];
+            if (closed && m < 4)
+                st = csi_json_fail(r, CS_ERR_INVALID, "a closed curve (its first node repeated at the end) needs at "
+                                   "least three nodes, got %zu", m - 1);
+            for (size_t i = closed ? 1 : 0; i < k && st == CS_OK; ++i)
                 if (f->curve_nodes[c][i] == f->curve_nodes[c][k])
-                    st = csi_json_fail(r, CS_ERR_INVALID, "the curve passes node %" PRId64 " twice", f->curve_nodes[c][k]);
+                    st = csi_json_fail(r, CS_ERR_INVALID, "the curve passes node %" PRId64 " twice%s", f->curve_nodes[c][k],
+                                       i == 0 ? " (a closed curve repeats its first node only at its end)" : "");
             if (st == CS_OK && k > 0) {
                 const double *a = f->nodes + 2 * f->curve_nodes[c][k - 1], *b = f->nodes + 2 * f->curve_nodes[c][k];
                 double l = hypot(b[0] - a[0], b[1] - a[1]), at = fabs(a[0]) + fabs(a[1]);
@@ -161,7 +167,7 @@ static cs_status df_read_curves(csi_json_reader *r, const json_t *root, cs_desig
             }
             csi_json_pop(r, e);
         }
-        f->curves[c] = (cs_design_curve){(int64_t)m, f->curve_nodes[c]};
+        f->curves[c] = (cs_design_curve){(int64_t)m - closed, f->curve_nodes[c], closed};
         csi_json_pop(r, inner);
     }
     csi_json_pop(r, mark);
@@ -220,10 +226,12 @@ static cs_status df_check_topology(csi_json_reader *r, cs_design_file *f)
             st = df_fail_node(r, j, "the node is on no curve");
         } else if (on[2 * j + 1] < 0) {
             int64_t c = on[2 * j], m = f->curves[c].nnodes;
-            for (int64_t k = 1; k + 1 < m && st == CS_OK; ++k)
+            bool closed = f->curves[c].closed;
+            for (int64_t k = closed ? 0 : 1; k + (closed ? 0 : 1) < m && st == CS_OK; ++k)
                 if (f->curve_nodes[c][k] == j) {
-                    snprintf(msg, sizeof msg, "node %" PRId64 " is on this curve only, but not at one of its ends "
-                             "(only a curve's end may be free)", j);
+                    snprintf(msg, sizeof msg, closed ? "node %" PRId64 " is on this closed curve only (a closed curve "
+                             "has no ends: every node on it must be a joint)" : "node %" PRId64 " is on this curve only, "
+                             "but not at one of its ends (only a curve's end may be free)", j);
                     st = df_fail_at(r, c, k, msg);
                 }
         }
@@ -259,7 +267,7 @@ static double df_chord(const cs_design_file *f, int64_t a, int64_t b)
 static cs_status df_check_geometry(csi_json_reader *r, cs_design_file *f)
 {
     int64_t ns = 0, nn = f->nnodes;
-    for (int64_t c = 0; c < f->ncurves; ++c) ns += f->curves[c].nnodes - 1;
+    for (int64_t c = 0; c < f->ncurves; ++c) ns += cs_design_curve_nsegments(&f->curves[c]);
     double *len = cs_malloc(sizeof(double) * (size_t)(ns > nn ? ns : nn)), *shortest = cs_malloc(sizeof(double) * (size_t)nn);
     int64_t *near = cs_malloc(sizeof(int64_t) * (size_t)nn);
     if (!len || !shortest || !near) {
@@ -269,8 +277,8 @@ static cs_status df_check_geometry(csi_json_reader *r, cs_design_file *f)
     for (int64_t i = 0; i < nn; ++i) shortest[i] = INFINITY, near[i] = -1;
     int64_t s = 0;
     for (int64_t c = 0; c < f->ncurves; ++c)
-        for (int64_t k = 0; k + 1 < f->curves[c].nnodes; ++k, ++s) {
-            int64_t a = f->curve_nodes[c][k], b = f->curve_nodes[c][k + 1];
+        for (int64_t k = 0; k < cs_design_curve_nsegments(&f->curves[c]); ++k, ++s) {
+            int64_t a = f->curve_nodes[c][k], b = f->curve_nodes[c][(k + 1) % f->curves[c].nnodes];
             len[s] = df_chord(f, a, b);
             if (len[s] < shortest[a]) shortest[a] = len[s], near[a] = b;
             if (len[s] < shortest[b]) shortest[b] = len[s], near[b] = a;
@@ -297,8 +305,8 @@ static cs_status df_check_geometry(csi_json_reader *r, cs_design_file *f)
         }
     }
     for (int64_t c = 0; c < f->ncurves && st == CS_OK; ++c)
-        for (int64_t k = 0; k + 1 < f->curves[c].nnodes && st == CS_OK; ++k) {
-            int64_t a = f->curve_nodes[c][k], b = f->curve_nodes[c][k + 1];
+        for (int64_t k = 0; k < cs_design_curve_nsegments(&f->curves[c]) && st == CS_OK; ++k) {
+            int64_t a = f->curve_nodes[c][k], b = f->curve_nodes[c][(k + 1) % f->curves[c].nnodes];
             double l = df_chord(f, a, b);
             if (l <= lim) continue;
             snprintf(msg, sizeof msg, "the segment from node %" PRId64 " to node %" PRId64 " is %g m long, more than %g "
@@ -353,9 +361,10 @@ static cs_status df_read_weights(csi_json_reader *r, const json_t *root, cs_desi
     f->weights = cs_malloc(sizeof(double) * (size_t)nn);
     f->boundary = cs_calloc((size_t)nn, sizeof(bool));
     if (!f->weights || !f->boundary) return csi_scn_nomem(r);
-    for (int64_t c = 0; c < f->ncurves; ++c) { /* the first and the last joint along every curve */
+    for (int64_t c = 0; c < f->ncurves; ++c) { /* the first and the last joint along every open curve */
         const cs_design_curve *cv = &f->curves[c];
         int64_t first = -1, last = -1;
+        if (cv->closed) continue;
         for (int64_t k = 0; k < cv->nnodes; ++k)
             if (cs_design_node_joint(f->design, cv->nodes[k]) >= 0) last = cv->nodes[k], first = first < 0 ? last : first;
         if (first >= 0) f->boundary[first] = f->boundary[last] = true;
@@ -637,10 +646,12 @@ cs_linkage_file *cs_design_file_linkage(const cs_design_file *f, cs_error *err)
             if (j >= 0) json_array_append_new(rj, json_integer(j));
         }
         json_object_set_new(rod, "joints", rj);
-        const cs_linkage_segment_def *first = &dl.segments[s], *last = &dl.segments[s + cv->nnodes - 2];
+        int64_t nseg = cs_design_curve_nsegments(cv);
+        const cs_linkage_segment_def *first = &dl.segments[s], *last = &dl.segments[s + nseg - 1];
+        if (cv->closed) json_object_set_new(rod, "closed", json_true());
         if (first->joint_start < 0) json_object_set_new(rod, "start", df_point(first->free_start));
         if (last->joint_end < 0) json_object_set_new(rod, "end", df_point(last->free_end));
-        for (int64_t k = 0; k + 1 < cv->nnodes; ++k, ++s) {
+        for (int64_t k = 0; k < nseg; ++k, ++s) {
             const cs_linkage_segment_def *sd = &dl.segments[s];
             json_t *pts = json_array();
             for (int64_t i = 0; i < sd->npoints; ++i) json_array_append_new(pts, df_point(sd->points + 3 * i));

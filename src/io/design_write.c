@@ -84,8 +84,10 @@ char *cs_design_file_format_text(const cs_design_write_def *d, cs_error *err)
         csi_text_put(&b, "    [");
         for (int64_t k = 0; k < d->curves[c].nnodes; ++k)
             csi_text_put(&b, "%s%" PRId64, k ? ", " : "", d->curves[c].nodes[k]);
+        if (d->curves[c].closed && d->curves[c].nnodes > 0) /* a closed curve: its first node again */
+            csi_text_put(&b, ", %" PRId64, d->curves[c].nodes[0]);
         csi_text_put(&b, "]%s\n", c + 1 < d->ncurves ? "," : "");
-        nseg += d->curves[c].nnodes > 1 ? d->curves[c].nnodes - 1 : 0;
+        nseg += d->curves[c].nnodes > 1 ? cs_design_curve_nsegments(&d->curves[c]) : 0;
     }
     csi_text_put(&b, "  ]");
     if (d->offsets && d->control_points > 0 && nseg > 0) {
