@@ -317,6 +317,167 @@ static void design_jvp_vjp_fd(void **state)
     grid_design_free(&g);
 }
 
+/* The periodic spline through points on a closed wavy loop (y_{n-1} = y_0): it interpolates, and
+ * S, S', S'' are continuous at every knot, point 0 ≡ point n-1 included (no natural end). */
+static void design_spline_periodic_c2(void **state)
+{
+    (void)state;
+    cs_test_rng rng = {23};
+    enum { n = 10 };
+    double y[2 * n], u[n], M[2 * n], work[4 * n];
+    for (int64_t i = 0; i + 1 < n; ++i) {
+        double th = 2 * CS_PI * (double)i / (n - 1), r = 1 + cs_test_uniform(&rng, -0.2, 0.2);
+        y[2 * i] = r * cos(th), y[2 * i + 1] = 0.7 * r * sin(th);
+    }
+    y[2 * (n - 1)] = y[0], y[2 * (n - 1) + 1] = y[1];
+    assert_true(csi_spline_chord_knots(n, y, u));
+    assert_true(csi_spline_fit(n, true, u, y, M, work));
+    double interp = 0, c1 = 0, c2 = 0, scale = max_abs(M, 2 * n);
+    for (int64_t i = 0; i < n; ++i) {
+        double S[2];
+        csi_spline_eval(n, u, y, M, u[i], S, NULL, NULL);
+        interp = fmax(interp, hypot(S[0] - y[2 * i], S[1] - y[2 * i + 1]));
+        if (i + 1 < n) { /* one-sided values at knot i; at knot 0 the left side is the closing interval's end */
+            double l1[2], l2[2], r1[2], r2[2];
+            csi_spline_eval_on(u, y, M, i > 0 ? i - 1 : n - 2, i > 0 ? u[i] : u[n - 1], NULL, l1, l2);
+            csi_spline_eval_on(u, y, M, i, u[i], NULL, r1, r2);
+            c1 = fmax(c1, hypot(l1[0] - r1[0], l1[1] - r1[1]));
+            c2 = fmax(c2, hypot(l2[0] - r2[0], l2[1] - r2[1]) / scale);
+        }
+    }
+    printf("    periodic: interpolation %.2e, S' jump %.2e, S'' jump / max|M| %.2e (knot 0 included)\n", interp, c1, c2);
+    assert_true(interp < 1e-14 * n);
+    assert_true(c1 < 1e-12 && c2 < 1e-12);
+    assert_true(M[0] == M[2 * (n - 1)] && M[1] == M[2 * (n - 1) + 1]);
+    /* a regular polygon's periodic spline is symmetric: every |M_i| alike */
+    for (int64_t i = 0; i + 1 < n; ++i) {
+        double th = 2 * CS_PI * (double)i / (n - 1);
+        y[2 * i] = cos(th), y[2 * i + 1] = sin(th);
+    }
+    y[2 * (n - 1)] = y[0], y[2 * (n - 1) + 1] = y[1];
+    assert_true(csi_spline_chord_knots(n, y, u));
+    assert_true(csi_spline_fit(n, true, u, y, M, work));
+    double m0 = hypot(M[0], M[1]), spread = 0;
+    for (int64_t i = 0; i < n; ++i) spread = fmax(spread, fabs(hypot(M[2 * i], M[2 * i + 1]) - m0));
+    printf("    regular polygon: |M| %.6f, spread %.2e\n", m0, spread);
+    assert_true(m0 > 0 && spread < 1e-12 * m0);
+}
+
+static void expect_create_error(const cs_design_def *def, const char *fragment);
+
+/* Two closed rings of M nodes (radii 1, 1.6) crossed by M radial curves from a free node inside to
+ * one outside, random offsets: ring i is curve i (closed), radial k is curve 2 + k. */
+typedef struct ring_design {
+    cs_design *d;
+    double *q;
+    int64_t nodes[2][8], radial[8][4];
+    cs_design_curve curves[10];
+} ring_design;
+
+static void ring_design_build(int M, int64_t k, uint64_t seed, ring_design *g)
+{
+    assert_true(M >= 3 && M <= 8);
+    for (int i = 0; i < 2; ++i) {
+        for (int j = 0; j < M; ++j) g->nodes[i][j] = i * M + j;
+        g->curves[i] = (cs_design_curve){M, g->nodes[i], true};
+    }
+    for (int j = 0; j < M; ++j) {
+        g->radial[j][0] = 2 * M + j, g->radial[j][1] = j, g->radial[j][2] = M + j, g->radial[j][3] = 3 * M + j;
+        g->curves[2 + j] = (cs_design_curve){4, g->radial[j], false};
+    }
+    cs_design_def def = cs_design_def_default();
+    def.nnodes = 4 * M, def.ncurves = 2 + M, def.curves = g->curves, def.control_points = k;
+    cs_error err;
+    g->d = cs_design_create(&def, &err);
+    if (!g->d) fail_msg("cs_design_create: %s", err.message);
+    int64_t nq = cs_design_nvars(g->d);
+    g->q = cs_calloc((size_t)nq, sizeof(double));
+    cs_test_rng rng = {seed};
+    const double r[4] = {1.0, 1.6, 0.6, 2.1}; /* rings, then the free ends inside and outside */
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < M; ++j) {
+            double th = 2 * CS_PI * j / M + cs_test_uniform(&rng, -0.05, 0.05);
+            g->q[2 * (i * M + j)] = r[i] * cos(th), g->q[2 * (i * M + j) + 1] = r[i] * sin(th);
+        }
+    for (int64_t i = 2 * cs_design_nnodes(g->d); i < nq; ++i) g->q[i] = cs_test_uniform(&rng, -0.02, 0.02);
+    /* ring segments bulge outward (right of the chord) by about the arc's sagitta */
+    for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < M; ++j)
+            for (int64_t c = 0; c < k; ++c) {
+                double f = (double)(c + 1) / (double)(k + 1), half = CS_PI / M;
+                g->q[cs_design_offset_index(g->d, i * M + j) + c] -= r[i] * (cos(half * (2 * f - 1)) - cos(half));
+            }
+}
+
+static void ring_design_free(ring_design *g)
+{
+    cs_design_destroy(&g->d);
+    cs_free(g->q);
+}
+
+/* A closed curve: M segments (the closing one last, back to the first node), every segment's
+ * polyline from its node to the next; the flat linkage builds with closed rods and rests with zero
+ * energy; the curve is smooth across its first node like at the others (near-circular rings: the
+ * sampled polylines turn at node 0 by about one sample step of a circle, no kink); JVP and VJP
+ * against central differences. */
+static void design_closed_curves(void **state)
+{
+    (void)state;
+    ring_design g;
+    ring_design_build(5, 1, 41, &g);
+    assert_int_equal(cs_design_nsegments(g.d), 2 * 5 + 5 * 3);
+    assert_true(cs_design_curve_closed(g.d, 0) && !cs_design_curve_closed(g.d, 2));
+    int64_t c, a, b;
+    cs_design_segment(g.d, 4, &c, &a, &b);
+    assert_int_equal(c, 0), assert_int_equal(a, 4), assert_int_equal(b, 0);
+    cs_rod_edge_props pr = {1.0, {0.02, 0.0, 0.05}, 0.03, 1.0};
+    cs_design_linkage dl;
+    cs_error err;
+    if (cs_design_to_linkage_def(g.d, g.q, &pr, &dl, &err) != CS_OK) fail_msg("%s", err.message);
+    assert_int_equal(dl.def.segments[4].joint_end, dl.def.segments[0].joint_start);
+    /* tangent turn at node 0 between the closing segment's last piece and the first's first piece,
+     * against the same at node 1 (both small for a smooth curve: one sample step's turn) */
+    int64_t np = cs_design_segment_npoints(g.d);
+    double turn[2];
+    for (int at = 0; at < 2; ++at) {
+        const double *p = dl.points + 3 * np * (at == 0 ? 4 : 0), *q = dl.points + 3 * np * (at == 0 ? 0 : 1);
+        double t0 = atan2(p[3 * (np - 1) + 1] - p[3 * (np - 2) + 1], p[3 * (np - 1)] - p[3 * (np - 2)]);
+        double t1 = atan2(q[4] - q[1], q[3] - q[0]);
+        turn[at] = fabs(remainder(t1 - t0, 2 * CS_PI));
+    }
+    printf("    turning angle across node 0 %.4f rad, across node 1 %.4f rad (a circle's step: %.4f)\n", turn[0],
+           turn[1], 2 * CS_PI / (5.0 * (double)(np - 1)));
+    assert_true(turn[0] < 0.13 && fabs(turn[0] - turn[1]) < 0.01);
+    cs_linkage *lk = cs_linkage_create(&dl.def, &err);
+    if (!lk) fail_msg("cs_linkage_create: %s", err.message);
+    int64_t n = cs_linkage_nvars(lk);
+    double *gr = cs_malloc(sizeof(double) * (size_t)n);
+    double e = cs_linkage_energy(lk, cs_linkage_state(lk), NULL);
+    assert_int_equal(cs_linkage_gradient(lk, cs_linkage_state(lk), gr, &err), CS_OK);
+    printf("    flat linkage with closed rods: %lld rods, energy %.3e, max |grad| %.3e\n",
+           (long long)cs_linkage_nrods(lk), e, max_abs(gr, n));
+    assert_int_equal(cs_linkage_nrods(lk), 7);
+    assert_true(e < 1e-24 && max_abs(gr, n) < 1e-12);
+    cs_free(gr);
+    cs_linkage_destroy(&lk);
+    cs_design_linkage_free(&dl);
+    cs_test_rng rng = {88};
+    check_derivatives(g.d, NULL, g.q, &rng, "closed rings k=1");
+    /* a closed curve of two nodes, and one with a node on it alone (no end may be free) */
+    cs_design_def def = cs_design_def_default();
+    def.nnodes = 4 * 5, def.ncurves = 7, def.curves = g.curves;
+    g.curves[0].nnodes = 2;
+    expect_create_error(&def, "closed curve 0 has 2 nodes (needs at least 3)");
+    int64_t skip[3] = {10, 0, 15}; /* radial curve 0 passes the outer ring by */
+    g.curves[0].nnodes = 5, g.curves[2].nodes = skip, g.curves[2].nnodes = 3;
+    expect_create_error(&def, "node 5 on closed curve 1 crosses no other curve");
+    g.curves[2].nodes = g.radial[0], g.curves[2].nnodes = 4;
+    ring_design_free(&g);
+    ring_design_build(4, 2, 42, &g);
+    check_derivatives(g.d, NULL, g.q, &rng, "closed rings k=2");
+    ring_design_free(&g);
+}
+
 /* Six copies of one curve around a centre: curve c runs A_c → X_c → X_{c+1} → B_c, so X_c
  * joins curves c-1 and c (a closed ring of rods, bipartite for an even count). */
 static void design_symmetry_rotational(void **state)
@@ -488,6 +649,8 @@ int test_design_run(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(design_spline_interpolates_natural_c2),
         cmocka_unit_test(design_spline_derivatives_in_t),
+        cmocka_unit_test(design_spline_periodic_c2),
+        cmocka_unit_test(design_closed_curves),
         cmocka_unit_test(design_constant_speed),
         cmocka_unit_test(design_flat_linkage_zero_energy),
         cmocka_unit_test(design_jvp_vjp_fd),
