@@ -488,7 +488,7 @@ static void design_symmetry_rotational(void **state)
     cs_design_curve curves[ncop];
     for (int c = 0; c < ncop; ++c) {
         nodes[c][0] = 3 * c, nodes[c][1] = 3 * c + 1, nodes[c][2] = 3 * ((c + 1) % ncop) + 1, nodes[c][3] = 3 * c + 2;
-        curves[c].nnodes = 4, curves[c].nodes = nodes[c];
+        curves[c].nnodes = 4, curves[c].nodes = nodes[c], curves[c].closed = false;
         for (int b = 0; b < 3; ++b) node_base[3 * c + b] = b, node_copy[3 * c + b] = c;
         for (int o = 0; o < 3 * k; ++o) offset_base[3 * k * c + o] = o;
     }

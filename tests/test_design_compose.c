@@ -354,7 +354,7 @@ static void hand_layout(cs_layout *L, int64_t nn, const double *xy, int64_t nc, 
     L->family = cs_malloc(sizeof(int) * (size_t)nc), memcpy(L->family, fam, sizeof(int) * (size_t)nc);
     L->offsets = cs_malloc(sizeof(double) * (size_t)(start[nc] - nc)), memcpy(L->offsets, off, sizeof(double) * (size_t)(start[nc] - nc));
     L->tris = cs_malloc(sizeof(int64_t));
-    L->curves = cs_malloc(sizeof(cs_design_curve) * (size_t)nc);
+    L->curves = cs_calloc((size_t)nc, sizeof(cs_design_curve));
     for (int64_t c = 0; c < nc; ++c) L->curves[c].nnodes = start[c + 1] - start[c], L->curves[c].nodes = L->curve_nodes + start[c];
 }
 
