@@ -23,7 +23,7 @@ static const char cs_generate_help[] =
     "families:\n"
     "  lattice    rectangular cells: rows (family A) and columns (B) of an nx x ny grid\n"
     "  rhombic    rhombic cells: curves along the two diagonals of the grid (joints at i+j even)\n"
-    "  annulus    polar lattice: rings (A, cut at a seam) and radial curves (B), or spirals\n"
+    "  annulus    polar lattice: closed rings (A) and radial curves (B), or spirals\n"
     "  ring       one curve r(s), theta(s) copied --copies times, crossed by its mirror copies\n\n"
     "lattice, rhombic:\n"
     "      --nx N, --ny N        grid points, default 6 x 6 (>= 2)\n"
@@ -36,7 +36,11 @@ static const char cs_generate_help[] =
     "      --nrings N            rings, default 4 (>= 2)\n"
     "      --r-inner M, --r-outer M   radii, default 0.15, 0.3\n"
     "      --rhombic             spiral curves between the rings (rhombic cells)\n"
-    "      --seam-stub F         free ends at the seam, fraction of its arc in [0, 0.5), default 0.25\n"
+    "      --closed              closed rings without a seam (the default)\n"
+    "      --seam                rings cut at a seam between the last and the first joint (as\n"
+    "                            designs before closed rings), with free stubs there\n"
+    "      --seam-stub F         with --seam (implied): the stubs as a fraction of the seam arc in\n"
+    "                            [0, 0.5), default 0.25 (0: none)\n"
     "      --polar-edit EDIT     edit of the polar rectangle (theta, rho) in [0, 360) x [0, 1]\n"
     "                            (rho = (r - r_inner)/(r_outer - r_inner)), repeated, applied in\n"
     "                            order before mapping to r(rho) (cos theta, sin theta); periodic in\n"
@@ -94,7 +98,7 @@ static const char cs_generate_help[] =
     "not be read (--compose-with) or written, 6 internal error.\n";
 
 enum { O_OUTPUT, O_NX, O_NY, O_DX, O_DY, O_ROTATION, O_ORIGIN, O_NANGULAR, O_NRINGS, O_RIN, O_ROUT, O_RHOMBIC,
-       O_SEAM, O_COPIES, O_TWIST, O_POWER, O_K, O_EDGES, O_YOUNG, O_POISSON, O_DENSITY, O_WIDTH, O_THICKNESS,
+       O_SEAM, O_CLOSED, O_SEAMED, O_COPIES, O_TWIST, O_POWER, O_K, O_EDGES, O_YOUNG, O_POISSON, O_DENSITY, O_WIDTH, O_THICKNESS,
        O_NAME, O_DESCRIPTION, O_DANGLE, O_DDELTA, O_DSTEPS, O_DUP, O_DDOWN, O_BINS, O_EDIT, O_POLAR, O_COMPOSE, O_CUT, O_CUTTOL,
        O_HELP, O_COUNT };
 
@@ -106,7 +110,8 @@ static const cs_cli_option cs_gen_options[] = {
     [O_ORIGIN] = {"origin", 0, true},       [O_NANGULAR] = {"nangular", 0, true},
     [O_NRINGS] = {"nrings", 0, true},       [O_RIN] = {"r-inner", 0, true},
     [O_ROUT] = {"r-outer", 0, true},        [O_RHOMBIC] = {"rhombic", 0, false},
-    [O_SEAM] = {"seam-stub", 0, true},      [O_COPIES] = {"copies", 0, true},
+    [O_SEAM] = {"seam-stub", 0, true},      [O_CLOSED] = {"closed", 0, false},
+    [O_SEAMED] = {"seam", 0, false},        [O_COPIES] = {"copies", 0, true},
     [O_TWIST] = {"twist", 0, true},         [O_POWER] = {"power", 0, true},
     [O_K] = {"control-points", 0, true},    [O_EDGES] = {"edges-per-segment", 0, true},
     [O_YOUNG] = {"young", 0, true},         [O_POISSON] = {"poisson", 0, true},

@@ -2,9 +2,10 @@
  * families, composable planar edits and the opening-angle distribution.
  *
  * Design note. A layout is the input of cs_design_def plus its design variables: planar node
- * positions, curves (node sequences, open: cs_design has no closed curves, so a curve closed
- * around an annulus is cut at its seam, see cs_annulus_def), the curve family (0/1), and k
- * perpendicular offsets per segment (segments curve by curve, as in design.h). Lattice
+ * positions, curves (node sequences; a closed curve repeats its first node at its end, as in
+ * cshell.design/1, so that every curve of n entries has n − 1 segments; its cs_design_curve view
+ * lists the node once and is closed), the curve family (0/1), and k perpendicular offsets per
+ * segment (segments curve by curve, as in design.h). Lattice
  * layouts also carry a triangulation of their cells (CCW triangles over the nodes), the mesh
  * on which the harmonic map and Boundary First Flattening are computed.
  *
@@ -83,8 +84,9 @@ cs_status cs_layout_lattice(const cs_lattice_def *def, cs_layout *out, cs_error 
 
 /* Annulus in polar coordinates: the lattice on θ ∈ [0, 2π) × r ∈ [r_inner, r_outer] with the
  * θ = 0 and θ = 2π sides identified (nangular joints per ring, nrings rings).
- * Rectangular cells: rings (family 0, closed around) and radial curves (family 1). Each ring is
- * cut at its seam, between the joints at θ = 2π(nangular-1)/nangular and θ = 0: with
+ * Rectangular cells: rings (family 0, closed around) and radial curves (family 1). With closed,
+ * every ring is a closed curve of nangular segments (thesis §3.8's rings, periodic splines, no
+ * seam); else each ring is cut at its seam, between the joints at θ = 2π(nangular-1)/nangular and θ = 0: with
  * seam_stub = 0 the seam segment is left out; with 0 < seam_stub < 0.5 two free ends are added,
  * at that fraction of the seam arc from each joint. Rhombic cells: joints at (m, i) with m + i
  * even (nangular even), both families spirals from the inner to the outer ring (open, no seam).
@@ -95,8 +97,10 @@ typedef struct cs_annulus_def {
     int64_t nrings;         /* default 4 (>= 2) */
     double r_inner, r_outer; /* default 1, 2 */
     bool rhombic;           /* default false */
-    double seam_stub;       /* default 0.25 */
+    double seam_stub;       /* default 0.25 (rings cut at the seam only) */
     int64_t control_points; /* default 1 */
+    bool closed;            /* non-rhombic: closed rings (M segments each, no seam, periodic splines)
+                               instead of rings cut at the seam; default false */
 } cs_annulus_def;
 cs_annulus_def cs_annulus_def_default(void);
 cs_status cs_layout_annulus(const cs_annulus_def *def, cs_layout *out, cs_error *err);

@@ -42,7 +42,10 @@ typedef struct cs_family_def {
     int64_t nrings;         /* 'nrings': rings in [2, 100000], default 4 */
     bool rhombic;           /* 'rhombic' (a flag): spiral curves, default false */
     double seam_stub;       /* 'seam-stub': free ends at the seam, fraction of its arc in
-                               [0, 0.5), default 0.25 */
+                               [0, 0.5), default 0.25; setting it asks for the seam */
+    bool closed;            /* 'closed' (a flag): closed rings without a seam (the default) */
+    bool seam;              /* 'seam' (a flag): rings cut at a seam with stubs, as before closed
+                               rings (cs_family_annulus_closed) */
     int64_t npolar;         /* 'polar-edit' (repeated, at most 64): polar-rectangle edits in */
     cs_polar_edit *polar;   /* order (cs_polar_edit_parse); owned: cs_family_def_free */
     /* ring (cs_ring_def with θ(s) = twist s^power) */
@@ -58,6 +61,8 @@ typedef struct cs_family_def {
     int64_t control_points; /* 'control-points': k per segment in [0, 100], default 1 */
 } cs_family_def;
 
+/* Whether the annulus of def has closed rings: not rhombic, and '--closed' or no '--seam'. */
+bool cs_family_annulus_closed(const cs_family_def *def);
 /* The defaults above for a family of the given kind. */
 cs_family_def cs_family_def_default(cs_family_kind kind);
 /* Free the polar edits and zero the definition (safe on a zeroed one). */

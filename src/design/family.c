@@ -35,11 +35,20 @@ bool csi_layout_alloc(cs_layout *L, int64_t nnodes, int64_t ncurves, int64_t ncu
     return true;
 }
 
+bool csi_layout_curve_closed(const cs_layout *L, int64_t c)
+{
+    int64_t i0 = L->curve_start[c], i1 = L->curve_start[c + 1];
+    return i1 - i0 >= 4 && L->curve_nodes[i0] == L->curve_nodes[i1 - 1];
+}
+
 void csi_layout_finish(cs_layout *L)
 {
-    for (int64_t c = 0; c < L->ncurves; ++c)
-        L->curves[c].nnodes = L->curve_start[c + 1] - L->curve_start[c],
+    for (int64_t c = 0; c < L->ncurves; ++c) {
+        bool closed = csi_layout_curve_closed(L, c); /* its first node repeated at the end */
+        L->curves[c].nnodes = L->curve_start[c + 1] - L->curve_start[c] - (closed ? 1 : 0);
         L->curves[c].nodes = L->curve_nodes + L->curve_start[c];
+        L->curves[c].closed = closed;
+    }
 }
 
 int64_t cs_layout_nsegments(const cs_layout *L)
@@ -251,7 +260,7 @@ static void polar_curve(const void *ctx, double t, double p[2])
 
 cs_annulus_def cs_annulus_def_default(void)
 {
-    cs_annulus_def d = {12, 4, 1.0, 2.0, false, 0.25, 1};
+    cs_annulus_def d = {12, 4, 1.0, 2.0, false, 0.25, 1, false};
     return d;
 }
 
@@ -266,19 +275,21 @@ cs_status cs_layout_annulus(const cs_annulus_def *def, cs_layout *out, cs_error 
         return cs_error_set(err, CS_ERR_INVALID, "annulus: needs 0 < r_inner < r_outer");
     if (!def->rhombic && !(def->seam_stub >= 0 && def->seam_stub < 0.5))
         return cs_error_set(err, CS_ERR_INVALID, "annulus: seam_stub must lie in [0, 0.5)");
+    if (def->rhombic && def->closed)
+        return cs_error_set(err, CS_ERR_INVALID, "annulus: closed rings need the non-rhombic annulus (its spirals have ends)");
     char what[64];
     snprintf(what, sizeof what, "%lld joints on each of %lld rings", (long long)M, (long long)R);
-    /* rings cut at the seam (M - 1 segments, M + 1 with the two stubs) and radial curves;
-     * spirals: M / 2 joints per ring, M curves of R - 1 segments */
-    const int64_t stubs = def->seam_stub > 0 ? 2 : 0;
+    /* closed rings (M segments) or rings cut at the seam (M - 1 segments, M + 1 with the two stubs)
+     * and radial curves; spirals: M / 2 joints per ring, M curves of R - 1 segments */
+    const int64_t stubs = !def->closed && def->seam_stub > 0 ? 2 : 0, ring_segs = def->closed ? M : M - 1 + stubs;
     cs_status size = def->rhombic ? check_size("annulus", what, M / 2 * R, M * (R - 1), err)
-                                  : check_size("annulus", what, M * R + stubs * R, R * (M - 1 + stubs) + M * (R - 1), err);
+                                  : check_size("annulus", what, M * R + stubs * R, R * ring_segs + M * (R - 1), err);
     if (size != CS_OK) return size;
     const double dth = 2 * CS_PI / (double)M, dr = (def->r_outer - def->r_inner) / (double)(R - 1);
     const int64_t k = def->control_points;
     if (!def->rhombic) {
-        bool stub = def->seam_stub > 0;
-        int64_t nj = M * R, nn = nj + (stub ? 2 * R : 0), ncn = R * (M + (stub ? 2 : 0)) + M * R;
+        bool stub = stubs > 0;
+        int64_t nj = M * R, nn = nj + (stub ? 2 * R : 0), ncn = R * (ring_segs + 1) + M * R;
         if (!csi_layout_alloc(out, nn, R + M, ncn, k, 0)) return cs_error_set(err, CS_ERR_NOMEM, "annulus: out of memory");
         for (int64_t i = 0; i < R; ++i)
             for (int64_t m = 0; m < M; ++m) {
@@ -286,7 +297,7 @@ cs_status cs_layout_annulus(const cs_annulus_def *def, cs_layout *out, cs_error 
                 out->xy[2 * (i * M + m)] = r * cos(th), out->xy[2 * (i * M + m) + 1] = r * sin(th);
             }
         int64_t p = 0, seg = 0;
-        for (int64_t i = 0; i < R; ++i) { /* ring i, cut at the seam */
+        for (int64_t i = 0; i < R; ++i) { /* ring i, closed (its first node again at the end) or cut at the seam */
             double r = def->r_inner + (double)i * dr;
             out->curve_start[i] = p, out->family[i] = 0;
             double th_first = 0, th_last = (double)(M - 1) * dth;
@@ -301,11 +312,12 @@ cs_status cs_layout_annulus(const cs_annulus_def *def, cs_layout *out, cs_error 
             }
             for (int64_t m = 0; m < M; ++m) {
                 out->curve_nodes[p++] = i * M + m;
-                if (m + 1 < M) {
+                if (m + 1 < M || def->closed) {
                     polar_seg ps = {(double)m * dth, (double)(m + 1) * dth, r, r};
                     fit_segment(out, seg++, polar_curve, &ps);
                 }
             }
+            if (def->closed) out->curve_nodes[p++] = i * M;
             if (stub) {
                 out->curve_nodes[p++] = nj + 2 * i + 1;
                 polar_seg ps = {th_last, th_last + def->seam_stub * dth, r, r};

@@ -53,6 +53,8 @@ static const opt_def options[] = {
     {"r-outer", K_ANN | K_RING, O_POSITIVE, OFF(r_outer), 0, 0, false, false},
     {"rhombic", K_ANN, O_FLAG, OFF(rhombic), 0, 0, false, false},
     {"seam-stub", K_ANN, O_RANGE, OFF(seam_stub), 0, 0.5, false, true},
+    {"closed", K_ANN, O_FLAG, OFF(closed), 0, 0, false, false},
+    {"seam", K_ANN, O_FLAG, OFF(seam), 0, 0, false, false},
     {"copies", K_RING, O_INT, OFF(ncopies), 2, 100000, false, false},
     {"twist", K_RING, O_POSITIVE, OFF(twist), 0, 0, false, false},
     {"power", K_RING, O_POSITIVE, OFF(power), 0, 0, false, false},
@@ -61,6 +63,11 @@ static const opt_def options[] = {
 };
 #undef OFF
 enum { NOPTIONS = sizeof options / sizeof options[0] };
+
+bool cs_family_annulus_closed(const cs_family_def *def)
+{
+    return !def->rhombic && (def->closed || !def->seam);
+}
 
 cs_family_def cs_family_def_default(cs_family_kind kind)
 {
@@ -169,7 +176,9 @@ static cs_status set_value(cs_family_def *def, const opt_def *o, const char *val
         if (!cs_parse_double(value, strlen(value), d) || !(*d > 0))
             return cs_error_set(err, CS_ERR_INVALID, "option '--%s': '%s' is not a positive number", o->name, value);
         return CS_OK;
-    case O_RANGE: return set_range(o, value, d, err);
+    case O_RANGE:
+        if (o->off == offsetof(cs_family_def, seam_stub)) def->seam = true; /* stubs exist at a seam only */
+        return set_range(o, value, d, err);
     case O_POINT: {
         int64_t n = 0;
         double v[2];
@@ -227,6 +236,10 @@ static cs_status check_annulus(const cs_family_def *def, cs_error *err)
     radii(def, &ri, &ro);
     if (def->rhombic && def->nangular % 2)
         return cs_error_set(err, CS_ERR_INVALID, "option '--nangular': %" PRId64 " must be even with '--rhombic'", def->nangular);
+    if (def->closed && def->seam)
+        return cs_error_set(err, CS_ERR_INVALID, "options '--closed' and '--seam' (or '--seam-stub') exclude each other");
+    if (def->closed && def->rhombic)
+        return cs_error_set(err, CS_ERR_INVALID, "option '--closed': the rhombic annulus has spirals, not rings");
     if (!(ri > 0)) return cs_error_set(err, CS_ERR_INVALID, "option '--r-inner': %g must be > 0 for an annulus", ri);
     if (!(ro > ri)) return cs_error_set(err, CS_ERR_INVALID, "option '--r-outer': %g must be above the inner radius %g", ro, ri);
     return CS_OK;
@@ -287,6 +300,7 @@ static cs_status annulus_layout(const cs_family_def *def, cs_layout *out, cs_err
 {
     cs_annulus_def d = cs_annulus_def_default();
     d.nangular = def->nangular, d.nrings = def->nrings, d.rhombic = def->rhombic, d.seam_stub = def->seam_stub;
+    d.closed = cs_family_annulus_closed(def);
     radii(def, &d.r_inner, &d.r_outer);
     d.control_points = def->control_points;
     return def->npolar ? cs_layout_annulus_polar(&d, def->npolar, def->polar, out, err) : cs_layout_annulus(&d, out, err);

@@ -7,8 +7,11 @@
 /* Allocate L's arrays (zeroed) for the given sizes; false when out of memory (L freed). */
 bool csi_layout_alloc(cs_layout *L, int64_t nnodes, int64_t ncurves, int64_t ncurve_nodes, int64_t k,
                      int64_t ntris);
-/* Point the curve views into curve_nodes (after curve_start is filled). */
+/* Point the curve views into curve_nodes (after curve_start is filled); a curve whose first node
+ * is repeated at its end (at least 3 nodes) is closed. */
 void csi_layout_finish(cs_layout *L);
+/* Whether curve c of L is closed (its first node repeated at its end, cs_layout). */
+bool csi_layout_curve_closed(const cs_layout *L, int64_t c);
 /* Offsets (k) of a segment whose rest curve is the polyline pts (npts points, first and last
  * = the segment's nodes): at each chord fraction f_i = i/(k+1), the signed distance along the
  * chord's left normal of the first polyline point whose chord projection reaches f_i. */

@@ -166,6 +166,7 @@ cs_status cs_layout_opening_angles(const cs_layout *L, const cs_design_def *opt,
     if (st == CS_OK) cs_layout_q(L, q), st = cs_design_sample(d, q, P, NULL, err);
     for (int64_t c = 0; c < L->ncurves && st == CS_OK; ++c) {
         int64_t n0 = L->curve_start[c], n1 = L->curve_start[c + 1];
+        if (csi_layout_curve_closed(L, c)) --n1; /* its first node once (the tangent leaving it) */
         for (int64_t i = n0; i < n1; ++i) {
             int64_t v = L->curve_nodes[i];
             /* one-sided second-order difference on the sampled rest polyline */
