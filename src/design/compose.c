@@ -224,19 +224,29 @@ static void add_runs(comp_ws *w, const cs_layout *L, int part, const bool *keep_
 {
     const int64_t k = w->k;
     for (int64_t c = 0; c < L->ncurves; ++c) {
-        int64_t i0 = L->curve_start[c], i1 = L->curve_start[c + 1];
-        for (int64_t i = i0; i + 1 < i1;) {
-            if (!keep_seg[i - c]) { ++i; continue; }
+        int64_t i0 = L->curve_start[c], n = L->curve_start[c + 1] - i0 - 1, r0 = 0;
+        /* a closed curve is walked from after a cut segment, so that what is kept of it around its
+         * first node is one run (kept whole, it stays closed: first node again at the end) */
+        if (csi_layout_curve_closed(L, c))
+            for (int64_t t = 0; t < n; ++t)
+                if (!keep_seg[i0 - c + t]) {
+                    r0 = t;
+                    break;
+                }
+        for (int64_t t = 0; t < n;) {
+            int64_t i = i0 + (r0 + t) % n;
+            if (!keep_seg[i - c]) { ++t; continue; }
             comp_run *r = w->runs + w->nruns++;
             r->start = w->nnodes_used, r->off = w->noff_used, r->family = L->family[c], r->part = part, r->len = 0;
             for (;;) {
+                i = i0 + (r0 + t) % n;
                 int64_t v = L->curve_nodes[i];
                 w->nodes[w->nnodes_used++] = part == 0 ? v : w->gid[v], ++r->len;
                 memcpy(w->off + k * w->noff_used++, L->offsets + k * (i - c), sizeof(double) * (size_t)k);
-                ++i;
-                if (!(i + 1 < i1 && keep_seg[i - c])) break;
+                ++t;
+                if (!(t < n && keep_seg[i0 - c + (r0 + t) % n])) break;
             }
-            int64_t v = L->curve_nodes[i];
+            int64_t v = L->curve_nodes[i + 1];
             w->nodes[w->nnodes_used++] = part == 0 ? v : w->gid[v], ++r->len;
         }
     }

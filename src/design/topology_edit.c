@@ -56,28 +56,43 @@ static cs_status rebuild(cs_layout *L, bool *keep, cs_error *err)
     }
     int64_t nc = 0, p = 0, nseg = 0;
     for (int64_t c = 0; c < L->ncurves; ++c) {
-        int64_t s0 = L->curve_start[c] - c, s1 = L->curve_start[c + 1] - c - 1;
-        for (int64_t s = s0; s < s1;) {
-            if (!keep[s]) { ++s; continue; }
+        int64_t s0 = L->curve_start[c] - c, n = L->curve_start[c + 1] - c - 1 - s0, r0 = 0;
+        /* a closed curve is walked from a cut: after a removed segment (what is left of it is one
+         * open run), or when whole from a node on another curve (one not merged away) */
+        if (csi_layout_curve_closed(L, c)) {
+            bool whole = true;
+            for (int64_t t = 0; t < n && whole; ++t)
+                if (!keep[s0 + t]) whole = false, r0 = t;
+            for (int64_t t = 0; t < n && whole; ++t)
+                if (deg[SEG_A(s0 + t)] != 2) {
+                    r0 = t;
+                    break;
+                }
+        }
+#define SEG_AT(t) (s0 + (r0 + (t)) % n)
+        for (int64_t t = 0; t < n;) {
+            if (!keep[SEG_AT(t)]) { ++t; continue; }
             N.curve_start[nc] = p, N.family[nc] = L->family[c];
-            N.curve_nodes[p++] = SEG_A(s);
-            while (s < s1 && keep[s]) { /* one output segment: merge through degree-2 nodes */
-                int64_t npl = 0;
+            N.curve_nodes[p++] = SEG_A(SEG_AT(t));
+            while (t < n && keep[SEG_AT(t)]) { /* one output segment: merge through degree-2 nodes */
+                int64_t npl = 0, s = SEG_AT(t);
                 for (;;) {
+                    s = SEG_AT(t);
                     segment_polyline(L, SEG_A(s), SEG_B(s), s, segpts);
                     memcpy(poly + 2 * npl, segpts + (npl ? 2 : 0), sizeof(double) * 2 * (size_t)(k + (npl ? 1 : 2)));
                     npl += npl ? k + 1 : k + 2;
                     int64_t b = SEG_B(s);
-                    ++s;
-                    if (!(deg[b] == 2 && s < s1 && keep[s])) break;
+                    ++t;
+                    if (!(deg[b] == 2 && t < n && keep[SEG_AT(t)])) break;
                 }
-                N.curve_nodes[p++] = SEG_B(s - 1);
+                N.curve_nodes[p++] = SEG_B(s);
                 csi_layout_fit_offsets(npl, poly, k, N.offsets + k * nseg);
-                if (npl == k + 2) memcpy(N.offsets + k * nseg, L->offsets + k * (s - 1), sizeof(double) * (size_t)k);
+                if (npl == k + 2) memcpy(N.offsets + k * nseg, L->offsets + k * s, sizeof(double) * (size_t)k);
                 ++nseg;
             }
             ++nc;
         }
+#undef SEG_AT
     }
     N.curve_start[nc] = p, N.ncurves = nc;
     /* renumber the nodes still on a curve */
