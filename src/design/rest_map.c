@@ -178,6 +178,11 @@ static cs_status rest_forward(cs_design *d, const double *q, int64_t n, double *
             }
             bool shared = e == 0 && s > 0 && dl.def.segments[s - 1].rod == sd->rod && dl.def.segments[s - 1].joint_end == j;
             int64_t idx = shared ? 2 * (s - 1) + 1 : 2 * s + e;
+            if (e == 0 && !shared) { /* the first segment of a closed rod shares with its last one */
+                int64_t t = s;
+                while (t + 1 < ns && dl.def.segments[t + 1].rod == sd->rod) ++t;
+                if (t > s && dl.def.segments[t].joint_end == j) idx = 2 * t + 1;
+            }
             c->ce[2 * s + e] = idx;
             jedge *x = &c->je[idx];
             if (!x->used) x->used = true, x->sa = x->sb = -1, x->node = c->joint_node[j];
