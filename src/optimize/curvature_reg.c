@@ -5,7 +5,8 @@
  * vertices (u, v) of |κ̄_u − κ̄_v|². The path of a rod runs over the interior vertices 1..N−1 of
  * each of its segments and, where the curve goes on through a joint, from vertex N−1 of the
  * arriving segment to vertex 1 of the leaving one: the two ends of their shared joint edge
- * (include/cshell/linkage.h), consecutive vertices of the rod. The rest vector p is that of
+ * (include/cshell/linkage.h), consecutive vertices of the rod; a closed curve's path closes through
+ * its first node the same way. The rest vector p is that of
  * cs_design_rest_params: per segment [l̄ (N) | κ̄ (2 per interior vertex) | m̄ | s]. */
 #include <math.h>
 #include <string.h>
@@ -33,15 +34,17 @@ static double apply_laplacian(const cs_design *d, const double *x, int64_t n, do
     int64_t N = cs_design_edges_per_segment(d), ns = cs_design_nsegments(d), blk = 5 * N - 3;
     memset(y, 0, sizeof(double) * (size_t)n);
     double sum = 0;
-    for (int64_t s = 0; s < ns; ++s) {
+    for (int64_t s = 0, first = 0, prev = -1; s < ns; ++s) {
         int64_t c0, c1 = -1;
         cs_design_segment(d, s, &c0, NULL, NULL);
+        if (c0 != prev) first = s, prev = c0; /* the curve's first segment */
         if (s + 1 < ns) cs_design_segment(d, s + 1, &c1, NULL, NULL);
         int64_t k0 = blk * s + N; /* κ̄ of vertex i at k0 + 2 (i − 1) */
         for (int64_t i = 1; i <= N - 1; ++i) {
             int64_t u = k0 + 2 * (i - 1), v;
             if (i < N - 1) v = u + 2;
             else if (c1 == c0) v = blk * (s + 1) + N; /* vertex 1 of the leaving segment */
+            else if (cs_design_curve_closed(d, c0)) v = blk * first + N; /* a closed curve goes on past its first node */
             else continue;
             for (int c = 0; c < 2; ++c) {
                 double diff = x[u + c] - x[v + c];

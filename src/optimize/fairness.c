@@ -59,7 +59,8 @@ static int64_t curve_point(const cs_fairness *f, int64_t s0, int64_t t)
 /* The incoming edges along every curve: counts into in_start[v + 1] (fill == NULL), else the
  * neighbours into in_adj at fill[v]. The curve's points in order are node, k control points, node,
  * …, node; each point receives an edge from each neighbour in that order unless it is one of the
- * curve's two end points or fixed by the user (f->fixed set before the count). */
+ * curve's two end points or fixed by the user (f->fixed set before the count); a closed curve's
+ * points, its first node included (its last point), have two neighbours each. */
 static void curve_edges(cs_fairness *f, const cs_design *d, int64_t *fill)
 {
     for (int64_t s0 = 0; s0 < f->nseg;) {
@@ -67,10 +68,11 @@ static void curve_edges(cs_fairness *f, const cs_design *d, int64_t *fill)
         cs_design_segment(d, s0, &c0, NULL, NULL);
         for (int64_t c; s1 + 1 < f->nseg && (cs_design_segment(d, s1 + 1, &c, NULL, NULL), c == c0);) ++s1;
         int64_t len = (s1 - s0 + 1) * (f->k + 1) + 1;
+        bool closed = cs_design_curve_closed(d, c0); /* no end points: its last point is its first */
         for (int64_t t = 0; t + 1 < len; ++t) {
             int64_t u = curve_point(f, s0, t), v = t + 1 == len - 1 ? f->seg_b[s1] : curve_point(f, s0, t + 1);
             int64_t to[2] = {v, u}, from[2] = {u, v};
-            bool keep[2] = {t + 1 < len - 1, t > 0};
+            bool keep[2] = {closed || t + 1 < len - 1, closed || t > 0};
             for (int e = 0; e < 2; ++e) {
                 if (!keep[e] || f->fixed[to[e]]) continue;
                 if (fill) f->in_adj[fill[to[e]]++] = from[e];
