@@ -491,7 +491,7 @@ static const cli_case cli_cases[] = {
      {"harmonic:polygon=-0.25,-0.25;0.25,-0.25;0.15,0.24;0,0.44;-0.15,0.24,weights=cotan"}},
     {EXD "lattice_rbf.json", "lattice", {"nx", "7", "ny", "7", "dx", "0.07", "dy", "0.07", "control-points", "2"},
      {"rbf:strength=0.05,extent=0.12"}},
-    {EXD "annulus.json", "annulus", {"nangular", "16", "nrings", "4", "r-inner", "0.12", "r-outer", "0.3"}, {NULL}},
+    {EXD "annulus.json", "annulus", {"seam", "nangular", "16", "nrings", "4", "r-inner", "0.12", "r-outer", "0.3"}, {NULL}},
     {EXD "ring_copies.json", "ring",
      {"copies", "6", "r-inner", "0.08", "r-outer", "0.3", "twist", "120", "power", "1.3", "control-points", "2"}, {NULL}},
     {EXD "lattice_pruned.json", "lattice", {"nx", "8", "ny", "8", "dx", "0.06", "dy", "0.06", "control-points", "2"},

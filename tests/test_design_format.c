@@ -17,6 +17,8 @@
 #include "cshell/fab.h"
 #include "cshell/io.h"
 #include "cshell/linkage.h"
+#include "cshell/linkage_format.h"
+#include "../fuzz/fuzz.h"
 
 #define EXD "examples/designs/"
 
@@ -511,6 +513,70 @@ static void design_format_fuzz_seed(void **state)
     cs_design_file_destroy(&f);
 }
 
+/* Closed curves: a curve repeating its first node at its end is closed (its seed, read by the fuzz
+ * harness too); its flat linkage has closed rods and rests with zero energy; written back with new
+ * variables it stays closed, bitwise; a closed curve of two nodes, a
+ * node twice inside one, and a node on a closed curve alone are refused naming the field. */
+static void design_format_closed_curves(void **state)
+{
+    (void)state;
+    cs_error err;
+    size_t n = 0;
+    char *text = cs_read_file("fuzz/corpus/design/annulus_closed.json", &n, &err);
+    if (!text) fail_msg("%s", err.message);
+    assert_int_equal(csi_fuzz_design((const uint8_t *)text, n), 0);
+    cs_design_file *f = cs_design_file_parse(text, "annulus_closed.json", &err);
+    cs_free(text);
+    if (!f) fail_msg("%s", err.message);
+    cs_design *d = cs_design_file_design(f);
+    assert_true(cs_design_curve_closed(d, 0) && cs_design_curve_closed(d, 1) && !cs_design_curve_closed(d, 2));
+    assert_int_equal(cs_design_nsegments(d), 2 * 6 + 6);
+    cs_linkage_file *lf = cs_design_file_linkage(f, &err);
+    if (!lf) fail_msg("%s", err.message);
+    cs_linkage *lk = cs_linkage_file_create(lf, &err);
+    if (!lk) fail_msg("%s", err.message);
+    double e = cs_linkage_energy(lk, cs_linkage_state(lk), NULL);
+    printf("    flat linkage of the closed annulus: %lld rods, energy %.3e J (tol 1e-20)\n", (long long)cs_linkage_nrods(lk), e);
+    assert_int_equal(cs_linkage_nrods(lk), 8);
+    assert_true(e < 1e-20);
+    const cs_linkage_def *ld = cs_linkage_file_def(lf);
+    assert_int_equal(ld->segments[5].joint_end, ld->segments[0].joint_start);
+    cs_linkage_destroy(&lk);
+    cs_linkage_file_destroy(&lf);
+    /* written back with moved nodes: still closed, the variables bitwise */
+    int64_t nq = cs_design_nvars(d);
+    double *q = cs_malloc(sizeof(double) * (size_t)nq);
+    memcpy(q, cs_design_file_q(f), sizeof(double) * (size_t)nq);
+    q[0] += 0.01, q[2 * cs_design_nnodes(d)] = 0.003;
+    char *out = cs_design_file_format_q(f, q, &err);
+    if (!out) fail_msg("%s", err.message);
+    assert_non_null(strstr(out, "[0, 1, 2, 3, 4, 5, 0]"));
+    cs_design_file *g = cs_design_file_parse(out, "back.json", &err);
+    cs_free(out);
+    if (!g) fail_msg("%s", err.message);
+    assert_true(cs_design_curve_closed(cs_design_file_design(g), 0));
+    assert_memory_equal(cs_design_file_q(g), q, sizeof(double) * (size_t)nq);
+    cs_design_file_destroy(&g);
+    cs_free(q);
+    cs_design_file_destroy(&f);
+    /* a closed ring through the four joints of design_text, crossed by two curves with free ends */
+    const char *nodes = "[[0,0],[0.1,0],[0.1,0.1],[0,0.1],[-0.05,-0.05],[0.15,0.15],[0.15,-0.05],[-0.05,0.15]]";
+    char *ok = design_text(", \"offsets\": [[0.01],[0.01],[0.01],[0.01],[0],[0],[0],[0],[0],[0]]", nodes,
+                           "[[0,1,2,3,0],[4,0,2,5],[6,1,3,7]]");
+    cs_design_file *h = cs_design_file_parse(ok, "d.json", &err);
+    cs_free(ok);
+    if (!h) fail_msg("%s", err.message);
+    assert_int_equal(cs_design_nsegments(cs_design_file_design(h)), 10);
+    cs_design_file_destroy(&h);
+    expect_error(NULL, nodes, "[[0,1,0],[4,0,2,5],[6,1,3,7]]", CS_ERR_INVALID,
+                 "curves[0][2]: a closed curve (its first node repeated at the end) needs at least three nodes, got 2");
+    expect_error(NULL, nodes, "[[0,1,0,2,3,0],[4,0,2,5],[6,1,3,7]]", CS_ERR_INVALID,
+                 "curves[0][2]: the curve passes node 0 twice (a closed curve repeats its first node only at its end)");
+    expect_error(NULL, "[[0,0],[0.1,0],[0.1,0.1],[0,0.1],[-0.05,-0.05],[0.15,0.15],[0.15,-0.05],[0.05,0.05]]",
+                 "[[0,1,2,3,0],[4,0,2,5],[6,1,7]]", CS_ERR_INVALID,
+                 "curves[0][3]: node 3 is on this closed curve only (a closed curve has no ends");
+}
+
 /* ---------------------------------------------------------------------------------- */
 /* Writing back with new variables */
 
@@ -652,6 +718,7 @@ int test_design_format_run(void)
         cmocka_unit_test(design_format_yield_stress),
         cmocka_unit_test(design_format_symmetry),
         cmocka_unit_test(design_format_fuzz_seed),
+        cmocka_unit_test(design_format_closed_curves),
         cmocka_unit_test(design_format_write_q),
         cmocka_unit_test(design_format_write_q_no_offsets),
     };

@@ -420,7 +420,7 @@ static cs_status ly_check_size(const cs_cut_source *src, const cs_cut_def *def, 
     for (int64_t c = 0, s = 0; c < src->design->ncurves; ++c) {
         ++number[src->family[c] ? 1 : 0];
         double len = 0;
-        int64_t nseg = src->design->curves[c].nnodes - 1;
+        int64_t nseg = cs_design_curve_nsegments(&src->design->curves[c]);
         for (int64_t k = 0; k < nseg; ++k, ++s)
             for (int64_t i = 1; i < np; ++i) {
                 const double *p = P + 2 * (np * s + i);
@@ -451,6 +451,16 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
     double W = src->beam_width * 1e3;
     cs_status st = cs_cut_def_check(&def, src->beam_width, NULL, err);
     if (st != CS_OK) return st;
+    /* A closed ring's flat shape is an annulus (two outlines), which the beams' one outline each,
+     * the packing and the writers do not have; cutting it open would add a seam to the structure. */
+    for (int64_t c = 0, number[2] = {0, 0}; c < src->design->ncurves; ++c) {
+        int f = src->family[c] ? 1 : 0;
+        ++number[f];
+        if (src->design->curves[c].closed)
+            return cs_error_set(err, CS_ERR_INVALID, "layout: beam %c%" PRId64 " (curve %" PRId64 ") is a closed ring: "
+                                "cut layouts have beams with two ends only (a design with rings cut at a seam: "
+                                "'cshell generate annulus --seam')", f ? 'B' : 'A', number[f], c);
+    }
     cs_design_def dd = *src->design;
     dd.oversample = CS_LY_OVERSAMPLE;
     cs_design *d = cs_design_create(&dd, err);
@@ -472,7 +482,7 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
         snprintf(bm->label, sizeof bm->label, "%c%" PRId64, bm->family ? 'B' : 'A', bm->number);
         bm->to_sheet[0] = bm->to_sheet[4] = 1;
         line.n = 0;
-        int64_t njs = 0, nseg = src->design->curves[c].nnodes - 1;
+        int64_t njs = 0, nseg = cs_design_curve_nsegments(&src->design->curves[c]);
         size_t nj1 = (size_t)(nseg + 1);
         bm->holes = cs_malloc(sizeof(double) * 2 * nj1);
         bm->joint_flat = cs_malloc(sizeof(double) * 2 * nj1);

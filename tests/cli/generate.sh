@@ -57,12 +57,13 @@ gen_ok remove lattice --edit remove:nodes=0,5,30,35
 gen_ok composed lattice --nx 8 --ny 8 --control-points 2 --edit bff:corners=0,7,63,56 \
     --edit mobius:height=0.1,rx=15 --edit rbf:strength=0.02,extent=0.1 --edit remove:nodes=0
 # polar-rectangle edits of the annulus and composition by cutting (src/design/compose.c)
-gen_ok polar_rbf annulus --polar-edit rbf:strength=0.1,extent=0.3,theta=180,rho=0
-gen_ok polar_all annulus --nangular 16 --control-points 2 --polar-edit twist:angle=30 --polar-edit profile:power=1.5 \
+# (rings cut at a seam: gen_ok cuts the design, and cut layouts have no closed rings)
+gen_ok polar_rbf annulus --seam --polar-edit rbf:strength=0.1,extent=0.3,theta=180,rho=0
+gen_ok polar_all annulus --seam --nangular 16 --control-points 2 --polar-edit twist:angle=30 --polar-edit profile:power=1.5 \
     --polar-edit rbf:strength=-0.05,extent=0.5,theta=10,rho=1.2 --edit mobius:height=0.05,rx=10
 gen_ok polar_rhombic annulus --rhombic --polar-edit twist:angle=20
-gen_ok polar_identity annulus --polar-edit profile:power=1
-run "$TOOL" generate annulus -o "$TMP/gen_annulus_plain.json"
+gen_ok polar_identity annulus --seam --polar-edit profile:power=1
+run "$TOOL" generate annulus --seam -o "$TMP/gen_annulus_plain.json"
 run python3 -c 'import json,sys
 a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
 assert len(a["nodes"]) == len(b["nodes"]) and a["curves"] == b["curves"]
@@ -168,6 +169,42 @@ check_error "generate: compose, no shared node" 2 "share no node on the cut line
 check_error "generate: compose, spacings" 2 "the spacings along the cut do not match" $G lattice --nx 4 --ny 9 --dy 0.05 --origin 0,0 --compose-with "$TMP/gen_right.json" --cut 0.3,0,0,1 $o
 check_error "generate: compose, k" 2 "different control points per segment" $G lattice --nx 4 --ny 5 --origin 0,0 --control-points 2 --compose-with "$TMP/gen_right.json" --cut 0.3,0,0,1 $o
 [ ! -e "$TMP/gen_err.json" ] && ok "generate: no file after an error" || bad "generate: no file after an error"
+
+echo "cli: generate: closed rings (the annulus default)"
+# the default annulus has closed rings (each curve repeats its first node at its end), --closed
+# says so, --seam / --seam-stub give the rings cut at a seam as before; the closed design deploys
+# with deploy's defaults (no flags), its energy and torque smooth once past the first step (where
+# the flat state's critical mode is taken: the branch switch and its snap-through); the cut
+# layout refuses a closed ring naming the beam
+check "generate annulus (closed rings)" 0 $G annulus --nangular 8 --nrings 3 --deploy-angle 80 --deploy-steps 5 -o "$TMP/closed.json"
+check "generate annulus --closed" 0 $G annulus --closed --nangular 8 --nrings 3 --deploy-angle 80 --deploy-steps 5 -o "$TMP/closed2.json"
+run python3 -c 'import json, sys
+a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+rings = [c for c in a["curves"] if c[0] == c[-1]]
+assert len(rings) == 3 and all(len(c) == 9 for c in rings) and len(a["offsets"]) == 3 * 8 + 8 * 2
+assert a["curves"] == b["curves"] and a["nodes"] == b["nodes"] and a["offsets"] == b["offsets"]' "$TMP/closed.json" "$TMP/closed2.json"
+if [ "$rc" = 0 ]; then ok "annulus: closed rings by default (first node repeated), = --closed"; else bad "annulus: closed rings by default"; fi
+check "generate annulus --seam" 0 $G annulus --seam --nangular 8 --nrings 3 -o "$TMP/seam.json"
+run python3 -c 'import json, sys
+d = json.load(open(sys.argv[1]))
+assert not any(c[0] == c[-1] for c in d["curves"]) and len(d["nodes"]) == 3 * 8 + 6' "$TMP/seam.json"
+if [ "$rc" = 0 ]; then ok "annulus --seam: rings cut at the seam with stubs"; else bad "annulus --seam: rings cut at the seam"; fi
+check "deploy the closed annulus with its defaults" 0 "$TOOL" deploy "$TMP/closed.json" -o "$TMP/closed_dep"
+run python3 -c 'import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+E = [float(r["energy"]) for r in rows]; T = [float(r["torque"]) for r in rows]
+assert len(rows) == 6 and all(r["stable"] == "true" for r in rows[1:]), rows
+assert E[0] < 1e-20 and all(E[i + 1] > E[i] for i in range(5)), E
+# past the first step: energy and torque change smoothly (second differences small against the
+# first; a jump to another branch would change them by their own size)
+for v in (E, T):
+    d1 = [v[i + 1] - v[i] for i in range(1, 5)]; d2 = [d1[i + 1] - d1[i] for i in range(3)]
+    assert max(abs(x) for x in d2) < 0.4 * max(abs(x) for x in d1), (v, d1, d2)' "$TMP/closed_dep/deployment.csv"
+if [ "$rc" = 0 ]; then ok "closed annulus: energy rising, energy and torque smooth"; else bad "closed annulus: energy and torque smooth"; fi
+check_error "layout: a closed ring" 3 "layout: beam A1 (curve 0) is a closed ring" "$TOOL" layout "$TMP/closed.json" -o "$TMP/closed.svg"
+check_error "generate: --closed and --seam" 2 "options '--closed' and '--seam' (or '--seam-stub') exclude each other" $G annulus --closed --seam $o
+check_error "generate: --closed and --seam-stub" 2 "exclude each other" $G annulus --closed --seam-stub 0.1 $o
+check_error "generate: --closed and --rhombic" 2 "option '--closed': the rhombic annulus has spirals, not rings" $G annulus --closed --rhombic $o
 
 echo "cli: generate: the side the design buckles to"
 # a small buckling lattice (the rbf edit of examples/designs/lattice_rbf.json): --deploy-down is
