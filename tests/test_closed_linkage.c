@@ -1,8 +1,8 @@
 /* Closed rods in linkages: two concentric closed rings crossed by radial rods (every ring a chain
  * of segments whose last joint_end is its first joint_start); its variables, zero energy and
  * gradient at rest, central finite differences of the gradient and Hessian at a perturbed state,
- * the rest shape continuous across the closing joint, exactly six zero modes (the rigid motions),
- * and chains that close inconsistently. */
+ * the rest shape continuous across the closing joint, a ring's exported beam closing at its first
+ * joint, exactly six zero modes (the rigid motions), and chains that close inconsistently. */
 #include "test_util.h"
 #include "fd_check.h"
 
@@ -11,6 +11,8 @@
 
 #include "cshell/linkage.h"
 #include "cshell/linkage_modes.h"
+#include "cshell/deployed_export.h"
+#include "cshell/section.h"
 #include "geom/vec3.h"
 
 /* Two rings of radii r0 < r1 through M joints each (ring i, spoke k at angle 2π k / M + i skew),
@@ -127,6 +129,25 @@ static void closed_ring_variables_rest(void **state)
     printf("    closing joint: rest joint edge %.17g vs %.17g, curvature past it %.17g vs %.17g inside\n", lo, ll, k0, k1);
     assert_true(fabs(lo - ll) <= 1e-14 * lo);
     assert_true(fabs(k0 - k1) <= 1e-12 * fabs(k1) && fabs(kl - cs_rod_rest_curvatures(r1)[2 * (N - 2)]) <= 1e-12 * fabs(k1));
+    /* as a deployed beam (CAD exports) a ring's centreline closes at its first joint: no overlap */
+    cs_section_def sdef = cs_section_def_default();
+    cs_section *sec = cs_section_create(&sdef, NULL);
+    assert_non_null(sec);
+    cs_deployed dep;
+    if (cs_deployed_from_linkage(lk, sec, NULL, &dep, NULL) != CS_OK) fail_msg("deployed export failed");
+    for (int64_t b = 0; b < dep.nbeams; ++b) {
+        const cs_deployed_beam *bm = &dep.beams[b];
+        if (bm->rod > 1) continue;
+        const double *p0 = bm->points, *p1 = bm->points + 3 * (bm->count - 1), *j = d->pos + 3 * ring_joint(M, (int)bm->rod, 0);
+        double gap[3], at[3];
+        v3_sub(p1, p0, gap), v3_sub(p0, j, at);
+        printf("    beam %s: %lld points, ends %.3e apart, %.3e from joint %lld\n", bm->name, (long long)bm->count,
+               v3_norm(gap), v3_norm(at), (long long)ring_joint(M, (int)bm->rod, 0));
+        assert_true(v3_norm(gap) == 0 && v3_norm(at) < 1e-12);
+        assert_int_equal(bm->count, M * N + 1); /* N + 1 per segment, each joint edge once plus its midpoint */
+    }
+    cs_deployed_free(&dep);
+    cs_section_destroy(&sec);
     cs_free(g);
     cs_linkage_destroy(&lk);
     cs_free(d);

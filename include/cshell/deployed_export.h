@@ -6,7 +6,8 @@
  * and its number within the family from 1, in rod order (the curve order of a design). The
  * segments of a rod overlap on the joint edge centred on each joint they share (cshell/linkage.h),
  * so the beam's centreline is their chain with that edge kept once and split at its midpoint, the
- * rod's point at the joint; its per-edge material frames come along, and a per-vertex value (von
+ * rod's point at the joint (a closed rod's beam starts and ends at that point of its closing
+ * joint: its centreline closes there); its per-edge material frames come along, and a per-vertex value (von
  * Mises stress) is the larger of the two at the shared vertices. Each beam is swept as one tube
  * with the section's outline (cshell/mesh_export.h). The joints carry their deployed position,
  * normal and opening angle. The writers only format this data, through the atomic writer

@@ -72,6 +72,22 @@ static void append_segment(cs_deployed_beam *bm, const cs_rod *rod, const double
     }
 }
 
+/* A closed rod's beam ends on the joint edge it starts with (its closing joint, include/cshell/linkage.h):
+ * both ends move to that edge's midpoint, so that the centreline closes there (first point = last)
+ * instead of overlapping itself by one edge. */
+static void close_ring(cs_deployed_beam *bm)
+{
+    int64_t n = bm->count;
+    if (n < 4) return;
+    const double *a = bm->points, *b = bm->points + 3, *c = bm->points + 3 * (n - 2), *e = bm->points + 3 * (n - 1);
+    double ext = fmax(v3_norm(a), v3_norm(b)) + 1, da[3], db[3], mid[3];
+    v3_sub(a, c, da), v3_sub(b, e, db);
+    if (!(v3_norm(da) <= 1e-9 * ext && v3_norm(db) <= 1e-9 * ext)) return;
+    v3_add(a, b, mid), v3_scale(mid, 0.5, mid);
+    v3_copy(mid, bm->points), v3_copy(mid, bm->points + 3 * (n - 1));
+    if (bm->values) bm->values[0] = bm->values[n - 1] = fmax(bm->values[0], bm->values[n - 1]);
+}
+
 static cs_status beams_from_linkage(cs_linkage *lk, const double *values, cs_deployed *d, cs_error *err)
 {
     int64_t nr = cs_linkage_nrods(lk), ns = cs_linkage_nsegments(lk);
@@ -119,6 +135,7 @@ static cs_status beams_from_linkage(cs_linkage *lk, const double *values, cs_dep
     }
     cs_free(x), cs_free(room);
     if (st != CS_OK) return st;
+    for (int64_t r = 0; r < nr; ++r) close_ring(&d->beams[r]);
     /* names: family letter and number within the family in rod order; then A before B */
     int64_t number[2] = {0, 0};
     for (int64_t r = 0; r < nr; ++r) {
