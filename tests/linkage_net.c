@@ -2,6 +2,7 @@
 #include "linkage_net.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "test_util.h"
@@ -96,6 +97,20 @@ bool *cs_test_clamp_joint(const cs_linkage *lk)
     bool *fixed = cs_calloc((size_t)cs_linkage_nvars(lk), sizeof(bool));
     for (int k = 0; k < CS_LINKAGE_LEN_A; ++k) fixed[cs_linkage_joint_var(lk, 0) + k] = true;
     return fixed;
+}
+
+void cs_test_expect_linkage_error(const cs_linkage_def *def, const char *fragment)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    cs_linkage *lk = cs_linkage_create(def, &err);
+    if (lk) {
+        cs_linkage_destroy(&lk);
+        fail_msg("expected an error containing \"%s\"", fragment);
+    }
+    printf("    rejected: %s\n", err.message);
+    assert_int_equal(err.status, CS_ERR_INVALID);
+    if (!strstr(err.message, fragment)) fail_msg("message \"%s\" lacks \"%s\"", err.message, fragment);
 }
 
 double *cs_test_net_perturbed(cs_linkage *lk, uint64_t seed)

@@ -40,6 +40,8 @@ bool *cs_test_clamp_joint(const cs_linkage *lk);
  * variables; seeded) and accepted there, so that joint-edge tangents, hence the joint maps' second
  * derivatives, are generic; a copy of it (cs_free it). */
 double *cs_test_net_perturbed(cs_linkage *lk, uint64_t seed);
+/* cs_linkage_create(def) must fail with CS_ERR_INVALID and a message containing fragment (printed). */
+void cs_test_expect_linkage_error(const cs_linkage_def *def, const char *fragment);
 /* A copy of the linkage's accepted state (cs_free it). */
 double *cs_test_state_copy(const cs_linkage *lk);
 

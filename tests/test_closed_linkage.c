@@ -5,6 +5,7 @@
  * joint, exactly six zero modes (the rigid motions), and chains that close inconsistently. */
 #include "test_util.h"
 #include "fd_check.h"
+#include "linkage_net.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -160,22 +161,15 @@ static void closed_ring_gradient_hessian(void **state)
     ring_data *d = cs_malloc(sizeof *d);
     ring_build(4, 5, 0.2, d);
     cs_linkage *lk = ring_linkage(d);
-    cs_test_rng rng = {31u};
+    /* off the rest state (joints, segments' own variables), then the opening angles and joint-edge lengths */
+    double *q = cs_test_net_perturbed(lk, 31u);
+    cs_test_rng rng = {32u};
     int64_t n = cs_linkage_nvars(lk);
-    double *q = cs_malloc(sizeof(double) * (size_t)n);
-    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
     for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j) {
         double *v = q + cs_linkage_joint_var(lk, j);
-        for (int c = 0; c < 3; ++c) v[CS_LINKAGE_P + c] += cs_test_uniform(&rng, -0.02, 0.02);
-        for (int c = 0; c < 3; ++c) v[CS_LINKAGE_OMEGA + c] += cs_test_uniform(&rng, -0.1, 0.1);
         v[CS_LINKAGE_ALPHA] += cs_test_uniform(&rng, -0.1, 0.1);
         v[CS_LINKAGE_LEN_A] *= cs_test_uniform(&rng, 0.9, 1.1);
         v[CS_LINKAGE_LEN_B] *= cs_test_uniform(&rng, 0.9, 1.1);
-    }
-    for (int64_t s = 0; s < cs_linkage_nsegments(lk); ++s) {
-        cs_linkage_segment_info info;
-        cs_linkage_segment(lk, s, &info);
-        for (int64_t k = 0; k < info.nvars; ++k) q[info.var_offset + k] += cs_test_uniform(&rng, -0.02, 0.02);
     }
     cs_error err;
     if (cs_linkage_set_state(lk, q, &err) != CS_OK) fail_msg("%s", err.message);
@@ -221,20 +215,6 @@ static void closed_ring_rigid_motion_zero_modes(void **state)
     }
 }
 
-static void expect_invalid(const cs_linkage_def *def, const char *fragment)
-{
-    cs_error err;
-    cs_error_clear(&err);
-    cs_linkage *lk = cs_linkage_create(def, &err);
-    if (lk) {
-        cs_linkage_destroy(&lk);
-        fail_msg("expected an error containing \"%s\"", fragment);
-    }
-    printf("    rejected: %s\n", err.message);
-    assert_int_equal(err.status, CS_ERR_INVALID);
-    if (!strstr(err.message, fragment)) fail_msg("message \"%s\" lacks \"%s\"", err.message, fragment);
-}
-
 /* A chain may close only onto its own first joint: a ring whose last segment returns to a joint in
  * its middle, or a one-segment loop, is refused. */
 static void closed_ring_inconsistent_chains(void **state)
@@ -248,14 +228,14 @@ static void closed_ring_inconsistent_chains(void **state)
     last->joint_end = ring_joint(M, 0, 1);
     double *p = d->pts + 3 * RING_ARC_POINTS * (M - 1);
     v3_copy(d->pos + 3 * last->joint_end, p + 3 * (RING_ARC_POINTS - 1));
-    expect_invalid(&d->def, "passes through joint 1 twice");
+    cs_test_expect_linkage_error(&d->def, "passes through joint 1 twice");
     last->joint_end = ring_joint(M, 0, 0);
     v3_copy(d->pos, p + 3 * (RING_ARC_POINTS - 1));
     cs_linkage *lk = ring_linkage(d);
     cs_linkage_destroy(&lk);
     /* a closed rod of one segment (a loop through one joint) */
     d->segs[0].joint_end = d->segs[0].joint_start;
-    expect_invalid(&d->def, "segment 0 starts and ends at joint 0");
+    cs_test_expect_linkage_error(&d->def, "segment 0 starts and ends at joint 0");
     cs_free(d);
 }
 

@@ -4,6 +4,7 @@
  * average-angle Hessian; invalid topologies. */
 #include "test_util.h"
 #include "fd_check.h"
+#include "linkage_net.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -575,19 +576,7 @@ static void linkage_average_angle_sparsity(void **state)
 /* ---------------------------------------------------------------------------------- */
 /* Invalid definitions */
 
-static void expect_error(const cs_linkage_def *def, const char *fragment)
-{
-    cs_error err;
-    cs_error_clear(&err);
-    cs_linkage *lk = cs_linkage_create(def, &err);
-    if (lk) {
-        cs_linkage_destroy(&lk);
-        fail_msg("expected an error containing \"%s\"", fragment);
-    }
-    printf("    rejected: %s\n", err.message);
-    assert_int_equal(err.status, CS_ERR_INVALID);
-    if (!strstr(err.message, fragment)) fail_msg("message \"%s\" lacks \"%s\"", err.message, fragment);
-}
+static void expect_error(const cs_linkage_def *def, const char *fragment) { cs_test_expect_linkage_error(def, fragment); }
 
 static void linkage_invalid_definitions(void **state)
 {
