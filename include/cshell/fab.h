@@ -149,7 +149,8 @@ typedef struct cs_cut_source {
 cs_status cs_cut_def_check(const cs_cut_def *def, double beam_width, const char **field, cs_error *err);
 /* Lay out the flat beams of src (out: free with cs_cut_free). CS_ERR_INVALID for options out of
  * range (cs_cut_def_check), for beams that need more than CS_CUT_MAX_BEAM_POINTS outline points
- * (CS_CUT_MAX_POINTS in all), and for a beam that fits the sheet in no orientation (named). */
+ * (CS_CUT_MAX_POINTS in all), for a beam that fits the sheet in no orientation (named), and for a
+ * closed curve (a ring, named: its flat shape has two outlines, a beam here one). */
 cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def, cs_cut_layout *out, cs_error *err);
 void cs_cut_free(cs_cut_layout *l);
 /* True when the closed polygon (n points) has two non-adjacent edges that intersect (also when out
