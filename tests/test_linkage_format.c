@@ -389,7 +389,8 @@ static void linkage_format_cables_fuzz_seed(void **state)
 /* Closed rods: "closed": true closes a rod from its last joint back to its first (one segment per
  * joint); the seed of two closed rings with spokes reads (the fuzz harness too), builds with the
  * closing segments chained, deploys, writes "closed" back and reloads to the same state; a closed
- * rod with a free end, with one joint, or with the wrong number of rest shapes is refused. */
+ * rod with a free end, with one joint, or with the wrong number of rest shapes is refused; an OBJ
+ * ring becomes a closed rod that is written and read back. */
 static void linkage_format_closed_rods(void **state)
 {
     (void)state;
@@ -439,6 +440,26 @@ static void linkage_format_closed_rods(void **state)
         {c[3], "rods[0].closed", CS_ERR_PARSE},
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; ++k) expect_refused(k, cases[k].text, cases[k].what, cases[k].st);
+
+    /* an OBJ line graph whose ring returns to its first vertex: a closed rod, written with "closed" */
+    cs_linkage_file *o = cs_linkage_file_from_obj(DATA "closed_ring.obj", DATA "cross_sections/Rectangle.json", &err);
+    if (!o) fail_msg("%s", err.message);
+    const cs_linkage_def *od = cs_linkage_file_def(o);
+    assert_int_equal(od->njoints, 8);
+    assert_int_equal(od->nsegments, 8 + 8 * 2);
+    assert_int_equal(od->segments[7].joint_end, od->segments[0].joint_start);
+    cs_linkage *olk = cs_linkage_file_create(o, &err);
+    if (!olk) fail_msg("%s", err.message);
+    char *otext = cs_linkage_file_json(o, olk, NULL, &err);
+    assert_non_null(otext);
+    assert_non_null(strstr(otext, "\"closed\": true"));
+    cs_linkage_file *o2 = cs_linkage_file_parse(otext, "ring.json", &err);
+    cs_free(otext);
+    if (!o2) fail_msg("%s", err.message);
+    assert_int_equal(cs_linkage_file_def(o2)->nsegments, 24);
+    cs_linkage_file_destroy(&o2);
+    cs_linkage_destroy(&olk);
+    cs_linkage_file_destroy(&o);
 }
 
 int test_linkage_format_run(void)
