@@ -249,7 +249,7 @@ class cs_linkage_picture_def(Structure):  # linkage_picture.h
 
 
 class cs_design_curve(Structure):  # design.h
-    _fields_ = [("nnodes", c_int64), ("nodes", POINTER(c_int64))]
+    _fields_ = [("nnodes", c_int64), ("nodes", POINTER(c_int64)), ("closed", c_bool)]
 
 
 class cs_design_def(Structure):  # design.h
@@ -274,7 +274,7 @@ class cs_family_def(Structure):  # design_family_def.h
     _fields_ = [("kind", c_int), ("nx", c_int64), ("ny", c_int64), ("dx", c_double), ("dy", c_double),
                 ("rotation", c_double), ("has_origin", c_bool), ("origin", c_double * 2),
                 ("nangular", c_int64), ("nrings", c_int64), ("rhombic", c_bool), ("seam_stub", c_double),
-                ("npolar", c_int64), ("polar", c_void_p), ("ncopies", c_int64), ("twist", c_double),
+                ("closed", c_bool), ("seam", c_bool), ("npolar", c_int64), ("polar", c_void_p), ("ncopies", c_int64), ("twist", c_double),
                 ("power", c_double), ("r_inner", c_double), ("r_outer", c_double),
                 ("control_points", c_int64)]
 
