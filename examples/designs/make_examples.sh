@@ -27,8 +27,8 @@ gen lattice_harmonic lattice --nx 7 --ny 7 --dx 0.07 --dy 0.07 --control-points 
 gen lattice_rbf lattice --nx 7 --ny 7 --dx 0.07 --dy 0.07 --control-points 2 \
     --edit rbf:strength=0.05,extent=0.12 --deploy-angle 75 --deploy-steps 6
 # 6. annulus: 16 joints per ring, 4 rings (arcs and radial curves) cut at a seam, free ends there
-#    (--seam: the rings as they were before closed rings became the default, so that this design,
-#    its cut layout and its kit stay as documented)
+#    (--seam, the default, said explicitly: --closed would give closed rings, which deploy but
+#    cannot be cut yet)
 gen annulus annulus --seam --nangular 16 --nrings 4 --r-inner 0.12 --r-outer 0.3 --deploy-angle 75 --deploy-steps 6
 # 7. ring of 6 copied curves turning by 120 deg, crossed by their mirror images
 gen ring_copies ring --copies 6 --r-inner 0.08 --r-outer 0.3 --twist 120 --power 1.3 --control-points 2 \

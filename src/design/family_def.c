@@ -66,7 +66,7 @@ enum { NOPTIONS = sizeof options / sizeof options[0] };
 
 bool cs_family_annulus_closed(const cs_family_def *def)
 {
-    return !def->rhombic && (def->closed || !def->seam);
+    return !def->rhombic && def->closed;
 }
 
 cs_family_def cs_family_def_default(cs_family_kind kind)
