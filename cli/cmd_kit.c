@@ -8,6 +8,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "cshell/align.h"
 #include "commands.h"
@@ -41,6 +42,9 @@ static const char cs_kit_help[] =
     "      --stage2-iterations N optimizer iterations over the parts, default 0\n"
     "      --target-weight W     w_T of the fit in F, >= 0, default 10000\n"
     "      --projection-weight W w_c of the projection energy (stage 1), > 0, default 1000\n"
+    "      --threads N           designs evaluated at once in the stages, >= 1, default the\n"
+    "                            number of cores (per process under mpirun: one process per\n"
+    "                            group of designs, docs/kit.md \"Running on a cluster\")\n"
     "  -o, --output DIR          output directory (created; replaced as a whole)\n"
     "  -h, --help                show this help\n\n"
     "outputs in DIR: kit.json (parts in m and degrees with their use counts, and per design its\n"
@@ -52,7 +56,7 @@ static const char cs_kit_help[] =
     "exit codes: 0 success, 1 a deployed state is not stable, 2 usage error, 3 invalid design,\n"
     "4 file not readable or writable, 5 an equilibrium did not converge, 6 internal error.\n";
 
-enum { K_OUTPUT, K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STIFF, K_STAGE1, K_STAGE2, K_WTARGET, K_WPROJ, K_HELP, K_COUNT };
+enum { K_OUTPUT, K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STIFF, K_STAGE1, K_STAGE2, K_WTARGET, K_WPROJ, K_THREADS, K_HELP, K_COUNT };
 
 static const cs_cli_option cs_kit_options[] = {
     [K_OUTPUT] = {"output", 'o', true},        [K_LINEAR] = {"linear-parts", 0, true},
@@ -60,7 +64,8 @@ static const cs_cli_option cs_kit_options[] = {
     [K_SEED] = {"seed", 0, true},              [K_STIFF] = {"corner-stiffness", 0, true},
     [K_STAGE1] = {"stage1-iterations", 0, true}, [K_STAGE2] = {"stage2-iterations", 0, true},
     [K_WTARGET] = {"target-weight", 0, true},  [K_WPROJ] = {"projection-weight", 0, true},
-    [K_HELP] = {"help", 'h', false},           {NULL, 0, false},
+    [K_THREADS] = {"threads", 0, true},        [K_HELP] = {"help", 'h', false},
+    {NULL, 0, false},
 };
 
 enum { KIT_MAX_DESIGNS = CS_CLI_KIT_MAX_DESIGNS };
@@ -74,6 +79,7 @@ typedef struct kit_args {
     double stiffness;
     int iterations[2]; /* of stage 1 and 2 */
     double w_target, w_projection;
+    int threads; /* 0: the default */
 } kit_args;
 
 static int parse(int argc, char **argv, kit_args *a)
@@ -101,6 +107,7 @@ static int parse(int argc, char **argv, kit_args *a)
         case K_STAGE2: ok = cs_cli_int("kit", "stage2-iterations", v, 0, 1000000, &a->iterations[1]); break;
         case K_WTARGET: ok = cs_cli_number("kit", "target-weight", v, 0, 1e300, false, &a->w_target); break;
         case K_WPROJ: ok = cs_cli_positive("kit", "projection-weight", v, &a->w_projection); break;
+        case K_THREADS: ok = cs_cli_int("kit", "threads", v, 1, 256, &a->threads); break;
         }
     }
     if (!ok) return CS_EXIT_USAGE;
@@ -296,14 +303,13 @@ static cs_status make_preserve(kit_run *k, int i, cs_error *err)
 }
 
 /* Measure every design at q̃ (the stages' tracked equilibria) into ev[at]. */
-static void measure(kit_run *k, const double *q, int at)
+static cs_status measure(kit_run *k, const double *q, int at, cs_error *err)
 {
-    for (int i = 0; i < k->a->ninputs; ++i) {
-        cs_error e;
-        kit_design *d = &k->d[i];
-        d->have[at] = cs_kit_preserve_reach(d->pv, q + d->var0, NULL, &e) == CS_OK &&
-                      cs_kit_preserve_evaluate(d->pv, q + d->var0, &d->ev[at], NULL, &e) == CS_OK;
-    }
+    cs_kit_preserve_eval ev[KIT_MAX_DESIGNS];
+    bool have[KIT_MAX_DESIGNS];
+    cs_status st = cs_kit_opt_measure(k->o, q, ev, have, err);
+    for (int i = 0; i < k->a->ninputs && st == CS_OK; ++i) k->d[i].ev[at] = ev[i], k->d[i].have[at] = have[i];
+    return st;
 }
 
 static void stage_line(const kit_run *k, int stage)
@@ -324,6 +330,7 @@ static cs_status optimize(kit_run *k, cs_error *err)
     if (st != CS_OK) return st;
     cs_kit_opt_def od = cs_kit_opt_def_default();
     od.on_iteration = on_row, od.ctx = k;
+    od.parallel.threads = k->a->threads;
     k->o = cs_kit_opt_create(k->a->ninputs, pv, k->pr, k->qt, &od, err);
     if (!k->o) return err->status;
     k->P0 = k->P1 = k->P;
@@ -332,14 +339,17 @@ static cs_status optimize(kit_run *k, cs_error *err)
         if (k->stage_status[0] < CS_OK) return k->stage_status[0];
         stage_line(k, 1);
         if ((st = cs_kit_projection_fixed(k->pr, k->qt, &k->P1, NULL, err)) != CS_OK) return st;
-        measure(k, k->qt, AT_STAGE1);
+        if ((st = measure(k, k->qt, AT_STAGE1, err)) != CS_OK) return st;
     }
     int64_t nval = cs_kit_projection_nvalues(k->pr);
     double *v = cs_malloc(sizeof(double) * (size_t)(nval + 1));
     if (!v) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     cs_kit_projection_values(k->pr, v);
     cs_kit_projection_apply(k->pr, k->qt, k->qk);
-    measure(k, k->qk, AT_PROJECTED);
+    if ((st = measure(k, k->qk, AT_PROJECTED, err)) != CS_OK) {
+        cs_free(v);
+        return st;
+    }
     if (k->a->iterations[1] > 0) {
         k->stage_status[1] = cs_kit_opt_stage2(k->o, v, k->a->iterations[1], &k->rep[1], err);
         if (k->stage_status[1] >= CS_OK) stage_line(k, 2);
@@ -348,7 +358,7 @@ static cs_status optimize(kit_run *k, cs_error *err)
     if (k->stage_status[1] < CS_OK) return k->stage_status[1];
     k->P = k->P1;
     cs_kit_projection_apply(k->pr, k->qt, k->qk);
-    measure(k, k->qk, AT_KIT);
+    if ((st = measure(k, k->qk, AT_KIT, err)) != CS_OK) return st;
     for (int i = 0; i < k->a->ninputs && st == CS_OK; ++i) st = cs_kit_preserve_restore(k->d[i].pv, false, err);
     return st;
 }
@@ -557,6 +567,11 @@ int cs_cmd_kit(int argc, char **argv)
         cs_cli_kit_ortho_args oa = {a.ninputs, a.inputs, a.output, a.parts, a.seed, a.stiffness, a.w_target,
                                     a.w_projection};
         return cs_cli_kit_ortho(&oa);
+    }
+    if (a.threads == 0) {
+        /* one design per core (docs/kit.md "Running on a cluster" measures it) */
+        long cores = sysconf(_SC_NPROCESSORS_ONLN);
+        a.threads = cores < 1 ? 1 : cores > 256 ? 256 : (int)cores;
     }
     kit_run k;
     memset(&k, 0, sizeof k);

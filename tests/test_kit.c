@@ -6,6 +6,7 @@
  * bounds guarantee of Appendix B.3 and ∂P/∂q̃ against central differences. */
 #include "test_util.h"
 
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -657,6 +658,125 @@ static void kit_stage_gradients_match_finite_differences(void **state)
     kit_pair_free(&k);
 }
 
+/* Two designs on two threads give the bits of one thread: J and dJ/dq̃ of stage 1 at a perturbed q̃
+ * (the sum in design order) and a few stage-1 iterations (the same path, so the same warm starts
+ * are accepted); then the same pair as two processes (two threads here, each holding every design,
+ * gathering through shared memory) evaluates J and its gradient with the same bits and measures every
+ * design alike (cshell/kit.h design note "designs at once"). */
+typedef struct fake_world {
+    pthread_barrier_t barrier;
+    double *buf[2];
+} fake_world;
+
+typedef struct fake_rank {
+    fake_world *w;
+    int rank;
+    cs_kit_opt *o;
+    const double *q;
+    double J, *g;
+    cs_kit_preserve_eval ev[2];
+    bool ok[2];
+    cs_status st, measured;
+} fake_rank;
+
+static cs_status fake_gather(void *ctx, double *buf, const int64_t *count, const int64_t *displ, cs_error *err)
+{
+    (void)err;
+    fake_rank *r = ctx;
+    int other = 1 - r->rank;
+    r->w->buf[r->rank] = buf;
+    pthread_barrier_wait(&r->w->barrier);
+    memcpy(buf + displ[other], r->w->buf[other] + displ[other], sizeof(double) * (size_t)count[other]);
+    pthread_barrier_wait(&r->w->barrier);
+    return CS_OK;
+}
+
+static void *fake_rank_run(void *arg)
+{
+    fake_rank *r = arg;
+    cs_error err;
+    r->st = cs_kit_opt_stage1_eval(r->o, r->q, &r->J, NULL, NULL, r->g, &err);
+    cs_kit_opt_follow(r->o, true);
+    r->measured = cs_kit_opt_measure(r->o, r->q, r->ev, r->ok, &err);
+    return NULL;
+}
+
+static void kit_threads_and_processes_give_the_serial_bits(void **state)
+{
+    (void)state;
+    kit_pair a, b;
+    cs_kit_opt_def def = cs_kit_opt_def_default();
+    kit_pair_load(&a, &def);
+    def.parallel.threads = 2;
+    kit_pair_load(&b, &def);
+    int64_t nv = a.nv;
+    double *q = cs_malloc(sizeof(double) * (size_t)nv), *ga = cs_malloc(sizeof(double) * (size_t)nv),
+           *gb = cs_malloc(sizeof(double) * (size_t)nv), *g1 = cs_malloc(sizeof(double) * (size_t)nv);
+    cs_test_rng rng = {11};
+    for (int64_t i = 0; i < nv; ++i) q[i] = a.q[i] * (1 + cs_test_uniform(&rng, -0.01, 0.01));
+    double Ja, Jb;
+    cs_error err;
+    cs_kit_opt_follow(a.o, false), cs_kit_opt_follow(b.o, false);
+    assert_int_equal(cs_kit_opt_stage1_eval(a.o, q, &Ja, NULL, NULL, ga, &err), CS_OK);
+    assert_int_equal(cs_kit_opt_stage1_eval(b.o, q, &Jb, NULL, NULL, gb, &err), CS_OK);
+    printf("    J at a perturbed q~: %.17g (1 thread), %.17g (2 threads)\n", Ja, Jb);
+    assert_memory_equal(&Ja, &Jb, sizeof Ja);
+    assert_memory_equal(ga, gb, sizeof(double) * (size_t)nv);
+    cs_kit_opt_follow(a.o, true), cs_kit_opt_follow(b.o, true);
+    cs_opt_report ra, rb;
+    double *qa = cs_malloc(sizeof(double) * (size_t)nv), *qb = cs_malloc(sizeof(double) * (size_t)nv);
+    memcpy(qa, a.q, sizeof(double) * (size_t)nv), memcpy(qb, b.q, sizeof(double) * (size_t)nv);
+    assert_true(cs_kit_opt_stage1(a.o, qa, 3, &ra, &err) >= CS_OK);
+    assert_true(cs_kit_opt_stage1(b.o, qb, 3, &rb, &err) >= CS_OK);
+    printf("    stage 1, 3 iterations: J %.17g (1 thread, %lld evaluations), %.17g (2 threads, %lld)\n", ra.f,
+           (long long)ra.evaluations, rb.f, (long long)rb.evaluations);
+    assert_int_equal(ra.evaluations, rb.evaluations);
+    assert_memory_equal(&ra.f, &rb.f, sizeof ra.f);
+    assert_memory_equal(qa, qb, sizeof(double) * (size_t)nv);
+    assert_true(memcmp(qa, a.q, sizeof(double) * (size_t)nv) != 0);
+    /* the serial J at a new q̃ from the warm starts both now hold, then as two processes */
+    for (int64_t i = 0; i < nv; ++i) q[i] = qa[i] * (1 + cs_test_uniform(&rng, -0.005, 0.005));
+    cs_kit_opt_follow(a.o, false);
+    assert_int_equal(cs_kit_opt_stage1_eval(a.o, q, &Ja, NULL, NULL, ga, &err), CS_OK);
+    cs_kit_opt_follow(a.o, true);
+    fake_world w;
+    pthread_barrier_init(&w.barrier, NULL, 2);
+    fake_rank r[2] = {{.w = &w, .rank = 0, .q = q, .g = g1}, {.w = &w, .rank = 1, .q = q, .g = gb}};
+    kit_pair *pairs[2] = {&a, &b};
+    for (int i = 0; i < 2; ++i) {
+        cs_kit_opt_destroy(&pairs[i]->o);
+        def.parallel = (cs_kit_parallel){.threads = 1, .rank = i, .nprocs = 2, .gather = fake_gather, .ctx = &r[i]};
+        pairs[i]->o = cs_kit_opt_create(2, pairs[i]->pv, pairs[i]->pr, pairs[i]->q, &def, &err);
+        assert_non_null(pairs[i]->o);
+        cs_kit_opt_follow(pairs[i]->o, false);
+        r[i].o = pairs[i]->o;
+    }
+    pthread_t t;
+    assert_int_equal(pthread_create(&t, NULL, fake_rank_run, &r[1]), 0);
+    fake_rank_run(&r[0]);
+    pthread_join(t, NULL);
+    pthread_barrier_destroy(&w.barrier);
+    assert_int_equal(r[0].st, CS_OK), assert_int_equal(r[1].st, CS_OK);
+    printf("    J as two processes: %.17g, %.17g (serial %.17g)\n", r[0].J, r[1].J, Ja);
+    assert_memory_equal(&r[0].J, &Ja, sizeof Ja), assert_memory_equal(&r[1].J, &Ja, sizeof Ja);
+    assert_memory_equal(g1, ga, sizeof(double) * (size_t)nv), assert_memory_equal(gb, ga, sizeof(double) * (size_t)nv);
+    assert_int_equal(r[0].measured, CS_OK), assert_int_equal(r[1].measured, CS_OK);
+    for (int k = 0; k < 2; ++k) {
+        assert_true(r[0].ok[k] && r[1].ok[k]);
+        assert_memory_equal(&r[0].ev[k].F, &r[1].ev[k].F, sizeof(double));
+        assert_memory_equal(&r[0].ev[k].deviation, &r[1].ev[k].deviation, sizeof(double));
+    }
+    /* every process now holds every design's warm start: the rest states agree bitwise */
+    for (int k = 0; k < 2; ++k) {
+        assert_int_equal(cs_kit_preserve_restore(a.pv[k], false, &err), CS_OK);
+        assert_int_equal(cs_kit_preserve_restore(b.pv[k], false, &err), CS_OK);
+        cs_linkage *la = cs_kit_rational_linkage(a.d[k].r), *lb = cs_kit_rational_linkage(b.d[k].r);
+        assert_memory_equal(cs_linkage_state(la), cs_linkage_state(lb), sizeof(double) * (size_t)cs_linkage_nvars(la));
+    }
+    cs_free(q), cs_free(ga), cs_free(gb), cs_free(g1), cs_free(qa), cs_free(qb);
+    kit_pair_free(&a), kit_pair_free(&b);
+}
+
 int test_kit_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -670,6 +790,7 @@ int test_kit_run(void)
         cmocka_unit_test(kit_projection_gradient_matches_finite_differences),
         cmocka_unit_test(kit_preserve_gradient_matches_finite_differences),
         cmocka_unit_test(kit_stage_gradients_match_finite_differences),
+        cmocka_unit_test(kit_threads_and_processes_give_the_serial_bits),
     };
     return cmocka_run_group_tests_name("kit", tests, NULL, NULL);
 }

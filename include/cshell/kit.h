@@ -330,8 +330,33 @@ typedef struct cs_kit_opt_row {
     double seconds;      /* since the stage started */
 } cs_kit_opt_row;
 
+/* Design note (designs at once, docs/kit.md "Running on a cluster"). Inside one evaluation of J the
+ * designs are independent (each its own linkage, solver and warm starts), so they are evaluated at
+ * once: by threads of this process (each design on one thread at a time, BLAS kept at one thread
+ * meanwhile) and by several processes, process p of P evaluating the designs
+ * [p nd / P, (p + 1) nd / P). gather gives every process every design's results (status, message,
+ * values), and each adds F and places the gradients in design order, so that J, its gradient and
+ * so the optimizer's path are bitwise those of one thread in one process; every process runs the
+ * same optimizer. Every design is evaluated even when one fails (the first failure in design order
+ * is reported), so that the result does not depend on how the designs are shared out. At the end of
+ * each stage and after cs_kit_opt_measure every process holds every design's warm starts. */
+
+/* In-place all-gather over the processes: process p's values are buf[displ[p] .. displ[p] + count[p])
+ * (p < nprocs); on return every process's are in every buf. */
+typedef cs_status (*cs_kit_gather_fn)(void *ctx, double *buf, const int64_t *count, const int64_t *displ,
+                                      cs_error *err);
+
+/* How the designs are shared out (design note above). */
+typedef struct cs_kit_parallel {
+    int threads;             /* designs evaluated at once by this process, >= 1; default 1 */
+    int rank, nprocs;        /* this process and their number (e.g. MPI ranks); default 0 of 1 */
+    cs_kit_gather_fn gather; /* required with nprocs > 1 (cli/kit_mpi.c: MPI_Allgatherv) */
+    void *ctx;
+} cs_kit_parallel;
+
 /* Options of the stages. */
 typedef struct cs_kit_opt_def {
+    cs_kit_parallel parallel; /* designs at once; default one thread, one process */
     cs_opt_def optimizer; /* default cs_opt_def_default() with Newton–CG, gtol 1e-7, ftol_rel 1e-7 over 5
                              iterations and radius0 0.05; max_iterations is each stage's argument */
     double length_min, length_max, angle_max; /* bounds (m, m, rad); 0 = the defaults (design note) */
@@ -361,6 +386,10 @@ cs_status cs_kit_opt_stage1_eval(cs_kit_opt *o, const double *qt, double *J, dou
                                  cs_error *err);
 /* Stage 2's J = Σ F at the part values v, gradient (may be NULL; nvalues entries). */
 cs_status cs_kit_opt_stage2_eval(cs_kit_opt *o, const double *v, double *J, double *grad, cs_error *err);
+/* Reach q̃ from every design's warm start (cs_kit_preserve_reach, follow on) and evaluate F there
+ * (ev[k] and ok[k] per design: whether both succeeded), the designs at once; every process then
+ * holds every design's warm starts. Fails only for a bad gather or out of memory. */
+cs_status cs_kit_opt_measure(cs_kit_opt *o, const double *qt, cs_kit_preserve_eval *ev, bool *ok, cs_error *err);
 /* Stage 1 from q̃ (in/out: the best iterate) for at most max_iterations iterations; the projection
  * is left refined at the result. Returns like cs_opt_minimize (report may be NULL). */
 cs_status cs_kit_opt_stage1(cs_kit_opt *o, double *qt, int64_t max_iterations, cs_opt_report *rep, cs_error *err);

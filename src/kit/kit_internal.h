@@ -48,4 +48,13 @@ cs_newton_def csi_kit_rational_newton_def(const cs_kit_rational *r);
 /* The largest half joint edge of the pieces: every length of q̃ must exceed it. */
 double csi_kit_rational_min_length(const cs_kit_rational *r);
 
+/* A design's job of cs_kit_opt (k: the design), its status returned. */
+typedef cs_status (*csi_kit_job)(void *ctx, int k, cs_error *err);
+/* Run job on the designs first .. last - 1 with up to threads threads (the caller's one among them),
+ * each design on one thread, BLAS and OpenMP at one thread meanwhile (restored after); st[k] and
+ * errs[k] per design. */
+void csi_kit_parallel_run(int threads, int first, int last, csi_kit_job job, void *ctx, cs_status *st, cs_error *errs);
+/* The first of the designs that process p of nprocs evaluates (p = nprocs: nd). */
+int csi_kit_parallel_first(int nd, int p, int nprocs);
+
 #endif

@@ -337,6 +337,7 @@ cs_kit_opt_def cs_kit_opt_def_default(void)
     d.optimizer.ftol_rel = 1e-7;
     d.optimizer.ftol_window = 5;
     d.optimizer.radius0 = 0.05;
+    d.parallel.threads = 1, d.parallel.rank = 0, d.parallel.nprocs = 1;
     return d;
 }
 
@@ -359,12 +360,23 @@ struct cs_kit_opt {
     cs_kit_opt_row last; /* the components of the last successful evaluation, at last_z */
     cs_kit_opt_row iter; /* those of the last accepted iterate */
     double *last_z;
+    /* designs at once (design note "designs at once"): this process's designs [first, end), every
+     * design's block in share (status, message, values at off[k] + HEAD), per design statuses and
+     * errors, and the argument of the designs' job */
+    int first, end;
+    double *share;
+    int64_t share_cap, *off;
+    cs_status *st;
+    cs_error *errs;
+    bool want_grad;
+    const double *at;
 };
 
 void cs_kit_opt_destroy(cs_kit_opt **o)
 {
     if (!o || !*o) return;
     cs_free((*o)->var0), cs_free((*o)->lo), cs_free((*o)->pv), cs_free((*o)->angle);
+    cs_free((*o)->share), cs_free((*o)->off), cs_free((*o)->st), cs_free((*o)->errs);
     cs_free(*o);
     *o = NULL;
 }
@@ -422,6 +434,13 @@ cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_
         cs_error_set(err, CS_ERR_INVALID, "kit optimization: at most %d designs", CS_KIT_OPT_MAX_DESIGNS);
         return NULL;
     }
+    const cs_kit_parallel *par = &def->parallel;
+    if (par->threads < 1 || par->nprocs < 1 || par->rank < 0 || par->rank >= par->nprocs ||
+        (par->nprocs > 1 && !par->gather)) {
+        cs_error_set(err, CS_ERR_INVALID, "kit optimization: parallel: threads and processes must be >= 1, the rank "
+                                          "one of the processes and a gather given for several");
+        return NULL;
+    }
     if (!(cs_kit_projection_length_scale(pr) > 0)) {
         cs_error_set(err, CS_ERR_INVALID, "kit optimization: the projection has not been solved");
         return NULL;
@@ -432,7 +451,14 @@ cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_
         o->nd = ndesigns, o->pr = pr, o->def = *def;
         o->pv = cs_malloc(sizeof *o->pv * (size_t)ndesigns);
         o->var0 = cs_malloc(sizeof(int64_t) * (size_t)ndesigns);
-        ok = o->pv && o->var0;
+        o->off = cs_malloc(sizeof(int64_t) * (size_t)(ndesigns + 1));
+        o->st = cs_malloc(sizeof(cs_status) * (size_t)ndesigns);
+        o->errs = cs_malloc(sizeof(cs_error) * (size_t)ndesigns);
+        ok = o->pv && o->var0 && o->off && o->st && o->errs;
+        if (ok) {
+            o->first = csi_kit_parallel_first(ndesigns, par->rank, par->nprocs);
+            o->end = csi_kit_parallel_first(ndesigns, par->rank + 1, par->nprocs);
+        }
     }
     for (int k = 0; ok && k < ndesigns; ++k) {
         o->pv[k] = designs[k], o->var0[k] = o->nv;
@@ -459,18 +485,181 @@ cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_
     return o;
 }
 
-/* Σ_k F_k at q̃ (o->qt), its gradient into o->g when grad. */
-static cs_status designs_eval(cs_kit_opt *o, bool grad, double *F, cs_error *err)
+/* ---------------------------------------------------------------------------------- */
+/* Designs at once (design note "designs at once") */
+
+/* Doubles of a design's block ahead of its values: its status, then its message's bytes. */
+#define HEAD (1 + (CS_ERROR_MSG_LEN + (int64_t)sizeof(double) - 1) / (int64_t)sizeof(double))
+
+/* A job on design k writing its values (the block's, after HEAD). */
+typedef cs_status (*design_fn)(cs_kit_opt *o, int k, double *values, cs_error *err);
+
+typedef struct design_run {
+    cs_kit_opt *o;
+    design_fn fn;
+} design_run;
+
+static cs_status design_job(void *ctx, int k, cs_error *err)
 {
-    *F = 0;
+    design_run *r = ctx;
+    return r->fn(r->o, k, r->o->share + r->o->off[k] + HEAD, err);
+}
+
+/* fn on this process's designs (size[k] values each), its threads at once, then every design's block
+ * on every process; the status and message of the first design in order that did not return CS_OK. */
+static cs_status for_designs(cs_kit_opt *o, design_fn fn, const int64_t *size, cs_error *err)
+{
+    o->off[0] = 0;
+    for (int k = 0; k < o->nd; ++k) o->off[k + 1] = o->off[k] + HEAD + size[k];
+    if (o->off[o->nd] > o->share_cap) {
+        double *b = cs_realloc(o->share, sizeof(double) * (size_t)o->off[o->nd]);
+        if (!b) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        o->share = b, o->share_cap = o->off[o->nd];
+    }
+    design_run r = {o, fn};
+    csi_kit_parallel_run(o->def.parallel.threads, o->first, o->end, design_job, &r, o->st, o->errs);
+    for (int k = o->first; k < o->end; ++k) {
+        double *b = o->share + o->off[k];
+        b[0] = (double)o->st[k];
+        memset(b + 1, 0, sizeof(double) * (HEAD - 1));
+        memcpy(b + 1, o->errs[k].message, CS_ERROR_MSG_LEN);
+    }
+    const cs_kit_parallel *par = &o->def.parallel;
+    if (par->nprocs > 1) {
+        int64_t count[CS_KIT_OPT_MAX_DESIGNS], displ[CS_KIT_OPT_MAX_DESIGNS];
+        for (int p = 0; p < par->nprocs; ++p) {
+            int a = csi_kit_parallel_first(o->nd, p, par->nprocs), b = csi_kit_parallel_first(o->nd, p + 1, par->nprocs);
+            displ[p] = o->off[a], count[p] = o->off[b] - o->off[a];
+        }
+        cs_status st = par->gather(par->ctx, o->share, count, displ, err);
+        if (st != CS_OK) return st < 0 ? st : CS_ERR_BACKEND;
+    }
     for (int k = 0; k < o->nd; ++k) {
-        cs_kit_preserve_eval ev;
-        cs_status st = cs_kit_preserve_evaluate(o->pv[k], o->qt + o->var0[k], &ev, grad ? o->g + o->var0[k] : NULL,
-                                                err);
-        if (st != CS_OK) return st;
-        *F += ev.F;
+        const double *b = o->share + o->off[k];
+        cs_status st = (cs_status)(int)b[0];
+        if (st == CS_OK) continue;
+        if (err) {
+            err->status = st;
+            memcpy(err->message, b + 1, CS_ERROR_MSG_LEN);
+            err->message[CS_ERROR_MSG_LEN - 1] = 0;
+        }
+        return st;
     }
     return CS_OK;
+}
+
+/* Design k's values in the shared blocks. */
+static const double *design_values(const cs_kit_opt *o, int k) { return o->share + o->off[k] + HEAD; }
+
+static int64_t design_nvars(const cs_kit_opt *o, int k) { return cs_kit_rational_nvars(o->pv[k]->r); }
+
+/* F_k at q̃ (o->qt) and when want_grad its gradient. */
+static cs_status eval_design(cs_kit_opt *o, int k, double *values, cs_error *err)
+{
+    cs_kit_preserve_eval ev;
+    cs_status st = cs_kit_preserve_evaluate(o->pv[k], o->qt + o->var0[k], &ev, o->want_grad ? values + 1 : NULL, err);
+    values[0] = st == CS_OK ? ev.F : 0;
+    return st;
+}
+
+/* Σ_k F_k at q̃ (o->qt), added in design order, its gradient into o->g when grad. */
+static cs_status designs_eval(cs_kit_opt *o, bool grad, double *F, cs_error *err)
+{
+    int64_t size[CS_KIT_OPT_MAX_DESIGNS];
+    for (int k = 0; k < o->nd; ++k) size[k] = 1 + (grad ? design_nvars(o, k) : 0);
+    o->want_grad = grad;
+    *F = 0;
+    cs_status st = for_designs(o, eval_design, size, err);
+    if (st != CS_OK) return st;
+    for (int k = 0; k < o->nd; ++k) {
+        const double *v = design_values(o, k);
+        *F += v[0];
+        if (grad) memcpy(o->g + o->var0[k], v + 1, sizeof(double) * (size_t)design_nvars(o, k));
+    }
+    return CS_OK;
+}
+
+static cs_status reach_design(cs_kit_opt *o, int k, double *values, cs_error *err)
+{
+    (void)values;
+    return cs_kit_preserve_reach(o->pv[k], o->at + o->var0[k], NULL, err);
+}
+
+/* Design k's warm start as numbers: q̃, then its rest and deployed snapshots. */
+static int64_t warm_size(const cs_kit_opt *o, int k)
+{
+    int64_t a, b;
+    cs_linkage_snapshot_data(o->pv[k]->warm_r, &a);
+    cs_linkage_snapshot_data(o->pv[k]->warm_d, &b);
+    return design_nvars(o, k) + a + b;
+}
+
+static cs_status pack_warm(cs_kit_opt *o, int k, double *values, cs_error *err)
+{
+    (void)err;
+    cs_kit_preserve *pv = o->pv[k];
+    int64_t a, b;
+    const double *r = cs_linkage_snapshot_data(pv->warm_r, &a), *d = cs_linkage_snapshot_data(pv->warm_d, &b);
+    memcpy(values, pv->q_warm, sizeof(double) * (size_t)pv->nv);
+    memcpy(values + pv->nv, r, sizeof(double) * (size_t)a);
+    memcpy(values + pv->nv + a, d, sizeof(double) * (size_t)b);
+    return CS_OK;
+}
+
+/* Every design's warm start on every process, each design's last successful evaluation made it too
+ * (as cs_kit_preserve_accept leaves them), from the process that evaluates it. */
+static cs_status share_warm(cs_kit_opt *o, cs_error *err)
+{
+    int64_t size[CS_KIT_OPT_MAX_DESIGNS];
+    for (int k = 0; k < o->nd; ++k) size[k] = warm_size(o, k);
+    cs_status st = for_designs(o, pack_warm, size, err);
+    for (int k = 0; k < o->nd && st == CS_OK; ++k) {
+        cs_kit_preserve *pv = o->pv[k];
+        const double *v = design_values(o, k);
+        int64_t a, b;
+        cs_linkage_snapshot_data(pv->warm_r, &a), cs_linkage_snapshot_data(pv->warm_d, &b);
+        memcpy(pv->q_warm, v, sizeof(double) * (size_t)pv->nv);
+        memcpy(pv->q_last, v, sizeof(double) * (size_t)pv->nv);
+        if ((st = cs_linkage_snapshot_set_data(pv->warm_r, v + pv->nv, a, err)) == CS_OK &&
+            (st = cs_linkage_snapshot_set_data(pv->last_r, v + pv->nv, a, err)) == CS_OK &&
+            (st = cs_linkage_snapshot_set_data(pv->warm_d, v + pv->nv + a, b, err)) == CS_OK)
+            st = cs_linkage_snapshot_set_data(pv->last_d, v + pv->nv + a, b, err);
+    }
+    return st;
+}
+
+/* The values of a measured design: whether it was reached and evaluated, then its F and terms. */
+enum { M_OK, M_F, M_ENERGY_TERM, M_TARGET_TERM, M_REST_ENERGY, M_ENERGY, M_DEVIATION, M_NEWTON, M_COUNT };
+
+static cs_status measure_design(cs_kit_opt *o, int k, double *values, cs_error *err)
+{
+    cs_kit_preserve_eval ev;
+    memset(&ev, 0, sizeof ev);
+    const double *q = o->at + o->var0[k];
+    bool ok = cs_kit_preserve_reach(o->pv[k], q, NULL, err) == CS_OK &&
+              cs_kit_preserve_evaluate(o->pv[k], q, &ev, NULL, err) == CS_OK;
+    values[M_OK] = ok, values[M_F] = ev.F, values[M_ENERGY_TERM] = ev.energy_term;
+    values[M_TARGET_TERM] = ev.target_term, values[M_REST_ENERGY] = ev.rest_energy, values[M_ENERGY] = ev.energy;
+    values[M_DEVIATION] = ev.deviation, values[M_NEWTON] = ev.newton_iterations;
+    cs_error_clear(err);
+    return CS_OK;
+}
+
+cs_status cs_kit_opt_measure(cs_kit_opt *o, const double *qt, cs_kit_preserve_eval *ev, bool *ok, cs_error *err)
+{
+    CS_ASSERT(o && qt && ev && ok);
+    int64_t size[CS_KIT_OPT_MAX_DESIGNS];
+    for (int k = 0; k < o->nd; ++k) size[k] = M_COUNT;
+    o->at = qt;
+    cs_status st = for_designs(o, measure_design, size, err);
+    for (int k = 0; k < o->nd && st == CS_OK; ++k) {
+        const double *v = design_values(o, k);
+        ok[k] = v[M_OK] != 0;
+        ev[k] = (cs_kit_preserve_eval){.F = v[M_F], .energy_term = v[M_ENERGY_TERM], .target_term = v[M_TARGET_TERM],
+                                       .rest_energy = v[M_REST_ENERGY], .energy = v[M_ENERGY],
+                                       .deviation = v[M_DEVIATION], .newton_iterations = (int)v[M_NEWTON]};
+    }
+    return st == CS_OK ? share_warm(o, err) : st;
 }
 
 cs_status cs_kit_opt_stage1_eval(cs_kit_opt *o, const double *qt, double *J, double *F, double *P, double *grad,
@@ -569,7 +758,9 @@ static cs_status run_stage(cs_kit_opt *o, int stage, double *u, int64_t max_iter
     } else {
         for (int64_t i = 0; i < n; ++i) o->qt[i] = z[i] * s[i];
     }
-    for (int k = 0; k < o->nd && st == CS_OK; ++k) st = cs_kit_preserve_reach(o->pv[k], o->qt + o->var0[k], NULL, err);
+    int64_t none[CS_KIT_OPT_MAX_DESIGNS] = {0};
+    o->at = o->qt;
+    st = for_designs(o, reach_design, none, err);
     if (st != CS_OK) {
         cs_free(buf);
         return st;
@@ -609,7 +800,8 @@ static cs_status run_stage(cs_kit_opt *o, int stage, double *u, int64_t max_iter
     rep->failed_evaluations = failed, rep->seconds = seconds;
     for (int64_t i = 0; i < n; ++i) u[i] = z[i] * s[i];
     cs_free(buf);
-    return st;
+    cs_status shared = share_warm(o, err);
+    return shared < CS_OK ? shared : st;
 }
 
 cs_status cs_kit_opt_stage1(cs_kit_opt *o, double *qt, int64_t max_iterations, cs_opt_report *rep, cs_error *err)

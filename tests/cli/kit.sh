@@ -36,7 +36,7 @@ if [ "$rc" = 0 ]; then ok "kit: fields of kit.json"; else bad "kit: fields of ki
 # The two stages on two related designs (tests/data/kit: `cshell generate lattice` 4 x 4 with Moebius edits).
 KD=tests/data/kit
 check "kit: two stages" 0 "$TOOL" kit "$KD/lattice_mobius20.json" "$KD/lattice_mobius35.json" --linear-parts 12 \
-    --angular-parts 6 --end-parts 2 --stage1-iterations 6 --stage2-iterations 3 -o "$TMP/kitopt"
+    --angular-parts 6 --end-parts 2 --stage1-iterations 6 --stage2-iterations 3 --threads 2 -o "$TMP/kitopt"
 [ "$(grep -c '^kit: stage 1 iteration [0-9]*: J .* (F .*, P .*), step .*, [0-9]* evaluations, [0-9]* reassigned, .* s$' "$ERR")" = 7 ] &&
     [ "$(grep -c '^kit: stage 2 iteration [0-9]*: J ' "$ERR")" = 4 ] &&
     grep -q '^kit: stage 1: max_iterations after 6 iterations' "$ERR" && grep -q '^kit: stage 2: .* after 3 iterations' "$ERR" &&
@@ -58,6 +58,17 @@ for d in r["designs"]:
 k = json.load(open(sys.argv[3]))
 assert len(k["linear_parts"]) == 12 and len(k["designs"]) == 2' "$TMP/kitopt/report.json" "$TMP/kitopt/history.csv" "$TMP/kitopt/kit.json"
 if [ "$rc" = 0 ]; then ok "kit: report.json and history.csv of the stages"; else bad "kit: report.json and history.csv of the stages"; cat "$OUT"; fi
+# The same on one thread: the designs' results are added in design order, so the bits agree (docs/kit.md
+# "Running on a cluster"); history.csv without its seconds.
+check "kit: two stages on one thread" 0 "$TOOL" kit "$KD/lattice_mobius20.json" "$KD/lattice_mobius35.json" \
+    --linear-parts 12 --angular-parts 6 --end-parts 2 --stage1-iterations 6 --stage2-iterations 3 --threads 1 \
+    -o "$TMP/kitopt1"
+cmp -s "$TMP/kitopt/kit.json" "$TMP/kitopt1/kit.json" &&
+    [ "$(cut -d, -f1-8 "$TMP/kitopt/history.csv")" = "$(cut -d, -f1-8 "$TMP/kitopt1/history.csv")" ] &&
+    [ "$(grep -c . "$TMP/kitopt1/history.csv")" = 12 ] &&
+    ok "kit: one and two threads give the same kit.json and history" ||
+    bad "kit: one and two threads give the same kit.json and history"
+check_error "kit: zero threads" 2 "threads" "$TOOL" kit "$EXD/annulus.json" --threads 0 -o "$TMP/kit2"
 [ ! -e "$TMP/kit/report.json" ] && ok "kit: no report.json without a stage" || bad "kit: no report.json without a stage"
 
 check_error "kit: no designs" 2 "missing the designs" "$TOOL" kit -o "$TMP/kit2"
