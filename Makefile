@@ -12,6 +12,12 @@ CPPFLAGS += -Iinclude -Isrc -I/usr/include/suitesparse
 IPOPT_LIBS = $(shell pkg-config --libs ipopt 2>/dev/null || echo -lipopt)
 LDLIBS  += -lcholmod -larpack -ljansson -lcairo $(IPOPT_LIBS) -lnlopt -llapack -lblas -lm
 
+# MPI for `cshell kit` on several processes (cli/kit_mpi.c, docs/kit.md "Running on a cluster"):
+# Open MPI from scripts/deps.sh, linked into the tool only (never the library); without ompi-c the
+# tool is built for one process.
+MPI_CFLAGS = $(shell pkg-config --cflags ompi-c 2>/dev/null && echo -DCS_HAVE_MPI)
+MPI_LIBS   = $(shell pkg-config --libs ompi-c 2>/dev/null)
+
 LIB_SRC   := $(sort $(wildcard src/*/*.c))
 CLI_SRC   := $(sort $(wildcard cli/*.c))
 # The studio's server (HTTP, session), linked into the tool only: the library knows no HTTP.
@@ -87,8 +93,10 @@ install: $(TOOL) $(LIB) $(SHLIB)
 	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' -e 's|@LIBS@|$(LDLIBS)|g' scripts/cshell.pc.in \
 	  > $(DESTDIR)$(PREFIX)/lib/pkgconfig/cshell.pc
 
+$(BUILD)/cli/kit_mpi.o: CPPFLAGS += $(MPI_CFLAGS)
+
 $(TOOL): $(CLI_OBJ) $(PROG_OBJ) $(LIB)
-	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $(CLI_OBJ) $(PROG_OBJ) $(LIB) $(LDLIBS) -lmicrohttpd -lpthread
+	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $(CLI_OBJ) $(PROG_OBJ) $(LIB) $(LDLIBS) $(MPI_LIBS) -lmicrohttpd -lpthread
 
 $(TESTS): $(TEST_OBJ) $(FUZZ_OBJ) $(PROG_OBJ) $(LIB)
 	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $(TEST_OBJ) $(FUZZ_OBJ) $(PROG_OBJ) $(LIB) $(LDLIBS) -lcmocka
@@ -103,6 +111,7 @@ test-unit: $(TESTS)
 	$(TESTS)
 test-cli: $(TOOL) $(SHLIB)
 	sh tests/cli/run.sh $(TOOL)
+	sh tests/cli/kit_mpi.sh $(TOOL)
 	sh tests/cli/install.sh "$(MAKE)" $(BUILD) "$(SAN)"
 	sh tests/cli/deploy_real.sh $(TOOL)
 	sh tests/cli/deploy_examples.sh $(TOOL)

@@ -14,6 +14,7 @@
 #include "commands.h"
 #include "kit_common.h"
 #include "kit_ortho.h"
+#include "kit_mpi.h"
 
 static const char cs_kit_help[] =
     "usage: cshell kit DESIGN.json... [options] -o OUTDIR\n\n"
@@ -139,6 +140,7 @@ enum { AT_START, AT_STAGE1, AT_PROJECTED, AT_KIT };
 
 typedef struct kit_run {
     const kit_args *a;
+    const cs_cli_procs *procs; /* under mpirun: this process (rank 0 writes and reports) */
     kit_design d[KIT_MAX_DESIGNS];
     int64_t nv, nel;
     double *qt, *qk;
@@ -237,9 +239,11 @@ static cs_status deploy_curved(kit_design *d, cs_error *err)
     return st < CS_OK ? st : CS_OK;
 }
 
-/* Rebuild design i from its parts, assemble and deploy it beside its curved original. */
-static cs_status realize(kit_run *k, int i, cs_error *err)
+/* Rebuild design i from its parts, assemble and deploy it beside its curved original (k: the run;
+ * the designs on the threads at once). */
+static cs_status realize(void *ctx, int i, cs_error *err)
 {
+    kit_run *k = ctx;
     kit_design *d = &k->d[i];
     cs_linkage *lk = cs_kit_rational_linkage(d->r);
     cs_status st = cs_kit_rational_set(d->r, k->qk + d->var0, err);
@@ -262,7 +266,8 @@ static cs_status realize(kit_run *k, int i, cs_error *err)
 static bool on_row(void *ctx, const cs_kit_opt_row *row)
 {
     kit_run *k = ctx;
-    fprintf(stderr, "kit: stage %d iteration %lld: J %.6g (F %.6g, P %.4g), step %.3g, %lld evaluations, %lld reassigned, "
+    if (k->procs->rank == 0)
+        fprintf(stderr, "kit: stage %d iteration %lld: J %.6g (F %.6g, P %.4g), step %.3g, %lld evaluations, %lld reassigned, "
             "%.1f s\n", row->stage, (long long)row->iteration, row->J, row->F, row->P, row->step,
             (long long)row->evaluations, (long long)row->reassigned, row->seconds);
     if (k->nrows == k->cap) {
@@ -275,9 +280,11 @@ static bool on_row(void *ctx, const cs_kit_opt_row *row)
     return true;
 }
 
-/* Every design's preservation energy (its curved original deployed for the target). */
-static cs_status make_preserve(kit_run *k, int i, cs_error *err)
+/* Design i's preservation energy (its curved original deployed for the target; k: the run, the
+ * designs on the threads at once). */
+static cs_status make_preserve(void *ctx, int i, cs_error *err)
 {
+    kit_run *k = ctx;
     kit_design *d = &k->d[i];
     cs_status st = deploy_curved(d, err);
     if (st != CS_OK) return st;
@@ -315,6 +322,7 @@ static cs_status measure(kit_run *k, const double *q, int at, cs_error *err)
 static void stage_line(const kit_run *k, int stage)
 {
     const cs_opt_report *r = &k->rep[stage - 1];
+    if (k->procs->rank != 0) return;
     fprintf(stderr, "kit: stage %d: %s after %lld iterations (%lld evaluations, %lld failed), J %.6g, %.1f s\n", stage,
             cs_opt_status_name(r->status), (long long)r->iterations, (long long)r->evaluations,
             (long long)r->failed_evaluations, r->f, r->seconds);
@@ -325,11 +333,12 @@ static void stage_line(const kit_run *k, int stage)
 static cs_status optimize(kit_run *k, cs_error *err)
 {
     cs_kit_preserve *pv[KIT_MAX_DESIGNS];
-    cs_status st = CS_OK;
-    for (int i = 0; i < k->a->ninputs && st == CS_OK; ++i) st = make_preserve(k, i, err), pv[i] = k->d[i].pv;
+    cs_status st = cs_kit_parallel_for(k->a->threads, k->a->ninputs, make_preserve, k, err);
     if (st != CS_OK) return st;
+    for (int i = 0; i < k->a->ninputs; ++i) pv[i] = k->d[i].pv;
     cs_kit_opt_def od = cs_kit_opt_def_default();
     od.on_iteration = on_row, od.ctx = k;
+    cs_cli_mpi_parallel(k->procs, &od.parallel);
     od.parallel.threads = k->a->threads;
     k->o = cs_kit_opt_create(k->a->ninputs, pv, k->pr, k->qt, &od, err);
     if (!k->o) return err->status;
@@ -522,17 +531,19 @@ static int run(kit_run *k)
         st = k->pr ? CS_OK : err.status;
     }
     if (st == CS_OK) st = cs_kit_projection_solve(k->pr, k->qt, &k->P, &err);
-    if (st == CS_NOT_CONVERGED) fprintf(stderr, "cshell: kit: warning: %s\n", err.message), st = CS_OK;
+    bool quiet = k->procs->rank != 0;
+    if (st == CS_NOT_CONVERGED && !quiet) fprintf(stderr, "cshell: kit: warning: %s\n", err.message);
+    if (st == CS_NOT_CONVERGED) st = CS_OK;
     k->optimize = k->a->iterations[0] > 0 || k->a->iterations[1] > 0;
     if (st == CS_OK && k->optimize) st = optimize(k, &err);
     if (st == CS_OK && !k->optimize) cs_kit_projection_apply(k->pr, k->qt, k->qk);
     int code = CS_EXIT_OK;
+    if (st == CS_OK) st = cs_kit_parallel_for(k->a->threads, k->a->ninputs, realize, k, &err);
     for (int i = 0; i < k->a->ninputs && st == CS_OK; ++i) {
-        st = realize(k, i, &err);
-        if (st != CS_OK) break;
         const kit_design *d = &k->d[i];
         double yv = cs_linkage_stiffness_volume(cs_kit_rational_linkage(d->r));
-        fprintf(stderr, "kit: %s: %lld elements, %lld corners by the compromise; assembly energy %.3g J "
+        if (!quiet)
+            fprintf(stderr, "kit: %s: %lld elements, %lld corners by the compromise; assembly energy %.3g J "
                 "(%.3g Y V0), deployed energy %.4g J, deployed joints %.3g %% of the diagonal from the curved design%s\n",
                 k->a->inputs[i], (long long)cs_kit_rational_nelements(d->r), (long long)cs_kit_rational_fallbacks(d->r),
                 d->rest_energy, d->rest_energy / yv, d->energy, 100 * d->deviation,
@@ -540,12 +551,13 @@ static int run(kit_run *k)
         if (d->deploy_status == CS_NOT_POSDEF && code == CS_EXIT_OK) code = CS_EXIT_UNSTABLE;
         else if (d->deploy_status > CS_OK && d->deploy_status != CS_NOT_POSDEF) code = CS_EXIT_NOT_CONVERGED;
     }
-    if (st == CS_OK) st = write_outputs(k, &err);
+    if (st == CS_OK && !quiet) st = write_outputs(k, &err);
     if (st != CS_OK) {
-        cs_cli_error("%s", err.message);
+        if (!quiet) cs_cli_error("%s", err.message);
         return cs_cli_exit_code(st);
     }
-    fprintf(stderr, "kit: %lld elements of %d design%s onto %d linear, %d end and %d angular parts: projection energy "
+    if (!quiet)
+        fprintf(stderr, "kit: %lld elements of %d design%s onto %d linear, %d end and %d angular parts: projection energy "
             "%.4g (length scale %.4g m) -> %s\n", (long long)k->nel, k->a->ninputs, k->a->ninputs > 1 ? "s" : "",
             k->a->parts[CS_KIT_LINEAR], k->a->parts[CS_KIT_END], k->a->parts[CS_KIT_ANGULAR], k->P,
             cs_kit_projection_length_scale(k->pr), k->a->output);
@@ -568,14 +580,17 @@ int cs_cmd_kit(int argc, char **argv)
                                     a.w_projection};
         return cs_cli_kit_ortho(&oa);
     }
+    cs_cli_procs procs;
+    if (!cs_cli_mpi_start(&argc, &argv, &procs)) return CS_EXIT_INTERNAL;
     if (a.threads == 0) {
-        /* one design per core (docs/kit.md "Running on a cluster" measures it) */
-        long cores = sysconf(_SC_NPROCESSORS_ONLN);
+        /* one design per core, the node's cores shared by its processes (docs/kit.md "Running on a
+         * cluster" measures it) */
+        long cores = sysconf(_SC_NPROCESSORS_ONLN) / procs.local;
         a.threads = cores < 1 ? 1 : cores > 256 ? 256 : (int)cores;
     }
     kit_run k;
     memset(&k, 0, sizeof k);
-    k.a = &a;
+    k.a = &a, k.procs = &procs;
     code = run(&k);
     cs_kit_opt_destroy(&k.o);
     cs_free(k.rows);
@@ -588,5 +603,7 @@ int cs_cmd_kit(int argc, char **argv)
     }
     cs_kit_projection_destroy(&k.pr);
     cs_free(k.qt), cs_free(k.qk), cs_free(k.el);
+    code = cs_cli_mpi_exit_code(&procs, code);
+    cs_cli_mpi_stop(&procs);
     return code;
 }

@@ -5,7 +5,7 @@
 # `deps.sh fuzz`: the packages of `make fuzz` as well (clang and its libFuzzer runtime).
 # `deps.sh studio`: those of `make test-studio` as well (chromium, driven headless by playwright-core).
 set -eu
-PKGS="build-essential libsuitesparse-dev libopenblas0-pthread liblapack-dev libjansson-dev libcairo2-dev libcmocka-dev python3-ezdxf python3-numpy python3-pytest coinor-libipopt-dev libnlopt-dev libarpack2-dev libmicrohttpd-dev pkg-config"
+PKGS="build-essential libsuitesparse-dev libopenblas0-pthread liblapack-dev libjansson-dev libcairo2-dev libcmocka-dev python3-ezdxf python3-numpy python3-pytest coinor-libipopt-dev libnlopt-dev libarpack2-dev libmicrohttpd-dev libopenmpi-dev openmpi-bin pkg-config"
 if [ "${1:-}" = fuzz ]; then PKGS="$PKGS clang libclang-rt-14-dev"; fi
 if [ "${1:-}" = studio ]; then PKGS="$PKGS chromium"; fi
 missing=""

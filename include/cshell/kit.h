@@ -354,6 +354,13 @@ typedef struct cs_kit_parallel {
     void *ctx;
 } cs_kit_parallel;
 
+/* fn(ctx, k, err) for k = 0 .. n - 1 on up to threads threads of this process (each k on one thread,
+ * BLAS and OpenMP at one thread meanwhile; fn must not share mutable state between k); the status
+ * and message of the first k in order that did not return CS_OK. For the per-design work around the
+ * stages (setting up and rebuilding each design). */
+cs_status cs_kit_parallel_for(int threads, int n, cs_status (*fn)(void *ctx, int k, cs_error *err), void *ctx,
+                              cs_error *err);
+
 /* Options of the stages. */
 typedef struct cs_kit_opt_def {
     cs_kit_parallel parallel; /* designs at once; default one thread, one process */

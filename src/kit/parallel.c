@@ -78,4 +78,21 @@ void csi_kit_parallel_run(int threads, int first, int last, csi_kit_job job, voi
     if (omp_set && omp != 1) omp_set(omp);
 }
 
+cs_status cs_kit_parallel_for(int threads, int n, cs_status (*fn)(void *ctx, int k, cs_error *err), void *ctx,
+                              cs_error *err)
+{
+    CS_ASSERT(fn && n >= 0 && threads >= 1);
+    cs_status *st = cs_malloc(sizeof(cs_status) * (size_t)(n + 1));
+    cs_error *errs = cs_malloc(sizeof(cs_error) * (size_t)(n + 1));
+    cs_status ret = st && errs ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    if (ret == CS_OK) csi_kit_parallel_run(threads, 0, n, fn, ctx, st, errs);
+    for (int k = 0; k < n && ret == CS_OK; ++k)
+        if (st[k] != CS_OK) {
+            ret = st[k];
+            if (err) *err = errs[k];
+        }
+    cs_free(st), cs_free(errs);
+    return ret;
+}
+
 int csi_kit_parallel_first(int nd, int p, int nprocs) { return (int)((int64_t)p * nd / nprocs); }

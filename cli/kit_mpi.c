@@ -1,0 +1,102 @@
+/* `cshell kit` on several processes (cli/kit_mpi.h; docs/kit.md "Running on a cluster"). Every
+ * process reads every design and runs the same optimizer; each evaluates its group of designs and
+ * MPI_Allgatherv gives every process every design's results, added in design order by the library
+ * (cshell/kit.h design note "designs at once"), so that all processes take the same path and rank
+ * 0 writes the outputs. Only the main thread calls MPI (MPI_THREAD_FUNNELED): the designs' threads
+ * never do. The calls go to the PMPI_ entry points: the sequential MUMPS that Ipopt links into the
+ * tool defines MPI_Init, MPI_Comm_rank and MPI_Finalize stubs of its own (rank 0, no-op), which come
+ * first in the symbol search; Open MPI's PMPI_ names are only its own. */
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "commands.h"
+#include "kit_mpi.h"
+
+#ifdef CS_HAVE_MPI
+#include <mpi.h>
+
+/* Launched by an MPI launcher: Open MPI's mpirun, PMIx or PMI (srun). A plain `cshell kit` then
+ * never initializes MPI (no singleton start-up). */
+static bool launched(void)
+{
+    return getenv("OMPI_COMM_WORLD_SIZE") || getenv("PMIX_RANK") || getenv("PMI_RANK") || getenv("PMI_SIZE");
+}
+
+bool cs_cli_mpi_start(int *argc, char ***argv, cs_cli_procs *p)
+{
+    *p = (cs_cli_procs){0, 1, 1, false};
+    if (!launched()) return true;
+    int provided = 0;
+    if (PMPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS) {
+        cs_cli_error("kit: MPI did not start");
+        return false;
+    }
+    p->mpi = true;
+    PMPI_Comm_rank(MPI_COMM_WORLD, &p->rank);
+    PMPI_Comm_size(MPI_COMM_WORLD, &p->nprocs);
+    MPI_Comm node;
+    if (PMPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node) == MPI_SUCCESS) {
+        PMPI_Comm_size(node, &p->local);
+        PMPI_Comm_free(&node);
+    }
+    return true;
+}
+
+static cs_status gather(void *ctx, double *buf, const int64_t *count, const int64_t *displ, cs_error *err)
+{
+    const cs_cli_procs *p = ctx;
+    int c[CS_KIT_OPT_MAX_DESIGNS], d[CS_KIT_OPT_MAX_DESIGNS];
+    for (int i = 0; i < p->nprocs; ++i) {
+        if (count[i] > 2147483647 || displ[i] > 2147483647)
+            return cs_error_set(err, CS_ERR_INVALID, "kit: MPI: more values than one gather sends");
+        c[i] = (int)count[i], d[i] = (int)displ[i];
+    }
+    if (PMPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, buf, c, d, MPI_DOUBLE, MPI_COMM_WORLD) != MPI_SUCCESS)
+        return cs_error_set(err, CS_ERR_BACKEND, "kit: MPI_Allgatherv failed");
+    return CS_OK;
+}
+
+int cs_cli_mpi_exit_code(const cs_cli_procs *p, int code)
+{
+    int all = code;
+    if (p->mpi) PMPI_Allreduce(&code, &all, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    return all;
+}
+
+void cs_cli_mpi_stop(cs_cli_procs *p)
+{
+    if (p->mpi) PMPI_Finalize();
+    p->mpi = false;
+}
+
+#else
+
+bool cs_cli_mpi_start(int *argc, char ***argv, cs_cli_procs *p)
+{
+    (void)argc, (void)argv;
+    *p = (cs_cli_procs){0, 1, 1, false};
+    return true;
+}
+
+static cs_status gather(void *ctx, double *buf, const int64_t *count, const int64_t *displ, cs_error *err)
+{
+    (void)ctx, (void)buf, (void)count, (void)displ;
+    return cs_error_set(err, CS_ERR_INVALID, "kit: built without MPI");
+}
+
+int cs_cli_mpi_exit_code(const cs_cli_procs *p, int code)
+{
+    (void)p;
+    return code;
+}
+
+void cs_cli_mpi_stop(cs_cli_procs *p) { p->mpi = false; }
+
+#endif
+
+void cs_cli_mpi_parallel(const cs_cli_procs *p, cs_kit_parallel *par)
+{
+    par->rank = p->rank, par->nprocs = p->nprocs;
+    par->gather = p->nprocs > 1 ? gather : NULL;
+    par->ctx = (void *)p;
+}
