@@ -6,6 +6,7 @@
  * never do. The calls go to the PMPI_ entry points: the sequential MUMPS that Ipopt links into the
  * tool defines MPI_Init, MPI_Comm_rank and MPI_Finalize stubs of its own (rank 0, no-op), which come
  * first in the symbol search; Open MPI's PMPI_ names are only its own. */
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -45,15 +46,19 @@ bool cs_cli_mpi_start(int *argc, char ***argv, cs_cli_procs *p)
 static cs_status gather(void *ctx, double *buf, const int64_t *count, const int64_t *displ, cs_error *err)
 {
     const cs_cli_procs *p = ctx;
-    int c[CS_KIT_OPT_MAX_DESIGNS], d[CS_KIT_OPT_MAX_DESIGNS];
-    for (int i = 0; i < p->nprocs; ++i) {
-        if (count[i] > 2147483647 || displ[i] > 2147483647)
-            return cs_error_set(err, CS_ERR_INVALID, "kit: MPI: more values than one gather sends");
-        c[i] = (int)count[i], d[i] = (int)displ[i];
+    int *c = cs_malloc(sizeof(int) * 2 * (size_t)p->nprocs), *d = c ? c + p->nprocs : NULL;
+    if (!c) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    cs_status st = CS_OK;
+    for (int i = 0; i < p->nprocs && st == CS_OK; ++i) {
+        if (count[i] > INT_MAX || displ[i] > INT_MAX)
+            st = cs_error_set(err, CS_ERR_INVALID, "kit: MPI: more values than one gather sends");
+        else c[i] = (int)count[i], d[i] = (int)displ[i];
     }
-    if (PMPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, buf, c, d, MPI_DOUBLE, MPI_COMM_WORLD) != MPI_SUCCESS)
-        return cs_error_set(err, CS_ERR_BACKEND, "kit: MPI_Allgatherv failed");
-    return CS_OK;
+    if (st == CS_OK &&
+        PMPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, buf, c, d, MPI_DOUBLE, MPI_COMM_WORLD) != MPI_SUCCESS)
+        st = cs_error_set(err, CS_ERR_BACKEND, "kit: MPI_Allgatherv failed");
+    cs_free(c);
+    return st;
 }
 
 int cs_cli_mpi_exit_code(const cs_cli_procs *p, int code)

@@ -365,7 +365,7 @@ struct cs_kit_opt {
      * errors, and the argument of the designs' job */
     int first, end;
     double *share;
-    int64_t share_cap, *off;
+    int64_t share_cap, *off, *count, *displ; /* count, displ: per process */
     cs_status *st;
     cs_error *errs;
     bool want_grad;
@@ -376,7 +376,7 @@ void cs_kit_opt_destroy(cs_kit_opt **o)
 {
     if (!o || !*o) return;
     cs_free((*o)->var0), cs_free((*o)->lo), cs_free((*o)->pv), cs_free((*o)->angle);
-    cs_free((*o)->share), cs_free((*o)->off), cs_free((*o)->st), cs_free((*o)->errs);
+    cs_free((*o)->share), cs_free((*o)->off), cs_free((*o)->st), cs_free((*o)->errs), cs_free((*o)->count);
     cs_free(*o);
     *o = NULL;
 }
@@ -454,10 +454,12 @@ cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_
         o->off = cs_malloc(sizeof(int64_t) * (size_t)(ndesigns + 1));
         o->st = cs_malloc(sizeof(cs_status) * (size_t)ndesigns);
         o->errs = cs_malloc(sizeof(cs_error) * (size_t)ndesigns);
-        ok = o->pv && o->var0 && o->off && o->st && o->errs;
+        o->count = cs_malloc(sizeof(int64_t) * 2 * (size_t)par->nprocs);
+        ok = o->pv && o->var0 && o->off && o->st && o->errs && o->count;
         if (ok) {
             o->first = csi_kit_parallel_first(ndesigns, par->rank, par->nprocs);
             o->end = csi_kit_parallel_first(ndesigns, par->rank + 1, par->nprocs);
+            o->displ = o->count + par->nprocs;
         }
     }
     for (int k = 0; ok && k < ndesigns; ++k) {
@@ -526,12 +528,11 @@ static cs_status for_designs(cs_kit_opt *o, design_fn fn, const int64_t *size, c
     }
     const cs_kit_parallel *par = &o->def.parallel;
     if (par->nprocs > 1) {
-        int64_t count[CS_KIT_OPT_MAX_DESIGNS], displ[CS_KIT_OPT_MAX_DESIGNS];
         for (int p = 0; p < par->nprocs; ++p) {
             int a = csi_kit_parallel_first(o->nd, p, par->nprocs), b = csi_kit_parallel_first(o->nd, p + 1, par->nprocs);
-            displ[p] = o->off[a], count[p] = o->off[b] - o->off[a];
+            o->displ[p] = o->off[a], o->count[p] = o->off[b] - o->off[a];
         }
-        cs_status st = par->gather(par->ctx, o->share, count, displ, err);
+        cs_status st = par->gather(par->ctx, o->share, o->count, o->displ, err);
         if (st != CS_OK) return st < 0 ? st : CS_ERR_BACKEND;
     }
     for (int k = 0; k < o->nd; ++k) {

@@ -10,10 +10,16 @@
 
 #include <limits.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include <arpack/arpack.h>
+
+/* ARPACK keeps its iteration state in Fortran SAVE variables (dsaupd, dsaup2, dsaitr), so one
+ * process runs one Lanczos iteration at a time: threads that deploy designs at once (docs/kit.md
+ * "Running on a cluster") take turns here. */
+static pthread_mutex_t arpack_lock = PTHREAD_MUTEX_INITIALIZER;
 
 struct cs_eigen {
     cs_eigen_def def;
@@ -268,6 +274,7 @@ cs_status cs_eigen_lowest(cs_eigen *e, const cs_sparse *a, const double *mass, i
     iparam[2] = e->def.max_restarts;  /* maximum number of restarts */
     iparam[3] = 1;                    /* block size */
     iparam[6] = 3;                    /* shift-invert mode */
+    pthread_mutex_lock(&arpack_lock);
     st = lanczos(e, n, mass, nev, ncv, &w, iparam, ipntr, &rep, err);
     if (st == CS_OK) {
         a_int info = 0;
@@ -276,6 +283,7 @@ cs_status cs_eigen_lowest(cs_eigen *e, const cs_sparse *a, const double *mass, i
         if (info != 0) st = cs_error_set(err, CS_ERR_BACKEND, "eigen: ARPACK dseupd failed (info %d)", (int)info);
         else sorted_output(n, nev, w.d, w.z, w.tmp, values, vectors);
     }
+    pthread_mutex_unlock(&arpack_lock);
     work_free(&w);
 out:
     rep.seconds = cs_clock_seconds() - t0;
