@@ -801,7 +801,9 @@ static cs_status run_stage(cs_kit_opt *o, int stage, double *u, int64_t max_iter
     rep->failed_evaluations = failed, rep->seconds = seconds;
     for (int64_t i = 0; i < n; ++i) u[i] = z[i] * s[i];
     cs_free(buf);
-    cs_status shared = share_warm(o, err);
+    cs_error e; /* (err keeps the stage's message) */
+    cs_status shared = share_warm(o, &e);
+    if (shared < CS_OK && err) *err = e;
     return shared < CS_OK ? shared : st;
 }
 
