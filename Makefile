@@ -28,7 +28,7 @@ BENCH_SRC := $(sort $(wildcard bench/*.c))
 PROG_SRC  := tools/lsan_suppress.c
 # One fuzz harness per reader (fuzz/fuzz_<reader>.c), linked into the tests (which replay
 # fuzz/regressions/) and, with fuzz/entry.c and libFuzzer, into one fuzzer per reader.
-FUZZ_READERS := scenario linkage design obj section_json mesh2d trimesh_obj trimesh_ply drawing_dxf drawing_svg surface loads
+FUZZ_READERS := scenario linkage design obj section_json mesh2d trimesh_obj trimesh_ply drawing_dxf drawing_svg surface loads kit
 FUZZ_SRC  := fuzz/fuzz_common.c $(sort $(patsubst fuzz/fuzz_drawing_%.c,fuzz/fuzz_drawing.c,$(FUZZ_READERS:%=fuzz/fuzz_%.c)))
 
 LIB_OBJ   := $(LIB_SRC:%.c=$(BUILD)/%.o)

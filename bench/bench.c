@@ -1,4 +1,4 @@
-/* cshell benchmarks (bench.c: single rods; bench_linkage.c: deployments): fixed scenes of growing size, medians over repeated runs, and the
+/* cshell benchmarks (bench.c: single rods; bench_linkage.c: deployments; bench_kit.c: the kit's stage 1): fixed scenes of growing size, medians over repeated runs, and the
  * share of time in each stage (factorization, assembly, energy, rest).
  *   cshell_bench [--quick]   --quick: smaller sizes and a single repetition */
 #include <stdio.h>
@@ -137,5 +137,6 @@ int main(int argc, char **argv)
     if (!quick) bench_states(reps);
     bench_planarize(reps);
     bench_optimize(quick);
+    bench_kit(quick);
     return 0;
 }

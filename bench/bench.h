@@ -34,5 +34,7 @@ void bench_states(int reps);
 void bench_planarize(int reps);
 /* Design-optimization benchmark (bench_optimize.c): one run. */
 void bench_optimize(bool quick);
+/* Kit benchmark (bench_kit.c): stage 1 of the kit optimization on five designs, one run. */
+void bench_kit(bool quick);
 
 #endif

@@ -11,13 +11,15 @@
 #include <unistd.h>
 
 #include "cshell/align.h"
+#include "cshell/kit_format.h"
 #include "commands.h"
 #include "kit_common.h"
 #include "kit_ortho.h"
 #include "kit_mpi.h"
 
 static const char cs_kit_help[] =
-    "usage: cshell kit DESIGN.json... [options] -o OUTDIR\n\n"
+    "usage: cshell kit DESIGN.json... [options] -o OUTDIR\n"
+    "       cshell kit --project DESIGN.json --kit KIT.json [options] -o OUTDIR\n\n"
     "Rationalize designs into a shared kit of parts: every curved beam becomes straight beams\n"
     "joined at rigid corners (one corner between neighbouring joints, on the curve's tangent lines\n"
     "at both joints), and the elements of all designs are grouped into a few parts by the\n"
@@ -30,7 +32,10 @@ static const char cs_kit_help[] =
     "parts differ from the elements) and deployed as its file says, beside the curved design.\n"
     "The inputs may instead be orthogonal gridshells (cshell.ortho/1: a surface, its isolines, the\n"
     "lamellas): each grid is laid out and solved near its surface, rebuilt from the parts and solved\n"
-    "again (no stages).\n\n"
+    "again (no stages).\n"
+    "With --project a new design is built from an existing kit (thesis 5.8): the kit's parts stay\n"
+    "as they are, the design's elements are optimized for F plus the projection energy onto them\n"
+    "(--stage1-iterations, default 20 here), then every element is replaced by its nearest part.\n\n"
     "options:\n"
     "      --linear-parts M      parts of two lengths (corner-joint, joint-corner), default 8\n"
     "      --end-parts E         parts of one length (rods ending at a joint), default 2\n"
@@ -42,22 +47,28 @@ static const char cs_kit_help[] =
     "                            direct projection)\n"
     "      --stage2-iterations N optimizer iterations over the parts, default 0\n"
     "      --target-weight W     w_T of the fit in F, >= 0, default 10000\n"
-    "      --projection-weight W w_c of the projection energy (stage 1), > 0, default 1000\n"
+    "      --projection-weight W w_c of the projection energy (stage 1), > 0 (>= 0 with --project),\n"
+    "                            default 1000\n"
     "      --threads N           designs evaluated at once in the stages, >= 1, default the\n"
     "                            number of cores (per process under mpirun: one process per\n"
     "                            group of designs, docs/kit.md \"Running on a cluster\")\n"
+    "      --project DESIGN.json the design to build from the kit of --kit (no other designs, part\n"
+    "                            counts, seed or stage 2: the parts are the kit's)\n"
+    "      --kit KIT.json        the kit (cshell.kit/1, as this command writes it) for --project\n"
     "  -o, --output DIR          output directory (created; replaced as a whole)\n"
     "  -h, --help                show this help\n\n"
     "outputs in DIR: kit.json (parts in m and degrees with their use counts, and per design its\n"
     "elements' parts, the assembly and deployed energies and the deployed joints' distance to the\n"
     "curved design), designK.png (design K deployed from its parts, beams coloured by linear part);\n"
     "with a stage also report.json (per design F, its terms, energies and deviation at the start,\n"
-    "after stage 1 and from the kit) and history.csv (one row per iteration). One progress line per\n"
+    "after stage 1 and from the kit) and history.csv (one row per iteration); with --project always,\n"
+    "kit.json then holds the kit's parts with this design's uses. One progress line per\n"
     "iteration, one summary line per design and one for the kit go to stderr.\n\n"
-    "exit codes: 0 success, 1 a deployed state is not stable, 2 usage error, 3 invalid design,\n"
+    "exit codes: 0 success, 1 a deployed state is not stable, 2 usage error, 3 invalid design or kit,\n"
     "4 file not readable or writable, 5 an equilibrium did not converge, 6 internal error.\n";
 
-enum { K_OUTPUT, K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STIFF, K_STAGE1, K_STAGE2, K_WTARGET, K_WPROJ, K_THREADS, K_HELP, K_COUNT };
+enum { K_OUTPUT, K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STIFF, K_STAGE1, K_STAGE2, K_WTARGET, K_WPROJ, K_THREADS, K_PROJECT,
+       K_KIT, K_HELP, K_COUNT };
 
 static const cs_cli_option cs_kit_options[] = {
     [K_OUTPUT] = {"output", 'o', true},        [K_LINEAR] = {"linear-parts", 0, true},
@@ -65,7 +76,8 @@ static const cs_cli_option cs_kit_options[] = {
     [K_SEED] = {"seed", 0, true},              [K_STIFF] = {"corner-stiffness", 0, true},
     [K_STAGE1] = {"stage1-iterations", 0, true}, [K_STAGE2] = {"stage2-iterations", 0, true},
     [K_WTARGET] = {"target-weight", 0, true},  [K_WPROJ] = {"projection-weight", 0, true},
-    [K_THREADS] = {"threads", 0, true},        [K_HELP] = {"help", 'h', false},
+    [K_THREADS] = {"threads", 0, true},        [K_PROJECT] = {"project", 0, true},
+    [K_KIT] = {"kit", 0, true},                [K_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -81,16 +93,40 @@ typedef struct kit_args {
     int iterations[2]; /* of stage 1 and 2 */
     double w_target, w_projection;
     int threads; /* 0: the default */
+    const char *kit;   /* --kit: project the design onto this kit (thesis §5.8) */
+    bool given[K_COUNT];
 } kit_args;
+
+/* --project's checks after parsing: one design, the parts, seed and no stage 2 from the kit, the
+ * default stage 1 (20 iterations); without it --kit is refused and w_c must be > 0. */
+static int check_project(kit_args *a, const char *project)
+{
+    if (!project) {
+        if (a->kit) return cs_cli_usage_error("kit", "--kit needs --project DESIGN.json");
+        if (!(a->w_projection > 0)) return cs_cli_usage_error("kit", "--projection-weight must be > 0");
+        return CS_EXIT_OK;
+    }
+    if (!a->kit) return cs_cli_usage_error("kit", "--project needs --kit KIT.json");
+    if (a->ninputs > 0) return cs_cli_usage_error("kit", "--project takes one design (no DESIGN.json... besides)");
+    static const int fixed[] = {K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STAGE2};
+    for (size_t i = 0; i < sizeof fixed / sizeof fixed[0]; ++i)
+        if (a->given[fixed[i]])
+            return cs_cli_usage_error("kit", "--%s does not apply with --project (the parts are the kit's)",
+                                      cs_kit_options[fixed[i]].name);
+    a->inputs[a->ninputs++] = project;
+    if (!a->given[K_STAGE1]) a->iterations[0] = 20;
+    return CS_EXIT_OK;
+}
 
 static int parse(int argc, char **argv, kit_args *a)
 {
     cs_cli_args it;
     cs_cli_args_init(&it, "kit", argc, argv);
-    const char *v = NULL;
+    const char *v = NULL, *project = NULL;
     int k;
     bool ok = true;
     while (ok && (k = cs_cli_next(&it, cs_kit_options, &v)) != CS_CLI_END) {
+        if (k >= 0 && k < K_COUNT) a->given[k] = true;
         switch (k) {
         case CS_CLI_BAD: return CS_EXIT_USAGE;
         case K_HELP: fputs(cs_kit_help, stdout); return -1;
@@ -107,17 +143,23 @@ static int parse(int argc, char **argv, kit_args *a)
         case K_STAGE1: ok = cs_cli_int("kit", "stage1-iterations", v, 0, 1000000, &a->iterations[0]); break;
         case K_STAGE2: ok = cs_cli_int("kit", "stage2-iterations", v, 0, 1000000, &a->iterations[1]); break;
         case K_WTARGET: ok = cs_cli_number("kit", "target-weight", v, 0, 1e300, false, &a->w_target); break;
-        case K_WPROJ: ok = cs_cli_positive("kit", "projection-weight", v, &a->w_projection); break;
+        case K_WPROJ: ok = cs_cli_number("kit", "projection-weight", v, 0, 1e300, false, &a->w_projection); break;
         case K_THREADS: ok = cs_cli_int("kit", "threads", v, 1, 256, &a->threads); break;
+        case K_PROJECT: project = v; break;
+        case K_KIT: a->kit = v; break;
         }
     }
     if (!ok) return CS_EXIT_USAGE;
+    int code = check_project(a, project);
+    if (code != CS_EXIT_OK) return code;
     if (a->ninputs == 0) return cs_cli_usage_error("kit", "missing the designs (DESIGN.json...)");
     if (!a->output) return cs_cli_usage_error("kit", "missing the output directory (-o OUTDIR)");
-    cs_cli_file files[KIT_MAX_DESIGNS + 1];
-    for (int i = 0; i < a->ninputs; ++i) files[i] = (cs_cli_file){a->inputs[i], "design", false};
-    files[a->ninputs] = (cs_cli_file){a->output, "-o", true};
-    return cs_cli_distinct("kit", a->ninputs + 1, files) ? CS_EXIT_OK : CS_EXIT_USAGE;
+    cs_cli_file files[KIT_MAX_DESIGNS + 2];
+    int nf = 0;
+    for (int i = 0; i < a->ninputs; ++i) files[nf++] = (cs_cli_file){a->inputs[i], "design", false};
+    if (a->kit) files[nf++] = (cs_cli_file){a->kit, "--kit", false};
+    files[nf++] = (cs_cli_file){a->output, "-o", true};
+    return cs_cli_distinct("kit", nf, files) ? CS_EXIT_OK : CS_EXIT_USAGE;
 }
 
 /* One design of the kit. */
@@ -147,6 +189,7 @@ typedef struct kit_run {
     cs_kit_element *el;
     cs_kit_projection *pr;
     double P;
+    cs_kit_file *kit; /* --project: the kit whose parts are fixed */
     /* the stages */
     bool optimize;
     cs_kit_opt *o;
@@ -344,7 +387,8 @@ static cs_status optimize(kit_run *k, cs_error *err)
     if (!k->o) return err->status;
     k->P0 = k->P1 = k->P;
     if (k->a->iterations[0] > 0) {
-        k->stage_status[0] = cs_kit_opt_stage1(k->o, k->qt, k->a->iterations[0], &k->rep[0], err);
+        k->stage_status[0] = k->kit ? cs_kit_project(k->o, k->pr, k->qt, k->qk, k->a->iterations[0], &k->rep[0], err)
+                                    : cs_kit_opt_stage1(k->o, k->qt, k->a->iterations[0], &k->rep[0], err);
         if (k->stage_status[0] < CS_OK) return k->stage_status[0];
         stage_line(k, 1);
         if ((st = cs_kit_projection_fixed(k->pr, k->qt, &k->P1, NULL, err)) != CS_OK) return st;
@@ -367,7 +411,10 @@ static cs_status optimize(kit_run *k, cs_error *err)
     if (k->stage_status[1] < CS_OK) return k->stage_status[1];
     k->P = k->P1;
     cs_kit_projection_apply(k->pr, k->qt, k->qk);
-    if ((st = measure(k, k->qk, AT_KIT, err)) != CS_OK) return st;
+    if (k->kit) /* the kit's parts: the projected state is the final one */
+        for (int i = 0; i < k->a->ninputs; ++i) k->d[i].ev[AT_KIT] = k->d[i].ev[AT_PROJECTED], k->d[i].have[AT_KIT] = k->d[i].have[AT_PROJECTED];
+    else if ((st = measure(k, k->qk, AT_KIT, err)) != CS_OK)
+        return st;
     for (int i = 0; i < k->a->ninputs && st == CS_OK; ++i) st = cs_kit_preserve_restore(k->d[i].pv, false, err);
     return st;
 }
@@ -384,9 +431,11 @@ static void write_json(const void *ctx, cs_atomic_file *f, cs_error *err)
 {
     const kit_run *k = ctx;
     int64_t el0[KIT_MAX_DESIGNS], n[KIT_MAX_DESIGNS];
+    int nparts[CS_KIT_NKINDS];
+    for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) nparts[kind] = (int)cs_kit_projection_nparts(k->pr, (cs_kit_kind)kind);
     for (int i = 0; i < k->a->ninputs; ++i) el0[i] = k->d[i].el0, n[i] = cs_kit_rational_nelements(k->d[i].r);
-    cs_cli_kit_json(f, err, k->pr, k->P, k->el, k->nel, k->a->parts, k->a->ninputs, k->a->inputs, el0, n, json_fields,
-                    (void *)k);
+    cs_cli_kit_json(f, err, k->pr, k->kit, k->P, k->el, k->nel, nparts, k->a->ninputs, k->a->inputs, el0, n,
+                    json_fields, (void *)k);
 }
 
 /* Linear part index + 1 (end parts after them) on every rod vertex of design i's linkage: a
@@ -408,7 +457,8 @@ static cs_status part_colours(const kit_run *k, int i, double *vals, cs_error *e
         for (int64_t j = 0; j < n; ++j) {
             const cs_kit_element *e = &k->el[d->el0 + j];
             if (e->kind == CS_KIT_ANGULAR || e->rod != info.rod) continue;
-            double v = (double)c[d->el0 + j] + 1 + (e->kind == CS_KIT_END ? k->a->parts[CS_KIT_LINEAR] : 0);
+            double v = (double)c[d->el0 + j] + 1 +
+                       (e->kind == CS_KIT_END ? (double)cs_kit_projection_nparts(k->pr, CS_KIT_LINEAR) : 0);
             if (e->joint == info.joint_start) part[0] = v;
             if (e->joint == info.joint_end) part[1] = v;
         }
@@ -455,6 +505,7 @@ static cs_status write_report(const kit_run *k, const char *path, cs_error *err)
     cs_atomic_printf(f, err, "{\n  \"format\": \"cshell.kit-report/1\",\n");
     cs_atomic_printf(f, err, "  \"weights\": {\"target\": %.17g, \"projection\": %.17g},\n", k->a->w_target,
                      k->a->w_projection);
+    if (k->kit) cs_cli_kit_json_path(f, err, "  ", "kit", k->a->kit);
     cs_atomic_printf(f, err, "  \"projection_energy\": {\"start\": %.17g, \"stage1\": %.17g},\n", k->P0, k->P1);
     json_stage(f, err, k, 1);
     json_stage(f, err, k, 2);
@@ -518,6 +569,23 @@ static cs_status write_outputs(kit_run *k, cs_error *err)
     return st;
 }
 
+/* --project: the kit's parts, fixed, for the design's elements (thesis §5.8). */
+static cs_kit_projection *kit_projection(kit_run *k, cs_error *err)
+{
+    k->kit = cs_kit_file_load(k->a->kit, err);
+    if (!k->kit) return NULL;
+    int64_t nparts[CS_KIT_NKINDS];
+    for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) nparts[kind] = cs_kit_file_nparts(k->kit, (cs_kit_kind)kind);
+    cs_kit_projection *pr = cs_kit_project_create(k->nv, k->nel, k->el, nparts, cs_kit_file_values(k->kit),
+                                                  cs_kit_file_length_scale(k->kit), k->a->w_projection, k->qt, err);
+    if (!pr) {
+        char msg[sizeof err->message];
+        snprintf(msg, sizeof msg, "%s", err->message);
+        cs_error_set(err, err->status, "%s onto %s: %s", k->a->inputs[0], k->a->kit, msg);
+    }
+    return pr;
+}
+
 static int run(kit_run *k)
 {
     cs_error err;
@@ -527,14 +595,14 @@ static int run(kit_run *k)
     for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) pd.nparts[kind] = k->a->parts[kind];
     pd.seed = (uint64_t)k->a->seed, pd.weight = k->a->w_projection;
     if (st == CS_OK) {
-        k->pr = cs_kit_projection_create(k->nv, k->nel, k->el, &pd, &err);
+        k->pr = k->a->kit ? kit_projection(k, &err) : cs_kit_projection_create(k->nv, k->nel, k->el, &pd, &err);
         st = k->pr ? CS_OK : err.status;
     }
     if (st == CS_OK) st = cs_kit_projection_solve(k->pr, k->qt, &k->P, &err);
     bool quiet = k->procs->rank != 0;
     if (st == CS_NOT_CONVERGED && !quiet) fprintf(stderr, "cshell: kit: warning: %s\n", err.message);
     if (st == CS_NOT_CONVERGED) st = CS_OK;
-    k->optimize = k->a->iterations[0] > 0 || k->a->iterations[1] > 0;
+    k->optimize = k->a->iterations[0] > 0 || k->a->iterations[1] > 0 || k->kit;
     if (st == CS_OK && k->optimize) st = optimize(k, &err);
     if (st == CS_OK && !k->optimize) cs_kit_projection_apply(k->pr, k->qt, k->qk);
     int code = CS_EXIT_OK;
@@ -548,6 +616,10 @@ static int run(kit_run *k)
                 k->a->inputs[i], (long long)cs_kit_rational_nelements(d->r), (long long)cs_kit_rational_fallbacks(d->r),
                 d->rest_energy, d->rest_energy / yv, d->energy, 100 * d->deviation,
                 d->deploy_status == CS_OK ? "" : d->deploy_status == CS_NOT_POSDEF ? " (unstable)" : " (not converged)");
+        if (k->kit && d->have[AT_START] && !quiet)
+            fprintf(stderr, "kit: %s onto %s: deployed joints %.3g %% of the diagonal from the curved design before "
+                    "(rationalized), %.3g %% after (on the kit's parts)\n", k->a->inputs[i], k->a->kit,
+                    100 * d->ev[AT_START].deviation, 100 * d->deviation);
         if (d->deploy_status == CS_NOT_POSDEF && code == CS_EXIT_OK) code = CS_EXIT_UNSTABLE;
         else if (d->deploy_status > CS_OK && d->deploy_status != CS_NOT_POSDEF) code = CS_EXIT_NOT_CONVERGED;
     }
@@ -559,7 +631,8 @@ static int run(kit_run *k)
     if (!quiet)
         fprintf(stderr, "kit: %lld elements of %d design%s onto %d linear, %d end and %d angular parts: projection energy "
             "%.4g (length scale %.4g m) -> %s\n", (long long)k->nel, k->a->ninputs, k->a->ninputs > 1 ? "s" : "",
-            k->a->parts[CS_KIT_LINEAR], k->a->parts[CS_KIT_END], k->a->parts[CS_KIT_ANGULAR], k->P,
+            (int)cs_kit_projection_nparts(k->pr, CS_KIT_LINEAR), (int)cs_kit_projection_nparts(k->pr, CS_KIT_END),
+            (int)cs_kit_projection_nparts(k->pr, CS_KIT_ANGULAR), k->P,
             cs_kit_projection_length_scale(k->pr), k->a->output);
     return code;
 }
@@ -573,6 +646,7 @@ int cs_cmd_kit(int argc, char **argv)
     int code = parse(argc, argv, &a);
     if (code != CS_EXIT_OK) return code < 0 ? CS_EXIT_OK : code;
     if (cs_ortho_file_is(a.inputs[0])) {
+        if (a.kit) return cs_cli_usage_error("kit", "--project takes a C-shell design, not an orthogonal grid (cshell.ortho/1)");
         if (a.iterations[0] > 0 || a.iterations[1] > 0)
             return cs_cli_usage_error("kit", "--stage1-iterations, --stage2-iterations: the stages take C-shell "
                                              "designs, not orthogonal grids (cshell.ortho/1)");
@@ -602,6 +676,7 @@ int cs_cmd_kit(int argc, char **argv)
         cs_design_file_destroy(&k.d[i].df);
     }
     cs_kit_projection_destroy(&k.pr);
+    cs_kit_file_destroy(&k.kit);
     cs_free(k.qt), cs_free(k.qk), cs_free(k.el);
     code = cs_cli_mpi_exit_code(&procs, code);
     cs_cli_mpi_stop(&procs);

@@ -6,16 +6,21 @@
 
 static const char *const kind_names[] = {"linear", "end", "angular"};
 
-void cs_cli_kit_json_file(cs_atomic_file *f, cs_error *err, const char *path)
+void cs_cli_kit_json_path(cs_atomic_file *f, cs_error *err, const char *indent, const char *key, const char *path)
 {
-    cs_atomic_printf(f, err, "      \"file\": \"");
+    cs_atomic_printf(f, err, "%s\"%s\": \"", indent, key);
     for (const char *s = path; *s; ++s)
         cs_atomic_printf(f, err, *s == '"' || *s == '\\' ? "\\%c" : (unsigned char)*s < 32 ? "?" : "%c", *s);
     cs_atomic_printf(f, err, "\",\n");
 }
 
-static void json_parts(cs_atomic_file *f, cs_error *err, const cs_kit_projection *pr, double P,
-                       const cs_kit_element *el, int64_t nel, const int *nparts)
+void cs_cli_kit_json_file(cs_atomic_file *f, cs_error *err, const char *path)
+{
+    cs_cli_kit_json_path(f, err, "      ", "file", path);
+}
+
+static void json_parts(cs_atomic_file *f, cs_error *err, const cs_kit_projection *pr, const cs_kit_file *kit,
+                       double P, const cs_kit_element *el, int64_t nel, const int *nparts)
 {
     const int64_t *c = cs_kit_projection_assignment(pr);
     cs_atomic_printf(f, err, "{\n  \"format\": \"cshell.kit/1\",\n");
@@ -23,8 +28,9 @@ static void json_parts(cs_atomic_file *f, cs_error *err, const cs_kit_projection
                      cs_kit_projection_length_scale(pr), P);
     for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) {
         int d = cs_kit_kind_size((cs_kit_kind)kind);
-        double unit = kind == CS_KIT_ANGULAR ? 180 / CS_PI : 1;
-        const double *p = cs_kit_projection_parts(pr, (cs_kit_kind)kind);
+        /* an existing kit's numbers as its file gives them (degrees not converted twice) */
+        double unit = kind == CS_KIT_ANGULAR && !kit ? 180 / CS_PI : 1;
+        const double *p = kit ? cs_kit_file_written(kit, (cs_kit_kind)kind) : cs_kit_projection_parts(pr, (cs_kit_kind)kind);
         cs_atomic_printf(f, err, "  \"%s_parts%s\": [", kind_names[kind], kind == CS_KIT_ANGULAR ? "_deg" : "");
         for (int i = 0; i < nparts[kind]; ++i) {
             int64_t count = 0;
@@ -54,11 +60,12 @@ static void json_elements(cs_atomic_file *f, cs_error *err, const cs_kit_project
     cs_atomic_printf(f, err, "      ]\n");
 }
 
-void cs_cli_kit_json(cs_atomic_file *f, cs_error *err, const cs_kit_projection *pr, double P, const cs_kit_element *el,
+void cs_cli_kit_json(cs_atomic_file *f, cs_error *err, const cs_kit_projection *pr, const cs_kit_file *kit, double P,
+                     const cs_kit_element *el,
                      int64_t nel, const int *nparts, int ndesigns, const char *const *files, const int64_t *el0,
                      const int64_t *n, cs_cli_kit_fields_fn fields, void *ctx)
 {
-    json_parts(f, err, pr, P, el, nel, nparts);
+    json_parts(f, err, pr, kit, P, el, nel, nparts);
     cs_atomic_printf(f, err, "  \"designs\": [\n");
     for (int i = 0; i < ndesigns; ++i) {
         cs_atomic_printf(f, err, "    {\n");

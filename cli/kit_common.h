@@ -6,15 +6,19 @@
 
 #include "cshell/cshell.h"
 
+/* `INDENT"KEY": "PATH",` with quotes and backslashes escaped. */
+void cs_cli_kit_json_path(cs_atomic_file *f, cs_error *err, const char *indent, const char *key, const char *path);
 /* `      "file": "PATH",` with quotes and backslashes escaped. */
 void cs_cli_kit_json_file(cs_atomic_file *f, cs_error *err, const char *path);
 /* Every design's fields of kit.json after its "file" (lines "      \"key\": value,"). */
 typedef void (*cs_cli_kit_fields_fn)(void *ctx, int design, cs_atomic_file *f, cs_error *err);
 
-/* kit.json: format, length scale, projection energy P, every kind's parts (nparts per kind) with
- * their use counts among the nel elements el, then per design (files[i], its elements from el0[i]
- * on, n[i] of them) its file, fields(ctx, i) and its elements with their parts and mirroring. */
-void cs_cli_kit_json(cs_atomic_file *f, cs_error *err, const cs_kit_projection *pr, double P, const cs_kit_element *el,
+/* kit.json: format, length scale, projection energy P, every kind's parts (nparts per kind; the
+ * numbers of kit as its file gives them when not NULL, cshell kit --project) with their use counts
+ * among the nel elements el, then per design (files[i], its elements from el0[i] on, n[i] of them)
+ * its file, fields(ctx, i) and its elements with their parts and mirroring. */
+void cs_cli_kit_json(cs_atomic_file *f, cs_error *err, const cs_kit_projection *pr, const cs_kit_file *kit, double P,
+                     const cs_kit_element *el,
                      int64_t nel, const int *nparts, int ndesigns, const char *const *files, const int64_t *el0,
                      const int64_t *n, cs_cli_kit_fields_fn fields, void *ctx);
 /* The designs' q̃ and elements one after another (var0[i], el0[i]: design i's first entry of each;

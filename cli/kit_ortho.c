@@ -85,7 +85,7 @@ static void write_json(const void *ctx, cs_atomic_file *f, cs_error *err)
     int64_t el0[CS_CLI_KIT_MAX_DESIGNS], n[CS_CLI_KIT_MAX_DESIGNS];
     for (int i = 0; i < k->a->ninputs; ++i)
         el0[i] = k->d[i].el0, n[i] = cs_kit_rational_nelements(cs_kit_ortho_rational(k->d[i].grid));
-    cs_cli_kit_json(f, err, k->pr, k->P, k->el, k->nel, k->a->parts, k->a->ninputs, k->a->inputs, el0, n, json_fields,
+    cs_cli_kit_json(f, err, k->pr, NULL, k->P, k->el, k->nel, k->a->parts, k->a->ninputs, k->a->inputs, el0, n, json_fields,
                     (void *)k);
 }
 

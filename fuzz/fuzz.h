@@ -39,6 +39,8 @@ int csi_fuzz_drawing_svg(const uint8_t *data, size_t size);
 int csi_fuzz_loads(const uint8_t *data, size_t size);
 /* cshell.surface/1 text, then evaluation, sampling and writing back of the patch. */
 int csi_fuzz_surface(const uint8_t *data, size_t size);
+/* cshell.kit/1 text, then its parts fixed in a projection of one element per kind. */
+int csi_fuzz_kit(const uint8_t *data, size_t size);
 
 /* The bytes as a NUL-terminated text (cs_malloc'd; an embedded NUL ends it early, as it
  * would for a file read by the tool). Aborts when out of memory. */

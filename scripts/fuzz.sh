@@ -24,6 +24,7 @@ seeds() {
         section_json) ls tests/data/elasticrods/cross_sections/*.json ;;
         surface) ls examples/surfaces/*.json ;;
         loads) ls examples/analysis/loads_*.json ;;
+        kit) ;;
         mesh2d | trimesh_obj | trimesh_ply) ;;
     esac
 }

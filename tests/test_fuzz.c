@@ -48,6 +48,7 @@ static void fuzz_regressions_replay(void **state)
         {"trimesh_obj", csi_fuzz_trimesh_obj}, {"trimesh_ply", csi_fuzz_trimesh_ply},
         {"drawing_dxf", csi_fuzz_drawing_dxf}, {"drawing_svg", csi_fuzz_drawing_svg},
         {"surface", csi_fuzz_surface},         {"loads", csi_fuzz_loads},
+        {"kit", csi_fuzz_kit},
     };
     int total = 0;
     for (size_t k = 0; k < sizeof readers / sizeof readers[0]; ++k) {

@@ -388,6 +388,25 @@ static void kit_projection_parts_respect_element_bounds(void **state)
     }
 }
 
+/* ∂P/∂q̃ of cs_kit_projection_fixed at q (nv entries) along a random direction against central
+ * differences (h = 1e-6), within tol. */
+static void check_projection_gradient(cs_kit_projection *pr, const double *q, int64_t nv, cs_test_rng *rng,
+                                      const char *label, double tol)
+{
+    double P, g[400], dq[400], qp[400], qm[400], Pp, Pm;
+    cs_error err;
+    assert_int_equal(cs_kit_projection_fixed(pr, q, &P, g, &err), CS_OK);
+    double h = 1e-6, an = 0;
+    for (int64_t i = 0; i < nv; ++i) {
+        dq[i] = cs_test_uniform(rng, -1, 1);
+        qp[i] = q[i] + h * dq[i], qm[i] = q[i] - h * dq[i], an += g[i] * dq[i];
+    }
+    assert_int_equal(cs_kit_projection_fixed(pr, qp, &Pp, NULL, &err), CS_OK);
+    assert_int_equal(cs_kit_projection_fixed(pr, qm, &Pm, NULL, &err), CS_OK);
+    double fd = (Pp - Pm) / (2 * h);
+    CS_CHECK_REL(label, fabs(an - fd) / fabs(fd), tol);
+}
+
 /* ∂P/∂q̃ at a fixed assignment and orientation against central differences. */
 static void kit_projection_gradient_matches_finite_differences(void **state)
 {
@@ -396,19 +415,10 @@ static void kit_projection_gradient_matches_finite_differences(void **state)
     elem_set s;
     random_elements(&s, &rng, 30, 8, 20, 0.05, 0.4, 2.5);
     cs_kit_projection *pr = make_projection(&s, 4, 2, 3, 9);
-    double P, g[400], dq[400], qp[400], qm[400], Pp, Pm;
+    double P;
     cs_error err;
     assert_int_equal(cs_kit_projection_solve(pr, s.q, &P, &err), CS_OK);
-    assert_int_equal(cs_kit_projection_fixed(pr, s.q, &P, g, &err), CS_OK);
-    double h = 1e-6, an = 0;
-    for (int64_t i = 0; i < s.nv; ++i) {
-        dq[i] = cs_test_uniform(&rng, -1, 1);
-        qp[i] = s.q[i] + h * dq[i], qm[i] = s.q[i] - h * dq[i], an += g[i] * dq[i];
-    }
-    assert_int_equal(cs_kit_projection_fixed(pr, qp, &Pp, NULL, &err), CS_OK);
-    assert_int_equal(cs_kit_projection_fixed(pr, qm, &Pm, NULL, &err), CS_OK);
-    double fd = (Pp - Pm) / (2 * h);
-    CS_CHECK_REL("dP/dq~ vs central differences", fabs(an - fd) / fabs(fd), 1e-8);
+    check_projection_gradient(pr, s.q, s.nv, &rng, "dP/dq~ vs central differences", 1e-8);
     /* Refused input: a non-positive length; a kind with elements but no parts. */
     s.q[0] = -0.1;
     assert_int_equal(cs_kit_projection_solve(pr, s.q, &P, &err), CS_ERR_INVALID);
@@ -777,6 +787,190 @@ static void kit_threads_and_processes_give_the_serial_bits(void **state)
     kit_pair_free(&a), kit_pair_free(&b);
 }
 
+/* ---------------------------------------------------------------------------------- */
+/* Projection onto an existing kit (thesis §5.8) */
+
+/* Whether every element of out is exactly its assigned part of v (mirrored where assigned), and the
+ * assigned part the nearest in ρ (both orientations) at q. */
+static void check_snapped(const cs_kit_projection *pr, int64_t n, const cs_kit_element *el, const double *q,
+                          const double *out, const double *v)
+{
+    const int64_t *c = cs_kit_projection_assignment(pr);
+    const bool *m = cs_kit_projection_mirrored(pr);
+    double lrho = cs_kit_projection_length_scale(pr);
+    int64_t off[CS_KIT_NKINDS] = {0, 2 * cs_kit_projection_nparts(pr, CS_KIT_LINEAR), 0};
+    off[2] = off[1] + cs_kit_projection_nparts(pr, CS_KIT_END);
+    for (int64_t i = 0; i < n; ++i) {
+        int d = cs_kit_kind_size(el[i].kind);
+        const double *p = v + off[el[i].kind] + d * c[i], *o = out + el[i].var, *x = q + el[i].var;
+        if (el[i].kind == CS_KIT_ANGULAR) assert_true(o[0] == (m[i] ? -p[0] : p[0]));
+        else if (d == 1) assert_true(o[0] == p[0]);
+        else assert_true(o[m[i]] == p[0] && o[1 - m[i]] == p[1]);
+        double best = INFINITY, mine = NAN;
+        for (int64_t j = 0; j < cs_kit_projection_nparts(pr, el[i].kind); ++j) {
+            const double *pj = v + off[el[i].kind] + d * j;
+            double r;
+            if (el[i].kind == CS_KIT_ANGULAR) r = 0.5 * (pj[0] - fabs(x[0])) * (pj[0] - fabs(x[0]));
+            else if (d == 1) r = 0.5 * (pj[0] - x[0]) * (pj[0] - x[0]) / (lrho * lrho);
+            else {
+                double a = (pj[0] - x[0]) * (pj[0] - x[0]) + (pj[1] - x[1]) * (pj[1] - x[1]);
+                double b = (pj[1] - x[0]) * (pj[1] - x[0]) + (pj[0] - x[1]) * (pj[0] - x[1]);
+                r = 0.5 * fmin(a, b) / (lrho * lrho);
+            }
+            best = fmin(best, r);
+            if (j == c[i]) mine = r;
+        }
+        assert_true(mine <= best * (1 + 1e-12) + 1e-300);
+    }
+}
+
+/* Projection onto fixed parts (random elements onto another random set's kit): the kit's values stay
+ * bit for bit through solve, refine and the fixed-assignment energy, every element snaps exactly
+ * onto its nearest part, ∂P/∂q̃ at the fixed parts against central differences, refused inputs. */
+static void kit_project_keeps_the_kit_parts(void **state)
+{
+    (void)state;
+    cs_test_rng rng = {41};
+    elem_set a, b;
+    random_elements(&a, &rng, 40, 10, 30, 0.05, 0.4, 2.5);
+    random_elements(&b, &rng, 30, 8, 20, 0.04, 0.45, 2.8);
+    cs_kit_projection *kit = make_projection(&a, 5, 2, 4, 3);
+    double P, v[32], w[32], dq[400], out[400];
+    cs_error err;
+    assert_int_equal(cs_kit_projection_solve(kit, a.q, &P, &err), CS_OK);
+    int64_t nval = cs_kit_projection_nvalues(kit), nparts[CS_KIT_NKINDS];
+    cs_kit_projection_values(kit, v);
+    for (int k = 0; k < CS_KIT_NKINDS; ++k) nparts[k] = cs_kit_projection_nparts(kit, (cs_kit_kind)k);
+    double lrho = cs_kit_projection_length_scale(kit);
+    cs_kit_projection *pr = cs_kit_project_create(b.nv, b.n, b.el, nparts, v, lrho, 10, b.q, &err);
+    if (!pr) fail_msg("%s", err.message);
+    assert_true(cs_kit_projection_fixed_parts(pr) && !cs_kit_projection_fixed_parts(kit));
+    assert_true(cs_kit_projection_length_scale(pr) == lrho);
+    cs_kit_projection_apply(pr, b.q, out);
+    check_snapped(pr, b.n, b.el, b.q, out, v);
+    for (int64_t i = 0; i < b.nv; ++i) dq[i] = cs_test_uniform(&rng, -1, 1), b.q[i] += 0.02 * dq[i] * (b.q[i] > 0 ? 1 : -1);
+    int64_t changed = 0;
+    assert_int_equal(cs_kit_projection_refine(pr, b.q, &P, &changed, &err), CS_OK);
+    printf("    refined at a moved q~: %lld assignments and orientations changed\n", (long long)changed);
+    cs_kit_projection_apply(pr, b.q, out);
+    check_snapped(pr, b.n, b.el, b.q, out, v);
+    /* ∂P/∂q̃ at the kit's parts: nothing of the parts' variation to drop, P is not at its part optimum */
+    check_projection_gradient(pr, b.q, b.nv, &rng, "dP/dq~ at fixed parts vs central differences", 1e-9);
+    cs_kit_projection_values(pr, w);
+    assert_memory_equal(v, w, sizeof(double) * (size_t)nval);
+    cs_kit_projection_destroy(&pr);
+    /* refused: an unsorted linear part; no length scale; a solve before the parts; no end parts */
+    double t = v[0];
+    v[0] = v[1] + 0.01;
+    assert_null(cs_kit_project_create(b.nv, b.n, b.el, nparts, v, lrho, 1, b.q, &err));
+    assert_non_null(strstr(err.message, "not sorted"));
+    v[0] = t;
+    assert_null(cs_kit_project_create(b.nv, b.n, b.el, nparts, v, 0, 1, b.q, &err));
+    assert_non_null(strstr(err.message, "fixed parts"));
+    cs_kit_projection_def def = cs_kit_projection_def_default();
+    def.fixed_parts = true, def.length_scale = lrho;
+    pr = cs_kit_projection_create(b.nv, b.n, b.el, &def, &err);
+    assert_non_null(pr);
+    assert_int_equal(cs_kit_projection_solve(pr, b.q, &P, &err), CS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "not been given"));
+    cs_kit_projection_destroy(&pr);
+    nparts[CS_KIT_END] = 0;
+    assert_null(cs_kit_project_create(b.nv, b.n, b.el, nparts, v, lrho, 1, b.q, &err));
+    assert_non_null(strstr(err.message, "end part"));
+    cs_kit_projection_destroy(&kit);
+}
+
+/* One projection of lattice_mobius35 onto the kit: stage 1 for `iterations` with weight w, then the snap. */
+typedef struct project_run {
+    double F0, F1, Pt0, Pt1; /* Σ F and P̃ (P / w at w = 1) at the start and after stage 1 */
+    double dev_start, dev_kit;
+} project_run;
+
+static cs_status stage1_terms(cs_kit_opt *o, const double *q, double *F)
+{
+    cs_error err;
+    double J;
+    return cs_kit_opt_stage1_eval(o, q, &J, F, NULL, NULL, &err);
+}
+
+static project_run project_once(kit_design_fixture *d, const int64_t nparts[], const double *v, double lrho, double w,
+                                int iterations)
+{
+    project_run res;
+    cs_kit_rational *r = d->r;
+    int64_t nv = cs_kit_rational_nvars(r), n = cs_kit_rational_nelements(r), nval = 2 * nparts[0] + nparts[1] + nparts[2];
+    const cs_kit_element *el = cs_kit_rational_elements(r);
+    double *q = cs_malloc(sizeof(double) * (size_t)nv), *qk = cs_malloc(sizeof(double) * (size_t)nv),
+           *vv = cs_malloc(sizeof(double) * (size_t)nval), P;
+    memcpy(q, cs_kit_rational_q0(r), sizeof(double) * (size_t)nv);
+    cs_error err;
+    cs_kit_projection *pr = cs_kit_project_create(nv, n, el, nparts, v, lrho, w, q, &err);
+    cs_kit_projection *unit = cs_kit_project_create(nv, n, el, nparts, v, lrho, 1, q, &err);
+    assert_true(pr && unit);
+    assert_int_equal(cs_kit_projection_fixed(unit, q, &res.Pt0, NULL, &err), CS_OK);
+    cs_kit_opt_def def = cs_kit_opt_def_default();
+    cs_kit_opt *o = cs_kit_opt_create(1, &d->pv, pr, q, &def, &err);
+    assert_non_null(o);
+    assert_int_equal(stage1_terms(o, q, &res.F0), CS_OK);
+    cs_kit_preserve_eval ev;
+    assert_int_equal(cs_kit_preserve_evaluate(d->pv, q, &ev, NULL, &err), CS_OK);
+    res.dev_start = ev.deviation;
+    cs_opt_report rep;
+    cs_status st = cs_kit_project(o, pr, q, qk, iterations, &rep, &err);
+    assert_true(st >= CS_OK);
+    assert_int_equal(rep.iterations, iterations);
+    cs_kit_projection_values(pr, vv);
+    assert_memory_equal(v, vv, sizeof(double) * (size_t)nval);
+    check_snapped(pr, n, el, q, qk, v);
+    assert_int_equal(stage1_terms(o, q, &res.F1), CS_OK);
+    assert_int_equal(cs_kit_projection_refine(unit, q, &P, NULL, &err), CS_OK);
+    assert_int_equal(cs_kit_projection_fixed(unit, q, &res.Pt1, NULL, &err), CS_OK);
+    assert_int_equal(cs_kit_preserve_reach(d->pv, qk, NULL, &err), CS_OK);
+    assert_int_equal(cs_kit_preserve_evaluate(d->pv, qk, &ev, NULL, &err), CS_OK);
+    res.dev_kit = ev.deviation;
+    printf("    w_c = %g, %d iterations: F %.6g -> %.6g, P~ %.6g -> %.6g; deviation %.3g %% -> %.3g %% on the kit\n", w,
+           iterations, res.F0, res.F1, res.Pt0, res.Pt1, 100 * res.dev_start, 100 * res.dev_kit);
+    /* the warm starts back at the start for the next run */
+    assert_int_equal(cs_kit_preserve_reach(d->pv, cs_kit_rational_q0(r), NULL, &err), CS_OK);
+    cs_kit_opt_destroy(&o);
+    cs_kit_projection_destroy(&pr), cs_kit_projection_destroy(&unit);
+    cs_free(q), cs_free(qk), cs_free(vv);
+    return res;
+}
+
+/* lattice_mobius35 projected onto a kit of lattice_mobius20 (6 linear, 2 end, 4 angular parts): the
+ * kit's values never change and the result is made of its parts; with w_c = 0 stage 1 only lowers
+ * Σ F (the unconstrained optimum's direction, P̃ not asked for), with w_c = 1000 it pulls the
+ * elements towards their parts (P̃ lower than with w_c = 0 and than at the start). */
+static void kit_project_onto_a_kit_of_another_design(void **state)
+{
+    (void)state;
+    design_fixture f20;
+    load_design(&f20, KIT_DATA "lattice_mobius20.json");
+    cs_kit_rational *r20 = rationalize(&f20, 1e3);
+    cs_kit_projection_def pd = cs_kit_projection_def_default();
+    pd.nparts[CS_KIT_LINEAR] = 6, pd.nparts[CS_KIT_END] = 2, pd.nparts[CS_KIT_ANGULAR] = 4;
+    cs_error err;
+    cs_kit_projection *kit = cs_kit_projection_create(cs_kit_rational_nvars(r20), cs_kit_rational_nelements(r20),
+                                                      cs_kit_rational_elements(r20), &pd, &err);
+    double P, v[32];
+    assert_int_equal(cs_kit_projection_solve(kit, cs_kit_rational_q0(r20), &P, &err), CS_OK);
+    cs_kit_projection_values(kit, v);
+    int64_t nparts[CS_KIT_NKINDS] = {6, 2, 4};
+    double lrho = cs_kit_projection_length_scale(kit);
+    kit_design_fixture d;
+    kit_design_load(&d, KIT_DATA "lattice_mobius35.json");
+    project_run free_run = project_once(&d, nparts, v, lrho, 0, 6);
+    project_run pulled = project_once(&d, nparts, v, lrho, 1000, 6);
+    assert_true(free_run.F1 < free_run.F0);
+    assert_true(pulled.Pt1 < 0.97 * pulled.Pt0 && pulled.Pt1 < free_run.Pt1);
+    assert_true(free_run.F1 < pulled.F1);
+    kit_design_free(&d);
+    cs_kit_projection_destroy(&kit);
+    cs_kit_rational_destroy(&r20);
+    free_design(&f20);
+}
+
 int test_kit_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -791,6 +985,8 @@ int test_kit_run(void)
         cmocka_unit_test(kit_preserve_gradient_matches_finite_differences),
         cmocka_unit_test(kit_stage_gradients_match_finite_differences),
         cmocka_unit_test(kit_threads_and_processes_give_the_serial_bits),
+        cmocka_unit_test(kit_project_keeps_the_kit_parts),
+        cmocka_unit_test(kit_project_onto_a_kit_of_another_design),
     };
     return cmocka_run_group_tests_name("kit", tests, NULL, NULL);
 }

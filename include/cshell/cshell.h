@@ -21,6 +21,7 @@
 #include "cshell/flatten.h"
 #include "cshell/io.h"
 #include "cshell/kit.h"
+#include "cshell/kit_format.h"
 #include "cshell/kit_ortho.h"
 #include "cshell/kit_ortho_format.h"
 #include "cshell/linkage.h"

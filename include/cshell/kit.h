@@ -150,10 +150,14 @@ double cs_kit_rational_corner_angle(cs_kit_rational *r, int64_t seg);
 /* How to project. */
 typedef struct cs_kit_projection_def {
     int64_t nparts[CS_KIT_NKINDS]; /* parts per kind (>= 1 where the kind has elements); default 4, 2, 3 */
-    double weight;                 /* w_c; default 1 */
+    double weight;                 /* w_c >= 0 (0: P vanishes, the assignment is still computed); default 1 */
     double length_scale;           /* l_ρ (m); default 0 = the median of the linear and end lengths */
     uint64_t seed;                 /* of the k-means++ draws; default 1 */
     int max_iterations;            /* alternating rounds (assignment + update); default 100 */
+    bool fixed_parts;              /* the parts are an existing kit's (thesis §5.8), given by
+                                      cs_kit_projection_set_values before the first solve (length_scale
+                                      > 0 required): solves and refinements only assign, never update
+                                      them, and cs_kit_projection_fixed is P at those parts; default false */
 } cs_kit_projection_def;
 
 /* Defaults (documented per field above). */
@@ -170,8 +174,9 @@ cs_kit_projection *cs_kit_projection_create(int64_t nvars, int64_t nelements, co
 void cs_kit_projection_destroy(cs_kit_projection **pr);
 /* P(q̃) (eq. 5.6): the length scale (when the def's is 0) from q̃, k-means++ initialization, then the
  * alternating updates until no assignment changes or max_iterations; parts, assignment and
- * orientation are kept. CS_ERR_INVALID for a non-finite q̃ or non-positive lengths; CS_NOT_CONVERGED
- * (P still valid) when the rounds run out. */
+ * orientation are kept. With fixed_parts, no initialization and no update: every element on its
+ * nearest part (the kit's). CS_ERR_INVALID for a non-finite q̃ or non-positive lengths, or fixed
+ * parts not yet given; CS_NOT_CONVERGED (P still valid) when the rounds run out. */
 cs_status cs_kit_projection_solve(cs_kit_projection *pr, const double *qt, double *P, cs_error *err);
 /* P̃ at the kept assignment and orientation with the parts updated to their means at q̃ (eq. 5.8),
  * and when grad is not NULL ∂P/∂q̃ there (nvars entries, overwritten). */
@@ -297,6 +302,9 @@ double cs_kit_preserve_length(const cs_kit_preserve *pv);
 cs_kit_rational *cs_kit_preserve_rational(const cs_kit_preserve *pv);
 /* Make the last successful evaluation's equilibria the warm start (what following does after each). */
 void cs_kit_preserve_accept(cs_kit_preserve *pv);
+/* Equilibrium solves (rest and deployed Newton solves, continuation steps included) since creation and
+ * their wall time in s (either may be NULL). */
+void cs_kit_preserve_solve_stats(const cs_kit_preserve *pv, int64_t *solves, double *seconds);
 /* Put the linkage at the warm start's rest parameters and x_r (deployed false) or x_d (true). */
 cs_status cs_kit_preserve_restore(cs_kit_preserve *pv, bool deployed, cs_error *err);
 
@@ -403,6 +411,38 @@ cs_status cs_kit_opt_stage1(cs_kit_opt *o, double *qt, int64_t max_iterations, c
 /* Stage 2 from the part values v (in/out); the projection's parts are set to the result. */
 cs_status cs_kit_opt_stage2(cs_kit_opt *o, double *values, int64_t max_iterations, cs_opt_report *rep,
                             cs_error *err);
+
+/* ---------------------------------------------------------------------------------- */
+/* Projection onto an existing kit (thesis §5.8, Fig. 5.13; docs/kit.md "Projection onto an existing
+ * kit").
+ *
+ * Design note. A new design is built from a kit that already exists: the kit's part values are fixed
+ * and only the design's elements move. Its elements are first optimized as in stage 1,
+ *   J(q̃) = Σ_designs F(q̃) + w_c P(q̃; kit),
+ * P the projection energy at the kit's parts (fixed_parts: at a fixed assignment its gradient is
+ * (w_c / n_kind)(y_j − P_c(j)) with nothing of the parts' own variation to drop), the assignment
+ * (every element on its nearest kit part) recomputed between iterations as stage 1 does; then every
+ * element is snapped onto its part, mirrored where assigned mirrored (stage 2 with the parts fixed
+ * leaves only this assignment). w_c sets how far the elements are pulled towards the kit before the
+ * snap: with w_c = 0 stage 1 minimizes Σ F alone (run to convergence: the unconstrained stage-1
+ * optimum, the design relaxed on its own), with a large w_c the elements move towards their parts
+ * while F lets the others compensate, so that less is left to the snap. */
+
+/* A projection of the elements (as cs_kit_projection_create) onto the fixed parts of a kit: nparts per
+ * kind, their values in the layout of cs_kit_projection_values (m and rad, linear parts sorted),
+ * length_scale its l_ρ (> 0), weight w_c >= 0; every element assigned its nearest part at q̃.
+ * CS_ERR_INVALID as cs_kit_projection_create (a kind with elements and no parts) or for bad values. */
+cs_kit_projection *cs_kit_project_create(int64_t nvars, int64_t nelements, const cs_kit_element *elements,
+                                         const int64_t nparts[CS_KIT_NKINDS], const double *values,
+                                         double length_scale, double weight, const double *qt, cs_error *err);
+/* Whether the projection's parts are fixed (cs_kit_project_create, or the def's fixed_parts). */
+bool cs_kit_projection_fixed_parts(const cs_kit_projection *pr);
+/* Project the designs of o onto pr's kit (pr: o's projection, with fixed parts): stage 1 from q̃ (in/out:
+ * the optimized elements) for at most max_iterations (0: none), then qk (nvars entries) = q̃ with every
+ * element replaced by its nearest kit part. The kit's values are never changed. Returns like
+ * cs_kit_opt_stage1 (CS_OK without iterations; report may be NULL). */
+cs_status cs_kit_project(cs_kit_opt *o, cs_kit_projection *pr, double *qt, double *qk, int64_t max_iterations,
+                         cs_opt_report *rep, cs_error *err);
 
 #ifdef __cplusplus
 }

@@ -810,7 +810,7 @@ class cs_kit_rational_def(Structure):  # kit.h
 
 class cs_kit_projection_def(Structure):  # kit.h
     _fields_ = [("nparts", c_int64 * 3), ("weight", c_double), ("length_scale", c_double), ("seed", c_uint64),
-                ("max_iterations", c_int)]
+                ("max_iterations", c_int), ("fixed_parts", c_bool)]
 
 
 MIRRORED.update({c.__name__: c for c in (cs_kit_element, cs_kit_rational_def, cs_kit_projection_def)})

@@ -164,6 +164,19 @@ void csi_json_pop(csi_json_reader *r, size_t mark)
     r->path[mark] = '\0';
 }
 
+cs_status csi_json_each(csi_json_reader *r, const json_t *arr, const char *key, csi_json_item_fn item, void *ctx)
+{
+    cs_status st = CS_OK;
+    size_t mark = csi_json_push_key(r, key);
+    for (size_t k = 0; k < json_array_size(arr) && st == CS_OK; ++k) {
+        size_t m = csi_json_push_index(r, k);
+        st = item(r, json_array_get(arr, k), (int64_t)k, ctx);
+        csi_json_pop(r, m);
+    }
+    csi_json_pop(r, mark);
+    return st;
+}
+
 static cs_status jr_vfail(csi_json_reader *r, cs_status st, const char *fmt, va_list ap)
 {
     char msg[CS_ERROR_MSG_LEN];

@@ -53,6 +53,11 @@ size_t csi_json_push_key(csi_json_reader *r, const char *key);
 size_t csi_json_push_index(csi_json_reader *r, size_t i);
 /* Restore the path to a mark. */
 void csi_json_pop(csi_json_reader *r, size_t mark);
+/* Reader of entry k of an array (v its value) for csi_json_each. */
+typedef cs_status (*csi_json_item_fn)(csi_json_reader *r, const json_t *v, int64_t k, void *ctx);
+/* item on every entry of the array arr (found under key of the current object, which the path
+ * names), in order, with the path at key[k]; stops at the first status other than CS_OK. */
+cs_status csi_json_each(csi_json_reader *r, const json_t *arr, const char *key, csi_json_item_fn item, void *ctx);
 /* Report "<source>: <path>: <message>" with status st; returns st. */
 cs_status csi_json_fail(csi_json_reader *r, cs_status st, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));

@@ -33,6 +33,20 @@ void cs_loads_file_destroy(cs_loads_file **f)
 /* Reader of entry k (an object with the list's keys) into f. */
 typedef cs_status (*item_fn)(csi_json_reader *r, const json_t *v, cs_loads_file *f, int64_t k);
 
+/* One list's entries for csi_json_each: objects with keys, each read by item into f. */
+typedef struct items_ctx {
+    const char *const *keys;
+    cs_loads_file *f;
+    item_fn item;
+} items_ctx;
+
+static cs_status read_item(csi_json_reader *r, const json_t *v, int64_t k, void *ctx)
+{
+    const items_ctx *c = ctx;
+    cs_status st = csi_json_check_object(r, v, c->keys);
+    return st == CS_OK ? c->item(r, v, c->f, k) : st;
+}
+
 /* The optional array root[key] of objects with the given keys: *n entries in a zeroed array *out of
  * records of that size, each read by item. */
 static cs_status read_items(csi_json_reader *r, const json_t *root, const char *key, const char *const *keys,
@@ -44,16 +58,8 @@ static cs_status read_items(csi_json_reader *r, const json_t *root, const char *
     if (st != CS_OK || !arr || json_array_size(arr) == 0) return st;
     if (!(*out = cs_calloc(json_array_size(arr), size))) return csi_scn_nomem(r);
     *n = (int64_t)json_array_size(arr);
-    size_t mark = csi_json_push_key(r, key);
-    for (int64_t k = 0; k < *n && st == CS_OK; ++k) {
-        const json_t *v = json_array_get(arr, (size_t)k);
-        size_t m = csi_json_push_index(r, (size_t)k);
-        st = csi_json_check_object(r, v, keys);
-        if (st == CS_OK) st = item(r, v, f, k);
-        csi_json_pop(r, m);
-    }
-    csi_json_pop(r, mark);
-    return st;
+    items_ctx c = {keys, f, item};
+    return csi_json_each(r, arr, key, read_item, &c);
 }
 
 static cs_status read_self_weight(csi_json_reader *r, const json_t *root, cs_loads_file *f)

@@ -30,6 +30,8 @@ struct cs_kit_preserve {
     int64_t n, np, nv, nj;
     double E0, l0;
     double *target, *q_warm, *q_last, *q_step, *x, *gx, *lam, *gp, *tmp;
+    int64_t solves;       /* equilibrium solves so far (cs_kit_preserve_solve_stats) */
+    double solve_seconds; /* their wall time */
 };
 
 /* Diagonal of the bounding box of nj points. */
@@ -50,6 +52,7 @@ static cs_status equilibrium(cs_kit_preserve *pv, const char *which, int *iterat
     cs_newton_report rep;
     memset(&rep, 0, sizeof rep);
     cs_status st = cs_newton_solve(pv->newton, pv->x, &rep, err);
+    pv->solves++, pv->solve_seconds += rep.seconds_total;
     if (iterations) *iterations += rep.iterations;
     if (st < CS_OK) return st;
     if (st == CS_OK) st = cs_linkage_set_state(pv->lk, pv->x, err);
@@ -832,4 +835,10 @@ void cs_kit_opt_value_bounds(const cs_kit_opt *o, double *lo, double *hi)
 {
     if (lo) memcpy(lo, o->vlo, sizeof(double) * (size_t)o->nval);
     if (hi) memcpy(hi, o->vhi, sizeof(double) * (size_t)o->nval);
+}
+
+void cs_kit_preserve_solve_stats(const cs_kit_preserve *pv, int64_t *solves, double *seconds)
+{
+    if (solves) *solves = pv->solves;
+    if (seconds) *seconds = pv->solve_seconds;
 }

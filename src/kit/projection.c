@@ -18,6 +18,7 @@ struct cs_kit_projection {
     bool *mirror;
     double *y;                    /* canonical point of every element (2 slots) */
     double lrho;                  /* 0 until set */
+    bool have_parts;              /* fixed parts: given by cs_kit_projection_set_values */
     double *hist;
     int64_t nhist, cap;
     uint64_t rng;
@@ -35,6 +36,7 @@ cs_kit_projection_def cs_kit_projection_def_default(void)
     d.length_scale = 0;
     d.seed = 1;
     d.max_iterations = 100;
+    d.fixed_parts = false;
     return d;
 }
 
@@ -52,9 +54,10 @@ cs_kit_projection *cs_kit_projection_create(int64_t nvars, int64_t nelements, co
                                             const cs_kit_projection_def *def, cs_error *err)
 {
     CS_ASSERT(def && (elements || nelements == 0));
-    if (!(def->weight > 0) || !isfinite(def->weight) || !(def->length_scale >= 0) || !isfinite(def->length_scale) ||
-        def->max_iterations < 1) {
-        cs_error_set(err, CS_ERR_INVALID, "kit projection: weight must be > 0, length_scale >= 0, max_iterations >= 1");
+    if (!(def->weight >= 0) || !isfinite(def->weight) || !(def->length_scale >= 0) || !isfinite(def->length_scale) ||
+        def->max_iterations < 1 || (def->fixed_parts && !(def->length_scale > 0))) {
+        cs_error_set(err, CS_ERR_INVALID, "kit projection: weight must be >= 0, length_scale >= 0 (> 0 with fixed "
+                                          "parts), max_iterations >= 1");
         return NULL;
     }
     int64_t count[CS_KIT_NKINDS] = {0, 0, 0};
@@ -196,9 +199,11 @@ static double energy(const cs_kit_projection *pr)
     return P;
 }
 
-/* Part update (eq. 5.8): every part with elements moves to their mean; the others stay. */
+/* Part update (eq. 5.8): every part with elements moves to their mean; the others stay (all of them
+ * with fixed parts: the kit's, thesis §5.8). */
 static void update_parts(cs_kit_projection *pr)
 {
+    if (pr->def.fixed_parts) return;
     for (int k = 0; k < CS_KIT_NKINDS; ++k) {
         int d = cs_kit_kind_size((cs_kit_kind)k);
         int64_t m = pr->def.nparts[k];
@@ -277,9 +282,10 @@ static void init_parts(cs_kit_projection *pr)
     }
 }
 
-/* Parts in metres and radians from the canonical ones. */
+/* Parts in metres and radians from the canonical ones (fixed parts stay exactly as given). */
 static void export_parts(cs_kit_projection *pr)
 {
+    if (pr->def.fixed_parts) return;
     for (int k = 0; k < CS_KIT_NKINDS; ++k) {
         double s = k == CS_KIT_ANGULAR ? 1.0 : pr->lrho;
         for (int64_t a = 0; a < pr->def.nparts[k] * cs_kit_kind_size((cs_kit_kind)k); ++a)
@@ -295,10 +301,12 @@ static void record(cs_kit_projection *pr)
 cs_status cs_kit_projection_solve(cs_kit_projection *pr, const double *qt, double *P, cs_error *err)
 {
     CS_ASSERT(pr && qt && P);
+    if (pr->def.fixed_parts && !pr->have_parts)
+        return cs_error_set(err, CS_ERR_INVALID, "kit projection: the fixed parts have not been given");
     cs_status st = check_and_scale(pr, qt, err);
     if (st != CS_OK) return st;
     for (int64_t i = 0; i < pr->nel; ++i) canonical(pr, qt, i, true);
-    init_parts(pr);
+    if (!pr->def.fixed_parts) init_parts(pr);
     pr->nhist = 0;
     assign_parts(pr, true);
     record(pr);
@@ -429,11 +437,17 @@ cs_status cs_kit_projection_set_values(cs_kit_projection *pr, const double *v, c
                 return cs_error_set(err, CS_ERR_INVALID, "kit projection: part value %lld of kind %d = %.17g is %s",
                                     (long long)a, k, parts[k][a], isfinite(parts[k][a]) ? "not a positive length" : "not finite");
     if (!(pr->lrho > 0)) return cs_error_set(err, CS_ERR_INVALID, "kit projection: no length scale before a solve");
+    /* fixed parts meet the elements in their sorted form, so a linear part must be sorted too */
+    for (int64_t i = 0; pr->def.fixed_parts && i < pr->def.nparts[CS_KIT_LINEAR]; ++i)
+        if (parts[CS_KIT_LINEAR][2 * i] > parts[CS_KIT_LINEAR][2 * i + 1])
+            return cs_error_set(err, CS_ERR_INVALID, "kit projection: fixed linear part %lld is not sorted (%.17g > %.17g)",
+                                (long long)i, parts[CS_KIT_LINEAR][2 * i], parts[CS_KIT_LINEAR][2 * i + 1]);
     for (int k = 0; k < CS_KIT_NKINDS; ++k) {
         double s = k == CS_KIT_ANGULAR ? 1.0 : pr->lrho;
         for (int64_t a = 0; a < pr->def.nparts[k] * cs_kit_kind_size((cs_kit_kind)k); ++a)
             pr->parts[k][a] = parts[k][a], pr->P[k][a] = parts[k][a] / s;
     }
+    pr->have_parts = true;
     return CS_OK;
 }
 
@@ -488,3 +502,5 @@ cs_status cs_kit_projection_refine(cs_kit_projection *pr, const double *qt, doub
         cs_error_set(err, st, "kit projection: assignments still changing after %d rounds", pr->def.max_iterations);
     return st;
 }
+
+bool cs_kit_projection_fixed_parts(const cs_kit_projection *pr) { return pr->def.fixed_parts; }

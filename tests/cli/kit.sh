@@ -71,6 +71,61 @@ cmp -s "$TMP/kitopt/kit.json" "$TMP/kitopt1/kit.json" &&
 check_error "kit: zero threads" 2 "threads" "$TOOL" kit "$EXD/annulus.json" --threads 0 -o "$TMP/kit2"
 [ ! -e "$TMP/kit/report.json" ] && ok "kit: no report.json without a stage" || bad "kit: no report.json without a stage"
 
+# --project (thesis 5.8): lattice_mobius35 built from a kit of lattice_mobius20, the parts unchanged.
+check "kit: a kit of lattice_mobius20" 0 "$TOOL" kit "$KD/lattice_mobius20.json" --linear-parts 10 --angular-parts 6 \
+    --end-parts 2 -o "$TMP/kit20"
+check "kit --project onto kit.json" 0 "$TOOL" kit --project "$KD/lattice_mobius35.json" --kit "$TMP/kit20/kit.json" \
+    --stage1-iterations 3 -o "$TMP/kitproj"
+[ "$(grep -c '^kit: stage 1 iteration [0-9]*: J ' "$ERR")" = 4 ] &&
+    grep -q "^kit: 56 elements of 1 design onto 10 linear, 2 end and 6 angular parts: .* -> $TMP/kitproj\$" "$ERR" &&
+    grep -q "^kit: $KD/lattice_mobius35.json onto $TMP/kit20/kit.json: deployed joints .* % of the diagonal from the curved design before (rationalized), .* % after (on the kit's parts)\$" "$ERR" &&
+    ok "kit --project: progress and summary lines" || bad "kit --project: progress and summary lines"
+for f in kit.json report.json history.csv design1.png; do
+    [ -s "$TMP/kitproj/$f" ] && ok "kit --project: $f written" || bad "kit --project: $f written"
+done
+run python3 -c 'import json,sys,csv
+kit, out, rep = (json.load(open(p)) for p in sys.argv[1:4])
+for key in ("linear_parts", "end_parts", "angular_parts_deg"):
+    assert [p["values"] for p in kit[key]] == [p["values"] for p in out[key]], key  # the same numbers, to the digit
+assert out["length_scale"] == kit["length_scale"] and len(out["designs"]) == 1
+els = out["designs"][0]["elements"]
+for key, kind in (("linear_parts", "linear"), ("end_parts", "end"), ("angular_parts_deg", "angular")):
+    assert [p["count"] for p in out[key]] == [sum(1 for e in els if e["kind"] == kind and e["part"] == i) for i in range(len(out[key]))]
+assert rep["format"] == "cshell.kit-report/1" and rep["kit"] == sys.argv[1] and rep["stage2"] is None
+assert rep["stage1"]["iterations"] == 3 and rep["projection_energy"]["stage1"] < rep["projection_energy"]["start"]
+d = rep["designs"][0]
+assert d["initial"]["rms_deviation"] < 2e-3 and d["final"]["rms_deviation"] > d["initial"]["rms_deviation"], d
+assert d["final"] == d["projected"] and 0 < out["designs"][0]["deviation"] < 0.2
+assert len([r for r in csv.DictReader(open(sys.argv[4]))]) == 4' "$TMP/kit20/kit.json" "$TMP/kitproj/kit.json" \
+    "$TMP/kitproj/report.json" "$TMP/kitproj/history.csv"
+if [ "$rc" = 0 ]; then ok "kit --project: the kit's parts unchanged, the report"; else bad "kit --project: the kit's parts unchanged, the report"; cat "$OUT"; fi
+# projected again onto the kit it wrote: the same parts, read back
+check "kit --project onto its own kit.json (weight 0, no iterations)" 0 "$TOOL" kit --project "$KD/lattice_mobius35.json" \
+    --kit "$TMP/kitproj/kit.json" --stage1-iterations 0 --projection-weight 0 -o "$TMP/kitproj0"
+run python3 -c 'import json,sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+assert all(a[k] == b[k] for k in ("length_scale", "linear_parts", "end_parts", "angular_parts_deg")), "parts"
+assert [e["part"] for e in a["designs"][0]["elements"]] == [e["part"] for e in b["designs"][0]["elements"]]' \
+    "$TMP/kitproj/kit.json" "$TMP/kitproj0/kit.json"
+if [ "$rc" = 0 ]; then ok "kit --project: its own kit.json gives the same kit and parts"; else bad "kit --project: its own kit.json gives the same kit and parts"; fi
+check_error "kit --project without --kit" 2 "needs --kit" "$TOOL" kit --project "$KD/lattice_mobius35.json" -o "$TMP/kit2"
+check_error "kit --kit without --project" 2 "needs --project" "$TOOL" kit "$KD/lattice_mobius35.json" --kit "$TMP/kit20/kit.json" -o "$TMP/kit2"
+check_error "kit --project with part counts" 2 "linear-parts" "$TOOL" kit --project "$KD/lattice_mobius35.json" \
+    --kit "$TMP/kit20/kit.json" --linear-parts 3 -o "$TMP/kit2"
+check_error "kit --project with stage 2" 2 "stage2-iterations" "$TOOL" kit --project "$KD/lattice_mobius35.json" \
+    --kit "$TMP/kit20/kit.json" --stage2-iterations 3 -o "$TMP/kit2"
+check_error "kit --project with two designs" 2 "one design" "$TOOL" kit "$KD/lattice_mobius20.json" --project \
+    "$KD/lattice_mobius35.json" --kit "$TMP/kit20/kit.json" -o "$TMP/kit2"
+check_error "kit --project: missing kit" 4 "nope.json" "$TOOL" kit --project "$KD/lattice_mobius35.json" --kit "$TMP/nope.json" -o "$TMP/kit2"
+sed 's/"angular_parts_deg": \[{"count": [0-9]*, "values": \[/&-/' "$TMP/kit20/kit.json" >"$TMP/kit_bad.json"
+check_error "kit --project: a negative angle in the kit" 3 "angular_parts_deg[0].values: -" \
+    "$TOOL" kit --project "$KD/lattice_mobius35.json" --kit "$TMP/kit_bad.json" -o "$TMP/kit2"
+python3 -c 'import json,sys
+d = json.load(open(sys.argv[1])); d["end_parts"] = []; d.pop("designs")
+json.dump(d, open(sys.argv[2], "w"))' "$TMP/kit20/kit.json" "$TMP/kit_noend.json"
+check_error "kit --project: a kit without end parts" 3 "end elements need at least one end part" \
+    "$TOOL" kit --project "$KD/lattice_mobius35.json" --kit "$TMP/kit_noend.json" -o "$TMP/kit2"
+
 check_error "kit: no designs" 2 "missing the designs" "$TOOL" kit -o "$TMP/kit2"
 check_error "kit: no output" 2 "missing the output directory" "$TOOL" kit "$EXD/annulus.json"
 check_error "kit: zero parts" 2 "linear-parts" "$TOOL" kit "$EXD/annulus.json" --linear-parts 0 -o "$TMP/kit2"
