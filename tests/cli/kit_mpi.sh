@@ -19,7 +19,10 @@ echo "cli: kit on MPI processes"
 "$TOOL" kit $ARGS --threads 2 -o "$OUT/threads" 2>"$OUT/err"
 res $? "kit on two threads"
 # shellcheck disable=SC2086
-mpirun --oversubscribe -np 2 "$TOOL" kit $ARGS --threads 1 -o "$OUT/ranks" 2>"$OUT/err"
+# (under AddressSanitizer: Open MPI's own allocations outlive MPI_Finalize, which LeakSanitizer
+# would report as leaks of the ranks; the threaded run above keeps leak detection)
+ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 \
+    mpirun --oversubscribe -x ASAN_OPTIONS -np 2 "$TOOL" kit $ARGS --threads 1 -o "$OUT/ranks" 2>"$OUT/err"
 rc=$?
 res $rc "mpirun -np 2 cshell kit"
 [ "$rc" = 0 ] || sed 's/^/       | /' "$OUT/err" | tail -20
