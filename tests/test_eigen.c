@@ -163,6 +163,53 @@ static void eigen_second_difference_closed_form(void **state)
     cs_free(vecs);
 }
 
+/* The cancel hook: asked before every application of the operator; stopping at the 10th question
+ * of the second-difference problem (which needs many more) ends the solve with CS_NOT_CONVERGED,
+ * report.cancelled, 9 solves and the values NaN; the solver solves again afterwards. */
+static bool cancel_at_tenth(void *ctx)
+{
+    int *asked = ctx;
+    return ++*asked >= 10;
+}
+
+static void eigen_cancel_hook(void **state)
+{
+    (void)state;
+    enum { N = 400, NEV = 4 };
+    int64_t r[2 * N], c[2 * N], m = 0;
+    for (int i = 0; i < N; ++i) {
+        r[m] = i, c[m++] = i;
+        if (i + 1 < N) r[m] = i, c[m++] = i + 1;
+    }
+    cs_sparse *s = cs_sparse_create(N, m, r, c, NULL);
+    for (int i = 0; i < N; ++i) {
+        cs_sparse_add(s, i, i, 2.0);
+        if (i + 1 < N) cs_sparse_add(s, i, i + 1, -1.0);
+    }
+    int asked = 0;
+    cs_eigen_def d = cs_eigen_def_default();
+    d.cancel = cancel_at_tenth, d.cancel_ctx = &asked;
+    cs_eigen *e = cs_eigen_create(&d, NULL);
+    double vals[NEV];
+    cs_eigen_report rep;
+    cs_error err;
+    assert_int_equal(cs_eigen_lowest(e, s, NULL, NEV, vals, NULL, &rep, &err), CS_NOT_CONVERGED);
+    printf("    cancelled after %lld solves: %s\n", (long long)rep.solves, err.message);
+    assert_true(rep.cancelled);
+    assert_int_equal(asked, 10);
+    assert_int_equal(rep.solves, 9);
+    assert_true(isnan(vals[0]));
+    cs_eigen_destroy(&e);
+    e = cs_eigen_create(NULL, NULL);
+    assert_int_equal(cs_eigen_lowest(e, s, NULL, NEV, vals, NULL, &rep, &err), CS_OK);
+    printf("    uncancelled: %lld solves, lambda_1 %.15g\n", (long long)rep.solves, vals[0]);
+    assert_false(rep.cancelled);
+    assert_true(rep.solves > 10);
+    CS_CHECK_REL("lambda_1 after a cancelled solve", fabs(vals[0] - (2 - 2 * cos(CS_PI / (N + 1)))) / vals[0], 1e-9);
+    cs_eigen_destroy(&e);
+    cs_sparse_destroy(&s);
+}
+
 /* Lowest vibrations of a straight cantilever (clamped first edge, 100 edges, L = 1 m) with the
  * lumped masses of cs_rod_lumped_mass, H v = ω² M v, against Euler–Bernoulli beam theory,
  * ω_n = (β_n L)² sqrt(EI / (ρA L⁴)), β_1 L = 1.87510, β_2 L = 4.69409 (Blevins, Formulas for
@@ -271,6 +318,7 @@ int test_eigen_run(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(eigen_dense_against_lapack),
         cmocka_unit_test(eigen_second_difference_closed_form),
+        cmocka_unit_test(eigen_cancel_hook),
         cmocka_unit_test(eigen_cantilever_euler_bernoulli),
         cmocka_unit_test(eigen_invalid_input),
     };

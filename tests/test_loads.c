@@ -242,6 +242,56 @@ static void loads_column_euler_load(void **state)
     cs_linkage_destroy(&lk);
 }
 
+/* The cancel hook of the ramp's Newton options stops the ramp: a hook that only counts its
+ * questions (the solves' iterations and the eigen-solves' operator applications) lets the column's
+ * ramp run to its end; one that answers true at half that count stops it there with
+ * CS_NOT_CONVERGED, "cancelled", fewer steps and the linkage at its last stable factor, above 0
+ * and below the critical one. */
+typedef struct ramp_questions {
+    int asked, stop_at;
+} ramp_questions;
+
+static bool cancel_at(void *ctx)
+{
+    ramp_questions *q = ctx;
+    return ++q->asked == q->stop_at;
+}
+
+static void loads_ramp_cancel(void **state)
+{
+    (void)state;
+    double L = 1.0, EI = 2.0, Pcr = CS_PI * CS_PI * EI / (4 * L * L);
+    cs_load_ramp_report rep[2];
+    ramp_questions q[2] = {{0, -1}, {0, 0}};
+    for (int pass = 0; pass < 2; ++pass) {
+        cs_linkage *lk = cs_test_cross(L, EI, 1e7, 0, 40);
+        cs_linkage_vertex_load vl = {1, cs_rod_nvertices(cs_linkage_segment_rod(lk, 1)) - 1, {-Pcr, 0, 0}, {0, 0, 0}};
+        cs_linkage_loads Ld = cs_linkage_loads_default();
+        Ld.nvertex = 1, Ld.vertex = &vl;
+        cs_error err;
+        assert_int_equal(cs_linkage_set_loads(lk, &Ld, &err), CS_OK);
+        assert_int_equal(cs_linkage_set_load_factor(lk, 0.0, &err), CS_OK);
+        bool *fixed = cs_test_clamp_joint(lk);
+        cs_load_ramp_def d = cs_load_ramp_def_default();
+        d.fixed = fixed, d.rel_tol = 1e-5;
+        if (pass == 1) q[1].stop_at = q[0].asked / 2;
+        d.newton.cancel = cancel_at, d.newton.cancel_ctx = &q[pass];
+        cs_status st = cs_linkage_load_ramp(lk, &d, NULL, &rep[pass], &err);
+        printf("    pass %d: %d questions, %d steps, stable at %.6g%s%s\n", pass, q[pass].asked, rep[pass].steps,
+               rep[pass].lambda_stable, st ? ": " : "", st ? err.message : "");
+        assert_int_equal(st, pass == 0 ? CS_OK : CS_NOT_CONVERGED);
+        if (pass == 1) {
+            assert_non_null(strstr(err.message, "cancelled"));
+            assert_int_equal(q[1].asked, q[1].stop_at);
+            assert_true(rep[1].steps < rep[0].steps);
+            assert_true(rep[1].lambda_stable > 0 && rep[1].lambda_stable < rep[0].lambda_critical);
+            assert_true(cs_linkage_load_factor(lk) == rep[1].lambda_stable);
+        }
+        cs_free(fixed);
+        cs_linkage_destroy(&lk);
+    }
+}
+
 /* Vibrations of the clamped cross: every arm is a cantilever, so the lowest angular frequency with
  * the lumped mass is Euler–Bernoulli's ω_1 = (β_1 L)² sqrt(EI / (ρA L⁴)), β_1 L = 1.87510 (Blevins,
  * Formulas for Natural Frequency and Mode Shape, Table 8-1), as for the single rod in test_eigen.c. */
@@ -570,6 +620,7 @@ int test_loads_run(void)
         cmocka_unit_test(loads_invalid),
         cmocka_unit_test(loads_cantilever_tip_deflection),
         cmocka_unit_test(loads_column_euler_load),
+        cmocka_unit_test(loads_ramp_cancel),
         cmocka_unit_test(loads_cross_modes),
         cmocka_unit_test(loads_file_reader),
         cmocka_unit_test(loads_material_library),

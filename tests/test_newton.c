@@ -458,6 +458,42 @@ static void newton_iteration_callback(void **state)
     assert_true(seen.energy == rep.energy && seen.grad_norm == rep.grad_norm);
 }
 
+/* The cancel hook: asked before every iteration; stopping at the 4th question leaves x at the
+ * third accepted iterate (its energy below the start's), CS_NOT_CONVERGED, report.cancelled. */
+static bool cancel_at_fourth(void *ctx)
+{
+    int *asked = ctx;
+    return ++*asked >= 4;
+}
+
+static void newton_cancel_hook(void **state)
+{
+    (void)state;
+    chain c = make_chain(12);
+    cs_model m = make_model(&c, ROSEN);
+    double x[NMAX], e0;
+    rosen_start(x, c.n);
+    rosen_energy(&c, x, &e0, NULL);
+    int asked = 0;
+    cs_newton_def def = cs_newton_def_default();
+    def.cancel = cancel_at_fourth, def.cancel_ctx = &asked;
+    cs_newton_report rep;
+    cs_error err;
+    assert_int_equal(run(&m, NULL, &def, x, &rep, &err), CS_NOT_CONVERGED);
+    printf("    cancelled: %d questions, %d iterations, E %.6g (start %.6g): %s\n", asked, rep.iterations, rep.energy, e0,
+           err.message);
+    assert_true(rep.cancelled);
+    assert_int_equal(asked, 4);
+    assert_int_equal(rep.iterations, 3);
+    assert_true(rep.energy < e0);
+    assert_non_null(strstr(err.message, "cancelled"));
+    /* without the hook the same start converges, report.cancelled false */
+    rosen_start(x, c.n);
+    assert_int_equal(run(&m, NULL, NULL, x, &rep, &err), CS_OK);
+    assert_false(rep.cancelled);
+    assert_true(rep.iterations > 3);
+}
+
 static void newton_iteration_limit_not_converged(void **state)
 {
     (void)state;
@@ -953,6 +989,7 @@ int test_newton_run(void)
         cmocka_unit_test(newton_all_fixed_is_trivially_converged),
         cmocka_unit_test(newton_rosenbrock_shifts_and_converges),
         cmocka_unit_test(newton_iteration_callback),
+        cmocka_unit_test(newton_cancel_hook),
         cmocka_unit_test(newton_iteration_limit_not_converged),
         cmocka_unit_test(newton_set_stopping_tightens_later_solves),
         cmocka_unit_test(newton_retraction_hook),

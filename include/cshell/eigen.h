@@ -36,6 +36,11 @@ typedef struct cs_eigen_def {
     double shift_initial; /* first τ relative to mean |diag A| / mean M; default 1e-8 */
     double shift_growth;  /* τ ← growth τ until A + τM factors; default 4 */
     int max_shifts;       /* shift increases before giving up (CS_ERR_NUMERIC); default 80 */
+    /* Optional: asked before every application of the operator in the Lanczos iteration; true stops
+     * the solve (CS_NOT_CONVERGED, report.cancelled, values NaN), e.g. an interactive tool's cancel
+     * button; default NULL. */
+    bool (*cancel)(void *ctx);
+    void *cancel_ctx;     /* passed to cancel; default NULL */
 } cs_eigen_def;
 
 /* Default options (documented per field above). */
@@ -49,6 +54,7 @@ typedef struct cs_eigen_report {
     int factorizations;    /* numeric factorizations (the failed shifts included) */
     double shift;          /* σ (below every eigenvalue) */
     double seconds;        /* wall time */
+    bool cancelled;        /* stopped by cs_eigen_def.cancel */
 } cs_eigen_report;
 
 /* A reusable eigen-solver: its factorization (analysis kept per pattern) and options. */

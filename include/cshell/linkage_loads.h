@@ -171,7 +171,9 @@ typedef struct cs_load_ramp_def {
     double stress_limit;  /* Pa; 0 = none (materials needed otherwise) */
     const cs_stress_material *materials; /* nsegments, for stress_limit (borrowed) */
     const bool *fixed;    /* nvars: the supports' eliminated variables; NULL = cs_linkage_fixed */
-    cs_newton_def newton; /* default cs_newton_def_default() (stop_on_indefinite is set by the ramp) */
+    cs_newton_def newton; /* default cs_newton_def_default() (stop_on_indefinite is set by the ramp); its
+                             cancel hook, asked by the solves and the eigen-solver, stops the ramp
+                             (CS_NOT_CONVERGED, the linkage at the last stable state) */
     bool verbose;         /* one line per step on stderr; default false */
 } cs_load_ramp_def;
 

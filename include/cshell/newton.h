@@ -87,6 +87,11 @@ typedef struct cs_newton_def {
      * gradient's norm (e.g. a progress line on a terminal); default NULL. */
     void (*iteration)(void *ctx, int iteration, double energy, double grad_norm);
     void *iteration_ctx;  /* passed to iteration; default NULL */
+    /* Optional: asked before every iteration; true stops the solve there (CS_NOT_CONVERGED,
+     * report.cancelled, x the last accepted iterate), e.g. an interactive tool's cancel button;
+     * default NULL. */
+    bool (*cancel)(void *ctx);
+    void *cancel_ctx;     /* passed to cancel; default NULL */
 } cs_newton_def;
 
 /* Default options (documented per field above). */
@@ -102,6 +107,7 @@ typedef struct cs_newton_report {
     bool stable;             /* unmodified reduced Hessian positive definite at the final point */
     int shifted_iterations;  /* iterations that needed a Hessian shift */
     bool indefinite_stop;    /* stopped at an indefinite Hessian (cs_newton_def.stop_on_indefinite) */
+    bool cancelled;          /* stopped by cs_newton_def.cancel */
     double seconds_total;    /* wall time of the solve */
     double seconds_factor;   /* time in numeric factorizations */
     double seconds_assembly; /* time in gradient + Hessian callbacks */

@@ -177,13 +177,13 @@ class cs_newton_def(Structure):  # newton.h
                 ("max_backtracks", c_int),
                 ("max_expansions", c_int), ("shift_initial", c_double), ("shift_growth", c_double),
                 ("shift_floor_min", c_double), ("max_shifts", c_int), ("verbose", c_bool),
-                ("iteration", c_void_p), ("iteration_ctx", c_void_p)]
+                ("iteration", c_void_p), ("iteration_ctx", c_void_p), ("cancel", c_void_p), ("cancel_ctx", c_void_p)]
 
 
 class cs_newton_report(Structure):  # newton.h
     _fields_ = [("status", c_int), ("iterations", c_int), ("energy", c_double), ("grad_norm", c_double),
                 ("grad_norm0", c_double), ("stable", c_bool), ("shifted_iterations", c_int),
-                ("indefinite_stop", c_bool), ("seconds_total", c_double), ("seconds_factor", c_double), ("seconds_assembly", c_double),
+                ("indefinite_stop", c_bool), ("cancelled", c_bool), ("seconds_total", c_double), ("seconds_factor", c_double), ("seconds_assembly", c_double),
                 ("seconds_energy", c_double), ("factorizations", c_int64)]
 
 
@@ -229,7 +229,7 @@ cs_deploy_progress = CFUNCTYPE(c_bool, c_void_p, c_int, c_int, POINTER(cs_deploy
 
 class cs_eigen_def(Structure):  # eigen.h
     _fields_ = [("ncv", c_int), ("tol", c_double), ("max_restarts", c_int), ("shift_initial", c_double),
-                ("shift_growth", c_double), ("max_shifts", c_int)]
+                ("shift_growth", c_double), ("max_shifts", c_int), ("cancel", c_void_p), ("cancel_ctx", c_void_p)]
 
 
 class cs_deploy_def(Structure):  # deploy.h

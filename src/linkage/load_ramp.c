@@ -45,9 +45,12 @@ static cs_status trial(ramp *r, double lambda, trial_result *out, double *mu, do
     r->rep->newton_iterations += nr.iterations;
     ++r->rep->steps;
     *out = TRIAL_CRITICAL;
+    if (nr.cancelled) return cs_error_set(err, CS_NOT_CONVERGED, "load ramp: cancelled at load factor %g", lambda);
     if (st != CS_OK || !nr.stable) return CS_OK;
     cs_eigen_report er;
+    memset(&er, 0, sizeof er);
     st = cs_linkage_modes_lowest(r->modes, r->lk, cs_newton_hessian(r->solver), 1, mu, r->mode, &er, &e2);
+    if (er.cancelled) return cs_error_set(err, CS_NOT_CONVERGED, "load ramp: cancelled at load factor %g", lambda);
     if (st != CS_OK || !(*mu > 0)) return CS_OK;
     *stress = 0;
     if (r->def->materials) {
@@ -123,6 +126,7 @@ cs_status cs_linkage_load_ramp(cs_linkage *lk, const cs_load_ramp_def *def, doub
     const bool *fixed = d.fixed ? d.fixed : cs_linkage_fixed(lk);
     cs_linkage_modes_def md = cs_linkage_modes_def_default();
     md.fixed = fixed;
+    md.eigen.cancel = d.newton.cancel, md.eigen.cancel_ctx = d.newton.cancel_ctx; /* one cancel stops the ramp */
     int64_t n = cs_linkage_nvars(lk);
     ramp r = {lk, &d, NULL, NULL, NULL, cs_malloc(sizeof(double) * (size_t)n),
               mode ? mode : cs_malloc(sizeof(double) * (size_t)n), rep};

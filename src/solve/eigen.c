@@ -35,7 +35,9 @@ cs_eigen_def cs_eigen_def_default(void)
                           .max_restarts = 500,
                           .shift_initial = 1e-8,
                           .shift_growth = 4.0,
-                          .max_shifts = 80};
+                          .max_shifts = 80,
+                          .cancel = NULL,
+                          .cancel_ctx = NULL};
 }
 
 static cs_status check_def(const cs_eigen_def *d, cs_error *err)
@@ -206,6 +208,10 @@ static cs_status lanczos(cs_eigen *e, int64_t n, const double *mass, int nev, in
                  w->workd, w->workl, w->lworkl, &info);
         double *x = w->workd + ipntr[0] - 1, *y = w->workd + ipntr[1] - 1;
         cs_status st = CS_OK;
+        if ((ido == -1 || ido == 1 || ido == 2) && e->def.cancel && e->def.cancel(e->def.cancel_ctx)) {
+            rep->cancelled = true;
+            return cs_error_set(err, CS_NOT_CONVERGED, "eigen: cancelled after %lld solves", (long long)rep->solves);
+        }
         if (ido == -1 && mass) { /* y = OP x = (A − σM)⁻¹ M x */
             for (int64_t i = 0; i < n; ++i) w->tmp[i] = mass[i] * x[i];
             st = apply_inverse(e, w->tmp, y, rep, err);

@@ -57,7 +57,9 @@ cs_newton_def cs_newton_def_default(void)
                            .max_shifts = 60,
                            .verbose = false,
                            .iteration = NULL,
-                           .iteration_ctx = NULL};
+                           .iteration_ctx = NULL,
+                           .cancel = NULL,
+                           .cancel_ctx = NULL};
 }
 
 /* ---- validation ------------------------------------------------------------------- */
@@ -598,6 +600,10 @@ static cs_status iterate(cs_newton *s, double *x, cs_newton_report *rep, cs_erro
         if (rep->iterations >= s->def.max_iter)
             return cs_error_set(err, CS_NOT_CONVERGED, "newton: %d iterations, |g| = %g > tol %g",
                                 rep->iterations, rep->grad_norm, tol);
+        if (s->def.cancel && s->def.cancel(s->def.cancel_ctx)) {
+            rep->cancelled = true;
+            return cs_error_set(err, CS_NOT_CONVERGED, "newton: cancelled after %d iterations", rep->iterations);
+        }
         bool done = false;
         cs_status st = step(s, x, rep, &done, err);
         if (st != CS_OK) return st;
