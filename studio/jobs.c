@@ -44,6 +44,15 @@ static json_t *iteration_progress(const job_ctx *c, const char *stage, int64_t i
                      (json_int_t)c->max_iterations, "objective", csi_studio_num(objective));
 }
 
+/* The cancel hook of the solvers (cs_newton_def.cancel, cs_eigen_def.cancel): true once the job is
+ * to stop. */
+static bool job_cancelled(void *ctx)
+{
+    job_ctx *c = ctx;
+    if (!c->stopped && c->h && c->h->cancelled && c->h->cancelled(c->h->ctx)) c->stopped = true;
+    return c->stopped;
+}
+
 static bool stage(job_ctx *c, const char *name)
 {
     return report(c, json_pack("{ss}", "stage", name));
@@ -79,7 +88,9 @@ typedef struct opt_job {
     cs_linkage *tlk;
     double *positions, *weights;
     cs_target *target;
-    const cs_design_file *design; /* the current design */
+    const cs_design_file *design; /* the design to optimize: the current one, or an inverse design's layout */
+    const cs_linkage_file *file;  /* the linkage file of its topology (perturbation, deployment) */
+    int64_t njoints;
     cs_linkage_file *lfile;    /* its linkage file */
     cs_linkage *lk;            /* the optimizer's linkage (the current design's flat one) */
     cs_design_optimizer *opt;
@@ -141,50 +152,64 @@ static cs_status target_design(opt_job *o, const char *text, int64_t nj, cs_erro
     return CS_OK;
 }
 
+/* The design's target weights per joint in o->weights. */
+static cs_status opt_weights(opt_job *o, cs_error *err)
+{
+    const cs_design_file *f = o->design;
+    const cs_design *d = cs_design_file_design(f);
+    if (!o->weights && !(o->weights = cs_calloc((size_t)(o->njoints + 1), sizeof(double))))
+        return cs_error_set(err, CS_ERR_NOMEM, "studio: out of memory");
+    for (int64_t node = 0; node < cs_design_nnodes(d); ++node)
+        if (cs_design_node_joint(d, node) >= 0) o->weights[cs_design_node_joint(d, node)] = cs_design_file_target_weights(f)[node];
+    return CS_OK;
+}
+
+/* A surface target: the mesh (taken) with the design's target weights. */
+static cs_status opt_mesh_target(opt_job *o, cs_trimesh *mesh, cs_error *err)
+{
+    o->mesh = mesh;
+    cs_status st = opt_weights(o, err);
+    if (st != CS_OK) return st;
+    cs_target_def td = cs_target_def_default();
+    td.length_scale = 1, td.njoints = o->njoints, td.mesh = o->mesh, td.surface_weights = o->weights;
+    return (o->target = cs_target_create(&td, err)) ? CS_OK : err->status;
+}
+
 /* The target of body.target: {"obj": OBJ text} or {"design": a design or linkage file}. */
-static cs_status opt_target(opt_job *o, const cs_studio_session *s, json_t *t, cs_error *err)
+static cs_status opt_target(opt_job *o, json_t *t, cs_error *err)
 {
     json_t *obj = json_object_get(t, "obj"), *des = json_object_get(t, "design");
     if (!json_is_object(t) || (!obj) == (!des))
         return cs_error_set(err, CS_ERR_INVALID, "target: expected {\"obj\": OBJ text} or {\"design\": a design}");
-    const cs_design_file *f = o->design;
-    const cs_design *d = cs_design_file_design(f);
-    int64_t nj = cs_linkage_njoints(s->lk);
-    if (!(o->weights = cs_calloc((size_t)nj, sizeof(double))))
-        return cs_error_set(err, CS_ERR_NOMEM, "studio: out of memory");
-    for (int64_t node = 0; node < cs_design_nnodes(d); ++node) /* the design's target weights */
-        if (cs_design_node_joint(d, node) >= 0) o->weights[cs_design_node_joint(d, node)] = cs_design_file_target_weights(f)[node];
-    cs_target_def td = cs_target_def_default();
-    td.length_scale = 1, td.njoints = nj;
-    cs_status st;
     if (obj) {
         if (!json_is_string(obj)) return cs_error_set(err, CS_ERR_INVALID, "target.obj: expected the OBJ file's text");
-        if (!(o->mesh = cs_trimesh_parse_obj_text(json_string_value(obj), "target.obj", NULL, err))) return err->status;
-        td.mesh = o->mesh, td.surface_weights = o->weights;
-    } else {
-        char *text = file_text(des);
-        st = text ? target_design(o, text, nj, err)
-                  : cs_error_set(err, CS_ERR_INVALID, "target.design: expected a design or linkage file");
-        cs_free(text);
-        if (st != CS_OK) return st;
-        td.positions = o->positions, td.position_weights = o->weights;
+        cs_trimesh *mesh = cs_trimesh_parse_obj_text(json_string_value(obj), "target.obj", NULL, err);
+        return mesh ? opt_mesh_target(o, mesh, err) : err->status;
     }
+    char *text = file_text(des);
+    cs_status st = text ? target_design(o, text, o->njoints, err)
+                        : cs_error_set(err, CS_ERR_INVALID, "target.design: expected a design or linkage file");
+    cs_free(text);
+    if (st == CS_OK) st = opt_weights(o, err);
+    if (st != CS_OK) return st;
+    cs_target_def td = cs_target_def_default();
+    td.length_scale = 1, td.njoints = o->njoints, td.positions = o->positions, td.position_weights = o->weights;
     return (o->target = cs_target_create(&td, err)) ? CS_OK : err->status;
 }
 
 /* The start deployment buckles to the side of the flat plane the target lies on (as `cshell
  * optimize` without --up/--down), unless the design gives a perturbation. */
-static double opt_perturbation(const opt_job *o, const cs_studio_session *s)
+static double opt_perturbation(const opt_job *o)
 {
-    double p = cs_linkage_file_perturbation(s->file, 0);
+    double p = cs_linkage_file_perturbation(o->file, 0);
     if (p != 0) return p;
-    int64_t nj = cs_linkage_njoints(s->lk);
+    int64_t nj = o->njoints;
     double zflat = 0, ztarget = 0, lo[3], hi[3];
-    for (int64_t j = 0; j < nj; ++j) zflat += cs_linkage_file_def(s->file)->joint_positions[3 * j + 2] / (double)nj;
+    for (int64_t j = 0; j < nj; ++j) zflat += cs_linkage_file_def(o->file)->joint_positions[3 * j + 2] / (double)nj;
     if (o->mesh) cs_trimesh_bbox(o->mesh, lo, hi), ztarget = 0.5 * (lo[2] + hi[2]);
     else
         for (int64_t j = 0; j < nj; ++j) ztarget += o->positions[3 * j + 2] / (double)nj;
-    return cs_linkage_file_perturbation(s->file, ztarget >= zflat ? 1 : -1);
+    return cs_linkage_file_perturbation(o->file, ztarget >= zflat ? 1 : -1);
 }
 
 static bool on_iteration(void *ctx, const cs_design_optimize_row *row)
@@ -326,83 +351,118 @@ static json_t *opt_result(opt_job *o, cs_studio_session *s, const cs_opt_report 
     return out;
 }
 
+/* The options of an optimization (max_iterations: key, in [1, JOB_MAX_ITERATIONS]; angle, w_target,
+ * w_fairness: NAN when absent). */
+typedef struct opt_options {
+    int64_t max_iterations;
+    double angle, w_target, w_fairness;
+} opt_options;
+
+static cs_status opt_parse(json_t *root, const char *iterations_key, opt_options *op, cs_error *err)
+{
+    *op = (opt_options){0, NAN, NAN, NAN};
+    json_t *a = json_object_get(root, "angle"), *wt = json_object_get(root, "w_target");
+    json_t *wf = json_object_get(root, "w_fairness");
+    if (!member_int(root, iterations_key, 1, JOB_MAX_ITERATIONS, JOB_DEFAULT_ITERATIONS, &op->max_iterations))
+        return cs_error_set(err, CS_ERR_INVALID, "%s: expected an integer in [1, %d]", iterations_key, JOB_MAX_ITERATIONS);
+    if (a && !(json_is_number(a) && (op->angle = json_number_value(a)) > 0 && op->angle < 180))
+        return cs_error_set(err, CS_ERR_INVALID, "angle: expected a number of degrees in (0, 180)");
+    if ((wt && !(json_is_number(wt) && (op->w_target = json_number_value(wt)) >= 0)) ||
+        (wf && !(json_is_number(wf) && (op->w_fairness = json_number_value(wf)) >= 0)))
+        return cs_error_set(err, CS_ERR_INVALID, "w_target, w_fairness: expected numbers >= 0");
+    return CS_OK;
+}
+
+/* The target (body.target, or mesh when not NULL: taken) and the deployment angle of the
+ * optimization: the option's, else the design's, else a target design's (opt_target). */
+static cs_status opt_prepare(opt_job *o, const opt_options *op, json_t *target, cs_trimesh *mesh, cs_error *err)
+{
+    o->alpha = !isnan(op->angle) ? op->angle * CS_DEG : cs_linkage_file_deployment(o->file).angle;
+    cs_status st = mesh ? opt_mesh_target(o, mesh, err) : opt_target(o, target, err);
+    if (st == CS_OK && !(o->alpha > 0 && o->alpha < CS_PI))
+        st = cs_error_set(err, CS_ERR_INVALID, "angle: the design has no deployment angle: give one");
+    return st;
+}
+
+/* Run the accepted optimization o (design, target and angle set) to its result in r, with the members
+ * of extra (consumed; NULL: none) added: the library's defaults of `cshell optimize` with op's
+ * options; the best design becomes the base design. */
+static void opt_run(opt_job *o, cs_studio_session *s, const opt_options *op, json_t *extra, int64_t id, cs_studio_reply *r)
+{
+    job_ctx *c = o->c;
+    cs_error err;
+    cs_error_clear(&err);
+    c->max_iterations = op->max_iterations;
+    cs_design_optimize_def dd = cs_design_optimize_def_default();
+    if (!isnan(op->w_target)) dd.problem.w_target = op->w_target;
+    if (!isnan(op->w_fairness)) dd.w_fairness = op->w_fairness;
+    dd.problem.deploy.perturbation = opt_perturbation(o);
+    dd.optimizer.max_iterations = op->max_iterations;
+    dd.hessian_products = false; /* L-BFGS, as `cshell optimize` by default (docs/optimize.md) */
+    dd.symmetry = cs_design_file_symmetry(o->design);
+    dd.on_iteration = on_iteration, dd.ctx = o;
+    cs_joint_potential pot = cs_target_joint_potential(o->target);
+    cs_opt_report rep;
+    memset(&rep, 0, sizeof rep);
+    json_t *out = NULL;
+    if (stage(c, "start deployment") && (o->lfile || (o->lfile = cs_design_file_linkage(o->design, &err))) &&
+        (o->lk || (o->lk = cs_linkage_file_create(o->lfile, &err))) &&
+        (o->opt = cs_design_optimizer_create(cs_design_file_design(o->design), cs_design_file_q(o->design), o->lk,
+                                             o->alpha, &pot, &dd, &err))) {
+        cs_status st = cs_design_optimizer_run(o->opt, &rep, &err);
+        if (st >= 0 && rep.status != CS_OPT_ERROR && !c->stopped && stage(c, "result")) {
+            cs_error_clear(&err);
+            out = opt_result(o, s, &rep, id, &err);
+        }
+    }
+    if (out && extra) json_object_update(out, extra);
+    json_decref(extra);
+    if (c->stopped) json_decref(out), cancelled(c, id, r);
+    else if (out) csi_studio_reply_json(r, out);
+    else cs_studio_reply_error(r, err.status == CS_ERR_NOMEM ? 500 : 422, cs_status_name(err.status ? err.status : CS_NOT_CONVERGED),
+                               id, "optimize: %s", err.message[0] ? err.message : rep.message);
+}
+
 static void job_optimize(cs_studio_session *s, json_t *root, int64_t id, job_ctx *c, cs_studio_reply *r)
 {
     cs_error err;
     cs_error_clear(&err);
-    opt_job o = {.c = c, .alpha = NAN};
-    double angle = NAN, w_target = NAN, w_fair = NAN;
-    json_t *a = json_object_get(root, "angle");
+    opt_job o = {.c = c, .alpha = NAN, .file = s->file, .njoints = cs_linkage_njoints(s->lk)};
+    opt_options op;
     cs_status st = CS_OK;
     if (!(o.design = csi_studio_design(s, &err)))
         st = err.status ? err.status : cs_error_set(&err, CS_ERR_INVALID, "optimize: needs a design (cshell.design/1), not a linkage");
-    else if (!member_int(root, "max_iterations", 1, JOB_MAX_ITERATIONS, JOB_DEFAULT_ITERATIONS, &c->max_iterations))
-        st = cs_error_set(&err, CS_ERR_INVALID, "max_iterations: expected an integer in [1, %d]", JOB_MAX_ITERATIONS);
-    else if (a && !(json_is_number(a) && (angle = json_number_value(a)) > 0 && angle < 180))
-        st = cs_error_set(&err, CS_ERR_INVALID, "angle: expected a number of degrees in (0, 180)");
-    else if ((json_object_get(root, "w_target") && !(json_is_number(json_object_get(root, "w_target")) &&
-                                                     (w_target = json_number_value(json_object_get(root, "w_target"))) >= 0)) ||
-             (json_object_get(root, "w_fairness") && !(json_is_number(json_object_get(root, "w_fairness")) &&
-                                                       (w_fair = json_number_value(json_object_get(root, "w_fairness"))) >= 0)))
-        st = cs_error_set(&err, CS_ERR_INVALID, "w_target, w_fairness: expected numbers >= 0");
-    o.alpha = angle * CS_DEG;
-    if (st == CS_OK && isnan(o.alpha)) o.alpha = cs_linkage_file_deployment(s->file).angle;
-    if (st == CS_OK) st = opt_target(&o, s, json_object_get(root, "target"), &err);
-    if (st == CS_OK && !(o.alpha > 0 && o.alpha < CS_PI))
-        st = cs_error_set(&err, CS_ERR_INVALID, "angle: the design has no deployment angle: give one");
+    if (st == CS_OK) st = opt_parse(root, "max_iterations", &op, &err);
+    if (st == CS_OK) st = opt_prepare(&o, &op, json_object_get(root, "target"), NULL, &err);
     if (st != CS_OK) {
         csi_studio_reply_status(r, &err, id);
         opt_job_free(&o);
         return;
     }
     if (c->h && c->h->accepted) c->h->accepted(c->h->ctx, c->kind);
-    cs_design_optimize_def dd = cs_design_optimize_def_default();
-    if (!isnan(w_target)) dd.problem.w_target = w_target;
-    if (!isnan(w_fair)) dd.w_fairness = w_fair;
-    dd.problem.deploy.perturbation = opt_perturbation(&o, s);
-    dd.optimizer.max_iterations = c->max_iterations;
-    dd.hessian_products = false; /* L-BFGS, as `cshell optimize` by default (docs/optimize.md) */
-    dd.symmetry = cs_design_file_symmetry(o.design);
-    dd.on_iteration = on_iteration, dd.ctx = &o;
-    cs_joint_potential pot = cs_target_joint_potential(o.target);
-    cs_opt_report rep;
-    memset(&rep, 0, sizeof rep);
-    json_t *out = NULL;
-    if (stage(c, "start deployment") && (o.lfile = cs_design_file_linkage(o.design, &err)) &&
-        (o.lk = cs_linkage_file_create(o.lfile, &err)) &&
-        (o.opt = cs_design_optimizer_create(cs_design_file_design(o.design), cs_design_file_q(o.design), o.lk, o.alpha,
-                                            &pot, &dd, &err))) {
-        st = cs_design_optimizer_run(o.opt, &rep, &err);
-        if (st >= 0 && rep.status != CS_OPT_ERROR && !c->stopped && stage(c, "result")) {
-            cs_error_clear(&err);
-            out = opt_result(&o, s, &rep, id, &err);
-        }
-    }
-    if (c->stopped) cancelled(c, id, r);
-    else if (out) csi_studio_reply_json(r, out);
-    else cs_studio_reply_error(r, err.status == CS_ERR_NOMEM ? 500 : 422, cs_status_name(err.status ? err.status : CS_NOT_CONVERGED),
-                               id, "optimize: %s", err.message[0] ? err.message : rep.message);
+    opt_run(&o, s, &op, NULL, id, r);
     opt_job_free(&o);
 }
 
 /* ---------------------------------------------------------------------------------- */
-/* Inverse design: the flat layout whose deployment approximates a surface */
+/* Inverse design: the flat layout whose deployment approximates a surface (the planarization of
+ * `cshell flatten`, cs_flatten), and the chained job of `cshell inverse`: that layout's design
+ * optimized towards the same surface */
 
 typedef struct flat_job {
     job_ctx *c;
+    const char *stage;     /* the stage its iterations report */
     cs_surface *surface;
-    cs_trimesh *mesh;
-    cs_planarize *p;
-    double *x;
-    cs_layout L;
-    bool has_layout;
+    cs_trimesh *mesh;      /* the OBJ surface's mesh (its chart), or NULL */
+    cs_flatten_def fd;
+    cs_design_write_def w; /* the layout's design file (the beams of fd) */
+    cs_flatten_result res;
+    bool solved;
 } flat_job;
 
 static void flat_job_free(flat_job *f)
 {
-    if (f->has_layout) cs_layout_free(&f->L);
-    cs_free(f->x);
-    cs_planarize_destroy(&f->p);
+    if (f->solved) cs_flatten_result_free(&f->res);
     cs_surface_destroy(&f->surface);
     cs_trimesh_destroy(&f->mesh);
 }
@@ -410,7 +470,7 @@ static void flat_job_free(flat_job *f)
 static bool on_plan_iteration(void *ctx, const cs_opt_iteration *it)
 {
     flat_job *f = ctx;
-    json_t *p = iteration_progress(f->c, "planarize", it->iteration, it->f);
+    json_t *p = iteration_progress(f->c, f->stage, it->iteration, it->f);
     json_object_set_new(p, "max_violation", csi_studio_num(it->max_violation));
     return report(f->c, p);
 }
@@ -435,26 +495,29 @@ static cs_status flat_surface(flat_job *f, json_t *t, cs_error *err)
 }
 
 /* The planarization's options of body (as `cshell flatten`'s): topology, rows, cols, control_points,
- * max_iterations and the beams (design: young GPa, poisson, density, width and thickness mm). */
-static cs_status flat_options(json_t *root, cs_planarize_def *pd, cs_design_write_def *w, job_ctx *c, cs_error *err)
+ * the optimizer's iterations (member iterations_key) and the beams (design: young GPa, poisson,
+ * density, width and thickness mm, edges_per_segment, deploy_steps), into f->fd and f->w. */
+static cs_status flat_options(json_t *root, const char *iterations_key, flat_job *f, cs_error *err)
 {
+    cs_flatten_def *fd = &f->fd;
+    cs_design_write_def *w = &f->w;
     const char *topo = json_string_value(json_object_get(root, "topology"));
-    int64_t rows = 0, cols = 0, k = 0, edges = 0, steps = 0;
+    int64_t rows = 0, cols = 0, k = 0, edges = 0, steps = 0, iterations = 0;
     json_t *mat = json_object_get(root, "design");
-    double young = NAN, nu = NAN, rho = NAN, width = NAN, thick = NAN;
-    if (json_object_get(root, "topology") && !(topo && cs_plan_topology_from_name(topo, &pd->topology)))
+    if (json_object_get(root, "topology") && !(topo && cs_plan_topology_from_name(topo, &fd->plan.topology)))
         return cs_error_set(err, CS_ERR_INVALID, "topology: expected \"a\" or \"b\"");
-    if (!member_int(root, "rows", 2, 200, pd->rows, &rows) || !member_int(root, "cols", 2, 200, pd->cols, &cols))
+    if (!member_int(root, "rows", 2, 200, fd->plan.rows, &rows) || !member_int(root, "cols", 2, 200, fd->plan.cols, &cols))
         return cs_error_set(err, CS_ERR_INVALID, "rows, cols: expected integers in [2, 200]");
-    if (!member_int(root, "control_points", 0, 8, 1, &k))
+    if (!member_int(root, "control_points", 0, 8, fd->control_points, &k))
         return cs_error_set(err, CS_ERR_INVALID, "control_points: expected an integer in [0, 8]");
-    if (!member_int(root, "max_iterations", 1, JOB_MAX_ITERATIONS, 200, &c->max_iterations))
-        return cs_error_set(err, CS_ERR_INVALID, "max_iterations: expected an integer in [1, %d]", JOB_MAX_ITERATIONS);
+    if (!member_int(root, iterations_key, 1, JOB_MAX_ITERATIONS, 200, &iterations))
+        return cs_error_set(err, CS_ERR_INVALID, "%s: expected an integer in [1, %d]", iterations_key, JOB_MAX_ITERATIONS);
     if (mat && !json_is_object(mat)) return cs_error_set(err, CS_ERR_INVALID, "design: expected an object");
     json_t *v;
     const char *key;
-    double *const slots[] = {&young, &nu, &rho, &width, &thick};
+    double *const slots[] = {&fd->young, &fd->poisson, &fd->density, &fd->width, &fd->thickness};
     static const char *const names[] = {"young", "poisson", "density", "width", "thickness"};
+    static const double units[] = {1e9, 1, 1, 1e-3, 1e-3}; /* GPa, -, kg/m³, mm, mm */
     json_object_foreach(mat, key, v) {
         size_t i = 0;
         while (i < 5 && strcmp(key, names[i]) != 0) ++i;
@@ -463,89 +526,155 @@ static cs_status flat_options(json_t *root, cs_planarize_def *pd, cs_design_writ
                                 "edges_per_segment, deploy_steps)", key);
         if (i < 5 && !(json_is_number(v) && json_number_value(v) > 0))
             return cs_error_set(err, CS_ERR_INVALID, "design.%s: expected a positive number", key);
-        if (i < 5) *slots[i] = json_number_value(v);
+        if (i < 5) *slots[i] = json_number_value(v) * units[i];
     }
-    if (!member_int(mat, "edges_per_segment", 5, 10000, 10, &edges) || !member_int(mat, "deploy_steps", 1, 100000, 20, &steps))
+    if (!member_int(mat, "edges_per_segment", 5, 10000, fd->edges_per_segment, &edges) ||
+        !member_int(mat, "deploy_steps", 1, 100000, 20, &steps))
         return cs_error_set(err, CS_ERR_INVALID, "design: edges_per_segment in [5, 10000], deploy_steps in [1, 100000]");
-    pd->rows = rows, pd->cols = cols;
-    /* the beams of `cshell flatten` by default: GFRP 26 GPa, 10 x 1.5 mm */
-    w->E = (isnan(young) ? 26 : young) * 1e9, w->nu = isnan(nu) ? 0.28 : nu, w->density = isnan(rho) ? 1900 : rho;
-    w->width = (isnan(width) ? 10 : width) * 1e-3, w->height = (isnan(thick) ? 1.5 : thick) * 1e-3;
+    fd->plan.rows = rows, fd->plan.cols = cols, fd->opt.max_iterations = iterations;
+    fd->control_points = k, fd->edges_per_segment = edges;
+    w->E = fd->young, w->nu = fd->poisson, w->density = fd->density, w->width = fd->width, w->height = fd->thickness;
     w->control_points = k, w->edges_per_segment = edges, w->deploy_steps = (int)steps;
-    cs_section_def sd = cs_section_def_default();
-    sd.kind = CS_SECTION_RECTANGLE, sd.width = w->width, sd.height = w->height;
-    cs_section *sec = cs_section_create(&sd, err);
-    if (!sec) return err->status;
-    pd->props = cs_rod_edge_props_from_section(cs_section_properties(sec), w->E, w->E / (2 * (1 + w->nu)), w->density);
-    cs_section_destroy(&sec);
     return CS_OK;
+}
+
+/* Check a flattening's request (the surface and the options): f ready to solve, else the error. */
+static cs_status flat_setup(flat_job *f, json_t *root, const char *iterations_key, cs_error *err)
+{
+    f->fd = cs_flatten_def_default(); /* `cshell flatten`'s defaults: GFRP 26 GPa, 10 x 1.5 mm */
+    f->w = cs_design_write_def_default();
+    cs_status st = flat_options(root, iterations_key, f, err);
+    if (st == CS_OK) st = flat_surface(f, json_object_get(root, "surface"), err);
+    f->fd.name = f->mesh ? "surface.obj" : "surface.surface";
+    f->fd.on_iteration = on_plan_iteration, f->fd.iteration_ctx = f;
+    return st;
+}
+
+/* The planarization (cs_flatten, its iterations reported as f->stage) and its layout as a design
+ * file's text (deployed to the mean opening angle on the surface), or NULL (cancelled, or err set). */
+static char *flat_solve(flat_job *f, cs_error *err)
+{
+    job_ctx *c = f->c;
+    c->max_iterations = f->fd.opt.max_iterations;
+    if (!stage(c, f->stage)) return NULL;
+    f->solved = true;
+    if (cs_flatten(f->surface, &f->fd, &f->res, err) != CS_OK || c->stopped) return NULL;
+    if (f->res.rep.status == CS_OPT_ERROR) {
+        cs_error_set(err, CS_ERR_NUMERIC, "the planarization failed: %s", f->res.rep.message);
+        return NULL;
+    }
+    cs_design_write_def w = f->w;
+    w.name = "flattened", w.description = "cshell studio: the flat layout of a surface (inverse design)";
+    w.nnodes = f->res.layout.nnodes, w.xy = f->res.layout.xy, w.ncurves = f->res.layout.ncurves;
+    w.curves = f->res.layout.curves, w.deploy_angle_deg = f->res.m1.deployed_angle_mean / CS_DEG;
+    return cs_design_file_format_text(&w, err);
+}
+
+/* What the planarization achieved (docs/studio.md "Inverse design"). */
+static json_t *flat_result(const flat_job *f)
+{
+    const cs_flatten_result *fr = &f->res;
+    json_t *o = json_object();
+    json_object_set_new(o, "outcome", json_string(cs_opt_status_name(fr->rep.status)));
+    json_object_set_new(o, "message", json_string(fr->rep.message));
+    json_object_set_new(o, "iterations", json_integer(fr->rep.iterations));
+    json_object_set_new(o, "objective", json_pack("{soso}", "start", csi_studio_num(fr->t0.total), "end", csi_studio_num(fr->t1.total)));
+    json_object_set_new(o, "terms", json_pack("{sosososo}", "len", csi_studio_num(fr->t1.len), "alpha", csi_studio_num(fr->t1.alpha),
+                                              "eq", csi_studio_num(fr->t1.eq), "bnd", csi_studio_num(fr->t1.bnd)));
+    json_object_set_new(o, "length_deviation_max", csi_studio_num(fr->m1.length_dev_max));
+    json_object_set_new(o, "length_deviation_mean", csi_studio_num(fr->m1.length_dev_mean));
+    json_object_set_new(o, "flat_angle_min_deg", csi_studio_num(fr->m1.flat_angle_min / CS_DEG));
+    json_object_set_new(o, "flat_angle_max_deg", csi_studio_num(fr->m1.flat_angle_max / CS_DEG));
+    json_object_set_new(o, "angle_deg", csi_studio_num(fr->m1.deployed_angle_mean / CS_DEG));
+    json_object_set_new(o, "reachable", json_boolean(fr->verdict[0] == '\0'));
+    json_object_set_new(o, "verdict", json_string(fr->verdict));
+    return o;
+}
+
+/* The error reply of a failed flattening. */
+static void flat_failed(cs_studio_reply *r, const cs_error *err, int64_t id)
+{
+    cs_studio_reply_error(r, err->status == CS_ERR_NOMEM ? 500 : err->status == CS_ERR_INVALID ? 400 : 422,
+                          cs_status_name(err->status ? err->status : CS_NOT_CONVERGED), id, "flatten: %s", err->message);
 }
 
 static void job_flatten(cs_studio_session *s, json_t *root, int64_t id, job_ctx *c, cs_studio_reply *r)
 {
     cs_error err;
     cs_error_clear(&err);
-    flat_job f = {.c = c};
-    cs_planarize_def pd = cs_planarize_def_default();
-    cs_design_write_def w = cs_design_write_def_default();
-    cs_status st = flat_options(root, &pd, &w, c, &err);
-    if (st == CS_OK) st = flat_surface(&f, json_object_get(root, "surface"), &err);
-    if (st == CS_OK && !(f.p = cs_planarize_create(f.surface, &pd, &err))) st = err.status;
-    int64_t n = f.p ? cs_planarize_nvars(f.p) : 0;
-    if (st == CS_OK && !(f.x = cs_malloc(sizeof(double) * (size_t)n))) st = cs_error_set(&err, CS_ERR_NOMEM, "studio: out of memory");
+    flat_job f = {.c = c, .stage = "planarize"};
+    if (flat_setup(&f, root, "max_iterations", &err) != CS_OK) {
+        csi_studio_reply_status(r, &err, id);
+        flat_job_free(&f);
+        return;
+    }
+    if (c->h && c->h->accepted) c->h->accepted(c->h->ctx, c->kind);
+    char *text = flat_solve(&f, &err);
+    cs_status st = text ? csi_studio_set_current(s, text, "flattened design", true, &err) : err.status;
+    if (c->stopped) {
+        cancelled(c, id, r);
+    } else if (st == CS_OK) {
+        json_t *o = flat_result(&f);
+        json_object_set_new(o, "kind", json_string("flatten"));
+        if (id >= 0) json_object_set_new(o, "id", json_integer(id));
+        json_object_set_new(o, "summary", csi_studio_design_summary(s));
+        csi_studio_reply_json(r, o);
+    } else {
+        flat_failed(r, &err, id);
+    }
+    flat_job_free(&f);
+}
+
+/* `cshell inverse` as one job: the planarization (stage "flatten"), then, when the surface is
+ * reachable (cs_flatten's verdict), the design optimization of the layout towards the same surface
+ * (stage "optimize"): its own mesh for an OBJ surface (the chart), else the patch sampled on a
+ * target_cells × target_cells uv grid (docs/inverse.md "The target"). The session changes only
+ * when both succeed: the optimized design becomes the base design, as after an optimization. */
+static void job_inverse(cs_studio_session *s, json_t *root, int64_t id, job_ctx *c, cs_studio_reply *r)
+{
+    cs_error err;
+    cs_error_clear(&err);
+    flat_job f = {.c = c, .stage = "flatten"};
+    opt_job o = {.c = c, .alpha = NAN};
+    opt_options op;
+    int64_t cells = 0;
+    cs_status st = flat_setup(&f, root, "flatten_max_iterations", &err);
+    if (st == CS_OK) st = opt_parse(root, "max_iterations", &op, &err);
+    if (st == CS_OK && !member_int(root, "target_cells", 2, 1024, 64, &cells))
+        st = cs_error_set(&err, CS_ERR_INVALID, "target_cells: expected an integer in [2, 1024]");
     if (st != CS_OK) {
         csi_studio_reply_status(r, &err, id);
         flat_job_free(&f);
         return;
     }
     if (c->h && c->h->accepted) c->h->accepted(c->h->ctx, c->kind);
-    memcpy(f.x, cs_planarize_initial(f.p), sizeof(double) * (size_t)n);
-    cs_opt_def od = cs_planarize_opt_def_default();
-    od.max_iterations = c->max_iterations;
-    cs_opt_report rep;
-    memset(&rep, 0, sizeof rep);
-    cs_planarize_terms t0, t1;
-    cs_planarize_metrics m;
-    char *text = NULL;
-    st = cs_planarize_eval(f.p, f.x, &t0, NULL, &err);
-    if (st == CS_OK && stage(c, "planarize")) st = cs_planarize_solve_watched(f.p, &od, on_plan_iteration, &f, f.x, &rep, &err);
-    if (st >= 0 && rep.status != CS_OPT_ERROR && !c->stopped) {
-        cs_error_clear(&err);
-        st = cs_planarize_eval(f.p, f.x, &t1, NULL, &err);
-        if (st == CS_OK) st = cs_planarize_measure(f.p, f.x, &m, &err);
-        if (st == CS_OK) st = cs_planarize_layout(f.p, f.x, w.control_points, &f.L, &err);
-        f.has_layout = st == CS_OK;
-        if (st == CS_OK) {
-            w.name = "flattened", w.description = "cshell studio: the flat layout of a surface (inverse design)";
-            w.nnodes = f.L.nnodes, w.xy = f.L.xy, w.ncurves = f.L.ncurves, w.curves = f.L.curves;
-            w.deploy_angle_deg = m.deployed_angle_mean / CS_DEG;
-            text = cs_design_file_format_text(&w, &err);
-            st = text ? csi_studio_set_current(s, text, "flattened design", true, &err) : err.status;
-        }
+    char *text = flat_solve(&f, &err);
+    cs_design_file *design = NULL;
+    st = text ? CS_OK : err.status ? err.status : CS_NOT_CONVERGED;
+    if (st == CS_OK && f.res.verdict[0])
+        st = cs_error_set(&err, CS_NOT_CONVERGED, "not reachable with the %lld x %lld grid of topology %s: %s; design "
+                          "optimization not run", (long long)f.fd.plan.rows, (long long)f.fd.plan.cols,
+                          cs_plan_topology_name(f.fd.plan.topology), f.res.verdict);
+    if (st == CS_OK && !(design = cs_design_file_parse(text, "flattened design", &err))) st = err.status;
+    if (st == CS_OK && (!(o.lfile = cs_design_file_linkage(design, &err)) || !(o.lk = cs_linkage_file_create(o.lfile, &err))))
+        st = err.status;
+    if (st == CS_OK) {
+        o.design = design, o.file = o.lfile, o.njoints = cs_linkage_njoints(o.lk);
+        cs_trimesh *mesh = f.mesh ? f.mesh : cs_surface_mesh(f.surface, cells, cells, &err);
+        f.mesh = NULL; /* o owns it */
+        st = mesh ? opt_prepare(&o, &op, NULL, mesh, &err) : err.status;
     }
+    cs_free(text);
     if (c->stopped) {
         cancelled(c, id, r);
-    } else if (st == CS_OK) {
-        json_t *o = json_object();
-        json_object_set_new(o, "kind", json_string("flatten"));
-        if (id >= 0) json_object_set_new(o, "id", json_integer(id));
-        json_object_set_new(o, "outcome", json_string(cs_opt_status_name(rep.status)));
-        json_object_set_new(o, "message", json_string(rep.message));
-        json_object_set_new(o, "iterations", json_integer(rep.iterations));
-        json_object_set_new(o, "objective", json_pack("{soso}", "start", csi_studio_num(t0.total), "end", csi_studio_num(t1.total)));
-        json_object_set_new(o, "terms", json_pack("{sosososo}", "len", csi_studio_num(t1.len), "alpha", csi_studio_num(t1.alpha),
-                                                  "eq", csi_studio_num(t1.eq), "bnd", csi_studio_num(t1.bnd)));
-        json_object_set_new(o, "length_deviation_max", csi_studio_num(m.length_dev_max));
-        json_object_set_new(o, "length_deviation_mean", csi_studio_num(m.length_dev_mean));
-        json_object_set_new(o, "flat_angle_min_deg", csi_studio_num(m.flat_angle_min / CS_DEG));
-        json_object_set_new(o, "flat_angle_max_deg", csi_studio_num(m.flat_angle_max / CS_DEG));
-        json_object_set_new(o, "angle_deg", csi_studio_num(m.deployed_angle_mean / CS_DEG));
-        json_object_set_new(o, "summary", csi_studio_design_summary(s));
-        csi_studio_reply_json(r, o);
+    } else if (st != CS_OK) {
+        flat_failed(r, &err, id);
     } else {
-        cs_studio_reply_error(r, err.status == CS_ERR_NOMEM ? 500 : 422, cs_status_name(err.status ? err.status : CS_NOT_CONVERGED),
-                              id, "flatten: %s", err.message[0] ? err.message : rep.message);
+        /* the optimization's result, with what the planarization achieved */
+        opt_run(&o, s, &op, json_pack("{ssso}", "kind", "inverse", "flatten", flat_result(&f)), id, r);
     }
+    opt_job_free(&o);
+    cs_design_file_destroy(&design);
     flat_job_free(&f);
 }
 
@@ -559,6 +688,8 @@ typedef struct ana_job {
     bool *fixed;
     double *q0, *ghost, *vm, *util, *disp, *q;
     int64_t nmodes;
+    bool ramp;          /* a load ramp after the modes (as `cshell analyze --ramp`) */
+    double ramp_max;    /* its largest load factor, NAN = the library's default */
 } ana_job;
 
 static void ana_job_free(ana_job *a)
@@ -602,11 +733,12 @@ static cs_status ana_setup(ana_job *a, const cs_studio_session *s, json_t *root,
 }
 
 /* The loaded equilibrium from the deployed state (lk holds it, the loads set): iterations, stability. */
-static cs_status ana_solve(ana_job *a, cs_linkage *lk, cs_newton_report *rep, cs_error *err)
+static cs_status ana_solve(ana_job *a, cs_linkage *lk, job_ctx *c, cs_newton_report *rep, cs_error *err)
 {
     cs_model m = cs_linkage_model(lk);
     cs_newton_def d = cs_newton_def_default();
     d.max_iter = 200, d.energy_tol = 0; /* converged on the forces, as `cshell analyze` */
+    d.cancel = job_cancelled, d.cancel_ctx = c;
     cs_newton *nt = cs_newton_create(&m, a->fixed, &d, err);
     if (!nt) return err->status;
     memcpy(a->q, cs_linkage_state(lk), sizeof(double) * (size_t)cs_linkage_nvars(lk));
@@ -628,6 +760,7 @@ static json_t *ana_modes(ana_job *a, const cs_studio_session *s, job_ctx *c, cs_
     cs_status st = vals && vecs && base && moved && snap ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "studio: out of memory");
     cs_linkage_modes_def md = cs_linkage_modes_def_default();
     md.metric = CS_MODES_MASS, md.fixed = a->fixed;
+    md.eigen.cancel = job_cancelled, md.eigen.cancel_ctx = c;
     cs_eigen_report er;
     if (st == CS_OK) st = cs_linkage_lowest_modes(lk, &md, (int)K, vals, vecs, &er, err);
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -667,6 +800,32 @@ static json_t *ana_modes(ana_job *a, const cs_studio_session *s, job_ctx *c, cs_
     return modes;
 }
 
+/* The load ramp of `cshell analyze --ramp` from the deployed state (load factor 0 up, the supports'
+ * mask, the smallest yield stress of the segments as the stress limit when they give one): how it
+ * ended and its factors, or NULL (err set, or cancelled). */
+static json_t *ana_ramp(ana_job *a, const cs_studio_session *s, job_ctx *c, cs_error *err)
+{
+    cs_linkage *lk = s->lk;
+    cs_linkage_snapshot_restore(s->cache[s->last].snap, lk);
+    if (cs_linkage_set_load_factor(lk, 0.0, err) != CS_OK) return NULL;
+    cs_load_ramp_def d = cs_load_ramp_def_default();
+    d.fixed = a->fixed;
+    if (!isnan(a->ramp_max)) d.lambda_max = a->ramp_max;
+    const double *yield = cs_linkage_file_yield_stress(s->file);
+    double ymin = 0;
+    for (int64_t k = 0; yield && k < cs_linkage_nsegments(lk); ++k)
+        if (yield[k] > 0 && (ymin == 0 || yield[k] < ymin)) ymin = yield[k];
+    d.materials = cs_linkage_file_stress(s->file), d.stress_limit = ymin;
+    d.newton.cancel = job_cancelled, d.newton.cancel_ctx = c;
+    cs_load_ramp_report rr;
+    if (cs_linkage_load_ramp(lk, &d, NULL, &rr, err) != CS_OK) return NULL;
+    static const char *const ends[] = {"critical", "stress", "lambda_max", "steps"};
+    return json_pack("{sssososososIsI}", "end", ends[rr.end], "lambda_critical", csi_studio_num(rr.lambda_critical),
+                     "lambda_stable", csi_studio_num(rr.lambda_stable), "lowest_eigenvalue",
+                     csi_studio_num(rr.lowest_eigenvalue), "max_stress", csi_studio_num(rr.max_stress), "steps",
+                     (json_int_t)rr.steps, "newton_iterations", (json_int_t)rr.newton_iterations);
+}
+
 /* The analysis on the session's linkage at its last deployed state, which it holds again after. */
 static json_t *ana_run(ana_job *a, cs_studio_session *s, job_ctx *c, int64_t id, cs_error *err)
 {
@@ -688,7 +847,7 @@ static json_t *ana_run(ana_job *a, cs_studio_session *s, job_ctx *c, int64_t id,
     if (st == CS_OK) st = cs_linkage_set_loads(lk, &L, err);
     cs_newton_report rep;
     memset(&rep, 0, sizeof rep);
-    if (st == CS_OK && stage(c, "equilibrium")) st = ana_solve(a, lk, &rep, err);
+    if (st == CS_OK && stage(c, "equilibrium")) st = ana_solve(a, lk, c, &rep, err);
     json_t *out = NULL, *modes = NULL;
     double vmax = NAN, dmax = 0, umax = NAN;
     if (st == CS_OK && !c->stopped) {
@@ -723,6 +882,11 @@ static json_t *ana_run(ana_job *a, cs_studio_session *s, job_ctx *c, int64_t id,
         json_object_set_new(out, "modes", modes ? modes : json_array());
         modes = NULL;
     }
+    if (st == CS_OK && !c->stopped && a->ramp && stage(c, "ramp")) {
+        json_t *ramp = ana_ramp(a, s, c, err);
+        st = ramp || c->stopped ? CS_OK : err->status;
+        json_object_set_new(out, "ramp", ramp ? ramp : json_null());
+    }
     json_decref(modes);
     cs_error e2;
     cs_linkage_set_loads(lk, NULL, &e2); /* the session's linkage as it was */
@@ -742,6 +906,12 @@ static void job_analyze(cs_studio_session *s, json_t *root, int64_t id, job_ctx 
         st = cs_error_set(&err, CS_ERR_INVALID, "analyze: nothing deployed yet (POST /api/deploy first)");
     else if (!member_int(root, "modes", 0, JOB_MAX_MODES, 0, &a.nmodes))
         st = cs_error_set(&err, CS_ERR_INVALID, "modes: expected an integer in [0, %d]", JOB_MAX_MODES);
+    json_t *ramp = json_object_get(root, "ramp"), *rmax = json_object_get(root, "ramp_max");
+    a.ramp = json_is_true(ramp), a.ramp_max = NAN;
+    if (st == CS_OK && ramp && !json_is_boolean(ramp))
+        st = cs_error_set(&err, CS_ERR_INVALID, "ramp: expected true or false");
+    else if (st == CS_OK && rmax && !(json_is_number(rmax) && (a.ramp_max = json_number_value(rmax)) > 0 && isfinite(a.ramp_max)))
+        st = cs_error_set(&err, CS_ERR_INVALID, "ramp_max: expected a positive number");
     if (st == CS_OK) st = ana_setup(&a, s, root, &err);
     if (st != CS_OK) {
         csi_studio_reply_status(r, &err, id);
@@ -750,7 +920,7 @@ static void job_analyze(cs_studio_session *s, json_t *root, int64_t id, job_ctx 
     }
     if (c->h && c->h->accepted) c->h->accepted(c->h->ctx, c->kind);
     json_t *out = ana_run(&a, s, c, id, &err);
-    if (c->stopped) cancelled(c, id, r);
+    if (c->stopped) json_decref(out), out = NULL, cancelled(c, id, r);
     else if (out) csi_studio_reply_json(r, out);
     else cs_studio_reply_error(r, err.status == CS_ERR_NOMEM ? 500 : 422, cs_status_name(err.status), id, "analyze: %s",
                                err.message);
@@ -764,10 +934,11 @@ void cs_studio_job(cs_studio_session *s, const char *body, int64_t id, const cs_
     if (!root) return;
     const char *kind = json_string_value(json_object_get(root, "kind"));
     job_ctx c = {.h = hooks, .kind = kind, .t0 = cs_clock_seconds()};
-    if (!s->lk && !(kind && strcmp(kind, "flatten") == 0)) cs_studio_reply_error(r, 404, "invalid", id, "no design loaded");
+    if (!s->lk && !(kind && (strcmp(kind, "flatten") == 0 || strcmp(kind, "inverse") == 0))) cs_studio_reply_error(r, 404, "invalid", id, "no design loaded");
     else if (kind && strcmp(kind, "optimize") == 0) job_optimize(s, root, id, &c, r);
     else if (kind && strcmp(kind, "analyze") == 0) job_analyze(s, root, id, &c, r);
     else if (kind && strcmp(kind, "flatten") == 0) job_flatten(s, root, id, &c, r);
-    else cs_studio_reply_error(r, 400, "invalid", id, "kind: expected \"optimize\", \"flatten\" or \"analyze\"");
+    else if (kind && strcmp(kind, "inverse") == 0) job_inverse(s, root, id, &c, r);
+    else cs_studio_reply_error(r, 400, "invalid", id, "kind: expected \"optimize\", \"flatten\", \"inverse\" or \"analyze\"");
     json_decref(root);
 }

@@ -120,11 +120,20 @@ static bool on_report(void *ctx, const char *progress)
     return go;
 }
 
+static bool on_cancelled(void *ctx)
+{
+    server *sv = ctx;
+    pthread_mutex_lock(&sv->mu);
+    bool stop = sv->lj->cancel || atomic_load(&sv->stopping);
+    pthread_mutex_unlock(&sv->mu);
+    return stop;
+}
+
 /* A long job to its end (the job's call j is answered at the acceptance, or here with the error
  * of a request that was not accepted, the job then dropped). */
 static void run_long(server *sv, job *j)
 {
-    cs_studio_job_hooks h = {on_accepted, on_report, sv};
+    cs_studio_job_hooks h = {on_accepted, on_report, on_cancelled, sv};
     cs_studio_reply r;
     memset(&r, 0, sizeof r);
     cs_studio_job(sv->session, sv->lj->body, j->id, &h, &r);

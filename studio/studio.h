@@ -57,10 +57,12 @@ void cs_studio_export(cs_studio_session *s, const char *name, cs_studio_reply *r
 
 /* Hooks of a long job (docs/studio.md "Jobs"): accepted is called once the request is valid and
  * the job starts (the server then answers the POST); report with each progress (a JSON object's
- * text), returning false to stop the job at that point. */
+ * text), returning false to stop the job at that point; cancelled (may be NULL) is asked within
+ * the long loops (every Newton iteration, eigen-solver step, load-ramp step), true to stop there. */
 typedef struct cs_studio_job_hooks {
     void (*accepted)(void *ctx, const char *kind);
     bool (*report)(void *ctx, const char *progress);
+    bool (*cancelled)(void *ctx);
     void *ctx;
 } cs_studio_job_hooks;
 /* POST /api/job: validate body ({"kind": "optimize" | "analyze", ...}), then run the job to its

@@ -352,6 +352,13 @@ static void count_line(void *ctx, const char *line)
     printf("      | %s\n", line);
 }
 
+static bool stop_at_seventh(void *ctx, const cs_opt_iteration *it)
+{
+    int *seen = ctx;
+    ++*seen;
+    return it->iteration < 7;
+}
+
 /* cs_flatten (cshell/flatten.h): the stages of the planarization in one call: its final terms are
  * those of the layout it returns, the layout has the planarization's joints, the verdict is empty
  * exactly when both checks hold; bad beams stop it at the setup, naming the surface. */
@@ -378,6 +385,19 @@ static void planarize_flatten_stage(void **state)
            100 * r.m1.length_dev_max, r.verdict);
     cs_flatten_result_free(&r);
     assert_null(r.x);
+    /* the iteration hook sees every iteration and stops the solve at the 7th: the later stages run on
+     * the best layout so far */
+    int seen = 0;
+    d.on_iteration = stop_at_seventh, d.iteration_ctx = &seen;
+    assert_int_equal(cs_flatten(s, &d, &r, &err), CS_OK);
+    printf("    stopped: %d iterations seen, %lld done, status %s\n", seen, (long long)r.rep.iterations,
+           cs_opt_status_name(r.rep.status));
+    assert_int_equal(seen, 7);
+    assert_int_equal(r.rep.status, CS_OPT_STOPPED);
+    assert_int_equal(r.stage, CS_FLATTEN_DONE);
+    assert_true(r.has_layout && r.t1.total < r.t0.total);
+    cs_flatten_result_free(&r);
+    d.on_iteration = NULL;
     d.young = -1;
     assert_int_equal(cs_flatten(s, &d, &r, &err), CS_ERR_INVALID);
     assert_int_equal(r.stage, CS_FLATTEN_SETUP);

@@ -42,6 +42,12 @@ typedef struct cs_flatten_def {
     const char *name;          /* names the surface in lines and messages; default "surface" */
     cs_flatten_log log;        /* progress lines; default NULL (silent) */
     void *log_ctx;
+    /* Optional: called after every iteration of the planarization's optimizer (as
+     * cs_planarize_solve_watched); returning false stops it there (r->rep.status CS_OPT_STOPPED, the
+     * later stages run on the best layout so far), e.g. to report progress and cancel an
+     * interactive solve; default NULL. */
+    bool (*on_iteration)(void *ctx, const cs_opt_iteration *it);
+    void *iteration_ctx;
 } cs_flatten_def;
 
 /* Defaults (documented per field above). */

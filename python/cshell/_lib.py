@@ -872,7 +872,8 @@ cs_flatten_log = CFUNCTYPE(None, c_void_p, c_char_p)
 class cs_flatten_def(Structure):  # flatten.h
     _fields_ = [("plan", cs_planarize_def), ("opt", cs_opt_def), ("young", c_double), ("poisson", c_double),
                 ("density", c_double), ("width", c_double), ("thickness", c_double), ("control_points", c_int64),
-                ("edges_per_segment", c_int64), ("name", c_char_p), ("log", cs_flatten_log), ("log_ctx", c_void_p)]
+                ("edges_per_segment", c_int64), ("name", c_char_p), ("log", cs_flatten_log), ("log_ctx", c_void_p),
+                ("on_iteration", c_void_p), ("iteration_ctx", c_void_p)]
 
 
 class cs_flatten_result(Structure):  # flatten.h

@@ -12,7 +12,7 @@ cs_flatten_def cs_flatten_def_default(void)
     return (cs_flatten_def){.plan = cs_planarize_def_default(), .opt = cs_planarize_opt_def_default(),
                             .young = 26e9, .poisson = 0.28, .density = 1900, .width = 0.010, .thickness = 0.0015,
                             .control_points = 1, .edges_per_segment = 10, .name = "surface", .log = NULL,
-                            .log_ctx = NULL};
+                            .log_ctx = NULL, .on_iteration = NULL, .iteration_ctx = NULL};
 }
 
 static void say(const cs_flatten_def *d, const char *fmt, ...)
@@ -111,7 +111,7 @@ cs_status cs_flatten(const cs_surface *s, const cs_flatten_def *d, cs_flatten_re
     }
     say_measures(d, "before", &r->m0);
     r->stage = CS_FLATTEN_SOLVE;
-    st = cs_planarize_solve(r->p, &d->opt, x, &r->rep, err);
+    st = cs_planarize_solve_watched(r->p, &d->opt, d->on_iteration, d->iteration_ctx, x, &r->rep, err);
     if (st < 0 && r->rep.status != CS_OPT_ERROR) return st;
     r->stage = CS_FLATTEN_FINAL;
     if ((st = cs_planarize_eval(r->p, x, &r->t1, NULL, err)) != CS_OK ||

@@ -327,5 +327,98 @@ request("DELETE", "/api/job")
 st, job, seen = wait_job()
 check("a flattening stops when cancelled", job.get("state") == "cancelled", job)
 
+# inverse design as one job (`cshell inverse`): the planarization, then the optimization of its layout
+# towards the same surface; progress of both stages, the result against `cshell inverse`
+for bad, what in [({"kind": "inverse"}, "surface"),
+                  ({"kind": "inverse", "surface": {"surface": surf}, "flatten_max_iterations": 0}, "flatten_max_iterations"),
+                  ({"kind": "inverse", "surface": {"surface": surf}, "max_iterations": 0}, "max_iterations"),
+                  ({"kind": "inverse", "surface": {"surface": surf}, "target_cells": 1}, "target_cells"),
+                  ({"kind": "inverse", "surface": {"surface": surf}, "angle": 200}, "angle")]:
+    st, body = request("POST", "/api/job", bad)
+    check("a bad inverse request (%s) is 400 naming it" % what, st == 400 and what in body.get("error", ""), (st, body))
+st, s4 = request("GET", "/api/session")
+inv_req = {"kind": "inverse", "surface": {"surface": surf}, "rows": 6, "cols": 6, "flatten_max_iterations": 40,
+           "max_iterations": 3, "id": 33}
+st, body = request("POST", "/api/job", inv_req)
+check("an inverse design starts (202)", st == 202 and body.get("kind") == "inverse", (st, body))
+st, job, seen = wait_job()
+st, inv = request("GET", "/api/job/result")
+stages = [p.get("stage") for p in seen]
+check("the inverse design ends done, reporting iterations of both stages", st == 200 and job.get("state") == "done" and
+      any(p.get("stage") == "flatten" and p.get("iteration", 0) > 0 for p in seen) and
+      any(p.get("stage") == "optimize" and p.get("iteration", 0) > 0 for p in seen) and
+      stages.index("flatten") < stages.index("optimize"), (st, job.get("state"), sorted(set(map(str, stages)))))
+check("its result: the optimized design with its deviation and the planarization",
+      inv.get("kind") == "inverse" and inv.get("field") == "deviation" and inv["flatten"]["iterations"] == 40 and
+      inv["flatten"]["reachable"] is True and inv["iterations"] == 3 and
+      all(len(r["deviation"]) * 3 == len(r["points"]) for r in inv["rods"]) and
+      inv["summary"]["revision"] == s4["revision"] + 1 and inv["summary"]["joints"] == 36, str(inv)[:300])
+ipath = os.path.join(WORK, "inverse_cli")
+subprocess.run([TOOL, "inverse", os.path.join(root, "surfaces", "dome.json"), "--rows", "6", "--cols", "6",
+                "--flatten-max-iterations", "40", "--max-iterations", "3", "-o", ipath], check=False, stderr=subprocess.DEVNULL)
+cli_rep = json.load(open(os.path.join(ipath, "report.json")))
+cli_opt = json.load(open(os.path.join(ipath, "optimized.json")))
+st, mine = request("GET", "/api/export/design.json")
+j0, j1 = rel(inv["history"][0][1], cli_rep["initial"]["objective"]), rel(inv["history"][-1][1], cli_rep["final"]["objective"])
+dn = max(abs(a - b) for p, q in zip(mine["nodes"], cli_opt["nodes"]) for a, b in zip(p, q))
+print("api: inverse vs cshell inverse: objective at the start %.3g, at the end %.3g (relative), nodes %.3g m" % (j0, j1, dn))
+check("the inverse design equals cshell inverse's (objectives within 1e-12, optimized nodes within 1e-12 m)",
+      j0 < 1e-12 and j1 < 1e-12 and len(mine["nodes"]) == len(cli_opt["nodes"]) and dn < 1e-12, (j0, j1, dn))
+st, body = request("POST", "/api/deploy", {"angle": inv["angle_deg"], "id": 34})
+check("its deployed state is the one shown", st == 200 and body["steps"] == 0 and rel(body["energy"], inv["energy"]) < 1e-12,
+      (st, body.get("energy"), inv.get("energy")))
+# cancelled in either stage: the design as before the job
+for where, req in [("flatten", dict(inv_req, flatten_max_iterations=1000, id=35)),
+                   ("optimize", dict(inv_req, max_iterations=500, w_target=10, id=36))]:
+    st, s5 = request("GET", "/api/session")
+    st, body = request("POST", "/api/job", req)
+    t0 = time.time()
+    while time.time() - t0 < 120:
+        st, b = request("GET", "/api/job")
+        p = b.get("progress") or {}
+        if b.get("state") != "running" or (p.get("stage") == where and p.get("iteration", 0) > 0):
+            break
+        time.sleep(0.05)
+    request("DELETE", "/api/job")
+    st, job, seen = wait_job()
+    st, s6 = request("GET", "/api/session")
+    check("an inverse design cancelled in its %s stage stops, the design unchanged" % where,
+          p.get("stage") == where and job.get("state") == "cancelled" and s6.get("revision") == s5.get("revision"),
+          (p, job.get("state"), s5.get("revision"), s6.get("revision")))
+
+# an analysis cancelled within its load ramp (each ramp step a Newton solve and an eigen-solve): it stops
+# within a Newton iteration, not at the end of the stage (about 9 s on this design), and the server goes on
+st, body = request("POST", "/api/generate", {"family": "lattice", "options": {"nx": 10, "ny": 10, "dx": 0.05, "dy": 0.05},
+                                             "edits": ["mobius:height=0.1,rx=20,ry=10"],
+                                             "design": {"deploy_angle": 60, "deploy_steps": 10}, "id": 37})
+st, dep10 = request("POST", "/api/deploy", {"angle": 60, "id": 38})
+for bad, what in [({"kind": "analyze", "ramp": 1}, "ramp"), ({"kind": "analyze", "ramp": True, "ramp_max": -1}, "ramp_max")]:
+    st, body = request("POST", "/api/job", bad)
+    check("a bad analysis request (%s) is 400 naming it" % what, st == 400 and what in body.get("error", ""), (st, body))
+st, body = request("POST", "/api/job", {"kind": "analyze", "modes": 20, "ramp": True, "id": 39})
+t0 = time.time()
+stage_seen = None
+while time.time() - t0 < 120:
+    st, b = request("GET", "/api/job")
+    stage_seen = (b.get("progress") or {}).get("stage")
+    if b.get("state") != "running" or stage_seen == "ramp":
+        break
+    time.sleep(0.05)
+time.sleep(1.0)
+t1 = time.time()
+request("DELETE", "/api/job")
+while time.time() - t1 < 120:
+    st, b = request("GET", "/api/job")
+    if b.get("state") not in ("running", "cancelling"):
+        break
+    time.sleep(0.01)
+lag = time.time() - t1
+print("api: an analysis cancelled in its load ramp stopped %.3f s after DELETE /api/job" % lag)
+check("an analysis cancelled within its load ramp stops within 1 s", stage_seen == "ramp" and b.get("state") == "cancelled" and
+      lag < 1.0, (stage_seen, b.get("state"), lag))
+st, body = request("POST", "/api/deploy", {"angle": 60, "id": 40})
+check("after it the server answers, the design as before", st == 200 and body["steps"] == 0 and
+      rel(body["energy"], dep10["energy"]) < 1e-12, (st, body.get("energy"), dep10.get("energy")))
+
 print("api: %d failures" % len(failures))
 sys.exit(1 if failures else 0)
