@@ -1,7 +1,8 @@
 #!/bin/sh
 # The studio's page end to end (make test-studio): headless chromium moves the Möbius slider and
 # deploys; the energy the page shows must equal `cshell deploy` of the exported design at the same
-# angle. Skipped (exit 0, with a message) only when chromium cannot start.
+# angle; an analysis and an inverse design job run from the jobs folder. Skipped (exit 0, with a
+# message) only when chromium cannot start.
 # Usage: sh tests/studio/page.sh build/cshell build/studio-web
 set -eu
 TOOL=$1
@@ -12,7 +13,7 @@ PID=
 trap '[ -n "$PID" ] && kill "$PID" 2>/dev/null; rm -rf "$OUT"' EXIT
 . "$HERE/start.sh"
 studio_start "$TOOL" "$OUT" --web "$WEB"
-RES=$(node "$HERE/../../web/test/page.mjs" "$URL" "$OUT")
+RES=$(node "$HERE/../../web/test/page.mjs" "$URL" "$OUT" "$HERE/../../examples/surfaces/dome.json")
 echo "page: $RES"
 case $RES in *'"skipped"'*) echo "page: SKIPPED: chromium cannot start"; exit 0 ;; esac
 mkdir -p "${STUDIO_SHOTS:-$OUT}"
@@ -36,6 +37,10 @@ assert a["kind"] == "analyze" and a["modes"] == 4 and a["max_displacement"] > 0 
 assert a["colour"] == "displacement", a
 print("page: model.3dm made in the page: %d bytes" % page["exported3dm"])
 assert page["exported3dm"] > 1000, page["exported3dm"]
+v = page["inverse"]
+print("page: inverse design job: %s; max deviation %.4g mm" % (v["job"], 1e3 * v["max_deviation"]))
+assert v["kind"] == "inverse" and v["flatten_iterations"] == 40 and v["iterations"] == 4 and v["joints"] == 36, v
+assert v["colour"] == "deviation" and "done" in v["job"], v
 ' "$OUT/cli/deployment.csv"
 kill -TERM "$PID"
 if wait "$PID"; then echo "page: the studio stopped cleanly on SIGTERM"; else echo "page: exit $? after SIGTERM"; exit 1; fi

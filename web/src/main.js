@@ -325,11 +325,12 @@ ex.add(params, 'cutSvg').name('cut.svg');
 ex.add(params, 'model3dm').name('model.3dm (Rhino)');
 
 // ------------------------------------------------------------------------------------------
-// Long jobs: optimization towards a target, analysis of the deployed state (docs/studio.md "Jobs")
+// Long jobs: optimization towards a target, flattening and inverse design of a surface, analysis of
+// the deployed state (docs/studio.md "Jobs")
 
 const jobs = {
   target: null, surface: null, targetName: 'none', loads: null, loadsName: 'self-weight', maxIterations: 20, modes: 4,
-  rows: 10, cols: 10, topology: 'a',
+  rows: 10, cols: 10, topology: 'a', ramp: false,
   // an OBJ is a target of both; a JSON file a surface (cshell.surface/1) to flatten or a design to optimize towards
   pickTarget: () => pickFile('.obj,.json', (name, text) => {
     let format = '';
@@ -344,6 +345,12 @@ const jobs = {
     startJob({ kind: 'flatten', surface: jobs.surface, rows: jobs.rows, cols: jobs.cols, topology: jobs.topology,
       max_iterations: 10 * jobs.maxIterations });
   },
+  // `cshell inverse`: the flattening, then its layout optimized towards the same surface, in one job
+  inverse: () => {
+    if (!jobs.surface) return message('choose a surface (OBJ or cshell.surface/1 JSON) first');
+    startJob({ kind: 'inverse', surface: jobs.surface, rows: jobs.rows, cols: jobs.cols, topology: jobs.topology,
+      flatten_max_iterations: 10 * jobs.maxIterations, max_iterations: jobs.maxIterations });
+  },
   pickLoads: () => pickFile('.json', (name, text) => {
     jobs.loads = text, jobs.loadsName = name;
     jobsGui.controllersRecursive().forEach((c) => c.updateDisplay());
@@ -353,7 +360,7 @@ const jobs = {
     if (!jobs.target) return message('choose a target (OBJ surface or design JSON) first');
     startJob({ kind: 'optimize', target: jobs.target, max_iterations: jobs.maxIterations, angle: params.angle });
   },
-  analyze: () => startJob({ kind: 'analyze', modes: jobs.modes, ...(jobs.loads ? { loads: jobs.loads } : {}) }),
+  analyze: () => startJob({ kind: 'analyze', modes: jobs.modes, ramp: jobs.ramp, ...(jobs.loads ? { loads: jobs.loads } : {}) }),
   cancel: () => call('/api/job', undefined, 'DELETE').then(showJob).catch((e) => message(e.message)),
 };
 
@@ -368,9 +375,10 @@ function showJob(st) {
   const p = st.progress || {};
   let t = `${st.kind} job ${st.job}: ${st.state}`;
   if (p.stage) t += `, ${p.stage}`;
-  if (p.iteration !== undefined)
-    t += ` ${p.iteration}/${p.max_iterations}: J ${p.objective.toPrecision(6)} (energy ${p.terms.energy.toPrecision(4)}, ` +
-      `target ${p.terms.target.toPrecision(4)}), angle ${p.angle_deg.toFixed(2)}°`;
+  if (p.iteration !== undefined) t += ` ${p.iteration}/${p.max_iterations}: ${p.terms ? 'J' : 'E'} ${p.objective.toPrecision(6)}`;
+  if (p.terms) // an optimization's iteration (a planarization's has its largest constraint violation instead)
+    t += ` (energy ${p.terms.energy.toPrecision(4)}, target ${p.terms.target.toPrecision(4)}), angle ${p.angle_deg.toFixed(2)}°`;
+  else if (p.max_violation !== undefined && p.max_violation !== null) t += ` (violation ${p.max_violation.toPrecision(3)})`;
   t += `, ${st.elapsed.toFixed(1)} s`;
   if (st.error) t += ` — ${st.error}`;
   $('job').textContent = t;
@@ -388,7 +396,7 @@ async function startJob(body) {
       await new Promise((done) => setTimeout(done, 300));
     }
     const res = await call('/api/job/result');
-    if (res.kind === 'optimize' || res.kind === 'flatten') {
+    if (res.kind === 'optimize' || res.kind === 'flatten' || res.kind === 'inverse') {
       await newDesign(res.summary);
       params.angle = res.angle_deg;
       gui.controllersRecursive().forEach((c) => c.updateDisplay());
@@ -416,8 +424,19 @@ function showResult(res) {
   modeCtl.setValue(-1);
   fieldCtl.setValue(res.field);
   render(res);
+  if (!framed) frame(res), framed = true; // a new design: frame its shell
+  if (res.kind !== 'analyze') { // the read-out of the optimized design's deployed state
+    $('angle').textContent = res.angle_deg.toFixed(2);
+    $('energy').textContent = res.energy.toPrecision(8);
+    $('vm').textContent = (res.max_von_mises / 1e6).toPrecision(4);
+    $('state').textContent = `${res.state} state of the ${res.kind === 'inverse' ? 'inverse design' : 'optimized design'}`;
+  }
   const parts = [`${res.kind}: ${res.field} max ${(FIELDS[res.field].max(res) * FIELDS[res.field].scale).toPrecision(4)} ${FIELDS[res.field].unit}`];
-  if (res.kind === 'optimize') parts.push(`${res.outcome} after ${res.iterations} iterations`);
+  if (res.kind === 'optimize' || res.kind === 'inverse') parts.push(`${res.outcome} after ${res.iterations} iterations`);
+  if (res.kind === 'inverse')
+    parts.push(`flattened in ${res.flatten.iterations} iterations, segment lengths kept to ` +
+      `${(100 * res.flatten.length_deviation_max).toFixed(2)} %`);
+  if (res.ramp) parts.push(`load ramp: ${res.ramp.end} at load factor ${res.ramp.lambda_critical.toPrecision(5)}`);
   if (res.kind === 'analyze') parts.push(`${res.stable ? 'stable' : 'NOT stable'}, ${res.iterations} Newton iterations`);
   message(parts.join('; '));
 }
@@ -430,11 +449,13 @@ jobsGui.add(jobs, 'optimize').name('optimize towards target');
 jobsGui.add(jobs, 'topology', ['a', 'b']).name('flatten topology');
 jobsGui.add(jobs, 'rows', 3, 40, 1).name('flatten rows');
 jobsGui.add(jobs, 'cols', 3, 40, 1).name('flatten cols');
-jobsGui.add(jobs, 'flatten').name('flatten surface (inverse design)');
+jobsGui.add(jobs, 'flatten').name('flatten surface');
+jobsGui.add(jobs, 'inverse').name('inverse design (flatten, optimize)');
 jobsGui.add(jobs, 'pickLoads').name('analyze: choose loads…');
 jobsGui.add(jobs, 'selfWeight').name('self-weight');
 jobsGui.add(jobs, 'loadsName').name('loads').disable();
 jobsGui.add(jobs, 'modes', 0, 20, 1).name('modes');
+jobsGui.add(jobs, 'ramp').name('load ramp');
 jobsGui.add(jobs, 'analyze').name('analyze');
 jobsGui.add(jobs, 'cancel').name('cancel job');
 const fieldCtl = jobsGui.add(show, 'field', Object.keys(FIELDS)).name('colour by').onChange(() => studio.shown && render(studio.shown));

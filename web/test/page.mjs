@@ -3,11 +3,13 @@
 // value), wait for the re-deployed state, read the energy the page shows, save screenshots and
 // the edited design; then run an analysis job (self-weight, 4 modes) from the jobs folder, wait for
 // its result in the view and pick its first mode; export model.3dm (rhino3dm's WebAssembly from the
-// web folder). Usage: node page.mjs URL OUTDIR [CHROMIUM]; prints one JSON line.
+// web folder); then choose a surface (SURFACE, a cshell.surface/1 file) and run the inverse design
+// job on a 6 x 6 grid (40 flattening and 4 optimization iterations), waiting for its result coloured
+// by deviation. Usage: node page.mjs URL OUTDIR SURFACE [CHROMIUM]; prints one JSON line.
 import { chromium } from 'playwright-core';
 import { writeFileSync } from 'node:fs';
 
-const [url, out, exe = '/usr/bin/chromium'] = process.argv.slice(2);
+const [url, out, surface, exe = '/usr/bin/chromium'] = process.argv.slice(2);
 let browser;
 try {
   browser = await chromium.launch({ executablePath: exe, headless: true,
@@ -53,5 +55,23 @@ const analysis = await page.evaluate(() => ({
 await page.locator('.lil-gui .controller', { hasText: 'model.3dm' }).locator('button').click();
 await page.waitForFunction(() => window.studio.exported3dm > 0, null, { timeout: 60000 });
 const exported3dm = await page.evaluate(() => window.studio.exported3dm);
+const chooser = page.waitForEvent('filechooser');
+await page.locator('.lil-gui .controller', { hasText: 'choose target' }).locator('button').click();
+await (await chooser).setFiles(surface);
+for (const [name, value] of [['flatten rows', '6'], ['flatten cols', '6'], ['max iterations', '4']]) {
+  const input = page.locator('.lil-gui .controller', { hasText: name }).locator('input');
+  await input.fill(value);
+  await input.press('Enter');
+}
+await page.locator('.lil-gui .controller', { hasText: 'inverse design' }).locator('button').click();
+await page.waitForFunction(() => window.studio.result && window.studio.result.kind === 'inverse', null, { timeout: 180000 });
+await page.waitForTimeout(300);
+await page.screenshot({ path: `${out}/studio_inverse.png` });
+const inverse = await page.evaluate(() => ({
+  kind: window.studio.result.kind, iterations: window.studio.result.iterations,
+  flatten_iterations: window.studio.result.flatten.iterations, joints: window.studio.session.joints,
+  max_deviation: window.studio.result.max_deviation, job: document.getElementById('job').textContent,
+  colour: document.getElementById('cblabel').textContent,
+}));
 await browser.close();
-console.log(JSON.stringify({ first: Number(first), ...shown, analysis, exported3dm, errors }));
+console.log(JSON.stringify({ first: Number(first), ...shown, analysis, exported3dm, inverse, errors }));
