@@ -71,37 +71,176 @@ json_t *csi_studio_num(double v) { return isfinite(v) ? json_real(v) : json_null
  * are compared with the tool's). About half the bytes of 17 digits and of the time to print them. */
 #define STUDIO_DISPLAY_DIGITS 9
 
-/* root's text (NULL when out of memory): the geometry members at STUDIO_DISPLAY_DIGITS, the rest
- * round-trip; root keeps its members. */
+/* A growing text (failed: out of memory, the text dropped). */
+typedef struct text_buf {
+    char *p;
+    size_t n, cap;
+    bool failed;
+} text_buf;
+
+static void put(text_buf *b, const char *s, size_t n)
+{
+    if (b->failed) return;
+    if (b->n + n + 1 > b->cap) {
+        size_t cap = b->cap ? 2 * b->cap : 4096;
+        while (cap < b->n + n + 1) cap *= 2;
+        char *p = cs_realloc(b->p, cap);
+        if (!p) {
+            b->failed = true;
+            return;
+        }
+        b->p = p, b->cap = cap;
+    }
+    memcpy(b->p + b->n, s, n);
+    b->n += n;
+    b->p[b->n] = '\0';
+}
+
+/* round(v 10^k), v > 0, for the k of a 9-digit mantissa (subnormal v too): one exact power of ten
+ * (to 1e22) and one rounding for the usual magnitudes, pow beyond. */
+static double scaled(double v, int k)
+{
+    static const double p10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+    if (k > 300) v *= 1e300, k -= 300;
+    int a = k < 0 ? -k : k;
+    double p = a <= 22 ? p10[a] : pow(10, a);
+    return nearbyint(k >= 0 ? v * p : v / p);
+}
+
+/* v with STUDIO_DISPLAY_DIGITS significant digits as a JSON number (null when not finite): the
+ * digits of round(|v| 10^(8 − e)), e its decimal exponent, trailing zeros dropped, positional from
+ * 1e-4 to 1e9 and with an exponent outside, as %.9g. The product with an exact power of ten is
+ * rounded once, so a digit may differ from printf's exact expansion only where that rounding
+ * crosses a half (the value stays within 5e-10 relative). The replies' geometry is mostly these
+ * numbers: printing them with printf was the largest part of a reply after the solve. */
+static void put_display(text_buf *b, double v)
+{
+    char s[40];
+    size_t n = 0;
+    if (!isfinite(v)) {
+        put(b, "null", 4);
+        return;
+    }
+    if (v == 0) {
+        put(b, "0", 1);
+        return;
+    }
+    if (v < 0) s[n++] = '-', v = -v;
+    int e2;
+    frexp(v, &e2);
+    int e = (int)floor((e2 - 1) * 0.30102999566398120); /* from log10(2): e or one less */
+    double m = scaled(v, 8 - e);
+    if (m >= 1e9) m = scaled(v, 7 - e), ++e; /* the estimate or the rounding reached the next decade */
+    if (m < 1e8) m = scaled(v, 9 - e), --e; /* (a floating-point slip of the estimate) */
+    if (m >= 1e9) m = 1e8, ++e;               /* ... that rounds up to the power of ten itself */
+    char d[10];
+    long long mi = (long long)m;
+    for (int k = 8; k >= 0; --k) d[k] = (char)('0' + mi % 10), mi /= 10;
+    int nd = 9;
+    while (nd > 1 && d[nd - 1] == '0') --nd;
+    if (e >= -4 && e < 9) {
+        if (e < 0) {
+            s[n++] = '0', s[n++] = '.';
+            for (int k = -1; k > e; --k) s[n++] = '0';
+            for (int k = 0; k < nd; ++k) s[n++] = d[k];
+        } else {
+            for (int k = 0; k <= e; ++k) s[n++] = k < nd ? d[k] : '0';
+            if (nd > e + 1) {
+                s[n++] = '.';
+                for (int k = e + 1; k < nd; ++k) s[n++] = d[k];
+            }
+        }
+    } else {
+        s[n++] = d[0];
+        if (nd > 1) {
+            s[n++] = '.';
+            for (int k = 1; k < nd; ++k) s[n++] = d[k];
+        }
+        n += (size_t)snprintf(s + n, sizeof s - n, "e%d", e);
+    }
+    put(b, s, n);
+}
+
+/* An object key and its colon: plain ASCII as it is, anything else escaped by jansson. */
+static void put_key(text_buf *b, const char *key)
+{
+    size_t n = 0;
+    while (key[n] >= 0x20 && key[n] < 0x7f && key[n] != '"' && key[n] != '\\') ++n;
+    if (key[n] == '\0') {
+        put(b, "\"", 1), put(b, key, n), put(b, "\":", 2);
+        return;
+    }
+    json_t *k = json_string(key);
+    char *text = k ? json_dumps(k, JSON_ENCODE_ANY) : NULL;
+    if (text) put(b, text, strlen(text)), put(b, ":", 1);
+    else b->failed = true;
+    cs_free(text);
+    json_decref(k);
+}
+
+/* v's JSON text with its reals as put_display writes them (the strings and integers as jansson). */
+static void put_value(text_buf *b, const json_t *v)
+{
+    switch (json_typeof(v)) {
+    case JSON_REAL: put_display(b, json_real_value(v)); break;
+    case JSON_ARRAY:
+        put(b, "[", 1);
+        for (size_t i = 0; i < json_array_size(v); ++i) {
+            if (i) put(b, ",", 1);
+            put_value(b, json_array_get(v, i));
+        }
+        put(b, "]", 1);
+        break;
+    case JSON_OBJECT: {
+        const char *key;
+        json_t *m;
+        bool first = true;
+        put(b, "{", 1);
+        json_object_foreach((json_t *)v, key, m) {
+            if (!first) put(b, ",", 1);
+            first = false;
+            put_key(b, key);
+            put_value(b, m);
+        }
+        put(b, "}", 1);
+        break;
+    }
+    default: {
+        char *text = json_dumps(v, JSON_ENCODE_ANY | JSON_COMPACT);
+        if (text) put(b, text, strlen(text));
+        else b->failed = true;
+        cs_free(text);
+    }
+    }
+}
+
+/* root's text (NULL when out of memory): the geometry members ("joints", "rods") at
+ * STUDIO_DISPLAY_DIGITS (put_display), the rest round-trip (17 digits). */
 static char *dump(json_t *root)
 {
     static const char *const display[] = {"joints", "rods"};
-    json_t *geo = json_object(), *rest = json_copy(root);
-    for (size_t k = 0; geo && rest && k < sizeof display / sizeof *display; ++k)
-        if (json_object_get(root, display[k])) {
-            json_object_set(geo, display[k], json_object_get(root, display[k]));
-            json_object_del(rest, display[k]);
-        }
-    char *text = NULL;
-    if (!geo || !rest || json_object_size(geo) == 0) {
-        text = json_dumps(root, JSON_COMPACT | JSON_REAL_PRECISION(17));
-    } else {
-        char *a = json_dumps(rest, JSON_COMPACT | JSON_REAL_PRECISION(17));
-        char *b = json_dumps(geo, JSON_COMPACT | JSON_REAL_PRECISION(STUDIO_DISPLAY_DIGITS));
-        size_t na = a ? strlen(a) : 0;
-        if (a && b && (text = cs_malloc(na + strlen(b) + 1))) {
-            if (json_object_size(rest) == 0) { /* {} + {b} */
-                strcpy(text, b);
-            } else { /* {a} + {b} = {a,b} */
-                memcpy(text, a, na - 1);
-                text[na - 1] = ',';
-                strcpy(text + na, b + 1);
-            }
-        }
-        cs_free(a), cs_free(b);
+    json_t *rest = json_copy(root);
+    for (size_t k = 0; rest && k < sizeof display / sizeof *display; ++k) json_object_del(rest, display[k]);
+    char *a = rest ? json_dumps(rest, JSON_COMPACT | JSON_REAL_PRECISION(17)) : NULL;
+    json_decref(rest);
+    if (!a) return NULL;
+    text_buf b = {0};
+    size_t na = strlen(a);
+    put(&b, a, na - 1); /* without its closing brace */
+    bool first = na == 2; /* rest is {} */
+    for (size_t k = 0; k < sizeof display / sizeof *display; ++k) {
+        json_t *g = json_object_get(root, display[k]);
+        if (!g) continue;
+        if (!first) put(&b, ",", 1);
+        first = false;
+        put_key(&b, display[k]);
+        put_value(&b, g);
     }
-    json_decref(geo), json_decref(rest);
-    return text;
+    put(&b, "}", 1);
+    cs_free(a);
+    if (b.failed) cs_free(b.p), b.p = NULL;
+    return b.p;
 }
 
 /* root as the reply (consumed). */
@@ -176,7 +315,40 @@ static void clear_current(cs_studio_session *s)
     cs_free(s->text), s->text = NULL;
     cs_free(s->pending), s->pending = NULL;
     cs_free(s->flat), s->flat = NULL;
+    cs_free(s->vm), cs_free(s->vm_key), cs_free(s->vm_scratch);
+    s->vm = s->vm_key = s->vm_scratch = NULL;
     s->deployed = false;
+}
+
+const double *csi_studio_state_stress(cs_studio_session *s, double *vmax, cs_error *err)
+{
+    cs_linkage *lk = s->lk;
+    int64_t n = cs_linkage_nvars(lk), np = cs_linkage_nparams(lk), nv = cs_linkage_von_mises_count(lk);
+    const double *q = cs_linkage_state(lk);
+    bool fresh = !s->vm_key;
+    if (fresh) { /* sized for this linkage: freed with it (clear_current) */
+        s->vm = cs_malloc(sizeof(double) * (size_t)(nv + 1));
+        s->vm_key = cs_malloc(sizeof(double) * (size_t)(n + np + 1));
+        s->vm_scratch = cs_malloc(sizeof(double) * (size_t)(np + 1));
+        if (!s->vm || !s->vm_key || !s->vm_scratch) {
+            cs_free(s->vm), cs_free(s->vm_key), cs_free(s->vm_scratch);
+            s->vm = s->vm_key = s->vm_scratch = NULL;
+            cs_error_set(err, CS_ERR_NOMEM, "studio: out of memory");
+            return NULL;
+        }
+    }
+    cs_linkage_params_get(lk, s->vm_scratch);
+    if (!fresh && memcmp(s->vm_key, q, sizeof(double) * (size_t)n) == 0 &&
+        memcmp(s->vm_key + n, s->vm_scratch, sizeof(double) * (size_t)np) == 0) {
+        *vmax = s->vm_max;
+        return s->vm;
+    }
+    memset(s->vm_key, 0xff, sizeof(double) * (size_t)n); /* no key (NaN) until computed */
+    if (cs_linkage_von_mises(lk, q, cs_linkage_file_stress(s->file), s->vm, &s->vm_max, err) != CS_OK) return NULL;
+    memcpy(s->vm_key, q, sizeof(double) * (size_t)n);
+    memcpy(s->vm_key + n, s->vm_scratch, sizeof(double) * (size_t)np);
+    *vmax = s->vm_max;
+    return s->vm;
 }
 
 void cs_studio_session_destroy(cs_studio_session **ps)
@@ -303,7 +475,7 @@ static cs_status start_record(cs_studio_session *s, cs_deploy_step *r, cs_error 
     r->energy = cs_linkage_energy(s->lk, q, &r->terms);
     r->stable = true;
     cs_status st = cs_linkage_torque(s->lk, q, &r->torque, err);
-    if (st == CS_OK) st = cs_linkage_von_mises(s->lk, q, cs_linkage_file_stress(s->file), NULL, &r->max_von_mises, err);
+    if (st == CS_OK && !csi_studio_state_stress(s, &r->max_von_mises, err)) st = err->status;
     return st;
 }
 
@@ -832,19 +1004,14 @@ static void deploy_reply(cs_studio_session *s, const cs_deploy_step *rec, double
 {
     cs_error err;
     cs_error_clear(&err);
-    int64_t nvm = cs_linkage_von_mises_count(s->lk);
-    double *vm = cs_malloc(sizeof(double) * (size_t)(nvm + 1)), vmax = NAN;
-    cs_status st = vm ? cs_linkage_von_mises(s->lk, cs_linkage_state(s->lk), cs_linkage_file_stress(s->file), vm,
-                                             &vmax, &err)
-                      : cs_error_set(&err, CS_ERR_NOMEM, "studio: out of memory");
-    json_t *angles = st == CS_OK ? angles_json(s->lk, &err) : NULL;
+    double vmax = NAN;
+    const double *vm = csi_studio_state_stress(s, &vmax, &err);
+    json_t *angles = vm ? angles_json(s->lk, &err) : NULL;
     if (!angles) {
-        cs_free(vm);
         csi_studio_reply_status(r, &err, id);
         return;
     }
     json_t *o = csi_studio_state_geometry(s->lk, vm);
-    cs_free(vm);
     json_object_set_new(o, "id", json_integer(id));
     json_object_set_new(o, "revision", json_integer(s->revision));
     json_object_set_new(o, "angle_deg", csi_studio_num(rec->alpha_bar / CS_DEG));

@@ -49,6 +49,9 @@ struct cs_studio_session {
     double *warm_params;      /* ... and its linkage's rest parameters (cshell/linkage.h) */
     bool deployed;            /* the linkage holds a deployed state (for deployed.obj) */
     char *flat;               /* the JSON of GET /api/flat */
+    double *vm;               /* per-vertex von Mises stress of the linkage at the state and rest parameters in
+                                 vm_key (NULL: none; csi_studio_state_stress), and its maximum */
+    double *vm_key, *vm_scratch, vm_max;
     int64_t revision;         /* counts the designs loaded */
 };
 
@@ -71,6 +74,10 @@ cs_status csi_studio_set_current(cs_studio_session *s, char *text, const char *s
 /* The equilibrium of the current design at s->warm_alpha from s->warm (an edit's or an optimization's
  * previous deployed state), recorded as a solved state; work (in/out): iterations, factorizations. */
 cs_status csi_studio_settle(cs_studio_session *s, int64_t work[2], cs_error *err);
+/* The per-vertex von Mises stress (cs_linkage_von_mises, the file's materials) of the linkage's
+ * accepted state and its maximum in *vmax; kept for that state and rest parameters, so that a
+ * state's record and its reply evaluate it once. NULL on error. */
+const double *csi_studio_state_stress(cs_studio_session *s, double *vmax, cs_error *err);
 /* The current design file (formatted and read when pending); NULL for a linkage or on error. */
 const cs_design_file *csi_studio_design(cs_studio_session *s, cs_error *err);
 /* The summary of the current design (GET /api/session). */

@@ -575,6 +575,30 @@ static void section_rectangle_bending_and_axial_stress(void **state)
     cs_section_destroy(&s);
 }
 
+/* The maximum alone (no gradient: squared stresses compared, one square root) equals the maximum
+ * the gradient's path returns, bit for bit, on random strains mixing axial, bending and torsion. */
+static void section_max_value_equals_gradient_path(void **state)
+{
+    (void)state;
+    double E = 2.6e10, G = 1e10;
+    cs_section_def d = rectangle(0.01, 0.0015);
+    cs_section *s = make(&d);
+    cs_test_rng rng = {12345};
+    int differ = 0;
+    for (int k = 0; k < 2000; ++k) {
+        cs_section_strain e = {cs_test_uniform(&rng, -1e-3, 1e-3),
+                               {cs_test_uniform(&rng, -2, 2), cs_test_uniform(&rng, -2, 2)},
+                               k % 3 == 0 ? 0 : cs_test_uniform(&rng, -3, 3)};
+        cs_section_strain g;
+        differ += cs_section_max_von_mises(s, E, G, &e) != cs_section_max_von_mises_grad(s, E, G, &e, &g);
+    }
+    printf("    2000 strains: %d maxima differ\n", differ);
+    assert_int_equal(differ, 0);
+    cs_section_strain zero = {0, {0, 0}, 0};
+    assert_true(cs_section_max_von_mises(s, E, G, &zero) == 0);
+    cs_section_destroy(&s);
+}
+
 /* ---- input validation ------------------------------------------------------------------- */
 
 /* Creation must fail with CS_ERR_INVALID and a message containing `what`. */
@@ -802,6 +826,7 @@ int test_section_run(void)
         cmocka_unit_test(section_ellipse_warping_is_exact),
         cmocka_unit_test(section_ellipse_torsion_shear),
         cmocka_unit_test(section_rectangle_bending_and_axial_stress),
+        cmocka_unit_test(section_max_value_equals_gradient_path),
         cmocka_unit_test(section_bad_definitions_are_rejected),
         cmocka_unit_test(section_default_sections_have_bounded_meshes),
         cmocka_unit_test(section_magnitudes_scale_exactly_or_are_refused),

@@ -413,11 +413,30 @@ double cs_section_warping(const cs_section *s, const double uv[2])
  * sample, ∂σ_v/∂(ε, κ1, κ2) = E σ_zz (1, −u, −v)/σ_v and ∂σ_v/∂τ = 3 G² τ |(∂ψ/∂u − v, ∂ψ/∂v + u)|²/σ_v;
  * samples that tie exactly (a whole side of a rectangle under bending about one axis) share the
  * maximum, and their gradients are averaged (the central difference of the maximum across the kink). */
+/* The maximum alone: σ_v² compared and one square root at the end (sqrt is monotone and correctly
+ * rounded, so the result equals the largest σ_v of the samples bit for bit), the samples read
+ * straight from the warping solution. The studio's replies and every stress report take this path. */
+static double max_von_mises_value(const cs_section *s, double youngs, double shear, const cs_section_strain *strain)
+{
+    const double *xy = s->warp.xy, *gp = s->warp.grad;
+    double e = strain->axial, k0 = strain->kappa[0], k1 = strain->kappa[1], gt = shear * strain->twist;
+    double best = 0.0;
+    for (int k = 0; k < s->nsample; ++k) {
+        int node = s->sample[k];
+        double u = xy[2 * node], v = xy[2 * node + 1];
+        double szz = youngs * (e - u * k0 - v * k1), tu = gt * (gp[2 * node] - v), tv = gt * (gp[2 * node + 1] + u);
+        double v2 = szz * szz + 3 * (tu * tu + tv * tv); /* the same operations as below */
+        if (v2 > best) best = v2; /* a NaN sample never wins, as below */
+    }
+    return sqrt(best);
+}
+
 double cs_section_max_von_mises_grad(const cs_section *s, double youngs, double shear,
                                      const cs_section_strain *strain, cs_section_strain *grad)
 {
     if (grad) *grad = (cs_section_strain){0, {0, 0}, 0};
     if (!s || !strain) return NAN;
+    if (!grad) return max_von_mises_value(s, youngs, shear, strain);
     double best = 0.0, acc[4] = {0, 0, 0, 0};
     int ties = 0;
     for (int k = 0; k < s->nsample; ++k) {

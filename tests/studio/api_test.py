@@ -118,6 +118,11 @@ t = d60.get("terms") or {}
 check("the energy terms add up to the energy", all(isinstance(t.get(k), float) for k in ("stretch", "bend", "twist"))
       and abs(t["stretch"] + t["bend"] + t["twist"] - d60["energy"]) <= 1e-12 * d60["energy"], t)
 check("one stress per rod vertex", all(len(r["stress"]) * 3 == len(r["points"]) for r in d60["rods"]) and nv > 0)
+# the geometry's 9 significant digits against the 17 of the scalars and of the deployed OBJ's vertices
+smax = max(max(r["stress"]) for r in d60["rods"])
+print("api: largest vertex stress (9 digits) vs max_von_mises: relative %.2e" % (abs(smax - d60["max_von_mises"]) / d60["max_von_mises"]))
+check("the geometry's numbers keep 9 significant digits", abs(smax - d60["max_von_mises"]) <= 5e-9 * d60["max_von_mises"] and
+      all(isinstance(x, (int, float)) for r in d60["rods"] for x in r["points"] + r["d1"] + r["d2"]), (smax, d60["max_von_mises"]))
 check("joints and histogram", len(d60["joints"]) == 3 * body["joints"] and sum(d60["opening_angles"]["counts"]) == body["joints"])
 st, d50 = request("POST", "/api/deploy", {"angle": 50, "id": 14})
 check("deploy to 50 deg warm-starts from 60", st == 200 and abs(d50["from_deg"] - 60) < 1e-9, (st, str(d50)[:200]))
