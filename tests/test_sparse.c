@@ -84,6 +84,40 @@ static void sparse_pattern_merges_duplicates_and_triangles(void **state)
     cs_sparse_destroy(&a); /* destroying NULL is a no-op */
 }
 
+/* Random pairs with many duplicates, columns of every length (the last ones denser than 64 distinct
+ * rows, past the insertion sort): the pattern is exactly the set of their upper-triangle entries
+ * and the diagonal, each column sorted. */
+static void sparse_pattern_random_pairs_against_dense(void **state)
+{
+    (void)state;
+    enum { N = 150, M = 40000 };
+    static int64_t r[M], c[M];
+    static bool dense[N][N];
+    cs_test_rng rng = {7};
+    for (int i = 0; i < N; ++i) dense[i][i] = true;
+    for (int k = 0; k < M; ++k) {
+        int64_t j = (int64_t)cs_test_uniform(&rng, 0, N), i = (int64_t)cs_test_uniform(&rng, 0, (double)(j + 1));
+        if (k % 5 == 0) i = j / 2; /* duplicates */
+        r[k] = k % 2 ? i : j, c[k] = k % 2 ? j : i;
+        dense[i][j] = true;
+    }
+    cs_error err;
+    cs_sparse *a = cs_sparse_create(N, M, r, c, &err);
+    assert_non_null(a);
+    int64_t nz = 0, longest = 0;
+    for (int64_t j = 0; j < N; ++j) {
+        assert_int_equal(a->colptr[j], nz);
+        for (int64_t i = 0; i <= j; ++i)
+            if (dense[i][j]) assert_int_equal(a->rowind[nz++], i);
+        longest = a->colptr[j + 1] - a->colptr[j] > longest ? a->colptr[j + 1] - a->colptr[j] : longest;
+    }
+    printf("    %d pairs: %lld entries, longest column %lld\n", M, (long long)a->nnz, (long long)longest);
+    assert_int_equal(a->colptr[N], nz);
+    assert_int_equal(a->nnz, nz);
+    assert_true(longest > 64);
+    cs_sparse_destroy(&a);
+}
+
 static void sparse_create_rejects_bad_input(void **state)
 {
     (void)state;
@@ -337,6 +371,7 @@ int test_sparse_run(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(sparse_pattern_merges_duplicates_and_triangles),
+        cmocka_unit_test(sparse_pattern_random_pairs_against_dense),
         cmocka_unit_test(sparse_create_rejects_bad_input),
         cmocka_unit_test(sparse_add_block_scatters_symmetric_blocks),
         cmocka_unit_test(sparse_matvec_matches_dense),

@@ -79,16 +79,30 @@ static void bucket_by_column(int64_t n, int64_t m, const int64_t *ri, const int6
     }
 }
 
-/* Sort each column and drop duplicates, compacting into a. */
-static void compress_columns(const int64_t *start, int64_t *rows, cs_sparse *a)
+/* Drop each column's duplicates (mark: n entries, reused as the column seen last per row), sort the
+ * distinct rows (insertion sort for the usual short columns, qsort beyond) and compact into a. The
+ * duplicates are most of the pairs (every element adds its whole stencil), so they go first: a
+ * linkage's pattern was mostly qsort of them before. */
+static void compress_columns(const int64_t *start, int64_t *rows, int64_t *mark, cs_sparse *a)
 {
     int64_t nz = 0;
+    for (int64_t j = 0; j < a->n; ++j) mark[j] = -1;
     for (int64_t j = 0; j < a->n; ++j) {
-        int64_t *col = rows + start[j], len = start[j + 1] - start[j];
-        qsort(col, (size_t)len, sizeof *col, cmp_int64);
-        a->colptr[j] = nz;
+        int64_t *col = rows + start[j], len = start[j + 1] - start[j], u = 0;
         for (int64_t p = 0; p < len; ++p)
-            if (p == 0 || col[p] != col[p - 1]) a->rowind[nz++] = col[p];
+            if (mark[col[p]] != j) mark[col[p]] = j, col[u++] = col[p];
+        if (u > 64) {
+            qsort(col, (size_t)u, sizeof *col, cmp_int64);
+        } else {
+            for (int64_t p = 1; p < u; ++p) {
+                int64_t r = col[p], q = p;
+                for (; q > 0 && col[q - 1] > r; --q) col[q] = col[q - 1];
+                col[q] = r;
+            }
+        }
+        a->colptr[j] = nz;
+        memcpy(a->rowind + nz, col, (size_t)u * sizeof *col);
+        nz += u;
     }
     a->colptr[a->n] = nz;
     a->nnz = nz;
@@ -117,7 +131,7 @@ cs_sparse *cs_sparse_create(int64_t n, int64_t m, const int64_t *rows, const int
                      (long long)m);
     else if ((a = sparse_alloc(n, total, err)) != NULL) {
         bucket_by_column(n, m, rows, cols, start, next, tmp);
-        compress_columns(start, tmp, a);
+        compress_columns(start, tmp, next, a);
         shrink(a);
         cs_sparse_zero(a);
     }
