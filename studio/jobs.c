@@ -1,12 +1,14 @@
 /* The studio's long jobs (docs/studio.md "Jobs"): a design optimization towards a target (thesis
  * §3.5, §4.7: the interactive tool hands the design to the optimizer and shows the result), the
- * inverse design of a flat layout from a surface (its planarization, §3.6, as `cshell flatten`)
- * and a structural analysis of the deployed state (self-weight or a cshell.loads/1 file, with its
- * vibration modes). Each runs on the solver thread through the library calls the CLI's `optimize`,
- * `flatten` and `analyze` use, reports its progress through the hooks, and stops when they say so:
- * the optimizers at their next iteration (cs_design_optimize_def.on_iteration,
- * cs_planarize_solve_watched), the analysis between its stages. A job never leaves the session
- * changed unless it succeeds. */
+ * flat layout of a surface (its planarization, §3.6, as `cshell flatten`), inverse design as
+ * `cshell inverse` (that layout optimized towards the same surface, §3.6–3.7) and a structural
+ * analysis of the deployed state (self-weight or a cshell.loads/1 file, with its vibration modes
+ * and optionally the load ramp). Each runs on the solver thread through the library calls the
+ * CLI's `optimize`, `flatten`, `inverse` and `analyze` use, reports its progress through the
+ * hooks, and stops when they say so: the optimizers at their next iteration
+ * (cs_design_optimize_def.on_iteration, cs_flatten_def.on_iteration), the analysis at its next
+ * Newton iteration, eigen-solver step or ramp step (cs_newton_def.cancel, cs_eigen_def.cancel). A
+ * job never leaves the session changed unless it succeeds. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>

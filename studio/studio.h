@@ -65,9 +65,10 @@ typedef struct cs_studio_job_hooks {
     bool (*cancelled)(void *ctx);
     void *ctx;
 } cs_studio_job_hooks;
-/* POST /api/job: validate body ({"kind": "optimize" | "analyze", ...}), then run the job to its
- * result in r (200), or its error (r's status; 409 "cancelled" when report asked it to stop). An
- * optimization's result becomes the new base design; an analysis leaves the design as it was. */
+/* POST /api/job: validate body ({"kind": "optimize" | "flatten" | "inverse" | "analyze", ...}), then
+ * run the job to its result in r (200), or its error (r's status; 409 "cancelled" when report or
+ * cancelled asked it to stop). The result of an optimization, a flattening or an inverse design
+ * becomes the new base design; an analysis leaves the design as it was. */
 void cs_studio_job(cs_studio_session *s, const char *body, int64_t id, const cs_studio_job_hooks *hooks,
                    cs_studio_reply *r);
 
