@@ -308,9 +308,9 @@ st, body = request("POST", "/api/job", {"kind": "flatten", "surface": {"surface"
 check("a flattening starts (202)", st == 202 and body.get("kind") == "flatten", (st, body))
 st, job, seen = wait_job()
 st, flat = request("GET", "/api/job/result")
-check("the flattening ends done, reporting its iterations", st == 200 and job.get("state") == "done" and
-      flat.get("iterations") == 40 and flat["objective"]["end"] < 0.01 * flat["objective"]["start"] and
-      any(p.get("stage") == "planarize" and p.get("iteration", 0) > 0 for p in seen), (st, str(flat)[:300], seen[-2:]))
+# (its 40 iterations may end between two polls: the cancelled flattening below sees their progress)
+check("the flattening ends done after its iterations", st == 200 and job.get("state") == "done" and
+      flat.get("iterations") == 40 and flat["objective"]["end"] < 0.01 * flat["objective"]["start"], (st, str(flat)[:300], seen[-2:]))
 check("the flat layout is the new base design", flat["summary"]["revision"] == s3["revision"] + 1 and
       flat["summary"]["joints"] == 36, flat.get("summary"))
 st, mine = request("GET", "/api/export/design.json")
@@ -328,9 +328,17 @@ st, body = request("POST", "/api/deploy", {"angle": flat["angle_deg"], "id": 31}
 check("the flattened design deploys to the surface's mean angle", st == 200 and abs(body["angle_deg"] - flat["angle_deg"]) < 1e-9,
       (st, str(body)[:200]))
 st, body = request("POST", "/api/job", {"kind": "flatten", "surface": {"surface": surf}, "max_iterations": 1000, "id": 32})
+t0 = time.time()
+while time.time() - t0 < 120:
+    st, b = request("GET", "/api/job")
+    p = b.get("progress") or {}
+    if b.get("state") != "running" or (p.get("stage") == "planarize" and p.get("iteration", 0) > 0):
+        break
+    time.sleep(0.05)
 request("DELETE", "/api/job")
 st, job, seen = wait_job()
-check("a flattening stops when cancelled", job.get("state") == "cancelled", job)
+check("a flattening reports its iterations and stops when cancelled", p.get("stage") == "planarize" and
+      p.get("iteration", 0) > 0 and job.get("state") == "cancelled", (p, job))
 
 # inverse design as one job (`cshell inverse`): the planarization, then the optimization of its layout
 # towards the same surface; progress of both stages, the result against `cshell inverse`
@@ -348,11 +356,11 @@ st, body = request("POST", "/api/job", inv_req)
 check("an inverse design starts (202)", st == 202 and body.get("kind") == "inverse", (st, body))
 st, job, seen = wait_job()
 st, inv = request("GET", "/api/job/result")
+# (40 flattening iterations may end between two polls: the cancelled runs below see that stage's progress)
 stages = [p.get("stage") for p in seen]
-check("the inverse design ends done, reporting iterations of both stages", st == 200 and job.get("state") == "done" and
-      any(p.get("stage") == "flatten" and p.get("iteration", 0) > 0 for p in seen) and
+check("the inverse design ends done, reporting its optimization's iterations", st == 200 and job.get("state") == "done" and
       any(p.get("stage") == "optimize" and p.get("iteration", 0) > 0 for p in seen) and
-      stages.index("flatten") < stages.index("optimize"), (st, job.get("state"), sorted(set(map(str, stages)))))
+      "flatten" not in stages[stages.index("optimize"):], (st, job.get("state"), sorted(set(map(str, stages)))))
 check("its result: the optimized design with its deviation and the planarization",
       inv.get("kind") == "inverse" and inv.get("field") == "deviation" and inv["flatten"]["iterations"] == 40 and
       inv["flatten"]["reachable"] is True and inv["iterations"] == 3 and
@@ -387,9 +395,9 @@ for where, req in [("flatten", dict(inv_req, flatten_max_iterations=1000, id=35)
     request("DELETE", "/api/job")
     st, job, seen = wait_job()
     st, s6 = request("GET", "/api/session")
-    check("an inverse design cancelled in its %s stage stops, the design unchanged" % where,
-          p.get("stage") == where and job.get("state") == "cancelled" and s6.get("revision") == s5.get("revision"),
-          (p, job.get("state"), s5.get("revision"), s6.get("revision")))
+    check("an inverse design reports its %s stage's iterations and, cancelled there, stops, the design unchanged" % where,
+          p.get("stage") == where and p.get("iteration", 0) > 0 and job.get("state") == "cancelled" and
+          s6.get("revision") == s5.get("revision"), (p, job.get("state"), s5.get("revision"), s6.get("revision")))
 
 # an analysis cancelled within its load ramp (each ramp step a Newton solve and an eigen-solve): it stops
 # within a Newton iteration, not at the end of the stage (about 9 s on this design), and the server goes on
