@@ -113,6 +113,24 @@ static void eigen_dense_against_lapack(void **state)
     cs_free(a), cs_free(b), cs_free(w), cs_free(mass), cs_free(vecs), cs_free(work);
 }
 
+/* tridiag(−1, 2, −1) of order n (upper triangle). */
+static cs_sparse *second_difference(int n)
+{
+    int64_t *r = cs_malloc(sizeof(int64_t) * 2 * (size_t)n), *c = cs_malloc(sizeof(int64_t) * 2 * (size_t)n), m = 0;
+    for (int i = 0; i < n; ++i) {
+        r[m] = i, c[m++] = i;
+        if (i + 1 < n) r[m] = i, c[m++] = i + 1;
+    }
+    cs_sparse *s = cs_sparse_create(n, m, r, c, NULL);
+    assert_non_null(s);
+    for (int i = 0; i < n; ++i) {
+        cs_sparse_add(s, i, i, 2.0);
+        if (i + 1 < n) cs_sparse_add(s, i, i + 1, -1.0);
+    }
+    cs_free(r), cs_free(c);
+    return s;
+}
+
 /* The second-difference matrix tridiag(−1, 2, −1) of order n: λ_k = 2 − 2 cos(kπ/(n + 1)),
  * v_k(i) ∝ sin(i k π/(n + 1)) (e.g. Strang, Computational Science and Engineering, §1.5), with
  * clustered lowest eigenvalues (λ_1 = 6e-5 on 400 unknowns); the solver keeps its pattern
@@ -121,17 +139,7 @@ static void eigen_second_difference_closed_form(void **state)
 {
     (void)state;
     enum { N = 400, NEV = 4 };
-    int64_t r[2 * N], c[2 * N], m = 0;
-    for (int i = 0; i < N; ++i) {
-        r[m] = i, c[m++] = i;
-        if (i + 1 < N) r[m] = i, c[m++] = i + 1;
-    }
-    cs_sparse *s = cs_sparse_create(N, m, r, c, NULL);
-    assert_non_null(s);
-    for (int i = 0; i < N; ++i) {
-        cs_sparse_add(s, i, i, 2.0);
-        if (i + 1 < N) cs_sparse_add(s, i, i + 1, -1.0);
-    }
+    cs_sparse *s = second_difference(N);
     cs_eigen *e = cs_eigen_create(NULL, NULL);
     double vals[NEV], *vecs = cs_malloc(sizeof(double) * N * NEV), worst = 0, worst_v = 0;
     cs_eigen_report rep;
@@ -176,16 +184,7 @@ static void eigen_cancel_hook(void **state)
 {
     (void)state;
     enum { N = 400, NEV = 4 };
-    int64_t r[2 * N], c[2 * N], m = 0;
-    for (int i = 0; i < N; ++i) {
-        r[m] = i, c[m++] = i;
-        if (i + 1 < N) r[m] = i, c[m++] = i + 1;
-    }
-    cs_sparse *s = cs_sparse_create(N, m, r, c, NULL);
-    for (int i = 0; i < N; ++i) {
-        cs_sparse_add(s, i, i, 2.0);
-        if (i + 1 < N) cs_sparse_add(s, i, i + 1, -1.0);
-    }
+    cs_sparse *s = second_difference(N);
     int asked = 0;
     cs_eigen_def d = cs_eigen_def_default();
     d.cancel = cancel_at_tenth, d.cancel_ctx = &asked;

@@ -204,12 +204,10 @@ static void loads_cantilever_tip_deflection(void **state)
     cs_linkage_destroy(&lk);
 }
 
-/* Compressive tip load on the cantilever arm: the load ramp's critical factor is the Euler load
- * P_cr = π² EI / (4 L²) of a clamped-free column (Timoshenko & Gere, Theory of Elastic Stability,
- * §2.1), here the reference load, so λ_cr ≈ 1; the bisection brackets it to 1e-5. */
-static void loads_column_euler_load(void **state)
+/* The clamped cross (arms L = 1 m, EI = 2 N m²) with the Euler load P_cr = π² EI / (4 L²) of a
+ * clamped-free column pressing on arm 1's tip, at load factor 0; *fixed: the clamp's mask. */
+static cs_linkage *euler_column(bool **fixed)
 {
-    (void)state;
     double L = 1.0, EI = 2.0, Pcr = CS_PI * CS_PI * EI / (4 * L * L);
     cs_linkage *lk = cs_test_cross(L, EI, 1e7, 0, 40);
     cs_linkage_vertex_load vl = {1, cs_rod_nvertices(cs_linkage_segment_rod(lk, 1)) - 1, {-Pcr, 0, 0}, {0, 0, 0}};
@@ -218,7 +216,19 @@ static void loads_column_euler_load(void **state)
     cs_error err;
     assert_int_equal(cs_linkage_set_loads(lk, &Ld, &err), CS_OK);
     assert_int_equal(cs_linkage_set_load_factor(lk, 0.0, &err), CS_OK);
-    bool *fixed = cs_test_clamp_joint(lk);
+    *fixed = cs_test_clamp_joint(lk);
+    return lk;
+}
+
+/* Compressive tip load on the cantilever arm: the load ramp's critical factor is the Euler load
+ * P_cr = π² EI / (4 L²) of a clamped-free column (Timoshenko & Gere, Theory of Elastic Stability,
+ * §2.1), here the reference load, so λ_cr ≈ 1; the bisection brackets it to 1e-5. */
+static void loads_column_euler_load(void **state)
+{
+    (void)state;
+    bool *fixed;
+    cs_linkage *lk = euler_column(&fixed);
+    cs_error err;
     cs_load_ramp_def d = cs_load_ramp_def_default();
     d.fixed = fixed, d.rel_tol = 1e-5;
     int64_t n = cs_linkage_nvars(lk);
@@ -260,18 +270,12 @@ static bool cancel_at(void *ctx)
 static void loads_ramp_cancel(void **state)
 {
     (void)state;
-    double L = 1.0, EI = 2.0, Pcr = CS_PI * CS_PI * EI / (4 * L * L);
     cs_load_ramp_report rep[2];
     ramp_questions q[2] = {{0, -1}, {0, 0}};
     for (int pass = 0; pass < 2; ++pass) {
-        cs_linkage *lk = cs_test_cross(L, EI, 1e7, 0, 40);
-        cs_linkage_vertex_load vl = {1, cs_rod_nvertices(cs_linkage_segment_rod(lk, 1)) - 1, {-Pcr, 0, 0}, {0, 0, 0}};
-        cs_linkage_loads Ld = cs_linkage_loads_default();
-        Ld.nvertex = 1, Ld.vertex = &vl;
+        bool *fixed;
+        cs_linkage *lk = euler_column(&fixed);
         cs_error err;
-        assert_int_equal(cs_linkage_set_loads(lk, &Ld, &err), CS_OK);
-        assert_int_equal(cs_linkage_set_load_factor(lk, 0.0, &err), CS_OK);
-        bool *fixed = cs_test_clamp_joint(lk);
         cs_load_ramp_def d = cs_load_ramp_def_default();
         d.fixed = fixed, d.rel_tol = 1e-5;
         if (pass == 1) q[1].stop_at = q[0].asked / 2;
