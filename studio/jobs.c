@@ -227,19 +227,38 @@ static bool on_iteration(void *ctx, const cs_design_optimize_row *row)
     return report(o->c, p);
 }
 
-/* Per rod vertex of the optimizer's deployed state its distance to the target: to the surface, or
- * to the target design's vertex when the two have the same vertices (else NAN); per joint dev. */
-static cs_status opt_deviations(const opt_job *o, cs_linkage *lk, double *vertex, double *joint, cs_error *err)
+/* Joint positions of lk's state into p (3 per joint). */
+static void joint_positions(cs_linkage *lk, double *p)
+{
+    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j)
+        memcpy(p + 3 * j, cs_linkage_state(lk) + cs_linkage_joint_var(lk, j) + CS_LINKAGE_P, sizeof(double) * 3);
+}
+
+/* x ← R x + t for n points (motion: R row-major, then t). */
+static void move_points(const double *motion, double *x, int64_t n)
+{
+    for (int64_t i = 0; motion && i < n; ++i) {
+        double *p = x + 3 * i, y[3];
+        for (int r = 0; r < 3; ++r) y[r] = motion[3 * r] * p[0] + motion[3 * r + 1] * p[1] + motion[3 * r + 2] * p[2] + motion[9 + r];
+        memcpy(p, y, sizeof y);
+    }
+}
+
+/* Per rod vertex of a deployed state its distance to the target: to the surface, or to the target
+ * design's vertex when the two have the same vertices (else NAN); per joint dev. motion (R, t; NULL:
+ * none) first moves the state rigidly. */
+static cs_status opt_deviations(const opt_job *o, cs_linkage *lk, const double *motion, double *vertex, double *joint,
+                                cs_error *err)
 {
     int64_t nj = cs_linkage_njoints(lk), ns = cs_linkage_nsegments(lk), nv = cs_linkage_von_mises_count(lk);
     double *joints = cs_malloc(sizeof(double) * (size_t)(3 * nj)), *pts = cs_malloc(sizeof(double) * (size_t)(3 * nv));
     cs_status st = joints && pts ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "studio: out of memory");
-    for (int64_t j = 0; st == CS_OK && j < nj; ++j)
-        memcpy(joints + 3 * j, cs_linkage_state(lk) + cs_linkage_joint_var(lk, j) + CS_LINKAGE_P, sizeof(double) * 3);
+    if (st == CS_OK) joint_positions(lk, joints), move_points(motion, joints, nj);
     if (st == CS_OK) st = cs_target_deviations(o->target, joints, joint, err);
     for (int64_t seg = 0, v = 0; st == CS_OK && seg < ns; ++seg) {
         int64_t n = cs_rod_nvertices(cs_linkage_segment_rod(lk, seg));
         memcpy(pts + 3 * v, cs_linkage_segment_state(lk, seg), sizeof(double) * (size_t)(3 * n));
+        move_points(motion, pts + 3 * v, n);
         v += n;
     }
     cs_target *vt = NULL;
@@ -309,8 +328,15 @@ static json_t *opt_result(opt_job *o, cs_studio_session *s, const cs_opt_report 
     int64_t nv = cs_linkage_von_mises_count(lk), nj = cs_linkage_njoints(lk);
     double *vdev = cs_malloc(sizeof(double) * (size_t)(nv + 1)), *jdev = cs_malloc(sizeof(double) * (size_t)(nj + 1));
     double *vm = cs_malloc(sizeof(double) * (size_t)(nv + 1)), vmax = NAN;
-    cs_status st = vdev && jdev && vm ? opt_deviations(o, lk, vdev, jdev, err)
-                                      : cs_error_set(err, CS_ERR_NOMEM, "studio: out of memory");
+    double *pa = cs_malloc(sizeof(double) * (size_t)(6 * nj + 1)), motion[12], shift = 0;
+    cs_status st = vdev && jdev && vm && pa ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "studio: out of memory");
+    if (st == CS_OK && settled) {
+        /* the settled state is placed by the deployment's pin, the optimizer's by its attraction to
+         * the target: compare shapes, the settled one moved rigidly onto the optimizer's (Horn) */
+        joint_positions(olk, pa), joint_positions(lk, pa + 3 * nj);
+        shift = cs_align_rigid(pa, pa + 3 * nj, nj, motion, motion + 9);
+    }
+    if (st == CS_OK) st = opt_deviations(o, lk, settled ? motion : NULL, vdev, jdev, err);
     if (st == CS_OK)
         st = cs_linkage_von_mises(lk, cs_linkage_state(lk), cs_linkage_file_stress(s->file), vm, &vmax, err);
     json_t *out = NULL;
@@ -326,13 +352,15 @@ static json_t *opt_result(opt_job *o, cs_studio_session *s, const cs_opt_report 
         json_object_set_new(out, "mean_deviation", csi_studio_num(nj > 0 ? dsum / (double)nj : NAN));
         json_object_set_new(out, "max_von_mises", csi_studio_num(vmax));
         json_object_set_new(out, "state", json_string(settled ? "deployed" : "optimizer"));
+        /* the rms joint distance between the settled state (aligned) and the optimizer's */
+        json_object_set_new(out, "aligned_rms", csi_studio_num(settled ? shift : 0.0));
         json_object_set_new(out, "energy", csi_studio_num(cs_linkage_energy(lk, cs_linkage_state(lk), NULL)));
         json_object_set_new(out, "optimizer_energy", csi_studio_num(ev.energy));
         json_object_set_new(out, "objective", csi_studio_num(ev.objective));
         json_object_set_new(out, "angle_deg",
                             csi_studio_num(cs_linkage_state(lk)[cs_linkage_average_angle_index(lk)] / CS_DEG));
     }
-    cs_free(vdev), cs_free(jdev), cs_free(vm);
+    cs_free(vdev), cs_free(jdev), cs_free(vm), cs_free(pa);
     if (!out) return NULL;
     int64_t n = 0;
     const cs_design_optimize_row *rows = cs_design_optimizer_history(o->opt, &n);

@@ -34,6 +34,24 @@ static void states_alignment(void **state)
     printf("    rotated and translated: rms %.3e; mirrored: rms %.3e\n", rigid, mirror);
     assert_true(rigid < 1e-14);
     assert_true(mirror > 0.1);
+    /* the motion itself: b = R a + t with R of Rodrigues' formula K = [k]x, R = I + s K + (1 - c) K² */
+    double R[9], tt[3], Kx[9] = {0, -k[2], k[1], k[2], 0, -k[0], -k[1], k[0], 0}, eR = 0, et = 0;
+    double rms = cs_align_rigid(b, a, N, R, tt);
+    for (int r = 0; r < 3; ++r) {
+        for (int q = 0; q < 3; ++q) {
+            double K2 = 0;
+            for (int u = 0; u < 3; ++u) K2 += Kx[3 * r + u] * Kx[3 * u + q];
+            eR = fmax(eR, fabs(R[3 * r + q] - ((r == q) + s * Kx[3 * r + q] + (1 - c) * K2)));
+        }
+        et = fmax(et, fabs(tt[r] - t[r]));
+    }
+    printf("    rigid motion recovered: rotation off by %.3e, translation by %.3e, rms %.3e\n", eR, et, rms);
+    assert_true(eR < 1e-13 && et < 1e-13 && fabs(rms - rigid) < 1e-14);
+    double Rm[9], tm[3], det;
+    assert_true(fabs(cs_align_rigid(a, m, N, Rm, tm) - mirror) < 1e-12);
+    det = Rm[0] * (Rm[4] * Rm[8] - Rm[5] * Rm[7]) - Rm[1] * (Rm[3] * Rm[8] - Rm[5] * Rm[6]) +
+          Rm[2] * (Rm[3] * Rm[7] - Rm[4] * Rm[6]);
+    assert_true(fabs(det - 1) < 1e-13); /* a proper rotation, even for the mirror image */
     /* (±1, 0, 0) against (±2, 0, 0): no rigid motion shortens the pair, each point is 1 off. */
     double p[6] = {-1, 0, 0, 1, 0, 0}, q[6] = {-2, 0, 0, 2, 0, 0};
     CS_CHECK_REL("pair of different lengths: rms 1", fabs(cs_aligned_rms(p, q, 2) - 1), 1e-15);

@@ -375,6 +375,8 @@ st, mine = request("GET", "/api/export/design.json")
 j0, j1 = rel(inv["history"][0][1], cli_rep["initial"]["objective"]), rel(inv["history"][-1][1], cli_rep["final"]["objective"])
 dn = max(abs(a - b) for p, q in zip(mine["nodes"], cli_opt["nodes"]) for a, b in zip(p, q))
 print("api: inverse vs cshell inverse: objective at the start %.3g, at the end %.3g (relative), nodes %.3g m" % (j0, j1, dn))
+print("api: inverse: shown state %s, aligned onto the optimizer's by %.3g m rms; max deviation %.4g m (cshell inverse: %s)"
+      % (inv.get("state"), inv.get("aligned_rms", -1), inv.get("max_deviation", -1), cli_rep["final"].get("max_deviation")))
 check("the inverse design equals cshell inverse's (objectives within 1e-12, optimized nodes within 1e-12 m)",
       j0 < 1e-12 and j1 < 1e-12 and len(mine["nodes"]) == len(cli_opt["nodes"]) and dn < 1e-12, (j0, j1, dn))
 st, body = request("POST", "/api/deploy", {"angle": inv["angle_deg"], "id": 34})
