@@ -15,7 +15,7 @@ typedef void (*cs_cli_kit_fields_fn)(void *ctx, int design, cs_atomic_file *f, c
 
 /* kit.json: format, length scale, projection energy P, every kind's parts (nparts per kind; the
  * numbers of kit as its file gives them when not NULL, cshell kit --project) with their use counts
- * among the nel elements el, then per design (files[i], its elements from el0[i] on, n[i] of them)
+ * among the nel elements el, the parts' reuse across the designs ("reuse"), then per design (files[i], its elements from el0[i] on, n[i] of them)
  * its file, fields(ctx, i) and its elements with their parts and mirroring. */
 void cs_cli_kit_json(cs_atomic_file *f, cs_error *err, const cs_kit_projection *pr, const cs_kit_file *kit, double P,
                      const cs_kit_element *el,
@@ -26,8 +26,8 @@ void cs_cli_kit_json(cs_atomic_file *f, cs_error *err, const cs_kit_projection *
 void cs_cli_kit_concat(int ndesigns, cs_kit_rational *const *r, const int64_t *var0, const int64_t *el0, double *qt,
                        cs_kit_element *el);
 
-/* The most designs of one kit. */
-enum { CS_CLI_KIT_MAX_DESIGNS = 32 };
+/* The most designs of one kit, and of one kit whose reuse is reported over all subsets of designs. */
+enum { CS_CLI_KIT_MAX_DESIGNS = 32, CS_CLI_KIT_SUBSET_DESIGNS = 12 };
 
 /* The file names of a kit's output directory, kept until it is committed or aborted. */
 typedef struct cs_cli_kit_names {

@@ -168,7 +168,7 @@ static cs_status read_designs(csi_json_reader *r, const json_t *root, cs_kit_fil
 static cs_kit_file *read_kit(csi_json_reader *r, const json_t *root)
 {
     static const char *const keys[] = {"format", "length_scale", "projection_energy", "linear_parts", "end_parts",
-                                       "angular_parts_deg", "designs", NULL};
+                                       "angular_parts_deg", "reuse", "designs", NULL};
     cs_kit_file *f = cs_calloc(1, sizeof *f);
     if (!f) {
         csi_scn_nomem(r);

@@ -32,6 +32,28 @@ assert all(p["values"][0] <= p["values"][1] for p in d["linear_parts"] if p["cou
 assert all(0 <= p["values"][0] <= 180 for p in d["angular_parts_deg"])
 assert all(0 <= x["deviation"] < 0.2 and x["rest_energy"] >= 0 for x in d["designs"])' "$TMP/kit/kit.json"
 if [ "$rc" = 0 ]; then ok "kit: fields of kit.json"; else bad "kit: fields of kit.json"; fi
+# part reuse (thesis Fig. 5.15): pieces, pairwise and subset Jaccard indices of the designs' sets of
+# linear and end parts, recomputed here from the elements; three designs for the subsets
+check "kit of three designs" 0 "$TOOL" kit "$TMP/kit_lattice_0.1.json" "$TMP/kit_lattice_0.15.json" tests/data/kit/lattice_mobius20.json \
+    --linear-parts 6 --angular-parts 4 --end-parts 2 -o "$TMP/kit3"
+run python3 -c 'import itertools, json, sys
+for path in sys.argv[1:]:
+    d = json.load(open(path))
+    r, ds = d["reuse"], d["designs"]
+    sets = [{(e["kind"], e["part"]) for e in x["elements"] if e["kind"] != "angular"} for x in ds]
+    jac = lambda group: len(set.intersection(*group)) / len(set.union(*group))
+    n = len(ds)
+    assert r["pieces"] == sum(len(x["elements"]) for x in ds)
+    assert all(abs(r["pairwise_jaccard"][i][j] - jac([sets[i], sets[j]])) < 1e-15 for i in range(n) for j in range(n))
+    pairs = [jac(list(p)) for p in itertools.combinations(sets, 2)]
+    assert abs(r["mean_jaccard"] - sum(pairs) / len(pairs)) < 1e-15
+    for s in r["subset_jaccard"]:
+        m = [jac(list(g)) for g in itertools.combinations(sets, s["designs"])]
+        assert abs(s["mean"] - sum(m) / len(m)) < 1e-15, (s, m)
+    assert [s["designs"] for s in r["subset_jaccard"]] == list(range(2, n + 1))
+    print("    %s: %d pieces, mean pairwise Jaccard %.3f, subsets %s" % (path.split("/")[-2], r["pieces"], r["mean_jaccard"],
+          ["%.3f" % s["mean"] for s in r["subset_jaccard"]]))' "$TMP/kit/kit.json" "$TMP/kit3/kit.json"
+if [ "$rc" = 0 ]; then ok "kit: reuse in kit.json (pieces, pairwise and subset Jaccard)"; else bad "kit: reuse in kit.json"; fi
 
 # The two stages on two related designs (tests/data/kit: `cshell generate lattice` 4 x 4 with Moebius edits).
 KD=tests/data/kit
