@@ -37,9 +37,7 @@ static cs_status load(kit_bench_design *d, const char *path, cs_error *err)
     cs_status st = q ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     if (st == CS_OK) memcpy(q, cs_linkage_state(curved), sizeof(double) * (size_t)n);
     if (st == CS_OK && (st = cs_linkage_deploy(curved, q, &dd, NULL, err)) > CS_OK) st = CS_OK;
-    for (int64_t j = 0; st == CS_OK && j < nj; ++j)
-        memcpy(q + n + 3 * j, cs_linkage_state(curved) + cs_linkage_joint_var(curved, j) + CS_LINKAGE_P,
-               3 * sizeof(double));
+    if (st == CS_OK) cs_linkage_joint_positions(curved, cs_linkage_state(curved), q + n);
     cs_kit_preserve_def pd = cs_kit_preserve_def_default();
     pd.deploy = dd;
     if (st == CS_OK && !(d->pv = cs_kit_preserve_create(d->r, q + n, &pd, err))) st = err->status;

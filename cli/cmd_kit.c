@@ -334,9 +334,7 @@ static cs_status make_preserve(void *ctx, int i, cs_error *err)
     int64_t nj = cs_linkage_njoints(d->curved);
     double *target = cs_malloc(sizeof(double) * 3 * (size_t)(nj > 0 ? nj : 1));
     if (!target) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    for (int64_t j = 0; j < nj; ++j)
-        memcpy(target + 3 * j, cs_linkage_state(d->curved) + cs_linkage_joint_var(d->curved, j) + CS_LINKAGE_P,
-               sizeof(double) * 3);
+    cs_linkage_joint_positions(d->curved, cs_linkage_state(d->curved), target);
     cs_kit_preserve_def pd = cs_kit_preserve_def_default();
     pd.w_target = k->a->w_target;
     pd.deploy = file_deployment(d, cs_kit_rational_linkage(d->r));

@@ -148,8 +148,7 @@ static cs_status target_design(opt_job *o, const char *text, int64_t nj, cs_erro
     if (!(o->positions = cs_malloc(sizeof(double) * (size_t)(3 * nj))))
         return cs_error_set(err, CS_ERR_NOMEM, "studio: out of memory");
     const double *x = cs_linkage_state(o->tlk);
-    for (int64_t j = 0; j < nj; ++j)
-        memcpy(o->positions + 3 * j, x + cs_linkage_joint_var(o->tlk, j) + CS_LINKAGE_P, sizeof(double) * 3);
+    cs_linkage_joint_positions(o->tlk, x, o->positions);
     if (isnan(o->alpha)) o->alpha = x[ia];
     return CS_OK;
 }
@@ -227,13 +226,6 @@ static bool on_iteration(void *ctx, const cs_design_optimize_row *row)
     return report(o->c, p);
 }
 
-/* Joint positions of lk's state into p (3 per joint). */
-static void joint_positions(cs_linkage *lk, double *p)
-{
-    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j)
-        memcpy(p + 3 * j, cs_linkage_state(lk) + cs_linkage_joint_var(lk, j) + CS_LINKAGE_P, sizeof(double) * 3);
-}
-
 /* x ← R x + t for n points (motion: R row-major, then t). */
 static void move_points(const double *motion, double *x, int64_t n)
 {
@@ -253,7 +245,7 @@ static cs_status opt_deviations(const opt_job *o, cs_linkage *lk, const double *
     int64_t nj = cs_linkage_njoints(lk), ns = cs_linkage_nsegments(lk), nv = cs_linkage_von_mises_count(lk);
     double *joints = cs_malloc(sizeof(double) * (size_t)(3 * nj)), *pts = cs_malloc(sizeof(double) * (size_t)(3 * nv));
     cs_status st = joints && pts ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "studio: out of memory");
-    if (st == CS_OK) joint_positions(lk, joints), move_points(motion, joints, nj);
+    if (st == CS_OK) cs_linkage_joint_positions(lk, cs_linkage_state(lk), joints), move_points(motion, joints, nj);
     if (st == CS_OK) st = cs_target_deviations(o->target, joints, joint, err);
     for (int64_t seg = 0, v = 0; st == CS_OK && seg < ns; ++seg) {
         int64_t n = cs_rod_nvertices(cs_linkage_segment_rod(lk, seg));
@@ -333,7 +325,8 @@ static json_t *opt_result(opt_job *o, cs_studio_session *s, const cs_opt_report 
     if (st == CS_OK && settled) {
         /* the settled state is placed by the deployment's pin, the optimizer's by its attraction to
          * the target: compare shapes, the settled one moved rigidly onto the optimizer's (Horn) */
-        joint_positions(olk, pa), joint_positions(lk, pa + 3 * nj);
+        cs_linkage_joint_positions(olk, cs_linkage_state(olk), pa);
+        cs_linkage_joint_positions(lk, cs_linkage_state(lk), pa + 3 * nj);
         shift = cs_align_rigid(pa, pa + 3 * nj, nj, motion, motion + 9);
     }
     if (st == CS_OK) st = opt_deviations(o, lk, settled ? motion : NULL, vdev, jdev, err);

@@ -124,6 +124,8 @@ int64_t cs_linkage_nrods(const cs_linkage *lk);
 int64_t cs_linkage_nvars(const cs_linkage *lk);
 /* Index of joint j's first variable (its p); add CS_LINKAGE_ALPHA etc. (CS_ASSERT: 0 <= j < njoints). */
 int64_t cs_linkage_joint_var(const cs_linkage *lk, int64_t joint);
+/* The joint positions of state q (nvars) into p (3 per joint, m). */
+void cs_linkage_joint_positions(const cs_linkage *lk, const double *q, double *p);
 enum { CS_LINKAGE_P = 0, CS_LINKAGE_OMEGA = 3, CS_LINKAGE_ALPHA = 6, CS_LINKAGE_LEN_A = 7, CS_LINKAGE_LEN_B = 8 };
 
 /* Topology and layout of one segment. */

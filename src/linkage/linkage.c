@@ -41,6 +41,12 @@ int64_t cs_linkage_joint_var(const cs_linkage *lk, int64_t joint)
     CS_ASSERT(lk && joint >= 0 && joint < lk->nj);
     return CS_JV_N * joint;
 }
+
+void cs_linkage_joint_positions(const cs_linkage *lk, const double *q, double *p)
+{
+    CS_ASSERT(lk && q && p);
+    for (int64_t j = 0; j < lk->nj; ++j) memcpy(p + 3 * j, q + cs_linkage_joint_var(lk, j) + CS_LINKAGE_P, sizeof(double) * 3);
+}
 const double *cs_linkage_state(const cs_linkage *lk) { return lk->q; }
 const bool *cs_linkage_fixed(const cs_linkage *lk) { return lk->fixed; }
 const cs_rod *cs_linkage_segment_rod(const cs_linkage *lk, int64_t seg)

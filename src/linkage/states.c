@@ -34,13 +34,6 @@ static void say(const search *s, const char *fmt, ...)
     s->def->log(s->def->log_ctx, line);
 }
 
-/* Joint positions of state q into p (3 per joint). */
-static void joints_of(const cs_linkage *lk, const double *q, double *p)
-{
-    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j)
-        for (int c = 0; c < 3; ++c) p[3 * j + c] = q[cs_linkage_joint_var(lk, j) + c];
-}
-
 static void count_eigen(cs_states_work *w, const cs_eigen_report *rep)
 {
     w->factorizations += rep->factorizations, w->seconds_eigen += rep->seconds;
@@ -78,7 +71,7 @@ static cs_status consider(search *s, const char *origin, const char *sig, cs_err
     }
     const double *q = cs_linkage_state(lk);
     int64_t nj = res->njoints;
-    joints_of(lk, q, s->p);
+    cs_linkage_joint_positions(lk, q, s->p);
     for (int i = 0; i < res->nstates; ++i) {
         double d = cs_aligned_rms(s->p, res->states[i].joints, nj) / res->diagonal;
         if (d <= s->def->tolerance) {
