@@ -1,7 +1,8 @@
 /* Multistability benchmark: the stable-state search of `cshell states` (cshell/states.h, thesis
- * §3.9, Fig. 3.20) on the example design examples/designs/lattice_rbf.json at 75 deg with its 3
- * softest modes pushed (the search of tests/cli/states.sh): three deployments, then a Newton solve
- * per push, and a stability check per end state. */
+ * §3.9, Fig. 3.20) on the example design examples/designs/lattice_rbf.json at 75 deg in 40 output
+ * steps with its 3 softest modes pushed and the default path angle (halfway, 82.5 deg): three
+ * deployments, a Newton solve per push at 75 deg and at 82.5 deg, the continuations to 75 deg of
+ * the new states found there, and a stability check per end state. */
 #include <stdio.h>
 #include <string.h>
 

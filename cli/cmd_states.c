@@ -31,6 +31,9 @@ static const char cs_states_help[] =
     "                      (default 0.3)\n"
     "      --tolerance T   two states are one when their aligned joints differ by at most T\n"
     "                      times the diagonal (rms; default 1e-6)\n"
+    "      --path-angles N push the deployments' states at N of their output angles too, evenly\n"
+    "                      spaced, and continue the new states to DEG; in [0, 8] (default 1)\n"
+    "      --continuations N  at most N such continuations (default 8)\n"
     "      --section FILE  ElasticRods cross-section JSON (young in MPa) for an OBJ input\n"
     "  -h, --help          show this help\n\n"
     "exit codes: 0 success, 2 usage error, 3 invalid input, 4 file not readable or writable,\n"
@@ -39,14 +42,18 @@ static const char cs_states_help[] =
 typedef struct states_args {
     const char *input, *outdir, *section;
     double angle, amplitude, tolerance;
-    int steps, modes;
+    int steps, modes, path_angles, continuations;
 } states_args;
 
-enum { OPT_OUTPUT, OPT_ANGLE, OPT_STEPS, OPT_MODES, OPT_AMPLITUDE, OPT_TOLERANCE, OPT_SECTION, OPT_HELP };
+enum {
+    OPT_OUTPUT, OPT_ANGLE, OPT_STEPS, OPT_MODES, OPT_AMPLITUDE, OPT_TOLERANCE, OPT_PATH_ANGLES, OPT_CONTINUATIONS,
+    OPT_SECTION, OPT_HELP
+};
 static const cs_cli_option states_options[] = {
     [OPT_OUTPUT] = {"output", 'o', true},       [OPT_ANGLE] = {"angle", 0, true},
     [OPT_STEPS] = {"steps", 0, true},           [OPT_MODES] = {"modes", 0, true},
     [OPT_AMPLITUDE] = {"amplitude", 0, true},   [OPT_TOLERANCE] = {"tolerance", 0, true},
+    [OPT_PATH_ANGLES] = {"path-angles", 0, true}, [OPT_CONTINUATIONS] = {"continuations", 0, true},
     [OPT_SECTION] = {"section", 0, true},       [OPT_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
@@ -60,6 +67,8 @@ static bool states_option(int k, const char *v, states_args *a)
     case OPT_MODES: return cs_cli_int("states", "modes", v, 0, CS_STATES_MAX_MODES, &a->modes);
     case OPT_AMPLITUDE: return cs_cli_positive("states", "amplitude", v, &a->amplitude);
     case OPT_TOLERANCE: return cs_cli_positive("states", "tolerance", v, &a->tolerance);
+    case OPT_PATH_ANGLES: return cs_cli_int("states", "path-angles", v, 0, CS_STATES_MAX_PATH, &a->path_angles);
+    case OPT_CONTINUATIONS: return cs_cli_int("states", "continuations", v, 0, 1000000, &a->continuations);
     case OPT_SECTION: a->section = v; return true;
     }
     return false;
@@ -178,6 +187,7 @@ static int states_go(states_run *r, cs_error *err)
     cs_states_def d = cs_states_def_default();
     d.angle = r->a->angle * CS_PI / 180, d.modes = r->a->modes;
     d.amplitude = r->a->amplitude, d.tolerance = r->a->tolerance;
+    d.path_angles = r->a->path_angles, d.continuations = r->a->continuations;
     d.steps = r->a->steps > 0 ? r->a->steps : cs_linkage_file_deployment(r->file).steps;
     d.materials = cs_linkage_file_stress(r->file);
     d.log = states_log;
@@ -207,7 +217,8 @@ static int states_go(states_run *r, cs_error *err)
 
 int cs_cmd_states(int argc, char **argv)
 {
-    states_args a = {NULL, NULL, NULL, NAN, 0.3, 1e-6, 0, 4};
+    const cs_states_def dd = cs_states_def_default();
+    states_args a = {NULL, NULL, NULL, NAN, dd.amplitude, dd.tolerance, 0, dd.modes, dd.path_angles, dd.continuations};
     cs_cli_args it;
     cs_cli_args_init(&it, "states", argc, argv);
     const char *value = NULL;

@@ -116,11 +116,99 @@ static void states_polar_net(void **state)
     cs_linkage_destroy(&lk);
 }
 
+/* The search's progress lines, kept for the checks. */
+typedef struct log_lines {
+    char text[64][160];
+    int n;
+} log_lines;
+
+static void keep_line(void *ctx, const char *line)
+{
+    log_lines *l = ctx;
+    if (l->n < 64) snprintf(l->text[l->n++], sizeof l->text[0], "%s", line);
+}
+
+/* Lines containing `what`. */
+static int count_lines(const log_lines *l, const char *what)
+{
+    int c = 0;
+    for (int i = 0; i < l->n; ++i) c += strstr(l->text[i], what) != NULL;
+    return c;
+}
+
+/* Pushes along the path on the polar net: with 6 output steps and two path angles, the deployments'
+ * states a third and two thirds of the way (records 2 and 4) are considered (the up and down ones
+ * distinct, the lower side's the up one again) and pushed, each push's end state considered at that
+ * angle; the states at the target are those of the search without path pushes and more, each at
+ * the target angle and stable; the pushes cost work; bad budgets are errors naming their field.
+ * (This net has no other stable state to continue: tests/cli/states.sh checks the continuations
+ * and their budget on lattice_rbf.) */
+static void states_path_pushes(void **state)
+{
+    (void)state;
+    cs_test_net g = cs_test_polar_net();
+    cs_linkage *lk = cs_test_net_linkage(&g);
+    double start = cs_linkage_state(lk)[cs_linkage_average_angle_index(lk)];
+    cs_states_def d = cs_states_def_default();
+    assert_int_equal(d.path_angles, 1);
+    assert_int_equal(d.continuations, 8);
+    d.angle = start - 0.3, d.steps = 6, d.modes = 1, d.path_angles = 0;
+    cs_states_result base, res;
+    cs_error err;
+    assert_int_equal(cs_linkage_states(lk, &d, &base, &err), CS_OK);
+    log_lines *lines = cs_calloc(1, sizeof *lines);
+    assert_non_null(lines);
+    d.path_angles = 2, d.log = keep_line, d.log_ctx = lines;
+    assert_int_equal(cs_linkage_states(lk, &d, &res, &err), CS_OK);
+    for (int i = 0; i < lines->n; ++i) printf("    %s\n", lines->text[i]);
+    /* a third of the way the net is still flat (up and down are one state), two thirds of the way
+     * it has buckled (two mirror states); each is pushed along its softest mode, both signs */
+    for (int j = 0; j < 2; ++j) {
+        double deg = base.runs[0][2 + 2 * j].alpha_bar * 180 / CS_PI;
+        assert_true(fabs(deg - (start - 0.1 * (j + 1)) * 180 / CS_PI) < 1e-9);
+        char line[96];
+        snprintf(line, sizeof line, "the up deployment at %.6g deg: new path state 1,", deg);
+        assert_int_equal(count_lines(lines, line), 1);
+        snprintf(line, sizeof line, "the down deployment at %.6g deg: %s", deg, j == 0 ? "path state 1 again" : "new path state 2,");
+        assert_int_equal(count_lines(lines, line), 1);
+        snprintf(line, sizeof line, "the lower-side deployment at %.6g deg: path state 1 again", deg);
+        assert_int_equal(count_lines(lines, line), 1);
+        snprintf(line, sizeof line, "at %.6g deg pushed along mode 1 ", deg);
+        assert_int_equal(count_lines(lines, line), j == 0 ? 2 : 4);
+    }
+    assert_int_equal(count_lines(lines, "pushed along mode 1 "), 4 + 6); /* at the target: two states */
+    assert_true(res.work.iterations > base.work.iterations);
+    assert_true(res.nstates >= base.nstates);
+    for (int i = 0; i < base.nstates; ++i) {
+        bool seen = false;
+        for (int k = 0; k < res.nstates; ++k) seen = seen || cs_aligned_rms(base.states[i].joints, res.states[k].joints,
+                                                                             res.njoints) <= 1e-6 * res.diagonal;
+        assert_true(seen);
+    }
+    for (int k = 0; k < res.nstates; ++k) {
+        assert_true(res.states[k].lowest_eigenvalue > 0);
+        assert_true(res.states[k].q[cs_linkage_average_angle_index(lk)] == d.angle);
+    }
+    cs_states_result_free(&res);
+    d.continuations = -1;
+    assert_int_equal(cs_linkage_states(lk, &d, &res, &err), CS_ERR_INVALID);
+    printf("    %s\n", err.message);
+    assert_non_null(strstr(err.message, "continuations"));
+    d.continuations = 8, d.path_angles = CS_STATES_MAX_PATH + 1;
+    assert_int_equal(cs_linkage_states(lk, &d, &res, &err), CS_ERR_INVALID);
+    printf("    %s\n", err.message);
+    assert_non_null(strstr(err.message, "path_angles"));
+    cs_states_result_free(&base);
+    cs_free(lines);
+    cs_linkage_destroy(&lk);
+}
+
 int test_states_run(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(states_alignment),
         cmocka_unit_test(states_polar_net),
+        cmocka_unit_test(states_path_pushes),
     };
     return cmocka_run_group_tests_name("states", tests, NULL, NULL);
 }

@@ -10,7 +10,17 @@
  *   2. from every state those found, a push along each of its `modes` softest modes (lowest
  *      eigenpairs of the reduced Hessian, unit-mass metric, cshell/linkage_modes.h), both signs,
  *      by `amplitude` times the joints' xy diagonal on the joint that moves most, then a Newton
- *      solve at the same angle (states found by a push are not pushed again).
+ *      solve at the same angle (states found by a push are not pushed again);
+ *   3. pushes along the path: at `path_angles` of the deployments' output angles, evenly spaced
+ *      between the start and the angle, the distinct stable states the three deployments passed
+ *      there are pushed as in 2 (solved at that angle); every new stable state found so is
+ *      continued to the angle (cs_linkage_deploy over the remaining output steps, the side of lower
+ *      energy at its critical points), at most `continuations` of them, and considered there.
+ *      A deployment only follows the branches that meet its path at bifurcations; a branch that
+ *      ends in a fold (a saddle-node, thesis §3.4) beside the path is reached only from a state
+ *      near it: on examples/designs/lattice_rbf.json the 2.7519 J state at 75° lies on a branch
+ *      that folds at 85.8°, reached by a push at 82.5° (docs/cli.md "cshell states"). Each push is
+ *      at most 500 Newton iterations; each continuation has the deployment's own budget.
  * An end state is kept when it is stable (lowest eigenvalue > 0) and differs from every state kept
  * so far: the rms distance of their joints after the best rigid motion (cshell/align.h), over the
  * diagonal, exceeds `tolerance`. Mirror copies are distinct states (no mirroring in the
@@ -30,6 +40,7 @@ extern "C" {
 #define CS_STATES_MAX 32       /* states kept at most (later ones are counted as not new) */
 #define CS_STATES_MAX_MODES 16 /* largest `modes` */
 #define CS_STATES_NRUNS 3      /* the deployments: up, down, the lower side */
+#define CS_STATES_MAX_PATH 8   /* largest `path_angles` */
 
 /* One line of the search's progress (no newline), e.g. "state 1 pushed along mode 3 -: new stable state 3, ...". */
 typedef void (*cs_states_log)(void *ctx, const char *line);
@@ -43,6 +54,11 @@ typedef struct cs_states_def {
     double amplitude;                    /* push amplitude, times the joints' xy diagonal (> 0); default 0.3 */
     double tolerance;                    /* two states are one below this rms of the aligned joints over the
                                             diagonal (> 0); default 1e-6 */
+    int path_angles;                     /* output angles of the deployments, evenly spaced between the start
+                                            and `angle`, where their states are pushed too (design note, 3), in
+                                            [0, CS_STATES_MAX_PATH]; default 1 */
+    int continuations;                   /* new stable states found there and continued to `angle`, at most
+                                            (>= 0); default 8 */
     const cs_stress_material *materials; /* nsegments (borrowed): the stress of the states and deployment
                                             records; default NULL (max_von_mises NAN) */
     cs_states_log log;                   /* progress lines; default NULL (silent) */
@@ -62,7 +78,9 @@ typedef struct cs_stable_state {
     double lowest_eigenvalue;      /* of the reduced Hessian, unit-mass metric (1/s²) */
     char origin[96];               /* the search that found it first, e.g. "deployed, up at every critical point" */
     char signature[64];            /* its branch signature: the side ('+' up, '-' down) taken at each branch
-                                      switch of the deployment it comes from, then "/<mode><sign>" per push */
+                                      switch of the deployment it comes from (up to the path angle for a
+                                      push along the path), then "/<mode><sign>" per push, then for a
+                                      continued state '>' and the sides its continuation took */
     int index;                     /* order of discovery, from 1 (the numbers in origins) */
     int found;                     /* how many searches ended on it */
 } cs_stable_state;

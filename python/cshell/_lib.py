@@ -683,7 +683,8 @@ cs_states_log = CFUNCTYPE(None, c_void_p, c_char_p)
 
 class cs_states_def(Structure):  # states.h
     _fields_ = [("angle", c_double), ("steps", c_int), ("modes", c_int), ("amplitude", c_double),
-                ("tolerance", c_double), ("materials", c_void_p), ("log", cs_states_log), ("log_ctx", c_void_p)]
+                ("tolerance", c_double), ("path_angles", c_int), ("continuations", c_int), ("materials", c_void_p),
+                ("log", cs_states_log), ("log_ctx", c_void_p)]
 
 
 class cs_stable_state(Structure):  # states.h

@@ -520,22 +520,26 @@ class Linkage(_lib.Handle):
         return np.stack([v[self._joint_vars + c] for c in range(3)], axis=1)
 
     # ---- stable states ----
-    def states(self, angle, steps=None, modes=4, amplitude=0.3, tolerance=1e-6, log=None):
+    def states(self, angle, steps=None, modes=4, amplitude=0.3, tolerance=1e-6, path_angles=1, continuations=8,
+               log=None):
         """The distinct stable equilibria at the average opening angle `angle` (degrees), searched
         from the accepted state as `cshell states` does (cs_linkage_states, cshell/states.h):
         deployments up, down and to the lower side at every critical point in `steps` output
         states (default: the file's), then pushes along each state's `modes` softest modes by
-        `amplitude` times the joints' xy diagonal; states closer than `tolerance` (aligned joints,
+        `amplitude` times the joints' xy diagonal, and the same pushes from the deployments' states
+        at `path_angles` evenly spaced output angles, each new stable state found there continued
+        to `angle` (at most `continuations` of them); states closer than `tolerance` (aligned joints,
         rms over the diagonal) are one. log(line) receives the progress lines. Returns a States
         list (by energy) of dicts: energy (J), max_von_mises (Pa), lowest_eigenvalue (1/s²),
         origin, signature (the sides '+'/'-' taken at the branch switches, then "/<mode><sign>" per
-        push), index (order of discovery, the numbers in origins), found, q, joint_positions
+        push, then '>' and the continuation's sides for a state continued from the path), index (order of discovery, the numbers in origins), found, q, joint_positions
         (njoints, 3); .runs: the three deployments' STEP_DTYPE tables ("up", "down", "free"),
         .diagonal (m). The linkage is left at its accepted state."""
         d = lib.cs_states_def_default()
         d.angle = float(angle) * math.pi / 180
         d.steps = int(steps) if steps is not None else lib.cs_linkage_file_deployment(self._file.ptr).steps
         d.modes, d.amplitude, d.tolerance = int(modes), float(amplitude), float(tolerance)
+        d.path_angles, d.continuations = int(path_angles), int(continuations)
         d.materials = lib.cs_linkage_file_stress(self._file.ptr)
         exc = []
 

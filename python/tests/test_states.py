@@ -1,6 +1,6 @@
 """Linkage.states against `cshell states` on the same input: the same states (energies, lowest
-eigenvalues, stresses to 1e-9 relative: the same library search), the same progress lines, the
-state files' joints; bad options raise with the library's message."""
+eigenvalues, stresses to 1e-9 relative: the same library search, pushes along the path included),
+the same progress lines, the state files' joints; bad options raise with the library's message."""
 import json
 import math
 
@@ -26,7 +26,9 @@ def test_states_equal_the_tool(tool, tmp_path):
         q0 = lk.state
         states = lk.states(75, steps=4, modes=1, log=lines.append)
         assert np.array_equal(lk.state, q0)  # left at its accepted state
-    assert len(states) == len(ref) == 2
+        # without the pushes along the path (at 82.5 deg, halfway): only the two deployed states
+        assert len(lk.states(75, steps=4, modes=1, path_angles=0)) == 2
+    assert len(states) == len(ref) == 4
     worst = 0.0
     for s, r in zip(states, ref):
         for key in ("energy", "lowest_eigenvalue", "max_von_mises"):
@@ -36,7 +38,8 @@ def test_states_equal_the_tool(tool, tmp_path):
             assert np.abs(saved.joint_positions - s["joint_positions"]).max() <= 1e-12
     print("states: worst relative difference to the tool %.3e" % worst)
     assert worst <= 1e-9
-    assert [s["signature"] for s in states] == ["+", "-"]
+    # the deployed states, and two copies of their shape continued from pushes at 82.5 deg
+    assert sorted(s["signature"] for s in states) == ["+", "+/1+>", "-", "-/1->"]
     assert abs(states[0]["energy"] - 2.715804554) < 1e-8
     # the search log is the tool's output before its two summary lines (work, states found)
     assert lines == [line[len("states: "):] for line in p.stdout.splitlines()[:-2]]
@@ -52,5 +55,7 @@ def test_states_bad_options():
             lk.states(180)
         with pytest.raises(cshell.InvalidError, match="tolerance"):
             lk.states(70, tolerance=-1)
+        with pytest.raises(cshell.InvalidError, match="states: path_angles: 9 is not in"):
+            lk.states(70, path_angles=9)
         with pytest.raises(ZeroDivisionError):  # an exception in the log callback is re-raised
             lk.states(70, steps=2, modes=0, log=lambda line: 1 / 0)
