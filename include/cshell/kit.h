@@ -267,8 +267,8 @@ typedef struct cs_kit_preserve_eval {
     double F;              /* energy_term + target_term */
     double energy_term;    /* (E(x_r) + E(x_d)) / E0 */
     double target_term;    /* w_T T */
-    double rest_energy;    /* E(x_r) (J) */
-    double energy;         /* E(x_d) (J) */
+    double rest_energy;    /* E(x_r) (J); an orthogonal grid: E(x*), its one equilibrium */
+    double energy;         /* E(x_d) (J); an orthogonal grid: E(x*) */
     double deviation;      /* rms joint distance to the target over l0, √(2T) */
     int newton_iterations; /* of both solves */
 } cs_kit_preserve_eval;
@@ -307,6 +307,53 @@ void cs_kit_preserve_accept(cs_kit_preserve *pv);
 void cs_kit_preserve_solve_stats(const cs_kit_preserve *pv, int64_t *solves, double *seconds);
 /* Put the linkage at the warm start's rest parameters and x_r (deployed false) or x_d (true). */
 cs_status cs_kit_preserve_restore(cs_kit_preserve *pv, bool deployed, cs_error *err);
+
+/* Design note (structure families, docs/kit.md "Structure families"). The stages are generic over
+ * the structure family of a design: they see it only through the interface below, its elements and
+ * q̃ (its rationalization), its preservation energy F with the gradient, and its warm start, which
+ * the stages accept at their iterates, let follow each evaluation or not, and share between
+ * processes as numbers. Rationalized C-shells (cs_kit_preserve_design: rest and deployed
+ * equilibria) and orthogonal grids (cs_kit_ortho_design, cshell/kit_ortho.h: one equilibrium near
+ * the surface) implement it; another family (umbrella meshes, thesis §5.6) slots in the same way.
+ * The designs of one kit may be of different families: the projection only sees their elements. */
+
+/* How the stages drive a design of one family (self: the family's object). */
+typedef struct cs_kit_family {
+    const char *name; /* e.g. "C-shell", "orthogonal grid" */
+    /* the rationalization: q̃, its elements (projection, bounds) and the shortest piece */
+    cs_kit_rational *(*rational)(void *self);
+    /* F at q̃ (ev may be NULL; grad NULL or nvars entries) from the warm start, as
+     * cs_kit_preserve_evaluate; while following, a successful evaluation becomes the warm start */
+    cs_status (*evaluate)(void *self, const double *qt, cs_kit_preserve_eval *ev, double *grad, cs_error *err);
+    /* make the last successful evaluation the warm start */
+    void (*accept)(void *self);
+    /* whether evaluations move the warm start, and setting it */
+    bool (*following)(const void *self);
+    void (*follow)(void *self, bool on);
+    /* the warm start's q̃ (nvars entries, owned by self) */
+    const double *(*warm_q)(const void *self);
+    /* the warm start as numbers (its q̃ first), to share between processes: their count, a copy, and
+     * setting them (the last successful evaluation becomes the same state) */
+    int64_t (*warm_size)(const void *self);
+    void (*warm_get)(const void *self, double *values);
+    cs_status (*warm_set)(void *self, const double *values, cs_error *err);
+    /* the linkage put at the warm start's rest parameters and its first equilibrium */
+    cs_status (*restore)(void *self, cs_error *err);
+    /* equilibrium solves since creation and their wall time in s (either may be NULL) */
+    void (*solve_stats)(const void *self, int64_t *solves, double *seconds);
+} cs_kit_family;
+
+/* A design of some family. */
+typedef struct cs_kit_design {
+    const cs_kit_family *family;
+    void *self;
+} cs_kit_design;
+
+/* A C-shell's preservation energy (borrowed) as a design of the stages. */
+cs_kit_design cs_kit_preserve_design(cs_kit_preserve *pv);
+/* Evaluate d at q̃ from its warm start's q̃ in steps along the straight line between them, as
+ * cs_kit_preserve_reach (following required; steps may be NULL). */
+cs_status cs_kit_design_reach(cs_kit_design d, const double *qt, int *steps, cs_error *err);
 
 /* Design note (the two stages, eq. 5.12–5.13). Stage 1 minimizes
  *   J(q̃) = Σ_designs F(q̃) + P̃(q̃)   (P̃ with the projection's weight w_c as w_P)
@@ -384,8 +431,12 @@ cs_kit_opt_def cs_kit_opt_def_default(void);
 
 typedef struct cs_kit_opt cs_kit_opt;
 
-/* The stages for ndesigns designs (borrowed) and the projection pr (borrowed, solved on their
- * concatenated q̃; its assignment is the start's) at q̃ (copied: the bounds' reference). */
+/* The stages for ndesigns designs of any families (copied; their objects borrowed) and the projection
+ * pr (borrowed, solved on their concatenated q̃; its assignment is the start's) at q̃ (copied: the
+ * bounds' reference). */
+cs_kit_opt *cs_kit_opt_create_designs(int ndesigns, const cs_kit_design *designs, cs_kit_projection *pr,
+                                      const double *qt, const cs_kit_opt_def *def, cs_error *err);
+/* cs_kit_opt_create_designs for ndesigns C-shells (cs_kit_preserve_design of each). */
 cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_kit_projection *pr,
                               const double *qt, const cs_kit_opt_def *def, cs_error *err);
 /* Free and null. */
@@ -394,14 +445,14 @@ void cs_kit_opt_destroy(cs_kit_opt **o);
 int64_t cs_kit_opt_nvars(const cs_kit_opt *o);
 void cs_kit_opt_bounds(const cs_kit_opt *o, double *lo, double *hi);
 void cs_kit_opt_value_bounds(const cs_kit_opt *o, double *lo, double *hi);
-/* cs_kit_preserve_follow on every design. */
+/* Whether every design's evaluations move its warm start (cs_kit_preserve_follow for C-shells). */
 void cs_kit_opt_follow(cs_kit_opt *o, bool follow);
 /* Stage 1's J at q̃ with its terms (F, P may be NULL) and gradient (grad may be NULL; nvars entries). */
 cs_status cs_kit_opt_stage1_eval(cs_kit_opt *o, const double *qt, double *J, double *F, double *P, double *grad,
                                  cs_error *err);
 /* Stage 2's J = Σ F at the part values v, gradient (may be NULL; nvalues entries). */
 cs_status cs_kit_opt_stage2_eval(cs_kit_opt *o, const double *v, double *J, double *grad, cs_error *err);
-/* Reach q̃ from every design's warm start (cs_kit_preserve_reach, follow on) and evaluate F there
+/* Reach q̃ from every design's warm start (cs_kit_design_reach, follow on) and evaluate F there
  * (ev[k] and ok[k] per design: whether both succeeded), the designs at once; every process then
  * holds every design's warm starts. Fails only for a bad gather or out of memory. */
 cs_status cs_kit_opt_measure(cs_kit_opt *o, const double *qt, cs_kit_preserve_eval *ev, bool *ok, cs_error *err);

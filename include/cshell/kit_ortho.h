@@ -119,7 +119,13 @@ cs_status cs_kit_ortho_measure(cs_kit_ortho *o, cs_kit_ortho_eval *ev, cs_error 
  * dF/dr = ∂E/∂r / E0 − λᵀ ∂²E/∂x∂r and dF/dq̃ = (∂r/∂q̃)ᵀ dF/dr (cs_kit_rational_rest_vjp).
  * Every evaluation starts from the warm start (the equilibrium at the initial q̃, or the one that
  * cs_kit_ortho_preserve_accept made it), so that repeated evaluations at one q̃ agree (finite
- * differences) and an optimizer moves it only at its accepted iterates. */
+ * differences) and an optimizer moves it only at its accepted iterates; while following
+ * (cs_kit_ortho_preserve_follow, off by default) every successful evaluation becomes the warm start.
+ *
+ * The stages (cs_kit_opt, cshell/kit.h) take a grid as a design of the family "orthogonal grid"
+ * (cs_kit_ortho_design): F and its gradient as above, the warm start its q̃ and equilibrium. The
+ * C-shells' continuation inside an evaluation is not needed here (no deployment: one solve from a
+ * near equilibrium); stage 2's jump onto the parts is reached in steps (cs_kit_design_reach). */
 
 /* Options of the preservation energy. */
 typedef struct cs_kit_ortho_preserve_def {
@@ -134,6 +140,7 @@ typedef struct cs_kit_ortho_preserve_eval {
     double F;              /* energy_term + target_term */
     double energy_term;    /* E(x*) / E0 */
     double target_term;    /* w_T T */
+    double energy;         /* E(x*) (J) */
     double deviation;      /* √(2T): rms joint distance to S over l0 */
     int newton_iterations;
 } cs_kit_ortho_preserve_eval;
@@ -152,6 +159,11 @@ cs_status cs_kit_ortho_preserve(cs_kit_ortho *o, const double *qt, cs_kit_ortho_
 void cs_kit_ortho_preserve_accept(cs_kit_ortho *o);
 /* E0 (J). */
 double cs_kit_ortho_preserve_energy0(const cs_kit_ortho *o);
+/* Whether every successful evaluation becomes the warm start (default off). */
+void cs_kit_ortho_preserve_follow(cs_kit_ortho *o, bool follow);
+/* The grid (borrowed, its preservation energy started) as a design of the stages (cshell/kit.h
+ * design note "structure families"; its rest_energy and energy both E(x*)). */
+cs_kit_design cs_kit_ortho_design(cs_kit_ortho *o);
 
 #ifdef __cplusplus
 }

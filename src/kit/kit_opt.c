@@ -303,20 +303,23 @@ cs_status cs_kit_preserve_evaluate(cs_kit_preserve *pv, const double *qt, cs_kit
     return CS_OK;
 }
 
-cs_status cs_kit_preserve_reach(cs_kit_preserve *pv, const double *qt, int *steps, cs_error *err)
+cs_status cs_kit_design_reach(cs_kit_design d, const double *qt, int *steps, cs_error *err)
 {
-    CS_ASSERT(pv && qt);
-    if (!pv->follow) return cs_error_set(err, CS_ERR_INVALID, "kit: reaching a q~ needs the warm starts to follow");
-    double *from = cs_malloc(sizeof(double) * 2 * (size_t)pv->nv);
+    CS_ASSERT(d.family && qt);
+    const cs_kit_family *f = d.family;
+    if (!f->following(d.self))
+        return cs_error_set(err, CS_ERR_INVALID, "kit: reaching a q~ needs the warm starts to follow");
+    int64_t nv = cs_kit_rational_nvars(f->rational(d.self));
+    double *from = cs_malloc(sizeof(double) * 2 * (size_t)nv);
     if (!from) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    double *q = from + pv->nv, t = 0, dt = 1;
-    memcpy(from, pv->q_warm, sizeof(double) * (size_t)pv->nv);
+    double *q = from + nv, t = 0, dt = 1;
+    memcpy(from, f->warm_q(d.self), sizeof(double) * (size_t)nv);
     int n = 0;
     cs_status st = CS_OK;
     while (t < 1) {
         double u = fmin(1, t + dt);
-        for (int64_t i = 0; i < pv->nv; ++i) q[i] = u == 1 ? qt[i] : from[i] + u * (qt[i] - from[i]);
-        st = cs_kit_preserve_evaluate(pv, q, NULL, NULL, err);
+        for (int64_t i = 0; i < nv; ++i) q[i] = u == 1 ? qt[i] : from[i] + u * (qt[i] - from[i]);
+        st = f->evaluate(d.self, q, NULL, NULL, err);
         n++;
         if (st < CS_OK) break;
         if (st == CS_OK) t = u, dt *= 2;
@@ -325,6 +328,81 @@ cs_status cs_kit_preserve_reach(cs_kit_preserve *pv, const double *qt, int *step
     if (steps) *steps = n;
     cs_free(from);
     return st;
+}
+
+cs_status cs_kit_preserve_reach(cs_kit_preserve *pv, const double *qt, int *steps, cs_error *err)
+{
+    CS_ASSERT(pv && qt);
+    return cs_kit_design_reach(cs_kit_preserve_design(pv), qt, steps, err);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* C-shells as a structure family of the stages (design note "structure families") */
+
+static cs_kit_rational *pv_rational(void *self) { return ((cs_kit_preserve *)self)->r; }
+
+static cs_status pv_evaluate(void *self, const double *qt, cs_kit_preserve_eval *ev, double *grad, cs_error *err)
+{
+    return cs_kit_preserve_evaluate(self, qt, ev, grad, err);
+}
+
+static void pv_accept(void *self) { cs_kit_preserve_accept(self); }
+static bool pv_following(const void *self) { return ((const cs_kit_preserve *)self)->follow; }
+static void pv_follow(void *self, bool on) { cs_kit_preserve_follow(self, on); }
+static const double *pv_warm_q(const void *self) { return ((const cs_kit_preserve *)self)->q_warm; }
+
+/* The warm start as numbers: q̃, then its rest and deployed snapshots. */
+static int64_t pv_warm_size(const void *self)
+{
+    const cs_kit_preserve *pv = self;
+    int64_t a, b;
+    cs_linkage_snapshot_data(pv->warm_r, &a);
+    cs_linkage_snapshot_data(pv->warm_d, &b);
+    return pv->nv + a + b;
+}
+
+static void pv_warm_get(const void *self, double *values)
+{
+    const cs_kit_preserve *pv = self;
+    int64_t a, b;
+    const double *r = cs_linkage_snapshot_data(pv->warm_r, &a), *d = cs_linkage_snapshot_data(pv->warm_d, &b);
+    memcpy(values, pv->q_warm, sizeof(double) * (size_t)pv->nv);
+    memcpy(values + pv->nv, r, sizeof(double) * (size_t)a);
+    memcpy(values + pv->nv + a, d, sizeof(double) * (size_t)b);
+}
+
+/* Both pairs of equilibria made the given ones (as cs_kit_preserve_accept leaves them). */
+static cs_status pv_warm_set(void *self, const double *v, cs_error *err)
+{
+    cs_kit_preserve *pv = self;
+    int64_t a, b;
+    cs_linkage_snapshot_data(pv->warm_r, &a), cs_linkage_snapshot_data(pv->warm_d, &b);
+    memcpy(pv->q_warm, v, sizeof(double) * (size_t)pv->nv);
+    memcpy(pv->q_last, v, sizeof(double) * (size_t)pv->nv);
+    cs_status st;
+    if ((st = cs_linkage_snapshot_set_data(pv->warm_r, v + pv->nv, a, err)) == CS_OK &&
+        (st = cs_linkage_snapshot_set_data(pv->last_r, v + pv->nv, a, err)) == CS_OK &&
+        (st = cs_linkage_snapshot_set_data(pv->warm_d, v + pv->nv + a, b, err)) == CS_OK)
+        st = cs_linkage_snapshot_set_data(pv->last_d, v + pv->nv + a, b, err);
+    return st;
+}
+
+static cs_status pv_restore(void *self, cs_error *err) { return cs_kit_preserve_restore(self, false, err); }
+
+static void pv_solve_stats(const void *self, int64_t *solves, double *seconds)
+{
+    cs_kit_preserve_solve_stats(self, solves, seconds);
+}
+
+static const cs_kit_family cshell_family = {
+    "C-shell",   pv_rational, pv_evaluate, pv_accept,   pv_following,  pv_follow,
+    pv_warm_q,   pv_warm_size, pv_warm_get, pv_warm_set, pv_restore,    pv_solve_stats,
+};
+
+cs_kit_design cs_kit_preserve_design(cs_kit_preserve *pv)
+{
+    CS_ASSERT(pv);
+    return (cs_kit_design){&cshell_family, pv};
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -346,7 +424,7 @@ cs_kit_opt_def cs_kit_opt_def_default(void)
 
 struct cs_kit_opt {
     int nd;
-    cs_kit_preserve **pv;
+    cs_kit_design *des; /* the designs (design note "structure families") */
     int64_t *var0;
     cs_kit_projection *pr;
     cs_kit_opt_def def;
@@ -378,7 +456,7 @@ struct cs_kit_opt {
 void cs_kit_opt_destroy(cs_kit_opt **o)
 {
     if (!o || !*o) return;
-    cs_free((*o)->var0), cs_free((*o)->lo), cs_free((*o)->pv), cs_free((*o)->angle);
+    cs_free((*o)->var0), cs_free((*o)->lo), cs_free((*o)->des), cs_free((*o)->angle);
     cs_free((*o)->share), cs_free((*o)->off), cs_free((*o)->st), cs_free((*o)->errs), cs_free((*o)->count);
     cs_free(*o);
     *o = NULL;
@@ -394,7 +472,7 @@ void cs_kit_opt_bounds(const cs_kit_opt *o, double *lo, double *hi)
 
 void cs_kit_opt_follow(cs_kit_opt *o, bool follow)
 {
-    for (int k = 0; k < o->nd; ++k) cs_kit_preserve_follow(o->pv[k], follow);
+    for (int k = 0; k < o->nd; ++k) o->des[k].family->follow(o->des[k].self, follow);
 }
 
 /* Bounds shared by every element of a kind (Appendix B.3: then every part lies within them too). */
@@ -402,7 +480,7 @@ static void make_bounds(cs_kit_opt *o, const double *qt)
 {
     double lmin = INFINITY, lmax = 0, amax = 0, piece = 0, lrho = cs_kit_projection_length_scale(o->pr);
     for (int k = 0; k < o->nd; ++k) {
-        cs_kit_rational *r = cs_kit_preserve_rational(o->pv[k]);
+        cs_kit_rational *r = o->des[k].family->rational(o->des[k].self);
         const cs_kit_element *el = cs_kit_rational_elements(r);
         piece = fmax(piece, csi_kit_rational_min_length(r));
         for (int64_t i = 0; i < cs_kit_rational_nelements(r); ++i)
@@ -429,8 +507,8 @@ static void make_bounds(cs_kit_opt *o, const double *qt)
     }
 }
 
-cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_kit_projection *pr,
-                              const double *qt, const cs_kit_opt_def *def, cs_error *err)
+cs_kit_opt *cs_kit_opt_create_designs(int ndesigns, const cs_kit_design *designs, cs_kit_projection *pr,
+                                      const double *qt, const cs_kit_opt_def *def, cs_error *err)
 {
     CS_ASSERT(designs && pr && qt && def && ndesigns >= 1);
     if (ndesigns > CS_KIT_OPT_MAX_DESIGNS) {
@@ -452,13 +530,13 @@ cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_
     bool ok = o != NULL;
     if (ok) {
         o->nd = ndesigns, o->pr = pr, o->def = *def;
-        o->pv = cs_malloc(sizeof *o->pv * (size_t)ndesigns);
+        o->des = cs_malloc(sizeof *o->des * (size_t)ndesigns);
         o->var0 = cs_malloc(sizeof(int64_t) * (size_t)ndesigns);
         o->off = cs_malloc(sizeof(int64_t) * (size_t)(ndesigns + 1));
         o->st = cs_malloc(sizeof(cs_status) * (size_t)ndesigns);
         o->errs = cs_malloc(sizeof(cs_error) * (size_t)ndesigns);
         o->count = cs_malloc(sizeof(int64_t) * 2 * (size_t)par->nprocs);
-        ok = o->pv && o->var0 && o->off && o->st && o->errs && o->count;
+        ok = o->des && o->var0 && o->off && o->st && o->errs && o->count;
         if (ok) {
             o->first = csi_kit_parallel_first(ndesigns, par->rank, par->nprocs);
             o->end = csi_kit_parallel_first(ndesigns, par->rank + 1, par->nprocs);
@@ -466,8 +544,9 @@ cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_
         }
     }
     for (int k = 0; ok && k < ndesigns; ++k) {
-        o->pv[k] = designs[k], o->var0[k] = o->nv;
-        o->nv += cs_kit_rational_nvars(cs_kit_preserve_rational(designs[k]));
+        CS_ASSERT(designs[k].family && designs[k].self);
+        o->des[k] = designs[k], o->var0[k] = o->nv;
+        o->nv += cs_kit_rational_nvars(designs[k].family->rational(designs[k].self));
     }
     if (ok) {
         o->nval = cs_kit_projection_nvalues(pr);
@@ -488,6 +567,15 @@ cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_
     memcpy(o->qt, qt, sizeof(double) * (size_t)o->nv);
     make_bounds(o, qt);
     return o;
+}
+
+cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_kit_projection *pr,
+                              const double *qt, const cs_kit_opt_def *def, cs_error *err)
+{
+    CS_ASSERT(designs && ndesigns >= 1);
+    cs_kit_design d[CS_KIT_OPT_MAX_DESIGNS];
+    for (int k = 0; k < ndesigns && k < CS_KIT_OPT_MAX_DESIGNS; ++k) d[k] = cs_kit_preserve_design(designs[k]);
+    return cs_kit_opt_create_designs(ndesigns, d, pr, qt, def, err);
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -555,13 +643,17 @@ static cs_status for_designs(cs_kit_opt *o, design_fn fn, const int64_t *size, c
 /* Design k's values in the shared blocks. */
 static const double *design_values(const cs_kit_opt *o, int k) { return o->share + o->off[k] + HEAD; }
 
-static int64_t design_nvars(const cs_kit_opt *o, int k) { return cs_kit_rational_nvars(o->pv[k]->r); }
+static int64_t design_nvars(const cs_kit_opt *o, int k)
+{
+    return cs_kit_rational_nvars(o->des[k].family->rational(o->des[k].self));
+}
 
 /* F_k at q̃ (o->qt) and when want_grad its gradient. */
 static cs_status eval_design(cs_kit_opt *o, int k, double *values, cs_error *err)
 {
     cs_kit_preserve_eval ev;
-    cs_status st = cs_kit_preserve_evaluate(o->pv[k], o->qt + o->var0[k], &ev, o->want_grad ? values + 1 : NULL, err);
+    cs_status st = o->des[k].family->evaluate(o->des[k].self, o->qt + o->var0[k], &ev, o->want_grad ? values + 1 : NULL,
+                                               err);
     values[0] = st == CS_OK ? ev.F : 0;
     return st;
 }
@@ -586,49 +678,24 @@ static cs_status designs_eval(cs_kit_opt *o, bool grad, double *F, cs_error *err
 static cs_status reach_design(cs_kit_opt *o, int k, double *values, cs_error *err)
 {
     (void)values;
-    return cs_kit_preserve_reach(o->pv[k], o->at + o->var0[k], NULL, err);
-}
-
-/* Design k's warm start as numbers: q̃, then its rest and deployed snapshots. */
-static int64_t warm_size(const cs_kit_opt *o, int k)
-{
-    int64_t a, b;
-    cs_linkage_snapshot_data(o->pv[k]->warm_r, &a);
-    cs_linkage_snapshot_data(o->pv[k]->warm_d, &b);
-    return design_nvars(o, k) + a + b;
+    return cs_kit_design_reach(o->des[k], o->at + o->var0[k], NULL, err);
 }
 
 static cs_status pack_warm(cs_kit_opt *o, int k, double *values, cs_error *err)
 {
     (void)err;
-    cs_kit_preserve *pv = o->pv[k];
-    int64_t a, b;
-    const double *r = cs_linkage_snapshot_data(pv->warm_r, &a), *d = cs_linkage_snapshot_data(pv->warm_d, &b);
-    memcpy(values, pv->q_warm, sizeof(double) * (size_t)pv->nv);
-    memcpy(values + pv->nv, r, sizeof(double) * (size_t)a);
-    memcpy(values + pv->nv + a, d, sizeof(double) * (size_t)b);
+    o->des[k].family->warm_get(o->des[k].self, values);
     return CS_OK;
 }
 
 /* Every design's warm start on every process, each design's last successful evaluation made it too
- * (as cs_kit_preserve_accept leaves them), from the process that evaluates it. */
+ * (as accepting leaves them), from the process that evaluates it. */
 static cs_status share_warm(cs_kit_opt *o, cs_error *err)
 {
     int64_t size[CS_KIT_OPT_MAX_DESIGNS];
-    for (int k = 0; k < o->nd; ++k) size[k] = warm_size(o, k);
+    for (int k = 0; k < o->nd; ++k) size[k] = o->des[k].family->warm_size(o->des[k].self);
     cs_status st = for_designs(o, pack_warm, size, err);
-    for (int k = 0; k < o->nd && st == CS_OK; ++k) {
-        cs_kit_preserve *pv = o->pv[k];
-        const double *v = design_values(o, k);
-        int64_t a, b;
-        cs_linkage_snapshot_data(pv->warm_r, &a), cs_linkage_snapshot_data(pv->warm_d, &b);
-        memcpy(pv->q_warm, v, sizeof(double) * (size_t)pv->nv);
-        memcpy(pv->q_last, v, sizeof(double) * (size_t)pv->nv);
-        if ((st = cs_linkage_snapshot_set_data(pv->warm_r, v + pv->nv, a, err)) == CS_OK &&
-            (st = cs_linkage_snapshot_set_data(pv->last_r, v + pv->nv, a, err)) == CS_OK &&
-            (st = cs_linkage_snapshot_set_data(pv->warm_d, v + pv->nv + a, b, err)) == CS_OK)
-            st = cs_linkage_snapshot_set_data(pv->last_d, v + pv->nv + a, b, err);
-    }
+    for (int k = 0; k < o->nd && st == CS_OK; ++k) st = o->des[k].family->warm_set(o->des[k].self, design_values(o, k), err);
     return st;
 }
 
@@ -640,8 +707,8 @@ static cs_status measure_design(cs_kit_opt *o, int k, double *values, cs_error *
     cs_kit_preserve_eval ev;
     memset(&ev, 0, sizeof ev);
     const double *q = o->at + o->var0[k];
-    bool ok = cs_kit_preserve_reach(o->pv[k], q, NULL, err) == CS_OK &&
-              cs_kit_preserve_evaluate(o->pv[k], q, &ev, NULL, err) == CS_OK;
+    bool ok = cs_kit_design_reach(o->des[k], q, NULL, err) == CS_OK &&
+              o->des[k].family->evaluate(o->des[k].self, q, &ev, NULL, err) == CS_OK;
     values[M_OK] = ok, values[M_F] = ev.F, values[M_ENERGY_TERM] = ev.energy_term;
     values[M_TARGET_TERM] = ev.target_term, values[M_REST_ENERGY] = ev.rest_energy, values[M_ENERGY] = ev.energy;
     values[M_DEVIATION] = ev.deviation, values[M_NEWTON] = ev.newton_iterations;
@@ -717,7 +784,7 @@ static bool problem_iteration(void *ctx, const cs_opt_iteration *it)
     cs_kit_opt_row row = o->last;
     if (memcmp(it->z, o->last_z, sizeof(double) * (size_t)n) != 0) row = o->iter; /* a rejected step */
     else
-        for (int k = 0; k < o->nd; ++k) cs_kit_preserve_accept(o->pv[k]); /* the next trials start here */
+        for (int k = 0; k < o->nd; ++k) o->des[k].family->accept(o->des[k].self); /* the next trials start here */
     row.stage = o->stage, row.iteration = o->base_iterations + it->iteration, row.J = it->f, row.step = it->step_norm;
     row.evaluations = o->base_evaluations + it->evaluations, row.seconds = cs_clock_seconds() - o->t0;
     row.reassigned = 0;
@@ -772,13 +839,16 @@ static cs_status run_stage(cs_kit_opt *o, int stage, double *u, int64_t max_iter
     /* during the run every evaluation starts from the accepted iterate's equilibria: a rejected trial
      * point's may lie on another branch */
     bool follow[CS_KIT_OPT_MAX_DESIGNS];
-    for (int k = 0; k < o->nd; ++k) follow[k] = o->pv[k]->follow, o->pv[k]->follow = false;
+    for (int k = 0; k < o->nd; ++k) {
+        const cs_kit_family *f = o->des[k].family;
+        follow[k] = f->following(o->des[k].self), f->follow(o->des[k].self, false);
+    }
     if ((st = problem_eval(o, z, &f, NULL, NULL, NULL, err)) != CS_OK) { /* (reached: cannot fail but by error) */
         cs_free(buf);
         return st < 0 ? st : cs_error_set(err, st, "kit optimization: the start of stage %d cannot be evaluated: %s",
                                           stage, err ? err->message : "");
     }
-    for (int k = 0; k < o->nd; ++k) cs_kit_preserve_accept(o->pv[k]);
+    for (int k = 0; k < o->nd; ++k) o->des[k].family->accept(o->des[k].self);
     cs_kit_opt_row row0 = o->last;
     o->iter = row0;
     row0.stage = stage, row0.iteration = 0, row0.step = 0, row0.evaluations = 1, row0.reassigned = 0, row0.seconds = 0;
@@ -794,7 +864,7 @@ static cs_status run_stage(cs_kit_opt *o, int stage, double *u, int64_t max_iter
         failed += rep->failed_evaluations, seconds += rep->seconds;
         if (st < 0 || !o->reassigned) break;
     }
-    for (int k = 0; k < o->nd; ++k) o->pv[k]->follow = follow[k];
+    for (int k = 0; k < o->nd; ++k) o->des[k].family->follow(o->des[k].self, follow[k]);
     if (st >= CS_OK && o->reassigned && !o->user_stop) {
         /* the last iteration re-assigned and left no iteration for a restart */
         rep->status = CS_OPT_MAX_ITERATIONS, st = CS_NOT_CONVERGED;

@@ -31,6 +31,9 @@ struct cs_kit_ortho {
     double E0, w_target;
     cs_linkage_snapshot *warm, *last;
     double *q_warm, *q_last, *x, *gx, *lam, *gp, *tmp;
+    bool follow;          /* every successful evaluation becomes the warm start */
+    int64_t solves;       /* equilibrium solves so far, and their wall time (s) */
+    double solve_seconds;
 };
 
 cs_kit_ortho_def cs_kit_ortho_def_default(void)
@@ -372,6 +375,7 @@ static cs_status equilibrium(cs_kit_ortho *o, cs_newton_report *rep, cs_error *e
     memset(rep, 0, sizeof *rep);
     cs_status st = cs_newton_solve(o->newton, x, rep, err);
     o->iterations = rep->iterations;
+    o->solves++, o->solve_seconds += rep->seconds_total;
     if (st >= CS_OK) {
         cs_status s2 = cs_linkage_set_state(lk, x, err);
         if (s2 != CS_OK) st = s2;
@@ -487,10 +491,11 @@ cs_status cs_kit_ortho_preserve(cs_kit_ortho *o, const double *qt, cs_kit_ortho_
         for (int64_t i = 0; i < np; ++i) o->gp[i] -= o->tmp[i];
         cs_kit_rational_rest_vjp(o->r, qt, o->gp, grad);
     }
-    e.energy_term = E / o->E0, e.target_term = o->w_target * T, e.F = e.energy_term + e.target_term;
+    e.energy = E, e.energy_term = E / o->E0, e.target_term = o->w_target * T, e.F = e.energy_term + e.target_term;
     e.deviation = sqrt(2 * T);
     cs_linkage_snapshot_save(o->last, lk);
     memcpy(o->q_last, qt, sizeof(double) * (size_t)nv);
+    if (o->follow) cs_kit_ortho_preserve_accept(o);
     if (ev) *ev = e;
     return CS_OK;
 }
@@ -505,3 +510,82 @@ void cs_kit_ortho_preserve_accept(cs_kit_ortho *o)
 }
 
 double cs_kit_ortho_preserve_energy0(const cs_kit_ortho *o) { return o->E0; }
+
+void cs_kit_ortho_preserve_follow(cs_kit_ortho *o, bool follow) { o->follow = follow; }
+
+/* ---------------------------------------------------------------------------------- */
+/* Orthogonal grids as a structure family of the stages (cshell/kit.h design note "structure
+ * families"): F of one equilibrium, the warm start its q̃ and state. */
+
+static cs_kit_rational *grid_rational(void *self) { return ((cs_kit_ortho *)self)->r; }
+
+static cs_status grid_evaluate(void *self, const double *qt, cs_kit_preserve_eval *ev, double *grad, cs_error *err)
+{
+    cs_kit_ortho_preserve_eval e;
+    cs_status st = cs_kit_ortho_preserve(self, qt, &e, grad, err);
+    if (st == CS_OK && ev)
+        *ev = (cs_kit_preserve_eval){.F = e.F, .energy_term = e.energy_term, .target_term = e.target_term,
+                                     .rest_energy = e.energy, .energy = e.energy, .deviation = e.deviation,
+                                     .newton_iterations = e.newton_iterations};
+    return st;
+}
+
+static void grid_accept(void *self) { cs_kit_ortho_preserve_accept(self); }
+static bool grid_following(const void *self) { return ((const cs_kit_ortho *)self)->follow; }
+static void grid_follow(void *self, bool on) { cs_kit_ortho_preserve_follow(self, on); }
+static const double *grid_warm_q(const void *self) { return ((const cs_kit_ortho *)self)->q_warm; }
+
+/* The warm start as numbers: q̃, then its snapshot. */
+static int64_t grid_warm_size(const void *self)
+{
+    const cs_kit_ortho *o = self;
+    int64_t a;
+    cs_linkage_snapshot_data(o->warm, &a);
+    return cs_kit_rational_nvars(o->r) + a;
+}
+
+static void grid_warm_get(const void *self, double *values)
+{
+    const cs_kit_ortho *o = self;
+    int64_t a, nv = cs_kit_rational_nvars(o->r);
+    const double *w = cs_linkage_snapshot_data(o->warm, &a);
+    memcpy(values, o->q_warm, sizeof(double) * (size_t)nv);
+    memcpy(values + nv, w, sizeof(double) * (size_t)a);
+}
+
+static cs_status grid_warm_set(void *self, const double *v, cs_error *err)
+{
+    cs_kit_ortho *o = self;
+    int64_t a, nv = cs_kit_rational_nvars(o->r);
+    cs_linkage_snapshot_data(o->warm, &a);
+    memcpy(o->q_warm, v, sizeof(double) * (size_t)nv);
+    memcpy(o->q_last, v, sizeof(double) * (size_t)nv);
+    cs_status st = cs_linkage_snapshot_set_data(o->warm, v + nv, a, err);
+    return st == CS_OK ? cs_linkage_snapshot_set_data(o->last, v + nv, a, err) : st;
+}
+
+static cs_status grid_restore(void *self, cs_error *err)
+{
+    cs_kit_ortho *o = self;
+    cs_status st = cs_kit_rational_set(o->r, o->q_warm, err);
+    if (st == CS_OK) cs_linkage_snapshot_restore(o->warm, cs_kit_rational_linkage(o->r));
+    return st;
+}
+
+static void grid_solve_stats(const void *self, int64_t *solves, double *seconds)
+{
+    const cs_kit_ortho *o = self;
+    if (solves) *solves = o->solves;
+    if (seconds) *seconds = o->solve_seconds;
+}
+
+static const cs_kit_family grid_family = {
+    "orthogonal grid", grid_rational,  grid_evaluate, grid_accept,   grid_following,   grid_follow,
+    grid_warm_q,       grid_warm_size, grid_warm_get, grid_warm_set, grid_restore,     grid_solve_stats,
+};
+
+cs_kit_design cs_kit_ortho_design(cs_kit_ortho *o)
+{
+    CS_ASSERT(o && o->warm);
+    return (cs_kit_design){&grid_family, o};
+}
