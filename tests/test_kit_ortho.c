@@ -2,7 +2,8 @@
  * stress-free and stays on its plane; on a barrel vault (an exact cylinder: circular arcs and
  * straight lines, no geodesic curvature, no twist) the rationalized lamellas are planar, so the
  * grid is stress-free too; on a dome the equilibrium stays close to the surface, closer on a finer
- * grid; the rest map with the corner turning about d1 against central differences; bad input. */
+ * grid; the rest map with the corner turning about d1 against central differences; the two stages on
+ * a grid (stage 1's gradient, both stages decreasing their objective); bad input. */
 #include "test_util.h"
 
 #include <string.h>
@@ -297,6 +298,168 @@ static void kit_ortho_projection_onto_parts(void **state)
     cs_surface_destroy(&s);
 }
 
+/* A 4 x 4 grid on the saddle, its preservation energy started, its elements projected onto a few
+ * parts, and the stages over it (cs_kit_ortho_design). */
+typedef struct grid_stages {
+    cs_surface *s;
+    cs_kit_ortho *o;
+    cs_kit_projection *pr;
+    cs_kit_opt *opt;
+    int64_t nv;
+    double *q;
+    cs_kit_opt_row rows[64];
+    int nrows;
+} grid_stages;
+
+static bool keep_row(void *ctx, const cs_kit_opt_row *row)
+{
+    grid_stages *g = ctx;
+    if (g->nrows < 64) g->rows[g->nrows++] = *row;
+    return true;
+}
+
+static void grid_stages_make(grid_stages *g)
+{
+    memset(g, 0, sizeof *g);
+    g->s = shape(CS_SURFACE_SADDLE, 0.2);
+    cs_kit_ortho_def d = grid_def(4, 4);
+    g->o = make_grid(g->s, &d);
+    cs_kit_rational *r = cs_kit_ortho_rational(g->o);
+    cs_error err;
+    cs_kit_ortho_preserve_def pd = cs_kit_ortho_preserve_def_default();
+    assert_int_equal(cs_kit_ortho_preserve_start(g->o, &pd, &err), CS_OK);
+    cs_kit_ortho_preserve_follow(g->o, true);
+    g->nv = cs_kit_rational_nvars(r);
+    g->q = cs_malloc(sizeof(double) * (size_t)g->nv);
+    memcpy(g->q, cs_kit_rational_q0(r), sizeof(double) * (size_t)g->nv);
+    cs_kit_projection_def prd = cs_kit_projection_def_default();
+    prd.nparts[CS_KIT_LINEAR] = 3, prd.nparts[CS_KIT_END] = 2, prd.nparts[CS_KIT_ANGULAR] = 2;
+    prd.weight = 10;
+    g->pr = cs_kit_projection_create(g->nv, cs_kit_rational_nelements(r), cs_kit_rational_elements(r), &prd, &err);
+    if (!g->pr) fail_msg("projection: %s", err.message);
+    double P;
+    assert_true(cs_kit_projection_solve(g->pr, g->q, &P, &err) >= CS_OK);
+    cs_kit_opt_def od = cs_kit_opt_def_default();
+    od.on_iteration = keep_row, od.ctx = g;
+    cs_kit_design des = cs_kit_ortho_design(g->o);
+    assert_string_equal(des.family->name, "orthogonal grid");
+    g->opt = cs_kit_opt_create_designs(1, &des, g->pr, g->q, &od, &err);
+    if (!g->opt) fail_msg("stages: %s", err.message);
+}
+
+static void grid_stages_free(grid_stages *g)
+{
+    cs_kit_opt_destroy(&g->opt);
+    cs_kit_projection_destroy(&g->pr);
+    cs_free(g->q);
+    cs_kit_ortho_destroy(&g->o);
+    cs_surface_destroy(&g->s);
+}
+
+static double stage1_J(cs_kit_opt *o, const double *q)
+{
+    double J;
+    cs_error err;
+    if (cs_kit_opt_stage1_eval(o, q, &J, NULL, NULL, NULL, &err) != CS_OK) fail_msg("stage 1: %s", err.message);
+    return J;
+}
+
+/* Stage 1's J = F + w_c P̃ (thesis eq. 5.12) of a grid at a perturbed q̃ (lengths × (1 ± 1 %), angles
+ * ± 0.01 rad): its gradient (the adjoint of F plus ∂P̃/∂q̃ at the fixed assignment) against central
+ * differences along a random direction, every evaluation from the same warm start. */
+static void kit_ortho_stage1_gradient_matches_finite_differences(void **state)
+{
+    (void)state;
+    grid_stages g;
+    grid_stages_make(&g);
+    cs_kit_opt_follow(g.opt, false);
+    cs_kit_rational *r = cs_kit_ortho_rational(g.o);
+    const cs_kit_element *el = cs_kit_rational_elements(r);
+    int64_t nv = g.nv;
+    double *q = cs_malloc(sizeof(double) * 3 * (size_t)nv), *gr = q + nv, *dq = gr + nv;
+    memcpy(q, g.q, sizeof(double) * (size_t)nv);
+    double lrho = cs_kit_projection_length_scale(g.pr);
+    cs_test_rng rng = {11};
+    for (int64_t i = 0; i < cs_kit_rational_nelements(r); ++i)
+        for (int k = 0; k < cs_kit_kind_size(el[i].kind); ++k) {
+            int64_t v = el[i].var + k;
+            bool ang = el[i].kind == CS_KIT_ANGULAR;
+            q[v] = ang ? q[v] + cs_test_uniform(&rng, -0.01, 0.01) : q[v] * (1 + cs_test_uniform(&rng, -0.01, 0.01));
+            dq[v] = cs_test_uniform(&rng, -1, 1) * (ang ? 1 : lrho);
+        }
+    double J, F, P, an = 0, h = 1e-6;
+    cs_error err;
+    assert_int_equal(cs_kit_opt_stage1_eval(g.opt, q, &J, &F, &P, gr, &err), CS_OK);
+    printf("    stage 1 at a perturbed q~: J %.9g = F %.9g + P %.6g\n", J, F, P);
+    assert_true(P > 1e-3 * J && F > 1.001);
+    for (int64_t i = 0; i < nv; ++i) an += gr[i] * dq[i];
+    double *qs = cs_malloc(sizeof(double) * (size_t)nv);
+    for (int64_t i = 0; i < nv; ++i) qs[i] = q[i] + h * dq[i];
+    double fp = stage1_J(g.opt, qs);
+    for (int64_t i = 0; i < nv; ++i) qs[i] = q[i] - h * dq[i];
+    double fm = stage1_J(g.opt, qs), fd = (fp - fm) / (2 * h);
+    printf("    dJ/dq~ . d: gradient %.9g, central differences %.9g\n", an, fd);
+    CS_CHECK_REL("stage 1 dJ/dq~ (orthogonal grid) vs central differences", fabs(an - fd) / fabs(fd), 2e-9);
+    cs_free(qs), cs_free(q);
+    grid_stages_free(&g);
+}
+
+/* Stage 1 on the grid decreases J by a fifth or more in 6 iterations (its accepted iterates never
+ * increase it); stage 2 (4 iterations) from the result
+ * keeps the assignment and orientations, decreases F over the parts by a fifth or more, and leaves
+ * every element equal to its part (mirrored as assigned). */
+static void kit_ortho_stages_decrease_the_objective(void **state)
+{
+    (void)state;
+    grid_stages g;
+    grid_stages_make(&g);
+    cs_error err;
+    cs_opt_report rep;
+    cs_status st = cs_kit_opt_stage1(g.opt, g.q, 6, &rep, &err);
+    if (st < CS_OK) fail_msg("stage 1: %s", err.message);
+    assert_true(g.nrows >= 2 && g.rows[0].stage == 1);
+    int n1 = g.nrows;
+    for (int i = 1; i < n1; ++i) assert_true(g.rows[i].J <= g.rows[i - 1].J * (1 + 1e-12));
+    printf("    stage 1: %lld iterations (%s): J %.6g (F %.6g, P %.4g) -> %.6g (F %.6g, P %.4g)\n",
+           (long long)rep.iterations, cs_opt_status_name(rep.status), g.rows[0].J, g.rows[0].F, g.rows[0].P,
+           g.rows[n1 - 1].J, g.rows[n1 - 1].F, g.rows[n1 - 1].P);
+    assert_true(g.rows[n1 - 1].J < 0.8 * g.rows[0].J);
+    int64_t ne = cs_kit_rational_nelements(cs_kit_ortho_rational(g.o)), nval = cs_kit_projection_nvalues(g.pr);
+    int64_t *assign = cs_malloc(sizeof(int64_t) * (size_t)ne);
+    bool *mirror = cs_malloc(sizeof(bool) * (size_t)ne);
+    memcpy(assign, cs_kit_projection_assignment(g.pr), sizeof(int64_t) * (size_t)ne);
+    memcpy(mirror, cs_kit_projection_mirrored(g.pr), sizeof(bool) * (size_t)ne);
+    double *v = cs_malloc(sizeof(double) * (size_t)nval), *qk = cs_malloc(sizeof(double) * (size_t)g.nv);
+    cs_kit_projection_values(g.pr, v);
+    st = cs_kit_opt_stage2(g.opt, v, 4, &rep, &err);
+    if (st < CS_OK) fail_msg("stage 2: %s", err.message);
+    assert_true(g.nrows > n1 && g.rows[n1].stage == 2);
+    printf("    stage 2: %lld iterations (%s): F %.6g -> %.6g\n", (long long)rep.iterations,
+           cs_opt_status_name(rep.status), g.rows[n1].F, g.rows[g.nrows - 1].F);
+    assert_true(g.rows[g.nrows - 1].F < 0.8 * g.rows[n1].F && g.rows[g.nrows - 1].P == 0);
+    assert_memory_equal(assign, cs_kit_projection_assignment(g.pr), sizeof(int64_t) * (size_t)ne);
+    assert_memory_equal(mirror, cs_kit_projection_mirrored(g.pr), sizeof(bool) * (size_t)ne);
+    double *w = cs_malloc(sizeof(double) * (size_t)nval);
+    cs_kit_projection_values(g.pr, w);
+    assert_memory_equal(v, w, sizeof(double) * (size_t)nval);
+    /* every element its part: the realized q̃ is stage 2's last accepted design */
+    cs_kit_projection_apply(g.pr, g.q, qk);
+    const cs_kit_element *el = cs_kit_rational_elements(cs_kit_ortho_rational(g.o));
+    int64_t off[CS_KIT_NKINDS] = {0, 2 * cs_kit_projection_nparts(g.pr, CS_KIT_LINEAR), 0};
+    off[2] = off[1] + cs_kit_projection_nparts(g.pr, CS_KIT_END);
+    for (int64_t i = 0; i < ne; ++i) {
+        const double *p = v + off[el[i].kind] + cs_kit_kind_size(el[i].kind) * assign[i], *x = qk + el[i].var;
+        if (el[i].kind == CS_KIT_ANGULAR) assert_true(x[0] == (mirror[i] ? -p[0] : p[0]));
+        else if (el[i].kind == CS_KIT_END) assert_true(x[0] == p[0]);
+        else assert_true(x[mirror[i]] == p[0] && x[1 - mirror[i]] == p[1]);
+    }
+    double J;
+    assert_int_equal(cs_kit_opt_stage2_eval(g.opt, v, &J, NULL, &err), CS_OK);
+    assert_true(J == g.rows[g.nrows - 1].F);
+    cs_free(assign), cs_free(mirror), cs_free(v), cs_free(w), cs_free(qk);
+    grid_stages_free(&g);
+}
+
 /* A section with its strong axis along the surface (B_vv < B_uu), too few isolines, no attraction. */
 static void kit_ortho_rejects_bad_input(void **state)
 {
@@ -381,6 +544,8 @@ int test_kit_ortho_run(void)
         cmocka_unit_test(kit_ortho_rest_vjp_matches_finite_differences),
         cmocka_unit_test(kit_ortho_preserve_gradient_matches_finite_differences),
         cmocka_unit_test(kit_ortho_projection_onto_parts),
+        cmocka_unit_test(kit_ortho_stage1_gradient_matches_finite_differences),
+        cmocka_unit_test(kit_ortho_stages_decrease_the_objective),
         cmocka_unit_test(kit_ortho_rejects_bad_input),
         cmocka_unit_test(kit_ortho_file_reads_the_example),
     };
