@@ -405,9 +405,9 @@ static void kit_ortho_stage1_gradient_matches_finite_differences(void **state)
 }
 
 /* Stage 1 on the grid decreases J by a fifth or more in 6 iterations (its accepted iterates never
- * increase it); stage 2 (4 iterations) from the result
- * keeps the assignment and orientations, decreases F over the parts by a fifth or more, and leaves
- * every element equal to its part (mirrored as assigned). */
+ * increase it); stage 2 (4 iterations) from the result keeps the assignment and orientations,
+ * decreases F over the parts by a fifth or more, and leaves every element equal to its part
+ * (mirrored as assigned). */
 static void kit_ortho_stages_decrease_the_objective(void **state)
 {
     (void)state;
