@@ -16,6 +16,7 @@
 #include "kit_common.h"
 #include "kit_ortho.h"
 #include "kit_mpi.h"
+#include "kit_stages.h"
 
 static const char cs_kit_help[] =
     "usage: cshell kit DESIGN.json... [options] -o OUTDIR\n"
@@ -173,12 +174,7 @@ typedef struct kit_design {
     double deviation;             /* rms deployed joint distance to the curved design / its diagonal */
     cs_status deploy_status;
     cs_kit_preserve *pv;          /* with a stage: its preservation energy */
-    cs_kit_preserve_eval ev[4];   /* at the start, after stage 1, projected onto the kit before stage 2,
-                                     from the final kit (the stages' tracked equilibria) */
-    bool have[4];
 } kit_design;
-
-enum { AT_START, AT_STAGE1, AT_PROJECTED, AT_KIT };
 
 typedef struct kit_run {
     const kit_args *a;
@@ -192,12 +188,7 @@ typedef struct kit_run {
     cs_kit_file *kit; /* --project: the kit whose parts are fixed */
     /* the stages */
     bool optimize;
-    cs_kit_opt *o;
-    cs_opt_report rep[2];
-    cs_status stage_status[2];
-    double P0, P1;        /* projection energy at the start and after stage 1 */
-    cs_kit_opt_row *rows; /* history */
-    int64_t nrows, cap;
+    cs_cli_kit_stages s;
 } kit_run;
 
 static cs_status load_designs(kit_run *k, cs_error *err)
@@ -306,23 +297,6 @@ static cs_status realize(void *ctx, int i, cs_error *err)
 /* ---------------------------------------------------------------------------------- */
 /* The two stages (thesis §5.7; docs/kit.md "Kit optimization") */
 
-static bool on_row(void *ctx, const cs_kit_opt_row *row)
-{
-    kit_run *k = ctx;
-    if (k->procs->rank == 0)
-        fprintf(stderr, "kit: stage %d iteration %lld: J %.6g (F %.6g, P %.4g), step %.3g, %lld evaluations, %lld reassigned, "
-            "%.1f s\n", row->stage, (long long)row->iteration, row->J, row->F, row->P, row->step,
-            (long long)row->evaluations, (long long)row->reassigned, row->seconds);
-    if (k->nrows == k->cap) {
-        int64_t cap = k->cap ? 2 * k->cap : 64;
-        cs_kit_opt_row *r = cs_realloc(k->rows, sizeof *r * (size_t)cap);
-        if (!r) return true; /* the history stops growing; the run goes on */
-        k->rows = r, k->cap = cap;
-    }
-    k->rows[k->nrows++] = *row;
-    return true;
-}
-
 /* Design i's preservation energy (its curved original deployed for the target; k: the run, the
  * designs on the threads at once). */
 static cs_status make_preserve(void *ctx, int i, cs_error *err)
@@ -345,76 +319,27 @@ static cs_status make_preserve(void *ctx, int i, cs_error *err)
         snprintf(msg, sizeof msg, "%s", err->message);
         return cs_error_set(err, err->status, "%s: %s", k->a->inputs[i], msg);
     }
-    st = cs_kit_preserve_evaluate(d->pv, cs_kit_rational_q0(d->r), &d->ev[AT_START], NULL, err);
-    d->have[AT_START] = st == CS_OK;
+    st = cs_kit_preserve_evaluate(d->pv, cs_kit_rational_q0(d->r), &k->s.ev[i][CS_CLI_KIT_AT_START], NULL, err);
+    k->s.have[i][CS_CLI_KIT_AT_START] = st == CS_OK;
     return st < CS_OK ? st : CS_OK;
-}
-
-/* Measure every design at q̃ (the stages' tracked equilibria) into ev[at]. */
-static cs_status measure(kit_run *k, const double *q, int at, cs_error *err)
-{
-    cs_kit_preserve_eval ev[KIT_MAX_DESIGNS];
-    bool have[KIT_MAX_DESIGNS];
-    cs_status st = cs_kit_opt_measure(k->o, q, ev, have, err);
-    for (int i = 0; i < k->a->ninputs && st == CS_OK; ++i) k->d[i].ev[at] = ev[i], k->d[i].have[at] = have[i];
-    return st;
-}
-
-static void stage_line(const kit_run *k, int stage)
-{
-    const cs_opt_report *r = &k->rep[stage - 1];
-    if (k->procs->rank != 0) return;
-    fprintf(stderr, "kit: stage %d: %s after %lld iterations (%lld evaluations, %lld failed), J %.6g, %.1f s\n", stage,
-            cs_opt_status_name(r->status), (long long)r->iterations, (long long)r->evaluations,
-            (long long)r->failed_evaluations, r->f, r->seconds);
 }
 
 /* Stage 1 over q̃ (k->qt), stage 2 over the parts; leaves the projection at the kit and every linkage
  * at its rest equilibrium from the kit. */
 static cs_status optimize(kit_run *k, cs_error *err)
 {
-    cs_kit_preserve *pv[KIT_MAX_DESIGNS];
     cs_status st = cs_kit_parallel_for(k->a->threads, k->a->ninputs, make_preserve, k, err);
     if (st != CS_OK) return st;
-    for (int i = 0; i < k->a->ninputs; ++i) pv[i] = k->d[i].pv;
-    cs_kit_opt_def od = cs_kit_opt_def_default();
-    od.on_iteration = on_row, od.ctx = k;
-    cs_cli_mpi_parallel(k->procs, &od.parallel);
-    od.parallel.threads = k->a->threads;
-    k->o = cs_kit_opt_create(k->a->ninputs, pv, k->pr, k->qt, &od, err);
-    if (!k->o) return err->status;
-    k->P0 = k->P1 = k->P;
-    if (k->a->iterations[0] > 0) {
-        k->stage_status[0] = k->kit ? cs_kit_project(k->o, k->pr, k->qt, k->qk, k->a->iterations[0], &k->rep[0], err)
-                                    : cs_kit_opt_stage1(k->o, k->qt, k->a->iterations[0], &k->rep[0], err);
-        if (k->stage_status[0] < CS_OK) return k->stage_status[0];
-        stage_line(k, 1);
-        if ((st = cs_kit_projection_fixed(k->pr, k->qt, &k->P1, NULL, err)) != CS_OK) return st;
-        if ((st = measure(k, k->qt, AT_STAGE1, err)) != CS_OK) return st;
+    cs_cli_kit_stages *s = &k->s;
+    s->ndesigns = k->a->ninputs, s->inputs = k->a->inputs, s->threads = k->a->threads, s->procs = k->procs;
+    s->iterations[0] = k->a->iterations[0], s->iterations[1] = k->a->iterations[1];
+    s->pr = k->pr, s->kit = k->kit ? k->a->kit : NULL;
+    s->w_target = k->a->w_target, s->w_projection = k->a->w_projection;
+    for (int i = 0; i < k->a->ninputs; ++i) {
+        s->designs[i] = cs_kit_preserve_design(k->d[i].pv);
+        s->energy0[i] = cs_kit_preserve_energy0(k->d[i].pv), s->length[i] = cs_kit_preserve_length(k->d[i].pv);
     }
-    int64_t nval = cs_kit_projection_nvalues(k->pr);
-    double *v = cs_malloc(sizeof(double) * (size_t)(nval + 1));
-    if (!v) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    cs_kit_projection_values(k->pr, v);
-    cs_kit_projection_apply(k->pr, k->qt, k->qk);
-    if ((st = measure(k, k->qk, AT_PROJECTED, err)) != CS_OK) {
-        cs_free(v);
-        return st;
-    }
-    if (k->a->iterations[1] > 0) {
-        k->stage_status[1] = cs_kit_opt_stage2(k->o, v, k->a->iterations[1], &k->rep[1], err);
-        if (k->stage_status[1] >= CS_OK) stage_line(k, 2);
-    }
-    cs_free(v);
-    if (k->stage_status[1] < CS_OK) return k->stage_status[1];
-    k->P = k->P1;
-    cs_kit_projection_apply(k->pr, k->qt, k->qk);
-    if (k->kit) /* the kit's parts: the projected state is the final one */
-        for (int i = 0; i < k->a->ninputs; ++i) k->d[i].ev[AT_KIT] = k->d[i].ev[AT_PROJECTED], k->d[i].have[AT_KIT] = k->d[i].have[AT_PROJECTED];
-    else if ((st = measure(k, k->qk, AT_KIT, err)) != CS_OK)
-        return st;
-    for (int i = 0; i < k->a->ninputs && st == CS_OK; ++i) st = cs_kit_preserve_restore(k->d[i].pv, false, err);
-    return st;
+    return cs_cli_kit_stages_run(s, k->qt, k->qk, &k->P, err);
 }
 
 /* A design's energies and deviation in kit.json. */
@@ -469,75 +394,6 @@ static cs_status part_colours(const kit_run *k, int i, double *vals, cs_error *e
     return CS_OK;
 }
 
-/* One measured state of a design in report.json. */
-static void json_eval(cs_atomic_file *f, cs_error *err, const char *key, const cs_kit_preserve_eval *e, bool have,
-                      bool comma)
-{
-    if (!have) {
-        cs_atomic_printf(f, err, "      \"%s\": null%s\n", key, comma ? "," : "");
-        return;
-    }
-    cs_atomic_printf(f, err, "      \"%s\": {\"F\": %.17g, \"energy_term\": %.17g, \"target_term\": %.17g, "
-                             "\"rest_energy\": %.17g, \"energy\": %.17g, \"rms_deviation\": %.17g}%s\n", key, e->F,
-                     e->energy_term, e->target_term, e->rest_energy, e->energy, e->deviation, comma ? "," : "");
-}
-
-static void json_stage(cs_atomic_file *f, cs_error *err, const kit_run *k, int stage)
-{
-    const cs_opt_report *r = &k->rep[stage - 1];
-    if (k->a->iterations[stage - 1] == 0) {
-        cs_atomic_printf(f, err, "  \"stage%d\": null,\n", stage);
-        return;
-    }
-    cs_atomic_printf(f, err, "  \"stage%d\": {\"status\": \"%s\", \"iterations\": %lld, \"evaluations\": %lld, "
-                             "\"failed_evaluations\": %lld, \"objective\": %.17g, \"seconds\": %.6g},\n", stage,
-                     cs_opt_status_name(r->status), (long long)r->iterations, (long long)r->evaluations,
-                     (long long)r->failed_evaluations, r->f, r->seconds);
-}
-
-/* report.json: the stages, and per design F and its terms at the start, after stage 1 and from the kit. */
-static cs_status write_report(const kit_run *k, const char *path, cs_error *err)
-{
-    cs_atomic_file *f = cs_atomic_open(path, err);
-    if (!f) return err->status;
-    cs_atomic_printf(f, err, "{\n  \"format\": \"cshell.kit-report/1\",\n");
-    cs_atomic_printf(f, err, "  \"weights\": {\"target\": %.17g, \"projection\": %.17g},\n", k->a->w_target,
-                     k->a->w_projection);
-    if (k->kit) cs_cli_kit_json_path(f, err, "  ", "kit", k->a->kit);
-    cs_atomic_printf(f, err, "  \"projection_energy\": {\"start\": %.17g, \"stage1\": %.17g},\n", k->P0, k->P1);
-    json_stage(f, err, k, 1);
-    json_stage(f, err, k, 2);
-    cs_atomic_printf(f, err, "  \"designs\": [\n");
-    for (int i = 0; i < k->a->ninputs; ++i) {
-        const kit_design *d = &k->d[i];
-        cs_atomic_printf(f, err, "    {\n");
-        cs_cli_kit_json_file(f, err, k->a->inputs[i]);
-        cs_atomic_printf(f, err, "      \"energy0\": %.17g,\n      \"length_scale\": %.17g,\n",
-                         cs_kit_preserve_energy0(d->pv), cs_kit_preserve_length(d->pv));
-        json_eval(f, err, "initial", &d->ev[AT_START], d->have[AT_START], true);
-        json_eval(f, err, "stage1", &d->ev[AT_STAGE1], d->have[AT_STAGE1], true);
-        json_eval(f, err, "projected", &d->ev[AT_PROJECTED], d->have[AT_PROJECTED], true);
-        json_eval(f, err, "final", &d->ev[AT_KIT], d->have[AT_KIT], false);
-        cs_atomic_printf(f, err, "    }%s\n", i + 1 < k->a->ninputs ? "," : "");
-    }
-    cs_atomic_printf(f, err, "  ]\n}\n");
-    return cs_atomic_commit(&f, err);
-}
-
-/* history.csv: one row per accepted iterate of each stage. */
-static cs_status write_history(const kit_run *k, const char *path, cs_error *err)
-{
-    cs_atomic_file *f = cs_atomic_open(path, err);
-    if (!f) return err->status;
-    cs_atomic_printf(f, err, "stage,iteration,J,F,P,step,evaluations,reassigned,seconds\n");
-    for (int64_t i = 0; i < k->nrows; ++i) {
-        const cs_kit_opt_row *r = &k->rows[i];
-        cs_atomic_printf(f, err, "%d,%lld,%.17g,%.17g,%.17g,%.17g,%lld,%lld,%.6g\n", r->stage, (long long)r->iteration,
-                         r->J, r->F, r->P, r->step, (long long)r->evaluations, (long long)r->reassigned, r->seconds);
-    }
-    return cs_atomic_commit(&f, err);
-}
-
 static cs_status write_outputs(kit_run *k, cs_error *err)
 {
     int nd = k->a->ninputs;
@@ -560,8 +416,8 @@ static cs_status write_outputs(kit_run *k, cs_error *err)
         if (st == CS_OK) st = cs_linkage_picture_png(cs_atomic_dir_file(out, i + 1), lk, vals, &pd, err);
         cs_free(vals);
     }
-    if (st == CS_OK && k->optimize) st = write_report(k, cs_atomic_dir_file(out, nd + 1), err);
-    if (st == CS_OK && k->optimize) st = write_history(k, cs_atomic_dir_file(out, nd + 2), err);
+    if (st == CS_OK && k->optimize) st = cs_cli_kit_write_report(&k->s, cs_atomic_dir_file(out, nd + 1), err);
+    if (st == CS_OK && k->optimize) st = cs_cli_kit_write_history(&k->s, cs_atomic_dir_file(out, nd + 2), err);
     if (st == CS_OK) st = cs_atomic_dir_commit(&out, err);
     else cs_atomic_dir_abort(&out);
     return st;
@@ -614,10 +470,10 @@ static int run(kit_run *k)
                 k->a->inputs[i], (long long)cs_kit_rational_nelements(d->r), (long long)cs_kit_rational_fallbacks(d->r),
                 d->rest_energy, d->rest_energy / yv, d->energy, 100 * d->deviation,
                 d->deploy_status == CS_OK ? "" : d->deploy_status == CS_NOT_POSDEF ? " (unstable)" : " (not converged)");
-        if (k->kit && d->have[AT_START] && !quiet)
+        if (k->kit && k->s.have[i][CS_CLI_KIT_AT_START] && !quiet)
             fprintf(stderr, "kit: %s onto %s: deployed joints %.3g %% of the diagonal from the curved design before "
                     "(rationalized), %.3g %% after (on the kit's parts)\n", k->a->inputs[i], k->a->kit,
-                    100 * d->ev[AT_START].deviation, 100 * d->deviation);
+                    100 * k->s.ev[i][CS_CLI_KIT_AT_START].deviation, 100 * d->deviation);
         if (d->deploy_status == CS_NOT_POSDEF && code == CS_EXIT_OK) code = CS_EXIT_UNSTABLE;
         else if (d->deploy_status > CS_OK && d->deploy_status != CS_NOT_POSDEF) code = CS_EXIT_NOT_CONVERGED;
     }
@@ -664,8 +520,7 @@ int cs_cmd_kit(int argc, char **argv)
     memset(&k, 0, sizeof k);
     k.a = &a, k.procs = &procs;
     code = run(&k);
-    cs_kit_opt_destroy(&k.o);
-    cs_free(k.rows);
+    cs_cli_kit_stages_free(&k.s);
     for (int i = 0; i < a.ninputs; ++i) {
         cs_kit_preserve_destroy(&k.d[i].pv);
         cs_kit_rational_destroy(&k.d[i].r);
