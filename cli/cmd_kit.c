@@ -32,8 +32,9 @@ static const char cs_kit_help[] =
     "Each design is then rebuilt from its parts, assembled (its rest equilibrium, pre-stressed where\n"
     "parts differ from the elements) and deployed as its file says, beside the curved design.\n"
     "The inputs may instead be orthogonal gridshells (cshell.ortho/1: a surface, its isolines, the\n"
-    "lamellas): each grid is laid out and solved near its surface, rebuilt from the parts and solved\n"
-    "again (no stages).\n"
+    "lamellas; all inputs of one kit of the same kind): each grid is laid out and solved near its\n"
+    "surface, its F its energy over the start's plus the fit of its joints to the surface, the same\n"
+    "stages optional, and rebuilt from the parts and solved again.\n"
     "With --project a new design is built from an existing kit (thesis 5.8): the kit's parts stay\n"
     "as they are, the design's elements are optimized for F plus the projection energy onto them\n"
     "(--stage1-iterations, default 20 here), then every element is replaced by its nearest part.\n\n"
@@ -499,15 +500,12 @@ int cs_cmd_kit(int argc, char **argv)
     a.seed = 1, a.stiffness = 1e3, a.w_target = 1e4, a.w_projection = 1000;
     int code = parse(argc, argv, &a);
     if (code != CS_EXIT_OK) return code < 0 ? CS_EXIT_OK : code;
-    if (cs_ortho_file_is(a.inputs[0])) {
-        if (a.kit) return cs_cli_usage_error("kit", "--project takes a C-shell design, not an orthogonal grid (cshell.ortho/1)");
-        if (a.iterations[0] > 0 || a.iterations[1] > 0)
-            return cs_cli_usage_error("kit", "--stage1-iterations, --stage2-iterations: the stages take C-shell "
-                                             "designs, not orthogonal grids (cshell.ortho/1)");
-        cs_cli_kit_ortho_args oa = {a.ninputs, a.inputs, a.output, a.parts, a.seed, a.stiffness, a.w_target,
-                                    a.w_projection};
-        return cs_cli_kit_ortho(&oa);
-    }
+    bool grids = cs_ortho_file_is(a.inputs[0]);
+    for (int i = 1; i < a.ninputs; ++i)
+        if (cs_ortho_file_is(a.inputs[i]) != grids && access(a.inputs[i], R_OK) == 0)
+            return cs_cli_usage_error("kit", "%s, %s: one kit takes designs of one structure family (C-shell designs or "
+                                             "orthogonal grids, cshell.ortho/1), not both", a.inputs[0], a.inputs[i]);
+    if (grids && a.kit) return cs_cli_usage_error("kit", "--project takes a C-shell design, not an orthogonal grid (cshell.ortho/1)");
     cs_cli_procs procs;
     if (!cs_cli_mpi_start(&argc, &argv, &procs)) return CS_EXIT_INTERNAL;
     if (a.threads == 0) {
@@ -515,6 +513,13 @@ int cs_cmd_kit(int argc, char **argv)
          * cluster" measures it) */
         long cores = sysconf(_SC_NPROCESSORS_ONLN) / procs.local;
         a.threads = cores < 1 ? 1 : cores > 256 ? 256 : (int)cores;
+    }
+    if (grids) {
+        cs_cli_kit_ortho_args oa = {a.ninputs, a.inputs, a.output, a.parts, a.seed, a.stiffness, a.w_target,
+                                    a.w_projection, a.iterations, a.threads, &procs};
+        code = cs_cli_mpi_exit_code(&procs, cs_cli_kit_ortho(&oa));
+        cs_cli_mpi_stop(&procs);
+        return code;
     }
     kit_run k;
     memset(&k, 0, sizeof k);

@@ -1,7 +1,8 @@
 /* `cshell kit` on orthogonal gridshells (thesis §5.6 "Orthogonal Grids"; docs/kit.md): each
  * cshell.ortho/1 input laid out on its surface and solved (F = 1 plus its fit), the elements of all
- * of them projected together onto linear, end and angular parts, each grid rebuilt from its parts
- * and solved again near its surface; kit.json and designK.png coloured by the distance to S. */
+ * of them projected together onto linear, end and angular parts, optionally the two stages of §5.7
+ * (cli/kit_stages.h), each grid rebuilt from its parts and solved again near its surface; kit.json
+ * and designK.png coloured by the distance to S, with a stage report.json and history.csv. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -9,13 +10,14 @@
 #include "commands.h"
 #include "kit_common.h"
 #include "kit_ortho.h"
+#include "kit_stages.h"
 
 /* One grid of the kit. */
 typedef struct ortho_design {
     cs_ortho_file *file;
     cs_kit_ortho *grid;
     int64_t var0, el0;                 /* its first entry of the joint q̃ and of the joint elements */
-    cs_kit_ortho_preserve_eval ev[2]; /* F at its own q̃ and from the kit */
+    cs_kit_preserve_eval ev[2];       /* F at its own q̃ and from the kit (cs_kit_ortho_design) */
     cs_kit_ortho_eval eq;             /* the equilibrium from the kit */
 } ortho_design;
 
@@ -26,6 +28,8 @@ typedef struct ortho_run {
     double *qt, *qk, P;
     int64_t nv, nel;
     cs_kit_projection *pr;
+    bool optimize; /* a stage asked for */
+    cs_cli_kit_stages s;
 } ortho_run;
 
 /* err's message as "<file>: <what><message>" with status st. */
@@ -34,6 +38,13 @@ static cs_status prefixed(cs_error *err, cs_status st, const char *file, const c
     char msg[sizeof err->message];
     snprintf(msg, sizeof msg, "%s", err->message);
     return cs_error_set(err, st, "%s: %s%s", file, what, msg);
+}
+
+/* F of grid d at q̃ from its warm start (the stages' view of it). */
+static cs_status evaluate(ortho_design *d, const double *qt, cs_kit_preserve_eval *ev, cs_error *err)
+{
+    cs_kit_design des = cs_kit_ortho_design(d->grid);
+    return des.family->evaluate(des.self, qt, ev, NULL, err);
 }
 
 /* Load, lay out and solve every grid; the concatenated q̃ and elements. */
@@ -50,8 +61,7 @@ static cs_status load_grids(ortho_run *k, cs_error *err)
         cs_kit_ortho_preserve_def pd = cs_kit_ortho_preserve_def_default();
         pd.w_target = a->w_target;
         cs_status st = cs_kit_ortho_preserve_start(d->grid, &pd, err);
-        if (st == CS_OK) st = cs_kit_ortho_preserve(d->grid, cs_kit_rational_q0(cs_kit_ortho_rational(d->grid)), &d->ev[0],
-                                                    NULL, err);
+        if (st == CS_OK) st = evaluate(d, cs_kit_rational_q0(cs_kit_ortho_rational(d->grid)), &d->ev[0], err);
         if (st != CS_OK) return prefixed(err, st, a->inputs[i], "");
         cs_kit_rational *r = cs_kit_ortho_rational(d->grid);
         d->var0 = k->nv, d->el0 = k->nel;
@@ -116,7 +126,8 @@ static cs_status write_outputs(const ortho_run *k, cs_error *err)
 {
     int nd = k->a->ninputs;
     cs_cli_kit_names names;
-    cs_atomic_dir *out = cs_cli_kit_outputs(k->a->output, nd, NULL, NULL, &names, write_json, k, err);
+    cs_atomic_dir *out = cs_cli_kit_outputs(k->a->output, nd, k->optimize ? "report.json" : NULL,
+                                            k->optimize ? "history.csv" : NULL, &names, write_json, k, err);
     if (!out) return err->status;
     cs_status st = CS_OK;
     for (int i = 0; i < nd && st == CS_OK; ++i) {
@@ -133,9 +144,33 @@ static cs_status write_outputs(const ortho_run *k, cs_error *err)
         if (st == CS_OK) st = cs_linkage_picture_png(cs_atomic_dir_file(out, i + 1), lk, vals, &pd, err);
         cs_free(vals);
     }
+    if (st == CS_OK && k->optimize) st = cs_cli_kit_write_report(&k->s, cs_atomic_dir_file(out, nd + 1), err);
+    if (st == CS_OK && k->optimize) st = cs_cli_kit_write_history(&k->s, cs_atomic_dir_file(out, nd + 2), err);
     if (st == CS_OK) st = cs_atomic_dir_commit(&out, err);
     else cs_atomic_dir_abort(&out);
     return st;
+}
+
+/* The two stages over the grids (as for C-shells, cli/kit_stages.h): k->qt optimized, k->qk from the
+ * kit, every grid at its equilibrium from the kit. */
+static cs_status optimize(ortho_run *k, cs_error *err)
+{
+    const cs_cli_kit_ortho_args *a = k->a;
+    cs_cli_kit_stages *s = &k->s;
+    s->ndesigns = a->ninputs, s->inputs = a->inputs, s->structure = "orthogonal", s->threads = a->threads;
+    s->procs = a->procs, s->pr = k->pr, s->w_target = a->w_target, s->w_projection = a->w_projection;
+    s->iterations[0] = a->iterations[0], s->iterations[1] = a->iterations[1];
+    for (int i = 0; i < a->ninputs; ++i) {
+        ortho_design *d = &k->d[i];
+        cs_kit_ortho_eval eq;
+        cs_status st = cs_kit_ortho_measure(d->grid, &eq, err);
+        if (st != CS_OK) return st;
+        cs_kit_ortho_preserve_follow(d->grid, true);
+        s->designs[i] = cs_kit_ortho_design(d->grid);
+        s->energy0[i] = cs_kit_ortho_preserve_energy0(d->grid), s->length[i] = eq.length;
+        s->ev[i][CS_CLI_KIT_AT_START] = d->ev[0], s->have[i][CS_CLI_KIT_AT_START] = true;
+    }
+    return cs_cli_kit_stages_run(s, k->qt, k->qk, &k->P, err);
 }
 
 static int run(ortho_run *k)
@@ -149,28 +184,34 @@ static int run(ortho_run *k)
     pd.seed = (uint64_t)a->seed, pd.weight = a->w_projection;
     if (st == CS_OK) st = (k->pr = cs_kit_projection_create(k->nv, k->nel, k->el, &pd, &err)) ? CS_OK : err.status;
     if (st == CS_OK) st = cs_kit_projection_solve(k->pr, k->qt, &k->P, &err);
-    if (st == CS_NOT_CONVERGED) fprintf(stderr, "cshell: kit: warning: %s\n", err.message), st = CS_OK;
-    if (st == CS_OK) cs_kit_projection_apply(k->pr, k->qt, k->qk);
+    bool quiet = a->procs->rank != 0;
+    if (st == CS_NOT_CONVERGED && !quiet) fprintf(stderr, "cshell: kit: warning: %s\n", err.message);
+    if (st == CS_NOT_CONVERGED) st = CS_OK;
+    k->optimize = a->iterations[0] > 0 || a->iterations[1] > 0;
+    if (st == CS_OK && k->optimize) st = optimize(k, &err);
+    if (st == CS_OK && !k->optimize) cs_kit_projection_apply(k->pr, k->qt, k->qk);
     for (int i = 0; i < a->ninputs && st == CS_OK; ++i) {
         ortho_design *d = &k->d[i];
-        st = cs_kit_ortho_preserve(d->grid, k->qk + d->var0, &d->ev[1], NULL, &err);
+        st = evaluate(d, k->qk + d->var0, &d->ev[1], &err);
         if (st == CS_OK) st = cs_kit_ortho_measure(d->grid, &d->eq, &err);
         if (st != CS_OK) {
             st = prefixed(&err, st, a->inputs[i], "from its parts: ");
             break;
         }
-        fprintf(stderr, "kit: %s: orthogonal grid, %lld elements, %lld corners at the mid-parameter point; F %.4g "
+        if (!quiet)
+            fprintf(stderr, "kit: %s: orthogonal grid, %lld elements, %lld corners at the mid-parameter point; F %.4g "
                 "-> %.4g from the parts (energy term %.4g, fit %.4g), joints %.3g %% of the diagonal from the surface "
                 "(rms)\n", a->inputs[i], (long long)cs_kit_rational_nelements(cs_kit_ortho_rational(d->grid)),
                 (long long)cs_kit_ortho_fallbacks(d->grid), d->ev[0].F, d->ev[1].F, d->ev[1].energy_term,
                 d->ev[1].target_term, 100 * d->ev[1].deviation);
     }
-    if (st == CS_OK) st = write_outputs(k, &err);
+    if (st == CS_OK && !quiet) st = write_outputs(k, &err);
     if (st != CS_OK) {
-        cs_cli_error("%s", err.message);
+        if (!quiet) cs_cli_error("%s", err.message);
         return st == CS_NOT_CONVERGED ? CS_EXIT_NOT_CONVERGED : cs_cli_exit_code(st);
     }
-    fprintf(stderr, "kit: %lld elements of %d orthogonal grid%s onto %d linear, %d end and %d angular parts: "
+    if (!quiet)
+        fprintf(stderr, "kit: %lld elements of %d orthogonal grid%s onto %d linear, %d end and %d angular parts: "
             "projection energy %.4g (length scale %.4g m) -> %s\n", (long long)k->nel, a->ninputs,
             a->ninputs > 1 ? "s" : "", a->parts[CS_KIT_LINEAR], a->parts[CS_KIT_END], a->parts[CS_KIT_ANGULAR], k->P,
             cs_kit_projection_length_scale(k->pr), a->output);
@@ -185,6 +226,7 @@ int cs_cli_kit_ortho(const cs_cli_kit_ortho_args *a)
     k.d = cs_calloc((size_t)a->ninputs, sizeof *k.d);
     int code = k.d ? run(&k) : CS_EXIT_INTERNAL;
     for (int i = 0; k.d && i < a->ninputs; ++i) cs_kit_ortho_destroy(&k.d[i].grid), cs_ortho_file_destroy(&k.d[i].file);
+    cs_cli_kit_stages_free(&k.s);
     cs_kit_projection_destroy(&k.pr);
     cs_free(k.d), cs_free(k.qt), cs_free(k.el);
     return code;

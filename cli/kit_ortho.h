@@ -3,6 +3,7 @@
 #define CS_CLI_KIT_ORTHO_H
 
 #include "cshell/cshell.h"
+#include "kit_mpi.h"
 
 /* What the kit of orthogonal grids takes from the command line of `cshell kit`. */
 typedef struct cs_cli_kit_ortho_args {
@@ -12,11 +13,15 @@ typedef struct cs_cli_kit_ortho_args {
     const int *parts; /* per kind */
     int seed;
     double stiffness, w_target, w_projection;
+    const int *iterations;     /* of stage 1 and 2 */
+    int threads;               /* designs evaluated at once in the stages */
+    const cs_cli_procs *procs; /* rank 0 reports and writes */
 } cs_cli_kit_ortho_args;
 
-/* The direct kit of orthogonal grids: every input's grid laid out and solved, the elements of all
- * projected onto the parts, every grid rebuilt from its parts and solved; kit.json and one
- * picture per grid. The exit code. */
+/* The kit of orthogonal grids: every input's grid laid out and solved, the elements of all projected
+ * onto the parts, optionally the two stages (cli/kit_stages.h), every grid rebuilt from its parts and
+ * solved; kit.json and one picture per grid, with a stage report.json and history.csv. The exit
+ * code. */
 int cs_cli_kit_ortho(const cs_cli_kit_ortho_args *a);
 
 #endif
