@@ -1,7 +1,8 @@
 #!/bin/sh
 # `cshell kit` on two MPI processes (docs/kit.md "Running on a cluster"): mpirun -np 2 with one thread
 # each gives the same kit.json, report.json and history.csv (without its seconds) as one process on
-# two threads, and only rank 0 reports. Skipped when mpirun is missing.
+# two threads, and only rank 0 reports; for two C-shell designs and for two orthogonal grids.
+# Skipped when mpirun is missing.
 # Usage: sh tests/cli/kit_mpi.sh [path/to/cshell]
 . "$(dirname "$0")/harness.sh"
 if ! command -v mpirun >/dev/null 2>&1; then
@@ -34,4 +35,24 @@ res $? "kit: ... and the same report.json and history.csv"
 # rank 0 alone reports: one line per iteration (7 + 4), per stage, per design and one for the kit
 [ "$(grep -c '^kit: ' "$OUT/err")" = 16 ]
 res $? "kit: only rank 0 reports"
+# the same for the stages on two orthogonal grids (the structure family of cs_kit_ortho_design)
+EXO=examples/kit/ortho
+OARGS="$EXO/dome_grid.json $EXO/saddle_grid.json --linear-parts 4 --end-parts 2 --angular-parts 3
+       --stage1-iterations 3 --stage2-iterations 2"
+# shellcheck disable=SC2086
+"$TOOL" kit $OARGS --threads 2 -o "$OUT/grid_threads" 2>"$OUT/err"
+res $? "kit of grids on two threads"
+# shellcheck disable=SC2086
+ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 \
+    mpirun --oversubscribe -x ASAN_OPTIONS -np 2 "$TOOL" kit $OARGS --threads 1 -o "$OUT/grid_ranks" 2>"$OUT/err"
+rc=$?
+res $rc "mpirun -np 2 cshell kit (orthogonal grids)"
+[ "$rc" = 0 ] || sed 's/^/       | /' "$OUT/err" | tail -20
+cmp -s "$OUT/grid_threads/kit.json" "$OUT/grid_ranks/kit.json" &&
+    [ "$(grep -v '"seconds"' "$OUT/grid_threads/report.json")" = "$(grep -v '"seconds"' "$OUT/grid_ranks/report.json")" ] &&
+    [ "$(cut -d, -f1-8 "$OUT/grid_threads/history.csv")" = "$(cut -d, -f1-8 "$OUT/grid_ranks/history.csv")" ]
+res $? "kit of grids: two processes give the threads' kit.json, report.json and history.csv"
+# one line per iteration (4 + 3), per stage, per grid and one for the kit
+[ "$(grep -c '^kit: ' "$OUT/err")" = 12 ]
+res $? "kit of grids: only rank 0 reports"
 finish
