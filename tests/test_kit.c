@@ -14,6 +14,8 @@
 #include "cshell/design.h"
 #include "cshell/design_format.h"
 #include "cshell/kit.h"
+#include "cshell/kit_ortho.h"
+#include "cshell/kit_ortho_format.h"
 #include "cshell/linkage.h"
 #include "cshell/linkage_format.h"
 #include "kit_check.h"
@@ -552,6 +554,27 @@ static void kit_preserve_gradient_matches_finite_differences(void **state)
     kit_design_free(&k);
 }
 
+/* The initial q̃ of n rationalizations one after another (q, el: their total sizes) and their elements
+ * projected onto 6 linear, 2 end and 4 angular parts. */
+static cs_kit_projection *concat_projection(int n, cs_kit_rational *const *r, double *q, cs_kit_element *el)
+{
+    int64_t v0 = 0, e0 = 0;
+    for (int i = 0; i < n; ++i) {
+        memcpy(q + v0, cs_kit_rational_q0(r[i]), sizeof(double) * (size_t)cs_kit_rational_nvars(r[i]));
+        for (int64_t j = 0; j < cs_kit_rational_nelements(r[i]); ++j)
+            el[e0 + j] = cs_kit_rational_elements(r[i])[j], el[e0 + j].var += v0;
+        v0 += cs_kit_rational_nvars(r[i]), e0 += cs_kit_rational_nelements(r[i]);
+    }
+    cs_kit_projection_def pd = cs_kit_projection_def_default();
+    pd.nparts[CS_KIT_LINEAR] = 6, pd.nparts[CS_KIT_END] = 2, pd.nparts[CS_KIT_ANGULAR] = 4;
+    cs_error err;
+    cs_kit_projection *pr = cs_kit_projection_create(v0, e0, el, &pd, &err);
+    assert_non_null(pr);
+    double P;
+    assert_int_equal(cs_kit_projection_solve(pr, q, &P, &err), CS_OK);
+    return pr;
+}
+
 /* Two designs sharing a kit: their q̃ concatenated, projected onto 6 linear, 2 end and 4 angular parts. */
 typedef struct kit_pair {
     kit_design_fixture d[2];
@@ -571,21 +594,9 @@ static void kit_pair_load(kit_pair *k, const cs_kit_opt_def *def)
     for (int i = 0; i < 2; ++i)
         k->nv += cs_kit_rational_nvars(k->d[i].r), k->nel += cs_kit_rational_nelements(k->d[i].r), k->pv[i] = k->d[i].pv;
     k->q = cs_malloc(sizeof(double) * (size_t)k->nv), k->el = cs_malloc(sizeof *k->el * (size_t)k->nel);
-    int64_t v0 = 0, e0 = 0;
-    for (int i = 0; i < 2; ++i) {
-        cs_kit_rational *r = k->d[i].r;
-        memcpy(k->q + v0, cs_kit_rational_q0(r), sizeof(double) * (size_t)cs_kit_rational_nvars(r));
-        for (int64_t j = 0; j < cs_kit_rational_nelements(r); ++j)
-            k->el[e0 + j] = cs_kit_rational_elements(r)[j], k->el[e0 + j].var += v0;
-        v0 += cs_kit_rational_nvars(r), e0 += cs_kit_rational_nelements(r);
-    }
-    cs_kit_projection_def pd = cs_kit_projection_def_default();
-    pd.nparts[CS_KIT_LINEAR] = 6, pd.nparts[CS_KIT_END] = 2, pd.nparts[CS_KIT_ANGULAR] = 4;
+    cs_kit_rational *r[2] = {k->d[0].r, k->d[1].r};
+    k->pr = concat_projection(2, r, k->q, k->el);
     cs_error err;
-    k->pr = cs_kit_projection_create(k->nv, k->nel, k->el, &pd, &err);
-    assert_non_null(k->pr);
-    double P;
-    assert_int_equal(cs_kit_projection_solve(k->pr, k->q, &P, &err), CS_OK);
     k->o = cs_kit_opt_create(2, k->pv, k->pr, k->q, def, &err);
     if (!k->o) fail_msg("cs_kit_opt_create: %s", err.message);
 }
@@ -971,6 +982,83 @@ static void kit_project_onto_a_kit_of_another_design(void **state)
     free_design(&f20);
 }
 
+/* One kit of two structure families (cshell/kit.h design note "structure families"): a C-shell
+ * (lattice_mobius20) and the orthogonal dome grid of examples/kit/ortho, their elements projected
+ * together. Stage 1's J is the sum of each family's F plus P̃ (bitwise: each design evaluated on its
+ * own from the same warm start), its gradient against central differences along a random direction,
+ * and four iterations of stage 1 from the start (the first two steps rejected, too long) lower it by
+ * a fifth or more. */
+static bool last_row(void *ctx, const cs_kit_opt_row *row)
+{
+    *(cs_kit_opt_row *)ctx = *row;
+    return true;
+}
+
+static void kit_stages_mix_structure_families(void **state)
+{
+    (void)state;
+    kit_design_fixture c;
+    kit_design_load(&c, KIT_DATA "lattice_mobius20.json");
+    cs_error err;
+    cs_ortho_file *of = cs_ortho_file_load("examples/kit/ortho/dome_grid.json", &err);
+    if (!of) fail_msg("%s", err.message);
+    cs_kit_ortho_def od = cs_ortho_file_def(of);
+    cs_kit_ortho *g = cs_kit_ortho_create(cs_ortho_file_surface(of), &od, &err);
+    if (!g) fail_msg("grid: %s", err.message);
+    cs_kit_ortho_preserve_def gd = cs_kit_ortho_preserve_def_default();
+    assert_int_equal(cs_kit_ortho_preserve_start(g, &gd, &err), CS_OK);
+    cs_kit_ortho_preserve_follow(g, true);
+    cs_kit_rational *r[2] = {c.r, cs_kit_ortho_rational(g)};
+    int64_t n0 = cs_kit_rational_nvars(r[0]), nv = n0 + cs_kit_rational_nvars(r[1]);
+    int64_t nel = cs_kit_rational_nelements(r[0]) + cs_kit_rational_nelements(r[1]);
+    double *q = cs_malloc(sizeof(double) * 5 * (size_t)nv), *gr = q + nv, *d = gr + nv, *lo = d + nv, *hi = lo + nv;
+    cs_kit_element *el = cs_malloc(sizeof *el * (size_t)nel);
+    cs_kit_projection *pr = concat_projection(2, r, q, el);
+    cs_kit_design des[2] = {cs_kit_preserve_design(c.pv), cs_kit_ortho_design(g)};
+    printf("    designs: %s (%lld entries of q~), %s (%lld)\n", des[0].family->name, (long long)n0,
+           des[1].family->name, (long long)(nv - n0));
+    cs_kit_opt_def def = cs_kit_opt_def_default();
+    cs_kit_opt_row row;
+    def.on_iteration = last_row, def.ctx = &row;
+    cs_kit_opt *o = cs_kit_opt_create_designs(2, des, pr, q, &def, &err);
+    if (!o) fail_msg("stages: %s", err.message);
+    cs_kit_opt_follow(o, false);
+    cs_kit_opt_bounds(o, lo, hi);
+    double lrho = cs_kit_projection_length_scale(pr);
+    cs_test_rng rng = {17};
+    for (int64_t i = 0; i < nv; ++i) {
+        q[i] *= 1 + cs_test_uniform(&rng, -0.005, 0.005);
+        d[i] = cs_test_uniform(&rng, -1, 1) * (lo[i] < 0 ? 1 : lrho);
+    }
+    double J, F, P, an = 0;
+    assert_int_equal(cs_kit_opt_stage1_eval(o, q, &J, &F, &P, gr, &err), CS_OK);
+    cs_kit_preserve_eval e0, e1;
+    assert_int_equal(des[0].family->evaluate(des[0].self, q, &e0, NULL, &err), CS_OK);
+    assert_int_equal(des[1].family->evaluate(des[1].self, q + n0, &e1, NULL, &err), CS_OK);
+    printf("    J %.9g = F %.9g (C-shell %.6g + grid %.6g) + P %.6g\n", J, F, e0.F, e1.F, P);
+    assert_true(F == e0.F + e1.F && J == F + P);
+    assert_true(P > 1e-4 * J);
+    for (int64_t i = 0; i < nv; ++i) an += gr[i] * d[i];
+    double fd = central(stage1_fn, o, q, d, nv, 1e-7);
+    CS_CHECK_REL("stage 1 dJ/dq~ (C-shell and grid) vs central differences", fabs(an - fd) / fabs(fd), 3e-9);
+    cs_kit_opt_follow(o, true);
+    memcpy(q, cs_kit_rational_q0(r[0]), sizeof(double) * (size_t)n0);
+    memcpy(q + n0, cs_kit_rational_q0(r[1]), sizeof(double) * (size_t)(nv - n0));
+    double J0;
+    assert_int_equal(cs_kit_opt_stage1_eval(o, q, &J0, NULL, NULL, NULL, &err), CS_OK);
+    cs_opt_report rep;
+    assert_true(cs_kit_opt_stage1(o, q, 4, &rep, &err) >= CS_OK);
+    printf("    stage 1, %lld iterations: J %.6g -> %.6g (F %.6g, P %.4g)\n", (long long)rep.iterations, J0, row.J, row.F,
+           row.P);
+    assert_true(rep.iterations == 4 && row.iteration == 4 && row.J < 0.8 * J0);
+    cs_kit_opt_destroy(&o);
+    cs_kit_projection_destroy(&pr);
+    cs_free(q), cs_free(el);
+    cs_kit_ortho_destroy(&g);
+    cs_ortho_file_destroy(&of);
+    kit_design_free(&c);
+}
+
 int test_kit_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -987,6 +1075,7 @@ int test_kit_run(void)
         cmocka_unit_test(kit_threads_and_processes_give_the_serial_bits),
         cmocka_unit_test(kit_project_keeps_the_kit_parts),
         cmocka_unit_test(kit_project_onto_a_kit_of_another_design),
+        cmocka_unit_test(kit_stages_mix_structure_families),
     };
     return cmocka_run_group_tests_name("kit", tests, NULL, NULL);
 }

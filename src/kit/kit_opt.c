@@ -395,8 +395,9 @@ static void pv_solve_stats(const void *self, int64_t *solves, double *seconds)
 }
 
 static const cs_kit_family cshell_family = {
-    "C-shell",   pv_rational, pv_evaluate, pv_accept,   pv_following,  pv_follow,
-    pv_warm_q,   pv_warm_size, pv_warm_get, pv_warm_set, pv_restore,    pv_solve_stats,
+    .name = "C-shell",         .rational = pv_rational,   .evaluate = pv_evaluate,       .accept = pv_accept,
+    .following = pv_following, .follow = pv_follow,       .warm_q = pv_warm_q,           .warm_size = pv_warm_size,
+    .warm_get = pv_warm_get,   .warm_set = pv_warm_set,   .restore = pv_restore,         .solve_stats = pv_solve_stats,
 };
 
 cs_kit_design cs_kit_preserve_design(cs_kit_preserve *pv)

@@ -580,8 +580,9 @@ static void grid_solve_stats(const void *self, int64_t *solves, double *seconds)
 }
 
 static const cs_kit_family grid_family = {
-    "orthogonal grid", grid_rational,  grid_evaluate, grid_accept,   grid_following,   grid_follow,
-    grid_warm_q,       grid_warm_size, grid_warm_get, grid_warm_set, grid_restore,     grid_solve_stats,
+    .name = "orthogonal grid",   .rational = grid_rational, .evaluate = grid_evaluate, .accept = grid_accept,
+    .following = grid_following, .follow = grid_follow,     .warm_q = grid_warm_q,     .warm_size = grid_warm_size,
+    .warm_get = grid_warm_get,   .warm_set = grid_warm_set, .restore = grid_restore,   .solve_stats = grid_solve_stats,
 };
 
 cs_kit_design cs_kit_ortho_design(cs_kit_ortho *o)
