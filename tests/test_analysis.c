@@ -50,11 +50,9 @@ static void analysis_balance(void **state)
     cs_analysis_result_free(&r);
     assert_null(r.fixed);
 
-    /* no supports: the linkage's pinned joint, clamped (the file's sliding support, a penalty in
-     * its loads, left out too) */
-    cs_linkage_loads plain = *d.loads;
-    plain.nsliding = 0, plain.sliding = NULL;
-    d.loads = &plain, d.nsupports = 0, d.supports = NULL;
+    /* no supports: the linkage's pinned joint, clamped (the sliding planes come from the supports:
+     * the one of the file's loads is left out with them) */
+    d.nsupports = 0, d.supports = NULL;
     assert_int_equal(cs_linkage_set_loads(lk, NULL, &err), CS_OK);
     assert_int_equal(cs_linkage_analyze(lk, &d, &r, &err), CS_OK);
     assert_true(r.default_supports && r.nsupports == 1 && r.supports[0].kind == CS_SUPPORT_FIXED);

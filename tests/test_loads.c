@@ -413,22 +413,35 @@ static void loads_material_library(void **state)
     }
 }
 
+static double v3n(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+
+/* o = Q v (Q row-major 3 x 3; NULL = the identity). */
+static void rotate_by(const double *Q, const double v[3], double o[3])
+{
+    double r[3];
+    for (int a = 0; a < 3; ++a) r[a] = Q ? Q[3 * a] * v[0] + Q[3 * a + 1] * v[1] + Q[3 * a + 2] * v[2] : v[a];
+    memcpy(o, r, sizeof r);
+}
+
 /* A propped cantilever: rod A straight along x from a clamped joint 0 to joint 1 at distance L on
  * a sliding support (normal z: a roller, free along x and y, free to rotate), with a short
- * unloaded crossing rod at each joint, N edges per segment; EI about both axes. */
-static cs_linkage *propped_beam(double L, double EI, double EA, int64_t N)
+ * unloaded crossing rod at each joint, N edges per segment; EI about both axes; the whole rotated
+ * by Q about the origin (NULL: as is). */
+static cs_linkage *propped_beam_rotated(double L, double EI, double EA, int64_t N, const double *Q)
 {
-    const double a = 0.1, p[6] = {0, 0, 0, L, 0, 0};
+    const double a = 0.1, p0[6] = {0, 0, 0, L, 0, 0};
     cs_rod_edge_props props = {EA, {EI, 0, EI}, EI / 1.3, 0};
     /* rod 0: free – J0 – J1 – free; rod 1 across J0; rod 2 across J1 */
     const int64_t js[7] = {-1, 0, 1, -1, 0, -1, 1}, je[7] = {0, 1, -1, 0, -1, 1, -1}, rod[7] = {0, 0, 0, 1, 1, 2, 2};
     const double fs[7][3] = {{-a, 0, 0}, {0}, {0}, {0, -a, 0}, {0}, {L, -a, 0}, {0}};
     const double fe[7][3] = {{0}, {0}, {L + a, 0, 0}, {0}, {0, a, 0}, {0}, {L, a, 0}};
+    double p[6];
+    for (int k = 0; k < 2; ++k) rotate_by(Q, p0 + 3 * k, p + 3 * k);
     cs_linkage_segment_def s[7];
     for (int k = 0; k < 7; ++k) {
         s[k] = cs_linkage_segment_def_default();
         s[k].props = props, s[k].rod = rod[k], s[k].joint_start = js[k], s[k].joint_end = je[k];
-        memcpy(s[k].free_start, fs[k], sizeof fs[k]), memcpy(s[k].free_end, fe[k], sizeof fe[k]);
+        rotate_by(Q, fs[k], s[k].free_start), rotate_by(Q, fe[k], s[k].free_end);
     }
     cs_linkage_def def = cs_linkage_def_default();
     def.njoints = 2, def.joint_positions = p, def.nsegments = 7, def.segments = s, def.edges_per_segment = N;
@@ -436,6 +449,11 @@ static cs_linkage *propped_beam(double L, double EI, double EA, int64_t N)
     cs_linkage *lk = cs_linkage_create(&def, &err);
     if (!lk) fail_msg("cs_linkage_create: %s", err.message);
     return lk;
+}
+
+static cs_linkage *propped_beam(double L, double EI, double EA, int64_t N)
+{
+    return propped_beam_rotated(L, EI, EA, N, NULL);
 }
 
 /* The equilibrium of lk under its loads with the fixed mask; the state into q, the gradient into g. */
@@ -459,8 +477,8 @@ static void solve_masked(cs_linkage *lk, const bool *fixed, double *q, double *g
  * normal z) under P at midspan. The joint stays on its plane to the last bit; its reaction (the
  * gradient on the fixed coordinate) is the closed form R = 5P/16 of a beam clamped at one end and
  * simply supported at the other (Roark's Formulas for Stress and Strain, 7th ed., Table 8.1 case
- * 1c), and the limit of the penalty form's reactions k n · (p − p̂) as k grows (Richardson
- * extrapolation in 1/k from k and 10 k), which leave the plane by R / k. */
+ * 1c). An axis plane needs no chart: the solve with the plane in the loads is the one without it,
+ * bit for bit. */
 static void loads_sliding_exact(void **state)
 {
     (void)state;
@@ -472,46 +490,39 @@ static void loads_sliding_exact(void **state)
     cs_linkage_sliding sl = {1, {0, 0, 2}};
     cs_linkage_support sup[2] = {{0, CS_SUPPORT_FIXED, {0, 0, 0}}, {1, CS_SUPPORT_SLIDING, {0, 0, 2}}};
     cs_linkage_loads Ld = cs_linkage_loads_default();
-    Ld.nvertex = 1, Ld.vertex = &vl, Ld.nsliding = 1, Ld.sliding = &sl;
+    Ld.nvertex = 1, Ld.vertex = &vl;
     cs_error err;
-    assert_int_equal(cs_linkage_set_loads(lk, &Ld, &err), CS_OK);
     assert_int_equal(cs_linkage_sliding_axis(sl.normal), 2);
-    double tilted[3] = {0, 1e-9, 1};
+    double tilted[3] = {0, 1e-9, 1}, d[3], R[9];
     assert_int_equal(cs_linkage_sliding_axis(tilted), -1);
+    assert_int_equal(cs_linkage_sliding_slot(tilted, d), 2);
+    assert_true(cs_linkage_sliding_slot(sl.normal, d) == 2 && d[0] == 0 && d[1] == 0 && d[2] == 1);
+    double down[3] = {0, 0, -3};
+    cs_linkage_sliding_frame(down, R);
+    for (int k = 0; k < 9; ++k) assert_true(R[k] == (k % 4 == 0 ? 1.0 : 0.0)); /* the identity */
     bool *fixed = cs_malloc(sizeof(bool) * (size_t)n);
     assert_int_equal(cs_linkage_support_mask(lk, 2, sup, CS_HOLD_LOCKED, fixed, &err), CS_OK);
     assert_true(fixed[zi] && !fixed[zi - 1] && !fixed[zi - 2]);
-    double *q = cs_malloc(sizeof(double) * (size_t)n), *g = cs_malloc(sizeof(double) * (size_t)n);
-    double z0 = cs_linkage_state(lk)[zi], x0 = cs_linkage_state(lk)[zi - 2];
-    cs_linkage_snapshot *start = cs_linkage_snapshot_create(lk, &err); /* the planes pass through it */
+    double *q[2] = {cs_malloc(sizeof(double) * (size_t)n), cs_malloc(sizeof(double) * (size_t)n)};
+    double *g[2] = {cs_malloc(sizeof(double) * (size_t)n), cs_malloc(sizeof(double) * (size_t)n)};
+    double z0 = cs_linkage_state(lk)[zi];
+    cs_linkage_snapshot *start = cs_linkage_snapshot_create(lk, &err);
     assert_non_null(start);
-    solve_masked(lk, fixed, q, g);
-    double R = g[zi], pen;
-    cs_linkage_sliding_reactions(lk, q, &pen);
-    double dx = q[zi - 2] - x0;
-    printf("    exact: reaction %.12e N (5P/16 %.12e), joint 1 off its plane by %.1e m, along x %.3e m\n", R,
-           5 * P / 16, q[zi] - z0, dx);
-    assert_true(q[zi] == z0 && pen == 0.0);
-    CS_CHECK_REL("propped cantilever: roller reaction vs 5P/16", fabs(R - 5 * P / 16) / (5 * P / 16), 2.5e-4);
-    /* the penalty form of the same support: the coordinate free, stiffness k and 10 k */
-    fixed[zi] = false;
-    double Rk[2], off[2], rel[2] = {0.1, 1}; /* soft enough that R / k is far above round-off */
-    for (int t = 0; t < 2; ++t) {
-        Ld.sliding_stiffness = rel[t];
+    for (int t = 0; t < 2; ++t) { /* without, then with the plane in the loads */
+        Ld.nsliding = t, Ld.sliding = t ? &sl : NULL;
         cs_linkage_snapshot_restore(start, lk);
         assert_int_equal(cs_linkage_set_loads(lk, &Ld, &err), CS_OK);
-        solve_masked(lk, fixed, q, g);
-        cs_linkage_sliding_reactions(lk, q, &Rk[t]);
-        off[t] = q[zi] - z0;
+        solve_masked(lk, fixed, q[t], g[t]);
     }
-    double lim = Rk[1] + (Rk[1] - Rk[0]) / 9; /* R(k) = R∞ + c / k */
-    printf("    penalty: reactions %.12e, %.12e N (off the plane by %.2e, %.2e m), limit %.12e N\n", Rk[0], Rk[1],
-           off[0], off[1], lim);
-    assert_true(off[0] < 0 && fabs(off[0]) > 1e-14 && fabs(off[0] / off[1] - 10) < 0.1);
-    CS_CHECK_REL("exact roller reaction vs the penalty's limit", fabs(R - lim) / R, 5e-10);
-    assert_true(fabs(Rk[0] - R) > 10 * fabs(lim - R)); /* the penalty alone is further off */
+    double Rz = g[1][zi];
+    printf("    exact: reaction %.12e N (5P/16 %.12e), joint 1 off its plane by %.1e m\n", Rz, 5 * P / 16, q[1][zi] - z0);
+    assert_true(q[1][zi] == z0);
+    CS_CHECK_REL("propped cantilever: roller reaction vs 5P/16", fabs(Rz - 5 * P / 16) / (5 * P / 16), 2.5e-4);
+    assert_memory_equal(q[0], q[1], sizeof(double) * (size_t)n);
+    assert_memory_equal(g[0], g[1], sizeof(double) * (size_t)n);
     cs_linkage_snapshot_destroy(&start);
-    cs_free(q), cs_free(g), cs_free(fixed);
+    for (int t = 0; t < 2; ++t) cs_free(q[t]), cs_free(g[t]);
+    cs_free(fixed);
     cs_linkage_destroy(&lk);
 }
 
@@ -550,6 +561,236 @@ static void loads_sliding_column(void **state)
     CS_CHECK_REL("column on a roller: critical load vs 20.19 EI / L^2", fabs(rep.lambda_critical - 1.0), 1.5e-3);
     cs_free(fixed);
     cs_linkage_destroy(&lk);
+}
+
+/* Dense n x n symmetric matrix of h (row-major, both triangles). */
+static double *dense_of(const cs_sparse *h)
+{
+    double *d = cs_calloc((size_t)(h->n * h->n), sizeof(double));
+    for (int64_t c = 0; c < h->n; ++c)
+        for (int64_t k = h->colptr[c]; k < h->colptr[c + 1]; ++k)
+            d[h->rowind[k] * h->n + c] = d[c * h->n + h->rowind[k]] = h->values[k];
+    return d;
+}
+
+/* The chart of a tilted sliding plane (cshell/linkage_loads.h design note) at the perturbed net's
+ * joint 8, normal (0.2, 0.1, 1), with a force there: at the accepted state the model's energy is
+ * the linkage's, its gradient Tᵀ g_q and its Hessian Tᵀ H_q T (T the identity but for the
+ * frame R on the joint's position; the dense products, to round-off) on the linkage's pattern;
+ * the model's derivatives against central differences in its own variables; the three
+ * coordinates of a joint position carry one lumped mass, so the modes' metric is the same in the
+ * chart. */
+static void loads_sliding_chart(void **state)
+{
+    (void)state;
+    cs_test_net net = cs_test_rhombic_net();
+    cs_linkage *lk = cs_test_net_linkage(&net);
+    cs_free(cs_test_net_perturbed(lk, 23u));
+    cs_linkage_sliding sl = {8, {0.2, 0.1, 1.0}};
+    cs_linkage_joint_load jl = {8, {0.3, -0.2, 0.5}, {0, 0, 0}};
+    cs_linkage_loads L = cs_linkage_loads_default();
+    L.njoint = 1, L.joint = &jl, L.nsliding = 1, L.sliding = &sl;
+    cs_error err;
+    assert_int_equal(cs_linkage_set_loads(lk, &L, &err), CS_OK);
+    int64_t n = cs_linkage_nvars(lk), i0 = cs_linkage_joint_var(lk, 8) + CS_LINKAGE_P;
+    double *x = cs_test_state_copy(lk), R[9], em;
+    cs_linkage_sliding_frame(sl.normal, R);
+    cs_model m = cs_linkage_model(lk);
+    assert_int_equal(m.energy(m.ctx, x, &em, &err), CS_OK);
+    assert_true(em == cs_linkage_energy(lk, x, NULL)); /* x = q at the accepted state */
+    double *gq = cs_malloc(sizeof(double) * (size_t)n), *gx = cs_malloc(sizeof(double) * (size_t)n);
+    double *ge = cs_malloc(sizeof(double) * (size_t)n);
+    assert_int_equal(cs_linkage_gradient(lk, x, gq, &err), CS_OK);
+    assert_int_equal(m.gradient(m.ctx, x, gx, &err), CS_OK);
+    memcpy(ge, gq, sizeof(double) * (size_t)n);
+    for (int a = 0; a < 3; ++a) ge[i0 + a] = R[a] * gq[i0] + R[3 + a] * gq[i0 + 1] + R[6 + a] * gq[i0 + 2];
+    CS_CHECK_REL("chart gradient vs T^T g_q", cs_test_rel_err(gx, ge, (size_t)n, 1e-300), 1e-15);
+    assert_true(fabs(gx[i0] - gq[i0]) > 1e-3 * fabs(gq[i0])); /* the chart is not the identity */
+    cs_sparse *hq = cs_linkage_hessian_pattern(lk, &err), *hx = cs_linkage_hessian_pattern(lk, &err);
+    assert_true(hq && hx);
+    assert_int_equal(cs_linkage_hessian(lk, x, hq, &err), CS_OK);
+    cs_sparse_zero(hx);
+    assert_int_equal(m.hessian(m.ctx, x, hx, &err), CS_OK);
+    double *Hq = dense_of(hq), *Hx = dense_of(hx);
+    for (int64_t c = 0; c < n; ++c) { /* Hq ← Tᵀ Hq T: the block's rows, then its columns */
+        double v[3];
+        for (int a = 0; a < 3; ++a) v[a] = R[a] * Hq[i0 * n + c] + R[3 + a] * Hq[(i0 + 1) * n + c] + R[6 + a] * Hq[(i0 + 2) * n + c];
+        for (int a = 0; a < 3; ++a) Hq[(i0 + a) * n + c] = v[a];
+    }
+    for (int64_t r = 0; r < n; ++r) {
+        double v[3], *row = Hq + r * n;
+        for (int a = 0; a < 3; ++a) v[a] = row[i0] * R[a] + row[i0 + 1] * R[3 + a] + row[i0 + 2] * R[6 + a];
+        for (int a = 0; a < 3; ++a) row[i0 + a] = v[a];
+    }
+    CS_CHECK_REL("chart Hessian vs T^T H_q T (dense)", cs_test_rel_err(Hx, Hq, (size_t)(n * n), 1e-300), 1e-15);
+    cs_test_fd_def d = cs_test_fd_def_default();
+    d.tol_energy2 = 1e-5;
+    cs_test_fd_expect_linkage(lk, x, &d, 7, "tilted plane's chart");
+    double *mass = cs_malloc(sizeof(double) * (size_t)n);
+    assert_int_equal(cs_linkage_lumped_mass(lk, true, mass, &err), CS_OK);
+    assert_true(mass[i0] > 0 && mass[i0] == mass[i0 + 1] && mass[i0] == mass[i0 + 2]);
+    /* a second plane at that joint has no chart of its own */
+    cs_linkage_sliding two[2] = {sl, {8, {0, 0, 1}}};
+    L.nsliding = 2, L.sliding = two;
+    assert_int_equal(cs_linkage_set_loads(lk, &L, &err), CS_ERR_INVALID);
+    printf("    %s\n", err.message);
+    assert_non_null(strstr(err.message, "sliding support 1: joint 8 already slides on a plane"));
+    cs_free(mass), cs_free(Hq), cs_free(Hx), cs_free(gq), cs_free(gx), cs_free(ge), cs_free(x);
+    cs_sparse_destroy(&hq), cs_sparse_destroy(&hx);
+    cs_linkage_destroy(&lk);
+}
+
+/* The propped cantilever of loads_sliding_exact with EA = 100 N (axially soft, so that the plane's
+ * tilt matters), rotated by Q, its roller at joint 1 on the plane with normal `normal`, P along
+ * `load` at midspan, solved: state into q, the model's gradient into g. */
+static cs_linkage *inclined_beam(const double *Q, const double normal[3], const double load[3], double *q, double *g)
+{
+    int64_t N = 40;
+    cs_linkage *lk = propped_beam_rotated(1.0, 2.0, 100.0, N, Q);
+    cs_linkage_vertex_load vl = {1, N / 2, {load[0], load[1], load[2]}, {0, 0, 0}};
+    cs_linkage_sliding sl = {1, {normal[0], normal[1], normal[2]}};
+    cs_linkage_support sup[2] = {{0, CS_SUPPORT_FIXED, {0, 0, 0}}, {1, CS_SUPPORT_SLIDING, {normal[0], normal[1], normal[2]}}};
+    cs_linkage_loads Ld = cs_linkage_loads_default();
+    Ld.nvertex = 1, Ld.vertex = &vl, Ld.nsliding = 1, Ld.sliding = &sl;
+    cs_error err;
+    assert_int_equal(cs_linkage_set_loads(lk, &Ld, &err), CS_OK);
+    int64_t n = cs_linkage_nvars(lk);
+    bool *fixed = cs_malloc(sizeof(bool) * (size_t)n);
+    assert_int_equal(cs_linkage_support_mask(lk, 2, sup, CS_HOLD_LOCKED, fixed, &err), CS_OK);
+    solve_masked(lk, fixed, q, g);
+    cs_free(fixed);
+    return lk;
+}
+
+/* A roller on an inclined plane: the propped cantilever (L = 1 m, EI = 2 N m², EA = 100 N) with
+ * joint 1 on the plane through it with normal n = (sin 30°, 0, cos 30°), P = 10 mN down at
+ * midspan (reactions far above the solve's round-off floor of about 1e-7 N). The support pushes along n only, R n: its vertical part V = R cos 30° props the beam,
+ * its horizontal part R sin 30° stretches it, and the joint slides down the plane as the beam
+ * lengthens (u_x = R sin 30° L / EA, its drop u_x tan 30°). Compatibility of that drop with the
+ * tip deflection 5 P L³ / 48 EI − V L³ / 3 EI of a cantilever under P at midspan and V at the tip
+ * (Roark's Formulas for Stress and Strain, 7th ed., Table 8.1 cases 1a and 1c; for a rigid axis
+ * V = 5P/16) gives R = (5P/16) / (cos 30° + 3 EI sin 30° tan 30° / (EA L²)), 2% below
+ * 5P/16 / cos 30°. The joint stays on its plane to round-off; the reaction (the model's
+ * gradient on the chart's slot, along n) balances the load with the clamp's. */
+static void loads_sliding_inclined(void **state)
+{
+    (void)state;
+    const double P = 1e-2, th = 30 * CS_DEG, L = 1.0, EI = 2.0, EA = 100.0;
+    const double normal[3] = {sin(th), 0, cos(th)}, load[3] = {0, 0, -P}, axis[3] = {0, 0, 1};
+    double exact = 5 * P / 16 / (cos(th) + 3 * EI * sin(th) * tan(th) / (EA * L * L));
+    cs_linkage *ref = propped_beam(L, EI, EA, 40);
+    int64_t n = cs_linkage_nvars(ref), p1 = cs_linkage_joint_var(ref, 1) + CS_LINKAGE_P;
+    int64_t p0 = cs_linkage_joint_var(ref, 0) + CS_LINKAGE_P;
+    double p1hat[3];
+    memcpy(p1hat, cs_linkage_state(ref) + p1, sizeof p1hat);
+    cs_linkage_destroy(&ref);
+    double *q = cs_malloc(sizeof(double) * (size_t)n), *g = cs_malloc(sizeof(double) * (size_t)n);
+    cs_linkage *lk = inclined_beam(NULL, axis, load, q, g);
+    double V0 = g[p1 + 2]; /* the axis roller: the discrete 5P/16 with this EA */
+    cs_linkage_destroy(&lk);
+    lk = inclined_beam(NULL, normal, load, q, g);
+    double d[3], u[3], off = 0, slide = 0;
+    int a = cs_linkage_sliding_slot(normal, d);
+    double R = g[p1 + a];
+    for (int c = 0; c < 3; ++c) u[c] = q[p1 + c] - p1hat[c], off += d[c] * u[c], slide += u[c] * u[c];
+    slide = sqrt(slide);
+    printf("    30 deg plane: reaction %.12e N along n (closed form %.12e, 5P/16/cos 30 %.12e); vertical %.12e N "
+           "(axis roller %.12e); joint 1 slid %.6e m, off its plane by %.1e m\n",
+           R, exact, 5 * P / 16 / cos(th), R * cos(th), V0, slide, off);
+    assert_int_equal(a, 2);
+    /* 2.0e-4 of it is the discretization's, as for the axis roller; the tension R sin 30° stiffens the
+     * beam's bending by about N L² / 10 EI ≈ 1e-4 (a beam-column effect the linear closed form leaves
+     * out), which is what the ratio to the axis roller (the same discretization) leaves */
+    CS_CHECK_REL("inclined roller: reaction vs closed form", fabs(R - exact) / exact, 3e-4);
+    CS_CHECK_REL("inclined roller: vertical part / axis roller's vs closed form",
+                 fabs(R * cos(th) / V0 - cos(th) / (cos(th) + 3 * EI * sin(th) * tan(th) / (EA * L * L))), 6e-5);
+    CS_CHECK_REL("inclined roller: on its plane (|n . (p - p0)| / L)", fabs(off) / L, 1e-12);
+    assert_true(slide > 1e-7 && u[0] > 0 && u[2] < 0); /* it did slide: down the plane, away from the clamp */
+    double sum[3]; /* the clamp's and the roller's reactions balance the load, to the free forces' floor */
+    for (int c = 0; c < 3; ++c) sum[c] = g[p0 + c] + R * d[c] + load[c];
+    CS_CHECK_REL("inclined roller: reactions balance the load", v3n(sum) / P, 2e-6);
+    cs_free(q), cs_free(g);
+    cs_linkage_destroy(&lk);
+}
+
+/* Rotating the whole problem rotates its answer, to the solves' round-off floor (|g| ≈ 5e-7 N,
+ * from the joints' stiff terms; the axis problem bent out of plane and rotated about z, with no
+ * chart in either, agrees to the same 1e-7 in its vertices and eigenvalues): the propped cantilever bent in its plane (P along
+ * −y at midspan, the roller's normal y: no chart) and the same structure and load rotated rigidly
+ * by 30° about z (its roller on a tilted plane, normal Q e_y, through its chart; about z, as the
+ * linkage's flat layout lies in the xy plane) have the same equilibrium rotated: every rod
+ * vertex, the roller's and the clamp's reactions (force and moment), and the modes of the loaded
+ * states (unit-mass metric: the eigenvalues and the lowest mode's motion of joint 1). */
+static void loads_sliding_rotated(void **state)
+{
+    (void)state;
+    const double th = 30 * CS_DEG, P = 0.05; /* the reactions well above the solves' round-off floor */
+    const double Q[9] = {cos(th), -sin(th), 0, sin(th), cos(th), 0, 0, 0, 1}, ez[3] = {0, 1, 0}, load[3] = {0, -P, 0};
+    double nq[3], lq[3];
+    rotate_by(Q, ez, nq), rotate_by(Q, load, lq);
+    cs_linkage *lk[2];
+    double *q[2], *g[2], val[2][3], *vec[2], p1hat[2][3];
+    int64_t n = 0;
+    for (int t = 0; t < 2; ++t) {
+        cs_linkage *probe = propped_beam(1.0, 2.0, 100.0, 40);
+        n = cs_linkage_nvars(probe);
+        cs_linkage_destroy(&probe);
+        q[t] = cs_malloc(sizeof(double) * (size_t)n), g[t] = cs_malloc(sizeof(double) * (size_t)n);
+        vec[t] = cs_malloc(sizeof(double) * (size_t)n * 3);
+        cs_linkage *start = propped_beam_rotated(1.0, 2.0, 100.0, 40, t ? Q : NULL);
+        memcpy(p1hat[t], cs_linkage_state(start) + cs_linkage_joint_var(start, 1) + CS_LINKAGE_P, sizeof p1hat[t]);
+        cs_linkage_destroy(&start);
+        lk[t] = inclined_beam(t ? Q : NULL, t ? nq : ez, t ? lq : load, q[t], g[t]);
+        cs_linkage_support sup[2] = {{0, CS_SUPPORT_FIXED, {0, 0, 0}}, {1, CS_SUPPORT_SLIDING, {0, 0, 0}}};
+        memcpy(sup[1].normal, t ? nq : ez, sizeof nq);
+        bool *fixed = cs_malloc(sizeof(bool) * (size_t)n);
+        cs_error err;
+        assert_int_equal(cs_linkage_support_mask(lk[t], 2, sup, CS_HOLD_LOCKED, fixed, &err), CS_OK);
+        cs_linkage_modes_def md = cs_linkage_modes_def_default();
+        md.fixed = fixed;
+        cs_eigen_report er;
+        assert_int_equal(cs_linkage_lowest_modes(lk[t], &md, 3, val[t], vec[t], &er, &err), CS_OK);
+        cs_free(fixed);
+    }
+    double dmax = 0, xmax = 0; /* xmax: the largest displacement of joint 1 */
+    for (int64_t s = 0; s < cs_linkage_nsegments(lk[0]); ++s) {
+        const double *x0 = cs_linkage_segment_state(lk[0], s), *x1 = cs_linkage_segment_state(lk[1], s);
+        for (int64_t v = 0; v < cs_rod_nvertices(cs_linkage_segment_rod(lk[0], s)); ++v) {
+            double r[3];
+            rotate_by(Q, x0 + 3 * v, r);
+            for (int c = 0; c < 3; ++c) dmax = fmax(dmax, fabs(r[c] - x1[3 * v + c]));
+        }
+    }
+    int64_t p1 = cs_linkage_joint_var(lk[0], 1) + CS_LINKAGE_P, j0 = cs_linkage_joint_var(lk[0], 0);
+    double u[2][3], r1[2][3], f0[2][3], m0[2][3], d[3], big = 0;
+    for (int t = 0; t < 2; ++t) {
+        int a = cs_linkage_sliding_slot(t ? nq : ez, d);
+        for (int c = 0; c < 3; ++c) {
+            r1[t][c] = g[t][p1 + a] * d[c], f0[t][c] = g[t][j0 + CS_LINKAGE_P + c];
+            m0[t][c] = g[t][j0 + CS_LINKAGE_OMEGA + c], u[t][c] = q[t][p1 + c] - p1hat[t][c];
+        }
+    }
+    for (int c = 0; c < 3; ++c) xmax = fmax(xmax, fabs(u[0][c]));
+    rotate_by(Q, u[0], u[0]), rotate_by(Q, r1[0], r1[0]), rotate_by(Q, f0[0], f0[0]), rotate_by(Q, m0[0], m0[0]);
+    double eu = cs_test_rel_err(u[1], u[0], 3, 1e-300), er1 = cs_test_rel_err(r1[1], r1[0], 3, 1e-300);
+    double ef = cs_test_rel_err(f0[1], f0[0], 3, 1e-300), em = cs_test_rel_err(m0[1], m0[0], 3, 1e-300);
+    double ev = cs_test_rel_err(val[1], val[0], 3, 1e-300), v0[3], v1[3], dot = 0, nv = 0;
+    for (int c = 0; c < 3; ++c) v0[c] = vec[0][p1 + c], v1[c] = vec[1][p1 + c];
+    rotate_by(Q, v0, v0);
+    for (int c = 0; c < 3; ++c) dot += v0[c] * v1[c], nv += v0[c] * v0[c], big = fmax(big, fabs(v1[c]));
+    double sgn = dot < 0 ? -1 : 1, evec = 0;
+    for (int c = 0; c < 3; ++c) evec = fmax(evec, fabs(sgn * v0[c] - v1[c]) / big);
+    printf("    roller reaction %.12e N (rotated axis case %.12e); eigenvalues %.9e %.9e %.9e (axis case %.9e %.9e %.9e)\n",
+           r1[1][2], r1[0][2], val[1][0], val[1][1], val[1][2], val[0][0], val[0][1], val[0][2]);
+    CS_CHECK_REL("rotated problem: rod vertices (max |Q x - x'| / joint 1's motion)", dmax / xmax, 3e-7);
+    CS_CHECK_REL("rotated problem: joint 1 displacement", eu, 3e-8);
+    CS_CHECK_REL("rotated problem: roller reaction", er1, 1e-5);
+    CS_CHECK_REL("rotated problem: clamp force", ef, 3e-8);
+    CS_CHECK_REL("rotated problem: clamp moment", em, 1e-10);
+    CS_CHECK_REL("rotated problem: 3 lowest eigenvalues", ev, 5e-7);
+    CS_CHECK_REL("rotated problem: lowest mode at joint 1", evec, 1e-7);
+    assert_true(nv > 0 && fabs(v1[0] * nq[0] + v1[1] * nq[1] + v1[2] * nq[2]) <= 1e-14 * big); /* along the plane */
+    for (int t = 0; t < 2; ++t) cs_free(q[t]), cs_free(g[t]), cs_free(vec[t]), cs_linkage_destroy(&lk[t]);
 }
 
 /* The clamped cross's +x arm (segment 1) with a couple M at its free tip vertex, solved: the end
@@ -630,6 +871,9 @@ int test_loads_run(void)
         cmocka_unit_test(loads_material_library),
         cmocka_unit_test(loads_sliding_exact),
         cmocka_unit_test(loads_sliding_column),
+        cmocka_unit_test(loads_sliding_chart),
+        cmocka_unit_test(loads_sliding_inclined),
+        cmocka_unit_test(loads_sliding_rotated),
         cmocka_unit_test(loads_vertex_couple_cantilever),
     };
     return cmocka_run_group_tests_name("loads", tests, NULL, NULL);

@@ -5,14 +5,15 @@
  *
  * Design note. The deployed (accepted) state is the reference: the supports' fixed mask and the
  * hold of the deployment (cs_linkage_support_mask; with CS_HOLD_TORQUE the deployed state's
- * actuation torque τ = ∂E/∂ᾱ holds ᾱ) are set, the loads at factor 1, and Newton solves from the
- * deployed state with the energy test off, so that it converges on the forces: the reactions are
- * read from the gradient of the energy with the loads on the fixed variables (at equilibrium a
- * support supplies what the shell does not balance; an axis-normal sliding support's coordinate
- * too), plus the penalty force of each other sliding support along its normal; they balance
- * the applied load (cs_linkage_load_resultant). The linkage is left at the loaded equilibrium with the loads set, for modes (cshell/linkage_modes.h
- * with the result's mask) or a load ramp (cs_linkage_load_ramp from the result's deployed
- * snapshot). */
+ * actuation torque τ = ∂E/∂ᾱ holds ᾱ) are set, the loads at factor 1 with the supports' sliding
+ * planes (cs_linkage_loads.sliding, replacing the loads' own: the charts of the tilted ones,
+ * cshell/linkage_loads.h), and Newton solves from the deployed state with the energy test off, so
+ * that it converges on the forces: the reactions are read from the model's gradient of the energy
+ * with the loads on the fixed variables (at equilibrium a support supplies what the shell does not
+ * balance; a sliding support's on its slot, along its normal, exact for any plane); they balance
+ * the applied load (cs_linkage_load_resultant). The linkage is left at the loaded equilibrium with
+ * the loads set, for modes (cshell/linkage_modes.h with the result's mask) or a load ramp
+ * (cs_linkage_load_ramp from the result's deployed snapshot). */
 #ifndef CSHELL_ANALYSIS_H
 #define CSHELL_ANALYSIS_H
 

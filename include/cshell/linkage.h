@@ -299,7 +299,9 @@ cs_status cs_linkage_set_fixed(cs_linkage *lk, int64_t var, bool fixed, cs_error
  * and a retraction of trial points (every non-joint edge back to its first-order length by one
  * Gauss-Newton projection of the vertex positions: a straight Newton step lengthens every edge
  * it turns, and the stiff stretching would make the next iteration undo it); valid while the
- * linkage lives. */
+ * linkage lives. Its variables are q, but with tilted sliding planes in the loads their joints'
+ * positions are charts re-based at every accepted state (cshell/linkage_loads.h): x = q at the
+ * accepted state, so start a solve from cs_linkage_state. */
 cs_model cs_linkage_model(cs_linkage *lk);
 
 #ifdef __cplusplus

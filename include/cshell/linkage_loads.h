@@ -27,17 +27,30 @@
  *   edge; a couple at a joint is a joint load);
  *   a constant torque τ on the average opening angle ᾱ (average-angle mode): V = −τ ᾱ, not
  *   scaled by λ: it holds the deployment at its actuation torque while the loads change.
- * A sliding support keeps a joint on a plane through its position p̂ with normal n. When n is a
- * coordinate axis (cs_linkage_sliding_axis) the constraint is exact: cs_linkage_support_mask fixes
- * that coordinate of p, the Newton solver eliminates it like a pinned joint's, the joint stays on
- * the plane to the last bit, and its reaction is the gradient on that variable (as for pinned and
- * fixed supports). For any other normal it is a stiff penalty ½ k (n · (p − p̂))²
- * (k = CS_LINKAGE_SLIDING_STIFFNESS Y V0 / l0², with Y V0 of cs_linkage_stiffness_volume and l0
- * the joints' bounding-box diagonal; cs_linkage_loads.sliding_stiffness overrides the relative
- * factor): the solver eliminates fixed variables only, and a tilted plane would need a change of
- * the joint's position variables; the joint then leaves its plane by its reaction / k, and the
- * normal reaction is k n · (p − p̂). The penalty is kept for axis normals too (0 there while the
- * mask holds the coordinate), so loads used without the mask still hold the joint. */
+ * A sliding support keeps a joint on a plane through its position with normal n, exactly, for any
+ * normal: the fixed mask (cs_linkage_support_mask) holds one coordinate of the joint position p,
+ * the slot a of n's largest component, and Newton eliminates it like a pinned joint's. For an
+ * axis normal (cs_linkage_sliding_axis) that is the coordinate itself. For any other normal, the
+ * joint's position variables are a chart in the support's frame R (cs_linkage_sliding_frame: an
+ * orthogonal reflection with column a the unit normal d = ±n/|n|, oriented along +e_a): at the
+ * accepted state o, p = o_p + R (x_p − o_p), re-based after every accepted step as the rotation
+ * vector ω is, so x = q at every accepted state and slot a of x_p moves p along d only. Over the
+ * whole vector this is the linear change of variables q = o + T (x − o), T the identity but for
+ * the R blocks, under which the energy is unchanged and g_x = Tᵀ g_q, H_x = Tᵀ H_q T; the
+ * three coordinates of a joint position share their rows and columns of the Hessian pattern
+ * (checked when the loads are set), so the transformed Hessian has the same pattern, it is
+ * formed in place on the assembled values and the symbolic factorization is reused. cs_linkage_model
+ * works in these charts (its gradient, Hessian, line-search points, retraction and accept),
+ * and so the equilibrium solves, the load ramp and the modes (cs_linkage_modes_lowest, whose
+ * vectors come back in q) see the same constrained problem; cs_linkage_energy, _gradient and
+ * _hessian stay in q. The joint stays on its plane to round-off (slot a of Δx is 0 and R's other
+ * columns are orthogonal to d), and its reaction is the constraint force g_x,a d, the normal
+ * component d · g_q of the gradient, as for pinned and fixed supports. Why a chart rather than a
+ * stiff penalty ½ k (n · (p − p̂))², which the loads used for tilted planes before: the penalty let
+ * the joint leave its plane by reaction / k and either spoiled the conditioning (large k) or the
+ * reaction (small k); the fixed mask removes the constraint's variable instead, as for an axis.
+ * The planes come in as cs_linkage_loads.sliding (the charts; cs_linkage_analyze sets them from
+ * its supports); a tilted plane is its joint's only support. */
 #ifndef CSHELL_LINKAGE_LOADS_H
 #define CSHELL_LINKAGE_LOADS_H
 
@@ -49,12 +62,6 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-/* Relative stiffness of a sliding support (design note): 1e3 times the energy scale of a unit
- * strain per l0² (far stiffer than the shell's bending, whose energy scale is smaller by the
- * squared slenderness), and soft enough that the reaction k n · (p − p̂) keeps about 1e-8 of its
- * value above round-off (1e6 left the free forces at a floor of 1e-5 N on a 7 x 7 lattice). */
-#define CS_LINKAGE_SLIDING_STIFFNESS 1e3
 
 /* A force and a couple at a joint. */
 typedef struct cs_linkage_joint_load {
@@ -77,7 +84,7 @@ typedef struct cs_linkage_rod_load {
     double load[3];  /* N/m */
 } cs_linkage_rod_load;
 
-/* A sliding support: joint p on the plane through its position at set time with this normal. */
+/* A sliding support's plane: the chart of joint p when the normal is not an axis (design note). */
 typedef struct cs_linkage_sliding {
     int64_t joint;
     double normal[3]; /* normalized here */
@@ -95,17 +102,16 @@ typedef struct cs_linkage_loads {
     int64_t nsliding;
     const cs_linkage_sliding *sliding;
     double hold_torque;  /* τ on ᾱ (N m, average-angle mode only, not scaled by λ); default 0 */
-    double sliding_stiffness; /* relative penalty stiffness of the sliding supports (design note);
-                                 default 0 = CS_LINKAGE_SLIDING_STIFFNESS */
 } cs_linkage_loads;
 
 /* No loads. */
 cs_linkage_loads cs_linkage_loads_default(void);
 
-/* Set (or, with NULL, remove) the loads, with load factor 1; the sliding planes pass through
- * the joints' accepted positions now, the rod-vertex couples' reference tangents are the edges' now.
- * CS_ERR_INVALID (naming the entry) for an index out of range, non-finite values, a zero normal, a
- * couple at a vertex with an edge on a joint edge, or a hold torque without average-angle mode. */
+/* Set (or, with NULL, remove) the loads, with load factor 1; the rod-vertex couples' reference
+ * tangents are the edges' now; the sliding planes' charts (design note) apply from now on.
+ * CS_ERR_INVALID (naming the entry) for an index out of range, non-finite values, a zero normal,
+ * a second plane at a joint with a tilted one, a couple at a vertex with an edge on a joint edge,
+ * or a hold torque without average-angle mode. */
 cs_status cs_linkage_set_loads(cs_linkage *lk, const cs_linkage_loads *loads, cs_error *err);
 /* The first edge of a couple at that rod vertex that is not free (on a joint edge or touching one:
  * the couple is refused), or -1 when the couple can act there; CS_ASSERT on indices out of range. */
@@ -114,22 +120,28 @@ int64_t cs_linkage_vertex_couple_edge(const cs_linkage *lk, int64_t segment, int
 cs_status cs_linkage_set_load_factor(cs_linkage *lk, double lambda, cs_error *err);
 /* The load factor. */
 double cs_linkage_load_factor(const cs_linkage *lk);
-/* Potential of the loads and sliding supports at q (J; part of cs_linkage_energy). */
+/* Potential of the loads at q (J; part of cs_linkage_energy). */
 double cs_linkage_load_energy(cs_linkage *lk, const double *q);
 /* The total applied force at λ = 1 (N): every force, the self-weight and the distributed loads. */
 void cs_linkage_load_resultant(const cs_linkage *lk, double force[3]);
 /* The axis (0, 1, 2) a sliding support's normal lies along (exactly one non-zero component), else
- * -1: the supports whose constraint is exact (design note). */
+ * -1: the supports that need no chart (design note). */
 int cs_linkage_sliding_axis(const double normal[3]);
-/* Normal reaction force (N, along the normal) of every sliding support's penalty at q (nsliding
- * entries; 0 for an axis normal held by the support mask: its reaction is the gradient there). */
-void cs_linkage_sliding_reactions(const cs_linkage *lk, const double *q, double *reaction);
+/* The slot of the joint position that a sliding support with this (non-zero) normal fixes: the axis
+ * of its largest component (the first on ties); direction (optional) receives the unit normal
+ * oriented along +that axis, column slot of cs_linkage_sliding_frame (the reaction's direction;
+ * that axis exactly for an axis normal). */
+int cs_linkage_sliding_slot(const double normal[3], double direction[3]);
+/* The frame R (row-major 3 x 3, orthogonal, symmetric) of a sliding support's chart: the
+ * Householder reflection that swaps e_slot and the oriented unit normal; the identity for an axis
+ * normal. */
+void cs_linkage_sliding_frame(const double normal[3], double R[9]);
 
 /* How a joint is supported. */
 typedef enum cs_support_kind {
     CS_SUPPORT_FIXED = 0,   /* position and orientation held (p and ω fixed) */
     CS_SUPPORT_PINNED = 1,  /* position held (p fixed), free to rotate */
-    CS_SUPPORT_SLIDING = 2  /* on a plane (cs_linkage_sliding: exact for an axis normal, else a penalty) */
+    CS_SUPPORT_SLIDING = 2  /* on a plane (exact; a tilted one through the chart of cs_linkage_sliding) */
 } cs_support_kind;
 
 /* A support at a joint. */
@@ -149,9 +161,10 @@ typedef enum cs_deployment_hold {
  * for CS_SUPPORT_FIXED) of each fixed or pinned joint; with CS_HOLD_LOCKED every opening-angle
  * slot (a_k, ᾱ and the α of joints that are not actuated: every joint's α is then fixed), with
  * CS_HOLD_TORQUE none (the angles move as in the deployment, ᾱ under the hold torque). A sliding
- * support fixes the coordinate of p along its normal when that is an axis, else nothing (its
- * penalty is a load term).
- * CS_ERR_INVALID for a joint out of range, or CS_HOLD_TORQUE without average-angle variables. */
+ * support fixes slot cs_linkage_sliding_slot of p: the coordinate along an axis normal, else the
+ * normal coordinate of the joint's chart, which needs the plane in the loads (design note).
+ * CS_ERR_INVALID for a joint out of range, a zero or non-finite normal, a tilted sliding support
+ * with another support at its joint, or CS_HOLD_TORQUE without average-angle variables. */
 cs_status cs_linkage_support_mask(const cs_linkage *lk, int64_t nsupports, const cs_linkage_support *supports,
                                   cs_deployment_hold hold, bool *fixed, cs_error *err);
 
@@ -170,7 +183,8 @@ typedef struct cs_load_ramp_def {
     double rel_tol;       /* bracket width relative to λ at which the bisection stops; default 1e-4 */
     double stress_limit;  /* Pa; 0 = none (materials needed otherwise) */
     const cs_stress_material *materials; /* nsegments, for stress_limit (borrowed) */
-    const bool *fixed;    /* nvars: the supports' eliminated variables; NULL = cs_linkage_fixed */
+    const bool *fixed;    /* nvars: the supports' eliminated variables (in the charts of the loads'
+                             sliding planes); NULL = cs_linkage_fixed */
     cs_newton_def newton; /* default cs_newton_def_default() (stop_on_indefinite is set by the ramp); its
                              cancel hook, asked by the solves and the eigen-solver, stops the ramp
                              (CS_NOT_CONVERGED, the linkage at the last stable state) */
@@ -202,8 +216,8 @@ typedef struct cs_load_ramp_report {
 } cs_load_ramp_report;
 
 /* Ramp the loads of lk (cs_linkage_set_loads) from its current load factor (def NULL = defaults);
- * mode (optional, nvars) receives the lowest eigenvector at lambda_stable (zero on fixed
- * variables): the buckling mode at a critical end. CS_ERR_INVALID without loads or for bad
+ * mode (optional, nvars) receives the lowest eigenvector at lambda_stable (in q: zero on fixed
+ * variables, along the planes at the sliding supports): the buckling mode at a critical end. CS_ERR_INVALID without loads or for bad
  * options; a solve's numerical failure at the start is an error, later ones end the bracket. */
 cs_status cs_linkage_load_ramp(cs_linkage *lk, const cs_load_ramp_def *def, double *mode, cs_load_ramp_report *rep,
                                cs_error *err);

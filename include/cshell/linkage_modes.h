@@ -5,7 +5,8 @@
  * Design note. H_ff is the Hessian on the free variables of a fixed mask (by default the
  * linkage's own: a pinned joint removes the rigid motions, ᾱ is held in average-angle mode), the
  * system the Newton solver factors; an attraction or joint potential set on the linkage is part of
- * it. Its lowest eigenvalue says whether the state is stable (> 0), at a bifurcation or fold (≈ 0)
+ * it, and so are the charts of tilted sliding planes in its loads (cshell/linkage_loads.h: H in
+ * the charts' variables, the modes mapped back to q). Its lowest eigenvalue says whether the state is stable (> 0), at a bifurcation or fold (≈ 0)
  * or a saddle (< 0), and its eigenvector is the critical mode (buckling, snap-through); with the
  * mass, λ = ω² are the squared angular frequencies of small vibrations.
  *
@@ -62,8 +63,9 @@ cs_linkage_modes *cs_linkage_modes_create(const cs_linkage *lk, const cs_linkage
 void cs_linkage_modes_destroy(cs_linkage_modes **m);
 /* The nev lowest eigenpairs at lk's accepted state: values ascending (nev), modes optional (nev
  * columns of nvars, column k at k nvars, zero on the fixed variables, M-orthonormal on the free
- * ones). hessian: the full Hessian at that state (e.g. cs_newton_hessian after a solve, pattern
- * of cs_linkage_hessian_pattern), or NULL to assemble it. Statuses as cs_eigen_lowest; CS_ERR_INVALID
+ * ones; in q: a tilted sliding plane's joint moves along its plane). hessian: the full Hessian at
+ * that state in cs_linkage_model's variables (cs_newton_hessian after a solve, pattern of
+ * cs_linkage_hessian_pattern), or NULL to assemble it. Statuses as cs_eigen_lowest; CS_ERR_INVALID
  * also when the mass metric meets a variable without mass (a material without density). */
 cs_status cs_linkage_modes_lowest(cs_linkage_modes *m, cs_linkage *lk, const cs_sparse *hessian, int nev,
                                   double *values, double *modes, cs_eigen_report *report, cs_error *err);

@@ -728,7 +728,7 @@ class cs_linkage_support(Structure):  # linkage_loads.h
 class cs_linkage_loads(Structure):  # linkage_loads.h (read only: a load file's)
     _fields_ = [("gravity", c_double * 3), ("njoint", c_int64), ("joint", c_void_p), ("nvertex", c_int64),
                 ("vertex", c_void_p), ("nrod", c_int64), ("rod", c_void_p), ("nsliding", c_int64),
-                ("sliding", c_void_p), ("hold_torque", c_double), ("sliding_stiffness", c_double)]
+                ("sliding", c_void_p), ("hold_torque", c_double)]
 
 
 class cs_load_ramp_def(Structure):  # linkage_loads.h

@@ -105,7 +105,15 @@ static cs_status setup(cs_linkage *lk, const cs_analysis_def *def, cs_analysis_r
     st = cs_linkage_von_mises(lk, r->q0, def->materials, NULL, &r->deployed_max_stress, err);
     if (st == CS_OK) st = supports_of(lk, def, r, err);
     if (st == CS_OK) st = cs_linkage_support_mask(lk, r->nsupports, r->supports, def->hold, r->fixed, err);
+    /* the sliding planes of the supports, the charts of the tilted ones (cshell/linkage_loads.h) */
+    int64_t nsl = 0;
+    cs_linkage_sliding sliding[r->nsupports > 0 ? r->nsupports : 1];
+    for (int64_t k = 0; k < r->nsupports; ++k)
+        if (r->supports[k].kind == CS_SUPPORT_SLIDING)
+            sliding[nsl++] = (cs_linkage_sliding){r->supports[k].joint, {r->supports[k].normal[0],
+                                                  r->supports[k].normal[1], r->supports[k].normal[2]}};
     cs_linkage_loads L = *def->loads;
+    L.nsliding = nsl, L.sliding = sliding;
     r->hold_torque = NAN;
     if (st == CS_OK && def->hold == CS_HOLD_TORQUE) {
         st = cs_linkage_torque(lk, r->q0, &L.hold_torque, err);
@@ -116,26 +124,21 @@ static cs_status setup(cs_linkage *lk, const cs_analysis_def *def, cs_analysis_r
     return st;
 }
 
+/* At equilibrium a support supplies what the body does not balance: R = ∂Π/∂x on its fixed
+ * variables; a sliding support's along its oriented normal d, g_x,a d on its slot a (in the
+ * joint's chart for a tilted plane: d · g_q, cshell/linkage_loads.h). g: the model's gradient. */
 static void collect_reactions(cs_linkage *lk, const double *g, cs_analysis_result *res)
 {
-    const double *q = cs_linkage_state(lk);
     const cs_linkage_support *sup = res->supports;
-    int64_t nsup = res->nsupports;
-    double sliding[nsup > 0 ? nsup : 1];
-    cs_linkage_sliding_reactions(lk, q, sliding);
-    int64_t ks = 0;
-    for (int64_t k = 0; k < nsup; ++k) {
-        double *r = res->reactions + 6 * k;
+    for (int64_t k = 0; k < res->nsupports; ++k) {
+        double *r = res->reactions + 6 * k, d[3];
         int64_t i = cs_linkage_joint_var(lk, sup[k].joint);
         if (sup[k].kind == CS_SUPPORT_SLIDING) {
-            double n = sqrt(sup[k].normal[0] * sup[k].normal[0] + sup[k].normal[1] * sup[k].normal[1] +
-                            sup[k].normal[2] * sup[k].normal[2]);
-            for (int c = 0; c < 3; ++c) r[c] = sliding[ks] * sup[k].normal[c] / n + 0.0; /* + 0: no −0 */
-            ++ks;
+            int a = cs_linkage_sliding_slot(sup[k].normal, d);
+            for (int c = 0; c < 3; ++c) r[c] = g[i + CS_LINKAGE_P + a] * d[c] + 0.0; /* + 0: no −0 */
         }
-        /* at equilibrium a support supplies what the body does not balance: R = ∂Π/∂x on its variables */
         for (int c = 0; c < 3; ++c) {
-            if (res->fixed[i + CS_LINKAGE_P + c]) r[c] = g[i + CS_LINKAGE_P + c];
+            if (sup[k].kind != CS_SUPPORT_SLIDING && res->fixed[i + CS_LINKAGE_P + c]) r[c] = g[i + CS_LINKAGE_P + c];
             if (res->fixed[i + CS_LINKAGE_OMEGA + c]) r[3 + c] = g[i + CS_LINKAGE_OMEGA + c];
             res->reaction_sum[c] += r[c];
         }

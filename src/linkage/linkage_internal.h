@@ -88,9 +88,22 @@ void csi_lk_loads_destroy(csi_lk_loads **l);
 /* The loads' potential −λ f_s · x of segment s at its rod state x, or, when g is not NULL, g −= λ f_s
  * (its rod-space gradient, 3 nv entries) and 0 returned. */
 double csi_lk_loads_segment(const cs_linkage *lk, int64_t s, const double *x, double *g);
-/* The loads' terms in q (joint forces and couples, hold torque, sliding penalties): energy at q;
+/* The loads' terms in q (joint forces and couples, hold torque, rod-vertex couples): energy at q;
  * adds the gradient into g and the Hessian into h when non-NULL. */
 double csi_lk_loads_q(const cs_linkage *lk, const double *q, double *g, cs_sparse *h);
+/* The charts of the tilted sliding supports (loads.c, cshell/linkage_loads.h design note), around
+ * the accepted state: scratch k (0 or 1, nvars) for a plain point, NULL when lk has no chart. */
+double *csi_lk_chart_scratch(const cs_linkage *lk, int k);
+/* q = the plain point of chart point x (x and q may alias). */
+void csi_lk_chart_to_plain(const cs_linkage *lk, const double *x, double *q);
+/* x = the chart point of plain point q (x and q may alias). */
+void csi_lk_chart_from_plain(const cs_linkage *lk, const double *q, double *x);
+/* g ← Tᵀ g: a plain gradient into the charts' variables (in place). */
+void csi_lk_chart_gradient(const cs_linkage *lk, double *g);
+/* v ← T v: a step in the charts' variables into a plain one (in place). */
+void csi_lk_chart_vector(const cs_linkage *lk, double *v);
+/* h ← Tᵀ h T in place (h: the linkage's pattern). */
+void csi_lk_chart_hessian(const cs_linkage *lk, cs_sparse *h);
 /* Free the cables and null the pointer (cables.c). */
 void csi_lk_cables_destroy(csi_lk_cables **c);
 /* The cables' energy at q; adds the gradient into g and the Hessian into h when non-NULL. */

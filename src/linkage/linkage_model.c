@@ -750,36 +750,64 @@ cs_status cs_linkage_hessian(cs_linkage *lk, const double *q, cs_sparse *h, cs_e
 /* ---------------------------------------------------------------------------------- */
 /* Model for Newton */
 
+/* The model's variables are q but for the joint positions of tilted sliding supports, which are
+ * charts around the accepted state (cshell/linkage_loads.h design note; loads.c): x itself
+ * without them, else its plain point in scratch k. */
+static const double *plain_point(cs_linkage *lk, const double *x, int k)
+{
+    double *q = csi_lk_chart_scratch(lk, k);
+    if (!q) return x;
+    csi_lk_chart_to_plain(lk, x, q);
+    return q;
+}
+
 static cs_status model_energy(void *ctx, const double *x, double *e, cs_error *err)
 {
     (void)err;
-    *e = cs_linkage_energy(ctx, x, NULL);
+    *e = cs_linkage_energy(ctx, plain_point(ctx, x, 0), NULL);
     return CS_OK;
 }
 
 static cs_status model_gradient(void *ctx, const double *x, double *g, cs_error *err)
 {
-    return cs_linkage_gradient(ctx, x, g, err);
+    cs_status st = cs_linkage_gradient(ctx, plain_point(ctx, x, 0), g, err);
+    if (st == CS_OK) csi_lk_chart_gradient(ctx, g);
+    return st;
 }
 
 /* The solver hands over h already zeroed (newton.h), so a second clearing is saved. */
 static cs_status model_hessian(void *ctx, const double *x, cs_sparse *h, cs_error *err)
 {
-    return hessian_add(ctx, x, h, NULL, err);
+    cs_status st = hessian_add(ctx, plain_point(ctx, x, 0), h, NULL, err);
+    if (st == CS_OK) csi_lk_chart_hessian(ctx, h);
+    return st;
 }
 
 static cs_status model_gradient_hessian(void *ctx, const double *x, double *g, cs_sparse *h, cs_error *err)
 {
-    return hessian_add(ctx, x, h, g, err);
+    cs_status st = hessian_add(ctx, plain_point(ctx, x, 0), h, g, err);
+    if (st == CS_OK) csi_lk_chart_gradient(ctx, g), csi_lk_chart_hessian(ctx, h);
+    return st;
 }
 
 static cs_sparse *model_pattern(void *ctx, cs_error *err) { return cs_linkage_hessian_pattern(ctx, err); }
 
-static cs_status model_accept(void *ctx, double *x, cs_error *err) { return cs_linkage_set_state(ctx, x, err); }
+/* The accepted point in q (x, modified in place, is then the new charts' origin). */
+static cs_status model_accept(void *ctx, double *x, cs_error *err)
+{
+    if (csi_lk_chart_scratch(ctx, 0)) csi_lk_chart_to_plain(ctx, x, x);
+    return cs_linkage_set_state(ctx, x, err);
+}
 
+/* The retraction in q: x is the accepted point (its own plain point), xt goes through scratch 1. */
 static cs_status model_retract(void *ctx, const double *x, double *xt, cs_error *err)
 {
-    return csi_lk_retract_apply(ctx, x, xt, err);
+    double *qt = csi_lk_chart_scratch(ctx, 1);
+    if (!qt) return csi_lk_retract_apply(ctx, x, xt, err);
+    csi_lk_chart_to_plain(ctx, xt, qt);
+    cs_status st = csi_lk_retract_apply(ctx, x, qt, err);
+    if (st == CS_OK) csi_lk_chart_from_plain(ctx, qt, xt);
+    return st;
 }
 
 cs_model cs_linkage_model(cs_linkage *lk)

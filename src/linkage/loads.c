@@ -1,6 +1,9 @@
 /* External loads and sliding supports of a linkage (include/cshell/linkage_loads.h): the forces
  * are gathered once, at set time, into generalized forces on every segment's rod vertices and on
- * the joint variables of q; linkage_model.c adds them to the energy, gradient and Hessian. */
+ * the joint variables of q; linkage_model.c adds them to the energy, gradient and Hessian. The
+ * sliding supports whose normal is not an axis give their joints' positions a chart in the
+ * support's frame (design note), which linkage_model.c's cs_model and modes.c apply through the
+ * csi_lk_chart_* functions here. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -18,10 +21,10 @@ struct csi_lk_loads {
     double *fq;          /* nvars: forces on p, couples on ω (current-mode indices) */
     int64_t abar;        /* index of ᾱ, -1 without hold torque */
     double hold_torque;
-    int64_t nsl;         /* sliding supports */
-    int64_t *sl_joint;
-    double *sl_n, *sl_p0; /* 3 nsl each */
-    double sl_k;         /* penalty stiffness (N/m) */
+    int64_t nchart;      /* sliding supports with a normal off the axes: joints with a chart */
+    int64_t *ch_at;      /* nchart: q index of each one's position p */
+    double *ch_R;        /* 9 nchart: its frame R (row-major; cs_linkage_sliding_frame) */
+    double *ch_q;        /* 2 nvars: plain points of the model's chart points (scratch) */
     int64_t nvc;         /* shares of the rod-vertex couples on free edges (header note) */
     int64_t *vc_at;      /* 3 nvc: q index of each edge's tail and head position and of its θ */
     csi_axial_couple *vc; /* nvc */
@@ -39,7 +42,7 @@ void csi_lk_loads_destroy(csi_lk_loads **l)
 {
     if (!l || !*l) return;
     cs_free((*l)->fx), cs_free((*l)->fx_off), cs_free((*l)->fq);
-    cs_free((*l)->sl_joint), cs_free((*l)->sl_n), cs_free((*l)->sl_p0), cs_free((*l)->vc_at), cs_free((*l)->vc);
+    cs_free((*l)->ch_at), cs_free((*l)->ch_R), cs_free((*l)->ch_q), cs_free((*l)->vc_at), cs_free((*l)->vc);
     cs_free(*l);
     *l = NULL;
 }
@@ -82,13 +85,12 @@ int64_t cs_linkage_vertex_couple_edge(const cs_linkage *lk, int64_t segment, int
     return -1;
 }
 
+static bool chart_block(const csi_lk_loads *l, int64_t k, cs_sparse *h, bool apply);
+
 static cs_status check_loads(const cs_linkage *lk, const cs_linkage_loads *L, cs_error *err)
 {
     if (!cs_all_finite(L->gravity, 3) || !isfinite(L->hold_torque))
         return cs_error_set(err, CS_ERR_INVALID, "linkage loads: gravity or hold torque is not finite");
-    if (!(isfinite(L->sliding_stiffness) && L->sliding_stiffness >= 0))
-        return cs_error_set(err, CS_ERR_INVALID, "linkage loads: sliding stiffness must be finite and >= 0 (got %g)",
-                            L->sliding_stiffness);
     if (L->hold_torque != 0 && cs_linkage_average_angle_index(lk) < 0)
         return cs_error_set(err, CS_ERR_INVALID, "linkage loads: a hold torque needs average-angle variables");
     if ((L->njoint < 0 || (L->njoint && !L->joint)) || (L->nvertex < 0 || (L->nvertex && !L->vertex)) ||
@@ -137,6 +139,14 @@ static cs_status check_loads(const cs_linkage *lk, const cs_linkage_loads *L, cs
         if (!cs_all_finite(a->normal, 3) || !(v3_norm(a->normal) > 0))
             return cs_error_set(err, CS_ERR_INVALID, "sliding support %lld: normal must be finite and non-zero",
                                 (long long)k);
+        /* a chart has one frame: a tilted plane is its joint's only one */
+        for (int64_t m = 0; m < k; ++m)
+            if (L->sliding[m].joint == a->joint &&
+                (cs_linkage_sliding_axis(a->normal) < 0 || cs_linkage_sliding_axis(L->sliding[m].normal) < 0))
+                return cs_error_set(err, CS_ERR_INVALID,
+                                    "sliding support %lld: joint %lld already slides on a plane (sliding support "
+                                    "%lld): a plane whose normal is not an axis must be its joint's only one",
+                                    (long long)k, (long long)a->joint, (long long)m);
     }
     return CS_OK;
 }
@@ -173,10 +183,11 @@ static cs_status build_loads(cs_linkage *lk, const cs_linkage_loads *L, csi_lk_l
     for (int64_t s = 0; s < lk->ns && l->fx_off; ++s) l->fx_off[s] = total, total += 3 * cs_rod_nvertices(lk->segs[s].rod);
     l->fx = cs_calloc((size_t)total, sizeof(double));
     l->fq = cs_calloc((size_t)lk->nvars, sizeof(double));
-    if (L->nsliding > 0) {
-        l->sl_joint = cs_malloc(sizeof(int64_t) * (size_t)L->nsliding);
-        l->sl_n = cs_malloc(sizeof(double) * 3 * (size_t)L->nsliding);
-        l->sl_p0 = cs_malloc(sizeof(double) * 3 * (size_t)L->nsliding);
+    for (int64_t k = 0; k < L->nsliding; ++k) l->nchart += cs_linkage_sliding_axis(L->sliding[k].normal) < 0;
+    if (l->nchart > 0) {
+        l->ch_at = cs_malloc(sizeof(int64_t) * (size_t)l->nchart);
+        l->ch_R = cs_malloc(sizeof(double) * 9 * (size_t)l->nchart);
+        l->ch_q = cs_malloc(sizeof(double) * 2 * (size_t)lk->nvars);
     }
     int64_t nvc = 0, edges[2];
     for (int64_t k = 0; k < L->nvertex; ++k) nvc += couple_edges(lk, &L->vertex[k], edges);
@@ -184,7 +195,7 @@ static cs_status build_loads(cs_linkage *lk, const cs_linkage_loads *L, csi_lk_l
         l->vc_at = cs_malloc(sizeof(int64_t) * 3 * (size_t)nvc);
         l->vc = cs_malloc(sizeof *l->vc * (size_t)nvc);
     }
-    if (!l->fx_off || !l->fx || !l->fq || (L->nsliding > 0 && (!l->sl_joint || !l->sl_n || !l->sl_p0)) ||
+    if (!l->fx_off || !l->fx || !l->fq || (l->nchart > 0 && (!l->ch_at || !l->ch_R || !l->ch_q)) ||
         (nvc > 0 && (!l->vc_at || !l->vc)))
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory setting linkage loads");
     for (int64_t k = 0; k < L->nvertex; ++k) {
@@ -209,22 +220,11 @@ static cs_status build_loads(cs_linkage *lk, const cs_linkage_loads *L, csi_lk_l
     }
     l->abar = L->hold_torque != 0 ? cs_linkage_average_angle_index(lk) : -1;
     l->hold_torque = L->hold_torque;
-    l->nsl = L->nsliding;
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, l0sq = 0;
-    for (int64_t j = 0; j < lk->nj; ++j)
-        for (int c = 0; c < 3; ++c) {
-            double v = lk->q[CS_JV_N * j + CS_JV_P + c];
-            lo[c] = fmin(lo[c], v), hi[c] = fmax(hi[c], v);
+    for (int64_t k = 0, c = 0; k < L->nsliding; ++k)
+        if (cs_linkage_sliding_axis(L->sliding[k].normal) < 0) {
+            l->ch_at[c] = CS_JV_N * L->sliding[k].joint + CS_JV_P;
+            cs_linkage_sliding_frame(L->sliding[k].normal, l->ch_R + 9 * c++);
         }
-    for (int c = 0; c < 3; ++c) l0sq += lk->nj ? (hi[c] - lo[c]) * (hi[c] - lo[c]) : 0;
-    double rel = L->sliding_stiffness > 0 ? L->sliding_stiffness : CS_LINKAGE_SLIDING_STIFFNESS;
-    l->sl_k = rel * cs_linkage_stiffness_volume(lk) / (l0sq > 0 ? l0sq : 1.0);
-    for (int64_t k = 0; k < l->nsl; ++k) {
-        l->sl_joint[k] = L->sliding[k].joint;
-        v3_copy(L->sliding[k].normal, l->sl_n + 3 * k);
-        v3_normalize(l->sl_n + 3 * k);
-        v3_copy(lk->q + CS_JV_N * l->sl_joint[k] + CS_JV_P, l->sl_p0 + 3 * k);
-    }
     return CS_OK;
 }
 
@@ -240,6 +240,11 @@ cs_status cs_linkage_set_loads(cs_linkage *lk, const cs_linkage_loads *loads, cs
         l = cs_calloc(1, sizeof *l);
         if (!l) return cs_error_set(err, CS_ERR_NOMEM, "out of memory setting linkage loads");
         cs_status st = build_loads(lk, loads, l, err);
+        for (int64_t k = 0; st == CS_OK && k < l->nchart; ++k)
+            if (!chart_block(l, k, lk->pattern, false))
+                st = cs_error_set(err, CS_ERR_INVALID, "linkage loads: the Hessian pattern does not couple joint %lld's "
+                                  "position coordinates alike: no chart for its sliding plane",
+                                  (long long)(l->ch_at[k] / CS_JV_N));
         if (st != CS_OK) {
             csi_lk_loads_destroy(&l);
             return st;
@@ -322,18 +327,6 @@ double csi_lk_loads_q(const cs_linkage *lk, const double *q, double *g, cs_spars
                 cs_sparse_add(h, at[0] + a, at[1] + b, -v);
             }
     }
-    for (int64_t k = 0; k < l->nsl; ++k) {
-        const double *n = l->sl_n + 3 * k;
-        int64_t i0 = CS_JV_N * l->sl_joint[k] + CS_JV_P;
-        double d[3];
-        v3_sub(q + i0, l->sl_p0 + 3 * k, d);
-        double s = v3_dot(n, d);
-        e += 0.5 * l->sl_k * s * s;
-        for (int a = 0; a < 3; ++a) {
-            if (g) g[i0 + a] += l->sl_k * s * n[a];
-            for (int b = a; b < 3 && h; ++b) cs_sparse_add(h, i0 + a, i0 + b, l->sl_k * n[a] * n[b]);
-        }
-    }
     return e;
 }
 
@@ -350,23 +343,140 @@ double cs_linkage_load_energy(cs_linkage *lk, const double *q)
     return e;
 }
 
-void cs_linkage_sliding_reactions(const cs_linkage *lk, const double *q, double *reaction)
-{
-    const csi_lk_loads *l = lk->loads;
-    for (int64_t k = 0; l && k < l->nsl; ++k) {
-        double d[3];
-        v3_sub(q + CS_JV_N * l->sl_joint[k] + CS_JV_P, l->sl_p0 + 3 * k, d);
-        /* the support pushes back against the penalty's gradient */
-        reaction[k] = -l->sl_k * v3_dot(l->sl_n + 3 * k, d);
-    }
-}
-
 int cs_linkage_sliding_axis(const double normal[3])
 {
     int ax = -1, nonzero = 0;
     for (int c = 0; c < 3; ++c)
         if (normal[c] != 0) ax = c, ++nonzero;
     return nonzero == 1 && isfinite(normal[ax]) ? ax : -1;
+}
+
+/* The axis of normal's largest component (the first on ties). */
+static int largest_axis(const double normal[3])
+{
+    int ax = 0;
+    for (int c = 1; c < 3; ++c)
+        if (fabs(normal[c]) > fabs(normal[ax])) ax = c;
+    return ax;
+}
+
+void cs_linkage_sliding_frame(const double normal[3], double R[9])
+{
+    int ax = largest_axis(normal);
+    double d[3], v[3], len = v3_norm(normal), s = normal[ax] < 0 ? -1.0 : 1.0, off = 0;
+    for (int c = 0; c < 3; ++c) d[c] = s * normal[c] / len, off += c != ax ? d[c] * d[c] : 0;
+    /* Householder's v = e_ax − d, its ax entry 1 − d_ax = |d⊥|² / (1 + d_ax) without cancellation:
+     * R = I − 2 v vᵀ / vᵀv swaps e_ax and d (Golub & Van Loan, Matrix Computations, §5.1.2) */
+    for (int c = 0; c < 3; ++c) v[c] = c == ax ? off / (1 + d[ax]) : -d[c];
+    double vv = v3_dot(v, v);
+    for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) R[3 * a + b] = (a == b ? 1.0 : 0.0) - (vv > 1e-200 ? 2 * v[a] * v[b] / vv : 0.0);
+}
+
+int cs_linkage_sliding_slot(const double normal[3], double direction[3])
+{
+    int ax = largest_axis(normal);
+    if (direction) {
+        double R[9];
+        cs_linkage_sliding_frame(normal, R);
+        for (int c = 0; c < 3; ++c) direction[c] = R[3 * c + ax];
+    }
+    return ax;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* The charts of the tilted sliding supports (design note): at the accepted state o, a charted
+ * joint's position variables x_p give p = o_p + R (x_p − o_p); a linear change of variables
+ * q = o + T (x − o) with T the identity but for these orthogonal 3 x 3 blocks, so that
+ * g_x = Tᵀ g_q and H_x = Tᵀ H_q T. */
+
+double *csi_lk_chart_scratch(const cs_linkage *lk, int k)
+{
+    const csi_lk_loads *l = lk->loads;
+    return l && l->nchart > 0 ? l->ch_q + (size_t)k * (size_t)lk->nvars : NULL;
+}
+
+/* v_p ← R v_p (transpose: Rᵀ v_p) on every charted joint position of v, around o (NULL: none). */
+static void rotate_blocks(const cs_linkage *lk, const double *o, const double *in, double *out, bool transpose)
+{
+    const csi_lk_loads *l = lk->loads;
+    for (int64_t k = 0; l && k < l->nchart; ++k) {
+        const double *R = l->ch_R + 9 * k;
+        int64_t at = l->ch_at[k];
+        double d[3];
+        for (int c = 0; c < 3; ++c) d[c] = in[at + c] - (o ? o[at + c] : 0.0);
+        for (int a = 0; a < 3; ++a) {
+            double r = 0;
+            for (int b = 0; b < 3; ++b) r += (transpose ? R[3 * b + a] : R[3 * a + b]) * d[b];
+            out[at + a] = (o ? o[at + a] : 0.0) + r;
+        }
+    }
+}
+
+void csi_lk_chart_to_plain(const cs_linkage *lk, const double *x, double *q)
+{
+    if (q != x) memcpy(q, x, sizeof(double) * (size_t)lk->nvars);
+    rotate_blocks(lk, lk->q, x, q, false);
+}
+
+void csi_lk_chart_from_plain(const cs_linkage *lk, const double *q, double *x)
+{
+    if (q != x) memcpy(x, q, sizeof(double) * (size_t)lk->nvars);
+    rotate_blocks(lk, lk->q, q, x, true);
+}
+
+void csi_lk_chart_gradient(const cs_linkage *lk, double *g) { rotate_blocks(lk, NULL, g, g, true); }
+
+void csi_lk_chart_vector(const cs_linkage *lk, double *v) { rotate_blocks(lk, NULL, v, v, false); }
+
+/* v ← Rᵀ v for the entries at pos[3]. */
+static void rotate_entries(const double *R, const int64_t pos[3], double *values)
+{
+    double v[3] = {values[pos[0]], values[pos[1]], values[pos[2]]};
+    for (int a = 0; a < 3; ++a) values[pos[a]] = R[a] * v[0] + R[3 + a] * v[1] + R[6 + a] * v[2];
+}
+
+/* Every entry coupling charted joint k's position to a variable outside it has its two partners
+ * in h's pattern (a joint's position coordinates share their rows and columns), or returns false. */
+static bool chart_block(const csi_lk_loads *l, int64_t k, cs_sparse *h, bool apply)
+{
+    const double *R = l->ch_R + 9 * k;
+    int64_t i0 = l->ch_at[k], pos[3];
+    for (int64_t c = 0; c < h->n; ++c) {
+        if (c >= i0 && c < i0 + 3) continue;
+        for (int a = 0; a < 3; ++a) pos[a] = cs_sparse_find(h, i0 + a, c);
+        if (pos[0] < 0 && pos[1] < 0 && pos[2] < 0) continue;
+        if (pos[0] < 0 || pos[1] < 0 || pos[2] < 0) return false;
+        if (apply) rotate_entries(R, pos, h->values);
+    }
+    int64_t dp[3][3];
+    double X[3][3], Y[3][3];
+    for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) {
+            if ((dp[a][b] = cs_sparse_find(h, i0 + a, i0 + b)) < 0) return false;
+            X[a][b] = h->values[dp[a][b]];
+        }
+    if (!apply) return true;
+    for (int a = 0; a < 3; ++a) /* Y = Rᵀ X R, then its upper triangle */
+        for (int b = 0; b < 3; ++b) {
+            double y = 0;
+            for (int c = 0; c < 3; ++c)
+                for (int d = 0; d < 3; ++d) y += R[3 * c + a] * X[c][d] * R[3 * d + b];
+            Y[a][b] = y;
+        }
+    for (int a = 0; a < 3; ++a)
+        for (int b = a; b < 3; ++b) h->values[dp[a][b]] = 0.5 * (Y[a][b] + Y[b][a]);
+    return true;
+}
+
+void csi_lk_chart_hessian(const cs_linkage *lk, cs_sparse *h)
+{
+    const csi_lk_loads *l = lk->loads;
+    /* the blocks' transforms commute (disjoint rows and columns): one after the other */
+    for (int64_t k = 0; l && k < l->nchart; ++k) {
+        bool ok = chart_block(l, k, h, true);
+        CS_ASSERT(ok); /* checked on the pattern when the loads were set */
+    }
 }
 
 cs_status cs_linkage_support_mask(const cs_linkage *lk, int64_t nsupports, const cs_linkage_support *supports,
@@ -384,10 +494,19 @@ cs_status cs_linkage_support_mask(const cs_linkage *lk, int64_t nsupports, const
             return cs_error_set(err, CS_ERR_INVALID, "support %lld: joint %lld out of range (%lld joints)", (long long)k,
                                 (long long)j, (long long)lk->nj);
         if (supports[k].kind == CS_SUPPORT_SLIDING) {
-            /* a plane normal to a coordinate axis: that coordinate of p fixed, the exact constraint
-             * (its penalty in the loads then stays 0: n · (p − p̂) is that coordinate's change) */
-            int ax = cs_linkage_sliding_axis(supports[k].normal);
-            if (ax >= 0) fixed[CS_JV_N * j + CS_JV_P + ax] = true;
+            const double *n = supports[k].normal;
+            if (!cs_all_finite(n, 3) || !(fabs(n[0]) + fabs(n[1]) + fabs(n[2]) > 0))
+                return cs_error_set(err, CS_ERR_INVALID, "support %lld: a sliding support's normal must be finite and "
+                                    "non-zero", (long long)k);
+            bool tilted = cs_linkage_sliding_axis(n) < 0;
+            for (int64_t m = 0; m < nsupports && tilted; ++m)
+                if (m != k && supports[m].joint == j)
+                    return cs_error_set(err, CS_ERR_INVALID, "support %lld: joint %lld has another support (%lld): a "
+                                        "sliding plane whose normal is not an axis must be its joint's only support",
+                                        (long long)k, (long long)j, (long long)m);
+            /* the slot of the normal's largest component: the coordinate itself for an axis normal,
+             * else the normal's coordinate in the joint's chart (design note) */
+            fixed[CS_JV_N * j + CS_JV_P + cs_linkage_sliding_slot(n, NULL)] = true;
             continue;
         }
         for (int c = 0; c < 3; ++c) fixed[CS_JV_N * j + CS_JV_P + c] = true;

@@ -155,6 +155,7 @@ cs_status cs_linkage_modes_lowest(cs_linkage_modes *m, cs_linkage *lk, const cs_
     if (!hessian) {
         st = cs_linkage_hessian(lk, cs_linkage_state(lk), m->h, err);
         if (st != CS_OK) return st;
+        csi_lk_chart_hessian(lk, m->h); /* as cs_linkage_model's, in the sliding planes' charts */
         hessian = m->h;
     }
     cs_sparse_submatrix_update(hessian, m->map, m->hf);
@@ -171,6 +172,9 @@ cs_status cs_linkage_modes_lowest(cs_linkage_modes *m, cs_linkage *lk, const cs_
     for (int c = 0; c < nev; ++c)
         for (int64_t k = 0; k < m->nfree; ++k)
             modes[(size_t)c * (size_t)m->n + (size_t)m->free_idx[k]] = m->vec[(size_t)c * (size_t)m->nfree + (size_t)k];
+    /* back from the charts to q; the lumped mass of a joint position is isotropic (the same for its
+     * three coordinates), so the metric is the same in both */
+    for (int c = 0; c < nev; ++c) csi_lk_chart_vector(lk, modes + (size_t)c * (size_t)m->n);
     return CS_OK;
 }
 
