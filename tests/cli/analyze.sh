@@ -38,6 +38,24 @@ a = json.load(open(sys.argv[1]))["state"]["q"]; b = json.load(open(sys.argv[2]))
 assert a[9 * 48 + 2] == b[9 * 48 + 2] and a[9 * 48] != b[9 * 48], (a[9 * 48:9 * 48 + 3], b[9 * 48:9 * 48 + 3])' \
     "$TMP/an/loaded.json" "$EX/lattice_rbf_deployed.json"
 if [ "$rc" = 0 ]; then ok "analyze: the sliding joint stays on its plane"; else bad "analyze: the sliding joint stays on its plane"; fi
+# the roller on a tilted plane (examples/analysis/loads_tilted_roller.json: its normal 30° from
+# vertical): exact too, joint 48 slides on its plane to round-off, the support pushes along the
+# normal only, and the reactions still balance the load
+check "analyze: a roller on a tilted plane" 0 "$TOOL" analyze "$EX/lattice_rbf_deployed.json" \
+    --load "$EX/loads_tilted_roller.json" -o "$TMP/ant" --modes 1
+run python3 -c 'import json,math,sys
+r = json.load(open(sys.argv[1])); a = json.load(open(sys.argv[2]))["state"]["q"]; b = json.load(open(sys.argv[3]))["state"]["q"]
+n = [0.5, 0, math.sqrt(3) / 2]
+u = [a[9 * 48 + c] - b[9 * 48 + c] for c in range(3)]
+p = math.sqrt(sum(b[9 * 48 + c] ** 2 for c in range(3)))
+assert abs(sum(n[c] * u[c] for c in range(3))) <= 1e-12 * p and math.sqrt(sum(x * x for x in u)) > 1e-5, u
+f = r["supports"][3]["force"]; fn = sum(n[c] * f[c] for c in range(3))
+cross = [f[1] * n[2] - f[2] * n[1], f[2] * n[0] - f[0] * n[2], f[0] * n[1] - f[1] * n[0]]
+assert r["supports"][3]["type"] == "sliding" and fn > 0.1 and max(map(abs, cross)) <= 1e-12 * fn, (f, cross)
+b = r["balance"]; L = b["applied_load"]; R = b["reaction_sum"]
+assert max(abs(R[c] + L[c]) for c in range(3)) < 1e-8 * abs(L[2]), (L, R)
+assert len(r["modes_hz"]) == 1 and r["equilibrium"]["stable"]' "$TMP/ant/report.json" "$TMP/ant/loaded.json" "$EX/lattice_rbf_deployed.json"
+if [ "$rc" = 0 ]; then ok "analyze: the tilted roller stays on its plane, its reaction along the normal"; else bad "analyze: the tilted roller stays on its plane, its reaction along the normal"; fi
 # a couple at a free rod vertex (segment 10, vertex 4: the middle of 8 edges between two joints)
 # changes the state but not the force balance; next to a joint edge it is refused, naming the entry
 python3 - "$EX/loads_self_weight_point.json" "$TMP/couple.json" "$TMP/couple_bad.json" <<'PY'
