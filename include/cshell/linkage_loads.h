@@ -100,7 +100,8 @@ typedef struct cs_linkage_loads {
     int64_t nrod;
     const cs_linkage_rod_load *rod;
     int64_t nsliding;
-    const cs_linkage_sliding *sliding;
+    const cs_linkage_sliding *sliding; /* the sliding supports' planes (design note: their mask holds
+                                          them, the tilted ones' charts need them here) */
     double hold_torque;  /* τ on ᾱ (N m, average-angle mode only, not scaled by λ); default 0 */
 } cs_linkage_loads;
 
