@@ -14,6 +14,7 @@
 #include "cshell/kit_format.h"
 #include "commands.h"
 #include "kit_common.h"
+#include "kit_fab.h"
 #include "kit_ortho.h"
 #include "kit_mpi.h"
 
@@ -55,11 +56,23 @@ static const char cs_kit_help[] =
     "      --project DESIGN.json the design to build from the kit of --kit (no other designs, part\n"
     "                            counts, seed or stage 2: the parts are the kit's)\n"
     "      --kit KIT.json        the kit (cshell.kit/1, as this command writes it) for --project\n"
+    "      --pieces all|reuse    pieces to cut: one per use over all designs (all, default), or per\n"
+    "                            part the most one design uses (reuse: designs built in turn)\n"
+    "      --sheet WxH           bed size in mm for the cut pieces (e.g. 600x400): as many sheets\n"
+    "                            as needed\n"
+    "      --sheet-width MM      bed width with an unbounded height (one sheet), default 600\n"
+    "      --gap MM              spacing between pieces and margin along the sheet edges, default 5\n"
+    "      --packing KIND        shapes (nest the outlines, default) or boxes (their rectangles)\n"
+    "      --hole-diameter MM    joint hole diameter, default 3 (0: no holes)\n"
     "  -o, --output DIR          output directory (created; replaced as a whole)\n"
     "  -h, --help                show this help\n\n"
     "outputs in DIR: kit.json (parts in m and degrees with their use counts, and per design its\n"
     "elements' parts, the assembly and deployed energies and the deployed joints' distance to the\n"
-    "curved design), designK.png (design K deployed from its parts, beams coloured by linear part);\n"
+    "curved design), designK.png (design K deployed from its parts, beams coloured by linear part),\n"
+    "the cut pieces of the linear and end parts parts_sheet_K.svg and .dxf (as cshell layout cuts\n"
+    "them: mm, layers cut, engrave, score), parts.csv (every part, its dimensions, uses per design\n"
+    "and pieces to make) and assembly_designK.csv (per element of design K: rod, part, mirrored,\n"
+    "joint ID, piece, the corners' angular parts and angles);\n"
     "with a stage also report.json (per design F, its terms, energies and deviation at the start,\n"
     "after stage 1 and from the kit) and history.csv (one row per iteration); with --project always,\n"
     "kit.json then holds the kit's parts with this design's uses. One progress line per\n"
@@ -68,7 +81,7 @@ static const char cs_kit_help[] =
     "4 file not readable or writable, 5 an equilibrium did not converge, 6 internal error.\n";
 
 enum { K_OUTPUT, K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STIFF, K_STAGE1, K_STAGE2, K_WTARGET, K_WPROJ, K_THREADS, K_PROJECT,
-       K_KIT, K_HELP, K_COUNT };
+       K_KIT, K_PIECES, K_SHEET, K_SHEET_W, K_GAP, K_PACKING, K_HOLE, K_HELP, K_COUNT };
 
 static const cs_cli_option cs_kit_options[] = {
     [K_OUTPUT] = {"output", 'o', true},        [K_LINEAR] = {"linear-parts", 0, true},
@@ -77,7 +90,10 @@ static const cs_cli_option cs_kit_options[] = {
     [K_STAGE1] = {"stage1-iterations", 0, true}, [K_STAGE2] = {"stage2-iterations", 0, true},
     [K_WTARGET] = {"target-weight", 0, true},  [K_WPROJ] = {"projection-weight", 0, true},
     [K_THREADS] = {"threads", 0, true},        [K_PROJECT] = {"project", 0, true},
-    [K_KIT] = {"kit", 0, true},                [K_HELP] = {"help", 'h', false},
+    [K_KIT] = {"kit", 0, true},                [K_PIECES] = {"pieces", 0, true},
+    [K_SHEET] = {"sheet", 0, true},            [K_SHEET_W] = {"sheet-width", 0, true},
+    [K_GAP] = {"gap", 0, true},                [K_PACKING] = {"packing", 0, true},
+    [K_HOLE] = {"hole-diameter", 0, true},     [K_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -94,6 +110,7 @@ typedef struct kit_args {
     double w_target, w_projection;
     int threads; /* 0: the default */
     const char *kit;   /* --kit: project the design onto this kit (thesis §5.8) */
+    cs_cli_kit_fab_args fab; /* the cut pieces */
     bool given[K_COUNT];
 } kit_args;
 
@@ -147,6 +164,9 @@ static int parse(int argc, char **argv, kit_args *a)
         case K_THREADS: ok = cs_cli_int("kit", "threads", v, 1, 256, &a->threads); break;
         case K_PROJECT: project = v; break;
         case K_KIT: a->kit = v; break;
+        case K_PIECES: case K_SHEET: case K_SHEET_W: case K_GAP: case K_PACKING: case K_HOLE:
+            ok = cs_cli_kit_fab_option(&a->fab, cs_kit_options[k].name, v);
+            break;
         }
     }
     if (!ok) return CS_EXIT_USAGE;
@@ -538,13 +558,27 @@ static cs_status write_history(const kit_run *k, const char *path, cs_error *err
     return cs_atomic_commit(&f, err);
 }
 
+/* The designs for the cut pieces (kit_fab.h). */
+static cs_cli_kit_fab *fab_create(const kit_run *k, cs_error *err)
+{
+    cs_cli_kit_fab_design fd[KIT_MAX_DESIGNS];
+    for (int i = 0; i < k->a->ninputs; ++i) fd[i] = (cs_cli_kit_fab_design){k->a->inputs[i], k->d[i].df, k->d[i].r, k->d[i].el0};
+    return cs_cli_kit_fab_create(&k->a->fab, k->a->ninputs, fd, k->pr, k->el, err);
+}
+
 static cs_status write_outputs(kit_run *k, cs_error *err)
 {
     int nd = k->a->ninputs;
     cs_cli_kit_names names;
-    cs_atomic_dir *out = cs_cli_kit_outputs(k->a->output, nd, k->optimize ? "report.json" : NULL,
-                                            k->optimize ? "history.csv" : NULL, &names, write_json, k, err);
-    if (!out) return err->status;
+    cs_cli_kit_fab *fab = fab_create(k, err);
+    cs_atomic_dir *out = fab ? cs_cli_kit_outputs(k->a->output, nd, k->optimize ? "report.json" : NULL,
+                                                  k->optimize ? "history.csv" : NULL, cs_cli_kit_fab_names(fab), &names,
+                                                  write_json, k, err)
+                             : NULL;
+    if (!out) {
+        cs_cli_kit_fab_destroy(&fab);
+        return err->status;
+    }
     cs_status st = CS_OK;
     for (int i = 0; i < nd && st == CS_OK; ++i) {
         cs_linkage *lk = cs_kit_rational_linkage(k->d[i].r);
@@ -562,8 +596,11 @@ static cs_status write_outputs(kit_run *k, cs_error *err)
     }
     if (st == CS_OK && k->optimize) st = write_report(k, cs_atomic_dir_file(out, nd + 1), err);
     if (st == CS_OK && k->optimize) st = write_history(k, cs_atomic_dir_file(out, nd + 2), err);
+    if (st == CS_OK) st = cs_cli_kit_fab_write(fab, out, names.more, err);
     if (st == CS_OK) st = cs_atomic_dir_commit(&out, err);
     else cs_atomic_dir_abort(&out);
+    if (st == CS_OK) cs_cli_kit_fab_summary(fab, k->a->output);
+    cs_cli_kit_fab_destroy(&fab);
     return st;
 }
 
@@ -641,10 +678,12 @@ int cs_cmd_kit(int argc, char **argv)
     memset(&a, 0, sizeof a);
     a.parts[CS_KIT_LINEAR] = 8, a.parts[CS_KIT_END] = 2, a.parts[CS_KIT_ANGULAR] = 5;
     a.seed = 1, a.stiffness = 1e3, a.w_target = 1e4, a.w_projection = 1000;
+    a.fab = cs_cli_kit_fab_args_default();
     int code = parse(argc, argv, &a);
     if (code != CS_EXIT_OK) return code < 0 ? CS_EXIT_OK : code;
     if (cs_ortho_file_is(a.inputs[0])) {
         if (a.kit) return cs_cli_usage_error("kit", "--project takes a C-shell design, not an orthogonal grid (cshell.ortho/1)");
+        if (a.fab.given) return cs_cli_usage_error("kit", "the cut pieces' options take C-shell designs, not orthogonal grids");
         if (a.iterations[0] > 0 || a.iterations[1] > 0)
             return cs_cli_usage_error("kit", "--stage1-iterations, --stage2-iterations: the stages take C-shell "
                                              "designs, not orthogonal grids (cshell.ortho/1)");

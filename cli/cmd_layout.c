@@ -77,8 +77,7 @@ static const cs_cli_option cs_layout_options[] = {
     {NULL, 0, false},
 };
 
-/* "600x400" (mm, both > 0). */
-static bool layout_sheet(const char *arg, cs_cut_def *def)
+bool cs_cli_sheet(const char *cmd, const char *arg, cs_cut_def *def)
 {
     char *end = NULL;
     double w = strtod(arg, &end), h = 0;
@@ -89,7 +88,7 @@ static bool layout_sheet(const char *arg, cs_cut_def *def)
         ok = end != p && *end == 0 && isfinite(w) && isfinite(h) && w > 0 && h > 0;
     }
     if (!ok) {
-        cs_cli_usage_error("layout", "option '--sheet': '%s' is not WIDTHxHEIGHT in mm (e.g. 600x400)", arg);
+        cs_cli_usage_error(cmd, "option '--sheet': '%s' is not WIDTHxHEIGHT in mm (e.g. 600x400)", arg);
         return false;
     }
     def->sheet_width = w, def->sheet_height = h;
@@ -223,7 +222,7 @@ int cs_cmd_layout(int argc, char **argv)
             ok = cs_cli_positive("layout", "sheet-width", value, &def.sheet_width);
             def.sheet_height = 0;
             break;
-        case CS_LOPT_SHEET: ok = layout_sheet(value, &def); break;
+        case CS_LOPT_SHEET: ok = cs_cli_sheet("layout", value, &def); break;
         case CS_LOPT_PACKING:
             if (!strcmp(value, "shapes")) def.packing = CS_CUT_PACK_SHAPES;
             else if (!strcmp(value, "boxes")) def.packing = CS_CUT_PACK_BOXES;

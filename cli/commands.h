@@ -33,6 +33,8 @@ bool cs_cli_positive(const char *cmd, const char *option, const char *arg, doubl
 /* Whole-argument finite number in [lo, hi] (open: in (lo, hi)); false (message printed) otherwise. */
 bool cs_cli_number(const char *cmd, const char *option, const char *arg, double lo, double hi, bool open,
                    double *out);
+/* --sheet WIDTHxHEIGHT (mm, both > 0) into def's sheet size; false (message printed) otherwise. */
+bool cs_cli_sheet(const char *cmd, const char *arg, cs_cut_def *def);
 /* One option of a subcommand: "--name", optional "-c", with or without a value. */
 typedef struct cs_cli_option {
     const char *name; /* long name without the dashes */

@@ -162,8 +162,9 @@ void cs_cli_kit_concat(int ndesigns, cs_kit_rational *const *r, const int64_t *v
 }
 
 cs_atomic_dir *cs_cli_kit_outputs(const char *dir, int ndesigns, const char *extra0, const char *extra1,
-                                  cs_cli_kit_names *names, void (*json)(const void *ctx, cs_atomic_file *f, cs_error *err),
-                                  const void *ctx, cs_error *err)
+                                  const char *const *more, cs_cli_kit_names *names,
+                                  void (*json)(const void *ctx, cs_atomic_file *f, cs_error *err), const void *ctx,
+                                  cs_error *err)
 {
     CS_ASSERT(ndesigns >= 0 && ndesigns <= CS_CLI_KIT_MAX_DESIGNS);
     const char **nm = names->names;
@@ -173,6 +174,11 @@ cs_atomic_dir *cs_cli_kit_outputs(const char *dir, int ndesigns, const char *ext
     int n = ndesigns + 1;
     if (extra0) nm[n++] = extra0;
     if (extra1) nm[n++] = extra1;
+    names->more = n;
+    for (int k = 0; more && more[k]; ++k) {
+        CS_ASSERT(k < CS_CLI_KIT_MAX_FAB_FILES);
+        nm[n++] = more[k];
+    }
     nm[n] = NULL;
     cs_atomic_dir *out = cs_atomic_dir_open(dir, nm, err);
     cs_atomic_file *f = out ? cs_atomic_open(cs_atomic_dir_file(out, 0), err) : NULL;

@@ -29,18 +29,24 @@ void cs_cli_kit_concat(int ndesigns, cs_kit_rational *const *r, const int64_t *v
 /* The most designs of one kit, and of one kit whose reuse is reported over all subsets of designs. */
 enum { CS_CLI_KIT_MAX_DESIGNS = 32, CS_CLI_KIT_SUBSET_DESIGNS = 12 };
 
+/* The most files of a kit's cut pieces (kit_fab.h): two per sheet, parts.csv, one assembly list per design. */
+enum { CS_CLI_KIT_MAX_SHEETS = 100, CS_CLI_KIT_MAX_FAB_FILES = 2 * CS_CLI_KIT_MAX_SHEETS + 1 + CS_CLI_KIT_MAX_DESIGNS };
+
 /* The file names of a kit's output directory, kept until it is committed or aborted. */
 typedef struct cs_cli_kit_names {
     char pictures[CS_CLI_KIT_MAX_DESIGNS][32];
-    const char *names[CS_CLI_KIT_MAX_DESIGNS + 4];
+    const char *names[CS_CLI_KIT_MAX_DESIGNS + 4 + CS_CLI_KIT_MAX_FAB_FILES];
+    int more; /* index of the first of the `more` files */
 } cs_cli_kit_names;
 
 /* The kit's output directory dir (kit.json, design1.png .. designN.png for ndesigns, then extra0 and
- * extra1 where not NULL; names filled here) opened, with kit.json written by json(ctx) and committed;
- * the pictures and extras are the caller's (cs_atomic_dir_file 1.., then ndesigns + 1..). NULL (err
- * set) on failure. */
+ * extra1 where not NULL, then the NULL-terminated list more (may be NULL, at most
+ * CS_CLI_KIT_MAX_FAB_FILES); names filled here) opened, with kit.json written by json(ctx) and
+ * committed; the pictures and extras are the caller's (cs_atomic_dir_file 1.., then ndesigns + 1..,
+ * then names->more..). NULL (err set) on failure. */
 cs_atomic_dir *cs_cli_kit_outputs(const char *dir, int ndesigns, const char *extra0, const char *extra1,
-                                  cs_cli_kit_names *names, void (*json)(const void *ctx, cs_atomic_file *f, cs_error *err),
-                                  const void *ctx, cs_error *err);
+                                  const char *const *more, cs_cli_kit_names *names,
+                                  void (*json)(const void *ctx, cs_atomic_file *f, cs_error *err), const void *ctx,
+                                  cs_error *err);
 
 #endif

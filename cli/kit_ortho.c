@@ -116,7 +116,7 @@ static cs_status write_outputs(const ortho_run *k, cs_error *err)
 {
     int nd = k->a->ninputs;
     cs_cli_kit_names names;
-    cs_atomic_dir *out = cs_cli_kit_outputs(k->a->output, nd, NULL, NULL, &names, write_json, k, err);
+    cs_atomic_dir *out = cs_cli_kit_outputs(k->a->output, nd, NULL, NULL, NULL, &names, write_json, k, err);
     if (!out) return err->status;
     cs_status st = CS_OK;
     for (int i = 0; i < nd && st == CS_OK; ++i) {

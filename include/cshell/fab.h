@@ -52,6 +52,7 @@
 
 #include "cshell/base.h"
 #include "cshell/design.h"
+#include "cshell/kit.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -204,6 +205,84 @@ double cs_cut_mean_opening_angle(const cs_cut_layout *l);
  * angle) or close it (below); no arrows when target_angle is NAN.
  * Glyphs are outlines in both formats. CS_ERR_INVALID for another file name. */
 cs_status cs_cut_write_assembly(const cs_cut_layout *l, double target_angle, const char *path, cs_error *err);
+
+/* ---------------------------------------------------------------------------------- */
+/* Cut pieces of a kit of parts (thesis chapter 5; docs/kit.md "Cut pieces and assembly lists").
+ *
+ * Design note. A rationalized C-shell (cshell/kit.h) is built from straight beams and rigid
+ * corners. A piece is one straight bar of the beam width cut from a linear or an end part; the
+ * corners are the angular parts, rigid connectors (brackets) of a fixed angle that join two bars'
+ * ends, which the kit does not dimension and so are not cut here (they are counted).
+ *  - linear part (a, b), a <= b: a bar of length a + b from one corner to the next, the joint hole
+ *    on its centreline at a from its start end. A mirrored use (b, a) along the rod is the same bar
+ *    turned end for end, so one piece serves both uses.
+ *  - end part (l): the rod ends at its joint (a boundary element of thesis §5.6, one corner). The
+ *    bar runs from the corner over l to the joint and on past it by half the beam width, so that
+ *    the hole (at half a width from its start end) is enclosed as the layout's beam ends enclose
+ *    theirs: length l + w/2.
+ * Bars end square at their corners (the corner is the point where two bars' centrelines meet;
+ * the connector holds both ends) and at a free rod end (which counts as a linear part's far end).
+ * The outline is the layout's own (cs_cut_build with square ends, the widening around the hole
+ * included), packed by the same packing and written by the same writers: the piece's name on the
+ * sheets (the SVG ids) is its part's name and its copy ("L3-2"), the part's name ("L3") engraved
+ * at the middle of its longer stretch, and beside the hole the piece's hole_label when it has one.
+ * The piece's own frame (its "flat" coordinates: centre and joint_flat of cs_cut_beam, to_sheet)
+ * has x along the bar from its start end, y across: the hole at (a, 0) or (w/2, 0).
+ *
+ * Copies (cs_cut_copies). With CS_CUT_COPIES_ALL (what a workshop building every design needs)
+ * every use of a part in every design is one piece, tied to that use: its design and joint, the
+ * hole labelled with the joint ID (with several designs "D-J": the design from 1, the joint ID).
+ * With CS_CUT_COPIES_REUSE the designs are built one after another from the same pieces (thesis
+ * §5.8 "Part Reuse"): a part has as many pieces as the design that uses it most, not tied to a
+ * joint (no hole label), the k-th use of the part in a design (in element order) taking piece k. */
+
+/* How many pieces to cut (design note above). */
+typedef enum cs_cut_copies {
+    CS_CUT_COPIES_ALL = 0,  /* one piece per use over all designs (default) */
+    CS_CUT_COPIES_REUSE = 1 /* per part, the most uses of one design */
+} cs_cut_copies;
+
+/* One straight piece to cut (mm). */
+typedef struct cs_cut_piece {
+    cs_kit_kind kind;      /* CS_KIT_LINEAR or CS_KIT_END */
+    int64_t part;          /* part index within its kind (from 0) */
+    int64_t copy;          /* 1, 2, ... among its part's pieces */
+    int64_t design;        /* design of the use it is tied to (from 0), or -1 */
+    int64_t joint;         /* joint ID of that use, or -1 */
+    char hole_label[24];   /* engraved beside the hole ("": none); capitals, digits and '-' */
+    double lengths[2];     /* linear: a (start end to hole), b (hole to far end); end: [0] the part's length, [1] 0 */
+    double width;          /* bar width (mm), > 0 */
+} cs_cut_piece;
+
+/* The kit's uses (the designs' elements on their parts), as cs_cut_kit_pieces reads them. */
+typedef struct cs_cut_kit {
+    int64_t ndesigns;
+    const int64_t *el0, *nel;     /* design k's elements are el[el0[k] .. el0[k] + nel[k]) */
+    const cs_kit_element *el;     /* every design's elements (cs_kit_rational_elements, concatenated) */
+    const int64_t *assign;        /* part of every element within its kind (cs_kit_projection_assignment) */
+    int64_t nparts[CS_KIT_NKINDS];
+    const double *linear, *end;   /* part values (m): 2 per linear part (sorted), 1 per end part */
+    const double *width;          /* beam width of every design (m) */
+} cs_cut_kit;
+
+/* Name of part `part` of a kind: "L1", "L2", ... (linear), "E1", ... (end), "C1", ... (angular
+ * corners), written to buf (n >= 24). */
+void cs_cut_part_name(cs_kit_kind kind, int64_t part, char *buf, size_t n);
+/* Cut length of a piece and its hole's distance from its start end (mm; design note). */
+void cs_cut_piece_geometry(const cs_cut_piece *p, double *length, double *hole);
+/* The pieces to cut for the kit's uses (*pieces: *npieces of them, cs_free it), linear parts first
+ * then end parts, each part's pieces in copy order, and the piece of every element (piece_of: as
+ * many entries as elements, -1 for angular elements). CS_ERR_INVALID for a part out of range or a
+ * bad width. */
+cs_status cs_cut_kit_pieces(const cs_cut_kit *kit, cs_cut_copies copies, cs_cut_piece **pieces, int64_t *npieces,
+                            int64_t *piece_of, cs_error *err);
+/* Lay out the pieces (out: free with cs_cut_free; beam b is piece b, its curve field the piece
+ * index, family 0 for linear and 1 for end pieces) with def's hole diameter, widening, step,
+ * sheets, gap, labels and packing (its square_ends is ignored: pieces end square). CS_ERR_INVALID
+ * for def out of range for the narrowest piece (cs_cut_def_check), a piece not longer than its
+ * width, or one that fits the sheet in no orientation (named). */
+cs_status cs_cut_build_pieces(const cs_cut_piece *pieces, int64_t npieces, const cs_cut_def *def, cs_cut_layout *out,
+                              cs_error *err);
 
 #ifdef __cplusplus
 }

@@ -129,10 +129,6 @@ static double ly_bump(double x, double a, double t)
     return 0.5 * (1 + cos(CS_PI * (x - a) / t));
 }
 
-typedef struct ly_ctx {
-    const cs_cut_def *def;
-    double half; /* plain half width (mm) */
-} ly_ctx;
 
 /* Point and tangent angle (degrees) at arc length at along the polyline (arc lengths S). */
 static void ly_point_at(const double *line, const double *S, int64_t m, double at, double *xy, double *deg)
@@ -160,11 +156,9 @@ static void ly_near(const double *line, const double *S, int64_t m, double hmax,
         }
 }
 
-/* Outline, holes, label of curve c from its centreline (mm), in design coordinates. */
-static cs_status ly_beam(const ly_ctx *cx, const double *line, int64_t m, const double *joint_s,
-                            int64_t njs, cs_cut_beam *bm, cs_error *err)
+cs_status csi_fab_outline(const cs_cut_def *def, double half, const double *line, int64_t m, const double *joint_s,
+                          int64_t njs, const char *const *hole_text, cs_cut_beam *bm, cs_error *err)
 {
-    const cs_cut_def *def = cx->def;
     double *S = cs_malloc(sizeof(double) * (size_t)m), *h = cs_malloc(sizeof(double) * (size_t)m),
            *nrm = cs_malloc(sizeof(double) * 2 * (size_t)m);
     ly_pts out = {0};
@@ -175,7 +169,7 @@ static cs_status ly_beam(const ly_ctx *cx, const double *line, int64_t m, const 
         S[i] = S[i - 1] + hypot(line[2 * i] - line[2 * i - 2], line[2 * i + 1] - line[2 * i - 1]);
     bm->length = S[m - 1];
     /* half width */
-    double rh = 0.5 * def->hole_diameter, taper = 2 * cx->half;
+    double rh = 0.5 * def->hole_diameter, taper = 2 * half;
     for (int64_t i = 0; i < m; ++i) {
         double w = 0;
         for (int64_t j = 0; j < njs; ++j) {
@@ -186,7 +180,7 @@ static cs_status ly_beam(const ly_ctx *cx, const double *line, int64_t m, const 
             if (a + t > lim) a *= lim / (a + t), t *= lim / (a + t);
             w = fmax(w, ly_bump(S[i] - joint_s[j], a, t));
         }
-        h[i] = cx->half + 0.5 * def->widen * w;
+        h[i] = half + 0.5 * def->widen * w;
     }
     /* vertex normals (left), scaled so that the sides stay at distance h from the edges */
     bm->min_radius = INFINITY, bm->max_half_width = 0;
@@ -267,7 +261,7 @@ static cs_status ly_beam(const ly_ctx *cx, const double *line, int64_t m, const 
         if (b - a > best) best = b - a, at = 0.5 * (a + b);
     }
     ly_point_at(line, S, m, at, bm->label_at, &bm->label_angle_deg);
-    bm->label_height = fmin(cx->half, 6.0);
+    bm->label_height = fmin(half, 6.0);
     /* engraved: the name, then each joint's ID beside its hole, on the side with more room */
     bm->labels = cs_calloc((size_t)njs + 1, sizeof *bm->labels);
     if (!bm->labels) {
@@ -280,8 +274,10 @@ static cs_status ly_beam(const ly_ctx *cx, const double *line, int64_t m, const 
     lb->angle_deg = bm->label_angle_deg, lb->height = bm->label_height;
     bm->nlabels = 1;
     for (int64_t j = 0; j < njs && def->joint_labels && def->hole_diameter > 0; ++j) {
+        if (hole_text && !hole_text[j][0]) continue;
         lb = &bm->labels[bm->nlabels++];
-        snprintf(lb->text, sizeof lb->text, "%" PRId64, bm->joint_id[j]);
+        if (hole_text) snprintf(lb->text, sizeof lb->text, "%s", hole_text[j]);
+        else snprintf(lb->text, sizeof lb->text, "%" PRId64, bm->joint_id[j]);
         lb->height = 0.75 * bm->label_height;
         double before = j == 0 ? joint_s[j] : joint_s[j] - joint_s[j - 1];
         double after = j + 1 == njs ? S[m - 1] - joint_s[j] : joint_s[j + 1] - joint_s[j];
@@ -474,7 +470,6 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
     else out->nbeams = nc;
     if (st == CS_OK) st = cs_design_sample(d, src->q, P, NULL, err);
     if (st == CS_OK) st = ly_check_size(src, &def, P, np, err);
-    ly_ctx cx = {&def, 0.5 * W};
     int64_t number[2] = {0, 0};
     for (int64_t c = 0, s = 0; c < nc && st == CS_OK; ++c) {
         cs_cut_beam *bm = &out->beams[c];
@@ -523,7 +518,7 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
         bm->center = cs_malloc(sizeof(double) * 2 * (size_t)line.n);
         if (!bm->center) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         else memcpy(bm->center, line.xy, sizeof(double) * 2 * (size_t)line.n), bm->ncenter = line.n;
-        if (st == CS_OK) st = ly_beam(&cx, line.xy, line.n, js, njs, bm, err);
+        if (st == CS_OK) st = csi_fab_outline(&def, 0.5 * W, line.xy, line.n, js, njs, NULL, bm, err);
         int crossing = st == CS_OK ? ly_self_intersects(bm->outline, bm->npoints) : 0;
         if (crossing < 0) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         bm->self_intersecting = crossing > 0;

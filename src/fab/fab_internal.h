@@ -14,6 +14,14 @@ cs_status csi_fab_pack(cs_cut_layout *l, const cs_cut_def *def, cs_error *err);
  * l->nsheets. */
 cs_status csi_fab_nest(cs_cut_layout *l, const int64_t *order, const double *angle, double width, double height,
                        double gap, cs_error *err);
+/* Outline (the sides at the half width h(s): half, widened around the holes by def's widen; the
+ * ends capped as def says), area, arc length, curvature and near-approach figures and engraved
+ * labels of beam bm from its centreline (m points, mm): its name (bm->label) at the middle of the
+ * longest stretch between holes and ends, then beside every hole j (at arc length joint_s[j], njs
+ * of them) hole_text[j] (skipped when empty; NULL: bm->joint_id[j]) when def engraves joint labels
+ * and has holes (cshell/fab.h design note). */
+cs_status csi_fab_outline(const cs_cut_def *def, double half, const double *line, int64_t m, const double *joint_s,
+                          int64_t njs, const char *const *hole_text, cs_cut_beam *bm, cs_error *err);
 /* Rotate beam b by angle (rad) about the origin, then translate by (dx, dy); updates its bbox. */
 void csi_fab_move(cs_cut_beam *b, double angle, double dx, double dy);
 

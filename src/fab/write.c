@@ -227,9 +227,13 @@ static cs_status wr_svg_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cu
         cs_atomic_printf(af, err, "<g id=\"beam_%s\">\n<path id=\"outline_%s\" ", bm->label, bm->label);
         wr_svg_polyline(af, err, bm->outline, bm->npoints, true);
         cs_atomic_printf(af, err, "/>\n");
-        for (int64_t k = 0; k < bm->nholes; ++k)
-            cs_atomic_printf(af, err, "<circle id=\"joint_%" PRId64 "_%s\" cx=\"%.4f\" cy=\"%.4f\" r=\"%.4f\"/>\n",
-                             bm->joint_id[k], bm->label, bm->holes[2 * k], bm->holes[2 * k + 1], 0.5 * l->hole_diameter);
+        for (int64_t k = 0; k < bm->nholes; ++k) {
+            char id[64]; /* a kit piece not tied to a joint has joint ID -1 */
+            if (bm->joint_id[k] >= 0) snprintf(id, sizeof id, "joint_%" PRId64 "_%s", bm->joint_id[k], bm->label);
+            else snprintf(id, sizeof id, "hole_%" PRId64 "_%s", k + 1, bm->label);
+            cs_atomic_printf(af, err, "<circle id=\"%s\" cx=\"%.4f\" cy=\"%.4f\" r=\"%.4f\"/>\n", id,
+                             bm->holes[2 * k], bm->holes[2 * k + 1], 0.5 * l->hole_diameter);
+        }
         cs_atomic_printf(af, err, "</g>\n");
     }
     cs_atomic_printf(af, err, "</g>\n");

@@ -1,0 +1,47 @@
+/* The fabrication outputs of `cshell kit` (docs/kit.md "Cut pieces and assembly lists"): the cut
+ * sheets of the kit's straight pieces (SVG and DXF per sheet), the parts list parts.csv and one
+ * assembly list per design. */
+#ifndef CS_CLI_KIT_FAB_H
+#define CS_CLI_KIT_FAB_H
+
+#include "cshell/cshell.h"
+#include "kit_common.h"
+
+/* The options of the cut pieces. */
+typedef struct cs_cli_kit_fab_args {
+    cs_cut_def cut;       /* hole diameter, sheet, gap, packing (cshell layout's options) */
+    cs_cut_copies copies; /* --pieces all (default) or reuse */
+    bool given;           /* any of the options was given */
+} cs_cli_kit_fab_args;
+
+/* The defaults (cs_cut_def_default, every use one piece). */
+cs_cli_kit_fab_args cs_cli_kit_fab_args_default(void);
+/* Take option `name` (sheet, sheet-width, gap, hole-diameter, packing, pieces) with value v; false
+ * (usage message printed) for a bad value. */
+bool cs_cli_kit_fab_option(cs_cli_kit_fab_args *a, const char *name, const char *v);
+
+/* One design of the kit, borrowed. */
+typedef struct cs_cli_kit_fab_design {
+    const char *file;
+    const cs_design_file *df; /* its beam width and curve families */
+    cs_kit_rational *r;       /* its elements and rationalized linkage */
+    int64_t el0;              /* its first element among the kit's */
+} cs_cli_kit_fab_design;
+
+typedef struct cs_cli_kit_fab cs_cli_kit_fab;
+
+/* The pieces of the designs' uses of pr's parts (el: every design's elements, concatenated), laid out
+ * on sheets. NULL (err set) on failure. */
+cs_cli_kit_fab *cs_cli_kit_fab_create(const cs_cli_kit_fab_args *a, int ndesigns, const cs_cli_kit_fab_design *d,
+                                      const cs_kit_projection *pr, const cs_kit_element *el, cs_error *err);
+/* Free and null. */
+void cs_cli_kit_fab_destroy(cs_cli_kit_fab **f);
+/* The output file names (NULL-terminated, owned by f): parts_sheet_K.svg and .dxf per sheet,
+ * parts.csv, assembly_designK.csv per design. */
+const char *const *cs_cli_kit_fab_names(const cs_cli_kit_fab *f);
+/* Write them into out, names[k] at cs_atomic_dir_file(out, first + k). */
+cs_status cs_cli_kit_fab_write(const cs_cli_kit_fab *f, cs_atomic_dir *out, int first, cs_error *err);
+/* One summary line on stderr: pieces, sheets, connectors. */
+void cs_cli_kit_fab_summary(const cs_cli_kit_fab *f, const char *dir);
+
+#endif
