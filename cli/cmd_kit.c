@@ -559,18 +559,18 @@ static cs_status write_history(const kit_run *k, const char *path, cs_error *err
 }
 
 /* The designs for the cut pieces (kit_fab.h). */
-static cs_cli_kit_fab *fab_create(const kit_run *k, cs_error *err)
+static void fab_designs(const kit_run *k, cs_cli_kit_fab_design *fd)
 {
-    cs_cli_kit_fab_design fd[KIT_MAX_DESIGNS];
     for (int i = 0; i < k->a->ninputs; ++i) fd[i] = (cs_cli_kit_fab_design){k->a->inputs[i], k->d[i].df, k->d[i].r, k->d[i].el0};
-    return cs_cli_kit_fab_create(&k->a->fab, k->a->ninputs, fd, k->pr, k->el, err);
 }
 
 static cs_status write_outputs(kit_run *k, cs_error *err)
 {
     int nd = k->a->ninputs;
     cs_cli_kit_names names;
-    cs_cli_kit_fab *fab = fab_create(k, err);
+    cs_cli_kit_fab_design fd[KIT_MAX_DESIGNS];
+    fab_designs(k, fd);
+    cs_cli_kit_fab *fab = cs_cli_kit_fab_create(&k->a->fab, nd, fd, k->pr, k->el, err);
     cs_atomic_dir *out = fab ? cs_cli_kit_outputs(k->a->output, nd, k->optimize ? "report.json" : NULL,
                                                   k->optimize ? "history.csv" : NULL, cs_cli_kit_fab_names(fab), &names,
                                                   write_json, k, err)
@@ -626,6 +626,9 @@ static int run(kit_run *k)
     cs_error err;
     cs_error_clear(&err);
     cs_status st = load_designs(k, &err);
+    cs_cli_kit_fab_design fd[KIT_MAX_DESIGNS];
+    fab_designs(k, fd);
+    if (st == CS_OK) st = cs_cli_kit_fab_check(&k->a->fab, k->a->ninputs, fd, &err);
     cs_kit_projection_def pd = cs_kit_projection_def_default();
     for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) pd.nparts[kind] = k->a->parts[kind];
     pd.seed = (uint64_t)k->a->seed, pd.weight = k->a->w_projection;

@@ -55,6 +55,25 @@ bool cs_cli_kit_fab_option(cs_cli_kit_fab_args *a, const char *name, const char 
     return true;
 }
 
+cs_status cs_cli_kit_fab_check(const cs_cli_kit_fab_args *a, int nd, const cs_cli_kit_fab_design *d, cs_error *err)
+{
+    int narrow = 0;
+    for (int i = 1; i < nd; ++i)
+        if (cs_design_file_beam_width(d[i].df) < cs_design_file_beam_width(d[narrow].df)) narrow = i;
+    const char *field = NULL;
+    if (cs_cut_def_check(&a->cut, cs_design_file_beam_width(d[narrow].df), &field, err) == CS_OK) return CS_OK;
+    char msg[sizeof err->message];
+    snprintf(msg, sizeof msg, "%s", err->message);
+    char option[32] = "cut pieces";
+    if (field) { /* the member's name as its option's */
+        snprintf(option, sizeof option, "--%s", field);
+        for (char *c = option; *c; ++c) *c = *c == '_' ? '-' : *c;
+    }
+    if (field && !strcmp(field, "hole_diameter")) /* the narrowest beam's design */
+        return cs_error_set(err, CS_ERR_INVALID, "%s: %s: %s", option, d[narrow].file, msg);
+    return cs_error_set(err, CS_ERR_INVALID, "%s: %s", option, msg);
+}
+
 void cs_cli_kit_fab_destroy(cs_cli_kit_fab **pf)
 {
     cs_cli_kit_fab *f = pf ? *pf : NULL;

@@ -30,6 +30,10 @@ typedef struct cs_cli_kit_fab_design {
 
 typedef struct cs_cli_kit_fab cs_cli_kit_fab;
 
+/* The options against the designs' beams before the kit is made (the hole narrower than the narrowest
+ * beam, cs_cut_def_check): CS_ERR_INVALID naming the option and the design. */
+cs_status cs_cli_kit_fab_check(const cs_cli_kit_fab_args *a, int ndesigns, const cs_cli_kit_fab_design *d, cs_error *err);
+
 /* The pieces of the designs' uses of pr's parts (el: every design's elements, concatenated), laid out
  * on sheets. NULL (err set) on failure. */
 cs_cli_kit_fab *cs_cli_kit_fab_create(const cs_cli_kit_fab_args *a, int ndesigns, const cs_cli_kit_fab_design *d,

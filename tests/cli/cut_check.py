@@ -7,6 +7,14 @@ usage: cut_check.py svg|dxf DESIGN.json CSV SHEETW SHEETH CUT_COLOUR ENGRAVE_COL
   that the beam list's bounding boxes are the files' own (one coordinate convention).
 usage: cut_check.py list DESIGN.json ASSEMBLY.csv
   The assembly list: every joint twice, holes in order along each beam.
+usage: cut_check.py kit OUTDIR all|reuse
+  The cut pieces of `cshell kit` (OUTDIR: kit.json, parts.csv, parts_sheet_K.svg/.dxf,
+  assembly_designK.csv): parts.csv's dimensions, uses and pieces are kit.json's; every piece's bar
+  its part's cut length by its width with the hole where parts.csv puts it, as many pieces per part
+  as parts.csv says, each DXF sheet the SVG's outlines and holes; every assembly row a linear or end
+  element of kit.json (in order: rod, joint, part, mirrored) on a real joint of its design (each
+  joint on two rods), its piece on the sheets (with "all" every piece used once, its hole labelled
+  with the row's design and joint), its corners kit.json's angular parts at the signed angle.
 usage: cut_check.py notext FILE.svg
 usage: cut_check.py apart GAP FILE.svg...
   Nesting: on every sheet, every outline at least GAP mm (less the files' 1e-4 mm rounding) from
@@ -353,4 +361,144 @@ def check_apart(args):
         print("%s: %d outlines, the closest %.4f mm apart" % (path, len(polys), closest))
 
 
-{"svg": check_svg, "dxf": check_dxf, "list": check_list, "notext": check_notext, "apart": check_apart}[sys.argv[1]](sys.argv[2:])
+def kit_sheets(outdir):
+    """Pieces on the SVG sheets {name: (sheet, bbox, holes, labels)}; each sheet's counts of outlines and holes."""
+    pieces, counts, k = {}, [], 1
+    while True:
+        path = "%s/parts_sheet_%d.svg" % (outdir, k)
+        try:
+            text = open(path).read()
+        except FileNotFoundError:
+            break
+        if "<text" in text:
+            fail(path + ": live text")
+        root = E.fromstring(text)
+        fw, fh = float(root.get("width")[:-2]), float(root.get("height")[:-2])
+        layers = {g.get("id"): g for g in root.find(NS + "g").findall(NS + "g")}
+        labels = {p.get("id") for p in layers["engrave"].findall(NS + "path")}
+        nh = 0
+        for g in layers["cut"].findall(NS + "g"):
+            name = g.get("id")[5:]
+            v = nums(g.find(NS + "path").get("d"))
+            box = (min(v[0::2]), min(v[1::2]), max(v[0::2]), max(v[1::2]))
+            in_bed(name, box, 0, 0, fw, fh)
+            holes = [(float(c.get("cx")), float(c.get("cy")), c.get("id")) for c in g.findall(NS + "circle")]
+            nh += len(holes)
+            mine = {x[len("label_" + name):] for x in labels if x == "label_" + name or x.startswith("label_" + name + "_")}
+            pieces[name] = (k, box, holes, mine)
+        counts.append((len(layers["cut"].findall(NS + "g")), nh))
+        k += 1
+    if not counts:
+        fail(outdir + ": no parts_sheet_1.svg")
+    for k, (nb, nh) in enumerate(counts):
+        header, layers, ents = dxf_read("%s/parts_sheet_%d.dxf" % (outdir, k + 1))
+        if header.get("$ACADVER") != ["AC1009"] or header.get("$INSUNITS") != ["4"]:
+            fail("parts_sheet_%d.dxf: not R12 in mm" % (k + 1))
+        cuts = [e for e in ents if e[0] == "POLYLINE" and e[1][8][0] == "CUT" and int(e[1][70][0]) == 1]
+        circles = [e for e in ents if e[0] == "CIRCLE"]
+        if len(cuts) != nb or len(circles) != nh or {e[0] for e in ents} - {"POLYLINE", "CIRCLE"}:
+            fail("parts_sheet_%d.dxf: %d outlines and %d holes, the SVG %d and %d" % (k + 1, len(cuts), len(circles), nb, nh))
+    return pieces, len(counts)
+
+
+def check_kit(args):
+    outdir, mode = args
+    kit = json.load(open(outdir + "/kit.json"))
+    designs = kit["designs"]
+    kinds = {"linear": ("L", kit["linear_parts"]), "end": ("E", kit["end_parts"]), "angular": ("C", kit["angular_parts_deg"])}
+    rows = list(csv.DictReader(open(outdir + "/parts.csv")))
+    want_header = "part,kind,a_mm,b_mm,angle_deg,cut_length_mm,hole_mm,width_mm".split(",") + \
+        ["design_%d" % (i + 1) for i in range(len(designs))] + ["uses", "pieces"]
+    if list(rows[0].keys()) != want_header:
+        fail("parts.csv header " + str(list(rows[0].keys())))
+    parts = {r["part"]: r for r in rows}
+    if [r["part"] for r in rows] != [kinds[k][0] + str(i + 1) for k in ("linear", "end", "angular") for i in range(len(kinds[k][1]))]:
+        fail("parts.csv parts %s" % [r["part"] for r in rows])
+    for kind, (letter, plist) in kinds.items():
+        for i, p in enumerate(plist):
+            r = parts[letter + str(i + 1)]
+            if r["kind"] != kind:
+                fail("%s is %s, want %s" % (r["part"], r["kind"], kind))
+            if kind == "angular":
+                got = [float(r["angle_deg"])]
+                want = p["values"]
+            else:
+                got = [float(r["a_mm"])] + ([float(r["b_mm"])] if kind == "linear" else [])
+                want = [1e3 * v for v in p["values"]]
+            if max(abs(a - b) for a, b in zip(got, want)) > 1e-12 * max(1.0, max(want)):
+                fail("%s: dimensions %s, kit.json %s" % (r["part"], got, want))
+            per = [sum(1 for e in d["elements"] if e["kind"] == kind and e["part"] == i) for d in designs]
+            if [int(r["design_%d" % (k + 1)]) for k in range(len(designs))] != per or int(r["uses"]) != p["count"] != sum(per):
+                fail("%s: uses per design %s, kit.json %s (count %d)" % (r["part"], [r["design_%d" % (k + 1)] for k in range(len(designs))], per, p["count"]))
+            if int(r["pieces"]) != (sum(per) if mode == "all" else max(per)):
+                fail("%s: %s pieces for uses %s (%s)" % (r["part"], r["pieces"], per, mode))
+    pieces, nsheets = kit_sheets(outdir)
+    for name, (sheet, box, holes, labels) in pieces.items():
+        part, copy = name.rsplit("-", 1)
+        r = parts[part]
+        L, hole, w = float(r["cut_length_mm"]), float(r["hole_mm"]), float(r["width_mm"])
+        dx, dy = box[2] - box[0], box[3] - box[1]
+        along = 0 if dx >= dy else 1
+        if abs(max(dx, dy) - L) > 2e-3 or abs(min(dx, dy) - w) > 2e-3 or len(holes) != 1:
+            fail("piece %s: %.4f x %.4f mm with %d holes, parts.csv %g x %g" % (name, dx, dy, len(holes), L, w))
+        d = holes[0][along] - box[along]
+        c = holes[0][1 - along] - box[1 - along]
+        if abs(min(d, L - d) - min(hole, L - hole)) > 2e-3 or abs(c - w / 2) > 2e-3:
+            fail("piece %s: hole %.4f mm from an end, %.4f across; parts.csv %g" % (name, d, c, hole))
+        if "" not in labels:
+            fail("piece %s has no engraved name" % name)
+    for part, r in parts.items():
+        mine = sorted(int(n.rsplit("-", 1)[1]) for n in pieces if n.rsplit("-", 1)[0] == part)
+        if r["kind"] != "angular" and mine != list(range(1, int(r["pieces"]) + 1)):
+            fail("%s: pieces %s on the sheets, parts.csv %s" % (part, mine, r["pieces"]))
+    used = {}
+    for k, d in enumerate(designs):
+        jid, fam, cv = design_joints(d["file"])
+        ang = {e["segment"]: e for e in d["elements"] if e["kind"] == "angular"}
+        els = [e for e in d["elements"] if e["kind"] != "angular"]
+        arows = list(csv.DictReader(open("%s/assembly_design%d.csv" % (outdir, k + 1))))
+        if len(arows) != len(els):
+            fail("assembly_design%d.csv: %d rows for %d elements" % (k + 1, len(arows), len(els)))
+        rods, corners, here = {}, {}, set()
+        for a, e in zip(arows, els):
+            got = (int(a["design"]), int(a["rod"]), a["kind"], int(a["joint"]), a["part"], int(a["mirrored"]))
+            want = (k + 1, e["rod"], e["kind"], e["joint"], kinds[e["kind"]][0] + str(e["part"] + 1), int(e["mirrored"]))
+            if got != want:
+                fail("assembly_design%d.csv: row %s, kit.json %s" % (k + 1, got, want))
+            if a["beam"] != expected_names(fam)[e["rod"]]:
+                fail("rod %d is beam %s, the cut files' %s" % (e["rod"], a["beam"], expected_names(fam)[e["rod"]]))
+            # end for end: a mirrored linear part, an end part where the rod comes into its last joint
+            turned = int(e["mirrored"]) if e["kind"] == "linear" else int(a["corner_before"] != "")
+            if int(a["turned"]) != turned:
+                fail("row %s: turned %s, want %d" % (got, a["turned"], turned))
+            rods.setdefault(int(a["joint"]), set()).add(int(a["rod"]))
+            piece = a["piece"]
+            if piece not in pieces or piece.rsplit("-", 1)[0] != a["part"]:
+                fail("row %s: piece %s is not on the sheets as a %s" % (got, piece, a["part"]))
+            if piece in here:
+                fail("assembly_design%d.csv: piece %s used twice" % (k + 1, piece))
+            here.add(piece)
+            if mode == "all":
+                used[piece] = used.get(piece, 0) + 1
+                label = ("_joint_%d-%d" % (k + 1, e["joint"])) if len(designs) > 1 else ("_joint_%d" % e["joint"])
+                if label not in pieces[piece][3] or not pieces[piece][2][0][2].startswith("joint_%d_" % e["joint"]):
+                    fail("piece %s: hole labels %s, want %s" % (piece, sorted(pieces[piece][3]), label))
+            for side in ("before", "after"):
+                if a["corner_" + side] == "":
+                    continue
+                seg = int(a["corner_" + side])
+                c = ang[seg]
+                theta = kit["angular_parts_deg"][c["part"]]["values"][0] * (-1 if c["mirrored"] else 1)
+                if a["angular_" + side] != "C%d" % (c["part"] + 1) or abs(float(a["angle_%s_deg" % side]) - theta) > 1e-12 * max(1, abs(theta)):
+                    fail("row %s: corner %d %s %s, kit.json C%d %g" % (got, seg, a["angular_" + side], a["angle_%s_deg" % side], c["part"] + 1, theta))
+                corners.setdefault(seg, []).append(side)
+        if sorted(rods) != sorted(jid.values()) or any(len(v) != 2 for v in rods.values()):
+            fail("assembly_design%d.csv: joints %d, the design has %d (each on two rods)" % (k + 1, len(rods), len(jid)))
+        if sorted(corners) != sorted(ang) or any(sorted(v) != ["after", "before"] for v in corners.values()):
+            fail("assembly_design%d.csv: every corner once after a joint and once before the next" % (k + 1))
+    if mode == "all" and (sorted(used) != sorted(pieces) or any(v != 1 for v in used.values())):
+        fail("with one piece per use every piece serves one row")
+    print("%s: %d pieces on %d sheets, %d assembly lists" % (outdir, len(pieces), nsheets, len(designs)))
+
+
+{"svg": check_svg, "dxf": check_dxf, "list": check_list, "notext": check_notext, "apart": check_apart, "kit": check_kit}[sys.argv[1]](sys.argv[2:])

@@ -4,11 +4,13 @@
 
 echo "cli: kit"
 check "kit --help" 0 "$TOOL" kit --help
-grep -q -- '--linear-parts' "$OUT" && grep -q -- '--angular-parts' "$OUT" || bad "kit --help lists the options"
+grep -q -- '--linear-parts' "$OUT" && grep -q -- '--angular-parts' "$OUT" && grep -q -- '--pieces all|reuse' "$OUT" ||
+    bad "kit --help lists the options"
 run "$TOOL" --help
 grep -q '^  kit' "$OUT" && ok "--help lists kit" || bad "--help lists kit"
 
 EXD=examples/designs
+KD0=tests/data/kit
 for h in 0.1 0.15; do
     check "kit: a small lattice (mobius height $h)" 0 "$TOOL" generate lattice --nx 4 --ny 4 --dx 0.08 --dy 0.08 \
         --deploy-angle 60 --deploy-steps 4 --edit "mobius:height=$h" -o "$TMP/kit_lattice_$h.json"
@@ -18,6 +20,8 @@ check "kit of two designs" 0 "$TOOL" kit "$TMP/kit_lattice_0.1.json" "$TMP/kit_l
 grep -q "^kit: $TMP/kit_lattice_0.1.json: 56 elements, .* deployed joints .* % of the diagonal from the curved design\$" "$ERR" &&
     grep -q "^kit: .* elements of 2 designs onto 6 linear, 2 end and 4 angular parts: projection energy .* -> $TMP/kit\$" "$ERR" &&
     ok "kit: summary lines" || bad "kit: summary lines"
+grep -q "^kit: pieces to cut: 64 (32 linear, 32 end; one per use) on 1 sheet of .* mm, .* % material use; 48 corner connectors of 4 angular parts -> $TMP/kit/parts_sheet_1.svg" "$ERR" &&
+    ok "kit: pieces summary line" || bad "kit: pieces summary line"
 check_file "kit: kit.json is JSON" json_ok "$TMP/kit/kit.json"
 for i in 1 2; do
     check_file "kit: design$i.png is a PNG" png_ok "$TMP/kit/design$i.png"
@@ -32,6 +36,35 @@ assert all(p["values"][0] <= p["values"][1] for p in d["linear_parts"] if p["cou
 assert all(0 <= p["values"][0] <= 180 for p in d["angular_parts_deg"])
 assert all(0 <= x["deviation"] < 0.2 and x["rest_energy"] >= 0 for x in d["designs"])' "$TMP/kit/kit.json"
 if [ "$rc" = 0 ]; then ok "kit: fields of kit.json"; else bad "kit: fields of kit.json"; fi
+# the cut pieces (docs/kit.md "Cut pieces and assembly lists"): one bar per use, each its part's
+# length and hole, the sheets as SVG and DXF, parts.csv and one assembly list per design whose rows are
+# kit.json's elements on the design's joints (tests/cli/cut_check.py kit)
+run python3 tests/cli/cut_check.py kit "$TMP/kit" all
+if [ "$rc" = 0 ]; then ok "kit: cut pieces, parts.csv and assembly lists ($(cat "$OUT"))"; else bad "kit: cut pieces, parts.csv and assembly lists"; fi
+check "kit: cut pieces nested apart" 0 python3 tests/cli/cut_check.py apart 5 "$TMP/kit/parts_sheet_1.svg"
+check "kit: parts_sheet_1.svg has no live text" 0 python3 tests/cli/cut_check.py notext "$TMP/kit/parts_sheet_1.svg"
+# pieces reused from design to design, boxes on 300 x 200 mm sheets, 4 mm holes
+check "kit: pieces reused on sheets" 0 "$TOOL" kit "$TMP/kit_lattice_0.1.json" "$TMP/kit_lattice_0.15.json" --linear-parts 6 \
+    --angular-parts 4 --end-parts 2 --pieces reuse --packing boxes --sheet 300x200 --gap 3 --hole-diameter 4 -o "$TMP/kitreuse"
+run python3 tests/cli/cut_check.py kit "$TMP/kitreuse" reuse
+if [ "$rc" = 0 ]; then ok "kit --pieces reuse: pieces and lists ($(cat "$OUT"))"; else bad "kit --pieces reuse: pieces and lists"; fi
+run python3 -c 'import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+cut = [r for r in rows if r["kind"] != "angular"]
+assert sum(int(r["pieces"]) for r in cut) < sum(int(r["uses"]) for r in cut)
+assert all(int(r["pieces"]) == max(int(r["design_1"]), int(r["design_2"])) for r in rows)' "$TMP/kitreuse/parts.csv"
+if [ "$rc" = 0 ]; then ok "kit --pieces reuse: the most uses of one design"; else bad "kit --pieces reuse: the most uses of one design"; fi
+run grep -q 'r="2.0000"/>' "$TMP/kitreuse/parts_sheet_1.svg"
+[ "$rc" = 0 ] && ok "kit: --hole-diameter 4 cuts 4 mm holes" || bad "kit: --hole-diameter 4 cuts 4 mm holes"
+check "kit: cut pieces apart by the gap" 0 python3 tests/cli/cut_check.py apart 3 "$TMP"/kitreuse/parts_sheet_*.svg
+check_error "kit: a hole wider than the beams" 3 "--hole-diameter: tests/data/kit/lattice_mobius20.json: the 12 mm hole" \
+    "$TOOL" kit "$KD0/lattice_mobius20.json" --hole-diameter 12 -o "$TMP/kit2"
+check_error "kit: unknown --pieces" 2 "neither all nor reuse" "$TOOL" kit "$KD0/lattice_mobius20.json" --pieces some -o "$TMP/kit2"
+check_error "kit: bad --sheet" 2 "WIDTHxHEIGHT" "$TOOL" kit "$KD0/lattice_mobius20.json" --sheet 300 -o "$TMP/kit2"
+check "kit: a sheet too small for the pieces" 3 "$TOOL" kit "$TMP/kit_lattice_0.1.json" --sheet 60x60 -o "$TMP/kit2"
+[ "$(grep -c '^cshell: ' "$ERR")" = 1 ] && grep -q "^cshell: layout: beam L[0-9]*-1 .* fits the 60 x 60 mm sheet in no orientation" "$ERR" &&
+    [ ! -e "$TMP/kit2" ] && ok "kit: the piece that fits no sheet named, nothing written" || bad "kit: the piece that fits no sheet named"
+
 # part reuse (thesis Fig. 5.15): pieces, pairwise and subset Jaccard indices of the designs' sets of
 # linear and end parts, recomputed here from the elements; three designs for the subsets
 check "kit of three designs" 0 "$TOOL" kit "$TMP/kit_lattice_0.1.json" "$TMP/kit_lattice_0.15.json" tests/data/kit/lattice_mobius20.json \
@@ -105,6 +138,8 @@ check "kit --project onto kit.json" 0 "$TOOL" kit --project "$KD/lattice_mobius3
 for f in kit.json report.json history.csv design1.png; do
     [ -s "$TMP/kitproj/$f" ] && ok "kit --project: $f written" || bad "kit --project: $f written"
 done
+run python3 tests/cli/cut_check.py kit "$TMP/kitproj" all
+if [ "$rc" = 0 ]; then ok "kit --project: the design's pieces from the kit's parts ($(cat "$OUT"))"; else bad "kit --project: cut pieces"; fi
 run python3 -c 'import json,sys,csv
 kit, out, rep = (json.load(open(p)) for p in sys.argv[1:4])
 for key in ("linear_parts", "end_parts", "angular_parts_deg"):
@@ -138,6 +173,8 @@ check_error "kit --project with stage 2" 2 "stage2-iterations" "$TOOL" kit --pro
     --kit "$TMP/kit20/kit.json" --stage2-iterations 3 -o "$TMP/kit2"
 check_error "kit --project with two designs" 2 "one design" "$TOOL" kit "$KD/lattice_mobius20.json" --project \
     "$KD/lattice_mobius35.json" --kit "$TMP/kit20/kit.json" -o "$TMP/kit2"
+check_error "kit: cut pieces of an orthogonal grid" 2 "not orthogonal grids" "$TOOL" kit \
+    "$(ls examples/kit/ortho/*.json | head -n 1)" --pieces reuse -o "$TMP/kit2"
 check_error "kit --project with an orthogonal grid" 2 "not an orthogonal grid" "$TOOL" kit --project \
     "$(ls examples/kit/ortho/*.json | head -n 1)" --kit "$TMP/kit20/kit.json" -o "$TMP/kit2"
 check_error "kit --project: missing kit" 4 "nope.json" "$TOOL" kit --project "$KD/lattice_mobius35.json" --kit "$TMP/nope.json" -o "$TMP/kit2"
