@@ -123,7 +123,7 @@ cs_status cs_cut_kit_pieces(const cs_cut_kit *kit, cs_cut_copies copies, cs_cut_
     return CS_OK;
 }
 
-/* Outline points of a piece at max_step: both sides, the square caps. */
+/* Outline points of a piece at max_step (at most: a plain bar has 4): both sides, the square caps. */
 static double pc_points(double length, double max_step)
 {
     return 2 * (length / max_step + 2) + 4;
@@ -168,10 +168,11 @@ static cs_status pc_beam(const cs_cut_piece *p, int64_t b, const cs_cut_def *def
     char name[24];
     cs_cut_part_name(p->kind, p->part, name, sizeof name);
     bm->curve = b, bm->family = p->kind == CS_KIT_END ? 1 : 0, bm->number = p->copy;
-    snprintf(bm->label, sizeof bm->label, "%.10s-%d", name, (int)p->copy); /* copies < 2^31: pieces in memory */
+    snprintf(bm->label, sizeof bm->label, "%.10s-%d", name, (int)p->copy); /* copies < 2^31: CS_CUT_MAX_POINTS bounds the pieces */
     bm->to_sheet[0] = bm->to_sheet[4] = 1;
-    /* the centreline stops half a width short of both ends: the square caps bring the bar to L */
-    int64_t steps = (int64_t)ceil((L - 2 * h) / def->max_step);
+    /* the centreline stops half a width short of both ends: the square caps bring the bar to L;
+     * sampled at max_step only where the widening varies along it (a plain bar is a rectangle) */
+    int64_t steps = def->widen > 0 ? (int64_t)ceil((L - 2 * h) / def->max_step) : 1;
     if (steps < 1) steps = 1;
     double *line = cs_malloc(sizeof(double) * 2 * (size_t)(steps + 1));
     bm->holes = cs_malloc(sizeof(double) * 2), bm->joint_flat = cs_malloc(sizeof(double) * 2);
