@@ -14,6 +14,7 @@
 #include "cshell/fab.h"
 #include "cshell/kit.h"
 #include "cshell/linkage_format.h"
+#include "fab/fab_internal.h"
 
 #define KIT_DATA "tests/data/kit/"
 
@@ -204,7 +205,8 @@ static void kit_fab_reused_pieces_cover_every_design(void **state)
 
 /* The bars on the sheets: each one the piece's cut length by its width (the outline's extent along and
  * across the piece's axis, to 1e-12 mm), the hole at its distance from the start end, named after its
- * part and copy ("L3-2") with the part's name engraved, every bar inside its sheet. */
+ * part and copy ("L3-2") with the part's name and the hole's label engraved along the bar, apart from
+ * each other and from the hole, every bar inside its sheet. */
 static void kit_fab_bars_on_the_sheets(void **state)
 {
     (void)state;
@@ -247,6 +249,24 @@ static void kit_fab_bars_on_the_sheets(void **state)
         assert_int_equal(bm->nlabels, 2);
         assert_string_equal(bm->labels[1].text, pc[b].hole_label);
         assert_int_equal(bm->nholes, 1);
+        /* along the bar, the name, the hole's label and the hole apart and on the bar */
+        double span[3][2], rh = 0.5 * def.hole_diameter;
+        for (int t = 0; t < 2; ++t) {
+            const cs_cut_label *lb = &bm->labels[t];
+            double d[2] = {lb->at[0] - o[0], lb->at[1] - o[1]}, s = d[0] * ax[0] + d[1] * ax[1];
+            double w = 0.5 * csi_fab_stroke_width(lb->text, lb->height);
+            span[t][0] = s - w, span[t][1] = s + w;
+            assert_true(fabs(d[0] * across[0] + d[1] * across[1]) < 1e-9);
+            assert_true(fabs(fmod(fabs(lb->angle_deg - atan2(ax[1], ax[0]) * 180 / CS_PI) + 1e-9, 180)) < 1e-6);
+        }
+        span[2][0] = hole - rh, span[2][1] = hole + rh;
+        for (int t = 0; t < 3; ++t) {
+            assert_true(span[t][0] >= 0 && span[t][1] <= L);
+            for (int u = t + 1; u < 3; ++u)
+                if (!(span[t][1] <= span[u][0] || span[u][1] <= span[t][0]))
+                    fail_msg("%s: engraving [%g, %g] and [%g, %g] mm overlap", bm->label, span[t][0], span[t][1], span[u][0],
+                             span[u][1]);
+        }
     }
     printf("    %" PRId64 " bars on %" PRId64 " sheets of 300 x 200 mm: largest error of the ends, sides and hole %.3g mm\n",
            np, l.nsheets, worst);

@@ -224,8 +224,9 @@ cs_status cs_cut_write_assembly(const cs_cut_layout *l, double target_angle, con
  * the connector holds both ends) and at a free rod end (which counts as a linear part's far end).
  * The outline is the layout's own (cs_cut_build with square ends, the widening around the hole
  * included), packed by the same packing and written by the same writers: the piece's name on the
- * sheets (the SVG ids) is its part's name and its copy ("L3-2"), the part's name ("L3") engraved
- * at the middle of its longer stretch, and beside the hole the piece's hole_label when it has one.
+ * sheets (the SVG ids) is its part's name and its copy ("L3-2"); engraved are the piece's
+ * hole_label, when it has one, beside the hole on the longer side and the part's name ("L3") in the
+ * middle of what that side leaves (of the other side when too little is left).
  * The piece's own frame (its "flat" coordinates: centre and joint_flat of cs_cut_beam, to_sheet)
  * has x along the bar from its start end, y across: the hole at (a, 0) or (w/2, 0).
  *

@@ -160,6 +160,25 @@ static cs_status pc_check_pieces(const cs_cut_piece *pieces, int64_t n, const cs
     return cs_cut_def_check(def, n > 0 ? 1e-3 * wmin : 1, NULL, err);
 }
 
+/* The labels of a piece in its own frame (hole at x = hole, radius rh, bar from 0 to L): the hole's
+ * label beside it on the longer side, the part's name in the middle of what that side has left
+ * (of the other side when too little is left), so that neither covers the other nor the hole. */
+static void pc_labels(cs_cut_beam *bm, double L, double hole, double rh)
+{
+    bool after = L - hole >= hole;
+    double sg = after ? 1 : -1, edge = hole + sg * rh, end = after ? L : 0;
+    if (bm->nlabels > 1) {
+        cs_cut_label *h = &bm->labels[1];
+        double wh = csi_fab_stroke_width(h->text, h->height);
+        h->at[0] = hole + sg * (rh + 0.5 * h->height + 0.5 * wh), h->at[1] = 0, h->angle_deg = 0;
+        edge = h->at[0] + sg * (0.5 * wh + 0.5 * h->height);
+    }
+    cs_cut_label *n = &bm->labels[0];
+    double wn = csi_fab_stroke_width(n->text, n->height);
+    double at = fabs(end - edge) >= wn + n->height ? 0.5 * (edge + end) : after ? 0.5 * (hole - rh) : 0.5 * (hole + rh + L);
+    n->at[0] = bm->label_at[0] = at, n->at[1] = bm->label_at[1] = 0, n->angle_deg = bm->label_angle_deg = 0;
+}
+
 /* Beam b of the layout: piece p along x from its start end (its own frame, fab.h design note). */
 static cs_status pc_beam(const cs_cut_piece *p, int64_t b, const cs_cut_def *def, cs_cut_beam *bm, cs_error *err)
 {
@@ -195,6 +214,7 @@ static cs_status pc_beam(const cs_cut_piece *p, int64_t b, const cs_cut_def *def
     if (st != CS_OK) return st;
     bm->length = L, bm->self_intersecting = false;
     snprintf(bm->labels[0].text, sizeof bm->labels[0].text, "%.10s", name); /* the part, not the copy */
+    pc_labels(bm, L, hole, 0.5 * def->hole_diameter);
     return CS_OK;
 }
 
