@@ -80,6 +80,15 @@ static void fab_kit_free(fab_kit *k)
     cs_free(k->el), cs_free(k->q), cs_free(k->qk);
 }
 
+/* The pieces of k's uses (of: every element's piece, may be NULL); they must be made. */
+static cs_cut_piece *fab_pieces(const fab_kit *k, cs_cut_copies copies, int64_t *np, int64_t *of)
+{
+    cs_error err;
+    cs_cut_piece *pc = NULL;
+    if (cs_cut_kit_pieces(&k->kit, copies, &pc, np, of, &err) != CS_OK) fail_msg("%s", err.message);
+    return pc;
+}
+
 /* Whether the rod of element e of design i comes into its joint (the element is at the rod's end). */
 static bool fab_rod_ends_there(fab_kit *k, int i, const cs_kit_element *e)
 {
@@ -101,10 +110,8 @@ static void kit_fab_pieces_are_the_parts(void **state)
     (void)state;
     fab_kit k;
     fab_kit_load(&k);
-    cs_error err;
-    cs_cut_piece *pc = NULL;
     int64_t np = 0, *of = cs_malloc(sizeof(int64_t) * (size_t)k.n);
-    assert_int_equal(cs_cut_kit_pieces(&k.kit, CS_CUT_COPIES_ALL, &pc, &np, of, &err), CS_OK);
+    cs_cut_piece *pc = fab_pieces(&k, CS_CUT_COPIES_ALL, &np, of);
     int64_t cut = 0, mirrored = 0, turned_ends = 0, *used = cs_calloc((size_t)np, sizeof *used);
     const bool *m = cs_kit_projection_mirrored(k.pr);
     double worst = 0;
@@ -167,10 +174,8 @@ static void kit_fab_reused_pieces_cover_every_design(void **state)
     (void)state;
     fab_kit k;
     fab_kit_load(&k);
-    cs_error err;
-    cs_cut_piece *pc = NULL;
     int64_t np = 0, *of = cs_malloc(sizeof(int64_t) * (size_t)k.n), cut = 0;
-    assert_int_equal(cs_cut_kit_pieces(&k.kit, CS_CUT_COPIES_REUSE, &pc, &np, of, &err), CS_OK);
+    cs_cut_piece *pc = fab_pieces(&k, CS_CUT_COPIES_REUSE, &np, of);
     int64_t nparts = k.kit.nparts[CS_KIT_LINEAR] + k.kit.nparts[CS_KIT_END], most_sum = 0;
     for (int64_t p = 0; p < nparts; ++p) {
         cs_kit_kind kind = p < k.kit.nparts[CS_KIT_LINEAR] ? CS_KIT_LINEAR : CS_KIT_END;
@@ -213,9 +218,8 @@ static void kit_fab_bars_on_the_sheets(void **state)
     fab_kit k;
     fab_kit_load(&k);
     cs_error err;
-    cs_cut_piece *pc = NULL;
     int64_t np = 0;
-    assert_int_equal(cs_cut_kit_pieces(&k.kit, CS_CUT_COPIES_ALL, &pc, &np, NULL, &err), CS_OK);
+    cs_cut_piece *pc = fab_pieces(&k, CS_CUT_COPIES_ALL, &np, NULL);
     cs_cut_def def = cs_cut_def_default();
     def.sheet_width = 300, def.sheet_height = 200;
     cs_cut_layout l;
