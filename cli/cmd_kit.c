@@ -76,9 +76,11 @@ static const char cs_kit_help[] =
     "with a stage also report.json (per design F, its terms, energies and deviation at the start,\n"
     "after stage 1 and from the kit) and history.csv (one row per iteration); with --project always,\n"
     "kit.json then holds the kit's parts with this design's uses. One progress line per\n"
-    "iteration, one summary line per design and one for the kit go to stderr.\n\n"
-    "exit codes: 0 success, 1 a deployed state is not stable, 2 usage error, 3 invalid design or kit,\n"
-    "4 file not readable or writable, 5 an equilibrium did not converge, 6 internal error.\n";
+    "iteration, one summary line per design, one for the cut pieces and one for the kit go to\n"
+    "stderr.\n\n"
+    "exit codes: 0 success, 1 a deployed state is not stable, 2 usage error, 3 invalid design or kit\n"
+    "(also a hole not narrower than the beams, a piece that fits the sheet in no orientation), 4 file\n"
+    "not readable or writable, 5 an equilibrium did not converge, 6 internal error.\n";
 
 enum { K_OUTPUT, K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STIFF, K_STAGE1, K_STAGE2, K_WTARGET, K_WPROJ, K_THREADS, K_PROJECT,
        K_KIT, K_PIECES, K_SHEET, K_SHEET_W, K_GAP, K_PACKING, K_HOLE, K_HELP, K_COUNT };

@@ -31,7 +31,8 @@ res $? "kit: two processes give the threads' kit.json"
 [ "$(grep -v '"seconds"' "$OUT/threads/report.json")" = "$(grep -v '"seconds"' "$OUT/ranks/report.json")" ] &&
     [ "$(cut -d, -f1-8 "$OUT/threads/history.csv")" = "$(cut -d, -f1-8 "$OUT/ranks/history.csv")" ]
 res $? "kit: ... and the same report.json and history.csv"
-# rank 0 alone reports: one line per iteration (7 + 4), per stage, per design and one for the kit
-[ "$(grep -c '^kit: ' "$OUT/err")" = 16 ]
+# rank 0 alone reports: one line per iteration (7 + 4), per stage, per design, one for the cut pieces
+# and one for the kit
+[ "$(grep -c '^kit: ' "$OUT/err")" = 17 ]
 res $? "kit: only rank 0 reports"
 finish
