@@ -38,9 +38,9 @@ both() {
 }
 
 echo "cli: kit on MPI processes"
-# one line per iteration (7 + 4), per stage, per design and one for the kit
+# one line per iteration (7 + 4), per stage, per design, one for the cut pieces and one for the kit
 KD=tests/data/kit
-both "kit" kit 16 "$KD/lattice_mobius20.json" "$KD/lattice_mobius35.json" --linear-parts 12 --angular-parts 6 \
+both "kit" kit 17 "$KD/lattice_mobius20.json" "$KD/lattice_mobius35.json" --linear-parts 12 --angular-parts 6 \
     --end-parts 2 --stage1-iterations 6 --stage2-iterations 3
 # the same for the stages on two orthogonal grids (the structure family of cs_kit_ortho_design):
 # 4 + 3 iterations, 2 stages, 2 grids, the kit
