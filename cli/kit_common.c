@@ -61,73 +61,31 @@ static void json_elements(cs_atomic_file *f, cs_error *err, const cs_kit_project
     cs_atomic_printf(f, err, "      ]\n");
 }
 
-static int bits(uint32_t m)
-{
-    int b = 0;
-    for (; m; m &= m - 1) ++b;
-    return b;
-}
-
-/* Jaccard index |A ∩ B| / |A ∪ B| of the designs in subset mask over the part sets `use` (np
- * entries per design): the parts every one of them uses over those any of them uses (1 when none). */
-static double jaccard(const bool *use, int64_t np, int ndesigns, uint32_t mask)
-{
-    int64_t all = 0, any = 0;
-    for (int64_t p = 0; p < np; ++p) {
-        bool a = true, o = false;
-        for (int i = 0; i < ndesigns; ++i)
-            if (mask >> i & 1u) a = a && use[(size_t)i * (size_t)np + (size_t)p], o = o || use[(size_t)i * (size_t)np + (size_t)p];
-        all += a, any += o;
-    }
-    return any > 0 ? (double)all / (double)any : 1.0;
-}
-
 /* "reuse" (thesis Fig. 5.15): the pieces to make, the pairwise Jaccard indices of the designs' sets
  * of linear and end parts with their mean, and per subset size k >= 2 the mean index over all
- * subsets of k designs (up to CS_CLI_KIT_SUBSET_DESIGNS designs; null beyond). */
+ * subsets of k designs (cs_kit_reuse_compute; null beyond CS_KIT_REUSE_SUBSET_DESIGNS designs). */
 static void json_reuse(cs_atomic_file *f, cs_error *err, const cs_kit_projection *pr, const cs_kit_element *el,
-                       const int *nparts, int ndesigns, const int64_t *el0, const int64_t *n)
+                       int64_t nel, int ndesigns, const int64_t *el0, const int64_t *n)
 {
-    const int64_t *c = cs_kit_projection_assignment(pr);
-    int64_t np = nparts[CS_KIT_LINEAR] + nparts[CS_KIT_END], pieces = 0;
-    bool *use = cs_calloc((size_t)(ndesigns * np + 1), sizeof(bool));
-    if (!use) {
-        cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-        return;
-    }
-    for (int i = 0; i < ndesigns; ++i)
-        for (int64_t j = el0[i]; j < el0[i] + n[i]; ++j) {
-            ++pieces;
-            if (el[j].kind == CS_KIT_ANGULAR) continue;
-            use[(size_t)i * (size_t)np + (size_t)(c[j] + (el[j].kind == CS_KIT_END ? nparts[CS_KIT_LINEAR] : 0))] = true;
-        }
-    cs_atomic_printf(f, err, "  \"reuse\": {\"pieces\": %lld, \"pairwise_jaccard\": [", (long long)pieces);
-    double sum = 0;
+    cs_kit_reuse r;
+    if (cs_kit_reuse_compute(pr, el, nel, ndesigns, el0, n, &r, err) != CS_OK) return;
+    cs_atomic_printf(f, err, "  \"reuse\": {\"pieces\": %lld, \"pairwise_jaccard\": [", (long long)r.pieces);
     for (int i = 0; i < ndesigns; ++i) {
         cs_atomic_printf(f, err, "%s[", i ? ", " : "");
-        for (int j = 0; j < ndesigns; ++j) {
-            double J = jaccard(use, np, ndesigns, (1u << i) | (1u << j));
-            sum += j > i ? J : 0;
-            cs_atomic_printf(f, err, "%s%.17g", j ? ", " : "", J);
-        }
+        for (int j = 0; j < ndesigns; ++j)
+            cs_atomic_printf(f, err, "%s%.17g", j ? ", " : "", r.pairwise[(size_t)i * (size_t)ndesigns + (size_t)j]);
         cs_atomic_printf(f, err, "]");
     }
-    int npairs = ndesigns * (ndesigns - 1) / 2;
-    cs_atomic_printf(f, err, "], \"mean_jaccard\": %.17g, \"subset_jaccard\": ", npairs ? sum / npairs : 1.0);
-    if (ndesigns > CS_CLI_KIT_SUBSET_DESIGNS) {
+    cs_atomic_printf(f, err, "], \"mean_jaccard\": %.17g, \"subset_jaccard\": ", r.mean);
+    if (ndesigns > CS_KIT_REUSE_SUBSET_DESIGNS) {
         cs_atomic_printf(f, err, "null},\n");
     } else {
         cs_atomic_printf(f, err, "[");
-        for (int k = 2; k <= ndesigns; ++k) {
-            double s = 0;
-            int64_t cnt = 0;
-            for (uint32_t mask = 0; mask < (1u << ndesigns); ++mask)
-                if (bits(mask) == k) s += jaccard(use, np, ndesigns, mask), ++cnt;
-            cs_atomic_printf(f, err, "%s{\"designs\": %d, \"mean\": %.17g}", k > 2 ? ", " : "", k, s / (double)cnt);
-        }
+        for (int s = 0; s < r.nsubsets; ++s)
+            cs_atomic_printf(f, err, "%s{\"designs\": %d, \"mean\": %.17g}", s ? ", " : "", s + 2, r.subset_mean[s]);
         cs_atomic_printf(f, err, "]},\n");
     }
-    cs_free(use);
+    cs_kit_reuse_free(&r);
 }
 
 void cs_cli_kit_json(cs_atomic_file *f, cs_error *err, const cs_kit_projection *pr, const cs_kit_file *kit, double P,
@@ -136,7 +94,7 @@ void cs_cli_kit_json(cs_atomic_file *f, cs_error *err, const cs_kit_projection *
                      const int64_t *n, cs_cli_kit_fields_fn fields, void *ctx)
 {
     json_parts(f, err, pr, kit, P, el, nel, nparts);
-    json_reuse(f, err, pr, el, nparts, ndesigns, el0, n);
+    json_reuse(f, err, pr, el, nel, ndesigns, el0, n);
     cs_atomic_printf(f, err, "  \"designs\": [\n");
     for (int i = 0; i < ndesigns; ++i) {
         cs_atomic_printf(f, err, "    {\n");

@@ -26,8 +26,8 @@ void cs_cli_kit_json(cs_atomic_file *f, cs_error *err, const cs_kit_projection *
 void cs_cli_kit_concat(int ndesigns, cs_kit_rational *const *r, const int64_t *var0, const int64_t *el0, double *qt,
                        cs_kit_element *el);
 
-/* The most designs of one kit, and of one kit whose reuse is reported over all subsets of designs. */
-enum { CS_CLI_KIT_MAX_DESIGNS = 32, CS_CLI_KIT_SUBSET_DESIGNS = 12 };
+/* The most designs of one kit. */
+enum { CS_CLI_KIT_MAX_DESIGNS = 32 };
 
 /* The most files of a kit's cut pieces (kit_fab.h): two per sheet, parts.csv, one assembly list per design. */
 enum { CS_CLI_KIT_MAX_SHEETS = 100, CS_CLI_KIT_MAX_FAB_FILES = 2 * CS_CLI_KIT_MAX_SHEETS + 1 + CS_CLI_KIT_MAX_DESIGNS };

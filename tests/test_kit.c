@@ -1059,6 +1059,54 @@ static void kit_stages_mix_structure_families(void **state)
     kit_design_free(&c);
 }
 
+/* Reuse (thesis Fig. 5.15) of a hand-made assignment: three designs using the linear and end parts
+ * {L0, L1, E0}, {L1, L2} and {L0} (angular elements left out), whose Jaccard indices are 1/4, 1/3
+ * and 0 by counting, their mean 7/36, and the index of all three 0; a part used twice within a
+ * design counts once. */
+static void kit_reuse_counts_the_shared_parts(void **state)
+{
+    (void)state;
+    elem_set s = {0};
+    /* design 0: L0 L1 L1 E0 A; design 1: L1 L2 A A; design 2: L0 A */
+    const cs_kit_kind kinds[] = {CS_KIT_LINEAR, CS_KIT_LINEAR, CS_KIT_LINEAR, CS_KIT_END, CS_KIT_ANGULAR,
+                                 CS_KIT_LINEAR, CS_KIT_LINEAR, CS_KIT_ANGULAR, CS_KIT_ANGULAR, CS_KIT_LINEAR, CS_KIT_ANGULAR};
+    const int64_t assign[] = {0, 1, 1, 0, 0, 1, 2, 0, 0, 0, 0};
+    int64_t nel = (int64_t)(sizeof kinds / sizeof kinds[0]);
+    for (int64_t i = 0; i < nel; ++i) {
+        cs_kit_kind k = kinds[i];
+        s.el[s.n++] = (cs_kit_element){k, s.nv, 0, k == CS_KIT_ANGULAR ? -1 : 0, k == CS_KIT_ANGULAR ? 0 : -1};
+        for (int a = 0; a < cs_kit_kind_size(k); ++a) s.q[s.nv++] = k == CS_KIT_ANGULAR ? 0.3 : 0.1 + 0.01 * (double)i;
+    }
+    cs_kit_projection *pr = make_projection(&s, 3, 1, 1, 1);
+    cs_error err;
+    double P;
+    assert_int_equal(cs_kit_projection_solve(pr, s.q, &P, &err), CS_OK);
+    assert_int_equal(cs_kit_projection_set_assignment(pr, s.q, assign, &err), CS_OK);
+    const int64_t el0[] = {0, 5, 9}, n[] = {5, 4, 2};
+    cs_kit_reuse r;
+    assert_int_equal(cs_kit_reuse_compute(pr, s.el, s.n, 3, el0, n, &r, &err), CS_OK);
+    const double want[9] = {1, 0.25, 1.0 / 3, 0.25, 1, 0, 1.0 / 3, 0, 1};
+    assert_int_equal(r.ndesigns, 3);
+    assert_int_equal(r.pieces, nel);
+    for (int k = 0; k < 9; ++k) assert_true(r.pairwise[k] == want[k]);
+    assert_true(fabs(r.mean - 7.0 / 36) <= 1e-16);
+    assert_int_equal(r.nsubsets, 2);
+    assert_true(fabs(r.subset_mean[0] - 7.0 / 36) <= 1e-16 && r.subset_mean[1] == 0);
+    printf("    pairwise 1/4, 1/3, 0: mean %.17g (7/36 %+.3g), all three %g\n", r.mean, r.mean - 7.0 / 36,
+           r.subset_mean[1]);
+    cs_kit_reuse_free(&r);
+    assert_null(r.pairwise);
+    /* one design: its index with itself, no subsets; bad ranges are refused */
+    assert_int_equal(cs_kit_reuse_compute(pr, s.el, s.n, 1, el0, n, &r, &err), CS_OK);
+    assert_true(r.pairwise[0] == 1 && r.mean == 1 && r.nsubsets == 0 && r.pieces == 5);
+    cs_kit_reuse_free(&r);
+    const int64_t bad_n[] = {5, 4, 3};
+    assert_int_equal(cs_kit_reuse_compute(pr, s.el, s.n, 3, el0, bad_n, &r, &err), CS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "design 2"));
+    assert_int_equal(cs_kit_reuse_compute(pr, s.el, s.n, 0, el0, n, &r, &err), CS_ERR_INVALID);
+    cs_kit_projection_destroy(&pr);
+}
+
 int test_kit_run(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1076,6 +1124,7 @@ int test_kit_run(void)
         cmocka_unit_test(kit_project_keeps_the_kit_parts),
         cmocka_unit_test(kit_project_onto_a_kit_of_another_design),
         cmocka_unit_test(kit_stages_mix_structure_families),
+        cmocka_unit_test(kit_reuse_counts_the_shared_parts),
     };
     return cmocka_run_group_tests_name("kit", tests, NULL, NULL);
 }

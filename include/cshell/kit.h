@@ -495,6 +495,38 @@ bool cs_kit_projection_fixed_parts(const cs_kit_projection *pr);
 cs_status cs_kit_project(cs_kit_opt *o, cs_kit_projection *pr, double *qt, double *qk, int64_t max_iterations,
                          cs_opt_report *rep, cs_error *err);
 
+/* ---------------------------------------------------------------------------------- */
+/* Reuse of the parts across the designs (thesis §5.7, Fig. 5.15; docs/formats.md "reuse").
+ *
+ * Design note. Each design uses a set of parts: the linear and end parts of its linear and end
+ * elements (its corner angles are left out: a corner is cut into its elements, not a piece of its
+ * own). The reuse between designs is the Jaccard index of their sets, |∩| / |∪| (1 when none of
+ * them uses a part): 1 when they use the same parts, 0 when they share none. Reported are the pieces
+ * to make (every element, angular included), the index of every pair, its mean over the pairs, and
+ * per subset size k >= 2 its mean over all subsets of k designs (2^n subsets: up to
+ * CS_KIT_REUSE_SUBSET_DESIGNS designs). */
+
+/* The most designs whose subsets are enumerated. */
+enum { CS_KIT_REUSE_SUBSET_DESIGNS = 12 };
+
+/* The reuse figures (arrays owned: cs_kit_reuse_free). */
+typedef struct cs_kit_reuse {
+    int ndesigns;
+    int64_t pieces;      /* elements of all designs, every kind */
+    double *pairwise;    /* ndesigns × ndesigns Jaccard indices, row-major (1 on the diagonal) */
+    double mean;         /* mean of the indices of the pairs i < j (1 with fewer than two designs) */
+    int nsubsets;        /* entries of subset_mean: ndesigns − 1, or 0 beyond CS_KIT_REUSE_SUBSET_DESIGNS */
+    double *subset_mean; /* [s]: the mean index over every subset of s + 2 designs */
+} cs_kit_reuse;
+
+/* The reuse of pr's parts by ndesigns designs, design i owning the elements el0[i] .. el0[i] + n[i]
+ * of pr's elements el (ranges within them, the assignment pr's). CS_ERR_INVALID for ndesigns < 1 or
+ * a range outside [0, nelements); CS_ERR_NOMEM. out is zeroed on failure. */
+cs_status cs_kit_reuse_compute(const cs_kit_projection *pr, const cs_kit_element *el, int64_t nelements, int ndesigns,
+                               const int64_t *el0, const int64_t *n, cs_kit_reuse *out, cs_error *err);
+/* Free the arrays and zero r. */
+void cs_kit_reuse_free(cs_kit_reuse *r);
+
 #ifdef __cplusplus
 }
 #endif
