@@ -18,6 +18,7 @@
 #include "kit_ortho.h"
 #include "kit_mpi.h"
 #include "kit_stages.h"
+#include "kit_sweep.h"
 
 static const char cs_kit_help[] =
     "usage: cshell kit DESIGN.json... [options] -o OUTDIR\n"
@@ -66,7 +67,12 @@ static const char cs_kit_help[] =
     "      --gap MM              spacing between pieces and margin along the sheet edges, default 5\n"
     "      --packing KIND        shapes (nest the outlines, default) or boxes (their rectangles)\n"
     "      --hole-diameter MM    joint hole diameter, default 3 (0: no holes)\n"
-    "  -o, --output DIR          output directory (created; replaced as a whole)\n"
+    "      --sweep M1,M2,...     one kit per count of linear parts (instead of --linear-parts),\n"
+    "                            each into DIR/partsM/, with DIR/sweep.csv (one row per count)\n"
+    "                            and DIR/sweep.png (thesis Fig. 5.14; docs/kit.md)\n"
+    "      --resume              with --sweep: keep the counts DIR/sweep.csv already has\n"
+    "  -o, --output DIR          output directory (created; replaced as a whole, with --sweep\n"
+    "                            kept and its partsM/ replaced)\n"
     "  -h, --help                show this help\n\n"
     "outputs in DIR: kit.json (parts in m and degrees with their use counts, and per design its\n"
     "elements' parts, the assembly and deployed energies and the deployed joints' distance to the\n"
@@ -85,7 +91,7 @@ static const char cs_kit_help[] =
     "not readable or writable, 5 an equilibrium did not converge, 6 internal error.\n";
 
 enum { K_OUTPUT, K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STIFF, K_STAGE1, K_STAGE2, K_WTARGET, K_WPROJ, K_THREADS, K_PROJECT,
-       K_KIT, K_PIECES, K_SHEET, K_SHEET_W, K_GAP, K_PACKING, K_HOLE, K_HELP, K_COUNT };
+       K_KIT, K_PIECES, K_SHEET, K_SHEET_W, K_GAP, K_PACKING, K_HOLE, K_SWEEP, K_RESUME, K_HELP, K_COUNT };
 
 static const cs_cli_option cs_kit_options[] = {
     [K_OUTPUT] = {"output", 'o', true},        [K_LINEAR] = {"linear-parts", 0, true},
@@ -97,7 +103,8 @@ static const cs_cli_option cs_kit_options[] = {
     [K_KIT] = {"kit", 0, true},                [K_PIECES] = {"pieces", 0, true},
     [K_SHEET] = {"sheet", 0, true},            [K_SHEET_W] = {"sheet-width", 0, true},
     [K_GAP] = {"gap", 0, true},                [K_PACKING] = {"packing", 0, true},
-    [K_HOLE] = {"hole-diameter", 0, true},     [K_HELP] = {"help", 'h', false},
+    [K_HOLE] = {"hole-diameter", 0, true},     [K_SWEEP] = {"sweep", 0, true},
+    [K_RESUME] = {"resume", 0, false},         [K_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -115,6 +122,7 @@ typedef struct kit_args {
     int threads; /* 0: the default */
     const char *kit;   /* --kit: project the design onto this kit (thesis §5.8) */
     cs_cli_kit_fab_args fab; /* the cut pieces */
+    const char *sweep; /* --sweep: the counts of linear parts (kit_sweep.h) */
     bool given[K_COUNT];
 } kit_args;
 
@@ -171,10 +179,12 @@ static int parse(int argc, char **argv, kit_args *a)
         case K_PIECES: case K_SHEET: case K_SHEET_W: case K_GAP: case K_PACKING: case K_HOLE:
             ok = cs_cli_kit_fab_option(&a->fab, cs_kit_options[k].name, v);
             break;
+        case K_SWEEP: a->sweep = v; break;
         }
     }
     if (!ok) return CS_EXIT_USAGE;
     int code = check_project(a, project);
+    if (code == CS_EXIT_OK) code = cs_cli_kit_sweep_check(a->sweep, a->given[K_RESUME], a->given[K_LINEAR], project != NULL);
     if (code != CS_EXIT_OK) return code;
     if (a->ninputs == 0) return cs_cli_usage_error("kit", "missing the designs (DESIGN.json...)");
     if (!a->output) return cs_cli_usage_error("kit", "missing the output directory (-o OUTDIR)");
@@ -534,6 +544,86 @@ static int run(kit_run *k)
     return code;
 }
 
+static void free_run(kit_run *k)
+{
+    cs_cli_kit_stages_free(&k->s);
+    for (int i = 0; i < k->a->ninputs; ++i) {
+        cs_kit_preserve_destroy(&k->d[i].pv);
+        cs_kit_rational_destroy(&k->d[i].r);
+        cs_linkage_destroy(&k->d[i].curved);
+        cs_linkage_file_destroy(&k->d[i].lf);
+        cs_design_file_destroy(&k->d[i].df);
+    }
+    cs_kit_projection_destroy(&k->pr);
+    cs_kit_file_destroy(&k->kit);
+    cs_free(k->qt), cs_free(k->qk), cs_free(k->el);
+}
+
+/* A kit's row of the sweep (kit_sweep.h) from its run, the outputs written. */
+static void sweep_row(const kit_run *k, cs_cli_kit_sweep_row *row)
+{
+    int nd = k->a->ninputs;
+    for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) row->parts[kind] = (int)cs_kit_projection_nparts(k->pr, (cs_kit_kind)kind);
+    int64_t el0[KIT_MAX_DESIGNS], n[KIT_MAX_DESIGNS];
+    for (int i = 0; i < nd; ++i) el0[i] = k->d[i].el0, n[i] = cs_kit_rational_nelements(k->d[i].r);
+    cs_kit_reuse r;
+    cs_error err;
+    bool reuse = cs_kit_reuse_compute(k->pr, k->el, k->nel, nd, el0, n, &r, &err) == CS_OK;
+    row->pieces = reuse ? r.pieces : k->nel, row->mean_jaccard = reuse ? r.mean : NAN;
+    cs_kit_reuse_free(&r);
+    double F[2] = {0, 0}, sum = 0;
+    row->max_deviation = 0;
+    for (int i = 0; i < nd; ++i) {
+        const bool *have = k->s.have[i];
+        const cs_kit_preserve_eval *ev = k->s.ev[i];
+        F[0] += have[CS_CLI_KIT_AT_START] ? ev[CS_CLI_KIT_AT_START].F : NAN;
+        F[1] += have[CS_CLI_KIT_AT_KIT] ? ev[CS_CLI_KIT_AT_KIT].F : NAN;
+        row->max_deviation = fmax(row->max_deviation, k->d[i].deviation), sum += k->d[i].deviation;
+    }
+    row->mean_deviation = sum / nd;
+    row->F_start = k->optimize ? F[0] : NAN, row->F_kit = k->optimize ? F[1] : NAN;
+    for (int s = 0; s < 2; ++s) row->iterations[s] = k->a->iterations[s] > 0 ? k->s.rep[s].iterations : 0;
+}
+
+/* One kit of a's designs (row: its sweep row when not NULL and the outputs were written). */
+static int kit_once(const kit_args *a, const cs_cli_procs *procs, cs_cli_kit_sweep_row *row)
+{
+    kit_run k;
+    memset(&k, 0, sizeof k);
+    k.a = a, k.procs = procs;
+    int code = run(&k);
+    if (row && (code == CS_EXIT_OK || code == CS_EXIT_UNSTABLE || code == CS_EXIT_NOT_CONVERGED)) sweep_row(&k, row);
+    free_run(&k);
+    return code;
+}
+
+/* --sweep: the kit's arguments and processes for every count. */
+typedef struct sweep_ctx {
+    const kit_args *a;
+    const cs_cli_procs *procs;
+} sweep_ctx;
+
+static int64_t sweep_linear_elements(void *ctx, cs_error *err)
+{
+    const sweep_ctx *c = ctx;
+    kit_run k;
+    memset(&k, 0, sizeof k);
+    k.a = c->a, k.procs = c->procs;
+    int64_t n = 0;
+    if (load_designs(&k, err) != CS_OK) n = -1;
+    for (int64_t j = 0; n >= 0 && j < k.nel; ++j) n += k.el[j].kind == CS_KIT_LINEAR;
+    free_run(&k);
+    return n;
+}
+
+static int sweep_run(void *ctx, int linear_parts, const char *dir, cs_cli_kit_sweep_row *row)
+{
+    const sweep_ctx *c = ctx;
+    kit_args b = *c->a;
+    b.parts[CS_KIT_LINEAR] = linear_parts, b.output = dir, b.sweep = NULL;
+    return cs_cli_mpi_exit_code(c->procs, kit_once(&b, c->procs, row));
+}
+
 int cs_cmd_kit(int argc, char **argv)
 {
     kit_args a;
@@ -551,6 +641,7 @@ int cs_cmd_kit(int argc, char **argv)
     if (grids && a.kit) return cs_cli_usage_error("kit", "--project takes a C-shell design, not an orthogonal grid (cshell.ortho/1)");
     if (grids && a.fab.given)
         return cs_cli_usage_error("kit", "the cut pieces' options take C-shell designs, not orthogonal grids");
+    if (grids && a.sweep) return cs_cli_usage_error("kit", "--sweep takes C-shell designs, not orthogonal grids (cshell.ortho/1)");
     cs_cli_procs procs;
     if (!cs_cli_mpi_start(&argc, &argv, &procs)) return CS_EXIT_INTERNAL;
     if (a.threads == 0) {
@@ -566,21 +657,14 @@ int cs_cmd_kit(int argc, char **argv)
         cs_cli_mpi_stop(&procs);
         return code;
     }
-    kit_run k;
-    memset(&k, 0, sizeof k);
-    k.a = &a, k.procs = &procs;
-    code = run(&k);
-    cs_cli_kit_stages_free(&k.s);
-    for (int i = 0; i < a.ninputs; ++i) {
-        cs_kit_preserve_destroy(&k.d[i].pv);
-        cs_kit_rational_destroy(&k.d[i].r);
-        cs_linkage_destroy(&k.d[i].curved);
-        cs_linkage_file_destroy(&k.d[i].lf);
-        cs_design_file_destroy(&k.d[i].df);
+    if (a.sweep) {
+        sweep_ctx c = {&a, &procs};
+        cs_cli_kit_sweep_def sd = {a.sweep, a.output, a.given[K_RESUME], procs.rank == 0, a.parts[CS_KIT_END],
+                                   a.parts[CS_KIT_ANGULAR], sweep_linear_elements, sweep_run, &c};
+        code = cs_cli_kit_sweep(&sd);
+    } else {
+        code = kit_once(&a, &procs, NULL);
     }
-    cs_kit_projection_destroy(&k.pr);
-    cs_kit_file_destroy(&k.kit);
-    cs_free(k.qt), cs_free(k.qk), cs_free(k.el);
     code = cs_cli_mpi_exit_code(&procs, code);
     cs_cli_mpi_stop(&procs);
     return code;

@@ -194,3 +194,60 @@ check_error "kit: soft corners" 2 "corner-stiffness" "$TOOL" kit "$EXD/annulus.j
 check_error "kit: negative iterations" 2 "stage1-iterations" "$TOOL" kit "$EXD/annulus.json" --stage1-iterations -1 -o "$TMP/kit2"
 check_error "kit: zero projection weight" 2 "projection-weight" "$TOOL" kit "$EXD/annulus.json" --projection-weight 0 -o "$TMP/kit2"
 check_error "kit: missing design" 4 "nope.json" "$TOOL" kit "$TMP/nope.json" -o "$TMP/kit2"
+
+# --sweep (thesis Fig. 5.14): two counts of linear parts on two designs, each a whole kit in partsM/,
+# one row per count in sweep.csv from its kit.json and report.json, the trade-off in sweep.png.
+check "kit --sweep of two counts" 0 "$TOOL" kit "$KD/lattice_mobius20.json" "$KD/lattice_mobius35.json" --sweep 6,3 \
+    --angular-parts 4 --stage1-iterations 2 --stage2-iterations 1 --threads 2 -o "$TMP/kitsweep"
+grep -q "^kit: sweep: 3 linear parts -> $TMP/kitsweep/parts3\$" "$ERR" &&
+    grep -q "^kit: sweep of 2 counts of linear parts (3, 6) -> $TMP/kitsweep/sweep.csv, sweep.png\$" "$ERR" &&
+    [ "$(grep -c "^kit: 112 elements of 2 designs onto [36] linear, 2 end and 4 angular parts: " "$ERR")" = 2 ] &&
+    ok "kit --sweep: a line per count and the summary" || bad "kit --sweep: a line per count and the summary"
+check_file "kit --sweep: sweep.png is a PNG" png_ok "$TMP/kitsweep/sweep.png"
+run python3 -c 'import csv, json, sys
+out = sys.argv[1]
+rows = list(csv.DictReader(open(out + "/sweep.csv")))
+assert [r["linear_parts"] for r in rows] == ["3", "6"], rows
+for r in rows:
+    k = json.load(open("%s/parts%s/kit.json" % (out, r["linear_parts"])))
+    rep = json.load(open("%s/parts%s/report.json" % (out, r["linear_parts"])))
+    dev = [d["deviation"] for d in k["designs"]]
+    assert int(r["angular_parts"]) == len(k["angular_parts_deg"]) == 4 and int(r["end_parts"]) == len(k["end_parts"]) == 2
+    assert int(r["linear_parts"]) == len(k["linear_parts"]) and int(r["pieces"]) == k["reuse"]["pieces"]
+    assert float(r["mean_jaccard"]) == k["reuse"]["mean_jaccard"]
+    assert float(r["max_deviation"]) == max(dev) and float(r["mean_deviation"]) == sum(dev) / len(dev)
+    assert float(r["F_start"]) == sum(d["initial"]["F"] for d in rep["designs"])
+    assert float(r["F_kit"]) == sum(d["final"]["F"] for d in rep["designs"])
+    assert int(r["stage1_iterations"]) == rep["stage1"]["iterations"] == 2 and int(r["stage2_iterations"]) == rep["stage2"]["iterations"] == 1
+    assert float(r["seconds"]) > 0 and r["status"] == "ok"
+print("    %s" % "; ".join("%s parts: sum F %.4g -> %.4g, max deviation %.3g %%, Jaccard %.3g" % (r["linear_parts"],
+      float(r["F_start"]), float(r["F_kit"]), 100 * float(r["max_deviation"]), float(r["mean_jaccard"])) for r in rows))' "$TMP/kitsweep"
+if [ "$rc" = 0 ]; then ok "kit --sweep: sweep.csv rows are the counts' kit.json and report.json"; cat "$OUT"; else bad "kit --sweep: sweep.csv rows are the counts' kit.json and report.json"; fi
+# a count of the sweep is the kit that --linear-parts gives (nothing carried from the other count)
+check "kit: the sweep's 3 parts alone" 0 "$TOOL" kit "$KD/lattice_mobius20.json" "$KD/lattice_mobius35.json" --linear-parts 3 \
+    --angular-parts 4 --stage1-iterations 2 --stage2-iterations 1 --threads 2 -o "$TMP/kitsweep3"
+cmp -s "$TMP/kitsweep3/kit.json" "$TMP/kitsweep/parts3/kit.json" &&
+    [ "$(grep -v '"stage[12]"' "$TMP/kitsweep3/report.json")" = "$(grep -v '"stage[12]"' "$TMP/kitsweep/parts3/report.json")" ] &&
+    ok "kit --sweep: its kit of 3 parts is --linear-parts 3's" || bad "kit --sweep: its kit of 3 parts is --linear-parts 3's"
+# --resume: the count whose directory is gone is run again, the other kept (its row as it was)
+cp "$TMP/kitsweep/sweep.csv" "$TMP/kitsweep.csv"
+rm -r "$TMP/kitsweep/parts6"
+check "kit --sweep --resume" 0 "$TOOL" kit "$KD/lattice_mobius20.json" "$KD/lattice_mobius35.json" --sweep 3,6 --resume \
+    --angular-parts 4 --stage1-iterations 2 --stage2-iterations 1 --threads 2 -o "$TMP/kitsweep"
+grep -q "^kit: sweep: 3 linear parts already in $TMP/kitsweep/sweep.csv (--resume)\$" "$ERR" &&
+    grep -q "^kit: sweep: 6 linear parts -> $TMP/kitsweep/parts6\$" "$ERR" && ! grep -q "onto 3 linear" "$ERR" &&
+    [ "$(sed -n 2p "$TMP/kitsweep.csv")" = "$(sed -n 2p "$TMP/kitsweep/sweep.csv")" ] &&
+    [ "$(sed -n 3p "$TMP/kitsweep.csv" | cut -d, -f1-11)" = "$(sed -n 3p "$TMP/kitsweep/sweep.csv" | cut -d, -f1-11)" ] &&
+    [ -s "$TMP/kitsweep/parts6/kit.json" ] && ok "kit --sweep --resume: runs only the missing count" ||
+    bad "kit --sweep --resume: runs only the missing count"
+for bad_list in "" 0 2,x 3,3 2,,3 1.5; do
+    check_error "kit --sweep '$bad_list'" 2 "--sweep" "$TOOL" kit "$KD/lattice_mobius20.json" --sweep "$bad_list" -o "$TMP/kit2"
+done
+check_error "kit --sweep: more parts than linear elements" 2 "17 linear parts for the designs' 16 linear elements" \
+    "$TOOL" kit "$KD/lattice_mobius20.json" --sweep 2,17 -o "$TMP/kit2"
+check_error "kit --sweep with --linear-parts" 2 "--linear-parts does not apply with --sweep" \
+    "$TOOL" kit "$KD/lattice_mobius20.json" --sweep 2 --linear-parts 3 -o "$TMP/kit2"
+check_error "kit --resume without --sweep" 2 "--resume needs --sweep" "$TOOL" kit "$KD/lattice_mobius20.json" --resume -o "$TMP/kit2"
+mkdir -p "$TMP/kitsweep_bad" && echo "parts,F" >"$TMP/kitsweep_bad/sweep.csv"
+check_error "kit --sweep --resume: not a sweep table" 3 "sweep.csv: line 1: not the header of a kit sweep table" \
+    "$TOOL" kit "$KD/lattice_mobius20.json" --sweep 2 --resume -o "$TMP/kitsweep_bad"
