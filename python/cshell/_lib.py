@@ -814,7 +814,14 @@ class cs_kit_projection_def(Structure):  # kit.h
                 ("max_iterations", c_int), ("fixed_parts", c_bool)]
 
 
-MIRRORED.update({c.__name__: c for c in (cs_kit_element, cs_kit_rational_def, cs_kit_projection_def)})
+class cs_kit_reuse(Structure):  # kit.h
+    _fields_ = [("ndesigns", c_int), ("pieces", c_int64), ("pairwise", D), ("mean", c_double), ("nsubsets", c_int),
+                ("subset_mean", D)]
+
+
+KIT_REUSE_SUBSET_DESIGNS = 12  # kit.h CS_KIT_REUSE_SUBSET_DESIGNS
+
+MIRRORED.update({c.__name__: c for c in (cs_kit_element, cs_kit_rational_def, cs_kit_projection_def, cs_kit_reuse)})
 
 for _name, _res, _args in [
     ("cs_kit_kind_size", c_int, [c_int]),
@@ -839,6 +846,8 @@ for _name, _res, _args in [
     ("cs_kit_projection_mirrored", POINTER(c_bool), [P]),
     ("cs_kit_projection_length_scale", c_double, [P]),
     ("cs_kit_projection_history", D, [P, I64]),
+    ("cs_kit_reuse_compute", c_int, [P, POINTER(cs_kit_element), c_int64, c_int, I64, I64, POINTER(cs_kit_reuse), E]),
+    ("cs_kit_reuse_free", None, [POINTER(cs_kit_reuse)]),
     ("cs_linkage_stiffness_volume", c_double, [P]),
     ("cs_relative_rms", c_double, [D, D, c_int64]),
 ]:

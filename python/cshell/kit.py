@@ -58,8 +58,11 @@ class KitDesign:
 class Kit:
     """What cshell.kit built: .designs (KitDesign), .parts {"linear": (M, 2) m, "end": (E, 1) m,
     "angular": (K, 1) rad}, .counts (elements per part, per kind), .length_scale (m),
-    .projection_energy, .history (P after each half-step), .status of the projection, and .report:
-    the figures as `cshell kit` writes kit.json."""
+    .projection_energy, .history (P after each half-step), .status of the projection, .reuse (the
+    parts' reuse across the designs, thesis Fig. 5.15, cs_kit_reuse_compute: "pieces" to make,
+    "pairwise_jaccard" (n, n) Jaccard indices of the designs' sets of linear and end parts,
+    "mean_jaccard" over the pairs, "subset_jaccard" {k: mean index over the subsets of k designs}
+    for k >= 2, None beyond 12 designs), and .report: the figures as `cshell kit` writes kit.json."""
 
     def close(self):
         """Free the library objects now (also at garbage collection)."""
@@ -170,6 +173,7 @@ def _build(out, designs, nparts, seed, rd, projection_weight):
         out.parts[name] = _lib.array(lib.cs_kit_projection_parts(pr, k), size * nparts[k]).reshape(nparts[k], size)
         out.counts[name] = np.array([sum(1 for j in range(nel) if els[j].kind == k and assign[j] == p)
                                      for p in range(nparts[k])], dtype=np.int64)
+    out.reuse = _reuse(pr, els, nel, out.designs)
     for d in out.designs:
         rows = []
         for j in range(d._el0, d._el0 + d._nel):
@@ -181,6 +185,23 @@ def _build(out, designs, nparts, seed, rd, projection_weight):
         _realize(d)
     out.report = _report(out, nparts)
     return out
+
+
+def _reuse(pr, els, nel, designs):
+    """The parts' reuse across the designs (cs_kit_reuse_compute, as kit.json's "reuse")."""
+    nd = len(designs)
+    el0 = (c_int64 * nd)(*[d._el0 for d in designs])
+    n = (c_int64 * nd)(*[d._nel for d in designs])
+    r = _lib.cs_kit_reuse()
+    _lib.call(lib.cs_kit_reuse_compute, pr, els, nel, nd, el0, n, byref(r))
+    try:
+        subsets = _lib.array(r.subset_mean, r.nsubsets)
+        return {"pieces": int(r.pieces), "pairwise_jaccard": _lib.array(r.pairwise, nd * nd).reshape(nd, nd),
+                "mean_jaccard": r.mean,
+                "subset_jaccard": None if nd > _lib.KIT_REUSE_SUBSET_DESIGNS else
+                {k + 2: float(v) for k, v in enumerate(subsets)}}
+    finally:
+        lib.cs_kit_reuse_free(byref(r))
 
 
 def _realize(d):
@@ -203,12 +224,16 @@ def _realize(d):
 
 
 def _report(k, nparts):
-    """kit.json's figures (parts in m and degrees with their counts, per design its elements)."""
+    """kit.json's figures (parts in m and degrees with their counts, the reuse, per design its elements)."""
     rep = {"length_scale": k.length_scale, "projection_energy": k.projection_energy}
     for name in KINDS:
         unit = 180 / math.pi if name == "angular" else 1.0
         rep[name + ("_parts_deg" if name == "angular" else "_parts")] = [
             {"count": int(c), "values": [float(unit * v) for v in p]} for c, p in zip(k.counts[name], k.parts[name])]
+    sub = k.reuse["subset_jaccard"]
+    rep["reuse"] = {"pieces": k.reuse["pieces"], "pairwise_jaccard": k.reuse["pairwise_jaccard"].tolist(),
+                    "mean_jaccard": k.reuse["mean_jaccard"],
+                    "subset_jaccard": None if sub is None else [{"designs": s, "mean": m} for s, m in sub.items()]}
     rep["designs"] = [{"file": d.name, "rest_energy": d.rest_energy, "deployed_energy": d.deployed_energy,
                        "deviation": d.deviation,
                        "elements": [dict([("kind", str(e["kind"])), ("rod", int(e["rod"])),

@@ -21,8 +21,7 @@ def compare(got, ref, path="", worst=None):
     worst = [0.0, ""] if worst is None else worst
     if isinstance(ref, dict):
         for k, v in ref.items():
-            # (kit.json's "reuse", the parts' Jaccard indices, is a figure of the tool's report only)
-            if k not in ("format", "linkage", "loads", "reuse"):
+            if k not in ("format", "linkage", "loads"):
                 compare(got[k], v, path + "." + k, worst)
     elif isinstance(ref, list):
         assert len(got) == len(ref), path

@@ -1,13 +1,14 @@
 """cshell.kit against `cshell kit` on the same designs: kit.json's numbers (parts, counts,
-energies, deviations, every element's part) to 1e-9 relative; the rebuilt designs are Linkages
-that deploy on; bad options and designs raise."""
+energies, deviations, every element's part) to 1e-9 relative, its reuse figures to 1e-12; the
+rebuilt designs are Linkages that deploy on; bad options and designs raise."""
 import json
+import os
 
 import numpy as np
 import pytest
 
 import cshell
-from conftest import example
+from conftest import ROOT, example
 from test_analysis import compare
 
 
@@ -32,6 +33,32 @@ def test_kit_equals_the_tool(tool, tmp_path):
         angle = d.linkage.average_angle
         dep = d.linkage.deploy(delta=-2, steps=1)  # the rationalized design deploys on from Python
         assert dep.code >= 0 and d.linkage.average_angle == pytest.approx(angle - np.radians(2), abs=1e-12)
+
+
+def test_kit_reuse_equals_the_tool(tool, tmp_path):
+    """kit.json's "reuse" (thesis Fig. 5.15) of three designs, pairs and the triple, is cshell.kit's."""
+    data = os.path.join(ROOT, "tests", "data", "kit")
+    designs = [os.path.join(data, "lattice_mobius20.json"), os.path.join(data, "lattice_mobius35.json"),
+               example("designs", "curved_lattice.json")]
+    p = tool("kit", *designs, "--linear-parts", 6, "--angular-parts", 4, "-o", tmp_path / "kit")
+    assert p.returncode in (0, 1, 5), p.stderr
+    ref = json.loads((tmp_path / "kit" / "kit.json").read_text())["reuse"]
+    with cshell.kit(designs, linear_parts=6, angular_parts=4) as k:
+        r = k.reuse
+        worst, where = compare(k.report["reuse"], ref)
+        print("kit reuse: %d pieces, mean Jaccard %.4f, subsets %s; worst difference to kit.json %.3e (%s)" % (
+            r["pieces"], r["mean_jaccard"], r["subset_jaccard"], worst, where))
+        assert worst <= 1e-12
+        assert r["pairwise_jaccard"].shape == (3, 3) and sorted(r["subset_jaccard"]) == [2, 3]
+        assert np.all(np.diag(r["pairwise_jaccard"]) == 1) and r["subset_jaccard"][2] == r["mean_jaccard"]
+        # the pieces and indices recounted from the elements' parts
+        sets = [{(str(e["kind"]), int(e["part"])) for e in d.elements if e["kind"] != "angular"} for d in k.designs]
+        assert r["pieces"] == sum(len(d.elements) for d in k.designs)
+        for i in range(3):
+            for j in range(3):
+                assert r["pairwise_jaccard"][i, j] == len(sets[i] & sets[j]) / len(sets[i] | sets[j])
+        assert r["subset_jaccard"][3] == len(sets[0] & sets[1] & sets[2]) / len(sets[0] | sets[1] | sets[2])
+        assert 0 < r["subset_jaccard"][3] < 1, r  # a figure that tells the designs apart
 
 
 def test_kit_bad_input(tmp_path):
