@@ -1,5 +1,6 @@
 """The table of docs/kit.md "Ten designs, one kit" from the runs of run_examples.sh:
-python3 examples/kit/summarize.py OUTDIR PARTS...  (OUTDIR/partsM/{kit.json,report.json}).
+python3 examples/kit/summarize.py OUTDIR PARTS...  (OUTDIR/partsM/{kit.json,report.json}, the
+seconds from OUTDIR/sweep.csv).
 
 Per kit: Σ F over the designs from the kit (report.json "final", the stages' tracked equilibria,
 and "initial" for reference), the largest rms deviation of a design from its curved original (%
@@ -9,18 +10,29 @@ and end parts that two designs use (1: every pair of designs uses the same parts
 the projection of the new design n01 onto it (OUTDIR/projectM): F and the rms deviation of the
 rationalized design (before) and on the kit's parts (after; tracked, and deployed afresh), the
 kit's parts it uses and the time."""
+import csv
 import itertools
 import json
 import os
 import sys
 
 
+def seconds(out, m):
+    """The seconds of kit m: its row of OUTDIR/sweep.csv (`cshell kit --sweep`), else OUTDIR/partsM.seconds."""
+    table = os.path.join(out, "sweep.csv")
+    if os.path.exists(table):
+        for r in csv.DictReader(open(table)):
+            if r["linear_parts"] == str(m):
+                return "%.0f" % float(r["seconds"])
+    path = os.path.join(out, "parts%s.seconds" % m)
+    return open(path).read().strip() if os.path.exists(path) else "?"
+
+
 def row(out, m):
     kit = json.load(open(os.path.join(out, "parts%s" % m, "kit.json")))
     rep_path = os.path.join(out, "parts%s" % m, "report.json")
     rep = json.load(open(rep_path)) if os.path.exists(rep_path) else None
-    secs_path = os.path.join(out, "parts%s.seconds" % m)
-    secs = open(secs_path).read().strip() if os.path.exists(secs_path) else "?"
+    secs = seconds(out, m)
     used = {k: sum(1 for p in kit[k] if p["count"] > 0) for k in ("linear_parts", "end_parts", "angular_parts_deg")}
     asked = {k: len(kit[k]) for k in used}
     pieces = sum(len(d["elements"]) for d in kit["designs"])
