@@ -219,6 +219,8 @@ typedef struct kit_run {
     cs_kit_projection *pr;
     double P;
     cs_kit_file *kit; /* --project: the kit whose parts are fixed */
+    kit_design *keep; /* --sweep: the designs' files and curved deployments kept across the counts
+                         (their df, lf and curved; NULL for one kit) */
     /* the stages */
     bool optimize;
     cs_cli_kit_stages s;
@@ -230,10 +232,9 @@ static cs_status load_designs(kit_run *k, cs_error *err)
     rd.corner_stiffness = k->a->stiffness;
     for (int i = 0; i < k->a->ninputs; ++i) {
         kit_design *d = &k->d[i];
-        d->df = cs_design_file_load(k->a->inputs[i], err);
-        if (!d->df) return err->status;
-        d->lf = cs_design_file_linkage(d->df, err);
-        if (!d->lf) return err->status;
+        if (k->keep && k->keep[i].lf) d->df = k->keep[i].df, d->lf = k->keep[i].lf, d->curved = k->keep[i].curved;
+        if (!d->df && !(d->df = cs_design_file_load(k->a->inputs[i], err))) return err->status;
+        if (!d->lf && !(d->lf = cs_design_file_linkage(d->df, err))) return err->status;
         d->r = cs_kit_rational_create(cs_linkage_file_def(d->lf), &rd, err);
         if (!d->r) {
             char msg[sizeof err->message];
@@ -336,7 +337,7 @@ static cs_status make_preserve(void *ctx, int i, cs_error *err)
 {
     kit_run *k = ctx;
     kit_design *d = &k->d[i];
-    cs_status st = deploy_curved(d, err);
+    cs_status st = d->curved ? CS_OK : deploy_curved(d, err); /* (a sweep's earlier count deployed it) */
     if (st != CS_OK) return st;
     int64_t nj = cs_linkage_njoints(d->curved);
     double *target = cs_malloc(sizeof(double) * 3 * (size_t)(nj > 0 ? nj : 1));
@@ -544,15 +545,21 @@ static int run(kit_run *k)
     return code;
 }
 
+/* Free a run; with keep (a sweep's), its designs' files and curved deployments go there instead. */
 static void free_run(kit_run *k)
 {
     cs_cli_kit_stages_free(&k->s);
     for (int i = 0; i < k->a->ninputs; ++i) {
-        cs_kit_preserve_destroy(&k->d[i].pv);
-        cs_kit_rational_destroy(&k->d[i].r);
-        cs_linkage_destroy(&k->d[i].curved);
-        cs_linkage_file_destroy(&k->d[i].lf);
-        cs_design_file_destroy(&k->d[i].df);
+        kit_design *d = &k->d[i];
+        cs_kit_preserve_destroy(&d->pv);
+        cs_kit_rational_destroy(&d->r);
+        if (k->keep) {
+            k->keep[i].df = d->df, k->keep[i].lf = d->lf, k->keep[i].curved = d->curved;
+            continue;
+        }
+        cs_linkage_destroy(&d->curved);
+        cs_linkage_file_destroy(&d->lf);
+        cs_design_file_destroy(&d->df);
     }
     cs_kit_projection_destroy(&k->pr);
     cs_kit_file_destroy(&k->kit);
@@ -585,30 +592,33 @@ static void sweep_row(const kit_run *k, cs_cli_kit_sweep_row *row)
     for (int s = 0; s < 2; ++s) row->iterations[s] = k->a->iterations[s] > 0 ? k->s.rep[s].iterations : 0;
 }
 
-/* One kit of a's designs (row: its sweep row when not NULL and the outputs were written). */
-static int kit_once(const kit_args *a, const cs_cli_procs *procs, cs_cli_kit_sweep_row *row)
+/* One kit of a's designs (row: its sweep row when not NULL and the outputs were written; keep: a
+ * sweep's designs, NULL for one kit). */
+static int kit_once(const kit_args *a, const cs_cli_procs *procs, kit_design *keep, cs_cli_kit_sweep_row *row)
 {
     kit_run k;
     memset(&k, 0, sizeof k);
-    k.a = a, k.procs = procs;
+    k.a = a, k.procs = procs, k.keep = keep;
     int code = run(&k);
     if (row && (code == CS_EXIT_OK || code == CS_EXIT_UNSTABLE || code == CS_EXIT_NOT_CONVERGED)) sweep_row(&k, row);
     free_run(&k);
     return code;
 }
 
-/* --sweep: the kit's arguments and processes for every count. */
+/* --sweep: the kit's arguments and processes for every count, and what the counts share: the
+ * designs' files and their curved originals deployed (docs/kit.md "Sweeping the number of parts"). */
 typedef struct sweep_ctx {
     const kit_args *a;
     const cs_cli_procs *procs;
+    kit_design keep[KIT_MAX_DESIGNS];
 } sweep_ctx;
 
 static int64_t sweep_linear_elements(void *ctx, cs_error *err)
 {
-    const sweep_ctx *c = ctx;
+    sweep_ctx *c = ctx;
     kit_run k;
     memset(&k, 0, sizeof k);
-    k.a = c->a, k.procs = c->procs;
+    k.a = c->a, k.procs = c->procs, k.keep = c->keep;
     int64_t n = 0;
     if (load_designs(&k, err) != CS_OK) n = -1;
     for (int64_t j = 0; n >= 0 && j < k.nel; ++j) n += k.el[j].kind == CS_KIT_LINEAR;
@@ -618,10 +628,10 @@ static int64_t sweep_linear_elements(void *ctx, cs_error *err)
 
 static int sweep_run(void *ctx, int linear_parts, const char *dir, cs_cli_kit_sweep_row *row)
 {
-    const sweep_ctx *c = ctx;
+    sweep_ctx *c = ctx;
     kit_args b = *c->a;
     b.parts[CS_KIT_LINEAR] = linear_parts, b.output = dir, b.sweep = NULL;
-    return cs_cli_mpi_exit_code(c->procs, kit_once(&b, c->procs, row));
+    return cs_cli_mpi_exit_code(c->procs, kit_once(&b, c->procs, c->keep, row));
 }
 
 int cs_cmd_kit(int argc, char **argv)
@@ -658,12 +668,24 @@ int cs_cmd_kit(int argc, char **argv)
         return code;
     }
     if (a.sweep) {
-        sweep_ctx c = {&a, &procs};
-        cs_cli_kit_sweep_def sd = {a.sweep, a.output, a.given[K_RESUME], procs.rank == 0, a.parts[CS_KIT_END],
-                                   a.parts[CS_KIT_ANGULAR], sweep_linear_elements, sweep_run, &c};
-        code = cs_cli_kit_sweep(&sd);
+        sweep_ctx *c = cs_calloc(1, sizeof *c);
+        if (!c) {
+            cs_cli_error("out of memory");
+            code = CS_EXIT_INTERNAL;
+        } else {
+            c->a = &a, c->procs = &procs;
+            cs_cli_kit_sweep_def sd = {a.sweep, a.output, a.given[K_RESUME], procs.rank == 0, a.parts[CS_KIT_END],
+                                       a.parts[CS_KIT_ANGULAR], sweep_linear_elements, sweep_run, c};
+            code = cs_cli_kit_sweep(&sd);
+            for (int i = 0; i < a.ninputs; ++i) {
+                cs_linkage_destroy(&c->keep[i].curved);
+                cs_linkage_file_destroy(&c->keep[i].lf);
+                cs_design_file_destroy(&c->keep[i].df);
+            }
+            cs_free(c);
+        }
     } else {
-        code = kit_once(&a, &procs, NULL);
+        code = kit_once(&a, &procs, NULL, NULL);
     }
     code = cs_cli_mpi_exit_code(&procs, code);
     cs_cli_mpi_stop(&procs);

@@ -223,12 +223,14 @@ for r in rows:
 print("    %s" % "; ".join("%s parts: sum F %.4g -> %.4g, max deviation %.3g %%, Jaccard %.3g" % (r["linear_parts"],
       float(r["F_start"]), float(r["F_kit"]), 100 * float(r["max_deviation"]), float(r["mean_jaccard"])) for r in rows))' "$TMP/kitsweep"
 if [ "$rc" = 0 ]; then ok "kit --sweep: sweep.csv rows are the counts' kit.json and report.json"; cat "$OUT"; else bad "kit --sweep: sweep.csv rows are the counts' kit.json and report.json"; fi
-# a count of the sweep is the kit that --linear-parts gives (nothing carried from the other count)
-check "kit: the sweep's 3 parts alone" 0 "$TOOL" kit "$KD/lattice_mobius20.json" "$KD/lattice_mobius35.json" --linear-parts 3 \
-    --angular-parts 4 --stage1-iterations 2 --stage2-iterations 1 --threads 2 -o "$TMP/kitsweep3"
-cmp -s "$TMP/kitsweep3/kit.json" "$TMP/kitsweep/parts3/kit.json" &&
-    [ "$(grep -v '"stage[12]"' "$TMP/kitsweep3/report.json")" = "$(grep -v '"stage[12]"' "$TMP/kitsweep/parts3/report.json")" ] &&
-    ok "kit --sweep: its kit of 3 parts is --linear-parts 3's" || bad "kit --sweep: its kit of 3 parts is --linear-parts 3's"
+# a count of the sweep is the kit that --linear-parts gives: the second count (6), which reuses the
+# first's curved deployments, has the same kit.json and report.json (but the seconds)
+check "kit: the sweep's 6 parts alone" 0 "$TOOL" kit "$KD/lattice_mobius20.json" "$KD/lattice_mobius35.json" --linear-parts 6 \
+    --angular-parts 4 --stage1-iterations 2 --stage2-iterations 1 --threads 2 -o "$TMP/kitsweep6"
+cmp -s "$TMP/kitsweep6/kit.json" "$TMP/kitsweep/parts6/kit.json" &&
+    [ "$(grep -v '"stage[12]"' "$TMP/kitsweep6/report.json")" = "$(grep -v '"stage[12]"' "$TMP/kitsweep/parts6/report.json")" ] &&
+    [ "$(cut -d, -f1-8 "$TMP/kitsweep6/history.csv")" = "$(cut -d, -f1-8 "$TMP/kitsweep/parts6/history.csv")" ] &&
+    ok "kit --sweep: its kit of 6 parts is --linear-parts 6's" || bad "kit --sweep: its kit of 6 parts is --linear-parts 6's"
 # --resume: the count whose directory is gone is run again, the other kept (its row as it was)
 cp "$TMP/kitsweep/sweep.csv" "$TMP/kitsweep.csv"
 rm -r "$TMP/kitsweep/parts6"
