@@ -48,7 +48,8 @@ static int parse_list(const char *list, int *m, int *n)
         char *stop;
         errno = 0;
         long v = strtol(tok, &stop, 10);
-        if (*stop || stop == tok || errno) return cs_cli_usage_error("kit", "--sweep: '%s' is not an integer", tok);
+        bool digit = (tok[0] >= '0' && tok[0] <= '9') || ((tok[0] == '-' || tok[0] == '+') && tok[1] >= '0' && tok[1] <= '9');
+        if (!digit || *stop || errno) return cs_cli_usage_error("kit", "--sweep: '%s' is not an integer", tok);
         if (v < 1 || v > 100000) return cs_cli_usage_error("kit", "--sweep: %ld linear parts (each count in 1..100000)", v);
         if (*n == CS_CLI_KIT_SWEEP_MAX) return cs_cli_usage_error("kit", "--sweep: at most %d counts", CS_CLI_KIT_SWEEP_MAX);
         for (int i = 0; i < *n; ++i)

@@ -245,6 +245,7 @@ grep -q "^kit: sweep: 3 linear parts already in $TMP/kitsweep/sweep.csv (--resum
 for bad_list in "" 0 2,x 3,3 2,,3 1.5; do
     check_error "kit --sweep '$bad_list'" 2 "--sweep" "$TOOL" kit "$KD/lattice_mobius20.json" --sweep "$bad_list" -o "$TMP/kit2"
 done
+check_error "kit --sweep '2, 3'" 2 "' 3' is not an integer" "$TOOL" kit "$KD/lattice_mobius20.json" --sweep "2, 3" -o "$TMP/kit2"
 check_error "kit --sweep: more parts than linear elements" 2 "17 linear parts for the designs' 16 linear elements" \
     "$TOOL" kit "$KD/lattice_mobius20.json" --sweep 2,17 -o "$TMP/kit2"
 check_error "kit --sweep with --linear-parts" 2 "--linear-parts does not apply with --sweep" \
