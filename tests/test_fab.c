@@ -445,11 +445,159 @@ static void fab_near_ends(void **state)
     cs_design_file_destroy(&f);
 }
 
+/* Distance from p to the polyline xy (n points). */
+static double fab_polyline_distance(const double *xy, int64_t n, const double *p)
+{
+    double best = INFINITY;
+    for (int64_t i = 0; i + 1 < n; ++i) best = fmin(best, sqrt(fab_point_seg2(p, xy + 2 * i, xy + 2 * i + 2)));
+    return best;
+}
+
+/* A closed ring beam (family A: radius 50 mm through 12 nodes, counter-clockwise or clockwise)
+ * crossed at every node by a radial beam (family B, 24 mm long). */
+static cs_design_file *fab_ring_design(const char *name, bool clockwise)
+{
+    char path[512];
+    test_tmpdir_path(name, path, sizeof path);
+    FILE *fp = fopen(path, "w");
+    assert_non_null(fp);
+    fprintf(fp, "{\"format\": \"cshell.design/1\", \"materials\": {\"p\": {\"E\": 1e9, \"nu\": 0.3}},"
+                "\"sections\": {\"s\": {\"type\": \"rectangle\", \"width\": 0.008, \"height\": 0.002}},"
+                "\"material\": \"p\", \"section\": \"s\", \"nodes\": [");
+    for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 12; ++k) {
+            double t = (clockwise ? -30.0 : 30.0) * k * CS_PI / 180, rad = 0.05 + 0.012 * (r == 0 ? 0 : r == 1 ? -1 : 1);
+            fprintf(fp, "%s[%.17g, %.17g]", r + k ? ", " : "", rad * cos(t), rad * sin(t));
+        }
+    fprintf(fp, "], \"curves\": [[0,1,2,3,4,5,6,7,8,9,10,11,0]");
+    for (int k = 0; k < 12; ++k) fprintf(fp, ", [%d, %d, %d]", 12 + k, k, 24 + k);
+    /* the ring's control points on the circle (its segments bulge out by the sagitta of 30 degrees:
+     * negative offsets, to the right of a counter-clockwise ring), the radial beams straight */
+    fprintf(fp, "], \"offsets\": [");
+    for (int k = 0; k < 12 + 24; ++k)
+        fprintf(fp, "%s[%.17g]", k ? ", " : "", k < 12 ? (clockwise ? 1 : -1) * 0.05 * (1 - cos(CS_PI / 12)) : 0.0);
+    fprintf(fp, "]}\n");
+    fclose(fp);
+    cs_error err;
+    cs_error_clear(&err);
+    cs_design_file *f = cs_design_file_load(path, &err);
+    if (!f) fail_msg("%s", err.message);
+    return f;
+}
+
+/* A closed ring's flat beam: two loops, the outer counter-clockwise and the inner clockwise inside
+ * it, every vertex at the half width h from the centreline (the offset moves h / cos(half the
+ * turn) along the bisector: exactly h from both edges on the inner side of a bend, h / cos(half
+ * the turn) from the vertex on the outer side, 2e-5 mm more here), widened around every joint (the
+ * one at the ring's start too, on both sides of it), the area 2 h L (of the mitred offsets, to
+ * rounding) and that of the annulus, π((R + h)^2 - (R - h)^2), around the near circle (1.8e-6
+ * relative), holes and labels on it, and no beam nested in its hole. */
+static void fab_closed_ring(void **state)
+{
+    (void)state;
+    for (int cw = 0; cw < 2; ++cw) {
+        cs_design_file *f = fab_ring_design(cw ? "ring_cw.json" : "ring_ccw.json", cw);
+        cs_cut_source src = fab_source(f);
+        cs_error err;
+        cs_cut_layout l;
+        cs_cut_def def = cs_cut_def_default();
+        assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_OK);
+        const cs_cut_beam *bm = &l.beams[0];
+        assert_true(bm->closed && bm->ninner > 100 && bm->njoints == 12 && bm->nholes == 12);
+        assert_false(bm->self_intersecting);
+        for (int64_t b = 1; b < l.nbeams; ++b) assert_true(!l.beams[b].closed && l.beams[b].ninner == 0);
+        /* the centreline on the sheet (to_sheet of the flat design's) */
+        double *c = cs_malloc(sizeof(double) * 2 * (size_t)bm->ncenter);
+        const double *t = bm->to_sheet;
+        for (int64_t i = 0; i < bm->ncenter; ++i) {
+            const double *p = bm->center + 2 * i;
+            c[2 * i] = t[0] * p[0] + t[1] * p[1] + t[2], c[2 * i + 1] = t[3] * p[0] + t[4] * p[1] + t[5];
+        }
+        assert_true(hypot(c[0] - c[2 * bm->ncenter - 2], c[1] - c[2 * bm->ncenter - 1]) == 0); /* ends where it starts */
+        /* the largest turn of the centreline at a vertex (around the ring) */
+        double turn = 0;
+        for (int64_t i = 0; i + 1 < bm->ncenter; ++i) {
+            const double *p = c + 2 * (i > 0 ? i : bm->ncenter - 1), *a = p - 2, *q = c + 2 * (i + 1);
+            turn = fmax(turn, fabs(atan2((p[0] - a[0]) * (q[1] - p[1]) - (p[1] - a[1]) * (q[0] - p[0]),
+                                         (p[0] - a[0]) * (q[0] - p[0]) + (p[1] - a[1]) * (q[1] - p[1]))));
+        }
+        double h = 4, lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY}, area[2] = {0, 0};
+        const double *loops[2] = {bm->outline, bm->inner};
+        int64_t nl[2] = {bm->npoints, bm->ninner};
+        for (int k = 0; k < 2; ++k) {
+            for (int64_t i = 0; i < nl[k]; ++i) {
+                const double *p = loops[k] + 2 * i, *q = loops[k] + 2 * ((i + 1) % nl[k]);
+                double d = fab_polyline_distance(c, bm->ncenter, p) - h;
+                lo[k] = fmin(lo[k], d), hi[k] = fmax(hi[k], d);
+                area[k] += 0.5 * (p[0] * q[1] - q[0] * p[1]);
+            }
+        }
+        for (int64_t i = 0; i < bm->ninner; ++i) assert_true(fab_inside(bm->outline, bm->npoints, bm->inner + 2 * i));
+        for (int64_t i = 0; i < bm->npoints; i += 7) assert_false(fab_inside(bm->inner, bm->ninner, bm->outline + 2 * i));
+        /* the centreline's mean radius about the design's centre (0, 0): the closed form of the annulus */
+        double R = 0;
+        for (int64_t i = 0; i + 1 < bm->ncenter; ++i) R += hypot(bm->center[2 * i], bm->center[2 * i + 1]);
+        R /= (double)(bm->ncenter - 1);
+        double ring = 2 * h * bm->length, rel = fabs(bm->area - ring) / ring;
+        double annulus = CS_PI * ((R + h) * (R + h) - (R - h) * (R - h)), rel_annulus = fabs(bm->area - annulus) / annulus;
+        double bound = h * (1 / cos(0.5 * turn) - 1);
+        print_message("    closed ring (%s): %" PRId64 " + %" PRId64 " loop points; distance - h: outer [%.2e, %.2e] mm "
+                      "(bound h (1/cos(turn/2) - 1) = %.2e at the largest turn %.4f rad), inner [%.2e, %.2e] mm; area %.4f "
+                      "mm^2 vs 2 h L %.2e relative, vs pi((R+h)^2 - (R-h)^2) at the mean radius %.4f mm %.2e\n",
+                      cw ? "clockwise" : "counter-clockwise", bm->npoints, bm->ninner, lo[0], hi[0], bound, turn, lo[1],
+                      hi[1], bm->area, rel, R, rel_annulus);
+        assert_true(lo[0] > -1e-9 && hi[0] <= bound * (1 + 1e-6) + 1e-9);
+        assert_true(fabs(lo[1]) < 1e-9 && fabs(hi[1]) < 1e-9);
+        assert_true(area[0] > 0 && area[1] < 0 && fabs(bm->area - (area[0] + area[1])) < 1e-9 * bm->area);
+        assert_true(rel < 1e-12);
+        assert_true(rel_annulus < 5e-6);
+        /* and that of the design's circle, R = 50 mm: the spline through 24 points of it is 0.3 um inside */
+        assert_true(fabs(bm->area - CS_PI * (54 * 54 - 46 * 46)) < 2e-5 * bm->area);
+        /* holes on the centreline, in order along it, from s = 0 */
+        for (int64_t j = 0; j < bm->njoints; ++j) {
+            assert_true(fab_polyline_distance(c, bm->ncenter, bm->holes + 2 * j) < 1e-6);
+            assert_true(fabs(bm->joint_s[j] - bm->length * (double)j / 12) < 0.5);
+        }
+        /* the name and the 12 joint IDs engraved inside the strip */
+        assert_int_equal(bm->nlabels, 13);
+        for (int64_t j = 0; j < bm->nlabels; ++j)
+            assert_true(fab_polyline_distance(c, bm->ncenter, bm->labels[j].at) < 0.2);
+        cs_free(c);
+        /* nested on 120 x 120 mm beds (the 108 mm ring fits with its margins): nothing in its hole */
+        cs_cut_free(&l);
+        def.sheet_width = def.sheet_height = 120;
+        assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_OK);
+        fab_check_nested(&l, def.gap, "ring on 120 x 120");
+        for (int64_t b = 1; b < l.nbeams; ++b) assert_true(l.beams[b].sheet != l.beams[0].sheet);
+        cs_cut_free(&l);
+        /* widened by 2 mm around the joints: h = 5 at the joints, the first one (s = 0) on both sides */
+        def = cs_cut_def_default();
+        def.widen = 2;
+        assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_OK);
+        bm = &l.beams[0];
+        assert_false(bm->self_intersecting);
+        assert_true(fabs(bm->max_half_width - 5) < 1e-12);
+        for (int k = 0; k < 2; ++k) {
+            const double *lp = k ? bm->inner : bm->outline;
+            int64_t n = k ? bm->ninner : bm->npoints;
+            for (int64_t j = 0; j < bm->nholes; ++j) { /* the loops come within 5 mm of every hole centre */
+                double d = INFINITY;
+                for (int64_t i = 0; i < n; ++i)
+                    d = fmin(d, hypot(lp[2 * i] - bm->holes[2 * j], lp[2 * i + 1] - bm->holes[2 * j + 1]));
+                assert_true(fabs(d - 5) < 2e-3);
+            }
+        }
+        cs_cut_free(&l);
+        cs_design_file_destroy(&f);
+    }
+}
+
 int test_fab_run(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(fab_joint_ids),  cmocka_unit_test(fab_packing),    cmocka_unit_test(fab_nesting),    cmocka_unit_test(fab_stroke_font),
         cmocka_unit_test(fab_colours),    cmocka_unit_test(fab_flat_angle), cmocka_unit_test(fab_near_ends),
+        cmocka_unit_test(fab_closed_ring),
     };
     return cmocka_run_group_tests_name("fab", tests, test_tmpdir_setup, test_tmpdir_teardown);
 }

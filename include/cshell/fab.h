@@ -93,7 +93,7 @@ typedef struct cs_cut_beam {
     int64_t number;    /* 1, 2, … within its family, in curve order */
     char label[24];    /* "A3": family letter and number */
     int64_t sheet;     /* sheet it is packed on (0-based) */
-    int64_t npoints;   /* outline vertices (closed polygon, closing edge implicit, CCW) */
+    int64_t npoints;   /* outline vertices (closed polygon, closing edge implicit, CCW; a ring's outer loop) */
     double *outline;   /* 2 npoints */
     int64_t nholes;    /* holes: njoints, or 0 without holes */
     double *holes;     /* 2 nholes: hole centres */
@@ -106,7 +106,7 @@ typedef struct cs_cut_beam {
     double to_sheet[6]; /* flat design -> sheet: x' = a x + b y + c, y' = d x + e y + f */
     int64_t nlabels;   /* engraved labels: the beam's name first, then one per hole (joint ID) */
     cs_cut_label *labels;
-    double area;       /* area inside the outline (mm^2) */
+    double area;       /* area inside the outline, less the inner loop's of a ring (mm^2) */
     double length;     /* centreline arc length (mm) */
     double bbox[4];    /* outline bounding box: x min, y min, x max, y max (mm) */
     double label_at[2], label_angle_deg, label_height; /* label position, direction, text height */
@@ -117,6 +117,11 @@ typedef struct cs_cut_beam {
      * apart along it (mm; INFINITY if none): below twice the half width, two stretches of the beam
      * overlap (the outline crosses itself whatever the curvature), at arc lengths near_s. */
     double near_distance, near_s[2];
+    /* A closed curve (a ring, design note above): no ends, outline is the outer loop and inner the
+     * loop inside it (members appended last, so that the layout of the ones above stays). */
+    bool closed;       /* the curve is closed */
+    int64_t ninner;    /* inner loop vertices (closed polygon, closing edge implicit, clockwise); 0 if open */
+    double *inner;     /* 2 ninner */
 } cs_cut_beam;
 
 typedef struct cs_cut_layout {

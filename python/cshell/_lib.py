@@ -309,7 +309,8 @@ class cs_cut_beam(Structure):  # fab.h
                 ("labels", POINTER(cs_cut_label)), ("area", c_double), ("length", c_double),
                 ("bbox", c_double * 4), ("label_at", c_double * 2), ("label_angle_deg", c_double),
                 ("label_height", c_double), ("min_radius", c_double), ("max_half_width", c_double),
-                ("self_intersecting", c_bool), ("near_distance", c_double), ("near_s", c_double * 2)]
+                ("self_intersecting", c_bool), ("near_distance", c_double), ("near_s", c_double * 2),
+                ("closed", c_bool), ("ninner", c_int64), ("inner", POINTER(c_double))]
 
 
 class cs_cut_layout(Structure):  # fab.h

@@ -169,7 +169,8 @@ class Design(_lib.Handle):
         """Write the cut files of the flat beams (SVG or DXF by path's ending, mm; one file per sheet:
         path itself for one sheet, else NAME-1.svg, NAME-2.svg, ...) and optionally the beam list
         CSV, as `cshell layout`; returns the beams (label, family, sheet, length_mm, holes, joints,
-        outline, self_intersecting per beam), the sheets' file names and size."""
+        outline, self_intersecting per beam; a closed ring's inner loop as inner, else None), the
+        sheets' file names and size."""
         path = str(path)
         svg, dxf = path.endswith(".svg"), path.endswith(".dxf")
         if not (svg or dxf):
@@ -201,7 +202,8 @@ class Design(_lib.Handle):
             beams = [{"curve": b.curve, "label": b.label.decode(), "family": b.family, "sheet": b.sheet,
                       "length_mm": b.length, "holes": b.nholes, "joints": _lib.array(b.joint_id, b.njoints, np.int64),
                       "self_intersecting": b.self_intersecting,
-                      "outline": _lib.array(b.outline, 2 * b.npoints).reshape(-1, 2)}
+                      "outline": _lib.array(b.outline, 2 * b.npoints).reshape(-1, 2),
+                      "inner": _lib.array(b.inner, 2 * b.ninner).reshape(-1, 2) if b.closed else None}
                      for b in (layout.beams[i] for i in range(layout.nbeams))]
             return {"beams": beams, "files": files, "width_mm": layout.width, "height_mm": layout.height}
         finally:

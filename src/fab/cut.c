@@ -24,7 +24,7 @@ void cs_cut_free(cs_cut_layout *l)
     for (int64_t b = 0; b < l->nbeams; ++b) {
         cs_cut_beam *bm = &l->beams[b];
         cs_free(bm->outline), cs_free(bm->holes), cs_free(bm->joint_id), cs_free(bm->joint_s);
-        cs_free(bm->joint_flat), cs_free(bm->center), cs_free(bm->labels);
+        cs_free(bm->joint_flat), cs_free(bm->center), cs_free(bm->labels), cs_free(bm->inner);
     }
     cs_free(l->beams), cs_free(l->sheet_area);
     memset(l, 0, sizeof *l);
@@ -77,39 +77,64 @@ static bool ly_segments_meet(const double *a, const double *b, const double *c, 
     return false;
 }
 
-/* 1 when the closed polygon (n points) has two non-adjacent edges that meet, 0 when not, -1 when
- * out of memory. */
-static int ly_self_intersects(const double *xy, int64_t n)
+enum { LY_CHUNK = 32 };
+
+/* Bounding boxes (x min, y min, x max, y max) of the closed polygon's edges (n points) by chunks of
+ * LY_CHUNK edges; NULL when out of memory. */
+static double *ly_chunk_boxes(const double *xy, int64_t n, int64_t *nchunks)
 {
-    if (n < 4) return 0;
-    enum { CHUNK = 32 };
-    int64_t nchunks = (n + CHUNK - 1) / CHUNK;
-    double *box = cs_malloc(sizeof(double) * 4 * (size_t)nchunks);
-    if (!box) return -1;
-    for (int64_t c = 0; c < nchunks; ++c) {
+    *nchunks = (n + LY_CHUNK - 1) / LY_CHUNK;
+    double *box = cs_malloc(sizeof(double) * 4 * (size_t)(*nchunks > 0 ? *nchunks : 1));
+    if (!box) return NULL;
+    for (int64_t c = 0; c < *nchunks; ++c) {
         double *bx = box + 4 * c;
         bx[0] = bx[1] = INFINITY, bx[2] = bx[3] = -INFINITY;
-        for (int64_t e = c * CHUNK; e < (c + 1) * CHUNK && e < n; ++e)
+        for (int64_t e = c * LY_CHUNK; e < (c + 1) * LY_CHUNK && e < n; ++e)
             for (int k = 0; k < 2; ++k) {
                 const double *p = xy + 2 * ((e + k) % n);
                 bx[0] = fmin(bx[0], p[0]), bx[1] = fmin(bx[1], p[1]);
                 bx[2] = fmax(bx[2], p[0]), bx[3] = fmax(bx[3], p[1]);
             }
     }
+    return box;
+}
+
+/* 1 when an edge of the closed polygon a (na points) meets one of the closed polygon b (nb points)
+ * — with b == a, two non-adjacent edges of a — 0 when not, -1 when out of memory. */
+static int ly_polygons_meet(const double *a, int64_t na, const double *b, int64_t nb)
+{
+    bool self = a == b;
+    if (na < 2 || nb < 2 || (self && na < 4)) return 0;
+    int64_t ca = 0, cb = 0;
+    double *boxa = ly_chunk_boxes(a, na, &ca), *boxb = self ? boxa : ly_chunk_boxes(b, nb, &cb);
+    if (self) cb = ca;
+    if (!boxa || !boxb) {
+        cs_free(boxa);
+        if (!self) cs_free(boxb);
+        return -1;
+    }
     bool hit = false;
-    for (int64_t c1 = 0; c1 < nchunks && !hit; ++c1)
-        for (int64_t c2 = c1; c2 < nchunks && !hit; ++c2) {
-            const double *b1 = box + 4 * c1, *b2 = box + 4 * c2;
+    for (int64_t c1 = 0; c1 < ca && !hit; ++c1)
+        for (int64_t c2 = self ? c1 : 0; c2 < cb && !hit; ++c2) {
+            const double *b1 = boxa + 4 * c1, *b2 = boxb + 4 * c2;
             if (b1[0] > b2[2] || b2[0] > b1[2] || b1[1] > b2[3] || b2[1] > b1[3]) continue;
-            for (int64_t e1 = c1 * CHUNK; e1 < (c1 + 1) * CHUNK && e1 < n && !hit; ++e1)
-                for (int64_t e2 = c2 == c1 ? e1 + 1 : c2 * CHUNK; e2 < (c2 + 1) * CHUNK && e2 < n && !hit; ++e2) {
-                    if (e2 == e1 + 1 || (e1 == 0 && e2 == n - 1)) continue; /* adjacent edges share a vertex */
-                    hit = ly_segments_meet(xy + 2 * e1, xy + 2 * ((e1 + 1) % n), xy + 2 * e2,
-                                              xy + 2 * ((e2 + 1) % n));
+            for (int64_t e1 = c1 * LY_CHUNK; e1 < (c1 + 1) * LY_CHUNK && e1 < na && !hit; ++e1)
+                for (int64_t e2 = self && c2 == c1 ? e1 + 1 : c2 * LY_CHUNK; e2 < (c2 + 1) * LY_CHUNK && e2 < nb && !hit;
+                     ++e2) {
+                    if (self && (e2 == e1 + 1 || (e1 == 0 && e2 == na - 1))) continue; /* adjacent: a shared vertex */
+                    hit = ly_segments_meet(a + 2 * e1, a + 2 * ((e1 + 1) % na), b + 2 * e2, b + 2 * ((e2 + 1) % nb));
                 }
         }
-    cs_free(box);
+    cs_free(boxa);
+    if (!self) cs_free(boxb);
     return hit;
+}
+
+/* 1 when the closed polygon (n points) has two non-adjacent edges that meet, 0 when not, -1 when
+ * out of memory. */
+static int ly_self_intersects(const double *xy, int64_t n)
+{
+    return ly_polygons_meet(xy, n, xy, n);
 }
 
 bool cs_cut_polygon_self_intersects(const double *xy, int64_t n)
@@ -143,22 +168,52 @@ static void ly_point_at(const double *line, const double *S, int64_t m, double a
 }
 
 /* Closest approach of the centreline to itself between points more than 2 pi hmax apart along it
- * (farther than any bend of radius >= hmax can bring them), on at most about 3000 of its points. */
-static void ly_near(const double *line, const double *S, int64_t m, double hmax, cs_cut_beam *bm)
+ * (farther than any bend of radius >= hmax can bring them; around a closed one, the shorter way),
+ * on at most about 3000 of its points. */
+static void ly_near(const double *line, const double *S, int64_t m, double hmax, bool closed, cs_cut_beam *bm)
 {
     bm->near_distance = INFINITY, bm->near_s[0] = bm->near_s[1] = 0;
     int64_t stride = m / 3000 + 1;
     for (int64_t i = 0; i < m; i += stride)
         for (int64_t j = i + stride; j < m; j += stride) {
-            if (S[j] - S[i] <= 2 * CS_PI * hmax) continue;
+            double apart = closed ? fmin(S[j] - S[i], S[m - 1] - S[j] + S[i]) : S[j] - S[i];
+            if (apart <= 2 * CS_PI * hmax) continue;
             double d = hypot(line[2 * j] - line[2 * i], line[2 * j + 1] - line[2 * i + 1]);
             if (d < bm->near_distance) bm->near_distance = d, bm->near_s[0] = S[i], bm->near_s[1] = S[j];
         }
 }
 
+/* Signed area of the closed polygon (n points): > 0 counter-clockwise. */
+static double ly_area(const double *xy, int64_t n)
+{
+    double a = 0;
+    for (int64_t i = 0; i < n; ++i) {
+        const double *p = xy + 2 * i, *q = xy + 2 * ((i + 1) % n);
+        a += 0.5 * (p[0] * q[1] - q[0] * p[1]);
+    }
+    return a;
+}
+
+static void ly_reverse(double *xy, int64_t n)
+{
+    for (int64_t a = 0, b = n - 1; a < b; ++a, --b)
+        for (int k = 0; k < 2; ++k) {
+            double t = xy[2 * a + k];
+            xy[2 * a + k] = xy[2 * b + k], xy[2 * b + k] = t;
+        }
+}
+
+/* The arc length s wrapped into [0, L) around a closed centreline (unchanged when open). */
+static double ly_wrap(double s, double L, bool closed)
+{
+    return closed && L > 0 ? s - L * floor(s / L) : s;
+}
+
 cs_status csi_fab_outline(const cs_cut_def *def, double half, const double *line, int64_t m, const double *joint_s,
                           int64_t njs, const char *const *hole_text, cs_cut_beam *bm, cs_error *err)
 {
+    bool closed = bm->closed; /* a ring: its centreline ends on its first point again */
+    int64_t mm = closed ? m - 1 : m; /* distinct points */
     double *S = cs_malloc(sizeof(double) * (size_t)m), *h = cs_malloc(sizeof(double) * (size_t)m),
            *nrm = cs_malloc(sizeof(double) * 2 * (size_t)m);
     ly_pts out = {0};
@@ -168,7 +223,8 @@ cs_status csi_fab_outline(const cs_cut_def *def, double half, const double *line
     for (int64_t i = 1; i < m; ++i)
         S[i] = S[i - 1] + hypot(line[2 * i] - line[2 * i - 2], line[2 * i + 1] - line[2 * i - 1]);
     bm->length = S[m - 1];
-    /* half width */
+    double L = S[m - 1];
+    /* half width (around a closed centreline the joints' neighbours and distances wrap) */
     double rh = 0.5 * def->hole_diameter, taper = 2 * half;
     for (int64_t i = 0; i < m; ++i) {
         double w = 0;
@@ -176,45 +232,68 @@ cs_status csi_fab_outline(const cs_cut_def *def, double half, const double *line
             double gap = INFINITY; /* to the neighbouring joints */
             if (j > 0) gap = fmin(gap, joint_s[j] - joint_s[j - 1]);
             if (j + 1 < njs) gap = fmin(gap, joint_s[j + 1] - joint_s[j]);
+            if (closed && (j == 0 || j + 1 == njs)) gap = fmin(gap, joint_s[0] + L - joint_s[njs - 1]);
             double a = rh, t = taper, lim = 0.45 * gap;
             if (a + t > lim) a *= lim / (a + t), t *= lim / (a + t);
-            w = fmax(w, ly_bump(S[i] - joint_s[j], a, t));
+            double x = S[i] - joint_s[j];
+            if (closed && L > 0) x -= L * round(x / L);
+            w = fmax(w, ly_bump(x, a, t));
         }
         h[i] = half + 0.5 * def->widen * w;
     }
     /* vertex normals (left), scaled so that the sides stay at distance h from the edges */
     bm->min_radius = INFINITY, bm->max_half_width = 0;
     for (int64_t i = 0; i < m; ++i) {
+        /* neighbours: around a closed centreline, point m - 1 is point 0 again */
+        int64_t ip = i > 0 ? i - 1 : closed ? mm - 1 : -1, in = i + 1 < m ? i + 1 : closed ? 1 : -1;
         double t0[2] = {0, 0}, t1[2] = {0, 0};
-        if (i > 0) t0[0] = line[2 * i] - line[2 * i - 2], t0[1] = line[2 * i + 1] - line[2 * i - 1];
-        if (i + 1 < m) t1[0] = line[2 * i + 2] - line[2 * i], t1[1] = line[2 * i + 3] - line[2 * i + 1];
+        if (ip >= 0) t0[0] = line[2 * i] - line[2 * ip], t0[1] = line[2 * i + 1] - line[2 * ip + 1];
+        if (in >= 0) t1[0] = line[2 * in] - line[2 * i], t1[1] = line[2 * in + 1] - line[2 * i + 1];
         double l0 = hypot(t0[0], t0[1]), l1 = hypot(t1[0], t1[1]);
         if (l0 > 0) t0[0] /= l0, t0[1] /= l0;
         if (l1 > 0) t1[0] /= l1, t1[1] /= l1;
-        if (i == 0) t0[0] = t1[0], t0[1] = t1[1];
-        if (i + 1 == m) t1[0] = t0[0], t1[1] = t0[1];
+        if (ip < 0) t0[0] = t1[0], t0[1] = t1[1];
+        if (in < 0) t1[0] = t0[0], t1[1] = t0[1];
         double n[2] = {-(t0[1] + t1[1]), t0[0] + t1[0]}, ln = hypot(n[0], n[1]);
         if (!(ln > 1e-12)) n[0] = -t1[1], n[1] = t1[0], ln = 1;
         n[0] /= ln, n[1] /= ln;
         double c = fmax(n[0] * -t1[1] + n[1] * t1[0], 0.5); /* cos of half the turn, at most 2x */
         nrm[2 * i] = n[0] / c, nrm[2 * i + 1] = n[1] / c;
         double cr = t0[0] * t1[1] - t0[1] * t1[0];
-        if (i > 0 && i + 1 < m && fabs(cr) > 1e-15) {
+        if (ip >= 0 && in >= 0 && fabs(cr) > 1e-15) {
             /* circumradius of the three vertices */
-            double ax = line[2 * i - 2], ay = line[2 * i - 1], bx = line[2 * i], by = line[2 * i + 1],
-                   qx = line[2 * i + 2], qy = line[2 * i + 3];
+            double ax = line[2 * ip], ay = line[2 * ip + 1], bx = line[2 * i], by = line[2 * i + 1],
+                   qx = line[2 * in], qy = line[2 * in + 1];
             double ab = hypot(bx - ax, by - ay), bc = hypot(qx - bx, qy - by), ac = hypot(qx - ax, qy - ay);
             double area2 = fabs((bx - ax) * (qy - ay) - (by - ay) * (qx - ax));
             if (area2 > 0) bm->min_radius = fmin(bm->min_radius, ab * bc * ac / (2 * area2));
         }
         bm->max_half_width = fmax(bm->max_half_width, h[i]);
     }
-    /* the outline: left side forward, end cap, right side back, start cap (clockwise), then reversed */
     double step = def->max_step;
     bool ok = true;
-    for (int64_t i = 0; i < m && ok; ++i)
+    if (closed) { /* a ring: the two sides are two loops, no caps */
+        ly_pts side[2] = {{0}, {0}};
+        for (int64_t i = 0; i < mm && ok; ++i)
+            for (int k = 0; k < 2 && ok; ++k) {
+                double sg = k ? -1 : 1;
+                ok = ly_push(&side[k], line[2 * i] + sg * h[i] * nrm[2 * i], line[2 * i + 1] + sg * h[i] * nrm[2 * i + 1]);
+            }
+        /* the left side of a counter-clockwise centreline is the inner loop (then reversed: clockwise),
+         * of a clockwise one the outer loop (reversed: counter-clockwise) */
+        bool ccw = ly_area(line, mm) > 0;
+        if (ok) ly_reverse(side[0].xy, side[0].n);
+        bm->outline = side[ccw ? 1 : 0].xy, bm->npoints = side[ccw ? 1 : 0].n;
+        bm->inner = side[ccw ? 0 : 1].xy, bm->ninner = side[ccw ? 0 : 1].n;
+        if (!ok) {
+            st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+            goto done;
+        }
+    }
+    /* the outline: left side forward, end cap, right side back, start cap (clockwise), then reversed */
+    for (int64_t i = 0; i < m && ok && !closed; ++i)
         ok = ly_push(&out, line[2 * i] + h[i] * nrm[2 * i], line[2 * i + 1] + h[i] * nrm[2 * i + 1]);
-    for (int end = 1; end >= 0 && ok; --end) {
+    for (int end = 1; end >= 0 && ok && !closed; --end) {
         int64_t i = end ? m - 1 : 0;
         double n[2] = {nrm[2 * i], nrm[2 * i + 1]}, ln = hypot(n[0], n[1]);
         n[0] /= ln, n[1] /= ln;
@@ -241,24 +320,19 @@ cs_status csi_fab_outline(const cs_cut_def *def, double half, const double *line
         st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         goto done;
     }
-    for (int64_t a = 0, b = out.n - 1; a < b; ++a, --b)
-        for (int k = 0; k < 2; ++k) {
-            double t = out.xy[2 * a + k];
-            out.xy[2 * a + k] = out.xy[2 * b + k], out.xy[2 * b + k] = t;
-        }
-    bm->outline = out.xy, bm->npoints = out.n;
-    out.xy = NULL;
-    bm->area = 0;
-    for (int64_t a = 0; a < bm->npoints; ++a) {
-        const double *p = bm->outline + 2 * a, *q = bm->outline + 2 * ((a + 1) % bm->npoints);
-        bm->area += 0.5 * (p[0] * q[1] - q[0] * p[1]);
+    if (!closed) {
+        ly_reverse(out.xy, out.n);
+        bm->outline = out.xy, bm->npoints = out.n;
+        out.xy = NULL;
     }
-    ly_near(line, S, m, bm->max_half_width, bm);
-    /* label: the middle of the longest free stretch between joints and ends */
-    double best = -1, at = 0.5 * S[m - 1];
-    for (int64_t j = 0; j <= njs; ++j) {
-        double a = j == 0 ? 0 : joint_s[j - 1], b = j == njs ? S[m - 1] : joint_s[j];
-        if (b - a > best) best = b - a, at = 0.5 * (a + b);
+    bm->area = ly_area(bm->outline, bm->npoints) + (closed ? ly_area(bm->inner, bm->ninner) : 0);
+    ly_near(line, S, m, bm->max_half_width, closed, bm);
+    /* label: the middle of the longest free stretch between joints and ends (around a ring, between
+     * consecutive joints, the last to the first included) */
+    double best = -1, at = 0.5 * L;
+    for (int64_t j = closed && njs > 0 ? 1 : 0; j <= njs; ++j) {
+        double a = j == 0 ? 0 : joint_s[j - 1], b = j < njs ? joint_s[j] : closed ? joint_s[0] + L : L;
+        if (b - a > best) best = b - a, at = ly_wrap(0.5 * (a + b), L, closed);
     }
     ly_point_at(line, S, m, at, bm->label_at, &bm->label_angle_deg);
     bm->label_height = fmin(half, 6.0);
@@ -279,10 +353,10 @@ cs_status csi_fab_outline(const cs_cut_def *def, double half, const double *line
         if (hole_text) snprintf(lb->text, sizeof lb->text, "%s", hole_text[j]);
         else snprintf(lb->text, sizeof lb->text, "%" PRId64, bm->joint_id[j]);
         lb->height = 0.75 * bm->label_height;
-        double before = j == 0 ? joint_s[j] : joint_s[j] - joint_s[j - 1];
-        double after = j + 1 == njs ? S[m - 1] - joint_s[j] : joint_s[j + 1] - joint_s[j];
+        double before = j > 0 ? joint_s[j] - joint_s[j - 1] : closed ? joint_s[0] + L - joint_s[njs - 1] : joint_s[j];
+        double after = j + 1 < njs ? joint_s[j + 1] - joint_s[j] : closed ? joint_s[0] + L - joint_s[j] : L - joint_s[j];
         double off = rh + 0.5 * lb->height + 0.5 * csi_fab_stroke_width(lb->text, lb->height);
-        ly_point_at(line, S, m, joint_s[j] + (after >= before ? off : -off), lb->at, &lb->angle_deg);
+        ly_point_at(line, S, m, ly_wrap(joint_s[j] + (after >= before ? off : -off), L, closed), lb->at, &lb->angle_deg);
     }
 done:
     cs_free(S), cs_free(h), cs_free(nrm), cs_free(out.xy);
@@ -292,9 +366,9 @@ done:
 void csi_fab_move(cs_cut_beam *b, double ang, double dx, double dy)
 {
     double c = cos(ang), s = sin(ang);
-    double *sets[3] = {b->outline, b->holes, b->label_at};
-    int64_t counts[3] = {b->npoints, b->nholes, 1};
-    for (int k = 0; k < 3; ++k)
+    double *sets[4] = {b->outline, b->holes, b->label_at, b->inner};
+    int64_t counts[4] = {b->npoints, b->nholes, 1, b->ninner};
+    for (int k = 0; k < 4; ++k)
         for (int64_t i = 0; i < counts[k]; ++i) {
             double *p = sets[k] + 2 * i, x = p[0], y = p[1];
             p[0] = c * x - s * y + dx, p[1] = s * x + c * y + dy;
@@ -335,12 +409,14 @@ double *csi_fab_joint_tangents(const cs_cut_layout *l, int64_t *njoints)
                 double d = hypot(bm->center[2 * c] - p[0], bm->center[2 * c + 1] - p[1]);
                 if (d < best) best = d, i = c;
             }
-            int64_t a = i > 0 ? i - 1 : i, c = i + 1 < bm->ncenter ? i + 1 : i;
+            /* a ring's centreline ends on its first point again: its neighbours wrap around */
+            int64_t last = bm->ncenter - 1, a = i > 0 ? i - 1 : bm->closed && last > 1 ? last - 1 : i,
+                    c = i < last ? i + 1 : bm->closed && last > 1 ? 1 : i;
             double *u = t + 8 * bm->joint_id[k], dx = bm->center[2 * c] - bm->center[2 * a],
                    dy = bm->center[2 * c + 1] - bm->center[2 * a + 1], n = hypot(dx, dy);
             if (n > 0) u[2 * bm->family] = dx / n, u[2 * bm->family + 1] = dy / n;
             u[4] = p[0], u[5] = p[1];
-            u[6 + bm->family] = i == 0 ? -1 : i + 1 == bm->ncenter ? 1 : 0;
+            u[6 + bm->family] = bm->closed ? 0 : i == 0 ? -1 : i == last ? 1 : 0;
         }
     }
     return t;
@@ -447,16 +523,6 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
     double W = src->beam_width * 1e3;
     cs_status st = cs_cut_def_check(&def, src->beam_width, NULL, err);
     if (st != CS_OK) return st;
-    /* A closed ring's flat shape is an annulus (two outlines), which the beams' one outline each,
-     * the packing and the writers do not have; cutting it open would add a seam to the structure. */
-    for (int64_t c = 0, number[2] = {0, 0}; c < src->design->ncurves; ++c) {
-        int f = src->family[c] ? 1 : 0;
-        ++number[f];
-        if (src->design->curves[c].closed)
-            return cs_error_set(err, CS_ERR_INVALID, "layout: beam %c%" PRId64 " (curve %" PRId64 ") is a closed ring: "
-                                "cut layouts have beams with two ends only (a design with rings cut at a seam: "
-                                "'cshell generate annulus --seam')", f ? 'B' : 'A', number[f], c);
-    }
     cs_design_def dd = *src->design;
     dd.oversample = CS_LY_OVERSAMPLE;
     cs_design *d = cs_design_create(&dd, err);
@@ -476,6 +542,7 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
         bm->curve = c, bm->family = src->family[c] ? 1 : 0, bm->number = ++number[bm->family];
         snprintf(bm->label, sizeof bm->label, "%c%" PRId64, bm->family ? 'B' : 'A', bm->number);
         bm->to_sheet[0] = bm->to_sheet[4] = 1;
+        bm->closed = src->design->curves[c].closed;
         line.n = 0;
         int64_t njs = 0, nseg = cs_design_curve_nsegments(&src->design->curves[c]);
         size_t nj1 = (size_t)(nseg + 1);
@@ -501,8 +568,8 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
                 }
                 if (ok) ok = ly_push(&line, x, y);
             }
-            for (int e = 0; e < 2; ++e) { /* joints at the segment's ends (each once) */
-                if (e == 0 && k > 0) continue;
+            for (int e = 0; e < 2; ++e) { /* joints at the segment's ends (each once; a ring ends on its first) */
+                if ((e == 0 && k > 0) || (e == 1 && bm->closed && k + 1 == nseg)) continue;
                 int64_t node = src->design->curves[c].nodes[k + e], joint = cs_design_node_joint(d, node);
                 if (joint < 0) continue;
                 js[njs] = e == 0 ? 0 : len;
@@ -512,6 +579,8 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
                 ++njs;
             }
         }
+        if (ok && bm->closed && line.n > 1) /* the ring's last sample is its first: make it exactly so */
+            line.xy[2 * line.n - 2] = line.xy[0], line.xy[2 * line.n - 1] = line.xy[1];
         if (!ok && st == CS_OK) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         if (st != CS_OK) break;
         bm->nholes = def.hole_diameter > 0 ? njs : 0, bm->njoints = njs;
@@ -519,7 +588,11 @@ cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def_in, cs_cu
         if (!bm->center) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         else memcpy(bm->center, line.xy, sizeof(double) * 2 * (size_t)line.n), bm->ncenter = line.n;
         if (st == CS_OK) st = csi_fab_outline(&def, 0.5 * W, line.xy, line.n, js, njs, NULL, bm, err);
+        /* a ring: each loop, and the two loops against each other */
         int crossing = st == CS_OK ? ly_self_intersects(bm->outline, bm->npoints) : 0;
+        if (crossing == 0 && st == CS_OK && bm->closed) crossing = ly_self_intersects(bm->inner, bm->ninner);
+        if (crossing == 0 && st == CS_OK && bm->closed)
+            crossing = ly_polygons_meet(bm->outline, bm->npoints, bm->inner, bm->ninner);
         if (crossing < 0) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
         bm->self_intersecting = crossing > 0;
         if (st == CS_OK) {

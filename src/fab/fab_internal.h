@@ -19,7 +19,8 @@ cs_status csi_fab_nest(cs_cut_layout *l, const int64_t *order, const double *ang
  * labels of beam bm from its centreline (m points, mm): its name (bm->label) at the middle of the
  * longest stretch between holes and ends, then beside every hole j (at arc length joint_s[j], njs
  * of them) hole_text[j] (skipped when empty; NULL: bm->joint_id[j]) when def engraves joint labels
- * and has holes (cshell/fab.h design note). */
+ * and has holes (cshell/fab.h design note). With bm->closed the centreline is a ring's, ending on
+ * its first point again: two loops (outline, inner), no caps, the joints' distances around it. */
 cs_status csi_fab_outline(const cs_cut_def *def, double half, const double *line, int64_t m, const double *joint_s,
                           int64_t njs, const char *const *hole_text, cs_cut_beam *bm, cs_error *err);
 /* Rotate beam b by angle (rad) about the origin, then translate by (dx, dy); updates its bbox. */

@@ -227,6 +227,11 @@ static cs_status wr_svg_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cu
         cs_atomic_printf(af, err, "<g id=\"beam_%s\">\n<path id=\"outline_%s\" ", bm->label, bm->label);
         wr_svg_polyline(af, err, bm->outline, bm->npoints, true);
         cs_atomic_printf(af, err, "/>\n");
+        if (bm->ninner > 0) { /* a ring: its inner loop, a second closed path */
+            cs_atomic_printf(af, err, "<path id=\"inner_%s\" ", bm->label);
+            wr_svg_polyline(af, err, bm->inner, bm->ninner, true);
+            cs_atomic_printf(af, err, "/>\n");
+        }
         for (int64_t k = 0; k < bm->nholes; ++k) {
             char id[64]; /* a kit piece not tied to a joint has joint ID -1 */
             if (bm->joint_id[k] >= 0) snprintf(id, sizeof id, "joint_%" PRId64 "_%s", bm->joint_id[k], bm->label);
@@ -322,6 +327,7 @@ static cs_status wr_dxf_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cu
         const cs_cut_beam *bm = &l->beams[b];
         if (bm->sheet != sheet) continue;
         csi_dxf_polyline(af, err, "CUT", bm->outline, bm->npoints, 2, true);
+        if (bm->ninner > 0) csi_dxf_polyline(af, err, "CUT", bm->inner, bm->ninner, 2, true); /* a ring's inner loop */
         for (int64_t k = 0; k < bm->nholes; ++k)
             cs_atomic_printf(af, err, "0\nCIRCLE\n8\nCUT\n10\n%.4f\n20\n%.4f\n30\n0.0\n40\n%.4f\n", bm->holes[2 * k],
                              bm->holes[2 * k + 1], 0.5 * l->hole_diameter);

@@ -4,7 +4,9 @@ usage: cut_check.py svg|dxf DESIGN.json CSV SHEETW SHEETH CUT_COLOUR ENGRAVE_COL
   Each FILE is one sheet's cut file. Checks: every joint of the design has a hole on exactly two
   beams (one of each family) carrying its ID, beams named A1.., B1.. per family, every sheet within
   the bed (SHEETW x SHEETH mm, 0 0: unbounded), no live text, the layers and their colours, and
-  that the beam list's bounding boxes are the files' own (one coordinate convention).
+  that the beam list's bounding boxes are the files' own (one coordinate convention). A closed
+  curve of the design (first node repeated at its end) is a ring: two closed loops (SVG: paths
+  outline_NAME and inner_NAME; DXF: two closed POLYLINEs on CUT), the inner one inside the outer.
 usage: cut_check.py list DESIGN.json ASSEMBLY.csv
   The assembly list: every joint twice, holes in order along each beam.
 usage: cut_check.py kit OUTDIR all|reuse
@@ -18,7 +20,8 @@ usage: cut_check.py kit OUTDIR all|reuse
 usage: cut_check.py notext FILE.svg
 usage: cut_check.py apart GAP FILE.svg...
   Nesting: on every sheet, every outline at least GAP mm (less the files' 1e-4 mm rounding) from
-  the sheet's edges and from every other outline (exact, edge by edge), none inside another.
+  the sheet's edges and from every other outline (exact, edge by edge), none inside another (nor
+  inside a ring's hole: a ring's outer loop is what counts).
 """
 import csv, json, math, re, sys
 import xml.etree.ElementTree as E
@@ -35,9 +38,11 @@ def fail(msg):
 
 
 def design_joints(path):
-    """Joint IDs as the linkage numbers them: nodes on two curves, in node order; curve families."""
+    """Joint IDs as the linkage numbers them: nodes on two curves, in node order; curve families;
+    the curves as node lists, a closed one's repeated first node dropped (closed[c] tells)."""
     d = json.load(open(path))
-    cv = d["curves"]
+    closed = [len(c) > 2 and c[0] == c[-1] for c in d["curves"]]
+    cv = [c[:-1] if z else c for c, z in zip(d["curves"], closed)]
     on = {}
     for c in cv:
         for n in c:
@@ -53,6 +58,19 @@ def design_joints(path):
                 fam[o] = 1 - fam[c]
                 todo.append(o)
     return {n: j for j, n in enumerate(joints)}, fam, cv
+
+
+def is_closed(path):
+    return [len(c) > 2 and c[0] == c[-1] for c in json.load(open(path))["curves"]]
+
+
+def check_ring(name, outer, inner):
+    """A ring's inner loop: inside the outer one (every vertex), the outer not inside the inner."""
+    if len(inner) < 3:
+        fail("ring %s: the inner loop has %d points" % (name, len(inner)))
+    step = max(1, len(inner) // 200)
+    if not all(inside(outer, p) for p in inner[::step]) or any(inside(inner, p) for p in outer[::step]):
+        fail("ring %s: the inner loop is not inside the outer one" % name)
 
 
 def expected_names(fam):
@@ -109,6 +127,7 @@ def check_svg(args):
     w, h = float(w), float(h)
     jid, fam, cv = design_joints(design)
     names = expected_names(fam)
+    ring = dict(zip(names, is_closed(design)))
     holes, boxes = {}, {}
     for k, path in enumerate(args[6:]):
         text = open(path).read()
@@ -133,12 +152,20 @@ def check_svg(args):
         for g in layers["cut"].findall(NS + "g"):
             name = g.get("id")[5:]
             here.append(name)
-            outline = g.find(NS + "path")
-            d = outline.get("d").split()
-            if d[0] != "M" or d[-1] != "Z":
-                fail("beam %s: the outline is not closed" % name)
+            paths = g.findall(NS + "path")
+            outline = paths[0]
+            for p in paths:
+                d = p.get("d").split()
+                if d[0] != "M" or d[-1] != "Z":
+                    fail("beam %s: the outline is not closed" % name)
+            want = ["outline_" + name] + (["inner_" + name] if ring.get(name) else [])
+            if [p.get("id") for p in paths] != want:
+                fail("beam %s: paths %s, want %s" % (name, [p.get("id") for p in paths], want))
             v = nums(outline.get("d"))
             xs, ys = v[0::2], v[1::2]
+            if ring.get(name):
+                iv = nums(paths[1].get("d"))
+                check_ring(name, list(zip(xs, ys)), list(zip(iv[0::2], iv[1::2])))
             boxes[name] = (min(xs), min(ys), max(xs), max(ys), k + 1)
             in_bed(name, boxes[name][:4], w, h, fw, fh)
             holes[name] = []
@@ -214,6 +241,7 @@ def check_dxf(args):
     w, h = float(w), float(h)
     jid, fam, cv = design_joints(design)
     names = expected_names(fam)
+    ring = dict(zip(names, is_closed(design)))
     boxes, nholes, total_polys = {}, 0, 0
     rows = list(csv.DictReader(open(csv_path)))
     for k, path in enumerate(args[6:]):
@@ -234,8 +262,11 @@ def check_dxf(args):
         if any(int(e[1][70][0]) != 0 or len(e[2]) < 2 for e in strokes):
             fail(path + ": engraving strokes are open polylines")
         sheet_rows = [r for r in rows if int(r["sheet"]) == k + 1]
-        if len(cuts) != len(sheet_rows):
-            fail(path + ": %d outlines, beam list has %d on this sheet" % (len(cuts), len(sheet_rows)))
+        nrings = sum(1 for r in sheet_rows if ring.get(r["label"]))
+        if len(cuts) != len(sheet_rows) + nrings:
+            fail(path + ": %d closed cut polylines, the beam list has %d beams (%d rings: two each) on this sheet"
+                 % (len(cuts), len(sheet_rows), nrings))
+        outers, inners = {}, []
         for e in cuts:
             xs, ys = [p[0] for p in e[2]], [p[1] for p in e[2]]
             box = (min(xs), min(ys), max(xs), max(ys))
@@ -243,8 +274,20 @@ def check_dxf(args):
             match = [r for r in sheet_rows if max(abs(float(r[c]) - b) for c, b in
                                                    zip(("xmin_mm", "ymin_mm", "xmax_mm", "ymax_mm"), box)) < 2e-3]
             if len(match) != 1:
-                fail(path + ": an outline's box %s is not in the beam list" % (box,))
+                inners.append(e[2])  # a ring's inner loop, or a stray outline (found below)
+                continue
             boxes[match[0]["label"]] = box
+            outers[match[0]["label"]] = e[2]
+        used = set()
+        for loop in inners:  # each inside the outer loop of a ring, one per ring
+            host = [n for n, o in outers.items() if ring.get(n) and n not in used and inside(o, loop[0])]
+            if len(host) != 1:
+                fail(path + ": a cut polyline (box %s) is neither in the beam list nor a ring's inner loop"
+                     % ((min(p[0] for p in loop), min(p[1] for p in loop)),))
+            check_ring(host[0], outers[host[0]], loop)
+            used.add(host[0])
+        if len(inners) != nrings:
+            fail(path + ": %d inner loops for %d rings" % (len(inners), nrings))
         # every hole has an engraved ID next to it (within the beam width plus the label's length)
         pts = [p for e in strokes for p in e[2]]
         for c in circles:
@@ -252,7 +295,7 @@ def check_dxf(args):
             if not any(math.hypot(p[0] - x, p[1] - y) < r + 20 for p in pts):
                 fail(path + ": no engraving near the hole at %g, %g" % (x, y))
         nholes += len(circles)
-        total_polys += len(cuts)
+        total_polys += len(cuts) - nrings
     if sorted(boxes) != sorted(names) or total_polys != len(names):
         fail("beams %s, want %s" % (sorted(boxes), sorted(names)))
     if nholes != 2 * len(jid):

@@ -175,7 +175,7 @@ echo "cli: generate: closed rings (annulus --closed)"
 # --seam / --seam-stub, gives the rings cut at a seam (the cut layouts' beams have two ends); the closed design deploys
 # with deploy's defaults (no flags), its energy and torque smooth once past the first step (where
 # the flat state's critical mode is taken: the branch switch and its snap-through); the cut
-# layout refuses a closed ring naming the beam
+# layout cuts each closed ring as one beam of two loops (more in tests/cli/layout.sh)
 check "generate annulus --closed" 0 $G annulus --closed --nangular 8 --nrings 3 --deploy-angle 80 --deploy-steps 5 -o "$TMP/closed.json"
 run python3 -c 'import json, sys
 a = json.load(open(sys.argv[1]))
@@ -201,7 +201,8 @@ for v in (E, T):
     d1 = [v[i + 1] - v[i] for i in range(1, 5)]; d2 = [d1[i + 1] - d1[i] for i in range(3)]
     assert max(abs(x) for x in d2) < 0.4 * max(abs(x) for x in d1), (v, d1, d2)' "$TMP/closed_dep/deployment.csv"
 if [ "$rc" = 0 ]; then ok "closed annulus: energy rising, energy and torque smooth"; else bad "closed annulus: energy and torque smooth"; fi
-check_error "layout: a closed ring" 3 "layout: beam A1 (curve 0) is a closed ring" "$TOOL" layout "$TMP/closed.json" -o "$TMP/closed.svg"
+check "layout: closed rings" 0 "$TOOL" layout "$TMP/closed.json" -o "$TMP/closed.svg"
+[ "$(grep -c '<path id="inner_A' "$TMP/closed.svg")" = 3 ] && ok "layout: 3 rings, an inner loop each" || bad "layout: 3 rings, an inner loop each"
 check_error "generate: --closed and --seam" 2 "options '--closed' and '--seam' (or '--seam-stub') exclude each other" $G annulus --closed --seam $o
 check_error "generate: --closed and --seam-stub" 2 "exclude each other" $G annulus --closed --seam-stub 0.1 $o
 check_error "generate: --closed and --rhombic" 2 "option '--closed': the rhombic annulus has spirals, not rings" $G annulus --closed --rhombic $o
