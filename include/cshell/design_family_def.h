@@ -43,9 +43,9 @@ typedef struct cs_family_def {
     bool rhombic;           /* 'rhombic' (a flag): spiral curves, default false */
     double seam_stub;       /* 'seam-stub': free ends at the seam, fraction of its arc in
                                [0, 0.5), default 0.25; setting it asks for the seam */
-    bool closed;            /* 'closed' (a flag): closed rings without a seam */
-    bool seam;              /* 'seam' (a flag): rings cut at a seam with stubs (the default: cut
-                               layouts have beams with two ends) */
+    bool closed;            /* 'closed' (a flag): closed rings without a seam (the default; the
+                               flag refuses '--seam' and '--rhombic') */
+    bool seam;              /* 'seam' (a flag): rings cut at a seam with stubs instead */
     int64_t npolar;         /* 'polar-edit' (repeated, at most 64): polar-rectangle edits in */
     cs_polar_edit *polar;   /* order (cs_polar_edit_parse); owned: cs_family_def_free */
     /* ring (cs_ring_def with θ(s) = twist s^power) */
@@ -61,7 +61,7 @@ typedef struct cs_family_def {
     int64_t control_points; /* 'control-points': k per segment in [0, 100], default 1 */
 } cs_family_def;
 
-/* Whether the annulus of def has closed rings: not rhombic, and '--closed'. */
+/* Whether the annulus of def has closed rings: not rhombic, and no '--seam' (nor '--seam-stub'). */
 bool cs_family_annulus_closed(const cs_family_def *def);
 /* The defaults above for a family of the given kind. */
 cs_family_def cs_family_def_default(cs_family_kind kind);

@@ -17,13 +17,24 @@
  * intersection test: self_intersecting); when it does, near_distance tells whether the cause is
  * not the curvature but two stretches of the beam (often its two ends) closer than a beam width.
  *
+ * Rings. A closed curve (its first node repeated at its end, cshell.design/1) is one beam too,
+ * an annulus-like strip: its centreline is the periodic rest curve sampled around once (ending on
+ * its first point), offset both ways by h(s) as above, the widening wrapping around (the first
+ * joint's neighbours are the last and the second), with no caps. The two sides are two loops:
+ * outline the outer one (counter-clockwise), inner the one inside it (clockwise); each loop and
+ * the two against each other are checked for crossings (self_intersecting), near_distance takes
+ * the shorter way around, and area is the outer loop's less the inner's (2 h L at a constant
+ * half width). Holes, labels and joint arc lengths as for open beams, from the ring's first node.
+ * The packers use the outer loop only: boxes its bounding box, shapes its filled outline, so the
+ * ring's hole is not used and no beam is nested inside it.
+ *
  * Names. Beams are numbered per family from 1 in curve order (A1, A2, …, B1, …). Every joint
  * hole carries the joint's ID: the linkage joint index (the joint numbering of `cshell deploy`
  * and of cs_design_node_joint), the same on the two beams that meet there; it is engraved next to
  * the hole. Labels are outlines, never live text: SVG labels are cairo's glyph outlines (filled
  * paths), DXF labels a built-in single-stroke font (open polylines; docs/formats.md).
  *
- * Packing. Each beam is first turned end to end horizontal, and its smallest bounding rectangle
+ * Packing. Each beam is first turned end to end horizontal (a ring stays as it lies), and its smallest bounding rectangle
  * that fits the usable bed (the sheet less a margin of gap on every side) is found (1 degree
  * steps); the beams are placed largest first (longest box, then largest box area), each on the
  * first sheet where it fits, a new sheet when none. A sheet_height of 0 is a single sheet of
@@ -155,8 +166,8 @@ typedef struct cs_cut_source {
 cs_status cs_cut_def_check(const cs_cut_def *def, double beam_width, const char **field, cs_error *err);
 /* Lay out the flat beams of src (out: free with cs_cut_free). CS_ERR_INVALID for options out of
  * range (cs_cut_def_check), for beams that need more than CS_CUT_MAX_BEAM_POINTS outline points
- * (CS_CUT_MAX_POINTS in all), for a beam that fits the sheet in no orientation (named), and for a
- * closed curve (a ring, named: its flat shape has two outlines, a beam here one). */
+ * (CS_CUT_MAX_POINTS in all) and for a beam that fits the sheet in no orientation (named). A
+ * closed curve gives a ring of two loops (design note above). */
 cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def, cs_cut_layout *out, cs_error *err);
 void cs_cut_free(cs_cut_layout *l);
 /* True when the closed polygon (n points) has two non-adjacent edges that intersect (also when out
@@ -183,9 +194,10 @@ int cs_cut_dxf_colour(const char *hex);
 /* Cut files of one sheet (0-based), written atomically, in the style s (NULL: the default). SVG:
  * mm document units, the sheet's size, one y-flipping group (the layout's coordinates, y up)
  * holding the layers (inkscape groupmode layer) "cut" (one <g id="beam_A1"> per beam: closed
- * <path> outline, <circle id="joint_12_A1"> holes), "engrave" (filled glyph outline paths, no
- * <text>) and "score" (centreline paths). DXF R12 (ASCII, $INSUNITS 4 = mm): layers CUT (closed
- * POLYLINEs, CIRCLEs), ENGRAVE (single-stroke open POLYLINEs), SCORE. */
+ * <path id="outline_A1">, a ring's <path id="inner_A1"> after it, <circle id="joint_12_A1">
+ * holes), "engrave" (filled glyph outline paths, no <text>) and "score" (centreline paths). DXF
+ * R12 (ASCII, $INSUNITS 4 = mm): layers CUT (closed POLYLINEs: one per beam, a ring's inner loop
+ * a second; CIRCLEs), ENGRAVE (single-stroke open POLYLINEs), SCORE. */
 cs_status cs_cut_write_svg_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cut_style *s, const char *path,
                                  cs_error *err);
 cs_status cs_cut_write_dxf_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cut_style *s, const char *path,

@@ -8,7 +8,9 @@
  * rotational joint. The element parameters q̃ are
  *   - linear elements, one per (rod, joint): the lengths corner→joint and joint→corner along the
  *     rod's direction (a rod that ends at the joint gives an end element with one length; a free
- *     rod end counts as the element's far end, so the piece joint→free end is one of its lengths);
+ *     rod end counts as the element's far end, so the piece joint→free end is one of its lengths;
+ *     a closed rod has no end: its first joint is a linear element between its last and first
+ *     segments);
  *   - angular elements, one per segment between two joints: the signed turning angle θ ∈ (−π, π)
  *     of the rod at the corner (about the joint normal +z of the flat layout).
  * q̃ = [every linear element's lengths, in element order | every corner angle].

@@ -66,7 +66,7 @@ enum { NOPTIONS = sizeof options / sizeof options[0] };
 
 bool cs_family_annulus_closed(const cs_family_def *def)
 {
-    return !def->rhombic && def->closed;
+    return !def->rhombic && !def->seam; /* closed by default; '--closed' only insists */
 }
 
 cs_family_def cs_family_def_default(cs_family_kind kind)

@@ -51,15 +51,32 @@ static void end_tangent(const cs_linkage_def *def, int64_t s, int end, double t[
     t[0] /= n, t[1] /= n;
 }
 
+/* The segment of s's rod through the start (end = 0) or end (end = 1) joint of s, or -1 (a free
+ * end, or a rod's first or last joint). Around a closed rod (cshell/linkage.h: its last segment
+ * ends at its first segment's start joint) the first and the last segments are neighbours. */
+static int64_t rod_neighbour(const cs_linkage_def *def, int64_t s, int end)
+{
+    const cs_linkage_segment_def *sd = &def->segments[s];
+    int64_t j = end ? sd->joint_end : sd->joint_start, o = end ? s + 1 : s - 1;
+    if (j < 0) return -1;
+    if (o < 0 || o >= def->nsegments || def->segments[o].rod != sd->rod) { /* s ends its rod's chain: wrap */
+        int64_t k = s;
+        while (k + (end ? -1 : 1) >= 0 && k + (end ? -1 : 1) < def->nsegments &&
+               def->segments[k + (end ? -1 : 1)].rod == sd->rod)
+            k += end ? -1 : 1;
+        o = k; /* the other end of the chain */
+        if (o == s) return -1;
+    }
+    return (end ? def->segments[o].joint_start : def->segments[o].joint_end) == j ? o : -1;
+}
+
 /* The rod's tangent at the start (end = 0) or end (end = 1) joint of segment s: averaged with the
  * neighbouring segment of the same rod through that joint. */
 static void joint_tangent(const cs_linkage_def *def, int64_t s, int end, double t[2])
 {
     end_tangent(def, s, end, t);
-    const cs_linkage_segment_def *sd = &def->segments[s];
-    int64_t o = end ? s + 1 : s - 1;
-    if (o < 0 || o >= def->nsegments || def->segments[o].rod != sd->rod) return;
-    if (end ? def->segments[o].joint_start != sd->joint_end : def->segments[o].joint_end != sd->joint_start) return;
+    int64_t o = rod_neighbour(def, s, end);
+    if (o < 0) return;
     double u[2];
     end_tangent(def, o, !end, u);
     t[0] += u[0], t[1] += u[1];
@@ -147,19 +164,17 @@ static void build_elements(cs_kit_rational *r, const cs_linkage_def *def)
         const cs_linkage_segment_def *sd = &def->segments[s];
         csi_kit_seg *g = &r->seg[s];
         if (g->ja >= 0) {
-            bool prev = s > 0 && def->segments[s - 1].rod == sd->rod && def->segments[s - 1].joint_end == g->ja;
-            if (prev) {
+            int64_t prev = rod_neighbour(def, s, 0);
+            if (prev >= 0) {
                 add_element(r, CS_KIT_LINEAR, nv, sd->rod, g->ja, -1);
-                r->seg[s - 1].var_out = nv, g->var_in = nv + 1, nv += 2;
+                r->seg[prev].var_out = nv, g->var_in = nv + 1, nv += 2;
             } else {
                 add_element(r, CS_KIT_END, nv, sd->rod, g->ja, -1);
                 g->var_in = nv++;
             }
         }
         if (g->jb >= 0) {
-            bool next = s + 1 < r->ns && def->segments[s + 1].rod == sd->rod &&
-                        def->segments[s + 1].joint_start == g->jb;
-            if (!next) {
+            if (rod_neighbour(def, s, 1) < 0) {
                 add_element(r, CS_KIT_END, nv, sd->rod, g->jb, -1);
                 g->var_out = nv++;
             }

@@ -170,9 +170,9 @@ check_error "generate: compose, spacings" 2 "the spacings along the cut do not m
 check_error "generate: compose, k" 2 "different control points per segment" $G lattice --nx 4 --ny 5 --origin 0,0 --control-points 2 --compose-with "$TMP/gen_right.json" --cut 0.3,0,0,1 $o
 [ ! -e "$TMP/gen_err.json" ] && ok "generate: no file after an error" || bad "generate: no file after an error"
 
-echo "cli: generate: closed rings (annulus --closed)"
-# --closed gives closed rings (each curve repeats its first node at its end); the default, or
-# --seam / --seam-stub, gives the rings cut at a seam (the cut layouts' beams have two ends); the closed design deploys
+echo "cli: generate: closed rings (annulus, --closed)"
+# the default, or --closed, gives closed rings (each curve repeats its first node at its end);
+# --seam / --seam-stub gives the rings cut at a seam (the beams then have two ends); the closed design deploys
 # with deploy's defaults (no flags), its energy and torque smooth once past the first step (where
 # the flat state's critical mode is taken: the branch switch and its snap-through); the cut
 # layout cuts each closed ring as one beam of two loops (more in tests/cli/layout.sh)
@@ -183,12 +183,12 @@ rings = [c for c in a["curves"] if c[0] == c[-1]]
 assert len(rings) == 3 and all(len(c) == 9 for c in rings) and len(a["offsets"]) == 3 * 8 + 8 * 2' "$TMP/closed.json"
 if [ "$rc" = 0 ]; then ok "annulus --closed: closed rings (first node repeated)"; else bad "annulus --closed: closed rings"; fi
 check "generate annulus --seam" 0 $G annulus --seam --nangular 8 --nrings 3 -o "$TMP/seam.json"
-check "generate annulus (default)" 0 $G annulus --nangular 8 --nrings 3 -o "$TMP/seam2.json"
+check "generate annulus (default)" 0 $G annulus --nangular 8 --nrings 3 --deploy-angle 80 --deploy-steps 5 -o "$TMP/closed2.json"
 run python3 -c 'import json, sys
-d, e = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+d, c, e = (json.load(open(a)) for a in sys.argv[1:4])
 assert not any(c[0] == c[-1] for c in d["curves"]) and len(d["nodes"]) == 3 * 8 + 6
-assert d["curves"] == e["curves"] and d["nodes"] == e["nodes"]' "$TMP/seam.json" "$TMP/seam2.json"
-if [ "$rc" = 0 ]; then ok "annulus --seam = the default: rings cut at the seam with stubs"; else bad "annulus --seam: rings cut at the seam"; fi
+assert c["curves"] == e["curves"] and c["nodes"] == e["nodes"] and c["offsets"] == e["offsets"]' "$TMP/seam.json" "$TMP/closed.json" "$TMP/closed2.json"
+if [ "$rc" = 0 ]; then ok "annulus: closed rings by default (= --closed), --seam cuts them with stubs"; else bad "annulus: closed rings by default, --seam cuts them"; fi
 check "deploy the closed annulus with its defaults" 0 "$TOOL" deploy "$TMP/closed.json" -o "$TMP/closed_dep"
 run python3 -c 'import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))

@@ -126,6 +126,22 @@ cmp -s "$TMP/kitopt/kit.json" "$TMP/kitopt1/kit.json" &&
 check_error "kit: zero threads" 2 "threads" "$TOOL" kit "$EXD/annulus.json" --threads 0 -o "$TMP/kit2"
 [ ! -e "$TMP/kit/report.json" ] && ok "kit: no report.json without a stage" || bad "kit: no report.json without a stage"
 
+# Closed rings (the default annulus): around a ring every joint is a corner between two linear
+# elements, the first too (no end elements on a ring: the 16 ends are the 8 spokes'), and the
+# rationalized layout assembles stress-free (with end elements at the ring's first joint it came
+# out pre-stressed, 17.6 J)
+check "kit: an annulus of closed rings" 0 "$TOOL" generate annulus --nangular 8 --nrings 3 --deploy-angle 80 -o "$TMP/kit_rings.json"
+check "kit of closed rings" 0 "$TOOL" kit "$TMP/kit_rings.json" -o "$TMP/kit_rings"
+run python3 -c 'import json,sys
+d = json.load(open(sys.argv[1]))["designs"][0]
+rings = {0, 1, 2}
+kinds = [(e["kind"], e["rod"]) for e in d["elements"]]
+assert len(kinds) == 88 and sum(k == "end" for k, r in kinds) == 16, len(kinds)
+assert not any(k == "end" and r in rings for k, r in kinds)
+assert all(sum(k == "linear" and r == ring for k, r in kinds) == 8 for ring in rings)
+assert d["rest_energy"] < 1e-18 and d["deviation"] < 0.05, d' "$TMP/kit_rings/kit.json"
+if [ "$rc" = 0 ]; then ok "kit: closed rings: 8 corners around each ring, no end elements there, stress-free assembly"; else bad "kit: closed rings"; fi
+
 # --project (thesis 5.8): lattice_mobius35 built from a kit of lattice_mobius20, the parts unchanged.
 check "kit: a kit of lattice_mobius20" 0 "$TOOL" kit "$KD/lattice_mobius20.json" --linear-parts 10 --angular-parts 6 \
     --end-parts 2 -o "$TMP/kit20"

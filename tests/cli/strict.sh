@@ -86,7 +86,7 @@ check_error "layout: hole wider than the beam (exit 2)" 2 "layout: option '--hol
 check_error "layout: a gap wider than the sheet" 2 "option '--gap': the gap 700 mm must be >= 0 and at most the sheet width (600 mm)" "$TOOL" layout $D -o "$TMP/far.svg" --gap 700
 [ ! -e "$TMP/far.svg" ] && ok "layout: nothing written for absurd geometry" || bad "layout: nothing written for absurd geometry"
 check_error "generate: 10000 x 10000 lattice" 2 "generate: lattice: lattice: 10000 x 10000 grid points give 100000000 nodes and 199980000 segments; a layout has at most 10000 nodes and 20000 segments" "$TOOL" generate lattice --nx 10000 --ny 10000 -o "$TMP/huge.json"
-check_error "generate: annulus beyond the bound" 2 "annulus: 1000 joints on each of 100 rings give 100200 nodes" "$TOOL" generate annulus --nangular 1000 --nrings 100 -o "$TMP/huge.json"
+check_error "generate: annulus beyond the bound" 2 "annulus: 1000 joints on each of 100 rings give 100000 nodes" "$TOOL" generate annulus --nangular 1000 --nrings 100 -o "$TMP/huge.json"
 check_error "generate: ring beyond the bound" 2 "ring: 1000 copies" "$TOOL" generate ring --copies 1000 -o "$TMP/huge.json"
 
 echo "cli: messages name the cause"
