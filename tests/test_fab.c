@@ -210,22 +210,39 @@ static bool fab_inside(const double *xy, int64_t n, const double *p)
     return crossings % 2;
 }
 
-/* The smallest distance between two outlines (every edge pair whose boxes come within reach of
- * each other, by brute force), -1 when one lies inside the other. */
+/* Point p is in beam b's material: inside its outline, not in a ring's hole. */
+static bool fab_in_material(const cs_cut_beam *b, const double *p)
+{
+    return fab_inside(b->outline, b->npoints, p) && !(b->ninner > 0 && fab_inside(b->inner, b->ninner, p));
+}
+
+/* Edge e of beam b: its outline's 0 .. npoints - 1, then a ring's inner loop's. */
+static void fab_edge(const cs_cut_beam *b, int64_t e, const double **u, const double **v)
+{
+    const double *P = e < b->npoints ? b->outline : b->inner;
+    int64_t n = e < b->npoints ? b->npoints : b->ninner, i = e < b->npoints ? e : e - b->npoints;
+    *u = P + 2 * i, *v = P + 2 * ((i + 1) % n);
+}
+
+/* The smallest distance between two beams' outlines (a ring's two loops; every edge pair whose
+ * boxes come within reach of each other, by brute force), -1 when one lies in the other's
+ * material (in a ring's hole is not). */
 static double fab_outline_distance(const cs_cut_beam *p, const cs_cut_beam *q, double reach)
 {
     const double *bp = p->bbox, *bq = q->bbox;
     if (bp[0] > bq[2] + reach || bq[0] > bp[2] + reach || bp[1] > bq[3] + reach || bq[1] > bp[3] + reach)
         return INFINITY;
-    if (fab_inside(q->outline, q->npoints, p->outline) || fab_inside(p->outline, p->npoints, q->outline)) return -1;
+    if (fab_in_material(q, p->outline) || fab_in_material(p, q->outline)) return -1;
     double best = INFINITY;
-    for (int64_t i = 0; i < p->npoints; ++i) {
-        const double *a = p->outline + 2 * i, *b = p->outline + 2 * ((i + 1) % p->npoints);
+    for (int64_t i = 0; i < p->npoints + p->ninner; ++i) {
+        const double *a, *b;
+        fab_edge(p, i, &a, &b);
         double lo[2] = {fmin(a[0], b[0]) - reach, fmin(a[1], b[1]) - reach};
         double hi[2] = {fmax(a[0], b[0]) + reach, fmax(a[1], b[1]) + reach};
         if (hi[0] < bq[0] || lo[0] > bq[2] || hi[1] < bq[1] || lo[1] > bq[3]) continue;
-        for (int64_t j = 0; j < q->npoints; ++j) {
-            const double *c = q->outline + 2 * j, *d = q->outline + 2 * ((j + 1) % q->npoints);
+        for (int64_t j = 0; j < q->npoints + q->ninner; ++j) {
+            const double *c, *d;
+            fab_edge(q, j, &c, &d);
             if (fmax(c[0], d[0]) < lo[0] || fmin(c[0], d[0]) > hi[0] || fmax(c[1], d[1]) < lo[1] ||
                 fmin(c[1], d[1]) > hi[1])
                 continue;
@@ -491,7 +508,7 @@ static cs_design_file *fab_ring_design(const char *name, bool clockwise)
  * the turn) from the vertex on the outer side, 2e-5 mm more here), widened around every joint (the
  * one at the ring's start too, on both sides of it), the area 2 h L (of the mitred offsets, to
  * rounding) and that of the annulus, π((R + h)^2 - (R - h)^2), around the near circle (1.8e-6
- * relative), holes and labels on it, and no beam nested in its hole. */
+ * relative), holes and labels on it, and beams nested in its hole. */
 static void fab_closed_ring(void **state)
 {
     (void)state;
@@ -563,12 +580,22 @@ static void fab_closed_ring(void **state)
         for (int64_t j = 0; j < bm->nlabels; ++j)
             assert_true(fab_polyline_distance(c, bm->ncenter, bm->labels[j].at) < 0.2);
         cs_free(c);
-        /* nested on 120 x 120 mm beds (the 108 mm ring fits with its margins): nothing in its hole */
+        /* nested on 120 x 120 mm beds (the 108 mm ring fits with its margins): radial beams (32 x 8
+         * mm) in its 92 mm hole, the gap from its inner loop and from each other */
         cs_cut_free(&l);
         def.sheet_width = def.sheet_height = 120;
         assert_int_equal(cs_cut_build(&src, &def, &l, &err), CS_OK);
-        fab_check_nested(&l, def.gap, "ring on 120 x 120");
-        for (int64_t b = 1; b < l.nbeams; ++b) assert_true(l.beams[b].sheet != l.beams[0].sheet);
+        double closest = fab_check_nested(&l, def.gap, "ring on 120 x 120");
+        int64_t in_hole = 0;
+        for (int64_t b = 1; b < l.nbeams; ++b) {
+            const cs_cut_beam *o = &l.beams[b];
+            if (o->sheet != l.beams[0].sheet) continue;
+            for (int64_t i = 0; i < o->npoints; ++i) assert_true(fab_inside(l.beams[0].inner, l.beams[0].ninner, o->outline + 2 * i));
+            ++in_hole;
+        }
+        print_message("    ring on 120 x 120 mm beds: %" PRId64 " sheets, %" PRId64 " radial beams in its hole, closest "
+                      "outlines %.6f mm apart (gap %g)\n", l.nsheets, in_hole, closest, def.gap);
+        assert_true(in_hole >= 8 && l.nsheets == 2);
         cs_cut_free(&l);
         /* widened by 2 mm around the joints: h = 5 at the joints, the first one (s = 0) on both sides */
         def = cs_cut_def_default();

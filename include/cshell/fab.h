@@ -25,8 +25,9 @@
  * the two against each other are checked for crossings (self_intersecting), near_distance takes
  * the shorter way around, and area is the outer loop's less the inner's (2 h L at a constant
  * half width). Holes, labels and joint arc lengths as for open beams, from the ring's first node.
- * The packers use the outer loop only: boxes its bounding box, shapes its filled outline, so the
- * ring's hole is not used and no beam is nested inside it.
+ * The boxes packing uses the outer loop's bounding box (the hole unused); the shapes nesting the
+ * strip between the loops, so that other beams (smaller rings too) nest in a ring's hole, the gap
+ * from its inner loop.
  *
  * Names. Beams are numbered per family from 1 in curve order (A1, A2, …, B1, …). Every joint
  * hole carries the joint's ID: the linkage joint index (the joint numbering of `cshell deploy`
@@ -47,8 +48,9 @@
  *    metre): the placed outlines' cells, against the candidate's cells grown by the gap plus two
  *    cells, so that a free position is at least the gap from every placed outline whatever the
  *    sampling; then the beam slides down, left and down again as far as the exact clearance test
- *    (every edge pair within the gap, and neither outline inside the other) allows. Curved beams
- *    then nest into each other's bends, where their boxes would not.
+ *    (every edge pair within the gap, and neither outline inside the other's material: a ring's
+ *    hole is free) allows. Curved beams then nest into each other's bends, where their boxes
+ *    would not, and into rings.
  *  - boxes: the rectangles, grown by gap, packed by MaxRects (Jylänki 2010, "A thousand ways to
  *    pack the bin", bottom-left rule, 90 degree turns allowed).
  *

@@ -54,15 +54,20 @@ static int ns_cross_order(const void *a, const void *b)
     return p->x < q->x ? -1 : p->x > q->x;
 }
 
-/* Mark the cells of m (size res, cell (0, 0) at [ox, ox + res) x [oy, oy + res)) that the closed
- * polygon touches, as far as sampling can tell: the cells of points at most res / 2 apart along
- * its edges, and the cells whose centre is inside (scanlines through the cell centres, even-odd).
- * Every point of the polygon is then in a marked cell or in one of its 8 neighbours. */
-static bool mask_polygon(ns_mask *m, const double *xy, int64_t n, double ox, double oy, double res)
+/* Mark the cells of m (size res, cell (0, 0) at [ox, ox + res) x [oy, oy + res)) that the region
+ * bounded by the closed polygon xy (n points) and, for a ring, its inner loop xy2 (n2 points, else
+ * 0) touches, as far as sampling can tell: the cells of points at most res / 2 apart along the
+ * edges, and the cells whose centre is inside (scanlines through the cell centres, even-odd over
+ * both loops: a ring's hole stays free). Every point of the region is then in a marked cell or in
+ * one of its 8 neighbours. */
+static bool mask_polygon(ns_mask *m, const double *xy, int64_t n, const double *xy2, int64_t n2, double ox, double oy,
+                         double res)
 {
     int64_t nc = 0;
-    for (int64_t i = 0; i < n; ++i) {
-        const double *a = xy + 2 * i, *b = xy + 2 * ((i + 1) % n);
+    for (int64_t e = 0; e < n + n2; ++e) {
+        const double *P = e < n ? xy : xy2;
+        int64_t np = e < n ? n : n2, i = e < n ? e : e - n;
+        const double *a = P + 2 * i, *b = P + 2 * ((i + 1) % np);
         double y0 = (fmin(a[1], b[1]) - oy) / res - 0.5, y1 = (fmax(a[1], b[1]) - oy) / res - 0.5;
         nc += (int64_t)(floor(y1) - floor(y0));
         int64_t k = (int64_t)ceil(hypot(b[0] - a[0], b[1] - a[1]) / (0.5 * res));
@@ -75,8 +80,10 @@ static bool mask_polygon(ns_mask *m, const double *xy, int64_t n, double ox, dou
     ns_cross *c = cs_malloc(sizeof *c * (size_t)(nc > 0 ? nc : 1));
     if (!c) return false;
     int64_t k = 0;
-    for (int64_t i = 0; i < n; ++i) { /* rows whose centre line y = oy + (r + 1/2) res the edge crosses */
-        const double *a = xy + 2 * i, *b = xy + 2 * ((i + 1) % n);
+    for (int64_t e = 0; e < n + n2; ++e) { /* rows whose centre line y = oy + (r + 1/2) res the edge crosses */
+        const double *P = e < n ? xy : xy2;
+        int64_t np = e < n ? n : n2, i = e < n ? e : e - n;
+        const double *a = P + 2 * i, *b = P + 2 * ((i + 1) % np);
         double ya = (a[1] - oy) / res - 0.5, yb = (b[1] - oy) / res - 0.5;
         double lo = fmin(ya, yb), hi = fmax(ya, yb);
         for (double r = floor(lo) + 1; r <= floor(hi) && k < nc; ++r) {
@@ -174,17 +181,33 @@ static bool point_in(const double *xy, int64_t n, double x, double y)
     return in;
 }
 
-/* An outline moved by (dx, dy), with its bounding box there. */
+/* An outline (and a ring's inner loop, n2 points, else 0) moved by (dx, dy), with its bounding box
+ * there. Its edges: the outline's 0 .. n - 1, then the inner loop's. */
 typedef struct ns_poly {
-    const double *xy;
-    int64_t n;
+    const double *xy, *xy2;
+    int64_t n, n2;
     double dx, dy, bb[4];
 } ns_poly;
 
-static void edge_of(const ns_poly *p, int64_t i, double *a, double *b)
+static ns_poly poly_of(const cs_cut_beam *b, double dx, double dy)
 {
-    const double *u = p->xy + 2 * i, *v = p->xy + 2 * ((i + 1) % p->n);
+    return (ns_poly){b->outline, b->inner, b->npoints, b->ninner, dx, dy,
+                     {b->bbox[0] + dx, b->bbox[1] + dy, b->bbox[2] + dx, b->bbox[3] + dy}};
+}
+
+static void edge_of(const ns_poly *p, int64_t e, double *a, double *b)
+{
+    const double *P = e < p->n ? p->xy : p->xy2;
+    int64_t n = e < p->n ? p->n : p->n2, i = e < p->n ? e : e - p->n;
+    const double *u = P + 2 * i, *v = P + 2 * ((i + 1) % n);
     a[0] = u[0] + p->dx, a[1] = u[1] + p->dy, b[0] = v[0] + p->dx, b[1] = v[1] + p->dy;
+}
+
+/* The point (x, y) is in p's material: inside its outline and, for a ring, not in its hole. */
+static bool material_in(const ns_poly *p, double x, double y)
+{
+    x -= p->dx, y -= p->dy;
+    return point_in(p->xy, p->n, x, y) && !(p->n2 > 0 && point_in(p->xy2, p->n2, x, y));
 }
 
 static bool edge_meets(const double *a, const double *b, const double *r)
@@ -193,7 +216,8 @@ static bool edge_meets(const double *a, const double *b, const double *r)
 }
 
 /* 1 when the outlines p and q are at least gap apart (more than 0 apart for a gap of 0) and
- * neither lies inside the other, 0 when not, -1 when out of memory. Only the edges near the
+ * neither lies inside the other (in a ring's hole is not inside it), 0 when not, -1 when out of
+ * memory. Only the edges near the
  * region where the two boxes, grown by the gap, overlap can be closer than the gap: q's are
  * binned in a grid of that region, p's compared with the bins around them. */
 static int ns_apart(const ns_poly *p, const ns_poly *q, double gap)
@@ -209,7 +233,7 @@ static int ns_apart(const ns_poly *p, const ns_poly *q, double gap)
     if (!start) return -1;
     double a[2], b[2];
     for (int pass = 0; pass < 2; ++pass) { /* count, then fill (CSR bins of q's edges) */
-        for (int64_t i = 0; i < q->n; ++i) {
+        for (int64_t i = 0; i < q->n + q->n2; ++i) {
             edge_of(q, i, a, b);
             if (!edge_meets(a, b, r)) continue;
             int64_t x0 = (int64_t)fmax(0, floor((fmin(a[0], b[0]) - r[0]) / cell));
@@ -235,7 +259,7 @@ static int ns_apart(const ns_poly *p, const ns_poly *q, double gap)
     /* the fill advanced each bin's start to the next one's: bin c is now [start[c - 1], start[c]) */
     int ok = 1;
     double g2 = gap * gap, c0[2], c1[2];
-    for (int64_t i = 0; i < p->n && ok; ++i) {
+    for (int64_t i = 0; i < p->n + p->n2 && ok; ++i) {
         edge_of(p, i, a, b);
         if (!edge_meets(a, b, r)) continue;
         int64_t x0 = (int64_t)fmax(0, floor((fmin(a[0], b[0]) - gap - r[0]) / cell));
@@ -253,9 +277,8 @@ static int ns_apart(const ns_poly *p, const ns_poly *q, double gap)
             }
     }
     cs_free(start), cs_free(list);
-    if (ok) { /* boundaries apart: one inside the other only if a vertex is */
-        if (point_in(q->xy, q->n, p->xy[0] + p->dx - q->dx, p->xy[1] + p->dy - q->dy) ||
-            point_in(p->xy, p->n, q->xy[0] + q->dx - p->dx, q->xy[1] + q->dy - p->dy))
+    if (ok) { /* boundaries apart: one in the other's material only if a vertex is */
+        if (material_in(q, p->xy[0] + p->dx, p->xy[1] + p->dy) || material_in(p, q->xy[0] + q->dx, q->xy[1] + q->dy))
             ok = 0;
     }
     return ok;
@@ -283,14 +306,15 @@ typedef struct ns_ctx {
     int64_t pad, grow;       /* pad cells around the bed; cells the placed outlines' marks grow by */
     ns_sheet *sheets;
     int64_t nsheets;
-    double *scratch;         /* one turned outline */
+    double *scratch;         /* one turned outline (and inner loop) */
 } ns_ctx;
 
+/* The outline, then a ring's inner loop, turned by angle. */
 static void turn_points(const cs_cut_beam *b, double angle, double *out)
 {
     double c = cos(angle), s = sin(angle);
-    for (int64_t i = 0; i < b->npoints; ++i) {
-        const double *p = b->outline + 2 * i;
+    for (int64_t i = 0; i < b->npoints + b->ninner; ++i) {
+        const double *p = i < b->npoints ? b->outline + 2 * i : b->inner + 2 * (i - b->npoints);
         out[2 * i] = c * p[0] - s * p[1], out[2 * i + 1] = s * p[0] + c * p[1];
     }
 }
@@ -308,7 +332,8 @@ static bool turn_make(ns_ctx *x, const cs_cut_beam *b, double angle, ns_turn *t)
     t->w = x1 - t->x0, t->h = y1 - t->y0;
     ns_mask m;
     if (!mask_init(&m, (int64_t)ceil(t->w / x->res) + 1, (int64_t)ceil(t->h / x->res) + 1)) return false;
-    bool ok = mask_polygon(&m, x->scratch, b->npoints, t->x0, t->y0, x->res) && mask_dilate(&m, x->grow, &t->grown);
+    bool ok = mask_polygon(&m, x->scratch, b->npoints, x->scratch + 2 * b->npoints, b->ninner, t->x0, t->y0, x->res) &&
+              mask_dilate(&m, x->grow, &t->grown);
     cs_free(m.bits);
     return ok;
 }
@@ -354,13 +379,13 @@ static bool turn_find(const ns_ctx *x, const ns_sheet *s, const ns_turn *t, doub
  * on s, 0 when not, -1 out of memory. */
 static int ns_fits(const ns_ctx *x, const ns_sheet *s, const cs_cut_beam *b, double dx, double dy)
 {
-    ns_poly p = {b->outline, b->npoints, dx, dy, {b->bbox[0] + dx, b->bbox[1] + dy, b->bbox[2] + dx, b->bbox[3] + dy}};
+    ns_poly p = poly_of(b, dx, dy);
     double e = 1e-9 * (1 + x->uw);
     if (p.bb[0] < x->gap - e || p.bb[1] < x->gap - e || p.bb[2] > x->gap + x->uw + e || p.bb[3] > x->gap + s->uh + e)
         return 0;
     for (int64_t k = 0; k < s->n; ++k) {
         const cs_cut_beam *o = &x->l->beams[s->beams[k]];
-        ns_poly q = {o->outline, o->npoints, 0, 0, {o->bbox[0], o->bbox[1], o->bbox[2], o->bbox[3]}};
+        ns_poly q = poly_of(o, 0, 0);
         int r = ns_apart(&p, &q, x->gap);
         if (r <= 0) return r;
     }
@@ -396,7 +421,8 @@ cs_status csi_fab_nest(cs_cut_layout *l, const int64_t *order, const double *ang
     x.res = strip ? fmax(1, x.uw / 1000) : fmax(1, sqrt(x.uw * x.uh) / 1000);
     x.grow = (int64_t)ceil(gap / x.res) + 2, x.pad = x.grow + 1;
     int64_t nmax = 1;
-    for (int64_t b = 0; b < l->nbeams; ++b) nmax = l->beams[b].npoints > nmax ? l->beams[b].npoints : nmax;
+    for (int64_t b = 0; b < l->nbeams; ++b)
+        nmax = l->beams[b].npoints + l->beams[b].ninner > nmax ? l->beams[b].npoints + l->beams[b].ninner : nmax;
     ns_turn *turns = cs_calloc((size_t)(8 * (l->nbeams > 0 ? l->nbeams : 1)), sizeof *turns);
     int *nturns = cs_calloc((size_t)(l->nbeams > 0 ? l->nbeams : 1), sizeof *nturns);
     x.scratch = cs_malloc(sizeof(double) * 2 * (size_t)nmax);
@@ -442,7 +468,7 @@ cs_status csi_fab_nest(cs_cut_layout *l, const int64_t *order, const double *ang
         csi_fab_move(bm, t->angle, 0, 0);
         csi_fab_move(bm, 0, at[0] - bm->bbox[0], at[1] - bm->bbox[1]);
         ok = ns_slide(&x, s, bm, 1) && ns_slide(&x, s, bm, 0) && ns_slide(&x, s, bm, 1);
-        if (ok) ok = mask_polygon(&s->occ, bm->outline, bm->npoints, gap - (double)x.pad * x.res,
+        if (ok) ok = mask_polygon(&s->occ, bm->outline, bm->npoints, bm->inner, bm->ninner, gap - (double)x.pad * x.res,
                                   gap - (double)x.pad * x.res, x.res);
         bm->sheet = on, s->beams[s->n++] = b;
     }

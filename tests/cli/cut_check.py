@@ -20,8 +20,8 @@ usage: cut_check.py kit OUTDIR all|reuse
 usage: cut_check.py notext FILE.svg
 usage: cut_check.py apart GAP FILE.svg...
   Nesting: on every sheet, every outline at least GAP mm (less the files' 1e-4 mm rounding) from
-  the sheet's edges and from every other outline (exact, edge by edge), none inside another (nor
-  inside a ring's hole: a ring's outer loop is what counts).
+  the sheet's edges and from every other outline (exact, edge by edge, a ring's two loops), none
+  inside another's material (a beam in a ring's hole is not inside the ring).
 """
 import csv, json, math, re, sys
 import xml.etree.ElementTree as E
@@ -279,9 +279,13 @@ def check_dxf(args):
             boxes[match[0]["label"]] = box
             outers[match[0]["label"]] = e[2]
         used = set()
-        for loop in inners:  # each inside the outer loop of a ring, one per ring
-            host = [n for n, o in outers.items() if ring.get(n) and n not in used and inside(o, loop[0])]
-            if len(host) != 1:
+
+        def area(n):
+            b = boxes[n]
+            return (b[2] - b[0]) * (b[3] - b[1])
+        for loop in inners:  # each inside the outer loop of a ring (the smallest around it: rings nest), one per ring
+            host = sorted((n for n, o in outers.items() if ring.get(n) and inside(o, loop[0])), key=area)[:1]
+            if len(host) != 1 or host[0] in used:
                 fail(path + ": a cut polyline (box %s) is neither in the beam list nor a ring's inner loop"
                      % ((min(p[0] for p in loop), min(p[1] for p in loop)),))
             check_ring(host[0], outers[host[0]], loop)
@@ -370,17 +374,22 @@ def check_apart(args):
         root = E.fromstring(open(path).read())
         fw, fh = float(root.get("width")[:-2]), float(root.get("height")[:-2])
         cut = [g for g in root.find(NS + "g").findall(NS + "g") if g.get("id") == "cut"][0]
-        polys = {}
+        polys, holes = {}, {}
         for g in cut.findall(NS + "g"):
-            v = nums(g.find(NS + "path").get("d"))
+            paths = g.findall(NS + "path")
+            v = nums(paths[0].get("d"))
             polys[g.get("id")[5:]] = list(zip(v[0::2], v[1::2]))
+            if len(paths) > 1:  # a ring's inner loop
+                v = nums(paths[1].get("d"))
+                holes[g.get("id")[5:]] = list(zip(v[0::2], v[1::2]))
         cell, bins = max(gap, 1.0), {}
         for name, pts in polys.items():
             xs, ys = [p[0] for p in pts], [p[1] for p in pts]
             if min(xs) < gap - tol or min(ys) < gap - tol or max(xs) > fw - gap + tol or max(ys) > fh - gap + tol:
                 fail("%s: beam %s is within the %g mm margin of the %g x %g mm sheet" % (path, name, gap, fw, fh))
-            for i in range(len(pts)):  # each edge in the bins its box grown by half the gap covers
-                a, b = pts[i], pts[(i + 1) % len(pts)]
+            loops = [pts] + ([holes[name]] if name in holes else [])
+            edges = [(lp[i], lp[(i + 1) % len(lp)]) for lp in loops for i in range(len(lp))]
+            for a, b in edges:  # each edge in the bins its box grown by half the gap covers
                 x0, x1 = int((min(a[0], b[0]) - gap / 2) // cell), int((max(a[0], b[0]) + gap / 2) // cell)
                 y0, y1 = int((min(a[1], b[1]) - gap / 2) // cell), int((max(a[1], b[1]) + gap / 2) // cell)
                 for x in range(x0, x1 + 1):
@@ -399,7 +408,7 @@ def check_apart(args):
                         fail("%s: beams %s and %s are %.4f mm apart, closer than the %g mm gap" % (path, n1, n2, dist, gap))
         for n1, p1 in polys.items():
             for n2, p2 in polys.items():
-                if n1 != n2 and inside(p2, p1[0]):
+                if n1 != n2 and inside(p2, p1[0]) and not (n2 in holes and inside(holes[n2], p1[0])):
                     fail("%s: beam %s lies inside beam %s" % (path, n1, n2))
         print("%s: %d outlines, the closest %.4f mm apart" % (path, len(polys), closest))
 

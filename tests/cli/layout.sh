@@ -59,42 +59,46 @@ assert {e.dxftype() for e in msp} == {"POLYLINE", "CIRCLE"}' "$TMP/$ex.dxf"
 done
 
 # the default annulus: closed rings (tests/cli/generate.sh), each cut as one beam of two closed
-# loops, outline_A1 and inner_A1 in SVG, two closed CUT polylines in DXF; no beam nested inside a
-# ring's hole (the check fails on a beam moved there); deploy, layout and the assembly list with no
-# extra flags
+# loops, outline_A1 and inner_A1 in SVG, two closed CUT polylines in DXF; the smaller rings and
+# the radial beams nest in the outer ring's hole (one 620 mm square of the 600 mm strip: the
+# 608 mm ring and its margins), clear of both loops (the check fails on a beam moved onto a ring);
+# layout and the assembly list with no extra flags, deploy
 check "generate annulus (default: closed rings)" 0 "$TOOL" generate annulus -o "$TMP/annulus.json"
 check "layout: the default annulus (SVG)" 0 "$TOOL" layout "$TMP/annulus.json" -o "$TMP/annulus.svg" --csv "$TMP/annulus.csv" \
     --assembly "$TMP/annulus_assembly.svg" --assembly-list "$TMP/annulus_assembly.csv"
-! grep -q warning "$ERR" && grep -q '^layout: 16 beams (4 in family A, 12 in B), 96 holes, 1 sheet' "$ERR" \
-    && ok "layout: annulus: 16 beams, 96 holes, no warning" || bad "layout: annulus: 16 beams, 96 holes, no warning"
+! grep -q warning "$ERR" && grep -q '^layout: 16 beams (4 in family A, 12 in B), 96 holes, 1 sheet of 620.0 x 620.0 mm' "$ERR" \
+    && ok "layout: annulus: 16 beams, 96 holes, no warning, all in the outer ring's 620 mm square" \
+    || bad "layout: annulus: 16 beams, 96 holes, no warning, all in the outer ring's square"
 [ "$(grep -c '<path id="inner_A[1-4]"' "$TMP/annulus.svg")" = 4 ] && [ "$(grep -c '<path id="inner_' "$TMP/annulus.svg")" = 4 ] \
     && ok "layout: annulus: an inner loop for each of the 4 rings, none for the radial beams" || bad "layout: annulus: inner loops"
 run $CUTCHECK svg "$TMP/annulus.json" "$TMP/annulus.csv" 0 0 '#ff0000' '#0000ff' "$TMP/annulus.svg"
 if [ "$rc" = 0 ]; then ok "layout: annulus SVG: two closed loops per ring, the inner inside the outer, holes, names, CSV boxes"; else bad "layout: annulus SVG"; fi
 run python3 tests/cli/cut_check.py apart 5 "$TMP/annulus.svg"
-if [ "$rc" = 0 ]; then ok "layout: annulus: outlines 5 mm apart, none in a ring's hole"; else bad "layout: annulus: outlines apart"; fi
+if [ "$rc" = 0 ]; then ok "layout: annulus: outlines and rings' inner loops 5 mm apart"; else bad "layout: annulus: outlines apart"; fi
 run $CUTCHECK list "$TMP/annulus.json" "$TMP/annulus_assembly.csv"
 if [ "$rc" = 0 ]; then ok "layout: annulus assembly list: every joint twice, holes in order around the rings"; else bad "layout: annulus assembly list"; fi
 run $CUTCHECK notext "$TMP/annulus_assembly.svg"
 if [ "$rc" = 0 ]; then ok "layout: annulus assembly sheet"; else bad "layout: annulus assembly sheet"; fi
-# the checks fail on a ring without its inner loop, and on a radial beam moved into the largest ring's hole
+# the checks fail on a ring without its inner loop, and on a radial beam moved onto the smallest ring
 python3 -c 'import re, sys
 t = open(sys.argv[1]).read()
 open(sys.argv[2], "w").write(re.sub(r"<path id=\"inner_A2\"[^>]*/>\n", "", t))
 num = r"-?[0-9.]+"
-ring = [float(v) for v in re.findall(num, re.search(r"<path id=\"inner_A4\" d=\"([^\"]*)\"", t).group(1))]
-cx, cy = sum(ring[0::2]) / len(ring[0::2]), sum(ring[1::2]) / len(ring[1::2])
+loop = lambda name: [float(v) for v in re.findall(num, re.search(r"<path id=\"" + name + r"\" d=\"([^\"]*)\"", t).group(1))]
+outer, inner = loop("outline_A1"), loop("inner_A1")
+near = min(zip(inner[0::2], inner[1::2]), key=lambda p: (p[0] - outer[0]) ** 2 + (p[1] - outer[1]) ** 2)
+cx, cy = 0.5 * (outer[0] + near[0]), 0.5 * (outer[1] + near[1])  # on the ring, between its loops
 m = re.search(r"<path id=\"outline_B1\" d=\"([^\"]*)\"", t)
 b = [float(v) for v in re.findall(num, m.group(1))]
 dx, dy = cx - sum(b[0::2]) / len(b[0::2]), cy - sum(b[1::2]) / len(b[1::2])
 pts = " L".join(" %.4f,%.4f" % (x + dx, y + dy) for x, y in zip(b[0::2], b[1::2]))
-open(sys.argv[3], "w").write(t.replace(m.group(1), "M" + pts[0:] + " Z"))' "$TMP/annulus.svg" "$TMP/annulus_noinner.svg" "$TMP/annulus_inhole.svg"
+open(sys.argv[3], "w").write(t.replace(m.group(1), "M" + pts[0:] + " Z"))' "$TMP/annulus.svg" "$TMP/annulus_noinner.svg" "$TMP/annulus_onring.svg"
 run $CUTCHECK svg "$TMP/annulus.json" "$TMP/annulus.csv" 0 0 '#ff0000' '#0000ff' "$TMP/annulus_noinner.svg"
 [ "$rc" = 1 ] && grep -q "beam A2: paths \['outline_A2'\], want" "$OUT" && ok "layout: the SVG check fails on a ring without its inner loop" \
     || bad "layout: the SVG check fails on a ring without its inner loop"
-run python3 tests/cli/cut_check.py apart 5 "$TMP/annulus_inhole.svg"
-[ "$rc" = 1 ] && grep -q "beam B1 lies inside beam A4" "$OUT" && ok "layout: the nesting check fails on a beam in a ring's hole" \
-    || bad "layout: the nesting check fails on a beam in a ring's hole"
+run python3 tests/cli/cut_check.py apart 5 "$TMP/annulus_onring.svg"
+[ "$rc" = 1 ] && grep -q "beams \(B1 and A1\|A1 and B1\) are [0-9.]* mm apart, closer than the 5 mm gap" "$OUT" && ok "layout: the nesting check fails on a beam across a ring" \
+    || bad "layout: the nesting check fails on a beam across a ring"
 check "layout: the default annulus (DXF, widened)" 0 "$TOOL" layout "$TMP/annulus.json" -o "$TMP/annulus.dxf" --widen 2 --csv "$TMP/annulus_dxf.csv"
 run $CUTCHECK dxf "$TMP/annulus.json" "$TMP/annulus_dxf.csv" 0 0 '#ff0000' '#0000ff' "$TMP/annulus.dxf"
 if [ "$rc" = 0 ]; then ok "layout: annulus DXF: 20 closed CUT polylines (16 outlines, 4 inner loops inside their rings), an ID by every hole"; else bad "layout: annulus DXF"; fi
