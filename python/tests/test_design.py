@@ -97,6 +97,25 @@ def test_cut_files_equal_the_tool_output(tmp_path, tool):
         assert open(name, "rb").read() == (tmp_path / ("s-%d.svg" % (k + 1))).read_bytes()
 
 
+def test_cut_closed_rings(tmp_path, tool):
+    # the annulus has closed rings by default: each cut as two loops, the inner inside the outer,
+    # the files byte for byte the tool's
+    with cshell.generate("annulus", nangular=8, nrings=3) as d:
+        path = tmp_path / "a.json"
+        path.write_text(d.source_text)
+        r = d.cut(str(tmp_path / "p.svg"))
+    assert tool("layout", path, "-o", tmp_path / "t.svg").returncode == 0
+    rings = [b for b in r["beams"] if b["inner"] is not None]
+    assert len(rings) == 3 and all(b["family"] == 0 for b in rings)
+    assert all(b["inner"] is None for b in r["beams"] if b["family"] == 1)
+    for b in rings:
+        lo, hi = b["outline"].min(axis=0), b["outline"].max(axis=0)
+        assert (b["inner"].min(axis=0) > lo).all() and (b["inner"].max(axis=0) < hi).all()
+    assert (tmp_path / "p.svg").read_bytes() == (tmp_path / "t.svg").read_bytes()
+    with cshell.generate("annulus", nangular=8, nrings=3, seam=True) as s:
+        assert all(b["inner"] is None for b in s.cut(str(tmp_path / "s.svg"))["beams"])
+
+
 def test_design_picture_is_a_png():
     with cshell.Design.load(example("designs", "curved_lattice.json")) as d:
         png = d._repr_png_()

@@ -57,8 +57,10 @@ gen_ok remove lattice --edit remove:nodes=0,5,30,35
 gen_ok composed lattice --nx 8 --ny 8 --control-points 2 --edit bff:corners=0,7,63,56 \
     --edit mobius:height=0.1,rx=15 --edit rbf:strength=0.02,extent=0.1 --edit remove:nodes=0
 # polar-rectangle edits of the annulus and composition by cutting (src/design/compose.c)
-# (rings cut at a seam: gen_ok cuts the design, and cut layouts have no closed rings)
+# (rings cut at a seam, and closed: gen_ok cuts the design)
 gen_ok polar_rbf annulus --seam --polar-edit rbf:strength=0.1,extent=0.3,theta=180,rho=0
+gen_ok polar_closed annulus --nangular 16 --control-points 2 --polar-edit twist:angle=30 --polar-edit profile:power=1.5 \
+    --polar-edit rbf:strength=-0.05,extent=0.5,theta=10,rho=1.2 --edit mobius:height=0.05,rx=10
 gen_ok polar_all annulus --seam --nangular 16 --control-points 2 --polar-edit twist:angle=30 --polar-edit profile:power=1.5 \
     --polar-edit rbf:strength=-0.05,extent=0.5,theta=10,rho=1.2 --edit mobius:height=0.05,rx=10
 gen_ok polar_rhombic annulus --rhombic --polar-edit twist:angle=20
@@ -201,6 +203,13 @@ for v in (E, T):
     d1 = [v[i + 1] - v[i] for i in range(1, 5)]; d2 = [d1[i + 1] - d1[i] for i in range(3)]
     assert max(abs(x) for x in d2) < 0.4 * max(abs(x) for x in d1), (v, d1, d2)' "$TMP/closed_dep/deployment.csv"
 if [ "$rc" = 0 ]; then ok "closed annulus: energy rising, energy and torque smooth"; else bad "closed annulus: energy and torque smooth"; fi
+check "optimize the closed annulus (onto its deployed state, 2 iterations)" 0 "$TOOL" optimize "$TMP/closed.json" \
+    --target "$TMP/closed_dep/deployed.json" --max-iterations 2 -o "$TMP/closed_opt"
+run python3 -c 'import json, sys
+d = json.load(open(sys.argv[1]))
+assert sum(c[0] == c[-1] for c in d["curves"]) == 3
+assert open(sys.argv[2]).read().count("<path id=\"inner_A") == 3' "$TMP/closed_opt/optimized.json" "$TMP/closed_opt/cut.svg"
+if [ "$rc" = 0 ]; then ok "optimize: the rings stay closed, cut.svg cuts them (an inner loop each)"; else bad "optimize: closed rings"; fi
 check "layout: closed rings" 0 "$TOOL" layout "$TMP/closed.json" -o "$TMP/closed.svg"
 [ "$(grep -c '<path id="inner_A' "$TMP/closed.svg")" = 3 ] && ok "layout: 3 rings, an inner loop each" || bad "layout: 3 rings, an inner loop each"
 check_error "generate: --closed and --seam" 2 "options '--closed' and '--seam' (or '--seam-stub') exclude each other" $G annulus --closed --seam $o
