@@ -1111,11 +1111,19 @@ static const char corner_design_text[] =
     " \"material\": \"m\", \"section\": \"s\", \"control_points\": 0, \"edges_per_segment\": 5,"
     " \"nodes\": [[0, 0], [0.1, 0], [0, 0.1]], \"curves\": [[1, 0], [2, 0]]}";
 
+/* A closed ring through nodes 0, 1, 2 (r = 50 mm) crossed by three radial curves with free ends. */
+static const char ring_design_text[] =
+    "{\"format\": \"cshell.design/1\", \"materials\": {\"m\": {\"E\": 3e9, \"nu\": 0.35}},"
+    " \"sections\": {\"s\": {\"type\": \"rectangle\", \"width\": 0.008, \"height\": 0.002, \"mesh_size\": 1}},"
+    " \"material\": \"m\", \"section\": \"s\", \"control_points\": 0, \"edges_per_segment\": 5,"
+    " \"nodes\": [[0.05, 0], [-0.025, 0.0433], [-0.025, -0.0433], [0.03, 0], [-0.015, 0.026], [-0.015, -0.026],"
+    " [0.07, 0], [-0.035, 0.0606], [-0.035, -0.0606]], \"curves\": [[0, 1, 2, 0], [3, 0, 6], [4, 1, 7], [5, 2, 8]]}";
+
 typedef struct design_ctx {
     char dir[64], out[64], corner_path[128], x_path[128];
-    cs_design_file *file;
+    cs_design_file *file, *ring; /* design_text, ring_design_text */
     double *P, *dP, *gq, *r, *dr; /* scratch: samples, rest parameters and their products */
-    cs_cut_layout cut;
+    cs_cut_layout cut, ring_cut;
     cs_design_write_def wdef;
     cs_lattice_def lattice;
     cs_layout layout, edited; /* a lattice; a copy made by setup for the edits */
@@ -1258,6 +1266,31 @@ static cs_status run_cut_build(void *ctx, cs_error *err)
     return st;
 }
 
+/* A closed ring's two loops. */
+static cs_status run_cut_ring(void *ctx, cs_error *err)
+{
+    design_ctx *c = ctx;
+    cs_cut_source src = cut_source(c->ring);
+    cs_cut_def def = cs_cut_def_default();
+    def.max_step = 2, def.widen = 2;
+    cs_cut_layout l;
+    cs_status st = cs_cut_build(&src, &def, &l, err);
+    if (st == CS_OK && l.beams[0].ninner == 0) st = cs_error_set(err, CS_ERR_INVALID, "the ring has no inner loop");
+    cs_cut_free(&l);
+    return st;
+}
+
+/* The ring's cut files (c->ring_cut): SVG (svg), else DXF. */
+static cs_status run_cut_ring_file(design_ctx *c, bool svg, cs_error *err)
+{
+    char path[128];
+    snprintf(path, sizeof path, "%s/ring.%s", c->out, svg ? "svg" : "dxf");
+    return svg ? cs_cut_write_svg(&c->ring_cut, path, err) : cs_cut_write_dxf(&c->ring_cut, path, err);
+}
+
+static cs_status run_cut_ring_svg(void *ctx, cs_error *err) { return run_cut_ring_file(ctx, true, err); }
+static cs_status run_cut_ring_dxf(void *ctx, cs_error *err) { return run_cut_ring_file(ctx, false, err); }
+
 static cs_status run_cut_svg(void *ctx, cs_error *err)
 {
     design_ctx *c = ctx;
@@ -1296,6 +1329,8 @@ static void oom_design(void **state)
     cs_error err;
     c.file = cs_design_file_parse(design_text, "cross.json", &err);
     if (!c.file) fail_msg("design: %s", err.message);
+    c.ring = cs_design_file_parse(ring_design_text, "ring.json", &err);
+    if (!c.ring) fail_msg("ring design: %s", err.message);
     const cs_design *d = cs_design_file_design(c.file);
     size_t nq = (size_t)cs_design_nvars(d), nP = (size_t)cs_design_nsamples(d), nr = (size_t)cs_design_rest_nparams(d, 5);
     c.P = cs_malloc(nP * sizeof(double)), c.dP = cs_malloc(nP * sizeof(double)), c.gq = cs_malloc(nq * sizeof(double));
@@ -1304,6 +1339,8 @@ static void oom_design(void **state)
     cs_cut_def cd = cs_cut_def_default();
     cd.max_step = 2;
     if (cs_cut_build(&src, &cd, &c.cut, &err) != CS_OK) fail_msg("cut: %s", err.message);
+    cs_cut_source ring_src = cut_source(c.ring);
+    if (cs_cut_build(&ring_src, &cd, &c.ring_cut, &err) != CS_OK) fail_msg("ring cut: %s", err.message);
     const cs_design_def *dd = cs_design_file_def(c.file);
     static const int64_t actuated[1] = {0};
     c.wdef = cs_design_write_def_default();
@@ -1331,14 +1368,17 @@ static void oom_design(void **state)
         {"cs_design_file_format_q", NULL, run_design_format_q, NULL, NULL, 0, false},
         {"cs_design_file_write_q", NULL, run_design_write_q, NULL, c.out, 4, true},
         {"cs_cut_build (round, square ends)", NULL, run_cut_build, NULL, NULL, 0, true},
+        {"cs_cut_build (a closed ring)", NULL, run_cut_ring, NULL, NULL, 0, true},
+        {"cs_cut_write_svg (a closed ring)", NULL, run_cut_ring_svg, NULL, c.out, 0, true},
+        {"cs_cut_write_dxf (a closed ring)", NULL, run_cut_ring_dxf, NULL, c.out, 0, true},
         {"cs_cut_write_svg", NULL, run_cut_svg, NULL, c.out, 0, true},
         {"cs_cut_write_dxf", NULL, run_cut_dxf, NULL, c.out, 0, true},
         {"cs_cut_write_csv", NULL, run_cut_csv, NULL, c.out, 0, true},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) oom_loop(&cases[i], &c);
-    cs_cut_free(&c.cut);
+    cs_cut_free(&c.cut), cs_cut_free(&c.ring_cut);
     cs_free(c.P), cs_free(c.dP), cs_free(c.gq), cs_free(c.r), cs_free(c.dr);
-    cs_design_file_destroy(&c.file);
+    cs_design_file_destroy(&c.file), cs_design_file_destroy(&c.ring);
     oom_dir_remove(c.dir);
     oom_dir_remove(c.out);
 }
