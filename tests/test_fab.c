@@ -419,14 +419,13 @@ static void fab_flat_angle(void **state)
     cs_design_file_destroy(&f);
 }
 
-/* Two ends of a closed ring beam that overlap: the closest approach names them. */
-static void fab_near_ends(void **state)
+/* A ring beam (family A: radius 50 mm through 12 nodes step_deg apart, closed or open, its
+ * segments' offsets ring_offset (m)) crossed at every node by a radial beam (family B, 24 mm long,
+ * straight), written as a design file and loaded. */
+static cs_design_file *fab_ring_design(const char *name, double step_deg, bool closed, double ring_offset)
 {
-    (void)state;
     char path[512];
-    test_tmpdir_path("seam.json", path, sizeof path);
-    /* a ring beam (family A, radius 50 mm, 353 degrees: ends 6.1 mm apart) crossed at each of its 12
-     * nodes by a short radial beam (family B) */
+    test_tmpdir_path(name, path, sizeof path);
     FILE *fp = fopen(path, "w");
     assert_non_null(fp);
     fprintf(fp, "{\"format\": \"cshell.design/1\", \"materials\": {\"p\": {\"E\": 1e9, \"nu\": 0.3}},"
@@ -434,17 +433,31 @@ static void fab_near_ends(void **state)
                 "\"material\": \"p\", \"section\": \"s\", \"nodes\": [");
     for (int r = 0; r < 3; ++r)
         for (int k = 0; k < 12; ++k) {
-            double t = (353.0 / 11 * k) * CS_PI / 180, rad = 0.05 + 0.012 * (r == 0 ? 0 : r == 1 ? -1 : 1);
+            double t = step_deg * k * CS_PI / 180, rad = 0.05 + 0.012 * (r == 0 ? 0 : r == 1 ? -1 : 1);
             fprintf(fp, "%s[%.17g, %.17g]", r + k ? ", " : "", rad * cos(t), rad * sin(t));
         }
-    fprintf(fp, "], \"curves\": [[0,1,2,3,4,5,6,7,8,9,10,11]");
+    fprintf(fp, "], \"curves\": [[0,1,2,3,4,5,6,7,8,9,10,11%s]", closed ? ",0" : "");
     for (int k = 0; k < 12; ++k) fprintf(fp, ", [%d, %d, %d]", 12 + k, k, 24 + k);
+    fprintf(fp, "], \"offsets\": [");
+    int nring = closed ? 12 : 11;
+    for (int k = 0; k < nring + 24; ++k) fprintf(fp, "%s[%.17g]", k ? ", " : "", k < nring ? ring_offset : 0.0);
     fprintf(fp, "]}\n");
     fclose(fp);
     cs_error err;
     cs_error_clear(&err);
     cs_design_file *f = cs_design_file_load(path, &err);
     if (!f) fail_msg("%s", err.message);
+    return f;
+}
+
+/* Two ends of a closed ring beam that overlap: the closest approach names them. */
+static void fab_near_ends(void **state)
+{
+    (void)state;
+    /* an open ring beam of 353 degrees (ends 6.1 mm apart), straight segments */
+    cs_design_file *f = fab_ring_design("seam.json", 353.0 / 11, false, 0);
+    cs_error err;
+    cs_error_clear(&err);
     cs_cut_source src = fab_source(f);
     cs_cut_layout l;
     assert_int_equal(cs_cut_build(&src, NULL, &l, &err), CS_OK);
@@ -470,38 +483,6 @@ static double fab_polyline_distance(const double *xy, int64_t n, const double *p
     return best;
 }
 
-/* A closed ring beam (family A: radius 50 mm through 12 nodes, counter-clockwise or clockwise)
- * crossed at every node by a radial beam (family B, 24 mm long). */
-static cs_design_file *fab_ring_design(const char *name, bool clockwise)
-{
-    char path[512];
-    test_tmpdir_path(name, path, sizeof path);
-    FILE *fp = fopen(path, "w");
-    assert_non_null(fp);
-    fprintf(fp, "{\"format\": \"cshell.design/1\", \"materials\": {\"p\": {\"E\": 1e9, \"nu\": 0.3}},"
-                "\"sections\": {\"s\": {\"type\": \"rectangle\", \"width\": 0.008, \"height\": 0.002}},"
-                "\"material\": \"p\", \"section\": \"s\", \"nodes\": [");
-    for (int r = 0; r < 3; ++r)
-        for (int k = 0; k < 12; ++k) {
-            double t = (clockwise ? -30.0 : 30.0) * k * CS_PI / 180, rad = 0.05 + 0.012 * (r == 0 ? 0 : r == 1 ? -1 : 1);
-            fprintf(fp, "%s[%.17g, %.17g]", r + k ? ", " : "", rad * cos(t), rad * sin(t));
-        }
-    fprintf(fp, "], \"curves\": [[0,1,2,3,4,5,6,7,8,9,10,11,0]");
-    for (int k = 0; k < 12; ++k) fprintf(fp, ", [%d, %d, %d]", 12 + k, k, 24 + k);
-    /* the ring's control points on the circle (its segments bulge out by the sagitta of 30 degrees:
-     * negative offsets, to the right of a counter-clockwise ring), the radial beams straight */
-    fprintf(fp, "], \"offsets\": [");
-    for (int k = 0; k < 12 + 24; ++k)
-        fprintf(fp, "%s[%.17g]", k ? ", " : "", k < 12 ? (clockwise ? 1 : -1) * 0.05 * (1 - cos(CS_PI / 12)) : 0.0);
-    fprintf(fp, "]}\n");
-    fclose(fp);
-    cs_error err;
-    cs_error_clear(&err);
-    cs_design_file *f = cs_design_file_load(path, &err);
-    if (!f) fail_msg("%s", err.message);
-    return f;
-}
-
 /* A closed ring's flat beam: two loops, the outer counter-clockwise and the inner clockwise inside
  * it, every vertex at the half width h from the centreline (the offset moves h / cos(half the
  * turn) along the bisector: exactly h from both edges on the inner side of a bend, h / cos(half
@@ -513,7 +494,10 @@ static void fab_closed_ring(void **state)
 {
     (void)state;
     for (int cw = 0; cw < 2; ++cw) {
-        cs_design_file *f = fab_ring_design(cw ? "ring_cw.json" : "ring_ccw.json", cw);
+        /* the ring's control points on the circle: its segments bulge out by the sagitta of 30
+         * degrees (offsets to the right of a counter-clockwise ring are negative) */
+        double sagitta = 0.05 * (1 - cos(CS_PI / 12));
+        cs_design_file *f = fab_ring_design(cw ? "ring_cw.json" : "ring_ccw.json", cw ? -30 : 30, true, cw ? sagitta : -sagitta);
         cs_cut_source src = fab_source(f);
         cs_error err;
         cs_cut_layout l;

@@ -1250,35 +1250,27 @@ static cs_status run_design_write_q(void *ctx, cs_error *err)
     return cs_design_file_write_q(c->file, cs_design_file_q(c->file), path, err);
 }
 
-static cs_status run_cut_build(void *ctx, cs_error *err)
+/* The cut layout of f (2 mm steps, widened by 2 mm): round ends with holes, then (both) square ends
+ * without; a closed ring (ring) must have its inner loop. */
+static cs_status cut_build(const cs_design_file *f, bool ring, bool both, cs_error *err)
 {
-    design_ctx *c = ctx;
-    cs_cut_source src = cut_source(c->file);
+    cs_cut_source src = cut_source(f);
     cs_cut_def def = cs_cut_def_default();
     def.max_step = 2, def.widen = 2;
-    cs_cut_layout l;
-    cs_status st = cs_cut_build(&src, &def, &l, err);
-    cs_cut_free(&l);
-    if (st != CS_OK) return st;
-    def.square_ends = true, def.hole_diameter = 0;
-    st = cs_cut_build(&src, &def, &l, err);
-    cs_cut_free(&l);
+    cs_status st = CS_OK;
+    for (int pass = 0; pass < (both ? 2 : 1) && st == CS_OK; ++pass) {
+        if (pass) def.square_ends = true, def.hole_diameter = 0;
+        cs_cut_layout l;
+        st = cs_cut_build(&src, &def, &l, err);
+        if (st == CS_OK && ring && l.beams[0].ninner == 0) st = cs_error_set(err, CS_ERR_INVALID, "the ring has no inner loop");
+        cs_cut_free(&l);
+    }
     return st;
 }
 
+static cs_status run_cut_build(void *ctx, cs_error *err) { return cut_build(((design_ctx *)ctx)->file, false, true, err); }
 /* A closed ring's two loops. */
-static cs_status run_cut_ring(void *ctx, cs_error *err)
-{
-    design_ctx *c = ctx;
-    cs_cut_source src = cut_source(c->ring);
-    cs_cut_def def = cs_cut_def_default();
-    def.max_step = 2, def.widen = 2;
-    cs_cut_layout l;
-    cs_status st = cs_cut_build(&src, &def, &l, err);
-    if (st == CS_OK && l.beams[0].ninner == 0) st = cs_error_set(err, CS_ERR_INVALID, "the ring has no inner loop");
-    cs_cut_free(&l);
-    return st;
-}
+static cs_status run_cut_ring(void *ctx, cs_error *err) { return cut_build(((design_ctx *)ctx)->ring, true, false, err); }
 
 /* The ring's cut files (c->ring_cut): SVG (svg), else DXF. */
 static cs_status run_cut_ring_file(design_ctx *c, bool svg, cs_error *err)

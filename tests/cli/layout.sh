@@ -8,6 +8,22 @@ for py in python3 /usr/bin/python3; do
     if "$py" -c 'import ezdxf' 2>/dev/null; then PYDXF=$py; break; fi
 done
 
+# ezdxf_check NAME FILE CODE: FILE reads with ezdxf, its audit is clean, and the python CODE's
+# assertions hold (doc and msp, the model space, defined)
+ezdxf_check() {
+    if [ -z "$PYDXF" ]; then
+        bad "$1: DXF not checked: no python3 with ezdxf (install the Debian package python3-ezdxf: sudo apt-get install python3-ezdxf, or run sh scripts/deps.sh as root)"
+        return
+    fi
+    run "$PYDXF" -c 'import sys, ezdxf
+doc = ezdxf.readfile(sys.argv[1])
+aud = doc.audit()
+assert not aud.has_errors and len(aud.fixes) == 0, (aud.errors, aud.fixes)
+msp = doc.modelspace()
+exec(sys.argv[2])' "$2" "$3"
+    if [ "$rc" = 0 ]; then ok "$1"; else bad "$1"; fi
+}
+
 echo "cli: layout (designs)"
 check "layout --help" 0 "$TOOL" layout --help
 grep -q -- '--hole-diameter' "$OUT" || bad "layout --help lists the options"
@@ -39,19 +55,9 @@ for ex in curved_lattice ring rhombic; do
         --csv "$TMP/${ex}_dxf.csv"
     run $CUTCHECK dxf "$design" "$TMP/${ex}_dxf.csv" 0 0 '#ff0000' '#0000ff' "$TMP/$ex.dxf"
     if [ "$rc" = 0 ]; then ok "$ex: DXF (group codes): CUT/ENGRAVE layers and colours, no TEXT, an ID by every hole, CSV boxes"; else bad "$ex: DXF sheets"; fi
-    if [ -n "$PYDXF" ]; then
-        run "$PYDXF" -c 'import sys, ezdxf
-doc = ezdxf.readfile(sys.argv[1])
-aud = doc.audit()
-assert not aud.has_errors and len(aud.fixes) == 0, (aud.errors, aud.fixes)
-assert doc.header.get("$INSUNITS") == 4 and doc.dxfversion == "AC1009"
-msp = doc.modelspace()
+    ezdxf_check "$ex: DXF reads (ezdxf, audit clean)" "$TMP/$ex.dxf" 'assert doc.header.get("$INSUNITS") == 4 and doc.dxfversion == "AC1009"
 assert {e.dxf.layer for e in msp} == {"CUT", "ENGRAVE"}
-assert {e.dxftype() for e in msp} == {"POLYLINE", "CIRCLE"}' "$TMP/$ex.dxf"
-        if [ "$rc" = 0 ]; then ok "$ex: DXF reads (ezdxf, audit clean)"; else bad "$ex: DXF (ezdxf)"; fi
-    else
-        bad "$ex: DXF not checked: no python3 with ezdxf (install the Debian package python3-ezdxf: sudo apt-get install python3-ezdxf, or run sh scripts/deps.sh as root)"
-    fi
+assert {e.dxftype() for e in msp} == {"POLYLINE", "CIRCLE"}'
     K=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["deployment"]["steps"])' "$design")
     check "deploy design $ex" 0 "$TOOL" deploy "$design" -o "$TMP/dd_$ex"
     [ "$(grep -c '^deploy: step ' "$ERR")" = "$K" ] || bad "$ex: $K progress lines"
@@ -102,17 +108,8 @@ run python3 tests/cli/cut_check.py apart 5 "$TMP/annulus_onring.svg"
 check "layout: the default annulus (DXF, widened)" 0 "$TOOL" layout "$TMP/annulus.json" -o "$TMP/annulus.dxf" --widen 2 --csv "$TMP/annulus_dxf.csv"
 run $CUTCHECK dxf "$TMP/annulus.json" "$TMP/annulus_dxf.csv" 0 0 '#ff0000' '#0000ff' "$TMP/annulus.dxf"
 if [ "$rc" = 0 ]; then ok "layout: annulus DXF: 20 closed CUT polylines (16 outlines, 4 inner loops inside their rings), an ID by every hole"; else bad "layout: annulus DXF"; fi
-if [ -n "$PYDXF" ]; then
-    run "$PYDXF" -c 'import sys, ezdxf
-doc = ezdxf.readfile(sys.argv[1])
-aud = doc.audit()
-assert not aud.has_errors and len(aud.fixes) == 0, (aud.errors, aud.fixes)
-cut = [e for e in doc.modelspace() if e.dxftype() == "POLYLINE" and e.dxf.layer == "CUT"]
-assert len(cut) == 20 and all(e.is_closed for e in cut), len(cut)' "$TMP/annulus.dxf"
-    if [ "$rc" = 0 ]; then ok "layout: annulus DXF reads (ezdxf, audit clean, 20 closed CUT polylines)"; else bad "layout: annulus DXF (ezdxf)"; fi
-else
-    bad "layout: annulus DXF not checked: no python3 with ezdxf (install python3-ezdxf)"
-fi
+ezdxf_check "layout: annulus DXF reads (ezdxf, audit clean, 20 closed CUT polylines)" "$TMP/annulus.dxf" 'cut = [e for e in msp if e.dxftype() == "POLYLINE" and e.dxf.layer == "CUT"]
+assert len(cut) == 20 and all(e.is_closed for e in cut), len(cut)'
 check "deploy the default annulus" 0 "$TOOL" deploy "$TMP/annulus.json" --angle 80 --steps 4 -o "$TMP/dd_annulus"
 deploy_outputs "default annulus" "$TMP/dd_annulus" 4
 
