@@ -35,12 +35,12 @@
  * the hole. Labels are outlines, never live text: SVG labels are cairo's glyph outlines (filled
  * paths), DXF labels a built-in single-stroke font (open polylines; docs/formats.md).
  *
- * Packing. Each beam is first turned end to end horizontal (a ring stays as it lies), and its smallest bounding rectangle
- * that fits the usable bed (the sheet less a margin of gap on every side) is found (1 degree
- * steps); the beams are placed largest first (longest box, then largest box area), each on the
- * first sheet where it fits, a new sheet when none. A sheet_height of 0 is a single sheet of
- * unbounded height (a strip of sheet_width). A beam that fits in no orientation is an error
- * naming it. Two packings:
+ * Packing. Each beam is first turned end to end horizontal (a ring stays as it lies), and its
+ * smallest bounding rectangle that fits the usable bed (the sheet less a margin of gap on every
+ * side) is found (1 degree steps); the beams are placed largest first (longest box, then largest
+ * box area), each on the first sheet where it fits, a new sheet when none. A sheet_height of 0
+ * is a single sheet of unbounded height (a strip of sheet_width). A beam that fits in no
+ * orientation is an error naming it. Two packings:
  *  - shapes (the default): true-shape nesting, bottom-left fill of the outlines themselves, each
  *    tried at quarter turns of its end to end position and of its smallest box (up to 8 turns);
  *    the turn and position kept is the one with the lowest top edge, then the leftmost. The

@@ -119,8 +119,8 @@ static int ly_polygons_meet(const double *a, int64_t na, const double *b, int64_
             const double *b1 = boxa + 4 * c1, *b2 = boxb + 4 * c2;
             if (b1[0] > b2[2] || b2[0] > b1[2] || b1[1] > b2[3] || b2[1] > b1[3]) continue;
             for (int64_t e1 = c1 * LY_CHUNK; e1 < (c1 + 1) * LY_CHUNK && e1 < na && !hit; ++e1)
-                for (int64_t e2 = self && c2 == c1 ? e1 + 1 : c2 * LY_CHUNK; e2 < (c2 + 1) * LY_CHUNK && e2 < nb && !hit;
-                     ++e2) {
+                for (int64_t e2 = self && c2 == c1 ? e1 + 1 : c2 * LY_CHUNK;
+                     e2 < (c2 + 1) * LY_CHUNK && e2 < nb && !hit; ++e2) {
                     if (self && (e2 == e1 + 1 || (e1 == 0 && e2 == na - 1))) continue; /* adjacent: a shared vertex */
                     hit = ly_segments_meet(a + 2 * e1, a + 2 * ((e1 + 1) % na), b + 2 * e2, b + 2 * ((e2 + 1) % nb));
                 }
@@ -277,7 +277,8 @@ cs_status csi_fab_outline(const cs_cut_def *def, double half, const double *line
         for (int64_t i = 0; i < mm && ok; ++i)
             for (int k = 0; k < 2 && ok; ++k) {
                 double sg = k ? -1 : 1;
-                ok = ly_push(&side[k], line[2 * i] + sg * h[i] * nrm[2 * i], line[2 * i + 1] + sg * h[i] * nrm[2 * i + 1]);
+                ok = ly_push(&side[k], line[2 * i] + sg * h[i] * nrm[2 * i],
+                             line[2 * i + 1] + sg * h[i] * nrm[2 * i + 1]);
             }
         /* the left side of a counter-clockwise centreline is the inner loop (then reversed: clockwise),
          * of a clockwise one the outer loop (reversed: counter-clockwise) */
@@ -331,7 +332,7 @@ cs_status csi_fab_outline(const cs_cut_def *def, double half, const double *line
      * consecutive joints, the last to the first included) */
     double best = -1, at = 0.5 * L;
     for (int64_t j = closed && njs > 0 ? 1 : 0; j <= njs; ++j) {
-        double a = j == 0 ? 0 : joint_s[j - 1], b = j < njs ? joint_s[j] : closed ? joint_s[0] + L : L;
+        double a = j == 0 ? 0 : joint_s[j - 1], b = j < njs ? joint_s[j] : closed && njs > 0 ? joint_s[0] + L : L;
         if (b - a > best) best = b - a, at = ly_wrap(0.5 * (a + b), L, closed);
     }
     ly_point_at(line, S, m, at, bm->label_at, &bm->label_angle_deg);
@@ -353,10 +354,12 @@ cs_status csi_fab_outline(const cs_cut_def *def, double half, const double *line
         if (hole_text) snprintf(lb->text, sizeof lb->text, "%s", hole_text[j]);
         else snprintf(lb->text, sizeof lb->text, "%" PRId64, bm->joint_id[j]);
         lb->height = 0.75 * bm->label_height;
-        double before = j > 0 ? joint_s[j] - joint_s[j - 1] : closed ? joint_s[0] + L - joint_s[njs - 1] : joint_s[j];
-        double after = j + 1 < njs ? joint_s[j + 1] - joint_s[j] : closed ? joint_s[0] + L - joint_s[j] : L - joint_s[j];
+        double wrap = closed ? joint_s[0] + L - joint_s[njs - 1] : 0; /* around a ring, last to first */
+        double before = j > 0 ? joint_s[j] - joint_s[j - 1] : closed ? wrap : joint_s[j];
+        double after = j + 1 < njs ? joint_s[j + 1] - joint_s[j] : closed ? wrap : L - joint_s[j];
         double off = rh + 0.5 * lb->height + 0.5 * csi_fab_stroke_width(lb->text, lb->height);
-        ly_point_at(line, S, m, ly_wrap(joint_s[j] + (after >= before ? off : -off), L, closed), lb->at, &lb->angle_deg);
+        double at_s = ly_wrap(joint_s[j] + (after >= before ? off : -off), L, closed);
+        ly_point_at(line, S, m, at_s, lb->at, &lb->angle_deg);
     }
 done:
     cs_free(S), cs_free(h), cs_free(nrm), cs_free(out.xy);
