@@ -71,6 +71,8 @@ static const char cs_kit_help[] =
     "                            each into DIR/partsM/, with DIR/sweep.csv (one row per count)\n"
     "                            and DIR/sweep.png (thesis Fig. 5.14; docs/kit.md)\n"
     "      --resume              with --sweep: keep the counts DIR/sweep.csv already has\n"
+    "      --verbose             also one line per process: the designs it set up and rebuilt (under\n"
+    "                            mpirun each process its own block) and its equilibrium solves\n"
     "  -o, --output DIR          output directory (created; replaced as a whole, with --sweep\n"
     "                            kept and its partsM/ replaced)\n"
     "  -h, --help                show this help\n\n"
@@ -91,7 +93,7 @@ static const char cs_kit_help[] =
     "not readable or writable, 5 an equilibrium did not converge, 6 internal error.\n";
 
 enum { K_OUTPUT, K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STIFF, K_STAGE1, K_STAGE2, K_WTARGET, K_WPROJ, K_THREADS, K_PROJECT,
-       K_KIT, K_PIECES, K_SHEET, K_SHEET_W, K_GAP, K_PACKING, K_HOLE, K_SWEEP, K_RESUME, K_HELP, K_COUNT };
+       K_KIT, K_PIECES, K_SHEET, K_SHEET_W, K_GAP, K_PACKING, K_HOLE, K_SWEEP, K_RESUME, K_VERBOSE, K_HELP, K_COUNT };
 
 static const cs_cli_option cs_kit_options[] = {
     [K_OUTPUT] = {"output", 'o', true},        [K_LINEAR] = {"linear-parts", 0, true},
@@ -104,7 +106,8 @@ static const cs_cli_option cs_kit_options[] = {
     [K_SHEET] = {"sheet", 0, true},            [K_SHEET_W] = {"sheet-width", 0, true},
     [K_GAP] = {"gap", 0, true},                [K_PACKING] = {"packing", 0, true},
     [K_HOLE] = {"hole-diameter", 0, true},     [K_SWEEP] = {"sweep", 0, true},
-    [K_RESUME] = {"resume", 0, false},         [K_HELP] = {"help", 'h', false},
+    [K_RESUME] = {"resume", 0, false},         [K_VERBOSE] = {"verbose", 0, false},
+    [K_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -123,6 +126,7 @@ typedef struct kit_args {
     const char *kit;   /* --kit: project the design onto this kit (thesis §5.8) */
     cs_cli_kit_fab_args fab; /* the cut pieces */
     const char *sweep; /* --sweep: the counts of linear parts (kit_sweep.h) */
+    bool verbose;      /* a line per process: the designs it set up and its solves */
     bool given[K_COUNT];
 } kit_args;
 
@@ -180,6 +184,7 @@ static int parse(int argc, char **argv, kit_args *a)
             ok = cs_cli_kit_fab_option(&a->fab, cs_kit_options[k].name, v);
             break;
         case K_SWEEP: a->sweep = v; break;
+        case K_VERBOSE: a->verbose = true; break;
         }
     }
     if (!ok) return CS_EXIT_USAGE;
@@ -206,12 +211,15 @@ typedef struct kit_design {
     double rest_energy, energy;   /* assembly and deployed energies (J) */
     double deviation;             /* rms deployed joint distance to the curved design / its diagonal */
     cs_status deploy_status;
-    cs_kit_preserve *pv;          /* with a stage: its preservation energy */
+    cs_kit_preserve *pv;          /* with a stage: its preservation energy (on the process that sets it up) */
+    int64_t setup_solves;         /* the equilibrium solves of pv's set-up */
+    cs_linkage_snapshot *snap;    /* its state from the parts, shared with rank 0 */
 } kit_design;
 
 typedef struct kit_run {
     const kit_args *a;
     const cs_cli_procs *procs; /* under mpirun: this process (rank 0 writes and reports) */
+    int first, end;            /* the designs this process sets up, evaluates and rebuilds */
     kit_design d[KIT_MAX_DESIGNS];
     int64_t nv, nel;
     double *qt, *qk;
@@ -328,12 +336,78 @@ static cs_status realize(void *ctx, int i, cs_error *err)
     return joint_deviation(d->curved, lk, &d->deviation, err);
 }
 
+/* The numbers of a rebuilt design shared between processes: its energies, deviation and deploy
+ * status, then its linkage's snapshot (its state with the frames it was reached by: rank 0 draws
+ * every design as the process that rebuilt it left it). */
+enum { R_REST, R_ENERGY, R_DEVIATION, R_STATUS, R_STATE };
+
+static cs_status realize_design(void *ctx, int i, double *v, cs_error *err)
+{
+    kit_run *k = ctx;
+    cs_status st = realize(ctx, i, err);
+    if (st != CS_OK) return st;
+    kit_design *d = &k->d[i];
+    v[R_REST] = d->rest_energy, v[R_ENERGY] = d->energy, v[R_DEVIATION] = d->deviation;
+    v[R_STATUS] = d->deploy_status;
+    int64_t n;
+    cs_linkage_snapshot_save(d->snap, cs_kit_rational_linkage(d->r));
+    const double *data = cs_linkage_snapshot_data(d->snap, &n);
+    memcpy(v + R_STATE, data, sizeof(double) * (size_t)n);
+    return CS_OK;
+}
+
+/* lk at snap: its frames restored, then its geometry from the state (a snapshot holds no more). */
+static cs_status restore_state(const cs_linkage_snapshot *snap, cs_linkage *lk, cs_error *err)
+{
+    cs_linkage_snapshot_restore(snap, lk);
+    int64_t n = cs_linkage_nvars(lk);
+    double *q = cs_malloc(sizeof(double) * (size_t)n);
+    if (!q) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
+    cs_status st = cs_linkage_set_state(lk, q, err);
+    cs_free(q);
+    return st;
+}
+
+/* Every design rebuilt by the process that set it up, its results on every process and, on rank 0
+ * (which draws them), its linkage at its deployed state from the parts. */
+static cs_status realize_all(kit_run *k, cs_error *err)
+{
+    int nd = k->a->ninputs;
+    int64_t size[KIT_MAX_DESIGNS];
+    cs_status st = CS_OK;
+    for (int i = 0; i < nd && st == CS_OK; ++i) {
+        kit_design *d = &k->d[i];
+        if (!(d->snap = cs_linkage_snapshot_create(cs_kit_rational_linkage(d->r), err))) st = err->status;
+        else cs_linkage_snapshot_data(d->snap, &size[i]), size[i] += R_STATE;
+    }
+    cs_cli_shared sh = {0};
+    if (st == CS_OK) st = cs_cli_mpi_designs(k->procs, k->a->threads, nd, size, realize_design, k, &sh, err);
+    for (int i = 0; i < nd && st == CS_OK; ++i) {
+        if (i >= k->first && i < k->end) continue;
+        kit_design *d = &k->d[i];
+        const double *v = cs_cli_mpi_values(&sh, i);
+        d->rest_energy = v[R_REST], d->energy = v[R_ENERGY], d->deviation = v[R_DEVIATION];
+        d->deploy_status = (cs_status)(int)v[R_STATUS];
+        if (k->procs->rank != 0) continue;
+        st = cs_kit_rational_set(d->r, k->qk + d->var0, err);
+        if (st == CS_OK) st = cs_linkage_snapshot_set_data(d->snap, v + R_STATE, size[i] - R_STATE, err);
+        if (st == CS_OK) st = restore_state(d->snap, cs_kit_rational_linkage(d->r), err);
+    }
+    cs_cli_shared_free(&sh);
+    return st;
+}
+
 /* ---------------------------------------------------------------------------------- */
 /* The two stages (thesis §5.7; docs/kit.md "Kit optimization") */
 
-/* Design i's preservation energy (its curved original deployed for the target; k: the run, the
- * designs on the threads at once). */
-static cs_status make_preserve(void *ctx, int i, cs_error *err)
+/* The numbers of a set-up design shared between processes: E0, l0, whether F was evaluated at the
+ * start, and that measure. */
+enum { S_E0, S_LENGTH, S_HAVE, S_EVAL, S_COUNT = S_EVAL + CS_CLI_KIT_EVAL_SIZE };
+
+/* Design i's preservation energy (its curved original deployed for the target; k: the run, this
+ * process's designs on its threads at once), its numbers into v. */
+static cs_status make_preserve(void *ctx, int i, double *v, cs_error *err)
 {
     kit_run *k = ctx;
     kit_design *d = &k->d[i];
@@ -353,8 +427,12 @@ static cs_status make_preserve(void *ctx, int i, cs_error *err)
         snprintf(msg, sizeof msg, "%s", err->message);
         return cs_error_set(err, err->status, "%s: %s", k->a->inputs[i], msg);
     }
-    st = cs_kit_preserve_evaluate(d->pv, cs_kit_rational_q0(d->r), &k->s.ev[i][CS_CLI_KIT_AT_START], NULL, err);
-    k->s.have[i][CS_CLI_KIT_AT_START] = st == CS_OK;
+    cs_kit_preserve_eval ev;
+    memset(&ev, 0, sizeof ev);
+    st = cs_kit_preserve_evaluate(d->pv, cs_kit_rational_q0(d->r), &ev, NULL, err);
+    cs_kit_preserve_solve_stats(d->pv, &d->setup_solves, NULL);
+    v[S_E0] = cs_kit_preserve_energy0(d->pv), v[S_LENGTH] = cs_kit_preserve_length(d->pv), v[S_HAVE] = st == CS_OK;
+    cs_cli_kit_eval_pack(&ev, v + S_EVAL);
     return st < CS_OK ? st : CS_OK;
 }
 
@@ -362,17 +440,24 @@ static cs_status make_preserve(void *ctx, int i, cs_error *err)
  * at its rest equilibrium from the kit. */
 static cs_status optimize(kit_run *k, cs_error *err)
 {
-    cs_status st = cs_kit_parallel_for(k->a->threads, k->a->ninputs, make_preserve, k, err);
-    if (st != CS_OK) return st;
+    int64_t size[KIT_MAX_DESIGNS];
+    for (int i = 0; i < k->a->ninputs; ++i) size[i] = S_COUNT;
+    cs_cli_shared sh = {0};
+    cs_status st = cs_cli_mpi_designs(k->procs, k->a->threads, k->a->ninputs, size, make_preserve, k, &sh, err);
     cs_cli_kit_stages *s = &k->s;
+    for (int i = 0; i < k->a->ninputs && st == CS_OK; ++i) {
+        const double *v = cs_cli_mpi_values(&sh, i);
+        s->energy0[i] = v[S_E0], s->length[i] = v[S_LENGTH], s->have[i][CS_CLI_KIT_AT_START] = v[S_HAVE] != 0;
+        s->ev[i][CS_CLI_KIT_AT_START] = cs_cli_kit_eval_unpack(v + S_EVAL);
+        /* (the designs of other processes: their rationalizations alone here) */
+        s->designs[i] = k->d[i].pv ? cs_kit_preserve_design(k->d[i].pv) : cs_kit_design_elsewhere(k->d[i].r);
+    }
+    cs_cli_shared_free(&sh);
+    if (st != CS_OK) return st;
     s->ndesigns = k->a->ninputs, s->inputs = k->a->inputs, s->threads = k->a->threads, s->procs = k->procs;
     s->iterations[0] = k->a->iterations[0], s->iterations[1] = k->a->iterations[1];
     s->pr = k->pr, s->kit = k->kit ? k->a->kit : NULL;
     s->w_target = k->a->w_target, s->w_projection = k->a->w_projection;
-    for (int i = 0; i < k->a->ninputs; ++i) {
-        s->designs[i] = cs_kit_preserve_design(k->d[i].pv);
-        s->energy0[i] = cs_kit_preserve_energy0(k->d[i].pv), s->length[i] = cs_kit_preserve_length(k->d[i].pv);
-    }
     return cs_cli_kit_stages_run(s, k->qt, k->qk, &k->P, err);
 }
 
@@ -491,10 +576,34 @@ static cs_kit_projection *kit_projection(kit_run *k, cs_error *err)
     return pr;
 }
 
+/* --verbose: this process's designs (set up, evaluated in the stages and rebuilt here) and the
+ * equilibrium solves of their preservation energies in the set-up and in the stages. */
+static void process_line(const kit_run *k)
+{
+    char names[1024] = "";
+    size_t len = 0;
+    int64_t setup = 0, all = 0;
+    for (int i = k->first; i < k->end; ++i) {
+        int n = snprintf(names + len, sizeof names - len, "%s%s", i > k->first ? ", " : "", k->a->inputs[i]);
+        len = n < 0 || len + (size_t)n >= sizeof names ? sizeof names - 1 : len + (size_t)n;
+        int64_t solves = 0;
+        if (k->d[i].pv) cs_kit_preserve_solve_stats(k->d[i].pv, &solves, NULL);
+        setup += k->d[i].setup_solves, all += solves;
+    }
+    if (k->first == k->end) {
+        fprintf(stderr, "kit: process %d of %d: no designs of %d here\n", k->procs->rank, k->procs->nprocs, k->a->ninputs);
+        return;
+    }
+    fprintf(stderr, "kit: process %d of %d: designs %d..%d of %d set up and rebuilt here (%s); %lld equilibrium solves "
+            "in the set-up, %lld in the stages\n", k->procs->rank, k->procs->nprocs, k->first + 1, k->end, k->a->ninputs,
+            names, (long long)setup, (long long)(all - setup));
+}
+
 static int run(kit_run *k)
 {
     cs_error err;
     cs_error_clear(&err);
+    cs_cli_mpi_block(k->procs, k->a->ninputs, &k->first, &k->end);
     cs_status st = load_designs(k, &err);
     cs_cli_kit_fab_design fd[KIT_MAX_DESIGNS];
     fab_designs(k, fd);
@@ -514,7 +623,7 @@ static int run(kit_run *k)
     if (st == CS_OK && k->optimize) st = optimize(k, &err);
     if (st == CS_OK && !k->optimize) cs_kit_projection_apply(k->pr, k->qt, k->qk);
     int code = CS_EXIT_OK;
-    if (st == CS_OK) st = cs_kit_parallel_for(k->a->threads, k->a->ninputs, realize, k, &err);
+    if (st == CS_OK) st = realize_all(k, &err);
     for (int i = 0; i < k->a->ninputs && st == CS_OK; ++i) {
         const kit_design *d = &k->d[i];
         double yv = cs_linkage_stiffness_volume(cs_kit_rational_linkage(d->r));
@@ -536,6 +645,7 @@ static int run(kit_run *k)
         if (!quiet) cs_cli_error("%s", err.message);
         return cs_cli_exit_code(st);
     }
+    if (k->a->verbose) process_line(k);
     if (!quiet)
         fprintf(stderr, "kit: %lld elements of %d design%s onto %d linear, %d end and %d angular parts: projection energy "
             "%.4g (length scale %.4g m) -> %s\n", (long long)k->nel, k->a->ninputs, k->a->ninputs > 1 ? "s" : "",
@@ -553,6 +663,7 @@ static void free_run(kit_run *k)
         kit_design *d = &k->d[i];
         cs_kit_preserve_destroy(&d->pv);
         cs_kit_rational_destroy(&d->r);
+        cs_linkage_snapshot_destroy(&d->snap);
         if (k->keep) {
             k->keep[i].df = d->df, k->keep[i].lf = d->lf, k->keep[i].curved = d->curved;
             continue;

@@ -105,3 +105,30 @@ void cs_cli_mpi_parallel(const cs_cli_procs *p, cs_kit_parallel *par)
     par->gather = p->nprocs > 1 ? gather : NULL;
     par->ctx = (void *)p;
 }
+
+void cs_cli_mpi_block(const cs_cli_procs *p, int ndesigns, int *first, int *end)
+{
+    cs_kit_parallel par;
+    cs_cli_mpi_parallel(p, &par);
+    cs_kit_parallel_block(&par, ndesigns, p->rank, first, end);
+}
+
+cs_status cs_cli_mpi_designs(const cs_cli_procs *p, int threads, int ndesigns, const int64_t *size, cs_kit_design_fn fn,
+                             void *ctx, cs_cli_shared *sh, cs_error *err)
+{
+    cs_kit_parallel par;
+    cs_cli_mpi_parallel(p, &par);
+    par.threads = threads;
+    int64_t n = cs_kit_parallel_layout(ndesigns, size, sh->off);
+    cs_free(sh->buf);
+    if (!(sh->buf = cs_calloc((size_t)n + 1, sizeof(double)))) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    return cs_kit_parallel_designs(&par, ndesigns, fn, ctx, sh->buf, sh->off, err);
+}
+
+const double *cs_cli_mpi_values(const cs_cli_shared *sh, int k) { return cs_kit_parallel_values(sh->buf, sh->off, k); }
+
+void cs_cli_shared_free(cs_cli_shared *sh)
+{
+    cs_free(sh->buf);
+    sh->buf = NULL;
+}

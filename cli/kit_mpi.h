@@ -6,6 +6,7 @@
 #define CS_CLI_KIT_MPI_H
 
 #include "cshell/kit.h"
+#include "kit_common.h"
 
 /* This process among the kit's processes. */
 typedef struct cs_cli_procs {
@@ -19,6 +20,24 @@ typedef struct cs_cli_procs {
 bool cs_cli_mpi_start(int *argc, char ***argv, cs_cli_procs *p);
 /* Fill par's processes and gather from p. */
 void cs_cli_mpi_parallel(const cs_cli_procs *p, cs_kit_parallel *par);
+/* This process's block of ndesigns designs, [*first, *end) (the stages' split, cs_kit_parallel_block). */
+void cs_cli_mpi_block(const cs_cli_procs *p, int ndesigns, int *first, int *end);
+
+/* Every design's numbers after cs_cli_mpi_designs (cs_cli_mpi_values reads them). */
+typedef struct cs_cli_shared {
+    double *buf;
+    int64_t off[CS_CLI_KIT_MAX_DESIGNS + 1];
+} cs_cli_shared;
+
+/* fn(ctx, k, values, err) for this process's designs on up to threads threads, size[k] numbers each,
+ * then every design's numbers on every process (MPI_Allgatherv; sh->buf allocated, cs_cli_shared_free
+ * frees it); the first failing design's status and message, alike on every process. */
+cs_status cs_cli_mpi_designs(const cs_cli_procs *p, int threads, int ndesigns, const int64_t *size, cs_kit_design_fn fn,
+                             void *ctx, cs_cli_shared *sh, cs_error *err);
+/* Design k's numbers. */
+const double *cs_cli_mpi_values(const cs_cli_shared *sh, int k);
+/* Free sh's numbers. */
+void cs_cli_shared_free(cs_cli_shared *sh);
 /* Whether every process reached the same exit code (the largest of them is returned). */
 int cs_cli_mpi_exit_code(const cs_cli_procs *p, int code);
 /* End MPI if started. */

@@ -86,6 +86,18 @@ cs_status cs_cli_kit_stages_run(cs_cli_kit_stages *k, double *qt, double *qk, do
     return st;
 }
 
+void cs_cli_kit_eval_pack(const cs_kit_preserve_eval *e, double *v)
+{
+    v[0] = e->F, v[1] = e->energy_term, v[2] = e->target_term, v[3] = e->rest_energy, v[4] = e->energy;
+    v[5] = e->deviation, v[6] = e->newton_iterations;
+}
+
+cs_kit_preserve_eval cs_cli_kit_eval_unpack(const double *v)
+{
+    return (cs_kit_preserve_eval){.F = v[0], .energy_term = v[1], .target_term = v[2], .rest_energy = v[3],
+                                  .energy = v[4], .deviation = v[5], .newton_iterations = (int)v[6]};
+}
+
 void cs_cli_kit_stages_free(cs_cli_kit_stages *s)
 {
     cs_kit_opt_destroy(&s->o);

@@ -41,6 +41,10 @@ typedef struct cs_cli_kit_stages {
  * out, after stage 1), every design measured after each; qk (out) the designs from the final kit,
  * every design's linkage left at its warm start (the final kit's first equilibrium). */
 cs_status cs_cli_kit_stages_run(cs_cli_kit_stages *s, double *qt, double *qk, double *P, cs_error *err);
+/* A measure as numbers (to share between processes): CS_CLI_KIT_EVAL_SIZE of them. */
+enum { CS_CLI_KIT_EVAL_SIZE = 7 };
+void cs_cli_kit_eval_pack(const cs_kit_preserve_eval *e, double *v);
+cs_kit_preserve_eval cs_cli_kit_eval_unpack(const double *v);
 /* Free what the run made. */
 void cs_cli_kit_stages_free(cs_cli_kit_stages *s);
 /* report.json (cshell.kit-report/1): the stages, and per design F and its terms at the start, after

@@ -394,7 +394,9 @@ typedef struct cs_kit_opt_row {
  * so the optimizer's path are bitwise those of one thread in one process; every process runs the
  * same optimizer. Every design is evaluated even when one fails (the first failure in design order
  * is reported), so that the result does not depend on how the designs are shared out. At the end of
- * each stage and after cs_kit_opt_measure every process holds every design's warm starts. */
+ * each stage and after cs_kit_opt_measure every process holds every design's warm starts, unless the
+ * designs outside its block are cs_kit_design_elsewhere's: then each process sets up and holds only
+ * its own designs, which no other process ever evaluates. */
 
 /* In-place all-gather over the processes: process p's values are buf[displ[p] .. displ[p] + count[p])
  * (p < nprocs); on return every process's are in every buf. */
@@ -408,6 +410,31 @@ typedef struct cs_kit_parallel {
     cs_kit_gather_fn gather; /* required with nprocs > 1 (cli/kit_mpi.c: MPI_Allgatherv) */
     void *ctx;
 } cs_kit_parallel;
+
+/* Design k's share of the processes: process rank's block of the ndesigns designs is [*first, *end)
+ * (contiguous, in design order, sizes differing by at most one; the stages' split). */
+void cs_kit_parallel_block(const cs_kit_parallel *par, int ndesigns, int rank, int *first, int *end);
+/* A job on design k of cs_kit_parallel_designs, writing its numbers into values. */
+typedef cs_status (*cs_kit_design_fn)(void *ctx, int k, double *values, cs_error *err);
+/* The buffer of cs_kit_parallel_designs for ndesigns designs of size[k] numbers each: off (ndesigns
+ * + 1 entries) set, the buffer's length returned (each design's block holds its status and message
+ * ahead of its numbers). */
+int64_t cs_kit_parallel_layout(int ndesigns, const int64_t *size, int64_t *off);
+/* Design k's numbers in buf (laid out by cs_kit_parallel_layout). */
+double *cs_kit_parallel_values(double *buf, const int64_t *off, int k);
+/* fn(ctx, k, values, err) for the designs k of this process's block on its threads at once (as
+ * cs_kit_parallel_for), then every design's numbers and status on every process (par->gather);
+ * the status and message of the first design in order that did not return CS_OK, the same on every
+ * process, or the gather's. */
+cs_status cs_kit_parallel_designs(const cs_kit_parallel *par, int ndesigns, cs_kit_design_fn fn, void *ctx, double *buf,
+                                  const int64_t *off, cs_error *err);
+/* A design set up by another process (only its rationalization r, borrowed, on this one): the stages
+ * use it for its share of q̃, its elements and the bounds, and never evaluate it. Given for exactly
+ * the designs outside this process's block, each process sets up and evaluates only its own, and
+ * their warm starts are never shared (docs/kit.md "Running on a cluster"). */
+cs_kit_design cs_kit_design_elsewhere(cs_kit_rational *r);
+/* Whether d is cs_kit_design_elsewhere's. */
+bool cs_kit_design_is_elsewhere(cs_kit_design d);
 
 /* fn(ctx, k, err) for k = 0 .. n - 1 on up to threads threads of this process (each k on one thread,
  * BLAS and OpenMP at one thread meanwhile; fn must not share mutable state between k); the status

@@ -407,6 +407,59 @@ cs_kit_design cs_kit_preserve_design(cs_kit_preserve *pv)
 }
 
 /* ---------------------------------------------------------------------------------- */
+/* A design set up by another process (cshell/kit.h design note "designs at once"): only its
+ * rationalization here, for its share of q̃, its elements and bounds; this process never evaluates
+ * it, so that its warm starts, accepting and following are the other process's. */
+
+static cs_kit_rational *far_rational(void *self) { return self; }
+
+static cs_status far_evaluate(void *self, const double *qt, cs_kit_preserve_eval *ev, double *grad, cs_error *err)
+{
+    (void)self, (void)qt, (void)ev, (void)grad;
+    return cs_error_set(err, CS_ERR_INVALID, "kit: a design set up by another process is not evaluated here");
+}
+
+static void far_accept(void *self) { (void)self; }
+static bool far_following(const void *self) { return (void)self, true; }
+static void far_follow(void *self, bool on) { (void)self, (void)on; }
+static const double *far_warm_q(const void *self) { return cs_kit_rational_q0(self); }
+static int64_t far_warm_size(const void *self) { return (void)self, 0; }
+static void far_warm_get(const void *self, double *values) { (void)self, (void)values; }
+
+static cs_status far_warm_set(void *self, const double *values, cs_error *err)
+{
+    (void)self, (void)values, (void)err;
+    return CS_OK;
+}
+
+static cs_status far_restore(void *self, cs_error *err)
+{
+    (void)self, (void)err;
+    return CS_OK;
+}
+
+static void far_solve_stats(const void *self, int64_t *solves, double *seconds)
+{
+    (void)self;
+    if (solves) *solves = 0;
+    if (seconds) *seconds = 0;
+}
+
+static const cs_kit_family elsewhere_family = {
+    .name = "elsewhere",        .rational = far_rational, .evaluate = far_evaluate,   .accept = far_accept,
+    .following = far_following, .follow = far_follow,     .warm_q = far_warm_q,       .warm_size = far_warm_size,
+    .warm_get = far_warm_get,   .warm_set = far_warm_set, .restore = far_restore,     .solve_stats = far_solve_stats,
+};
+
+cs_kit_design cs_kit_design_elsewhere(cs_kit_rational *r)
+{
+    CS_ASSERT(r);
+    return (cs_kit_design){&elsewhere_family, r};
+}
+
+bool cs_kit_design_is_elsewhere(cs_kit_design d) { return d.family == &elsewhere_family; }
+
+/* ---------------------------------------------------------------------------------- */
 /* The two stages */
 
 cs_kit_opt_def cs_kit_opt_def_default(void)
@@ -443,22 +496,20 @@ struct cs_kit_opt {
     cs_kit_opt_row iter; /* those of the last accepted iterate */
     double *last_z;
     /* designs at once (design note "designs at once"): this process's designs [first, end), every
-     * design's block in share (status, message, values at off[k] + HEAD), per design statuses and
-     * errors, and the argument of the designs' job */
+     * design's block in share (cs_kit_parallel_layout), and the argument of the designs' job */
     int first, end;
     double *share;
-    int64_t share_cap, *off, *count, *displ; /* count, displ: per process */
-    cs_status *st;
-    cs_error *errs;
+    int64_t share_cap, *off;
     bool want_grad;
     const double *at;
+    bool local; /* every design outside [first, end) is set up elsewhere: no warm starts to share */
 };
 
 void cs_kit_opt_destroy(cs_kit_opt **o)
 {
     if (!o || !*o) return;
     cs_free((*o)->var0), cs_free((*o)->lo), cs_free((*o)->des), cs_free((*o)->angle);
-    cs_free((*o)->share), cs_free((*o)->off), cs_free((*o)->st), cs_free((*o)->errs), cs_free((*o)->count);
+    cs_free((*o)->share), cs_free((*o)->off);
     cs_free(*o);
     *o = NULL;
 }
@@ -534,20 +585,29 @@ cs_kit_opt *cs_kit_opt_create_designs(int ndesigns, const cs_kit_design *designs
         o->des = cs_malloc(sizeof *o->des * (size_t)ndesigns);
         o->var0 = cs_malloc(sizeof(int64_t) * (size_t)ndesigns);
         o->off = cs_malloc(sizeof(int64_t) * (size_t)(ndesigns + 1));
-        o->st = cs_malloc(sizeof(cs_status) * (size_t)ndesigns);
-        o->errs = cs_malloc(sizeof(cs_error) * (size_t)ndesigns);
-        o->count = cs_malloc(sizeof(int64_t) * 2 * (size_t)par->nprocs);
-        ok = o->des && o->var0 && o->off && o->st && o->errs && o->count;
+        ok = o->des && o->var0 && o->off;
         if (ok) {
             o->first = csi_kit_parallel_first(ndesigns, par->rank, par->nprocs);
             o->end = csi_kit_parallel_first(ndesigns, par->rank + 1, par->nprocs);
-            o->displ = o->count + par->nprocs;
         }
     }
+    int far = 0;
     for (int k = 0; ok && k < ndesigns; ++k) {
         CS_ASSERT(designs[k].family && designs[k].self);
         o->des[k] = designs[k], o->var0[k] = o->nv;
         o->nv += cs_kit_rational_nvars(designs[k].family->rational(designs[k].self));
+        far += cs_kit_design_is_elsewhere(designs[k]);
+    }
+    if (ok) {
+        bool inside = false;
+        for (int k = o->first; k < o->end; ++k) inside = inside || cs_kit_design_is_elsewhere(designs[k]);
+        o->local = far > 0;
+        if (inside || (far > 0 && far != ndesigns - (o->end - o->first))) {
+            cs_kit_opt_destroy(&o);
+            cs_error_set(err, CS_ERR_INVALID, "kit optimization: the designs set up elsewhere must be exactly those "
+                                              "outside this process's block");
+            return NULL;
+        }
     }
     if (ok) {
         o->nval = cs_kit_projection_nvalues(pr);
@@ -582,67 +642,21 @@ cs_kit_opt *cs_kit_opt_create(int ndesigns, cs_kit_preserve *const *designs, cs_
 /* ---------------------------------------------------------------------------------- */
 /* Designs at once (design note "designs at once") */
 
-/* Doubles of a design's block ahead of its values: its status, then its message's bytes. */
-#define HEAD (1 + (CS_ERROR_MSG_LEN + (int64_t)sizeof(double) - 1) / (int64_t)sizeof(double))
-
-/* A job on design k writing its values (the block's, after HEAD). */
-typedef cs_status (*design_fn)(cs_kit_opt *o, int k, double *values, cs_error *err);
-
-typedef struct design_run {
-    cs_kit_opt *o;
-    design_fn fn;
-} design_run;
-
-static cs_status design_job(void *ctx, int k, cs_error *err)
-{
-    design_run *r = ctx;
-    return r->fn(r->o, k, r->o->share + r->o->off[k] + HEAD, err);
-}
-
 /* fn on this process's designs (size[k] values each), its threads at once, then every design's block
  * on every process; the status and message of the first design in order that did not return CS_OK. */
-static cs_status for_designs(cs_kit_opt *o, design_fn fn, const int64_t *size, cs_error *err)
+static cs_status for_designs(cs_kit_opt *o, cs_kit_design_fn fn, const int64_t *size, cs_error *err)
 {
-    o->off[0] = 0;
-    for (int k = 0; k < o->nd; ++k) o->off[k + 1] = o->off[k] + HEAD + size[k];
-    if (o->off[o->nd] > o->share_cap) {
-        double *b = cs_realloc(o->share, sizeof(double) * (size_t)o->off[o->nd]);
+    int64_t n = cs_kit_parallel_layout(o->nd, size, o->off);
+    if (n > o->share_cap) {
+        double *b = cs_realloc(o->share, sizeof(double) * (size_t)n);
         if (!b) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-        o->share = b, o->share_cap = o->off[o->nd];
+        o->share = b, o->share_cap = n;
     }
-    design_run r = {o, fn};
-    csi_kit_parallel_run(o->def.parallel.threads, o->first, o->end, design_job, &r, o->st, o->errs);
-    for (int k = o->first; k < o->end; ++k) {
-        double *b = o->share + o->off[k];
-        b[0] = (double)o->st[k];
-        memset(b + 1, 0, sizeof(double) * (HEAD - 1));
-        memcpy(b + 1, o->errs[k].message, CS_ERROR_MSG_LEN);
-    }
-    const cs_kit_parallel *par = &o->def.parallel;
-    if (par->nprocs > 1) {
-        for (int p = 0; p < par->nprocs; ++p) {
-            int a = csi_kit_parallel_first(o->nd, p, par->nprocs), b = csi_kit_parallel_first(o->nd, p + 1, par->nprocs);
-            o->displ[p] = o->off[a], o->count[p] = o->off[b] - o->off[a];
-        }
-        cs_status st = par->gather(par->ctx, o->share, o->count, o->displ, err);
-        if (st != CS_OK) return st < 0 ? st : CS_ERR_BACKEND;
-    }
-    for (int k = 0; k < o->nd; ++k) {
-        const double *b = o->share + o->off[k];
-        cs_status st = (cs_status)(int)b[0];
-        if (st == CS_OK) continue;
-        if (err) {
-            err->status = st;
-            memcpy(err->message, b + 1, CS_ERROR_MSG_LEN);
-            err->message[CS_ERROR_MSG_LEN - 1] = 0;
-        }
-        return st;
-    }
-    return CS_OK;
+    return cs_kit_parallel_designs(&o->def.parallel, o->nd, fn, o, o->share, o->off, err);
 }
 
 /* Design k's values in the shared blocks. */
-static const double *design_values(const cs_kit_opt *o, int k) { return o->share + o->off[k] + HEAD; }
+static const double *design_values(const cs_kit_opt *o, int k) { return cs_kit_parallel_values(o->share, o->off, k); }
 
 static int64_t design_nvars(const cs_kit_opt *o, int k)
 {
@@ -650,8 +664,9 @@ static int64_t design_nvars(const cs_kit_opt *o, int k)
 }
 
 /* F_k at q̃ (o->qt) and when want_grad its gradient. */
-static cs_status eval_design(cs_kit_opt *o, int k, double *values, cs_error *err)
+static cs_status eval_design(void *ctx, int k, double *values, cs_error *err)
 {
+    cs_kit_opt *o = ctx;
     cs_kit_preserve_eval ev;
     cs_status st = o->des[k].family->evaluate(o->des[k].self, o->qt + o->var0[k], &ev, o->want_grad ? values + 1 : NULL,
                                                err);
@@ -676,14 +691,16 @@ static cs_status designs_eval(cs_kit_opt *o, bool grad, double *F, cs_error *err
     return CS_OK;
 }
 
-static cs_status reach_design(cs_kit_opt *o, int k, double *values, cs_error *err)
+static cs_status reach_design(void *ctx, int k, double *values, cs_error *err)
 {
+    cs_kit_opt *o = ctx;
     (void)values;
     return cs_kit_design_reach(o->des[k], o->at + o->var0[k], NULL, err);
 }
 
-static cs_status pack_warm(cs_kit_opt *o, int k, double *values, cs_error *err)
+static cs_status pack_warm(void *ctx, int k, double *values, cs_error *err)
 {
+    cs_kit_opt *o = ctx;
     (void)err;
     o->des[k].family->warm_get(o->des[k].self, values);
     return CS_OK;
@@ -693,6 +710,7 @@ static cs_status pack_warm(cs_kit_opt *o, int k, double *values, cs_error *err)
  * (as accepting leaves them), from the process that evaluates it. */
 static cs_status share_warm(cs_kit_opt *o, cs_error *err)
 {
+    if (o->local) return CS_OK; /* each design stays on the one process that holds it */
     int64_t size[CS_KIT_OPT_MAX_DESIGNS];
     for (int k = 0; k < o->nd; ++k) size[k] = o->des[k].family->warm_size(o->des[k].self);
     cs_status st = for_designs(o, pack_warm, size, err);
@@ -703,8 +721,9 @@ static cs_status share_warm(cs_kit_opt *o, cs_error *err)
 /* The values of a measured design: whether it was reached and evaluated, then its F and terms. */
 enum { M_OK, M_F, M_ENERGY_TERM, M_TARGET_TERM, M_REST_ENERGY, M_ENERGY, M_DEVIATION, M_NEWTON, M_COUNT };
 
-static cs_status measure_design(cs_kit_opt *o, int k, double *values, cs_error *err)
+static cs_status measure_design(void *ctx, int k, double *values, cs_error *err)
 {
+    cs_kit_opt *o = ctx;
     cs_kit_preserve_eval ev;
     memset(&ev, 0, sizeof ev);
     const double *q = o->at + o->var0[k];

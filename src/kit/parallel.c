@@ -7,6 +7,7 @@
 #include <dlfcn.h>
 #include <pthread.h>
 #include <stdatomic.h>
+#include <string.h>
 
 #include "kit_internal.h"
 
@@ -96,3 +97,84 @@ cs_status cs_kit_parallel_for(int threads, int n, cs_status (*fn)(void *ctx, int
 }
 
 int csi_kit_parallel_first(int nd, int p, int nprocs) { return (int)((int64_t)p * nd / nprocs); }
+
+void cs_kit_parallel_block(const cs_kit_parallel *par, int ndesigns, int rank, int *first, int *end)
+{
+    CS_ASSERT(par && first && end && ndesigns >= 0 && rank >= 0 && rank < par->nprocs);
+    *first = csi_kit_parallel_first(ndesigns, rank, par->nprocs);
+    *end = csi_kit_parallel_first(ndesigns, rank + 1, par->nprocs);
+}
+
+/* Doubles of a design's block ahead of its values: its status, then its message's bytes. */
+#define HEAD (1 + (CS_ERROR_MSG_LEN + (int64_t)sizeof(double) - 1) / (int64_t)sizeof(double))
+
+int64_t cs_kit_parallel_layout(int ndesigns, const int64_t *size, int64_t *off)
+{
+    CS_ASSERT(size && off && ndesigns >= 0);
+    off[0] = 0;
+    for (int k = 0; k < ndesigns; ++k) off[k + 1] = off[k] + HEAD + size[k];
+    return off[ndesigns];
+}
+
+double *cs_kit_parallel_values(double *buf, const int64_t *off, int k) { return buf + off[k] + HEAD; }
+
+typedef struct designs_run {
+    cs_kit_design_fn fn;
+    void *ctx;
+    double *buf;
+    const int64_t *off;
+} designs_run;
+
+static cs_status designs_job(void *ctx, int k, cs_error *err)
+{
+    designs_run *r = ctx;
+    return r->fn(r->ctx, k, cs_kit_parallel_values(r->buf, r->off, k), err);
+}
+
+cs_status cs_kit_parallel_designs(const cs_kit_parallel *par, int ndesigns, cs_kit_design_fn fn, void *ctx, double *buf,
+                                  const int64_t *off, cs_error *err)
+{
+    CS_ASSERT(par && fn && buf && off && ndesigns >= 0 && par->threads >= 1 && (par->nprocs <= 1 || par->gather));
+    int first, end;
+    cs_kit_parallel_block(par, ndesigns, par->rank, &first, &end);
+    cs_status *st = cs_malloc(sizeof(cs_status) * (size_t)(ndesigns + 1));
+    cs_error *errs = cs_malloc(sizeof(cs_error) * (size_t)(ndesigns + 1));
+    if (!st || !errs) {
+        cs_free(st), cs_free(errs);
+        return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    }
+    designs_run r = {fn, ctx, buf, off};
+    csi_kit_parallel_run(par->threads, first, end, designs_job, &r, st, errs);
+    for (int k = first; k < end; ++k) {
+        double *b = buf + off[k];
+        b[0] = (double)st[k];
+        memset(b + 1, 0, sizeof(double) * (HEAD - 1));
+        memcpy(b + 1, errs[k].message, CS_ERROR_MSG_LEN);
+    }
+    cs_free(st), cs_free(errs);
+    if (par->nprocs > 1) {
+        int64_t *count = cs_malloc(sizeof(int64_t) * 2 * (size_t)par->nprocs);
+        if (!count) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        int64_t *displ = count + par->nprocs;
+        for (int p = 0; p < par->nprocs; ++p) {
+            int a, b;
+            cs_kit_parallel_block(par, ndesigns, p, &a, &b);
+            displ[p] = off[a], count[p] = off[b] - off[a];
+        }
+        cs_status gst = par->gather(par->ctx, buf, count, displ, err);
+        cs_free(count);
+        if (gst != CS_OK) return gst < 0 ? gst : CS_ERR_BACKEND;
+    }
+    for (int k = 0; k < ndesigns; ++k) {
+        const double *b = buf + off[k];
+        cs_status s = (cs_status)(int)b[0];
+        if (s == CS_OK) continue;
+        if (err) {
+            err->status = s;
+            memcpy(err->message, b + 1, CS_ERROR_MSG_LEN);
+            err->message[CS_ERROR_MSG_LEN - 1] = 0;
+        }
+        return s;
+    }
+    return CS_OK;
+}
