@@ -698,6 +698,9 @@ typedef struct fake_rank {
     cs_kit_preserve_eval ev[2];
     bool ok[2];
     cs_status st, measured;
+    double *qs; /* own_rank_run: stage 1 from here (in/out) */
+    cs_opt_report rep;
+    cs_status staged;
 } fake_rank;
 
 static cs_status fake_gather(void *ctx, double *buf, const int64_t *count, const int64_t *displ, cs_error *err)
@@ -720,6 +723,176 @@ static void *fake_rank_run(void *arg)
     cs_kit_opt_follow(r->o, true);
     r->measured = cs_kit_opt_measure(r->o, r->q, r->ev, r->ok, &err);
     return NULL;
+}
+
+/* J and its gradient at q, then (following) 3 iterations of stage 1 from qs and the designs measured
+ * at its result. */
+static void *own_rank_run(void *arg)
+{
+    fake_rank *r = arg;
+    cs_error err;
+    r->st = cs_kit_opt_stage1_eval(r->o, r->q, &r->J, NULL, NULL, r->g, &err);
+    cs_kit_opt_follow(r->o, true);
+    r->staged = cs_kit_opt_stage1(r->o, r->qs, 3, &r->rep, &err);
+    r->measured = cs_kit_opt_measure(r->o, r->qs, r->ev, r->ok, &err);
+    return NULL;
+}
+
+/* The blocks of cs_kit_parallel_block: contiguous, in order, covering the designs, sizes within one. */
+static void kit_parallel_blocks_split_the_designs(void **state)
+{
+    (void)state;
+    for (int nprocs = 1; nprocs <= 5; ++nprocs)
+        for (int nd = 0; nd <= 7; ++nd) {
+            cs_kit_parallel par = {.threads = 1, .rank = 0, .nprocs = nprocs};
+            int next = 0, lo = nd, hi = 0;
+            for (int p = 0; p < nprocs; ++p) {
+                int a, b;
+                cs_kit_parallel_block(&par, nd, p, &a, &b);
+                assert_int_equal(a, next);
+                assert_true(b >= a);
+                lo = b - a < lo ? b - a : lo, hi = b - a > hi ? b - a : hi, next = b;
+            }
+            assert_int_equal(next, nd);
+            assert_true(hi - lo <= 1);
+        }
+}
+
+/* cs_kit_parallel_designs on two fake processes: each runs its block's jobs, both then hold every
+ * design's numbers and the first failing design's status and message. */
+typedef struct share_rank {
+    fake_rank fr; /* (its w, rank for fake_gather) */
+    double buf[256];
+    int64_t off[4];
+    cs_status st;
+    cs_error err;
+    int calls;
+} share_rank;
+
+static cs_status share_job(void *ctx, int k, double *values, cs_error *err)
+{
+    share_rank *r = ctx;
+    r->calls++;
+    values[0] = 10 * k + 1, values[1] = r->fr.rank;
+    return k == 2 ? cs_error_set(err, CS_ERR_INVALID, "design %d refused", k) : CS_OK;
+}
+
+static void *share_rank_run(void *arg)
+{
+    share_rank *r = arg;
+    cs_kit_parallel par = {.threads = 1, .rank = r->fr.rank, .nprocs = 2, .gather = fake_gather, .ctx = &r->fr};
+    r->st = cs_kit_parallel_designs(&par, 3, share_job, r, r->buf, r->off, &r->err);
+    return NULL;
+}
+
+static void kit_parallel_designs_share_numbers_and_failures(void **state)
+{
+    (void)state;
+    fake_world w;
+    pthread_barrier_init(&w.barrier, NULL, 2);
+    share_rank r[2];
+    memset(r, 0, sizeof r);
+    int64_t size[3] = {2, 2, 2};
+    for (int i = 0; i < 2; ++i) {
+        r[i].fr.w = &w, r[i].fr.rank = i;
+        int64_t n = cs_kit_parallel_layout(3, size, r[i].off);
+        assert_true(n <= 256 && n >= 6);
+    }
+    pthread_t t;
+    assert_int_equal(pthread_create(&t, NULL, share_rank_run, &r[1]), 0);
+    share_rank_run(&r[0]);
+    pthread_join(t, NULL);
+    pthread_barrier_destroy(&w.barrier);
+    assert_int_equal(r[0].calls, 1), assert_int_equal(r[1].calls, 2); /* blocks [0, 1) and [1, 3) */
+    for (int i = 0; i < 2; ++i) {
+        assert_int_equal(r[i].st, CS_ERR_INVALID);
+        assert_string_equal(r[i].err.message, "design 2 refused");
+        for (int k = 0; k < 3; ++k) {
+            const double *v = cs_kit_parallel_values(r[i].buf, r[i].off, k);
+            assert_true(v[0] == 10 * k + 1 && v[1] == (k == 0 ? 0 : 1));
+        }
+    }
+}
+
+/* Two processes each holding only its own design (the other's cs_kit_design_elsewhere: its
+ * rationalization alone) give the serial bits of J and dJ/dq̃, take stage 1's serial path without
+ * sharing any warm start, and measure both designs alike; the design a process does not hold is
+ * never solved there. */
+static void kit_processes_with_only_their_designs_give_the_serial_bits(void **state)
+{
+    (void)state;
+    kit_pair a, b, c;
+    cs_kit_opt_def def = cs_kit_opt_def_default();
+    kit_pair_load(&a, &def), kit_pair_load(&b, &def), kit_pair_load(&c, &def);
+    int64_t nv = a.nv;
+    double *q = cs_malloc(sizeof(double) * (size_t)nv), *ga = cs_malloc(sizeof(double) * 3 * (size_t)nv);
+    double *g[2] = {ga + nv, ga + 2 * nv}, *qa = cs_malloc(sizeof(double) * 3 * (size_t)nv);
+    double *qs[2] = {qa + nv, qa + 2 * nv};
+    cs_test_rng rng = {13};
+    for (int64_t i = 0; i < nv; ++i) q[i] = a.q[i] * (1 + cs_test_uniform(&rng, -0.01, 0.01));
+    memcpy(qa, a.q, sizeof(double) * (size_t)nv), memcpy(qs[0], a.q, sizeof(double) * (size_t)nv);
+    memcpy(qs[1], a.q, sizeof(double) * (size_t)nv);
+    double Ja;
+    cs_error err;
+    cs_kit_opt_follow(a.o, false);
+    assert_int_equal(cs_kit_opt_stage1_eval(a.o, q, &Ja, NULL, NULL, ga, &err), CS_OK);
+    cs_kit_opt_follow(a.o, true);
+    cs_opt_report ra;
+    assert_true(cs_kit_opt_stage1(a.o, qa, 3, &ra, &err) >= CS_OK);
+    cs_kit_preserve_eval eva[2];
+    bool oka[2];
+    assert_int_equal(cs_kit_opt_measure(a.o, qa, eva, oka, &err), CS_OK);
+    fake_world w;
+    pthread_barrier_init(&w.barrier, NULL, 2);
+    fake_rank r[2] = {{.w = &w, .rank = 0, .q = q, .g = g[0], .qs = qs[0]},
+                      {.w = &w, .rank = 1, .q = q, .g = g[1], .qs = qs[1]}};
+    kit_pair *pairs[2] = {&b, &c};
+    int64_t solves[2][2];
+    for (int i = 0; i < 2; ++i) {
+        cs_kit_opt_destroy(&pairs[i]->o);
+        def.parallel = (cs_kit_parallel){.threads = 1, .rank = i, .nprocs = 2, .gather = fake_gather, .ctx = &r[i]};
+        cs_kit_design des[2];
+        for (int k = 0; k < 2; ++k)
+            des[k] = k == i ? cs_kit_preserve_design(pairs[i]->pv[k]) : cs_kit_design_elsewhere(pairs[i]->d[k].r);
+        /* the designs elsewhere are exactly those outside the block */
+        cs_kit_design wrong[2] = {des[1 - i], des[i]};
+        wrong[i] = cs_kit_design_elsewhere(pairs[i]->d[i].r);
+        assert_null(cs_kit_opt_create_designs(2, wrong, pairs[i]->pr, pairs[i]->q, &def, &err));
+        assert_int_equal(err.status, CS_ERR_INVALID);
+        pairs[i]->o = cs_kit_opt_create_designs(2, des, pairs[i]->pr, pairs[i]->q, &def, &err);
+        assert_non_null(pairs[i]->o);
+        cs_kit_opt_follow(pairs[i]->o, false);
+        r[i].o = pairs[i]->o;
+        for (int k = 0; k < 2; ++k) cs_kit_preserve_solve_stats(pairs[i]->pv[k], &solves[i][k], NULL);
+    }
+    pthread_t t;
+    assert_int_equal(pthread_create(&t, NULL, own_rank_run, &r[1]), 0);
+    own_rank_run(&r[0]);
+    pthread_join(t, NULL);
+    pthread_barrier_destroy(&w.barrier);
+    printf("    J as two processes of one design each: %.17g, %.17g (serial %.17g); stage 1: %.17g, %.17g (serial "
+           "%.17g)\n", r[0].J, r[1].J, Ja, r[0].rep.f, r[1].rep.f, ra.f);
+    for (int i = 0; i < 2; ++i) {
+        assert_int_equal(r[i].st, CS_OK);
+        assert_true(r[i].staged >= CS_OK);
+        assert_int_equal(r[i].measured, CS_OK);
+        assert_memory_equal(&r[i].J, &Ja, sizeof Ja);
+        assert_memory_equal(g[i], ga, sizeof(double) * (size_t)nv);
+        assert_int_equal(r[i].rep.evaluations, ra.evaluations);
+        assert_memory_equal(&r[i].rep.f, &ra.f, sizeof ra.f);
+        assert_memory_equal(qs[i], qa, sizeof(double) * (size_t)nv);
+        for (int k = 0; k < 2; ++k) {
+            assert_true(r[i].ok[k] && oka[k]);
+            assert_memory_equal(&r[i].ev[k].F, &eva[k].F, sizeof(double));
+            assert_memory_equal(&r[i].ev[k].deviation, &eva[k].deviation, sizeof(double));
+            int64_t now;
+            cs_kit_preserve_solve_stats(pairs[i]->pv[k], &now, NULL);
+            if (k == i) assert_true(now > solves[i][k]);
+            else assert_int_equal(now, solves[i][k]);
+        }
+    }
+    cs_free(q), cs_free(ga), cs_free(qa);
+    kit_pair_free(&a), kit_pair_free(&b), kit_pair_free(&c);
 }
 
 static void kit_threads_and_processes_give_the_serial_bits(void **state)
@@ -1121,6 +1294,9 @@ int test_kit_run(void)
         cmocka_unit_test(kit_preserve_gradient_matches_finite_differences),
         cmocka_unit_test(kit_stage_gradients_match_finite_differences),
         cmocka_unit_test(kit_threads_and_processes_give_the_serial_bits),
+        cmocka_unit_test(kit_parallel_blocks_split_the_designs),
+        cmocka_unit_test(kit_parallel_designs_share_numbers_and_failures),
+        cmocka_unit_test(kit_processes_with_only_their_designs_give_the_serial_bits),
         cmocka_unit_test(kit_project_keeps_the_kit_parts),
         cmocka_unit_test(kit_project_onto_a_kit_of_another_design),
         cmocka_unit_test(kit_stages_mix_structure_families),
