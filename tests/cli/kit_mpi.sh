@@ -1,7 +1,10 @@
 #!/bin/sh
 # `cshell kit` on two MPI processes (docs/kit.md "Running on a cluster"): mpirun -np 2 with one thread
 # each gives the same kit.json, report.json and history.csv (without its seconds) as one process on
-# two threads, and only rank 0 reports; for two C-shell designs and for two orthogonal grids.
+# two threads, and only rank 0 reports; for two C-shell designs and for two orthogonal grids. For
+# C-shells each process sets up and rebuilds only its own design (--verbose: a line per process
+# naming its designs and its solves, which add up to the threaded run's), the pictures and cut pieces
+# are the threads' too, and three processes (one of them without a design) give the same.
 # Skipped when mpirun is missing.
 # Usage: sh tests/cli/kit_mpi.sh [path/to/cshell]
 . "$(dirname "$0")/harness.sh"
@@ -14,11 +17,12 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 KD=tests/data/kit
 
 # both NAME DIR LINES ARGS...: `cshell kit ARGS` on two threads and on two processes of one thread
-# (into $OUT/DIR_threads, $OUT/DIR_ranks): the same kit.json, report.json and history.csv, and the
-# processes' stderr LINES lines "kit: ..." (rank 0 alone reports)
+# (into $OUT/DIR_threads with its stderr in DIR_threads.err, $OUT/DIR_ranks): the same kit.json,
+# report.json and history.csv, and the processes' stderr LINES lines "kit: ..." besides --verbose's
+# "kit: process ..." (rank 0 alone reports)
 both() {
     name=$1; dir=$2; lines=$3; shift 3
-    "$TOOL" kit "$@" --threads 2 -o "$OUT/${dir}_threads" 2>"$OUT/err"
+    "$TOOL" kit "$@" --threads 2 -o "$OUT/${dir}_threads" 2>"$OUT/${dir}_threads.err"
     res $? "$name on two threads"
     # (under AddressSanitizer: Open MPI's own allocations outlive MPI_Finalize, which LeakSanitizer
     # would report as leaks of the ranks; the threaded run above keeps leak detection)
@@ -33,15 +37,46 @@ both() {
     [ "$(grep -v '"seconds"' "$t/report.json")" = "$(grep -v '"seconds"' "$r/report.json")" ] &&
         [ "$(cut -d, -f1-8 "$t/history.csv")" = "$(cut -d, -f1-8 "$r/history.csv")" ]
     res $? "$name: ... and the same report.json and history.csv"
-    [ "$(grep -c '^kit: ' "$OUT/err")" = "$lines" ]
+    [ "$(grep -v '^kit: process ' "$OUT/err" | grep -c '^kit: ')" = "$lines" ]
     res $? "$name: only rank 0 reports"
+}
+
+# solves FILE: the equilibrium solves (set-up + stages) of the --verbose process lines in FILE, summed
+solves() {
+    sed -n 's/^kit: process .*; \([0-9]*\) equilibrium solves in the set-up, \([0-9]*\) in the stages$/\1 \2/p' "$1" |
+        awk '{ s += $1 + $2 } END { print s + 0 }'
 }
 
 echo "cli: kit on MPI processes"
 # one line per iteration (7 + 4), per stage, per design, one for the cut pieces and one for the kit
 KD=tests/data/kit
-both "kit" kit 17 "$KD/lattice_mobius20.json" "$KD/lattice_mobius35.json" --linear-parts 12 --angular-parts 6 \
-    --end-parts 2 --stage1-iterations 6 --stage2-iterations 3
+M20=$KD/lattice_mobius20.json M35=$KD/lattice_mobius35.json
+both "kit" kit 17 "$M20" "$M35" --linear-parts 12 --angular-parts 6 --end-parts 2 --stage1-iterations 6 \
+    --stage2-iterations 3 --verbose
+t=$OUT/kit_threads r=$OUT/kit_ranks
+same=0
+for f in "$t"/*; do
+    case ${f##*/} in report.json|history.csv) ;; *) cmp -s "$f" "$r/${f##*/}" || same=1 ;; esac
+done
+[ -f "$t/design2.png" ] && [ -f "$t/parts.csv" ] && [ "$same" = 0 ]
+res $? "kit: two processes draw the threads' pictures and cut pieces (every other file bitwise)"
+grep -qx "kit: process 0 of 2: designs 1..1 of 2 set up and rebuilt here ($M20); [0-9]* equilibrium solves in the set-up, [0-9]* in the stages" "$OUT/err" &&
+    grep -qx "kit: process 1 of 2: designs 2..2 of 2 set up and rebuilt here ($M35); [0-9]* equilibrium solves in the set-up, [0-9]* in the stages" "$OUT/err" &&
+    [ "$(grep -c '^kit: process ' "$OUT/err")" = 2 ]
+res $? "kit: each process sets up only its own design (--verbose)"
+te=$OUT/kit_threads.err
+grep -q "^kit: process 0 of 1: designs 1..2 of 2 set up and rebuilt here ($M20, $M35); " "$te" &&
+    [ "$(solves "$te")" -gt 0 ] && [ "$(solves "$te")" = "$(solves "$OUT/err")" ]
+res $? "kit: the processes' solves add up to one process's ($(solves "$OUT/err") of $(solves "$te"))"
+# three processes for two designs (blocks 0, 1 and 1 designs): rank 0 holds none and still writes
+ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 \
+    mpirun --oversubscribe -x ASAN_OPTIONS -np 3 "$TOOL" kit "$M20" "$M35" --linear-parts 12 --angular-parts 6 \
+    --end-parts 2 --stage1-iterations 6 --stage2-iterations 3 --threads 1 --verbose -o "$OUT/kit_three" 2>"$OUT/err"
+res $? "kit: mpirun -np 3 cshell kit (two designs)"
+grep -qx "kit: process 0 of 3: no designs of 2 here" "$OUT/err" && cmp -s "$t/kit.json" "$OUT/kit_three/kit.json" &&
+    cmp -s "$t/design2.png" "$OUT/kit_three/design2.png" &&
+    [ "$(grep -v '"seconds"' "$t/report.json")" = "$(grep -v '"seconds"' "$OUT/kit_three/report.json")" ]
+res $? "kit: ... rank 0 without a design writes the threads' kit.json, report.json and pictures"
 # the same for the stages on two orthogonal grids (the structure family of cs_kit_ortho_design):
 # 4 + 3 iterations, 2 stages, 2 grids, the kit
 EXO=examples/kit/ortho
