@@ -213,6 +213,7 @@ typedef struct kit_design {
     cs_status deploy_status;
     cs_kit_preserve *pv;          /* with a stage: its preservation energy (on the process that sets it up) */
     int64_t setup_solves;         /* the equilibrium solves of pv's set-up */
+    double seconds[2];            /* wall time of its set-up and of its rebuild here (--verbose) */
     cs_linkage_snapshot *snap;    /* its state from the parts, shared with rank 0 */
 } kit_design;
 
@@ -344,9 +345,11 @@ enum { R_REST, R_ENERGY, R_DEVIATION, R_STATUS, R_STATE };
 static cs_status realize_design(void *ctx, int i, double *v, cs_error *err)
 {
     kit_run *k = ctx;
-    cs_status st = realize(ctx, i, err);
-    if (st != CS_OK) return st;
     kit_design *d = &k->d[i];
+    double t0 = cs_clock_seconds();
+    cs_status st = realize(ctx, i, err);
+    d->seconds[1] = cs_clock_seconds() - t0;
+    if (st != CS_OK) return st;
     v[R_REST] = d->rest_energy, v[R_ENERGY] = d->energy, v[R_DEVIATION] = d->deviation;
     v[R_STATUS] = d->deploy_status;
     int64_t n;
@@ -411,6 +414,7 @@ static cs_status make_preserve(void *ctx, int i, double *v, cs_error *err)
 {
     kit_run *k = ctx;
     kit_design *d = &k->d[i];
+    double t0 = cs_clock_seconds();
     cs_status st = d->curved ? CS_OK : deploy_curved(d, err); /* (a sweep's earlier count deployed it) */
     if (st != CS_OK) return st;
     int64_t nj = cs_linkage_njoints(d->curved);
@@ -431,6 +435,7 @@ static cs_status make_preserve(void *ctx, int i, double *v, cs_error *err)
     memset(&ev, 0, sizeof ev);
     st = cs_kit_preserve_evaluate(d->pv, cs_kit_rational_q0(d->r), &ev, NULL, err);
     cs_kit_preserve_solve_stats(d->pv, &d->setup_solves, NULL);
+    d->seconds[0] = cs_clock_seconds() - t0;
     v[S_E0] = cs_kit_preserve_energy0(d->pv), v[S_LENGTH] = cs_kit_preserve_length(d->pv), v[S_HAVE] = st == CS_OK;
     cs_cli_kit_eval_pack(&ev, v + S_EVAL);
     return st < CS_OK ? st : CS_OK;
@@ -583,20 +588,23 @@ static void process_line(const kit_run *k)
     char names[1024] = "";
     size_t len = 0;
     int64_t setup = 0, all = 0;
+    double seconds[2] = {0, 0};
     for (int i = k->first; i < k->end; ++i) {
         int n = snprintf(names + len, sizeof names - len, "%s%s", i > k->first ? ", " : "", k->a->inputs[i]);
         len = n < 0 || len + (size_t)n >= sizeof names ? sizeof names - 1 : len + (size_t)n;
         int64_t solves = 0;
         if (k->d[i].pv) cs_kit_preserve_solve_stats(k->d[i].pv, &solves, NULL);
         setup += k->d[i].setup_solves, all += solves;
+        seconds[0] += k->d[i].seconds[0], seconds[1] += k->d[i].seconds[1];
     }
     if (k->first == k->end) {
         fprintf(stderr, "kit: process %d of %d: no designs of %d here\n", k->procs->rank, k->procs->nprocs, k->a->ninputs);
         return;
     }
     fprintf(stderr, "kit: process %d of %d: designs %d..%d of %d set up and rebuilt here (%s); %lld equilibrium solves "
-            "in the set-up, %lld in the stages\n", k->procs->rank, k->procs->nprocs, k->first + 1, k->end, k->a->ninputs,
-            names, (long long)setup, (long long)(all - setup));
+            "in the set-up, %lld in the stages; set-up %.3g s, rebuild %.3g s (the designs' jobs)\n", k->procs->rank,
+            k->procs->nprocs, k->first + 1, k->end, k->a->ninputs, names, (long long)setup, (long long)(all - setup),
+            seconds[0], seconds[1]);
 }
 
 static int run(kit_run *k)

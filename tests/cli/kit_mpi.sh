@@ -43,7 +43,7 @@ both() {
 
 # solves FILE: the equilibrium solves (set-up + stages) of the --verbose process lines in FILE, summed
 solves() {
-    sed -n 's/^kit: process .*; \([0-9]*\) equilibrium solves in the set-up, \([0-9]*\) in the stages$/\1 \2/p' "$1" |
+    sed -n 's/^kit: process .*; \([0-9]*\) equilibrium solves in the set-up, \([0-9]*\) in the stages; .*$/\1 \2/p' "$1" |
         awk '{ s += $1 + $2 } END { print s + 0 }'
 }
 
@@ -60,8 +60,8 @@ for f in "$t"/*; do
 done
 [ -f "$t/design2.png" ] && [ -f "$t/parts.csv" ] && [ "$same" = 0 ]
 res $? "kit: two processes draw the threads' pictures and cut pieces (every other file bitwise)"
-grep -qx "kit: process 0 of 2: designs 1..1 of 2 set up and rebuilt here ($M20); [0-9]* equilibrium solves in the set-up, [0-9]* in the stages" "$OUT/err" &&
-    grep -qx "kit: process 1 of 2: designs 2..2 of 2 set up and rebuilt here ($M35); [0-9]* equilibrium solves in the set-up, [0-9]* in the stages" "$OUT/err" &&
+grep -qx "kit: process 0 of 2: designs 1..1 of 2 set up and rebuilt here ($M20); [0-9]* equilibrium solves in the set-up, [0-9]* in the stages; set-up [0-9.e+-]* s, rebuild [0-9.e+-]* s (the designs' jobs)" "$OUT/err" &&
+    grep -qx "kit: process 1 of 2: designs 2..2 of 2 set up and rebuilt here ($M35); [0-9]* equilibrium solves in the set-up, [0-9]* in the stages; set-up [0-9.e+-]* s, rebuild [0-9.e+-]* s (the designs' jobs)" "$OUT/err" &&
     [ "$(grep -c '^kit: process ' "$OUT/err")" = 2 ]
 res $? "kit: each process sets up only its own design (--verbose)"
 te=$OUT/kit_threads.err
