@@ -460,6 +460,7 @@ static cs_status optimize(kit_run *k, cs_error *err)
     cs_cli_shared_free(&sh);
     if (st != CS_OK) return st;
     s->ndesigns = k->a->ninputs, s->inputs = k->a->inputs, s->threads = k->a->threads, s->procs = k->procs;
+    s->own_designs = true;
     s->iterations[0] = k->a->iterations[0], s->iterations[1] = k->a->iterations[1];
     s->pr = k->pr, s->kit = k->kit ? k->a->kit : NULL;
     s->w_target = k->a->w_target, s->w_projection = k->a->w_projection;

@@ -108,7 +108,7 @@ void cs_cli_mpi_parallel(const cs_cli_procs *p, cs_kit_parallel *par)
 
 void cs_cli_mpi_block(const cs_cli_procs *p, int ndesigns, int *first, int *end)
 {
-    cs_kit_parallel par;
+    cs_kit_parallel par = {0};
     cs_cli_mpi_parallel(p, &par);
     cs_kit_parallel_block(&par, ndesigns, p->rank, first, end);
 }
@@ -116,7 +116,7 @@ void cs_cli_mpi_block(const cs_cli_procs *p, int ndesigns, int *first, int *end)
 cs_status cs_cli_mpi_designs(const cs_cli_procs *p, int threads, int ndesigns, const int64_t *size, cs_kit_design_fn fn,
                              void *ctx, cs_cli_shared *sh, cs_error *err)
 {
-    cs_kit_parallel par;
+    cs_kit_parallel par = {0};
     cs_cli_mpi_parallel(p, &par);
     par.threads = threads;
     int64_t n = cs_kit_parallel_layout(ndesigns, size, sh->off);

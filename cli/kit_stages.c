@@ -46,7 +46,7 @@ cs_status cs_cli_kit_stages_run(cs_cli_kit_stages *k, double *qt, double *qk, do
     cs_kit_opt_def od = cs_kit_opt_def_default();
     od.on_iteration = on_row, od.ctx = k;
     cs_cli_mpi_parallel(k->procs, &od.parallel);
-    od.parallel.threads = k->threads;
+    od.parallel.threads = k->threads, od.parallel.own_designs = k->own_designs;
     k->o = cs_kit_opt_create_designs(k->ndesigns, k->designs, k->pr, qt, &od, err);
     if (!k->o) return err->status;
     k->P0 = k->P1 = *P;

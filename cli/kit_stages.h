@@ -23,6 +23,7 @@ typedef struct cs_cli_kit_stages {
     int iterations[2];                             /* of stage 1 and 2 */
     int threads;
     const cs_cli_procs *procs; /* rank 0 reports */
+    bool own_designs;          /* each process holds only its block's designs (cs_kit_parallel) */
     cs_kit_projection *pr;     /* solved on the designs' q̃ */
     const char *kit;           /* --kit: pr's parts are this kit's, fixed (stage 1 is the projection onto it) */
     double w_target, w_projection;

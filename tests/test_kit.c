@@ -850,7 +850,8 @@ static void kit_processes_with_only_their_designs_give_the_serial_bits(void **st
     int64_t solves[2][2];
     for (int i = 0; i < 2; ++i) {
         cs_kit_opt_destroy(&pairs[i]->o);
-        def.parallel = (cs_kit_parallel){.threads = 1, .rank = i, .nprocs = 2, .gather = fake_gather, .ctx = &r[i]};
+        def.parallel = (cs_kit_parallel){.threads = 1, .rank = i, .nprocs = 2, .gather = fake_gather, .ctx = &r[i],
+                                         .own_designs = true};
         cs_kit_design des[2];
         for (int k = 0; k < 2; ++k)
             des[k] = k == i ? cs_kit_preserve_design(pairs[i]->pv[k]) : cs_kit_design_elsewhere(pairs[i]->d[k].r);
@@ -859,6 +860,9 @@ static void kit_processes_with_only_their_designs_give_the_serial_bits(void **st
         wrong[i] = cs_kit_design_elsewhere(pairs[i]->d[i].r);
         assert_null(cs_kit_opt_create_designs(2, wrong, pairs[i]->pr, pairs[i]->q, &def, &err));
         assert_int_equal(err.status, CS_ERR_INVALID);
+        def.parallel.own_designs = false; /* (then no design may be elsewhere) */
+        assert_null(cs_kit_opt_create_designs(2, des, pairs[i]->pr, pairs[i]->q, &def, &err));
+        def.parallel.own_designs = true;
         pairs[i]->o = cs_kit_opt_create_designs(2, des, pairs[i]->pr, pairs[i]->q, &def, &err);
         assert_non_null(pairs[i]->o);
         cs_kit_opt_follow(pairs[i]->o, false);

@@ -396,7 +396,7 @@ typedef struct cs_kit_opt_row {
  * is reported), so that the result does not depend on how the designs are shared out. At the end of
  * each stage and after cs_kit_opt_measure every process holds every design's warm starts, unless the
  * designs outside its block are cs_kit_design_elsewhere's: then each process sets up and holds only
- * its own designs, which no other process ever evaluates. */
+ * its own designs, which no other process ever evaluates (cs_kit_parallel's own_designs). */
 
 /* In-place all-gather over the processes: process p's values are buf[displ[p] .. displ[p] + count[p])
  * (p < nprocs); on return every process's are in every buf. */
@@ -409,6 +409,8 @@ typedef struct cs_kit_parallel {
     int rank, nprocs;        /* this process and their number (e.g. MPI ranks); default 0 of 1 */
     cs_kit_gather_fn gather; /* required with nprocs > 1 (cli/kit_mpi.c: MPI_Allgatherv) */
     void *ctx;
+    bool own_designs; /* each process holds only its block's designs (the others cs_kit_design_elsewhere,
+                         the same on every process): their warm starts are never shared; default false */
 } cs_kit_parallel;
 
 /* Design k's share of the processes: process rank's block of the ndesigns designs is [*first, *end)
@@ -429,9 +431,10 @@ double *cs_kit_parallel_values(double *buf, const int64_t *off, int k);
 cs_status cs_kit_parallel_designs(const cs_kit_parallel *par, int ndesigns, cs_kit_design_fn fn, void *ctx, double *buf,
                                   const int64_t *off, cs_error *err);
 /* A design set up by another process (only its rationalization r, borrowed, on this one): the stages
- * use it for its share of q̃, its elements and the bounds, and never evaluate it. Given for exactly
- * the designs outside this process's block, each process sets up and evaluates only its own, and
- * their warm starts are never shared (docs/kit.md "Running on a cluster"). */
+ * use it for its share of q̃, its elements and the bounds, and never evaluate it. Given (with
+ * own_designs) for exactly the designs outside this process's block, each process sets up and
+ * evaluates only its own, and their warm starts are never shared (docs/kit.md "Running on a
+ * cluster"). */
 cs_kit_design cs_kit_design_elsewhere(cs_kit_rational *r);
 /* Whether d is cs_kit_design_elsewhere's. */
 bool cs_kit_design_is_elsewhere(cs_kit_design d);

@@ -601,11 +601,11 @@ cs_kit_opt *cs_kit_opt_create_designs(int ndesigns, const cs_kit_design *designs
     if (ok) {
         bool inside = false;
         for (int k = o->first; k < o->end; ++k) inside = inside || cs_kit_design_is_elsewhere(designs[k]);
-        o->local = far > 0;
-        if (inside || (far > 0 && far != ndesigns - (o->end - o->first))) {
+        o->local = par->own_designs;
+        if (inside || far != (o->local ? ndesigns - (o->end - o->first) : 0)) {
             cs_kit_opt_destroy(&o);
             cs_error_set(err, CS_ERR_INVALID, "kit optimization: the designs set up elsewhere must be exactly those "
-                                              "outside this process's block");
+                                              "outside this process's block with own_designs, else none");
             return NULL;
         }
     }

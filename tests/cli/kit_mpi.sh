@@ -4,7 +4,8 @@
 # two threads, and only rank 0 reports; for two C-shell designs and for two orthogonal grids. For
 # C-shells each process sets up and rebuilds only its own design (--verbose: a line per process
 # naming its designs and its solves, which add up to the threaded run's), the pictures and cut pieces
-# are the threads' too, and three processes (one of them without a design) give the same.
+# are the threads' too, and three processes (one of them without a design) give the same, as does
+# --project of one design on two processes.
 # Skipped when mpirun is missing.
 # Usage: sh tests/cli/kit_mpi.sh [path/to/cshell]
 . "$(dirname "$0")/harness.sh"
@@ -77,6 +78,17 @@ grep -qx "kit: process 0 of 3: no designs of 2 here" "$OUT/err" && cmp -s "$t/ki
     cmp -s "$t/design2.png" "$OUT/kit_three/design2.png" &&
     [ "$(grep -v '"seconds"' "$t/report.json")" = "$(grep -v '"seconds"' "$OUT/kit_three/report.json")" ]
 res $? "kit: ... rank 0 without a design writes the threads' kit.json, report.json and pictures"
+# --project of one design on two processes: rank 1 holds every design (the one), rank 0 none
+"$TOOL" kit --project "$M35" --kit "$t/kit.json" --stage1-iterations 3 --threads 1 -o "$OUT/proj_threads" 2>/dev/null
+res $? "kit --project on one process"
+ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 \
+    mpirun --oversubscribe -x ASAN_OPTIONS -np 2 "$TOOL" kit --project "$M35" --kit "$t/kit.json" --stage1-iterations 3 \
+    --threads 1 -o "$OUT/proj_ranks" 2>"$OUT/err"
+res $? "kit --project: mpirun -np 2 (one design: rank 1 holds all, rank 0 none)"
+p=$OUT/proj_threads q=$OUT/proj_ranks
+cmp -s "$p/kit.json" "$q/kit.json" && cmp -s "$p/design1.png" "$q/design1.png" &&
+    [ "$(grep -v '"seconds"' "$p/report.json")" = "$(grep -v '"seconds"' "$q/report.json")" ]
+res $? "kit --project: ... the same kit.json, picture and report.json"
 # the same for the stages on two orthogonal grids (the structure family of cs_kit_ortho_design):
 # 4 + 3 iterations, 2 stages, 2 grids, the kit
 EXO=examples/kit/ortho
