@@ -46,7 +46,7 @@ cs_status cs_cli_kit_stages_run(cs_cli_kit_stages *k, double *qt, double *qk, do
     cs_kit_opt_def od = cs_kit_opt_def_default();
     od.on_iteration = on_row, od.ctx = k;
     cs_cli_mpi_parallel(k->procs, &od.parallel);
-    od.parallel.threads = k->threads;
+    od.parallel.threads = k->threads, od.parallel.own_designs = k->own_designs;
     k->o = cs_kit_opt_create_designs(k->ndesigns, k->designs, k->pr, qt, &od, err);
     if (!k->o) return err->status;
     k->P0 = k->P1 = *P;
@@ -84,6 +84,18 @@ cs_status cs_cli_kit_stages_run(cs_cli_kit_stages *k, double *qt, double *qk, do
         return st;
     for (int i = 0; i < k->ndesigns && st == CS_OK; ++i) st = k->designs[i].family->restore(k->designs[i].self, err);
     return st;
+}
+
+void cs_cli_kit_eval_pack(const cs_kit_preserve_eval *e, double *v)
+{
+    v[0] = e->F, v[1] = e->energy_term, v[2] = e->target_term, v[3] = e->rest_energy, v[4] = e->energy;
+    v[5] = e->deviation, v[6] = e->newton_iterations;
+}
+
+cs_kit_preserve_eval cs_cli_kit_eval_unpack(const double *v)
+{
+    return (cs_kit_preserve_eval){.F = v[0], .energy_term = v[1], .target_term = v[2], .rest_energy = v[3],
+                                  .energy = v[4], .deviation = v[5], .newton_iterations = (int)v[6]};
 }
 
 void cs_cli_kit_stages_free(cs_cli_kit_stages *s)
