@@ -522,7 +522,7 @@ static cs_status part_colours(const kit_run *k, int i, double *vals, cs_error *e
 /* The designs for the cut pieces (kit_fab.h). */
 static void fab_designs(const kit_run *k, cs_cli_kit_fab_design *fd)
 {
-    for (int i = 0; i < k->a->ninputs; ++i) fd[i] = (cs_cli_kit_fab_design){k->a->inputs[i], k->d[i].df, k->d[i].r, k->d[i].el0};
+    for (int i = 0; i < k->a->ninputs; ++i) fd[i] = cs_cli_kit_fab_shell(k->a->inputs[i], k->d[i].df, k->d[i].r, k->d[i].el0);
 }
 
 static cs_status write_outputs(kit_run *k, cs_error *err)
@@ -615,8 +615,7 @@ static int run(kit_run *k)
     cs_cli_mpi_block(k->procs, k->a->ninputs, &k->first, &k->end);
     cs_status st = load_designs(k, &err);
     cs_cli_kit_fab_design fd[KIT_MAX_DESIGNS];
-    fab_designs(k, fd);
-    if (st == CS_OK) st = cs_cli_kit_fab_check(&k->a->fab, k->a->ninputs, fd, &err);
+    if (st == CS_OK) fab_designs(k, fd), st = cs_cli_kit_fab_check(&k->a->fab, k->a->ninputs, fd, &err);
     cs_kit_projection_def pd = cs_kit_projection_def_default();
     for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) pd.nparts[kind] = k->a->parts[kind];
     pd.seed = (uint64_t)k->a->seed, pd.weight = k->a->w_projection;
@@ -769,8 +768,6 @@ int cs_cmd_kit(int argc, char **argv)
             return cs_cli_usage_error("kit", "%s, %s: one kit takes designs of one structure family (C-shell designs or "
                                              "orthogonal grids, cshell.ortho/1), not both", a.inputs[0], a.inputs[i]);
     if (grids && a.kit) return cs_cli_usage_error("kit", "--project takes a C-shell design, not an orthogonal grid (cshell.ortho/1)");
-    if (grids && a.fab.given)
-        return cs_cli_usage_error("kit", "the cut pieces' options take C-shell designs, not orthogonal grids");
     if (grids && a.sweep) return cs_cli_usage_error("kit", "--sweep takes C-shell designs, not orthogonal grids (cshell.ortho/1)");
     cs_cli_procs procs;
     if (!cs_cli_mpi_start(&argc, &argv, &procs)) return CS_EXIT_INTERNAL;
@@ -782,7 +779,7 @@ int cs_cmd_kit(int argc, char **argv)
     }
     if (grids) {
         cs_cli_kit_ortho_args oa = {a.ninputs, a.inputs, a.output, a.parts, a.seed, a.stiffness, a.w_target,
-                                    a.w_projection, a.iterations, a.threads, &procs};
+                                    a.w_projection, a.iterations, a.threads, &procs, &a.fab};
         code = cs_cli_mpi_exit_code(&procs, cs_cli_kit_ortho(&oa));
         cs_cli_mpi_stop(&procs);
         return code;

@@ -55,13 +55,33 @@ bool cs_cli_kit_fab_option(cs_cli_kit_fab_args *a, const char *name, const char 
     return true;
 }
 
+cs_cli_kit_fab_design cs_cli_kit_fab_shell(const char *file, const cs_design_file *df, cs_kit_rational *r, int64_t el0)
+{
+    return (cs_cli_kit_fab_design){.file = file, .width = cs_design_file_beam_width(df),
+                                   .nrods = cs_design_file_def(df)->ncurves, .family = cs_design_file_families(df),
+                                   .r = r, .el0 = el0};
+}
+
+cs_cli_kit_fab_design cs_cli_kit_fab_grid(const char *file, const cs_ortho_file *of, cs_kit_rational *r, int64_t el0)
+{
+    cs_kit_ortho_def def = cs_ortho_file_def(of);
+    return (cs_cli_kit_fab_design){.file = file, .width = cs_ortho_file_lamella_height(of), .nrods = def.nu + def.nv,
+                                   .split = def.nv, .r = r, .el0 = el0};
+}
+
+/* The family of rod (0: A, 1: B). */
+static int rod_family(const cs_cli_kit_fab_design *d, int64_t rod)
+{
+    return d->family ? d->family[rod] : rod >= d->split;
+}
+
 cs_status cs_cli_kit_fab_check(const cs_cli_kit_fab_args *a, int nd, const cs_cli_kit_fab_design *d, cs_error *err)
 {
     int narrow = 0;
     for (int i = 1; i < nd; ++i)
-        if (cs_design_file_beam_width(d[i].df) < cs_design_file_beam_width(d[narrow].df)) narrow = i;
+        if (d[i].width < d[narrow].width) narrow = i;
     const char *field = NULL;
-    if (cs_cut_def_check(&a->cut, cs_design_file_beam_width(d[narrow].df), &field, err) == CS_OK) return CS_OK;
+    if (cs_cut_def_check(&a->cut, d[narrow].width, &field, err) == CS_OK) return CS_OK;
     char msg[sizeof err->message];
     snprintf(msg, sizeof msg, "%s", err->message);
     char option[32] = "cut pieces";
@@ -110,7 +130,7 @@ cs_cli_kit_fab *cs_cli_kit_fab_create(const cs_cli_kit_fab_args *a, int nd, cons
     double width[CS_CLI_KIT_MAX_DESIGNS];
     for (int i = 0; i < nd; ++i) {
         f->d[i] = d[i], el0[i] = d[i].el0, f->nel[i] = cs_kit_rational_nelements(d[i].r);
-        width[i] = cs_design_file_beam_width(d[i].df);
+        width[i] = d[i].width;
         total = d[i].el0 + f->nel[i] > total ? d[i].el0 + f->nel[i] : total;
     }
     cs_cut_kit kit = {.ndesigns = nd, .el0 = el0, .nel = f->nel, .el = el, .assign = cs_kit_projection_assignment(pr),
@@ -221,8 +241,7 @@ static cs_status write_assembly(const cs_cli_kit_fab *f, int i, const char *path
 {
     const cs_cli_kit_fab_design *d = &f->d[i];
     cs_linkage *lk = cs_kit_rational_linkage(d->r);
-    int64_t ns = cs_linkage_nsegments(lk), nc = cs_design_file_def(d->df)->ncurves;
-    const int *family = cs_design_file_families(d->df);
+    int64_t ns = cs_linkage_nsegments(lk), nc = d->nrods;
     int64_t *seg_angular = cs_malloc(sizeof(int64_t) * (size_t)(ns + 1));
     int64_t *number = cs_malloc(sizeof(int64_t) * (size_t)(nc + 1));
     cs_linkage_segment_info *info = cs_malloc(sizeof *info * (size_t)(ns + 1));
@@ -231,7 +250,7 @@ static cs_status write_assembly(const cs_cli_kit_fab *f, int i, const char *path
         cs_free(seg_angular), cs_free(number), cs_free(info);
         return seg_angular && number && info ? err->status : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     }
-    for (int64_t c = 0, n[2] = {0, 0}; c < nc; ++c) number[c] = ++n[family[c] ? 1 : 0]; /* A1.., B1.. as cut files */
+    for (int64_t c = 0, n[2] = {0, 0}; c < nc; ++c) number[c] = ++n[rod_family(d, c)]; /* A1.., B1.. as cut files */
     for (int64_t s = 0; s < ns; ++s) seg_angular[s] = -1, cs_linkage_segment(lk, s, &info[s]);
     for (int64_t j = d->el0; j < d->el0 + f->nel[i]; ++j)
         if (f->el[j].kind == CS_KIT_ANGULAR) seg_angular[f->el[j].segment] = j;
@@ -257,7 +276,7 @@ static cs_status write_assembly(const cs_cli_kit_fab *f, int i, const char *path
         if (f->piece_of[j] >= 0) snprintf(piece, sizeof piece, "%s", f->layout.beams[f->piece_of[j]].label);
         bool beam = e->rod >= 0 && e->rod < nc;
         cs_atomic_printf(af, err, "%d,%" PRId64 ",%s%" PRId64 ",%" PRId64 ",%s,%s,%d,%d,%" PRId64 ",%s", i + 1, e->rod,
-                         beam ? (family[e->rod] ? "B" : "A") : "?", beam ? number[e->rod] : 0, along, part,
+                         beam ? (rod_family(d, e->rod) ? "B" : "A") : "?", beam ? number[e->rod] : 0, along, part,
                          kind_names[e->kind], mirrored[j] ? 1 : 0, turned ? 1 : 0, e->joint, piece);
         corner_fields(f, af, err, seg_angular, before);
         corner_fields(f, af, err, seg_angular, after);

@@ -122,13 +122,28 @@ static cs_status distances(const ortho_design *d, double *vals, cs_error *err)
     return st;
 }
 
+/* The grids for the cut pieces (kit_fab.h). */
+static void fab_designs(const ortho_run *k, cs_cli_kit_fab_design *fd)
+{
+    for (int i = 0; i < k->a->ninputs; ++i)
+        fd[i] = cs_cli_kit_fab_grid(k->a->inputs[i], k->d[i].file, cs_kit_ortho_rational(k->d[i].grid), k->d[i].el0);
+}
+
 static cs_status write_outputs(const ortho_run *k, cs_error *err)
 {
     int nd = k->a->ninputs;
     cs_cli_kit_names names;
-    cs_atomic_dir *out = cs_cli_kit_outputs(k->a->output, nd, k->optimize ? "report.json" : NULL,
-                                            k->optimize ? "history.csv" : NULL, NULL, &names, write_json, k, err);
-    if (!out) return err->status;
+    cs_cli_kit_fab_design fd[CS_CLI_KIT_MAX_DESIGNS];
+    fab_designs(k, fd);
+    cs_cli_kit_fab *fab = cs_cli_kit_fab_create(k->a->fab, nd, fd, k->pr, k->el, err);
+    cs_atomic_dir *out = fab ? cs_cli_kit_outputs(k->a->output, nd, k->optimize ? "report.json" : NULL,
+                                                  k->optimize ? "history.csv" : NULL, cs_cli_kit_fab_names(fab), &names,
+                                                  write_json, k, err)
+                             : NULL;
+    if (!out) {
+        cs_cli_kit_fab_destroy(&fab);
+        return err->status;
+    }
     cs_status st = CS_OK;
     for (int i = 0; i < nd && st == CS_OK; ++i) {
         cs_linkage *lk = cs_kit_rational_linkage(cs_kit_ortho_rational(k->d[i].grid));
@@ -146,8 +161,11 @@ static cs_status write_outputs(const ortho_run *k, cs_error *err)
     }
     if (st == CS_OK && k->optimize) st = cs_cli_kit_write_report(&k->s, cs_atomic_dir_file(out, nd + 1), err);
     if (st == CS_OK && k->optimize) st = cs_cli_kit_write_history(&k->s, cs_atomic_dir_file(out, nd + 2), err);
+    if (st == CS_OK) st = cs_cli_kit_fab_write(fab, out, names.more, err);
     if (st == CS_OK) st = cs_atomic_dir_commit(&out, err);
     else cs_atomic_dir_abort(&out);
+    if (st == CS_OK) cs_cli_kit_fab_summary(fab, k->a->output);
+    cs_cli_kit_fab_destroy(&fab);
     return st;
 }
 
@@ -179,6 +197,8 @@ static int run(ortho_run *k)
     cs_error err;
     cs_error_clear(&err);
     cs_status st = load_grids(k, &err);
+    cs_cli_kit_fab_design fd[CS_CLI_KIT_MAX_DESIGNS];
+    if (st == CS_OK) fab_designs(k, fd), st = cs_cli_kit_fab_check(a->fab, a->ninputs, fd, &err);
     cs_kit_projection_def pd = cs_kit_projection_def_default();
     for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) pd.nparts[kind] = a->parts[kind];
     pd.seed = (uint64_t)a->seed, pd.weight = a->w_projection;

@@ -3,6 +3,7 @@
 #define CS_CLI_KIT_ORTHO_H
 
 #include "cshell/cshell.h"
+#include "kit_fab.h"
 #include "kit_mpi.h"
 
 /* What the kit of orthogonal grids takes from the command line of `cshell kit`. */
@@ -16,12 +17,13 @@ typedef struct cs_cli_kit_ortho_args {
     const int *iterations;     /* of stage 1 and 2 */
     int threads;               /* designs evaluated at once in the stages */
     const cs_cli_procs *procs; /* rank 0 reports and writes */
+    const cs_cli_kit_fab_args *fab; /* the cut pieces (kit_fab.h) */
 } cs_cli_kit_ortho_args;
 
 /* The kit of orthogonal grids: every input's grid laid out and solved, the elements of all projected
  * onto the parts, optionally the two stages (cli/kit_stages.h), every grid rebuilt from its parts and
- * solved; kit.json and one picture per grid, with a stage report.json and history.csv. The exit
- * code. */
+ * solved; kit.json and one picture per grid, with a stage report.json and history.csv, and the cut
+ * pieces' sheets, parts list and assembly lists (kit_fab.h). The exit code. */
 int cs_cli_kit_ortho(const cs_cli_kit_ortho_args *a);
 
 #endif

@@ -38,6 +38,11 @@ const cs_surface *cs_ortho_file_surface(const cs_ortho_file *f);
 cs_kit_ortho_def cs_ortho_file_def(const cs_ortho_file *f);
 /* The file's "name", or NULL. */
 const char *cs_ortho_file_name(const cs_ortho_file *f);
+/* The lamellas' height (m): their section's extent along v, normal to the surface (the in-plane
+ * width of the pieces cut from a sheet, cs_cut_build_pieces). */
+double cs_ortho_file_lamella_height(const cs_ortho_file *f);
+/* The lamellas' thickness (m): their section's extent along u (the sheet's thickness). */
+double cs_ortho_file_lamella_thickness(const cs_ortho_file *f);
 /* Whether the text of a JSON file at path declares "format": "cshell.ortho/1" (false when it cannot
  * be read or parsed: the caller's own reader then reports the problem). */
 bool cs_ortho_file_is(const char *path);

@@ -520,12 +520,9 @@ static cs_status df_read(csi_json_reader *r, const json_t *root, cs_design_file 
     if (st == CS_OK) {
         const cs_section *sec = f->sections[f->section].section;
         f->props = csi_scn_edge_props(&f->materials[f->material], sec);
-        const double *uv = NULL;
-        int nv = cs_section_outline(sec, &uv);
-        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-        for (int i = 0; i < nv; ++i)
-            for (int c = 0; c < 2; ++c) lo[c] = fmin(lo[c], uv[2 * i + c]), hi[c] = fmax(hi[c], uv[2 * i + c]);
-        f->width = hi[0] - lo[0], f->thickness = hi[1] - lo[1];
+        double ext[2];
+        csi_scn_section_extent(sec, ext);
+        f->width = ext[0], f->thickness = ext[1];
     }
     cs_design_def def = cs_design_def_default();
     int64_t k = def.control_points, N = def.edges_per_segment;

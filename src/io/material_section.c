@@ -238,3 +238,13 @@ cs_rod_edge_props csi_scn_edge_props(const csi_scn_material *m, const cs_section
 {
     return cs_rod_edge_props_from_section(cs_section_properties(sec), m->E, m->G, m->density);
 }
+
+void csi_scn_section_extent(const cs_section *sec, double extent[2])
+{
+    const double *uv = NULL;
+    int nv = cs_section_outline(sec, &uv);
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    for (int i = 0; i < nv; ++i)
+        for (int c = 0; c < 2; ++c) lo[c] = fmin(lo[c], uv[2 * i + c]), hi[c] = fmax(hi[c], uv[2 * i + c]);
+    for (int c = 0; c < 2; ++c) extent[c] = hi[c] - lo[c];
+}

@@ -53,5 +53,7 @@ cs_status csi_scn_read_named(csi_json_reader *r, const json_t *root, const char 
 /* Edge properties from a material and a section: EA = E A, B = E (I_uu, I_uv, I_vv), GJ = G J,
  * ρA (thesis §2.1; u along d1, v along d2). */
 cs_rod_edge_props csi_scn_edge_props(const csi_scn_material *m, const cs_section *sec);
+/* The section's extents along u and v (m): its outline's bounding box (width and height). */
+void csi_scn_section_extent(const cs_section *sec, double extent[2]);
 
 #endif

@@ -11,6 +11,7 @@
 struct cs_ortho_file {
     cs_surface *surface;
     cs_kit_ortho_def def;
+    double extent[2]; /* the lamella section's thickness (along u) and height (along v), m */
     char *name;
 };
 
@@ -26,9 +27,11 @@ void cs_ortho_file_destroy(cs_ortho_file **f)
 const cs_surface *cs_ortho_file_surface(const cs_ortho_file *f) { return f->surface; }
 cs_kit_ortho_def cs_ortho_file_def(const cs_ortho_file *f) { return f->def; }
 const char *cs_ortho_file_name(const cs_ortho_file *f) { return f->name; }
+double cs_ortho_file_lamella_height(const cs_ortho_file *f) { return f->extent[1]; }
+double cs_ortho_file_lamella_thickness(const cs_ortho_file *f) { return f->extent[0]; }
 
 /* The lamellas' edge properties from the file's materials, sections and the two names. */
-static cs_status read_lamella(csi_json_reader *r, const json_t *root, cs_rod_edge_props *props)
+static cs_status read_lamella(csi_json_reader *r, const json_t *root, cs_rod_edge_props *props, double extent[2])
 {
     csi_scn_material *mats = NULL;
     csi_scn_section *secs = NULL;
@@ -49,6 +52,7 @@ static cs_status read_lamella(csi_json_reader *r, const json_t *root, cs_rod_edg
     }
     if (st == CS_OK) {
         *props = csi_scn_edge_props(&mats[im], secs[is].section);
+        csi_scn_section_extent(secs[is].section, extent);
         if (props->B[2] < props->B[0])
             st = csi_json_fail_key(r, "section", CS_ERR_INVALID,
                                    "'%s' is stiffer about v than about u (B_uu %.6g > B_vv %.6g): the lamella's "
@@ -101,7 +105,7 @@ static cs_ortho_file *read_ortho(csi_json_reader *r, const json_t *root)
     if (st == CS_OK) st = csi_json_integer(r, root, "nu", true, 2, 4096, &f->def.nu);
     if (st == CS_OK) st = csi_json_integer(r, root, "nv", true, 2, 4096, &f->def.nv);
     if (st == CS_OK) st = csi_json_integer(r, root, "edges_per_segment", false, 5, 1000, &f->def.edges_per_segment);
-    if (st == CS_OK) st = read_lamella(r, root, &f->def.props);
+    if (st == CS_OK) st = read_lamella(r, root, &f->def.props, f->extent);
     if (st == CS_OK) st = read_surface_file(r, root, &f->surface);
     if (st != CS_OK) cs_ortho_file_destroy(&f);
     return f;

@@ -10,7 +10,7 @@ usage: cut_check.py svg|dxf DESIGN.json CSV SHEETW SHEETH CUT_COLOUR ENGRAVE_COL
 usage: cut_check.py list DESIGN.json ASSEMBLY.csv
   The assembly list: every joint twice, holes in order along each beam.
 usage: cut_check.py kit OUTDIR all|reuse
-  The cut pieces of `cshell kit` (OUTDIR: kit.json, parts.csv, parts_sheet_K.svg/.dxf,
+  The cut pieces of `cshell kit` on C-shells or orthogonal grids (OUTDIR: kit.json, parts.csv, parts_sheet_K.svg/.dxf,
   assembly_designK.csv): parts.csv's dimensions, uses and pieces are kit.json's; every piece's bar
   its part's cut length by its width with the hole where parts.csv puts it, as many pieces per part
   as parts.csv says, each DXF sheet the SVG's outlines and holes; every assembly row a linear or end
@@ -71,6 +71,14 @@ def check_ring(name, outer, inner):
     step = max(1, len(inner) // 200)
     if not all(inside(outer, p) for p in inner[::step]) or any(inside(inner, p) for p in outer[::step]):
         fail("ring %s: the inner loop is not inside the outer one" % name)
+
+
+def grid_joints(path):
+    """An orthogonal grid's joint IDs (joint (i, k) is k n_u + i) and its rods' families: the n_v rods of
+    constant v (A) before the n_u of constant u (B), as src/kit/ortho.c lays them out."""
+    g = json.load(open(path))
+    n = g["nu"] * g["nv"]
+    return {k: k for k in range(n)}, [0] * g["nv"] + [1] * g["nu"], None
 
 
 def expected_names(fam):
@@ -505,7 +513,7 @@ def check_kit(args):
             fail("%s: pieces %s on the sheets, parts.csv %s" % (part, mine, r["pieces"]))
     used = {}
     for k, d in enumerate(designs):
-        jid, fam, cv = design_joints(d["file"])
+        jid, fam, cv = (grid_joints if d.get("structure") == "orthogonal" else design_joints)(d["file"])
         ang = {e["segment"]: e for e in d["elements"] if e["kind"] == "angular"}
         els = [e for e in d["elements"] if e["kind"] != "angular"]
         arows = list(csv.DictReader(open("%s/assembly_design%d.csv" % (outdir, k + 1))))

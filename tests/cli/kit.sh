@@ -189,8 +189,6 @@ check_error "kit --project with stage 2" 2 "stage2-iterations" "$TOOL" kit --pro
     --kit "$TMP/kit20/kit.json" --stage2-iterations 3 -o "$TMP/kit2"
 check_error "kit --project with two designs" 2 "one design" "$TOOL" kit "$KD/lattice_mobius20.json" --project \
     "$KD/lattice_mobius35.json" --kit "$TMP/kit20/kit.json" -o "$TMP/kit2"
-check_error "kit: cut pieces of an orthogonal grid" 2 "not orthogonal grids" "$TOOL" kit \
-    "$(ls examples/kit/ortho/*.json | head -n 1)" --pieces reuse -o "$TMP/kit2"
 check_error "kit --project with an orthogonal grid" 2 "not an orthogonal grid" "$TOOL" kit --project \
     "$(ls examples/kit/ortho/*.json | head -n 1)" --kit "$TMP/kit20/kit.json" -o "$TMP/kit2"
 check_error "kit --project: missing kit" 4 "nope.json" "$TOOL" kit --project "$KD/lattice_mobius35.json" --kit "$TMP/nope.json" -o "$TMP/kit2"

@@ -90,8 +90,8 @@ cmp -s "$p/kit.json" "$q/kit.json" && cmp -s "$p/design1.png" "$q/design1.png" &
     [ "$(grep -v '"seconds"' "$p/report.json")" = "$(grep -v '"seconds"' "$q/report.json")" ]
 res $? "kit --project: ... the same kit.json, picture and report.json"
 # the same for the stages on two orthogonal grids (the structure family of cs_kit_ortho_design):
-# 4 + 3 iterations, 2 stages, 2 grids, the kit
+# 4 + 3 iterations, 2 stages, 2 grids, the cut pieces, the kit
 EXO=examples/kit/ortho
-both "kit of grids" grid 12 "$EXO/dome_grid.json" "$EXO/saddle_grid.json" --linear-parts 4 --end-parts 2 \
+both "kit of grids" grid 13 "$EXO/dome_grid.json" "$EXO/saddle_grid.json" --linear-parts 4 --end-parts 2 \
     --angular-parts 3 --stage1-iterations 3 --stage2-iterations 2
 finish

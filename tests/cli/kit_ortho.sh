@@ -1,5 +1,5 @@
 # Command-line tests of `cshell kit` on orthogonal gridshells (cshell.ortho/1 inputs): outputs and
-# their fields for the two shipped grids, the two stages on them, a kit mixing structure families
+# their fields for the two shipped grids, their cut pieces and assembly lists, the two stages on them, a kit mixing structure families
 # and input errors. Sourced by tests/cli/run.sh (uses its TOOL, TMP, run, check, check_error,
 # check_file, json_ok, png_ok, ok, bad).
 
@@ -10,6 +10,8 @@ check "kit of two orthogonal grids" 0 "$TOOL" kit "$EXO/dome_grid.json" "$EXO/sa
 grep -q "^kit: $EXO/dome_grid.json: orthogonal grid, 132 elements, 0 corners at the mid-parameter point; F 1.001 -> .* from the parts (energy term .*, fit .*), joints .* % of the diagonal from the surface (rms)\$" "$ERR" &&
     grep -q "^kit: 264 elements of 2 orthogonal grids onto 4 linear, 2 end and 3 angular parts: projection energy .* -> $TMP/kito\$" "$ERR" &&
     ok "kit (orthogonal): summary lines" || bad "kit (orthogonal): summary lines"
+grep -q "^kit: pieces to cut: 144 (96 linear, 48 end; one per use) on 1 sheet of .* 120 corner connectors of 3 angular parts -> $TMP/kito/parts_sheet_1.svg" "$ERR" &&
+    ok "kit (orthogonal): pieces summary line" || bad "kit (orthogonal): pieces summary line"
 check_file "kit (orthogonal): kit.json is JSON" json_ok "$TMP/kito/kit.json"
 for i in 1 2; do
     check_file "kit (orthogonal): design$i.png is a PNG" png_ok "$TMP/kito/design$i.png"
@@ -26,6 +28,38 @@ for x in d["designs"]:
     assert abs(x["target_term"] - 1e4 * 0.5 * x["deviation"] ** 2) < 1e-9 * x["target_term"]
     assert 0 < x["deviation"] < 0.01 and x["energy"] > 0' "$TMP/kito/kit.json"
 if [ "$rc" = 0 ]; then ok "kit (orthogonal): fields of kit.json"; else bad "kit (orthogonal): fields of kit.json"; fi
+# The cut pieces (docs/kit.md "Cut pieces and assembly lists"): straight bars as wide as the lamellas
+# are high, of the kit's part lengths with the hole at the joint, one per linear and end element.
+run python3 tests/cli/cut_check.py kit "$TMP/kito" all
+if [ "$rc" = 0 ]; then sed 's/^/  /' "$OUT"; ok "kit (orthogonal): cut pieces, parts.csv and assembly lists are kit.json's"
+else cat "$OUT" "$ERR"; bad "kit (orthogonal): cut pieces, parts.csv and assembly lists are kit.json's"; fi
+run python3 -c 'import csv,json,sys
+d = json.load(open(sys.argv[1] + "/kit.json"))
+rows = {r["part"]: r for r in csv.DictReader(open(sys.argv[1] + "/parts.csv"))}
+h = [1e3 * json.load(open(x["file"]))["sections"]["lamella"]["height"] for x in d["designs"]]
+assert h == [20, 20], h
+n = 0
+for kind, letter in (("linear", "L"), ("end", "E")):
+    for i, p in enumerate(d[kind + "_parts"]):
+        r, v = rows[letter + str(i + 1)], [1e3 * x for x in p["values"]]
+        L, hole, w = float(r["cut_length_mm"]), float(r["hole_mm"]), float(r["width_mm"])
+        want = (v[0] + v[1], v[0]) if kind == "linear" else (v[0] + w / 2, w / 2)
+        assert w == 20 and abs(L - want[0]) <= 1e-12 * L and abs(hole - want[1]) <= 1e-12 * L, (r, v)
+        n += int(r["pieces"])
+els = [sum(1 for e in x["elements"] if e["kind"] != "angular") for x in d["designs"]]
+rows = [sum(1 for _ in csv.DictReader(open("%s/assembly_design%d.csv" % (sys.argv[1], k + 1)))) for k in range(2)]
+assert n == sum(els) == 144 and rows == els == [72, 72], (n, els, rows)' "$TMP/kito"
+if [ "$rc" = 0 ]; then ok "kit (orthogonal): bars of the parts' lengths, 20 mm wide, one per element"
+else cat "$ERR"; bad "kit (orthogonal): bars of the parts' lengths, 20 mm wide, one per element"; fi
+check "kit (orthogonal): reused pieces on small sheets" 0 "$TOOL" kit "$EXO/dome_grid.json" "$EXO/saddle_grid.json" \
+    --linear-parts 4 --end-parts 2 --angular-parts 3 --pieces reuse --sheet 400x300 -o "$TMP/kito_reuse"
+check "kit (orthogonal): reused pieces are kit.json's" 0 python3 tests/cli/cut_check.py kit "$TMP/kito_reuse" reuse
+check "kit (orthogonal): reused pieces apart" 0 python3 tests/cli/cut_check.py apart 5 "$TMP"/kito_reuse/parts_sheet_*.svg
+check_error "kit (orthogonal): a hole wider than the lamellas are high" 3 \
+    "--hole-diameter: $EXO/dome_grid.json: the 30 mm hole does not fit" \
+    "$TOOL" kit "$EXO/dome_grid.json" --hole-diameter 30 -o "$TMP/kito5"
+check_error "kit (orthogonal): a bad --pieces" 2 "'--pieces': 'some' is neither all nor reuse" \
+    "$TOOL" kit "$EXO/dome_grid.json" --pieces some -o "$TMP/kito5"
 check "kit (orthogonal): replaces its output directory" 0 "$TOOL" kit "$EXO/dome_grid.json" "$EXO/saddle_grid.json" \
     --linear-parts 4 --end-parts 2 --angular-parts 3 -o "$TMP/kito"
 # The two stages on the grids (thesis §5.7, as for C-shells): stage 1 alone, then stage 1 and stage 2
