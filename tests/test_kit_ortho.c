@@ -502,6 +502,9 @@ static void kit_ortho_file_reads_the_example(void **state)
     /* E t h³ / 12 about u with h = 20 mm along v */
     CS_CHECK_REL("B_vv of the 3 x 20 mm lamella", fabs(d.props.B[2] - 1e10 * 0.003 * 8e-6 / 12) / (1e10 * 0.003 * 8e-6 / 12),
                  1e-12);
+    /* the section's extents: the cut pieces' width is the height along v (cli/kit_fab.c) */
+    CS_CHECK_REL("lamella height", fabs(cs_ortho_file_lamella_height(f) - 0.02) / 0.02, 1e-15);
+    CS_CHECK_REL("lamella thickness", fabs(cs_ortho_file_lamella_thickness(f) - 0.003) / 0.003, 1e-15);
     cs_kit_ortho *o = make_grid(cs_ortho_file_surface(f), &d);
     assert_int_equal(cs_linkage_njoints(cs_kit_rational_linkage(cs_kit_ortho_rational(o))), 36);
     cs_kit_ortho_destroy(&o);
