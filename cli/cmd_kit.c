@@ -531,15 +531,10 @@ static cs_status write_outputs(kit_run *k, cs_error *err)
     cs_cli_kit_names names;
     cs_cli_kit_fab_design fd[KIT_MAX_DESIGNS];
     fab_designs(k, fd);
-    cs_cli_kit_fab *fab = cs_cli_kit_fab_create(&k->a->fab, nd, fd, k->pr, k->el, err);
-    cs_atomic_dir *out = fab ? cs_cli_kit_outputs(k->a->output, nd, k->optimize ? "report.json" : NULL,
-                                                  k->optimize ? "history.csv" : NULL, cs_cli_kit_fab_names(fab), &names,
-                                                  write_json, k, err)
-                             : NULL;
-    if (!out) {
-        cs_cli_kit_fab_destroy(&fab);
-        return err->status;
-    }
+    cs_cli_kit_fab *fab;
+    cs_atomic_dir *out = cs_cli_kit_fab_outputs(&k->a->fab, k->a->output, nd, fd, k->pr, k->el, k->optimize, &names,
+                                                write_json, k, &fab, err);
+    if (!out) return err->status;
     cs_status st = CS_OK;
     for (int i = 0; i < nd && st == CS_OK; ++i) {
         cs_linkage *lk = cs_kit_rational_linkage(k->d[i].r);

@@ -94,6 +94,21 @@ cs_status cs_cli_kit_fab_check(const cs_cli_kit_fab_args *a, int nd, const cs_cl
     return cs_error_set(err, CS_ERR_INVALID, "%s: %s", option, msg);
 }
 
+cs_atomic_dir *cs_cli_kit_fab_outputs(const cs_cli_kit_fab_args *a, const char *dir, int nd,
+                                      const cs_cli_kit_fab_design *d, const cs_kit_projection *pr,
+                                      const cs_kit_element *el, bool optimized, cs_cli_kit_names *names,
+                                      void (*json)(const void *ctx, cs_atomic_file *f, cs_error *err),
+                                      const void *ctx, cs_cli_kit_fab **fab, cs_error *err)
+{
+    *fab = cs_cli_kit_fab_create(a, nd, d, pr, el, err);
+    cs_atomic_dir *out = *fab ? cs_cli_kit_outputs(dir, nd, optimized ? "report.json" : NULL,
+                                                   optimized ? "history.csv" : NULL, cs_cli_kit_fab_names(*fab),
+                                                   names, json, ctx, err)
+                              : NULL;
+    if (!out) cs_cli_kit_fab_destroy(fab);
+    return out;
+}
+
 void cs_cli_kit_fab_destroy(cs_cli_kit_fab **pf)
 {
     cs_cli_kit_fab *f = pf ? *pf : NULL;

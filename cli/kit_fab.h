@@ -49,6 +49,14 @@ cs_cli_kit_fab *cs_cli_kit_fab_create(const cs_cli_kit_fab_args *a, int ndesigns
                                       const cs_kit_projection *pr, const cs_kit_element *el, cs_error *err);
 /* Free and null. */
 void cs_cli_kit_fab_destroy(cs_cli_kit_fab **f);
+/* A kit's output directory with its cut pieces (cs_cli_kit_fab_create, then cs_cli_kit_outputs with
+ * report.json and history.csv when optimized, and the pieces' names): *fab set to the pieces (free
+ * with cs_cli_kit_fab_destroy after the commit). NULL (err set, *fab NULL) on failure. */
+cs_atomic_dir *cs_cli_kit_fab_outputs(const cs_cli_kit_fab_args *a, const char *dir, int ndesigns,
+                                      const cs_cli_kit_fab_design *d, const cs_kit_projection *pr,
+                                      const cs_kit_element *el, bool optimized, cs_cli_kit_names *names,
+                                      void (*json)(const void *ctx, cs_atomic_file *f, cs_error *err),
+                                      const void *ctx, cs_cli_kit_fab **fab, cs_error *err);
 /* The output file names (NULL-terminated, owned by f): parts_sheet_K.svg and .dxf per sheet,
  * parts.csv, assembly_designK.csv per design. */
 const char *const *cs_cli_kit_fab_names(const cs_cli_kit_fab *f);
