@@ -36,7 +36,7 @@ static const char cs_kit_help[] =
     "The inputs may instead be orthogonal gridshells (cshell.ortho/1: a surface, its isolines, the\n"
     "lamellas; all inputs of one kit of the same kind): each grid is laid out and solved near its\n"
     "surface, its F its energy over the start's plus the fit of its joints to the surface, the same\n"
-    "stages optional, and rebuilt from the parts and solved again.\n"
+    "stages optional, and rebuilt from the parts and solved again (--sweep as for C-shells).\n"
     "With --project a new design is built from an existing kit (thesis 5.8): the kit's parts stay\n"
     "as they are, the design's elements are optimized for F plus the projection energy onto them\n"
     "(--stage1-iterations, default 20 here), then every element is replaced by its nearest part.\n\n"
@@ -689,26 +689,10 @@ static void free_run(kit_run *k)
 static void sweep_row(const kit_run *k, cs_cli_kit_sweep_row *row)
 {
     int nd = k->a->ninputs;
-    for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) row->parts[kind] = (int)cs_kit_projection_nparts(k->pr, (cs_kit_kind)kind);
     int64_t el0[KIT_MAX_DESIGNS], n[KIT_MAX_DESIGNS];
-    for (int i = 0; i < nd; ++i) el0[i] = k->d[i].el0, n[i] = cs_kit_rational_nelements(k->d[i].r);
-    cs_kit_reuse r;
-    cs_error err;
-    bool reuse = cs_kit_reuse_compute(k->pr, k->el, k->nel, nd, el0, n, &r, &err) == CS_OK;
-    row->pieces = reuse ? r.pieces : k->nel, row->mean_jaccard = reuse ? r.mean : NAN;
-    cs_kit_reuse_free(&r);
-    double F[2] = {0, 0}, sum = 0;
-    row->max_deviation = 0;
-    for (int i = 0; i < nd; ++i) {
-        const bool *have = k->s.have[i];
-        const cs_kit_preserve_eval *ev = k->s.ev[i];
-        F[0] += have[CS_CLI_KIT_AT_START] ? ev[CS_CLI_KIT_AT_START].F : NAN;
-        F[1] += have[CS_CLI_KIT_AT_KIT] ? ev[CS_CLI_KIT_AT_KIT].F : NAN;
-        row->max_deviation = fmax(row->max_deviation, k->d[i].deviation), sum += k->d[i].deviation;
-    }
-    row->mean_deviation = sum / nd;
-    row->F_start = k->optimize ? F[0] : NAN, row->F_kit = k->optimize ? F[1] : NAN;
-    for (int s = 0; s < 2; ++s) row->iterations[s] = k->a->iterations[s] > 0 ? k->s.rep[s].iterations : 0;
+    double dev[KIT_MAX_DESIGNS];
+    for (int i = 0; i < nd; ++i) el0[i] = k->d[i].el0, n[i] = cs_kit_rational_nelements(k->d[i].r), dev[i] = k->d[i].deviation;
+    cs_cli_kit_sweep_fill(row, &k->s, k->optimize, k->a->iterations, k->pr, k->el, k->nel, nd, el0, n, dev);
 }
 
 /* One kit of a's designs (row: its sweep row when not NULL and the outputs were written; keep: a
@@ -753,6 +737,23 @@ static int sweep_run(void *ctx, int linear_parts, const char *dir, cs_cli_kit_sw
     return cs_cli_mpi_exit_code(c->procs, kit_once(&b, c->procs, c->keep, row));
 }
 
+/* --sweep on orthogonal grids: each count a kit of the grids as cs_cli_kit_ortho makes it (ctx: the
+ * grids' arguments; nothing carried between counts, docs/kit.md "Sweeping the number of parts"). */
+static int64_t ortho_linear_elements(void *ctx, cs_error *err)
+{
+    return cs_cli_kit_ortho_linear_elements(ctx, err);
+}
+
+static int ortho_sweep_run(void *ctx, int linear_parts, const char *dir, cs_cli_kit_sweep_row *row)
+{
+    cs_cli_kit_ortho_args b = *(const cs_cli_kit_ortho_args *)ctx;
+    int parts[CS_KIT_NKINDS];
+    memcpy(parts, b.parts, sizeof parts);
+    parts[CS_KIT_LINEAR] = linear_parts;
+    b.parts = parts, b.output = dir, b.row = row;
+    return cs_cli_mpi_exit_code(b.procs, cs_cli_kit_ortho(&b));
+}
+
 int cs_cmd_kit(int argc, char **argv)
 {
     kit_args a;
@@ -768,7 +769,6 @@ int cs_cmd_kit(int argc, char **argv)
             return cs_cli_usage_error("kit", "%s, %s: one kit takes designs of one structure family (C-shell designs or "
                                              "orthogonal grids, cshell.ortho/1), not both", a.inputs[0], a.inputs[i]);
     if (grids && a.kit) return cs_cli_usage_error("kit", "--project takes a C-shell design, not an orthogonal grid (cshell.ortho/1)");
-    if (grids && a.sweep) return cs_cli_usage_error("kit", "--sweep takes C-shell designs, not orthogonal grids (cshell.ortho/1)");
     cs_cli_procs procs;
     if (!cs_cli_mpi_start(&argc, &argv, &procs)) return CS_EXIT_INTERNAL;
     if (a.threads == 0) {
@@ -779,8 +779,15 @@ int cs_cmd_kit(int argc, char **argv)
     }
     if (grids) {
         cs_cli_kit_ortho_args oa = {a.ninputs, a.inputs, a.output, a.parts, a.seed, a.stiffness, a.w_target,
-                                    a.w_projection, a.iterations, a.threads, &procs, &a.fab};
-        code = cs_cli_mpi_exit_code(&procs, cs_cli_kit_ortho(&oa));
+                                    a.w_projection, a.iterations, a.threads, &procs, &a.fab, NULL};
+        if (a.sweep) {
+            cs_cli_kit_sweep_def sd = {a.sweep, a.output, a.given[K_RESUME], procs.rank == 0, a.parts[CS_KIT_END],
+                                       a.parts[CS_KIT_ANGULAR], ortho_linear_elements, ortho_sweep_run, &oa};
+            code = cs_cli_kit_sweep(&sd);
+        } else {
+            code = cs_cli_kit_ortho(&oa);
+        }
+        code = cs_cli_mpi_exit_code(&procs, code);
         cs_cli_mpi_stop(&procs);
         return code;
     }

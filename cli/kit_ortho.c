@@ -235,6 +235,14 @@ static int run(ortho_run *k)
             "projection energy %.4g (length scale %.4g m) -> %s\n", (long long)k->nel, a->ninputs,
             a->ninputs > 1 ? "s" : "", a->parts[CS_KIT_LINEAR], a->parts[CS_KIT_END], a->parts[CS_KIT_ANGULAR], k->P,
             cs_kit_projection_length_scale(k->pr), a->output);
+    if (a->row) {
+        int64_t el0[CS_CLI_KIT_MAX_DESIGNS], n[CS_CLI_KIT_MAX_DESIGNS];
+        double dev[CS_CLI_KIT_MAX_DESIGNS];
+        for (int i = 0; i < a->ninputs; ++i)
+            el0[i] = k->d[i].el0, n[i] = cs_kit_rational_nelements(cs_kit_ortho_rational(k->d[i].grid)),
+            dev[i] = k->d[i].ev[1].deviation;
+        cs_cli_kit_sweep_fill(a->row, &k->s, k->optimize, a->iterations, k->pr, k->el, k->nel, a->ninputs, el0, n, dev);
+    }
     return CS_EXIT_OK;
 }
 
@@ -250,4 +258,23 @@ int cs_cli_kit_ortho(const cs_cli_kit_ortho_args *a)
     cs_kit_projection_destroy(&k.pr);
     cs_free(k.d), cs_free(k.qt), cs_free(k.el);
     return code;
+}
+
+int64_t cs_cli_kit_ortho_linear_elements(const cs_cli_kit_ortho_args *a, cs_error *err)
+{
+    int64_t n = 0;
+    for (int i = 0; i < a->ninputs && n >= 0; ++i) {
+        cs_ortho_file *file = cs_ortho_file_load(a->inputs[i], err);
+        cs_kit_ortho_def def = file ? cs_ortho_file_def(file) : cs_kit_ortho_def_default();
+        def.rational.corner_stiffness = a->stiffness;
+        cs_kit_ortho *grid = file ? cs_kit_ortho_create(cs_ortho_file_surface(file), &def, err) : NULL;
+        if (!grid) {
+            if (file) prefixed(err, err->status, a->inputs[i], "");
+            n = -1;
+        }
+        cs_kit_rational *r = grid ? cs_kit_ortho_rational(grid) : NULL;
+        for (int64_t j = 0; r && j < cs_kit_rational_nelements(r); ++j) n += cs_kit_rational_elements(r)[j].kind == CS_KIT_LINEAR;
+        cs_kit_ortho_destroy(&grid), cs_ortho_file_destroy(&file);
+    }
+    return n;
 }

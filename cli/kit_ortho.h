@@ -5,6 +5,7 @@
 #include "cshell/cshell.h"
 #include "kit_fab.h"
 #include "kit_mpi.h"
+#include "kit_sweep.h"
 
 /* What the kit of orthogonal grids takes from the command line of `cshell kit`. */
 typedef struct cs_cli_kit_ortho_args {
@@ -18,6 +19,7 @@ typedef struct cs_cli_kit_ortho_args {
     int threads;               /* designs evaluated at once in the stages */
     const cs_cli_procs *procs; /* rank 0 reports and writes */
     const cs_cli_kit_fab_args *fab; /* the cut pieces (kit_fab.h) */
+    cs_cli_kit_sweep_row *row; /* --sweep: the count's row, filled when the outputs were written (else NULL) */
 } cs_cli_kit_ortho_args;
 
 /* The kit of orthogonal grids: every input's grid laid out and solved, the elements of all projected
@@ -25,5 +27,8 @@ typedef struct cs_cli_kit_ortho_args {
  * solved; kit.json and one picture per grid, with a stage report.json and history.csv, and the cut
  * pieces' sheets, parts list and assembly lists (kit_fab.h). The exit code. */
 int cs_cli_kit_ortho(const cs_cli_kit_ortho_args *a);
+/* The linear elements of a's grids laid out on their surfaces (-1 with err set when one does not
+ * load): what bounds a sweep's counts (kit_sweep.h). */
+int64_t cs_cli_kit_ortho_linear_elements(const cs_cli_kit_ortho_args *a, cs_error *err);
 
 #endif

@@ -235,6 +235,30 @@ static int write_tables(const cs_cli_kit_sweep_def *def, const cs_cli_kit_sweep_
     return CS_EXIT_OK;
 }
 
+void cs_cli_kit_sweep_fill(cs_cli_kit_sweep_row *row, const cs_cli_kit_stages *s, bool optimized,
+                           const int iterations[2], const cs_kit_projection *pr, const cs_kit_element *el, int64_t nel,
+                           int nd, const int64_t *el0, const int64_t *n, const double *deviation)
+{
+    for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) row->parts[kind] = (int)cs_kit_projection_nparts(pr, (cs_kit_kind)kind);
+    cs_kit_reuse r;
+    cs_error err;
+    bool reuse = cs_kit_reuse_compute(pr, el, nel, nd, el0, n, &r, &err) == CS_OK;
+    row->pieces = reuse ? r.pieces : nel, row->mean_jaccard = reuse ? r.mean : NAN;
+    cs_kit_reuse_free(&r);
+    double F[2] = {0, 0}, sum = 0;
+    row->max_deviation = 0;
+    for (int i = 0; i < nd; ++i) {
+        const bool *have = s->have[i];
+        const cs_kit_preserve_eval *ev = s->ev[i];
+        F[0] += have[CS_CLI_KIT_AT_START] ? ev[CS_CLI_KIT_AT_START].F : NAN;
+        F[1] += have[CS_CLI_KIT_AT_KIT] ? ev[CS_CLI_KIT_AT_KIT].F : NAN;
+        row->max_deviation = fmax(row->max_deviation, deviation[i]), sum += deviation[i];
+    }
+    row->mean_deviation = sum / nd;
+    row->F_start = optimized ? F[0] : NAN, row->F_kit = optimized ? F[1] : NAN;
+    for (int k = 0; k < 2; ++k) row->iterations[k] = iterations[k] > 0 ? s->rep[k].iterations : 0;
+}
+
 int cs_cli_kit_sweep(const cs_cli_kit_sweep_def *def)
 {
     int m[CS_CLI_KIT_SWEEP_MAX], n;

@@ -5,6 +5,7 @@
 #define CS_CLI_KIT_SWEEP_H
 
 #include "cshell/cshell.h"
+#include "kit_stages.h"
 
 /* The most counts of one sweep. */
 enum { CS_CLI_KIT_SWEEP_MAX = 64 };
@@ -35,6 +36,13 @@ typedef struct cs_cli_kit_sweep_def {
     void *ctx;
 } cs_cli_kit_sweep_def;
 
+/* A kit's row of the sweep from its run, the outputs written, for designs of any structure family:
+ * the parts and pieces of pr over the elements el (design i's n[i] from el0[i]), Σ F at the start
+ * and from the kit as the stages s measured them (NAN unless optimized), the designs' deviations
+ * as their kit.json gives them, and the iterations of the stages asked for. */
+void cs_cli_kit_sweep_fill(cs_cli_kit_sweep_row *row, const cs_cli_kit_stages *s, bool optimized,
+                           const int iterations[2], const cs_kit_projection *pr, const cs_kit_element *el, int64_t nel,
+                           int nd, const int64_t *el0, const int64_t *n, const double *deviation);
 /* The option checks of --sweep and --resume against the others given (a usage error printed and
  * CS_EXIT_USAGE, else CS_EXIT_OK). */
 int cs_cli_kit_sweep_check(const char *list, bool resume, bool linear_given, bool project);

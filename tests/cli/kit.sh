@@ -264,8 +264,8 @@ check_error "kit --sweep: more parts than linear elements" 2 "17 linear parts fo
     "$TOOL" kit "$KD/lattice_mobius20.json" --sweep 2,17 -o "$TMP/kit2"
 check_error "kit --sweep with --linear-parts" 2 "--linear-parts does not apply with --sweep" \
     "$TOOL" kit "$KD/lattice_mobius20.json" --sweep 2 --linear-parts 3 -o "$TMP/kit2"
-check_error "kit --sweep of orthogonal grids" 2 "--sweep takes C-shell designs" "$TOOL" kit examples/kit/ortho/dome_grid.json \
-    --sweep 2,3 -o "$TMP/kit2"
+check_error "kit --sweep of a C-shell design and a grid" 2 "one kit takes designs of one structure family" \
+    "$TOOL" kit "$KD/lattice_mobius20.json" examples/kit/ortho/dome_grid.json --sweep 2,3 -o "$TMP/kit2"
 check_error "kit --resume without --sweep" 2 "--resume needs --sweep" "$TOOL" kit "$KD/lattice_mobius20.json" --resume -o "$TMP/kit2"
 mkdir -p "$TMP/kitsweep_bad" && echo "parts,F" >"$TMP/kitsweep_bad/sweep.csv"
 check_error "kit --sweep --resume: not a sweep table" 3 "sweep.csv: line 1: not the header of a kit sweep table" \

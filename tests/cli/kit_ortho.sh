@@ -103,6 +103,40 @@ assert ka["linear_parts"] != kb["linear_parts"]
 print("    stage 1: J %.6g -> %.6g; stage 2: F %.6g -> %.6g" % (J1[0], J1[-1], J2[0], J2[-1]))' "$TMP/kito_s1" "$TMP/kito_s2"
 if [ "$rc" = 0 ]; then sed 's/^/  /' "$OUT"; ok "kit (orthogonal): report.json, history.csv and kit.json of the stages"
 else bad "kit (orthogonal): report.json, history.csv and kit.json of the stages"; fi
+# --sweep on the grids (docs/kit.md "Sweeping the number of parts"): two counts, each a whole kit of
+# the grids in partsM/, one row per count from its kit.json and report.json; the deviation columns
+# are the grids' rms joint distances to their surfaces over the diagonal.
+check "kit (orthogonal): --sweep of two counts" 0 "$TOOL" kit "$EXO/dome_grid.json" "$EXO/saddle_grid.json" --sweep 4,2 \
+    --end-parts 2 --angular-parts 3 --stage1-iterations 2 --stage2-iterations 1 --threads 2 -o "$TMP/kitosweep"
+grep -q "^kit: sweep: 2 linear parts -> $TMP/kitosweep/parts2\$" "$ERR" &&
+    grep -q "^kit: sweep of 2 counts of linear parts (2, 4) -> $TMP/kitosweep/sweep.csv, sweep.png\$" "$ERR" &&
+    ok "kit (orthogonal) --sweep: a line per count and the summary" || bad "kit (orthogonal) --sweep: a line per count and the summary"
+check_file "kit (orthogonal) --sweep: sweep.png is a PNG" png_ok "$TMP/kitosweep/sweep.png"
+run python3 -c 'import csv, json, sys
+out = sys.argv[1]
+rows = list(csv.DictReader(open(out + "/sweep.csv")))
+assert [r["linear_parts"] for r in rows] == ["2", "4"], rows
+for r in rows:
+    k = json.load(open("%s/parts%s/kit.json" % (out, r["linear_parts"])))
+    rep = json.load(open("%s/parts%s/report.json" % (out, r["linear_parts"])))
+    dev = [d["deviation"] for d in k["designs"]]
+    assert [d["structure"] for d in k["designs"]] == ["orthogonal"] * 2
+    assert dev == [d["final"]["rms_deviation"] for d in rep["designs"]], dev
+    assert int(r["angular_parts"]) == len(k["angular_parts_deg"]) == 3 and int(r["end_parts"]) == len(k["end_parts"]) == 2
+    assert int(r["linear_parts"]) == len(k["linear_parts"]) and int(r["pieces"]) == k["reuse"]["pieces"]
+    assert float(r["mean_jaccard"]) == k["reuse"]["mean_jaccard"]
+    assert float(r["max_deviation"]) == max(dev) and float(r["mean_deviation"]) == sum(dev) / len(dev)
+    assert float(r["F_start"]) == sum(d["initial"]["F"] for d in rep["designs"]) == sum(d["F_start"] for d in k["designs"])
+    assert float(r["F_kit"]) == sum(d["final"]["F"] for d in rep["designs"]) == sum(d["F"] for d in k["designs"])
+    assert int(r["stage1_iterations"]) == rep["stage1"]["iterations"] == 2
+    assert int(r["stage2_iterations"]) == rep["stage2"]["iterations"] <= 1
+    assert float(r["seconds"]) > 0 and r["status"] == "ok"
+print("    %s" % "; ".join("%s parts: sum F %.4g -> %.4g, max deviation %.3g %%, Jaccard %.3g" % (r["linear_parts"],
+      float(r["F_start"]), float(r["F_kit"]), 100 * float(r["max_deviation"]), float(r["mean_jaccard"])) for r in rows))' "$TMP/kitosweep"
+if [ "$rc" = 0 ]; then ok "kit (orthogonal) --sweep: sweep.csv rows are the counts' kit.json and report.json"; cat "$OUT"
+else cat "$ERR"; bad "kit (orthogonal) --sweep: sweep.csv rows are the counts' kit.json and report.json"; fi
+check_error "kit (orthogonal) --sweep: more parts than linear elements" 2 "--sweep: 97 linear parts for the designs' 96 linear elements" \
+    "$TOOL" kit "$EXO/dome_grid.json" "$EXO/saddle_grid.json" --sweep 2,97 -o "$TMP/kitosweep2"
 check_error "kit (orthogonal): no kit of C-shells and grids" 2 "one kit takes designs of one structure family" \
     "$TOOL" kit "$EXO/dome_grid.json" tests/data/kit/lattice_mobius20.json -o "$TMP/kito2"
 check_error "kit (orthogonal): ... in either order" 2 "one kit takes designs of one structure family" \
