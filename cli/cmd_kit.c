@@ -565,23 +565,6 @@ static cs_status write_outputs(kit_run *k, cs_error *err)
     return st;
 }
 
-/* --project: the kit's parts, fixed, for the design's elements (thesis §5.8). */
-static cs_kit_projection *kit_projection(kit_run *k, cs_error *err)
-{
-    k->kit = cs_kit_file_load(k->a->kit, err);
-    if (!k->kit) return NULL;
-    int64_t nparts[CS_KIT_NKINDS];
-    for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) nparts[kind] = cs_kit_file_nparts(k->kit, (cs_kit_kind)kind);
-    cs_kit_projection *pr = cs_kit_project_create(k->nv, k->nel, k->el, nparts, cs_kit_file_values(k->kit),
-                                                  cs_kit_file_length_scale(k->kit), k->a->w_projection, k->qt, err);
-    if (!pr) {
-        char msg[sizeof err->message];
-        snprintf(msg, sizeof msg, "%s", err->message);
-        cs_error_set(err, err->status, "%s onto %s: %s", k->a->inputs[0], k->a->kit, msg);
-    }
-    return pr;
-}
-
 /* --verbose: this process's designs (set up, evaluated in the stages and rebuilt here) and the
  * equilibrium solves of their preservation energies in the set-up and in the stages. */
 static void process_line(const kit_run *k)
@@ -620,7 +603,9 @@ static int run(kit_run *k)
     for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) pd.nparts[kind] = k->a->parts[kind];
     pd.seed = (uint64_t)k->a->seed, pd.weight = k->a->w_projection;
     if (st == CS_OK) {
-        k->pr = k->a->kit ? kit_projection(k, &err) : cs_kit_projection_create(k->nv, k->nel, k->el, &pd, &err);
+        k->pr = k->a->kit ? cs_cli_kit_onto(k->a->kit, k->a->inputs[0], k->nv, k->nel, k->el, k->a->w_projection, k->qt,
+                                            &k->kit, &err)
+                          : cs_kit_projection_create(k->nv, k->nel, k->el, &pd, &err);
         st = k->pr ? CS_OK : err.status;
     }
     if (st == CS_OK) st = cs_kit_projection_solve(k->pr, k->qt, &k->P, &err);
@@ -737,6 +722,25 @@ static int sweep_run(void *ctx, int linear_parts, const char *dir, cs_cli_kit_sw
     return cs_cli_mpi_exit_code(c->procs, kit_once(&b, c->procs, c->keep, row));
 }
 
+/* --project: the kit's designs of the design's structure family (a usage error otherwise; a kit
+ * without designs takes either). */
+static int check_kit_family(const kit_args *a, bool grid)
+{
+    cs_error err;
+    cs_kit_file *kit = cs_kit_file_load(a->kit, &err);
+    if (!kit) {
+        cs_cli_error("%s", err.message);
+        return cs_cli_exit_code(err.status);
+    }
+    const char *s = cs_kit_file_structure(kit);
+    bool kit_grids = s && !strcmp(s, "orthogonal"), same = !s || kit_grids == grid;
+    cs_kit_file_destroy(&kit);
+    if (same) return CS_EXIT_OK;
+    return cs_cli_usage_error("kit", "--project %s --kit %s: %s onto a kit of %s (one kit is of one structure family)",
+                              a->inputs[0], a->kit, grid ? "an orthogonal grid (cshell.ortho/1)" : "a C-shell design",
+                              grid ? "C-shell designs" : "orthogonal grids");
+}
+
 /* --sweep on orthogonal grids: each count a kit of the grids as cs_cli_kit_ortho makes it (ctx: the
  * grids' arguments; nothing carried between counts, docs/kit.md "Sweeping the number of parts"). */
 static int64_t ortho_linear_elements(void *ctx, cs_error *err)
@@ -768,7 +772,7 @@ int cs_cmd_kit(int argc, char **argv)
         if (cs_ortho_file_is(a.inputs[i]) != grids && access(a.inputs[i], R_OK) == 0)
             return cs_cli_usage_error("kit", "%s, %s: one kit takes designs of one structure family (C-shell designs or "
                                              "orthogonal grids, cshell.ortho/1), not both", a.inputs[0], a.inputs[i]);
-    if (grids && a.kit) return cs_cli_usage_error("kit", "--project takes a C-shell design, not an orthogonal grid (cshell.ortho/1)");
+    if (a.kit && (code = check_kit_family(&a, grids)) != CS_EXIT_OK) return code;
     cs_cli_procs procs;
     if (!cs_cli_mpi_start(&argc, &argv, &procs)) return CS_EXIT_INTERNAL;
     if (a.threads == 0) {
@@ -779,7 +783,7 @@ int cs_cmd_kit(int argc, char **argv)
     }
     if (grids) {
         cs_cli_kit_ortho_args oa = {a.ninputs, a.inputs, a.output, a.parts, a.seed, a.stiffness, a.w_target,
-                                    a.w_projection, a.iterations, a.threads, &procs, &a.fab, NULL};
+                                    a.w_projection, a.iterations, a.threads, &procs, &a.fab, NULL, a.kit};
         if (a.sweep) {
             cs_cli_kit_sweep_def sd = {a.sweep, a.output, a.given[K_RESUME], procs.rank == 0, a.parts[CS_KIT_END],
                                        a.parts[CS_KIT_ANGULAR], ortho_linear_elements, ortho_sweep_run, &oa};

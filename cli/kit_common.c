@@ -144,3 +144,20 @@ cs_atomic_dir *cs_cli_kit_outputs(const char *dir, int ndesigns, const char *ext
     if (out && (!f || cs_atomic_commit(&f, err) != CS_OK)) cs_atomic_dir_abort(&out);
     return out;
 }
+
+cs_kit_projection *cs_cli_kit_onto(const char *kit_path, const char *design, int64_t nvars, int64_t nel,
+                                   const cs_kit_element *el, double weight, const double *qt, cs_kit_file **kit,
+                                   cs_error *err)
+{
+    if (!(*kit = cs_kit_file_load(kit_path, err))) return NULL;
+    int64_t nparts[CS_KIT_NKINDS];
+    for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) nparts[kind] = cs_kit_file_nparts(*kit, (cs_kit_kind)kind);
+    cs_kit_projection *pr = cs_kit_project_create(nvars, nel, el, nparts, cs_kit_file_values(*kit),
+                                                  cs_kit_file_length_scale(*kit), weight, qt, err);
+    if (!pr) {
+        char msg[sizeof err->message];
+        snprintf(msg, sizeof msg, "%s", err->message);
+        cs_error_set(err, err->status, "%s onto %s: %s", design, kit_path, msg);
+    }
+    return pr;
+}

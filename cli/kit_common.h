@@ -23,6 +23,12 @@ void cs_cli_kit_json(cs_atomic_file *f, cs_error *err, const cs_kit_projection *
                      const int64_t *n, cs_cli_kit_fields_fn fields, void *ctx);
 /* The designs' q̃ and elements one after another (var0[i], el0[i]: design i's first entry of each;
  * qt and el hold the sums of cs_kit_rational_nvars and _nelements). */
+/* --project (thesis §5.8): the parts of the kit file kit_path (loaded into *kit, the caller's to
+ * destroy), fixed, for the elements el of design (nvars entries of qt, nel elements); NULL with err
+ * set, naming the design and the kit. */
+cs_kit_projection *cs_cli_kit_onto(const char *kit_path, const char *design, int64_t nvars, int64_t nel,
+                                   const cs_kit_element *el, double weight, const double *qt, cs_kit_file **kit,
+                                   cs_error *err);
 void cs_cli_kit_concat(int ndesigns, cs_kit_rational *const *r, const int64_t *var0, const int64_t *el0, double *qt,
                        cs_kit_element *el);
 

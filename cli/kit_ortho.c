@@ -28,6 +28,7 @@ typedef struct ortho_run {
     double *qt, *qk, P;
     int64_t nv, nel;
     cs_kit_projection *pr;
+    cs_kit_file *kit; /* --project: the kit whose parts are fixed */
     bool optimize; /* a stage asked for */
     cs_cli_kit_stages s;
 } ortho_run;
@@ -95,7 +96,9 @@ static void write_json(const void *ctx, cs_atomic_file *f, cs_error *err)
     int64_t el0[CS_CLI_KIT_MAX_DESIGNS], n[CS_CLI_KIT_MAX_DESIGNS];
     for (int i = 0; i < k->a->ninputs; ++i)
         el0[i] = k->d[i].el0, n[i] = cs_kit_rational_nelements(cs_kit_ortho_rational(k->d[i].grid));
-    cs_cli_kit_json(f, err, k->pr, NULL, k->P, k->el, k->nel, k->a->parts, k->a->ninputs, k->a->inputs, el0, n, json_fields,
+    int nparts[CS_KIT_NKINDS];
+    for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) nparts[kind] = (int)cs_kit_projection_nparts(k->pr, (cs_kit_kind)kind);
+    cs_cli_kit_json(f, err, k->pr, k->kit, k->P, k->el, k->nel, nparts, k->a->ninputs, k->a->inputs, el0, n, json_fields,
                     (void *)k);
 }
 
@@ -176,7 +179,7 @@ static cs_status optimize(ortho_run *k, cs_error *err)
     const cs_cli_kit_ortho_args *a = k->a;
     cs_cli_kit_stages *s = &k->s;
     s->ndesigns = a->ninputs, s->inputs = a->inputs, s->structure = "orthogonal", s->threads = a->threads;
-    s->procs = a->procs, s->pr = k->pr, s->w_target = a->w_target, s->w_projection = a->w_projection;
+    s->procs = a->procs, s->pr = k->pr, s->kit = a->kit, s->w_target = a->w_target, s->w_projection = a->w_projection;
     s->iterations[0] = a->iterations[0], s->iterations[1] = a->iterations[1];
     for (int i = 0; i < a->ninputs; ++i) {
         ortho_design *d = &k->d[i];
@@ -202,12 +205,16 @@ static int run(ortho_run *k)
     cs_kit_projection_def pd = cs_kit_projection_def_default();
     for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) pd.nparts[kind] = a->parts[kind];
     pd.seed = (uint64_t)a->seed, pd.weight = a->w_projection;
-    if (st == CS_OK) st = (k->pr = cs_kit_projection_create(k->nv, k->nel, k->el, &pd, &err)) ? CS_OK : err.status;
+    if (st == CS_OK) {
+        k->pr = a->kit ? cs_cli_kit_onto(a->kit, a->inputs[0], k->nv, k->nel, k->el, a->w_projection, k->qt, &k->kit, &err)
+                       : cs_kit_projection_create(k->nv, k->nel, k->el, &pd, &err);
+        st = k->pr ? CS_OK : err.status;
+    }
     if (st == CS_OK) st = cs_kit_projection_solve(k->pr, k->qt, &k->P, &err);
     bool quiet = a->procs->rank != 0;
     if (st == CS_NOT_CONVERGED && !quiet) fprintf(stderr, "cshell: kit: warning: %s\n", err.message);
     if (st == CS_NOT_CONVERGED) st = CS_OK;
-    k->optimize = a->iterations[0] > 0 || a->iterations[1] > 0;
+    k->optimize = a->iterations[0] > 0 || a->iterations[1] > 0 || a->kit;
     if (st == CS_OK && k->optimize) st = optimize(k, &err);
     if (st == CS_OK && !k->optimize) cs_kit_projection_apply(k->pr, k->qt, k->qk);
     for (int i = 0; i < a->ninputs && st == CS_OK; ++i) {
@@ -233,7 +240,8 @@ static int run(ortho_run *k)
     if (!quiet)
         fprintf(stderr, "kit: %lld elements of %d orthogonal grid%s onto %d linear, %d end and %d angular parts: "
             "projection energy %.4g (length scale %.4g m) -> %s\n", (long long)k->nel, a->ninputs,
-            a->ninputs > 1 ? "s" : "", a->parts[CS_KIT_LINEAR], a->parts[CS_KIT_END], a->parts[CS_KIT_ANGULAR], k->P,
+            a->ninputs > 1 ? "s" : "", (int)cs_kit_projection_nparts(k->pr, CS_KIT_LINEAR),
+            (int)cs_kit_projection_nparts(k->pr, CS_KIT_END), (int)cs_kit_projection_nparts(k->pr, CS_KIT_ANGULAR), k->P,
             cs_kit_projection_length_scale(k->pr), a->output);
     if (a->row) {
         int64_t el0[CS_CLI_KIT_MAX_DESIGNS], n[CS_CLI_KIT_MAX_DESIGNS];
@@ -256,6 +264,7 @@ int cs_cli_kit_ortho(const cs_cli_kit_ortho_args *a)
     for (int i = 0; k.d && i < a->ninputs; ++i) cs_kit_ortho_destroy(&k.d[i].grid), cs_ortho_file_destroy(&k.d[i].file);
     cs_cli_kit_stages_free(&k.s);
     cs_kit_projection_destroy(&k.pr);
+    cs_kit_file_destroy(&k.kit);
     cs_free(k.d), cs_free(k.qt), cs_free(k.el);
     return code;
 }

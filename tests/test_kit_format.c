@@ -86,11 +86,64 @@ static void kit_format_errors_name_the_field(void **state)
     cs_free(seed);
 }
 
+/* The structure family of a kit's designs: C-shells without a structure key, orthogonal grids with
+ * theirs and their own numbers, none without designs; a kit mixing them or a grid with a C-shell's
+ * numbers is refused, naming the field. */
+static void kit_format_structure_of_the_designs(void **state)
+{
+    (void)state;
+    cs_error err;
+    char *seed = cs_read_file(SEED, NULL, &err);
+    assert_non_null(seed);
+    cs_kit_file *f = cs_kit_file_parse(seed, "k.json", &err);
+    if (!f) fail_msg("%s", err.message);
+    assert_string_equal(cs_kit_file_structure(f), "cshell");
+    cs_kit_file_destroy(&f);
+    const char *shell = "\"rest_energy\": 0.001,\n      \"deployed_energy\": 0.2,";
+    const char *grid = "\"structure\": \"orthogonal\", \"F_start\": 1.0, \"F\": 0.9, \"energy_term\": 0.8, "
+                       "\"target_term\": 0.1, \"energy\": 0.2,";
+    char *at = strstr(seed, shell);
+    assert_non_null(at);
+    size_t n = strlen(seed) + strlen(grid) + 1;
+    char *text = cs_malloc(n);
+    snprintf(text, n, "%.*s%s%s", (int)(at - seed), seed, grid, at + strlen(shell));
+    if (!(f = cs_kit_file_parse(text, "k.json", &err))) fail_msg("%s", err.message);
+    assert_string_equal(cs_kit_file_structure(f), "orthogonal");
+    assert_int_equal(cs_kit_file_ndesigns(f), 1);
+    cs_kit_file_destroy(&f);
+    broken(text, "\"energy\": 0.2,", "\"deployed_energy\": 0.2,", CS_ERR_PARSE, "designs[0].deployed_energy");
+    broken(text, "\"F\": 0.9", "\"F\": -0.9", CS_ERR_INVALID, "designs[0].F: -0.9 is negative");
+    broken(text, "\"orthogonal\"", "\"hexagonal\"", CS_ERR_INVALID, "designs[0].structure");
+    /* a second design of the other family */
+    const char *end = "\n    }\n  ]";
+    at = strstr(text, end);
+    assert_non_null(at);
+    const char *second = "\n    },\n    {\"file\": \"b.json\", \"elements\": []}\n  ]";
+    n = strlen(text) + strlen(second) + 1;
+    char *mixed = cs_malloc(n);
+    snprintf(mixed, n, "%.*s%s%s", (int)(at - text), text, second, at + strlen(end));
+    assert_null(cs_kit_file_parse(mixed, "k.json", &err));
+    assert_int_equal(err.status, CS_ERR_INVALID);
+    if (!strstr(err.message, "designs[1].structure: a cshell design in a kit of orthogonal designs"))
+        fail_msg("%s", err.message);
+    printf("    %s\n", err.message);
+    cs_free(mixed), cs_free(text);
+    /* no designs: no family */
+    at = strstr(seed, ",\n  \"designs\"");
+    assert_non_null(at);
+    snprintf(at, strlen(at) + 1, "\n}\n");
+    if (!(f = cs_kit_file_parse(seed, "k.json", &err))) fail_msg("%s", err.message);
+    assert_null(cs_kit_file_structure(f));
+    cs_kit_file_destroy(&f);
+    cs_free(seed);
+}
+
 int test_kit_format_run(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(kit_format_reads_the_parts),
         cmocka_unit_test(kit_format_errors_name_the_field),
+        cmocka_unit_test(kit_format_structure_of_the_designs),
     };
     return cmocka_run_group_tests_name("kit_format", tests, NULL, NULL);
 }

@@ -49,6 +49,9 @@ const int64_t *cs_kit_file_counts(const cs_kit_file *f, cs_kit_kind kind);
 double cs_kit_file_length_scale(const cs_kit_file *f);
 /* Designs listed in the file (0 without `designs`). */
 int64_t cs_kit_file_ndesigns(const cs_kit_file *f);
+/* The structure family of the kit's designs: "cshell" (no `structure` key) or "orthogonal"
+ * (orthogonal grids), NULL without designs (a design of either family may be projected onto it). */
+const char *cs_kit_file_structure(const cs_kit_file *f);
 
 #ifdef __cplusplus
 }

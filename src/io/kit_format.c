@@ -14,6 +14,7 @@ struct cs_kit_file {
     double *written[CS_KIT_NKINDS]; /* the same as the file gives them (angles in degrees), after values */
     int64_t *counts[CS_KIT_NKINDS]; /* one allocation, counts[0] owns it */
     int64_t ndesigns;
+    const char *structure; /* the designs' family: "cshell" or "orthogonal" (static), NULL without designs */
 };
 
 void cs_kit_file_destroy(cs_kit_file **f)
@@ -123,14 +124,25 @@ static cs_status read_element(csi_json_reader *r, const json_t *e, int64_t j, vo
 
 static cs_status read_design(csi_json_reader *r, const json_t *d, int64_t i, void *ctx)
 {
-    (void)i;
-    static const char *const keys[] = {"file", "rest_energy", "deployed_energy", "deviation", "elements", NULL};
+    /* a C-shell design's numbers, or an orthogonal grid's (docs/formats.md "Kit") */
+    static const char *const shell_keys[] = {"file", "rest_energy", "deployed_energy", "deviation", "elements", NULL};
+    static const char *const grid_keys[] = {"file", "F_start", "F", "energy_term", "target_term", "energy",
+                                            "deviation", "elements", "structure", NULL};
+    static const char *const structures[] = {"cshell", "orthogonal", NULL};
+    cs_kit_file *f = ((kit_read *)ctx)->f;
     const char *file = NULL;
     double x = 0;
     const json_t *els = NULL;
-    cs_status st = csi_json_check_object(r, d, keys);
+    int family = 0;
+    cs_status st = json_object_get(d, "structure") ? csi_scn_read_word(r, d, "structure", structures, &family) : CS_OK;
+    if (st == CS_OK && i > 0 && strcmp(f->structure, structures[family]) != 0)
+        st = csi_json_fail_key(r, "structure", CS_ERR_INVALID, "a %s design in a kit of %s designs (one kit is of "
+                               "one structure family)", structures[family], f->structure);
+    if (st == CS_OK) f->structure = structures[family];
+    const char *const *keys = family ? grid_keys : shell_keys;
+    if (st == CS_OK) st = csi_json_check_object(r, d, keys);
     if (st == CS_OK) st = csi_json_string(r, d, "file", true, &file);
-    for (int k = 1; k < 4 && st == CS_OK; ++k) {
+    for (int k = 1; strcmp(keys[k], "elements") != 0 && st == CS_OK; ++k) {
         st = csi_json_number(r, d, keys[k], false, &x);
         if (st == CS_OK && json_object_get(d, keys[k]) && !(x >= 0))
             st = csi_json_fail_key(r, keys[k], CS_ERR_INVALID, "%g is negative", x);
@@ -208,3 +220,4 @@ int64_t cs_kit_file_nvalues(const cs_kit_file *f) { return f->nparts[0] * 2 + f-
 const int64_t *cs_kit_file_counts(const cs_kit_file *f, cs_kit_kind kind) { return f->counts[kind]; }
 double cs_kit_file_length_scale(const cs_kit_file *f) { return f->length_scale; }
 int64_t cs_kit_file_ndesigns(const cs_kit_file *f) { return f->ndesigns; }
+const char *cs_kit_file_structure(const cs_kit_file *f) { return f->structure; }

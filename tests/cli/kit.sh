@@ -189,7 +189,8 @@ check_error "kit --project with stage 2" 2 "stage2-iterations" "$TOOL" kit --pro
     --kit "$TMP/kit20/kit.json" --stage2-iterations 3 -o "$TMP/kit2"
 check_error "kit --project with two designs" 2 "one design" "$TOOL" kit "$KD/lattice_mobius20.json" --project \
     "$KD/lattice_mobius35.json" --kit "$TMP/kit20/kit.json" -o "$TMP/kit2"
-check_error "kit --project with an orthogonal grid" 2 "not an orthogonal grid" "$TOOL" kit --project \
+check_error "kit --project with an orthogonal grid" 2 "an orthogonal grid (cshell.ortho/1) onto a kit of C-shell designs" \
+    "$TOOL" kit --project \
     "$(ls examples/kit/ortho/*.json | head -n 1)" --kit "$TMP/kit20/kit.json" -o "$TMP/kit2"
 check_error "kit --project: missing kit" 4 "nope.json" "$TOOL" kit --project "$KD/lattice_mobius35.json" --kit "$TMP/nope.json" -o "$TMP/kit2"
 sed 's/"angular_parts_deg": \[{"count": [0-9]*, "values": \[/&-/' "$TMP/kit20/kit.json" >"$TMP/kit_bad.json"

@@ -137,6 +137,56 @@ if [ "$rc" = 0 ]; then ok "kit (orthogonal) --sweep: sweep.csv rows are the coun
 else cat "$ERR"; bad "kit (orthogonal) --sweep: sweep.csv rows are the counts' kit.json and report.json"; fi
 check_error "kit (orthogonal) --sweep: more parts than linear elements" 2 "--sweep: 97 linear parts for the designs' 96 linear elements" \
     "$TOOL" kit "$EXO/dome_grid.json" "$EXO/saddle_grid.json" --sweep 2,97 -o "$TMP/kitosweep2"
+# --project (thesis 5.8) on grids: the saddle grid built from a kit of the dome grid, stage 1 with the
+# kit's parts fixed, then snapped onto them; the kit's numbers unchanged to the digit.
+check "kit (orthogonal): a kit of the dome grid" 0 "$TOOL" kit "$EXO/dome_grid.json" --linear-parts 4 --end-parts 2 \
+    --angular-parts 3 -o "$TMP/kito_dome"
+check "kit (orthogonal): --project onto it" 0 "$TOOL" kit --project "$EXO/saddle_grid.json" --kit "$TMP/kito_dome/kit.json" \
+    --stage1-iterations 3 -o "$TMP/kito_proj"
+[ "$(grep -c '^kit: stage 1 iteration [0-9]*: J ' "$ERR")" = 4 ] &&
+    grep -q "^kit: $EXO/saddle_grid.json: orthogonal grid, 132 elements, .* from the parts" "$ERR" &&
+    grep -q "^kit: 132 elements of 1 orthogonal grid onto 4 linear, 2 end and 3 angular parts: .* -> $TMP/kito_proj\$" "$ERR" &&
+    ok "kit (orthogonal) --project: progress and summary lines" || bad "kit (orthogonal) --project: progress and summary lines"
+check "kit (orthogonal) --project: the grid's pieces are the kit's parts" 0 python3 tests/cli/cut_check.py kit "$TMP/kito_proj" all
+run python3 -c 'import json,sys,csv
+kit, out, rep = (json.load(open(p)) for p in sys.argv[1:4])
+for key in ("linear_parts", "end_parts", "angular_parts_deg"):
+    assert [p["values"] for p in kit[key]] == [p["values"] for p in out[key]], key  # the same numbers, to the digit
+assert out["length_scale"] == kit["length_scale"] and len(out["designs"]) == 1
+x = out["designs"][0]
+assert x["structure"] == "orthogonal" and x["elements"] != kit["designs"][0]["elements"]
+els = x["elements"]
+for key, kind in (("linear_parts", "linear"), ("end_parts", "end"), ("angular_parts_deg", "angular")):
+    assert [p["count"] for p in out[key]] == [sum(1 for e in els if e["kind"] == kind and e["part"] == i) for i in range(len(out[key]))]
+assert rep["format"] == "cshell.kit-report/1" and rep["kit"] == sys.argv[1] and rep["stage2"] is None
+assert rep["stage1"]["iterations"] == 3 and rep["projection_energy"]["stage1"] < rep["projection_energy"]["start"]
+d = rep["designs"][0]
+assert d["structure"] == "orthogonal" and d["final"] == d["projected"], d
+assert d["final"]["F"] == x["F"] and d["final"]["rms_deviation"] == x["deviation"]
+assert d["initial"]["rms_deviation"] < d["final"]["rms_deviation"] < 0.05, d
+assert len(list(csv.DictReader(open(sys.argv[4])))) == 4
+print("    F %.4g -> %.4g, rms distance to the surface %.3g %% -> %.3g %%" % (d["initial"]["F"], d["final"]["F"],
+      100 * d["initial"]["rms_deviation"], 100 * d["final"]["rms_deviation"]))' "$TMP/kito_dome/kit.json" \
+    "$TMP/kito_proj/kit.json" "$TMP/kito_proj/report.json" "$TMP/kito_proj/history.csv"
+if [ "$rc" = 0 ]; then ok "kit (orthogonal) --project: the kit's parts unchanged, the report"; cat "$OUT"
+else cat "$ERR"; bad "kit (orthogonal) --project: the kit's parts unchanged, the report"; fi
+# projected again onto the grid kit it wrote (read back with its grids' fields): the same parts
+check "kit (orthogonal) --project onto its own kit.json (weight 0, no iterations)" 0 "$TOOL" kit --project \
+    "$EXO/saddle_grid.json" --kit "$TMP/kito_proj/kit.json" --stage1-iterations 0 --projection-weight 0 -o "$TMP/kito_proj0"
+run python3 -c 'import json,sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+assert all(a[k] == b[k] for k in ("length_scale", "linear_parts", "end_parts", "angular_parts_deg")), "parts"
+assert a["designs"][0]["elements"] == b["designs"][0]["elements"]' "$TMP/kito_proj/kit.json" "$TMP/kito_proj0/kit.json"
+if [ "$rc" = 0 ]; then ok "kit (orthogonal) --project: its own kit.json gives the same kit and parts"
+else cat "$ERR"; bad "kit (orthogonal) --project: its own kit.json gives the same kit and parts"; fi
+check_error "kit (orthogonal): --project of a grid onto a C-shell kit" 2 \
+    "saddle_grid.json --kit fuzz/corpus/kit/small.json: an orthogonal grid (cshell.ortho/1) onto a kit of C-shell designs" \
+    "$TOOL" kit --project "$EXO/saddle_grid.json" --kit "fuzz/corpus/kit/small.json" -o "$TMP/kito2"
+check_error "kit (orthogonal): --project of a C-shell design onto a grid kit" 2 \
+    "lattice_mobius35.json --kit $TMP/kito_dome/kit.json: a C-shell design onto a kit of orthogonal grids" \
+    "$TOOL" kit --project tests/data/kit/lattice_mobius35.json --kit "$TMP/kito_dome/kit.json" -o "$TMP/kito2"
+check_error "kit (orthogonal) --project with stage 2" 2 "stage2-iterations" "$TOOL" kit --project "$EXO/saddle_grid.json" \
+    --kit "$TMP/kito_dome/kit.json" --stage2-iterations 3 -o "$TMP/kito2"
 check_error "kit (orthogonal): no kit of C-shells and grids" 2 "one kit takes designs of one structure family" \
     "$TOOL" kit "$EXO/dome_grid.json" tests/data/kit/lattice_mobius20.json -o "$TMP/kito2"
 check_error "kit (orthogonal): ... in either order" 2 "one kit takes designs of one structure family" \
