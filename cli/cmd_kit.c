@@ -36,7 +36,8 @@ static const char cs_kit_help[] =
     "The inputs may instead be orthogonal gridshells (cshell.ortho/1: a surface, its isolines, the\n"
     "lamellas; all inputs of one kit of the same kind): each grid is laid out and solved near its\n"
     "surface, its F its energy over the start's plus the fit of its joints to the surface, the same\n"
-    "stages optional, and rebuilt from the parts and solved again.\n"
+    "stages optional, and rebuilt from the parts and solved again (--sweep, and --project onto a\n"
+    "kit of grids, as for C-shells).\n"
     "With --project a new design is built from an existing kit (thesis 5.8): the kit's parts stay\n"
     "as they are, the design's elements are optimized for F plus the projection energy onto them\n"
     "(--stage1-iterations, default 20 here), then every element is replaced by its nearest part.\n\n"
@@ -560,23 +561,6 @@ static cs_status write_outputs(kit_run *k, cs_error *err)
     return st;
 }
 
-/* --project: the kit's parts, fixed, for the design's elements (thesis §5.8). */
-static cs_kit_projection *kit_projection(kit_run *k, cs_error *err)
-{
-    k->kit = cs_kit_file_load(k->a->kit, err);
-    if (!k->kit) return NULL;
-    int64_t nparts[CS_KIT_NKINDS];
-    for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) nparts[kind] = cs_kit_file_nparts(k->kit, (cs_kit_kind)kind);
-    cs_kit_projection *pr = cs_kit_project_create(k->nv, k->nel, k->el, nparts, cs_kit_file_values(k->kit),
-                                                  cs_kit_file_length_scale(k->kit), k->a->w_projection, k->qt, err);
-    if (!pr) {
-        char msg[sizeof err->message];
-        snprintf(msg, sizeof msg, "%s", err->message);
-        cs_error_set(err, err->status, "%s onto %s: %s", k->a->inputs[0], k->a->kit, msg);
-    }
-    return pr;
-}
-
 /* --verbose: this process's designs (set up, evaluated in the stages and rebuilt here) and the
  * equilibrium solves of their preservation energies in the set-up and in the stages. */
 static void process_line(const kit_run *k)
@@ -615,7 +599,9 @@ static int run(kit_run *k)
     for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) pd.nparts[kind] = k->a->parts[kind];
     pd.seed = (uint64_t)k->a->seed, pd.weight = k->a->w_projection;
     if (st == CS_OK) {
-        k->pr = k->a->kit ? kit_projection(k, &err) : cs_kit_projection_create(k->nv, k->nel, k->el, &pd, &err);
+        k->pr = k->a->kit ? cs_cli_kit_onto(k->a->kit, k->a->inputs[0], k->nv, k->nel, k->el, k->a->w_projection, k->qt,
+                                            &k->kit, &err)
+                          : cs_kit_projection_create(k->nv, k->nel, k->el, &pd, &err);
         st = k->pr ? CS_OK : err.status;
     }
     if (st == CS_OK) st = cs_kit_projection_solve(k->pr, k->qt, &k->P, &err);
@@ -684,26 +670,10 @@ static void free_run(kit_run *k)
 static void sweep_row(const kit_run *k, cs_cli_kit_sweep_row *row)
 {
     int nd = k->a->ninputs;
-    for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) row->parts[kind] = (int)cs_kit_projection_nparts(k->pr, (cs_kit_kind)kind);
     int64_t el0[KIT_MAX_DESIGNS], n[KIT_MAX_DESIGNS];
-    for (int i = 0; i < nd; ++i) el0[i] = k->d[i].el0, n[i] = cs_kit_rational_nelements(k->d[i].r);
-    cs_kit_reuse r;
-    cs_error err;
-    bool reuse = cs_kit_reuse_compute(k->pr, k->el, k->nel, nd, el0, n, &r, &err) == CS_OK;
-    row->pieces = reuse ? r.pieces : k->nel, row->mean_jaccard = reuse ? r.mean : NAN;
-    cs_kit_reuse_free(&r);
-    double F[2] = {0, 0}, sum = 0;
-    row->max_deviation = 0;
-    for (int i = 0; i < nd; ++i) {
-        const bool *have = k->s.have[i];
-        const cs_kit_preserve_eval *ev = k->s.ev[i];
-        F[0] += have[CS_CLI_KIT_AT_START] ? ev[CS_CLI_KIT_AT_START].F : NAN;
-        F[1] += have[CS_CLI_KIT_AT_KIT] ? ev[CS_CLI_KIT_AT_KIT].F : NAN;
-        row->max_deviation = fmax(row->max_deviation, k->d[i].deviation), sum += k->d[i].deviation;
-    }
-    row->mean_deviation = sum / nd;
-    row->F_start = k->optimize ? F[0] : NAN, row->F_kit = k->optimize ? F[1] : NAN;
-    for (int s = 0; s < 2; ++s) row->iterations[s] = k->a->iterations[s] > 0 ? k->s.rep[s].iterations : 0;
+    double dev[KIT_MAX_DESIGNS];
+    for (int i = 0; i < nd; ++i) el0[i] = k->d[i].el0, n[i] = cs_kit_rational_nelements(k->d[i].r), dev[i] = k->d[i].deviation;
+    cs_cli_kit_sweep_fill(row, &k->s, k->optimize, k->a->iterations, k->pr, k->el, k->nel, nd, el0, n, dev);
 }
 
 /* One kit of a's designs (row: its sweep row when not NULL and the outputs were written; keep: a
@@ -748,6 +718,42 @@ static int sweep_run(void *ctx, int linear_parts, const char *dir, cs_cli_kit_sw
     return cs_cli_mpi_exit_code(c->procs, kit_once(&b, c->procs, c->keep, row));
 }
 
+/* --project: the kit's designs of the design's structure family (a usage error otherwise; a kit
+ * without designs takes either). */
+static int check_kit_family(const kit_args *a, bool grid)
+{
+    cs_error err;
+    cs_kit_file *kit = cs_kit_file_load(a->kit, &err);
+    if (!kit) {
+        cs_cli_error("%s", err.message);
+        return cs_cli_exit_code(err.status);
+    }
+    const char *s = cs_kit_file_structure(kit);
+    bool kit_grids = s && !strcmp(s, "orthogonal"), same = !s || kit_grids == grid;
+    cs_kit_file_destroy(&kit);
+    if (same) return CS_EXIT_OK;
+    return cs_cli_usage_error("kit", "--project %s --kit %s: %s onto a kit of %s (one kit is of one structure family)",
+                              a->inputs[0], a->kit, grid ? "an orthogonal grid (cshell.ortho/1)" : "a C-shell design",
+                              grid ? "C-shell designs" : "orthogonal grids");
+}
+
+/* --sweep on orthogonal grids: each count a kit of the grids as cs_cli_kit_ortho makes it (ctx: the
+ * grids' arguments; nothing carried between counts, docs/kit.md "Sweeping the number of parts"). */
+static int64_t ortho_linear_elements(void *ctx, cs_error *err)
+{
+    return cs_cli_kit_ortho_linear_elements(ctx, err);
+}
+
+static int ortho_sweep_run(void *ctx, int linear_parts, const char *dir, cs_cli_kit_sweep_row *row)
+{
+    cs_cli_kit_ortho_args b = *(const cs_cli_kit_ortho_args *)ctx;
+    int parts[CS_KIT_NKINDS];
+    memcpy(parts, b.parts, sizeof parts);
+    parts[CS_KIT_LINEAR] = linear_parts;
+    b.parts = parts, b.output = dir, b.row = row;
+    return cs_cli_mpi_exit_code(b.procs, cs_cli_kit_ortho(&b));
+}
+
 int cs_cmd_kit(int argc, char **argv)
 {
     kit_args a;
@@ -762,8 +768,7 @@ int cs_cmd_kit(int argc, char **argv)
         if (cs_ortho_file_is(a.inputs[i]) != grids && access(a.inputs[i], R_OK) == 0)
             return cs_cli_usage_error("kit", "%s, %s: one kit takes designs of one structure family (C-shell designs or "
                                              "orthogonal grids, cshell.ortho/1), not both", a.inputs[0], a.inputs[i]);
-    if (grids && a.kit) return cs_cli_usage_error("kit", "--project takes a C-shell design, not an orthogonal grid (cshell.ortho/1)");
-    if (grids && a.sweep) return cs_cli_usage_error("kit", "--sweep takes C-shell designs, not orthogonal grids (cshell.ortho/1)");
+    if (a.kit && (code = check_kit_family(&a, grids)) != CS_EXIT_OK) return code;
     cs_cli_procs procs;
     if (!cs_cli_mpi_start(&argc, &argv, &procs)) return CS_EXIT_INTERNAL;
     if (a.threads == 0) {
@@ -774,8 +779,15 @@ int cs_cmd_kit(int argc, char **argv)
     }
     if (grids) {
         cs_cli_kit_ortho_args oa = {a.ninputs, a.inputs, a.output, a.parts, a.seed, a.stiffness, a.w_target,
-                                    a.w_projection, a.iterations, a.threads, &procs, &a.fab};
-        code = cs_cli_mpi_exit_code(&procs, cs_cli_kit_ortho(&oa));
+                                    a.w_projection, a.iterations, a.threads, &procs, &a.fab, NULL, a.kit};
+        if (a.sweep) {
+            cs_cli_kit_sweep_def sd = {a.sweep, a.output, a.given[K_RESUME], procs.rank == 0, a.parts[CS_KIT_END],
+                                       a.parts[CS_KIT_ANGULAR], ortho_linear_elements, ortho_sweep_run, &oa};
+            code = cs_cli_kit_sweep(&sd);
+        } else {
+            code = cs_cli_kit_ortho(&oa);
+        }
+        code = cs_cli_mpi_exit_code(&procs, code);
         cs_cli_mpi_stop(&procs);
         return code;
     }

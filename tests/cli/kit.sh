@@ -189,7 +189,8 @@ check_error "kit --project with stage 2" 2 "stage2-iterations" "$TOOL" kit --pro
     --kit "$TMP/kit20/kit.json" --stage2-iterations 3 -o "$TMP/kit2"
 check_error "kit --project with two designs" 2 "one design" "$TOOL" kit "$KD/lattice_mobius20.json" --project \
     "$KD/lattice_mobius35.json" --kit "$TMP/kit20/kit.json" -o "$TMP/kit2"
-check_error "kit --project with an orthogonal grid" 2 "not an orthogonal grid" "$TOOL" kit --project \
+check_error "kit --project with an orthogonal grid" 2 "an orthogonal grid (cshell.ortho/1) onto a kit of C-shell designs" \
+    "$TOOL" kit --project \
     "$(ls examples/kit/ortho/*.json | head -n 1)" --kit "$TMP/kit20/kit.json" -o "$TMP/kit2"
 check_error "kit --project: missing kit" 4 "nope.json" "$TOOL" kit --project "$KD/lattice_mobius35.json" --kit "$TMP/nope.json" -o "$TMP/kit2"
 sed 's/"angular_parts_deg": \[{"count": [0-9]*, "values": \[/&-/' "$TMP/kit20/kit.json" >"$TMP/kit_bad.json"
@@ -264,8 +265,8 @@ check_error "kit --sweep: more parts than linear elements" 2 "17 linear parts fo
     "$TOOL" kit "$KD/lattice_mobius20.json" --sweep 2,17 -o "$TMP/kit2"
 check_error "kit --sweep with --linear-parts" 2 "--linear-parts does not apply with --sweep" \
     "$TOOL" kit "$KD/lattice_mobius20.json" --sweep 2 --linear-parts 3 -o "$TMP/kit2"
-check_error "kit --sweep of orthogonal grids" 2 "--sweep takes C-shell designs" "$TOOL" kit examples/kit/ortho/dome_grid.json \
-    --sweep 2,3 -o "$TMP/kit2"
+check_error "kit --sweep of a C-shell design and a grid" 2 "one kit takes designs of one structure family" \
+    "$TOOL" kit "$KD/lattice_mobius20.json" examples/kit/ortho/dome_grid.json --sweep 2,3 -o "$TMP/kit2"
 check_error "kit --resume without --sweep" 2 "--resume needs --sweep" "$TOOL" kit "$KD/lattice_mobius20.json" --resume -o "$TMP/kit2"
 mkdir -p "$TMP/kitsweep_bad" && echo "parts,F" >"$TMP/kitsweep_bad/sweep.csv"
 check_error "kit --sweep --resume: not a sweep table" 3 "sweep.csv: line 1: not the header of a kit sweep table" \
