@@ -41,19 +41,17 @@ static int parse_list(const char *list, int *m, int *n)
     for (;;) {
         const char *end = strchr(s, ',');
         size_t len = end ? (size_t)(end - s) : strlen(s);
-        char tok[32];
         if (len == 0) return cs_cli_usage_error("kit", "--sweep '%s': an empty count (want M1,M2,...)", list);
-        if (len >= sizeof tok) return cs_cli_usage_error("kit", "--sweep: '%.*s' is not an integer", (int)len, s);
-        memcpy(tok, s, len), tok[len] = 0;
-        char *stop;
-        errno = 0;
-        long v = strtol(tok, &stop, 10);
-        bool digit = (tok[0] >= '0' && tok[0] <= '9') || ((tok[0] == '-' || tok[0] == '+') && tok[1] >= '0' && tok[1] <= '9');
-        if (!digit || *stop || errno) return cs_cli_usage_error("kit", "--sweep: '%s' is not an integer", tok);
-        if (v < 1 || v > 100000) return cs_cli_usage_error("kit", "--sweep: %ld linear parts (each count in 1..100000)", v);
+        /* a sign or digit first: strtoll (cs_parse_int64) would skip leading blanks */
+        bool digit = (s[0] >= '0' && s[0] <= '9') || ((s[0] == '-' || s[0] == '+') && len > 1 && s[1] >= '0' && s[1] <= '9');
+        int64_t v;
+        if (!digit || !cs_parse_int64(s, len, INT64_MIN, INT64_MAX, &v))
+            return cs_cli_usage_error("kit", "--sweep: '%.*s' is not an integer", (int)len, s);
+        if (v < 1 || v > 100000)
+            return cs_cli_usage_error("kit", "--sweep: %lld linear parts (each count in 1..100000)", (long long)v);
         if (*n == CS_CLI_KIT_SWEEP_MAX) return cs_cli_usage_error("kit", "--sweep: at most %d counts", CS_CLI_KIT_SWEEP_MAX);
         for (int i = 0; i < *n; ++i)
-            if (m[i] == v) return cs_cli_usage_error("kit", "--sweep: %ld is listed twice", v);
+            if (m[i] == v) return cs_cli_usage_error("kit", "--sweep: %lld is listed twice", (long long)v);
         m[(*n)++] = (int)v;
         if (!end) break;
         s = end + 1;
@@ -142,14 +140,7 @@ static bool parse_double(const char *s, double *x)
     return !*end;
 }
 
-static bool parse_int(const char *s, int64_t *x)
-{
-    char *end;
-    errno = 0;
-    long long v = strtoll(s, &end, 10);
-    *x = v;
-    return *s && !*end && !errno;
-}
+static bool parse_int(const char *s, int64_t *x) { return cs_parse_int64(s, strlen(s), INT64_MIN, INT64_MAX, x); }
 
 /* One row of sweep.csv (modified in place); false when it is not one. */
 static bool parse_row(char *line, cs_cli_kit_sweep_row *r)
