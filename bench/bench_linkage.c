@@ -66,12 +66,14 @@ static bench_result deploy_linkage(cs_linkage *lk, double target, double bump, b
     if (getenv("CS_STEPPING") && strcmp(getenv("CS_STEPPING"), "adaptive") == 0) dd.stepping = CS_DEPLOY_STEP_ADAPTIVE;
     r.status = cs_linkage_deploy(lk, q, &dd, steps, &err);
     if (r.status != CS_OK) fprintf(stderr, "bench: deployment: %s\n", err.message);
-    if (getenv("CS_BENCH_VERBOSE"))
+    /* CS_BENCH_STEPS: the per-step records alone (where a deployment's iterations go) */
+    if (getenv("CS_BENCH_VERBOSE") || getenv("CS_BENCH_STEPS"))
         for (int k = 0; k < dd.steps; ++k)
             fprintf(stderr, "step %2d  alpha %.4f  E %.10g  torque %.10g  it %d  substeps %d  retries %d  stable %d  "
-                    "limit %d (%.6g J)  %s\n", k, steps[k].alpha_bar, steps[k].energy, steps[k].torque,
-                    steps[k].iterations, steps[k].substeps, steps[k].retries, steps[k].stable, steps[k].limit_point,
-                    steps[k].energy_released, cs_status_name(steps[k].status));
+                    "limit %d (%.6g J)  fac %lld  branch %d  %s\n", k, steps[k].alpha_bar, steps[k].energy,
+                    steps[k].torque, steps[k].iterations, steps[k].substeps, steps[k].retries, steps[k].stable,
+                    steps[k].limit_point, steps[k].energy_released, (long long)steps[k].factorizations,
+                    steps[k].branch, cs_status_name(steps[k].status));
     for (int k = 0; k < dd.steps; ++k) {
         r.total += steps[k].seconds;
         r.factor += steps[k].seconds_factor;

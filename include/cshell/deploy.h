@@ -51,6 +51,26 @@
  *     steps leave it). If it still ends on a saddle and the perturbation is non-zero, the bump is
  *     added once more and the step re-corrected (escape from the symmetric saddle), and the step
  *     records escaped = true; with perturbation 0 the deployment stays on the symmetric branch.
+ * First buckling (measured with make bench's deploy scenes, 40 steps, forced up; Newton iterations /
+ * factorizations): on nonuniform_linkage.obj it costs 194 / 366 of the 329 / 571 of fixed stepping
+ * (the critical step 156 / 308, of which 147 iterations, 103 shifted, correct from the saddle at
+ * the critical angle to the step's; the next step 38), 98 / 160 of 236 / 362 adaptively;
+ * AsymmOverhanging2BumpsArchitecturalScale.obj 175 / 264 of 305 / 454 (steps 18–21: a critical
+ * point at 0.815 rad whose push relaxes to the saddle, then the snap-through at 0.935); the 12 x 12
+ * RBF lattice of bench/data 255 / 432 of 359 / 579 in two critical steps. The critical eigenvalue
+ * of the flat linkages is round-off (−1e-9, −3e-11; the lattice: −0.013, −0.12), the push's
+ * amplitude a few 1e-3 of v: the buckled state 0.0067 rad past nonuniform_linkage.obj's critical
+ * angle lies at 1.07 v, where the energy along the retracted line is 1000 times the flat state's.
+ * Tried and not kept (totals, fixed / adaptive): pushing at the step's angle from the symmetric
+ * state there, nonuniform 285 / 306, AsymmOverhang 307 / 462; the same along the curve
+ * a v + a² w, w = −½ H⁻¹ D³E[v, v] off v (the last stable state's factorization), 283 / 277 and
+ * 297 / 483; fixed stepping walking the branch's steps adaptively from the critical point,
+ * nonuniform 233 but AsymmOverhang 479 and another state (its snap-through met one step early);
+ * only the critical step walked, nonuniform 249, AsymmOverhang 312, the lattice's two critical
+ * steps 548 iterations instead of 255; with the push along that curve, no prediction or a first-
+ * order one in the step after the switch: 352 and 283 on nonuniform, against 283. The cost is the
+ * corrector's slow walk from the push to the far buckled state (line searches cut its steps to
+ * 1/128–1/4 of Newton's), wherever the push starts it (CS_BENCH_STEPS=1 build/cshell_bench).
  * Stepping. With fixed stepping each of the K output angles is one step from the previous (halved
  * only to locate a critical point, above); it is the default. Adaptive stepping walks between output
  * angles in solver steps of its own length h, clamped so that it lands exactly on each output angle
