@@ -114,7 +114,7 @@ bool bench_selected(const char *name)
 int main(int argc, char **argv)
 {
     bool quick = argc > 1 && strcmp(argv[1], "--quick") == 0;
-    const int reps = quick ? 1 : 3;
+    const int reps = quick ? 1 : getenv("CS_BENCH_REPS") ? atoi(getenv("CS_BENCH_REPS")) : 3; /* CS_BENCH_REPS: runs per scene */
     const int64_t sizes[] = {1000, 10000, 100000};
     const int nsizes = quick ? 2 : 3;
     bench_header(reps);

@@ -37,6 +37,87 @@ static int64_t central_joint(const cs_linkage_def *d)
 
 /* Deploy lk (average-angle mode) from its state to the target average angle; fills one
  * benchmark result. */
+/* CS_BENCH_INTERP_ERROR: the output states of a deployment (rod vertices, energies) and, at
+ * interpolated ones, |g_f| relative to the step's scale |g_f(ᾱ + Δ) − g_f(ᾱ)| (the gradient the
+ * output spacing Δ would cause if x stayed; cshell/deploy.h), to compare with exact outputs. */
+typedef struct output_log {
+    cs_linkage *lk;
+    int64_t nv3;      /* vertex coordinates per state */
+    double delta;     /* output spacing (rad) */
+    double *verts, *energy, *gratio, *g, *g2, *q;
+    bool *interp;
+} output_log;
+
+static bool log_output(void *ctx, int k, int nsteps, const cs_deploy_step *rec)
+{
+    (void)nsteps;
+    output_log *o = ctx;
+    int64_t at = (int64_t)k * o->nv3, n = cs_linkage_nvars(o->lk), ib = cs_linkage_average_angle_index(o->lk);
+    for (int64_t sg = 0; sg < cs_linkage_nsegments(o->lk); ++sg) {
+        int64_t m = 3 * cs_rod_nvertices(cs_linkage_segment_rod(o->lk, sg));
+        memcpy(o->verts + at, cs_linkage_segment_state(o->lk, sg), sizeof(double) * (size_t)m);
+        at += m;
+    }
+    o->energy[k] = rec->energy, o->interp[k] = rec->interpolated, o->gratio[k] = NAN;
+    if (rec->interpolated) {
+        const bool *fixed = cs_linkage_fixed(o->lk);
+        memcpy(o->q, cs_linkage_state(o->lk), sizeof(double) * (size_t)n);
+        cs_error e;
+        if (cs_linkage_gradient(o->lk, o->q, o->g, &e) != CS_OK) return true;
+        o->q[ib] += o->delta;
+        if (cs_linkage_gradient(o->lk, o->q, o->g2, &e) != CS_OK) return true;
+        double gg = 0, ss = 0;
+        for (int64_t i = 0; i < n; ++i)
+            if (!fixed[i]) gg += o->g[i] * o->g[i], ss += (o->g2[i] - o->g[i]) * (o->g2[i] - o->g[i]);
+        o->gratio[k] = sqrt(gg / ss);
+    }
+    return true;
+}
+
+static void output_log_init(output_log *o, cs_linkage *lk, int K, double delta)
+{
+    int64_t n = cs_linkage_nvars(lk);
+    o->lk = lk, o->delta = delta, o->nv3 = 0;
+    for (int64_t sg = 0; sg < cs_linkage_nsegments(lk); ++sg) o->nv3 += 3 * cs_rod_nvertices(cs_linkage_segment_rod(lk, sg));
+    o->verts = cs_malloc(sizeof(double) * (size_t)(o->nv3 * K));
+    o->energy = cs_malloc(sizeof(double) * (size_t)K), o->gratio = cs_malloc(sizeof(double) * (size_t)K);
+    o->g = cs_malloc(sizeof(double) * (size_t)n), o->g2 = cs_malloc(sizeof(double) * (size_t)n);
+    o->q = cs_malloc(sizeof(double) * (size_t)n);
+    o->interp = cs_malloc(sizeof(bool) * (size_t)K);
+}
+
+static void output_log_free(output_log *o)
+{
+    cs_free(o->verts), cs_free(o->energy), cs_free(o->gratio), cs_free(o->g), cs_free(o->g2), cs_free(o->q);
+    cs_free(o->interp);
+}
+
+/* The interpolated outputs of x against the exact ones of e: max vertex deviation relative to the
+ * vertices' bounding-box diagonal, max relative energy error, max |g_f| ratio. */
+static void output_log_compare(const output_log *x, const output_log *e, int K)
+{
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (int64_t i = 0; i < e->nv3; ++i) lo[i % 3] = fmin(lo[i % 3], e->verts[i]), hi[i % 3] = fmax(hi[i % 3], e->verts[i]);
+    double diag = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    double dv = 0, de = 0, dg = 0;
+    int ni = 0;
+    for (int k = 0; k < K; ++k) {
+        if (!x->interp[k]) continue;
+        ++ni;
+        double m = 0;
+        for (int64_t i = 0; i < 3 * (e->nv3 / 3); i += 3) {
+            const double *a = x->verts + (int64_t)k * x->nv3 + i, *b = e->verts + (int64_t)k * e->nv3 + i;
+            m = fmax(m, sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2])));
+        }
+        dv = fmax(dv, m / diag), de = fmax(de, fabs(x->energy[k] - e->energy[k]) / fabs(e->energy[k]));
+        dg = fmax(dg, x->gratio[k]);
+        fprintf(stderr, "interp %2d  vertex %.3e  energy %.3e  |g_f| / scale %.3e\n", k, m / diag,
+                fabs(x->energy[k] - e->energy[k]) / fabs(e->energy[k]), x->gratio[k]);
+    }
+    fprintf(stderr, "interpolated outputs %d/%d: max vertex deviation %.3e of the diagonal, max energy error %.3e, "
+            "max |g_f| / scale %.3e\n", ni, K, dv, de, dg);
+}
+
 static bench_result deploy_linkage(cs_linkage *lk, double target, double bump, bool relative)
 {
     bench_result r;
@@ -64,14 +145,37 @@ static bench_result deploy_linkage(cs_linkage *lk, double target, double bump, b
     if (getenv("CS_BRANCH") && strcmp(getenv("CS_BRANCH"), "bump") == 0) dd.branching = CS_DEPLOY_BRANCH_BUMP;
     /* CS_STEPPING=adaptive: solver steps of their own length between the output states */
     if (getenv("CS_STEPPING") && strcmp(getenv("CS_STEPPING"), "adaptive") == 0) dd.stepping = CS_DEPLOY_STEP_ADAPTIVE;
+    /* CS_OUTPUTS=exact: adaptive solver steps land on every output angle (not interpolated there) */
+    if (getenv("CS_OUTPUTS") && strcmp(getenv("CS_OUTPUTS"), "exact") == 0) dd.outputs = CS_DEPLOY_OUTPUT_EXACT;
+    output_log lx, le;
+    bool compare = getenv("CS_BENCH_INTERP_ERROR") != NULL;
+    if (compare) {
+        double a0 = q[cs_linkage_average_angle_index(lk)];
+        output_log_init(&lx, lk, dd.steps, (target - a0) / dd.steps), output_log_init(&le, lk, dd.steps, (target - a0) / dd.steps);
+        cs_linkage_snapshot *snap = cs_linkage_snapshot_create(lk, &err);
+        double *q0 = cs_malloc(sizeof(double) * (size_t)r.nvars);
+        memcpy(q0, q, sizeof(double) * (size_t)r.nvars);
+        cs_deploy_def de = dd;
+        de.outputs = CS_DEPLOY_OUTPUT_EXACT, de.progress = log_output, de.progress_ctx = &le;
+        cs_linkage_deploy(lk, q, &de, steps, &err);
+        cs_linkage_snapshot_restore(snap, lk);
+        memcpy(q, q0, sizeof(double) * (size_t)r.nvars);
+        cs_linkage_snapshot_destroy(&snap);
+        cs_free(q0);
+        dd.progress = log_output, dd.progress_ctx = &lx;
+    }
     r.status = cs_linkage_deploy(lk, q, &dd, steps, &err);
+    if (compare) {
+        output_log_compare(&lx, &le, dd.steps);
+        output_log_free(&lx), output_log_free(&le);
+    }
     if (r.status != CS_OK) fprintf(stderr, "bench: deployment: %s\n", err.message);
     if (getenv("CS_BENCH_VERBOSE"))
         for (int k = 0; k < dd.steps; ++k)
             fprintf(stderr, "step %2d  alpha %.4f  E %.10g  torque %.10g  it %d  substeps %d  retries %d  stable %d  "
-                    "limit %d (%.6g J)  %s\n", k, steps[k].alpha_bar, steps[k].energy, steps[k].torque,
+                    "limit %d (%.6g J)  interpolated %d  %s\n", k, steps[k].alpha_bar, steps[k].energy, steps[k].torque,
                     steps[k].iterations, steps[k].substeps, steps[k].retries, steps[k].stable, steps[k].limit_point,
-                    steps[k].energy_released, cs_status_name(steps[k].status));
+                    steps[k].energy_released, steps[k].interpolated, cs_status_name(steps[k].status));
     for (int k = 0; k < dd.steps; ++k) {
         r.total += steps[k].seconds;
         r.factor += steps[k].seconds_factor;

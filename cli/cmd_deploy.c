@@ -43,7 +43,11 @@ static const char cs_deploy_help[] =
     "      --stepping fixed|adaptive\n"
     "                      one solver step per output state (default), or solver steps that\n"
     "                      grow where the path is smooth and shrink at buckling and\n"
-    "                      snap-through, landing on each output angle\n"
+    "                      snap-through\n"
+    "      --outputs interpolated|exact\n"
+    "                      adaptive stepping's output states: interpolated between the\n"
+    "                      solver steps, which pass the output angles (default), or solved\n"
+    "                      there, each output angle a solver step's end\n"
     "      --up, --down    buckle the interior up (+z) or down: the perturbation of the file,\n"
     "                      or 1/1000 of the joints' extent when it has none, with this sign\n"
     "                      (default: the file's perturbation; none = the side of lower energy)\n"
@@ -88,11 +92,12 @@ typedef struct cs_deploy_args {
     int branching;       /* a cs_deploy_branching */
     int views;           /* deployed.png: 1 view or the 3-view sheet */
     int stepping;        /* a cs_deploy_stepping */
+    int outputs;         /* -1 the default, 0 interpolated, 1 exact */
 } cs_deploy_args;
 
 enum { CS_OPT_OUTPUT, CS_OPT_ANGLE, CS_OPT_DELTA, CS_OPT_STEPS, CS_OPT_UP, CS_OPT_DOWN, CS_OPT_SECTION,
        CS_OPT_VERBOSE, CS_OPT_REST, CS_OPT_NO_REST_SOLVE, CS_OPT_STACKING, CS_OPT_BRANCHING, CS_OPT_VIEWS,
-       CS_OPT_STEPPING, CS_OPT_SHORTEN, CS_OPT_CABLES, CS_OPT_HELP };
+       CS_OPT_STEPPING, CS_OPT_SHORTEN, CS_OPT_CABLES, CS_OPT_OUTPUTS, CS_OPT_HELP };
 
 static const cs_cli_option cs_deploy_options[] = {
     [CS_OPT_OUTPUT] = {"output", 'o', true},   [CS_OPT_ANGLE] = {"angle", 0, true},
@@ -103,7 +108,7 @@ static const cs_cli_option cs_deploy_options[] = {
     [CS_OPT_STACKING] = {"stacking", 0, true}, [CS_OPT_BRANCHING] = {"branching", 0, true},
     [CS_OPT_VIEWS] = {"views", 0, true},       [CS_OPT_STEPPING] = {"stepping", 0, true},
     [CS_OPT_SHORTEN] = {"shorten", 0, true},   [CS_OPT_CABLES] = {"cables", 0, true},
-    [CS_OPT_HELP] = {"help", 'h', false},
+    [CS_OPT_OUTPUTS] = {"outputs", 0, true},   [CS_OPT_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -146,6 +151,7 @@ static bool cs_deploy_option(int k, const char *value, cs_deploy_args *a)
     case CS_OPT_STEPPING: return cs_deploy_choice("stepping", value, "adaptive", "fixed", &a->stepping);
     case CS_OPT_SHORTEN: return cs_cli_number("deploy", "shorten", value, 0, 1, true, &a->shorten);
     case CS_OPT_CABLES: a->cables = value; return true;
+    case CS_OPT_OUTPUTS: return cs_deploy_choice("outputs", value, "interpolated", "exact", &a->outputs);
     }
     return false;
 }
@@ -240,7 +246,9 @@ static bool cs_deploy_progress_line(void *ctx, int step, int nsteps, const cs_de
                  rec->critical_eigenvalue);
     else if (!isnan(rec->other_energy))
         snprintf(branch, sizeof branch, " (the other side: %.10g J)", rec->other_energy);
-    char limit[120] = "";
+    char limit[120] = "", work[80] = "interpolated between solver steps";
+    if (!rec->interpolated)
+        snprintf(work, sizeof work, "%d iterations in %d solver steps", rec->iterations, rec->substeps);
     if (rec->limit_point)
         snprintf(limit, sizeof limit, " (limit point: snapped through, %.6g J released)", rec->energy_released);
     else if (isfinite(rec->fold_angle))
@@ -248,9 +256,9 @@ static bool cs_deploy_progress_line(void *ctx, int step, int nsteps, const cs_de
                  rec->lowest_eigenvalue);
     fprintf(stderr,
             "deploy: step %d/%d: angle %.4f deg, energy %.10g J, torque %.6g N m%s, max von Mises %.4g MPa, "
-            "%d iterations in %d solver steps, %s%s%s%s\n",
+            "%s, %s%s%s%s\n",
             step + 1, nsteps, rec->alpha_bar * 180 / CS_PI, rec->energy, rec->torque, cables,
-            rec->max_von_mises * 1e-6, rec->iterations, rec->substeps,
+            rec->max_von_mises * 1e-6, work,
             rec->status != CS_OK ? cs_status_name(rec->status) : rec->stable ? "stable" : "not stable",
             rec->escaped ? " (escaped a saddle)" : "", branch, limit);
     if (step + 1 < nsteps) cs_cli_progress_prefix(prog, "deploy: step %d/%d", step + 2, nsteps);
@@ -276,7 +284,7 @@ static cs_status cs_deploy_csv(const char *path, const cs_deploy_step *rows, int
     cs_atomic_file *f = cs_atomic_open(path, err);
     if (!f) return err->status;
     cs_atomic_printf(f, err, "step,angle_deg,energy,stretch,bend,twist,torque,max_von_mises,iterations,stable,"
-                     "solver_steps,limit_point,energy_released,lowest_eigenvalue,fold_angle_deg");
+                     "solver_steps,limit_point,energy_released,lowest_eigenvalue,fold_angle_deg,interpolated");
     if (nc > 0) cs_atomic_printf(f, err, ",shortening,shortening_force");
     for (int64_t i = 0; i < nc; ++i) cs_atomic_printf(f, err, ",tension_%lld", (long long)i);
     cs_atomic_printf(f, err, "\n");
@@ -286,10 +294,11 @@ static cs_status cs_deploy_csv(const char *path, const cs_deploy_step *rows, int
         char lam[32] = "", fold[32] = ""; /* empty where there is no estimate or no fold ahead */
         if (isfinite(r->lowest_eigenvalue)) snprintf(lam, sizeof lam, "%.10g", r->lowest_eigenvalue);
         if (isfinite(r->fold_angle)) snprintf(fold, sizeof fold, "%.10g", r->fold_angle * 180 / CS_PI);
-        cs_atomic_printf(f, err, "%d,%.10g,%.12g,%.12g,%.12g,%.12g,%.12g,%.10g,%d,%s,%d,%s,%.12g,%s,%s", k,
+        cs_atomic_printf(f, err, "%d,%.10g,%.12g,%.12g,%.12g,%.12g,%.12g,%.10g,%d,%s,%d,%s,%.12g,%s,%s,%s", k,
                          r->alpha_bar * 180 / CS_PI, r->energy, r->terms.stretch, r->terms.bend, r->terms.twist,
                          r->torque, r->max_von_mises, r->iterations, k == 0 ? "" : r->stable ? "true" : "false",
-                         r->substeps, yes_no, r->energy_released, lam, fold);
+                         r->substeps, yes_no, r->energy_released, lam, fold,
+                         k == 0 ? "" : r->interpolated ? "true" : "false");
         if (nc > 0) cs_atomic_printf(f, err, ",%.12g,%.12g", c->s[k], c->force[k]);
         for (int64_t i = 0; i < nc; ++i) cs_atomic_printf(f, err, ",%.12g", c->tension[k * nc + i]);
         cs_atomic_printf(f, err, "\n");
@@ -542,6 +551,7 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     def.perturbation = dep.perturbation;
     def.branching = a->branching == 1 ? CS_DEPLOY_BRANCH_BUMP : CS_DEPLOY_BRANCH_EIGEN;
     if (a->stepping >= 0) def.stepping = a->stepping == 1 ? CS_DEPLOY_STEP_FIXED : CS_DEPLOY_STEP_ADAPTIVE;
+    if (a->outputs >= 0) def.outputs = a->outputs == 1 ? CS_DEPLOY_OUTPUT_EXACT : CS_DEPLOY_OUTPUT_INTERPOLATED;
     def.materials = mat;
     cs_deploy_watch watch = {.lk = r->lk, .cables = &r->cables};
     cs_cli_progress *prog = &watch.prog;
@@ -667,7 +677,7 @@ int cs_cmd_deploy(int argc, char **argv)
     cs_deploy_args a;
     memset(&a, 0, sizeof a);
     a.angle = a.delta = a.shorten = NAN;
-    a.rest = a.stacking = a.stepping = -1;
+    a.rest = a.stacking = a.stepping = a.outputs = -1;
     a.views = 1;
     int code = cs_deploy_parse(argc, argv, &a);
     if (code == -1) return CS_EXIT_OK;

@@ -12,6 +12,7 @@
 #include "cshell/linkage_modes.h"
 #include "cshell/section.h"
 #include "geom/vec3.h"
+#include "linkage/linkage_internal.h"
 #include "linkage_net.h"
 
 static void print_steps(const cs_deploy_step *st, int K, int every)
@@ -288,6 +289,125 @@ static void deploy_eigen_branch_matches_bump(void **state)
 }
 
 /* ---------------------------------------------------------------------------------- */
+/* (b''') interpolated outputs */
+
+/* The chart change of csi_lk_chart_rebase: an accepted state q1 reached from q0 by two accepted
+ * moves (rotations of the joints and rod frames re-based twice) and a direction d at q1, expressed
+ * in q0's chart (its snapshot), give q0's linkage the energy of q1 (measured 1.5e-16 relative) and
+ * the directional derivative of q1's along d (central differences, h = 1e-4: measured 5.8e-11
+ * relative, round-off; without the θ term of the tangent 4.3e-3, without J_l⁻¹ of the rotations
+ * 9.0e-2). */
+static void deploy_chart_rebase(void **state)
+{
+    (void)state;
+    cs_test_net g = cs_test_polar_net();
+    cs_linkage *lk = cs_test_net_linkage(&g);
+    int64_t n = cs_linkage_nvars(lk);
+    const bool *fixed = cs_linkage_fixed(lk);
+    double *q = cs_test_state_copy(lk), *d = cs_malloc(sizeof(double) * (size_t)(5 * n));
+    double *qc = d + n, *dc = d + 2 * n, *qa = d + 3 * n, *qb = d + 4 * n;
+    double *buf0 = cs_malloc(sizeof(double) * (size_t)csi_lk_snapshot_size(lk));
+    csi_lk_snapshot_save(lk, buf0);
+    uint64_t seed = 12345;
+    cs_error err;
+    for (int move = 0; move < 3; ++move) { /* two moves to q1, then the direction */
+        for (int64_t i = 0; i < n; ++i) {
+            seed ^= seed << 13, seed ^= seed >> 7, seed ^= seed << 17;
+            double u = (double)(seed >> 11) / 9007199254740992.0 - 0.5;
+            d[i] = fixed[i] ? 0.0 : u * (i < 9 * cs_linkage_njoints(lk) && i % 9 >= 3 && i % 9 < 6 ? 0.2 : 0.01);
+        }
+        if (move == 2) break;
+        for (int64_t i = 0; i < n; ++i) q[i] += d[i];
+        assert_int_equal(cs_linkage_set_state(lk, q, &err), CS_OK);
+    }
+    const double h = 1e-4;
+    double e1 = cs_linkage_energy(lk, q, NULL), de1;
+    for (int64_t i = 0; i < n; ++i) qa[i] = q[i] + h * d[i], qb[i] = q[i] - h * d[i];
+    de1 = (cs_linkage_energy(lk, qa, NULL) - cs_linkage_energy(lk, qb, NULL)) / (2 * h);
+    csi_lk_chart_rebase(lk, buf0, q, d, qc, dc);
+    csi_lk_snapshot_restore(lk, buf0, qa);
+    double e0 = cs_linkage_energy(lk, qc, NULL);
+    for (int64_t i = 0; i < n; ++i) qa[i] = qc[i] + h * dc[i], qb[i] = qc[i] - h * dc[i];
+    double de0 = (cs_linkage_energy(lk, qa, NULL) - cs_linkage_energy(lk, qb, NULL)) / (2 * h);
+    printf("    energy %.15e (chart 1) %.15e (chart 0); along d %.12e, %.12e\n", e1, e0, de1, de0);
+    CS_CHECK_REL("energy of q1 in the old chart", fabs(e0 - e1) / fabs(e1), 1e-14);
+    CS_CHECK_REL("directional derivative in the old chart", fabs(de0 - de1) / fabs(de1), 1e-9);
+    cs_free(buf0), cs_free(d), cs_free(q);
+    cs_linkage_destroy(&lk);
+}
+
+typedef struct output_states {
+    cs_linkage *lk;
+    double *q; /* K nvars: the state at each output */
+} output_states;
+
+static bool keep_output(void *ctx, int step, int nsteps, const cs_deploy_step *rec)
+{
+    (void)nsteps, (void)rec;
+    output_states *o = ctx;
+    int64_t n = cs_linkage_nvars(o->lk);
+    memcpy(o->q + (size_t)step * (size_t)n, cs_linkage_state(o->lk), sizeof(double) * (size_t)n);
+    return true;
+}
+
+/* Interpolated outputs (adaptive stepping on the polar net, forced up through its critical point,
+ * K output states): the solver steps pass output angles, the states there are interpolated, and
+ * they equal exact solves at those angles (the adaptive run with exact outputs): joint positions
+ * (measured 1.6e-4 of the final height; linear interpolation of the same ends, the tangents
+ * dropped: 3.1e-3) and energies (2.4e-6 relative; linear: 0.89, the stretch of straight moves).
+ * The interpolated states are accepted states of the linkage (ω = 0) at their angles, the last
+ * output is solved, and the run takes fewer Newton iterations (69 against 83). */
+static void deploy_interpolated_outputs(void **state)
+{
+    (void)state;
+    cs_test_net g = cs_test_polar_net();
+    enum { K = 24 };
+    cs_deploy_step st[2][K];
+    output_states os[2];
+    int its[2];
+    for (int r = 0; r < 2; ++r) {
+        cs_linkage *lk = cs_test_net_linkage(&g);
+        int64_t n = cs_linkage_nvars(lk);
+        double *q = cs_test_state_copy(lk);
+        os[r].lk = lk, os[r].q = cs_malloc(sizeof(double) * (size_t)(K * n));
+        cs_deploy_def def = cs_deploy_def_default();
+        def.delta_angle = -0.4, def.perturbation = 1.0, def.steps = K;
+        def.stepping = CS_DEPLOY_STEP_ADAPTIVE;
+        def.outputs = r == 0 ? CS_DEPLOY_OUTPUT_INTERPOLATED : CS_DEPLOY_OUTPUT_EXACT;
+        def.progress = keep_output, def.progress_ctx = &os[r];
+        cs_error err;
+        cs_status s = cs_linkage_deploy(lk, q, &def, st[r], &err);
+        if (s != CS_OK) fail_msg("run %d: %s", r, err.message);
+        its[r] = total_iterations(st[r], K);
+        cs_free(q);
+    }
+    cs_linkage *lk = os[0].lk;
+    int64_t n = cs_linkage_nvars(lk), ib = cs_linkage_average_angle_index(lk);
+    double zmax = st[1][K - 1].max_abs_z, dj = 0, de = 0;
+    int ni = 0;
+    for (int k = 0; k < K; ++k) {
+        const double *a = os[0].q + (size_t)k * (size_t)n, *b = os[1].q + (size_t)k * (size_t)n;
+        assert_true(!st[1][k].interpolated && st[0][k].alpha_bar == st[1][k].alpha_bar && a[ib] == st[0][k].alpha_bar);
+        if (!st[0][k].interpolated) continue;
+        ++ni;
+        assert_true(st[0][k].status == CS_OK && isnan(st[0][k].lowest_eigenvalue));
+        for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j) {
+            const double *pa = a + cs_linkage_joint_var(lk, j), *pb = b + cs_linkage_joint_var(lk, j);
+            assert_true(pa[3] == 0 && pa[4] == 0 && pa[5] == 0); /* accepted: ω folded */
+            for (int c = 0; c < 3; ++c) dj = fmax(dj, fabs(pa[c] - pb[c]) / zmax);
+        }
+        de = fmax(de, fabs(st[0][k].energy - st[1][k].energy) / fabs(st[1][k].energy));
+    }
+    printf("    %d of %d outputs interpolated: joints %.3e of the height, energies %.3e; Newton iterations %d "
+           "(exact outputs %d)\n", ni, K, dj, de, its[0], its[1]);
+    assert_true(ni >= K / 3 && !st[0][K - 1].interpolated);
+    CS_CHECK_REL("interpolated joints vs exact (/ final max |z|)", dj, 3e-4);
+    CS_CHECK_REL("interpolated energies vs exact", de, 5e-6);
+    assert_true(its[0] < its[1]);
+    for (int r = 0; r < 2; ++r) cs_free(os[r].q), cs_linkage_destroy(&os[r].lk);
+}
+
+/* ---------------------------------------------------------------------------------- */
 /* (b'') adaptive stepping */
 
 /* Adaptive stepping on the polar net (forced up through its critical point) lands exactly on each
@@ -315,6 +435,7 @@ static void deploy_adaptive_matches_fine_fixed(void **state)
         def.delta_angle = -0.4, def.perturbation = 1.0;
         def.steps = r == 1 ? K * FINE : K;
         def.stepping = r == 0 ? CS_DEPLOY_STEP_ADAPTIVE : CS_DEPLOY_STEP_FIXED;
+        def.outputs = CS_DEPLOY_OUTPUT_EXACT;
         cs_deploy_step *st = r == 0 ? ad : r == 1 ? fine : coarse;
         cs_error err;
         cs_status s = cs_linkage_deploy(lk[r], q[r], &def, st, &err);
@@ -688,6 +809,8 @@ int test_deploy_run(void)
         cmocka_unit_test(deploy_lowest_eigenvalue_estimate),
         cmocka_unit_test(deploy_eigen_branch_matches_bump),
         cmocka_unit_test(deploy_adaptive_matches_fine_fixed),
+        cmocka_unit_test(deploy_chart_rebase),
+        cmocka_unit_test(deploy_interpolated_outputs),
         cmocka_unit_test(deploy_torque_matches_energy_derivative),
         cmocka_unit_test(deploy_relative_perturbation),
         cmocka_unit_test(deploy_predictor_saves_iterations),

@@ -52,9 +52,10 @@
  *     added once more and the step re-corrected (escape from the symmetric saddle), and the step
  *     records escaped = true; with perturbation 0 the deployment stays on the symmetric branch.
  * Stepping. With fixed stepping each of the K output angles is one step from the previous (halved
- * only to locate a critical point, above); it is the default. Adaptive stepping walks between output
- * angles in solver steps of its own length h, clamped so that it lands exactly on each output angle
- * (the K states reported are the same equilibria, to the correctors' tolerance): h starts at the
+ * only to locate a critical point, above); it is the default. Adaptive stepping walks in solver
+ * steps of its own length h (with exact outputs, note "Outputs", clamped so that it lands exactly on
+ * each output angle: the K states reported are the same equilibria, to the correctors' tolerance;
+ * with interpolated outputs, clamped only to the target): h starts at the
  * output spacing, at most (target − ᾱ0) / 6, doubles after a
  * step whose corrector converged in at most 3 Newton iterations, and a step whose corrector fails
  * within 60 iterations, that stops at a critical point or that jumps (below) is rejected and
@@ -65,6 +66,31 @@
  * a 5 x 5 RBF lattice (tests/cli/generate.sh) located earlier by adaptive steps goes up along a
  * mode that ends with its interior down (fixed steps: up). Bump branching always steps as fixed stepping does (its bump and its
  * escapes act once per step, on the states that those steps reach; shorter steps relax the bump away).
+ * Outputs. With adaptive stepping the K output states are by default interpolated
+ * (CS_DEPLOY_OUTPUT_INTERPOLATED): a solver step from a stable state aims at the target, passing
+ * output angles, and the output state at an angle ᾱ = ᾱ0 + s h inside an accepted step from state
+ * x0 (ᾱ0) to x1 (ᾱ0 + h) is the cubic Hermite interpolation
+ *   x(s) = (2s³ − 3s² + 1) x0 + (s³ − 2s² + s) h x0' + (3s² − 2s³) x1 + (s³ − s²) h x1',
+ * x' = ∂x* / ∂ᾱ the path tangents of the predictor (the same back-solve: the end's tangent is the next
+ * step's first-order prediction), error O(h⁴). The variables are those of x0's chart: ω and the
+ * free material angles θ are relative to the frames accepted at x0, and x1, x1' are re-expressed
+ * there (joint rotation ω = log(R1 R0ᵀ), its rate through the inverse left Jacobian of SO(3); θ +
+ * the angle between the two reference directors transported to the edge, and its rate from the
+ * spherical excess of the transport, Bergou et al. 2010 §4). The state is then accepted by the
+ * linkage from x0's frames (ω folded, frames transported) and recorded like a solved one (energy,
+ * torque, stress, the progress callback's linkage state); its record says interpolated, and the
+ * solver goes on from x1. Across a critical point or a jump no state is interpolated: a step past
+ * an output angle that stops at a critical point located to its smallest length, or that jumps
+ * (limit point, even at its smallest length), or whose end gives no tangent, is redone landing
+ * exactly on the output angle (a solved state on the near side), so that the output angles past
+ * the critical point are those of the branch switch, solved on the far branch, and those past a
+ * jump are interpolated between states of the far branch only; the steps of a branch switch land
+ * on their output angles (both sides are compared there). The last state (the target) is always
+ * solved and polished. CS_DEPLOY_OUTPUT_EXACT keeps the clamped steps of earlier versions.
+ * Measured (README "Performance"): on nonuniform_linkage.obj 219 Newton iterations against 236,
+ * the interpolated states within 3e-6 of the layout's size of the exact solves, energies within
+ * 2e-5. Interpolation needs the ᾱ column of q: cable actuation, bump branching (fixed stepping)
+ * and linkages with tilted sliding supports (their charts) always solve their outputs.
  * Limit points. Where the branch being followed folds back in ᾱ (its lowest eigenvalue reaches 0,
  * thesis §3.4, Fig. 3.20) there is no nearby equilibrium past the fold: the corrector (its line
  * search lengthening shifted steps, or the branch switch at the critical point) lands on another
@@ -140,6 +166,12 @@ typedef enum cs_deploy_stepping {
     CS_DEPLOY_STEP_FIXED = 1     /* one solver step per output angle (the K equal steps of earlier versions) */
 } cs_deploy_stepping;
 
+/* What the K output states of adaptive stepping are (header note "Outputs"). */
+typedef enum cs_deploy_output_mode {
+    CS_DEPLOY_OUTPUT_INTERPOLATED = 0, /* solver steps pass output angles; the states there interpolated */
+    CS_DEPLOY_OUTPUT_EXACT = 1         /* solver steps land on every output angle (solved there) */
+} cs_deploy_output_mode;
+
 /* How to deploy. */
 typedef struct cs_deploy_def {
     double target_angle;       /* target average opening angle ᾱ (rad), in (0, π); default NAN = use delta_angle */
@@ -184,6 +216,9 @@ typedef struct cs_deploy_def {
                                             default NULL (max_von_mises = NAN) */
     cs_deploy_progress progress; /* optional per-step callback; default NULL */
     void *progress_ctx;          /* passed to progress */
+    cs_deploy_output_mode outputs;  /* adaptive stepping's output states (header note "Outputs"; fixed stepping,
+                                    bump branching and cable actuation: always exact); default
+                                    CS_DEPLOY_OUTPUT_INTERPOLATED */
 } cs_deploy_def;
 
 /* Defaults (documented per field above). */
@@ -222,6 +257,10 @@ typedef struct cs_deploy_step {
     double seconds;              /* wall time of the step (s) */
     double seconds_factor;       /* of which numeric factorizations (s) */
     double seconds_assembly;     /* of which gradient and Hessian assembly (s) */
+    bool interpolated;           /* the state is interpolated between two solver steps (header note "Outputs"),
+                                    not solved: its work is that of the solver steps since the previous
+                                    output (0 for a later output within the same step), lowest_eigenvalue
+                                    NAN, stable that of the step's end */
 } cs_deploy_step;
 
 /* A record before any work: zeros, status CS_NOT_CONVERGED, NAN in every field where NAN means "none". */

@@ -221,7 +221,7 @@ class cs_deploy_step(Structure):  # deploy.h
                 ("energy_released", c_double), ("factorizations", c_int64), ("stable", c_bool), ("escaped", c_bool),
                 ("branch", c_int), ("critical_eigenvalue", c_double), ("other_energy", c_double),
                 ("lowest_eigenvalue", c_double), ("fold_angle", c_double), ("status", c_int), ("seconds", c_double), ("seconds_factor", c_double),
-                ("seconds_assembly", c_double)]
+                ("seconds_assembly", c_double), ("interpolated", c_bool)]
 
 
 cs_deploy_progress = CFUNCTYPE(c_bool, c_void_p, c_int, c_int, POINTER(cs_deploy_step))
@@ -238,7 +238,7 @@ class cs_deploy_def(Structure):  # deploy.h
                 ("final_gtol_rel", c_double), ("final_gtol_abs", c_double), ("perturbation", c_double),
                 ("branching", c_int), ("branch_steps", c_int), ("branch_tie", c_double), ("eigen", cs_eigen_def),
                 ("perturbation_relative", c_bool), ("materials", c_void_p), ("progress", cs_deploy_progress),
-                ("progress_ctx", c_void_p)]
+                ("progress_ctx", c_void_p), ("outputs", c_int)]
 
 
 class cs_linkage_picture_def(Structure):  # linkage_picture.h

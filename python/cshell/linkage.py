@@ -15,6 +15,7 @@ REST = {"flat": 0, "straight": 1}
 STACKING = {"sections": 0, "none": 1}
 BRANCHING = {"eigen": 0, "bump": 1}
 STEPPING = {"adaptive": 0, "fixed": 1}
+OUTPUTS = {"interpolated": 0, "exact": 1}
 SIDES = {"up": 1, "down": -1}
 
 # One row of a deployment table: the start state, then every converged step (deploy.h's
@@ -24,7 +25,8 @@ STEP_DTYPE = np.dtype([("angle_deg", "f8"), ("energy", "f8"), ("stretch", "f8"),
                        ("iterations", "i4"), ("factorizations", "i8"), ("stable", "?"), ("escaped", "?"),
                        ("status", "i4"), ("seconds", "f8"), ("branch", "i4"), ("critical_eigenvalue", "f8"),
                        ("other_energy", "f8"), ("substeps", "i4"), ("retries", "i4"), ("limit_point", "?"),
-                       ("energy_released", "f8"), ("lowest_eigenvalue", "f8"), ("fold_angle_deg", "f8")])
+                       ("energy_released", "f8"), ("lowest_eigenvalue", "f8"), ("fold_angle_deg", "f8"),
+                       ("interpolated", "?")])
 
 
 def _step_dict(rec):
@@ -36,7 +38,7 @@ def _step_dict(rec):
             "critical_eigenvalue": rec.critical_eigenvalue, "other_energy": rec.other_energy,
             "substeps": rec.substeps, "retries": rec.retries, "limit_point": rec.limit_point,
             "energy_released": rec.energy_released, "lowest_eigenvalue": rec.lowest_eigenvalue,
-            "fold_angle_deg": rec.fold_angle * 180 / math.pi}
+            "fold_angle_deg": rec.fold_angle * 180 / math.pi, "interpolated": rec.interpolated}
 
 
 def step_dtype(ncables=0):
@@ -280,7 +282,7 @@ class Linkage(_lib.Handle):
         return lib.cs_linkage_file_perturbation(self._file.ptr, int(direction))
 
     def deploy(self, angle=None, delta=None, steps=None, direction=0, callback=None, verbose=False,
-               branching="eigen", stepping=None, side=None, shorten=None):
+               branching="eigen", stepping=None, side=None, shorten=None, outputs=None):
         """Deploy from the accepted state to the average opening angle `angle` (degrees) or by
         `delta` degrees (default: the file's deployment settings) in `steps` continuation steps
         (cs_linkage_deploy), or, with shorten=F, by the cables (set_cables): every cable's rest
@@ -293,9 +295,11 @@ class Linkage(_lib.Handle):
         branching: "eigen" (critical points passed along the critical eigenvector; without a
         perturbation, the side of lower energy) or "bump" (`cshell deploy --branching`); the records'
         branch, critical_eigenvalue and other_energy report the branch switches. stepping: "adaptive"
-        (solver steps of their own length, landing on each of the `steps` output angles) or "fixed"
-        (one solver step per output angle; `cshell deploy --stepping`; None: the library's default,
-        fixed, as the tool's); substeps, retries,
+        (solver steps of their own length) or "fixed" (one solver step per output angle; `cshell
+        deploy --stepping`; None: the library's default, fixed, as the tool's); outputs:
+        "interpolated" (adaptive steps pass the output angles, the states there interpolated; the
+        records' interpolated says which) or "exact" (they land on each; `cshell deploy --outputs`;
+        None: the library's default, interpolated); substeps, retries,
         limit_point and energy_released report them and the snap-throughs.
         callback(step, nsteps, record) runs after every step (record: a dict of the step's
         cs_deploy_step); returning False stops the deployment (status "not_converged",
@@ -318,6 +322,8 @@ class Linkage(_lib.Handle):
             direction = SIDES[side]
         if stepping is not None and stepping not in STEPPING:
             raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: stepping '%s' is not 'adaptive' or 'fixed'" % stepping)
+        if outputs is not None and outputs not in OUTPUTS:
+            raise _lib.InvalidError(_lib.ERR_INVALID, "deploy: outputs '%s' is not 'interpolated' or 'exact'" % outputs)
         fptr, ptr = self._file.ptr, self.ptr
         dep = lib.cs_linkage_file_deployment(fptr)
         if angle is not None:
@@ -338,6 +344,8 @@ class Linkage(_lib.Handle):
         d.branching = BRANCHING[branching]
         if stepping is not None:
             d.stepping = STEPPING[stepping]
+        if outputs is not None:
+            d.outputs = OUTPUTS[outputs]
         d.newton.verbose = bool(verbose)
         if shorten is None:
             d.target_angle = self.average_angle + dep.delta if math.isnan(dep.angle) else dep.angle

@@ -21,6 +21,7 @@ cs_deploy_def cs_deploy_def_default(void)
     d.delta_angle = 0.0;
     d.steps = 40;
     d.stepping = CS_DEPLOY_STEP_FIXED; /* adaptive steps: fewer iterations on some inputs, more on others (README) */
+    d.outputs = CS_DEPLOY_OUTPUT_INTERPOLATED;
     d.limit_tol = 0.05;
     d.predictor = true;
     /* Measured (make bench, CS_CURVATURE): Newton iterations / factorizations for weights 0, 0.9
@@ -124,6 +125,8 @@ static cs_status check_def(const cs_deploy_def *def, cs_error *err)
     if (def->steps < 1) return cs_error_set(err, CS_ERR_INVALID, "deploy: steps must be >= 1 (got %d)", def->steps);
     if (def->stepping != CS_DEPLOY_STEP_ADAPTIVE && def->stepping != CS_DEPLOY_STEP_FIXED)
         return cs_error_set(err, CS_ERR_INVALID, "deploy: unknown stepping %d", (int)def->stepping);
+    if (def->outputs != CS_DEPLOY_OUTPUT_EXACT && def->outputs != CS_DEPLOY_OUTPUT_INTERPOLATED)
+        return cs_error_set(err, CS_ERR_INVALID, "deploy: unknown outputs %d", (int)def->outputs);
     if (!(isfinite(def->limit_tol) && def->limit_tol > 0))
         return cs_error_set(err, CS_ERR_INVALID, "deploy: limit_tol must be finite and > 0 (got %g)", def->limit_tol);
     if (!isnan(def->target_angle) && !isfinite(def->target_angle))
@@ -232,6 +235,13 @@ typedef struct deploy_run {
     double *mass, *ev, *ey;            /* n each: unit-density lumped mass, lowest-mode estimate, scratch */
     bool have_ev;                      /* ev holds an estimate (else it is seeded) */
     bool predicted;                    /* ... whether that step made a prediction */
+    bool interp;                       /* solver steps pass output angles, interpolated there (header note
+                                          "Outputs"; off within a branch switch's steps) */
+    bool iv_valid;                     /* ... the last solver step passed an output angle: the interval */
+    double iv_a0, iv_a1;               /* ... its ends' angles */
+    double *iv_snap0, *iv_snap1;       /* ... snapshots of its ends (the start's chart, the current state) */
+    double *iv_t0, *iv_q1, *iv_t1;     /* n each: the start's tangent, the end and its tangent in that chart */
+    bool at_interp;                    /* q and the linkage are at an interpolated state (not iv_snap1) */
     cs_newton_report rep;
 } deploy_run;
 
@@ -309,6 +319,16 @@ static cs_status add_curvature(deploy_run *r, const double *q, cs_error *err)
     return CS_OK;
 }
 
+/* r->y ← −∂x* / ∂t at the converged, stable state q (t = ᾱ or s): H_ff⁻¹ ∂²E/∂x_f∂t by the
+ * solver's unshifted factorization there, the mixed column into r->col (implicit function theorem
+ * on ∇_f E(x*(t), t) = 0). False when the back-solve fails. */
+static bool path_tangent(deploy_run *r, double *q)
+{
+    if (r->cables) cs_linkage_cable_mixed(r->lk, q, r->col); /* ∂²E/∂x∂s: s is not in q */
+    else mixed_column(cs_newton_hessian(r->solver), r->ib, r->col);
+    return cs_newton_solve_last(r->solver, r->col, r->y, NULL) == CS_OK;
+}
+
 /* q ← the converged state advanced to ᾱ = abar along the tangent ∂x* / ∂ᾱ = −H_ff⁻¹ ∂²E/∂x_f∂ᾱ
  * (implicit function theorem; the solve reuses the converged state's unshifted factorization),
  * plus the path's curvature term (def->curvature_weight > 0, after the bumped first step, and not
@@ -323,10 +343,8 @@ static bool predict(deploy_run *r, double *q, double abar, cs_status *st, cs_err
     double h = abar - param(r, q);
     r->ps.scale = 0.0;
     if (r->def->predictor && r->ps.have_solve && r->ps.stable) {
-        if (r->cables) cs_linkage_cable_mixed(r->lk, q, r->col); /* ∂²E/∂x∂s: s is not in q */
-        else mixed_column(cs_newton_hessian(r->solver), r->ib, r->col);
+        ok = path_tangent(r, q);
         r->ps.scale = r->cables ? 0.0 : fabs(h) * free_norm(r, r->col); /* cables: below */
-        ok = cs_newton_solve_last(r->solver, r->col, r->y, NULL) == CS_OK;
     }
     if (ok) {
         for (int64_t i = 0; i < r->n; ++i) r->u[i] = -h * r->y[i];
@@ -533,6 +551,13 @@ static cs_status refactor(deploy_run *r, double *q, cs_deploy_step *rec, cs_erro
  * its prediction (relative to the predicted move; prediction_miss) is retried shorter: a long step
  * over a fold, whose release is small against the work of the whole step. */
 #define MISS_RATIO 0.25
+/* Interpolated outputs: the largest prediction miss (prediction_miss) of a step whose interval is
+ * interpolated. Along smooth paths the second-order prediction misses by 0.2–1.6 % of the move
+ * (nonuniform_linkage.obj, steps up to 4 deg); near a fold, where the path turns like √(ᾱ_f − ᾱ)
+ * and a cubic does not follow it, by more: lattice_rbf.json deployed back over its fold from 75 to 87
+ * deg in 4 outputs, the step over 84 deg missed by 26 % (and interpolated that state 1.8 % off in
+ * energy); the 78 deg state, interpolated in a step that missed by 3.7 %, is 1.6e-5 off. */
+#define INTERP_MISS 0.05
 enum { GROW_ITERATIONS = 3, CAPPED_ITERATIONS = 60, ADAPTIVE_HALVINGS = 6,
        ADAPTIVE_FIRST_FRACTION = 6 /* the first step: at most 1/6 of the deployment */ };
 
@@ -621,6 +646,45 @@ static cs_status fold_monitor(deploy_run *r, double a, cs_error *err)
     return CS_OK;
 }
 
+/* The interval of an accepted solver step from the state in r->snap (ᾱ = a0, its first-order step
+ * r->u1 = h ∂x* / ∂ᾱ) to the current state q (ᾱ = a1, its tangent in r->t) that passed output angles:
+ * both ends and both tangents in the chart of the start (header note "Outputs"). */
+static void open_interval(deploy_run *r, const double *q, double a0, double a1)
+{
+    double h = a1 - a0;
+    for (int64_t i = 0; i < r->n; ++i) r->iv_t0[i] = r->u1[i] / h;
+    r->iv_t0[r->ib] = 1.0, r->t[r->ib] = 1.0;
+    csi_lk_chart_rebase(r->lk, r->snap, q, r->t, r->iv_q1, r->iv_t1);
+    memcpy(r->iv_snap0, r->snap, sizeof(double) * (size_t)csi_lk_snapshot_size(r->lk));
+    csi_lk_snapshot_save(r->lk, r->iv_snap1);
+    r->iv_a0 = a0, r->iv_a1 = a1, r->iv_valid = true;
+}
+
+/* q and the linkage ← the cubic Hermite interpolation in ᾱ of the interval at ᾱ = a, in its
+ * start's chart, accepted (ω folded, frames transported: a state like a solved one). */
+static cs_status interpolate(deploy_run *r, double *q, double a, cs_error *err)
+{
+    const bool *fixed = cs_linkage_fixed(r->lk);
+    double h = r->iv_a1 - r->iv_a0, s = (a - r->iv_a0) / h, s2 = s * s, s3 = s2 * s;
+    double h00 = 2 * s3 - 3 * s2 + 1, h10 = (s3 - 2 * s2 + s) * h, h01 = 3 * s2 - 2 * s3, h11 = (s3 - s2) * h;
+    csi_lk_snapshot_restore(r->lk, r->iv_snap0, q);
+    for (int64_t i = 0; i < r->n; ++i)
+        if (!fixed[i]) q[i] = h00 * q[i] + h10 * r->iv_t0[i] + h01 * r->iv_q1[i] + h11 * r->iv_t1[i];
+    q[r->ib] = a;
+    r->at_interp = true;
+    return cs_linkage_set_state(r->lk, q, err);
+}
+
+/* Output k inside the interval: its interpolated state and record (no solver work of its own). */
+static cs_status output_interpolated(deploy_run *r, double *q, int k, cs_deploy_step *rec, cs_error *err)
+{
+    cs_status st = interpolate(r, q, step_angle(r, k), err);
+    if (st == CS_OK) st = record_state(r->lk, q, r->def, rec, err);
+    rec->alpha_bar = step_angle(r, k);
+    rec->interpolated = true, rec->stable = r->ps.stable, rec->status = st;
+    return st;
+}
+
 /* From the converged state q to ᾱ = abar in solver steps. A step that stops at a critical point
  * from a stable state is retried at half the length, from that state, down to 1/2^CRITICAL_HALVINGS
  * of the output step (adaptive: down to r->h_crit), then reported (r->critical, q at the critical
@@ -635,11 +699,25 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
     const double hmin = adaptive ? r->h_crit : fabs(r->delta) / (double)(1 << CRITICAL_HALVINGS);
     double lo = param(r, q), hf = abar - lo; /* hf: fixed stepping's step */
     bool grow = true;                     /* no growth right after a rejected step */
+    bool clamp = false;                   /* interpolated outputs: land on abar (below) */
+    r->iv_valid = false;
+    if (r->interp && lo == abar) return CS_OK; /* the end of the last interval */
     for (;;) {
-        double a = adaptive                                          ? next_angle(r, lo, abar)
+        /* interpolated outputs: a step from a stable state aims at the target, past abar (header
+         * note "Outputs"); one past abar that cannot be halved further and stops at a critical
+         * point, or that jumps, is redone landing on abar: the critical point or the jump is then
+         * met after the output angle, whose state stays on the near side of it (the far side's
+         * states are solved, from the branch switch or the jump, on) */
+        bool free_step = r->interp && !clamp && r->def->predictor && r->ps.have_solve && r->ps.stable;
+        double a = adaptive                                          ? next_angle(r, lo, free_step ? r->target : abar)
                    : fabs(abar - (lo + hf)) <= 1e-12 * fabs(r->delta) ? abar
                                                                       : lo + hf;
+        if (free_step) { /* a step that ends within round-off of an output angle ends on it */
+            int j = (int)lround((a - r->alpha0) / r->delta) - 1;
+            if (j >= 0 && j < r->K && fabs(a - step_angle(r, j)) <= 1e-9 * fabs(r->delta)) a = step_angle(r, j);
+        }
         double h = adaptive ? a - lo : hf;
+        bool passes = free_step && (a - abar) * r->delta > 0;
         bool can_halve = adaptive && fabs(h) > r->h_min * (1 + 1e-12);
         int it0 = rec->iterations;
         r->iter_cap = can_halve ? CAPPED_ITERATIONS : 0;
@@ -651,14 +729,23 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
             if (r->psnap) csi_lk_snapshot_restore(r->lk, r->psnap, q); /* the state before the step */
             return st;
         } else if (r->critical) {
-            if (!(r->ps.have_solve && r->ps.stable) || fabs(h) <= hmin * (1 + 1e-12)) return CS_OK;
+            bool located = fabs(h) <= hmin * (1 + 1e-12);
+            if (!passes && (!(r->ps.have_solve && r->ps.stable) || located)) return CS_OK;
             csi_lk_snapshot_restore(r->lk, r->snap, q);
-            reject = true;
+            reject = true, clamp = passes && located;
         } else if (adaptive) {
             double tau = param_force(r, q, cs_newton_gradient(r->solver));
             bool released;
             double rel = jump_release(r, a, r->rep.energy, tau, &released);
-            if (can_halve && (rel > 0 || (released && prediction_miss(r, q) > MISS_RATIO))) {
+            /* a step past abar needs the tangent at its end (into r->t: the fold test below
+             * overwrites r->y), and is not interpolated across a jump nor where the path bends
+             * away from the prediction (near a fold) */
+            bool no_interval = passes && (rel > 0 || !r->predicted || prediction_miss(r, q) > INTERP_MISS ||
+                                          !path_tangent(r, q));
+            if (passes && !no_interval)
+                for (int64_t i = 0; i < r->n; ++i) r->t[i] = -r->y[i];
+            clamp = clamp || no_interval;
+            if (no_interval || (can_halve && (rel > 0 || (released && prediction_miss(r, q) > MISS_RATIO)))) {
                 csi_lk_snapshot_restore(r->lk, r->snap, q);
                 reject = true;
             } else {
@@ -676,6 +763,10 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
         ++rec->substeps;
         if ((st = fold_monitor(r, a, err)) != CS_OK) return st;
         if (a == abar) return CS_OK;
+        if (passes) {
+            open_interval(r, q, lo, a);
+            return CS_OK;
+        }
         lo = a, hf = abar - lo;
     }
 }
@@ -686,9 +777,15 @@ static cs_status run_step(deploy_run *r, double *q, int k, cs_deploy_step *rec, 
 {
     *rec = cs_deploy_step_none();
     double t0 = cs_clock_seconds();
-    if (r->psnap) csi_lk_snapshot_save(r->lk, r->psnap);
-    cs_status st = advance(r, q, step_angle(r, k), rec, err);
-    if (!r->critical) st = finish_step(r, q, k, st, rec, err);
+    cs_status st;
+    if (r->iv_valid && (step_angle(r, k) - r->iv_a1) * r->delta < 0) {
+        st = output_interpolated(r, q, k, rec, err); /* inside the last solver step */
+    } else {
+        if (r->psnap) csi_lk_snapshot_save(r->lk, r->psnap);
+        st = advance(r, q, step_angle(r, k), rec, err);
+        if (st == CS_OK && r->iv_valid) st = output_interpolated(r, q, k, rec, err);
+        else if (!r->critical) st = finish_step(r, q, k, st, rec, err);
+    }
     rec->seconds = cs_clock_seconds() - t0;
     return st;
 }
@@ -958,7 +1055,7 @@ static cs_status alloc_run(deploy_run *r, cs_error *err)
     int64_t n = r->n, ns = csi_lk_snapshot_size(r->lk), bs = r->def->branch_steps;
     bool eigen = r->def->branching == CS_DEPLOY_BRANCH_EIGEN;
     int64_t nj = cs_linkage_njoints(r->lk);
-    size_t nd = (size_t)(11 * n + ns) + (eigen ? (size_t)(6 * n + 4 * ns + nj + 2 * bs * (ns + n)) : 0);
+    size_t nd = (size_t)(14 * n + 3 * ns) + (eigen ? (size_t)(6 * n + 4 * ns + nj + 2 * bs * (ns + n)) : 0);
     double *w = cs_malloc(sizeof(double) * nd);
     cs_deploy_step *recs = eigen ? cs_malloc(sizeof *recs * 3 * (size_t)bs) : NULL;
     if (!w || (eigen && !recs)) {
@@ -968,9 +1065,11 @@ static cs_status alloc_run(deploy_run *r, cs_error *err)
     r->hint = w, r->col = w + n, r->y = w + 2 * n, r->bump = w + 3 * n, r->u = w + 4 * n, r->t = w + 5 * n;
     r->u1 = w + 6 * n, r->snap = w + 7 * n, r->qp = w + 7 * n + ns;
     r->mass = w + 8 * n + ns, r->ev = w + 9 * n + ns, r->ey = w + 10 * n + ns;
+    r->iv_t0 = w + 11 * n + ns, r->iv_q1 = w + 12 * n + ns, r->iv_t1 = w + 13 * n + ns;
+    r->iv_snap0 = w + 14 * n + ns, r->iv_snap1 = w + 14 * n + 2 * ns;
     memset(r->hint, 0, sizeof(double) * (size_t)n);
     if (eigen) {
-        double *e = w + 11 * n + ns;
+        double *e = w + 14 * n + 3 * ns;
         r->v = e, r->qc = e + n, r->qt = e + 2 * n, r->side_q[0] = e + 3 * n, r->side_q[1] = e + 4 * n;
         r->csnap = e + 5 * n, r->side_snap[0] = e + 5 * n + ns, r->side_snap[1] = e + 5 * n + 2 * ns;
         r->psnap = e + 5 * n + 3 * ns, r->jd = e + 5 * n + 4 * ns, r->qk = e + 5 * n + 4 * ns + nj;
@@ -1074,6 +1173,9 @@ static cs_status deploy(cs_linkage *lk, double *q, const cs_deploy_def *def, boo
     /* bump branching steps as fixed stepping does: its bump and its escapes from saddles act once
      * per step, on the states its fixed steps reach (shorter steps relax the bump away) */
     r.adaptive = def->stepping == CS_DEPLOY_STEP_ADAPTIVE && def->branching == CS_DEPLOY_BRANCH_EIGEN;
+    /* interpolation needs the ᾱ column of q and charts that csi_lk_chart_rebase knows (no tilted
+     * sliding supports' charts) */
+    r.interp = r.adaptive && def->outputs == CS_DEPLOY_OUTPUT_INTERPOLATED && !cables && !csi_lk_chart_scratch(lk, 0);
     r.h = copysign(fmin(fabs(r.delta), fabs(target - alpha0) / ADAPTIVE_FIRST_FRACTION), r.delta);
     r.h_min = fabs(r.h) / (double)(1 << ADAPTIVE_HALVINGS);
     r.h_crit = fabs(r.h) / (double)(1 << CRITICAL_HALVINGS);
@@ -1083,7 +1185,13 @@ static cs_status deploy(cs_linkage *lk, double *q, const cs_deploy_def *def, boo
         int count = 1;
         const cs_deploy_step *recs = &one;
         st = run_step(&r, q, k, &one, err);
-        if (st == CS_OK && r.critical) st = branch_switch(&r, q, k, &one, r.out, &count, err), recs = r.out;
+        if (st == CS_OK && r.critical) {
+            /* the branch switch's steps land on their output angles (both sides compared there) */
+            bool interp = r.interp;
+            r.interp = false;
+            st = branch_switch(&r, q, k, &one, r.out, &count, err), recs = r.out;
+            r.interp = interp;
+        }
         /* Within a branch switch's steps the callback sees the linkage at each step's state (its
          * snapshot); the state reached (frames as the solver left them: a refactorization re-accepts
          * it) is kept aside (scratch of the branch switch, free now) and put back after. */
@@ -1113,6 +1221,10 @@ static cs_status deploy(cs_linkage *lk, double *q, const cs_deploy_def *def, boo
         if (moved) {
             csi_lk_snapshot_restore(lk, r.psnap, q);
             memcpy(q, r.qk, sizeof(double) * (size_t)n);
+        }
+        if (r.at_interp) { /* back to the interval's end, where the solver is */
+            csi_lk_snapshot_restore(lk, r.iv_snap1, q);
+            r.at_interp = false;
         }
         if (st != CS_OK) {
             /* q and the linkage are at the last converged state (step_to restores them) */

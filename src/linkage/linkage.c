@@ -984,6 +984,72 @@ void csi_lk_snapshot_restore(cs_linkage *lk, const double *buf, double *q)
     memcpy(q, lk->q, sizeof(double) * (size_t)lk->nvars);
 }
 
+/* The rotation vector ω of the rotation R (row-major 3 x 3): R = exp([ω]×). */
+static void rotation_log(const double R[9], double w[3])
+{
+    double c = fmin(fmax(0.5 * (R[0] + R[4] + R[8] - 1.0), -1.0), 1.0), th = acos(c), s = sin(th);
+    double k = th < 1e-6 ? 0.5 * (1.0 + th * th / 6.0) : 0.5 * th / s; /* th / (2 sin th) */
+    v3_set(w, k * (R[7] - R[5]), k * (R[2] - R[6]), k * (R[3] - R[1]));
+}
+
+/* v = J_l(ω)⁻¹ w, the inverse left Jacobian of SO(3): R(ω + ε v) = R(ε w) R(ω) to first order. */
+static void rotation_jl_inverse(const double om[3], const double w[3], double v[3])
+{
+    double th = v3_norm(om), a[3], b[3];
+    double k = th < 1e-4 ? 1.0 / 12.0 + th * th / 720.0 : 1.0 / (th * th) - (1.0 + cos(th)) / (2.0 * th * sin(th));
+    v3_cross(om, w, a);
+    v3_cross(om, a, b);
+    for (int i = 0; i < 3; ++i) v[i] = w[i] - 0.5 * a[i] + k * b[i];
+}
+
+void csi_lk_chart_rebase(cs_linkage *lk, const double *buf0, const double *q1, const double *dq1, double *q1c,
+                         double *dq1c)
+{
+    int64_t n = lk->nvars, at = n;
+    memcpy(q1c, q1, sizeof(double) * (size_t)n);
+    memcpy(dq1c, dq1, sizeof(double) * (size_t)n);
+    /* joints: R(ω) maps the old source frame (t0, n0, t0 × n0) onto the current one, and a rotation
+     * rate w of the current frame is J_l(ω)⁻¹ w in ω */
+    for (int64_t j = 0; j < lk->nj; ++j, at += 6) {
+        const double *t0 = buf0 + at, *n0 = buf0 + at + 3, *t1 = lk->joints[j].src_t, *n1 = lk->joints[j].src_n;
+        double b0[3], b1[3], R[9], *om = q1c + CS_JV_N * j + CS_JV_OMEGA;
+        v3_cross(t0, n0, b0);
+        v3_cross(t1, n1, b1);
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 3; ++c) R[3 * r + c] = t1[r] * t0[c] + n1[r] * n0[c] + b1[r] * b0[c];
+        rotation_log(R, om);
+        rotation_jl_inverse(om, dq1 + CS_JV_N * j + CS_JV_OMEGA, dq1c + CS_JV_N * j + CS_JV_OMEGA);
+    }
+    /* free material angles: θ relative to the old source's reference director transported to the
+     * edge is θ + φ, φ the angle from it to the current one about the tangent t; as t moves by
+     * δt the old transport turns by −(s0 × t)·δt / (1 + s0 · t) about t (the spherical excess of
+     * the triangle s0, t, t + δt; Bergou et al. 2010 §4), the current one (source t) not at all */
+    csi_lk_to_plain(lk, q1, lk->qp);
+    csi_lk_to_plain(lk, dq1, lk->gp);
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        csi_lk_segment *sg = &lk->segs[s];
+        const cs_rod *r = sg->rod;
+        const double *src_t0 = buf0 + at + sg->nx, *src_a0 = src_t0 + 3 * r->ne;
+        at += sg->nx + 6 * r->ne + r->ni + 2;
+        csi_lk_push_forward(lk, sg, lk->gp, sg->g);
+        for (int64_t e = 0; e < r->ne; ++e) {
+            int64_t it = cs_rod_theta_index(r, e), iq = sg->map[it];
+            csi_rod_frame f;
+            if (iq < 0 || !csi_rod_edge_frame(r, sg->xa, e, &f)) continue;
+            const double *s0 = src_t0 + 3 * e;
+            double a0[3], c[3], de[3];
+            v3_transport(s0, f.t, src_a0 + 3 * e, a0);
+            v3_axpy(a0, -v3_dot(a0, f.t), f.t, a0);
+            v3_normalize(a0);
+            q1c[iq] += v3_signed_angle(a0, f.a, f.t);
+            int64_t h = csi_rod_edge_head(r, e);
+            for (int k = 0; k < 3; ++k) de[k] = sg->g[3 * h + k] - sg->g[3 * e + k];
+            v3_cross(s0, f.t, c);
+            dq1c[iq] += v3_dot(c, de) / (f.l * (1.0 + v3_dot(s0, f.t)));
+        }
+    }
+}
+
 struct cs_linkage_snapshot {
     int64_t size, nvars;
     double *buf;

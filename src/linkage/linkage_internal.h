@@ -135,6 +135,14 @@ int64_t csi_lk_snapshot_size(const cs_linkage *lk);
 void csi_lk_snapshot_save(const cs_linkage *lk, double *buf);
 /* Restore from buf; q (nvars) receives the saved accepted state. */
 void csi_lk_snapshot_restore(cs_linkage *lk, const double *buf, double *q);
+/* The accepted state q1 (lk's current chart) and a path tangent dq1 there, in the chart of the
+ * earlier accepted state saved in buf0 (csi_lk_snapshot_save): q1c and dq1c (nvars each) have
+ * every joint's ω and every free material angle θ relative to buf0's joint frames and rod
+ * reference-frame sources, so that buf0's linkage evaluates q1c as q1 (a deployment's Hermite
+ * interpolation between two accepted states, include/cshell/deploy.h note "Outputs"). Uses the
+ * linkage's plain-state scratch. */
+void csi_lk_chart_rebase(cs_linkage *lk, const double *buf0, const double *q1, const double *dq1, double *q1c,
+                         double *dq1c);
 /* CS_ERR_INVALID unless q is an accepted state (every ω = 0), where the derivatives are exact. */
 cs_status csi_lk_check_accepted(const cs_linkage *lk, const double *q, cs_error *err);
 /* gp += the rod-space vector v (sg->nx entries, e.g. a rod gradient) of segment sg pulled back to

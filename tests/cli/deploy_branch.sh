@@ -5,7 +5,8 @@
 # symmetry (same energy and shape: measured 8e-16 and 5e-16), forced down with fixed steps it lands on exactly the
 # bump's state (joints within 1e-12 m, measured 1e-15), and the default (up) and down states are
 # mirror copies of each other, not the same state. A snap-through back from the upper of two stable
-# branches is reported as a limit point. Option errors of --branching.
+# branches is reported as a limit point. Interpolated outputs of adaptive stepping. Option errors of
+# --branching, --stepping and --outputs.
 . "$(dirname "$0")/harness.sh"
 D=examples/designs/lattice_rbf.json
 "$TOOL" deploy "$D" -o "$OUT/eigen" >"$OUT/eigen.log" 2>&1
@@ -83,4 +84,37 @@ res $? "--branching sideways: usage error (exit $rc)"
 "$TOOL" deploy "$D" --stepping sometimes -o "$OUT/x" >"$OUT/x.log" 2>&1
 rc=$?; [ "$rc" = 2 ] && grep -q "option '--stepping': 'sometimes' is not 'adaptive' or 'fixed'" "$OUT/x.log"
 res $? "--stepping sometimes: usage error (exit $rc)"
+# Interpolated outputs (--outputs, the default of adaptive stepping; deploy.h "Outputs"): 12 output
+# states of lattice_rbf, adaptive: the rows that deployment.csv marks interpolated (measured: one,
+# at 87.5 deg, the others in the branch switch's steps or solved at the far end of their step)
+# have the energy of the exact outputs' run there within 1e-5 (measured 3.0e-6), the solved rows
+# the same to 1e-12, the last row is solved, in fewer Newton iterations (153 against 161).
+"$TOOL" deploy "$D" --stepping adaptive --steps 12 -o "$OUT/interp" >"$OUT/interp.log" 2>&1
+res $? "lattice_rbf deploys with interpolated outputs"
+"$TOOL" deploy "$D" --stepping adaptive --steps 12 --outputs exact -o "$OUT/exact" >"$OUT/exact.log" 2>&1
+res $? "lattice_rbf deploys with exact outputs"
+grep -q '^deploy: step 2/12: .*interpolated between solver steps' "$OUT/interp.log"
+res $? "the interpolated state is reported on its line"
+python3 - "$OUT/interp/deployment.csv" "$OUT/exact/deployment.csv" <<'PY'
+import csv, sys
+a, b = (list(csv.DictReader(open(p))) for p in sys.argv[1:3])
+flags = [r['interpolated'] for r in a[1:]]
+err = {True: 0.0, False: 0.0}
+for x, y in zip(a[1:], b[1:]):
+    k = x['interpolated'] == 'true'
+    err[k] = max(err[k], abs(float(x['energy']) - float(y['energy'])) / abs(float(y['energy'])))
+its = [sum(int(r['iterations']) for r in t) for t in (a, b)]
+print("    interpolated %s; energy vs exact: interpolated rows %.3g, solved %.3g; iterations %d and %d"
+      % (flags, err[True], err[False], its[0], its[1]))
+ok = 'true' in flags and flags[-1] == 'false' and all(r['interpolated'] == 'false' for r in b[1:])
+sys.exit(0 if ok and err[True] <= 1e-5 and err[False] <= 1e-12 and its[0] < its[1] else 1)
+PY
+res $? "deployment.csv: interpolated rows near the exact states, the last solved"
+"$TOOL" deploy "$D" --up --branching bump --stepping adaptive -o "$OUT/bumpa" >"$OUT/bumpa.log" 2>&1 &&
+    python3 tests/cli/same_shape.py "$OUT/bumpa/deployed.json" "$OUT/bump/deployed.json" 0 0 >/dev/null &&
+    ! grep -q ',true$' "$OUT/bumpa/deployment.csv"
+res $? "--branching bump with adaptive stepping: fixed steps, nothing interpolated, the bump's state"
+"$TOOL" deploy "$D" --stepping adaptive --outputs sometimes -o "$OUT/x" >"$OUT/x.log" 2>&1
+rc=$?; [ "$rc" = 2 ] && grep -q "option '--outputs': 'sometimes' is not 'interpolated' or 'exact'" "$OUT/x.log"
+res $? "--outputs sometimes: usage error (exit $rc)"
 finish

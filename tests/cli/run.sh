@@ -171,7 +171,7 @@ deploy_outputs() {
     check_file "$name: flat.png is a PNG" png_ok "$dir/flat.png"
     check_file "$name: deployed.png is a PNG" png_ok "$dir/deployed.png"
     rows=$(wc -l <"$dir/deployment.csv")
-    if [ "$(head -1 "$dir/deployment.csv")" = "step,angle_deg,energy,stretch,bend,twist,torque,max_von_mises,iterations,stable,solver_steps,limit_point,energy_released,lowest_eigenvalue,fold_angle_deg" ] &&
+    if [ "$(head -1 "$dir/deployment.csv")" = "step,angle_deg,energy,stretch,bend,twist,torque,max_von_mises,iterations,stable,solver_steps,limit_point,energy_released,lowest_eigenvalue,fold_angle_deg,interpolated" ] &&
        [ "$rows" = $((k + 2)) ]; then ok "$name: CSV header and $((k + 1)) rows (start + $k steps)"
     else bad "$name: CSV header and rows ($rows lines)"; fi
     if grep -q '^v ' "$dir/deployed.obj" && grep -q '^f ' "$dir/deployed.obj"; then ok "$name: OBJ has v and f records"
