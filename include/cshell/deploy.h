@@ -71,8 +71,8 @@
  * output angles, and the output state at an angle ᾱ = ᾱ0 + s h inside an accepted step from state
  * x0 (ᾱ0) to x1 (ᾱ0 + h) is the cubic Hermite interpolation
  *   x(s) = (2s³ − 3s² + 1) x0 + (s³ − 2s² + s) h x0' + (3s² − 2s³) x1 + (s³ − s²) h x1',
- * x' = ∂x* / ∂ᾱ the path tangents of the predictor (the same back-solve: the end's tangent is the next
- * step's first-order prediction), error O(h⁴). The variables are those of x0's chart: ω and the
+ * x' = ∂x* / ∂ᾱ the path tangents by the predictor's back-solve (the start's is the step's first-order
+ * prediction, the end's the same solve there, with the end's factorization), error O(h⁴). The variables are those of x0's chart: ω and the
  * free material angles θ are relative to the frames accepted at x0, and x1, x1' are re-expressed
  * there (joint rotation ω = log(R1 R0ᵀ), its rate through the inverse left Jacobian of SO(3); θ +
  * the angle between the two reference directors transported to the edge, and its rate from the
