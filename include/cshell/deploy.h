@@ -71,9 +71,10 @@
  * output angles, and the output state at an angle ᾱ = ᾱ0 + s h inside an accepted step from state
  * x0 (ᾱ0) to x1 (ᾱ0 + h) is the cubic Hermite interpolation
  *   x(s) = (2s³ − 3s² + 1) x0 + (s³ − 2s² + s) h x0' + (3s² − 2s³) x1 + (s³ − s²) h x1',
- * x' = ∂x* / ∂ᾱ the path tangents by the predictor's back-solve (the start's is the step's first-order
- * prediction, the end's the same solve there, with the end's factorization), error O(h⁴). The variables are those of x0's chart: ω and the
- * free material angles θ are relative to the frames accepted at x0, and x1, x1' are re-expressed
+ * x' = ∂x* / ∂ᾱ the path tangents by the predictor's back-solve (the start's is the step's
+ * first-order prediction, the end's the same solve there, with the end's factorization), error
+ * O(h⁴). The variables are those of x0's chart: ω and the free material angles θ are relative to
+ * the frames accepted at x0, and x1, x1' are re-expressed
  * there (joint rotation ω = log(R1 R0ᵀ), its rate through the inverse left Jacobian of SO(3); θ +
  * the angle between the two reference directors transported to the edge, and its rate from the
  * spherical excess of the transport, Bergou et al. 2010 §4). The state is then accepted by the
@@ -81,7 +82,9 @@
  * torque, stress, the progress callback's linkage state); its record says interpolated, and the
  * solver goes on from x1. Across a critical point or a jump no state is interpolated: a step past
  * an output angle that stops at a critical point located to its smallest length, or that jumps
- * (limit point, even at its smallest length), or whose end gives no tangent, is redone landing
+ * (limit point, even at its smallest length), or whose end lies farther than 5 % of the predicted
+ * move from its prediction (near a fold, where the path turns like √(ᾱ_f − ᾱ) and no cubic follows
+ * it; smooth paths: 0.2–1.6 %), or whose end gives no tangent, is redone landing
  * exactly on the output angle (a solved state on the near side), so that the output angles past
  * the critical point are those of the branch switch, solved on the far branch, and those past a
  * jump are interpolated between states of the far branch only; the steps of a branch switch land
