@@ -54,6 +54,10 @@ static const char cs_kit_help[] =
     "      --target-weight W     w_T of the fit in F, >= 0, default 10000\n"
     "      --projection-weight W w_c of the projection energy (stage 1), > 0 (>= 0 with --project),\n"
     "                            default 1000\n"
+    "      --projection-rounds R stage 1 as R rounds (iterations shared equally), w_c multiplied by\n"
+    "                            --projection-growth after each (docs/kit.md \"Stage 1\"), default one\n"
+    "                            per 50 iterations, 1 to 4 (1 with --project)\n"
+    "      --projection-growth G the factor of w_c from one round to the next, >= 1, default 10\n"
     "      --threads N           designs evaluated at once in the stages, >= 1, default the\n"
     "                            number of cores (per process under mpirun: one process per\n"
     "                            group of designs, docs/kit.md \"Running on a cluster\")\n"
@@ -93,7 +97,7 @@ static const char cs_kit_help[] =
     "(also a hole not narrower than the beams, a piece that fits the sheet in no orientation), 4 file\n"
     "not readable or writable, 5 an equilibrium did not converge, 6 internal error.\n";
 
-enum { K_OUTPUT, K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STIFF, K_STAGE1, K_STAGE2, K_WTARGET, K_WPROJ, K_THREADS, K_PROJECT,
+enum { K_OUTPUT, K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STIFF, K_STAGE1, K_STAGE2, K_WTARGET, K_WPROJ, K_ROUNDS, K_GROWTH, K_THREADS, K_PROJECT,
        K_KIT, K_PIECES, K_SHEET, K_SHEET_W, K_GAP, K_PACKING, K_HOLE, K_SWEEP, K_RESUME, K_VERBOSE, K_HELP, K_COUNT };
 
 static const cs_cli_option cs_kit_options[] = {
@@ -102,6 +106,7 @@ static const cs_cli_option cs_kit_options[] = {
     [K_SEED] = {"seed", 0, true},              [K_STIFF] = {"corner-stiffness", 0, true},
     [K_STAGE1] = {"stage1-iterations", 0, true}, [K_STAGE2] = {"stage2-iterations", 0, true},
     [K_WTARGET] = {"target-weight", 0, true},  [K_WPROJ] = {"projection-weight", 0, true},
+    [K_ROUNDS] = {"projection-rounds", 0, true}, [K_GROWTH] = {"projection-growth", 0, true},
     [K_THREADS] = {"threads", 0, true},        [K_PROJECT] = {"project", 0, true},
     [K_KIT] = {"kit", 0, true},                [K_PIECES] = {"pieces", 0, true},
     [K_SHEET] = {"sheet", 0, true},            [K_SHEET_W] = {"sheet-width", 0, true},
@@ -123,6 +128,8 @@ typedef struct kit_args {
     double stiffness;
     int iterations[2]; /* of stage 1 and 2 */
     double w_target, w_projection;
+    int weight_rounds;    /* stage 1's rounds in w_c (cs_kit_opt_def) */
+    double weight_growth; /* w_c's factor between them */
     int threads; /* 0: the default */
     const char *kit;   /* --kit: project the design onto this kit (thesis §5.8) */
     cs_cli_kit_fab_args fab; /* the cut pieces */
@@ -135,6 +142,9 @@ typedef struct kit_args {
  * default stage 1 (20 iterations); without it --kit is refused and w_c must be > 0. */
 static int check_project(kit_args *a, const char *project)
 {
+    /* by default a round per 50 iterations, at most 4 (a round needs iterations to settle at its w_c);
+     * one with --project, whose w_c is the user's trade-off (thesis Fig. 5.13) */
+    if (!a->given[K_ROUNDS]) a->weight_rounds = project ? 1 : a->iterations[0] >= 200 ? 4 : a->iterations[0] >= 50 ? a->iterations[0] / 50 : 1;
     if (!project) {
         if (a->kit) return cs_cli_usage_error("kit", "--kit needs --project DESIGN.json");
         if (!(a->w_projection > 0)) return cs_cli_usage_error("kit", "--projection-weight must be > 0");
@@ -178,6 +188,8 @@ static int parse(int argc, char **argv, kit_args *a)
         case K_STAGE2: ok = cs_cli_int("kit", "stage2-iterations", v, 0, 1000000, &a->iterations[1]); break;
         case K_WTARGET: ok = cs_cli_number("kit", "target-weight", v, 0, 1e300, false, &a->w_target); break;
         case K_WPROJ: ok = cs_cli_number("kit", "projection-weight", v, 0, 1e300, false, &a->w_projection); break;
+        case K_ROUNDS: ok = cs_cli_int("kit", "projection-rounds", v, 1, 100, &a->weight_rounds); break;
+        case K_GROWTH: ok = cs_cli_number("kit", "projection-growth", v, 1, 1e6, false, &a->weight_growth); break;
         case K_THREADS: ok = cs_cli_int("kit", "threads", v, 1, 256, &a->threads); break;
         case K_PROJECT: project = v; break;
         case K_KIT: a->kit = v; break;
@@ -465,6 +477,7 @@ static cs_status optimize(kit_run *k, cs_error *err)
     s->iterations[0] = k->a->iterations[0], s->iterations[1] = k->a->iterations[1];
     s->pr = k->pr, s->kit = k->kit ? k->a->kit : NULL;
     s->w_target = k->a->w_target, s->w_projection = k->a->w_projection;
+    s->weight_rounds = k->a->weight_rounds, s->weight_growth = k->a->weight_growth;
     return cs_cli_kit_stages_run(s, k->qt, k->qk, &k->P, err);
 }
 
@@ -759,7 +772,7 @@ int cs_cmd_kit(int argc, char **argv)
     kit_args a;
     memset(&a, 0, sizeof a);
     a.parts[CS_KIT_LINEAR] = 8, a.parts[CS_KIT_END] = 2, a.parts[CS_KIT_ANGULAR] = 5;
-    a.seed = 1, a.stiffness = 1e3, a.w_target = 1e4, a.w_projection = 1000;
+    a.seed = 1, a.stiffness = 1e3, a.w_target = 1e4, a.w_projection = 1000, a.weight_growth = 10;
     a.fab = cs_cli_kit_fab_args_default();
     int code = parse(argc, argv, &a);
     if (code != CS_EXIT_OK) return code < 0 ? CS_EXIT_OK : code;
@@ -779,7 +792,8 @@ int cs_cmd_kit(int argc, char **argv)
     }
     if (grids) {
         cs_cli_kit_ortho_args oa = {a.ninputs, a.inputs, a.output, a.parts, a.seed, a.stiffness, a.w_target,
-                                    a.w_projection, a.iterations, a.threads, &procs, &a.fab, NULL, a.kit};
+                                    a.w_projection, a.iterations, a.threads, &procs, &a.fab, NULL, a.kit,
+                                    a.weight_rounds, a.weight_growth};
         if (a.sweep) {
             cs_cli_kit_sweep_def sd = {a.sweep, a.output, a.given[K_RESUME], procs.rank == 0, a.parts[CS_KIT_END],
                                        a.parts[CS_KIT_ANGULAR], ortho_linear_elements, ortho_sweep_run, &oa};

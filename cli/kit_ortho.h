@@ -21,6 +21,8 @@ typedef struct cs_cli_kit_ortho_args {
     const cs_cli_kit_fab_args *fab; /* the cut pieces (kit_fab.h) */
     cs_cli_kit_sweep_row *row; /* --sweep: the count's row, filled when the outputs were written (else NULL) */
     const char *kit;           /* --project: the one grid built from this kit's parts (thesis §5.8), else NULL */
+    int weight_rounds;         /* stage 1's rounds in w_c and its factor between them (cs_kit_opt_def) */
+    double weight_growth;
 } cs_cli_kit_ortho_args;
 
 /* The kit of orthogonal grids: every input's grid laid out and solved, the elements of all projected

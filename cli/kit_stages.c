@@ -8,6 +8,9 @@
 static bool on_row(void *ctx, const cs_kit_opt_row *row)
 {
     cs_cli_kit_stages *k = ctx;
+    bool round = row->stage == 1 && k->nrows > 0 && k->rows[k->nrows - 1].stage == 1 &&
+                 row->weight != k->rows[k->nrows - 1].weight;
+    if (k->procs->rank == 0 && round) fprintf(stderr, "kit: stage 1: projection weight %.6g\n", row->weight);
     if (k->procs->rank == 0)
         fprintf(stderr, "kit: stage %d iteration %lld: J %.6g (F %.6g, P %.4g), step %.3g, %lld evaluations, %lld reassigned, "
             "%.1f s\n", row->stage, (long long)row->iteration, row->J, row->F, row->P, row->step,
@@ -47,6 +50,7 @@ cs_status cs_cli_kit_stages_run(cs_cli_kit_stages *k, double *qt, double *qk, do
     od.on_iteration = on_row, od.ctx = k;
     cs_cli_mpi_parallel(k->procs, &od.parallel);
     od.parallel.threads = k->threads, od.parallel.own_designs = k->own_designs;
+    if (k->weight_rounds > 0) od.weight_rounds = k->weight_rounds, od.weight_growth = k->weight_growth;
     k->o = cs_kit_opt_create_designs(k->ndesigns, k->designs, k->pr, qt, &od, err);
     if (!k->o) return err->status;
     k->P0 = k->P1 = *P;
@@ -136,8 +140,10 @@ cs_status cs_cli_kit_write_report(const cs_cli_kit_stages *k, const char *path, 
     cs_atomic_file *f = cs_atomic_open(path, err);
     if (!f) return err->status;
     cs_atomic_printf(f, err, "{\n  \"format\": \"cshell.kit-report/1\",\n");
-    cs_atomic_printf(f, err, "  \"weights\": {\"target\": %.17g, \"projection\": %.17g},\n", k->w_target,
-                     k->w_projection);
+    int rounds = k->weight_rounds > 0 ? k->weight_rounds : 1;
+    cs_atomic_printf(f, err, "  \"weights\": {\"target\": %.17g, \"projection\": %.17g, \"projection_rounds\": %d, "
+                             "\"projection_growth\": %.17g},\n", k->w_target, k->w_projection, rounds,
+                     k->weight_rounds > 0 ? k->weight_growth : 10);
     if (k->kit) cs_cli_kit_json_path(f, err, "  ", "kit", k->kit);
     cs_atomic_printf(f, err, "  \"projection_energy\": {\"start\": %.17g, \"stage1\": %.17g},\n", k->P0, k->P1);
     json_stage(f, err, k, 1);
@@ -163,11 +169,12 @@ cs_status cs_cli_kit_write_history(const cs_cli_kit_stages *k, const char *path,
 {
     cs_atomic_file *f = cs_atomic_open(path, err);
     if (!f) return err->status;
-    cs_atomic_printf(f, err, "stage,iteration,J,F,P,step,evaluations,reassigned,seconds\n");
+    cs_atomic_printf(f, err, "stage,iteration,J,F,P,step,evaluations,reassigned,seconds,weight\n");
     for (int64_t i = 0; i < k->nrows; ++i) {
         const cs_kit_opt_row *r = &k->rows[i];
-        cs_atomic_printf(f, err, "%d,%lld,%.17g,%.17g,%.17g,%.17g,%lld,%lld,%.6g\n", r->stage, (long long)r->iteration,
-                         r->J, r->F, r->P, r->step, (long long)r->evaluations, (long long)r->reassigned, r->seconds);
+        cs_atomic_printf(f, err, "%d,%lld,%.17g,%.17g,%.17g,%.17g,%lld,%lld,%.6g,%.17g\n", r->stage,
+                         (long long)r->iteration, r->J, r->F, r->P, r->step, (long long)r->evaluations,
+                         (long long)r->reassigned, r->seconds, r->weight);
     }
     return cs_atomic_commit(&f, err);
 }

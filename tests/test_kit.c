@@ -679,6 +679,64 @@ static void kit_stage_gradients_match_finite_differences(void **state)
     kit_pair_free(&k);
 }
 
+/* Stage 1 as a continuation in w_c (docs/kit.md "Stage 1"): three rounds of five iterations each, w_c
+ * multiplied by 10 between them; the rows say each iterate's weight (the last round's 100 w_c), w_c
+ * is restored afterwards, and the elements end nearer their parts (P̃ / w_c) than after the same
+ * iterations at the first weight. */
+typedef struct rows_seen {
+    double weight[64];
+    int64_t iteration[64];
+    int n;
+} rows_seen;
+
+static bool record_row(void *ctx, const cs_kit_opt_row *row)
+{
+    rows_seen *r = ctx;
+    if (r->n < 64) r->weight[r->n] = row->weight, r->iteration[r->n] = row->iteration, r->n++;
+    return true;
+}
+
+static double stage1_fit(int rounds, rows_seen *seen, double *w_end)
+{
+    kit_pair k;
+    cs_kit_opt_def def = cs_kit_opt_def_default();
+    def.weight_rounds = rounds, def.weight_growth = 10, def.on_iteration = record_row, def.ctx = seen;
+    kit_pair_load(&k, &def);
+    cs_kit_projection_set_weight(k.pr, 1000); /* the command's default w_c */
+    double w0 = cs_kit_projection_weight(k.pr), P;
+    cs_opt_report rep;
+    cs_error err;
+    cs_status st = cs_kit_opt_stage1(k.o, k.q, 15, &rep, &err);
+    if (st < CS_OK) fail_msg("stage 1: %s", err.message);
+    assert_true(rep.iterations <= 15);
+    assert_int_equal(cs_kit_projection_fixed(k.pr, k.q, &P, NULL, &err), CS_OK);
+    *w_end = cs_kit_projection_weight(k.pr) / w0;
+    double fit = P / w0;
+    kit_pair_free(&k);
+    return fit;
+}
+
+static void kit_stage1_rounds_raise_the_projection_weight(void **state)
+{
+    (void)state;
+    rows_seen one = {0}, three = {0};
+    double w1, w3;
+    double fit1 = stage1_fit(1, &one, &w1), fit3 = stage1_fit(3, &three, &w3);
+    assert_true(w1 == 1 && w3 == 1);
+    assert_true(three.n >= 4);
+    double w = three.weight[0];
+    int changes = 0;
+    for (int i = 1; i < three.n; ++i) {
+        assert_true(three.iteration[i] >= three.iteration[i - 1]);
+        assert_true(three.weight[i] == three.weight[i - 1] || three.weight[i] == 10 * three.weight[i - 1]);
+        changes += three.weight[i] != three.weight[i - 1];
+    }
+    assert_int_equal(changes, 2);
+    assert_true(three.weight[three.n - 1] == 100 * w && one.weight[one.n - 1] == w);
+    printf("    unweighted projection energy after 15 iterations: one round %.6g, three rounds %.6g\n", fit1, fit3);
+    assert_true(fit3 < 0.2 * fit1);
+}
+
 /* Two designs on two threads give the bits of one thread: J and dJ/dq̃ of stage 1 at a perturbed q̃
  * (the sum in design order) and a few stage-1 iterations (the same path, so the same warm starts
  * are accepted); then the same pair as two processes (two threads here, each holding every design,
@@ -1297,6 +1355,7 @@ int test_kit_run(void)
         cmocka_unit_test(kit_projection_gradient_matches_finite_differences),
         cmocka_unit_test(kit_preserve_gradient_matches_finite_differences),
         cmocka_unit_test(kit_stage_gradients_match_finite_differences),
+        cmocka_unit_test(kit_stage1_rounds_raise_the_projection_weight),
         cmocka_unit_test(kit_threads_and_processes_give_the_serial_bits),
         cmocka_unit_test(kit_parallel_blocks_split_the_designs),
         cmocka_unit_test(kit_parallel_designs_share_numbers_and_failures),

@@ -195,6 +195,10 @@ const int64_t *cs_kit_projection_assignment(const cs_kit_projection *pr);
 const bool *cs_kit_projection_mirrored(const cs_kit_projection *pr);
 /* The length scale l_ρ in use (m). */
 double cs_kit_projection_length_scale(const cs_kit_projection *pr);
+/* Its weight w_c. */
+double cs_kit_projection_weight(const cs_kit_projection *pr);
+/* Sets w_c (>= 0, finite); the assignment and parts stay (they do not depend on w_c). */
+void cs_kit_projection_set_weight(cs_kit_projection *pr, double weight);
 /* Parts of a kind (the def's nparts). */
 int64_t cs_kit_projection_nparts(const cs_kit_projection *pr, cs_kit_kind kind);
 /* P̃ after each half-step (initialization, then every assignment and every update) of the last
@@ -385,6 +389,7 @@ typedef struct cs_kit_opt_row {
     int64_t evaluations; /* of J in the stage */
     int64_t reassigned;  /* stage 1: assignments and orientations changed after this iteration */
     double seconds;      /* since the stage started */
+    double weight;       /* stage 1: w_c of the iterate's round (docs/kit.md "Stage 1"); 0 in stage 2 */
 } cs_kit_opt_row;
 
 /* Design note (designs at once, docs/kit.md "Running on a cluster"). Inside one evaluation of J the
@@ -454,6 +459,10 @@ typedef struct cs_kit_opt_def {
     cs_opt_def optimizer; /* default cs_opt_def_default() with Newton–CG, gtol 1e-7, ftol_rel 1e-7 over 5
                              iterations and radius0 0.05; max_iterations is each stage's argument */
     double length_min, length_max, angle_max; /* bounds (m, m, rad); 0 = the defaults (design note) */
+    int weight_rounds;    /* stage 1 as a continuation in w_c (docs/kit.md "Stage 1"): its iterations
+                             shared among this many rounds (>= 1), w_c growing between them (and
+                             restored after the last); default 1 */
+    double weight_growth; /* the factor (>= 1) of w_c from one round to the next; default 10 */
     bool (*on_iteration)(void *ctx, const cs_kit_opt_row *row); /* after each iteration; false stops */
     void *ctx;
 } cs_kit_opt_def;

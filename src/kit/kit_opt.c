@@ -473,6 +473,7 @@ cs_kit_opt_def cs_kit_opt_def_default(void)
     d.optimizer.ftol_window = 5;
     d.optimizer.radius0 = 0.05;
     d.parallel.threads = 1, d.parallel.rank = 0, d.parallel.nprocs = 1;
+    d.weight_rounds = 1, d.weight_growth = 10;
     return d;
 }
 
@@ -489,7 +490,8 @@ struct cs_kit_opt {
     double *qt, *g, *gv, *v, *z;
     int stage;
     int64_t base_iterations, base_evaluations;
-    double t0;
+    int64_t round_iterations, round_evaluations; /* stage 1: those of the earlier rounds (the rows count on) */
+    double t0, round_seconds;
     bool reassigned; /* stage 1: the last iteration changed the assignment (the run restarts) */
     bool user_stop;
     cs_kit_opt_row last; /* the components of the last successful evaluation, at last_z */
@@ -572,6 +574,11 @@ cs_kit_opt *cs_kit_opt_create_designs(int ndesigns, const cs_kit_design *designs
         (par->nprocs > 1 && !par->gather)) {
         cs_error_set(err, CS_ERR_INVALID, "kit optimization: parallel: threads and processes must be >= 1, the rank "
                                           "one of the processes and a gather given for several");
+        return NULL;
+    }
+    if (def->weight_rounds < 1 || !(def->weight_growth >= 1) || !isfinite(def->weight_growth)) {
+        cs_error_set(err, CS_ERR_INVALID, "kit optimization: weight_rounds must be >= 1 and weight_growth a finite "
+                                          "number >= 1");
         return NULL;
     }
     if (!(cs_kit_projection_length_scale(pr) > 0)) {
@@ -805,9 +812,10 @@ static bool problem_iteration(void *ctx, const cs_opt_iteration *it)
     if (memcmp(it->z, o->last_z, sizeof(double) * (size_t)n) != 0) row = o->iter; /* a rejected step */
     else
         for (int k = 0; k < o->nd; ++k) o->des[k].family->accept(o->des[k].self); /* the next trials start here */
-    row.stage = o->stage, row.iteration = o->base_iterations + it->iteration, row.J = it->f, row.step = it->step_norm;
-    row.evaluations = o->base_evaluations + it->evaluations, row.seconds = cs_clock_seconds() - o->t0;
-    row.reassigned = 0;
+    row.stage = o->stage, row.iteration = o->round_iterations + o->base_iterations + it->iteration, row.J = it->f;
+    row.step = it->step_norm, row.evaluations = o->round_evaluations + o->base_evaluations + it->evaluations;
+    row.seconds = o->round_seconds + cs_clock_seconds() - o->t0, row.reassigned = 0;
+    row.weight = o->stage == 1 ? cs_kit_projection_weight(o->pr) : 0;
     if (o->stage == 1) {
         /* the assignment between iterations, at the accepted iterate (docs/kit.md "Stage 1") */
         for (int64_t i = 0; i < n; ++i) o->z[i] = it->z[i] * o->scale[i];
@@ -871,7 +879,9 @@ static cs_status run_stage(cs_kit_opt *o, int stage, double *u, int64_t max_iter
     for (int k = 0; k < o->nd; ++k) o->des[k].family->accept(o->des[k].self);
     cs_kit_opt_row row0 = o->last;
     o->iter = row0;
-    row0.stage = stage, row0.iteration = 0, row0.step = 0, row0.evaluations = 1, row0.reassigned = 0, row0.seconds = 0;
+    row0.stage = stage, row0.iteration = o->round_iterations, row0.step = 0, row0.reassigned = 0;
+    row0.evaluations = o->round_evaluations + 1, row0.seconds = o->round_seconds;
+    row0.weight = stage == 1 ? cs_kit_projection_weight(o->pr) : 0;
     if (o->def.on_iteration && !o->def.on_iteration(o->def.ctx, &row0)) o->user_stop = true;
     double seconds = 0;
     int64_t failed = 0;
@@ -900,9 +910,33 @@ static cs_status run_stage(cs_kit_opt *o, int stage, double *u, int64_t max_iter
     return shared < CS_OK ? shared : st;
 }
 
+/* Stage 1 as a continuation in w_c (docs/kit.md "Stage 1"): round r minimizes J with w_c γ^r from where
+ * the last round ended, on an equal share of the iterations left, so that the elements are drawn onto
+ * their parts gradually while F lets the rest of each design follow; the snap of stage 2 then moves
+ * them little. One round is the plain relaxed problem (5.12). w_c is then restored to its start value,
+ * so that projection energies reported before and after compare. */
 cs_status cs_kit_opt_stage1(cs_kit_opt *o, double *qt, int64_t max_iterations, cs_opt_report *rep, cs_error *err)
 {
-    cs_status st = run_stage(o, 1, qt, max_iterations, rep, err);
+    cs_opt_report local, round;
+    if (!rep) rep = &local;
+    memset(&round, 0, sizeof round);
+    int rounds = o->def.weight_rounds;
+    int64_t its = 0, evals = 0, failed = 0;
+    double w0 = cs_kit_projection_weight(o->pr), w = w0, seconds = 0;
+    cs_status st = CS_OK;
+    o->round_iterations = o->round_evaluations = 0, o->round_seconds = 0, o->user_stop = false;
+    for (int r = 0; r < rounds && !o->user_stop; ++r) {
+        if (r > 0) cs_kit_projection_set_weight(o->pr, w *= o->def.weight_growth);
+        st = run_stage(o, 1, qt, (max_iterations - its) / (rounds - r), &round, err);
+        its += round.iterations, evals += round.evaluations, failed += round.failed_evaluations;
+        seconds += round.seconds;
+        o->round_iterations = its, o->round_evaluations = evals, o->round_seconds = seconds;
+        if (st < CS_OK) break;
+    }
+    cs_kit_projection_set_weight(o->pr, w0);
+    *rep = round; /* the last round's status and state, the runs' sums */
+    rep->iterations = its, rep->evaluations = evals, rep->failed_evaluations = failed, rep->seconds = seconds;
+    o->round_iterations = o->round_evaluations = 0, o->round_seconds = 0;
     if (st >= CS_OK) {
         double P;
         cs_status s2 = cs_kit_projection_refine(o->pr, qt, &P, NULL, err);

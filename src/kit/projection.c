@@ -371,6 +371,14 @@ const double *cs_kit_projection_parts(const cs_kit_projection *pr, cs_kit_kind k
 const int64_t *cs_kit_projection_assignment(const cs_kit_projection *pr) { return pr->assign; }
 const bool *cs_kit_projection_mirrored(const cs_kit_projection *pr) { return pr->mirror; }
 double cs_kit_projection_length_scale(const cs_kit_projection *pr) { return pr->lrho; }
+
+double cs_kit_projection_weight(const cs_kit_projection *pr) { return pr->def.weight; }
+
+void cs_kit_projection_set_weight(cs_kit_projection *pr, double weight)
+{
+    CS_ASSERT(pr && weight >= 0 && isfinite(weight));
+    pr->def.weight = weight; /* the assignment minimizes each kind's sum of ρ: independent of w_c */
+}
 int64_t cs_kit_projection_nparts(const cs_kit_projection *pr, cs_kit_kind kind) { return pr->def.nparts[kind]; }
 
 const double *cs_kit_projection_history(const cs_kit_projection *pr, int64_t *n)

@@ -91,24 +91,32 @@ if [ "$rc" = 0 ]; then ok "kit: reuse in kit.json (pieces, pairwise and subset J
 # The two stages on two related designs (tests/data/kit: `cshell generate lattice` 4 x 4 with Moebius edits).
 KD=tests/data/kit
 check "kit: two stages" 0 "$TOOL" kit "$KD/lattice_mobius20.json" "$KD/lattice_mobius35.json" --linear-parts 12 \
-    --angular-parts 6 --end-parts 2 --stage1-iterations 6 --stage2-iterations 3 --threads 2 -o "$TMP/kitopt"
-[ "$(grep -c '^kit: stage 1 iteration [0-9]*: J .* (F .*, P .*), step .*, [0-9]* evaluations, [0-9]* reassigned, .* s$' "$ERR")" = 7 ] &&
+    --angular-parts 6 --end-parts 2 --stage1-iterations 6 --stage2-iterations 3 --projection-rounds 4 --threads 2 \
+    -o "$TMP/kitopt"
+# (stage 1 in 4 rounds of w_c: 1, 1, 2 and 2 iterations, each round's start a line of its own)
+[ "$(grep -c '^kit: stage 1 iteration [0-9]*: J .* (F .*, P .*), step .*, [0-9]* evaluations, [0-9]* reassigned, .* s$' "$ERR")" = 10 ] &&
+    [ "$(grep '^kit: stage 1: projection weight ' "$ERR" | tr '\n' ' ')" = "kit: stage 1: projection weight 10000 kit: stage 1: projection weight 100000 kit: stage 1: projection weight 1e+06 " ] &&
     [ "$(grep -c '^kit: stage 2 iteration [0-9]*: J ' "$ERR")" = 4 ] &&
     grep -q '^kit: stage 1: max_iterations after 6 iterations' "$ERR" && grep -q '^kit: stage 2: .* after 3 iterations' "$ERR" &&
     ok "kit: one progress line per iteration of each stage" || bad "kit: one progress line per iteration of each stage"
 check_file "kit: report.json is JSON" json_ok "$TMP/kitopt/report.json"
 run python3 -c 'import json,sys,csv
 r = json.load(open(sys.argv[1]))
-assert r["format"] == "cshell.kit-report/1" and r["weights"] == {"target": 10000, "projection": 1000}
+assert r["format"] == "cshell.kit-report/1" and r["weights"] == {"target": 10000, "projection": 1000,
+    "projection_rounds": 4, "projection_growth": 10}, r["weights"]
 assert r["stage1"]["iterations"] == 6 and r["stage2"]["iterations"] == 3
 s1 = [x for x in csv.DictReader(open(sys.argv[2])) if x["stage"] == "1"]
-J = [float(x["J"]) for x in s1]
-assert len(s1) == 7 and J[-1] < J[0], J
+w = [float(x["weight"]) for x in s1]
+assert len(s1) == 10 and w == [1e3] * 2 + [1e4] * 2 + [1e5] * 3 + [1e6] * 3, w
+# each round lowers J at its weight
+for wr in (1e5, 1e6):
+    J = [float(x["J"]) for x in s1 if float(x["weight"]) == wr]
+    assert J[-1] < J[0], J
 assert r["projection_energy"]["stage1"] < r["projection_energy"]["start"]
 for d in r["designs"]:
     i, s, f = d["initial"], d["stage1"], d["final"]
     assert abs(i["energy_term"] - 1) < 1e-9 and i["rms_deviation"] < 2e-3, i
-    assert s["F"] < i["F"] * 1.5 and f["rms_deviation"] > 0 and abs(f["F"] - f["energy_term"] - f["target_term"]) < 1e-9 * f["F"]
+    assert s["F"] < i["F"] * 40 and f["rms_deviation"] > 0 and abs(f["F"] - f["energy_term"] - f["target_term"]) < 1e-9 * f["F"]
     assert abs(f["target_term"] - 1e4 * 0.5 * f["rms_deviation"] ** 2) < 1e-9 * f["target_term"]
 k = json.load(open(sys.argv[3]))
 assert len(k["linear_parts"]) == 12 and len(k["designs"]) == 2' "$TMP/kitopt/report.json" "$TMP/kitopt/history.csv" "$TMP/kitopt/kit.json"
@@ -116,14 +124,16 @@ if [ "$rc" = 0 ]; then ok "kit: report.json and history.csv of the stages"; else
 # The same on one thread: the designs' results are added in design order, so the bits agree (docs/kit.md
 # "Running on a cluster"); history.csv without its seconds.
 check "kit: two stages on one thread" 0 "$TOOL" kit "$KD/lattice_mobius20.json" "$KD/lattice_mobius35.json" \
-    --linear-parts 12 --angular-parts 6 --end-parts 2 --stage1-iterations 6 --stage2-iterations 3 --threads 1 \
-    -o "$TMP/kitopt1"
+    --linear-parts 12 --angular-parts 6 --end-parts 2 --stage1-iterations 6 --stage2-iterations 3 --projection-rounds 4 \
+    --threads 1 -o "$TMP/kitopt1"
 cmp -s "$TMP/kitopt/kit.json" "$TMP/kitopt1/kit.json" &&
     [ "$(cut -d, -f1-8 "$TMP/kitopt/history.csv")" = "$(cut -d, -f1-8 "$TMP/kitopt1/history.csv")" ] &&
-    [ "$(grep -c . "$TMP/kitopt1/history.csv")" = 12 ] &&
+    [ "$(grep -c . "$TMP/kitopt1/history.csv")" = 15 ] &&
     ok "kit: one and two threads give the same kit.json and history" ||
     bad "kit: one and two threads give the same kit.json and history"
 check_error "kit: zero threads" 2 "threads" "$TOOL" kit "$EXD/annulus.json" --threads 0 -o "$TMP/kit2"
+check_error "kit: zero rounds of w_c" 2 "projection-rounds" "$TOOL" kit "$EXD/annulus.json" --projection-rounds 0 -o "$TMP/kit2"
+check_error "kit: w_c shrinking between rounds" 2 "projection-growth" "$TOOL" kit "$EXD/annulus.json" --projection-growth 0.5 -o "$TMP/kit2"
 [ ! -e "$TMP/kit/report.json" ] && ok "kit: no report.json without a stage" || bad "kit: no report.json without a stage"
 
 # Closed rings (the default annulus): around a ring every joint is a corner between two linear

@@ -79,7 +79,8 @@ run python3 -c 'import json,sys,csv
 a, b = (json.load(open(sys.argv[i] + "/report.json")) for i in (1, 2))
 ka, kb = (json.load(open(sys.argv[i] + "/kit.json")) for i in (1, 2))
 h = list(csv.DictReader(open(sys.argv[2] + "/history.csv")))
-assert b["format"] == "cshell.kit-report/1" and b["weights"] == {"target": 10000, "projection": 1000}
+assert b["format"] == "cshell.kit-report/1" and b["weights"] == {"target": 10000, "projection": 1000,
+    "projection_rounds": 1, "projection_growth": 10}
 assert b["stage1"]["iterations"] == 4 and b["stage2"]["iterations"] == 3 and a["stage2"] is None
 J1 = [float(x["J"]) for x in h if x["stage"] == "1"]
 J2 = [float(x["J"]) for x in h if x["stage"] == "2"]
