@@ -409,6 +409,37 @@ static void check_projection_gradient(cs_kit_projection *pr, const double *q, in
     CS_CHECK_REL(label, fabs(an - fd) / fabs(fd), tol);
 }
 
+/* Part values whose linear part has its longer length first (stage 2 moves both lengths freely) are
+ * stored sorted, every element that used the part using it mirrored instead: the elements built
+ * from the parts are the same bits, and the kit file's rule (shorter length first) holds. */
+static void kit_projection_unsorted_part_values_are_sorted(void **state)
+{
+    (void)state;
+    cs_test_rng rng = {43};
+    elem_set s;
+    random_elements(&s, &rng, 30, 8, 20, 0.05, 0.4, 2.5);
+    cs_kit_projection *pr = make_projection(&s, 4, 2, 3, 9);
+    double P, v[64], q1[400], q2[400];
+    cs_error err;
+    assert_int_equal(cs_kit_projection_solve(pr, s.q, &P, &err), CS_OK);
+    int64_t nval = cs_kit_projection_nvalues(pr), used = 0;
+    assert_true(nval <= 64);
+    cs_kit_projection_values(pr, v);
+    double t = v[2]; /* linear part 1 (the linear parts come first) */
+    v[2] = v[3], v[3] = t;
+    assert_true(v[2] > v[3]);
+    for (int64_t i = 0; i < s.n; ++i) used += s.el[i].kind == CS_KIT_LINEAR && cs_kit_projection_assignment(pr)[i] == 1;
+    assert_true(used > 0);
+    cs_kit_projection_realize(pr, v, s.q, q1);
+    assert_int_equal(cs_kit_projection_set_values(pr, v, &err), CS_OK);
+    cs_kit_projection_apply(pr, s.q, q2);
+    assert_memory_equal(q1, q2, sizeof(double) * (size_t)s.nv);
+    const double *lin = cs_kit_projection_parts(pr, CS_KIT_LINEAR);
+    for (int64_t c = 0; c < 4; ++c) assert_true(lin[2 * c] <= lin[2 * c + 1]);
+    assert_true(lin[2] == v[3] && lin[3] == v[2]);
+    cs_kit_projection_destroy(&pr);
+}
+
 /* ∂P/∂q̃ at a fixed assignment and orientation against central differences. */
 static void kit_projection_gradient_matches_finite_differences(void **state)
 {
@@ -1353,6 +1384,7 @@ int test_kit_run(void)
         cmocka_unit_test(kit_projection_mirrored_inputs_are_exact),
         cmocka_unit_test(kit_projection_parts_respect_element_bounds),
         cmocka_unit_test(kit_projection_gradient_matches_finite_differences),
+        cmocka_unit_test(kit_projection_unsorted_part_values_are_sorted),
         cmocka_unit_test(kit_preserve_gradient_matches_finite_differences),
         cmocka_unit_test(kit_stage_gradients_match_finite_differences),
         cmocka_unit_test(kit_stage1_rounds_raise_the_projection_weight),

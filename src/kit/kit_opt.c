@@ -860,7 +860,10 @@ static cs_status run_stage(cs_kit_opt *o, int stage, double *u, int64_t max_iter
     int64_t none[CS_KIT_OPT_MAX_DESIGNS] = {0};
     o->at = o->qt;
     st = for_designs(o, reach_design, none, err);
-    if (st != CS_OK) {
+    if (st != CS_OK) { /* the report says so (its zeros would read as converged at J = 0) */
+        rep->status = CS_OPT_FAILED_EVALUATIONS, rep->f = INFINITY, rep->failed_evaluations = 1;
+        snprintf(rep->message, sizeof rep->message, "the start of stage %d cannot be reached: %.400s", stage,
+                 err ? err->message : cs_status_name(st));
         cs_free(buf);
         return st;
     }

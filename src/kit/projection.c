@@ -434,6 +434,21 @@ void cs_kit_projection_values(const cs_kit_projection *pr, double *v)
     }
 }
 
+/* A linear part stored with its longer length first (stage 2 moves the two lengths independently)
+ * becomes its sorted form, used mirrored by every element that used it as it was: the same
+ * elements, the parts in the form the kit file and the projection's canonical points expect. */
+static void sort_linear_parts(cs_kit_projection *pr)
+{
+    for (int64_t c = 0; c < pr->def.nparts[CS_KIT_LINEAR]; ++c) {
+        double *p = pr->parts[CS_KIT_LINEAR] + 2 * c, *P = pr->P[CS_KIT_LINEAR] + 2 * c;
+        if (!(p[0] > p[1])) continue;
+        double t = p[0];
+        p[0] = p[1], p[1] = t, t = P[0], P[0] = P[1], P[1] = t;
+        for (int64_t i = 0; i < pr->nel; ++i)
+            if (pr->el[i].kind == CS_KIT_LINEAR && pr->assign[i] == c) pr->mirror[i] = !pr->mirror[i];
+    }
+}
+
 cs_status cs_kit_projection_set_values(cs_kit_projection *pr, const double *v, cs_error *err)
 {
     CS_ASSERT(pr && v);
@@ -455,6 +470,7 @@ cs_status cs_kit_projection_set_values(cs_kit_projection *pr, const double *v, c
         for (int64_t a = 0; a < pr->def.nparts[k] * cs_kit_kind_size((cs_kit_kind)k); ++a)
             pr->parts[k][a] = parts[k][a], pr->P[k][a] = parts[k][a] / s;
     }
+    sort_linear_parts(pr);
     pr->have_parts = true;
     return CS_OK;
 }
