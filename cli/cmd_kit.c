@@ -754,6 +754,25 @@ static int ortho_sweep_run(void *ctx, int linear_parts, const char *dir, cs_cli_
     return cs_cli_mpi_exit_code(b.procs, cs_cli_kit_ortho(&b));
 }
 
+/* The output directory checked before any computation (a kit runs for minutes before it writes):
+ * one replaceable as a whole, or with --sweep the sweep's (kit_sweep.h); on rank 0, which writes,
+ * its exit code agreed by every process. */
+static int check_outputs(const kit_args *a, const cs_cli_procs *procs)
+{
+    int code = CS_EXIT_OK;
+    if (procs->rank == 0 && a->sweep) {
+        cs_cli_kit_sweep_def sd = {a->sweep, a->output, a->given[K_RESUME], true, a->parts[CS_KIT_END],
+                                   a->parts[CS_KIT_ANGULAR], NULL, NULL, NULL};
+        code = cs_cli_kit_sweep_outputs(&sd);
+    } else if (procs->rank == 0) {
+        cs_error err;
+        cs_error_clear(&err);
+        cs_status st = cs_atomic_dir_check(a->output, &err);
+        if (st != CS_OK) cs_cli_error("%s", err.message), code = cs_cli_exit_code(st);
+    }
+    return cs_cli_mpi_exit_code(procs, code);
+}
+
 int cs_cmd_kit(int argc, char **argv)
 {
     kit_args a;
@@ -776,6 +795,10 @@ int cs_cmd_kit(int argc, char **argv)
          * cluster" measures it) */
         long cores = sysconf(_SC_NPROCESSORS_ONLN) / procs.local;
         a.threads = cores < 1 ? 1 : cores > 256 ? 256 : (int)cores;
+    }
+    if ((code = check_outputs(&a, &procs)) != CS_EXIT_OK) {
+        cs_cli_mpi_stop(&procs);
+        return code;
     }
     if (grids) {
         cs_cli_kit_ortho_args oa = {a.ninputs, a.inputs, a.output, a.parts, a.seed, a.stiffness, a.w_target,

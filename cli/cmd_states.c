@@ -258,6 +258,11 @@ int cs_cmd_states(int argc, char **argv)
         cs_cli_error("%s: %s", a.input, err.message);
         code = cs_cli_exit_code(err.status);
     }
+    /* the outputs' names follow from the states found: the directory is checked before the search */
+    if (code == CS_EXIT_OK && cs_atomic_dir_check(a.outdir, &err) != CS_OK) {
+        cs_cli_error("%s", err.message);
+        code = cs_cli_exit_code(err.status);
+    }
     if (code == CS_EXIT_OK) code = states_go(&r, &err);
     cs_states_result_free(&r.res);
     cs_free(r.vm);

@@ -210,6 +210,14 @@ static int make_dir(const char *dir)
     return CS_EXIT_IO;
 }
 
+/* An exit code for st (the error printed). */
+static int io_code(cs_status st, const cs_error *err)
+{
+    if (st == CS_OK) return CS_EXIT_OK;
+    cs_cli_error("%s", err->message);
+    return cs_cli_exit_code(st);
+}
+
 /* sweep.csv and sweep.png of the rows so far. */
 static int write_tables(const cs_cli_kit_sweep_def *def, const cs_cli_kit_sweep_row *rows, const bool *have, int n)
 {
@@ -219,11 +227,9 @@ static int write_tables(const cs_cli_kit_sweep_def *def, const cs_cli_kit_sweep_
     snprintf(png, sizeof png, "%s/sweep.png", def->output);
     cs_error err;
     cs_error_clear(&err);
-    if (write_csv(csv, rows, have, n, &err) != CS_OK || write_png(png, rows, have, n, &err) != CS_OK) {
-        cs_cli_error("%s", err.message);
-        return cs_cli_exit_code(err.status);
-    }
-    return CS_EXIT_OK;
+    cs_status st = write_csv(csv, rows, have, n, &err);
+    if (st == CS_OK) st = write_png(png, rows, have, n, &err);
+    return io_code(st, &err);
 }
 
 void cs_cli_kit_sweep_fill(cs_cli_kit_sweep_row *row, const cs_cli_kit_stages *s, bool optimized,
@@ -250,12 +256,45 @@ void cs_cli_kit_sweep_fill(cs_cli_kit_sweep_row *row, const cs_cli_kit_stages *s
     for (int k = 0; k < 2; ++k) row->iterations[k] = iterations[k] > 0 ? s->rep[k].iterations : 0;
 }
 
+/* The counts of def's list (parse_list) and the length of its directory's path. */
+static int sweep_counts(const cs_cli_kit_sweep_def *def, int *m, int *n)
+{
+    int code = parse_list(def->list, m, n);
+    if (code != CS_EXIT_OK) return code;
+    if (strlen(def->output) > 4000) return cs_cli_usage_error("kit", "-o: a path of over 4000 characters");
+    return CS_EXIT_OK;
+}
+
+int cs_cli_kit_sweep_outputs(const cs_cli_kit_sweep_def *def)
+{
+    int m[CS_CLI_KIT_SWEEP_MAX], n;
+    int code = sweep_counts(def, m, &n);
+    if (code != CS_EXIT_OK) return code;
+    cs_error err;
+    cs_error_clear(&err);
+    struct stat sb;
+    /* missing (or not a directory): it must be creatable as a directory (its kits come into it) */
+    if (stat(def->output, &sb) != 0 || !S_ISDIR(sb.st_mode)) return io_code(cs_atomic_dir_check(def->output, &err), &err);
+    char path[4096 + 32];
+    cs_status st = CS_OK;
+    static const char *const tables[] = {"sweep.csv", "sweep.png"};
+    for (int k = 0; k < 2 && st == CS_OK; ++k)
+        snprintf(path, sizeof path, "%s/%s", def->output, tables[k]), st = cs_atomic_check(path, &err);
+    if (st != CS_OK) return io_code(st, &err);
+    cs_cli_kit_sweep_row rows[CS_CLI_KIT_SWEEP_MAX];
+    bool have[CS_CLI_KIT_SWEEP_MAX] = {false};
+    snprintf(path, sizeof path, "%s/sweep.csv", def->output);
+    if (def->resume && (code = resume_rows(def, path, m, n, rows, have)) != CS_EXIT_OK) return code;
+    for (int i = 0; i < n && st == CS_OK; ++i)
+        if (!have[i]) snprintf(path, sizeof path, "%s/parts%d", def->output, m[i]), st = cs_atomic_dir_check(path, &err);
+    return io_code(st, &err);
+}
+
 int cs_cli_kit_sweep(const cs_cli_kit_sweep_def *def)
 {
     int m[CS_CLI_KIT_SWEEP_MAX], n;
-    int code = parse_list(def->list, m, &n);
+    int code = sweep_counts(def, m, &n);
     if (code != CS_EXIT_OK) return code;
-    if (strlen(def->output) > 4000) return cs_cli_usage_error("kit", "-o: a path of over 4000 characters");
     cs_error err;
     cs_error_clear(&err);
     int64_t nlin = def->linear_elements(def->ctx, &err);

@@ -46,6 +46,11 @@ void cs_cli_kit_sweep_fill(cs_cli_kit_sweep_row *row, const cs_cli_kit_stages *s
 /* The option checks of --sweep and --resume against the others given (a usage error printed and
  * CS_EXIT_USAGE, else CS_EXIT_OK). */
 int cs_cli_kit_sweep_check(const char *list, bool resume, bool linear_given, bool project);
+/* Check, before any computation, that the sweep can write its outputs (def's list, output, resume,
+ * end and angular parts): its directory creatable, or a directory in which sweep.csv and sweep.png
+ * can be written and every parts<M>/ that --resume does not keep can be replaced
+ * (cs_atomic_dir_check). An exit code, the error printed (usage errors as cs_cli_kit_sweep's). */
+int cs_cli_kit_sweep_outputs(const cs_cli_kit_sweep_def *def);
 /* Run the sweep: the list checked (usage errors: empty, not an integer, < 1, repeated, more linear
  * parts than the designs have linear elements), then every count not kept by --resume in increasing
  * order, sweep.csv and sweep.png rewritten after each; stops at the first count that fails without

@@ -257,6 +257,48 @@ static void atomic_directory_set(void **state)
     remove_tree(dir);
 }
 
+/* The check before a long computation: what cs_atomic_dir_open refuses it refuses with the same
+ * message, any subdirectory whatever the names, and it leaves the target and its parent as they were. */
+static void atomic_directory_check(void **state)
+{
+    (void)state;
+    static const char *const names[] = {"a.txt", NULL};
+    char dir[256], out[320], p[400];
+    fresh_dir("dircheck", dir, sizeof dir);
+    snprintf(out, sizeof out, "%s/out", dir);
+    cs_error err, open_err;
+    cs_error_clear(&err);
+    assert_int_equal(cs_atomic_dir_check(out, &err), CS_OK); /* missing, its parent there */
+    assert_int_equal(access(out, F_OK), -1);
+    assert_int_equal(count_in(dir, ""), 0);
+    assert_int_equal(mkdir(out, 0700), 0);
+    snprintf(p, sizeof p, "%s/notes.txt", out);
+    assert_int_equal(cs_write_file_atomic(p, "mine", 4, &err), CS_OK);
+    assert_int_equal(cs_atomic_dir_check(out, &err), CS_OK); /* files are kept: fine */
+    /* a subdirectory named as an output: cs_atomic_dir_open takes it for that output, the check
+     * (which cannot know the names) refuses it */
+    snprintf(p, sizeof p, "%s/a.txt", out);
+    assert_int_equal(mkdir(p, 0700), 0);
+    cs_atomic_dir *d = cs_atomic_dir_open(out, names, &err);
+    assert_non_null(d);
+    cs_atomic_dir_abort(&d);
+    assert_int_equal(cs_atomic_dir_check(out, &err), CS_ERR_IO);
+    assert_non_null(strstr(err.message, "holds the directory 'a.txt'"));
+    rmdir(p);
+    const char *bad[3] = {"%s/out/notes.txt", "%s/no/such", "%s/out/notes.txt/x"};
+    for (int k = 0; k < 3; ++k) {
+        snprintf(p, sizeof p, bad[k], dir);
+        assert_null(cs_atomic_dir_open(p, names, &open_err));
+        assert_int_equal(cs_atomic_dir_check(p, &err), CS_ERR_IO);
+        assert_string_equal(err.message, open_err.message);
+    }
+    assert_int_equal(cs_atomic_dir_check("", &err), CS_ERR_INVALID);
+    assert_int_equal(count_in(dir, ""), 1); /* out, no staging directory */
+    assert_int_equal(count_in(out, ""), 1);
+    remove_tree(out);
+    remove_tree(dir);
+}
+
 /* A process killed by SIGTERM with a temporary file and a staging directory (holding a finished
  * file) in progress leaves neither, and dies of the signal. */
 static void atomic_signal_removes_temporaries(void **state)
@@ -298,6 +340,7 @@ int test_atomic_run(void)
         cmocka_unit_test(atomic_special_targets),
         cmocka_unit_test(atomic_full_device_keeps_errno),
         cmocka_unit_test(atomic_directory_set),
+        cmocka_unit_test(atomic_directory_check),
         cmocka_unit_test(atomic_signal_removes_temporaries),
     };
     return cmocka_run_group_tests_name("atomic", tests, NULL, NULL);

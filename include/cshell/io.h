@@ -68,6 +68,10 @@ typedef struct cs_atomic_dir cs_atomic_dir;
  * holding nothing but those names (and temporary files of them), else CS_ERR_IO. Removes the
  * staging directories that killed processes left beside path. */
 cs_atomic_dir *cs_atomic_dir_open(const char *path, const char *const *names, cs_error *err);
+/* Check, before a long computation, that cs_atomic_dir_open(path, names) can succeed whatever the
+ * plain names: its checks (any subdirectory of an existing path refused), the staging directory
+ * created and removed; CS_ERR_IO with its message otherwise. */
+cs_status cs_atomic_dir_check(const char *path, cs_error *err);
 /* Where to write names[k] (in the staging directory; owned by d). */
 const char *cs_atomic_dir_file(const cs_atomic_dir *d, int k);
 /* Swap the staging directory into place and remove the old set; frees d, nulls the pointer. */

@@ -238,6 +238,16 @@ cs_atomic_dir *cs_atomic_dir_open(const char *path, const char *const *names, cs
     return d;
 }
 
+cs_status cs_atomic_dir_check(const char *path, cs_error *err)
+{
+    /* no names: every subdirectory is foreign, whichever files the outputs turn out to be */
+    static const char *const none[] = {NULL};
+    cs_atomic_dir *d = cs_atomic_dir_open(path, none, err);
+    if (!d) return err ? err->status : CS_ERR_IO;
+    cs_atomic_dir_abort(&d);
+    return CS_OK;
+}
+
 const char *cs_atomic_dir_file(const cs_atomic_dir *d, int k)
 {
     CS_ASSERT(d && k >= 0 && k < d->nnames);

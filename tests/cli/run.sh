@@ -279,6 +279,7 @@ check "deploy: continues from its stress-free saved state" 0 "$TOOL" deploy "$TM
 . "$(dirname "$0")/flatten.sh"
 . "$(dirname "$0")/kit.sh"
 . "$(dirname "$0")/kit_ortho.sh"
+. "$(dirname "$0")/output_check.sh"
 . "$(dirname "$0")/analyze.sh"
 . "$(dirname "$0")/inverse.sh"
 
