@@ -58,6 +58,7 @@ bool cs_cli_kit_fab_option(cs_cli_kit_fab_args *a, const char *name, const char 
 cs_cli_kit_fab_design cs_cli_kit_fab_shell(const char *file, const cs_design_file *df, cs_kit_rational *r, int64_t el0)
 {
     return (cs_cli_kit_fab_design){.file = file, .width = cs_design_file_beam_width(df),
+                                   .thickness = cs_design_file_beam_thickness(df),
                                    .nrods = cs_design_file_def(df)->ncurves, .family = cs_design_file_families(df),
                                    .r = r, .el0 = el0};
 }
@@ -65,7 +66,8 @@ cs_cli_kit_fab_design cs_cli_kit_fab_shell(const char *file, const cs_design_fil
 cs_cli_kit_fab_design cs_cli_kit_fab_grid(const char *file, const cs_ortho_file *of, cs_kit_rational *r, int64_t el0)
 {
     cs_kit_ortho_def def = cs_ortho_file_def(of);
-    return (cs_cli_kit_fab_design){.file = file, .width = cs_ortho_file_lamella_height(of), .nrods = def.nu + def.nv,
+    return (cs_cli_kit_fab_design){.file = file, .width = cs_ortho_file_lamella_height(of),
+                                   .thickness = cs_ortho_file_lamella_thickness(of), .nrods = def.nu + def.nv,
                                    .split = def.nv, .r = r, .el0 = el0};
 }
 
@@ -142,15 +144,15 @@ cs_cli_kit_fab *cs_cli_kit_fab_create(const cs_cli_kit_fab_args *a, int nd, cons
     }
     f->a = *a, f->nd = nd, f->pr = pr, f->el = el;
     int64_t el0[CS_CLI_KIT_MAX_DESIGNS], total = 0;
-    double width[CS_CLI_KIT_MAX_DESIGNS];
+    double width[CS_CLI_KIT_MAX_DESIGNS], thickness[CS_CLI_KIT_MAX_DESIGNS];
     for (int i = 0; i < nd; ++i) {
         f->d[i] = d[i], el0[i] = d[i].el0, f->nel[i] = cs_kit_rational_nelements(d[i].r);
-        width[i] = d[i].width;
+        width[i] = d[i].width, thickness[i] = d[i].thickness;
         total = d[i].el0 + f->nel[i] > total ? d[i].el0 + f->nel[i] : total;
     }
     cs_cut_kit kit = {.ndesigns = nd, .el0 = el0, .nel = f->nel, .el = el, .assign = cs_kit_projection_assignment(pr),
                       .linear = cs_kit_projection_parts(pr, CS_KIT_LINEAR), .end = cs_kit_projection_parts(pr, CS_KIT_END),
-                      .width = width};
+                      .width = width, .thickness = thickness};
     for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) kit.nparts[kind] = cs_kit_projection_nparts(pr, (cs_kit_kind)kind);
     f->piece_of = cs_malloc(sizeof(int64_t) * (size_t)(total + 1));
     cs_status st = f->piece_of ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
@@ -195,7 +197,7 @@ static cs_status write_parts(const cs_cli_kit_fab *f, const char *path, cs_error
 {
     cs_atomic_file *af = cs_atomic_open(path, err);
     if (!af) return err->status;
-    cs_atomic_printf(af, err, "part,kind,a_mm,b_mm,angle_deg,cut_length_mm,hole_mm,width_mm");
+    cs_atomic_printf(af, err, "part,kind,a_mm,b_mm,angle_deg,cut_length_mm,hole_mm,width_mm,thickness_mm");
     for (int i = 0; i < f->nd; ++i) cs_atomic_printf(af, err, ",design_%d", i + 1);
     cs_atomic_printf(af, err, ",uses,pieces\n");
     for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) {
@@ -206,19 +208,22 @@ static cs_status write_parts(const cs_cli_kit_fab *f, const char *path, cs_error
             cs_cut_part_name((cs_kit_kind)kind, p, name, sizeof name);
             cs_atomic_printf(af, err, "%s,%s,", name, kind_names[kind]);
             if (kind == CS_KIT_ANGULAR) {
-                cs_atomic_printf(af, err, ",,%.17g,,,", v[p] * 180 / CS_PI);
+                cs_atomic_printf(af, err, ",,%.17g,,,,", v[p] * 180 / CS_PI);
             } else {
-                /* the widest of its pieces (designs of other widths cut narrower ones) */
+                /* the widest of its pieces (designs of other widths cut narrower ones), from the
+                 * thickest sheet (designs of other thicknesses cut theirs from thinner ones) */
                 cs_cut_piece piece = {.kind = (cs_kit_kind)kind, .lengths = {1e3 * v[size * p], size > 1 ? 1e3 * v[size * p + 1] : 0}};
                 for (int64_t b = 0; b < f->npieces; ++b)
                     if (f->pieces[b].kind == (cs_kit_kind)kind && f->pieces[b].part == p)
-                        piece.width = fmax(piece.width, f->pieces[b].width);
+                        piece.width = fmax(piece.width, f->pieces[b].width),
+                        piece.thickness = fmax(piece.thickness, f->pieces[b].thickness);
                 double L, hole;
                 cs_cut_piece_geometry(&piece, &L, &hole);
                 cs_atomic_printf(af, err, "%.17g,", piece.lengths[0]);
                 if (size > 1) cs_atomic_printf(af, err, "%.17g", piece.lengths[1]);
-                if (piece.width > 0) cs_atomic_printf(af, err, ",,%.17g,%.17g,%.17g", L, hole, piece.width);
-                else cs_atomic_printf(af, err, ",,,,");
+                if (piece.width > 0) cs_atomic_printf(af, err, ",,%.17g,%.17g,%.17g,", L, hole, piece.width);
+                else cs_atomic_printf(af, err, ",,,,,");
+                if (piece.thickness > 0) cs_atomic_printf(af, err, "%.17g", piece.thickness);
             }
             int64_t uses = 0, pieces = 0;
             for (int i = 0; i < f->nd; ++i) {

@@ -24,6 +24,7 @@ bool cs_cli_kit_fab_option(cs_cli_kit_fab_args *a, const char *name, const char 
 typedef struct cs_cli_kit_fab_design {
     const char *file;
     double width;        /* the pieces' in-plane width (m): a C-shell's beam width, a grid's lamella height */
+    double thickness;    /* the sheet's (m): a C-shell's section height, a grid's lamella thickness */
     int64_t nrods;       /* its rods (curves, lamellas) */
     const int *family;   /* per rod its family (0: A, 1: B), or NULL: rods below split are A, the rest B */
     int64_t split;
@@ -31,9 +32,9 @@ typedef struct cs_cli_kit_fab_design {
     int64_t el0;         /* its first element among the kit's */
 } cs_cli_kit_fab_design;
 
-/* A C-shell design: its beam width and curve families. */
+/* A C-shell design: its beam width and thickness and curve families. */
 cs_cli_kit_fab_design cs_cli_kit_fab_shell(const char *file, const cs_design_file *df, cs_kit_rational *r, int64_t el0);
-/* An orthogonal grid: its lamella height, rods of constant v (family A) before those of constant u
+/* An orthogonal grid: its lamella height and thickness, rods of constant v (family A) before those of constant u
  * (B) as cshell/kit_ortho.h lays them out. */
 cs_cli_kit_fab_design cs_cli_kit_fab_grid(const char *file, const cs_ortho_file *of, cs_kit_rational *r, int64_t el0);
 

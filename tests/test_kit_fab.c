@@ -9,9 +9,11 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "cshell/design_format.h"
 #include "cshell/fab.h"
+#include "cshell/io.h"
 #include "cshell/kit.h"
 #include "cshell/linkage_format.h"
 #include "fab/fab_internal.h"
@@ -281,6 +283,71 @@ static void kit_fab_bars_on_the_sheets(void **state)
     fab_kit_free(&k);
 }
 
+/* The sheet thickness: a piece tied to a use has its design's (m to mm), a reused one the thickest of
+ * the designs using its part, none without thicknesses; the cut files of a sheet state those of its
+ * pieces (the SVG's desc, the DXF's TEXT on layer NOTE), and nothing when none is stated. */
+static void kit_fab_sheet_thickness(void **state)
+{
+    (void)state;
+    fab_kit k;
+    fab_kit_load(&k);
+    cs_error err;
+    double thick[2] = {0.003, 0.004};
+    k.kit.thickness = thick;
+    for (int c = 0; c < 2; ++c) {
+        int64_t np = 0;
+        cs_cut_piece *pc = fab_pieces(&k, c ? CS_CUT_COPIES_REUSE : CS_CUT_COPIES_ALL, &np, NULL);
+        for (int64_t b = 0; b < np; ++b) {
+            double want = 0;
+            if (!c) want = 1e3 * thick[pc[b].design];
+            for (int i = 0; i < 2 && c; ++i)
+                for (int64_t j = k.el0[i]; j < k.el0[i] + k.nel[i]; ++j)
+                    if (k.el[j].kind == pc[b].kind && k.kit.assign[j] == pc[b].part) want = fmax(want, 1e3 * thick[i]);
+            assert_true(pc[b].thickness == want);
+        }
+        cs_cut_layout l;
+        cs_cut_def def = cs_cut_def_default();
+        if (cs_cut_build_pieces(pc, np, &def, &l, &err) != CS_OK) fail_msg("%s", err.message);
+        for (int64_t b = 0; b < np; ++b) assert_true(l.beams[b].thickness == pc[b].thickness);
+        char svg[64], dxf[64];
+        snprintf(svg, sizeof svg, "/tmp/cshell_kit_fab_thick_%ld.svg", (long)getpid());
+        snprintf(dxf, sizeof dxf, "/tmp/cshell_kit_fab_thick_%ld.dxf", (long)getpid());
+        assert_int_equal(cs_cut_write_svg_sheet(&l, 0, NULL, svg, &err), CS_OK);
+        assert_int_equal(cs_cut_write_dxf_sheet(&l, 0, NULL, dxf, &err), CS_OK);
+        /* every part of the two designs' kit is used by both: reused, all pieces are of the 4 mm sheet */
+        const char *note = c ? "sheet thickness 4 mm" : "sheet thickness 3, 4 mm";
+        char want[2][96];
+        snprintf(want[0], sizeof want[0], "<desc id=\"sheet_thickness\">%s</desc>", note);
+        snprintf(want[1], sizeof want[1], "\n1\n%s\n", note);
+        char *ts = cs_read_file(svg, NULL, &err), *td = cs_read_file(dxf, NULL, &err);
+        assert_non_null(strstr(ts, want[0]));
+        assert_non_null(strstr(td, "0\nTEXT\n8\nNOTE\n"));
+        assert_non_null(strstr(td, want[1]));
+        cs_free(ts), cs_free(td);
+        /* not stated: no note */
+        for (int64_t b = 0; b < np; ++b) l.beams[b].thickness = 0;
+        assert_int_equal(cs_cut_write_svg_sheet(&l, 0, NULL, svg, &err), CS_OK);
+        assert_int_equal(cs_cut_write_dxf_sheet(&l, 0, NULL, dxf, &err), CS_OK);
+        ts = cs_read_file(svg, NULL, &err), td = cs_read_file(dxf, NULL, &err);
+        assert_null(strstr(ts, "sheet_thickness"));
+        assert_null(strstr(td, "NOTE"));
+        cs_free(ts), cs_free(td);
+        remove(svg), remove(dxf);
+        cs_cut_free(&l);
+        cs_free(pc);
+    }
+    k.kit.thickness = NULL;
+    int64_t np = 0;
+    cs_cut_piece *pc = fab_pieces(&k, CS_CUT_COPIES_ALL, &np, NULL);
+    for (int64_t b = 0; b < np; ++b) assert_true(pc[b].thickness == 0);
+    cs_free(pc);
+    thick[1] = -1;
+    k.kit.thickness = thick;
+    assert_int_equal(cs_cut_kit_pieces(&k.kit, CS_CUT_COPIES_ALL, &pc, &np, NULL, &err), CS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "design 2: the sheet thickness must be > 0"));
+    fab_kit_free(&k);
+}
+
 /* Bad pieces and kits: one clear error each, naming the piece. */
 static void kit_fab_errors(void **state)
 {
@@ -327,6 +394,7 @@ int test_kit_fab_run(void)
         cmocka_unit_test(kit_fab_pieces_are_the_parts),
         cmocka_unit_test(kit_fab_reused_pieces_cover_every_design),
         cmocka_unit_test(kit_fab_bars_on_the_sheets),
+        cmocka_unit_test(kit_fab_sheet_thickness),
         cmocka_unit_test(kit_fab_errors),
     };
     return cmocka_run_group_tests_name("kit_fab", tests, NULL, NULL);

@@ -135,6 +135,9 @@ typedef struct cs_cut_beam {
     bool closed;       /* the curve is closed */
     int64_t ninner;    /* inner loop vertices (closed polygon, closing edge implicit, clockwise); 0 if open */
     double *inner;     /* 2 ninner */
+    /* The thickness of the sheet it is cut from (mm; 0: not stated, as for a design's beams). A kit
+     * piece's (cs_cut_build_pieces); the sheet's cut files state the thicknesses of their beams. */
+    double thickness;
 } cs_cut_beam;
 
 typedef struct cs_cut_layout {
@@ -199,7 +202,10 @@ int cs_cut_dxf_colour(const char *hex);
  * <path id="outline_A1">, a ring's <path id="inner_A1"> after it, <circle id="joint_12_A1">
  * holes), "engrave" (filled glyph outline paths, no <text>) and "score" (centreline paths). DXF
  * R12 (ASCII, $INSUNITS 4 = mm): layers CUT (closed POLYLINEs: one per beam, a ring's inner loop
- * a second; CIRCLEs), ENGRAVE (single-stroke open POLYLINEs), SCORE. */
+ * a second; CIRCLEs), ENGRAVE (single-stroke open POLYLINEs), SCORE. When the sheet's beams state
+ * their sheet thickness (cs_cut_beam thickness > 0), the SVG has <desc id="sheet_thickness"> and
+ * the DXF a TEXT entity on a layer NOTE (neither cut nor engraved), above the sheet's top edge:
+ * "sheet thickness 3 mm" (several values, smallest first, comma-separated, when they differ). */
 cs_status cs_cut_write_svg_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cut_style *s, const char *path,
                                  cs_error *err);
 cs_status cs_cut_write_dxf_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cut_style *s, const char *path,
@@ -254,7 +260,13 @@ cs_status cs_cut_write_assembly(const cs_cut_layout *l, double target_angle, con
  * hole labelled with the joint ID (with several designs "D-J": the design from 1, the joint ID).
  * With CS_CUT_COPIES_REUSE the designs are built one after another from the same pieces (thesis
  * §5.8 "Part Reuse"): a part has as many pieces as the design that uses it most, not tied to a
- * joint (no hole label), the k-th use of the part in a design (in element order) taking piece k. */
+ * joint (no hole label), the k-th use of the part in a design (in element order) taking piece k.
+ *
+ * Sheet thickness. A piece is cut from a sheet as thick as its design's beam across the cut (a
+ * C-shell's section height on the joint normal, a grid lamella's thickness): a piece tied to a use
+ * has its design's, a reused piece the thickest of the designs that use its part (as its width).
+ * The cut files of a sheet state the thicknesses of its pieces (cs_cut_write_svg_sheet,
+ * cs_cut_write_dxf_sheet); a kit of designs of one thickness has one per sheet. */
 
 /* How many pieces to cut (design note above). */
 typedef enum cs_cut_copies {
@@ -272,6 +284,7 @@ typedef struct cs_cut_piece {
     char hole_label[24];   /* engraved beside the hole ("": none); capitals, digits and '-' */
     double lengths[2];     /* linear: a (start end to hole), b (hole to far end); end: [0] the part's length, [1] 0 */
     double width;          /* bar width (mm), > 0 */
+    double thickness;      /* thickness of the sheet it is cut from (mm), >= 0 (0: not stated) */
 } cs_cut_piece;
 
 /* The kit's uses (the designs' elements on their parts), as cs_cut_kit_pieces reads them. */
@@ -283,6 +296,7 @@ typedef struct cs_cut_kit {
     int64_t nparts[CS_KIT_NKINDS];
     const double *linear, *end;   /* part values (m): 2 per linear part (sorted), 1 per end part */
     const double *width;          /* beam width of every design (m) */
+    const double *thickness;      /* sheet thickness of every design (m, > 0), or NULL: not stated */
 } cs_cut_kit;
 
 /* Name of part `part` of a kind: "L1", "L2", ... (linear), "E1", ... (end), "C1", ... (angular

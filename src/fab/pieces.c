@@ -44,6 +44,9 @@ static cs_status pc_check_kit(const cs_cut_kit *kit, cs_error *err)
         if (!(kit->width[k] > 0) || !isfinite(kit->width[k]))
             return cs_error_set(err, CS_ERR_INVALID, "kit pieces: design %" PRId64 ": the beam width must be > 0, got %g m",
                                 k + 1, kit->width[k]);
+        if (kit->thickness && (!(kit->thickness[k] > 0) || !isfinite(kit->thickness[k])))
+            return cs_error_set(err, CS_ERR_INVALID, "kit pieces: design %" PRId64 ": the sheet thickness must be > 0, "
+                                "got %g m", k + 1, kit->thickness[k]);
         if (kit->nel[k] > 0 && !kit->el) return cs_error_set(err, CS_ERR_INVALID, "kit pieces: no elements");
         for (int64_t j = kit->el0[k]; j < kit->el0[k] + kit->nel[k]; ++j) {
             cs_kit_kind kind = kit->el[j].kind;
@@ -69,15 +72,16 @@ cs_status cs_cut_kit_pieces(const cs_cut_kit *kit, cs_cut_copies copies, cs_cut_
     size_t cells = (size_t)((np + 1) * nd);
     int64_t *count = cs_calloc(cells, sizeof *count), *first = cs_calloc((size_t)np + 1, sizeof *first);
     int64_t *next = cs_calloc((size_t)np + 1, sizeof *next);
-    double *wmax = cs_calloc((size_t)np + 1, sizeof *wmax);
+    double *wmax = cs_calloc((size_t)np + 1, sizeof *wmax), *tmax = cs_calloc((size_t)np + 1, sizeof *tmax);
     cs_cut_piece *pc = NULL;
-    if (!count || !first || !next || !wmax) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    if (!count || !first || !next || !wmax || !tmax) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     for (int64_t k = 0; k < nd && st == CS_OK; ++k)
         for (int64_t j = kit->el0[k]; j < kit->el0[k] + kit->nel[k]; ++j) {
             int64_t p = pc_part(kit, j);
             if (p < 0) continue;
             ++count[p * nd + k];
             wmax[p] = fmax(wmax[p], 1e3 * kit->width[k]);
+            if (kit->thickness) tmax[p] = fmax(tmax[p], 1e3 * kit->thickness[k]);
         }
     /* pieces per part: every use (all), or the most uses of one design (reuse) */
     int64_t total = 0;
@@ -97,7 +101,7 @@ cs_status cs_cut_kit_pieces(const cs_cut_kit *kit, cs_cut_copies copies, cs_cut_
             cs_cut_piece *c = &pc[i];
             bool end = p >= nl;
             c->kind = end ? CS_KIT_END : CS_KIT_LINEAR, c->part = end ? p - nl : p, c->copy = i - first[p] + 1;
-            c->design = c->joint = -1, c->width = wmax[p];
+            c->design = c->joint = -1, c->width = wmax[p], c->thickness = tmax[p];
             if (end) c->lengths[0] = 1e3 * kit->end[c->part];
             else c->lengths[0] = 1e3 * kit->linear[2 * c->part], c->lengths[1] = 1e3 * kit->linear[2 * c->part + 1];
         }
@@ -107,14 +111,15 @@ cs_status cs_cut_kit_pieces(const cs_cut_kit *kit, cs_cut_copies copies, cs_cut_
             int64_t p = pc_part(kit, j), i = p < 0 ? -1 : first[p] + next[p]++;
             if (piece_of) piece_of[j] = i;
             if (i < 0 || copies != CS_CUT_COPIES_ALL) continue;
-            /* tied to this use: its design, joint and width */
+            /* tied to this use: its design, joint, width and sheet thickness */
             cs_cut_piece *c = &pc[i];
             c->design = k, c->joint = kit->el[j].joint, c->width = 1e3 * kit->width[k];
+            c->thickness = kit->thickness ? 1e3 * kit->thickness[k] : 0;
             if (nd > 1) snprintf(c->hole_label, sizeof c->hole_label, "%" PRId64 "-%" PRId64, k + 1, c->joint);
             else snprintf(c->hole_label, sizeof c->hole_label, "%" PRId64, c->joint);
         }
     }
-    cs_free(count), cs_free(first), cs_free(next), cs_free(wmax);
+    cs_free(count), cs_free(first), cs_free(next), cs_free(wmax), cs_free(tmax);
     if (st != CS_OK) {
         cs_free(pc);
         return st;
@@ -141,6 +146,9 @@ static cs_status pc_check_pieces(const cs_cut_piece *pieces, int64_t n, const cs
         if ((p->kind != CS_KIT_LINEAR && p->kind != CS_KIT_END) || !lengths || !(p->width > 0) || !isfinite(p->width))
             return cs_error_set(err, CS_ERR_INVALID, "kit pieces: piece %s-%" PRId64 ": lengths and width must be finite "
                                 "and > 0 (a linear or end part)", name, p->copy);
+        if (!(p->thickness >= 0) || !isfinite(p->thickness))
+            return cs_error_set(err, CS_ERR_INVALID, "kit pieces: piece %s-%" PRId64 ": the sheet thickness must be "
+                                "finite and >= 0 (0: not stated)", name, p->copy);
         double L, hole;
         cs_cut_piece_geometry(p, &L, &hole);
         if (!(L > p->width))
@@ -212,7 +220,7 @@ static cs_status pc_beam(const cs_cut_piece *p, int64_t b, const cs_cut_def *def
     cs_status st = csi_fab_outline(def, h, line, steps + 1, &js, 1, text, bm, err);
     cs_free(line);
     if (st != CS_OK) return st;
-    bm->length = L, bm->self_intersecting = false;
+    bm->length = L, bm->self_intersecting = false, bm->thickness = p->thickness;
     snprintf(bm->labels[0].text, sizeof bm->labels[0].text, "%.10s", name); /* the part, not the copy */
     pc_labels(bm, L, hole, 0.5 * def->hole_diameter);
     return CS_OK;

@@ -14,6 +14,8 @@
 #include "io/dxf_write.h"
 
 static const char *const wr_family_name[2] = {"A", "B"};
+/* Text height of the DXF sheet-thickness note (mm). */
+#define WR_NOTE_HEIGHT 5.0
 
 cs_cut_style cs_cut_style_default(void)
 {
@@ -188,6 +190,37 @@ static cs_status wr_sheet(wr_sheet_fn fn, const cs_cut_layout *l, int64_t sheet,
     return fn(l, sheet, sty ? sty : &dflt, path, err);
 }
 
+static int wr_cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The note of the sheet thicknesses of the sheet's beams into buf ("sheet thickness 3 mm", several
+ * smallest first); false when none states one. %.6g: a micrometre up to a metre, for reading (the
+ * kit's parts.csv has every digit). */
+static bool wr_thickness_note(const cs_cut_layout *l, int64_t sheet, char *buf, size_t size)
+{
+    enum { MAX_SHOWN = 8 };
+    double t[MAX_SHOWN];
+    int n = 0;
+    bool more = false;
+    for (int64_t b = 0; b < l->nbeams; ++b) {
+        const cs_cut_beam *bm = &l->beams[b];
+        if (bm->sheet != sheet || !(bm->thickness > 0)) continue;
+        bool seen = false;
+        for (int k = 0; k < n && !seen; ++k) seen = t[k] == bm->thickness;
+        if (!seen && n < MAX_SHOWN) t[n++] = bm->thickness;
+        else if (!seen) more = true;
+    }
+    if (n == 0) return false;
+    qsort(t, (size_t)n, sizeof *t, wr_cmp_double);
+    size_t len = (size_t)snprintf(buf, size, "sheet thickness");
+    for (int k = 0; k < n && len < size; ++k) len += (size_t)snprintf(buf + len, size - len, "%s %.6g", k ? "," : "", t[k]);
+    if (len < size) snprintf(buf + len, size - len, "%s mm", more ? ", ..." : "");
+    return true;
+}
+
 static cs_status wr_svg_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cut_style *sty, const char *path,
                               cs_error *err)
 {
@@ -214,6 +247,8 @@ static cs_status wr_svg_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cu
     if (sty->preview_width > 0)
         cs_atomic_printf(af, err, "<style>@media screen { .cs-line { stroke-width: %.4f; } }</style>\n",
                          sty->preview_width);
+    char note[160];
+    if (wr_thickness_note(l, sheet, note, sizeof note)) cs_atomic_printf(af, err, "<desc id=\"sheet_thickness\">%s</desc>\n", note);
     cs_atomic_printf(af, err,
                      "<g id=\"sheet_%" PRId64 "\" inkscape:label=\"sheet_%" PRId64 "\" inkscape:groupmode=\"layer\" "
                      "transform=\"matrix(1 0 0 -1 0 %.4f)\">\n", sheet + 1, sheet + 1, H);
@@ -316,12 +351,18 @@ static cs_status wr_dxf_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cu
     snprintf(comment, sizeof comment, "cshell layout: sheet %" PRId64 " of %" PRId64 ", millimetres, x right, y up "
              "from the sheet's lower left corner", sheet + 1, l->nsheets ? l->nsheets : 1);
     const double lo[3] = {0, 0, 0}, hi[3] = {l->width, l->height, 0};
-    csi_dxf_begin(af, err, comment, 4, lo, hi, 4);
+    char note[160];
+    bool noted = wr_thickness_note(l, sheet, note, sizeof note);
+    csi_dxf_begin(af, err, comment, 4, lo, hi, noted ? 5 : 4);
     csi_dxf_layer(af, err, "0", 7);
     csi_dxf_layer(af, err, "CUT", cs_cut_dxf_colour(sty->cut));
     csi_dxf_layer(af, err, "ENGRAVE", cs_cut_dxf_colour(sty->engrave));
     csi_dxf_layer(af, err, "SCORE", cs_cut_dxf_colour(sty->score));
+    if (noted) csi_dxf_layer(af, err, "NOTE", 7);
     csi_dxf_entities(af, err);
+    /* above the sheet's top edge, off the bed: no piece under it, nothing the laser would cut */
+    const double at[2] = {0, l->height + WR_NOTE_HEIGHT};
+    if (noted) csi_dxf_text(af, err, "NOTE", at, WR_NOTE_HEIGHT, note);
     wr_dxf_ctx ctx = {af, err};
     for (int64_t b = 0; b < l->nbeams; ++b) {
         const cs_cut_beam *bm = &l->beams[b];

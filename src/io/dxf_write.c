@@ -42,6 +42,12 @@ void csi_dxf_polyline(cs_atomic_file *af, cs_error *err, const char *layer, cons
     cs_atomic_printf(af, err, "0\nSEQEND\n8\n%s\n", layer);
 }
 
+void csi_dxf_text(cs_atomic_file *af, cs_error *err, const char *layer, const double xy[2], double h, const char *text)
+{
+    cs_atomic_printf(af, err, "0\nTEXT\n8\n%s\n10\n%.4f\n20\n%.4f\n30\n0.0\n40\n%.4f\n1\n%s\n", layer, xy[0], xy[1], h,
+                     text);
+}
+
 void csi_dxf_point(cs_atomic_file *af, cs_error *err, const char *layer, const double p[3])
 {
     cs_atomic_printf(af, err, "0\nPOINT\n8\n%s\n10\n%.4f\n20\n%.4f\n30\n%.4f\n", layer, p[0], p[1], p[2]);

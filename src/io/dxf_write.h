@@ -22,6 +22,8 @@ void csi_dxf_entities(cs_atomic_file *af, cs_error *err);
 /* A POLYLINE on layer through n points: dim 2 (xy pairs, z 0) or 3 (xyz triples, a 3D polyline). */
 void csi_dxf_polyline(cs_atomic_file *af, cs_error *err, const char *layer, const double *pts, int64_t n, int dim,
                       bool closed);
+/* A TEXT entity on layer: its baseline starting at xy, height h (live text: for notes, not labels). */
+void csi_dxf_text(cs_atomic_file *af, cs_error *err, const char *layer, const double xy[2], double h, const char *text);
 /* A POINT on layer. */
 void csi_dxf_point(cs_atomic_file *af, cs_error *err, const char *layer, const double p[3]);
 /* End the ENTITIES section and the file. */

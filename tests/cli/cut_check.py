@@ -422,8 +422,9 @@ def check_apart(args):
 
 
 def kit_sheets(outdir):
-    """Pieces on the SVG sheets {name: (sheet, bbox, holes, labels)}; each sheet's counts of outlines and holes."""
-    pieces, counts, k = {}, [], 1
+    """Pieces on the SVG sheets {name: (sheet, bbox, holes, labels)}, the number of sheets and each sheet's
+    thickness note (the SVG's <desc id="sheet_thickness">, the same as the DXF's TEXT on layer NOTE; None)."""
+    pieces, counts, notes, k = {}, [], [], 1
     while True:
         path = "%s/parts_sheet_%d.svg" % (outdir, k)
         try:
@@ -436,6 +437,8 @@ def kit_sheets(outdir):
         fw, fh = float(root.get("width")[:-2]), float(root.get("height")[:-2])
         layers = {g.get("id"): g for g in root.find(NS + "g").findall(NS + "g")}
         labels = {p.get("id") for p in layers["engrave"].findall(NS + "path")}
+        desc = [d for d in root.findall(NS + "desc") if d.get("id") == "sheet_thickness"]
+        notes.append(desc[0].text if desc else None)
         nh = 0
         for g in layers["cut"].findall(NS + "g"):
             name = g.get("id")[5:]
@@ -456,9 +459,25 @@ def kit_sheets(outdir):
             fail("parts_sheet_%d.dxf: not R12 in mm" % (k + 1))
         cuts = [e for e in ents if e[0] == "POLYLINE" and e[1][8][0] == "CUT" and int(e[1][70][0]) == 1]
         circles = [e for e in ents if e[0] == "CIRCLE"]
-        if len(cuts) != nb or len(circles) != nh or {e[0] for e in ents} - {"POLYLINE", "CIRCLE"}:
+        texts = [e for e in ents if e[0] == "TEXT"]
+        if len(cuts) != nb or len(circles) != nh or {e[0] for e in ents} - {"POLYLINE", "CIRCLE", "TEXT"}:
             fail("parts_sheet_%d.dxf: %d outlines and %d holes, the SVG %d and %d" % (k + 1, len(cuts), len(circles), nb, nh))
-    return pieces, len(counts)
+        # the note: live text on its own layer, above the sheet (off the bed), as the SVG's desc says
+        if [e[1][1][0] for e in texts] != ([notes[k]] if notes[k] else []) or \
+                any(e[1][8][0] != "NOTE" or float(e[1][20][0]) <= float(header["$EXTMAX"][1]) for e in texts) or \
+                (texts and "NOTE" not in layers):
+            fail("parts_sheet_%d.dxf: notes %s, the SVG's %s" % (k + 1, [(e[1][8][0], e[1][1][0]) for e in texts], notes[k]))
+    return pieces, len(counts), notes
+
+
+def section_thickness(path, grid):
+    """The sheet a design's pieces are cut from (mm): a grid lamella's section width (along u), a C-shell
+    beam's section height (along v, the joint normal); the sections' extents for other shapes."""
+    d = json.load(open(path))
+    s = d["sections"][d["section"]]
+    if s.get("type", "rectangle") != "rectangle":
+        fail("%s: section type %s: extents not known here" % (path, s.get("type")))
+    return 1e3 * (s["width"] if grid else s["height"])
 
 
 def check_kit(args):
@@ -467,11 +486,12 @@ def check_kit(args):
     designs = kit["designs"]
     kinds = {"linear": ("L", kit["linear_parts"]), "end": ("E", kit["end_parts"]), "angular": ("C", kit["angular_parts_deg"])}
     rows = list(csv.DictReader(open(outdir + "/parts.csv")))
-    want_header = "part,kind,a_mm,b_mm,angle_deg,cut_length_mm,hole_mm,width_mm".split(",") + \
+    want_header = "part,kind,a_mm,b_mm,angle_deg,cut_length_mm,hole_mm,width_mm,thickness_mm".split(",") + \
         ["design_%d" % (i + 1) for i in range(len(designs))] + ["uses", "pieces"]
     if list(rows[0].keys()) != want_header:
         fail("parts.csv header " + str(list(rows[0].keys())))
     parts = {r["part"]: r for r in rows}
+    thick = [section_thickness(d["file"], d.get("structure") == "orthogonal") for d in designs]
     if [r["part"] for r in rows] != [kinds[k][0] + str(i + 1) for k in ("linear", "end", "angular") for i in range(len(kinds[k][1]))]:
         fail("parts.csv parts %s" % [r["part"] for r in rows])
     for kind, (letter, plist) in kinds.items():
@@ -492,7 +512,12 @@ def check_kit(args):
                 fail("%s: uses per design %s, kit.json %s (count %d)" % (r["part"], [r["design_%d" % (k + 1)] for k in range(len(designs))], per, p["count"]))
             if int(r["pieces"]) != (sum(per) if mode == "all" else max(per)):
                 fail("%s: %s pieces for uses %s (%s)" % (r["part"], r["pieces"], per, mode))
-    pieces, nsheets = kit_sheets(outdir)
+            # cut from the thickest sheet of the designs that use it (none for a connector or an unused part)
+            t = [thick[k] for k in range(len(designs)) if per[k] > 0]
+            want = "" if kind == "angular" or not t else max(t)
+            if (r["thickness_mm"] == "") != (want == "") or (want != "" and abs(float(r["thickness_mm"]) - want) > 1e-12 * want):
+                fail("%s: sheet thickness %s mm, its designs' sections %s" % (r["part"], r["thickness_mm"], want))
+    pieces, nsheets, notes = kit_sheets(outdir)
     for name, (sheet, box, holes, labels) in pieces.items():
         part, copy = name.rsplit("-", 1)
         r = parts[part]
@@ -511,7 +536,7 @@ def check_kit(args):
         mine = sorted(int(n.rsplit("-", 1)[1]) for n in pieces if n.rsplit("-", 1)[0] == part)
         if r["kind"] != "angular" and mine != list(range(1, int(r["pieces"]) + 1)):
             fail("%s: pieces %s on the sheets, parts.csv %s" % (part, mine, r["pieces"]))
-    used = {}
+    used, piece_thick = {}, {}
     for k, d in enumerate(designs):
         jid, fam, cv = (grid_joints if d.get("structure") == "orthogonal" else design_joints)(d["file"])
         ang = {e["segment"]: e for e in d["elements"] if e["kind"] == "angular"}
@@ -538,6 +563,7 @@ def check_kit(args):
             if piece in here:
                 fail("assembly_design%d.csv: piece %s used twice" % (k + 1, piece))
             here.add(piece)
+            piece_thick.setdefault(piece, set()).add(thick[k])
             if mode == "all":
                 used[piece] = used.get(piece, 0) + 1
                 label = ("_joint_%d-%d" % (k + 1, e["joint"])) if len(designs) > 1 else ("_joint_%d" % e["joint"])
@@ -558,6 +584,13 @@ def check_kit(args):
             fail("assembly_design%d.csv: every corner once after a joint and once before the next" % (k + 1))
     if mode == "all" and (sorted(used) != sorted(pieces) or any(v != 1 for v in used.values())):
         fail("with one piece per use every piece serves one row")
+    # each sheet states the sheet thicknesses of its pieces: their design's, the thickest of a reused one's
+    for k in range(nsheets):
+        t = sorted({max(piece_thick[n]) if mode == "all" else float(parts[n.rsplit("-", 1)[0]]["thickness_mm"])
+                    for n, p in pieces.items() if p[0] == k + 1})
+        want = "sheet thickness " + ", ".join("%.6g" % x for x in t) + " mm" if t else None
+        if notes[k] != want:
+            fail("parts_sheet_%d: note %r, its pieces' sheets %r" % (k + 1, notes[k], want))
     print("%s: %d pieces on %d sheets, %d assembly lists" % (outdir, len(pieces), nsheets, len(designs)))
 
 

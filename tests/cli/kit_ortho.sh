@@ -55,6 +55,34 @@ check "kit (orthogonal): reused pieces on small sheets" 0 "$TOOL" kit "$EXO/dome
     --linear-parts 4 --end-parts 2 --angular-parts 3 --pieces reuse --sheet 400x300 -o "$TMP/kito_reuse"
 check "kit (orthogonal): reused pieces are kit.json's" 0 python3 tests/cli/cut_check.py kit "$TMP/kito_reuse" reuse
 check "kit (orthogonal): reused pieces apart" 0 python3 tests/cli/cut_check.py apart 5 "$TMP"/kito_reuse/parts_sheet_*.svg
+# The sheet thickness (docs/formats.md "Kit pieces"): the lamellas' 3 mm in parts.csv, the SVG's desc
+# and the DXF's NOTE text above the sheet; a grid of 4 mm lamellas beside it gives its pieces its own
+# (the sheet lists both); cut_check refuses a sheet or parts.csv that states another.
+grep -q '<desc id="sheet_thickness">sheet thickness 3 mm</desc>' "$TMP/kito/parts_sheet_1.svg" &&
+    grep -A1 -x '1' "$TMP/kito/parts_sheet_1.dxf" | grep -qx 'sheet thickness 3 mm' &&
+    [ "$(cut -d, -f9 "$TMP/kito/parts.csv" | sort | uniq -c | tr -s ' ' | tr '\n' ';')" = " 3 ; 6 3; 1 thickness_mm;" ] &&
+    ok "kit (orthogonal): the 3 mm lamellas' sheet in parts.csv, the SVG and the DXF" ||
+    bad "kit (orthogonal): the 3 mm lamellas' sheet in parts.csv, the SVG and the DXF"
+python3 -c 'import json,os,sys
+d = json.load(open(sys.argv[1]))
+d["surface"] = os.path.abspath(os.path.join(os.path.dirname(sys.argv[1]), d["surface"]))
+d["sections"]["lamella"]["width"] = 0.004
+json.dump(d, open(sys.argv[2], "w"))' "$EXO/saddle_grid.json" "$TMP/saddle4.json"
+check "kit (orthogonal): grids of 3 and 4 mm lamellas" 0 "$TOOL" kit "$EXO/dome_grid.json" "$TMP/saddle4.json" \
+    --linear-parts 4 --end-parts 2 --angular-parts 3 -o "$TMP/kito_thick"
+check "kit (orthogonal): 3 and 4 mm pieces are their designs'" 0 python3 tests/cli/cut_check.py kit "$TMP/kito_thick" all
+grep -q '>sheet thickness 3, 4 mm<' "$TMP/kito_thick/parts_sheet_1.svg" && ok "kit (orthogonal): the sheet lists 3 and 4 mm" ||
+    bad "kit (orthogonal): the sheet lists 3 and 4 mm"
+cp -r "$TMP/kito" "$TMP/kito_t2"
+sed -i 's/sheet thickness 3 mm</sheet thickness 2 mm</' "$TMP/kito_t2/parts_sheet_1.svg"
+run python3 tests/cli/cut_check.py kit "$TMP/kito_t2" all
+[ "$rc" = 1 ] && grep -q "dxf: notes" "$OUT" && ok "cut_check: a sheet stating another thickness fails" ||
+    bad "cut_check: a sheet stating another thickness fails"
+cp "$TMP/kito/parts_sheet_1.svg" "$TMP/kito_t2/"
+sed -i '2s/,20,3,/,20,4,/' "$TMP/kito_t2/parts.csv"
+run python3 tests/cli/cut_check.py kit "$TMP/kito_t2" all
+[ "$rc" = 1 ] && grep -q "L1: sheet thickness 4 mm" "$OUT" && ok "cut_check: parts.csv stating another thickness fails" ||
+    bad "cut_check: parts.csv stating another thickness fails"
 check_error "kit (orthogonal): a hole wider than the lamellas are high" 3 \
     "--hole-diameter: $EXO/dome_grid.json: the 30 mm hole does not fit" \
     "$TOOL" kit "$EXO/dome_grid.json" --hole-diameter 30 -o "$TMP/kito5"
