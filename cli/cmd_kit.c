@@ -360,19 +360,6 @@ static cs_status realize_design(void *ctx, int i, double *v, cs_error *err)
     return CS_OK;
 }
 
-/* lk at snap: its frames restored, then its geometry from the state (a snapshot holds no more). */
-static cs_status restore_state(const cs_linkage_snapshot *snap, cs_linkage *lk, cs_error *err)
-{
-    cs_linkage_snapshot_restore(snap, lk);
-    int64_t n = cs_linkage_nvars(lk);
-    double *q = cs_malloc(sizeof(double) * (size_t)n);
-    if (!q) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
-    cs_status st = cs_linkage_set_state(lk, q, err);
-    cs_free(q);
-    return st;
-}
-
 /* Every design rebuilt by the process that set it up, its results on every process and, on rank 0
  * (which draws them), its linkage at its deployed state from the parts. */
 static cs_status realize_all(kit_run *k, cs_error *err)
@@ -393,10 +380,8 @@ static cs_status realize_all(kit_run *k, cs_error *err)
         const double *v = cs_cli_mpi_values(&sh, i);
         d->rest_energy = v[R_REST], d->energy = v[R_ENERGY], d->deviation = v[R_DEVIATION];
         d->deploy_status = (cs_status)(int)v[R_STATUS];
-        if (k->procs->rank != 0) continue;
-        st = cs_kit_rational_set(d->r, k->qk + d->var0, err);
-        if (st == CS_OK) st = cs_linkage_snapshot_set_data(d->snap, v + R_STATE, size[i] - R_STATE, err);
-        if (st == CS_OK) st = restore_state(d->snap, cs_kit_rational_linkage(d->r), err);
+        if (k->procs->rank == 0)
+            st = cs_cli_mpi_take_state(d->r, k->qk + d->var0, d->snap, v + R_STATE, size[i] - R_STATE, err);
     }
     cs_cli_shared_free(&sh);
     return st;
@@ -565,26 +550,14 @@ static cs_status write_outputs(kit_run *k, cs_error *err)
  * equilibrium solves of their preservation energies in the set-up and in the stages. */
 static void process_line(const kit_run *k)
 {
-    char names[1024] = "";
-    size_t len = 0;
-    int64_t setup = 0, all = 0;
-    double seconds[2] = {0, 0};
+    int64_t setup[KIT_MAX_DESIGNS] = {0}, solves[KIT_MAX_DESIGNS] = {0};
+    double seconds[KIT_MAX_DESIGNS][2] = {{0}};
     for (int i = k->first; i < k->end; ++i) {
-        int n = snprintf(names + len, sizeof names - len, "%s%s", i > k->first ? ", " : "", k->a->inputs[i]);
-        len = n < 0 || len + (size_t)n >= sizeof names ? sizeof names - 1 : len + (size_t)n;
-        int64_t solves = 0;
-        if (k->d[i].pv) cs_kit_preserve_solve_stats(k->d[i].pv, &solves, NULL);
-        setup += k->d[i].setup_solves, all += solves;
-        seconds[0] += k->d[i].seconds[0], seconds[1] += k->d[i].seconds[1];
+        if (k->d[i].pv) cs_kit_preserve_solve_stats(k->d[i].pv, &solves[i], NULL);
+        setup[i] = k->d[i].setup_solves, seconds[i][0] = k->d[i].seconds[0], seconds[i][1] = k->d[i].seconds[1];
     }
-    if (k->first == k->end) {
-        fprintf(stderr, "kit: process %d of %d: no designs of %d here\n", k->procs->rank, k->procs->nprocs, k->a->ninputs);
-        return;
-    }
-    fprintf(stderr, "kit: process %d of %d: designs %d..%d of %d set up and rebuilt here (%s); %lld equilibrium solves "
-            "in the set-up, %lld in the stages; set-up %.3g s, rebuild %.3g s (the designs' jobs)\n", k->procs->rank,
-            k->procs->nprocs, k->first + 1, k->end, k->a->ninputs, names, (long long)setup, (long long)(all - setup),
-            seconds[0], seconds[1]);
+    cs_cli_mpi_process_line(k->procs, k->first, k->end, k->a->ninputs, k->a->inputs, setup, solves,
+                            (const double(*)[2])seconds);
 }
 
 static int run(kit_run *k)
@@ -802,7 +775,7 @@ int cs_cmd_kit(int argc, char **argv)
     }
     if (grids) {
         cs_cli_kit_ortho_args oa = {a.ninputs, a.inputs, a.output, a.parts, a.seed, a.stiffness, a.w_target,
-                                    a.w_projection, a.iterations, a.threads, &procs, &a.fab, NULL, a.kit};
+                                    a.w_projection, a.iterations, a.threads, &procs, &a.fab, NULL, a.kit, a.verbose};
         if (a.sweep) {
             cs_cli_kit_sweep_def sd = {a.sweep, a.output, a.given[K_RESUME], procs.rank == 0, a.parts[CS_KIT_END],
                                        a.parts[CS_KIT_ANGULAR], ortho_linear_elements, ortho_sweep_run, &oa};

@@ -9,6 +9,7 @@
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "commands.h"
 #include "kit_mpi.h"
@@ -123,6 +124,44 @@ cs_status cs_cli_mpi_designs(const cs_cli_procs *p, int threads, int ndesigns, c
     cs_free(sh->buf);
     if (!(sh->buf = cs_calloc((size_t)n + 1, sizeof(double)))) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     return cs_kit_parallel_designs(&par, ndesigns, fn, ctx, sh->buf, sh->off, err);
+}
+
+cs_status cs_cli_mpi_take_state(cs_kit_rational *r, const double *q, cs_linkage_snapshot *snap, const double *v,
+                                int64_t n, cs_error *err)
+{
+    cs_status st = cs_kit_rational_set(r, q, err);
+    if (st == CS_OK) st = cs_linkage_snapshot_set_data(snap, v, n, err);
+    if (st != CS_OK) return st;
+    cs_linkage *lk = cs_kit_rational_linkage(r);
+    cs_linkage_snapshot_restore(snap, lk);
+    int64_t nv = cs_linkage_nvars(lk);
+    double *x = cs_malloc(sizeof(double) * (size_t)nv);
+    if (!x) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    memcpy(x, cs_linkage_state(lk), sizeof(double) * (size_t)nv);
+    st = cs_linkage_set_state(lk, x, err);
+    cs_free(x);
+    return st;
+}
+
+void cs_cli_mpi_process_line(const cs_cli_procs *p, int first, int end, int nd, const char *const *names,
+                             const int64_t *setup, const int64_t *solves, const double (*seconds)[2])
+{
+    if (first == end) {
+        fprintf(stderr, "kit: process %d of %d: no designs of %d here\n", p->rank, p->nprocs, nd);
+        return;
+    }
+    char list[1024] = "";
+    size_t len = 0;
+    int64_t set = 0, all = 0;
+    double sec[2] = {0, 0};
+    for (int i = first; i < end; ++i) {
+        int n = snprintf(list + len, sizeof list - len, "%s%s", i > first ? ", " : "", names[i]);
+        len = n < 0 || len + (size_t)n >= sizeof list ? sizeof list - 1 : len + (size_t)n;
+        set += setup[i], all += solves[i], sec[0] += seconds[i][0], sec[1] += seconds[i][1];
+    }
+    fprintf(stderr, "kit: process %d of %d: designs %d..%d of %d set up and rebuilt here (%s); %lld equilibrium solves "
+            "in the set-up, %lld in the stages; set-up %.3g s, rebuild %.3g s (the designs' jobs)\n", p->rank, p->nprocs,
+            first + 1, end, nd, list, (long long)set, (long long)(all - set), sec[0], sec[1]);
 }
 
 const double *cs_cli_mpi_values(const cs_cli_shared *sh, int k) { return cs_kit_parallel_values(sh->buf, sh->off, k); }

@@ -38,6 +38,16 @@ cs_status cs_cli_mpi_designs(const cs_cli_procs *p, int threads, int ndesigns, c
 const double *cs_cli_mpi_values(const cs_cli_shared *sh, int k);
 /* Free sh's numbers. */
 void cs_cli_shared_free(cs_cli_shared *sh);
+/* Design r's linkage on this process at the state the process that rebuilt it reached: r's rest
+ * parameters at q, then snap set to that process's snapshot numbers v (n of them) and restored, the
+ * geometry from its state (a snapshot holds no more). */
+cs_status cs_cli_mpi_take_state(cs_kit_rational *r, const double *q, cs_linkage_snapshot *snap, const double *v,
+                                int64_t n, cs_error *err);
+/* --verbose: this process's line, its designs [first, end) of nd (their files in names) with their
+ * equilibrium solves in the set-up (setup[i]) and in all (solves[i]) and the wall time of their
+ * set-up and rebuild (seconds[i][0], [1]); "no designs" when its block is empty. */
+void cs_cli_mpi_process_line(const cs_cli_procs *p, int first, int end, int nd, const char *const *names,
+                             const int64_t *setup, const int64_t *solves, const double (*seconds)[2]);
 /* Whether every process reached the same exit code (the largest of them is returned). */
 int cs_cli_mpi_exit_code(const cs_cli_procs *p, int code);
 /* End MPI if started. */

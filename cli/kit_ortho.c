@@ -2,7 +2,10 @@
  * cshell.ortho/1 input laid out on its surface and solved (F = 1 plus its fit), the elements of all
  * of them projected together onto linear, end and angular parts, optionally the two stages of §5.7
  * (cli/kit_stages.h), each grid rebuilt from its parts and solved again near its surface; kit.json
- * and designK.png coloured by the distance to S, with a stage report.json and history.csv. */
+ * and designK.png coloured by the distance to S, with a stage report.json and history.csv. Under
+ * mpirun every process lays out every grid (the geometry of its elements, cheap) but solves only
+ * its block (cs_cli_mpi_block), as for C-shells: the set-up's E0, l0 and F and the rebuilt grid's
+ * F, energy and state go to every process (rank 0 writes; docs/kit.md "Running on a cluster"). */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -18,7 +21,11 @@ typedef struct ortho_design {
     cs_kit_ortho *grid;
     int64_t var0, el0;                 /* its first entry of the joint q̃ and of the joint elements */
     cs_kit_preserve_eval ev[2];       /* F at its own q̃ and from the kit (cs_kit_ortho_design) */
-    cs_kit_ortho_eval eq;             /* the equilibrium from the kit */
+    cs_kit_ortho_eval eq;             /* the equilibrium from the kit (elsewhere: its energy alone) */
+    double energy0, length;           /* E0 (J) and l0 (m) of its set-up */
+    int64_t setup_solves;             /* the equilibrium solves of its set-up (here) */
+    double seconds[2];                /* wall time of its set-up and of its rebuild here (--verbose) */
+    cs_linkage_snapshot *snap;        /* its state from the parts, shared with rank 0 */
 } ortho_design;
 
 typedef struct ortho_run {
@@ -30,6 +37,7 @@ typedef struct ortho_run {
     cs_kit_projection *pr;
     cs_kit_file *kit; /* --project: the kit whose parts are fixed */
     bool optimize; /* a stage asked for */
+    int first, end; /* the grids this process solves (set up, evaluates in the stages, rebuilds) */
     cs_cli_kit_stages s;
 } ortho_run;
 
@@ -48,7 +56,50 @@ static cs_status evaluate(ortho_design *d, const double *qt, cs_kit_preserve_eva
     return des.family->evaluate(des.self, qt, ev, NULL, err);
 }
 
-/* Load, lay out and solve every grid; the concatenated q̃ and elements. */
+/* The numbers of a set-up grid shared between processes: E0, l0 and F at its own q̃. */
+enum { G_E0, G_LENGTH, G_EVAL, G_COUNT = G_EVAL + CS_CLI_KIT_EVAL_SIZE };
+
+/* Grid i's solve at its own q̃ (the start of its preservation energy; k: the run, this process's
+ * grids on its threads at once), its numbers into v. */
+static cs_status setup_grid(void *ctx, int i, double *v, cs_error *err)
+{
+    ortho_run *k = ctx;
+    ortho_design *d = &k->d[i];
+    double t0 = cs_clock_seconds();
+    cs_kit_ortho_preserve_def pd = cs_kit_ortho_preserve_def_default();
+    pd.w_target = k->a->w_target;
+    cs_status st = cs_kit_ortho_preserve_start(d->grid, &pd, err);
+    if (st == CS_OK) st = evaluate(d, cs_kit_rational_q0(cs_kit_ortho_rational(d->grid)), &d->ev[0], err);
+    cs_kit_ortho_eval eq;
+    if (st == CS_OK) st = cs_kit_ortho_measure(d->grid, &eq, err);
+    if (st != CS_OK) return prefixed(err, st, k->a->inputs[i], "");
+    if (k->optimize) cs_kit_ortho_preserve_follow(d->grid, true); /* the stages follow the warm starts */
+    cs_kit_design des = cs_kit_ortho_design(d->grid);
+    des.family->solve_stats(des.self, &d->setup_solves, NULL);
+    d->seconds[0] = cs_clock_seconds() - t0;
+    v[G_E0] = cs_kit_ortho_preserve_energy0(d->grid), v[G_LENGTH] = eq.length;
+    cs_cli_kit_eval_pack(&d->ev[0], v + G_EVAL);
+    return CS_OK;
+}
+
+/* Every grid set up by the process that solves it, its numbers on every process. */
+static cs_status setup_all(ortho_run *k, cs_error *err)
+{
+    int nd = k->a->ninputs;
+    int64_t size[CS_CLI_KIT_MAX_DESIGNS];
+    for (int i = 0; i < nd; ++i) size[i] = G_COUNT;
+    cs_cli_shared sh = {0};
+    cs_status st = cs_cli_mpi_designs(k->a->procs, k->a->threads, nd, size, setup_grid, k, &sh, err);
+    for (int i = 0; i < nd && st == CS_OK; ++i) {
+        const double *v = cs_cli_mpi_values(&sh, i);
+        k->d[i].energy0 = v[G_E0], k->d[i].length = v[G_LENGTH];
+        k->d[i].ev[0] = cs_cli_kit_eval_unpack(v + G_EVAL);
+    }
+    cs_cli_shared_free(&sh);
+    return st;
+}
+
+/* Load and lay out every grid (its elements; solved by setup_all); the concatenated q̃ and elements. */
 static cs_status load_grids(ortho_run *k, cs_error *err)
 {
     const cs_cli_kit_ortho_args *a = k->a;
@@ -59,11 +110,6 @@ static cs_status load_grids(ortho_run *k, cs_error *err)
         def.rational.corner_stiffness = a->stiffness;
         if (!(d->grid = cs_kit_ortho_create(cs_ortho_file_surface(d->file), &def, err)))
             return prefixed(err, err->status, a->inputs[i], "");
-        cs_kit_ortho_preserve_def pd = cs_kit_ortho_preserve_def_default();
-        pd.w_target = a->w_target;
-        cs_status st = cs_kit_ortho_preserve_start(d->grid, &pd, err);
-        if (st == CS_OK) st = evaluate(d, cs_kit_rational_q0(cs_kit_ortho_rational(d->grid)), &d->ev[0], err);
-        if (st != CS_OK) return prefixed(err, st, a->inputs[i], "");
         cs_kit_rational *r = cs_kit_ortho_rational(d->grid);
         d->var0 = k->nv, d->el0 = k->nel;
         k->nv += cs_kit_rational_nvars(r), k->nel += cs_kit_rational_nelements(r);
@@ -176,17 +222,81 @@ static cs_status optimize(ortho_run *k, cs_error *err)
     s->ndesigns = a->ninputs, s->inputs = a->inputs, s->structure = "orthogonal", s->threads = a->threads;
     s->procs = a->procs, s->pr = k->pr, s->kit = a->kit, s->w_target = a->w_target, s->w_projection = a->w_projection;
     s->iterations[0] = a->iterations[0], s->iterations[1] = a->iterations[1];
+    s->own_designs = true;
     for (int i = 0; i < a->ninputs; ++i) {
         ortho_design *d = &k->d[i];
-        cs_kit_ortho_eval eq;
-        cs_status st = cs_kit_ortho_measure(d->grid, &eq, err);
-        if (st != CS_OK) return st;
-        cs_kit_ortho_preserve_follow(d->grid, true);
-        s->designs[i] = cs_kit_ortho_design(d->grid);
-        s->energy0[i] = cs_kit_ortho_preserve_energy0(d->grid), s->length[i] = eq.length;
+        /* (the grids of other processes: their rationalizations alone here) */
+        bool here = i >= k->first && i < k->end;
+        s->designs[i] = here ? cs_kit_ortho_design(d->grid) : cs_kit_design_elsewhere(cs_kit_ortho_rational(d->grid));
+        s->energy0[i] = d->energy0, s->length[i] = d->length;
         s->ev[i][CS_CLI_KIT_AT_START] = d->ev[0], s->have[i][CS_CLI_KIT_AT_START] = true;
     }
     return cs_cli_kit_stages_run(s, k->qt, k->qk, &k->P, err);
+}
+
+/* The numbers of a rebuilt grid shared between processes: its energy and F from the parts, then its
+ * linkage's snapshot (rank 0 draws every grid as the process that rebuilt it left it). */
+enum { B_ENERGY, B_EVAL, B_STATE = B_EVAL + CS_CLI_KIT_EVAL_SIZE };
+
+/* Grid i rebuilt from its parts and solved from its warm start, its numbers into v. */
+static cs_status rebuild_grid(void *ctx, int i, double *v, cs_error *err)
+{
+    ortho_run *k = ctx;
+    ortho_design *d = &k->d[i];
+    double t0 = cs_clock_seconds();
+    cs_status st = evaluate(d, k->qk + d->var0, &d->ev[1], err);
+    if (st == CS_OK) st = cs_kit_ortho_measure(d->grid, &d->eq, err);
+    d->seconds[1] = cs_clock_seconds() - t0;
+    if (st != CS_OK) return prefixed(err, st, k->a->inputs[i], "from its parts: ");
+    v[B_ENERGY] = d->eq.energy;
+    cs_cli_kit_eval_pack(&d->ev[1], v + B_EVAL);
+    int64_t n;
+    cs_linkage_snapshot_save(d->snap, cs_kit_rational_linkage(cs_kit_ortho_rational(d->grid)));
+    const double *data = cs_linkage_snapshot_data(d->snap, &n);
+    memcpy(v + B_STATE, data, sizeof(double) * (size_t)n);
+    return CS_OK;
+}
+
+/* Every grid rebuilt by the process that set it up, its F and energy on every process and, on rank
+ * 0 (which draws them), its linkage at its state from the parts. */
+static cs_status rebuild_all(ortho_run *k, cs_error *err)
+{
+    int nd = k->a->ninputs;
+    int64_t size[CS_CLI_KIT_MAX_DESIGNS];
+    cs_status st = CS_OK;
+    for (int i = 0; i < nd && st == CS_OK; ++i) {
+        ortho_design *d = &k->d[i];
+        if (!(d->snap = cs_linkage_snapshot_create(cs_kit_rational_linkage(cs_kit_ortho_rational(d->grid)), err)))
+            st = err->status;
+        else cs_linkage_snapshot_data(d->snap, &size[i]), size[i] += B_STATE;
+    }
+    cs_cli_shared sh = {0};
+    if (st == CS_OK) st = cs_cli_mpi_designs(k->a->procs, k->a->threads, nd, size, rebuild_grid, k, &sh, err);
+    for (int i = 0; i < nd && st == CS_OK; ++i) {
+        if (i >= k->first && i < k->end) continue;
+        ortho_design *d = &k->d[i];
+        const double *v = cs_cli_mpi_values(&sh, i);
+        d->eq.energy = v[B_ENERGY], d->ev[1] = cs_cli_kit_eval_unpack(v + B_EVAL);
+        if (k->a->procs->rank == 0)
+            st = cs_cli_mpi_take_state(cs_kit_ortho_rational(d->grid), k->qk + d->var0, d->snap, v + B_STATE,
+                                       size[i] - B_STATE, err);
+    }
+    cs_cli_shared_free(&sh);
+    return st;
+}
+
+/* --verbose: this process's grids and the equilibrium solves of their set-up and of the stages. */
+static void process_line(const ortho_run *k)
+{
+    int64_t setup[CS_CLI_KIT_MAX_DESIGNS] = {0}, solves[CS_CLI_KIT_MAX_DESIGNS] = {0};
+    double seconds[CS_CLI_KIT_MAX_DESIGNS][2] = {{0}};
+    for (int i = k->first; i < k->end; ++i) {
+        cs_kit_design des = cs_kit_ortho_design(k->d[i].grid);
+        des.family->solve_stats(des.self, &solves[i], NULL);
+        setup[i] = k->d[i].setup_solves, seconds[i][0] = k->d[i].seconds[0], seconds[i][1] = k->d[i].seconds[1];
+    }
+    cs_cli_mpi_process_line(k->a->procs, k->first, k->end, k->a->ninputs, k->a->inputs, setup, solves,
+                            (const double(*)[2])seconds);
 }
 
 static int run(ortho_run *k)
@@ -194,9 +304,12 @@ static int run(ortho_run *k)
     const cs_cli_kit_ortho_args *a = k->a;
     cs_error err;
     cs_error_clear(&err);
+    cs_cli_mpi_block(a->procs, a->ninputs, &k->first, &k->end);
+    k->optimize = a->iterations[0] > 0 || a->iterations[1] > 0 || a->kit;
     cs_status st = load_grids(k, &err);
     cs_cli_kit_fab_design fd[CS_CLI_KIT_MAX_DESIGNS];
     if (st == CS_OK) fab_designs(k, fd), st = cs_cli_kit_fab_check(a->fab, a->ninputs, fd, &err);
+    if (st == CS_OK) st = setup_all(k, &err);
     cs_kit_projection_def pd = cs_kit_projection_def_default();
     for (int kind = 0; kind < CS_KIT_NKINDS; ++kind) pd.nparts[kind] = a->parts[kind];
     pd.seed = (uint64_t)a->seed, pd.weight = a->w_projection;
@@ -209,17 +322,11 @@ static int run(ortho_run *k)
     bool quiet = a->procs->rank != 0;
     if (st == CS_NOT_CONVERGED && !quiet) fprintf(stderr, "cshell: kit: warning: %s\n", err.message);
     if (st == CS_NOT_CONVERGED) st = CS_OK;
-    k->optimize = a->iterations[0] > 0 || a->iterations[1] > 0 || a->kit;
     if (st == CS_OK && k->optimize) st = optimize(k, &err);
     if (st == CS_OK && !k->optimize) cs_kit_projection_apply(k->pr, k->qt, k->qk);
+    if (st == CS_OK) st = rebuild_all(k, &err);
     for (int i = 0; i < a->ninputs && st == CS_OK; ++i) {
-        ortho_design *d = &k->d[i];
-        st = evaluate(d, k->qk + d->var0, &d->ev[1], &err);
-        if (st == CS_OK) st = cs_kit_ortho_measure(d->grid, &d->eq, &err);
-        if (st != CS_OK) {
-            st = prefixed(&err, st, a->inputs[i], "from its parts: ");
-            break;
-        }
+        const ortho_design *d = &k->d[i];
         if (!quiet)
             fprintf(stderr, "kit: %s: orthogonal grid, %lld elements, %lld corners at the mid-parameter point; F %.4g "
                 "-> %.4g from the parts (energy term %.4g, fit %.4g), joints %.3g %% of the diagonal from the surface "
@@ -232,6 +339,7 @@ static int run(ortho_run *k)
         if (!quiet) cs_cli_error("%s", err.message);
         return st == CS_NOT_CONVERGED ? CS_EXIT_NOT_CONVERGED : cs_cli_exit_code(st);
     }
+    if (a->verbose) process_line(k);
     if (!quiet)
         fprintf(stderr, "kit: %lld elements of %d orthogonal grid%s onto %d linear, %d end and %d angular parts: "
             "projection energy %.4g (length scale %.4g m) -> %s\n", (long long)k->nel, a->ninputs,
@@ -256,7 +364,8 @@ int cs_cli_kit_ortho(const cs_cli_kit_ortho_args *a)
     k.a = a;
     k.d = cs_calloc((size_t)a->ninputs, sizeof *k.d);
     int code = k.d ? run(&k) : CS_EXIT_INTERNAL;
-    for (int i = 0; k.d && i < a->ninputs; ++i) cs_kit_ortho_destroy(&k.d[i].grid), cs_ortho_file_destroy(&k.d[i].file);
+    for (int i = 0; k.d && i < a->ninputs; ++i)
+        cs_linkage_snapshot_destroy(&k.d[i].snap), cs_kit_ortho_destroy(&k.d[i].grid), cs_ortho_file_destroy(&k.d[i].file);
     cs_cli_kit_stages_free(&k.s);
     cs_kit_projection_destroy(&k.pr);
     cs_kit_file_destroy(&k.kit);

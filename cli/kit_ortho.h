@@ -21,6 +21,7 @@ typedef struct cs_cli_kit_ortho_args {
     const cs_cli_kit_fab_args *fab; /* the cut pieces (kit_fab.h) */
     cs_cli_kit_sweep_row *row; /* --sweep: the count's row, filled when the outputs were written (else NULL) */
     const char *kit;           /* --project: the one grid built from this kit's parts (thesis §5.8), else NULL */
+    bool verbose;              /* a line per process: the grids it solved and its solves */
 } cs_cli_kit_ortho_args;
 
 /* The kit of orthogonal grids: every input's grid laid out and solved, the elements of all projected
