@@ -70,7 +70,7 @@ typedef struct cs_atomic_dir cs_atomic_dir;
 cs_atomic_dir *cs_atomic_dir_open(const char *path, const char *const *names, cs_error *err);
 /* Check, before a long computation, that cs_atomic_dir_open(path, names) can succeed whatever the
  * plain names: its checks (any subdirectory of an existing path refused), the staging directory
- * created and removed; CS_ERR_IO with its message otherwise. */
+ * created and removed; its status and message otherwise (CS_ERR_IO, CS_ERR_INVALID for ""). */
 cs_status cs_atomic_dir_check(const char *path, cs_error *err);
 /* Where to write names[k] (in the staging directory; owned by d). */
 const char *cs_atomic_dir_file(const cs_atomic_dir *d, int k);
