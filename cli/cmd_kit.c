@@ -85,9 +85,10 @@ static const char cs_kit_help[] =
     "elements' parts, the assembly and deployed energies and the deployed joints' distance to the\n"
     "curved design), designK.png (design K deployed from its parts, beams coloured by linear part),\n"
     "the cut pieces of the linear and end parts parts_sheet_K.svg and .dxf (as cshell layout cuts\n"
-    "them: mm, layers cut, engrave, score), parts.csv (every part, its dimensions, uses per design\n"
-    "and pieces to make) and assembly_designK.csv (per element of design K: rod, part, mirrored,\n"
-    "joint ID, piece, the corners' angular parts and angles);\n"
+    "them: mm, layers cut, engrave, score; each states the sheet thickness), parts.csv (every part,\n"
+    "its dimensions, sheet thickness, uses per design and pieces to make) and assembly_designK.csv\n"
+    "(per element of design K: rod, part, mirrored, joint ID, piece, the corners' angular parts and\n"
+    "angles);\n"
     "with a stage also report.json (per design F, its terms, energies and deviation at the start,\n"
     "after stage 1 and from the kit) and history.csv (one row per iteration); with --project always,\n"
     "kit.json then holds the kit's parts with this design's uses. One progress line per\n"
@@ -372,19 +373,6 @@ static cs_status realize_design(void *ctx, int i, double *v, cs_error *err)
     return CS_OK;
 }
 
-/* lk at snap: its frames restored, then its geometry from the state (a snapshot holds no more). */
-static cs_status restore_state(const cs_linkage_snapshot *snap, cs_linkage *lk, cs_error *err)
-{
-    cs_linkage_snapshot_restore(snap, lk);
-    int64_t n = cs_linkage_nvars(lk);
-    double *q = cs_malloc(sizeof(double) * (size_t)n);
-    if (!q) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    memcpy(q, cs_linkage_state(lk), sizeof(double) * (size_t)n);
-    cs_status st = cs_linkage_set_state(lk, q, err);
-    cs_free(q);
-    return st;
-}
-
 /* Every design rebuilt by the process that set it up, its results on every process and, on rank 0
  * (which draws them), its linkage at its deployed state from the parts. */
 static cs_status realize_all(kit_run *k, cs_error *err)
@@ -405,10 +393,8 @@ static cs_status realize_all(kit_run *k, cs_error *err)
         const double *v = cs_cli_mpi_values(&sh, i);
         d->rest_energy = v[R_REST], d->energy = v[R_ENERGY], d->deviation = v[R_DEVIATION];
         d->deploy_status = (cs_status)(int)v[R_STATUS];
-        if (k->procs->rank != 0) continue;
-        st = cs_kit_rational_set(d->r, k->qk + d->var0, err);
-        if (st == CS_OK) st = cs_linkage_snapshot_set_data(d->snap, v + R_STATE, size[i] - R_STATE, err);
-        if (st == CS_OK) st = restore_state(d->snap, cs_kit_rational_linkage(d->r), err);
+        if (k->procs->rank == 0)
+            st = cs_cli_mpi_take_state(d->r, k->qk + d->var0, d->snap, v + R_STATE, size[i] - R_STATE, err);
     }
     cs_cli_shared_free(&sh);
     return st;
@@ -578,26 +564,14 @@ static cs_status write_outputs(kit_run *k, cs_error *err)
  * equilibrium solves of their preservation energies in the set-up and in the stages. */
 static void process_line(const kit_run *k)
 {
-    char names[1024] = "";
-    size_t len = 0;
-    int64_t setup = 0, all = 0;
-    double seconds[2] = {0, 0};
+    int64_t setup[KIT_MAX_DESIGNS] = {0}, solves[KIT_MAX_DESIGNS] = {0};
+    double seconds[KIT_MAX_DESIGNS][2] = {{0}};
     for (int i = k->first; i < k->end; ++i) {
-        int n = snprintf(names + len, sizeof names - len, "%s%s", i > k->first ? ", " : "", k->a->inputs[i]);
-        len = n < 0 || len + (size_t)n >= sizeof names ? sizeof names - 1 : len + (size_t)n;
-        int64_t solves = 0;
-        if (k->d[i].pv) cs_kit_preserve_solve_stats(k->d[i].pv, &solves, NULL);
-        setup += k->d[i].setup_solves, all += solves;
-        seconds[0] += k->d[i].seconds[0], seconds[1] += k->d[i].seconds[1];
+        if (k->d[i].pv) cs_kit_preserve_solve_stats(k->d[i].pv, &solves[i], NULL);
+        setup[i] = k->d[i].setup_solves, seconds[i][0] = k->d[i].seconds[0], seconds[i][1] = k->d[i].seconds[1];
     }
-    if (k->first == k->end) {
-        fprintf(stderr, "kit: process %d of %d: no designs of %d here\n", k->procs->rank, k->procs->nprocs, k->a->ninputs);
-        return;
-    }
-    fprintf(stderr, "kit: process %d of %d: designs %d..%d of %d set up and rebuilt here (%s); %lld equilibrium solves "
-            "in the set-up, %lld in the stages; set-up %.3g s, rebuild %.3g s (the designs' jobs)\n", k->procs->rank,
-            k->procs->nprocs, k->first + 1, k->end, k->a->ninputs, names, (long long)setup, (long long)(all - setup),
-            seconds[0], seconds[1]);
+    cs_cli_mpi_process_line(k->procs, k->first, k->end, k->a->ninputs, k->a->inputs, setup, solves,
+                            (const double(*)[2])seconds);
 }
 
 static int run(kit_run *k)
@@ -767,6 +741,25 @@ static int ortho_sweep_run(void *ctx, int linear_parts, const char *dir, cs_cli_
     return cs_cli_mpi_exit_code(b.procs, cs_cli_kit_ortho(&b));
 }
 
+/* The output directory checked before any computation (a kit runs for minutes before it writes):
+ * one replaceable as a whole, or with --sweep the sweep's (kit_sweep.h); on rank 0, which writes,
+ * its exit code agreed by every process. */
+static int check_outputs(const kit_args *a, const cs_cli_procs *procs)
+{
+    int code = CS_EXIT_OK;
+    if (procs->rank == 0 && a->sweep) {
+        cs_cli_kit_sweep_def sd = {a->sweep, a->output, a->given[K_RESUME], true, a->parts[CS_KIT_END],
+                                   a->parts[CS_KIT_ANGULAR], NULL, NULL, NULL};
+        code = cs_cli_kit_sweep_outputs(&sd);
+    } else if (procs->rank == 0) {
+        cs_error err;
+        cs_error_clear(&err);
+        cs_status st = cs_atomic_dir_check(a->output, &err);
+        if (st != CS_OK) cs_cli_error("%s", err.message), code = cs_cli_exit_code(st);
+    }
+    return cs_cli_mpi_exit_code(procs, code);
+}
+
 int cs_cmd_kit(int argc, char **argv)
 {
     kit_args a;
@@ -790,9 +783,13 @@ int cs_cmd_kit(int argc, char **argv)
         long cores = sysconf(_SC_NPROCESSORS_ONLN) / procs.local;
         a.threads = cores < 1 ? 1 : cores > 256 ? 256 : (int)cores;
     }
+    if ((code = check_outputs(&a, &procs)) != CS_EXIT_OK) {
+        cs_cli_mpi_stop(&procs);
+        return code;
+    }
     if (grids) {
         cs_cli_kit_ortho_args oa = {a.ninputs, a.inputs, a.output, a.parts, a.seed, a.stiffness, a.w_target,
-                                    a.w_projection, a.iterations, a.threads, &procs, &a.fab, NULL, a.kit,
+                                    a.w_projection, a.iterations, a.threads, &procs, &a.fab, NULL, a.kit, a.verbose,
                                     a.weight_rounds, a.weight_growth};
         if (a.sweep) {
             cs_cli_kit_sweep_def sd = {a.sweep, a.output, a.given[K_RESUME], procs.rank == 0, a.parts[CS_KIT_END],
