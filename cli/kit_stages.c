@@ -2,6 +2,7 @@
  * docs/kit.md "Kit optimization"). */
 #include "kit_stages.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -129,10 +130,12 @@ static void json_stage(cs_atomic_file *f, cs_error *err, const cs_cli_kit_stages
         cs_atomic_printf(f, err, "  \"stage%d\": null,\n", stage);
         return;
     }
+    char objective[32] = "null"; /* (a stage whose start could not be evaluated has none) */
+    if (isfinite(r->f)) snprintf(objective, sizeof objective, "%.17g", r->f);
     cs_atomic_printf(f, err, "  \"stage%d\": {\"status\": \"%s\", \"iterations\": %lld, \"evaluations\": %lld, "
-                             "\"failed_evaluations\": %lld, \"objective\": %.17g, \"seconds\": %.6g},\n", stage,
+                             "\"failed_evaluations\": %lld, \"objective\": %s, \"seconds\": %.6g},\n", stage,
                      cs_opt_status_name(r->status), (long long)r->iterations, (long long)r->evaluations,
-                     (long long)r->failed_evaluations, r->f, r->seconds);
+                     (long long)r->failed_evaluations, objective, r->seconds);
 }
 
 cs_status cs_cli_kit_write_report(const cs_cli_kit_stages *k, const char *path, cs_error *err)
