@@ -6,7 +6,7 @@
 # 5.8), and the tables of docs/kit.md printed from the runs (summarize.py).
 # Usage: sh examples/kit/run_examples.sh [OUTDIR] [STAGE1 STAGE2 [PARTS...]]
 #   OUTDIR default out/kit_examples; STAGE1, STAGE2: iterations of the two stages (default 200 and
-#   50, the thesis-sized runs; docs/kit.md gives what the shared machine afforded); PARTS: the
+#   50, the thesis-sized runs, whose results docs/kit.md gives); PARTS: the
 #   linear part counts (default 2 5 8 12 25). Run from the repository root after `make`.
 #   CSHELL=path overrides the tool (default build/cshell); PROJECT=N the stage 1 iterations of the
 #   projections (default 20); RESUME=1 keeps the kits of an earlier run (`cshell kit --sweep
