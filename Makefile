@@ -11,6 +11,10 @@ CPPFLAGS += -Iinclude -Isrc -I/usr/include/suitesparse
 # Ipopt's link line comes from pkg-config, read when linking (after scripts/deps.sh installed it).
 IPOPT_LIBS = $(shell pkg-config --libs ipopt 2>/dev/null || echo -lipopt)
 LDLIBS  += -lcholmod -larpack -ljansson -lcairo $(IPOPT_LIBS) -lnlopt -llapack -lblas -lm
+# OpenMP for the linkage's parallel assembly (cshell/linkage.h "Parallel assembly"), on the one
+# file that has its loops (libgomp, which CHOLMOD loads anyway); OMP= builds it serial.
+OMP     ?= -fopenmp
+LDLIBS  += $(OMP)
 
 # MPI for `cshell kit` on several processes (cli/kit_mpi.c, docs/kit.md "Running on a cluster"):
 # Open MPI from scripts/deps.sh, linked into the tool only (never the library); without ompi-c the
@@ -69,7 +73,7 @@ FORCE:
 
 $(BUILD)/%.o: %.c $(FLAGS_STAMP) | $(DEPS_OK)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) $(ALL_CFLAGS) -c $< -o $@
+	$(CC) $(CPPFLAGS) $(ALL_CFLAGS) $(FILE_CFLAGS) -c $< -o $@
 
 $(LIB): $(LIB_OBJ)
 	@rm -f $@
@@ -94,6 +98,8 @@ install: $(TOOL) $(LIB) $(SHLIB)
 	  > $(DESTDIR)$(PREFIX)/lib/pkgconfig/cshell.pc
 
 $(BUILD)/cli/kit_mpi.o: CPPFLAGS += $(MPI_CFLAGS)
+# (a variable of its own: the flags stamp, a prerequisite, would inherit one added to ALL_CFLAGS)
+$(BUILD)/src/linkage/linkage_model.o: FILE_CFLAGS = $(OMP)
 
 $(TOOL): $(CLI_OBJ) $(PROG_OBJ) $(LIB)
 	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $(CLI_OBJ) $(PROG_OBJ) $(LIB) $(LDLIBS) $(MPI_LIBS) -lmicrohttpd -lpthread
@@ -180,7 +186,7 @@ FUZZ_SAN := -fsanitize=address,undefined -fsanitize=fuzzer-no-link -fno-sanitize
   -fno-omit-frame-pointer -fno-sanitize-recover=all
 fuzz:
 	@sh scripts/deps.sh fuzz
-	$(MAKE) BUILD=build-fuzz CC=clang CFLAGS="-O1 -g -Wno-missing-field-initializers" SAN="$(FUZZ_SAN)" fuzzers
+	$(MAKE) BUILD=build-fuzz CC=clang OMP= CFLAGS="-O1 -g -Wno-missing-field-initializers" SAN="$(FUZZ_SAN)" fuzzers
 	sh scripts/fuzz.sh build-fuzz $(FUZZ_SECONDS) $(FUZZ_READERS)
 fuzzers: $(FUZZERS)
 .SECONDARY: $(FUZZ_READERS:%=$(BUILD)/fuzz/entry_%.o)

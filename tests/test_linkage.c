@@ -31,6 +31,7 @@ typedef struct grid {
     uint64_t seed;
     int64_t nact;        /* actuated joints in average-angle mode (0 = all) */
     const int64_t *act;
+    int threads;         /* assembly threads (0 = 1) */
 } grid;
 
 typedef struct grid_data {
@@ -119,6 +120,7 @@ static void grid_build(const grid *g, grid_data *d)
     def.average_angle = g->average;
     def.pin_joint = g->pin ? 0 : -1;
     def.nactuated = g->nact, def.actuated = g->act;
+    def.threads = g->threads;
     d->def = def;
 }
 
@@ -138,7 +140,7 @@ static cs_linkage *grid_linkage(const grid *g)
 /* The small curved, twisted, non-planar test linkage: 2 x 2 crossings with stubs. */
 static grid curved_grid(bool average)
 {
-    grid g = {2, 2, 1.0, 1.1, 0.5, 0.15, 0.08, 0.1, 0.15, 5, true, average, false, 2024, 0, NULL};
+    grid g = {2, 2, 1.0, 1.1, 0.5, 0.15, 0.08, 0.1, 0.15, 5, true, average, false, 2024, 0, NULL, 0};
     return g;
 }
 
@@ -341,6 +343,94 @@ static void linkage_gradient_hessian_average_angle(void **state)
     derivatives_check(curved_grid(true), 2, 0.0);
 }
 
+/* The finite-difference check with the assembly on two threads (a 3 x 3 grid: 24 segments). */
+static void linkage_gradient_hessian_two_threads(void **state)
+{
+    (void)state;
+    grid g = curved_grid(true);
+    g.na = g.nb = 3, g.threads = 2;
+    cs_linkage *lk = grid_linkage(&g);
+    int team = csi_lk_team(lk);
+    cs_linkage_destroy(&lk);
+    if (team < 2) skip(); /* OpenMP allows one thread here (OMP_NUM_THREADS, one core) */
+    derivatives_check(g, 1, 1e-3);
+}
+
+/* Energy, gradient, Hessian (alone and fused) and the gradient's curvature bitwise equal for 1, 2
+ * and 3 assembly threads, on a 4 x 5 grid with stubs (49 segments) in average-angle mode with the
+ * attraction; likewise the failure at a degenerate joint edge (the first failing segment named),
+ * after which the assembly's scratch is clean. */
+typedef struct threads_eval {
+    double e, *g, *gf, *c;
+    cs_rod_energy_terms t;
+    cs_sparse *h, *hf;
+    char msg_g[CS_ERROR_MSG_LEN], msg_h[CS_ERROR_MSG_LEN];
+} threads_eval;
+
+static void threads_evaluate(cs_linkage *lk, const double *q, const double *bad, const double *d, threads_eval *r)
+{
+    cs_model m = cs_linkage_model(lk);
+    cs_error err;
+    r->e = cs_linkage_energy(lk, q, &r->t);
+    assert_int_equal(cs_linkage_gradient(lk, q, r->g, NULL), CS_OK);
+    assert_int_equal(cs_linkage_hessian(lk, q, r->h, NULL), CS_OK);
+    cs_sparse_zero(r->hf);
+    assert_int_equal(m.gradient_hessian(m.ctx, q, r->gf, r->hf, NULL), CS_OK);
+    assert_int_equal(cs_linkage_gradient_curvature(lk, q, NULL, d, r->c, NULL), CS_OK);
+    assert_true(isinf(cs_linkage_energy(lk, bad, NULL)));
+    assert_int_equal(cs_linkage_gradient(lk, bad, r->gf, &err), CS_ERR_NUMERIC);
+    snprintf(r->msg_g, sizeof r->msg_g, "%s", err.message);
+    assert_int_equal(cs_linkage_hessian(lk, bad, r->hf, &err), CS_ERR_NUMERIC);
+    snprintf(r->msg_h, sizeof r->msg_h, "%s", err.message);
+    cs_sparse_zero(r->hf); /* after the failure: the same Hessian again */
+    assert_int_equal(m.gradient_hessian(m.ctx, q, r->gf, r->hf, NULL), CS_OK);
+}
+
+static void linkage_threads_identical(void **state)
+{
+    (void)state;
+    grid g = curved_grid(true);
+    g.na = 4, g.nb = 5;
+    cs_linkage *lk = grid_linkage(&g);
+    assert_int_equal(cs_linkage_set_attraction(lk, 1e-3, NULL, NULL), CS_OK);
+    assert_int_equal(cs_linkage_set_threads(lk, 0, NULL), CS_ERR_INVALID);
+    assert_int_equal(cs_linkage_threads(lk), 1);
+    cs_test_rng rng = {7u};
+    double *q = perturb_and_accept(lk, &rng);
+    int64_t n = cs_linkage_nvars(lk);
+    double *d = cs_malloc(sizeof(double) * (size_t)n), *bad = cs_malloc(sizeof(double) * (size_t)n);
+    for (int64_t i = 0; i < n; ++i) d[i] = cs_test_uniform(&rng, -1, 1);
+    memcpy(bad, q, sizeof(double) * (size_t)n);
+    bad[cs_linkage_joint_var(lk, 7) + CS_LINKAGE_LEN_B] = 0.0; /* a zero joint edge: degenerate */
+    threads_eval r[3];
+    for (int k = 0; k < 3; ++k) {
+        r[k].g = cs_malloc(sizeof(double) * 3 * (size_t)n), r[k].gf = r[k].g + n, r[k].c = r[k].gf + n;
+        r[k].h = cs_linkage_hessian_pattern(lk, NULL), r[k].hf = cs_linkage_hessian_pattern(lk, NULL);
+        assert_int_equal(cs_linkage_set_threads(lk, k + 1, NULL), CS_OK);
+        assert_int_equal(cs_linkage_threads(lk), k + 1);
+        if (k > 0 && csi_lk_team(lk) < 2) skip(); /* OpenMP allows one thread here */
+        threads_evaluate(lk, q, bad, d, &r[k]);
+    }
+    int64_t nnz = r[0].h->nnz;
+    assert_memory_equal(r[0].gf, r[0].g, sizeof(double) * (size_t)n);
+    assert_memory_equal(r[0].hf->values, r[0].h->values, sizeof(double) * (size_t)nnz);
+    assert_non_null(strstr(r[0].msg_g, "degenerate joint edge"));
+    for (int k = 1; k < 3; ++k) {
+        assert_memory_equal(&r[k].e, &r[0].e, sizeof(double));
+        assert_memory_equal(&r[k].t, &r[0].t, sizeof r[0].t);
+        assert_memory_equal(r[k].g, r[0].g, sizeof(double) * 3 * (size_t)n);
+        assert_memory_equal(r[k].h->values, r[0].h->values, sizeof(double) * (size_t)nnz);
+        assert_memory_equal(r[k].hf->values, r[0].h->values, sizeof(double) * (size_t)nnz);
+        assert_string_equal(r[k].msg_g, r[0].msg_g);
+        assert_string_equal(r[k].msg_h, r[0].msg_h);
+    }
+    printf("    %lld variables, %lld segments, %lld Hessian entries: 1, 2 and 3 threads bitwise equal (%s)\n",
+           (long long)n, (long long)cs_linkage_nsegments(lk), (long long)nnz, r[0].msg_g);
+    for (int k = 0; k < 3; ++k) cs_free(r[k].g), cs_sparse_destroy(&r[k].h), cs_sparse_destroy(&r[k].hf);
+    cs_free(q), cs_free(d), cs_free(bad);
+    cs_linkage_destroy(&lk);
+}
+
 /* Joints where rods end (valence 2 and 3: a 2 x 3 grid without stubs), with a subset of the
  * joints actuated in a non-monotone order. */
 static void linkage_gradient_hessian_rod_ends_subset_actuated(void **state)
@@ -411,7 +501,7 @@ static double max_abs(const double *v, int64_t n)
 static void linkage_flat_grid_pantograph(void **state)
 {
     (void)state;
-    grid g = {3, 3, 1.0, CS_PI / 3, 0.4, 0, 0, 0, 0, 6, false, true, true, 7, 0, NULL};
+    grid g = {3, 3, 1.0, CS_PI / 3, 0.4, 0, 0, 0, 0, 6, false, true, true, 7, 0, NULL, 0};
     cs_linkage *lk = grid_linkage(&g);
     int64_t n = cs_linkage_nvars(lk), nj = cs_linkage_njoints(lk);
     double *q = cs_malloc(sizeof(double) * (size_t)n), *gr = cs_malloc(sizeof(double) * (size_t)n);
@@ -549,7 +639,7 @@ static void linkage_average_angle_sparsity(void **state)
     double per_joint[3];
     const int sizes[3] = {3, 6, 10};
     for (int k = 0; k < 3; ++k) {
-        grid g = {sizes[k], sizes[k], 1.0, 1.2, 0.3, 0, 0, 0, 0, 5, false, false, false, 3, 0, NULL};
+        grid g = {sizes[k], sizes[k], 1.0, 1.2, 0.3, 0, 0, 0, 0, 5, false, false, false, 3, 0, NULL, 0};
         cs_linkage *lp = grid_linkage(&g);
         g.average = true;
         cs_linkage *la = grid_linkage(&g);
@@ -634,7 +724,7 @@ static void linkage_invalid_definitions(void **state)
     t[0].npoints = 0, t[0].points = NULL;
 
     /* N < 5. */
-    grid g = {2, 2, 1.0, 1.1, 0.4, 0, 0, 0, 0, 4, false, false, false, 1, 0, NULL};
+    grid g = {2, 2, 1.0, 1.1, 0.4, 0, 0, 0, 0, 4, false, false, false, 1, 0, NULL, 0};
     grid_data gd;
     grid_build(&g, &gd);
     expect_error(&gd.def, "edges_per_segment must be at least 5");
@@ -688,6 +778,8 @@ int test_linkage_run(void)
         cmocka_unit_test(linkage_fused_gradient_hessian),
         cmocka_unit_test(linkage_gradient_hessian_average_angle),
         cmocka_unit_test(linkage_gradient_hessian_rod_ends_subset_actuated),
+        cmocka_unit_test(linkage_gradient_hessian_two_threads),
+        cmocka_unit_test(linkage_threads_identical),
         cmocka_unit_test(linkage_torque_matches_plain_gradient),
         cmocka_unit_test(linkage_flat_grid_pantograph),
         cmocka_unit_test(linkage_curved_newton_converges),

@@ -37,7 +37,14 @@
  * so the number of variables does not change; ᾱ is the mean opening angle and is fixed in the
  * default mask, and the torque is τ = ∂E/∂ᾱ. The Hessian keeps O(n) extra non-zeros.
  *
- * Evaluation uses scratch held by the linkage: one linkage must not be used from two threads. */
+ * Evaluation uses scratch held by the linkage: one linkage must not be used from two threads.
+ *
+ * Parallel assembly. With threads > 1 (cs_linkage_def.threads, cs_linkage_set_threads) the
+ * energy, gradient and Hessian values are assembled by an OpenMP team: every segment's rod terms,
+ * joint-map pull-backs and dense joint blocks are computed on any thread into the segment's own
+ * scratch, and added into the global gradient and matrix in segment order (an ordered section),
+ * so the results are bitwise the same for every thread count. The team is at most
+ * omp_get_max_threads() (OMP_NUM_THREADS; 1 on the kit's design threads, src/kit/parallel.c). */
 #ifndef CSHELL_LINKAGE_H
 #define CSHELL_LINKAGE_H
 
@@ -101,9 +108,11 @@ typedef struct cs_linkage_def {
     bool average_angle;              /* average-angle variables (header note); default false */
     int64_t nactuated;               /* actuated joints, in this order; 0 = all joints (default) */
     const int64_t *actuated;
+    int threads;                     /* assembly threads (header note "Parallel assembly"); default 1,
+                                        0 = 1 */
 } cs_linkage_def;
 
-/* Defaults: empty linkage, N = 10, no pin, plain opening angles. */
+/* Defaults: empty linkage, N = 10, no pin, plain opening angles, one assembly thread. */
 cs_linkage_def cs_linkage_def_default(void);
 /* Defaults of a segment: joints -1, straight chord, zero props (must be set), rod 0. */
 cs_linkage_segment_def cs_linkage_segment_def_default(void);
@@ -116,6 +125,11 @@ typedef struct cs_linkage cs_linkage;
 cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err);
 /* Free a linkage and null the pointer. */
 void cs_linkage_destroy(cs_linkage **lk);
+
+/* Set the assembly threads (>= 1, else CS_ERR_INVALID; header note "Parallel assembly"). */
+cs_status cs_linkage_set_threads(cs_linkage *lk, int threads, cs_error *err);
+/* The assembly threads asked for (the team may be smaller: header note). */
+int cs_linkage_threads(const cs_linkage *lk);
 
 /* Sizes. */
 int64_t cs_linkage_njoints(const cs_linkage *lk);

@@ -21,6 +21,7 @@ cs_linkage_def cs_linkage_def_default(void)
     memset(&d, 0, sizeof d);
     d.edges_per_segment = 10;
     d.pin_joint = -1;
+    d.threads = 1;
     return d;
 }
 
@@ -31,6 +32,16 @@ cs_linkage_segment_def cs_linkage_segment_def_default(void)
     s.joint_start = s.joint_end = -1;
     return s;
 }
+
+cs_status cs_linkage_set_threads(cs_linkage *lk, int threads, cs_error *err)
+{
+    if (!lk) return cs_error_set(err, CS_ERR_INVALID, "linkage threads: NULL linkage");
+    if (threads < 1) return cs_error_set(err, CS_ERR_INVALID, "linkage threads must be at least 1 (got %d)", threads);
+    lk->threads = threads;
+    return CS_OK;
+}
+
+int cs_linkage_threads(const cs_linkage *lk) { return lk->threads; }
 
 int64_t cs_linkage_njoints(const cs_linkage *lk) { return lk->nj; }
 int64_t cs_linkage_nsegments(const cs_linkage *lk) { return lk->ns; }
@@ -193,6 +204,8 @@ static cs_status validate_def(const cs_linkage_def *def, cs_error *err)
         return cs_error_set(err, CS_ERR_INVALID, "linkage needs at least one joint with a position");
     if (def->nsegments < 1 || !def->segments)
         return cs_error_set(err, CS_ERR_INVALID, "linkage needs at least one segment");
+    if (def->threads < 0)
+        return cs_error_set(err, CS_ERR_INVALID, "linkage threads must be at least 1 (got %d)", def->threads);
     if (def->edges_per_segment < 5)
         return cs_error_set(err, CS_ERR_INVALID, "edges_per_segment must be at least 5 (got %lld)",
                             (long long)def->edges_per_segment);
@@ -802,6 +815,7 @@ cs_linkage *cs_linkage_create(const cs_linkage_def *def, cs_error *err)
         return NULL;
     }
     lk->nj = def->njoints, lk->ns = def->nsegments, lk->N = def->edges_per_segment;
+    lk->threads = def->threads > 0 ? def->threads : 1;
     lk->joints = cs_calloc((size_t)lk->nj, sizeof(csi_joint));
     lk->segs = cs_calloc((size_t)lk->ns, sizeof(csi_lk_segment));
     joint_incidence *inc = cs_malloc(sizeof *inc * (size_t)lk->nj);

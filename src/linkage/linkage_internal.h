@@ -38,6 +38,11 @@ typedef struct csi_lk_segment {
     int8_t *scnt;          /* npairs: entries of the global pattern each dense pair scatters to */
     int64_t *spos;         /* Σ scnt: their positions in the global pattern ... */
     double *scoef;         /* ... and coefficients (expansion products, 2 on a diagonal) */
+    /* parallel assembly: what a segment leaves for the ordered sum (linkage_model.c) */
+    double J[2][CS_JOINT_END_NX][CS_JV_N]; /* joint-map Jacobians of its ends at the plain state */
+    double energy;         /* its rod energy plus the loads' potential */
+    cs_rod_energy_terms terms;
+    bool ok;               /* its rod state was placed (not degenerate) */
 } csi_lk_segment;
 
 typedef struct csi_lk_retract csi_lk_retract;
@@ -46,6 +51,7 @@ typedef struct csi_lk_cables csi_lk_cables;
 
 struct cs_linkage {
     int64_t nj, ns, nrods, nvars, N;
+    int threads;            /* assembly threads (cshell/linkage.h "Parallel assembly") */
     csi_joint *joints;       /* nj */
     csi_lk_segment *segs;    /* ns */
     int *family;            /* nrods: 0 or 1 */
@@ -169,6 +175,8 @@ void csi_lk_straight_lengths_vjp(const cs_linkage *lk, const double *gl, double 
  * curvature and twist, section scales kept. CS_ERR_INVALID (naming the segment) when an edge
  * would not have a positive rest length. */
 cs_status csi_lk_set_straight_rest(cs_linkage *lk, const double *L, cs_error *err);
+/* Threads of the team that assembles lk's energy, gradient and Hessian now (linkage_model.c). */
+int csi_lk_team(const cs_linkage *lk);
 /* Build the Hessian pattern and the per-segment assembly tables (after topology is set). */
 cs_status csi_lk_build_pattern(cs_linkage *lk, cs_error *err);
 /* Rebuild the pattern and the positions into it (after the cables changed; the tables stay). */

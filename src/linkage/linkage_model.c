@@ -11,10 +11,24 @@
  *
  * Average-angle variables (Appendix A.1): every plain opening angle α_k of an actuated joint is
  * a combination of at most three new variables (csi_lk_expand); gradients and Hessian blocks are
- * mapped through that sparse matrix A (g ← Aᵀ g, H ← Aᵀ H A), which adds O(n) non-zeros. */
+ * mapped through that sparse matrix A (g ← Aᵀ g, H ← Aᵀ H A), which adds O(n) non-zeros.
+ *
+ * Parallel assembly (cshell/linkage.h note): each evaluation is a loop over the segments in two
+ * parts, the segment's own work (rod state, rod derivatives, joint maps, the pulled-back dense
+ * block, all in its scratch) on any thread of the team, then its sums into the shared gradient
+ * and matrix in an OpenMP ordered section, i.e. in segment order whatever the team: every global
+ * entry receives the same additions in the same order as on one thread, hence bitwise equal
+ * results. The ordered sums (a walk over the segment's stored entries) are a small part of the
+ * work, so a second thread computes the next segment meanwhile. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#define CS_OMP(directive) _Pragma(#directive)
+#else
+#define CS_OMP(directive)
+#endif
 
 #include "geom/vec3.h"
 #include "linkage/linkage_internal.h"
@@ -93,21 +107,42 @@ void csi_lk_gradient_from_plain(const cs_linkage *lk, const double *gp, double *
 /* ---------------------------------------------------------------------------------- */
 /* Energy and gradient */
 
+/* Threads of the team for an evaluation of lk (cshell/linkage.h "Parallel assembly"): the
+ * asked-for count, at most OpenMP's limit for this thread and the number of segments. */
+int csi_lk_team(const cs_linkage *lk)
+{
+    int64_t n = lk->threads;
+#ifdef _OPENMP
+    int limit = omp_get_max_threads();
+    if (n > limit) n = limit;
+#endif
+    if (n > lk->ns) n = lk->ns;
+    return n > 1 ? (int)n : 1;
+}
+
 double cs_linkage_energy(cs_linkage *lk, const double *q, cs_rod_energy_terms *terms)
 {
     csi_lk_to_plain(lk, q, lk->qp);
+    int nt = csi_lk_team(lk);
+    (void)nt; /* (unused without OpenMP) */
+    CS_OMP(omp parallel for schedule(dynamic, 4) num_threads(nt) if (nt > 1))
+    for (int64_t s = 0; s < lk->ns; ++s) {
+        csi_lk_segment *sg = &lk->segs[s];
+        sg->ok = csi_lk_place(lk, lk->qp, s, sg->x);
+        if (sg->ok) sg->energy = cs_rod_energy(sg->rod, sg->x, &sg->terms) + csi_lk_loads_segment(lk, s, sg->x, NULL);
+    }
+    /* the sums in segment order, up to the first degenerate segment */
     cs_rod_energy_terms sum = {0, 0, 0};
     double e = 0;
     for (int64_t s = 0; s < lk->ns; ++s) {
-        csi_lk_segment *sg = &lk->segs[s];
-        if (!csi_lk_place(lk, lk->qp, s, sg->x)) {
+        const csi_lk_segment *sg = &lk->segs[s];
+        if (!sg->ok) {
             e = INFINITY;
             sum.stretch = INFINITY;
             break;
         }
-        cs_rod_energy_terms t;
-        e += cs_rod_energy(sg->rod, sg->x, &t) + csi_lk_loads_segment(lk, s, sg->x, NULL);
-        sum.stretch += t.stretch, sum.bend += t.bend, sum.twist += t.twist;
+        e += sg->energy;
+        sum.stretch += sg->terms.stretch, sum.bend += sg->terms.bend, sum.twist += sg->terms.twist;
     }
     if (terms) *terms = sum;
     e += csi_lk_attraction(lk, q, NULL, NULL);
@@ -271,6 +306,24 @@ static cs_status finish_gradient(cs_linkage *lk, const double *q, const double *
     return CS_OK;
 }
 
+/* The segments' first failure in the ordered sums: -1 while none. */
+static cs_status degenerate(int64_t bad, cs_error *err)
+{
+    return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate joint edge", (long long)bad);
+}
+
+/* Segment s's own part of the gradient: its rod state, rod-space gradient and joint maps. */
+static void segment_gradient(cs_linkage *lk, int64_t s)
+{
+    csi_lk_segment *sg = &lk->segs[s];
+    if (!(sg->ok = csi_lk_place(lk, lk->qp, s, sg->x))) return;
+    memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
+    cs_rod_gradient_add(sg->rod, sg->x, sg->g);
+    csi_lk_loads_segment(lk, s, sg->x, sg->g);
+    int64_t idx[CS_JOINT_END_NX];
+    for (int k = 0; k < 2; ++k) csi_lk_end_map(lk, sg, k, idx, sg->J[k]);
+}
+
 cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_error *err)
 {
     if (!lk || !q || !g) return cs_error_set(err, CS_ERR_INVALID, "linkage gradient: NULL argument");
@@ -279,15 +332,20 @@ cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_err
     csi_lk_to_plain(lk, q, lk->qp);
     double *gp = lk->gp;
     memset(gp, 0, sizeof(double) * (size_t)lk->nvars);
+    int64_t bad = -1;
+    int nt = csi_lk_team(lk);
+    (void)nt;
+    CS_OMP(omp parallel for ordered schedule(dynamic, 1) num_threads(nt) if (nt > 1))
     for (int64_t s = 0; s < lk->ns; ++s) {
-        csi_lk_segment *sg = &lk->segs[s];
-        if (!csi_lk_place(lk, lk->qp, s, sg->x))
-            return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate joint edge", (long long)s);
-        memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
-        cs_rod_gradient_add(sg->rod, sg->x, sg->g);
-        csi_lk_loads_segment(lk, s, sg->x, sg->g);
-        csi_lk_pull_back(lk, sg, NULL, sg->g, gp);
+        segment_gradient(lk, s);
+        CS_OMP(omp ordered)
+        {
+            csi_lk_segment *sg = &lk->segs[s];
+            if (!sg->ok && bad < 0) bad = s;
+            if (bad < 0) csi_lk_pull_back(lk, sg, sg->J, sg->g, gp);
+        }
     }
+    if (bad >= 0) return degenerate(bad, err);
     return finish_gradient(lk, q, gp, g, err);
 }
 
@@ -606,7 +664,7 @@ cs_sparse *cs_linkage_hessian_pattern(const cs_linkage *lk, cs_error *err)
 
 
 /* Scatter the dense block of a segment through the average-angle expansion: H += Aᵀ D A
- * (positions and coefficients from scatter_tables), and zero the block again: only its pairs
+ * (positions and coefficients from scatter_tables; h NULL: none), and zero the block again: only its pairs
  * are ever written (pull_back, the joint terms), so no assembly has to clear all of it. */
 static void scatter_dense(const csi_lk_segment *sg, cs_sparse *h)
 {
@@ -615,7 +673,7 @@ static void scatter_dense(const csi_lk_segment *sg, cs_sparse *h)
         int64_t a = sg->pair[2 * k], b = sg->pair[2 * k + 1], cnt = sg->scnt[k];
         double val = sg->dense[a * nz + b];
         sg->dense[a * nz + b] = 0.0;
-        if (val != 0)
+        if (val != 0 && h)
             for (int64_t e = 0; e < cnt; ++e) h->values[sg->spos[m + e]] += sg->scoef[m + e] * val;
         m += cnt;
     }
@@ -680,6 +738,61 @@ static void pull_back(const csi_lk_segment *sg, double J[2][CS_JOINT_END_NX][CS_
     }
 }
 
+/* Segment s's own part of the Hessian (and its rod-space gradient): the rod Hessian on its
+ * pattern, the joint maps with their second-order term, and the joint-touching entries pulled
+ * back into the dense block, all in the segment's scratch. */
+static void segment_hessian(cs_linkage *lk, int64_t s)
+{
+    csi_lk_segment *sg = &lk->segs[s];
+    if (!(sg->ok = csi_lk_place(lk, lk->qp, s, sg->x))) return;
+    cs_sparse *hl = sg->hl;
+    cs_sparse_zero(hl);
+    memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
+    csi_rod_hessian_gradient_add_at(sg->rod, sg->x, sg->rpos, hl->values, sg->g);
+    csi_lk_loads_segment(lk, s, sg->x, sg->g); /* its joint-map curvature term comes with W below */
+    int64_t nz = sg->nz;
+    double *D = sg->dense; /* zero, and only its pairs are written */
+    for (int k = 0; k < 2; ++k) {
+        int64_t j = sg->joint[k];
+        if (j < 0) continue;
+        int64_t idx[CS_JOINT_END_NX];
+        double w[CS_JOINT_END_NX], W[CS_JV_N][CS_JV_N];
+        memset(W, 0, sizeof W);
+        csi_joint_end_indices(&sg->end[k], sg->rod, idx);
+        for (int r = 0; r < CS_JOINT_END_NX; ++r) w[r] = sg->g[idx[r]];
+        csi_joint_end_derivatives(&lk->joints[j], lk->qp + CS_JV_N * j, &sg->end[k], sg->J[k], w, W);
+        for (int u = 0; u < CS_JV_N; ++u) /* upper triangle: the joint block's pairs */
+            for (int v = u; v < CS_JV_N; ++v) D[(sg->zoff[k] + u) * nz + sg->zoff[k] + v] += W[u][v];
+    }
+    /* Entries touching a joint go to wl (both triangles; zero outside them); the rest go straight
+     * to H in segment_sum. */
+    int64_t nl = sg->nl;
+    for (int64_t jc = 0; jc < hl->n; ++jc)
+        for (int64_t p = hl->colptr[jc]; p < hl->colptr[jc + 1]; ++p) {
+            if (sg->pos[p] >= 0) continue;
+            double v = hl->values[p];
+            int64_t li = sg->lidx[hl->rowind[p]], lj = sg->lidx[jc];
+            sg->wl[li * nl + lj] += v;
+            if (li != lj) sg->wl[lj * nl + li] += v;
+        }
+    pull_back(sg, sg->J, sg->dense);
+    clear_wl(sg);
+}
+
+/* Segment s's sums into h and, when gp is not NULL, its gradient into gp (plain variables):
+ * the free-free rod entries, then the dense block (zeroed again, as it is when h is NULL). */
+static void segment_sum(cs_linkage *lk, int64_t s, cs_sparse *h, double *gp)
+{
+    csi_lk_segment *sg = &lk->segs[s];
+    if (h) {
+        const cs_sparse *hl = sg->hl;
+        for (int64_t p = 0; p < hl->nnz; ++p)
+            if (sg->pos[p] >= 0) h->values[sg->pos[p]] += hl->values[p];
+    }
+    if (gp) csi_lk_pull_back(lk, sg, sg->J, sg->g, gp);
+    scatter_dense(sg, h);
+}
+
 /* h += the Hessian at the accepted q (h has the linkage's pattern) and, when g is not NULL,
  * g = the gradient there: the rod stencils' fused walk computes it anyway (bitwise as
  * cs_linkage_gradient). */
@@ -689,49 +802,20 @@ static cs_status hessian_add(cs_linkage *lk, const double *q, cs_sparse *h, doub
     if (st != CS_OK) return st;
     csi_lk_to_plain(lk, q, lk->qp);
     if (g) memset(lk->gp, 0, sizeof(double) * (size_t)lk->nvars);
+    int64_t bad = -1;
+    int nt = csi_lk_team(lk);
+    (void)nt;
+    CS_OMP(omp parallel for ordered schedule(dynamic, 1) num_threads(nt) if (nt > 1))
     for (int64_t s = 0; s < lk->ns; ++s) {
-        csi_lk_segment *sg = &lk->segs[s];
-        if (!csi_lk_place(lk, lk->qp, s, sg->x))
-            return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate joint edge", (long long)s);
-        cs_sparse *hl = sg->hl;
-        cs_sparse_zero(hl);
-        memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
-        csi_rod_hessian_gradient_add_at(sg->rod, sg->x, sg->rpos, hl->values, sg->g);
-        csi_lk_loads_segment(lk, s, sg->x, sg->g); /* its joint-map curvature term comes with W below */
-        int64_t nz = sg->nz;
-        double *D = sg->dense; /* zero, and only its pairs are written */
-        double J[2][CS_JOINT_END_NX][CS_JV_N];
-        for (int k = 0; k < 2; ++k) {
-            int64_t j = sg->joint[k];
-            if (j < 0) continue;
-            int64_t idx[CS_JOINT_END_NX];
-            double w[CS_JOINT_END_NX], W[CS_JV_N][CS_JV_N];
-            memset(W, 0, sizeof W);
-            csi_joint_end_indices(&sg->end[k], sg->rod, idx);
-            for (int r = 0; r < CS_JOINT_END_NX; ++r) w[r] = sg->g[idx[r]];
-            csi_joint_end_derivatives(&lk->joints[j], lk->qp + CS_JV_N * j, &sg->end[k], J[k], w, W);
-            for (int u = 0; u < CS_JV_N; ++u) /* upper triangle: the joint block's pairs */
-                for (int v = u; v < CS_JV_N; ++v) D[(sg->zoff[k] + u) * nz + sg->zoff[k] + v] += W[u][v];
+        segment_hessian(lk, s);
+        CS_OMP(omp ordered)
+        {
+            if (!lk->segs[s].ok && bad < 0) bad = s;
+            if (lk->segs[s].ok) /* after a failure, only the dense block is cleared */
+                segment_sum(lk, s, bad < 0 ? h : NULL, bad < 0 && g ? lk->gp : NULL);
         }
-        if (g) csi_lk_pull_back(lk, sg, J, sg->g, lk->gp);
-        /* Entries touching a joint go to wl (both triangles; zero outside them), the rest straight
-         * to H. */
-        int64_t nl = sg->nl;
-        for (int64_t jc = 0; jc < hl->n; ++jc)
-            for (int64_t p = hl->colptr[jc]; p < hl->colptr[jc + 1]; ++p) {
-                double v = hl->values[p];
-                if (sg->pos[p] >= 0) {
-                    h->values[sg->pos[p]] += v;
-                    continue;
-                }
-                int64_t li = sg->lidx[hl->rowind[p]], lj = sg->lidx[jc];
-                sg->wl[li * nl + lj] += v;
-                if (li != lj) sg->wl[lj * nl + li] += v;
-            }
-        pull_back(sg, J, D);
-        clear_wl(sg);
-        scatter_dense(sg, h);
     }
+    if (bad >= 0) return degenerate(bad, err);
     csi_lk_attraction(lk, q, NULL, h);
     if (!cs_all_finite(h->values, (size_t)h->nnz))
         return cs_error_set(err, CS_ERR_NUMERIC, "linkage Hessian is not finite");
