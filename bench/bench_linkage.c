@@ -135,6 +135,9 @@ static bench_result deploy_linkage(cs_linkage *lk, double target, double bump, b
     if (getenv("CS_STEPS")) dd.steps = atoi(getenv("CS_STEPS"));
     if (dd.steps < 1 || dd.steps > MAX_STEPS) dd.steps = 40;
     cs_deploy_step steps[MAX_STEPS];
+    /* CS_BENCH_THREADS=n: the linkage's assembly on n threads (cs_linkage_set_threads) */
+    if (getenv("CS_BENCH_THREADS") && cs_linkage_set_threads(lk, atoi(getenv("CS_BENCH_THREADS")), &err) != CS_OK)
+        fprintf(stderr, "bench: %s\n", err.message);
     dd.newton.verbose = getenv("CS_BENCH_VERBOSE") != NULL;
     if (getenv("CS_GTOL")) dd.newton.gtol_rel = atof(getenv("CS_GTOL"));
     if (getenv("CS_CURVATURE")) dd.curvature_weight = atof(getenv("CS_CURVATURE"));

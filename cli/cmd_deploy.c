@@ -70,6 +70,8 @@ static const char cs_deploy_help[] =
     "      --views 1|3     deployed.png: one isometric view (default) or a sheet of the top,\n"
     "                      front and isometric views at one scale\n"
     "      --verbose       print one line per Newton iteration to stderr\n"
+    "      --threads N     assemble the gradient and Hessian on N threads, in [1, 64] (default 1;\n"
+    "                      the same steps and numbers for every N)\n"
     "  -h, --help          show this help\n\n"
     "OUTDIR is replaced as a whole (built beside it, swapped in at the end): it holds the\n"
     "complete previous outputs or the complete new ones, never a mix; other files in it are kept.\n\n"
@@ -93,11 +95,12 @@ typedef struct cs_deploy_args {
     int views;           /* deployed.png: 1 view or the 3-view sheet */
     int stepping;        /* a cs_deploy_stepping */
     int outputs;         /* -1 the default, 0 interpolated, 1 exact */
+    int threads;         /* assembly threads (cs_linkage_set_threads) */
 } cs_deploy_args;
 
 enum { CS_OPT_OUTPUT, CS_OPT_ANGLE, CS_OPT_DELTA, CS_OPT_STEPS, CS_OPT_UP, CS_OPT_DOWN, CS_OPT_SECTION,
        CS_OPT_VERBOSE, CS_OPT_REST, CS_OPT_NO_REST_SOLVE, CS_OPT_STACKING, CS_OPT_BRANCHING, CS_OPT_VIEWS,
-       CS_OPT_STEPPING, CS_OPT_SHORTEN, CS_OPT_CABLES, CS_OPT_OUTPUTS, CS_OPT_HELP };
+       CS_OPT_STEPPING, CS_OPT_SHORTEN, CS_OPT_CABLES, CS_OPT_OUTPUTS, CS_OPT_THREADS, CS_OPT_HELP };
 
 static const cs_cli_option cs_deploy_options[] = {
     [CS_OPT_OUTPUT] = {"output", 'o', true},   [CS_OPT_ANGLE] = {"angle", 0, true},
@@ -108,7 +111,8 @@ static const cs_cli_option cs_deploy_options[] = {
     [CS_OPT_STACKING] = {"stacking", 0, true}, [CS_OPT_BRANCHING] = {"branching", 0, true},
     [CS_OPT_VIEWS] = {"views", 0, true},       [CS_OPT_STEPPING] = {"stepping", 0, true},
     [CS_OPT_SHORTEN] = {"shorten", 0, true},   [CS_OPT_CABLES] = {"cables", 0, true},
-    [CS_OPT_OUTPUTS] = {"outputs", 0, true},   [CS_OPT_HELP] = {"help", 'h', false},
+    [CS_OPT_OUTPUTS] = {"outputs", 0, true},   [CS_OPT_THREADS] = {"threads", 0, true},
+    [CS_OPT_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -130,6 +134,7 @@ static bool cs_deploy_option(int k, const char *value, cs_deploy_args *a)
     case CS_OPT_ANGLE: return cs_cli_number("deploy", "angle", value, -INFINITY, INFINITY, false, &a->angle);
     case CS_OPT_DELTA: return cs_cli_number("deploy", "delta", value, -INFINITY, INFINITY, false, &a->delta);
     case CS_OPT_STEPS: return cs_cli_int("deploy", "steps", value, 1, 100000, &a->steps);
+    case CS_OPT_THREADS: return cs_cli_int("deploy", "threads", value, 1, 64, &a->threads);
     case CS_OPT_UP:
     case CS_OPT_DOWN:
         if (a->direction != 0) { /* --up --down (each once: cs_cli_next refuses repeats) */
@@ -621,6 +626,7 @@ static cs_linkage *cs_deploy_create(const cs_linkage_file *f, const cs_deploy_ar
 {
     cs_rest_length_report rep;
     cs_linkage *lk = cs_linkage_file_create_report(f, &rep, err);
+    if (lk && cs_linkage_set_threads(lk, a->threads, err) != CS_OK) cs_linkage_destroy(&lk);
     if (lk && rep.iterations + rep.newton_iterations > 0)
         fprintf(stderr, "deploy: %s: rest lengths of the assembled state: energy %.6g -> %.6g J, %d iterations "
                 "(%d Newton), %.2f s\n", a->input, rep.energy0, rep.energy, rep.iterations, rep.newton_iterations,
@@ -679,6 +685,7 @@ int cs_cmd_deploy(int argc, char **argv)
     a.angle = a.delta = a.shorten = NAN;
     a.rest = a.stacking = a.stepping = a.outputs = -1;
     a.views = 1;
+    a.threads = 1;
     int code = cs_deploy_parse(argc, argv, &a);
     if (code == -1) return CS_EXIT_OK;
     if (code != CS_EXIT_OK) return code;

@@ -35,6 +35,8 @@ static const char cs_states_help[] =
     "                      spaced, and continue the new states to DEG; in [0, 8] (default 1)\n"
     "      --continuations N  at most N such continuations (default 8)\n"
     "      --section FILE  ElasticRods cross-section JSON (young in MPa) for an OBJ input\n"
+    "      --threads N     assemble the gradient and Hessian on N threads, in [1, 64] (default 1;\n"
+    "                      the same states and numbers for every N)\n"
     "  -h, --help          show this help\n\n"
     "exit codes: 0 success, 2 usage error, 3 invalid input, 4 file not readable or writable,\n"
     "5 no stable state found (the summary is written), 6 internal error.\n";
@@ -43,18 +45,20 @@ typedef struct states_args {
     const char *input, *outdir, *section;
     double angle, amplitude, tolerance;
     int steps, modes, path_angles, continuations;
+    int threads; /* assembly threads (cs_linkage_set_threads) */
 } states_args;
 
 enum {
     OPT_OUTPUT, OPT_ANGLE, OPT_STEPS, OPT_MODES, OPT_AMPLITUDE, OPT_TOLERANCE, OPT_PATH_ANGLES, OPT_CONTINUATIONS,
-    OPT_SECTION, OPT_HELP
+    OPT_SECTION, OPT_THREADS, OPT_HELP
 };
 static const cs_cli_option states_options[] = {
     [OPT_OUTPUT] = {"output", 'o', true},       [OPT_ANGLE] = {"angle", 0, true},
     [OPT_STEPS] = {"steps", 0, true},           [OPT_MODES] = {"modes", 0, true},
     [OPT_AMPLITUDE] = {"amplitude", 0, true},   [OPT_TOLERANCE] = {"tolerance", 0, true},
     [OPT_PATH_ANGLES] = {"path-angles", 0, true}, [OPT_CONTINUATIONS] = {"continuations", 0, true},
-    [OPT_SECTION] = {"section", 0, true},       [OPT_HELP] = {"help", 'h', false},
+    [OPT_SECTION] = {"section", 0, true},       [OPT_THREADS] = {"threads", 0, true},
+    [OPT_HELP] = {"help", 'h', false},
     {NULL, 0, false},
 };
 
@@ -70,6 +74,7 @@ static bool states_option(int k, const char *v, states_args *a)
     case OPT_PATH_ANGLES: return cs_cli_int("states", "path-angles", v, 0, CS_STATES_MAX_PATH, &a->path_angles);
     case OPT_CONTINUATIONS: return cs_cli_int("states", "continuations", v, 0, 1000000, &a->continuations);
     case OPT_SECTION: a->section = v; return true;
+    case OPT_THREADS: return cs_cli_int("states", "threads", v, 1, 64, &a->threads);
     }
     return false;
 }
@@ -218,7 +223,7 @@ static int states_go(states_run *r, cs_error *err)
 int cs_cmd_states(int argc, char **argv)
 {
     const cs_states_def dd = cs_states_def_default();
-    states_args a = {NULL, NULL, NULL, NAN, dd.amplitude, dd.tolerance, 0, dd.modes, dd.path_angles, dd.continuations};
+    states_args a = {NULL, NULL, NULL, NAN, dd.amplitude, dd.tolerance, 0, dd.modes, dd.path_angles, dd.continuations, 1};
     cs_cli_args it;
     cs_cli_args_init(&it, "states", argc, argv);
     const char *value = NULL;
@@ -254,7 +259,7 @@ int cs_cmd_states(int argc, char **argv)
         cs_cli_error("%s", err.message);
         return cs_cli_exit_code(err.status);
     }
-    if (!(r.lk = cs_linkage_file_create(r.file, &err))) {
+    if (!(r.lk = cs_linkage_file_create(r.file, &err)) || cs_linkage_set_threads(r.lk, a.threads, &err) != CS_OK) {
         cs_cli_error("%s: %s", a.input, err.message);
         code = cs_cli_exit_code(err.status);
     }

@@ -214,6 +214,13 @@ assert s.count("deploy: step 2/2: angle") == 1' "$OUT"; then ok "deploy on a ter
 else
     echo "  skip deploy on a terminal (no script(1))"
 fi
+# two assembly threads: the same sums in the same order (cshell/linkage.h "Parallel assembly"), so
+# the same iterations and numbers to the last digit
+check "deploy curved_grid --threads 2" 0 "$TOOL" deploy examples/linkages/curved_grid.json --threads 2 -o "$TMP/dep_thr"
+if cmp -s "$TMP/dep_curved_grid/deployment.csv" "$TMP/dep_thr/deployment.csv" &&
+   cmp -s "$TMP/dep_curved_grid/deployed.json" "$TMP/dep_thr/deployed.json"; then ok "--threads 2: deployment.csv and deployed.json byte-identical to one thread's"
+else bad "--threads 2: deployment.csv and deployed.json byte-identical to one thread's"; fi
+check_error "deploy: --threads 0" 2 "option '--threads'" "$TOOL" deploy examples/linkages/curved_grid.json --threads 0 -o "$TMP/d1"
 check "continue a deployed state (--delta 5)" 0 "$TOOL" deploy "$TMP/dep_fan_grid/deployed.json" --delta 5 --steps 3 -o "$TMP/dep_fan_2"
 deploy_outputs "continued" "$TMP/dep_fan_2" 3
 run python3 -c 'import csv,sys

@@ -5,14 +5,14 @@
 # (2.7642 J, three copies), and the pushes along the path (at 82.5 deg, halfway) reach, continued
 # to 75 deg, two more copies of the first shape and the state that the deployments miss (2.7519 J,
 # two copies: that branch ends in a fold at 85.8 deg, not at a bifurcation of the path); every
-# state is stable, reloadable, pictured and summarized, and a rerun finds the same states. A
+# state is stable, reloadable, pictured and summarized, and a rerun (assembled on two threads) finds the same states, bitwise. A
 # budget of one continuation continues the first new state at the path angle only.
 . "$(dirname "$0")/harness.sh"
 D=examples/designs/lattice_rbf.json
 "$TOOL" states "$D" --angle 75 -o "$OUT/a" >"$OUT/a.log" 2>&1
 res $? "lattice_rbf: states at 75 deg"
-"$TOOL" states "$D" --angle 75 -o "$OUT/b" >"$OUT/b.log" 2>&1
-res $? "lattice_rbf: the rerun"
+"$TOOL" states "$D" --angle 75 --threads 2 -o "$OUT/b" >"$OUT/b.log" 2>&1
+res $? "lattice_rbf: the rerun, assembled on two threads"
 python3 - "$OUT/a/states.json" "$OUT/b/states.json" <<'PY'
 import json, sys
 a, b = (json.load(open(p)) for p in sys.argv[1:3])
@@ -33,6 +33,10 @@ ok = ok and [s['found_by'] for s in b['states']] == [s['found_by'] for s in a['s
 sys.exit(0 if ok else 1)
 PY
 res $? "nine stable states (three shapes, copies), 2.7519 J among them, the same on the rerun"
+# the assembly's sums are in a fixed order, so two threads give the same states to the last bit
+cmp -s "$OUT/a/states.json" "$OUT/b/states.json" && cmp -s "$OUT/a/branch_up.csv" "$OUT/b/branch_up.csv" &&
+    cmp -s "$OUT/a/state_1.json" "$OUT/b/state_1.json"
+res $? "--threads 2: states.json, branch_up.csv and state_1.json byte-identical to one thread's"
 for f in state_1.json state_9.png states.md branch_up.csv branch_down.csv branch_free.csv; do
     [ -s "$OUT/a/$f" ] || { echo "    missing $f"; false; }
 done
@@ -47,6 +51,8 @@ res $? "--continuations 1: one continuation, the next new path state not continu
 rc=$?; [ "$rc" = 2 ] && grep -q "missing the angle" "$OUT/x.log"; res $? "states without --angle: usage error (exit $rc)"
 "$TOOL" states "$D" --angle 75 --modes 17 -o "$OUT/x" >"$OUT/x.log" 2>&1
 [ $? = 2 ]; res $? "states --modes 17: usage error"
+"$TOOL" states "$D" --angle 75 --threads 0 -o "$OUT/x" >"$OUT/x.log" 2>&1
+rc=$?; [ "$rc" = 2 ] && grep -q "option '--threads'" "$OUT/x.log"; res $? "states --threads 0: usage error (exit $rc)"
 "$TOOL" states "$D" --angle 75 --path-angles 9 -o "$OUT/x" >"$OUT/x.log" 2>&1
 rc=$?; [ "$rc" = 2 ] && grep -q "path-angles" "$OUT/x.log"; res $? "states --path-angles 9: usage error (exit $rc)"
 finish
