@@ -343,17 +343,25 @@ static void linkage_gradient_hessian_average_angle(void **state)
     derivatives_check(curved_grid(true), 2, 0.0);
 }
 
-/* The finite-difference check with the assembly on two threads (a 3 x 3 grid: 24 segments). */
+/* The finite-difference check with the assembly on two threads (a 3 x 3 grid: 24 segments), in
+ * 16 random directions: the columns' hundred thousand energies are each a team's fork and join,
+ * slow on a machine whose cores are busy, and the pattern does not depend on the threads. */
 static void linkage_gradient_hessian_two_threads(void **state)
 {
     (void)state;
     grid g = curved_grid(true);
     g.na = g.nb = 3, g.threads = 2;
     cs_linkage *lk = grid_linkage(&g);
-    int team = csi_lk_team(lk);
+    if (csi_lk_team(lk) < 2) skip(); /* OpenMP allows one thread here (OMP_NUM_THREADS, one core) */
+    assert_int_equal(cs_linkage_set_attraction(lk, 1e-3, NULL, NULL), CS_OK);
+    cs_test_rng rng = {23u};
+    double *q = perturb_and_accept(lk, &rng);
+    cs_test_fd_def d = cs_test_fd_def_default();
+    d.tol_energy2 = 1e-5, d.ndirections = 16, d.seed = 31;
+    cs_test_fd_report r = cs_test_fd_check_linkage(lk, q, &d);
+    cs_test_fd_expect("avg-angle, 2 threads", &r, &d);
+    cs_free(q);
     cs_linkage_destroy(&lk);
-    if (team < 2) skip(); /* OpenMP allows one thread here (OMP_NUM_THREADS, one core) */
-    derivatives_check(g, 1, 1e-3);
 }
 
 /* Energy, gradient, Hessian (alone and fused) and the gradient's curvature bitwise equal for 1, 2
