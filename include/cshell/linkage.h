@@ -42,8 +42,8 @@
  * Parallel assembly. With threads > 1 (cs_linkage_def.threads, cs_linkage_set_threads) the
  * energy, gradient and Hessian values are assembled by an OpenMP team: every segment's rod terms,
  * joint-map pull-backs and dense joint blocks are computed on any thread into the segment's own
- * scratch, and added into the global gradient and matrix in segment order (an ordered section),
- * so the results are bitwise the same for every thread count. The team is at most
+ * scratch, then added into the global gradient and matrix in segment order on the calling
+ * thread, so the results are bitwise the same for every thread count. The team is at most
  * omp_get_max_threads() (OMP_NUM_THREADS; 1 on the kit's design threads, src/kit/parallel.c). */
 #ifndef CSHELL_LINKAGE_H
 #define CSHELL_LINKAGE_H

@@ -13,13 +13,15 @@
  * a combination of at most three new variables (csi_lk_expand); gradients and Hessian blocks are
  * mapped through that sparse matrix A (g ← Aᵀ g, H ← Aᵀ H A), which adds O(n) non-zeros.
  *
- * Parallel assembly (cshell/linkage.h note): each evaluation is a loop over the segments in two
- * parts, the segment's own work (rod state, rod derivatives, joint maps, the pulled-back dense
- * block, all in its scratch) on any thread of the team, then its sums into the shared gradient
- * and matrix in an OpenMP ordered section, i.e. in segment order whatever the team: every global
- * entry receives the same additions in the same order as on one thread, hence bitwise equal
- * results. The ordered sums (a walk over the segment's stored entries) are a small part of the
- * work, so a second thread computes the next segment meanwhile. */
+ * Parallel assembly (cshell/linkage.h note): each evaluation is two loops over the segments: the
+ * segments' own work (rod state, rod derivatives, joint maps, the pulled-back dense block, all in
+ * the segment's scratch) shared by the team in contiguous blocks, then, on the calling thread,
+ * their sums into the shared gradient and matrix in segment order: every global entry receives
+ * the same additions in the same order as on one thread, hence bitwise equal results. The team
+ * meets twice per evaluation (fork and join): an OpenMP ordered section per segment (the sums
+ * in the team, in order) made every segment a hand-over between the threads, which on a loaded
+ * machine (a descheduled thread) cost more than the assembly (nonuniform_linkage.obj over 60 s
+ * against 12 s at a load of 11 on 2 cores). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -125,7 +127,7 @@ double cs_linkage_energy(cs_linkage *lk, const double *q, cs_rod_energy_terms *t
     csi_lk_to_plain(lk, q, lk->qp);
     int nt = csi_lk_team(lk);
     (void)nt; /* (unused without OpenMP) */
-    CS_OMP(omp parallel for schedule(dynamic, 4) num_threads(nt) if (nt > 1))
+    CS_OMP(omp parallel for schedule(static) num_threads(nt) if (nt > 1))
     for (int64_t s = 0; s < lk->ns; ++s) {
         csi_lk_segment *sg = &lk->segs[s];
         sg->ok = csi_lk_place(lk, lk->qp, s, sg->x);
@@ -332,20 +334,15 @@ cs_status cs_linkage_gradient(cs_linkage *lk, const double *q, double *g, cs_err
     csi_lk_to_plain(lk, q, lk->qp);
     double *gp = lk->gp;
     memset(gp, 0, sizeof(double) * (size_t)lk->nvars);
-    int64_t bad = -1;
     int nt = csi_lk_team(lk);
     (void)nt;
-    CS_OMP(omp parallel for ordered schedule(dynamic, 1) num_threads(nt) if (nt > 1))
-    for (int64_t s = 0; s < lk->ns; ++s) {
-        segment_gradient(lk, s);
-        CS_OMP(omp ordered)
-        {
-            csi_lk_segment *sg = &lk->segs[s];
-            if (!sg->ok && bad < 0) bad = s;
-            if (bad < 0) csi_lk_pull_back(lk, sg, sg->J, sg->g, gp);
-        }
+    CS_OMP(omp parallel for schedule(static) num_threads(nt) if (nt > 1))
+    for (int64_t s = 0; s < lk->ns; ++s) segment_gradient(lk, s);
+    for (int64_t s = 0; s < lk->ns; ++s) { /* the sums, in segment order */
+        csi_lk_segment *sg = &lk->segs[s];
+        if (!sg->ok) return degenerate(s, err);
+        csi_lk_pull_back(lk, sg, sg->J, sg->g, gp);
     }
-    if (bad >= 0) return degenerate(bad, err);
     return finish_gradient(lk, q, gp, g, err);
 }
 
@@ -805,15 +802,12 @@ static cs_status hessian_add(cs_linkage *lk, const double *q, cs_sparse *h, doub
     int64_t bad = -1;
     int nt = csi_lk_team(lk);
     (void)nt;
-    CS_OMP(omp parallel for ordered schedule(dynamic, 1) num_threads(nt) if (nt > 1))
-    for (int64_t s = 0; s < lk->ns; ++s) {
-        segment_hessian(lk, s);
-        CS_OMP(omp ordered)
-        {
-            if (!lk->segs[s].ok && bad < 0) bad = s;
-            if (lk->segs[s].ok) /* after a failure, only the dense block is cleared */
-                segment_sum(lk, s, bad < 0 ? h : NULL, bad < 0 && g ? lk->gp : NULL);
-        }
+    CS_OMP(omp parallel for schedule(static) num_threads(nt) if (nt > 1))
+    for (int64_t s = 0; s < lk->ns; ++s) segment_hessian(lk, s);
+    for (int64_t s = 0; s < lk->ns; ++s) { /* the sums, in segment order */
+        if (!lk->segs[s].ok && bad < 0) bad = s;
+        if (lk->segs[s].ok) /* after a failure, only the dense blocks are cleared */
+            segment_sum(lk, s, bad < 0 ? h : NULL, bad < 0 && g ? lk->gp : NULL);
     }
     if (bad >= 0) return degenerate(bad, err);
     csi_lk_attraction(lk, q, NULL, h);
