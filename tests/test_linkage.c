@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cshell/kit.h"
 #include "cshell/linkage.h"
 #include "cshell/newton.h"
 #include "geom/vec3.h"
@@ -439,6 +440,37 @@ static void linkage_threads_identical(void **state)
     cs_linkage_destroy(&lk);
 }
 
+/* On the kit's design threads (cs_kit_parallel_for holds OpenMP at one thread there) a linkage
+ * asking for two assembly threads gets a team of one: t designs use t cores, not 2 t; on the
+ * calling thread, after them, two again. */
+typedef struct kit_team {
+    cs_linkage *lk[2];
+    int team[2];
+} kit_team;
+
+static cs_status kit_team_job(void *ctx, int k, cs_error *err)
+{
+    (void)err;
+    kit_team *t = ctx;
+    t->team[k] = csi_lk_team(t->lk[k]);
+    return CS_OK;
+}
+
+static void linkage_threads_on_kit_threads(void **state)
+{
+    (void)state;
+    grid g = curved_grid(true);
+    g.threads = 2;
+    kit_team t = {{grid_linkage(&g), grid_linkage(&g)}, {0, 0}};
+    if (csi_lk_team(t.lk[0]) < 2) skip(); /* OpenMP allows one thread here */
+    assert_int_equal(cs_kit_parallel_for(2, 2, kit_team_job, &t, NULL), CS_OK);
+    printf("    teams on the design threads: %d and %d; after them: %d\n", t.team[0], t.team[1], csi_lk_team(t.lk[0]));
+    assert_int_equal(t.team[0], 1);
+    assert_int_equal(t.team[1], 1);
+    assert_int_equal(csi_lk_team(t.lk[0]), 2);
+    cs_linkage_destroy(&t.lk[0]), cs_linkage_destroy(&t.lk[1]);
+}
+
 /* Joints where rods end (valence 2 and 3: a 2 x 3 grid without stubs), with a subset of the
  * joints actuated in a non-monotone order. */
 static void linkage_gradient_hessian_rod_ends_subset_actuated(void **state)
@@ -788,6 +820,7 @@ int test_linkage_run(void)
         cmocka_unit_test(linkage_gradient_hessian_rod_ends_subset_actuated),
         cmocka_unit_test(linkage_gradient_hessian_two_threads),
         cmocka_unit_test(linkage_threads_identical),
+        cmocka_unit_test(linkage_threads_on_kit_threads),
         cmocka_unit_test(linkage_torque_matches_plain_gradient),
         cmocka_unit_test(linkage_flat_grid_pantograph),
         cmocka_unit_test(linkage_curved_newton_converges),
