@@ -192,7 +192,8 @@ class cs_linkage_def(Structure):  # linkage.h (read only: the file's definition)
                 ("joint_normals", POINTER(c_double)), ("joint_offsets", POINTER(c_double)),
                 ("rest", c_int), ("segment_rest_lengths", POINTER(c_double)), ("nsegments", c_int64),
                 ("segments", c_void_p), ("edges_per_segment", c_int64), ("pin_joint", c_int64),
-                ("average_angle", c_bool), ("nactuated", c_int64), ("actuated", POINTER(c_int64))]
+                ("average_angle", c_bool), ("nactuated", c_int64), ("actuated", POINTER(c_int64)),
+                ("threads", c_int)]
 
 
 class cs_linkage_segment_info(Structure):  # linkage.h
@@ -310,7 +311,8 @@ class cs_cut_beam(Structure):  # fab.h
                 ("bbox", c_double * 4), ("label_at", c_double * 2), ("label_angle_deg", c_double),
                 ("label_height", c_double), ("min_radius", c_double), ("max_half_width", c_double),
                 ("self_intersecting", c_bool), ("near_distance", c_double), ("near_s", c_double * 2),
-                ("closed", c_bool), ("ninner", c_int64), ("inner", POINTER(c_double))]
+                ("closed", c_bool), ("ninner", c_int64), ("inner", POINTER(c_double)),
+                ("thickness", c_double)]
 
 
 class cs_cut_layout(Structure):  # fab.h
