@@ -145,7 +145,8 @@ static int check_project(kit_args *a, const char *project)
 {
     /* by default a round per 50 iterations, at most 4 (a round needs iterations to settle at its w_c);
      * one with --project, whose w_c is the user's trade-off (thesis Fig. 5.13) */
-    if (!a->given[K_ROUNDS]) a->weight_rounds = project ? 1 : a->iterations[0] >= 200 ? 4 : a->iterations[0] >= 50 ? a->iterations[0] / 50 : 1;
+    int per50 = a->iterations[0] / 50;
+    if (!a->given[K_ROUNDS]) a->weight_rounds = project || per50 < 1 ? 1 : per50 > 4 ? 4 : per50;
     if (!project) {
         if (a->kit) return cs_cli_usage_error("kit", "--kit needs --project DESIGN.json");
         if (!(a->w_projection > 0)) return cs_cli_usage_error("kit", "--projection-weight must be > 0");
@@ -765,7 +766,8 @@ int cs_cmd_kit(int argc, char **argv)
     kit_args a;
     memset(&a, 0, sizeof a);
     a.parts[CS_KIT_LINEAR] = 8, a.parts[CS_KIT_END] = 2, a.parts[CS_KIT_ANGULAR] = 5;
-    a.seed = 1, a.stiffness = 1e3, a.w_target = 1e4, a.w_projection = 1000, a.weight_growth = 10;
+    a.seed = 1, a.stiffness = 1e3, a.w_target = 1e4, a.w_projection = 1000;
+    a.weight_growth = cs_kit_opt_def_default().weight_growth;
     a.fab = cs_cli_kit_fab_args_default();
     int code = parse(argc, argv, &a);
     if (code != CS_EXIT_OK) return code < 0 ? CS_EXIT_OK : code;

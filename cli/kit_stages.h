@@ -27,7 +27,7 @@ typedef struct cs_cli_kit_stages {
     cs_kit_projection *pr;     /* solved on the designs' q̃ */
     const char *kit;           /* --kit: pr's parts are this kit's, fixed (stage 1 is the projection onto it) */
     double w_target, w_projection;
-    int weight_rounds;    /* stage 1's rounds in w_c and its factor between them (cs_kit_opt_def; 0: 1 and 10) */
+    int weight_rounds;    /* stage 1's rounds in w_c (>= 1) and its factor between them (cs_kit_opt_def) */
     double weight_growth;
     /* the measures (AT_START the caller's) and whether each was made */
     cs_kit_preserve_eval ev[CS_CLI_KIT_MAX_DESIGNS][CS_CLI_KIT_NAT];

@@ -308,7 +308,7 @@ static cs_status finish_gradient(cs_linkage *lk, const double *q, const double *
     return CS_OK;
 }
 
-/* The segments' first failure in the ordered sums: -1 while none. */
+/* The error of the first degenerate segment in the ordered sums, bad. */
 static cs_status degenerate(int64_t bad, cs_error *err)
 {
     return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate joint edge", (long long)bad);
