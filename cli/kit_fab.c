@@ -319,6 +319,24 @@ cs_status cs_cli_kit_fab_write(const cs_cli_kit_fab *f, cs_atomic_dir *out, int 
     return st;
 }
 
+/* " (sheet 1: 1.5 mm thick, sheets 2-3: 3 mm thick)": the sheets of each stated thickness (its
+ * sheets follow each other, thinnest first: cshell/fab.h design note), into buf; "" without any. */
+static void sheet_thicknesses(const cs_cut_layout *l, char *buf, size_t size)
+{
+    size_t len = 0;
+    buf[0] = 0;
+    for (int64_t s0 = 0, s1 = 0; s0 < l->nsheets; s0 = s1) {
+        double t = l->sheet_thickness[s0];
+        while (s1 < l->nsheets && l->sheet_thickness[s1] == t) ++s1;
+        if (!(t > 0) || len >= size) continue;
+        char range[64];
+        if (s1 - s0 > 1) snprintf(range, sizeof range, "sheets %" PRId64 "-%" PRId64, s0 + 1, s1);
+        else snprintf(range, sizeof range, "sheet %" PRId64, s0 + 1);
+        len += (size_t)snprintf(buf + len, size - len, "%s%s: %.6g mm thick", len ? ", " : " (", range, t);
+    }
+    if (len && len < size) snprintf(buf + len, size - len, ")");
+}
+
 void cs_cli_kit_fab_summary(const cs_cli_kit_fab *f, const char *dir)
 {
     int64_t n[2] = {0, 0}, corners = 0;
@@ -328,10 +346,12 @@ void cs_cli_kit_fab_summary(const cs_cli_kit_fab *f, const char *dir)
     for (int64_t s = 0; s < l->nsheets; ++s) area += l->sheet_area[s];
     int64_t np = cs_kit_projection_nparts(f->pr, CS_KIT_ANGULAR);
     for (int64_t p = 0; p < np; ++p) corners += connectors(f, p);
+    char thick[64 * (CS_CLI_KIT_MAX_DESIGNS + 1)]; /* a thickness per design at most */
+    sheet_thicknesses(l, thick, sizeof thick);
     fprintf(stderr, "kit: pieces to cut: %" PRId64 " (%" PRId64 " linear, %" PRId64 " end; %s) on %" PRId64
-            " sheet%s of %.1f x %.1f mm, %.1f %% material use; %" PRId64 " corner connectors of %" PRId64
+            " sheet%s of %.1f x %.1f mm%s, %.1f %% material use; %" PRId64 " corner connectors of %" PRId64
             " angular parts -> %s/parts_sheet_1.svg, parts.csv, assembly_design1.csv\n",
             f->npieces, n[0], n[1], f->a.copies == CS_CUT_COPIES_ALL ? "one per use" : "reused from design to design",
-            l->nsheets, l->nsheets > 1 ? "s" : "", l->width, l->height,
+            l->nsheets, l->nsheets > 1 ? "s" : "", l->width, l->height, thick,
             l->nsheets ? 100 * area / ((double)l->nsheets * l->width * l->height) : 0.0, corners, np, dir);
 }

@@ -283,16 +283,58 @@ static void kit_fab_bars_on_the_sheets(void **state)
     fab_kit_free(&k);
 }
 
+/* Every sheet of l holds beams of its sheet_thickness alone, the thinnest sheets first. */
+static void fab_one_thickness_per_sheet(const cs_cut_layout *l)
+{
+    assert_non_null(l->sheet_thickness);
+    for (int64_t s = 1; s < l->nsheets; ++s) assert_true(l->sheet_thickness[s - 1] <= l->sheet_thickness[s]);
+    for (int64_t b = 0; b < l->nbeams; ++b) {
+        const cs_cut_beam *bm = &l->beams[b];
+        assert_true(bm->sheet >= 0 && bm->sheet < l->nsheets);
+        if (bm->thickness != l->sheet_thickness[bm->sheet])
+            fail_msg("%s (%g mm) on sheet %" PRId64 " of %g mm", bm->label, bm->thickness, bm->sheet + 1,
+                     l->sheet_thickness[bm->sheet]);
+    }
+}
+
+/* The cut files of a sheet: the note of its one thickness (the SVG's desc, the DXF's TEXT on layer
+ * NOTE), nothing when it states none. */
+static void fab_check_note(const cs_cut_layout *l, int64_t sheet)
+{
+    char svg[64], dxf[64], note[64], want[2][128];
+    snprintf(svg, sizeof svg, "/tmp/cshell_kit_fab_thick_%ld.svg", (long)getpid());
+    snprintf(dxf, sizeof dxf, "/tmp/cshell_kit_fab_thick_%ld.dxf", (long)getpid());
+    cs_error err;
+    assert_int_equal(cs_cut_write_svg_sheet(l, sheet, NULL, svg, &err), CS_OK);
+    assert_int_equal(cs_cut_write_dxf_sheet(l, sheet, NULL, dxf, &err), CS_OK);
+    snprintf(note, sizeof note, "sheet thickness %.6g mm", l->sheet_thickness[sheet]);
+    snprintf(want[0], sizeof want[0], "<desc id=\"sheet_thickness\">%s</desc>", note);
+    snprintf(want[1], sizeof want[1], "\n1\n%s\n", note);
+    char *ts = cs_read_file(svg, NULL, &err), *td = cs_read_file(dxf, NULL, &err);
+    assert_non_null(ts);
+    assert_non_null(td);
+    if (l->sheet_thickness[sheet] > 0) {
+        assert_non_null(strstr(ts, want[0]));
+        assert_non_null(strstr(td, "0\nTEXT\n8\nNOTE\n"));
+        assert_non_null(strstr(td, want[1]));
+    } else {
+        assert_null(strstr(ts, "sheet_thickness"));
+        assert_null(strstr(td, "NOTE"));
+    }
+    cs_free(ts), cs_free(td);
+    remove(svg), remove(dxf);
+}
+
 /* The sheet thickness: a piece tied to a use has its design's (m to mm), a reused one the thickest of
- * the designs using its part, none without thicknesses; the cut files of a sheet state those of its
- * pieces (the SVG's desc, the DXF's TEXT on layer NOTE), and nothing when none is stated. */
+ * the designs using its part, none without thicknesses; the designs' 3 and 4 mm pieces on sheets of
+ * their own, each sheet's cut files stating its one thickness, and nothing when none is stated. */
 static void kit_fab_sheet_thickness(void **state)
 {
     (void)state;
     fab_kit k;
     fab_kit_load(&k);
     cs_error err;
-    double thick[2] = {0.003, 0.004};
+    double thick[2] = {0.004, 0.003};
     k.kit.thickness = thick;
     for (int c = 0; c < 2; ++c) {
         int64_t np = 0;
@@ -309,30 +351,17 @@ static void kit_fab_sheet_thickness(void **state)
         cs_cut_def def = cs_cut_def_default();
         if (cs_cut_build_pieces(pc, np, &def, &l, &err) != CS_OK) fail_msg("%s", err.message);
         for (int64_t b = 0; b < np; ++b) assert_true(l.beams[b].thickness == pc[b].thickness);
-        char svg[64], dxf[64];
-        snprintf(svg, sizeof svg, "/tmp/cshell_kit_fab_thick_%ld.svg", (long)getpid());
-        snprintf(dxf, sizeof dxf, "/tmp/cshell_kit_fab_thick_%ld.dxf", (long)getpid());
-        assert_int_equal(cs_cut_write_svg_sheet(&l, 0, NULL, svg, &err), CS_OK);
-        assert_int_equal(cs_cut_write_dxf_sheet(&l, 0, NULL, dxf, &err), CS_OK);
-        /* every part of the two designs' kit is used by both: reused, all pieces are of the 4 mm sheet */
-        const char *note = c ? "sheet thickness 4 mm" : "sheet thickness 3, 4 mm";
-        char want[2][96];
-        snprintf(want[0], sizeof want[0], "<desc id=\"sheet_thickness\">%s</desc>", note);
-        snprintf(want[1], sizeof want[1], "\n1\n%s\n", note);
-        char *ts = cs_read_file(svg, NULL, &err), *td = cs_read_file(dxf, NULL, &err);
-        assert_non_null(strstr(ts, want[0]));
-        assert_non_null(strstr(td, "0\nTEXT\n8\nNOTE\n"));
-        assert_non_null(strstr(td, want[1]));
-        cs_free(ts), cs_free(td);
+        fab_one_thickness_per_sheet(&l);
+        /* the first design's 4 mm pieces after the second's 3 mm ones (reused: the parts the first
+         * design uses are of its 4 mm) */
+        printf("    %s: %" PRId64 " sheets, of %g to %g mm\n", c ? "reused" : "one per use", l.nsheets,
+               l.sheet_thickness[0], l.sheet_thickness[l.nsheets - 1]);
+        assert_true((c || l.sheet_thickness[0] == 3) && l.sheet_thickness[l.nsheets - 1] == 4);
+        for (int64_t s = 0; s < l.nsheets; ++s) fab_check_note(&l, s);
         /* not stated: no note */
         for (int64_t b = 0; b < np; ++b) l.beams[b].thickness = 0;
-        assert_int_equal(cs_cut_write_svg_sheet(&l, 0, NULL, svg, &err), CS_OK);
-        assert_int_equal(cs_cut_write_dxf_sheet(&l, 0, NULL, dxf, &err), CS_OK);
-        ts = cs_read_file(svg, NULL, &err), td = cs_read_file(dxf, NULL, &err);
-        assert_null(strstr(ts, "sheet_thickness"));
-        assert_null(strstr(td, "NOTE"));
-        cs_free(ts), cs_free(td);
-        remove(svg), remove(dxf);
+        for (int64_t s = 0; s < l.nsheets; ++s) l.sheet_thickness[s] = 0;
+        fab_check_note(&l, 0);
         cs_cut_free(&l);
         cs_free(pc);
     }
@@ -346,6 +375,97 @@ static void kit_fab_sheet_thickness(void **state)
     assert_int_equal(cs_cut_kit_pieces(&k.kit, CS_CUT_COPIES_ALL, &pc, &np, NULL, &err), CS_ERR_INVALID);
     assert_non_null(strstr(err.message, "design 2: the sheet thickness must be > 0"));
     fab_kit_free(&k);
+}
+
+/* Bars of lengths and widths that vary, every third of a 4 mm sheet, every third of a 3 mm one, the
+ * rest of none (0), the thicknesses interleaved. */
+static void fab_mixed_pieces(cs_cut_piece *pc, int64_t n)
+{
+    static const double thickness[3] = {4, 3, 0};
+    for (int64_t i = 0; i < n; ++i)
+        pc[i] = (cs_cut_piece){.kind = i % 4 ? CS_KIT_LINEAR : CS_KIT_END, .part = i, .copy = 1, .design = -1,
+                               .joint = -1, .lengths = {40 + 9 * (double)(i % 7), i % 4 ? 25 + 13 * (double)(i % 5) : 0},
+                               .width = 10 + 3 * (double)(i % 2), .thickness = thickness[i % 3]};
+}
+
+/* Pieces of two sheet thicknesses and of none: no sheet mixes them; each thickness's pieces lie on
+ * its sheets exactly as they would laid out alone, its sheets after the thinner ones', and the sheet
+ * count is the sum of the three's; with both packings, on sheets and in strips of unbounded height. */
+static void kit_fab_one_thickness_per_sheet(void **state)
+{
+    (void)state;
+    enum { N = 48 };
+    cs_cut_piece pc[N], group[N];
+    fab_mixed_pieces(pc, N);
+    static const double order[3] = {0, 3, 4}; /* the sheets' order: thinnest first, none before */
+    cs_error err;
+    for (int packing = 0; packing < 2; ++packing)
+        for (int strip = 0; strip < 2; ++strip) {
+            cs_cut_def def = cs_cut_def_default();
+            def.packing = packing ? CS_CUT_PACK_BOXES : CS_CUT_PACK_SHAPES;
+            def.sheet_width = 250, def.sheet_height = strip ? 0 : 150;
+            cs_cut_layout l, g;
+            if (cs_cut_build_pieces(pc, N, &def, &l, &err) != CS_OK) fail_msg("%s", err.message);
+            fab_one_thickness_per_sheet(&l);
+            int64_t first = 0; /* the group's first sheet */
+            for (int t = 0; t < 3; ++t) {
+                int64_t n = 0, at[N];
+                for (int64_t i = 0; i < N; ++i)
+                    if (pc[i].thickness == order[t]) at[n] = i, group[n++] = pc[i];
+                if (cs_cut_build_pieces(group, n, &def, &g, &err) != CS_OK) fail_msg("%s", err.message);
+                for (int64_t j = 0; j < n; ++j) {
+                    const cs_cut_beam *a = &l.beams[at[j]], *b = &g.beams[j];
+                    assert_int_equal(a->sheet, first + b->sheet);
+                    assert_int_equal(a->npoints, b->npoints);
+                    assert_memory_equal(a->outline, b->outline, sizeof(double) * 2 * (size_t)a->npoints);
+                    assert_memory_equal(a->holes, b->holes, sizeof(double) * 2 * (size_t)a->nholes);
+                }
+                for (int64_t s = 0; s < g.nsheets; ++s) {
+                    assert_true(l.sheet_thickness[first + s] == order[t]);
+                    assert_true(l.sheet_area[first + s] == g.sheet_area[s]);
+                }
+                first += g.nsheets;
+                cs_cut_free(&g);
+            }
+            printf("    %s %s: %" PRId64 " sheets\n", packing ? "boxes" : "shapes", strip ? "in strips" : "on 250 x 150 mm",
+                   l.nsheets);
+            assert_int_equal(l.nsheets, first);
+            assert_true(l.nsheets >= 3);
+            for (int64_t s = 0; s < l.nsheets; ++s) fab_check_note(&l, s);
+            cs_cut_free(&l);
+        }
+}
+
+/* A sheet of two thicknesses is a bug the writers refuse, naming the sheet and beams, writing nothing:
+ * against the sheet's sheet_thickness, and against its first beam without one. */
+static void kit_fab_mixed_sheet_refused(void **state)
+{
+    (void)state;
+    enum { N = 6 };
+    cs_cut_piece pc[N];
+    fab_mixed_pieces(pc, N);
+    for (int64_t i = 0; i < N; ++i) pc[i].thickness = 3;
+    cs_cut_layout l;
+    cs_error err;
+    cs_cut_def def = cs_cut_def_default();
+    if (cs_cut_build_pieces(pc, N, &def, &l, &err) != CS_OK) fail_msg("%s", err.message);
+    assert_int_equal(l.nsheets, 1);
+    l.beams[4].thickness = 4;
+    char path[64];
+    snprintf(path, sizeof path, "/tmp/cshell_kit_fab_mixed_%ld.svg", (long)getpid());
+    remove(path);
+    for (int without = 0; without < 2; ++without) {
+        if (without) cs_free(l.sheet_thickness), l.sheet_thickness = NULL;
+        const char *want = without ? "layout: sheet 1: beam E5-1 is 4 mm thick, beam E1-1 3 mm: one sheet thickness per sheet"
+                                   : "layout: sheet 1: beam E5-1 is 4 mm thick, the sheet 3 mm: one sheet thickness per sheet";
+        assert_int_equal(cs_cut_write_svg_sheet(&l, 0, NULL, path, &err), CS_ERR_INVALID);
+        printf("    %s\n", err.message);
+        assert_string_equal(err.message, want);
+        assert_int_equal(cs_cut_write_dxf_sheet(&l, 0, NULL, path, &err), CS_ERR_INVALID);
+        assert_string_equal(err.message, want);
+        assert_int_equal(access(path, F_OK), -1);
+    }
+    cs_cut_free(&l);
 }
 
 /* Bad pieces and kits: one clear error each, naming the piece. */
@@ -395,6 +515,8 @@ int test_kit_fab_run(void)
         cmocka_unit_test(kit_fab_reused_pieces_cover_every_design),
         cmocka_unit_test(kit_fab_bars_on_the_sheets),
         cmocka_unit_test(kit_fab_sheet_thickness),
+        cmocka_unit_test(kit_fab_one_thickness_per_sheet),
+        cmocka_unit_test(kit_fab_mixed_sheet_refused),
         cmocka_unit_test(kit_fab_errors),
     };
     return cmocka_run_group_tests_name("kit_fab", tests, NULL, NULL);

@@ -40,7 +40,10 @@
  * side) is found (1 degree steps); the beams are placed largest first (longest box, then largest
  * box area), each on the first sheet where it fits, a new sheet when none. A sheet_height of 0
  * is a single sheet of unbounded height (a strip of sheet_width). A beam that fits in no
- * orientation is an error naming it. Two packings:
+ * orientation is an error naming it. One stock plate per sheet: the beams are grouped by their
+ * sheet thickness (cs_cut_beam thickness, exactly equal values in mm; 0, not stated, is a group
+ * too), each group packed as above on sheets (or a strip) of its own, the groups' sheets one
+ * after the other, thinnest first; a layout of one thickness is packed as if ungrouped. Two packings:
  *  - shapes (the default): true-shape nesting, bottom-left fill of the outlines themselves, each
  *    tried at quarter turns of its end to end position and of its smallest box (up to 8 turns);
  *    the turn and position kept is the one with the lowest top edge, then the leftmost. The
@@ -83,7 +86,7 @@ typedef struct cs_cut_def {
     bool square_ends;     /* square caps instead of round ones; default false */
     double max_step;      /* longest centreline step (mm), default 0.5 */
     double sheet_width;   /* sheet (bed) width (mm), default 600 */
-    double sheet_height;  /* sheet (bed) height (mm); default 0 = one sheet of unbounded height */
+    double sheet_height;  /* sheet (bed) height (mm); default 0 = one sheet of unbounded height (per thickness) */
     double gap;           /* spacing between packed beams and margin along the sheet edges (mm), default 5 */
     bool joint_labels;    /* engrave every hole's joint ID next to it; default true */
     cs_cut_packing packing; /* default CS_CUT_PACK_SHAPES */
@@ -136,7 +139,8 @@ typedef struct cs_cut_beam {
     int64_t ninner;    /* inner loop vertices (closed polygon, closing edge implicit, clockwise); 0 if open */
     double *inner;     /* 2 ninner */
     /* The thickness of the sheet it is cut from (mm; 0: not stated, as for a design's beams). A kit
-     * piece's (cs_cut_build_pieces); the sheet's cut files state the thicknesses of their beams. */
+     * piece's (cs_cut_build_pieces); only beams of one thickness share a sheet (design note,
+     * Packing), whose cut files state it. */
     double thickness;
 } cs_cut_beam;
 
@@ -147,6 +151,7 @@ typedef struct cs_cut_layout {
     double width, height; /* extent of every sheet (mm), from 0: the bed, or the used strip when unbounded */
     int64_t nsheets;
     double *sheet_area;   /* nsheets: area of the beams' outlines on each sheet (mm^2) */
+    double *sheet_thickness; /* nsheets: the thickness of every beam on each sheet (mm; 0: not stated) */
 } cs_cut_layout;
 
 /* The flat beams to cut: one per curve of a design (arrays borrowed). From a design file:
@@ -169,10 +174,10 @@ typedef struct cs_cut_source {
  * 0 <= widen <= CS_CUT_MAX_WIDEN beam widths, max_step > 0, sheet_width > 0, sheet_height >= 0,
  * 0 <= gap <= sheet_width, a known packing. CS_ERR_INVALID with *field (may be NULL) the name of the member out of range. */
 cs_status cs_cut_def_check(const cs_cut_def *def, double beam_width, const char **field, cs_error *err);
-/* Lay out the flat beams of src (out: free with cs_cut_free). CS_ERR_INVALID for options out of
- * range (cs_cut_def_check), for beams that need more than CS_CUT_MAX_BEAM_POINTS outline points
- * (CS_CUT_MAX_POINTS in all) and for a beam that fits the sheet in no orientation (named). A
- * closed curve gives a ring of two loops (design note above). */
+/* Lay out the flat beams of src (out: free with cs_cut_free; its beams state no sheet thickness).
+ * CS_ERR_INVALID for options out of range (cs_cut_def_check), for beams that need more than
+ * CS_CUT_MAX_BEAM_POINTS outline points (CS_CUT_MAX_POINTS in all) and for a beam that fits the
+ * sheet in no orientation (named). A closed curve gives a ring of two loops (design note above). */
 cs_status cs_cut_build(const cs_cut_source *src, const cs_cut_def *def, cs_cut_layout *out, cs_error *err);
 void cs_cut_free(cs_cut_layout *l);
 /* True when the closed polygon (n points) has two non-adjacent edges that intersect (also when out
@@ -202,10 +207,12 @@ int cs_cut_dxf_colour(const char *hex);
  * <path id="outline_A1">, a ring's <path id="inner_A1"> after it, <circle id="joint_12_A1">
  * holes), "engrave" (filled glyph outline paths, no <text>) and "score" (centreline paths). DXF
  * R12 (ASCII, $INSUNITS 4 = mm): layers CUT (closed POLYLINEs: one per beam, a ring's inner loop
- * a second; CIRCLEs), ENGRAVE (single-stroke open POLYLINEs), SCORE. When the sheet's beams state
- * their sheet thickness (cs_cut_beam thickness > 0), the SVG has <desc id="sheet_thickness"> and
- * the DXF a TEXT entity on a layer NOTE (neither cut nor engraved), above the sheet's top edge:
- * "sheet thickness 3 mm" (several values, smallest first, comma-separated, when they differ). */
+ * a second; CIRCLEs), ENGRAVE (single-stroke open POLYLINEs), SCORE. When the sheet states a
+ * thickness (sheet_thickness > 0, that of all its beams), the SVG has <desc id="sheet_thickness">
+ * and the DXF a TEXT entity on a layer NOTE (neither cut nor engraved), above the sheet's top edge:
+ * "sheet thickness 3 mm". CS_ERR_INVALID, writing nothing, for a sheet whose beams' thicknesses
+ * differ from each other or from its sheet_thickness (one stock plate per sheet: the packing never
+ * makes one; without sheet_thickness, NULL, the beams' own). */
 cs_status cs_cut_write_svg_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cut_style *s, const char *path,
                                  cs_error *err);
 cs_status cs_cut_write_dxf_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cut_style *s, const char *path,
@@ -265,8 +272,9 @@ cs_status cs_cut_write_assembly(const cs_cut_layout *l, double target_angle, con
  * Sheet thickness. A piece is cut from a sheet as thick as its design's beam across the cut (a
  * C-shell's section height on the joint normal, a grid lamella's thickness): a piece tied to a use
  * has its design's, a reused piece the thickest of the designs that use its part (as its width).
- * The cut files of a sheet state the thicknesses of its pieces (cs_cut_write_svg_sheet,
- * cs_cut_write_dxf_sheet); a kit of designs of one thickness has one per sheet. */
+ * Pieces of different thicknesses are laid out on different sheets (design note above, Packing:
+ * thinnest first), each sheet's cut files stating its thickness (cs_cut_write_svg_sheet,
+ * cs_cut_write_dxf_sheet); a kit of designs of one thickness is laid out as without them. */
 
 /* How many pieces to cut (design note above). */
 typedef enum cs_cut_copies {

@@ -317,7 +317,8 @@ class cs_cut_beam(Structure):  # fab.h
 
 class cs_cut_layout(Structure):  # fab.h
     _fields_ = [("nbeams", c_int64), ("beams", POINTER(cs_cut_beam)), ("hole_diameter", c_double),
-                ("width", c_double), ("height", c_double), ("nsheets", c_int64), ("sheet_area", POINTER(c_double))]
+                ("width", c_double), ("height", c_double), ("nsheets", c_int64), ("sheet_area", POINTER(c_double)),
+                ("sheet_thickness", POINTER(c_double))]
 
 
 class cs_cut_source(Structure):  # fab.h

@@ -26,7 +26,7 @@ void cs_cut_free(cs_cut_layout *l)
         cs_free(bm->outline), cs_free(bm->holes), cs_free(bm->joint_id), cs_free(bm->joint_s);
         cs_free(bm->joint_flat), cs_free(bm->center), cs_free(bm->labels), cs_free(bm->inner);
     }
-    cs_free(l->beams), cs_free(l->sheet_area);
+    cs_free(l->beams), cs_free(l->sheet_area), cs_free(l->sheet_thickness);
     memset(l, 0, sizeof *l);
 }
 

@@ -4,16 +4,17 @@
 
 #include "cshell/fab.h"
 
-/* Pack the beams of l (already built, each turned end to end horizontal) on sheets of def's size:
- * sets every beam's sheet and placement, l->nsheets, l->sheet_area, l->width, l->height. */
+/* Pack the beams of l (already built, each turned end to end horizontal) on sheets of def's size, the
+ * beams of each sheet thickness on sheets of their own (cshell/fab.h design note): sets every beam's
+ * sheet and placement, l->nsheets, l->sheet_area, l->sheet_thickness, l->width, l->height. */
 cs_status csi_fab_pack(cs_cut_layout *l, const cs_cut_def *def, cs_error *err);
-/* Nest the outlines of l (each end to end horizontal) on sheets of width x height mm (height 0: one
+/* Nest n outlines of l (each end to end horizontal) on sheets of width x height mm (height 0: one
  * strip of unbounded height) with gap between them and along the edges, in the given order (beam
  * indices, largest first), each tried at quarter turns of its end to end position and of angle[b]
- * (rad, its smallest fitting box, which fits the bed): sets every beam's sheet and placement and
- * l->nsheets. */
-cs_status csi_fab_nest(cs_cut_layout *l, const int64_t *order, const double *angle, double width, double height,
-                       double gap, cs_error *err);
+ * (rad, its smallest fitting box, which fits the bed): sets those beams' sheet (from 0) and
+ * placement, and *nsheets, the sheets used. */
+cs_status csi_fab_nest(cs_cut_layout *l, const int64_t *order, int64_t n, const double *angle, double width,
+                       double height, double gap, int64_t *nsheets, cs_error *err);
 /* Outline (the sides at the half width h(s): half, widened around the holes by def's widen; the
  * ends capped as def says), area, arc length, curvature and near-approach figures and engraved
  * labels of beam bm from its centreline (m points, mm): its name (bm->label) at the middle of the

@@ -412,8 +412,8 @@ static bool ns_slide(const ns_ctx *x, const ns_sheet *s, cs_cut_beam *b, int axi
     return true;
 }
 
-cs_status csi_fab_nest(cs_cut_layout *l, const int64_t *order, const double *angle, double width, double height,
-                       double gap, cs_error *err)
+cs_status csi_fab_nest(cs_cut_layout *l, const int64_t *order, int64_t n, const double *angle, double width,
+                       double height, double gap, int64_t *nsheets, cs_error *err)
 {
     ns_ctx x = {.l = l, .gap = gap, .uw = width - 2 * gap, .uh = height > 0 ? height - 2 * gap : INFINITY};
     bool strip = !isfinite(x.uh);
@@ -421,34 +421,38 @@ cs_status csi_fab_nest(cs_cut_layout *l, const int64_t *order, const double *ang
     x.res = strip ? fmax(1, x.uw / 1000) : fmax(1, sqrt(x.uw * x.uh) / 1000);
     x.grow = (int64_t)ceil(gap / x.res) + 2, x.pad = x.grow + 1;
     int64_t nmax = 1;
-    for (int64_t b = 0; b < l->nbeams; ++b)
-        nmax = l->beams[b].npoints + l->beams[b].ninner > nmax ? l->beams[b].npoints + l->beams[b].ninner : nmax;
-    ns_turn *turns = cs_calloc((size_t)(8 * (l->nbeams > 0 ? l->nbeams : 1)), sizeof *turns);
-    int *nturns = cs_calloc((size_t)(l->nbeams > 0 ? l->nbeams : 1), sizeof *nturns);
+    for (int64_t k = 0; k < n; ++k) {
+        const cs_cut_beam *bm = &l->beams[order[k]];
+        nmax = bm->npoints + bm->ninner > nmax ? bm->npoints + bm->ninner : nmax;
+    }
+    /* the turns of order[k]: turns[8 k .. 8 k + nturns[k]) */
+    ns_turn *turns = cs_calloc((size_t)(8 * (n > 0 ? n : 1)), sizeof *turns);
+    int *nturns = cs_calloc((size_t)(n > 0 ? n : 1), sizeof *nturns);
     x.scratch = cs_malloc(sizeof(double) * 2 * (size_t)nmax);
     bool ok = turns && nturns && x.scratch;
     const char *nofit = NULL;
     /* the turns: end to end horizontal and its smallest fitting box, each by quarter turns */
-    for (int64_t b = 0; b < l->nbeams && ok; ++b)
-        for (int k = 0; k < 8 && ok; ++k) {
-            double a = (k < 4 ? 0 : angle[b]) + 0.5 * CS_PI * (k % 4);
-            if (k >= 4 && fabs(remainder(angle[b], 0.5 * CS_PI)) < 1e-12) break;
-            ns_turn *t = &turns[8 * b + nturns[b]];
-            ok = turn_make(&x, &l->beams[b], a, t);
+    for (int64_t k = 0; k < n && ok; ++k)
+        for (int i = 0; i < 8 && ok; ++i) {
+            double a0 = angle[order[k]], a = (i < 4 ? 0 : a0) + 0.5 * CS_PI * (i % 4);
+            if (i >= 4 && fabs(remainder(a0, 0.5 * CS_PI)) < 1e-12) break;
+            ns_turn *t = &turns[8 * k + nturns[k]];
+            ok = turn_make(&x, &l->beams[order[k]], a, t);
             if (!ok) break;
             bool fits = t->w <= x.uw * (1 + 1e-12) && t->h <= x.uh * (1 + 1e-12);
-            if (fits) ++nturns[b];
+            if (fits) ++nturns[k];
             else cs_free(t->grown.bits), t->grown.bits = NULL;
         }
-    for (int64_t k = 0; k < l->nbeams && ok; ++k) {
+    for (int64_t k = 0; k < n && ok; ++k) {
         int64_t b = order[k];
         cs_cut_beam *bm = &l->beams[b];
-        if (!nturns[b]) { /* csi_fab_pack checked that the smallest fitting box fits: it is turn 4 or 5 */
+        const ns_turn *tk = &turns[8 * k];
+        if (!nturns[k]) { /* csi_fab_pack checked that the smallest fitting box fits: it is turn 4 or 5 */
             nofit = bm->label;
             break;
         }
         double top = INFINITY, left = INFINITY, at[2] = {0, 0}, th = 0;
-        for (int i = 0; i < nturns[b]; ++i) th = fmax(th, turns[8 * b + i].h);
+        for (int i = 0; i < nturns[k]; ++i) th = fmax(th, tk[i].h);
         int64_t on = -1, turn = 0;
         for (int64_t s = 0; ok && on < 0; ++s) {
             if (s == x.nsheets && strip && s > 0) { /* no room in the strip: grow it above its marks */
@@ -459,12 +463,12 @@ cs_status csi_fab_nest(cs_cut_layout *l, const int64_t *order, const double *ang
             } else if (s == x.nsheets) {
                 ok = sheet_add(&x, strip ? th : x.uh);
             }
-            for (int i = 0; ok && i < nturns[b]; ++i)
-                if (turn_find(&x, &x.sheets[s], &turns[8 * b + i], &top, &left, at)) on = s, turn = i;
+            for (int i = 0; ok && i < nturns[k]; ++i)
+                if (turn_find(&x, &x.sheets[s], &tk[i], &top, &left, at)) on = s, turn = i;
         }
         if (!ok) break;
         ns_sheet *s = &x.sheets[on];
-        const ns_turn *t = &turns[8 * b + turn];
+        const ns_turn *t = &tk[turn];
         csi_fab_move(bm, t->angle, 0, 0);
         csi_fab_move(bm, 0, at[0] - bm->bbox[0], at[1] - bm->bbox[1]);
         ok = ns_slide(&x, s, bm, 1) && ns_slide(&x, s, bm, 0) && ns_slide(&x, s, bm, 1);
@@ -472,12 +476,12 @@ cs_status csi_fab_nest(cs_cut_layout *l, const int64_t *order, const double *ang
                                   gap - (double)x.pad * x.res, x.res);
         bm->sheet = on, s->beams[s->n++] = b;
     }
-    for (int64_t b = 0; turns && b < 8 * l->nbeams; ++b) cs_free(turns[b].grown.bits);
+    for (int64_t i = 0; turns && i < 8 * n; ++i) cs_free(turns[i].grown.bits);
     for (int64_t s = 0; s < x.nsheets; ++s) cs_free(x.sheets[s].occ.bits), cs_free(x.sheets[s].beams);
     int64_t ns = x.nsheets;
     cs_free(x.sheets), cs_free(turns), cs_free(nturns), cs_free(x.scratch);
     if (!ok) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     if (nofit) return cs_error_set(err, CS_ERR_INVALID, "layout: beam %s fits the sheet in no orientation", nofit);
-    l->nsheets = ns ? ns : 1;
+    *nsheets = ns;
     return CS_OK;
 }

@@ -92,26 +92,29 @@ static bool pk_find(const pk_sheet *s, double w, double h, pk_rect *at, double *
 
 typedef struct pk_item {
     int64_t beam;
+    double thickness; /* the grouping key: one sheet thickness per sheet */
     double w, h;
 } pk_item;
 
+/* Thinner sheets first, then the largest beams first on each (longest box, then largest area). */
 static int pk_larger_first(const void *a, const void *b)
 {
     const pk_item *p = a, *q = b;
+    if (p->thickness != q->thickness) return p->thickness < q->thickness ? -1 : 1;
     double ka = fmax(p->w, p->h) * 1e6 + p->w * p->h, kb = fmax(q->w, q->h) * 1e6 + q->w * q->h;
     if (ka != kb) return ka > kb ? -1 : 1;
     return p->beam < q->beam ? -1 : p->beam > q->beam;
 }
 
-/* The boxes on sheets by MaxRects, largest first (items sorted), each beam already turned to its
- * smallest fitting box: sets every beam's sheet and placement, and *nsheets. */
-static cs_status pk_boxes(cs_cut_layout *l, const pk_item *items, double W, double H, double g, int64_t *nsheets,
-                          cs_error *err)
+/* The boxes of n beams on sheets by MaxRects, largest first (items sorted), each beam already turned to
+ * its smallest fitting box: sets their sheet (from 0) and placement, and *nsheets. */
+static cs_status pk_boxes(cs_cut_layout *l, const pk_item *items, int64_t n, double W, double H, double g,
+                          int64_t *nsheets, cs_error *err)
 {
     pk_sheet *sheets = NULL;
     int64_t ns = 0;
     cs_status st = CS_OK;
-    for (int64_t k = 0; k < l->nbeams && st == CS_OK; ++k) {
+    for (int64_t k = 0; k < n && st == CS_OK; ++k) {
         cs_cut_beam *bm = &l->beams[items[k].beam];
         double w = items[k].w + g, h = items[k].h + g;
         pk_rect at = {0, 0, 0, 0};
@@ -141,7 +144,48 @@ static cs_status pk_boxes(cs_cut_layout *l, const pk_item *items, double W, doub
     }
     for (int64_t s = 0; s < ns; ++s) cs_free(sheets[s].free);
     cs_free(sheets);
-    *nsheets = ns ? ns : 1;
+    *nsheets = ns;
+    return st;
+}
+
+/* The sheets of a packing: width, height (0: a strip), gap, and which packing. */
+typedef struct pk_bed {
+    double width, height, gap;
+    bool boxes;
+} pk_bed;
+
+/* Every group of beams of one sheet thickness (a run of the sorted items; 0, not stated, is one
+ * too) laid out on sheets of its own, the groups' sheets one after the other in the items' order
+ * (thinnest first): sets every beam's sheet, l->nsheets and l->sheet_thickness (one sheet of
+ * thickness 0 without beams). */
+static cs_status pk_groups(cs_cut_layout *l, const pk_item *items, const int64_t *order, const double *angle,
+                           const pk_bed *bed, cs_error *err)
+{
+    cs_status st = CS_OK;
+    l->nsheets = 0;
+    for (int64_t k0 = 0, k1 = 0; k0 < l->nbeams && st == CS_OK; k0 = k1) {
+        while (k1 < l->nbeams && items[k1].thickness == items[k0].thickness) ++k1;
+        int64_t ns = 0;
+        double H = bed->height, g = bed->gap;
+        if (!(H > 0) && bed->boxes) { /* a strip of boxes: as high as the group's boxes stacked */
+            H = 2 * g;
+            for (int64_t k = k0; k < k1; ++k) H += fmax(items[k].w, items[k].h) + g;
+        }
+        if (bed->boxes) st = pk_boxes(l, items + k0, k1 - k0, bed->width, H, g, &ns, err);
+        else st = csi_fab_nest(l, order + k0, k1 - k0, angle, bed->width, bed->height, bed->gap, &ns, err);
+        double *t = st == CS_OK ? cs_realloc(l->sheet_thickness, sizeof *t * (size_t)(l->nsheets + ns)) : NULL;
+        if (st == CS_OK && !t) st = cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        if (st != CS_OK) break;
+        l->sheet_thickness = t;
+        for (int64_t s = l->nsheets; s < l->nsheets + ns; ++s) t[s] = items[k0].thickness;
+        for (int64_t k = k0; k < k1; ++k) l->beams[order[k]].sheet += l->nsheets;
+        l->nsheets += ns;
+    }
+    if (st == CS_OK && l->nsheets == 0) {
+        l->sheet_thickness = cs_calloc(1, sizeof *l->sheet_thickness);
+        if (!l->sheet_thickness) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+        l->nsheets = 1;
+    }
     return st;
 }
 
@@ -157,7 +201,7 @@ cs_status csi_fab_pack(cs_cut_layout *l, const cs_cut_def *def, cs_error *err)
         cs_free(items), cs_free(angle), cs_free(order);
         return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     }
-    double uw = W - 2 * g, uh = strip ? INFINITY : H - 2 * g, total = 0;
+    double uw = W - 2 * g, uh = strip ? INFINITY : H - 2 * g;
     cs_status st = CS_OK;
     for (int64_t b = 0; b < l->nbeams && st == CS_OK; ++b) {
         cs_cut_beam *bm = &l->beams[b];
@@ -185,14 +229,13 @@ cs_status csi_fab_pack(cs_cut_layout *l, const cs_cut_def *def, cs_error *err)
         double w, h;
         pk_extent(bm, best_angle, &w, &h);
         if (boxes) csi_fab_move(bm, best_angle, 0, 0);
-        angle[b] = best_angle, items[b] = (pk_item){b, w, h};
-        total += fmax(w, h) + g;
+        angle[b] = best_angle, items[b] = (pk_item){b, bm->thickness, w, h};
     }
     if (st == CS_OK) {
         qsort(items, (size_t)l->nbeams, sizeof *items, pk_larger_first);
         for (int64_t k = 0; k < l->nbeams; ++k) order[k] = items[k].beam;
-        if (boxes) st = pk_boxes(l, items, W, strip ? total + 2 * g : H, g, &l->nsheets, err);
-        else st = csi_fab_nest(l, order, angle, W, strip ? 0 : H, g, err);
+        pk_bed bed = {W, strip ? 0 : H, g, boxes};
+        st = pk_groups(l, items, order, angle, &bed, err);
     }
     cs_free(items), cs_free(angle), cs_free(order);
     if (st != CS_OK) return st;

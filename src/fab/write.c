@@ -175,8 +175,31 @@ static double *wr_center_on_sheet(const cs_cut_beam *b)
     return xy;
 }
 
-typedef cs_status (*wr_sheet_fn)(const cs_cut_layout *l, int64_t sheet, const cs_cut_style *sty, const char *path,
-                                 cs_error *err);
+/* A writer of one sheet's file, the sheet's thickness t (mm; 0: not stated) checked. */
+typedef cs_status (*wr_sheet_fn)(const cs_cut_layout *l, int64_t sheet, double t, const cs_cut_style *sty,
+                                 const char *path, cs_error *err);
+
+/* The thickness of the sheet's stock plate into *t (mm; 0: not stated): its sheet_thickness, or
+ * without one its first beam's. CS_ERR_INVALID naming a beam of another: the packing gives every
+ * thickness sheets of its own (cshell/fab.h design note, Packing), a sheet of two would be a bug. */
+static cs_status wr_sheet_thickness(const cs_cut_layout *l, int64_t sheet, double *t, cs_error *err)
+{
+    const cs_cut_beam *first = NULL;
+    *t = l->sheet_thickness ? l->sheet_thickness[sheet] : 0;
+    for (int64_t b = 0; b < l->nbeams; ++b) {
+        const cs_cut_beam *bm = &l->beams[b];
+        if (bm->sheet != sheet) continue;
+        if (!first && !l->sheet_thickness) *t = bm->thickness;
+        if (!first) first = bm;
+        if (bm->thickness == *t) continue;
+        char ref[40] = "the sheet";
+        if (!l->sheet_thickness) snprintf(ref, sizeof ref, "beam %s", first->label);
+        /* %.17g: two values that differ print differently */
+        return cs_error_set(err, CS_ERR_INVALID, "layout: sheet %" PRId64 ": beam %s is %.17g mm thick, %s %.17g mm: "
+                            "one sheet thickness per sheet", sheet + 1, bm->label, bm->thickness, ref, *t);
+    }
+    return CS_OK;
+}
 
 /* One sheet's file by fn, after the checks the writers share (err and sty never NULL in fn). */
 static cs_status wr_sheet(wr_sheet_fn fn, const cs_cut_layout *l, int64_t sheet, const cs_cut_style *sty,
@@ -186,43 +209,24 @@ static cs_status wr_sheet(wr_sheet_fn fn, const cs_cut_layout *l, int64_t sheet,
     if (!err) err = &scratch;
     if (!l || sheet < 0 || sheet >= (l->nsheets ? l->nsheets : 1))
         return cs_error_set(err, CS_ERR_INVALID, "layout: no sheet %" PRId64, sheet + 1);
+    double t = 0;
+    cs_status st = wr_sheet_thickness(l, sheet, &t, err);
+    if (st != CS_OK) return st;
     cs_cut_style dflt = cs_cut_style_default();
-    return fn(l, sheet, sty ? sty : &dflt, path, err);
+    return fn(l, sheet, t, sty ? sty : &dflt, path, err);
 }
 
-static int wr_cmp_double(const void *a, const void *b)
+/* The note of the sheet thickness t (mm) into buf ("sheet thickness 3 mm"); false when t states none.
+ * %.6g: a micrometre up to a metre, for reading (the kit's parts.csv has every digit). */
+static bool wr_thickness_note(double t, char *buf, size_t size)
 {
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-/* The note of the sheet thicknesses of the sheet's beams into buf ("sheet thickness 3 mm", several
- * smallest first); false when none states one. %.6g: a micrometre up to a metre, for reading (the
- * kit's parts.csv has every digit). */
-static bool wr_thickness_note(const cs_cut_layout *l, int64_t sheet, char *buf, size_t size)
-{
-    enum { MAX_SHOWN = 8 };
-    double t[MAX_SHOWN];
-    int n = 0;
-    bool more = false;
-    for (int64_t b = 0; b < l->nbeams; ++b) {
-        const cs_cut_beam *bm = &l->beams[b];
-        if (bm->sheet != sheet || !(bm->thickness > 0)) continue;
-        bool seen = false;
-        for (int k = 0; k < n && !seen; ++k) seen = t[k] == bm->thickness;
-        if (!seen && n < MAX_SHOWN) t[n++] = bm->thickness;
-        else if (!seen) more = true;
-    }
-    if (n == 0) return false;
-    qsort(t, (size_t)n, sizeof *t, wr_cmp_double);
-    size_t len = (size_t)snprintf(buf, size, "sheet thickness");
-    for (int k = 0; k < n && len < size; ++k) len += (size_t)snprintf(buf + len, size - len, "%s %.6g", k ? "," : "", t[k]);
-    if (len < size) snprintf(buf + len, size - len, "%s mm", more ? ", ..." : "");
+    if (!(t > 0)) return false;
+    snprintf(buf, size, "sheet thickness %.6g mm", t);
     return true;
 }
 
-static cs_status wr_svg_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cut_style *sty, const char *path,
-                              cs_error *err)
+static cs_status wr_svg_sheet(const cs_cut_layout *l, int64_t sheet, double t, const cs_cut_style *sty,
+                              const char *path, cs_error *err)
 {
     wr_font font = {0};
     if (!wr_font_open(&font)) {
@@ -247,8 +251,8 @@ static cs_status wr_svg_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cu
     if (sty->preview_width > 0)
         cs_atomic_printf(af, err, "<style>@media screen { .cs-line { stroke-width: %.4f; } }</style>\n",
                          sty->preview_width);
-    char note[160];
-    if (wr_thickness_note(l, sheet, note, sizeof note)) cs_atomic_printf(af, err, "<desc id=\"sheet_thickness\">%s</desc>\n", note);
+    char note[64];
+    if (wr_thickness_note(t, note, sizeof note)) cs_atomic_printf(af, err, "<desc id=\"sheet_thickness\">%s</desc>\n", note);
     cs_atomic_printf(af, err,
                      "<g id=\"sheet_%" PRId64 "\" inkscape:label=\"sheet_%" PRId64 "\" inkscape:groupmode=\"layer\" "
                      "transform=\"matrix(1 0 0 -1 0 %.4f)\">\n", sheet + 1, sheet + 1, H);
@@ -342,8 +346,8 @@ static bool wr_dxf_stroke(void *ctx, const double *xy, int n)
     return true;
 }
 
-static cs_status wr_dxf_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cut_style *sty, const char *path,
-                              cs_error *err)
+static cs_status wr_dxf_sheet(const cs_cut_layout *l, int64_t sheet, double t, const cs_cut_style *sty,
+                              const char *path, cs_error *err)
 {
     cs_atomic_file *af = cs_atomic_open(path, err);
     if (!af) return err->status;
@@ -351,8 +355,8 @@ static cs_status wr_dxf_sheet(const cs_cut_layout *l, int64_t sheet, const cs_cu
     snprintf(comment, sizeof comment, "cshell layout: sheet %" PRId64 " of %" PRId64 ", millimetres, x right, y up "
              "from the sheet's lower left corner", sheet + 1, l->nsheets ? l->nsheets : 1);
     const double lo[3] = {0, 0, 0}, hi[3] = {l->width, l->height, 0};
-    char note[160];
-    bool noted = wr_thickness_note(l, sheet, note, sizeof note);
+    char note[64];
+    bool noted = wr_thickness_note(t, note, sizeof note);
     csi_dxf_begin(af, err, comment, 4, lo, hi, noted ? 5 : 4);
     csi_dxf_layer(af, err, "0", 7);
     csi_dxf_layer(af, err, "CUT", cs_cut_dxf_colour(sty->cut));

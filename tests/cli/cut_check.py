@@ -584,14 +584,22 @@ def check_kit(args):
             fail("assembly_design%d.csv: every corner once after a joint and once before the next" % (k + 1))
     if mode == "all" and (sorted(used) != sorted(pieces) or any(v != 1 for v in used.values())):
         fail("with one piece per use every piece serves one row")
-    # each sheet states the sheet thicknesses of its pieces: their design's, the thickest of a reused one's
+    # one stock plate per sheet, the thinnest first: the pieces of a sheet are of one thickness (their
+    # design's, the thickest of a reused one's), which its note states
+    sheet_thick = []
     for k in range(nsheets):
         t = sorted({max(piece_thick[n]) if mode == "all" else float(parts[n.rsplit("-", 1)[0]]["thickness_mm"])
                     for n, p in pieces.items() if p[0] == k + 1})
-        want = "sheet thickness " + ", ".join("%.6g" % x for x in t) + " mm" if t else None
+        if len(t) != 1:
+            fail("parts_sheet_%d: pieces of sheet thicknesses %s mm, want one" % (k + 1, t))
+        want = "sheet thickness %.6g mm" % t[0]
         if notes[k] != want:
-            fail("parts_sheet_%d: note %r, its pieces' sheets %r" % (k + 1, notes[k], want))
-    print("%s: %d pieces on %d sheets, %d assembly lists" % (outdir, len(pieces), nsheets, len(designs)))
+            fail("parts_sheet_%d: note %r, its pieces' sheet %r" % (k + 1, notes[k], want))
+        sheet_thick += t
+    if sheet_thick != sorted(sheet_thick):
+        fail("sheet thicknesses %s mm: not the thinnest first" % sheet_thick)
+    print("%s: %d pieces on %d sheets (%s mm), %d assembly lists" % (outdir, len(pieces), nsheets,
+          ", ".join("%.6g" % t for t in sheet_thick), len(designs)))
 
 
 {"svg": check_svg, "dxf": check_dxf, "list": check_list, "notext": check_notext, "apart": check_apart, "kit": check_kit}[sys.argv[1]](sys.argv[2:])

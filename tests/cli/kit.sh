@@ -20,7 +20,7 @@ check "kit of two designs" 0 "$TOOL" kit "$TMP/kit_lattice_0.1.json" "$TMP/kit_l
 grep -q "^kit: $TMP/kit_lattice_0.1.json: 56 elements, .* deployed joints .* % of the diagonal from the curved design\$" "$ERR" &&
     grep -q "^kit: .* elements of 2 designs onto 6 linear, 2 end and 4 angular parts: projection energy .* -> $TMP/kit\$" "$ERR" &&
     ok "kit: summary lines" || bad "kit: summary lines"
-grep -q "^kit: pieces to cut: 64 (32 linear, 32 end; one per use) on 1 sheet of .* mm, .* % material use; 48 corner connectors of 4 angular parts -> $TMP/kit/parts_sheet_1.svg" "$ERR" &&
+grep -q "^kit: pieces to cut: 64 (32 linear, 32 end; one per use) on 1 sheet of .* mm (sheet 1: 1.5 mm thick), .* % material use; 48 corner connectors of 4 angular parts -> $TMP/kit/parts_sheet_1.svg" "$ERR" &&
     ok "kit: pieces summary line" || bad "kit: pieces summary line"
 check_file "kit: kit.json is JSON" json_ok "$TMP/kit/kit.json"
 for i in 1 2; do
@@ -57,6 +57,23 @@ if [ "$rc" = 0 ]; then ok "kit --pieces reuse: the most uses of one design"; els
 run grep -q 'r="2.0000"/>' "$TMP/kitreuse/parts_sheet_1.svg"
 [ "$rc" = 0 ] && ok "kit: --hole-diameter 4 cuts 4 mm holes" || bad "kit: --hole-diameter 4 cuts 4 mm holes"
 check "kit: cut pieces apart by the gap" 0 python3 tests/cli/cut_check.py apart 3 "$TMP"/kitreuse/parts_sheet_*.svg
+# designs of two section heights (1.5 and 3 mm, the sheet thickness): one stock plate per sheet, the
+# 1.5 mm sheets first (docs/formats.md "Kit pieces"), several of each, for both packings
+check "kit: a lattice of 3 mm thick beams" 0 "$TOOL" generate lattice --nx 4 --ny 4 --dx 0.08 --dy 0.08 \
+    --deploy-angle 60 --deploy-steps 4 --edit "mobius:height=0.15" --thickness 3 -o "$TMP/kit_lattice_3mm.json"
+for packing in shapes boxes; do
+    check "kit: 1.5 and 3 mm beams, $packing on 200 x 120 mm sheets" 0 "$TOOL" kit "$TMP/kit_lattice_0.1.json" \
+        "$TMP/kit_lattice_3mm.json" --linear-parts 6 --angular-parts 4 --end-parts 2 --sheet 200x120 --packing $packing \
+        -o "$TMP/kit_thick_$packing"
+    grep -q "^kit: pieces to cut: 64 (32 linear, 32 end; one per use) on [0-9]* sheets of 200.0 x 120.0 mm (sheets 1-[0-9]*: 1.5 mm thick, sheets [0-9]*-[0-9]*: 3 mm thick), " "$ERR" &&
+        ok "kit: 1.5 and 3 mm beams, $packing: the sheets of each thickness in the summary line" ||
+        bad "kit: 1.5 and 3 mm beams, $packing: the sheets of each thickness in the summary line"
+    run python3 tests/cli/cut_check.py kit "$TMP/kit_thick_$packing" all
+    if [ "$rc" = 0 ]; then ok "kit: 1.5 and 3 mm beams, $packing: one thickness per sheet ($(cat "$OUT"))"
+    else cat "$OUT" "$ERR"; bad "kit: 1.5 and 3 mm beams, $packing: one thickness per sheet"; fi
+    check "kit: 1.5 and 3 mm beams, $packing: pieces apart by the gap" 0 python3 tests/cli/cut_check.py apart 5 \
+        "$TMP/kit_thick_$packing"/parts_sheet_*.svg
+done
 check_error "kit: a hole wider than the beams" 3 "--hole-diameter: tests/data/kit/lattice_mobius20.json: the 12 mm hole" \
     "$TOOL" kit "$KD0/lattice_mobius20.json" --hole-diameter 12 -o "$TMP/kit2"
 check_error "kit: unknown --pieces" 2 "neither all nor reuse" "$TOOL" kit "$KD0/lattice_mobius20.json" --pieces some -o "$TMP/kit2"

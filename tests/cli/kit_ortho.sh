@@ -10,7 +10,7 @@ check "kit of two orthogonal grids" 0 "$TOOL" kit "$EXO/dome_grid.json" "$EXO/sa
 grep -q "^kit: $EXO/dome_grid.json: orthogonal grid, 132 elements, 0 corners at the mid-parameter point; F 1.001 -> .* from the parts (energy term .*, fit .*), joints .* % of the diagonal from the surface (rms)\$" "$ERR" &&
     grep -q "^kit: 264 elements of 2 orthogonal grids onto 4 linear, 2 end and 3 angular parts: projection energy .* -> $TMP/kito\$" "$ERR" &&
     ok "kit (orthogonal): summary lines" || bad "kit (orthogonal): summary lines"
-grep -q "^kit: pieces to cut: 144 (96 linear, 48 end; one per use) on 1 sheet of .* 120 corner connectors of 3 angular parts -> $TMP/kito/parts_sheet_1.svg" "$ERR" &&
+grep -q "^kit: pieces to cut: 144 (96 linear, 48 end; one per use) on 1 sheet of .* mm (sheet 1: 3 mm thick), .* 120 corner connectors of 3 angular parts -> $TMP/kito/parts_sheet_1.svg" "$ERR" &&
     ok "kit (orthogonal): pieces summary line" || bad "kit (orthogonal): pieces summary line"
 check_file "kit (orthogonal): kit.json is JSON" json_ok "$TMP/kito/kit.json"
 for i in 1 2; do
@@ -57,7 +57,8 @@ check "kit (orthogonal): reused pieces are kit.json's" 0 python3 tests/cli/cut_c
 check "kit (orthogonal): reused pieces apart" 0 python3 tests/cli/cut_check.py apart 5 "$TMP"/kito_reuse/parts_sheet_*.svg
 # The sheet thickness (docs/formats.md "Kit pieces"): the lamellas' 3 mm in parts.csv, the SVG's desc
 # and the DXF's NOTE text above the sheet; a grid of 4 mm lamellas beside it gives its pieces its own
-# (the sheet lists both); cut_check refuses a sheet or parts.csv that states another.
+# sheets, after the 3 mm ones (cut_check: one thickness per sheet, the thinnest first); cut_check
+# refuses a sheet or parts.csv that states another thickness, and a sheet of pieces of two.
 grep -q '<desc id="sheet_thickness">sheet thickness 3 mm</desc>' "$TMP/kito/parts_sheet_1.svg" &&
     grep -A1 -x '1' "$TMP/kito/parts_sheet_1.dxf" | grep -qx 'sheet thickness 3 mm' &&
     [ "$(cut -d, -f9 "$TMP/kito/parts.csv" | sort | uniq -c | tr -s ' ' | tr '\n' ';')" = " 3 ; 6 3; 1 thickness_mm;" ] &&
@@ -70,9 +71,40 @@ d["sections"]["lamella"]["width"] = 0.004
 json.dump(d, open(sys.argv[2], "w"))' "$EXO/saddle_grid.json" "$TMP/saddle4.json"
 check "kit (orthogonal): grids of 3 and 4 mm lamellas" 0 "$TOOL" kit "$EXO/dome_grid.json" "$TMP/saddle4.json" \
     --linear-parts 4 --end-parts 2 --angular-parts 3 -o "$TMP/kito_thick"
-check "kit (orthogonal): 3 and 4 mm pieces are their designs'" 0 python3 tests/cli/cut_check.py kit "$TMP/kito_thick" all
-grep -q '>sheet thickness 3, 4 mm<' "$TMP/kito_thick/parts_sheet_1.svg" && ok "kit (orthogonal): the sheet lists 3 and 4 mm" ||
-    bad "kit (orthogonal): the sheet lists 3 and 4 mm"
+grep -q "^kit: pieces to cut: 144 (96 linear, 48 end; one per use) on 2 sheets of .* x .* mm (sheet 1: 3 mm thick, sheet 2: 4 mm thick), .* % material use; " "$ERR" &&
+    grep -q '>sheet thickness 3 mm<' "$TMP/kito_thick/parts_sheet_1.svg" &&
+    grep -q '>sheet thickness 4 mm<' "$TMP/kito_thick/parts_sheet_2.svg" && [ ! -e "$TMP/kito_thick/parts_sheet_3.svg" ] &&
+    ok "kit (orthogonal): a 3 mm strip and a 4 mm strip, in the summary line" ||
+    bad "kit (orthogonal): a 3 mm strip and a 4 mm strip, in the summary line"
+run python3 tests/cli/cut_check.py kit "$TMP/kito_thick" all
+if [ "$rc" = 0 ]; then ok "kit (orthogonal): 3 and 4 mm pieces are their designs', on sheets of one thickness ($(cat "$OUT"))"
+else cat "$OUT" "$ERR"; bad "kit (orthogonal): 3 and 4 mm pieces are their designs', on sheets of one thickness"; fi
+# a 4 mm piece moved onto the 3 mm sheet (its SVG group and names; a CUT outline and a hole of the DXF)
+cp -r "$TMP/kito_thick" "$TMP/kito_mixed"
+python3 -c 'import re, sys
+d = sys.argv[1] + "/parts_sheet_%d."
+svg = [open(d % k + "svg").read() for k in (1, 2)]
+g = re.findall(r"<g id=\"beam_([^\"]*)\">.*?</g>\n", svg[1], re.S)[-1]
+moved = [re.search(r"<g id=\"beam_%s\">.*?</g>\n" % g, svg[1], re.S).group(0)]
+moved += re.findall(r"<path id=\"label_%s(?:_joint_[^\"]*)?\" d=\"[^\"]*\"/>\n" % g, svg[1])
+for m in moved:
+    svg[1] = svg[1].replace(m, "")
+layer = lambda name: re.search(r"<g id=\"%s\"[^>]*>\n" % name, svg[0]).end()
+svg[0] = svg[0][:layer("cut")] + moved[0] + svg[0][layer("cut"):]
+svg[0] = svg[0][:layer("engrave")] + "".join(moved[1:]) + svg[0][layer("engrave"):]
+dxf = [open(d % k + "dxf").read() for k in (1, 2)]
+ent = [re.search(r"0\nPOLYLINE\n8\nCUT\n.*?0\nSEQEND\n8\nCUT\n", dxf[1], re.S).group(0),
+       re.search(r"0\nCIRCLE\n8\nCUT\n(?:[^\n]*\n){8}", dxf[1]).group(0)]
+for e in ent:
+    dxf[1] = dxf[1].replace(e, "", 1)
+end = dxf[0].rindex("0\nENDSEC\n")
+dxf[0] = dxf[0][:end] + "".join(ent) + dxf[0][end:]
+for k in (0, 1):
+    open(d % (k + 1) + "svg", "w").write(svg[k])
+    open(d % (k + 1) + "dxf", "w").write(dxf[k])' "$TMP/kito_mixed"
+run python3 tests/cli/cut_check.py kit "$TMP/kito_mixed" all
+[ "$rc" = 1 ] && grep -q "parts_sheet_1: pieces of sheet thicknesses \[3.0, 4.0\] mm, want one" "$OUT" &&
+    ok "cut_check: a sheet of 3 and 4 mm pieces fails" || bad "cut_check: a sheet of 3 and 4 mm pieces fails"
 cp -r "$TMP/kito" "$TMP/kito_t2"
 sed -i 's/sheet thickness 3 mm</sheet thickness 2 mm</' "$TMP/kito_t2/parts_sheet_1.svg"
 run python3 tests/cli/cut_check.py kit "$TMP/kito_t2" all
