@@ -325,7 +325,7 @@ static void sheet_thicknesses(const cs_cut_layout *l, char *buf, size_t size)
 {
     size_t len = 0;
     buf[0] = 0;
-    for (int64_t s0 = 0, s1 = 0; s0 < l->nsheets; s0 = s1) {
+    for (int64_t s0 = 0, s1 = 1; s0 < l->nsheets; s0 = s1++) {
         double t = l->sheet_thickness[s0];
         while (s1 < l->nsheets && l->sheet_thickness[s1] == t) ++s1;
         if (!(t > 0) || len >= size) continue;

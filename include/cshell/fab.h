@@ -148,7 +148,8 @@ typedef struct cs_cut_layout {
     int64_t nbeams;
     cs_cut_beam *beams;
     double hole_diameter; /* mm */
-    double width, height; /* extent of every sheet (mm), from 0: the bed, or the used strip when unbounded */
+    double width, height; /* extent of every sheet (mm), from 0: the bed, or the used strip when unbounded (the
+                           * widest and longest, with strips of several sheet thicknesses) */
     int64_t nsheets;
     double *sheet_area;   /* nsheets: area of the beams' outlines on each sheet (mm^2) */
     double *sheet_thickness; /* nsheets: the thickness of every beam on each sheet (mm; 0: not stated) */

@@ -163,7 +163,7 @@ static cs_status pk_groups(cs_cut_layout *l, const pk_item *items, const int64_t
 {
     cs_status st = CS_OK;
     l->nsheets = 0;
-    for (int64_t k0 = 0, k1 = 0; k0 < l->nbeams && st == CS_OK; k0 = k1) {
+    for (int64_t k0 = 0, k1 = 1; k0 < l->nbeams && st == CS_OK; k0 = k1++) {
         while (k1 < l->nbeams && items[k1].thickness == items[k0].thickness) ++k1;
         int64_t ns = 0;
         double H = bed->height, g = bed->gap;
