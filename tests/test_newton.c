@@ -711,6 +711,41 @@ static void newton_expansion_leaves_soft_saddle(void **state)
     assert_true(st == CS_NOT_CONVERGED || rep.iterations > 5 * with);
 }
 
+/* SOFT with a stiffness K chosen so that the first shift that makes the Hessian definite, τ =
+ * shift_initial 4^6 (K + h)/2, is 1.01 h, with h = ε (1 − 3 x1²) the soft well's negative
+ * curvature at x1 = 0.05: the shifted step in x1 is then 100 x1 (a snap-through's overshoot in
+ * miniature) and fails at full length, while the stiff x0 needs its full Newton correction. A
+ * damped step (a larger shift) shortens only x1 and solves x0 at once; backtracking shortens both
+ * and leaves most of x0. */
+static void newton_damping_keeps_the_stiff_correction(void **state)
+{
+    (void)state;
+    const double x1 = 0.05, h = (1.0 - 3.0 * x1 * x1) / SOFT_EPS_INV;
+    chain c = make_chain(2);
+    c.stiff = 2.0 * 1.01 * h / (1e-8 * 4096.0) - h;
+    cs_model m = make_model(&c, SOFT);
+    cs_newton_def d = cs_newton_def_default();
+    d.max_iter = 1;
+    cs_newton_report rep;
+    cs_error err;
+    double left[2];
+    for (int k = 0; k < 2; ++k) {
+        d.max_dampings = k == 0 ? 8 : 0;
+        double x[2] = {1e-2, x1};
+        cs_status st = run(&m, NULL, &d, x, &rep, &err);
+        assert_true(st == CS_NOT_CONVERGED && rep.iterations == 1 && rep.shifted_iterations == 1);
+        left[k] = x[0] / 1e-2;
+    }
+    print_message("    one shifted step: stiff residual %.2e of the start damped, %.2e backtracked\n", left[0], left[1]);
+    assert_true(fabs(left[0]) < 1e-3);
+    assert_true(fabs(left[1]) > 0.5);
+    /* and the solve still ends at the minimum x = (0, 1) */
+    d = cs_newton_def_default(), d.max_dampings = 8;
+    double x[2] = {1e-2, x1};
+    assert_int_equal(run(&m, NULL, &d, x, &rep, &err), CS_OK);
+    assert_true(rep.stable && fabs(x[0]) < 1e-12 && fabs(x[1] - 1.0) < 1e-8);
+}
+
 /* With K = 1e10 the shift damps x1 by about 5e4, more than the line search's 2^10 lengthening:
  * lowering the start of the shift search after such steps (shift_floor_min) cuts the crawl. */
 static void newton_shift_floor_adapts_to_overdamping(void **state)
@@ -931,6 +966,10 @@ static void newton_rejects_invalid_input(void **state)
     d = d0, d.max_backtracks = -2, expect_bad_def(&m, d, "max_backtracks");
     d = d0, d.max_expansions = -1, expect_bad_def(&m, d, "max_expansions");
     d = d0, d.max_expansions = 61, expect_bad_def(&m, d, "max_expansions");
+    d = d0, d.max_dampings = -1, expect_bad_def(&m, d, "max_dampings");
+    d = d0, d.max_dampings = 61, expect_bad_def(&m, d, "max_dampings");
+    d = d0, d.damping_growth = 1.0, expect_bad_def(&m, d, "damping_growth");
+    d = d0, d.damping_growth = NAN, expect_bad_def(&m, d, "damping_growth");
     d = d0, d.shift_initial = 0.0, expect_bad_def(&m, d, "shift_initial");
     d = d0, d.shift_initial = INFINITY, expect_bad_def(&m, d, "shift_initial");
     d = d0, d.shift_growth = 1.0, expect_bad_def(&m, d, "shift_growth");
@@ -998,6 +1037,7 @@ int test_newton_run(void)
         cmocka_unit_test(newton_saddle_start_converged_but_unstable),
         cmocka_unit_test(newton_expansion_leaves_soft_saddle),
         cmocka_unit_test(newton_shift_floor_adapts_to_overdamping),
+        cmocka_unit_test(newton_damping_keeps_the_stiff_correction),
         cmocka_unit_test(newton_nan_energy_in_line_search),
         cmocka_unit_test(newton_huge_gradient_never_converges),
         cmocka_unit_test(newton_accepted_steps_decrease_energy),

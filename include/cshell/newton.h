@@ -75,6 +75,11 @@ typedef struct cs_newton_def {
     int max_backtracks;   /* line search halvings before declaring a stall; default 40 */
     int max_expansions;   /* doublings of the step beyond alpha = 1 after a shifted (indefinite)
                              Hessian, while the energy keeps falling; default 10 (0 = none) */
+    int max_dampings;     /* after a shifted step whose full length fails the Armijo test: times the
+                             shift is raised by damping_growth and the step solved again before
+                             the line search backtracks; default 0 (backtrack at once; deployment's
+                             correctors use 8, cs_deploy_def_default) */
+    double damping_growth; /* factor of those raises, in (1, 1000]; default 2 */
     double shift_initial; /* first shift tau when the Hessian is indefinite (relative to mean |diag|); default 1e-8 */
     double shift_growth;  /* tau <- growth*tau until the factorization succeeds; default 4 */
     double shift_floor_min; /* after a shifted step that had to be lengthened growth² times or more,

@@ -175,7 +175,8 @@ class cs_newton_def(Structure):  # newton.h
                 ("energy_tol", c_double), ("step_tol", c_double), ("negative_curvature", c_bool),
                 ("escape_hint", POINTER(c_double)), ("stop_on_indefinite", c_bool), ("armijo_c1", c_double),
                 ("max_backtracks", c_int),
-                ("max_expansions", c_int), ("shift_initial", c_double), ("shift_growth", c_double),
+                ("max_expansions", c_int), ("max_dampings", c_int), ("damping_growth", c_double),
+                ("shift_initial", c_double), ("shift_growth", c_double),
                 ("shift_floor_min", c_double), ("max_shifts", c_int), ("verbose", c_bool),
                 ("iteration", c_void_p), ("iteration_ctx", c_void_p), ("cancel", c_void_p), ("cancel_ctx", c_void_p)]
 

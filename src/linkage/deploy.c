@@ -38,6 +38,9 @@ cs_deploy_def cs_deploy_def_default(void)
      * onto another stable branch (tests/cli/deploy_examples.sh). */
     d.newton.gtol_rel = 1e-7;
     d.newton.max_iter = 1000; /* a step through a snap-through must walk to the new branch */
+    /* ... and damps the shift of a failed full step there rather than backtracking (newton.h
+     * max_dampings; measured on nonuniform_linkage.obj --up: 322 -> 233 Newton iterations) */
+    d.newton.max_dampings = 8;
     d.final_gtol_rel = 1e-12;
     d.final_gtol_abs = 1e-13;
     d.perturbation = 0.0;
@@ -1038,10 +1041,12 @@ static cs_status branch_switch(deploy_run *r, double *q, int k, cs_deploy_step *
     *done = st == CS_OK ? m : ok + 1;
     memcpy(out, r->side_rec[best], sizeof *out * (size_t)*done);
     if (st == CS_OK && nsides == 2 && best == 0 && r->ps.have_solve) {
-        /* the solver's factorization is the other side's: refactor at the kept state (bitwise) */
+        /* the solver's factorization is the other side's: refactor at the kept state; its accept()
+         * may re-base the state's charts and frames (round-off), so the record describes that state */
         cs_newton_report rp;
         st = cs_newton_factor_at(r->solver, q, &rp, err);
         out[*done - 1].factorizations += rp.factorizations;
+        if (st == CS_OK) st = record_state(r->lk, q, r->def, &out[*done - 1], err);
     }
     cs_status ws = set_watch(r, true, err);
     return st != CS_OK ? st : ws;

@@ -51,6 +51,8 @@ cs_newton_def cs_newton_def_default(void)
                            .armijo_c1 = 1e-4,
                            .max_backtracks = 40,
                            .max_expansions = 10,
+                           .max_dampings = 0,
+                           .damping_growth = 2.0,
                            .shift_initial = 1e-8,
                            .shift_growth = 4.0,
                            .shift_floor_min = 1e-2,
@@ -82,6 +84,8 @@ static cs_status check_def(const cs_newton_def *def, cs_error *err)
     CS_NEED(def->armijo_c1 > 0 && def->armijo_c1 < 1, armijo_c1, "in (0, 1)");
     CS_NEED(def->max_backtracks >= 0, max_backtracks, ">= 0");
     CS_NEED(def->max_expansions >= 0 && def->max_expansions <= 60, max_expansions, "in [0, 60]");
+    CS_NEED(def->max_dampings >= 0 && def->max_dampings <= 60, max_dampings, "in [0, 60]");
+    CS_NEED(def->damping_growth > 1.0 && def->damping_growth <= 1e3, damping_growth, "in (1, 1000]");
     CS_NEED(isfinite(def->shift_initial) && def->shift_initial > 0, shift_initial, "finite and > 0");
     CS_NEED(isfinite(def->shift_growth) && def->shift_growth > 1, shift_growth, "finite and > 1");
     CS_NEED(def->shift_floor_min > 0 && def->shift_floor_min <= 1, shift_floor_min, "in (0, 1]");
@@ -471,6 +475,12 @@ static cs_status trial_energy(cs_newton *s, const double *x, double alpha, doubl
     return eval_energy(s, s->xt, e, rep, err);
 }
 
+/* The full step's trial point (alpha = 1), when already evaluated: its energy and whether it moved. */
+typedef struct trial {
+    bool known, moved;
+    double e;
+} trial;
+
 /* Is e an Armijo decrease (N&W eq. 3.4) for the step alpha? The absolute slack
  * 1e-14*max(1, |E|) accepts steps whose energy change is below the round-off of E, which near the
  * minimum would otherwise look like a failed decrease. */
@@ -502,14 +512,16 @@ static cs_status expand(cs_newton *s, const double *x, double e0, double slope, 
 }
 
 /* Armijo backtracking by halving from alpha = 1 (a NaN/Inf trial energy counts as a failed
- * trial), then the extrapolation above when the Hessian was shifted and alpha = 1 passed. */
-static cs_status line_search(cs_newton *s, const double *x, double e0, double slope, bool shifted,
+ * trial; the full step's trial may be known already, with s->xt at it), then the extrapolation
+ * above when the Hessian was shifted and alpha = 1 passed. */
+static cs_status line_search(cs_newton *s, const double *x, double e0, double slope, bool shifted, const trial *full,
                              double *alpha, double *e_new, bool *moved, cs_newton_report *rep, cs_error *err)
 {
     double a = 1.0;
     for (int k = 0; k <= s->def.max_backtracks; ++k, a *= 0.5) {
-        double e;
-        cs_status st = trial_energy(s, x, a, &e, moved, rep, err);
+        double e = full->e;
+        *moved = full->moved;
+        cs_status st = k == 0 && full->known ? CS_OK : trial_energy(s, x, a, &e, moved, rep, err);
         if (st != CS_OK) return st;
         if (sufficient(s, e0, slope, a, e)) {
             *alpha = a;
@@ -519,6 +531,30 @@ static cs_status line_search(cs_newton *s, const double *x, double e0, double sl
     }
     return cs_error_set(err, CS_STALLED, "newton: no sufficient decrease after %d halvings (|g| = %g)",
                         s->def.max_backtracks, rep->grad_norm);
+}
+
+/* A shifted step whose full length fails the Armijo test: raise the shift by damping_growth and
+ * solve again, up to max_dampings times, before the line search shortens the step (Levenberg–
+ * Marquardt damping, the trust-region step of N&W §4.3, Theorem 4.1: a larger shift is a smaller
+ * trust region). Why: cutting alpha shortens every component of d alike, the stiff modes' full
+ * Newton correction too, and through a snap-through the iterates then crawl with alpha ~1e-3 while
+ * |g| grows; a larger shift shortens only the modes whose curvature is below it. The next
+ * iteration's shift search starts from this shift / shift_growth, as after any shifted step. */
+static cs_status damp(cs_newton *s, const double *x, double *tau, double *slope, trial *full, cs_newton_report *rep,
+                      cs_error *err)
+{
+    for (int k = 0; k < s->def.max_dampings; ++k) {
+        cs_status st = trial_energy(s, x, 1.0, &full->e, &full->moved, rep, err);
+        full->known = st == CS_OK;
+        if (st != CS_OK || sufficient(s, rep->energy, *slope, 1.0, full->e)) return st;
+        full->known = false;
+        double t = *tau * s->def.damping_growth;
+        st = factor_with_shift(s, t, err);
+        if (st == CS_OK) st = direction(s, slope, err);
+        if (st != CS_OK) return st; /* a shift above a successful one cannot lose definiteness */
+        *tau = s->tau_last = t;
+    }
+    return CS_OK;
 }
 
 /* Is the unshifted Newton step below round-off, |d| <= step_tol max(|x_f|, 1) (max norms)?
@@ -564,7 +600,9 @@ static cs_status step(cs_newton *s, double *x, cs_newton_report *rep, bool *done
     if (st == CS_OK) st = direction(s, &slope, err);
     if (st == CS_OK && tau > 0.0 && s->def.negative_curvature) add_negative_curvature(s, x, &slope);
     *done = st == CS_OK && (-slope <= s->def.energy_tol * fabs(rep->energy) || (tau == 0.0 && tiny_step(s, x)));
-    if (st == CS_OK) st = line_search(s, x, rep->energy, slope, tau > 0.0, &alpha, &e_new, &moved, rep, err);
+    trial full = {false, false, NAN};
+    if (st == CS_OK && tau > 0.0 && !*done) st = damp(s, x, &tau, &slope, &full, rep, err);
+    if (st == CS_OK) st = line_search(s, x, rep->energy, slope, tau > 0.0, &full, &alpha, &e_new, &moved, rep, err);
     if (st != CS_OK) return st;
     adapt_floor(s, tau, alpha);
     memcpy(x, s->xt, (size_t)s->n * sizeof *x);
