@@ -28,7 +28,9 @@ def test_states_equal_the_tool(tool, tmp_path):
         assert np.array_equal(lk.state, q0)  # left at its accepted state
         # without the pushes along the path (at 82.5 deg, halfway): only the two deployed states
         assert len(lk.states(75, steps=4, modes=1, path_angles=0)) == 2
-    assert len(states) == len(ref) == 4
+    # 2.7158 J three times (the deployed shape and mirror copies), 2.7519 and 2.7642 J (the down
+    # deployment's snap-through lands there since its correctors damp their shifted steps)
+    assert len(states) == len(ref) == 5
     worst = 0.0
     for s, r in zip(states, ref):
         for key in ("energy", "lowest_eigenvalue", "max_von_mises"):
