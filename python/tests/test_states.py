@@ -40,8 +40,9 @@ def test_states_equal_the_tool(tool, tmp_path):
             assert np.abs(saved.joint_positions - s["joint_positions"]).max() <= 1e-12
     print("states: worst relative difference to the tool %.3e" % worst)
     assert worst <= 1e-9
-    # the deployed states, and two copies of their shape continued from pushes at 82.5 deg
-    assert sorted(s["signature"] for s in states) == ["+", "+/1+>", "-", "-/1->"]
+    # the deployed states, two copies of the up state's shape continued from pushes at 82.5 deg and
+    # the 2.7519 J state from the other push there
+    assert sorted(s["signature"] for s in states) == ["+", "+/1+>", "-", "-/1+>", "-/1->"]
     assert abs(states[0]["energy"] - 2.715804554) < 1e-8
     # the search log is the tool's output before its two summary lines (work, states found)
     assert lines == [line[len("states: "):] for line in p.stdout.splitlines()[:-2]]
