@@ -710,6 +710,45 @@ static void kit_stage_gradients_match_finite_differences(void **state)
     kit_pair_free(&k);
 }
 
+/* The gradual snap (cs_kit_design_reach_in): the parts, perturbed, reached from stage 1's q̃ in at least
+ * four steps, ending with the warm start at the parts' q̃ bitwise and F there as a fresh evaluation from
+ * that warm start gives; fewer than one step is refused. */
+static void kit_gradual_snap_reaches_the_parts_exactly(void **state)
+{
+    (void)state;
+    kit_pair k;
+    cs_kit_opt_def def = cs_kit_opt_def_default();
+    kit_pair_load(&k, &def);
+    int64_t nval = cs_kit_projection_nvalues(k.pr);
+    double *q = cs_malloc(sizeof(double) * (size_t)k.nv), *v = cs_malloc(sizeof(double) * (size_t)nval);
+    cs_kit_projection_values(k.pr, v);
+    cs_test_rng rng = {17};
+    for (int64_t i = 0; i < nval; ++i) v[i] *= 1 + cs_test_uniform(&rng, -0.005, 0.005);
+    cs_kit_projection_realize(k.pr, v, k.q, q);
+    cs_error err;
+    int64_t v0 = 0;
+    for (int i = 0; i < 2; ++i) {
+        cs_kit_design d = cs_kit_preserve_design(k.pv[i]);
+        int64_t n = cs_kit_rational_nvars(k.d[i].r);
+        int steps = 0;
+        assert_int_equal(cs_kit_design_reach_in(d, q + v0, 0, &steps, &err), CS_ERR_INVALID);
+        assert_int_equal(cs_kit_design_reach_in(d, q + v0, 4, &steps, &err), CS_OK);
+        printf("    design %d: the parts reached in %d evaluations\n", i + 1, steps);
+        assert_true(steps >= 4);
+        assert_memory_equal(d.family->warm_q(d.self), q + v0, sizeof(double) * (size_t)n);
+        cs_kit_preserve_eval a, b;
+        cs_kit_preserve_follow(k.pv[i], false);
+        assert_int_equal(cs_kit_preserve_evaluate(k.pv[i], q + v0, &a, NULL, &err), CS_OK);
+        assert_int_equal(cs_kit_preserve_evaluate(k.pv[i], q + v0, &b, NULL, &err), CS_OK);
+        CS_CHECK_REL("F at the reached parts, evaluated again from there", fabs(a.F - b.F) / a.F, 1e-12);
+        assert_true(a.newton_iterations <= 2);
+        cs_kit_preserve_follow(k.pv[i], true);
+        v0 += n;
+    }
+    cs_free(q), cs_free(v);
+    kit_pair_free(&k);
+}
+
 /* Stage 1 as a continuation in w_c (docs/kit.md "Stage 1"): three rounds of five iterations each, w_c
  * multiplied by 10 between them; the rows say each iterate's weight (the last round's 100 w_c), w_c
  * is restored afterwards, and the elements end nearer their parts (P̃ / w_c) than after the same
@@ -1387,6 +1426,7 @@ int test_kit_run(void)
         cmocka_unit_test(kit_projection_unsorted_part_values_are_sorted),
         cmocka_unit_test(kit_preserve_gradient_matches_finite_differences),
         cmocka_unit_test(kit_stage_gradients_match_finite_differences),
+        cmocka_unit_test(kit_gradual_snap_reaches_the_parts_exactly),
         cmocka_unit_test(kit_stage1_rounds_raise_the_projection_weight),
         cmocka_unit_test(kit_threads_and_processes_give_the_serial_bits),
         cmocka_unit_test(kit_parallel_blocks_split_the_designs),

@@ -311,6 +311,9 @@ void cs_kit_preserve_accept(cs_kit_preserve *pv);
 /* Equilibrium solves (rest and deployed Newton solves, continuation steps included) since creation and
  * their wall time in s (either may be NULL). */
 void cs_kit_preserve_solve_stats(const cs_kit_preserve *pv, int64_t *solves, double *seconds);
+/* Branch switches so far: equilibria that converged on a saddle (a buckling assembly) and were
+ * followed onto the stable branch beside it (lowest mode of the reduced Hessian, both sides). */
+int64_t cs_kit_preserve_branch_switches(const cs_kit_preserve *pv);
 /* Put the linkage at the warm start's rest parameters and x_r (deployed false) or x_d (true). */
 cs_status cs_kit_preserve_restore(cs_kit_preserve *pv, bool deployed, cs_error *err);
 
@@ -360,6 +363,9 @@ cs_kit_design cs_kit_preserve_design(cs_kit_preserve *pv);
 /* Evaluate d at q̃ from its warm start's q̃ in steps along the straight line between them, as
  * cs_kit_preserve_reach (following required; steps may be NULL). */
 cs_status cs_kit_design_reach(cs_kit_design d, const double *qt, int *steps, cs_error *err);
+/* cs_kit_design_reach in at least min_steps (>= 1) equal steps, each halved where it fails: a gradual
+ * path that keeps each equilibrium on the branch of the last; the last step ends at q̃ exactly. */
+cs_status cs_kit_design_reach_in(cs_kit_design d, const double *qt, int min_steps, int *steps, cs_error *err);
 
 /* Design note (the two stages, eq. 5.12–5.13). Stage 1 minimizes
  *   J(q̃) = Σ_designs F(q̃) + P̃(q̃)   (P̃ with the projection's weight w_c as w_P)
@@ -463,6 +469,9 @@ typedef struct cs_kit_opt_def {
                              shared among this many rounds (>= 1), w_c growing between them (and
                              restored after the last); default 1 */
     double weight_growth; /* the factor (>= 1) of w_c from one round to the next; default 10 */
+    int snap_steps;       /* the designs are moved to a new q̃ before it is measured or a stage starts
+                             there (the snap onto the parts) in at least this many steps
+                             (cs_kit_design_reach_in, >= 1); default 1 */
     bool (*on_iteration)(void *ctx, const cs_kit_opt_row *row); /* after each iteration; false stops */
     void *ctx;
 } cs_kit_opt_def;

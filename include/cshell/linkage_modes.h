@@ -73,6 +73,13 @@ cs_status cs_linkage_modes_lowest(cs_linkage_modes *m, cs_linkage *lk, const cs_
 cs_status cs_linkage_lowest_modes(cs_linkage *lk, const cs_linkage_modes_def *def, int nev, double *values,
                                   double *modes, cs_eigen_report *report, cs_error *err);
 
+/* The retracted point qc + a dir (nvars each) into out, its energy returned (INFINITY where not finite). */
+double cs_linkage_line_point(cs_linkage *lk, const double *qc, const double *dir, double a, double *out);
+/* The push a > 0 along ±dir (a mode) from the critical state qc that minimizes the even part of the
+ * energy along the retracted line (docs/equations.md "Modes and branch switching"); size: the
+ * layout's length (m); work: nvars scratch. */
+double cs_linkage_branch_amplitude(cs_linkage *lk, const double *qc, const double *dir, double size, double *work);
+
 #ifdef __cplusplus
 }
 #endif

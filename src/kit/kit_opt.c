@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "cshell/kit.h"
+#include "cshell/linkage_modes.h"
 #include "kit_internal.h"
 
 cs_kit_preserve_def cs_kit_preserve_def_default(void)
@@ -26,10 +27,14 @@ struct cs_kit_preserve {
      * while following, else those last accepted), the last successful evaluation's, and the rest
      * equilibrium of an evaluation in progress */
     cs_linkage_snapshot *warm_r, *warm_d, *last_r, *last_d, *trial_r, *cont_r, *cont_d;
+    /* following a buckled branch: the saddle, the side kept so far, the lowest mode there */
+    cs_linkage_snapshot *saddle, *side;
+    cs_linkage_modes *modes;
     bool follow;
     int64_t n, np, nv, nj;
     double E0, l0;
-    double *target, *q_warm, *q_last, *q_step, *x, *gx, *lam, *gp, *tmp;
+    double *target, *q_warm, *q_last, *q_step, *x, *gx, *lam, *gp, *tmp, *mode, *qc;
+    int64_t switches; /* branch switches so far (cs_kit_preserve_branch_switches) */
     int64_t solves;       /* equilibrium solves so far (cs_kit_preserve_solve_stats) */
     double solve_seconds; /* their wall time */
 };
@@ -44,22 +49,98 @@ static double box_diagonal(const double *x, int64_t nj)
     return sqrt(s);
 }
 
+/* Newton from x (fixed entries kept), the linkage left at the solution; a status below CS_OK is an
+ * error, CS_OK with rep->status the solve's outcome. */
+static cs_status newton_from(cs_kit_preserve *pv, double *x, cs_newton_report *rep, int *iterations, cs_error *err)
+{
+    memset(rep, 0, sizeof *rep);
+    cs_status st = cs_newton_solve(pv->newton, x, rep, err);
+    pv->solves++, pv->solve_seconds += rep->seconds_total;
+    if (iterations) *iterations += rep->iterations;
+    if (st < CS_OK) return st;
+    if (st == CS_OK) st = cs_linkage_set_state(pv->lk, x, err);
+    if (st > CS_OK && rep->status == CS_OK) rep->status = st;
+    return st < CS_OK ? st : CS_OK;
+}
+
+/* Branch switches from one saddle: one per negative eigenvalue that a pushed side still has. */
+#define MAX_SWITCHES 4
+/* Relative energy difference below which the two sides of a switch tie (the +v side is kept). */
+#define SIDE_TIE 1e-9
+
+/* One branch switch from the converged saddle the linkage is at (the solver's Hessian there): the
+ * lowest mode v of the reduced Hessian (cshell/linkage_modes.h), a push along ±v by
+ * cs_linkage_branch_amplitude (docs/equations.md "Modes and branch switching", as deployment's
+ * branch switching), Newton from each side, the linkage left at the converged side of lower energy,
+ * stable ones first. Both sides are tried and the eigen-solver's start vector is fixed, so the
+ * choice does not depend on the process or thread that evaluates the design. *switched false (the
+ * linkage at the saddle) when the Hessian has no negative eigenvalue or neither side converges. */
+static cs_status switch_branch(cs_kit_preserve *pv, int *iterations, bool *switched, bool *stable, cs_error *err)
+{
+    *switched = false;
+    if (!pv->modes && !(pv->modes = cs_linkage_modes_create(pv->lk, NULL, err))) return err ? err->status : CS_ERR_NOMEM;
+    double lam = NAN;
+    cs_error e;
+    cs_status st = cs_linkage_modes_lowest(pv->modes, pv->lk, cs_newton_hessian(pv->newton), 1, &lam, pv->mode, NULL, &e);
+    if (st == CS_ERR_NOMEM) return cs_error_set(err, st, "kit: %s", e.message);
+    if (st != CS_OK || !(lam < 0)) return CS_OK;
+    size_t n = (size_t)pv->n;
+    cs_linkage_snapshot_save(pv->saddle, pv->lk);
+    memcpy(pv->qc, cs_linkage_state(pv->lk), sizeof(double) * n);
+    double a = cs_linkage_branch_amplitude(pv->lk, pv->qc, pv->mode, pv->l0, pv->x), best = INFINITY;
+    /* A pitchfork just past its critical load buckles by micrometres: the forces that tell the buckled
+     * branch from the saddle lie below the equilibria's absolute tolerance, so the sides are solved to
+     * a thousandth of it, their negative-curvature steps towards their side, with as many iterations
+     * as deployment's correctors (a side may have far to walk). */
+    cs_newton_def d0 = cs_newton_get_def(pv->newton), ds = d0;
+    ds.gtol_abs *= 1e-3, ds.energy_tol = 0, ds.max_iter = d0.max_iter > 1000 ? d0.max_iter : 1000, ds.escape_hint = pv->mode;
+    if ((st = cs_newton_set_def(pv->newton, &ds, err)) != CS_OK) return st;
+    bool best_stable = false;
+    for (int side = 0; side < 2 && st == CS_OK; ++side) {
+        if (side) /* the other side: −v, also as the escape hint */
+            for (size_t i = 0; i < n; ++i) pv->mode[i] = -pv->mode[i];
+        cs_linkage_snapshot_restore(pv->saddle, pv->lk);
+        cs_linkage_line_point(pv->lk, pv->qc, pv->mode, a, pv->x);
+        cs_newton_report rep;
+        if ((st = newton_from(pv, pv->x, &rep, iterations, err)) != CS_OK || rep.status != CS_OK) continue;
+        double E = cs_linkage_energy(pv->lk, cs_linkage_state(pv->lk), NULL);
+        bool lower = *switched ? E < best - SIDE_TIE * fabs(best) : isfinite(E);
+        if (isfinite(E) && (rep.stable > best_stable || (rep.stable == best_stable && lower))) {
+            cs_linkage_snapshot_save(pv->side, pv->lk);
+            best = E, best_stable = rep.stable, *switched = true;
+        }
+    }
+    cs_status sd = cs_newton_set_def(pv->newton, &d0, err);
+    if (st != CS_OK || (st = sd) != CS_OK) return st;
+    cs_linkage_snapshot_restore(*switched ? pv->side : pv->saddle, pv->lk);
+    if (*switched) pv->switches++;
+    /* the solver's factorization at the kept state (the adjoint's back-solves use it) */
+    memcpy(pv->x, cs_linkage_state(pv->lk), sizeof(double) * n);
+    cs_newton_report rep;
+    memset(&rep, 0, sizeof rep);
+    st = cs_newton_factor_at(pv->newton, pv->x, &rep, err);
+    *stable = rep.stable;
+    return st;
+}
+
 /* Newton from the linkage's state (fixed entries kept); the linkage is left at the solution. A
- * solve that does not converge or ends on an unstable state cannot be evaluated. */
+ * converged saddle (e.g. a flat assembly that its pre-stress buckles) is followed onto the stable
+ * branch beside it (switch_branch), whose adjoint is as exact as any stable equilibrium's; a solve
+ * that does not converge, or a saddle without a stable neighbour, cannot be evaluated. */
 static cs_status equilibrium(cs_kit_preserve *pv, const char *which, int *iterations, cs_error *err)
 {
     memcpy(pv->x, cs_linkage_state(pv->lk), sizeof(double) * (size_t)pv->n);
     cs_newton_report rep;
-    memset(&rep, 0, sizeof rep);
-    cs_status st = cs_newton_solve(pv->newton, pv->x, &rep, err);
-    pv->solves++, pv->solve_seconds += rep.seconds_total;
-    if (iterations) *iterations += rep.iterations;
-    if (st < CS_OK) return st;
-    if (st == CS_OK) st = cs_linkage_set_state(pv->lk, pv->x, err);
-    if (st < CS_OK) return st;
-    if (st != CS_OK || rep.status != CS_OK || !rep.stable)
+    int its = 0;
+    cs_status st = newton_from(pv, pv->x, &rep, &its, err);
+    bool stable = rep.stable, switched = true;
+    for (int k = 0; st == CS_OK && rep.status == CS_OK && !stable && switched && k < MAX_SWITCHES; ++k)
+        st = switch_branch(pv, &its, &switched, &stable, err);
+    if (iterations) *iterations += its;
+    if (st != CS_OK) return st;
+    if (rep.status != CS_OK || !stable)
         return cs_error_set(err, CS_NOT_CONVERGED, "kit: %s equilibrium %s after %d iterations", which,
-                            rep.status != CS_OK ? cs_status_name(rep.status) : "unstable", rep.iterations);
+                            rep.status != CS_OK ? cs_status_name(rep.status) : "unstable", its);
     return CS_OK;
 }
 
@@ -82,12 +163,12 @@ cs_kit_preserve *cs_kit_preserve_create(cs_kit_rational *r, const double *target
     pv->n = cs_linkage_nvars(pv->lk), pv->np = cs_linkage_nparams(pv->lk), pv->nv = cs_kit_rational_nvars(r);
     pv->nj = cs_linkage_njoints(pv->lk);
     size_t n = (size_t)pv->n, np = (size_t)pv->np;
-    pv->target = cs_malloc(sizeof(double) * (3 * (size_t)pv->nj + 3 * (size_t)pv->nv + 4 * n + 2 * np + 1));
+    pv->target = cs_malloc(sizeof(double) * (3 * (size_t)pv->nj + 3 * (size_t)pv->nv + 6 * n + 2 * np + 1));
     cs_status st = pv->target ? CS_OK : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
     if (st == CS_OK) {
         pv->q_warm = pv->target + 3 * pv->nj, pv->q_last = pv->q_warm + pv->nv, pv->q_step = pv->q_last + pv->nv,
         pv->x = pv->q_step + pv->nv, pv->gx = pv->x + n, pv->lam = pv->gx + n;
-        pv->tmp = pv->lam + n, pv->gp = pv->tmp + n + np;
+        pv->tmp = pv->lam + n, pv->gp = pv->tmp + n + np, pv->mode = pv->gp + np, pv->qc = pv->mode + n;
         memcpy(pv->target, target, sizeof(double) * 3 * (size_t)pv->nj);
         memcpy(pv->q_last, cs_kit_rational_q0(r), sizeof(double) * (size_t)pv->nv);
         memcpy(pv->q_warm, pv->q_last, sizeof(double) * (size_t)pv->nv);
@@ -98,6 +179,9 @@ cs_kit_preserve *cs_kit_preserve_create(cs_kit_rational *r, const double *target
     cs_newton_def nd = csi_kit_rational_newton_def(r);
     cs_model m = cs_linkage_model(pv->lk);
     if (st == CS_OK && !(pv->newton = cs_newton_create(&m, cs_linkage_fixed(pv->lk), &nd, err)))
+        st = err ? err->status : CS_ERR_NOMEM;
+    if (st == CS_OK && (!(pv->saddle = cs_linkage_snapshot_create(pv->lk, err)) ||
+                        !(pv->side = cs_linkage_snapshot_create(pv->lk, err))))
         st = err ? err->status : CS_ERR_NOMEM;
     if (st == CS_OK) st = cs_kit_rational_set(r, pv->q_last, err);
     if (st == CS_OK) st = equilibrium(pv, "rest", NULL, err);
@@ -138,7 +222,9 @@ void cs_kit_preserve_destroy(cs_kit_preserve **pv)
     cs_linkage_snapshot_destroy(&p->warm_r), cs_linkage_snapshot_destroy(&p->warm_d);
     cs_linkage_snapshot_destroy(&p->trial_r), cs_linkage_snapshot_destroy(&p->last_r);
     cs_linkage_snapshot_destroy(&p->last_d), cs_linkage_snapshot_destroy(&p->cont_r);
-    cs_linkage_snapshot_destroy(&p->cont_d);
+    cs_linkage_snapshot_destroy(&p->cont_d), cs_linkage_snapshot_destroy(&p->saddle);
+    cs_linkage_snapshot_destroy(&p->side);
+    cs_linkage_modes_destroy(&p->modes);
     cs_free(p->target);
     cs_free(p);
     *pv = NULL;
@@ -303,31 +389,38 @@ cs_status cs_kit_preserve_evaluate(cs_kit_preserve *pv, const double *qt, cs_kit
     return CS_OK;
 }
 
-cs_status cs_kit_design_reach(cs_kit_design d, const double *qt, int *steps, cs_error *err)
+cs_status cs_kit_design_reach_in(cs_kit_design d, const double *qt, int min_steps, int *steps, cs_error *err)
 {
     CS_ASSERT(d.family && qt);
     const cs_kit_family *f = d.family;
     if (!f->following(d.self))
         return cs_error_set(err, CS_ERR_INVALID, "kit: reaching a q~ needs the warm starts to follow");
+    if (min_steps < 1) return cs_error_set(err, CS_ERR_INVALID, "kit: reaching a q~ takes at least one step");
     int64_t nv = cs_kit_rational_nvars(f->rational(d.self));
     double *from = cs_malloc(sizeof(double) * 2 * (size_t)nv);
     if (!from) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    double *q = from + nv, t = 0, dt = 1;
+    double *q = from + nv, t = 0, dmax = 1.0 / min_steps, dt = dmax;
     memcpy(from, f->warm_q(d.self), sizeof(double) * (size_t)nv);
     int n = 0;
     cs_status st = CS_OK;
     while (t < 1) {
-        double u = fmin(1, t + dt);
+        /* (the last step ends at q̃ itself, bitwise) */
+        double u = t + dt > 1 - 1e-9 * dmax ? 1 : t + dt;
         for (int64_t i = 0; i < nv; ++i) q[i] = u == 1 ? qt[i] : from[i] + u * (qt[i] - from[i]);
         st = f->evaluate(d.self, q, NULL, NULL, err);
         n++;
         if (st < CS_OK) break;
-        if (st == CS_OK) t = u, dt *= 2;
-        else if ((dt *= 0.5) < 1.0 / 64) break;
+        if (st == CS_OK) t = u, dt = fmin(dmax, 2 * dt);
+        else if ((dt *= 0.5) < dmax / 64) break;
     }
     if (steps) *steps = n;
     cs_free(from);
     return st;
+}
+
+cs_status cs_kit_design_reach(cs_kit_design d, const double *qt, int *steps, cs_error *err)
+{
+    return cs_kit_design_reach_in(d, qt, 1, steps, err);
 }
 
 cs_status cs_kit_preserve_reach(cs_kit_preserve *pv, const double *qt, int *steps, cs_error *err)
@@ -473,7 +566,7 @@ cs_kit_opt_def cs_kit_opt_def_default(void)
     d.optimizer.ftol_window = 5;
     d.optimizer.radius0 = 0.05;
     d.parallel.threads = 1, d.parallel.rank = 0, d.parallel.nprocs = 1;
-    d.weight_rounds = 1, d.weight_growth = 10;
+    d.weight_rounds = 1, d.weight_growth = 10, d.snap_steps = 1;
     return d;
 }
 
@@ -576,9 +669,9 @@ cs_kit_opt *cs_kit_opt_create_designs(int ndesigns, const cs_kit_design *designs
                                           "one of the processes and a gather given for several");
         return NULL;
     }
-    if (def->weight_rounds < 1 || !(def->weight_growth >= 1) || !isfinite(def->weight_growth)) {
-        cs_error_set(err, CS_ERR_INVALID, "kit optimization: weight_rounds must be >= 1 and weight_growth a finite "
-                                          "number >= 1");
+    if (def->weight_rounds < 1 || !(def->weight_growth >= 1) || !isfinite(def->weight_growth) || def->snap_steps < 1) {
+        cs_error_set(err, CS_ERR_INVALID, "kit optimization: weight_rounds and snap_steps must be >= 1 and "
+                                          "weight_growth a finite number >= 1");
         return NULL;
     }
     if (!(cs_kit_projection_length_scale(pr) > 0)) {
@@ -702,7 +795,7 @@ static cs_status reach_design(void *ctx, int k, double *values, cs_error *err)
 {
     cs_kit_opt *o = ctx;
     (void)values;
-    return cs_kit_design_reach(o->des[k], o->at + o->var0[k], NULL, err);
+    return cs_kit_design_reach_in(o->des[k], o->at + o->var0[k], o->def.snap_steps, NULL, err);
 }
 
 static cs_status pack_warm(void *ctx, int k, double *values, cs_error *err)
@@ -734,7 +827,7 @@ static cs_status measure_design(void *ctx, int k, double *values, cs_error *err)
     cs_kit_preserve_eval ev;
     memset(&ev, 0, sizeof ev);
     const double *q = o->at + o->var0[k];
-    bool ok = cs_kit_design_reach(o->des[k], q, NULL, err) == CS_OK &&
+    bool ok = cs_kit_design_reach_in(o->des[k], q, o->def.snap_steps, NULL, err) == CS_OK &&
               o->des[k].family->evaluate(o->des[k].self, q, &ev, NULL, err) == CS_OK;
     values[M_OK] = ok, values[M_F] = ev.F, values[M_ENERGY_TERM] = ev.energy_term;
     values[M_TARGET_TERM] = ev.target_term, values[M_REST_ENERGY] = ev.rest_energy, values[M_ENERGY] = ev.energy;
@@ -963,6 +1056,8 @@ void cs_kit_opt_value_bounds(const cs_kit_opt *o, double *lo, double *hi)
     if (lo) memcpy(lo, o->vlo, sizeof(double) * (size_t)o->nval);
     if (hi) memcpy(hi, o->vhi, sizeof(double) * (size_t)o->nval);
 }
+
+int64_t cs_kit_preserve_branch_switches(const cs_kit_preserve *pv) { return pv->switches; }
 
 void cs_kit_preserve_solve_stats(const cs_kit_preserve *pv, int64_t *solves, double *seconds)
 {

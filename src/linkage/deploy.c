@@ -832,59 +832,11 @@ static double up_score(deploy_run *r, const double *q, const double *d)
     return fabs(w) > 1e-9 * mag ? w : plain;
 }
 
-/* Energy at the retracted point qc + a dir (the model's retraction keeps the edge lengths that a
- * straight move would stretch, so that the line follows the inextensible mode); the point in r->qt. */
-static double line_energy(deploy_run *r, const double *dir, double a)
-{
-    cs_model m = cs_linkage_model(r->lk);
-    for (int64_t i = 0; i < r->n; ++i) r->qt[i] = r->qc[i] + a * dir[i];
-    if (m.retract) m.retract(m.ctx, r->qc, r->qt, NULL);
-    double e = cs_linkage_energy(r->lk, r->qt, NULL);
-    return isfinite(e) ? e : INFINITY;
-}
-
-/* The even part ½ (E(a) + E(−a)) of the energy along the retracted line through qc along dir. */
-static double even_energy(deploy_run *r, const double *dir, double a)
-{
-    return 0.5 * (line_energy(r, dir, a) + line_energy(r, dir, -a));
-}
-
-/* Amplitude of the push along ±v from the critical point qc (docs/equations.md "Modes and branch
- * switching"): the pitchfork's normal form E(a) ≈ E0 + ½ λ a² + E4 a⁴ / 24 along the mode is
- * minimal at a* = sqrt(−6 λ / E4). Rather than estimating E4 by fourth differences (they lose most
- * digits at small amplitudes, and a straight line's E4 holds the stretching the buckled branch
- * avoids), a* minimizes the even part of the energy along the retracted line (its odd part, the
- * gradient of a point that is not an equilibrium or an imperfection such as stacked rods, would
- * favour one side): doublings from a displacement of 1e-4 of the layout's size until it rises again
- * (at most a quarter of the size), then golden sections. Without a decrease: the smallest push. */
+/* Amplitude of the push along ±v from the critical point r->qc (cs_linkage_branch_amplitude on the
+ * layout's size). */
 static double branch_amplitude(deploy_run *r, const double *dir)
 {
-    double dmax = 0.0;
-    for (int64_t j = 0; j < cs_linkage_njoints(r->lk); ++j)
-        for (int c = 0; c < 3; ++c) dmax = fmax(dmax, fabs(dir[cs_linkage_joint_var(r->lk, j) + CS_LINKAGE_P + c]));
-    double size = r->diag > 0 ? r->diag : 1.0;
-    if (!(dmax > 0)) dmax = 1.0;
-    double a0 = 1e-7 * size / dmax, amax = 0.25 * size / dmax, e0 = line_energy(r, dir, 0.0);
-    double a_best = 0.0, e_best = e0, a_next = 0.0;
-    for (double a = a0; a <= amax; a *= 2.0) {
-        double e = even_energy(r, dir, a);
-        if (e < e_best) a_best = a, e_best = e, a_next = 2.0 * a;
-        else if (a_best > 0) {
-            a_next = a;
-            break;
-        }
-    }
-    if (!(a_best > 0)) return a0;
-    /* golden sections on [a_best / 2, a_next] (the minimum is bracketed by its neighbours) */
-    const double g = 0.5 * (sqrt(5.0) - 1.0);
-    double lo = 0.5 * a_best, hi = a_next, x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
-    double f1 = even_energy(r, dir, x1), f2 = even_energy(r, dir, x2);
-    for (int it = 0; it < 12; ++it) {
-        if (f1 < f2) hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = even_energy(r, dir, x1);
-        else lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = even_energy(r, dir, x2);
-    }
-    double a = f1 < f2 ? x1 : x2;
-    return fmin(f1, f2) < e_best ? a : a_best;
+    return cs_linkage_branch_amplitude(r->lk, r->qc, dir, r->diag > 0 ? r->diag : 1.0, r->qt);
 }
 
 /* From q near the critical point (at its ᾱ), the rest of step k without stops: correct there, then
@@ -928,8 +880,7 @@ static cs_status follow_side(deploy_run *r, double *q, int k, int m, int i, doub
 {
     csi_lk_snapshot_restore(r->lk, r->csnap, q);
     for (int64_t i = 0; i < r->n; ++i) r->hint[i] = s * r->v[i];
-    line_energy(r, r->hint, r->push);
-    memcpy(q, r->qt, sizeof(double) * (size_t)r->n);
+    cs_linkage_line_point(r->lk, r->qc, r->hint, r->push, q);
     rec[0] = *pre;
     rec[0].branch = s > 0 ? 1 : -1;
     cs_status st = complete_step(r, q, k, &rec[0], err);

@@ -189,3 +189,60 @@ cs_status cs_linkage_lowest_modes(cs_linkage *lk, const cs_linkage_modes_def *de
     cs_linkage_modes_destroy(&m);
     return st;
 }
+
+/* ---- a push along a mode (branch switching: cs_linkage_deploy, the kit's buckled assemblies) ---- */
+
+double cs_linkage_line_point(cs_linkage *lk, const double *qc, const double *dir, double a, double *out)
+{
+    /* the model's retraction keeps the edge lengths that a straight move would stretch, so that the
+     * line follows the inextensible mode */
+    cs_model m = cs_linkage_model(lk);
+    int64_t n = cs_linkage_nvars(lk);
+    for (int64_t i = 0; i < n; ++i) out[i] = qc[i] + a * dir[i];
+    if (m.retract) m.retract(m.ctx, qc, out, NULL);
+    double e = cs_linkage_energy(lk, out, NULL);
+    return isfinite(e) ? e : INFINITY;
+}
+
+/* The even part ½ (E(a) + E(−a)) of the energy along the retracted line through qc along dir. */
+static double even_energy(cs_linkage *lk, const double *qc, const double *dir, double a, double *work)
+{
+    return 0.5 * (cs_linkage_line_point(lk, qc, dir, a, work) + cs_linkage_line_point(lk, qc, dir, -a, work));
+}
+
+/* docs/equations.md "Modes and branch switching": the pitchfork's normal form E(a) ≈ E0 + ½ λ a² +
+ * E4 a⁴ / 24 along the mode is minimal at a* = sqrt(−6 λ / E4). Rather than estimating E4 by fourth
+ * differences (they lose most digits at small amplitudes, and a straight line's E4 holds the
+ * stretching the buckled branch avoids), a* minimizes the even part of the energy along the
+ * retracted line (its odd part, the gradient of a point that is not an equilibrium or an
+ * imperfection such as stacked rods, would favour one side): doublings from a displacement of 1e-7
+ * of the size until it rises again (at most a quarter of the size), then golden sections. Without
+ * a decrease: the smallest push. */
+double cs_linkage_branch_amplitude(cs_linkage *lk, const double *qc, const double *dir, double size, double *work)
+{
+    double dmax = 0.0;
+    for (int64_t j = 0; j < cs_linkage_njoints(lk); ++j)
+        for (int c = 0; c < 3; ++c) dmax = fmax(dmax, fabs(dir[cs_linkage_joint_var(lk, j) + CS_LINKAGE_P + c]));
+    if (!(dmax > 0)) dmax = 1.0;
+    double a0 = 1e-7 * size / dmax, amax = 0.25 * size / dmax, e0 = cs_linkage_line_point(lk, qc, dir, 0.0, work);
+    double a_best = 0.0, e_best = e0, a_next = 0.0;
+    for (double a = a0; a <= amax; a *= 2.0) {
+        double e = even_energy(lk, qc, dir, a, work);
+        if (e < e_best) a_best = a, e_best = e, a_next = 2.0 * a;
+        else if (a_best > 0) {
+            a_next = a;
+            break;
+        }
+    }
+    if (!(a_best > 0)) return a0;
+    /* golden sections on [a_best / 2, a_next] (the minimum is bracketed by its neighbours) */
+    const double g = 0.5 * (sqrt(5.0) - 1.0);
+    double lo = 0.5 * a_best, hi = a_next, x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+    double f1 = even_energy(lk, qc, dir, x1, work), f2 = even_energy(lk, qc, dir, x2, work);
+    for (int it = 0; it < 12; ++it) {
+        if (f1 < f2) hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = even_energy(lk, qc, dir, x1, work);
+        else lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = even_energy(lk, qc, dir, x2, work);
+    }
+    double a = f1 < f2 ? x1 : x2;
+    return fmin(f1, f2) < e_best ? a : a_best;
+}
