@@ -585,6 +585,50 @@ static void kit_preserve_gradient_matches_finite_differences(void **state)
     kit_design_free(&k);
 }
 
+/* A design whose flat assembly buckles: c10 of the example kits (examples/kit/designs) at a q̃ of the
+ * 12-part kit's stages where its rest solve converged onto a saddle (tests/data/kit/c10_buckling.txt:
+ * per entry the warm start's q̃ and the evaluated one). Reached from the warm start, the evaluation
+ * follows the buckled branch (a branch switch, a stable rest state) instead of failing, and dF/dq̃ there
+ * (the adjoint through the buckled equilibrium) matches central differences of solves from it. */
+static void kit_buckled_rest_state_is_followed_and_differentiated(void **state)
+{
+    (void)state;
+    kit_design_fixture k;
+    kit_design_load(&k, "examples/kit/designs/c10.json");
+    int64_t nv = cs_kit_rational_nvars(k.r), n = 0;
+    FILE *fp = fopen(KIT_DATA "c10_buckling.txt", "r");
+    assert_non_null(fp);
+    assert_int_equal(fscanf(fp, "%lld", (long long *)&n), 1);
+    assert_int_equal(n, nv);
+    double *warm = cs_malloc(sizeof(double) * 4 * (size_t)nv), *q = warm + nv, *g = q + nv, *d = g + nv;
+    for (int64_t i = 0; i < nv; ++i) assert_int_equal(fscanf(fp, "%lf %lf", &warm[i], &q[i]), 2);
+    fclose(fp);
+    cs_error err;
+    cs_status st = cs_kit_preserve_reach(k.pv, warm, NULL, &err);
+    if (st != CS_OK) fail_msg("the warm start: %s", err.message);
+    int64_t b0 = cs_kit_preserve_branch_switches(k.pv);
+    cs_kit_preserve_eval ev;
+    st = cs_kit_preserve_evaluate(k.pv, q, &ev, NULL, &err);
+    if (st != CS_OK) fail_msg("the buckling q~: %s", err.message);
+    printf("    %lld branch switch(es); F %.6g, rest energy %.3g J\n", (long long)(cs_kit_preserve_branch_switches(k.pv) - b0),
+           ev.F, ev.rest_energy);
+    assert_true(cs_kit_preserve_branch_switches(k.pv) > b0);
+    cs_kit_preserve_follow(k.pv, false);
+    assert_int_equal(cs_kit_preserve_evaluate(k.pv, q, &ev, g, &err), CS_OK);
+    cs_test_rng rng = {23};
+    double an = 0;
+    const cs_kit_element *el = cs_kit_rational_elements(k.r);
+    for (int64_t i = 0; i < cs_kit_rational_nelements(k.r); ++i)
+        for (int a = 0; a < cs_kit_kind_size(el[i].kind); ++a)
+            d[el[i].var + a] = cs_test_uniform(&rng, -1, 1) * (el[i].kind == CS_KIT_ANGULAR ? 1 : 0.04);
+    for (int64_t i = 0; i < nv; ++i) an += g[i] * d[i];
+    /* 2.2e-8 with h = 1e-6 */
+    double fd = central(preserve_fn, k.pv, q, d, nv, 1e-6);
+    CS_CHECK_REL("dF/dq~ at the buckled rest state vs central differences", fabs(an - fd) / fabs(fd), 2e-7);
+    cs_free(warm);
+    kit_design_free(&k);
+}
+
 /* The initial q̃ of n rationalizations one after another (q, el: their total sizes) and their elements
  * projected onto 6 linear, 2 end and 4 angular parts. */
 static cs_kit_projection *concat_projection(int n, cs_kit_rational *const *r, double *q, cs_kit_element *el)
@@ -1425,6 +1469,7 @@ int test_kit_run(void)
         cmocka_unit_test(kit_projection_gradient_matches_finite_differences),
         cmocka_unit_test(kit_projection_unsorted_part_values_are_sorted),
         cmocka_unit_test(kit_preserve_gradient_matches_finite_differences),
+        cmocka_unit_test(kit_buckled_rest_state_is_followed_and_differentiated),
         cmocka_unit_test(kit_stage_gradients_match_finite_differences),
         cmocka_unit_test(kit_gradual_snap_reaches_the_parts_exactly),
         cmocka_unit_test(kit_stage1_rounds_raise_the_projection_weight),

@@ -471,7 +471,7 @@ typedef struct cs_kit_opt_def {
     double weight_growth; /* the factor (>= 1) of w_c from one round to the next; default 10 */
     int snap_steps;       /* the designs are moved to a new q̃ before it is measured or a stage starts
                              there (the snap onto the parts) in at least this many steps
-                             (cs_kit_design_reach_in, >= 1); default 1 */
+                             (cs_kit_design_reach_in, >= 1); default 8 */
     bool (*on_iteration)(void *ctx, const cs_kit_opt_row *row); /* after each iteration; false stops */
     void *ctx;
 } cs_kit_opt_def;

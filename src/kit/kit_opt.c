@@ -566,7 +566,7 @@ cs_kit_opt_def cs_kit_opt_def_default(void)
     d.optimizer.ftol_window = 5;
     d.optimizer.radius0 = 0.05;
     d.parallel.threads = 1, d.parallel.rank = 0, d.parallel.nprocs = 1;
-    d.weight_rounds = 1, d.weight_growth = 10, d.snap_steps = 1;
+    d.weight_rounds = 1, d.weight_growth = 10, d.snap_steps = 8;
     return d;
 }
 
