@@ -585,6 +585,50 @@ static void kit_preserve_gradient_matches_finite_differences(void **state)
     kit_design_free(&k);
 }
 
+/* A design whose flat assembly buckles: c10 of the example kits (examples/kit/designs) at a q̃ of the
+ * 12-part kit's stages where its rest solve converged onto a saddle (tests/data/kit/c10_buckling.txt:
+ * per entry the warm start's q̃ and the evaluated one). Reached from the warm start, the evaluation
+ * follows the buckled branch (a branch switch, a stable rest state) instead of failing, and dF/dq̃ there
+ * (the adjoint through the buckled equilibrium) matches central differences of solves from it. */
+static void kit_buckled_rest_state_is_followed_and_differentiated(void **state)
+{
+    (void)state;
+    kit_design_fixture k;
+    kit_design_load(&k, "examples/kit/designs/c10.json");
+    int64_t nv = cs_kit_rational_nvars(k.r), n = 0;
+    FILE *fp = fopen(KIT_DATA "c10_buckling.txt", "r");
+    assert_non_null(fp);
+    assert_int_equal(fscanf(fp, "%lld", (long long *)&n), 1);
+    assert_int_equal(n, nv);
+    double *warm = cs_malloc(sizeof(double) * 4 * (size_t)nv), *q = warm + nv, *g = q + nv, *d = g + nv;
+    for (int64_t i = 0; i < nv; ++i) assert_int_equal(fscanf(fp, "%lf %lf", &warm[i], &q[i]), 2);
+    fclose(fp);
+    cs_error err;
+    cs_status st = cs_kit_preserve_reach(k.pv, warm, NULL, &err);
+    if (st != CS_OK) fail_msg("the warm start: %s", err.message);
+    int64_t b0 = cs_kit_preserve_branch_switches(k.pv);
+    cs_kit_preserve_eval ev;
+    st = cs_kit_preserve_evaluate(k.pv, q, &ev, NULL, &err);
+    if (st != CS_OK) fail_msg("the buckling q~: %s", err.message);
+    printf("    %lld branch switch(es); F %.6g, rest energy %.3g J\n", (long long)(cs_kit_preserve_branch_switches(k.pv) - b0),
+           ev.F, ev.rest_energy);
+    assert_true(cs_kit_preserve_branch_switches(k.pv) > b0);
+    cs_kit_preserve_follow(k.pv, false);
+    assert_int_equal(cs_kit_preserve_evaluate(k.pv, q, &ev, g, &err), CS_OK);
+    cs_test_rng rng = {23};
+    double an = 0;
+    const cs_kit_element *el = cs_kit_rational_elements(k.r);
+    for (int64_t i = 0; i < cs_kit_rational_nelements(k.r); ++i)
+        for (int a = 0; a < cs_kit_kind_size(el[i].kind); ++a)
+            d[el[i].var + a] = cs_test_uniform(&rng, -1, 1) * (el[i].kind == CS_KIT_ANGULAR ? 1 : 0.04);
+    for (int64_t i = 0; i < nv; ++i) an += g[i] * d[i];
+    /* 2.2e-8 with h = 1e-6 */
+    double fd = central(preserve_fn, k.pv, q, d, nv, 1e-6);
+    CS_CHECK_REL("dF/dq~ at the buckled rest state vs central differences", fabs(an - fd) / fabs(fd), 2e-7);
+    cs_free(warm);
+    kit_design_free(&k);
+}
+
 /* The initial q̃ of n rationalizations one after another (q, el: their total sizes) and their elements
  * projected onto 6 linear, 2 end and 4 angular parts. */
 static cs_kit_projection *concat_projection(int n, cs_kit_rational *const *r, double *q, cs_kit_element *el)
@@ -707,6 +751,45 @@ static void kit_stage_gradients_match_finite_differences(void **state)
     fd = central(stage2_fn, k.o, v, dv, nval, 1e-7);
     CS_CHECK_REL("stage 2 dJ/dv vs central differences", fabs(an - fd) / fabs(fd), 2e-8);
     cs_free(q), cs_free(g), cs_free(d), cs_free(lo), cs_free(hi), cs_free(v), cs_free(gv), cs_free(dv);
+    kit_pair_free(&k);
+}
+
+/* The gradual snap (cs_kit_design_reach_in): the parts, perturbed, reached from stage 1's q̃ in at least
+ * four steps, ending with the warm start at the parts' q̃ bitwise and F there as a fresh evaluation from
+ * that warm start gives; fewer than one step is refused. */
+static void kit_gradual_snap_reaches_the_parts_exactly(void **state)
+{
+    (void)state;
+    kit_pair k;
+    cs_kit_opt_def def = cs_kit_opt_def_default();
+    kit_pair_load(&k, &def);
+    int64_t nval = cs_kit_projection_nvalues(k.pr);
+    double *q = cs_malloc(sizeof(double) * (size_t)k.nv), *v = cs_malloc(sizeof(double) * (size_t)nval);
+    cs_kit_projection_values(k.pr, v);
+    cs_test_rng rng = {17};
+    for (int64_t i = 0; i < nval; ++i) v[i] *= 1 + cs_test_uniform(&rng, -0.005, 0.005);
+    cs_kit_projection_realize(k.pr, v, k.q, q);
+    cs_error err;
+    int64_t v0 = 0;
+    for (int i = 0; i < 2; ++i) {
+        cs_kit_design d = cs_kit_preserve_design(k.pv[i]);
+        int64_t n = cs_kit_rational_nvars(k.d[i].r);
+        int steps = 0;
+        assert_int_equal(cs_kit_design_reach_in(d, q + v0, 0, &steps, &err), CS_ERR_INVALID);
+        assert_int_equal(cs_kit_design_reach_in(d, q + v0, 4, &steps, &err), CS_OK);
+        printf("    design %d: the parts reached in %d evaluations\n", i + 1, steps);
+        assert_true(steps >= 4);
+        assert_memory_equal(d.family->warm_q(d.self), q + v0, sizeof(double) * (size_t)n);
+        cs_kit_preserve_eval a, b;
+        cs_kit_preserve_follow(k.pv[i], false);
+        assert_int_equal(cs_kit_preserve_evaluate(k.pv[i], q + v0, &a, NULL, &err), CS_OK);
+        assert_int_equal(cs_kit_preserve_evaluate(k.pv[i], q + v0, &b, NULL, &err), CS_OK);
+        CS_CHECK_REL("F at the reached parts, evaluated again from there", fabs(a.F - b.F) / a.F, 1e-12);
+        assert_true(a.newton_iterations <= 2);
+        cs_kit_preserve_follow(k.pv[i], true);
+        v0 += n;
+    }
+    cs_free(q), cs_free(v);
     kit_pair_free(&k);
 }
 
@@ -1386,7 +1469,9 @@ int test_kit_run(void)
         cmocka_unit_test(kit_projection_gradient_matches_finite_differences),
         cmocka_unit_test(kit_projection_unsorted_part_values_are_sorted),
         cmocka_unit_test(kit_preserve_gradient_matches_finite_differences),
+        cmocka_unit_test(kit_buckled_rest_state_is_followed_and_differentiated),
         cmocka_unit_test(kit_stage_gradients_match_finite_differences),
+        cmocka_unit_test(kit_gradual_snap_reaches_the_parts_exactly),
         cmocka_unit_test(kit_stage1_rounds_raise_the_projection_weight),
         cmocka_unit_test(kit_threads_and_processes_give_the_serial_bits),
         cmocka_unit_test(kit_parallel_blocks_split_the_designs),
