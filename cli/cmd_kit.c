@@ -58,6 +58,8 @@ static const char cs_kit_help[] =
     "                            --projection-growth after each (docs/kit.md \"Stage 1\"), default one\n"
     "                            per 50 iterations, 1 to 4 (1 with --project)\n"
     "      --projection-growth G the factor of w_c from one round to the next, >= 1, default 10\n"
+    "      --snap-steps S        the designs move to a new point of the stages (a round's start,\n"
+    "                            the snap onto the parts) in at least S equal steps, >= 1, default 8\n"
     "      --threads N           designs evaluated at once in the stages, >= 1, default the\n"
     "                            number of cores (per process under mpirun: one process per\n"
     "                            group of designs, docs/kit.md \"Running on a cluster\")\n"
@@ -99,7 +101,7 @@ static const char cs_kit_help[] =
     "(also a hole not narrower than the beams, a piece that fits the sheet in no orientation), 4 file\n"
     "not readable or writable, 5 an equilibrium did not converge, 6 internal error.\n";
 
-enum { K_OUTPUT, K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STIFF, K_STAGE1, K_STAGE2, K_WTARGET, K_WPROJ, K_ROUNDS, K_GROWTH, K_THREADS, K_PROJECT,
+enum { K_OUTPUT, K_LINEAR, K_END, K_ANGULAR, K_SEED, K_STIFF, K_STAGE1, K_STAGE2, K_WTARGET, K_WPROJ, K_ROUNDS, K_GROWTH, K_SNAP, K_THREADS, K_PROJECT,
        K_KIT, K_PIECES, K_SHEET, K_SHEET_W, K_GAP, K_PACKING, K_HOLE, K_SWEEP, K_RESUME, K_VERBOSE, K_HELP, K_COUNT };
 
 static const cs_cli_option cs_kit_options[] = {
@@ -109,6 +111,7 @@ static const cs_cli_option cs_kit_options[] = {
     [K_STAGE1] = {"stage1-iterations", 0, true}, [K_STAGE2] = {"stage2-iterations", 0, true},
     [K_WTARGET] = {"target-weight", 0, true},  [K_WPROJ] = {"projection-weight", 0, true},
     [K_ROUNDS] = {"projection-rounds", 0, true}, [K_GROWTH] = {"projection-growth", 0, true},
+    [K_SNAP] = {"snap-steps", 0, true},
     [K_THREADS] = {"threads", 0, true},        [K_PROJECT] = {"project", 0, true},
     [K_KIT] = {"kit", 0, true},                [K_PIECES] = {"pieces", 0, true},
     [K_SHEET] = {"sheet", 0, true},            [K_SHEET_W] = {"sheet-width", 0, true},
@@ -132,6 +135,7 @@ typedef struct kit_args {
     double w_target, w_projection;
     int weight_rounds;    /* stage 1's rounds in w_c (cs_kit_opt_def) */
     double weight_growth; /* w_c's factor between them */
+    int snap_steps;       /* the least steps of a move to a new q̃ (cs_kit_opt_def) */
     int threads; /* 0: the default */
     const char *kit;   /* --kit: project the design onto this kit (thesis §5.8) */
     cs_cli_kit_fab_args fab; /* the cut pieces */
@@ -193,6 +197,7 @@ static int parse(int argc, char **argv, kit_args *a)
         case K_WPROJ: ok = cs_cli_number("kit", "projection-weight", v, 0, 1e300, false, &a->w_projection); break;
         case K_ROUNDS: ok = cs_cli_int("kit", "projection-rounds", v, 1, 100, &a->weight_rounds); break;
         case K_GROWTH: ok = cs_cli_number("kit", "projection-growth", v, 1, 1e6, false, &a->weight_growth); break;
+        case K_SNAP: ok = cs_cli_int("kit", "snap-steps", v, 1, 1000, &a->snap_steps); break;
         case K_THREADS: ok = cs_cli_int("kit", "threads", v, 1, 256, &a->threads); break;
         case K_PROJECT: project = v; break;
         case K_KIT: a->kit = v; break;
@@ -465,7 +470,7 @@ static cs_status optimize(kit_run *k, cs_error *err)
     s->iterations[0] = k->a->iterations[0], s->iterations[1] = k->a->iterations[1];
     s->pr = k->pr, s->kit = k->kit ? k->a->kit : NULL;
     s->w_target = k->a->w_target, s->w_projection = k->a->w_projection;
-    s->weight_rounds = k->a->weight_rounds, s->weight_growth = k->a->weight_growth;
+    s->weight_rounds = k->a->weight_rounds, s->weight_growth = k->a->weight_growth, s->snap_steps = k->a->snap_steps;
     return cs_cli_kit_stages_run(s, k->qt, k->qk, &k->P, err);
 }
 
@@ -768,7 +773,7 @@ int cs_cmd_kit(int argc, char **argv)
     memset(&a, 0, sizeof a);
     a.parts[CS_KIT_LINEAR] = 8, a.parts[CS_KIT_END] = 2, a.parts[CS_KIT_ANGULAR] = 5;
     a.seed = 1, a.stiffness = 1e3, a.w_target = 1e4, a.w_projection = 1000;
-    a.weight_growth = cs_kit_opt_def_default().weight_growth;
+    a.weight_growth = cs_kit_opt_def_default().weight_growth, a.snap_steps = cs_kit_opt_def_default().snap_steps;
     a.fab = cs_cli_kit_fab_args_default();
     int code = parse(argc, argv, &a);
     if (code != CS_EXIT_OK) return code < 0 ? CS_EXIT_OK : code;
@@ -793,7 +798,7 @@ int cs_cmd_kit(int argc, char **argv)
     if (grids) {
         cs_cli_kit_ortho_args oa = {a.ninputs, a.inputs, a.output, a.parts, a.seed, a.stiffness, a.w_target,
                                     a.w_projection, a.iterations, a.threads, &procs, &a.fab, NULL, a.kit, a.verbose,
-                                    a.weight_rounds, a.weight_growth};
+                                    a.weight_rounds, a.weight_growth, a.snap_steps};
         if (a.sweep) {
             cs_cli_kit_sweep_def sd = {a.sweep, a.output, a.given[K_RESUME], procs.rank == 0, a.parts[CS_KIT_END],
                                        a.parts[CS_KIT_ANGULAR], ortho_linear_elements, ortho_sweep_run, &oa};

@@ -222,7 +222,7 @@ static cs_status optimize(ortho_run *k, cs_error *err)
     s->ndesigns = a->ninputs, s->inputs = a->inputs, s->structure = "orthogonal", s->threads = a->threads;
     s->procs = a->procs, s->pr = k->pr, s->kit = a->kit, s->w_target = a->w_target, s->w_projection = a->w_projection;
     s->iterations[0] = a->iterations[0], s->iterations[1] = a->iterations[1];
-    s->weight_rounds = a->weight_rounds, s->weight_growth = a->weight_growth;
+    s->weight_rounds = a->weight_rounds, s->weight_growth = a->weight_growth, s->snap_steps = a->snap_steps;
     s->own_designs = true;
     for (int i = 0; i < a->ninputs; ++i) {
         ortho_design *d = &k->d[i];

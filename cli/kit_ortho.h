@@ -24,6 +24,7 @@ typedef struct cs_cli_kit_ortho_args {
     bool verbose;              /* a line per process: the grids it solved and its solves */
     int weight_rounds;         /* stage 1's rounds in w_c and its factor between them (cs_kit_opt_def) */
     double weight_growth;
+    int snap_steps;            /* the least steps of a move to a new q̃ (cs_kit_opt_def) */
 } cs_cli_kit_ortho_args;
 
 /* The kit of orthogonal grids: every input's grid laid out and solved, the elements of all projected

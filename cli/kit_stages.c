@@ -51,7 +51,7 @@ cs_status cs_cli_kit_stages_run(cs_cli_kit_stages *k, double *qt, double *qk, do
     od.on_iteration = on_row, od.ctx = k;
     cs_cli_mpi_parallel(k->procs, &od.parallel);
     od.parallel.threads = k->threads, od.parallel.own_designs = k->own_designs;
-    od.weight_rounds = k->weight_rounds, od.weight_growth = k->weight_growth;
+    od.weight_rounds = k->weight_rounds, od.weight_growth = k->weight_growth, od.snap_steps = k->snap_steps;
     k->o = cs_kit_opt_create_designs(k->ndesigns, k->designs, k->pr, qt, &od, err);
     if (!k->o) return err->status;
     k->P0 = k->P1 = *P;
@@ -146,6 +146,7 @@ cs_status cs_cli_kit_write_report(const cs_cli_kit_stages *k, const char *path, 
     cs_atomic_printf(f, err, "  \"weights\": {\"target\": %.17g, \"projection\": %.17g, \"projection_rounds\": %d, "
                              "\"projection_growth\": %.17g},\n", k->w_target, k->w_projection, k->weight_rounds,
                      k->weight_growth);
+    cs_atomic_printf(f, err, "  \"snap_steps\": %d,\n", k->snap_steps);
     if (k->kit) cs_cli_kit_json_path(f, err, "  ", "kit", k->kit);
     cs_atomic_printf(f, err, "  \"projection_energy\": {\"start\": %.17g, \"stage1\": %.17g},\n", k->P0, k->P1);
     json_stage(f, err, k, 1);

@@ -29,6 +29,7 @@ typedef struct cs_cli_kit_stages {
     double w_target, w_projection;
     int weight_rounds;    /* stage 1's rounds in w_c (>= 1) and its factor between them (cs_kit_opt_def) */
     double weight_growth;
+    int snap_steps;       /* the least steps of a move to a new q̃ (>= 1, cs_kit_opt_def) */
     /* the measures (AT_START the caller's) and whether each was made */
     cs_kit_preserve_eval ev[CS_CLI_KIT_MAX_DESIGNS][CS_CLI_KIT_NAT];
     bool have[CS_CLI_KIT_MAX_DESIGNS][CS_CLI_KIT_NAT];

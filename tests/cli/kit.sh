@@ -121,6 +121,7 @@ run python3 -c 'import json,sys,csv
 r = json.load(open(sys.argv[1]))
 assert r["format"] == "cshell.kit-report/1" and r["weights"] == {"target": 10000, "projection": 1000,
     "projection_rounds": 4, "projection_growth": 10}, r["weights"]
+assert r["snap_steps"] == 8, r["snap_steps"]
 assert r["stage1"]["iterations"] == 6 and r["stage2"]["iterations"] == 3
 s1 = [x for x in csv.DictReader(open(sys.argv[2])) if x["stage"] == "1"]
 w = [float(x["weight"]) for x in s1]
@@ -151,6 +152,13 @@ cmp -s "$TMP/kitopt/kit.json" "$TMP/kitopt1/kit.json" &&
 check_error "kit: zero threads" 2 "threads" "$TOOL" kit "$EXD/annulus.json" --threads 0 -o "$TMP/kit2"
 check_error "kit: zero rounds of w_c" 2 "projection-rounds" "$TOOL" kit "$EXD/annulus.json" --projection-rounds 0 -o "$TMP/kit2"
 check_error "kit: w_c shrinking between rounds" 2 "projection-growth" "$TOOL" kit "$EXD/annulus.json" --projection-growth 0.5 -o "$TMP/kit2"
+check_error "kit: zero snap steps" 2 "snap-steps" "$TOOL" kit "$EXD/annulus.json" --snap-steps 0 -o "$TMP/kit2"
+# every move of the designs to a new q̃ at once (the snap of earlier versions): its own report value
+check "kit: two stages with --snap-steps 1" 0 "$TOOL" kit "$KD/lattice_mobius20.json" "$KD/lattice_mobius35.json" \
+    --linear-parts 12 --angular-parts 6 --end-parts 2 --stage1-iterations 2 --stage2-iterations 2 --snap-steps 1 \
+    --threads 2 -o "$TMP/kitsnap1"
+run python3 -c 'import json,sys; r = json.load(open(sys.argv[1])); assert r["snap_steps"] == 1, r["snap_steps"]' "$TMP/kitsnap1/report.json"
+if [ "$rc" = 0 ]; then ok "kit: report.json states --snap-steps"; else bad "kit: report.json states --snap-steps"; fi
 [ ! -e "$TMP/kit/report.json" ] && ok "kit: no report.json without a stage" || bad "kit: no report.json without a stage"
 
 # Closed rings (the default annulus): around a ring every joint is a corner between two linear
