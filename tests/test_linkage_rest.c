@@ -12,6 +12,7 @@
 #include "cshell/linkage.h"
 #include "cshell/newton.h"
 #include "geom/vec3.h"
+#include "linkage/linkage_internal.h"
 
 enum { NA = 3 };
 
@@ -261,6 +262,62 @@ static void segment_length_gradient_matches_finite_differences(void **state)
     cs_linkage_destroy(&lk);
 }
 
+/* ∇f(L) = Mᵀ ∂E/∂l̄ at the held equilibrium of the segment lengths L (a fresh linkage from def). */
+static void held_gradient(const cs_linkage_def *def, const double *L, double *gL)
+{
+    cs_linkage_def d = *def;
+    d.segment_rest_lengths = L;
+    cs_linkage *lk = make(&d);
+    cs_rest_length_def rd = cs_rest_length_def_default();
+    rd.max_iterations = 0, rd.newton.gtol_rel = 1e-13;
+    cs_status st = cs_linkage_rest_length_solve(lk, &rd, NULL, NULL);
+    assert_true(st == CS_OK || st == CS_NOT_CONVERGED);
+    assert_int_equal(cs_linkage_segment_length_gradient(lk, cs_linkage_state(lk), gL, NULL), CS_OK);
+    cs_linkage_destroy(&lk);
+}
+
+/* The rest-length solve's reduced Hessian ∇²f = Mᵀ (∂²E/∂l̄²) M − Cᵀ H⁻¹ C (src/linkage/rest_length.c)
+ * against central differences of the reduced gradient of held equilibria, and its symmetry. */
+static void rest_length_hessian_matches_finite_differences(void **state)
+{
+    (void)state;
+    xgrid g;
+    cs_linkage_def def = xgrid_def(&g, CS_LINKAGE_REST_STRAIGHT, true, true);
+    cs_linkage *lk = make(&def);
+    int64_t ns = cs_linkage_nsegments(lk);
+    double *L = cs_malloc(sizeof(double) * (size_t)ns), *Lt = cs_malloc(sizeof(double) * (size_t)ns);
+    double *d = cs_malloc(sizeof(double) * (size_t)ns), *Hd = cs_malloc(sizeof(double) * (size_t)ns);
+    double *g2 = cs_malloc(sizeof(double) * 2 * (size_t)ns), *H = cs_malloc(sizeof(double) * (size_t)(ns * ns));
+    assert_int_equal(cs_linkage_segment_rest_lengths(lk, L, NULL), CS_OK);
+    cs_newton_def nd = cs_rest_length_def_default().newton;
+    nd.gtol_rel = 1e-13;
+    cs_error err;
+    if (csi_lk_rest_length_hessian(lk, &nd, H, &err) != CS_OK) fail_msg("%s", err.message);
+    double asym = 0, big = 0;
+    for (int64_t a = 0; a < ns; ++a)
+        for (int64_t b = 0; b < ns; ++b)
+            asym = fmax(asym, fabs(H[ns * a + b] - H[ns * b + a])), big = fmax(big, fabs(H[ns * a + b]));
+    CS_CHECK_REL("reduced Hessian asymmetry", asym / big, 1e-8);
+    cs_test_rng rng = {5};
+    for (int64_t s = 0; s < ns; ++s) d[s] = cs_test_uniform(&rng, -1, 1) * L[s];
+    for (int64_t t = 0; t < ns; ++t) {
+        Hd[t] = 0;
+        for (int64_t s = 0; s < ns; ++s) Hd[t] += H[ns * s + t] * d[s];
+    }
+    double h = 1e-6, num = 0, den = 0;
+    for (int side = 0; side < 2; ++side) {
+        for (int64_t s = 0; s < ns; ++s) Lt[s] = L[s] + (side ? -h : h) * d[s];
+        held_gradient(&def, Lt, g2 + side * ns);
+    }
+    for (int64_t t = 0; t < ns; ++t) {
+        double fd = (g2[t] - g2[ns + t]) / (2 * h);
+        num += (fd - Hd[t]) * (fd - Hd[t]), den += Hd[t] * Hd[t];
+    }
+    CS_CHECK_REL("d2f/dL2 d against differences of df/dL", sqrt(num / den), 1e-6);
+    cs_free(L), cs_free(Lt), cs_free(d), cs_free(Hd), cs_free(g2), cs_free(H);
+    cs_linkage_destroy(&lk);
+}
+
 static void rest_length_solve_lowers_energy(void **state)
 {
     (void)state;
@@ -323,6 +380,7 @@ int test_linkage_rest_run(void)
         cmocka_unit_test(straight_rest_lengths),
         cmocka_unit_test(rod_rest_length_hessian_matches_finite_differences),
         cmocka_unit_test(segment_length_gradient_matches_finite_differences),
+        cmocka_unit_test(rest_length_hessian_matches_finite_differences),
         cmocka_unit_test(rest_length_solve_lowers_energy),
     };
     return cmocka_run_group_tests_name("linkage_rest", tests, NULL, NULL);

@@ -163,6 +163,17 @@ bool csi_lk_end_map(const cs_linkage *lk, const csi_lk_segment *sg, int k, int64
 /* dx = (∂x/∂q) dqp: the rod-space change of segment sg for a plain-variable change dqp (joint maps
  * linearized at lk->qp, ω = 0). */
 void csi_lk_push_forward(const cs_linkage *lk, const csi_lk_segment *sg, const double *dqp, double *dx);
+/* Place every segment at the accepted q (plain state into lk->qp; CS_ERR_INVALID unless accepted,
+ * CS_ERR_NUMERIC for a degenerate joint edge), for csi_lk_mixed_jvp_placed. */
+cs_status csi_lk_place_all(cs_linkage *lk, const double *q, cs_error *err);
+/* out_q = (∂²E/∂q∂p) dp at the state placed by csi_lk_place_all (cs_linkage_mixed_jvp without the
+ * placement: the rest-length solve's columns share one); segments whose slice of dp is zero are
+ * skipped, as their part is exactly zero. */
+void csi_lk_mixed_jvp_placed(cs_linkage *lk, const double *dp, double *out_q);
+/* The rest-length solve's reduced Hessian ∇²f (ns x ns, column-major into H) at the held
+ * equilibrium reached from the linkage's state by Newton with nd (straight rest state; the linkage
+ * is left there); for tests of the exact derivatives. */
+cs_status csi_lk_rest_length_hessian(cs_linkage *lk, const cs_newton_def *nd, double *H, cs_error *err);
 /* g = Aᵀ gp: a gradient in the current variables from its plain accumulation. */
 void csi_lk_gradient_from_plain(const cs_linkage *lk, const double *gp, double *g);
 /* Straight rest state (rest_length.c): the rest lengths of segment s for segment lengths L (ns):

@@ -75,8 +75,7 @@ cs_status cs_linkage_param_gradient(cs_linkage *lk, const double *q, double *gp,
     return CS_OK;
 }
 
-/* Place every segment at the accepted q (plain state into lk->qp). */
-static cs_status place_all(cs_linkage *lk, const double *q, cs_error *err)
+cs_status csi_lk_place_all(cs_linkage *lk, const double *q, cs_error *err)
 {
     cs_status st = csi_lk_check_accepted(lk, q, err);
     if (st != CS_OK) return st;
@@ -90,24 +89,32 @@ static cs_status place_all(cs_linkage *lk, const double *q, cs_error *err)
 cs_status cs_linkage_mixed_jvp(cs_linkage *lk, const double *q, const double *dp, double *out_q, cs_error *err)
 {
     if (!lk || !q || !dp || !out_q) return cs_error_set(err, CS_ERR_INVALID, "linkage mixed JVP: NULL argument");
-    cs_status st = place_all(lk, q, err);
-    if (st != CS_OK) return st;
+    cs_status st = csi_lk_place_all(lk, q, err);
+    if (st == CS_OK) csi_lk_mixed_jvp_placed(lk, dp, out_q);
+    return st;
+}
+
+void csi_lk_mixed_jvp_placed(cs_linkage *lk, const double *dp, double *out_q)
+{
     memset(lk->gp, 0, sizeof(double) * (size_t)lk->nvars);
     for (int64_t s = 0; s < lk->ns; ++s) {
         csi_lk_segment *sg = &lk->segs[s];
-        memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
-        cs_rod_mixed_jvp(sg->rod, sg->x, dp, sg->g);
-        csi_lk_pull_back(lk, sg, NULL, sg->g, lk->gp);
-        dp += cs_rod_nparams(sg->rod);
+        int64_t np = cs_rod_nparams(sg->rod), k = 0;
+        while (k < np && dp[k] == 0) ++k;
+        if (k < np) { /* a segment whose parameters stay adds exactly zero */
+            memset(sg->g, 0, sizeof(double) * (size_t)sg->nx);
+            cs_rod_mixed_jvp(sg->rod, sg->x, dp, sg->g);
+            csi_lk_pull_back(lk, sg, NULL, sg->g, lk->gp);
+        }
+        dp += np;
     }
     csi_lk_gradient_from_plain(lk, lk->gp, out_q);
-    return CS_OK;
 }
 
 cs_status cs_linkage_mixed_vjp(cs_linkage *lk, const double *q, const double *w, double *out_p, cs_error *err)
 {
     if (!lk || !q || !w || !out_p) return cs_error_set(err, CS_ERR_INVALID, "linkage mixed VJP: NULL argument");
-    cs_status st = place_all(lk, q, err);
+    cs_status st = csi_lk_place_all(lk, q, err);
     if (st != CS_OK) return st;
     /* The plain-variable direction of w: α_k = Σ c w (the change of variables is linear). */
     csi_lk_to_plain(lk, w, lk->gp);

@@ -148,9 +148,11 @@ cs_rest_length_def cs_rest_length_def_default(void)
 typedef struct rl_work {
     cs_linkage *lk;
     cs_newton *newton;
-    const bool *fixed;
+    bool *fixed;
     int64_t n, np, ns, N;
-    double *q, *gp, *dp, *c, *y, *v, *gl, *H, *gL, *dL, *L, *Lt, *snap;
+    double *q, *gp, *dp, *c, *y, *gl, *H, *gL, *dL, *L, *Lt, *snap;
+    int64_t *cptr, *cidx, cnz, ccap; /* C's columns, sparse (mixed_columns): ns + 1 starts, entries */
+    double *cval;
     int newton_iterations;
 } rl_work;
 
@@ -202,26 +204,87 @@ static cs_status sensitivity(rl_work *w, const double *dL, cs_error *err)
     return st;
 }
 
-/* Column of ∇²f for the unit change of segment s. */
+/* Whether n entries of v are all zero. */
+static bool all_zero(const double *v, int64_t n)
+{
+    for (int64_t i = 0; i < n; ++i)
+        if (v[i] != 0) return false;
+    return true;
+}
+
+/* Append the nonzero entries of w->c to the sparse columns of C (w->cidx, w->cval). */
+static cs_status keep_column(rl_work *w, cs_error *err)
+{
+    for (int64_t i = 0; i < w->n; ++i) {
+        if (w->c[i] == 0) continue;
+        if (w->cnz == w->ccap) {
+            int64_t cap = w->ccap ? 2 * w->ccap : 4 * w->n;
+            int64_t *idx = cs_realloc(w->cidx, sizeof(int64_t) * (size_t)cap);
+            if (idx) w->cidx = idx;
+            double *val = idx ? cs_realloc(w->cval, sizeof(double) * (size_t)cap) : NULL;
+            if (!val) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+            w->cval = val, w->ccap = cap;
+        }
+        w->cidx[w->cnz] = i, w->cval[w->cnz++] = w->c[i];
+    }
+    return CS_OK;
+}
+
+/* The columns c_s = C e_s of C = (∂²E/∂q∂p) M on the free variables, kept sparse: a segment's length
+ * sets the rest lengths of itself and of the joint edges it controls, so c_s involves a few rods. */
+static cs_status mixed_columns(rl_work *w, cs_error *err)
+{
+    cs_status st = csi_lk_place_all(w->lk, w->q, err);
+    w->cnz = 0;
+    for (int64_t s = 0; s < w->ns && st == CS_OK; ++s) {
+        w->cptr[s] = w->cnz;
+        memset(w->dL, 0, sizeof(double) * (size_t)w->ns);
+        w->dL[s] = 1;
+        params_of_lengths(w, w->dL);
+        csi_lk_mixed_jvp_placed(w->lk, w->dp, w->c);
+        for (int64_t i = 0; i < w->n; ++i)
+            if (w->fixed[i]) w->c[i] = 0;
+        st = keep_column(w, err);
+    }
+    w->cptr[w->ns] = w->cnz;
+    return st;
+}
+
+/* Column s of ∇²f: the direct term Mᵀ (∂²E/∂l̄²) M e_s, segment by segment, minus (Cᵀ H⁻¹ C)_s,
+ * whose entries are c_t · y with y = H⁻¹ c_s (the mixed VJP of y, Cᵀ y, is this product). */
 static cs_status hessian_column(rl_work *w, int64_t s, double *col, cs_error *err)
 {
+    memset(w->c, 0, sizeof(double) * (size_t)w->n);
+    for (int64_t k = w->cptr[s]; k < w->cptr[s + 1]; ++k) w->c[w->cidx[k]] = w->cval[k];
+    cs_status st = cs_newton_solve_last(w->newton, w->c, w->y, err);
+    if (st != CS_OK) return st;
     memset(w->dL, 0, sizeof(double) * (size_t)w->ns);
     w->dL[s] = 1;
-    cs_status st = sensitivity(w, w->dL, err);
-    if (st == CS_OK) st = cs_linkage_mixed_vjp(w->lk, w->q, w->y, w->v, err);
-    if (st != CS_OK) return st;
-    /* Direct term Mᵀ (∂²E/∂l̄²) M e_s, segment by segment (dp holds M e_s). */
+    params_of_lengths(w, w->dL);
     memset(w->gl, 0, sizeof(double) * (size_t)(w->N * w->ns));
     for (int64_t k = 0; k < w->ns; ++k) {
         const cs_rod *rod = cs_linkage_segment_rod(w->lk, k);
-        int64_t off = cs_linkage_param_offset(w->lk, k);
-        if (!cs_rod_rest_length_hvp(rod, cs_linkage_segment_state(w->lk, k), w->dp + off, w->gl + w->N * k))
+        const double *dl = w->dp + cs_linkage_param_offset(w->lk, k);
+        if (!all_zero(dl, w->N) &&
+            !cs_rod_rest_length_hvp(rod, cs_linkage_segment_state(w->lk, k), dl, w->gl + w->N * k))
             return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate geometry", (long long)k);
-        for (int64_t e = 0; e < w->N; ++e) w->gl[w->N * k + e] -= w->v[off + e];
     }
     memset(col, 0, sizeof(double) * (size_t)w->ns);
     csi_lk_straight_lengths_vjp(w->lk, w->gl, col);
+    for (int64_t t = 0; t < w->ns; ++t) {
+        double cy = 0;
+        for (int64_t k = w->cptr[t]; k < w->cptr[t + 1]; ++k) cy += w->cval[k] * w->y[w->cidx[k]];
+        col[t] -= cy;
+    }
     return CS_OK;
+}
+
+/* w->H ← ∇²f at the held equilibrium w->q (ns columns). */
+static cs_status reduced_hessian(rl_work *w, cs_error *err)
+{
+    cs_status st = mixed_columns(w, err);
+    for (int64_t s = 0; s < w->ns && st == CS_OK; ++s) st = hessian_column(w, s, w->H + w->ns * s, err);
+    return st;
 }
 
 /* Newton step dL = −(∇²f + τ D)⁻¹ ∇f, with the smallest shift τ (relative to the diagonal D) that
@@ -229,10 +292,8 @@ static cs_status hessian_column(rl_work *w, int64_t s, double *col, cs_error *er
 static cs_status newton_step(rl_work *w, cs_error *err)
 {
     int64_t ns = w->ns;
-    for (int64_t s = 0; s < ns; ++s) {
-        cs_status st = hessian_column(w, s, w->H + ns * s, err);
-        if (st != CS_OK) return st;
-    }
+    cs_status st = reduced_hessian(w, err);
+    if (st != CS_OK) return st;
     int n = (int)ns, info = 1, one = 1;
     double dmean = 0;
     for (int64_t s = 0; s < ns; ++s) dmean += fabs(w->H[ns * s + s]) / (double)ns;
@@ -333,15 +394,36 @@ static cs_status rl_alloc(rl_work *w, cs_linkage *lk, cs_error *err)
 {
     w->lk = lk, w->n = lk->nvars, w->np = cs_linkage_nparams(lk), w->ns = lk->ns, w->N = lk->N;
     size_t n = (size_t)w->n, np = (size_t)w->np, ns = (size_t)w->ns;
-    w->q = cs_malloc(sizeof(double) * (3 * n + 3 * np + (size_t)w->N * ns + 2 * ns * ns + 4 * ns));
+    w->q = cs_malloc(sizeof(double) * (3 * n + 2 * np + (size_t)w->N * ns + 2 * ns * ns + 4 * ns));
     w->snap = cs_malloc(sizeof(double) * (size_t)csi_lk_snapshot_size(lk));
-    if (!w->q || !w->snap) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    w->c = w->q + n, w->y = w->c + n, w->gp = w->y + n, w->dp = w->gp + np, w->v = w->dp + np;
-    w->gl = w->v + np, w->H = w->gl + (size_t)w->N * ns, w->gL = w->H + 2 * ns * ns, w->dL = w->gL + ns;
+    w->cptr = cs_malloc(sizeof(int64_t) * (ns + 1));
+    if (!w->q || !w->snap || !w->cptr) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    w->c = w->q + n, w->y = w->c + n, w->gp = w->y + n, w->dp = w->gp + np;
+    w->gl = w->dp + np, w->H = w->gl + (size_t)w->N * ns, w->gL = w->H + 2 * ns * ns, w->dL = w->gL + ns;
     w->L = w->dL + ns, w->Lt = w->L + ns;
     memcpy(w->q, lk->q, sizeof(double) * n);
     memcpy(w->L, lk->seg_len, sizeof(double) * ns);
     return CS_OK;
+}
+
+/* The work of a solve on lk: buffers, the held mask and its solver, and the held equilibrium from
+ * the linkage's state (energy *f). */
+static cs_status rl_open(rl_work *w, cs_linkage *lk, const cs_newton_def *nd, double *f, cs_error *err)
+{
+    memset(w, 0, sizeof *w);
+    bool *mask = held_mask(lk);
+    cs_status st = mask ? rl_alloc(w, lk, err) : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    w->fixed = mask;
+    cs_model model = cs_linkage_model(lk);
+    if (st == CS_OK && !(w->newton = cs_newton_create(&model, mask, nd, err))) st = err ? err->status : CS_ERR_NOMEM;
+    if (st == CS_OK) st = equilibrium(w, f, err);
+    return st;
+}
+
+static void rl_close(rl_work *w)
+{
+    cs_newton_destroy(&w->newton);
+    cs_free(w->fixed), cs_free(w->q), cs_free(w->snap), cs_free(w->cptr), cs_free(w->cidx), cs_free(w->cval);
 }
 
 cs_status cs_linkage_rest_length_solve(cs_linkage *lk, const cs_rest_length_def *def, cs_rest_length_report *rep,
@@ -357,14 +439,8 @@ cs_status cs_linkage_rest_length_solve(cs_linkage *lk, const cs_rest_length_def 
         return cs_error_set(err, CS_ERR_INVALID, "rest-length solve: invalid options");
     double t0 = cs_clock_seconds();
     rl_work w;
-    memset(&w, 0, sizeof w);
-    bool *mask = held_mask(lk);
-    cs_status st = mask ? rl_alloc(&w, lk, err) : cs_error_set(err, CS_ERR_NOMEM, "out of memory");
-    w.fixed = mask;
-    cs_model model = cs_linkage_model(lk);
-    if (st == CS_OK && !(w.newton = cs_newton_create(&model, mask, &d.newton, err))) st = err ? err->status : CS_ERR_NOMEM;
     double f = 0;
-    if (st == CS_OK) st = equilibrium(&w, &f, err);
+    cs_status st = rl_open(&w, lk, &d.newton, &f, err);
     r.energy0 = f;
     if (st == CS_OK) st = reduced_gradient(&w, err);
     if (st == CS_OK) r.grad_norm0 = norm(w.gL, w.ns);
@@ -389,7 +465,17 @@ cs_status cs_linkage_rest_length_solve(cs_linkage *lk, const cs_rest_length_def 
     }
     r.energy = f, r.status = st, r.newton_iterations = w.newton_iterations, r.seconds = cs_clock_seconds() - t0;
     if (rep) *rep = r;
-    cs_newton_destroy(&w.newton);
-    cs_free(mask), cs_free(w.q), cs_free(w.snap);
+    rl_close(&w);
+    return st;
+}
+
+cs_status csi_lk_rest_length_hessian(cs_linkage *lk, const cs_newton_def *nd, double *H, cs_error *err)
+{
+    rl_work w;
+    double f = 0;
+    cs_status st = rl_open(&w, lk, nd, &f, err);
+    if (st == CS_OK) st = reduced_hessian(&w, err);
+    if (st == CS_OK) memcpy(H, w.H, sizeof(double) * (size_t)(w.ns * w.ns));
+    rl_close(&w);
     return st;
 }
