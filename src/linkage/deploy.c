@@ -561,7 +561,7 @@ static cs_status refactor(deploy_run *r, double *q, cs_deploy_step *rec, cs_erro
  * deg in 4 outputs, the step over 84 deg missed by 26 % (and interpolated that state 1.8 % off in
  * energy); the 78 deg state, interpolated in a step that missed by 3.7 %, is 1.6e-5 off. */
 #define INTERP_MISS 0.05
-enum { GROW_ITERATIONS = 3, CAPPED_ITERATIONS = 60, ADAPTIVE_HALVINGS = 6,
+enum { GROW_ITERATIONS = 4, CAPPED_ITERATIONS = 60, ADAPTIVE_HALVINGS = 6,
        ADAPTIVE_FIRST_FRACTION = 6 /* the first step: at most 1/6 of the deployment */ };
 
 /* How far the converged state q of the last step lies from its prediction, relative to the
@@ -722,8 +722,12 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
         double h = adaptive ? a - lo : hf;
         bool passes = free_step && (a - abar) * r->delta > 0;
         bool can_halve = adaptive && fabs(h) > r->h_min * (1 + 1e-12);
+        /* from an unstable state (a saddle left by a branch switch) the corrector's descent to the
+         * stable branch is the same walk whatever the step's length: no budget, no retry for the
+         * energy it releases */
+        bool from_saddle = !(r->ps.have_solve && r->ps.stable);
         int it0 = rec->iterations;
-        r->iter_cap = can_halve ? CAPPED_ITERATIONS : 0;
+        r->iter_cap = can_halve && !from_saddle ? CAPPED_ITERATIONS : 0;
         cs_status st = step_to(r, q, a, rec, err);
         r->iter_cap = 0;
         bool reject = false;
@@ -748,7 +752,8 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
             if (passes && !no_interval)
                 for (int64_t i = 0; i < r->n; ++i) r->t[i] = -r->y[i];
             clamp = clamp || no_interval;
-            if (no_interval || (can_halve && (rel > 0 || (released && prediction_miss(r, q) > MISS_RATIO)))) {
+            if (no_interval ||
+                (can_halve && !from_saddle && (rel > 0 || (released && prediction_miss(r, q) > MISS_RATIO)))) {
                 csi_lk_snapshot_restore(r->lk, r->snap, q);
                 reject = true;
             } else {
