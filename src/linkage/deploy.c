@@ -549,7 +549,9 @@ static cs_status refactor(deploy_run *r, double *q, cs_deploy_step *rec, cs_erro
  * fraction of the first. Measured on nonuniform_linkage.obj (make bench, 40 output states): also
  * halving after a corrector of more than 10 iterations, with a budget of 30, took 372 iterations (the
  * flat state's buckling and its branch switch cost many whatever the step); without that rule and
- * with 60, 236 (fixed stepping: 329). */
+ * with 60, 236 (fixed stepping: 329). Growth after at most 4 rather than 3 iterations: bench
+ * iterations 276 -> 226 on AsymmOverhanging, 220 -> 219 and 415 -> 413 on nonuniform and the 12 x 12
+ * C-shell (smooth steps there take 3-4 iterations at any length up to the path's limit). */
 /* A step that released more energy than the floor below and whose state lies farther than this from
  * its prediction (relative to the predicted move; prediction_miss) is retried shorter: a long step
  * over a fold, whose release is small against the work of the whole step. */
@@ -724,7 +726,9 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
         bool can_halve = adaptive && fabs(h) > r->h_min * (1 + 1e-12);
         /* from an unstable state (a saddle left by a branch switch) the corrector's descent to the
          * stable branch is the same walk whatever the step's length: no budget, no retry for the
-         * energy it releases */
+         * energy it releases (a capped descent cut at 60 iterations and retried at half the length
+         * walked the same way again: `cshell deploy nonuniform_linkage.obj --up --stepping adaptive`
+         * 300 -> 162 iterations, bench AsymmOverhanging 417 -> 276, 12 x 12 C-shell 610 -> 415) */
         bool from_saddle = !(r->ps.have_solve && r->ps.stable);
         int it0 = rec->iterations;
         r->iter_cap = can_halve && !from_saddle ? CAPPED_ITERATIONS : 0;
