@@ -152,6 +152,7 @@ typedef struct rl_work {
     int64_t n, np, ns, N;
     double *q, *gp, *dp, *c, *y, *gl, *H, *gL, *dL, *L, *Lt, *snap;
     int64_t *cptr, *cidx, cnz, ccap; /* C's columns, sparse (mixed_columns): ns + 1 starts, entries */
+    int64_t *poff;                   /* ns: each segment's first parameter */
     double *cval;
     int newton_iterations;
 } rl_work;
@@ -161,8 +162,8 @@ static cs_status length_gradient(cs_linkage *lk, const double *q, double *gp, do
 {
     cs_status st = cs_linkage_param_gradient(lk, q, gp, err);
     if (st != CS_OK) return st;
-    for (int64_t s = 0; s < lk->ns; ++s)
-        memcpy(gl + lk->N * s, gp + cs_linkage_param_offset(lk, s), sizeof(double) * (size_t)lk->N);
+    for (int64_t s = 0, off = 0; s < lk->ns; off += cs_rod_nparams(lk->segs[s].rod), ++s)
+        memcpy(gl + lk->N * s, gp + off, sizeof(double) * (size_t)lk->N);
     memset(gL, 0, sizeof(double) * (size_t)lk->ns);
     csi_lk_straight_lengths_vjp(lk, gl, gL);
     return CS_OK;
@@ -190,7 +191,7 @@ static cs_status reduced_gradient(rl_work *w, cs_error *err)
 static void params_of_lengths(rl_work *w, const double *dL)
 {
     memset(w->dp, 0, sizeof(double) * (size_t)w->np);
-    for (int64_t s = 0; s < w->ns; ++s) csi_lk_straight_lengths(w->lk, dL, s, w->dp + cs_linkage_param_offset(w->lk, s));
+    for (int64_t s = 0; s < w->ns; ++s) csi_lk_straight_lengths(w->lk, dL, s, w->dp + w->poff[s]);
 }
 
 /* y = H⁻¹ C dL on the free variables (C dL = mixed JVP of dp(dL)). */
@@ -264,7 +265,7 @@ static cs_status hessian_column(rl_work *w, int64_t s, double *col, cs_error *er
     memset(w->gl, 0, sizeof(double) * (size_t)(w->N * w->ns));
     for (int64_t k = 0; k < w->ns; ++k) {
         const cs_rod *rod = cs_linkage_segment_rod(w->lk, k);
-        const double *dl = w->dp + cs_linkage_param_offset(w->lk, k);
+        const double *dl = w->dp + w->poff[k];
         if (!all_zero(dl, w->N) &&
             !cs_rod_rest_length_hvp(rod, cs_linkage_segment_state(w->lk, k), dl, w->gl + w->N * k))
             return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate geometry", (long long)k);
@@ -396,8 +397,10 @@ static cs_status rl_alloc(rl_work *w, cs_linkage *lk, cs_error *err)
     size_t n = (size_t)w->n, np = (size_t)w->np, ns = (size_t)w->ns;
     w->q = cs_malloc(sizeof(double) * (3 * n + 2 * np + (size_t)w->N * ns + 2 * ns * ns + 4 * ns));
     w->snap = cs_malloc(sizeof(double) * (size_t)csi_lk_snapshot_size(lk));
-    w->cptr = cs_malloc(sizeof(int64_t) * (ns + 1));
+    w->cptr = cs_malloc(sizeof(int64_t) * (2 * ns + 1));
     if (!w->q || !w->snap || !w->cptr) return cs_error_set(err, CS_ERR_NOMEM, "out of memory");
+    w->poff = w->cptr + ns + 1;
+    for (int64_t s = 0, off = 0; s < w->ns; off += cs_rod_nparams(lk->segs[s].rod), ++s) w->poff[s] = off;
     w->c = w->q + n, w->y = w->c + n, w->gp = w->y + n, w->dp = w->gp + np;
     w->gl = w->dp + np, w->H = w->gl + (size_t)w->N * ns, w->gL = w->H + 2 * ns * ns, w->dL = w->gL + ns;
     w->L = w->dL + ns, w->Lt = w->L + ns;
