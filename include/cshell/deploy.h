@@ -77,10 +77,12 @@
  * each output angle: the K states reported are the same equilibria, to the correctors' tolerance;
  * with interpolated outputs, clamped only to the target): h starts at the
  * output spacing, at most (target − ᾱ0) / 6, doubles after a
- * step whose corrector converged in at most 3 Newton iterations, and a step whose corrector fails
+ * step whose corrector converged in at most 4 Newton iterations, and a step whose corrector fails
  * within 60 iterations, that stops at a critical point or that jumps (below) is rejected and
  * retried at half the length, down to 1/64 of the first h (there
- * the corrector gets its full budget, to walk through a snap-through). Between output angles far
+ * the corrector gets its full budget, to walk through a snap-through). A step that starts on a
+ * saddle (after a branch switch) gets the full budget at any length and is not retried for the
+ * energy it releases: its descent to the stable branch is the same walk whatever its length. Between output angles far
  * apart the path is then followed in a few long steps where it is smooth and in short ones at
  * buckling and snap-through. The up side of a critical mode is judged where the point is located:
  * a 5 x 5 RBF lattice (tests/cli/generate.sh) located earlier by adaptive steps goes up along a
