@@ -205,7 +205,8 @@ static void rod_rest_length_hessian_matches_finite_differences(void **state)
 }
 
 /* Held equilibrium energy f(L) from the linkage's start state: every joint position and free end held. */
-static double held_energy(const cs_linkage_def *def, const double *L)
+/* A fresh linkage from def with segment lengths L, at its held equilibrium (energy *e). */
+static cs_linkage *held_linkage(const cs_linkage_def *def, const double *L, double *e)
 {
     cs_linkage_def d = *def;
     d.segment_rest_lengths = L;
@@ -216,8 +217,16 @@ static double held_energy(const cs_linkage_def *def, const double *L)
     cs_rest_length_report rep;
     cs_status st = cs_linkage_rest_length_solve(lk, &rd, &rep, NULL);
     assert_true(st == CS_OK || st == CS_NOT_CONVERGED);
+    *e = rep.energy;
+    return lk;
+}
+
+static double held_energy(const cs_linkage_def *def, const double *L)
+{
+    double e;
+    cs_linkage *lk = held_linkage(def, L, &e);
     cs_linkage_destroy(&lk);
-    return rep.energy;
+    return e;
 }
 
 /* ∂E/∂L at fixed q against central differences of the energy in L; at a held equilibrium it is the
@@ -265,13 +274,8 @@ static void segment_length_gradient_matches_finite_differences(void **state)
 /* ∇f(L) = Mᵀ ∂E/∂l̄ at the held equilibrium of the segment lengths L (a fresh linkage from def). */
 static void held_gradient(const cs_linkage_def *def, const double *L, double *gL)
 {
-    cs_linkage_def d = *def;
-    d.segment_rest_lengths = L;
-    cs_linkage *lk = make(&d);
-    cs_rest_length_def rd = cs_rest_length_def_default();
-    rd.max_iterations = 0, rd.newton.gtol_rel = 1e-13;
-    cs_status st = cs_linkage_rest_length_solve(lk, &rd, NULL, NULL);
-    assert_true(st == CS_OK || st == CS_NOT_CONVERGED);
+    double e;
+    cs_linkage *lk = held_linkage(def, L, &e);
     assert_int_equal(cs_linkage_segment_length_gradient(lk, cs_linkage_state(lk), gL, NULL), CS_OK);
     cs_linkage_destroy(&lk);
 }
