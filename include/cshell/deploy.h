@@ -81,8 +81,10 @@
  * within 60 iterations, that stops at a critical point or that jumps (below) is rejected and
  * retried at half the length, down to 1/64 of the first h (there
  * the corrector gets its full budget, to walk through a snap-through). A step that starts on a
- * saddle (after a branch switch) gets the full budget at any length and is not retried for the
- * energy it releases: its descent to the stable branch is the same walk whatever its length. Between output angles far
+ * saddle (after a branch switch) gets the full budget at any length, its descent to the stable
+ * branch being the same walk whatever the length; it is redone, once and at the shortest length,
+ * only when the energy it releases is blurred by the work's trapezoid rule over the long step
+ * (above the floor of note "Limit points" but within its tolerance). Between output angles far
  * apart the path is then followed in a few long steps where it is smooth and in short ones at
  * buckling and snap-through. The up side of a critical mode is judged where the point is located:
  * a 5 x 5 RBF lattice (tests/cli/generate.sh) located earlier by adaptive steps goes up along a

@@ -724,17 +724,19 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
         double h = adaptive ? a - lo : hf;
         bool passes = free_step && (a - abar) * r->delta > 0;
         bool can_halve = adaptive && fabs(h) > r->h_min * (1 + 1e-12);
-        /* from an unstable state (a saddle left by a branch switch) the corrector's descent to the
-         * stable branch is the same walk whatever the step's length: no budget, no retry for the
-         * energy it releases (a capped descent cut at 60 iterations and retried at half the length
-         * walked the same way again: `cshell deploy nonuniform_linkage.obj --up --stepping adaptive`
-         * 300 -> 162 iterations, bench AsymmOverhanging 417 -> 276, 12 x 12 C-shell 610 -> 415) */
+        /* From an unstable state (a saddle a branch switch leaves behind) the corrector's descent to
+         * the stable branch is the same walk whatever the step's length: it gets the full budget,
+         * and a clear jump (rel > 0 below) is kept as it is. Only a release that the actuation's
+         * work over the step (the trapezoid rule) blurs, above the floor but within its tolerance,
+         * is resolved by the shortest step, at once (halving repeated the descent up to six times:
+         * `cshell deploy nonuniform_linkage.obj --up --stepping adaptive` 300 -> 162 iterations, the
+         * 12 x 12 C-shell lattice12_rbf.json 1582 -> 584, bench AsymmOverhanging 417 -> 226). */
         bool from_saddle = !(r->ps.have_solve && r->ps.stable);
         int it0 = rec->iterations;
         r->iter_cap = can_halve && !from_saddle ? CAPPED_ITERATIONS : 0;
         cs_status st = step_to(r, q, a, rec, err);
         r->iter_cap = 0;
-        bool reject = false;
+        bool reject = false, to_min = false;
         if (st > 0 && can_halve) reject = true; /* step_to restored the converged state */
         else if (st != CS_OK) {
             if (r->psnap) csi_lk_snapshot_restore(r->lk, r->psnap, q); /* the state before the step */
@@ -756,10 +758,12 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
             if (passes && !no_interval)
                 for (int64_t i = 0; i < r->n; ++i) r->t[i] = -r->y[i];
             clamp = clamp || no_interval;
+            bool blurred = from_saddle && released && rel == 0;
             if (no_interval ||
-                (can_halve && !from_saddle && (rel > 0 || (released && prediction_miss(r, q) > MISS_RATIO)))) {
+                (can_halve && (from_saddle ? blurred : rel > 0 || (released && prediction_miss(r, q) > MISS_RATIO)))) {
                 csi_lk_snapshot_restore(r->lk, r->snap, q);
                 reject = true;
+                to_min = blurred;
             } else {
                 check_jump(r, a, r->rep.energy, tau, rec);
                 if (rec->iterations - it0 <= GROW_ITERATIONS && grow) r->h *= 2.0;
@@ -768,7 +772,7 @@ static cs_status advance(deploy_run *r, double *q, double abar, cs_deploy_step *
         }
         if (reject) {
             if (r->ps.have_solve && r->ps.stable && (st = refactor(r, q, rec, err)) != CS_OK) return st;
-            if (adaptive) r->h = copysign(fmax(0.5 * fabs(h), r->h_min), h), ++rec->retries, grow = false;
+            if (adaptive) r->h = copysign(to_min ? r->h_min : fmax(0.5 * fabs(h), r->h_min), h), ++rec->retries, grow = false;
             else hf *= 0.5;
             continue;
         }
