@@ -151,7 +151,7 @@ typedef struct rl_work {
     bool *fixed;
     int64_t n, np, ns, N;
     double *q, *gp, *dp, *c, *y, *gl, *H, *gL, *dL, *L, *Lt, *snap;
-    int64_t *cptr, *cidx, cnz, ccap; /* C's columns, sparse (mixed_columns): ns + 1 starts, entries */
+    int64_t *cptr, *cidx, cnz, ccap; /* C's columns, sparse (reduced_hessian): ns + 1 starts, entries */
     int64_t *poff;                   /* ns: each segment's first parameter */
     double *cval;
     int newton_iterations;
@@ -231,9 +231,29 @@ static cs_status keep_column(rl_work *w, cs_error *err)
     return CS_OK;
 }
 
-/* The columns c_s = C e_s of C = (∂²E/∂q∂p) M on the free variables, kept sparse: a segment's length
- * sets the rest lengths of itself and of the joint edges it controls, so c_s involves a few rods. */
-static cs_status mixed_columns(rl_work *w, cs_error *err)
+/* The direct term Mᵀ (∂²E/∂l̄²) M e_s of column s of ∇²f into col, segment by segment (w->dp holds
+ * M e_s: only the segments whose rest lengths it moves contribute). */
+static cs_status direct_column(rl_work *w, double *col, cs_error *err)
+{
+    memset(w->gl, 0, sizeof(double) * (size_t)(w->N * w->ns));
+    for (int64_t k = 0; k < w->ns; ++k) {
+        const cs_rod *rod = cs_linkage_segment_rod(w->lk, k);
+        const double *dl = w->dp + w->poff[k];
+        if (!all_zero(dl, w->N) &&
+            !cs_rod_rest_length_hvp(rod, cs_linkage_segment_state(w->lk, k), dl, w->gl + w->N * k))
+            return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate geometry", (long long)k);
+    }
+    memset(col, 0, sizeof(double) * (size_t)w->ns);
+    csi_lk_straight_lengths_vjp(w->lk, w->gl, col);
+    return CS_OK;
+}
+
+/* w->H ← ∇²f = Mᵀ (∂²E/∂l̄²) M − Cᵀ H⁻¹ C at the held equilibrium w->q. Per segment s, from one
+ * placement: the direct term's column and c_s = C e_s on the free variables, kept sparse (a segment's
+ * length sets the rest lengths of itself and of the joint edges it controls, so c_s involves a few
+ * rods); then the second term's entries c_t · y, y = H⁻¹ c_s (the mixed VJP of y, Cᵀ y, is this
+ * product). */
+static cs_status reduced_hessian(rl_work *w, cs_error *err)
 {
     cs_status st = csi_lk_place_all(w->lk, w->q, err);
     w->cnz = 0;
@@ -246,45 +266,20 @@ static cs_status mixed_columns(rl_work *w, cs_error *err)
         for (int64_t i = 0; i < w->n; ++i)
             if (w->fixed[i]) w->c[i] = 0;
         st = keep_column(w, err);
+        if (st == CS_OK) st = direct_column(w, w->H + w->ns * s, err);
     }
     w->cptr[w->ns] = w->cnz;
-    return st;
-}
-
-/* Column s of ∇²f: the direct term Mᵀ (∂²E/∂l̄²) M e_s, segment by segment, minus (Cᵀ H⁻¹ C)_s,
- * whose entries are c_t · y with y = H⁻¹ c_s (the mixed VJP of y, Cᵀ y, is this product). */
-static cs_status hessian_column(rl_work *w, int64_t s, double *col, cs_error *err)
-{
-    memset(w->c, 0, sizeof(double) * (size_t)w->n);
-    for (int64_t k = w->cptr[s]; k < w->cptr[s + 1]; ++k) w->c[w->cidx[k]] = w->cval[k];
-    cs_status st = cs_newton_solve_last(w->newton, w->c, w->y, err);
-    if (st != CS_OK) return st;
-    memset(w->dL, 0, sizeof(double) * (size_t)w->ns);
-    w->dL[s] = 1;
-    params_of_lengths(w, w->dL);
-    memset(w->gl, 0, sizeof(double) * (size_t)(w->N * w->ns));
-    for (int64_t k = 0; k < w->ns; ++k) {
-        const cs_rod *rod = cs_linkage_segment_rod(w->lk, k);
-        const double *dl = w->dp + w->poff[k];
-        if (!all_zero(dl, w->N) &&
-            !cs_rod_rest_length_hvp(rod, cs_linkage_segment_state(w->lk, k), dl, w->gl + w->N * k))
-            return cs_error_set(err, CS_ERR_NUMERIC, "segment %lld: degenerate geometry", (long long)k);
+    for (int64_t s = 0; s < w->ns && st == CS_OK; ++s) {
+        memset(w->c, 0, sizeof(double) * (size_t)w->n);
+        for (int64_t k = w->cptr[s]; k < w->cptr[s + 1]; ++k) w->c[w->cidx[k]] = w->cval[k];
+        st = cs_newton_solve_last(w->newton, w->c, w->y, err);
+        double *col = w->H + w->ns * s;
+        for (int64_t t = 0; t < w->ns && st == CS_OK; ++t) {
+            double cy = 0;
+            for (int64_t k = w->cptr[t]; k < w->cptr[t + 1]; ++k) cy += w->cval[k] * w->y[w->cidx[k]];
+            col[t] -= cy;
+        }
     }
-    memset(col, 0, sizeof(double) * (size_t)w->ns);
-    csi_lk_straight_lengths_vjp(w->lk, w->gl, col);
-    for (int64_t t = 0; t < w->ns; ++t) {
-        double cy = 0;
-        for (int64_t k = w->cptr[t]; k < w->cptr[t + 1]; ++k) cy += w->cval[k] * w->y[w->cidx[k]];
-        col[t] -= cy;
-    }
-    return CS_OK;
-}
-
-/* w->H ← ∇²f at the held equilibrium w->q (ns columns). */
-static cs_status reduced_hessian(rl_work *w, cs_error *err)
-{
-    cs_status st = mixed_columns(w, err);
-    for (int64_t s = 0; s < w->ns && st == CS_OK; ++s) st = hessian_column(w, s, w->H + w->ns * s, err);
     return st;
 }
 
