@@ -232,13 +232,26 @@ typedef struct cs_deploy_watch {
     cs_cli_progress prog;
     cs_linkage *lk;
     cs_deploy_cables *cables;
+    cs_newton_report start; /* the start equilibrium's solve (cs_deploy_def.start_report) */
+    char start_at[64];      /* where it is ("angle 10 deg"), for one line before the first step's; "" = said */
 } cs_deploy_watch;
+
+/* The start equilibrium's work, once, before the first step's line (its iterations are in no step's). */
+static void cs_deploy_start_line(cs_deploy_watch *w)
+{
+    if (w->start.iterations <= 1 || !w->start_at[0]) return; /* at (one Newton step from) equilibrium: no news */
+    fprintf(stderr, "deploy: equilibrium at the start %s: energy %.10g J, %d iterations (%d shifted), %s\n",
+            w->start_at, w->start.energy, w->start.iterations, w->start.shifted_iterations,
+            w->start.stable ? "stable" : "not stable");
+    w->start_at[0] = '\0';
+}
 
 static bool cs_deploy_progress_line(void *ctx, int step, int nsteps, const cs_deploy_step *rec)
 {
     cs_deploy_watch *w = ctx;
     cs_cli_progress *prog = &w->prog;
     cs_cli_progress_clear(prog);
+    cs_deploy_start_line(w);
     /* the linkage is at the step's state (cshell/deploy.h) */
     cs_deploy_cables_row(w->lk, w->cables, step + 1);
     char cables[160] = "";
@@ -559,6 +572,12 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     if (a->outputs >= 0) def.outputs = a->outputs == 1 ? CS_DEPLOY_OUTPUT_EXACT : CS_DEPLOY_OUTPUT_INTERPOLATED;
     def.materials = mat;
     cs_deploy_watch watch = {.lk = r->lk, .cables = &r->cables};
+    if (cables)
+        snprintf(watch.start_at, sizeof watch.start_at, "shortening %.6g", cs_linkage_cable_shortening(r->lk));
+    else
+        snprintf(watch.start_at, sizeof watch.start_at, "angle %.6g deg",
+                 cs_linkage_state(r->lk)[cs_linkage_average_angle_index(r->lk)] / CS_DEG);
+    def.start_report = &watch.start;
     cs_cli_progress *prog = &watch.prog;
     cs_cli_progress_init(prog);
     cs_cli_progress_prefix(prog, "deploy: step 1/%d", K);

@@ -246,6 +246,9 @@ typedef struct cs_deploy_def {
     cs_deploy_output_mode outputs;  /* adaptive stepping's output states (header note "Outputs"; fixed stepping,
                                     bump branching and cable actuation: always exact); default
                                     CS_DEPLOY_OUTPUT_INTERPOLATED */
+    cs_newton_report *start_report; /* optional (borrowed): receives the report of the equilibrium solve at the
+                                       start (with the predictor, before the first step: its work is in no
+                                       step's record), also when it fails; default NULL */
 } cs_deploy_def;
 
 /* Defaults (documented per field above). */

@@ -240,7 +240,7 @@ class cs_deploy_def(Structure):  # deploy.h
                 ("final_gtol_rel", c_double), ("final_gtol_abs", c_double), ("perturbation", c_double),
                 ("branching", c_int), ("branch_steps", c_int), ("branch_tie", c_double), ("eigen", cs_eigen_def),
                 ("perturbation_relative", c_bool), ("materials", c_void_p), ("progress", cs_deploy_progress),
-                ("progress_ctx", c_void_p), ("outputs", c_int)]
+                ("progress_ctx", c_void_p), ("outputs", c_int), ("start_report", POINTER(cs_newton_report))]
 
 
 class cs_linkage_picture_def(Structure):  # linkage_picture.h

@@ -51,6 +51,7 @@ cs_deploy_def cs_deploy_def_default(void)
     d.branch_steps = 3;
     d.branch_tie = 1e-8;
     d.eigen = cs_eigen_def_default();
+    d.start_report = NULL;
     return d;
 }
 
@@ -1123,6 +1124,7 @@ static cs_status deploy(cs_linkage *lk, double *q, const cs_deploy_def *def, boo
     /* The first step's tangent needs a factorization at the start point. */
     if (def->predictor) {
         st = cs_newton_solve(r.solver, q, &r.rep, err);
+        if (def->start_report) *def->start_report = r.rep;
         if (st != CS_OK) {
             char msg[CS_ERROR_MSG_LEN];
             snprintf(msg, sizeof msg, "%s", err->message);

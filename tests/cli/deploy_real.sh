@@ -29,6 +29,12 @@ PY
 then pass=$((pass+1)); echo "  ok   deployed state is 3D"; else fail=$((fail+1)); echo "  FAIL deployed state is flat"; fi
 if grep -q 'branch switch' "$OUT/log"; then pass=$((pass+1)); echo "  ok   the snap-through is passed by a branch switch"; else
     fail=$((fail+1)); echo "  FAIL no branch switch reported"; fi
+# The release of the held rest-length state (joints free at the start angle) is a solve of its own,
+# reported before the first step: many iterations, a stable state below the held energy (2.285 J).
+if grep -E '^deploy: equilibrium at the start angle 10\.82[0-9]* deg: energy 0\.[0-9]+ J, [0-9]{2,} iterations \([0-9]+ shifted\), stable$' \
+    "$OUT/log" >/dev/null && [ "$(grep -n 'equilibrium at the start' "$OUT/log" | cut -d: -f1)" -lt "$(grep -n 'step 1/40' "$OUT/log" | cut -d: -f1)" ]; then
+    pass=$((pass+1)); echo "  ok   the start equilibrium's solve is reported before step 1"; else
+    fail=$((fail+1)); echo "  FAIL no start equilibrium line"; grep 'start' "$OUT/log"; fi
 # Pinned values of these deployments (straight strips relaxed by the rest-length solve, stacked
 # joints; established with this version): energy to 1e-6 relative, three joints to 1e-5 m.
 check_state() { # deployed.json energy "j x y z;j x y z;..." label [mirror]
