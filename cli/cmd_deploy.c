@@ -594,6 +594,7 @@ static int cs_deploy_go(cs_deploy_run *r, cs_error *err)
     cs_status dst = cables ? cs_linkage_deploy_cables(r->lk, q, shorten, &def, r->rows + 1, err)
                            : cs_linkage_deploy(r->lk, q, &def, r->rows + 1, err);
     cs_cli_progress_clear(prog);
+    cs_deploy_start_line(&watch); /* when no step's line came (the first step failed) */
     cs_free(q);
     if (dst < 0) {
         cs_cli_error("%s: deploy: %s", a->input, err->message);
